@@ -1,0 +1,64 @@
+# Plain Makefile: one object folder per build flavour, -MMD dependencies.
+#   make            release build of ./r
+#   make check      unit tests (Check) and CLI tests, normal and ASan+UBSan builds
+#   make fuzz       libFuzzer harness of the .3ds reader (clang)
+CC      ?= cc
+STD     := -std=c99 -D_POSIX_C_SOURCE=200809L
+WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+CFLAGS_release := -O2 -g
+CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+LDFLAGS_asan   := -fsanitize=address,undefined
+LIBS    := -lm
+
+LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
+TEST_SRC := $(wildcard tests/unit/*.c)
+CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
+L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
+
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg
+
+all: r
+
+define flavour
+build/$(1)/%.o: %.c
+	@mkdir -p $$(dir $$@)
+	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) -Iinclude -MMD -MP -c $$< -o $$@
+build/$(1)/librender.a: $$(patsubst %.c,build/$(1)/%.o,$$(LIB_SRC))
+	@rm -f $$@
+	ar rcs $$@ $$^
+build/$(1)/r: build/$(1)/src/main.o build/$(1)/librender.a
+	$$(CC) $$(LDFLAGS_$(1)) -o $$@ $$^ $$(LIBS)
+build/$(1)/unit: $$(patsubst %.c,build/$(1)/%.o,$$(TEST_SRC)) build/$(1)/librender.a
+	$$(CC) $$(LDFLAGS_$(1)) -o $$@ $$^ $$(CHECK_LIBS) $$(L3DS_LIBS) $$(LIBS)
+endef
+$(eval $(call flavour,release))
+$(eval $(call flavour,asan))
+
+# tests may use lib3ds' and Check's headers
+build/%/tests/unit/%.o: STD := -std=c99 -D_POSIX_C_SOURCE=200809L
+
+r: build/release/r
+	cp $< $@
+
+check test: unit-tests cli-tests
+
+unit-tests: build/release/unit build/asan/unit
+	cd tests && ../build/release/unit
+	cd tests && ASAN_OPTIONS=detect_leaks=1 ../build/asan/unit
+
+cli-tests: r build/asan/r
+	python3 tests/cli/test_cli.py ./r
+	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
+
+fuzz: build/fuzz/fuzz_tds
+build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
+	@mkdir -p $(dir $@)
+	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -Iinclude -o $@ $^ -lm
+
+defaults-cfg: r
+	./r --print-defaults > cfg/default.cfg
+
+clean:
+	rm -rf build r
+
+-include $(shell find build -name '*.d' 2>/dev/null)

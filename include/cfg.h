@@ -1,0 +1,78 @@
+/* cfg: the animation-synthesis options of thesis sec. 4.2.2 (.cfg files).
+ *
+ * Contract: cfg_defaults() gives every option its thesis default; files are
+ * lines "<command> <value>" ('#' starts a comment), read in the order
+ * default.cfg (current directory), <scene>.cfg (beside the .3ds), then
+ * --set key=value.  An unknown key or a bad value is an error naming the
+ * file and line.  Options beyond the thesis keep its style and never change
+ * the result of a thesis option.
+ */
+#ifndef CFG_H
+#define CFG_H
+
+#include <stdio.h>
+
+#include "err.h"
+
+enum { RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST, RM_MONTE_CARLO, RM_PATH_TRACING };
+enum { CR_MIRROR, CR_BRDF };
+enum { KERNEL_SIMPLE, KERNEL_CONE, KERNEL_GAUSS, KERNEL_EPANECHNIKOV };
+enum { TEMPORAL_FILTER_NONE, TEMPORAL_FILTER_SIMPLE, TEMPORAL_FILTER_CONE, TEMPORAL_FILTER_GAUSS,
+       TEMPORAL_FILTER_EPANECHNIKOV };
+enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
+
+typedef struct {
+    /* thesis sec. 4.2.2 */
+    int render_mode;
+    int res_x, res_y;
+    int recursion;
+    int shadow_ray_samples;
+    double refraction_index;
+    double gamma_correction;
+    int caustic_reflection;
+    double max_search_dist;
+    int max_photon_count, estimate_photon_count;
+    int max_caustic_photon_count, estimate_caustic_photon_count;
+    int final_gather_diffuse_samples, final_gather_specular_samples;
+    int kernel_type;
+    int temporal_filter_type, temporal_filter_size;
+    double temporal_filter_alpha;
+    int bilateral;
+    /* conventions.md */
+    double light_power;
+    int pixel_samples;
+    int path_samples;
+    int background;
+    int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */
+    int bilateral_weight;
+} cfg_options;
+
+typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;
+
+typedef struct {
+    const char *name;
+    cfg_type type;
+    size_t offset;
+    const char *dflt;      /* as written in a .cfg file */
+    double min, max;       /* CFG_INT / CFG_REAL */
+    const char *const *names; /* CFG_ENUM: NULL-terminated, value = index */
+    const char *help;
+    int thesis;            /* 1: thesis option, 0: extension */
+} cfg_info;
+
+void cfg_defaults(cfg_options *o);
+const cfg_info *cfg_table(int *n);
+/* `where` names the place in messages ("scene.cfg:12", "--set") */
+int cfg_set(cfg_options *o, const char *key, const char *value, const char *where, err_ctx *e);
+/* Reads a .cfg file.  Returns 0 when read, 1 when it does not exist (and
+ * must_exist is 0), -1 on error. */
+int cfg_load(cfg_options *o, const char *path, int must_exist, err_ctx *e);
+/* "key=value" from the command line */
+int cfg_set_arg(cfg_options *o, const char *arg, err_ctx *e);
+/* the value of option `i` of the table, as a .cfg file would write it */
+void cfg_format(const cfg_options *o, int i, char *buf, size_t n);
+/* writes a complete default.cfg with one comment per option */
+void cfg_write_defaults(FILE *out);
+const char *cfg_enum_name(const char *option, int value);
+
+#endif

@@ -1,0 +1,43 @@
+/* err: error status and warnings for every loader.
+ *
+ * Contract: a loader never aborts and never prints.  It reports the first
+ * fatal problem with err_set() (one line: "file: place: problem") and
+ * returns a non-zero status; local damage it can repair is reported with
+ * err_warn() and loading goes on.  Warnings go to the callback the driver
+ * installed (or are only counted when there is none).  Only drivers print.
+ */
+#ifndef ERR_H
+#define ERR_H
+
+#include <stddef.h>
+
+#define ERR_MSG_MAX 1024
+
+typedef void (*err_warn_fn)(void *user, const char *msg);
+
+typedef struct err_ctx {
+    char msg[ERR_MSG_MAX]; /* first fatal error, empty when none */
+    int failed;            /* non-zero once err_set was called */
+    err_warn_fn warn;      /* NULL: warnings are counted only */
+    void *user;
+    int nwarn;             /* warnings issued so far */
+} err_ctx;
+
+/* A context whose warnings go to fn(user, msg). */
+void err_init(err_ctx *e, err_warn_fn fn, void *user);
+
+/* Record a fatal error; only the first one is kept.  Returns -1 so that
+ * callers can write `return err_set(e, ...)`. */
+int err_set(err_ctx *e, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+void err_warn(err_ctx *e, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+#endif

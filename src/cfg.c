@@ -1,0 +1,271 @@
+#include "cfg.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const render_modes[] = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST",
+                                           "RM_MONTE_CARLO", "RM_PATH_TRACING", NULL};
+static const char *const caustic_refl[] = {"CR_MIRROR", "CR_BRDF", NULL};
+static const char *const kernels[] = {"KERNEL_SIMPLE", "KERNEL_CONE", "KERNEL_GAUSS",
+                                      "KERNEL_EPANECHNIKOV", NULL};
+static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE", "TEMPORAL_FILTER_SIMPLE",
+                                       "TEMPORAL_FILTER_CONE", "TEMPORAL_FILTER_GAUSS",
+                                       "TEMPORAL_FILTER_EPANECHNIKOV", NULL};
+static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
+
+#define OFF(f) offsetof(cfg_options, f)
+#define BIG 2147483647.0
+
+static const cfg_info table[] = {
+    {"render_mode", CFG_ENUM, OFF(render_mode), "RM_MONTE_CARLO_FAST", 0, 0, render_modes,
+     "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing", 1},
+    {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1},
+    {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1},
+    {"recursion", CFG_INT, OFF(recursion), "3", 0, 1000, NULL,
+     "recursion depth for mirror reflection and refraction", 1},
+    {"shadow_ray_samples", CFG_INT, OFF(shadow_ray_samples), "10", 1, 1000000, NULL,
+     "shadow rays per area light (sec. 2.10)", 1},
+    {"refraction_index", CFG_REAL, OFF(refraction_index), "1.5", 1e-3, 100, NULL,
+     "default refraction index; a .3de 'ri' overrides it per material", 1},
+    {"gamma_correction", CFG_REAL, OFF(gamma_correction), "2.2", 0.01, 100, NULL,
+     "gamma used by tone mapping (-t)", 1},
+    {"caustic_reflection", CFG_ENUM, OFF(caustic_reflection), "CR_MIRROR", 0, 0, caustic_refl,
+     "caustic photons at glossy surfaces: perfect mirror or BRDF sampling", 1},
+    {"max_search_dist", CFG_REAL, OFF(max_search_dist), "100.0", 0, 1e30, NULL,
+     "initial radius of the nearest-photon search", 1},
+    {"max_photon_count", CFG_INT, OFF(max_photon_count), "20000", 0, BIG, NULL,
+     "photons in the global map", 1},
+    {"estimate_photon_count", CFG_INT, OFF(estimate_photon_count), "300", 1, BIG, NULL,
+     "photons in one global-map estimate", 1},
+    {"max_caustic_photon_count", CFG_INT, OFF(max_caustic_photon_count), "20000", 0, BIG, NULL,
+     "photons in the caustic map", 1},
+    {"estimate_caustic_photon_count", CFG_INT, OFF(estimate_caustic_photon_count), "50", 1, BIG,
+     NULL, "photons in one caustic-map estimate", 1},
+    {"final_gather_diffuse_samples", CFG_INT, OFF(final_gather_diffuse_samples), "6", 1, 10000,
+     NULL, "final-gather samples per spherical coordinate (the square is used)", 1},
+    {"final_gather_specular_samples", CFG_INT, OFF(final_gather_specular_samples), "32", 1,
+     1000000, NULL, "BRDF-sampled rays for glossy reflection (sec. 3.4.2)", 1},
+    {"kernel_type", CFG_ENUM, OFF(kernel_type), "KERNEL_EPANECHNIKOV", 0, 0, kernels,
+     "spatial kernel of the radiance estimate (sec. 3.6)", 1},
+    {"temporal_filter_type", CFG_ENUM, OFF(temporal_filter_type), "TEMPORAL_FILTER_NONE", 0, 0,
+     tfilters, "temporal filter of photon-map estimates (sec. 3.7)", 1},
+    {"temporal_filter_size", CFG_INT, OFF(temporal_filter_size), "7", 1, 100000, NULL,
+     "largest number of frames in the temporal filter", 1},
+    {"temporal_filter_alpha", CFG_REAL, OFF(temporal_filter_alpha), "0.33", 0, 1e30, NULL,
+     "alpha of criterion 3.20 that stops the filter growing", 1},
+    {"bilateral", CFG_INT, OFF(bilateral), "0", 0, 1, NULL,
+     "1: bilateral temporal filter (sec. 3.7.3-3.7.4)", 1},
+    {"light_power", CFG_REAL, OFF(light_power), "1000", 0, 1e30, NULL,
+     "watts of an omni or spot light of colour 1 and multiplier 1", 0},
+    {"pixel_samples", CFG_INT, OFF(pixel_samples), "1", 1, 1000000, NULL,
+     "stratified samples per pixel for anti-aliasing (1: pixel centre)", 0},
+    {"path_samples", CFG_INT, OFF(path_samples), "64", 1, BIG, NULL,
+     "paths per pixel of RM_PATH_TRACING", 0},
+    {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
+     "1: rays leaving the scene see the file's background colour, 0: black", 0},
+    {"temporal_filter_back", CFG_INT, OFF(temporal_filter_back), "-1", -1, 100000, NULL,
+     "frames back in the temporal window (M); -1: (temporal_filter_size-1)/2", 0},
+    {"temporal_filter_forward", CFG_INT, OFF(temporal_filter_forward), "-1", -1, 100000, NULL,
+     "frames forward in the temporal window (K); -1: (temporal_filter_size-1)/2", 0},
+    {"bilateral_weight", CFG_ENUM, OFF(bilateral_weight), "squared", 0, 0, bweights,
+     "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0},
+};
+
+#define NOPT ((int)(sizeof table / sizeof table[0]))
+
+const cfg_info *cfg_table(int *n)
+{
+    *n = NOPT;
+    return table;
+}
+
+static const cfg_info *lookup(const char *key)
+{
+    int i;
+    for (i = 0; i < NOPT; i++)
+        if (!strcmp(table[i].name, key))
+            return &table[i];
+    return NULL;
+}
+
+/* parses into the option without touching it on error */
+static int parse_value(cfg_options *o, const cfg_info *c, const char *v, const char *where,
+                       err_ctx *e)
+{
+    char *end;
+    void *slot = (char *)o + c->offset;
+    if (c->type == CFG_ENUM) {
+        int i;
+        for (i = 0; c->names[i]; i++)
+            if (!strcmp(c->names[i], v)) {
+                *(int *)slot = i;
+                return 0;
+            }
+        {
+            char list[512] = "";
+            for (i = 0; c->names[i]; i++) {
+                if (i)
+                    strncat(list, ", ", sizeof list - strlen(list) - 1);
+                strncat(list, c->names[i], sizeof list - strlen(list) - 1);
+            }
+            return err_set(e, "%s: bad value '%s' for %s (one of: %s)", where, v, c->name, list);
+        }
+    }
+    errno = 0;
+    if (c->type == CFG_INT) {
+        long x = strtol(v, &end, 10);
+        if (end == v || *end || errno)
+            return err_set(e, "%s: bad value '%s' for %s (an integer is needed)", where, v,
+                           c->name);
+        if (x < c->min || x > c->max)
+            return err_set(e, "%s: value %ld for %s is outside [%.0f, %.0f]", where, x, c->name,
+                           c->min, c->max);
+        *(int *)slot = (int)x;
+    } else {
+        double x = strtod(v, &end);
+        if (end == v || *end || errno || !isfinite(x))
+            return err_set(e, "%s: bad value '%s' for %s (a number is needed)", where, v,
+                           c->name);
+        if (x < c->min || x > c->max)
+            return err_set(e, "%s: value %g for %s is outside [%g, %g]", where, x, c->name,
+                           c->min, c->max);
+        *(double *)slot = x;
+    }
+    return 0;
+}
+
+void cfg_defaults(cfg_options *o)
+{
+    int i;
+    err_ctx e;
+    memset(o, 0, sizeof *o);
+    err_init(&e, NULL, NULL);
+    for (i = 0; i < NOPT; i++)
+        parse_value(o, &table[i], table[i].dflt, "defaults", &e);
+}
+
+int cfg_set(cfg_options *o, const char *key, const char *value, const char *where, err_ctx *e)
+{
+    const cfg_info *c = lookup(key);
+    if (!c)
+        return err_set(e, "%s: unknown option '%s' (./r --help lists them)", where, key);
+    return parse_value(o, c, value, where, e);
+}
+
+int cfg_set_arg(cfg_options *o, const char *arg, err_ctx *e)
+{
+    char key[128];
+    const char *eq = strchr(arg, '=');
+    size_t n;
+    if (!eq || eq == arg)
+        return err_set(e, "--set %s: expected key=value", arg);
+    n = (size_t)(eq - arg);
+    if (n >= sizeof key)
+        return err_set(e, "--set %s: key too long", arg);
+    memcpy(key, arg, n);
+    key[n] = 0;
+    return cfg_set(o, key, eq + 1, "--set", e);
+}
+
+int cfg_load(cfg_options *o, const char *path, int must_exist, err_ctx *e)
+{
+    FILE *fp = fopen(path, "r");
+    char line[4096];
+    int lineno = 0;
+    if (!fp) {
+        if (errno == ENOENT && !must_exist)
+            return 1;
+        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+    }
+    while (fgets(line, sizeof line, fp)) {
+        char *p = line, *key, *val, *q, where[512];
+        lineno++;
+        snprintf(where, sizeof where, "%s:%d", path, lineno);
+        if (!strchr(line, '\n') && !feof(fp)) {
+            fclose(fp);
+            return err_set(e, "%s: line longer than %zu characters", where, sizeof line - 2);
+        }
+        if ((q = strchr(p, '#')) != NULL)
+            *q = 0;
+        while (isspace((unsigned char)*p))
+            p++;
+        if (!*p)
+            continue;
+        key = p;
+        while (*p && !isspace((unsigned char)*p))
+            p++;
+        if (*p)
+            *p++ = 0;
+        while (isspace((unsigned char)*p))
+            p++;
+        val = p;
+        q = val + strlen(val);
+        while (q > val && isspace((unsigned char)q[-1]))
+            *--q = 0;
+        if (!*val) {
+            fclose(fp);
+            return err_set(e, "%s: option '%s' has no value", where, key);
+        }
+        if (strpbrk(val, " \t")) {
+            fclose(fp);
+            return err_set(e, "%s: option '%s' has more than one value ('%s')", where, key, val);
+        }
+        if (cfg_set(o, key, val, where, e)) {
+            fclose(fp);
+            return -1;
+        }
+    }
+    if (ferror(fp)) {
+        fclose(fp);
+        return err_set(e, "%s: read error", path);
+    }
+    fclose(fp);
+    return 0;
+}
+
+void cfg_format(const cfg_options *o, int i, char *buf, size_t n)
+{
+    const cfg_info *c = &table[i];
+    const void *slot = (const char *)o + c->offset;
+    if (c->type == CFG_ENUM)
+        snprintf(buf, n, "%s", c->names[*(const int *)slot]);
+    else if (c->type == CFG_INT)
+        snprintf(buf, n, "%d", *(const int *)slot);
+    else
+        snprintf(buf, n, "%.17g", *(const double *)slot);
+}
+
+void cfg_write_defaults(FILE *out)
+{
+    int i;
+    fprintf(out, "# default.cfg: every option of the renderer with its default value.\n"
+                 "# Read from the current directory, then <scene>.cfg beside the .3ds file,\n"
+                 "# then --set key=value on the command line (thesis sec. 4.2.2).\n");
+    for (i = 0; i < NOPT; i++) {
+        const cfg_info *c = &table[i];
+        fprintf(out, "\n# %s%s", c->help, c->thesis ? "" : " [extension]");
+        if (c->type == CFG_ENUM) {
+            int j;
+            fprintf(out, "\n#   values:");
+            for (j = 0; c->names[j]; j++)
+                fprintf(out, " %s", c->names[j]);
+        }
+        fprintf(out, "\n%s %s\n", c->name, c->dflt);
+    }
+}
+
+const char *cfg_enum_name(const char *option, int value)
+{
+    const cfg_info *c = lookup(option);
+    int i;
+    if (!c || c->type != CFG_ENUM || value < 0)
+        return "?";
+    for (i = 0; c->names[i]; i++)
+        if (i == value)
+            return c->names[i];
+    return "?";
+}

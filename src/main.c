@@ -1,0 +1,209 @@
+/* ./r: the command-line driver.  It reads options and .cfg files, calls the
+ * library behind render.h, prints what the library reports, and is the only
+ * place that exits. */
+#include <errno.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cfg.h"
+#include "err.h"
+#include "render.h"
+
+#define MAX_SETS 256
+
+static void print_warning(void *user, const char *msg)
+{
+    (void)user;
+    fprintf(stderr, "warning: %s\n", msg);
+}
+
+static void usage(FILE *o)
+{
+    const cfg_info *t;
+    int i, n;
+    fprintf(o,
+            "usage: ./r [options] scene.3ds     render every frame to scene/frame_NNNN.hdr\n"
+            "       ./r --info [-f A:B] scene.3ds   print the scene as JSON, render nothing\n"
+            "       ./r -t DIR                  tone-map DIR/*.hdr to JPEG\n"
+            "\n"
+            "options:\n"
+            "  --help                 this text\n"
+            "  --info                 print the loaded scene as JSON on stdout\n"
+            "  -f A:B                 frames A to B inclusive (default: the whole animation)\n"
+            "  --set key=value        set a .cfg option (after default.cfg and scene.cfg)\n"
+            "  -o DIR                 write frames into DIR instead of ./<scene>/\n"
+            "  --camera NAME          use the camera NAME (default: the first in the file)\n"
+            "  --threads N            worker threads (default: all cores)\n"
+            "  --seed N               random seed (default 1)\n"
+            "  --no-leave-out         do all work even where the scene cannot use it\n"
+            "  --print-defaults       write a default.cfg with every option to stdout\n"
+            "\n"
+            ".cfg options (default.cfg in the current directory, then <scene>.cfg beside the\n"
+            ".3ds file, then --set; thesis sec. 4.2.2):\n");
+    t = cfg_table(&n);
+    for (i = 0; i < n; i++) {
+        fprintf(o, "  %-30s %-22s %s", t[i].name, t[i].dflt, t[i].help);
+        if (t[i].type == CFG_ENUM) {
+            int j;
+            fprintf(o, " {");
+            for (j = 0; t[i].names[j]; j++)
+                fprintf(o, "%s%s", j ? "," : "", t[i].names[j]);
+            fprintf(o, "}");
+        }
+        fputc('\n', o);
+    }
+}
+
+static int parse_int(const char *s, long lo, long hi, long *out)
+{
+    char *end;
+    long v;
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (end == s || *end || errno || v < lo || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int parse_frames(const char *s, int *a, int *b)
+{
+    char buf[64];
+    const char *colon = strchr(s, ':');
+    long x, y;
+    if (strlen(s) >= sizeof buf)
+        return -1;
+    if (!colon) {
+        if (parse_int(s, INT_MIN / 2, INT_MAX / 2, &x))
+            return -1;
+        *a = *b = (int)x;
+        return 0;
+    }
+    memcpy(buf, s, (size_t)(colon - s));
+    buf[colon - s] = 0;
+    if (parse_int(buf, INT_MIN / 2, INT_MAX / 2, &x) ||
+        parse_int(colon + 1, INT_MIN / 2, INT_MAX / 2, &y) || y < x)
+        return -1;
+    *a = (int)x;
+    *b = (int)y;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *scene = NULL, *sets[MAX_SETS], *camera = NULL;
+    int nsets = 0, info = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
+    long threads = 0, seed = 1;
+    cfg_options opt;
+    err_ctx e;
+    rd_scene *s;
+    rd_load_options lo;
+    char cfgpath[1024];
+
+    err_init(&e, print_warning, NULL);
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return 0;
+        } else if (!strcmp(a, "--print-defaults")) {
+            cfg_write_defaults(stdout);
+            return 0;
+        } else if (!strcmp(a, "--info")) {
+            info = 1;
+        } else if (!strcmp(a, "--no-leave-out")) {
+            no_leave_out = 1;
+        } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
+                   !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
+                   !strcmp(a, "-t")) {
+            const char *v;
+            if (i + 1 >= argc) {
+                fprintf(stderr, "error: option %s needs a value (./r --help)\n", a);
+                return 2;
+            }
+            v = argv[++i];
+            if (!strcmp(a, "-f")) {
+                if (parse_frames(v, &fa, &fb)) {
+                    fprintf(stderr, "error: -f %s: expected A:B with integers A <= B\n", v);
+                    return 2;
+                }
+                have_frames = 1;
+            } else if (!strcmp(a, "--set")) {
+                if (nsets == MAX_SETS) {
+                    fprintf(stderr, "error: more than %d --set options\n", MAX_SETS);
+                    return 2;
+                }
+                sets[nsets++] = v;
+            } else if (!strcmp(a, "--camera")) {
+                camera = v;
+            } else if (!strcmp(a, "--threads")) {
+                if (parse_int(v, 0, 4096, &threads)) {
+                    fprintf(stderr, "error: --threads %s: expected a number from 0 to 4096\n", v);
+                    return 2;
+                }
+            } else if (!strcmp(a, "--seed")) {
+                if (parse_int(v, 0, LONG_MAX, &seed)) {
+                    fprintf(stderr, "error: --seed %s: expected a non-negative integer\n", v);
+                    return 2;
+                }
+            } else if (!strcmp(a, "-t") || !strcmp(a, "-o")) {
+                fprintf(stderr, "error: %s: rendering and tone mapping are not built yet; "
+                                "this build reads scenes only (--info)\n", a);
+                return 2;
+            }
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "error: unknown option '%s' (./r --help lists them)\n", a);
+            return 2;
+        } else if (scene) {
+            fprintf(stderr, "error: more than one scene given ('%s' and '%s')\n", scene, a);
+            return 2;
+        } else {
+            scene = a;
+        }
+    }
+    (void)threads;
+    (void)seed;
+    if (!scene) {
+        usage(stderr);
+        return 2;
+    }
+
+    cfg_defaults(&opt);
+    if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
+        fprintf(stderr, "error: %s\n", e.msg);
+        return 1;
+    }
+    rd_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
+    if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
+        fprintf(stderr, "error: %s\n", e.msg);
+        return 1;
+    }
+    for (i = 0; i < nsets; i++)
+        if (cfg_set_arg(&opt, sets[i], &e)) {
+            fprintf(stderr, "error: %s\n", e.msg);
+            return 2;
+        }
+
+    memset(&lo, 0, sizeof lo);
+    lo.camera = camera;
+    lo.no_leave_out = no_leave_out;
+    if (rd_load(scene, &opt, &lo, &s, &e)) {
+        fprintf(stderr, "error: %s\n", e.msg);
+        return 1;
+    }
+    if (info) {
+        int rc = rd_info_json(s, stdout, have_frames, fa, fb, &e);
+        rd_free(s);
+        if (rc || fflush(stdout) || ferror(stdout)) {
+            fprintf(stderr, "error: %s\n", e.msg[0] ? e.msg : "cannot write the report");
+            return 1;
+        }
+        return 0;
+    }
+    rd_free(s);
+    fprintf(stderr, "error: %s: rendering is not built yet; this build reads scenes only "
+                    "(use --info)\n", scene);
+    return 2;
+}

@@ -1,0 +1,236 @@
+#include "tde.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void tde_free(tde_file *f)
+{
+    if (!f)
+        return;
+    free(f->lights);
+    free(f->mats);
+    free(f);
+}
+
+/* n numbers from the words of s, nothing else allowed */
+static int numbers(const char *s, double *out, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        char *end;
+        errno = 0;
+        out[i] = strtod(s, &end);
+        if (end == s || errno || !isfinite(out[i]))
+            return -1;
+        s = end;
+        if (*s && !isspace((unsigned char)*s))
+            return -1;
+    }
+    while (isspace((unsigned char)*s))
+        s++;
+    return *s ? -1 : 0;
+}
+
+static int coefficient(const char *where, const char *key, const char *rest, double out[3],
+                       err_ctx *e)
+{
+    int i;
+    if (numbers(rest, out, 3))
+        return err_set(e, "%s: '%s' needs three numbers R G B", where, key);
+    for (i = 0; i < 3; i++)
+        if (out[i] < 0 || out[i] > 1)
+            return err_set(e, "%s: '%s' component %g is outside [0, 1] (thesis eq. 1.5-1.10)",
+                           where, key, out[i]);
+    return 0;
+}
+
+static void copy_name(char *dst, const char *src, size_t len)
+{
+    if (len >= TDE_NAME_MAX)
+        len = TDE_NAME_MAX - 1;
+    memcpy(dst, src, len);
+    dst[len] = 0;
+}
+
+int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_ctx *e)
+{
+    tde_file *f = calloc(1, sizeof *f);
+    tde_material *cur = NULL;
+    size_t pos = 0;
+    int lineno = 0, caplight = 0, capmat = 0;
+    *out = NULL;
+    if (!f)
+        return err_set(e, "%s: out of memory", name);
+    snprintf(f->path, sizeof f->path, "%s", name);
+    while (pos < n) {
+        char line[1024], where[300], *p, *key, *rest, *q;
+        size_t len = 0;
+        lineno++;
+        while (pos < n && text[pos] != '\n') {
+            if (len + 1 >= sizeof line) {
+                tde_free(f);
+                return err_set(e, "%s:%d: line too long", name, lineno);
+            }
+            if (text[pos] == 0) {
+                tde_free(f);
+                return err_set(e, "%s:%d: NUL byte in a text file", name, lineno);
+            }
+            line[len++] = text[pos++];
+        }
+        pos++;
+        line[len] = 0;
+        snprintf(where, sizeof where, "%s:%d", name, lineno);
+        if ((q = strchr(line, '#')) != NULL)
+            *q = 0;
+        p = line;
+        while (isspace((unsigned char)*p))
+            p++;
+        q = p + strlen(p);
+        while (q > p && isspace((unsigned char)q[-1]))
+            *--q = 0;
+        if (!*p)
+            continue;
+        key = p;
+        while (*p && !isspace((unsigned char)*p))
+            p++;
+        if (*p)
+            *p++ = 0;
+        while (isspace((unsigned char)*p))
+            p++;
+        rest = p;
+        if (!strcmp(key, "lom")) {
+            /* the last four words are numbers, the name is all before them */
+            char *w[4];
+            int k = 0;
+            tde_light *l;
+            q = rest + strlen(rest);
+            while (k < 4 && q > rest) {
+                while (q > rest && !isspace((unsigned char)q[-1]))
+                    q--;
+                w[k++] = q;
+                while (q > rest && isspace((unsigned char)q[-1]))
+                    q--;
+            }
+            if (k < 4 || q == rest) {
+                tde_free(f);
+                return err_set(e, "%s: expected 'lom <material> <R> <G> <B> <intensity>'", where);
+            }
+            if (f->nlights == caplight) {
+                void *np = realloc(f->lights, sizeof *f->lights * (size_t)(caplight = caplight * 2 + 4));
+                if (!np) {
+                    tde_free(f);
+                    return err_set(e, "%s: out of memory", name);
+                }
+                f->lights = np;
+            }
+            l = &f->lights[f->nlights];
+            memset(l, 0, sizeof *l);
+            {
+                double v[4];
+                if (numbers(w[3], v, 4)) {
+                    tde_free(f);
+                    return err_set(e, "%s: 'lom' needs numbers R G B intensity after the name",
+                                   where);
+                }
+                memcpy(l->rgb, v, sizeof l->rgb);
+                l->intensity = v[3];
+            }
+            if (l->rgb[0] < 0 || l->rgb[1] < 0 || l->rgb[2] < 0 || l->intensity < 0) {
+                tde_free(f);
+                return err_set(e, "%s: 'lom' colour and intensity must not be negative", where);
+            }
+            copy_name(l->material, rest, (size_t)(q - rest));
+            l->line = lineno;
+            f->nlights++;
+            cur = NULL;
+        } else if (!strcmp(key, "mat")) {
+            if (!*rest) {
+                tde_free(f);
+                return err_set(e, "%s: 'mat' needs a material name", where);
+            }
+            if (f->nmats == capmat) {
+                void *np = realloc(f->mats, sizeof *f->mats * (size_t)(capmat = capmat * 2 + 4));
+                if (!np) {
+                    tde_free(f);
+                    return err_set(e, "%s: out of memory", name);
+                }
+                f->mats = np;
+            }
+            cur = &f->mats[f->nmats++];
+            memset(cur, 0, sizeof *cur);
+            copy_name(cur->material, rest, strlen(rest));
+            cur->line = lineno;
+        } else if (!strcmp(key, "kd") || !strcmp(key, "ks") || !strcmp(key, "kt") ||
+                   !strcmp(key, "kr") || !strcmp(key, "ri") || !strcmp(key, "ns")) {
+            int rc;
+            if (!cur) {
+                tde_free(f);
+                return err_set(e, "%s: '%s' outside a 'mat' block", where, key);
+            }
+            if (key[0] == 'k') {
+                double *dst = key[1] == 'd' ? cur->kd : key[1] == 's' ? cur->ks
+                              : key[1] == 't' ? cur->kt : cur->kr;
+                unsigned bit = key[1] == 'd' ? TDE_KD : key[1] == 's' ? TDE_KS
+                               : key[1] == 't' ? TDE_KT : TDE_KR;
+                rc = coefficient(where, key, rest, dst, e);
+                cur->set |= bit;
+            } else if (key[0] == 'r') {
+                rc = numbers(rest, &cur->ri, 1) || !(cur->ri > 0)
+                         ? err_set(e, "%s: 'ri' needs one refraction index > 0", where)
+                         : 0;
+                cur->set |= TDE_RI;
+            } else {
+                rc = numbers(rest, &cur->ns, 1) || cur->ns < 0
+                         ? err_set(e, "%s: 'ns' needs one Phong exponent >= 0", where)
+                         : 0;
+                cur->set |= TDE_NS;
+            }
+            if (rc) {
+                tde_free(f);
+                return -1;
+            }
+        } else {
+            tde_free(f);
+            return err_set(e, "%s: unknown keyword '%s' (expected lom, mat, kd, ks, kt, kr, ri, ns)",
+                           where, key);
+        }
+    }
+    *out = f;
+    return 0;
+}
+
+int tde_load(const char *path, tde_file **out, err_ctx *e)
+{
+    FILE *fp = fopen(path, "rb");
+    char *buf;
+    long n;
+    int rc;
+    *out = NULL;
+    if (!fp) {
+        if (errno == ENOENT)
+            return 1;
+        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+    }
+    if (fseek(fp, 0, SEEK_END) || (n = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) {
+        fclose(fp);
+        return err_set(e, "%s: cannot read", path);
+    }
+    buf = malloc((size_t)n + 1);
+    if (!buf) {
+        fclose(fp);
+        return err_set(e, "%s: out of memory", path);
+    }
+    if (n && fread(buf, 1, (size_t)n, fp) != (size_t)n) {
+        free(buf);
+        fclose(fp);
+        return err_set(e, "%s: read error", path);
+    }
+    fclose(fp);
+    rc = tde_parse(buf, (size_t)n, path, out, e);
+    free(buf);
+    return rc;
+}

@@ -1,0 +1,1360 @@
+/* The .3ds chunk reader.  Layout: every chunk is a 16-bit id, a 32-bit
+ * length that includes the 6-byte header, then data and sub-chunks
+ * (little-endian).  Every read below is bounds-checked against the end of
+ * the chunk that holds it; no count is trusted before the bytes it needs
+ * have been seen to exist. */
+#include "tds.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_DEPTH 24
+/* a coordinate beyond this is taken as damage, not as geometry: it leaves
+ * no room for the products that intersection needs in double */
+#define MAX_COORD 1e15
+
+typedef struct {
+    const uint8_t *d;
+    size_t size;
+    const char *name;
+    err_ctx *e;
+    tds_file *f;
+    uint8_t warned[8192]; /* one bit per chunk id: unknown id warned about */
+    /* material names of face groups, resolved once the file is read */
+    char (*gname)[TDS_NAME_MAX];
+    int ngname, capgname;
+    int cap_mat, cap_mesh, cap_cam, cap_light, cap_node;
+} rdr;
+
+static const uint16_t known_ids[] = {
+    0x0000, 0x0002, 0x0005, 0x0010, 0x0011, 0x0012, 0x0013, 0x0030, 0x0031, 0x0100, 0x1100,
+    0x1101, 0x1200, 0x1201, 0x1300, 0x1301, 0x1400, 0x1410, 0x1420, 0x1430, 0x1440, 0x1450,
+    0x1460, 0x1500, 0x2100, 0x2200, 0x2201, 0x2210, 0x2300, 0x2301, 0x2302, 0x2303, 0x2310,
+    0x2D2D, 0x2D3D, 0x3000, 0x3D3D, 0x3D3E, 0x3DAA, 0x3DFF, 0x4000, 0x4010, 0x4011, 0x4012,
+    0x4013, 0x4014, 0x4015, 0x4016, 0x4017, 0x4100, 0x4110, 0x4111, 0x4120, 0x4130, 0x4140,
+    0x4150, 0x4160, 0x4165, 0x4170, 0x4190, 0x4600, 0x4610, 0x4620, 0x4625, 0x4627, 0x4630,
+    0x4641, 0x4650, 0x4651, 0x4652, 0x4653, 0x4654, 0x4656, 0x4657, 0x4658, 0x4659, 0x465A,
+    0x465B, 0x4700, 0x4710, 0x4720, 0x4D4D, 0x7001, 0x7011, 0x7012, 0x7020, 0xA000, 0xA010,
+    0xA020, 0xA030, 0xA040, 0xA041, 0xA050, 0xA052, 0xA053, 0xA080, 0xA081, 0xA082, 0xA083,
+    0xA084, 0xA085, 0xA087, 0xA088, 0xA08A, 0xA08C, 0xA08E, 0xA100, 0xA200, 0xA204, 0xA210,
+    0xA220, 0xA230, 0xA240, 0xA250, 0xA300, 0xA310, 0xA320, 0xA321, 0xA322, 0xA324, 0xA325,
+    0xA326, 0xA328, 0xA32A, 0xA32C, 0xA32E, 0xA330, 0xA332, 0xA334, 0xA336, 0xA338, 0xA33A,
+    0xA33C, 0xA33D, 0xA33E, 0xA340, 0xA342, 0xA344, 0xA346, 0xA348, 0xA34A, 0xA34C, 0xA351,
+    0xA353, 0xA354, 0xA356, 0xA358, 0xA35A, 0xA35C, 0xA360, 0xA362, 0xA364, 0xA366, 0xA368,
+    0xAFFF, 0xB000, 0xB001, 0xB002, 0xB003, 0xB004, 0xB005, 0xB006, 0xB007, 0xB008, 0xB009,
+    0xB00A, 0xB010, 0xB011, 0xB013, 0xB014, 0xB015, 0xB020, 0xB021, 0xB022, 0xB023, 0xB024,
+    0xB025, 0xB026, 0xB027, 0xB028, 0xB029, 0xB030, 0xC23D};
+
+static int is_known(uint16_t id)
+{
+    size_t lo = 0, hi = sizeof known_ids / sizeof known_ids[0];
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (known_ids[mid] == id)
+            return 1;
+        if (known_ids[mid] < id)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return 0;
+}
+
+static void skip_chunk(rdr *r, uint16_t id, size_t at)
+{
+    if (is_known(id) || (r->warned[id >> 3] & (1u << (id & 7))))
+        return;
+    r->warned[id >> 3] |= (uint8_t)(1u << (id & 7));
+    err_warn(r->e, "%s: byte %zu: unknown chunk 0x%04X skipped", r->name, at, id);
+}
+
+/* ---- bounded primitive reads ---------------------------------------- */
+
+static int need(rdr *r, size_t pos, size_t end, size_t n, const char *what)
+{
+    if (pos > end || end - pos < n)
+        return err_set(r->e, "%s: byte %zu: %s runs past the end of its chunk (byte %zu)",
+                       r->name, pos, what, end);
+    return 0;
+}
+
+static uint16_t get16(const rdr *r, size_t p) { return (uint16_t)(r->d[p] | (r->d[p + 1] << 8)); }
+
+static uint32_t get32(const rdr *r, size_t p)
+{
+    return (uint32_t)r->d[p] | ((uint32_t)r->d[p + 1] << 8) | ((uint32_t)r->d[p + 2] << 16) |
+           ((uint32_t)r->d[p + 3] << 24);
+}
+
+static float getf(const rdr *r, size_t p)
+{
+    uint32_t u = get32(r, p);
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+static int rd16(rdr *r, size_t *pos, size_t end, uint16_t *v, const char *what)
+{
+    if (need(r, *pos, end, 2, what))
+        return -1;
+    *v = get16(r, *pos);
+    *pos += 2;
+    return 0;
+}
+
+static int rd32(rdr *r, size_t *pos, size_t end, uint32_t *v, const char *what)
+{
+    if (need(r, *pos, end, 4, what))
+        return -1;
+    *v = get32(r, *pos);
+    *pos += 4;
+    return 0;
+}
+
+/* a float that must be finite and of sane magnitude */
+static int rdf(rdr *r, size_t *pos, size_t end, double *v, const char *what)
+{
+    float f;
+    if (need(r, *pos, end, 4, what))
+        return -1;
+    f = getf(r, *pos);
+    if (!isfinite(f) || fabs(f) > MAX_COORD)
+        return err_set(r->e, "%s: byte %zu: %s is %s", r->name, *pos, what,
+                       isfinite(f) ? "out of range" : "not a finite number");
+    *v = f;
+    *pos += 4;
+    return 0;
+}
+
+static int rdvec(rdr *r, size_t *pos, size_t end, mx_vec3 *v, const char *what)
+{
+    double x, y, z;
+    if (rdf(r, pos, end, &x, what) || rdf(r, pos, end, &y, what) || rdf(r, pos, end, &z, what))
+        return -1;
+    *v = mx_v3(x, y, z);
+    return 0;
+}
+
+/* NUL-terminated string inside the chunk; longer names are cut to fit */
+static int rdstr(rdr *r, size_t *pos, size_t end, char *out, size_t cap, const char *what)
+{
+    size_t p = *pos, n;
+    while (p < end && r->d[p])
+        p++;
+    if (p >= end)
+        return err_set(r->e, "%s: byte %zu: %s is not terminated inside its chunk", r->name,
+                       *pos, what);
+    n = p - *pos;
+    if (n >= cap) {
+        err_warn(r->e, "%s: byte %zu: %s longer than %zu characters, cut", r->name, *pos, what,
+                 cap - 1);
+        n = cap - 1;
+    }
+    memcpy(out, r->d + *pos, n);
+    out[n] = 0;
+    *pos = p + 1;
+    return 0;
+}
+
+/* ---- chunk iteration --------------------------------------------------- */
+
+typedef struct {
+    uint16_t id;
+    size_t at, body, end;
+} chunk;
+
+/* Next chunk in [*pos, end): 1 when one was found, 0 at the end, -1 on
+ * damage.  Guarantees progress: a chunk is at least its 6-byte header. */
+static int next_chunk(rdr *r, size_t *pos, size_t end, chunk *c)
+{
+    uint32_t len;
+    if (*pos >= end)
+        return 0;
+    if (end - *pos < 6) {
+        err_warn(r->e, "%s: byte %zu: %zu stray bytes before byte %zu ignored", r->name, *pos,
+                 end - *pos, end);
+        *pos = end;
+        return 0;
+    }
+    c->id = get16(r, *pos);
+    len = get32(r, *pos + 2);
+    c->at = *pos;
+    if (len < 6)
+        return err_set(r->e, "%s: byte %zu: chunk 0x%04X has length %u, less than its header",
+                       r->name, *pos, c->id, len);
+    if (len > end - *pos) {
+        if (end == r->size)
+            return err_set(r->e,
+                           "%s: byte %zu: chunk 0x%04X claims %u bytes but the file ends after "
+                           "%zu (truncated file?)",
+                           r->name, *pos, c->id, len, end - *pos);
+        return err_set(r->e,
+                       "%s: byte %zu: chunk 0x%04X claims %u bytes but its parent ends at byte "
+                       "%zu",
+                       r->name, *pos, c->id, len, end);
+    }
+    c->body = *pos + 6;
+    c->end = *pos + len;
+    *pos = c->end;
+    return 1;
+}
+
+static int deep(rdr *r, const chunk *c, int depth)
+{
+    if (depth > MAX_DEPTH)
+        return err_set(r->e, "%s: byte %zu: chunks nested deeper than %d levels", r->name, c->at,
+                       MAX_DEPTH);
+    return 0;
+}
+
+/* grow an array of `size`-byte elements to hold n+1; returns NULL (and
+ * sets the error) when memory runs out */
+static void *grow(rdr *r, void *arr, int n, int *cap, size_t size)
+{
+    void *p;
+    int nc;
+    if (n < *cap)
+        return arr;
+    nc = *cap ? *cap * 2 : 8;
+    p = realloc(arr, (size_t)nc * size);
+    if (!p) {
+        err_set(r->e, "%s: out of memory", r->name);
+        return NULL;
+    }
+    memset((char *)p + (size_t)*cap * size, 0, (size_t)(nc - *cap) * size);
+    *cap = nc;
+    return p;
+}
+
+/* ---- colours and percentages ---------------------------------------- */
+
+/* A colour chunk's sub-chunks: the gamma-corrected (linear) forms 0x0012 and
+ * 0x0013 win over 0x0011 and 0x0010 when both are present, as in lib3ds. */
+static int rd_color(rdr *r, const chunk *pc, int depth, double rgb[3])
+{
+    size_t pos = pc->body;
+    chunk c;
+    int k, have_lin = 0, found = 0;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t p = c.body;
+        double v[3];
+        int i;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0x0010:
+        case 0x0013:
+            for (i = 0; i < 3; i++)
+                if (rdf(r, &p, c.end, &v[i], "colour component"))
+                    return -1;
+            break;
+        case 0x0011:
+        case 0x0012:
+            if (need(r, p, c.end, 3, "24-bit colour"))
+                return -1;
+            for (i = 0; i < 3; i++)
+                v[i] = r->d[p + i] / 255.0;
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+            continue;
+        }
+        if (c.id == 0x0012 || c.id == 0x0013) {
+            have_lin = 1;
+        } else if (have_lin) {
+            continue;
+        }
+        for (i = 0; i < 3; i++)
+            rgb[i] = v[i];
+        found = 1;
+    }
+    if (k < 0)
+        return -1;
+    if (!found)
+        err_warn(r->e, "%s: byte %zu: colour chunk 0x%04X holds no colour", r->name, pc->at,
+                 pc->id);
+    return 0;
+}
+
+/* 0x0030 (int percent) or 0x0031 (float percent), returned as a fraction */
+static int rd_pct(rdr *r, const chunk *pc, int depth, double *out)
+{
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t p = c.body;
+        if (deep(r, &c, depth))
+            return -1;
+        if (c.id == 0x0030) {
+            uint16_t v;
+            if (rd16(r, &p, c.end, &v, "percentage"))
+                return -1;
+            *out = (int16_t)v / 100.0;
+        } else if (c.id == 0x0031) {
+            double v;
+            if (rdf(r, &p, c.end, &v, "percentage"))
+                return -1;
+            *out = v / 100.0;
+        } else {
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    return k < 0 ? -1 : 0;
+}
+
+static int rd_map(rdr *r, const chunk *pc, int depth, tds_map *m)
+{
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    m->present = 1;
+    m->amount = 1.0;
+    m->u_scale = m->v_scale = 1.0;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t p = c.body;
+        uint16_t w;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0x0030:
+            if (rd16(r, &p, c.end, &w, "map amount"))
+                return -1;
+            m->amount = (int16_t)w / 100.0;
+            break;
+        case 0x0031:
+            if (rdf(r, &p, c.end, &m->amount, "map amount"))
+                return -1;
+            m->amount /= 100.0;
+            break;
+        case 0xA300:
+            if (rdstr(r, &p, c.end, m->file, sizeof m->file, "map file name"))
+                return -1;
+            break;
+        case 0xA351:
+            if (rd16(r, &p, c.end, &w, "map tiling"))
+                return -1;
+            m->tiling = w;
+            break;
+        case 0xA353:
+            if (rdf(r, &p, c.end, &m->blur, "map blur"))
+                return -1;
+            break;
+        case 0xA354:
+            if (rdf(r, &p, c.end, &m->u_scale, "map u scale"))
+                return -1;
+            break;
+        case 0xA356:
+            if (rdf(r, &p, c.end, &m->v_scale, "map v scale"))
+                return -1;
+            break;
+        case 0xA358:
+            if (rdf(r, &p, c.end, &m->u_offset, "map u offset"))
+                return -1;
+            break;
+        case 0xA35A:
+            if (rdf(r, &p, c.end, &m->v_offset, "map v offset"))
+                return -1;
+            break;
+        case 0xA35C:
+            if (rdf(r, &p, c.end, &m->rotation, "map rotation"))
+                return -1;
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    return k < 0 ? -1 : 0;
+}
+
+/* ---- materials ---------------------------------------------------------- */
+
+static int rd_material(rdr *r, const chunk *pc, int depth)
+{
+    tds_file *f = r->f;
+    tds_material *m;
+    size_t pos = pc->body;
+    chunk c;
+    int k, have_selfpct = 0, selfflag = 0;
+    void *p = grow(r, f->materials, f->nmaterials, &r->cap_mat, sizeof *f->materials);
+    if (!p)
+        return -1;
+    f->materials = p;
+    m = &f->materials[f->nmaterials++];
+    memset(m, 0, sizeof *m);
+    /* 3D Studio's defaults for a new material */
+    m->ambient[0] = m->ambient[1] = m->ambient[2] = 0.588235;
+    m->diffuse[0] = m->diffuse[1] = m->diffuse[2] = 0.588235;
+    m->specular[0] = m->specular[1] = m->specular[2] = 0.898039;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        uint16_t w;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0xA000:
+            if (rdstr(r, &q, c.end, m->name, sizeof m->name, "material name"))
+                return -1;
+            break;
+        case 0xA010:
+            if (rd_color(r, &c, depth + 1, m->ambient))
+                return -1;
+            break;
+        case 0xA020:
+            if (rd_color(r, &c, depth + 1, m->diffuse))
+                return -1;
+            break;
+        case 0xA030:
+            if (rd_color(r, &c, depth + 1, m->specular))
+                return -1;
+            break;
+        case 0xA040:
+            if (rd_pct(r, &c, depth + 1, &m->shininess))
+                return -1;
+            break;
+        case 0xA041:
+            if (rd_pct(r, &c, depth + 1, &m->shin_strength))
+                return -1;
+            break;
+        case 0xA050:
+            if (rd_pct(r, &c, depth + 1, &m->transparency))
+                return -1;
+            break;
+        case 0xA080:
+            selfflag = 1;
+            break;
+        case 0xA084:
+            if (rd_pct(r, &c, depth + 1, &m->self_illum))
+                return -1;
+            have_selfpct = 1;
+            break;
+        case 0xA081:
+            m->two_sided = 1;
+            break;
+        case 0xA100:
+            if (rd16(r, &q, c.end, &w, "shading"))
+                return -1;
+            m->shading = w;
+            break;
+        case 0xA200:
+            if (rd_map(r, &c, depth + 1, &m->tex1))
+                return -1;
+            break;
+        case 0xA220:
+            if (rd_map(r, &c, depth + 1, &m->refl))
+                return -1;
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    if (k < 0)
+        return -1;
+    if (selfflag && !have_selfpct)
+        m->self_illum = 1.0;
+    if (!m->name[0])
+        err_warn(r->e, "%s: byte %zu: material without a name", r->name, pc->at);
+    return 0;
+}
+
+/* ---- meshes ------------------------------------------------------------- */
+
+static int rd_faces(rdr *r, const chunk *pc, int depth, tds_mesh *m)
+{
+    size_t pos = pc->body;
+    uint16_t n;
+    uint32_t i;
+    chunk c;
+    int k;
+    if (m->faces)
+        return err_set(r->e, "%s: byte %zu: mesh '%s' has a second face list", r->name, pc->at,
+                       m->name);
+    if (rd16(r, &pos, pc->end, &n, "face count"))
+        return -1;
+    if (need(r, pos, pc->end, (size_t)n * 8, "face list"))
+        return -1;
+    m->faces = calloc(n ? n : 1, sizeof *m->faces);
+    if (!m->faces)
+        return err_set(r->e, "%s: out of memory", r->name);
+    m->nfaces = n;
+    for (i = 0; i < n; i++, pos += 8) {
+        tds_face *fc = &m->faces[i];
+        int j;
+        for (j = 0; j < 3; j++)
+            fc->v[j] = get16(r, pos + 2 * (size_t)j);
+        fc->flags = get16(r, pos + 6);
+        fc->material = TDS_NONE;
+        for (j = 0; j < 3; j++)
+            if (fc->v[j] >= m->nverts)
+                return err_set(r->e,
+                               "%s: byte %zu: face %u of mesh '%s' uses vertex %u, but the mesh "
+                               "has %u vertices",
+                               r->name, pos, i, m->name, fc->v[j], m->nverts);
+    }
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        if (deep(r, &c, depth))
+            return -1;
+        if (c.id == 0x4130) {
+            char name[TDS_NAME_MAX];
+            uint16_t cnt, fi;
+            uint32_t j;
+            void *p;
+            if (rdstr(r, &q, c.end, name, sizeof name, "material group name") ||
+                rd16(r, &q, c.end, &cnt, "material group count") ||
+                need(r, q, c.end, (size_t)cnt * 2, "material group"))
+                return -1;
+            p = grow(r, r->gname, r->ngname, &r->capgname, sizeof *r->gname);
+            if (!p)
+                return -1;
+            r->gname = p;
+            memcpy(r->gname[r->ngname], name, sizeof name);
+            for (j = 0; j < cnt; j++, q += 2) {
+                fi = get16(r, q);
+                if (fi >= n)
+                    return err_set(r->e,
+                                   "%s: byte %zu: material group '%s' of mesh '%s' names face "
+                                   "%u, but the mesh has %u faces",
+                                   r->name, q, name, m->name, fi, n);
+                m->faces[fi].material = r->ngname;
+            }
+            r->ngname++;
+        } else if (c.id == 0x4150) {
+            if (need(r, q, c.end, (size_t)n * 4, "smoothing groups"))
+                return -1;
+            for (i = 0; i < n; i++, q += 4)
+                m->faces[i].smoothing = get32(r, q);
+        } else {
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    return k < 0 ? -1 : 0;
+}
+
+static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int hidden)
+{
+    tds_file *f = r->f;
+    tds_mesh *m;
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    void *p = grow(r, f->meshes, f->nmeshes, &r->cap_mesh, sizeof *f->meshes);
+    if (!p)
+        return -1;
+    f->meshes = p;
+    m = &f->meshes[f->nmeshes++];
+    memset(m, 0, sizeof *m);
+    snprintf(m->name, sizeof m->name, "%s", name);
+    m->local = mx_identity();
+    m->hidden = hidden;
+    m->color = -1;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        uint16_t n;
+        uint32_t i;
+        int j;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0x4110:
+            if (m->verts)
+                return err_set(r->e, "%s: byte %zu: mesh '%s' has a second vertex list",
+                               r->name, c.at, m->name);
+            if (m->faces)
+                return err_set(r->e, "%s: byte %zu: mesh '%s' lists vertices after its faces",
+                               r->name, c.at, m->name);
+            if (rd16(r, &q, c.end, &n, "vertex count") ||
+                need(r, q, c.end, (size_t)n * 12, "vertex list"))
+                return -1;
+            m->verts = calloc(n ? n : 1, sizeof *m->verts);
+            if (!m->verts)
+                return err_set(r->e, "%s: out of memory", r->name);
+            m->nverts = n;
+            for (i = 0; i < n; i++)
+                for (j = 0; j < 3; j++) {
+                    double v;
+                    if (rdf(r, &q, c.end, &v, "vertex coordinate"))
+                        return -1;
+                    m->verts[i][j] = (float)v;
+                }
+            break;
+        case 0x4120:
+            if (rd_faces(r, &c, depth + 1, m))
+                return -1;
+            break;
+        case 0x4140:
+            if (rd16(r, &q, c.end, &n, "texture coordinate count") ||
+                need(r, q, c.end, (size_t)n * 8, "texture coordinates"))
+                return -1;
+            if (n != m->nverts) {
+                err_warn(r->e,
+                         "%s: byte %zu: mesh '%s' has %u texture coordinates for %u vertices; "
+                         "ignored",
+                         r->name, c.at, m->name, n, m->nverts);
+                break;
+            }
+            free(m->uv);
+            m->uv = calloc(n ? n : 1, sizeof *m->uv);
+            if (!m->uv)
+                return err_set(r->e, "%s: out of memory", r->name);
+            for (i = 0; i < n; i++)
+                for (j = 0; j < 2; j++) {
+                    double v;
+                    if (rdf(r, &q, c.end, &v, "texture coordinate"))
+                        return -1;
+                    m->uv[i][j] = (float)v;
+                }
+            break;
+        case 0x4160: {
+            /* four columns of three floats: x, y, z axes and the origin */
+            int col, row;
+            m->local = mx_identity();
+            for (col = 0; col < 4; col++)
+                for (row = 0; row < 3; row++)
+                    if (rdf(r, &q, c.end, &m->local.m[row][col], "mesh matrix element"))
+                        return -1;
+            m->has_local = 1;
+            break;
+        }
+        case 0x4165:
+            if (need(r, q, c.end, 1, "mesh colour"))
+                return -1;
+            m->color = r->d[q];
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    if (k < 0)
+        return -1;
+    if (m->nfaces && !m->verts)
+        return err_set(r->e, "%s: byte %zu: mesh '%s' has faces but no vertices", r->name,
+                       pc->at, m->name);
+    return 0;
+}
+
+/* ---- cameras and lights ------------------------------------------------- */
+
+static int rd_camera(rdr *r, const chunk *pc, int depth, const char *name, int hidden)
+{
+    tds_file *f = r->f;
+    tds_camera *cam;
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    void *p = grow(r, f->cameras, f->ncameras, &r->cap_cam, sizeof *f->cameras);
+    if (!p)
+        return -1;
+    f->cameras = p;
+    cam = &f->cameras[f->ncameras++];
+    memset(cam, 0, sizeof *cam);
+    snprintf(cam->name, sizeof cam->name, "%s", name);
+    cam->hidden = hidden;
+    if (rdvec(r, &pos, pc->end, &cam->position, "camera position") ||
+        rdvec(r, &pos, pc->end, &cam->target, "camera target") ||
+        rdf(r, &pos, pc->end, &cam->roll, "camera bank") ||
+        rdf(r, &pos, pc->end, &cam->lens, "camera lens"))
+        return -1;
+    if (!(cam->lens > 0)) {
+        err_warn(r->e, "%s: byte %zu: camera '%s' has lens %g mm; 50 mm used", r->name, pc->at,
+                 cam->name, cam->lens);
+        cam->lens = 50;
+    }
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        if (deep(r, &c, depth))
+            return -1;
+        if (c.id == 0x4720) {
+            if (rdf(r, &q, c.end, &cam->near_range, "camera near range") ||
+                rdf(r, &q, c.end, &cam->far_range, "camera far range"))
+                return -1;
+        } else {
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    return k < 0 ? -1 : 0;
+}
+
+static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
+{
+    tds_file *f = r->f;
+    tds_light *l;
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    void *p = grow(r, f->lights, f->nlights, &r->cap_light, sizeof *f->lights);
+    if (!p)
+        return -1;
+    f->lights = p;
+    l = &f->lights[f->nlights++];
+    memset(l, 0, sizeof *l);
+    snprintf(l->name, sizeof l->name, "%s", name);
+    l->multiplier = 1.0;
+    l->color[0] = l->color[1] = l->color[2] = 1.0;
+    if (rdvec(r, &pos, pc->end, &l->position, "light position"))
+        return -1;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0x0010:
+        case 0x0011:
+        case 0x0012:
+        case 0x0013: {
+            /* the light's colour is a bare colour chunk: read it as the only
+             * child of a pseudo-parent spanning just this chunk */
+            chunk wrap;
+            wrap.id = pc->id;
+            wrap.at = c.at;
+            wrap.body = c.at;
+            wrap.end = c.end;
+            if (rd_color(r, &wrap, depth + 1, l->color))
+                return -1;
+            break;
+        }
+        case 0x4620:
+            l->off = 1;
+            break;
+        case 0x4625:
+            l->attenuate = 1;
+            break;
+        case 0x465B:
+            if (rdf(r, &q, c.end, &l->multiplier, "light multiplier"))
+                return -1;
+            break;
+        case 0x4659:
+            if (rdf(r, &q, c.end, &l->inner_range, "light inner range"))
+                return -1;
+            break;
+        case 0x465A:
+            if (rdf(r, &q, c.end, &l->outer_range, "light outer range"))
+                return -1;
+            break;
+        case 0x4610: {
+            size_t sp;
+            chunk s;
+            int ks;
+            l->spot = 1;
+            if (rdvec(r, &q, c.end, &l->target, "spot target") ||
+                rdf(r, &q, c.end, &l->hotspot, "spot hotspot") ||
+                rdf(r, &q, c.end, &l->falloff, "spot falloff"))
+                return -1;
+            sp = q;
+            while ((ks = next_chunk(r, &sp, c.end, &s)) > 0) {
+                size_t t = s.body;
+                if (deep(r, &s, depth + 1))
+                    return -1;
+                if (s.id == 0x4656) {
+                    if (rdf(r, &t, s.end, &l->roll, "spot roll"))
+                        return -1;
+                } else {
+                    skip_chunk(r, s.id, s.at);
+                }
+            }
+            if (ks < 0)
+                return -1;
+            break;
+        }
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+    }
+    return k < 0 ? -1 : 0;
+}
+
+static int rd_object(rdr *r, const chunk *pc, int depth)
+{
+    char name[TDS_NAME_MAX];
+    size_t pos = pc->body, first;
+    chunk c;
+    int k, hidden = 0;
+    if (rdstr(r, &pos, pc->end, name, sizeof name, "object name"))
+        return -1;
+    first = pos;
+    /* the hidden flag may follow the data it qualifies: look for it first */
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0)
+        if (c.id == 0x4010)
+            hidden = 1;
+    if (k < 0)
+        return -1;
+    pos = first;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        int rc = 0;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0x4100:
+            rc = rd_trimesh(r, &c, depth + 1, name, hidden);
+            break;
+        case 0x4700:
+            rc = rd_camera(r, &c, depth + 1, name, hidden);
+            break;
+        case 0x4600:
+            rc = rd_light(r, &c, depth + 1, name);
+            break;
+        case 0x4010:
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+        if (rc)
+            return -1;
+    }
+    return k < 0 ? -1 : 0;
+}
+
+static int rd_mdata(rdr *r, const chunk *pc, int depth)
+{
+    tds_file *f = r->f;
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        int rc = 0;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0x0100:
+            rc = rdf(r, &q, c.end, &f->master_scale, "master scale");
+            break;
+        case 0x2100:
+            rc = rd_color(r, &c, depth + 1, f->ambient);
+            break;
+        case 0x1200:
+            rc = rd_color(r, &c, depth + 1, f->background);
+            f->has_background = 1;
+            break;
+        case 0x1201:
+            f->use_background = 1;
+            break;
+        case 0xAFFF:
+            rc = rd_material(r, &c, depth + 1);
+            break;
+        case 0x4000:
+            rc = rd_object(r, &c, depth + 1);
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+        if (rc)
+            return -1;
+    }
+    return k < 0 ? -1 : 0;
+}
+
+/* ---- keyframer ---------------------------------------------------------- */
+
+static int rd_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type, const char *node)
+{
+    size_t pos = c->body, minkey;
+    uint16_t flags;
+    uint32_t n, i;
+    int nv = type == TDS_TRACK_BOOL ? 0 : type == TDS_TRACK_FLOAT ? 1 : type == TDS_TRACK_VEC3 ? 3 : 4;
+    if (t->keys)
+        return err_set(r->e, "%s: byte %zu: node '%s' has a second track 0x%04X", r->name,
+                       c->at, node, c->id);
+    t->type = type;
+    if (rd16(r, &pos, c->end, &flags, "track flags") || need(r, pos, c->end, 8, "track header"))
+        return -1;
+    pos += 8;
+    if (rd32(r, &pos, c->end, &n, "track key count"))
+        return -1;
+    minkey = 6 + 4 * (size_t)nv;
+    if (n > (c->end - pos) / minkey)
+        return err_set(r->e,
+                       "%s: byte %zu: track 0x%04X of node '%s' claims %u keys but holds at most "
+                       "%zu",
+                       r->name, c->at, c->id, node, n, (c->end - pos) / minkey);
+    t->flags = flags;
+    t->keys = calloc(n ? n : 1, sizeof *t->keys);
+    if (!t->keys)
+        return err_set(r->e, "%s: out of memory", r->name);
+    t->nkeys = n;
+    for (i = 0; i < n; i++) {
+        tds_key *k = &t->keys[i];
+        uint32_t fr;
+        uint16_t kf;
+        double *slots[5];
+        int b, j;
+        if (rd32(r, &pos, c->end, &fr, "key frame") || rd16(r, &pos, c->end, &kf, "key flags"))
+            return -1;
+        k->frame = (int32_t)fr;
+        slots[0] = &k->tens;
+        slots[1] = &k->cont;
+        slots[2] = &k->bias;
+        slots[3] = &k->ease_to;
+        slots[4] = &k->ease_from;
+        for (b = 0; b < 5; b++)
+            if ((kf & (1u << b)) && rdf(r, &pos, c->end, slots[b], "key spline parameter"))
+                return -1;
+        if (type == TDS_TRACK_ROT) {
+            /* stored as angle, then axis */
+            if (rdf(r, &pos, c->end, &k->v[3], "rotation angle"))
+                return -1;
+            for (j = 0; j < 3; j++)
+                if (rdf(r, &pos, c->end, &k->v[j], "rotation axis"))
+                    return -1;
+        } else {
+            for (j = 0; j < nv; j++)
+                if (rdf(r, &pos, c->end, &k->v[j], "key value"))
+                    return -1;
+        }
+    }
+    /* Rotation keys are increments in file order: make them absolute
+     * before any reordering (conventions: q_k = q(axis_k, -angle_k) q_(k-1)). */
+    if (type == TDS_TRACK_ROT) {
+        mx_quat q = mx_q(0, 0, 0, 1);
+        for (i = 0; i < n; i++) {
+            mx_quat inc = mx_qaxis_angle(mx_v3(t->keys[i].v[0], t->keys[i].v[1], t->keys[i].v[2]),
+                                         -t->keys[i].v[3]);
+            q = mx_qnorm(mx_qmul(inc, q));
+            t->keys[i].q = q;
+        }
+    }
+    /* keys out of order are sorted (stable); of keys at the same frame the
+     * last one read wins, as a later edit would */
+    for (i = 1; i < n; i++) {
+        tds_key key = t->keys[i];
+        uint32_t j = i;
+        while (j > 0 && t->keys[j - 1].frame > key.frame) {
+            t->keys[j] = t->keys[j - 1];
+            j--;
+        }
+        t->keys[j] = key;
+    }
+    if (n > 1) {
+        uint32_t w = 0;
+        for (i = 0; i < n; i++) {
+            if (w > 0 && t->keys[w - 1].frame == t->keys[i].frame) {
+                err_warn(r->e, "%s: byte %zu: track 0x%04X of node '%s' has two keys at frame %g; "
+                         "the later one is used", r->name, c->at, c->id, node, t->keys[i].frame);
+                t->keys[w - 1] = t->keys[i];
+            } else {
+                t->keys[w++] = t->keys[i];
+            }
+        }
+        t->nkeys = w;
+    }
+    tds_track_setup(t);
+    return 0;
+}
+
+static int rd_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
+{
+    tds_file *f = r->f;
+    tds_node *nd;
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    void *p = grow(r, f->nodes, f->nnodes, &r->cap_node, sizeof *f->nodes);
+    if (!p)
+        return -1;
+    f->nodes = p;
+    nd = &f->nodes[f->nnodes];
+    memset(nd, 0, sizeof *nd);
+    nd->type = type;
+    nd->id = f->nnodes++;
+    nd->parent_id = -1;
+    nd->parent = nd->mesh = nd->camera = nd->light = TDS_NONE;
+    nd->pos.type = nd->scl.type = nd->col.type = TDS_TRACK_VEC3;
+    nd->rot.type = TDS_TRACK_ROT;
+    nd->fov.type = nd->roll.type = nd->hot.type = nd->fall.type = TDS_TRACK_FLOAT;
+    nd->hide.type = TDS_TRACK_BOOL;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        uint16_t w = 0xFFFF;
+        int rc = 0;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0xB030:
+            rc = rd16(r, &q, c.end, &w, "node id");
+            if (!rc)
+                nd->id = w;
+            break;
+        case 0xB010:
+            rc = rdstr(r, &q, c.end, nd->name, sizeof nd->name, "node name") ||
+                 rd16(r, &q, c.end, &nd->flags1, "node flags") ||
+                 rd16(r, &q, c.end, &nd->flags2, "node flags") ||
+                 rd16(r, &q, c.end, &w, "node parent");
+            if (!rc)
+                nd->parent_id = w == 0xFFFF ? -1 : w;
+            break;
+        case 0xB011:
+            rc = rdstr(r, &q, c.end, nd->instance, sizeof nd->instance, "instance name");
+            break;
+        case 0xB013:
+            rc = rdvec(r, &q, c.end, &nd->pivot, "pivot");
+            nd->has_pivot = 1;
+            break;
+        case 0xB020:
+            rc = rd_track(r, &c, &nd->pos, TDS_TRACK_VEC3, nd->name);
+            break;
+        case 0xB021:
+            if (type == TDS_NODE_OBJECT)
+                rc = rd_track(r, &c, &nd->rot, TDS_TRACK_ROT, nd->name);
+            break;
+        case 0xB022:
+            if (type == TDS_NODE_OBJECT)
+                rc = rd_track(r, &c, &nd->scl, TDS_TRACK_VEC3, nd->name);
+            break;
+        case 0xB023:
+            rc = rd_track(r, &c, &nd->fov, TDS_TRACK_FLOAT, nd->name);
+            break;
+        case 0xB024:
+            rc = rd_track(r, &c, &nd->roll, TDS_TRACK_FLOAT, nd->name);
+            break;
+        case 0xB025:
+            rc = rd_track(r, &c, &nd->col, TDS_TRACK_VEC3, nd->name);
+            break;
+        case 0xB027:
+            rc = rd_track(r, &c, &nd->hot, TDS_TRACK_FLOAT, nd->name);
+            break;
+        case 0xB028:
+            rc = rd_track(r, &c, &nd->fall, TDS_TRACK_FLOAT, nd->name);
+            break;
+        case 0xB029:
+            rc = rd_track(r, &c, &nd->hide, TDS_TRACK_BOOL, nd->name);
+            break;
+        default:
+            skip_chunk(r, c.id, c.at); /* morph tracks, bounding boxes, ... */
+        }
+        if (rc)
+            return -1;
+    }
+    return k < 0 ? -1 : 0;
+}
+
+static int rd_kfdata(rdr *r, const chunk *pc, int depth)
+{
+    tds_file *f = r->f;
+    size_t pos = pc->body;
+    chunk c;
+    int k;
+    f->has_keyframer = 1;
+    while ((k = next_chunk(r, &pos, pc->end, &c)) > 0) {
+        size_t q = c.body;
+        uint16_t w;
+        uint32_t a, b;
+        char name[TDS_NAME_MAX];
+        int rc = 0;
+        if (deep(r, &c, depth))
+            return -1;
+        switch (c.id) {
+        case 0xB00A:
+            rc = rd16(r, &q, c.end, &w, "keyframer revision") ||
+                 rdstr(r, &q, c.end, name, sizeof name, "keyframer file name") ||
+                 rd32(r, &q, c.end, &a, "animation length");
+            if (!rc)
+                f->anim_length = (int32_t)a;
+            break;
+        case 0xB008:
+            rc = rd32(r, &q, c.end, &a, "segment start") || rd32(r, &q, c.end, &b, "segment end");
+            if (!rc) {
+                f->seg_first = (int32_t)a;
+                f->seg_last = (int32_t)b;
+                f->has_segment = 1;
+            }
+            break;
+        case 0xB009:
+            rc = rd32(r, &q, c.end, &a, "current time");
+            if (!rc) {
+                f->current_frame = (int32_t)a / 160.0; /* ticks of 1/160 frame */
+                f->has_current_frame = 1;
+            }
+            break;
+        case 0xB001:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_AMBIENT);
+            break;
+        case 0xB002:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_OBJECT);
+            break;
+        case 0xB003:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_CAMERA);
+            break;
+        case 0xB004:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_TARGET);
+            break;
+        case 0xB005:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_LIGHT);
+            break;
+        case 0xB006:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_LIGHT_TARGET);
+            break;
+        case 0xB007:
+            rc = rd_node(r, &c, depth + 1, TDS_NODE_SPOT);
+            break;
+        default:
+            skip_chunk(r, c.id, c.at);
+        }
+        if (rc)
+            return -1;
+    }
+    return k < 0 ? -1 : 0;
+}
+
+/* ---- linking ------------------------------------------------------------ */
+
+static int find_name(const char *name, const void *arr, int n, size_t stride)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!strcmp(name, (const char *)arr + (size_t)i * stride))
+            return i;
+    return TDS_NONE;
+}
+
+static int link_scene(rdr *r)
+{
+    tds_file *f = r->f;
+    int i, j, n = f->nnodes, done = 0;
+    char *state;
+    /* face groups -> material indices */
+    for (i = 0; i < f->nmeshes; i++) {
+        tds_mesh *m = &f->meshes[i];
+        uint32_t fi;
+        for (fi = 0; fi < m->nfaces; fi++) {
+            int g = m->faces[fi].material;
+            if (g == TDS_NONE)
+                continue;
+            m->faces[fi].material =
+                find_name(r->gname[g], f->materials, f->nmaterials, sizeof *f->materials);
+            if (m->faces[fi].material == TDS_NONE && r->gname[g][0]) {
+                err_warn(r->e, "%s: mesh '%s' uses material '%s', which the file lacks; "
+                         "the default material is used", r->name, m->name, r->gname[g]);
+                r->gname[g][0] = 0; /* warn once per group */
+            }
+        }
+    }
+    /* nodes -> what they drive, and parents by id */
+    for (i = 0; i < n; i++) {
+        tds_node *nd = &f->nodes[i];
+        switch (nd->type) {
+        case TDS_NODE_OBJECT:
+            if (strcmp(nd->name, "$$$DUMMY") != 0) {
+                nd->mesh = find_name(nd->name, f->meshes, f->nmeshes, sizeof *f->meshes);
+                if (nd->mesh != TDS_NONE) {
+                    int prev;
+                    nd->primary = 1;
+                    for (prev = 0; prev < i; prev++)
+                        if (f->nodes[prev].type == TDS_NODE_OBJECT && f->nodes[prev].mesh == nd->mesh)
+                            nd->primary = 0;
+                }
+                if (nd->mesh == TDS_NONE)
+                    err_warn(r->e, "%s: keyframer node '%s' names no mesh; it only carries its "
+                             "children", r->name, nd->name);
+            }
+            break;
+        case TDS_NODE_CAMERA:
+        case TDS_NODE_TARGET:
+            nd->camera = find_name(nd->name, f->cameras, f->ncameras, sizeof *f->cameras);
+            break;
+        case TDS_NODE_LIGHT:
+        case TDS_NODE_SPOT:
+        case TDS_NODE_LIGHT_TARGET:
+            nd->light = find_name(nd->name, f->lights, f->nlights, sizeof *f->lights);
+            break;
+        default:
+            break;
+        }
+        if (nd->parent_id >= 0 && nd->parent_id == nd->id) {
+            err_warn(r->e, "%s: keyframer node '%s' is its own parent; treated as a root",
+                     r->name, nd->name);
+        } else if (nd->parent_id >= 0) {
+            for (j = 0; j < n; j++)
+                if (j != i && f->nodes[j].id == nd->parent_id)
+                    break;
+            if (j < n) {
+                nd->parent = j;
+            } else {
+                err_warn(r->e, "%s: keyframer node '%s' has parent id %d, which no node has; "
+                         "treated as a root", r->name, nd->name, nd->parent_id);
+            }
+        }
+    }
+    /* evaluation order, parents first; a cycle is broken with a warning
+     * (lib3ds loops forever on a self-parented node) */
+    f->order = malloc(sizeof *f->order * (size_t)(n ? n : 1));
+    state = calloc((size_t)(n ? n : 1), 1);
+    if (!f->order || !state) {
+        free(state);
+        return err_set(r->e, "%s: out of memory", r->name);
+    }
+    for (i = 0; i < n; i++) {
+        while (!state[i]) {
+            /* place the topmost ancestor of i that is not placed yet */
+            int a = i, steps = 0;
+            while (f->nodes[a].parent != TDS_NONE && !state[f->nodes[a].parent]) {
+                a = f->nodes[a].parent;
+                if (++steps > n)
+                    break;
+            }
+            if (steps > n) {
+                /* a cycle: cut it where we stand, so the loop ends */
+                err_warn(r->e, "%s: keyframer node '%s' is its own ancestor; treated as a root",
+                         r->name, f->nodes[a].name);
+                f->nodes[a].parent = TDS_NONE;
+                continue;
+            }
+            state[a] = 1;
+            f->order[done++] = a;
+        }
+    }
+    free(state);
+    return 0;
+}
+
+/* ---- entry points ------------------------------------------------------- */
+
+void tds_free(tds_file *f)
+{
+    int i;
+    if (!f)
+        return;
+    for (i = 0; i < f->nmeshes; i++) {
+        free(f->meshes[i].verts);
+        free(f->meshes[i].uv);
+        free(f->meshes[i].faces);
+    }
+    for (i = 0; i < f->nnodes; i++) {
+        tds_node *n = &f->nodes[i];
+        free(n->pos.keys);
+        free(n->rot.keys);
+        free(n->scl.keys);
+        free(n->fov.keys);
+        free(n->roll.keys);
+        free(n->hide.keys);
+        free(n->col.keys);
+        free(n->hot.keys);
+        free(n->fall.keys);
+    }
+    free(f->materials);
+    free(f->meshes);
+    free(f->cameras);
+    free(f->lights);
+    free(f->nodes);
+    free(f->order);
+    free(f);
+}
+
+int tds_load_mem(const void *data, size_t size, const char *name, tds_file **out, err_ctx *e)
+{
+    rdr *r;
+    tds_file *f;
+    size_t pos = 0;
+    chunk c;
+    int k, rc = 0, seen_main = 0;
+    *out = NULL;
+    if (size == 0)
+        return err_set(e, "%s: byte 0: the file is empty", name);
+    if (size < 6)
+        return err_set(e, "%s: byte 0: the file has %zu bytes, too few for a 3DS chunk", name,
+                       size);
+    {
+        const uint8_t *b = data;
+        unsigned id = (unsigned)(b[0] | (b[1] << 8));
+        if (id != 0x4D4D)
+            return err_set(e, "%s: byte 0: not a 3DS file (first chunk 0x%04X, expected 0x4D4D)",
+                           name, id);
+    }
+    r = calloc(1, sizeof *r);
+    f = calloc(1, sizeof *f);
+    if (!r || !f) {
+        free(r);
+        free(f);
+        return err_set(e, "%s: out of memory", name);
+    }
+    r->d = data;
+    r->size = size;
+    r->name = name;
+    r->e = e;
+    r->f = f;
+    snprintf(f->path, sizeof f->path, "%s", name);
+    f->master_scale = 1.0;
+    while (rc == 0 && (k = next_chunk(r, &pos, size, &c)) > 0) {
+        size_t p = c.body;
+        chunk s;
+        int ks;
+        if (c.id != 0x4D4D) {
+            err_warn(e, "%s: byte %zu: data after the main chunk ignored", name, c.at);
+            break;
+        }
+        seen_main = 1;
+        while ((ks = next_chunk(r, &p, c.end, &s)) > 0) {
+            if (s.id == 0x3D3D)
+                rc = rd_mdata(r, &s, 2);
+            else if (s.id == 0xB000)
+                rc = rd_kfdata(r, &s, 2);
+            else
+                skip_chunk(r, s.id, s.at);
+            if (rc)
+                break;
+        }
+        if (ks < 0)
+            rc = -1;
+    }
+    if (rc == 0 && k < 0)
+        rc = -1;
+    if (rc == 0 && !seen_main)
+        rc = err_set(e, "%s: byte 0: no main chunk", name);
+    if (rc == 0)
+        rc = link_scene(r);
+    free(r->gname);
+    free(r);
+    if (rc) {
+        tds_free(f);
+        return -1;
+    }
+    *out = f;
+    return 0;
+}
+
+int tds_load(const char *path, tds_file **out, err_ctx *e)
+{
+    FILE *fp = fopen(path, "rb");
+    long n;
+    uint8_t *buf;
+    int rc;
+    *out = NULL;
+    if (!fp)
+        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+    if (fseek(fp, 0, SEEK_END) || (n = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) {
+        fclose(fp);
+        return err_set(e, "%s: cannot read (not a regular file?)", path);
+    }
+    buf = malloc((size_t)n + 1);
+    if (!buf) {
+        fclose(fp);
+        return err_set(e, "%s: out of memory for %ld bytes", path, n);
+    }
+    if (n && fread(buf, 1, (size_t)n, fp) != (size_t)n) {
+        free(buf);
+        fclose(fp);
+        return err_set(e, "%s: read error", path);
+    }
+    fclose(fp);
+    rc = tds_load_mem(buf, (size_t)n, path, out, e);
+    free(buf);
+    return rc;
+}
+
+void tds_frames(const tds_file *f, int *first, int *last)
+{
+    if (f->has_segment) {
+        *first = f->seg_first;
+        *last = f->seg_last;
+    } else if (f->has_keyframer) {
+        *first = 0;
+        *last = f->anim_length > 0 ? f->anim_length : 0;
+    } else {
+        *first = *last = 0;
+    }
+    if (*last < *first)
+        *last = *first;
+}
