@@ -15,27 +15,30 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes
 
 all: r
 
 define flavour
 build/$(1)/%.o: %.c
 	@mkdir -p $$(dir $$@)
-	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) -Iinclude -MMD -MP -c $$< -o $$@
+	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) -Iinclude -Itests/ref -MMD -MP -c $$< -o $$@
 build/$(1)/librender.a: $$(patsubst %.c,build/$(1)/%.o,$$(LIB_SRC))
 	@rm -f $$@
 	ar rcs $$@ $$^
 build/$(1)/r: build/$(1)/src/main.o build/$(1)/librender.a
 	$$(CC) $$(LDFLAGS_$(1)) -o $$@ $$^ $$(LIBS)
-build/$(1)/unit: $$(patsubst %.c,build/$(1)/%.o,$$(TEST_SRC)) build/$(1)/librender.a
+build/$(1)/unit: $$(patsubst %.c,build/$(1)/%.o,$$(TEST_SRC) tests/ref/lib3ds_fix.c) build/$(1)/librender.a
 	$$(CC) $$(LDFLAGS_$(1)) -o $$@ $$^ $$(CHECK_LIBS) $$(L3DS_LIBS) $$(LIBS)
 endef
 $(eval $(call flavour,release))
 $(eval $(call flavour,asan))
 
-# tests may use lib3ds' and Check's headers
-build/%/tests/unit/%.o: STD := -std=c99 -D_POSIX_C_SOURCE=200809L
+# lib3ds' headers declare functions without prototypes
+build/release/tests/%.o build/asan/tests/%.o: WARN += -Wno-strict-prototypes
+
+build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests/ref/lib3ds_fix.o
+	$(CC) -o $@ $^ $(L3DS_LIBS) $(LIBS)
 
 r: build/release/r
 	cp $< $@
@@ -43,10 +46,10 @@ r: build/release/r
 check test: unit-tests cli-tests
 
 unit-tests: build/release/unit build/asan/unit
-	cd tests && ../build/release/unit
-	cd tests && ASAN_OPTIONS=detect_leaks=1 ../build/asan/unit
+	build/release/unit
+	CK_FORK=no ASAN_OPTIONS=detect_leaks=1 build/asan/unit
 
-cli-tests: r build/asan/r
+cli-tests: r build/asan/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
 
@@ -54,6 +57,9 @@ fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 	@mkdir -p $(dir $@)
 	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -Iinclude -o $@ $^ -lm
+
+scenes:
+	python3 tools/mk3ds.py scenes
 
 defaults-cfg: r
 	./r --print-defaults > cfg/default.cfg

@@ -207,7 +207,9 @@ mx_mat4 tds_camera_frame(mx_vec3 pos, mx_vec3 target, double roll_deg);
 
 /* Smooth vertex normals by smoothing groups (rule of lib3ds'
  * lib3ds_mesh_calculate_normals): out has 3*nfaces normals, one per face
- * corner, in the mesh's stored space.  Returns 0, or -1 when out of memory. */
+ * corner, in the mesh's stored space; a face whose group sum cancels keeps
+ * its face normal, a zero-area face gets the zero vector.  Returns 0, or -1
+ * when out of memory. */
 int tds_mesh_normals(const tds_mesh *m, mx_vec3 *out);
 
 #endif

@@ -433,7 +433,8 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
     tds_frames(f, &ff, &fl);
     fprintf(o, "{\"file\":");
     js_str(o, f->path);
-    fprintf(o, ",\n\"frames\":[%d,%d],\n\"current_frame\":", ff, fl);
+    fprintf(o, ",\n\"frames\":[%d,%d],\n\"keyframer\":%s,\n\"current_frame\":", ff, fl,
+            f->has_keyframer ? "true" : "false");
     js_num(o, f->has_current_frame ? f->current_frame : 0);
     fprintf(o, ",\n\"render_mode\":\"%s\",\n\"objects\":[", cfg_enum_name("render_mode",
                                                                          s->opt.render_mode));
@@ -582,7 +583,21 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         js_num(o, m->ns);
         fputc('}', o);
     }
-    fprintf(o, "],\n\"left_out\":[");
+    fprintf(o, "],\n\"options\":{");
+    {
+        int nopt, k;
+        const cfg_info *t = cfg_table(&nopt);
+        for (k = 0; k < nopt; k++) {
+            char v[64];
+            cfg_format(&s->opt, k, v, sizeof v);
+            fprintf(o, "%s\"%s\":", k ? "," : "", t[k].name);
+            if (t[k].type == CFG_ENUM)
+                js_str(o, v);
+            else
+                fputs(v, o);
+        }
+    }
+    fprintf(o, "},\n\"left_out\":[");
     for (i = 0; i < s->nleft; i++) {
         fprintf(o, "%s\n {\"what\":", i ? "," : "");
         js_str(o, s->left[i].what);

@@ -5,7 +5,8 @@
  * Where this differs from lib3ds (conventions.md): end keys get half-chord
  * tangents (the missing neighbour is taken as a copy of the end key, so the
  * TCB formula sees a zero chord on that side); ease-to/ease-from reshape the
- * segment parameter; a child of a camera hangs from the camera's frame. */
+ * segment parameter; a child of a camera hangs from the camera's frame.
+ * Like lib3ds, rotations take the short way between keys. */
 #include "tds.h"
 
 #include <math.h>
@@ -77,8 +78,6 @@ static mx_quat ln_dif(mx_quat a, mx_quat b)
     return mx_qln(mx_qmul(mx_qinv(a), b));
 }
 
-static int spins(const tds_key *k) { return fabs(k->v[3]) >= MX_PI - 1e-9; }
-
 void tds_track_setup(tds_track *t)
 {
     uint32_t i, n = t->nkeys;
@@ -123,9 +122,9 @@ void tds_track_setup(tds_track *t)
             /* tangents in the log space of the orientations (lib3ds form) */
             mx_quat qm = mx_q(0, 0, 0, 0), qn = mx_q(0, 0, 0, 0), a, b, ea, eb;
             mx_quat cq = c->q;
-            if (p && !spins(c))
+            if (p)
                 qm = ln_dif(p->q, i == 0 ? t->keys[n - 1].q : cq);
-            if (q && !spins(q))
+            if (q)
                 qn = ln_dif(i == n - 1 ? t->keys[0].q : cq, q->q);
             a = mx_q(0.5 * (kdm * qm.x + (kdp - 1) * qn.x), 0.5 * (kdm * qm.y + (kdp - 1) * qn.y),
                      0.5 * (kdm * qm.z + (kdp - 1) * qn.z), 0);
@@ -160,7 +159,7 @@ double tds_ease(double u, double ease_from, double ease_to)
     k = 1.0 / (2.0 - a - b);
     if (u < a)
         return k / a * u * u;
-    if (u < 1.0 - b)
+    if (u < 1.0 - b || !(b > 0))
         return k * (2.0 * u - a);
     u = 1.0 - u;
     return 1.0 - k / b * u * u;
@@ -235,12 +234,10 @@ mx_quat tds_track_eval_rot(const tds_track *t, double frame)
         return t->keys[t->nkeys - 1].q;
     a = &t->keys[k];
     b = &t->keys[k + 1];
-    if (spins(b)) {
-        /* an increment of half a turn or more: a quaternion slerp would take
-         * the short way round, so turn about the key's own axis instead */
-        mx_quat inc = mx_qaxis_angle(mx_v3(b->v[0], b->v[1], b->v[2]), -b->v[3] * u);
-        return mx_qnorm(mx_qmul(inc, a->q));
-    }
+    /* Orientations are interpolated the short way round: exporters write
+     * small steps as increments of nearly a full turn (RotatingCube.3DS
+     * has 6.229 rad about -z for 0.054 rad about +z), so an increment's
+     * angle does not tell the direction of travel. */
     {
         mx_quat bq = b->q, bs = mx_q(b->ds[0], b->ds[1], b->ds[2], b->ds[3]);
         mx_quat ad = mx_q(a->dd[0], a->dd[1], a->dd[2], a->dd[3]);
@@ -569,16 +566,20 @@ int tds_mesh_normals(const tds_mesh *m, mx_vec3 *out)
                 out[3 * i + j] = fn[i];
                 continue;
             }
-            for (a = start[v]; a < start[v + 1]; a++) {
+            /* faces from the last to the first, as lib3ds walks its
+             * prepended lists: of near-parallel normals the last face's is
+             * the one kept */
+            for (a = start[v + 1]; a-- > start[v];) {
                 uint32_t g = list[a];
                 int dup = 0;
                 if (!(m->faces[g].smoothing & f->smoothing))
                     continue;
-                /* count each distinct face normal once */
-                for (b = start[v]; b < a && !dup; b++) {
+                /* count each distinct face normal once; "distinct" as in
+                 * lib3ds: not within 1e-5 of parallel to one counted */
+                for (b = a + 1; b < start[v + 1] && !dup; b++) {
                     uint32_t h = list[b];
-                    dup = (m->faces[h].smoothing & f->smoothing) && fn[h].x == fn[g].x &&
-                          fn[h].y == fn[g].y && fn[h].z == fn[g].z;
+                    dup = (m->faces[h].smoothing & f->smoothing) &&
+                          fabs(mx_dot(fn[h], fn[g]) - 1.0) < 1e-5;
                 }
                 if (!dup)
                     sum = mx_add(sum, fn[g]);

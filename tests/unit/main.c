@@ -1,0 +1,20 @@
+/* Unit tests (Check).  Run from the repository root; R_SHARED points at
+ * the shared folder with the real scenes (default ../shared). */
+#include <stdlib.h>
+
+#include "util.h"
+
+int main(void)
+{
+    int failed;
+    SRunner *sr = srunner_create(suite_mx());
+    srunner_add_suite(sr, suite_tds());
+    srunner_add_suite(sr, suite_tracks());
+    srunner_add_suite(sr, suite_corrupt());
+    srunner_add_suite(sr, suite_cfg());
+    srunner_add_suite(sr, suite_tde());
+    srunner_run_all(sr, CK_NORMAL);
+    failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}

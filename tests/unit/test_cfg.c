@@ -1,0 +1,135 @@
+/* Options: the thesis defaults (sec. 4.2.2 table, typed in here from the
+ * thesis, not from the code), cfg/default.cfg matching them, errors that
+ * name file and line, and the order default.cfg < scene.cfg < --set. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cfg.h"
+#include "util.h"
+
+START_TEST(thesis_defaults)
+{
+    cfg_options o;
+    cfg_defaults(&o);
+    ck_assert_int_eq(o.render_mode, RM_MONTE_CARLO_FAST);
+    ck_assert_int_eq(o.res_x, 512);
+    ck_assert_int_eq(o.res_y, 512);
+    ck_assert_int_eq(o.recursion, 3);
+    ck_assert_int_eq(o.shadow_ray_samples, 10);
+    ck_assert(o.refraction_index == 1.5);
+    ck_assert(o.gamma_correction == 2.2);
+    ck_assert_int_eq(o.caustic_reflection, CR_MIRROR);
+    ck_assert(o.max_search_dist == 100.0);
+    ck_assert_int_eq(o.max_photon_count, 20000);
+    ck_assert_int_eq(o.estimate_photon_count, 300);
+    ck_assert_int_eq(o.max_caustic_photon_count, 20000);
+    ck_assert_int_eq(o.estimate_caustic_photon_count, 50);
+    ck_assert_int_eq(o.final_gather_diffuse_samples, 6);
+    ck_assert_int_eq(o.final_gather_specular_samples, 32);
+    ck_assert_int_eq(o.kernel_type, KERNEL_EPANECHNIKOV);
+    ck_assert_int_eq(o.temporal_filter_type, TEMPORAL_FILTER_NONE);
+    ck_assert_int_eq(o.temporal_filter_size, 7);
+    ck_assert(o.temporal_filter_alpha == 0.33);
+    ck_assert_int_eq(o.bilateral, 0);
+    /* conventions.md */
+    ck_assert(o.light_power == 1000);
+    ck_assert_int_eq(o.pixel_samples, 1);
+    ck_assert_int_eq(o.background, 0);
+}
+END_TEST
+
+static const char *tmpfile_with(const char *name, const char *text)
+{
+    static char path[256];
+    FILE *fp;
+    snprintf(path, sizeof path, "/tmp/r_cfg_%d_%s", (int)getpid(), name);
+    fp = fopen(path, "w");
+    ck_assert_ptr_nonnull(fp);
+    fputs(text, fp);
+    fclose(fp);
+    return path;
+}
+
+START_TEST(default_cfg_lists_every_option)
+{
+    /* the shipped cfg/default.cfg sets every option to its default */
+    cfg_options a, b;
+    err_ctx e;
+    const cfg_info *t;
+    int n, i;
+    FILE *fp = fopen("cfg/default.cfg", "r");
+    char line[1024], *text = calloc(1, 1 << 16);
+    ck_assert_ptr_nonnull(fp);
+    while (fgets(line, sizeof line, fp))
+        strcat(text, line);
+    fclose(fp);
+    t = cfg_table(&n);
+    for (i = 0; i < n; i++) {
+        char needle[128];
+        snprintf(needle, sizeof needle, "\n%s %s\n", t[i].name, t[i].dflt);
+        ck_assert_msg(strstr(text, needle) != NULL, "cfg/default.cfg lacks '%s %s'", t[i].name,
+                      t[i].dflt);
+    }
+    free(text);
+    cfg_defaults(&a);
+    memset(&b, 0x5a, sizeof b);
+    cfg_defaults(&b);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(cfg_load(&b, "cfg/default.cfg", 1, &e), 0);
+    ck_assert(memcmp(&a, &b, sizeof a) == 0);
+}
+END_TEST
+
+START_TEST(errors_name_file_and_line)
+{
+    cfg_options o;
+    err_ctx e;
+    const char *p;
+    cfg_defaults(&o);
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("a.cfg", "# comment\nres_x 64\n\nres_y  32   # trailing\nbogus 1\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, ":5: unknown option 'bogus'"));
+    ck_assert_int_eq(o.res_x, 64);
+    ck_assert_int_eq(o.res_y, 32);
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("b.cfg", "render_mode RM_FAST\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, ":1: bad value 'RM_FAST' for render_mode"));
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("c.cfg", "res_x 12x\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, ":1: bad value '12x'"));
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("d.cfg", "res_x 0\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, "outside"));
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("e.cfg", "gamma_correction\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, ":1: option 'gamma_correction' has no value"));
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("f.cfg", "max_search_dist nan\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(cfg_load(&o, "/nonexistent/x.cfg", 0, &e), 1);
+    ck_assert_int_eq(cfg_load(&o, "/nonexistent/x.cfg", 1, &e), -1);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(cfg_set_arg(&o, "kernel_type=KERNEL_CONE", &e), 0);
+    ck_assert_int_eq(o.kernel_type, KERNEL_CONE);
+    ck_assert_int_eq(cfg_set_arg(&o, "kernel_type", &e), -1);
+}
+END_TEST
+
+Suite *suite_cfg(void)
+{
+    Suite *s = suite_create("cfg");
+    TCase *t = tcase_create("cfg");
+    tcase_add_test(t, thesis_defaults);
+    tcase_add_test(t, default_cfg_lists_every_option);
+    tcase_add_test(t, errors_name_file_and_line);
+    suite_add_tcase(s, t);
+    return s;
+}

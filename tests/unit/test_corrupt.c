@@ -1,0 +1,474 @@
+/* Bad input: corrupted copies of the real files (truncations at many
+ * offsets, flipped bytes, chunk lengths set past the end, zero and short
+ * lengths) and hand-made damage (face indices out of range, NaN and huge
+ * coordinates, counts that would need gigabytes, self-parented and cyclic
+ * nodes).  Every case must end in either a usable scene or one error naming
+ * the file and the byte offset; never a crash, hang, leak or read out of
+ * bounds (the suite also runs under ASan+UBSan). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tds.h"
+#include "util.h"
+
+static int nwarn_seen;
+static char last_warning[ERR_MSG_MAX];
+
+static void on_warn(void *user, const char *msg)
+{
+    (void)user;
+    nwarn_seen++;
+    snprintf(last_warning, sizeof last_warning, "%s", msg);
+}
+
+/* loads; on success also evaluates the keyframer and the normals, so that
+ * damage that slips through the reader is caught where it is used */
+static int try_load(const unsigned char *d, size_t n, char *msg, size_t msgn)
+{
+    tds_file *f = NULL;
+    err_ctx e;
+    int rc;
+    err_init(&e, on_warn, NULL);
+    rc = tds_load_mem(d, n, "t.3ds", &f, &e);
+    if (rc) {
+        ck_assert_ptr_null(f);
+        ck_assert_msg(strncmp(e.msg, "t.3ds: ", 7) == 0, "message without the file: '%s'", e.msg);
+        if (msg)
+            snprintf(msg, msgn, "%s", e.msg);
+        return rc;
+    }
+    {
+        tds_pose *p = tds_pose_new(f);
+        int a, b, i;
+        ck_assert_ptr_nonnull(p);
+        tds_frames(f, &a, &b);
+        tds_eval(f, a, p);
+        tds_eval(f, 0.5 * (a + b) + 0.25, p);
+        for (i = 0; i < f->nmeshes; i++) {
+            mx_vec3 *nrm = malloc(sizeof *nrm * (3 * (size_t)f->meshes[i].nfaces + 1));
+            ck_assert_int_eq(tds_mesh_normals(&f->meshes[i], nrm), 0);
+            free(nrm);
+        }
+        tds_pose_free(p);
+    }
+    tds_free(f);
+    return 0;
+}
+
+static void put32(unsigned char *d, size_t at, uint32_t v)
+{
+    d[at] = v & 0xFF;
+    d[at + 1] = (v >> 8) & 0xFF;
+    d[at + 2] = (v >> 16) & 0xFF;
+    d[at + 3] = (v >> 24) & 0xFF;
+}
+
+START_TEST(truncations_fail_cleanly)
+{
+    const char *const *p;
+    int cases = 0;
+    for (p = ut_real_files(); *p; p++) {
+        size_t n, cut, step;
+        unsigned char *d = ut_read(*p, &n), *copy;
+        ck_assert_ptr_nonnull(d);
+        step = n / 1500 + 1;
+        copy = malloc(n);
+        for (cut = 0; cut < n; cut += step) {
+            char msg[ERR_MSG_MAX];
+            memcpy(copy, d, cut);
+            /* as cut: the main chunk claims more than there is */
+            ck_assert_msg(try_load(copy, cut, msg, sizeof msg) != 0, "%s cut at %zu loaded", *p, cut);
+            ck_assert_msg(strstr(msg, "byte ") != NULL, "%s", msg);
+            /* with the main chunk's length patched to fit: inner chunks
+             * are cut; must not crash */
+            if (cut >= 6) {
+                put32(copy, 2, (uint32_t)cut);
+                try_load(copy, cut, NULL, 0);
+            }
+            cases++;
+        }
+        free(copy);
+        free(d);
+    }
+    ck_assert_int_gt(cases, 3000);
+}
+END_TEST
+
+START_TEST(flipped_bytes_do_not_crash)
+{
+    const char *const *p;
+    static const unsigned char pattern[] = {0xFF, 0x00, 0x80, 0x7F};
+    int cases = 0;
+    for (p = ut_real_files(); *p; p++) {
+        size_t n, i, step;
+        unsigned char *d = ut_read(*p, &n), *copy = malloc(n);
+        step = n / 700 + 1;
+        for (i = 0; i < n; i += step) {
+            unsigned k;
+            for (k = 0; k < sizeof pattern; k++) {
+                memcpy(copy, d, n);
+                copy[i] = (k == 2) ? (unsigned char)(copy[i] ^ 0x80) : pattern[k];
+                try_load(copy, n, NULL, 0);
+                cases++;
+            }
+        }
+        free(copy);
+        free(d);
+    }
+    ck_assert_int_gt(cases, 10000);
+}
+END_TEST
+
+/* the chunk headers of a file, found with a small walker of its own (the
+ * containers and the bytes of data before their children) */
+static long data_before_children(const unsigned char *d, size_t at, size_t end, unsigned id)
+{
+    size_t p = at + 6;
+    switch (id) {
+    case 0x4D4D: case 0x3D3D: case 0xAFFF: case 0x4100: case 0xB000: case 0xB001: case 0xB002:
+    case 0xB003: case 0xB004: case 0xB005: case 0xB006: case 0xB007: case 0xA200: case 0xA220:
+    case 0xA010: case 0xA020: case 0xA030: case 0xA040: case 0xA041: case 0xA050: case 0x1200:
+    case 0x2100:
+        return 0;
+    case 0x4000:
+        while (p < end && d[p])
+            p++;
+        return (long)(p + 1 - (at + 6));
+    case 0x4120:
+        return p + 2 <= end ? 2 + 8L * (d[p] | (d[p + 1] << 8)) : -1;
+    case 0x4600:
+        return 12;
+    case 0x4700:
+        return 32;
+    default:
+        return -1;
+    }
+}
+
+static int headers(const unsigned char *d, size_t from, size_t end, size_t *out, size_t *parent_end,
+                   int n, int cap)
+{
+    size_t p = from;
+    while (p + 6 <= end && n < cap) {
+        unsigned id = (unsigned)(d[p] | (d[p + 1] << 8));
+        size_t len = (size_t)d[p + 2] | ((size_t)d[p + 3] << 8) | ((size_t)d[p + 4] << 16) |
+                     ((size_t)d[p + 5] << 24);
+        long skip;
+        if (len < 6 || len > end - p)
+            break;
+        out[n] = p;
+        parent_end[n] = end;
+        n++;
+        skip = data_before_children(d, p, p + len, id);
+        if (skip >= 0 && p + 6 + (size_t)skip <= p + len)
+            n = headers(d, p + 6 + (size_t)skip, p + len, out, parent_end, n, cap);
+        p += len;
+    }
+    return n;
+}
+
+START_TEST(bad_chunk_lengths)
+{
+    const char *const *p;
+    int cases = 0;
+    for (p = ut_real_files(); *p; p++) {
+        size_t n, at[4000], pend[4000];
+        unsigned char *d = ut_read(*p, &n), *copy = malloc(n);
+        int k, nh = headers(d, 0, n, at, pend, 0, 4000);
+        ck_assert_int_gt(nh, 10);
+        for (k = 0; k < nh; k++) {
+            char msg[ERR_MSG_MAX];
+            static const uint32_t bad[] = {0, 5, 0xFFFFFFFFu};
+            unsigned b;
+            for (b = 0; b < 3; b++) {
+                memcpy(copy, d, n);
+                put32(copy, at[k] + 2, bad[b] == 0xFFFFFFFFu ? (uint32_t)(pend[k] - at[k] + 1) : bad[b]);
+                ck_assert_msg(try_load(copy, n, msg, sizeof msg) != 0,
+                              "%s: chunk at byte %zu with length %u loaded", *p, at[k], bad[b]);
+                ck_assert_msg(strstr(msg, "byte ") != NULL, "%s", msg);
+                cases++;
+            }
+            /* a chunk that swallows its siblings up to its parent's end */
+            memcpy(copy, d, n);
+            put32(copy, at[k] + 2, (uint32_t)(pend[k] - at[k]));
+            try_load(copy, n, NULL, 0);
+            /* an empty chunk */
+            memcpy(copy, d, n);
+            put32(copy, at[k] + 2, 6);
+            try_load(copy, n, NULL, 0);
+        }
+        free(copy);
+        free(d);
+    }
+    ck_assert_int_gt(cases, 1000);
+}
+END_TEST
+
+/* ---- hand-made damage on a small valid scene ---------------------------- */
+
+static size_t find(const ut_buf *b, const unsigned char *pat, size_t n, int which)
+{
+    size_t i;
+    for (i = 0; i + n <= b->n; i++)
+        if (!memcmp(b->d + i, pat, n) && which-- == 0)
+            return i;
+    ck_abort_msg("pattern not found");
+    return 0;
+}
+
+static void expect_error(const unsigned char *d, size_t n, const char *what)
+{
+    char msg[ERR_MSG_MAX];
+    ck_assert_msg(try_load(d, n, msg, sizeof msg) != 0, "loaded despite: %s", what);
+    ck_assert_msg(strstr(msg, what) != NULL, "message '%s' does not say '%s'", msg, what);
+    ck_assert_msg(strstr(msg, "byte ") != NULL, "message '%s' has no byte offset", msg);
+}
+
+START_TEST(small_scene_loads)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    tds_pose *p;
+    ut_small_scene(&b);
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
+    ck_assert_int_eq(nwarn_seen, 0);
+    ck_assert_int_eq(f->nmeshes, 1);
+    ck_assert_int_eq(f->meshes[0].faces[0].material, 0);
+    ck_assert_uint_eq(f->meshes[0].faces[0].smoothing, 1);
+    p = tds_pose_new(f);
+    tds_eval(f, 5, p);
+    /* position keys 0 and 10 with half-chord tangents: x(5) = 5 */
+    ck_assert(p->object[0].m[0][3] > 4.999999 && p->object[0].m[0][3] < 5.000001);
+    tds_pose_free(p);
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(face_index_out_of_range)
+{
+    ut_buf b;
+    static const unsigned char face[] = {0, 0, 1, 0, 2, 0, 7, 0};
+    size_t at;
+    ut_small_scene(&b);
+    at = find(&b, face, sizeof face, 0);
+    b.d[at + 4] = 3; /* the mesh has vertices 0..2 */
+    expect_error(b.d, b.n, "uses vertex 3");
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(non_finite_and_huge_coordinates)
+{
+    ut_buf b;
+    static const unsigned char one[] = {0x00, 0x00, 0x80, 0x3F}; /* 1.0f */
+    size_t at;
+    ut_small_scene(&b);
+    at = find(&b, one, 4, 0);
+    memcpy(b.d + at, (const unsigned char[]){0x00, 0x00, 0xC0, 0x7F}, 4); /* NaN */
+    expect_error(b.d, b.n, "not a finite number");
+    memcpy(b.d + at, (const unsigned char[]){0x00, 0x00, 0x80, 0x7F}, 4); /* +inf */
+    expect_error(b.d, b.n, "not a finite number");
+    memcpy(b.d + at, (const unsigned char[]){0xCA, 0xF2, 0x49, 0x71}, 4); /* 1e30 */
+    expect_error(b.d, b.n, "out of range");
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(counts_beyond_the_data)
+{
+    ut_buf b;
+    static const unsigned char vhdr[] = {0x10, 0x41};
+    static const unsigned char fhdr[] = {0x20, 0x41};
+    static const unsigned char keys[] = {0x02, 0, 0, 0, 0, 0, 0, 0}; /* 2 keys, frame 0 */
+    size_t at;
+    ut_small_scene(&b);
+    at = find(&b, vhdr, 2, 0);
+    b.d[at + 6] = 0xFF;
+    b.d[at + 7] = 0xFF; /* 65535 vertices in 36 bytes */
+    expect_error(b.d, b.n, "vertex list runs past the end");
+    ut_free(&b);
+    ut_small_scene(&b);
+    at = find(&b, fhdr, 2, 0);
+    b.d[at + 6] = 0xFF;
+    b.d[at + 7] = 0xFF;
+    expect_error(b.d, b.n, "face list runs past the end");
+    ut_free(&b);
+    ut_small_scene(&b);
+    at = find(&b, keys, sizeof keys, 0);
+    put32(b.d, at, 0xFFFFFFF0u); /* would need 80 GB of keys */
+    expect_error(b.d, b.n, "claims 4294967280 keys");
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(nodes_that_loop)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    static const unsigned char parent[] = {0xFF, 0xFF, 0x20, 0xB0}; /* parent, pos track */
+    size_t at;
+    /* a node that is its own parent: lib3ds loops forever on it */
+    ut_small_scene(&b);
+    at = find(&b, parent, sizeof parent, 0);
+    b.d[at] = 0;
+    b.d[at + 1] = 0;
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
+    ck_assert_int_eq(nwarn_seen, 1);
+    ck_assert_ptr_nonnull(strstr(last_warning, "own parent"));
+    ck_assert_int_eq(f->nodes[0].parent, TDS_NONE);
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+static void two_node_cycle(ut_buf *b)
+{
+    int i;
+    memset(b, 0, sizeof *b);
+    ut_open(b, 0x4D4D);
+    ut_open(b, 0xB000);
+    for (i = 0; i < 2; i++) {
+        ut_open(b, 0xB002);
+        ut_open(b, 0xB030);
+        ut_u16(b, (unsigned)i);
+        ut_close(b);
+        ut_open(b, 0xB010);
+        ut_str(b, "$$$DUMMY");
+        ut_u16(b, 0);
+        ut_u16(b, 0);
+        ut_u16(b, (unsigned)(1 - i));
+        ut_close(b);
+        ut_close(b);
+    }
+    ut_close(b);
+    ut_close(b);
+}
+
+START_TEST(parent_cycle_is_broken)
+{
+    ut_buf b;
+    tds_file *f;
+    tds_pose *p;
+    err_ctx e;
+    two_node_cycle(&b);
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
+    ck_assert_int_eq(nwarn_seen, 1);
+    ck_assert_ptr_nonnull(strstr(last_warning, "own ancestor"));
+    p = tds_pose_new(f);
+    tds_eval(f, 0, p);
+    tds_pose_free(p);
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(zero_length_and_empty)
+{
+    ut_buf b;
+    static const unsigned char faces[] = {0x20, 0x41};
+    size_t at;
+    ck_assert(try_load((const unsigned char *)"", 0, NULL, 0) != 0);
+    expect_error((const unsigned char *)"MMx", 3, "too few");
+    expect_error((const unsigned char *)"\x3d\x3d\x06\0\0\0", 6, "not a 3DS file");
+    ut_small_scene(&b);
+    at = find(&b, faces, 2, 0);
+    put32(b.d, at + 2, 0); /* zero-length: lib3ds hangs here */
+    expect_error(b.d, b.n, "less than its header");
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(local_damage_warns)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    static const unsigned char grp[] = {'R', 'e', 'd', 0, 1, 0};
+    size_t at;
+    /* a face group naming a material the file lacks */
+    ut_small_scene(&b);
+    at = find(&b, grp, sizeof grp, 0);
+    b.d[at] = 'X';
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
+    ck_assert_int_eq(nwarn_seen, 1);
+    ck_assert_ptr_nonnull(strstr(last_warning, "'Xed'"));
+    ck_assert_int_eq(f->meshes[0].faces[0].material, TDS_NONE);
+    tds_free(f);
+    ut_free(&b);
+    /* an unknown chunk, twice: one warning, and the scene loads */
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    ut_open(&b, 0x9999);
+    ut_u32(&b, 1);
+    ut_close(&b);
+    ut_open(&b, 0x9999);
+    ut_close(&b);
+    ut_close(&b);
+    ut_close(&b);
+    nwarn_seen = 0;
+    ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
+    ck_assert_int_eq(nwarn_seen, 1);
+    ck_assert_ptr_nonnull(strstr(last_warning, "unknown chunk 0x9999"));
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(coincident_keys)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    static const unsigned char k10[] = {10, 0, 0, 0, 0, 0};
+    size_t at;
+    double v[3];
+    /* both position keys at frame 0: the later one, (10,0,0), is used */
+    ut_small_scene(&b);
+    at = find(&b, k10, sizeof k10, 0);
+    b.d[at] = 0;
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
+    ck_assert_int_eq(nwarn_seen, 1);
+    ck_assert_uint_eq(f->nodes[0].pos.nkeys, 1);
+    ck_assert(tds_track_eval(&f->nodes[0].pos, 3, v) && v[0] == 10);
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+Suite *suite_corrupt(void)
+{
+    Suite *s = suite_create("corrupt");
+    TCase *t = tcase_create("real");
+    TCase *h = tcase_create("hand");
+    tcase_set_timeout(t, 600);
+    tcase_add_test(t, truncations_fail_cleanly);
+    tcase_add_test(t, flipped_bytes_do_not_crash);
+    tcase_add_test(t, bad_chunk_lengths);
+    tcase_add_test(h, small_scene_loads);
+    tcase_add_test(h, face_index_out_of_range);
+    tcase_add_test(h, non_finite_and_huge_coordinates);
+    tcase_add_test(h, counts_beyond_the_data);
+    tcase_add_test(h, nodes_that_loop);
+    tcase_add_test(h, parent_cycle_is_broken);
+    tcase_add_test(h, zero_length_and_empty);
+    tcase_add_test(h, local_damage_warns);
+    tcase_add_test(h, coincident_keys);
+    suite_add_tcase(s, t);
+    suite_add_tcase(s, h);
+    return s;
+}

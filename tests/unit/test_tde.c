@@ -1,0 +1,68 @@
+/* The .3de reader: names with spaces, optional coefficient lines, errors
+ * with line numbers. */
+#include <string.h>
+
+#include "tde.h"
+#include "util.h"
+
+static tde_file *parse(const char *text, err_ctx *e)
+{
+    tde_file *f = NULL;
+    err_init(e, NULL, NULL);
+    tde_parse(text, strlen(text), "s.3de", &f, e);
+    return f;
+}
+
+START_TEST(lights_and_materials)
+{
+    err_ctx e;
+    tde_file *f = parse("# area lights\nlom Light 1 0.5 0.25 100\nlom  Big Lamp 01   1 1 1 2.5\n"
+                        "mat Glass\nkt 1 1 1\nri 1.5\nmat Chrome Ball\nkr 0.9 0.9 0.9\nkd 0 0 0\nns 64\n",
+                        &e);
+    ck_assert_msg(f != NULL, "%s", e.msg);
+    ck_assert_int_eq(f->nlights, 2);
+    ck_assert_str_eq(f->lights[0].material, "Light");
+    ck_assert(f->lights[0].rgb[1] == 0.5 && f->lights[0].intensity == 100);
+    ck_assert_str_eq(f->lights[1].material, "Big Lamp 01");
+    ck_assert(f->lights[1].intensity == 2.5);
+    ck_assert_int_eq(f->lights[1].line, 3);
+    ck_assert_int_eq(f->nmats, 2);
+    ck_assert_str_eq(f->mats[0].material, "Glass");
+    ck_assert_uint_eq(f->mats[0].set, TDE_KT | TDE_RI);
+    ck_assert(f->mats[0].ri == 1.5);
+    ck_assert_str_eq(f->mats[1].material, "Chrome Ball");
+    ck_assert_uint_eq(f->mats[1].set, TDE_KR | TDE_KD | TDE_NS);
+    ck_assert(f->mats[1].ns == 64);
+    ck_assert_int_eq(f->mats[1].line, 7);
+    tde_free(f);
+}
+END_TEST
+
+START_TEST(bad_lines)
+{
+    err_ctx e;
+    ck_assert_ptr_null(parse("lom Light 1 1 100\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "s.3de:1:"));
+    ck_assert_ptr_null(parse("mat A\nkd 1 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "s.3de:2: 'kd' needs three numbers"));
+    ck_assert_ptr_null(parse("mat A\nkt 1 2 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "outside [0, 1]"));
+    ck_assert_ptr_null(parse("kd 1 1 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "outside a 'mat' block"));
+    ck_assert_ptr_null(parse("\n\nlamp x 1 1 1 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "s.3de:3: unknown keyword 'lamp'"));
+    ck_assert_ptr_null(parse("mat A\nri 0\n", &e));
+    ck_assert_ptr_null(parse("lom L 1 1 1 -5\n", &e));
+    ck_assert_ptr_null(parse("mat\n", &e));
+}
+END_TEST
+
+Suite *suite_tde(void)
+{
+    Suite *s = suite_create("tde");
+    TCase *t = tcase_create("tde");
+    tcase_add_test(t, lights_and_materials);
+    tcase_add_test(t, bad_lines);
+    suite_add_tcase(s, t);
+    return s;
+}

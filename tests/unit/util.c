@@ -1,0 +1,225 @@
+#include "util.h"
+
+#include <dirent.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+const char *ut_scene_dir(void)
+{
+    static char dir[1024];
+    const char *s = getenv("R_SHARED");
+    snprintf(dir, sizeof dir, "%s/scenes/assimp/3DS", s ? s : "../shared");
+    return dir;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+const char *const *ut_real_files(void)
+{
+    static char paths[64][1200];
+    static const char *list[65];
+    static int done;
+    int n = 0;
+    DIR *d;
+    struct dirent *de;
+    if (done)
+        return list;
+    d = opendir(ut_scene_dir());
+    if (d) {
+        while ((de = readdir(d)) != NULL && n < 64) {
+            char p[1200];
+            unsigned char h[2];
+            FILE *fp;
+            snprintf(p, sizeof p, "%s/%s", ut_scene_dir(), de->d_name);
+            fp = fopen(p, "rb");
+            if (!fp)
+                continue;
+            if (fread(h, 1, 2, fp) == 2 && h[0] == 0x4D && h[1] == 0x4D) {
+                memcpy(paths[n], p, sizeof p);
+                list[n] = paths[n];
+                n++;
+            }
+            fclose(fp);
+        }
+        closedir(d);
+    }
+    qsort(list, (size_t)n, sizeof list[0], cmp);
+    list[n] = NULL;
+    done = 1;
+    return list;
+}
+
+unsigned char *ut_read(const char *path, size_t *n)
+{
+    FILE *fp = fopen(path, "rb");
+    unsigned char *buf;
+    long len;
+    if (!fp)
+        return NULL;
+    fseek(fp, 0, SEEK_END);
+    len = ftell(fp);
+    fseek(fp, 0, SEEK_SET);
+    buf = malloc((size_t)len + 1);
+    if (buf && fread(buf, 1, (size_t)len, fp) != (size_t)len) {
+        free(buf);
+        buf = NULL;
+    }
+    fclose(fp);
+    *n = (size_t)len;
+    return buf;
+}
+
+static void put(ut_buf *b, const void *p, size_t n)
+{
+    if (b->n + n > b->cap) {
+        b->cap = (b->n + n) * 2 + 64;
+        b->d = realloc(b->d, b->cap);
+    }
+    memcpy(b->d + b->n, p, n);
+    b->n += n;
+}
+
+void ut_u8(ut_buf *b, unsigned v)
+{
+    unsigned char c = (unsigned char)v;
+    put(b, &c, 1);
+}
+
+void ut_u16(ut_buf *b, unsigned v)
+{
+    ut_u8(b, v & 0xFF);
+    ut_u8(b, (v >> 8) & 0xFF);
+}
+
+void ut_u32(ut_buf *b, uint32_t v)
+{
+    ut_u16(b, v & 0xFFFF);
+    ut_u16(b, v >> 16);
+}
+
+void ut_f32(ut_buf *b, float v)
+{
+    uint32_t u;
+    memcpy(&u, &v, 4);
+    ut_u32(b, u);
+}
+
+void ut_str(ut_buf *b, const char *s) { put(b, s, strlen(s) + 1); }
+
+void ut_open(ut_buf *b, uint16_t id)
+{
+    b->open[b->depth++] = b->n;
+    ut_u16(b, id);
+    ut_u32(b, 0);
+}
+
+void ut_close(ut_buf *b)
+{
+    size_t at = b->open[--b->depth];
+    uint32_t len = (uint32_t)(b->n - at);
+    b->d[at + 2] = len & 0xFF;
+    b->d[at + 3] = (len >> 8) & 0xFF;
+    b->d[at + 4] = (len >> 16) & 0xFF;
+    b->d[at + 5] = (len >> 24) & 0xFF;
+}
+
+void ut_free(ut_buf *b)
+{
+    free(b->d);
+    memset(b, 0, sizeof *b);
+}
+
+void ut_small_scene(ut_buf *b)
+{
+    int i;
+    memset(b, 0, sizeof *b);
+    ut_open(b, 0x4D4D);
+    ut_open(b, 0x3D3D);
+    ut_open(b, 0xAFFF);
+    ut_open(b, 0xA000);
+    ut_str(b, "Red");
+    ut_close(b);
+    ut_open(b, 0xA020);
+    ut_open(b, 0x0011);
+    ut_u8(b, 255);
+    ut_u8(b, 0);
+    ut_u8(b, 0);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+    ut_open(b, 0x4000);
+    ut_str(b, "Tri");
+    ut_open(b, 0x4100);
+    ut_open(b, 0x4110);
+    ut_u16(b, 3);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_f32(b, 1);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_f32(b, 1);
+    ut_f32(b, 0);
+    ut_close(b);
+    ut_open(b, 0x4120);
+    ut_u16(b, 1);
+    ut_u16(b, 0);
+    ut_u16(b, 1);
+    ut_u16(b, 2);
+    ut_u16(b, 7);
+    ut_open(b, 0x4130);
+    ut_str(b, "Red");
+    ut_u16(b, 1);
+    ut_u16(b, 0);
+    ut_close(b);
+    ut_open(b, 0x4150);
+    ut_u32(b, 1);
+    ut_close(b);
+    ut_close(b);
+    ut_open(b, 0x4160);
+    for (i = 0; i < 12; i++)
+        ut_f32(b, i % 4 == 0 && i < 12 ? 1.0f : 0.0f);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+    ut_open(b, 0xB000);
+    ut_open(b, 0xB008);
+    ut_u32(b, 0);
+    ut_u32(b, 10);
+    ut_close(b);
+    ut_open(b, 0xB002);
+    ut_open(b, 0xB030);
+    ut_u16(b, 0);
+    ut_close(b);
+    ut_open(b, 0xB010);
+    ut_str(b, "Tri");
+    ut_u16(b, 0x4000);
+    ut_u16(b, 0);
+    ut_u16(b, 0xFFFF);
+    ut_close(b);
+    ut_open(b, 0xB020); /* position: 0 at frame 0, (10,0,0) at frame 10 */
+    ut_u16(b, 0);
+    ut_u32(b, 0);
+    ut_u32(b, 0);
+    ut_u32(b, 2);
+    ut_u32(b, 0);
+    ut_u16(b, 0);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_u32(b, 10);
+    ut_u16(b, 0);
+    ut_f32(b, 10);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+}

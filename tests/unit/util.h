@@ -1,0 +1,47 @@
+/* Helpers shared by the unit tests: real scene files, a byte buffer for
+ * building synthetic .3ds files chunk by chunk. */
+#ifndef TEST_UTIL_H
+#define TEST_UTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <check.h>
+
+/* directory of the real .3ds files (R_SHARED/scenes/assimp/3DS) */
+const char *ut_scene_dir(void);
+/* paths of the real .3ds files (found by their magic number); NULL-ended,
+ * static storage */
+const char *const *ut_real_files(void);
+/* whole file in memory, NULL when it cannot be read */
+unsigned char *ut_read(const char *path, size_t *n);
+
+/* chunk builder */
+typedef struct {
+    unsigned char *d;
+    size_t n, cap;
+    size_t open[32];
+    int depth;
+} ut_buf;
+
+void ut_open(ut_buf *b, uint16_t id);
+void ut_close(ut_buf *b);
+void ut_u8(ut_buf *b, unsigned v);
+void ut_u16(ut_buf *b, unsigned v);
+void ut_u32(ut_buf *b, uint32_t v);
+void ut_f32(ut_buf *b, float v);
+void ut_str(ut_buf *b, const char *s);
+void ut_free(ut_buf *b);
+
+/* a valid little scene: one triangle mesh "Tri" with a material "Red",
+ * keyframer with one object node (used as the base of corruption tests) */
+void ut_small_scene(ut_buf *b);
+
+Suite *suite_mx(void);
+Suite *suite_tds(void);
+Suite *suite_tracks(void);
+Suite *suite_corrupt(void);
+Suite *suite_cfg(void);
+Suite *suite_tde(void);
+
+#endif
