@@ -12,6 +12,7 @@
 #include <stddef.h>
 
 #define ERR_MSG_MAX 1024
+#define ERR_WARN_SHOWN 50 /* warnings passed on; the rest are only counted */
 
 typedef void (*err_warn_fn)(void *user, const char *msg);
 

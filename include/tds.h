@@ -129,6 +129,7 @@ typedef struct {
     tds_track pos, rot, scl, fov, roll, hide, col, hot, fall;
     int mesh, camera, light; /* what the node drives, TDS_NONE otherwise */
     int primary;        /* first node of its mesh; later ones are instances */
+    int under_camera;   /* a camera is among its ancestors */
 } tds_node;
 
 typedef struct {
@@ -183,6 +184,8 @@ typedef struct {
     int *visible;        /* per mesh: not hidden at f */
     tds_camera_state *camera;
     tds_light_state *light;
+    int overflows;       /* node transforms that overflowed at this frame and
+                            were replaced by their parent's (hostile scales) */
 } tds_pose;
 
 tds_pose *tds_pose_new(const tds_file *f);
@@ -208,8 +211,13 @@ mx_mat4 tds_camera_frame(mx_vec3 pos, mx_vec3 target, double roll_deg);
 /* Smooth vertex normals by smoothing groups (rule of lib3ds'
  * lib3ds_mesh_calculate_normals): out has 3*nfaces normals, one per face
  * corner, in the mesh's stored space; a face whose group sum cancels keeps
- * its face normal, a zero-area face gets the zero vector.  Returns 0, or -1
- * when out of memory. */
+ * its face normal, a zero-area face gets the zero vector.  At most
+ * TDS_SMOOTH_DISTINCT distinct normals are remembered for merging (lib3ds:
+ * 32), and a vertex of more than TDS_SMOOTH_MAX_FACES faces is shaded flat
+ * so that hostile meshes cost bounded time.  Returns the number of such
+ * flat vertices (the caller warns), or -1 when out of memory. */
+#define TDS_SMOOTH_DISTINCT 32
+#define TDS_SMOOTH_MAX_FACES 256
 int tds_mesh_normals(const tds_mesh *m, mx_vec3 *out);
 
 #endif

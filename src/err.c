@@ -31,6 +31,11 @@ void err_warn(err_ctx *e, const char *fmt, ...)
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
     e->nwarn++;
-    if (e->warn)
+    if (!e->warn || e->nwarn > ERR_WARN_SHOWN + 1)
+        return;
+    /* a damaged file can warn thousands of times: the first ones tell */
+    if (e->nwarn == ERR_WARN_SHOWN + 1)
+        e->warn(e->user, "further warnings are not shown");
+    else
         e->warn(e->user, buf);
 }

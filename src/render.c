@@ -615,6 +615,9 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
             const tds_camera *cam = cur_camera(s);
             tds_camera_state cs;
             tds_eval(f, fr, p);
+            if (p->overflows)
+                err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); "
+                         "those nodes follow their parents only", f->path, fr, p->overflows);
             fprintf(o, "%s\n {\"frame\":%d,\"objects\":{", fr > first ? "," : "", fr);
             for (i = 0; i < f->nmeshes; i++) {
                 fprintf(o, "%s\n  ", i ? "," : "");

@@ -348,15 +348,138 @@ static double track_float(const tds_track *t, double frame, double dflt)
     return v[0];
 }
 
+static int finite_mat(const mx_mat4 *m)
+{
+    int i, j;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 4; j++)
+            if (!isfinite(m->m[i][j]))
+                return 0;
+    return 1;
+}
+
+/* N = N_parent T(pos) R(rot) S(scale).  A product that overflows (a chain
+ * of large scales in a hostile file) is not used: the node then moves with
+ * its parent only, and the pose counts it. */
+static mx_mat4 object_node(const tds_node *nd, double frame, mx_mat4 parent, int *bad)
+{
+    mx_vec3 pos = track_vec(&nd->pos, frame, mx_v3(0, 0, 0));
+    mx_vec3 scl = track_vec(&nd->scl, frame, mx_v3(1, 1, 1));
+    mx_quat rot = tds_track_eval_rot(&nd->rot, frame);
+    mx_mat4 m = mx_mul(parent, mx_mul(mx_translate(pos), mx_mul(mx_from_quat(rot),
+                                                                mx_scaling(scl))));
+    if (!finite_mat(&m)) {
+        (*bad)++;
+        return parent;
+    }
+    return m;
+}
+
+static mx_mat4 with_pivot(mx_mat4 n, mx_vec3 pivot, int *bad)
+{
+    mx_mat4 o = mx_mul(n, mx_translate(mx_scale3(pivot, -1.0)));
+    if (!finite_mat(&o)) {
+        (*bad)++;
+        return n;
+    }
+    return o;
+}
+
+static mx_vec3 place(mx_mat4 parent, mx_vec3 pos, int *bad)
+{
+    mx_vec3 w = mx_point(parent, pos);
+    if (!isfinite(w.x) || !isfinite(w.y) || !isfinite(w.z)) {
+        (*bad)++;
+        return pos;
+    }
+    return w;
+}
+
+/* one node at one frame, its parent already evaluated */
+static void eval_node(const tds_file *f, tds_pose *p, int idx, double frame)
+{
+    const tds_node *nd = &f->nodes[idx];
+    mx_mat4 parent = nd->parent == TDS_NONE ? mx_identity() : p->node[nd->parent];
+    mx_vec3 pos;
+    switch (nd->type) {
+    case TDS_NODE_OBJECT:
+        p->node[idx] = object_node(nd, frame, parent, &p->overflows);
+        p->node_object[idx] = with_pivot(p->node[idx], nd->pivot, &p->overflows);
+        if (nd->mesh != TDS_NONE && nd->primary) {
+            const tds_mesh *m = &f->meshes[nd->mesh];
+            mx_mat4 inv;
+            p->object[nd->mesh] = p->node_object[idx];
+            mx_inverse(m->local, &inv); /* singular M_local: identity (rd_load warns) */
+            p->file_to_world[nd->mesh] = mx_mul(p->object[nd->mesh], inv);
+            if (!finite_mat(&p->file_to_world[nd->mesh])) {
+                p->overflows++;
+                p->file_to_world[nd->mesh] = mx_identity();
+            }
+            p->visible[nd->mesh] = !m->hidden && !tds_track_eval_bool(&nd->hide, frame);
+        }
+        return;
+    case TDS_NODE_CAMERA:
+        /* the frame itself needs the target: tds_eval sets it afterwards */
+        if (nd->camera == TDS_NONE) {
+            p->node[idx] = parent;
+            return;
+        }
+        pos = place(parent, track_vec(&nd->pos, frame, f->cameras[nd->camera].position),
+                    &p->overflows);
+        p->camera[nd->camera].position = pos;
+        p->camera[nd->camera].fov = track_float(&nd->fov, frame, 2400.0 / f->cameras[nd->camera].lens);
+        p->camera[nd->camera].roll = track_float(&nd->roll, frame, f->cameras[nd->camera].roll);
+        p->node[idx] = mx_translate(pos);
+        return;
+    case TDS_NODE_TARGET:
+        pos = place(parent, track_vec(&nd->pos, frame, nd->camera != TDS_NONE
+                                                           ? f->cameras[nd->camera].target
+                                                           : mx_v3(0, 0, 0)),
+                    &p->overflows);
+        if (nd->camera != TDS_NONE)
+            p->camera[nd->camera].target = pos;
+        p->node[idx] = mx_translate(pos);
+        return;
+    case TDS_NODE_LIGHT:
+    case TDS_NODE_SPOT:
+        pos = place(parent, track_vec(&nd->pos, frame, nd->light != TDS_NONE
+                                                           ? f->lights[nd->light].position
+                                                           : mx_v3(0, 0, 0)),
+                    &p->overflows);
+        if (nd->light != TDS_NONE) {
+            tds_light_state *ls = &p->light[nd->light];
+            double c[3];
+            ls->position = pos;
+            if (tds_track_eval(&nd->col, frame, c))
+                memcpy(ls->color, c, sizeof c);
+            ls->hotspot = track_float(&nd->hot, frame, f->lights[nd->light].hotspot);
+            ls->falloff = track_float(&nd->fall, frame, f->lights[nd->light].falloff);
+        }
+        p->node[idx] = mx_translate(pos);
+        return;
+    case TDS_NODE_LIGHT_TARGET:
+        pos = place(parent, track_vec(&nd->pos, frame, nd->light != TDS_NONE
+                                                           ? f->lights[nd->light].target
+                                                           : mx_v3(0, 0, 0)),
+                    &p->overflows);
+        if (nd->light != TDS_NONE)
+            p->light[nd->light].target = pos;
+        p->node[idx] = mx_translate(pos);
+        return;
+    default:
+        p->node[idx] = parent;
+    }
+}
+
 void tds_eval(const tds_file *f, double frame, tds_pose *p)
 {
-    int i, oi;
+    int i, cameras = 0;
+    p->overflows = 0;
     /* defaults: the file's own pose */
     for (i = 0; i < f->nmeshes; i++) {
-        const tds_mesh *m = &f->meshes[i];
-        p->object[i] = m->local;
+        p->object[i] = f->meshes[i].local;
         p->file_to_world[i] = mx_identity();
-        p->visible[i] = !m->hidden;
+        p->visible[i] = !f->meshes[i].hidden;
     }
     for (i = 0; i < f->ncameras; i++) {
         const tds_camera *c = &f->cameras[i];
@@ -375,142 +498,26 @@ void tds_eval(const tds_file *f, double frame, tds_pose *p)
     }
     if (!f->order)
         return;
-    /* nodes in hierarchy order: positions and targets first need their
-     * parents; cameras need their targets, so cameras are finished in a
-     * second pass below and their children after that */
-    for (oi = 0; oi < f->nnodes; oi++) {
-        const tds_node *nd = &f->nodes[f->order[oi]];
-        mx_mat4 parent = nd->parent == TDS_NONE ? mx_identity() : p->node[nd->parent];
-        mx_mat4 *out = &p->node[f->order[oi]];
-        switch (nd->type) {
-        case TDS_NODE_OBJECT: {
-            mx_vec3 pos = track_vec(&nd->pos, frame, mx_v3(0, 0, 0));
-            mx_vec3 scl = track_vec(&nd->scl, frame, mx_v3(1, 1, 1));
-            mx_quat rot = tds_track_eval_rot(&nd->rot, frame);
-            *out = mx_mul(parent, mx_mul(mx_translate(pos), mx_mul(mx_from_quat(rot),
-                                                                    mx_scaling(scl))));
-            p->node_object[f->order[oi]] = mx_mul(*out, mx_translate(mx_scale3(nd->pivot, -1.0)));
-            if (nd->mesh != TDS_NONE && nd->primary) {
-                mx_mat4 inv;
-                const tds_mesh *m = &f->meshes[nd->mesh];
-                p->object[nd->mesh] = p->node_object[f->order[oi]];
-                mx_inverse(m->local, &inv); /* singular M_local: identity, warned by scene */
-                p->file_to_world[nd->mesh] = mx_mul(p->object[nd->mesh], inv);
-                p->visible[nd->mesh] = !m->hidden && !tds_track_eval_bool(&nd->hide, frame);
-            }
-            break;
-        }
-        case TDS_NODE_CAMERA: {
-            tds_camera_state *cs = nd->camera != TDS_NONE ? &p->camera[nd->camera] : NULL;
-            mx_vec3 pos = track_vec(&nd->pos, frame, cs ? f->cameras[nd->camera].position
-                                                        : mx_v3(0, 0, 0));
-            pos = mx_point(parent, pos);
-            if (cs) {
-                cs->position = pos;
-                cs->fov = track_float(&nd->fov, frame, cs->fov);
-                cs->roll = track_float(&nd->roll, frame, cs->roll);
-            }
-            *out = mx_translate(pos); /* replaced by the full frame below */
-            break;
-        }
-        case TDS_NODE_TARGET: {
-            mx_vec3 pos = track_vec(&nd->pos, frame,
-                                    nd->camera != TDS_NONE ? f->cameras[nd->camera].target
-                                                           : mx_v3(0, 0, 0));
-            pos = mx_point(parent, pos);
-            if (nd->camera != TDS_NONE)
-                p->camera[nd->camera].target = pos;
-            *out = mx_translate(pos);
-            break;
-        }
-        case TDS_NODE_LIGHT:
-        case TDS_NODE_SPOT: {
-            tds_light_state *ls = nd->light != TDS_NONE ? &p->light[nd->light] : NULL;
-            mx_vec3 pos = track_vec(&nd->pos, frame, ls ? f->lights[nd->light].position
-                                                        : mx_v3(0, 0, 0));
-            pos = mx_point(parent, pos);
-            if (ls) {
-                double c[3];
-                ls->position = pos;
-                if (tds_track_eval(&nd->col, frame, c))
-                    memcpy(ls->color, c, sizeof c);
-                ls->hotspot = track_float(&nd->hot, frame, ls->hotspot);
-                ls->falloff = track_float(&nd->fall, frame, ls->falloff);
-            }
-            *out = mx_translate(pos);
-            break;
-        }
-        case TDS_NODE_LIGHT_TARGET: {
-            mx_vec3 pos = track_vec(&nd->pos, frame,
-                                    nd->light != TDS_NONE ? f->lights[nd->light].target
-                                                          : mx_v3(0, 0, 0));
-            pos = mx_point(parent, pos);
-            if (nd->light != TDS_NONE)
-                p->light[nd->light].target = pos;
-            *out = mx_translate(pos);
-            break;
-        }
-        default:
-            *out = parent;
+    for (i = 0; i < f->nnodes; i++)
+        eval_node(f, p, f->order[i], frame);
+    /* A camera's frame needs its target, known only now; then what hangs
+     * below a camera is evaluated again under the camera's full frame
+     * (lib3ds gives such children the camera's position only).  `order`
+     * puts ancestors first, so one more pass settles them. */
+    for (i = 0; i < f->nnodes; i++) {
+        const tds_node *nd = &f->nodes[i];
+        if (nd->type == TDS_NODE_CAMERA && nd->camera != TDS_NONE) {
+            const tds_camera_state *cs = &p->camera[nd->camera];
+            p->node[i] = tds_camera_frame(cs->position, cs->target, cs->roll);
+            cameras = 1;
         }
     }
-    /* A camera's frame needs its target, which may come later in the
-     * order; once all are known, children of cameras are evaluated again
-     * under the camera's full frame (lib3ds gives them its position only).
-     * Descendants come after their ancestors in `order`, so one more pass
-     * over the nodes below a camera settles them. */
-    {
-        int any = 0;
-        for (i = 0; i < f->nnodes; i++) {
-            const tds_node *nd = &f->nodes[i];
-            if (nd->type == TDS_NODE_CAMERA && nd->camera != TDS_NONE) {
-                const tds_camera_state *cs = &p->camera[nd->camera];
-                p->node[i] = tds_camera_frame(cs->position, cs->target, cs->roll);
-                any = 1;
-            }
-        }
-        if (!any)
-            return;
-        for (oi = 0; oi < f->nnodes; oi++) {
-            const tds_node *nd = &f->nodes[f->order[oi]];
-            int a = nd->parent, under = 0;
-            while (a != TDS_NONE && !under) {
-                under = f->nodes[a].type == TDS_NODE_CAMERA;
-                a = f->nodes[a].parent;
-            }
-            if (!under || nd->type == TDS_NODE_CAMERA)
-                continue;
-            {
-                mx_mat4 parent = p->node[nd->parent];
-                if (nd->type == TDS_NODE_OBJECT) {
-                    mx_vec3 pos = track_vec(&nd->pos, frame, mx_v3(0, 0, 0));
-                    mx_vec3 scl = track_vec(&nd->scl, frame, mx_v3(1, 1, 1));
-                    mx_quat rot = tds_track_eval_rot(&nd->rot, frame);
-                    p->node[f->order[oi]] = mx_mul(
-                        parent,
-                        mx_mul(mx_translate(pos), mx_mul(mx_from_quat(rot), mx_scaling(scl))));
-                    p->node_object[f->order[oi]] = mx_mul(
-                        p->node[f->order[oi]], mx_translate(mx_scale3(nd->pivot, -1.0)));
-                    if (nd->mesh != TDS_NONE && nd->primary) {
-                        mx_mat4 inv;
-                        p->object[nd->mesh] = p->node_object[f->order[oi]];
-                        mx_inverse(f->meshes[nd->mesh].local, &inv);
-                        p->file_to_world[nd->mesh] = mx_mul(p->object[nd->mesh], inv);
-                    }
-                } else {
-                    mx_vec3 pos = track_vec(&nd->pos, frame, mx_v3(0, 0, 0));
-                    pos = mx_point(parent, pos);
-                    p->node[f->order[oi]] = mx_translate(pos);
-                    if (nd->type == TDS_NODE_TARGET && nd->camera != TDS_NONE)
-                        p->camera[nd->camera].target = pos;
-                    if ((nd->type == TDS_NODE_LIGHT || nd->type == TDS_NODE_SPOT) &&
-                        nd->light != TDS_NONE)
-                        p->light[nd->light].position = pos;
-                    if (nd->type == TDS_NODE_LIGHT_TARGET && nd->light != TDS_NONE)
-                        p->light[nd->light].target = pos;
-                }
-            }
-        }
+    if (!cameras)
+        return;
+    for (i = 0; i < f->nnodes; i++) {
+        int idx = f->order[i];
+        if (f->nodes[idx].under_camera && f->nodes[idx].type != TDS_NODE_CAMERA)
+            eval_node(f, p, idx, frame);
     }
 }
 
@@ -523,9 +530,12 @@ int tds_mesh_normals(const tds_mesh *m, mx_vec3 *out)
      * at that vertex sharing a smoothing bit with this face. */
     uint32_t i, j, nv = m->nverts, nf = m->nfaces;
     uint32_t *start = calloc((size_t)nv + 1, sizeof *start);
+    char *flat_seen = calloc((size_t)nv + 1, 1);
+    int nflat = 0;
     uint32_t *list = malloc(sizeof *list * ((size_t)nf * 3 + 1));
     mx_vec3 *fn = malloc(sizeof *fn * ((size_t)nf + 1));
-    if (!start || !list || !fn) {
+    if (!start || !list || !fn || !flat_seen) {
+        free(flat_seen);
         free(start);
         free(list);
         free(fn);
@@ -545,6 +555,7 @@ int tds_mesh_normals(const tds_mesh *m, mx_vec3 *out)
     {
         uint32_t *fill = calloc((size_t)nv + 1, sizeof *fill);
         if (!fill) {
+            free(flat_seen);
             free(start);
             free(list);
             free(fn);
@@ -560,36 +571,46 @@ int tds_mesh_normals(const tds_mesh *m, mx_vec3 *out)
     for (i = 0; i < nf; i++) {
         const tds_face *f = &m->faces[i];
         for (j = 0; j < 3; j++) {
-            mx_vec3 sum = mx_v3(0, 0, 0);
-            uint32_t v = f->v[j], a, b;
+            mx_vec3 sum = mx_v3(0, 0, 0), counted[TDS_SMOOTH_DISTINCT];
+            uint32_t v = f->v[j], a;
+            int nc = 0, c;
             if (!f->smoothing) {
                 out[3 * i + j] = fn[i];
                 continue;
             }
+            if (start[v + 1] - start[v] > TDS_SMOOTH_MAX_FACES) {
+                /* bounded work on hostile input: such a vertex is flat */
+                out[3 * i + j] = fn[i];
+                if (!flat_seen[v]) {
+                    flat_seen[v] = 1;
+                    nflat++;
+                }
+                continue;
+            }
             /* faces from the last to the first, as lib3ds walks its
              * prepended lists: of near-parallel normals the last face's is
-             * the one kept */
+             * the one kept; each distinct normal counts once, "distinct"
+             * meaning not within 1e-5 of parallel to one counted */
             for (a = start[v + 1]; a-- > start[v];) {
                 uint32_t g = list[a];
                 int dup = 0;
                 if (!(m->faces[g].smoothing & f->smoothing))
                     continue;
-                /* count each distinct face normal once; "distinct" as in
-                 * lib3ds: not within 1e-5 of parallel to one counted */
-                for (b = a + 1; b < start[v + 1] && !dup; b++) {
-                    uint32_t h = list[b];
-                    dup = (m->faces[h].smoothing & f->smoothing) &&
-                          fabs(mx_dot(fn[h], fn[g]) - 1.0) < 1e-5;
-                }
-                if (!dup)
-                    sum = mx_add(sum, fn[g]);
+                for (c = 0; c < nc && !dup; c++)
+                    dup = fabs(mx_dot(counted[c], fn[g]) - 1.0) < 1e-5;
+                if (dup)
+                    continue;
+                sum = mx_add(sum, fn[g]);
+                if (nc < TDS_SMOOTH_DISTINCT)
+                    counted[nc++] = fn[g];
             }
             sum = mx_norm(sum);
             out[3 * i + j] = mx_len(sum) > 0 ? sum : fn[i];
         }
     }
+    free(flat_seen);
     free(start);
     free(list);
     free(fn);
-    return 0;
+    return nflat;
 }

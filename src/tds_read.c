@@ -1101,64 +1101,112 @@ static int rd_kfdata(rdr *r, const chunk *pc, int depth)
 
 /* ---- linking ------------------------------------------------------------ */
 
-static int find_name(const char *name, const void *arr, int n, size_t stride)
+/* Names are looked up through a sorted index so that linking stays
+ * O(n log n) however many objects and nodes a (hostile) file has. */
+typedef struct {
+    const char *name;
+    int index;
+} name_ref;
+
+static int cmp_ref(const void *a, const void *b)
 {
+    const name_ref *x = a, *y = b;
+    int c = strcmp(x->name, y->name);
+    return c ? c : x->index - y->index; /* the first of equal names wins */
+}
+
+static name_ref *name_index(rdr *r, const void *arr, int n, size_t stride)
+{
+    name_ref *ix = malloc(sizeof *ix * (size_t)(n ? n : 1));
     int i;
-    for (i = 0; i < n; i++)
-        if (!strcmp(name, (const char *)arr + (size_t)i * stride))
-            return i;
-    return TDS_NONE;
+    if (!ix) {
+        err_set(r->e, "%s: out of memory", r->name);
+        return NULL;
+    }
+    for (i = 0; i < n; i++) {
+        ix[i].name = (const char *)arr + (size_t)i * stride;
+        ix[i].index = i;
+    }
+    qsort(ix, (size_t)n, sizeof *ix, cmp_ref);
+    return ix;
+}
+
+static int find_name(const name_ref *ix, int n, const char *name)
+{
+    int lo = 0, hi = n;
+    while (lo < hi) { /* first entry >= name */
+        int mid = (lo + hi) / 2;
+        if (strcmp(ix[mid].name, name) < 0)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && !strcmp(ix[lo].name, name) ? ix[lo].index : TDS_NONE;
 }
 
 static int link_scene(rdr *r)
 {
     tds_file *f = r->f;
-    int i, j, n = f->nnodes, done = 0;
-    char *state;
-    /* face groups -> material indices */
+    int i, n = f->nnodes, done = 0, rc = 0;
+    char *state = NULL, *has_primary = NULL;
+    int *by_id = NULL, *gmat = NULL, *path = NULL;
+    name_ref *imat = name_index(r, f->materials, f->nmaterials, sizeof *f->materials);
+    name_ref *imesh = name_index(r, f->meshes, f->nmeshes, sizeof *f->meshes);
+    name_ref *icam = name_index(r, f->cameras, f->ncameras, sizeof *f->cameras);
+    name_ref *ilight = name_index(r, f->lights, f->nlights, sizeof *f->lights);
+    f->order = malloc(sizeof *f->order * (size_t)(n ? n : 1));
+    state = calloc((size_t)(n ? n : 1), 1);
+    path = malloc(sizeof *path * (size_t)(n ? n : 1));
+    has_primary = calloc((size_t)(f->nmeshes ? f->nmeshes : 1), 1);
+    by_id = malloc(sizeof *by_id * 65536);
+    gmat = malloc(sizeof *gmat * (size_t)(r->ngname ? r->ngname : 1));
+    if (!imat || !imesh || !icam || !ilight || !f->order || !state || !path || !has_primary ||
+        !by_id || !gmat) {
+        rc = err_set(r->e, "%s: out of memory", r->name);
+        goto out;
+    }
+    /* face groups -> material indices, each group's name looked up once */
+    for (i = 0; i < r->ngname; i++) {
+        gmat[i] = find_name(imat, f->nmaterials, r->gname[i]);
+        if (gmat[i] == TDS_NONE && r->gname[i][0])
+            err_warn(r->e, "%s: a mesh uses material '%s', which the file lacks; the default "
+                     "material is used", r->name, r->gname[i]);
+    }
     for (i = 0; i < f->nmeshes; i++) {
         tds_mesh *m = &f->meshes[i];
         uint32_t fi;
-        for (fi = 0; fi < m->nfaces; fi++) {
-            int g = m->faces[fi].material;
-            if (g == TDS_NONE)
-                continue;
-            m->faces[fi].material =
-                find_name(r->gname[g], f->materials, f->nmaterials, sizeof *f->materials);
-            if (m->faces[fi].material == TDS_NONE && r->gname[g][0]) {
-                err_warn(r->e, "%s: mesh '%s' uses material '%s', which the file lacks; "
-                         "the default material is used", r->name, m->name, r->gname[g]);
-                r->gname[g][0] = 0; /* warn once per group */
-            }
-        }
+        for (fi = 0; fi < m->nfaces; fi++)
+            if (m->faces[fi].material != TDS_NONE)
+                m->faces[fi].material = gmat[m->faces[fi].material];
     }
-    /* nodes -> what they drive, and parents by id */
+    /* nodes -> what they drive, and parents by id (the first node of an id) */
+    for (i = 0; i < 65536; i++)
+        by_id[i] = TDS_NONE;
+    for (i = n - 1; i >= 0; i--)
+        by_id[f->nodes[i].id & 0xFFFF] = i;
     for (i = 0; i < n; i++) {
         tds_node *nd = &f->nodes[i];
         switch (nd->type) {
         case TDS_NODE_OBJECT:
             if (strcmp(nd->name, "$$$DUMMY") != 0) {
-                nd->mesh = find_name(nd->name, f->meshes, f->nmeshes, sizeof *f->meshes);
+                nd->mesh = find_name(imesh, f->nmeshes, nd->name);
                 if (nd->mesh != TDS_NONE) {
-                    int prev;
-                    nd->primary = 1;
-                    for (prev = 0; prev < i; prev++)
-                        if (f->nodes[prev].type == TDS_NODE_OBJECT && f->nodes[prev].mesh == nd->mesh)
-                            nd->primary = 0;
-                }
-                if (nd->mesh == TDS_NONE)
+                    nd->primary = !has_primary[nd->mesh];
+                    has_primary[nd->mesh] = 1;
+                } else {
                     err_warn(r->e, "%s: keyframer node '%s' names no mesh; it only carries its "
                              "children", r->name, nd->name);
+                }
             }
             break;
         case TDS_NODE_CAMERA:
         case TDS_NODE_TARGET:
-            nd->camera = find_name(nd->name, f->cameras, f->ncameras, sizeof *f->cameras);
+            nd->camera = find_name(icam, f->ncameras, nd->name);
             break;
         case TDS_NODE_LIGHT:
         case TDS_NODE_SPOT:
         case TDS_NODE_LIGHT_TARGET:
-            nd->light = find_name(nd->name, f->lights, f->nlights, sizeof *f->lights);
+            nd->light = find_name(ilight, f->nlights, nd->name);
             break;
         default:
             break;
@@ -1167,47 +1215,55 @@ static int link_scene(rdr *r)
             err_warn(r->e, "%s: keyframer node '%s' is its own parent; treated as a root",
                      r->name, nd->name);
         } else if (nd->parent_id >= 0) {
-            for (j = 0; j < n; j++)
-                if (j != i && f->nodes[j].id == nd->parent_id)
-                    break;
-            if (j < n) {
+            int j = by_id[nd->parent_id & 0xFFFF];
+            if (j != TDS_NONE && j != i)
                 nd->parent = j;
-            } else {
+            else
                 err_warn(r->e, "%s: keyframer node '%s' has parent id %d, which no node has; "
                          "treated as a root", r->name, nd->name, nd->parent_id);
-            }
         }
     }
-    /* evaluation order, parents first; a cycle is broken with a warning
-     * (lib3ds loops forever on a self-parented node) */
-    f->order = malloc(sizeof *f->order * (size_t)(n ? n : 1));
-    state = calloc((size_t)(n ? n : 1), 1);
-    if (!f->order || !state) {
-        free(state);
-        return err_set(r->e, "%s: out of memory", r->name);
-    }
+    /* evaluation order, parents first, in O(n): walk up from each node to
+     * a placed node or a root, then place the path top down.  Meeting the
+     * path itself is a cycle (lib3ds loops forever on one): it is cut
+     * where it closes, with a warning.  state: 0 new, 1 on the path, 2 placed */
     for (i = 0; i < n; i++) {
-        while (!state[i]) {
-            /* place the topmost ancestor of i that is not placed yet */
-            int a = i, steps = 0;
-            while (f->nodes[a].parent != TDS_NONE && !state[f->nodes[a].parent]) {
-                a = f->nodes[a].parent;
-                if (++steps > n)
-                    break;
-            }
-            if (steps > n) {
-                /* a cycle: cut it where we stand, so the loop ends */
+        int len = 0, a = i;
+        while (a != TDS_NONE && state[a] == 0) {
+            state[a] = 1;
+            path[len++] = a;
+            if (f->nodes[a].parent != TDS_NONE && state[f->nodes[a].parent] == 1) {
                 err_warn(r->e, "%s: keyframer node '%s' is its own ancestor; treated as a root",
                          r->name, f->nodes[a].name);
                 f->nodes[a].parent = TDS_NONE;
-                continue;
             }
-            state[a] = 1;
-            f->order[done++] = a;
+            a = f->nodes[a].parent;
+        }
+        while (len > 0) {
+            int b = path[--len];
+            state[b] = 2;
+            f->order[done++] = b;
         }
     }
+    /* which nodes hang below a camera (their frames are settled after the
+     * cameras' in tds_eval) */
+    for (i = 0; i < n; i++) {
+        tds_node *nd = &f->nodes[f->order[i]];
+        nd->under_camera =
+            nd->parent != TDS_NONE && (f->nodes[nd->parent].type == TDS_NODE_CAMERA ||
+                                       f->nodes[nd->parent].under_camera);
+    }
+out:
+    free(imat);
+    free(imesh);
+    free(icam);
+    free(ilight);
     free(state);
-    return 0;
+    free(path);
+    free(has_primary);
+    free(by_id);
+    free(gmat);
+    return rc;
 }
 
 /* ---- entry points ------------------------------------------------------- */

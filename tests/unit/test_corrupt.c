@@ -5,6 +5,8 @@
  * nodes).  Every case must end in either a usable scene or one error naming
  * the file and the byte offset; never a crash, hang, leak or read out of
  * bounds (the suite also runs under ASan+UBSan). */
+#include <dirent.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,8 +48,16 @@ static int try_load(const unsigned char *d, size_t n, char *msg, size_t msgn)
         tds_eval(f, a, p);
         tds_eval(f, 0.5 * (a + b) + 0.25, p);
         for (i = 0; i < f->nmeshes; i++) {
+            int r, c;
+            for (r = 0; r < 4; r++)
+                for (c = 0; c < 4; c++)
+                    ck_assert_msg(isfinite(p->object[i].m[r][c]) &&
+                                      isfinite(p->file_to_world[i].m[r][c]),
+                                  "non-finite matrix for mesh %s", f->meshes[i].name);
+        }
+        for (i = 0; i < f->nmeshes; i++) {
             mx_vec3 *nrm = malloc(sizeof *nrm * (3 * (size_t)f->meshes[i].nfaces + 1));
-            ck_assert_int_eq(tds_mesh_normals(&f->meshes[i], nrm), 0);
+            ck_assert_int_ge(tds_mesh_normals(&f->meshes[i], nrm), 0);
             free(nrm);
         }
         tds_pose_free(p);
@@ -450,11 +460,72 @@ START_TEST(coincident_keys)
 }
 END_TEST
 
+/* inputs the fuzzer found (tests/fuzz/crashes/, see doc/fuzzing.md): each
+ * must load or fail cleanly, with finite matrices, within the time limit */
+START_TEST(fuzzer_findings)
+{
+    DIR *d = opendir("tests/fuzz/crashes");
+    struct dirent *de;
+    int n = 0;
+    ck_assert_ptr_nonnull(d);
+    while ((de = readdir(d)) != NULL) {
+        char path[1024];
+        size_t len;
+        unsigned char *data;
+        if (!strstr(de->d_name, ".3ds"))
+            continue;
+        snprintf(path, sizeof path, "tests/fuzz/crashes/%s", de->d_name);
+        data = ut_read(path, &len);
+        ck_assert_ptr_nonnull(data);
+        try_load(data, len, NULL, 0);
+        free(data);
+        n++;
+    }
+    closedir(d);
+    ck_assert_int_ge(n, 1);
+}
+END_TEST
+
+START_TEST(hostile_sizes_cost_bounded_time)
+{
+    /* a fan of 3000 faces around one vertex: the smooth normals there would
+     * cost O(k^2); the vertex is shaded flat and counted instead */
+    tds_mesh m;
+    tds_face *faces = calloc(3000, sizeof *faces);
+    float (*v)[3] = calloc(3002, sizeof *v);
+    mx_vec3 *out = malloc(sizeof *out * 9000);
+    int i;
+    memset(&m, 0, sizeof m);
+    for (i = 0; i < 3001; i++) {
+        v[i + 1][0] = (float)cos(i * 0.002);
+        v[i + 1][1] = (float)sin(i * 0.002);
+        v[i + 1][2] = (float)(0.001 * i);
+    }
+    for (i = 0; i < 3000; i++) {
+        faces[i].v[0] = 0;
+        faces[i].v[1] = (uint32_t)i + 1;
+        faces[i].v[2] = (uint32_t)i + 2;
+        faces[i].smoothing = 1;
+    }
+    m.nverts = 3002;
+    m.nfaces = 3000;
+    m.verts = v;
+    m.faces = faces;
+    ck_assert_int_eq(tds_mesh_normals(&m, out), 1);
+    for (i = 0; i < 9000; i++)
+        ck_assert(isfinite(out[i].x) && isfinite(out[i].y) && isfinite(out[i].z));
+    free(faces);
+    free(v);
+    free(out);
+}
+END_TEST
+
 Suite *suite_corrupt(void)
 {
     Suite *s = suite_create("corrupt");
     TCase *t = tcase_create("real");
     TCase *h = tcase_create("hand");
+    tcase_set_timeout(h, 60);
     tcase_set_timeout(t, 600);
     tcase_add_test(t, truncations_fail_cleanly);
     tcase_add_test(t, flipped_bytes_do_not_crash);
@@ -468,6 +539,8 @@ Suite *suite_corrupt(void)
     tcase_add_test(h, zero_length_and_empty);
     tcase_add_test(h, local_damage_warns);
     tcase_add_test(h, coincident_keys);
+    tcase_add_test(h, fuzzer_findings);
+    tcase_add_test(h, hostile_sizes_cost_bounded_time);
     suite_add_tcase(s, t);
     suite_add_tcase(s, h);
     return s;
