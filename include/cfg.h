@@ -43,6 +43,7 @@ typedef struct {
     int pixel_samples;
     int path_samples;
     int background;
+    int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */
     int bilateral_weight;
 } cfg_options;

@@ -20,6 +20,7 @@ typedef struct err_ctx {
     char msg[ERR_MSG_MAX]; /* first fatal error, empty when none */
     int failed;            /* non-zero once err_set was called */
     err_warn_fn warn;      /* NULL: warnings are counted only */
+    err_warn_fn note;      /* facts worth telling that are not problems; NULL: dropped */
     void *user;
     int nwarn;             /* warnings issued so far */
 } err_ctx;
@@ -27,18 +28,21 @@ typedef struct err_ctx {
 /* A context whose warnings go to fn(user, msg). */
 void err_init(err_ctx *e, err_warn_fn fn, void *user);
 
+#if defined(__GNUC__)
+#define ERR_PRINTF __attribute__((format(printf, 2, 3)))
+#else
+#define ERR_PRINTF
+#endif
+
 /* Record a fatal error; only the first one is kept.  Returns -1 so that
  * callers can write `return err_set(e, ...)`. */
-int err_set(err_ctx *e, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
+int err_set(err_ctx *e, const char *fmt, ...) ERR_PRINTF;
 
-void err_warn(err_ctx *e, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
+/* local damage that was repaired, or anything the user should fix */
+void err_warn(err_ctx *e, const char *fmt, ...) ERR_PRINTF;
+
+/* something the user should know that is no problem (a default camera
+ * chosen, a default light added) */
+void err_note(err_ctx *e, const char *fmt, ...) ERR_PRINTF;
 
 #endif

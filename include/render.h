@@ -14,6 +14,7 @@
 
 #include "cfg.h"
 #include "err.h"
+#include "img.h"
 
 typedef struct rd_scene rd_scene;
 
@@ -25,6 +26,32 @@ typedef struct {
 int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo, rd_scene **out,
             err_ctx *e);
 void rd_free(rd_scene *s);
+
+typedef struct {
+    int threads;              /* 0: all cores */
+    unsigned long seed;       /* results depend on it, not on the thread count */
+    /* called from worker threads, serialised, with the finished fraction of
+     * the frame; may be NULL (the driver prints progress) */
+    void (*progress)(void *user, double fraction);
+    void *user;
+} rd_render_options;
+
+typedef struct {
+    double seconds;           /* wall time of the frame */
+    long rays, shadow_rays;   /* rays cast, shadow rays among them */
+    long tests;               /* ray-triangle tests */
+    int nonfinite;            /* pixels that were NaN or Inf and were replaced */
+} rd_frame_stats;
+
+/* Renders frame `frame` into *out (allocated here; img_free it).  Pixels
+ * that come out NaN or infinite are reported through report(user, x, y)
+ * before being replaced by 0, and counted.  0, or -1 with e set. */
+int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
+                    rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
+                    void *user, err_ctx *e);
+
+/* the selected render mode can be rendered by this build; else e says why */
+int rd_can_render(const rd_scene *s, err_ctx *e);
 
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);

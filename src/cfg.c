@@ -67,6 +67,8 @@ static const cfg_info table[] = {
      "paths per pixel of RM_PATH_TRACING", 0},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
      "1: rays leaving the scene see the file's background colour, 0: black", 0},
+    {"default_light", CFG_INT, OFF(default_light), "1", 0, 1, NULL,
+     "1: a scene without any light gets one omni light at the camera, as in 3D Studio", 0},
     {"temporal_filter_back", CFG_INT, OFF(temporal_filter_back), "-1", -1, 100000, NULL,
      "frames back in the temporal window (M); -1: (temporal_filter_size-1)/2", 0},
     {"temporal_filter_forward", CFG_INT, OFF(temporal_filter_forward), "-1", -1, 100000, NULL,

@@ -39,3 +39,15 @@ void err_warn(err_ctx *e, const char *fmt, ...)
     else
         e->warn(e->user, buf);
 }
+
+void err_note(err_ctx *e, const char *fmt, ...)
+{
+    char buf[ERR_MSG_MAX];
+    va_list ap;
+    if (!e->note)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    e->note(e->user, buf);
+}

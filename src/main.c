@@ -6,6 +6,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "cfg.h"
 #include "err.h"
@@ -17,6 +20,136 @@ static void print_warning(void *user, const char *msg)
 {
     (void)user;
     fprintf(stderr, "warning: %s\n", msg);
+}
+
+static void print_note(void *user, const char *msg)
+{
+    (void)user;
+    fprintf(stderr, "note: %s\n", msg);
+}
+
+typedef struct {
+    int frame, index, count, tty;
+    double start;      /* of the whole run */
+    double frame_start;
+} progress;
+
+static double wall(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static void hms(double s, char *buf, size_t n)
+{
+    long t = (long)(s + 0.5);
+    snprintf(buf, n, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+}
+
+/* the terminal's progress line: frame i of N, percentage, elapsed and
+ * remaining time (estimated from the work done so far) */
+static void on_progress(void *user, double fraction)
+{
+    progress *p = user;
+    double el = wall() - p->start, done = p->index + fraction, rem;
+    char a[32], b[32];
+    if (!p->tty)
+        return;
+    rem = done > 0 ? el / done * (p->count - done) : 0;
+    hms(el, a, sizeof a);
+    hms(rem, b, sizeof b);
+    fprintf(stderr, "\rframe %d of %d (%d): %5.1f%%  elapsed %s  remaining %s ", p->index + 1,
+            p->count, p->frame, 100.0 * fraction, a, b);
+    fflush(stderr);
+}
+
+static void on_bad_pixel(void *user, int x, int y, const float *px)
+{
+    progress *p = user;
+    fprintf(stderr, "%swarning: frame %d: pixel (%d, %d) is (%g, %g, %g); written as 0\n",
+            p->tty ? "\n" : "", p->frame, x, y, px[0], px[1], px[2]);
+}
+
+/* mkdir -p */
+static int make_dirs(const char *path)
+{
+    char buf[4096];
+    size_t i, n = strlen(path);
+    if (n >= sizeof buf)
+        return -1;
+    memcpy(buf, path, n + 1);
+    for (i = 1; i <= n; i++)
+        if (buf[i] == '/' || buf[i] == 0) {
+            char c = buf[i];
+            buf[i] = 0;
+            if (mkdir(buf, 0777) && errno != EEXIST)
+                return -1;
+            buf[i] = c;
+        }
+    return 0;
+}
+
+static int render_all(rd_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
+                      int fb, long threads, long seed, err_ctx *e)
+{
+    char dir[4096], base[256], path[4200];
+    int first, last, f;
+    progress pg;
+    rd_render_options ro;
+    if (rd_can_render(s, e)) {
+        fprintf(stderr, "error: %s\n", e->msg);
+        return 1;
+    }
+    rd_frames(s, &first, &last);
+    if (have_frames) {
+        first = fa;
+        last = fb;
+    }
+    if (outdir) {
+        snprintf(dir, sizeof dir, "%s", outdir);
+    } else {
+        rd_base_name(scene, base, sizeof base);
+        snprintf(dir, sizeof dir, "%s", base); /* conventions: ./<base name>/ */
+    }
+    if (make_dirs(dir)) {
+        fprintf(stderr, "error: %s: cannot create the output directory: %s\n", dir,
+                strerror(errno));
+        return 1;
+    }
+    memset(&pg, 0, sizeof pg);
+    pg.count = last - first + 1;
+    pg.tty = isatty(2);
+    pg.start = wall();
+    memset(&ro, 0, sizeof ro);
+    ro.threads = (int)threads;
+    ro.seed = (unsigned long)seed;
+    ro.progress = on_progress;
+    ro.user = &pg;
+    for (f = first; f <= last; f++) {
+        img_rgb im;
+        rd_frame_stats st;
+        pg.frame = f;
+        pg.index = f - first;
+        if (rd_render_frame(s, f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
+            fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
+            return 1;
+        }
+        snprintf(path, sizeof path, "%s/frame_%04d.hdr", dir, f);
+        if (img_write_hdr(path, &im, e)) {
+            img_free(&im);
+            fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
+            return 1;
+        }
+        img_free(&im);
+        /* conventions: one line per frame, also when stderr is no terminal */
+        fprintf(stderr, "%sframe %d: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
+                        "triangle tests%s\n",
+                pg.tty ? "\r" : "", f, st.seconds, st.rays,
+                st.seconds > 0 ? st.rays / st.seconds : 0.0, st.shadow_rays, st.tests,
+                st.nonfinite ? ", non-finite pixels replaced" : "");
+    }
+    return 0;
 }
 
 static void usage(FILE *o)
@@ -93,7 +226,8 @@ static int parse_frames(const char *s, int *a, int *b)
 
 int main(int argc, char **argv)
 {
-    const char *scene = NULL, *sets[MAX_SETS], *camera = NULL;
+    const char *scene = NULL, *sets[MAX_SETS], *camera = NULL, *outdir = NULL;
+    const char *tonemap_dir = NULL;
     int nsets = 0, info = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
     long threads = 0, seed = 1;
     cfg_options opt;
@@ -103,6 +237,7 @@ int main(int argc, char **argv)
     char cfgpath[1024];
 
     err_init(&e, print_warning, NULL);
+    e.note = print_note;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -148,10 +283,10 @@ int main(int argc, char **argv)
                     fprintf(stderr, "error: --seed %s: expected a non-negative integer\n", v);
                     return 2;
                 }
-            } else if (!strcmp(a, "-t") || !strcmp(a, "-o")) {
-                fprintf(stderr, "error: %s: rendering and tone mapping are not built yet; "
-                                "this build reads scenes only (--info)\n", a);
-                return 2;
+            } else if (!strcmp(a, "-o")) {
+                outdir = v;
+            } else if (!strcmp(a, "-t")) {
+                tonemap_dir = v;
             }
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "error: unknown option '%s' (./r --help lists them)\n", a);
@@ -163,8 +298,6 @@ int main(int argc, char **argv)
             scene = a;
         }
     }
-    (void)threads;
-    (void)seed;
     if (!scene) {
         usage(stderr);
         return 2;
@@ -202,8 +335,9 @@ int main(int argc, char **argv)
         }
         return 0;
     }
-    rd_free(s);
-    fprintf(stderr, "error: %s: rendering is not built yet; this build reads scenes only "
-                    "(use --info)\n", scene);
-    return 2;
+    {
+        int rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &e);
+        rd_free(s);
+        return rc;
+    }
 }

@@ -5,346 +5,200 @@
 #include <ctype.h>
 #include <dirent.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "mx.h"
-#include "tde.h"
+#include "rng.h"
+#include "scene.h"
+#include "shade.h"
 #include "tds.h"
 
-#define LEFT_MAX 16
-
-typedef struct {
-    char name[TDS_NAME_MAX];
-    double kd[3], ks[3], kt[3], kr[3], ri, ns;
-    double emit[3];       /* radiant exitance of a 'lom' area light */
-    int is_light;
-    int two_sided;
-    char texture[TDS_PATH_MAX]; /* resolved path, empty when none or missing */
-    char texture_name[TDS_PATH_MAX];
-    int used;             /* some face uses it */
-} rd_material;
-
-typedef struct {
-    const char *what;
-    char why[256];
-} rd_left_out;
-
 struct rd_scene {
-    tds_file *tds;
-    tde_file *tde;
-    cfg_options opt;
-    rd_material *mats;  /* tds->nmaterials entries, then the default material */
-    int nmats;
-    int camera;         /* index into tds->cameras, or TDS_NONE: default camera */
-    tds_camera default_camera;
-    rd_left_out left[LEFT_MAX];
-    int nleft;
+    sc_scene sc;
 };
-
-void rd_base_name(const char *path, char *out, size_t n)
-{
-    const char *b = strrchr(path, '/'), *dot;
-    size_t len;
-    b = b ? b + 1 : path;
-    dot = strrchr(b, '.');
-    len = dot && dot != b ? (size_t)(dot - b) : strlen(b);
-    if (len >= n)
-        len = n - 1;
-    memcpy(out, b, len);
-    out[len] = 0;
-}
-
-void rd_sibling(const char *path, const char *ext, char *out, size_t n)
-{
-    const char *b = strrchr(path, '/'), *dot;
-    size_t len;
-    b = b ? b + 1 : path;
-    dot = strrchr(b, '.');
-    len = dot && dot != b ? (size_t)(dot - path) : strlen(path);
-    snprintf(out, n, "%.*s%s", (int)len, path, ext);
-}
-
-/* texture next to the .3ds, matched case-insensitively (3D Studio ran on
- * DOS: names in files rarely match the case on disk) */
-static int find_texture(const char *scene, const char *name, char *out, size_t n)
-{
-    char dir[TDS_PATH_MAX * 4];
-    const char *slash = strrchr(scene, '/'), *base = name;
-    DIR *d;
-    struct dirent *de;
-    const char *s;
-    /* only the file's own name counts: DOS paths in files point nowhere */
-    for (s = name; *s; s++)
-        if (*s == '/' || *s == '\\')
-            base = s + 1;
-    if (!*base)
-        return 0;
-    if (slash)
-        snprintf(dir, sizeof dir, "%.*s", (int)(slash - scene), scene);
-    else
-        snprintf(dir, sizeof dir, ".");
-    d = opendir(dir);
-    if (!d)
-        return 0;
-    while ((de = readdir(d)) != NULL) {
-        const char *a = de->d_name, *b = base;
-        while (*a && *b && tolower((unsigned char)*a) == tolower((unsigned char)*b)) {
-            a++;
-            b++;
-        }
-        if (!*a && !*b) {
-            if ((size_t)snprintf(out, n, "%s/%s", dir, de->d_name) >= n)
-                break; /* a path too long to hold is as good as missing */
-            closedir(d);
-            return 1;
-        }
-    }
-    closedir(d);
-    return 0;
-}
-
-static void add_left(rd_scene *s, const char *what, const char *why)
-{
-    if (s->nleft < LEFT_MAX) {
-        s->left[s->nleft].what = what;
-        snprintf(s->left[s->nleft].why, sizeof s->left[s->nleft].why, "%s", why);
-        s->nleft++;
-    }
-}
-
-static void build_material(rd_scene *s, rd_material *m, const tds_material *t)
-{
-    int c;
-    if (t) {
-        snprintf(m->name, sizeof m->name, "%s", t->name);
-        for (c = 0; c < 3; c++) {
-            m->kd[c] = t->diffuse[c];
-            m->ks[c] = t->specular[c] * t->shin_strength;
-            m->kt[c] = t->transparency;
-            m->kr[c] = t->refl.present ? t->refl.amount : 0.0;
-        }
-        m->ns = pow(2.0, t->shininess * 100.0 / 10.0); /* 0% -> 1, 100% -> 1024 */
-        m->two_sided = t->two_sided;
-        if (t->tex1.present && t->tex1.file[0])
-            snprintf(m->texture_name, sizeof m->texture_name, "%s", t->tex1.file);
-    } else {
-        snprintf(m->name, sizeof m->name, "%s", "(default)");
-        for (c = 0; c < 3; c++)
-            m->kd[c] = 0.588235; /* 3D Studio's default grey */
-        m->ns = 1;
-    }
-    m->ri = s->opt.refraction_index;
-}
-
-/* eq. 1.5, 1.9, 1.10: where kd + ks + kt + kr exceeds 1 on a channel, kd
- * and ks shrink so that the sum is 1 (kt + kr alone above 1 shrink too) */
-static void conserve_energy(rd_material *m)
-{
-    int c;
-    for (c = 0; c < 3; c++) {
-        double tr = m->kt[c] + m->kr[c], dk = m->kd[c] + m->ks[c];
-        if (tr > 1) {
-            m->kt[c] /= tr;
-            m->kr[c] /= tr;
-            tr = 1;
-        }
-        if (dk + tr > 1 && dk > 0) {
-            double f = (1 - tr) / dk;
-            m->kd[c] *= f;
-            m->ks[c] *= f;
-        }
-    }
-}
-
-static int find_mat(const rd_scene *s, const char *name)
-{
-    int i;
-    for (i = 0; i < s->tds->nmaterials; i++)
-        if (!strcmp(s->mats[i].name, name))
-            return i;
-    return TDS_NONE;
-}
-
-/* a camera that frames the bounding box of the file's vertices, seen from
- * the front (-y) and a little above, as 3D Studio's user view would */
-static void frame_scene(rd_scene *s)
-{
-    const tds_file *f = s->tds;
-    mx_vec3 lo = mx_v3(1e300, 1e300, 1e300), hi = mx_v3(-1e300, -1e300, -1e300), c, dir;
-    double r;
-    int i;
-    uint32_t v;
-    for (i = 0; i < f->nmeshes; i++)
-        for (v = 0; v < f->meshes[i].nverts; v++) {
-            const float *p = f->meshes[i].verts[v];
-            lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
-            hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
-        }
-    if (lo.x > hi.x)
-        lo = hi = mx_v3(0, 0, 0);
-    c = mx_scale3(mx_add(lo, hi), 0.5);
-    r = 0.5 * mx_len(mx_sub(hi, lo));
-    if (!(r > 0))
-        r = 1;
-    dir = mx_norm(mx_v3(0, -1, 0.35));
-    memset(&s->default_camera, 0, sizeof s->default_camera);
-    snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
-    s->default_camera.lens = 50;                       /* 48 degrees */
-    s->default_camera.target = c;
-    s->default_camera.position = mx_add(c, mx_scale3(dir, 1.1 * r / tan(24.0 * MX_PI / 180)));
-}
-
-static void analyse(rd_scene *s)
-{
-    const cfg_options *o = &s->opt;
-    int i, specular = 0, lights = 0, point = 0;
-    for (i = 0; i < s->nmats; i++) {
-        const rd_material *m = &s->mats[i];
-        int c;
-        if (!m->used)
-            continue;
-        for (c = 0; c < 3; c++)
-            if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
-                specular = 1;
-        if (m->is_light)
-            lights = 1;
-    }
-    for (i = 0; i < s->tds->nlights; i++)
-        if (!s->tds->lights[i].off)
-            point = 1;
-    if (o->render_mode == RM_DIRECT_LIGHT || o->render_mode == RM_PATH_TRACING) {
-        add_left(s, "global photon map", o->render_mode == RM_DIRECT_LIGHT
-                                             ? "RM_DIRECT_LIGHT computes direct light only"
-                                             : "RM_PATH_TRACING uses no photon maps");
-        add_left(s, "caustic photon map", o->render_mode == RM_DIRECT_LIGHT
-                                              ? "RM_DIRECT_LIGHT computes direct light only"
-                                              : "RM_PATH_TRACING uses no photon maps");
-    } else if (!specular) {
-        add_left(s, "caustic photon map",
-                 "no surface the lights can reach is specular, mirroring or transparent");
-    }
-    if (o->render_mode != RM_MONTE_CARLO)
-        add_left(s, "final gathering", "only RM_MONTE_CARLO gathers");
-    if (!lights)
-        add_left(s, "area-light sampling", "no 'lom' line names a material that a face uses");
-    if (!point)
-        add_left(s, "point-light shadow rays", "the scene has no omni or spot light that is on");
-    for (i = 0; i < s->nmats; i++)
-        if (s->mats[i].texture_name[0] && !s->mats[i].used) {
-            add_left(s, "texture decoding", "some textured materials are used by no face");
-            break;
-        }
-}
 
 int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo, rd_scene **out,
             err_ctx *e)
 {
-    rd_scene *s;
-    char tdepath[TDS_PATH_MAX + 8];
-    int i, rc;
+    rd_scene *s = calloc(1, sizeof *s);
     *out = NULL;
-    s = calloc(1, sizeof *s);
     if (!s)
         return err_set(e, "%s: out of memory", path);
-    s->opt = *opt;
-    if (tds_load(path, &s->tds, e)) {
+    if (sc_build(&s->sc, path, opt, lo ? lo->camera : NULL, lo ? lo->no_leave_out : 0, e)) {
         free(s);
         return -1;
     }
-    rd_sibling(path, ".3de", tdepath, sizeof tdepath);
-    rc = tde_load(tdepath, &s->tde, e);
-    if (rc < 0) {
-        rd_free(s);
-        return -1;
-    }
-    s->nmats = s->tds->nmaterials + 1;
-    s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
-    if (!s->mats) {
-        rd_free(s);
-        return err_set(e, "%s: out of memory", path);
-    }
-    for (i = 0; i < s->tds->nmaterials; i++)
-        build_material(s, &s->mats[i], &s->tds->materials[i]);
-    build_material(s, &s->mats[s->nmats - 1], NULL);
-    if (s->tde) {
-        for (i = 0; i < s->tde->nmats; i++) {
-            const tde_material *t = &s->tde->mats[i];
-            int m = find_mat(s, t->material);
-            if (m == TDS_NONE) {
-                err_warn(e, "%s:%d: material '%s' is not in %s; its 'mat' block is ignored",
-                         tdepath, t->line, t->material, path);
-                continue;
-            }
-            if (t->set & TDE_KD)
-                memcpy(s->mats[m].kd, t->kd, sizeof t->kd);
-            if (t->set & TDE_KS)
-                memcpy(s->mats[m].ks, t->ks, sizeof t->ks);
-            if (t->set & TDE_KT)
-                memcpy(s->mats[m].kt, t->kt, sizeof t->kt);
-            if (t->set & TDE_KR)
-                memcpy(s->mats[m].kr, t->kr, sizeof t->kr);
-            if (t->set & TDE_RI)
-                s->mats[m].ri = t->ri;
-            if (t->set & TDE_NS)
-                s->mats[m].ns = t->ns;
-        }
-        for (i = 0; i < s->tde->nlights; i++) {
-            const tde_light *l = &s->tde->lights[i];
-            int m = find_mat(s, l->material), c;
-            if (m == TDS_NONE) {
-                err_warn(e, "%s:%d: material '%s' is not in %s; its 'lom' light is ignored",
-                         tdepath, l->line, l->material, path);
-                continue;
-            }
-            s->mats[m].is_light = 1;
-            for (c = 0; c < 3; c++)
-                s->mats[m].emit[c] = l->rgb[c] * l->intensity;
-        }
-    }
-    for (i = 0; i < s->nmats; i++)
-        conserve_energy(&s->mats[i]);
-    for (i = 0; i < s->tds->nmeshes; i++) {
-        const tds_mesh *m = &s->tds->meshes[i];
-        uint32_t fi;
-        mx_mat4 inv;
-        for (fi = 0; fi < m->nfaces; fi++)
-            s->mats[m->faces[fi].material == TDS_NONE ? s->nmats - 1 : m->faces[fi].material]
-                .used = 1;
-        if (!mx_inverse(m->local, &inv))
-            err_warn(e, "%s: mesh '%s' has a singular local matrix; its vertices are used as "
-                     "stored", path, m->name);
-    }
-    for (i = 0; i < s->nmats; i++) {
-        rd_material *m = &s->mats[i];
-        if (m->texture_name[0] && m->used &&
-            !find_texture(path, m->texture_name, m->texture, sizeof m->texture))
-            err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
-                     "diffuse colour is used", path, m->texture_name, m->name);
-    }
-    /* the camera */
-    s->camera = s->tds->ncameras ? 0 : TDS_NONE;
-    if (lo && lo->camera) {
-        s->camera = TDS_NONE;
-        for (i = 0; i < s->tds->ncameras; i++)
-            if (!strcmp(s->tds->cameras[i].name, lo->camera)) {
-                s->camera = i;
-                break;
-            }
-        if (s->camera == TDS_NONE) {
-            err_set(e, "%s: no camera named '%s' (the file has %d)", path, lo->camera,
-                    s->tds->ncameras);
-            rd_free(s);
-            return -1;
-        }
-    }
-    if (s->camera == TDS_NONE) {
-        frame_scene(s);
-        err_warn(e, "%s: no camera in the file; a default camera frames the scene", path);
-    }
-    if (!(lo && lo->no_leave_out))
-        analyse(s);
     *out = s;
+    return 0;
+}
+
+void rd_base_name(const char *path, char *out, size_t n) { sc_base_name(path, out, n); }
+
+void rd_sibling(const char *path, const char *ext, char *out, size_t n)
+{
+    sc_sibling(path, ext, out, n);
+}
+
+int rd_can_render(const rd_scene *s, err_ctx *e)
+{
+    if (s->sc.opt.render_mode != RM_DIRECT_LIGHT)
+        return err_set(e, "%s: render_mode %s is not built yet; this build renders "
+                       "RM_DIRECT_LIGHT (--set render_mode=RM_DIRECT_LIGHT)", s->sc.tds->path,
+                       cfg_enum_name("render_mode", s->sc.opt.render_mode));
+    return 0;
+}
+
+/* ---- rendering a frame ------------------------------------------------------- */
+
+typedef struct {
+    const sc_scene *s;
+    const sc_frame *fr;
+    img_rgb *im;
+    int frame;
+    unsigned long seed;
+    pthread_mutex_t lock;
+    int next_row, rows_done;
+    sh_counters total;
+    const rd_render_options *ro;
+} job;
+
+/* pixel (x, y): the average radiance over its area (conventions: a box
+ * filter), by `pixel_samples` stratified jittered samples; one sample is
+ * the pixel's centre */
+static void render_pixel(const job *j, int x, int y, sh_counters *c)
+{
+    const sc_scene *s = j->s;
+    const sc_camera *cam = &j->fr->cam;
+    int n = s->opt.pixel_samples, sx = (int)ceil(sqrt((double)n)), k, q;
+    int sy = (n + sx - 1) / sx;
+    double w = j->im->w, h = j->im->h, tx = tan(0.5 * cam->fov * MX_PI / 180.0), sum[3] = {0, 0, 0};
+    rn_state r = rn_seed(j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->im->w + x, 0);
+    for (k = 0; k < n; k++) {
+        double px = 0.5, py = 0.5, L[3], ndx, ndy;
+        mx_vec3 d;
+        if (n > 1) { /* cell (k mod sx, k div sx) of an sx x sy grid, jittered */
+            px = ((k % sx) + rn_uniform(&r)) / sx;
+            py = ((k / sx) + rn_uniform(&r)) / sy;
+        }
+        /* the horizontal field of view spans the image's width; rows run
+         * from the top (the up vector's side) down */
+        ndx = (2 * (x + px) / w - 1) * tx;
+        ndy = (1 - 2 * (y + py) / h) * tx * h / w;
+        d = mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx), mx_scale3(cam->up, ndy)));
+        sh_radiance(s, j->fr, cam->position, d, 0, L, c);
+        for (q = 0; q < 3; q++)
+            sum[q] += L[q];
+    }
+    for (q = 0; q < 3; q++)
+        j->im->px[((size_t)y * j->im->w + x) * 3 + q] = (float)(sum[q] / n);
+}
+
+static void *worker(void *arg)
+{
+    job *j = arg;
+    sh_counters c;
+    memset(&c, 0, sizeof c);
+    for (;;) {
+        int y, x;
+        pthread_mutex_lock(&j->lock);
+        y = j->next_row++;
+        pthread_mutex_unlock(&j->lock);
+        if (y >= j->im->h)
+            break;
+        for (x = 0; x < j->im->w; x++)
+            render_pixel(j, x, y, &c);
+        pthread_mutex_lock(&j->lock);
+        j->rows_done++;
+        if (j->ro && j->ro->progress)
+            j->ro->progress(j->ro->user, (double)j->rows_done / j->im->h);
+        pthread_mutex_unlock(&j->lock);
+    }
+    pthread_mutex_lock(&j->lock);
+    j->total.rays += c.rays;
+    j->total.shadow_rays += c.shadow_rays;
+    j->total.tests += c.tests;
+    pthread_mutex_unlock(&j->lock);
+    return NULL;
+}
+
+typedef struct {
+    void (*fn)(void *user, int x, int y, const float *px);
+    void *user;
+    const img_rgb *im;
+} report_ctx;
+
+static void report_pixel(void *user, int x, int y)
+{
+    report_ctx *r = user;
+    if (r->fn)
+        r->fn(r->user, x, y, r->im->px + ((size_t)y * r->im->w + x) * 3);
+}
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
+                    rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
+                    void *user, err_ctx *e)
+{
+    job j;
+    sc_frame *fr;
+    pthread_t th[256];
+    int n = ro && ro->threads > 0 ? ro->threads : (int)sysconf(_SC_NPROCESSORS_ONLN), i, started = 0;
+    double t0 = now();
+    report_ctx rc;
+    memset(st, 0, sizeof *st);
+    if (rd_can_render(s, e))
+        return -1;
+    if (n < 1)
+        n = 1;
+    if (n > 256)
+        n = 256;
+    if (img_alloc(out, s->sc.opt.res_x, s->sc.opt.res_y))
+        return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, s->sc.opt.res_y);
+    fr = sc_frame_new(&s->sc);
+    if (!fr) {
+        img_free(out);
+        return err_set(e, "out of memory");
+    }
+    sc_frame_set(&s->sc, fr, frame);
+    if (fr->pose->overflows)
+        err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); those nodes "
+                 "follow their parents only", s->sc.tds->path, frame, fr->pose->overflows);
+    memset(&j, 0, sizeof j);
+    j.s = &s->sc;
+    j.fr = fr;
+    j.im = out;
+    j.frame = frame;
+    j.seed = ro ? ro->seed : 1;
+    j.ro = ro;
+    pthread_mutex_init(&j.lock, NULL);
+    for (i = 1; i < n; i++)
+        if (pthread_create(&th[i], NULL, worker, &j) == 0)
+            started = i;
+        else
+            break;
+    worker(&j); /* this thread works too */
+    for (i = 1; i <= started; i++)
+        pthread_join(th[i], NULL);
+    pthread_mutex_destroy(&j.lock);
+    sc_frame_free(fr);
+    rc.fn = report;
+    rc.user = user;
+    rc.im = out;
+    st->nonfinite = img_check_finite(out, report_pixel, &rc);
+    st->rays = j.total.rays;
+    st->shadow_rays = j.total.shadow_rays;
+    st->tests = j.total.tests;
+    st->seconds = now() - t0;
     return 0;
 }
 
@@ -352,13 +206,11 @@ void rd_free(rd_scene *s)
 {
     if (!s)
         return;
-    tds_free(s->tds);
-    tde_free(s->tde);
-    free(s->mats);
+    sc_release(&s->sc);
     free(s);
 }
 
-void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->tds, first, last); }
+void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds, first, last); }
 
 /* ---- JSON -------------------------------------------------------------- */
 
@@ -423,12 +275,12 @@ static void js_mat(FILE *o, mx_mat4 m)
 
 static const tds_camera *cur_camera(const rd_scene *s)
 {
-    return s->camera == TDS_NONE ? &s->default_camera : &s->tds->cameras[s->camera];
+    return s->sc.camera == TDS_NONE ? &s->sc.default_camera : &s->sc.tds->cameras[s->sc.camera];
 }
 
 int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last, err_ctx *e)
 {
-    const tds_file *f = s->tds;
+    const tds_file *f = s->sc.tds;
     int i, fr, ff, fl;
     tds_frames(f, &ff, &fl);
     fprintf(o, "{\"file\":");
@@ -437,10 +289,10 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
             f->has_keyframer ? "true" : "false");
     js_num(o, f->has_current_frame ? f->current_frame : 0);
     fprintf(o, ",\n\"render_mode\":\"%s\",\n\"objects\":[", cfg_enum_name("render_mode",
-                                                                         s->opt.render_mode));
+                                                                         s->sc.opt.render_mode));
     for (i = 0; i < f->nmeshes; i++) {
         const tds_mesh *m = &f->meshes[i];
-        char *seen = calloc((size_t)s->nmats, 1);
+        char *seen = calloc((size_t)s->sc.nmats, 1);
         uint32_t fi;
         int k, firstm = 1;
         if (!seen)
@@ -452,13 +304,13 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
                 m->nverts, m->nfaces, m->uv ? m->nverts : 0, m->hidden ? "true" : "false");
         for (fi = 0; fi < m->nfaces; fi++) {
             int mi = m->faces[fi].material;
-            seen[mi == TDS_NONE ? s->nmats - 1 : mi] = 1;
+            seen[mi == TDS_NONE ? s->sc.nmats - 1 : mi] = 1;
         }
-        for (k = 0; k < s->nmats; k++)
+        for (k = 0; k < s->sc.nmats; k++)
             if (seen[k]) {
                 if (!firstm)
                     fputc(',', o);
-                js_str(o, s->mats[k].name);
+                js_str(o, s->sc.mats[k].name);
                 firstm = 0;
             }
         free(seen);
@@ -485,7 +337,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         js_num(o, c->near_range);
         fprintf(o, ",\"far\":");
         js_num(o, c->far_range);
-        fprintf(o, ",\"selected\":%s}", s->camera == i ? "true" : "false");
+        fprintf(o, ",\"selected\":%s}", s->sc.camera == i ? "true" : "false");
     }
     fprintf(o, "],\n\"lights\":[");
     for (i = 0; i < f->nlights; i++) {
@@ -493,7 +345,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         double phi[3];
         int c;
         for (c = 0; c < 3; c++)
-            phi[c] = l->color[c] * l->multiplier * s->opt.light_power;
+            phi[c] = l->color[c] * l->multiplier * s->sc.opt.light_power;
         fprintf(o, "%s\n {\"name\":", i ? "," : "");
         js_str(o, l->name);
         fprintf(o, ",\"type\":\"%s\",\"position\":", l->spot ? "spot" : "omni");
@@ -518,19 +370,19 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
     fprintf(o, "],\n\"area_lights\":[");
     {
         int n = 0;
-        for (i = 0; i < s->nmats; i++)
-            if (s->mats[i].is_light) {
+        for (i = 0; i < s->sc.nmats; i++)
+            if (s->sc.mats[i].is_light) {
                 fprintf(o, "%s\n {\"material\":", n++ ? "," : "");
-                js_str(o, s->mats[i].name);
+                js_str(o, s->sc.mats[i].name);
                 fprintf(o, ",\"exitance\":");
-                js_v3(o, s->mats[i].emit);
+                js_v3(o, s->sc.mats[i].emit);
                 fputc('}', o);
             }
     }
     fprintf(o, "],\n\"materials\":[");
     for (i = 0; i < f->nmaterials; i++) {
         const tds_material *t = &f->materials[i];
-        const rd_material *m = &s->mats[i];
+        const sc_material *m = &s->sc.mats[i];
         fprintf(o, "%s\n {\"name\":", i ? "," : "");
         js_str(o, t->name);
         fprintf(o, ",\"ambient\":");
@@ -589,7 +441,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         const cfg_info *t = cfg_table(&nopt);
         for (k = 0; k < nopt; k++) {
             char v[64];
-            cfg_format(&s->opt, k, v, sizeof v);
+            cfg_format(&s->sc.opt, k, v, sizeof v);
             fprintf(o, "%s\"%s\":", k ? "," : "", t[k].name);
             if (t[k].type == CFG_ENUM)
                 js_str(o, v);
@@ -598,11 +450,11 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         }
     }
     fprintf(o, "},\n\"left_out\":[");
-    for (i = 0; i < s->nleft; i++) {
+    for (i = 0; i < s->sc.nleft; i++) {
         fprintf(o, "%s\n {\"what\":", i ? "," : "");
-        js_str(o, s->left[i].what);
+        js_str(o, s->sc.left[i].what);
         fprintf(o, ",\"why\":");
-        js_str(o, s->left[i].why);
+        js_str(o, s->sc.left[i].why);
         fputc('}', o);
     }
     fputc(']', o);
@@ -667,8 +519,8 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
                 js_v3(o, hi);
                 fputc(']', o);
             }
-            if (s->camera != TDS_NONE) {
-                cs = p->camera[s->camera];
+            if (s->sc.camera != TDS_NONE) {
+                cs = p->camera[s->sc.camera];
             } else {
                 cs.position = cam->position;
                 cs.target = cam->target;

@@ -20,7 +20,7 @@ static int cmp(const void *a, const void *b)
 
 const char *const *ut_real_files(void)
 {
-    static char paths[64][1200];
+    static char paths[64][1400];
     static const char *list[65];
     static int done;
     int n = 0;
@@ -31,7 +31,7 @@ const char *const *ut_real_files(void)
     d = opendir(ut_scene_dir());
     if (d) {
         while ((de = readdir(d)) != NULL && n < 64) {
-            char p[1200];
+            char p[1400];
             unsigned char h[2];
             FILE *fp;
             snprintf(p, sizeof p, "%s/%s", ut_scene_dir(), de->d_name);
@@ -39,7 +39,7 @@ const char *const *ut_real_files(void)
             if (!fp)
                 continue;
             if (fread(h, 1, 2, fp) == 2 && h[0] == 0x4D && h[1] == 0x4D) {
-                memcpy(paths[n], p, sizeof p);
+                snprintf(paths[n], sizeof paths[n], "%s", p);
                 list[n] = paths[n];
                 n++;
             }

@@ -43,5 +43,8 @@ Suite *suite_tracks(void);
 Suite *suite_corrupt(void);
 Suite *suite_cfg(void);
 Suite *suite_tde(void);
+Suite *suite_img(void);
+Suite *suite_kd(void);
+Suite *suite_shade(void);
 
 #endif

@@ -1,0 +1,63 @@
+/* img: linear RGB images, Radiance RGBE (.hdr) files and JPEG output.
+ *
+ * Contract: an img_rgb holds linear radiance, 3 floats (R, G, B) per pixel,
+ * row 0 at the top.  Files are written to a temporary name in the target's
+ * directory and renamed over the target only once complete, so a killed
+ * process never leaves a truncated file; the temporary is removed on any
+ * error.  Readers never trust the file: every problem is one err_set()
+ * naming the file and the byte offset ("f.hdr: byte 123: problem").
+ * Nothing here prints or aborts.
+ */
+#ifndef IMG_H
+#define IMG_H
+
+#include "err.h"
+
+typedef struct {
+    int w, h;
+    float *px; /* w * h * 3, row-major from the top */
+} img_rgb;
+
+/* Largest width or height accepted by img_alloc and the reader. */
+#define IMG_MAX_DIM 65536
+
+/* Zeroed w x h image; 0, or -1 (im left empty) for a bad size or no memory. */
+int img_alloc(img_rgb *im, int w, int h);
+/* Frees the pixels and empties im; safe on an empty image. */
+void img_free(img_rgb *im);
+
+/* Radiance RGBE: "#?RADIANCE", "FORMAT=32-bit_rle_rgbe", blank line,
+ * "-Y H +X W", then scanlines top first, new-style run-length encoded for
+ * widths 8..32767 and flat otherwise.  Encoding is Ward's (Radiance
+ * setcolr): shared exponent from frexp of the largest channel, mantissas
+ * truncated.  Negative and NaN channels are stored as 0, values beyond the
+ * format's range (about 1.7e38) as its largest value; call
+ * img_check_finite() first to hear about them.  0, or -1 with e set. */
+int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e);
+
+/* Reads new-style RLE and flat (including old-style run) RGBE with the
+ * "-Y H +X W" orientation; EXPOSURE= lines are divided out.  Decoding is
+ * Radiance's colr_color ((m + 0.5) 2^(e-136), the centre of the bucket),
+ * except that a zero mantissa stays exactly 0 (black channels stay black).
+ * On success *out owns the pixels (img_free); on error it is left empty. */
+int img_read_hdr(const char *path, img_rgb *out, err_ctx *e);
+
+/* The same, decoding m 2^(e-136), the lower end of each bucket, as
+ * pfsinrgbe (and stb_image, Walter's rgbe.c) do: what the pfstools
+ * pipeline sees, used by the built-in tone mapper to give its result.
+ * The round trip then loses up to a whole step (2^-7 of the largest
+ * channel) instead of half of one. */
+int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e);
+
+/* Counts the pixels with a NaN, infinite or negative channel, calls
+ * report(user, x, y) for each (before changing it, so that the caller can
+ * print its values; report may be NULL) and replaces the whole pixel by 0.
+ * Returns the count. */
+int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void *user);
+
+/* Baseline JPEG of w x h 8-bit RGB (row 0 at the top), quality 1..100,
+ * written atomically like the .hdr files.  0, or -1 with e set. */
+int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
+                   err_ctx *e);
+
+#endif

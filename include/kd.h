@@ -1,0 +1,64 @@
+/* kd: one kd-tree per object over its object-space triangles (thesis
+ * sec. 1.3.2, Algorithms 1 and 2).
+ *
+ * Contract: kd_build() copies the triangles into the tree, so the caller's
+ * arrays may go; the tree is then read-only and may be shared by threads.
+ * Rays are in the tree's (object) space; t is the parameter along the
+ * direction as given (not normalised), so hits in different objects compare
+ * by t.  The triangle test is watertight (Woop, Benthin & Wald 2013): a ray
+ * through a shared edge or vertex of a closed mesh always hits one of the
+ * triangles (thesis sec. 1.9 saw leaks with Moller's test).  Builders are
+ * behind kd_builder so that a better one can replace the mid-split.
+ */
+#ifndef KD_H
+#define KD_H
+
+#include <stdint.h>
+
+#include "err.h"
+#include "mx.h"
+
+typedef enum {
+    KD_MIDSPLIT /* Algorithm 1: halve the cell, cycling x, y, z with depth */
+} kd_builder;
+
+typedef struct {
+    mx_vec3 lo, hi;
+} kd_box;
+
+typedef struct {
+    double t;    /* ray parameter of the hit */
+    double u, v; /* barycentric weights of vertices 1 and 2: hit = (1-u-v) A + u B + v C */
+    uint32_t tri;
+} kd_hit;
+
+typedef struct {
+    long nodes, leaves, refs, max_depth, empty_leaves;
+} kd_stats;
+
+typedef struct kd_tree kd_tree;
+
+/* tris[i] indexes verts; degenerate triangles are kept (they never hit).
+ * Returns NULL with the error set when out of memory. */
+kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntris, kd_builder b,
+                  err_ctx *e);
+void kd_free(kd_tree *t);
+kd_box kd_bounds(const kd_tree *t);
+kd_stats kd_get_stats(const kd_tree *t);
+
+/* nearest hit with tmin < t < tmax; 1 if there is one.  *tests counts
+ * ray-triangle tests (may be NULL). */
+int kd_intersect(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                 kd_hit *hit, long *tests);
+/* any hit with tmin < t < tmax (shadow rays) */
+int kd_occluded(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                long *tests);
+
+/* the watertight ray-triangle test; 1 with t, u, v on a hit in (tmin, tmax) */
+int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, double tmin,
+                double tmax, double *t, double *u, double *v);
+/* ray against box: the parameter interval inside it, clipped to (tmin, tmax) */
+int kd_box_clip(kd_box b, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, double *t0,
+                double *t1);
+
+#endif

@@ -1,0 +1,142 @@
+/* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
+ *
+ * Contract: sc_build() turns the file data (.3ds, .3de, options) into
+ * objects with object-space triangles, one kd-tree each (built once: rigid
+ * motion between frames changes only matrices), smooth normals, texture
+ * coordinates, materials with textures decoded (only those some face uses),
+ * and lights.  A scene is read-only afterwards.  sc_frame_set() evaluates
+ * the keyframer at a frame into a separate sc_frame: world matrices M and
+ * M^-1 per object, world bounds, camera and lights.  sc_intersect() and
+ * sc_occluded() are pure functions of (scene, frame, ray), safe to call
+ * from many threads.
+ */
+#ifndef SCENE_H
+#define SCENE_H
+
+#include <stdint.h>
+
+#include "cfg.h"
+#include "err.h"
+#include "kd.h"
+#include "mx.h"
+#include "tde.h"
+#include "tds.h"
+#include "tex.h"
+
+typedef struct {
+    char name[TDS_NAME_MAX];
+    double kd[3], ks[3], kt[3], kr[3], ri, ns; /* after energy conservation */
+    double ks_raw[3];     /* ks before it, for textured points (sc_coefficients) */
+    double emit[3];       /* radiant exitance of a 'lom' area light, W per unit area */
+    int is_light;
+    int two_sided;
+    char texture_name[TDS_PATH_MAX]; /* as in the file */
+    char texture[TDS_PATH_MAX * 4];  /* the file found beside the scene, or empty */
+    tx_image tex;                    /* decoded when some face uses the material */
+    tx_mapping map;
+    int used;             /* some face uses it */
+} sc_material;
+
+typedef struct {
+    int mesh;             /* index into tds->meshes */
+    kd_tree *tree;        /* object space */
+    mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
+    const float (*uv)[2]; /* per vertex (the mesh's own), or NULL */
+    const tds_face *faces;
+    int *mat;             /* per face: index into sc_scene.mats */
+} sc_object;
+
+typedef struct {
+    int on;
+    int spot;
+    int node_light;       /* index into tds->lights */
+    double power[3];      /* Phi = colour * multiplier * light_power, W */
+} sc_light;
+
+typedef struct {
+    const char *what;
+    char why[256];
+} sc_left_out;
+
+#define SC_LEFT_MAX 16
+
+typedef struct sc_scene {
+    tds_file *tds;
+    tde_file *tde;
+    cfg_options opt;
+    sc_material *mats;    /* tds->nmaterials entries, then the default material */
+    int nmats;
+    sc_object *objs;
+    int nobjs;
+    sc_light *lights;
+    int nlights;
+    double extent;        /* diagonal of the stored vertices' bounding box */
+    int camera;           /* index into tds->cameras, or TDS_NONE: default camera */
+    tds_camera default_camera;
+    sc_left_out left[SC_LEFT_MAX];
+    int nleft;
+} sc_scene;
+
+typedef struct {
+    mx_mat4 m, minv;      /* object -> world and back */
+    mx_mat4 nrm;          /* (M^-1)^T, for object-space normals (eq. 1.3) */
+    mx_mat4 fnrm;         /* the same for stored-space normals: (file -> world)^-T */
+    double fsign;         /* sign of det(file -> world): a mirroring flips the front */
+    kd_box box;           /* world bounds */
+    int visible;
+} sc_instance;
+
+typedef struct {
+    mx_vec3 position, target, right, up, forward; /* unit axes */
+    double fov;           /* horizontal, degrees */
+    double roll;
+} sc_camera;
+
+typedef struct {
+    mx_vec3 position, axis; /* spot axis: unit, towards the target */
+    double cos_hot, cos_fall; /* cosines of the half angles */
+    double power[3];
+} sc_light_state;
+
+typedef struct {
+    double frame;
+    tds_pose *pose;
+    sc_instance *inst;    /* per object */
+    sc_camera cam;
+    sc_light_state *lights;
+} sc_frame;
+
+typedef struct {
+    double t;
+    mx_vec3 p;            /* world hit point */
+    mx_vec3 ng;           /* geometric normal, world, unit, on the front side (CCW winding) */
+    mx_vec3 ns;           /* interpolated shading normal, world, unit, same side as ng */
+    double u, v;          /* barycentrics (eq. 1.11 in conventions' form) */
+    double uv[2];         /* texture coordinates, if the mesh has them */
+    int has_uv;
+    int obj, mat;
+    uint32_t tri;
+} sc_hit;
+
+/* "a/b/scene.3ds" -> "scene"; and the path with another extension */
+void sc_base_name(const char *path, char *out, size_t n);
+void sc_sibling(const char *path, const char *ext, char *out, size_t n);
+
+int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *camera,
+             int no_leave_out, err_ctx *e);
+void sc_release(sc_scene *s);
+
+sc_frame *sc_frame_new(const sc_scene *s);
+void sc_frame_free(sc_frame *fr);
+void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame);
+
+int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                 double tmax, sc_hit *hit, long *tests);
+int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                double tmax, long *tests);
+
+/* kd and ks at a hit: the material's, or with its texture as kd (scaled
+ * with ks to conserve energy, thesis sec. 1.8) */
+void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3]);
+
+#endif

@@ -1,0 +1,40 @@
+/* shade: light transport of the classic ray tracer, RM_DIRECT_LIGHT
+ * (thesis ch. 1).
+ *
+ * Contract: sh_radiance() is a pure function of (scene, frame, ray) plus
+ * the caller's counters: the radiance arriving along the ray, from the
+ * modified Phong model under point and spot lights with shadow rays
+ * (eq. 1.6), ideal mirror reflection (eq. 1.7) and refraction by Snell's
+ * law with total internal reflection (eq. 1.8), recursing up to
+ * `recursion` levels; emitters ('lom' materials) show their radiance M/pi
+ * on their front side.  Secondary rays start off the surface by an offset
+ * that scales with the hit point's magnitude and the scene's size.
+ */
+#ifndef SHADE_H
+#define SHADE_H
+
+#include "mx.h"
+#include "scene.h"
+
+typedef struct {
+    long rays;        /* every ray cast: camera, secondary, shadow */
+    long shadow_rays;
+    long tests;       /* ray-triangle tests */
+} sh_counters;
+
+void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
+                 double out[3], sh_counters *c);
+
+/* the building blocks, exposed for the analytic tests */
+mx_vec3 sh_reflect(mx_vec3 d, mx_vec3 n);
+/* refraction of unit d at unit n facing the incoming ray, eta = n_from /
+ * n_to; returns 0 on total internal reflection */
+int sh_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t);
+/* modified Phong BRDF value (eq. 1.4): kd/pi + ks (n+2)/(2 pi) cos^n alpha,
+ * for unit wi (to the light), wo (to the viewer), normal nrm */
+void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
+              mx_vec3 wo, double f[3]);
+/* the offset of secondary rays at p */
+double sh_offset(const sc_scene *s, mx_vec3 p);
+
+#endif

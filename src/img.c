@@ -1,0 +1,647 @@
+#include "img.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <jpeglib.h>
+
+/* ------------------------------------------------------------------ */
+/* images */
+
+int img_alloc(img_rgb *im, int w, int h)
+{
+    im->w = im->h = 0;
+    im->px = NULL;
+    if (w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM)
+        return -1;
+    im->px = calloc((size_t)w * (size_t)h * 3, sizeof *im->px);
+    if (!im->px)
+        return -1;
+    im->w = w;
+    im->h = h;
+    return 0;
+}
+
+void img_free(img_rgb *im)
+{
+    free(im->px);
+    im->px = NULL;
+    im->w = im->h = 0;
+}
+
+int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void *user)
+{
+    int x, y, n = 0;
+    for (y = 0; y < im->h; y++)
+        for (x = 0; x < im->w; x++) {
+            float *p = im->px + ((size_t)y * (size_t)im->w + (size_t)x) * 3;
+            /* written so that NaN fails it: NaN compares false */
+            if (isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]) && p[0] >= 0 && p[1] >= 0 &&
+                p[2] >= 0)
+                continue;
+            if (report)
+                report(user, x, y);
+            p[0] = p[1] = p[2] = 0;
+            n++;
+        }
+    return n;
+}
+
+/* ------------------------------------------------------------------ */
+/* atomic files: a temporary beside the target, renamed when complete.
+ * The temporary is created with O_EXCL under a name no other writer uses
+ * (pid and attempt number), with mode 0666 so that the umask applies as
+ * for any new file (mkstemp would leave every frame 0600). */
+
+typedef struct {
+    char *tmp;
+    FILE *fp;
+} afile;
+
+static int af_open(afile *af, const char *path, err_ctx *e)
+{
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    size_t dirlen = (size_t)(base - path), n;
+    int i, fd = -1;
+    af->tmp = NULL;
+    af->fp = NULL;
+    if (!*base)
+        return err_set(e, "%s: write: not a file name", path);
+    n = strlen(path) + 64;
+    af->tmp = malloc(n);
+    if (!af->tmp)
+        return err_set(e, "%s: write: out of memory", path);
+    for (i = 0; i < 1000 && fd < 0; i++) {
+        snprintf(af->tmp, n, "%.*s.%s.%ld-%d.tmp", (int)dirlen, path, base, (long)getpid(), i);
+        fd = open(af->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd < 0 && errno != EEXIST)
+            break;
+    }
+    if (fd < 0) {
+        int err = errno;
+        free(af->tmp);
+        af->tmp = NULL;
+        return err_set(e, "%s: write: cannot create a temporary file beside it: %s", path,
+                       strerror(err));
+    }
+    af->fp = fdopen(fd, "wb");
+    if (!af->fp) {
+        int err = errno;
+        close(fd);
+        unlink(af->tmp);
+        free(af->tmp);
+        af->tmp = NULL;
+        return err_set(e, "%s: write: %s", path, strerror(err));
+    }
+    return 0;
+}
+
+static void af_abort(afile *af)
+{
+    if (af->fp)
+        fclose(af->fp);
+    if (af->tmp) {
+        unlink(af->tmp);
+        free(af->tmp);
+    }
+    af->fp = NULL;
+    af->tmp = NULL;
+}
+
+/* fsync before the rename: the rename must not reach the disk before the
+ * data does, or a crash could still leave an empty frame. */
+static int af_commit(afile *af, const char *path, err_ctx *e)
+{
+    int bad = fflush(af->fp) != 0 || ferror(af->fp) || fsync(fileno(af->fp)) != 0;
+    int err = errno;
+    if (fclose(af->fp) != 0 && !bad) {
+        bad = 1;
+        err = errno;
+    }
+    af->fp = NULL;
+    if (!bad && rename(af->tmp, path) != 0) {
+        bad = 1;
+        err = errno;
+    }
+    if (bad) {
+        af_abort(af);
+        return err_set(e, "%s: write: %s", path, strerror(err));
+    }
+    free(af->tmp);
+    af->tmp = NULL;
+    return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* RGBE (Ward, "Real pixels", Graphics Gems II, 1991; Radiance color.c) */
+
+/* mantissa 255 with exponent 127: the largest value the format holds */
+#define RGBE_MAX 1.6943e38
+
+static void rgbe_enc(const float *c, unsigned char out[4])
+{
+    double v[3], d;
+    int i, ex;
+    for (i = 0; i < 3; i++) {
+        v[i] = c[i];
+        if (!(v[i] > 0)) /* negative, zero and NaN */
+            v[i] = 0;
+        else if (v[i] > RGBE_MAX)
+            v[i] = RGBE_MAX;
+    }
+    d = v[0] > v[1] ? v[0] : v[1];
+    if (v[2] > d)
+        d = v[2];
+    if (d <= 1e-32) { /* Radiance's threshold: below it the pixel is black */
+        out[0] = out[1] = out[2] = out[3] = 0;
+        return;
+    }
+    /* Ward's setcolr: d * 2^-e is in [0.5, 1), so the largest mantissa is
+     * in [128, 256); all are truncated, and decoding adds half a step */
+    d = frexp(d, &ex) * 256.0 / d;
+    for (i = 0; i < 3; i++) {
+        double m = v[i] * d;
+        out[i] = (unsigned char)(m >= 255.0 ? 255 : (int)m);
+    }
+    out[3] = (unsigned char)(ex + 128);
+}
+
+/* colr_color, (m + 0.5) 2^(e-136), with one change: a zero mantissa
+ * decodes to 0, not half a step, so that black channels of coloured pixels
+ * stay black.  With centred 0 the bucket's lower end m 2^(e-136), as
+ * pfsinrgbe (rgbeio.cpp) computes it, exposure division included. */
+static void rgbe_dec(const unsigned char *in, double exposure, int centred, float *c)
+{
+    int i;
+    double f;
+    if (in[3] == 0) {
+        c[0] = c[1] = c[2] = 0;
+        return;
+    }
+    f = ldexp(1.0, (int)in[3] - 136) / exposure;
+    for (i = 0; i < 3; i++)
+        c[i] = in[i] ? (float)((in[i] + (centred ? 0.5 : 0.0)) * f) : 0.0f;
+}
+
+/* New-style run-length encoding of one channel (n bytes, stride 4) as in
+ * Radiance's fwritecolrs: runs of at least 4 equal bytes become
+ * (128 + count, byte) with count <= 127, the rest literal blocks
+ * (count <= 128, bytes).  Returns the bytes written to out. */
+static size_t rle_channel(const unsigned char *v, int n, unsigned char *out)
+{
+    size_t o = 0;
+    int j = 0;
+    while (j < n) {
+        int beg = j, cnt = 0;
+        while (beg < n) {
+            cnt = 1;
+            while (cnt < 127 && beg + cnt < n && v[4 * (beg + cnt)] == v[4 * beg])
+                cnt++;
+            if (cnt >= 4)
+                break;
+            beg += cnt;
+        }
+        while (j < beg) {
+            int k, lit = beg - j > 128 ? 128 : beg - j;
+            out[o++] = (unsigned char)lit;
+            for (k = 0; k < lit; k++)
+                out[o++] = v[4 * (j + k)];
+            j += lit;
+        }
+        if (beg < n) {
+            out[o++] = (unsigned char)(128 + cnt);
+            out[o++] = v[4 * beg];
+            j = beg + cnt;
+        }
+    }
+    return o;
+}
+
+int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e)
+{
+    afile af;
+    unsigned char *row, *enc;
+    int x, y, rle, bad = 0;
+    size_t w;
+    if (!im || !im->px || im->w < 1 || im->h < 1)
+        return err_set(e, "%s: write: empty image", path);
+    w = (size_t)im->w;
+    rle = im->w >= 8 && im->w <= 32767; /* what the RLE header can say */
+    row = malloc(w * 4);
+    enc = malloc(w * 4 + 4 * (w / 128 + 2) + 4);
+    if (!row || !enc) {
+        free(row);
+        free(enc);
+        return err_set(e, "%s: write: out of memory", path);
+    }
+    if (af_open(&af, path, e) != 0) {
+        free(row);
+        free(enc);
+        return -1;
+    }
+    if (fprintf(af.fp, "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y %d +X %d\n", im->h, im->w) < 0)
+        bad = 1;
+    for (y = 0; y < im->h && !bad; y++) {
+        size_t n = 0;
+        for (x = 0; x < im->w; x++)
+            rgbe_enc(im->px + ((size_t)y * w + (size_t)x) * 3, row + 4 * (size_t)x);
+        if (rle) {
+            int ch;
+            enc[n++] = 2;
+            enc[n++] = 2;
+            enc[n++] = (unsigned char)(im->w >> 8);
+            enc[n++] = (unsigned char)(im->w & 255);
+            for (ch = 0; ch < 4; ch++)
+                n += rle_channel(row + ch, im->w, enc + n);
+            bad = fwrite(enc, 1, n, af.fp) != n;
+        } else {
+            bad = fwrite(row, 4, w, af.fp) != w;
+        }
+    }
+    free(row);
+    free(enc);
+    if (bad) {
+        int err = errno;
+        af_abort(&af);
+        return err_set(e, "%s: write: %s", path, strerror(err));
+    }
+    return af_commit(&af, path, e);
+}
+
+/* ------------------------------------------------------------------ */
+/* reading */
+
+static int bad_at(err_ctx *e, const char *path, size_t off, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+static int bad_at(err_ctx *e, const char *path, size_t off, const char *fmt, ...)
+{
+    char buf[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    return err_set(e, "%s: byte %lu: %s", path, (unsigned long)off, buf);
+}
+
+static int read_all(const char *path, unsigned char **data, size_t *n, err_ctx *e)
+{
+    FILE *fp = fopen(path, "rb");
+    size_t cap = 1 << 16, len = 0;
+    unsigned char *buf;
+    *data = NULL;
+    *n = 0;
+    if (!fp)
+        return err_set(e, "%s: %s", path, strerror(errno));
+    buf = malloc(cap);
+    for (;;) {
+        size_t got;
+        if (!buf) {
+            fclose(fp);
+            return err_set(e, "%s: out of memory", path);
+        }
+        got = fread(buf + len, 1, cap - len, fp);
+        len += got;
+        if (len < cap) {
+            if (ferror(fp)) {
+                int err = errno;
+                free(buf);
+                fclose(fp);
+                return err_set(e, "%s: read: %s", path, strerror(err));
+            }
+            break;
+        }
+        {
+            unsigned char *nb = cap > ((size_t)-1) / 2 ? NULL : realloc(buf, cap * 2);
+            if (!nb)
+                free(buf);
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    fclose(fp);
+    *data = buf;
+    *n = len;
+    return 0;
+}
+
+/* a decimal in [1, IMG_MAX_DIM], advancing *s; -1 if none */
+static int parse_dim(const char **s)
+{
+    long v = 0;
+    const char *p = *s;
+    if (*p < '0' || *p > '9')
+        return -1;
+    while (*p >= '0' && *p <= '9') {
+        v = v * 10 + (*p++ - '0');
+        if (v > IMG_MAX_DIM)
+            return -1;
+    }
+    *s = p;
+    return v >= 1 ? (int)v : -1;
+}
+
+/* the header: returns the offset of the first scanline or -1 */
+static long parse_header(const char *path, const unsigned char *d, size_t n, int *w, int *h,
+                         double *exposure, err_ctx *e)
+{
+    size_t pos = 0, len;
+    char line[256];
+    const char *s;
+    const unsigned char *nl;
+    *exposure = 1;
+    if (n < 2 || d[0] != '#' || d[1] != '?')
+        return bad_at(e, path, 0, "not a Radiance picture (no '#?' at the start)");
+    for (;;) {
+        nl = memchr(d + pos, '\n', n - pos);
+        if (!nl)
+            return bad_at(e, path, pos, "header does not end (no blank line before the size)");
+        len = (size_t)(nl - (d + pos));
+        if (len == 0) {
+            pos++;
+            break;
+        }
+        if (len >= 7 && !memcmp(d + pos, "FORMAT=", 7)) {
+            size_t l = len - 7;
+            while (l > 0 && (d[pos + 7 + l - 1] == ' ' || d[pos + 7 + l - 1] == '\t' ||
+                             d[pos + 7 + l - 1] == '\r'))
+                l--;
+            if (l != 15 || memcmp(d + pos + 7, "32-bit_rle_rgbe", 15))
+                return bad_at(e, path, pos, "unsupported format '%.*s' (only 32-bit_rle_rgbe)",
+                              (int)(l > 40 ? 40 : l), (const char *)d + pos + 7);
+        } else if (len >= 9 && !memcmp(d + pos, "EXPOSURE=", 9)) {
+            char *end;
+            double v;
+            size_t l = len - 9 < sizeof line - 1 ? len - 9 : sizeof line - 1;
+            memcpy(line, d + pos + 9, l);
+            line[l] = 0;
+            v = strtod(line, &end);
+            if (end == line || !(v > 0) || !isfinite(v))
+                return bad_at(e, path, pos, "bad EXPOSURE value '%.40s'", line);
+            *exposure *= v;
+            if (!(*exposure > 1e-30 && *exposure < 1e30))
+                return bad_at(e, path, pos, "EXPOSURE out of range");
+        }
+        pos += len + 1;
+    }
+    nl = memchr(d + pos, '\n', n - pos);
+    if (!nl)
+        return bad_at(e, path, pos, "missing image size line ('-Y H +X W')");
+    len = (size_t)(nl - (d + pos));
+    memcpy(line, d + pos, len < sizeof line ? len : sizeof line - 1);
+    line[len < sizeof line ? len : sizeof line - 1] = 0;
+    if (len > 0 && len < sizeof line && line[len - 1] == '\r')
+        line[len - 1] = 0;
+    s = line;
+    if (strncmp(s, "-Y ", 3) == 0) {
+        s += 3;
+        while (*s == ' ')
+            s++;
+        *h = parse_dim(&s);
+        while (*s == ' ')
+            s++;
+        if (*h > 0 && strncmp(s, "+X ", 3) == 0) {
+            s += 3;
+            while (*s == ' ')
+                s++;
+            *w = parse_dim(&s);
+            while (*s == ' ')
+                s++;
+            if (*w > 0 && *s == 0 && len < sizeof line)
+                return (long)(pos + len + 1);
+        }
+        return bad_at(e, path, pos,
+                      "bad image size line '%.60s' (expected '-Y H +X W', 1 <= W, H <= %d)",
+                      line, IMG_MAX_DIM);
+    }
+    if ((line[0] == '+' || line[0] == '-') && (line[1] == 'X' || line[1] == 'Y'))
+        return bad_at(e, path, pos,
+                      "orientation '%.60s' is not supported (only '-Y H +X W': rows from the "
+                      "top, left to right)",
+                      line);
+    return bad_at(e, path, pos, "bad image size line '%.60s' (expected '-Y H +X W')", line);
+}
+
+static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
+{
+    unsigned char *d, *row = NULL;
+    size_t n, pos;
+    long start;
+    int w = 0, h = 0, x, y, ch;
+    double exposure;
+    out->w = out->h = 0;
+    out->px = NULL;
+    if (read_all(path, &d, &n, e) != 0)
+        return -1;
+    start = parse_header(path, d, n, &w, &h, &exposure, e);
+    if (start < 0)
+        goto fail;
+    pos = (size_t)start;
+    /* every scanline takes 4 bytes at least, and no encoding packs more
+     * than about 16 pixels per byte but old-style runs of runs: refuse
+     * sizes the data cannot hold before allocating them */
+    if ((double)h * 4 > (double)(n - pos) ||
+        (double)w * (double)h > 64.0 * (double)(n - pos) + 4096.0) {
+        bad_at(e, path, pos, "%d x %d pixels cannot be in the %lu bytes left (truncated?)", w, h,
+               (unsigned long)(n - pos));
+        goto fail;
+    }
+    row = malloc((size_t)w * 4);
+    if (!row || img_alloc(out, w, h) != 0) {
+        err_set(e, "%s: out of memory for %d x %d pixels", path, w, h);
+        goto fail;
+    }
+    for (y = 0; y < h; y++) {
+        float *px = out->px + (size_t)y * (size_t)w * 3;
+        if (w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
+            !(d[pos + 2] & 0x80)) {
+            /* new-style: 2 2 len, then each channel run-length encoded */
+            int len = d[pos + 2] << 8 | d[pos + 3];
+            if (len != w) {
+                bad_at(e, path, pos, "scanline %d: its header says %d pixels, the width is %d",
+                       y, len, w);
+                goto fail;
+            }
+            pos += 4;
+            for (ch = 0; ch < 4; ch++) {
+                x = 0;
+                while (x < w) {
+                    size_t at = pos;
+                    int code, cnt;
+                    if (pos >= n)
+                        goto truncated;
+                    code = d[pos++];
+                    if (code > 128) {
+                        cnt = code - 128;
+                        if (pos >= n)
+                            goto truncated;
+                        if (x + cnt > w) {
+                            bad_at(e, path, at, "scanline %d: run of %d overflows the width %d",
+                                   y, cnt, w);
+                            goto fail;
+                        }
+                        while (cnt--)
+                            row[4 * x++ + ch] = d[pos];
+                        pos++;
+                    } else {
+                        cnt = code;
+                        if (x + cnt > w) {
+                            bad_at(e, path, at,
+                                   "scanline %d: %d literal bytes overflow the width %d", y, cnt,
+                                   w);
+                            goto fail;
+                        }
+                        if (n - pos < (size_t)cnt)
+                            goto truncated;
+                        while (cnt--)
+                            row[4 * x++ + ch] = d[pos++];
+                    }
+                }
+            }
+        } else {
+            /* flat, with Radiance's old-style runs: (1,1,1,n) repeats the
+             * previous pixel n times, consecutive ones n << 8, n << 16 */
+            int shift = 0;
+            x = 0;
+            while (x < w) {
+                if (n - pos < 4)
+                    goto truncated;
+                if (d[pos] == 1 && d[pos + 1] == 1 && d[pos + 2] == 1) {
+                    long cnt = (long)d[pos + 3] << shift;
+                    if (x == 0) {
+                        bad_at(e, path, pos, "scanline %d: run with no pixel before it", y);
+                        goto fail;
+                    }
+                    if (shift > 16 || cnt > (long)(w - x)) {
+                        bad_at(e, path, pos, "scanline %d: run of %ld overflows the width %d", y,
+                               cnt, w);
+                        goto fail;
+                    }
+                    for (; cnt > 0; cnt--, x++)
+                        memcpy(row + 4 * x, row + 4 * (x - 1), 4);
+                    shift += 8;
+                } else {
+                    memcpy(row + 4 * x, d + pos, 4);
+                    x++;
+                    shift = 0;
+                }
+                pos += 4;
+            }
+        }
+        for (x = 0; x < w; x++)
+            rgbe_dec(row + 4 * x, exposure, centred, px + 3 * x);
+    }
+    free(row);
+    free(d);
+    return 0;
+truncated:
+    bad_at(e, path, n, "truncated in scanline %d of %d", y, h);
+fail:
+    free(row);
+    free(d);
+    img_free(out);
+    return -1;
+}
+
+int img_read_hdr(const char *path, img_rgb *out, err_ctx *e)
+{
+    return read_hdr(path, out, 1, e);
+}
+
+int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e)
+{
+    return read_hdr(path, out, 0, e);
+}
+
+/* ------------------------------------------------------------------ */
+/* JPEG through libjpeg; its errors longjmp back here instead of exit() */
+
+typedef struct {
+    struct jpeg_compress_struct c;
+    struct jpeg_error_mgr err;
+    jmp_buf jb;
+    char msg[JMSG_LENGTH_MAX];
+} jpeg_job;
+
+static void jpeg_fail(j_common_ptr c)
+{
+    jpeg_job *j = (jpeg_job *)c->client_data;
+    (*c->err->format_message)(c, j->msg);
+    longjmp(j->jb, 1);
+}
+
+static void jpeg_quiet(j_common_ptr c)
+{
+    (void)c; /* libjpeg would print warnings on stderr */
+}
+
+/* j is allocated by the caller so that nothing the longjmp returns to
+ * lives in a local modified after setjmp */
+static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h,
+                       int quality)
+{
+    j->c.err = jpeg_std_error(&j->err);
+    j->err.error_exit = jpeg_fail;
+    j->err.output_message = jpeg_quiet;
+    j->msg[0] = 0;
+    if (setjmp(j->jb)) {
+        jpeg_destroy_compress(&j->c);
+        return -1;
+    }
+    jpeg_create_compress(&j->c);
+    j->c.client_data = j;
+    jpeg_stdio_dest(&j->c, fp);
+    j->c.image_width = (JDIMENSION)w;
+    j->c.image_height = (JDIMENSION)h;
+    j->c.input_components = 3;
+    j->c.in_color_space = JCS_RGB;
+    jpeg_set_defaults(&j->c);
+    jpeg_set_quality(&j->c, quality, TRUE);
+    jpeg_start_compress(&j->c, TRUE);
+    while (j->c.next_scanline < j->c.image_height) {
+        JSAMPROW r = (JSAMPROW)(rgb + (size_t)j->c.next_scanline * (size_t)w * 3);
+        jpeg_write_scanlines(&j->c, &r, 1);
+    }
+    jpeg_finish_compress(&j->c);
+    jpeg_destroy_compress(&j->c);
+    return 0;
+}
+
+int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
+                   err_ctx *e)
+{
+    afile af;
+    jpeg_job *j;
+    if (!rgb8 || w < 1 || h < 1 || w > 65500 || h > 65500)
+        return err_set(e, "%s: write: bad JPEG size %d x %d", path, w, h);
+    if (quality < 1 || quality > 100)
+        return err_set(e, "%s: write: JPEG quality %d outside 1..100", path, quality);
+    j = malloc(sizeof *j);
+    if (!j)
+        return err_set(e, "%s: write: out of memory", path);
+    if (af_open(&af, path, e) != 0) {
+        free(j);
+        return -1;
+    }
+    if (jpeg_encode(j, af.fp, rgb8, w, h, quality) != 0) {
+        af_abort(&af);
+        err_set(e, "%s: JPEG: %s", path, j->msg);
+        free(j);
+        return -1;
+    }
+    free(j);
+    return af_commit(&af, path, e);
+}

@@ -1,0 +1,452 @@
+/* kd-tree build (Algorithm 1, mid-split) and traversal (Algorithm 2 with
+ * the correction of thesis.md: a hit in the near child counts only if it
+ * lies inside that child's cell, else the far child is searched too). */
+#include "kd.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define LEAF_SIZE 4
+#define STACK_MAX 64 /* > the depth limit of 48: one push per level */
+#define AXIS_LEAF 3u
+
+typedef struct {
+    double split;
+    uint32_t axis;  /* 0, 1, 2, or AXIS_LEAF */
+    uint32_t a;     /* inner: first of two adjacent children; leaf: first ref */
+    uint32_t n;     /* leaf: number of refs */
+} kd_node;
+
+typedef struct {
+    mx_vec3 v[3];
+} kd_tri;
+
+struct kd_tree {
+    kd_node *nodes;
+    uint32_t nnodes, capnodes;
+    uint32_t *refs;
+    uint32_t nrefs, caprefs;
+    kd_tri *tris;
+    uint32_t ntris;
+    kd_box box;
+    int max_depth;
+    kd_stats stats;
+};
+
+static double comp(mx_vec3 v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+
+/* ---- build ---------------------------------------------------------------- */
+
+typedef struct {
+    kd_tree *t;
+    kd_box *tbox;   /* per triangle bounds */
+    uint32_t ref_budget;
+    err_ctx *e;
+    int failed;
+} builder;
+
+static uint32_t new_nodes(builder *b, uint32_t k)
+{
+    kd_tree *t = b->t;
+    if (t->nnodes + k > t->capnodes) {
+        uint32_t cap = t->capnodes * 2 + k + 16;
+        kd_node *p = realloc(t->nodes, sizeof *p * cap);
+        if (!p) {
+            b->failed = 1;
+            return 0;
+        }
+        t->nodes = p;
+        t->capnodes = cap;
+    }
+    t->nnodes += k;
+    return t->nnodes - k;
+}
+
+static void make_leaf(builder *b, uint32_t node, const uint32_t *ids, uint32_t n, int depth)
+{
+    kd_tree *t = b->t;
+    if (t->nrefs + n > t->caprefs) {
+        uint32_t cap = t->caprefs * 2 + n + 16;
+        uint32_t *p = realloc(t->refs, sizeof *p * cap);
+        if (!p) {
+            b->failed = 1;
+            return;
+        }
+        t->refs = p;
+        t->caprefs = cap;
+    }
+    memcpy(t->refs + t->nrefs, ids, sizeof *ids * n);
+    t->nodes[node].axis = AXIS_LEAF;
+    t->nodes[node].a = t->nrefs;
+    t->nodes[node].n = n;
+    t->nodes[node].split = 0;
+    t->nrefs += n;
+    t->stats.leaves++;
+    if (!n)
+        t->stats.empty_leaves++;
+    if (depth > t->stats.max_depth)
+        t->stats.max_depth = depth;
+}
+
+static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t n, int depth,
+                  int stuck)
+{
+    kd_tree *t = b->t;
+    int axis = depth % 3; /* the thesis' cycle x -> y -> z */
+    double mid;
+    uint32_t *left, *right, nl = 0, nr = 0, i, child;
+    kd_box lb = box, rb = box;
+    if (b->failed)
+        return;
+    if (n <= LEAF_SIZE || depth >= t->max_depth || stuck >= 3 ||
+        t->nrefs + 2 * n > b->ref_budget) {
+        make_leaf(b, node, ids, n, depth);
+        return;
+    }
+    mid = 0.5 * (comp(box.lo, axis) + comp(box.hi, axis));
+    left = malloc(sizeof *left * n);
+    right = malloc(sizeof *right * n);
+    if (!left || !right) {
+        free(left);
+        free(right);
+        b->failed = 1;
+        return;
+    }
+    /* triangles straddling the plane go to both sides (Algorithm 1) */
+    for (i = 0; i < n; i++) {
+        const kd_box *tb = &b->tbox[ids[i]];
+        if (comp(tb->lo, axis) <= mid)
+            left[nl++] = ids[i];
+        if (comp(tb->hi, axis) >= mid)
+            right[nr++] = ids[i];
+    }
+    if (axis == 0) {
+        lb.hi.x = mid;
+        rb.lo.x = mid;
+    } else if (axis == 1) {
+        lb.hi.y = mid;
+        rb.lo.y = mid;
+    } else {
+        lb.hi.z = mid;
+        rb.lo.z = mid;
+    }
+    child = new_nodes(b, 2);
+    if (b->failed) {
+        free(left);
+        free(right);
+        return;
+    }
+    t->nodes[node].axis = (uint32_t)axis;
+    t->nodes[node].split = mid;
+    t->nodes[node].a = child;
+    t->nodes[node].n = 0;
+    /* no progress on this axis (every triangle on both sides): the next
+     * axes may still separate them, but not forever */
+    stuck = (nl == n && nr == n) ? stuck + 1 : 0;
+    build(b, child, lb, left, nl, depth + 1, stuck);
+    free(left);
+    build(b, child + 1, rb, right, nr, depth + 1, stuck);
+    free(right);
+}
+
+kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntris, kd_builder kb,
+                  err_ctx *e)
+{
+    kd_tree *t = calloc(1, sizeof *t);
+    builder b;
+    uint32_t i, *ids;
+    (void)kb; /* one builder so far */
+    memset(&b, 0, sizeof b);
+    if (!t)
+        goto oom;
+    t->tris = malloc(sizeof *t->tris * (ntris ? ntris : 1));
+    b.tbox = malloc(sizeof *b.tbox * (ntris ? ntris : 1));
+    ids = malloc(sizeof *ids * (ntris ? ntris : 1));
+    if (!t->tris || !b.tbox || !ids) {
+        free(b.tbox);
+        free(ids);
+        goto oom;
+    }
+    t->ntris = ntris;
+    t->box.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
+    t->box.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    for (i = 0; i < ntris; i++) {
+        int j;
+        kd_box tb;
+        tb.lo = tb.hi = verts[tris[i][0]];
+        for (j = 0; j < 3; j++) {
+            mx_vec3 v = verts[tris[i][j]];
+            t->tris[i].v[j] = v;
+            tb.lo = mx_v3(fmin(tb.lo.x, v.x), fmin(tb.lo.y, v.y), fmin(tb.lo.z, v.z));
+            tb.hi = mx_v3(fmax(tb.hi.x, v.x), fmax(tb.hi.y, v.y), fmax(tb.hi.z, v.z));
+        }
+        b.tbox[i] = tb;
+        t->box.lo = mx_v3(fmin(t->box.lo.x, tb.lo.x), fmin(t->box.lo.y, tb.lo.y),
+                          fmin(t->box.lo.z, tb.lo.z));
+        t->box.hi = mx_v3(fmax(t->box.hi.x, tb.hi.x), fmax(t->box.hi.y, tb.hi.y),
+                          fmax(t->box.hi.z, tb.hi.z));
+        ids[i] = i;
+    }
+    if (!ntris)
+        t->box.lo = t->box.hi = mx_v3(0, 0, 0);
+    /* depth limit as in pbrt: 8 + 1.3 log2 N */
+    t->max_depth = (int)(8 + 1.3 * log2((double)(ntris ? ntris : 1)));
+    if (t->max_depth > 48)
+        t->max_depth = 48;
+    b.t = t;
+    b.e = e;
+    b.ref_budget = ntris > 400000000u ? 0xFFFFFFF0u : 10 * ntris + 1000000u;
+    new_nodes(&b, 1);
+    if (!b.failed)
+        build(&b, 0, t->box, ids, ntris, 0, 0);
+    free(ids);
+    free(b.tbox);
+    if (b.failed)
+        goto oom;
+    t->stats.nodes = t->nnodes;
+    t->stats.refs = t->nrefs;
+    return t;
+oom:
+    kd_free(t);
+    err_set(e, "out of memory building a kd-tree of %u triangles", ntris);
+    return NULL;
+}
+
+void kd_free(kd_tree *t)
+{
+    if (!t)
+        return;
+    free(t->nodes);
+    free(t->refs);
+    free(t->tris);
+    free(t);
+}
+
+kd_box kd_bounds(const kd_tree *t) { return t->box; }
+kd_stats kd_get_stats(const kd_tree *t) { return t->stats; }
+
+/* ---- intersection ----------------------------------------------------------- */
+
+int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, double tmin,
+                double tmax, double *t, double *u, double *v)
+{
+    /* Woop, Benthin, Wald, "Watertight ray/triangle intersection", JCGT
+     * 2(1), 2013: shear the triangle into ray space so that the ray is the
+     * +z axis; the 2D edge functions of a shared edge are then exact
+     * negatives of each other, so no ray slips between two triangles. */
+    double ad[3], bd[3], cd[3], d[3];
+    int kz, kx, ky;
+    double sx, sy, sz, ax, ay, bx, by, cx, cy, U, V, W, det, az, bz, cz, T;
+    d[0] = dir.x;
+    d[1] = dir.y;
+    d[2] = dir.z;
+    kz = fabs(d[0]) > fabs(d[1]) ? (fabs(d[0]) > fabs(d[2]) ? 0 : 2)
+                                 : (fabs(d[1]) > fabs(d[2]) ? 1 : 2);
+    kx = (kz + 1) % 3;
+    ky = (kx + 1) % 3;
+    if (d[kz] < 0) { /* keep the winding */
+        int s = kx;
+        kx = ky;
+        ky = s;
+    }
+    if (d[kz] == 0)
+        return 0;
+    sx = d[kx] / d[kz];
+    sy = d[ky] / d[kz];
+    sz = 1.0 / d[kz];
+    ad[0] = a.x - org.x;
+    ad[1] = a.y - org.y;
+    ad[2] = a.z - org.z;
+    bd[0] = b.x - org.x;
+    bd[1] = b.y - org.y;
+    bd[2] = b.z - org.z;
+    cd[0] = c.x - org.x;
+    cd[1] = c.y - org.y;
+    cd[2] = c.z - org.z;
+    ax = ad[kx] - sx * ad[kz];
+    ay = ad[ky] - sy * ad[kz];
+    bx = bd[kx] - sx * bd[kz];
+    by = bd[ky] - sy * bd[kz];
+    cx = cd[kx] - sx * cd[kz];
+    cy = cd[ky] - sy * cd[kz];
+    U = cx * by - cy * bx;
+    V = ax * cy - ay * cx;
+    W = bx * ay - by * ax;
+    if ((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0))
+        return 0;
+    det = U + V + W;
+    if (det == 0)
+        return 0;
+    az = sz * ad[kz];
+    bz = sz * bd[kz];
+    cz = sz * cd[kz];
+    T = U * az + V * bz + W * cz;
+    /* t = T / det must lie in (tmin, tmax); compared without dividing */
+    if (det > 0) {
+        if (!(T > tmin * det && T < tmax * det))
+            return 0;
+    } else {
+        if (!(T < tmin * det && T > tmax * det))
+            return 0;
+    }
+    *t = T / det;
+    *u = V / det;
+    *v = W / det;
+    return 1;
+}
+
+int kd_box_clip(kd_box b, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, double *t0,
+                double *t1)
+{
+    double o[3], d[3], lo[3], hi[3];
+    int i;
+    o[0] = org.x;
+    o[1] = org.y;
+    o[2] = org.z;
+    d[0] = dir.x;
+    d[1] = dir.y;
+    d[2] = dir.z;
+    lo[0] = b.lo.x;
+    lo[1] = b.lo.y;
+    lo[2] = b.lo.z;
+    hi[0] = b.hi.x;
+    hi[1] = b.hi.y;
+    hi[2] = b.hi.z;
+    for (i = 0; i < 3; i++) {
+        if (d[i] == 0) {
+            if (o[i] < lo[i] || o[i] > hi[i])
+                return 0;
+            continue;
+        }
+        {
+            double inv = 1.0 / d[i], ta = (lo[i] - o[i]) * inv, tb = (hi[i] - o[i]) * inv;
+            if (ta > tb) {
+                double s = ta;
+                ta = tb;
+                tb = s;
+            }
+            /* widen by a few ulps: a ray grazing the box's face must not be
+             * lost to rounding (the triangles decide) */
+            ta -= 1e-12 * fabs(ta);
+            tb += 1e-12 * fabs(tb);
+            if (ta > tmin)
+                tmin = ta;
+            if (tb < tmax)
+                tmax = tb;
+            if (tmin > tmax)
+                return 0;
+        }
+    }
+    *t0 = tmin;
+    *t1 = tmax;
+    return 1;
+}
+
+typedef struct {
+    uint32_t node;
+    double t0, t1;
+} frame;
+
+static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                    kd_hit *hit, int any, long *tests)
+{
+    frame stack[STACK_MAX];
+    int sp = 0, found = 0;
+    double o[3], d[3], best = tmax, t0, t1;
+    uint32_t node = 0;
+    long ntests = 0;
+    if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &t0, &t1))
+        return 0;
+    o[0] = org.x;
+    o[1] = org.y;
+    o[2] = org.z;
+    d[0] = dir.x;
+    d[1] = dir.y;
+    d[2] = dir.z;
+    for (;;) {
+        const kd_node *nd = &t->nodes[node];
+        while (nd->axis != AXIS_LEAF) {
+            uint32_t ax = nd->axis, nearc, farc;
+            double ts;
+            int below = o[ax] < nd->split || (o[ax] == nd->split && d[ax] <= 0);
+            nearc = nd->a + (below ? 0u : 1u);
+            farc = nd->a + (below ? 1u : 0u);
+            if (d[ax] == 0) {
+                /* parallel to the plane: only the side the ray is on, or
+                 * both when it lies in the plane */
+                if (o[ax] == nd->split) {
+                    stack[sp].node = farc;
+                    stack[sp].t0 = t0;
+                    stack[sp].t1 = t1;
+                    sp++;
+                }
+                nd = &t->nodes[nearc];
+                continue;
+            }
+            ts = (nd->split - o[ax]) / d[ax];
+            if (ts > t1 || ts <= 0) {
+                nd = &t->nodes[nearc];
+            } else if (ts < t0) {
+                nd = &t->nodes[farc];
+            } else {
+                /* at most one push per level: depth <= 48 < STACK_MAX */
+                stack[sp].node = farc;
+                stack[sp].t0 = ts;
+                stack[sp].t1 = t1;
+                sp++;
+                t1 = ts;
+                nd = &t->nodes[nearc];
+            }
+        }
+        {
+            uint32_t i;
+            for (i = 0; i < nd->n; i++) {
+                uint32_t k = t->refs[nd->a + i];
+                const kd_tri *tr = &t->tris[k];
+                double th, u, v;
+                ntests++;
+                if (kd_triangle(tr->v[0], tr->v[1], tr->v[2], org, dir, tmin, best, &th, &u,
+                                &v)) {
+                    found = 1;
+                    best = th;
+                    if (any)
+                        goto done;
+                    hit->t = th;
+                    hit->u = u;
+                    hit->v = v;
+                    hit->tri = k;
+                }
+            }
+        }
+        /* a hit inside this cell ends the search; one beyond it (a
+         * triangle that straddles the plane) may still be beaten */
+        if (found && best <= t1)
+            goto done;
+        do {
+            if (sp == 0)
+                goto done;
+            sp--;
+            node = stack[sp].node;
+            t0 = stack[sp].t0;
+            t1 = stack[sp].t1;
+        } while (t0 > best);
+    }
+done:
+    if (tests)
+        *tests += ntests;
+    return found;
+}
+
+int kd_intersect(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                 kd_hit *hit, long *tests)
+{
+    return traverse(t, org, dir, tmin, tmax, hit, 0, tests);
+}
+
+int kd_occluded(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                long *tests)
+{
+    kd_hit h;
+    return traverse(t, org, dir, tmin, tmax, &h, 1, tests);
+}

@@ -1,0 +1,36 @@
+#include "rng.h"
+
+static uint64_t splitmix64(uint64_t x)
+{
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+rn_state rn_seed(uint64_t seed, uint64_t frame, uint64_t pixel, uint64_t pass)
+{
+    rn_state r;
+    uint64_t h = splitmix64(splitmix64(splitmix64(splitmix64(seed) ^ frame) ^ pixel) ^ pass);
+    r.inc = (splitmix64(h ^ 0x5851F42D4C957F2Dull) << 1) | 1u;
+    r.state = 0;
+    rn_u32(&r);
+    r.state += h;
+    rn_u32(&r);
+    return r;
+}
+
+uint32_t rn_u32(rn_state *r)
+{
+    uint64_t old = r->state;
+    uint32_t xorshifted = (uint32_t)(((old >> 18u) ^ old) >> 27u);
+    uint32_t rot = (uint32_t)(old >> 59u);
+    r->state = old * 6364136223846793005ull + r->inc;
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+}
+
+double rn_uniform(rn_state *r)
+{
+    uint64_t a = rn_u32(r) >> 5, b = rn_u32(r) >> 6; /* 27 + 26 bits */
+    return (double)(a * 67108864.0 + b) * (1.0 / 9007199254740992.0);
+}

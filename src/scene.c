@@ -1,0 +1,676 @@
+/* Scene assembly: materials (conventions.md "Materials"), textures,
+ * lights, objects with their kd-trees, the leave-out analysis; per-frame
+ * instances; ray casting over the objects (thesis sec. 1.3: the scene is a
+ * list of objects, each ray carried into object space by M^-1). */
+#include "scene.h"
+
+#include <ctype.h>
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void sc_base_name(const char *path, char *out, size_t n)
+{
+    const char *b = strrchr(path, '/'), *dot;
+    size_t len;
+    b = b ? b + 1 : path;
+    dot = strrchr(b, '.');
+    len = dot && dot != b ? (size_t)(dot - b) : strlen(b);
+    if (len >= n)
+        len = n - 1;
+    memcpy(out, b, len);
+    out[len] = 0;
+}
+
+void sc_sibling(const char *path, const char *ext, char *out, size_t n)
+{
+    const char *b = strrchr(path, '/'), *dot;
+    size_t len;
+    b = b ? b + 1 : path;
+    dot = strrchr(b, '.');
+    len = dot && dot != b ? (size_t)(dot - path) : strlen(path);
+    snprintf(out, n, "%.*s%s", (int)len, path, ext);
+}
+
+static int find_texture(const char *scene, const char *name, char *out, size_t n)
+{
+    char dir[TDS_PATH_MAX * 4];
+    const char *slash = strrchr(scene, '/'), *base = name;
+    DIR *d;
+    struct dirent *de;
+    const char *s;
+    /* only the file's own name counts: DOS paths in files point nowhere */
+    for (s = name; *s; s++)
+        if (*s == '/' || *s == '\\')
+            base = s + 1;
+    if (!*base)
+        return 0;
+    if (slash)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - scene), scene);
+    else
+        snprintf(dir, sizeof dir, ".");
+    d = opendir(dir);
+    if (!d)
+        return 0;
+    while ((de = readdir(d)) != NULL) {
+        const char *a = de->d_name, *b = base;
+        while (*a && *b && tolower((unsigned char)*a) == tolower((unsigned char)*b)) {
+            a++;
+            b++;
+        }
+        if (!*a && !*b) {
+            if ((size_t)snprintf(out, n, "%s/%s", dir, de->d_name) >= n)
+                break; /* a path too long to hold is as good as missing */
+            closedir(d);
+            return 1;
+        }
+    }
+    closedir(d);
+    return 0;
+}
+static void add_left(sc_scene *s, const char *what, const char *why)
+{
+    if (s->nleft < SC_LEFT_MAX) {
+        s->left[s->nleft].what = what;
+        snprintf(s->left[s->nleft].why, sizeof s->left[s->nleft].why, "%s", why);
+        s->nleft++;
+    }
+}
+static void build_material(sc_scene *s, sc_material *m, const tds_material *t)
+{
+    int c;
+    if (t) {
+        snprintf(m->name, sizeof m->name, "%s", t->name);
+        for (c = 0; c < 3; c++) {
+            m->kd[c] = t->diffuse[c];
+            m->ks[c] = t->specular[c] * t->shin_strength;
+            m->kt[c] = t->transparency;
+            m->kr[c] = t->refl.present ? t->refl.amount : 0.0;
+        }
+        m->ns = pow(2.0, t->shininess * 100.0 / 10.0); /* 0% -> 1, 100% -> 1024 */
+        m->two_sided = t->two_sided;
+        if (t->tex1.present && t->tex1.file[0]) {
+            snprintf(m->texture_name, sizeof m->texture_name, "%s", t->tex1.file);
+            m->map.u_scale = t->tex1.u_scale;
+            m->map.v_scale = t->tex1.v_scale;
+            m->map.u_offset = t->tex1.u_offset;
+            m->map.v_offset = t->tex1.v_offset;
+            m->map.tiling = t->tex1.tiling;
+        }
+    } else {
+        snprintf(m->name, sizeof m->name, "%s", "(default)");
+        for (c = 0; c < 3; c++)
+            m->kd[c] = 0.588235; /* 3D Studio's default grey */
+        m->ns = 1;
+    }
+    m->ri = s->opt.refraction_index;
+}
+static void conserve_energy(sc_material *m)
+{
+    int c;
+    for (c = 0; c < 3; c++) {
+        double tr = m->kt[c] + m->kr[c], dk = m->kd[c] + m->ks[c];
+        if (tr > 1) {
+            m->kt[c] /= tr;
+            m->kr[c] /= tr;
+            tr = 1;
+        }
+        if (dk + tr > 1 && dk > 0) {
+            double f = (1 - tr) / dk;
+            m->kd[c] *= f;
+            m->ks[c] *= f;
+        }
+    }
+}
+static int find_mat(const sc_scene *s, const char *name)
+{
+    int i;
+    for (i = 0; i < s->tds->nmaterials; i++)
+        if (!strcmp(s->mats[i].name, name))
+            return i;
+    return TDS_NONE;
+}
+static void frame_scene(sc_scene *s)
+{
+    const tds_file *f = s->tds;
+    mx_vec3 lo = mx_v3(1e300, 1e300, 1e300), hi = mx_v3(-1e300, -1e300, -1e300), c, dir;
+    double r, dist;
+    int i;
+    uint32_t v;
+    for (i = 0; i < f->nmeshes; i++)
+        for (v = 0; v < f->meshes[i].nverts; v++) {
+            const float *p = f->meshes[i].verts[v];
+            lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
+            hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
+        }
+    if (lo.x > hi.x)
+        lo = hi = mx_v3(0, 0, 0);
+    c = mx_scale3(mx_add(lo, hi), 0.5);
+    r = 0.5 * mx_len(mx_sub(hi, lo));
+    if (!(r > 0))
+        r = 1;
+    {
+        /* the narrower of the two fields of view must hold the sphere
+         * around the box */
+        double aspect = (double)s->opt.res_y / s->opt.res_x, half = atan(tan(24.0 * MX_PI / 180) *
+                                                                          fmin(1.0, aspect));
+        dist = 1.1 * r / sin(half);
+    }
+    dir = mx_norm(mx_v3(0, -1, 0.35));
+    memset(&s->default_camera, 0, sizeof s->default_camera);
+    snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
+    s->default_camera.lens = 50;                       /* 48 degrees */
+    s->default_camera.target = c;
+    s->default_camera.position = mx_add(c, mx_scale3(dir, dist));
+}
+static void analyse(sc_scene *s)
+{
+    const cfg_options *o = &s->opt;
+    int i, specular = 0, lights = 0, point = 0;
+    for (i = 0; i < s->nmats; i++) {
+        const sc_material *m = &s->mats[i];
+        int c;
+        if (!m->used)
+            continue;
+        for (c = 0; c < 3; c++)
+            if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
+                specular = 1;
+        if (m->is_light)
+            lights = 1;
+    }
+    for (i = 0; i < s->tds->nlights; i++)
+        if (!s->tds->lights[i].off)
+            point = 1;
+    if (o->render_mode == RM_DIRECT_LIGHT || o->render_mode == RM_PATH_TRACING) {
+        add_left(s, "global photon map", o->render_mode == RM_DIRECT_LIGHT
+                                             ? "RM_DIRECT_LIGHT computes direct light only"
+                                             : "RM_PATH_TRACING uses no photon maps");
+        add_left(s, "caustic photon map", o->render_mode == RM_DIRECT_LIGHT
+                                              ? "RM_DIRECT_LIGHT computes direct light only"
+                                              : "RM_PATH_TRACING uses no photon maps");
+    } else if (!specular) {
+        add_left(s, "caustic photon map",
+                 "no surface the lights can reach is specular, mirroring or transparent");
+    }
+    if (o->render_mode != RM_MONTE_CARLO)
+        add_left(s, "final gathering", "only RM_MONTE_CARLO gathers");
+    if (!lights)
+        add_left(s, "area-light sampling", "no 'lom' line names a material that a face uses");
+    if (!point)
+        add_left(s, "point-light shadow rays", "the scene has no omni or spot light that is on");
+    for (i = 0; i < s->nmats; i++)
+        if (s->mats[i].texture_name[0] && !s->mats[i].used) {
+            add_left(s, "texture decoding", "some textured materials are used by no face");
+            break;
+        }
+}
+
+
+/* object-space triangles, normals and kd-trees, once per mesh */
+static int build_objects(sc_scene *s, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    int i;
+    mx_vec3 lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    s->objs = calloc((size_t)(f->nmeshes ? f->nmeshes : 1), sizeof *s->objs);
+    if (!s->objs)
+        return err_set(e, "%s: out of memory", f->path);
+    for (i = 0; i < f->nmeshes; i++) {
+        uint32_t k;
+        for (k = 0; k < f->meshes[i].nverts; k++) {
+            const float *p = f->meshes[i].verts[k];
+            lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
+            hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
+        }
+    }
+    s->extent = lo.x <= hi.x ? mx_len(mx_sub(hi, lo)) : 0;
+    for (i = 0; i < f->nmeshes; i++) {
+        const tds_mesh *m = &f->meshes[i];
+        sc_object *o = &s->objs[s->nobjs];
+        mx_mat4 inv = mx_identity();
+        mx_vec3 *v, *fnrm;
+        uint32_t (*tri)[3], k;
+        int flat;
+        o->mesh = i;
+        o->faces = m->faces;
+        o->uv = (const float(*)[2])m->uv;
+        /* object space = inverse(M_local) * stored vertices; a singular
+         * M_local leaves the stored vertices as they are (warned above) */
+        if (!mx_inverse(m->local, &inv))
+            inv = mx_identity();
+        v = malloc(sizeof *v * (m->nverts + 1));
+        tri = malloc(sizeof *tri * (m->nfaces + 1));
+        fnrm = malloc(sizeof *fnrm * (3 * (size_t)m->nfaces + 1));
+        o->normals = malloc(sizeof *o->normals * (3 * (size_t)m->nfaces + 1));
+        o->mat = malloc(sizeof *o->mat * (m->nfaces + 1));
+        if (!v || !tri || !fnrm || !o->normals || !o->mat) {
+            free(v);
+            free(tri);
+            free(fnrm);
+            s->nobjs++; /* so that sc_release frees the rest */
+            return err_set(e, "%s: out of memory", f->path);
+        }
+        for (k = 0; k < m->nverts; k++)
+            v[k] = mx_point(inv, mx_v3(m->verts[k][0], m->verts[k][1], m->verts[k][2]));
+        for (k = 0; k < m->nfaces; k++) {
+            memcpy(tri[k], m->faces[k].v, sizeof tri[k]);
+            o->mat[k] = m->faces[k].material == TDS_NONE ? s->nmats - 1 : m->faces[k].material;
+        }
+        flat = tds_mesh_normals(m, fnrm);
+        if (flat < 0) {
+            free(v);
+            free(tri);
+            free(fnrm);
+            s->nobjs++;
+            return err_set(e, "%s: out of memory", f->path);
+        }
+        if (flat > 0)
+            err_warn(e, "%s: mesh '%s': %d vertices shared by more than %d faces are shaded "
+                     "flat", f->path, m->name, flat, TDS_SMOOTH_MAX_FACES);
+        /* normals stay in the stored space: sc_frame_set carries them to
+         * the world with (file -> world)^-T (eq. 1.3) */
+        memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
+        free(fnrm);
+        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces, KD_MIDSPLIT, e);
+        free(v);
+        free(tri);
+        s->nobjs++;
+        if (!o->tree)
+            return -1;
+    }
+    return 0;
+}
+
+static int build_lights(sc_scene *s, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    int i, c, on = 0;
+    s->lights = calloc((size_t)(f->nlights ? f->nlights : 1), sizeof *s->lights);
+    if (!s->lights)
+        return err_set(e, "%s: out of memory", f->path);
+    s->lights = realloc(s->lights, sizeof *s->lights * (size_t)(f->nlights + 1));
+    if (!s->lights)
+        return err_set(e, "%s: out of memory", f->path);
+    for (i = 0; i < f->nlights; i++) {
+        const tds_light *l = &f->lights[i];
+        sc_light *sl = &s->lights[s->nlights++];
+        sl->node_light = i;
+        sl->on = !l->off; /* conventions: lights flagged off are ignored */
+        sl->spot = l->spot;
+        for (c = 0; c < 3; c++)
+            sl->power[c] = l->color[c] * l->multiplier * s->opt.light_power;
+        on += sl->on;
+    }
+    for (i = 0; i < s->nmats; i++)
+        on += s->mats[i].is_light && s->mats[i].used;
+    /* 3D Studio lights a scene without lights by default; so does this
+     * renderer (default_light 1): one white omni light at the camera */
+    if (!on && s->opt.default_light) {
+        sc_light *sl = &s->lights[s->nlights++];
+        memset(sl, 0, sizeof *sl);
+        sl->on = 1;
+        sl->node_light = TDS_NONE;
+        for (c = 0; c < 3; c++)
+            sl->power[c] = s->opt.light_power;
+        err_note(e, "%s: no light in the scene; a default light at the camera is used "
+                 "(default_light 0 turns it off)", f->path);
+    }
+    return 0;
+}
+
+int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *camera,
+             int no_leave_out, err_ctx *e)
+{
+    char tdepath[TDS_PATH_MAX + 8];
+    int i, rc;
+    memset(s, 0, sizeof *s);
+    s->opt = *opt;
+    if (tds_load(path, &s->tds, e))
+        return -1;
+    sc_sibling(path, ".3de", tdepath, sizeof tdepath);
+    rc = tde_load(tdepath, &s->tde, e);
+    if (rc < 0) {
+        sc_release(s);
+        return -1;
+    }
+    s->nmats = s->tds->nmaterials + 1;
+    s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
+    if (!s->mats) {
+        sc_release(s);
+        return err_set(e, "%s: out of memory", path);
+    }
+    for (i = 0; i < s->tds->nmaterials; i++)
+        build_material(s, &s->mats[i], &s->tds->materials[i]);
+    build_material(s, &s->mats[s->nmats - 1], NULL);
+    if (s->tde) {
+        for (i = 0; i < s->tde->nmats; i++) {
+            const tde_material *t = &s->tde->mats[i];
+            int m = find_mat(s, t->material);
+            if (m == TDS_NONE) {
+                err_warn(e, "%s:%d: material '%s' is not in %s; its 'mat' block is ignored",
+                         tdepath, t->line, t->material, path);
+                continue;
+            }
+            if (t->set & TDE_KD)
+                memcpy(s->mats[m].kd, t->kd, sizeof t->kd);
+            if (t->set & TDE_KS)
+                memcpy(s->mats[m].ks, t->ks, sizeof t->ks);
+            if (t->set & TDE_KT)
+                memcpy(s->mats[m].kt, t->kt, sizeof t->kt);
+            if (t->set & TDE_KR)
+                memcpy(s->mats[m].kr, t->kr, sizeof t->kr);
+            if (t->set & TDE_RI)
+                s->mats[m].ri = t->ri;
+            if (t->set & TDE_NS)
+                s->mats[m].ns = t->ns;
+        }
+        for (i = 0; i < s->tde->nlights; i++) {
+            const tde_light *l = &s->tde->lights[i];
+            int m = find_mat(s, l->material), c;
+            if (m == TDS_NONE) {
+                err_warn(e, "%s:%d: material '%s' is not in %s; its 'lom' light is ignored",
+                         tdepath, l->line, l->material, path);
+                continue;
+            }
+            s->mats[m].is_light = 1;
+            for (c = 0; c < 3; c++)
+                s->mats[m].emit[c] = l->rgb[c] * l->intensity;
+        }
+    }
+    for (i = 0; i < s->nmats; i++) {
+        memcpy(s->mats[i].ks_raw, s->mats[i].ks, sizeof s->mats[i].ks);
+        conserve_energy(&s->mats[i]);
+    }
+    for (i = 0; i < s->tds->nmeshes; i++) {
+        const tds_mesh *m = &s->tds->meshes[i];
+        uint32_t fi;
+        mx_mat4 inv;
+        for (fi = 0; fi < m->nfaces; fi++)
+            s->mats[m->faces[fi].material == TDS_NONE ? s->nmats - 1 : m->faces[fi].material]
+                .used = 1;
+        if (!mx_inverse(m->local, &inv))
+            err_warn(e, "%s: mesh '%s' has a singular local matrix; its vertices are used as "
+                     "stored", path, m->name);
+    }
+    for (i = 0; i < s->nmats; i++) {
+        sc_material *m = &s->mats[i];
+        err_ctx w;
+        err_init(&w, NULL, NULL);
+        if (!m->texture_name[0] || !m->used)
+            continue; /* no face shows it: not decoded at all */
+        if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
+            err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
+                     "diffuse colour is used", path, m->texture_name, m->name);
+        } else if (tx_load(m->texture, &m->tex, &w)) {
+            err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
+                     path, m->name, w.msg);
+            m->texture[0] = 0;
+        }
+    }
+    /* the camera */
+    s->camera = s->tds->ncameras ? 0 : TDS_NONE;
+    if (camera) {
+        s->camera = TDS_NONE;
+        for (i = 0; i < s->tds->ncameras; i++)
+            if (!strcmp(s->tds->cameras[i].name, camera)) {
+                s->camera = i;
+                break;
+            }
+        if (s->camera == TDS_NONE) {
+            err_set(e, "%s: no camera named '%s' (the file has %d)", path, camera,
+                    s->tds->ncameras);
+            sc_release(s);
+            return -1;
+        }
+    }
+    if (s->camera == TDS_NONE) {
+        frame_scene(s);
+        err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
+    }
+    if (build_objects(s, e) || build_lights(s, e)) {
+        sc_release(s);
+        return -1;
+    }
+    if (!no_leave_out)
+        analyse(s);
+    return 0;
+}
+
+
+void sc_release(sc_scene *s)
+{
+    int i;
+    for (i = 0; i < s->nobjs; i++) {
+        kd_free(s->objs[i].tree);
+        free(s->objs[i].normals);
+        free(s->objs[i].mat);
+    }
+    for (i = 0; i < s->nmats; i++)
+        tx_free(&s->mats[i].tex);
+    free(s->objs);
+    free(s->lights);
+    free(s->mats);
+    tds_free(s->tds);
+    tde_free(s->tde);
+    memset(s, 0, sizeof *s);
+}
+
+/* ---- frames ---------------------------------------------------------------- */
+
+sc_frame *sc_frame_new(const sc_scene *s)
+{
+    sc_frame *fr = calloc(1, sizeof *fr);
+    if (!fr)
+        return NULL;
+    fr->pose = tds_pose_new(s->tds);
+    fr->inst = calloc((size_t)(s->nobjs ? s->nobjs : 1), sizeof *fr->inst);
+    fr->lights = calloc((size_t)(s->nlights ? s->nlights : 1), sizeof *fr->lights);
+    if (!fr->pose || !fr->inst || !fr->lights) {
+        sc_frame_free(fr);
+        return NULL;
+    }
+    return fr;
+}
+
+void sc_frame_free(sc_frame *fr)
+{
+    if (!fr)
+        return;
+    tds_pose_free(fr->pose);
+    free(fr->inst);
+    free(fr->lights);
+    free(fr);
+}
+
+static kd_box world_box(kd_box b, const mx_mat4 *m)
+{
+    kd_box w;
+    int i;
+    w.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
+    w.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    for (i = 0; i < 8; i++) {
+        mx_vec3 c = mx_point(*m, mx_v3(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y,
+                                       i & 4 ? b.hi.z : b.lo.z));
+        w.lo = mx_v3(fmin(w.lo.x, c.x), fmin(w.lo.y, c.y), fmin(w.lo.z, c.z));
+        w.hi = mx_v3(fmax(w.hi.x, c.x), fmax(w.hi.y, c.y), fmax(w.hi.z, c.z));
+    }
+    return w;
+}
+
+void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
+{
+    const tds_file *f = s->tds;
+    int i, c;
+    fr->frame = frame;
+    tds_eval(f, frame, fr->pose);
+    for (i = 0; i < s->nobjs; i++) {
+        sc_instance *in = &fr->inst[i];
+        const tds_mesh *m = &f->meshes[s->objs[i].mesh];
+        mx_mat4 inv;
+        /* a singular M_local: the stored vertices are object space and stay */
+        in->m = mx_inverse(m->local, &inv) ? fr->pose->object[s->objs[i].mesh] : mx_identity();
+        in->visible = fr->pose->visible[s->objs[i].mesh];
+        if (!mx_inverse(in->m, &in->minv)) {
+            in->visible = 0; /* a zero scale key: the object has no extent */
+            in->minv = mx_identity();
+        }
+        in->nrm = mx_transpose(in->minv);
+        in->box = world_box(kd_bounds(s->objs[i].tree), &in->m);
+        {
+            mx_mat4 li, ftw = in->m, fi;
+            double det;
+            if (mx_inverse(m->local, &li))
+                ftw = mx_mul(in->m, li);
+            det = ftw.m[0][0] * (ftw.m[1][1] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][1]) -
+                  ftw.m[0][1] * (ftw.m[1][0] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][0]) +
+                  ftw.m[0][2] * (ftw.m[1][0] * ftw.m[2][1] - ftw.m[1][1] * ftw.m[2][0]);
+            in->fsign = det < 0 ? -1 : 1;
+            if (!mx_inverse(ftw, &fi))
+                fi = mx_identity();
+            in->fnrm = mx_transpose(fi);
+        }
+    }
+    {
+        const tds_camera *cam = s->camera == TDS_NONE ? &s->default_camera : &f->cameras[s->camera];
+        mx_mat4 cf;
+        sc_camera *sc = &fr->cam;
+        if (s->camera != TDS_NONE) {
+            const tds_camera_state *cs = &fr->pose->camera[s->camera];
+            sc->position = cs->position;
+            sc->target = cs->target;
+            sc->fov = cs->fov;
+            sc->roll = cs->roll;
+        } else {
+            sc->position = cam->position;
+            sc->target = cam->target;
+            sc->fov = 2400.0 / cam->lens;
+            sc->roll = cam->roll;
+        }
+        cf = tds_camera_frame(sc->position, sc->target, sc->roll);
+        sc->right = mx_v3(cf.m[0][0], cf.m[1][0], cf.m[2][0]);
+        sc->up = mx_v3(cf.m[0][1], cf.m[1][1], cf.m[2][1]);
+        sc->forward = mx_v3(-cf.m[0][2], -cf.m[1][2], -cf.m[2][2]);
+    }
+    for (i = 0; i < s->nlights; i++) {
+        const tds_light_state *ls;
+        const tds_light *l;
+        sc_light_state *st = &fr->lights[i];
+        if (s->lights[i].node_light == TDS_NONE) { /* the default light */
+            st->position = fr->cam.position;
+            memcpy(st->power, s->lights[i].power, sizeof st->power);
+            continue;
+        }
+        ls = &fr->pose->light[s->lights[i].node_light];
+        l = &f->lights[s->lights[i].node_light];
+        st->position = ls->position;
+        st->axis = mx_norm(mx_sub(ls->target, ls->position));
+        /* 3D Studio's hotspot and falloff are full cone angles in degrees */
+        st->cos_hot = cos(0.5 * fmin(ls->hotspot, ls->falloff) * MX_PI / 180.0);
+        st->cos_fall = cos(0.5 * ls->falloff * MX_PI / 180.0);
+        for (c = 0; c < 3; c++)
+            st->power[c] = ls->color[c] * l->multiplier * s->opt.light_power;
+    }
+}
+
+/* ---- rays ------------------------------------------------------------------- */
+
+int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                 double tmax, sc_hit *hit, long *tests)
+{
+    int i, best = -1;
+    kd_hit kh, bh = {0, 0, 0, 0};
+    double t0, t1;
+    for (i = 0; i < s->nobjs; i++) {
+        const sc_instance *in = &fr->inst[i];
+        if (!in->visible || !kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
+            continue;
+        /* eq. 1.1-1.2: the ray in object space; t is the same there */
+        if (kd_intersect(s->objs[i].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
+                         tmax, &kh, tests)) {
+            tmax = kh.t;
+            bh = kh;
+            best = i;
+        }
+    }
+    if (best < 0)
+        return 0;
+    {
+        const sc_object *o = &s->objs[best];
+        const sc_instance *in = &fr->inst[best];
+        const tds_mesh *m = &s->tds->meshes[o->mesh];
+        const tds_face *fc = &m->faces[bh.tri];
+        double w0 = 1 - bh.u - bh.v;
+        mx_vec3 a = mx_v3(m->verts[fc->v[0]][0], m->verts[fc->v[0]][1], m->verts[fc->v[0]][2]);
+        mx_vec3 b = mx_v3(m->verts[fc->v[1]][0], m->verts[fc->v[1]][1], m->verts[fc->v[1]][2]);
+        mx_vec3 c = mx_v3(m->verts[fc->v[2]][0], m->verts[fc->v[2]][1], m->verts[fc->v[2]][2]);
+        mx_vec3 n0 = o->normals[3 * bh.tri], n1 = o->normals[3 * bh.tri + 1],
+                n2 = o->normals[3 * bh.tri + 2], ng, ns;
+        hit->t = bh.t;
+        hit->p = mx_add(org, mx_scale3(dir, bh.t));
+        hit->u = bh.u;
+        hit->v = bh.v;
+        hit->obj = best;
+        hit->tri = bh.tri;
+        hit->mat = o->mat[bh.tri];
+        /* the stored winding defines the front; stored-space normals reach
+         * the world by (file -> world)^-T, flipped with its determinant's
+         * sign so that the front stays the counter-clockwise side */
+        ng = mx_scale3(mx_norm(mx_dir(in->fnrm, mx_cross(mx_sub(b, a), mx_sub(c, a)))), in->fsign);
+        /* eq. 1.11 in the conventions' form, then eq. 1.3 */
+        ns = mx_add(mx_scale3(n0, w0), mx_add(mx_scale3(n1, bh.u), mx_scale3(n2, bh.v)));
+        ns = mx_norm(mx_dir(in->fnrm, ns));
+        if (mx_len(ns) == 0 || mx_dot(ns, ng) < 0)
+            ns = mx_dot(ns, ng) < 0 && mx_len(ns) > 0 ? mx_scale3(ns, -1) : ng;
+        hit->ng = ng;
+        hit->ns = ns;
+        hit->has_uv = o->uv != NULL;
+        if (o->uv) {
+            hit->uv[0] = w0 * o->uv[fc->v[0]][0] + bh.u * o->uv[fc->v[1]][0] + bh.v * o->uv[fc->v[2]][0];
+            hit->uv[1] = w0 * o->uv[fc->v[0]][1] + bh.u * o->uv[fc->v[1]][1] + bh.v * o->uv[fc->v[2]][1];
+        } else {
+            hit->uv[0] = hit->uv[1] = 0;
+        }
+    }
+    return 1;
+}
+
+int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                double tmax, long *tests)
+{
+    int i;
+    double t0, t1;
+    for (i = 0; i < s->nobjs; i++) {
+        const sc_instance *in = &fr->inst[i];
+        if (!in->visible || !kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
+            continue;
+        if (kd_occluded(s->objs[i].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
+                        tmax, tests))
+            return 1;
+    }
+    return 0;
+}
+
+void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3])
+{
+    const sc_material *m = &s->mats[h->mat];
+    int c;
+    if (!m->tex.rgb || !h->has_uv) {
+        memcpy(kd, m->kd, sizeof m->kd);
+        memcpy(ks, m->ks, sizeof m->ks);
+        return;
+    }
+    /* thesis sec. 1.8: the texel becomes kd, then kd and ks are scaled to
+     * satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10) */
+    tx_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
+    for (c = 0; c < 3; c++) {
+        double rest = 1 - m->kt[c] - m->kr[c], sum;
+        ks[c] = m->ks_raw[c];
+        sum = kd[c] + ks[c];
+        if (sum > rest && sum > 0) {
+            kd[c] *= fmax(rest, 0) / sum;
+            ks[c] *= fmax(rest, 0) / sum;
+        }
+    }
+}

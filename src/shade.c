@@ -1,0 +1,146 @@
+/* RM_DIRECT_LIGHT: Whitted-style recursion over the modified Phong model
+ * (thesis sec. 1.4-1.6). */
+#include "shade.h"
+
+#include <math.h>
+#include <string.h>
+
+mx_vec3 sh_reflect(mx_vec3 d, mx_vec3 n)
+{
+    return mx_sub(d, mx_scale3(n, 2 * mx_dot(n, d))); /* r = d - 2 (N.d) N */
+}
+
+int sh_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t)
+{
+    double ci = -mx_dot(n, d), k = 1 - eta * eta * (1 - ci * ci);
+    if (k < 0)
+        return 0; /* total internal reflection */
+    *t = mx_norm(mx_add(mx_scale3(d, eta), mx_scale3(n, eta * ci - sqrt(k))));
+    return 1;
+}
+
+void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
+              mx_vec3 wo, double f[3])
+{
+    /* eq. 1.4: cos(Theta') between the mirror direction of the light and
+     * the direction to the viewer */
+    mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
+    double ca = mx_dot(r, wo), spec = 0;
+    int c;
+    if (ca > 0)
+        spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
+    for (c = 0; c < 3; c++)
+        f[c] = kd[c] / MX_PI + ks[c] * spec;
+}
+
+double sh_offset(const sc_scene *s, mx_vec3 p)
+{
+    /* relative to the point's magnitude (the rounding of a hit point grows
+     * with it) and to the scene's size: scenes scaled by 1e-4 or 1e5, or
+     * moved far from the origin, keep the same clearance */
+    double m = fmax(fabs(p.x), fmax(fabs(p.y), fabs(p.z)));
+    return 1e-9 * (m + s->extent);
+}
+
+static void direct_point_lights(const sc_scene *s, const sc_frame *fr, const sc_hit *h,
+                                mx_vec3 n, mx_vec3 ngf, mx_vec3 wo, const double kd[3],
+                                const double ks[3], double ns, double out[3], sh_counters *c)
+{
+    int i, k;
+    mx_vec3 p = mx_add(h->p, mx_scale3(ngf, sh_offset(s, h->p)));
+    for (i = 0; i < s->nlights; i++) {
+        const sc_light_state *l = &fr->lights[i];
+        mx_vec3 L = mx_sub(l->position, p), wi;
+        double r2 = mx_dot(L, L), cosn, spot = 1, f[3];
+        if (!s->lights[i].on || !(r2 > 0))
+            continue;
+        wi = mx_scale3(L, 1 / sqrt(r2));
+        cosn = mx_dot(n, wi);
+        /* light behind the shading normal, or behind the surface itself */
+        if (cosn <= 0 || mx_dot(ngf, wi) <= 0)
+            continue;
+        if (s->lights[i].spot) {
+            /* full intensity inside the hotspot, none outside the falloff,
+             * smooth (smoothstep in the cosine) between */
+            double ca = -mx_dot(wi, l->axis);
+            if (ca <= l->cos_fall)
+                continue;
+            if (ca < l->cos_hot) {
+                double t = (ca - l->cos_fall) / (l->cos_hot - l->cos_fall);
+                spot = t * t * (3 - 2 * t);
+            }
+        }
+        c->rays++;
+        c->shadow_rays++;
+        /* V(x, j) of eq. 1.6: anything between the point and the light */
+        if (sc_occluded(s, fr, p, L, 0, 1 - 1e-9, &c->tests))
+            continue;
+        sh_phong(kd, ks, ns, n, wi, wo, f);
+        for (k = 0; k < 3; k++) /* eq. 1.4: cos(Theta) Phi / (4 pi r^2) */
+            out[k] += f[k] * cosn * l->power[k] / (4 * MX_PI * r2) * spot;
+    }
+}
+
+void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
+                 double out[3], sh_counters *c)
+{
+    sc_hit h;
+    const sc_material *m;
+    mx_vec3 d = mx_norm(dir), wo, n, ngf;
+    double kd[3], ks[3];
+    int front, k;
+    out[0] = out[1] = out[2] = 0;
+    c->rays++;
+    if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
+        if (s->opt.background && s->tds->has_background)
+            memcpy(out, s->tds->background, sizeof s->tds->background);
+        return;
+    }
+    m = &s->mats[h.mat];
+    wo = mx_scale3(d, -1);
+    front = mx_dot(h.ng, wo) > 0;
+    /* shade the side the ray sees */
+    ngf = front ? h.ng : mx_scale3(h.ng, -1);
+    n = front ? h.ns : mx_scale3(h.ns, -1);
+    if (m->is_light && front)
+        for (k = 0; k < 3; k++)
+            out[k] += m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
+    sc_coefficients(s, &h, kd, ks);
+    if (kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2] > 0)
+        direct_point_lights(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c);
+    if (depth >= s->opt.recursion)
+        return;
+    {
+        double kr[3], kt[3];
+        int mirror, glass;
+        memcpy(kr, m->kr, sizeof kr);
+        memcpy(kt, m->kt, sizeof kt);
+        mirror = kr[0] > 0 || kr[1] > 0 || kr[2] > 0;
+        glass = kt[0] > 0 || kt[1] > 0 || kt[2] > 0;
+        if (glass) {
+            /* entering through the front: eta = 1 / ri; leaving: ri */
+            double eta = front ? 1.0 / m->ri : m->ri, L[3];
+            mx_vec3 t;
+            if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
+                mx_vec3 p = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+                sh_radiance(s, fr, p, t, depth + 1, L, c);
+                for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
+                    out[k] += kt[k] * L[k];
+            } else {
+                /* total internal reflection: the kt part is a mirror */
+                for (k = 0; k < 3; k++)
+                    kr[k] += kt[k];
+                mirror = 1;
+            }
+        }
+        if (mirror) {
+            mx_vec3 r = sh_reflect(d, n), p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            double L[3];
+            if (mx_dot(r, ngf) <= 0) /* a smoothed normal sent it inside */
+                r = sh_reflect(d, ngf);
+            sh_radiance(s, fr, p, r, depth + 1, L, c);
+            for (k = 0; k < 3; k++) /* eq. 1.7 */
+                out[k] += kr[k] * L[k];
+        }
+    }
+}

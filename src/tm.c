@@ -1,0 +1,523 @@
+#include "tm.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+extern char **environ; /* the environment the pfstools programs inherit */
+
+/* ------------------------------------------------------------------ */
+/* the built-in operator
+ *
+ * pfstools carries colour as CIE XYZ between its programs (pfs library,
+ * colorspace.cpp, whose 7-digit sRGB/D65 matrices are used here):
+ * pfsinrgbe turns the file's RGB into XYZ; pfstmo_drago03 maps Y to the
+ * display value L and multiplies X, Y, Z by L / Y (so chromaticity is
+ * kept); pfsgamma goes back to RGB, clips negatives, raises R, G, B to
+ * 1/gamma and returns to XYZ; pfsoutppm goes to RGB once more and writes
+ * (int) clamp(255 v, 0, 255), a truncation.  Every step is done in float,
+ * as there, so that the two paths agree to the last bit on most pixels. */
+
+static const float rgb2xyz[3][3] = {{0.412424f, 0.357579f, 0.180464f},
+                                    {0.212656f, 0.715158f, 0.072186f},
+                                    {0.019332f, 0.119193f, 0.950444f}};
+static const float xyz2rgb[3][3] = {{3.240708f, -1.537259f, -0.498570f},
+                                    {-0.969257f, 1.875995f, 0.041555f},
+                                    {0.055636f, -0.203996f, 1.057069f}};
+
+static void mul3(const float m[3][3], float v[3])
+{
+    float a = v[0], b = v[1], c = v[2];
+    v[0] = m[0][0] * a + m[0][1] * b + m[0][2] * c;
+    v[1] = m[1][0] * a + m[1][1] * b + m[1][2] * c;
+    v[2] = m[2][0] * a + m[2][1] * b + m[2][2] * c;
+}
+
+static float clean(float v)
+{
+    return isfinite(v) && v > 0 ? v : 0.0f;
+}
+
+int tm_drago03(const img_rgb *in, double gamma, double bias, unsigned char *out_rgb8)
+{
+    const float LOG05 = -0.693147f; /* pfstmo's log(0.5) */
+    size_t i, n;
+    float *xyz, av = 0.0f, mx = 0.0f, maxl, divider, biasp, g = (float)gamma,
+                inv_g;
+    if (!in || !in->px || in->w < 1 || in->h < 1 || !out_rgb8 || !(gamma > 0) ||
+        !isfinite(gamma) || !(bias > 0) || bias > 1)
+        return -1;
+    n = (size_t)in->w * (size_t)in->h;
+    xyz = malloc(n * 3 * sizeof *xyz);
+    if (!xyz)
+        return -1;
+    /* world adaptation (calculateLuminance): log-average with an offset of
+     * 1e-4 so that black pixels count, summed in float as pfstmo does;
+     * maximum from 0 */
+    for (i = 0; i < n; i++) {
+        float *v = xyz + 3 * i;
+        v[0] = clean(in->px[3 * i]);
+        v[1] = clean(in->px[3 * i + 1]);
+        v[2] = clean(in->px[3 * i + 2]);
+        mul3(rgb2xyz, v);
+        av = (float)((double)av + log((double)v[1] + 1e-4));
+        mx = v[1] > mx ? v[1] : mx;
+    }
+    av = expf(av / (float)n);
+    /* Drago eq. 4: L = log(Yw + 1) / log10(Lwmax + 1)
+     *                  / log(2 + 8 (Yw / Lwmax)^(log b / log 0.5)),
+     * Yw and Lwmax relative to the adaptation luminance; Ldmax = 100 cd/m2
+     * makes the factor Ldmax / 100 of the paper 1 */
+    maxl = mx / av;
+    divider = log10f(maxl + 1.0f);
+    biasp = logf((float)bias) / LOG05;
+    inv_g = 1 / g;
+    for (i = 0; i < n; i++) {
+        float *v = xyz + 3 * i;
+        unsigned char *o = out_rgb8 + 3 * i;
+        float yw, interpol, l, scale;
+        int k;
+        if (!(v[1] > 0)) { /* pfstools gets 0/0 here, and writes 0 */
+            o[0] = o[1] = o[2] = 0;
+            continue;
+        }
+        yw = v[1] / av;
+        interpol = logf(2.0f + powf(yw / maxl, biasp) * 8.0f);
+        l = (logf(yw + 1.0f) / interpol) / divider;
+        scale = l / v[1];
+        v[0] *= scale;
+        v[1] *= scale;
+        v[2] *= scale;
+        /* pfsgamma */
+        mul3(xyz2rgb, v);
+        for (k = 0; k < 3; k++)
+            v[k] = powf((v[k] < 0 ? 0.0f : v[k]) * 1.0f, inv_g);
+        mul3(rgb2xyz, v);
+        /* pfsoutppm */
+        mul3(xyz2rgb, v);
+        for (k = 0; k < 3; k++) {
+            float t = v[k] * 255.0f;
+            o[k] = (unsigned char)(t > 0 ? (t < 255.0f ? (int)t : 255) : 0);
+        }
+    }
+    free(xyz);
+    return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* the pfstools pipeline */
+
+static const char *const pfs_progs[4] = {"pfsinrgbe", "pfstmo_drago03", "pfsgamma", "pfsoutppm"};
+
+static int on_path(const char *prog)
+{
+    const char *p = getenv("PATH");
+    if (!p || !*p)
+        p = "/usr/bin:/bin";
+    while (1) {
+        const char *c = strchr(p, ':');
+        size_t len = c ? (size_t)(c - p) : strlen(p);
+        char buf[4096];
+        struct stat st;
+        if (len + strlen(prog) + 2 < sizeof buf) {
+            if (len == 0) /* an empty PATH entry is the current directory */
+                snprintf(buf, sizeof buf, "./%s", prog);
+            else
+                snprintf(buf, sizeof buf, "%.*s/%s", (int)len, p, prog);
+            if (stat(buf, &st) == 0 && S_ISREG(st.st_mode) && access(buf, X_OK) == 0)
+                return 1;
+        }
+        if (!c)
+            return 0;
+        p = c + 1;
+    }
+}
+
+int tm_pfstools_available(void)
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        if (!on_path(pfs_progs[i]))
+            return 0;
+    return 1;
+}
+
+/* fd moved to 3 or above with close-on-exec set: the children must not
+ * inherit the pipe ends meant for their neighbours (or they never see EOF),
+ * and dup2 onto 0, 1, 2 must never be a no-op that leaves the flag set */
+static int high_fd(int fd)
+{
+    int nfd;
+    if (fd < 0)
+        return -1;
+    nfd = fcntl(fd, F_DUPFD_CLOEXEC, 3);
+    close(fd);
+    return nfd;
+}
+
+static int spawn1(pid_t *pid, char *const argv[], int in, int out, int err)
+{
+    posix_spawn_file_actions_t fa;
+    int rc = posix_spawn_file_actions_init(&fa);
+    if (rc)
+        return rc;
+    rc = posix_spawn_file_actions_adddup2(&fa, in, 0);
+    if (!rc)
+        rc = posix_spawn_file_actions_adddup2(&fa, out, 1);
+    if (!rc)
+        rc = posix_spawn_file_actions_adddup2(&fa, err, 2);
+    if (!rc)
+        rc = posix_spawnp(pid, argv[0], &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    return rc;
+}
+
+/* first non-empty line of what the programs wrote on stderr */
+static void first_line(FILE *fp, char *buf, size_t n)
+{
+    size_t got, i, s = 0;
+    buf[0] = 0;
+    if (!fp || fseek(fp, 0, SEEK_SET) != 0)
+        return;
+    got = fread(buf, 1, n - 1, fp);
+    buf[got] = 0;
+    while (s < got && (buf[s] == '\n' || buf[s] == '\r' || buf[s] == ' '))
+        s++;
+    for (i = s; i < got && buf[i] != '\n'; i++)
+        ;
+    buf[i] = 0;
+    memmove(buf, buf + s, i - s + 1);
+}
+
+static int skip_ws(const unsigned char *d, size_t n, size_t *p)
+{
+    while (*p < n) {
+        if (d[*p] == '#') {
+            while (*p < n && d[*p] != '\n')
+                (*p)++;
+        } else if (d[*p] == ' ' || d[*p] == '\t' || d[*p] == '\n' || d[*p] == '\r') {
+            (*p)++;
+        } else {
+            return 0;
+        }
+    }
+    return -1;
+}
+
+static long ppm_num(const unsigned char *d, size_t n, size_t *p)
+{
+    long v = 0;
+    if (skip_ws(d, n, p) != 0 || d[*p] < '0' || d[*p] > '9')
+        return -1;
+    while (*p < n && d[*p] >= '0' && d[*p] <= '9') {
+        v = v * 10 + (d[*p] - '0');
+        if (v > 1 << 20)
+            return -1;
+        (*p)++;
+    }
+    return v;
+}
+
+/* binary PPM (P6) as pfsoutppm writes it, any maxval */
+static int parse_ppm(const unsigned char *d, size_t n, unsigned char **rgb8, int *w, int *h)
+{
+    size_t p = 2, i, cnt;
+    long pw, ph, mv;
+    unsigned char *o;
+    if (n < 2 || d[0] != 'P' || d[1] != '6')
+        return -1;
+    pw = ppm_num(d, n, &p);
+    ph = ppm_num(d, n, &p);
+    mv = ppm_num(d, n, &p);
+    if (pw < 1 || ph < 1 || pw > IMG_MAX_DIM || ph > IMG_MAX_DIM || mv < 1 || mv > 65535 ||
+        p >= n)
+        return -1;
+    p++; /* the single white space after maxval */
+    cnt = (size_t)pw * (size_t)ph * 3;
+    if (n - p < cnt * (mv > 255 ? 2 : 1))
+        return -1;
+    o = malloc(cnt);
+    if (!o)
+        return -1;
+    for (i = 0; i < cnt; i++) {
+        long v = mv > 255 ? (long)d[p + 2 * i] << 8 | d[p + 2 * i + 1] : (long)d[p + i];
+        o[i] = (unsigned char)(mv == 255 ? v : (v * 255 + mv / 2) / mv);
+    }
+    *rgb8 = o;
+    *w = (int)pw;
+    *h = (int)ph;
+    return 0;
+}
+
+int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char **rgb8, int *w,
+                int *h, err_ctx *e)
+{
+    char p0[16], p1[16], p2[16], p3[16], stdin_name[] = "/dev/stdin", dash[] = "-", bopt[] = "-b",
+         gopt[] = "-g", dopt[] = "--bit-depth", eight[] = "8", bval[64], gval[64];
+    char *av0[3], *av1[4], *av2[4], *av3[5];
+    char *const *argv[4];
+    int fds[5], i, started = 0, rc = 0, failed = -1, status[4];
+    pid_t pid[4];
+    FILE *errf = NULL;
+    int errfd = -1;
+    unsigned char *buf = NULL;
+    size_t len = 0, cap = 0;
+    char msg[300];
+    *rgb8 = NULL;
+    *w = *h = 0;
+    if (!(gamma > 0) || !isfinite(gamma) || !(bias > 0) || bias > 1)
+        return err_set(e, "%s: tone mapping: bad gamma %g or bias %g", hdr_path, gamma, bias);
+    strcpy(p0, pfs_progs[0]);
+    strcpy(p1, pfs_progs[1]);
+    strcpy(p2, pfs_progs[2]);
+    strcpy(p3, pfs_progs[3]);
+    /* %.9g carries a float exactly: the programs read (float)strtod */
+    snprintf(bval, sizeof bval, "%.9g", (double)(float)bias);
+    snprintf(gval, sizeof gval, "%.9g", (double)(float)gamma);
+    /* pfsinrgbe reads "-" until EOF and fails when no second frame comes;
+     * /dev/stdin is one file, read once */
+    av0[0] = p0, av0[1] = stdin_name, av0[2] = NULL;
+    av1[0] = p1, av1[1] = bopt, av1[2] = bval, av1[3] = NULL;
+    av2[0] = p2, av2[1] = gopt, av2[2] = gval, av2[3] = NULL;
+    av3[0] = p3, av3[1] = dash, av3[2] = dopt, av3[3] = eight, av3[4] = NULL;
+    argv[0] = av0, argv[1] = av1, argv[2] = av2, argv[3] = av3;
+    for (i = 0; i < 5; i++)
+        fds[i] = -1;
+
+    /* fds[0] the frame, fds[1..3] the read ends between the programs,
+     * fds[4] what we read */
+    fds[0] = high_fd(open(hdr_path, O_RDONLY | O_CLOEXEC));
+    if (fds[0] < 0)
+        return err_set(e, "%s: %s", hdr_path, strerror(errno));
+    errf = tmpfile();
+    if (errf)
+        errfd = high_fd(dup(fileno(errf)));
+    if (errfd < 0) {
+        rc = err_set(e, "%s: tone mapping: no temporary file for messages: %s", hdr_path,
+                     strerror(errno));
+        goto done;
+    }
+    for (i = 0; i < 4; i++) {
+        int pp[2], wr, sp;
+        if (pipe(pp) != 0) {
+            rc = err_set(e, "%s: tone mapping: pipe: %s", hdr_path, strerror(errno));
+            goto done;
+        }
+        fds[i + 1] = high_fd(pp[0]);
+        wr = high_fd(pp[1]);
+        if (fds[i + 1] < 0 || wr < 0) {
+            if (wr >= 0)
+                close(wr);
+            rc = err_set(e, "%s: tone mapping: pipe: %s", hdr_path, strerror(errno));
+            goto done;
+        }
+        sp = spawn1(&pid[i], argv[i], fds[i], wr, errfd);
+        close(wr);
+        /* the child has its copy; ours would keep the next one from EOF */
+        close(fds[i]);
+        fds[i] = -1;
+        if (sp != 0) {
+            rc = err_set(e, "%s: tone mapping: cannot start %s: %s", hdr_path, pfs_progs[i],
+                         strerror(sp));
+            goto done;
+        }
+        started++;
+    }
+    for (;;) {
+        ssize_t got;
+        if (len == cap) {
+            unsigned char *nb = cap > (1u << 30) ? NULL : realloc(buf, cap ? cap * 2 : 1 << 16);
+            if (!nb) {
+                rc = err_set(e, "%s: tone mapping: out of memory", hdr_path);
+                goto done;
+            }
+            buf = nb;
+            cap = cap ? cap * 2 : 1 << 16;
+        }
+        got = read(fds[4], buf + len, cap - len);
+        if (got < 0 && errno == EINTR)
+            continue;
+        if (got < 0) {
+            rc = err_set(e, "%s: tone mapping: read: %s", hdr_path, strerror(errno));
+            goto done;
+        }
+        if (got == 0)
+            break;
+        len += (size_t)got;
+    }
+done:
+    for (i = 0; i < 5; i++)
+        if (fds[i] >= 0)
+            close(fds[i]);
+    if (errfd >= 0)
+        close(errfd);
+    for (i = 0; i < started; i++) {
+        status[i] = 0;
+        while (waitpid(pid[i], &status[i], 0) < 0 && errno == EINTR)
+            ;
+        if (failed < 0 && !(WIFEXITED(status[i]) && WEXITSTATUS(status[i]) == 0))
+            failed = i;
+    }
+    if (rc == 0 && failed >= 0) {
+        first_line(errf, msg, sizeof msg);
+        if (WIFSIGNALED(status[failed]))
+            rc = err_set(e, "%s: tone mapping: %s killed by signal %d%s%s", hdr_path,
+                         pfs_progs[failed], WTERMSIG(status[failed]), *msg ? ": " : "", msg);
+        else
+            rc = err_set(e, "%s: tone mapping: %s failed (status %d)%s%s", hdr_path,
+                         pfs_progs[failed], WEXITSTATUS(status[failed]), *msg ? ": " : "",
+                         msg);
+    }
+    if (rc == 0 && parse_ppm(buf, len, rgb8, w, h) != 0)
+        rc = err_set(e, "%s: tone mapping: pfsoutppm wrote no valid PPM image", hdr_path);
+    if (errf)
+        fclose(errf);
+    free(buf);
+    return rc;
+}
+
+/* ------------------------------------------------------------------ */
+/* a directory of frames */
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static void free_names(char **v, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        free(v[i]);
+    free(v);
+}
+
+static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
+{
+    DIR *d = opendir(dir);
+    struct dirent *de;
+    char **v = NULL;
+    size_t n = 0, cap = 0, entries = 0;
+    *names = NULL;
+    *count = 0;
+    if (!d)
+        return err_set(e, "%s: %s", dir, strerror(errno));
+    while ((de = readdir(d)) != NULL) {
+        size_t l = strlen(de->d_name);
+        char *path;
+        struct stat st;
+        if (!strcmp(de->d_name, ".") || !strcmp(de->d_name, ".."))
+            continue;
+        entries++;
+        /* hidden names include the writers' temporaries */
+        if (de->d_name[0] == '.' || l <= 4 || strcmp(de->d_name + l - 4, ".hdr") != 0)
+            continue;
+        path = malloc(strlen(dir) + l + 2);
+        if (!path)
+            break;
+        sprintf(path, "%s/%s", dir, de->d_name);
+        if (stat(path, &st) != 0 || !S_ISREG(st.st_mode)) {
+            free(path);
+            continue;
+        }
+        free(path);
+        if (n == cap) {
+            char **nv = realloc(v, (cap ? cap * 2 : 64) * sizeof *v);
+            if (!nv)
+                break;
+            v = nv;
+            cap = cap ? cap * 2 : 64;
+        }
+        v[n] = malloc(l + 1);
+        if (!v[n])
+            break;
+        memcpy(v[n++], de->d_name, l + 1);
+    }
+    closedir(d);
+    if (de) { /* left the loop early */
+        free_names(v, n);
+        return err_set(e, "%s: out of memory", dir);
+    }
+    if (n == 0) {
+        free(v);
+        return err_set(e, "%s: %s: no .hdr frames to tone-map", dir,
+                       entries ? "no file ends in .hdr" : "empty directory");
+    }
+    qsort(v, n, sizeof *v, cmp_str);
+    *names = v;
+    *count = n;
+    return 0;
+}
+
+int tm_dir(const char *dir, double gamma, int mode, err_ctx *e)
+{
+    char **names;
+    size_t n, i;
+    int use_pfs, done = 0, failed = 0;
+    if (mode != TM_AUTO && mode != TM_BUILTIN && mode != TM_PFSTOOLS)
+        return err_set(e, "%s: tone mapping: unknown mode %d (0 auto, 1 built-in, 2 pfstools)",
+                       dir, mode);
+    if (!(gamma > 0) || !isfinite(gamma))
+        return err_set(e, "%s: tone mapping: gamma %g must be positive", dir, gamma);
+    use_pfs = mode == TM_PFSTOOLS || (mode == TM_AUTO && tm_pfstools_available());
+    if (mode == TM_PFSTOOLS && !tm_pfstools_available())
+        return err_set(e, "%s: tone mapping: pfstools requested but not found on PATH (needs "
+                       "pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm)",
+                       dir);
+    if (list_hdr(dir, &names, &n, e) != 0)
+        return -1;
+    for (i = 0; i < n; i++) {
+        size_t l = strlen(names[i]);
+        char *in = malloc(strlen(dir) + l + 2), *out = malloc(strlen(dir) + l + 2);
+        img_rgb im;
+        unsigned char *rgb8 = NULL;
+        int w = 0, h = 0, rc = -1;
+        if (!in || !out) {
+            free(in);
+            free(out);
+            err_set(e, "%s: out of memory", dir);
+            failed = 1;
+            break;
+        }
+        sprintf(in, "%s/%s", dir, names[i]);
+        sprintf(out, "%s/%.*s.jpg", dir, (int)(l - 4), names[i]);
+        /* the values pfsinrgbe reads, so that both paths see one image */
+        if (img_read_hdr_floor(in, &im, e) == 0) {
+            if (use_pfs) {
+                rc = tm_pfstools(in, gamma, TM_DRAGO_BIAS, &rgb8, &w, &h, e);
+                if (rc == 0 && (w != im.w || h != im.h))
+                    rc = err_set(e, "%s: tone mapping: pfstools gave %d x %d, not %d x %d", in,
+                                 w, h, im.w, im.h);
+            } else {
+                rgb8 = malloc((size_t)im.w * (size_t)im.h * 3);
+                w = im.w;
+                h = im.h;
+                rc = rgb8 && tm_drago03(&im, gamma, TM_DRAGO_BIAS, rgb8) == 0
+                         ? 0
+                         : err_set(e, "%s: tone mapping: out of memory", in);
+            }
+            if (rc == 0)
+                rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, e);
+            img_free(&im);
+        }
+        free(rgb8);
+        free(in);
+        free(out);
+        if (rc != 0) {
+            failed = 1;
+            break;
+        }
+        done++;
+    }
+    free_names(names, n);
+    return failed ? -1 : done;
+}

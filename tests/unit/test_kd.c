@@ -1,0 +1,335 @@
+/* The kd-tree against brute force, the triangle test against Moller-
+ * Trumbore in long double, and the watertightness proofs: millions of rays
+ * from inside closed meshes (through their shared edges and vertices too)
+ * and the thesis' worst case (sec. 1.9), a view perpendicular to a wall of
+ * two triangles, must leak nothing. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "kd.h"
+#include "tds.h"
+#include "util.h"
+
+/* xorshift, local to the tests */
+static double rnd(uint64_t *s)
+{
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    return (double)(*s >> 11) / 9007199254740992.0;
+}
+
+static mx_vec3 rnd_dir(uint64_t *s)
+{
+    double z = 2 * rnd(s) - 1, a = 2 * MX_PI * rnd(s), r = sqrt(1 - z * z);
+    return mx_v3(r * cos(a), r * sin(a), z);
+}
+
+static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3 o, mx_vec3 d,
+                 kd_hit *h)
+{
+    uint32_t i;
+    int found = 0;
+    double best = HUGE_VAL;
+    for (i = 0; i < n; i++) {
+        double t, u, w;
+        if (kd_triangle(v[tri[i][0]], v[tri[i][1]], v[tri[i][2]], o, d, 1e-12, best, &t, &u, &w)) {
+            best = t;
+            h->t = t;
+            h->tri = i;
+            found = 1;
+        }
+    }
+    return found;
+}
+
+static void compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int rays,
+                               uint64_t seed, const char *what)
+{
+    err_ctx e;
+    kd_tree *t;
+    kd_box b;
+    mx_vec3 c, ext;
+    int i, hits = 0;
+    err_init(&e, NULL, NULL);
+    t = kd_build(v, tri, n, KD_MIDSPLIT, &e);
+    ck_assert_ptr_nonnull(t);
+    b = kd_bounds(t);
+    c = mx_scale3(mx_add(b.lo, b.hi), 0.5);
+    ext = mx_sub(b.hi, b.lo);
+    for (i = 0; i < rays; i++) {
+        /* origins in and around the box, random directions; every fourth
+         * ray aimed at a vertex */
+        mx_vec3 o = mx_add(c, mx_v3((rnd(&seed) - 0.5) * 1.6 * ext.x, (rnd(&seed) - 0.5) * 1.6 * ext.y,
+                                    (rnd(&seed) - 0.5) * 1.6 * ext.z));
+        mx_vec3 d = (i % 4 == 0) ? mx_sub(v[tri[(uint32_t)(rnd(&seed) * n) % n][i % 3]], o)
+                                 : rnd_dir(&seed);
+        kd_hit hk, hb;
+        int a = kd_intersect(t, o, d, 1e-12, HUGE_VAL, &hk, NULL);
+        int bb = brute(v, tri, n, o, d, &hb);
+        ck_assert_msg(a == bb, "%s ray %d: kd %d, brute force %d", what, i, a, bb);
+        if (a) {
+            /* equal up to rounding: at a shared vertex two triangles may
+             * each claim the hit, with t a few ulps apart */
+            ck_assert_msg(fabs(hk.t - hb.t) <= 1e-12 * (1 + hb.t), "%s ray %d: t %.17g vs %.17g",
+                          what, i, hk.t, hb.t);
+            hits++;
+        }
+        ck_assert_int_eq(kd_occluded(t, o, d, 1e-12, HUGE_VAL, NULL), bb);
+        if (bb) { /* nothing is nearer than the nearest hit */
+            ck_assert(!kd_occluded(t, o, d, 1e-12, hb.t * (1 - 1e-9), NULL));
+            ck_assert(kd_occluded(t, o, d, 1e-12, hb.t * (1 + 1e-9), NULL));
+        }
+    }
+    ck_assert_msg(hits > rays / 20, "%s: too few hits (%d) to mean anything", what, hits);
+    kd_free(t);
+}
+
+START_TEST(random_soup_vs_brute_force)
+{
+    uint64_t s = 88172645463325252ull;
+    int n = 3000, i;
+    mx_vec3 *v = malloc(sizeof *v * 3 * (size_t)n);
+    uint32_t (*tri)[3] = malloc(sizeof *tri * (size_t)n);
+    for (i = 0; i < n; i++) {
+        mx_vec3 c = mx_v3(rnd(&s) * 10, rnd(&s) * 10, rnd(&s) * 3);
+        int j;
+        for (j = 0; j < 3; j++) {
+            v[3 * i + j] = mx_add(c, mx_scale3(rnd_dir(&s), rnd(&s) * (i % 50 == 0 ? 6 : 0.5)));
+            tri[i][j] = (uint32_t)(3 * i + j);
+        }
+    }
+    compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, 20000, s, "soup");
+    free(v);
+    free(tri);
+}
+END_TEST
+
+START_TEST(real_scenes_vs_brute_force)
+{
+    const char *const *p;
+    uint64_t s = 1234567;
+    for (p = ut_real_files(); *p; p++) {
+        tds_file *f;
+        err_ctx e;
+        int m;
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(tds_load(*p, &f, &e), 0);
+        for (m = 0; m < f->nmeshes; m++) {
+            const tds_mesh *me = &f->meshes[m];
+            mx_vec3 *v = malloc(sizeof *v * (me->nverts + 1));
+            uint32_t (*tri)[3] = malloc(sizeof *tri * (me->nfaces + 1));
+            uint32_t i;
+            if (!me->nfaces) {
+                free(v);
+                free(tri);
+                continue;
+            }
+            for (i = 0; i < me->nverts; i++)
+                v[i] = mx_v3(me->verts[i][0], me->verts[i][1], me->verts[i][2]);
+            for (i = 0; i < me->nfaces; i++)
+                memcpy(tri[i], me->faces[i].v, sizeof tri[i]);
+            compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p);
+            free(v);
+            free(tri);
+        }
+        tds_free(f);
+    }
+}
+END_TEST
+
+START_TEST(triangle_vs_moller_trumbore)
+{
+    uint64_t s = 99;
+    int i, checked = 0;
+    for (i = 0; i < 100000; i++) {
+        mx_vec3 a = rnd_dir(&s), b = rnd_dir(&s), c = rnd_dir(&s), o = mx_scale3(rnd_dir(&s), 3);
+        mx_vec3 d = mx_sub(mx_scale3(mx_add(a, mx_add(b, c)), 1.0 / 3), o);
+        long double e1[3], e2[3], pv[3], tv[3], qv[3], det, u, v, t;
+        double tt, uu, vv;
+        int hit;
+        d = mx_add(d, mx_scale3(rnd_dir(&s), 0.8 * rnd(&s)));
+        e1[0] = (long double)b.x - a.x; e1[1] = (long double)b.y - a.y; e1[2] = (long double)b.z - a.z;
+        e2[0] = (long double)c.x - a.x; e2[1] = (long double)c.y - a.y; e2[2] = (long double)c.z - a.z;
+        pv[0] = d.y * e2[2] - d.z * e2[1];
+        pv[1] = d.z * e2[0] - d.x * e2[2];
+        pv[2] = d.x * e2[1] - d.y * e2[0];
+        det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
+        tv[0] = (long double)o.x - a.x; tv[1] = (long double)o.y - a.y; tv[2] = (long double)o.z - a.z;
+        u = (tv[0] * pv[0] + tv[1] * pv[1] + tv[2] * pv[2]) / det;
+        qv[0] = tv[1] * e1[2] - tv[2] * e1[1];
+        qv[1] = tv[2] * e1[0] - tv[0] * e1[2];
+        qv[2] = tv[0] * e1[1] - tv[1] * e1[0];
+        v = (d.x * qv[0] + d.y * qv[1] + d.z * qv[2]) / det;
+        t = (e2[0] * qv[0] + e2[1] * qv[1] + e2[2] * qv[2]) / det;
+        hit = kd_triangle(a, b, c, o, d, 1e-9, HUGE_VAL, &tt, &uu, &vv);
+        /* away from the edges (where both are right to differ) they agree */
+        if (u > 1e-6 && v > 1e-6 && u + v < 1 - 1e-6 && t > 1e-6 && fabsl(det) > 1e-6) {
+            ck_assert_msg(hit, "ray %d missed", i);
+            ck_assert(fabsl(tt - t) < 1e-9 * (1 + fabsl(t)));
+            ck_assert(fabsl(uu - u) < 1e-9 && fabsl(vv - v) < 1e-9);
+            checked++;
+        } else if (u < -1e-6 || v < -1e-6 || u + v > 1 + 1e-6 || t < -1e-6) {
+            ck_assert_msg(!hit, "ray %d hit outside", i);
+        }
+    }
+    ck_assert_int_gt(checked, 20000);
+}
+END_TEST
+
+/* a closed mesh: an octahedron subdivided `levels` times, vertices on the
+ * unit sphere, shared by index (so neighbours share exact coordinates) */
+static uint32_t sphere_mesh(int levels, mx_vec3 **vout, uint32_t (**tout)[3])
+{
+    static const double ov[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    static const uint32_t of[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                                      {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    uint32_t nt = 8, nv = 6, l, i;
+    uint32_t cap = 8u << (2 * levels);
+    mx_vec3 *v = malloc(sizeof *v * (cap * 3 + 6));
+    uint32_t (*t)[3] = malloc(sizeof *t * cap);
+    for (i = 0; i < 6; i++)
+        v[i] = mx_v3(ov[i][0], ov[i][1], ov[i][2]);
+    memcpy(t, of, sizeof of);
+    for (l = 0; l < (uint32_t)levels; l++) {
+        uint32_t (*n)[3] = malloc(sizeof *n * nt * 4), k = 0;
+        /* midpoints shared through a small search over new vertices */
+        for (i = 0; i < nt; i++) {
+            uint32_t m[3], j;
+            for (j = 0; j < 3; j++) {
+                uint32_t a = t[i][j], b = t[i][(j + 1) % 3], q;
+                mx_vec3 mp = mx_norm(mx_scale3(mx_add(v[a], v[b]), 0.5));
+                for (q = 6; q < nv; q++)
+                    if (v[q].x == mp.x && v[q].y == mp.y && v[q].z == mp.z)
+                        break;
+                if (q == nv)
+                    v[nv++] = mp;
+                m[j] = q;
+            }
+            n[k][0] = t[i][0]; n[k][1] = m[0]; n[k][2] = m[2]; k++;
+            n[k][0] = m[0]; n[k][1] = t[i][1]; n[k][2] = m[1]; k++;
+            n[k][0] = m[2]; n[k][1] = m[1]; n[k][2] = t[i][2]; k++;
+            n[k][0] = m[0]; n[k][1] = m[1]; n[k][2] = m[2]; k++;
+        }
+        free(t);
+        t = n;
+        nt = k;
+    }
+    *vout = v;
+    *tout = t;
+    return nt;
+}
+
+START_TEST(no_leaks_from_inside_closed_meshes)
+{
+    mx_vec3 *v;
+    uint32_t (*tri)[3], nt;
+    kd_tree *t;
+    err_ctx e;
+    uint64_t s = 4242;
+    long misses = 0, rays = 0;
+    int i, j;
+    nt = sphere_mesh(5, &v, &tri); /* 8192 triangles */
+    err_init(&e, NULL, NULL);
+    t = kd_build(v, (const uint32_t(*)[3])tri, nt, KD_MIDSPLIT, &e);
+    ck_assert_ptr_nonnull(t);
+    for (i = 0; i < 200; i++) {
+        mx_vec3 o = mx_scale3(rnd_dir(&s), 0.9 * rnd(&s));
+        /* random directions */
+        for (j = 0; j < 2000; j++) {
+            kd_hit h;
+            misses += !kd_intersect(t, o, rnd_dir(&s), 1e-12, HUGE_VAL, &h, NULL);
+            rays++;
+        }
+        /* exactly at shared vertices and along shared edges */
+        for (j = 0; j < 3000; j++) {
+            kd_hit h;
+            uint32_t k = (uint32_t)(rnd(&s) * nt) % nt;
+            mx_vec3 a = v[tri[k][j % 3]], b = v[tri[k][(j + 1) % 3]];
+            mx_vec3 target = (j & 1) ? a : mx_add(a, mx_scale3(mx_sub(b, a), rnd(&s)));
+            misses += !kd_intersect(t, o, mx_sub(target, o), 1e-12, HUGE_VAL, &h, NULL);
+            rays++;
+        }
+    }
+    /* from the centre exactly: rays through every vertex and edge midpoint */
+    for (i = 0; i < (int)nt; i++)
+        for (j = 0; j < 3; j++) {
+            kd_hit h;
+            mx_vec3 a = v[tri[i][j]], b = v[tri[i][(j + 1) % 3]];
+            misses += !kd_intersect(t, mx_v3(0, 0, 0), a, 1e-12, HUGE_VAL, &h, NULL);
+            misses += !kd_intersect(t, mx_v3(0, 0, 0), mx_add(a, b), 1e-12, HUGE_VAL, &h, NULL);
+            rays += 2;
+        }
+    ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
+    ck_assert_int_gt(rays, 1000000);
+    kd_free(t);
+    free(v);
+    free(tri);
+}
+END_TEST
+
+START_TEST(perpendicular_wall_of_two_triangles)
+{
+    /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
+     * at a square of two triangles; rays along the shared diagonal must
+     * hit, in every one of 1024 x 1024 pixels */
+    mx_vec3 v[4];
+    static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    kd_tree *t;
+    err_ctx e;
+    long misses = 0;
+    int x, y;
+    v[0] = mx_v3(-1, 5, -1);
+    v[1] = mx_v3(1, 5, -1);
+    v[2] = mx_v3(1, 5, 1);
+    v[3] = mx_v3(-1, 5, 1);
+    err_init(&e, NULL, NULL);
+    t = kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+    for (y = 0; y < 1024; y++)
+        for (x = 0; x < 1024; x++) {
+            kd_hit h;
+            double px = -1 + (x + 0.5) / 512.0, pz = -1 + (y + 0.5) / 512.0;
+            /* every pixel, plus the diagonal itself */
+            misses += !kd_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
+                                    HUGE_VAL, &h, NULL);
+            misses += !kd_intersect(t, mx_v3(px * 0.999, 0, px * 0.999), mx_v3(0, 1, 0), 1e-12,
+                                    HUGE_VAL, &h, NULL);
+        }
+    ck_assert_msg(misses == 0, "%ld pixels leaked", misses);
+    kd_free(t);
+}
+END_TEST
+
+START_TEST(degenerate_and_empty)
+{
+    mx_vec3 v[3];
+    static const uint32_t tri[1][3] = {{0, 1, 2}};
+    kd_tree *t;
+    err_ctx e;
+    kd_hit h;
+    v[0] = v[1] = v[2] = mx_v3(1, 2, 3);
+    err_init(&e, NULL, NULL);
+    t = kd_build(v, tri, 1, KD_MIDSPLIT, &e);
+    ck_assert(!kd_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
+    kd_free(t);
+    t = kd_build(v, tri, 0, KD_MIDSPLIT, &e);
+    ck_assert(!kd_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
+    kd_free(t);
+}
+END_TEST
+
+Suite *suite_kd(void)
+{
+    Suite *s = suite_create("kd");
+    TCase *t = tcase_create("kd");
+    tcase_set_timeout(t, 300);
+    tcase_add_test(t, random_soup_vs_brute_force);
+    tcase_add_test(t, real_scenes_vs_brute_force);
+    tcase_add_test(t, triangle_vs_moller_trumbore);
+    tcase_add_test(t, no_leaks_from_inside_closed_meshes);
+    tcase_add_test(t, perpendicular_wall_of_two_triangles);
+    tcase_add_test(t, degenerate_and_empty);
+    suite_add_tcase(s, t);
+    return s;
+}
