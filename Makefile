@@ -52,6 +52,7 @@ unit-tests: build/release/unit build/asan/unit
 cli-tests: r build/asan/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
+	python3 tests/cli/test_render.py ./r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)

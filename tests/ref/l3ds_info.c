@@ -139,6 +139,19 @@ int main(int argc, char **argv)
             str(m->name);
             printf(":[[%.9g,%.9g,%.9g],[%.9g,%.9g,%.9g]]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
         }
+        printf("},\"objects_vertices\":{");
+        for (m = f->meshes, k = 0; m; m = m->next, k++) {
+            unsigned v;
+            printf("%s", k ? "," : "");
+            str(m->name);
+            printf(":[");
+            for (v = 0; v < m->points; v++) {
+                Lib3dsVector w;
+                lib3ds_vector_transform(w, bm[k], m->pointL[v].pos);
+                printf("%s[%.9g,%.9g,%.9g]", v ? "," : "", w[0], w[1], w[2]);
+            }
+            printf("]");
+        }
         printf("},\"under_camera\":[");
         for (m = f->meshes, k = 0; m; m = m->next) {
             Lib3dsNode *n = l3_find_node(f->nodes, m->name, LIB3DS_OBJECT_NODE);

@@ -1,0 +1,170 @@
+#!/usr/bin/env python3
+"""Rendering tests of ./r on the real files, the way a user runs it.
+
+    python3 tests/cli/test_render.py ./r        (from the repository root)
+
+A rendered object's silhouette must match the projection of its vertices
+computed independently: vertex positions and the camera from lib3ds
+(build/release/l3ds_info, with the conventions' end-key correction), the
+pinhole projection of conventions.md written out here.  Frames are read
+back with pfstools (pfsinrgbe | pfsoutpfm), an independent RGBE reader.
+Ends with "N passed, N failed".
+"""
+import json
+import math
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
+A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
+REF = os.path.join(ROOT, "build", "release", "l3ds_info")
+
+passed = failed = 0
+
+
+def check(cond, what):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print("FAIL:", what)
+
+
+def read_hdr(path):
+    """(w, h, rows of (r,g,b)) read by pfstools; rows from the top"""
+    pfm = subprocess.run("pfsinrgbe '%s' | pfsoutpfm -" % path, shell=True, check=True,
+                         capture_output=True).stdout
+    head, rest = pfm.split(b"\n", 1)
+    dims, rest = rest.split(b"\n", 1)
+    scale, data = rest.split(b"\n", 1)
+    w, h = map(int, dims.split())
+    fmt = "<" if float(scale) < 0 else ">"
+    vals = struct.unpack(fmt + "%df" % (w * h * 3), data[:w * h * 12])
+    rows = [[vals[(y * w + x) * 3:(y * w + x) * 3 + 3] for x in range(w)] for y in range(h)]
+    return w, h, rows[::-1]  # PFM stores the bottom row first
+
+
+def project(cam, p, w, h):
+    px, py, pz = cam["position"]
+    f = [cam["target"][i] - cam["position"][i] for i in range(3)]
+    n = math.sqrt(sum(c * c for c in f))
+    f = [c / n for c in f]
+    up0 = [0, 0, 1] if (f[0] or f[1]) else [-1, 0, 0]
+    r = [f[1] * up0[2] - f[2] * up0[1], f[2] * up0[0] - f[0] * up0[2], f[0] * up0[1] - f[1] * up0[0]]
+    n = math.sqrt(sum(c * c for c in r))
+    r = [c / n for c in r]
+    u = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]]
+    b = math.radians(cam["roll"])  # positive bank: up tilts to the image's left
+    r, u = ([math.cos(b) * r[i] + math.sin(b) * u[i] for i in range(3)],
+            [math.cos(b) * u[i] - math.sin(b) * r[i] for i in range(3)])
+    v = [p[0] - px, p[1] - py, p[2] - pz]
+    x, y, z = (sum(v[i] * r[i] for i in range(3)), sum(v[i] * u[i] for i in range(3)),
+               sum(v[i] * f[i] for i in range(3)))
+    t = math.tan(math.radians(cam["fov"]) / 2)
+    return ((x / (z * t) + 1) / 2 * w, (1 - y / (z * t * h / w)) / 2 * h)
+
+
+def hull(pts):
+    """convex hull, counter-clockwise (Andrew's monotone chain)"""
+    pts = sorted(set(pts))
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lo, hi = [], []
+    for p in pts:
+        while len(lo) >= 2 and cross(lo[-2], lo[-1], p) <= 0:
+            lo.pop()
+        lo.append(p)
+    for p in reversed(pts):
+        while len(hi) >= 2 and cross(hi[-2], hi[-1], p) <= 0:
+            hi.pop()
+        hi.append(p)
+    return lo[:-1] + hi[:-1]
+
+
+def inside_distance(poly, q):
+    """signed distance of q to the convex polygon's boundary, > 0 inside"""
+    d = float("inf")
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        n = math.hypot(ex, ey)
+        d = min(d, (ex * (q[1] - a[1]) - ey * (q[0] - a[0])) / n)
+    return d
+
+
+def test_projection(tmp):
+    W, H = 160, 120
+    cases = [("TargetCameraAnim.3ds", 30), ("TargetCameraAnim.3ds", 75),
+             ("CameraRollAnim.3ds", 60), ("CameraRollAnim.3ds", 120)]
+    for name, frame in cases:
+        path = os.path.join(A3DS, name)
+        ref = json.loads(subprocess.run([REF, path, str(frame), str(frame)], check=True,
+                                        capture_output=True, text=True).stdout)["frames_eval"][0]
+        out = os.path.join(tmp, name + str(frame))
+        p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=%d" % W,
+                            "--set", "res_y=%d" % H, "-f", "%d:%d" % (frame, frame), "-o", out,
+                            path], capture_output=True, text=True)
+        check(p.returncode == 0, "%s renders frame %d: %s" % (name, frame, p.stderr))
+        if p.returncode:
+            continue
+        w, h, rows = read_hdr(os.path.join(out, "frame_%04d.hdr" % frame))
+        check((w, h) == (W, H), "%s: image size %dx%d" % (name, w, h))
+        cam = list(ref["cameras"].values())[0]
+        # image y grows downwards: flip to keep the hull counter-clockwise
+        pts = [project(cam, v, W, H) for v in ref["objects_vertices"]["Box01"]]
+        poly = hull([(x, -y) for x, y in pts])
+        wrong = 0
+        for y in range(H):
+            for x in range(W):
+                d = inside_distance(poly, (x + 0.5, -(y + 0.5)))
+                lit = max(rows[y][x]) > 0
+                # a pixel centre more than a pixel inside the outline must be
+                # lit, more than a pixel outside must be dark
+                if (d > 1 and not lit) or (d < -1 and lit):
+                    wrong += 1
+        check(wrong == 0, "%s frame %d: %d pixels disagree with the projected outline" %
+              (name, frame, wrong))
+
+
+def test_every_real_file_renders(tmp):
+    for name in sorted(os.listdir(A3DS)):
+        path = os.path.join(A3DS, name)
+        with open(path, "rb") as fh:
+            if fh.read(2) != b"MM":
+                continue
+        out = os.path.join(tmp, "all_" + name)
+        p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=32",
+                            "--set", "res_y=24", "-o", out, path], capture_output=True, text=True)
+        check(p.returncode == 0, "%s renders: %s" % (name, p.stderr[-400:]))
+        warn = [l for l in p.stderr.splitlines() if l.startswith("warning:")]
+        check(all("not found beside the scene" in l for l in warn),
+              "%s: no warnings but missing textures: %s" % (name, warn))
+        lines = [l for l in p.stderr.splitlines() if l.startswith("frame ")]
+        info = json.loads(subprocess.run([R, "--info", path], capture_output=True,
+                                         text=True).stdout)
+        a, b = info["frames"]
+        check(len(lines) == b - a + 1 and len(os.listdir(out)) == b - a + 1,
+              "%s: %d frames, a line and a file each" % (name, b - a + 1))
+        check(all(" rays/s" in l for l in lines), "%s: summary lines give rays/s" % name)
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="r_render_")
+    try:
+        test_projection(tmp)
+        test_every_real_file_renders(tmp)
+    finally:
+        shutil.rmtree(tmp)
+    print("%d passed, %d failed" % (passed, failed))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
