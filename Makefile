@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench
 
 all: r
 
@@ -57,7 +57,10 @@ cli-tests: r build/asan/r build/release/l3ds_info
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 	@mkdir -p $(dir $@)
-	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -Iinclude -o $@ $^ -lm
+	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude -o $@ $^ -lm
+
+bench: r
+	python3 tools/bench.py
 
 scenes:
 	python3 tools/mk3ds.py scenes

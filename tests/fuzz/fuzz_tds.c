@@ -14,8 +14,10 @@
  *
  * Build and run (from the repository root):
  *   make fuzz
- *   build/fuzz/fuzz_tds -max_total_time=660 -timeout=5 -rss_limit_mb=2048 \
- *       -max_len=65536 CORPUS_DIR
+ *   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 build/fuzz/fuzz_tds \
+ *       -max_total_time=660 -timeout=5 -rss_limit_mb=2048 -max_len=65536 CORPUS_DIR
+ * (the fuzz build lets UBSan recover: without halt_on_error its reports are
+ * printed but not counted as crashes.)
  * CORPUS_DIR is seeded with real .3ds files (see doc/fuzzing.md).  Reproduce
  * a saved crash with: build/fuzz/fuzz_tds tests/fuzz/crashes/FILE
  */

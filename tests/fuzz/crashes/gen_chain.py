@@ -1,4 +1,9 @@
-# chain of N object nodes, each scaling by S, the last one drives mesh "m"
+# Writes a .3ds file whose keyframer holds a chain of N object nodes, each
+# the parent of the next and each with one scale key (S, S, S); the last one
+# drives mesh "m".  Before commit c6893f5, N=21, S=1e15 overflowed the
+# composed matrix to inf and mx_mul turned inf*0 into NaN in pose->object.
+# Usage: python3 gen_chain.py N S out.3ds   (21 1e15 gave
+# crafted-nan-object-scale-chain21.3ds)
 import struct, sys
 def chunk(cid, body): return struct.pack('<HI', cid, 6 + len(body)) + body
 N = int(sys.argv[1]); S = float(sys.argv[2]); out = sys.argv[3]

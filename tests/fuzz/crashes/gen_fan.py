@@ -1,3 +1,8 @@
+# Writes a .3ds file holding one mesh: a fan of F smoothed triangles around
+# vertex 0, each with a slightly different normal, so vertex 0 has valence F.
+# tds_mesh_normals() before commit c6893f5 was cubic in the valence.
+# Usage: python3 gen_fan.py F out.3ds   (F=1200 gave
+# timeout-mesh-normals-cubic-fan1200.3ds)
 import struct, sys, math
 def chunk(cid, body): return struct.pack('<HI', cid, 6 + len(body)) + body
 F = int(sys.argv[1]); out = sys.argv[2]
