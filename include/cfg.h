@@ -20,6 +20,7 @@ enum { KERNEL_SIMPLE, KERNEL_CONE, KERNEL_GAUSS, KERNEL_EPANECHNIKOV };
 enum { TEMPORAL_FILTER_NONE, TEMPORAL_FILTER_SIMPLE, TEMPORAL_FILTER_CONE, TEMPORAL_FILTER_GAUSS,
        TEMPORAL_FILTER_EPANECHNIKOV };
 enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
+enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AUTO... */
 
 typedef struct {
     /* thesis sec. 4.2.2 */
@@ -46,6 +47,7 @@ typedef struct {
     int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */
     int bilateral_weight;
+    int tone_mapper;
 } cfg_options;
 
 typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;

@@ -16,6 +16,7 @@ static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE", "TEMPORAL_FILTER_
                                        "TEMPORAL_FILTER_CONE", "TEMPORAL_FILTER_GAUSS",
                                        "TEMPORAL_FILTER_EPANECHNIKOV", NULL};
 static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
+static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 
 #define OFF(f) offsetof(cfg_options, f)
 #define BIG 2147483647.0
@@ -75,6 +76,9 @@ static const cfg_info table[] = {
      "frames forward in the temporal window (K); -1: (temporal_filter_size-1)/2", 0},
     {"bilateral_weight", CFG_ENUM, OFF(bilateral_weight), "squared", 0, 0, bweights,
      "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0},
+    {"tone_mapper", CFG_ENUM, OFF(tone_mapper), "auto", 0, 0, mappers,
+     "-t: pfstools' pfstmo_drago03 as the thesis did (auto: when installed) or the built-in "
+     "Drago 2003", 0},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))

@@ -145,8 +145,9 @@ static int af_commit(afile *af, const char *path, err_ctx *e)
 /* ------------------------------------------------------------------ */
 /* RGBE (Ward, "Real pixels", Graphics Gems II, 1991; Radiance color.c) */
 
-/* mantissa 255 with exponent 127: the largest value the format holds */
-#define RGBE_MAX 1.6943e38
+/* mantissa 255 with exponent 127, 255 * 2^119: the largest value the
+ * format holds */
+#define RGBE_MAX 0x1.fep126
 
 static void rgbe_enc(const float *c, unsigned char out[4])
 {

@@ -76,7 +76,8 @@ static void make_leaf(builder *b, uint32_t node, const uint32_t *ids, uint32_t n
         t->refs = p;
         t->caprefs = cap;
     }
-    memcpy(t->refs + t->nrefs, ids, sizeof *ids * n);
+    if (n)
+        memcpy(t->refs + t->nrefs, ids, sizeof *ids * n);
     t->nodes[node].axis = AXIS_LEAF;
     t->nodes[node].a = t->nrefs;
     t->nodes[node].n = n;
@@ -105,8 +106,8 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
         return;
     }
     mid = 0.5 * (comp(box.lo, axis) + comp(box.hi, axis));
-    left = malloc(sizeof *left * n);
-    right = malloc(sizeof *right * n);
+    left = malloc(sizeof *left * (n + 1));
+    right = malloc(sizeof *right * (n + 1));
     if (!left || !right) {
         free(left);
         free(right);

@@ -13,6 +13,7 @@
 #include "cfg.h"
 #include "err.h"
 #include "render.h"
+#include "tm.h"
 
 #define MAX_SETS 256
 
@@ -31,7 +32,7 @@ static void print_note(void *user, const char *msg)
 typedef struct {
     int frame, index, count, tty;
     double start;      /* of the whole run */
-    double frame_start;
+    double last_print;
 } progress;
 
 static double wall(void)
@@ -54,8 +55,9 @@ static void on_progress(void *user, double fraction)
     progress *p = user;
     double el = wall() - p->start, done = p->index + fraction, rem;
     char a[32], b[32];
-    if (!p->tty)
-        return;
+    if (!p->tty || (fraction < 1 && wall() - p->last_print < 0.2))
+        return; /* a terminal line a fifth of a second is plenty */
+    p->last_print = wall();
     rem = done > 0 ? el / done * (p->count - done) : 0;
     hms(el, a, sizeof a);
     hms(rem, b, sizeof b);
@@ -298,15 +300,38 @@ int main(int argc, char **argv)
             scene = a;
         }
     }
-    if (!scene) {
-        usage(stderr);
-        return 2;
-    }
-
     cfg_defaults(&opt);
     if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
         fprintf(stderr, "error: %s\n", e.msg);
         return 1;
+    }
+    if (tonemap_dir) {
+        /* thesis sec. 4.1.2: ./r -t <dir>; gamma from default.cfg / --set */
+        int n;
+        if (scene) {
+            fprintf(stderr, "error: -t takes a directory of frames, not a scene ('%s')\n", scene);
+            return 2;
+        }
+        for (i = 0; i < nsets; i++)
+            if (cfg_set_arg(&opt, sets[i], &e)) {
+                fprintf(stderr, "error: %s\n", e.msg);
+                return 2;
+            }
+        n = tm_dir(tonemap_dir, opt.gamma_correction, opt.tone_mapper, &e);
+        if (n < 0) {
+            fprintf(stderr, "error: %s\n", e.msg);
+            return 1;
+        }
+        fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
+                opt.tone_mapper == TONE_MAPPER_BUILTIN ||
+                        (opt.tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
+                    ? "built-in Drago 2003"
+                    : "pfstools: pfstmo_drago03");
+        return 0;
+    }
+    if (!scene) {
+        usage(stderr);
+        return 2;
     }
     rd_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
     if (cfg_load(&opt, cfgpath, 0, &e) < 0) {

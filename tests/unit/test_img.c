@@ -1,7 +1,1127 @@
-/* placeholder until the image tests land (being written now) */
+/* Image output and tone mapping.  Truths used: the RGBE format's own
+ * definition (Ward's encoding: a shared exponent from the largest channel,
+ * 8-bit truncated mantissas), files written byte by byte here, pfstools as
+ * an independent reader (pfsinrgbe | pfsoutpfm) and as the reference tone
+ * mapper (pfsin... | pfstmo_drago03 | pfsgamma | pfsoutppm), libjpeg as
+ * the JPEG reader. */
+#include <dirent.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <jpeglib.h>
+
+#include "img.h"
+#include "tm.h"
 #include "util.h"
+
+/* ------------------------------------------------------------------ */
+/* helpers */
+
+typedef struct {
+    unsigned long long s;
+} rng;
+
+static double rnd(rng *r)
+{
+    r->s ^= r->s << 13;
+    r->s ^= r->s >> 7;
+    r->s ^= r->s << 17;
+    return (double)(r->s >> 11) / 9007199254740992.0;
+}
+
+static void tmpdir(char *buf, size_t n)
+{
+    snprintf(buf, n, "/tmp/r_img_XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(buf));
+}
+
+static void rm_rf(const char *path)
+{
+    DIR *d = opendir(path);
+    struct dirent *de;
+    if (!d) {
+        unlink(path);
+        return;
+    }
+    while ((de = readdir(d)) != NULL) {
+        char p[2048];
+        if (!strcmp(de->d_name, ".") || !strcmp(de->d_name, ".."))
+            continue;
+        snprintf(p, sizeof p, "%s/%s", path, de->d_name);
+        rm_rf(p);
+    }
+    closedir(d);
+    rmdir(path);
+}
+
+/* the names in dir, sorted, joined by spaces */
+static void listing(const char *dir, char *out, size_t n)
+{
+    char names[64][256];
+    int k = 0, i, j;
+    DIR *d = opendir(dir);
+    struct dirent *de;
+    out[0] = 0;
+    if (!d)
+        return;
+    while ((de = readdir(d)) != NULL && k < 64)
+        if (strcmp(de->d_name, ".") && strcmp(de->d_name, ".."))
+            snprintf(names[k++], sizeof names[0], "%s", de->d_name);
+    closedir(d);
+    for (i = 1; i < k; i++)
+        for (j = i; j > 0 && strcmp(names[j - 1], names[j]) > 0; j--) {
+            char t[256];
+            memcpy(t, names[j], sizeof t);
+            memcpy(names[j], names[j - 1], sizeof t);
+            memcpy(names[j - 1], t, sizeof t);
+        }
+    for (i = 0; i < k; i++) {
+        if (i)
+            strncat(out, " ", n - strlen(out) - 1);
+        strncat(out, names[i], n - strlen(out) - 1);
+    }
+}
+
+static void write_bytes(const char *path, const void *d, size_t n)
+{
+    FILE *fp = fopen(path, "wb");
+    ck_assert_ptr_nonnull(fp);
+    ck_assert_uint_eq(fwrite(d, 1, n, fp), n);
+    fclose(fp);
+}
+
+static int have_pfstools(const char *test)
+{
+    if (tm_pfstools_available())
+        return 1;
+    printf("SKIP %s: pfstools (pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm) not on PATH\n",
+           test);
+    return 0;
+}
+
+/* a PFM (little-endian, rows from the bottom as netpbm and pfstools 2.2
+ * have it) from a pipe; RGB into im */
+static int read_pfm(FILE *fp, img_rgb *im)
+{
+    char id[3] = {0};
+    int w, h, x, y, c;
+    float scale;
+    if (fscanf(fp, "%2s %d %d %f", id, &w, &h, &scale) != 4 || strcmp(id, "PF") || scale >= 0)
+        return -1;
+    if (fgetc(fp) != '\n' || img_alloc(im, w, h) != 0)
+        return -1;
+    for (y = h - 1; y >= 0; y--)
+        for (x = 0; x < w; x++)
+            for (c = 0; c < 3; c++) {
+                unsigned char b[4];
+                unsigned u;
+                float f;
+                if (fread(b, 1, 4, fp) != 4)
+                    return -1;
+                u = (unsigned)b[0] | (unsigned)b[1] << 8 | (unsigned)b[2] << 16 |
+                    (unsigned)b[3] << 24;
+                memcpy(&f, &u, 4);
+                im->px[((size_t)y * (size_t)w + (size_t)x) * 3 + (size_t)c] = f;
+            }
+    return 0;
+}
+
+static void write_pfm(const char *path, const img_rgb *im)
+{
+    FILE *fp = fopen(path, "wb");
+    int x, y, c;
+    ck_assert_ptr_nonnull(fp);
+    fprintf(fp, "PF\n%d %d\n-1.0\n", im->w, im->h);
+    for (y = im->h - 1; y >= 0; y--)
+        for (x = 0; x < im->w; x++)
+            for (c = 0; c < 3; c++) {
+                float f = im->px[((size_t)y * (size_t)im->w + (size_t)x) * 3 + (size_t)c];
+                unsigned u;
+                unsigned char b[4];
+                memcpy(&u, &f, 4);
+                b[0] = (unsigned char)(u & 255);
+                b[1] = (unsigned char)(u >> 8 & 255);
+                b[2] = (unsigned char)(u >> 16 & 255);
+                b[3] = (unsigned char)(u >> 24);
+                fwrite(b, 1, 4, fp);
+            }
+    fclose(fp);
+}
+
+/* binary PPM from a pipe */
+static unsigned char *read_ppm(FILE *fp, int *w, int *h)
+{
+    char id[3] = {0};
+    int mv;
+    unsigned char *d;
+    size_t n;
+    if (fscanf(fp, "%2s %d %d %d", id, w, h, &mv) != 4 || strcmp(id, "P6") || mv != 255)
+        return NULL;
+    fgetc(fp);
+    n = (size_t)*w * (size_t)*h * 3;
+    d = malloc(n);
+    if (d && fread(d, 1, n, fp) != n) {
+        free(d);
+        d = NULL;
+    }
+    return d;
+}
+
+static unsigned char *read_jpeg(const char *path, int *w, int *h)
+{
+    struct jpeg_decompress_struct c;
+    struct jpeg_error_mgr err;
+    unsigned char *d;
+    FILE *fp = fopen(path, "rb");
+    if (!fp)
+        return NULL;
+    c.err = jpeg_std_error(&err);
+    jpeg_create_decompress(&c);
+    jpeg_stdio_src(&c, fp);
+    jpeg_read_header(&c, TRUE);
+    c.out_color_space = JCS_RGB;
+    jpeg_start_decompress(&c);
+    *w = (int)c.output_width;
+    *h = (int)c.output_height;
+    d = malloc((size_t)*w * (size_t)*h * 3);
+    while (c.output_scanline < c.output_height) {
+        JSAMPROW r = d + (size_t)c.output_scanline * (size_t)*w * 3;
+        jpeg_read_scanlines(&c, &r, 1);
+    }
+    jpeg_finish_decompress(&c);
+    jpeg_destroy_decompress(&c);
+    fclose(fp);
+    return d;
+}
+
+static void diff8(const unsigned char *a, const unsigned char *b, size_t n, double *mean,
+                  int *max)
+{
+    size_t i;
+    double s = 0;
+    *max = 0;
+    for (i = 0; i < n; i++) {
+        int d = abs((int)a[i] - (int)b[i]);
+        s += d;
+        if (d > *max)
+            *max = d;
+    }
+    *mean = s / (double)n;
+}
+
+/* random radiance: magnitudes over 16 decades, zero pixels and channels,
+ * channels far below the largest one (they flush to 0), runs of equal
+ * pixels so that the encoder writes runs */
+static void random_image(img_rgb *im, int w, int h, rng *r)
+{
+    size_t i, n;
+    ck_assert_int_eq(img_alloc(im, w, h), 0);
+    n = (size_t)w * (size_t)h;
+    for (i = 0; i < n; i++) {
+        float *p = im->px + 3 * i;
+        double u = rnd(r), mag = pow(10.0, -8 + 16 * rnd(r));
+        int c;
+        if (u < 0.05)
+            continue; /* black */
+        /* every third row one long run: runs of 127 and the rest */
+        if ((u < 0.25 || (i / (size_t)w) % 3 == 2) && i % (size_t)w > 0) {
+            memcpy(p, p - 3, 3 * sizeof *p);
+            continue;
+        }
+        for (c = 0; c < 3; c++) {
+            double v = rnd(r);
+            p[c] = (float)(v < 0.1 ? 0 : v < 0.2 ? mag * 1e-4 * v : mag * v);
+        }
+    }
+}
+
+/* the round trip against the format's definition: with M the largest
+ * channel and 2^E = step the size of one mantissa unit (M in
+ * [128, 256) steps), a channel c >= step comes back within half a step
+ * (Ward's centring), one below a step comes back 0, a zero stays 0 */
+static void check_roundtrip(const img_rgb *a, const img_rgb *b, int centred)
+{
+    size_t i, n = (size_t)a->w * (size_t)a->h;
+    ck_assert_int_eq(b->w, a->w);
+    ck_assert_int_eq(b->h, a->h);
+    for (i = 0; i < n; i++) {
+        const float *p = a->px + 3 * i, *q = b->px + 3 * i;
+        double m = p[0] > p[1] ? p[0] : p[1], step;
+        int c, ex;
+        if (p[2] > m)
+            m = p[2];
+        if (m <= 1e-32) {
+            ck_assert(q[0] == 0 && q[1] == 0 && q[2] == 0);
+            continue;
+        }
+        frexp(m, &ex);
+        step = ldexp(1.0, ex - 8);
+        for (c = 0; c < 3; c++) {
+            double o = p[c], d = q[c];
+            if (o == 0) {
+                ck_assert_msg(d == 0, "pixel %lu: zero became %g", (unsigned long)i, d);
+            } else if (o < step * (1 - 1e-9)) {
+                ck_assert_msg(d == 0, "pixel %lu: %g below one step %g became %g",
+                              (unsigned long)i, o, step, d);
+            } else if (o >= step * (1 + 1e-9)) {
+                double err = fabs(d - o);
+                if (centred) {
+                    ck_assert_msg(err <= 0.5 * step * (1 + 1e-6),
+                                  "pixel %lu ch %d: %.9g -> %.9g (step %g)", (unsigned long)i,
+                                  c, o, d, step);
+                    /* relative to the pixel's largest channel, and to the
+                     * channel itself where its mantissa is >= 128 (the
+                     * largest channel's binade) */
+                    ck_assert(err <= ldexp(m, -8));
+                    if (o >= 128 * step)
+                        ck_assert_msg(err <= ldexp(o, -8), "%.9g -> %.9g", o, d);
+                } else {
+                    ck_assert_msg(d <= o && o - d < step * (1 + 1e-6),
+                                  "pixel %lu ch %d: %.9g -> %.9g (step %g)", (unsigned long)i,
+                                  c, o, d, step);
+                }
+            }
+        }
+    }
+}
+
+static void roundtrip_widths(const int *widths, int nw)
+{
+    char dir[64], path[128];
+    rng r = {88172645463325252ULL};
+    int k;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.hdr", dir);
+    for (k = 0; k < nw; k++) {
+        img_rgb a, b;
+        err_ctx e;
+        int h = widths[k] > 4000 ? 2 : 7;
+        err_init(&e, NULL, NULL);
+        random_image(&a, widths[k], h, &r);
+        ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+        ck_assert_msg(img_read_hdr(path, &b, &e) == 0, "%s", e.msg);
+        check_roundtrip(&a, &b, 1);
+        img_free(&b);
+        ck_assert_msg(img_read_hdr_floor(path, &b, &e) == 0, "%s", e.msg);
+        check_roundtrip(&a, &b, 0);
+        img_free(&a);
+        img_free(&b);
+    }
+    rm_rf(dir);
+}
+
+/* ------------------------------------------------------------------ */
+/* RGBE */
+
+START_TEST(roundtrip_rle_widths)
+{
+    static const int w[] = {8, 9, 31, 127, 128, 129, 255, 256, 300, 1000, 32767};
+    roundtrip_widths(w, (int)(sizeof w / sizeof w[0]));
+}
+END_TEST
+
+START_TEST(roundtrip_flat_widths)
+{
+    static const int w[] = {1, 2, 3, 7, 32768, 33001};
+    roundtrip_widths(w, (int)(sizeof w / sizeof w[0]));
+}
+END_TEST
+
+START_TEST(file_layout)
+{
+    char dir[64], path[128];
+    img_rgb a;
+    err_ctx e;
+    unsigned char *d;
+    size_t n, hl;
+    int x;
+    static const char head10[] = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 10\n";
+    static const char head5[] = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 5\n";
+    /* 10 pixels of 1.0: frexp(1) = 0.5 * 2^1, so mantissa 0.5 * 256 = 128,
+     * exponent 1 + 128; every channel is one run of 10 */
+    static const unsigned char rle10[] = {2,   2,   0,    10,  128 + 10, 128, 128 + 10,
+                                          128, 128 + 10, 128, 128 + 10, 129};
+    /* 5 pixels (0.75, 0.25, 0): 0.75 = 0.75 * 2^0 -> 192, 64, 0, e 128 */
+    static const unsigned char flat5[] = {192, 64, 0, 128};
+    err_init(&e, NULL, NULL);
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.hdr", dir);
+
+    ck_assert_int_eq(img_alloc(&a, 10, 1), 0);
+    for (x = 0; x < 30; x++)
+        a.px[x] = 1.0f;
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+    img_free(&a);
+    d = ut_read(path, &n);
+    hl = strlen(head10);
+    ck_assert_uint_eq(n, hl + sizeof rle10);
+    ck_assert(memcmp(d, head10, hl) == 0);
+    ck_assert(memcmp(d + hl, rle10, sizeof rle10) == 0);
+    free(d);
+
+    ck_assert_int_eq(img_alloc(&a, 5, 1), 0);
+    for (x = 0; x < 5; x++) {
+        a.px[3 * x] = 0.75f;
+        a.px[3 * x + 1] = 0.25f;
+    }
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+    img_free(&a);
+    d = ut_read(path, &n);
+    hl = strlen(head5);
+    ck_assert_uint_eq(n, hl + 5 * 4);
+    ck_assert(memcmp(d, head5, hl) == 0);
+    for (x = 0; x < 5; x++)
+        ck_assert(memcmp(d + hl + 4 * x, flat5, 4) == 0);
+    free(d);
+
+    /* 300 equal pixels (0.75, 0.25, 0): each channel runs of 127, 127, 46 */
+    ck_assert_int_eq(img_alloc(&a, 300, 1), 0);
+    for (x = 0; x < 300; x++) {
+        a.px[3 * x] = 0.75f;
+        a.px[3 * x + 1] = 0.25f;
+    }
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+    img_free(&a);
+    d = ut_read(path, &n);
+    hl = strlen("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 300\n");
+    ck_assert_uint_eq(n, hl + 4 + 4 * 6);
+    ck_assert(d[hl] == 2 && d[hl + 1] == 2 && d[hl + 2] == 1 && d[hl + 3] == 300 - 256);
+    for (x = 0; x < 4; x++) {
+        static const unsigned char v[4] = {192, 64, 0, 128};
+        const unsigned char *c = d + hl + 4 + 6 * x;
+        ck_assert(c[0] == 255 && c[1] == v[x] && c[2] == 255 && c[3] == v[x]);
+        ck_assert(c[4] == 128 + 46 && c[5] == v[x]);
+    }
+    free(d);
+    hl = strlen(head5);
+
+    /* out of range: negative and NaN store 0, huge values the largest
+     * code, 1e-33 (below Radiance's 1e-32) a black pixel */
+    ck_assert_int_eq(img_alloc(&a, 5, 1), 0);
+    a.px[0] = -1;
+    a.px[1] = (float)NAN;
+    a.px[2] = 2;
+    a.px[3] = 3e38f;
+    a.px[4] = (float)INFINITY;
+    a.px[6] = 1e-33f;
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+    img_free(&a);
+    d = ut_read(path, &n);
+    ck_assert(d[hl + 0] == 0 && d[hl + 1] == 0 && d[hl + 2] == 128 && d[hl + 3] == 130);
+    ck_assert(d[hl + 4] == 255 && d[hl + 5] == 255 && d[hl + 6] == 0 && d[hl + 7] == 255);
+    ck_assert(d[hl + 8] == 0 && d[hl + 9] == 0 && d[hl + 10] == 0 && d[hl + 11] == 0);
+    free(d);
+    rm_rf(dir);
+}
+END_TEST
+
+/* files made byte by byte; values by hand from Ward's definition
+ * (m + 0.5) 2^(e - 136), and m 2^(e - 136) for the floor reader */
+START_TEST(hand_made_files)
+{
+    char dir[64], path[128];
+    unsigned char f[256];
+    size_t n;
+    img_rgb im;
+    err_ctx e;
+    int x;
+    const char *h1 = "#?RADIANCE\n# made by hand\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 8\n";
+    const char *h2 = "#?RGBE\nEXPOSURE=2\n\n-Y 1 +X 3\n";
+    err_init(&e, NULL, NULL);
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/h.hdr", dir);
+
+    /* RLE, 8 wide, two rows.  Row 0: R a run of 8 x 200; G literals
+     * 0..7; B a run of 4 x 10 then literals 17..20; E a run of 8 x 130
+     * (step 2^-6).  Row 1: R, G, B runs of 0, E literals 0 0 0 0 and a
+     * run of 4 x 131 (the first four pixels are black, exponent 0) */
+    n = strlen(h1);
+    memcpy(f, h1, n);
+    {
+        static const unsigned char rows[] = {
+            2, 2, 0, 8, 128 + 8, 200, 8, 0, 1, 2, 3, 4, 5, 6, 7, 128 + 4, 10, 4, 17, 18, 19,
+            20, 128 + 8, 130,
+            2, 2, 0, 8, 128 + 8, 0, 128 + 8, 0, 128 + 8, 0, 4, 0, 0, 0, 0, 128 + 4, 131};
+        memcpy(f + n, rows, sizeof rows);
+        n += sizeof rows;
+    }
+    write_bytes(path, f, n);
+    ck_assert_msg(img_read_hdr(path, &im, &e) == 0, "%s", e.msg);
+    ck_assert_int_eq(im.w, 8);
+    ck_assert_int_eq(im.h, 2);
+    for (x = 0; x < 8; x++) {
+        const float *p = im.px + 3 * x, *q = im.px + 24 + 3 * x;
+        ck_assert(p[0] == 200.5f / 64);
+        ck_assert(p[1] == (x == 0 ? 0.0f : ((float)x + 0.5f) / 64));
+        ck_assert(p[2] == (x < 4 ? 10.5f / 64 : ((float)(17 + x - 4) + 0.5f) / 64));
+        ck_assert(q[0] == 0 && q[1] == 0 && q[2] == 0);
+    }
+    img_free(&im);
+    ck_assert_msg(img_read_hdr_floor(path, &im, &e) == 0, "%s", e.msg);
+    ck_assert(im.px[0] == 200.0f / 64 && im.px[4] == 1.0f / 64 && im.px[5] == 10.0f / 64);
+    img_free(&im);
+
+    /* flat, 3 wide, with an old-style run (1,1,1,2) repeating pixel 0
+     * twice; EXPOSURE=2 halves the values */
+    n = strlen(h2);
+    memcpy(f, h2, n);
+    {
+        static const unsigned char px[] = {128, 64, 0, 129, 1, 1, 1, 2};
+        memcpy(f + n, px, sizeof px);
+        n += sizeof px;
+    }
+    write_bytes(path, f, n);
+    ck_assert_msg(img_read_hdr(path, &im, &e) == 0, "%s", e.msg);
+    ck_assert_int_eq(im.w, 3);
+    for (x = 0; x < 3; x++) {
+        ck_assert(im.px[3 * x] == 128.5f / 128 / 2);
+        ck_assert(im.px[3 * x + 1] == 64.5f / 128 / 2);
+        ck_assert(im.px[3 * x + 2] == 0);
+    }
+    img_free(&im);
+    rm_rf(dir);
+}
+END_TEST
+
+typedef struct {
+    const char *name;
+    const char *head;
+    unsigned char data[48];
+    size_t ndata;
+    const char *expect; /* in the message */
+    long at;            /* byte offset in the message: -1 for the data start */
+} bad_file;
+
+START_TEST(damaged_files_fail_cleanly)
+{
+    static const bad_file cases[] = {
+        {"empty", "", {0}, 0, "no '#?'", 0},
+        {"text", "hello\n", {0}, 0, "no '#?'", 0},
+        {"no blank", "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n", {0}, 0, "header does not end", 34},
+        {"xyze", "#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 1 +X 1\n", {1, 2, 3, 4}, 4,
+         "unsupported format", 11},
+        {"flipped", "#?RADIANCE\n\n+Y 1 +X 1\n", {1, 2, 3, 4}, 4, "orientation", 12},
+        {"transposed", "#?RADIANCE\n\n-X 1 +Y 1\n", {1, 2, 3, 4}, 4, "orientation", 12},
+        {"zero size", "#?RADIANCE\n\n-Y 0 +X 1\n", {0}, 0, "bad image size", 12},
+        {"huge size", "#?RADIANCE\n\n-Y 99999999 +X 1\n", {0}, 0, "bad image size", 12},
+        {"no size", "#?RADIANCE\n\n", {0}, 0, "missing image size", 12},
+        {"exposure", "#?RADIANCE\nEXPOSURE=-1\n\n-Y 1 +X 1\n", {1, 2, 3, 4}, 4, "EXPOSURE",
+         11},
+        {"too big", "#?RADIANCE\n\n-Y 10000 +X 10000\n", {1, 2, 3, 4}, 4, "cannot be in",
+         -1},
+        {"truncated flat", "#?RADIANCE\n\n-Y 2 +X 2\n", {1, 2, 3, 4, 5, 6, 7, 8, 9, 9}, 10,
+         "truncated in scanline 1", -2},
+        {"run overflow", "#?RADIANCE\n\n-Y 1 +X 8\n", {2, 2, 0, 8, 128 + 9, 7}, 6,
+         "run of 9 overflows the width 8", -1 - 4},
+        {"literal overflow", "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 8, 128 + 8, 7, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 16,
+         "9 literal bytes overflow", -1 - 6},
+        {"second run overflow", "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 8, 128 + 5, 7, 128 + 4, 7}, 8, "run of 4 overflows", -1 - 6},
+        {"length mismatch", "#?RADIANCE\n\n-Y 1 +X 8\n", {2, 2, 0, 9, 128 + 8, 7}, 6,
+         "header says 9 pixels", -1},
+        {"truncated rle", "#?RADIANCE\n\n-Y 1 +X 8\n", {2, 2, 0, 8, 128 + 8, 7, 128 + 8}, 7,
+         "truncated", -2},
+        {"old run first", "#?RADIANCE\n\n-Y 1 +X 2\n", {1, 1, 1, 2, 0, 0, 0, 0}, 8,
+         "no pixel before it", -1},
+        {"old run overflow", "#?RADIANCE\n\n-Y 1 +X 2\n", {9, 9, 9, 9, 1, 1, 1, 2}, 8,
+         "run of 2 overflows", -1 - 4},
+    };
+    char dir[64], path[128];
+    size_t k;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/bad.hdr", dir);
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        const bad_file *c = cases + k;
+        unsigned char buf[256];
+        size_t hl = strlen(c->head), n = hl + c->ndata;
+        long at = c->at == -2 ? (long)n : c->at < 0 ? (long)hl - (c->at + 1) : c->at;
+        char want[160];
+        img_rgb im = {1, 1, NULL};
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        memcpy(buf, c->head, hl);
+        memcpy(buf + hl, c->data, c->ndata);
+        write_bytes(path, buf, n);
+        ck_assert_msg(img_read_hdr(path, &im, &e) == -1, "%s: accepted", c->name);
+        ck_assert_ptr_null(im.px);
+        ck_assert_int_eq(im.w, 0);
+        snprintf(want, sizeof want, "%s: byte %ld: ", path, at);
+        ck_assert_msg(strncmp(e.msg, want, strlen(want)) == 0, "%s: '%s', wanted '%s...'",
+                      c->name, e.msg, want);
+        ck_assert_msg(strstr(e.msg, c->expect) != NULL, "%s: '%s'", c->name, e.msg);
+    }
+    {
+        img_rgb im;
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        snprintf(path, sizeof path, "%s/missing.hdr", dir);
+        ck_assert_int_eq(img_read_hdr(path, &im, &e), -1);
+        ck_assert_ptr_nonnull(strstr(e.msg, "missing.hdr: No such file"));
+    }
+    rm_rf(dir);
+}
+END_TEST
+
+/* every prefix of a real file and thousands of damaged copies: an error
+ * naming the file, or (for flips in the data) an image; never a crash
+ * (the ASan build checks the reads) */
+START_TEST(truncations_and_flips)
+{
+    char dir[64], path[128], bad[128];
+    img_rgb a, b;
+    err_ctx e;
+    unsigned char *d, *c;
+    size_t n, k;
+    rng r = {12345};
+    int i;
+    err_init(&e, NULL, NULL);
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.hdr", dir);
+    snprintf(bad, sizeof bad, "%s/b.hdr", dir);
+    random_image(&a, 40, 6, &r);
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+    img_free(&a);
+    d = ut_read(path, &n);
+    for (k = 0; k < n; k++) {
+        write_bytes(bad, d, k);
+        err_init(&e, NULL, NULL);
+        ck_assert_msg(img_read_hdr(bad, &b, &e) == -1, "prefix %lu accepted", (unsigned long)k);
+        ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0 && strstr(e.msg, ": byte "),
+                      "%s", e.msg);
+    }
+    c = malloc(n);
+    for (i = 0; i < 3000; i++) {
+        int j, flips = 1 + (int)(rnd(&r) * 4);
+        memcpy(c, d, n);
+        for (j = 0; j < flips; j++)
+            c[(size_t)(rnd(&r) * (double)n)] = (unsigned char)(rnd(&r) * 256);
+        write_bytes(bad, c, n);
+        err_init(&e, NULL, NULL);
+        if (img_read_hdr(bad, &b, &e) == 0)
+            img_free(&b);
+        else
+            ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0, "%s", e.msg);
+    }
+    free(c);
+    free(d);
+    rm_rf(dir);
+}
+END_TEST
+
+/* pfsinrgbe reads our files as we do: pfsinrgbe F | pfsoutpfm - gives the
+ * floats of img_read_hdr_floor (pfsinrgbe decodes m 2^(e-136)) up to its
+ * RGB -> XYZ -> RGB round trip in float, and every value lies in the
+ * bucket of the original, so the bytes are right independently of our
+ * reader; img_read_hdr is half a step above for non-zero mantissas */
+START_TEST(pfsinrgbe_reads_our_files)
+{
+    static const int widths[] = {77, 5};
+    char dir[64], path[128], cmd[300];
+    rng r = {987654321};
+    int k;
+    if (!have_pfstools("pfsinrgbe_reads_our_files"))
+        return;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.hdr", dir);
+    for (k = 0; k < 2; k++) {
+        img_rgb a, ours, fl, pfs;
+        err_ctx e;
+        FILE *fp;
+        size_t i, n;
+        err_init(&e, NULL, NULL);
+        random_image(&a, widths[k], 13, &r);
+        ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+        ck_assert_msg(img_read_hdr(path, &ours, &e) == 0, "%s", e.msg);
+        ck_assert_msg(img_read_hdr_floor(path, &fl, &e) == 0, "%s", e.msg);
+        snprintf(cmd, sizeof cmd, "pfsinrgbe '%s' | pfsoutpfm -", path);
+        fp = popen(cmd, "r");
+        ck_assert_ptr_nonnull(fp);
+        ck_assert_int_eq(read_pfm(fp, &pfs), 0);
+        ck_assert_int_eq(pclose(fp), 0);
+        ck_assert_int_eq(pfs.w, a.w);
+        ck_assert_int_eq(pfs.h, a.h);
+        n = (size_t)a.w * (size_t)a.h;
+        for (i = 0; i < n; i++) {
+            const float *o = a.px + 3 * i, *p = pfs.px + 3 * i, *q = ours.px + 3 * i,
+                        *f = fl.px + 3 * i;
+            double m = o[0] > o[1] ? o[0] : o[1], step, tol;
+            int c, ex;
+            if (o[2] > m)
+                m = o[2];
+            frexp(m, &ex);
+            step = ldexp(1.0, ex - 8);
+            tol = 1e-5 * m + 1e-38;
+            for (c = 0; c < 3; c++) {
+                ck_assert_msg(fabs(p[c] - f[c]) <= tol, "pixel %lu: pfs %.9g, ours %.9g",
+                              (unsigned long)i, p[c], f[c]);
+                if (m > 1e-32) {
+                    ck_assert(p[c] <= o[c] + tol && o[c] < p[c] + step + tol);
+                    ck_assert(fabs(q[c] - (f[c] > 0 ? f[c] + 0.5 * step : 0.0)) <= 1e-7 * m);
+                }
+            }
+        }
+        img_free(&a);
+        img_free(&ours);
+        img_free(&fl);
+        img_free(&pfs);
+    }
+    rm_rf(dir);
+}
+END_TEST
+
+static void note_pixel(void *user, int x, int y)
+{
+    int *log = user;
+    log[2 * log[0] + 1] = x;
+    log[2 * log[0] + 2] = y;
+    log[0]++;
+}
+
+START_TEST(check_finite)
+{
+    img_rgb im;
+    int log[32] = {0}, i;
+    ck_assert_int_eq(img_alloc(&im, 4, 2), 0);
+    for (i = 0; i < 24; i++)
+        im.px[i] = 0.5f;
+    im.px[3 * 1 + 0] = (float)NAN;
+    im.px[3 * 2 + 1] = (float)INFINITY;
+    im.px[3 * 3 + 2] = -(float)INFINITY;
+    im.px[3 * 5 + 0] = -1e-20f;
+    im.px[3 * 6 + 1] = -0.0f; /* not negative */
+    ck_assert_int_eq(img_check_finite(&im, note_pixel, log), 4);
+    ck_assert_int_eq(log[0], 4);
+    ck_assert(log[1] == 1 && log[2] == 0 && log[3] == 2 && log[4] == 0);
+    ck_assert(log[5] == 3 && log[6] == 0 && log[7] == 1 && log[8] == 1);
+    for (i = 0; i < 8; i++) {
+        float *p = im.px + 3 * i;
+        if (i == 1 || i == 2 || i == 3 || i == 5)
+            ck_assert(p[0] == 0 && p[1] == 0 && p[2] == 0);
+        else
+            ck_assert(p[0] == 0.5f && p[2] == 0.5f);
+    }
+    ck_assert_int_eq(img_check_finite(&im, NULL, NULL), 0);
+    img_free(&im);
+    ck_assert_ptr_null(im.px);
+    img_free(&im);
+    ck_assert_int_eq(img_alloc(&im, 0, 5), -1);
+    ck_assert_int_eq(img_alloc(&im, 5, IMG_MAX_DIM + 1), -1);
+}
+END_TEST
+
+/* ------------------------------------------------------------------ */
+/* atomic writes, JPEG */
+
+START_TEST(atomic_writes)
+{
+    char dir[64], path[160], list[512];
+    img_rgb a;
+    err_ctx e;
+    unsigned char rgb[12 * 8 * 3];
+    int i;
+    err_init(&e, NULL, NULL);
+    tmpdir(dir, sizeof dir);
+    ck_assert_int_eq(img_alloc(&a, 12, 8), 0);
+    for (i = 0; i < 12 * 8 * 3; i++) {
+        a.px[i] = (float)i;
+        rgb[i] = (unsigned char)i;
+    }
+    snprintf(path, sizeof path, "%s/frame_0001.hdr", dir);
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
+    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg); /* over an old one */
+    snprintf(path, sizeof path, "%s/frame_0001.jpg", dir);
+    ck_assert_msg(img_write_jpeg(path, rgb, 12, 8, 90, &e) == 0, "%s", e.msg);
+    listing(dir, list, sizeof list);
+    ck_assert_str_eq(list, "frame_0001.hdr frame_0001.jpg");
+
+    /* a directory that does not exist: an error naming the file, nothing
+     * written anywhere */
+    snprintf(path, sizeof path, "%s/no/such/frame_0001.hdr", dir);
+    ck_assert_int_eq(img_write_hdr(path, &a, &e), -1);
+    ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "No such file"),
+                  "%s", e.msg);
+    err_init(&e, NULL, NULL);
+    snprintf(path, sizeof path, "%s/no/frame_0001.jpg", dir);
+    ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
+    ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
+    /* the rename fails (a directory has the name): the temporary goes */
+    snprintf(path, sizeof path, "%s/d.hdr", dir);
+    ck_assert_int_eq(mkdir(path, 0777), 0);
+    snprintf(path, sizeof path, "%s/d.hdr/x", dir);
+    write_bytes(path, "x", 1);
+    snprintf(path, sizeof path, "%s/d.hdr", dir);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_write_hdr(path, &a, &e), -1);
+    ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
+    listing(dir, list, sizeof list);
+    ck_assert_str_eq(list, "d.hdr frame_0001.hdr frame_0001.jpg");
+    /* bad arguments */
+    snprintf(path, sizeof path, "%s/q.jpg", dir);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 101, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, "quality"));
+    snprintf(path, sizeof path, "%s/", dir);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_write_hdr(path, &a, &e), -1);
+    listing(dir, list, sizeof list);
+    ck_assert_str_eq(list, "d.hdr frame_0001.hdr frame_0001.jpg");
+    img_free(&a);
+    rm_rf(dir);
+}
+END_TEST
+
+START_TEST(jpeg_reads_back)
+{
+    char dir[64], path[128];
+    unsigned char rgb[64 * 48 * 3], *back;
+    err_ctx e;
+    int x, y, w, h, mx;
+    double mean;
+    err_init(&e, NULL, NULL);
+    tmpdir(dir, sizeof dir);
+    for (y = 0; y < 48; y++)
+        for (x = 0; x < 64; x++) {
+            unsigned char *p = rgb + 3 * (y * 64 + x);
+            p[0] = (unsigned char)(4 * x);
+            p[1] = (unsigned char)(5 * y);
+            p[2] = (unsigned char)(y < 24 ? 200 : 30); /* top half bright */
+        }
+    snprintf(path, sizeof path, "%s/g.jpg", dir);
+    ck_assert_msg(img_write_jpeg(path, rgb, 64, 48, 95, &e) == 0, "%s", e.msg);
+    back = read_jpeg(path, &w, &h);
+    ck_assert_ptr_nonnull(back);
+    ck_assert_int_eq(w, 64);
+    ck_assert_int_eq(h, 48);
+    diff8(rgb, back, sizeof rgb, &mean, &mx);
+    ck_assert_msg(mean < 2 && mx < 80, "mean %g max %d", mean, mx);
+    free(back);
+    rm_rf(dir);
+}
+END_TEST
+
+/* ------------------------------------------------------------------ */
+/* tone mapping against pfstools */
+
+/* 0: a gradient over 5 decades (1e-2 .. 1e3, left to right, grey);
+ * 1: a small bright spot (5000) on a dim textured background;
+ * 2: a coloured image (each channel its own ramp, a pure red corner);
+ * 3: coloured noise over 6 decades */
+static void synthetic(img_rgb *im, int kind)
+{
+    int x, y, w = 97, h = 61;
+    ck_assert_int_eq(img_alloc(im, w, h), 0);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            float *p = im->px + 3 * (y * w + x);
+            if (kind == 0) {
+                p[0] = p[1] = p[2] = (float)pow(10.0, -2 + 5.0 * x / (w - 1));
+            } else if (kind == 1) {
+                double dx = x - 40, dy = y - 30, v = 0.05 + 0.02 * sin(x * 0.3) * cos(y * 0.2);
+                if (dx * dx + dy * dy < 9)
+                    v = 5000;
+                p[0] = (float)v;
+                p[1] = (float)(0.9 * v);
+                p[2] = (float)(0.8 * v);
+            } else if (kind == 3) {
+                /* noise: independent channels over 6 decades, some black */
+                unsigned long long q = (unsigned long long)(y * w + x + 1) * 0x9E3779B97F4A7C15ULL;
+                int c;
+                for (c = 0; c < 3; c++) {
+                    q ^= q >> 29;
+                    q *= 0xBF58476D1CE4E5B9ULL;
+                    q ^= q >> 32;
+                    p[c] = (q & 15) == 0 ? 0.0f
+                                         : (float)pow(10.0, -3 + 6.0 * (double)(q >> 11) /
+                                                                 9007199254740992.0);
+                }
+            } else {
+                p[0] = (float)pow(10.0, -1 + 3.0 * x / w);
+                p[1] = (float)(0.5 * (1 + sin(y * 0.2)));
+                p[2] = (float)(0.3 * pow(10.0, 2.0 * y / h - 1));
+                if (x < 10 && y < 10)
+                    p[1] = p[2] = 0; /* pure red */
+            }
+        }
+}
+
+static const char *const synth_name[4] = {"gradient", "spot", "colour", "noise"};
+
+/* the operator alone: the same floats through a PFM file into
+ * pfsinpfm | pfstmo_drago03 | pfsgamma | pfsoutppm, against tm_drago03 */
+START_TEST(drago03_matches_pfstmo)
+{
+    static const double params[][2] = {{2.2, 0.85}, {1.8, 0.85}, {2.2, 0.7}};
+    char dir[64], path[128], cmd[400];
+    int kind, k;
+    if (!have_pfstools("drago03_matches_pfstmo"))
+        return;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.pfm", dir);
+    for (kind = 0; kind < 4; kind++) {
+        img_rgb im;
+        synthetic(&im, kind);
+        write_pfm(path, &im);
+        for (k = 0; k < 3; k++) {
+            unsigned char *ref, *ours = malloc((size_t)im.w * im.h * 3);
+            int w, h, mx;
+            double mean;
+            FILE *fp;
+            snprintf(cmd, sizeof cmd,
+                     "pfsinpfm '%s' | pfstmo_drago03 -b %g | pfsgamma -g %g | pfsoutppm -", path,
+                     params[k][1], params[k][0]);
+            fp = popen(cmd, "r");
+            ck_assert_ptr_nonnull(fp);
+            ref = read_ppm(fp, &w, &h);
+            ck_assert_int_eq(pclose(fp), 0);
+            ck_assert_ptr_nonnull(ref);
+            ck_assert(w == im.w && h == im.h);
+            ck_assert_int_eq(tm_drago03(&im, params[k][0], params[k][1], ours), 0);
+            diff8(ours, ref, (size_t)w * h * 3, &mean, &mx);
+            printf("drago03 built-in vs pfstmo (same floats), %s, gamma %g, bias %g: mean %.4f "
+                   "max %d\n",
+                   synth_name[kind], params[k][0], params[k][1], mean, mx);
+            ck_assert_msg(mean <= 0.05 && mx <= 1, "%s: mean %g max %d", synth_name[kind], mean,
+                          mx);
+            free(ref);
+            free(ours);
+        }
+        img_free(&im);
+    }
+    rm_rf(dir);
+}
+END_TEST
+
+/* the two paths of tm_dir on our .hdr files, before JPEG: tm_pfstools
+ * against tm_drago03 on img_read_hdr_floor */
+START_TEST(tm_paths_agree_on_hdr)
+{
+    char dir[64], path[128];
+    int kind;
+    if (!have_pfstools("tm_paths_agree_on_hdr"))
+        return;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.hdr", dir);
+    for (kind = 0; kind < 4; kind++) {
+        img_rgb im, rd;
+        err_ctx e;
+        unsigned char *ref, *ours;
+        int w, h, mx;
+        double mean;
+        err_init(&e, NULL, NULL);
+        synthetic(&im, kind);
+        ck_assert_msg(img_write_hdr(path, &im, &e) == 0, "%s", e.msg);
+        ck_assert_msg(img_read_hdr_floor(path, &rd, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, &ref, &w, &h, &e) == 0, "%s", e.msg);
+        ck_assert(w == im.w && h == im.h);
+        ours = malloc((size_t)w * h * 3);
+        ck_assert_int_eq(tm_drago03(&rd, 2.2, TM_DRAGO_BIAS, ours), 0);
+        diff8(ours, ref, (size_t)w * h * 3, &mean, &mx);
+        printf("tm_dir paths (built-in vs pfstools) on .hdr, %s: mean %.4f max %d\n",
+               synth_name[kind], mean, mx);
+        ck_assert_msg(mean <= 0.05 && mx <= 1, "%s: mean %g max %d", synth_name[kind], mean, mx);
+        /* sanity of the result itself: the brightest pixel maps to the top */
+        if (kind == 1)
+            ck_assert_int_ge(ours[3 * (30 * w + 40)], 250);
+        free(ref);
+        free(ours);
+        img_free(&im);
+        img_free(&rd);
+    }
+    rm_rf(dir);
+}
+END_TEST
+
+START_TEST(tm_drago03_arguments)
+{
+    img_rgb im;
+    unsigned char out[3 * 4];
+    int i;
+    ck_assert_int_eq(img_alloc(&im, 2, 2), 0);
+    for (i = 0; i < 12; i++)
+        im.px[i] = 1;
+    im.px[3] = (float)NAN; /* counts as 0 */
+    im.px[6] = im.px[7] = im.px[8] = 0;
+    ck_assert_int_eq(tm_drago03(&im, 2.2, 0.85, out), 0);
+    ck_assert(out[6] == 0 && out[7] == 0 && out[8] == 0);
+    ck_assert(out[3] == 0 && out[4] > 0);
+    ck_assert_int_eq(tm_drago03(&im, 0, 0.85, out), -1);
+    ck_assert_int_eq(tm_drago03(&im, 2.2, 0, out), -1);
+    ck_assert_int_eq(tm_drago03(&im, 2.2, 1.5, out), -1);
+    ck_assert_int_eq(tm_drago03(&im, 2.2, 0.85, NULL), -1);
+    img_free(&im);
+}
+END_TEST
+
+static void make_frames(const char *dir, int n)
+{
+    int k;
+    for (k = 0; k < n; k++) {
+        char path[512];
+        img_rgb im;
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        synthetic(&im, k % 3);
+        snprintf(path, sizeof path, "%s/frame_%04d.hdr", dir, k + 1);
+        ck_assert_msg(img_write_hdr(path, &im, &e) == 0, "%s", e.msg);
+        img_free(&im);
+    }
+}
+
+START_TEST(tm_dir_both_paths)
+{
+    char base[64], dir[256], path[512], list[1024];
+    unsigned char *pfs[3];
+    err_ctx e;
+    int k, w = 0, h = 0, w2, h2, mx;
+    double mean;
+    if (!have_pfstools("tm_dir_both_paths"))
+        return;
+    tmpdir(base, sizeof base);
+    /* spaces, quotes, a dollar, a percent sign (pfs' frame patterns) and
+     * a leading dash: nothing is parsed by a shell or by pfstools */
+    snprintf(dir, sizeof dir, "%s/-my 'frames' \"x\" $HOME %%d", base);
+    ck_assert_int_eq(mkdir(dir, 0777), 0);
+    make_frames(dir, 3);
+    snprintf(path, sizeof path, "%s/notes.txt", dir);
+    write_bytes(path, "x", 1);
+    snprintf(path, sizeof path, "%s/.hidden.hdr", dir);
+    write_bytes(path, "x", 1);
+
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_PFSTOOLS, &e) == 3, "%s", e.msg);
+    listing(dir, list, sizeof list);
+    ck_assert_str_eq(list, ".hidden.hdr frame_0001.hdr frame_0001.jpg frame_0002.hdr "
+                           "frame_0002.jpg frame_0003.hdr frame_0003.jpg notes.txt");
+    for (k = 0; k < 3; k++) {
+        snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k + 1);
+        pfs[k] = read_jpeg(path, &w, &h);
+        ck_assert_ptr_nonnull(pfs[k]);
+        ck_assert(w == 97 && h == 61);
+    }
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_BUILTIN, &e) == 3, "%s", e.msg);
+    for (k = 0; k < 3; k++) {
+        unsigned char *builtin;
+        snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k + 1);
+        builtin = read_jpeg(path, &w2, &h2);
+        ck_assert_ptr_nonnull(builtin);
+        ck_assert(w2 == 97 && h2 == 61);
+        diff8(pfs[k], builtin, (size_t)w * h * 3, &mean, &mx);
+        ck_assert_msg(mean <= 0.1 && mx <= 4, "frame %d: JPEGs differ: mean %g max %d", k + 1,
+                      mean, mx);
+        free(pfs[k]);
+        free(builtin);
+    }
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, &e) == 3, "%s", e.msg);
+    listing(dir, list, sizeof list);
+    ck_assert_str_eq(list, ".hidden.hdr frame_0001.hdr frame_0001.jpg frame_0002.hdr "
+                           "frame_0002.jpg frame_0003.hdr frame_0003.jpg notes.txt");
+    rm_rf(base);
+}
+END_TEST
+
+START_TEST(tm_dir_errors)
+{
+    char dir[64], path[256];
+    err_ctx e;
+    char *old_path = getenv("PATH") ? strdup(getenv("PATH")) : NULL;
+    unsigned char *d;
+    size_t n;
+    tmpdir(dir, sizeof dir);
+
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, &e), -1);
+    ck_assert_msg(strstr(e.msg, dir) && strstr(e.msg, "empty directory"), "%s", e.msg);
+    snprintf(path, sizeof path, "%s/a.txt", dir);
+    write_bytes(path, "x", 1);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_AUTO, &e), -1);
+    ck_assert_msg(strstr(e.msg, "no file ends in .hdr"), "%s", e.msg);
+    snprintf(path, sizeof path, "%s/none", dir);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(path, 2.2, TM_AUTO, &e), -1);
+    ck_assert_msg(strstr(e.msg, "none: No such file"), "%s", e.msg);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(dir, 2.2, 3, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, "unknown mode"));
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(dir, -1, TM_BUILTIN, &e), -1);
+
+    /* a damaged frame among good ones: one message naming it, either path */
+    make_frames(dir, 2);
+    snprintf(path, sizeof path, "%s/frame_0002.hdr", dir);
+    d = ut_read(path, &n);
+    write_bytes(path, d, n / 2);
+    free(d);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, &e), -1);
+    ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "truncated"), "%s",
+                  e.msg);
+    if (tm_pfstools_available()) {
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, &e), -1);
+        ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
+        /* tm_pfstools alone on a bad file: pfsinrgbe's own complaint */
+        {
+            unsigned char *rgb;
+            int w, h;
+            write_bytes(path, "not a picture\n", 14);
+            err_init(&e, NULL, NULL);
+            ck_assert_int_eq(tm_pfstools(path, 2.2, 0.85, &rgb, &w, &h, &e), -1);
+            ck_assert_msg(strstr(e.msg, "pfsinrgbe failed") != NULL, "%s", e.msg);
+            ck_assert_ptr_null(rgb);
+        }
+    }
+    /* no pfstools on PATH: forced pfstools fails, auto falls back */
+    remove(path);
+    setenv("PATH", "/nonexistent", 1);
+    ck_assert_int_eq(tm_pfstools_available(), 0);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, &e), -1);
+    ck_assert_msg(strstr(e.msg, "not found on PATH") != NULL, "%s", e.msg);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, &e) == 1, "%s", e.msg);
+    if (old_path)
+        setenv("PATH", old_path, 1);
+    else
+        unsetenv("PATH");
+    free(old_path);
+    rm_rf(dir);
+}
+END_TEST
 
 Suite *suite_img(void)
 {
-    return suite_create("img");
+    Suite *s = suite_create("img");
+    TCase *r = tcase_create("rgbe");
+    TCase *t = tcase_create("tonemap");
+    tcase_set_timeout(r, 120);
+    tcase_set_timeout(t, 120);
+    tcase_add_test(r, roundtrip_rle_widths);
+    tcase_add_test(r, roundtrip_flat_widths);
+    tcase_add_test(r, file_layout);
+    tcase_add_test(r, hand_made_files);
+    tcase_add_test(r, damaged_files_fail_cleanly);
+    tcase_add_test(r, truncations_and_flips);
+    tcase_add_test(r, pfsinrgbe_reads_our_files);
+    tcase_add_test(r, check_finite);
+    tcase_add_test(r, atomic_writes);
+    tcase_add_test(r, jpeg_reads_back);
+    tcase_add_test(t, drago03_matches_pfstmo);
+    tcase_add_test(t, tm_paths_agree_on_hdr);
+    tcase_add_test(t, tm_drago03_arguments);
+    tcase_add_test(t, tm_dir_both_paths);
+    tcase_add_test(t, tm_dir_errors);
+    suite_add_tcase(s, r);
+    suite_add_tcase(s, t);
+    return s;
 }

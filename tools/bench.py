@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""make bench: render times and ray throughput of the demo scenes.
+
+    python3 tools/bench.py [--runs N] [--out doc/bench.md]
+
+Each demo scene is rendered N times (default 5) with 1 thread and with all
+cores; the table gives the median of the runs: seconds per frame, rays per
+frame, rays/s, and the ratio of the two thread counts.  The numbers come
+from ./r's own per-frame lines ("frame N: T s, R rays, X rays/s").  The
+machine is shared and noisy: read ratios measured in one run, not
+absolute times.
+"""
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+R = os.path.join(ROOT, "r")
+SCENES = [("cornell", "scenes/cornell/cornell.3ds", []),
+          ("cornell 512x512, 4 samples", "scenes/cornell/cornell.3ds",
+           ["--set", "res_x=512", "--set", "res_y=512", "--set", "pixel_samples=4"]),
+          ("anim (24 frames)", "scenes/anim/anim.3ds", [])]
+LINE = re.compile(r"^frame (-?\d+): ([0-9.]+) s, (\d+) rays, ([0-9.]+) rays/s")
+
+
+def run(scene, extra, threads):
+    with tempfile.TemporaryDirectory() as out:
+        p = subprocess.run([R, "--threads", str(threads), "-o", out] + extra + [scene],
+                           cwd=ROOT, capture_output=True, text=True, check=True)
+    frames = [LINE.match(l) for l in p.stderr.splitlines()]
+    frames = [m for m in frames if m]
+    secs = sum(float(m.group(2)) for m in frames)
+    rays = sum(int(m.group(3)) for m in frames)
+    return secs / len(frames), rays / len(frames), rays / secs
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--out", default=os.path.join(ROOT, "doc", "bench.md"))
+    a = ap.parse_args()
+    cores = os.cpu_count()
+    rows = []
+    for name, scene, extra in SCENES:
+        res = {}
+        for th in (1, cores):
+            runs = [run(scene, extra, th) for _ in range(a.runs)]
+            res[th] = tuple(statistics.median(r[i] for r in runs) for i in range(3))
+        rows.append((name, res))
+        print("%-28s 1 thread %8.4f s/frame %10.0f rays/s; %d threads %8.4f s/frame (x%.2f)" %
+              (name, res[1][0], res[1][2], cores, res[cores][0], res[1][0] / res[cores][0]))
+    with open(a.out, "w") as f:
+        f.write("# Benchmarks\n\n")
+        f.write("Measured by `make bench` (`tools/bench.py --runs %d`) on %s, %s, %d cores.\n"
+                "Medians of %d runs; RM_DIRECT_LIGHT with each scene's own .cfg. Times\n"
+                "exclude loading (kd-tree builds) and writing; rays include camera,\n"
+                "secondary and shadow rays.\n\n" %
+                (a.runs, time.strftime("%Y-%m-%d"), os.uname().machine, cores, a.runs))
+        f.write("| scene | rays/frame | 1 thread: s/frame | rays/s | %d threads: s/frame | "
+                "rays/s | speed-up |\n|---|---|---|---|---|---|---|\n" % cores)
+        for name, res in rows:
+            f.write("| %s | %.0f | %.4f | %.3g | %.4f | %.3g | %.2f |\n" %
+                    (name, res[1][1], res[1][0], res[1][2], res[cores][0], res[cores][2],
+                     res[1][0] / res[cores][0]))
+    print("wrote", a.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
