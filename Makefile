@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence
 
 all: r
 
@@ -61,6 +61,9 @@ build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 
 bench: r
 	python3 tools/bench.py
+
+pt-convergence: r
+	python3 tools/pt_convergence.py
 
 doc-images: r
 	tools/doc-images

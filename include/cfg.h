@@ -48,6 +48,7 @@ typedef struct {
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */
     int bilateral_weight;
     int tone_mapper;
+    double max_radiance;  /* 0: no clamp */
 } cfg_options;
 
 typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;

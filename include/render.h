@@ -34,6 +34,12 @@ typedef struct {
      * the frame; may be NULL (the driver prints progress) */
     void (*progress)(void *user, double fraction);
     void *user;
+    /* progressive modes: called after each pass with the image so far (the
+     * mean of `passes` passes) and the seconds since the frame began;
+     * returning non-zero stops the frame there.  May be NULL. */
+    int (*on_pass)(void *user, const img_rgb *image, int passes, double seconds);
+    void *pass_user;
+    double time_budget;       /* > 0: no pass starts after this many seconds */
 } rd_render_options;
 
 typedef struct {
@@ -41,6 +47,7 @@ typedef struct {
     long rays, shadow_rays;   /* rays cast, shadow rays among them */
     long tests;               /* ray-triangle tests */
     int nonfinite;            /* pixels that were NaN or Inf and were replaced */
+    int passes;               /* passes done (path samples per pixel) */
 } rd_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels
@@ -52,6 +59,17 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
 
 /* the selected render mode can be rendered by this build; else e says why */
 int rd_can_render(const rd_scene *s, err_ctx *e);
+/* passes of a full frame: path_samples for RM_PATH_TRACING, else 1 */
+int rd_passes(const rd_scene *s);
+
+/* error of an image against a reference of the same size: RMSE over
+ * pixels and channels, relMSE = mean of (x-ref)^2 / (ref^2 + 0.01), and the
+ * mean relative error of luminance |Y - Yref| / (Yref + 0.01) with
+ * Y = 0.2126 R + 0.7152 G + 0.0722 B.  0, or -1 when the sizes differ. */
+typedef struct {
+    double rmse, relmse, lum_rel;
+} rd_error;
+int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out);
 
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);

@@ -53,6 +53,14 @@ typedef struct {
     double power[3];      /* Phi = colour * multiplier * light_power, W */
 } sc_light;
 
+/* a 'lom' area light: the triangles of one object with one emitting
+ * material (thesis sec. 1.2: every such triangle emits) */
+typedef struct {
+    int obj, mat;
+    uint32_t *tris;
+    uint32_t ntris;
+} sc_area;
+
 typedef struct {
     const char *what;
     char why[256];
@@ -70,6 +78,8 @@ typedef struct sc_scene {
     int nobjs;
     sc_light *lights;
     int nlights;
+    sc_area *areas;
+    int nareas;
     double extent;        /* diagonal of the stored vertices' bounding box */
     int camera;           /* index into tds->cameras, or TDS_NONE: default camera */
     tds_camera default_camera;
@@ -80,6 +90,7 @@ typedef struct sc_scene {
 typedef struct {
     mx_mat4 m, minv;      /* object -> world and back */
     mx_mat4 nrm;          /* (M^-1)^T, for object-space normals (eq. 1.3) */
+    mx_mat4 ftw;          /* stored (file) space -> world */
     mx_mat4 fnrm;         /* the same for stored-space normals: (file -> world)^-T */
     double fsign;         /* sign of det(file -> world): a mirroring flips the front */
     kd_box box;           /* world bounds */
@@ -99,12 +110,38 @@ typedef struct {
 } sc_light_state;
 
 typedef struct {
+    uint32_t ntris;
+    mx_vec3 (*v)[3];      /* world vertices of each triangle */
+    mx_vec3 *n;           /* their front normals, unit */
+    double *cdf;          /* cumulative triangle areas */
+    double area;
+    double exitance[3];   /* M, W per unit area */
+    double power[3];      /* M * area, W */
+    int visible;
+} sc_area_state;
+
+typedef struct {
     double frame;
     tds_pose *pose;
     sc_instance *inst;    /* per object */
     sc_camera cam;
     sc_light_state *lights;
+    sc_area_state *areas;
+    int nareas_alloc;     /* area states with their arrays allocated */
+    /* next-event estimation picks one light in proportion to its power:
+     * entries 0..nlights-1 are the point lights, then the area lights */
+    double *light_cdf;
+    double light_total;
 } sc_frame;
+
+/* a point on a light chosen for next-event estimation */
+typedef struct {
+    mx_vec3 x;            /* the light's position, or the point on its surface */
+    mx_vec3 n;            /* area lights: the front normal there */
+    double le[3];         /* area: radiance M/pi; point: intensity Phi/(4 pi) (spot cone applied) */
+    double pdf;           /* probability of the choice: times 1/area for area lights */
+    int point;            /* 1: a point light (le is an intensity, no n) */
+} sc_light_sample;
 
 typedef struct {
     double t;
@@ -134,6 +171,18 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
                  double tmax, sc_hit *hit, long *tests);
 int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                 double tmax, long *tests);
+
+/* next-event estimation: chooses a light with probability proportional
+ * to its power (u0) and a uniform point on it (u1, u2), as seen from p.
+ * Returns 0 when the scene has no light with power. */
+int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1, double u2,
+                    mx_vec3 p, sc_light_sample *out);
+/* a uniform point on area light a (u1 picks the triangle by area, then is
+ * reused inside it; stratified u1, u2 stay stratified); pdf = 1/area */
+void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n);
+/* the spot cone's factor for a point in direction -wi from light i
+ * (1 for omni lights) */
+double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi);
 
 /* kd and ks at a hit: the material's, or with its texture as kd (scaled
  * with ks to conserve energy, thesis sec. 1.8) */

@@ -2,9 +2,10 @@
  * (thesis ch. 1).
  *
  * Contract: sh_radiance() is a pure function of (scene, frame, ray) plus
- * the caller's counters: the radiance arriving along the ray, from the
- * modified Phong model under point and spot lights with shadow rays
- * (eq. 1.6), ideal mirror reflection (eq. 1.7) and refraction by Snell's
+ * the caller's counters and random state: the radiance arriving along the
+ * ray, from the modified Phong model under point and spot lights with
+ * shadow rays (eq. 1.6) and area lights with `shadow_ray_samples`
+ * stratified shadow rays each (eq. 2.10), ideal mirror reflection (eq. 1.7) and refraction by Snell's
  * law with total internal reflection (eq. 1.8), recursing up to
  * `recursion` levels; emitters ('lom' materials) show their radiance M/pi
  * on their front side.  Secondary rays start off the surface by an offset
@@ -14,6 +15,7 @@
 #define SHADE_H
 
 #include "mx.h"
+#include "rng.h"
 #include "scene.h"
 
 typedef struct {
@@ -23,7 +25,7 @@ typedef struct {
 } sh_counters;
 
 void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
-                 double out[3], sh_counters *c);
+                 double out[3], sh_counters *c, rn_state *r);
 
 /* the building blocks, exposed for the analytic tests */
 mx_vec3 sh_reflect(mx_vec3 d, mx_vec3 n);

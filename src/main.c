@@ -30,6 +30,28 @@ static void print_note(void *user, const char *msg)
 }
 
 typedef struct {
+    FILE *csv;             /* --stats */
+    const img_rgb *ref;    /* --reference */
+    int frame;
+} stats_ctx;
+
+/* after each pass: a row of the error against the reference */
+static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
+{
+    stats_ctx *c = user;
+    rd_error er;
+    if (!c->csv)
+        return 0;
+    if (c->ref && rd_compare(im, c->ref, &er) == 0)
+        fprintf(c->csv, "%d,%.6f,%d,%.9g,%.9g,%.9g\n", c->frame, seconds, passes, er.rmse,
+                er.relmse, er.lum_rel);
+    else
+        fprintf(c->csv, "%d,%.6f,%d,,,\n", c->frame, seconds, passes);
+    fflush(c->csv);
+    return 0;
+}
+
+typedef struct {
     int frame, index, count, tty;
     double start;      /* of the whole run */
     double last_print;
@@ -92,11 +114,19 @@ static int make_dirs(const char *path)
     return 0;
 }
 
+typedef struct {
+    const char *reference, *stats;
+    double time_budget;
+    int res_x, res_y, pixel_samples;
+} run_opts;
+
 static int render_all(rd_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
-                      int fb, long threads, long seed, err_ctx *e)
+                      int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
 {
+    img_rgb ref;
+    stats_ctx sc;
     char dir[4096], base[256], path[4200];
-    int first, last, f;
+    int first, last, f, rc = 0;
     progress pg;
     rd_render_options ro;
     if (rd_can_render(s, e)) {
@@ -119,6 +149,24 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
                 strerror(errno));
         return 1;
     }
+    memset(&sc, 0, sizeof sc);
+    memset(&ref, 0, sizeof ref);
+    if (rn->reference) {
+        if (img_read_hdr(rn->reference, &ref, e)) {
+            fprintf(stderr, "error: %s\n", e->msg);
+            return 1;
+        }
+        sc.ref = &ref;
+    }
+    if (rn->stats) {
+        sc.csv = fopen(rn->stats, "w");
+        if (!sc.csv) {
+            fprintf(stderr, "error: %s: cannot write: %s\n", rn->stats, strerror(errno));
+            img_free(&ref);
+            return 1;
+        }
+        fprintf(sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
+    }
     memset(&pg, 0, sizeof pg);
     pg.count = last - first + 1;
     pg.tty = isatty(2);
@@ -128,30 +176,48 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     ro.seed = (unsigned long)seed;
     ro.progress = on_progress;
     ro.user = &pg;
+    ro.on_pass = on_pass;
+    ro.pass_user = &sc;
+    ro.time_budget = rn->time_budget;
     for (f = first; f <= last; f++) {
         img_rgb im;
         rd_frame_stats st;
         pg.frame = f;
         pg.index = f - first;
+        sc.frame = f;
+        if (sc.ref && (sc.ref->w != rn->res_x || sc.ref->h != rn->res_y)) {
+            fprintf(stderr, "error: %s: the reference is %dx%d, the render %dx%d\n",
+                    rn->reference, sc.ref->w, sc.ref->h, rn->res_x, rn->res_y);
+            rc = 1;
+            break;
+        }
         if (rd_render_frame(s, f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
             fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
-            return 1;
+            rc = 1;
+            break;
         }
         snprintf(path, sizeof path, "%s/frame_%04d.hdr", dir, f);
         if (img_write_hdr(path, &im, e)) {
             img_free(&im);
             fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
-            return 1;
+            rc = 1;
+            break;
         }
         img_free(&im);
         /* conventions: one line per frame, also when stderr is no terminal */
         fprintf(stderr, "%sframe %d: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
-                        "triangle tests%s\n",
+                        "triangle tests, %d samples per pixel%s\n",
                 pg.tty ? "\r" : "", f, st.seconds, st.rays,
                 st.seconds > 0 ? st.rays / st.seconds : 0.0, st.shadow_rays, st.tests,
+                st.passes * (rd_passes(s) > 1 ? 1 : rn->pixel_samples),
                 st.nonfinite ? ", non-finite pixels replaced" : "");
     }
-    return 0;
+    img_free(&ref);
+    if (sc.csv && fclose(sc.csv)) {
+        fprintf(stderr, "error: %s: write error\n", rn->stats);
+        rc = 1;
+    }
+    return rc;
 }
 
 static void usage(FILE *o)
@@ -173,6 +239,9 @@ static void usage(FILE *o)
             "  --threads N            worker threads (default: all cores)\n"
             "  --seed N               random seed (default 1)\n"
             "  --no-leave-out         do all work even where the scene cannot use it\n"
+            "  --reference FILE.hdr   compare each pass with this converged image\n"
+            "  --stats FILE.csv       a row per pass: seconds, samples, RMSE, relMSE, luminance\n"
+            "  --time-budget SECONDS  start no pass after this long; the last finished is written\n"
             "  --print-defaults       write a default.cfg with every option to stdout\n"
             "\n"
             ".cfg options (default.cfg in the current directory, then <scene>.cfg beside the\n"
@@ -230,6 +299,7 @@ int main(int argc, char **argv)
 {
     const char *scene = NULL, *sets[MAX_SETS], *camera = NULL, *outdir = NULL;
     const char *tonemap_dir = NULL;
+    run_opts rn;
     int nsets = 0, info = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
     long threads = 0, seed = 1;
     cfg_options opt;
@@ -240,6 +310,7 @@ int main(int argc, char **argv)
 
     err_init(&e, print_warning, NULL);
     e.note = print_note;
+    memset(&rn, 0, sizeof rn);
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -254,7 +325,8 @@ int main(int argc, char **argv)
             no_leave_out = 1;
         } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
                    !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
-                   !strcmp(a, "-t")) {
+                   !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
+                   !strcmp(a, "--time-budget")) {
             const char *v;
             if (i + 1 >= argc) {
                 fprintf(stderr, "error: option %s needs a value (./r --help)\n", a);
@@ -283,6 +355,17 @@ int main(int argc, char **argv)
             } else if (!strcmp(a, "--seed")) {
                 if (parse_int(v, 0, LONG_MAX, &seed)) {
                     fprintf(stderr, "error: --seed %s: expected a non-negative integer\n", v);
+                    return 2;
+                }
+            } else if (!strcmp(a, "--reference")) {
+                rn.reference = v;
+            } else if (!strcmp(a, "--stats")) {
+                rn.stats = v;
+            } else if (!strcmp(a, "--time-budget")) {
+                char *end;
+                rn.time_budget = strtod(v, &end);
+                if (end == v || *end || !(rn.time_budget > 0) || rn.time_budget > 1e9) {
+                    fprintf(stderr, "error: --time-budget %s: expected seconds > 0\n", v);
                     return 2;
                 }
             } else if (!strcmp(a, "-o")) {
@@ -361,7 +444,14 @@ int main(int argc, char **argv)
         return 0;
     }
     {
-        int rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &e);
+        int rc;
+        rn.res_x = opt.res_x;
+        rn.res_y = opt.res_y;
+        rn.pixel_samples = opt.pixel_samples;
+        if (opt.max_radiance > 0)
+            fprintf(stderr, "note: max_radiance %g clamps path radiance: the image is biased\n",
+                    opt.max_radiance);
+        rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &rn, &e);
         rd_free(s);
         return rc;
     }

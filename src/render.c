@@ -11,7 +11,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "mc.h"
 #include "mx.h"
+#include "pt.h"
 #include "rng.h"
 #include "scene.h"
 #include "shade.h"
@@ -45,11 +47,17 @@ void rd_sibling(const char *path, const char *ext, char *out, size_t n)
 
 int rd_can_render(const rd_scene *s, err_ctx *e)
 {
-    if (s->sc.opt.render_mode != RM_DIRECT_LIGHT)
+    int m = s->sc.opt.render_mode;
+    if (m != RM_DIRECT_LIGHT && m != RM_PATH_TRACING)
         return err_set(e, "%s: render_mode %s is not built yet; this build renders "
-                       "RM_DIRECT_LIGHT (--set render_mode=RM_DIRECT_LIGHT)", s->sc.tds->path,
-                       cfg_enum_name("render_mode", s->sc.opt.render_mode));
+                       "RM_DIRECT_LIGHT and RM_PATH_TRACING (--set render_mode=...)",
+                       s->sc.tds->path, cfg_enum_name("render_mode", m));
     return 0;
+}
+
+int rd_passes(const rd_scene *s)
+{
+    return s->sc.opt.render_mode == RM_PATH_TRACING ? s->sc.opt.path_samples : 1;
 }
 
 /* ---- rendering a frame ------------------------------------------------------- */
@@ -57,8 +65,9 @@ int rd_can_render(const rd_scene *s, err_ctx *e)
 typedef struct {
     const sc_scene *s;
     const sc_frame *fr;
-    img_rgb *im;
-    int frame;
+    int w, h;
+    double *acc;        /* radiance summed over the passes so far */
+    int frame, pass, npasses;
     unsigned long seed;
     pthread_mutex_t lock;
     int next_row, rows_done;
@@ -66,35 +75,49 @@ typedef struct {
     const rd_render_options *ro;
 } job;
 
-/* pixel (x, y): the average radiance over its area (conventions: a box
- * filter), by `pixel_samples` stratified jittered samples; one sample is
- * the pixel's centre */
+static mx_vec3 camera_ray(const sc_camera *cam, int w, int h, double x, double y)
+{
+    /* the horizontal field of view spans the image's width; rows run from
+     * the top (the up vector's side) down */
+    double tx = tan(0.5 * cam->fov * MX_PI / 180.0);
+    double ndx = (2 * x / w - 1) * tx, ndy = (1 - 2 * y / h) * tx * h / w;
+    return mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx), mx_scale3(cam->up, ndy)));
+}
+
+/* pixel (x, y) for this pass: the average radiance over its area
+ * (conventions: a box filter).  RM_DIRECT_LIGHT: `pixel_samples`
+ * stratified samples in one pass (one: the pixel's centre).
+ * RM_PATH_TRACING: one path per pass through a uniform point of the
+ * pixel.  Each (frame, pixel, pass) has its own random stream. */
 static void render_pixel(const job *j, int x, int y, sh_counters *c)
 {
     const sc_scene *s = j->s;
     const sc_camera *cam = &j->fr->cam;
-    int n = s->opt.pixel_samples, sx = (int)ceil(sqrt((double)n)), k, q;
-    int sy = (n + sx - 1) / sx;
-    double w = j->im->w, h = j->im->h, tx = tan(0.5 * cam->fov * MX_PI / 180.0), sum[3] = {0, 0, 0};
-    rn_state r = rn_seed(j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->im->w + x, 0);
-    for (k = 0; k < n; k++) {
-        double px = 0.5, py = 0.5, L[3], ndx, ndy;
-        mx_vec3 d;
-        if (n > 1) { /* cell (k mod sx, k div sx) of an sx x sy grid, jittered */
-            px = ((k % sx) + rn_uniform(&r)) / sx;
-            py = ((k / sx) + rn_uniform(&r)) / sy;
+    rn_state r = rn_seed(j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
+                         (uint64_t)j->pass);
+    double sum[3] = {0, 0, 0}, L[3];
+    int k, q, n;
+    if (s->opt.render_mode == RM_PATH_TRACING) {
+        double px = rn_uniform(&r), py = rn_uniform(&r);
+        pt_radiance(s, j->fr, cam->position, camera_ray(cam, j->w, j->h, x + px, y + py), sum, c,
+                    &r);
+        n = 1;
+    } else {
+        n = s->opt.pixel_samples;
+        for (k = 0; k < n; k++) {
+            double px = 0.5, py = 0.5;
+            if (n > 1) {
+                double j1 = rn_uniform(&r), j2 = rn_uniform(&r);
+                mc_stratum(k, n, j1, j2, &px, &py);
+            }
+            sh_radiance(s, j->fr, cam->position, camera_ray(cam, j->w, j->h, x + px, y + py), 0,
+                        L, c, &r);
+            for (q = 0; q < 3; q++)
+                sum[q] += L[q];
         }
-        /* the horizontal field of view spans the image's width; rows run
-         * from the top (the up vector's side) down */
-        ndx = (2 * (x + px) / w - 1) * tx;
-        ndy = (1 - 2 * (y + py) / h) * tx * h / w;
-        d = mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx), mx_scale3(cam->up, ndy)));
-        sh_radiance(s, j->fr, cam->position, d, 0, L, c);
-        for (q = 0; q < 3; q++)
-            sum[q] += L[q];
     }
     for (q = 0; q < 3; q++)
-        j->im->px[((size_t)y * j->im->w + x) * 3 + q] = (float)(sum[q] / n);
+        j->acc[((size_t)y * j->w + x) * 3 + q] += sum[q] / n;
 }
 
 static void *worker(void *arg)
@@ -107,14 +130,15 @@ static void *worker(void *arg)
         pthread_mutex_lock(&j->lock);
         y = j->next_row++;
         pthread_mutex_unlock(&j->lock);
-        if (y >= j->im->h)
+        if (y >= j->h)
             break;
-        for (x = 0; x < j->im->w; x++)
+        for (x = 0; x < j->w; x++)
             render_pixel(j, x, y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
         if (j->ro && j->ro->progress)
-            j->ro->progress(j->ro->user, (double)j->rows_done / j->im->h);
+            j->ro->progress(j->ro->user,
+                            (j->pass + (double)j->rows_done / j->h) / j->npasses);
         pthread_mutex_unlock(&j->lock);
     }
     pthread_mutex_lock(&j->lock);
@@ -145,6 +169,14 @@ static double now(void)
     return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
+/* the mean of the passes so far, as the image */
+static void resolve(const job *j, img_rgb *out, int passes)
+{
+    size_t i, n = (size_t)j->w * j->h * 3;
+    for (i = 0; i < n; i++)
+        out->px[i] = (float)(j->acc[i] / passes);
+}
+
 int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
                     rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
                     void *user, err_ctx *e)
@@ -152,7 +184,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     job j;
     sc_frame *fr;
     pthread_t th[256];
-    int n = ro && ro->threads > 0 ? ro->threads : (int)sysconf(_SC_NPROCESSORS_ONLN), i, started = 0;
+    int n = ro && ro->threads > 0 ? ro->threads : (int)sysconf(_SC_NPROCESSORS_ONLN), i;
+    int passes = rd_passes(s), done = 0;
     double t0 = now();
     report_ctx rc;
     memset(st, 0, sizeof *st);
@@ -165,7 +198,11 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (img_alloc(out, s->sc.opt.res_x, s->sc.opt.res_y))
         return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, s->sc.opt.res_y);
     fr = sc_frame_new(&s->sc);
-    if (!fr) {
+    memset(&j, 0, sizeof j);
+    j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc);
+    if (!fr || !j.acc) {
+        sc_frame_free(fr);
+        free(j.acc);
         img_free(out);
         return err_set(e, "out of memory");
     }
@@ -173,32 +210,73 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (fr->pose->overflows)
         err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); those nodes "
                  "follow their parents only", s->sc.tds->path, frame, fr->pose->overflows);
-    memset(&j, 0, sizeof j);
     j.s = &s->sc;
     j.fr = fr;
-    j.im = out;
+    j.w = out->w;
+    j.h = out->h;
     j.frame = frame;
+    j.npasses = passes;
     j.seed = ro ? ro->seed : 1;
     j.ro = ro;
     pthread_mutex_init(&j.lock, NULL);
-    for (i = 1; i < n; i++)
-        if (pthread_create(&th[i], NULL, worker, &j) == 0)
-            started = i;
-        else
+    for (j.pass = 0; j.pass < passes; j.pass++) {
+        int started = 0;
+        j.next_row = j.rows_done = 0;
+        for (i = 1; i < n; i++)
+            if (pthread_create(&th[i], NULL, worker, &j) == 0)
+                started = i;
+            else
+                break;
+        worker(&j); /* this thread works too */
+        for (i = 1; i <= started; i++)
+            pthread_join(th[i], NULL);
+        done = j.pass + 1;
+        if (ro && ro->on_pass) {
+            resolve(&j, out, done);
+            if (ro->on_pass(ro->pass_user, out, done, now() - t0))
+                break;
+        }
+        if (ro && ro->time_budget > 0 && now() - t0 >= ro->time_budget)
             break;
-    worker(&j); /* this thread works too */
-    for (i = 1; i <= started; i++)
-        pthread_join(th[i], NULL);
+    }
     pthread_mutex_destroy(&j.lock);
+    resolve(&j, out, done);
+    free(j.acc);
     sc_frame_free(fr);
     rc.fn = report;
     rc.user = user;
     rc.im = out;
     st->nonfinite = img_check_finite(out, report_pixel, &rc);
+    st->passes = done;
     st->rays = j.total.rays;
     st->shadow_rays = j.total.shadow_rays;
     st->tests = j.total.tests;
     st->seconds = now() - t0;
+    return 0;
+}
+
+int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out)
+{
+    size_t i, n;
+    double se = 0, rel = 0, lum = 0;
+    if (im->w != ref->w || im->h != ref->h)
+        return -1;
+    n = (size_t)im->w * im->h;
+    for (i = 0; i < n; i++) {
+        const float *a = im->px + 3 * i, *b = ref->px + 3 * i;
+        int c;
+        double ya = 0.2126 * a[0] + 0.7152 * a[1] + 0.0722 * a[2];
+        double yb = 0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2];
+        for (c = 0; c < 3; c++) {
+            double d = (double)a[c] - b[c];
+            se += d * d;
+            rel += d * d / ((double)b[c] * b[c] + 0.01);
+        }
+        lum += fabs(ya - yb) / (yb + 0.01);
+    }
+    out->rmse = sqrt(se / (3.0 * n));
+    out->relmse = rel / (3.0 * n);
+    out->lum_rel = lum / n;
     return 0;
 }
 

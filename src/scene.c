@@ -4,6 +4,8 @@
  * list of objects, each ray carried into object space by M^-1). */
 #include "scene.h"
 
+#include "mc.h"
+
 #include <ctype.h>
 #include <dirent.h>
 #include <math.h>
@@ -283,6 +285,42 @@ static int build_objects(sc_scene *s, err_ctx *e)
     return 0;
 }
 
+static int build_areas(sc_scene *s, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->nobjs; i++) {
+        const tds_mesh *m = &s->tds->meshes[s->objs[i].mesh];
+        int mat;
+        for (mat = 0; mat < s->nmats; mat++) {
+            uint32_t k, n = 0;
+            sc_area *a;
+            void *p;
+            if (!s->mats[mat].is_light)
+                continue;
+            for (k = 0; k < m->nfaces; k++)
+                n += s->objs[i].mat[k] == mat;
+            if (!n)
+                continue;
+            p = realloc(s->areas, sizeof *s->areas * (size_t)(s->nareas + 1));
+            if (!p)
+                return err_set(e, "%s: out of memory", s->tds->path);
+            s->areas = p;
+            a = &s->areas[s->nareas];
+            a->obj = i;
+            a->mat = mat;
+            a->ntris = 0;
+            a->tris = malloc(sizeof *a->tris * n);
+            if (!a->tris)
+                return err_set(e, "%s: out of memory", s->tds->path);
+            s->nareas++;
+            for (k = 0; k < m->nfaces; k++)
+                if (s->objs[i].mat[k] == mat)
+                    a->tris[a->ntris++] = k;
+        }
+    }
+    return 0;
+}
+
 static int build_lights(sc_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
@@ -429,7 +467,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         frame_scene(s);
         err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
     }
-    if (build_objects(s, e) || build_lights(s, e)) {
+    if (build_objects(s, e) || build_areas(s, e) || build_lights(s, e)) {
         sc_release(s);
         return -1;
     }
@@ -449,6 +487,9 @@ void sc_release(sc_scene *s)
     }
     for (i = 0; i < s->nmats; i++)
         tx_free(&s->mats[i].tex);
+    for (i = 0; i < s->nareas; i++)
+        free(s->areas[i].tris);
+    free(s->areas);
     free(s->objs);
     free(s->lights);
     free(s->mats);
@@ -461,26 +502,51 @@ void sc_release(sc_scene *s)
 
 sc_frame *sc_frame_new(const sc_scene *s)
 {
+    int i;
     sc_frame *fr = calloc(1, sizeof *fr);
     if (!fr)
         return NULL;
     fr->pose = tds_pose_new(s->tds);
     fr->inst = calloc((size_t)(s->nobjs ? s->nobjs : 1), sizeof *fr->inst);
     fr->lights = calloc((size_t)(s->nlights ? s->nlights : 1), sizeof *fr->lights);
-    if (!fr->pose || !fr->inst || !fr->lights) {
+    fr->areas = calloc((size_t)(s->nareas ? s->nareas : 1), sizeof *fr->areas);
+    fr->light_cdf = calloc((size_t)(s->nlights + s->nareas + 1), sizeof *fr->light_cdf);
+    if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf) {
         sc_frame_free(fr);
         return NULL;
     }
+    for (i = 0; i < s->nareas; i++) {
+        uint32_t n = s->areas[i].ntris;
+        sc_area_state *a = &fr->areas[i];
+        a->ntris = n;
+        a->v = malloc(sizeof *a->v * n);
+        a->n = malloc(sizeof *a->n * n);
+        a->cdf = malloc(sizeof *a->cdf * n);
+        if (!a->v || !a->n || !a->cdf) {
+            fr->nareas_alloc = i + 1;
+            sc_frame_free(fr);
+            return NULL;
+        }
+    }
+    fr->nareas_alloc = s->nareas;
     return fr;
 }
 
 void sc_frame_free(sc_frame *fr)
 {
+    int i;
     if (!fr)
         return;
+    for (i = 0; fr->areas && i < fr->nareas_alloc; i++) {
+        free(fr->areas[i].v);
+        free(fr->areas[i].n);
+        free(fr->areas[i].cdf);
+    }
     tds_pose_free(fr->pose);
     free(fr->inst);
     free(fr->lights);
+    free(fr->areas);
+    free(fr->light_cdf);
     free(fr);
 }
 
@@ -497,6 +563,45 @@ static kd_box world_box(kd_box b, const mx_mat4 *m)
         w.hi = mx_v3(fmax(w.hi.x, c.x), fmax(w.hi.y, c.y), fmax(w.hi.z, c.z));
     }
     return w;
+}
+
+static void set_lights_cdf(const sc_scene *s, sc_frame *fr)
+{
+    int i, k;
+    double total = 0;
+    for (i = 0; i < s->nareas; i++) {
+        const sc_area *ar = &s->areas[i];
+        const sc_instance *in = &fr->inst[ar->obj];
+        const tds_mesh *m = &s->tds->meshes[s->objs[ar->obj].mesh];
+        sc_area_state *st = &fr->areas[i];
+        uint32_t t;
+        st->area = 0;
+        for (t = 0; t < ar->ntris; t++) {
+            const tds_face *fc = &m->faces[ar->tris[t]];
+            mx_vec3 c;
+            for (k = 0; k < 3; k++)
+                st->v[t][k] = mx_point(in->ftw, mx_v3(m->verts[fc->v[k]][0], m->verts[fc->v[k]][1],
+                                                     m->verts[fc->v[k]][2]));
+            c = mx_cross(mx_sub(st->v[t][1], st->v[t][0]), mx_sub(st->v[t][2], st->v[t][0]));
+            st->area += 0.5 * mx_len(c);
+            st->cdf[t] = st->area;
+            st->n[t] = mx_norm(c); /* counter-clockwise: the front, where it emits */
+        }
+        st->visible = in->visible && st->area > 0;
+        for (k = 0; k < 3; k++) {
+            st->exitance[k] = s->mats[ar->mat].emit[k];
+            st->power[k] = st->visible ? st->exitance[k] * st->area : 0;
+        }
+    }
+    /* one light per next event, in proportion to its power (thesis sec.
+     * 2.8: P*_i = P_i / p_i) */
+    for (i = 0; i < s->nlights + s->nareas; i++) {
+        const double *pw = i < s->nlights ? fr->lights[i].power : fr->areas[i - s->nlights].power;
+        double w = (i < s->nlights && !s->lights[i].on) ? 0 : (pw[0] + pw[1] + pw[2]) / 3;
+        total += w > 0 ? w : 0;
+        fr->light_cdf[i] = total;
+    }
+    fr->light_total = total;
 }
 
 void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
@@ -530,6 +635,7 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
             if (!mx_inverse(ftw, &fi))
                 fi = mx_identity();
             in->fnrm = mx_transpose(fi);
+            in->ftw = ftw;
         }
     }
     {
@@ -572,6 +678,7 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
         for (c = 0; c < 3; c++)
             st->power[c] = ls->color[c] * l->multiplier * s->opt.light_power;
     }
+    set_lights_cdf(s, fr);
 }
 
 /* ---- rays ------------------------------------------------------------------- */
@@ -673,4 +780,86 @@ void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks
             ks[c] *= fmax(rest, 0) / sum;
         }
     }
+}
+
+void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
+{
+    double target = u1 * a->area, prev;
+    uint32_t lo = 0, hi = a->ntris;
+    while (lo < hi) { /* the first triangle whose cumulative area exceeds target */
+        uint32_t mid = (lo + hi) / 2;
+        if (a->cdf[mid] <= target)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    if (lo >= a->ntris)
+        lo = a->ntris - 1;
+    prev = lo ? a->cdf[lo - 1] : 0;
+    /* u1 reused inside the triangle keeps the stratification */
+    u1 = a->cdf[lo] > prev ? (target - prev) / (a->cdf[lo] - prev) : 0;
+    if (!(u1 >= 0))
+        u1 = 0;
+    if (u1 > 1)
+        u1 = 1;
+    *x = mc_triangle(a->v[lo][0], a->v[lo][1], a->v[lo][2], u1, u2);
+    *n = a->n[lo];
+}
+
+double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi)
+{
+    const sc_light_state *l = &fr->lights[i];
+    double ca;
+    if (!s->lights[i].spot)
+        return 1;
+    /* full inside the hotspot, none outside the falloff, smoothstep in the
+     * cosine between */
+    ca = -mx_dot(wi, l->axis);
+    if (ca <= l->cos_fall)
+        return 0;
+    if (ca < l->cos_hot) {
+        double t = (ca - l->cos_fall) / (l->cos_hot - l->cos_fall);
+        return t * t * (3 - 2 * t);
+    }
+    return 1;
+}
+
+int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1, double u2,
+                    mx_vec3 p, sc_light_sample *out)
+{
+    int n = s->nlights + s->nareas, lo = 0, hi = n, k;
+    double target = u0 * fr->light_total, w;
+    if (!(fr->light_total > 0))
+        return 0;
+    while (lo < hi) { /* first entry with cdf > target */
+        int mid = (lo + hi) / 2;
+        if (fr->light_cdf[mid] <= target)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    if (lo >= n)
+        lo = n - 1;
+    w = fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0);
+    out->pdf = w / fr->light_total;
+    if (lo < s->nlights) {
+        const sc_light_state *l = &fr->lights[lo];
+        mx_vec3 wi = mx_norm(mx_sub(l->position, p));
+        double f = sc_spot_factor(s, fr, lo, wi);
+        out->point = 1;
+        out->x = l->position;
+        out->n = mx_v3(0, 0, 0);
+        for (k = 0; k < 3; k++)
+            out->le[k] = l->power[k] / (4 * MX_PI) * f; /* I = Phi / (4 pi) */
+        return 1;
+    }
+    {
+        const sc_area_state *a = &fr->areas[lo - s->nlights];
+        out->point = 0;
+        sc_area_point(a, u1, u2, &out->x, &out->n);
+        out->pdf /= a->area;
+        for (k = 0; k < 3; k++)
+            out->le[k] = a->exitance[k] / MX_PI; /* Lambertian: Le = M / pi */
+    }
+    return 1;
 }

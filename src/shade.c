@@ -5,6 +5,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "mc.h"
+
 mx_vec3 sh_reflect(mx_vec3 d, mx_vec3 n)
 {
     return mx_sub(d, mx_scale3(n, 2 * mx_dot(n, d))); /* r = d - 2 (N.d) N */
@@ -51,7 +53,7 @@ static void direct_point_lights(const sc_scene *s, const sc_frame *fr, const sc_
     for (i = 0; i < s->nlights; i++) {
         const sc_light_state *l = &fr->lights[i];
         mx_vec3 L = mx_sub(l->position, p), wi;
-        double r2 = mx_dot(L, L), cosn, spot = 1, f[3];
+        double r2 = mx_dot(L, L), cosn, spot, f[3];
         if (!s->lights[i].on || !(r2 > 0))
             continue;
         wi = mx_scale3(L, 1 / sqrt(r2));
@@ -59,17 +61,9 @@ static void direct_point_lights(const sc_scene *s, const sc_frame *fr, const sc_
         /* light behind the shading normal, or behind the surface itself */
         if (cosn <= 0 || mx_dot(ngf, wi) <= 0)
             continue;
-        if (s->lights[i].spot) {
-            /* full intensity inside the hotspot, none outside the falloff,
-             * smooth (smoothstep in the cosine) between */
-            double ca = -mx_dot(wi, l->axis);
-            if (ca <= l->cos_fall)
-                continue;
-            if (ca < l->cos_hot) {
-                double t = (ca - l->cos_fall) / (l->cos_hot - l->cos_fall);
-                spot = t * t * (3 - 2 * t);
-            }
-        }
+        spot = sc_spot_factor(s, fr, i, wi);
+        if (spot <= 0)
+            continue;
         c->rays++;
         c->shadow_rays++;
         /* V(x, j) of eq. 1.6: anything between the point and the light */
@@ -81,8 +75,48 @@ static void direct_point_lights(const sc_scene *s, const sc_frame *fr, const sc_
     }
 }
 
+/* eq. 2.10 with p(x') = 1/A: (A/M) sum f_r V Le cos(theta) cos(theta') / r^2
+ * over M = shadow_ray_samples stratified points of each area light */
+static void direct_area_lights(const sc_scene *s, const sc_frame *fr, const sc_hit *h, mx_vec3 n,
+                               mx_vec3 ngf, mx_vec3 wo, const double kd[3], const double ks[3],
+                               double ns, double out[3], sh_counters *c, rn_state *r)
+{
+    int i, j, k, m = s->opt.shadow_ray_samples;
+    mx_vec3 p = mx_add(h->p, mx_scale3(ngf, sh_offset(s, h->p)));
+    for (i = 0; i < s->nareas; i++) {
+        const sc_area_state *a = &fr->areas[i];
+        double sum[3] = {0, 0, 0};
+        if (!a->visible)
+            continue;
+        for (j = 0; j < m; j++) {
+            double u1, u2, j1 = rn_uniform(r), j2 = rn_uniform(r), r2, cosn, cosl, f[3];
+            mx_vec3 x, nl, d, wi;
+            mc_stratum(j, m, j1, j2, &u1, &u2);
+            sc_area_point(a, u1, u2, &x, &nl);
+            d = mx_sub(x, p);
+            r2 = mx_dot(d, d);
+            if (!(r2 > 0))
+                continue;
+            wi = mx_scale3(d, 1 / sqrt(r2));
+            cosn = mx_dot(n, wi);
+            cosl = -mx_dot(nl, wi); /* emits from its front only */
+            if (cosn <= 0 || cosl <= 0 || mx_dot(ngf, wi) <= 0)
+                continue;
+            c->rays++;
+            c->shadow_rays++;
+            if (sc_occluded(s, fr, p, d, 0, 1 - 1e-9, &c->tests))
+                continue;
+            sh_phong(kd, ks, ns, n, wi, wo, f);
+            for (k = 0; k < 3; k++)
+                sum[k] += f[k] * a->exitance[k] / MX_PI * cosn * cosl / r2;
+        }
+        for (k = 0; k < 3; k++)
+            out[k] += a->area / m * sum[k];
+    }
+}
+
 void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
-                 double out[3], sh_counters *c)
+                 double out[3], sh_counters *c, rn_state *r)
 {
     sc_hit h;
     const sc_material *m;
@@ -106,8 +140,10 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         for (k = 0; k < 3; k++)
             out[k] += m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
     sc_coefficients(s, &h, kd, ks);
-    if (kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2] > 0)
+    if (kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2] > 0) {
         direct_point_lights(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c);
+        direct_area_lights(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r);
+    }
     if (depth >= s->opt.recursion)
         return;
     {
@@ -123,7 +159,7 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             mx_vec3 t;
             if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
                 mx_vec3 p = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-                sh_radiance(s, fr, p, t, depth + 1, L, c);
+                sh_radiance(s, fr, p, t, depth + 1, L, c, r);
                 for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
                     out[k] += kt[k] * L[k];
             } else {
@@ -134,11 +170,11 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             }
         }
         if (mirror) {
-            mx_vec3 r = sh_reflect(d, n), p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            mx_vec3 rd = sh_reflect(d, n), p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
             double L[3];
-            if (mx_dot(r, ngf) <= 0) /* a smoothed normal sent it inside */
-                r = sh_reflect(d, ngf);
-            sh_radiance(s, fr, p, r, depth + 1, L, c);
+            if (mx_dot(rd, ngf) <= 0) /* a smoothed normal sent it inside */
+                rd = sh_reflect(d, ngf);
+            sh_radiance(s, fr, p, rd, depth + 1, L, c, r);
             for (k = 0; k < 3; k++) /* eq. 1.7 */
                 out[k] += kr[k] * L[k];
         }

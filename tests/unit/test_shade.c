@@ -9,6 +9,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "mc.h"
+#include "pt.h"
 #include "render.h"
 #include "scene.h"
 #include "shade.h"
@@ -144,10 +146,11 @@ START_TEST(diffuse_plane_under_omni_light)
     for (x = 0; x < 40; x += 3.7) {
         double L[3], r2 = x * x + h * h, cost = h / sqrt(r2), phi[3] = {1000, 500, 250};
         sh_counters c;
+        rn_state rs = rn_seed(1, 0, 0, 0);
         int k;
         memset(&c, 0, sizeof c);
         /* looking at (x, 0.3, 0) from above, at a slant */
-        sh_radiance(&s, fr, mx_v3(x + 1, 0.3 - 2, 10), mx_v3(-1, 2, -10), 0, L, &c);
+        sh_radiance(&s, fr, mx_v3(x + 1, 0.3 - 2, 10), mx_v3(-1, 2, -10), 0, L, &c, &rs);
         r2 += 0.09;
         cost = h / sqrt(r2);
         for (k = 0; k < 3; k++) {
@@ -161,8 +164,9 @@ START_TEST(diffuse_plane_under_omni_light)
     {
         double L[3];
         sh_counters c;
+        rn_state rs = rn_seed(1, 0, 0, 0);
         memset(&c, 0, sizeof c);
-        sh_radiance(&s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), 0, L, &c);
+        sh_radiance(&s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), 0, L, &c, &rs);
         ck_assert(L[0] == 0 && L[1] == 0 && L[2] == 0);
     }
     sc_frame_free(fr);
@@ -180,6 +184,7 @@ START_TEST(spot_light_cone)
     const char *path;
     double h = 10, L[3];
     sh_counters c;
+    rn_state rs = rn_seed(1, 0, 0, 0);
     plane_scene(&b, h, 1);
     path = write_tmp(&b, "spot.3ds");
     build(&s, path, NULL);
@@ -187,16 +192,16 @@ START_TEST(spot_light_cone)
     sc_frame_set(&s, fr, 0);
     memset(&c, 0, sizeof c);
     /* inside the hotspot (half angle 20 degrees): full omni value */
-    sh_radiance(&s, fr, mx_v3(2, 0, 5), mx_v3(0, 0, -1), 0, L, &c);
+    sh_radiance(&s, fr, mx_v3(2, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     {
         double r2 = 4 + h * h, want = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert_msg(fabs(L[0] - want) <= 1e-6 * want, "%.12g vs %.12g", L[0], want);
     }
     /* outside the falloff (half angle 30 degrees): dark */
-    sh_radiance(&s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c);
+    sh_radiance(&s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     ck_assert(L[0] == 0);
     /* between: strictly between 0 and the omni value */
-    sh_radiance(&s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c);
+    sh_radiance(&s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     {
         double r2 = 4.5 * 4.5 + h * h, omni = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert(L[0] > 0 && L[0] < omni);
@@ -281,6 +286,435 @@ START_TEST(threads_do_not_change_the_image)
 }
 END_TEST
 
+/* ---- Monte Carlo: closed forms the path tracer must meet -------------------- */
+
+static void quad(ut_buf *b, const float v[4][3], const char *name, const char *mat)
+{
+    int i;
+    ut_open(b, 0x4000);
+    ut_str(b, name);
+    ut_open(b, 0x4100);
+    ut_open(b, 0x4110);
+    ut_u16(b, 4);
+    for (i = 0; i < 4; i++) {
+        ut_f32(b, v[i][0]);
+        ut_f32(b, v[i][1]);
+        ut_f32(b, v[i][2]);
+    }
+    ut_close(b);
+    ut_open(b, 0x4120);
+    ut_u16(b, 2);
+    ut_u16(b, 0);
+    ut_u16(b, 1);
+    ut_u16(b, 2);
+    ut_u16(b, 0);
+    ut_u16(b, 0);
+    ut_u16(b, 2);
+    ut_u16(b, 3);
+    ut_u16(b, 0);
+    ut_open(b, 0x4130);
+    ut_str(b, mat);
+    ut_u16(b, 2);
+    ut_u16(b, 0);
+    ut_u16(b, 1);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+}
+
+static void material(ut_buf *b, const char *name)
+{
+    ut_open(b, 0xAFFF);
+    ut_open(b, 0xA000);
+    ut_str(b, name);
+    ut_close(b);
+    ut_close(b);
+}
+
+static void camera(ut_buf *b, float px, float py, float pz, float tx, float ty, float tz)
+{
+    ut_open(b, 0x4000);
+    ut_str(b, "Cam");
+    ut_open(b, 0x4700);
+    ut_f32(b, px);
+    ut_f32(b, py);
+    ut_f32(b, pz);
+    ut_f32(b, tx);
+    ut_f32(b, ty);
+    ut_f32(b, tz);
+    ut_f32(b, 0);
+    ut_f32(b, 20);
+    ut_close(b);
+    ut_close(b);
+}
+
+/* the six inward faces of the cube [-1,1]^3 (counter-clockwise seen from
+ * inside), material `mat` */
+static void inward_cube(ut_buf *b, const char *mat)
+{
+    static const float f[6][4][3] = {
+        {{-1, -1, -1}, {-1, 1, -1}, {1, 1, -1}, {1, -1, -1}},  /* floor */
+        {{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}},      /* ceiling */
+        {{-1, -1, -1}, {1, -1, -1}, {1, -1, 1}, {-1, -1, 1}},  /* y = -1 */
+        {{-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}, {1, 1, -1}},      /* y = 1 */
+        {{-1, -1, -1}, {-1, -1, 1}, {-1, 1, 1}, {-1, 1, -1}},  /* x = -1 */
+        {{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}}};     /* x = 1 */
+    static const char *names[6] = {"F0", "F1", "F2", "F3", "F4", "F5"};
+    int i, k;
+    for (i = 0; i < 6; i++) {
+        float r[4][3]; /* listed outward: reversed to face the inside */
+        for (k = 0; k < 4; k++)
+            memcpy(r[k], f[i][3 - k], sizeof r[k]);
+        quad(b, (const float(*)[3])r, names[i], mat);
+    }
+}
+
+static const char *write_pair(const ut_buf *b, const char *name, const char *tde)
+{
+    static char path[256];
+    char p2[300];
+    FILE *fp;
+    snprintf(path, sizeof path, "/tmp/r_mc_%d_%s.3ds", (int)getpid(), name);
+    fp = fopen(path, "wb");
+    ck_assert_ptr_nonnull(fp);
+    ck_assert_uint_eq(fwrite(b->d, 1, b->n, fp), b->n);
+    fclose(fp);
+    snprintf(p2, sizeof p2, "/tmp/r_mc_%d_%s.3de", (int)getpid(), name);
+    fp = fopen(p2, "w");
+    fputs(tde, fp);
+    fclose(fp);
+    return path;
+}
+
+static void remove_pair(const char *path)
+{
+    char p2[300];
+    snprintf(p2, sizeof p2, "%.*s.3de", (int)(strlen(path) - 4), path);
+    unlink(p2);
+    unlink(path);
+}
+
+/* mean and standard error of the pixel values of channel 0 */
+static void image_mean(const img_rgb *im, double *mean, double *se)
+{
+    double s = 0, s2 = 0;
+    int i, n = im->w * im->h;
+    for (i = 0; i < n; i++) {
+        s += im->px[3 * i];
+        s2 += (double)im->px[3 * i] * im->px[3 * i];
+    }
+    *mean = s / n;
+    *se = sqrt(fmax(0, s2 / n - *mean * *mean) / (n - 1));
+}
+
+START_TEST(white_furnace)
+{
+    /* a closed diffuse enclosure of albedo a emitting Le everywhere: the
+     * radiance is Le / (1 - a) (Le = M / pi = 1 here, a = 0.5 -> 2) */
+    ut_buf b;
+    const char *path;
+    cfg_options o;
+    err_ctx e;
+    rd_scene *s;
+    rd_render_options ro;
+    rd_frame_stats st;
+    img_rgb im;
+    double mean, se;
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    material(&b, "Wall");
+    inward_cube(&b, "Wall");
+    camera(&b, 0.1f, -0.2f, 0.05f, 0.5f, 0.7f, 0.3f);
+    ut_close(&b);
+    ut_close(&b);
+    path = write_pair(&b, "furnace", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
+    cfg_defaults(&o);
+    o.render_mode = RM_PATH_TRACING;
+    o.res_x = o.res_y = 24;
+    o.path_samples = 64;
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(rd_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
+    memset(&ro, 0, sizeof ro);
+    ro.seed = 3;
+    ck_assert_int_eq(rd_render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
+    image_mean(&im, &mean, &se);
+    ck_assert_msg(fabs(mean - 2.0) < 4 * se && se < 0.02, "furnace: %g +- %g, want 2", mean, se);
+    img_free(&im);
+    rd_free(s);
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
+/* irradiance from a Lambertian polygon of exitance M at point x with normal
+ * n: E = M/(2 pi) sum_i beta_i n.(R_i x R_i+1)/|R_i x R_i+1| (Lambert) */
+static double polygon_irradiance(const mx_vec3 *v, int nv, mx_vec3 x, mx_vec3 n, double M)
+{
+    double sum = 0;
+    int i;
+    for (i = 0; i < nv; i++) {
+        mx_vec3 a = mx_norm(mx_sub(v[i], x)), c = mx_norm(mx_sub(v[(i + 1) % nv], x));
+        mx_vec3 g = mx_norm(mx_cross(a, c));
+        sum += acos(fmax(-1, fmin(1, mx_dot(a, c)))) * mx_dot(n, g);
+    }
+    return M / (2 * MX_PI) * fabs(sum);
+}
+
+START_TEST(plane_under_square_light)
+{
+    static const float lv[4][3] = {{-1, -1, 3}, {-1, 1, 3}, {1, 1, 3}, {1, -1, 3}}; /* faces down */
+    static const float pv[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
+    mx_vec3 poly[4];
+    ut_buf b;
+    const char *path;
+    sc_scene s;
+    sc_frame *fr;
+    cfg_options o;
+    err_ctx e;
+    int i, k;
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    material(&b, "Grey");
+    material(&b, "Light");
+    quad(&b, pv, "Plane", "Grey");
+    quad(&b, lv, "Lamp", "Light");
+    camera(&b, 0, -5, 5, 0, 0, 0);
+    ut_close(&b);
+    ut_close(&b);
+    path = write_pair(&b, "square", "lom Light 1 1 1 10\nmat Light\nkd 0 0 0\nmat Grey\nkd 0.5 0.5 0.5\n");
+    for (i = 0; i < 4; i++)
+        poly[i] = mx_v3(lv[i][0], lv[i][1], lv[i][2]);
+    cfg_defaults(&o);
+    o.shadow_ray_samples = 4096;
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    fr = sc_frame_new(&s);
+    sc_frame_set(&s, fr, 0);
+    for (k = 0; k < 5; k++) {
+        mx_vec3 x = mx_v3(0.7 * k, 0.3 * k, 0);
+        double want = 0.5 / MX_PI * polygon_irradiance(poly, 4, x, mx_v3(0, 0, 1), 10), L[3], sum = 0,
+               sum2 = 0, mean, se;
+        sh_counters c;
+        rn_state r = rn_seed(5, 0, (uint64_t)k, 0);
+        int n = 20000;
+        memset(&c, 0, sizeof c);
+        /* RM_DIRECT_LIGHT: eq. 2.10 with 4096 stratified samples */
+        sh_radiance(&s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), 0, L, &c, &r);
+        ck_assert_msg(fabs(L[0] - want) < 0.005 * want, "direct at %d: %g vs %g", k, L[0], want);
+        /* the path tracer: unbiased, within 4 standard errors */
+        for (i = 0; i < n; i++) {
+            pt_radiance(&s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), L, &c, &r);
+            sum += L[0];
+            sum2 += L[0] * L[0];
+        }
+        mean = sum / n;
+        se = sqrt((sum2 / n - mean * mean) / (n - 1));
+        ck_assert_msg(fabs(mean - want) < 4 * se + 1e-12, "path tracer at %d: %g +- %g vs %g", k,
+                      mean, se, want);
+    }
+    sc_frame_free(fr);
+    sc_release(&s);
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
+static double chi2_critical(int df)
+{
+    /* Wilson-Hilferty approximation of the 0.999 quantile */
+    double z = 3.090232, h = 2.0 / (9 * df);
+    return df * pow(1 - h + z * sqrt(h), 3);
+}
+
+START_TEST(phong_sampler_chi_square)
+{
+    static const double exps[] = {1, 2, 10, 64, 300, 1000, 10000};
+    unsigned e;
+    for (e = 0; e < sizeof exps / sizeof exps[0]; e++) {
+        double ns = exps[e], amax = fmin(MX_PI / 2, 6 / sqrt(ns + 1)), chi = 0, chiphi = 0;
+        enum { B = 40, N = 200000 };
+        long bins[B + 1], phib[B];
+        mx_vec3 axis = mx_norm(mx_v3(0.3, -0.5, 0.8)), t1, t2;
+        rn_state r = rn_seed(11, (uint64_t)e, 0, 0);
+        int i;
+        memset(bins, 0, sizeof bins);
+        memset(phib, 0, sizeof phib);
+        mc_basis(axis, &t1, &t2);
+        for (i = 0; i < N; i++) {
+            mx_vec3 w = mc_phong(axis, ns, rn_uniform(&r), rn_uniform(&r));
+            double a = acos(fmin(1, mx_dot(w, axis))), ph = atan2(mx_dot(w, t2), mx_dot(w, t1));
+            int k = (int)(a / amax * B);
+            ck_assert(fabs(mx_len(w) - 1) < 1e-12);
+            bins[k < B ? k : B]++;
+            k = (int)((ph + MX_PI) / (2 * MX_PI) * B);
+            phib[k < B ? (k < 0 ? 0 : k) : B - 1]++;
+            /* the density the estimator divides by is the same one */
+            ck_assert(fabs(mc_phong_pdf(axis, ns, w) - (ns + 1) / (2 * MX_PI) * pow(cos(a), ns)) <=
+                      1e-9 * (1 + mc_phong_pdf(axis, ns, w)));
+        }
+        /* expected from the analytic density (ns+1)/(2 pi) cos^ns a:
+         * P(a0 <= alpha < a1) = cos^(ns+1)(a0) - cos^(ns+1)(a1) */
+        for (i = 0; i <= B; i++) {
+            double a0 = amax * i / B, a1 = i < B ? amax * (i + 1) / B : MX_PI / 2;
+            double p = pow(cos(a0), ns + 1) - pow(cos(a1), ns + 1), ex = p * N;
+            if (ex < 5) /* too few to test: counted with the rest */
+                continue;
+            chi += (bins[i] - ex) * (bins[i] - ex) / ex;
+        }
+        for (i = 0; i < B; i++) {
+            double ex = (double)N / B;
+            chiphi += (phib[i] - ex) * (phib[i] - ex) / ex;
+        }
+        ck_assert_msg(chi < chi2_critical(B), "n = %g: chi-square %g of alpha", ns, chi);
+        ck_assert_msg(chiphi < chi2_critical(B - 1), "n = %g: chi-square %g of phi", ns, chiphi);
+    }
+}
+END_TEST
+
+START_TEST(cosine_sampler_chi_square)
+{
+    enum { B = 40, N = 200000 };
+    long bins[B];
+    double chi = 0;
+    mx_vec3 n = mx_norm(mx_v3(-0.2, 0.9, 0.1));
+    rn_state r = rn_seed(12, 0, 0, 0);
+    int i;
+    memset(bins, 0, sizeof bins);
+    for (i = 0; i < N; i++) {
+        double c = mx_dot(mc_cosine(n, rn_uniform(&r), rn_uniform(&r)), n);
+        int k = (int)(c * c * B); /* p = cos/pi: cos^2 is uniform */
+        ck_assert(c >= 0);
+        bins[k < B ? k : B - 1]++;
+    }
+    for (i = 0; i < B; i++)
+        chi += (bins[i] - (double)N / B) * (bins[i] - (double)N / B) / ((double)N / B);
+    ck_assert_msg(chi < chi2_critical(B - 1), "chi-square %g", chi);
+}
+END_TEST
+
+START_TEST(white_phong_sphere_conserves_energy)
+{
+    /* a sphere with kd + ks = 1 inside an enclosure that only emits
+     * (Le = 1, albedo 0): it can reflect at most what it receives */
+    ut_buf b;
+    const char *path;
+    sc_scene s;
+    sc_frame *fr;
+    cfg_options o;
+    err_ctx e;
+    rn_state r = rn_seed(9, 0, 0, 0);
+    sh_counters c;
+    double sum = 0, sum2 = 0, mean, se, L[3];
+    int i, n = 40000, hits = 0;
+    static const float sv[6][3] = {{0.3f, 0, 0}, {-0.3f, 0, 0}, {0, 0.3f, 0}, {0, -0.3f, 0}, {0, 0, 0.3f}, {0, 0, -0.3f}};
+    static const unsigned sf[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                                      {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    material(&b, "Wall");
+    material(&b, "White");
+    inward_cube(&b, "Wall");
+    ut_open(&b, 0x4000); /* an octahedron: flat facets, every normal direction */
+    ut_str(&b, "Ball");
+    ut_open(&b, 0x4100);
+    ut_open(&b, 0x4110);
+    ut_u16(&b, 6);
+    for (i = 0; i < 6; i++) {
+        ut_f32(&b, sv[i][0]);
+        ut_f32(&b, sv[i][1]);
+        ut_f32(&b, sv[i][2]);
+    }
+    ut_close(&b);
+    ut_open(&b, 0x4120);
+    ut_u16(&b, 8);
+    for (i = 0; i < 8; i++) {
+        ut_u16(&b, sf[i][0]);
+        ut_u16(&b, sf[i][1]);
+        ut_u16(&b, sf[i][2]);
+        ut_u16(&b, 0);
+    }
+    ut_open(&b, 0x4130);
+    ut_str(&b, "White");
+    ut_u16(&b, 8);
+    for (i = 0; i < 8; i++)
+        ut_u16(&b, (unsigned)i);
+    ut_close(&b);
+    ut_close(&b);
+    ut_close(&b);
+    ut_close(&b);
+    camera(&b, 0, -0.9f, 0, 0, 0, 0);
+    ut_close(&b);
+    ut_close(&b);
+    path = write_pair(&b, "energy", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0 0 0\n"
+                                    "mat White\nkd 0.5 0.5 0.5\nks 0.5 0.5 0.5\nns 20\n");
+    cfg_defaults(&o);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    fr = sc_frame_new(&s);
+    sc_frame_set(&s, fr, 0);
+    memset(&c, 0, sizeof c);
+    for (i = 0; i < n; i++) {
+        /* rays from the camera at the ball, over its visible facets */
+        mx_vec3 d = mx_sub(mx_v3(0.2 * (rn_uniform(&r) - 0.5), 0, 0.2 * (rn_uniform(&r) - 0.5)),
+                           mx_v3(0, -0.9, 0));
+        sc_hit h;
+        if (!sc_intersect(&s, fr, mx_v3(0, -0.9, 0), d, 0, HUGE_VAL, &h, NULL) ||
+            s.mats[h.mat].is_light)
+            continue;
+        pt_radiance(&s, fr, mx_v3(0, -0.9, 0), d, L, &c, &r);
+        sum += L[0];
+        sum2 += L[0] * L[0];
+        hits++;
+    }
+    mean = sum / hits;
+    se = sqrt((sum2 / hits - mean * mean) / (hits - 1));
+    ck_assert_int_gt(hits, n / 2);
+    ck_assert_msg(mean <= 1 + 4 * se, "reflects %g +- %g of 1", mean, se);
+    ck_assert_msg(mean > 0.7, "reflects only %g", mean); /* and not nothing */
+    sc_frame_free(fr);
+    sc_release(&s);
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
+START_TEST(path_tracer_equals_direct_light_where_only_that_exists)
+{
+    /* one omni light over a plane that sees nothing else: no indirect
+     * light, one light chosen with probability 1, so every path sample is
+     * the direct-light value itself */
+    ut_buf b;
+    sc_scene s;
+    sc_frame *fr;
+    const char *path;
+    double x;
+    plane_scene(&b, 6.0, 0);
+    path = write_tmp(&b, "ptdl.3ds");
+    build(&s, path, NULL);
+    fr = sc_frame_new(&s);
+    sc_frame_set(&s, fr, 0);
+    for (x = 0; x < 30; x += 2.9) {
+        double a[3], p[3];
+        sh_counters c;
+        rn_state r = rn_seed(1, 0, 0, 0);
+        int k;
+        memset(&c, 0, sizeof c);
+        sh_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), 0, a, &c, &r);
+        pt_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), p, &c, &r);
+        for (k = 0; k < 3; k++)
+            ck_assert_msg(fabs(a[k] - p[k]) <= 1e-12 * a[k] && a[k] > 0, "%g: %g vs %g", x, a[k], p[k]);
+    }
+    sc_frame_free(fr);
+    sc_release(&s);
+    unlink(path);
+    ut_free(&b);
+}
+END_TEST
+
 Suite *suite_shade(void)
 {
     Suite *s = suite_create("shade");
@@ -291,6 +725,12 @@ Suite *suite_shade(void)
     tcase_add_test(t, snell_and_total_internal_reflection);
     tcase_add_test(t, phong_lobe);
     tcase_add_test(t, threads_do_not_change_the_image);
+    tcase_add_test(t, white_furnace);
+    tcase_add_test(t, plane_under_square_light);
+    tcase_add_test(t, phong_sampler_chi_square);
+    tcase_add_test(t, cosine_sampler_chi_square);
+    tcase_add_test(t, white_phong_sphere_conserves_energy);
+    tcase_add_test(t, path_tracer_equals_direct_light_where_only_that_exists);
     suite_add_tcase(s, t);
     return s;
 }

@@ -46,5 +46,6 @@ Suite *suite_tde(void);
 Suite *suite_img(void);
 Suite *suite_kd(void);
 Suite *suite_shade(void);
+Suite *suite_tex(void);
 
 #endif

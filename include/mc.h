@@ -1,0 +1,33 @@
+/* mc: Monte Carlo sampling primitives (thesis sec. 2.5-2.10).
+ *
+ * Contract: pure functions of their arguments and uniform numbers u1, u2
+ * in [0, 1); directions are unit vectors.  Densities are per unit solid
+ * angle (directions) or per unit area (points).
+ */
+#ifndef MC_H
+#define MC_H
+
+#include "mx.h"
+
+/* an orthonormal basis t1, t2 around unit n (Duff et al., JCGT 2017) */
+void mc_basis(mx_vec3 n, mx_vec3 *t1, mx_vec3 *t2);
+
+/* cosine-weighted direction about n: p = cos(theta) / pi (sec. 2.8) */
+mx_vec3 mc_cosine(mx_vec3 n, double u1, double u2);
+
+/* the modified Phong lobe about axis (the mirror direction), exactly for
+ * any exponent ns >= 0: cos(alpha) = u1^(1/(ns+1)), phi = 2 pi u2, so that
+ * p = (ns+1)/(2 pi) cos^ns(alpha) (the sin Jacobian of eq. 2.8's note
+ * included; no table, unlike the thesis' n = 64 only) */
+mx_vec3 mc_phong(mx_vec3 axis, double ns, double u1, double u2);
+double mc_phong_pdf(mx_vec3 axis, double ns, mx_vec3 w);
+
+/* uniform point on triangle abc (sec. 2.10's note) */
+mx_vec3 mc_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, double u1, double u2);
+
+/* sample k of n over the unit square, stratified: the first sx*sy samples
+ * (sx = floor(sqrt(n)), sy = floor(n/sx)) one per cell of a grid, jittered
+ * by (j1, j2) in [0, 1); the rest uniform.  Unbiased for every n. */
+void mc_stratum(int k, int n, double j1, double j2, double *u1, double *u2);
+
+#endif

@@ -1,0 +1,26 @@
+/* pt: the path tracer, RM_PATH_TRACING (thesis sec. 2.8, Algorithm 3) --
+ * the reference every faster mode is measured against.
+ *
+ * Contract: pt_radiance() returns one unbiased sample of the radiance along
+ * the ray for the material model of this renderer (modified Phong,
+ * eq. 2.1, plus ideal mirror and refraction): next-event estimation to one
+ * light chosen in proportion to its power, BRDF-sampled continuation with
+ * the component (diffuse, glossy, mirror, refraction) chosen by Russian
+ * roulette on the channel-averaged coefficients (sec. 2.8), emission
+ * counted only where next-event estimation could not have found it, and
+ * path termination by the same roulette from the fourth vertex on.  No
+ * clamping unless max_radiance > 0.  Pure apart from the counters and the
+ * caller's random state.
+ */
+#ifndef PT_H
+#define PT_H
+
+#include "mx.h"
+#include "rng.h"
+#include "scene.h"
+#include "shade.h"
+
+void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double out[3],
+                 sh_counters *c, rn_state *r);
+
+#endif
