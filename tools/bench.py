@@ -11,6 +11,7 @@ machine is shared and noisy: read ratios measured in one run, not
 absolute times.
 """
 import argparse
+import json
 import os
 import re
 import statistics
@@ -29,7 +30,8 @@ SCENES = [("cornell", "scenes/cornell/cornell.3ds", []),
            "scenes/cornell_area/cornell_area.3ds",
            ["--set", "render_mode=RM_PATH_TRACING", "--set", "res_x=128", "--set", "res_y=128",
             "--set", "path_samples=16"])]
-LINE = re.compile(r"^frame (-?\d+): ([0-9.]+) s, (\d+) rays, ([0-9.]+) rays/s")
+LINE = re.compile(r"^frame (-?\d+): ([0-9.]+) s, (\d+) rays, ([0-9.]+) rays/s.*, (\d+) samples per pixel")
+RES = re.compile(r"res_x=(\d+)")
 
 
 def run(scene, extra, threads):
@@ -40,7 +42,10 @@ def run(scene, extra, threads):
     frames = [m for m in frames if m]
     secs = sum(float(m.group(2)) for m in frames)
     rays = sum(int(m.group(3)) for m in frames)
-    return secs / len(frames), rays / len(frames), rays / secs
+    info = json.loads(subprocess.run([R, "--info"] + extra + [scene], cwd=ROOT, capture_output=True,
+                                     text=True, check=True).stdout)["options"]
+    samples = sum(int(m.group(5)) for m in frames) * info["res_x"] * info["res_y"]
+    return secs / len(frames), rays / len(frames), rays / secs, samples / secs
 
 
 def main():
@@ -54,7 +59,7 @@ def main():
         res = {}
         for th in (1, cores):
             runs = [run(scene, extra, th) for _ in range(a.runs)]
-            res[th] = tuple(statistics.median(r[i] for r in runs) for i in range(3))
+            res[th] = tuple(statistics.median(r[i] for r in runs) for i in range(4))
         rows.append((name, res))
         print("%-28s 1 thread %8.4f s/frame %10.0f rays/s; %d threads %8.4f s/frame (x%.2f)" %
               (name, res[1][0], res[1][2], cores, res[cores][0], res[1][0] / res[cores][0]))
@@ -65,12 +70,15 @@ def main():
                 "exclude loading (kd-tree builds) and writing; rays include camera,\n"
                 "secondary and shadow rays.\n\n" %
                 (a.runs, time.strftime("%Y-%m-%d"), os.uname().machine, cores, a.runs))
-        f.write("| scene | rays/frame | 1 thread: s/frame | rays/s | %d threads: s/frame | "
-                "rays/s | speed-up |\n|---|---|---|---|---|---|---|\n" % cores)
+        f.write("| scene | rays/frame | 1 thread: s/frame | rays/s | samples/s | %d threads: "
+                "s/frame | rays/s | samples/s | speed-up |\n|---|---|---|---|---|---|---|---|---|\n"
+                % cores)
         for name, res in rows:
-            f.write("| %s | %.0f | %.4f | %.3g | %.4f | %.3g | %.2f |\n" %
-                    (name, res[1][1], res[1][0], res[1][2], res[cores][0], res[cores][2],
-                     res[1][0] / res[cores][0]))
+            f.write("| %s | %.0f | %.4f | %.3g | %.3g | %.4f | %.3g | %.3g | %.2f |\n" %
+                    (name, res[1][1], res[1][0], res[1][2], res[1][3], res[cores][0], res[cores][2],
+                     res[cores][3], res[1][0] / res[cores][0]))
+        f.write("\nSamples are camera samples: pixels x samples per pixel (for RM_PATH_TRACING "
+                "one path each, so samples/s is paths/s).\n")
     print("wrote", a.out)
 
 
