@@ -47,5 +47,6 @@ Suite *suite_img(void);
 Suite *suite_kd(void);
 Suite *suite_shade(void);
 Suite *suite_tex(void);
+Suite *suite_pm(void);
 
 #endif

@@ -1,0 +1,60 @@
+/* pm: the photon map structure (thesis sec. 3.1.5, Algorithms 5 and 6).
+ *
+ * Contract: photons are gathered with pm_store(), then pm_balance() builds
+ * a left-balanced kd-tree stored as a heap (the children of node p are 2p
+ * and 2p+1, 1-based, no gaps) in O(n log n); afterwards the map is
+ * read-only and pm_locate() may run from many threads.  A photon record is
+ * the thesis' 28 bytes: position and power as floats, the incoming
+ * direction and the surface normal compressed to 256 x 256 directions; the
+ * splitting axes live in their own byte array.
+ */
+#ifndef PM_H
+#define PM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct {
+    float pos[3];
+    float power[3];          /* W */
+    unsigned char theta, phi; /* the direction the photon came from (towards its source) */
+    unsigned char ntheta, nphi; /* the normal of the surface it landed on */
+} pm_photon;
+
+typedef struct {
+    pm_photon *ph;           /* 1-based heap after pm_balance: ph[1..n] */
+    unsigned char *axis;     /* splitting axis of each node */
+    size_t n, cap;
+    int balanced;
+    float lo[3], hi[3];      /* bounds of the positions */
+    double cos_theta[256], sin_theta[256], cos_phi[256], sin_phi[256];
+} pm_map;
+
+typedef struct {
+    const pm_photon *p;
+    float d2;                /* squared distance to the query point */
+} pm_found;
+
+void pm_init(pm_map *m);
+void pm_release(pm_map *m);
+/* stores a photon; dir points back towards where it came from, nrm is the
+ * surface normal (both unit).  0, or -1 when out of memory. */
+int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
+             const double nrm[3]);
+/* Algorithm 5 with the left-balanced median (Jensen 2001). 0, or -1 when
+ * out of memory. */
+int pm_balance(pm_map *m);
+
+/* the compressed directions, decoded */
+void pm_direction(const pm_map *m, const pm_photon *p, double d[3]);
+void pm_normal(const pm_map *m, const pm_photon *p, double n[3]);
+
+/* Algorithm 6: the (at most) k photons nearest to x with squared distance
+ * below max_d2 and, when nrm is not NULL, a stored normal within the cone
+ * cos >= min_cos of nrm.  They are written to found[0..k-1] as a max-heap
+ * on distance (found[0] the farthest); returns their number.  *r2 gets the
+ * largest squared distance among them (0 when none). */
+int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_cos, int k,
+              double max_d2, pm_found *found, double *r2);
+
+#endif

@@ -1,0 +1,295 @@
+/* Photon map storage, balancing and nearest-neighbour search after Jensen,
+ * "Realistic Image Synthesis Using Photon Mapping" (2001), ch. 6, which the
+ * thesis follows (sec. 3.1.5). */
+#include "pm.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+
+void pm_init(pm_map *m)
+{
+    int i;
+    memset(m, 0, sizeof *m);
+    for (i = 0; i < 256; i++) {
+        /* the centre of each of the 256 bins */
+        double t = (i + 0.5) * (PI / 256), p = (i + 0.5) * (2 * PI / 256);
+        m->cos_theta[i] = cos(t);
+        m->sin_theta[i] = sin(t);
+        m->cos_phi[i] = cos(p);
+        m->sin_phi[i] = sin(p);
+    }
+    m->lo[0] = m->lo[1] = m->lo[2] = HUGE_VALF;
+    m->hi[0] = m->hi[1] = m->hi[2] = -HUGE_VALF;
+}
+
+void pm_release(pm_map *m)
+{
+    free(m->ph);
+    free(m->axis);
+    m->ph = NULL;
+    m->axis = NULL;
+    m->n = m->cap = 0;
+}
+
+static void compress(const double d[3], unsigned char *theta, unsigned char *phi)
+{
+    double t = acos(fmax(-1.0, fmin(1.0, d[2]))) * (256 / PI);
+    double p = atan2(d[1], d[0]);
+    if (p < 0)
+        p += 2 * PI;
+    p *= 256 / (2 * PI);
+    *theta = (unsigned char)(t >= 255 ? 255 : t);
+    *phi = (unsigned char)((int)p & 255);
+}
+
+int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
+             const double nrm[3])
+{
+    pm_photon *p;
+    int i;
+    if (m->n + 1 >= m->cap) { /* slot 0 stays free for the 1-based heap */
+        size_t cap = m->cap ? 2 * m->cap : 1024;
+        pm_photon *np = realloc(m->ph, sizeof *np * cap);
+        if (!np)
+            return -1;
+        m->ph = np;
+        m->cap = cap;
+    }
+    p = &m->ph[++m->n];
+    for (i = 0; i < 3; i++) {
+        p->pos[i] = (float)pos[i];
+        p->power[i] = (float)power[i];
+        if (p->pos[i] < m->lo[i])
+            m->lo[i] = p->pos[i];
+        if (p->pos[i] > m->hi[i])
+            m->hi[i] = p->pos[i];
+    }
+    compress(dir, &p->theta, &p->phi);
+    compress(nrm, &p->ntheta, &p->nphi);
+    m->balanced = 0;
+    return 0;
+}
+
+void pm_direction(const pm_map *m, const pm_photon *p, double d[3])
+{
+    d[0] = m->sin_theta[p->theta] * m->cos_phi[p->phi];
+    d[1] = m->sin_theta[p->theta] * m->sin_phi[p->phi];
+    d[2] = m->cos_theta[p->theta];
+}
+
+void pm_normal(const pm_map *m, const pm_photon *p, double n[3])
+{
+    n[0] = m->sin_theta[p->ntheta] * m->cos_phi[p->nphi];
+    n[1] = m->sin_theta[p->ntheta] * m->sin_phi[p->nphi];
+    n[2] = m->cos_theta[p->ntheta];
+}
+
+/* ---- balancing (Algorithm 5) --------------------------------------------- */
+
+/* partial sort of a[lo..hi] (pointers) so that a[k] holds the element of
+ * rank k on `axis` (Hoare's selection), in place */
+static void select_k(pm_photon **a, size_t lo, size_t hi, size_t k, int axis)
+{
+    while (hi > lo) {
+        float pivot = a[(lo + hi) / 2]->pos[axis];
+        size_t i = lo, j = hi;
+        for (;;) {
+            while (a[i]->pos[axis] < pivot)
+                i++;
+            while (a[j]->pos[axis] > pivot)
+                j--;
+            if (i >= j)
+                break;
+            {
+                pm_photon *t = a[i];
+                a[i] = a[j];
+                a[j] = t;
+            }
+            i++;
+            j--;
+        }
+        if (k <= j)
+            hi = j;
+        else
+            lo = j + 1;
+    }
+}
+
+typedef struct {
+    pm_photon **src;
+    pm_photon *dst;
+    unsigned char *axis;
+} balancer;
+
+static void balance_segment(balancer *b, size_t index, size_t start, size_t end, const float lo[3],
+                            const float hi[3])
+{
+    /* left-balanced median: the left subtree is a complete tree, so the
+     * heap has no gaps (Jensen, sec. 6.3) */
+    size_t n = end - start + 1, median = 1, i;
+    int axis = 0;
+    float l2[3], h1[3];
+    while (4 * median <= n)
+        median += median;
+    if (3 * median <= n)
+        median = median + median + start - 1;
+    else
+        median = end - median + 1;
+    /* split along the box's largest extent */
+    if (hi[1] - lo[1] > hi[0] - lo[0] && hi[1] - lo[1] > hi[2] - lo[2])
+        axis = 1;
+    else if (hi[2] - lo[2] > hi[0] - lo[0] && hi[2] - lo[2] > hi[1] - lo[1])
+        axis = 2;
+    select_k(b->src, start, end, median, axis);
+    b->dst[index] = *b->src[median];
+    b->axis[index] = (unsigned char)axis;
+    for (i = 0; i < 3; i++) {
+        l2[i] = lo[i];
+        h1[i] = hi[i];
+    }
+    h1[axis] = b->dst[index].pos[axis];
+    l2[axis] = b->dst[index].pos[axis];
+    if (median > start)
+        balance_segment(b, 2 * index, start, median - 1, lo, h1);
+    if (median < end)
+        balance_segment(b, 2 * index + 1, median + 1, end, l2, hi);
+}
+
+int pm_balance(pm_map *m)
+{
+    balancer b;
+    size_t i;
+    if (m->balanced)
+        return 0;
+    if (m->n == 0) {
+        m->balanced = 1;
+        return 0;
+    }
+    b.src = malloc(sizeof *b.src * (m->n + 1));
+    b.dst = malloc(sizeof *b.dst * (m->n + 1));
+    b.axis = calloc(m->n + 1, 1);
+    if (!b.src || !b.dst || !b.axis) {
+        free(b.src);
+        free(b.dst);
+        free(b.axis);
+        return -1;
+    }
+    for (i = 1; i <= m->n; i++)
+        b.src[i] = &m->ph[i];
+    balance_segment(&b, 1, 1, m->n, m->lo, m->hi);
+    free(b.src);
+    free(m->ph);
+    free(m->axis);
+    m->ph = b.dst;
+    m->axis = b.axis;
+    m->cap = m->n + 1;
+    m->balanced = 1;
+    return 0;
+}
+
+/* ---- search (Algorithm 6) ------------------------------------------------- */
+
+typedef struct {
+    const pm_map *m;
+    double x[3];
+    const double *nrm;
+    double min_cos;
+    int k, count;
+    double d2;               /* current search radius, squared */
+    pm_found *heap;
+} query;
+
+static void heap_push(query *q, const pm_photon *p, float d2)
+{
+    /* a max-heap on distance: the farthest photon at the root */
+    pm_found *h = q->heap;
+    int i;
+    if (q->count < q->k) {
+        i = q->count++;
+        while (i > 0 && h[(i - 1) / 2].d2 < d2) {
+            h[i] = h[(i - 1) / 2];
+            i = (i - 1) / 2;
+        }
+        h[i].p = p;
+        h[i].d2 = d2;
+        if (q->count == q->k) /* full: the radius shrinks to the farthest */
+            q->d2 = h[0].d2;
+        return;
+    }
+    /* replace the farthest, sift down */
+    i = 0;
+    for (;;) {
+        int c = 2 * i + 1;
+        if (c >= q->count)
+            break;
+        if (c + 1 < q->count && h[c + 1].d2 > h[c].d2)
+            c++;
+        if (h[c].d2 <= d2)
+            break;
+        h[i] = h[c];
+        i = c;
+    }
+    h[i].p = p;
+    h[i].d2 = d2;
+    q->d2 = h[0].d2;
+}
+
+static void locate(query *q, size_t p)
+{
+    const pm_map *m = q->m;
+    const pm_photon *ph = &m->ph[p];
+    double d2;
+    if (2 * p <= m->n) { /* a node with children (the left one at least) */
+        int ax = m->axis[p];
+        double dist = q->x[ax] - ph->pos[ax];
+        if (dist < 0) {
+            locate(q, 2 * p);
+            if (2 * p + 1 <= m->n && dist * dist < q->d2)
+                locate(q, 2 * p + 1);
+        } else {
+            if (2 * p + 1 <= m->n)
+                locate(q, 2 * p + 1);
+            if (dist * dist < q->d2)
+                locate(q, 2 * p);
+        }
+    }
+    {
+        double dx = ph->pos[0] - q->x[0], dy = ph->pos[1] - q->x[1], dz = ph->pos[2] - q->x[2];
+        d2 = dx * dx + dy * dy + dz * dz;
+    }
+    if (d2 < q->d2) {
+        if (q->nrm) { /* only photons of this surface (sec. 3.2) */
+            double n[3];
+            pm_normal(m, ph, n);
+            if (n[0] * q->nrm[0] + n[1] * q->nrm[1] + n[2] * q->nrm[2] < q->min_cos)
+                return;
+        }
+        heap_push(q, ph, (float)d2);
+    }
+}
+
+int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_cos, int k,
+              double max_d2, pm_found *found, double *r2)
+{
+    query q;
+    int i;
+    *r2 = 0;
+    if (!m->balanced || m->n == 0 || k <= 0)
+        return 0;
+    q.m = m;
+    for (i = 0; i < 3; i++)
+        q.x[i] = x[i];
+    q.nrm = nrm;
+    q.min_cos = min_cos;
+    q.k = k;
+    q.count = 0;
+    q.d2 = max_d2;
+    q.heap = found;
+    locate(&q, 1);
+    if (q.count)
+        *r2 = found[0].d2;
+    return q.count;
+}

@@ -1,0 +1,176 @@
+/* The photon map's kd-tree against brute force: random, clustered and
+ * duplicated point sets, k from 1 to more than the map holds, tiny and huge
+ * search radii, the normal filter; the heap layout; direction compression. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "pm.h"
+#include "util.h"
+
+static double rnd(uint64_t *s)
+{
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    return (double)(*s >> 11) / 9007199254740992.0;
+}
+
+static int cmpf(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* squared distances the same way as the map computes them */
+static float d2_of(const pm_photon *p, const double x[3])
+{
+    double dx = p->pos[0] - x[0], dy = p->pos[1] - x[1], dz = p->pos[2] - x[2];
+    return (float)(dx * dx + dy * dy + dz * dz);
+}
+
+static void check_against_brute(pm_map *m, uint64_t *s, int k, double max_d2, int filter)
+{
+    size_t n = m->n, i;
+    float *all = malloc(sizeof *all * (n + 1)), *got = malloc(sizeof *got * (size_t)(k + 1));
+    pm_found *f = malloc(sizeof *f * (size_t)(k + 1));
+    int q;
+    for (q = 0; q < 50; q++) {
+        double x[3], r2, nrm[3] = {0, 0, 1};
+        int cnt, j, nb = 0;
+        for (j = 0; j < 3; j++)
+            x[j] = (rnd(s) - 0.25) * 12;
+        cnt = pm_locate(m, x, filter ? nrm : NULL, 0.5, k, max_d2, f, &r2);
+        for (i = 1; i <= n; i++) {
+            float d2 = d2_of(&m->ph[i], x);
+            double pn[3];
+            pm_normal(m, &m->ph[i], pn);
+            if (d2 < max_d2 && (!filter || pn[2] >= 0.5))
+                all[nb++] = d2;
+        }
+        qsort(all, (size_t)nb, sizeof *all, cmpf);
+        ck_assert_int_eq(cnt, nb < k ? nb : k);
+        for (j = 0; j < cnt; j++)
+            got[j] = f[j].d2;
+        qsort(got, (size_t)cnt, sizeof *got, cmpf);
+        /* the same distances (ties may pick other photons) */
+        for (j = 0; j < cnt; j++)
+            ck_assert_msg(got[j] == all[j], "k=%d rank %d: %g vs %g", k, j, got[j], all[j]);
+        ck_assert(cnt == 0 ? r2 == 0 : r2 == got[cnt - 1]);
+        /* the heap property of the result */
+        for (j = 1; j < cnt; j++)
+            ck_assert(f[(j - 1) / 2].d2 >= f[j].d2);
+    }
+    free(all);
+    free(got);
+    free(f);
+}
+
+static void fill(pm_map *m, size_t n, int kind, uint64_t *s)
+{
+    size_t i;
+    pm_init(m);
+    for (i = 0; i < n; i++) {
+        double p[3], pw[3] = {1, 2, 3}, d[3] = {0, 0, 1}, nr[3];
+        double a = 2 * 3.141592653589793 * rnd(s), z = 2 * rnd(s) - 1;
+        int j;
+        for (j = 0; j < 3; j++)
+            p[j] = rnd(s) * 10;
+        if (kind == 1) { /* clustered: a few tight blobs */
+            double c = (double)(i % 5);
+            for (j = 0; j < 3; j++)
+                p[j] = c + 0.01 * rnd(s);
+        } else if (kind == 2) { /* many exact duplicates: ties */
+            for (j = 0; j < 3; j++)
+                p[j] = (double)((i / 7) % 4);
+        } else if (kind == 3) { /* all on a plane */
+            p[2] = 1;
+        }
+        nr[0] = sqrt(1 - z * z) * cos(a);
+        nr[1] = sqrt(1 - z * z) * sin(a);
+        nr[2] = z;
+        ck_assert_int_eq(pm_store(m, p, pw, d, nr), 0);
+    }
+    ck_assert_int_eq(pm_balance(m), 0);
+}
+
+START_TEST(search_matches_brute_force)
+{
+    static const size_t sizes[] = {0, 1, 2, 3, 7, 8, 9, 100, 1000, 20000};
+    static const int ks[] = {1, 2, 50, 300};
+    uint64_t s = 0x1234567;
+    unsigned a, b;
+    int kind;
+    for (kind = 0; kind < 4; kind++)
+        for (a = 0; a < sizeof sizes / sizeof sizes[0]; a++) {
+            pm_map m;
+            fill(&m, sizes[a], kind, &s);
+            for (b = 0; b < sizeof ks / sizeof ks[0]; b++) {
+                check_against_brute(&m, &s, ks[b], HUGE_VAL, 0);
+                check_against_brute(&m, &s, ks[b], 4.0, 0);    /* max_search_dist 2 */
+                check_against_brute(&m, &s, ks[b], 1e-6, 0);   /* tiny */
+                check_against_brute(&m, &s, ks[b], HUGE_VAL, 1);
+            }
+            pm_release(&m);
+        }
+}
+END_TEST
+
+START_TEST(heap_is_a_kd_tree)
+{
+    pm_map m;
+    uint64_t s = 77;
+    size_t i, n = 5000;
+    fill(&m, n, 0, &s);
+    ck_assert_uint_le(sizeof(pm_photon), 28);
+    for (i = 1; i <= n; i++) {
+        /* every node of the left subtree lies at or below the split, the
+         * right at or above (walk each node's ancestors) */
+        size_t c = i;
+        while (c > 1) {
+            size_t p = c / 2;
+            int ax = m.axis[p];
+            size_t child = c;
+            (void)child;
+            if (c % 2 == 0)
+                ck_assert(m.ph[i].pos[ax] <= m.ph[p].pos[ax]);
+            else
+                ck_assert(m.ph[i].pos[ax] >= m.ph[p].pos[ax]);
+            c = p;
+        }
+    }
+    pm_release(&m);
+}
+END_TEST
+
+START_TEST(direction_compression)
+{
+    pm_map m;
+    uint64_t s = 5;
+    int i;
+    pm_init(&m);
+    for (i = 0; i < 2000; i++) {
+        double z = 2 * rnd(&s) - 1, a = 2 * 3.141592653589793 * rnd(&s);
+        double d[3] = {sqrt(1 - z * z) * cos(a), sqrt(1 - z * z) * sin(a), z}, p[3] = {0, 0, 0}, e[3];
+        ck_assert_int_eq(pm_store(&m, p, p, d, d), 0);
+        pm_direction(&m, &m.ph[m.n], e);
+        /* 256 x 256 bins: within about 1.5 degrees (more near the poles in
+         * phi, but phi matters little there) */
+        ck_assert_msg(d[0] * e[0] + d[1] * e[1] + d[2] * e[2] > cos(1.6 * 3.141592653589793 / 180),
+                      "direction %d", i);
+    }
+    pm_release(&m);
+}
+END_TEST
+
+Suite *suite_pm(void)
+{
+    Suite *s = suite_create("pm");
+    TCase *t = tcase_create("pm");
+    tcase_set_timeout(t, 300);
+    tcase_add_test(t, search_matches_brute_force);
+    tcase_add_test(t, heap_is_a_kd_tree);
+    tcase_add_test(t, direction_compression);
+    suite_add_tcase(s, t);
+    return s;
+}
