@@ -57,4 +57,26 @@ void pm_normal(const pm_map *m, const pm_photon *p, double n[3]);
 int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_cos, int k,
               double max_d2, pm_found *found, double *r2);
 
+/* the spatial kernels of thesis sec. 3.6 (same order as kernel_type),
+ * each normalised to integrate to 1 over the disc of radius r: simple
+ * 1/(pi r^2) (eq. 3.14), cone 3/(pi r^2) (1 - d/r) (eq. 3.15, Jensen's
+ * cone with k = 1, Schjoth's 1/((1 - 2/(3k)) pi r^2)), Gauss with
+ * sigma = r/2 divided by its volume on the disc 1 - e^-2, so that it too
+ * integrates to 1 (eq. 3.16 as printed integrates to 0.865 and would
+ * underestimate), Epanechnikov 2/(pi r^2) (1 - d^2/r^2) (eq. 3.17). */
+enum { PM_KERNEL_SIMPLE, PM_KERNEL_CONE, PM_KERNEL_GAUSS, PM_KERNEL_EPANECHNIKOV };
+double pm_kernel(int kernel, double d2, double r2);
+
+/* The irradiance estimate at x (eq. 3.8 with a kernel): the k nearest
+ * photons of the surface whose normal is within the cone min_cos of n
+ * define the radius r by the farthest of them, which is not counted
+ * itself: given r the other k-1 lie uniformly in the disc, so
+ * sum (k-1 photons) DeltaPhi K(d) has the density's expectation for every
+ * kernel (the simple kernel with all k photons overestimates by k/(k-1)).
+ * Photons arriving from behind the surface are skipped.  scratch holds k
+ * entries.  Returns the photons used; E gets W per unit area (times kd/pi
+ * it is the reflected radiance of eq. 3.8). */
+int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
+                  double max_d2, int kernel, pm_found *scratch, double E[3]);
+
 #endif

@@ -293,3 +293,46 @@ int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_
         *r2 = found[0].d2;
     return q.count;
 }
+
+/* ---- the radiance estimate (sec. 3.2, 3.6) --------------------------------- */
+
+double pm_kernel(int kernel, double d2, double r2)
+{
+    double a = 1.0 / (PI * r2);
+    if (!(r2 > 0) || d2 > r2)
+        return 0;
+    switch (kernel) {
+    case PM_KERNEL_CONE:
+        return 3 * a * (1 - sqrt(d2 / r2));
+    case PM_KERNEL_GAUSS:
+        return 2 * a / (1 - exp(-2.0)) * exp(-2 * d2 / r2);
+    case PM_KERNEL_EPANECHNIKOV:
+        return 2 * a * (1 - d2 / r2);
+    default:
+        return a;
+    }
+}
+
+int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
+                  double max_d2, int kernel, pm_found *scratch, double E[3])
+{
+    double r2;
+    int cnt = pm_locate(m, x, n, min_cos, k, max_d2, scratch, &r2), i, used = 0;
+    E[0] = E[1] = E[2] = 0;
+    if (cnt < 2)
+        return 0;
+    /* scratch[0] is the farthest: it sets r and is left out */
+    for (i = 1; i < cnt; i++) {
+        const pm_photon *p = scratch[i].p;
+        double d[3], w;
+        pm_direction(m, p, d);
+        if (d[0] * n[0] + d[1] * n[1] + d[2] * n[2] <= 0)
+            continue;
+        w = pm_kernel(kernel, scratch[i].d2, r2);
+        E[0] += p->power[0] * w;
+        E[1] += p->power[1] * w;
+        E[2] += p->power[2] * w;
+        used++;
+    }
+    return used;
+}

@@ -163,6 +163,69 @@ START_TEST(direction_compression)
 }
 END_TEST
 
+START_TEST(kernels_integrate_to_one)
+{
+    int kern, i;
+    for (kern = 0; kern < 4; kern++) {
+        /* midpoint rule over the disc of radius 2 in rings */
+        double sum = 0, r = 2;
+        int n = 200000;
+        for (i = 0; i < n; i++) {
+            double d = (i + 0.5) * r / n;
+            sum += pm_kernel(kern, d * d, r * r) * 2 * 3.141592653589793 * d * (r / n);
+        }
+        ck_assert_msg(fabs(sum - 1) < 1e-6, "kernel %d integrates to %.9f", kern, sum);
+        ck_assert(pm_kernel(kern, 4.01, 4) == 0);
+    }
+}
+END_TEST
+
+START_TEST(uniform_density_same_under_every_kernel)
+{
+    /* photons of power 1 scattered uniformly over the square [0,10]^2:
+     * density 0.01 * N per unit area.  Each kernel's estimate, averaged
+     * over independent maps and query points, must be that density within
+     * four standard errors, for k = 10 and k = 100 */
+    uint64_t s = 99991;
+    int kern, trial, kk;
+    static const int ks[] = {10, 100};
+    for (kk = 0; kk < 2; kk++) {
+        int k = ks[kk];
+        double sum[4] = {0, 0, 0, 0}, sum2[4] = {0, 0, 0, 0};
+        int trials = 60, q, nq = 40;
+        size_t N = 20000;
+        double want = N / 100.0;
+        pm_found *f = malloc(sizeof *f * (size_t)k);
+        for (trial = 0; trial < trials; trial++) {
+            pm_map m;
+            size_t i;
+            pm_init(&m);
+            for (i = 0; i < N; i++) {
+                double p[3] = {rnd(&s) * 10, rnd(&s) * 10, 0}, pw[3] = {1, 1, 1}, d[3] = {0, 0, 1};
+                ck_assert_int_eq(pm_store(&m, p, pw, d, d), 0);
+            }
+            ck_assert_int_eq(pm_balance(&m), 0);
+            for (q = 0; q < nq; q++) {
+                double x[3] = {3 + 4 * rnd(&s), 3 + 4 * rnd(&s), 0}, n[3] = {0, 0, 1}, E[3];
+                for (kern = 0; kern < 4; kern++) {
+                    ck_assert_int_eq(pm_irradiance(&m, x, n, 0.9, k, HUGE_VAL, kern, f, E), k - 1);
+                    sum[kern] += E[0];
+                    sum2[kern] += E[0] * E[0];
+                }
+            }
+            pm_release(&m);
+        }
+        for (kern = 0; kern < 4; kern++) {
+            double n = (double)trials * nq, mean = sum[kern] / n;
+            double se = sqrt((sum2[kern] / n - mean * mean) / (n - 1));
+            ck_assert_msg(fabs(mean - want) < 4 * se, "k=%d kernel %d: %g +- %g, want %g", k,
+                          kern, mean, se, want);
+        }
+        free(f);
+    }
+}
+END_TEST
+
 Suite *suite_pm(void)
 {
     Suite *s = suite_create("pm");
@@ -171,6 +234,8 @@ Suite *suite_pm(void)
     tcase_add_test(t, search_matches_brute_force);
     tcase_add_test(t, heap_is_a_kd_tree);
     tcase_add_test(t, direction_compression);
+    tcase_add_test(t, kernels_integrate_to_one);
+    tcase_add_test(t, uniform_density_same_under_every_kernel);
     suite_add_tcase(s, t);
     return s;
 }
