@@ -99,8 +99,10 @@ typedef struct {
 
 typedef struct {
     mx_vec3 position, target, right, up, forward; /* unit axes */
-    double fov;           /* horizontal, degrees */
+    double fov;           /* horizontal, degrees, within [0.1, 179] */
     double roll;
+    int fov_clamped;      /* the file's field of view was outside that range */
+    int at_target;        /* the camera sits on its target: it looks along +y */
 } sc_camera;
 
 typedef struct {

@@ -186,6 +186,8 @@ typedef struct {
     tds_light_state *light;
     int overflows;       /* node transforms that overflowed at this frame and
                             were replaced by their parent's (hostile scales) */
+    int zero_scales;     /* object nodes with a zero scale component at this
+                            frame, kept flat instead of singular */
 } tds_pose;
 
 tds_pose *tds_pose_new(const tds_file *f);

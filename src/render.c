@@ -210,6 +210,15 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (fr->pose->overflows)
         err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); those nodes "
                  "follow their parents only", s->sc.tds->path, frame, fr->pose->overflows);
+    if (fr->pose->zero_scales)
+        err_warn(e, "%s: frame %d: %d objects have a zero scale; they are rendered flat",
+                 s->sc.tds->path, frame, fr->pose->zero_scales);
+    if (fr->cam.fov_clamped)
+        err_warn(e, "%s: frame %d: the camera's field of view is outside 0.1 to 179 degrees; "
+                 "clamped to %g", s->sc.tds->path, frame, fr->cam.fov);
+    if (fr->cam.at_target)
+        err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y",
+                 s->sc.tds->path, frame);
     j.s = &s->sc;
     j.fr = fr;
     j.w = out->w;

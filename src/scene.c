@@ -325,10 +325,8 @@ static int build_lights(sc_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
     int i, c, on = 0;
-    s->lights = calloc((size_t)(f->nlights ? f->nlights : 1), sizeof *s->lights);
-    if (!s->lights)
-        return err_set(e, "%s: out of memory", f->path);
-    s->lights = realloc(s->lights, sizeof *s->lights * (size_t)(f->nlights + 1));
+    /* one more than the file's, for a default light */
+    s->lights = calloc((size_t)f->nlights + 1, sizeof *s->lights);
     if (!s->lights)
         return err_set(e, "%s: out of memory", f->path);
     for (i = 0; i < f->nlights; i++) {
@@ -654,6 +652,12 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
             sc->fov = 2400.0 / cam->lens;
             sc->roll = cam->roll;
         }
+        /* a field of view of 180 degrees or more (a lens under 13.3 mm)
+         * has no pinhole image: it is clamped, and the renderer warns */
+        sc->fov_clamped = !(sc->fov >= 0.1 && sc->fov <= 179);
+        if (sc->fov_clamped)
+            sc->fov = sc->fov > 179 ? 179 : 0.1;
+        sc->at_target = mx_len(mx_sub(sc->target, sc->position)) == 0;
         cf = tds_camera_frame(sc->position, sc->target, sc->roll);
         sc->right = mx_v3(cf.m[0][0], cf.m[1][0], cf.m[2][0]);
         sc->up = mx_v3(cf.m[0][1], cf.m[1][1], cf.m[2][1]);

@@ -265,12 +265,12 @@ mx_mat4 tds_camera_frame(mx_vec3 pos, mx_vec3 target, double roll_deg)
     mx_mat4 m = mx_identity();
     double r = roll_deg * MX_PI / 180.0, c = cos(r), s = sin(r);
     mx_vec3 right, upr;
+    if (mx_len(y) == 0) /* on its target: look along +y, as 3D Studio's front view */
+        y = mx_v3(0, 1, 0);
     if (y.x != 0 || y.y != 0)
         up = mx_v3(0, 0, 1);
     else
         up = mx_v3(-1, 0, 0); /* looking straight along z (lib3ds' choice) */
-    if (mx_len(y) == 0)
-        y = mx_v3(0, 1, 0);
     x = mx_norm(mx_cross(y, up));
     z = mx_norm(mx_cross(x, y));
     /* positive bank tilts the up vector towards the image's left */
@@ -361,13 +361,27 @@ static int finite_mat(const mx_mat4 *m)
 /* N = N_parent T(pos) R(rot) S(scale).  A product that overflows (a chain
  * of large scales in a hostile file) is not used: the node then moves with
  * its parent only, and the pose counts it. */
-static mx_mat4 object_node(const tds_node *nd, double frame, mx_mat4 parent, int *bad)
+static mx_mat4 object_node(const tds_node *nd, double frame, mx_mat4 parent, int *bad,
+                           int *flat)
 {
     mx_vec3 pos = track_vec(&nd->pos, frame, mx_v3(0, 0, 0));
     mx_vec3 scl = track_vec(&nd->scl, frame, mx_v3(1, 1, 1));
     mx_quat rot = tds_track_eval_rot(&nd->rot, frame);
-    mx_mat4 m = mx_mul(parent, mx_mul(mx_translate(pos), mx_mul(mx_from_quat(rot),
-                                                                mx_scaling(scl))));
+    mx_mat4 m;
+    double big = fmax(fabs(scl.x), fmax(fabs(scl.y), fabs(scl.z))), tiny;
+    /* A zero scale key flattens the object (a box into a square) or
+     * shrinks it to a point; the matrix would be singular and the object
+     * could not be intersected in its own space.  Such a component is
+     * kept a hair above zero instead: the object stays flat, its matrix
+     * invertible.  The pose counts it. */
+    tiny = 1e-9 * (big > 0 ? big : 1);
+    if (fabs(scl.x) < tiny || fabs(scl.y) < tiny || fabs(scl.z) < tiny) {
+        (*flat)++;
+        scl = mx_v3(fabs(scl.x) < tiny ? (scl.x < 0 ? -tiny : tiny) : scl.x,
+                    fabs(scl.y) < tiny ? (scl.y < 0 ? -tiny : tiny) : scl.y,
+                    fabs(scl.z) < tiny ? (scl.z < 0 ? -tiny : tiny) : scl.z);
+    }
+    m = mx_mul(parent, mx_mul(mx_translate(pos), mx_mul(mx_from_quat(rot), mx_scaling(scl))));
     if (!finite_mat(&m)) {
         (*bad)++;
         return parent;
@@ -403,7 +417,7 @@ static void eval_node(const tds_file *f, tds_pose *p, int idx, double frame)
     mx_vec3 pos;
     switch (nd->type) {
     case TDS_NODE_OBJECT:
-        p->node[idx] = object_node(nd, frame, parent, &p->overflows);
+        p->node[idx] = object_node(nd, frame, parent, &p->overflows, &p->zero_scales);
         p->node_object[idx] = with_pivot(p->node[idx], nd->pivot, &p->overflows);
         if (nd->mesh != TDS_NONE && nd->primary) {
             const tds_mesh *m = &f->meshes[nd->mesh];
@@ -475,6 +489,7 @@ void tds_eval(const tds_file *f, double frame, tds_pose *p)
 {
     int i, cameras = 0;
     p->overflows = 0;
+    p->zero_scales = 0;
     /* defaults: the file's own pose */
     for (i = 0; i < f->nmeshes; i++) {
         p->object[i] = f->meshes[i].local;

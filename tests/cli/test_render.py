@@ -155,11 +155,44 @@ def test_every_real_file_renders(tmp):
         check(all(" rays/s" in l for l in lines), "%s: summary lines give rays/s" % name)
 
 
+def test_degenerate_keys(tmp):
+    """A zero scale key flattens an object instead of removing it; a lens
+    wider than 180 degrees is clamped; both say so on stderr."""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import mk3ds
+    def scene(lens):
+        sc = mk3ds.Scene("flat", 0, 2)
+        sc.add(mk3ds.Material("W", (1, 1, 1)))
+        v, f = mk3ds.quad(20, 20)
+        sc.add(mk3ds.Mesh("Floor", v, f, "W", scl=[(0, (1, 1, 1)), (1, (1, 1, 0)), (2, (1, 1, 1))]))
+        sc.add(mk3ds.Omni("O", [(0, (0, 0, 5))]))
+        sc.add(mk3ds.Camera("C", [(0, (0, -10, 10))], [(0, (0, 0, 0))], lens=lens))
+        path = os.path.join(tmp, "flat%d.3ds" % lens)
+        sc.write(path)
+        out = os.path.join(tmp, "flat_out%d" % lens)
+        p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=21",
+                            "--set", "res_y=21", "-o", out, path], capture_output=True, text=True)
+        check(p.returncode == 0, "zero-scale scene renders: %s" % p.stderr)
+        return p, out
+    p, _ = scene(8)
+    check("field of view" in p.stderr, "the 300-degree lens is reported: %r" % p.stderr)
+    p, out = scene(50)
+    check("zero scale" in p.stderr and "frame 1:" in p.stderr,
+          "the zero scale is reported: %r" % p.stderr)
+    means = []
+    for fr in range(3):
+        w, h, rows = read_hdr(os.path.join(out, "frame_%04d.hdr" % fr))
+        means.append(sum(px[0] for row in rows for px in row) / (w * h))
+    check(all(m > 0 for m in means) and abs(means[1] - means[0]) < 0.05 * means[0],
+          "the flattened floor still renders like the flat floor it is: %s" % means)
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="r_render_")
     try:
         test_projection(tmp)
         test_every_real_file_renders(tmp)
+        test_degenerate_keys(tmp)
     finally:
         shutil.rmtree(tmp)
     print("%d passed, %d failed" % (passed, failed))
