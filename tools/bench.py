@@ -26,10 +26,12 @@ SCENES = [("cornell", "scenes/cornell/cornell.3ds", []),
           ("cornell 512x512, 4 samples", "scenes/cornell/cornell.3ds",
            ["--set", "res_x=512", "--set", "res_y=512", "--set", "pixel_samples=4"]),
           ("anim (24 frames)", "scenes/anim/anim.3ds", []),
-          ("cornell_area, RM_PATH_TRACING 128x128, 16 paths/pixel",
-           "scenes/cornell_area/cornell_area.3ds",
-           ["--set", "render_mode=RM_PATH_TRACING", "--set", "res_x=128", "--set", "res_y=128",
-            "--set", "path_samples=16"])]
+          ("cornell_area, RM_DIRECT_LIGHT (10 shadow rays per area light)",
+           "scenes/cornell_area/cornell_area.3ds", [])]
+PT = ["--set", "render_mode=RM_PATH_TRACING", "--set", "res_x=128", "--set", "res_y=128",
+      "--set", "path_samples=16"]
+SCENES += [("%s, RM_PATH_TRACING 128x128, 16 paths/pixel" % n, "scenes/%s/%s.3ds" % (n, n),
+            PT + (["-f", "0:0"] if n == "anim" else [])) for n in ("cornell", "cornell_area", "anim")]
 LINE = re.compile(r"^frame (-?\d+): ([0-9.]+) s, (\d+) rays, ([0-9.]+) rays/s.*, (\d+) samples per pixel")
 RES = re.compile(r"res_x=(\d+)")
 

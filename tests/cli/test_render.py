@@ -11,6 +11,7 @@ back with pfstools (pfsinrgbe | pfsoutpfm), an independent RGBE reader.
 Ends with "N passed, N failed".
 """
 import json
+import re
 import math
 import os
 import shutil
@@ -18,6 +19,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
@@ -187,12 +189,59 @@ def test_degenerate_keys(tmp):
           "the flattened floor still renders like the flat floor it is: %s" % means)
 
 
+def test_demo_scenes_render(tmp):
+    for name in ("cornell", "cornell_area", "anim"):
+        out = os.path.join(tmp, "demo_" + name)
+        p = subprocess.run([R, "--set", "res_x=40", "--set", "res_y=30", "-o", out,
+                            os.path.join(ROOT, "scenes", name, name + ".3ds")],
+                           capture_output=True, text=True)
+        frames = [l for l in p.stderr.splitlines() if l.startswith("frame ")]
+        check(p.returncode == 0 and not [l for l in p.stderr.splitlines()
+                                         if l.startswith(("warning", "error"))],
+              "%s renders without warnings: %s" % (name, p.stderr[-300:]))
+        check(len(frames) == len(os.listdir(out)) == (24 if name == "anim" else 1),
+              "%s: every frame written" % name)
+
+
+def test_progressive(tmp):
+    scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
+    size = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_PATH_TRACING"]
+    ref = os.path.join(tmp, "pref")
+    subprocess.run([R, "-o", ref, "--set", "path_samples=64"] + size + [scene], check=True,
+                   capture_output=True)
+    csvp = os.path.join(tmp, "p.csv")
+    t0 = time.time()
+    p = subprocess.run([R, "-o", os.path.join(tmp, "prog"), "--set", "path_samples=100000000",
+                        "--seed", "9", "--reference", os.path.join(ref, "frame_0000.hdr"),
+                        "--stats", csvp, "--time-budget", "1.5"] + size + [scene],
+                       capture_output=True, text=True)
+    wall = time.time() - t0
+    rows = [l.split(",") for l in open(csvp).read().splitlines()]
+    check(p.returncode == 0 and rows[0] == ["frame", "seconds", "samples_per_pixel", "rmse",
+                                            "relmse", "lum_rel_err"], "stats header: %r" % rows[:1])
+    data = [(float(r[1]), int(r[2]), float(r[4])) for r in rows[1:]]
+    check(len(data) > 10 and all(b[1] == a[1] + 1 for a, b in zip(data, data[1:])),
+          "a row per pass, one more sample each")
+    check(1.5 <= data[-1][0] < 3 and wall < 10, "the time budget stops it: last pass at %g s, "
+          "%g s in all" % (data[-1][0], wall))
+    check(data[-1][2] < data[0][2] / 4, "relMSE falls: %g -> %g" % (data[0][2], data[-1][2]))
+    spp = int(re.search(r"(\d+) samples per pixel", p.stderr).group(1))
+    check(spp == data[-1][1], "the image written is the last finished pass (%d spp)" % spp)
+    bad = subprocess.run([R, "-o", os.path.join(tmp, "bad"), "--reference",
+                          os.path.join(ref, "frame_0000.hdr"), "--set", "res_x=25"] + size[2:] +
+                         ["--set", "res_y=24", scene], capture_output=True, text=True)
+    check(bad.returncode != 0 and "reference is 24x24" in bad.stderr,
+          "a reference of another size is refused: %r" % bad.stderr)
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="r_render_")
     try:
         test_projection(tmp)
         test_every_real_file_renders(tmp)
         test_degenerate_keys(tmp)
+        test_demo_scenes_render(tmp)
+        test_progressive(tmp)
     finally:
         shutil.rmtree(tmp)
     print("%d passed, %d failed" % (passed, failed))
