@@ -16,30 +16,11 @@
 #include "shade.h"
 #include "util.h"
 
-/* a square 100 x 100 plane at z = 0 (two triangles, facing +z), grey
- * material of diffuse 0.5 and no specular part; an omni light at (0,0,h);
- * a camera above, looking down */
-static void plane_scene(ut_buf *b, double h, int spot)
+static void quad(ut_buf *b, const float v[4][3], const char *name, const char *mat)
 {
-    static const float v[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
     int i;
-    memset(b, 0, sizeof *b);
-    ut_open(b, 0x4D4D);
-    ut_open(b, 0x3D3D);
-    ut_open(b, 0xAFFF);
-    ut_open(b, 0xA000);
-    ut_str(b, "Grey");
-    ut_close(b);
-    ut_open(b, 0xA020);
-    ut_open(b, 0x0010);
-    ut_f32(b, 0.5f);
-    ut_f32(b, 0.5f);
-    ut_f32(b, 0.5f);
-    ut_close(b);
-    ut_close(b);
-    ut_close(b);
     ut_open(b, 0x4000);
-    ut_str(b, "Plane");
+    ut_str(b, name);
     ut_open(b, 0x4100);
     ut_open(b, 0x4110);
     ut_u16(b, 4);
@@ -60,7 +41,7 @@ static void plane_scene(ut_buf *b, double h, int spot)
     ut_u16(b, 3);
     ut_u16(b, 0);
     ut_open(b, 0x4130);
-    ut_str(b, "Grey");
+    ut_str(b, mat);
     ut_u16(b, 2);
     ut_u16(b, 0);
     ut_u16(b, 1);
@@ -68,6 +49,56 @@ static void plane_scene(ut_buf *b, double h, int spot)
     ut_close(b);
     ut_close(b);
     ut_close(b);
+}
+
+static void material_rgb(ut_buf *b, const char *name, float grey)
+{
+    ut_open(b, 0xAFFF);
+    ut_open(b, 0xA000);
+    ut_str(b, name);
+    ut_close(b);
+    if (grey >= 0) {
+        ut_open(b, 0xA020);
+        ut_open(b, 0x0010);
+        ut_f32(b, grey);
+        ut_f32(b, grey);
+        ut_f32(b, grey);
+        ut_close(b);
+        ut_close(b);
+    }
+    ut_close(b);
+}
+
+static void material(ut_buf *b, const char *name) { material_rgb(b, name, -1); }
+
+static void camera(ut_buf *b, float px, float py, float pz, float tx, float ty, float tz)
+{
+    ut_open(b, 0x4000);
+    ut_str(b, "Cam");
+    ut_open(b, 0x4700);
+    ut_f32(b, px);
+    ut_f32(b, py);
+    ut_f32(b, pz);
+    ut_f32(b, tx);
+    ut_f32(b, ty);
+    ut_f32(b, tz);
+    ut_f32(b, 0);
+    ut_f32(b, 20);
+    ut_close(b);
+    ut_close(b);
+}
+
+/* a square 100 x 100 plane at z = 0 (two triangles, facing +z), grey
+ * material of diffuse 0.5 and no specular part; an omni light at (0,0,h),
+ * a spot light pointing down when asked; a camera above, looking down */
+static void plane_scene(ut_buf *b, double h, int spot)
+{
+    static const float v[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
+    memset(b, 0, sizeof *b);
+    ut_open(b, 0x4D4D);
+    ut_open(b, 0x3D3D);
+    material_rgb(b, "Grey", 0.5f);
+    quad(b, v, "Plane", "Grey");
     ut_open(b, 0x4000);
     ut_str(b, "Lamp");
     ut_open(b, 0x4600);
@@ -90,19 +121,7 @@ static void plane_scene(ut_buf *b, double h, int spot)
     }
     ut_close(b);
     ut_close(b);
-    ut_open(b, 0x4000);
-    ut_str(b, "Cam");
-    ut_open(b, 0x4700);
-    ut_f32(b, 0.01f);
-    ut_f32(b, 0);
-    ut_f32(b, 30);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 50);
-    ut_close(b);
-    ut_close(b);
+    camera(b, 0.01f, 0, 30, 0, 0, 0);
     ut_close(b);
     ut_close(b);
 }
@@ -287,67 +306,6 @@ START_TEST(threads_do_not_change_the_image)
 END_TEST
 
 /* ---- Monte Carlo: closed forms the path tracer must meet -------------------- */
-
-static void quad(ut_buf *b, const float v[4][3], const char *name, const char *mat)
-{
-    int i;
-    ut_open(b, 0x4000);
-    ut_str(b, name);
-    ut_open(b, 0x4100);
-    ut_open(b, 0x4110);
-    ut_u16(b, 4);
-    for (i = 0; i < 4; i++) {
-        ut_f32(b, v[i][0]);
-        ut_f32(b, v[i][1]);
-        ut_f32(b, v[i][2]);
-    }
-    ut_close(b);
-    ut_open(b, 0x4120);
-    ut_u16(b, 2);
-    ut_u16(b, 0);
-    ut_u16(b, 1);
-    ut_u16(b, 2);
-    ut_u16(b, 0);
-    ut_u16(b, 0);
-    ut_u16(b, 2);
-    ut_u16(b, 3);
-    ut_u16(b, 0);
-    ut_open(b, 0x4130);
-    ut_str(b, mat);
-    ut_u16(b, 2);
-    ut_u16(b, 0);
-    ut_u16(b, 1);
-    ut_close(b);
-    ut_close(b);
-    ut_close(b);
-    ut_close(b);
-}
-
-static void material(ut_buf *b, const char *name)
-{
-    ut_open(b, 0xAFFF);
-    ut_open(b, 0xA000);
-    ut_str(b, name);
-    ut_close(b);
-    ut_close(b);
-}
-
-static void camera(ut_buf *b, float px, float py, float pz, float tx, float ty, float tz)
-{
-    ut_open(b, 0x4000);
-    ut_str(b, "Cam");
-    ut_open(b, 0x4700);
-    ut_f32(b, px);
-    ut_f32(b, py);
-    ut_f32(b, pz);
-    ut_f32(b, tx);
-    ut_f32(b, ty);
-    ut_f32(b, tz);
-    ut_f32(b, 0);
-    ut_f32(b, 20);
-    ut_close(b);
-    ut_close(b);
-}
 
 /* the six inward faces of the cube [-1,1]^3 (counter-clockwise seen from
  * inside), material `mat` */
