@@ -53,10 +53,18 @@ typedef struct {
     double power[3];      /* Phi = colour * multiplier * light_power, W */
 } sc_light;
 
-/* a 'lom' area light: the triangles of one object with one emitting
+/* where an object appears: its mesh's primary keyframer node (or none:
+ * the file's own pose), or a further instance node of the same mesh; the
+ * placements share the object's kd-tree */
+typedef struct {
+    int obj;
+    int node;             /* index into tds->nodes, TDS_NONE for the primary */
+} sc_placement;
+
+/* a 'lom' area light: the triangles of one placed object with one emitting
  * material (thesis sec. 1.2: every such triangle emits) */
 typedef struct {
-    int obj, mat;
+    int obj, mat;         /* obj: the placement */
     uint32_t *tris;
     uint32_t ntris;
 } sc_area;
@@ -76,6 +84,8 @@ typedef struct sc_scene {
     int nmats;
     sc_object *objs;
     int nobjs;
+    sc_placement *places; /* what the frames place in the world */
+    int nplaces;
     sc_light *lights;
     int nlights;
     sc_area *areas;
@@ -125,7 +135,7 @@ typedef struct {
 typedef struct {
     double frame;
     tds_pose *pose;
-    sc_instance *inst;    /* per object */
+    sc_instance *inst;    /* per placement */
     sc_camera cam;
     sc_light_state *lights;
     sc_area_state *areas;
@@ -153,7 +163,7 @@ typedef struct {
     double u, v;          /* barycentrics (eq. 1.11 in conventions' form) */
     double uv[2];         /* texture coordinates, if the mesh has them */
     int has_uv;
-    int obj, mat;
+    int obj, mat;         /* obj: the placement */
     uint32_t tri;
 } sc_hit;
 

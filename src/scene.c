@@ -285,10 +285,33 @@ static int build_objects(sc_scene *s, err_ctx *e)
     return 0;
 }
 
+/* every object once at its primary node, then once per instance node */
+static int build_places(sc_scene *s, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    int i;
+    s->places = malloc(sizeof *s->places * (size_t)(s->nobjs + f->nnodes + 1));
+    if (!s->places)
+        return err_set(e, "%s: out of memory", f->path);
+    for (i = 0; i < s->nobjs; i++) {
+        s->places[s->nplaces].obj = i;
+        s->places[s->nplaces++].node = TDS_NONE;
+    }
+    for (i = 0; i < f->nnodes; i++) {
+        const tds_node *nd = &f->nodes[i];
+        if (nd->type == TDS_NODE_OBJECT && nd->mesh != TDS_NONE && !nd->primary) {
+            s->places[s->nplaces].obj = nd->mesh; /* objects are indexed like meshes */
+            s->places[s->nplaces++].node = i;
+        }
+    }
+    return 0;
+}
+
 static int build_areas(sc_scene *s, err_ctx *e)
 {
-    int i;
-    for (i = 0; i < s->nobjs; i++) {
+    int pl;
+    for (pl = 0; pl < s->nplaces; pl++) {
+        int i = s->places[pl].obj;
         const tds_mesh *m = &s->tds->meshes[s->objs[i].mesh];
         int mat;
         for (mat = 0; mat < s->nmats; mat++) {
@@ -306,7 +329,7 @@ static int build_areas(sc_scene *s, err_ctx *e)
                 return err_set(e, "%s: out of memory", s->tds->path);
             s->areas = p;
             a = &s->areas[s->nareas];
-            a->obj = i;
+            a->obj = pl;
             a->mat = mat;
             a->ntris = 0;
             a->tris = malloc(sizeof *a->tris * n);
@@ -465,7 +488,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         frame_scene(s);
         err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
     }
-    if (build_objects(s, e) || build_areas(s, e) || build_lights(s, e)) {
+    if (build_objects(s, e) || build_places(s, e) || build_areas(s, e) || build_lights(s, e)) {
         sc_release(s);
         return -1;
     }
@@ -488,6 +511,7 @@ void sc_release(sc_scene *s)
     for (i = 0; i < s->nareas; i++)
         free(s->areas[i].tris);
     free(s->areas);
+    free(s->places);
     free(s->objs);
     free(s->lights);
     free(s->mats);
@@ -505,7 +529,7 @@ sc_frame *sc_frame_new(const sc_scene *s)
     if (!fr)
         return NULL;
     fr->pose = tds_pose_new(s->tds);
-    fr->inst = calloc((size_t)(s->nobjs ? s->nobjs : 1), sizeof *fr->inst);
+    fr->inst = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->inst);
     fr->lights = calloc((size_t)(s->nlights ? s->nlights : 1), sizeof *fr->lights);
     fr->areas = calloc((size_t)(s->nareas ? s->nareas : 1), sizeof *fr->areas);
     fr->light_cdf = calloc((size_t)(s->nlights + s->nareas + 1), sizeof *fr->light_cdf);
@@ -570,7 +594,7 @@ static void set_lights_cdf(const sc_scene *s, sc_frame *fr)
     for (i = 0; i < s->nareas; i++) {
         const sc_area *ar = &s->areas[i];
         const sc_instance *in = &fr->inst[ar->obj];
-        const tds_mesh *m = &s->tds->meshes[s->objs[ar->obj].mesh];
+        const tds_mesh *m = &s->tds->meshes[s->objs[s->places[ar->obj].obj].mesh];
         sc_area_state *st = &fr->areas[i];
         uint32_t t;
         st->area = 0;
@@ -608,19 +632,25 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
     int i, c;
     fr->frame = frame;
     tds_eval(f, frame, fr->pose);
-    for (i = 0; i < s->nobjs; i++) {
+    for (i = 0; i < s->nplaces; i++) {
         sc_instance *in = &fr->inst[i];
-        const tds_mesh *m = &f->meshes[s->objs[i].mesh];
+        int ob = s->places[i].obj, node = s->places[i].node;
+        const tds_mesh *m = &f->meshes[s->objs[ob].mesh];
         mx_mat4 inv;
         /* a singular M_local: the stored vertices are object space and stay */
-        in->m = mx_inverse(m->local, &inv) ? fr->pose->object[s->objs[i].mesh] : mx_identity();
-        in->visible = fr->pose->visible[s->objs[i].mesh];
+        if (node == TDS_NONE) {
+            in->m = mx_inverse(m->local, &inv) ? fr->pose->object[s->objs[ob].mesh] : mx_identity();
+            in->visible = fr->pose->visible[s->objs[ob].mesh];
+        } else { /* an instance: the same mesh under another node */
+            in->m = mx_inverse(m->local, &inv) ? fr->pose->node_object[node] : mx_identity();
+            in->visible = !m->hidden && !tds_track_eval_bool(&f->nodes[node].hide, frame);
+        }
         if (!mx_inverse(in->m, &in->minv)) {
             in->visible = 0; /* a zero scale key: the object has no extent */
             in->minv = mx_identity();
         }
         in->nrm = mx_transpose(in->minv);
-        in->box = world_box(kd_bounds(s->objs[i].tree), &in->m);
+        in->box = world_box(kd_bounds(s->objs[ob].tree), &in->m);
         {
             mx_mat4 li, ftw = in->m, fi;
             double det;
@@ -693,12 +723,12 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     int i, best = -1;
     kd_hit kh, bh = {0, 0, 0, 0};
     double t0, t1;
-    for (i = 0; i < s->nobjs; i++) {
+    for (i = 0; i < s->nplaces; i++) {
         const sc_instance *in = &fr->inst[i];
         if (!in->visible || !kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
             continue;
         /* eq. 1.1-1.2: the ray in object space; t is the same there */
-        if (kd_intersect(s->objs[i].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
+        if (kd_intersect(s->objs[s->places[i].obj].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
                          tmax, &kh, tests)) {
             tmax = kh.t;
             bh = kh;
@@ -708,7 +738,7 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     if (best < 0)
         return 0;
     {
-        const sc_object *o = &s->objs[best];
+        const sc_object *o = &s->objs[s->places[best].obj];
         const sc_instance *in = &fr->inst[best];
         const tds_mesh *m = &s->tds->meshes[o->mesh];
         const tds_face *fc = &m->faces[bh.tri];
@@ -752,11 +782,11 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
 {
     int i;
     double t0, t1;
-    for (i = 0; i < s->nobjs; i++) {
+    for (i = 0; i < s->nplaces; i++) {
         const sc_instance *in = &fr->inst[i];
         if (!in->visible || !kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
             continue;
-        if (kd_occluded(s->objs[i].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
+        if (kd_occluded(s->objs[s->places[i].obj].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
                         tmax, tests))
             return 1;
     }

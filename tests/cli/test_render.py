@@ -234,6 +234,53 @@ def test_progressive(tmp):
           "a reference of another size is refused: %r" % bad.stderr)
 
 
+def test_instances(tmp):
+    """An instance node (a second keyframer node of the same mesh) places
+    the mesh a second time."""
+    def chunk(cid, *parts):
+        body = b"".join(parts)
+        return struct.pack("<HI", cid, 6 + len(body)) + body
+
+    def f32(*v):
+        return struct.pack("<%df" % len(v), *v)
+
+    def track(cid, keys):  # keys: (frame, values)
+        body = struct.pack("<H8xI", 0, len(keys))
+        for fr, vals in keys:
+            body += struct.pack("<IH", fr, 0) + f32(*vals)
+        return chunk(cid, body)
+
+    def node(nid, name, inst, x):
+        return chunk(0xB002, chunk(0xB030, struct.pack("<H", nid)),
+                     chunk(0xB010, name + b"\0" + struct.pack("<HHH", 0x4000, 0, 0xFFFF)),
+                     chunk(0xB011, inst + b"\0") if inst else b"",
+                     chunk(0xB013, f32(0, 0, 0)),
+                     track(0xB020, [(0, (x, 0, 0))]), track(0xB021, [(0, (0, 0, 0, 1))]),
+                     track(0xB022, [(0, (1, 1, 1))]))
+    # a 2x2 quad facing -y, stored at x = -3 (the primary node's pose)
+    verts = [(-4, 0, -1), (-2, 0, -1), (-2, 0, 1), (-4, 0, 1)]
+    mesh = chunk(0x4100, chunk(0x4110, struct.pack("<H", 4) + b"".join(f32(*v) for v in verts)),
+                 chunk(0x4120, struct.pack("<H", 2) + struct.pack("<8H", 0, 2, 1, 0, 0, 3, 2, 0)),
+                 chunk(0x4160, f32(1, 0, 0, 0, 1, 0, 0, 0, 1, -3, 0, 0)))
+    mdata = chunk(0x3D3D, chunk(0x4000, b"Box\0", mesh),
+                  chunk(0x4000, b"Cam\0", chunk(0x4700, f32(0, -20, 0, 0, 0, 0, 0, 50))),
+                  chunk(0x4000, b"Lamp\0", chunk(0x4600, f32(0, -10, 0))))
+    kf = chunk(0xB000, chunk(0xB008, struct.pack("<II", 0, 0)), node(0, b"Box", b"", -3),
+               node(1, b"Box", b"b", 3))
+    path = os.path.join(tmp, "inst.3ds")
+    with open(path, "wb") as fh:
+        fh.write(chunk(0x4D4D, mdata, kf))
+    out = os.path.join(tmp, "inst_out")
+    p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=64",
+                        "--set", "res_y=32", "-o", out, path], capture_output=True, text=True)
+    check(p.returncode == 0 and "warning" not in p.stderr, "instance scene renders: %r" % p.stderr)
+    w, h, rows = read_hdr(os.path.join(out, "frame_0000.hdr"))
+    left = sum(max(px) > 0 for row in rows for px in row[:w // 2])
+    right = sum(max(px) > 0 for row in rows for px in row[w // 2:])
+    check(left > 20 and abs(left - right) <= 4, "both placements are drawn: %d and %d lit pixels"
+          % (left, right))
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="r_render_")
     try:
@@ -242,6 +289,7 @@ def main():
         test_degenerate_keys(tmp)
         test_demo_scenes_render(tmp)
         test_progressive(tmp)
+        test_instances(tmp)
     finally:
         shutil.rmtree(tmp)
     print("%d passed, %d failed" % (passed, failed))
