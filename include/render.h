@@ -48,6 +48,8 @@ typedef struct {
     long tests;               /* ray-triangle tests */
     int nonfinite;            /* pixels that were NaN or Inf and were replaced */
     int passes;               /* passes done (path samples per pixel) */
+    long photons_global, photons_caustic; /* photon modes: photons stored */
+    double photon_seconds;    /* photon modes: tracing and balancing the maps */
 } rd_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels

@@ -27,6 +27,13 @@ typedef struct {
 void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
                  double out[3], sh_counters *c, rn_state *r);
 
+/* the direct light at a hit (term 3.11): shadow rays to every point and
+ * spot light (eq. 1.6) and shadow_ray_samples to every area light
+ * (eq. 2.10); n and ngf face the viewer, wo points to it.  Adds to out. */
+void sh_direct(const sc_scene *s, const sc_frame *fr, const sc_hit *h, mx_vec3 n, mx_vec3 ngf,
+               mx_vec3 wo, const double kd[3], const double ks[3], double ns, double out[3],
+               sh_counters *c, rn_state *r);
+
 /* the building blocks, exposed for the analytic tests */
 mx_vec3 sh_reflect(mx_vec3 d, mx_vec3 n);
 /* refraction of unit d at unit n facing the incoming ray, eta = n_from /

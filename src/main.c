@@ -206,11 +206,14 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         img_free(&im);
         /* conventions: one line per frame, also when stderr is no terminal */
         fprintf(stderr, "%sframe %d: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
-                        "triangle tests, %d samples per pixel%s\n",
+                        "triangle tests, %d samples per pixel",
                 pg.tty ? "\r" : "", f, st.seconds, st.rays,
-                st.seconds > 0 ? st.rays / st.seconds : 0.0, st.shadow_rays, st.tests,
-                st.passes * (rd_passes(s) > 1 ? 1 : rn->pixel_samples),
-                st.nonfinite ? ", non-finite pixels replaced" : "");
+                st.seconds > st.photon_seconds ? st.rays / (st.seconds - st.photon_seconds) : 0.0,
+                st.shadow_rays, st.tests, st.passes * (rd_passes(s) > 1 ? 1 : rn->pixel_samples));
+        if (st.photon_seconds > 0)
+            fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons)",
+                    st.photon_seconds, st.photons_global, st.photons_caustic);
+        fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");
     }
     img_free(&ref);
     if (sc.csv && fclose(sc.csv)) {

@@ -13,6 +13,7 @@
 
 #include "mc.h"
 #include "mx.h"
+#include "photon.h"
 #include "pt.h"
 #include "rng.h"
 #include "scene.h"
@@ -47,12 +48,9 @@ void rd_sibling(const char *path, const char *ext, char *out, size_t n)
 
 int rd_can_render(const rd_scene *s, err_ctx *e)
 {
-    int m = s->sc.opt.render_mode;
-    if (m != RM_DIRECT_LIGHT && m != RM_PATH_TRACING)
-        return err_set(e, "%s: render_mode %s is not built yet; this build renders "
-                       "RM_DIRECT_LIGHT and RM_PATH_TRACING (--set render_mode=...)",
-                       s->sc.tds->path, cfg_enum_name("render_mode", m));
-    return 0;
+    (void)s;
+    (void)e;
+    return 0; /* every mode of the thesis, and the path tracer */
 }
 
 int rd_passes(const rd_scene *s)
@@ -73,6 +71,7 @@ typedef struct {
     int next_row, rows_done;
     sh_counters total;
     const rd_render_options *ro;
+    const ph_maps *maps;  /* photon modes */
 } job;
 
 static mx_vec3 camera_ray(const sc_camera *cam, int w, int h, double x, double y)
@@ -106,12 +105,16 @@ static void render_pixel(const job *j, int x, int y, sh_counters *c)
         n = s->opt.pixel_samples;
         for (k = 0; k < n; k++) {
             double px = 0.5, py = 0.5;
+            mx_vec3 d;
             if (n > 1) {
                 double j1 = rn_uniform(&r), j2 = rn_uniform(&r);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
-            sh_radiance(s, j->fr, cam->position, camera_ray(cam, j->w, j->h, x + px, y + py), 0,
-                        L, c, &r);
+            d = camera_ray(cam, j->w, j->h, x + px, y + py);
+            if (j->maps)
+                ph_radiance(s, j->fr, j->maps, cam->position, d, 0, L, c, &r);
+            else
+                sh_radiance(s, j->fr, cam->position, d, 0, L, c, &r);
             for (q = 0; q < 3; q++)
                 sum[q] += L[q];
         }
@@ -188,6 +191,7 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     int passes = rd_passes(s), done = 0;
     double t0 = now();
     report_ctx rc;
+    ph_maps maps;
     memset(st, 0, sizeof *st);
     if (rd_can_render(s, e))
         return -1;
@@ -199,6 +203,7 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, s->sc.opt.res_y);
     fr = sc_frame_new(&s->sc);
     memset(&j, 0, sizeof j);
+    memset(&maps, 0, sizeof maps);
     j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc);
     if (!fr || !j.acc) {
         sc_frame_free(fr);
@@ -219,6 +224,19 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (fr->cam.at_target)
         err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y",
                  s->sc.tds->path, frame);
+    if (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO) {
+        if (ph_build(&s->sc, fr, ro ? ro->seed : 1, frame, &maps, e)) {
+            ph_release(&maps);
+            sc_frame_free(fr);
+            free(j.acc);
+            img_free(out);
+            return -1;
+        }
+        j.maps = &maps;
+        st->photons_global = (long)maps.global.n;
+        st->photons_caustic = (long)maps.caustic.n;
+        st->photon_seconds = maps.seconds;
+    }
     j.s = &s->sc;
     j.fr = fr;
     j.w = out->w;
@@ -250,6 +268,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     }
     pthread_mutex_destroy(&j.lock);
     resolve(&j, out, done);
+    if (j.maps)
+        ph_release(&maps);
     free(j.acc);
     sc_frame_free(fr);
     rc.fn = report;

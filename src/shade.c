@@ -115,6 +115,14 @@ static void direct_area_lights(const sc_scene *s, const sc_frame *fr, const sc_h
     }
 }
 
+void sh_direct(const sc_scene *s, const sc_frame *fr, const sc_hit *h, mx_vec3 n, mx_vec3 ngf,
+               mx_vec3 wo, const double kd[3], const double ks[3], double ns, double out[3],
+               sh_counters *c, rn_state *r)
+{
+    direct_point_lights(s, fr, h, n, ngf, wo, kd, ks, ns, out, c);
+    direct_area_lights(s, fr, h, n, ngf, wo, kd, ks, ns, out, c, r);
+}
+
 void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
                  double out[3], sh_counters *c, rn_state *r)
 {
@@ -140,10 +148,8 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         for (k = 0; k < 3; k++)
             out[k] += m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
     sc_coefficients(s, &h, kd, ks);
-    if (kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2] > 0) {
-        direct_point_lights(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c);
-        direct_area_lights(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r);
-    }
+    if (kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2] > 0)
+        sh_direct(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r);
     if (depth >= s->opt.recursion)
         return;
     {

@@ -420,6 +420,54 @@ static double polygon_irradiance(const mx_vec3 *v, int nv, mx_vec3 x, mx_vec3 n,
     return M / (2 * MX_PI) * fabs(sum);
 }
 
+START_TEST(white_furnace_photon_modes)
+{
+    /* the same furnace, photon modes: direct light from shadow rays and
+     * indirect from the global map (directly, or by final gathering) must
+     * add up to Le / (1 - a) = 2 as well, within the estimate's bias */
+    ut_buf b;
+    const char *path;
+    cfg_options o;
+    err_ctx e;
+    rd_scene *s;
+    rd_render_options ro;
+    rd_frame_stats st;
+    img_rgb im;
+    double mean, se;
+    int mode;
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    material(&b, "Wall");
+    inward_cube(&b, "Wall");
+    camera(&b, 0.1f, -0.2f, 0.05f, 0.5f, 0.7f, 0.3f);
+    ut_close(&b);
+    ut_close(&b);
+    path = write_pair(&b, "furnace_pm", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
+    for (mode = RM_MONTE_CARLO_FAST; mode <= RM_MONTE_CARLO; mode++) {
+        cfg_defaults(&o);
+        o.render_mode = mode;
+        o.res_x = o.res_y = 16;
+        o.shadow_ray_samples = 64;
+        o.max_photon_count = 50000;
+        o.final_gather_diffuse_samples = 8;
+        err_init(&e, NULL, NULL);
+        ck_assert_msg(rd_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
+        memset(&ro, 0, sizeof ro);
+        ro.seed = 4;
+        ck_assert_int_eq(rd_render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
+        ck_assert_int_ge(st.photons_global, 50000);
+        ck_assert_int_eq(st.photons_caustic, 0); /* no specular surface: none traced */
+        image_mean(&im, &mean, &se);
+        ck_assert_msg(fabs(mean - 2.0) < 0.06, "mode %d: furnace %g, want 2", mode, mean);
+        img_free(&im);
+        rd_free(s);
+    }
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
 START_TEST(plane_under_square_light)
 {
     static const float lv[4][3] = {{-1, -1, 3}, {-1, 1, 3}, {1, 1, 3}, {1, -1, 3}}; /* faces down */
@@ -684,6 +732,7 @@ Suite *suite_shade(void)
     tcase_add_test(t, phong_lobe);
     tcase_add_test(t, threads_do_not_change_the_image);
     tcase_add_test(t, white_furnace);
+    tcase_add_test(t, white_furnace_photon_modes);
     tcase_add_test(t, plane_under_square_light);
     tcase_add_test(t, phong_sampler_chi_square);
     tcase_add_test(t, cosine_sampler_chi_square);

@@ -1,0 +1,433 @@
+/* Photon tracing and the photon-map modes (thesis ch. 3, after Jensen,
+ * "Realistic Image Synthesis Using Photon Mapping", 2001). */
+#include "photon.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "mc.h"
+#include "rng.h"
+
+#define MAX_BOUNCES 256  /* trapped photons (TIR in a sphere) end here */
+#define NORMAL_COS 0.9   /* photons "of the same surface": normals within 26 degrees */
+#define GATHER_DEPTH 4   /* mirrors and glass followed by a gather ray */
+
+static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static mx_vec3 uniform_sphere(double u1, double u2)
+{
+    double z = 1 - 2 * u1, r = sqrt(fmax(0, 1 - z * z)), a = 2 * MX_PI * u2;
+    return mx_v3(r * cos(a), r * sin(a), z);
+}
+
+/* a photon leaving a light chosen by power; its power is P_i / p_i, to be
+ * divided by the number emitted (eq. 3.1, sec. 3.1.1.2) */
+static int emit(const sc_scene *s, const sc_frame *fr, rn_state *r, mx_vec3 *org, mx_vec3 *dir,
+                double power[3])
+{
+    int n = s->nlights + s->nareas, lo = 0, hi = n, k;
+    double target = rn_uniform(r) * fr->light_total, w, pick;
+    if (!(fr->light_total > 0))
+        return 0;
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (fr->light_cdf[mid] <= target)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    if (lo >= n)
+        lo = n - 1;
+    w = fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0);
+    pick = w / fr->light_total;
+    if (lo < s->nlights) {
+        const sc_light_state *l = &fr->lights[lo];
+        double f;
+        *org = l->position;
+        *dir = uniform_sphere(rn_uniform(r), rn_uniform(r));
+        /* a spot light sends the omni light's intensity inside its cone */
+        f = sc_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
+        for (k = 0; k < 3; k++)
+            power[k] = l->power[k] * f / pick;
+    } else {
+        const sc_area_state *a = &fr->areas[lo - s->nlights];
+        mx_vec3 nl;
+        double u1 = rn_uniform(r), u2 = rn_uniform(r);
+        sc_area_point(a, u1, u2, org, &nl);
+        /* cosine-distributed about the front normal (sec. 3.1.1.1) */
+        *dir = mc_cosine(nl, rn_uniform(r), rn_uniform(r));
+        *org = mx_add(*org, mx_scale3(nl, sh_offset(s, *org)));
+        for (k = 0; k < 3; k++)
+            power[k] = a->power[k] / pick;
+    }
+    return 1;
+}
+
+enum { FOR_GLOBAL, FOR_CAUSTIC };
+
+/* one photon path (sec. 3.1.3-3.1.4) */
+static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
+                  mx_vec3 org, mx_vec3 d, double power[3], rn_state *r)
+{
+    int depth, k, specular_only = 1;
+    for (depth = 0; depth < MAX_BOUNCES; depth++) {
+        sc_hit h;
+        const sc_material *m;
+        double kd[3], ks[3], pd, pt, pks, pkr, xi, w[3];
+        mx_vec3 n, ngf, nd;
+        int front;
+        if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
+            return;
+        m = &s->mats[h.mat];
+        front = mx_dot(h.ng, d) < 0;
+        ngf = front ? h.ng : mx_scale3(h.ng, -1);
+        n = front ? h.ns : mx_scale3(h.ns, -1);
+        sc_coefficients(s, &h, kd, ks);
+        pd = avg3(kd);
+        if (pd > 0) {
+            /* stored before the roulette, on diffuse surfaces only; the
+             * direction kept is the one back towards where it came from */
+            double pos[3], pw[3], back[3], nr[3];
+            int caustic_path = specular_only && depth > 0;
+            int store = which == FOR_CAUSTIC ? caustic_path
+                                             : !caustic_path && (depth > 0 || first_hits);
+            if (store) {
+                pos[0] = h.p.x;
+                pos[1] = h.p.y;
+                pos[2] = h.p.z;
+                back[0] = -d.x;
+                back[1] = -d.y;
+                back[2] = -d.z;
+                nr[0] = ngf.x;
+                nr[1] = ngf.y;
+                nr[2] = ngf.z;
+                memcpy(pw, power, sizeof pw);
+                if (pm_store(map, pos, pw, back, nr))
+                    return;
+            }
+            if (which == FOR_CAUSTIC)
+                return; /* the caustic map needs nothing after a diffuse hit */
+        } else if (which == FOR_CAUSTIC && !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
+            return;
+        }
+        /* Russian roulette on the averages (sec. 3.1.3) */
+        pt = avg3(m->kt);
+        pks = avg3(ks);
+        pkr = avg3(m->kr);
+        xi = rn_uniform(r);
+        if (xi < pd) {
+            nd = mc_cosine(n, rn_uniform(r), rn_uniform(r));
+            if (mx_dot(nd, ngf) <= 0)
+                return;
+            for (k = 0; k < 3; k++)
+                w[k] = kd[k] / pd;
+            specular_only = 0;
+            org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        } else if (xi < pd + pt) {
+            double eta = front ? 1.0 / m->ri : m->ri;
+            if (sh_refract(d, n, eta, &nd) && mx_dot(nd, ngf) < 0) {
+                org = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            } else { /* total internal reflection */
+                nd = sh_reflect(d, n);
+                if (mx_dot(nd, ngf) <= 0)
+                    nd = sh_reflect(d, ngf);
+                org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            }
+            for (k = 0; k < 3; k++)
+                w[k] = m->kt[k] / pt;
+        } else if (xi < pd + pt + pkr) {
+            nd = sh_reflect(d, n);
+            if (mx_dot(nd, ngf) <= 0)
+                nd = sh_reflect(d, ngf);
+            for (k = 0; k < 3; k++)
+                w[k] = m->kr[k] / pkr;
+            org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        } else if (xi < pd + pt + pkr + pks) {
+            /* glossy: a perfect mirror (CR_MIRROR) or the Phong lobe
+             * (CR_BRDF, weight f cos / pdf = ks (n+2)/(n+1) cos) */
+            mx_vec3 axis = sh_reflect(d, n);
+            double g = 1;
+            if (s->opt.caustic_reflection == CR_BRDF) {
+                nd = mc_phong(axis, m->ns, rn_uniform(r), rn_uniform(r));
+                g = mx_dot(nd, n) * (m->ns + 2) / (m->ns + 1);
+                if (mx_dot(nd, n) <= 0 || mx_dot(nd, ngf) <= 0)
+                    return;
+            } else {
+                nd = mx_dot(axis, ngf) > 0 ? axis : sh_reflect(d, ngf);
+            }
+            for (k = 0; k < 3; k++)
+                w[k] = ks[k] / pks * g;
+            org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        } else {
+            return; /* absorbed (already stored where diffuse) */
+        }
+        for (k = 0; k < 3; k++)
+            power[k] *= w[k];
+        d = nd;
+    }
+}
+
+static int any_specular(const sc_scene *s)
+{
+    int i;
+    for (i = 0; i < s->nmats; i++)
+        if (s->mats[i].used &&
+            (avg3(s->mats[i].kt) > 0 || avg3(s->mats[i].kr) > 0 || avg3(s->mats[i].ks) > 0))
+            return 1;
+    return 0;
+}
+
+static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
+                long want, unsigned long seed, int frame, long *emitted)
+{
+    /* emit until the map holds `want` photons, or 100 times as many have
+     * left the lights (an open scene keeps few) */
+    long cap = 100 * want + 10000, i;
+    for (i = 0; i < cap && (long)map->n < want; i++) {
+        rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
+                             (uint64_t)i);
+        mx_vec3 org, d;
+        double power[3];
+        if (!emit(s, fr, &r, &org, &d, power))
+            break;
+        trace(s, fr, map, which, first_hits, org, d, power, &r);
+    }
+    *emitted = i;
+    /* eq. 3.1: each photon carries P / n_e */
+    if (i > 0) {
+        size_t k;
+        for (k = 1; k <= map->n; k++) {
+            map->ph[k].power[0] /= (float)i;
+            map->ph[k].power[1] /= (float)i;
+            map->ph[k].power[2] /= (float)i;
+        }
+    }
+    return pm_balance(map);
+}
+
+int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int frame, ph_maps *maps,
+             err_ctx *e)
+{
+    double t0 = now();
+    int first_hits = s->opt.render_mode == RM_MONTE_CARLO;
+    memset(maps, 0, sizeof *maps);
+    pm_init(&maps->global);
+    pm_init(&maps->caustic);
+    if (fill(s, fr, &maps->global, FOR_GLOBAL, first_hits, s->opt.max_photon_count, seed, frame,
+             &maps->emitted_global))
+        return err_set(e, "out of memory tracing photons");
+    maps->has_caustic = any_specular(s);
+    if (maps->has_caustic &&
+        fill(s, fr, &maps->caustic, FOR_CAUSTIC, 0, s->opt.max_caustic_photon_count, seed, frame,
+             &maps->emitted_caustic))
+        return err_set(e, "out of memory tracing photons");
+    if (!maps->has_caustic)
+        pm_balance(&maps->caustic);
+    maps->seconds = now() - t0;
+    return 0;
+}
+
+void ph_release(ph_maps *maps)
+{
+    pm_release(&maps->global);
+    pm_release(&maps->caustic);
+}
+
+/* ---- radiance ---------------------------------------------------------------- */
+
+/* kd/pi times the irradiance estimate of one map (eq. 3.8 with a kernel) */
+static void estimate(const sc_scene *s, const pm_map *map, int k, mx_vec3 p, mx_vec3 n,
+                     const double kd[3], double out[3])
+{
+    pm_found found[512], *f = found;
+    double x[3], nn[3], E[3], md = s->opt.max_search_dist;
+    int c;
+    if (map->n < 2)
+        return;
+    if (k > 512) {
+        f = malloc(sizeof *f * (size_t)k);
+        if (!f)
+            return;
+    }
+    x[0] = p.x;
+    x[1] = p.y;
+    x[2] = p.z;
+    nn[0] = n.x;
+    nn[1] = n.y;
+    nn[2] = n.z;
+    if (pm_irradiance(map, x, nn, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E))
+        for (c = 0; c < 3; c++)
+            out[c] += kd[c] / MX_PI * E[c];
+    if (f != found)
+        free(f);
+}
+
+/* what a gather or glossy sample ray brings back: the maps' estimate at
+ * the first diffuse surface it meets (through mirrors and glass), without
+ * emission (direct light is the shadow rays' at the shading point) */
+static void gather(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_vec3 org,
+                   mx_vec3 d, int depth, double out[3], sh_counters *c)
+{
+    sc_hit h;
+    const sc_material *m;
+    mx_vec3 n, ngf;
+    double kd[3], ks[3], L[3];
+    int front, k;
+    out[0] = out[1] = out[2] = 0;
+    c->rays++;
+    if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
+        if (s->opt.background && s->tds->has_background)
+            memcpy(out, s->tds->background, sizeof s->tds->background);
+        return;
+    }
+    m = &s->mats[h.mat];
+    front = mx_dot(h.ng, d) < 0;
+    ngf = front ? h.ng : mx_scale3(h.ng, -1);
+    n = front ? h.ns : mx_scale3(h.ns, -1);
+    sc_coefficients(s, &h, kd, ks);
+    if (avg3(kd) > 0) {
+        /* RM_MONTE_CARLO's global map holds first hits: all the light at h */
+        estimate(s, &maps->global, s->opt.estimate_photon_count, h.p, ngf, kd, out);
+        estimate(s, &maps->caustic, s->opt.estimate_caustic_photon_count, h.p, ngf, kd, out);
+    }
+    if (depth >= GATHER_DEPTH)
+        return;
+    if (avg3(m->kr) > 0) {
+        mx_vec3 rd = sh_reflect(d, n);
+        if (mx_dot(rd, ngf) <= 0)
+            rd = sh_reflect(d, ngf);
+        gather(s, fr, maps, mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p))), rd, depth + 1, L, c);
+        for (k = 0; k < 3; k++)
+            out[k] += m->kr[k] * L[k];
+    }
+    if (avg3(m->kt) > 0) {
+        double eta = front ? 1.0 / m->ri : m->ri;
+        mx_vec3 t, p;
+        if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
+            p = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        } else {
+            t = sh_reflect(d, n);
+            p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        }
+        gather(s, fr, maps, p, t, depth + 1, L, c);
+        for (k = 0; k < 3; k++)
+            out[k] += m->kt[k] * L[k];
+    }
+}
+
+void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_vec3 org,
+                 mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r)
+{
+    sc_hit h;
+    const sc_material *m;
+    mx_vec3 d = mx_norm(dir), wo, n, ngf, p;
+    double kd[3], ks[3];
+    int front, k;
+    out[0] = out[1] = out[2] = 0;
+    c->rays++;
+    if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
+        if (s->opt.background && s->tds->has_background)
+            memcpy(out, s->tds->background, sizeof s->tds->background);
+        return;
+    }
+    m = &s->mats[h.mat];
+    wo = mx_scale3(d, -1);
+    front = mx_dot(h.ng, wo) > 0;
+    ngf = front ? h.ng : mx_scale3(h.ng, -1);
+    n = front ? h.ns : mx_scale3(h.ns, -1);
+    p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+    if (m->is_light && front)
+        for (k = 0; k < 3; k++)
+            out[k] += m->emit[k] / MX_PI;
+    sc_coefficients(s, &h, kd, ks);
+    if (avg3(kd) + avg3(ks) > 0)
+        sh_direct(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r); /* term 3.11 */
+    if (avg3(kd) > 0) {
+        /* term 3.13: caustics from their map ... */
+        estimate(s, &maps->caustic, s->opt.estimate_caustic_photon_count, h.p, ngf, kd, out);
+        if (s->opt.render_mode == RM_MONTE_CARLO_FAST) {
+            /* ... indirect light straight from the global map */
+            estimate(s, &maps->global, s->opt.estimate_photon_count, h.p, ngf, kd, out);
+        } else {
+            /* ... or by final gathering (sec. 3.5): N^2 strata over
+             * (cos^2 theta, phi) with cosine-distributed directions, so
+             * the estimate is kd times the mean of what the rays bring */
+            int g = s->opt.final_gather_diffuse_samples, j, total = g * g;
+            double sum[3] = {0, 0, 0}, L[3];
+            for (j = 0; j < total; j++) {
+                double u1 = ((j % g) + rn_uniform(r)) / g, u2 = ((j / g) + rn_uniform(r)) / g;
+                mx_vec3 gd = mc_cosine(n, u1, u2);
+                if (mx_dot(gd, ngf) <= 0)
+                    continue;
+                gather(s, fr, maps, p, gd, 0, L, c);
+                for (k = 0; k < 3; k++)
+                    sum[k] += L[k];
+            }
+            for (k = 0; k < 3; k++)
+                out[k] += kd[k] * sum[k] / total;
+        }
+    }
+    if (s->opt.render_mode == RM_MONTE_CARLO && avg3(ks) > 0) {
+        /* term 3.12: glossy reflection of caustic and indirect light by
+         * BRDF-sampled rays ending in map estimates (sec. 3.4.2); f cos /
+         * pdf = ks (n+2)/(n+1) cos for the exact lobe sample */
+        int j, total = s->opt.final_gather_specular_samples;
+        double sum[3] = {0, 0, 0}, L[3];
+        mx_vec3 axis = sh_reflect(d, n);
+        for (j = 0; j < total; j++) {
+            double u1, u2, cn;
+            mx_vec3 gd;
+            mc_stratum(j, total, rn_uniform(r), rn_uniform(r), &u1, &u2);
+            gd = mc_phong(axis, m->ns, u1, u2);
+            cn = mx_dot(gd, n);
+            if (cn <= 0 || mx_dot(gd, ngf) <= 0)
+                continue;
+            gather(s, fr, maps, p, gd, 0, L, c);
+            for (k = 0; k < 3; k++)
+                sum[k] += L[k] * cn;
+        }
+        for (k = 0; k < 3; k++)
+            out[k] += ks[k] * (m->ns + 2) / (m->ns + 1) * sum[k] / total;
+    }
+    if (depth >= s->opt.recursion)
+        return;
+    {
+        double kr[3], kt[3], L[3];
+        int mirror, glass;
+        memcpy(kr, m->kr, sizeof kr);
+        memcpy(kt, m->kt, sizeof kt);
+        mirror = avg3(kr) > 0;
+        glass = avg3(kt) > 0;
+        if (glass) {
+            double eta = front ? 1.0 / m->ri : m->ri;
+            mx_vec3 t;
+            if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
+                ph_radiance(s, fr, maps, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
+                            depth + 1, L, c, r);
+                for (k = 0; k < 3; k++)
+                    out[k] += kt[k] * L[k];
+            } else {
+                for (k = 0; k < 3; k++)
+                    kr[k] += kt[k];
+                mirror = 1;
+            }
+        }
+        if (mirror) {
+            mx_vec3 rd = sh_reflect(d, n);
+            if (mx_dot(rd, ngf) <= 0)
+                rd = sh_reflect(d, ngf);
+            ph_radiance(s, fr, maps, p, rd, depth + 1, L, c, r);
+            for (k = 0; k < 3; k++)
+                out[k] += kr[k] * L[k];
+        }
+    }
+}
