@@ -49,6 +49,7 @@ typedef struct {
     int bilateral_weight;
     int tone_mapper;
     double max_radiance;  /* 0: no clamp */
+    int precompute_irradiance;
 } cfg_options;
 
 typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;

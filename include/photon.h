@@ -27,6 +27,8 @@
 
 typedef struct {
     pm_map global, caustic;
+    pm_map irradiance;    /* precompute_irradiance: E at every 4th global photon */
+    int has_irradiance;
     long emitted_global, emitted_caustic; /* photons emitted for each map */
     double seconds;                       /* to trace and balance both */
     int has_caustic;                      /* a caustic map was traced */

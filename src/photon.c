@@ -214,6 +214,43 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
     return pm_balance(map);
 }
 
+/* Christensen, "Faster photon map global illumination" (JGT 1999): the
+ * irradiance of both maps at every 4th global photon, looked up by final
+ * gathering with one nearest-neighbour search instead of two k-searches */
+static int precompute(const sc_scene *s, ph_maps *maps)
+{
+    size_t i;
+    int k = s->opt.estimate_photon_count, kc = s->opt.estimate_caustic_photon_count;
+    int kmax = k > kc ? k : kc;
+    double md = s->opt.max_search_dist;
+    pm_found *f = malloc(sizeof *f * (size_t)kmax);
+    if (!f)
+        return -1;
+    for (i = 1; i <= maps->global.n; i += 4) {
+        const pm_photon *p = &maps->global.ph[i];
+        double x[3], n[3], E[3], Ec[3];
+        int c;
+        for (c = 0; c < 3; c++)
+            x[c] = p->pos[c];
+        pm_normal(&maps->global, p, n);
+        pm_irradiance(&maps->global, x, n, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E);
+        if (maps->caustic.n >= 2 &&
+            pm_irradiance(&maps->caustic, x, n, NORMAL_COS, kc, md * md, s->opt.kernel_type, f,
+                          Ec))
+            for (c = 0; c < 3; c++)
+                E[c] += Ec[c];
+        /* stored with the normal as its direction, so that pm_irradiance's
+         * side test keeps it */
+        if (pm_store(&maps->irradiance, x, E, n, n)) {
+            free(f);
+            return -1;
+        }
+    }
+    free(f);
+    maps->has_irradiance = 1;
+    return pm_balance(&maps->irradiance);
+}
+
 int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int frame, ph_maps *maps,
              err_ctx *e)
 {
@@ -232,6 +269,10 @@ int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int fram
         return err_set(e, "out of memory tracing photons");
     if (!maps->has_caustic)
         pm_balance(&maps->caustic);
+    pm_init(&maps->irradiance);
+    if (s->opt.precompute_irradiance && s->opt.render_mode == RM_MONTE_CARLO &&
+        precompute(s, maps))
+        return err_set(e, "out of memory precomputing irradiance");
     maps->seconds = now() - t0;
     return 0;
 }
@@ -240,6 +281,7 @@ void ph_release(ph_maps *maps)
 {
     pm_release(&maps->global);
     pm_release(&maps->caustic);
+    pm_release(&maps->irradiance);
 }
 
 /* ---- radiance ---------------------------------------------------------------- */
@@ -295,9 +337,24 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, m
     n = front ? h.ns : mx_scale3(h.ns, -1);
     sc_coefficients(s, &h, kd, ks);
     if (avg3(kd) > 0) {
-        /* RM_MONTE_CARLO's global map holds first hits: all the light at h */
-        estimate(s, &maps->global, s->opt.estimate_photon_count, h.p, ngf, kd, out);
-        estimate(s, &maps->caustic, s->opt.estimate_caustic_photon_count, h.p, ngf, kd, out);
+        if (maps->has_irradiance && maps->irradiance.n > 0) {
+            /* the nearest precomputed irradiance of this surface */
+            pm_found f;
+            double x[3], nn[3], r2, md = s->opt.max_search_dist;
+            x[0] = h.p.x;
+            x[1] = h.p.y;
+            x[2] = h.p.z;
+            nn[0] = ngf.x;
+            nn[1] = ngf.y;
+            nn[2] = ngf.z;
+            if (pm_locate(&maps->irradiance, x, nn, NORMAL_COS, 1, md * md, &f, &r2) == 1)
+                for (k = 0; k < 3; k++)
+                    out[k] += kd[k] / MX_PI * f.p->power[k];
+        } else {
+            /* RM_MONTE_CARLO's global map holds first hits: all the light at h */
+            estimate(s, &maps->global, s->opt.estimate_photon_count, h.p, ngf, kd, out);
+            estimate(s, &maps->caustic, s->opt.estimate_caustic_photon_count, h.p, ngf, kd, out);
+        }
     }
     if (depth >= GATHER_DEPTH)
         return;
