@@ -38,6 +38,19 @@ int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int fram
              err_ctx *e);
 void ph_release(ph_maps *maps);
 
+/* Photon map files (--save-photons / --load-photons; doc/manual.md):
+ *   "R3DSPHM1" (8 bytes), u32 version 1, i32 frame, u32 render mode,
+ *   u32 number of maps (3), then per map: u32 kind (0 global, 1 caustic,
+ *   2 precomputed irradiance), u64 photons n, u64 photons emitted,
+ *   n records of 28 bytes (pos[3], power[3] as float32, theta, phi,
+ *   normal theta, normal phi as bytes) and n bytes of splitting axes, in
+ *   heap order; all little-endian.  Written atomically (temporary name,
+ *   then rename).  ph_load() checks every count against the file's size
+ *   and refuses maps traced for another mode (the global map's contents
+ *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO). */
+int ph_save(const char *path, const ph_maps *maps, int frame, int mode, err_ctx *e);
+int ph_load(const char *path, ph_maps *maps, int mode, err_ctx *e);
+
 /* The radiance along a camera (or secondary) ray in the photon modes:
  * emission, direct light by shadow rays (term 3.11), caustics from the
  * caustic map and indirect light (term 3.13) from the global map directly

@@ -40,6 +40,11 @@ typedef struct {
     int (*on_pass)(void *user, const img_rgb *image, int passes, double seconds);
     void *pass_user;
     double time_budget;       /* > 0: no pass starts after this many seconds */
+    /* photon modes: read each frame's maps from DIR/photons_NNNN.phm
+     * instead of tracing them, and/or write them there; photons_only
+     * stops after writing them (no image: *out stays empty) */
+    const char *load_photons, *save_photons;
+    int photons_only;
 } rd_render_options;
 
 typedef struct {

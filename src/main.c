@@ -115,7 +115,8 @@ static int make_dirs(const char *path)
 }
 
 typedef struct {
-    const char *reference, *stats;
+    const char *reference, *stats, *load_photons, *save_photons;
+    int photons_only;
     double time_budget;
     int res_x, res_y, pixel_samples;
 } run_opts;
@@ -179,6 +180,17 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     ro.on_pass = on_pass;
     ro.pass_user = &sc;
     ro.time_budget = rn->time_budget;
+    ro.load_photons = rn->load_photons;
+    ro.save_photons = rn->save_photons;
+    ro.photons_only = rn->photons_only;
+    if (rn->save_photons && make_dirs(rn->save_photons)) {
+        fprintf(stderr, "error: %s: cannot create the directory: %s\n", rn->save_photons,
+                strerror(errno));
+        img_free(&ref);
+        if (sc.csv)
+            fclose(sc.csv);
+        return 1;
+    }
     for (f = first; f <= last; f++) {
         img_rgb im;
         rd_frame_stats st;
@@ -195,6 +207,13 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
             rc = 1;
             break;
+        }
+        if (rn->photons_only) {
+            fprintf(stderr, "frame %d: photon maps %.3f s (%ld global, %ld caustic photons) "
+                            "written to %s\n", f, st.photon_seconds, st.photons_global,
+                    st.photons_caustic, rn->save_photons);
+            img_free(&im);
+            continue;
         }
         snprintf(path, sizeof path, "%s/frame_%04d.hdr", dir, f);
         if (img_write_hdr(path, &im, e)) {
@@ -245,6 +264,9 @@ static void usage(FILE *o)
             "  --reference FILE.hdr   compare each pass with this converged image\n"
             "  --stats FILE.csv       a row per pass: seconds, samples, RMSE, relMSE, luminance\n"
             "  --time-budget SECONDS  start no pass after this long; the last finished is written\n"
+            "  --save-photons DIR     photon modes: write each frame's maps to DIR/photons_NNNN.phm\n"
+            "  --load-photons DIR     photon modes: read the maps from there instead of tracing\n"
+            "  --photons-only         with --save-photons: trace and write the maps, no image\n"
             "  --print-defaults       write a default.cfg with every option to stdout\n"
             "\n"
             ".cfg options (default.cfg in the current directory, then <scene>.cfg beside the\n"
@@ -326,10 +348,13 @@ int main(int argc, char **argv)
             info = 1;
         } else if (!strcmp(a, "--no-leave-out")) {
             no_leave_out = 1;
+        } else if (!strcmp(a, "--photons-only")) {
+            rn.photons_only = 1;
         } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
                    !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
                    !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
-                   !strcmp(a, "--time-budget")) {
+                   !strcmp(a, "--time-budget") || !strcmp(a, "--save-photons") ||
+                   !strcmp(a, "--load-photons")) {
             const char *v;
             if (i + 1 >= argc) {
                 fprintf(stderr, "error: option %s needs a value (./r --help)\n", a);
@@ -360,6 +385,10 @@ int main(int argc, char **argv)
                     fprintf(stderr, "error: --seed %s: expected a non-negative integer\n", v);
                     return 2;
                 }
+            } else if (!strcmp(a, "--save-photons")) {
+                rn.save_photons = v;
+            } else if (!strcmp(a, "--load-photons")) {
+                rn.load_photons = v;
             } else if (!strcmp(a, "--reference")) {
                 rn.reference = v;
             } else if (!strcmp(a, "--stats")) {
@@ -454,6 +483,11 @@ int main(int argc, char **argv)
         if (opt.max_radiance > 0)
             fprintf(stderr, "note: max_radiance %g clamps path radiance: the image is biased\n",
                     opt.max_radiance);
+        if (rn.photons_only && !rn.save_photons) {
+            fprintf(stderr, "error: --photons-only needs --save-photons DIR\n");
+            rd_free(s);
+            return 2;
+        }
         rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &rn, &e);
         rd_free(s);
         return rc;

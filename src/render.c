@@ -225,7 +225,19 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y",
                  s->sc.tds->path, frame);
     if (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO) {
-        if (ph_build(&s->sc, fr, ro ? ro->seed : 1, frame, &maps, e)) {
+        char pfile[4200];
+        int bad;
+        if (ro && ro->load_photons) {
+            snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->load_photons, frame);
+            bad = ph_load(pfile, &maps, s->sc.opt.render_mode, e);
+        } else {
+            bad = ph_build(&s->sc, fr, ro ? ro->seed : 1, frame, &maps, e);
+        }
+        if (!bad && ro && ro->save_photons) {
+            snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->save_photons, frame);
+            bad = ph_save(pfile, &maps, frame, s->sc.opt.render_mode, e);
+        }
+        if (bad) {
             ph_release(&maps);
             sc_frame_free(fr);
             free(j.acc);
@@ -245,6 +257,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     j.npasses = passes;
     j.seed = ro ? ro->seed : 1;
     j.ro = ro;
+    if (ro && ro->photons_only)
+        passes = 0;
     pthread_mutex_init(&j.lock, NULL);
     for (j.pass = 0; j.pass < passes; j.pass++) {
         int started = 0;
@@ -267,7 +281,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
             break;
     }
     pthread_mutex_destroy(&j.lock);
-    resolve(&j, out, done);
+    if (done)
+        resolve(&j, out, done);
     if (j.maps)
         ph_release(&maps);
     free(j.acc);

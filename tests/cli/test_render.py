@@ -281,6 +281,41 @@ def test_instances(tmp):
           % (left, right))
 
 
+def test_photon_files(tmp):
+    scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
+    fast = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_MONTE_CARLO_FAST",
+            "--set", "max_photon_count=3000", "--set", "max_caustic_photon_count=2000"]
+    ph = os.path.join(tmp, "ph")
+
+    def run(*args):
+        return subprocess.run([R] + list(args), capture_output=True, text=True)
+    a = run(*(fast + ["--save-photons", ph, "-o", os.path.join(tmp, "pa"), scene]))
+    b = run(*(fast + ["--load-photons", ph, "-o", os.path.join(tmp, "pb"), scene]))
+    check(a.returncode == 0 and b.returncode == 0, "save and load: %s %s" % (a.stderr, b.stderr))
+    check(open(os.path.join(tmp, "pa", "frame_0000.hdr"), "rb").read() ==
+          open(os.path.join(tmp, "pb", "frame_0000.hdr"), "rb").read(),
+          "a frame from loaded maps is bit-identical")
+    c = run(*(fast + ["--save-photons", os.path.join(tmp, "ph2"), "--photons-only", "-o",
+                      os.path.join(tmp, "pc"), scene]))
+    check(c.returncode == 0 and not os.listdir(os.path.join(tmp, "pc")) and
+          os.path.exists(os.path.join(tmp, "ph2", "photons_0000.phm")),
+          "--photons-only writes maps and no frame")
+    d = run("--set", "render_mode=RM_MONTE_CARLO", "--load-photons", ph, "-o",
+            os.path.join(tmp, "pd"), scene)
+    check(d.returncode == 1 and "traced for render_mode RM_MONTE_CARLO_FAST" in d.stderr,
+          "maps of another mode are refused: %r" % d.stderr)
+    data = open(os.path.join(ph, "photons_0000.phm"), "rb").read()
+    for cut in (0, 10, 30, 1000, len(data) - 1):
+        bad = os.path.join(tmp, "bad%d" % cut)
+        os.makedirs(bad)
+        with open(os.path.join(bad, "photons_0000.phm"), "wb") as fh:
+            fh.write(data[:cut])
+        e = run(*(fast + ["--load-photons", bad, "-o", os.path.join(tmp, "pe%d" % cut), scene]))
+        lines = e.stderr.strip().splitlines()
+        check(e.returncode == 1 and len(lines) == 1 and "photons_0000.phm: byte" in lines[0],
+              "a truncated map file (%d bytes) is one error: %r" % (cut, e.stderr))
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="r_render_")
     try:
@@ -290,6 +325,7 @@ def main():
         test_demo_scenes_render(tmp)
         test_progressive(tmp)
         test_instances(tmp)
+        test_photon_files(tmp)
     finally:
         shutil.rmtree(tmp)
     print("%d passed, %d failed" % (passed, failed))
