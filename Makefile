@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias
 
 all: r
 
@@ -61,6 +61,15 @@ build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 
 bench: r
 	python3 tools/bench.py
+
+build/release/kernel_bias: build/release/tools/kernel_bias.o build/release/librender.a
+	$(CC) -o $@ $^ $(LIBS)
+
+kernel-bias: build/release/kernel_bias
+	build/release/kernel_bias
+
+pm-measure: r
+	python3 tools/pm_measure.py
 
 pt-convergence: r
 	python3 tools/pt_convergence.py
