@@ -50,6 +50,70 @@ def run(scene, extra, threads):
     return secs / len(frames), rays / len(frames), rays / secs, samples / secs
 
 
+def scene_facts(scene):
+    d = json.loads(subprocess.run([R, "--info", scene], cwd=ROOT, capture_output=True, text=True,
+                                  check=True).stdout)
+    return (sum(o["vertices"] for o in d["objects"]), sum(o["faces"] for o in d["objects"]),
+            len(d["objects"]), "%d%s" % (len(d["lights"]) + len(d["area_lights"]),
+                                        " (area)" if d["area_lights"] else ""))
+
+
+FRAME = re.compile(r"^frame -?\d+: ([0-9.]+) s, \d+ rays, .*?(\d+) triangle tests.*?"
+                   r"(?:photon maps ([0-9.]+) s|$)")
+
+
+def photon_run(scene, extra):
+    with tempfile.TemporaryDirectory() as out:
+        p = subprocess.run([R, "-f", "0:0", "-o", out, "--set", "res_x=256", "--set", "res_y=256",
+                            "--set", "recursion=3", "--set", "max_photon_count=30000",
+                            "--set", "estimate_photon_count=300",
+                            "--set", "max_caustic_photon_count=20000",
+                            "--set", "estimate_caustic_photon_count=50",
+                            "--set", "shadow_ray_samples=20"] + extra + [scene],
+                           cwd=ROOT, capture_output=True, text=True, check=True)
+    line = [l for l in p.stderr.splitlines() if l.startswith("frame ")][-1]
+    m = FRAME.match(line)
+    total, tests = float(m.group(1)), int(m.group(2))
+    build = float(m.group(3)) if m.group(3) else 0.0
+    return total - build, build, tests / max(1e-9, total - build)
+
+
+def thesis_tables(f):
+    """the shape of thesis tables 5.3-5.8 on the demo scenes, 256x256, the
+    thesis' photon counts (30000/300 global, 20000/50 caustic)"""
+    scenes = [("cornell", "scenes/cornell/cornell.3ds"),
+              ("cornell_area", "scenes/cornell_area/cornell_area.3ds"),
+              ("anim (frame 0)", "scenes/anim/anim.3ds")]
+    facts = [scene_facts(p) for _, p in scenes]
+    f.write("\n## The thesis' tables 5.3-5.8, on the demo scenes\n\n"
+            "256x256, recursion 3, global map 30000 photons (k = 300), caustic map 20000 "
+            "(k = 50), 20 shadow rays per area light, one run each (these take minutes).  "
+            "Render time excludes the photon maps' build time, as in the thesis; "
+            "intersections/s = ray-triangle tests per second of render time.  The thesis' "
+            "figures were on an Athlon XP 2600+ (2 GHz) and its scenes; these are on this "
+            "machine, %d threads.\n\n" % os.cpu_count())
+    head = "| | " + " | ".join(n for n, _ in scenes) + " |\n|---|" + "---|" * len(scenes) + "\n"
+    facts_rows = ("| vertices | %s |\n| triangles | %s |\n| objects | %s |\n| lights | %s |\n" %
+                  tuple(" | ".join(str(x[i]) for x in facts) for i in range(4)))
+    runs = [("Table 5.3/5.4 shape: RM_MONTE_CARLO_FAST (Epanechnikov)",
+             ["--set", "render_mode=RM_MONTE_CARLO_FAST"]),
+            ("Table 5.5/5.6 shape: RM_MONTE_CARLO, 7x7 final gathering, 32 glossy samples, "
+             "precomputed irradiance",
+             ["--set", "render_mode=RM_MONTE_CARLO", "--set", "final_gather_diffuse_samples=7",
+              "--set", "final_gather_specular_samples=32", "--set", "precompute_irradiance=1"])]
+    for k in ("KERNEL_SIMPLE", "KERNEL_CONE", "KERNEL_GAUSS", "KERNEL_EPANECHNIKOV"):
+        runs.append(("Table 5.7/5.8 shape: RM_MONTE_CARLO_FAST, %s" % k,
+                     ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "kernel_type=" + k]))
+    for title, extra in runs:
+        res = [photon_run(p, extra) for _, p in scenes]
+        f.write("**%s**\n\n" % title + head + facts_rows +
+                "| render time (s) | %s |\n| photon-map build time (s) | %s |\n"
+                "| intersections/s | %s |\n\n" %
+                (" | ".join("%.2f" % r[0] for r in res), " | ".join("%.2f" % r[1] for r in res),
+                 " | ".join("%.0f" % r[2] for r in res)))
+        print(title, ["%.2f s + %.2f s maps, %.3g tests/s" % r for r in res])
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
@@ -81,6 +145,7 @@ def main():
                      res[cores][3], res[1][0] / res[cores][0]))
         f.write("\nSamples are camera samples: pixels x samples per pixel (for RM_PATH_TRACING "
                 "one path each, so samples/s is paths/s).\n")
+        thesis_tables(f)
     print("wrote", a.out)
 
 
