@@ -54,6 +54,7 @@ typedef struct {
     int nonfinite;            /* pixels that were NaN or Inf and were replaced */
     int passes;               /* passes done (path samples per pixel) */
     long photons_global, photons_caustic; /* photon modes: photons stored */
+    long emitted_global, emitted_caustic; /* ... and emitted for them */
     double photon_seconds;    /* photon modes: tracing and balancing the maps */
 } rd_frame_stats;
 

@@ -230,8 +230,10 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
                 st.seconds > st.photon_seconds ? st.rays / (st.seconds - st.photon_seconds) : 0.0,
                 st.shadow_rays, st.tests, st.passes * (rd_passes(s) > 1 ? 1 : rn->pixel_samples));
         if (st.photon_seconds > 0)
-            fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons)",
-                    st.photon_seconds, st.photons_global, st.photons_caustic);
+            fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
+                            "emitted)",
+                    st.photon_seconds, st.photons_global, st.photons_caustic, st.emitted_global,
+                    st.emitted_caustic);
         fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");
     }
     img_free(&ref);

@@ -77,6 +77,130 @@ static int emit(const sc_scene *s, const sc_frame *fr, rn_state *r, mx_vec3 *org
 
 enum { FOR_GLOBAL, FOR_CAUSTIC };
 
+/* ---- projection maps (sec. 3.1.2) -------------------------------------------- */
+
+/* Directions of a point light: PZ x PP equal-area cells of the sphere
+ * (z = cos theta and phi uniform); of an area light: PZ x PP cells of the
+ * unit square of cosine-weighted directions (u1, u2).  A cell is set when
+ * one of its sample rays (from random points, for area lights) meets a
+ * specular or transparent surface first; the set is grown by one cell all
+ * round so that objects between the samples are not lost.  Caustic photons
+ * then leave only through set cells, with power times K1/K (eq. 3.2). */
+#define PZ 64
+#define PP 128
+#define PSAMPLES 4
+
+typedef struct {
+    int nset;
+    int *cells;  /* the set cells' indices */
+} proj_map;
+
+static int is_specular(const sc_material *m)
+{
+    return avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(m->ks) > 0;
+}
+
+static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, double j2,
+                        double *u1, double *u2)
+{
+    int iz = cell / PP, ip = cell % PP;
+    *u1 = (iz + j1) / PZ;
+    *u2 = (ip + j2) / PP;
+    if (light_is_area)
+        return mc_cosine(nl, *u1, *u2);
+    return uniform_sphere(*u1, *u2);
+}
+
+static int build_proj(const sc_scene *s, const sc_frame *fr, int li, rn_state *r, proj_map *pm)
+{
+    unsigned char *set = calloc(PZ * PP, 1), *grown = calloc(PZ * PP, 1);
+    int c, k, area = li >= s->nlights;
+    pm->nset = 0;
+    pm->cells = malloc(sizeof *pm->cells * PZ * PP);
+    if (!set || !grown || !pm->cells) {
+        free(set);
+        free(grown);
+        return -1;
+    }
+    for (c = 0; c < PZ * PP; c++)
+        for (k = 0; k < PSAMPLES && !set[c]; k++) {
+            mx_vec3 org, nl = mx_v3(0, 0, 1), d;
+            double u1, u2;
+            sc_hit h;
+            if (area) {
+                const sc_area_state *a = &fr->areas[li - s->nlights];
+                sc_area_point(a, rn_uniform(r), rn_uniform(r), &org, &nl);
+                org = mx_add(org, mx_scale3(nl, sh_offset(s, org)));
+            } else {
+                org = fr->lights[li].position;
+            }
+            d = cell_dir(area, nl, c, rn_uniform(r), rn_uniform(r), &u1, &u2);
+            if (sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL) && is_specular(&s->mats[h.mat]))
+                set[c] = 1;
+        }
+    for (c = 0; c < PZ * PP; c++)
+        if (set[c]) {
+            int iz = c / PP, ip = c % PP, dz, dp;
+            for (dz = -1; dz <= 1; dz++)
+                for (dp = -1; dp <= 1; dp++) {
+                    int z = iz + dz, q = (ip + dp + PP) % PP; /* phi wraps round */
+                    if (z >= 0 && z < PZ)
+                        grown[z * PP + q] = 1;
+                }
+        }
+    for (c = 0; c < PZ * PP; c++)
+        if (grown[c])
+            pm->cells[pm->nset++] = c;
+    free(set);
+    free(grown);
+    return 0;
+}
+
+/* a caustic photon: through a set cell of its light's projection map */
+static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *maps, rn_state *r,
+                        mx_vec3 *org, mx_vec3 *dir, double power[3])
+{
+    int n = s->nlights + s->nareas, lo = 0, hi = n, k, cell;
+    double target = rn_uniform(r) * fr->light_total, w, pick, frac, u1, u2;
+    mx_vec3 nl = mx_v3(0, 0, 1);
+    if (!(fr->light_total > 0))
+        return 0;
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (fr->light_cdf[mid] <= target)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    if (lo >= n)
+        lo = n - 1;
+    w = fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0);
+    pick = w / fr->light_total;
+    if (!maps[lo].nset) { /* this light reaches nothing specular: no caustic */
+        power[0] = power[1] = power[2] = 0;
+        return 1;
+    }
+    frac = (double)maps[lo].nset / (PZ * PP); /* K1 / K of eq. 3.2 */
+    cell = maps[lo].cells[(int)(rn_uniform(r) * maps[lo].nset) % maps[lo].nset];
+    if (lo < s->nlights) {
+        const sc_light_state *l = &fr->lights[lo];
+        double f;
+        *org = l->position;
+        *dir = cell_dir(0, nl, cell, rn_uniform(r), rn_uniform(r), &u1, &u2);
+        f = sc_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
+        for (k = 0; k < 3; k++)
+            power[k] = l->power[k] * f / pick * frac;
+    } else {
+        const sc_area_state *a = &fr->areas[lo - s->nlights];
+        sc_area_point(a, rn_uniform(r), rn_uniform(r), org, &nl);
+        *dir = cell_dir(1, nl, cell, rn_uniform(r), rn_uniform(r), &u1, &u2);
+        *org = mx_add(*org, mx_scale3(nl, sh_offset(s, *org)));
+        for (k = 0; k < 3; k++)
+            power[k] = a->power[k] / pick * frac;
+    }
+    return 1;
+}
+
 /* one photon path (sec. 3.1.3-3.1.4) */
 static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
                   mx_vec3 org, mx_vec3 d, double power[3], rn_state *r)
@@ -195,14 +319,37 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
     /* emit until the map holds `want` photons, or 100 times as many have
      * left the lights (an open scene keeps few) */
     long cap = 100 * want + 10000, i;
+    proj_map *proj = NULL;
+    int l, nl = s->nlights + s->nareas;
+    if (which == FOR_CAUSTIC) {
+        proj = calloc((size_t)nl + 1, sizeof *proj);
+        if (!proj)
+            return -1;
+        for (l = 0; l < nl; l++) {
+            rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x51ED270B27ull, (uint64_t)l);
+            if (build_proj(s, fr, l, &r, &proj[l])) {
+                while (l >= 0)
+                    free(proj[l--].cells);
+                free(proj);
+                return -1;
+            }
+        }
+    }
     for (i = 0; i < cap && (long)map->n < want; i++) {
         rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
                              (uint64_t)i);
         mx_vec3 org, d;
         double power[3];
-        if (!emit(s, fr, &r, &org, &d, power))
+        if (!(proj ? emit_caustic(s, fr, proj, &r, &org, &d, power)
+                   : emit(s, fr, &r, &org, &d, power)))
             break;
-        trace(s, fr, map, which, first_hits, org, d, power, &r);
+        if (power[0] > 0 || power[1] > 0 || power[2] > 0)
+            trace(s, fr, map, which, first_hits, org, d, power, &r);
+    }
+    if (proj) {
+        for (l = 0; l < nl; l++)
+            free(proj[l].cells);
+        free(proj);
     }
     *emitted = i;
     /* eq. 3.1: each photon carries P / n_e */

@@ -247,6 +247,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         j.maps = &maps;
         st->photons_global = (long)maps.global.n;
         st->photons_caustic = (long)maps.caustic.n;
+        st->emitted_global = maps.emitted_global;
+        st->emitted_caustic = maps.emitted_caustic;
         st->photon_seconds = maps.seconds;
     }
     j.s = &s->sc;
