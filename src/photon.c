@@ -321,6 +321,7 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
     long cap = 100 * want + 10000, i;
     proj_map *proj = NULL;
     int l, nl = s->nlights + s->nareas;
+    long set = 0;
     if (which == FOR_CAUSTIC) {
         proj = calloc((size_t)nl + 1, sizeof *proj);
         if (!proj)
@@ -333,7 +334,10 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
                 free(proj);
                 return -1;
             }
+            set += proj[l].nset;
         }
+        if (!set) /* no light reaches a specular surface: no caustic photon at all */
+            cap = 0;
     }
     for (i = 0; i < cap && (long)map->n < want; i++) {
         rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
