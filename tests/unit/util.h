@@ -48,5 +48,6 @@ Suite *suite_kd(void);
 Suite *suite_shade(void);
 Suite *suite_tex(void);
 Suite *suite_pm(void);
+Suite *suite_tf(void);
 
 #endif
