@@ -51,6 +51,15 @@ void ph_release(ph_maps *maps);
 int ph_save(const char *path, const ph_maps *maps, int frame, int mode, err_ctx *e);
 int ph_load(const char *path, ph_maps *maps, int mode, err_ctx *e);
 
+/* The maps of the frames around the current one, for temporal filtering
+ * (tf.h): maps[j + m] for j = -m..k; without filtering m = k = 0. */
+#define PH_WINDOW_MAX 1001
+typedef struct {
+    const ph_maps *maps[PH_WINDOW_MAX];
+    int m, k;             /* frames there are back and forward */
+    int M, K;             /* the window's maximum extents */
+} ph_window;
+
 /* The radiance along a camera (or secondary) ray in the photon modes:
  * emission, direct light by shadow rays (term 3.11), caustics from the
  * caustic map and indirect light (term 3.13) from the global map directly
@@ -58,8 +67,11 @@ int ph_load(const char *path, ph_maps *maps, int mode, err_ctx *e);
  * final_gather_diffuse_samples^2 stratified cosine-distributed rays, each
  * ending in a global-map estimate), mirrors and refraction by recursion;
  * RM_MONTE_CARLO adds glossy reflection by final_gather_specular_samples
- * BRDF-sampled rays ending in map estimates (sec. 3.4.2). */
-void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_vec3 org,
+ * BRDF-sampled rays ending in map estimates (sec. 3.4.2).  With a
+ * temporal filter every map estimate is the filtered one over the window's
+ * frames (eq. 3.18-3.23), at the gather rays' ends in RM_MONTE_CARLO (the
+ * thesis' way 2, sec. 3.7.5). */
+void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
                  mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r);
 
 #endif

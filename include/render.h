@@ -27,6 +27,13 @@ int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo,
             err_ctx *e);
 void rd_free(rd_scene *s);
 
+/* Photon maps kept between the frames of one run, so that temporal
+ * filtering traces (or loads) each frame's maps once per animation, not
+ * once per window; only the current window stays in memory. */
+typedef struct rd_photon_cache rd_photon_cache;
+rd_photon_cache *rd_cache_new(void);
+void rd_cache_free(rd_photon_cache *c);
+
 typedef struct {
     int threads;              /* 0: all cores */
     unsigned long seed;       /* results depend on it, not on the thread count */
@@ -45,6 +52,7 @@ typedef struct {
      * stops after writing them (no image: *out stays empty) */
     const char *load_photons, *save_photons;
     int photons_only;
+    rd_photon_cache *cache;   /* may be NULL: the window's maps are then made for this frame */
 } rd_render_options;
 
 typedef struct {
@@ -55,6 +63,7 @@ typedef struct {
     int passes;               /* passes done (path samples per pixel) */
     long photons_global, photons_caustic; /* photon modes: photons stored */
     long emitted_global, emitted_caustic; /* ... and emitted for them */
+    int maps_traced;          /* photon maps traced or loaded for this frame (window) */
     double photon_seconds;    /* photon modes: tracing and balancing the maps */
 } rd_frame_stats;
 

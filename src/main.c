@@ -183,6 +183,14 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     ro.load_photons = rn->load_photons;
     ro.save_photons = rn->save_photons;
     ro.photons_only = rn->photons_only;
+    ro.cache = rd_cache_new(); /* each frame's maps traced once per run */
+    if (!ro.cache) {
+        fprintf(stderr, "error: out of memory\n");
+        img_free(&ref);
+        if (sc.csv)
+            fclose(sc.csv);
+        return 1;
+    }
     if (rn->save_photons && make_dirs(rn->save_photons)) {
         fprintf(stderr, "error: %s: cannot create the directory: %s\n", rn->save_photons,
                 strerror(errno));
@@ -229,14 +237,15 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
                 pg.tty ? "\r" : "", f, st.seconds, st.rays,
                 st.seconds > st.photon_seconds ? st.rays / (st.seconds - st.photon_seconds) : 0.0,
                 st.shadow_rays, st.tests, st.passes * (rd_passes(s) > 1 ? 1 : rn->pixel_samples));
-        if (st.photon_seconds > 0)
+        if (st.photon_seconds > 0 || st.maps_traced)
             fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
-                            "emitted)",
+                            "emitted; %d frames' maps made)",
                     st.photon_seconds, st.photons_global, st.photons_caustic, st.emitted_global,
-                    st.emitted_caustic);
+                    st.emitted_caustic, st.maps_traced);
         fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");
     }
     img_free(&ref);
+    rd_cache_free(ro.cache);
     if (sc.csv && fclose(sc.csv)) {
         fprintf(stderr, "error: %s: write error\n", rn->stats);
         rc = 1;

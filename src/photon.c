@@ -12,6 +12,7 @@
 
 #include "mc.h"
 #include "rng.h"
+#include "tf.h"
 
 #define MAX_BOUNCES 256  /* trapped photons (TIR in a sphere) end here */
 #define NORMAL_COS 0.9   /* photons "of the same surface": normals within 26 degrees */
@@ -241,8 +242,8 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
                 if (pm_store(map, pos, pw, back, nr))
                     return;
             }
-            if (which == FOR_CAUSTIC)
-                return; /* the caustic map needs nothing after a diffuse hit */
+            if (which == FOR_CAUSTIC && caustic_path)
+                return; /* stored; what follows a diffuse hit is no caustic */
         } else if (which == FOR_CAUSTIC && !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
             return;
         }
@@ -252,6 +253,8 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
         pkr = avg3(m->kr);
         xi = rn_uniform(r);
         if (xi < pd) {
+            if (which == FOR_CAUSTIC)
+                return; /* a diffuse bounce ends a caustic path */
             nd = mc_cosine(n, rn_uniform(r), rn_uniform(r));
             if (mx_dot(nd, ngf) <= 0)
                 return;
@@ -440,41 +443,76 @@ void ph_release(ph_maps *maps)
 
 /* ---- radiance ---------------------------------------------------------------- */
 
-/* kd/pi times the irradiance estimate of one map (eq. 3.8 with a kernel) */
-static void estimate(const sc_scene *s, const pm_map *map, int k, mx_vec3 p, mx_vec3 n,
-                     const double kd[3], double out[3])
+enum { MAP_GLOBAL, MAP_CAUSTIC, MAP_IRRADIANCE };
+
+/* the irradiance estimate of one map at p (eq. 3.8 with a kernel), or the
+ * nearest precomputed irradiance */
+static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec3 p, mx_vec3 n,
+                       double E[3])
 {
     pm_found found[512], *f = found;
-    double x[3], nn[3], E[3], md = s->opt.max_search_dist;
-    int c;
-    if (map->n < 2)
+    const pm_map *map = which == MAP_GLOBAL ? &maps->global
+                        : which == MAP_CAUSTIC ? &maps->caustic : &maps->irradiance;
+    int k = which == MAP_GLOBAL ? s->opt.estimate_photon_count
+            : which == MAP_CAUSTIC ? s->opt.estimate_caustic_photon_count : 1;
+    double x[3], nn[3], md = s->opt.max_search_dist, r2;
+    E[0] = E[1] = E[2] = 0;
+    if (map->n < (which == MAP_IRRADIANCE ? 1u : 2u))
         return;
-    if (k > 512) {
-        f = malloc(sizeof *f * (size_t)k);
-        if (!f)
-            return;
-    }
     x[0] = p.x;
     x[1] = p.y;
     x[2] = p.z;
     nn[0] = n.x;
     nn[1] = n.y;
     nn[2] = n.z;
-    if (pm_irradiance(map, x, nn, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E))
-        for (c = 0; c < 3; c++)
-            out[c] += kd[c] / MX_PI * E[c];
+    if (which == MAP_IRRADIANCE) {
+        if (pm_locate(map, x, nn, NORMAL_COS, 1, md * md, f, &r2) == 1) {
+            E[0] = f->p->power[0];
+            E[1] = f->p->power[1];
+            E[2] = f->p->power[2];
+        }
+        return;
+    }
+    if (k > 512) {
+        f = malloc(sizeof *f * (size_t)k);
+        if (!f)
+            return;
+    }
+    pm_irradiance(map, x, nn, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E);
     if (f != found)
         free(f);
+}
+
+/* kd/pi times the (temporally filtered) estimate of one kind of map */
+static void estimate(const sc_scene *s, const ph_window *win, int which, mx_vec3 p, mx_vec3 n,
+                     const double kd[3], double out[3])
+{
+    double E[3];
+    int c;
+    if (s->opt.temporal_filter_type == TEMPORAL_FILTER_NONE || win->m + win->k == 0) {
+        irradiance(s, win->maps[win->m], which, p, n, E);
+    } else {
+        double L[PH_WINDOW_MAX][3];
+        int j;
+        for (j = -win->m; j <= win->k; j++)
+            irradiance(s, win->maps[j + win->m], which, p, n, L[j + win->m]);
+        tf_filter(s->opt.temporal_filter_type, win->M, win->K, win->m, win->k,
+                  s->opt.temporal_filter_alpha, s->opt.bilateral, s->opt.bilateral_weight,
+                  (const double(*)[3])L, E, NULL, NULL);
+    }
+    for (c = 0; c < 3; c++)
+        out[c] += kd[c] / MX_PI * E[c];
 }
 
 /* what a gather or glossy sample ray brings back: the maps' estimate at
  * the first diffuse surface it meets (through mirrors and glass), without
  * emission (direct light is the shadow rays' at the shading point) */
-static void gather(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_vec3 org,
+static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
                    mx_vec3 d, int depth, double out[3], sh_counters *c)
 {
     sc_hit h;
     const sc_material *m;
+    const ph_maps *maps = win->maps[win->m];
     mx_vec3 n, ngf;
     double kd[3], ks[3], L[3];
     int front, k;
@@ -492,22 +530,11 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, m
     sc_coefficients(s, &h, kd, ks);
     if (avg3(kd) > 0) {
         if (maps->has_irradiance && maps->irradiance.n > 0) {
-            /* the nearest precomputed irradiance of this surface */
-            pm_found f;
-            double x[3], nn[3], r2, md = s->opt.max_search_dist;
-            x[0] = h.p.x;
-            x[1] = h.p.y;
-            x[2] = h.p.z;
-            nn[0] = ngf.x;
-            nn[1] = ngf.y;
-            nn[2] = ngf.z;
-            if (pm_locate(&maps->irradiance, x, nn, NORMAL_COS, 1, md * md, &f, &r2) == 1)
-                for (k = 0; k < 3; k++)
-                    out[k] += kd[k] / MX_PI * f.p->power[k];
+            estimate(s, win, MAP_IRRADIANCE, h.p, ngf, kd, out);
         } else {
             /* RM_MONTE_CARLO's global map holds first hits: all the light at h */
-            estimate(s, &maps->global, s->opt.estimate_photon_count, h.p, ngf, kd, out);
-            estimate(s, &maps->caustic, s->opt.estimate_caustic_photon_count, h.p, ngf, kd, out);
+            estimate(s, win, MAP_GLOBAL, h.p, ngf, kd, out);
+            estimate(s, win, MAP_CAUSTIC, h.p, ngf, kd, out);
         }
     }
     if (depth >= GATHER_DEPTH)
@@ -516,7 +543,7 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, m
         mx_vec3 rd = sh_reflect(d, n);
         if (mx_dot(rd, ngf) <= 0)
             rd = sh_reflect(d, ngf);
-        gather(s, fr, maps, mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p))), rd, depth + 1, L, c);
+        gather(s, fr, win, mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p))), rd, depth + 1, L, c);
         for (k = 0; k < 3; k++)
             out[k] += m->kr[k] * L[k];
     }
@@ -529,13 +556,13 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, m
             t = sh_reflect(d, n);
             p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
         }
-        gather(s, fr, maps, p, t, depth + 1, L, c);
+        gather(s, fr, win, p, t, depth + 1, L, c);
         for (k = 0; k < 3; k++)
             out[k] += m->kt[k] * L[k];
     }
 }
 
-void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_vec3 org,
+void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
                  mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r)
 {
     sc_hit h;
@@ -564,10 +591,10 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_
         sh_direct(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r); /* term 3.11 */
     if (avg3(kd) > 0) {
         /* term 3.13: caustics from their map ... */
-        estimate(s, &maps->caustic, s->opt.estimate_caustic_photon_count, h.p, ngf, kd, out);
+        estimate(s, win, MAP_CAUSTIC, h.p, ngf, kd, out);
         if (s->opt.render_mode == RM_MONTE_CARLO_FAST) {
             /* ... indirect light straight from the global map */
-            estimate(s, &maps->global, s->opt.estimate_photon_count, h.p, ngf, kd, out);
+            estimate(s, win, MAP_GLOBAL, h.p, ngf, kd, out);
         } else {
             /* ... or by final gathering (sec. 3.5): N^2 strata over
              * (cos^2 theta, phi) with cosine-distributed directions, so
@@ -579,7 +606,7 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_
                 mx_vec3 gd = mc_cosine(n, u1, u2);
                 if (mx_dot(gd, ngf) <= 0)
                     continue;
-                gather(s, fr, maps, p, gd, 0, L, c);
+                gather(s, fr, win, p, gd, 0, L, c);
                 for (k = 0; k < 3; k++)
                     sum[k] += L[k];
             }
@@ -602,7 +629,7 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_
             cn = mx_dot(gd, n);
             if (cn <= 0 || mx_dot(gd, ngf) <= 0)
                 continue;
-            gather(s, fr, maps, p, gd, 0, L, c);
+            gather(s, fr, win, p, gd, 0, L, c);
             for (k = 0; k < 3; k++)
                 sum[k] += L[k] * cn;
         }
@@ -622,7 +649,7 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_
             double eta = front ? 1.0 / m->ri : m->ri;
             mx_vec3 t;
             if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
-                ph_radiance(s, fr, maps, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
+                ph_radiance(s, fr, win, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
                             depth + 1, L, c, r);
                 for (k = 0; k < 3; k++)
                     out[k] += kt[k] * L[k];
@@ -636,7 +663,7 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_maps *maps, mx_
             mx_vec3 rd = sh_reflect(d, n);
             if (mx_dot(rd, ngf) <= 0)
                 rd = sh_reflect(d, ngf);
-            ph_radiance(s, fr, maps, p, rd, depth + 1, L, c, r);
+            ph_radiance(s, fr, win, p, rd, depth + 1, L, c, r);
             for (k = 0; k < 3; k++)
                 out[k] += kr[k] * L[k];
         }

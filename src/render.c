@@ -19,10 +19,99 @@
 #include "scene.h"
 #include "shade.h"
 #include "tds.h"
+#include "tf.h"
 
 struct rd_scene {
     sc_scene sc;
 };
+
+/* ---- photon maps of the frames of a window --------------------------------- */
+
+#define CACHE_SLOTS PH_WINDOW_MAX
+
+struct rd_photon_cache {
+    int n;
+    int frame[CACHE_SLOTS];
+    ph_maps *maps[CACHE_SLOTS];
+};
+
+rd_photon_cache *rd_cache_new(void) { return calloc(1, sizeof(rd_photon_cache)); }
+
+void rd_cache_free(rd_photon_cache *c)
+{
+    int i;
+    if (!c)
+        return;
+    for (i = 0; i < c->n; i++) {
+        ph_release(c->maps[i]);
+        free(c->maps[i]);
+    }
+    free(c);
+}
+
+/* the maps of frame f: from the cache, the photon files, or traced with the
+ * scene as it stands at f */
+static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
+                              const rd_render_options *ro, rd_frame_stats *st, err_ctx *e)
+{
+    ph_maps *m;
+    int i, bad;
+    char pfile[4200];
+    for (i = 0; i < c->n; i++)
+        if (c->frame[i] == f)
+            return c->maps[i];
+    if (c->n == CACHE_SLOTS)
+        return NULL;
+    m = calloc(1, sizeof *m);
+    if (!m) {
+        err_set(e, "out of memory");
+        return NULL;
+    }
+    if (ro && ro->load_photons) {
+        snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->load_photons, f);
+        bad = ph_load(pfile, m, s->sc.opt.render_mode, e);
+    } else {
+        sc_frame *fr = sc_frame_new(&s->sc);
+        if (!fr) {
+            free(m);
+            err_set(e, "out of memory");
+            return NULL;
+        }
+        sc_frame_set(&s->sc, fr, f);
+        bad = ph_build(&s->sc, fr, ro ? ro->seed : 1, f, m, e);
+        sc_frame_free(fr);
+    }
+    if (!bad && ro && ro->save_photons) {
+        snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->save_photons, f);
+        bad = ph_save(pfile, m, f, s->sc.opt.render_mode, e);
+    }
+    if (bad) {
+        ph_release(m);
+        free(m);
+        return NULL;
+    }
+    st->maps_traced++;
+    st->photon_seconds += m->seconds;
+    c->frame[c->n] = f;
+    c->maps[c->n++] = m;
+    return m;
+}
+
+/* keep only the frames in [lo, hi] */
+static void cache_keep(rd_photon_cache *c, int lo, int hi)
+{
+    int i, w = 0;
+    for (i = 0; i < c->n; i++) {
+        if (c->frame[i] >= lo && c->frame[i] <= hi) {
+            c->frame[w] = c->frame[i];
+            c->maps[w++] = c->maps[i];
+        } else {
+            ph_release(c->maps[i]);
+            free(c->maps[i]);
+        }
+    }
+    c->n = w;
+}
 
 int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo, rd_scene **out,
             err_ctx *e)
@@ -71,7 +160,7 @@ typedef struct {
     int next_row, rows_done;
     sh_counters total;
     const rd_render_options *ro;
-    const ph_maps *maps;  /* photon modes */
+    const ph_window *win; /* photon modes */
 } job;
 
 static mx_vec3 camera_ray(const sc_camera *cam, int w, int h, double x, double y)
@@ -111,8 +200,8 @@ static void render_pixel(const job *j, int x, int y, sh_counters *c)
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
             d = camera_ray(cam, j->w, j->h, x + px, y + py);
-            if (j->maps)
-                ph_radiance(s, j->fr, j->maps, cam->position, d, 0, L, c, &r);
+            if (j->win)
+                ph_radiance(s, j->fr, j->win, cam->position, d, 0, L, c, &r);
             else
                 sh_radiance(s, j->fr, cam->position, d, 0, L, c, &r);
             for (q = 0; q < 3; q++)
@@ -191,7 +280,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     int passes = rd_passes(s), done = 0;
     double t0 = now();
     report_ctx rc;
-    ph_maps maps;
+    ph_window *win = NULL;
+    rd_photon_cache *own_cache = NULL;
     memset(st, 0, sizeof *st);
     if (rd_can_render(s, e))
         return -1;
@@ -203,7 +293,6 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, s->sc.opt.res_y);
     fr = sc_frame_new(&s->sc);
     memset(&j, 0, sizeof j);
-    memset(&maps, 0, sizeof maps);
     j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc);
     if (!fr || !j.acc) {
         sc_frame_free(fr);
@@ -225,31 +314,56 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y",
                  s->sc.tds->path, frame);
     if (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO) {
-        char pfile[4200];
-        int bad;
-        if (ro && ro->load_photons) {
-            snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->load_photons, frame);
-            bad = ph_load(pfile, &maps, s->sc.opt.render_mode, e);
-        } else {
-            bad = ph_build(&s->sc, fr, ro ? ro->seed : 1, frame, &maps, e);
-        }
-        if (!bad && ro && ro->save_photons) {
-            snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->save_photons, frame);
-            bad = ph_save(pfile, &maps, frame, s->sc.opt.render_mode, e);
-        }
-        if (bad) {
-            ph_release(&maps);
+        /* the window of frames whose maps filter this one's (sec. 3.7),
+         * cut at the animation's ends; just this frame without a filter */
+        int first, last, M = 0, K = 0, jj;
+        const ph_maps *cur;
+        rd_photon_cache *c = ro && ro->cache ? ro->cache : rd_cache_new();
+        if (!c) {
             sc_frame_free(fr);
             free(j.acc);
             img_free(out);
-            return -1;
+            return err_set(e, "out of memory");
         }
-        j.maps = &maps;
-        st->photons_global = (long)maps.global.n;
-        st->photons_caustic = (long)maps.caustic.n;
-        st->emitted_global = maps.emitted_global;
-        st->emitted_caustic = maps.emitted_caustic;
-        st->photon_seconds = maps.seconds;
+        tds_frames(s->sc.tds, &first, &last);
+        if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE)
+            tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
+                      s->sc.opt.temporal_filter_forward, &M, &K);
+        win = calloc(1, sizeof *win);
+        if (!win) {
+            if (c != (ro ? ro->cache : NULL))
+                rd_cache_free(c);
+            sc_frame_free(fr);
+            free(j.acc);
+            img_free(out);
+            return err_set(e, "out of memory");
+        }
+        win->M = M;
+        win->K = K;
+        win->m = frame - M < first ? (frame > first ? frame - first : 0) : M;
+        win->k = frame + K > last ? (last > frame ? last - frame : 0) : K;
+        cache_keep(c, frame - win->m, frame + win->k);
+        for (jj = -win->m; jj <= win->k; jj++) {
+            win->maps[jj + win->m] = maps_of(s, c, frame + jj, ro, st, e);
+            if (!win->maps[jj + win->m]) {
+                if (!e->failed)
+                    err_set(e, "a temporal window of more than %d frames", CACHE_SLOTS);
+                free(win);
+                if (c != (ro ? ro->cache : NULL))
+                    rd_cache_free(c);
+                sc_frame_free(fr);
+                free(j.acc);
+                img_free(out);
+                return -1;
+            }
+        }
+        cur = win->maps[win->m];
+        j.win = win;
+        own_cache = c != (ro ? ro->cache : NULL) ? c : NULL;
+        st->photons_global = (long)cur->global.n;
+        st->photons_caustic = (long)cur->caustic.n;
+        st->emitted_global = cur->emitted_global;
+        st->emitted_caustic = cur->emitted_caustic;
     }
     j.s = &s->sc;
     j.fr = fr;
@@ -285,8 +399,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     pthread_mutex_destroy(&j.lock);
     if (done)
         resolve(&j, out, done);
-    if (j.maps)
-        ph_release(&maps);
+    free(win);
+    rd_cache_free(own_cache);
     free(j.acc);
     sc_frame_free(fr);
     rc.fn = report;

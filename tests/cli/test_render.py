@@ -11,6 +11,7 @@ back with pfstools (pfsinrgbe | pfsoutpfm), an independent RGBE reader.
 Ends with "N passed, N failed".
 """
 import json
+import math
 import re
 import math
 import os
@@ -316,6 +317,74 @@ def test_photon_files(tmp):
               "a truncated map file (%d bytes) is one error: %r" % (cut, e.stderr))
 
 
+def chunk(cid, *parts):
+    body = b"".join(parts)
+    return struct.pack("<HI", cid, 6 + len(body)) + body
+
+
+def box_room(segment_last):
+    """a closed grey box [-1,1]^3 facing inwards with an omni light inside
+    and a camera; nothing moves; keyframer segment 0..segment_last"""
+    f32 = lambda *v: struct.pack("<%df" % len(v), *v)
+    v = [(x, y, z) for z in (-1, 1) for y in (-1, 1) for x in (-1, 1)]
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    faces = b"".join(struct.pack("<8H", a, b, c, 0, a, c, d, 0) for a, b, c, d in quads)
+    mat = chunk(0xAFFF, chunk(0xA000, b"Grey\0"),
+                chunk(0xA020, chunk(0x0010, f32(0.6, 0.6, 0.6))))
+    mesh = chunk(0x4100, chunk(0x4110, struct.pack("<H", 8) + b"".join(f32(*p) for p in v)),
+                 chunk(0x4120, struct.pack("<H", 12) + faces,
+                       chunk(0x4130, b"Grey\0" + struct.pack("<H", 12) +
+                             struct.pack("<12H", *range(12)))))
+    mdata = chunk(0x3D3D, mat, chunk(0x4000, b"Room\0", mesh),
+                  chunk(0x4000, b"Cam\0", chunk(0x4700, f32(0, -0.9, 0.1, 0, 1, -0.2, 0, 25))),
+                  chunk(0x4000, b"Lamp\0", chunk(0x4600, f32(0.3, 0.2, 0.6))))
+    kf = chunk(0xB000, chunk(0xB008, struct.pack("<II", 0, segment_last)))
+    return chunk(0x4D4D, mdata, kf)
+
+
+def test_temporal_filtering(tmp):
+    """A static scene's photon-map animation flickers; a temporal filter
+    over 5 frames cuts the flicker and keeps the mean, tracing each frame's
+    maps once."""
+    path = os.path.join(tmp, "room.3ds")
+    with open(path, "wb") as fh:
+        fh.write(box_room(8))
+    base = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "res_x=16", "--set", "res_y=16",
+            "--set", "max_photon_count=2000", "--set", "estimate_photon_count=60"]
+
+    made = []
+
+    def frames(extra, out):
+        p = subprocess.run([R] + base + extra + ["-o", out, path], capture_output=True, text=True)
+        check(p.returncode == 0, "room renders: %s" % p.stderr[-300:])
+        made.append(sum(int(m) for m in re.findall(r"(\d+) frames' maps made", p.stderr)))
+        return [read_hdr(os.path.join(out, "frame_%04d.hdr" % f))[2] for f in range(9)]
+
+    def flicker(seq):
+        # mean over pixels of the standard deviation across frames 2..6
+        tot = 0
+        for y in range(16):
+            for x in range(16):
+                vals = [seq[f][y][x][0] for f in range(2, 7)]
+                m = sum(vals) / len(vals)
+                tot += math.sqrt(sum((v - m) ** 2 for v in vals) / len(vals))
+        return tot / 256
+
+    def mean(seq):
+        return sum(seq[f][y][x][0] for f in range(2, 7) for y in range(16) for x in range(16)) / 1280
+    ph = os.path.join(tmp, "room_ph")
+    plain = frames([], os.path.join(tmp, "room0"))
+    filt = frames(["--set", "temporal_filter_type=TEMPORAL_FILTER_SIMPLE", "--set",
+                   "temporal_filter_size=5", "--set", "temporal_filter_alpha=10",
+                   "--save-photons", ph], os.path.join(tmp, "room1"))
+    a, b = flicker(plain), flicker(filt)
+    check(b < 0.6 * a, "the filter cuts the flicker: %g -> %g" % (a, b))
+    check(abs(mean(filt) - mean(plain)) < 0.02 * mean(plain), "and keeps the mean: %g vs %g" %
+          (mean(plain), mean(filt)))
+    check(sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9],
+          "each frame's maps made once: %s, %s" % (made, sorted(os.listdir(ph))))
+
+
 def main():
     tmp = tempfile.mkdtemp(prefix="r_render_")
     try:
@@ -326,6 +395,7 @@ def main():
         test_progressive(tmp)
         test_instances(tmp)
         test_photon_files(tmp)
+        test_temporal_filtering(tmp)
     finally:
         shutil.rmtree(tmp)
     print("%d passed, %d failed" % (passed, failed))
