@@ -184,6 +184,10 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
 int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                 double tmax, long *tests);
 
+/* one light in proportion to its power (point lights 0..nlights-1, then
+ * the area lights), with its probability; -1 when no light has power */
+int sc_pick_light(const sc_scene *s, const sc_frame *fr, double u, double *prob);
+
 /* next-event estimation: chooses a light with probability proportional
  * to its power (u0) and a uniform point on it (u1, u2), as seen from p.
  * Returns 0 when the scene has no light with power. */

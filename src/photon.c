@@ -38,21 +38,10 @@ static mx_vec3 uniform_sphere(double u1, double u2)
 static int emit(const sc_scene *s, const sc_frame *fr, rn_state *r, mx_vec3 *org, mx_vec3 *dir,
                 double power[3])
 {
-    int n = s->nlights + s->nareas, lo = 0, hi = n, k;
-    double target = rn_uniform(r) * fr->light_total, w, pick;
-    if (!(fr->light_total > 0))
+    double pick;
+    int lo = sc_pick_light(s, fr, rn_uniform(r), &pick), k;
+    if (lo < 0)
         return 0;
-    while (lo < hi) {
-        int mid = (lo + hi) / 2;
-        if (fr->light_cdf[mid] <= target)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    if (lo >= n)
-        lo = n - 1;
-    w = fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0);
-    pick = w / fr->light_total;
     if (lo < s->nlights) {
         const sc_light_state *l = &fr->lights[lo];
         double f;
@@ -161,22 +150,11 @@ static int build_proj(const sc_scene *s, const sc_frame *fr, int li, rn_state *r
 static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *maps, rn_state *r,
                         mx_vec3 *org, mx_vec3 *dir, double power[3])
 {
-    int n = s->nlights + s->nareas, lo = 0, hi = n, k, cell;
-    double target = rn_uniform(r) * fr->light_total, w, pick, frac, u1, u2;
+    double pick, frac, u1, u2;
+    int lo = sc_pick_light(s, fr, rn_uniform(r), &pick), k, cell;
     mx_vec3 nl = mx_v3(0, 0, 1);
-    if (!(fr->light_total > 0))
+    if (lo < 0)
         return 0;
-    while (lo < hi) {
-        int mid = (lo + hi) / 2;
-        if (fr->light_cdf[mid] <= target)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    if (lo >= n)
-        lo = n - 1;
-    w = fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0);
-    pick = w / fr->light_total;
     if (!maps[lo].nset) { /* this light reaches nothing specular: no caustic */
         power[0] = power[1] = power[2] = 0;
         return 1;

@@ -858,14 +858,13 @@ double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi)
     return 1;
 }
 
-int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1, double u2,
-                    mx_vec3 p, sc_light_sample *out)
+int sc_pick_light(const sc_scene *s, const sc_frame *fr, double u, double *prob)
 {
-    int n = s->nlights + s->nareas, lo = 0, hi = n, k;
-    double target = u0 * fr->light_total, w;
-    if (!(fr->light_total > 0))
-        return 0;
-    while (lo < hi) { /* first entry with cdf > target */
+    int n = s->nlights + s->nareas, lo = 0, hi = n;
+    double target = u * fr->light_total;
+    if (!(fr->light_total > 0) || n == 0)
+        return -1;
+    while (lo < hi) { /* the first entry whose cumulative weight exceeds target */
         int mid = (lo + hi) / 2;
         if (fr->light_cdf[mid] <= target)
             lo = mid + 1;
@@ -874,8 +873,16 @@ int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1,
     }
     if (lo >= n)
         lo = n - 1;
-    w = fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0);
-    out->pdf = w / fr->light_total;
+    *prob = (fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0)) / fr->light_total;
+    return lo;
+}
+
+int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1, double u2,
+                    mx_vec3 p, sc_light_sample *out)
+{
+    int lo = sc_pick_light(s, fr, u0, &out->pdf), k;
+    if (lo < 0)
+        return 0;
     if (lo < s->nlights) {
         const sc_light_state *l = &fr->lights[lo];
         mx_vec3 wi = mx_norm(mx_sub(l->position, p));
