@@ -182,7 +182,7 @@ static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *m
 
 /* one photon path (sec. 3.1.3-3.1.4) */
 static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
-                  mx_vec3 org, mx_vec3 d, double power[3], rn_state *r)
+                  long want, mx_vec3 org, mx_vec3 d, double power[3], rn_state *r)
 {
     int depth, k, specular_only = 1;
     for (depth = 0; depth < MAX_BOUNCES; depth++) {
@@ -206,7 +206,7 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
             int caustic_path = specular_only && depth > 0;
             int store = which == FOR_CAUSTIC ? caustic_path
                                              : !caustic_path && (depth > 0 || first_hits);
-            if (store) {
+            if (store && (long)map->n < want) { /* max_(caustic_)photon_count bound the map */
                 pos[0] = h.p.x;
                 pos[1] = h.p.y;
                 pos[2] = h.p.z;
@@ -329,7 +329,7 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
                    : emit(s, fr, &r, &org, &d, power)))
             break;
         if (power[0] > 0 || power[1] > 0 || power[2] > 0)
-            trace(s, fr, map, which, first_hits, org, d, power, &r);
+            trace(s, fr, map, which, first_hits, want, org, d, power, &r);
     }
     if (proj) {
         for (l = 0; l < nl; l++)

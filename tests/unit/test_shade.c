@@ -456,7 +456,7 @@ START_TEST(white_furnace_photon_modes)
         memset(&ro, 0, sizeof ro);
         ro.seed = 4;
         ck_assert_int_eq(rd_render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
-        ck_assert_int_ge(st.photons_global, 50000);
+        ck_assert_int_eq(st.photons_global, 50000); /* max_photon_count bounds the map */
         ck_assert_int_eq(st.photons_caustic, 0); /* no specular surface: none traced */
         image_mean(&im, &mean, &se);
         ck_assert_msg(fabs(mean - 2.0) < 0.06, "mode %d: furnace %g, want 2", mode, mean);
