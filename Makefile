@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure
 
 all: r
 
@@ -67,6 +67,9 @@ build/release/kernel_bias: build/release/tools/kernel_bias.o build/release/libre
 
 kernel-bias: build/release/kernel_bias
 	build/release/kernel_bias
+
+tf-measure: r
+	python3 tools/tf_measure.py
 
 pm-measure: r
 	python3 tools/pm_measure.py

@@ -551,8 +551,40 @@ def anim():
     return s, None, cfg
 
 
+def tf_box(name, moving):
+    """12 frames in the area-lit box, static camera, for temporal filtering:
+    `move` slides the tall box across the floor (indirect light changes a
+    little); `caustic` rolls a glass sphere across it (its caustic moves,
+    as in the thesis' caustic_tf)."""
+    s = Scene(name, 0, 11)
+    s.add(Material("White", WHITE), Material("Red", RED), Material("Green", GREEN),
+          Material("Light", (1, 1, 1)))
+    s.add(quad_mesh("Floor", 10, 10, "White", (5, 5, 0), "+z"),
+          quad_mesh("Ceiling", 10, 10, "White", (5, 5, 10), "-z"),
+          quad_mesh("BackWall", 10, 10, "White", (5, 10, 5), "-y"),
+          quad_mesh("LeftWall", 10, 10, "Red", (0, 5, 5), "+x"),
+          quad_mesh("RightWall", 10, 10, "Green", (10, 5, 5), "-x"),
+          quad_mesh("AreaLight", AREA_SIZE, AREA_SIZE, "Light", (5, 5, 9.98), "-z"))
+    tde = "lom Light 1 1 1 %g\n" % AREA_INTENSITY
+    if moving == "move":
+        v, f = box(3, 3, 4)
+        s.add(Mesh("Box", v, f, "White", pos=[(0, (2.5, 6.0, 0)), (11, (7.5, 6.0, 0))],
+                   pivot=(0, 0, -2)))
+    else:
+        s.add(Material("Glass", (0.9, 0.95, 1.0), transparency=100))
+        v, f = geosphere(1.5, 2)
+        s.add(Mesh("Sphere", v, f, "Glass", smoothing=1,
+                   pos=[(0, (2.5, 5.0, 1.5)), (11, (7.5, 5.0, 1.5))]))
+        tde += "mat Glass\nkd 0 0 0\nkt 1 1 1\nri 1.5\n"
+    s.add(Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 4))], lens=50))
+    cfg = ("# %s.cfg: photon maps over 12 frames, for temporal filtering\n"
+           "render_mode RM_MONTE_CARLO_FAST\nres_x 128\nres_y 128\n" % name)
+    return s, tde, cfg
+
+
 def write_scenes(root="scenes"):
-    for build in (lambda: cornell(False), lambda: cornell(True), anim):
+    for build in (lambda: cornell(False), lambda: cornell(True), anim,
+                  lambda: tf_box("tf_move", "move"), lambda: tf_box("tf_caustic", "caustic")):
         scene, tde, cfg = build()
         base = os.path.join(root, scene.name, scene.name)
         scene.write(base + ".3ds")

@@ -191,7 +191,7 @@ def test_degenerate_keys(tmp):
 
 
 def test_demo_scenes_render(tmp):
-    for name in ("cornell", "cornell_area", "anim"):
+    for name in ("cornell", "cornell_area", "anim", "tf_move", "tf_caustic"):
         out = os.path.join(tmp, "demo_" + name)
         p = subprocess.run([R, "--set", "res_x=40", "--set", "res_y=30", "-o", out,
                             os.path.join(ROOT, "scenes", name, name + ".3ds")],
@@ -200,7 +200,7 @@ def test_demo_scenes_render(tmp):
         check(p.returncode == 0 and not [l for l in p.stderr.splitlines()
                                          if l.startswith(("warning", "error"))],
               "%s renders without warnings: %s" % (name, p.stderr[-300:]))
-        check(len(frames) == len(os.listdir(out)) == (24 if name == "anim" else 1),
+        check(len(frames) == len(os.listdir(out)) == {"anim": 24, "tf_move": 12, "tf_caustic": 12}.get(name, 1),
               "%s: every frame written" % name)
 
 
