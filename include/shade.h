@@ -39,6 +39,12 @@ mx_vec3 sh_reflect(mx_vec3 d, mx_vec3 n);
 /* refraction of unit d at unit n facing the incoming ray, eta = n_from /
  * n_to; returns 0 on total internal reflection */
 int sh_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t);
+/* the mirror direction of d at n, or at the geometric normal ngf (facing
+ * the incoming ray) when the smoothed n would send it into the surface */
+mx_vec3 sh_mirror(mx_vec3 d, mx_vec3 n, mx_vec3 ngf);
+/* the refracted direction through a surface of index ri, hit on its front
+ * or back: 1, or 0 with the mirror direction at total internal reflection */
+int sh_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3 *t);
 /* modified Phong BRDF value (eq. 1.4): kd/pi + ks (n+2)/(2 pi) cos^n alpha,
  * for unit wi (to the light), wo (to the viewer), normal nrm */
 void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,

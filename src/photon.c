@@ -241,21 +241,13 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
             specular_only = 0;
             org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
         } else if (xi < pd + pt) {
-            double eta = front ? 1.0 / m->ri : m->ri;
-            if (sh_refract(d, n, eta, &nd) && mx_dot(nd, ngf) < 0) {
-                org = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-            } else { /* total internal reflection */
-                nd = sh_reflect(d, n);
-                if (mx_dot(nd, ngf) <= 0)
-                    nd = sh_reflect(d, ngf);
-                org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-            }
+            org = sh_transmit(d, n, ngf, front, m->ri, &nd)
+                      ? mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)))
+                      : mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
             for (k = 0; k < 3; k++)
                 w[k] = m->kt[k] / pt;
         } else if (xi < pd + pt + pkr) {
-            nd = sh_reflect(d, n);
-            if (mx_dot(nd, ngf) <= 0)
-                nd = sh_reflect(d, ngf);
+            nd = sh_mirror(d, n, ngf);
             for (k = 0; k < 3; k++)
                 w[k] = m->kr[k] / pkr;
             org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
@@ -270,7 +262,7 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
                 if (mx_dot(nd, n) <= 0 || mx_dot(nd, ngf) <= 0)
                     return;
             } else {
-                nd = mx_dot(axis, ngf) > 0 ? axis : sh_reflect(d, ngf);
+                nd = sh_mirror(d, n, ngf);
             }
             for (k = 0; k < 3; k++)
                 w[k] = ks[k] / pks * g;
@@ -518,22 +510,16 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, 
     if (depth >= GATHER_DEPTH)
         return;
     if (avg3(m->kr) > 0) {
-        mx_vec3 rd = sh_reflect(d, n);
-        if (mx_dot(rd, ngf) <= 0)
-            rd = sh_reflect(d, ngf);
+        mx_vec3 rd = sh_mirror(d, n, ngf);
         gather(s, fr, win, mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p))), rd, depth + 1, L, c);
         for (k = 0; k < 3; k++)
             out[k] += m->kr[k] * L[k];
     }
     if (avg3(m->kt) > 0) {
-        double eta = front ? 1.0 / m->ri : m->ri;
         mx_vec3 t, p;
-        if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
-            p = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-        } else {
-            t = sh_reflect(d, n);
-            p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-        }
+        p = sh_transmit(d, n, ngf, front, m->ri, &t)
+                ? mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)))
+                : mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
         gather(s, fr, win, p, t, depth + 1, L, c);
         for (k = 0; k < 3; k++)
             out[k] += m->kt[k] * L[k];
@@ -624,9 +610,8 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx
         mirror = avg3(kr) > 0;
         glass = avg3(kt) > 0;
         if (glass) {
-            double eta = front ? 1.0 / m->ri : m->ri;
             mx_vec3 t;
-            if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
+            if (sh_transmit(d, n, ngf, front, m->ri, &t)) {
                 ph_radiance(s, fr, win, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
                             depth + 1, L, c, r);
                 for (k = 0; k < 3; k++)
@@ -638,9 +623,7 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx
             }
         }
         if (mirror) {
-            mx_vec3 rd = sh_reflect(d, n);
-            if (mx_dot(rd, ngf) <= 0)
-                rd = sh_reflect(d, ngf);
+            mx_vec3 rd = sh_mirror(d, n, ngf);
             ph_radiance(s, fr, win, p, rd, depth + 1, L, c, r);
             for (k = 0; k < 3; k++)
                 out[k] += kr[k] * L[k];

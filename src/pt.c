@@ -128,23 +128,14 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             count_emission = 0;
             org = p_out;
         } else if (xi < pd + ps + pr) {
-            nd = sh_reflect(d, n);
-            if (mx_dot(nd, ngf) <= 0)
-                nd = sh_reflect(d, ngf);
+            nd = sh_mirror(d, n, ngf);
             for (k = 0; k < 3; k++)
                 w[k] = kr[k] / pr;
             count_emission = 1;
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
-            double eta = front ? 1.0 / m->ri : m->ri;
-            if (sh_refract(d, n, eta, &nd) && mx_dot(nd, ngf) < 0) {
-                org = p_in;
-            } else { /* total internal reflection: the kt part is a mirror */
-                nd = sh_reflect(d, n);
-                if (mx_dot(nd, ngf) <= 0)
-                    nd = sh_reflect(d, ngf);
-                org = p_out;
-            }
+            /* at total internal reflection the kt part is a mirror */
+            org = sh_transmit(d, n, ngf, front, m->ri, &nd) ? p_in : p_out;
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
                 w[k] = kt[k] / ptr;
             count_emission = 1;

@@ -21,6 +21,22 @@ int sh_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t)
     return 1;
 }
 
+mx_vec3 sh_mirror(mx_vec3 d, mx_vec3 n, mx_vec3 ngf)
+{
+    mx_vec3 r = sh_reflect(d, n);
+    /* a smoothed normal may send it into the surface: then the flat one */
+    return mx_dot(r, ngf) > 0 ? r : sh_reflect(d, ngf);
+}
+
+int sh_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3 *t)
+{
+    /* entering through the front: eta = 1 / ri; leaving: ri */
+    if (sh_refract(d, n, front ? 1.0 / ri : ri, t) && mx_dot(*t, ngf) < 0)
+        return 1;
+    *t = sh_mirror(d, n, ngf); /* total internal reflection */
+    return 0;
+}
+
 void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
               mx_vec3 wo, double f[3])
 {
@@ -160,10 +176,9 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         mirror = kr[0] > 0 || kr[1] > 0 || kr[2] > 0;
         glass = kt[0] > 0 || kt[1] > 0 || kt[2] > 0;
         if (glass) {
-            /* entering through the front: eta = 1 / ri; leaving: ri */
-            double eta = front ? 1.0 / m->ri : m->ri, L[3];
+            double L[3];
             mx_vec3 t;
-            if (sh_refract(d, n, eta, &t) && mx_dot(t, ngf) < 0) {
+            if (sh_transmit(d, n, ngf, front, m->ri, &t)) {
                 mx_vec3 p = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
                 sh_radiance(s, fr, p, t, depth + 1, L, c, r);
                 for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
@@ -176,10 +191,8 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             }
         }
         if (mirror) {
-            mx_vec3 rd = sh_reflect(d, n), p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            mx_vec3 rd = sh_mirror(d, n, ngf), p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
             double L[3];
-            if (mx_dot(rd, ngf) <= 0) /* a smoothed normal sent it inside */
-                rd = sh_reflect(d, ngf);
             sh_radiance(s, fr, p, rd, depth + 1, L, c, r);
             for (k = 0; k < 3; k++) /* eq. 1.7 */
                 out[k] += kr[k] * L[k];
