@@ -49,6 +49,9 @@ int sh_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3
  * for unit wi (to the light), wo (to the viewer), normal nrm */
 void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
               mx_vec3 wo, double f[3]);
+/* orient a hit toward the ray of direction d: the geometric (*ngf) and
+ * smoothed (*n) normals on the side the ray sees; returns 1 on the front */
+int sh_facing(const sc_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n);
 /* the offset of secondary rays at p */
 double sh_offset(const sc_scene *s, mx_vec3 p);
 

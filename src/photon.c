@@ -194,9 +194,7 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
         if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
             return;
         m = &s->mats[h.mat];
-        front = mx_dot(h.ng, d) < 0;
-        ngf = front ? h.ng : mx_scale3(h.ng, -1);
-        n = front ? h.ns : mx_scale3(h.ns, -1);
+        front = sh_facing(&h, d, &ngf, &n);
         sc_coefficients(s, &h, kd, ks);
         pd = avg3(kd);
         if (pd > 0) {
@@ -494,9 +492,7 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, 
         return;
     }
     m = &s->mats[h.mat];
-    front = mx_dot(h.ng, d) < 0;
-    ngf = front ? h.ng : mx_scale3(h.ng, -1);
-    n = front ? h.ns : mx_scale3(h.ns, -1);
+    front = sh_facing(&h, d, &ngf, &n);
     sc_coefficients(s, &h, kd, ks);
     if (avg3(kd) > 0) {
         if (maps->has_irradiance && maps->irradiance.n > 0) {
@@ -543,9 +539,7 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx
     }
     m = &s->mats[h.mat];
     wo = mx_scale3(d, -1);
-    front = mx_dot(h.ng, wo) > 0;
-    ngf = front ? h.ng : mx_scale3(h.ng, -1);
-    n = front ? h.ns : mx_scale3(h.ns, -1);
+    front = sh_facing(&h, d, &ngf, &n);
     p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
     if (m->is_light && front)
         for (k = 0; k < 3; k++)

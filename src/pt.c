@@ -76,9 +76,7 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         }
         m = &s->mats[h.mat];
         wo = mx_scale3(d, -1);
-        front = mx_dot(h.ng, wo) > 0;
-        ngf = front ? h.ng : mx_scale3(h.ng, -1);
-        n = front ? h.ns : mx_scale3(h.ns, -1);
+        front = sh_facing(&h, d, &ngf, &n);
         /* emission: only where next-event estimation could not reach it
          * (camera rays and after mirror or refraction) */
         if (m->is_light && front && count_emission)

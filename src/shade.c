@@ -51,6 +51,15 @@ void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx
         f[c] = kd[c] / MX_PI + ks[c] * spec;
 }
 
+int sh_facing(const sc_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n)
+{
+    /* shade the side the ray sees */
+    int front = mx_dot(h->ng, d) < 0;
+    *ngf = front ? h->ng : mx_scale3(h->ng, -1);
+    *n = front ? h->ns : mx_scale3(h->ns, -1);
+    return front;
+}
+
 double sh_offset(const sc_scene *s, mx_vec3 p)
 {
     /* relative to the point's magnitude (the rounding of a hit point grows
@@ -156,10 +165,7 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     }
     m = &s->mats[h.mat];
     wo = mx_scale3(d, -1);
-    front = mx_dot(h.ng, wo) > 0;
-    /* shade the side the ray sees */
-    ngf = front ? h.ng : mx_scale3(h.ng, -1);
-    n = front ? h.ns : mx_scale3(h.ns, -1);
+    front = sh_facing(&h, d, &ngf, &n);
     if (m->is_light && front)
         for (k = 0; k < 3; k++)
             out[k] += m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
