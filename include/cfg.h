@@ -47,6 +47,7 @@ typedef struct {
     int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */
     int bilateral_weight;
+    double temporal_filter_noise; /* z of tf_params.noise */
     int tone_mapper;
     double max_radiance;  /* 0: no clamp */
     int precompute_irradiance;

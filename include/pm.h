@@ -75,8 +75,17 @@ double pm_kernel(int kernel, double d2, double r2);
  * kernel (the simple kernel with all k photons overestimates by k/(k-1)).
  * Photons arriving from behind the surface are skipped.  scratch holds k
  * entries.  Returns the photons used; E gets W per unit area (times kd/pi
- * it is the reflected radiance of eq. 3.8). */
+ * it is the reflected radiance of eq. 3.8).  var, when not NULL, gets
+ * the estimate's variance per channel, sum (DeltaPhi K(d))^2: the photons
+ * as a Poisson process, whose sum of contributions has that variance
+ * (within a few per cent of the k-NN estimate's own, test_pm.c). */
 int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
-                  double max_d2, int kernel, pm_found *scratch, double E[3]);
+                  double max_d2, int kernel, pm_found *scratch, double E[3], double *var);
+
+/* the relative variance var / E^2 of that estimate on a uniform density of
+ * equal photons: c / (k - 1) with c = E[K^2] / E[K]^2 over the disc (simple
+ * 1, cone 3/2, Gauss (1 - e^-4) / (1 - e^-2)^2, Epanechnikov 4/3); for
+ * estimates stored without their variance (precomputed irradiance) */
+double pm_relvar_uniform(int kernel, int k);
 
 #endif

@@ -19,17 +19,34 @@ double tf_shape(int type, double x);
 /* eq. 3.19: w[j + m] for j = -m..k, normalised to sum 1 */
 void tf_weights(int type, int M, int K, int m, int k, double *w);
 
+/* What one filter does: the cfg options of sec. 3.7 */
+typedef struct {
+    int type;             /* TEMPORAL_FILTER_* */
+    int M, K;             /* the window's largest extents back and forward */
+    double alpha;         /* eq. 3.20 */
+    int bilateral;        /* 1: the weights of sec. 3.7.3-3.7.4 */
+    int bilateral_weight; /* BILATERAL_* */
+    double noise;         /* z >= 0: differences up to z standard errors are noise [extension] */
+} tf_params;
+
 /* The filtered estimate (eq. 3.18) from L[j + m], j = -m..k (RGB).  The
  * window grows from the current frame in each direction while
  * |L_j - L_0| < alpha |L_0| (eq. 3.20, Euclidean norms) and stops at the
  * first frame that fails; with bilateral, the weights become
  * w_j g(d_j / d_max) renormalised, d_j = |L_j - L_0|, g = (1 - u)^2
  * (BILATERAL_SQUARED), 1 - u (eq. 3.21) or 1 - u^2 (eq. 3.23 as printed),
- * b_j = w_j when d_max = 0.  *used_m, *used_k get the window used (may be
- * NULL).  TEMPORAL_FILTER_NONE gives L_0. */
-void tf_filter(int type, int M, int K, int m, int k, double alpha, int bilateral,
-               int bilateral_weight, const double (*L)[3], double out[3], int *used_m,
-               int *used_k);
+ * b_j = w_j when d_max = 0.
+ * With noise z > 0 and var (var[j + m]: the variance of L_j summed over
+ * the channels) the difference that photon noise alone explains,
+ * z sqrt(var_j + var_0), is taken off d_j first, both in eq. 3.20 and in
+ * the bilateral weights: per-frame estimates of a still point differ by
+ * their noise, and measuring that noise as change would stop the window
+ * and keep the current frame's noise (doc/temporal.md).  z = 0 or
+ * var = NULL is the thesis exactly.
+ * *used_m, *used_k get the window used (may be NULL).
+ * TEMPORAL_FILTER_NONE gives L_0. */
+void tf_filter(const tf_params *p, int m, int k, const double (*L)[3], const double *var,
+               double out[3], int *used_m, int *used_k);
 
 /* the window of the options: M and K from temporal_filter_back/forward,
  * or (size - 1) / 2 each when those are -1 */

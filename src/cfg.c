@@ -76,6 +76,9 @@ static const cfg_info table[] = {
      "frames forward in the temporal window (K); -1: (temporal_filter_size-1)/2", 0},
     {"bilateral_weight", CFG_ENUM, OFF(bilateral_weight), "squared", 0, 0, bweights,
      "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0},
+    {"temporal_filter_noise", CFG_REAL, OFF(temporal_filter_noise), "0", 0, 100, NULL,
+     "z: frames whose estimates differ by less than z standard errors of photon noise pass "
+     "eq. 3.20 and keep full bilateral weight; 0: the thesis' test", 0},
     {"precompute_irradiance", CFG_INT, OFF(precompute_irradiance), "0", 0, 1, NULL,
      "1: final gathering looks up irradiance precomputed at every 4th global photon "
      "(Christensen 1999)", 0},

@@ -358,10 +358,10 @@ static int precompute(const sc_scene *s, ph_maps *maps)
         for (c = 0; c < 3; c++)
             x[c] = p->pos[c];
         pm_normal(&maps->global, p, n);
-        pm_irradiance(&maps->global, x, n, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E);
+        pm_irradiance(&maps->global, x, n, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E, NULL);
         if (maps->caustic.n >= 2 &&
             pm_irradiance(&maps->caustic, x, n, NORMAL_COS, kc, md * md, s->opt.kernel_type, f,
-                          Ec))
+                          Ec, NULL))
             for (c = 0; c < 3; c++)
                 E[c] += Ec[c];
         /* stored with the normal as its direction, so that pm_irradiance's
@@ -416,7 +416,7 @@ enum { MAP_GLOBAL, MAP_CAUSTIC, MAP_IRRADIANCE };
 /* the irradiance estimate of one map at p (eq. 3.8 with a kernel), or the
  * nearest precomputed irradiance */
 static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec3 p, mx_vec3 n,
-                       double E[3])
+                       double E[3], double *var)
 {
     pm_found found[512], *f = found;
     const pm_map *map = which == MAP_GLOBAL ? &maps->global
@@ -425,6 +425,8 @@ static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec
             : which == MAP_CAUSTIC ? s->opt.estimate_caustic_photon_count : 1;
     double x[3], nn[3], md = s->opt.max_search_dist, r2;
     E[0] = E[1] = E[2] = 0;
+    if (var)
+        *var = 0;
     if (map->n < (which == MAP_IRRADIANCE ? 1u : 2u))
         return;
     x[0] = p.x;
@@ -438,6 +440,10 @@ static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec
             E[0] = f->p->power[0];
             E[1] = f->p->power[1];
             E[2] = f->p->power[2];
+            /* stored without its variance: that of a uniform density */
+            if (var)
+                *var = (E[0] * E[0] + E[1] * E[1] + E[2] * E[2]) *
+                       pm_relvar_uniform(s->opt.kernel_type, s->opt.estimate_photon_count);
         }
         return;
     }
@@ -446,7 +452,12 @@ static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec
         if (!f)
             return;
     }
-    pm_irradiance(map, x, nn, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E);
+    {
+        double v[3];
+        pm_irradiance(map, x, nn, NORMAL_COS, k, md * md, s->opt.kernel_type, f, E, var ? v : NULL);
+        if (var)
+            *var = v[0] + v[1] + v[2];
+    }
     if (f != found)
         free(f);
 }
@@ -458,15 +469,22 @@ static void estimate(const sc_scene *s, const ph_window *win, int which, mx_vec3
     double E[3];
     int c;
     if (s->opt.temporal_filter_type == TEMPORAL_FILTER_NONE || win->m + win->k == 0) {
-        irradiance(s, win->maps[win->m], which, p, n, E);
+        irradiance(s, win->maps[win->m], which, p, n, E, NULL);
     } else {
-        double L[PH_WINDOW_MAX][3];
-        int j;
+        double L[PH_WINDOW_MAX][3], var[PH_WINDOW_MAX];
+        int j, noise = s->opt.temporal_filter_noise > 0;
+        tf_params tp;
+        tp.type = s->opt.temporal_filter_type;
+        tp.M = win->M;
+        tp.K = win->K;
+        tp.alpha = s->opt.temporal_filter_alpha;
+        tp.bilateral = s->opt.bilateral;
+        tp.bilateral_weight = s->opt.bilateral_weight;
+        tp.noise = s->opt.temporal_filter_noise;
         for (j = -win->m; j <= win->k; j++)
-            irradiance(s, win->maps[j + win->m], which, p, n, L[j + win->m]);
-        tf_filter(s->opt.temporal_filter_type, win->M, win->K, win->m, win->k,
-                  s->opt.temporal_filter_alpha, s->opt.bilateral, s->opt.bilateral_weight,
-                  (const double(*)[3])L, E, NULL, NULL);
+            irradiance(s, win->maps[j + win->m], which, p, n, L[j + win->m],
+                       noise ? &var[j + win->m] : NULL);
+        tf_filter(&tp, win->m, win->k, (const double(*)[3])L, noise ? var : NULL, E, NULL, NULL);
     }
     for (c = 0; c < 3; c++)
         out[c] += kd[c] / MX_PI * E[c];

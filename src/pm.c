@@ -314,11 +314,13 @@ double pm_kernel(int kernel, double d2, double r2)
 }
 
 int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
-                  double max_d2, int kernel, pm_found *scratch, double E[3])
+                  double max_d2, int kernel, pm_found *scratch, double E[3], double *var)
 {
     double r2;
     int cnt = pm_locate(m, x, n, min_cos, k, max_d2, scratch, &r2), i, used = 0;
     E[0] = E[1] = E[2] = 0;
+    if (var)
+        var[0] = var[1] = var[2] = 0;
     if (cnt < 2)
         return 0;
     /* scratch[0] is the farthest: it sets r and is left out */
@@ -332,7 +334,33 @@ int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double 
         E[0] += p->power[0] * w;
         E[1] += p->power[1] * w;
         E[2] += p->power[2] * w;
+        if (var) {
+            /* each photon's contribution squared: the variance of a sum of
+             * Poisson-scattered contributions */
+            var[0] += (p->power[0] * w) * (p->power[0] * w);
+            var[1] += (p->power[1] * w) * (p->power[1] * w);
+            var[2] += (p->power[2] * w) * (p->power[2] * w);
+        }
         used++;
     }
     return used;
+}
+
+double pm_relvar_uniform(int kernel, int k)
+{
+    double c;
+    switch (kernel) {
+    case PM_KERNEL_CONE:
+        c = 1.5;
+        break;
+    case PM_KERNEL_GAUSS:
+        c = (1 - exp(-4.0)) / ((1 - exp(-2.0)) * (1 - exp(-2.0)));
+        break;
+    case PM_KERNEL_EPANECHNIKOV:
+        c = 4.0 / 3;
+        break;
+    default:
+        c = 1;
+    }
+    return k > 1 ? c / (k - 1) : c;
 }

@@ -38,17 +38,34 @@ static double dist(const double a[3], const double b[3])
     return sqrt(x * x + y * y + z * z);
 }
 
-void tf_filter(int type, int M, int K, int m, int k, double alpha, int bilateral,
-               int bilateral_weight, const double (*L)[3], double out[3], int *used_m,
-               int *used_k)
+/* d_j less what noise explains (never below 0) */
+static double excess(const double (*L)[3], const double *var, double z, int m, int j)
+{
+    double d = dist(L[m + j], L[m]);
+    if (var && z > 0)
+        d -= z * sqrt(var[m + j] + var[m]);
+    return d > 0 ? d : 0;
+}
+
+/* eq. 3.20 for frame j: d_j < alpha |L_0| (+ z sigma); with z = 0 the
+ * plain test, which fails at L_0 = 0 for every frame */
+static int accept(const double (*L)[3], const double *var, double z, double lim, int m, int j)
+{
+    double d = excess(L, var, z, m, j);
+    return d < lim || (d <= 0 && var && z > 0);
+}
+
+void tf_filter(const tf_params *p, int m, int k, const double (*L)[3], const double *var,
+               double out[3], int *used_m, int *used_k)
 {
     const double *l0 = L[m];
     double n0 = sqrt(l0[0] * l0[0] + l0[1] * l0[1] + l0[2] * l0[2]), w[TF_MAX], dmax = 0, sum = 0;
+    double z = p->noise, lim = p->alpha * n0;
     int mm = 0, kk = 0, j, c;
     out[0] = l0[0];
     out[1] = l0[1];
     out[2] = l0[2];
-    if (type == TEMPORAL_FILTER_NONE || m + k + 1 > TF_MAX) {
+    if (p->type == TEMPORAL_FILTER_NONE || m + k + 1 > TF_MAX) {
         if (used_m)
             *used_m = 0;
         if (used_k)
@@ -56,23 +73,23 @@ void tf_filter(int type, int M, int K, int m, int k, double alpha, int bilateral
         return;
     }
     /* eq. 3.20, growing each way until a frame differs too much */
-    while (mm < m && dist(L[m - mm - 1], l0) < alpha * n0)
+    while (mm < m && accept(L, var, z, lim, m, -mm - 1))
         mm++;
-    while (kk < k && dist(L[m + kk + 1], l0) < alpha * n0)
+    while (kk < k && accept(L, var, z, lim, m, kk + 1))
         kk++;
-    tf_weights(type, M, K, mm, kk, w);
-    if (bilateral) {
+    tf_weights(p->type, p->M, p->K, mm, kk, w);
+    if (p->bilateral) {
         for (j = -mm; j <= kk; j++) {
-            double d = dist(L[m + j], l0);
+            double d = excess(L, var, z, m, j);
             if (d > dmax)
                 dmax = d;
         }
         if (dmax > 0) {
             for (j = -mm; j <= kk; j++) {
-                double u = dist(L[m + j], l0) / dmax, g;
-                g = bilateral_weight == BILATERAL_LINEAR           ? 1 - u
-                    : bilateral_weight == BILATERAL_ONE_MINUS_SQUARE ? 1 - u * u
-                                                                     : (1 - u) * (1 - u);
+                double u = excess(L, var, z, m, j) / dmax, g;
+                g = p->bilateral_weight == BILATERAL_LINEAR           ? 1 - u
+                    : p->bilateral_weight == BILATERAL_ONE_MINUS_SQUARE ? 1 - u * u
+                                                                        : (1 - u) * (1 - u);
                 w[j + mm] *= g;
                 sum += w[j + mm];
             }

@@ -57,7 +57,7 @@ int main(void)
                         int c, j;
                         truth = field ? N / 150.0 * (1 + x[0] / 10) : N / 100.0;
                         for (kern = 0; kern < 4; kern++) {
-                            pm_irradiance(&map, x, n, 0.9, k, HUGE_VAL, kern, f, E);
+                            pm_irradiance(&map, x, n, 0.9, k, HUGE_VAL, kern, f, E, NULL);
                             bias[kern] += E[0] / truth - 1;
                         }
                         c = pm_locate(&map, x, n, 0.9, k, HUGE_VAL, f, &r2);

@@ -208,7 +208,7 @@ START_TEST(uniform_density_same_under_every_kernel)
             for (q = 0; q < nq; q++) {
                 double x[3] = {3 + 4 * rnd(&s), 3 + 4 * rnd(&s), 0}, n[3] = {0, 0, 1}, E[3];
                 for (kern = 0; kern < 4; kern++) {
-                    ck_assert_int_eq(pm_irradiance(&m, x, n, 0.9, k, HUGE_VAL, kern, f, E), k - 1);
+                    ck_assert_int_eq(pm_irradiance(&m, x, n, 0.9, k, HUGE_VAL, kern, f, E, NULL), k - 1);
                     sum[kern] += E[0];
                     sum2[kern] += E[0] * E[0];
                 }
@@ -226,6 +226,57 @@ START_TEST(uniform_density_same_under_every_kernel)
 }
 END_TEST
 
+START_TEST(variance_estimate_matches_spread_across_maps)
+{
+    /* independent maps of photons with powers in [0.5, 1.5] scattered
+     * uniformly over [0,10]^2: the variance the estimate reports must match
+     * the spread of the estimates themselves across maps, for every kernel,
+     * and the uniform-density formula for equal powers (the check fails
+     * with the squares left out or with the k-th photon counted) */
+    uint64_t s = 4242;
+    int kern, trial, q, equal;
+    const int k = 50, trials = 200;
+    const size_t N = 20000;
+    static const double qx[4][2] = {{3, 3}, {3, 7}, {7, 3}, {7, 7}};
+    pm_found *f = malloc(sizeof *f * (size_t)k);
+    for (equal = 0; equal < 2; equal++) {
+        double sum[4] = {0}, sum2[4] = {0}, vsum[4] = {0};
+        for (trial = 0; trial < trials; trial++) {
+            pm_map m;
+            size_t i;
+            pm_init(&m);
+            for (i = 0; i < N; i++) {
+                double p[3] = {rnd(&s) * 10, rnd(&s) * 10, 0}, d[3] = {0, 0, 1}, pw[3];
+                pw[0] = pw[1] = pw[2] = equal ? 1 : 0.5 + rnd(&s);
+                ck_assert_int_eq(pm_store(&m, p, pw, d, d), 0);
+            }
+            ck_assert_int_eq(pm_balance(&m), 0);
+            for (q = 0; q < 4; q++) {
+                double x[3] = {qx[q][0], qx[q][1], 0}, n[3] = {0, 0, 1}, E[3], v[3];
+                for (kern = 0; kern < 4; kern++) {
+                    pm_irradiance(&m, x, n, 0.9, k, HUGE_VAL, kern, f, E, v);
+                    sum[kern] += E[0];
+                    sum2[kern] += E[0] * E[0];
+                    vsum[kern] += v[0];
+                }
+            }
+            pm_release(&m);
+        }
+        for (kern = 0; kern < 4; kern++) {
+            double n = trials * 4.0, mean = sum[kern] / n;
+            double spread = (sum2[kern] / n - mean * mean) * n / (n - 1), est = vsum[kern] / n;
+            ck_assert_msg(fabs(est / spread - 1) < 0.2, "kernel %d: reported %g, spread %g", kern,
+                          est, spread);
+            if (equal)
+                ck_assert_msg(fabs(pm_relvar_uniform(kern, k) * mean * mean / spread - 1) < 0.2,
+                              "kernel %d: uniform formula %g, spread %g", kern,
+                              pm_relvar_uniform(kern, k) * mean * mean, spread);
+        }
+    }
+    free(f);
+}
+END_TEST
+
 Suite *suite_pm(void)
 {
     Suite *s = suite_create("pm");
@@ -236,6 +287,7 @@ Suite *suite_pm(void)
     tcase_add_test(t, direction_compression);
     tcase_add_test(t, kernels_integrate_to_one);
     tcase_add_test(t, uniform_density_same_under_every_kernel);
+    tcase_add_test(t, variance_estimate_matches_spread_across_maps);
     suite_add_tcase(s, t);
     return s;
 }

@@ -9,6 +9,21 @@
 #include "tf.h"
 #include "util.h"
 
+/* tf_filter with the options spelled out, the thesis' test (noise 0) */
+static void filt(int type, int M, int K, int m, int k, double alpha, int bilateral, int form,
+                 const double (*L)[3], double out[3], int *um, int *uk)
+{
+    tf_params p;
+    p.type = type;
+    p.M = M;
+    p.K = K;
+    p.alpha = alpha;
+    p.bilateral = bilateral;
+    p.bilateral_weight = form;
+    p.noise = 0;
+    tf_filter(&p, m, k, L, NULL, out, um, uk);
+}
+
 START_TEST(weights)
 {
     int type, M, K, m, k;
@@ -51,7 +66,7 @@ START_TEST(static_scene_is_the_mean)
             L[j][c] = 1 + 0.05 * sin(3.0 * j + c);
             mean[c] += L[j][c] / 7;
         }
-    tf_filter(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
+    filt(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
     ck_assert(um == 3 && uk == 3);
     for (c = 0; c < 3; c++)
         ck_assert(fabs(out[c] - mean[c]) < 1e-15);
@@ -59,7 +74,7 @@ START_TEST(static_scene_is_the_mean)
     for (j = 0; j < 7; j++)
         L[j][0] = L[j][1] = L[j][2] = 0.7;
     for (c = TEMPORAL_FILTER_SIMPLE; c <= TEMPORAL_FILTER_EPANECHNIKOV; c++) {
-        tf_filter(c, 3, 3, 3, 3, 0.33, 1, BILATERAL_SQUARED, (const double(*)[3])L, out, NULL, NULL);
+        filt(c, 3, 3, 3, 3, 0.33, 1, BILATERAL_SQUARED, (const double(*)[3])L, out, NULL, NULL);
         ck_assert(fabs(out[0] - 0.7) < 1e-15);
     }
 }
@@ -72,15 +87,15 @@ START_TEST(step_change_stops_the_window)
     int j, um, uk;
     for (j = 0; j < 7; j++)
         L[j][0] = L[j][1] = L[j][2] = j - 3 >= 2 ? 2.0 : 1.0;
-    tf_filter(TEMPORAL_FILTER_CONE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
+    filt(TEMPORAL_FILTER_CONE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
     ck_assert_int_eq(um, 3);
     ck_assert_int_eq(uk, 1);
     ck_assert(fabs(out[0] - 1.0) < 1e-15); /* the bright frames are left out */
     /* a huge alpha lets them in (thesis Fig. 3.12 b) */
-    tf_filter(TEMPORAL_FILTER_CONE, 3, 3, 3, 3, 2.333, 0, 0, (const double(*)[3])L, out, &um, &uk);
+    filt(TEMPORAL_FILTER_CONE, 3, 3, 3, 3, 2.333, 0, 0, (const double(*)[3])L, out, &um, &uk);
     ck_assert(uk == 3 && out[0] > 1.0);
     /* none: the current frame alone */
-    tf_filter(TEMPORAL_FILTER_NONE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
+    filt(TEMPORAL_FILTER_NONE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
     ck_assert(um == 0 && uk == 0 && out[0] == 1.0);
 }
 END_TEST
@@ -95,7 +110,7 @@ START_TEST(bilateral_forms)
     int j;
     for (j = 0; j < 3; j++)
         L[j][0] = L[j][1] = L[j][2] = 1.0 + 0.1 * j;
-    tf_filter(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, BILATERAL_LINEAR, (const double(*)[3])L, out,
+    filt(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, BILATERAL_LINEAR, (const double(*)[3])L, out,
               NULL, NULL);
     ck_assert(fabs(out[0] - 1.1) < 1e-15);
     L[0][0] = L[0][1] = L[0][2] = 1.05; /* u = 1/2 on the left, 1 on the right */
@@ -106,7 +121,7 @@ START_TEST(bilateral_forms)
         int f;
         for (f = 0; f < 3; f++) {
             double want = (w[0] * g[f] * 1.05 + w[1] * 1.1) / (w[0] * g[f] + w[1]);
-            tf_filter(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, forms[f], (const double(*)[3])L,
+            filt(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, forms[f], (const double(*)[3])L,
                       out, NULL, NULL);
             ck_assert_msg(fabs(out[0] - want) < 1e-14, "form %d: %.15g vs %.15g", f, out[0], want);
         }
@@ -126,6 +141,50 @@ START_TEST(window_from_options)
 }
 END_TEST
 
+START_TEST(noise_aware_window)
+{
+    /* Frames of a still point whose estimates scatter by their noise
+     * (standard error 0.15 per channel, 0.26 on the RGB norm): the
+     * thesis' test (alpha 0.33) stops at the first frame 0.4 away; with
+     * z = 2 (2 sqrt(2) 0.26 = 0.73 of slack on the norm) the whole window
+     * is used and the simple filter gives the mean.  A real step of 3
+     * (about 8 standard errors of the difference) still stops it, and
+     * with var = NULL or z = 0 the result is the thesis' bit for bit. */
+    double L[7][3], var[7], out[3], ref[3], mean = 0;
+    static const double v[7] = {1.0, 0.75, 1.2, 1.0, 1.4, 0.8, 1.1};
+    int j, um, uk;
+    tf_params p = {TEMPORAL_FILTER_SIMPLE, 3, 3, 0.33, 0, BILATERAL_SQUARED, 2};
+    for (j = 0; j < 7; j++) {
+        L[j][0] = L[j][1] = L[j][2] = v[j];
+        var[j] = 3 * 0.15 * 0.15; /* 0.15 per channel */
+        mean += v[j] / 7;
+    }
+    filt(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, ref, &um, &uk);
+    ck_assert(uk == 0); /* 1.4 vs 1.0: 0.4 > 0.33 */
+    tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, &um, &uk);
+    ck_assert(um == 3 && uk == 3);
+    ck_assert(fabs(out[0] - mean) < 1e-14);
+    tf_filter(&p, 3, 3, (const double(*)[3])L, NULL, out, &um, &uk);
+    ck_assert(out[0] == ref[0] && uk == 0);
+    /* bilateral: differences within the noise keep full weight */
+    p.bilateral = 1;
+    tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, NULL, NULL);
+    ck_assert(fabs(out[0] - mean) < 1e-14);
+    /* a step change far beyond the noise stops the window */
+    L[5][0] = L[5][1] = L[5][2] = 4;
+    p.bilateral = 0;
+    tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, &um, &uk);
+    ck_assert(um == 3 && uk == 1);
+    /* L_0 = 0 with nothing around it: neighbours within the noise join */
+    for (j = 0; j < 7; j++)
+        L[j][0] = L[j][1] = L[j][2] = j == 3 ? 0 : 0.05;
+    tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, &um, &uk);
+    ck_assert(um == 3 && uk == 3 && out[0] > 0);
+    filt(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
+    ck_assert(um == 0 && uk == 0 && out[0] == 0); /* the thesis' test never passes at 0 */
+}
+END_TEST
+
 Suite *suite_tf(void)
 {
     Suite *s = suite_create("tf");
@@ -134,6 +193,7 @@ Suite *suite_tf(void)
     tcase_add_test(t, static_scene_is_the_mean);
     tcase_add_test(t, step_change_stops_the_window);
     tcase_add_test(t, bilateral_forms);
+    tcase_add_test(t, noise_aware_window);
     tcase_add_test(t, window_from_options);
     suite_add_tcase(s, t);
     return s;
