@@ -60,4 +60,22 @@ int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void
 int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
                    err_ctx *e);
 
+/* A contact sheet: frames shrunk to thumbnails in a grid of `cols`
+ * columns, in order, row by row, IMG_SHEET_GAP dark pixels between them. */
+#define IMG_SHEET_GAP 2
+typedef struct {
+    int cols, rows, tw, th; /* grid and thumbnail size */
+    int w, h;               /* the sheet's size */
+    unsigned char *rgb;     /* w * h * 3 */
+} img_sheet;
+
+/* A sheet for n frames of w x h: thumbnails at most max_w wide (never
+ * enlarged), up to max_cols columns.  0, or -1 with e set (bad sizes, no
+ * memory; sh left empty). */
+int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e);
+/* Shrinks frame i (w x h 8-bit RGB, any size: it is resampled to the
+ * thumbnail) by averaging the source pixels each thumbnail pixel covers. */
+void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h);
+void img_sheet_free(img_sheet *sh);
+
 #endif

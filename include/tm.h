@@ -48,7 +48,13 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char *
  * pfsinrgbe reads), so a damaged one stops the run with one message naming
  * it whichever path is used, and the built-in path maps the same image.  Returns the
  * number of files converted, or -1 with e set (also for a directory
- * without .hdr files). */
-int tm_dir(const char *dir, double gamma, int mode, err_ctx *e);
+ * without .hdr files).  With sheet not NULL, a contact sheet of all the
+ * frames (img_sheet) is written there too, once all JPEGs are. */
+int tm_dir(const char *dir, double gamma, int mode, const char *sheet, err_ctx *e);
+
+/* the contact sheet tm_dir writes to `sheet` (when not NULL) after the
+ * JPEGs: every frame in name order, at most this wide, this many a row */
+#define TM_SHEET_WIDTH 160
+#define TM_SHEET_COLUMNS 8
 
 #endif

@@ -646,3 +646,70 @@ int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, in
     free(j);
     return af_commit(&af, path, e);
 }
+
+/* ---- contact sheets ------------------------------------------------------------ */
+
+int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e)
+{
+    size_t bytes;
+    memset(sh, 0, sizeof *sh);
+    if (n < 1 || w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM || max_w < 1 || max_cols < 1)
+        return err_set(e, "contact sheet: bad size (%d frames of %d x %d)", n, w, h);
+    sh->tw = w < max_w ? w : max_w;
+    sh->th = (int)((double)h * sh->tw / w + 0.5);
+    if (sh->th < 1)
+        sh->th = 1;
+    sh->cols = n < max_cols ? n : max_cols;
+    sh->rows = (n + sh->cols - 1) / sh->cols;
+    sh->w = sh->cols * sh->tw + (sh->cols + 1) * IMG_SHEET_GAP;
+    sh->h = sh->rows * sh->th + (sh->rows + 1) * IMG_SHEET_GAP;
+    if (sh->w > IMG_MAX_DIM || sh->h > IMG_MAX_DIM)
+        return err_set(e, "contact sheet: %d frames make a sheet %d x %d, over %d", n, sh->w,
+                       sh->h, IMG_MAX_DIM);
+    bytes = (size_t)sh->w * (size_t)sh->h * 3;
+    sh->rgb = malloc(bytes);
+    if (!sh->rgb) {
+        memset(sh, 0, sizeof *sh);
+        return err_set(e, "contact sheet: out of memory");
+    }
+    memset(sh->rgb, 24, bytes);
+    return 0;
+}
+
+void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h)
+{
+    int x0, y0, x, y;
+    if (!sh->rgb || i < 0 || i >= sh->cols * sh->rows || w < 1 || h < 1)
+        return;
+    x0 = IMG_SHEET_GAP + (i % sh->cols) * (sh->tw + IMG_SHEET_GAP);
+    y0 = IMG_SHEET_GAP + (i / sh->cols) * (sh->th + IMG_SHEET_GAP);
+    for (y = 0; y < sh->th; y++) {
+        /* the source rows [ya, yb) this thumbnail row covers, at least one */
+        int ya = (int)((long long)y * h / sh->th), yb = (int)((long long)(y + 1) * h / sh->th);
+        if (yb <= ya)
+            yb = ya + 1;
+        for (x = 0; x < sh->tw; x++) {
+            int xa = (int)((long long)x * w / sh->tw), xb = (int)((long long)(x + 1) * w / sh->tw);
+            unsigned long sum[3] = {0, 0, 0}, cnt = 0;
+            int u, v, c;
+            unsigned char *o = sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3;
+            if (xb <= xa)
+                xb = xa + 1;
+            for (v = ya; v < yb; v++)
+                for (u = xa; u < xb; u++) {
+                    const unsigned char *p = rgb8 + ((size_t)v * w + (size_t)u) * 3;
+                    for (c = 0; c < 3; c++)
+                        sum[c] += p[c];
+                    cnt++;
+                }
+            for (c = 0; c < 3; c++)
+                o[c] = (unsigned char)((sum[c] + cnt / 2) / cnt);
+        }
+    }
+}
+
+void img_sheet_free(img_sheet *sh)
+{
+    free(sh->rgb);
+    memset(sh, 0, sizeof *sh);
+}

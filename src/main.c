@@ -260,7 +260,7 @@ static void usage(FILE *o)
     fprintf(o,
             "usage: ./r [options] scene.3ds     render every frame to scene/frame_NNNN.hdr\n"
             "       ./r --info [-f A:B] scene.3ds   print the scene as JSON, render nothing\n"
-            "       ./r -t DIR                  tone-map DIR/*.hdr to JPEG\n"
+            "       ./r -t DIR [--sheet F.jpg]  tone-map DIR/*.hdr to JPEG (and a contact sheet)\n"
             "\n"
             "options:\n"
             "  --help                 this text\n"
@@ -334,7 +334,7 @@ static int parse_frames(const char *s, int *a, int *b)
 int main(int argc, char **argv)
 {
     const char *scene = NULL, *sets[MAX_SETS], *camera = NULL, *outdir = NULL;
-    const char *tonemap_dir = NULL;
+    const char *tonemap_dir = NULL, *sheet = NULL;
     run_opts rn;
     int nsets = 0, info = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
     long threads = 0, seed = 1;
@@ -365,7 +365,7 @@ int main(int argc, char **argv)
                    !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
                    !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
                    !strcmp(a, "--time-budget") || !strcmp(a, "--save-photons") ||
-                   !strcmp(a, "--load-photons")) {
+                   !strcmp(a, "--load-photons") || !strcmp(a, "--sheet")) {
             const char *v;
             if (i + 1 >= argc) {
                 fprintf(stderr, "error: option %s needs a value (./r --help)\n", a);
@@ -415,6 +415,8 @@ int main(int argc, char **argv)
                 outdir = v;
             } else if (!strcmp(a, "-t")) {
                 tonemap_dir = v;
+            } else if (!strcmp(a, "--sheet")) {
+                sheet = v;
             }
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "error: unknown option '%s' (./r --help lists them)\n", a);
@@ -443,7 +445,7 @@ int main(int argc, char **argv)
                 fprintf(stderr, "error: %s\n", e.msg);
                 return 2;
             }
-        n = tm_dir(tonemap_dir, opt.gamma_correction, opt.tone_mapper, &e);
+        n = tm_dir(tonemap_dir, opt.gamma_correction, opt.tone_mapper, sheet, &e);
         if (n < 0) {
             fprintf(stderr, "error: %s\n", e.msg);
             return 1;
@@ -454,6 +456,10 @@ int main(int argc, char **argv)
                     ? "built-in Drago 2003"
                     : "pfstools: pfstmo_drago03");
         return 0;
+    }
+    if (sheet) {
+        fprintf(stderr, "error: --sheet goes with -t DIR\n");
+        return 2;
     }
     if (!scene) {
         usage(stderr);

@@ -458,11 +458,13 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
     return 0;
 }
 
-int tm_dir(const char *dir, double gamma, int mode, err_ctx *e)
+int tm_dir(const char *dir, double gamma, int mode, const char *sheet, err_ctx *e)
 {
     char **names;
     size_t n, i;
     int use_pfs, done = 0, failed = 0;
+    img_sheet sh;
+    memset(&sh, 0, sizeof sh);
     if (mode != TM_AUTO && mode != TM_BUILTIN && mode != TM_PFSTOOLS)
         return err_set(e, "%s: tone mapping: unknown mode %d (0 auto, 1 built-in, 2 pfstools)",
                        dir, mode);
@@ -507,6 +509,11 @@ int tm_dir(const char *dir, double gamma, int mode, err_ctx *e)
             }
             if (rc == 0)
                 rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, e);
+            /* the sheet takes the first frame's shape; others are resampled to it */
+            if (rc == 0 && sheet && !sh.rgb)
+                rc = img_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, e);
+            if (rc == 0 && sheet)
+                img_sheet_put(&sh, (int)i, rgb8, w, h);
             img_free(&im);
         }
         free(rgb8);
@@ -519,5 +526,8 @@ int tm_dir(const char *dir, double gamma, int mode, err_ctx *e)
         done++;
     }
     free_names(names, n);
+    if (!failed && sheet && img_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
+        failed = 1;
+    img_sheet_free(&sh);
     return failed ? -1 : done;
 }

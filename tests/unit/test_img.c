@@ -996,7 +996,7 @@ START_TEST(tm_dir_both_paths)
     write_bytes(path, "x", 1);
 
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_PFSTOOLS, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_PFSTOOLS, NULL, &e) == 3, "%s", e.msg);
     listing(dir, list, sizeof list);
     ck_assert_str_eq(list, ".hidden.hdr frame_0001.hdr frame_0001.jpg frame_0002.hdr "
                            "frame_0002.jpg frame_0003.hdr frame_0003.jpg notes.txt");
@@ -1007,7 +1007,7 @@ START_TEST(tm_dir_both_paths)
         ck_assert(w == 97 && h == 61);
     }
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_BUILTIN, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_BUILTIN, NULL, &e) == 3, "%s", e.msg);
     for (k = 0; k < 3; k++) {
         unsigned char *builtin;
         snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k + 1);
@@ -1021,7 +1021,7 @@ START_TEST(tm_dir_both_paths)
         free(builtin);
     }
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, NULL, &e) == 3, "%s", e.msg);
     listing(dir, list, sizeof list);
     ck_assert_str_eq(list, ".hidden.hdr frame_0001.hdr frame_0001.jpg frame_0002.hdr "
                            "frame_0002.jpg frame_0003.hdr frame_0003.jpg notes.txt");
@@ -1039,22 +1039,22 @@ START_TEST(tm_dir_errors)
     tmpdir(dir, sizeof dir);
 
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, &e), -1);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, dir) && strstr(e.msg, "empty directory"), "%s", e.msg);
     snprintf(path, sizeof path, "%s/a.txt", dir);
     write_bytes(path, "x", 1);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_AUTO, &e), -1);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_AUTO, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, "no file ends in .hdr"), "%s", e.msg);
     snprintf(path, sizeof path, "%s/none", dir);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(path, 2.2, TM_AUTO, &e), -1);
+    ck_assert_int_eq(tm_dir(path, 2.2, TM_AUTO, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, "none: No such file"), "%s", e.msg);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, 3, &e), -1);
+    ck_assert_int_eq(tm_dir(dir, 2.2, 3, NULL, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, "unknown mode"));
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, -1, TM_BUILTIN, &e), -1);
+    ck_assert_int_eq(tm_dir(dir, -1, TM_BUILTIN, NULL, &e), -1);
 
     /* a damaged frame among good ones: one message naming it, either path */
     make_frames(dir, 2);
@@ -1063,12 +1063,12 @@ START_TEST(tm_dir_errors)
     write_bytes(path, d, n / 2);
     free(d);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, &e), -1);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
     ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "truncated"), "%s",
                   e.msg);
     if (tm_pfstools_available()) {
         err_init(&e, NULL, NULL);
-        ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, &e), -1);
+        ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
         ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
         /* tm_pfstools alone on a bad file: pfsinrgbe's own complaint */
         {
@@ -1086,16 +1086,81 @@ START_TEST(tm_dir_errors)
     setenv("PATH", "/nonexistent", 1);
     ck_assert_int_eq(tm_pfstools_available(), 0);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, &e), -1);
+    ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, "not found on PATH") != NULL, "%s", e.msg);
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, &e) == 1, "%s", e.msg);
+    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, NULL, &e) == 1, "%s", e.msg);
     if (old_path)
         setenv("PATH", old_path, 1);
     else
         unsetenv("PATH");
     free(old_path);
     rm_rf(dir);
+}
+END_TEST
+
+START_TEST(contact_sheet)
+{
+    /* thumbnails are area averages placed row by row with gaps between;
+     * tm_dir writes the sheet of all frames */
+    img_sheet sh;
+    err_ctx e;
+    unsigned char src[8 * 4 * 3], big[160 * 80 * 3], *jpg;
+    char base[64], path[512];
+    int i, x, y, c, w, h;
+    rng r = {7};
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_sheet_init(&sh, 3, 8, 4, 4, 2, &e), 0);
+    ck_assert(sh.tw == 4 && sh.th == 2 && sh.cols == 2 && sh.rows == 2);
+    ck_assert(sh.w == 2 * 4 + 3 * IMG_SHEET_GAP && sh.h == 2 * 2 + 3 * IMG_SHEET_GAP);
+    for (i = 0; i < 3; i++) {
+        for (y = 0; y < 4; y++)
+            for (x = 0; x < 8; x++)
+                for (c = 0; c < 3; c++) /* left half dark, right half bright */
+                    src[(y * 8 + x) * 3 + c] = (unsigned char)(x < 4 ? 10 * (i + 1) + c : 250 - c);
+        img_sheet_put(&sh, i, src, 8, 4);
+    }
+    for (i = 0; i < 4; i++)
+        for (y = 0; y < 2; y++)
+            for (x = 0; x < 4; x++) {
+                int X = IMG_SHEET_GAP + (i % 2) * (4 + IMG_SHEET_GAP) + x;
+                int Y = IMG_SHEET_GAP + (i / 2) * (2 + IMG_SHEET_GAP) + y;
+                const unsigned char *p = sh.rgb + ((size_t)Y * sh.w + X) * 3;
+                for (c = 0; c < 3; c++)
+                    ck_assert_int_eq(p[c], i == 3 ? 24 : x < 2 ? 10 * (i + 1) + c : 250 - c);
+            }
+    ck_assert_int_eq(sh.rgb[0], 24); /* a gap */
+    /* 160 x 80 into 40 x 20: each thumbnail pixel is its 4 x 4 block's mean */
+    for (i = 0; i < (int)sizeof big; i++)
+        big[i] = (unsigned char)(rnd(&r) * 256);
+    img_sheet_put(&sh, 0, big, 160, 80); /* resampled to the 4 x 2 cell: 40 x 40 blocks */
+    for (y = 0; y < 2; y++)
+        for (x = 0; x < 4; x++)
+            for (c = 0; c < 3; c++) {
+                unsigned long sum = 0;
+                int u, v;
+                for (v = 0; v < 40; v++)
+                    for (u = 0; u < 40; u++)
+                        sum += big[((y * 40 + v) * 160 + x * 40 + u) * 3 + c];
+                ck_assert_int_eq(sh.rgb[((size_t)(IMG_SHEET_GAP + y) * sh.w + IMG_SHEET_GAP + x) * 3 + c],
+                                 (sum + 800) / 1600);
+            }
+    img_sheet_free(&sh);
+    ck_assert_int_eq(img_sheet_init(&sh, 0, 8, 4, 4, 2, &e), -1);
+    ck_assert_int_eq(img_sheet_init(&sh, 2, 0, 4, 4, 2, &e), -1);
+    ck_assert_ptr_null(sh.rgb);
+    /* through tm_dir: three 97 x 61 frames side by side */
+    tmpdir(base, sizeof base);
+    make_frames(base, 3);
+    snprintf(path, sizeof path, "%s/sheet.jpg", base);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tm_dir(base, 2.2, TM_BUILTIN, path, &e) == 3, "%s", e.msg);
+    jpg = read_jpeg(path, &w, &h);
+    ck_assert_ptr_nonnull(jpg);
+    ck_assert_int_eq(w, 3 * 97 + 4 * IMG_SHEET_GAP);
+    ck_assert_int_eq(h, 61 + 2 * IMG_SHEET_GAP);
+    free(jpg);
+    rm_rf(base);
 }
 END_TEST
 
@@ -1121,6 +1186,7 @@ Suite *suite_img(void)
     tcase_add_test(t, tm_drago03_arguments);
     tcase_add_test(t, tm_dir_both_paths);
     tcase_add_test(t, tm_dir_errors);
+    tcase_add_test(t, contact_sheet);
     suite_add_tcase(s, r);
     suite_add_tcase(s, t);
     return s;
