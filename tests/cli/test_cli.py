@@ -24,16 +24,8 @@ ASSIMP = os.path.join(SHARED, "scenes", "assimp")
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 ASAN = os.environ.get("R_ASAN") == "1"
 
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import check, summary  # noqa: E402
 
 
 def run(args, cwd=None):
@@ -299,8 +291,7 @@ def main():
                     check(rc == 0, "asan: %s (%s)" % (path, err[-300:]))
     finally:
         shutil.rmtree(tmp)
-    print("%d passed, %d failed" % (passed, failed))
-    return 1 if failed else 0
+    return summary()
 
 
 if __name__ == "__main__":
