@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence
 
 all: r
 
@@ -53,6 +53,8 @@ cli-tests: r build/asan/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
 	python3 tests/cli/test_render.py ./r
+	python3 tests/cli/test_stability.py ./r
+	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
@@ -70,6 +72,9 @@ kernel-bias: build/release/kernel_bias
 
 tf-measure: r
 	python3 tools/tf_measure.py
+
+convergence: r
+	tools/convergence --demo
 
 pm-measure: r
 	python3 tools/pm_measure.py

@@ -552,11 +552,11 @@ def anim():
 
 
 def tf_box(name, moving):
-    """12 frames in the area-lit box, static camera, for temporal filtering:
+    """24 frames in the area-lit box, static camera, for temporal filtering:
     `move` slides the tall box across the floor (indirect light changes a
     little); `caustic` rolls a glass sphere across it (its caustic moves,
     as in the thesis' caustic_tf)."""
-    s = Scene(name, 0, 11)
+    s = Scene(name, 0, 23)
     s.add(Material("White", WHITE), Material("Red", RED), Material("Green", GREEN),
           Material("Light", (1, 1, 1)))
     s.add(quad_mesh("Floor", 10, 10, "White", (5, 5, 0), "+z"),
@@ -568,16 +568,16 @@ def tf_box(name, moving):
     tde = "lom Light 1 1 1 %g\n" % AREA_INTENSITY
     if moving == "move":
         v, f = box(3, 3, 4)
-        s.add(Mesh("Box", v, f, "White", pos=[(0, (2.5, 6.0, 0)), (11, (7.5, 6.0, 0))],
+        s.add(Mesh("Box", v, f, "White", pos=[(0, (2.5, 6.0, 0)), (23, (7.5, 6.0, 0))],
                    pivot=(0, 0, -2)))
     else:
         s.add(Material("Glass", (0.9, 0.95, 1.0), transparency=100))
         v, f = geosphere(1.5, 2)
         s.add(Mesh("Sphere", v, f, "Glass", smoothing=1,
-                   pos=[(0, (2.5, 5.0, 1.5)), (11, (7.5, 5.0, 1.5))]))
+                   pos=[(0, (2.5, 5.0, 1.5)), (23, (7.5, 5.0, 1.5))]))
         tde += "mat Glass\nkd 0 0 0\nkt 1 1 1\nri 1.5\n"
     s.add(Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 4))], lens=50))
-    cfg = ("# %s.cfg: photon maps over 12 frames, for temporal filtering\n"
+    cfg = ("# %s.cfg: photon maps over 24 frames, for temporal filtering\n"
            "render_mode RM_MONTE_CARLO_FAST\nres_x 128\nres_y 128\n" % name)
     return s, tde, cfg
 

@@ -13,13 +13,10 @@ Ends with "N passed, N failed".
 import json
 import math
 import re
-import math
 import os
-import shutil
 import struct
 import subprocess
 import sys
-import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -28,16 +25,8 @@ SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
 A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 
-passed = failed = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL:", what)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from harness import check, run_all  # noqa: E402
 
 
 def read_hdr(path):
@@ -200,7 +189,7 @@ def test_demo_scenes_render(tmp):
         check(p.returncode == 0 and not [l for l in p.stderr.splitlines()
                                          if l.startswith(("warning", "error"))],
               "%s renders without warnings: %s" % (name, p.stderr[-300:]))
-        check(len(frames) == len(os.listdir(out)) == {"anim": 24, "tf_move": 12, "tf_caustic": 12}.get(name, 1),
+        check(len(frames) == len(os.listdir(out)) == {"anim": 24, "tf_move": 24, "tf_caustic": 24}.get(name, 1),
               "%s: every frame written" % name)
 
 
@@ -383,23 +372,66 @@ def test_temporal_filtering(tmp):
           (mean(plain), mean(filt)))
     check(sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9],
           "each frame's maps made once: %s, %s" % (made, sorted(os.listdir(ph))))
+    # with the thesis' alpha 0.33 the window stops at noise; letting two
+    # standard errors pass (temporal_filter_noise 2) keeps more of the gain
+    thesis = frames(["--set", "temporal_filter_type=TEMPORAL_FILTER_SIMPLE", "--set",
+                     "temporal_filter_size=5", "--load-photons", ph], os.path.join(tmp, "room2"))
+    noise = frames(["--set", "temporal_filter_type=TEMPORAL_FILTER_SIMPLE", "--set",
+                    "temporal_filter_size=5", "--set", "temporal_filter_noise=2",
+                    "--load-photons", ph], os.path.join(tmp, "room3"))
+    c, d = flicker(thesis), flicker(noise)
+    check(d < 0.8 * c and d < 0.6 * a,
+          "noise-aware window: flicker %g (per-frame %g, thesis' test %g)" % (d, a, c))
+
+
+def test_convergence_tool(tmp):
+    """tools/convergence runs every mode and its error is the renderer's own
+    (--reference --stats), computed independently from the files."""
+    scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
+    out = os.path.join(tmp, "conv")
+    p = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "convergence"), scene,
+                        "--res", "12", "--ref-spp", "16", "--quick", "--out", out],
+                       capture_output=True, text=True)
+    check(p.returncode == 0, "tools/convergence runs: %s" % p.stderr[-300:])
+    if p.returncode:
+        return
+    import csv
+    rows = list(csv.DictReader(open(os.path.join(out, "convergence_cornell_area.csv"))))
+    modes = {r["mode"] for r in rows}
+    want = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO", "RM_PATH_TRACING"} | {
+        "RM_MONTE_CARLO_FAST " + k for k in ("simple", "cone", "gauss", "epanechnikov")}
+    check(modes == want, "every mode measured: %s" % sorted(modes))
+    check(all(float(r["seconds"]) >= float(r["photon_seconds"]) >= 0 and float(r["relmse"]) > 0
+              for r in rows), "times and errors are sane")
+    md = open(os.path.join(out, "convergence_cornell_area.md")).read()
+    check(all("| %s |" % m in md for m in want), "the table has a row per mode")
+    # its relMSE against the renderer's: one image, one reference
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import importlib.machinery
+    conv = importlib.machinery.SourceFileLoader("conv", os.path.join(ROOT, "tools",
+                                                                     "convergence")).load_module()
+    size = ["--set", "res_x=12", "--set", "res_y=12", "--set", "render_mode=RM_PATH_TRACING"]
+    subprocess.run([R, "-o", os.path.join(tmp, "cref"), "--set", "path_samples=16"] + size +
+                   [scene], check=True, capture_output=True)
+    refp = os.path.join(tmp, "cref", "frame_0000.hdr")
+    csvp = os.path.join(tmp, "c.csv")
+    subprocess.run([R, "-o", os.path.join(tmp, "cimg"), "--set", "path_samples=2", "--seed", "7",
+                    "--reference", refp, "--stats", csvp] + size + [scene], check=True,
+                   capture_output=True)
+    stats = list(csv.DictReader(open(csvp)))[-1]
+    mine = conv.errors(conv.read_hdr(os.path.join(tmp, "cimg", "frame_0000.hdr"))[2],
+                       conv.read_hdr(refp)[2], (0, 0, 1, 1))
+    # the renderer measures before RGBE rounding (up to 2^-8 per channel)
+    check(abs(mine[1] - float(stats["relmse"])) <= 1e-2 * float(stats["relmse"]) and
+          abs(mine[0] - float(stats["rmse"])) <= 1e-2 * float(stats["rmse"]),
+          "tools/convergence's errors equal the renderer's: %s vs %s" % (mine, stats))
 
 
 def main():
-    tmp = tempfile.mkdtemp(prefix="r_render_")
-    try:
-        test_projection(tmp)
-        test_every_real_file_renders(tmp)
-        test_degenerate_keys(tmp)
-        test_demo_scenes_render(tmp)
-        test_progressive(tmp)
-        test_instances(tmp)
-        test_photon_files(tmp)
-        test_temporal_filtering(tmp)
-    finally:
-        shutil.rmtree(tmp)
-    print("%d passed, %d failed" % (passed, failed))
-    return 1 if failed else 0
+    return run_all("r_render_", [
+        test_projection, test_every_real_file_renders, test_degenerate_keys,
+        test_demo_scenes_render, test_progressive, test_instances, test_photon_files,
+        test_temporal_filtering, test_convergence_tool])
 
 
 if __name__ == "__main__":
