@@ -64,6 +64,8 @@ typedef struct {
     long photons_global, photons_caustic; /* photon modes: photons stored */
     long emitted_global, emitted_caustic; /* ... and emitted for them */
     int maps_traced;          /* photon maps traced or loaded for this frame (window) */
+    int maps_source;          /* the frame this frame's maps were traced for: an earlier
+                               * one when nothing that affects light moved since (leave-out) */
     double photon_seconds;    /* photon modes: tracing and balancing the maps */
 } rd_frame_stats;
 

@@ -95,6 +95,7 @@ typedef struct sc_scene {
     tds_camera default_camera;
     sc_left_out left[SC_LEFT_MAX];
     int nleft;
+    int leave_out;        /* 0 with --no-leave-out: do all the work */
 } sc_scene;
 
 typedef struct {
@@ -178,6 +179,11 @@ void sc_release(sc_scene *s);
 sc_frame *sc_frame_new(const sc_scene *s);
 void sc_frame_free(sc_frame *fr);
 void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame);
+/* 1 when everything that affects the light transport (every placement's
+ * matrix and visibility, every light and area light) is bitwise the same in
+ * a and b: photon maps traced in one serve the other.  The camera does not
+ * count (except through the default light, which sits at it). */
+int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b);
 
 int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                  double tmax, sc_hit *hit, long *tests);

@@ -307,8 +307,14 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
             }
             set += proj[l].nset;
         }
-        if (!set) /* no light reaches a specular surface: no caustic photon at all */
+        if (!set && s->leave_out) /* no light reaches a specular surface: no caustic photon */
             cap = 0;
+        if (!set && !s->leave_out) { /* --no-leave-out: emit them all the same */
+            for (l = 0; l < nl; l++)
+                free(proj[l].cells);
+            free(proj);
+            proj = NULL;
+        }
     }
     for (i = 0; i < cap && (long)map->n < want; i++) {
         rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
@@ -387,7 +393,7 @@ int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int fram
     if (fill(s, fr, &maps->global, FOR_GLOBAL, first_hits, s->opt.max_photon_count, seed, frame,
              &maps->emitted_global))
         return err_set(e, "out of memory tracing photons");
-    maps->has_caustic = any_specular(s);
+    maps->has_caustic = any_specular(s) || !s->leave_out;
     if (maps->has_caustic &&
         fill(s, fr, &maps->caustic, FOR_CAUSTIC, 0, s->opt.max_caustic_photon_count, seed, frame,
              &maps->emitted_caustic))

@@ -31,22 +31,86 @@ struct rd_scene {
 
 struct rd_photon_cache {
     int n;
-    int frame[CACHE_SLOTS];
-    ph_maps *maps[CACHE_SLOTS];
+    int frame[CACHE_SLOTS];   /* the frame an entry serves */
+    int source[CACHE_SLOTS];  /* the frame its maps were traced for */
+    ph_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
+    int memo_f[64], memo_g[64], memo_next, memo_count; /* light_run() answers, a ring */
 };
 
 rd_photon_cache *rd_cache_new(void) { return calloc(1, sizeof(rd_photon_cache)); }
+
+/* entry i's maps, unless an entry in [from, n) other than i shares them */
+static void drop(rd_photon_cache *c, int i, int from)
+{
+    int k;
+    for (k = from; k < c->n; k++)
+        if (k != i && c->maps[k] == c->maps[i])
+            return;
+    ph_release(c->maps[i]);
+    free(c->maps[i]);
+}
 
 void rd_cache_free(rd_photon_cache *c)
 {
     int i;
     if (!c)
         return;
-    for (i = 0; i < c->n; i++) {
-        ph_release(c->maps[i]);
-        free(c->maps[i]);
-    }
+    for (i = 0; i < c->n; i++)
+        drop(c, i, i + 1);
     free(c);
+}
+
+/* light_run's answer for f, when remembered; -1 otherwise */
+static int memo_of(const rd_photon_cache *c, int f)
+{
+    int i;
+    for (i = 0; i < c->memo_count; i++)
+        if (c->memo_f[i] == f)
+            return c->memo_g[i];
+    return -1;
+}
+
+/* Leave-out: the first frame g <= f from which nothing that affects light
+ * has moved up to f.  Frame f is then given the maps traced for g, with
+ * g's seed, so that which maps a frame gets does not depend on the frames
+ * rendered before it (a farm node renders the same bits).  Equality is
+ * bitwise, hence transitive: the walk back stops at a remembered frame.
+ * -1 when out of memory. */
+static int light_run(const rd_scene *s, rd_photon_cache *c, int f)
+{
+    int first, last, g = memo_of(c, f), q;
+    sc_frame *a, *b;
+    if (!s->sc.leave_out)
+        return f;
+    if (g >= 0)
+        return g;
+    tds_frames(s->sc.tds, &first, &last);
+    a = sc_frame_new(&s->sc);
+    b = sc_frame_new(&s->sc);
+    if (!a || !b) {
+        sc_frame_free(a);
+        sc_frame_free(b);
+        return -1;
+    }
+    sc_frame_set(&s->sc, a, f);
+    for (g = f; g > first; g = q) {
+        q = g - 1;
+        sc_frame_set(&s->sc, b, q);
+        if (!sc_frame_same_light(&s->sc, a, b))
+            break;
+        if (memo_of(c, q) >= 0) {
+            g = memo_of(c, q);
+            break;
+        }
+    }
+    sc_frame_free(a);
+    sc_frame_free(b);
+    c->memo_f[c->memo_next] = f;
+    c->memo_g[c->memo_next] = g;
+    c->memo_next = (c->memo_next + 1) % 64;
+    if (c->memo_count < 64)
+        c->memo_count++;
+    return g;
 }
 
 /* the maps of frame f: from the cache, the photon files, or traced with the
@@ -54,14 +118,35 @@ void rd_cache_free(rd_photon_cache *c)
 static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
                               const rd_render_options *ro, rd_frame_stats *st, err_ctx *e)
 {
-    ph_maps *m;
-    int i, bad;
+    ph_maps *m = NULL;
+    int i, bad, g = f;
     char pfile[4200];
     for (i = 0; i < c->n; i++)
         if (c->frame[i] == f)
             return c->maps[i];
     if (c->n == CACHE_SLOTS)
         return NULL;
+    if (!(ro && ro->load_photons)) {
+        g = light_run(s, c, f);
+        if (g < 0) {
+            err_set(e, "out of memory");
+            return NULL;
+        }
+        for (i = 0; i < c->n; i++)
+            if (c->source[i] == g)
+                m = c->maps[i];
+    }
+    if (m) { /* nothing that affects light moved since g: its maps serve */
+        if (ro && ro->save_photons) {
+            snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->save_photons, f);
+            if (ph_save(pfile, m, f, s->sc.opt.render_mode, e))
+                return NULL;
+        }
+        c->frame[c->n] = f;
+        c->source[c->n] = g;
+        c->maps[c->n++] = m;
+        return m;
+    }
     m = calloc(1, sizeof *m);
     if (!m) {
         err_set(e, "out of memory");
@@ -77,8 +162,8 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
             err_set(e, "out of memory");
             return NULL;
         }
-        sc_frame_set(&s->sc, fr, f);
-        bad = ph_build(&s->sc, fr, ro ? ro->seed : 1, f, m, e);
+        sc_frame_set(&s->sc, fr, g);
+        bad = ph_build(&s->sc, fr, ro ? ro->seed : 1, g, m, e);
         sc_frame_free(fr);
     }
     if (!bad && ro && ro->save_photons) {
@@ -93,24 +178,41 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
     st->maps_traced++;
     st->photon_seconds += m->seconds;
     c->frame[c->n] = f;
+    c->source[c->n] = g;
     c->maps[c->n++] = m;
     return m;
 }
 
-/* keep only the frames in [lo, hi] */
-static void cache_keep(rd_photon_cache *c, int lo, int hi)
+/* keep only the frames in [lo, hi], and the maps that serve lo */
+static void cache_keep(const rd_scene *s, rd_photon_cache *c, int lo, int hi)
 {
-    int i, w = 0;
+    int i, w = 0, g = light_run(s, c, lo), kept_g = 0;
+    ph_maps *gone[CACHE_SLOTS];
+    int ngone = 0, k, in;
     for (i = 0; i < c->n; i++) {
-        if (c->frame[i] >= lo && c->frame[i] <= hi) {
+        int keep = c->frame[i] >= lo && c->frame[i] <= hi;
+        if (!keep && g >= 0 && c->source[i] == g && !kept_g)
+            keep = kept_g = 1; /* one entry outside is enough: they share the maps */
+        if (keep) {
             c->frame[w] = c->frame[i];
+            c->source[w] = c->source[i];
             c->maps[w++] = c->maps[i];
         } else {
-            ph_release(c->maps[i]);
-            free(c->maps[i]);
+            gone[ngone++] = c->maps[i];
         }
     }
     c->n = w;
+    /* free what no kept entry shares, once */
+    for (i = 0; i < ngone; i++) {
+        for (in = 0, k = 0; k < c->n && !in; k++)
+            in = c->maps[k] == gone[i];
+        for (k = 0; k < i && !in; k++)
+            in = gone[k] == gone[i];
+        if (!in) {
+            ph_release(gone[i]);
+            free(gone[i]);
+        }
+    }
 }
 
 int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo, rd_scene **out,
@@ -313,6 +415,26 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (fr->cam.at_target)
         err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y",
                  s->sc.tds->path, frame);
+    if (!s->sc.leave_out && (s->sc.opt.render_mode == RM_DIRECT_LIGHT ||
+                             s->sc.opt.render_mode == RM_PATH_TRACING)) {
+        /* --no-leave-out: the photon maps these modes never read, built all
+         * the same, so that what leaving them out saves can be measured */
+        ph_maps unused;
+        if (ph_build(&s->sc, fr, ro ? ro->seed : 1, frame, &unused, e)) {
+            ph_release(&unused);
+            sc_frame_free(fr);
+            free(j.acc);
+            img_free(out);
+            return -1;
+        }
+        st->photon_seconds += unused.seconds;
+        st->photons_global = (long)unused.global.n;
+        st->photons_caustic = (long)unused.caustic.n;
+        st->emitted_global = unused.emitted_global;
+        st->emitted_caustic = unused.emitted_caustic;
+        st->maps_traced++;
+        ph_release(&unused);
+    }
     if (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO) {
         /* the window of frames whose maps filter this one's (sec. 3.7),
          * cut at the animation's ends; just this frame without a filter */
@@ -342,7 +464,7 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         win->K = K;
         win->m = frame - M < first ? (frame > first ? frame - first : 0) : M;
         win->k = frame + K > last ? (last > frame ? last - frame : 0) : K;
-        cache_keep(c, frame - win->m, frame + win->k);
+        cache_keep(s, c, frame - win->m, frame + win->k);
         for (jj = -win->m; jj <= win->k; jj++) {
             win->maps[jj + win->m] = maps_of(s, c, frame + jj, ro, st, e);
             if (!win->maps[jj + win->m]) {
@@ -358,6 +480,10 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
             }
         }
         cur = win->maps[win->m];
+        st->maps_source = frame;
+        for (jj = 0; jj < c->n; jj++)
+            if (c->frame[jj] == frame)
+                st->maps_source = c->source[jj];
         j.win = win;
         own_cache = c != (ro ? ro->cache : NULL) ? c : NULL;
         st->photons_global = (long)cur->global.n;
@@ -514,6 +640,30 @@ static void js_mat(FILE *o, mx_mat4 m)
 static const tds_camera *cur_camera(const rd_scene *s)
 {
     return s->sc.camera == TDS_NONE ? &s->sc.default_camera : &s->sc.tds->cameras[s->sc.camera];
+}
+
+/* frames whose light state equals the frame before theirs */
+static int still_frames(const rd_scene *s)
+{
+    int first, last, f, n = 0;
+    sc_frame *a = sc_frame_new(&s->sc), *b = sc_frame_new(&s->sc), *t;
+    if (!a || !b) {
+        sc_frame_free(a);
+        sc_frame_free(b);
+        return -1;
+    }
+    tds_frames(s->sc.tds, &first, &last);
+    sc_frame_set(&s->sc, a, first);
+    for (f = first + 1; f <= last; f++) {
+        sc_frame_set(&s->sc, b, f);
+        n += sc_frame_same_light(&s->sc, a, b);
+        t = a;
+        a = b;
+        b = t;
+    }
+    sc_frame_free(a);
+    sc_frame_free(b);
+    return n;
 }
 
 int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last, err_ctx *e)
@@ -694,6 +844,20 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         fprintf(o, ",\"why\":");
         js_str(o, s->sc.left[i].why);
         fputc('}', o);
+    }
+    if (s->sc.leave_out &&
+        (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO)) {
+        int n = still_frames(s);
+        if (n < 0)
+            return err_set(e, "out of memory");
+        if (n > 0) {
+            char why[200];
+            snprintf(why, sizeof why, "nothing that affects light moves into %d of the frames: "
+                     "each reuses the maps of the frame where its still run starts", n);
+            fprintf(o, "%s\n {\"what\":\"photon-map tracing\",\"why\":", i ? "," : "");
+            js_str(o, why);
+            fputc('}', o);
+        }
     }
     fputc(']', o);
     if (with_eval) {

@@ -182,8 +182,8 @@ static void analyse(sc_scene *s)
         if (m->is_light)
             lights = 1;
     }
-    for (i = 0; i < s->tds->nlights; i++)
-        if (!s->tds->lights[i].off)
+    for (i = 0; i < s->nlights; i++) /* the omni and spot lights that are on, or the default */
+        if (s->lights[i].on)
             point = 1;
     if (o->render_mode == RM_DIRECT_LIGHT || o->render_mode == RM_PATH_TRACING) {
         add_left(s, "global photon map", o->render_mode == RM_DIRECT_LIGHT
@@ -207,6 +207,17 @@ static void analyse(sc_scene *s)
             add_left(s, "texture decoding", "some textured materials are used by no face");
             break;
         }
+    {
+        int first, last;
+        tds_frames(s->tds, &first, &last);
+        if (last > first && s->nobjs > 0)
+            add_left(s, "kd-tree rebuilds", "objects move rigidly: each mesh's tree is built "
+                     "once in object space and rays are carried into it (eq. 1.3)");
+    }
+    if (o->render_mode == RM_MONTE_CARLO)
+        add_left(s, "final gathering the camera cannot see",
+                 "gathering starts only at diffuse points that camera rays reach through "
+                 "mirrors and glass");
 }
 
 
@@ -457,7 +468,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         sc_material *m = &s->mats[i];
         err_ctx w;
         err_init(&w, NULL, NULL);
-        if (!m->texture_name[0] || !m->used)
+        if (!m->texture_name[0] || (!m->used && !no_leave_out))
             continue; /* no face shows it: not decoded at all */
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
             err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
@@ -492,6 +503,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         sc_release(s);
         return -1;
     }
+    s->leave_out = !no_leave_out;
     if (!no_leave_out)
         analyse(s);
     return 0;
@@ -624,6 +636,30 @@ static void set_lights_cdf(const sc_scene *s, sc_frame *fr)
         fr->light_cdf[i] = total;
     }
     fr->light_total = total;
+}
+
+int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b)
+{
+    int i;
+    for (i = 0; i < s->nplaces; i++)
+        if (a->inst[i].visible != b->inst[i].visible ||
+            memcmp(&a->inst[i].m, &b->inst[i].m, sizeof a->inst[i].m))
+            return 0;
+    for (i = 0; i < s->nlights; i++) {
+        const sc_light_state *p = &a->lights[i], *q = &b->lights[i];
+        if (memcmp(&p->position, &q->position, sizeof p->position) ||
+            memcmp(&p->axis, &q->axis, sizeof p->axis) || p->cos_hot != q->cos_hot ||
+            p->cos_fall != q->cos_fall || memcmp(p->power, q->power, sizeof p->power))
+            return 0;
+    }
+    for (i = 0; i < s->nareas; i++) {
+        const sc_area_state *p = &a->areas[i], *q = &b->areas[i];
+        if (p->visible != q->visible || p->ntris != q->ntris ||
+            memcmp(p->power, q->power, sizeof p->power) ||
+            memcmp(p->v, q->v, sizeof *p->v * p->ntris))
+            return 0;
+    }
+    return 1;
 }
 
 void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)

@@ -332,14 +332,18 @@ def box_room(segment_last):
 
 
 def test_temporal_filtering(tmp):
-    """A static scene's photon-map animation flickers; a temporal filter
-    over 5 frames cuts the flicker and keeps the mean, tracing each frame's
-    maps once."""
+    """A static scene's photon-map animation with per-frame maps
+    (--no-leave-out) flickers; a temporal filter over 5 frames cuts the
+    flicker and keeps the mean, tracing each frame's maps once.  Left to
+    itself the renderer sees that nothing moves and traces one set of maps
+    for all frames: no flicker at all, and a frame rendered alone is the
+    same bits as in the whole run."""
     path = os.path.join(tmp, "room.3ds")
     with open(path, "wb") as fh:
         fh.write(box_room(8))
     base = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "res_x=16", "--set", "res_y=16",
-            "--set", "max_photon_count=2000", "--set", "estimate_photon_count=60"]
+            "--set", "max_photon_count=2000", "--set", "estimate_photon_count=60",
+            "--no-leave-out"]
 
     made = []
 
@@ -382,6 +386,24 @@ def test_temporal_filtering(tmp):
     c, d = flicker(thesis), flicker(noise)
     check(d < 0.8 * c and d < 0.6 * a,
           "noise-aware window: flicker %g (per-frame %g, thesis' test %g)" % (d, a, c))
+    # leave-out: one set of maps serves every frame
+    base.remove("--no-leave-out")
+    ph2 = os.path.join(tmp, "room_ph2")
+    p = subprocess.run([R] + base + ["--save-photons", ph2, "-o", os.path.join(tmp, "room4"),
+                                     path], capture_output=True, text=True)
+    left = [l for l in p.stderr.splitlines() if "left out: tracing this frame's photon maps" in l]
+    same = [read_hdr(os.path.join(tmp, "room4", "frame_%04d.hdr" % f))[2] for f in range(9)]
+    check(p.returncode == 0 and len(left) == 8 and "1 frames' maps made" in p.stderr and
+          sorted(os.listdir(ph2)) == ["photons_%04d.phm" % f for f in range(9)],
+          "nothing moves: frame 0's maps serve all 9 frames (%d frames say so), every frame's "
+          "file written" % len(left))
+    check(flicker(same) == 0 and abs(mean(same) - mean(plain)) < 0.05 * mean(plain),
+          "so no flicker at all, and the same mean: %g vs %g" % (mean(same), mean(plain)))
+    p = subprocess.run([R] + base + ["-f", "5:5", "-o", os.path.join(tmp, "room5"), path],
+                       capture_output=True, text=True)
+    check(p.returncode == 0 and open(os.path.join(tmp, "room5", "frame_0005.hdr"), "rb").read() ==
+          open(os.path.join(tmp, "room4", "frame_0005.hdr"), "rb").read(),
+          "frame 5 rendered alone is the same bits as in the whole run")
 
 
 def test_convergence_tool(tmp):
@@ -427,11 +449,58 @@ def test_convergence_tool(tmp):
           "tools/convergence's errors equal the renderer's: %s vs %s" % (mine, stats))
 
 
+def test_leave_out(tmp):
+    """What the analysis leaves out could not change the image: with
+    --no-leave-out the direct-light and path-traced frames are the same
+    bits, only slower (the unused photon maps are built); caustic photons
+    are traced for a scene with nothing specular and none is stored.
+    --info says what was left out and why."""
+    for name, mode in (("cornell_area", "RM_DIRECT_LIGHT"), ("cornell_area", "RM_PATH_TRACING"),
+                       ("tf_move", "RM_MONTE_CARLO_FAST")):
+        scene = os.path.join(ROOT, "scenes", name, name + ".3ds")
+        outs, logs = [], []
+        for extra in ([], ["--no-leave-out"]):
+            out = os.path.join(tmp, "lo_%s_%s_%d" % (name, mode, len(extra)))
+            p = subprocess.run([R, "-f", "0:0", "-o", out, "--set", "res_x=24", "--set",
+                                "res_y=24", "--set", "render_mode=" + mode, "--set",
+                                "path_samples=4"] + extra + [scene], capture_output=True, text=True)
+            check(p.returncode == 0, "%s %s %s renders: %s" % (name, mode, extra, p.stderr[-200:]))
+            outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read())
+            logs.append(p.stderr)
+        if mode != "RM_MONTE_CARLO_FAST":
+            check(outs[0] == outs[1] and "photon maps" not in logs[0] and
+                  "photon maps" in logs[1],
+                  "%s %s: the same bits without the maps it never reads" % (name, mode))
+        else:
+            m = re.search(r"(\d+) caustic photons; \d+ and (\d+) emitted", logs[1])
+            check(outs[0] == outs[1] and m and m.group(1) == "0" and int(m.group(2)) > 0,
+                  "tf_move has nothing specular: caustic photons traced only with "
+                  "--no-leave-out (%s), none stored, the same bits" % (m.groups() if m else None,))
+    p = subprocess.run([R, "--info", "--set", "render_mode=RM_MONTE_CARLO_FAST",
+                        os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")],
+                       capture_output=True, text=True)
+    left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}
+    check("caustic photon map" in left and "kd-tree rebuilds" in left and
+          "photon-map tracing" not in left and "point-light shadow rays" in left,
+          "--info on tf_move lists what it leaves out: %s" % sorted(left))
+    # a camera-only animation lit by the default light at the camera: the
+    # light moves with it; the point light is there
+    a3 = os.path.join(A3DS, "CameraRollAnim.3ds")
+    p = subprocess.run([R, "--info", "--set", "render_mode=RM_MONTE_CARLO_FAST", a3],
+                       capture_output=True, text=True)
+    left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}
+    check("point-light shadow rays" not in left, "the default light's shadow rays are kept: %s"
+          % sorted(left))
+    p = subprocess.run([R, "--info", "--no-leave-out", a3], capture_output=True, text=True)
+    check(json.loads(p.stdout)["left_out"] == [], "--no-leave-out leaves nothing out")
+
+
 def main():
     return run_all("r_render_", [
         test_projection, test_every_real_file_renders, test_degenerate_keys,
         test_demo_scenes_render, test_progressive, test_instances, test_photon_files,
-        test_temporal_filtering, test_convergence_tool])
+        test_temporal_filtering, test_convergence_tool,
+        test_leave_out])
 
 
 if __name__ == "__main__":
