@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out
 
 all: r
 
@@ -75,6 +75,9 @@ tf-measure: r
 
 convergence: r
 	tools/convergence --demo
+
+leave-out: r
+	python3 tools/leave_out_measure.py
 
 pm-measure: r
 	python3 tools/pm_measure.py

@@ -73,12 +73,17 @@ double pm_kernel(int kernel, double d2, double r2);
  * itself: given r the other k-1 lie uniformly in the disc, so
  * sum (k-1 photons) DeltaPhi K(d) has the density's expectation for every
  * kernel (the simple kernel with all k photons overestimates by k/(k-1)).
- * Photons arriving from behind the surface are skipped.  scratch holds k
+ * Photons arriving from behind the surface are skipped, and so are those
+ * farther than PM_SLAB r from the tangent plane at x (a disc, not a
+ * sphere: photons across a thin wall or on a floor below have the same
+ * normal and would leak through; a sphere of radius R keeps every photon
+ * while r <= R).  scratch holds k
  * entries.  Returns the photons used; E gets W per unit area (times kd/pi
  * it is the reflected radiance of eq. 3.8).  var, when not NULL, gets
  * the estimate's variance per channel, sum (DeltaPhi K(d))^2: the photons
  * as a Poisson process, whose sum of contributions has that variance
  * (within a few per cent of the k-NN estimate's own, test_pm.c). */
+#define PM_SLAB 0.5
 int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
                   double max_d2, int kernel, pm_found *scratch, double E[3], double *var);
 

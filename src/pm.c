@@ -326,9 +326,15 @@ int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double 
     /* scratch[0] is the farthest: it sets r and is left out */
     for (i = 1; i < cnt; i++) {
         const pm_photon *p = scratch[i].p;
-        double d[3], w;
+        double d[3], w, off;
         pm_direction(m, p, d);
         if (d[0] * n[0] + d[1] * n[1] + d[2] * n[2] <= 0)
+            continue;
+        /* the sphere flattened to a disc (Jensen 2001, sec. 7.2): a photon
+         * farther than PM_SLAB r from the tangent plane lies on another
+         * surface, the other side of a thin wall or a floor below */
+        off = (p->pos[0] - x[0]) * n[0] + (p->pos[1] - x[1]) * n[1] + (p->pos[2] - x[2]) * n[2];
+        if (off * off > PM_SLAB * PM_SLAB * r2)
             continue;
         w = pm_kernel(kernel, scratch[i].d2, r2);
         E[0] += p->power[0] * w;

@@ -130,15 +130,16 @@ def test_scale_and_distance(tmp):
 def test_light_inside_closed_box(tmp):
     """An omni light shut inside a closed box: nothing outside it may receive
     any light, in any mode (every image pixel sees the room outside).  The
-    photon modes' density estimate reaches max_search_dist through walls
-    (the box floats 4 units above the floor, whose k nearest photons are
-    then the ones inside): with it below that gap nothing leaks, at the
-    thesis' default of 100 a faint glow does (doc/stability.md)."""
+    box floats 4 units above the floor, whose nearest photons are then the
+    ones inside it, on the box's bottom, with the floor's normal: before
+    the density estimate took a disc instead of a sphere (pm_irradiance,
+    PM_SLAB) they lit the floor, and the bottom's photons lit the top's
+    outside, at the thesis' max_search_dist of 100 and at 4; at 1, never."""
     v, f = mk3ds.box(2, 2, 2)
     sc = room("shut", area=False, omni=(5, 5, 5), extra=[("Shut", v, f, "White", (5, 5, 5))])
     path = write(tmp, sc, "lom Nothing 1 1 1 1\n")
     for mode in MODES:
-        for dist in (("1", "100") if "MONTE" in mode else ("100",)):
+        for dist in (("1", "4", "100") if "MONTE" in mode else ("100",)):
             img, err = render(path, os.path.join(tmp, "shut_%s_%s" % (mode, dist)),
                               ["--set", "render_mode=" + mode, "--set", "path_samples=8",
                                "--set", "max_photon_count=5000", "--set", "background=0",
@@ -146,16 +147,8 @@ def test_light_inside_closed_box(tmp):
             if img is None:
                 continue
             top = max(c for row in img for px in row for c in px)
-            mean = sum(lum(px) for row in img for px in row) / (len(img) * len(img[0]))
-            if dist == "1":
-                check(top == 0, "%s, max_search_dist 1: the light stays inside its box "
-                                "(brightest pixel %g)" % (mode, top))
-            else:
-                # the leak at the default is bounded: far below the 0.3 W/m^2
-                # sr that the same light gives the room when let out
-                check(top == 0 if "MONTE" not in mode else mean < 0.05,
-                      "%s, max_search_dist %s: brightest pixel %g, mean %g" % (mode, dist, top,
-                                                                              mean))
+            check(top == 0, "%s, max_search_dist %s: the light stays inside its box (brightest "
+                            "pixel %g)" % (mode, dist, top))
 
 
 def test_index_one_glass_is_invisible(tmp):
