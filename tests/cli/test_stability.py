@@ -246,11 +246,60 @@ def test_photon_map_extremes(tmp):
                   "%s %s: no pixel darker than direct light (%d are)" % (mode, " ".join(c), dark))
 
 
+def test_mirroring_and_stretching_keys(tmp):
+    """A scale key of (-1, 1, 1) at frame 1 mirrors a box about its centre:
+    the same box, its faces' winding reversed.  Shading is two-sided, so
+    frame 1 renders as frame 0 in every mode.  An area light mirrored the
+    same way turns its front over, as in 3D Studio (the world's
+    counter-clockwise side is the front): every mode then agrees that it
+    shines at the ceiling, none lights the floor directly.  A stretch
+    (2, 0.5, 1) at frame 2 renders finite."""
+    v, f = mk3ds.box(2, 2, 2)
+    q, qf = mk3ds.quad(2.5, 2.5)
+    keys = [(0, (1, 1, 1)), (1, (-1, 1, 1)), (2, (2, 0.5, 1))]
+    for what in ("box", "light"):
+        sc = room("mir_" + what, area=what == "box")
+        sc.last = 2
+        sc.add(mk3ds.Mesh("Box", v, f, "Red", pos=[(0, (5, 5, 2))], scl=keys))
+        if what == "light":  # the quad faces +z as made; turned over to face the floor
+            sc.add(mk3ds.Mesh("AreaLight", q, qf, "Light", pos=[(0, (5, 5, 9.98))],
+                              rot=[(0, (1, 0, 0), 180)], scl=keys))
+        path = write(tmp, sc)
+        for mode in ("RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_PATH_TRACING"):
+            out = os.path.join(tmp, "mir_%s_%s" % (what, mode))
+            p = subprocess.run([R, "-o", out, "--set", "res_x=24", "--set", "res_y=24", "--set",
+                                "render_mode=" + mode, "--set", "path_samples=16", path],
+                               capture_output=True, text=True)
+            check(p.returncode == 0 and "non-finite" not in p.stderr,
+                  "%s %s: renders: %s" % (what, mode, p.stderr[-200:]))
+            if p.returncode:
+                continue
+            a, b, c = (read_hdr(os.path.join(out, "frame_%04d.hdr" % i))[2] for i in range(3))
+            check(all(math.isfinite(x) for row in c for px in row for x in px),
+                  "%s %s: the stretched frame is finite" % (what, mode))
+            if what == "box":
+                mean, far = compare(b, a)
+                # the same shape, the same random numbers, but the quads' diagonals
+                # mirrored (hits on the silhouette may fall differently); PT's
+                # paths take other random numbers after the first bounce
+                tol = 0.05 if mode != "RM_PATH_TRACING" else 0.3
+                check(mean < tol, "%s: the mirrored box renders as the box: mean difference "
+                      "%.4f" % (mode, mean))
+            else:
+                # the floor: the bottom rows of the image
+                floor0 = sum(lum(px) for row in a[-5:] for px in row)
+                floor1 = sum(lum(px) for row in b[-5:] for px in row)
+                top1 = sum(lum(px) for row in b[:5] for px in row)
+                check(floor0 > 0 and (floor1 < 0.01 * floor0 if mode == "RM_DIRECT_LIGHT"
+                                      else top1 > floor1),
+                      "%s: the mirrored light faces the ceiling: floor %g -> %g, top rows %g"
+                      % (mode, floor0, floor1, top1))
+
 def main():
     return run_all("r_stab_", [
         test_scale_and_distance, test_light_inside_closed_box,
         test_index_one_glass_is_invisible, test_phong_extremes, test_degenerate_geometry,
-        test_photon_map_extremes])
+        test_photon_map_extremes, test_mirroring_and_stretching_keys])
 
 
 if __name__ == "__main__":

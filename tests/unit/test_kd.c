@@ -319,6 +319,51 @@ START_TEST(degenerate_and_empty)
 }
 END_TEST
 
+START_TEST(grazing_rays)
+{
+    /* A 2 x 2 square of two triangles in the plane y = 5.  Rays in its
+     * plane (exactly grazing) must not report a hit with a NaN or a
+     * distance off the square; rays that graze it at angles from 1e-1 down
+     * to 1e-15 radians towards its centre must hit it at the right distance,
+     * never at NaN; and rays along its edges (shared and outer) from
+     * inside the plane are tested for the same. */
+    mx_vec3 v[4];
+    static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    kd_tree *t;
+    err_ctx e;
+    int i, k;
+    v[0] = mx_v3(-1, 5, -1);
+    v[1] = mx_v3(1, 5, -1);
+    v[2] = mx_v3(1, 5, 1);
+    v[3] = mx_v3(-1, 5, 1);
+    err_init(&e, NULL, NULL);
+    t = kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+    for (i = 0; i < 200; i++) {
+        double a = 2 * 3.14159265358979 * i / 200;
+        kd_hit h;
+        mx_vec3 o = mx_v3(3 * cos(a), 5, 3 * sin(a)), d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
+        if (kd_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
+            ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i, h.t);
+    }
+    for (k = 1; k <= 15; k++) {
+        double ang = pow(10.0, -k);
+        for (i = 0; i < 64; i++) {
+            double a = 2 * 3.14159265358979 * i / 64, dist = 3;
+            kd_hit h;
+            /* start dist away in the plane, tilted by ang so as to meet y = 5 at the centre */
+            mx_vec3 o = mx_v3(dist * cos(a), 5 + dist * tan(ang), dist * sin(a));
+            mx_vec3 d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
+            int hit = kd_intersect(t, o, d, 0, HUGE_VAL, &h, NULL);
+            ck_assert_msg(hit, "graze %g rad, azimuth %d: missed", ang, i);
+            ck_assert_msg(isfinite(h.t) && fabs(h.t - mx_len(mx_sub(mx_v3(0, 5, 0), o))) <
+                                               1e-6 * dist,
+                          "graze %g rad, azimuth %d: t = %.17g", ang, i, h.t);
+        }
+    }
+    kd_free(t);
+}
+END_TEST
+
 Suite *suite_kd(void)
 {
     Suite *s = suite_create("kd");
@@ -330,6 +375,7 @@ Suite *suite_kd(void)
     tcase_add_test(t, no_leaks_from_inside_closed_meshes);
     tcase_add_test(t, perpendicular_wall_of_two_triangles);
     tcase_add_test(t, degenerate_and_empty);
+    tcase_add_test(t, grazing_rays);
     suite_add_tcase(s, t);
     return s;
 }

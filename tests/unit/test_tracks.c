@@ -268,6 +268,41 @@ START_TEST(rotation_short_way)
 }
 END_TEST
 
+START_TEST(rotation_half_turns)
+{
+    /* steps of exactly 180 degrees about z (q_k . q_k-1 = 0: neither way is
+     * shorter): every in-between frame gives a unit quaternion, an
+     * orthonormal matrix without NaN, turning by 180 degrees a step; two half turns
+     * come back to the start */
+    tds_key k[3];
+    tds_track t;
+    double f;
+    memset(k, 0, sizeof k);
+    k[0].v[2] = 1;
+    k[1].frame = 10;
+    k[1].v[2] = 1;
+    k[1].v[3] = MX_PI;
+    k[2].frame = 20;
+    k[2].v[2] = 1;
+    k[2].v[3] = MX_PI;
+    t = rot_track(k, 3);
+    for (f = 0; f <= 20; f += 0.25) {
+        mx_quat q = tds_track_eval_rot(&t, f);
+        mx_mat4 m = mx_from_quat(q);
+        mx_vec3 x = mx_dir(m, mx_v3(1, 0, 0)), z = mx_dir(m, mx_v3(0, 0, 1));
+        double n = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
+        ck_assert_msg(isfinite(n) && fabs(n - 1) < 1e-12, "frame %g: |q|^2 = %g", f, n);
+        ck_assert_msg(fabs(mx_len(x) - 1) < 1e-12 && fabs(z.z - 1) < 1e-12,
+                      "frame %g: the axis z stays, x stays unit", f);
+    }
+    ck_assert(fabs(fabs(angle_z(tds_track_eval_rot(&t, 10))) - MX_PI) < 1e-9);
+    /* the Hermite curve of the angle: half-chord end tangent pi/2 at frame
+     * 0, pi at frame 10, so at frame 5 pi/2 + (pi/2 - pi)/8 */
+    ck_assert(fabs(fabs(angle_z(tds_track_eval_rot(&t, 5))) - (MX_PI / 2 - MX_PI / 16)) < 1e-9);
+    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 20))) < 1e-9);
+}
+END_TEST
+
 START_TEST(hide_track)
 {
     tds_key k[2];
@@ -316,6 +351,7 @@ Suite *suite_tracks(void)
     tcase_add_test(t, repeat_and_loop);
     tcase_add_test(t, rotation_keys);
     tcase_add_test(t, rotation_short_way);
+    tcase_add_test(t, rotation_half_turns);
     tcase_add_test(t, hide_track);
     tcase_add_test(t, camera_frame_roll);
     suite_add_tcase(s, t);
