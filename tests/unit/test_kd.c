@@ -269,23 +269,28 @@ START_TEST(no_leaks_from_inside_closed_meshes)
 }
 END_TEST
 
-START_TEST(perpendicular_wall_of_two_triangles)
+/* the square -1..1 (x, z) at y = 5 as two triangles sharing a diagonal */
+static kd_tree *wall(void)
 {
-    /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
-     * at a square of two triangles; rays along the shared diagonal must
-     * hit, in every one of 1024 x 1024 pixels */
-    mx_vec3 v[4];
     static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
-    kd_tree *t;
+    mx_vec3 v[4];
     err_ctx e;
-    long misses = 0;
-    int x, y;
     v[0] = mx_v3(-1, 5, -1);
     v[1] = mx_v3(1, 5, -1);
     v[2] = mx_v3(1, 5, 1);
     v[3] = mx_v3(-1, 5, 1);
     err_init(&e, NULL, NULL);
-    t = kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+    return kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+}
+
+START_TEST(perpendicular_wall_of_two_triangles)
+{
+    /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
+     * at a square of two triangles; rays along the shared diagonal must
+     * hit, in every one of 1024 x 1024 pixels */
+    kd_tree *t = wall();
+    long misses = 0;
+    int x, y;
     for (y = 0; y < 1024; y++)
         for (x = 0; x < 1024; x++) {
             kd_hit h;
@@ -327,17 +332,8 @@ START_TEST(grazing_rays)
      * to 1e-15 radians towards its centre must hit it at the right distance,
      * never at NaN; and rays along its edges (shared and outer) from
      * inside the plane are tested for the same. */
-    mx_vec3 v[4];
-    static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
-    kd_tree *t;
-    err_ctx e;
+    kd_tree *t = wall();
     int i, k;
-    v[0] = mx_v3(-1, 5, -1);
-    v[1] = mx_v3(1, 5, -1);
-    v[2] = mx_v3(1, 5, 1);
-    v[3] = mx_v3(-1, 5, 1);
-    err_init(&e, NULL, NULL);
-    t = kd_build(v, tri, 2, KD_MIDSPLIT, &e);
     for (i = 0; i < 200; i++) {
         double a = 2 * 3.14159265358979 * i / 200;
         kd_hit h;
