@@ -15,7 +15,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies
 
 all: r
 
@@ -78,6 +78,9 @@ convergence: r
 
 leave-out: r
 	python3 tools/leave_out_measure.py
+
+fireflies: r
+	python3 tools/firefly_measure.py
 
 pm-measure: r
 	python3 tools/pm_measure.py

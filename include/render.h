@@ -90,6 +90,12 @@ typedef struct {
 } rd_error;
 int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out);
 
+/* what the leave-out analysis skips for this scene and mode, and why:
+ * entry i (0-based) into *what and *why; returns the number of entries
+ * (0 with --no-leave-out).  The per-frame reuse of photon maps is said by
+ * rd_frame_stats.maps_source instead. */
+int rd_left_out(const rd_scene *s, int i, const char **what, const char **why);
+
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);
 

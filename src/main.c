@@ -139,6 +139,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         first = fa;
         last = fb;
     }
+
     if (outdir) {
         snprintf(dir, sizeof dir, "%s", outdir);
     } else {
@@ -246,6 +247,16 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
                             "light moved since frame %d, whose maps serve)", st.maps_source);
         fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");
+        if (f == first) {
+            /* the leave-out analysis, once, after the first frame (so that a
+             * bad input stays one error line); frames say what they reuse */
+            const char *what = NULL, *why = NULL;
+            int i, n = rd_left_out(s, 0, &what, &why);
+            for (i = 0; i < n; i++) {
+                rd_left_out(s, i, &what, &why);
+                fprintf(stderr, "left out: %s: %s\n", what, why);
+            }
+        }
     }
     img_free(&ref);
     rd_cache_free(ro.cache);

@@ -576,6 +576,15 @@ void rd_free(rd_scene *s)
 
 void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds, first, last); }
 
+int rd_left_out(const rd_scene *s, int i, const char **what, const char **why)
+{
+    if (i >= 0 && i < s->sc.nleft) {
+        *what = s->sc.left[i].what;
+        *why = s->sc.left[i].why;
+    }
+    return s->sc.nleft;
+}
+
 /* ---- JSON -------------------------------------------------------------- */
 
 static void js_str(FILE *o, const char *s)

@@ -468,8 +468,9 @@ def test_leave_out(tmp):
             outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read())
             logs.append(p.stderr)
         if mode != "RM_MONTE_CARLO_FAST":
-            check(outs[0] == outs[1] and "photon maps" not in logs[0] and
-                  "photon maps" in logs[1],
+            fl = [[l for l in g.splitlines() if l.startswith("frame 0:")][0] for g in logs]
+            check(outs[0] == outs[1] and "photon maps" not in fl[0] and "photon maps" in fl[1] and
+                  "left out: global photon map" in logs[0],
                   "%s %s: the same bits without the maps it never reads" % (name, mode))
         else:
             m = re.search(r"(\d+) caustic photons; \d+ and (\d+) emitted", logs[1])
