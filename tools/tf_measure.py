@@ -20,10 +20,10 @@ caustic, k 160), every filter setting is rendered twice, with seeds 1 and
   caustic  = relMSE over the pixels where the reference exceeds direct
              light by half (tf_caustic's moving caustic).
 Then RM_MONTE_CARLO (final gathering with the filtered estimates, thesis
-sec. 3.7.5), the cost of the window (time per frame and peak memory for
-K = 0..16, M = 0, 50000 + 20000 photons), and contact sheets (and an .mp4
+sec. 3.7.5) and contact sheets (and an .mp4
 where ffmpeg is installed) of tf_caustic at 128 x 128 with and without
-filtering.  Writes doc/temporal.md and doc/images/tf_*.
+filtering.  Writes doc/temporal.md and doc/images/tf_*.  window_cost(), the
+window's time and memory, is run by make bench (tools/bench.py).
 """
 import argparse
 import math
@@ -175,6 +175,41 @@ def sheets(tmp, md):
                   "makes one from the JPEGs.)\n")
 
 
+def window_cost(md, tmp, size, runs=1):
+    """Thesis table 5.10's shape: time per frame and peak memory against the
+    window, on scenes/tf_move with 50000 global and 20000 caustic photons
+    per frame (k = 300, 50), cone filter: M = 0 and K = 0..16, and the
+    centred window of 7 (M = K = 3).  Medians of `runs` runs."""
+    import statistics
+    md.append("\n## The window's cost\n\n`scenes/tf_move` (24 frames), 50000 global and 20000 "
+              "caustic photons per frame (k = 300, 50), cone filter; peak memory is the "
+              "process's maximum resident size, time the mean per frame over the animation "
+              "(each frame's maps are traced once; only the window's are held)%s.\n\n"
+              "| window | s/frame | peak memory (MB) |\n|---|---|---|\n" %
+              (", medians of %d runs" % runs if runs > 1 else ""))
+    code = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:], "
+            "capture_output=True, text=True); print(resource.getrusage("
+            "resource.RUSAGE_CHILDREN).ru_maxrss); sys.stderr.write(p.stderr)")
+    for label, M, K in [("M = 0, K = %d" % k, 0, k) for k in (0, 1, 2, 4, 8, 16)] + [
+            ("M = K = 3 (size 7)", 3, 3)]:
+        out = os.path.join(tmp, "cost%d_%d" % (M, K))
+        args = [R, "-o", out] + size + s(
+            "max_photon_count=50000", "max_caustic_photon_count=20000",
+            T + ("CONE" if K or M else "NONE"), "temporal_filter_back=%d" % M,
+            "temporal_filter_forward=%d" % K) + [
+            os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")]
+        secs, mem = [], []
+        for _ in range(runs):
+            p = subprocess.run([sys.executable, "-c", code] + args, capture_output=True,
+                               text=True, check=True)
+            f = [float(m) for m in re.findall(r"^frame -?\d+: ([0-9.]+) s", p.stderr, re.M)]
+            secs.append(sum(f) / len(f))
+            mem.append(int(p.stdout.strip()) / 1024)
+        md.append("| %s | %.2f | %.0f |\n" % (label, statistics.median(secs),
+                                              statistics.median(mem)))
+        print("window", label, md[-1].strip(), flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--res", type=int, default=64)
@@ -249,29 +284,9 @@ def main():
                       "precomputed irradiance)\n\nThe filtered estimates are the ones each "
                       "gather ray finds (thesis sec. 3.7.5, way 2).\n" % scene)
             table(md, scene, mrows, mrows[0][0], MC_SETTINGS, nstill, w * h)
-        # the window's cost: K = 0..16 forwards, M = 0, 50000 + 20000 photons
-        md.append("\n## The window's cost\n\n`scenes/tf_move`, M = 0 and K frames forward, "
-                  "50000 global and 20000 caustic photons per frame (k = 300, 50), cone "
-                  "filter; peak memory is the process's maximum resident size, time the "
-                  "mean per frame over the 24 frames (each frame's maps are traced once; "
-                  "only the window's are held).\n\n"
-                  "| K | s/frame | peak memory (MB) |\n|---|---|---|\n")
-        for K in (0, 1, 2, 4, 8, 16):
-            out = os.path.join(tmp, "cost%d" % K)
-            code = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:], "
-                    "capture_output=True, text=True); print(resource.getrusage("
-                    "resource.RUSAGE_CHILDREN).ru_maxrss); sys.stderr.write(p.stderr)")
-            args = [R, "-o", out] + size + s(
-                "max_photon_count=50000", "max_caustic_photon_count=20000",
-                T + ("CONE" if K else "NONE"), "temporal_filter_back=0",
-                "temporal_filter_forward=%d" % K) + [
-                os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")]
-            p = subprocess.run([sys.executable, "-c", code] + args, capture_output=True,
-                               text=True, check=True)
-            secs = [float(m) for m in re.findall(r"^frame -?\d+: ([0-9.]+) s", p.stderr, re.M)]
-            md.append("| %d | %.2f | %.0f |\n" % (K, sum(secs) / len(secs),
-                                                  int(p.stdout.strip()) / 1024))
-            print("K", K, sum(secs) / len(secs), p.stdout.strip(), flush=True)
+        md.append("\n## The window's cost\n\nTime per frame and peak memory against the "
+                  "window (thesis table 5.10's shape): `doc/bench.md`, from `make bench` "
+                  "(`window_cost()` here).\n")
         if not a.no_sheets:
             sheets(tmp, md)
     md.append("\n(%d s for the whole measurement.)\n" % (time.time() - t0))
