@@ -146,6 +146,14 @@ def main():
         f.write("\nSamples are camera samples: pixels x samples per pixel (for RM_PATH_TRACING "
                 "one path each, so samples/s is paths/s).\n")
         thesis_tables(f)
+        # the temporal window's cost (issue 6, thesis table 5.10's shape)
+        import tf_measure
+        md = []
+        with tempfile.TemporaryDirectory() as tmp:
+            tf_measure.window_cost(md, tmp, ["--set", "res_x=64", "--set", "res_y=64"],
+                                   runs=a.runs)
+        f.write("".join(md).replace("## The window's cost", "## The temporal window's cost "
+                                    "(64 x 64)"))
     print("wrote", a.out)
 
 
