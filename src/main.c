@@ -243,7 +243,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
                             "emitted; %d frames' maps made)",
                     st.photon_seconds, st.photons_global, st.photons_caustic, st.emitted_global,
                     st.emitted_caustic, st.maps_traced);
-        if ((st.photon_seconds > 0 || st.maps_traced || st.photons_global) && st.maps_source != f)
+        if (st.maps_source != f)
             fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
                             "light moved since frame %d, whose maps serve)", st.maps_source);
         fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");

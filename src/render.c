@@ -385,6 +385,7 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     ph_window *win = NULL;
     rd_photon_cache *own_cache = NULL;
     memset(st, 0, sizeof *st);
+    st->maps_source = frame;
     if (rd_can_render(s, e))
         return -1;
     if (n < 1)

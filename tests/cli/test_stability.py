@@ -295,11 +295,29 @@ def test_mirroring_and_stretching_keys(tmp):
                       "%s: the mirrored light faces the ceiling: floor %g -> %g, top rows %g"
                       % (mode, floor0, floor1, top1))
 
+def test_shared_photon_maps(tmp):
+    """A camera-only stretch of a real animation in a photon mode with a
+    temporal window: frames share one set of maps, the window's cache
+    holds and frees shared maps (run under ASan too: no leak, no double
+    free), and every frame is written."""
+    a3 = os.path.join(os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared")),
+                      "scenes", "assimp", "3DS", "TargetCameraAnim.3ds")
+    out = os.path.join(tmp, "shared")
+    p = subprocess.run([R, "-o", out, "-f", "80:110", "--set", "res_x=8", "--set", "res_y=8",
+                        "--set", "render_mode=RM_MONTE_CARLO_FAST",
+                        "--set", "temporal_filter_type=TEMPORAL_FILTER_CONE",
+                        "--set", "max_photon_count=2000", a3], capture_output=True, text=True)
+    reused = p.stderr.count("left out: tracing this frame's photon maps")
+    check(p.returncode == 0 and "Sanitizer" not in p.stderr and len(os.listdir(out)) == 31 and
+          reused > 0, "shared maps over a window: status %d, %d frames reuse maps, %s" % (
+              p.returncode, reused, p.stderr[-300:]))
+
 def main():
     return run_all("r_stab_", [
         test_scale_and_distance, test_light_inside_closed_box,
         test_index_one_glass_is_invisible, test_phong_extremes, test_degenerate_geometry,
-        test_photon_map_extremes, test_mirroring_and_stretching_keys])
+        test_photon_map_extremes, test_mirroring_and_stretching_keys,
+        test_shared_photon_maps])
 
 
 if __name__ == "__main__":
