@@ -104,8 +104,14 @@ def main():
             for tag in ("lo", "full"):
                 for i in range(a.runs):
                     subprocess.run(["rm", "-rf", os.path.join(tmp, "%s_%d" % (tag, i))])
-    with open(os.path.join(ROOT, "doc", "leaveout.md"), "w") as f:
-        f.write("".join(md))
+    doc = os.path.join(ROOT, "doc", "leaveout.md")
+    mark = "<!-- written by hand from here on; tools/leave_out_measure.py keeps it -->"
+    kept = mark + "\n"
+    if os.path.exists(doc) and mark in open(doc).read():
+        kept = open(doc).read().split(mark, 1)[1]
+        kept = mark + kept
+    with open(doc, "w") as f:
+        f.write("".join(md) + "\n" + kept)
     print("".join(md))
 
 
