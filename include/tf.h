@@ -6,8 +6,9 @@
  * cut at the animation's ends).  Weights follow eq. 3.19 with
  * N = 2 max(M, K) + 1 from the window's maximum extents, so that they stay
  * symmetric when one side is cut (conventions.md); the variable window of
- * eq. 3.20 and the bilateral weights of eq. 3.21-3.23 are applied per point.
- * Filter types and bilateral forms are the cfg.h enums.
+ * eq. 3.20 and the bilateral weights of eq. 3.21-3.23 are applied per point,
+ * optionally telling change from noise by the estimates' own variances
+ * (tf_params.noise).  Filter types and bilateral forms are the cfg.h enums.
  */
 #ifndef TF_H
 #define TF_H
