@@ -52,6 +52,12 @@ void sh_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx
 /* orient a hit toward the ray of direction d: the geometric (*ngf) and
  * smoothed (*n) normals on the side the ray sees; returns 1 on the front */
 int sh_facing(const sc_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n);
+
+/* Casts a ray from org along d (counted in c).  1 with *h on a hit; on a
+ * miss 0, and bg gets what the ray sees there: the file's background
+ * colour with `background 1` (when it has one), else black. */
+int sh_cast(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 d, sc_hit *h,
+            double bg[3], sh_counters *c);
 /* the offset of secondary rays at p */
 double sh_offset(const sc_scene *s, mx_vec3 p);
 

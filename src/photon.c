@@ -509,12 +509,8 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, 
     double kd[3], ks[3], L[3];
     int front, k;
     out[0] = out[1] = out[2] = 0;
-    c->rays++;
-    if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
-        if (s->opt.background && s->tds->has_background)
-            memcpy(out, s->tds->background, sizeof s->tds->background);
+    if (!sh_cast(s, fr, org, d, &h, out, c))
         return;
-    }
     m = &s->mats[h.mat];
     front = sh_facing(&h, d, &ngf, &n);
     sc_coefficients(s, &h, kd, ks);
@@ -555,12 +551,8 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx
     double kd[3], ks[3];
     int front, k;
     out[0] = out[1] = out[2] = 0;
-    c->rays++;
-    if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
-        if (s->opt.background && s->tds->has_background)
-            memcpy(out, s->tds->background, sizeof s->tds->background);
+    if (!sh_cast(s, fr, org, d, &h, out, c))
         return;
-    }
     m = &s->mats[h.mat];
     wo = mx_scale3(d, -1);
     front = sh_facing(&h, d, &ngf, &n);

@@ -65,13 +65,11 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         sc_hit h;
         const sc_material *m;
         mx_vec3 wo, n, ngf, p_out, p_in, nd;
-        double kd[3], ks[3], kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3];
+        double kd[3], ks[3], kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
         int front;
-        c->rays++;
-        if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
-            if (s->opt.background && s->tds->has_background)
-                for (k = 0; k < 3; k++)
-                    out[k] += beta[k] * s->tds->background[k];
+        if (!sh_cast(s, fr, org, d, &h, bg, c)) {
+            for (k = 0; k < 3; k++)
+                out[k] += beta[k] * bg[k];
             break;
         }
         m = &s->mats[h.mat];

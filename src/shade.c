@@ -60,6 +60,19 @@ int sh_facing(const sc_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n)
     return front;
 }
 
+int sh_cast(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 d, sc_hit *h,
+            double bg[3], sh_counters *c)
+{
+    c->rays++;
+    if (sc_intersect(s, fr, org, d, 0, HUGE_VAL, h, &c->tests))
+        return 1;
+    if (s->opt.background && s->tds->has_background)
+        memcpy(bg, s->tds->background, sizeof s->tds->background);
+    else
+        bg[0] = bg[1] = bg[2] = 0;
+    return 0;
+}
+
 double sh_offset(const sc_scene *s, mx_vec3 p)
 {
     /* relative to the point's magnitude (the rounding of a hit point grows
@@ -157,12 +170,8 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     double kd[3], ks[3];
     int front, k;
     out[0] = out[1] = out[2] = 0;
-    c->rays++;
-    if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, &c->tests)) {
-        if (s->opt.background && s->tds->has_background)
-            memcpy(out, s->tds->background, sizeof s->tds->background);
+    if (!sh_cast(s, fr, org, d, &h, out, c))
         return;
-    }
     m = &s->mats[h.mat];
     wo = mx_scale3(d, -1);
     front = sh_facing(&h, d, &ngf, &n);
