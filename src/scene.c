@@ -852,19 +852,25 @@ void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks
     }
 }
 
-void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
+/* the first of n entries whose cumulative weight exceeds target (the last
+ * when rounding puts target at or past the total) */
+static size_t cdf_find(const double *cdf, size_t n, double target)
 {
-    double target = u1 * a->area, prev;
-    uint32_t lo = 0, hi = a->ntris;
-    while (lo < hi) { /* the first triangle whose cumulative area exceeds target */
-        uint32_t mid = (lo + hi) / 2;
-        if (a->cdf[mid] <= target)
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (cdf[mid] <= target)
             lo = mid + 1;
         else
             hi = mid;
     }
-    if (lo >= a->ntris)
-        lo = a->ntris - 1;
+    return lo >= n && n > 0 ? n - 1 : lo;
+}
+
+void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
+{
+    double target = u1 * a->area, prev;
+    size_t lo = cdf_find(a->cdf, a->ntris, target); /* the triangle */
     prev = lo ? a->cdf[lo - 1] : 0;
     /* u1 reused inside the triangle keeps the stratification */
     u1 = a->cdf[lo] > prev ? (target - prev) / (a->cdf[lo] - prev) : 0;
@@ -896,19 +902,10 @@ double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi)
 
 int sc_pick_light(const sc_scene *s, const sc_frame *fr, double u, double *prob)
 {
-    int n = s->nlights + s->nareas, lo = 0, hi = n;
-    double target = u * fr->light_total;
+    int n = s->nlights + s->nareas, lo;
     if (!(fr->light_total > 0) || n == 0)
         return -1;
-    while (lo < hi) { /* the first entry whose cumulative weight exceeds target */
-        int mid = (lo + hi) / 2;
-        if (fr->light_cdf[mid] <= target)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    if (lo >= n)
-        lo = n - 1;
+    lo = (int)cdf_find(fr->light_cdf, (size_t)n, u * fr->light_total);
     *prob = (fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0)) / fr->light_total;
     return lo;
 }
