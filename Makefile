@@ -1,6 +1,7 @@
 # Plain Makefile: one object folder per build flavour, -MMD dependencies.
 #   make            release build of ./r
-#   make check      unit tests (Check) and CLI tests, normal and ASan+UBSan builds
+#   make check      unit tests (Check) and CLI tests, normal and ASan+UBSan builds,
+#                   and the kd-tree's tests in the float build (build/float)
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
 CC      ?= cc
 STD     := -std=c99 -D_POSIX_C_SOURCE=200809L
@@ -8,6 +9,8 @@ WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-protot
 CFLAGS_release := -O2 -g
 CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
 LDFLAGS_asan   := -fsanitize=address,undefined
+# the thesis' single precision in the kd-tree and triangle test (kd.h)
+CFLAGS_float   := -O2 -g -DKD_FLOAT
 LIBS    := -ljpeg -lpng -lstb -lpthread -lm
 
 LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
@@ -33,9 +36,10 @@ build/$(1)/unit: $$(patsubst %.c,build/$(1)/%.o,$$(TEST_SRC) tests/ref/lib3ds_fi
 endef
 $(eval $(call flavour,release))
 $(eval $(call flavour,asan))
+$(eval $(call flavour,float))
 
 # lib3ds' headers declare functions without prototypes
-build/release/tests/%.o build/asan/tests/%.o: WARN += -Wno-strict-prototypes
+build/release/tests/%.o build/asan/tests/%.o build/float/tests/%.o: WARN += -Wno-strict-prototypes
 
 build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests/ref/lib3ds_fix.o
 	$(CC) -o $@ $^ $(L3DS_LIBS) $(LIBS)
@@ -45,15 +49,16 @@ r: build/release/r
 
 check test: unit-tests cli-tests
 
-unit-tests: build/release/unit build/asan/unit
+unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
 	CK_FORK=no ASAN_OPTIONS=detect_leaks=1 build/asan/unit
+	CK_RUN_SUITE=kd build/float/unit
 
-cli-tests: r build/asan/r build/release/l3ds_info
+cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
 	python3 tests/cli/test_render.py ./r
-	python3 tests/cli/test_stability.py ./r
+	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
 
 fuzz: build/fuzz/fuzz_tds

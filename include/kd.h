@@ -9,6 +9,12 @@
  * through a shared edge or vertex of a closed mesh always hits one of the
  * triangles (thesis sec. 1.9 saw leaks with Moller's test).  Builders are
  * behind kd_builder so that a better one can replace the mid-split.
+ *
+ * Precision: the stored triangles, the tree's planes and the ray-triangle
+ * test use kd_real, double by default and float in the float build
+ * (-DKD_FLOAT, build/float: the thesis' single precision, kept to show that
+ * its sec. 1.9 worst case holds there too).  KD_EPS is that arithmetic's
+ * relative precision with a margin; self-intersection offsets scale by it.
  */
 #ifndef KD_H
 #define KD_H
@@ -17,6 +23,14 @@
 
 #include "err.h"
 #include "mx.h"
+
+#ifdef KD_FLOAT
+typedef float kd_real;
+#define KD_EPS 2e-5 /* a few hundred float ulps */
+#else
+typedef double kd_real;
+#define KD_EPS 1e-9
+#endif
 
 typedef enum {
     KD_MIDSPLIT /* Algorithm 1: halve the cell, cycling x, y, z with depth */

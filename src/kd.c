@@ -12,14 +12,14 @@
 #define AXIS_LEAF 3u
 
 typedef struct {
-    double split;
+    kd_real split;
     uint32_t axis;  /* 0, 1, 2, or AXIS_LEAF */
     uint32_t a;     /* inner: first of two adjacent children; leaf: first ref */
     uint32_t n;     /* leaf: number of refs */
 } kd_node;
 
 typedef struct {
-    mx_vec3 v[3];
+    kd_real v[3][3];
 } kd_tri;
 
 struct kd_tree {
@@ -33,6 +33,13 @@ struct kd_tree {
     int max_depth;
     kd_stats stats;
 };
+
+static void to_real(mx_vec3 p, kd_real r[3])
+{
+    r[0] = (kd_real)p.x;
+    r[1] = (kd_real)p.y;
+    r[2] = (kd_real)p.z;
+}
 
 static double comp(mx_vec3 v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
 
@@ -105,7 +112,9 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
         make_leaf(b, node, ids, n, depth);
         return;
     }
-    mid = 0.5 * (comp(box.lo, axis) + comp(box.hi, axis));
+    /* rounded to the stored precision first: the triangles are sorted by
+     * the plane that traversal will use */
+    mid = (kd_real)(0.5 * (comp(box.lo, axis) + comp(box.hi, axis)));
     left = malloc(sizeof *left * (n + 1));
     right = malloc(sizeof *right * (n + 1));
     if (!left || !right) {
@@ -139,7 +148,7 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
         return;
     }
     t->nodes[node].axis = (uint32_t)axis;
-    t->nodes[node].split = mid;
+    t->nodes[node].split = (kd_real)mid;
     t->nodes[node].a = child;
     t->nodes[node].n = 0;
     /* no progress on this axis (every triangle on both sides): the next
@@ -175,10 +184,13 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     for (i = 0; i < ntris; i++) {
         int j;
         kd_box tb;
-        tb.lo = tb.hi = verts[tris[i][0]];
+        to_real(verts[tris[i][0]], t->tris[i].v[0]);
+        tb.lo = tb.hi = mx_v3(t->tris[i].v[0][0], t->tris[i].v[0][1], t->tris[i].v[0][2]);
         for (j = 0; j < 3; j++) {
             mx_vec3 v = verts[tris[i][j]];
-            t->tris[i].v[j] = v;
+            to_real(v, t->tris[i].v[j]);
+            /* bounds of the stored (possibly rounded) vertices */
+            v = mx_v3(t->tris[i].v[j][0], t->tris[i].v[j][1], t->tris[i].v[j][2]);
             tb.lo = mx_v3(fmin(tb.lo.x, v.x), fmin(tb.lo.y, v.y), fmin(tb.lo.z, v.z));
             tb.hi = mx_v3(fmax(tb.hi.x, v.x), fmax(tb.hi.y, v.y), fmax(tb.hi.z, v.z));
         }
@@ -229,19 +241,18 @@ kd_stats kd_get_stats(const kd_tree *t) { return t->stats; }
 
 /* ---- intersection ----------------------------------------------------------- */
 
-int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, double tmin,
-                double tmax, double *t, double *u, double *v)
+/* Woop, Benthin, Wald, "Watertight ray/triangle intersection", JCGT 2(1),
+ * 2013: shear the triangle into ray space so that the ray is the +z axis;
+ * the 2D edge functions of a shared edge are then exact negatives of each
+ * other, so no ray slips between two triangles.  All in kd_real, so the
+ * float build computes it as the thesis did, in single precision. */
+static int tri_test(const kd_real a[3], const kd_real b[3], const kd_real c[3],
+                    const kd_real o[3], const kd_real d[3], kd_real tmin, kd_real tmax,
+                    kd_real *t, kd_real *u, kd_real *v)
 {
-    /* Woop, Benthin, Wald, "Watertight ray/triangle intersection", JCGT
-     * 2(1), 2013: shear the triangle into ray space so that the ray is the
-     * +z axis; the 2D edge functions of a shared edge are then exact
-     * negatives of each other, so no ray slips between two triangles. */
-    double ad[3], bd[3], cd[3], d[3];
-    int kz, kx, ky;
-    double sx, sy, sz, ax, ay, bx, by, cx, cy, U, V, W, det, az, bz, cz, T;
-    d[0] = dir.x;
-    d[1] = dir.y;
-    d[2] = dir.z;
+    kd_real ad[3], bd[3], cd[3];
+    int kz, kx, ky, i;
+    kd_real sx, sy, sz, ax, ay, bx, by, cx, cy, U, V, W, det, az, bz, cz, T;
     kz = fabs(d[0]) > fabs(d[1]) ? (fabs(d[0]) > fabs(d[2]) ? 0 : 2)
                                  : (fabs(d[1]) > fabs(d[2]) ? 1 : 2);
     kx = (kz + 1) % 3;
@@ -255,16 +266,12 @@ int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, doubl
         return 0;
     sx = d[kx] / d[kz];
     sy = d[ky] / d[kz];
-    sz = 1.0 / d[kz];
-    ad[0] = a.x - org.x;
-    ad[1] = a.y - org.y;
-    ad[2] = a.z - org.z;
-    bd[0] = b.x - org.x;
-    bd[1] = b.y - org.y;
-    bd[2] = b.z - org.z;
-    cd[0] = c.x - org.x;
-    cd[1] = c.y - org.y;
-    cd[2] = c.z - org.z;
+    sz = (kd_real)1 / d[kz];
+    for (i = 0; i < 3; i++) {
+        ad[i] = a[i] - o[i];
+        bd[i] = b[i] - o[i];
+        cd[i] = c[i] - o[i];
+    }
     ax = ad[kx] - sx * ad[kz];
     ay = ad[ky] - sy * ad[kz];
     bx = bd[kx] - sx * bd[kz];
@@ -294,6 +301,23 @@ int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, doubl
     *t = T / det;
     *u = V / det;
     *v = W / det;
+    return 1;
+}
+
+int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, double tmin,
+                double tmax, double *t, double *u, double *v)
+{
+    kd_real ra[3], rb[3], rc[3], o[3], d[3], rt, ru, rv;
+    to_real(a, ra);
+    to_real(b, rb);
+    to_real(c, rc);
+    to_real(org, o);
+    to_real(dir, d);
+    if (!tri_test(ra, rb, rc, o, d, (kd_real)tmin, (kd_real)tmax, &rt, &ru, &rv))
+        return 0;
+    *t = rt;
+    *u = ru;
+    *v = rv;
     return 1;
 }
 
@@ -346,7 +370,7 @@ int kd_box_clip(kd_box b, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, do
 
 typedef struct {
     uint32_t node;
-    double t0, t1;
+    kd_real t0, t1;
 } frame;
 
 static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
@@ -354,22 +378,21 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
 {
     frame stack[STACK_MAX];
     int sp = 0, found = 0;
-    double o[3], d[3], best = tmax, t0, t1;
+    kd_real o[3], d[3], best = (kd_real)tmax, rmin = (kd_real)tmin, t0, t1;
+    double c0, c1;
     uint32_t node = 0;
     long ntests = 0;
-    if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &t0, &t1))
+    if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &c0, &c1))
         return 0;
-    o[0] = org.x;
-    o[1] = org.y;
-    o[2] = org.z;
-    d[0] = dir.x;
-    d[1] = dir.y;
-    d[2] = dir.z;
+    t0 = (kd_real)c0;
+    t1 = (kd_real)c1;
+    to_real(org, o);
+    to_real(dir, d);
     for (;;) {
         const kd_node *nd = &t->nodes[node];
         while (nd->axis != AXIS_LEAF) {
             uint32_t ax = nd->axis, nearc, farc;
-            double ts;
+            kd_real ts;
             int below = o[ax] < nd->split || (o[ax] == nd->split && d[ax] <= 0);
             nearc = nd->a + (below ? 0u : 1u);
             farc = nd->a + (below ? 1u : 0u);
@@ -405,10 +428,9 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
             for (i = 0; i < nd->n; i++) {
                 uint32_t k = t->refs[nd->a + i];
                 const kd_tri *tr = &t->tris[k];
-                double th, u, v;
+                kd_real th, u, v;
                 ntests++;
-                if (kd_triangle(tr->v[0], tr->v[1], tr->v[2], org, dir, tmin, best, &th, &u,
-                                &v)) {
+                if (tri_test(tr->v[0], tr->v[1], tr->v[2], o, d, rmin, best, &th, &u, &v)) {
                     found = 1;
                     best = th;
                     if (any)

@@ -47,7 +47,7 @@ static void next_event(const sc_scene *s, const sc_frame *fr, mx_vec3 p, mx_vec3
         return;
     c->rays++;
     c->shadow_rays++;
-    if (sc_occluded(s, fr, p, d, 0, 1 - 1e-9, &c->tests))
+    if (sc_occluded(s, fr, p, d, 0, 1 - KD_EPS, &c->tests))
         return;
     sh_phong(kd, ks, ns, n, wi, wo, f);
     for (k = 0; k < 3; k++)

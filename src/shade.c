@@ -79,7 +79,7 @@ double sh_offset(const sc_scene *s, mx_vec3 p)
      * with it) and to the scene's size: scenes scaled by 1e-4 or 1e5, or
      * moved far from the origin, keep the same clearance */
     double m = fmax(fabs(p.x), fmax(fabs(p.y), fabs(p.z)));
-    return 1e-9 * (m + s->extent);
+    return KD_EPS * (m + s->extent);
 }
 
 static void direct_point_lights(const sc_scene *s, const sc_frame *fr, const sc_hit *h,
@@ -105,7 +105,7 @@ static void direct_point_lights(const sc_scene *s, const sc_frame *fr, const sc_
         c->rays++;
         c->shadow_rays++;
         /* V(x, j) of eq. 1.6: anything between the point and the light */
-        if (sc_occluded(s, fr, p, L, 0, 1 - 1e-9, &c->tests))
+        if (sc_occluded(s, fr, p, L, 0, 1 - KD_EPS, &c->tests))
             continue;
         sh_phong(kd, ks, ns, n, wi, wo, f);
         for (k = 0; k < 3; k++) /* eq. 1.4: cos(Theta) Phi / (4 pi r^2) */
@@ -142,7 +142,7 @@ static void direct_area_lights(const sc_scene *s, const sc_frame *fr, const sc_h
                 continue;
             c->rays++;
             c->shadow_rays++;
-            if (sc_occluded(s, fr, p, d, 0, 1 - 1e-9, &c->tests))
+            if (sc_occluded(s, fr, p, d, 0, 1 - KD_EPS, &c->tests))
                 continue;
             sh_phong(kd, ks, ns, n, wi, wo, f);
             for (k = 0; k < 3; k++)

@@ -312,12 +312,63 @@ def test_shared_photon_maps(tmp):
           reused > 0, "shared maps over a window: status %d, %d frames reuse maps, %s" % (
               p.returncode, reused, p.stderr[-300:]))
 
+def rotate(v, axis, ang):
+    """v turned by ang radians about the unit axis (Rodrigues)"""
+    c, s_ = math.cos(ang), math.sin(ang)
+    d = sum(a * b for a, b in zip(axis, v))
+    cr = (axis[1] * v[2] - axis[2] * v[1], axis[2] * v[0] - axis[0] * v[2],
+          axis[0] * v[1] - axis[1] * v[0])
+    return tuple(v[i] * c + cr[i] * s_ + axis[i] * d * (1 - c) for i in range(3))
+
+
+def test_perpendicular_wall(tmp):
+    """The thesis' worst case (sec. 1.9, Fig. 1.12): the camera looks exactly
+    along the normal of a wall of two triangles that fills the view.  Lit by
+    the default light at the camera, every pixel sees the wall; a ray that
+    slips through the shared diagonal sees the black background.  The wall
+    is turned to arbitrary orientations so that its corners and the rays are
+    not round numbers; run with the double build and the float build
+    (R_FLOAT, kd.h's KD_FLOAT)."""
+    binaries = [("double", R)]
+    if os.environ.get("R_FLOAT"):
+        binaries.append(("float", os.path.abspath(os.environ["R_FLOAT"])))
+    for k in range(4):
+        ax = (1 + k, 2 - k, 0.5 * k + 0.3)
+        n_ = math.sqrt(sum(a * a for a in ax))
+        ax = tuple(a / n_ for a in ax)
+        ang = 0.37 + 0.71 * k
+        e1, nrm, e2 = (rotate(v, ax, ang) for v in ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+        c = tuple(7 * x for x in nrm)
+        verts = [tuple(c[i] + 9 * (a * e1[i] + b * e2[i]) for i in range(3))
+                 for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        sc = mk3ds.Scene("sc_wall%d" % k, 0, 0)
+        sc.add(mk3ds.Material("White", mk3ds.WHITE))
+        # faces seen from the camera at the origin (the wall faces -normal)
+        sc.add(mk3ds.Mesh("Wall", verts, [(0, 2, 1), (0, 3, 2)], "White"))
+        sc.add(mk3ds.Camera("Camera01", [(0, (0, 0, 0))], [(0, c)], lens=50))
+        path = os.path.join(tmp, sc.name, sc.name + ".3ds")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        sc.write(path)
+        for tag, binary in binaries:
+            out = os.path.join(tmp, "o_wall%d_%s" % (k, tag))
+            p = subprocess.run([binary, "-o", out, "--set", "res_x=256", "--set", "res_y=256",
+                                "--set", "render_mode=RM_DIRECT_LIGHT", path],
+                               capture_output=True, text=True)
+            check(p.returncode == 0, "wall %d (%s) renders: %s" % (k, tag, p.stderr[-300:]))
+            if p.returncode:
+                continue
+            img = read_hdr(os.path.join(out, "frame_0000.hdr"))[2]
+            dark = sum(1 for row in img for px in row if lum(px) <= 0)
+            check(dark == 0, "wall %d (%s): %d of %d pixels leak through the diagonal" % (
+                k, tag, dark, 256 * 256))
+
+
 def main():
     return run_all("r_stab_", [
         test_scale_and_distance, test_light_inside_closed_box,
         test_index_one_glass_is_invisible, test_phong_extremes, test_degenerate_geometry,
         test_photon_map_extremes, test_mirroring_and_stretching_keys,
-        test_shared_photon_maps])
+        test_shared_photon_maps, test_perpendicular_wall])
 
 
 if __name__ == "__main__":

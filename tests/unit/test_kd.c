@@ -3,13 +3,33 @@
  * from inside closed meshes (through their shared edges and vertices too)
  * and the thesis' worst case (sec. 1.9), a view perpendicular to a wall of
  * two triangles, must leak nothing. */
+#include <float.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "kd.h"
 #include "tds.h"
 #include "util.h"
+
+/* grazing rays: the float build keeps an origin's tilt of 3 tan(a) above
+ * y = 5 only down to about 1e-6 rad, and t's rounding error grows as
+ * ulp(5) / a; the double build is held to 1e-6 down to 1e-15 rad */
+#ifdef KD_FLOAT
+#define GRAZE_MAX 6
+#define GRAZE_TOL(a) (16 * 5 * FLT_EPSILON / (a))
+#define TIE_TOL 1e-6 /* a few float ulps at t = 1 */
+/* a ray aimed at a shared vertex meets a nearly edge-on triangle there
+ * whose t, in float, is off by up to 2e-4 (TargetCameraAnim ray 376), and
+ * near the origin t's error is absolute (test1.3ds ray 623, t = 9e-5) */
+#define T_UP(t) ((t) + 1e-3 * ((t) + 1))
+#else
+#define TIE_TOL 1e-12
+#define T_UP(t) ((t) * (1 + KD_EPS))
+#define GRAZE_MAX 15
+#define GRAZE_TOL(a) 0
+#endif
 
 /* xorshift, local to the tests */
 static double rnd(uint64_t *s)
@@ -72,14 +92,15 @@ static void compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint3
         if (a) {
             /* equal up to rounding: at a shared vertex two triangles may
              * each claim the hit, with t a few ulps apart */
-            ck_assert_msg(fabs(hk.t - hb.t) <= 1e-12 * (1 + hb.t), "%s ray %d: t %.17g vs %.17g",
+            ck_assert_msg(fabs(hk.t - hb.t) <= TIE_TOL * (1 + hb.t), "%s ray %d: t %.17g vs %.17g",
                           what, i, hk.t, hb.t);
             hits++;
         }
         ck_assert_int_eq(kd_occluded(t, o, d, 1e-12, HUGE_VAL, NULL), bb);
         if (bb) { /* nothing is nearer than the nearest hit */
-            ck_assert(!kd_occluded(t, o, d, 1e-12, hb.t * (1 - 1e-9), NULL));
-            ck_assert(kd_occluded(t, o, d, 1e-12, hb.t * (1 + 1e-9), NULL));
+            ck_assert(!kd_occluded(t, o, d, 1e-12, hb.t * (1 - KD_EPS), NULL));
+            ck_assert_msg(kd_occluded(t, o, d, 1e-12, T_UP(hb.t), NULL),
+                          "%s ray %d: nothing found up to %.17g", what, i, T_UP(hb.t));
         }
     }
     ck_assert_msg(hits > rays / 20, "%s: too few hits (%d) to mean anything", what, hits);
@@ -167,8 +188,9 @@ START_TEST(triangle_vs_moller_trumbore)
         /* away from the edges (where both are right to differ) they agree */
         if (u > 1e-6 && v > 1e-6 && u + v < 1 - 1e-6 && t > 1e-6 && fabsl(det) > 1e-6) {
             ck_assert_msg(hit, "ray %d missed", i);
-            ck_assert(fabsl(tt - t) < 1e-9 * (1 + fabsl(t)));
-            ck_assert(fabsl(uu - u) < 1e-9 && fabsl(vv - v) < 1e-9);
+            ck_assert(fabsl(tt - t) < KD_EPS * (1 + fabsl(t)));
+            ck_assert_msg(fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) && fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
+                          "ray %d: u %g vs %Lg, v %g vs %Lg, det %Lg", i, uu, u, vv, v, det);
             checked++;
         } else if (u < -1e-6 || v < -1e-6 || u + v > 1 + 1e-6 || t < -1e-6) {
             ck_assert_msg(!hit, "ray %d hit outside", i);
@@ -283,14 +305,50 @@ static kd_tree *wall(void)
     return kd_build(v, tri, 2, KD_MIDSPLIT, &e);
 }
 
+/* Moller & Trumbore (1997) in kd_real, the test the thesis used: edges
+ * are not shared exactly, so a ray along a shared edge may miss both */
+static int moller(const mx_vec3 *p, mx_vec3 o, mx_vec3 d)
+{
+    kd_real e1[3], e2[3], pv[3], tv[3], qv[3], det, u, v;
+    e1[0] = (kd_real)p[1].x - (kd_real)p[0].x;
+    e1[1] = (kd_real)p[1].y - (kd_real)p[0].y;
+    e1[2] = (kd_real)p[1].z - (kd_real)p[0].z;
+    e2[0] = (kd_real)p[2].x - (kd_real)p[0].x;
+    e2[1] = (kd_real)p[2].y - (kd_real)p[0].y;
+    e2[2] = (kd_real)p[2].z - (kd_real)p[0].z;
+    pv[0] = (kd_real)d.y * e2[2] - (kd_real)d.z * e2[1];
+    pv[1] = (kd_real)d.z * e2[0] - (kd_real)d.x * e2[2];
+    pv[2] = (kd_real)d.x * e2[1] - (kd_real)d.y * e2[0];
+    det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
+    if (det == 0)
+        return 0;
+    tv[0] = (kd_real)o.x - (kd_real)p[0].x;
+    tv[1] = (kd_real)o.y - (kd_real)p[0].y;
+    tv[2] = (kd_real)o.z - (kd_real)p[0].z;
+    u = (tv[0] * pv[0] + tv[1] * pv[1] + tv[2] * pv[2]) / det;
+    if (u < 0 || u > 1)
+        return 0;
+    qv[0] = tv[1] * e1[2] - tv[2] * e1[1];
+    qv[1] = tv[2] * e1[0] - tv[0] * e1[2];
+    qv[2] = tv[0] * e1[1] - tv[1] * e1[0];
+    v = ((kd_real)d.x * qv[0] + (kd_real)d.y * qv[1] + (kd_real)d.z * qv[2]) / det;
+    return v >= 0 && u + v <= 1;
+}
+
 START_TEST(perpendicular_wall_of_two_triangles)
 {
     /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
      * at a square of two triangles; rays along the shared diagonal must
      * hit, in every one of 1024 x 1024 pixels */
     kd_tree *t = wall();
-    long misses = 0;
-    int x, y;
+    long misses = 0, moller_misses = 0;
+    int x, y, k;
+    mx_vec3 sq[2][3];
+    sq[0][0] = mx_v3(-1, 5, -1);
+    sq[0][1] = mx_v3(1, 5, -1);
+    sq[0][2] = sq[1][1] = mx_v3(1, 5, 1);
+    sq[1][0] = sq[0][0];
+    sq[1][2] = mx_v3(-1, 5, 1);
     for (y = 0; y < 1024; y++)
         for (x = 0; x < 1024; x++) {
             kd_hit h;
@@ -300,9 +358,67 @@ START_TEST(perpendicular_wall_of_two_triangles)
                                     HUGE_VAL, &h, NULL);
             misses += !kd_intersect(t, mx_v3(px * 0.999, 0, px * 0.999), mx_v3(0, 1, 0), 1e-12,
                                     HUGE_VAL, &h, NULL);
+            /* the same diagonal rays through the thesis' test, for contrast */
+            for (k = 0; k < 2; k++) {
+                mx_vec3 o = mx_v3(px * 0.999, 0, (k ? px : pz) * 0.999);
+                moller_misses += !moller(sq[0], o, mx_v3(0, 1, 0)) && !moller(sq[1], o, mx_v3(0, 1, 0));
+            }
         }
+    printf("perpendicular wall (%s): watertight test %ld, Moller-Trumbore %ld of %d rays missed\n",
+           sizeof(kd_real) == sizeof(float) ? "float" : "double", misses, moller_misses,
+           2 * 1024 * 1024);
     ck_assert_msg(misses == 0, "%ld pixels leaked", misses);
     kd_free(t);
+}
+END_TEST
+
+START_TEST(perpendicular_wall_turned)
+{
+    /* the same worst case in general position, as a real camera sees it:
+     * the wall turned by a few arbitrary rotations (so its corners are not
+     * round numbers), a pinhole camera at the origin looking exactly along
+     * its normal, one ray per pixel of 512 x 512 and one through every
+     * point of the diagonal between them */
+    static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    int r, x, y;
+    long misses = 0, moller_misses = 0, rays = 0;
+    for (r = 0; r < 8; r++) {
+        mx_mat4 m = mx_from_quat(mx_qaxis_angle(mx_v3(1 + r, 2 - r, 0.5 * r + 0.3), 0.37 + 0.71 * r));
+        mx_vec3 n = mx_dir(m, mx_v3(0, 1, 0)), e1 = mx_dir(m, mx_v3(1, 0, 0)),
+                e2 = mx_dir(m, mx_v3(0, 0, 1)), c = mx_scale3(n, 5 + r), v[4], sq[2][3];
+        err_ctx e;
+        kd_tree *t;
+        v[0] = mx_sub(c, mx_add(e1, e2));
+        v[1] = mx_add(c, mx_sub(e1, e2));
+        v[2] = mx_add(c, mx_add(e1, e2));
+        v[3] = mx_sub(c, mx_sub(e1, e2));
+        sq[0][0] = sq[1][0] = v[0];
+        sq[0][1] = v[1];
+        sq[0][2] = sq[1][1] = v[2];
+        sq[1][2] = v[3];
+        err_init(&e, NULL, NULL);
+        t = kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+        for (y = 0; y < 512; y++)
+            for (x = 0; x < 512; x++) {
+                double a = 0.999 * (-1 + (x + 0.5) / 256.0), b = 0.999 * (-1 + (y + 0.5) / 256.0);
+                mx_vec3 d[2];
+                int k;
+                kd_hit h;
+                d[0] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, b)));
+                d[1] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, a)));
+                for (k = 0; k < 2; k++) {
+                    misses += !kd_intersect(t, mx_v3(0, 0, 0), d[k], 1e-12, HUGE_VAL, &h, NULL);
+                    moller_misses += !moller(sq[0], mx_v3(0, 0, 0), d[k]) &&
+                                     !moller(sq[1], mx_v3(0, 0, 0), d[k]);
+                    rays++;
+                }
+            }
+        kd_free(t);
+    }
+    printf("perpendicular wall turned (%s): watertight test %ld, Moller-Trumbore %ld of %ld rays "
+           "missed\n",
+           sizeof(kd_real) == sizeof(float) ? "float" : "double", misses, moller_misses, rays);
+    ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
 }
 END_TEST
 
@@ -341,7 +457,7 @@ START_TEST(grazing_rays)
         if (kd_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
             ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i, h.t);
     }
-    for (k = 1; k <= 15; k++) {
+    for (k = 1; k <= GRAZE_MAX; k++) {
         double ang = pow(10.0, -k);
         for (i = 0; i < 64; i++) {
             double a = 2 * 3.14159265358979 * i / 64, dist = 3;
@@ -352,7 +468,7 @@ START_TEST(grazing_rays)
             int hit = kd_intersect(t, o, d, 0, HUGE_VAL, &h, NULL);
             ck_assert_msg(hit, "graze %g rad, azimuth %d: missed", ang, i);
             ck_assert_msg(isfinite(h.t) && fabs(h.t - mx_len(mx_sub(mx_v3(0, 5, 0), o))) <
-                                               1e-6 * dist,
+                                               1e-6 * dist + GRAZE_TOL(ang),
                           "graze %g rad, azimuth %d: t = %.17g", ang, i, h.t);
         }
     }
@@ -370,6 +486,7 @@ Suite *suite_kd(void)
     tcase_add_test(t, triangle_vs_moller_trumbore);
     tcase_add_test(t, no_leaks_from_inside_closed_meshes);
     tcase_add_test(t, perpendicular_wall_of_two_triangles);
+    tcase_add_test(t, perpendicular_wall_turned);
     tcase_add_test(t, degenerate_and_empty);
     tcase_add_test(t, grazing_rays);
     suite_add_tcase(s, t);
