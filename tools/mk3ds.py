@@ -172,8 +172,10 @@ class Material:
     reflection in percent.  reflection=None writes no reflection map (kr = 0)."""
 
     def __init__(self, name, diffuse, ambient=None, specular=(0, 0, 0), shininess=0,
-                 shin_strength=0, transparency=0, two_sided=False, reflection=None):
+                 shin_strength=0, transparency=0, two_sided=False, reflection=None,
+                 texture=None):
         self.name = name
+        self.texture = texture  # file name of texture map 1 (0xA200), beside the .3ds
         self.diffuse = diffuse
         self.ambient = ambient if ambient is not None else diffuse
         self.specular = specular
@@ -197,6 +199,8 @@ class Material:
         if self.reflection is not None:
             # an automatic reflection map: amount only, no bitmap
             parts.append(chunk(0xA220, b"", percent(self.reflection)))
+        if self.texture is not None:
+            parts.append(chunk(0xA200, b"", percent(100), chunk(0xA300, cstr(self.texture))))
         return chunk(0xAFFF, b"", *parts)
 
 

@@ -494,6 +494,33 @@ def test_leave_out(tmp):
           % sorted(left))
     p = subprocess.run([R, "--info", "--no-leave-out", a3], capture_output=True, text=True)
     check(json.loads(p.stdout)["left_out"] == [], "--no-leave-out leaves nothing out")
+    # a textured material that no face uses is not decoded: its file is
+    # corrupt, so decoding it would warn
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import mk3ds
+    sc, tde, _ = mk3ds.cornell(False)
+    sc.name = "lo_tex"
+    sc.add(mk3ds.Material("Poster", mk3ds.WHITE, texture="poster.png"))
+    d = os.path.join(tmp, "lo_tex")
+    os.makedirs(d)
+    sc.write(os.path.join(d, "lo_tex.3ds"))
+    with open(os.path.join(d, "lo_tex.3de"), "w") as f:
+        f.write(tde.replace("cornell", "lo_tex"))
+    with open(os.path.join(d, "poster.png"), "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n not a png")
+    outs, logs = [], []
+    for extra in ([], ["--no-leave-out"]):
+        out = os.path.join(tmp, "lo_tex_%d" % len(extra))
+        p = subprocess.run([R, "-o", out, "--set", "res_x=16", "--set", "res_y=16", "--set",
+                            "render_mode=RM_DIRECT_LIGHT"] + extra + [os.path.join(d, "lo_tex.3ds")],
+                           capture_output=True, text=True)
+        outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read() if not p.returncode
+                    else None)
+        logs.append(p.stderr)
+    check(outs[0] is not None and outs[0] == outs[1] and "Poster" not in logs[0] and
+          "Poster" in logs[1] and "left out: texture decoding" in logs[0],
+          "an unused texture is decoded only with --no-leave-out, the same bits: %s" %
+          [l for g in logs for l in g.splitlines() if "Poster" in l or "texture" in l])
 
 
 def main():
