@@ -11,7 +11,9 @@ CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -f
 LDFLAGS_asan   := -fsanitize=address,undefined
 # the thesis' single precision in the kd-tree and triangle test (kd.h)
 CFLAGS_float   := -O2 -g -DKD_FLOAT
-LIBS    := -ljpeg -lpng -lstb -lpthread -lm
+# OpenEXR's headers use C11 anonymous unions: included as system headers
+EXR_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags OpenEXR 2>/dev/null || echo -I/usr/include/OpenEXR))
+LIBS    := -ljpeg -lpng -lstb -lOpenEXRCore-3_1 -lpthread -lm
 
 LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
 TEST_SRC := $(wildcard tests/unit/*.c)
@@ -25,7 +27,7 @@ all: r
 define flavour
 build/$(1)/%.o: %.c
 	@mkdir -p $$(dir $$@)
-	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) -Iinclude -Itests/ref -MMD -MP -c $$< -o $$@
+	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) -Iinclude -Itests/ref $$(EXR_CFLAGS) -MMD -MP -c $$< -o $$@
 build/$(1)/librender.a: $$(patsubst %.c,build/$(1)/%.o,$$(LIB_SRC))
 	@rm -f $$@
 	ar rcs $$@ $$^

@@ -21,6 +21,7 @@ enum { TEMPORAL_FILTER_NONE, TEMPORAL_FILTER_SIMPLE, TEMPORAL_FILTER_CONE, TEMPO
        TEMPORAL_FILTER_EPANECHNIKOV };
 enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
 enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AUTO... */
+enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 
 typedef struct {
     /* thesis sec. 4.2.2 */
@@ -51,6 +52,7 @@ typedef struct {
     int tone_mapper;
     double max_radiance;  /* 0: no clamp */
     int precompute_irradiance;
+    int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
 } cfg_options;
 
 typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;

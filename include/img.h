@@ -1,4 +1,5 @@
-/* img: linear RGB images, Radiance RGBE (.hdr) files and JPEG output.
+/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files
+ * and JPEG output.
  *
  * Contract: an img_rgb holds linear radiance, 3 floats (R, G, B) per pixel,
  * row 0 at the top.  Files are written to a temporary name in the target's
@@ -48,6 +49,17 @@ int img_read_hdr(const char *path, img_rgb *out, err_ctx *e);
  * The round trip then loses up to a whole step (2^-7 of the largest
  * channel) instead of half of one. */
 int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e);
+
+/* OpenEXR through its C API (OpenEXRCore): one scanline part, channels
+ * R, G, B as half floats (ZIP), data window 0..w-1 x 0..h-1, row 0 at the
+ * top; written atomically like the .hdr files.  Values beyond half's range
+ * (65504) become infinite, as OpenEXR converts them: call
+ * img_check_finite() first.  0, or -1 with e set. */
+int img_write_exr(const char *path, const img_rgb *im, err_ctx *e);
+/* Reads the first part of a scanline OpenEXR file with R, G and B channels
+ * (half, float or uint; others are skipped) into *out, the data window's
+ * top row first.  0, or -1 with e set naming the file (out left empty). */
+int img_read_exr(const char *path, img_rgb *out, err_ctx *e);
 
 /* Counts the pixels with a NaN, infinite or negative channel, calls
  * report(user, x, y) for each (before changing it, so that the caller can

@@ -10,6 +10,7 @@
 #ifndef RENDER_H
 #define RENDER_H
 
+#include <signal.h>
 #include <stdio.h>
 
 #include "cfg.h"
@@ -53,6 +54,14 @@ typedef struct {
     const char *load_photons, *save_photons;
     int photons_only;
     rd_photon_cache *cache;   /* may be NULL: the window's maps are then made for this frame */
+    /* rows row_first..row_last (inclusive, 0 = top) only, when rows_given:
+     * *out is then res_x x (row_last - row_first + 1), with exactly the
+     * pixels of those rows of the full frame (each pixel's random stream
+     * depends on its place in the full frame), so parts join bit for bit */
+    int rows_given, row_first, row_last;
+    /* polled between rows: when it becomes non-zero the frame is abandoned
+     * (rd_render_frame fails with "interrupted"); may be NULL */
+    const volatile sig_atomic_t *cancel;
 } rd_render_options;
 
 typedef struct {
@@ -102,6 +111,13 @@ void rd_frames(const rd_scene *s, int *first, int *last);
 /* --info: the scene as JSON (conventions.md); with_eval adds frames_eval
  * for frames first..last.  Returns 0, or -1 when out of memory. */
 int rd_info_json(const rd_scene *s, FILE *out, int with_eval, int first, int last, err_ctx *e);
+
+/* ./r --join DIR: joins every frame's parts DIR/frame_NNNN.rows_A-B_of_H.hdr
+ * (or .exr), written by --rows A:B, into DIR/frame_NNNN.hdr (.exr) and
+ * removes the parts.  The parts of a frame must cover its H rows exactly,
+ * once each; else nothing of that frame is written and e says which rows
+ * are missing or doubled.  Returns the number of frames joined, or -1. */
+int rd_join_rows(const char *dir, err_ctx *e);
 
 /* a file's base name without directory and extension ("a/b/scene.3ds" ->
  * "scene"), and the path with another extension ("a/b/scene.cfg") */

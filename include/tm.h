@@ -40,8 +40,10 @@ int tm_pfstools_available(void);
 int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char **rgb8, int *w,
                 int *h, err_ctx *e);
 
-/* For every regular file DIR/NAME.hdr (sorted by name; hidden files
- * skipped), writes DIR/NAME.jpg (atomically).  mode: TM_AUTO uses pfstools
+/* For every regular file DIR/NAME.hdr or DIR/NAME.exr (sorted by name;
+ * hidden files and --rows parts skipped; a frame in both formats once,
+ * from its .exr, read by img_read_exr and pfstools' pfsinexr), writes
+ * DIR/NAME.jpg (atomically).  mode: TM_AUTO uses pfstools
  * when tm_pfstools_available(), else the built-in operator; TM_BUILTIN and
  * TM_PFSTOOLS force one (the latter fails when a program is missing).
  * Every .hdr file is first read by img_read_hdr_floor (the values

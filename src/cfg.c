@@ -17,6 +17,7 @@ static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE", "TEMPORAL_FILTER_
                                        "TEMPORAL_FILTER_EPANECHNIKOV", NULL};
 static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
+static const char *const formats[] = {"hdr", "exr", "both", NULL};
 
 #define OFF(f) offsetof(cfg_options, f)
 #define BIG 2147483647.0
@@ -87,6 +88,8 @@ static const cfg_info table[] = {
     {"tone_mapper", CFG_ENUM, OFF(tone_mapper), "auto", 0, 0, mappers,
      "-t: pfstools' pfstmo_drago03 as the thesis did (auto: when installed) or the built-in "
      "Drago 2003", 0},
+    {"output_format", CFG_ENUM, OFF(output_format), "hdr", 0, 0, formats,
+     "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))

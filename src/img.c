@@ -713,3 +713,222 @@ void img_sheet_free(img_sheet *sh)
     free(sh->rgb);
     memset(sh, 0, sizeof *sh);
 }
+
+/* ------------------------------------------------------------------ */
+/* OpenEXR, through its C API (OpenEXRCore).  Written to memory first
+ * (the library seeks back to fill in the chunk offsets), then through the
+ * same atomic temporary as every other frame. */
+
+#include <openexr.h>
+
+typedef struct {
+    unsigned char *data;
+    size_t size, cap;
+    int failed;
+} exr_sink;
+
+static int64_t sink_write(exr_const_context_t ctxt, void *user, const void *buf, uint64_t sz,
+                          uint64_t offset, exr_stream_error_func_ptr_t error_cb)
+{
+    exr_sink *s = user;
+    size_t end = (size_t)(offset + sz);
+    (void)error_cb;
+    (void)ctxt;
+    if (end > s->cap) {
+        size_t cap = s->cap * 2 > end ? s->cap * 2 : end + 4096;
+        unsigned char *p = realloc(s->data, cap);
+        if (!p) {
+            s->failed = 1;
+            return -1;
+        }
+        memset(p + s->cap, 0, cap - s->cap);
+        s->data = p;
+        s->cap = cap;
+    }
+    memcpy(s->data + offset, buf, (size_t)sz);
+    if (end > s->size)
+        s->size = end;
+    return (int64_t)sz;
+}
+
+static void exr_quiet(exr_const_context_t ctxt, exr_result_t code, const char *msg)
+{
+    (void)ctxt;
+    (void)code;
+    (void)msg; /* reported through the result code, with the file's name */
+}
+
+static int exr_fail(err_ctx *e, const char *path, const char *what, exr_result_t rv)
+{
+    return err_set(e, "%s: %s: %s", path, what, exr_get_default_error_message(rv));
+}
+
+int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
+{
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    exr_context_t f = NULL;
+    exr_sink sink;
+    exr_encode_pipeline_t enc;
+    exr_chunk_info_t ci;
+    exr_result_t rv;
+    int part, y, first = 1, c;
+    int32_t lines;
+    afile af;
+    memset(&sink, 0, sizeof sink);
+    memset(&enc, 0, sizeof enc);
+    init.user_data = &sink;
+    init.write_fn = sink_write;
+    init.error_handler_fn = exr_quiet;
+    rv = exr_start_write(&f, path, EXR_WRITE_FILE_DIRECTLY, &init);
+    if (rv != EXR_ERR_SUCCESS)
+        return exr_fail(e, path, "write", rv);
+    rv = exr_add_part(f, "rgb", EXR_STORAGE_SCANLINE, &part);
+    if (!rv)
+        rv = exr_initialize_required_attr_simple(f, part, im->w, im->h, EXR_COMPRESSION_ZIP);
+    /* half floats: linear radiance, as the thesis' RGBE, in 16 bits per channel */
+    if (!rv)
+        rv = exr_add_channel(f, part, "R", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+    if (!rv)
+        rv = exr_add_channel(f, part, "G", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+    if (!rv)
+        rv = exr_add_channel(f, part, "B", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+    if (!rv)
+        rv = exr_set_version(f, part, 1);
+    if (!rv)
+        rv = exr_write_header(f);
+    if (!rv)
+        rv = exr_get_scanlines_per_chunk(f, part, &lines);
+    for (y = 0; !rv && y < im->h; y += lines) {
+        rv = exr_write_scanline_chunk_info(f, part, y, &ci);
+        if (!rv)
+            rv = first ? exr_encoding_initialize(f, part, &ci, &enc)
+                       : exr_encoding_update(f, part, &ci, &enc);
+        for (c = 0; !rv && c < enc.channel_count; c++) {
+            /* the library sorts the channels by name: B, G, R */
+            const char *n = enc.channels[c].channel_name;
+            int k = n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2;
+            enc.channels[c].encode_from_ptr =
+                (const uint8_t *)(im->px + (size_t)y * im->w * 3 + k);
+            enc.channels[c].user_pixel_stride = 3 * sizeof(float);
+            enc.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)im->w);
+            enc.channels[c].user_data_type = EXR_PIXEL_FLOAT;
+            enc.channels[c].user_bytes_per_element = sizeof(float);
+        }
+        if (!rv && first)
+            rv = exr_encoding_choose_default_routines(f, part, &enc);
+        first = 0;
+        if (!rv)
+            rv = exr_encoding_run(f, part, &enc);
+    }
+    if (!first)
+        exr_encoding_destroy(f, &enc);
+    if (rv != EXR_ERR_SUCCESS) {
+        exr_finish(&f);
+        free(sink.data);
+        return exr_fail(e, path, "write", rv);
+    }
+    rv = exr_finish(&f);
+    if (rv != EXR_ERR_SUCCESS || sink.failed) {
+        free(sink.data);
+        return sink.failed ? err_set(e, "%s: write: out of memory", path)
+                           : exr_fail(e, path, "write", rv);
+    }
+    if (af_open(&af, path, e)) {
+        free(sink.data);
+        return -1;
+    }
+    if (fwrite(sink.data, 1, sink.size, af.fp) != sink.size) {
+        int err = errno;
+        af_abort(&af);
+        free(sink.data);
+        return err_set(e, "%s: write: %s", path, strerror(err));
+    }
+    free(sink.data);
+    return af_commit(&af, path, e);
+}
+
+int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
+{
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    exr_context_t f = NULL;
+    exr_decode_pipeline_t dec;
+    exr_chunk_info_t ci;
+    exr_attr_box2i_t dw;
+    exr_storage_t st;
+    const exr_attr_chlist_t *chl;
+    exr_result_t rv;
+    int y, first = 1, c, w, h, found[3] = {0, 0, 0};
+    int32_t lines;
+    out->w = out->h = 0;
+    out->px = NULL;
+    memset(&dec, 0, sizeof dec);
+    init.error_handler_fn = exr_quiet;
+    rv = exr_start_read(&f, path, &init);
+    if (rv != EXR_ERR_SUCCESS) {
+        exr_finish(&f);
+        return exr_fail(e, path, "not a readable OpenEXR file", rv);
+    }
+    rv = exr_get_storage(f, 0, &st);
+    if (!rv && st != EXR_STORAGE_SCANLINE) {
+        exr_finish(&f);
+        return err_set(e, "%s: only scanline OpenEXR files are read (this one is tiled or deep)",
+                       path);
+    }
+    if (!rv)
+        rv = exr_get_data_window(f, 0, &dw);
+    if (!rv)
+        rv = exr_get_channels(f, 0, &chl);
+    if (rv) {
+        exr_finish(&f);
+        return exr_fail(e, path, "header", rv);
+    }
+    for (c = 0; c < chl->num_channels; c++) {
+        const char *n = chl->entries[c].name.str;
+        if (!strcmp(n, "R") || !strcmp(n, "G") || !strcmp(n, "B"))
+            found[n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2] = 1;
+    }
+    w = dw.max.x - dw.min.x + 1;
+    h = dw.max.y - dw.min.y + 1;
+    if (!found[0] || !found[1] || !found[2]) {
+        exr_finish(&f);
+        return err_set(e, "%s: the first part has no R, G and B channels", path);
+    }
+    if (img_alloc(out, w, h)) {
+        exr_finish(&f);
+        return err_set(e, "%s: bad data window %dx%d (or out of memory)", path, w, h);
+    }
+    rv = exr_get_scanlines_per_chunk(f, 0, &lines);
+    for (y = dw.min.y; !rv && y <= dw.max.y; y += lines) {
+        rv = exr_read_scanline_chunk_info(f, 0, y, &ci);
+        if (!rv)
+            rv = first ? exr_decoding_initialize(f, 0, &ci, &dec)
+                       : exr_decoding_update(f, 0, &ci, &dec);
+        for (c = 0; !rv && c < dec.channel_count; c++) {
+            const char *n = dec.channels[c].channel_name;
+            int k = !strcmp(n, "R") ? 0 : !strcmp(n, "G") ? 1 : !strcmp(n, "B") ? 2 : -1;
+            if (k < 0) {
+                dec.channels[c].decode_to_ptr = NULL; /* skipped */
+                continue;
+            }
+            dec.channels[c].decode_to_ptr =
+                (uint8_t *)(out->px + (size_t)(ci.start_y - dw.min.y) * w * 3 + k);
+            dec.channels[c].user_pixel_stride = 3 * sizeof(float);
+            dec.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)w);
+            dec.channels[c].user_data_type = EXR_PIXEL_FLOAT;
+            dec.channels[c].user_bytes_per_element = sizeof(float);
+        }
+        if (!rv && first)
+            rv = exr_decoding_choose_default_routines(f, 0, &dec);
+        first = 0;
+        if (!rv)
+            rv = exr_decoding_run(f, 0, &dec);
+    }
+    if (!first)
+        exr_decoding_destroy(f, &dec);
+    exr_finish(&f);
+    if (rv != EXR_ERR_SUCCESS) {
+        img_free(out);
+        return exr_fail(e, path, y <= dw.max.y ? "pixel data" : "read", rv);
+    }
+    return 0;
+}

@@ -3,6 +3,7 @@
  * place that exits. */
 #include <errno.h>
 #include <limits.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,6 +17,32 @@
 #include "tm.h"
 
 #define MAX_SETS 256
+
+/* The one mutable global: a signal handler can reach nothing else.  Set by
+ * SIGINT and SIGTERM; the library polls it between rows and abandons the
+ * frame, and the driver stops after the frames already written. */
+static volatile sig_atomic_t interrupted;
+
+static void on_signal(int sig)
+{
+    interrupted = sig;
+}
+
+static void catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+static int file_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
 
 static void print_warning(void *user, const char *msg)
 {
@@ -119,7 +146,45 @@ typedef struct {
     int photons_only;
     double time_budget;
     int res_x, res_y, pixel_samples;
+    int format;           /* FORMAT_* */
+    int resume;           /* --resume: frames already written are skipped */
+    int rows_given, row_first, row_last; /* --rows A:B */
 } run_opts;
+
+/* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
+ * DIR/frame_NNNN.rows_A-B_of_H.EXT for --rows A:B of a frame H rows high */
+static void frame_path(char *out, size_t n, const char *dir, int f, const run_opts *rn,
+                       const char *ext)
+{
+    if (rn->rows_given)
+        snprintf(out, n, "%s/frame_%04d.rows_%d-%d_of_%d.%s", dir, f, rn->row_first,
+                 rn->row_last, rn->res_y, ext);
+    else
+        snprintf(out, n, "%s/frame_%04d.%s", dir, f, ext);
+}
+
+/* --resume: every file this run would write for frame f is there already
+ * (frames are renamed into place only when complete, so an existing one
+ * is whole) */
+static int frame_done(const char *dir, int f, const run_opts *rn)
+{
+    char path[4200];
+    if (rn->photons_only) {
+        snprintf(path, sizeof path, "%s/photons_%04d.phm", rn->save_photons, f);
+        return file_exists(path);
+    }
+    if (rn->format != FORMAT_EXR) {
+        frame_path(path, sizeof path, dir, f, rn, "hdr");
+        if (!file_exists(path))
+            return 0;
+    }
+    if (rn->format != FORMAT_HDR) {
+        frame_path(path, sizeof path, dir, f, rn, "exr");
+        if (!file_exists(path))
+            return 0;
+    }
+    return 1;
+}
 
 static int render_all(rd_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
                       int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
@@ -127,7 +192,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     img_rgb ref;
     stats_ctx sc;
     char dir[4096], base[256], path[4200];
-    int first, last, f, rc = 0;
+    int first, last, f, rc = 0, written = 0, skipped = 0;
     progress pg;
     rd_render_options ro;
     if (rd_can_render(s, e)) {
@@ -184,6 +249,10 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     ro.load_photons = rn->load_photons;
     ro.save_photons = rn->save_photons;
     ro.photons_only = rn->photons_only;
+    ro.rows_given = rn->rows_given;
+    ro.row_first = rn->row_first;
+    ro.row_last = rn->row_last;
+    ro.cancel = &interrupted;
     ro.cache = rd_cache_new(); /* each frame's maps traced once per run */
     if (!ro.cache) {
         fprintf(stderr, "error: out of memory\n");
@@ -212,7 +281,16 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             rc = 1;
             break;
         }
+        if (rn->resume && frame_done(dir, f, rn)) {
+            skipped++;
+            fprintf(stderr, "frame %d: already written, skipped (--resume)\n", f);
+            continue;
+        }
+        if (interrupted)
+            break;
         if (rd_render_frame(s, f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
+            if (interrupted)
+                break;
             fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
             rc = 1;
             break;
@@ -222,16 +300,25 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
                             "written to %s\n", f, st.photon_seconds, st.photons_global,
                     st.photons_caustic, rn->save_photons);
             img_free(&im);
+            written++;
             continue;
         }
-        snprintf(path, sizeof path, "%s/frame_%04d.hdr", dir, f);
-        if (img_write_hdr(path, &im, e)) {
-            img_free(&im);
-            fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
-            rc = 1;
-            break;
+        if (rn->format != FORMAT_EXR) {
+            frame_path(path, sizeof path, dir, f, rn, "hdr");
+            if (img_write_hdr(path, &im, e))
+                rc = 1;
+        }
+        if (!rc && rn->format != FORMAT_HDR) {
+            frame_path(path, sizeof path, dir, f, rn, "exr");
+            if (img_write_exr(path, &im, e))
+                rc = 1;
         }
         img_free(&im);
+        if (rc) {
+            fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
+            break;
+        }
+        written++;
         /* conventions: one line per frame, also when stderr is no terminal */
         fprintf(stderr, "%sframe %d: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
                         "triangle tests, %d samples per pixel",
@@ -260,6 +347,13 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     }
     img_free(&ref);
     rd_cache_free(ro.cache);
+    if (interrupted) {
+        fprintf(stderr, "%sinterrupted (%s): %d frames written%s; the frame under way was not "
+                        "written; rerun with --resume to go on\n",
+                pg.tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
+                skipped ? " (and some skipped as done)" : "");
+        rc = 128 + interrupted;
+    }
     if (sc.csv && fclose(sc.csv)) {
         fprintf(stderr, "error: %s: write error\n", rn->stats);
         rc = 1;
@@ -274,7 +368,8 @@ static void usage(FILE *o)
     fprintf(o,
             "usage: ./r [options] scene.3ds     render every frame to scene/frame_NNNN.hdr\n"
             "       ./r --info [-f A:B] scene.3ds   print the scene as JSON, render nothing\n"
-            "       ./r -t DIR [--sheet F.jpg]  tone-map DIR/*.hdr to JPEG (and a contact sheet)\n"
+            "       ./r -t DIR [--sheet F.jpg]  tone-map DIR/*.hdr, *.exr to JPEG (and a contact sheet)\n"
+            "       ./r --join DIR          join the parts written by --rows into whole frames\n"
             "\n"
             "options:\n"
             "  --help                 this text\n"
@@ -292,6 +387,9 @@ static void usage(FILE *o)
             "  --save-photons DIR     photon modes: write each frame's maps to DIR/photons_NNNN.phm\n"
             "  --load-photons DIR     photon modes: read the maps from there instead of tracing\n"
             "  --photons-only         with --save-photons: trace and write the maps, no image\n"
+            "  --format hdr|exr|both  frames as Radiance RGBE, OpenEXR half float, or both\n"
+            "  --resume               skip the frames already written (an interrupted render)\n"
+            "  --rows A:B             render rows A to B only, to frame_NNNN.rows_A-B_of_H.*\n"
             "  --print-defaults       write a default.cfg with every option to stdout\n"
             "\n"
             ".cfg options (default.cfg in the current directory, then <scene>.cfg beside the\n"
@@ -348,7 +446,8 @@ static int parse_frames(const char *s, int *a, int *b)
 int main(int argc, char **argv)
 {
     const char *scene = NULL, *sets[MAX_SETS], *camera = NULL, *outdir = NULL;
-    const char *tonemap_dir = NULL, *sheet = NULL;
+    const char *tonemap_dir = NULL, *sheet = NULL, *format = NULL, *join_dir = NULL;
+    char format_set[64];
     run_opts rn;
     int nsets = 0, info = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
     long threads = 0, seed = 1;
@@ -375,11 +474,14 @@ int main(int argc, char **argv)
             no_leave_out = 1;
         } else if (!strcmp(a, "--photons-only")) {
             rn.photons_only = 1;
+        } else if (!strcmp(a, "--resume")) {
+            rn.resume = 1;
         } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
                    !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
                    !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
                    !strcmp(a, "--time-budget") || !strcmp(a, "--save-photons") ||
-                   !strcmp(a, "--load-photons") || !strcmp(a, "--sheet")) {
+                   !strcmp(a, "--load-photons") || !strcmp(a, "--sheet") ||
+                   !strcmp(a, "--format") || !strcmp(a, "--rows") || !strcmp(a, "--join")) {
             const char *v;
             if (i + 1 >= argc) {
                 fprintf(stderr, "error: option %s needs a value (./r --help)\n", a);
@@ -431,6 +533,21 @@ int main(int argc, char **argv)
                 tonemap_dir = v;
             } else if (!strcmp(a, "--sheet")) {
                 sheet = v;
+            } else if (!strcmp(a, "--format")) {
+                if (strcmp(v, "hdr") && strcmp(v, "exr") && strcmp(v, "both")) {
+                    fprintf(stderr, "error: --format %s: expected hdr, exr or both\n", v);
+                    return 2;
+                }
+                format = v;
+            } else if (!strcmp(a, "--rows")) {
+                if (parse_frames(v, &rn.row_first, &rn.row_last) || rn.row_first < 0) {
+                    fprintf(stderr, "error: --rows %s: expected A:B with integers 0 <= A <= B\n",
+                            v);
+                    return 2;
+                }
+                rn.rows_given = 1;
+            } else if (!strcmp(a, "--join")) {
+                join_dir = v;
             }
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "error: unknown option '%s' (./r --help lists them)\n", a);
@@ -446,6 +563,20 @@ int main(int argc, char **argv)
     if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
         fprintf(stderr, "error: %s\n", e.msg);
         return 1;
+    }
+    if (join_dir) {
+        int n;
+        if (scene || tonemap_dir) {
+            fprintf(stderr, "error: --join takes a directory of parts only\n");
+            return 2;
+        }
+        n = rd_join_rows(join_dir, &e);
+        if (n < 0) {
+            fprintf(stderr, "error: %s\n", e.msg);
+            return 1;
+        }
+        fprintf(stderr, "%s: %d frames joined from their rows\n", join_dir, n);
+        return 0;
     }
     if (tonemap_dir) {
         /* thesis sec. 4.1.2: ./r -t <dir>; gamma from default.cfg / --set */
@@ -489,6 +620,13 @@ int main(int argc, char **argv)
             fprintf(stderr, "error: %s\n", e.msg);
             return 2;
         }
+    if (format) {
+        snprintf(format_set, sizeof format_set, "output_format=%s", format);
+        if (cfg_set_arg(&opt, format_set, &e)) {
+            fprintf(stderr, "error: %s\n", e.msg);
+            return 2;
+        }
+    }
 
     memset(&lo, 0, sizeof lo);
     lo.camera = camera;
@@ -511,6 +649,14 @@ int main(int argc, char **argv)
         rn.res_x = opt.res_x;
         rn.res_y = opt.res_y;
         rn.pixel_samples = opt.pixel_samples;
+        rn.format = opt.output_format;
+        if (rn.rows_given && rn.row_last >= opt.res_y) {
+            fprintf(stderr, "error: --rows %d:%d: the frame has rows 0 to %d (res_y %d)\n",
+                    rn.row_first, rn.row_last, opt.res_y - 1, opt.res_y);
+            rd_free(s);
+            return 2;
+        }
+        catch_signals();
         if (opt.max_radiance > 0)
             fprintf(stderr, "note: max_radiance %g clamps path radiance: the image is biased\n",
                     opt.max_radiance);

@@ -254,8 +254,9 @@ int rd_passes(const rd_scene *s)
 typedef struct {
     const sc_scene *s;
     const sc_frame *fr;
-    int w, h;
-    double *acc;        /* radiance summed over the passes so far */
+    int w, h;           /* the full frame */
+    int y0, ny;         /* the rows rendered: y0 .. y0 + ny - 1 */
+    double *acc;        /* radiance summed over the passes so far, ny rows */
     int frame, pass, npasses;
     unsigned long seed;
     pthread_mutex_t lock;
@@ -311,7 +312,7 @@ static void render_pixel(const job *j, int x, int y, sh_counters *c)
         }
     }
     for (q = 0; q < 3; q++)
-        j->acc[((size_t)y * j->w + x) * 3 + q] += sum[q] / n;
+        j->acc[((size_t)(y - j->y0) * j->w + x) * 3 + q] += sum[q] / n;
 }
 
 static void *worker(void *arg)
@@ -321,18 +322,20 @@ static void *worker(void *arg)
     memset(&c, 0, sizeof c);
     for (;;) {
         int y, x;
+        if (j->ro && j->ro->cancel && *j->ro->cancel)
+            break;
         pthread_mutex_lock(&j->lock);
         y = j->next_row++;
         pthread_mutex_unlock(&j->lock);
-        if (y >= j->h)
+        if (y >= j->ny)
             break;
         for (x = 0; x < j->w; x++)
-            render_pixel(j, x, y, &c);
+            render_pixel(j, x, j->y0 + y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
         if (j->ro && j->ro->progress)
             j->ro->progress(j->ro->user,
-                            (j->pass + (double)j->rows_done / j->h) / j->npasses);
+                            (j->pass + (double)j->rows_done / j->ny) / j->npasses);
         pthread_mutex_unlock(&j->lock);
     }
     pthread_mutex_lock(&j->lock);
@@ -366,7 +369,7 @@ static double now(void)
 /* the mean of the passes so far, as the image */
 static void resolve(const job *j, img_rgb *out, int passes)
 {
-    size_t i, n = (size_t)j->w * j->h * 3;
+    size_t i, n = (size_t)j->w * j->ny * 3;
     for (i = 0; i < n; i++)
         out->px[i] = (float)(j->acc[i] / passes);
 }
@@ -379,7 +382,7 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     sc_frame *fr;
     pthread_t th[256];
     int n = ro && ro->threads > 0 ? ro->threads : (int)sysconf(_SC_NPROCESSORS_ONLN), i;
-    int passes = rd_passes(s), done = 0;
+    int passes = rd_passes(s), done = 0, y0 = 0, ny = s->sc.opt.res_y;
     double t0 = now();
     report_ctx rc;
     ph_window *win = NULL;
@@ -392,11 +395,18 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         n = 1;
     if (n > 256)
         n = 256;
-    if (img_alloc(out, s->sc.opt.res_x, s->sc.opt.res_y))
-        return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, s->sc.opt.res_y);
+    if (ro && ro->rows_given) {
+        if (ro->row_first < 0 || ro->row_last < ro->row_first || ro->row_last >= ny)
+            return err_set(e, "rows %d:%d: the frame has rows 0 to %d", ro->row_first,
+                           ro->row_last, ny - 1);
+        y0 = ro->row_first;
+        ny = ro->row_last - ro->row_first + 1;
+    }
+    if (img_alloc(out, s->sc.opt.res_x, ny))
+        return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, ny);
     fr = sc_frame_new(&s->sc);
     memset(&j, 0, sizeof j);
-    j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc);
+    j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc); /* out->h = ny */
     if (!fr || !j.acc) {
         sc_frame_free(fr);
         free(j.acc);
@@ -495,7 +505,9 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     j.s = &s->sc;
     j.fr = fr;
     j.w = out->w;
-    j.h = out->h;
+    j.h = s->sc.opt.res_y;
+    j.y0 = y0;
+    j.ny = ny;
     j.frame = frame;
     j.npasses = passes;
     j.seed = ro ? ro->seed : 1;
@@ -514,6 +526,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         worker(&j); /* this thread works too */
         for (i = 1; i <= started; i++)
             pthread_join(th[i], NULL);
+        if (ro && ro->cancel && *ro->cancel)
+            break;
         done = j.pass + 1;
         if (ro && ro->on_pass) {
             resolve(&j, out, done);
@@ -524,6 +538,14 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
             break;
     }
     pthread_mutex_destroy(&j.lock);
+    if (ro && ro->cancel && *ro->cancel) {
+        free(win);
+        rd_cache_free(own_cache);
+        free(j.acc);
+        sc_frame_free(fr);
+        img_free(out);
+        return err_set(e, "interrupted");
+    }
     if (done)
         resolve(&j, out, done);
     free(win);

@@ -258,6 +258,14 @@ static int parse_ppm(const unsigned char *d, size_t n, unsigned char **rgb8, int
     return 0;
 }
 
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t l = strlen(s), n = strlen(suffix);
+    return l > n && !strcmp(s + l - n, suffix);
+}
+
+static int is_exr(const char *path) { return ends_with(path, ".exr"); }
+
 int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char **rgb8, int *w,
                 int *h, err_ctx *e)
 {
@@ -265,6 +273,7 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char *
          gopt[] = "-g", dopt[] = "--bit-depth", eight[] = "8", bval[64], gval[64];
     char *av0[3], *av1[4], *av2[4], *av3[5];
     char *const *argv[4];
+    const char *progs[4];
     int fds[5], i, started = 0, rc = 0, failed = -1, status[4];
     pid_t pid[4];
     FILE *errf = NULL;
@@ -276,7 +285,11 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char *
     *w = *h = 0;
     if (!(gamma > 0) || !isfinite(gamma) || !(bias > 0) || bias > 1)
         return err_set(e, "%s: tone mapping: bad gamma %g or bias %g", hdr_path, gamma, bias);
-    strcpy(p0, pfs_progs[0]);
+    for (i = 0; i < 4; i++)
+        progs[i] = pfs_progs[i];
+    if (is_exr(hdr_path))
+        progs[0] = "pfsinexr"; /* pfstools' OpenEXR reader; /dev/stdin is the file, seekable */
+    strcpy(p0, progs[0]);
     strcpy(p1, pfs_progs[1]);
     strcpy(p2, pfs_progs[2]);
     strcpy(p3, pfs_progs[3]);
@@ -326,7 +339,7 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char *
         close(fds[i]);
         fds[i] = -1;
         if (sp != 0) {
-            rc = err_set(e, "%s: tone mapping: cannot start %s: %s", hdr_path, pfs_progs[i],
+            rc = err_set(e, "%s: tone mapping: cannot start %s: %s", hdr_path, progs[i],
                          strerror(sp));
             goto done;
         }
@@ -371,10 +384,10 @@ done:
         first_line(errf, msg, sizeof msg);
         if (WIFSIGNALED(status[failed]))
             rc = err_set(e, "%s: tone mapping: %s killed by signal %d%s%s", hdr_path,
-                         pfs_progs[failed], WTERMSIG(status[failed]), *msg ? ": " : "", msg);
+                         progs[failed], WTERMSIG(status[failed]), *msg ? ": " : "", msg);
         else
             rc = err_set(e, "%s: tone mapping: %s failed (status %d)%s%s", hdr_path,
-                         pfs_progs[failed], WEXITSTATUS(status[failed]), *msg ? ": " : "",
+                         progs[failed], WEXITSTATUS(status[failed]), *msg ? ": " : "",
                          msg);
     }
     if (rc == 0 && parse_ppm(buf, len, rgb8, w, h) != 0)
@@ -418,8 +431,10 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
         if (!strcmp(de->d_name, ".") || !strcmp(de->d_name, ".."))
             continue;
         entries++;
-        /* hidden names include the writers' temporaries */
-        if (de->d_name[0] == '.' || l <= 4 || strcmp(de->d_name + l - 4, ".hdr") != 0)
+        /* hidden names include the writers' temporaries; parts of frames
+         * rendered with --rows wait for ./r --join */
+        if (de->d_name[0] == '.' || (!ends_with(de->d_name, ".hdr") && !is_exr(de->d_name)) ||
+            strstr(de->d_name, ".rows_"))
             continue;
         path = malloc(strlen(dir) + l + 2);
         if (!path)
@@ -449,10 +464,25 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
     }
     if (n == 0) {
         free(v);
-        return err_set(e, "%s: %s: no .hdr frames to tone-map", dir,
-                       entries ? "no file ends in .hdr" : "empty directory");
+        return err_set(e, "%s: %s: no .hdr or .exr frames to tone-map", dir,
+                       entries ? "no file ends in .hdr or .exr" : "empty directory");
     }
     qsort(v, n, sizeof *v, cmp_str);
+    {
+        /* a frame written in both formats is tone-mapped once, from its .exr
+         * (which sorts before the .hdr of the same name) */
+        size_t i, k = 0;
+        for (i = 0; i < n; i++) {
+            size_t li = strlen(v[i]);
+            if (k && ends_with(v[i], ".hdr") && is_exr(v[k - 1]) && strlen(v[k - 1]) == li &&
+                !strncmp(v[k - 1], v[i], li - 4)) {
+                free(v[i]);
+                continue;
+            }
+            v[k++] = v[i];
+        }
+        n = k;
+    }
     *names = v;
     *count = n;
     return 0;
@@ -493,7 +523,7 @@ int tm_dir(const char *dir, double gamma, int mode, const char *sheet, err_ctx *
         sprintf(in, "%s/%s", dir, names[i]);
         sprintf(out, "%s/%.*s.jpg", dir, (int)(l - 4), names[i]);
         /* the values pfsinrgbe reads, so that both paths see one image */
-        if (img_read_hdr_floor(in, &im, e) == 0) {
+        if ((is_exr(in) ? img_read_exr(in, &im, e) : img_read_hdr_floor(in, &im, e)) == 0) {
             if (use_pfs) {
                 rc = tm_pfstools(in, gamma, TM_DRAGO_BIAS, &rgb8, &w, &h, e);
                 if (rc == 0 && (w != im.w || h != im.h))

@@ -3,7 +3,7 @@
  * 8-bit truncated mantissas), files written byte by byte here, pfstools as
  * an independent reader (pfsinrgbe | pfsoutpfm) and as the reference tone
  * mapper (pfsin... | pfstmo_drago03 | pfsgamma | pfsoutppm), libjpeg as
- * the JPEG reader. */
+ * the JPEG reader; for OpenEXR, half's definition and pfsinexr. */
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -568,42 +568,48 @@ START_TEST(damaged_files_fail_cleanly)
 }
 END_TEST
 
-/* every prefix of a real file and thousands of damaged copies: an error
+typedef int (*img_reader)(const char *, img_rgb *, err_ctx *);
+typedef int (*img_writer)(const char *, const img_rgb *, err_ctx *);
+
+/* a random w x h image written with wr into a fresh directory, then its
+ * prefixes (every `stride`-th, 0: ever sparser; `at_byte`: the message
+ * must name the byte) and `nflips` damaged copies read with rd: an error
  * naming the file, or (for flips in the data) an image; never a crash
  * (the ASan build checks the reads) */
-START_TEST(truncations_and_flips)
+static void damage(const char *ext, img_writer wr, img_reader rd, int w, int h, size_t stride,
+                   int at_byte, int nflips, rng *r)
 {
     char dir[64], path[128], bad[128];
-    img_rgb a, b;
-    err_ctx e;
-    unsigned char *d, *c;
     size_t n, k;
-    rng r = {12345};
+    unsigned char *d, *c;
+    img_rgb b;
+    err_ctx e;
     int i;
     err_init(&e, NULL, NULL);
     tmpdir(dir, sizeof dir);
-    snprintf(path, sizeof path, "%s/a.hdr", dir);
-    snprintf(bad, sizeof bad, "%s/b.hdr", dir);
-    random_image(&a, 40, 6, &r);
-    ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
-    img_free(&a);
+    snprintf(path, sizeof path, "%s/a.%s", dir, ext);
+    snprintf(bad, sizeof bad, "%s/b.%s", dir, ext);
+    random_image(&b, w, h, r);
+    ck_assert_msg(wr(path, &b, &e) == 0, "%s", e.msg);
+    img_free(&b);
     d = ut_read(path, &n);
-    for (k = 0; k < n; k++) {
+    for (k = 0; k < n; k += stride ? stride : 1 + k / 16) {
         write_bytes(bad, d, k);
         err_init(&e, NULL, NULL);
-        ck_assert_msg(img_read_hdr(bad, &b, &e) == -1, "prefix %lu accepted", (unsigned long)k);
-        ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0 && strstr(e.msg, ": byte "),
+        ck_assert_msg(rd(bad, &b, &e) == -1, "prefix %lu accepted", (unsigned long)k);
+        ck_assert_ptr_null(b.px);
+        ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0 && (!at_byte || strstr(e.msg, ": byte ")),
                       "%s", e.msg);
     }
     c = malloc(n);
-    for (i = 0; i < 3000; i++) {
-        int j, flips = 1 + (int)(rnd(&r) * 4);
+    for (i = 0; i < nflips; i++) {
+        int j, flips = 1 + (int)(rnd(r) * 4);
         memcpy(c, d, n);
         for (j = 0; j < flips; j++)
-            c[(size_t)(rnd(&r) * (double)n)] = (unsigned char)(rnd(&r) * 256);
+            c[(size_t)(rnd(r) * (double)n)] = (unsigned char)(rnd(r) * 256);
         write_bytes(bad, c, n);
         err_init(&e, NULL, NULL);
-        if (img_read_hdr(bad, &b, &e) == 0)
+        if (rd(bad, &b, &e) == 0)
             img_free(&b);
         else
             ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0, "%s", e.msg);
@@ -612,7 +618,28 @@ START_TEST(truncations_and_flips)
     free(d);
     rm_rf(dir);
 }
+
+/* every prefix of a real file and thousands of damaged copies */
+START_TEST(truncations_and_flips)
+{
+    rng r = {12345};
+    damage("hdr", img_write_hdr, img_read_hdr, 40, 6, 1, 1, 3000, &r);
+}
 END_TEST
+
+/* an independent reader: `prog` F | pfsoutpfm -, which must give w x h */
+static void pfs_read(const char *prog, const char *path, int w, int h, img_rgb *out)
+{
+    char cmd[300];
+    FILE *fp;
+    snprintf(cmd, sizeof cmd, "%s '%s' | pfsoutpfm -", prog, path);
+    fp = popen(cmd, "r");
+    ck_assert_ptr_nonnull(fp);
+    ck_assert_int_eq(read_pfm(fp, out), 0);
+    ck_assert_int_eq(pclose(fp), 0);
+    ck_assert_int_eq(out->w, w);
+    ck_assert_int_eq(out->h, h);
+}
 
 /* pfsinrgbe reads our files as we do: pfsinrgbe F | pfsoutpfm - gives the
  * floats of img_read_hdr_floor (pfsinrgbe decodes m 2^(e-136)) up to its
@@ -622,7 +649,7 @@ END_TEST
 START_TEST(pfsinrgbe_reads_our_files)
 {
     static const int widths[] = {77, 5};
-    char dir[64], path[128], cmd[300];
+    char dir[64], path[128];
     rng r = {987654321};
     int k;
     if (!have_pfstools("pfsinrgbe_reads_our_files"))
@@ -632,20 +659,13 @@ START_TEST(pfsinrgbe_reads_our_files)
     for (k = 0; k < 2; k++) {
         img_rgb a, ours, fl, pfs;
         err_ctx e;
-        FILE *fp;
         size_t i, n;
         err_init(&e, NULL, NULL);
         random_image(&a, widths[k], 13, &r);
         ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
         ck_assert_msg(img_read_hdr(path, &ours, &e) == 0, "%s", e.msg);
         ck_assert_msg(img_read_hdr_floor(path, &fl, &e) == 0, "%s", e.msg);
-        snprintf(cmd, sizeof cmd, "pfsinrgbe '%s' | pfsoutpfm -", path);
-        fp = popen(cmd, "r");
-        ck_assert_ptr_nonnull(fp);
-        ck_assert_int_eq(read_pfm(fp, &pfs), 0);
-        ck_assert_int_eq(pclose(fp), 0);
-        ck_assert_int_eq(pfs.w, a.w);
-        ck_assert_int_eq(pfs.h, a.h);
+        pfs_read("pfsinrgbe", path, a.w, a.h, &pfs);
         n = (size_t)a.w * (size_t)a.h;
         for (i = 0; i < n; i++) {
             const float *o = a.px + 3 * i, *p = pfs.px + 3 * i, *q = ours.px + 3 * i,
@@ -682,6 +702,85 @@ static void note_pixel(void *user, int x, int y)
     log[2 * log[0] + 2] = y;
     log[0]++;
 }
+
+/* ------------------------------------------------------------------ */
+/* OpenEXR */
+
+/* the nearest half of v: what OpenEXR stores (round to nearest even),
+ * computed here from half's definition: 10 mantissa bits, exponents
+ * -14..15, subnormals in steps of 2^-24, beyond 65504 infinite */
+static double to_half(double v)
+{
+    double a = fabs(v), step, q;
+    int ex;
+    if (a >= 65520) /* rounds past the largest half, 65504 */
+        return v < 0 ? -HUGE_VAL : HUGE_VAL;
+    frexp(a, &ex); /* a = f 2^ex, f in [0.5, 1) */
+    step = ex - 1 < -14 ? ldexp(1.0, -24) : ldexp(1.0, ex - 11);
+    q = nearbyint(a / step) * step;
+    return v < 0 ? -q : q;
+}
+
+START_TEST(exr_roundtrip)
+{
+    static const int sizes[][2] = {{77, 13}, {1, 1}, {5, 40}};
+    char dir[64], path[128];
+    rng r = {4242};
+    int k;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.exr", dir);
+    for (k = 0; k < 3; k++) {
+        img_rgb a, b;
+        err_ctx e;
+        size_t i, n;
+        err_init(&e, NULL, NULL);
+        random_image(&a, sizes[k][0], sizes[k][1], &r);
+        n = (size_t)a.w * (size_t)a.h;
+        for (i = 0; i < 3 * n; i++) /* within half's range, some beyond it */
+            a.px[i] = (float)(a.px[i] > 1e-10 ? fmod(a.px[i] * 1e4, 70000.0) : a.px[i]);
+        ck_assert_msg(img_write_exr(path, &a, &e) == 0, "%s", e.msg);
+        ck_assert_msg(img_read_exr(path, &b, &e) == 0, "%s", e.msg);
+        ck_assert_int_eq(b.w, a.w);
+        ck_assert_int_eq(b.h, a.h);
+        for (i = 0; i < 3 * n; i++)
+            ck_assert_msg(b.px[i] == (float)to_half(a.px[i]), "value %lu: %.9g stored as %.9g, half "
+                          "%.9g", (unsigned long)i, a.px[i], b.px[i], to_half(a.px[i]));
+        if (tm_pfstools_available() && system("command -v pfsinexr >/dev/null 2>&1") == 0) {
+            /* pfstools' reader (OpenEXR's C++ library) sees the same values,
+             * up to its RGB -> XYZ -> RGB round trip in float */
+            img_rgb p;
+            pfs_read("pfsinexr", path, a.w, a.h, &p);
+            for (i = 0; i < n; i++) {
+                const float *x = b.px + 3 * i, *y = p.px + 3 * i;
+                double m = fmax(x[0], fmax(x[1], x[2]));
+                int c;
+                if (!isfinite(m))
+                    continue;
+                for (c = 0; c < 3; c++)
+                    ck_assert_msg(fabs(x[c] - y[c]) <= 1e-5 * m + 1e-30,
+                                  "pixel %lu: ours %.9g, pfsinexr %.9g", (unsigned long)i, x[c],
+                                  y[c]);
+            }
+            img_free(&p);
+        }
+        img_free(&a);
+        img_free(&b);
+    }
+    rm_rf(dir);
+}
+END_TEST
+
+START_TEST(exr_damaged_files_fail_cleanly)
+{
+    img_rgb b;
+    err_ctx e;
+    rng r = {777};
+    damage("exr", img_write_exr, img_read_exr, 40, 20, 0, 0, 1000, &r);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_read_exr("/nonexistent/missing.exr", &b, &e), -1);
+    ck_assert_msg(strstr(e.msg, "missing.exr") != NULL, "%s", e.msg);
+}
+END_TEST
 
 START_TEST(check_finite)
 {
@@ -1187,6 +1286,8 @@ Suite *suite_img(void)
     tcase_add_test(t, tm_dir_both_paths);
     tcase_add_test(t, tm_dir_errors);
     tcase_add_test(t, contact_sheet);
+    tcase_add_test(t, exr_roundtrip);
+    tcase_add_test(t, exr_damaged_files_fail_cleanly);
     suite_add_tcase(s, r);
     suite_add_tcase(s, t);
     return s;

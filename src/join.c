@@ -1,0 +1,139 @@
+/* ./r --join DIR: the parts of frames rendered with --rows A:B (on
+ * several machines, say) joined into whole frames.  Each part holds exactly
+ * its rows of the full frame (render.h), so the joined frame is the same
+ * bits as one rendered whole. */
+#include "render.h"
+
+#include <dirent.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef struct {
+    int frame, a, b, h, exr;
+    char name[256];
+} part;
+
+static int cmp_part(const void *pa, const void *pb)
+{
+    const part *x = pa, *y = pb;
+    if (x->exr != y->exr)
+        return x->exr - y->exr;
+    if (x->frame != y->frame)
+        return x->frame < y->frame ? -1 : 1;
+    return x->a < y->a ? -1 : x->a > y->a;
+}
+
+/* "frame_0003.rows_0-127_of_512.hdr" -> its numbers; 0 when not a part */
+static int parse_part(const char *name, part *p)
+{
+    char ext[8];
+    int n = 0;
+    if (strlen(name) >= sizeof p->name || name[0] == '.')
+        return 0;
+    if (sscanf(name, "frame_%d.rows_%d-%d_of_%d.%3[a-z]%n", &p->frame, &p->a, &p->b, &p->h, ext,
+               &n) != 5 || name[n] || (strcmp(ext, "hdr") && strcmp(ext, "exr")))
+        return 0;
+    p->exr = !strcmp(ext, "exr");
+    strcpy(p->name, name);
+    return 1;
+}
+
+static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
+{
+    return exr ? img_read_exr(path, im, e) : img_read_hdr(path, im, e);
+}
+
+/* parts[0..n) of one frame and format, sorted by first row: must tile
+ * rows 0..h-1 exactly, all of one width */
+static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
+{
+    img_rgb whole, im;
+    char path[4400];
+    int i, next = 0, rc = 0;
+    const char *ext = ps[0].exr ? "exr" : "hdr";
+    memset(&whole, 0, sizeof whole);
+    for (i = 0; i < n; i++) {
+        if (ps[i].h != ps[0].h)
+            return err_set(e, "%s/%s: of %d rows, but %s is of %d", dir, ps[i].name, ps[i].h,
+                           ps[0].name, ps[0].h);
+        if (ps[i].a != next)
+            return err_set(e, "%s: frame %d (.%s): rows %d-%d %s", dir, ps[i].frame, ext, next,
+                           ps[i].a - 1 >= next ? ps[i].a - 1 : next,
+                           ps[i].a > next ? "are missing" : "are in two parts");
+        if (ps[i].b < ps[i].a)
+            return err_set(e, "%s/%s: no rows", dir, ps[i].name);
+        next = ps[i].b + 1;
+    }
+    if (next != ps[0].h)
+        return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[0].frame, ext,
+                       next, ps[0].h - 1);
+    for (i = 0; i < n && !rc; i++) {
+        snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
+        if (read_any(path, ps[i].exr, &im, e))
+            return -1;
+        if (im.h != ps[i].b - ps[i].a + 1 || (whole.px && im.w != whole.w)) {
+            rc = err_set(e, "%s: %dx%d, but its name says %d rows%s", path, im.w, im.h,
+                         ps[i].b - ps[i].a + 1, whole.px ? " of the first part's width" : "");
+        } else if (!whole.px && img_alloc(&whole, im.w, ps[0].h)) {
+            rc = err_set(e, "%s: out of memory", path);
+        } else {
+            memcpy(whole.px + (size_t)ps[i].a * whole.w * 3, im.px,
+                   sizeof *im.px * (size_t)im.w * im.h * 3);
+        }
+        img_free(&im);
+    }
+    if (!rc) {
+        snprintf(path, sizeof path, "%s/frame_%04d.%s", dir, ps[0].frame, ext);
+        rc = ps[0].exr ? img_write_exr(path, &whole, e) : img_write_hdr(path, &whole, e);
+    }
+    img_free(&whole);
+    for (i = 0; i < n && !rc; i++) { /* the frame is whole: its parts go */
+        snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
+        unlink(path);
+    }
+    return rc;
+}
+
+int rd_join_rows(const char *dir, err_ctx *e)
+{
+    DIR *d = opendir(dir);
+    struct dirent *de;
+    part *ps = NULL;
+    int n = 0, cap = 0, i, j, frames = 0;
+    if (!d)
+        return err_set(e, "%s: cannot open the directory", dir);
+    while ((de = readdir(d)) != NULL) {
+        part p;
+        if (!parse_part(de->d_name, &p))
+            continue;
+        if (n == cap) {
+            part *q = realloc(ps, sizeof *ps * (size_t)(cap ? cap * 2 : 64));
+            if (!q) {
+                closedir(d);
+                free(ps);
+                return err_set(e, "%s: out of memory", dir);
+            }
+            ps = q;
+            cap = cap ? cap * 2 : 64;
+        }
+        ps[n++] = p;
+    }
+    closedir(d);
+    if (!n) {
+        free(ps);
+        return err_set(e, "%s: no parts (frame_NNNN.rows_A-B_of_H.hdr or .exr) to join", dir);
+    }
+    qsort(ps, (size_t)n, sizeof *ps, cmp_part);
+    for (i = 0; i < n; i = j) {
+        for (j = i + 1; j < n && ps[j].frame == ps[i].frame && ps[j].exr == ps[i].exr; j++)
+            ;
+        if (join_one(dir, ps + i, j - i, e)) {
+            free(ps);
+            return -1;
+        }
+        frames++;
+    }
+    free(ps);
+    return frames;
+}
