@@ -61,6 +61,8 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
 	python3 tests/cli/test_render.py ./r
 	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
+	python3 tests/cli/test_batch.py ./r
+	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
 
 fuzz: build/fuzz/fuzz_tds

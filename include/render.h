@@ -50,7 +50,8 @@ typedef struct {
     double time_budget;       /* > 0: no pass starts after this many seconds */
     /* photon modes: read each frame's maps from DIR/photons_NNNN.phm
      * instead of tracing them, and/or write them there; photons_only
-     * stops after writing them (no image: *out stays empty) */
+     * traces this frame's maps alone (not its temporal window) and stops
+     * after writing them (no image: *out stays empty) */
     const char *load_photons, *save_photons;
     int photons_only;
     rd_photon_cache *cache;   /* may be NULL: the window's maps are then made for this frame */
@@ -104,6 +105,12 @@ int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out);
  * (0 with --no-leave-out).  The per-frame reuse of photon maps is said by
  * rd_frame_stats.maps_source instead. */
 int rd_left_out(const rd_scene *s, int i, const char **what, const char **why);
+
+/* photon modes: the frames lo..hi whose maps a render of frames a..b reads
+ * (their temporal windows, cut at the animation's ends as
+ * rd_render_frame cuts them); returns 1, or 0 (lo, hi untouched) for the
+ * modes without photon maps.  A farm traces these with --photons-only. */
+int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi);
 
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);

@@ -390,6 +390,7 @@ static void usage(FILE *o)
             "  --format hdr|exr|both  frames as Radiance RGBE, OpenEXR half float, or both\n"
             "  --resume               skip the frames already written (an interrupted render)\n"
             "  --rows A:B             render rows A to B only, to frame_NNNN.rows_A-B_of_H.*\n"
+            "  --photon-frames        print LO HI: the frames whose photon maps -f A:B reads\n"
             "  --print-defaults       write a default.cfg with every option to stdout\n"
             "\n"
             ".cfg options (default.cfg in the current directory, then <scene>.cfg beside the\n"
@@ -449,7 +450,7 @@ int main(int argc, char **argv)
     const char *tonemap_dir = NULL, *sheet = NULL, *format = NULL, *join_dir = NULL;
     char format_set[64];
     run_opts rn;
-    int nsets = 0, info = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
+    int nsets = 0, info = 0, photon_frames = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
     long threads = 0, seed = 1;
     cfg_options opt;
     err_ctx e;
@@ -476,6 +477,8 @@ int main(int argc, char **argv)
             rn.photons_only = 1;
         } else if (!strcmp(a, "--resume")) {
             rn.resume = 1;
+        } else if (!strcmp(a, "--photon-frames")) {
+            photon_frames = 1;
         } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
                    !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
                    !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
@@ -635,6 +638,20 @@ int main(int argc, char **argv)
         fprintf(stderr, "error: %s\n", e.msg);
         return 1;
     }
+    if (photon_frames) {
+        /* for farm scripts: "LO HI", the frames whose maps -f A:B reads;
+         * nothing for modes without photon maps */
+        int a, b, plo, phi;
+        rd_frames(s, &a, &b);
+        if (have_frames) {
+            a = fa;
+            b = fb;
+        }
+        if (rd_photon_frames(s, a, b, &plo, &phi))
+            printf("%d %d\n", plo, phi);
+        rd_free(s);
+        return fflush(stdout) || ferror(stdout) ? 1 : 0;
+    }
     if (info) {
         int rc = rd_info_json(s, stdout, have_frames, fa, fb, &e);
         rd_free(s);
@@ -664,6 +681,14 @@ int main(int argc, char **argv)
             fprintf(stderr, "error: --photons-only needs --save-photons DIR\n");
             rd_free(s);
             return 2;
+        }
+        if (rn.photons_only && opt.render_mode != RM_MONTE_CARLO_FAST &&
+            opt.render_mode != RM_MONTE_CARLO) {
+            /* a farm script runs both steps whatever the mode */
+            fprintf(stderr, "note: %s reads no photon maps; --photons-only has nothing to do\n",
+                    opt.render_mode == RM_DIRECT_LIGHT ? "RM_DIRECT_LIGHT" : "RM_PATH_TRACING");
+            rd_free(s);
+            return 0;
         }
         rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &rn, &e);
         rd_free(s);

@@ -459,7 +459,9 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
             return err_set(e, "out of memory");
         }
         tds_frames(s->sc.tds, &first, &last);
-        if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE)
+        /* --photons-only traces (and saves) this frame's maps alone: a farm's
+         * first step makes every frame's once, the second reads the windows */
+        if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE && !(ro && ro->photons_only))
             tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
                       s->sc.opt.temporal_filter_forward, &M, &K);
         win = calloc(1, sizeof *win);
@@ -598,6 +600,28 @@ void rd_free(rd_scene *s)
 }
 
 void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds, first, last); }
+
+int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi)
+{
+    int first, last, M = 0, K = 0, f;
+    if (s->sc.opt.render_mode != RM_MONTE_CARLO_FAST && s->sc.opt.render_mode != RM_MONTE_CARLO)
+        return 0;
+    tds_frames(s->sc.tds, &first, &last);
+    if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE)
+        tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
+                  s->sc.opt.temporal_filter_forward, &M, &K);
+    *lo = a;
+    *hi = b;
+    for (f = a; f <= b; f++) { /* the windows of rd_render_frame */
+        int m = f - M < first ? (f > first ? f - first : 0) : M;
+        int k = f + K > last ? (last > f ? last - f : 0) : K;
+        if (f - m < *lo)
+            *lo = f - m;
+        if (f + k > *hi)
+            *hi = f + k;
+    }
+    return 1;
+}
 
 int rd_left_out(const rd_scene *s, int i, const char **what, const char **why)
 {
