@@ -13,7 +13,7 @@ LDFLAGS_asan   := -fsanitize=address,undefined
 CFLAGS_float   := -O2 -g -DKD_FLOAT
 # OpenEXR's headers use C11 anonymous unions: included as system headers
 EXR_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags OpenEXR 2>/dev/null || echo -I/usr/include/OpenEXR))
-LIBS    := -ljpeg -lpng -lstb -lOpenEXRCore-3_1 -lpthread -lm
+LIBS    := -ljpeg -lpng -lstb -lOpenEXRCore-3_1 -lOSMesa -lpthread -lm
 
 LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
 TEST_SRC := $(wildcard tests/unit/*.c)
@@ -63,12 +63,15 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
 	python3 tests/cli/test_batch.py ./r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r
+	python3 tests/cli/test_preview.py ./r
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
+	    python3 tests/cli/test_preview.py build/asan/r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 	@mkdir -p $(dir $@)
-	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude -o $@ $^ -lm
+	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(EXR_CFLAGS) -o $@ $^ $(LIBS)
 
 bench: r
 	python3 tools/bench.py

@@ -1,5 +1,5 @@
-/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files
- * and JPEG output.
+/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files,
+ * JPEG and PNG output.
  *
  * Contract: an img_rgb holds linear radiance, 3 floats (R, G, B) per pixel,
  * row 0 at the top.  Files are written to a temporary name in the target's
@@ -71,6 +71,10 @@ int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void
  * written atomically like the .hdr files.  0, or -1 with e set. */
 int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
                    err_ctx *e);
+
+/* PNG of w x h 8-bit RGB (row 0 at the top), through libpng, written
+ * atomically.  0, or -1 with e set. */
+int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e);
 
 /* A contact sheet: frames shrunk to thumbnails in a grid of `cols`
  * columns, in order, row by row, IMG_SHEET_GAP dark pixels between them. */

@@ -86,6 +86,15 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
                     rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
                     void *user, err_ctx *e);
 
+/* The OpenGL preview (-p, thesis sec. 4.1.3): res_x x res_y frames drawn
+ * off screen through OSMesa with the materials' colours, textures, lights
+ * and the ray tracer's own camera (preview.h).  rgb8 holds res_x * res_y
+ * * 3 bytes, row 0 at the top.  One preview per thread. */
+typedef struct rd_preview rd_preview;
+rd_preview *rd_preview_open(const rd_scene *s, err_ctx *e);
+int rd_preview_frame(rd_preview *p, int frame, unsigned char *rgb8, err_ctx *e);
+void rd_preview_close(rd_preview *p);
+
 /* the selected render mode can be rendered by this build; else e says why */
 int rd_can_render(const rd_scene *s, err_ctx *e);
 /* passes of a full frame: path_samples for RM_PATH_TRACING, else 1 */

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <jpeglib.h>
+#include <png.h>
 
 /* ------------------------------------------------------------------ */
 /* images */
@@ -931,4 +932,29 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
         return exr_fail(e, path, y <= dw.max.y ? "pixel data" : "read", rv);
     }
     return 0;
+}
+
+/* ------------------------------------------------------------------ */
+/* PNG, through libpng's simplified API */
+
+int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e)
+{
+    png_image pi;
+    afile af;
+    if (w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM)
+        return err_set(e, "%s: write: bad image size %dx%d", path, w, h);
+    if (af_open(&af, path, e))
+        return -1;
+    memset(&pi, 0, sizeof pi);
+    pi.version = PNG_IMAGE_VERSION;
+    pi.width = (png_uint_32)w;
+    pi.height = (png_uint_32)h;
+    pi.format = PNG_FORMAT_RGB;
+    if (!png_image_write_to_stdio(&pi, af.fp, 0, rgb8, 3 * w, NULL)) {
+        err_set(e, "%s: write: %s", path, pi.message);
+        png_image_free(&pi);
+        af_abort(&af);
+        return -1;
+    }
+    return af_commit(&af, path, e);
 }

@@ -361,6 +361,70 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     return rc;
 }
 
+/* -p: the OpenGL preview of frames first..last into DIR/preview/, PNG per
+ * frame and one contact sheet */
+static int preview_all(rd_scene *s, const char *scene, const char *outdir, int have_frames,
+                       int fa, int fb, int w, int h, err_ctx *e)
+{
+    char dir[4096], base[256], path[4200];
+    int first, last, f, rc = 0;
+    unsigned char *rgb8 = malloc((size_t)w * h * 3);
+    img_sheet sh;
+    rd_preview *p;
+    double t0 = wall();
+    memset(&sh, 0, sizeof sh);
+    rd_frames(s, &first, &last);
+    if (have_frames) {
+        first = fa;
+        last = fb;
+    }
+    rd_base_name(scene, base, sizeof base);
+    snprintf(dir, sizeof dir, "%s/preview", outdir ? outdir : base);
+    if (!rgb8) {
+        fprintf(stderr, "error: out of memory\n");
+        return 1;
+    }
+    if (make_dirs(dir)) {
+        fprintf(stderr, "error: %s: cannot create the directory: %s\n", dir, strerror(errno));
+        free(rgb8);
+        return 1;
+    }
+    p = rd_preview_open(s, e);
+    if (!p || img_sheet_init(&sh, last - first + 1, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, e)) {
+        fprintf(stderr, "error: %s\n", e->msg);
+        rd_preview_close(p);
+        free(rgb8);
+        return 1;
+    }
+    for (f = first; f <= last && !rc && !interrupted; f++) {
+        snprintf(path, sizeof path, "%s/frame_%04d.png", dir, f);
+        if (rd_preview_frame(p, f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
+            fprintf(stderr, "error: %s\n", e->msg);
+            rc = 1;
+        }
+        img_sheet_put(&sh, f - first, rgb8, w, h);
+    }
+    if (!rc && !interrupted) {
+        snprintf(path, sizeof path, "%s/sheet.jpg", dir);
+        if (img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
+            fprintf(stderr, "error: %s\n", e->msg);
+            rc = 1;
+        } else {
+            fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame), contact "
+                            "sheet %s\n", first, last, dir, wall() - t0,
+                    1e3 * (wall() - t0) / (last - first + 1), path);
+        }
+    }
+    if (interrupted && !rc) {
+        fprintf(stderr, "interrupted: preview stopped\n");
+        rc = 128 + interrupted;
+    }
+    img_sheet_free(&sh);
+    rd_preview_close(p);
+    free(rgb8);
+    return rc;
+}
+
 static void usage(FILE *o)
 {
     const cfg_info *t;
@@ -369,6 +433,7 @@ static void usage(FILE *o)
             "usage: ./r [options] scene.3ds     render every frame to scene/frame_NNNN.hdr\n"
             "       ./r --info [-f A:B] scene.3ds   print the scene as JSON, render nothing\n"
             "       ./r -t DIR [--sheet F.jpg]  tone-map DIR/*.hdr, *.exr to JPEG (and a contact sheet)\n"
+            "       ./r -p [-f A:B] scene.3ds   OpenGL preview: scene/preview/frame_NNNN.png, sheet.jpg\n"
             "       ./r --join DIR          join the parts written by --rows into whole frames\n"
             "\n"
             "options:\n"
@@ -450,7 +515,7 @@ int main(int argc, char **argv)
     const char *tonemap_dir = NULL, *sheet = NULL, *format = NULL, *join_dir = NULL;
     char format_set[64];
     run_opts rn;
-    int nsets = 0, info = 0, photon_frames = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
+    int nsets = 0, info = 0, photon_frames = 0, preview = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
     long threads = 0, seed = 1;
     cfg_options opt;
     err_ctx e;
@@ -477,6 +542,8 @@ int main(int argc, char **argv)
             rn.photons_only = 1;
         } else if (!strcmp(a, "--resume")) {
             rn.resume = 1;
+        } else if (!strcmp(a, "-p") || !strcmp(a, "--preview")) {
+            preview = 1;
         } else if (!strcmp(a, "--photon-frames")) {
             photon_frames = 1;
         } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
@@ -674,6 +741,11 @@ int main(int argc, char **argv)
             return 2;
         }
         catch_signals();
+        if (preview) {
+            rc = preview_all(s, scene, outdir, have_frames, fa, fb, opt.res_x, opt.res_y, &e);
+            rd_free(s);
+            return rc;
+        }
         if (opt.max_radiance > 0)
             fprintf(stderr, "note: max_radiance %g clamps path radiance: the image is biased\n",
                     opt.max_radiance);

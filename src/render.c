@@ -14,6 +14,7 @@
 #include "mc.h"
 #include "mx.h"
 #include "photon.h"
+#include "preview.h"
 #include "pt.h"
 #include "rng.h"
 #include "scene.h"
@@ -564,6 +565,50 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     st->tests = j.total.tests;
     st->seconds = now() - t0;
     return 0;
+}
+
+struct rd_preview {
+    const rd_scene *s;
+    pv_context *pv;
+    sc_frame *fr;
+};
+
+rd_preview *rd_preview_open(const rd_scene *s, err_ctx *e)
+{
+    rd_preview *p = calloc(1, sizeof *p);
+    if (!p) {
+        err_set(e, "out of memory");
+        return NULL;
+    }
+    p->s = s;
+    p->fr = sc_frame_new(&s->sc);
+    if (!p->fr) {
+        free(p);
+        err_set(e, "out of memory");
+        return NULL;
+    }
+    p->pv = pv_open(&s->sc, s->sc.opt.res_x, s->sc.opt.res_y, e);
+    if (!p->pv) {
+        sc_frame_free(p->fr);
+        free(p);
+        return NULL;
+    }
+    return p;
+}
+
+int rd_preview_frame(rd_preview *p, int frame, unsigned char *rgb8, err_ctx *e)
+{
+    sc_frame_set(&p->s->sc, p->fr, frame);
+    return pv_draw(p->pv, &p->s->sc, p->fr, rgb8, e);
+}
+
+void rd_preview_close(rd_preview *p)
+{
+    if (!p)
+        return;
+    pv_close(p->pv);
+    sc_frame_free(p->fr);
+    free(p);
 }
 
 int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out)

@@ -1,0 +1,27 @@
+/* pv: the OpenGL preview of an animation (thesis sec. 4.1.3), drawn off
+ * screen through OSMesa.
+ *
+ * Contract: pv_open() makes an off-screen w x h OpenGL context and uploads
+ * the scene's textures once; pv_draw() draws one frame (sc_frame_set
+ * already evaluated) with the materials' diffuse colours, textures, the
+ * lights as OpenGL lights (area lights as one light at their centre, their
+ * faces glowing) and exactly the ray tracer's camera: the projection puts
+ * pixel (x, y)'s centre on the ray that render.c casts through it, so a
+ * silhouette lands on the same pixels as in a ray-traced frame.  Output is
+ * 8-bit RGB, row 0 at the top.  One context per thread; nothing prints.
+ */
+#ifndef PREVIEW_H
+#define PREVIEW_H
+
+#include "err.h"
+#include "scene.h"
+
+typedef struct pv_context pv_context;
+
+pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e);
+/* rgb8: w * h * 3 bytes.  0, or -1 with e set. */
+int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char *rgb8,
+            err_ctx *e);
+void pv_close(pv_context *p);
+
+#endif

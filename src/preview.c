@@ -1,0 +1,308 @@
+/* The OpenGL preview (thesis sec. 4.1.3) through OSMesa: fixed-function
+ * OpenGL 1.x, which Mesa's software rasteriser draws without any display.
+ * Framing is the ray tracer's to the pixel: the view matrix is the
+ * camera's basis and the frustum spans tan(fov/2) across the image's
+ * width, so OpenGL's pixel centres (x + 1/2, y + 1/2) fall on the rays of
+ * render.c's camera_ray(). */
+#include "preview.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+
+#define PV_AMBIENT 0.12f /* so that faces no light reaches still show */
+#define PV_MAX_LIGHTS 8  /* OpenGL 1.x guarantees eight */
+
+struct pv_context {
+    OSMesaContext ctx;
+    int w, h;
+    unsigned char *rgba; /* w * h * 4, OSMesa's buffer */
+    GLuint *tex;         /* per material, 0 where none */
+    int ntex;
+};
+
+pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
+{
+    pv_context *p = calloc(1, sizeof *p);
+    int i;
+    if (!p) {
+        err_set(e, "preview: out of memory");
+        return NULL;
+    }
+    p->w = w;
+    p->h = h;
+    p->rgba = malloc((size_t)w * h * 4);
+    p->tex = calloc((size_t)(s->nmats ? s->nmats : 1), sizeof *p->tex);
+    p->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    if (!p->rgba || !p->tex || !p->ctx) {
+        pv_close(p);
+        err_set(e, "preview: cannot create an OSMesa context of %dx%d", w, h);
+        return NULL;
+    }
+    if (!OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, w, h)) {
+        pv_close(p);
+        err_set(e, "preview: OSMesaMakeCurrent failed for %dx%d", w, h);
+        return NULL;
+    }
+    OSMesaPixelStore(OSMESA_Y_UP, 0); /* row 0 at the top, as the frames */
+    p->ntex = s->nmats;
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (i = 0; i < s->nmats; i++) {
+        const sc_material *m = &s->mats[i];
+        GLint wrap = (m->map.tiling & 0x10) ? GL_CLAMP_TO_EDGE
+                     : (m->map.tiling & 0x2) ? GL_MIRRORED_REPEAT : GL_REPEAT;
+        if (!m->tex.rgb)
+            continue;
+        glGenTextures(1, &p->tex[i]);
+        glBindTexture(GL_TEXTURE_2D, p->tex[i]);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
+        /* rows top first: OpenGL's t = 0 is the top row, the file's v = 1 */
+        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB, m->tex.w, m->tex.h, 0, GL_RGB, GL_UNSIGNED_BYTE,
+                     m->tex.rgb);
+    }
+    if (glGetError() != GL_NO_ERROR) {
+        pv_close(p);
+        err_set(e, "preview: OpenGL refused the scene's textures");
+        return NULL;
+    }
+    return p;
+}
+
+void pv_close(pv_context *p)
+{
+    if (!p)
+        return;
+    if (p->ctx) {
+        if (p->tex)
+            glDeleteTextures(p->ntex, p->tex); /* zeros are ignored */
+        /* unbind first, so that Mesa frees the buffer it made for us */
+        OSMesaMakeCurrent(NULL, NULL, GL_UNSIGNED_BYTE, 0, 0);
+        OSMesaDestroyContext(p->ctx);
+    }
+    free(p->rgba);
+    free(p->tex);
+    free(p);
+}
+
+static void load_matrix(GLenum mode, const mx_mat4 *m)
+{
+    GLdouble g[16];
+    int r, c;
+    for (r = 0; r < 4; r++) /* OpenGL: column-major */
+        for (c = 0; c < 4; c++)
+            g[c * 4 + r] = m->m[r][c];
+    glMatrixMode(mode);
+    glLoadMatrixd(g);
+}
+
+/* camera space as OpenGL wants it: x right, y up, looking down -z */
+static mx_mat4 view_matrix(const sc_camera *c)
+{
+    mx_mat4 v = mx_identity();
+    const mx_vec3 ax[3] = {c->right, c->up, mx_scale3(c->forward, -1)};
+    int r;
+    for (r = 0; r < 3; r++) {
+        v.m[r][0] = ax[r].x;
+        v.m[r][1] = ax[r].y;
+        v.m[r][2] = ax[r].z;
+        v.m[r][3] = -mx_dot(ax[r], c->position);
+    }
+    return v;
+}
+
+/* near and far planes around what the frame places in the world */
+static void depth_range(const sc_scene *s, const sc_frame *fr, double *n, double *f)
+{
+    double lo = HUGE_VAL, hi = 0;
+    int i, k;
+    for (i = 0; i < s->nplaces; i++) {
+        const kd_box *b = &fr->inst[i].box;
+        if (!fr->inst[i].visible)
+            continue;
+        for (k = 0; k < 8; k++) {
+            mx_vec3 p = mx_v3(k & 1 ? b->hi.x : b->lo.x, k & 2 ? b->hi.y : b->lo.y,
+                              k & 4 ? b->hi.z : b->lo.z);
+            double d = mx_dot(mx_sub(p, fr->cam.position), fr->cam.forward);
+            if (d > hi)
+                hi = d;
+            if (d < lo)
+                lo = d;
+        }
+    }
+    if (!(hi > 0)) {
+        *n = 1e-3;
+        *f = 1;
+        return;
+    }
+    *f = hi * 1.01;
+    /* a 24-bit depth buffer keeps about 1e-4 of far..near well apart */
+    *n = lo > hi * 1e-4 ? lo * 0.99 : hi * 1e-4;
+}
+
+static void set_lights(const sc_scene *s, const sc_frame *fr)
+{
+    double top = 0;
+    int i, k, n = 0;
+    GLfloat amb[4] = {PV_AMBIENT, PV_AMBIENT, PV_AMBIENT, 1};
+    glLightModelfv(GL_LIGHT_MODEL_AMBIENT, amb);
+    /* two-sided: the ray tracer shades the side it sees */
+    glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+    /* the brightest light gets colour 1; no fall-off with distance: a
+     * preview shows where light comes from, not how much arrives */
+    for (i = 0; i < s->nlights; i++)
+        for (k = 0; k < 3; k++)
+            if (s->lights[i].on && fr->lights[i].power[k] > top)
+                top = fr->lights[i].power[k];
+    for (i = 0; i < s->nareas; i++)
+        for (k = 0; k < 3; k++)
+            if (fr->areas[i].power[k] > top)
+                top = fr->areas[i].power[k];
+    for (i = 0; i < s->nlights + s->nareas && n < PV_MAX_LIGHTS; i++) {
+        GLenum L = GL_LIGHT0 + (GLenum)n;
+        GLfloat col[4] = {0, 0, 0, 1}, pos[4] = {0, 0, 0, 1}, zero[4] = {0, 0, 0, 1};
+        mx_vec3 at;
+        const double *pw;
+        if (i < s->nlights) {
+            if (!s->lights[i].on)
+                continue;
+            at = fr->lights[i].position;
+            pw = fr->lights[i].power;
+        } else {
+            const sc_area_state *a = &fr->areas[i - s->nlights];
+            uint32_t t;
+            if (!a->visible || !a->ntris)
+                continue;
+            at = mx_v3(0, 0, 0);
+            for (t = 0; t < a->ntris; t++)
+                at = mx_add(at, mx_scale3(mx_add(a->v[t][0], mx_add(a->v[t][1], a->v[t][2])),
+                                          1.0 / (3.0 * a->ntris)));
+            pw = a->power;
+        }
+        for (k = 0; k < 3; k++)
+            col[k] = top > 0 ? (GLfloat)(pw[k] / top) : 0;
+        pos[0] = (GLfloat)at.x;
+        pos[1] = (GLfloat)at.y;
+        pos[2] = (GLfloat)at.z;
+        glEnable(L);
+        glLightfv(L, GL_DIFFUSE, col);
+        glLightfv(L, GL_SPECULAR, zero);
+        glLightfv(L, GL_AMBIENT, zero);
+        glLightfv(L, GL_POSITION, pos); /* world space: the modelview is the view here */
+        if (i < s->nlights && s->lights[i].spot) {
+            const sc_light_state *l = &fr->lights[i];
+            GLfloat dir[3];
+            dir[0] = (GLfloat)l->axis.x;
+            dir[1] = (GLfloat)l->axis.y;
+            dir[2] = (GLfloat)l->axis.z;
+            glLightfv(L, GL_SPOT_DIRECTION, dir);
+            glLightf(L, GL_SPOT_CUTOFF, (GLfloat)(acos(l->cos_fall) * 180 / MX_PI));
+            glLightf(L, GL_SPOT_EXPONENT, 2);
+        } else {
+            glLightf(L, GL_SPOT_CUTOFF, 180);
+        }
+        n++;
+    }
+    for (; n < PV_MAX_LIGHTS; n++)
+        glDisable(GL_LIGHT0 + (GLenum)n);
+}
+
+static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *fr, int pl)
+{
+    const sc_instance *in = &fr->inst[pl];
+    const sc_object *ob = &s->objs[s->places[pl].obj];
+    const tds_mesh *m = &s->tds->meshes[ob->mesh];
+    mx_mat4 mv = mx_mul(view_matrix(&fr->cam), in->ftw);
+    uint32_t f;
+    int cur = -1;
+    /* stored (file) vertices and normals, carried by file -> world; OpenGL
+     * takes the inverse transpose for the normals itself */
+    load_matrix(GL_MODELVIEW, &mv);
+    for (f = 0; f < m->nfaces; f++) {
+        const tds_face *fc = &ob->faces[f];
+        int mat = ob->mat[f], k;
+        if (mat != cur) {
+            const sc_material *sm = &s->mats[mat];
+            GLfloat kd[4] = {(GLfloat)sm->kd[0], (GLfloat)sm->kd[1], (GLfloat)sm->kd[2], 1};
+            GLfloat em[4] = {0, 0, 0, 1};
+            double top = fmax(sm->emit[0], fmax(sm->emit[1], sm->emit[2]));
+            if (cur >= 0)
+                glEnd();
+            if (sm->is_light && top > 0)
+                for (k = 0; k < 3; k++)
+                    em[k] = (GLfloat)(sm->emit[k] / top);
+            if (mat < p->ntex && p->tex[mat] && ob->uv) {
+                /* the texture replaces kd (conventions); 3D Studio's scale
+                 * and offset, and v = 0 at the image's bottom */
+                kd[0] = kd[1] = kd[2] = 1;
+                glEnable(GL_TEXTURE_2D);
+                glBindTexture(GL_TEXTURE_2D, p->tex[mat]);
+                glMatrixMode(GL_TEXTURE);
+                glLoadIdentity();
+                glTranslated(0, 1, 0);
+                glScaled(1, -1, 1);
+                glTranslated(sm->map.u_offset, sm->map.v_offset, 0);
+                glScaled(sm->map.u_scale, sm->map.v_scale, 1);
+            } else {
+                glDisable(GL_TEXTURE_2D);
+            }
+            glMaterialfv(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, kd);
+            glMaterialfv(GL_FRONT_AND_BACK, GL_EMISSION, em);
+            glBegin(GL_TRIANGLES);
+            cur = mat;
+        }
+        for (k = 0; k < 3; k++) {
+            const float *v = m->verts[fc->v[k]];
+            mx_vec3 n = ob->normals[3 * f + k];
+            if (ob->uv)
+                glTexCoord2f(ob->uv[fc->v[k]][0], ob->uv[fc->v[k]][1]);
+            glNormal3d(n.x, n.y, n.z);
+            glVertex3f(v[0], v[1], v[2]);
+        }
+    }
+    if (cur >= 0)
+        glEnd();
+}
+
+int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char *rgb8,
+            err_ctx *e)
+{
+    const sc_camera *c = &fr->cam;
+    double tx = tan(0.5 * c->fov * MX_PI / 180.0), ty = tx * p->h / p->w, n, f;
+    mx_mat4 view = view_matrix(c);
+    size_t i, np = (size_t)p->w * p->h;
+    int pl;
+    if (!OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, p->w, p->h))
+        return err_set(e, "preview: OSMesaMakeCurrent failed");
+    glViewport(0, 0, p->w, p->h);
+    glClearColor(0, 0, 0, 1);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_LIGHTING);
+    glEnable(GL_NORMALIZE);
+    glShadeModel(GL_SMOOTH);
+    depth_range(s, fr, &n, &f);
+    glMatrixMode(GL_PROJECTION);
+    glLoadIdentity();
+    glFrustum(-tx * n, tx * n, -ty * n, ty * n, n, f);
+    load_matrix(GL_MODELVIEW, &view);
+    set_lights(s, fr);
+    for (pl = 0; pl < s->nplaces; pl++)
+        if (fr->inst[pl].visible)
+            draw_object(p, s, fr, pl);
+    glFinish();
+    if (glGetError() != GL_NO_ERROR)
+        return err_set(e, "preview: OpenGL reported an error drawing frame %g", fr->frame);
+    for (i = 0; i < np; i++) {
+        rgb8[3 * i] = p->rgba[4 * i];
+        rgb8[3 * i + 1] = p->rgba[4 * i + 1];
+        rgb8[3 * i + 2] = p->rgba[4 * i + 2];
+    }
+    return 0;
+}
