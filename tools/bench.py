@@ -21,7 +21,8 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-R = os.path.join(ROOT, "r")
+R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
+SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
 SCENES = [("cornell", "scenes/cornell/cornell.3ds", []),
           ("cornell 512x512, 4 samples", "scenes/cornell/cornell.3ds",
            ["--set", "res_x=512", "--set", "res_y=512", "--set", "pixel_samples=4"]),
@@ -114,11 +115,58 @@ def thesis_tables(f):
         print(title, ["%.2f s + %.2f s maps, %.3g tests/s" % r for r in res])
 
 
+PREVIEW = [("anim", "scenes/anim/anim.3ds", []),
+           ("TargetCameraAnim.3ds, frames 0-100",
+            os.path.join(SHARED, "scenes", "assimp", "3DS", "TargetCameraAnim.3ds"),
+            ["-f", "0:100"]),
+           ("cornell", "scenes/cornell/cornell.3ds", [])]
+PV_LINE = re.compile(r"^preview: frames (-?\d+) to (-?\d+) in .* \(([0-9.]+) s,")
+
+
+def preview_cost(f, runs, cores):
+    """-p against RM_DIRECT_LIGHT on the same frames at 512 x 512: the
+    preview's whole run (context, drawing, PNG and sheet writing) against
+    the ray tracer's frame times alone"""
+    size = ["--set", "res_x=512", "--set", "res_y=512"]
+    f.write("\n## The OpenGL preview (-p, 512 x 512)\n\n"
+            "Whole `-p` runs (OSMesa's software rasteriser, its own threads; frames written "
+            "as PNG and a contact sheet) against the `RM_DIRECT_LIGHT` frames' own times with "
+            "%d threads, on the same frames; medians of %d runs.\n\n"
+            "| scene | frames | preview s | ms a frame | RM_DIRECT_LIGHT s | ratio |\n"
+            "|---|---|---|---|---|---|\n" % (cores, runs))
+    for name, scene, extra in PREVIEW:
+        if not os.path.exists(os.path.join(ROOT, scene)):
+            continue
+        pv, dl = [], []
+        n = 0
+        for _ in range(runs):
+            with tempfile.TemporaryDirectory() as out:
+                p = subprocess.run([R, "-p", "-o", out] + size + extra + [scene], cwd=ROOT,
+                                   capture_output=True, text=True, check=True)
+                m = [PV_LINE.match(l) for l in p.stderr.splitlines()]
+                m = [x for x in m if x][0]
+                n = int(m.group(2)) - int(m.group(1)) + 1
+                pv.append(float(m.group(3)))
+                q = subprocess.run([R, "-o", out, "--set", "render_mode=RM_DIRECT_LIGHT"] + size +
+                                   extra + [scene], cwd=ROOT, capture_output=True, text=True,
+                                   check=True)
+                dl.append(sum(float(x.group(2)) for x in map(LINE.match, q.stderr.splitlines())
+                              if x))
+        a, b = statistics.median(pv), statistics.median(dl)
+        f.write("| %s | %d | %.2f | %.1f | %.2f | %.0fx |\n" % (name, n, a, 1e3 * a / n, b, b / a))
+        print("preview %-30s %.2f s (%d frames) vs ray tracing %.2f s" % (name, a, n, b))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "bench.md"))
+    ap.add_argument("--preview-only", action="store_true",
+                    help="print the preview table only (to stdout), write nothing")
     a = ap.parse_args()
+    if a.preview_only:
+        preview_cost(sys.stdout, a.runs, os.cpu_count())
+        return 0
     cores = os.cpu_count()
     rows = []
     for name, scene, extra in SCENES:
@@ -146,6 +194,7 @@ def main():
         f.write("\nSamples are camera samples: pixels x samples per pixel (for RM_PATH_TRACING "
                 "one path each, so samples/s is paths/s).\n")
         thesis_tables(f)
+        preview_cost(f, a.runs, cores)
         # the temporal window's cost (issue 6, thesis table 5.10's shape)
         import tf_measure
         md = []
