@@ -22,6 +22,7 @@ enum { TEMPORAL_FILTER_NONE, TEMPORAL_FILTER_SIMPLE, TEMPORAL_FILTER_CONE, TEMPO
 enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
 enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AUTO... */
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
+enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build */
 
 typedef struct {
     /* thesis sec. 4.2.2 */
@@ -53,6 +54,7 @@ typedef struct {
     double max_radiance;  /* 0: no clamp */
     int precompute_irradiance;
     int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
+    int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
 } cfg_options;
 
 typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;

@@ -33,7 +33,8 @@ typedef double kd_real;
 #endif
 
 typedef enum {
-    KD_MIDSPLIT /* Algorithm 1: halve the cell, cycling x, y, z with depth */
+    KD_MIDSPLIT, /* Algorithm 1: halve the cell, cycling x, y, z with depth */
+    KD_SAH       /* surface area heuristic, O(N log N) (Wald & Havran 2006) */
 } kd_builder;
 
 typedef struct {

@@ -15,6 +15,7 @@
 
 #include <stdint.h>
 
+#include "bvh.h"
 #include "cfg.h"
 #include "err.h"
 #include "kd.h"
@@ -145,6 +146,11 @@ typedef struct {
      * entries 0..nlights-1 are the point lights, then the area lights */
     double *light_cdf;
     double light_total;
+    /* the two-level structure's top level (issue 9): a BVH over the
+     * visible placements' world boxes, rebuilt by sc_frame_set */
+    bv_tree top;
+    kd_box *boxes;        /* per placement, the BVH's input */
+    uint32_t *live;       /* the visible placements */
 } sc_frame;
 
 /* a point on a light chosen for next-event estimation */

@@ -18,6 +18,7 @@ static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE", "TEMPORAL_FILTER_
 static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
+static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
 
 #define OFF(f) offsetof(cfg_options, f)
 #define BIG 2147483647.0
@@ -90,6 +91,9 @@ static const cfg_info table[] = {
      "Drago 2003", 0},
     {"output_format", CFG_ENUM, OFF(output_format), "hdr", 0, 0, formats,
      "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0},
+    {"kdtree_build", CFG_ENUM, OFF(kdtree_build), "sah", 0, 0, kdbuilders,
+     "kd-tree builder: surface area heuristic (Wald & Havran 2006) or the thesis' mid-split "
+     "(Algorithm 1)", 0},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))

@@ -160,13 +160,261 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
     free(right);
 }
 
+
+/* ---- SAH build (Wald & Havran 2006, "On building fast kd-trees for ray
+ * tracing, and on doing that in O(N log N)") ---------------------------------
+ * Each axis keeps its triangles' bound events sorted once, at the root; a
+ * node's best plane is one sweep over its three lists, and the children's
+ * lists are the parent's filtered in order, so no level sorts again.
+ * Triangles are not clipped to the cells (the paper's "perfect splits"):
+ * a straddling triangle keeps its whole bounds, and candidate planes
+ * outside the cell are skipped. */
+
+#define SAH_KT 15.0 /* traversal step vs. */
+#define SAH_KI 20.0 /* ray-triangle test, the paper's costs */
+#define SAH_EMPTY 0.8 /* bonus for cutting off empty space */
+
+enum { EV_END = 0, EV_PLANAR = 1, EV_START = 2 }; /* order at equal positions */
+
+typedef struct {
+    double pos;
+    uint32_t tri;
+    uint32_t type;
+} sah_event;
+
+static int cmp_event(const void *pa, const void *pb)
+{
+    const sah_event *a = pa, *b = pb;
+    if (a->pos != b->pos)
+        return a->pos < b->pos ? -1 : 1;
+    if (a->type != b->type)
+        return a->type < b->type ? -1 : 1;
+    return a->tri < b->tri ? -1 : a->tri > b->tri;
+}
+
+static double half_area(kd_box b)
+{
+    double dx = b.hi.x - b.lo.x, dy = b.hi.y - b.lo.y, dz = b.hi.z - b.lo.z;
+    return dx * dy + dy * dz + dz * dx;
+}
+
+static double box_lo(kd_box b, int a) { return comp(b.lo, a); }
+static double box_hi(kd_box b, int a) { return comp(b.hi, a); }
+
+static void box_cut(kd_box box, int axis, double p, kd_box *l, kd_box *r)
+{
+    *l = *r = box;
+    if (axis == 0) {
+        l->hi.x = p;
+        r->lo.x = p;
+    } else if (axis == 1) {
+        l->hi.y = p;
+        r->lo.y = p;
+    } else {
+        l->hi.z = p;
+        r->lo.z = p;
+    }
+}
+
+/* SAH cost of cutting `box` at p on axis with nl, nr (and np in the plane,
+ * given to the cheaper side); *planar_left says where they went */
+static double sah_cost(kd_box box, int axis, double p, uint32_t nl, uint32_t nr, uint32_t np,
+                       int *planar_left)
+{
+    kd_box l, r;
+    double a = half_area(box), pl, pr, cl, cr;
+    box_cut(box, axis, p, &l, &r);
+    if (!(a > 0))
+        return HUGE_VAL;
+    pl = half_area(l) / a;
+    pr = half_area(r) / a;
+    cl = SAH_KT + SAH_KI * (pl * (nl + np) + pr * nr);
+    if (nl + np == 0 || nr == 0)
+        cl *= SAH_EMPTY;
+    cr = SAH_KT + SAH_KI * (pl * nl + pr * (nr + np));
+    if (nl == 0 || nr + np == 0)
+        cr *= SAH_EMPTY;
+    *planar_left = cl <= cr;
+    return cl <= cr ? cl : cr;
+}
+
+typedef struct {
+    sah_event *ev[3];
+    uint32_t n[3];
+} sah_lists;
+
+/* the sweep: best plane over the three axes, or -1 when a leaf is cheaper */
+static int sah_find(kd_box box, const sah_lists *L, uint32_t ntris, double *split,
+                    int *planar_left, double *cost)
+{
+    int axis, best = -1;
+    *cost = SAH_KI * ntris; /* a leaf */
+    for (axis = 0; axis < 3; axis++) {
+        const sah_event *E = L->ev[axis];
+        uint32_t i = 0, n = L->n[axis], nl = 0, np = 0, nr = ntris;
+        double lo = box_lo(box, axis), hi = box_hi(box, axis);
+        while (i < n) {
+            double p = E[i].pos;
+            uint32_t ends = 0, planes = 0, starts = 0;
+            int pleft = 1;
+            double c;
+            while (i < n && E[i].pos == p && E[i].type == EV_END)
+                ends++, i++;
+            while (i < n && E[i].pos == p && E[i].type == EV_PLANAR)
+                planes++, i++;
+            while (i < n && E[i].pos == p && E[i].type == EV_START)
+                starts++, i++;
+            np = planes;
+            nr -= planes + ends;
+            if (p > lo && p < hi) {
+                c = sah_cost(box, axis, p, nl, nr, np, &pleft);
+                if (c < *cost) {
+                    *cost = c;
+                    *split = p;
+                    *planar_left = pleft;
+                    best = axis;
+                }
+            }
+            nl += starts + planes;
+            np = 0;
+        }
+    }
+    return best;
+}
+
+enum { SIDE_BOTH = 0, SIDE_LEFT = 1, SIDE_RIGHT = 2 };
+
+static void build_sah(builder *b, uint32_t node, kd_box box, sah_lists *L, uint32_t ntris,
+                      unsigned char *side, int depth)
+{
+    kd_tree *t = b->t;
+    double split = 0, cost;
+    int planar_left = 1, axis, k;
+    uint32_t i, child;
+    sah_lists left, right;
+    if (b->failed)
+        return;
+    axis = depth >= t->max_depth || ntris <= 1 ? -1
+                                               : sah_find(box, L, ntris, &split, &planar_left, &cost);
+    if (axis < 0 || t->nrefs + 2 * ntris > b->ref_budget) {
+        uint32_t *ids = malloc(sizeof *ids * (ntris ? ntris : 1)), m = 0;
+        if (!ids) {
+            b->failed = 1;
+            return;
+        }
+        /* every triangle of the cell has a start or planar event on x */
+        for (i = 0; i < L->n[0]; i++)
+            if (L->ev[0][i].type != EV_END)
+                ids[m++] = L->ev[0][i].tri;
+        make_leaf(b, node, ids, m, depth);
+        free(ids);
+        return;
+    }
+    /* which side each triangle goes to (Wald & Havran, Algorithm 5) */
+    for (i = 0; i < L->n[axis]; i++)
+        side[L->ev[axis][i].tri] = SIDE_BOTH;
+    for (i = 0; i < L->n[axis]; i++) {
+        const sah_event *ev = &L->ev[axis][i];
+        if (ev->type == EV_END && ev->pos <= split)
+            side[ev->tri] = SIDE_LEFT;
+        else if (ev->type == EV_START && ev->pos >= split)
+            side[ev->tri] = SIDE_RIGHT;
+        else if (ev->type == EV_PLANAR) {
+            if (ev->pos < split || (ev->pos == split && planar_left))
+                side[ev->tri] = SIDE_LEFT;
+            else
+                side[ev->tri] = SIDE_RIGHT;
+        }
+    }
+    memset(&left, 0, sizeof left);
+    memset(&right, 0, sizeof right);
+    for (k = 0; k < 3; k++) {
+        uint32_t nl = 0, nr = 0;
+        left.ev[k] = malloc(sizeof *left.ev[k] * (L->n[k] ? L->n[k] : 1));
+        right.ev[k] = malloc(sizeof *right.ev[k] * (L->n[k] ? L->n[k] : 1));
+        if (!left.ev[k] || !right.ev[k]) {
+            b->failed = 1;
+            break;
+        }
+        /* filtering keeps the order: no sort below the root */
+        for (i = 0; i < L->n[k]; i++) {
+            const sah_event *ev = &L->ev[k][i];
+            unsigned char sd = side[ev->tri];
+            if (sd != SIDE_RIGHT)
+                left.ev[k][nl++] = *ev;
+            if (sd != SIDE_LEFT)
+                right.ev[k][nr++] = *ev;
+        }
+        left.n[k] = nl;
+        right.n[k] = nr;
+    }
+    child = b->failed ? 0 : new_nodes(b, 2);
+    if (!b->failed) {
+        uint32_t cl = 0, cr = 0;
+        kd_box lb, rb;
+        for (i = 0; i < L->n[0]; i++) /* counts, from the x events' starts */
+            if (L->ev[0][i].type != EV_END) {
+                unsigned char sd = side[L->ev[0][i].tri];
+                cl += sd != SIDE_RIGHT;
+                cr += sd != SIDE_LEFT;
+            }
+        t->nodes[node].axis = (uint32_t)axis;
+        t->nodes[node].split = (kd_real)split;
+        t->nodes[node].a = child;
+        t->nodes[node].n = 0;
+        box_cut(box, axis, split, &lb, &rb);
+        /* the children's lists are built; the parent's can go */
+        for (k = 0; k < 3; k++) {
+            free(L->ev[k]);
+            L->ev[k] = NULL;
+        }
+        build_sah(b, child, lb, &left, cl, side, depth + 1);
+        build_sah(b, child + 1, rb, &right, cr, side, depth + 1);
+    }
+    for (k = 0; k < 3; k++) {
+        free(left.ev[k]);
+        free(right.ev[k]);
+    }
+}
+
+/* the root's sorted event lists from the triangles' bounds */
+static int sah_root(builder *b, uint32_t ntris, sah_lists *L)
+{
+    int k;
+    uint32_t i;
+    memset(L, 0, sizeof *L);
+    for (k = 0; k < 3; k++) {
+        uint32_t n = 0;
+        L->ev[k] = malloc(sizeof *L->ev[k] * (2 * (size_t)ntris + 1));
+        if (!L->ev[k])
+            return -1;
+        for (i = 0; i < ntris; i++) {
+            double lo = box_lo(b->tbox[i], k), hi = box_hi(b->tbox[i], k);
+            if (lo == hi) {
+                L->ev[k][n].pos = lo;
+                L->ev[k][n].tri = i;
+                L->ev[k][n++].type = EV_PLANAR;
+            } else {
+                L->ev[k][n].pos = lo;
+                L->ev[k][n].tri = i;
+                L->ev[k][n++].type = EV_START;
+                L->ev[k][n].pos = hi;
+                L->ev[k][n].tri = i;
+                L->ev[k][n++].type = EV_END;
+            }
+        }
+        qsort(L->ev[k], n, sizeof *L->ev[k], cmp_event); /* once: O(N log N) */
+        L->n[k] = n;
+    }
+    return 0;
+}
+
 kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntris, kd_builder kb,
                   err_ctx *e)
 {
     kd_tree *t = calloc(1, sizeof *t);
     builder b;
     uint32_t i, *ids;
-    (void)kb; /* one builder so far */
     memset(&b, 0, sizeof b);
     if (!t)
         goto oom;
@@ -211,8 +459,20 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     b.e = e;
     b.ref_budget = ntris > 400000000u ? 0xFFFFFFF0u : 10 * ntris + 1000000u;
     new_nodes(&b, 1);
-    if (!b.failed)
+    if (!b.failed && kb == KD_SAH) {
+        sah_lists L;
+        unsigned char *side = malloc(ntris ? ntris : 1);
+        memset(&L, 0, sizeof L);
+        if (!side || sah_root(&b, ntris, &L))
+            b.failed = 1;
+        else
+            build_sah(&b, 0, t->box, &L, ntris, side, 0);
+        for (i = 0; i < 3; i++)
+            free(L.ev[i]);
+        free(side);
+    } else if (!b.failed) {
         build(&b, 0, t->box, ids, ntris, 0, 0);
+    }
     free(ids);
     free(b.tbox);
     if (b.failed)

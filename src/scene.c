@@ -286,7 +286,8 @@ static int build_objects(sc_scene *s, err_ctx *e)
          * the world with (file -> world)^-T (eq. 1.3) */
         memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
         free(fnrm);
-        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces, KD_MIDSPLIT, e);
+        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces,
+                           s->opt.kdtree_build == KDTREE_MIDSPLIT ? KD_MIDSPLIT : KD_SAH, e);
         free(v);
         free(tri);
         s->nobjs++;
@@ -545,7 +546,10 @@ sc_frame *sc_frame_new(const sc_scene *s)
     fr->lights = calloc((size_t)(s->nlights ? s->nlights : 1), sizeof *fr->lights);
     fr->areas = calloc((size_t)(s->nareas ? s->nareas : 1), sizeof *fr->areas);
     fr->light_cdf = calloc((size_t)(s->nlights + s->nareas + 1), sizeof *fr->light_cdf);
-    if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf) {
+    fr->boxes = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->boxes);
+    fr->live = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->live);
+    if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf || !fr->boxes ||
+        !fr->live || bv_alloc(&fr->top, (uint32_t)s->nplaces)) {
         sc_frame_free(fr);
         return NULL;
     }
@@ -577,6 +581,9 @@ void sc_frame_free(sc_frame *fr)
         free(fr->areas[i].cdf);
     }
     tds_pose_free(fr->pose);
+    bv_free(&fr->top);
+    free(fr->boxes);
+    free(fr->live);
     free(fr->inst);
     free(fr->lights);
     free(fr->areas);
@@ -703,6 +710,16 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
         }
     }
     {
+        /* the two-level structure's top: a BVH over the visible objects */
+        uint32_t n = 0;
+        for (i = 0; i < s->nplaces; i++) {
+            fr->boxes[i] = fr->inst[i].box;
+            if (fr->inst[i].visible)
+                fr->live[n++] = (uint32_t)i;
+        }
+        bv_build(&fr->top, fr->boxes, fr->live, n);
+    }
+    {
         const tds_camera *cam = s->camera == TDS_NONE ? &s->default_camera : &f->cameras[s->camera];
         mx_mat4 cf;
         sc_camera *sc = &fr->cam;
@@ -753,22 +770,70 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
 
 /* ---- rays ------------------------------------------------------------------- */
 
+/* the top level: the BVH's nodes nearest first, each object's own kd-tree
+ * in object space at its leaves; f is called per object in a leaf the ray
+ * reaches, and returns 1 to stop (a shadow ray's first hit) */
+#define TOP_STACK 64
+
+/* placement i's world box against the ray; on a hit the ray in its object
+ * space (eq. 1.1-1.2: t is the same there) and its kd-tree */
+static const kd_tree *object_ray(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 org,
+                                 mx_vec3 dir, double tmin, double tmax, mx_vec3 *o, mx_vec3 *d)
+{
+    const sc_instance *in = &fr->inst[i];
+    double t0, t1;
+    if (!kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
+        return NULL;
+    *o = mx_point(in->minv, org);
+    *d = mx_dir(in->minv, dir);
+    return s->objs[s->places[i].obj].tree;
+}
+
 int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                  double tmax, sc_hit *hit, long *tests)
 {
-    int i, best = -1;
+    int best = -1, sp = 0;
     kd_hit kh, bh = {0, 0, 0, 0};
     double t0, t1;
-    for (i = 0; i < s->nplaces; i++) {
-        const sc_instance *in = &fr->inst[i];
-        if (!in->visible || !kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
-            continue;
-        /* eq. 1.1-1.2: the ray in object space; t is the same there */
-        if (kd_intersect(s->objs[s->places[i].obj].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
-                         tmax, &kh, tests)) {
-            tmax = kh.t;
-            bh = kh;
-            best = i;
+    uint32_t stack[TOP_STACK];
+    double enter[TOP_STACK];
+    const bv_node *nd;
+    if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
+        return 0;
+    stack[sp] = 0;
+    enter[sp++] = t0;
+    while (sp) {
+        sp--;
+        if (enter[sp] > tmax)
+            continue; /* a nearer hit was found since it was pushed */
+        nd = &fr->top.nodes[stack[sp]];
+        if (nd->n) {
+            uint32_t k;
+            for (k = 0; k < nd->n; k++) {
+                int i = (int)fr->top.idx[nd->a + k];
+                mx_vec3 o, d;
+                const kd_tree *tr = object_ray(s, fr, i, org, dir, tmin, tmax, &o, &d);
+                if (tr && kd_intersect(tr, o, d, tmin, tmax, &kh, tests)) {
+                    tmax = kh.t;
+                    bh = kh;
+                    best = i;
+                }
+            }
+        } else {
+            double ta0, ta1, tb0, tb1;
+            int ha = kd_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &ta0, &ta1);
+            int hb = kd_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &tb0, &tb1);
+            /* depth <= 2 log2(n) + 1 for the median split; pushes two a level */
+            if (ha && hb) {
+                int near_a = ta0 <= tb0;
+                stack[sp] = near_a ? nd->a + 1 : nd->a;
+                enter[sp++] = near_a ? tb0 : ta0;
+                stack[sp] = near_a ? nd->a : nd->a + 1;
+                enter[sp++] = near_a ? ta0 : tb0;
+            } else if (ha || hb) {
+                stack[sp] = ha ? nd->a : nd->a + 1;
+                enter[sp++] = ha ? ta0 : tb0;
+            }
         }
     }
     if (best < 0)
@@ -816,15 +881,29 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
 int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                 double tmax, long *tests)
 {
-    int i;
+    int sp = 0;
     double t0, t1;
-    for (i = 0; i < s->nplaces; i++) {
-        const sc_instance *in = &fr->inst[i];
-        if (!in->visible || !kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
-            continue;
-        if (kd_occluded(s->objs[s->places[i].obj].tree, mx_point(in->minv, org), mx_dir(in->minv, dir), tmin,
-                        tmax, tests))
-            return 1;
+    uint32_t stack[TOP_STACK];
+    if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
+        return 0;
+    stack[sp++] = 0;
+    while (sp) {
+        const bv_node *nd = &fr->top.nodes[stack[--sp]];
+        if (nd->n) {
+            uint32_t k;
+            for (k = 0; k < nd->n; k++) {
+                mx_vec3 o, d;
+                const kd_tree *tr =
+                    object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir, tmin, tmax, &o, &d);
+                if (tr && kd_occluded(tr, o, d, tmin, tmax, tests))
+                    return 1;
+            }
+        } else {
+            if (kd_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &t0, &t1))
+                stack[sp++] = nd->a;
+            if (kd_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &t0, &t1))
+                stack[sp++] = nd->a + 1;
+        }
     }
     return 0;
 }

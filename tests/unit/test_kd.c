@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bvh.h"
 #include "kd.h"
 #include "tds.h"
 #include "util.h"
@@ -65,7 +66,7 @@ static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3
 }
 
 static void compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int rays,
-                               uint64_t seed, const char *what)
+                               uint64_t seed, const char *what, kd_builder kb)
 {
     err_ctx e;
     kd_tree *t;
@@ -73,7 +74,7 @@ static void compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint3
     mx_vec3 c, ext;
     int i, hits = 0;
     err_init(&e, NULL, NULL);
-    t = kd_build(v, tri, n, KD_MIDSPLIT, &e);
+    t = kd_build(v, tri, n, kb, &e);
     ck_assert_ptr_nonnull(t);
     b = kd_bounds(t);
     c = mx_scale3(mx_add(b.lo, b.hi), 0.5);
@@ -121,7 +122,7 @@ START_TEST(random_soup_vs_brute_force)
             tri[i][j] = (uint32_t)(3 * i + j);
         }
     }
-    compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, 20000, s, "soup");
+    compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, 20000, s, "soup", (kd_builder)_i);
     free(v);
     free(tri);
 }
@@ -151,7 +152,7 @@ START_TEST(real_scenes_vs_brute_force)
                 v[i] = mx_v3(me->verts[i][0], me->verts[i][1], me->verts[i][2]);
             for (i = 0; i < me->nfaces; i++)
                 memcpy(tri[i], me->faces[i].v, sizeof tri[i]);
-            compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p);
+            compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p, (kd_builder)_i);
             free(v);
             free(tri);
         }
@@ -254,7 +255,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
     int i, j;
     nt = sphere_mesh(5, &v, &tri); /* 8192 triangles */
     err_init(&e, NULL, NULL);
-    t = kd_build(v, (const uint32_t(*)[3])tri, nt, KD_MIDSPLIT, &e);
+    t = kd_build(v, (const uint32_t(*)[3])tri, nt, (kd_builder)_i, &e);
     ck_assert_ptr_nonnull(t);
     for (i = 0; i < 200; i++) {
         mx_vec3 o = mx_scale3(rnd_dir(&s), 0.9 * rnd(&s));
@@ -292,7 +293,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
 END_TEST
 
 /* the square -1..1 (x, z) at y = 5 as two triangles sharing a diagonal */
-static kd_tree *wall(void)
+static kd_tree *wall(kd_builder kb)
 {
     static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
     mx_vec3 v[4];
@@ -302,7 +303,7 @@ static kd_tree *wall(void)
     v[2] = mx_v3(1, 5, 1);
     v[3] = mx_v3(-1, 5, 1);
     err_init(&e, NULL, NULL);
-    return kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+    return kd_build(v, tri, 2, kb, &e);
 }
 
 /* Moller & Trumbore (1997) in kd_real, the test the thesis used: edges
@@ -340,7 +341,7 @@ START_TEST(perpendicular_wall_of_two_triangles)
     /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
      * at a square of two triangles; rays along the shared diagonal must
      * hit, in every one of 1024 x 1024 pixels */
-    kd_tree *t = wall();
+    kd_tree *t = wall((kd_builder)_i);
     long misses = 0, moller_misses = 0;
     int x, y, k;
     mx_vec3 sq[2][3];
@@ -364,9 +365,9 @@ START_TEST(perpendicular_wall_of_two_triangles)
                 moller_misses += !moller(sq[0], o, mx_v3(0, 1, 0)) && !moller(sq[1], o, mx_v3(0, 1, 0));
             }
         }
-    printf("perpendicular wall (%s): watertight test %ld, Moller-Trumbore %ld of %d rays missed\n",
-           sizeof(kd_real) == sizeof(float) ? "float" : "double", misses, moller_misses,
-           2 * 1024 * 1024);
+    printf("perpendicular wall (%s, %s): watertight test %ld, Moller-Trumbore %ld of %d rays "
+           "missed\n", _i ? "SAH" : "mid-split", sizeof(kd_real) == sizeof(float) ? "float" : "double",
+           misses, moller_misses, 2 * 1024 * 1024);
     ck_assert_msg(misses == 0, "%ld pixels leaked", misses);
     kd_free(t);
 }
@@ -397,7 +398,7 @@ START_TEST(perpendicular_wall_turned)
         sq[0][2] = sq[1][1] = v[2];
         sq[1][2] = v[3];
         err_init(&e, NULL, NULL);
-        t = kd_build(v, tri, 2, KD_MIDSPLIT, &e);
+        t = kd_build(v, tri, 2, (kd_builder)_i, &e);
         for (y = 0; y < 512; y++)
             for (x = 0; x < 512; x++) {
                 double a = 0.999 * (-1 + (x + 0.5) / 256.0), b = 0.999 * (-1 + (y + 0.5) / 256.0);
@@ -415,9 +416,9 @@ START_TEST(perpendicular_wall_turned)
             }
         kd_free(t);
     }
-    printf("perpendicular wall turned (%s): watertight test %ld, Moller-Trumbore %ld of %ld rays "
-           "missed\n",
-           sizeof(kd_real) == sizeof(float) ? "float" : "double", misses, moller_misses, rays);
+    printf("perpendicular wall turned (%s, %s): watertight test %ld, Moller-Trumbore %ld of %ld "
+           "rays missed\n", _i ? "SAH" : "mid-split", sizeof(kd_real) == sizeof(float) ? "float" : "double",
+           misses, moller_misses, rays);
     ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
 }
 END_TEST
@@ -431,10 +432,10 @@ START_TEST(degenerate_and_empty)
     kd_hit h;
     v[0] = v[1] = v[2] = mx_v3(1, 2, 3);
     err_init(&e, NULL, NULL);
-    t = kd_build(v, tri, 1, KD_MIDSPLIT, &e);
+    t = kd_build(v, tri, 1, (kd_builder)_i, &e);
     ck_assert(!kd_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
     kd_free(t);
-    t = kd_build(v, tri, 0, KD_MIDSPLIT, &e);
+    t = kd_build(v, tri, 0, (kd_builder)_i, &e);
     ck_assert(!kd_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
     kd_free(t);
 }
@@ -448,7 +449,7 @@ START_TEST(grazing_rays)
      * to 1e-15 radians towards its centre must hit it at the right distance,
      * never at NaN; and rays along its edges (shared and outer) from
      * inside the plane are tested for the same. */
-    kd_tree *t = wall();
+    kd_tree *t = wall((kd_builder)_i);
     int i, k;
     for (i = 0; i < 200; i++) {
         double a = 2 * 3.14159265358979 * i / 200;
@@ -476,19 +477,69 @@ START_TEST(grazing_rays)
 }
 END_TEST
 
+static int box_in(kd_box in, kd_box out)
+{
+    return in.lo.x >= out.lo.x && in.lo.y >= out.lo.y && in.lo.z >= out.lo.z &&
+           in.hi.x <= out.hi.x && in.hi.y <= out.hi.y && in.hi.z <= out.hi.z;
+}
+
+/* the top level's BVH: every item in exactly one leaf, every box inside
+ * its parent's, for sizes 1 to 300 and boxes that coincide */
+START_TEST(bvh_invariants)
+{
+    uint64_t s = 5;
+    uint32_t n;
+    for (n = 1; n <= 300; n += n < 10 ? 1 : 37) {
+        kd_box *b = malloc(sizeof *b * n);
+        uint32_t *items = malloc(sizeof *items * n), *seen = calloc(n, sizeof *seen), i, k;
+        bv_tree t;
+        ck_assert_int_eq(bv_alloc(&t, n), 0);
+        for (i = 0; i < n; i++) {
+            mx_vec3 c = i % 7 == 0 ? mx_v3(1, 1, 1) : mx_v3(rnd(&s) * 10, rnd(&s) * 10, rnd(&s));
+            b[i].lo = mx_sub(c, mx_v3(rnd(&s), rnd(&s), rnd(&s)));
+            b[i].hi = mx_add(c, mx_v3(rnd(&s), rnd(&s), rnd(&s)));
+            items[i] = n - 1 - i;
+        }
+        bv_build(&t, b, items, n);
+        ck_assert_uint_le(t.nnodes, 2 * n - 1);
+        for (k = 0; k < t.nnodes; k++) {
+            const bv_node *nd = &t.nodes[k];
+            if (nd->n) {
+                ck_assert_uint_le(nd->n, BV_LEAF);
+                for (i = 0; i < nd->n; i++) {
+                    seen[t.idx[nd->a + i]]++;
+                    ck_assert(box_in(b[t.idx[nd->a + i]], nd->box));
+                }
+            } else {
+                ck_assert_uint_lt(nd->a + 1, t.nnodes);
+                ck_assert(box_in(t.nodes[nd->a].box, nd->box));
+                ck_assert(box_in(t.nodes[nd->a + 1].box, nd->box));
+            }
+        }
+        for (i = 0; i < n; i++)
+            ck_assert_msg(seen[i] == 1, "n %u: item %u in %u leaves", n, i, seen[i]);
+        bv_free(&t);
+        free(b);
+        free(items);
+        free(seen);
+    }
+}
+END_TEST
+
 Suite *suite_kd(void)
 {
     Suite *s = suite_create("kd");
     TCase *t = tcase_create("kd");
     tcase_set_timeout(t, 300);
-    tcase_add_test(t, random_soup_vs_brute_force);
-    tcase_add_test(t, real_scenes_vs_brute_force);
+    tcase_add_loop_test(t, random_soup_vs_brute_force, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, real_scenes_vs_brute_force, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
     tcase_add_test(t, triangle_vs_moller_trumbore);
-    tcase_add_test(t, no_leaks_from_inside_closed_meshes);
-    tcase_add_test(t, perpendicular_wall_of_two_triangles);
-    tcase_add_test(t, perpendicular_wall_turned);
-    tcase_add_test(t, degenerate_and_empty);
-    tcase_add_test(t, grazing_rays);
+    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, perpendicular_wall_turned, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, degenerate_and_empty, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, grazing_rays, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_test(t, bvh_invariants);
     suite_add_tcase(s, t);
     return s;
 }

@@ -1,0 +1,109 @@
+/* Median-split BVH over a frame's object boxes (a handful to thousands of
+ * objects: the split quality matters far less than the objects' own
+ * kd-trees, which the SAH builds). */
+#include "bvh.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int bv_alloc(bv_tree *t, uint32_t n)
+{
+    memset(t, 0, sizeof *t);
+    t->nodes = malloc(sizeof *t->nodes * (2 * (size_t)n + 1));
+    t->idx = malloc(sizeof *t->idx * ((size_t)n + 1));
+    if (!t->nodes || !t->idx) {
+        bv_free(t);
+        return -1;
+    }
+    t->cap = n;
+    return 0;
+}
+
+void bv_free(bv_tree *t)
+{
+    free(t->nodes);
+    free(t->idx);
+    memset(t, 0, sizeof *t);
+}
+
+static double centre(const kd_box *b, int axis)
+{
+    return axis == 0 ? b->lo.x + b->hi.x : axis == 1 ? b->lo.y + b->hi.y : b->lo.z + b->hi.z;
+}
+
+static kd_box join(kd_box a, kd_box b)
+{
+    kd_box r;
+    r.lo = mx_v3(fmin(a.lo.x, b.lo.x), fmin(a.lo.y, b.lo.y), fmin(a.lo.z, b.lo.z));
+    r.hi = mx_v3(fmax(a.hi.x, b.hi.x), fmax(a.hi.y, b.hi.y), fmax(a.hi.z, b.hi.z));
+    return r;
+}
+
+/* quickselect (Lomuto): idx[lo..hi) reordered so that idx[k] has the k-th
+ * centre on axis, none after it smaller, none before it larger */
+static void select_k(uint32_t *idx, uint32_t lo, uint32_t hi, uint32_t k, const kd_box *boxes,
+                     int axis)
+{
+    while (hi - lo > 1) {
+        uint32_t p = lo + (hi - lo) / 2, store = lo, i, s;
+        double pv = centre(&boxes[idx[p]], axis);
+        s = idx[p], idx[p] = idx[hi - 1], idx[hi - 1] = s;
+        for (i = lo; i < hi - 1; i++)
+            if (centre(&boxes[idx[i]], axis) < pv) {
+                s = idx[i], idx[i] = idx[store], idx[store] = s;
+                store++;
+            }
+        s = idx[store], idx[store] = idx[hi - 1], idx[hi - 1] = s;
+        if (k == store)
+            return;
+        if (k < store)
+            hi = store;
+        else
+            lo = store + 1;
+    }
+}
+
+static void build(bv_tree *t, uint32_t node, uint32_t lo, uint32_t hi, const kd_box *boxes)
+{
+    bv_node *nd = &t->nodes[node];
+    kd_box b = boxes[t->idx[lo]], c;
+    uint32_t i, mid;
+    int axis;
+    double ex, ey, ez;
+    c.lo = c.hi = mx_v3(centre(&b, 0), centre(&b, 1), centre(&b, 2));
+    for (i = lo; i < hi; i++) {
+        const kd_box *x = &boxes[t->idx[i]];
+        kd_box p;
+        b = join(b, *x);
+        p.lo = p.hi = mx_v3(centre(x, 0), centre(x, 1), centre(x, 2));
+        c = join(c, p);
+    }
+    nd->box = b;
+    if (hi - lo <= BV_LEAF) {
+        nd->a = lo;
+        nd->n = hi - lo;
+        return;
+    }
+    ex = c.hi.x - c.lo.x;
+    ey = c.hi.y - c.lo.y;
+    ez = c.hi.z - c.lo.z;
+    axis = ex >= ey && ex >= ez ? 0 : ey >= ez ? 1 : 2;
+    mid = lo + (hi - lo) / 2;
+    select_k(t->idx, lo, hi, mid, boxes, axis);
+    nd->n = 0;
+    nd->a = t->nnodes;
+    t->nnodes += 2;
+    build(t, nd->a, lo, mid, boxes);
+    build(t, t->nodes[node].a + 1, mid, hi, boxes);
+}
+
+void bv_build(bv_tree *t, const kd_box *boxes, const uint32_t *items, uint32_t n)
+{
+    t->nnodes = 0;
+    if (!n)
+        return;
+    memcpy(t->idx, items, sizeof *items * n);
+    t->nnodes = 1;
+    build(t, 0, 0, n, boxes);
+}
