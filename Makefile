@@ -79,6 +79,15 @@ bench: r
 build/release/kernel_bias: build/release/tools/kernel_bias.o build/release/librender.a
 	$(CC) -o $@ $^ $(LIBS)
 
+# benchmark-only: Intel Embree 3 (tools/install-deps bench)
+build/release/tools/bench_rt.o: WARN += -Wno-pedantic
+build/release/bench_rt: build/release/tools/bench_rt.o build/release/librender.a
+	$(CC) -o $@ $^ -lembree3 $(LIBS)
+
+# benchmark-only: nanoflann (C++, header-only)
+build/release/bench_knn: tools/bench_knn.cpp build/release/librender.a
+	$(CXX) -std=c++17 -O2 -g -Wall -Wextra -Iinclude -o $@ $^ $(LIBS)
+
 kernel-bias: build/release/kernel_bias
 	build/release/kernel_bias
 

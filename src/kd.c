@@ -10,6 +10,12 @@
 #define LEAF_SIZE 4
 #define STACK_MAX 64 /* > the depth limit of 48: one push per level */
 #define AXIS_LEAF 3u
+/* relative slack of the traversal's plane tests: a few ulps of kd_real */
+#ifdef KD_FLOAT
+#define TRAV_EPS 5e-7f
+#else
+#define TRAV_EPS 1e-12
+#endif
 
 typedef struct {
     kd_real split;
@@ -97,8 +103,11 @@ static void make_leaf(builder *b, uint32_t node, const uint32_t *ids, uint32_t n
         t->stats.max_depth = depth;
 }
 
+/* budget: the references this subtree may make; shared among children in
+ * proportion to their triangles, so that a deep first branch cannot starve
+ * the rest of the tree into huge leaves */
 static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t n, int depth,
-                  int stuck)
+                  int stuck, double budget)
 {
     kd_tree *t = b->t;
     int axis = depth % 3; /* the thesis' cycle x -> y -> z */
@@ -107,7 +116,7 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
     kd_box lb = box, rb = box;
     if (b->failed)
         return;
-    if (n <= LEAF_SIZE || depth >= t->max_depth || stuck >= 3 ||
+    if (n <= LEAF_SIZE || depth >= t->max_depth || stuck >= 3 || budget < 2.0 * n ||
         t->nrefs + 2 * n > b->ref_budget) {
         make_leaf(b, node, ids, n, depth);
         return;
@@ -154,9 +163,9 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
     /* no progress on this axis (every triangle on both sides): the next
      * axes may still separate them, but not forever */
     stuck = (nl == n && nr == n) ? stuck + 1 : 0;
-    build(b, child, lb, left, nl, depth + 1, stuck);
+    build(b, child, lb, left, nl, depth + 1, stuck, budget * nl / (nl + nr));
     free(left);
-    build(b, child + 1, rb, right, nr, depth + 1, stuck);
+    build(b, child + 1, rb, right, nr, depth + 1, stuck, budget * nr / (nl + nr));
     free(right);
 }
 
@@ -471,7 +480,7 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
             free(L.ev[i]);
         free(side);
     } else if (!b.failed) {
-        build(&b, 0, t->box, ids, ntris, 0, 0);
+        build(&b, 0, t->box, ids, ntris, 0, 0, b.ref_budget);
     }
     free(ids);
     free(b.tbox);
@@ -506,38 +515,56 @@ kd_stats kd_get_stats(const kd_tree *t) { return t->stats; }
  * the 2D edge functions of a shared edge are then exact negatives of each
  * other, so no ray slips between two triangles.  All in kd_real, so the
  * float build computes it as the thesis did, in single precision. */
-static int tri_test(const kd_real a[3], const kd_real b[3], const kd_real c[3],
-                    const kd_real o[3], const kd_real d[3], kd_real tmin, kd_real tmax,
-                    kd_real *t, kd_real *u, kd_real *v)
+/* what the watertight test needs of a ray, computed once per ray rather
+ * than once per triangle: the dominant axis kz, the other two in winding
+ * order, and the shear constants (Woop et al., sec. 3) */
+typedef struct {
+    kd_real o[3];
+    int kx, ky, kz;
+    kd_real sx, sy, sz;
+} ray_pre;
+
+static int ray_prepare(const kd_real o[3], const kd_real d[3], ray_pre *r)
 {
-    kd_real ad[3], bd[3], cd[3];
-    int kz, kx, ky, i;
-    kd_real sx, sy, sz, ax, ay, bx, by, cx, cy, U, V, W, det, az, bz, cz, T;
-    kz = fabs(d[0]) > fabs(d[1]) ? (fabs(d[0]) > fabs(d[2]) ? 0 : 2)
-                                 : (fabs(d[1]) > fabs(d[2]) ? 1 : 2);
-    kx = (kz + 1) % 3;
-    ky = (kx + 1) % 3;
+    int kz = fabs(d[0]) > fabs(d[1]) ? (fabs(d[0]) > fabs(d[2]) ? 0 : 2)
+                                     : (fabs(d[1]) > fabs(d[2]) ? 1 : 2);
+    int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
     if (d[kz] < 0) { /* keep the winding */
         int s = kx;
         kx = ky;
         ky = s;
     }
     if (d[kz] == 0)
-        return 0;
-    sx = d[kx] / d[kz];
-    sy = d[ky] / d[kz];
-    sz = (kd_real)1 / d[kz];
-    for (i = 0; i < 3; i++) {
-        ad[i] = a[i] - o[i];
-        bd[i] = b[i] - o[i];
-        cd[i] = c[i] - o[i];
-    }
-    ax = ad[kx] - sx * ad[kz];
-    ay = ad[ky] - sy * ad[kz];
-    bx = bd[kx] - sx * bd[kz];
-    by = bd[ky] - sy * bd[kz];
-    cx = cd[kx] - sx * cd[kz];
-    cy = cd[ky] - sy * cd[kz];
+        return 0; /* a zero direction */
+    r->kx = kx;
+    r->ky = ky;
+    r->kz = kz;
+    r->sx = d[kx] / d[kz];
+    r->sy = d[ky] / d[kz];
+    r->sz = (kd_real)1 / d[kz];
+    r->o[0] = o[0];
+    r->o[1] = o[1];
+    r->o[2] = o[2];
+    return 1;
+}
+
+/* Woop, Benthin, Wald, "Watertight ray/triangle intersection", JCGT 2(1),
+ * 2013: shear the triangle into ray space so that the ray is the +z axis;
+ * the 2D edge functions of a shared edge are then exact negatives of each
+ * other, so no ray slips between two triangles.  All in kd_real, so the
+ * float build computes it as the thesis did, in single precision. */
+static int tri_test(const kd_real a[3], const kd_real b[3], const kd_real c[3], const ray_pre *r,
+                    kd_real tmin, kd_real tmax, kd_real *t, kd_real *u, kd_real *v)
+{
+    const int kx = r->kx, ky = r->ky, kz = r->kz;
+    kd_real ax, ay, bx, by, cx, cy, U, V, W, det, az, bz, cz, T;
+    kd_real akz = a[kz] - r->o[kz], bkz = b[kz] - r->o[kz], ckz = c[kz] - r->o[kz];
+    ax = (a[kx] - r->o[kx]) - r->sx * akz;
+    ay = (a[ky] - r->o[ky]) - r->sy * akz;
+    bx = (b[kx] - r->o[kx]) - r->sx * bkz;
+    by = (b[ky] - r->o[ky]) - r->sy * bkz;
+    cx = (c[kx] - r->o[kx]) - r->sx * ckz;
+    cy = (c[ky] - r->o[ky]) - r->sy * ckz;
     U = cx * by - cy * bx;
     V = ax * cy - ay * cx;
     W = bx * ay - by * ax;
@@ -546,9 +573,9 @@ static int tri_test(const kd_real a[3], const kd_real b[3], const kd_real c[3],
     det = U + V + W;
     if (det == 0)
         return 0;
-    az = sz * ad[kz];
-    bz = sz * bd[kz];
-    cz = sz * cd[kz];
+    az = r->sz * akz;
+    bz = r->sz * bkz;
+    cz = r->sz * ckz;
     T = U * az + V * bz + W * cz;
     /* t = T / det must lie in (tmin, tmax); compared without dividing */
     if (det > 0) {
@@ -568,12 +595,14 @@ int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, doubl
                 double tmax, double *t, double *u, double *v)
 {
     kd_real ra[3], rb[3], rc[3], o[3], d[3], rt, ru, rv;
+    ray_pre rp;
     to_real(a, ra);
     to_real(b, rb);
     to_real(c, rc);
     to_real(org, o);
     to_real(dir, d);
-    if (!tri_test(ra, rb, rc, o, d, (kd_real)tmin, (kd_real)tmax, &rt, &ru, &rv))
+    if (!ray_prepare(o, d, &rp) ||
+        !tri_test(ra, rb, rc, &rp, (kd_real)tmin, (kd_real)tmax, &rt, &ru, &rv))
         return 0;
     *t = rt;
     *u = ru;
@@ -638,8 +667,10 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
 {
     frame stack[STACK_MAX];
     int sp = 0, found = 0;
-    kd_real o[3], d[3], best = (kd_real)tmax, rmin = (kd_real)tmin, t0, t1;
+    kd_real o[3], d[3], inv[3], best = (kd_real)tmax, rmin = (kd_real)tmin, t0, t1;
     double c0, c1;
+    ray_pre rp;
+    int i;
     uint32_t node = 0;
     long ntests = 0;
     if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &c0, &c1))
@@ -648,11 +679,15 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
     t1 = (kd_real)c1;
     to_real(org, o);
     to_real(dir, d);
+    if (!ray_prepare(o, d, &rp))
+        return 0;
+    for (i = 0; i < 3; i++) /* plane distances by multiplication */
+        inv[i] = d[i] != 0 ? (kd_real)1 / d[i] : 0;
     for (;;) {
         const kd_node *nd = &t->nodes[node];
         while (nd->axis != AXIS_LEAF) {
             uint32_t ax = nd->axis, nearc, farc;
-            kd_real ts;
+            kd_real ts, slack;
             int below = o[ax] < nd->split || (o[ax] == nd->split && d[ax] <= 0);
             nearc = nd->a + (below ? 0u : 1u);
             farc = nd->a + (below ? 1u : 0u);
@@ -668,29 +703,34 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
                 nd = &t->nodes[nearc];
                 continue;
             }
-            ts = (nd->split - o[ax]) / d[ax];
-            if (ts > t1 || ts <= 0) {
+            ts = (nd->split - o[ax]) * inv[ax];
+            /* within a few ulps of the cell's ends both children are
+             * visited: a ray aimed at a vertex where two SAH planes meet
+             * crosses both at one t, and rounding must not order the two
+             * crossings so that the cell holding the hit is skipped */
+            slack = TRAV_EPS * t1;
+            if (ts > t1 + slack || ts <= 0) {
                 nd = &t->nodes[nearc];
-            } else if (ts < t0) {
+            } else if (ts < t0 - slack) {
                 nd = &t->nodes[farc];
             } else {
                 /* at most one push per level: depth <= 48 < STACK_MAX */
                 stack[sp].node = farc;
-                stack[sp].t0 = ts;
+                stack[sp].t0 = ts - slack;
                 stack[sp].t1 = t1;
                 sp++;
-                t1 = ts;
+                t1 = ts + slack < t1 ? ts + slack : t1;
                 nd = &t->nodes[nearc];
             }
         }
         {
-            uint32_t i;
-            for (i = 0; i < nd->n; i++) {
-                uint32_t k = t->refs[nd->a + i];
+            uint32_t r;
+            for (r = 0; r < nd->n; r++) {
+                uint32_t k = t->refs[nd->a + r];
                 const kd_tri *tr = &t->tris[k];
                 kd_real th, u, v;
                 ntests++;
-                if (tri_test(tr->v[0], tr->v[1], tr->v[2], o, d, rmin, best, &th, &u, &v)) {
+                if (tri_test(tr->v[0], tr->v[1], tr->v[2], &rp, rmin, best, &th, &u, &v)) {
                     found = 1;
                     best = th;
                     if (any)
