@@ -73,8 +73,9 @@ build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 	@mkdir -p $(dir $@)
 	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(EXR_CFLAGS) -o $@ $^ $(LIBS)
 
-bench: r
+bench: r build/release/bench_rt build/release/bench_knn
 	python3 tools/bench.py
+	python3 tools/perf.py
 
 build/release/kernel_bias: build/release/tools/kernel_bias.o build/release/librender.a
 	$(CC) -o $@ $^ $(LIBS)

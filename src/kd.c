@@ -17,12 +17,16 @@
 #define TRAV_EPS 1e-12
 #endif
 
+/* 16 bytes in the double build (four to a cache line), 12 in float */
 typedef struct {
     kd_real split;
-    uint32_t axis;  /* 0, 1, 2, or AXIS_LEAF */
     uint32_t a;     /* inner: first of two adjacent children; leaf: first ref */
-    uint32_t n;     /* leaf: number of refs */
+    uint32_t n;     /* (refs << 2) | axis: 0, 1, 2, or AXIS_LEAF with the leaf's ref count */
 } kd_node;
+
+#define NODE_AXIS(nd) ((nd)->n & 3u)
+#define NODE_REFS(nd) ((nd)->n >> 2)
+#define MAX_LEAF_REFS (1u << 30)
 
 typedef struct {
     kd_real v[3][3];
@@ -33,6 +37,7 @@ struct kd_tree {
     uint32_t nnodes, capnodes;
     uint32_t *refs;
     uint32_t nrefs, caprefs;
+    uint32_t *orig;  /* triangle i of tris is the caller's orig[i] (leaf order, see reorder) */
     kd_tri *tris;
     uint32_t ntris;
     kd_box box;
@@ -89,11 +94,14 @@ static void make_leaf(builder *b, uint32_t node, const uint32_t *ids, uint32_t n
         t->refs = p;
         t->caprefs = cap;
     }
+    if (n >= MAX_LEAF_REFS) {
+        b->failed = 1;
+        return;
+    }
     if (n)
         memcpy(t->refs + t->nrefs, ids, sizeof *ids * n);
-    t->nodes[node].axis = AXIS_LEAF;
     t->nodes[node].a = t->nrefs;
-    t->nodes[node].n = n;
+    t->nodes[node].n = (n << 2) | AXIS_LEAF;
     t->nodes[node].split = 0;
     t->nrefs += n;
     t->stats.leaves++;
@@ -156,10 +164,9 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
         free(right);
         return;
     }
-    t->nodes[node].axis = (uint32_t)axis;
     t->nodes[node].split = (kd_real)mid;
     t->nodes[node].a = child;
-    t->nodes[node].n = 0;
+    t->nodes[node].n = (uint32_t)axis;
     /* no progress on this axis (every triangle on both sides): the next
      * axes may still separate them, but not forever */
     stuck = (nl == n && nr == n) ? stuck + 1 : 0;
@@ -367,10 +374,9 @@ static void build_sah(builder *b, uint32_t node, kd_box box, sah_lists *L, uint3
                 cl += sd != SIDE_RIGHT;
                 cr += sd != SIDE_LEFT;
             }
-        t->nodes[node].axis = (uint32_t)axis;
         t->nodes[node].split = (kd_real)split;
         t->nodes[node].a = child;
-        t->nodes[node].n = 0;
+        t->nodes[node].n = (uint32_t)axis;
         box_cut(box, axis, split, &lb, &rb);
         /* the children's lists are built; the parent's can go */
         for (k = 0; k < 3; k++) {
@@ -415,6 +421,41 @@ static int sah_root(builder *b, uint32_t ntris, sah_lists *L)
         qsort(L->ev[k], n, sizeof *L->ev[k], cmp_event); /* once: O(N log N) */
         L->n[k] = n;
     }
+    return 0;
+}
+
+/* the triangles renumbered in the order the leaves first reference them
+ * (depth first), so that a leaf's triangles, and its neighbours', lie
+ * together in memory; hits report the caller's numbers through orig */
+static int reorder(kd_tree *t)
+{
+    uint32_t *at = malloc(sizeof *at * (t->ntris ? t->ntris : 1)), i, m = 0;
+    kd_tri *nt = malloc(sizeof *nt * (t->ntris ? t->ntris : 1));
+    t->orig = malloc(sizeof *t->orig * (t->ntris ? t->ntris : 1));
+    if (!at || !nt || !t->orig) {
+        free(at);
+        free(nt);
+        return -1;
+    }
+    for (i = 0; i < t->ntris; i++)
+        at[i] = UINT32_MAX;
+    for (i = 0; i < t->nrefs; i++) {
+        uint32_t k = t->refs[i];
+        if (at[k] == UINT32_MAX) {
+            at[k] = m;
+            nt[m] = t->tris[k];
+            t->orig[m++] = k;
+        }
+        t->refs[i] = at[k];
+    }
+    for (i = 0; i < t->ntris; i++) /* in no leaf (none so far): kept all the same */
+        if (at[i] == UINT32_MAX) {
+            nt[m] = t->tris[i];
+            t->orig[m++] = i;
+        }
+    free(t->tris);
+    t->tris = nt;
+    free(at);
     return 0;
 }
 
@@ -484,7 +525,7 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     }
     free(ids);
     free(b.tbox);
-    if (b.failed)
+    if (b.failed || reorder(t))
         goto oom;
     t->stats.nodes = t->nnodes;
     t->stats.refs = t->nrefs;
@@ -502,6 +543,7 @@ void kd_free(kd_tree *t)
     free(t->nodes);
     free(t->refs);
     free(t->tris);
+    free(t->orig);
     free(t);
 }
 
@@ -685,8 +727,8 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
         inv[i] = d[i] != 0 ? (kd_real)1 / d[i] : 0;
     for (;;) {
         const kd_node *nd = &t->nodes[node];
-        while (nd->axis != AXIS_LEAF) {
-            uint32_t ax = nd->axis, nearc, farc;
+        while (NODE_AXIS(nd) != AXIS_LEAF) {
+            uint32_t ax = NODE_AXIS(nd), nearc, farc;
             kd_real ts, slack;
             int below = o[ax] < nd->split || (o[ax] == nd->split && d[ax] <= 0);
             nearc = nd->a + (below ? 0u : 1u);
@@ -724,8 +766,8 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
             }
         }
         {
-            uint32_t r;
-            for (r = 0; r < nd->n; r++) {
+            uint32_t r, nr = NODE_REFS(nd);
+            for (r = 0; r < nr; r++) {
                 uint32_t k = t->refs[nd->a + r];
                 const kd_tri *tr = &t->tris[k];
                 kd_real th, u, v;
@@ -738,7 +780,7 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
                     hit->t = th;
                     hit->u = u;
                     hit->v = v;
-                    hit->tri = k;
+                    hit->tri = t->orig[k];
                 }
             }
         }

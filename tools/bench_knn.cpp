@@ -3,7 +3,7 @@
 // nanoflann (a well-kept C++ kd-tree library, benchmark-only) and a brute
 // force, on the same photons and query points, single-threaded.
 //
-//   build/release/bench_knn [--runs N] [--queries Q] N1 N2 ...   maps of N photons
+//   build/release/bench_knn [--runs N] [--queries Q] [--k 50,300] N1 N2 ...   maps of N photons
 //
 // Photons lie on the faces of a unit box (surfaces, as photons do) with a
 // density that varies 100:1; queries are points on those faces.  Each
@@ -71,11 +71,17 @@ int main(int argc, char **argv)
 {
     int runs = 3, nq = 20000;
     std::vector<long> sizes;
+    std::vector<int> ks = {50, 300};
     for (int i = 1; i < argc; i++) {
         if (!std::strcmp(argv[i], "--runs") && i + 1 < argc)
             runs = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--queries") && i + 1 < argc)
             nq = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--k") && i + 1 < argc) { // e.g. --k 10,50,300
+            ks.clear();
+            for (char *t = std::strtok(argv[++i], ","); t; t = std::strtok(nullptr, ","))
+                ks.push_back(std::atoi(t));
+        }
         else
             sizes.push_back(std::atol(argv[i]));
     }
@@ -101,8 +107,10 @@ int main(int argc, char **argv)
         for (int i = 0; i < nq; i++) {
             double nr[3];
             surface_point(&q[3 * (size_t)i], nr);
+            for (int d = 0; d < 3; d++) /* the float query the others get: one point for all */
+                q[3 * (size_t)i + d] = (float)q[3 * (size_t)i + d];
         }
-        for (int k : {50, 300}) {
+        for (int k : ks) {
             std::vector<pm_found> found((size_t)k);
             std::vector<unsigned> idx((size_t)k);
             std::vector<float> d2((size_t)k);

@@ -258,7 +258,7 @@ static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 lig
                 }
                 (*shadow)[n].o = p;
                 (*shadow)[n].d = mx_sub(light, p);
-                (*shadow)[n].tmax = 1 - 1e-6;
+                (*shadow)[n].tmax = 1 - 1e-3;
                 n++;
             }
         }
