@@ -1,0 +1,332 @@
+#!/usr/bin/env python3
+"""make bench, second half: doc/performance.md (issue 9).
+
+    python3 tools/perf.py [--runs N] [--quick]
+
+Ray casting against Intel Embree (build/release/bench_rt), photon lookups
+against nanoflann and a brute force (build/release/bench_knn), scaling of
+render time with resolution, triangles, photons, k and threads (log-log
+PNGs with gnuplot), and the thesis' tables 5.1-5.8 in shape on generated
+scenes of the thesis' scenes' sizes, with the ratio of intersection tests
+per second to its Athlon XP figures.  Medians of --runs runs, all in one
+run on one machine: read the ratios, not the absolute times.  --quick
+makes everything small (for a smoke test, not for the doc).
+"""
+import argparse
+import math
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import mk3ds  # noqa: E402
+
+R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
+BRT = os.path.join(ROOT, "build", "release", "bench_rt")
+BKNN = os.path.join(ROOT, "build", "release", "bench_knn")
+SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
+IMG = os.path.join(ROOT, "doc", "images")
+LINE = re.compile(r"^frame -?\d+: ([0-9.]+) s, (\d+) rays, .*?, (\d+) triangle tests")
+# the thesis' tables 5.1/5.2: scene, triangles, intersections/s on an Athlon XP 2600+
+THESIS_RT = [("sp2.3ds", 1048, 5373904), ("ring4.3ds", 3254, 5610516),
+             ("ref3a.3ds", 31096, 6400399), ("cornell6.3ds (area)", 38, 4780342),
+             ("ss.3ds (area)", 5082, 8118446), ("cave.3ds", 33188, 4394225)]
+
+
+def thesis_size_scenes(tmp):
+    """the Cornell box with glass and diffuse geospheres, for about the
+    thesis' scenes' triangle counts (1048 -> 1.6k, 3254/5082 -> 5.5k,
+    31096/33188 -> 31k), point-lit and area-lit"""
+    out = []
+    for name, spheres in (("room_1k", [(3, "Glass", (6.3, 3.8, 1.8))]),
+                          ("room_5k", [(4, "Glass", (6.3, 3.8, 1.8))]),
+                          ("room_31k", [(5, "White", (3.0, 6.0, 2.0)), (4, "Glass", (6.3, 3.8, 1.8)),
+                                        (4, "Red", (7.0, 7.5, 5.5))])):
+        for area in (False, True):
+            sc, tde, cfg = mk3ds.cornell(area)
+            sc.name = name + ("a" if area else "")  # 12 characters at most
+            sc.meshes = [m for m in sc.meshes if m.name != "Sphere"]
+            for i, (sub, mat, pos) in enumerate(spheres):
+                v, f = mk3ds.geosphere(1.6, sub)
+                sc.add(mk3ds.Mesh("Ball%d" % i, v, f, mat, smoothing=1, pos=[(0, pos)]))
+            d = os.path.join(tmp, sc.name)
+            os.makedirs(d, exist_ok=True)
+            path = os.path.join(d, sc.name + ".3ds")
+            sc.write(path)
+            with open(os.path.join(d, sc.name + ".3de"), "w") as f:
+                f.write(tde.replace("cornell_area" if area else "cornell", sc.name))
+            out.append((sc.name, path))
+    return out
+
+
+def bench_rt(args, runs):
+    p = subprocess.run([BRT, "--runs", str(runs)] + args, capture_output=True, text=True,
+                       check=True)
+    rows = []
+    for l in p.stdout.splitlines():
+        f = l.split("\t")
+        rows.append({"name": f[0], "set": f[1], "rays": int(f[2]), "tris": int(f[3]),
+                     "sah": float(f[4]), "mid": float(f[5]), "embree": float(f[6]),
+                     "ratio": float(f[7]), "sah_mid": float(f[8]), "agree": float(f[9]),
+                     "b_sah": float(f[10]), "b_mid": float(f[11]), "b_em": float(f[12]),
+                     "tests": float(f[13])})
+    return rows
+
+
+def plot(png, title, xlabel, ylabel, series, logx=True, logy=True, extra=""):
+    """series: [(title, [(x, y)])] -> a PNG with gnuplot, if it is there"""
+    if not shutil.which("gnuplot"):
+        return None
+    os.makedirs(IMG, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        parts = []
+        for i, (t, pts) in enumerate(series):
+            dat = os.path.join(tmp, "%d.dat" % i)
+            with open(dat, "w") as f:
+                for x, y in pts:
+                    f.write("%g %g\n" % (x, y))
+            parts.append("'%s' with linespoints title '%s'" % (dat, t.replace("_", "\\_")))
+        script = ("set terminal png size 800,520; set output '%s'; %s %s "
+                  "set xlabel '%s'; set ylabel '%s'; set title '%s'; set key left top; %s "
+                  "plot %s\n" % (png, "set logscale x;" if logx else "",
+                                 "set logscale y;" if logy else "", xlabel, ylabel, title, extra,
+                                 ", ".join(parts)))
+        subprocess.run(["gnuplot"], input=script, text=True, check=True)
+    return os.path.relpath(png, os.path.join(ROOT, "doc"))
+
+
+def slope(pts):
+    """least-squares slope of log y against log x"""
+    xs = [math.log(x) for x, _ in pts]
+    ys = [math.log(y) for _, y in pts]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
+def render_seconds(scene, extra, runs):
+    """median over runs of the frames' own times (loading excluded), and the
+    rays and triangle tests of one run"""
+    secs, rays, tests = [], 0, 0
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as out:
+            p = subprocess.run([R, "-o", out] + extra + [scene], cwd=ROOT, capture_output=True,
+                               text=True, check=True)
+        m = [LINE.match(l) for l in p.stderr.splitlines()]
+        m = [x for x in m if x]
+        secs.append(sum(float(x.group(1)) for x in m))
+        rays = sum(int(x.group(2)) for x in m)
+        tests = sum(int(x.group(3)) for x in m)
+    return statistics.median(secs), rays, tests
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=os.path.join(ROOT, "doc", "performance.md"))
+    a = ap.parse_args()
+    q = a.quick
+    cores = os.cpu_count()
+    md = ["# Performance\n\n"
+          "Measured by `make bench` (`tools/perf.py --runs %d`) on %s, %s, %d cores, one run: "
+          "every ratio below compares things measured side by side on the same machine, "
+          "medians of %d runs.  Absolute times on this shared machine are noisy; ratios are "
+          "what to read.\n\n" % (a.runs, time.strftime("%Y-%m-%d"), os.uname().machine, cores,
+                                 a.runs)]
+    tmp = tempfile.mkdtemp(prefix="r_perf_")
+    try:
+        rooms = thesis_size_scenes(tmp)
+        # ---- ray casting against Embree ----------------------------------
+        scenes = [os.path.join(ROOT, "scenes", n, n + ".3ds") for n in
+                  ("cornell", "cornell_area", "anim", "tf_caustic")]
+        scenes += [os.path.join(SHARED, "scenes", "assimp", "3DS", "fels.3ds")]
+        scenes += [p for n, p in rooms if not n.endswith("a")]
+        meshes = [1000, 10000] if q else [1000, 10000, 100000, 1000000]
+        res = "64" if q else "256"
+        rows = bench_rt(["--res", res] + [s for s in scenes if os.path.exists(s)], a.runs)
+        for n in meshes:
+            rows += bench_rt(["--res", res, "--mesh", str(n)], a.runs)
+        md.append("## Ray casting against Intel Embree\n\n"
+                  "`build/release/bench_rt` casts the same rays at the same triangles: primary "
+                  "rays through the %s x %s pixel centres of each scene's camera, a diffuse "
+                  "(cosine) bounce from every primary hit, a shadow ray from every primary hit "
+                  "to a light.  Ours: the renderer's own `sc_intersect`/`sc_occluded` (the "
+                  "two-level structure, each object's kd-tree in object space, double "
+                  "precision, hit point, normals and texture coordinates included) with the "
+                  "default SAH trees and with the thesis' mid-split ones; Embree 3: one BVH "
+                  "over the frame's world triangles (`RTC_BUILD_QUALITY_HIGH`), "
+                  "`rtcIntersect1`/`rtcOccluded1`, float.  One thread each.  Generated meshes "
+                  "(`bumpy sphere N`) are one object: ours is then `kd_intersect` alone.  "
+                  "*agree*: share of rays on which both give the same hit or miss and, for "
+                  "hits, t within 1e-4 relative.\n\n"
+                  "| case | triangles | rays | Mrays/s SAH | mid-split | Embree | SAH / Embree | "
+                  "SAH / mid-split | agree | tests per ray |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|\n" % (res, res))
+        for r in rows:
+            md.append("| %s, %s | %d | %d | %.2f | %.2f | %.2f | **%.2f** | %.2f | %.4f | %.1f |\n"
+                      % (r["name"], r["set"], r["tris"], r["rays"], r["sah"], r["mid"],
+                         r["embree"], r["ratio"], r["sah_mid"], r["agree"], r["tests"]))
+        inc = [r["ratio"] for r in rows if r["set"] == "diffuse"]
+        md.append("\nIncoherent (diffuse) rays: ours reaches %.2f to %.2f of Embree's single-ray "
+                  "throughput (median %.2f); primary %.2f to %.2f, shadow %.2f to %.2f.  The SAH "
+                  "trees are %.2f to %.2f times as fast as the mid-split ones (median %.2f).\n\n"
+                  % (min(inc), max(inc), statistics.median(inc),
+                     min(r["ratio"] for r in rows if r["set"] == "primary"),
+                     max(r["ratio"] for r in rows if r["set"] == "primary"),
+                     min(r["ratio"] for r in rows if r["set"] == "shadow"),
+                     max(r["ratio"] for r in rows if r["set"] == "shadow"),
+                     min(r["sah_mid"] for r in rows), max(r["sah_mid"] for r in rows),
+                     statistics.median(r["sah_mid"] for r in rows)))
+        md.append("Build times (seconds; ours: the whole scene load for scene files, the one "
+                  "kd-tree for meshes):\n\n| case | triangles | SAH | mid-split | Embree |\n"
+                  "|---|---|---|---|---|\n")
+        for r in rows:
+            if r["set"] == "primary":
+                md.append("| %s | %d | %.4f | %.4f | %.4f |\n" % (r["name"], r["tris"], r["b_sah"],
+                                                                  r["b_mid"], r["b_em"]))
+        mesh_rows = [r for r in rows if r["name"].startswith("bumpy")]
+        tri_plot = plot(os.path.join(IMG, "perf_triangles.png"),
+                        "time per ray against triangles (bumpy spheres)", "triangles",
+                        "microseconds per ray",
+                        [("%s %s" % (who, s), [(r["tris"], 1 / r[who]) for r in mesh_rows
+                                               if r["set"] == s])
+                         for who in ("sah", "embree") for s in ("primary", "diffuse")])
+        builds = [(r["tris"], r["b_sah"]) for r in mesh_rows if r["set"] == "primary"]
+        # ---- photon lookups --------------------------------------------
+        sizes = ["10000", "100000"] if q else ["10000", "100000", "1000000"]
+        p = subprocess.run([BKNN, "--runs", str(a.runs), "--queries", "2000" if q else "20000"] +
+                           sizes, capture_output=True, text=True, check=True)
+        knn = [l.split("\t") for l in p.stdout.splitlines()]
+        md.append("\n## Photon lookups against nanoflann\n\n"
+                  "`build/release/bench_knn`: the photon map's left-balanced heap kd-tree "
+                  "(`pm_locate`, thesis Algorithm 6, with the incremental cell distance of Arya "
+                  "& Mount) against nanoflann %s (`KDTreeSingleIndexAdaptor`, leaves of 10) and "
+                  "a brute force, on the same photons (on the faces of a unit box, density "
+                  "varying 100:1) and query points, no radius limit, one thread.  *agree*: the "
+                  "k-th distance equals nanoflann's (brute force: on a sample).\n\n"
+                  "| photons | k | queries/s ours | nanoflann | brute force | ours / nanoflann | "
+                  "build s ours | nanoflann | agree | agree (brute) |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|\n" % "1.4.3")
+        for f in knn:
+            md.append("| %s | %s | %.3g | %.3g | %.3g | **%.2f** | %.4f | %.4f | %s | %s |\n" % (
+                f[0], f[1], float(f[2]), float(f[3]), float(f[4]), float(f[2]) / float(f[3]),
+                float(f[5]), float(f[6]), f[7], f[8]))
+        ks = "10,50,100,300,1000"
+        p = subprocess.run([BKNN, "--runs", str(a.runs), "--queries", "2000" if q else "10000",
+                            "--k", ks, "100000"], capture_output=True, text=True, check=True)
+        kq = [(int(l.split("\t")[1]), 1e6 / float(l.split("\t")[2])) for l in p.stdout.splitlines()]
+        kn = [(int(l.split("\t")[1]), 1e6 / float(l.split("\t")[3])) for l in p.stdout.splitlines()]
+        k_plot = plot(os.path.join(IMG, "perf_k.png"), "query time against k (100000 photons)",
+                      "k", "microseconds per query", [("ours", kq), ("nanoflann", kn)])
+        pb = [(int(f[0]), float(f[5])) for f in knn if f[1] == "50"]
+        # ---- scaling -----------------------------------------------------
+        cornell = os.path.join(ROOT, "scenes", "cornell", "cornell.3ds")
+        resl = [64, 128, 256] if q else [64, 128, 256, 512, 1024]
+        rs = [(r * r, render_seconds(cornell, ["--set", "res_x=%d" % r, "--set", "res_y=%d" % r,
+                                               "--threads", "1"], a.runs)[0]) for r in resl]
+        res_plot = plot(os.path.join(IMG, "perf_resolution.png"),
+                        "render time against pixels (cornell, RM_DIRECT_LIGHT, 1 thread)",
+                        "pixels", "seconds per frame", [("cornell", rs)])
+        build_plot = plot(os.path.join(IMG, "perf_build.png"), "build time against size",
+                          "triangles or photons", "seconds",
+                          [("SAH kd-tree (triangles)", builds), ("photon map balance (photons)",
+                                                                pb)])
+        room = [p for n, p in rooms if n == "room_5k"][0]
+        thr = []
+        for t in sorted(set([1, 2, cores])):
+            s, _, _ = render_seconds(room, ["--set", "res_x=%d" % (128 if q else 512),
+                                            "--set", "res_y=%d" % (128 if q else 512),
+                                            "--set", "render_mode=RM_DIRECT_LIGHT",
+                                            "--threads", str(t)], a.runs)
+            thr.append((t, s))
+        md.append("\n## Scaling\n\n")
+        for png in (res_plot, tri_plot, build_plot, k_plot):
+            if png:
+                md.append("![](%s)\n\n" % png)
+        md.append("* Pixels: log-log slope of render time against pixel count %.2f (1 is "
+                  "linear): %s.\n" % (slope(rs), ", ".join("%d px %.3f s" % x for x in rs)))
+        for s in ("primary", "diffuse"):
+            pts = [(r["tris"], 1 / r["sah"]) for r in mesh_rows if r["set"] == s]
+            md.append("* Triangles, %s rays: time per ray from %.2f to %.2f us over %d to %d "
+                      "triangles: x%.1f for x%.0f the triangles (log-log slope %.2f), far from "
+                      "linear; a pure log2 n would give x%.1f, the rest, presumably, memory "
+                      "as the tree outgrows the caches (not measured).\n" % (
+                          s, pts[0][1], pts[-1][1], pts[0][0], pts[-1][0], pts[-1][1] / pts[0][1],
+                          pts[-1][0] / pts[0][0], slope(pts),
+                          math.log2(pts[-1][0]) / math.log2(pts[0][0])))
+        md.append("* Building: SAH kd-tree %s; per triangle and log2 n: %s.  Photon map "
+                  "balance %s; per photon and log2 n: %s (n log n is constant here).\n" % (
+                      ", ".join("%d: %.3f s" % x for x in builds),
+                      ", ".join("%.3g" % (t / (n * math.log2(n))) for n, t in builds),
+                      ", ".join("%d: %.4f s" % x for x in pb),
+                      ", ".join("%.3g" % (t / (n * math.log2(n))) for n, t in pb)))
+        md.append("* k: query time %s (us); nanoflann %s.\n" % (
+            ", ".join("k %d: %.1f" % x for x in kq), ", ".join("k %d: %.1f" % x for x in kn)))
+        md.append("* Threads (room_5k, 512 x 512, `RM_DIRECT_LIGHT`): %s; the images are the "
+                  "same bits for every thread count (tested).\n" % ", ".join(
+                      "%d: %.3f s (x%.2f)" % (t, s, thr[0][1] / s) for t, s in thr))
+        # ---- the thesis' tables -------------------------------------------
+        md.append("\n## The thesis' tables 5.1-5.8, in shape\n\n"
+                  "256 x 256, recursion 3, the thesis' photon counts (global 30000, k 300; "
+                  "caustic 20000, k 50), 20 shadow rays per area light, one thread (as the "
+                  "thesis' one CPU), on the "
+                  "Cornell box with geospheres of about the thesis' scenes' sizes "
+                  "(`tools/perf.py`'s `thesis_size_scenes`).  Intersections/s are ray-triangle "
+                  "tests per second of render time, the thesis' measure; with SAH trees far "
+                  "fewer tests are needed per ray, so rays/s is given too.\n\n"
+                  "| table | scene | triangles | mode | render s | tests/s | rays/s |\n"
+                  "|---|---|---|---|---|---|---|\n")
+        modes = [("5.1/5.2", "RM_DIRECT_LIGHT", []),
+                 ("5.3/5.4", "RM_MONTE_CARLO_FAST", []),
+                 ("5.5/5.6", "RM_MONTE_CARLO", ["--set", "final_gather_diffuse_samples=7",
+                                                "--set", "precompute_irradiance=1"]),
+                 ("5.7/5.8 cone", "RM_MONTE_CARLO_FAST", ["--set", "kernel_type=KERNEL_CONE"])]
+        common = ["--set", "res_x=%d" % (64 if q else 256), "--set", "res_y=%d" % (64 if q else 256),
+                  "--set", "recursion=3", "--set", "max_photon_count=30000",
+                  "--set", "estimate_photon_count=300", "--set", "max_caustic_photon_count=20000",
+                  "--set", "estimate_caustic_photon_count=50", "--set", "shadow_ray_samples=20",
+                  "--threads", "1"]
+        ours_rt = {}
+        for tab, mode, extra in modes:
+            for name, path in rooms:
+                info = subprocess.run([R, "--info", path], capture_output=True, text=True)
+                tris = sum(o["faces"] for o in __import__("json").loads(info.stdout)["objects"])
+                s, rays, tests = render_seconds(path, common + ["--set", "render_mode=" + mode] +
+                                                extra, 1)
+                md.append("| %s | %s | %d | %s | %.2f | %.3g | %.3g |\n" % (
+                    tab, name, tris, mode, s, tests / s, rays / s))
+                if mode == "RM_DIRECT_LIGHT":
+                    ours_rt[name] = (tris, tests / s, rays / s)
+                print(tab, name, mode, "%.2f s" % s, flush=True)
+        md.append("\nAgainst the thesis' Athlon XP 2600+ (tables 5.1 and 5.2, `RM_DIRECT_LIGHT`, "
+                  "intersection tests per second, its mid-split trees and one core):\n\n"
+                  "| thesis scene | triangles | thesis tests/s | ours (scene) | ours tests/s | "
+                  "ratio |\n|---|---|---|---|---|---|\n")
+        pick = {"sp2.3ds": "room_1k", "ring4.3ds": "room_5k", "ref3a.3ds": "room_31k",
+                "cornell6.3ds (area)": "room_1ka", "ss.3ds (area)": "room_5ka",
+                "cave.3ds": "room_31k"}
+        for name, tris, ips in THESIS_RT:
+            o = ours_rt.get(pick[name])
+            if o:
+                md.append("| %s | %d | %.3g | %s (%d) | %.3g | %.2f |\n" % (
+                    name, tris, ips, pick[name], o[0], o[1], o[1] / ips))
+        md.append("\n<!-- written by hand from here on; tools/perf.py keeps it -->\n")
+    finally:
+        shutil.rmtree(tmp)
+    mark = "<!-- written by hand from here on; tools/perf.py keeps it -->"
+    body = "".join(md)
+    if os.path.exists(a.out) and mark in open(a.out).read():
+        body = body.split(mark)[0] + mark + open(a.out).read().split(mark, 1)[1]
+    with open(a.out, "w") as f:
+        f.write(body)
+    print("wrote", a.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
