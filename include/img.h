@@ -53,8 +53,9 @@ int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e);
 /* OpenEXR through its C API (OpenEXRCore): one scanline part, channels
  * R, G, B as half floats (ZIP), data window 0..w-1 x 0..h-1, row 0 at the
  * top; written atomically like the .hdr files.  Values beyond half's range
- * (65504) become infinite, as OpenEXR converts them: call
- * img_check_finite() first.  0, or -1 with e set. */
+ * are stored as its largest value, 65504 (OpenEXR would make them
+ * infinite), as RGBE clamps to its own; call img_check_finite() first for
+ * NaN and negative values.  0, or -1 with e set. */
 int img_write_exr(const char *path, const img_rgb *im, err_ctx *e);
 /* Reads the first part of a scanline OpenEXR file with R, G and B channels
  * (half, float or uint; others are skipped) into *out, the data window's

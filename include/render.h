@@ -131,8 +131,10 @@ int rd_info_json(const rd_scene *s, FILE *out, int with_eval, int first, int las
 /* ./r --join DIR: joins every frame's parts DIR/frame_NNNN.rows_A-B_of_H.hdr
  * (or .exr), written by --rows A:B, into DIR/frame_NNNN.hdr (.exr) and
  * removes the parts.  The parts of a frame must cover its H rows exactly,
- * once each; else nothing of that frame is written and e says which rows
- * are missing or doubled.  Returns the number of frames joined, or -1. */
+ * once each; else nothing of that frame is written, its parts stay, e
+ * says (for the first such frame) which rows are missing or doubled, and
+ * the other frames are joined all the same.  Returns the number of frames
+ * joined (a frame in both formats once), or -1 when any could not be. */
 int rd_join_rows(const char *dir, err_ctx *e);
 
 /* a file's base name without directory and extension ("a/b/scene.3ds" ->

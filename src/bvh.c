@@ -40,27 +40,36 @@ static kd_box join(kd_box a, kd_box b)
     return r;
 }
 
-/* quickselect (Lomuto): idx[lo..hi) reordered so that idx[k] has the k-th
- * centre on axis, none after it smaller, none before it larger */
+/* quickselect with a three-way partition (Dijkstra's Dutch flag), so that
+ * boxes sharing a centre (instances in one place) cost no more than
+ * others: idx[lo..hi) reordered so that idx[k] has the k-th centre on axis,
+ * none after it smaller, none before it larger */
 static void select_k(uint32_t *idx, uint32_t lo, uint32_t hi, uint32_t k, const kd_box *boxes,
                      int axis)
 {
     while (hi - lo > 1) {
-        uint32_t p = lo + (hi - lo) / 2, store = lo, i, s;
-        double pv = centre(&boxes[idx[p]], axis);
-        s = idx[p], idx[p] = idx[hi - 1], idx[hi - 1] = s;
-        for (i = lo; i < hi - 1; i++)
-            if (centre(&boxes[idx[i]], axis) < pv) {
-                s = idx[i], idx[i] = idx[store], idx[store] = s;
-                store++;
+        double pv = centre(&boxes[idx[lo + (hi - lo) / 2]], axis);
+        long lt = lo, gt = (long)hi - 1, i = lo;
+        uint32_t s;
+        while (i <= gt) {
+            double c = centre(&boxes[idx[i]], axis);
+            if (c < pv) {
+                s = idx[lt], idx[lt] = idx[i], idx[i] = s;
+                lt++, i++;
+            } else if (c > pv) {
+                s = idx[gt], idx[gt] = idx[i], idx[i] = s;
+                gt--;
+            } else {
+                i++;
             }
-        s = idx[store], idx[store] = idx[hi - 1], idx[hi - 1] = s;
-        if (k == store)
-            return;
-        if (k < store)
-            hi = store;
+        }
+        /* [lo, lt) below the pivot, [lt, gt] equal to it, (gt, hi) above */
+        if ((long)k < lt)
+            hi = (uint32_t)lt;
+        else if ((long)k > gt)
+            lo = (uint32_t)(gt + 1);
         else
-            lo = store + 1;
+            return;
     }
 }
 

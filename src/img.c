@@ -722,6 +722,8 @@ void img_sheet_free(img_sheet *sh)
 
 #include <openexr.h>
 
+#define EXR_HALF_MAX 65504.0f /* the largest finite half */
+
 typedef struct {
     unsigned char *data;
     size_t size, cap;
@@ -775,6 +777,8 @@ int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
     int part, y, first = 1, c;
     int32_t lines;
     afile af;
+    float *clamped;
+    size_t i;
     memset(&sink, 0, sizeof sink);
     memset(&enc, 0, sizeof enc);
     init.user_data = &sink;
@@ -799,6 +803,16 @@ int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
         rv = exr_write_header(f);
     if (!rv)
         rv = exr_get_scanlines_per_chunk(f, part, &lines);
+    /* beyond half's largest value OpenEXR would store +Inf, which tone
+     * mapping then draws black: clamped, as RGBE clamps to its range */
+    clamped = malloc(sizeof *clamped * (size_t)im->w * im->h * 3);
+    if (!clamped) {
+        exr_finish(&f);
+        free(sink.data);
+        return err_set(e, "%s: write: out of memory", path);
+    }
+    for (i = 0; i < (size_t)im->w * im->h * 3; i++)
+        clamped[i] = im->px[i] > EXR_HALF_MAX ? EXR_HALF_MAX : im->px[i];
     for (y = 0; !rv && y < im->h; y += lines) {
         rv = exr_write_scanline_chunk_info(f, part, y, &ci);
         if (!rv)
@@ -809,7 +823,7 @@ int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
             const char *n = enc.channels[c].channel_name;
             int k = n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2;
             enc.channels[c].encode_from_ptr =
-                (const uint8_t *)(im->px + (size_t)y * im->w * 3 + k);
+                (const uint8_t *)(clamped + (size_t)y * im->w * 3 + k);
             enc.channels[c].user_pixel_stride = 3 * sizeof(float);
             enc.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)im->w);
             enc.channels[c].user_data_type = EXR_PIXEL_FLOAT;
@@ -823,6 +837,7 @@ int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
     }
     if (!first)
         exr_encoding_destroy(f, &enc);
+    free(clamped);
     if (rv != EXR_ERR_SUCCESS) {
         exr_finish(&f);
         free(sink.data);

@@ -17,10 +17,10 @@ typedef struct {
 static int cmp_part(const void *pa, const void *pb)
 {
     const part *x = pa, *y = pb;
-    if (x->exr != y->exr)
-        return x->exr - y->exr;
     if (x->frame != y->frame)
         return x->frame < y->frame ? -1 : 1;
+    if (x->exr != y->exr)
+        return x->exr - y->exr;
     return x->a < y->a ? -1 : x->a > y->a;
 }
 
@@ -57,21 +57,25 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         if (ps[i].h != ps[0].h)
             return err_set(e, "%s/%s: of %d rows, but %s is of %d", dir, ps[i].name, ps[i].h,
                            ps[0].name, ps[0].h);
-        if (ps[i].a != next)
-            return err_set(e, "%s: frame %d (.%s): rows %d-%d %s", dir, ps[i].frame, ext, next,
-                           ps[i].a - 1 >= next ? ps[i].a - 1 : next,
-                           ps[i].a > next ? "are missing" : "are in two parts");
         if (ps[i].b < ps[i].a)
             return err_set(e, "%s/%s: no rows", dir, ps[i].name);
+        if (ps[i].b >= ps[i].h)
+            return err_set(e, "%s/%s: rows %d-%d, but the frame has rows 0-%d", dir, ps[i].name,
+                           ps[i].a, ps[i].b, ps[i].h - 1);
+        if (ps[i].a > next)
+            return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[i].frame, ext,
+                           next, ps[i].a - 1);
+        if (ps[i].a < next)
+            return err_set(e, "%s: frame %d (.%s): rows %d-%d are in two parts", dir, ps[i].frame,
+                           ext, ps[i].a, (ps[i].b < next ? ps[i].b : next - 1));
         next = ps[i].b + 1;
     }
-    if (next != ps[0].h)
-        return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[0].frame, ext,
-                       next, ps[0].h - 1);
     for (i = 0; i < n && !rc; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
-        if (read_any(path, ps[i].exr, &im, e))
-            return -1;
+        if (read_any(path, ps[i].exr, &im, e)) {
+            rc = -1;
+            break;
+        }
         if (im.h != ps[i].b - ps[i].a + 1 || (whole.px && im.w != whole.w)) {
             rc = err_set(e, "%s: %dx%d, but its name says %d rows%s", path, im.w, im.h,
                          ps[i].b - ps[i].a + 1, whole.px ? " of the first part's width" : "");
@@ -100,7 +104,9 @@ int rd_join_rows(const char *dir, err_ctx *e)
     DIR *d = opendir(dir);
     struct dirent *de;
     part *ps = NULL;
-    int n = 0, cap = 0, i, j, frames = 0;
+    int n = 0, cap = 0, i, j, frames = 0, failed = 0, last = 0;
+    err_ctx spare;
+    err_init(&spare, NULL, NULL);
     if (!d)
         return err_set(e, "%s: cannot open the directory", dir);
     while ((de = readdir(d)) != NULL) {
@@ -128,12 +134,15 @@ int rd_join_rows(const char *dir, err_ctx *e)
     for (i = 0; i < n; i = j) {
         for (j = i + 1; j < n && ps[j].frame == ps[i].frame && ps[j].exr == ps[i].exr; j++)
             ;
-        if (join_one(dir, ps + i, j - i, e)) {
-            free(ps);
-            return -1;
+        /* a frame that cannot be joined keeps its parts and the first
+         * message; the others are joined all the same */
+        if (join_one(dir, ps + i, j - i, failed ? &spare : e)) {
+            failed = 1;
+        } else if (!frames || last != ps[i].frame) { /* a frame in both formats once */
+            frames++;
+            last = ps[i].frame;
         }
-        frames++;
     }
     free(ps);
-    return frames;
+    return failed ? -1 : frames;
 }

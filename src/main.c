@@ -33,6 +33,8 @@ static void catch_signals(void)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    /* once: a second Ctrl-C kills at once (photon tracing does not poll) */
+    sa.sa_flags = SA_RESETHAND;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
@@ -169,6 +171,12 @@ static void frame_path(char *out, size_t n, const char *dir, int f, const run_op
 static int frame_done(const char *dir, int f, const run_opts *rn)
 {
     char path[4200];
+    if (rn->rows_given) { /* a part is done too once ./r --join made the frame of it */
+        run_opts whole = *rn;
+        whole.rows_given = 0;
+        if (frame_done(dir, f, &whole))
+            return 1;
+    }
     if (rn->photons_only) {
         snprintf(path, sizeof path, "%s/photons_%04d.phm", rn->save_photons, f);
         return file_exists(path);
@@ -390,11 +398,22 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         return 1;
     }
     p = rd_preview_open(s, e);
-    if (!p || img_sheet_init(&sh, last - first + 1, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, e)) {
+    if (!p) {
         fprintf(stderr, "error: %s\n", e->msg);
-        rd_preview_close(p);
         free(rgb8);
         return 1;
+    }
+    {
+        /* too many frames for one sheet: the frames all the same */
+        err_ctx se;
+        err_init(&se, NULL, NULL);
+        if (img_sheet_init(&sh, last - first + 1, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
+            sh.h > 65500 /* libjpeg's limit */) {
+            fprintf(stderr, "warning: no contact sheet: %s\n",
+                    se.msg[0] ? se.msg : "it would be over 65500 pixels high");
+            img_sheet_free(&sh);
+            memset(&sh, 0, sizeof sh);
+        }
     }
     for (f = first; f <= last && !rc && !interrupted; f++) {
         snprintf(path, sizeof path, "%s/frame_%04d.png", dir, f);
@@ -402,17 +421,18 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
             fprintf(stderr, "error: %s\n", e->msg);
             rc = 1;
         }
-        img_sheet_put(&sh, f - first, rgb8, w, h);
+        if (sh.rgb)
+            img_sheet_put(&sh, f - first, rgb8, w, h);
     }
     if (!rc && !interrupted) {
         snprintf(path, sizeof path, "%s/sheet.jpg", dir);
-        if (img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
+        if (sh.rgb && img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
             fprintf(stderr, "error: %s\n", e->msg);
             rc = 1;
         } else {
-            fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame), contact "
-                            "sheet %s\n", first, last, dir, wall() - t0,
-                    1e3 * (wall() - t0) / (last - first + 1), path);
+            fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame)%s%s\n",
+                    first, last, dir, wall() - t0, 1e3 * (wall() - t0) / (last - first + 1),
+                    sh.rgb ? ", contact sheet " : "", sh.rgb ? path : "");
         }
     }
     if (interrupted && !rc) {
@@ -734,6 +754,12 @@ int main(int argc, char **argv)
         rn.res_y = opt.res_y;
         rn.pixel_samples = opt.pixel_samples;
         rn.format = opt.output_format;
+        if (rn.rows_given && rn.reference) {
+            fprintf(stderr, "error: --reference compares whole frames; it does not go with "
+                            "--rows\n");
+            rd_free(s);
+            return 2;
+        }
         if (rn.rows_given && rn.row_last >= opt.res_y) {
             fprintf(stderr, "error: --rows %d:%d: the frame has rows 0 to %d (res_y %d)\n",
                     rn.row_first, rn.row_last, opt.res_y - 1, opt.res_y);

@@ -201,7 +201,10 @@ static void set_lights(const sc_scene *s, const sc_frame *fr)
             dir[1] = (GLfloat)l->axis.y;
             dir[2] = (GLfloat)l->axis.z;
             glLightfv(L, GL_SPOT_DIRECTION, dir);
-            glLightf(L, GL_SPOT_CUTOFF, (GLfloat)(acos(l->cos_fall) * 180 / MX_PI));
+            double cut = acos(l->cos_fall) * 180 / MX_PI;
+            /* OpenGL takes cones up to 90 degrees (or 180: none); 3D
+             * Studio's falloff may be wider */
+            glLightf(L, GL_SPOT_CUTOFF, (GLfloat)(cut > 90 ? 180 : cut));
             glLightf(L, GL_SPOT_EXPONENT, 2);
         } else {
             glLightf(L, GL_SPOT_CUTOFF, 180);

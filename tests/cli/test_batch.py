@@ -121,6 +121,30 @@ def test_rows_and_join(tmp):
     p = run(["-o", gap, "--rows", "25:30"] + TF + [TF_CAUSTIC])
     check(p.returncode == 2 and "rows 0 to 29" in p.stderr, "rows beyond the frame are refused: "
           + p.stderr)
+    # a frame that cannot be joined keeps its parts; the others are joined
+    for rows in ("0:14", "15:29"):
+        run(["-o", gap, "--rows", rows, "-f", "3:3"] + TF + [TF_CAUSTIC])
+    p = run(["--join", gap])
+    check(p.returncode == 1 and os.path.exists(os.path.join(gap, "frame_0003.hdr")) and
+          not os.path.exists(os.path.join(gap, "frame_0002.hdr")) and
+          os.path.exists(os.path.join(gap, "frame_0002.rows_0-9_of_30.hdr")),
+          "one broken frame does not stop the others: %s %s" % (p.stderr, sorted(os.listdir(gap))))
+    over = os.path.join(tmp, "over")
+    for rows in ("0:19", "10:29"):
+        run(["-o", over, "--rows", rows, "-f", "2:2"] + TF + [TF_CAUSTIC])
+    p = run(["--join", over])
+    check(p.returncode == 1 and "rows 10-19 are in two parts" in p.stderr,
+          "doubled rows are named: " + p.stderr)
+    # --resume knows a joined frame: its parts are not rendered again
+    p = run(["-o", parts, "--rows", "0:9", "--resume", "-f", "2:3", "--format", "both"] + TF +
+            [TF_CAUSTIC])
+    check(p.returncode == 0 and p.stderr.count("skipped (--resume)") == 2 and
+          not [f for f in os.listdir(parts) if ".rows_" in f],
+          "--resume --rows skips frames already joined: %s" % sorted(os.listdir(parts)))
+    p = run(["-o", gap, "--rows", "0:9", "--reference", os.path.join(whole, "frame_0002.hdr")] +
+            TF + [TF_CAUSTIC])
+    check(p.returncode == 2 and "--reference" in p.stderr, "--reference with --rows is refused: "
+          + p.stderr)
 
 
 def interrupt(tmp, name, sig, args, after):

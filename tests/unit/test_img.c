@@ -708,13 +708,14 @@ static void note_pixel(void *user, int x, int y)
 
 /* the nearest half of v: what OpenEXR stores (round to nearest even),
  * computed here from half's definition: 10 mantissa bits, exponents
- * -14..15, subnormals in steps of 2^-24, beyond 65504 infinite */
+ * -14..15, subnormals in steps of 2^-24; img_write_exr clamps what lies
+ * beyond the largest, 65504 */
 static double to_half(double v)
 {
     double a = fabs(v), step, q;
     int ex;
-    if (a >= 65520) /* rounds past the largest half, 65504 */
-        return v < 0 ? -HUGE_VAL : HUGE_VAL;
+    if (a >= 65504)
+        return v < 0 ? -65504 : 65504;
     frexp(a, &ex); /* a = f 2^ex, f in [0.5, 1) */
     step = ex - 1 < -14 ? ldexp(1.0, -24) : ldexp(1.0, ex - 11);
     q = nearbyint(a / step) * step;
