@@ -305,6 +305,25 @@ class Omni:
                            chunk(0x465B, f32(self.multiplier))))
 
 
+class Spot(Omni):
+    """A spot light (0x4610 inside 0x4600): hotspot and falloff are full cone
+    angles in degrees; its keyframer nodes are a spot (0xB007) with a
+    position track and a target (0xB006)."""
+
+    def __init__(self, name, pos, target, hotspot, falloff, color=(1, 1, 1), multiplier=1.0):
+        Omni.__init__(self, name, pos, color, multiplier)
+        self.target = Node(target)
+        self.hotspot = hotspot
+        self.falloff = falloff
+
+    def chunk(self):
+        return chunk(0x4000, cstr(self.name),
+                     chunk(0x4600, f32(*self.node.pos[0][1]), color_f(self.color),
+                           chunk(0x465B, f32(self.multiplier)),
+                           chunk(0x4610, f32(*self.target.pos[0][1]) +
+                                 f32(self.hotspot, self.falloff))))
+
+
 def track(cid, keys):
     """A keyframer track: flags, 8 zero bytes, key count, then per key its frame,
     key flags 0 (no tension, continuity, bias or ease follow) and the values.
@@ -337,7 +356,7 @@ class Scene:
     def add(self, *things):
         for t in things:
             {Material: self.materials, Mesh: self.meshes, Camera: self.cameras,
-             Omni: self.lights}[type(t)].append(t)
+             Omni: self.lights, Spot: self.lights}[type(t)].append(t)
         return things[0] if len(things) == 1 else things
 
     def mdata(self):
@@ -370,6 +389,13 @@ class Scene:
                                track(0xB020, c.target.pos)))
             nid += 2
         for l in self.lights:
+            if isinstance(l, Spot):
+                parts.append(chunk(0xB007, node_header(nid, l.name, 0xFFFF),
+                                   track(0xB020, l.node.pos)))
+                parts.append(chunk(0xB006, node_header(nid + 1, l.name, 0xFFFF),
+                                   track(0xB020, l.target.pos)))
+                nid += 2
+                continue
             parts.append(chunk(0xB005, node_header(nid, l.name, 0xFFFF),
                                track(0xB020, l.node.pos)))
             nid += 1

@@ -191,9 +191,41 @@ def test_textures(tmp):
           "ray-traced" % (colours, traced))
 
 
+def test_spot_lights(tmp):
+    """spot lights in the preview: a narrow cone over the cube lights it more
+    than the floor's far corner (OpenGL lights per vertex: the floor's four
+    corners lie outside the cone); a falloff wider than OpenGL's 90-degree
+    cutoff (3D Studio allows up to 360) still draws"""
+    import mk3ds
+    lit = {}
+    for name, hot, fall in (("spot_narrow", 20, 40), ("spot_wide", 30, 200)):
+        sc, _, _ = mk3ds.anim()
+        sc.name = name
+        sc.lights = []
+        sc.add(mk3ds.Spot("Spot01", [(0, (-6, 0, 12))], [(0, (-6, 0, 0))], hot, fall))
+        d = os.path.join(tmp, name)
+        os.makedirs(d, exist_ok=True)
+        sc.write(os.path.join(d, name + ".3ds"))
+        pv = os.path.join(tmp, "pv_" + name)
+        p = subprocess.run([R, "-p", "-o", pv, "-f", "0:0", "--set", "res_x=160", "--set",
+                            "res_y=120", os.path.join(d, name + ".3ds")], capture_output=True,
+                           text=True)
+        check(p.returncode == 0, "%s: the preview draws: %s" % (name, p.stderr[-200:]))
+        if p.returncode == 0:
+            lit[name] = read_png(os.path.join(pv, "preview", "frame_0000.png"))[2]
+    if "spot_narrow" in lit:
+        img = lit["spot_narrow"]
+        # the cube under the spot, and the floor's near right corner
+        bright = max(sum(px) for row in img[40:80] for px in row[20:80])
+        corner = sum(img[115][155])
+        check(bright > corner + 60, "the narrow cone lights the cube under it (%d) more than "
+              "the floor's corner (%d)" % (bright, corner))
+
+
 def main():
     sys.path.insert(0, os.path.join(ROOT, "tools"))
-    return run_all("r_preview_", [test_silhouettes, test_test_can_fail, test_textures])
+    return run_all("r_preview_", [test_silhouettes, test_test_can_fail, test_textures,
+                                  test_spot_lights])
 
 
 if __name__ == "__main__":
