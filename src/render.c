@@ -375,6 +375,21 @@ static void resolve(const job *j, img_rgb *out, int passes)
         out->px[i] = (float)(j->acc[i] / passes);
 }
 
+/* frame f's temporal window (sec. 3.7): M, K from the options (0, 0 without
+ * a filter, or when only f's own maps are wanted), and the m frames back and
+ * k forward it really takes, cut at the animation's ends */
+static void frame_window(const rd_scene *s, int f, int own_only, int *M, int *K, int *m, int *k)
+{
+    int first, last;
+    *M = *K = 0;
+    tds_frames(s->sc.tds, &first, &last);
+    if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE && !own_only)
+        tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
+                  s->sc.opt.temporal_filter_forward, M, K);
+    *m = f - *M < first ? (f > first ? f - first : 0) : *M;
+    *k = f + *K > last ? (last > f ? last - f : 0) : *K;
+}
+
 int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
                     rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
                     void *user, err_ctx *e)
@@ -450,7 +465,7 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO) {
         /* the window of frames whose maps filter this one's (sec. 3.7),
          * cut at the animation's ends; just this frame without a filter */
-        int first, last, M = 0, K = 0, jj;
+        int jj;
         const ph_maps *cur;
         rd_photon_cache *c = ro && ro->cache ? ro->cache : rd_cache_new();
         if (!c) {
@@ -459,12 +474,6 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
             img_free(out);
             return err_set(e, "out of memory");
         }
-        tds_frames(s->sc.tds, &first, &last);
-        /* --photons-only traces (and saves) this frame's maps alone: a farm's
-         * first step makes every frame's once, the second reads the windows */
-        if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE && !(ro && ro->photons_only))
-            tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
-                      s->sc.opt.temporal_filter_forward, &M, &K);
         win = calloc(1, sizeof *win);
         if (!win) {
             if (c != (ro ? ro->cache : NULL))
@@ -474,10 +483,9 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
             img_free(out);
             return err_set(e, "out of memory");
         }
-        win->M = M;
-        win->K = K;
-        win->m = frame - M < first ? (frame > first ? frame - first : 0) : M;
-        win->k = frame + K > last ? (last > frame ? last - frame : 0) : K;
+        /* --photons-only traces (and saves) this frame's maps alone: a farm's
+         * first step makes every frame's once, the second reads the windows */
+        frame_window(s, frame, ro && ro->photons_only, &win->M, &win->K, &win->m, &win->k);
         cache_keep(s, c, frame - win->m, frame + win->k);
         for (jj = -win->m; jj <= win->k; jj++) {
             win->maps[jj + win->m] = maps_of(s, c, frame + jj, ro, st, e);
@@ -648,18 +656,14 @@ void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds,
 
 int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi)
 {
-    int first, last, M = 0, K = 0, f;
+    int f;
     if (s->sc.opt.render_mode != RM_MONTE_CARLO_FAST && s->sc.opt.render_mode != RM_MONTE_CARLO)
         return 0;
-    tds_frames(s->sc.tds, &first, &last);
-    if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE)
-        tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
-                  s->sc.opt.temporal_filter_forward, &M, &K);
     *lo = a;
     *hi = b;
     for (f = a; f <= b; f++) { /* the windows of rd_render_frame */
-        int m = f - M < first ? (f > first ? f - first : 0) : M;
-        int k = f + K > last ? (last > f ? last - f : 0) : K;
+        int M, K, m, k;
+        frame_window(s, f, 0, &M, &K, &m, &k);
         if (f - m < *lo)
             *lo = f - m;
         if (f + k > *hi)

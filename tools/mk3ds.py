@@ -299,10 +299,10 @@ class Omni:
         self.color = color
         self.multiplier = multiplier
 
-    def chunk(self):
+    def chunk(self, *extra):
         return chunk(0x4000, cstr(self.name),
                      chunk(0x4600, f32(*self.node.pos[0][1]), color_f(self.color),
-                           chunk(0x465B, f32(self.multiplier))))
+                           chunk(0x465B, f32(self.multiplier)), *extra))
 
 
 class Spot(Omni):
@@ -317,11 +317,8 @@ class Spot(Omni):
         self.falloff = falloff
 
     def chunk(self):
-        return chunk(0x4000, cstr(self.name),
-                     chunk(0x4600, f32(*self.node.pos[0][1]), color_f(self.color),
-                           chunk(0x465B, f32(self.multiplier)),
-                           chunk(0x4610, f32(*self.target.pos[0][1]) +
-                                 f32(self.hotspot, self.falloff))))
+        return Omni.chunk(self, chunk(0x4610, f32(*self.target.pos[0][1]) +
+                                      f32(self.hotspot, self.falloff)))
 
 
 def track(cid, keys):
