@@ -5,7 +5,9 @@
  * default.cfg (current directory), <scene>.cfg (beside the .3ds), then
  * --set key=value.  An unknown key or a bad value is an error naming the
  * file and line.  Options beyond the thesis keep its style and never change
- * the result of a thesis option.
+ * the result of a thesis option.  `profile thesis` sets every option
+ * whose default differs from the thesis' behaviour back to the thesis'
+ * value; options read after it override it.
  */
 #ifndef CFG_H
 #define CFG_H
@@ -23,8 +25,13 @@ enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
 enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AUTO... */
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build */
+enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
 
 typedef struct {
+    /* `profile`: PROFILE_DEFAULT gives what users of pbrt, Mitsuba or
+     * Cycles expect (linear colour, anti-aliasing, ...); PROFILE_THESIS
+     * restores the thesis' behaviour at once (cfg_info.thesis_dflt) */
+    int profile;
     /* thesis sec. 4.2.2 */
     int render_mode;
     int res_x, res_y;
@@ -68,9 +75,18 @@ typedef struct {
     const char *const *names; /* CFG_ENUM: NULL-terminated, value = index */
     const char *help;
     int thesis;            /* 1: thesis option, 0: extension */
+    /* the value under `profile thesis` where it differs from dflt, else
+     * NULL; setting `profile` sets every such option to its profile's
+     * value, and options read after it override that */
+    const char *thesis_dflt;
 } cfg_info;
 
+/* every option at its default (profile default) */
 void cfg_defaults(cfg_options *o);
+/* the value option `i` of the table takes under `profile` (as written) */
+const char *cfg_profile_value(const cfg_info *c, int profile);
+/* 1 when option `name` holds its current profile's value */
+int cfg_is_default(const cfg_options *o, const char *name);
 const cfg_info *cfg_table(int *n);
 /* `where` names the place in messages ("scene.cfg:12", "--set") */
 int cfg_set(cfg_options *o, const char *key, const char *value, const char *where, err_ctx *e);

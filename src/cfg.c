@@ -19,81 +19,86 @@ static const char *const bweights[] = {"squared", "linear", "one_minus_square", 
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
+static const char *const profiles[] = {"default", "thesis", NULL};
 
 #define OFF(f) offsetof(cfg_options, f)
 #define BIG 2147483647.0
 
 static const cfg_info table[] = {
+    {"profile", CFG_ENUM, OFF(profile), "default", 0, 0, profiles,
+     "default: what users of pbrt, Mitsuba or Cycles expect; thesis: every option whose "
+     "default differs from the thesis' behaviour set back to it (put it first: options "
+     "after it override it)", 0, NULL},
     {"render_mode", CFG_ENUM, OFF(render_mode), "RM_MONTE_CARLO_FAST", 0, 0, render_modes,
-     "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing", 1},
-    {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1},
-    {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1},
+     "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing", 1, NULL},
+    {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1, NULL},
+    {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1, NULL},
     {"recursion", CFG_INT, OFF(recursion), "3", 0, 1000, NULL,
-     "recursion depth for mirror reflection and refraction", 1},
+     "recursion depth for mirror reflection and refraction", 1, NULL},
     {"shadow_ray_samples", CFG_INT, OFF(shadow_ray_samples), "10", 1, 1000000, NULL,
-     "shadow rays per area light (sec. 2.10)", 1},
+     "shadow rays per area light (sec. 2.10)", 1, NULL},
     {"refraction_index", CFG_REAL, OFF(refraction_index), "1.5", 1e-3, 100, NULL,
-     "default refraction index; a .3de 'ri' overrides it per material", 1},
+     "default refraction index; a .3de 'ri' overrides it per material", 1, NULL},
     {"gamma_correction", CFG_REAL, OFF(gamma_correction), "2.2", 0.01, 100, NULL,
-     "gamma used by tone mapping (-t)", 1},
+     "gamma used by tone mapping (-t)", 1, NULL},
     {"caustic_reflection", CFG_ENUM, OFF(caustic_reflection), "CR_MIRROR", 0, 0, caustic_refl,
-     "caustic photons at glossy surfaces: perfect mirror or BRDF sampling", 1},
+     "caustic photons at glossy surfaces: perfect mirror or BRDF sampling", 1, NULL},
     {"max_search_dist", CFG_REAL, OFF(max_search_dist), "100.0", 0, 1e30, NULL,
-     "initial radius of the nearest-photon search", 1},
+     "initial radius of the nearest-photon search", 1, NULL},
     {"max_photon_count", CFG_INT, OFF(max_photon_count), "20000", 0, BIG, NULL,
-     "photons in the global map", 1},
+     "photons in the global map", 1, NULL},
     {"estimate_photon_count", CFG_INT, OFF(estimate_photon_count), "300", 1, BIG, NULL,
-     "photons in one global-map estimate", 1},
+     "photons in one global-map estimate", 1, NULL},
     {"max_caustic_photon_count", CFG_INT, OFF(max_caustic_photon_count), "20000", 0, BIG, NULL,
-     "photons in the caustic map", 1},
+     "photons in the caustic map", 1, NULL},
     {"estimate_caustic_photon_count", CFG_INT, OFF(estimate_caustic_photon_count), "50", 1, BIG,
-     NULL, "photons in one caustic-map estimate", 1},
+     NULL, "photons in one caustic-map estimate", 1, NULL},
     {"final_gather_diffuse_samples", CFG_INT, OFF(final_gather_diffuse_samples), "6", 1, 10000,
-     NULL, "final-gather samples per spherical coordinate (the square is used)", 1},
+     NULL, "final-gather samples per spherical coordinate (the square is used)", 1, NULL},
     {"final_gather_specular_samples", CFG_INT, OFF(final_gather_specular_samples), "32", 1,
-     1000000, NULL, "BRDF-sampled rays for glossy reflection (sec. 3.4.2)", 1},
+     1000000, NULL, "BRDF-sampled rays for glossy reflection (sec. 3.4.2)", 1, NULL},
     {"kernel_type", CFG_ENUM, OFF(kernel_type), "KERNEL_EPANECHNIKOV", 0, 0, kernels,
-     "spatial kernel of the radiance estimate (sec. 3.6)", 1},
+     "spatial kernel of the radiance estimate (sec. 3.6)", 1, NULL},
     {"temporal_filter_type", CFG_ENUM, OFF(temporal_filter_type), "TEMPORAL_FILTER_NONE", 0, 0,
-     tfilters, "temporal filter of photon-map estimates (sec. 3.7)", 1},
+     tfilters, "temporal filter of photon-map estimates (sec. 3.7)", 1, NULL},
     {"temporal_filter_size", CFG_INT, OFF(temporal_filter_size), "7", 1, 1001, NULL,
-     "largest number of frames in the temporal filter", 1},
+     "largest number of frames in the temporal filter", 1, NULL},
     {"temporal_filter_alpha", CFG_REAL, OFF(temporal_filter_alpha), "0.33", 0, 1e30, NULL,
-     "alpha of criterion 3.20 that stops the filter growing", 1},
+     "alpha of criterion 3.20 that stops the filter growing", 1, NULL},
     {"bilateral", CFG_INT, OFF(bilateral), "0", 0, 1, NULL,
-     "1: bilateral temporal filter (sec. 3.7.3-3.7.4)", 1},
+     "1: bilateral temporal filter (sec. 3.7.3-3.7.4)", 1, NULL},
     {"light_power", CFG_REAL, OFF(light_power), "1000", 0, 1e30, NULL,
-     "watts of an omni or spot light of colour 1 and multiplier 1", 0},
+     "watts of an omni or spot light of colour 1 and multiplier 1", 0, NULL},
     {"pixel_samples", CFG_INT, OFF(pixel_samples), "1", 1, 1000000, NULL,
-     "stratified samples per pixel for anti-aliasing (1: pixel centre)", 0},
+     "stratified samples per pixel for anti-aliasing (1: pixel centre)", 0, NULL},
     {"path_samples", CFG_INT, OFF(path_samples), "64", 1, BIG, NULL,
-     "paths per pixel of RM_PATH_TRACING", 0},
+     "paths per pixel of RM_PATH_TRACING", 0, NULL},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
-     "1: rays leaving the scene see the file's background colour, 0: black", 0},
+     "1: rays leaving the scene see the file's background colour, 0: black", 0, NULL},
     {"default_light", CFG_INT, OFF(default_light), "1", 0, 1, NULL,
-     "1: a scene without any light gets one omni light at the camera, as in 3D Studio", 0},
+     "1: a scene without any light gets one omni light at the camera, as in 3D Studio", 0, NULL},
     {"temporal_filter_back", CFG_INT, OFF(temporal_filter_back), "-1", -1, 500, NULL,
-     "frames back in the temporal window (M); -1: (temporal_filter_size-1)/2", 0},
+     "frames back in the temporal window (M); -1: (temporal_filter_size-1)/2", 0, NULL},
     {"temporal_filter_forward", CFG_INT, OFF(temporal_filter_forward), "-1", -1, 500, NULL,
-     "frames forward in the temporal window (K); -1: (temporal_filter_size-1)/2", 0},
+     "frames forward in the temporal window (K); -1: (temporal_filter_size-1)/2", 0, NULL},
     {"bilateral_weight", CFG_ENUM, OFF(bilateral_weight), "squared", 0, 0, bweights,
-     "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0},
+     "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0, NULL},
     {"temporal_filter_noise", CFG_REAL, OFF(temporal_filter_noise), "0", 0, 100, NULL,
      "z: frames whose estimates differ by less than z standard errors of photon noise pass "
-     "eq. 3.20 and keep full bilateral weight; 0: the thesis' test", 0},
-    {"precompute_irradiance", CFG_INT, OFF(precompute_irradiance), "0", 0, 1, NULL,
+     "eq. 3.20 and keep full bilateral weight; 0: the thesis' test", 0, NULL},
+    {"precompute_irradiance", CFG_INT, OFF(precompute_irradiance), "1", 0, 1, NULL,
      "1: final gathering looks up irradiance precomputed at every 4th global photon "
-     "(Christensen 1999)", 0},
+     "(Christensen 1999)", 0, "0"},
     {"max_radiance", CFG_REAL, OFF(max_radiance), "0", 0, 1e30, NULL,
-     "clamp of a path's radiance for previews (biased); 0: off, the unbiased default", 0},
+     "clamp of a path's radiance for previews (biased); 0: off, the unbiased default", 0, NULL},
     {"tone_mapper", CFG_ENUM, OFF(tone_mapper), "auto", 0, 0, mappers,
      "-t: pfstools' pfstmo_drago03 as the thesis did (auto: when installed) or the built-in "
-     "Drago 2003", 0},
+     "Drago 2003", 0, NULL},
     {"output_format", CFG_ENUM, OFF(output_format), "hdr", 0, 0, formats,
-     "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0},
+     "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0, NULL},
     {"kdtree_build", CFG_ENUM, OFF(kdtree_build), "sah", 0, 0, kdbuilders,
      "kd-tree builder: surface area heuristic (Wald & Havran 2006) or the thesis' mid-split "
-     "(Algorithm 1)", 0},
+     "(Algorithm 1)", 0, NULL},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))
@@ -169,12 +174,46 @@ void cfg_defaults(cfg_options *o)
         parse_value(o, &table[i], table[i].dflt, "defaults", &e);
 }
 
+const char *cfg_profile_value(const cfg_info *c, int profile)
+{
+    return profile == PROFILE_THESIS && c->thesis_dflt ? c->thesis_dflt : c->dflt;
+}
+
+/* `profile P`: every option that depends on it takes P's value */
+static void apply_profile(cfg_options *o)
+{
+    int i;
+    err_ctx e;
+    err_init(&e, NULL, NULL);
+    for (i = 0; i < NOPT; i++)
+        if (table[i].thesis_dflt)
+            parse_value(o, &table[i], cfg_profile_value(&table[i], o->profile), "profile", &e);
+}
+
+int cfg_is_default(const cfg_options *o, const char *name)
+{
+    const cfg_info *c = lookup(name);
+    cfg_options d;
+    err_ctx e;
+    if (!c)
+        return 0;
+    err_init(&e, NULL, NULL);
+    d = *o;
+    parse_value(&d, c, cfg_profile_value(c, o->profile), "profile", &e);
+    return !memcmp((const char *)&d + c->offset, (const char *)o + c->offset,
+                   c->type == CFG_REAL ? sizeof(double) : sizeof(int));
+}
+
 int cfg_set(cfg_options *o, const char *key, const char *value, const char *where, err_ctx *e)
 {
     const cfg_info *c = lookup(key);
     if (!c)
         return err_set(e, "%s: unknown option '%s' (./r --help lists them)", where, key);
-    return parse_value(o, c, value, where, e);
+    if (parse_value(o, c, value, where, e))
+        return -1;
+    if (c->offset == OFF(profile))
+        apply_profile(o);
+    return 0;
 }
 
 int cfg_set_arg(cfg_options *o, const char *arg, err_ctx *e)
@@ -269,6 +308,8 @@ void cfg_write_defaults(FILE *out)
     for (i = 0; i < NOPT; i++) {
         const cfg_info *c = &table[i];
         fprintf(out, "\n# %s%s", c->help, c->thesis ? "" : " [extension]");
+        if (c->thesis_dflt)
+            fprintf(out, "\n#   profile thesis: %s", c->thesis_dflt);
         if (c->type == CFG_ENUM) {
             int j;
             fprintf(out, "\n#   values:");

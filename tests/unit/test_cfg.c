@@ -12,7 +12,10 @@
 START_TEST(thesis_defaults)
 {
     cfg_options o;
+    err_ctx e;
+    err_init(&e, NULL, NULL);
     cfg_defaults(&o);
+    ck_assert_int_eq(cfg_set(&o, "profile", "thesis", "test", &e), 0);
     ck_assert_int_eq(o.render_mode, RM_MONTE_CARLO_FAST);
     ck_assert_int_eq(o.res_x, 512);
     ck_assert_int_eq(o.res_y, 512);
@@ -37,6 +40,44 @@ START_TEST(thesis_defaults)
     ck_assert(o.light_power == 1000);
     ck_assert_int_eq(o.pixel_samples, 1);
     ck_assert_int_eq(o.background, 0);
+    ck_assert_int_eq(o.precompute_irradiance, 0);
+}
+END_TEST
+
+START_TEST(profile_order)
+{
+    /* `profile` sets the options that depend on it; what comes after it
+     * overrides it, what came before it is overridden */
+    cfg_options o, d;
+    err_ctx e;
+    const cfg_info *t;
+    int n, i, differ = 0;
+    err_init(&e, NULL, NULL);
+    cfg_defaults(&d);
+    ck_assert_int_eq(d.profile, PROFILE_DEFAULT);
+    ck_assert_int_eq(d.precompute_irradiance, 1);
+    o = d;
+    ck_assert_int_eq(cfg_set(&o, "precompute_irradiance", "1", "test", &e), 0);
+    ck_assert_int_eq(cfg_set(&o, "profile", "thesis", "test", &e), 0);
+    ck_assert_int_eq(o.precompute_irradiance, 0);
+    ck_assert(cfg_is_default(&o, "precompute_irradiance"));
+    ck_assert_int_eq(cfg_set(&o, "precompute_irradiance", "1", "test", &e), 0);
+    ck_assert_int_eq(o.precompute_irradiance, 1);
+    ck_assert(!cfg_is_default(&o, "precompute_irradiance"));
+    /* back to the default profile: exactly the defaults again */
+    ck_assert_int_eq(cfg_set(&o, "profile", "default", "test", &e), 0);
+    ck_assert(memcmp(&o, &d, sizeof o) == 0);
+    /* every option that depends on the profile has a thesis value that
+     * parses and differs from its default */
+    t = cfg_table(&n);
+    for (i = 0; i < n; i++)
+        if (t[i].thesis_dflt) {
+            ck_assert_msg(strcmp(t[i].thesis_dflt, t[i].dflt) != 0, "%s", t[i].name);
+            ck_assert_int_eq(cfg_set(&o, t[i].name, t[i].thesis_dflt, "test", &e), 0);
+            ck_assert(!cfg_is_default(&o, t[i].name));
+            differ++;
+        }
+    ck_assert_int_gt(differ, 0);
 }
 END_TEST
 
@@ -129,6 +170,7 @@ Suite *suite_cfg(void)
     TCase *t = tcase_create("cfg");
     tcase_add_test(t, thesis_defaults);
     tcase_add_test(t, default_cfg_lists_every_option);
+    tcase_add_test(t, profile_order);
     tcase_add_test(t, errors_name_file_and_line);
     suite_add_tcase(s, t);
     return s;
