@@ -27,6 +27,32 @@ int img_alloc(img_rgb *im, int w, int h);
 /* Frees the pixels and empties im; safe on an empty image. */
 void img_free(img_rgb *im);
 
+/* Metadata a frame carries: NAME=value lines in a .hdr header (after
+ * FORMAT=, before the blank line; Radiance readers skip lines they do not
+ * know) and string attributes of an EXR header.  Names are letters,
+ * digits and '_' (at most 31), values printable ASCII without newlines
+ * (others are replaced by '?'; at most 199 bytes). */
+#define IMG_META_MAX 32
+typedef struct {
+    int n;
+    struct {
+        char key[32];
+        char value[200];
+    } item[IMG_META_MAX];
+} img_meta;
+/* sets (or replaces) key; ignored when full or the key is not a name */
+void img_meta_set(img_meta *m, const char *key, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+/* the value of key, or NULL */
+const char *img_meta_get(const img_meta *m, const char *key);
+/* Reads only the header of a .hdr or .exr file (by its extension) into
+ * *m: every NAME=value line, or every string attribute.  0, or -1 with e
+ * set. */
+int img_read_meta(const char *path, img_meta *m, err_ctx *e);
+
 /* Radiance RGBE: "#?RADIANCE", "FORMAT=32-bit_rle_rgbe", blank line,
  * "-Y H +X W", then scanlines top first, new-style run-length encoded for
  * widths 8..32767 and flat otherwise.  Encoding is Ward's (Radiance
@@ -35,6 +61,8 @@ void img_free(img_rgb *im);
  * format's range (about 1.7e38) as its largest value; call
  * img_check_finite() first to hear about them.  0, or -1 with e set. */
 int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e);
+/* the same with metadata lines (meta may be NULL) */
+int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e);
 
 /* Reads new-style RLE and flat (including old-style run) RGBE with the
  * "-Y H +X W" orientation; EXPOSURE= lines are divided out.  Decoding is
@@ -57,6 +85,8 @@ int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e);
  * infinite), as RGBE clamps to its own; call img_check_finite() first for
  * NaN and negative values.  0, or -1 with e set. */
 int img_write_exr(const char *path, const img_rgb *im, err_ctx *e);
+/* the same with metadata as string attributes (meta may be NULL) */
+int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e);
 /* Reads the first part of a scanline OpenEXR file with R, G and B channels
  * (half, float or uint; others are skipped) into *out, the data window's
  * top row first.  0, or -1 with e set naming the file (out left empty). */

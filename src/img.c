@@ -229,7 +229,59 @@ static size_t rle_channel(const unsigned char *v, int n, unsigned char *out)
     return o;
 }
 
+/* ------------------------------------------------------------------ */
+/* metadata */
+
+static int meta_name(const char *k)
+{
+    size_t i, n = strlen(k);
+    if (n == 0 || n > 31)
+        return 0;
+    for (i = 0; i < n; i++)
+        if (!((k[i] >= 'A' && k[i] <= 'Z') || (k[i] >= 'a' && k[i] <= 'z') ||
+              (k[i] >= '0' && k[i] <= '9') || k[i] == '_'))
+            return 0;
+    return 1;
+}
+
+void img_meta_set(img_meta *m, const char *key, const char *fmt, ...)
+{
+    va_list ap;
+    int i;
+    char *v;
+    if (!meta_name(key))
+        return;
+    for (i = 0; i < m->n && strcmp(m->item[i].key, key); i++)
+        ;
+    if (i == IMG_META_MAX)
+        return;
+    snprintf(m->item[i].key, sizeof m->item[i].key, "%s", key);
+    va_start(ap, fmt);
+    vsnprintf(m->item[i].value, sizeof m->item[i].value, fmt, ap);
+    va_end(ap);
+    /* one header line each: nothing that would end it or confuse a reader */
+    for (v = m->item[i].value; *v; v++)
+        if ((unsigned char)*v < 32 || (unsigned char)*v > 126)
+            *v = '?';
+    if (i == m->n)
+        m->n++;
+}
+
+const char *img_meta_get(const img_meta *m, const char *key)
+{
+    int i;
+    for (i = 0; i < m->n; i++)
+        if (!strcmp(m->item[i].key, key))
+            return m->item[i].value;
+    return NULL;
+}
+
 int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e)
+{
+    return img_write_hdr_meta(path, im, NULL, e);
+}
+
+int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
 {
     afile af;
     unsigned char *row, *enc;
@@ -251,7 +303,11 @@ int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e)
         free(enc);
         return -1;
     }
-    if (fprintf(af.fp, "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y %d +X %d\n", im->h, im->w) < 0)
+    if (fprintf(af.fp, "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n") < 0)
+        bad = 1;
+    for (x = 0; meta && x < meta->n && !bad; x++)
+        bad = fprintf(af.fp, "%s=%s\n", meta->item[x].key, meta->item[x].value) < 0;
+    if (!bad && fprintf(af.fp, "\n-Y %d +X %d\n", im->h, im->w) < 0)
         bad = 1;
     for (y = 0; y < im->h && !bad; y++) {
         size_t n = 0;
@@ -768,6 +824,11 @@ static int exr_fail(err_ctx *e, const char *path, const char *what, exr_result_t
 
 int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
 {
+    return img_write_exr_meta(path, im, NULL, e);
+}
+
+int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
+{
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     exr_context_t f = NULL;
     exr_sink sink;
@@ -799,6 +860,8 @@ int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
         rv = exr_add_channel(f, part, "B", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
     if (!rv)
         rv = exr_set_version(f, part, 1);
+    for (y = 0; !rv && meta && y < meta->n; y++)
+        rv = exr_attr_set_string(f, part, meta->item[y].key, meta->item[y].value);
     if (!rv)
         rv = exr_write_header(f);
     if (!rv)
@@ -946,6 +1009,62 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
         img_free(out);
         return exr_fail(e, path, y <= dw.max.y ? "pixel data" : "read", rv);
     }
+    return 0;
+}
+
+static int exr_meta(const char *path, img_meta *m, err_ctx *e)
+{
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    exr_context_t f = NULL;
+    exr_result_t rv;
+    int32_t n = 0, i;
+    init.error_handler_fn = exr_quiet;
+    rv = exr_start_read(&f, path, &init);
+    if (!rv)
+        rv = exr_get_attribute_count(f, 0, &n);
+    for (i = 0; !rv && i < n; i++) {
+        const exr_attribute_t *a;
+        rv = exr_get_attribute_by_index(f, 0, EXR_ATTR_LIST_FILE_ORDER, i, &a);
+        if (!rv && a->type == EXR_ATTR_STRING && a->string && a->string->str)
+            img_meta_set(m, a->name, "%.*s", (int)a->string->length, a->string->str);
+    }
+    exr_finish(&f);
+    return rv ? exr_fail(e, path, "not a readable OpenEXR file", rv) : 0;
+}
+
+int img_read_meta(const char *path, img_meta *m, err_ctx *e)
+{
+    FILE *fp;
+    char line[512];
+    size_t l = strlen(path);
+    int lineno = 0, tail = 0;
+    memset(m, 0, sizeof *m);
+    if (l > 4 && !strcmp(path + l - 4, ".exr"))
+        return exr_meta(path, m, e);
+    fp = fopen(path, "rb");
+    if (!fp)
+        return err_set(e, "%s: %s", path, strerror(errno));
+    while (fgets(line, sizeof line, fp)) {
+        char *eq = strchr(line, '='), *nl = strchr(line, '\n');
+        if (lineno++ == 0 && strncmp(line, "#?", 2)) {
+            fclose(fp);
+            return bad_at(e, path, 0, "not a Radiance picture (no '#?' at the start)");
+        }
+        if (!nl || tail) { /* a longer line is nobody's metadata */
+            tail = !nl;
+            continue;
+        }
+        if (nl == line)
+            break; /* the blank line that ends the header */
+        *nl = 0;
+        if (nl > line && nl[-1] == '\r')
+            nl[-1] = 0;
+        if (eq) {
+            *eq = 0;
+            img_meta_set(m, line, "%s", eq + 1);
+        }
+    }
+    fclose(fp);
     return 0;
 }
 

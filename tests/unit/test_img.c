@@ -695,6 +695,52 @@ START_TEST(pfsinrgbe_reads_our_files)
 }
 END_TEST
 
+/* metadata: written, read back by us, by pfsinrgbe (which must still
+ * read the picture) and by OpenEXR's own reader for EXR */
+START_TEST(metadata_roundtrip)
+{
+    char dir[64], path[128];
+    rng r = {77};
+    int k;
+    tmpdir(dir, sizeof dir);
+    for (k = 0; k < 2; k++) {
+        img_rgb a, b;
+        img_meta m, got;
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        memset(&m, 0, sizeof m);
+        random_image(&a, 20, 7, &r);
+        img_meta_set(&m, "SOFTWARE", "r test %d", 1);
+        img_meta_set(&m, "R_FRAME", "%d", 12);
+        img_meta_set(&m, "R_NOTE", "line\nbreak\x01");
+        img_meta_set(&m, "R_FRAME", "%d", 13); /* replaces */
+        img_meta_set(&m, "bad key", "x");       /* not a name: ignored */
+        ck_assert_int_eq(m.n, 3);
+        snprintf(path, sizeof path, "%s/a.%s", dir, k ? "exr" : "hdr");
+        ck_assert_msg((k ? img_write_exr_meta(path, &a, &m, &e)
+                         : img_write_hdr_meta(path, &a, &m, &e)) == 0, "%s", e.msg);
+        ck_assert_msg(img_read_meta(path, &got, &e) == 0, "%s", e.msg);
+        ck_assert_str_eq(img_meta_get(&got, "SOFTWARE"), "r test 1");
+        ck_assert_str_eq(img_meta_get(&got, "R_FRAME"), "13");
+        ck_assert_str_eq(img_meta_get(&got, "R_NOTE"), "line?break?");
+        ck_assert_ptr_null(img_meta_get(&got, "bad key"));
+        /* the pixels are untouched by the header */
+        ck_assert_msg((k ? img_read_exr(path, &b, &e) : img_read_hdr(path, &b, &e)) == 0, "%s",
+                      e.msg);
+        ck_assert_int_eq(b.w, a.w);
+        ck_assert_int_eq(b.h, a.h);
+        if (!k && have_pfstools("metadata_roundtrip")) {
+            img_rgb pfs;
+            pfs_read("pfsinrgbe", path, a.w, a.h, &pfs);
+            img_free(&pfs);
+        }
+        img_free(&a);
+        img_free(&b);
+    }
+    rm_rf(dir);
+}
+END_TEST
+
 static void note_pixel(void *user, int x, int y)
 {
     int *log = user;
@@ -1278,6 +1324,7 @@ Suite *suite_img(void)
     tcase_add_test(r, damaged_files_fail_cleanly);
     tcase_add_test(r, truncations_and_flips);
     tcase_add_test(r, pfsinrgbe_reads_our_files);
+    tcase_add_test(r, metadata_roundtrip);
     tcase_add_test(r, check_finite);
     tcase_add_test(r, atomic_writes);
     tcase_add_test(r, jpeg_reads_back);
