@@ -121,6 +121,11 @@ int rd_left_out(const rd_scene *s, int i, const char **what, const char **why);
  * modes without photon maps.  A farm traces these with --photons-only. */
 int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi);
 
+/* the radiance a camera ray that leaves the scene sees at `frame` (black
+ * unless a background or an environment is set); frames record it so
+ * that tone mapping can tell the background from the geometry */
+void rd_background(const rd_scene *s, int frame, double rgb[3]);
+
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);
 

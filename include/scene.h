@@ -212,6 +212,10 @@ void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_
  * (1 for omni lights) */
 double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi);
 
+/* what a camera ray that leaves the scene sees (radiance): the file's
+ * background colour with `background 1` (when it has one), else black */
+void sc_background(const sc_scene *s, double bg[3]);
+
 /* kd and ks at a hit: the material's, or with its texture as kd (scaled
  * with ks to conserve energy, thesis sec. 1.8) */
 void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3]);

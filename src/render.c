@@ -652,6 +652,12 @@ void rd_free(rd_scene *s)
     free(s);
 }
 
+void rd_background(const rd_scene *s, int frame, double rgb[3])
+{
+    (void)frame;
+    sc_background(&s->sc, rgb);
+}
+
 void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds, first, last); }
 
 int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi)

@@ -908,6 +908,14 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
     return 0;
 }
 
+void sc_background(const sc_scene *s, double bg[3])
+{
+    if (s->opt.background && s->tds->has_background)
+        memcpy(bg, s->tds->background, sizeof s->tds->background);
+    else
+        bg[0] = bg[1] = bg[2] = 0;
+}
+
 void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3])
 {
     const sc_material *m = &s->mats[h->mat];

@@ -66,10 +66,7 @@ int sh_cast(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 d, sc_hi
     c->rays++;
     if (sc_intersect(s, fr, org, d, 0, HUGE_VAL, h, &c->tests))
         return 1;
-    if (s->opt.background && s->tds->has_background)
-        memcpy(bg, s->tds->background, sizeof s->tds->background);
-    else
-        bg[0] = bg[1] = bg[2] = 0;
+    sc_background(s, bg);
     return 0;
 }
 
