@@ -26,6 +26,8 @@ enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AU
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build */
 enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
+enum { DEFAULT_CAMERA_THREE_QUARTER, DEFAULT_CAMERA_FRONT }; /* default_camera */
+enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA }; /* default_light_rig */
 
 typedef struct {
     /* `profile`: PROFILE_DEFAULT gives what users of pbrt, Mitsuba or
@@ -62,9 +64,25 @@ typedef struct {
     int precompute_irradiance;
     int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
     int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
+    /* files without a camera or a light (conventions.md), and a camera
+     * placed from the options: vectors and camera_roll are NaN when unset
+     * ("none"), camera_fov and camera_lens 0 */
+    int default_camera;   /* DEFAULT_CAMERA_* */
+    double camera_position[3], camera_target[3];
+    double camera_fov, camera_lens, camera_roll;
+    int default_light_rig; /* LIGHT_RIG_* */
+    /* a uniform environment: emission of every direction no surface
+     * blocks (W m^-2 sr^-1), lighting every mode, and what camera rays
+     * that leave the scene see instead of it (NaN: the environment) */
+    double environment[3];
+    double environment_background[3];
+    int photon_aim;       /* 1: point lights emit only towards the scene's bounding sphere */
 } cfg_options;
 
-typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;
+/* CFG_VEC3: three doubles written "x,y,z" (one number: all three); an
+ * option whose default is "none" also takes "none", stored as NaN (for
+ * CFG_REAL and CFG_VEC3) */
+typedef enum { CFG_INT, CFG_REAL, CFG_ENUM, CFG_VEC3 } cfg_type;
 
 typedef struct {
     const char *name;

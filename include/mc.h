@@ -15,6 +15,10 @@ void mc_basis(mx_vec3 n, mx_vec3 *t1, mx_vec3 *t2);
 /* cosine-weighted direction about n: p = cos(theta) / pi (sec. 2.8) */
 mx_vec3 mc_cosine(mx_vec3 n, double u1, double u2);
 
+/* uniform direction in the cone of directions within acos(cos_max) of
+ * axis: p = 1 / (2 pi (1 - cos_max)) */
+mx_vec3 mc_cone(mx_vec3 axis, double cos_max, double u1, double u2);
+
 /* the modified Phong lobe about axis (the mirror direction), exactly for
  * any exponent ns >= 0: cos(alpha) = u1^(1/(ns+1)), phi = 2 pi u2, so that
  * p = (ns+1)/(2 pi) cos^ns(alpha) (the sin Jacobian of eq. 2.8's note

@@ -47,10 +47,16 @@ typedef struct {
     int *mat;             /* per face: index into sc_scene.mats */
 } sc_object;
 
+/* lights a file without lights gets (stage.h): the thesis' one omni at
+ * the camera, or the studio rig's key and fill, fixed in the world */
+enum { SC_RIG_NONE, SC_RIG_CAMERA, SC_RIG_KEY, SC_RIG_FILL };
+
 typedef struct {
     int on;
     int spot;
-    int node_light;       /* index into tds->lights */
+    int node_light;       /* index into tds->lights, TDS_NONE for a default light */
+    int rig;              /* SC_RIG_*: which default light, or none */
+    mx_vec3 pos;          /* SC_RIG_KEY, SC_RIG_FILL: the world position */
     double power[3];      /* Phi = colour * multiplier * light_power, W */
 } sc_light;
 
@@ -97,6 +103,11 @@ typedef struct sc_scene {
     sc_left_out left[SC_LEFT_MAX];
     int nleft;
     int leave_out;        /* 0 with --no-leave-out: do all the work */
+    /* a uniform environment (`environment`, or the studio rig's sky):
+     * radiance from every direction no surface blocks; env_bg what camera
+     * rays leaving the scene see instead (has_env_bg) */
+    int has_env, has_env_bg;
+    double env[3], env_bg[3];
 } sc_scene;
 
 typedef struct {
@@ -174,6 +185,14 @@ typedef struct {
     uint32_t tri;
 } sc_hit;
 
+/* the camera of the scene at a pose: the file's (or the default one),
+ * with camera_position, camera_target, camera_fov / camera_lens and
+ * camera_roll applied; fov unclamped, as the file gives it */
+void sc_camera_state(const sc_scene *s, const tds_pose *pose, tds_camera_state *out);
+/* the bounding sphere of what a frame shows (0 when nothing): photon
+ * emission aims at it */
+int sc_frame_sphere(const sc_frame *fr, mx_vec3 *centre, double *radius);
+
 /* "a/b/scene.3ds" -> "scene"; and the path with another extension */
 void sc_base_name(const char *path, char *out, size_t n);
 void sc_sibling(const char *path, const char *ext, char *out, size_t n);
@@ -212,9 +231,15 @@ void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_
  * (1 for omni lights) */
 double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi);
 
-/* what a camera ray that leaves the scene sees (radiance): the file's
- * background colour with `background 1` (when it has one), else black */
+/* what a camera ray (or one after mirrors and glass only) that leaves the
+ * scene sees: environment_background when set, else the file's background
+ * colour with `background 1` (when it has one), else the environment, else
+ * black */
 void sc_background(const sc_scene *s, double bg[3]);
+/* what a ray that leaves the scene after a diffuse or glossy bounce
+ * brings: the environment when there is one, else sc_background's file
+ * colour or black (the thesis' behaviour) */
+void sc_environment(const sc_scene *s, double env[3]);
 
 /* kd and ks at a hit: the material's, or with its texture as kd (scaled
  * with ks to conserve energy, thesis sec. 1.8) */

@@ -20,6 +20,8 @@ static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
 static const char *const profiles[] = {"default", "thesis", NULL};
+static const char *const cameras[] = {"three_quarter", "front", NULL};
+static const char *const rigs[] = {"studio", "camera", NULL};
 
 #define OFF(f) offsetof(cfg_options, f)
 #define BIG 2147483647.0
@@ -99,6 +101,33 @@ static const cfg_info table[] = {
     {"kdtree_build", CFG_ENUM, OFF(kdtree_build), "sah", 0, 0, kdbuilders,
      "kd-tree builder: surface area heuristic (Wald & Havran 2006) or the thesis' mid-split "
      "(Algorithm 1)", 0, NULL},
+    {"default_camera", CFG_ENUM, OFF(default_camera), "three_quarter", 0, 0, cameras,
+     "a file without a camera: a three-quarter view from above and to the side that frames "
+     "the objects, their long axis across the image; front: the view along +y", 0, "front"},
+    {"camera_position", CFG_VEC3, OFF(camera_position), "none", -1e15, 1e15, NULL,
+     "x,y,z: put the camera there (the file's, or the default one); none: as the file says",
+     0, NULL},
+    {"camera_target", CFG_VEC3, OFF(camera_target), "none", -1e15, 1e15, NULL,
+     "x,y,z: point the camera there; none: as the file says", 0, NULL},
+    {"camera_fov", CFG_REAL, OFF(camera_fov), "0", 0, 179, NULL,
+     "horizontal field of view in degrees; 0: as the file says (or camera_lens)", 0, NULL},
+    {"camera_lens", CFG_REAL, OFF(camera_lens), "0", 0, 1e6, NULL,
+     "lens in mm (field of view 2400/lens degrees); 0: as the file says", 0, NULL},
+    {"camera_roll", CFG_REAL, OFF(camera_roll), "none", -1e6, 1e6, NULL,
+     "bank of the camera in degrees; none: as the file says", 0, NULL},
+    {"default_light_rig", CFG_ENUM, OFF(default_light_rig), "studio", 0, 0, rigs,
+     "default_light of a file without lights: studio (a key light above and beside the "
+     "camera, a fill light and a uniform sky) or camera (one omni light at the camera)", 0,
+     "camera"},
+    {"environment", CFG_VEC3, OFF(environment), "0", 0, 1e30, NULL,
+     "r,g,b: radiance of a uniform sky all round (W per m^2 and sr), lighting every mode",
+     0, NULL},
+    {"environment_background", CFG_VEC3, OFF(environment_background), "none", 0, 1e30, NULL,
+     "r,g,b: what camera rays that leave the scene see instead of the environment; none: "
+     "the environment (or the file's background with background 1)", 0, NULL},
+    {"photon_aim", CFG_INT, OFF(photon_aim), "1", 0, 1, NULL,
+     "1: omni and spot lights outside the scene's bounding sphere send photons only towards "
+     "it (power per photon corrected), so open scenes fill their maps", 0, "0"},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))
@@ -142,6 +171,40 @@ static int parse_value(cfg_options *o, const cfg_info *c, const char *v, const c
         }
     }
     errno = 0;
+    if (!strcmp(c->dflt, "none") && !strcmp(v, "none") &&
+        (c->type == CFG_REAL || c->type == CFG_VEC3)) {
+        double *d = slot;
+        d[0] = NAN;
+        if (c->type == CFG_VEC3)
+            d[1] = d[2] = NAN;
+        return 0;
+    }
+    if (c->type == CFG_VEC3) {
+        double x[3];
+        const char *p = v;
+        int k, n = 0;
+        for (k = 0; k < 3; k++) {
+            errno = 0;
+            x[k] = strtod(p, &end);
+            if (end == p || errno || !isfinite(x[k]))
+                break;
+            n++;
+            if (*end != ',' || k == 2)
+                break;
+            p = end + 1;
+        }
+        if (n == 1 && !*end)
+            x[1] = x[2] = x[0]; /* one number: all three */
+        else if (n != 3 || *end)
+            return err_set(e, "%s: bad value '%s' for %s (x,y,z or one number%s)", where, v,
+                           c->name, strcmp(c->dflt, "none") ? "" : ", or none");
+        for (k = 0; k < 3; k++)
+            if (x[k] < c->min || x[k] > c->max)
+                return err_set(e, "%s: value %g for %s is outside [%g, %g]", where, x[k],
+                               c->name, c->min, c->max);
+        memcpy(slot, x, sizeof x);
+        return 0;
+    }
     if (c->type == CFG_INT) {
         long x = strtol(v, &end, 10);
         if (end == v || *end || errno)
@@ -201,7 +264,9 @@ int cfg_is_default(const cfg_options *o, const char *name)
     d = *o;
     parse_value(&d, c, cfg_profile_value(c, o->profile), "profile", &e);
     return !memcmp((const char *)&d + c->offset, (const char *)o + c->offset,
-                   c->type == CFG_REAL ? sizeof(double) : sizeof(int));
+                   c->type == CFG_VEC3   ? 3 * sizeof(double)
+                   : c->type == CFG_REAL ? sizeof(double)
+                                         : sizeof(int));
 }
 
 int cfg_set(cfg_options *o, const char *key, const char *value, const char *where, err_ctx *e)
@@ -295,6 +360,11 @@ void cfg_format(const cfg_options *o, int i, char *buf, size_t n)
         snprintf(buf, n, "%s", c->names[*(const int *)slot]);
     else if (c->type == CFG_INT)
         snprintf(buf, n, "%d", *(const int *)slot);
+    else if (isnan(*(const double *)slot))
+        snprintf(buf, n, "none");
+    else if (c->type == CFG_VEC3)
+        snprintf(buf, n, "%.17g,%.17g,%.17g", ((const double *)slot)[0],
+                 ((const double *)slot)[1], ((const double *)slot)[2]);
     else
         snprintf(buf, n, "%.17g", *(const double *)slot);
 }

@@ -25,6 +25,11 @@ mx_vec3 mc_cosine(mx_vec3 n, double u1, double u2)
     return around(n, sqrt(1 - u1), 2 * MX_PI * u2); /* cos = sqrt(1 - xi1) */
 }
 
+mx_vec3 mc_cone(mx_vec3 axis, double cos_max, double u1, double u2)
+{
+    return around(axis, 1 - u1 * (1 - cos_max), 2 * MX_PI * u2);
+}
+
 mx_vec3 mc_phong(mx_vec3 axis, double ns, double u1, double u2)
 {
     /* P(cos alpha <= c) = c^(ns+1); inverted on 1 - u1 so that u1 = 0 is

@@ -33,24 +33,90 @@ static mx_vec3 uniform_sphere(double u1, double u2)
     return mx_v3(r * cos(a), r * sin(a), z);
 }
 
+/* The environment as a photon source (pbrt-v4's UniformInfiniteLight::
+ * SampleLe): a uniform direction d, from a uniform point of the disc of the
+ * scene's bounding sphere facing it; the power it sends through the
+ * sphere is 4 pi^2 R^2 L.  0 when there is none. */
+static double env_power(const sc_scene *s, const sc_frame *fr, mx_vec3 *c, double *R)
+{
+    if (!s->has_env || !sc_frame_sphere(fr, c, R))
+        return 0;
+    return 4 * MX_PI * MX_PI * *R * *R * (s->env[0] + s->env[1] + s->env[2]) / 3;
+}
+
+static void emit_env(const sc_scene *s, mx_vec3 c, double R, double pick, rn_state *r,
+                     mx_vec3 *org, mx_vec3 *dir, double power[3])
+{
+    mx_vec3 t1, t2;
+    double u1 = rn_uniform(r), u2 = rn_uniform(r), rr = R * sqrt(rn_uniform(r)),
+           a = 2 * MX_PI * rn_uniform(r);
+    int k;
+    *dir = mx_scale3(uniform_sphere(u1, u2), -1);
+    mc_basis(*dir, &t1, &t2);
+    *org = mx_add(mx_sub(c, mx_scale3(*dir, R)),
+                  mx_add(mx_scale3(t1, rr * cos(a)), mx_scale3(t2, rr * sin(a))));
+    for (k = 0; k < 3; k++)
+        power[k] = 4 * MX_PI * MX_PI * R * R * s->env[k] / pick;
+}
+
+/* the light a photon leaves, chosen by power (sec. 3.1.1.2), the
+ * environment among them: -1 for the environment (*pick its
+ * probability), -2 when nothing emits.  Without an environment the
+ * choice is the next-event estimation's own, sc_pick_light. */
+static int pick_source(const sc_scene *s, const sc_frame *fr, rn_state *r, double *pick,
+                       mx_vec3 *c, double *R)
+{
+    double pe = env_power(s, fr, c, R), u = rn_uniform(r), total;
+    int lo;
+    if (!(pe > 0)) {
+        lo = sc_pick_light(s, fr, u, pick);
+        return lo < 0 ? -2 : lo;
+    }
+    total = fr->light_total + pe;
+    if (u * total >= fr->light_total || !(fr->light_total > 0)) {
+        *pick = pe / total;
+        return -1;
+    }
+    lo = sc_pick_light(s, fr, u * total / fr->light_total, pick);
+    *pick *= fr->light_total / total;
+    return lo;
+}
+
 /* a photon leaving a light chosen by power; its power is P_i / p_i, to be
- * divided by the number emitted (eq. 3.1, sec. 3.1.1.2) */
+ * divided by the number emitted (eq. 3.1, sec. 3.1.1.2).  With photon_aim
+ * an omni or spot light outside the bounding sphere of the scene sends it
+ * into the cone that holds the sphere, with power times the cone's part of
+ * the sphere of directions, (1 - cos) / 2: the same expected light on
+ * every surface, no photon wasted on the void. */
 static int emit(const sc_scene *s, const sc_frame *fr, rn_state *r, mx_vec3 *org, mx_vec3 *dir,
                 double power[3])
 {
-    double pick;
-    int lo = sc_pick_light(s, fr, rn_uniform(r), &pick), k;
-    if (lo < 0)
+    double pick, R = 0;
+    mx_vec3 sc = mx_v3(0, 0, 0);
+    int lo = pick_source(s, fr, r, &pick, &sc, &R), k;
+    if (lo == -2)
         return 0;
+    if (lo == -1) {
+        emit_env(s, sc, R, pick, r, org, dir, power);
+        return 1;
+    }
     if (lo < s->nlights) {
         const sc_light_state *l = &fr->lights[lo];
-        double f;
+        double f, part = 1, D;
+        mx_vec3 to;
         *org = l->position;
-        *dir = uniform_sphere(rn_uniform(r), rn_uniform(r));
+        if (s->opt.photon_aim && (R > 0 || sc_frame_sphere(fr, &sc, &R)) &&
+            (D = mx_len(to = mx_sub(sc, l->position))) > 1.001 * R) {
+            double cmax = sqrt(1 - (R / D) * (R / D));
+            *dir = mc_cone(mx_scale3(to, 1 / D), cmax, rn_uniform(r), rn_uniform(r));
+            part = 0.5 * (1 - cmax);
+        } else {
+            *dir = uniform_sphere(rn_uniform(r), rn_uniform(r));
+        }
         /* a spot light sends the omni light's intensity inside its cone */
         f = sc_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
         for (k = 0; k < 3; k++)
-            power[k] = l->power[k] * f / pick;
+            power[k] = l->power[k] * f / pick * part;
     } else {
         const sc_area_state *a = &fr->areas[lo - s->nlights];
         mx_vec3 nl;
@@ -146,15 +212,21 @@ static int build_proj(const sc_scene *s, const sc_frame *fr, int li, rn_state *r
     return 0;
 }
 
-/* a caustic photon: through a set cell of its light's projection map */
+/* a caustic photon: through a set cell of its light's projection map (the
+ * environment has none: its photons go everywhere) */
 static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *maps, rn_state *r,
                         mx_vec3 *org, mx_vec3 *dir, double power[3])
 {
-    double pick, frac, u1, u2;
-    int lo = sc_pick_light(s, fr, rn_uniform(r), &pick), k, cell;
+    double pick, frac, u1, u2, R = 0;
+    mx_vec3 sc;
+    int lo = pick_source(s, fr, r, &pick, &sc, &R), k, cell;
     mx_vec3 nl = mx_v3(0, 0, 1);
-    if (lo < 0)
+    if (lo == -2)
         return 0;
+    if (lo == -1) {
+        emit_env(s, sc, R, pick, r, org, dir, power);
+        return 1;
+    }
     if (!maps[lo].nset) { /* this light reaches nothing specular: no caustic */
         power[0] = power[1] = power[2] = 0;
         return 1;
@@ -227,6 +299,18 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
         pt = avg3(m->kt);
         pks = avg3(ks);
         pkr = avg3(m->kr);
+        if (depth == 0 && which == FOR_GLOBAL && !first_hits && s->opt.photon_aim &&
+            pd + pt + pks + pkr > 0) {
+            /* RM_MONTE_CARLO_FAST keeps only photons that bounced: the
+             * first bounce is never absorbed but its power scaled (the
+             * branch weights below become k / (p / sum)), unbiased, and an
+             * open scene's map fills sooner */
+            double sum = pd + pt + pks + pkr;
+            pd /= sum;
+            pt /= sum;
+            pks /= sum;
+            pkr /= sum;
+        }
         xi = rn_uniform(r);
         if (xi < pd) {
             if (which == FOR_CAUSTIC)
@@ -382,6 +466,20 @@ static int precompute(const sc_scene *s, ph_maps *maps)
     return pm_balance(&maps->irradiance);
 }
 
+/* a map that ended far short of its target (the emission cap of fill()
+ * reached): an open scene where little light comes back, or none reaches
+ * what the map is for; the estimates then rest on fewer photons */
+static void short_map(err_ctx *e, int frame, const char *which, size_t n, long want,
+                      long emitted)
+{
+    if (want > 0 && (long)n < want / 2)
+        err_warn(e, "frame %d: the %s photon map holds %zu of its %ld photons after %ld were "
+                 "emitted (little light %s); its estimates rest on fewer photons", frame, which,
+                 n, want, emitted,
+                 which[0] == 'g' ? "comes back to the surfaces in this scene"
+                                 : "reaches a diffuse surface through mirrors or glass");
+}
+
 int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int frame, ph_maps *maps,
              err_ctx *e)
 {
@@ -400,6 +498,10 @@ int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int fram
         return err_set(e, "out of memory tracing photons");
     if (!maps->has_caustic)
         pm_balance(&maps->caustic);
+    short_map(e, frame, "global", maps->global.n, s->opt.max_photon_count, maps->emitted_global);
+    if (maps->has_caustic && maps->emitted_caustic > 0)
+        short_map(e, frame, "caustic", maps->caustic.n, s->opt.max_caustic_photon_count,
+                  maps->emitted_caustic);
     pm_init(&maps->irradiance);
     if (s->opt.precompute_irradiance && s->opt.render_mode == RM_MONTE_CARLO &&
         precompute(s, maps))
@@ -509,8 +611,12 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, 
     double kd[3], ks[3], L[3];
     int front, k;
     out[0] = out[1] = out[2] = 0;
-    if (!sh_cast(s, fr, org, d, &h, out, c))
+    if (!sh_cast(s, fr, org, d, &h, out, c)) {
+        /* the sky straight through is direct light: the shadow rays' */
+        if (s->has_env)
+            out[0] = out[1] = out[2] = 0;
         return;
+    }
     m = &s->mats[h.mat];
     front = sh_facing(&h, d, &ngf, &n);
     sc_coefficients(s, &h, kd, ks);

@@ -68,6 +68,11 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         double kd[3], ks[3], kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
         int front;
         if (!sh_cast(s, fr, org, d, &h, bg, c)) {
+            /* camera rays and those after mirrors and glass see the
+             * background; after a diffuse or glossy bounce, the sky (no
+             * next event samples it) */
+            if (!count_emission)
+                sc_environment(s, bg);
             for (k = 0; k < 3; k++)
                 out[k] += beta[k] * bg[k];
             break;

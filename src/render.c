@@ -1032,14 +1032,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
                 js_v3(o, hi);
                 fputc(']', o);
             }
-            if (s->sc.camera != TDS_NONE) {
-                cs = p->camera[s->sc.camera];
-            } else {
-                cs.position = cam->position;
-                cs.target = cam->target;
-                cs.fov = 2400.0 / cam->lens;
-                cs.roll = cam->roll;
-            }
+            sc_camera_state(&s->sc, p, &cs);
             fprintf(o, "},\n  \"camera\":{\"name\":");
             js_str(o, cam->name);
             fprintf(o, ",\"position\":");

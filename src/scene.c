@@ -5,6 +5,7 @@
 #include "scene.h"
 
 #include "mc.h"
+#include "stage.h"
 
 #include <ctype.h>
 #include <dirent.h>
@@ -133,39 +134,6 @@ static int find_mat(const sc_scene *s, const char *name)
         if (!strcmp(s->mats[i].name, name))
             return i;
     return TDS_NONE;
-}
-static void frame_scene(sc_scene *s)
-{
-    const tds_file *f = s->tds;
-    mx_vec3 lo = mx_v3(1e300, 1e300, 1e300), hi = mx_v3(-1e300, -1e300, -1e300), c, dir;
-    double r, dist;
-    int i;
-    uint32_t v;
-    for (i = 0; i < f->nmeshes; i++)
-        for (v = 0; v < f->meshes[i].nverts; v++) {
-            const float *p = f->meshes[i].verts[v];
-            lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
-            hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
-        }
-    if (lo.x > hi.x)
-        lo = hi = mx_v3(0, 0, 0);
-    c = mx_scale3(mx_add(lo, hi), 0.5);
-    r = 0.5 * mx_len(mx_sub(hi, lo));
-    if (!(r > 0))
-        r = 1;
-    {
-        /* the narrower of the two fields of view must hold the sphere
-         * around the box */
-        double aspect = (double)s->opt.res_y / s->opt.res_x, half = atan(tan(24.0 * MX_PI / 180) *
-                                                                          fmin(1.0, aspect));
-        dist = 1.1 * r / sin(half);
-    }
-    dir = mx_norm(mx_v3(0, -1, 0.35));
-    memset(&s->default_camera, 0, sizeof s->default_camera);
-    snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
-    s->default_camera.lens = 50;                       /* 48 degrees */
-    s->default_camera.target = c;
-    s->default_camera.position = mx_add(c, mx_scale3(dir, dist));
 }
 static void analyse(sc_scene *s)
 {
@@ -360,8 +328,8 @@ static int build_lights(sc_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
     int i, c, on = 0;
-    /* one more than the file's, for a default light */
-    s->lights = calloc((size_t)f->nlights + 1, sizeof *s->lights);
+    /* two more than the file's, for the default lights */
+    s->lights = calloc((size_t)f->nlights + 2, sizeof *s->lights);
     if (!s->lights)
         return err_set(e, "%s: out of memory", f->path);
     for (i = 0; i < f->nlights; i++) {
@@ -377,16 +345,33 @@ static int build_lights(sc_scene *s, err_ctx *e)
     for (i = 0; i < s->nmats; i++)
         on += s->mats[i].is_light && s->mats[i].used;
     /* 3D Studio lights a scene without lights by default; so does this
-     * renderer (default_light 1): one white omni light at the camera */
+     * renderer (default_light 1): one white omni light at the camera (the
+     * thesis, default_light_rig camera), or a studio rig (stage.h) */
     if (!on && s->opt.default_light) {
-        sc_light *sl = &s->lights[s->nlights++];
-        memset(sl, 0, sizeof *sl);
-        sl->on = 1;
-        sl->node_light = TDS_NONE;
-        for (c = 0; c < 3; c++)
-            sl->power[c] = s->opt.light_power;
-        err_note(e, "%s: no light in the scene; a default light at the camera is used "
-                 "(default_light 0 turns it off)", f->path);
+        int studio = s->opt.default_light_rig == LIGHT_RIG_STUDIO;
+        int k, n = studio ? 2 : 1;
+        for (k = 0; k < n; k++) {
+            sc_light *sl = &s->lights[s->nlights++];
+            memset(sl, 0, sizeof *sl);
+            sl->on = 1;
+            sl->node_light = TDS_NONE;
+            sl->rig = !studio ? SC_RIG_CAMERA : k == 0 ? SC_RIG_KEY : SC_RIG_FILL;
+            for (c = 0; c < 3; c++) /* the rig's are set by st_place_rig */
+                sl->power[c] = s->opt.light_power;
+        }
+        if (studio && !s->has_env) {
+            s->has_env = 1;
+            for (c = 0; c < 3; c++)
+                s->env[c] = ST_SKY_RATIO * s->opt.light_power / 1000;
+        }
+        if (studio)
+            err_note(e, "%s: no light in the scene; a studio rig is used: a key light above "
+                     "the camera and to its left, a fill light on its right and a uniform "
+                     "sky (default_light_rig camera: one light at the camera; default_light "
+                     "0: none)", f->path);
+        else
+            err_note(e, "%s: no light in the scene; a default light at the camera is used "
+                     "(default_light 0 turns it off)", f->path);
     }
     return 0;
 }
@@ -490,20 +475,54 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
                 break;
             }
         if (s->camera == TDS_NONE) {
-            err_set(e, "%s: no camera named '%s' (the file has %d)", path, camera,
-                    s->tds->ncameras);
+            char names[512] = "";
+            for (i = 0; i < s->tds->ncameras && strlen(names) < 400; i++)
+                snprintf(names + strlen(names), sizeof names - strlen(names), "%s'%s'",
+                         i ? ", " : "", s->tds->cameras[i].name);
+            if (i < s->tds->ncameras)
+                snprintf(names + strlen(names), sizeof names - strlen(names), ", ...");
+            err_set(e, "%s: no camera named '%s' (the file has %s%s)", path, camera,
+                    s->tds->ncameras ? "" : "none", names);
             sc_release(s);
             return -1;
         }
     }
-    if (s->camera == TDS_NONE) {
-        frame_scene(s);
-        err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
+    for (i = 0; i < 3; i++) {
+        s->env[i] = s->opt.environment[i];
+        s->env_bg[i] = s->opt.environment_background[i];
     }
+    s->has_env = s->env[0] > 0 || s->env[1] > 0 || s->env[2] > 0;
+    s->has_env_bg = !isnan(s->env_bg[0]);
+    /* a provisional default camera, so that frames can be set while the
+     * real one is framed on the objects */
+    snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
+    s->default_camera.lens = ST_LENS;
+    s->default_camera.position = mx_v3(0, -1, 0);
     if (build_objects(s, e) || build_places(s, e) || build_areas(s, e) || build_lights(s, e)) {
         sc_release(s);
         return -1;
     }
+    if (s->camera == TDS_NONE) {
+        if (st_frame_camera(s, e)) {
+            sc_release(s);
+            return -1;
+        }
+        err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
+    }
+    for (i = 0; i < s->nlights; i++)
+        if (s->lights[i].rig == SC_RIG_KEY || s->lights[i].rig == SC_RIG_FILL) {
+            sc_frame *fr = sc_frame_new(s);
+            int first, last;
+            if (!fr) {
+                sc_release(s);
+                return err_set(e, "%s: out of memory", path);
+            }
+            tds_frames(s->tds, &first, &last);
+            sc_frame_set(s, fr, first);
+            st_place_rig(s, fr);
+            sc_frame_free(fr);
+            break;
+        }
     s->leave_out = !no_leave_out;
     if (!no_leave_out)
         analyse(s);
@@ -720,21 +739,14 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
         bv_build(&fr->top, fr->boxes, fr->live, n);
     }
     {
-        const tds_camera *cam = s->camera == TDS_NONE ? &s->default_camera : &f->cameras[s->camera];
+        tds_camera_state cs;
         mx_mat4 cf;
         sc_camera *sc = &fr->cam;
-        if (s->camera != TDS_NONE) {
-            const tds_camera_state *cs = &fr->pose->camera[s->camera];
-            sc->position = cs->position;
-            sc->target = cs->target;
-            sc->fov = cs->fov;
-            sc->roll = cs->roll;
-        } else {
-            sc->position = cam->position;
-            sc->target = cam->target;
-            sc->fov = 2400.0 / cam->lens;
-            sc->roll = cam->roll;
-        }
+        sc_camera_state(s, fr->pose, &cs);
+        sc->position = cs.position;
+        sc->target = cs.target;
+        sc->fov = cs.fov;
+        sc->roll = cs.roll;
         /* a field of view of 180 degrees or more (a lens under 13.3 mm)
          * has no pinhole image: it is clamped, and the renderer warns */
         sc->fov_clamped = !(sc->fov >= 0.1 && sc->fov <= 179);
@@ -750,8 +762,8 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
         const tds_light_state *ls;
         const tds_light *l;
         sc_light_state *st = &fr->lights[i];
-        if (s->lights[i].node_light == TDS_NONE) { /* the default light */
-            st->position = fr->cam.position;
+        if (s->lights[i].node_light == TDS_NONE) { /* a default light */
+            st->position = s->lights[i].rig == SC_RIG_CAMERA ? fr->cam.position : s->lights[i].pos;
             memcpy(st->power, s->lights[i].power, sizeof st->power);
             continue;
         }
@@ -910,10 +922,58 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
 
 void sc_background(const sc_scene *s, double bg[3])
 {
-    if (s->opt.background && s->tds->has_background)
+    if (s->has_env_bg)
+        memcpy(bg, s->env_bg, sizeof s->env_bg);
+    else if (s->opt.background && s->tds->has_background)
         memcpy(bg, s->tds->background, sizeof s->tds->background);
+    else if (s->has_env)
+        memcpy(bg, s->env, sizeof s->env);
     else
         bg[0] = bg[1] = bg[2] = 0;
+}
+
+void sc_environment(const sc_scene *s, double env[3])
+{
+    if (s->has_env)
+        memcpy(env, s->env, sizeof s->env);
+    else if (s->opt.background && s->tds->has_background)
+        memcpy(env, s->tds->background, sizeof s->tds->background);
+    else
+        env[0] = env[1] = env[2] = 0;
+}
+
+void sc_camera_state(const sc_scene *s, const tds_pose *pose, tds_camera_state *out)
+{
+    const cfg_options *o = &s->opt;
+    if (s->camera != TDS_NONE) {
+        *out = pose->camera[s->camera];
+    } else {
+        out->position = s->default_camera.position;
+        out->target = s->default_camera.target;
+        out->fov = 2400.0 / s->default_camera.lens;
+        out->roll = s->default_camera.roll;
+    }
+    if (!isnan(o->camera_position[0]))
+        out->position = mx_v3(o->camera_position[0], o->camera_position[1], o->camera_position[2]);
+    if (!isnan(o->camera_target[0]))
+        out->target = mx_v3(o->camera_target[0], o->camera_target[1], o->camera_target[2]);
+    if (o->camera_fov > 0)
+        out->fov = o->camera_fov;
+    else if (o->camera_lens > 0)
+        out->fov = 2400.0 / o->camera_lens;
+    if (!isnan(o->camera_roll))
+        out->roll = o->camera_roll;
+}
+
+int sc_frame_sphere(const sc_frame *fr, mx_vec3 *centre, double *radius)
+{
+    kd_box b;
+    if (!fr->top.nnodes)
+        return 0;
+    b = fr->top.nodes[0].box;
+    *centre = mx_scale3(mx_add(b.lo, b.hi), 0.5);
+    *radius = 0.5 * mx_len(mx_sub(b.hi, b.lo));
+    return isfinite(*radius) && *radius > 0;
 }
 
 void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3])

@@ -150,12 +150,57 @@ static void direct_area_lights(const sc_scene *s, const sc_frame *fr, const sc_h
     }
 }
 
+/* a uniform environment (sc_scene.env), each part of the BRDF sampled by
+ * its own shadow_ray_samples stratified directions that nothing blocks:
+ * the diffuse part by cosine-distributed ones (p = cos / pi: each adds
+ * kd L), the glossy part by the Phong lobe (each adds ks (n+2)/(n+1)
+ * cos L, as the path tracer's lobe sample); a cosine sample alone would
+ * find a narrow highlight only by chance */
+static void direct_environment(const sc_scene *s, const sc_frame *fr, const sc_hit *h,
+                               mx_vec3 n, mx_vec3 ngf, mx_vec3 wo, const double kd[3],
+                               const double ks[3], double ns, double out[3], sh_counters *c,
+                               rn_state *r)
+{
+    int j, k, part, m = s->opt.shadow_ray_samples;
+    mx_vec3 p = mx_add(h->p, mx_scale3(ngf, sh_offset(s, h->p)));
+    mx_vec3 axis = sh_reflect(mx_scale3(wo, -1), n);
+    double sum[3] = {0, 0, 0};
+    for (part = 0; part < 2; part++) {
+        const double *k3 = part ? ks : kd;
+        if (!(k3[0] > 0 || k3[1] > 0 || k3[2] > 0))
+            continue;
+        for (j = 0; j < m; j++) {
+            double u1, u2, j1 = rn_uniform(r), j2 = rn_uniform(r), w = 1;
+            mx_vec3 wi;
+            mc_stratum(j, m, j1, j2, &u1, &u2);
+            if (part) {
+                wi = mc_phong(axis, ns, u1, u2);
+                w = mx_dot(wi, n) * (ns + 2) / (ns + 1);
+            } else {
+                wi = mc_cosine(n, u1, u2);
+            }
+            if (mx_dot(ngf, wi) <= 0 || mx_dot(n, wi) <= 0)
+                continue;
+            c->rays++;
+            c->shadow_rays++;
+            if (sc_occluded(s, fr, p, wi, 0, HUGE_VAL, &c->tests))
+                continue;
+            for (k = 0; k < 3; k++)
+                sum[k] += k3[k] * w;
+        }
+    }
+    for (k = 0; k < 3; k++)
+        out[k] += s->env[k] * sum[k] / m;
+}
+
 void sh_direct(const sc_scene *s, const sc_frame *fr, const sc_hit *h, mx_vec3 n, mx_vec3 ngf,
                mx_vec3 wo, const double kd[3], const double ks[3], double ns, double out[3],
                sh_counters *c, rn_state *r)
 {
     direct_point_lights(s, fr, h, n, ngf, wo, kd, ks, ns, out, c);
     direct_area_lights(s, fr, h, n, ngf, wo, kd, ks, ns, out, c, r);
+    if (s->has_env)
+        direct_environment(s, fr, h, n, ngf, wo, kd, ks, ns, out, c, r);
 }
 
 void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,

@@ -1,0 +1,258 @@
+/* The default camera and light rig of files that bring none (stage.h). */
+#include "stage.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* frames sampled over the animation, and points kept per frame in all:
+ * the camera frames what the objects sweep, at a bounded cost */
+#define ST_FRAMES 16
+#define ST_POINTS 200000
+#define ST_DIRS 13
+
+typedef struct {
+    mx_vec3 *p;
+    size_t n, cap;
+} pointset;
+
+static int put(pointset *ps, mx_vec3 p)
+{
+    if (ps->n == ps->cap) {
+        size_t cap = ps->cap ? 2 * ps->cap : 4096;
+        mx_vec3 *q = realloc(ps->p, sizeof *q * cap);
+        if (!q)
+            return -1;
+        ps->p = q;
+        ps->cap = cap;
+    }
+    ps->p[ps->n++] = p;
+    return 0;
+}
+
+/* the 26 directions of a k-DOP (13 axes): a mesh's vertices extreme along
+ * them keep its outline when the rest are thinned out */
+static mx_vec3 dop_axis(int k)
+{
+    static const signed char a[ST_DIRS][3] = {{1, 0, 0},  {0, 1, 0},  {0, 0, 1}, {1, 1, 0},
+                                              {1, -1, 0}, {1, 0, 1},  {1, 0, -1}, {0, 1, 1},
+                                              {0, 1, -1}, {1, 1, 1},  {1, 1, -1}, {1, -1, 1},
+                                              {-1, 1, 1}};
+    return mx_v3(a[k][0], a[k][1], a[k][2]);
+}
+
+/* world points of the visible objects at up to ST_FRAMES frames: every
+ * vertex of small meshes, a stride of large ones plus their extremes */
+static int collect(const sc_scene *s, pointset *ps)
+{
+    const tds_file *f = s->tds;
+    int first, last, nf, k, i;
+    sc_frame *fr = sc_frame_new(s);
+    size_t budget;
+    if (!fr)
+        return -1;
+    tds_frames(f, &first, &last);
+    nf = (double)last - first + 1 > ST_FRAMES ? ST_FRAMES : last - first + 1;
+    budget = ST_POINTS / ((size_t)nf * (size_t)(s->nplaces ? s->nplaces : 1)) + 64;
+    for (k = 0; k < nf; k++) {
+        double t = nf > 1 ? first + ((double)last - first) * k / (nf - 1) : first;
+        sc_frame_set(s, fr, floor(t + 0.5));
+        for (i = 0; i < s->nplaces; i++) {
+            const sc_instance *in = &fr->inst[i];
+            const tds_mesh *m = &f->meshes[s->objs[s->places[i].obj].mesh];
+            uint32_t v, stride = (uint32_t)(m->nverts / budget + 1);
+            int d;
+            if (!in->visible || !m->nverts)
+                continue;
+            for (v = 0; v < m->nverts; v += stride)
+                if (put(ps, mx_point(in->ftw, mx_v3(m->verts[v][0], m->verts[v][1],
+                                                    m->verts[v][2]))))
+                    goto oom;
+            for (d = 0; stride > 1 && d < ST_DIRS; d++) {
+                mx_vec3 ax = dop_axis(d);
+                uint32_t lo = 0, hi = 0;
+                double dlo = HUGE_VAL, dhi = -HUGE_VAL;
+                for (v = 0; v < m->nverts; v++) {
+                    double t2 = ax.x * m->verts[v][0] + ax.y * m->verts[v][1] +
+                                ax.z * m->verts[v][2];
+                    if (t2 < dlo)
+                        dlo = t2, lo = v;
+                    if (t2 > dhi)
+                        dhi = t2, hi = v;
+                }
+                if (put(ps, mx_point(in->ftw, mx_v3(m->verts[lo][0], m->verts[lo][1],
+                                                    m->verts[lo][2]))) ||
+                    put(ps, mx_point(in->ftw, mx_v3(m->verts[hi][0], m->verts[hi][1],
+                                                    m->verts[hi][2]))))
+                    goto oom;
+            }
+        }
+    }
+    sc_frame_free(fr);
+    return 0;
+oom:
+    sc_frame_free(fr);
+    return -1;
+}
+
+/* half the larger projected span of the points seen from pos along the
+ * basis, in units of the half image (1: the points just fill it), and
+ * the projected centre; HUGE_VAL when a point is not in front */
+static double spread(const pointset *ps, mx_vec3 pos, const mx_vec3 basis[3], double tx,
+                     double ty, double *cx, double *cy)
+{
+    double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL;
+    size_t i;
+    for (i = 0; i < ps->n; i++) {
+        mx_vec3 q = mx_sub(ps->p[i], pos);
+        double z = mx_dot(q, basis[2]), x, y;
+        if (!(z > 0))
+            return HUGE_VAL;
+        x = mx_dot(q, basis[0]) / (z * tx);
+        y = mx_dot(q, basis[1]) / (z * ty);
+        x0 = fmin(x0, x);
+        x1 = fmax(x1, x);
+        y0 = fmin(y0, y);
+        y1 = fmax(y1, y);
+    }
+    *cx = 0.5 * (x0 + x1);
+    *cy = 0.5 * (y0 + y1);
+    return fmax(0.5 * (x1 - x0), 0.5 * (y1 - y0));
+}
+
+/* the thesis' default: the bounding sphere of the stored vertices, seen
+ * along +y from slightly above */
+static void front_view(sc_scene *s)
+{
+    const tds_file *f = s->tds;
+    mx_vec3 lo = mx_v3(1e300, 1e300, 1e300), hi = mx_v3(-1e300, -1e300, -1e300), c, dir;
+    double r, dist, aspect, half;
+    int i;
+    uint32_t v;
+    for (i = 0; i < f->nmeshes; i++)
+        for (v = 0; v < f->meshes[i].nverts; v++) {
+            const float *p = f->meshes[i].verts[v];
+            lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
+            hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
+        }
+    if (lo.x > hi.x)
+        lo = hi = mx_v3(0, 0, 0);
+    c = mx_scale3(mx_add(lo, hi), 0.5);
+    r = 0.5 * mx_len(mx_sub(hi, lo));
+    if (!(r > 0))
+        r = 1;
+    /* the narrower of the two fields of view must hold the sphere */
+    aspect = (double)s->opt.res_y / s->opt.res_x;
+    half = atan(tan(24.0 * MX_PI / 180) * fmin(1.0, aspect));
+    dist = 1.1 * r / sin(half);
+    dir = mx_norm(mx_v3(0, -1, 0.35));
+    s->default_camera.target = c;
+    s->default_camera.position = mx_add(c, mx_scale3(dir, dist));
+}
+
+int st_frame_camera(sc_scene *s, err_ctx *e)
+{
+    pointset ps = {NULL, 0, 0};
+    mx_vec3 lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    mx_vec3 c, back, basis[3], t;
+    double ex, ey, ez, az, el, tx, ty, d = 1, cx = 0, cy = 0;
+    size_t i;
+    int it;
+    memset(&s->default_camera, 0, sizeof s->default_camera);
+    snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
+    s->default_camera.lens = ST_LENS;
+    if (s->opt.default_camera == DEFAULT_CAMERA_FRONT) {
+        front_view(s);
+        return 0;
+    }
+    if (collect(s, &ps)) {
+        free(ps.p);
+        return err_set(e, "%s: out of memory framing the default camera", s->tds->path);
+    }
+    for (i = 0; i < ps.n; i++) {
+        lo = mx_v3(fmin(lo.x, ps.p[i].x), fmin(lo.y, ps.p[i].y), fmin(lo.z, ps.p[i].z));
+        hi = mx_v3(fmax(hi.x, ps.p[i].x), fmax(hi.y, ps.p[i].y), fmax(hi.z, ps.p[i].z));
+    }
+    if (!ps.n || !(mx_len(mx_sub(hi, lo)) > 0)) { /* nothing to see, or one point */
+        free(ps.p);
+        front_view(s);
+        return 0;
+    }
+    c = mx_scale3(mx_add(lo, hi), 0.5);
+    ex = hi.x - lo.x;
+    ey = hi.y - lo.y;
+    ez = hi.z - lo.z;
+    /* the side the long horizontal axis is seen across from: -y for an
+     * object long in x, +x for one long in y; then 35 degrees round to
+     * the right and 25 up (a tall object: 15) */
+    az = (ex >= ey ? -90.0 : 0.0) + 35.0;
+    el = ez > 1.5 * fmax(ex, ey) ? 15.0 : 25.0;
+    az *= MX_PI / 180;
+    el *= MX_PI / 180;
+    back = mx_v3(cos(el) * cos(az), cos(el) * sin(az), sin(el));
+    {
+        mx_mat4 cf = tds_camera_frame(back, mx_v3(0, 0, 0), 0);
+        basis[0] = mx_v3(cf.m[0][0], cf.m[1][0], cf.m[2][0]);
+        basis[1] = mx_v3(cf.m[0][1], cf.m[1][1], cf.m[2][1]);
+        basis[2] = mx_v3(-cf.m[0][2], -cf.m[1][2], -cf.m[2][2]);
+    }
+    tx = tan(0.5 * 2400.0 / ST_LENS * MX_PI / 180);
+    ty = tx * s->opt.res_y / s->opt.res_x;
+    t = c;
+    /* the distance at which the points fill ST_FILL of the image (the
+     * spread falls with distance: bisection), then the target moved so
+     * that they are centred; a few rounds settle both */
+    for (it = 0; it < 4; it++) {
+        double a = 0, b = mx_len(mx_sub(hi, lo));
+        int k;
+        for (k = 0; k < 200 && spread(&ps, mx_add(t, mx_scale3(back, b)), basis, tx, ty, &cx,
+                                      &cy) > ST_FILL;
+             k++)
+            b *= 2;
+        for (k = 0; k < 60; k++) {
+            double m = 0.5 * (a + b);
+            if (spread(&ps, mx_add(t, mx_scale3(back, m)), basis, tx, ty, &cx, &cy) > ST_FILL)
+                a = m;
+            else
+                b = m;
+        }
+        d = b;
+        spread(&ps, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy);
+        t = mx_add(t, mx_add(mx_scale3(basis[0], cx * tx * d), mx_scale3(basis[1], cy * ty * d)));
+    }
+    free(ps.p);
+    s->default_camera.target = t;
+    s->default_camera.position = mx_add(t, mx_scale3(back, d));
+    return 0;
+}
+
+void st_place_rig(sc_scene *s, const sc_frame *first)
+{
+    const sc_camera *cam = &first->cam;
+    mx_vec3 t = cam->target, back = mx_sub(cam->position, cam->target), z = mx_v3(0, 0, 1);
+    double d = mx_len(back), ek = MX_PI * s->opt.light_power / 1000;
+    int i, c;
+    if (!(d > 0)) { /* on its target: the camera's own axes, the scene's size */
+        d = s->extent > 0 ? s->extent : 1;
+        back = mx_scale3(cam->forward, -1);
+    } else {
+        back = mx_scale3(back, 1 / d);
+    }
+    for (i = 0; i < s->nlights; i++) {
+        sc_light *l = &s->lights[i];
+        mx_vec3 dir;
+        double r2;
+        if (!l->rig)
+            continue;
+        /* the key above the camera and to its left, the fill low on its
+         * right: shadows fall down and to the right, as in a studio */
+        dir = l->rig == SC_RIG_KEY
+                  ? mx_norm(mx_add(back, mx_add(mx_scale3(cam->right, -0.8), mx_scale3(z, 1.0))))
+                  : mx_norm(mx_add(back, mx_add(mx_scale3(cam->right, 1.0), mx_scale3(z, 0.15))));
+        l->pos = mx_add(t, mx_scale3(dir, d));
+        r2 = d * d;
+        /* I cos / r^2 = Phi / (4 pi r^2) at the target, facing the light */
+        for (c = 0; c < 3; c++)
+            l->power[c] = (l->rig == SC_RIG_KEY ? 1.0 : ST_FILL_RATIO) * ek * 4 * MX_PI * r2;
+    }
+}
