@@ -60,6 +60,8 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
 	python3 tests/cli/test_render.py ./r
+	python3 tests/cli/test_stage.py ./r
+	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stage.py build/asan/r
 	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
 	python3 tests/cli/test_batch.py ./r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r

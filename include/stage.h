@@ -4,8 +4,9 @@
  * Contract: st_frame_camera() sets s->default_camera from the objects as
  * the keyframer places them over the animation: a three-quarter view from
  * above and to the side (as 3D Studio's and Blender's default perspective
- * views), the long horizontal axis of the objects across the image, their
- * projected extent filling ST_FILL of the image in its tighter direction
+ * views), the long horizontal axis of the objects across the image, what
+ * they sweep over the animation filling ST_FILL of the image in its
+ * tighter direction (or their first frame, ST_FILL_ALONE)
  * (`default_camera front`: the thesis' view along +y that frames the
  * bounding sphere).  st_place_rig() puts the studio rig's key and fill
  * lights, fixed in the world, relative to the camera at the animation's
@@ -17,8 +18,12 @@
 
 #include "scene.h"
 
-/* part of the image's tighter direction the default camera fills */
+/* part of the image's tighter direction that what the objects sweep over
+ * the animation fills; when the first frame then fills less than
+ * ST_FILL_FIRST, the first frame alone is framed to ST_FILL_ALONE */
 #define ST_FILL 0.88
+#define ST_FILL_FIRST 0.75
+#define ST_FILL_ALONE 0.8
 /* the default camera's lens: 50 mm, a horizontal field of view of 48 degrees */
 #define ST_LENS 50.0
 

@@ -866,7 +866,34 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         }
         fputc('}', o);
     }
-    fprintf(o, "],\n\"area_lights\":[");
+    /* the lights a file without lights gets (default_light), and the
+     * environment, as the renderer will use them */
+    fprintf(o, "],\n\"default_lights\":[");
+    for (i = 0, fr = 0; i < s->sc.nlights; i++) {
+        const sc_light *l = &s->sc.lights[i];
+        static const char *const kind[] = {"", "camera", "key", "fill"};
+        if (l->node_light != TDS_NONE)
+            continue;
+        fprintf(o, "%s\n {\"kind\":\"%s\"", fr++ ? "," : "", kind[l->rig]);
+        if (l->rig != SC_RIG_CAMERA) {
+            fprintf(o, ",\"position\":");
+            js_vec(o, l->pos);
+        }
+        fprintf(o, ",\"power\":");
+        js_v3(o, l->power);
+        fputc('}', o);
+    }
+    fprintf(o, "],\n\"environment\":");
+    {
+        double env[3] = {0, 0, 0}, bg[3];
+        if (s->sc.has_env)
+            memcpy(env, s->sc.env, sizeof env);
+        js_v3(o, env);
+        sc_background(&s->sc, bg);
+        fprintf(o, ",\n\"background\":");
+        js_v3(o, bg);
+    }
+    fprintf(o, ",\n\"area_lights\":[");
     {
         int n = 0;
         for (i = 0; i < s->sc.nmats; i++)
@@ -939,11 +966,15 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         int nopt, k;
         const cfg_info *t = cfg_table(&nopt);
         for (k = 0; k < nopt; k++) {
-            char v[64];
+            char v[96];
             cfg_format(&s->sc.opt, k, v, sizeof v);
             fprintf(o, "%s\"%s\":", k ? "," : "", t[k].name);
             if (t[k].type == CFG_ENUM)
                 js_str(o, v);
+            else if (!strcmp(v, "none"))
+                fputs("null", o);
+            else if (t[k].type == CFG_VEC3)
+                js_v3(o, (const double *)((const char *)&s->sc.opt + t[k].offset));
             else
                 fputs(v, o);
         }

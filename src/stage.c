@@ -41,9 +41,10 @@ static mx_vec3 dop_axis(int k)
     return mx_v3(a[k][0], a[k][1], a[k][2]);
 }
 
-/* world points of the visible objects at up to ST_FRAMES frames: every
- * vertex of small meshes, a stride of large ones plus their extremes */
-static int collect(const sc_scene *s, pointset *ps)
+/* world points of the visible objects at up to max_frames frames spread
+ * over the animation (1: its first frame): every vertex of small meshes, a
+ * stride of large ones plus their extremes */
+static int collect(const sc_scene *s, int max_frames, pointset *ps)
 {
     const tds_file *f = s->tds;
     int first, last, nf, k, i;
@@ -52,7 +53,7 @@ static int collect(const sc_scene *s, pointset *ps)
     if (!fr)
         return -1;
     tds_frames(f, &first, &last);
-    nf = (double)last - first + 1 > ST_FRAMES ? ST_FRAMES : last - first + 1;
+    nf = (double)last - first + 1 > max_frames ? max_frames : last - first + 1;
     budget = ST_POINTS / ((size_t)nf * (size_t)(s->nplaces ? s->nplaces : 1)) + 64;
     for (k = 0; k < nf; k++) {
         double t = nf > 1 ? first + ((double)last - first) * k / (nf - 1) : first;
@@ -150,14 +151,42 @@ static void front_view(sc_scene *s)
     s->default_camera.position = mx_add(c, mx_scale3(dir, dist));
 }
 
+/* the distance along back at which the points fill `fill` of the image
+ * (the spread falls with distance: bisection), the target *t moved so
+ * that they are centred; a few rounds settle both */
+static double fit(const pointset *ps, mx_vec3 back, const mx_vec3 basis[3], double tx, double ty,
+                  double size, double fill, mx_vec3 *t)
+{
+    double d = size, cx = 0, cy = 0;
+    int it;
+    for (it = 0; it < 4; it++) {
+        double a = 0, b = size;
+        int k;
+        for (k = 0; k < 200 && spread(ps, mx_add(*t, mx_scale3(back, b)), basis, tx, ty, &cx,
+                                      &cy) > fill;
+             k++)
+            b *= 2;
+        for (k = 0; k < 60; k++) {
+            double m = 0.5 * (a + b);
+            if (spread(ps, mx_add(*t, mx_scale3(back, m)), basis, tx, ty, &cx, &cy) > fill)
+                a = m;
+            else
+                b = m;
+        }
+        d = b;
+        spread(ps, mx_add(*t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy);
+        *t = mx_add(*t, mx_add(mx_scale3(basis[0], cx * tx * d), mx_scale3(basis[1], cy * ty * d)));
+    }
+    return d;
+}
+
 int st_frame_camera(sc_scene *s, err_ctx *e)
 {
-    pointset ps = {NULL, 0, 0};
+    pointset all = {NULL, 0, 0}, one = {NULL, 0, 0};
     mx_vec3 lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
-    mx_vec3 c, back, basis[3], t;
-    double ex, ey, ez, az, el, tx, ty, d = 1, cx = 0, cy = 0;
+    mx_vec3 back, basis[3], t;
+    double ex, ey, ez, az, el, tx, ty, d, cx, cy, size, off;
     size_t i;
-    int it;
     memset(&s->default_camera, 0, sizeof s->default_camera);
     snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
     s->default_camera.lens = ST_LENS;
@@ -165,28 +194,32 @@ int st_frame_camera(sc_scene *s, err_ctx *e)
         front_view(s);
         return 0;
     }
-    if (collect(s, &ps)) {
-        free(ps.p);
+    if (collect(s, ST_FRAMES, &all) || collect(s, 1, &one)) {
+        free(all.p);
+        free(one.p);
         return err_set(e, "%s: out of memory framing the default camera", s->tds->path);
     }
-    for (i = 0; i < ps.n; i++) {
-        lo = mx_v3(fmin(lo.x, ps.p[i].x), fmin(lo.y, ps.p[i].y), fmin(lo.z, ps.p[i].z));
-        hi = mx_v3(fmax(hi.x, ps.p[i].x), fmax(hi.y, ps.p[i].y), fmax(hi.z, ps.p[i].z));
+    for (i = 0; i < all.n; i++) {
+        lo = mx_v3(fmin(lo.x, all.p[i].x), fmin(lo.y, all.p[i].y), fmin(lo.z, all.p[i].z));
+        hi = mx_v3(fmax(hi.x, all.p[i].x), fmax(hi.y, all.p[i].y), fmax(hi.z, all.p[i].z));
     }
-    if (!ps.n || !(mx_len(mx_sub(hi, lo)) > 0)) { /* nothing to see, or one point */
-        free(ps.p);
+    size = mx_len(mx_sub(hi, lo));
+    if (!one.n || !(size > 0)) { /* nothing to see at the start, or one point */
+        free(all.p);
+        free(one.p);
         front_view(s);
         return 0;
     }
-    c = mx_scale3(mx_add(lo, hi), 0.5);
     ex = hi.x - lo.x;
     ey = hi.y - lo.y;
     ez = hi.z - lo.z;
-    /* the side the long horizontal axis is seen across from: -y for an
-     * object long in x, +x for one long in y; then 35 degrees round to
-     * the right and 25 up (a tall object: 15) */
-    az = (ex >= ey ? -90.0 : 0.0) + 35.0;
-    el = ez > 1.5 * fmax(ex, ey) ? 15.0 : 25.0;
+    /* seen across the long horizontal axis: from -y for an object long in
+     * x, from +x for one long in y; then round to the right (35 degrees,
+     * 20 for an object more than three times as long as it is wide) and
+     * up (25 degrees; 15 for a tall one, 20 for a long one) */
+    off = fmax(ex, ey) > 3 * fmin(ex, ey) ? 20.0 : 35.0;
+    az = (ex >= ey ? -90.0 : 0.0) + off;
+    el = ez > 1.5 * fmax(ex, ey) ? 15.0 : off < 30 ? 20.0 : 25.0;
     az *= MX_PI / 180;
     el *= MX_PI / 180;
     back = mx_v3(cos(el) * cos(az), cos(el) * sin(az), sin(el));
@@ -198,29 +231,17 @@ int st_frame_camera(sc_scene *s, err_ctx *e)
     }
     tx = tan(0.5 * 2400.0 / ST_LENS * MX_PI / 180);
     ty = tx * s->opt.res_y / s->opt.res_x;
-    t = c;
-    /* the distance at which the points fill ST_FILL of the image (the
-     * spread falls with distance: bisection), then the target moved so
-     * that they are centred; a few rounds settle both */
-    for (it = 0; it < 4; it++) {
-        double a = 0, b = mx_len(mx_sub(hi, lo));
-        int k;
-        for (k = 0; k < 200 && spread(&ps, mx_add(t, mx_scale3(back, b)), basis, tx, ty, &cx,
-                                      &cy) > ST_FILL;
-             k++)
-            b *= 2;
-        for (k = 0; k < 60; k++) {
-            double m = 0.5 * (a + b);
-            if (spread(&ps, mx_add(t, mx_scale3(back, m)), basis, tx, ty, &cx, &cy) > ST_FILL)
-                a = m;
-            else
-                b = m;
-        }
-        d = b;
-        spread(&ps, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy);
-        t = mx_add(t, mx_add(mx_scale3(basis[0], cx * tx * d), mx_scale3(basis[1], cy * ty * d)));
+    /* the whole animation in view; but where the objects sweep much more
+     * than they fill at the first frame (a box swung round a far pivot),
+     * the first frame framed instead, a little looser */
+    t = mx_scale3(mx_add(lo, hi), 0.5);
+    d = fit(&all, back, basis, tx, ty, size, ST_FILL, &t);
+    if (spread(&one, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy) < ST_FILL_FIRST) {
+        t = mx_scale3(mx_add(lo, hi), 0.5);
+        d = fit(&one, back, basis, tx, ty, size, ST_FILL_ALONE, &t);
     }
-    free(ps.p);
+    free(all.p);
+    free(one.p);
     s->default_camera.target = t;
     s->default_camera.position = mx_add(t, mx_scale3(back, d));
     return 0;

@@ -1,0 +1,389 @@
+#!/usr/bin/env python3
+"""What a file that brings no camera or light gets, and the environment.
+
+    python3 tests/cli/test_stage.py ./r        (from the repository root)
+
+* The default camera frames every real test file without a camera: the
+  object spans at least 70 % of the image in one direction and touches no
+  border; a long thin object lies across the image.
+* camera_* options place a camera on any file (checked against the file's
+  own camera and against --info); an unknown --camera lists the names.
+* The studio rig: key and fill fixed in the world (photon maps shared over
+  a camera animation), shadows from the key.
+* The environment, against analytic values: a Lambertian quad of
+  reflectance 0.5 under a uniform sky of radiance 1 has radiance 0.5 in
+  every mode, and the background shows the sky (or
+  environment_background); inside a closed box the sky gives nothing; in an
+  open box the photon modes agree with the path tracer.
+* Photon emission aimed at the scene: an open scene far from its light
+  fills its global map (and warns when it cannot), with the same mean
+  image as unaimed emission.
+Ends with "N passed, N failed".
+"""
+import json
+import os
+import re
+import struct
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+SCENES = [os.path.join(ROOT, "scenes", "assimp", "3DS"),
+          os.path.join(os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared")),
+                       "scenes", "assimp", "3DS")]
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+from harness import check, run_all  # noqa: E402
+import mk3ds  # noqa: E402
+
+
+def real_files():
+    """the real .3ds test files, by name (the project's copy first)"""
+    seen = {}
+    for d in SCENES:
+        if os.path.isdir(d):
+            for n in sorted(os.listdir(d)):
+                if n.lower().endswith(".3ds") and n not in seen:
+                    seen[n] = os.path.join(d, n)
+    return seen
+
+
+def run(*args, cwd=None):
+    p = subprocess.run([R] + [str(a) for a in args], capture_output=True, text=True, cwd=cwd)
+    return p.returncode, p.stdout, p.stderr
+
+
+def read_hdr(path):
+    """(w, h, pixels as a flat list of (r, g, b)), rows from the top, read by
+    pfstools (an independent RGBE reader)"""
+    pfm = subprocess.run("pfsinrgbe '%s' | pfsoutpfm -" % path, shell=True, check=True,
+                         capture_output=True).stdout
+    _, rest = pfm.split(b"\n", 1)
+    dims, rest = rest.split(b"\n", 1)
+    scale, data = rest.split(b"\n", 1)
+    w, h = map(int, dims.split())
+    fmt = "<" if float(scale) < 0 else ">"
+    v = struct.unpack(fmt + "%df" % (w * h * 3), data[:w * h * 12])
+    px = [v[3 * i:3 * i + 3] for i in range(w * h)]
+    rows = [px[y * w:(y + 1) * w] for y in range(h)][::-1]  # PFM: bottom row first
+    return w, h, [p for row in rows for p in row]
+
+
+def coverage(w, h, px, bg=(0, 0, 0)):
+    """bounding box of the pixels that differ from the background"""
+    xs, ys = [], []
+    for i, p in enumerate(px):
+        if any(abs(p[c] - bg[c]) > 1e-6 for c in range(3)):
+            xs.append(i % w)
+            ys.append(i // w)
+    if not xs:
+        return None
+    return min(xs), max(xs), min(ys), max(ys)
+
+
+def info(path, *extra):
+    rc, out, err = run("--info", "-f", "0:0", *(list(extra) + [path]))
+    return json.loads(out) if rc == 0 else None
+
+
+def test_default_camera_frames(tmp):
+    """every real file without a camera, and two made ones: a thin rod long in
+    y (seen end-on by the thesis' view along +y) and one long in x"""
+    files = {n: p for n, p in real_files().items()}
+    rod_y = os.path.join(tmp, "rod_y.3ds")
+    rod_x = os.path.join(tmp, "rod_x.3ds")
+    for path, size in ((rod_y, (7, 116, 9)), (rod_x, (116, 7, 9))):
+        s = mk3ds.Scene("rod")
+        s.add(mk3ds.Material("Grey", (0.6, 0.6, 0.6)))
+        v, f = mk3ds.box(*size)
+        s.add(mk3ds.Mesh("Rod", v, f, "Grey", pos=[(0, (3, 40, 5))]))
+        s.write(path)
+        files[os.path.basename(path)] = path
+    tested = 0
+    for name, path in sorted(files.items()):
+        d = info(path)
+        if d is None or d["cameras"]:
+            continue
+        out = os.path.join(tmp, "cam_" + name)
+        # a black background and direct light only: the object is every pixel
+        # that is not exactly 0 (the sky lights every surface a little)
+        rc, _, err = run("--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=160",
+                         "--set", "res_y=120", "--set", "environment_background=0",
+                         "--set", "pixel_samples=1", "-f", "0:0", "-o", out, path)
+        if rc:
+            check(False, "%s renders: %s" % (name, err))
+            continue
+        w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+        box = coverage(w, h, px)
+        if box is None:
+            check(False, "%s: the default camera sees the object" % name)
+            continue
+        x0, x1, y0, y1 = box
+        fx, fy = (x1 - x0 + 1) / w, (y1 - y0 + 1) / h
+        tested += 1
+        check(max(fx, fy) >= 0.70, "%s: the object spans %.0f %% x %.0f %% of the frame, "
+              "at least 70 %% in one direction" % (name, 100 * fx, 100 * fy))
+        check(x0 > 0 and y0 > 0 and x1 < w - 1 and y1 < h - 1,
+              "%s: the object is not cut by the border (%s)" % (name, box))
+        if name.startswith("rod"):
+            check(x1 - x0 > 3 * (y1 - y0), "%s: a thin object lies across the image "
+                  "(%d x %d pixels)" % (name, x1 - x0 + 1, y1 - y0 + 1))
+        # the thesis' view is kept behind profile thesis
+        if name == "rod_y.3ds":
+            rc, _, _ = run("--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=160",
+                           "--set", "res_y=120", "--set", "profile=thesis", "-f", "0:0",
+                           "-o", out + "_thesis", path)
+            w2, h2, px2 = read_hdr(os.path.join(out + "_thesis", "frame_0000.hdr"))
+            b2 = coverage(w2, h2, px2)
+            check(rc == 0 and b2 and b2[1] - b2[0] < 0.3 * w2,
+                  "profile thesis: the rod is seen end-on along +y, as before (%s)" % (b2,))
+    check(tested >= 8, "the camera framing was checked on %d files without a camera" % tested)
+
+
+def test_camera_options(tmp):
+    cornell = os.path.join(ROOT, "scenes", "cornell", "cornell.3ds")
+    d = info(cornell)
+    cam = [c for c in d["cameras"] if c["selected"]][0]
+    base = ["--set", "res_x=40", "--set", "res_y=40", "-f", "0:0"]
+    rc1, _, _ = run(*(base + ["-o", os.path.join(tmp, "c0"), cornell]))
+    same = ["--set", "camera_position=%.9g,%.9g,%.9g" % tuple(cam["position"]),
+            "--set", "camera_target=%.9g,%.9g,%.9g" % tuple(cam["target"]),
+            "--set", "camera_fov=%.17g" % cam["fov"], "--set", "camera_roll=%.17g" % cam["roll"]]
+    rc2, _, _ = run(*(base + same + ["-o", os.path.join(tmp, "c1"), cornell]))
+    a = open(os.path.join(tmp, "c0", "frame_0000.hdr"), "rb").read()
+    b = open(os.path.join(tmp, "c1", "frame_0000.hdr"), "rb").read()
+    check(rc1 == 0 and rc2 == 0 and a == b,
+          "camera_* set to the file's own camera renders the same bits")
+    moved = ["--set", "camera_position=1,-20,8", "--set", "camera_target=5,5,3",
+             "--set", "camera_lens=35", "--set", "camera_roll=10"]
+    e = info(cornell, *moved)
+    rc, out, _ = run("--info", "-f", "0:0", *(moved + [cornell]))
+    c = json.loads(out)["frames_eval"][0]["camera"]
+    check(c["position"] == [1, -20, 8] and c["target"] == [5, 5, 3] and
+          abs(c["fov"] - 2400 / 35) < 1e-6 and c["roll"] == 10,
+          "--info reports the camera the options place: %s" % c)
+    c2 = json.loads(run("--info", "-f", "0:0", "--set", "camera_fov=30", "--set",
+                        "camera_lens=35", cornell)[1])["frames_eval"][0]["camera"]
+    check(c2["fov"] == 30, "camera_fov wins over camera_lens")
+    # a file without a camera takes the options' camera too
+    fels = real_files().get("fels.3ds")
+    if fels:
+        c3 = json.loads(run("--info", "-f", "0:0", "--set", "camera_position=0,-50,10",
+                            fels)[1])["frames_eval"][0]["camera"]
+        check(c3["position"] == [0, -50, 10] and c3["name"] == "(default)",
+              "camera_position moves the default camera, which keeps its target: %s" % c3)
+    rc, _, err = run("--camera", "Nope", "--info", real_files()["CameraRollAnim.3ds"])
+    check(rc == 1 and "'Camera01'" in err and "no camera named 'Nope'" in err and
+          len(err.strip().splitlines()) == 1,
+          "an unknown --camera lists the names the file has: %s" % err.strip())
+    for bad in ("1,2", "x", "1,2,3,4"):
+        rc, _, err = run("--set", "camera_position=" + bad, "--info", cornell)
+        check(rc == 2 and "camera_position" in err, "camera_position=%s is refused" % bad)
+
+
+def quad_scene(path, closed=False, open_box=False):
+    """a 2 x 2 quad facing the camera from -y (or, closed, inside a box that
+    shuts out the sky; open_box: a box without its top, seen from above),
+    reflectance 0.5 from the .3de (linear in both profiles)"""
+    s = mk3ds.Scene("q")
+    s.add(mk3ds.Material("Half", (0.5, 0.5, 0.5)))
+    if open_box:
+        for name, c, facing in (("Floor", (0, 0, -1), "+z"), ("W1", (-1, 0, 0), "+x"),
+                                ("W2", (1, 0, 0), "-x"), ("W3", (0, -1, 0), "+y"),
+                                ("W4", (0, 1, 0), "-y")):
+            s.add(mk3ds.quad_mesh(name, 2, 2, "Half", c, facing))
+        s.add(mk3ds.Camera("Cam", [(0, (0.3, -0.4, 6))], [(0, (0, 0, -1))], lens=60))
+    else:
+        s.add(mk3ds.quad_mesh("Quad", 2, 2, "Half", (0, 0, 0), "-y"))
+        s.add(mk3ds.Camera("Cam", [(0, (0, -6, 0))], [(0, (0, 0, 0))], lens=50))
+        if closed:  # a closed box round quad and camera, faces inward
+            v, f = mk3ds.box(30, 30, 30)
+            s.add(mk3ds.Material("Black", (0, 0, 0)))
+            s.add(mk3ds.Mesh("Shut", v, [(a, c, b) for a, b, c in f], "Black"))
+    s.write(path)
+    with open(path[:-4] + ".3de", "w") as fp:
+        fp.write("mat Half\nkd 0.5 0.5 0.5\nmat Black\nkd 0 0 0\n")
+
+
+MODES = ("RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO", "RM_PATH_TRACING")
+
+
+def test_environment(tmp):
+    q = os.path.join(tmp, "quad.3ds")
+    quad_scene(q)
+    base = ["--set", "res_x=32", "--set", "res_y=32", "--set", "default_light=0",
+            "--set", "environment=1", "--set", "path_samples=64", "-f", "0:0"]
+    for m in MODES:
+        out = os.path.join(tmp, "env_" + m)
+        rc, _, err = run(*(base + ["--set", "render_mode=" + m, "-o", out, q]))
+        w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+        centre = px[(h // 2) * w + w // 2]
+        corner = px[0]
+        check(rc == 0 and all(abs(c - 0.5) < 0.01 for c in centre),
+              "%s: a Lambertian quad of 0.5 under a sky of 1 has radiance 0.5: %s" % (m, centre))
+        check(all(abs(c - 1) < 0.01 for c in corner),
+              "%s: the background shows the sky: %s" % (m, corner))
+    out = os.path.join(tmp, "env_bg")
+    run(*(base + ["--set", "render_mode=RM_DIRECT_LIGHT", "--set",
+                  "environment_background=0.25,0,0", "-o", out, q]))
+    w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+    check(all(abs(a - b) < 0.003 for a, b in zip(px[0], (0.25, 0, 0))) and
+          abs(px[(h // 2) * w + w // 2][0] - 0.5) < 0.01,
+          "environment_background is what camera rays see, the sky still lights: %s" % (px[0],))
+    # shut in: no sky light reaches the quad in any mode
+    c = os.path.join(tmp, "shut.3ds")
+    quad_scene(c, closed=True)
+    for m in MODES:
+        out = os.path.join(tmp, "shut_" + m)
+        rc, _, err = run(*(base + ["--set", "render_mode=" + m, "-o", out, c]))
+        w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+        check(rc == 0 and max(max(p) for p in px) == 0,
+              "%s: inside a closed box the sky gives no light (%s)" % (m, err.strip()[-200:]))
+
+
+def mean(px):
+    return sum(sum(p) for p in px) / (3.0 * len(px))
+
+
+def test_environment_open_box(tmp):
+    """interreflection of sky light: the photon modes' sky photons against a
+    path-traced reference"""
+    b = os.path.join(tmp, "bowl.3ds")
+    quad_scene(b, open_box=True)
+    base = ["--set", "res_x=24", "--set", "res_y=24", "--set", "default_light=0",
+            "--set", "environment=1", "--set", "environment_background=0", "-f", "0:0"]
+    ref_out = os.path.join(tmp, "bowl_pt")
+    run(*(base + ["--set", "render_mode=RM_PATH_TRACING", "--set", "path_samples=1024",
+                  "-o", ref_out, b]))
+    ref = mean(read_hdr(os.path.join(ref_out, "frame_0000.hdr"))[2])
+    direct = os.path.join(tmp, "bowl_dl")
+    run(*(base + ["--set", "render_mode=RM_DIRECT_LIGHT", "--set", "shadow_ray_samples=256",
+                  "-o", direct, b]))
+    dl = mean(read_hdr(os.path.join(direct, "frame_0000.hdr"))[2])
+    check(dl < 0.95 * ref, "the open box has indirect sky light: direct %.4f, path traced %.4f"
+          % (dl, ref))
+    for m in ("RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO"):
+        out = os.path.join(tmp, "bowl_" + m)
+        # enough photons that the kernel's bias at the box's edges stays small
+        rc, _, err = run(*(base + ["--set", "render_mode=" + m, "--set",
+                                   "shadow_ray_samples=64", "--set", "max_photon_count=100000",
+                                   "--set", "estimate_photon_count=100", "-o", out, b]))
+        v = mean(read_hdr(os.path.join(out, "frame_0000.hdr"))[2])
+        check(rc == 0 and abs(v - ref) < 0.05 * ref,
+              "%s: the open box's mean radiance %.4f is the path tracer's %.4f within 5 %%"
+              % (m, v, ref))
+
+
+def test_studio_rig(tmp):
+    files = real_files()
+    d = info(files["RotatingCube.3DS"])
+    kinds = [l["kind"] for l in d["default_lights"]]
+    check(kinds == ["key", "fill"] and d["environment"][0] > 0,
+          "a file without lights gets key, fill and sky: %s %s" % (kinds, d["environment"]))
+    t = info(files["RotatingCube.3DS"], "--set", "profile=thesis")
+    check([l["kind"] for l in t["default_lights"]] == ["camera"] and t["environment"] == [0, 0, 0],
+          "profile thesis: one light at the camera, no sky")
+    t = info(os.path.join(ROOT, "scenes", "cornell", "cornell.3ds"))
+    check(t["default_lights"] == [] and t["environment"] == [0, 0, 0],
+          "a file with a light gets no rig")
+    # the rig is fixed in the world: a camera animation's photon maps serve
+    # every frame (the thesis' light at the camera moves with it)
+    tca = files["TargetCameraAnim.3ds"]
+    base = ["--set", "res_x=16", "--set", "res_y=16", "--set", "max_photon_count=500",
+            "--set", "render_mode=RM_MONTE_CARLO_FAST", "-f", "0:3"]
+    rc, _, err = run(*(base + ["-o", os.path.join(tmp, "tca"), tca]))
+    check(rc == 0 and err.count("whose maps serve") == 3,
+          "the studio rig does not move with the camera: frames 1-3 reuse frame 0's maps")
+    rc, _, err = run(*(base + ["--set", "default_light_rig=camera", "-o",
+                               os.path.join(tmp, "tca2"), tca]))
+    check(rc == 0 and err.count("whose maps serve") == 0,
+          "the light at the camera moves with it: every frame traces its maps")
+    # shadows: a box on a floor, lit by the rig: the floor behind the box,
+    # away from the key (above left of the camera), is darker than in front
+    s = mk3ds.Scene("shadow")
+    s.add(mk3ds.Material("Grey", (0.7, 0.7, 0.7)))
+    s.add(mk3ds.quad_mesh("Floor", 20, 20, "Grey", (0, 0, 0), "+z"))
+    v, f = mk3ds.box(3, 3, 3)
+    s.add(mk3ds.Mesh("Box", v, f, "Grey", pos=[(0, (0, 0, 1.5))]))
+    s.add(mk3ds.Camera("Cam", [(0, (0, -25, 12))], [(0, (0, 0, 0))], lens=35))
+    p = os.path.join(tmp, "shadow.3ds")
+    s.write(p)
+    d = info(p)
+    key = [l for l in d["default_lights"] if l["kind"] == "key"][0]["position"]
+    check(key[0] < 0 and key[2] > 12, "the key is above the camera and to its left: %s" % key)
+    out = os.path.join(tmp, "shadow")
+    run("--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=64", "--set", "res_y=64",
+        "-o", out, p)
+    w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+    # project two floor points beside the box: (+3, 0) lies in the key's
+    # shadow (the key is at -x), (-3, 0) in its light
+    cam = info(p)["frames_eval"][0]["camera"] if "frames_eval" in info(p) else None
+    rc, o2, _ = run("--info", "-f", "0:0", p)
+    cam = json.loads(o2)["frames_eval"][0]["camera"]
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+    def at(pt):
+        import math
+        f = [cam["target"][i] - cam["position"][i] for i in range(3)]
+        n = math.sqrt(sum(c * c for c in f))
+        f = [c / n for c in f]
+        r = [f[1], -f[0], 0]
+        n = math.sqrt(sum(c * c for c in r))
+        r = [c / n for c in r]
+        u = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]]
+        q = [pt[i] - cam["position"][i] for i in range(3)]
+        z = sum(q[i] * f[i] for i in range(3))
+        t = math.tan(math.radians(cam["fov"]) / 2)
+        x = (sum(q[i] * r[i] for i in range(3)) / (z * t) + 1) * w / 2
+        y = (1 - sum(q[i] * u[i] for i in range(3)) / (z * t * h / w)) * h / 2
+        return px[int(y) * w + int(x)]
+    lit, shade = at((-2.6, 0, 0)), at((2.6, 0, 0))
+    check(sum(shade) < 0.6 * sum(lit),
+          "the key casts a shadow to the right of the box: %s in it, %s beside it" % (shade, lit))
+
+
+def test_photon_aim(tmp):
+    """an open scene far from its light: two quads at a right angle (light
+    comes back from one to the other) 200 units from an omni light"""
+    s = mk3ds.Scene("open")
+    s.add(mk3ds.Material("Grey", (0.7, 0.7, 0.7)))
+    s.add(mk3ds.quad_mesh("Floor", 4, 4, "Grey", (0, 0, 0), "+z"))
+    s.add(mk3ds.quad_mesh("Wall", 4, 4, "Grey", (0, 2, 2), "-y"))
+    s.add(mk3ds.Camera("Cam", [(0, (3, -9, 5))], [(0, (0, 0, 1))], lens=40))
+    s.add(mk3ds.Omni("Sun", [(0, (60, -120, 150))], multiplier=400))
+    p = os.path.join(tmp, "open.3ds")
+    s.write(p)
+    base = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "res_x=32", "--set",
+            "res_y=32", "--set", "max_photon_count=4000", "--set", "estimate_photon_count=100",
+            "--set", "max_search_dist=100", "-f", "0:0"]
+    rc, _, err = run(*(base + ["-o", os.path.join(tmp, "aim"), p]))
+    m = re.search(r"\((\d+) global, \d+ caustic photons; (\d+) and", err)
+    check(rc == 0 and m and int(m.group(1)) >= 2000 and "holds" not in err,
+          "aimed emission fills the open scene's global map: %s" % (str(m.groups()) if m else err))
+    rc2, _, err2 = run(*(base + ["--set", "photon_aim=0", "-o", os.path.join(tmp, "noaim"), p]))
+    m2 = re.search(r"\((\d+) global, \d+ caustic photons; (\d+) and", err2)
+    check(rc2 == 0 and m2 and int(m2.group(1)) < int(m.group(1)) and "photon map holds" in err2,
+          "without aiming it ends short and says so: %s" % (str(m2.groups()) if m2 else err2))
+    a = mean(read_hdr(os.path.join(tmp, "aim", "frame_0000.hdr"))[2])
+    b = mean(read_hdr(os.path.join(tmp, "noaim", "frame_0000.hdr"))[2])
+    # the same expected image: only the photons' number and noise differ
+    ref_out = os.path.join(tmp, "open_pt")
+    run("--set", "render_mode=RM_PATH_TRACING", "--set", "path_samples=256", "--set",
+        "res_x=32", "--set", "res_y=32", "-o", ref_out, p)
+    ref = mean(read_hdr(os.path.join(ref_out, "frame_0000.hdr"))[2])
+    check(abs(a - ref) < 0.05 * ref, "aimed photons give the path tracer's mean: %.5f vs %.5f"
+          % (a, ref))
+    check(abs(b - ref) < 0.1 * ref, "unaimed ones too, with fewer photons: %.5f vs %.5f"
+          % (b, ref))
+
+
+def main():
+    return run_all("r_stage_", [test_default_camera_frames, test_camera_options,
+                                test_environment, test_environment_open_box, test_studio_rig,
+                                test_photon_aim])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
