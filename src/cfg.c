@@ -71,8 +71,9 @@ static const cfg_info table[] = {
      "1: bilateral temporal filter (sec. 3.7.3-3.7.4)", 1, NULL},
     {"light_power", CFG_REAL, OFF(light_power), "1000", 0, 1e30, NULL,
      "watts of an omni or spot light of colour 1 and multiplier 1", 0, NULL},
-    {"pixel_samples", CFG_INT, OFF(pixel_samples), "1", 1, 1000000, NULL,
-     "stratified samples per pixel for anti-aliasing (1: pixel centre)", 0, NULL},
+    {"pixel_samples", CFG_INT, OFF(pixel_samples), "4", 1, 1000000, NULL,
+     "stratified samples per pixel for anti-aliasing (1: pixel centre); RM_PATH_TRACING "
+     "takes path_samples instead", 0, "1"},
     {"path_samples", CFG_INT, OFF(path_samples), "64", 1, BIG, NULL,
      "paths per pixel of RM_PATH_TRACING", 0, NULL},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,

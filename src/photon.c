@@ -17,6 +17,7 @@
 #define MAX_BOUNCES 256  /* trapped photons (TIR in a sphere) end here */
 #define NORMAL_COS 0.9   /* photons "of the same surface": normals within 26 degrees */
 #define GATHER_DEPTH 4   /* mirrors and glass followed by a gather ray */
+#define IRR_CANDIDATES 8 /* precomputed points looked at for the nearest on the surface */
 
 static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
 
@@ -368,6 +369,16 @@ static int any_specular(const sc_scene *s)
     return 0;
 }
 
+/* photons are stored only where kd > 0 (sec. 3.1.4) */
+static int any_diffuse(const sc_scene *s)
+{
+    int i;
+    for (i = 0; i < s->nmats; i++)
+        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || s->mats[i].tex.rgb))
+            return 1;
+    return 0;
+}
+
 static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
                 long want, unsigned long seed, int frame, long *emitted)
 {
@@ -485,20 +496,25 @@ int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int fram
 {
     double t0 = now();
     int first_hits = s->opt.render_mode == RM_MONTE_CARLO;
+    int stored = any_diffuse(s) || !s->leave_out; /* leave-out: no surface keeps a photon */
     memset(maps, 0, sizeof *maps);
     pm_init(&maps->global);
     pm_init(&maps->caustic);
-    if (fill(s, fr, &maps->global, FOR_GLOBAL, first_hits, s->opt.max_photon_count, seed, frame,
-             &maps->emitted_global))
+    if (stored && fill(s, fr, &maps->global, FOR_GLOBAL, first_hits, s->opt.max_photon_count,
+                       seed, frame, &maps->emitted_global))
         return err_set(e, "out of memory tracing photons");
-    maps->has_caustic = any_specular(s) || !s->leave_out;
+    if (!stored)
+        pm_balance(&maps->global);
+    maps->has_caustic = (any_specular(s) && stored) || !s->leave_out;
     if (maps->has_caustic &&
         fill(s, fr, &maps->caustic, FOR_CAUSTIC, 0, s->opt.max_caustic_photon_count, seed, frame,
              &maps->emitted_caustic))
         return err_set(e, "out of memory tracing photons");
     if (!maps->has_caustic)
         pm_balance(&maps->caustic);
-    short_map(e, frame, "global", maps->global.n, s->opt.max_photon_count, maps->emitted_global);
+    if (stored)
+        short_map(e, frame, "global", maps->global.n, s->opt.max_photon_count,
+                  maps->emitted_global);
     if (maps->has_caustic && maps->emitted_caustic > 0)
         short_map(e, frame, "caustic", maps->caustic.n, s->opt.max_caustic_photon_count,
                   maps->emitted_caustic);
@@ -544,15 +560,41 @@ static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec
     nn[1] = n.y;
     nn[2] = n.z;
     if (which == MAP_IRRADIANCE) {
-        if (pm_locate(map, x, nn, NORMAL_COS, 1, md * md, f, &r2) == 1) {
-            E[0] = f->p->power[0];
-            E[1] = f->p->power[1];
-            E[2] = f->p->power[2];
-            /* stored without its variance: that of a uniform density */
-            if (var)
-                *var = (E[0] * E[0] + E[1] * E[1] + E[2] * E[2]) *
-                       pm_relvar_uniform(s->opt.kernel_type, s->opt.estimate_photon_count);
+        /* the nearest precomputed point on this surface: of the few
+         * nearest, the nearest within PM_SLAB of its distance from the
+         * tangent plane (pm_irradiance's disc), so that a point across a
+         * thin wall or on a box above the floor never serves; where none
+         * does, the maps' own estimate */
+        int cnt = pm_locate(map, x, nn, NORMAL_COS, IRR_CANDIDATES, md * md, f, &r2), i;
+        const pm_photon *best = NULL;
+        double bd = HUGE_VAL;
+        for (i = 0; i < cnt; i++) {
+            const pm_photon *q = f[i].p;
+            double off = (q->pos[0] - x[0]) * nn[0] + (q->pos[1] - x[1]) * nn[1] +
+                         (q->pos[2] - x[2]) * nn[2];
+            if (off * off <= PM_SLAB * PM_SLAB * f[i].d2 && f[i].d2 < bd) {
+                bd = f[i].d2;
+                best = q;
+            }
         }
+        if (!best) {
+            double Ec[3], vc = 0;
+            int c;
+            irradiance(s, maps, MAP_GLOBAL, p, n, E, var);
+            irradiance(s, maps, MAP_CAUSTIC, p, n, Ec, var ? &vc : NULL);
+            for (c = 0; c < 3; c++)
+                E[c] += Ec[c];
+            if (var)
+                *var += vc;
+            return;
+        }
+        E[0] = best->power[0];
+        E[1] = best->power[1];
+        E[2] = best->power[2];
+        /* stored without its variance: that of a uniform density */
+        if (var)
+            *var = (E[0] * E[0] + E[1] * E[1] + E[2] * E[2]) *
+                   pm_relvar_uniform(s->opt.kernel_type, s->opt.estimate_photon_count);
         return;
     }
     if (k > 512) {

@@ -295,12 +295,16 @@ static void render_pixel(const job *j, int x, int y, sh_counters *c)
                     &r);
         n = 1;
     } else {
+        /* the anti-aliasing jitter is the same in every frame (its stream
+         * takes no frame: 2^40 is none), so that still edges do not shimmer over
+         * an animation; the rest of the sample is the frame's own */
+        rn_state rj = rn_seed(j->seed, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
         n = s->opt.pixel_samples;
         for (k = 0; k < n; k++) {
             double px = 0.5, py = 0.5;
             mx_vec3 d;
             if (n > 1) {
-                double j1 = rn_uniform(&r), j2 = rn_uniform(&r);
+                double j1 = rn_uniform(&rj), j2 = rn_uniform(&rj);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
             d = camera_ray(cam, j->w, j->h, x + px, y + py);

@@ -138,12 +138,13 @@ static int find_mat(const sc_scene *s, const char *name)
 static void analyse(sc_scene *s)
 {
     const cfg_options *o = &s->opt;
-    int i, specular = 0, lights = 0, point = 0;
+    int i, specular = 0, lights = 0, point = 0, diffuse = 0;
     for (i = 0; i < s->nmats; i++) {
         const sc_material *m = &s->mats[i];
         int c;
         if (!m->used)
             continue;
+        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || m->tex.rgb != NULL;
         for (c = 0; c < 3; c++)
             if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
                 specular = 1;
@@ -160,6 +161,9 @@ static void analyse(sc_scene *s)
         add_left(s, "caustic photon map", o->render_mode == RM_DIRECT_LIGHT
                                               ? "RM_DIRECT_LIGHT computes direct light only"
                                               : "RM_PATH_TRACING uses no photon maps");
+    } else if (!diffuse) {
+        add_left(s, "global photon map", "no surface is diffuse: photons are kept nowhere");
+        add_left(s, "caustic photon map", "no surface is diffuse: photons are kept nowhere");
     } else if (!specular) {
         add_left(s, "caustic photon map",
                  "no surface the lights can reach is specular, mirroring or transparent");

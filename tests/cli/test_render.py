@@ -100,9 +100,11 @@ def test_projection(tmp):
         ref = json.loads(subprocess.run([REF, path, str(frame), str(frame)], check=True,
                                         capture_output=True, text=True).stdout)["frames_eval"][0]
         out = os.path.join(tmp, name + str(frame))
+        # a black background: the studio rig's sky lights the object only
         p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=%d" % W,
-                            "--set", "res_y=%d" % H, "-f", "%d:%d" % (frame, frame), "-o", out,
-                            path], capture_output=True, text=True)
+                            "--set", "res_y=%d" % H, "--set", "environment_background=0",
+                            "-f", "%d:%d" % (frame, frame), "-o", out, path],
+                           capture_output=True, text=True)
         check(p.returncode == 0, "%s renders frame %d: %s" % (name, frame, p.stderr))
         if p.returncode:
             continue
@@ -341,9 +343,10 @@ def test_temporal_filtering(tmp):
     path = os.path.join(tmp, "room.3ds")
     with open(path, "wb") as fh:
         fh.write(box_room(8))
+    # pixel centres: the jitter of anti-aliasing would make frames differ too
     base = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "res_x=16", "--set", "res_y=16",
             "--set", "max_photon_count=2000", "--set", "estimate_photon_count=60",
-            "--no-leave-out"]
+            "--set", "pixel_samples=1", "--no-leave-out"]
 
     made = []
 
@@ -397,8 +400,13 @@ def test_temporal_filtering(tmp):
           sorted(os.listdir(ph2)) == ["photons_%04d.phm" % f for f in range(9)],
           "nothing moves: frame 0's maps serve all 9 frames (%d frames say so), every frame's "
           "file written" % len(left))
-    check(flicker(same) == 0 and abs(mean(same) - mean(plain)) < 0.05 * mean(plain),
-          "so no flicker at all, and the same mean: %g vs %g" % (mean(same), mean(plain)))
+    # one map's mean against five maps' mean: within three of one map's
+    # standard deviations, measured on the nine per-frame maps
+    per = [sum(plain[f][y][x][0] for y in range(16) for x in range(16)) / 256 for f in range(9)]
+    sd = math.sqrt(sum((v - sum(per) / 9) ** 2 for v in per) / 8)
+    check(flicker(same) == 0 and abs(mean(same) - mean(plain)) < 3 * sd * math.sqrt(1.2),
+          "so no flicker at all, and the same mean: %g vs %g (one map's sd %g)" %
+          (mean(same), mean(plain), sd))
     p = subprocess.run([R] + base + ["-f", "5:5", "-o", os.path.join(tmp, "room5"), path],
                        capture_output=True, text=True)
     check(p.returncode == 0 and open(os.path.join(tmp, "room5", "frame_0005.hdr"), "rb").read() ==

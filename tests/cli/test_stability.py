@@ -106,7 +106,11 @@ def test_scale_and_distance(tmp):
     cases = [("unit", 1.0, (0, 0, 0)), ("tiny", 1e-4, (0, 0, 0)), ("huge", 1e5, (0, 0, 0)),
              ("far", 1.0, (1e5, 1e5, 1e5))]
     box = mk3ds.box(3, 3, 4)
-    for mode, extra in (("RM_DIRECT_LIGHT", ["--set", "shadow_ray_samples=16"]),
+    # pixel centres: 'far' moves the area light's edges by float32 rounding,
+    # and an anti-aliasing sample that sees the light in one image and not
+    # in the other carries the light's whole radiance
+    for mode, extra in (("RM_DIRECT_LIGHT", ["--set", "shadow_ray_samples=16",
+                                             "--set", "pixel_samples=1"]),
                         ("RM_PATH_TRACING", ["--set", "path_samples=16"])):
         for tag, s, off in cases:
             sc = room("sc_" + tag, s, off, extra=[("Box", box[0], box[1], "White", (3.5, 6, 2))])
@@ -138,17 +142,20 @@ def test_light_inside_closed_box(tmp):
     v, f = mk3ds.box(2, 2, 2)
     sc = room("shut", area=False, omni=(5, 5, 5), extra=[("Shut", v, f, "White", (5, 5, 5))])
     path = write(tmp, sc, "lom Nothing 1 1 1 1\n")
-    for mode in MODES:
+    # RM_MONTE_CARLO with and without precomputed irradiance: its nearest
+    # point must lie on the surface looked up, not on the box above it
+    for mode, pre in [(m, "1") for m in MODES] + [("RM_MONTE_CARLO", "0")]:
         for dist in (("1", "4", "100") if "MONTE" in mode else ("100",)):
-            img, err = render(path, os.path.join(tmp, "shut_%s_%s" % (mode, dist)),
+            img, err = render(path, os.path.join(tmp, "shut_%s_%s_%s" % (mode, dist, pre)),
                               ["--set", "render_mode=" + mode, "--set", "path_samples=8",
                                "--set", "max_photon_count=5000", "--set", "background=0",
-                               "--set", "max_search_dist=" + dist])
+                               "--set", "max_search_dist=" + dist,
+                               "--set", "precompute_irradiance=" + pre])
             if img is None:
                 continue
             top = max(c for row in img for px in row for c in px)
-            check(top == 0, "%s, max_search_dist %s: the light stays inside its box (brightest "
-                            "pixel %g)" % (mode, dist, top))
+            check(top == 0, "%s, max_search_dist %s, precompute_irradiance %s: the light stays "
+                            "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
 
 
 def test_index_one_glass_is_invisible(tmp):
