@@ -22,7 +22,8 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import realfiles  # noqa: E402
 SCENES = [("cornell", "scenes/cornell/cornell.3ds", []),
           ("cornell 512x512, 4 samples", "scenes/cornell/cornell.3ds",
            ["--set", "res_x=512", "--set", "res_y=512", "--set", "pixel_samples=4"]),
@@ -117,7 +118,7 @@ def thesis_tables(f):
 
 PREVIEW = [("anim", "scenes/anim/anim.3ds", []),
            ("TargetCameraAnim.3ds, frames 0-100",
-            os.path.join(SHARED, "scenes", "assimp", "3DS", "TargetCameraAnim.3ds"),
+            realfiles.path("3DS/TargetCameraAnim.3ds"),
             ["-f", "0:100"]),
            ("cornell", "scenes/cornell/cornell.3ds", [])]
 PV_LINE = re.compile(r"^preview: frames (-?\d+) to (-?\d+) in .* \(([0-9.]+) s,")

@@ -23,12 +23,12 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import importlib.machinery  # noqa: E402
+import realfiles  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 R = os.path.join(ROOT, "r")
 conv = importlib.machinery.SourceFileLoader("conv", os.path.join(ROOT, "tools",
                                                                  "convergence")).load_module()
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
 PEAK = ("import resource, subprocess, sys, time; t = time.time(); "
         "p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
         "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, time.time() - t); "
@@ -83,7 +83,7 @@ CASES = [
     ("cornell with an unused %d x %d texture (generated)" % (TEX_SIZE, TEX_SIZE), textured_cornell,
      []),
     ("TargetCameraAnim.3ds, RM_MONTE_CARLO_FAST",
-     os.path.join(SHARED, "scenes", "assimp", "3DS", "TargetCameraAnim.3ds"),
+     realfiles.path("3DS/TargetCameraAnim.3ds"),
      ["--set", "render_mode=RM_MONTE_CARLO_FAST", "-f", "0:100"]),
 ]
 

@@ -26,11 +26,11 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import mk3ds  # noqa: E402
+import realfiles  # noqa: E402
 
 R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
 BRT = os.path.join(ROOT, "build", "release", "bench_rt")
 BKNN = os.path.join(ROOT, "build", "release", "bench_knn")
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
 IMG = os.path.join(ROOT, "doc", "images")
 LINE = re.compile(r"^frame -?\d+: ([0-9.]+) s, (\d+) rays, .*?, (\d+) triangle tests")
 # the thesis' tables 5.1/5.2: scene, triangles, intersections/s on an Athlon XP 2600+
@@ -145,7 +145,7 @@ def main():
         # ---- ray casting against Embree ----------------------------------
         scenes = [os.path.join(ROOT, "scenes", n, n + ".3ds") for n in
                   ("cornell", "cornell_area", "anim", "tf_caustic")]
-        scenes += [os.path.join(SHARED, "scenes", "assimp", "3DS", "fels.3ds")]
+        scenes += [realfiles.path("3DS/fels.3ds")]
         scenes += [p for n, p in rooms if not n.endswith("a")]
         meshes = [1000, 10000] if q else [1000, 10000, 100000, 1000000]
         res = "64" if q else "256"

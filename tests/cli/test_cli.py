@@ -7,7 +7,9 @@
 (build/release/l3ds_info, see tests/ref/), never with values printed by
 ./r itself; corrupted copies of the real files must give one error line
 naming the file and the byte offset, a non-zero status and no output.
-R_ASAN=1 runs the quick subset under the sanitizer build.
+R_ASAN=1 runs the quick subset under the sanitizer build.  The real files
+are the assimp test models of scenes/assimp/ (tools/realfiles.py says how
+R_SHARED or ../shared can add to them).
 Ends with the line "N passed, N failed".
 """
 import json
@@ -19,13 +21,13 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
-ASSIMP = os.path.join(SHARED, "scenes", "assimp")
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 ASAN = os.environ.get("R_ASAN") == "1"
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
 from harness import check, summary  # noqa: E402
+import realfiles  # noqa: E402
 
 
 def run(args, cwd=None):
@@ -42,11 +44,9 @@ def is_3ds(path):
 
 
 def real_files():
-    out = []
-    for d, _, names in os.walk(ASSIMP):
-        for n in sorted(names):
-            out.append(os.path.join(d, n))
-    return sorted(out)
+    """every file of the assimp test models (scenes/assimp/, tools/realfiles.py):
+    3DS/ with its textures, invalid/, LICENSE"""
+    return realfiles.files()
 
 
 def info(path, frames=None, extra=()):
@@ -93,7 +93,7 @@ def test_real_files_against_lib3ds():
         if rc:
             continue
         # lib3ds makes up a segment 0..100 for a file without keyframer;
-        # conventions.md: such a file is one frame, number 0
+        # doc/conventions.md: such a file is one frame, number 0
         check(d["frames"] == (ref["frames"] if d["keyframer"] else [0, 0]),
               "%s frames %s vs lib3ds %s" % (path, d["frames"], ref["frames"]))
         ours = {o["name"]: o for o in d["objects"]}
@@ -149,7 +149,7 @@ def test_matrices_against_lib3ds():
 
 def corrupt_copies(tmp):
     """(name, bytes) of damaged copies of a real file."""
-    src = open(os.path.join(ASSIMP, "3DS", "TargetCameraAnim.3ds"), "rb").read()
+    src = open(realfiles.path("3DS/TargetCameraAnim.3ds"), "rb").read()
     cases = []
     for cut in (3, 6, 100, 700, len(src) - 1):
         cases.append(("cut%d" % cut, src[:cut]))
@@ -178,7 +178,7 @@ def corrupt_copies(tmp):
 
 
 def test_malformed(tmp):
-    for path in corrupt_copies(tmp) + [os.path.join(ASSIMP, "invalid", "empty.3ds"),
+    for path in corrupt_copies(tmp) + [realfiles.path("invalid/empty.3ds"),
                                         os.path.join(tmp, "missing.3ds")]:
         rc, out, err = run(["--info", path])
         lines = err.strip().splitlines()
@@ -193,7 +193,7 @@ def test_malformed(tmp):
 def test_cfg_order(tmp):
     d = os.path.join(tmp, "cfgorder")
     os.makedirs(os.path.join(d, "sc"))
-    shutil.copy(os.path.join(ASSIMP, "3DS", "test1.3ds"), os.path.join(d, "sc", "s.3ds"))
+    shutil.copy(realfiles.path("3DS/test1.3ds"), os.path.join(d, "sc", "s.3ds"))
     with open(os.path.join(d, "default.cfg"), "w") as f:
         f.write("res_x 100\nres_y 50\nrecursion 7\n")
     with open(os.path.join(d, "sc", "s.cfg"), "w") as f:
@@ -222,7 +222,7 @@ def test_cfg_order(tmp):
 def test_3de(tmp):
     d = os.path.join(tmp, "tde")
     os.makedirs(d)
-    shutil.copy(os.path.join(ASSIMP, "3DS", "test1.3ds"), os.path.join(d, "s.3ds"))
+    shutil.copy(realfiles.path("3DS/test1.3ds"), os.path.join(d, "s.3ds"))
     rc, base, _ = info(os.path.join(d, "s.3ds"))
     mat = base["materials"][0]["name"]
     with open(os.path.join(d, "s.3de"), "w") as f:

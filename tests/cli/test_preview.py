@@ -22,10 +22,10 @@ import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
-A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
 from harness import check, run_all  # noqa: E402
+import realfiles  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
 
@@ -84,9 +84,9 @@ def disagree(a, b):
 
 
 CASES = [
-    ("TargetCameraAnim", os.path.join(A3DS, "TargetCameraAnim.3ds"), [0, 40, 100]),
-    ("CameraRollAnim", os.path.join(A3DS, "CameraRollAnim.3ds"), [0, 60, 120]),
-    ("RotatingCube", os.path.join(A3DS, "RotatingCube.3DS"), [0, 30]),
+    ("TargetCameraAnim", realfiles.path("3DS/TargetCameraAnim.3ds"), [0, 40, 100]),
+    ("CameraRollAnim", realfiles.path("3DS/CameraRollAnim.3ds"), [0, 60, 120]),
+    ("RotatingCube", realfiles.path("3DS/RotatingCube.3DS"), [0, 30]),
     ("anim without its omni", None, [0, 12, 23]),
 ]
 
@@ -180,7 +180,7 @@ def test_test_can_fail(tmp):
 def test_textures(tmp):
     """a textured cube's preview shows its texture: many colours on its faces,
     where the ray tracer shows them too"""
-    path = os.path.join(A3DS, "cube_with_diffuse_texture.3DS")
+    path = realfiles.path("3DS/cube_with_diffuse_texture.3DS")
     pv, res = masks(tmp, "tex", path, [0], [])
     img = read_png(os.path.join(pv, "preview", "frame_0000.png"))[2]
     hdr = read_hdr(os.path.join(tmp, "dl_tex_0", "frame_0000.hdr"))[2]

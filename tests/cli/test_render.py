@@ -6,7 +6,7 @@
 A rendered object's silhouette must match the projection of its vertices
 computed independently: vertex positions and the camera from lib3ds
 (build/release/l3ds_info, with the conventions' end-key correction), the
-pinhole projection of conventions.md written out here.  Frames are read
+pinhole projection of doc/conventions.md written out here.  Frames are read
 back with pfstools (pfsinrgbe | pfsoutpfm), an independent RGBE reader.
 Ends with "N passed, N failed".
 """
@@ -21,12 +21,12 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
-A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
 from harness import check, run_all  # noqa: E402
+import realfiles  # noqa: E402
 
 
 def read_hdr(path):
@@ -96,7 +96,7 @@ def test_projection(tmp):
     cases = [("TargetCameraAnim.3ds", 30), ("TargetCameraAnim.3ds", 75),
              ("CameraRollAnim.3ds", 60), ("CameraRollAnim.3ds", 120)]
     for name, frame in cases:
-        path = os.path.join(A3DS, name)
+        path = realfiles.path("3DS/" + name)
         ref = json.loads(subprocess.run([REF, path, str(frame), str(frame)], check=True,
                                         capture_output=True, text=True).stdout)["frames_eval"][0]
         out = os.path.join(tmp, name + str(frame))
@@ -126,8 +126,8 @@ def test_projection(tmp):
 
 
 def test_every_real_file_renders(tmp):
-    for name in sorted(os.listdir(A3DS)):
-        path = os.path.join(A3DS, name)
+    for path in realfiles.files("3DS"):
+        name = os.path.basename(path)
         with open(path, "rb") as fh:
             if fh.read(2) != b"MM":
                 continue
@@ -486,7 +486,7 @@ def test_leave_out(tmp):
           "--info on tf_move lists what it leaves out: %s" % sorted(left))
     # a camera-only animation lit by the default light at the camera: the
     # light moves with it; the point light is there
-    a3 = os.path.join(A3DS, "CameraRollAnim.3ds")
+    a3 = realfiles.path("3DS/CameraRollAnim.3ds")
     p = subprocess.run([R, "--info", "--set", "render_mode=RM_MONTE_CARLO_FAST", a3],
                        capture_output=True, text=True)
     left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}

@@ -21,6 +21,7 @@ R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mk3ds  # noqa: E402
+import realfiles  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
 MODES = ["RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO", "RM_PATH_TRACING"]
@@ -300,8 +301,7 @@ def test_shared_photon_maps(tmp):
     temporal window: frames share one set of maps, the window's cache
     holds and frees shared maps (run under ASan too: no leak, no double
     free), and every frame is written."""
-    a3 = os.path.join(os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared")),
-                      "scenes", "assimp", "3DS", "TargetCameraAnim.3ds")
+    a3 = realfiles.path("3DS/TargetCameraAnim.3ds")
     out = os.path.join(tmp, "shared")
     p = subprocess.run([R, "-o", out, "-f", "80:110", "--set", "res_x=8", "--set", "res_y=8",
                         "--set", "render_mode=RM_MONTE_CARLO_FAST",

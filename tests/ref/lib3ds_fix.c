@@ -5,7 +5,7 @@
 #include <lib3ds/quat.h>
 #include <lib3ds/tracks.h>
 
-/* conventions.md: an end key's tangent is the half chord (the TCB weights
+/* doc/conventions.md: an end key's tangent is the half chord (the TCB weights
  * with the missing chord zero); lib3ds uses the full chord.  Correct
  * lib3ds' keys by that rule before comparing. */
 static void fix_lin3(Lib3dsLin3Track *t)

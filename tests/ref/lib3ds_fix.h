@@ -1,4 +1,4 @@
-/* lib3ds as an independent reference, corrected where conventions.md says
+/* lib3ds as an independent reference, corrected where doc/conventions.md says
  * it is wrong: l3fix_nodes() gives the end keys of every spline of the node
  * tree the half-chord tangents of the conventions (lib3ds uses the full
  * chord).  Test-only code, shared by the unit tests and l3ds_info. */

@@ -1,5 +1,6 @@
-/* Unit tests (Check).  Run from the repository root; R_SHARED points at
- * the shared folder with the real scenes (default ../shared). */
+/* Unit tests (Check).  Run from the repository root: the real scenes are
+ * the project's scenes/assimp/3DS, plus those of a shared folder that the
+ * project lacks (R_SHARED, default ../shared when it is there; util.c). */
 #include <stdlib.h>
 
 #include "util.h"

@@ -33,7 +33,7 @@ START_TEST(thesis_defaults)
     ck_assert_int_eq(o.temporal_filter_size, 7);
     ck_assert(o.temporal_filter_alpha == 0.33);
     ck_assert_int_eq(o.bilateral, 0);
-    /* conventions.md */
+    /* doc/conventions.md */
     ck_assert(o.light_power == 1000);
     ck_assert_int_eq(o.pixel_samples, 1);
     ck_assert_int_eq(o.background, 0);

@@ -278,7 +278,7 @@ START_TEST(threads_do_not_change_the_image)
     rd_render_options ro;
     rd_frame_stats st;
     img_rgb a, b2, c;
-    snprintf(path, sizeof path, "%s/test1.3ds", ut_scene_dir());
+    snprintf(path, sizeof path, "%s", ut_real_file("test1.3ds"));
     cfg_defaults(&o);
     o.render_mode = RM_DIRECT_LIGHT;
     o.res_x = 61;

@@ -2,7 +2,7 @@
  * against lib3ds (an independent reader), the ground truth inside every
  * file (at the saved current time each mesh node's N T(-pivot) is the mesh's
  * own local matrix), the keyframer against lib3ds' evaluation with the end
- * keys lib3ds gets wrong corrected by the rule of conventions.md, and the
+ * keys lib3ds gets wrong corrected by the rule of doc/conventions.md, and the
  * smoothing-group normals against lib3ds_mesh_calculate_normals. */
 #include <math.h>
 #include <stdio.h>
@@ -163,7 +163,7 @@ START_TEST(counts_match_lib3ds)
 }
 END_TEST
 
-/* At the saved current time N(f) T(-pivot) is M_local (conventions.md). */
+/* At the saved current time N(f) T(-pivot) is M_local (doc/conventions.md). */
 START_TEST(ground_truth_current_frame)
 {
     const char *const *p;
@@ -299,14 +299,14 @@ END_TEST
 /* lib3ds gives a camera's child only the camera's position; the file's
  * ground truth says the child hangs from the camera's full frame: the
  * child's local matrix at the saved frame is the camera frame (right, up,
- * back; conventions.md) times the child's own T R S. */
+ * back; doc/conventions.md) times the child's own T R S. */
 START_TEST(camera_child_full_frame)
 {
     char path[1200];
     tds_file *f;
     tds_pose *ps;
     int i, found = 0;
-    snprintf(path, sizeof path, "%s/CameraRollAnimWithChildObject.3ds", ut_scene_dir());
+    snprintf(path, sizeof path, "%s", ut_real_file("CameraRollAnimWithChildObject.3ds"));
     f = load_ours(path);
     ps = tds_pose_new(f);
     tds_eval(f, 0, ps);

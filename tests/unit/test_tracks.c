@@ -2,7 +2,7 @@
  * tension, continuity, bias, ease or loop flags).  The Hermite basis at
  * u = 1/2 is (1/2, 1/2, 1/8, -1/8) and at u = 1/4 it is
  * (0.84375, 0.15625, 0.140625, -0.046875) for (p0, p1, out-tangent of p0,
- * in-tangent of p1).  Tangents follow conventions.md: Kochanek-Bartels with
+ * in-tangent of p1).  Tangents follow doc/conventions.md: Kochanek-Bartels with
  * half-chord end keys. */
 #include <math.h>
 #include <string.h>

@@ -5,17 +5,37 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *ut_scene_dir(void)
+/* The real files' folders, in the order of preference: the project's copy
+ * of the assimp test models, and the shared folder's ($R_SHARED, else
+ * ../shared when it is there; R_SHARED set but empty: none), whose files
+ * the project lacks are added; set explicitly, R_SHARED's files override
+ * the project's of the same name (the rule of tools/realfiles.py). */
+static int scene_dirs(const char *dirs[2])
 {
-    static char dir[1024];
+    static char shared[1024];
     const char *s = getenv("R_SHARED");
-    snprintf(dir, sizeof dir, "%s/scenes/assimp/3DS", s ? s : "../shared");
-    return dir;
+    int n = 0;
+    if (!s || *s)
+        snprintf(shared, sizeof shared, "%s/scenes/assimp/3DS", s ? s : "../shared");
+    if (s && *s)
+        dirs[n++] = shared;
+    dirs[n++] = ut_scene_dir();
+    if (!s)
+        dirs[n++] = shared;
+    return n;
+}
+
+const char *ut_scene_dir(void) { return "scenes/assimp/3DS"; }
+
+static const char *base(const char *p)
+{
+    const char *s = strrchr(p, '/');
+    return s ? s + 1 : p;
 }
 
 static int cmp(const void *a, const void *b)
 {
-    return strcmp(*(const char *const *)a, *(const char *const *)b);
+    return strcmp(base(*(const char *const *)a), base(*(const char *const *)b));
 }
 
 const char *const *ut_real_files(void)
@@ -23,18 +43,25 @@ const char *const *ut_real_files(void)
     static char paths[64][1400];
     static const char *list[65];
     static int done;
-    int n = 0;
-    DIR *d;
-    struct dirent *de;
+    const char *dirs[2];
+    int n = 0, nd, k, i;
     if (done)
         return list;
-    d = opendir(ut_scene_dir());
-    if (d) {
+    nd = scene_dirs(dirs);
+    for (k = 0; k < nd; k++) {
+        DIR *d = opendir(dirs[k]);
+        struct dirent *de;
+        if (!d)
+            continue;
         while ((de = readdir(d)) != NULL && n < 64) {
             char p[1400];
             unsigned char h[2];
             FILE *fp;
-            snprintf(p, sizeof p, "%s/%s", ut_scene_dir(), de->d_name);
+            for (i = 0; i < n && strcmp(base(list[i]), de->d_name) != 0; i++)
+                ;
+            if (i < n)
+                continue; /* a file of this name from a preferred folder */
+            snprintf(p, sizeof p, "%s/%s", dirs[k], de->d_name);
             fp = fopen(p, "rb");
             if (!fp)
                 continue;
@@ -51,6 +78,17 @@ const char *const *ut_real_files(void)
     list[n] = NULL;
     done = 1;
     return list;
+}
+
+const char *ut_real_file(const char *name)
+{
+    static char fallback[1400];
+    const char *const *p;
+    for (p = ut_real_files(); *p; p++)
+        if (strcmp(base(*p), name) == 0)
+            return *p;
+    snprintf(fallback, sizeof fallback, "%s/%s", ut_scene_dir(), name);
+    return fallback;
 }
 
 unsigned char *ut_read(const char *path, size_t *n)

@@ -8,11 +8,18 @@
 
 #include <check.h>
 
-/* directory of the real .3ds files (R_SHARED/scenes/assimp/3DS) */
+/* the project's folder of the real .3ds files, the assimp test models
+ * (scenes/assimp/3DS, relative to the repository root) */
 const char *ut_scene_dir(void);
-/* paths of the real .3ds files (found by their magic number); NULL-ended,
- * static storage */
+/* paths of the real .3ds files (found by their magic number), sorted by
+ * name: those of ut_scene_dir() and, deduplicated by name, those of the
+ * shared folder ($R_SHARED, else ../shared if it is there; see util.c);
+ * NULL-ended, static storage */
 const char *const *ut_real_files(void);
+/* the path of the real file of that name (e.g. "test1.3ds"); if there is
+ * none, its would-be path in ut_scene_dir(), so that opening it fails with
+ * its name */
+const char *ut_real_file(const char *name);
 /* whole file in memory, NULL when it cannot be read */
 unsigned char *ut_read(const char *path, size_t *n);
 
