@@ -8,7 +8,7 @@ Standard library only.  The chunk layout is the classic 3DS one: every chunk is
 a u16 id and a u32 length that counts its own 6-byte header, then its data and
 its sub-chunks; everything is little-endian.
 
-What the module writes, and the one rule it keeps (doc: shared/spec/conventions.md,
+What the module writes, and the one rule it keeps (doc/conventions.md,
 "Geometry and time"):
 
 * Meshes are described in object space together with their keyframer tracks.
@@ -26,7 +26,7 @@ What the module writes, and the one rule it keeps (doc: shared/spec/conventions.
   points).
 
 Units are the file's: lengths in scene units (master scale 1), light power from
-the renderer's `light_power` option (conventions.md, "Lights and units").
+the renderer's `light_power` option (doc/conventions.md, "Lights and units").
 """
 import math
 import os
