@@ -26,6 +26,11 @@ enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AU
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build */
 enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
+enum { COLOR_ENCODING_SRGB, COLOR_ENCODING_LINEAR };  /* color_encoding */
+enum { ENERGY_HUE, ENERGY_CHANNEL };                 /* energy_conservation */
+enum { TONE_CURVE_SEQUENCE, TONE_CURVE_FRAME };      /* tone_curve */
+enum { TONE_ADAPT_GEOMETRY, TONE_ADAPT_ALL };        /* tone_adaptation */
+enum { OUTPUT_ENCODING_SRGB, OUTPUT_ENCODING_GAMMA }; /* output_encoding */
 
 typedef struct {
     /* `profile`: PROFILE_DEFAULT gives what users of pbrt, Mitsuba or
@@ -62,6 +67,14 @@ typedef struct {
     int precompute_irradiance;
     int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
     int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
+    /* colour and tone mapping (issue 14) */
+    int color_encoding;   /* COLOR_ENCODING_*: how .3ds colours and 8-bit textures are read */
+    int energy_conservation; /* ENERGY_*: one factor for all channels, or each alone */
+    int tone_curve;       /* TONE_CURVE_*: -t's curve from all frames, or per frame */
+    int tone_adaptation;  /* TONE_ADAPT_*: statistics from the geometry, or all pixels */
+    double tone_max_percentile; /* -t's maximum luminance: this percentile (100: the maximum) */
+    double exposure;      /* stops, after the tone curve */
+    int output_encoding;  /* OUTPUT_ENCODING_*: sRGB curve, or 1/gamma_correction */
 } cfg_options;
 
 typedef enum { CFG_INT, CFG_REAL, CFG_ENUM } cfg_type;

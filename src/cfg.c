@@ -20,6 +20,11 @@ static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
 static const char *const profiles[] = {"default", "thesis", NULL};
+static const char *const encodings[] = {"srgb", "linear", NULL};
+static const char *const conservations[] = {"hue", "channel", NULL};
+static const char *const curves[] = {"sequence", "frame", NULL};
+static const char *const adaptations[] = {"geometry", "all", NULL};
+static const char *const outputs[] = {"srgb", "gamma", NULL};
 
 #define OFF(f) offsetof(cfg_options, f)
 #define BIG 2147483647.0
@@ -40,7 +45,7 @@ static const cfg_info table[] = {
     {"refraction_index", CFG_REAL, OFF(refraction_index), "1.5", 1e-3, 100, NULL,
      "default refraction index; a .3de 'ri' overrides it per material", 1, NULL},
     {"gamma_correction", CFG_REAL, OFF(gamma_correction), "2.2", 0.01, 100, NULL,
-     "gamma used by tone mapping (-t)", 1, NULL},
+     "gamma used by tone mapping (-t) with output_encoding gamma", 1, NULL},
     {"caustic_reflection", CFG_ENUM, OFF(caustic_reflection), "CR_MIRROR", 0, 0, caustic_refl,
      "caustic photons at glossy surfaces: perfect mirror or BRDF sampling", 1, NULL},
     {"max_search_dist", CFG_REAL, OFF(max_search_dist), "100.0", 0, 1e30, NULL,
@@ -91,14 +96,35 @@ static const cfg_info table[] = {
      "(Christensen 1999)", 0, "0"},
     {"max_radiance", CFG_REAL, OFF(max_radiance), "0", 0, 1e30, NULL,
      "clamp of a path's radiance for previews (biased); 0: off, the unbiased default", 0, NULL},
-    {"tone_mapper", CFG_ENUM, OFF(tone_mapper), "auto", 0, 0, mappers,
-     "-t: pfstools' pfstmo_drago03 as the thesis did (auto: when installed) or the built-in "
-     "Drago 2003", 0, NULL},
+    {"tone_mapper", CFG_ENUM, OFF(tone_mapper), "builtin", 0, 0, mappers,
+     "-t: the built-in Drago 2003, or pfstools' pfstmo_drago03 as the thesis did (auto: when "
+     "installed); pfstools maps each frame alone with a plain gamma", 0, "auto"},
     {"output_format", CFG_ENUM, OFF(output_format), "hdr", 0, 0, formats,
      "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0, NULL},
     {"kdtree_build", CFG_ENUM, OFF(kdtree_build), "sah", 0, 0, kdbuilders,
      "kd-tree builder: surface area heuristic (Wald & Havran 2006) or the thesis' mid-split "
      "(Algorithm 1)", 0, NULL},
+    {"color_encoding", CFG_ENUM, OFF(color_encoding), "srgb", 0, 0, encodings,
+     ".3ds material and background colours and 8-bit textures are display-encoded: decoded "
+     "to linear reflectance by the sRGB curve (IEC 61966-2-1), or used as stored (linear); "
+     ".3de values, lights and HDR textures are linear either way", 0, "linear"},
+    {"energy_conservation", CFG_ENUM, OFF(energy_conservation), "hue", 0, 0, conservations,
+     "where kd+ks+kt+kr exceeds 1: kd and ks (and kt, kr) scaled by one factor for all "
+     "channels, keeping the hue, or each channel alone", 0, "channel"},
+    {"tone_curve", CFG_ENUM, OFF(tone_curve), "sequence", 0, 0, curves,
+     "-t: one Drago curve for all frames of the directory (adaptation and maximum from all "
+     "of them: no pumping), or one per frame", 0, "frame"},
+    {"tone_adaptation", CFG_ENUM, OFF(tone_adaptation), "geometry", 0, 0, adaptations,
+     "-t: adaptation and maximum luminance from the pixels that are not background "
+     "(R_BACKGROUND of the frame, else black), or from all pixels", 0, "all"},
+    {"tone_max_percentile", CFG_REAL, OFF(tone_max_percentile), "100", 50, 100, NULL,
+     "-t: Drago's maximum luminance is this percentile of the pixels' luminance (100: the "
+     "brightest pixel)", 0, NULL},
+    {"exposure", CFG_REAL, OFF(exposure), "0", -30, 30, NULL,
+     "-t: stops; the display values after the tone curve are multiplied by 2^exposure", 0, NULL},
+    {"output_encoding", CFG_ENUM, OFF(output_encoding), "srgb", 0, 0, outputs,
+     "-t: JPEG values encoded by the sRGB curve (IEC 61966-2-1), or by 1/gamma_correction",
+     0, "gamma"},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))

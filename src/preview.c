@@ -24,6 +24,23 @@ struct pv_context {
     int ntex;
 };
 
+/* A linear value as OpenGL's 8-bit framebuffer shows it: encoded by the
+ * sRGB curve with color_encoding srgb, so that a .3ds colour shows as
+ * stored and a .3de kd as its encoding; as it is with linear (the thesis,
+ * which showed the raw values). */
+static double display(const sc_scene *s, double v)
+{
+    if (s->opt.color_encoding != COLOR_ENCODING_SRGB)
+        return v;
+    return tx_srgb_encode(v < 0 ? 0 : v > 1 ? 1 : v);
+}
+
+static unsigned char display_byte(const sc_scene *s, double v)
+{
+    v = display(s, v);
+    return (unsigned char)(int)(255 * (v < 0 ? 0 : v > 1 ? 1 : v) + 0.5);
+}
+
 pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
 {
     pv_context *p = calloc(1, sizeof *p);
@@ -54,8 +71,20 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
         const sc_material *m = &s->mats[i];
         GLint wrap = (m->map.tiling & 0x10) ? GL_CLAMP_TO_EDGE
                      : (m->map.tiling & 0x2) ? GL_MIRRORED_REPEAT : GL_REPEAT;
-        if (!m->tex.rgb)
+        unsigned char *hdr8 = NULL;
+        if (!tx_loaded(&m->tex))
             continue;
+        if (m->tex.hdr) { /* linear texels, shown as display values */
+            size_t k, nt = (size_t)m->tex.w * m->tex.h * 3;
+            hdr8 = malloc(nt);
+            if (!hdr8) {
+                pv_close(p);
+                err_set(e, "preview: out of memory");
+                return NULL;
+            }
+            for (k = 0; k < nt; k++)
+                hdr8[k] = display_byte(s, m->tex.hdr[k]);
+        }
         glGenTextures(1, &p->tex[i]);
         glBindTexture(GL_TEXTURE_2D, p->tex[i]);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
@@ -63,8 +92,10 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
         /* rows top first: OpenGL's t = 0 is the top row, the file's v = 1 */
+        /* 8-bit texels as stored: they are display values already */
         glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB, m->tex.w, m->tex.h, 0, GL_RGB, GL_UNSIGNED_BYTE,
-                     m->tex.rgb);
+                     hdr8 ? hdr8 : m->tex.rgb);
+        free(hdr8);
     }
     if (glGetError() != GL_NO_ERROR) {
         pv_close(p);
@@ -231,7 +262,8 @@ static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *
         int mat = ob->mat[f], k;
         if (mat != cur) {
             const sc_material *sm = &s->mats[mat];
-            GLfloat kd[4] = {(GLfloat)sm->kd[0], (GLfloat)sm->kd[1], (GLfloat)sm->kd[2], 1};
+            GLfloat kd[4] = {(GLfloat)display(s, sm->kd[0]), (GLfloat)display(s, sm->kd[1]),
+                             (GLfloat)display(s, sm->kd[2]), 1};
             GLfloat em[4] = {0, 0, 0, 1};
             double top = fmax(sm->emit[0], fmax(sm->emit[1], sm->emit[2]));
             if (cur >= 0)

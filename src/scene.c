@@ -80,14 +80,20 @@ static void add_left(sc_scene *s, const char *what, const char *why)
         s->nleft++;
     }
 }
+/* a .3ds colour (display-encoded) as linear reflectance: the sRGB curve
+ * with color_encoding srgb, the value as stored with linear (the thesis) */
+static double file_colour(const sc_scene *s, double c)
+{
+    return s->opt.color_encoding == COLOR_ENCODING_SRGB ? tx_srgb_decode(c) : c;
+}
 static void build_material(sc_scene *s, sc_material *m, const tds_material *t)
 {
     int c;
     if (t) {
         snprintf(m->name, sizeof m->name, "%s", t->name);
         for (c = 0; c < 3; c++) {
-            m->kd[c] = t->diffuse[c];
-            m->ks[c] = t->specular[c] * t->shin_strength;
+            m->kd[c] = file_colour(s, t->diffuse[c]);
+            m->ks[c] = file_colour(s, t->specular[c]) * t->shin_strength;
             m->kt[c] = t->transparency;
             m->kr[c] = t->refl.present ? t->refl.amount : 0.0;
         }
@@ -103,27 +109,47 @@ static void build_material(sc_scene *s, sc_material *m, const tds_material *t)
         }
     } else {
         snprintf(m->name, sizeof m->name, "%s", "(default)");
-        for (c = 0; c < 3; c++)
-            m->kd[c] = 0.588235; /* 3D Studio's default grey */
+        for (c = 0; c < 3; c++) /* 3D Studio's default grey, 150/255 as it shows it */
+            m->kd[c] = file_colour(s, 0.588235);
         m->ns = 1;
     }
     m->ri = s->opt.refraction_index;
 }
-static void conserve_energy(sc_material *m)
+/* f[c]: the factor channel c needs to conserve energy (1: none).  With
+ * energy_conservation hue every channel takes the smallest of them, so
+ * that the ratios between the channels, the hue, are kept; with channel
+ * (the thesis) each keeps its own. */
+static void one_factor(const sc_scene *s, double f[3])
 {
-    int c;
+    if (s->opt.energy_conservation == ENERGY_HUE)
+        f[0] = f[1] = f[2] = fmin(f[0], fmin(f[1], f[2]));
+}
+static void conserve_energy(const sc_scene *s, sc_material *m)
+{
+    double tr[3], f[3], top;
+    int c, hue = s->opt.energy_conservation == ENERGY_HUE;
+    /* first kt + kr alone (eq. 1.9-1.10): divided by their sum where it
+     * exceeds 1, or with hue all channels by the largest sum */
+    for (c = 0; c < 3; c++)
+        tr[c] = m->kt[c] + m->kr[c];
+    top = fmax(tr[0], fmax(tr[1], tr[2]));
     for (c = 0; c < 3; c++) {
-        double tr = m->kt[c] + m->kr[c], dk = m->kd[c] + m->ks[c];
-        if (tr > 1) {
-            m->kt[c] /= tr;
-            m->kr[c] /= tr;
-            tr = 1;
+        double d = hue ? top : tr[c];
+        if (d > 1) {
+            m->kt[c] /= d;
+            m->kr[c] /= d;
+            tr[c] = hue ? m->kt[c] + m->kr[c] : 1; /* the thesis' arithmetic, to the bit */
         }
-        if (dk + tr > 1 && dk > 0) {
-            double f = (1 - tr) / dk;
-            m->kd[c] *= f;
-            m->ks[c] *= f;
-        }
+    }
+    /* then kd and ks into what is left (eq. 1.5) */
+    for (c = 0; c < 3; c++) {
+        double dk = m->kd[c] + m->ks[c];
+        f[c] = dk + tr[c] > 1 && dk > 0 ? (1 - tr[c]) / dk : 1;
+    }
+    one_factor(s, f);
+    for (c = 0; c < 3; c++) {
+        m->kd[c] *= f[c];
+        m->ks[c] *= f[c];
     }
 }
 static int find_mat(const sc_scene *s, const char *name)
@@ -452,7 +478,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
     }
     for (i = 0; i < s->nmats; i++) {
         memcpy(s->mats[i].ks_raw, s->mats[i].ks, sizeof s->mats[i].ks);
-        conserve_energy(&s->mats[i]);
+        conserve_energy(s, &s->mats[i]);
     }
     for (i = 0; i < s->tds->nmeshes; i++) {
         const tds_mesh *m = &s->tds->meshes[i];
@@ -474,7 +500,8 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
             err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
                      "diffuse colour is used", path, m->texture_name, m->name);
-        } else if (tx_load(m->texture, &m->tex, &w)) {
+        } else if (tx_load(m->texture, s->opt.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
+                           &w)) {
             err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
                      path, m->name, w.msg);
             m->texture[0] = 0;
@@ -910,8 +937,10 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
 
 void sc_background(const sc_scene *s, double bg[3])
 {
+    int c;
     if (s->opt.background && s->tds->has_background)
-        memcpy(bg, s->tds->background, sizeof s->tds->background);
+        for (c = 0; c < 3; c++) /* a .3ds colour, display-encoded like the materials' */
+            bg[c] = file_colour(s, s->tds->background[c]);
     else
         bg[0] = bg[1] = bg[2] = 0;
 }
@@ -919,23 +948,27 @@ void sc_background(const sc_scene *s, double bg[3])
 void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3])
 {
     const sc_material *m = &s->mats[h->mat];
+    double f[3];
     int c;
-    if (!m->tex.rgb || !h->has_uv) {
+    if (!tx_loaded(&m->tex) || !h->has_uv) {
         memcpy(kd, m->kd, sizeof m->kd);
         memcpy(ks, m->ks, sizeof m->ks);
         return;
     }
-    /* thesis sec. 1.8: the texel becomes kd, then kd and ks are scaled to
-     * satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10) */
+    /* thesis sec. 1.8: the texel (linear) becomes kd, then kd and ks are
+     * scaled to satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10), by one
+     * factor for all channels unless energy_conservation is channel */
     tx_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
     for (c = 0; c < 3; c++) {
         double rest = 1 - m->kt[c] - m->kr[c], sum;
         ks[c] = m->ks_raw[c];
         sum = kd[c] + ks[c];
-        if (sum > rest && sum > 0) {
-            kd[c] *= fmax(rest, 0) / sum;
-            ks[c] *= fmax(rest, 0) / sum;
-        }
+        f[c] = sum > rest && sum > 0 ? fmax(rest, 0) / sum : 1;
+    }
+    one_factor(s, f);
+    for (c = 0; c < 3; c++) {
+        kd[c] *= f[c];
+        ks[c] *= f[c];
     }
 }
 

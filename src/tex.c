@@ -11,6 +11,8 @@
 #include <png.h>
 #include <stb/stb_image.h>
 
+#include "img.h"
+
 /* ---- JPEG ------------------------------------------------------------------ */
 
 typedef struct {
@@ -127,15 +129,44 @@ static int load_stb(const char *path, tx_image *out, err_ctx *e)
     return 0;
 }
 
-int tx_load(const char *path, tx_image *out, err_ctx *e)
+/* ---- HDR: Radiance RGBE and OpenEXR, linear --------------------------------- */
+
+static int load_hdr(const char *path, int exr, tx_image *out, err_ctx *e)
 {
-    unsigned char magic[4] = {0, 0, 0, 0};
+    img_rgb im;
+    if ((exr ? img_read_exr(path, &im, e) : img_read_hdr(path, &im, e)) != 0)
+        return -1;
+    if (im.w > 65535 || im.h > 65535) {
+        img_free(&im);
+        return err_set(e, "%s: unsupported texture size %dx%d", path, im.w, im.h);
+    }
+    out->w = im.w;
+    out->h = im.h;
+    out->hdr = im.px; /* ours now: freed by tx_free */
+    return 0;
+}
+
+double tx_srgb_decode(double c)
+{
+    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+double tx_srgb_encode(double l)
+{
+    return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1 / 2.4) - 0.055;
+}
+
+int tx_load(const char *path, int srgb, tx_image *out, err_ctx *e)
+{
+    unsigned char magic[10] = {0};
     FILE *fp = fopen(path, "rb");
-    int rc;
+    size_t got;
+    int rc, i;
     memset(out, 0, sizeof *out);
     if (!fp)
         return err_set(e, "%s: cannot open", path);
-    if (fread(magic, 1, 4, fp) < 2) {
+    got = fread(magic, 1, sizeof magic, fp);
+    if (got < 2) {
         fclose(fp);
         return err_set(e, "%s: too short for an image", path);
     }
@@ -145,17 +176,34 @@ int tx_load(const char *path, tx_image *out, err_ctx *e)
         rc = load_jpeg(path, fp, out, e);
     else if (magic[0] == 0x89 && magic[1] == 'P' && magic[2] == 'N' && magic[3] == 'G')
         rc = load_png(path, out, e);
+    else if (got >= 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 &&
+             magic[3] == 0x01)
+        rc = load_hdr(path, 1, out, e); /* OpenEXR's magic number */
+    else if (got >= 6 && (!memcmp(magic, "#?RADIANCE", 10) || !memcmp(magic, "#?RGBE", 6)))
+        rc = load_hdr(path, 0, out, e);
     else
         rc = load_stb(path, out, e); /* BMP, TGA (and the rest stb reads) */
     fclose(fp);
+    if (rc == 0 && out->rgb && srgb) {
+        out->srgb = 1;
+        for (i = 0; i < 256; i++)
+            out->lut[i] = tx_srgb_decode(i / 255.0);
+    }
     return rc;
 }
 
 void tx_free(tx_image *t)
 {
     free(t->rgb);
+    free(t->hdr);
     t->rgb = NULL;
+    t->hdr = NULL;
     t->w = t->h = 0;
+}
+
+int tx_loaded(const tx_image *t)
+{
+    return (t->rgb || t->hdr) && t->w > 0 && t->h > 0;
 }
 
 static int wrap(int i, int n, unsigned tiling)
@@ -191,9 +239,22 @@ void tx_sample(const tx_image *t, const tx_mapping *m, double u, double v, doubl
     y1 = wrap(y0 + 1, t->h, m->tiling);
     x0 = wrap(x0, t->w, m->tiling);
     y0 = wrap(y0, t->h, m->tiling);
-    for (c = 0; c < 3; c++) {
-        double a = t->rgb[((size_t)y0 * t->w + x0) * 3 + c], b = t->rgb[((size_t)y0 * t->w + x1) * 3 + c];
-        double d = t->rgb[((size_t)y1 * t->w + x0) * 3 + c], f = t->rgb[((size_t)y1 * t->w + x1) * 3 + c];
-        rgb[c] = ((1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * d + fx * f)) / 255.0;
+    {
+        size_t i[4];
+        i[0] = ((size_t)y0 * t->w + x0) * 3;
+        i[1] = ((size_t)y0 * t->w + x1) * 3;
+        i[2] = ((size_t)y1 * t->w + x0) * 3;
+        i[3] = ((size_t)y1 * t->w + x1) * 3;
+        for (c = 0; c < 3; c++) {
+            double q[4];
+            int k;
+            for (k = 0; k < 4; k++) /* HDR texels are linear; sRGB ones decoded before
+                                     * filtering, since light adds linearly */
+                q[k] = t->hdr ? t->hdr[i[k] + c] : t->srgb ? t->lut[t->rgb[i[k] + c]]
+                                                           : t->rgb[i[k] + c];
+            rgb[c] = (1 - fy) * ((1 - fx) * q[0] + fx * q[1]) + fy * ((1 - fx) * q[2] + fx * q[3]);
+            if (!t->hdr && !t->srgb)
+                rgb[c] /= 255.0; /* the thesis: texel / 255, as before, to the bit */
+        }
     }
 }

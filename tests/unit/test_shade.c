@@ -4,6 +4,7 @@
  * a mirror showing what it faces, and the image's independence of the
  * thread count. */
 #include <math.h>
+#include <png.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -157,9 +158,13 @@ START_TEST(diffuse_plane_under_omni_light)
     sc_frame *fr;
     const char *path;
     double h = 7.0, x;
+    /* the file's diffuse 0.5 as stored (color_encoding linear, the
+     * thesis), and decoded by IEC 61966-2-1's formula (the default) */
+    int srgb = _i;
+    double kd = srgb ? pow((0.5 + 0.055) / 1.055, 2.4) : 0.5;
     plane_scene(&b, h, 0);
     path = write_tmp(&b, "plane.3ds");
-    build(&s, path, NULL);
+    build(&s, path, srgb ? "color_encoding=srgb" : "color_encoding=linear");
     fr = sc_frame_new(&s);
     sc_frame_set(&s, fr, 0);
     for (x = 0; x < 40; x += 3.7) {
@@ -173,7 +178,7 @@ START_TEST(diffuse_plane_under_omni_light)
         r2 += 0.09;
         cost = h / sqrt(r2);
         for (k = 0; k < 3; k++) {
-            double want = 0.5 / MX_PI * phi[k] * cost / (4 * MX_PI * r2);
+            double want = kd / MX_PI * phi[k] * cost / (4 * MX_PI * r2);
             ck_assert_msg(fabs(L[k] - want) <= 1e-4 * want, "x=%g ch %d: %.9g vs %.9g", x, k, L[k],
                           want);
         }
@@ -206,7 +211,8 @@ START_TEST(spot_light_cone)
     rn_state rs = rn_seed(1, 0, 0, 0);
     plane_scene(&b, h, 1);
     path = write_tmp(&b, "spot.3ds");
-    build(&s, path, NULL);
+    /* the expected values take the file's diffuse 0.5 as stored */
+    build(&s, path, "color_encoding=linear");
     fr = sc_frame_new(&s);
     sc_frame_set(&s, fr, 0);
     memset(&c, 0, sizeof c);
@@ -352,6 +358,162 @@ static void remove_pair(const char *path)
     unlink(p2);
     unlink(path);
 }
+
+/* a material with float diffuse and specular colours, shininess strength
+ * in percent and, when tex is not NULL, texture map 1 */
+static void material_spec(ut_buf *b, const char *name, const float kd[3], const float ks[3],
+                          int strength, const char *tex)
+{
+    int k;
+    ut_open(b, 0xAFFF);
+    ut_open(b, 0xA000);
+    ut_str(b, name);
+    ut_close(b);
+    ut_open(b, 0xA020);
+    ut_open(b, 0x0010);
+    for (k = 0; k < 3; k++)
+        ut_f32(b, kd[k]);
+    ut_close(b);
+    ut_close(b);
+    ut_open(b, 0xA030);
+    ut_open(b, 0x0010);
+    for (k = 0; k < 3; k++)
+        ut_f32(b, ks[k]);
+    ut_close(b);
+    ut_close(b);
+    ut_open(b, 0xA041);
+    ut_open(b, 0x0030);
+    ut_u16(b, (unsigned)strength);
+    ut_close(b);
+    ut_close(b);
+    if (tex) {
+        ut_open(b, 0xA200);
+        ut_open(b, 0xA300);
+        ut_str(b, tex);
+        ut_close(b);
+        ut_close(b);
+    }
+    ut_close(b);
+}
+
+static int mat_index(const sc_scene *s, const char *name)
+{
+    int i;
+    for (i = 0; i < s->nmats; i++)
+        if (!strcmp(s->mats[i].name, name))
+            return i;
+    ck_abort_msg("no material %s", name);
+    return -1;
+}
+
+static double srgb(double c) /* IEC 61966-2-1, from the standard */
+{
+    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+/* Energy conservation (conventions.md, "Materials"): pyramob's case, a
+ * gold diffuse colour with a grey specular one whose sum exceeds 1.  By
+ * default kd and ks are scaled by one factor, so the specular colour stays
+ * grey and the diffuse keeps its hue, and a coloured kt + kr above 1 is
+ * divided by its largest channel; `profile thesis` scales each channel
+ * alone (the grey turns blue).  The textured path (sc_coefficients) does
+ * the same with the texel as kd. */
+START_TEST(energy_conservation_keeps_hue)
+{
+    static const float v1[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    static const float v2[4][3] = {{2, 0, 0}, {3, 0, 0}, {3, 1, 0}, {2, 1, 0}};
+    static const float v3[4][3] = {{4, 0, 0}, {5, 0, 0}, {5, 1, 0}, {4, 1, 0}};
+    static const float gold[3] = {1.0f, 0.766f, 0.336f}, grey[3] = {0.44f, 0.44f, 0.44f};
+    static const float white[3] = {1, 1, 1}, half[3] = {0.5f, 0.5f, 0.5f};
+    static const unsigned char yellow[3] = {255, 255, 0};
+    char texname[64], texpath[128];
+    const char *path;
+    ut_buf b;
+    png_image im;
+    int thesis, k;
+    snprintf(texname, sizeof texname, "r_mc_%d_yellow.png", (int)getpid());
+    snprintf(texpath, sizeof texpath, "/tmp/%s", texname);
+    memset(&im, 0, sizeof im);
+    im.version = PNG_IMAGE_VERSION;
+    im.width = im.height = 1;
+    im.format = PNG_FORMAT_RGB;
+    ck_assert(png_image_write_to_file(&im, texpath, 0, yellow, 0, NULL));
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    material_spec(&b, "Gold", gold, grey, 100, NULL);
+    material_spec(&b, "Glass", white, white, 0, NULL);
+    material_spec(&b, "Tex", white, half, 100, texname);
+    quad(&b, v1, "A", "Gold");
+    quad(&b, v2, "B", "Glass");
+    quad(&b, v3, "C", "Tex");
+    camera(&b, 0, -5, 5, 2, 0, 0);
+    ut_close(&b);
+    ut_close(&b);
+    path = write_pair(&b, "energy_hue", "mat Glass\nkd 0 0 0\nks 0 0 0\nkt 0.9 0.5 0.2\nkr 0.5 0.5 0.5\n");
+    for (thesis = 0; thesis < 2; thesis++) {
+        sc_scene s;
+        cfg_options o;
+        err_ctx e;
+        const sc_material *g, *gl;
+        double kd0[3], ks0[3], f, kd[3], ks[3];
+        sc_hit h;
+        cfg_defaults(&o);
+        err_init(&e, NULL, NULL);
+        if (thesis)
+            ck_assert_int_eq(cfg_set(&o, "profile", "thesis", "test", &e), 0);
+        ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+        g = &s.mats[mat_index(&s, "Gold")];
+        gl = &s.mats[mat_index(&s, "Glass")];
+        for (k = 0; k < 3; k++) { /* the colours as read, before conservation */
+            kd0[k] = thesis ? gold[k] : srgb(gold[k]);
+            ks0[k] = thesis ? grey[k] : srgb(grey[k]);
+        }
+        ck_assert(kd0[0] + ks0[0] > 1); /* the case: red exceeds 1 */
+        if (!thesis) {
+            f = (1 - 0) / (kd0[0] + ks0[0]); /* red needs the most */
+            for (k = 0; k < 3; k++) {
+                ck_assert_double_eq_tol(g->kd[k], kd0[k] * f, 1e-12);
+                ck_assert_double_eq_tol(g->ks[k], ks0[k] * f, 1e-12);
+            }
+            ck_assert(g->ks[0] == g->ks[1] && g->ks[1] == g->ks[2]); /* grey stays grey */
+            for (k = 0; k < 3; k++) { /* kt + kr = 1.4 at most: all divided by 1.4 */
+                ck_assert_double_eq_tol(gl->kt[k], (k == 0 ? 0.9 : k == 1 ? 0.5 : 0.2) / 1.4, 1e-12);
+                ck_assert_double_eq_tol(gl->kr[k], 0.5 / 1.4, 1e-12);
+            }
+        } else {
+            for (k = 0; k < 3; k++) { /* each channel alone: to 1 where it exceeded */
+                double sum = kd0[k] + ks0[k], fk = sum > 1 ? 1 / sum : 1;
+                ck_assert_double_eq_tol(g->kd[k], kd0[k] * fk, 1e-12);
+                ck_assert_double_eq_tol(g->ks[k], ks0[k] * fk, 1e-12);
+            }
+            ck_assert(g->ks[2] > g->ks[0] + 0.05); /* the grey turns blue */
+            ck_assert_double_eq_tol(gl->kt[0], 0.9 / 1.4, 1e-12);
+            ck_assert_double_eq_tol(gl->kr[0], 0.5 / 1.4, 1e-12);
+            ck_assert(gl->kt[1] == 0.5 && gl->kt[2] == 0.2 && gl->kr[1] == 0.5);
+        }
+        /* a texel (1, 1, 0) as kd under a grey ks 0.5 (decoded by default) */
+        memset(&h, 0, sizeof h);
+        h.mat = mat_index(&s, "Tex");
+        h.has_uv = 1;
+        h.uv[0] = h.uv[1] = 0.5;
+        ck_assert(tx_loaded(&s.mats[h.mat].tex));
+        sc_coefficients(&s, &h, kd, ks);
+        {
+            double ksd = thesis ? 0.5 : srgb(0.5), fr = 1 / (1 + ksd);
+            ck_assert_double_eq_tol(kd[0], fr, 1e-12);
+            ck_assert_double_eq_tol(kd[1], fr, 1e-12);
+            ck_assert_double_eq_tol(kd[2], 0, 1e-12);
+            ck_assert_double_eq_tol(ks[0], ksd * fr, 1e-12);
+            ck_assert_double_eq_tol(ks[2], thesis ? ksd : ksd * fr, 1e-12);
+        }
+        sc_release(&s);
+    }
+    remove_pair(path);
+    unlink(texpath);
+    ut_free(&b);
+}
+END_TEST
 
 /* mean and standard error of the pixel values of channel 0 */
 static void image_mean(const img_rgb *im, double *mean, double *se)
@@ -726,7 +888,8 @@ Suite *suite_shade(void)
     Suite *s = suite_create("shade");
     TCase *t = tcase_create("shade");
     tcase_set_timeout(t, 120);
-    tcase_add_test(t, diffuse_plane_under_omni_light);
+    tcase_add_loop_test(t, diffuse_plane_under_omni_light, 0, 2);
+    tcase_add_test(t, energy_conservation_keeps_hue);
     tcase_add_test(t, spot_light_cone);
     tcase_add_test(t, snell_and_total_internal_reflection);
     tcase_add_test(t, phong_lobe);

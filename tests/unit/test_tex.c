@@ -99,16 +99,18 @@ static void write_tga(const char *path)
     fclose(f);
 }
 
-static void write_png(const char *path)
+static void write_png_rgb(const char *path, unsigned w, unsigned h, const void *rgb)
 {
     png_image im;
     memset(&im, 0, sizeof im);
     im.version = PNG_IMAGE_VERSION;
-    im.width = 3;
-    im.height = 2;
+    im.width = w;
+    im.height = h;
     im.format = PNG_FORMAT_RGB;
-    ck_assert(png_image_write_to_file(&im, path, 0, px, 0, NULL));
+    ck_assert(png_image_write_to_file(&im, path, 0, rgb, 0, NULL));
 }
+
+static void write_png(const char *path) { write_png_rgb(path, 3, 2, px); }
 
 START_TEST(formats_decode_alike)
 {
@@ -124,7 +126,7 @@ START_TEST(formats_decode_alike)
         tx_image t;
         err_ctx e;
         err_init(&e, NULL, NULL);
-        ck_assert_msg(tx_load(paths[i], &t, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tx_load(paths[i], 0, &t, &e) == 0, "%s", e.msg);
         ck_assert_int_eq(t.w, 3);
         ck_assert_int_eq(t.h, 2);
         for (y = 0; y < 2; y++)
@@ -152,7 +154,7 @@ START_TEST(jpeg_decodes)
     }
     err_init(&e, NULL, NULL);
     ck_assert_int_eq(img_write_jpeg(p, rgb, 16, 16, 95, &e), 0);
-    ck_assert_msg(tx_load(p, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tx_load(p, 0, &t, &e) == 0, "%s", e.msg);
     ck_assert(t.w == 16 && t.h == 16);
     for (i = 0; i < 256; i++)
         ck_assert(abs(t.rgb[3 * i] - 200) <= 3 && abs(t.rgb[3 * i + 1] - 100) <= 3 &&
@@ -172,20 +174,20 @@ START_TEST(bad_files)
     fwrite("\x89PNG\r\n\x1a\n\0\0\0", 1, 11, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load(p, &t, &e), -1);
+    ck_assert_int_eq(tx_load(p, 0, &t, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, p));
     f = fopen(p, "wb");
     fwrite("\xFF\xD8\xFF\xE0garbage", 1, 11, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load(p, &t, &e), -1);
+    ck_assert_int_eq(tx_load(p, 0, &t, &e), -1);
     f = fopen(p, "wb");
     fwrite("hello", 1, 5, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load(p, &t, &e), -1);
+    ck_assert_int_eq(tx_load(p, 0, &t, &e), -1);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load("/nonexistent.png", &t, &e), -1);
+    ck_assert_int_eq(tx_load("/nonexistent.png", 0, &t, &e), -1);
     unlink(p);
 }
 END_TEST
@@ -195,6 +197,7 @@ START_TEST(bilinear_and_tiling)
     tx_image t;
     tx_mapping m = {1, 1, 0, 0, 0};
     double c[3];
+    memset(&t, 0, sizeof t);
     t.w = 3;
     t.h = 2;
     t.rgb = (unsigned char *)px;
@@ -226,6 +229,113 @@ START_TEST(bilinear_and_tiling)
 }
 END_TEST
 
+/* IEC 61966-2-1's transfer function, written out here from the standard:
+ * the piecewise curve, not a bare power */
+static double iec_decode(double c)
+{
+    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+START_TEST(srgb_curve)
+{
+    static const double cs[] = {0, 0.001, 0.02, 0.04045, 0.0405, 0.1, 0.2, 0.5, 0.735, 0.9, 1};
+    size_t i;
+    for (i = 0; i < sizeof cs / sizeof cs[0]; i++) {
+        double l = iec_decode(cs[i]);
+        ck_assert_double_eq_tol(tx_srgb_decode(cs[i]), l, 1e-12);
+        /* the inverse; the standard's two pieces meet only to 1e-7, at
+         * 0.0031308 on one side and 0.04045 / 12.92 on the other */
+        ck_assert_double_eq_tol(tx_srgb_encode(l), cs[i], 1e-6);
+    }
+    /* values from the standard's tables: mid-grey 0.5 is 21.4 % reflectance,
+     * the breakpoint 0.04045 is 0.0031308 */
+    ck_assert_double_eq_tol(tx_srgb_decode(0.5), 0.214041140, 1e-9);
+    ck_assert_double_eq_tol(tx_srgb_decode(0.04045), 0.0031308050, 1e-9);
+    ck_assert_double_eq_tol(tx_srgb_encode(0.0031308), 0.04044994, 1e-8);
+    ck_assert_double_eq_tol(tx_srgb_decode(128 / 255.0), 0.215860500, 1e-9);
+    /* the linear toe: a bare 2.2 power would give 0.02^2.2 = 1.8e-4 */
+    ck_assert_double_eq_tol(tx_srgb_decode(0.02), 0.02 / 12.92, 1e-15);
+    ck_assert(fabs(tx_srgb_decode(0.02) - pow(0.02, 2.2)) > 1e-3);
+}
+END_TEST
+
+/* a PNG of known bytes decodes to the standard's linear values with
+ * srgb, to byte / 255 without; bilinear filtering averages the decoded
+ * texels (light adds linearly), not the bytes */
+START_TEST(srgb_texture_decoding)
+{
+    static const unsigned char b[1][2][3] = {{{0, 10, 128}, {255, 200, 30}}};
+    const char *p = tmp("srgb.png");
+    tx_image t;
+    tx_mapping m = {1, 1, 0, 0, 0x10};
+    err_ctx e;
+    double c[3];
+    int k, x;
+    write_png_rgb(p, 2, 1, b);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tx_load(p, 1, &t, &e) == 0, "%s", e.msg);
+    ck_assert(t.rgb && !t.hdr && t.srgb);
+    for (x = 0; x < 2; x++) {
+        tx_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
+        for (k = 0; k < 3; k++)
+            ck_assert_double_eq_tol(c[k], iec_decode(b[0][x][k] / 255.0), 1e-12);
+    }
+    tx_sample(&t, &m, 0.5, 0.5, c); /* halfway between the two texels */
+    for (k = 0; k < 3; k++)
+        ck_assert_double_eq_tol(c[k], 0.5 * (iec_decode(b[0][0][k] / 255.0) +
+                                             iec_decode(b[0][1][k] / 255.0)), 1e-12);
+    tx_free(&t);
+    /* color_encoding linear: the bytes as they are, as the thesis */
+    ck_assert_msg(tx_load(p, 0, &t, &e) == 0, "%s", e.msg);
+    ck_assert(!t.srgb);
+    tx_sample(&t, &m, 0.5, 0.5, c);
+    for (k = 0; k < 3; k++)
+        ck_assert_double_eq_tol(c[k], 0.5 * (b[0][0][k] + b[0][1][k]) / 255.0, 1e-12);
+    tx_free(&t);
+    unlink(p);
+}
+END_TEST
+
+/* .hdr and .exr textures are linear: read as the image readers read them,
+ * values above 1 kept, never put through the sRGB curve */
+START_TEST(hdr_textures)
+{
+    static const float v[2][3] = {{0.25f, 2.0f, 8.5f}, {0.0f, 0.5f, 0.125f}};
+    const char *paths[2];
+    int f, x, k;
+    paths[0] = tmp("t.hdr");
+    paths[1] = tmp("t.exr");
+    for (f = 0; f < 2; f++) {
+        img_rgb im;
+        tx_image t;
+        tx_mapping m = {1, 1, 0, 0, 0x10};
+        err_ctx e;
+        double c[3];
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(img_alloc(&im, 2, 1), 0);
+        memcpy(im.px, v, sizeof v);
+        ck_assert_msg((f ? img_write_exr(paths[f], &im, &e) : img_write_hdr(paths[f], &im, &e)) == 0,
+                      "%s", e.msg);
+        img_free(&im);
+        ck_assert_msg(tx_load(paths[f], 1, &t, &e) == 0, "%s", e.msg);
+        ck_assert(t.hdr && !t.rgb && tx_loaded(&t) && t.w == 2 && t.h == 1);
+        for (x = 0; x < 2; x++) {
+            tx_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
+            for (k = 0; k < 3; k++) {
+                /* EXR's halves hold these exactly; RGBE within its step
+                 * (2^-8 of the pixel's largest channel, decoded centred) */
+                double tol = f ? 0 : v[x][0] + v[x][1] + v[x][2] > 8 ? 8.5 / 128 : 0.5 / 128;
+                ck_assert_msg(fabs(c[k] - v[x][k]) <= tol, "%s texel %d ch %d: %g vs %g",
+                              paths[f], x, k, c[k], v[x][k]);
+            }
+        }
+        tx_free(&t);
+        ck_assert(!tx_loaded(&t));
+        unlink(paths[f]);
+    }
+}
+END_TEST
+
 Suite *suite_tex(void)
 {
     Suite *s = suite_create("tex");
@@ -234,6 +344,9 @@ Suite *suite_tex(void)
     tcase_add_test(t, jpeg_decodes);
     tcase_add_test(t, bad_files);
     tcase_add_test(t, bilinear_and_tiling);
+    tcase_add_test(t, srgb_curve);
+    tcase_add_test(t, srgb_texture_decoding);
+    tcase_add_test(t, hdr_textures);
     suite_add_tcase(s, t);
     return s;
 }
