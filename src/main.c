@@ -669,18 +669,56 @@ int main(int argc, char **argv)
         return 0;
     }
     if (tonemap_dir) {
-        /* thesis sec. 4.1.2: ./r -t <dir>; gamma from default.cfg / --set */
+        /* thesis sec. 4.1.2: ./r -t DIR [scene.3ds]; options from
+         * default.cfg, the scene's .cfg (the scene named, else R_SCENE in
+         * the first frame's header), then --set */
         int n;
-        if (scene) {
-            fprintf(stderr, "error: -t takes a directory of frames, not a scene ('%s')\n", scene);
-            return 2;
+        tm_params tp;
+        char first[4200], from_frame[4200] = "";
+        const char *tscene = scene;
+        if (scene && !file_exists(scene)) {
+            fprintf(stderr, "error: %s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
+                            "beside it)\n", scene);
+            return 1;
+        }
+        if (!scene) {
+            err_ctx me;
+            img_meta meta;
+            const char *v;
+            err_init(&me, NULL, NULL);
+            /* a damaged or missing frame is tm_dir's to report */
+            if (tm_first_frame(tonemap_dir, first, sizeof first, &me) == 0 &&
+                img_read_meta(first, &meta, &me) == 0 && (v = img_meta_get(&meta, "R_SCENE"))) {
+                snprintf(from_frame, sizeof from_frame, "%s", v);
+                tscene = from_frame;
+                if (!file_exists(tscene)) {
+                    fprintf(stderr, "note: %s: the frames' scene %s is not there; its .cfg is "
+                                    "not read (name it: ./r -t DIR SCENE.3ds)\n", first, tscene);
+                    tscene = NULL;
+                }
+            }
+        }
+        if (tscene) {
+            rd_sibling(tscene, ".cfg", cfgpath, sizeof cfgpath);
+            if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
+                fprintf(stderr, "error: %s\n", e.msg);
+                return 1;
+            }
         }
         for (i = 0; i < nsets; i++)
             if (cfg_set_arg(&opt, sets[i], &e)) {
                 fprintf(stderr, "error: %s\n", e.msg);
                 return 2;
             }
-        n = tm_dir(tonemap_dir, opt.gamma_correction, opt.tone_mapper, sheet, &e);
+        tm_params_thesis(&tp);
+        tp.mode = opt.tone_mapper; /* TONE_MAPPER_* = TM_* */
+        tp.gamma = opt.gamma_correction;
+        tp.exposure = opt.exposure;
+        tp.srgb = opt.output_encoding == OUTPUT_ENCODING_SRGB;
+        tp.per_frame = opt.tone_curve == TONE_CURVE_FRAME;
+        tp.all_pixels = opt.tone_adaptation == TONE_ADAPT_ALL;
+        tp.percentile = opt.tone_max_percentile;
+        n = tm_dir(tonemap_dir, &tp, sheet, &e);
         if (n < 0) {
             fprintf(stderr, "error: %s\n", e.msg);
             return 1;
@@ -688,8 +726,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
                 opt.tone_mapper == TONE_MAPPER_BUILTIN ||
                         (opt.tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
-                    ? "built-in Drago 2003"
-                    : "pfstools: pfstmo_drago03");
+                    ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
+                                    : "built-in Drago 2003, one curve for all frames")
+                    : "pfstools: pfstmo_drago03, a curve per frame");
         return 0;
     }
     if (sheet) {

@@ -1,5 +1,7 @@
 #include "tm.h"
 
+#include "tex.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -47,60 +49,173 @@ static float clean(float v)
     return isfinite(v) && v > 0 ? v : 0.0f;
 }
 
-int tm_drago03(const img_rgb *in, double gamma, double bias, unsigned char *out_rgb8)
+void tm_params_thesis(tm_params *p)
 {
-    const float LOG05 = -0.693147f; /* pfstmo's log(0.5) */
-    size_t i, n;
-    float *xyz, av = 0.0f, mx = 0.0f, maxl, divider, biasp, g = (float)gamma,
-                inv_g;
-    if (!in || !in->px || in->w < 1 || in->h < 1 || !out_rgb8 || !(gamma > 0) ||
-        !isfinite(gamma) || !(bias > 0) || bias > 1)
-        return -1;
-    n = (size_t)in->w * (size_t)in->h;
-    xyz = malloc(n * 3 * sizeof *xyz);
-    if (!xyz)
-        return -1;
+    memset(p, 0, sizeof *p);
+    p->mode = TM_AUTO;
+    p->gamma = 2.2;
+    p->bias = TM_DRAGO_BIAS;
+    p->per_frame = 1;
+    p->all_pixels = 1;
+    p->percentile = 100;
+}
+
+/* the luminance histogram: log2 Y from TM_LOG_LO in 1/TM_BINS_PER_STOP
+ * stops, over float's whole range */
+#define TM_BINS_PER_STOP 64
+#define TM_LOG_LO (-160)
+#define TM_NBINS (300 * TM_BINS_PER_STOP)
+
+struct tm_stats {
+    double log_sum;  /* of log(Y + 1e-4): each frame's float sum, added in double */
+    double count;    /* pixels counted */
+    double zeros;    /* of them black (Y <= 0) */
+    float max;
+    double hist[TM_NBINS];
+};
+
+tm_stats *tm_stats_new(void)
+{
+    return calloc(1, sizeof(tm_stats));
+}
+
+void tm_stats_free(tm_stats *st)
+{
+    free(st);
+}
+
+void tm_stats_clear(tm_stats *st)
+{
+    memset(st, 0, sizeof *st);
+}
+
+/* pixel i's CIE XYZ as pfsinrgbe gives it */
+static void pixel_xyz(const img_rgb *in, size_t i, float v[3])
+{
+    v[0] = clean(in->px[3 * i]);
+    v[1] = clean(in->px[3 * i + 1]);
+    v[2] = clean(in->px[3 * i + 2]);
+    mul3(rgb2xyz, v);
+}
+
+static int is_bg(const float *px, const float *bg)
+{
+    return bg && px[0] == bg[0] && px[1] == bg[1] && px[2] == bg[2];
+}
+
+long tm_stats_add(tm_stats *st, const img_rgb *in, const float *bg)
+{
+    size_t i, n = (size_t)in->w * (size_t)in->h, counted = 0;
+    float av = 0.0f;
+    if (bg) { /* a frame that is all background counts all its pixels */
+        for (i = 0; i < n && is_bg(in->px + 3 * i, bg); i++)
+            ;
+        if (i == n)
+            bg = NULL;
+    }
     /* world adaptation (calculateLuminance): log-average with an offset of
      * 1e-4 so that black pixels count, summed in float as pfstmo does;
      * maximum from 0 */
     for (i = 0; i < n; i++) {
-        float *v = xyz + 3 * i;
-        v[0] = clean(in->px[3 * i]);
-        v[1] = clean(in->px[3 * i + 1]);
-        v[2] = clean(in->px[3 * i + 2]);
-        mul3(rgb2xyz, v);
+        float v[3];
+        if (is_bg(in->px + 3 * i, bg))
+            continue;
+        pixel_xyz(in, i, v);
         av = (float)((double)av + log((double)v[1] + 1e-4));
-        mx = v[1] > mx ? v[1] : mx;
+        st->max = v[1] > st->max ? v[1] : st->max;
+        if (v[1] > 0) {
+            double b = floor((log2((double)v[1]) - TM_LOG_LO) * TM_BINS_PER_STOP);
+            st->hist[b < 0 ? 0 : b >= TM_NBINS ? TM_NBINS - 1 : (size_t)b] += 1;
+        } else {
+            st->zeros += 1;
+        }
+        counted++;
     }
-    av = expf(av / (float)n);
+    st->log_sum += av;
+    st->count += (double)counted;
+    return (long)counted;
+}
+
+/* the luminance below which `percentile` % of the counted pixels lie,
+ * from the histogram (log-linear inside a bin), never above the maximum;
+ * the maximum itself for 100 or where the rank falls on black */
+static float percentile_luminance(const tm_stats *st, double percentile)
+{
+    /* the nearest rank, kept from rounding up past a whole count */
+    double target = percentile / 100 * st->count * (1 - 1e-12), cum = st->zeros;
+    size_t b;
+    if (!(percentile < 100) || cum >= target)
+        return st->max;
+    for (b = 0; b < TM_NBINS; b++) {
+        if (st->hist[b] > 0 && cum + st->hist[b] >= target) {
+            double frac = (target - cum) / st->hist[b];
+            float v = (float)exp2(((double)b + frac) / TM_BINS_PER_STOP + TM_LOG_LO);
+            return v < st->max ? v : st->max;
+        }
+        cum += st->hist[b];
+    }
+    return st->max;
+}
+
+void tm_stats_adapt(const tm_stats *st, double percentile, float *lwa, float *lwmax)
+{
+    /* for one frame exactly pfstmo's expf(sum / n) in float */
+    *lwa = st->count > 0 ? expf((float)st->log_sum / (float)st->count) : 1.0f;
+    *lwmax = percentile_luminance(st, percentile);
+}
+
+int tm_map(const img_rgb *in, float lwa, float lwmax, const tm_params *p,
+           unsigned char *out_rgb8)
+{
+    const float LOG05 = -0.693147f; /* pfstmo's log(0.5) */
+    size_t i, n;
+    float maxl, divider, biasp, inv_g, mul;
+    if (!in || !in->px || in->w < 1 || in->h < 1 || !out_rgb8 || !p || !(p->gamma > 0) ||
+        !isfinite(p->gamma) || !(p->bias > 0) || p->bias > 1 || !isfinite(p->exposure) ||
+        !(lwa > 0) || !isfinite(lwa) || !(lwmax >= 0) || !isfinite(lwmax))
+        return -1;
+    n = (size_t)in->w * (size_t)in->h;
     /* Drago eq. 4: L = log(Yw + 1) / log10(Lwmax + 1)
      *                  / log(2 + 8 (Yw / Lwmax)^(log b / log 0.5)),
      * Yw and Lwmax relative to the adaptation luminance; Ldmax = 100 cd/m2
      * makes the factor Ldmax / 100 of the paper 1 */
-    maxl = mx / av;
+    maxl = lwmax / lwa;
     divider = log10f(maxl + 1.0f);
-    biasp = logf((float)bias) / LOG05;
-    inv_g = 1 / g;
+    biasp = logf((float)p->bias) / LOG05;
+    inv_g = 1 / (float)p->gamma;
+    /* the exposure scales the display values after the curve: Drago's
+     * operator is nearly invariant to scaling its input (its statistics
+     * scale with it), so before it an exposure would do almost nothing */
+    mul = (float)exp2(p->exposure);
     for (i = 0; i < n; i++) {
-        float *v = xyz + 3 * i;
         unsigned char *o = out_rgb8 + 3 * i;
-        float yw, interpol, l, scale;
+        float v[3], yw, interpol, l, scale;
         int k;
-        if (!(v[1] > 0)) { /* pfstools gets 0/0 here, and writes 0 */
+        pixel_xyz(in, i, v);
+        if (!(v[1] > 0) || !(maxl > 0)) { /* pfstools gets 0/0 here, and writes 0 */
             o[0] = o[1] = o[2] = 0;
             continue;
         }
-        yw = v[1] / av;
+        yw = v[1] / lwa;
         interpol = logf(2.0f + powf(yw / maxl, biasp) * 8.0f);
         l = (logf(yw + 1.0f) / interpol) / divider;
+        /* colour kept: X, Y, Z times L / Y */
         scale = l / v[1];
         v[0] *= scale;
         v[1] *= scale;
         v[2] *= scale;
-        /* pfsgamma */
         mul3(xyz2rgb, v);
+        if (p->srgb) {
+            for (k = 0; k < 3; k++) {
+                double d = (v[k] < 0 ? 0.0f : v[k]) * mul;
+                d = tx_srgb_encode(d > 1 ? 1 : d);
+                o[k] = (unsigned char)(int)(255 * d + 0.5);
+            }
+            continue;
+        }
+        /* pfsgamma -g gamma -m mul: negatives to 0, (mul R)^(1/gamma), ... */
         for (k = 0; k < 3; k++)
-            v[k] = powf((v[k] < 0 ? 0.0f : v[k]) * 1.0f, inv_g);
+            v[k] = powf((v[k] < 0 ? 0.0f : v[k]) * mul, inv_g);
         mul3(rgb2xyz, v);
         /* pfsoutppm */
         mul3(xyz2rgb, v);
@@ -109,8 +224,28 @@ int tm_drago03(const img_rgb *in, double gamma, double bias, unsigned char *out_
             o[k] = (unsigned char)(t > 0 ? (t < 255.0f ? (int)t : 255) : 0);
         }
     }
-    free(xyz);
     return 0;
+}
+
+int tm_drago03(const img_rgb *in, double gamma, double bias, unsigned char *out_rgb8)
+{
+    tm_params p;
+    tm_stats *st;
+    float lwa, lwmax;
+    int rc;
+    if (!in || !in->px || in->w < 1 || in->h < 1)
+        return -1;
+    tm_params_thesis(&p);
+    p.gamma = gamma;
+    p.bias = bias;
+    st = tm_stats_new();
+    if (!st)
+        return -1;
+    tm_stats_add(st, in, NULL);
+    tm_stats_adapt(st, 100, &lwa, &lwmax);
+    rc = tm_map(in, lwa, lwmax, &p, out_rgb8);
+    tm_stats_free(st);
+    return rc;
 }
 
 /* ------------------------------------------------------------------ */
@@ -266,12 +401,13 @@ static int ends_with(const char *s, const char *suffix)
 
 static int is_exr(const char *path) { return ends_with(path, ".exr"); }
 
-int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char **rgb8, int *w,
-                int *h, err_ctx *e)
+int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure,
+                unsigned char **rgb8, int *w, int *h, err_ctx *e)
 {
     char p0[16], p1[16], p2[16], p3[16], stdin_name[] = "/dev/stdin", dash[] = "-", bopt[] = "-b",
-         gopt[] = "-g", dopt[] = "--bit-depth", eight[] = "8", bval[64], gval[64];
-    char *av0[3], *av1[4], *av2[4], *av3[5];
+         gopt[] = "-g", mopt[] = "-m", dopt[] = "--bit-depth", eight[] = "8", bval[64], gval[64],
+         mval[64];
+    char *av0[3], *av1[4], *av2[6], *av3[5];
     char *const *argv[4];
     const char *progs[4];
     int fds[5], i, started = 0, rc = 0, failed = -1, status[4];
@@ -283,8 +419,9 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char *
     char msg[300];
     *rgb8 = NULL;
     *w = *h = 0;
-    if (!(gamma > 0) || !isfinite(gamma) || !(bias > 0) || bias > 1)
-        return err_set(e, "%s: tone mapping: bad gamma %g or bias %g", hdr_path, gamma, bias);
+    if (!(gamma > 0) || !isfinite(gamma) || !(bias > 0) || bias > 1 || !isfinite(exposure))
+        return err_set(e, "%s: tone mapping: bad gamma %g, bias %g or exposure %g", hdr_path,
+                       gamma, bias, exposure);
     for (i = 0; i < 4; i++)
         progs[i] = pfs_progs[i];
     if (is_exr(hdr_path))
@@ -296,11 +433,13 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, unsigned char *
     /* %.9g carries a float exactly: the programs read (float)strtod */
     snprintf(bval, sizeof bval, "%.9g", (double)(float)bias);
     snprintf(gval, sizeof gval, "%.9g", (double)(float)gamma);
+    /* the exposure after the curve: pfsgamma multiplies before its gamma */
+    snprintf(mval, sizeof mval, "%.9g", (double)(float)exp2(exposure));
     /* pfsinrgbe reads "-" until EOF and fails when no second frame comes;
      * /dev/stdin is one file, read once */
     av0[0] = p0, av0[1] = stdin_name, av0[2] = NULL;
     av1[0] = p1, av1[1] = bopt, av1[2] = bval, av1[3] = NULL;
-    av2[0] = p2, av2[1] = gopt, av2[2] = gval, av2[3] = NULL;
+    av2[0] = p2, av2[1] = gopt, av2[2] = gval, av2[3] = mopt, av2[4] = mval, av2[5] = NULL;
     av3[0] = p3, av3[1] = dash, av3[2] = dopt, av3[3] = eight, av3[4] = NULL;
     argv[0] = av0, argv[1] = av1, argv[2] = av2, argv[3] = av3;
     for (i = 0; i < 5; i++)
@@ -488,54 +627,199 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
     return 0;
 }
 
-int tm_dir(const char *dir, double gamma, int mode, const char *sheet, err_ctx *e)
+int tm_first_frame(const char *dir, char *path, size_t n, err_ctx *e)
+{
+    char **names;
+    size_t count;
+    if (list_hdr(dir, &names, &count, e) != 0)
+        return -1;
+    snprintf(path, n, "%s/%s", dir, names[0]);
+    free_names(names, count);
+    return 0;
+}
+
+static int read_frame(const char *path, img_rgb *im, err_ctx *e)
+{
+    /* the values pfsinrgbe reads, so that both paths see one image */
+    return is_exr(path) ? img_read_exr(path, im, e) : img_read_hdr_floor(path, im, e);
+}
+
+/* the last background rounded, so that a sequence rounds it once */
+typedef struct {
+    char text[200];
+    int exr, valid;
+    float v[3];
+} bg_cache;
+
+/* The frame's background (R_BACKGROUND, black without it) as its file
+ * rounds it: written as a 1 x 1 frame of the same format beside the
+ * frames (a hidden temporary, removed again) and read back as the frame
+ * itself is read, so that it equals the background pixels to the bit. */
+static int frame_background(const char *dir, const char *path, bg_cache *c, float bg[3],
+                            err_ctx *e)
+{
+    img_meta m;
+    const char *t;
+    double d[3];
+    int exr = is_exr(path), rc;
+    char *tmp;
+    img_rgb one, back;
+    bg[0] = bg[1] = bg[2] = 0;
+    if (img_read_meta(path, &m, e) != 0)
+        return -1;
+    t = img_meta_get(&m, "R_BACKGROUND");
+    if (!t || sscanf(t, "%lf %lf %lf", &d[0], &d[1], &d[2]) != 3 ||
+        (d[0] == 0 && d[1] == 0 && d[2] == 0))
+        return 0; /* black, which every format stores as it is */
+    if (c->valid && c->exr == exr && !strcmp(c->text, t)) {
+        memcpy(bg, c->v, sizeof c->v);
+        return 0;
+    }
+    tmp = malloc(strlen(dir) + 64);
+    if (!tmp || img_alloc(&one, 1, 1) != 0) {
+        free(tmp);
+        return err_set(e, "%s: out of memory", dir);
+    }
+    sprintf(tmp, "%s/.r_background.%ld.%s", dir, (long)getpid(), exr ? "exr" : "hdr");
+    one.px[0] = (float)d[0];
+    one.px[1] = (float)d[1];
+    one.px[2] = (float)d[2];
+    rc = exr ? img_write_exr(tmp, &one, e) : img_write_hdr(tmp, &one, e);
+    if (rc == 0)
+        rc = read_frame(tmp, &back, e);
+    unlink(tmp);
+    free(tmp);
+    img_free(&one);
+    if (rc != 0)
+        return -1;
+    memcpy(bg, back.px, 3 * sizeof *bg);
+    img_free(&back);
+    snprintf(c->text, sizeof c->text, "%s", t);
+    c->exr = exr;
+    c->valid = 1;
+    memcpy(c->v, bg, sizeof c->v);
+    return 0;
+}
+
+/* adds frame `path` (already read into im) to st, without its background
+ * unless all_pixels */
+static int frame_stats(const char *dir, const char *path, const img_rgb *im, const tm_params *p,
+                       bg_cache *c, tm_stats *st, err_ctx *e)
+{
+    float bg[3];
+    if (!p->all_pixels && frame_background(dir, path, c, bg, e) != 0)
+        return -1;
+    tm_stats_add(st, im, p->all_pixels ? NULL : bg);
+    return 0;
+}
+
+/* what pfstools cannot do, in one warning */
+static void warn_pfstools(const char *dir, const tm_params *p, err_ctx *e)
+{
+    char list[256] = "";
+    if (!p->per_frame)
+        strcat(list, ", tone_curve sequence");
+    if (!p->all_pixels)
+        strcat(list, ", tone_adaptation geometry");
+    if (p->percentile < 100)
+        strcat(list, ", tone_max_percentile below 100");
+    if (p->srgb)
+        strcat(list, ", output_encoding srgb");
+    if (*list)
+        err_warn(e, "%s: pfstools maps each frame alone, from all its pixels, with a plain "
+                 "gamma: %s not honoured (tone_mapper builtin honours them)", dir, list + 2);
+}
+
+static char *frame_name(const char *dir, const char *name, const char *ext)
+{
+    size_t l = strlen(name);
+    char *out = malloc(strlen(dir) + l + 2);
+    if (out)
+        sprintf(out, "%s/%.*s%s", dir, (int)(ext ? l - 4 : l), name, ext ? ext : "");
+    return out;
+}
+
+int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
 {
     char **names;
     size_t n, i;
     int use_pfs, done = 0, failed = 0;
     img_sheet sh;
+    tm_stats *st;
+    bg_cache bgc;
+    float lwa = 1, lwmax = 0;
     memset(&sh, 0, sizeof sh);
-    if (mode != TM_AUTO && mode != TM_BUILTIN && mode != TM_PFSTOOLS)
+    memset(&bgc, 0, sizeof bgc);
+    if (p->mode != TM_AUTO && p->mode != TM_BUILTIN && p->mode != TM_PFSTOOLS)
         return err_set(e, "%s: tone mapping: unknown mode %d (0 auto, 1 built-in, 2 pfstools)",
-                       dir, mode);
-    if (!(gamma > 0) || !isfinite(gamma))
-        return err_set(e, "%s: tone mapping: gamma %g must be positive", dir, gamma);
-    use_pfs = mode == TM_PFSTOOLS || (mode == TM_AUTO && tm_pfstools_available());
-    if (mode == TM_PFSTOOLS && !tm_pfstools_available())
+                       dir, p->mode);
+    if (!(p->gamma > 0) || !isfinite(p->gamma))
+        return err_set(e, "%s: tone mapping: gamma %g must be positive", dir, p->gamma);
+    if (!(p->bias > 0) || p->bias > 1 || !isfinite(p->exposure) || !(p->percentile > 0) ||
+        p->percentile > 100)
+        return err_set(e, "%s: tone mapping: bias %g, exposure %g or percentile %g out of range",
+                       dir, p->bias, p->exposure, p->percentile);
+    use_pfs = p->mode == TM_PFSTOOLS || (p->mode == TM_AUTO && tm_pfstools_available());
+    if (p->mode == TM_PFSTOOLS && !tm_pfstools_available())
         return err_set(e, "%s: tone mapping: pfstools requested but not found on PATH (needs "
                        "pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm)",
                        dir);
     if (list_hdr(dir, &names, &n, e) != 0)
         return -1;
-    for (i = 0; i < n; i++) {
-        size_t l = strlen(names[i]);
-        char *in = malloc(strlen(dir) + l + 2), *out = malloc(strlen(dir) + l + 2);
+    st = tm_stats_new();
+    if (!st) {
+        free_names(names, n);
+        return err_set(e, "%s: out of memory", dir);
+    }
+    if (use_pfs)
+        warn_pfstools(dir, p, e);
+    /* one curve for the sequence: a first pass for the statistics */
+    for (i = 0; !use_pfs && !p->per_frame && i < n && !failed; i++) {
+        char *in = frame_name(dir, names[i], NULL);
+        img_rgb im;
+        if (!in) {
+            failed = err_set(e, "%s: out of memory", dir);
+            break;
+        }
+        if (read_frame(in, &im, e) != 0 || frame_stats(dir, in, &im, p, &bgc, st, e) != 0)
+            failed = 1;
+        img_free(&im);
+        free(in);
+    }
+    if (!use_pfs && !p->per_frame)
+        tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
+    for (i = 0; i < n && !failed; i++) {
+        char *in = frame_name(dir, names[i], NULL), *out = frame_name(dir, names[i], ".jpg");
         img_rgb im;
         unsigned char *rgb8 = NULL;
         int w = 0, h = 0, rc = -1;
         if (!in || !out) {
             free(in);
             free(out);
-            err_set(e, "%s: out of memory", dir);
-            failed = 1;
+            failed = err_set(e, "%s: out of memory", dir);
             break;
         }
-        sprintf(in, "%s/%s", dir, names[i]);
-        sprintf(out, "%s/%.*s.jpg", dir, (int)(l - 4), names[i]);
-        /* the values pfsinrgbe reads, so that both paths see one image */
-        if ((is_exr(in) ? img_read_exr(in, &im, e) : img_read_hdr_floor(in, &im, e)) == 0) {
+        if (read_frame(in, &im, e) == 0) {
             if (use_pfs) {
-                rc = tm_pfstools(in, gamma, TM_DRAGO_BIAS, &rgb8, &w, &h, e);
+                rc = tm_pfstools(in, p->gamma, p->bias, p->exposure, &rgb8, &w, &h, e);
                 if (rc == 0 && (w != im.w || h != im.h))
                     rc = err_set(e, "%s: tone mapping: pfstools gave %d x %d, not %d x %d", in,
                                  w, h, im.w, im.h);
             } else {
-                rgb8 = malloc((size_t)im.w * (size_t)im.h * 3);
+                rc = 0;
+                if (p->per_frame) {
+                    tm_stats_clear(st);
+                    rc = frame_stats(dir, in, &im, p, &bgc, st, e);
+                    tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
+                }
                 w = im.w;
                 h = im.h;
-                rc = rgb8 && tm_drago03(&im, gamma, TM_DRAGO_BIAS, rgb8) == 0
-                         ? 0
-                         : err_set(e, "%s: tone mapping: out of memory", in);
+                if (rc == 0) {
+                    rgb8 = malloc((size_t)im.w * (size_t)im.h * 3);
+                    rc = rgb8 && tm_map(&im, lwa, lwmax, p, rgb8) == 0
+                             ? 0
+                             : err_set(e, "%s: tone mapping: out of memory", in);
+                }
             }
             if (rc == 0)
                 rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, e);
@@ -555,6 +839,7 @@ int tm_dir(const char *dir, double gamma, int mode, const char *sheet, err_ctx *
         }
         done++;
     }
+    tm_stats_free(st);
     free_names(names, n);
     if (!failed && sheet && img_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
         failed = 1;

@@ -104,6 +104,17 @@ static int have_pfstools(const char *test)
     return 0;
 }
 
+/* tm_dir with the thesis' pipeline (a curve per frame from all pixels, a
+ * plain gamma): what the two paths must agree on */
+static int tm_dir_thesis(const char *dir, double gamma, int mode, const char *sheet, err_ctx *e)
+{
+    tm_params p;
+    tm_params_thesis(&p);
+    p.gamma = gamma;
+    p.mode = mode;
+    return tm_dir(dir, &p, sheet, e);
+}
+
 /* a PFM (little-endian, rows from the bottom as netpbm and pfstools 2.2
  * have it) from a pipe; RGB into im */
 static int read_pfm(FILE *fp, img_rgb *im)
@@ -1000,6 +1011,19 @@ static void synthetic(img_rgb *im, int kind)
 
 static const char *const synth_name[4] = {"gradient", "spot", "colour", "noise"};
 
+/* the built-in operator on one frame with its own statistics (p's pixels
+ * and percentile) */
+static void map_one(const img_rgb *im, const tm_params *p, unsigned char *out)
+{
+    tm_stats *st = tm_stats_new();
+    float lwa, lwmax;
+    ck_assert_ptr_nonnull(st);
+    tm_stats_add(st, im, NULL);
+    tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
+    ck_assert_int_eq(tm_map(im, lwa, lwmax, p, out), 0);
+    tm_stats_free(st);
+}
+
 /* the operator alone: the same floats through a PFM file into
  * pfsinpfm | pfstmo_drago03 | pfsgamma | pfsoutppm, against tm_drago03 */
 START_TEST(drago03_matches_pfstmo)
@@ -1065,7 +1089,7 @@ START_TEST(tm_paths_agree_on_hdr)
         synthetic(&im, kind);
         ck_assert_msg(img_write_hdr(path, &im, &e) == 0, "%s", e.msg);
         ck_assert_msg(img_read_hdr_floor(path, &rd, &e) == 0, "%s", e.msg);
-        ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, &ref, &w, &h, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, 0, &ref, &w, &h, &e) == 0, "%s", e.msg);
         ck_assert(w == im.w && h == im.h);
         ours = malloc((size_t)w * h * 3);
         ck_assert_int_eq(tm_drago03(&rd, 2.2, TM_DRAGO_BIAS, ours), 0);
@@ -1076,6 +1100,28 @@ START_TEST(tm_paths_agree_on_hdr)
         /* sanity of the result itself: the brightest pixel maps to the top */
         if (kind == 1)
             ck_assert_int_ge(ours[3 * (30 * w + 40)], 250);
+        {
+            /* an exposure after the curve: pfsgamma -m 2^exposure against
+             * the built-in operator's */
+            static const double exps[2] = {1.5, -1};
+            int k;
+            for (k = 0; k < 2; k++) {
+                tm_params p;
+                unsigned char *pe;
+                int w2, h2;
+                tm_params_thesis(&p);
+                p.exposure = exps[k];
+                ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, p.exposure, &pe, &w2, &h2,
+                                          &e) == 0, "%s", e.msg);
+                map_one(&rd, &p, ours);
+                diff8(ours, pe, (size_t)w * h * 3, &mean, &mx);
+                printf("tm_dir paths (built-in vs pfstools) on .hdr, %s, exposure %g: mean %.4f "
+                       "max %d\n", synth_name[kind], p.exposure, mean, mx);
+                ck_assert_msg(mean <= 0.05 && mx <= 1, "%s exposure %g: mean %g max %d",
+                              synth_name[kind], p.exposure, mean, mx);
+                free(pe);
+            }
+        }
         free(ref);
         free(ours);
         img_free(&im);
@@ -1121,6 +1167,339 @@ static void make_frames(const char *dir, int n)
     }
 }
 
+/* Drago's eq. 4 written out in double for a grey pixel of luminance y,
+ * adaptation lwa and maximum lwmax (bias 0.85, Ldmax 100): the display
+ * value before exposure and encoding */
+static double drago_grey(double y, double lwa, double lwmax)
+{
+    double yw = y / lwa, lmax = lwmax / lwa;
+    return log(yw + 1) / log(2 + 8 * pow(yw / lmax, log(0.85) / log(0.5))) / log10(lmax + 1);
+}
+
+static double iec_encode(double l) /* IEC 61966-2-1 */
+{
+    return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1 / 2.4) - 0.055;
+}
+
+/* a grey ramp over four decades, w x 1 */
+static void grey_ramp(img_rgb *im, int w, double lo, double decades)
+{
+    int x;
+    ck_assert_int_eq(img_alloc(im, w, 1), 0);
+    for (x = 0; x < w; x++)
+        im->px[3 * x] = im->px[3 * x + 1] = im->px[3 * x + 2] =
+            (float)(lo * pow(10.0, decades * x / (w - 1)));
+}
+
+/* srgb against gamma output, both against Drago's formula in double:
+ * gamma truncates 255 L^(1/gamma) as pfsoutppm does, srgb rounds
+ * 255 encode(L) */
+START_TEST(tm_srgb_and_gamma_output)
+{
+    img_rgb im;
+    tm_params p;
+    unsigned char g[3 * 64], sr[3 * 64];
+    double lsum = 0, lwa, lwmax = 0;
+    int x, diff = 0;
+    grey_ramp(&im, 64, 0.01, 4);
+    for (x = 0; x < 64; x++) { /* the statistics, in double (pfs' Y row sums to 1) */
+        double y = im.px[3 * x] * (0.212656 + 0.715158 + 0.072186);
+        lsum += log(y + 1e-4);
+        lwmax = y > lwmax ? y : lwmax;
+    }
+    lwa = exp(lsum / 64);
+    tm_params_thesis(&p);
+    map_one(&im, &p, g);
+    p.srgb = 1;
+    map_one(&im, &p, sr);
+    for (x = 0; x < 64; x++) {
+        double y = im.px[3 * x] * (0.212656 + 0.715158 + 0.072186), l = drago_grey(y, lwa, lwmax);
+        int wg = (int)(255 * pow(l, 1 / 2.2)), ws = (int)floor(255 * iec_encode(l) + 0.5), c;
+        for (c = 0; c < 3; c++) {
+            ck_assert_msg(abs(g[3 * x + c] - wg) <= 1, "gamma x=%d: %d vs %d", x, g[3 * x + c], wg);
+            ck_assert_msg(abs(sr[3 * x + c] - ws) <= 1, "srgb x=%d: %d vs %d", x, sr[3 * x + c], ws);
+        }
+        diff += g[3 * x] != sr[3 * x];
+    }
+    ck_assert_int_gt(diff, 32); /* the two encodings do differ */
+    img_free(&im);
+}
+END_TEST
+
+/* exposure acts on the display-linear values: with a gamma of 1, +1 stop
+ * doubles every byte below the top (to the truncation), -1 halves it */
+START_TEST(tm_exposure_doubles_display_values)
+{
+    img_rgb im;
+    tm_params p;
+    unsigned char b0[3 * 64], b1[3 * 64], bm[3 * 64], s0[3 * 64], s1[3 * 64];
+    int i, checked = 0;
+    grey_ramp(&im, 64, 0.01, 4);
+    tm_params_thesis(&p);
+    p.gamma = 1;
+    map_one(&im, &p, b0);
+    p.exposure = 1;
+    map_one(&im, &p, b1);
+    p.exposure = -1;
+    map_one(&im, &p, bm);
+    for (i = 0; i < 3 * 64; i++) {
+        if (b0[i] < 127) {
+            ck_assert_msg(abs(b1[i] - 2 * b0[i]) <= 2, "+1 stop: %d -> %d", b0[i], b1[i]);
+            checked++;
+        } else {
+            ck_assert_int_ge(b1[i], 253);
+        }
+        ck_assert_msg(abs(2 * bm[i] - b0[i]) <= 2, "-1 stop: %d -> %d", b0[i], bm[i]);
+    }
+    ck_assert_int_gt(checked, 60);
+    /* with the sRGB encoding too, decoded back to display-linear values */
+    p.gamma = 2.2;
+    p.srgb = 1;
+    p.exposure = 0;
+    map_one(&im, &p, s0);
+    p.exposure = 1;
+    map_one(&im, &p, s1);
+    for (i = 0; i < 3 * 64; i++) {
+        double l0 = pow((s0[i] / 255.0 + 0.055) / 1.055, 2.4), l1 = pow((s1[i] / 255.0 + 0.055) / 1.055, 2.4);
+        if (s0[i] > 40 && l0 < 0.45)
+            ck_assert_msg(fabs(l1 / l0 - 2) < 0.1, "srgb +1 stop: %d -> %d", s0[i], s1[i]);
+    }
+    img_free(&im);
+}
+END_TEST
+
+/* one curve for a sequence: the statistics of two frames of different
+ * content together, so that one HDR value gives one byte in both (a
+ * curve per frame gives two); the log-average and maximum are those of
+ * all pixels of both, and a percentile below 100 ignores a firefly */
+START_TEST(tm_sequence_curve)
+{
+    img_rgb a, b;
+    tm_stats *st = tm_stats_new();
+    tm_params p;
+    unsigned char oa[3 * 64], ob[3 * 64];
+    float lwa, lwmax;
+    double lsum = 0;
+    int x, n = 0, same_frame = 0; /* same_frame: bytes a curve per frame changes */
+    grey_ramp(&a, 64, 0.01, 2);  /* 0.01 .. 1 */
+    grey_ramp(&b, 64, 0.01, 4);  /* 0.01 .. 100: the first half is a's */
+    tm_params_thesis(&p);
+    p.per_frame = 0;
+    ck_assert_int_eq(tm_stats_add(st, &a, NULL), 64);
+    ck_assert_int_eq(tm_stats_add(st, &b, NULL), 64);
+    tm_stats_adapt(st, 100, &lwa, &lwmax);
+    for (x = 0; x < 64; x++) {
+        lsum += log(a.px[3 * x + 1] * (0.212656 + 0.715158 + 0.072186) + 1e-4) +
+                log(b.px[3 * x + 1] * (0.212656 + 0.715158 + 0.072186) + 1e-4);
+        n += 2;
+    }
+    ck_assert_double_eq_tol(lwa, exp(lsum / n), 1e-5 * exp(lsum / n));
+    ck_assert_double_eq_tol(lwmax, 100.0, 1e-3);
+    ck_assert_int_eq(tm_map(&a, lwa, lwmax, &p, oa), 0);
+    ck_assert_int_eq(tm_map(&b, lwa, lwmax, &p, ob), 0);
+    /* a's pixel 2x is b's pixel x (the same float): one value, one byte */
+    for (x = 0; x < 32; x++) {
+        ck_assert(a.px[3 * 2 * x] == b.px[3 * x]);
+        ck_assert_int_eq(oa[3 * 2 * x], ob[3 * x]);
+    }
+    /* ... which curves of their own give different bytes */
+    map_one(&a, &p, oa);
+    map_one(&b, &p, ob);
+    for (x = 0; x < 32; x++)
+        same_frame += oa[3 * 2 * x] != ob[3 * x];
+    ck_assert_int_gt(same_frame, 16);
+    /* percentiles: one firefly of 1e6 among 999 pixels of 1 */
+    {
+        img_rgb f;
+        int i;
+        ck_assert_int_eq(img_alloc(&f, 1000, 1), 0);
+        for (i = 0; i < 3000; i++)
+            f.px[i] = 1;
+        f.px[3 * 500] = f.px[3 * 500 + 1] = f.px[3 * 500 + 2] = 1e6f;
+        tm_stats_clear(st);
+        tm_stats_add(st, &f, NULL);
+        tm_stats_adapt(st, 100, &lwa, &lwmax);
+        ck_assert_double_eq_tol(lwmax, 1e6, 1);
+        tm_stats_adapt(st, 99.9, &lwa, &lwmax);
+        ck_assert_double_eq_tol(lwmax, 1.0, 0.011); /* within a bin, 1/64 stop */
+        img_free(&f);
+    }
+    tm_stats_free(st);
+    img_free(&a);
+    img_free(&b);
+}
+END_TEST
+
+/* background exclusion: a frame's pixels that equal its R_BACKGROUND (as
+ * the file rounds it) do not count, so the same geometry on a larger
+ * background maps to the same bytes; with all pixels it does not; a frame
+ * that is all background counts all its pixels */
+START_TEST(tm_background_excluded)
+{
+    static const char *const ext[2] = {"hdr", "exr"};
+    char dir[64], path[256];
+    int f;
+    for (f = 0; f < 2; f++) {
+        img_rgb small, big;
+        img_meta m;
+        err_ctx e;
+        tm_params p;
+        unsigned char *js, *jb;
+        int x, y, w, h, all;
+        tmpdir(dir, sizeof dir);
+        memset(&m, 0, sizeof m);
+        /* 0.3 0.2 0.1: not a value RGBE or half holds exactly */
+        img_meta_set(&m, "R_BACKGROUND", "%.9g %.9g %.9g", 0.3, 0.2, 0.1);
+        synthetic(&small, 2);  /* 97 x 61 of geometry */
+        ck_assert_int_eq(img_alloc(&big, 200, 120), 0);
+        for (y = 0; y < 120; y++)
+            for (x = 0; x < 200; x++) {
+                float *q = big.px + 3 * (y * 200 + x);
+                if (x < 97 && y < 61)
+                    memcpy(q, small.px + 3 * (y * 97 + x), 3 * sizeof *q);
+                else
+                    q[0] = 0.3f, q[1] = 0.2f, q[2] = 0.1f;
+            }
+        err_init(&e, NULL, NULL);
+        snprintf(path, sizeof path, "%s/a_small.%s", dir, ext[f]);
+        ck_assert_msg((f ? img_write_exr_meta(path, &small, &m, &e)
+                         : img_write_hdr_meta(path, &small, &m, &e)) == 0, "%s", e.msg);
+        snprintf(path, sizeof path, "%s/b_big.%s", dir, ext[f]);
+        ck_assert_msg((f ? img_write_exr_meta(path, &big, &m, &e)
+                         : img_write_hdr_meta(path, &big, &m, &e)) == 0, "%s", e.msg);
+        for (all = 0; all < 2; all++) {
+            int differ = 0;
+            tm_params_thesis(&p);
+            p.mode = TM_BUILTIN;
+            p.all_pixels = all;
+            ck_assert_msg(tm_dir(dir, &p, NULL, &e) == 2, "%s", e.msg);
+            snprintf(path, sizeof path, "%s/a_small.jpg", dir);
+            js = read_jpeg(path, &w, &h);
+            snprintf(path, sizeof path, "%s/b_big.jpg", dir);
+            jb = read_jpeg(path, &w, &h);
+            ck_assert(js && jb);
+            /* away from the corner where the JPEG blocks hold background */
+            for (y = 0; y < 48; y++)
+                for (x = 0; x < 88; x++) {
+                    int c;
+                    for (c = 0; c < 3; c++) {
+                        int d = abs(js[3 * (y * 97 + x) + c] - jb[3 * (y * 200 + x) + c]);
+                        if (!all)
+                            ck_assert_msg(d <= 2, "%s (%d,%d): %d", ext[f], x, y, d);
+                        differ += d > 4;
+                    }
+                }
+            if (all)
+                ck_assert_msg(differ > 1000, "%s: all pixels, %d differ", ext[f], differ);
+            free(js);
+            free(jb);
+        }
+        {
+            /* an all-background frame counts all its pixels */
+            tm_stats *st = tm_stats_new();
+            img_rgb bg;
+            float b3[3] = {0.3f, 0.2f, 0.1f};
+            ck_assert_int_eq(img_alloc(&bg, 4, 4), 0);
+            for (x = 0; x < 16; x++)
+                memcpy(bg.px + 3 * x, b3, sizeof b3);
+            ck_assert_int_eq(tm_stats_add(st, &bg, b3), 16);
+            ck_assert_int_eq(tm_stats_add(st, &big, b3), 97 * 61);
+            tm_stats_free(st);
+            img_free(&bg);
+        }
+        img_free(&small);
+        img_free(&big);
+        rm_rf(dir);
+    }
+}
+END_TEST
+
+/* tm_dir with one curve for all frames: three frames of different content
+ * sharing a flat patch map the patch to the same bytes; a curve per frame
+ * does not */
+START_TEST(tm_dir_sequence)
+{
+    char dir[64], path[256];
+    int k, per, x, y;
+    tmpdir(dir, sizeof dir);
+    for (k = 0; k < 3; k++) {
+        img_rgb im;
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        synthetic(&im, k);
+        for (y = 0; y < 32; y++) /* the shared patch: 32 x 32, aligned to JPEG blocks */
+            for (x = 0; x < 32; x++) {
+                float *q = im.px + 3 * (y * 97 + x);
+                q[0] = 0.4f, q[1] = 0.3f, q[2] = 0.2f;
+            }
+        snprintf(path, sizeof path, "%s/frame_%04d.hdr", dir, k);
+        ck_assert_msg(img_write_hdr(path, &im, &e) == 0, "%s", e.msg);
+        img_free(&im);
+    }
+    for (per = 0; per < 2; per++) {
+        tm_params p;
+        err_ctx e;
+        unsigned char *j[3];
+        int w, h, differ = 0;
+        err_init(&e, NULL, NULL);
+        tm_params_thesis(&p);
+        p.mode = TM_BUILTIN;
+        p.per_frame = per;
+        p.srgb = 1;
+        ck_assert_msg(tm_dir(dir, &p, NULL, &e) == 3, "%s", e.msg);
+        for (k = 0; k < 3; k++) {
+            snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k);
+            j[k] = read_jpeg(path, &w, &h);
+            ck_assert_ptr_nonnull(j[k]);
+        }
+        for (y = 4; y < 28; y++)
+            for (x = 4; x < 28; x++)
+                for (k = 1; k < 3; k++) {
+                    int d = abs(j[k][3 * (y * 97 + x)] - j[0][3 * (y * 97 + x)]);
+                    if (!per)
+                        ck_assert_msg(d == 0, "frame %d (%d,%d): %d", k, x, y, d);
+                    differ += d > 2;
+                }
+        if (per)
+            ck_assert_int_gt(differ, 100);
+        for (k = 0; k < 3; k++)
+            free(j[k]);
+    }
+    rm_rf(dir);
+}
+END_TEST
+
+/* pfstools cannot map a sequence, exclude the background, take a
+ * percentile or encode by sRGB: asked to, it says so once and maps */
+static void count_warning(void *user, const char *msg)
+{
+    int *n = user;
+    (*n)++;
+    ck_assert_ptr_nonnull(strstr(msg, "tone_curve sequence"));
+    ck_assert_ptr_nonnull(strstr(msg, "output_encoding srgb"));
+}
+
+START_TEST(tm_pfstools_warns_once)
+{
+    char dir[64];
+    tm_params p;
+    err_ctx e;
+    int warned = 0;
+    if (!have_pfstools("tm_pfstools_warns_once"))
+        return;
+    tmpdir(dir, sizeof dir);
+    make_frames(dir, 3);
+    err_init(&e, count_warning, &warned);
+    tm_params_thesis(&p);
+    p.mode = TM_PFSTOOLS;
+    p.per_frame = 0;
+    p.srgb = 1;
+    ck_assert_msg(tm_dir(dir, &p, NULL, &e) == 3, "%s", e.msg);
+    ck_assert_int_eq(warned, 1);
+    rm_rf(dir);
+}
+END_TEST
+
 START_TEST(tm_dir_both_paths)
 {
     char base[64], dir[256], path[512], list[1024];
@@ -1142,7 +1521,7 @@ START_TEST(tm_dir_both_paths)
     write_bytes(path, "x", 1);
 
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_PFSTOOLS, NULL, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir_thesis(dir, 2.2, TM_PFSTOOLS, NULL, &e) == 3, "%s", e.msg);
     listing(dir, list, sizeof list);
     ck_assert_str_eq(list, ".hidden.hdr frame_0001.hdr frame_0001.jpg frame_0002.hdr "
                            "frame_0002.jpg frame_0003.hdr frame_0003.jpg notes.txt");
@@ -1153,7 +1532,7 @@ START_TEST(tm_dir_both_paths)
         ck_assert(w == 97 && h == 61);
     }
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_BUILTIN, NULL, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir_thesis(dir, 2.2, TM_BUILTIN, NULL, &e) == 3, "%s", e.msg);
     for (k = 0; k < 3; k++) {
         unsigned char *builtin;
         snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k + 1);
@@ -1167,7 +1546,7 @@ START_TEST(tm_dir_both_paths)
         free(builtin);
     }
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, NULL, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir_thesis(dir, 2.2, TM_AUTO, NULL, &e) == 3, "%s", e.msg);
     listing(dir, list, sizeof list);
     ck_assert_str_eq(list, ".hidden.hdr frame_0001.hdr frame_0001.jpg frame_0002.hdr "
                            "frame_0002.jpg frame_0003.hdr frame_0003.jpg notes.txt");
@@ -1185,22 +1564,22 @@ START_TEST(tm_dir_errors)
     tmpdir(dir, sizeof dir);
 
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, dir) && strstr(e.msg, "empty directory"), "%s", e.msg);
     snprintf(path, sizeof path, "%s/a.txt", dir);
     write_bytes(path, "x", 1);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_AUTO, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_AUTO, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, "no file ends in .hdr"), "%s", e.msg);
     snprintf(path, sizeof path, "%s/none", dir);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(path, 2.2, TM_AUTO, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(path, 2.2, TM_AUTO, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, "none: No such file"), "%s", e.msg);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, 3, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, 3, NULL, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, "unknown mode"));
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, -1, TM_BUILTIN, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, -1, TM_BUILTIN, NULL, &e), -1);
 
     /* a damaged frame among good ones: one message naming it, either path */
     make_frames(dir, 2);
@@ -1209,12 +1588,12 @@ START_TEST(tm_dir_errors)
     write_bytes(path, d, n / 2);
     free(d);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
     ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "truncated"), "%s",
                   e.msg);
     if (tm_pfstools_available()) {
         err_init(&e, NULL, NULL);
-        ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
+        ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
         ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
         /* tm_pfstools alone on a bad file: pfsinrgbe's own complaint */
         {
@@ -1222,7 +1601,7 @@ START_TEST(tm_dir_errors)
             int w, h;
             write_bytes(path, "not a picture\n", 14);
             err_init(&e, NULL, NULL);
-            ck_assert_int_eq(tm_pfstools(path, 2.2, 0.85, &rgb, &w, &h, &e), -1);
+            ck_assert_int_eq(tm_pfstools(path, 2.2, 0.85, 0, &rgb, &w, &h, &e), -1);
             ck_assert_msg(strstr(e.msg, "pfsinrgbe failed") != NULL, "%s", e.msg);
             ck_assert_ptr_null(rgb);
         }
@@ -1232,10 +1611,10 @@ START_TEST(tm_dir_errors)
     setenv("PATH", "/nonexistent", 1);
     ck_assert_int_eq(tm_pfstools_available(), 0);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
     ck_assert_msg(strstr(e.msg, "not found on PATH") != NULL, "%s", e.msg);
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(dir, 2.2, TM_AUTO, NULL, &e) == 1, "%s", e.msg);
+    ck_assert_msg(tm_dir_thesis(dir, 2.2, TM_AUTO, NULL, &e) == 1, "%s", e.msg);
     if (old_path)
         setenv("PATH", old_path, 1);
     else
@@ -1300,7 +1679,7 @@ START_TEST(contact_sheet)
     make_frames(base, 3);
     snprintf(path, sizeof path, "%s/sheet.jpg", base);
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tm_dir(base, 2.2, TM_BUILTIN, path, &e) == 3, "%s", e.msg);
+    ck_assert_msg(tm_dir_thesis(base, 2.2, TM_BUILTIN, path, &e) == 3, "%s", e.msg);
     jpg = read_jpeg(path, &w, &h);
     ck_assert_ptr_nonnull(jpg);
     ck_assert_int_eq(w, 3 * 97 + 4 * IMG_SHEET_GAP);
@@ -1333,6 +1712,12 @@ Suite *suite_img(void)
     tcase_add_test(t, tm_drago03_arguments);
     tcase_add_test(t, tm_dir_both_paths);
     tcase_add_test(t, tm_dir_errors);
+    tcase_add_test(t, tm_srgb_and_gamma_output);
+    tcase_add_test(t, tm_exposure_doubles_display_values);
+    tcase_add_test(t, tm_sequence_curve);
+    tcase_add_test(t, tm_background_excluded);
+    tcase_add_test(t, tm_dir_sequence);
+    tcase_add_test(t, tm_pfstools_warns_once);
     tcase_add_test(t, contact_sheet);
     tcase_add_test(t, exr_roundtrip);
     tcase_add_test(t, exr_damaged_files_fail_cleanly);
