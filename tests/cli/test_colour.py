@@ -1,0 +1,339 @@
+#!/usr/bin/env python3
+"""Colour and tone mapping through the command line (issue 14, items 1-2).
+
+    python3 tests/cli/test_colour.py ./r        (from the repository root)
+
+What is checked, on files written here with tools/mk3ds.py and on the real
+assimp files:
+* energy conservation keeps a grey specular colour grey (pyramob's gold +
+  grey case), and `profile thesis` scales each channel alone (--info);
+* the default -t JPEG of cube_with_diffuse_texture.3DS and test1.3ds has,
+  over the object's pixels (not black in the rendered frame nor in the
+  preview), a mean colour within x0.75..x1.33 of the preview's in every
+  channel (the issue's criterion, computed from the images);
+* an animation with a fixed light and camera where a cube turns: pixels of
+  equal HDR value in the first and last frame differ by at most 2/255 on
+  average after the default -t, while a curve per frame (the thesis)
+  changes them more;
+* -t reads the scene's .cfg named by R_SCENE in the first frame's header,
+  or beside a scene named on the command line, in the order default.cfg,
+  scene .cfg, --set;
+* tools/animate passes its options to the tone mapping as well.
+JPEGs are decoded by ffmpeg (an independent decoder), PNGs and .hdr frames
+by the readers of test_preview.py and test_render.py (pfstools).  Ends with
+"N passed, N failed".
+"""
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
+A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import mk3ds  # noqa: E402
+from harness import check, run_all  # noqa: E402
+from test_preview import read_png  # noqa: E402
+from test_render import read_hdr  # noqa: E402
+
+
+def run(args, **kw):
+    return subprocess.run([R] + args, capture_output=True, text=True, **kw)
+
+
+def read_jpeg(path):
+    """(w, h, flat list of bytes) decoded by ffmpeg"""
+    q = subprocess.run(["ffprobe", "-v", "error", "-show_entries", "stream=width,height", "-of",
+                        "csv=p=0", path], capture_output=True, text=True, check=True)
+    w, h = map(int, q.stdout.strip().split(","))
+    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt",
+                          "rgb24", "-"], capture_output=True, check=True).stdout
+    return w, h, raw[:w * h * 3]
+
+
+def write_hdr(path, w, h, px, meta=()):
+    """flat RGBE (Ward's encoding) with NAME=value header lines"""
+    with open(path, "wb") as fp:
+        fp.write(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n")
+        for k, v in meta:
+            fp.write(("%s=%s\n" % (k, v)).encode())
+        fp.write(b"\n-Y %d +X %d\n" % (h, w))
+        out = bytearray()
+        for i in range(w * h):
+            v = px[3 * i:3 * i + 3]
+            m = max(v)
+            if m < 1e-32:
+                out += b"\0\0\0\0"
+                continue
+            f, e = math.frexp(m)
+            s = f * 256.0 / m
+            out += bytes([int(v[0] * s), int(v[1] * s), int(v[2] * s), e + 128])
+        fp.write(out)
+
+
+def test_grey_specular(tmp):
+    """pyramob's case: gold diffuse (display 1, 0.77, 0.34) and a grey
+    specular 0.44 at full strength exceed 1 in red; by default ks stays
+    grey and kd keeps its ratios; profile thesis turns ks blue"""
+    sc = mk3ds.Scene("gold", 0, 0)
+    sc.add(mk3ds.Material("Gold", (1.0, 0.77, 0.34), specular=(0.44, 0.44, 0.44),
+                          shininess=50, shin_strength=100))
+    v, f = mk3ds.box(2, 2, 2)
+    sc.add(mk3ds.Mesh("Box", v, f, "Gold"))
+    sc.add(mk3ds.Omni("Omni", [(0, (0, -6, 6))]))
+    sc.add(mk3ds.Camera("Camera01", [(0, (0, -8, 3))], [(0, (0, 0, 0))], lens=50))
+    path = os.path.join(tmp, "gold", "gold.3ds")
+    sc.write(path)
+
+    def mat(extra):
+        p = run(["--info"] + extra + [path])
+        if p.returncode != 0:
+            return None
+        return [m for m in json.loads(p.stdout)["materials"] if m["name"] == "Gold"][0]
+    m = mat([])
+    check(m is not None and max(m["ks"]) - min(m["ks"]) < 1e-12 and m["ks"][0] > 0,
+          "default: the grey specular stays grey after conservation: %s" % (m and m["ks"]))
+    if m:
+        ratio = [m["kd"][c] / m["kd"][0] for c in range(3)]
+        want = [((c + 0.055) / 1.055) ** 2.4 for c in m["diffuse"]]  # sRGB decoded
+        check(all(abs(ratio[c] - want[c] / want[0]) < 1e-6 for c in range(3)) and
+              abs(m["kd"][0] + m["ks"][0] - 1) < 1e-9,
+              "default: kd keeps its hue, red sums to 1: kd %s ks %s" % (m["kd"], m["ks"]))
+    t = mat(["--set", "profile=thesis"])
+    check(t is not None and t["ks"][2] > t["ks"][0] + 0.05,
+          "profile thesis: each channel alone, the grey turns blue: %s" % (t and t["ks"]))
+
+
+def object_means(hdr, png, jpg):
+    """mean colour of the JPEG and of the preview over the pixels that are
+    not black in the rendered frame nor in the preview"""
+    w, h, rows = hdr
+    pw, ph, prow = png
+    jw, jh, jraw = jpg
+    assert (w, h) == (pw, ph) == (jw, jh)
+    sj, sp, n = [0.0] * 3, [0.0] * 3, 0
+    for y in range(h):
+        for x in range(w):
+            if max(rows[y][x]) > 0 and max(prow[y][x]) > 0:
+                n += 1
+                for c in range(3):
+                    sj[c] += jraw[3 * (y * w + x) + c]
+                    sp[c] += prow[y][x][c]
+    return n, [s / max(n, 1) for s in sj], [s / max(n, 1) for s in sp]
+
+
+def test_preview_ratio(tmp):
+    """the issue's criterion on the real files: the default -t JPEG against
+    the preview, over the object's pixels, within x0.75..x1.33 per channel
+    (frame 0 at the default resolution; the other options at their
+    defaults)"""
+    for name in ("cube_with_diffuse_texture.3DS", "test1.3ds"):
+        scene = os.path.join(A3DS, name)
+        if not os.path.exists(scene):
+            check(False, "%s is there" % scene)
+            continue
+        out = os.path.join(tmp, "ratio_" + name)
+        p = run(["-o", out, "-f", "0:0", scene])
+        q = run(["-p", "-o", out, "-f", "0:0", scene])
+        t = run(["-t", out])
+        if p.returncode or q.returncode or t.returncode:
+            check(False, "%s renders, previews and tone-maps: %s %s %s" % (
+                name, p.stderr[-200:], q.stderr[-200:], t.stderr[-200:]))
+            continue
+        n, mj, mp = object_means(read_hdr(os.path.join(out, "frame_0000.hdr")),
+                                 read_png(os.path.join(out, "preview", "frame_0000.png")),
+                                 read_jpeg(os.path.join(out, "frame_0000.jpg")))
+        ratio = [mj[c] / mp[c] if mp[c] > 0 else 0 for c in range(3)]
+        print("%s: %d object pixels, -t mean %s, preview mean %s, ratio %s" % (
+            name, n, ["%.1f" % v for v in mj], ["%.1f" % v for v in mp],
+            ["%.3f" % v for v in ratio]))
+        check(n > 1000 and all(0.75 <= r <= 1.33 for r in ratio),
+              "%s: -t against preview within x0.75..x1.33: %s" % (name, ratio))
+
+
+def turning_cube(tmp, last=12):
+    """a floor and a back wall, a fixed omni light and camera, a shiny cube
+    that turns from showing an edge (frame 0) to showing a face to the
+    light and the camera (frame `last`): its highlight raises the frame's
+    maximum sixfold and its mean by three quarters"""
+    sc = mk3ds.Scene("turn", 0, last)
+    sc.add(mk3ds.Material("Floor", (0.7, 0.7, 0.7)), mk3ds.Material("Wall", (0.6, 0.55, 0.5)),
+           mk3ds.Material("Cube", (0.8, 0.2, 0.1), specular=(1, 1, 1), shininess=60,
+                          shin_strength=100))
+    sc.add(mk3ds.quad_mesh("Floor", 20, 20, "Floor", (0, 0, 0), "+z"),
+           mk3ds.quad_mesh("Wall", 20, 10, "Wall", (0, 6, 5), "-y"))
+    v, f = mk3ds.box(4, 4, 4)
+    sc.add(mk3ds.Mesh("Cube", v, f, "Cube", pos=[(0, (0, 0, 2))],
+                      rot=[(0, (0, 0, 1), 45), (last, (0, 0, 1), -45)]))
+    sc.add(mk3ds.Omni("Omni", [(0, (0, -9, 2.5))]))
+    sc.add(mk3ds.Camera("Camera01", [(0, (0, -14, 4))], [(0, (0, 0, 2))], lens=35))
+    path = os.path.join(tmp, "turn", "turn.3ds")
+    sc.write(path)
+    with open(os.path.join(tmp, "turn", "turn.cfg"), "w") as fp:
+        fp.write("render_mode RM_DIRECT_LIGHT\nres_x 96\nres_y 72\n")
+    return path
+
+
+def first_last_difference(out, last):
+    """mean |JPEG difference| (0..255) over the pixels whose HDR value is the
+    same in the first and the last frame, and their number"""
+    _, _, a = read_hdr(os.path.join(out, "frame_0000.hdr"))
+    _, _, b = read_hdr(os.path.join(out, "frame_%04d.hdr" % last))
+    w, h, ja = read_jpeg(os.path.join(out, "frame_0000.jpg"))
+    _, _, jb = read_jpeg(os.path.join(out, "frame_%04d.jpg" % last))
+    tot, n = 0, 0
+    for y in range(h):
+        for x in range(w):
+            if a[y][x] == b[y][x] and max(a[y][x]) > 0:
+                i = 3 * (y * w + x)
+                tot += sum(abs(ja[i + c] - jb[i + c]) for c in range(3)) / 3.0
+                n += 1
+    return tot / max(n, 1), n
+
+
+def test_sequence_curve(tmp):
+    """pixels of equal HDR value in the first and last frame of an animation
+    with fixed lights differ by at most 2/255 on average after the default
+    -t (one curve for the sequence); a curve per frame changes them more"""
+    last = 12
+    path = turning_cube(tmp, last)
+    out = os.path.join(tmp, "turn_out")
+    p = run(["-o", out, path])
+    check(p.returncode == 0, "the turning cube renders: %s" % p.stderr[-200:])
+    if p.returncode:
+        return
+    means = []
+    for f in (0, last):  # the frames do differ: the statistics change
+        _, _, rows = read_hdr(os.path.join(out, "frame_%04d.hdr" % f))
+        means.append(sum(sum(px) for row in rows for px in row))
+    t = run(["-t", out])
+    d, n = first_last_difference(out, last)
+    print("turning cube: HDR sum changes by %.1f %%; %d pixels of equal HDR value, mean JPEG "
+          "difference %.3f/255 (one curve)" % (100 * (means[1] / means[0] - 1), n, d))
+    check(t.returncode == 0 and n > 1000 and d <= 2.0,
+          "one curve: equal HDR pixels differ by %.3f/255 on average (<= 2)" % d)
+    t = run(["-t", out, "--set", "tone_curve=frame"])
+    d2, n2 = first_last_difference(out, last)
+    print("turning cube, a curve per frame: mean JPEG difference %.3f/255" % d2)
+    check(t.returncode == 0 and d2 > 5 * max(d, 1), "a curve per frame changes them more: %.3f"
+          % d2)
+
+
+def flat_frames(d, n, meta=()):
+    """n frames of a ramp, each with the header lines `meta`"""
+    os.makedirs(d, exist_ok=True)
+    w, h = 32, 16
+    for k in range(n):
+        px = []
+        for y in range(h):
+            for x in range(w):
+                v = 0.01 * 10 ** (3.0 * (x + y + k) / (w + h))
+                px += [v, 0.8 * v, 0.5 * v]
+        write_hdr(os.path.join(d, "frame_%04d.hdr" % k), w, h, px, meta)
+
+
+def jpegs(d):
+    return [open(os.path.join(d, f), "rb").read() for f in sorted(os.listdir(d))
+            if f.endswith(".jpg")]
+
+
+def test_scene_cfg(tmp):
+    """-t reads the scene's .cfg: the one beside R_SCENE of the first frame,
+    or beside a scene named on the command line; default.cfg first, then
+    the scene's, then --set"""
+    scene_dir = os.path.join(tmp, "sc")
+    sc = mk3ds.Scene("sc", 0, 0)
+    sc.add(mk3ds.Material("M", (0.5, 0.5, 0.5)))
+    v, f = mk3ds.box(1, 1, 1)
+    sc.add(mk3ds.Mesh("B", v, f, "M"))
+    scene = os.path.join(scene_dir, "sc.3ds")
+    sc.write(scene)
+    with open(os.path.join(scene_dir, "sc.cfg"), "w") as fp:
+        fp.write("output_encoding gamma\ngamma_correction 1.0\nexposure -1\n")
+    want = {}
+    for tag, sets in (("plain", []),
+                      ("cfg", ["output_encoding=gamma", "gamma_correction=1.0", "exposure=-1"]),
+                      ("cfg_then_set", ["output_encoding=gamma", "gamma_correction=1.0",
+                                        "exposure=0.5"])):
+        d = os.path.join(tmp, "want_" + tag)
+        flat_frames(d, 2)
+        p = run(["-t", d] + sum([["--set", s] for s in sets], []))
+        check(p.returncode == 0, "-t %s: %s" % (tag, p.stderr[-200:]))
+        want[tag] = jpegs(d)
+    check(want["plain"] != want["cfg"] != want["cfg_then_set"], "the three settings differ")
+    d = os.path.join(tmp, "meta")
+    flat_frames(d, 2, [("R_SCENE", os.path.abspath(scene))])
+    p = run(["-t", d])
+    check(p.returncode == 0 and jpegs(d) == want["cfg"],
+          "-t DIR reads the .cfg beside the first frame's R_SCENE: %s" % p.stderr[-200:])
+    p = run(["-t", d, "--set", "exposure=0.5"])
+    check(p.returncode == 0 and jpegs(d) == want["cfg_then_set"], "--set comes after it")
+    d = os.path.join(tmp, "named")
+    flat_frames(d, 2)
+    p = run(["-t", d, scene])
+    check(p.returncode == 0 and jpegs(d) == want["cfg"],
+          "-t DIR SCENE.3ds reads the .cfg beside the scene: %s" % p.stderr[-200:])
+    # default.cfg in the current directory comes first: the scene's .cfg
+    # overrides its exposure
+    cwd = os.path.join(tmp, "cwd")
+    os.makedirs(cwd)
+    with open(os.path.join(cwd, "default.cfg"), "w") as fp:
+        fp.write("exposure 2\ntone_curve frame\n")
+    flat_frames(os.path.join(cwd, "frames"), 2)
+    p = run(["-t", "frames", scene], cwd=cwd)
+    w2 = os.path.join(tmp, "want_order")
+    flat_frames(w2, 2)
+    run(["-t", w2, "--set", "tone_curve=frame", "--set", "output_encoding=gamma",
+         "--set", "gamma_correction=1.0", "--set", "exposure=-1"])
+    check(p.returncode == 0 and jpegs(os.path.join(cwd, "frames")) == jpegs(w2),
+          "default.cfg, then the scene's .cfg: %s" % p.stderr[-200:])
+    p = run(["-t", d, os.path.join(tmp, "nothere.3ds")])
+    check(p.returncode == 1 and "nothere.3ds" in p.stderr, "a missing scene is an error: "
+          + p.stderr)
+    d = os.path.join(tmp, "gone")
+    flat_frames(d, 1, [("R_SCENE", os.path.join(tmp, "moved", "sc.3ds"))])
+    p = run(["-t", d])
+    check(p.returncode == 0 and "not there" in p.stderr, "a scene that moved is a note: "
+          + p.stderr)
+
+
+def test_animate_forwards(tmp):
+    """tools/animate gives its options to the tone mapping too: its JPEGs
+    are those of ./r -t with the same options, not of the defaults"""
+    path = turning_cube(tmp, 2)
+    out = os.path.join(tmp, "animate_out")
+    opts = ["--set", "res_x=40", "--set", "res_y=30", "--set", "exposure=1.5",
+            "--set", "output_encoding=gamma"]
+    env = dict(os.environ, R=R)
+    p = subprocess.run([os.path.join(ROOT, "tools", "animate"), path, out, "--"] + opts,
+                       capture_output=True, text=True, env=env)
+    check(p.returncode == 0, "animate runs: %s" % p.stderr[-300:])
+    got = [open(os.path.join(out, "frame_%04d.jpg" % f), "rb").read() for f in range(3)]
+    for tag, extra in (("same", opts), ("defaults", [])):
+        d = os.path.join(tmp, "again_" + tag)
+        os.makedirs(d)
+        for f in range(3):
+            shutil.copy(os.path.join(out, "frame_%04d.hdr" % f), d)
+        run(["-t", d] + extra + [path])
+        again = [open(os.path.join(d, "frame_%04d.jpg" % f), "rb").read() for f in range(3)]
+        if tag == "same":
+            check(again == got, "animate's JPEGs are those of -t with its options")
+        else:
+            check(again != got, "and not those of -t without them")
+
+
+def main():
+    if not shutil.which("ffmpeg"):
+        check(False, "ffmpeg is installed (tools/install-deps): it decodes the JPEGs here")
+        return 1
+    return run_all("r_colour_", [test_grey_specular, test_preview_ratio, test_sequence_curve,
+                                 test_scene_cfg, test_animate_forwards])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
