@@ -66,6 +66,8 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_preview.py ./r
 	python3 tests/cli/test_colour.py ./r
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
+	    python3 tests/cli/test_colour.py build/asan/r
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
 	    python3 tests/cli/test_preview.py build/asan/r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
 
