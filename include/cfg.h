@@ -28,6 +28,11 @@ enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build */
 enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
 enum { DEFAULT_CAMERA_THREE_QUARTER, DEFAULT_CAMERA_FRONT }; /* default_camera */
 enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA }; /* default_light_rig */
+enum { COLOR_ENCODING_SRGB, COLOR_ENCODING_LINEAR };  /* color_encoding */
+enum { ENERGY_HUE, ENERGY_CHANNEL };                 /* energy_conservation */
+enum { TONE_CURVE_SEQUENCE, TONE_CURVE_FRAME };      /* tone_curve */
+enum { TONE_ADAPT_GEOMETRY, TONE_ADAPT_ALL };        /* tone_adaptation */
+enum { OUTPUT_ENCODING_SRGB, OUTPUT_ENCODING_GAMMA }; /* output_encoding */
 
 typedef struct {
     /* `profile`: PROFILE_DEFAULT gives what users of pbrt, Mitsuba or
@@ -77,6 +82,14 @@ typedef struct {
     double environment[3];
     double environment_background[3];
     int photon_aim;       /* 1: point lights emit only towards the scene's bounding sphere */
+    /* colour and tone mapping (issue 14) */
+    int color_encoding;   /* COLOR_ENCODING_*: how .3ds colours and 8-bit textures are read */
+    int energy_conservation; /* ENERGY_*: one factor for all channels, or each alone */
+    int tone_curve;       /* TONE_CURVE_*: -t's curve from all frames, or per frame */
+    int tone_adaptation;  /* TONE_ADAPT_*: statistics from the geometry, or all pixels */
+    double tone_max_percentile; /* -t's maximum luminance: this percentile (100: the maximum) */
+    double exposure;      /* stops, after the tone curve */
+    int output_encoding;  /* OUTPUT_ENCODING_*: sRGB curve, or 1/gamma_correction */
 } cfg_options;
 
 /* CFG_VEC3: three doubles written "x,y,z" (one number: all three); an
