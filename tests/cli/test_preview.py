@@ -114,10 +114,12 @@ def masks(tmp, name, path, frames, extra):
     out = []
     for f in frames:
         dl = os.path.join(tmp, "dl_%s_%d" % (name, f))
-        # scenes without lights: the default light sits at the camera, so
-        # every visible point is lit and the lit pixels are the silhouette
+        # scenes without lights: the studio rig's sky reaches every visible
+        # point, so on a black background the lit pixels are the silhouette;
+        # pixel centres, where OpenGL decides what a pixel covers
         q = subprocess.run([R, "-o", dl, "-f", "%d:%d" % (f, f), "--set",
-                            "render_mode=RM_DIRECT_LIGHT"] + size + [path],
+                            "render_mode=RM_DIRECT_LIGHT", "--set", "environment_background=0",
+                            "--set", "pixel_samples=1"] + size + [path],
                            capture_output=True, text=True)
         png = os.path.join(pv, "preview", "frame_%04d.png" % f)
         if q.returncode or not os.path.exists(png):
