@@ -374,7 +374,7 @@ static int any_diffuse(const sc_scene *s)
 {
     int i;
     for (i = 0; i < s->nmats; i++)
-        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || s->mats[i].tex.rgb))
+        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || tx_loaded(&s->mats[i].tex)))
             return 1;
     return 0;
 }

@@ -170,7 +170,7 @@ static void analyse(sc_scene *s)
         int c;
         if (!m->used)
             continue;
-        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || m->tex.rgb != NULL;
+        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || tx_loaded(&m->tex);
         for (c = 0; c < 3; c++)
             if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
                 specular = 1;
