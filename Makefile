@@ -55,6 +55,7 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
 	CK_FORK=no ASAN_OPTIONS=detect_leaks=1 build/asan/unit
 	CK_RUN_SUITE=kd build/float/unit
+	R_PROFILE=thesis CK_RUN_SUITE=shade build/release/unit
 
 cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
@@ -72,6 +73,10 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
 	    python3 tests/cli/test_preview.py build/asan/r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
+	@# the stiff cases and analytic values in the thesis' profile too: a
+	@# default.cfg in the working directory sets it for every run
+	mkdir -p build/thesis && echo "profile thesis" > build/thesis/default.cfg
+	cd build/thesis && python3 $(CURDIR)/tests/cli/test_stability.py $(CURDIR)/r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)

@@ -143,7 +143,7 @@ static void build(sc_scene *s, const char *path, const char *set)
 {
     cfg_options o;
     err_ctx e;
-    cfg_defaults(&o);
+    ut_options(&o);
     o.render_mode = RM_DIRECT_LIGHT;
     err_init(&e, NULL, NULL);
     if (set)
@@ -285,7 +285,7 @@ START_TEST(threads_do_not_change_the_image)
     rd_frame_stats st;
     img_rgb a, b2, c;
     snprintf(path, sizeof path, "%s", ut_real_file("test1.3ds"));
-    cfg_defaults(&o);
+    ut_options(&o);
     o.render_mode = RM_DIRECT_LIGHT;
     o.res_x = 61;
     o.res_y = 37;
@@ -458,7 +458,7 @@ START_TEST(energy_conservation_keeps_hue)
         const sc_material *g, *gl;
         double kd0[3], ks0[3], f, kd[3], ks[3];
         sc_hit h;
-        cfg_defaults(&o);
+        cfg_defaults(&o); /* both profiles here, whatever R_PROFILE says */
         err_init(&e, NULL, NULL);
         if (thesis)
             ck_assert_int_eq(cfg_set(&o, "profile", "thesis", "test", &e), 0);
@@ -550,7 +550,7 @@ START_TEST(white_furnace)
     ut_close(&b);
     ut_close(&b);
     path = write_pair(&b, "furnace", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
-    cfg_defaults(&o);
+    ut_options(&o);
     o.render_mode = RM_PATH_TRACING;
     o.res_x = o.res_y = 24;
     o.path_samples = 64;
@@ -607,7 +607,7 @@ START_TEST(white_furnace_photon_modes)
     ut_close(&b);
     path = write_pair(&b, "furnace_pm", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
     for (mode = RM_MONTE_CARLO_FAST; mode <= RM_MONTE_CARLO; mode++) {
-        cfg_defaults(&o);
+        ut_options(&o);
         o.render_mode = mode;
         o.res_x = o.res_y = 16;
         o.shadow_ray_samples = 64;
@@ -655,7 +655,7 @@ START_TEST(plane_under_square_light)
     path = write_pair(&b, "square", "lom Light 1 1 1 10\nmat Light\nkd 0 0 0\nmat Grey\nkd 0.5 0.5 0.5\n");
     for (i = 0; i < 4; i++)
         poly[i] = mx_v3(lv[i][0], lv[i][1], lv[i][2]);
-    cfg_defaults(&o);
+    ut_options(&o);
     o.shadow_ray_samples = 4096;
     err_init(&e, NULL, NULL);
     ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
@@ -819,7 +819,7 @@ START_TEST(white_phong_sphere_conserves_energy)
     ut_close(&b);
     path = write_pair(&b, "energy", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0 0 0\n"
                                     "mat White\nkd 0.5 0.5 0.5\nks 0.5 0.5 0.5\nns 20\n");
-    cfg_defaults(&o);
+    ut_options(&o);
     err_init(&e, NULL, NULL);
     ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
     fr = sc_frame_new(&s);

@@ -261,3 +261,13 @@ void ut_small_scene(ut_buf *b)
     ut_close(b);
     ut_close(b);
 }
+
+void ut_options(cfg_options *o)
+{
+    const char *p = getenv("R_PROFILE");
+    err_ctx e;
+    cfg_defaults(o);
+    err_init(&e, NULL, NULL);
+    if (p && *p)
+        ck_assert_msg(cfg_set(o, "profile", p, "R_PROFILE", &e) == 0, "%s", e.msg);
+}

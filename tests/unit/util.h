@@ -8,6 +8,8 @@
 
 #include <check.h>
 
+#include "cfg.h"
+
 /* the project's folder of the real .3ds files, the assimp test models
  * (scenes/assimp/3DS, relative to the repository root) */
 const char *ut_scene_dir(void);
@@ -20,6 +22,11 @@ const char *const *ut_real_files(void);
  * none, its would-be path in ut_scene_dir(), so that opening it fails with
  * its name */
 const char *ut_real_file(const char *name);
+/* cfg_defaults(), then `profile` from $R_PROFILE when set ("thesis"), so
+ * that the analytic tests run in both profiles (make check runs them
+ * twice) */
+void ut_options(cfg_options *o);
+
 /* whole file in memory, NULL when it cannot be read */
 unsigned char *ut_read(const char *path, size_t *n);
 
