@@ -17,6 +17,9 @@
 #include "err.h"
 #include "img.h"
 
+/* the program's version: ./r --version, --help and every frame's SOFTWARE */
+#define RD_VERSION "0.14.0"
+
 typedef struct rd_scene rd_scene;
 
 typedef struct {
@@ -36,10 +39,12 @@ rd_photon_cache *rd_cache_new(void);
 void rd_cache_free(rd_photon_cache *c);
 
 typedef struct {
-    int threads;              /* 0: all cores */
+    int threads;              /* 0: all cores; rd_threads() says how many run */
     unsigned long seed;       /* results depend on it, not on the thread count */
     /* called from worker threads, serialised, with the finished fraction of
-     * the frame; may be NULL (the driver prints progress) */
+     * the frame (over all its passes); called with 0 once when the passes
+     * begin, after the photon maps, so that a driver can tell the two
+     * apart in its estimates; may be NULL (the driver prints progress) */
     void (*progress)(void *user, double fraction);
     void *user;
     /* progressive modes: called after each pass with the image so far (the
@@ -125,6 +130,15 @@ int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi);
  * unless a background or an environment is set); frames record it so
  * that tone mapping can tell the background from the geometry */
 void rd_background(const rd_scene *s, int frame, double rgb[3]);
+
+/* the worker threads rd_render_frame runs for rd_render_options.threads =
+ * requested: every core online for 0, at most RD_THREADS_MAX */
+#define RD_THREADS_MAX 256
+int rd_threads(int requested);
+
+/* the name of the camera the frames are seen through, or NULL for the
+ * default camera of a file without one */
+const char *rd_camera_name(const rd_scene *s);
 
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);

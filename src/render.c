@@ -396,8 +396,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
 {
     job j;
     sc_frame *fr;
-    pthread_t th[256];
-    int n = ro && ro->threads > 0 ? ro->threads : (int)sysconf(_SC_NPROCESSORS_ONLN), i;
+    pthread_t th[RD_THREADS_MAX];
+    int n = rd_threads(ro ? ro->threads : 0), i;
     int passes = rd_passes(s), done = 0, y0 = 0, ny = s->sc.opt.res_y;
     double t0 = now();
     report_ctx rc;
@@ -407,10 +407,6 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     st->maps_source = frame;
     if (rd_can_render(s, e))
         return -1;
-    if (n < 1)
-        n = 1;
-    if (n > 256)
-        n = 256;
     if (ro && ro->rows_given) {
         if (ro->row_first < 0 || ro->row_last < ro->row_first || ro->row_last >= ny)
             return err_set(e, "rows %d:%d: the frame has rows 0 to %d", ro->row_first,
@@ -526,6 +522,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     if (ro && ro->photons_only)
         passes = 0;
     pthread_mutex_init(&j.lock, NULL);
+    if (passes > 0 && ro && ro->progress)
+        ro->progress(ro->user, 0); /* the maps are made: the passes begin */
     for (j.pass = 0; j.pass < passes; j.pass++) {
         int started = 0;
         j.next_row = j.rows_done = 0;
@@ -1057,4 +1055,19 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
     }
     fprintf(o, "}\n");
     return 0;
+}
+
+/* ---- queries for the driver ---------------------------------------------- */
+
+int rd_threads(int requested)
+{
+    long n = requested > 0 ? requested : sysconf(_SC_NPROCESSORS_ONLN);
+    if (n < 1)
+        n = 1;
+    return n > RD_THREADS_MAX ? RD_THREADS_MAX : (int)n;
+}
+
+const char *rd_camera_name(const rd_scene *s)
+{
+    return s->sc.camera == TDS_NONE ? NULL : s->sc.tds->cameras[s->sc.camera].name;
 }
