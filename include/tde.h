@@ -6,9 +6,14 @@
  * and material blocks
  *     mat <MaterialName>
  *     kd R G B | ks R G B | kt R G B | kr R G B | ri n | ns n
- * where each coefficient line is optional.  '#' starts a comment.  Bad
- * lines are errors naming the file and line; the entries keep their line
- * numbers so that later checks (a material the scene lacks) can name them.
+ * where each coefficient line is optional.  A name may be quoted
+ * ("Gold " keeps its trailing space; a quoted name may hold '#'; there are
+ * no escapes); `quoted` says so, for the matching against the scene's
+ * names (sc_build: an unquoted name also matches a material whose name
+ * differs only by leading or trailing spaces, when just one does).  '#'
+ * starts a comment.  Bad lines are errors naming the file and line; the
+ * entries keep their line numbers so that later checks (a material the
+ * scene lacks) can name them.
  */
 #ifndef TDE_H
 #define TDE_H
@@ -25,6 +30,7 @@ typedef struct {
     char material[TDE_NAME_MAX];
     double rgb[3], intensity; /* radiant exitance M = rgb * intensity */
     int line;
+    int quoted;     /* the name was given in quotes */
 } tde_light;
 
 typedef struct {
@@ -32,6 +38,7 @@ typedef struct {
     unsigned set;   /* TDE_* bits of the lines given */
     double kd[3], ks[3], kt[3], kr[3], ri, ns;
     int line;
+    int quoted;     /* the name was given in quotes */
 } tde_material;
 
 typedef struct {

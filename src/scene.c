@@ -126,13 +126,55 @@ static void conserve_energy(sc_material *m)
         }
     }
 }
-static int find_mat(const sc_scene *s, const char *name)
+/* a and b equal once leading and trailing spaces are ignored */
+static int same_trimmed(const char *a, const char *b)
 {
-    int i;
+    size_t na, nb;
+    while (*a == ' ')
+        a++;
+    while (*b == ' ')
+        b++;
+    na = strlen(a);
+    nb = strlen(b);
+    while (na && a[na - 1] == ' ')
+        na--;
+    while (nb && b[nb - 1] == ' ')
+        nb--;
+    return na == nb && !memcmp(a, b, na);
+}
+
+/* The material a .3de line names: the exact name; for an unquoted name
+ * (the reader trims its line) also the one material whose name differs
+ * only by leading or trailing spaces (pyramob.3DS's "Gold "). */
+static int find_mat(const sc_scene *s, const char *name, int quoted)
+{
+    int i, found = TDS_NONE, n = 0;
     for (i = 0; i < s->tds->nmaterials; i++)
         if (!strcmp(s->mats[i].name, name))
             return i;
-    return TDS_NONE;
+    for (i = 0; i < s->tds->nmaterials && !quoted; i++)
+        if (same_trimmed(s->mats[i].name, name)) {
+            found = i;
+            n++;
+        }
+    return n == 1 ? found : TDS_NONE;
+}
+
+/* a .3de line names a material the file lacks: the warning lists the
+ * file's names, quoted so that spaces show (at most 8, then how many more) */
+static void warn_no_mat(const sc_scene *s, const char *tdepath, int line, const char *name,
+                        const char *what, err_ctx *e)
+{
+    char names[640];
+    int i, n = s->tds->nmaterials, shown = n > 8 ? 8 : n;
+    size_t len = (size_t)snprintf(names, sizeof names, n ? "its materials:" : "it has none");
+    for (i = 0; i < shown && len < sizeof names; i++)
+        len += (size_t)snprintf(names + len, sizeof names - len, "%s \"%s\"", i ? "," : "",
+                                s->mats[i].name);
+    if (n > shown && len < sizeof names)
+        snprintf(names + len, sizeof names - len, " and %d more", n - shown);
+    err_warn(e, "%s:%d: material '%s' is not in %s (%s); %s is ignored", tdepath, line, name,
+             s->tds->path, names, what);
 }
 static void frame_scene(sc_scene *s)
 {
@@ -418,10 +460,9 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
     if (s->tde) {
         for (i = 0; i < s->tde->nmats; i++) {
             const tde_material *t = &s->tde->mats[i];
-            int m = find_mat(s, t->material);
+            int m = find_mat(s, t->material, t->quoted);
             if (m == TDS_NONE) {
-                err_warn(e, "%s:%d: material '%s' is not in %s; its 'mat' block is ignored",
-                         tdepath, t->line, t->material, path);
+                warn_no_mat(s, tdepath, t->line, t->material, "its 'mat' block", e);
                 continue;
             }
             if (t->set & TDE_KD)
@@ -439,10 +480,9 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         }
         for (i = 0; i < s->tde->nlights; i++) {
             const tde_light *l = &s->tde->lights[i];
-            int m = find_mat(s, l->material), c;
+            int m = find_mat(s, l->material, l->quoted), c;
             if (m == TDS_NONE) {
-                err_warn(e, "%s:%d: material '%s' is not in %s; its 'lom' light is ignored",
-                         tdepath, l->line, l->material, path);
+                warn_no_mat(s, tdepath, l->line, l->material, "its 'lom' light", e);
                 continue;
             }
             s->mats[m].is_light = 1;

@@ -56,6 +56,39 @@ static void copy_name(char *dst, const char *src, size_t len)
     dst[len] = 0;
 }
 
+/* The comment of a line: the first '#', but after the closing quote of a
+ * quoted 'lom' or 'mat' name, which may hold '#'; NULL when none. */
+static char *comment(char *line)
+{
+    char *p = line, *k;
+    while (isspace((unsigned char)*p))
+        p++;
+    k = p;
+    while (*p && !isspace((unsigned char)*p))
+        p++;
+    if (p - k == 3 && (!strncmp(k, "lom", 3) || !strncmp(k, "mat", 3))) {
+        while (isspace((unsigned char)*p))
+            p++;
+        if (*p == '"' && (k = strchr(p + 1, '"')) != NULL)
+            return strchr(k + 1, '#');
+    }
+    return strchr(line, '#');
+}
+
+/* The quoted name that starts at s (*s == '"') into dst; *after points past
+ * the closing quote.  0, or -1 with e set. */
+static int quoted_name(const char *where, const char *s, char *dst, char **after, err_ctx *e)
+{
+    const char *end = strchr(s + 1, '"');
+    if (!end)
+        return err_set(e, "%s: the quoted material name has no closing '\"'", where);
+    if (end == s + 1)
+        return err_set(e, "%s: empty material name \"\"", where);
+    copy_name(dst, s + 1, (size_t)(end - s - 1));
+    *after = (char *)end + 1;
+    return 0;
+}
+
 int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_ctx *e)
 {
     tde_file *f = calloc(1, sizeof *f);
@@ -84,7 +117,7 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
         pos++;
         line[len] = 0;
         snprintf(where, sizeof where, "%s:%d", name, lineno);
-        if ((q = strchr(line, '#')) != NULL)
+        if ((q = comment(line)) != NULL)
             *q = 0;
         p = line;
         while (isspace((unsigned char)*p))
@@ -103,21 +136,30 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
             p++;
         rest = p;
         if (!strcmp(key, "lom")) {
-            /* the last four words are numbers, the name is all before them */
-            char *w[4];
-            int k = 0;
+            /* the last four words are numbers, the name is all before them
+             * (or the quoted name is) */
+            char *w[4], qname[TDE_NAME_MAX];
+            int k = 0, quoted = *rest == '"';
             tde_light *l;
-            q = rest + strlen(rest);
-            while (k < 4 && q > rest) {
-                while (q > rest && !isspace((unsigned char)q[-1]))
-                    q--;
-                w[k++] = q;
-                while (q > rest && isspace((unsigned char)q[-1]))
-                    q--;
-            }
-            if (k < 4 || q == rest) {
-                tde_free(f);
-                return err_set(e, "%s: expected 'lom <material> <R> <G> <B> <intensity>'", where);
+            if (quoted) {
+                if (quoted_name(where, rest, qname, &w[3], e)) {
+                    tde_free(f);
+                    return -1;
+                }
+            } else {
+                q = rest + strlen(rest);
+                while (k < 4 && q > rest) {
+                    while (q > rest && !isspace((unsigned char)q[-1]))
+                        q--;
+                    w[k++] = q;
+                    while (q > rest && isspace((unsigned char)q[-1]))
+                        q--;
+                }
+                if (k < 4 || q == rest) {
+                    tde_free(f);
+                    return err_set(e, "%s: expected 'lom <material> <R> <G> <B> <intensity>'",
+                                   where);
+                }
             }
             if (f->nlights == caplight) {
                 void *np = realloc(f->lights, sizeof *f->lights * (size_t)(caplight = caplight * 2 + 4));
@@ -143,7 +185,11 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
                 tde_free(f);
                 return err_set(e, "%s: 'lom' colour and intensity must not be negative", where);
             }
-            copy_name(l->material, rest, (size_t)(q - rest));
+            if (quoted)
+                memcpy(l->material, qname, sizeof qname);
+            else
+                copy_name(l->material, rest, (size_t)(q - rest));
+            l->quoted = quoted;
             l->line = lineno;
             f->nlights++;
             cur = NULL;
@@ -162,8 +208,21 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
             }
             cur = &f->mats[f->nmats++];
             memset(cur, 0, sizeof *cur);
-            copy_name(cur->material, rest, strlen(rest));
             cur->line = lineno;
+            if (*rest == '"') {
+                char *after;
+                if (quoted_name(where, rest, cur->material, &after, e)) {
+                    tde_free(f);
+                    return -1;
+                }
+                if (*after) {
+                    tde_free(f);
+                    return err_set(e, "%s: text after the quoted material name", where);
+                }
+                cur->quoted = 1;
+            } else {
+                copy_name(cur->material, rest, strlen(rest));
+            }
         } else if (!strcmp(key, "kd") || !strcmp(key, "ks") || !strcmp(key, "kt") ||
                    !strcmp(key, "kr") || !strcmp(key, "ri") || !strcmp(key, "ns")) {
             int rc;

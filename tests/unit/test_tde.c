@@ -38,6 +38,40 @@ START_TEST(lights_and_materials)
 }
 END_TEST
 
+START_TEST(quoted_names)
+{
+    /* pyramob.3DS's only material is "Gold " (a trailing space): quotes
+     * keep the spaces, and a '#' inside them; the flag tells the scene to
+     * match exactly */
+    err_ctx e;
+    tde_file *f = parse("lom \"Gold \" 1 1 1 80 # lamp\nlom Gold 1 1 1 2\n"
+                        "mat \" Gold #1\"   # comment\nkd 0.1 0.2 0.3\nmat Gold\nks 0 0 0\n",
+                        &e);
+    ck_assert_msg(f != NULL, "%s", e.msg);
+    ck_assert_int_eq(f->nlights, 2);
+    ck_assert_str_eq(f->lights[0].material, "Gold ");
+    ck_assert_int_eq(f->lights[0].quoted, 1);
+    ck_assert(f->lights[0].intensity == 80 && f->lights[0].rgb[2] == 1);
+    ck_assert_str_eq(f->lights[1].material, "Gold");
+    ck_assert_int_eq(f->lights[1].quoted, 0);
+    ck_assert_int_eq(f->nmats, 2);
+    ck_assert_str_eq(f->mats[0].material, " Gold #1");
+    ck_assert_int_eq(f->mats[0].quoted, 1);
+    ck_assert_uint_eq(f->mats[0].set, TDE_KD);
+    ck_assert_str_eq(f->mats[1].material, "Gold");
+    ck_assert_int_eq(f->mats[1].quoted, 0);
+    tde_free(f);
+    ck_assert_ptr_null(parse("mat \"Gold \n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "s.3de:1: the quoted material name has no closing"));
+    ck_assert_ptr_null(parse("mat \"Gold\" x\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "text after the quoted material name"));
+    ck_assert_ptr_null(parse("lom \"\" 1 1 1 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "empty material name"));
+    ck_assert_ptr_null(parse("lom \"Gold \" 1 1 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "'lom' needs numbers"));
+}
+END_TEST
+
 START_TEST(bad_lines)
 {
     err_ctx e;
@@ -62,6 +96,7 @@ Suite *suite_tde(void)
     Suite *s = suite_create("tde");
     TCase *t = tcase_create("tde");
     tcase_add_test(t, lights_and_materials);
+    tcase_add_test(t, quoted_names);
     tcase_add_test(t, bad_lines);
     suite_add_tcase(s, t);
     return s;
