@@ -121,8 +121,20 @@ typedef struct {
  * memory; sh left empty). */
 int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e);
 /* Shrinks frame i (w x h 8-bit RGB, any size: it is resampled to the
- * thumbnail) by averaging the source pixels each thumbnail pixel covers. */
-void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h);
+ * thumbnail) by averaging the source pixels each thumbnail pixel covers,
+ * and writes `label`, its frame number, into the thumbnail's top-left
+ * corner: digits of a small bitmap font in IMG_SHEET_INK on a box of
+ * IMG_SHEET_BOX (legible on light and dark frames), clipped to the
+ * thumbnail.  A negative label draws none. */
+#define IMG_SHEET_INK 255
+#define IMG_SHEET_BOX 20
+void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h, int label);
+/* the size of label's box on this sheet's thumbnails (before clipping);
+ * returns 0 (and 0 x 0) for a negative label, else 1 */
+int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h);
+/* the frame number in a file name "frame_NNNN.<anything>" (any directory
+ * before it), or -1 */
+int img_sheet_frame_number(const char *name);
 void img_sheet_free(img_sheet *sh);
 
 #endif

@@ -733,7 +733,72 @@ int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, 
     return 0;
 }
 
-void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h)
+/* Frame numbers on the thumbnails: the digits of a 5 x 7 bitmap font
+ * (bit 4 the leftmost column), white on a dark box so that they read on
+ * light and dark frames alike.  In font units the box is 6n+1 x 9 for n
+ * digits: a unit of margin, then each digit 5 wide and a unit apart. */
+static const unsigned char digit_font[10][7] = {
+    {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}, /* 0 */
+    {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}, /* 1 */
+    {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}, /* 2 */
+    {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}, /* 3 */
+    {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}, /* 4 */
+    {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}, /* 5 */
+    {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}, /* 6 */
+    {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}, /* 7 */
+    {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}, /* 8 */
+    {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}, /* 9 */
+};
+
+/* font units to pixels: 2 on thumbnails of at least 64 x 64 */
+static int label_scale(const img_sheet *sh) { return sh->tw >= 64 && sh->th >= 64 ? 2 : 1; }
+
+int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h)
+{
+    char digits[16];
+    int n, sc = label_scale(sh);
+    *w = *h = 0;
+    if (label < 0)
+        return 0;
+    n = snprintf(digits, sizeof digits, "%d", label);
+    *w = (6 * n + 1) * sc;
+    *h = 9 * sc;
+    return 1;
+}
+
+/* the label into the thumbnail at (x0, y0), its top-left corner; clipped
+ * to the thumbnail */
+static void draw_label(img_sheet *sh, int x0, int y0, int label)
+{
+    char digits[16];
+    int n, sc = label_scale(sh), bw, bh, x, y;
+    if (!img_sheet_label_size(sh, label, &bw, &bh))
+        return;
+    n = snprintf(digits, sizeof digits, "%d", label);
+    for (y = 0; y < bh && y < sh->th; y++)
+        for (x = 0; x < bw && x < sh->tw; x++) {
+            int u = x / sc - 1, v = y / sc - 1, ink = 0;
+            if (u >= 0 && u / 6 < n && u % 6 < 5 && v >= 0 && v < 7)
+                ink = digit_font[digits[u / 6] - '0'][v] >> (4 - u % 6) & 1;
+            memset(sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3,
+                   ink ? IMG_SHEET_INK : IMG_SHEET_BOX, 3);
+        }
+}
+
+int img_sheet_frame_number(const char *name)
+{
+    const char *b = strrchr(name, '/');
+    char *end;
+    long v;
+    b = b ? b + 1 : name;
+    if (strncmp(b, "frame_", 6) || b[6] < '0' || b[6] > '9')
+        return -1;
+    errno = 0;
+    v = strtol(b + 6, &end, 10);
+    return *end == '.' && !errno && v <= INT_MAX ? (int)v : -1;
+}
+
+void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h, int label)
 {
     int x0, y0, x, y;
     if (!sh->rgb || i < 0 || i >= sh->cols * sh->rows || w < 1 || h < 1)
@@ -763,6 +828,7 @@ void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h
                 o[c] = (unsigned char)((sum[c] + cnt / 2) / cnt);
         }
     }
+    draw_label(sh, x0, y0, label);
 }
 
 void img_sheet_free(img_sheet *sh)

@@ -422,7 +422,7 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
             rc = 1;
         }
         if (sh.rgb)
-            img_sheet_put(&sh, f - first, rgb8, w, h);
+            img_sheet_put(&sh, f - first, rgb8, w, h, f);
     }
     if (!rc && !interrupted) {
         snprintf(path, sizeof path, "%s/sheet.jpg", dir);

@@ -543,7 +543,7 @@ int tm_dir(const char *dir, double gamma, int mode, const char *sheet, err_ctx *
             if (rc == 0 && sheet && !sh.rgb)
                 rc = img_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, e);
             if (rc == 0 && sheet)
-                img_sheet_put(&sh, (int)i, rgb8, w, h);
+                img_sheet_put(&sh, (int)i, rgb8, w, h, img_sheet_frame_number(names[i]));
             img_free(&im);
         }
         free(rgb8);

@@ -1264,7 +1264,7 @@ START_TEST(contact_sheet)
             for (x = 0; x < 8; x++)
                 for (c = 0; c < 3; c++) /* left half dark, right half bright */
                     src[(y * 8 + x) * 3 + c] = (unsigned char)(x < 4 ? 10 * (i + 1) + c : 250 - c);
-        img_sheet_put(&sh, i, src, 8, 4);
+        img_sheet_put(&sh, i, src, 8, 4, -1);
     }
     for (i = 0; i < 4; i++)
         for (y = 0; y < 2; y++)
@@ -1279,7 +1279,7 @@ START_TEST(contact_sheet)
     /* 160 x 80 into 40 x 20: each thumbnail pixel is its 4 x 4 block's mean */
     for (i = 0; i < (int)sizeof big; i++)
         big[i] = (unsigned char)(rnd(&r) * 256);
-    img_sheet_put(&sh, 0, big, 160, 80); /* resampled to the 4 x 2 cell: 40 x 40 blocks */
+    img_sheet_put(&sh, 0, big, 160, 80, -1); /* resampled to the 4 x 2 cell: 40 x 40 blocks */
     for (y = 0; y < 2; y++)
         for (x = 0; x < 4; x++)
             for (c = 0; c < 3; c++) {
@@ -1310,6 +1310,107 @@ START_TEST(contact_sheet)
 }
 END_TEST
 
+/* the thumbnail i of sh as a w x h copy */
+static void thumb_of(const img_sheet *sh, int i, unsigned char *out)
+{
+    int x0 = IMG_SHEET_GAP + (i % sh->cols) * (sh->tw + IMG_SHEET_GAP);
+    int y0 = IMG_SHEET_GAP + (i / sh->cols) * (sh->th + IMG_SHEET_GAP), y;
+    for (y = 0; y < sh->th; y++)
+        memcpy(out + (size_t)y * sh->tw * 3, sh->rgb + ((size_t)(y0 + y) * sh->w + x0) * 3,
+               (size_t)sh->tw * 3);
+}
+
+START_TEST(sheet_labels)
+{
+    /* frame numbers drawn into a thumbnail's top-left corner: white digits
+     * on a dark box, readable on white and black frames, each digit its
+     * own shape, nothing outside the box touched, clipped to small
+     * thumbnails; none for a negative label */
+    static const int sizes[][2] = {{40, 30}, {160, 120}};
+    img_sheet sh;
+    err_ctx e;
+    unsigned char *src, *plain, *lab, bits[10][24 * 18];
+    int k, i, d, x, y, bw, bh, lit, dark;
+    err_init(&e, NULL, NULL);
+    for (k = 0; k < 2; k++) {
+        int w = sizes[k][0], h = sizes[k][1], bg;
+        size_t n = (size_t)w * h * 3;
+        src = malloc(n);
+        plain = malloc(n);
+        lab = malloc(n);
+        ck_assert(src && plain && lab);
+        ck_assert_int_eq(img_sheet_init(&sh, 2, w, h, w, 2, &e), 0);
+        ck_assert_int_eq(img_sheet_label_size(&sh, -1, &bw, &bh), 0);
+        ck_assert(bw == 0 && bh == 0);
+        ck_assert_int_eq(img_sheet_label_size(&sh, 7, &bw, &bh), 1);
+        ck_assert(bw > 0 && bh > 0 && bw < w / 2 && bh < h / 2);
+        ck_assert_int_eq(img_sheet_label_size(&sh, 1234, &x, &y), 1);
+        ck_assert(x > bw && y == bh); /* more digits, a wider box */
+        for (bg = 0; bg < 3; bg++) { /* black, mid grey, white frames */
+            memset(src, bg * 127 + (bg == 2), n);
+            img_sheet_put(&sh, 0, src, w, h, -1);
+            img_sheet_put(&sh, 1, src, w, h, 1234);
+            thumb_of(&sh, 0, plain);
+            thumb_of(&sh, 1, lab);
+            img_sheet_label_size(&sh, 1234, &bw, &bh);
+            lit = dark = 0;
+            for (y = 0; y < h; y++)
+                for (x = 0; x < w; x++) {
+                    const unsigned char *a = plain + ((size_t)y * w + x) * 3;
+                    const unsigned char *b = lab + ((size_t)y * w + x) * 3;
+                    if (x >= bw || y >= bh) {
+                        ck_assert_msg(!memcmp(a, b, 3), "(%d, %d) outside the label changed", x,
+                                      y);
+                        continue;
+                    }
+                    ck_assert(b[0] == b[1] && b[1] == b[2]);
+                    ck_assert(b[0] == IMG_SHEET_INK || b[0] == IMG_SHEET_BOX);
+                    lit += b[0] == IMG_SHEET_INK;
+                    dark += b[0] == IMG_SHEET_BOX;
+                }
+            /* ink and box both there, whatever the frame, and far apart */
+            ck_assert(lit > 4 * 4 && dark > lit);
+            ck_assert_int_ge(IMG_SHEET_INK - IMG_SHEET_BOX, 200);
+        }
+        /* each digit a shape of its own */
+        img_sheet_label_size(&sh, 0, &bw, &bh);
+        ck_assert(bw * bh <= (int)sizeof bits[0]);
+        for (d = 0; d < 10; d++) {
+            img_sheet_put(&sh, 1, src, w, h, d);
+            thumb_of(&sh, 1, lab);
+            for (y = 0; y < bh; y++)
+                for (x = 0; x < bw; x++)
+                    bits[d][y * bw + x] = lab[((size_t)y * w + x) * 3] == IMG_SHEET_INK;
+            for (i = 0; i < d; i++)
+                ck_assert_msg(memcmp(bits[i], bits[d], (size_t)(bw * bh)), "digits %d and %d look "
+                              "the same", i, d);
+        }
+        img_sheet_free(&sh);
+        free(src);
+        free(plain);
+        free(lab);
+    }
+    /* a thumbnail smaller than the label: clipped (ASan checks the bounds) */
+    {
+        unsigned char tiny[3 * 2 * 3];
+        memset(tiny, 128, sizeof tiny);
+        ck_assert_int_eq(img_sheet_init(&sh, 3, 3, 2, 3, 3, &e), 0);
+        for (i = 0; i < 3; i++)
+            img_sheet_put(&sh, i, tiny, 3, 2, 123456789);
+        ck_assert_int_eq(sh.rgb[0], 24); /* the gap stays */
+        img_sheet_free(&sh);
+    }
+    /* the frame number of a file name */
+    ck_assert_int_eq(img_sheet_frame_number("frame_0042.hdr"), 42);
+    ck_assert_int_eq(img_sheet_frame_number("dir/frame_0003.exr"), 3);
+    ck_assert_int_eq(img_sheet_frame_number("frame_12345.hdr"), 12345);
+    ck_assert_int_eq(img_sheet_frame_number("a.hdr"), -1);
+    ck_assert_int_eq(img_sheet_frame_number("frame_x.hdr"), -1);
+    ck_assert_int_eq(img_sheet_frame_number("frame_-001.hdr"), -1);
+    ck_assert_int_eq(img_sheet_frame_number("frame_0001"), -1);
+}
+END_TEST
+
 Suite *suite_img(void)
 {
     Suite *s = suite_create("img");
@@ -1334,6 +1435,7 @@ Suite *suite_img(void)
     tcase_add_test(t, tm_dir_both_paths);
     tcase_add_test(t, tm_dir_errors);
     tcase_add_test(t, contact_sheet);
+    tcase_add_test(t, sheet_labels);
     tcase_add_test(t, exr_roundtrip);
     tcase_add_test(t, exr_damaged_files_fail_cleanly);
     suite_add_tcase(s, r);
