@@ -44,15 +44,43 @@ static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
     return exr ? img_read_exr(path, im, e) : img_read_hdr(path, im, e);
 }
 
+/* The joined frame carries its first part's metadata (the settings it
+ * was rendered with), but R_RENDER_SECONDS summed over the parts; parts
+ * whose settings differ do not make one render's frame: a warning. */
+static void join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
+                      const char *path, err_ctx *e)
+{
+    static const char *const same[] = {"R_MODE", "R_PROFILE", "R_SAMPLES", "R_SEED",
+                                       "R_RESOLUTION", "R_CAMERA", NULL};
+    const char *t = img_meta_get(m, "R_RENDER_SECONDS");
+    int k;
+    if (first)
+        *whole = *m;
+    for (k = 0; !first && same[k]; k++) {
+        const char *a = img_meta_get(whole, same[k]), *b = img_meta_get(m, same[k]);
+        if ((a || b) && (!a || !b || strcmp(a, b)))
+            err_warn(e, "%s: %s %s, but the first part's is %s: the joined frame mixes two "
+                     "renders", path, same[k], b ? b : "(none)", a ? a : "(none)");
+    }
+    if (t && *seconds >= 0)
+        *seconds += atof(t);
+    else
+        *seconds = -1; /* a part without it: no sum */
+}
+
 /* parts[0..n) of one frame and format, sorted by first row: must tile
  * rows 0..h-1 exactly, all of one width */
 static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
 {
     img_rgb whole, im;
+    img_meta meta, m;
     char path[4400];
     int i, next = 0, rc = 0;
+    double seconds = 0;
     const char *ext = ps[0].exr ? "exr" : "hdr";
     memset(&whole, 0, sizeof whole);
+    memset(&im, 0, sizeof im);
+    memset(&meta, 0, sizeof meta);
     for (i = 0; i < n; i++) {
         if (ps[i].h != ps[0].h)
             return err_set(e, "%s/%s: of %d rows, but %s is of %d", dir, ps[i].name, ps[i].h,
@@ -72,10 +100,12 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     }
     for (i = 0; i < n && !rc; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
-        if (read_any(path, ps[i].exr, &im, e)) {
+        if (read_any(path, ps[i].exr, &im, e) || img_read_meta(path, &m, e)) {
+            img_free(&im);
             rc = -1;
             break;
         }
+        join_meta(&meta, &m, i == 0, &seconds, path, e);
         if (im.h != ps[i].b - ps[i].a + 1 || (whole.px && im.w != whole.w)) {
             rc = err_set(e, "%s: %dx%d, but its name says %d rows%s", path, im.w, im.h,
                          ps[i].b - ps[i].a + 1, whole.px ? " of the first part's width" : "");
@@ -89,7 +119,10 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     }
     if (!rc) {
         snprintf(path, sizeof path, "%s/frame_%04d.%s", dir, ps[0].frame, ext);
-        rc = ps[0].exr ? img_write_exr(path, &whole, e) : img_write_hdr(path, &whole, e);
+        if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
+            img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
+        rc = ps[0].exr ? img_write_exr_meta(path, &whole, &meta, e)
+                       : img_write_hdr_meta(path, &whole, &meta, e);
     }
     img_free(&whole);
     for (i = 0; i < n && !rc; i++) { /* the frame is whole: its parts go */
