@@ -45,8 +45,10 @@ static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
 }
 
 /* The joined frame carries its first part's metadata (the settings it
- * was rendered with), but R_RENDER_SECONDS summed over the parts; parts
- * whose settings differ do not make one render's frame: a warning. */
+ * was rendered with: SOFTWARE and the R_ names, not the format's own
+ * header lines and attributes, which the writer makes), but
+ * R_RENDER_SECONDS summed over the parts; parts whose settings differ do
+ * not make one render's frame: a warning. */
 static void join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
                       const char *path, err_ctx *e)
 {
@@ -54,8 +56,9 @@ static void join_meta(img_meta *whole, const img_meta *m, int first, double *sec
                                        "R_RESOLUTION", "R_CAMERA", NULL};
     const char *t = img_meta_get(m, "R_RENDER_SECONDS");
     int k;
-    if (first)
-        *whole = *m;
+    for (k = 0; first && k < m->n; k++)
+        if (!strcmp(m->item[k].key, "SOFTWARE") || !strncmp(m->item[k].key, "R_", 2))
+            img_meta_set(whole, m->item[k].key, "%s", m->item[k].value);
     for (k = 0; !first && same[k]; k++) {
         const char *a = img_meta_get(whole, same[k]), *b = img_meta_get(m, same[k]);
         if ((a || b) && (!a || !b || strcmp(a, b)))
