@@ -3,6 +3,7 @@
  * place that exits. */
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -81,8 +82,14 @@ static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
 }
 
 typedef struct {
-    int frame, index, count, tty;
-    double start;      /* of the whole run */
+    int frame;            /* the frame under way */
+    int index, count;     /* it is the index-th (from 0) of the count this run renders */
+    int tty, quiet;
+    double start;         /* of the whole run */
+    double frame_start;   /* of the frame under way */
+    double passes_start;  /* when its passes began, after its photon maps; 0: not yet */
+    double frames_time;   /* seconds of the frames finished */
+    int tenths;           /* not a terminal: the last tenth of the run printed */
     double last_print;
 } progress;
 
@@ -99,22 +106,58 @@ static void hms(double s, char *buf, size_t n)
     snprintf(buf, n, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
 }
 
-/* the terminal's progress line: frame i of N, percentage, elapsed and
- * remaining time (estimated from the work done so far) */
+/* The time the run still needs, from the work done: the frame under way
+ * from its photon maps' time and the rate of its passes so far, the
+ * frames after it at the mean time of those finished (or this one's).
+ * 0 while nothing is known (no pass begun and no frame finished). */
+static int remaining(const progress *p, double fraction, double t, double *rem)
+{
+    double ps = p->passes_start > 0 ? p->passes_start : p->frame_start, cur, each;
+    if (fraction > 0)
+        cur = (ps - p->frame_start) + (t - ps) / fraction;
+    else if (p->index > 0)
+        cur = p->frames_time / p->index;
+    else
+        return 0;
+    each = p->index > 0 ? p->frames_time / p->index : cur;
+    *rem = fmax(0, cur - (t - p->frame_start)) + each * (p->count - p->index - 1);
+    return 1;
+}
+
+/* Progress: on a terminal one line, rewritten at most five times a
+ * second; else (a log) a line each tenth of the run, frames x passes. */
 static void on_progress(void *user, double fraction)
 {
     progress *p = user;
-    double el = wall() - p->start, done = p->index + fraction, rem;
-    char a[32], b[32];
-    if (!p->tty || (fraction < 1 && wall() - p->last_print < 0.2))
-        return; /* a terminal line a fifth of a second is plenty */
-    p->last_print = wall();
-    rem = done > 0 ? el / done * (p->count - done) : 0;
-    hms(el, a, sizeof a);
-    hms(rem, b, sizeof b);
-    fprintf(stderr, "\rframe %d of %d (%d): %5.1f%%  elapsed %s  remaining %s ", p->index + 1,
-            p->count, p->frame, 100.0 * fraction, a, b);
-    fflush(stderr);
+    double t = wall(), done = p->index + fraction, rem;
+    char a[32], b[48];
+    int tenth, known;
+    if (fraction <= 0 && p->passes_start <= 0)
+        p->passes_start = t; /* the passes begin */
+    if (p->quiet || p->count < 1)
+        return;
+    hms(t - p->start, a, sizeof a);
+    known = remaining(p, fraction, t, &rem);
+    if (known)
+        hms(rem, b, sizeof b);
+    else
+        snprintf(b, sizeof b, "not known yet");
+    if (p->tty) {
+        if (fraction < 1 && t - p->last_print < 0.2)
+            return; /* a terminal line a fifth of a second is plenty */
+        p->last_print = t;
+        fprintf(stderr, "\rframe %d of %d (%d): %5.1f%%  elapsed %s  remaining %s ",
+                p->index + 1, p->count, p->frame, 100.0 * fraction, a, b);
+        fflush(stderr);
+        return;
+    }
+    tenth = (int)(10 * done / p->count + 1e-9);
+    if (tenth <= p->tenths)
+        return;
+    p->tenths = tenth;
+    fprintf(stderr, "progress: %3.0f%% (frame %d, %d of %d), elapsed %s, remaining %s%s\n",
+            100.0 * done / p->count, p->frame, p->index + 1, p->count, a, known ? "about " : "",
+            b);
 }
 
 static void on_bad_pixel(void *user, int x, int y, const float *px)
@@ -151,6 +194,8 @@ typedef struct {
     int format;           /* FORMAT_* */
     int resume;           /* --resume: frames already written are skipped */
     int rows_given, row_first, row_last; /* --rows A:B */
+    const cfg_options *opt; /* the options after the .cfg files and --set */
+    int verbose, quiet;     /* -v: the leave-out lines too; -q: warnings and errors only */
 } run_opts;
 
 /* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
@@ -194,24 +239,135 @@ static int frame_done(const char *dir, int f, const run_opts *rn)
     return 1;
 }
 
+/* path made absolute (the current directory before a relative one, its
+ * "./" parts dropped), malloc'd; NULL when the directory is not known */
+static char *absolute_path(const char *path)
+{
+    char cwd[4096], *out;
+    size_t n;
+    if (path[0] == '/') {
+        cwd[0] = 0;
+    } else if (!getcwd(cwd, sizeof cwd)) {
+        return NULL;
+    }
+    while (path[0] == '.' && path[1] == '/')
+        for (path += 2; *path == '/'; path++)
+            ;
+    n = strlen(cwd) + strlen(path) + 2;
+    out = malloc(n);
+    if (out)
+        snprintf(out, n, "%s%s%s", cwd, cwd[0] && strcmp(cwd, "/") ? "/" : "", path);
+    return out;
+}
+
+/* frames first..last: the animation's, or -f A:B's; with warn, a range
+ * reaching outside the animation is said (it is rendered all the same) */
+static void frame_range(const rd_scene *s, int have_frames, int fa, int fb, int warn,
+                        int *first, int *last, err_ctx *e)
+{
+    int a, b;
+    rd_frames(s, &a, &b);
+    *first = have_frames ? fa : a;
+    *last = have_frames ? fb : b;
+    if (!warn || !have_frames)
+        return;
+    if (fb > b)
+        err_warn(e, "-f %d:%d goes past the animation's last frame, %d (it has frames %d to %d); "
+                 "frames %d to %d are rendered all the same, the tracks holding their last keys "
+                 "unless they loop", fa, fb, b, a, b, fa > b ? fa : b + 1, fb);
+    if (fa < a)
+        err_warn(e, "-f %d:%d starts before the animation's first frame, %d (it has frames %d to "
+                 "%d); frames %d to %d are rendered all the same, the tracks holding their first "
+                 "keys unless they loop", fa, fb, a, a, b, fa, fb < a ? fb : a - 1);
+}
+
+/* samples per pixel a frame got: its paths in RM_PATH_TRACING (fewer than
+ * path_samples after --time-budget), else pixel_samples */
+static int frame_samples(const run_opts *rn, const rd_frame_stats *st)
+{
+    return rn->opt->render_mode == RM_PATH_TRACING ? st->passes : st->passes * rn->pixel_samples;
+}
+
+static int photon_mode(const cfg_options *o)
+{
+    return o->render_mode == RM_MONTE_CARLO_FAST || o->render_mode == RM_MONTE_CARLO;
+}
+
+/* what a frame carries (doc/manual.md, "Frame metadata"); R_SCENE and
+ * R_BACKGROUND are read back by tone mapping */
+static void frame_meta(img_meta *m, const rd_scene *s, const run_opts *rn, const char *scene_abs,
+                       int f, const rd_frame_stats *st, int threads, long seed)
+{
+    const cfg_options *o = rn->opt;
+    const char *cam = rd_camera_name(s);
+    double bg[3];
+    memset(m, 0, sizeof *m);
+    img_meta_set(m, "SOFTWARE", "r %s", RD_VERSION);
+    if (scene_abs)
+        img_meta_set(m, "R_SCENE", "%s", scene_abs);
+    img_meta_set(m, "R_FRAME", "%d", f);
+    img_meta_set(m, "R_MODE", "%s", cfg_enum_name("render_mode", o->render_mode));
+    img_meta_set(m, "R_PROFILE", "%s", cfg_enum_name("profile", o->profile));
+    img_meta_set(m, "R_RESOLUTION", "%dx%d", o->res_x, o->res_y);
+    img_meta_set(m, "R_SAMPLES", "%d", frame_samples(rn, st));
+    if (photon_mode(o))
+        img_meta_set(m, "R_PHOTONS", "global %ld stored, %ld emitted; caustic %ld stored, %ld "
+                     "emitted", st->photons_global, st->emitted_global, st->photons_caustic,
+                     st->emitted_caustic);
+    img_meta_set(m, "R_SEED", "%ld", seed);
+    img_meta_set(m, "R_RENDER_SECONDS", "%.3f", st->seconds);
+    img_meta_set(m, "R_THREADS", "%d", threads);
+    img_meta_set(m, "R_CAMERA", "%s", cam ? cam : "(default)");
+    rd_background(s, f, bg);
+    img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
+}
+
+/* the opening line: what this run renders, how and where */
+static void say_start(const char *scene, const char *dir, int first, int last, int todo,
+                      long threads, const run_opts *rn)
+{
+    const cfg_options *o = rn->opt;
+    int n = rd_threads((int)threads), count = last - first + 1;
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "";
+    if (o->render_mode == RM_PATH_TRACING)
+        snprintf(samples, sizeof samples, "%d path%s per pixel", o->path_samples,
+                 o->path_samples == 1 ? "" : "s");
+    else
+        snprintf(samples, sizeof samples, "%d sample%s per pixel", o->pixel_samples,
+                 o->pixel_samples == 1 ? "" : "s");
+    if (threads == 0 && n == cores)
+        snprintf(thr, sizeof thr, "all %d cores", n);
+    else
+        snprintf(thr, sizeof thr, "%d thread%s", n, n == 1 ? "" : "s");
+    if (rn->rows_given)
+        snprintf(rows, sizeof rows, " (rows %d..%d)", rn->row_first, rn->row_last);
+    if (photon_mode(o))
+        snprintf(photons, sizeof photons, ", photons %d global + %d caustic", o->max_photon_count,
+                 o->max_caustic_photon_count);
+    if (todo < count)
+        snprintf(skipped, sizeof skipped, "; %d written before", count - todo);
+    fprintf(stderr, "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%d%s), %s %s/, threads: %s\n",
+            scene, cfg_enum_name("render_mode", o->render_mode), o->res_x, o->res_y, rows,
+            samples, photons, first, last, count, skipped,
+            rn->photons_only ? "photon maps only, to" : "to",
+            rn->photons_only ? rn->save_photons : dir, thr);
+}
+
 static int render_all(rd_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
                       int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
 {
     img_rgb ref;
     stats_ctx sc;
-    char dir[4096], base[256], path[4200];
-    int first, last, f, rc = 0, written = 0, skipped = 0;
+    char dir[4096], base[256], path[4200], *scene_abs;
+    int first, last, f, rc = 0, written = 0, skipped = 0, todo;
     progress pg;
     rd_render_options ro;
     if (rd_can_render(s, e)) {
         fprintf(stderr, "error: %s\n", e->msg);
         return 1;
     }
-    rd_frames(s, &first, &last);
-    if (have_frames) {
-        first = fa;
-        last = fb;
-    }
+    frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
 
     if (outdir) {
         snprintf(dir, sizeof dir, "%s", outdir);
@@ -242,9 +398,12 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         }
         fprintf(sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
     }
+    for (todo = 0, f = first; f <= last; f++)
+        todo += !(rn->resume && frame_done(dir, f, rn));
     memset(&pg, 0, sizeof pg);
-    pg.count = last - first + 1;
+    pg.count = todo;
     pg.tty = isatty(2);
+    pg.quiet = rn->quiet;
     pg.start = wall();
     memset(&ro, 0, sizeof ro);
     ro.threads = (int)threads;
@@ -262,9 +421,18 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     ro.row_last = rn->row_last;
     ro.cancel = &interrupted;
     ro.cache = rd_cache_new(); /* each frame's maps traced once per run */
+    /* the frames say where their scene is (R_SCENE), within what img_meta holds */
+    scene_abs = absolute_path(scene);
+    if (scene_abs && strlen(scene_abs) >= sizeof ((img_meta *)0)->item[0].value) {
+        err_warn(e, "%s: the path is too long for the frames' metadata; they carry no R_SCENE",
+                 scene_abs);
+        free(scene_abs);
+        scene_abs = NULL;
+    }
     if (!ro.cache) {
         fprintf(stderr, "error: out of memory\n");
         img_free(&ref);
+        free(scene_abs);
         if (sc.csv)
             fclose(sc.csv);
         return 1;
@@ -273,15 +441,22 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         fprintf(stderr, "error: %s: cannot create the directory: %s\n", rn->save_photons,
                 strerror(errno));
         img_free(&ref);
+        free(scene_abs);
+        rd_cache_free(ro.cache);
         if (sc.csv)
             fclose(sc.csv);
         return 1;
     }
+    if (!rn->quiet)
+        say_start(scene, dir, first, last, todo, threads, rn);
     for (f = first; f <= last; f++) {
         img_rgb im;
+        img_meta meta;
         rd_frame_stats st;
         pg.frame = f;
-        pg.index = f - first;
+        pg.index = written;
+        pg.frame_start = wall();
+        pg.passes_start = 0;
         sc.frame = f;
         if (sc.ref && (sc.ref->w != rn->res_x || sc.ref->h != rn->res_y)) {
             fprintf(stderr, "error: %s: the reference is %dx%d, the render %dx%d\n",
@@ -291,7 +466,8 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         }
         if (rn->resume && frame_done(dir, f, rn)) {
             skipped++;
-            fprintf(stderr, "frame %d: already written, skipped (--resume)\n", f);
+            if (!rn->quiet)
+                fprintf(stderr, "frame %d: already written, skipped (--resume)\n", f);
             continue;
         }
         if (interrupted)
@@ -304,21 +480,24 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             break;
         }
         if (rn->photons_only) {
-            fprintf(stderr, "frame %d: photon maps %.3f s (%ld global, %ld caustic photons) "
-                            "written to %s\n", f, st.photon_seconds, st.photons_global,
-                    st.photons_caustic, rn->save_photons);
+            if (!rn->quiet)
+                fprintf(stderr, "frame %d: photon maps %.3f s (%ld global, %ld caustic photons) "
+                                "written to %s\n", f, st.photon_seconds, st.photons_global,
+                        st.photons_caustic, rn->save_photons);
             img_free(&im);
             written++;
+            pg.frames_time += wall() - pg.frame_start;
             continue;
         }
+        frame_meta(&meta, s, rn, scene_abs, f, &st, rd_threads((int)threads), seed);
         if (rn->format != FORMAT_EXR) {
             frame_path(path, sizeof path, dir, f, rn, "hdr");
-            if (img_write_hdr(path, &im, e))
+            if (img_write_hdr_meta(path, &im, &meta, e))
                 rc = 1;
         }
         if (!rc && rn->format != FORMAT_HDR) {
             frame_path(path, sizeof path, dir, f, rn, "exr");
-            if (img_write_exr(path, &im, e))
+            if (img_write_exr_meta(path, &im, &meta, e))
                 rc = 1;
         }
         img_free(&im);
@@ -327,12 +506,15 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             break;
         }
         written++;
+        pg.frames_time += wall() - pg.frame_start;
+        if (rn->quiet)
+            continue;
         /* conventions: one line per frame, also when stderr is no terminal */
         fprintf(stderr, "%sframe %d: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
                         "triangle tests, %d samples per pixel",
                 pg.tty ? "\r" : "", f, st.seconds, st.rays,
                 st.seconds > st.photon_seconds ? st.rays / (st.seconds - st.photon_seconds) : 0.0,
-                st.shadow_rays, st.tests, st.passes * (rd_passes(s) > 1 ? 1 : rn->pixel_samples));
+                st.shadow_rays, st.tests, frame_samples(rn, &st));
         if (st.photon_seconds > 0 || st.maps_traced)
             fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
                             "emitted; %d frames' maps made)",
@@ -342,9 +524,10 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
                             "light moved since frame %d, whose maps serve)", st.maps_source);
         fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");
-        if (f == first) {
-            /* the leave-out analysis, once, after the first frame (so that a
-             * bad input stays one error line); frames say what they reuse */
+        if (written == 1 && rn->verbose) {
+            /* -v: the leave-out analysis, once, after the first frame (so
+             * that a bad input stays one error line); frames say what they
+             * reuse */
             const char *what = NULL, *why = NULL;
             int i, n = rd_left_out(s, 0, &what, &why);
             for (i = 0; i < n; i++) {
@@ -354,6 +537,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         }
     }
     img_free(&ref);
+    free(scene_abs);
     rd_cache_free(ro.cache);
     if (interrupted) {
         fprintf(stderr, "%sinterrupted (%s): %d frames written%s; the frame under way was not "
@@ -366,13 +550,22 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         fprintf(stderr, "error: %s: write error\n", rn->stats);
         rc = 1;
     }
+    if (!rc && !rn->quiet) {
+        /* the closing line */
+        char t[32];
+        hms(wall() - pg.start, t, sizeof t);
+        fprintf(stderr, "done: %d %s written%s in %.2f s (%s), in %s/\n", written,
+                rn->photons_only ? "frames' photon maps" : written == 1 ? "frame" : "frames",
+                skipped ? " (the others were there)" : "", wall() - pg.start, t,
+                rn->photons_only ? rn->save_photons : dir);
+    }
     return rc;
 }
 
 /* -p: the OpenGL preview of frames first..last into DIR/preview/, PNG per
  * frame and one contact sheet */
 static int preview_all(rd_scene *s, const char *scene, const char *outdir, int have_frames,
-                       int fa, int fb, int w, int h, err_ctx *e)
+                       int fa, int fb, int w, int h, int quiet, err_ctx *e)
 {
     char dir[4096], base[256], path[4200];
     int first, last, f, rc = 0;
@@ -381,11 +574,7 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
     rd_preview *p;
     double t0 = wall();
     memset(&sh, 0, sizeof sh);
-    rd_frames(s, &first, &last);
-    if (have_frames) {
-        first = fa;
-        last = fb;
-    }
+    frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
     rd_base_name(scene, base, sizeof base);
     snprintf(dir, sizeof dir, "%s/preview", outdir ? outdir : base);
     if (!rgb8) {
@@ -429,7 +618,7 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         if (sh.rgb && img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
             fprintf(stderr, "error: %s\n", e->msg);
             rc = 1;
-        } else {
+        } else if (!quiet) {
             fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame)%s%s\n",
                     first, last, dir, wall() - t0, 1e3 * (wall() - t0) / (last - first + 1),
                     sh.rgb ? ", contact sheet " : "", sh.rgb ? path : "");
@@ -445,52 +634,169 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
     return rc;
 }
 
+/* Options that matter in some modes only (bits 1 << RM_*), and when
+ * needs_filter, only with a temporal filter (needs_filter 2: with
+ * bilateral 1 too): one set away from its default where it does nothing is
+ * a warning, for such a setting usually means the user expects an effect. */
+#define IN_DL (1u << RM_DIRECT_LIGHT)
+#define IN_FAST (1u << RM_MONTE_CARLO_FAST)
+#define IN_MC (1u << RM_MONTE_CARLO)
+#define IN_PT (1u << RM_PATH_TRACING)
+#define PHOTONS_WHY "only RM_MONTE_CARLO_FAST and RM_MONTE_CARLO use photon maps"
+#define PHOTON_OPTION(name, needs_filter) {name, IN_FAST | IN_MC, needs_filter, PHOTONS_WHY}
+static const struct {
+    const char *name;
+    unsigned modes;
+    int needs_filter;
+    const char *why;
+} option_modes[] = {
+    {"pixel_samples", IN_DL | IN_FAST | IN_MC, 0,
+     "it renders path_samples paths per pixel, each through a random point of the pixel"},
+    {"path_samples", IN_PT, 0, "only RM_PATH_TRACING traces paths; this mode takes pixel_samples"},
+    PHOTON_OPTION("max_photon_count", 0),
+    PHOTON_OPTION("estimate_photon_count", 0),
+    PHOTON_OPTION("max_caustic_photon_count", 0),
+    PHOTON_OPTION("estimate_caustic_photon_count", 0),
+    PHOTON_OPTION("kernel_type", 0),
+    PHOTON_OPTION("max_search_dist", 0),
+    PHOTON_OPTION("caustic_reflection", 0),
+    PHOTON_OPTION("temporal_filter_type", 0),
+    PHOTON_OPTION("temporal_filter_size", 1),
+    PHOTON_OPTION("temporal_filter_alpha", 1),
+    PHOTON_OPTION("temporal_filter_back", 1),
+    PHOTON_OPTION("temporal_filter_forward", 1),
+    PHOTON_OPTION("temporal_filter_noise", 1),
+    PHOTON_OPTION("bilateral", 1),
+    PHOTON_OPTION("bilateral_weight", 2),
+    {"final_gather_diffuse_samples", IN_MC, 0, "only RM_MONTE_CARLO gathers"},
+    {"final_gather_specular_samples", IN_MC, 0, "only RM_MONTE_CARLO gathers"},
+    {"precompute_irradiance", IN_MC, 0, "only RM_MONTE_CARLO gathers"},
+};
+
+static void warn_idle_options(const cfg_options *o, err_ctx *e)
+{
+    int i, k, n;
+    const cfg_info *t = cfg_table(&n);
+    const char *mode = cfg_enum_name("render_mode", o->render_mode);
+    for (i = 0; i < (int)(sizeof option_modes / sizeof option_modes[0]); i++) {
+        char v[64];
+        for (k = 0; k < n && strcmp(t[k].name, option_modes[i].name); k++)
+            ;
+        if (k == n || cfg_is_default(o, t[k].name))
+            continue;
+        cfg_format(o, k, v, sizeof v);
+        if (!(option_modes[i].modes & (1u << o->render_mode)))
+            err_warn(e, "%s %s does nothing in %s: %s", t[k].name, v, mode, option_modes[i].why);
+        else if (option_modes[i].needs_filter && o->temporal_filter_type == TEMPORAL_FILTER_NONE)
+            err_warn(e, "%s %s does nothing with temporal_filter_type TEMPORAL_FILTER_NONE",
+                     t[k].name, v);
+        else if (option_modes[i].needs_filter == 2 && !o->bilateral)
+            err_warn(e, "%s %s does nothing with bilateral 0", t[k].name, v);
+    }
+}
+
+#define HELP_WIDTH 80
+
+/* lead, then text from column indent (on the next line when lead reaches
+ * it), wrapped at spaces so that no line passes HELP_WIDTH */
+static void wrap(FILE *o, const char *lead, int indent, const char *text)
+{
+    int col = (int)strlen(lead);
+    fputs(lead, o);
+    if (col >= indent) {
+        fputc('\n', o);
+        col = 0;
+    }
+    while (*text) {
+        const char *w;
+        int n;
+        while (*text == ' ')
+            text++;
+        for (w = text; *text && *text != ' '; text++)
+            ;
+        n = (int)(text - w);
+        if (!n)
+            break;
+        if (col > indent && col + 1 + n > HELP_WIDTH) {
+            fputc('\n', o);
+            col = 0;
+        }
+        if (col < indent) {
+            fprintf(o, "%*s", indent - col, "");
+            col = indent;
+        } else {
+            fputc(' ', o);
+            col++;
+        }
+        fwrite(w, 1, (size_t)n, o);
+        col += n;
+    }
+    fputc('\n', o);
+}
+
+static const char *const option_help[][2] = {
+    {"--help", "this text"},
+    {"--version", "the program's name and version"},
+    {"-v, --verbose", "also say what this scene lets the renderer leave out"},
+    {"-q, --quiet", "warnings and errors only (drops the frame lines too)"},
+    {"--info", "print the scene as JSON on stdout, render nothing"},
+    {"-f A:B", "frames A to B inclusive (default: all); -f A is A:A"},
+    {"--set key=value", "a .cfg option, after default.cfg and <scene>.cfg"},
+    {"-o DIR", "write the frames into DIR instead of ./<scene>/"},
+    {"-p", "OpenGL preview: <scene>/preview/*.png, sheet.jpg"},
+    {"-t DIR", "tone-map DIR/*.hdr and DIR/*.exr to JPEG (no scene)"},
+    {"--sheet F.jpg", "with -t: a contact sheet too, frames numbered"},
+    {"--join DIR", "join the --rows parts in DIR into whole frames"},
+    {"--camera NAME", "use the camera NAME (default: the first in the file)"},
+    {"--threads N", "worker threads (default, and 0: all cores)"},
+    {"--seed N", "random seed (default 1)"},
+    {"--no-leave-out", "do all work even where the scene cannot use it"},
+    {"--reference FILE.hdr", "compare each pass with this converged image"},
+    {"--stats FILE.csv", "a row per pass: seconds, samples, RMSE, relMSE, ..."},
+    {"--time-budget SECONDS", "start no pass after this; the last finished is written"},
+    {"--save-photons DIR", "photon modes: each frame's maps to DIR/photons_NNNN.phm"},
+    {"--load-photons DIR", "photon modes: read the maps there instead of tracing"},
+    {"--photons-only", "with --save-photons: write the maps, render no image"},
+    {"--format hdr|exr|both", "frames as Radiance RGBE, OpenEXR half float, or both"},
+    {"--resume", "skip the frames already written (an interrupted render)"},
+    {"--rows A:B", "render rows A to B only, to frame_NNNN.rows_A-B_of_H.*"},
+    {"--photon-frames", "print LO HI: the frames whose photon maps -f A:B reads"},
+    {"--print-defaults", "write a default.cfg with every option to stdout"},
+};
+
 static void usage(FILE *o)
 {
     const cfg_info *t;
     int i, n;
+    char lead[96], help[1024];
     fprintf(o,
-            "usage: ./r [options] scene.3ds     render every frame to scene/frame_NNNN.hdr\n"
-            "       ./r --info [-f A:B] scene.3ds   print the scene as JSON, render nothing\n"
-            "       ./r -t DIR [--sheet F.jpg]  tone-map DIR/*.hdr, *.exr to JPEG (and a contact sheet)\n"
-            "       ./r -p [-f A:B] scene.3ds   OpenGL preview: scene/preview/frame_NNNN.png, sheet.jpg\n"
-            "       ./r --join DIR          join the parts written by --rows into whole frames\n"
+            "r %s: photorealistic rendering of 3D Studio (.3ds) animations\n"
             "\n"
-            "options:\n"
-            "  --help                 this text\n"
-            "  --info                 print the loaded scene as JSON on stdout\n"
-            "  -f A:B                 frames A to B inclusive (default: the whole animation)\n"
-            "  --set key=value        set a .cfg option (after default.cfg and scene.cfg)\n"
-            "  -o DIR                 write frames into DIR instead of ./<scene>/\n"
-            "  --camera NAME          use the camera NAME (default: the first in the file)\n"
-            "  --threads N            worker threads (default: all cores)\n"
-            "  --seed N               random seed (default 1)\n"
-            "  --no-leave-out         do all work even where the scene cannot use it\n"
-            "  --reference FILE.hdr   compare each pass with this converged image\n"
-            "  --stats FILE.csv       a row per pass: seconds, samples, RMSE, relMSE, luminance\n"
-            "  --time-budget SECONDS  start no pass after this long; the last finished is written\n"
-            "  --save-photons DIR     photon modes: write each frame's maps to DIR/photons_NNNN.phm\n"
-            "  --load-photons DIR     photon modes: read the maps from there instead of tracing\n"
-            "  --photons-only         with --save-photons: trace and write the maps, no image\n"
-            "  --format hdr|exr|both  frames as Radiance RGBE, OpenEXR half float, or both\n"
-            "  --resume               skip the frames already written (an interrupted render)\n"
-            "  --rows A:B             render rows A to B only, to frame_NNNN.rows_A-B_of_H.*\n"
-            "  --photon-frames        print LO HI: the frames whose photon maps -f A:B reads\n"
-            "  --print-defaults       write a default.cfg with every option to stdout\n"
+            "usage: ./r [options] scene.3ds        render every frame: scene/frame_NNNN.hdr\n"
+            "       ./r --info [-f A:B] scene.3ds  print the scene as JSON, render nothing\n"
+            "       ./r -p [-f A:B] scene.3ds      OpenGL preview into scene/preview/\n"
+            "       ./r -t DIR [--sheet F.jpg]     tone-map DIR/*.hdr and *.exr to JPEG\n"
+            "       ./r --join DIR                 join the parts written by --rows\n"
             "\n"
-            ".cfg options (default.cfg in the current directory, then <scene>.cfg beside the\n"
-            ".3ds file, then --set; thesis sec. 4.2.2):\n");
+            "options:\n",
+            RD_VERSION);
+    for (i = 0; i < (int)(sizeof option_help / sizeof option_help[0]); i++) {
+        snprintf(lead, sizeof lead, "  %-22s", option_help[i][0]);
+        wrap(o, lead, 25, option_help[i][1]);
+    }
+    fprintf(o, "\n.cfg options, with their defaults (default.cfg in the current directory, "
+               "then\n<scene>.cfg beside the .3ds file, then --set; thesis sec. 4.2.2):\n");
     t = cfg_table(&n);
     for (i = 0; i < n; i++) {
-        fprintf(o, "  %-30s %-22s %s", t[i].name, t[i].dflt, t[i].help);
+        size_t len = (size_t)snprintf(help, sizeof help, "%s", t[i].help);
         if (t[i].type == CFG_ENUM) {
             int j;
-            fprintf(o, " {");
-            for (j = 0; t[i].names[j]; j++)
-                fprintf(o, "%s%s", j ? "," : "", t[i].names[j]);
-            fprintf(o, "}");
+            for (j = 0; t[i].names[j] && len < sizeof help; j++)
+                len += (size_t)snprintf(help + len, sizeof help - len, "%s%s",
+                                        j ? ", " : "; one of ", t[i].names[j]);
         }
-        fputc('\n', o);
+        snprintf(lead, sizeof lead, "  %-30s %s", t[i].name, t[i].dflt);
+        wrap(o, lead, 6, help);
     }
 }
 
@@ -550,7 +856,14 @@ int main(int argc, char **argv)
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
-            return 0;
+            return fflush(stdout) || ferror(stdout) ? 1 : 0;
+        } else if (!strcmp(a, "--version")) {
+            printf("r %s\n", RD_VERSION);
+            return fflush(stdout) || ferror(stdout) ? 1 : 0;
+        } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
+            rn.verbose = 1;
+        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+            rn.quiet = 1;
         } else if (!strcmp(a, "--print-defaults")) {
             cfg_write_defaults(stdout);
             return 0;
@@ -649,6 +962,12 @@ int main(int argc, char **argv)
             scene = a;
         }
     }
+    if (rn.verbose && rn.quiet) {
+        fprintf(stderr, "error: -v and -q do not go together\n");
+        return 2;
+    }
+    if (rn.quiet)
+        e.note = NULL; /* warnings and errors only */
     cfg_defaults(&opt);
     if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
         fprintf(stderr, "error: %s\n", e.msg);
@@ -665,7 +984,8 @@ int main(int argc, char **argv)
             fprintf(stderr, "error: %s\n", e.msg);
             return 1;
         }
-        fprintf(stderr, "%s: %d frames joined from their rows\n", join_dir, n);
+        if (!rn.quiet)
+            fprintf(stderr, "%s: %d frames joined from their rows\n", join_dir, n);
         return 0;
     }
     if (tonemap_dir) {
@@ -729,18 +1049,16 @@ int main(int argc, char **argv)
         /* for farm scripts: "LO HI", the frames whose maps -f A:B reads;
          * nothing for modes without photon maps */
         int a, b, plo, phi;
-        rd_frames(s, &a, &b);
-        if (have_frames) {
-            a = fa;
-            b = fb;
-        }
+        frame_range(s, have_frames, fa, fb, 0, &a, &b, &e);
         if (rd_photon_frames(s, a, b, &plo, &phi))
             printf("%d %d\n", plo, phi);
         rd_free(s);
         return fflush(stdout) || ferror(stdout) ? 1 : 0;
     }
     if (info) {
-        int rc = rd_info_json(s, stdout, have_frames, fa, fb, &e);
+        int rc;
+        warn_idle_options(&opt, &e);
+        rc = rd_info_json(s, stdout, have_frames, fa, fb, &e);
         rd_free(s);
         if (rc || fflush(stdout) || ferror(stdout)) {
             fprintf(stderr, "error: %s\n", e.msg[0] ? e.msg : "cannot write the report");
@@ -754,6 +1072,7 @@ int main(int argc, char **argv)
         rn.res_y = opt.res_y;
         rn.pixel_samples = opt.pixel_samples;
         rn.format = opt.output_format;
+        rn.opt = &opt;
         if (rn.rows_given && rn.reference) {
             fprintf(stderr, "error: --reference compares whole frames; it does not go with "
                             "--rows\n");
@@ -768,13 +1087,15 @@ int main(int argc, char **argv)
         }
         catch_signals();
         if (preview) {
-            rc = preview_all(s, scene, outdir, have_frames, fa, fb, opt.res_x, opt.res_y, &e);
+            rc = preview_all(s, scene, outdir, have_frames, fa, fb, opt.res_x, opt.res_y,
+                             rn.quiet, &e);
             rd_free(s);
             return rc;
         }
+        warn_idle_options(&opt, &e);
         if (opt.max_radiance > 0)
-            fprintf(stderr, "note: max_radiance %g clamps path radiance: the image is biased\n",
-                    opt.max_radiance);
+            err_note(&e, "max_radiance %g clamps path radiance: the image is biased",
+                     opt.max_radiance);
         if (rn.photons_only && !rn.save_photons) {
             fprintf(stderr, "error: --photons-only needs --save-photons DIR\n");
             rd_free(s);
@@ -783,8 +1104,8 @@ int main(int argc, char **argv)
         if (rn.photons_only && opt.render_mode != RM_MONTE_CARLO_FAST &&
             opt.render_mode != RM_MONTE_CARLO) {
             /* a farm script runs both steps whatever the mode */
-            fprintf(stderr, "note: %s reads no photon maps; --photons-only has nothing to do\n",
-                    opt.render_mode == RM_DIRECT_LIGHT ? "RM_DIRECT_LIGHT" : "RM_PATH_TRACING");
+            err_note(&e, "%s reads no photon maps; --photons-only has nothing to do",
+                     cfg_enum_name("render_mode", opt.render_mode));
             rd_free(s);
             return 0;
         }

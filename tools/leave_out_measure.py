@@ -29,6 +29,8 @@ R = os.path.join(ROOT, "r")
 conv = importlib.machinery.SourceFileLoader("conv", os.path.join(ROOT, "tools",
                                                                  "convergence")).load_module()
 SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
+sys.path.insert(0, os.path.join(ROOT, "tests", "cli"))
+from harness import frame_pixels  # noqa: E402
 PEAK = ("import resource, subprocess, sys, time; t = time.time(); "
         "p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
         "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, time.time() - t); "
@@ -131,8 +133,8 @@ def main():
                             max(r[2] for r in runs), runs[0][3],
                             statistics.median(r[4] for r in runs))
             frames = sorted(f for f in os.listdir(os.path.join(tmp, "lo_0")) if f.endswith(".hdr"))
-            same = all(open(os.path.join(tmp, "lo_0", f), "rb").read() ==
-                       open(os.path.join(tmp, "full_0", f), "rb").read() for f in frames)
+            same = all(frame_pixels(os.path.join(tmp, "lo_0", f)) ==
+                       frame_pixels(os.path.join(tmp, "full_0", f)) for f in frames)
             if same:
                 verdict = "same bits"
             else:

@@ -25,7 +25,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import check, run_all  # noqa: E402
+from harness import check, frame_pixels, run_all  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
 TF_CAUSTIC = os.path.join(ROOT, "scenes", "tf_caustic", "tf_caustic.3ds")
@@ -47,8 +47,10 @@ def frames(d, ext=".hdr"):
 
 
 def same_files(a, b, names):
+    """the frames of the same names in a and b have the same pixels (their
+    headers differ: render time, threads)"""
     return all(os.path.exists(os.path.join(b, n)) and
-               open(os.path.join(a, n), "rb").read() == open(os.path.join(b, n), "rb").read()
+               frame_pixels(os.path.join(a, n)) == frame_pixels(os.path.join(b, n))
                for n in names)
 
 
@@ -77,8 +79,8 @@ def test_exr(tmp):
     p = run(["-o", only, "--set", "output_format=exr"] + SMALL + [CORNELL])
     check(p.returncode == 0 and frames(only) == [] and frames(only, ".exr") == ["frame_0000.exr"],
           "output_format exr writes .exr only")
-    check(open(os.path.join(both, "frame_0000.exr"), "rb").read() ==
-          open(os.path.join(only, "frame_0000.exr"), "rb").read(), "--format and the cfg option agree")
+    check(frame_pixels(os.path.join(both, "frame_0000.exr")) ==
+          frame_pixels(os.path.join(only, "frame_0000.exr")), "--format and the cfg option agree")
     if shutil.which("pfsinexr"):
         w, h, e = read_pfs("pfsinexr", os.path.join(both, "frame_0000.exr"))
         hw, hh, hd = read_hdr(os.path.join(both, "frame_0000.hdr"))

@@ -26,7 +26,7 @@ A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import check, run_all  # noqa: E402
+from harness import check, frame_pixels, run_all  # noqa: E402
 
 
 def read_hdr(path):
@@ -282,8 +282,8 @@ def test_photon_files(tmp):
     a = run(*(fast + ["--save-photons", ph, "-o", os.path.join(tmp, "pa"), scene]))
     b = run(*(fast + ["--load-photons", ph, "-o", os.path.join(tmp, "pb"), scene]))
     check(a.returncode == 0 and b.returncode == 0, "save and load: %s %s" % (a.stderr, b.stderr))
-    check(open(os.path.join(tmp, "pa", "frame_0000.hdr"), "rb").read() ==
-          open(os.path.join(tmp, "pb", "frame_0000.hdr"), "rb").read(),
+    check(frame_pixels(os.path.join(tmp, "pa", "frame_0000.hdr")) ==
+          frame_pixels(os.path.join(tmp, "pb", "frame_0000.hdr")),
           "a frame from loaded maps is bit-identical")
     c = run(*(fast + ["--save-photons", os.path.join(tmp, "ph2"), "--photons-only", "-o",
                       os.path.join(tmp, "pc"), scene]))
@@ -401,8 +401,8 @@ def test_temporal_filtering(tmp):
           "so no flicker at all, and the same mean: %g vs %g" % (mean(same), mean(plain)))
     p = subprocess.run([R] + base + ["-f", "5:5", "-o", os.path.join(tmp, "room5"), path],
                        capture_output=True, text=True)
-    check(p.returncode == 0 and open(os.path.join(tmp, "room5", "frame_0005.hdr"), "rb").read() ==
-          open(os.path.join(tmp, "room4", "frame_0005.hdr"), "rb").read(),
+    check(p.returncode == 0 and frame_pixels(os.path.join(tmp, "room5", "frame_0005.hdr")) ==
+          frame_pixels(os.path.join(tmp, "room4", "frame_0005.hdr")),
           "frame 5 rendered alone is the same bits as in the whole run")
 
 
