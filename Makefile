@@ -59,6 +59,9 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
+	python3 tests/cli/test_messages.py ./r
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp R_ASAN=1 \
+	    python3 tests/cli/test_messages.py build/asan/r
 	python3 tests/cli/test_render.py ./r
 	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
 	python3 tests/cli/test_batch.py ./r
