@@ -128,8 +128,10 @@ def test_progress(tmp):
              TF_CAUSTIC])
     got = progress_lines(p.stderr)
     total = float(re.search(r"done: 1 frame written in ([\d.]+) s", p.stderr).group(1))
+    maps = float(re.search(r"photon maps ([\d.]+) s", p.stderr).group(1))
     first = got[0] if got else (0, 0, 0, 0, None)
-    check(p.returncode == 0 and total > 1 and first[4] is not None and
+    check(maps > 0.5 * total, "the photon maps take most of the time: %g of %g s" % (maps, total))
+    check(p.returncode == 0 and first[4] is not None and
           abs(first[3] + first[4] - total) <= 0.5 * total + 1,
           "the first estimate is sane: %d s elapsed + %s s left against %.1f s in all" %
           (first[3], first[4], total))
