@@ -301,7 +301,8 @@ def test_photon_files(tmp):
         with open(os.path.join(bad, "photons_0000.phm"), "wb") as fh:
             fh.write(data[:cut])
         e = run(*(fast + ["--load-photons", bad, "-o", os.path.join(tmp, "pe%d" % cut), scene]))
-        lines = e.stderr.strip().splitlines()
+        # the opening line, then one error
+        lines = [l for l in e.stderr.strip().splitlines() if not l.startswith("render: ")]
         check(e.returncode == 1 and len(lines) == 1 and "photons_0000.phm: byte" in lines[0],
               "a truncated map file (%d bytes) is one error: %r" % (cut, e.stderr))
 
@@ -461,11 +462,12 @@ def test_leave_out(tmp):
         outs, logs = [], []
         for extra in ([], ["--no-leave-out"]):
             out = os.path.join(tmp, "lo_%s_%s_%d" % (name, mode, len(extra)))
-            p = subprocess.run([R, "-f", "0:0", "-o", out, "--set", "res_x=24", "--set",
-                                "res_y=24", "--set", "render_mode=" + mode, "--set",
-                                "path_samples=4"] + extra + [scene], capture_output=True, text=True)
+            p = subprocess.run([R, "-v", "-f", "0:0", "-o", out, "--set", "res_x=24", "--set",
+                                "res_y=24", "--set", "render_mode=" + mode] +
+                               (["--set", "path_samples=4"] if mode == "RM_PATH_TRACING" else [])
+                               + extra + [scene], capture_output=True, text=True)
             check(p.returncode == 0, "%s %s %s renders: %s" % (name, mode, extra, p.stderr[-200:]))
-            outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read())
+            outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")))
             logs.append(p.stderr)
         if mode != "RM_MONTE_CARLO_FAST":
             fl = [[l for l in g.splitlines() if l.startswith("frame 0:")][0] for g in logs]
@@ -511,10 +513,10 @@ def test_leave_out(tmp):
     outs, logs = [], []
     for extra in ([], ["--no-leave-out"]):
         out = os.path.join(tmp, "lo_tex_%d" % len(extra))
-        p = subprocess.run([R, "-o", out, "--set", "res_x=16", "--set", "res_y=16", "--set",
+        p = subprocess.run([R, "-v", "-o", out, "--set", "res_x=16", "--set", "res_y=16", "--set",
                             "render_mode=RM_DIRECT_LIGHT"] + extra + [os.path.join(d, "lo_tex.3ds")],
                            capture_output=True, text=True)
-        outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read() if not p.returncode
+        outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")) if not p.returncode
                     else None)
         logs.append(p.stderr)
     check(outs[0] is not None and outs[0] == outs[1] and "Poster" not in logs[0] and
