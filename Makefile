@@ -60,6 +60,9 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_cli.py ./r
 	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
+	python3 tests/cli/test_messages.py ./r
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp R_ASAN=1 \
+	    python3 tests/cli/test_messages.py build/asan/r
 	python3 tests/cli/test_render.py ./r
 	python3 tests/cli/test_stage.py ./r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stage.py build/asan/r

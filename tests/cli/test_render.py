@@ -25,7 +25,7 @@ REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, run_all  # noqa: E402
+from harness import check, frame_pixels, run_all  # noqa: E402
 import realfiles  # noqa: E402
 
 
@@ -284,8 +284,8 @@ def test_photon_files(tmp):
     a = run(*(fast + ["--save-photons", ph, "-o", os.path.join(tmp, "pa"), scene]))
     b = run(*(fast + ["--load-photons", ph, "-o", os.path.join(tmp, "pb"), scene]))
     check(a.returncode == 0 and b.returncode == 0, "save and load: %s %s" % (a.stderr, b.stderr))
-    check(open(os.path.join(tmp, "pa", "frame_0000.hdr"), "rb").read() ==
-          open(os.path.join(tmp, "pb", "frame_0000.hdr"), "rb").read(),
+    check(frame_pixels(os.path.join(tmp, "pa", "frame_0000.hdr")) ==
+          frame_pixels(os.path.join(tmp, "pb", "frame_0000.hdr")),
           "a frame from loaded maps is bit-identical")
     c = run(*(fast + ["--save-photons", os.path.join(tmp, "ph2"), "--photons-only", "-o",
                       os.path.join(tmp, "pc"), scene]))
@@ -303,7 +303,8 @@ def test_photon_files(tmp):
         with open(os.path.join(bad, "photons_0000.phm"), "wb") as fh:
             fh.write(data[:cut])
         e = run(*(fast + ["--load-photons", bad, "-o", os.path.join(tmp, "pe%d" % cut), scene]))
-        lines = e.stderr.strip().splitlines()
+        # the opening line, then one error
+        lines = [l for l in e.stderr.strip().splitlines() if not l.startswith("render: ")]
         check(e.returncode == 1 and len(lines) == 1 and "photons_0000.phm: byte" in lines[0],
               "a truncated map file (%d bytes) is one error: %r" % (cut, e.stderr))
 
@@ -409,8 +410,8 @@ def test_temporal_filtering(tmp):
           (mean(same), mean(plain), sd))
     p = subprocess.run([R] + base + ["-f", "5:5", "-o", os.path.join(tmp, "room5"), path],
                        capture_output=True, text=True)
-    check(p.returncode == 0 and open(os.path.join(tmp, "room5", "frame_0005.hdr"), "rb").read() ==
-          open(os.path.join(tmp, "room4", "frame_0005.hdr"), "rb").read(),
+    check(p.returncode == 0 and frame_pixels(os.path.join(tmp, "room5", "frame_0005.hdr")) ==
+          frame_pixels(os.path.join(tmp, "room4", "frame_0005.hdr")),
           "frame 5 rendered alone is the same bits as in the whole run")
 
 
@@ -469,11 +470,12 @@ def test_leave_out(tmp):
         outs, logs = [], []
         for extra in ([], ["--no-leave-out"]):
             out = os.path.join(tmp, "lo_%s_%s_%d" % (name, mode, len(extra)))
-            p = subprocess.run([R, "-f", "0:0", "-o", out, "--set", "res_x=24", "--set",
-                                "res_y=24", "--set", "render_mode=" + mode, "--set",
-                                "path_samples=4"] + extra + [scene], capture_output=True, text=True)
+            p = subprocess.run([R, "-v", "-f", "0:0", "-o", out, "--set", "res_x=24", "--set",
+                                "res_y=24", "--set", "render_mode=" + mode] +
+                               (["--set", "path_samples=4"] if mode == "RM_PATH_TRACING" else [])
+                               + extra + [scene], capture_output=True, text=True)
             check(p.returncode == 0, "%s %s %s renders: %s" % (name, mode, extra, p.stderr[-200:]))
-            outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read())
+            outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")))
             logs.append(p.stderr)
         if mode != "RM_MONTE_CARLO_FAST":
             fl = [[l for l in g.splitlines() if l.startswith("frame 0:")][0] for g in logs]
@@ -519,10 +521,10 @@ def test_leave_out(tmp):
     outs, logs = [], []
     for extra in ([], ["--no-leave-out"]):
         out = os.path.join(tmp, "lo_tex_%d" % len(extra))
-        p = subprocess.run([R, "-o", out, "--set", "res_x=16", "--set", "res_y=16", "--set",
+        p = subprocess.run([R, "-v", "-o", out, "--set", "res_x=16", "--set", "res_y=16", "--set",
                             "render_mode=RM_DIRECT_LIGHT"] + extra + [os.path.join(d, "lo_tex.3ds")],
                            capture_output=True, text=True)
-        outs.append(open(os.path.join(out, "frame_0000.hdr"), "rb").read() if not p.returncode
+        outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")) if not p.returncode
                     else None)
         logs.append(p.stderr)
     check(outs[0] is not None and outs[0] == outs[1] and "Poster" not in logs[0] and
