@@ -29,25 +29,18 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
-SCENES = [os.path.join(ROOT, "scenes", "assimp", "3DS"),
-          os.path.join(os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared")),
-                       "scenes", "assimp", "3DS")]
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, run_all  # noqa: E402
+from harness import check, frame_pixels, run_all  # noqa: E402
 import mk3ds  # noqa: E402
+import realfiles  # noqa: E402
 
 
 def real_files():
-    """the real .3ds test files, by name (the project's copy first)"""
-    seen = {}
-    for d in SCENES:
-        if os.path.isdir(d):
-            for n in sorted(os.listdir(d)):
-                if n.lower().endswith(".3ds") and n not in seen:
-                    seen[n] = os.path.join(d, n)
-    return seen
+    """the real .3ds test files, by name"""
+    return {os.path.basename(p): p for p in realfiles.files("3DS")
+            if p.lower().endswith(".3ds")}
 
 
 def run(*args, cwd=None):
@@ -152,8 +145,8 @@ def test_camera_options(tmp):
             "--set", "camera_target=%.9g,%.9g,%.9g" % tuple(cam["target"]),
             "--set", "camera_fov=%.17g" % cam["fov"], "--set", "camera_roll=%.17g" % cam["roll"]]
     rc2, _, _ = run(*(base + same + ["-o", os.path.join(tmp, "c1"), cornell]))
-    a = open(os.path.join(tmp, "c0", "frame_0000.hdr"), "rb").read()
-    b = open(os.path.join(tmp, "c1", "frame_0000.hdr"), "rb").read()
+    a = frame_pixels(os.path.join(tmp, "c0", "frame_0000.hdr"))
+    b = frame_pixels(os.path.join(tmp, "c1", "frame_0000.hdr"))
     check(rc1 == 0 and rc2 == 0 and a == b,
           "camera_* set to the file's own camera renders the same bits")
     moved = ["--set", "camera_position=1,-20,8", "--set", "camera_target=5,5,3",
@@ -294,9 +287,10 @@ def test_studio_rig(tmp):
     base = ["--set", "res_x=16", "--set", "res_y=16", "--set", "max_photon_count=500",
             "--set", "render_mode=RM_MONTE_CARLO_FAST", "-f", "0:3"]
     rc, _, err = run(*(base + ["-o", os.path.join(tmp, "tca"), tca]))
+    rc, _, err = run(*(base + ["-v", "-o", os.path.join(tmp, "tca"), tca]))
     check(rc == 0 and err.count("whose maps serve") == 3,
           "the studio rig does not move with the camera: frames 1-3 reuse frame 0's maps")
-    rc, _, err = run(*(base + ["--set", "default_light_rig=camera", "-o",
+    rc, _, err = run(*(base + ["-v", "--set", "default_light_rig=camera", "-o",
                                os.path.join(tmp, "tca2"), tca]))
     check(rc == 0 and err.count("whose maps serve") == 0,
           "the light at the camera moves with it: every frame traces its maps")
