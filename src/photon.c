@@ -412,6 +412,12 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
         }
     }
     for (i = 0; i < cap && (long)map->n < want; i++) {
+        /* a tenth of the cap emitted and not a hundredth of the map kept:
+         * the rest would not fill it either (a lone convex object keeps no
+         * indirect photon); stop, and the map is warned about as short
+         * (photon_aim's; the thesis emits to the cap) */
+        if (s->opt.photon_aim && i == cap / 10 && (long)map->n * 100 < want)
+            break;
         rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
                              (uint64_t)i);
         mx_vec3 org, d;

@@ -68,7 +68,7 @@ def test_opening_and_closing(tmp):
     check(p.stderr.splitlines()[0] == op[0] and p.stderr.splitlines()[-1] == cl[0],
           "the opening line comes first, the closing line last")
     o = op[0] if op else ""
-    for want in (ANIM, "RM_DIRECT_LIGHT", "40x30", "1 sample per pixel", "frames 0..5 (6)",
+    for want in (ANIM, "RM_DIRECT_LIGHT", "40x30", "4 samples per pixel", "frames 0..5 (6)",
                  "to %s/" % out, "threads: 2 threads"):
         check(want in o, "the opening line says %r: %r" % (want, o))
     c = cl[0] if cl else ""
@@ -213,7 +213,9 @@ def test_3de_names(tmp):
         check(m and m[0]["kd"] == [0.1, 0.2, 0.3], "%s: 'mat' reaches \"Gold \"" % tag)
         check(d and d["area_lights"] == [{"material": "Gold ", "exitance": [80, 40, 20]}],
               "%s: 'lom' reaches \"Gold \": %s" % (tag, d and d["area_lights"]))
-        p = run(["-o", os.path.join(tmp, "gold_out_" + tag)] + SMALL + [path])
+        # direct light: a lone box keeps no indirect photons, which warns
+        p = run(["-o", os.path.join(tmp, "gold_out_" + tag), "--set",
+                 "render_mode=RM_DIRECT_LIGHT"] + SMALL + [path])
         check(p.returncode == 0 and "warning" not in p.stderr, "%s: it renders" % tag)
     # quoted names match exactly; unquoted ones only one material
     path = gold_scene(tmp, "gold_strict", ["Gold ", " Gold", "Red"],
