@@ -33,6 +33,7 @@ enum { ENERGY_HUE, ENERGY_CHANNEL };                 /* energy_conservation */
 enum { TONE_CURVE_SEQUENCE, TONE_CURVE_FRAME };      /* tone_curve */
 enum { TONE_ADAPT_GEOMETRY, TONE_ADAPT_ALL };        /* tone_adaptation */
 enum { OUTPUT_ENCODING_SRGB, OUTPUT_ENCODING_GAMMA }; /* output_encoding */
+enum { TONE_OPERATOR_LINEAR, TONE_OPERATOR_DRAGO03 }; /* tone_operator */
 
 typedef struct {
     /* `profile`: PROFILE_DEFAULT gives what users of pbrt, Mitsuba or
@@ -90,6 +91,7 @@ typedef struct {
     double tone_max_percentile; /* -t's maximum luminance: this percentile (100: the maximum) */
     double exposure;      /* stops, after the tone curve */
     int output_encoding;  /* OUTPUT_ENCODING_*: sRGB curve, or 1/gamma_correction */
+    int tone_operator;    /* TONE_OPERATOR_*: a light meter's exposure, or Drago 2003 */
 } cfg_options;
 
 /* CFG_VEC3: three doubles written "x,y,z" (one number: all three); an

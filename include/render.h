@@ -140,6 +140,12 @@ int rd_threads(int requested);
  * default camera of a file without one */
 const char *rd_camera_name(const rd_scene *s);
 
+/* the radiance at which a white surface where frame `frame` is well lit
+ * looks white: an incident-light meter reading (meter.h), the same for
+ * every --rows part; 0 when the camera sees no diffuse surface.  Frames
+ * record it (R_WHITE) and the default tone mapping exposes by it. */
+double rd_white(const rd_scene *s, int frame, unsigned long seed);
+
 /* inclusive frame range of the animation (conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);
 

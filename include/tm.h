@@ -13,7 +13,9 @@
  * the measured difference.  Beyond the thesis, the built-in path takes
  * its statistics from the whole sequence and from the pixels that see
  * geometry, applies an exposure and encodes by the sRGB curve
- * (tm_params; doc/tonemap.md says why).  Nothing here prints; errors and
+ * (tm_params; doc/tonemap.md says why), or, the default, maps linearly
+ * by the exposure a light meter gives (tm_params.linear).  Nothing here
+ * prints; errors and
  * warnings go to err_ctx.
  */
 #ifndef TM_H
@@ -41,7 +43,21 @@ typedef struct {
     int per_frame;     /* 1: adaptation and maximum per frame; 0: from all frames */
     int all_pixels;    /* 1: from all pixels; 0: not from the background (R_BACKGROUND) */
     double percentile; /* the maximum luminance is this percentile, (0, 100]; 100: the maximum */
+    /* 1: not Drago's curve but a photograph's exposure: display value =
+     * radiance x 2^exposure / white, clipped at 1, where white is the
+     * frame's R_WHITE (an incident-light meter reading, meter.h; the
+     * median of the frames' with one curve for the sequence), or for a
+     * frame without it the TM_WHITE_PERCENTILE percentile of its
+     * (geometry's) luminance */
+    int linear;
 } tm_params;
+
+#define TM_WHITE_PERCENTILE 99.0
+
+/* Linear exposure of one frame: every channel times mul / white, clipped
+ * to [0, 1], then the output encoding of p (sRGB curve rounded, or
+ * 1/gamma truncated as pfsoutppm).  0, or -1 for bad arguments. */
+int tm_map_linear(const img_rgb *in, double white, const tm_params *p, unsigned char *out_rgb8);
 
 void tm_params_thesis(tm_params *p);
 

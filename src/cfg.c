@@ -20,6 +20,7 @@ static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
 static const char *const profiles[] = {"default", "thesis", NULL};
+static const char *const operators[] = {"linear", "drago03", NULL};
 static const char *const cameras[] = {"three_quarter", "front", NULL};
 static const char *const rigs[] = {"studio", "camera", NULL};
 static const char *const encodings[] = {"srgb", "linear", NULL};
@@ -152,6 +153,10 @@ static const cfg_info table[] = {
      "brightest pixel)", 0, NULL},
     {"exposure", CFG_REAL, OFF(exposure), "0", -30, 30, NULL,
      "-t: stops; the display values after the tone curve are multiplied by 2^exposure", 0, NULL},
+    {"tone_operator", CFG_ENUM, OFF(tone_operator), "linear", 0, 0, operators,
+     "-t: linear, a photograph's exposure: radiance over the frame's white level (R_WHITE, "
+     "an incident-light meter reading), clipped; or drago03, Drago's adaptive logarithmic "
+     "curve, as the thesis", 0, "drago03"},
     {"output_encoding", CFG_ENUM, OFF(output_encoding), "srgb", 0, 0, outputs,
      "-t: JPEG values encoded by the sRGB curve (IEC 61966-2-1), or by 1/gamma_correction",
      0, "gamma"},

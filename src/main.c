@@ -320,6 +320,7 @@ static void frame_meta(img_meta *m, const rd_scene *s, const run_opts *rn, const
     img_meta_set(m, "R_CAMERA", "%s", cam ? cam : "(default)");
     rd_background(s, f, bg);
     img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
+    img_meta_set(m, "R_WHITE", "%.9g", rd_white(s, f, (unsigned long)seed));
 }
 
 /* the opening line: what this run renders, how and where */
@@ -1038,13 +1039,16 @@ int main(int argc, char **argv)
         tp.per_frame = opt.tone_curve == TONE_CURVE_FRAME;
         tp.all_pixels = opt.tone_adaptation == TONE_ADAPT_ALL;
         tp.percentile = opt.tone_max_percentile;
+        tp.linear = opt.tone_operator == TONE_OPERATOR_LINEAR;
         n = tm_dir(tonemap_dir, &tp, sheet, &e);
         if (n < 0) {
             fprintf(stderr, "error: %s\n", e.msg);
             return 1;
         }
         fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
-                opt.tone_mapper == TONE_MAPPER_BUILTIN ||
+                tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
+                                          : "linear exposure by the frames' white level")
+                : opt.tone_mapper == TONE_MAPPER_BUILTIN ||
                         (opt.tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
                     ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
                                     : "built-in Drago 2003, one curve for all frames")

@@ -10,36 +10,42 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "stage.h"
+
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 
-#define PV_AMBIENT 0.12f /* so that faces no light reaches still show */
+/* so that faces no light reaches still show: 0.12 of the brightest light
+ * in display values, or 0.02 in linear light (about the same once
+ * encoded); under the studio rig its sky's share */
+#define PV_AMBIENT 0.12f
+#define PV_AMBIENT_LINEAR 0.02f
 #define PV_MAX_LIGHTS 8  /* OpenGL 1.x guarantees eight */
 
 struct pv_context {
     OSMesaContext ctx;
     int w, h;
-    unsigned char *rgba; /* w * h * 4, OSMesa's buffer */
+    unsigned char *rgba; /* w * h * 4, OSMesa's buffer (8-bit) */
+    float *rgbaf;        /* or float: the linear-light preview */
+    int linear;          /* lighting in linear light, the sum encoded at the end */
     GLuint *tex;         /* per material, 0 where none */
     int ntex;
 };
 
-/* A linear value as OpenGL's 8-bit framebuffer shows it: encoded by the
- * sRGB curve with color_encoding srgb, so that a .3ds colour shows as
- * stored and a .3de kd as its encoding; as it is with linear (the thesis,
- * which showed the raw values). */
-static double display(const sc_scene *s, double v)
+/* With color_encoding srgb the preview lights in linear light, as the ray
+ * tracer does: linear kd and texels under OpenGL's lights into a float
+ * framebuffer, the sum encoded by the sRGB curve at the end (a face half
+ * lit looks as in the render, not half as bright in display values).
+ * Where Mesa has no float framebuffer, and with linear (the thesis, which
+ * showed the raw values), values are drawn as display values: a linear
+ * value encoded by the sRGB curve (srgb), or as it is (linear). */
+static double display(const pv_context *p, const sc_scene *s, double v)
 {
-    if (s->opt.color_encoding != COLOR_ENCODING_SRGB)
+    if (p->linear || s->opt.color_encoding != COLOR_ENCODING_SRGB)
         return v;
     return tx_srgb_encode(v < 0 ? 0 : v > 1 ? 1 : v);
 }
 
-static unsigned char display_byte(const sc_scene *s, double v)
-{
-    v = display(s, v);
-    return (unsigned char)(int)(255 * (v < 0 ? 0 : v > 1 ? 1 : v) + 0.5);
-}
 
 pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
 {
@@ -54,12 +60,15 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
     p->rgba = malloc((size_t)w * h * 4);
     p->tex = calloc((size_t)(s->nmats ? s->nmats : 1), sizeof *p->tex);
     p->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
+    if (s->opt.color_encoding == COLOR_ENCODING_SRGB)
+        p->rgbaf = malloc(sizeof *p->rgbaf * (size_t)w * h * 4);
     if (!p->rgba || !p->tex || !p->ctx) {
         pv_close(p);
         err_set(e, "preview: cannot create an OSMesa context of %dx%d", w, h);
         return NULL;
     }
-    if (!OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, w, h)) {
+    p->linear = p->rgbaf && OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, w, h);
+    if (!p->linear && !OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, w, h)) {
         pv_close(p);
         err_set(e, "preview: OSMesaMakeCurrent failed for %dx%d", w, h);
         return NULL;
@@ -71,19 +80,22 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
         const sc_material *m = &s->mats[i];
         GLint wrap = (m->map.tiling & 0x10) ? GL_CLAMP_TO_EDGE
                      : (m->map.tiling & 0x2) ? GL_MIRRORED_REPEAT : GL_REPEAT;
-        unsigned char *hdr8 = NULL;
+        float *lin = NULL;
         if (!tx_loaded(&m->tex))
             continue;
-        if (m->tex.hdr) { /* linear texels, shown as display values */
+        if (m->tex.hdr || p->linear) { /* the texels as linear light draws them */
             size_t k, nt = (size_t)m->tex.w * m->tex.h * 3;
-            hdr8 = malloc(nt);
-            if (!hdr8) {
+            lin = malloc(sizeof *lin * nt);
+            if (!lin) {
                 pv_close(p);
                 err_set(e, "preview: out of memory");
                 return NULL;
             }
-            for (k = 0; k < nt; k++)
-                hdr8[k] = display_byte(s, m->tex.hdr[k]);
+            for (k = 0; k < nt; k++) {
+                double v = m->tex.hdr ? m->tex.hdr[k]
+                           : m->tex.srgb ? m->tex.lut[m->tex.rgb[k]] : m->tex.rgb[k] / 255.0;
+                lin[k] = (float)display(p, s, v);
+            }
         }
         glGenTextures(1, &p->tex[i]);
         glBindTexture(GL_TEXTURE_2D, p->tex[i]);
@@ -91,11 +103,16 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
-        /* rows top first: OpenGL's t = 0 is the top row, the file's v = 1 */
-        /* 8-bit texels as stored: they are display values already */
-        glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB, m->tex.w, m->tex.h, 0, GL_RGB, GL_UNSIGNED_BYTE,
-                     hdr8 ? hdr8 : m->tex.rgb);
-        free(hdr8);
+        /* rows top first: OpenGL's t = 0 is the top row, the file's v = 1;
+         * 8-bit texels drawn as display values go as stored, linear ones
+         * as 16-bit, which keeps the darks once encoded */
+        if (lin)
+            glTexImage2D(GL_TEXTURE_2D, 0, p->linear ? GL_RGB16 : GL_RGB, m->tex.w, m->tex.h, 0,
+                         GL_RGB, GL_FLOAT, lin);
+        else
+            glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB, m->tex.w, m->tex.h, 0, GL_RGB,
+                         GL_UNSIGNED_BYTE, m->tex.rgb);
+        free(lin);
     }
     if (glGetError() != GL_NO_ERROR) {
         pv_close(p);
@@ -117,6 +134,7 @@ void pv_close(pv_context *p)
         OSMesaDestroyContext(p->ctx);
     }
     free(p->rgba);
+    free(p->rgbaf);
     free(p->tex);
     free(p);
 }
@@ -176,11 +194,16 @@ static void depth_range(const sc_scene *s, const sc_frame *fr, double *n, double
     *n = lo > hi * 1e-4 ? lo * 0.99 : hi * 1e-4;
 }
 
-static void set_lights(const sc_scene *s, const sc_frame *fr)
+static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *fr)
 {
     double top = 0;
     int i, k, n = 0;
-    GLfloat amb[4] = {PV_AMBIENT, PV_AMBIENT, PV_AMBIENT, 1};
+    GLfloat ambient = p->linear ? PV_AMBIENT_LINEAR : PV_AMBIENT, amb[4];
+    for (i = 0; i < s->nlights; i++)
+        if (p->linear && s->lights[i].rig == SC_RIG_KEY)
+            ambient = (GLfloat)ST_SKY_RATIO; /* the key gives white 1 here, the sky this */
+    amb[0] = amb[1] = amb[2] = ambient;
+    amb[3] = 1;
     glLightModelfv(GL_LIGHT_MODEL_AMBIENT, amb);
     /* two-sided: the ray tracer shades the side it sees */
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
@@ -262,8 +285,8 @@ static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *
         int mat = ob->mat[f], k;
         if (mat != cur) {
             const sc_material *sm = &s->mats[mat];
-            GLfloat kd[4] = {(GLfloat)display(s, sm->kd[0]), (GLfloat)display(s, sm->kd[1]),
-                             (GLfloat)display(s, sm->kd[2]), 1};
+            GLfloat kd[4] = {(GLfloat)display(p, s, sm->kd[0]), (GLfloat)display(p, s, sm->kd[1]),
+                             (GLfloat)display(p, s, sm->kd[2]), 1};
             GLfloat em[4] = {0, 0, 0, 1};
             double top = fmax(sm->emit[0], fmax(sm->emit[1], sm->emit[2]));
             if (cur >= 0)
@@ -312,7 +335,8 @@ int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char 
     mx_mat4 view = view_matrix(c);
     size_t i, np = (size_t)p->w * p->h;
     int pl;
-    if (!OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, p->w, p->h))
+    if (!(p->linear ? OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, p->w, p->h)
+                    : OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, p->w, p->h)))
         return err_set(e, "preview: OSMesaMakeCurrent failed");
     glViewport(0, 0, p->w, p->h);
     glClearColor(0, 0, 0, 1);
@@ -327,7 +351,7 @@ int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char 
     glLoadIdentity();
     glFrustum(-tx * n, tx * n, -ty * n, ty * n, n, f);
     load_matrix(GL_MODELVIEW, &view);
-    set_lights(s, fr);
+    set_lights(p, s, fr);
     for (pl = 0; pl < s->nplaces; pl++)
         if (fr->inst[pl].visible)
             draw_object(p, s, fr, pl);
@@ -335,9 +359,16 @@ int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char 
     if (glGetError() != GL_NO_ERROR)
         return err_set(e, "preview: OpenGL reported an error drawing frame %g", fr->frame);
     for (i = 0; i < np; i++) {
-        rgb8[3 * i] = p->rgba[4 * i];
-        rgb8[3 * i + 1] = p->rgba[4 * i + 1];
-        rgb8[3 * i + 2] = p->rgba[4 * i + 2];
+        int k;
+        for (k = 0; k < 3; k++) {
+            if (p->linear) {
+                double v = p->rgbaf[4 * i + k];
+                v = v > 0 ? (v < 1 ? v : 1) : 0;
+                rgb8[3 * i + k] = (unsigned char)(int)(255 * tx_srgb_encode(v) + 0.5);
+            } else {
+                rgb8[3 * i + k] = p->rgba[4 * i + k];
+            }
+        }
     }
     return 0;
 }

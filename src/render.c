@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "mc.h"
+#include "meter.h"
 #include "mx.h"
 #include "photon.h"
 #include "preview.h"
@@ -652,6 +653,18 @@ void rd_free(rd_scene *s)
         return;
     sc_release(&s->sc);
     free(s);
+}
+
+double rd_white(const rd_scene *s, int frame, unsigned long seed)
+{
+    sc_frame *fr = sc_frame_new(&s->sc);
+    double w;
+    if (!fr)
+        return 0;
+    sc_frame_set(&s->sc, fr, frame);
+    w = mt_white(&s->sc, fr, seed, frame);
+    sc_frame_free(fr);
+    return w;
 }
 
 void rd_background(const rd_scene *s, int frame, double rgb[3])

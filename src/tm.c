@@ -227,6 +227,29 @@ int tm_map(const img_rgb *in, float lwa, float lwmax, const tm_params *p,
     return 0;
 }
 
+int tm_map_linear(const img_rgb *in, double white, const tm_params *p, unsigned char *out_rgb8)
+{
+    size_t i, n;
+    double mul;
+    if (!in || !in->px || in->w < 1 || in->h < 1 || !out_rgb8 || !p || !(p->gamma > 0) ||
+        !isfinite(p->gamma) || !isfinite(p->exposure) || !(white > 0) || !isfinite(white))
+        return -1;
+    n = (size_t)in->w * (size_t)in->h;
+    mul = exp2(p->exposure) / white;
+    for (i = 0; i < 3 * n; i++) {
+        float v = in->px[i];
+        double d = (isfinite(v) && v > 0 ? v : 0) * mul;
+        d = d > 1 ? 1 : d;
+        if (p->srgb) {
+            out_rgb8[i] = (unsigned char)(int)(255 * tx_srgb_encode(d) + 0.5);
+        } else {
+            double t = 255 * pow(d, 1 / p->gamma);
+            out_rgb8[i] = (unsigned char)(t < 255 ? (int)t : 255);
+        }
+    }
+    return 0;
+}
+
 int tm_drago03(const img_rgb *in, double gamma, double bias, unsigned char *out_rgb8)
 {
     tm_params p;
@@ -713,6 +736,42 @@ static int frame_stats(const char *dir, const char *path, const img_rgb *im, con
     return 0;
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* the white level of a frame for the linear operator: its R_WHITE, else
+ * the TM_WHITE_PERCENTILE percentile of the luminance p's statistics
+ * count (the geometry's, by default); 0 when the frame is black */
+static int frame_white(const char *dir, const char *path, const img_rgb *im, const tm_params *p,
+                       bg_cache *c, double *white, err_ctx *e)
+{
+    img_meta m;
+    const char *t;
+    float lwa, lwmax;
+    tm_stats *st;
+    *white = 0;
+    if (img_read_meta(path, &m, e) != 0)
+        return -1;
+    t = img_meta_get(&m, "R_WHITE");
+    if (t && sscanf(t, "%lf", white) == 1 && *white > 0 && isfinite(*white))
+        return 0;
+    *white = 0;
+    st = tm_stats_new();
+    if (!st)
+        return err_set(e, "%s: out of memory", path);
+    if (frame_stats(dir, path, im, p, c, st, e) != 0) {
+        tm_stats_free(st);
+        return -1;
+    }
+    tm_stats_adapt(st, TM_WHITE_PERCENTILE, &lwa, &lwmax);
+    tm_stats_free(st);
+    *white = lwmax;
+    return 0;
+}
+
 /* what pfstools cannot do, in one warning */
 static void warn_pfstools(const char *dir, const tm_params *p, err_ctx *e)
 {
@@ -748,6 +807,8 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     tm_stats *st;
     bg_cache bgc;
     float lwa = 1, lwmax = 0;
+    double *whites, white = 0;
+    size_t nwhite = 0;
     memset(&sh, 0, sizeof sh);
     memset(&bgc, 0, sizeof bgc);
     if (p->mode != TM_AUTO && p->mode != TM_BUILTIN && p->mode != TM_PFSTOOLS)
@@ -759,7 +820,11 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
         p->percentile > 100)
         return err_set(e, "%s: tone mapping: bias %g, exposure %g or percentile %g out of range",
                        dir, p->bias, p->exposure, p->percentile);
-    use_pfs = p->mode == TM_PFSTOOLS || (p->mode == TM_AUTO && tm_pfstools_available());
+    if (p->linear && p->mode == TM_PFSTOOLS)
+        return err_set(e, "%s: tone mapping: pfstools maps with Drago's operator only (set "
+                       "tone_operator drago03, or tone_mapper builtin)", dir);
+    use_pfs = !p->linear &&
+              (p->mode == TM_PFSTOOLS || (p->mode == TM_AUTO && tm_pfstools_available()));
     if (p->mode == TM_PFSTOOLS && !tm_pfstools_available())
         return err_set(e, "%s: tone mapping: pfstools requested but not found on PATH (needs "
                        "pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm)",
@@ -773,7 +838,14 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     }
     if (use_pfs)
         warn_pfstools(dir, p, e);
-    /* one curve for the sequence: a first pass for the statistics */
+    whites = malloc(sizeof *whites * (n + 1));
+    if (!whites) {
+        tm_stats_free(st);
+        free_names(names, n);
+        return err_set(e, "%s: out of memory", dir);
+    }
+    /* one curve for the sequence: a first pass for the statistics (the
+     * linear operator: every frame's white, then their median) */
     for (i = 0; !use_pfs && !p->per_frame && i < n && !failed; i++) {
         char *in = frame_name(dir, names[i], NULL);
         img_rgb im;
@@ -781,13 +853,22 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
             failed = err_set(e, "%s: out of memory", dir);
             break;
         }
-        if (read_frame(in, &im, e) != 0 || frame_stats(dir, in, &im, p, &bgc, st, e) != 0)
+        if (read_frame(in, &im, e) != 0 ||
+            (p->linear ? frame_white(dir, in, &im, p, &bgc, &whites[nwhite], e)
+                       : frame_stats(dir, in, &im, p, &bgc, st, e)) != 0)
             failed = 1;
+        else if (p->linear && whites[nwhite] > 0)
+            nwhite++;
         img_free(&im);
         free(in);
     }
-    if (!use_pfs && !p->per_frame)
+    if (!use_pfs && !p->per_frame && !p->linear)
         tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
+    if (p->linear && nwhite > 0) {
+        qsort(whites, nwhite, sizeof *whites, cmp_double);
+        white = nwhite % 2 ? whites[nwhite / 2]
+                           : 0.5 * (whites[nwhite / 2 - 1] + whites[nwhite / 2]);
+    }
     for (i = 0; i < n && !failed; i++) {
         char *in = frame_name(dir, names[i], NULL), *out = frame_name(dir, names[i], ".jpg");
         img_rgb im;
@@ -807,7 +888,9 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                                  w, h, im.w, im.h);
             } else {
                 rc = 0;
-                if (p->per_frame) {
+                if (p->per_frame && p->linear) {
+                    rc = frame_white(dir, in, &im, p, &bgc, &white, e);
+                } else if (p->per_frame) {
                     tm_stats_clear(st);
                     rc = frame_stats(dir, in, &im, p, &bgc, st, e);
                     tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
@@ -816,9 +899,11 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                 h = im.h;
                 if (rc == 0) {
                     rgb8 = malloc((size_t)im.w * (size_t)im.h * 3);
-                    rc = rgb8 && tm_map(&im, lwa, lwmax, p, rgb8) == 0
-                             ? 0
-                             : err_set(e, "%s: tone mapping: out of memory", in);
+                    if (rgb8 && p->linear && !(white > 0))
+                        memset(rgb8, 0, (size_t)im.w * (size_t)im.h * 3); /* all black */
+                    else if (!rgb8 || (p->linear ? tm_map_linear(&im, white, p, rgb8)
+                                                 : tm_map(&im, lwa, lwmax, p, rgb8)) != 0)
+                        rc = err_set(e, "%s: tone mapping: out of memory", in);
                 }
             }
             if (rc == 0)
@@ -840,6 +925,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
         done++;
     }
     tm_stats_free(st);
+    free(whites);
     free_names(names, n);
     if (!failed && sheet && img_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
         failed = 1;

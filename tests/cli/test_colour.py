@@ -217,11 +217,17 @@ def test_sequence_curve(tmp):
           "difference %.3f/255 (one curve)" % (100 * (means[1] / means[0] - 1), n, d))
     check(t.returncode == 0 and n > 1000 and d <= 2.0,
           "one curve: equal HDR pixels differ by %.3f/255 on average (<= 2)" % d)
-    t = run(["-t", out, "--set", "tone_curve=frame"])
+    # Drago's curve per frame pumps: the test can fail
+    t = run(["-t", out, "--set", "tone_curve=frame", "--set", "tone_operator=drago03"])
     d2, n2 = first_last_difference(out, last)
-    print("turning cube, a curve per frame: mean JPEG difference %.3f/255" % d2)
-    check(t.returncode == 0 and d2 > 5 * max(d, 1), "a curve per frame changes them more: %.3f"
-          % d2)
+    print("turning cube, Drago's curve per frame: mean JPEG difference %.3f/255" % d2)
+    check(t.returncode == 0 and d2 > 5 * max(d, 1), "Drago's curve per frame changes them "
+          "more: %.3f" % d2)
+    # and Drago's curve over the whole sequence holds them too
+    t = run(["-t", out, "--set", "tone_operator=drago03"])
+    d3, _ = first_last_difference(out, last)
+    check(t.returncode == 0 and d3 <= 2.0, "Drago's curve over the sequence: %.3f/255 (<= 2)"
+          % d3)
 
 
 def flat_frames(d, n, meta=()):
