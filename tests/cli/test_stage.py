@@ -373,10 +373,44 @@ def test_photon_aim(tmp):
           % (b, ref))
 
 
+def open_model(path):
+    """a jeep-like open model, as a game model brings it: a tub 40 x 20 x 8
+    (floor and walls, both sides) on four box wheels; no camera, no light"""
+    s = mk3ds.Scene("jeep")
+    s.add(mk3ds.Material("Camo", (0.35, 0.42, 0.25)), mk3ds.Material("Tyre", (0.1, 0.1, 0.1)))
+    for name, w, h, c, facing in (("Floor", 40, 20, (0, 0, 4), "z"), ("Left", 40, 8, (0, -10, 8), "y"),
+                                  ("Right", 40, 8, (0, 10, 8), "y"), ("Front", 8, 20, (20, 0, 8), "x"),
+                                  ("Back", 8, 20, (-20, 0, 8), "x")):
+        for sign in "+-":
+            s.add(mk3ds.quad_mesh(name + sign, w, h, "Camo", c, sign + facing))
+    v, f = mk3ds.box(8, 3, 8)
+    for i, (x, y) in enumerate(((-13, -12), (13, -12), (-13, 12), (13, 12))):
+        s.add(mk3ds.Mesh("Wheel%d" % i, v, f, "Tyre", pos=[(0, (x, y, 4))]))
+    s.write(path)
+
+
+def test_open_model_fills_its_map(tmp):
+    """the issue's criterion: an open-scene model stores at least half its
+    global photon target (the thesis' emission from a light at the camera
+    keeps a tenth of it, as the issue measured on a jeep: 528 of 20000)"""
+    p = os.path.join(tmp, "jeep.3ds")
+    open_model(p)
+    base = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "res_x=24", "--set", "res_y=18"]
+    got = {}
+    for tag, extra in (("default", []), ("thesis", ["--set", "profile=thesis"])):
+        rc, _, err = run(*(base + extra + ["-o", os.path.join(tmp, "jeep_" + tag), p]))
+        m = re.search(r"\((\d+) global, \d+ caustic photons; (\d+) and", err)
+        got[tag] = (int(m.group(1)), int(m.group(2))) if rc == 0 and m else None
+    check(got["default"] and got["default"][0] >= 10000,
+          "the open model stores at least half of its 20000 global photons: %s" % (got,))
+    check(got["thesis"] and got["thesis"][0] < 5000,
+          "profile thesis (one light at the camera, unaimed) starves it: %s" % (got,))
+
+
 def main():
     return run_all("r_stage_", [test_default_camera_frames, test_camera_options,
                                 test_environment, test_environment_open_box, test_studio_rig,
-                                test_photon_aim])
+                                test_photon_aim, test_open_model_fills_its_map])
 
 
 if __name__ == "__main__":
