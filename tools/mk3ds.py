@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """mk3ds: write small 3D Studio (.3ds) scene files, and the project's demo scenes.
 
-    python3 tools/mk3ds.py scenes [DIR]     write DIR/cornell, DIR/cornell_area and
-                                            DIR/anim (DIR defaults to scenes/)
+    python3 tools/mk3ds.py scenes [DIR]     write DIR/cornell, DIR/cornell_area, DIR/anim,
+                                            DIR/demo, DIR/tf_move and DIR/tf_caustic
+                                            (DIR defaults to scenes/)
 
 Standard library only.  The chunk layout is the classic 3DS one: every chunk is
 a u16 id and a u32 length that counts its own 6-byte header, then its data and
@@ -502,9 +503,11 @@ AREA_SIZE = 2.5
 AREA_INTENSITY = 80
 
 
-def cornell(area_light=False):
-    """Cornell-style box 0..10 on each axis, Z up, open towards the camera (-y)."""
-    name = "cornell_area" if area_light else "cornell"
+def cornell(area_light=False, name=None, mode="RM_DIRECT_LIGHT"):
+    """Cornell-style box 0..10 on each axis, Z up, open towards the camera (-y).
+    The .3de gives the walls' and the box's reflectances (linear, as physical
+    data are): the .3ds holds them as 3D Studio colours, display-encoded."""
+    name = name or ("cornell_area" if area_light else "cornell")
     s = Scene(name, 0, 0)
     s.add(Material("White", WHITE),
           Material("Red", RED),
@@ -541,11 +544,13 @@ def cornell(area_light=False):
         s.add(Omni("Omni01", [(0, (5, 5, 9.0))], (1, 1, 1), 1.0))
     s.add(Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 5))], lens=50))
     tde = CORNELL_3DE.format(name=name)
+    for mat, kd in (("White", WHITE), ("Red", RED), ("Green", GREEN), ("Box", WHITE)):
+        tde += "mat %s\nkd %g %g %g\n" % ((mat,) + kd)
     if area_light:
         tde += ("# faces of material Light emit %g W per unit area from their front\n"
                 "lom Light 1 1 1 %g\n" % (AREA_INTENSITY, AREA_INTENSITY))
     cfg = ("# %s.cfg: overrides default.cfg (thesis sec. 4.2.2)\n"
-           "render_mode RM_DIRECT_LIGHT\nres_x 256\nres_y 256\n" % name)
+           "render_mode %s\nres_x 256\nres_y 256\n" % (name, mode))
     return s, tde, cfg
 
 
@@ -610,7 +615,10 @@ def tf_box(name, moving):
 
 
 def write_scenes(root="scenes"):
+    # demo: what the README renders, global illumination, the area light's
+    # soft shadows and the glass sphere's caustic in seconds
     for build in (lambda: cornell(False), lambda: cornell(True), anim,
+                  lambda: cornell(True, "demo", "RM_MONTE_CARLO_FAST"),
                   lambda: tf_box("tf_move", "move"), lambda: tf_box("tf_caustic", "caustic")):
         scene, tde, cfg = build()
         base = os.path.join(root, scene.name, scene.name)

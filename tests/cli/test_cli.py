@@ -243,7 +243,7 @@ def test_3de(tmp):
 
 
 def test_demo_scenes():
-    for name in ("cornell", "cornell_area", "anim", "tf_move", "tf_caustic"):
+    for name in ("cornell", "cornell_area", "anim", "demo", "tf_move", "tf_caustic"):
         path = os.path.join(ROOT, "scenes", name, name + ".3ds")
         if not os.path.exists(path):
             check(False, "demo scene %s exists" % path)
@@ -262,7 +262,7 @@ def test_scenes_are_generated(tmp):
     out = os.path.join(tmp, "gen")
     subprocess.run([sys.executable, os.path.join(ROOT, "tools", "mk3ds.py"), "scenes", out],
                    check=True, capture_output=True)
-    for name in ("cornell", "cornell_area", "anim", "tf_move", "tf_caustic"):
+    for name in ("cornell", "cornell_area", "anim", "demo", "tf_move", "tf_caustic"):
         for ext in (".3ds", ".3de", ".cfg"):
             a = os.path.join(ROOT, "scenes", name, name + ext)
             b = os.path.join(out, name, name + ext)
