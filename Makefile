@@ -20,7 +20,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -125,6 +125,10 @@ pt-convergence: r
 
 doc-images: r
 	tools/doc-images
+
+# doc/gallery.md: every bundled and real test file with the defaults, beside its preview
+gallery: r
+	tools/gallery
 
 scenes:
 	python3 tools/mk3ds.py scenes

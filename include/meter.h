@@ -3,8 +3,8 @@
  *
  * Contract: mt_white() casts MT_GRID x MT_GRID camera rays through the
  * whole frame (pixel centres of a coarse grid: the same for any --rows
- * part) and, at each that meets a diffuse surface (kd > 0.05 on average,
- * no emitter), computes the radiance a white Lambertian surface there
+ * part) and, at each that meets a surface that reflects more than a
+ * mirror or glass does (kd + ks > 0.05 on average, no emitter), computes the radiance a white Lambertian surface there
  * would have from direct light (every light, area light and the
  * environment, with shadow rays: sh_direct with kd = 1).  It returns the
  * MT_PERCENTILE percentile of those values: the radiance at which white

@@ -40,7 +40,7 @@ double mt_white(const sc_scene *s, const sc_frame *fr, unsigned long seed, int f
             if (!sh_cast(s, fr, cam->position, d, &h, bg, &c) || s->mats[h.mat].is_light)
                 continue;
             sc_coefficients(s, &h, kd, ks);
-            if ((kd[0] + kd[1] + kd[2]) / 3 <= 0.05)
+            if ((kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2]) / 3 <= 0.05)
                 continue; /* a mirror, glass or black: no reading */
             sh_facing(&h, d, &ngf, &n_s);
             sh_direct(s, fr, &h, n_s, ngf, mx_scale3(d, -1), one, none, 1, L, &c, &r);

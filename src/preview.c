@@ -205,8 +205,11 @@ static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *f
     amb[0] = amb[1] = amb[2] = ambient;
     amb[3] = 1;
     glLightModelfv(GL_LIGHT_MODEL_AMBIENT, amb);
-    /* two-sided: the ray tracer shades the side it sees */
+    /* two-sided: the ray tracer shades the side it sees; highlights as
+     * seen from the camera, added after the texture */
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
+    glLightModeli(GL_LIGHT_MODEL_LOCAL_VIEWER, GL_TRUE);
+    glLightModeli(GL_LIGHT_MODEL_COLOR_CONTROL, GL_SEPARATE_SPECULAR_COLOR);
     /* the brightest light gets colour 1; no fall-off with distance: a
      * preview shows where light comes from, not how much arrives */
     for (i = 0; i < s->nlights; i++)
@@ -245,7 +248,7 @@ static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *f
         pos[2] = (GLfloat)at.z;
         glEnable(L);
         glLightfv(L, GL_DIFFUSE, col);
-        glLightfv(L, GL_SPECULAR, zero);
+        glLightfv(L, GL_SPECULAR, col);
         glLightfv(L, GL_AMBIENT, zero);
         glLightfv(L, GL_POSITION, pos); /* world space: the modelview is the view here */
         if (i < s->nlights && s->lights[i].spot) {
@@ -311,6 +314,15 @@ static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *
             }
             glMaterialfv(GL_FRONT_AND_BACK, GL_AMBIENT_AND_DIFFUSE, kd);
             glMaterialfv(GL_FRONT_AND_BACK, GL_EMISSION, em);
+            {
+                /* Phong highlights, OpenGL's exponent being at most 128 */
+                GLfloat ks[4] = {(GLfloat)display(p, s, sm->ks[0]),
+                                 (GLfloat)display(p, s, sm->ks[1]),
+                                 (GLfloat)display(p, s, sm->ks[2]), 1};
+                glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, ks);
+                glMaterialf(GL_FRONT_AND_BACK, GL_SHININESS,
+                            (GLfloat)(sm->ns < 128 ? sm->ns : 128));
+            }
             glBegin(GL_TRIANGLES);
             cur = mat;
         }
