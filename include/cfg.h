@@ -56,7 +56,7 @@ typedef struct {
     int temporal_filter_type, temporal_filter_size;
     double temporal_filter_alpha;
     int bilateral;
-    /* conventions.md */
+    /* doc/conventions.md */
     double light_power;
     int pixel_samples;
     int path_samples;
@@ -70,7 +70,7 @@ typedef struct {
     int precompute_irradiance;
     int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
     int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
-    /* files without a camera or a light (conventions.md), and a camera
+    /* files without a camera or a light (doc/conventions.md), and a camera
      * placed from the options: vectors and camera_roll are NaN when unset
      * ("none"), camera_fov and camera_lens 0 */
     int default_camera;   /* DEFAULT_CAMERA_* */

@@ -146,10 +146,10 @@ const char *rd_camera_name(const rd_scene *s);
  * record it (R_WHITE) and the default tone mapping exposes by it. */
 double rd_white(const rd_scene *s, int frame, unsigned long seed);
 
-/* inclusive frame range of the animation (conventions.md) */
+/* inclusive frame range of the animation (doc/conventions.md) */
 void rd_frames(const rd_scene *s, int *first, int *last);
 
-/* --info: the scene as JSON (conventions.md); with_eval adds frames_eval
+/* --info: the scene as JSON (doc/conventions.md); with_eval adds frames_eval
  * for frames first..last.  Returns 0, or -1 when out of memory. */
 int rd_info_json(const rd_scene *s, FILE *out, int with_eval, int first, int last, err_ctx *e);
 

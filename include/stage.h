@@ -1,5 +1,5 @@
 /* stage: the camera and the lights a file that brings none gets
- * (conventions.md "Camera", "Lights and units"; issue 14).
+ * (doc/conventions.md "Camera", "Lights and units"; issue 14).
  *
  * Contract: st_frame_camera() sets s->default_camera from the objects as
  * the keyframer places them over the animation: a three-quarter view from

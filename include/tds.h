@@ -9,7 +9,7 @@
  *
  * tds_eval() evaluates the keyframer at any (fractional) frame: TCB splines
  * with ease for positions, scales, FOV and roll, quaternion squad for
- * rotations, the hierarchy parent first (conventions.md, "Geometry and
+ * rotations, the hierarchy parent first (doc/conventions.md, "Geometry and
  * time").  It is pure and allocation-free given a pose from tds_pose_new().
  */
 #ifndef TDS_H
@@ -206,7 +206,7 @@ int tds_track_eval_bool(const tds_track *t, double frame);
 /* 3D Studio's ease curve: u in [0,1] -> [0,1] */
 double tds_ease(double u, double ease_from, double ease_to);
 
-/* Camera basis of conventions.md: columns right, up, back and position;
+/* Camera basis of doc/conventions.md: columns right, up, back and position;
  * it maps camera space (x right, y up, looking down -z) to world. */
 mx_mat4 tds_camera_frame(mx_vec3 pos, mx_vec3 target, double roll_deg);
 

@@ -5,7 +5,7 @@
  * frames j = -m..k around the current one (m <= M and k <= K: the window is
  * cut at the animation's ends).  Weights follow eq. 3.19 with
  * N = 2 max(M, K) + 1 from the window's maximum extents, so that they stay
- * symmetric when one side is cut (conventions.md); the variable window of
+ * symmetric when one side is cut (doc/conventions.md); the variable window of
  * eq. 3.20 and the bilateral weights of eq. 3.21-3.23 are applied per point,
  * optionally telling change from noise by the estimates' own variances
  * (tf_params.noise).  Filter types and bilateral forms are the cfg.h enums.

@@ -1,5 +1,5 @@
 /* kd-tree build (Algorithm 1, mid-split) and traversal (Algorithm 2 with
- * the correction of thesis.md: a hit in the near child counts only if it
+ * the correction of doc/thesis.md: a hit in the near child counts only if it
  * lies inside that child's cell, else the far child is searched too). */
 #include "kd.h"
 

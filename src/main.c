@@ -1045,7 +1045,8 @@ int main(int argc, char **argv)
             fprintf(stderr, "error: %s\n", e.msg);
             return 1;
         }
-        fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
+        if (!rn.quiet)
+            fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
                 tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
                                           : "linear exposure by the frames' white level")
                 : opt.tone_mapper == TONE_MAPPER_BUILTIN ||

@@ -1,4 +1,4 @@
-/* Scene assembly: materials (conventions.md "Materials"), textures,
+/* Scene assembly: materials (doc/conventions.md "Materials"), textures,
  * lights, objects with their kd-trees, the leave-out analysis; per-frame
  * instances; ray casting over the objects (thesis sec. 1.3: the scene is a
  * list of objects, each ray carried into object space by M^-1). */

@@ -2,7 +2,7 @@
  * form of the 3D Studio R4 SDK that lib3ds also follows), 3D Studio's ease
  * curve, quaternion squad for rotations, and the node hierarchy.
  *
- * Where this differs from lib3ds (conventions.md): end keys get half-chord
+ * Where this differs from lib3ds (doc/conventions.md): end keys get half-chord
  * tangents (the missing neighbour is taken as a copy of the end key, so the
  * TCB formula sees a zero chord on that side); ease-to/ease-from reshape the
  * segment parameter; a child of a camera hangs from the camera's frame.
