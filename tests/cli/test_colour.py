@@ -32,8 +32,8 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
-SHARED = os.environ.get("R_SHARED", os.path.join(ROOT, "..", "shared"))
-A3DS = os.path.join(SHARED, "scenes", "assimp", "3DS")
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import realfiles  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import mk3ds  # noqa: E402
@@ -133,7 +133,7 @@ def test_preview_ratio(tmp):
     (frame 0 at the default resolution; the other options at their
     defaults)"""
     for name in ("cube_with_diffuse_texture.3DS", "test1.3ds"):
-        scene = os.path.join(A3DS, name)
+        scene = realfiles.path("3DS/" + name)
         if not os.path.exists(scene):
             check(False, "%s is there" % scene)
             continue
