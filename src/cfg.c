@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fio.h"
+
 static const char *const render_modes[] = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST",
                                            "RM_MONTE_CARLO", "RM_PATH_TRACING", NULL};
 static const char *const caustic_refl[] = {"CR_MIRROR", "CR_BRDF", NULL};
@@ -328,60 +330,41 @@ int cfg_set_arg(cfg_options *o, const char *arg, err_ctx *e)
     return cfg_set(o, key, eq + 1, "--set", e);
 }
 
+/* one line of a .cfg file: its words, the comment cut */
+static int cfg_line(cfg_options *o, char *p, const char *where, err_ctx *e)
+{
+    char *key, *val, *q;
+    if ((q = strchr(p, '#')) != NULL)
+        *q = 0;
+    if (!(key = fio_words(p, &val)))
+        return 0;
+    if (!*val)
+        return err_set(e, "%s: option '%s' has no value", where, key);
+    if (strpbrk(val, " \t"))
+        return err_set(e, "%s: option '%s' has more than one value ('%s')", where, key, val);
+    return cfg_set(o, key, val, where, e);
+}
+
 int cfg_load(cfg_options *o, const char *path, int must_exist, err_ctx *e)
 {
-    FILE *fp = fopen(path, "r");
-    char line[4096];
-    int lineno = 0;
-    if (!fp) {
-        if (errno == ENOENT && !must_exist)
-            return 1;
-        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+    unsigned char *d;
+    size_t n, pos = 0, col = 0;
+    int lineno = 0, rc = fio_read(path, !must_exist, &d, &n, e);
+    if (rc)
+        return rc; /* 1: none there; -1: e says why (a directory, a FIFO, ...) */
+    while (pos < n && rc == 0) {
+        char line[4096], where[512];
+        int bad = fio_line(d, n, &pos, line, sizeof line, &col);
+        snprintf(where, sizeof where, "%s:%d", path, ++lineno);
+        if (bad == FIO_NUL)
+            rc = err_set(e, "%s: a NUL byte at column %zu (not a text file?)", where, col);
+        else if (bad == FIO_LONG)
+            rc = err_set(e, "%s: line longer than %zu characters", where, sizeof line - 2);
+        else
+            rc = cfg_line(o, line, where, e);
     }
-    while (fgets(line, sizeof line, fp)) {
-        char *p = line, *key, *val, *q, where[512];
-        lineno++;
-        snprintf(where, sizeof where, "%s:%d", path, lineno);
-        if (!strchr(line, '\n') && !feof(fp)) {
-            fclose(fp);
-            return err_set(e, "%s: line longer than %zu characters", where, sizeof line - 2);
-        }
-        if ((q = strchr(p, '#')) != NULL)
-            *q = 0;
-        while (isspace((unsigned char)*p))
-            p++;
-        if (!*p)
-            continue;
-        key = p;
-        while (*p && !isspace((unsigned char)*p))
-            p++;
-        if (*p)
-            *p++ = 0;
-        while (isspace((unsigned char)*p))
-            p++;
-        val = p;
-        q = val + strlen(val);
-        while (q > val && isspace((unsigned char)q[-1]))
-            *--q = 0;
-        if (!*val) {
-            fclose(fp);
-            return err_set(e, "%s: option '%s' has no value", where, key);
-        }
-        if (strpbrk(val, " \t")) {
-            fclose(fp);
-            return err_set(e, "%s: option '%s' has more than one value ('%s')", where, key, val);
-        }
-        if (cfg_set(o, key, val, where, e)) {
-            fclose(fp);
-            return -1;
-        }
-    }
-    if (ferror(fp)) {
-        fclose(fp);
-        return err_set(e, "%s: read error", path);
-    }
-    fclose(fp);
-    return 0;
+    free(d);
+    return rc ? -1 : 0;
 }
 
 void cfg_format(const cfg_options *o, int i, char *buf, size_t n)

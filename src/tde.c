@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fio.h"
+
 void tde_free(tde_file *f)
 {
     if (!f)
@@ -100,41 +102,20 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
         return err_set(e, "%s: out of memory", name);
     snprintf(f->path, sizeof f->path, "%s", name);
     while (pos < n) {
-        char line[1024], where[300], *p, *key, *rest, *q;
-        size_t len = 0;
+        char line[1024], where[300], *key, *rest, *q;
+        size_t col = 0;
+        int bad = fio_line((const unsigned char *)text, n, &pos, line, sizeof line, &col);
         lineno++;
-        while (pos < n && text[pos] != '\n') {
-            if (len + 1 >= sizeof line) {
-                tde_free(f);
-                return err_set(e, "%s:%d: line too long", name, lineno);
-            }
-            if (text[pos] == 0) {
-                tde_free(f);
-                return err_set(e, "%s:%d: NUL byte in a text file", name, lineno);
-            }
-            line[len++] = text[pos++];
+        if (bad) {
+            tde_free(f);
+            return bad == FIO_LONG ? err_set(e, "%s:%d: line too long", name, lineno)
+                                   : err_set(e, "%s:%d: NUL byte in a text file", name, lineno);
         }
-        pos++;
-        line[len] = 0;
         snprintf(where, sizeof where, "%s:%d", name, lineno);
         if ((q = comment(line)) != NULL)
             *q = 0;
-        p = line;
-        while (isspace((unsigned char)*p))
-            p++;
-        q = p + strlen(p);
-        while (q > p && isspace((unsigned char)q[-1]))
-            *--q = 0;
-        if (!*p)
+        if (!(key = fio_words(line, &rest)))
             continue;
-        key = p;
-        while (*p && !isspace((unsigned char)*p))
-            p++;
-        if (*p)
-            *p++ = 0;
-        while (isspace((unsigned char)*p))
-            p++;
-        rest = p;
         if (!strcmp(key, "lom")) {
             /* the last four words are numbers, the name is all before them
              * (or the quoted name is) */
@@ -264,32 +245,14 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
 
 int tde_load(const char *path, tde_file **out, err_ctx *e)
 {
-    FILE *fp = fopen(path, "rb");
-    char *buf;
-    long n;
+    unsigned char *buf;
+    size_t n;
     int rc;
     *out = NULL;
-    if (!fp) {
-        if (errno == ENOENT)
-            return 1;
-        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
-    }
-    if (fseek(fp, 0, SEEK_END) || (n = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) {
-        fclose(fp);
-        return err_set(e, "%s: cannot read", path);
-    }
-    buf = malloc((size_t)n + 1);
-    if (!buf) {
-        fclose(fp);
-        return err_set(e, "%s: out of memory", path);
-    }
-    if (n && fread(buf, 1, (size_t)n, fp) != (size_t)n) {
-        free(buf);
-        fclose(fp);
-        return err_set(e, "%s: read error", path);
-    }
-    fclose(fp);
-    rc = tde_parse(buf, (size_t)n, path, out, e);
+    rc = fio_read(path, 1, &buf, &n, e);
+    if (rc)
+        return rc; /* 1: there is none */
+    rc = tde_parse((const char *)buf, n, path, out, e);
     free(buf);
     return rc;
 }

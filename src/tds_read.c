@@ -5,11 +5,12 @@
  * have been seen to exist. */
 #include "tds.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "fio.h"
 
 #define MAX_DEPTH 24
 /* a coordinate beyond this is taken as damage, not as geometry: it leaves
@@ -27,6 +28,7 @@ typedef struct {
     char (*gname)[TDS_NAME_MAX];
     int ngname, capgname;
     int cap_mat, cap_mesh, cap_cam, cap_light, cap_node;
+    int scanning;         /* a first look over chunks that are read again: no warnings */
 } rdr;
 
 static const uint16_t known_ids[] = {
@@ -175,8 +177,9 @@ static int next_chunk(rdr *r, size_t *pos, size_t end, chunk *c)
     if (*pos >= end)
         return 0;
     if (end - *pos < 6) {
-        err_warn(r->e, "%s: byte %zu: %zu stray bytes before byte %zu ignored", r->name, *pos,
-                 end - *pos, end);
+        if (!r->scanning) /* the second walk over the same chunk warns */
+            err_warn(r->e, "%s: byte %zu: %zu stray bytes before byte %zu ignored", r->name,
+                     *pos, end - *pos, end);
         *pos = end;
         return 0;
     }
@@ -776,10 +779,13 @@ static int rd_object(rdr *r, const chunk *pc, int depth)
     if (rdstr(r, &pos, pc->end, name, sizeof name, "object name"))
         return -1;
     first = pos;
-    /* the hidden flag may follow the data it qualifies: look for it first */
+    /* the hidden flag may follow the data it qualifies: look for it first
+     * (quietly: what this walk meets, the next one says) */
+    r->scanning = 1;
     while ((k = next_chunk(r, &pos, pc->end, &c)) > 0)
         if (c.id == 0x4010)
             hidden = 1;
+    r->scanning = 0;
     if (k < 0)
         return -1;
     pos = first;
@@ -850,6 +856,43 @@ static int rd_mdata(rdr *r, const chunk *pc, int depth)
 
 /* ---- keyframer ---------------------------------------------------------- */
 
+/* keys[0..n) sorted by frame, stably (keys at one frame keep their file
+ * order): a bottom-up merge sort through a buffer of n keys, none needed
+ * when they are in order already (every real file).  0, or -1 when out of
+ * memory. */
+static int sort_keys(tds_key *keys, uint32_t n)
+{
+    tds_key *buf, *from = keys, *to, *t;
+    size_t width, i;
+    for (i = 1; i < n && keys[i - 1].frame <= keys[i].frame; i++)
+        ;
+    if (i >= n)
+        return 0;
+    buf = malloc(sizeof *buf * n);
+    if (!buf)
+        return -1;
+    to = buf;
+    for (width = 1; width < n; width *= 2) {
+        for (i = 0; i < n; i += 2 * width) {
+            size_t a = i, mid = i + width < n ? i + width : n;
+            size_t b = mid, end = i + 2 * width < n ? i + 2 * width : n, k = i;
+            while (a < mid && b < end) /* <=: the earlier key first on a tie */
+                to[k++] = from[a].frame <= from[b].frame ? from[a++] : from[b++];
+            while (a < mid)
+                to[k++] = from[a++];
+            while (b < end)
+                to[k++] = from[b++];
+        }
+        t = from;
+        from = to;
+        to = t;
+    }
+    if (from != keys)
+        memcpy(keys, from, sizeof *keys * n);
+    free(buf);
+    return 0;
+}
+
 static int rd_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type, const char *node)
 {
     size_t pos = c->body, minkey;
@@ -917,17 +960,11 @@ static int rd_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type, c
             t->keys[i].q = q;
         }
     }
-    /* keys out of order are sorted (stable); of keys at the same frame the
-     * last one read wins, as a later edit would */
-    for (i = 1; i < n; i++) {
-        tds_key key = t->keys[i];
-        uint32_t j = i;
-        while (j > 0 && t->keys[j - 1].frame > key.frame) {
-            t->keys[j] = t->keys[j - 1];
-            j--;
-        }
-        t->keys[j] = key;
-    }
+    /* keys out of order are sorted (stable, in O(n log n): hostile files
+     * hold 100k keys in reverse order); of keys at the same frame the last
+     * one read wins, as a later edit would */
+    if (sort_keys(t->keys, n))
+        return err_set(r->e, "%s: out of memory", r->name);
     if (n > 1) {
         uint32_t w = 0;
         for (i = 0; i < n; i++) {
@@ -1373,29 +1410,13 @@ int tds_load_mem(const void *data, size_t size, const char *name, tds_file **out
 
 int tds_load(const char *path, tds_file **out, err_ctx *e)
 {
-    FILE *fp = fopen(path, "rb");
-    long n;
     uint8_t *buf;
+    size_t n;
     int rc;
     *out = NULL;
-    if (!fp)
-        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
-    if (fseek(fp, 0, SEEK_END) || (n = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) {
-        fclose(fp);
-        return err_set(e, "%s: cannot read (not a regular file?)", path);
-    }
-    buf = malloc((size_t)n + 1);
-    if (!buf) {
-        fclose(fp);
-        return err_set(e, "%s: out of memory for %ld bytes", path, n);
-    }
-    if (n && fread(buf, 1, (size_t)n, fp) != (size_t)n) {
-        free(buf);
-        fclose(fp);
-        return err_set(e, "%s: read error", path);
-    }
-    fclose(fp);
-    rc = tds_load_mem(buf, (size_t)n, path, out, e);
+    if (fio_read(path, 0, &buf, &n, e))
+        return -1;
+    rc = tds_load_mem(buf, n, path, out, e);
     free(buf);
     return rc;
 }

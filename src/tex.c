@@ -11,6 +11,7 @@
 #include <png.h>
 #include <stb/stb_image.h>
 
+#include "fio.h"
 #include "img.h"
 
 /* ---- JPEG ------------------------------------------------------------------ */
@@ -159,10 +160,13 @@ double tx_srgb_encode(double l)
 int tx_load(const char *path, int srgb, tx_image *out, err_ctx *e)
 {
     unsigned char magic[10] = {0};
-    FILE *fp = fopen(path, "rb");
+    FILE *fp;
     size_t got;
     int rc, i;
     memset(out, 0, sizeof *out);
+    if (fio_regular(path, 0, e)) /* a directory or a FIFO: no open that waits */
+        return -1;
+    fp = fopen(path, "rb");
     if (!fp)
         return err_set(e, "%s: cannot open", path);
     got = fread(magic, 1, sizeof magic, fp);

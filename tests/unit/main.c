@@ -20,6 +20,7 @@ int main(void)
     srunner_add_suite(sr, suite_tex());
     srunner_add_suite(sr, suite_pm());
     srunner_add_suite(sr, suite_tf());
+    srunner_add_suite(sr, suite_fio());
     srunner_run_all(sr, CK_NORMAL);
     failed = srunner_ntests_failed(sr);
     srunner_free(sr);

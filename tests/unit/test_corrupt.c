@@ -6,10 +6,12 @@
  * the file and the byte offset; never a crash, hang, leak or read out of
  * bounds (the suite also runs under ASan+UBSan). */
 #include <dirent.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "tds.h"
 #include "util.h"
@@ -460,6 +462,114 @@ START_TEST(coincident_keys)
 }
 END_TEST
 
+/* One triangle mesh "Tri", `stray` stray bytes at the end of its object
+ * chunk, and a keyframer with the segment first..last and a node whose
+ * position track holds nkeys keys in reverse order (frame nkeys-1 first,
+ * x = frame), then one more key at frame 7 with x = -1: two keys at one
+ * frame, the later read. */
+static void faults_scene(ut_buf *b, int stray, uint32_t nkeys, int32_t first, int32_t last)
+{
+    uint32_t i;
+    int k;
+    memset(b, 0, sizeof *b);
+    ut_open(b, 0x4D4D);
+    ut_open(b, 0x3D3D);
+    ut_open(b, 0x4000);
+    ut_str(b, "Tri");
+    ut_triangle(b, NULL);
+    for (k = 0; k < stray; k++)
+        ut_u8(b, 0);
+    ut_close(b);
+    ut_close(b);
+    ut_open(b, 0xB000);
+    ut_open(b, 0xB008);
+    ut_u32(b, (uint32_t)first);
+    ut_u32(b, (uint32_t)last);
+    ut_close(b);
+    ut_open(b, 0xB002);
+    ut_node_header(b, "Tri");
+    ut_open(b, 0xB020);
+    ut_u16(b, 0);
+    ut_u32(b, 0);
+    ut_u32(b, 0);
+    ut_u32(b, nkeys + 1);
+    for (i = 0; i <= nkeys; i++) {
+        uint32_t f = i < nkeys ? nkeys - 1 - i : 7;
+        ut_x_key(b, f, i < nkeys ? (float)f : -1.0f);
+    }
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+    ut_close(b);
+}
+
+/* issue 15: 100k keys in reverse order were sorted by insertion, 30 s;
+ * a stable merge sort keeps "the later key read wins" at equal frames */
+START_TEST(many_keys_sort_fast)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    const tds_track *t;
+    uint32_t i, n = 100000;
+    clock_t c0;
+    double secs;
+    faults_scene(&b, 0, n, 0, 100);
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    c0 = clock();
+    ck_assert_msg(tds_load_mem(b.d, b.n, "t.3ds", &f, &e) == 0, "%s", e.msg);
+    secs = (double)(clock() - c0) / CLOCKS_PER_SEC;
+    printf("100000 keys in reverse order: loaded in %.3f s of CPU\n", secs);
+    ck_assert_msg(secs < 1.0, "100k reversed keys took %.2f s", secs);
+    ck_assert_int_eq(nwarn_seen, 1); /* the two keys at frame 7 */
+    t = &f->nodes[0].pos;
+    ck_assert_uint_eq(t->nkeys, n);
+    for (i = 0; i < n; i++) {
+        ck_assert_double_eq(t->keys[i].frame, (double)i);
+        ck_assert_double_eq(t->keys[i].v[0], i == 7 ? -1.0 : (double)i);
+    }
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+/* issue 15: the object chunk is walked twice (the hidden flag first): its
+ * stray bytes are one warning, not two */
+START_TEST(stray_bytes_warned_once)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    faults_scene(&b, 3, 1, 0, 0);
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_msg(tds_load_mem(b.d, b.n, "t.3ds", &f, &e) == 0, "%s", e.msg);
+    ck_assert_msg(nwarn_seen == 1 && strstr(last_warning, "3 stray bytes"), "%d: %s", nwarn_seen,
+                  last_warning);
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+/* the segment may be any pair of ints: INT_MIN..INT_MAX is read as such */
+START_TEST(segment_at_int_limits)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    int a, z;
+    faults_scene(&b, 0, 2, INT_MIN, INT_MAX);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tds_load_mem(b.d, b.n, "t.3ds", &f, &e) == 0, "%s", e.msg);
+    tds_frames(f, &a, &z);
+    ck_assert_int_eq(a, INT_MIN);
+    ck_assert_int_eq(z, INT_MAX);
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
 /* inputs the fuzzer found (tests/fuzz/crashes/, see doc/fuzzing.md): each
  * must load or fail cleanly, with finite matrices, within the time limit */
 START_TEST(fuzzer_findings)
@@ -540,6 +650,9 @@ Suite *suite_corrupt(void)
     tcase_add_test(h, local_damage_warns);
     tcase_add_test(h, coincident_keys);
     tcase_add_test(h, fuzzer_findings);
+    tcase_add_test(h, many_keys_sort_fast);
+    tcase_add_test(h, stray_bytes_warned_once);
+    tcase_add_test(h, segment_at_int_limits);
     tcase_add_test(h, hostile_sizes_cost_bounded_time);
     suite_add_tcase(s, t);
     suite_add_tcase(s, h);

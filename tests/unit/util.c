@@ -171,9 +171,62 @@ void ut_free(ut_buf *b)
     memset(b, 0, sizeof *b);
 }
 
-void ut_small_scene(ut_buf *b)
+void ut_triangle(ut_buf *b, const char *mat)
 {
     int i;
+    ut_open(b, 0x4100);
+    ut_open(b, 0x4110);
+    ut_u16(b, 3);
+    for (i = 0; i < 9; i++) /* (0,0,0), (1,0,0), (0,1,0) */
+        ut_f32(b, i == 3 || i == 7 ? 1.0f : 0.0f);
+    ut_close(b);
+    ut_open(b, 0x4120);
+    ut_u16(b, 1);
+    ut_u16(b, 0);
+    ut_u16(b, 1);
+    ut_u16(b, 2);
+    ut_u16(b, 7);
+    if (mat) {
+        ut_open(b, 0x4130);
+        ut_str(b, mat);
+        ut_u16(b, 1);
+        ut_u16(b, 0);
+        ut_close(b);
+        ut_open(b, 0x4150);
+        ut_u32(b, 1);
+        ut_close(b);
+    }
+    ut_close(b);
+    if (mat) {
+        ut_open(b, 0x4160);
+        for (i = 0; i < 12; i++)
+            ut_f32(b, i % 4 == 0 && i < 12 ? 1.0f : 0.0f);
+        ut_close(b);
+    }
+    ut_close(b);
+}
+
+void ut_x_key(ut_buf *b, uint32_t frame, float x)
+{
+    ut_u32(b, frame);
+    ut_u16(b, 0);
+    ut_f32(b, x);
+    ut_f32(b, 0);
+    ut_f32(b, 0);
+}
+
+void ut_node_header(ut_buf *b, const char *name)
+{
+    ut_open(b, 0xB010);
+    ut_str(b, name);
+    ut_u16(b, 0x4000);
+    ut_u16(b, 0);
+    ut_u16(b, 0xFFFF);
+    ut_close(b);
+}
+
+void ut_small_scene(ut_buf *b)
+{
     memset(b, 0, sizeof *b);
     ut_open(b, 0x4D4D);
     ut_open(b, 0x3D3D);
@@ -191,39 +244,7 @@ void ut_small_scene(ut_buf *b)
     ut_close(b);
     ut_open(b, 0x4000);
     ut_str(b, "Tri");
-    ut_open(b, 0x4100);
-    ut_open(b, 0x4110);
-    ut_u16(b, 3);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 1);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 1);
-    ut_f32(b, 0);
-    ut_close(b);
-    ut_open(b, 0x4120);
-    ut_u16(b, 1);
-    ut_u16(b, 0);
-    ut_u16(b, 1);
-    ut_u16(b, 2);
-    ut_u16(b, 7);
-    ut_open(b, 0x4130);
-    ut_str(b, "Red");
-    ut_u16(b, 1);
-    ut_u16(b, 0);
-    ut_close(b);
-    ut_open(b, 0x4150);
-    ut_u32(b, 1);
-    ut_close(b);
-    ut_close(b);
-    ut_open(b, 0x4160);
-    for (i = 0; i < 12; i++)
-        ut_f32(b, i % 4 == 0 && i < 12 ? 1.0f : 0.0f);
-    ut_close(b);
-    ut_close(b);
+    ut_triangle(b, "Red");
     ut_close(b);
     ut_close(b);
     ut_open(b, 0xB000);
@@ -235,27 +256,14 @@ void ut_small_scene(ut_buf *b)
     ut_open(b, 0xB030);
     ut_u16(b, 0);
     ut_close(b);
-    ut_open(b, 0xB010);
-    ut_str(b, "Tri");
-    ut_u16(b, 0x4000);
-    ut_u16(b, 0);
-    ut_u16(b, 0xFFFF);
-    ut_close(b);
+    ut_node_header(b, "Tri");
     ut_open(b, 0xB020); /* position: 0 at frame 0, (10,0,0) at frame 10 */
     ut_u16(b, 0);
     ut_u32(b, 0);
     ut_u32(b, 0);
     ut_u32(b, 2);
-    ut_u32(b, 0);
-    ut_u16(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_u32(b, 10);
-    ut_u16(b, 0);
-    ut_f32(b, 10);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
+    ut_x_key(b, 0, 0);
+    ut_x_key(b, 10, 10);
     ut_close(b);
     ut_close(b);
     ut_close(b);

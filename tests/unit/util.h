@@ -50,6 +50,13 @@ void ut_free(ut_buf *b);
 /* a valid little scene: one triangle mesh "Tri" with a material "Red",
  * keyframer with one object node (used as the base of corruption tests) */
 void ut_small_scene(ut_buf *b);
+/* its pieces: the 0x4100 chunk of the triangle (0,0,0), (1,0,0), (0,1,0),
+ * with a face group of material mat, smoothing and a local matrix when
+ * mat is not NULL; a keyframer node's 0xB010 header (a root) */
+void ut_triangle(ut_buf *b, const char *mat);
+void ut_node_header(ut_buf *b, const char *name);
+/* a position key (x, 0, 0) at frame, without spline parameters */
+void ut_x_key(ut_buf *b, uint32_t frame, float x);
 
 Suite *suite_mx(void);
 Suite *suite_tds(void);
@@ -63,5 +70,6 @@ Suite *suite_shade(void);
 Suite *suite_tex(void);
 Suite *suite_pm(void);
 Suite *suite_tf(void);
+Suite *suite_fio(void);
 
 #endif

@@ -1,0 +1,137 @@
+/* fio: reading whole input files without blocking (fio.h). */
+#include "fio.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* what a file that is not a regular one is, for the message */
+static const char *kind(mode_t m)
+{
+    if (S_ISDIR(m))
+        return "a directory";
+    if (S_ISFIFO(m))
+        return "a FIFO (named pipe)";
+    if (S_ISSOCK(m))
+        return "a socket";
+    if (S_ISCHR(m) || S_ISBLK(m))
+        return "a device";
+    return "not a regular file";
+}
+
+static int not_regular(const char *path, mode_t m, err_ctx *e)
+{
+    return err_set(e, "%s: is %s, not a file", path, kind(m));
+}
+
+int fio_regular(const char *path, int missing_ok, err_ctx *e)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        if (errno == ENOENT && missing_ok)
+            return 1;
+        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+    }
+    return S_ISREG(st.st_mode) ? 0 : not_regular(path, st.st_mode, e);
+}
+
+int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, err_ctx *e)
+{
+    struct stat st;
+    unsigned char *b;
+    size_t got = 0, size;
+    int fd;
+    *buf = NULL;
+    *n = 0;
+    /* O_NONBLOCK: opening a FIFO for reading would wait for a writer */
+    fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+        if (errno == ENOENT && missing_ok)
+            return 1;
+        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+    }
+    if (fstat(fd, &st) != 0) {
+        int err = errno;
+        close(fd);
+        return err_set(e, "%s: cannot read: %s", path, strerror(err));
+    }
+    if (!S_ISREG(st.st_mode)) {
+        close(fd);
+        return not_regular(path, st.st_mode, e);
+    }
+    if ((unsigned long long)st.st_size >= (size_t)-1) {
+        close(fd);
+        return err_set(e, "%s: too large to read (%lld bytes)", path, (long long)st.st_size);
+    }
+    size = (size_t)st.st_size;
+    b = malloc(size + 1);
+    if (!b) {
+        close(fd);
+        return err_set(e, "%s: out of memory for its %zu bytes", path, size);
+    }
+    while (got < size) {
+        ssize_t r = read(fd, b + got, size - got);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r <= 0) {
+            int err = r < 0 ? errno : 0;
+            free(b);
+            close(fd);
+            return err ? err_set(e, "%s: read error: %s", path, strerror(err))
+                       : err_set(e, "%s: the file shrank while being read (%zu of %zu bytes)",
+                                 path, got, size);
+        }
+        got += (size_t)r;
+    }
+    close(fd);
+    b[size] = 0;
+    *buf = b;
+    *n = size;
+    return 0;
+}
+
+int fio_line(const unsigned char *d, size_t n, size_t *pos, char *line, size_t cap, size_t *col)
+{
+    size_t len = 0;
+    int rc = 0;
+    for (; *pos < n && d[*pos] != '\n'; ++*pos) {
+        if (rc)
+            continue; /* the rest of a bad line */
+        if (d[*pos] == 0) {
+            *col = len + 1;
+            rc = FIO_NUL;
+        } else if (len >= cap - 2) {
+            rc = FIO_LONG;
+        } else {
+            line[len++] = (char)d[*pos];
+        }
+    }
+    ++*pos;
+    line[len] = 0;
+    return rc;
+}
+
+char *fio_words(char *p, char **rest)
+{
+    char *key, *q;
+    while (isspace((unsigned char)*p))
+        p++;
+    q = p + strlen(p);
+    while (q > p && isspace((unsigned char)q[-1]))
+        *--q = 0;
+    if (!*p)
+        return NULL;
+    key = p;
+    while (*p && !isspace((unsigned char)*p))
+        p++;
+    if (*p)
+        *p++ = 0;
+    while (isspace((unsigned char)*p))
+        p++;
+    *rest = p;
+    return key;
+}
