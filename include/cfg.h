@@ -44,6 +44,7 @@ typedef struct {
     int render_mode;
     int res_x, res_y;
     int recursion;
+    double ray_weight_cutoff; /* mirror/refraction branches below this weight are not traced */
     int shadow_ray_samples;
     double refraction_index;
     double gamma_correction;

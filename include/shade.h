@@ -27,6 +27,14 @@ typedef struct {
 void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
                  double out[3], sh_counters *c, rn_state *r);
 
+/* The ray tree's cutoff (ray_weight_cutoff): a mirror or refraction
+ * branch of factor k (kr or kt) from a ray of weight `weight` (1 for a
+ * camera ray) gets the weight weight * max(k) in *child and is followed
+ * (1) unless that falls below the cutoff; with the cutoff 0 every branch
+ * with k > 0 is, up to `recursion` (the thesis).  A material with both kr
+ * and kt would otherwise double its rays at every level. */
+int sh_branch(const sc_scene *s, double weight, const double k[3], double *child);
+
 /* the direct light at a hit (term 3.11): shadow rays to every point and
  * spot light (eq. 1.6) and shadow_ray_samples to every area light
  * (eq. 2.10); n and ngf face the viewer, wo points to it.  Adds to out. */

@@ -45,6 +45,11 @@ static const cfg_info table[] = {
     {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1, NULL},
     {"recursion", CFG_INT, OFF(recursion), "3", 0, 1000, NULL,
      "recursion depth for mirror reflection and refraction", 1, NULL},
+    {"ray_weight_cutoff", CFG_REAL, OFF(ray_weight_cutoff), "1e-3", 0, 1, NULL,
+     "a mirror or refraction ray whose weight (the product of the kr and kt factors along "
+     "its branch, 1 for a camera ray) falls below this is not traced, so that kr and kt "
+     "together do not double the rays at every level of recursion; 0: by depth alone", 0,
+     "0"},
     {"shadow_ray_samples", CFG_INT, OFF(shadow_ray_samples), "10", 1, 1000000, NULL,
      "shadow rays per area light (sec. 2.10)", 1, NULL},
     {"refraction_index", CFG_REAL, OFF(refraction_index), "1.5", 1e-3, 100, NULL,

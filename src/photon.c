@@ -696,13 +696,15 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, 
     }
 }
 
-void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
-                 mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r)
+/* ph_radiance with the weight of this ray's branch (sh_branch) */
+static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
+                     mx_vec3 dir, int depth, double weight, double out[3], sh_counters *c,
+                     rn_state *r)
 {
     sc_hit h;
     const sc_material *m;
     mx_vec3 d = mx_norm(dir), wo, n, ngf, p;
-    double kd[3], ks[3];
+    double kd[3], ks[3], w;
     int front, k;
     out[0] = out[1] = out[2] = 0;
     if (!sh_cast(s, fr, org, d, &h, out, c))
@@ -776,23 +778,31 @@ void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx
         if (glass) {
             mx_vec3 t;
             if (sh_transmit(d, n, ngf, front, m->ri, &t)) {
-                ph_radiance(s, fr, win, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
-                            depth + 1, L, c, r);
-                for (k = 0; k < 3; k++)
-                    out[k] += kt[k] * L[k];
+                if (sh_branch(s, weight, kt, &w)) {
+                    radiance(s, fr, win, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
+                             depth + 1, w, L, c, r);
+                    for (k = 0; k < 3; k++)
+                        out[k] += kt[k] * L[k];
+                }
             } else {
                 for (k = 0; k < 3; k++)
                     kr[k] += kt[k];
                 mirror = 1;
             }
         }
-        if (mirror) {
+        if (mirror && sh_branch(s, weight, kr, &w)) {
             mx_vec3 rd = sh_mirror(d, n, ngf);
-            ph_radiance(s, fr, win, p, rd, depth + 1, L, c, r);
+            radiance(s, fr, win, p, rd, depth + 1, w, L, c, r);
             for (k = 0; k < 3; k++)
                 out[k] += kr[k] * L[k];
         }
     }
+}
+
+void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
+                 mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r)
+{
+    radiance(s, fr, win, org, dir, depth, 1.0, out, c, r);
 }
 
 /* ---- files -------------------------------------------------------------------- */

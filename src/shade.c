@@ -203,13 +203,23 @@ void sh_direct(const sc_scene *s, const sc_frame *fr, const sc_hit *h, mx_vec3 n
         direct_environment(s, fr, h, n, ngf, wo, kd, ks, ns, out, c, r);
 }
 
-void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
-                 double out[3], sh_counters *c, rn_state *r)
+int sh_branch(const sc_scene *s, double weight, const double k[3], double *child)
+{
+    double m = fmax(k[0], fmax(k[1], k[2]));
+    *child = weight * m;
+    /* ray_weight_cutoff 0 (profile thesis): the thesis' recursion by depth alone */
+    return m > 0 && !(*child < s->opt.ray_weight_cutoff);
+}
+
+/* sh_radiance with the weight of this ray's branch of the ray tree: the
+ * product of the kr and kt factors (their largest channel) along it */
+static void trace(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
+                  double weight, double out[3], sh_counters *c, rn_state *r)
 {
     sc_hit h;
     const sc_material *m;
     mx_vec3 d = mx_norm(dir), wo, n, ngf;
-    double kd[3], ks[3];
+    double kd[3], ks[3], w;
     int front, k;
     out[0] = out[1] = out[2] = 0;
     if (!sh_cast(s, fr, org, d, &h, out, c))
@@ -237,9 +247,11 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             mx_vec3 t;
             if (sh_transmit(d, n, ngf, front, m->ri, &t)) {
                 mx_vec3 p = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-                sh_radiance(s, fr, p, t, depth + 1, L, c, r);
-                for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
-                    out[k] += kt[k] * L[k];
+                if (sh_branch(s, weight, kt, &w)) {
+                    trace(s, fr, p, t, depth + 1, w, L, c, r);
+                    for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
+                        out[k] += kt[k] * L[k];
+                }
             } else {
                 /* total internal reflection: the kt part is a mirror */
                 for (k = 0; k < 3; k++)
@@ -247,12 +259,18 @@ void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
                 mirror = 1;
             }
         }
-        if (mirror) {
+        if (mirror && sh_branch(s, weight, kr, &w)) {
             mx_vec3 rd = sh_mirror(d, n, ngf), p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
             double L[3];
-            sh_radiance(s, fr, p, rd, depth + 1, L, c, r);
+            trace(s, fr, p, rd, depth + 1, w, L, c, r);
             for (k = 0; k < 3; k++) /* eq. 1.7 */
                 out[k] += kr[k] * L[k];
         }
     }
+}
+
+void sh_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, int depth,
+                 double out[3], sh_counters *c, rn_state *r)
+{
+    trace(s, fr, org, dir, depth, 1.0, out, c, r);
 }

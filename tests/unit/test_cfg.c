@@ -123,6 +123,21 @@ START_TEST(default_cfg_lists_every_option)
 }
 END_TEST
 
+/* issue 15: the ray tree's cutoff is an extension; profile thesis keeps
+ * the recursion by depth alone */
+START_TEST(ray_weight_cutoff_profiles)
+{
+    cfg_options o;
+    err_ctx e;
+    cfg_defaults(&o);
+    ck_assert_double_eq_tol(o.ray_weight_cutoff, 1e-3, 1e-18);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(cfg_set(&o, "profile", "thesis", "t", &e), 0);
+    ck_assert_double_eq(o.ray_weight_cutoff, 0);
+    ck_assert_int_eq(cfg_set(&o, "ray_weight_cutoff", "2", "t", &e), -1);
+}
+END_TEST
+
 START_TEST(errors_name_file_and_line)
 {
     cfg_options o;
@@ -172,6 +187,7 @@ Suite *suite_cfg(void)
     tcase_add_test(t, default_cfg_lists_every_option);
     tcase_add_test(t, profile_order);
     tcase_add_test(t, errors_name_file_and_line);
+    tcase_add_test(t, ray_weight_cutoff_profiles);
     suite_add_tcase(s, t);
     return s;
 }

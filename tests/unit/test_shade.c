@@ -262,6 +262,70 @@ START_TEST(snell_and_total_internal_reflection)
 }
 END_TEST
 
+/* issue 15: the ray tree's cutoff (ray_weight_cutoff).  Two facing
+ * planes of kr 0.5: a ray between them bounces until `recursion`; with
+ * the cutoff 1e-3 its branch stops once its weight 0.5^k falls below it
+ * (k = 10), with 0 (profile thesis) it goes the whole depth */
+START_TEST(ray_weight_cutoff_bounds_the_tree)
+{
+    static const float lo[4][3] = {{-5e3f, -5e3f, 0}, {5e3f, -5e3f, 0}, {5e3f, 5e3f, 0},
+                                   {-5e3f, 5e3f, 0}};
+    static const float hi[4][3] = {{-5e3f, -5e3f, 1}, {-5e3f, 5e3f, 1}, {5e3f, 5e3f, 1},
+                                   {5e3f, -5e3f, 1}};
+    static const char *const cuts[] = {"ray_weight_cutoff=1e-3", "ray_weight_cutoff=0"};
+    static const long want[] = {10, 1001};
+    double k3[3] = {0.5, 0.25, 0.1}, w;
+    ut_buf b;
+    const char *path;
+    char tde[300];
+    FILE *fp;
+    int i;
+    memset(&b, 0, sizeof b);
+    ut_open(&b, 0x4D4D);
+    ut_open(&b, 0x3D3D);
+    material(&b, "Half");
+    quad(&b, lo, "Low", "Half");
+    quad(&b, hi, "High", "Half");
+    ut_close(&b);
+    ut_close(&b);
+    path = write_tmp(&b, "mirrors.3ds");
+    snprintf(tde, sizeof tde, "%.*s.3de", (int)strlen(path) - 4, path);
+    fp = fopen(tde, "w");
+    ck_assert_ptr_nonnull(fp);
+    fputs("mat Half\nkd 0 0 0\nks 0 0 0\nkr 0.5 0.5 0.5\n", fp);
+    fclose(fp);
+    for (i = 0; i < 2; i++) {
+        sc_scene s;
+        sc_frame *fr;
+        cfg_options o;
+        err_ctx e;
+        sh_counters c;
+        rn_state rs = rn_seed(1, 0, 0, 0);
+        double L[3];
+        ut_options(&o);
+        o.render_mode = RM_DIRECT_LIGHT;
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(cfg_set_arg(&o, "recursion=1000", &e), 0);
+        ck_assert_int_eq(cfg_set_arg(&o, cuts[i], &e), 0);
+        ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+        fr = sc_frame_new(&s);
+        sc_frame_set(&s, fr, 0);
+        memset(&c, 0, sizeof c);
+        sh_radiance(&s, fr, mx_v3(0, 0, 0.5), mx_v3(0.01, 0.003, -1), 0, L, &c, &rs);
+        ck_assert_msg(c.rays == want[i], "%s: %ld rays, not %ld", cuts[i], c.rays, want[i]);
+        /* the weight is the largest channel's product */
+        ck_assert(sh_branch(&s, 0.5, k3, &w) == (i == 1 || 0.25 >= 1e-3));
+        ck_assert_double_eq_tol(w, 0.25, 1e-15);
+        ck_assert_int_eq(sh_branch(&s, 1e-3, k3, &w), i == 1);
+        sc_frame_free(fr);
+        sc_release(&s);
+    }
+    unlink(tde);
+    unlink(path);
+    ut_free(&b);
+}
+END_TEST
+
 START_TEST(phong_lobe)
 {
     double kd[3] = {0.2, 0.2, 0.2}, ks[3] = {0.5, 0.5, 0.5}, f[3];
@@ -892,6 +956,7 @@ Suite *suite_shade(void)
     tcase_add_test(t, energy_conservation_keeps_hue);
     tcase_add_test(t, spot_light_cone);
     tcase_add_test(t, snell_and_total_internal_reflection);
+    tcase_add_test(t, ray_weight_cutoff_bounds_the_tree);
     tcase_add_test(t, phong_lobe);
     tcase_add_test(t, threads_do_not_change_the_image);
     tcase_add_test(t, white_furnace);
