@@ -57,6 +57,11 @@ void pm_normal(const pm_map *m, const pm_photon *p, double n[3]);
 int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_cos, int k,
               double max_d2, pm_found *found, double *r2);
 
+/* the k a search of m needs scratch for: k, but at most the photons m
+ * holds (and at least 1), since no search finds more; a k of 2^31 - 1
+ * (estimate_photon_count's largest) then allocates what the map holds */
+int pm_k(const pm_map *m, int k);
+
 /* the spatial kernels of thesis sec. 3.6 (same order as kernel_type),
  * each normalised to integrate to 1 over the disc of radius r: simple
  * 1/(pi r^2) (eq. 3.14), cone 3/(pi r^2) (1 - d/r) (eq. 3.15, Jensen's

@@ -51,6 +51,12 @@ typedef struct {
  * the camera, or the studio rig's key and fill, fixed in the world */
 enum { SC_RIG_NONE, SC_RIG_CAMERA, SC_RIG_KEY, SC_RIG_FILL };
 
+/* the most a light emits, per channel: an omni or spot light's power in W
+ * (its colour x multiplier x light_power is clamped to 0..SC_EMIT_MAX, a
+ * warning at load saying so), a 'lom' exitance in W per unit area (more
+ * is an error in the .3de); beyond it pixels and photon powers overflow */
+#define SC_EMIT_MAX TDE_EXITANCE_MAX
+
 typedef struct {
     int on;
     int spot;

@@ -23,6 +23,9 @@
 #include "err.h"
 
 #define TDE_NAME_MAX 64
+/* the largest 'lom' exitance, R x intensity etc. (W per unit area): more
+ * is an error naming the line (scene.h's SC_EMIT_MAX) */
+#define TDE_EXITANCE_MAX 1e30
 
 enum { TDE_KD = 1, TDE_KS = 2, TDE_KT = 4, TDE_KR = 8, TDE_RI = 16, TDE_NS = 32 };
 

@@ -452,8 +452,9 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
 static int precompute(const sc_scene *s, ph_maps *maps)
 {
     size_t i;
-    int k = s->opt.estimate_photon_count, kc = s->opt.estimate_caustic_photon_count;
-    int kmax = k > kc ? k : kc;
+    int k = pm_k(&maps->global, s->opt.estimate_photon_count);
+    int kc = pm_k(&maps->caustic, s->opt.estimate_caustic_photon_count);
+    int kmax = k > kc ? k : kc; /* scratch for k entries, at most a map's photons */
     double md = s->opt.max_search_dist;
     pm_found *f = malloc(sizeof *f * (size_t)kmax);
     if (!f)
@@ -603,6 +604,7 @@ static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec
                    pm_relvar_uniform(s->opt.kernel_type, s->opt.estimate_photon_count);
         return;
     }
+    k = pm_k(map, k); /* no more scratch than the map has photons */
     if (k > 512) {
         f = malloc(sizeof *f * (size_t)k);
         if (!f)

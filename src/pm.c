@@ -280,6 +280,13 @@ static void locate(query *q, size_t p, double rd, double off[3])
     }
 }
 
+int pm_k(const pm_map *m, int k)
+{
+    if ((size_t)(k > 0 ? k : 1) > m->n)
+        return m->n > 0 ? (int)m->n : 1;
+    return k > 0 ? k : 1;
+}
+
 int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_cos, int k,
               double max_d2, pm_found *found, double *r2)
 {
@@ -293,7 +300,7 @@ int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_
         q.x[i] = x[i];
     q.nrm = nrm;
     q.min_cos = min_cos;
-    q.k = k;
+    q.k = pm_k(m, k); /* the heap never holds more than the map */
     q.count = 0;
     q.d2 = max_d2;
     q.heap = found;

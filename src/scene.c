@@ -396,6 +396,41 @@ static int build_areas(sc_scene *s, err_ctx *e)
     return 0;
 }
 
+/* one channel of a light's power, colour x multiplier x light_power
+ * (conventions), clamped to 0..SC_EMIT_MAX: a negative colour or
+ * multiplier (3D Studio's light that takes light away, which no physical
+ * light does) or a NaN emits nothing; 1 when clamped */
+static int light_channel(double color, double mult, double light_power, double *out)
+{
+    double v = color * mult * light_power;
+    *out = v > SC_EMIT_MAX ? SC_EMIT_MAX : v > 0 ? v : 0;
+    return !(v >= 0 && v <= SC_EMIT_MAX);
+}
+
+/* the file's light i emits what it says, in its colour and every key of
+ * its colour tracks; else one warning */
+static void check_light(const sc_scene *s, int i, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    const tds_light *l = &f->lights[i];
+    double v;
+    int c, n, bad = 0;
+    uint32_t k;
+    for (c = 0; c < 3; c++)
+        bad |= light_channel(l->color[c], l->multiplier, s->opt.light_power, &v);
+    for (n = 0; n < f->nnodes; n++)
+        if (f->nodes[n].light == i && f->nodes[n].type != TDS_NODE_LIGHT_TARGET)
+            for (k = 0; k < f->nodes[n].col.nkeys; k++)
+                for (c = 0; c < 3; c++)
+                    bad |= light_channel(f->nodes[n].col.keys[k].v[c], l->multiplier,
+                                         s->opt.light_power, &v);
+    if (bad)
+        err_warn(e, "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
+                 "power outside 0 to %g W; it is clamped there (a negative part emits nothing)",
+                 f->path, l->name, l->color[0], l->color[1], l->color[2], l->multiplier,
+                 s->opt.light_power, SC_EMIT_MAX);
+}
+
 static int build_lights(sc_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
@@ -411,7 +446,8 @@ static int build_lights(sc_scene *s, err_ctx *e)
         sl->on = !l->off; /* conventions: lights flagged off are ignored */
         sl->spot = l->spot;
         for (c = 0; c < 3; c++)
-            sl->power[c] = l->color[c] * l->multiplier * s->opt.light_power;
+            light_channel(l->color[c], l->multiplier, s->opt.light_power, &sl->power[c]);
+        check_light(s, i, e);
         on += sl->on;
     }
     for (i = 0; i < s->nmats; i++)
@@ -845,8 +881,8 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
         /* 3D Studio's hotspot and falloff are full cone angles in degrees */
         st->cos_hot = cos(0.5 * fmin(ls->hotspot, ls->falloff) * MX_PI / 180.0);
         st->cos_fall = cos(0.5 * ls->falloff * MX_PI / 180.0);
-        for (c = 0; c < 3; c++)
-            st->power[c] = ls->color[c] * l->multiplier * s->opt.light_power;
+        for (c = 0; c < 3; c++) /* a colour track may overshoot its keys: clamped too */
+            light_channel(ls->color[c], l->multiplier, s->opt.light_power, &st->power[c]);
     }
     set_lights_cdf(s, fr);
 }

@@ -166,6 +166,14 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
                 tde_free(f);
                 return err_set(e, "%s: 'lom' colour and intensity must not be negative", where);
             }
+            for (k = 0; k < 3; k++)
+                if (!(l->rgb[k] * l->intensity <= TDE_EXITANCE_MAX)) {
+                    err_set(e, "%s: 'lom' exitance %g x %g = %g W per unit area is beyond %g "
+                            "(pixels and photons would overflow)", where, l->rgb[k],
+                            l->intensity, l->rgb[k] * l->intensity, TDE_EXITANCE_MAX);
+                    tde_free(f); /* l lies in f */
+                    return -1;
+                }
             if (quoted)
                 memcpy(l->material, qname, sizeof qname);
             else

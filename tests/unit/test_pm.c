@@ -277,12 +277,39 @@ START_TEST(variance_estimate_matches_spread_across_maps)
 }
 END_TEST
 
+/* issue 15: k = 2^31 - 1 (estimate_photon_count's largest) needs no more
+ * scratch than the map holds, and finds what it holds */
+START_TEST(huge_k_capped_at_the_map)
+{
+    pm_map m;
+    uint64_t s = 7;
+    pm_found *f;
+    double x[3] = {0, 0, 0}, r2;
+    int i;
+    pm_init(&m);
+    ck_assert_int_eq(pm_k(&m, 2147483647), 1);
+    for (i = 0; i < 20; i++) {
+        double p[3] = {rnd(&s), rnd(&s), rnd(&s)}, pw[3] = {1, 1, 1}, d[3] = {0, 0, 1};
+        ck_assert_int_eq(pm_store(&m, p, pw, d, d), 0);
+    }
+    ck_assert_int_eq(pm_balance(&m), 0);
+    ck_assert_int_eq(pm_k(&m, 2147483647), 20);
+    ck_assert_int_eq(pm_k(&m, 5), 5);
+    ck_assert_int_eq(pm_k(&m, 0), 1);
+    f = malloc(sizeof *f * (size_t)pm_k(&m, 2147483647)); /* 20 entries, not 2^31 */
+    ck_assert_int_eq(pm_locate(&m, x, NULL, 0, 2147483647, 1e30, f, &r2), 20);
+    free(f);
+    pm_release(&m);
+}
+END_TEST
+
 Suite *suite_pm(void)
 {
     Suite *s = suite_create("pm");
     TCase *t = tcase_create("pm");
     tcase_set_timeout(t, 300);
     tcase_add_test(t, search_matches_brute_force);
+    tcase_add_test(t, huge_k_capped_at_the_map);
     tcase_add_test(t, heap_is_a_kd_tree);
     tcase_add_test(t, direction_compression);
     tcase_add_test(t, kernels_integrate_to_one);

@@ -88,6 +88,17 @@ START_TEST(bad_lines)
     ck_assert_ptr_null(parse("mat A\nri 0\n", &e));
     ck_assert_ptr_null(parse("lom L 1 1 1 -5\n", &e));
     ck_assert_ptr_null(parse("mat\n", &e));
+    /* issue 15: an exitance that overflows pixels and photons */
+    ck_assert_ptr_null(parse("\nlom Red 1 1 1 1e300\n", &e));
+    ck_assert_msg(strstr(e.msg, "s.3de:2: 'lom' exitance") && strstr(e.msg, "1e+300"), "%s",
+                  e.msg);
+    ck_assert_ptr_null(parse("lom Red 1e20 1 1 1e20\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "beyond 1e+30"));
+    {
+        tde_file *f = parse("lom Red 1 1 1 1e29\n", &e);
+        ck_assert_msg(f != NULL, "%s", e.msg);
+        tde_free(f);
+    }
 }
 END_TEST
 
