@@ -47,9 +47,13 @@ void ph_release(ph_maps *maps);
  *   heap order; all little-endian.  Written atomically (temporary name,
  *   then rename).  ph_load() checks every count against the file's size
  *   and refuses maps traced for another mode (the global map's contents
- *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO). */
+ *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO), maps saved for
+ *   another frame than `frame` (a file copied or renamed: its light is
+ *   another frame's), and photons whose power is negative, not finite or
+ *   above PH_POWER_MAX (damage: no tracing stores such a photon). */
+#define PH_POWER_MAX 1e36
 int ph_save(const char *path, const ph_maps *maps, int frame, int mode, err_ctx *e);
-int ph_load(const char *path, ph_maps *maps, int mode, err_ctx *e);
+int ph_load(const char *path, ph_maps *maps, int frame, int mode, err_ctx *e);
 
 /* The maps of the frames around the current one, for temporal filtering
  * (tf.h): maps[j + m] for j = -m..k; without filtering m = k = 0. */

@@ -120,6 +120,14 @@ int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out);
  * rd_frame_stats.maps_source instead. */
 int rd_left_out(const rd_scene *s, int i, const char **what, const char **why);
 
+/* Leave-out of photon tracing (doc/design.md): a frame in which nothing
+ * that affects light moved since an earlier one reuses that frame's
+ * maps, but runs of such frames are cut at the multiples of this block
+ * (frames ..., -1000, 0, 1000, 2000, ...), which trace their own: the
+ * walk back to a run's start is bounded, and which maps a frame gets
+ * depends on its number and the scene alone. */
+#define RD_LIGHT_RUN_BLOCK 1000
+
 /* photon modes: the frames lo..hi whose maps a render of frames a..b reads
  * (their temporal windows, cut at the animation's ends as
  * rd_render_frame cuts them); returns 1, or 0 (lo, hi untouched) for the
@@ -161,6 +169,15 @@ int rd_info_json(const rd_scene *s, FILE *out, int with_eval, int first, int las
  * the other frames are joined all the same.  Returns the number of frames
  * joined (a frame in both formats once), or -1 when any could not be. */
 int rd_join_rows(const char *dir, err_ctx *e);
+
+/* the file of frame f: DIR/STEM_NNNN.REST (rest holds the dot and what
+ * follows, "frame" and ".hdr" make DIR/frame_0012.hdr), N the frame
+ * number zero-padded to 4 digits; a negative frame has its sign before
+ * the digits (frame_-0001.hdr), so that names still sort by number within
+ * each sign.  0, or -1 when the name does not fit in n bytes (out then
+ * holds no name). */
+int rd_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
+                  const char *rest);
 
 /* a file's base name without directory and extension ("a/b/scene.3ds" ->
  * "scene"), and the path with another extension ("a/b/scene.cfg") */

@@ -114,12 +114,15 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
  * one warning.  With per_frame 0 the built-in operator reads every frame
  * twice, once for the statistics of the whole sequence and once to map
  * it; no two frames are held at once.  Every .hdr file is first read by
- * img_read_hdr_floor (the values pfsinrgbe reads), so a damaged one stops
- * the run with one message naming it whichever path is used, and the
- * built-in path maps the same image.  Returns the number of files
- * converted, or -1 with e set (also for a directory without frames).
- * With sheet not NULL, a contact sheet of all the frames (img_sheet) is
- * written there too, once all JPEGs are. */
+ * img_read_hdr_floor (the values pfsinrgbe reads), and the built-in path
+ * maps the same image.  A damaged frame is skipped and the others are
+ * converted all the same (as --join goes on past a frame it cannot
+ * join): e->failed is then set, e->msg names the first such frame
+ * whichever path is used, and later ones are warnings.  Returns the
+ * number of files converted, or -1 with e set when nothing could be tried
+ * (a directory without frames, bad parameters, pfstools missing).  With
+ * sheet not NULL, a contact sheet of all the frames (img_sheet) is
+ * written there too, once all JPEGs are (a skipped frame's place blank). */
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e);
 
 /* the first frame tm_dir would map, as DIR/NAME: 0, or -1 with e set */

@@ -4,7 +4,10 @@
  * bits as one rendered whole. */
 #include "render.h"
 
+#include <ctype.h>
 #include <dirent.h>
+#include <errno.h>
+#include <limits.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -24,17 +27,62 @@ static int cmp_part(const void *pa, const void *pb)
     return x->a < y->a ? -1 : x->a > y->a;
 }
 
-/* "frame_0003.rows_0-127_of_512.hdr" -> its numbers; 0 when not a part */
+/* a decimal number at *s (a '-' first when sign_ok), *s moved past it:
+ * 0, 1 when it is out of int's range, -1 when there is none */
+static int number(const char **s, int sign_ok, int *out)
+{
+    const char *p = *s;
+    char *end;
+    long long v;
+    if (!(isdigit((unsigned char)p[0]) || (sign_ok && p[0] == '-' && isdigit((unsigned char)p[1]))))
+        return -1;
+    errno = 0;
+    v = strtoll(p, &end, 10);
+    *s = end;
+    if (errno == ERANGE || v < INT_MIN || v > INT_MAX)
+        return 1;
+    *out = (int)v;
+    return 0;
+}
+
+/* the literal `lit` at *s, *s moved past it */
+static int literal(const char **s, const char *lit)
+{
+    size_t n = strlen(lit);
+    if (strncmp(*s, lit, n))
+        return 0;
+    *s += n;
+    return 1;
+}
+
+/* "frame_0003.rows_0-127_of_512.hdr" (the frame may be negative:
+ * frame_-0003) -> its numbers: 1; 0 when not a part; -1 for a part's name
+ * whose numbers do not fit an int (not a part this renderer wrote: never
+ * joined under another number, never removed) */
 static int parse_part(const char *name, part *p)
 {
-    char ext[8];
-    int n = 0;
+    const char *s = name;
+    int r[4], i, big = 0, rc;
+    int *slot[4];
+    static const char *const before[4] = {"frame_", ".rows_", "-", "_of_"};
+    slot[0] = &p->frame;
+    slot[1] = &p->a;
+    slot[2] = &p->b;
+    slot[3] = &p->h;
     if (strlen(name) >= sizeof p->name || name[0] == '.')
         return 0;
-    if (sscanf(name, "frame_%d.rows_%d-%d_of_%d.%3[a-z]%n", &p->frame, &p->a, &p->b, &p->h, ext,
-               &n) != 5 || name[n] || (strcmp(ext, "hdr") && strcmp(ext, "exr")))
+    for (i = 0; i < 4; i++) {
+        if (!literal(&s, before[i]) || (rc = number(&s, i == 0, &r[i])) < 0)
+            return 0;
+        big |= rc;
+        if (!rc)
+            *slot[i] = r[i];
+    }
+    if (strcmp(s, ".hdr") && strcmp(s, ".exr"))
         return 0;
-    p->exr = !strcmp(ext, "exr");
+    if (big)
+        return -1;
+    p->exr = !strcmp(s, ".exr");
     strcpy(p->name, name);
     return 1;
 }
@@ -101,6 +149,10 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
                            ext, ps[i].a, (ps[i].b < next ? ps[i].b : next - 1));
         next = ps[i].b + 1;
     }
+    /* the last part must reach the last row too */
+    if (next < ps[0].h)
+        return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[0].frame, ext,
+                       next, ps[0].h - 1);
     for (i = 0; i < n && !rc; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
         if (read_any(path, ps[i].exr, &im, e) || img_read_meta(path, &m, e)) {
@@ -121,7 +173,7 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         img_free(&im);
     }
     if (!rc) {
-        snprintf(path, sizeof path, "%s/frame_%04d.%s", dir, ps[0].frame, ext);
+        rd_frame_file(path, sizeof path, dir, "frame", ps[0].frame, ps[0].exr ? ".exr" : ".hdr");
         if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
             img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
         rc = ps[0].exr ? img_write_exr_meta(path, &whole, &meta, e)
@@ -147,7 +199,11 @@ int rd_join_rows(const char *dir, err_ctx *e)
         return err_set(e, "%s: cannot open the directory", dir);
     while ((de = readdir(d)) != NULL) {
         part p;
-        if (!parse_part(de->d_name, &p))
+        int kind = parse_part(de->d_name, &p);
+        if (kind < 0)
+            err_warn(e, "%s/%s: a frame or row number outside %d to %d; skipped (neither "
+                     "joined nor removed)", dir, de->d_name, INT_MIN, INT_MAX);
+        if (kind <= 0)
             continue;
         if (n == cap) {
             part *q = realloc(ps, sizeof *ps * (size_t)(cap ? cap * 2 : 64));

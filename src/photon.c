@@ -10,6 +10,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "fio.h"
 #include "mc.h"
 #include "rng.h"
 #include "tf.h"
@@ -926,6 +927,12 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
             p->power[c] = get_f32(d + at + 12 + 4 * c);
             if (!isfinite(p->pos[c]) || !isfinite(p->power[c]))
                 return err_set(e, "%s: byte %zu: photon %zu is not finite", path, at, i);
+            /* a power no tracing stores: damage, which would give negative
+             * or overflowing pixels */
+            if (!(p->power[c] >= 0) || p->power[c] > PH_POWER_MAX)
+                return err_set(e, "%s: byte %zu: photon %zu has the power %g (W), outside 0 "
+                               "to %g", path, at + 12 + 4 * (size_t)c, i, p->power[c],
+                               PH_POWER_MAX);
             if (p->pos[c] < m->lo[c])
                 m->lo[c] = p->pos[c];
             if (p->pos[c] > m->hi[c])
@@ -946,30 +953,17 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
     return 0;
 }
 
-int ph_load(const char *path, ph_maps *maps, int mode, err_ctx *e)
+int ph_load(const char *path, ph_maps *maps, int frame, int mode, err_ctx *e)
 {
-    FILE *fp = fopen(path, "rb");
     unsigned char *d;
-    long size;
-    size_t pos = 24;
+    size_t size, pos = 24;
     int rc;
     memset(maps, 0, sizeof *maps);
     pm_init(&maps->global);
     pm_init(&maps->caustic);
     pm_init(&maps->irradiance);
-    if (!fp)
-        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
-    if (fseek(fp, 0, SEEK_END) || (size = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) {
-        fclose(fp);
-        return err_set(e, "%s: cannot read", path);
-    }
-    d = malloc((size_t)size + 1);
-    if (!d || (size && fread(d, 1, (size_t)size, fp) != (size_t)size)) {
-        free(d);
-        fclose(fp);
-        return err_set(e, "%s: cannot read", path);
-    }
-    fclose(fp);
+    if (fio_read(path, 0, &d, &size, e))
+        return -1;
     if (size < 24 || memcmp(d, "R3DSPHM1", 8) || get_u32(d + 8) != 1 || get_u32(d + 20) != 3) {
         free(d);
         return err_set(e, "%s: byte 0: not a photon map file of this renderer (version 1)", path);
@@ -981,12 +975,21 @@ int ph_load(const char *path, ph_maps *maps, int mode, err_ctx *e)
         free(d);
         return rc;
     }
-    rc = read_map(d, (size_t)size, &pos, &maps->global, 0, &maps->emitted_global, path, e) ||
-         read_map(d, (size_t)size, &pos, &maps->caustic, 1, &maps->emitted_caustic, path, e) ||
-         read_map(d, (size_t)size, &pos, &maps->irradiance, 2, NULL, path, e);
-    if (!rc && pos != (size_t)size)
+    if ((int32_t)get_u32(d + 12) != frame) {
+        /* a file renamed or copied to another frame's name: its light is
+         * another frame's, and the frame rendered from it would be wrong
+         * without a word */
+        rc = err_set(e, "%s: byte 12: the maps were traced for frame %d, not %d", path,
+                     (int)(int32_t)get_u32(d + 12), frame);
+        free(d);
+        return rc;
+    }
+    rc = read_map(d, size, &pos, &maps->global, 0, &maps->emitted_global, path, e) ||
+         read_map(d, size, &pos, &maps->caustic, 1, &maps->emitted_caustic, path, e) ||
+         read_map(d, size, &pos, &maps->irradiance, 2, NULL, path, e);
+    if (!rc && pos != size)
         rc = err_set(e, "%s: byte %zu: %zu bytes after the last map", path, pos,
-                     (size_t)size - pos);
+                     size - pos);
     free(d);
     if (rc) {
         ph_release(maps);

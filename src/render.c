@@ -62,31 +62,48 @@ void rd_cache_free(rd_photon_cache *c)
     free(c);
 }
 
-/* light_run's answer for f, when remembered; -1 otherwise */
-static int memo_of(const rd_photon_cache *c, int f)
+/* light_run's answer for f into *g: 1 when remembered, else 0 */
+static int memo_of(const rd_photon_cache *c, int f, int *g)
 {
     int i;
     for (i = 0; i < c->memo_count; i++)
-        if (c->memo_f[i] == f)
-            return c->memo_g[i];
-    return -1;
+        if (c->memo_f[i] == f) {
+            *g = c->memo_g[i];
+            return 1;
+        }
+    return 0;
+}
+
+/* The earliest frame a still run through f may start at: the animation's
+ * first frame, or the last multiple of RD_LIGHT_RUN_BLOCK at or before f
+ * when that is later (runs are cut there), so that light_run looks back
+ * at most RD_LIGHT_RUN_BLOCK frames whatever the segment (a segment of
+ * INT_MIN..INT_MAX frames included) and its answer depends on f and the
+ * scene alone, as a farm needs. */
+static int run_floor(int first, int f)
+{
+    long long b = RD_LIGHT_RUN_BLOCK, k = (long long)f - (((long long)f % b) + b) % b;
+    return k > first ? (int)k : first;
 }
 
 /* Leave-out: the first frame g <= f from which nothing that affects light
- * has moved up to f.  Frame f is then given the maps traced for g, with
- * g's seed, so that which maps a frame gets does not depend on the frames
- * rendered before it (a farm node renders the same bits).  Equality is
- * bitwise, hence transitive: the walk back stops at a remembered frame.
- * -1 when out of memory. */
-static int light_run(const rd_scene *s, rd_photon_cache *c, int f)
+ * has moved up to f (within f's block, run_floor).  Frame f is then given
+ * the maps traced for g, with g's seed, so that which maps a frame gets
+ * does not depend on the frames rendered before it (a farm node renders
+ * the same bits).  Equality is bitwise, hence transitive: the walk back
+ * stops at a remembered frame.  0 with *out = g, or -1 when out of
+ * memory (a status apart from the frame: g may be any int, -1 too). */
+static int light_run(const rd_scene *s, rd_photon_cache *c, int f, int *out)
 {
-    int first, last, g = memo_of(c, f), q;
+    int first, last, g, q, lo;
     sc_frame *a, *b;
+    *out = f;
     if (!s->sc.leave_out)
-        return f;
-    if (g >= 0)
-        return g;
+        return 0;
+    if (memo_of(c, f, out))
+        return 0;
     tds_frames(s->sc.tds, &first, &last);
+    lo = run_floor(first, f);
     a = sc_frame_new(&s->sc);
     b = sc_frame_new(&s->sc);
     if (!a || !b) {
@@ -95,13 +112,14 @@ static int light_run(const rd_scene *s, rd_photon_cache *c, int f)
         return -1;
     }
     sc_frame_set(&s->sc, a, f);
-    for (g = f; g > first; g = q) {
+    for (g = f; g > lo; g = q) {
+        int mg;
         q = g - 1;
         sc_frame_set(&s->sc, b, q);
         if (!sc_frame_same_light(&s->sc, a, b))
             break;
-        if (memo_of(c, q) >= 0) {
-            g = memo_of(c, q);
+        if (memo_of(c, q, &mg)) {
+            g = mg;
             break;
         }
     }
@@ -112,7 +130,16 @@ static int light_run(const rd_scene *s, rd_photon_cache *c, int f)
     c->memo_next = (c->memo_next + 1) % 64;
     if (c->memo_count < 64)
         c->memo_count++;
-    return g;
+    *out = g;
+    return 0;
+}
+
+/* DIR/photons_NNNN.phm, frame f's photon file */
+static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
+{
+    if (rd_frame_file(out, n, dir, "photons", f, ".phm"))
+        return err_set(e, "%s: the path of frame %d's photon file is too long", dir, f);
+    return 0;
 }
 
 /* the maps of frame f: from the cache, the photon files, or traced with the
@@ -129,8 +156,7 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
     if (c->n == CACHE_SLOTS)
         return NULL;
     if (!(ro && ro->load_photons)) {
-        g = light_run(s, c, f);
-        if (g < 0) {
+        if (light_run(s, c, f, &g)) {
             err_set(e, "out of memory");
             return NULL;
         }
@@ -140,8 +166,8 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
     }
     if (m) { /* nothing that affects light moved since g: its maps serve */
         if (ro && ro->save_photons) {
-            snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->save_photons, f);
-            if (ph_save(pfile, m, f, s->sc.opt.render_mode, e))
+            if (photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
+                ph_save(pfile, m, f, s->sc.opt.render_mode, e))
                 return NULL;
         }
         c->frame[c->n] = f;
@@ -155,8 +181,8 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
         return NULL;
     }
     if (ro && ro->load_photons) {
-        snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->load_photons, f);
-        bad = ph_load(pfile, m, s->sc.opt.render_mode, e);
+        bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
+              ph_load(pfile, m, f, s->sc.opt.render_mode, e);
     } else {
         sc_frame *fr = sc_frame_new(&s->sc);
         if (!fr) {
@@ -169,8 +195,8 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
         sc_frame_free(fr);
     }
     if (!bad && ro && ro->save_photons) {
-        snprintf(pfile, sizeof pfile, "%s/photons_%04d.phm", ro->save_photons, f);
-        bad = ph_save(pfile, m, f, s->sc.opt.render_mode, e);
+        bad = photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
+              ph_save(pfile, m, f, s->sc.opt.render_mode, e);
     }
     if (bad) {
         ph_release(m);
@@ -188,12 +214,12 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
 /* keep only the frames in [lo, hi], and the maps that serve lo */
 static void cache_keep(const rd_scene *s, rd_photon_cache *c, int lo, int hi)
 {
-    int i, w = 0, g = light_run(s, c, lo), kept_g = 0;
+    int i, w = 0, g, kept_g = 0, known = light_run(s, c, lo, &g) == 0;
     ph_maps *gone[CACHE_SLOTS];
     int ngone = 0, k, in;
     for (i = 0; i < c->n; i++) {
         int keep = c->frame[i] >= lo && c->frame[i] <= hi;
-        if (!keep && g >= 0 && c->source[i] == g && !kept_g)
+        if (!keep && known && c->source[i] == g && !kept_g)
             keep = kept_g = 1; /* one entry outside is enough: they share the maps */
         if (keep) {
             c->frame[w] = c->frame[i];
@@ -233,6 +259,20 @@ int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo,
 }
 
 void rd_base_name(const char *path, char *out, size_t n) { sc_base_name(path, out, n); }
+
+int rd_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
+                  const char *rest)
+{
+    long long v = f;
+    int len = snprintf(out, n, "%s/%s_%s%04lld%s", dir, stem, v < 0 ? "-" : "", v < 0 ? -v : v,
+                       rest);
+    if (len < 0 || (size_t)len >= n) {
+        if (n)
+            out[0] = 0;
+        return -1;
+    }
+    return 0;
+}
 
 void rd_sibling(const char *path, const char *ext, char *out, size_t n)
 {
@@ -386,13 +426,16 @@ static void resolve(const job *j, img_rgb *out, int passes)
 static void frame_window(const rd_scene *s, int f, int own_only, int *M, int *K, int *m, int *k)
 {
     int first, last;
+    long long back, fwd; /* in long long: f may be any int, the segment INT_MIN..INT_MAX */
     *M = *K = 0;
     tds_frames(s->sc.tds, &first, &last);
     if (s->sc.opt.temporal_filter_type != TEMPORAL_FILTER_NONE && !own_only)
         tf_window(s->sc.opt.temporal_filter_size, s->sc.opt.temporal_filter_back,
                   s->sc.opt.temporal_filter_forward, M, K);
-    *m = f - *M < first ? (f > first ? f - first : 0) : *M;
-    *k = f + *K > last ? (last > f ? last - f : 0) : *K;
+    back = (long long)f - first;
+    fwd = (long long)last - f;
+    *m = back >= *M ? *M : back > 0 ? (int)back : 0;
+    *k = fwd >= *K ? *K : fwd > 0 ? (int)fwd : 0;
 }
 
 int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
@@ -677,19 +720,16 @@ void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds,
 
 int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi)
 {
-    int f;
+    int M, K, m, k;
     if (s->sc.opt.render_mode != RM_MONTE_CARLO_FAST && s->sc.opt.render_mode != RM_MONTE_CARLO)
         return 0;
-    *lo = a;
-    *hi = b;
-    for (f = a; f <= b; f++) { /* the windows of rd_render_frame */
-        int M, K, m, k;
-        frame_window(s, f, 0, &M, &K, &m, &k);
-        if (f - m < *lo)
-            *lo = f - m;
-        if (f + k > *hi)
-            *hi = f + k;
-    }
+    /* the windows of rd_render_frame: f - m(f) and f + k(f) never fall as
+     * f grows, so the first frame's window reaches lowest and the last's
+     * highest (no walk over a range that may span every int) */
+    frame_window(s, a, 0, &M, &K, &m, &k);
+    *lo = a - m;
+    frame_window(s, b, 0, &M, &K, &m, &k);
+    *hi = b + k;
     return 1;
 }
 
@@ -768,10 +808,16 @@ static const tds_camera *cur_camera(const rd_scene *s)
     return s->sc.camera == TDS_NONE ? &s->sc.default_camera : &s->sc.tds->cameras[s->sc.camera];
 }
 
-/* frames whose light state equals the frame before theirs */
-static int still_frames(const rd_scene *s)
+/* frames whose light state equals the frame before theirs, so that they
+ * reuse an earlier frame's maps (not those that start a block of
+ * RD_LIGHT_RUN_BLOCK, which trace their own), among the first *scanned
+ * frames after the first: at most STILL_SCAN, so that --info on a
+ * segment of two billion frames stays quick */
+#define STILL_SCAN 10000
+static int still_frames(const rd_scene *s, long long *scanned, long long *total)
 {
     int first, last, f, n = 0;
+    long long i;
     sc_frame *a = sc_frame_new(&s->sc), *b = sc_frame_new(&s->sc), *t;
     if (!a || !b) {
         sc_frame_free(a);
@@ -779,10 +825,13 @@ static int still_frames(const rd_scene *s)
         return -1;
     }
     tds_frames(s->sc.tds, &first, &last);
+    *total = (long long)last - first;
+    *scanned = *total < STILL_SCAN ? *total : STILL_SCAN;
     sc_frame_set(&s->sc, a, first);
-    for (f = first + 1; f <= last; f++) {
+    for (i = 1; i <= *scanned; i++) {
+        f = (int)(first + i);
         sc_frame_set(&s->sc, b, f);
-        n += sc_frame_same_light(&s->sc, a, b);
+        n += run_floor(first, f) != f && sc_frame_same_light(&s->sc, a, b);
         t = a;
         a = b;
         b = t;
@@ -796,6 +845,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
 {
     const tds_file *f = s->sc.tds;
     int i, fr, ff, fl;
+    long long fl64;
     tds_frames(f, &ff, &fl);
     fprintf(o, "{\"file\":");
     js_str(o, f->path);
@@ -1004,13 +1054,17 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
     }
     if (s->sc.leave_out &&
         (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO)) {
-        int n = still_frames(s);
+        long long scanned, total;
+        int n = still_frames(s, &scanned, &total);
         if (n < 0)
             return err_set(e, "out of memory");
         if (n > 0) {
-            char why[200];
-            snprintf(why, sizeof why, "nothing that affects light moves into %d of the frames: "
-                     "each reuses the maps of the frame where its still run starts", n);
+            char why[300], part[120] = "";
+            if (scanned < total)
+                snprintf(part, sizeof part, " (the first %lld after the first frame were "
+                         "examined, of %lld)", scanned, total);
+            snprintf(why, sizeof why, "nothing that affects light moves into %d of the frames%s: "
+                     "each reuses the maps of the frame where its still run starts", n, part);
             fprintf(o, "%s\n {\"what\":\"photon-map tracing\",\"why\":", i ? "," : "");
             js_str(o, why);
             fputc('}', o);
@@ -1022,7 +1076,8 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         if (!p)
             return err_set(e, "out of memory");
         fprintf(o, ",\n\"frames_eval\":[");
-        for (fr = first; fr <= last; fr++) {
+        for (fl64 = first; fl64 <= last; fl64++) { /* long long: last may be INT_MAX */
+            fr = (int)fl64;
             const tds_camera *cam = cur_camera(s);
             tds_camera_state cs;
             tds_eval(f, fr, p);

@@ -798,11 +798,22 @@ static char *frame_name(const char *dir, const char *name, const char *ext)
     return out;
 }
 
+/* a frame that failed: the first failure's message is e's (fe was e);
+ * a later one's (in fe, a spare context) a warning; returns 1 */
+static int frame_failed(err_ctx *e, const err_ctx *fe)
+{
+    if (fe != e)
+        err_warn(e, "%s", fe->msg);
+    return 1;
+}
+
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
 {
     char **names;
     size_t n, i;
     int use_pfs, done = 0, failed = 0;
+    char *bad;                /* frames that failed: skipped in the second pass */
+    err_ctx spare;
     img_sheet sh;
     tm_stats *st;
     bg_cache bgc;
@@ -839,24 +850,30 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     if (use_pfs)
         warn_pfstools(dir, p, e);
     whites = malloc(sizeof *whites * (n + 1));
-    if (!whites) {
+    bad = calloc(n + 1, 1);
+    if (!whites || !bad) {
+        free(whites);
+        free(bad);
         tm_stats_free(st);
         free_names(names, n);
         return err_set(e, "%s: out of memory", dir);
     }
     /* one curve for the sequence: a first pass for the statistics (the
      * linear operator: every frame's white, then their median) */
-    for (i = 0; !use_pfs && !p->per_frame && i < n && !failed; i++) {
+    for (i = 0; !use_pfs && !p->per_frame && i < n; i++) {
         char *in = frame_name(dir, names[i], NULL);
         img_rgb im;
+        err_ctx *fe = failed ? &spare : e;
         if (!in) {
             failed = err_set(e, "%s: out of memory", dir);
             break;
         }
-        if (read_frame(in, &im, e) != 0 ||
-            (p->linear ? frame_white(dir, in, &im, p, &bgc, &whites[nwhite], e)
-                       : frame_stats(dir, in, &im, p, &bgc, st, e)) != 0)
-            failed = 1;
+        err_init(&spare, NULL, NULL);
+        memset(&im, 0, sizeof im);
+        if (read_frame(in, &im, fe) != 0 ||
+            (p->linear ? frame_white(dir, in, &im, p, &bgc, &whites[nwhite], fe)
+                       : frame_stats(dir, in, &im, p, &bgc, st, fe)) != 0)
+            failed = bad[i] = frame_failed(e, fe);
         else if (p->linear && whites[nwhite] > 0)
             nwhite++;
         img_free(&im);
@@ -869,30 +886,36 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
         white = nwhite % 2 ? whites[nwhite / 2]
                            : 0.5 * (whites[nwhite / 2 - 1] + whites[nwhite / 2]);
     }
-    for (i = 0; i < n && !failed; i++) {
-        char *in = frame_name(dir, names[i], NULL), *out = frame_name(dir, names[i], ".jpg");
+    for (i = 0; i < n; i++) {
+        char *in, *out;
         img_rgb im;
         unsigned char *rgb8 = NULL;
         int w = 0, h = 0, rc = -1;
+        err_ctx *fe = failed ? &spare : e;
+        if (bad[i])
+            continue; /* said in the first pass */
+        in = frame_name(dir, names[i], NULL);
+        out = frame_name(dir, names[i], ".jpg");
         if (!in || !out) {
             free(in);
             free(out);
             failed = err_set(e, "%s: out of memory", dir);
             break;
         }
-        if (read_frame(in, &im, e) == 0) {
+        err_init(&spare, NULL, NULL);
+        if (read_frame(in, &im, fe) == 0) {
             if (use_pfs) {
-                rc = tm_pfstools(in, p->gamma, p->bias, p->exposure, &rgb8, &w, &h, e);
+                rc = tm_pfstools(in, p->gamma, p->bias, p->exposure, &rgb8, &w, &h, fe);
                 if (rc == 0 && (w != im.w || h != im.h))
-                    rc = err_set(e, "%s: tone mapping: pfstools gave %d x %d, not %d x %d", in,
+                    rc = err_set(fe, "%s: tone mapping: pfstools gave %d x %d, not %d x %d", in,
                                  w, h, im.w, im.h);
             } else {
                 rc = 0;
                 if (p->per_frame && p->linear) {
-                    rc = frame_white(dir, in, &im, p, &bgc, &white, e);
+                    rc = frame_white(dir, in, &im, p, &bgc, &white, fe);
                 } else if (p->per_frame) {
                     tm_stats_clear(st);
-                    rc = frame_stats(dir, in, &im, p, &bgc, st, e);
+                    rc = frame_stats(dir, in, &im, p, &bgc, st, fe);
                     tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
                 }
                 w = im.w;
@@ -903,14 +926,14 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                         memset(rgb8, 0, (size_t)im.w * (size_t)im.h * 3); /* all black */
                     else if (!rgb8 || (p->linear ? tm_map_linear(&im, white, p, rgb8)
                                                  : tm_map(&im, lwa, lwmax, p, rgb8)) != 0)
-                        rc = err_set(e, "%s: tone mapping: out of memory", in);
+                        rc = err_set(fe, "%s: tone mapping: out of memory", in);
                 }
             }
             if (rc == 0)
-                rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, e);
+                rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, fe);
             /* the sheet takes the first frame's shape; others are resampled to it */
             if (rc == 0 && sheet && !sh.rgb)
-                rc = img_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, e);
+                rc = img_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, fe);
             if (rc == 0 && sheet)
                 img_sheet_put(&sh, (int)i, rgb8, w, h, img_sheet_frame_number(names[i]));
             img_free(&im);
@@ -919,16 +942,18 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
         free(in);
         free(out);
         if (rc != 0) {
-            failed = 1;
-            break;
+            /* a damaged frame: the others are mapped all the same */
+            failed = frame_failed(e, fe);
+            continue;
         }
         done++;
     }
     tm_stats_free(st);
     free(whites);
+    free(bad);
     free_names(names, n);
-    if (!failed && sheet && img_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
+    if (sh.rgb && sheet && img_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
         failed = 1;
     img_sheet_free(&sh);
-    return failed ? -1 : done;
+    return done;
 }

@@ -1588,13 +1588,40 @@ START_TEST(tm_dir_errors)
     write_bytes(path, d, n / 2);
     free(d);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_BUILTIN, NULL, &e), -1);
+    ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_BUILTIN, NULL, &e), 1); /* frame 1 all the same */
+    ck_assert_int_eq(e.failed, 1);
     ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "truncated"), "%s",
                   e.msg);
+    {
+        /* the damaged frame first: the frame after it is converted all the
+         * same, in both the per-frame and the sequence pipelines */
+        char first[256], jpg[256], swap[256];
+        int seq;
+        snprintf(swap, sizeof swap, "%s/swap", dir);
+        snprintf(first, sizeof first, "%s/frame_0001.hdr", dir);
+        snprintf(jpg, sizeof jpg, "%s/frame_0002.jpg", dir);
+        rename(path, swap);
+        rename(first, path);
+        rename(swap, first);
+        for (seq = 0; seq < 2; seq++) {
+            tm_params p;
+            remove(jpg);
+            tm_params_thesis(&p);
+            p.mode = TM_BUILTIN;
+            p.per_frame = !seq;
+            err_init(&e, NULL, NULL);
+            ck_assert_int_eq(tm_dir(dir, &p, NULL, &e), 1);
+            ck_assert_msg(e.failed && strncmp(e.msg, first, strlen(first)) == 0, "%s", e.msg);
+            ck_assert_msg(access(jpg, F_OK) == 0, "frame 2 converted after the damaged frame 1");
+        }
+        rename(first, swap);
+        rename(path, first);
+        rename(swap, path);
+    }
     if (tm_pfstools_available()) {
         err_init(&e, NULL, NULL);
-        ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_PFSTOOLS, NULL, &e), -1);
-        ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
+        ck_assert_int_eq(tm_dir_thesis(dir, 2.2, TM_PFSTOOLS, NULL, &e), 1);
+        ck_assert_msg(e.failed && strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
         /* tm_pfstools alone on a bad file: pfsinrgbe's own complaint */
         {
             unsigned char *rgb;
