@@ -70,6 +70,9 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	python3 tests/cli/test_batch.py ./r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r
 	python3 tests/cli/test_preview.py ./r
+	python3 tests/cli/test_faults.py ./r
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 R_ASAN=1 \
+	    python3 tests/cli/test_faults.py build/asan/r
 	python3 tests/cli/test_colour.py ./r
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
 	    python3 tests/cli/test_colour.py build/asan/r

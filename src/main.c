@@ -2,9 +2,11 @@
  * library behind render.h, prints what the library reports, and is the only
  * place that exits. */
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,22 +43,98 @@ static void catch_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
+/* the warnings past ERR_WARN_SHOWN were counted only: one closing line
+ * says how many there were (err_warn said "further warnings are not
+ * shown" at the first of them); returns rc */
+static int told(const err_ctx *e, int rc)
+{
+    if (e->nwarn > ERR_WARN_SHOWN)
+        fprintf(stderr, "warning: %d warnings in all, of which the first %d were shown\n",
+                e->nwarn, ERR_WARN_SHOWN);
+    return rc;
+}
+
 static int file_exists(const char *path)
 {
     struct stat st;
     return stat(path, &st) == 0 && S_ISREG(st.st_mode);
 }
 
+/* the length of the valid UTF-8 sequence at s, 0 when there is none */
+static int utf8_len(const unsigned char *s)
+{
+    int n, i;
+    if (s[0] >= 0xC2 && s[0] <= 0xDF)
+        n = 2;
+    else if (s[0] >= 0xE0 && s[0] <= 0xEF)
+        n = 3;
+    else if (s[0] >= 0xF0 && s[0] <= 0xF4)
+        n = 4;
+    else
+        return 0;
+    for (i = 1; i < n; i++)
+        if (s[i] < 0x80 || s[i] > 0xBF)
+            return 0;
+    /* no overlong forms, no surrogates, nothing past U+10FFFF */
+    if ((s[0] == 0xE0 && s[1] < 0xA0) || (s[0] == 0xED && s[1] > 0x9F) ||
+        (s[0] == 0xF0 && s[1] < 0x90) || (s[0] == 0xF4 && s[1] > 0x8F))
+        return 0;
+    return n;
+}
+
+/* Messages carry names from the files (objects, materials, nodes) and
+ * paths: bytes that are not printable ASCII or valid UTF-8 (control
+ * characters, Latin-1, damage) are written as \xNN, so that no file can
+ * move the cursor, clear the terminal or break a log's encoding. */
+static void put_escaped(FILE *o, const char *text)
+{
+    const unsigned char *s = (const unsigned char *)text;
+    while (*s) {
+        int n = *s >= 0x80 ? utf8_len(s) : 0;
+        if (n) {
+            fwrite(s, 1, (size_t)n, o);
+            s += n;
+        } else {
+            if (*s < 0x20 || *s >= 0x7F)
+                fprintf(o, "\\x%02x", *s);
+            else
+                fputc(*s, o);
+            s++;
+        }
+    }
+}
+
+/* one line on stderr: lead, then the message escaped */
+static void say(const char *lead, const char *msg)
+{
+    fputs(lead, stderr);
+    put_escaped(stderr, msg);
+    fputc('\n', stderr);
+}
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 2)))
+#endif
+static void say_error(const char *fmt, ...)
+{
+    char buf[ERR_MSG_MAX + 4200];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    say("error: ", buf);
+}
+
 static void print_warning(void *user, const char *msg)
 {
     (void)user;
-    fprintf(stderr, "warning: %s\n", msg);
+    say("warning: ", msg);
 }
 
 static void print_note(void *user, const char *msg)
 {
     (void)user;
-    fprintf(stderr, "note: %s\n", msg);
+    say("note: ", msg);
 }
 
 typedef struct {
@@ -83,7 +161,7 @@ static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
 
 typedef struct {
     int frame;            /* the frame under way */
-    int index, count;     /* it is the index-th (from 0) of the count this run renders */
+    long long index, count; /* it is the index-th (from 0) of the count this run renders */
     int tty, quiet;
     double start;         /* of the whole run */
     double frame_start;   /* of the frame under way */
@@ -91,6 +169,7 @@ typedef struct {
     double frames_time;   /* seconds of the frames finished */
     int tenths;           /* not a terminal: the last tenth of the run printed */
     double last_print;
+    err_ctx *e;           /* bad pixels are warnings, counted after ERR_WARN_SHOWN */
 } progress;
 
 static double wall(void)
@@ -146,7 +225,7 @@ static void on_progress(void *user, double fraction)
         if (fraction < 1 && t - p->last_print < 0.2)
             return; /* a terminal line a fifth of a second is plenty */
         p->last_print = t;
-        fprintf(stderr, "\rframe %d of %d (%d): %5.1f%%  elapsed %s  remaining %s ",
+        fprintf(stderr, "\rframe %lld of %lld (%d): %5.1f%%  elapsed %s  remaining %s ",
                 p->index + 1, p->count, p->frame, 100.0 * fraction, a, b);
         fflush(stderr);
         return;
@@ -155,7 +234,7 @@ static void on_progress(void *user, double fraction)
     if (tenth <= p->tenths)
         return;
     p->tenths = tenth;
-    fprintf(stderr, "progress: %3.0f%% (frame %d, %d of %d), elapsed %s, remaining %s%s\n",
+    fprintf(stderr, "progress: %3.0f%% (frame %d, %lld of %lld), elapsed %s, remaining %s%s\n",
             100.0 * done / p->count, p->frame, p->index + 1, p->count, a, known ? "about " : "",
             b);
 }
@@ -163,27 +242,87 @@ static void on_progress(void *user, double fraction)
 static void on_bad_pixel(void *user, int x, int y, const float *px)
 {
     progress *p = user;
-    fprintf(stderr, "%swarning: frame %d: pixel (%d, %d) is (%g, %g, %g); written as 0\n",
-            p->tty ? "\n" : "", p->frame, x, y, px[0], px[1], px[2]);
+    if (p->tty && p->e->nwarn <= ERR_WARN_SHOWN)
+        fputc('\n', stderr); /* off the progress line */
+    err_warn(p->e, "frame %d: pixel (%d, %d) is (%g, %g, %g); written as 0", p->frame, x, y,
+             px[0], px[1], px[2]);
 }
 
-/* mkdir -p */
-static int make_dirs(const char *path)
+/* mkdir -p; *made gets the length of the first folder it made (0: it
+ * made none), for undo_dirs */
+static int make_dirs(const char *path, size_t *made)
 {
     char buf[4096];
     size_t i, n = strlen(path);
-    if (n >= sizeof buf)
+    *made = 0;
+    if (n >= sizeof buf) {
+        errno = ENAMETOOLONG;
         return -1;
+    }
     memcpy(buf, path, n + 1);
     for (i = 1; i <= n; i++)
         if (buf[i] == '/' || buf[i] == 0) {
             char c = buf[i];
             buf[i] = 0;
-            if (mkdir(buf, 0777) && errno != EEXIST)
+            if (mkdir(buf, 0777) == 0) {
+                if (!*made)
+                    *made = i;
+            } else if (errno != EEXIST) {
                 return -1;
+            }
             buf[i] = c;
         }
     return 0;
+}
+
+/* after an error: the folders of path that make_dirs made (made > 0)
+ * are removed again, deepest first, as long as they are empty */
+static void undo_dirs(const char *path, size_t made)
+{
+    char buf[4096];
+    char *slash;
+    if (!path || !made || strlen(path) >= sizeof buf)
+        return;
+    snprintf(buf, sizeof buf, "%s", path);
+    while (strlen(buf) >= made && rmdir(buf) == 0 && (slash = strrchr(buf, '/')) != NULL)
+        *slash = 0;
+}
+
+/* dir takes files: a probe made and removed (access() says yes to root
+ * on a read-only file system or a folder like /sys) */
+static int dir_writable(const char *dir)
+{
+    char probe[4200];
+    int fd, tries;
+    for (tries = 0; tries < 2; tries++) {
+        snprintf(probe, sizeof probe, "%s/.r-probe.%ld", dir, (long)getpid());
+        fd = open(probe, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+        if (fd >= 0) {
+            close(fd);
+            unlink(probe);
+            return 0;
+        }
+        if (errno != EEXIST)
+            return -1;
+        unlink(probe); /* a probe a killed run with this pid left */
+    }
+    return -1;
+}
+
+/* the longest path a run writes into dir: dir + longest (a frame name of
+ * the longest number, "/frame_-2147483648...") and its temporary's
+ * ".NAME.PID-999.tmp"; 0 when it fits in PATH_CHARS, else 1 with the error
+ * said, before anything is made */
+#define PATH_CHARS 4095
+#define TMP_CHARS 18
+static int path_fits(const char *option, const char *dir, const char *longest)
+{
+    size_t n = strlen(dir), need = n + strlen(longest) + TMP_CHARS;
+    if (need <= PATH_CHARS)
+        return 0;
+    say_error("%s: a path of %zu characters: the files it would hold (%s) would pass the %d "
+              "characters a path may have", option, n, longest, PATH_CHARS);
+    return 1;
 }
 
 typedef struct {
@@ -199,15 +338,18 @@ typedef struct {
 } run_opts;
 
 /* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
- * DIR/frame_NNNN.rows_A-B_of_H.EXT for --rows A:B of a frame H rows high */
+ * DIR/frame_NNNN.rows_A-B_of_H.EXT for --rows A:B of a frame H rows high
+ * (rd_frame_file: frame -1 is frame_-0001) */
 static void frame_path(char *out, size_t n, const char *dir, int f, const run_opts *rn,
                        const char *ext)
 {
+    char rest[96];
     if (rn->rows_given)
-        snprintf(out, n, "%s/frame_%04d.rows_%d-%d_of_%d.%s", dir, f, rn->row_first,
-                 rn->row_last, rn->res_y, ext);
+        snprintf(rest, sizeof rest, ".rows_%d-%d_of_%d.%s", rn->row_first, rn->row_last,
+                 rn->res_y, ext);
     else
-        snprintf(out, n, "%s/frame_%04d.%s", dir, f, ext);
+        snprintf(rest, sizeof rest, ".%s", ext);
+    rd_frame_file(out, n, dir, "frame", f, rest);
 }
 
 /* --resume: every file this run would write for frame f is there already
@@ -223,7 +365,7 @@ static int frame_done(const char *dir, int f, const run_opts *rn)
             return 1;
     }
     if (rn->photons_only) {
-        snprintf(path, sizeof path, "%s/photons_%04d.phm", rn->save_photons, f);
+        rd_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
         return file_exists(path);
     }
     if (rn->format != FORMAT_EXR) {
@@ -324,11 +466,12 @@ static void frame_meta(img_meta *m, const rd_scene *s, const run_opts *rn, const
 }
 
 /* the opening line: what this run renders, how and where */
-static void say_start(const char *scene, const char *dir, int first, int last, int todo,
+static void say_start(const char *scene, const char *dir, int first, int last, long long todo,
                       long threads, const run_opts *rn)
 {
     const cfg_options *o = rn->opt;
-    int n = rd_threads((int)threads), count = last - first + 1;
+    int n = rd_threads((int)threads);
+    long long count = (long long)last - first + 1;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "";
     if (o->render_mode == RM_PATH_TRACING)
@@ -347,13 +490,34 @@ static void say_start(const char *scene, const char *dir, int first, int last, i
         snprintf(photons, sizeof photons, ", photons %d global + %d caustic", o->max_photon_count,
                  o->max_caustic_photon_count);
     if (todo < count)
-        snprintf(skipped, sizeof skipped, "; %d written before", count - todo);
-    fprintf(stderr, "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%d%s), %s %s/, threads: %s\n",
+        snprintf(skipped, sizeof skipped, "; %lld written before", count - todo);
+    fprintf(stderr, "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n",
             scene, cfg_enum_name("render_mode", o->render_mode), o->res_x, o->res_y, rows,
             samples, photons, first, last, count, skipped,
             rn->photons_only ? "photon maps only, to" : "to",
             rn->photons_only ? rn->save_photons : dir, thr);
 }
+
+/* the folder `dir` for a run's files: made (mkdir -p) and checked to take
+ * files before anything renders; *made as make_dirs sets it.  0, or 1
+ * with the error said */
+static int out_dir(const char *what, const char *dir, size_t *made)
+{
+    if (make_dirs(dir, made)) {
+        say_error("%s: cannot create the %s: %s", dir, what, strerror(errno));
+        return 1;
+    }
+    if (dir_writable(dir)) {
+        say_error("%s: cannot write into the %s: %s", dir, what, strerror(errno));
+        undo_dirs(dir, *made);
+        return 1;
+    }
+    return 0;
+}
+
+/* above this many frames --resume does not count the frames written
+ * before (a stat per frame) for the opening line and the progress */
+#define RESUME_COUNT_MAX 100000
 
 static int render_all(rd_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
                       int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
@@ -361,14 +525,17 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     img_rgb ref;
     stats_ctx sc;
     char dir[4096], base[256], path[4200], *scene_abs;
-    int first, last, f, rc = 0, written = 0, skipped = 0, todo;
+    int first, last, rc = 0;
+    long long f, written = 0, skipped = 0, todo, count;
+    size_t made = 0, made_photons = 0;
     progress pg;
     rd_render_options ro;
     if (rd_can_render(s, e)) {
-        fprintf(stderr, "error: %s\n", e->msg);
+        say("error: ", e->msg);
         return 1;
     }
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
+    count = (long long)last - first + 1;
 
     if (outdir) {
         snprintf(dir, sizeof dir, "%s", outdir);
@@ -376,36 +543,55 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         rd_base_name(scene, base, sizeof base);
         snprintf(dir, sizeof dir, "%s", base); /* conventions: ./<base name>/ */
     }
-    if (make_dirs(dir)) {
-        fprintf(stderr, "error: %s: cannot create the output directory: %s\n", dir,
-                strerror(errno));
+    /* every name this run writes must fit, before anything is made */
+    frame_path(path, sizeof path, "", INT_MIN, rn, "hdr");
+    if (path_fits("-o", outdir ? outdir : base, path) ||
+        (rn->save_photons && path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
         return 1;
-    }
     memset(&sc, 0, sizeof sc);
     memset(&ref, 0, sizeof ref);
     if (rn->reference) {
         if (img_read_hdr(rn->reference, &ref, e)) {
-            fprintf(stderr, "error: %s\n", e->msg);
+            say("error: ", e->msg);
             return 1;
         }
         sc.ref = &ref;
     }
+    if (sc.ref && (sc.ref->w != rn->res_x || sc.ref->h != rn->res_y)) {
+        say_error("%s: the reference is %dx%d, the render %dx%d", rn->reference, sc.ref->w,
+                  sc.ref->h, rn->res_x, rn->res_y);
+        img_free(&ref);
+        return 1;
+    }
+    /* the folders, made and checked to take files before the first frame
+     * renders */
+    if (out_dir("output directory", dir, &made) ||
+        (rn->save_photons && out_dir("photon directory", rn->save_photons, &made_photons))) {
+        undo_dirs(dir, made);
+        img_free(&ref);
+        return 1;
+    }
     if (rn->stats) {
         sc.csv = fopen(rn->stats, "w");
         if (!sc.csv) {
-            fprintf(stderr, "error: %s: cannot write: %s\n", rn->stats, strerror(errno));
+            say_error("%s: cannot write: %s", rn->stats, strerror(errno));
             img_free(&ref);
+            undo_dirs(dir, made);
+            undo_dirs(rn->save_photons, made_photons);
             return 1;
         }
         fprintf(sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
     }
-    for (todo = 0, f = first; f <= last; f++)
-        todo += !(rn->resume && frame_done(dir, f, rn));
+    todo = count;
+    if (rn->resume && count <= RESUME_COUNT_MAX)
+        for (todo = 0, f = first; f <= last; f++)
+            todo += !frame_done(dir, (int)f, rn);
     memset(&pg, 0, sizeof pg);
     pg.count = todo;
     pg.tty = isatty(2);
     pg.quiet = rn->quiet;
     pg.start = wall();
+    pg.e = e;
     memset(&ro, 0, sizeof ro);
     ro.threads = (int)threads;
     ro.seed = (unsigned long)seed;
@@ -431,58 +617,38 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         scene_abs = NULL;
     }
     if (!ro.cache) {
-        fprintf(stderr, "error: out of memory\n");
-        img_free(&ref);
-        free(scene_abs);
-        if (sc.csv)
-            fclose(sc.csv);
-        return 1;
-    }
-    if (rn->save_photons && make_dirs(rn->save_photons)) {
-        fprintf(stderr, "error: %s: cannot create the directory: %s\n", rn->save_photons,
-                strerror(errno));
-        img_free(&ref);
-        free(scene_abs);
-        rd_cache_free(ro.cache);
-        if (sc.csv)
-            fclose(sc.csv);
-        return 1;
-    }
-    if (!rn->quiet)
+        say_error("out of memory");
+        rc = 1;
+    } else if (!rn->quiet) {
         say_start(scene, dir, first, last, todo, threads, rn);
-    for (f = first; f <= last; f++) {
+    }
+    for (f = first; f <= last && !rc; f++) {
         img_rgb im;
         img_meta meta;
         rd_frame_stats st;
-        pg.frame = f;
+        pg.frame = (int)f;
         pg.index = written;
         pg.frame_start = wall();
         pg.passes_start = 0;
-        sc.frame = f;
-        if (sc.ref && (sc.ref->w != rn->res_x || sc.ref->h != rn->res_y)) {
-            fprintf(stderr, "error: %s: the reference is %dx%d, the render %dx%d\n",
-                    rn->reference, sc.ref->w, sc.ref->h, rn->res_x, rn->res_y);
-            rc = 1;
-            break;
-        }
-        if (rn->resume && frame_done(dir, f, rn)) {
+        sc.frame = (int)f;
+        if (rn->resume && frame_done(dir, (int)f, rn)) {
             skipped++;
             if (!rn->quiet)
-                fprintf(stderr, "frame %d: already written, skipped (--resume)\n", f);
+                fprintf(stderr, "frame %lld: already written, skipped (--resume)\n", f);
             continue;
         }
         if (interrupted)
             break;
-        if (rd_render_frame(s, f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
+        if (rd_render_frame(s, (int)f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
             if (interrupted)
                 break;
-            fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
+            say(pg.tty ? "\nerror: " : "error: ", e->msg);
             rc = 1;
             break;
         }
         if (rn->photons_only) {
             if (!rn->quiet)
-                fprintf(stderr, "frame %d: photon maps %.3f s (%ld global, %ld caustic photons) "
+                fprintf(stderr, "frame %lld: photon maps %.3f s (%ld global, %ld caustic photons) "
                                 "written to %s\n", f, st.photon_seconds, st.photons_global,
                         st.photons_caustic, rn->save_photons);
             img_free(&im);
@@ -490,20 +656,20 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             pg.frames_time += wall() - pg.frame_start;
             continue;
         }
-        frame_meta(&meta, s, rn, scene_abs, f, &st, rd_threads((int)threads), seed);
+        frame_meta(&meta, s, rn, scene_abs, (int)f, &st, rd_threads((int)threads), seed);
         if (rn->format != FORMAT_EXR) {
-            frame_path(path, sizeof path, dir, f, rn, "hdr");
+            frame_path(path, sizeof path, dir, (int)f, rn, "hdr");
             if (img_write_hdr_meta(path, &im, &meta, e))
                 rc = 1;
         }
         if (!rc && rn->format != FORMAT_HDR) {
-            frame_path(path, sizeof path, dir, f, rn, "exr");
+            frame_path(path, sizeof path, dir, (int)f, rn, "exr");
             if (img_write_exr_meta(path, &im, &meta, e))
                 rc = 1;
         }
         img_free(&im);
         if (rc) {
-            fprintf(stderr, "%serror: %s\n", pg.tty ? "\n" : "", e->msg);
+            say(pg.tty ? "\nerror: " : "error: ", e->msg);
             break;
         }
         written++;
@@ -511,7 +677,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         if (rn->quiet)
             continue;
         /* conventions: one line per frame, also when stderr is no terminal */
-        fprintf(stderr, "%sframe %d: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
+        fprintf(stderr, "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
                         "triangle tests, %d samples per pixel",
                 pg.tty ? "\r" : "", f, st.seconds, st.rays,
                 st.seconds > st.photon_seconds ? st.rays / (st.seconds - st.photon_seconds) : 0.0,
@@ -541,21 +707,26 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     free(scene_abs);
     rd_cache_free(ro.cache);
     if (interrupted) {
-        fprintf(stderr, "%sinterrupted (%s): %d frames written%s; the frame under way was not "
+        fprintf(stderr, "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
                         "written; rerun with --resume to go on\n",
                 pg.tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
                 skipped ? " (and some skipped as done)" : "");
         rc = 128 + interrupted;
     }
     if (sc.csv && fclose(sc.csv)) {
-        fprintf(stderr, "error: %s: write error\n", rn->stats);
+        say_error("%s: write error", rn->stats);
         rc = 1;
+    }
+    if (rc) {
+        /* the folders this run made stay only if they hold something */
+        undo_dirs(dir, made);
+        undo_dirs(rn->save_photons, made_photons);
     }
     if (!rc && !rn->quiet) {
         /* the closing line */
         char t[32];
         hms(wall() - pg.start, t, sizeof t);
-        fprintf(stderr, "done: %d %s written%s in %.2f s (%s), in %s/\n", written,
+        fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
                 rn->photons_only ? "frames' photon maps" : written == 1 ? "frame" : "frames",
                 skipped ? " (the others were there)" : "", wall() - pg.start, t,
                 rn->photons_only ? rn->save_photons : dir);
@@ -569,27 +740,33 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
                        int fa, int fb, int w, int h, int quiet, err_ctx *e)
 {
     char dir[4096], base[256], path[4200];
-    int first, last, f, rc = 0;
-    unsigned char *rgb8 = malloc((size_t)w * h * 3);
+    int first, last, rc = 0;
+    long long f, count;
+    size_t made = 0;
+    unsigned char *rgb8;
     img_sheet sh;
     rd_preview *p;
     double t0 = wall();
     memset(&sh, 0, sizeof sh);
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
+    count = (long long)last - first + 1;
     rd_base_name(scene, base, sizeof base);
+    if (path_fits("-o", outdir ? outdir : base, "/preview/frame_-2147483648.png"))
+        return 1;
     snprintf(dir, sizeof dir, "%s/preview", outdir ? outdir : base);
+    rgb8 = malloc((size_t)w * h * 3);
     if (!rgb8) {
-        fprintf(stderr, "error: out of memory\n");
+        say_error("out of memory");
         return 1;
     }
-    if (make_dirs(dir)) {
-        fprintf(stderr, "error: %s: cannot create the directory: %s\n", dir, strerror(errno));
+    if (out_dir("preview directory", dir, &made)) {
         free(rgb8);
         return 1;
     }
     p = rd_preview_open(s, e);
     if (!p) {
-        fprintf(stderr, "error: %s\n", e->msg);
+        say("error: ", e->msg);
+        undo_dirs(dir, made);
         free(rgb8);
         return 1;
     }
@@ -597,7 +774,8 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         /* too many frames for one sheet: the frames all the same */
         err_ctx se;
         err_init(&se, NULL, NULL);
-        if (img_sheet_init(&sh, last - first + 1, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
+        if (count > 65500 /* rows of 8 thumbnails: past libjpeg's height anyway */ ||
+            img_sheet_init(&sh, (int)count, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
             sh.h > 65500 /* libjpeg's limit */) {
             fprintf(stderr, "warning: no contact sheet: %s\n",
                     se.msg[0] ? se.msg : "it would be over 65500 pixels high");
@@ -606,22 +784,22 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         }
     }
     for (f = first; f <= last && !rc && !interrupted; f++) {
-        snprintf(path, sizeof path, "%s/frame_%04d.png", dir, f);
-        if (rd_preview_frame(p, f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
-            fprintf(stderr, "error: %s\n", e->msg);
+        rd_frame_file(path, sizeof path, dir, "frame", (int)f, ".png");
+        if (rd_preview_frame(p, (int)f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
+            say("error: ", e->msg);
             rc = 1;
         }
         if (sh.rgb)
-            img_sheet_put(&sh, f - first, rgb8, w, h, f);
+            img_sheet_put(&sh, (int)(f - first), rgb8, w, h, (int)f);
     }
     if (!rc && !interrupted) {
         snprintf(path, sizeof path, "%s/sheet.jpg", dir);
         if (sh.rgb && img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
-            fprintf(stderr, "error: %s\n", e->msg);
+            say("error: ", e->msg);
             rc = 1;
         } else if (!quiet) {
             fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame)%s%s\n",
-                    first, last, dir, wall() - t0, 1e3 * (wall() - t0) / (last - first + 1),
+                    first, last, dir, wall() - t0, 1e3 * (wall() - t0) / (double)count,
                     sh.rgb ? ", contact sheet " : "", sh.rgb ? path : "");
         }
     }
@@ -629,6 +807,8 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         fprintf(stderr, "interrupted: preview stopped\n");
         rc = 128 + interrupted;
     }
+    if (rc)
+        undo_dirs(dir, made);
     img_sheet_free(&sh);
     rd_preview_close(p);
     free(rgb8);
@@ -820,16 +1000,17 @@ static int parse_frames(const char *s, int *a, int *b)
     long x, y;
     if (strlen(s) >= sizeof buf)
         return -1;
+    /* any int: every loop over frames runs in long long (no f <= last overflow) */
     if (!colon) {
-        if (parse_int(s, INT_MIN / 2, INT_MAX / 2, &x))
+        if (parse_int(s, INT_MIN, INT_MAX, &x))
             return -1;
         *a = *b = (int)x;
         return 0;
     }
     memcpy(buf, s, (size_t)(colon - s));
     buf[colon - s] = 0;
-    if (parse_int(buf, INT_MIN / 2, INT_MAX / 2, &x) ||
-        parse_int(colon + 1, INT_MIN / 2, INT_MAX / 2, &y) || y < x)
+    if (parse_int(buf, INT_MIN, INT_MAX, &x) || parse_int(colon + 1, INT_MIN, INT_MAX, &y) ||
+        y < x)
         return -1;
     *a = (int)x;
     *b = (int)y;
@@ -853,6 +1034,10 @@ int main(int argc, char **argv)
     err_init(&e, print_warning, NULL);
     e.note = print_note;
     memset(&rn, 0, sizeof rn);
+    /* past a file size limit (ulimit -f) a write fails with EFBIG and takes
+     * the error path (one message, the temporary removed) instead of the
+     * signal killing the process with a partial temporary left behind */
+    signal(SIGXFSZ, SIG_IGN);
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -888,19 +1073,24 @@ int main(int argc, char **argv)
                    !strcmp(a, "--format") || !strcmp(a, "--rows") || !strcmp(a, "--join")) {
             const char *v;
             if (i + 1 >= argc) {
-                fprintf(stderr, "error: option %s needs a value (./r --help)\n", a);
+                say_error("option %s needs a value (./r --help)", a);
                 return 2;
             }
             v = argv[++i];
+            if (!*v && strcmp(a, "--set") && strcmp(a, "--camera")) {
+                /* -o "" would write into the root folder ("" + "/frame_0000.hdr") */
+                say_error("option %s has an empty value (./r --help)", a);
+                return 2;
+            }
             if (!strcmp(a, "-f")) {
                 if (parse_frames(v, &fa, &fb)) {
-                    fprintf(stderr, "error: -f %s: expected A:B with integers A <= B\n", v);
+                    say_error("-f %s: expected A:B with integers A <= B", v);
                     return 2;
                 }
                 have_frames = 1;
             } else if (!strcmp(a, "--set")) {
                 if (nsets == MAX_SETS) {
-                    fprintf(stderr, "error: more than %d --set options\n", MAX_SETS);
+                    say_error("more than %d --set options", MAX_SETS);
                     return 2;
                 }
                 sets[nsets++] = v;
@@ -908,12 +1098,12 @@ int main(int argc, char **argv)
                 camera = v;
             } else if (!strcmp(a, "--threads")) {
                 if (parse_int(v, 0, 4096, &threads)) {
-                    fprintf(stderr, "error: --threads %s: expected a number from 0 to 4096\n", v);
+                    say_error("--threads %s: expected a number from 0 to 4096", v);
                     return 2;
                 }
             } else if (!strcmp(a, "--seed")) {
                 if (parse_int(v, 0, LONG_MAX, &seed)) {
-                    fprintf(stderr, "error: --seed %s: expected a non-negative integer\n", v);
+                    say_error("--seed %s: expected a non-negative integer", v);
                     return 2;
                 }
             } else if (!strcmp(a, "--save-photons")) {
@@ -928,7 +1118,7 @@ int main(int argc, char **argv)
                 char *end;
                 rn.time_budget = strtod(v, &end);
                 if (end == v || *end || !(rn.time_budget > 0) || rn.time_budget > 1e9) {
-                    fprintf(stderr, "error: --time-budget %s: expected seconds > 0\n", v);
+                    say_error("--time-budget %s: expected seconds > 0", v);
                     return 2;
                 }
             } else if (!strcmp(a, "-o")) {
@@ -939,13 +1129,13 @@ int main(int argc, char **argv)
                 sheet = v;
             } else if (!strcmp(a, "--format")) {
                 if (strcmp(v, "hdr") && strcmp(v, "exr") && strcmp(v, "both")) {
-                    fprintf(stderr, "error: --format %s: expected hdr, exr or both\n", v);
+                    say_error("--format %s: expected hdr, exr or both", v);
                     return 2;
                 }
                 format = v;
             } else if (!strcmp(a, "--rows")) {
                 if (parse_frames(v, &rn.row_first, &rn.row_last) || rn.row_first < 0) {
-                    fprintf(stderr, "error: --rows %s: expected A:B with integers 0 <= A <= B\n",
+                    say_error("--rows %s: expected A:B with integers 0 <= A <= B",
                             v);
                     return 2;
                 }
@@ -954,40 +1144,40 @@ int main(int argc, char **argv)
                 join_dir = v;
             }
         } else if (a[0] == '-' && a[1]) {
-            fprintf(stderr, "error: unknown option '%s' (./r --help lists them)\n", a);
+            say_error("unknown option '%s' (./r --help lists them)", a);
             return 2;
         } else if (scene) {
-            fprintf(stderr, "error: more than one scene given ('%s' and '%s')\n", scene, a);
+            say_error("more than one scene given ('%s' and '%s')", scene, a);
             return 2;
         } else {
             scene = a;
         }
     }
     if (rn.verbose && rn.quiet) {
-        fprintf(stderr, "error: -v and -q do not go together\n");
+        say_error("-v and -q do not go together");
         return 2;
     }
     if (rn.quiet)
         e.note = NULL; /* warnings and errors only */
     cfg_defaults(&opt);
     if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
-        fprintf(stderr, "error: %s\n", e.msg);
+        say("error: ", e.msg);
         return 1;
     }
     if (join_dir) {
         int n;
         if (scene || tonemap_dir) {
-            fprintf(stderr, "error: --join takes a directory of parts only\n");
+            say_error("--join takes a directory of parts only");
             return 2;
         }
         n = rd_join_rows(join_dir, &e);
         if (n < 0) {
-            fprintf(stderr, "error: %s\n", e.msg);
-            return 1;
+            say("error: ", e.msg);
+            return told(&e, 1);
         }
         if (!rn.quiet)
             fprintf(stderr, "%s: %d frames joined from their rows\n", join_dir, n);
-        return 0;
+        return told(&e, 0);
     }
     if (tonemap_dir) {
         /* thesis sec. 4.1.2: ./r -t DIR [scene.3ds]; options from
@@ -998,8 +1188,8 @@ int main(int argc, char **argv)
         char first[4200], from_frame[4200] = "";
         const char *tscene = scene;
         if (scene && !file_exists(scene)) {
-            fprintf(stderr, "error: %s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
-                            "beside it)\n", scene);
+            say_error("%s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
+                            "beside it)", scene);
             return 1;
         }
         if (!scene) {
@@ -1022,13 +1212,13 @@ int main(int argc, char **argv)
         if (tscene) {
             rd_sibling(tscene, ".cfg", cfgpath, sizeof cfgpath);
             if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
-                fprintf(stderr, "error: %s\n", e.msg);
+                say("error: ", e.msg);
                 return 1;
             }
         }
         for (i = 0; i < nsets; i++)
             if (cfg_set_arg(&opt, sets[i], &e)) {
-                fprintf(stderr, "error: %s\n", e.msg);
+                say("error: ", e.msg);
                 return 2;
             }
         tm_params_thesis(&tp);
@@ -1041,9 +1231,12 @@ int main(int argc, char **argv)
         tp.percentile = opt.tone_max_percentile;
         tp.linear = opt.tone_operator == TONE_OPERATOR_LINEAR;
         n = tm_dir(tonemap_dir, &tp, sheet, &e);
-        if (n < 0) {
-            fprintf(stderr, "error: %s\n", e.msg);
-            return 1;
+        if (n < 0 || e.failed) {
+            /* a damaged frame: the others were converted all the same */
+            say("error: ", e.msg);
+            if (n > 0 && !rn.quiet)
+                fprintf(stderr, "%s: %d other frames tone-mapped to JPEG\n", tonemap_dir, n);
+            return told(&e, 1);
         }
         if (!rn.quiet)
             fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
@@ -1054,10 +1247,10 @@ int main(int argc, char **argv)
                     ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
                                     : "built-in Drago 2003, one curve for all frames")
                     : "pfstools: pfstmo_drago03, a curve per frame");
-        return 0;
+        return told(&e, 0);
     }
     if (sheet) {
-        fprintf(stderr, "error: --sheet goes with -t DIR\n");
+        say_error("--sheet goes with -t DIR");
         return 2;
     }
     if (!scene) {
@@ -1066,18 +1259,18 @@ int main(int argc, char **argv)
     }
     rd_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
     if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
-        fprintf(stderr, "error: %s\n", e.msg);
+        say("error: ", e.msg);
         return 1;
     }
     for (i = 0; i < nsets; i++)
         if (cfg_set_arg(&opt, sets[i], &e)) {
-            fprintf(stderr, "error: %s\n", e.msg);
+            say("error: ", e.msg);
             return 2;
         }
     if (format) {
         snprintf(format_set, sizeof format_set, "output_format=%s", format);
         if (cfg_set_arg(&opt, format_set, &e)) {
-            fprintf(stderr, "error: %s\n", e.msg);
+            say("error: ", e.msg);
             return 2;
         }
     }
@@ -1086,7 +1279,7 @@ int main(int argc, char **argv)
     lo.camera = camera;
     lo.no_leave_out = no_leave_out;
     if (rd_load(scene, &opt, &lo, &s, &e)) {
-        fprintf(stderr, "error: %s\n", e.msg);
+        say("error: ", e.msg);
         return 1;
     }
     if (photon_frames) {
@@ -1105,10 +1298,10 @@ int main(int argc, char **argv)
         rc = rd_info_json(s, stdout, have_frames, fa, fb, &e);
         rd_free(s);
         if (rc || fflush(stdout) || ferror(stdout)) {
-            fprintf(stderr, "error: %s\n", e.msg[0] ? e.msg : "cannot write the report");
-            return 1;
+            say("error: ", e.msg[0] ? e.msg : "cannot write the report");
+            return told(&e, 1);
         }
-        return 0;
+        return told(&e, 0);
     }
     {
         int rc;
@@ -1118,13 +1311,13 @@ int main(int argc, char **argv)
         rn.format = opt.output_format;
         rn.opt = &opt;
         if (rn.rows_given && rn.reference) {
-            fprintf(stderr, "error: --reference compares whole frames; it does not go with "
-                            "--rows\n");
+            say_error("--reference compares whole frames; it does not go with "
+                            "--rows");
             rd_free(s);
             return 2;
         }
         if (rn.rows_given && rn.row_last >= opt.res_y) {
-            fprintf(stderr, "error: --rows %d:%d: the frame has rows 0 to %d (res_y %d)\n",
+            say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)",
                     rn.row_first, rn.row_last, opt.res_y - 1, opt.res_y);
             rd_free(s);
             return 2;
@@ -1134,14 +1327,14 @@ int main(int argc, char **argv)
             rc = preview_all(s, scene, outdir, have_frames, fa, fb, opt.res_x, opt.res_y,
                              rn.quiet, &e);
             rd_free(s);
-            return rc;
+            return told(&e, rc);
         }
         warn_idle_options(&opt, &e);
         if (opt.max_radiance > 0)
             err_note(&e, "max_radiance %g clamps path radiance: the image is biased",
                      opt.max_radiance);
         if (rn.photons_only && !rn.save_photons) {
-            fprintf(stderr, "error: --photons-only needs --save-photons DIR\n");
+            say_error("--photons-only needs --save-photons DIR");
             rd_free(s);
             return 2;
         }
@@ -1155,6 +1348,6 @@ int main(int argc, char **argv)
         }
         rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &rn, &e);
         rd_free(s);
-        return rc;
+        return told(&e, rc);
     }
 }
