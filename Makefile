@@ -3,6 +3,7 @@
 #   make check      unit tests (Check) and CLI tests, normal and ASan+UBSan builds,
 #                   and the kd-tree's tests in the float build (build/float)
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
+#   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
 STD     := -std=c99 -D_POSIX_C_SOURCE=200809L
 WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
@@ -20,7 +21,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: all check test unit-tests cli-tests check-slurm fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -69,6 +70,7 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
 	python3 tests/cli/test_batch.py ./r
 	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r
+	python3 tests/cli/test_farm.py ./r
 	python3 tests/cli/test_preview.py ./r
 	python3 tests/cli/test_colour.py ./r
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
@@ -80,6 +82,11 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	@# default.cfg in the working directory sets it for every run
 	mkdir -p build/thesis && echo "profile thesis" > build/thesis/default.cfg
 	cd build/thesis && python3 $(CURDIR)/tests/cli/test_stability.py $(CURDIR)/r
+
+# tools/farm-parallel and tools/farm-slurm under faults; make check skips
+# the Slurm part where Slurm is not installed, this fails there
+check-slurm: r
+	R_SLURM=1 python3 tests/cli/test_farm.py ./r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
