@@ -20,7 +20,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: all check test unit-tests cli-tests fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -89,6 +89,12 @@ build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 bench: r build/release/bench_rt build/release/bench_knn
 	python3 tools/bench.py
 	python3 tools/perf.py
+	$(MAKE) bench-mitsuba
+
+# benchmark-only: Mitsuba 3 in a virtual environment (tools/install-deps bench);
+# the path tracer against it on three Cornell boxes, into doc/mitsuba.md
+bench-mitsuba: r
+	python3 tools/mitsuba_bench.py
 
 build/release/kernel_bias: build/release/tools/kernel_bias.o build/release/librender.a
 	$(CC) -o $@ $^ $(LIBS)
