@@ -348,7 +348,8 @@ def measure_box(kind, a, tmp, log):
     path = write_box(sc, tde, cfg, d, a.res)
     scene = mitsuba_scene(sc, path, d, a.res)
     th = a.threads
-    res = {"kind": kind, "triangles": sum(len(m.faces) for m in sc.meshes)}
+    res = {"kind": kind, "triangles": sum(len(m.faces) for m in sc.meshes),
+           "load": [os.getloadavg()[0]]}
     # references: both renderers, same sample count
     t_r, ref_r = render_r(path, a.ref_spp, 1001, th, d)
     render_mi(scene, min(a.ref_spp, 256), 1)  # compile
@@ -359,11 +360,6 @@ def measure_box(kind, a, tmp, log):
     res["mean"] = (float(ref_r.mean()), float(ref_m.mean()))
     ref = 0.5 * (ref_r + ref_m)
     res["ref_err"] = res["agree"] / 4
-    # where they differ: the share of the squared relative difference in
-    # the image's worst 1 % of pixels
-    q = ((ref_r - ref_m) ** 2 / (ref * ref + 0.01)).mean(axis=2).ravel()
-    q.sort()
-    res["worst1"] = float(q[-max(1, len(q) // 100):].sum() / max(q.sum(), 1e-300))
     log("%-8s references %d spp: ./r %.1f s, Mitsuba %.1f s; mean %.5f / %.5f; relMSE "
         "between them %.3g (the reference's own about %.3g)" %
         (kind, a.ref_spp, t_r, t_m, res["mean"][0], res["mean"][1], res["agree"],
@@ -372,24 +368,29 @@ def measure_box(kind, a, tmp, log):
     raw = []
     for spp in a.ladder:
         render_mi(scene, spp, 2)  # warm-up: the kernel for this sample count
-        for who in ("r", "mitsuba"):
-            ts, es = [], []
-            for run in range(a.runs):
-                seed = 7 + 100 * run
+        got = {"r": ([], []), "mitsuba": ([], [])}
+        # the two renderers alternate, so that whatever else loads the
+        # machine meets both alike
+        for run in range(a.runs):
+            seed = 7 + 100 * run
+            for who in ("r", "mitsuba"):
                 if who == "r":
                     t, img = render_r(path, spp, seed, th, d)
                 else:
                     t, img = render_mi(scene, spp, seed)
                 e = relmse(img, ref)
-                ts.append(t)
-                es.append(e)
+                got[who][0].append(t)
+                got[who][1].append(e)
                 raw.append((who, spp, run, t, e))
-            rows.append((who, spp, statistics.median(ts), statistics.median(es)))
+        for who in ("r", "mitsuba"):
+            rows.append((who, spp, statistics.median(got[who][0]),
+                         statistics.median(got[who][1])))
         r1, m1 = rows[-2], rows[-1]
         log("%-8s %5d spp: ./r %.3f s relMSE %.4g | Mitsuba %.3f s relMSE %.4g | "
             "relMSE x time ./r/Mitsuba %.2f" % (kind, spp, r1[2], r1[3], m1[2], m1[3],
                                                 r1[2] * r1[3] / (m1[2] * m1[3])))
     res["rows"] = rows
+    res["load"].append(os.getloadavg()[0])
     with open(os.path.join(a.data, "mitsuba_%s.csv" % kind), "w") as f:
         f.write("renderer,spp,run,seconds,relmse\n")
         for who, spp, run, t, e in raw:
@@ -465,6 +466,11 @@ def write_doc(results, a, cpu):
                  a.threads, cpu, MITSUBA_VERSION, VARIANT, dr.__version__,
                  os.path.basename(a.llvm or "libLLVM"),
                  a.threads, a.runs))
+        f.write("The renderers take turns at every rung (./r, Mitsuba, ./r, ...), so that "
+                "other work on the machine meets both alike; the 1-minute load average at the "
+                "start and the end of each box was %s (%d cores).\n\n" %
+                (", ".join("%s %.1f / %.1f" % (r["kind"], r["load"][0], r["load"][-1])
+                           for r in results), a.threads))
         f.write("**The scenes** are the project's area-lit Cornell box (`tools/mk3ds.py`'s "
                 "`cornell(True)`, as in `scenes/cornell_area`), %dx%d, built for both "
                 "renderers from the same Python numbers: *diffuse* is the walls and the tall "
@@ -496,24 +502,42 @@ def write_doc(results, a, cpu):
                 "+ 0.01), on linear values (`./r` writes OpenEXR half floats here).\n\n" %
                 (a.ref_spp, ", ".join(str(s) for s in a.ladder)))
         f.write("## Do they render the same image?\n\n"
-                "| box | triangles | reference s: ./r | Mitsuba | mean: ./r | Mitsuba | "
-                "relMSE between the two | the reference's own (a quarter) | share of it in "
-                "the worst 1 % of pixels |\n|---|---|---|---|---|---|---|---|---|\n")
+                "If both renderers converge to the same image, the relMSE of the one "
+                "reference against the other is the sum of their own errors, noise alone; "
+                "*from noise alone* is that sum as the ladder predicts it (each renderer's "
+                "relMSE at its top rung, less the reference's own, times the top rung's "
+                "samples over the reference's).  A relMSE between the two well above it "
+                "would be a difference in what they render.\n\n"
+                "| box | triangles | reference s: ./r | Mitsuba | image mean: ./r | Mitsuba | "
+                "relMSE between the two | from noise alone | the reference's own (a quarter) "
+                "|\n|---|---|---|---|---|---|---|---|---|\n")
         for r in results:
-            f.write("| %s | %d | %.1f | %.1f | %.5f | %.5f | %.3g | %.3g | %.2f |\n" %
+            top = max(x[1] for x in r["rows"])
+            noise = sum(max(0.0, x[3] - r["ref_err"]) * top / a.ref_spp
+                        for x in r["rows"] if x[1] == top)
+            f.write("| %s | %d | %.1f | %.1f | %.5f | %.5f | %.3g | %.3g | %.3g |\n" %
                     (r["kind"], r["triangles"], r["ref_time"][0], r["ref_time"][1],
-                     r["mean"][0], r["mean"][1], r["agree"], r["ref_err"], r["worst1"]))
+                     r["mean"][0], r["mean"][1], r["agree"], noise, r["ref_err"]))
         g = [r for r in results if "dielectric" in r]
         if g:
-            e, mean, own, _ = g[0]["dielectric"]
-            f.write("\nWith Mitsuba's own `dielectric` (int_ior 1.5, Fresnel reflection, the "
-                    "1/eta^2 of radiance) instead of the refractor, %d paths per pixel: "
-                    "relMSE %.3g against the glass box's reference (the refractor's own "
-                    "%d-path render: %.3g), image mean %.5f.  So the two glasses differ "
+            r = g[0]
+            e, mean, _, _ = r["dielectric"]
+            top = max(x[1] for x in r["rows"])
+            em = [x[3] for x in r["rows"] if x[0] == "mitsuba" and x[1] == top][0]
+            # what a render of the refractor would show at that sample count
+            noise = (em - r["ref_err"]) * top / (a.ref_spp // 2) + r["ref_err"]
+            f.write("\nWith Mitsuba's own `dielectric` (int_ior 1.5: Fresnel reflection, and "
+                    "the 1/eta^2 of radiance) instead of the refractor, %d paths per pixel: "
+                    "relMSE %.3g against the glass box's reference, where noise alone would "
+                    "give about %.3g; image mean %.5f against %.5f.  So the two glasses differ "
                     "measurably: `./r` reflects nothing at a glass surface (kt 1 refracts all "
                     "of it), Mitsuba's reflects 4 %% at normal incidence and all of it at "
                     "grazing angles.  The 1/eta^2 itself cancels here: every path that enters "
-                    "the sphere leaves it again.\n" % (a.ref_spp // 2, e, a.ref_spp, own, mean))
+                    "the sphere leaves it again.  The other conventions checked agree "
+                    "(the tables above): the area light's radiance M/pi from its front only, "
+                    "the light's own kd 1, two-sided surfaces, the camera's horizontal field "
+                    "of view, linear values.\n" %
+                    (a.ref_spp // 2, e, noise, mean, 0.5 * sum(r["mean"])))
         f.write("\n## relMSE x time\n\n"
                 "Per box and rung: seconds and relMSE of each renderer, and the ratio of "
                 "their relMSE x time (`./r` over Mitsuba; below 1 is `./r` ahead: for an "
@@ -544,18 +568,23 @@ def write_doc(results, a, cpu):
             good = [q for (spp, q), (_, _, _, e) in zip(eq_spp, rr) if e > 3 * r["ref_err"]
                     and spp >= 4]
             gerr = [x[3] for spp, *x in eq_err if x[0] > 3 * r["ref_err"] and spp >= 4]
+            tr = [x[2] / y[2] for x, y in zip(rr, mm) if x[1] >= 4]
+            er = [x[3] / y[3] for x, y in zip(rr, mm) if x[1] >= 4]
             summary.append((r["kind"], lo_hi(good), lo_hi(gerr),
                             statistics.median(good) if good else float("nan"),
-                            statistics.median(gerr) if gerr else float("nan")))
+                            statistics.median(gerr) if gerr else float("nan"),
+                            statistics.median(tr), statistics.median(er)))
         f.write("## Summary\n\n"
                 "relMSE x time, `./r` over Mitsuba, over the rungs from 4 paths per pixel "
                 "whose relMSE is at least 3x the reference's own (below that the reference's "
                 "noise, not the renderer's, is measured; at 1-2 paths fixed costs per frame "
                 "weigh most); the issue's goal is 1 or less on every box.\n\n"
-                "| box | at equal samples | median | at equal error | median |\n"
-                "|---|---|---|---|---|\n")
-        for kind, s1, s2, m1, m2 in summary:
-            f.write("| %s | %s | %.2f | %s | %.2f |\n" % (kind, s1, m1, s2, m2))
+                "| box | at equal samples | median | at equal error | median | time at equal "
+                "samples (median) | relMSE at equal samples (median) |\n"
+                "|---|---|---|---|---|---|---|\n")
+        for kind, s1, s2, m1, m2, tr, er in summary:
+            f.write("| %s | %s | %.2f | %s | %.2f | %.2fx | %.2fx |\n" %
+                    (kind, s1, m1, s2, m2, tr, er))
         f.write("\nThe data: `doc/data/mitsuba_<box>.csv` (every run: renderer, spp, run, "
                 "seconds, relMSE) and `.dat` (the medians the plots show).\n")
     return summary
@@ -627,7 +656,7 @@ def main():
                                "date": a.date, "llvm": a.llvm, "results": results}, f, indent=1)
     for r in results:
         plot(r, a, "")
-    for kind, s1, s2, m1, m2 in write_doc(results, a, cpu):
+    for kind, s1, s2, m1, m2, _, _ in write_doc(results, a, cpu):
         log("%-8s relMSE x time ./r / Mitsuba: equal samples %s (median %.2f), equal error %s "
             "(median %.2f)" % (kind, s1, m1, s2, m2))
     log("wrote %s" % a.out)
