@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "fio.h"
+#include "tds_chunks.h"
 
 #define MAX_DEPTH 24
 /* a coordinate beyond this is taken as damage, not as geometry: it leaves
@@ -31,38 +32,17 @@ typedef struct {
     int scanning;         /* a first look over chunks that are read again: no warnings */
 } rdr;
 
-static const uint16_t known_ids[] = {
-    0x0000, 0x0002, 0x0005, 0x0010, 0x0011, 0x0012, 0x0013, 0x0030, 0x0031, 0x0100, 0x1100,
-    0x1101, 0x1200, 0x1201, 0x1300, 0x1301, 0x1400, 0x1410, 0x1420, 0x1430, 0x1440, 0x1450,
-    0x1460, 0x1500, 0x2100, 0x2200, 0x2201, 0x2210, 0x2300, 0x2301, 0x2302, 0x2303, 0x2310,
-    0x2D2D, 0x2D3D, 0x3000, 0x3D3D, 0x3D3E, 0x3DAA, 0x3DFF, 0x4000, 0x4010, 0x4011, 0x4012,
-    0x4013, 0x4014, 0x4015, 0x4016, 0x4017, 0x4100, 0x4110, 0x4111, 0x4120, 0x4130, 0x4140,
-    0x4150, 0x4160, 0x4165, 0x4170, 0x4190, 0x4600, 0x4610, 0x4620, 0x4625, 0x4627, 0x4630,
-    0x4641, 0x4650, 0x4651, 0x4652, 0x4653, 0x4654, 0x4656, 0x4657, 0x4658, 0x4659, 0x465A,
-    0x465B, 0x4700, 0x4710, 0x4720, 0x4D4D, 0x7001, 0x7011, 0x7012, 0x7020, 0xA000, 0xA010,
-    0xA020, 0xA030, 0xA040, 0xA041, 0xA050, 0xA052, 0xA053, 0xA080, 0xA081, 0xA082, 0xA083,
-    0xA084, 0xA085, 0xA087, 0xA088, 0xA08A, 0xA08C, 0xA08E, 0xA100, 0xA200, 0xA204, 0xA210,
-    0xA220, 0xA230, 0xA240, 0xA250, 0xA300, 0xA310, 0xA320, 0xA321, 0xA322, 0xA324, 0xA325,
-    0xA326, 0xA328, 0xA32A, 0xA32C, 0xA32E, 0xA330, 0xA332, 0xA334, 0xA336, 0xA338, 0xA33A,
-    0xA33C, 0xA33D, 0xA33E, 0xA340, 0xA342, 0xA344, 0xA346, 0xA348, 0xA34A, 0xA34C, 0xA351,
-    0xA353, 0xA354, 0xA356, 0xA358, 0xA35A, 0xA35C, 0xA360, 0xA362, 0xA364, 0xA366, 0xA368,
-    0xAFFF, 0xB000, 0xB001, 0xB002, 0xB003, 0xB004, 0xB005, 0xB006, 0xB007, 0xB008, 0xB009,
-    0xB00A, 0xB010, 0xB011, 0xB013, 0xB014, 0xB015, 0xB020, 0xB021, 0xB022, 0xB023, 0xB024,
-    0xB025, 0xB026, 0xB027, 0xB028, 0xB029, 0xB030, 0xC23D};
-
+/* the ids of tds_chunks.h: read, or known to be skipped without a word */
 static int is_known(uint16_t id)
 {
-    size_t lo = 0, hi = sizeof known_ids / sizeof known_ids[0];
-    while (lo < hi) {
-        size_t mid = (lo + hi) / 2;
-        if (known_ids[mid] == id)
-            return 1;
-        if (known_ids[mid] < id)
-            lo = mid + 1;
-        else
-            hi = mid;
+    switch (id) {
+#define KNOWN(name, value) case TDS_##name:
+        TDS_CHUNKS(KNOWN)
+#undef KNOWN
+        return 1;
+    default:
+        return 0;
     }
-    return 0;
 }
 
 static void skip_chunk(rdr *r, uint16_t id, size_t at)
@@ -249,14 +229,14 @@ static int rd_color(rdr *r, const chunk *pc, int depth, double rgb[3])
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0x0010:
-        case 0x0013:
+        case TDS_COLOR_F:
+        case TDS_LIN_COLOR_F:
             for (i = 0; i < 3; i++)
                 if (rdf(r, &p, c.end, &v[i], "colour component"))
                     return -1;
             break;
-        case 0x0011:
-        case 0x0012:
+        case TDS_COLOR_24:
+        case TDS_LIN_COLOR_24:
             if (need(r, p, c.end, 3, "24-bit colour"))
                 return -1;
             for (i = 0; i < 3; i++)
@@ -266,7 +246,7 @@ static int rd_color(rdr *r, const chunk *pc, int depth, double rgb[3])
             skip_chunk(r, c.id, c.at);
             continue;
         }
-        if (c.id == 0x0012 || c.id == 0x0013) {
+        if (c.id == TDS_LIN_COLOR_24 || c.id == TDS_LIN_COLOR_F) {
             have_lin = 1;
         } else if (have_lin) {
             continue;
@@ -293,12 +273,12 @@ static int rd_pct(rdr *r, const chunk *pc, int depth, double *out)
         size_t p = c.body;
         if (deep(r, &c, depth))
             return -1;
-        if (c.id == 0x0030) {
+        if (c.id == TDS_INT_PERCENTAGE) {
             uint16_t v;
             if (rd16(r, &p, c.end, &v, "percentage"))
                 return -1;
             *out = (int16_t)v / 100.0;
-        } else if (c.id == 0x0031) {
+        } else if (c.id == TDS_FLOAT_PERCENTAGE) {
             double v;
             if (rdf(r, &p, c.end, &v, "percentage"))
                 return -1;
@@ -324,46 +304,46 @@ static int rd_map(rdr *r, const chunk *pc, int depth, tds_map *m)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0x0030:
+        case TDS_INT_PERCENTAGE:
             if (rd16(r, &p, c.end, &w, "map amount"))
                 return -1;
             m->amount = (int16_t)w / 100.0;
             break;
-        case 0x0031:
+        case TDS_FLOAT_PERCENTAGE:
             if (rdf(r, &p, c.end, &m->amount, "map amount"))
                 return -1;
             m->amount /= 100.0;
             break;
-        case 0xA300:
+        case TDS_MAT_MAPNAME:
             if (rdstr(r, &p, c.end, m->file, sizeof m->file, "map file name"))
                 return -1;
             break;
-        case 0xA351:
+        case TDS_MAT_MAP_TILING:
             if (rd16(r, &p, c.end, &w, "map tiling"))
                 return -1;
             m->tiling = w;
             break;
-        case 0xA353:
+        case TDS_MAT_MAP_TEXBLUR:
             if (rdf(r, &p, c.end, &m->blur, "map blur"))
                 return -1;
             break;
-        case 0xA354:
+        case TDS_MAT_MAP_USCALE:
             if (rdf(r, &p, c.end, &m->u_scale, "map u scale"))
                 return -1;
             break;
-        case 0xA356:
+        case TDS_MAT_MAP_VSCALE:
             if (rdf(r, &p, c.end, &m->v_scale, "map v scale"))
                 return -1;
             break;
-        case 0xA358:
+        case TDS_MAT_MAP_UOFFSET:
             if (rdf(r, &p, c.end, &m->u_offset, "map u offset"))
                 return -1;
             break;
-        case 0xA35A:
+        case TDS_MAT_MAP_VOFFSET:
             if (rdf(r, &p, c.end, &m->v_offset, "map v offset"))
                 return -1;
             break;
-        case 0xA35C:
+        case TDS_MAT_MAP_ANG:
             if (rdf(r, &p, c.end, &m->rotation, "map rotation"))
                 return -1;
             break;
@@ -399,55 +379,55 @@ static int rd_material(rdr *r, const chunk *pc, int depth)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0xA000:
+        case TDS_MAT_NAME:
             if (rdstr(r, &q, c.end, m->name, sizeof m->name, "material name"))
                 return -1;
             break;
-        case 0xA010:
+        case TDS_MAT_AMBIENT:
             if (rd_color(r, &c, depth + 1, m->ambient))
                 return -1;
             break;
-        case 0xA020:
+        case TDS_MAT_DIFFUSE:
             if (rd_color(r, &c, depth + 1, m->diffuse))
                 return -1;
             break;
-        case 0xA030:
+        case TDS_MAT_SPECULAR:
             if (rd_color(r, &c, depth + 1, m->specular))
                 return -1;
             break;
-        case 0xA040:
+        case TDS_MAT_SHININESS:
             if (rd_pct(r, &c, depth + 1, &m->shininess))
                 return -1;
             break;
-        case 0xA041:
+        case TDS_MAT_SHIN2PCT:
             if (rd_pct(r, &c, depth + 1, &m->shin_strength))
                 return -1;
             break;
-        case 0xA050:
+        case TDS_MAT_TRANSPARENCY:
             if (rd_pct(r, &c, depth + 1, &m->transparency))
                 return -1;
             break;
-        case 0xA080:
+        case TDS_MAT_SELF_ILLUM:
             selfflag = 1;
             break;
-        case 0xA084:
+        case TDS_MAT_SELF_ILPCT:
             if (rd_pct(r, &c, depth + 1, &m->self_illum))
                 return -1;
             have_selfpct = 1;
             break;
-        case 0xA081:
+        case TDS_MAT_TWO_SIDE:
             m->two_sided = 1;
             break;
-        case 0xA100:
+        case TDS_MAT_SHADING:
             if (rd16(r, &q, c.end, &w, "shading"))
                 return -1;
             m->shading = w;
             break;
-        case 0xA200:
+        case TDS_MAT_TEXMAP:
             if (rd_map(r, &c, depth + 1, &m->tex1))
                 return -1;
             break;
-        case 0xA220:
+        case TDS_MAT_REFLMAP:
             if (rd_map(r, &c, depth + 1, &m->refl))
                 return -1;
             break;
@@ -502,7 +482,7 @@ static int rd_faces(rdr *r, const chunk *pc, int depth, tds_mesh *m)
         size_t q = c.body;
         if (deep(r, &c, depth))
             return -1;
-        if (c.id == 0x4130) {
+        if (c.id == TDS_MSH_MAT_GROUP) {
             char name[TDS_NAME_MAX];
             uint16_t cnt, fi;
             uint32_t j;
@@ -526,7 +506,7 @@ static int rd_faces(rdr *r, const chunk *pc, int depth, tds_mesh *m)
                 m->faces[fi].material = r->ngname;
             }
             r->ngname++;
-        } else if (c.id == 0x4150) {
+        } else if (c.id == TDS_SMOOTH_GROUP) {
             if (need(r, q, c.end, (size_t)n * 4, "smoothing groups"))
                 return -1;
             for (i = 0; i < n; i++, q += 4)
@@ -563,7 +543,7 @@ static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int 
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0x4110:
+        case TDS_POINT_ARRAY:
             if (m->verts)
                 return err_set(r->e, "%s: byte %zu: mesh '%s' has a second vertex list",
                                r->name, c.at, m->name);
@@ -585,11 +565,11 @@ static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int 
                     m->verts[i][j] = (float)v;
                 }
             break;
-        case 0x4120:
+        case TDS_FACE_ARRAY:
             if (rd_faces(r, &c, depth + 1, m))
                 return -1;
             break;
-        case 0x4140:
+        case TDS_TEX_VERTS:
             if (rd16(r, &q, c.end, &n, "texture coordinate count") ||
                 need(r, q, c.end, (size_t)n * 8, "texture coordinates"))
                 return -1;
@@ -612,7 +592,7 @@ static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int 
                     m->uv[i][j] = (float)v;
                 }
             break;
-        case 0x4160: {
+        case TDS_MESH_MATRIX: {
             /* four columns of three floats: x, y, z axes and the origin */
             int col, row;
             m->local = mx_identity();
@@ -623,7 +603,7 @@ static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int 
             m->has_local = 1;
             break;
         }
-        case 0x4165:
+        case TDS_MESH_COLOR:
             if (need(r, q, c.end, 1, "mesh colour"))
                 return -1;
             m->color = r->d[q];
@@ -671,7 +651,7 @@ static int rd_camera(rdr *r, const chunk *pc, int depth, const char *name, int h
         size_t q = c.body;
         if (deep(r, &c, depth))
             return -1;
-        if (c.id == 0x4720) {
+        if (c.id == TDS_CAM_RANGES) {
             if (rdf(r, &q, c.end, &cam->near_range, "camera near range") ||
                 rdf(r, &q, c.end, &cam->far_range, "camera far range"))
                 return -1;
@@ -705,10 +685,10 @@ static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0x0010:
-        case 0x0011:
-        case 0x0012:
-        case 0x0013: {
+        case TDS_COLOR_F:
+        case TDS_COLOR_24:
+        case TDS_LIN_COLOR_24:
+        case TDS_LIN_COLOR_F: {
             /* the light's colour is a bare colour chunk: read it as the only
              * child of a pseudo-parent spanning just this chunk */
             chunk wrap;
@@ -720,25 +700,25 @@ static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
                 return -1;
             break;
         }
-        case 0x4620:
+        case TDS_DL_OFF:
             l->off = 1;
             break;
-        case 0x4625:
+        case TDS_DL_ATTENUATE:
             l->attenuate = 1;
             break;
-        case 0x465B:
+        case TDS_DL_MULTIPLIER:
             if (rdf(r, &q, c.end, &l->multiplier, "light multiplier"))
                 return -1;
             break;
-        case 0x4659:
+        case TDS_DL_INNER_RANGE:
             if (rdf(r, &q, c.end, &l->inner_range, "light inner range"))
                 return -1;
             break;
-        case 0x465A:
+        case TDS_DL_OUTER_RANGE:
             if (rdf(r, &q, c.end, &l->outer_range, "light outer range"))
                 return -1;
             break;
-        case 0x4610: {
+        case TDS_DL_SPOTLIGHT: {
             size_t sp;
             chunk s;
             int ks;
@@ -752,7 +732,7 @@ static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
                 size_t t = s.body;
                 if (deep(r, &s, depth + 1))
                     return -1;
-                if (s.id == 0x4656) {
+                if (s.id == TDS_DL_SPOT_ROLL) {
                     if (rdf(r, &t, s.end, &l->roll, "spot roll"))
                         return -1;
                 } else {
@@ -783,7 +763,7 @@ static int rd_object(rdr *r, const chunk *pc, int depth)
      * (quietly: what this walk meets, the next one says) */
     r->scanning = 1;
     while ((k = next_chunk(r, &pos, pc->end, &c)) > 0)
-        if (c.id == 0x4010)
+        if (c.id == TDS_OBJ_HIDDEN)
             hidden = 1;
     r->scanning = 0;
     if (k < 0)
@@ -794,16 +774,16 @@ static int rd_object(rdr *r, const chunk *pc, int depth)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0x4100:
+        case TDS_N_TRI_OBJECT:
             rc = rd_trimesh(r, &c, depth + 1, name, hidden);
             break;
-        case 0x4700:
+        case TDS_N_CAMERA:
             rc = rd_camera(r, &c, depth + 1, name, hidden);
             break;
-        case 0x4600:
+        case TDS_N_DIRECT_LIGHT:
             rc = rd_light(r, &c, depth + 1, name);
             break;
-        case 0x4010:
+        case TDS_OBJ_HIDDEN:
             break;
         default:
             skip_chunk(r, c.id, c.at);
@@ -826,23 +806,23 @@ static int rd_mdata(rdr *r, const chunk *pc, int depth)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0x0100:
+        case TDS_MASTER_SCALE:
             rc = rdf(r, &q, c.end, &f->master_scale, "master scale");
             break;
-        case 0x2100:
+        case TDS_AMBIENT_LIGHT:
             rc = rd_color(r, &c, depth + 1, f->ambient);
             break;
-        case 0x1200:
+        case TDS_SOLID_BGND:
             rc = rd_color(r, &c, depth + 1, f->background);
             f->has_background = 1;
             break;
-        case 0x1201:
+        case TDS_USE_SOLID_BGND:
             f->use_background = 1;
             break;
-        case 0xAFFF:
+        case TDS_MAT_ENTRY:
             rc = rd_material(r, &c, depth + 1);
             break;
-        case 0x4000:
+        case TDS_NAMED_OBJECT:
             rc = rd_object(r, &c, depth + 1);
             break;
         default:
@@ -1010,12 +990,12 @@ static int rd_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0xB030:
+        case TDS_NODE_ID:
             rc = rd16(r, &q, c.end, &w, "node id");
             if (!rc)
                 nd->id = w;
             break;
-        case 0xB010:
+        case TDS_NODE_HDR:
             rc = rdstr(r, &q, c.end, nd->name, sizeof nd->name, "node name") ||
                  rd16(r, &q, c.end, &nd->flags1, "node flags") ||
                  rd16(r, &q, c.end, &nd->flags2, "node flags") ||
@@ -1023,40 +1003,40 @@ static int rd_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
             if (!rc)
                 nd->parent_id = w == 0xFFFF ? -1 : w;
             break;
-        case 0xB011:
+        case TDS_INSTANCE_NAME:
             rc = rdstr(r, &q, c.end, nd->instance, sizeof nd->instance, "instance name");
             break;
-        case 0xB013:
+        case TDS_PIVOT:
             rc = rdvec(r, &q, c.end, &nd->pivot, "pivot");
             nd->has_pivot = 1;
             break;
-        case 0xB020:
+        case TDS_POS_TRACK_TAG:
             rc = rd_track(r, &c, &nd->pos, TDS_TRACK_VEC3, nd->name);
             break;
-        case 0xB021:
+        case TDS_ROT_TRACK_TAG:
             if (type == TDS_NODE_OBJECT)
                 rc = rd_track(r, &c, &nd->rot, TDS_TRACK_ROT, nd->name);
             break;
-        case 0xB022:
+        case TDS_SCL_TRACK_TAG:
             if (type == TDS_NODE_OBJECT)
                 rc = rd_track(r, &c, &nd->scl, TDS_TRACK_VEC3, nd->name);
             break;
-        case 0xB023:
+        case TDS_FOV_TRACK_TAG:
             rc = rd_track(r, &c, &nd->fov, TDS_TRACK_FLOAT, nd->name);
             break;
-        case 0xB024:
+        case TDS_ROLL_TRACK_TAG:
             rc = rd_track(r, &c, &nd->roll, TDS_TRACK_FLOAT, nd->name);
             break;
-        case 0xB025:
+        case TDS_COL_TRACK_TAG:
             rc = rd_track(r, &c, &nd->col, TDS_TRACK_VEC3, nd->name);
             break;
-        case 0xB027:
+        case TDS_HOT_TRACK_TAG:
             rc = rd_track(r, &c, &nd->hot, TDS_TRACK_FLOAT, nd->name);
             break;
-        case 0xB028:
+        case TDS_FALL_TRACK_TAG:
             rc = rd_track(r, &c, &nd->fall, TDS_TRACK_FLOAT, nd->name);
             break;
-        case 0xB029:
+        case TDS_HIDE_TRACK_TAG:
             rc = rd_track(r, &c, &nd->hide, TDS_TRACK_BOOL, nd->name);
             break;
         default:
@@ -1084,14 +1064,14 @@ static int rd_kfdata(rdr *r, const chunk *pc, int depth)
         if (deep(r, &c, depth))
             return -1;
         switch (c.id) {
-        case 0xB00A:
+        case TDS_KFHDR:
             rc = rd16(r, &q, c.end, &w, "keyframer revision") ||
                  rdstr(r, &q, c.end, name, sizeof name, "keyframer file name") ||
                  rd32(r, &q, c.end, &a, "animation length");
             if (!rc)
                 f->anim_length = (int32_t)a;
             break;
-        case 0xB008:
+        case TDS_KFSEG:
             rc = rd32(r, &q, c.end, &a, "segment start") || rd32(r, &q, c.end, &b, "segment end");
             if (!rc) {
                 f->seg_first = (int32_t)a;
@@ -1099,32 +1079,32 @@ static int rd_kfdata(rdr *r, const chunk *pc, int depth)
                 f->has_segment = 1;
             }
             break;
-        case 0xB009:
+        case TDS_KFCURTIME:
             rc = rd32(r, &q, c.end, &a, "current time");
             if (!rc) {
                 f->current_frame = (int32_t)a / 160.0; /* ticks of 1/160 frame */
                 f->has_current_frame = 1;
             }
             break;
-        case 0xB001:
+        case TDS_AMBIENT_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_AMBIENT);
             break;
-        case 0xB002:
+        case TDS_OBJECT_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_OBJECT);
             break;
-        case 0xB003:
+        case TDS_CAMERA_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_CAMERA);
             break;
-        case 0xB004:
+        case TDS_TARGET_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_TARGET);
             break;
-        case 0xB005:
+        case TDS_LIGHT_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_LIGHT);
             break;
-        case 0xB006:
+        case TDS_L_TARGET_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_LIGHT_TARGET);
             break;
-        case 0xB007:
+        case TDS_SPOTLIGHT_NODE_TAG:
             rc = rd_node(r, &c, depth + 1, TDS_NODE_SPOT);
             break;
         default:
@@ -1352,7 +1332,7 @@ int tds_load_mem(const void *data, size_t size, const char *name, tds_file **out
     {
         const uint8_t *b = data;
         unsigned id = (unsigned)(b[0] | (b[1] << 8));
-        if (id != 0x4D4D)
+        if (id != TDS_M3DMAGIC)
             return err_set(e, "%s: byte 0: not a 3DS file (first chunk 0x%04X, expected 0x4D4D)",
                            name, id);
     }
@@ -1374,15 +1354,15 @@ int tds_load_mem(const void *data, size_t size, const char *name, tds_file **out
         size_t p = c.body;
         chunk s;
         int ks;
-        if (c.id != 0x4D4D) {
+        if (c.id != TDS_M3DMAGIC) {
             err_warn(e, "%s: byte %zu: data after the main chunk ignored", name, c.at);
             break;
         }
         seen_main = 1;
         while ((ks = next_chunk(r, &p, c.end, &s)) > 0) {
-            if (s.id == 0x3D3D)
+            if (s.id == TDS_MDATA)
                 rc = rd_mdata(r, &s, 2);
-            else if (s.id == 0xB000)
+            else if (s.id == TDS_KFDATA)
                 rc = rd_kfdata(r, &s, 2);
             else
                 skip_chunk(r, s.id, s.at);

@@ -14,6 +14,7 @@
 #include <time.h>
 
 #include "tds.h"
+#include "tds_chunks.h"
 #include "util.h"
 
 static int nwarn_seen;
@@ -138,20 +139,24 @@ static long data_before_children(const unsigned char *d, size_t at, size_t end, 
 {
     size_t p = at + 6;
     switch (id) {
-    case 0x4D4D: case 0x3D3D: case 0xAFFF: case 0x4100: case 0xB000: case 0xB001: case 0xB002:
-    case 0xB003: case 0xB004: case 0xB005: case 0xB006: case 0xB007: case 0xA200: case 0xA220:
-    case 0xA010: case 0xA020: case 0xA030: case 0xA040: case 0xA041: case 0xA050: case 0x1200:
-    case 0x2100:
+    case TDS_M3DMAGIC: case TDS_MDATA: case TDS_MAT_ENTRY: case TDS_N_TRI_OBJECT: case TDS_KFDATA:
+    case TDS_AMBIENT_NODE_TAG: case TDS_OBJECT_NODE_TAG:
+    case TDS_CAMERA_NODE_TAG: case TDS_TARGET_NODE_TAG: case TDS_LIGHT_NODE_TAG:
+    case TDS_L_TARGET_NODE_TAG: case TDS_SPOTLIGHT_NODE_TAG: case TDS_MAT_TEXMAP:
+    case TDS_MAT_REFLMAP:
+    case TDS_MAT_AMBIENT: case TDS_MAT_DIFFUSE: case TDS_MAT_SPECULAR: case TDS_MAT_SHININESS:
+    case TDS_MAT_SHIN2PCT: case TDS_MAT_TRANSPARENCY: case TDS_SOLID_BGND:
+    case TDS_AMBIENT_LIGHT:
         return 0;
-    case 0x4000:
+    case TDS_NAMED_OBJECT:
         while (p < end && d[p])
             p++;
         return (long)(p + 1 - (at + 6));
-    case 0x4120:
+    case TDS_FACE_ARRAY:
         return p + 2 <= end ? 2 + 8L * (d[p] | (d[p + 1] << 8)) : -1;
-    case 0x4600:
+    case TDS_N_DIRECT_LIGHT:
         return 12;
-    case 0x4700:
+    case TDS_N_CAMERA:
         return 32;
     default:
         return -1;
@@ -345,14 +350,14 @@ static void two_node_cycle(ut_buf *b)
 {
     int i;
     memset(b, 0, sizeof *b);
-    ut_open(b, 0x4D4D);
-    ut_open(b, 0xB000);
+    ut_open(b, TDS_M3DMAGIC);
+    ut_open(b, TDS_KFDATA);
     for (i = 0; i < 2; i++) {
-        ut_open(b, 0xB002);
-        ut_open(b, 0xB030);
+        ut_open(b, TDS_OBJECT_NODE_TAG);
+        ut_open(b, TDS_NODE_ID);
         ut_u16(b, (unsigned)i);
         ut_close(b);
-        ut_open(b, 0xB010);
+        ut_open(b, TDS_NODE_HDR);
         ut_str(b, "$$$DUMMY");
         ut_u16(b, 0);
         ut_u16(b, 0);
@@ -421,8 +426,8 @@ START_TEST(local_damage_warns)
     ut_free(&b);
     /* an unknown chunk, twice: one warning, and the scene loads */
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     ut_open(&b, 0x9999);
     ut_u32(&b, 1);
     ut_close(&b);
@@ -472,23 +477,23 @@ static void faults_scene(ut_buf *b, int stray, uint32_t nkeys, int32_t first, in
     uint32_t i;
     int k;
     memset(b, 0, sizeof *b);
-    ut_open(b, 0x4D4D);
-    ut_open(b, 0x3D3D);
-    ut_open(b, 0x4000);
+    ut_open(b, TDS_M3DMAGIC);
+    ut_open(b, TDS_MDATA);
+    ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, "Tri");
     ut_triangle(b, NULL);
     for (k = 0; k < stray; k++)
         ut_u8(b, 0);
     ut_close(b);
     ut_close(b);
-    ut_open(b, 0xB000);
-    ut_open(b, 0xB008);
+    ut_open(b, TDS_KFDATA);
+    ut_open(b, TDS_KFSEG);
     ut_u32(b, (uint32_t)first);
     ut_u32(b, (uint32_t)last);
     ut_close(b);
-    ut_open(b, 0xB002);
+    ut_open(b, TDS_OBJECT_NODE_TAG);
     ut_node_header(b, "Tri");
-    ut_open(b, 0xB020);
+    ut_open(b, TDS_POS_TRACK_TAG);
     ut_u16(b, 0);
     ut_u32(b, 0);
     ut_u32(b, 0);

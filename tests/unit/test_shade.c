@@ -15,15 +15,16 @@
 #include "render.h"
 #include "scene.h"
 #include "shade.h"
+#include "tds_chunks.h"
 #include "util.h"
 
 static void quad(ut_buf *b, const float v[4][3], const char *name, const char *mat)
 {
     int i;
-    ut_open(b, 0x4000);
+    ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, name);
-    ut_open(b, 0x4100);
-    ut_open(b, 0x4110);
+    ut_open(b, TDS_N_TRI_OBJECT);
+    ut_open(b, TDS_POINT_ARRAY);
     ut_u16(b, 4);
     for (i = 0; i < 4; i++) {
         ut_f32(b, v[i][0]);
@@ -31,7 +32,7 @@ static void quad(ut_buf *b, const float v[4][3], const char *name, const char *m
         ut_f32(b, v[i][2]);
     }
     ut_close(b);
-    ut_open(b, 0x4120);
+    ut_open(b, TDS_FACE_ARRAY);
     ut_u16(b, 2);
     ut_u16(b, 0);
     ut_u16(b, 1);
@@ -41,7 +42,7 @@ static void quad(ut_buf *b, const float v[4][3], const char *name, const char *m
     ut_u16(b, 2);
     ut_u16(b, 3);
     ut_u16(b, 0);
-    ut_open(b, 0x4130);
+    ut_open(b, TDS_MSH_MAT_GROUP);
     ut_str(b, mat);
     ut_u16(b, 2);
     ut_u16(b, 0);
@@ -54,13 +55,13 @@ static void quad(ut_buf *b, const float v[4][3], const char *name, const char *m
 
 static void material_rgb(ut_buf *b, const char *name, float grey)
 {
-    ut_open(b, 0xAFFF);
-    ut_open(b, 0xA000);
+    ut_open(b, TDS_MAT_ENTRY);
+    ut_open(b, TDS_MAT_NAME);
     ut_str(b, name);
     ut_close(b);
     if (grey >= 0) {
-        ut_open(b, 0xA020);
-        ut_open(b, 0x0010);
+        ut_open(b, TDS_MAT_DIFFUSE);
+        ut_open(b, TDS_COLOR_F);
         ut_f32(b, grey);
         ut_f32(b, grey);
         ut_f32(b, grey);
@@ -74,9 +75,9 @@ static void material(ut_buf *b, const char *name) { material_rgb(b, name, -1); }
 
 static void camera(ut_buf *b, float px, float py, float pz, float tx, float ty, float tz)
 {
-    ut_open(b, 0x4000);
+    ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, "Cam");
-    ut_open(b, 0x4700);
+    ut_open(b, TDS_N_CAMERA);
     ut_f32(b, px);
     ut_f32(b, py);
     ut_f32(b, pz);
@@ -96,23 +97,23 @@ static void plane_scene(ut_buf *b, double h, int spot)
 {
     static const float v[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
     memset(b, 0, sizeof *b);
-    ut_open(b, 0x4D4D);
-    ut_open(b, 0x3D3D);
+    ut_open(b, TDS_M3DMAGIC);
+    ut_open(b, TDS_MDATA);
     material_rgb(b, "Grey", 0.5f);
     quad(b, v, "Plane", "Grey");
-    ut_open(b, 0x4000);
+    ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, "Lamp");
-    ut_open(b, 0x4600);
+    ut_open(b, TDS_N_DIRECT_LIGHT);
     ut_f32(b, 0);
     ut_f32(b, 0);
     ut_f32(b, (float)h);
-    ut_open(b, 0x0010);
+    ut_open(b, TDS_COLOR_F);
     ut_f32(b, 1);
     ut_f32(b, 0.5f);
     ut_f32(b, 0.25f);
     ut_close(b);
     if (spot) { /* straight down, hotspot 40, falloff 60 degrees (full cones) */
-        ut_open(b, 0x4610);
+        ut_open(b, TDS_DL_SPOTLIGHT);
         ut_f32(b, 0);
         ut_f32(b, 0);
         ut_f32(b, 0);
@@ -281,8 +282,8 @@ START_TEST(ray_weight_cutoff_bounds_the_tree)
     FILE *fp;
     int i;
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     material(&b, "Half");
     quad(&b, lo, "Low", "Half");
     quad(&b, hi, "High", "Half");
@@ -429,30 +430,30 @@ static void material_spec(ut_buf *b, const char *name, const float kd[3], const 
                           int strength, const char *tex)
 {
     int k;
-    ut_open(b, 0xAFFF);
-    ut_open(b, 0xA000);
+    ut_open(b, TDS_MAT_ENTRY);
+    ut_open(b, TDS_MAT_NAME);
     ut_str(b, name);
     ut_close(b);
-    ut_open(b, 0xA020);
-    ut_open(b, 0x0010);
+    ut_open(b, TDS_MAT_DIFFUSE);
+    ut_open(b, TDS_COLOR_F);
     for (k = 0; k < 3; k++)
         ut_f32(b, kd[k]);
     ut_close(b);
     ut_close(b);
-    ut_open(b, 0xA030);
-    ut_open(b, 0x0010);
+    ut_open(b, TDS_MAT_SPECULAR);
+    ut_open(b, TDS_COLOR_F);
     for (k = 0; k < 3; k++)
         ut_f32(b, ks[k]);
     ut_close(b);
     ut_close(b);
-    ut_open(b, 0xA041);
-    ut_open(b, 0x0030);
+    ut_open(b, TDS_MAT_SHIN2PCT);
+    ut_open(b, TDS_INT_PERCENTAGE);
     ut_u16(b, (unsigned)strength);
     ut_close(b);
     ut_close(b);
     if (tex) {
-        ut_open(b, 0xA200);
-        ut_open(b, 0xA300);
+        ut_open(b, TDS_MAT_TEXMAP);
+        ut_open(b, TDS_MAT_MAPNAME);
         ut_str(b, tex);
         ut_close(b);
         ut_close(b);
@@ -503,8 +504,8 @@ START_TEST(energy_conservation_keeps_hue)
     im.format = PNG_FORMAT_RGB;
     ck_assert(png_image_write_to_file(&im, texpath, 0, yellow, 0, NULL));
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     material_spec(&b, "Gold", gold, grey, 100, NULL);
     material_spec(&b, "Glass", white, white, 0, NULL);
     material_spec(&b, "Tex", white, half, 100, texname);
@@ -606,8 +607,8 @@ START_TEST(white_furnace)
     img_rgb im;
     double mean, se;
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     material(&b, "Wall");
     inward_cube(&b, "Wall");
     camera(&b, 0.1f, -0.2f, 0.05f, 0.5f, 0.7f, 0.3f);
@@ -662,8 +663,8 @@ START_TEST(white_furnace_photon_modes)
     double mean, se;
     int mode;
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     material(&b, "Wall");
     inward_cube(&b, "Wall");
     camera(&b, 0.1f, -0.2f, 0.05f, 0.5f, 0.7f, 0.3f);
@@ -707,8 +708,8 @@ START_TEST(plane_under_square_light)
     err_ctx e;
     int i, k;
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     material(&b, "Grey");
     material(&b, "Light");
     quad(&b, pv, "Plane", "Grey");
@@ -845,15 +846,15 @@ START_TEST(white_phong_sphere_conserves_energy)
     static const unsigned sf[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
                                       {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
     memset(&b, 0, sizeof b);
-    ut_open(&b, 0x4D4D);
-    ut_open(&b, 0x3D3D);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
     material(&b, "Wall");
     material(&b, "White");
     inward_cube(&b, "Wall");
-    ut_open(&b, 0x4000); /* an octahedron: flat facets, every normal direction */
+    ut_open(&b, TDS_NAMED_OBJECT); /* an octahedron: flat facets, every normal direction */
     ut_str(&b, "Ball");
-    ut_open(&b, 0x4100);
-    ut_open(&b, 0x4110);
+    ut_open(&b, TDS_N_TRI_OBJECT);
+    ut_open(&b, TDS_POINT_ARRAY);
     ut_u16(&b, 6);
     for (i = 0; i < 6; i++) {
         ut_f32(&b, sv[i][0]);
@@ -861,7 +862,7 @@ START_TEST(white_phong_sphere_conserves_energy)
         ut_f32(&b, sv[i][2]);
     }
     ut_close(&b);
-    ut_open(&b, 0x4120);
+    ut_open(&b, TDS_FACE_ARRAY);
     ut_u16(&b, 8);
     for (i = 0; i < 8; i++) {
         ut_u16(&b, sf[i][0]);
@@ -869,7 +870,7 @@ START_TEST(white_phong_sphere_conserves_energy)
         ut_u16(&b, sf[i][2]);
         ut_u16(&b, 0);
     }
-    ut_open(&b, 0x4130);
+    ut_open(&b, TDS_MSH_MAT_GROUP);
     ut_str(&b, "White");
     ut_u16(&b, 8);
     for (i = 0; i < 8; i++)

@@ -1,5 +1,7 @@
 #include "util.h"
 
+#include "tds_chunks.h"
+
 #include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -174,31 +176,31 @@ void ut_free(ut_buf *b)
 void ut_triangle(ut_buf *b, const char *mat)
 {
     int i;
-    ut_open(b, 0x4100);
-    ut_open(b, 0x4110);
+    ut_open(b, TDS_N_TRI_OBJECT);
+    ut_open(b, TDS_POINT_ARRAY);
     ut_u16(b, 3);
     for (i = 0; i < 9; i++) /* (0,0,0), (1,0,0), (0,1,0) */
         ut_f32(b, i == 3 || i == 7 ? 1.0f : 0.0f);
     ut_close(b);
-    ut_open(b, 0x4120);
+    ut_open(b, TDS_FACE_ARRAY);
     ut_u16(b, 1);
     ut_u16(b, 0);
     ut_u16(b, 1);
     ut_u16(b, 2);
     ut_u16(b, 7);
     if (mat) {
-        ut_open(b, 0x4130);
+        ut_open(b, TDS_MSH_MAT_GROUP);
         ut_str(b, mat);
         ut_u16(b, 1);
         ut_u16(b, 0);
         ut_close(b);
-        ut_open(b, 0x4150);
+        ut_open(b, TDS_SMOOTH_GROUP);
         ut_u32(b, 1);
         ut_close(b);
     }
     ut_close(b);
     if (mat) {
-        ut_open(b, 0x4160);
+        ut_open(b, TDS_MESH_MATRIX);
         for (i = 0; i < 12; i++)
             ut_f32(b, i % 4 == 0 && i < 12 ? 1.0f : 0.0f);
         ut_close(b);
@@ -217,7 +219,7 @@ void ut_x_key(ut_buf *b, uint32_t frame, float x)
 
 void ut_node_header(ut_buf *b, const char *name)
 {
-    ut_open(b, 0xB010);
+    ut_open(b, TDS_NODE_HDR);
     ut_str(b, name);
     ut_u16(b, 0x4000);
     ut_u16(b, 0);
@@ -228,36 +230,36 @@ void ut_node_header(ut_buf *b, const char *name)
 void ut_small_scene(ut_buf *b)
 {
     memset(b, 0, sizeof *b);
-    ut_open(b, 0x4D4D);
-    ut_open(b, 0x3D3D);
-    ut_open(b, 0xAFFF);
-    ut_open(b, 0xA000);
+    ut_open(b, TDS_M3DMAGIC);
+    ut_open(b, TDS_MDATA);
+    ut_open(b, TDS_MAT_ENTRY);
+    ut_open(b, TDS_MAT_NAME);
     ut_str(b, "Red");
     ut_close(b);
-    ut_open(b, 0xA020);
-    ut_open(b, 0x0011);
+    ut_open(b, TDS_MAT_DIFFUSE);
+    ut_open(b, TDS_COLOR_24);
     ut_u8(b, 255);
     ut_u8(b, 0);
     ut_u8(b, 0);
     ut_close(b);
     ut_close(b);
     ut_close(b);
-    ut_open(b, 0x4000);
+    ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, "Tri");
     ut_triangle(b, "Red");
     ut_close(b);
     ut_close(b);
-    ut_open(b, 0xB000);
-    ut_open(b, 0xB008);
+    ut_open(b, TDS_KFDATA);
+    ut_open(b, TDS_KFSEG);
     ut_u32(b, 0);
     ut_u32(b, 10);
     ut_close(b);
-    ut_open(b, 0xB002);
-    ut_open(b, 0xB030);
+    ut_open(b, TDS_OBJECT_NODE_TAG);
+    ut_open(b, TDS_NODE_ID);
     ut_u16(b, 0);
     ut_close(b);
     ut_node_header(b, "Tri");
-    ut_open(b, 0xB020); /* position: 0 at frame 0, (10,0,0) at frame 10 */
+    ut_open(b, TDS_POS_TRACK_TAG); /* position: 0 at frame 0, (10,0,0) at frame 10 */
     ut_u16(b, 0);
     ut_u32(b, 0);
     ut_u32(b, 0);
