@@ -62,7 +62,8 @@ int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_
  * (estimate_photon_count's largest) then allocates what the map holds */
 int pm_k(const pm_map *m, int k);
 
-/* the spatial kernels of thesis sec. 3.6 (same order as kernel_type),
+/* the spatial kernels of thesis sec. 3.6 (cfg.h's KERNEL_* of kernel_type
+ * are these, a compile-time check in photon.c),
  * each normalised to integrate to 1 over the disc of radius r: simple
  * 1/(pi r^2) (eq. 3.14), cone 3/(pi r^2) (1 - d/r) (eq. 3.15, Jensen's
  * cone with k = 1, Schjoth's 1/((1 - 2/(3k)) pi r^2)), Gauss with

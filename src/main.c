@@ -21,6 +21,13 @@
 
 #define MAX_SETS 256
 
+/* tone_mapper's values are tm.h's modes (a negative array size, a compile
+ * error, where they differ) */
+typedef char tone_mapper_is_tm_mode[(int)TONE_MAPPER_AUTO == (int)TM_AUTO &&
+                                            (int)TONE_MAPPER_BUILTIN == (int)TM_BUILTIN &&
+                                            (int)TONE_MAPPER_PFSTOOLS == (int)TM_PFSTOOLS
+                                        ? 1 : -1];
+
 /* The one mutable global: a signal handler can reach nothing else.  Set by
  * SIGINT and SIGTERM; the library polls it between rows and abandons the
  * frame, and the driver stops after the frames already written. */
@@ -1222,7 +1229,7 @@ int main(int argc, char **argv)
                 return 2;
             }
         tm_params_thesis(&tp);
-        tp.mode = opt.tone_mapper; /* TONE_MAPPER_* = TM_* */
+        tp.mode = opt.tone_mapper; /* TONE_MAPPER_* = TM_* (checked above) */
         tp.gamma = opt.gamma_correction;
         tp.exposure = opt.exposure;
         tp.srgb = opt.output_encoding == OUTPUT_ENCODING_SRGB;

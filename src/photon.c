@@ -20,6 +20,14 @@
 #define GATHER_DEPTH 4   /* mirrors and glass followed by a gather ray */
 #define IRR_CANDIDATES 8 /* precomputed points looked at for the nearest on the surface */
 
+/* kernel_type's values are pm.h's kernels (a negative array size, a
+ * compile error, where they differ) */
+typedef char kernel_type_is_pm_kernel[(int)KERNEL_SIMPLE == (int)PM_KERNEL_SIMPLE &&
+                                              (int)KERNEL_CONE == (int)PM_KERNEL_CONE &&
+                                              (int)KERNEL_GAUSS == (int)PM_KERNEL_GAUSS &&
+                                              (int)KERNEL_EPANECHNIKOV == (int)PM_KERNEL_EPANECHNIKOV
+                                          ? 1 : -1];
+
 static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
 
 static double now(void)

@@ -261,6 +261,12 @@ static void analyse(sc_scene *s)
 }
 
 
+/* kdtree_build's values are kd.h's builders (a negative array size, a
+ * compile error, where they differ) */
+typedef char kdtree_build_is_kd_builder[(int)KDTREE_SAH == (int)KD_SAH &&
+                                                (int)KDTREE_MIDSPLIT == (int)KD_MIDSPLIT
+                                            ? 1 : -1];
+
 /* object-space triangles, normals and kd-trees, once per mesh */
 static int build_objects(sc_scene *s, err_ctx *e)
 {
@@ -326,8 +332,8 @@ static int build_objects(sc_scene *s, err_ctx *e)
          * the world with (file -> world)^-T (eq. 1.3) */
         memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
         free(fnrm);
-        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces,
-                           s->opt.kdtree_build == KDTREE_MIDSPLIT ? KD_MIDSPLIT : KD_SAH, e);
+        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces, (kd_builder)s->opt.kdtree_build,
+                           e);
         free(v);
         free(tri);
         s->nobjs++;

@@ -531,14 +531,14 @@ Suite *suite_kd(void)
     Suite *s = suite_create("kd");
     TCase *t = tcase_create("kd");
     tcase_set_timeout(t, 300);
-    tcase_add_loop_test(t, random_soup_vs_brute_force, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, real_scenes_vs_brute_force, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, random_soup_vs_brute_force, 0, KD_BUILDERS); /* both builders */
+    tcase_add_loop_test(t, real_scenes_vs_brute_force, 0, KD_BUILDERS); /* both builders */
     tcase_add_test(t, triangle_vs_moller_trumbore);
-    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, perpendicular_wall_turned, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, degenerate_and_empty, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, grazing_rays, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, 0, KD_BUILDERS); /* both builders */
+    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, 0, KD_BUILDERS); /* both builders */
+    tcase_add_loop_test(t, perpendicular_wall_turned, 0, KD_BUILDERS); /* both builders */
+    tcase_add_loop_test(t, degenerate_and_empty, 0, KD_BUILDERS); /* both builders */
+    tcase_add_loop_test(t, grazing_rays, 0, KD_BUILDERS); /* both builders */
     tcase_add_test(t, bvh_invariants);
     suite_add_tcase(s, t);
     return s;
