@@ -1,13 +1,13 @@
 /* meter: the exposure a frame asks for, as a photographer's incident-light
  * meter reads it (issue 14: pictures that look like photographs).
  *
- * Contract: mt_white() casts MT_GRID x MT_GRID camera rays through the
+ * Contract: meter_white() casts METER_GRID x METER_GRID camera rays through the
  * whole frame (pixel centres of a coarse grid: the same for any --rows
  * part) and, at each that meets a surface that reflects more than a
  * mirror or glass does (kd + ks > 0.05 on average, no emitter), computes the radiance a white Lambertian surface there
  * would have from direct light (every light, area light and the
- * environment, with shadow rays: sh_direct with kd = 1).  It returns the
- * MT_PERCENTILE percentile of those values: the radiance at which white
+ * environment, with shadow rays: surface_direct with kd = 1).  It returns the
+ * METER_PERCENTILE percentile of those values: the radiance at which white
  * paper where the frame is well lit would look white.  0 when no ray meets
  * such a surface.  Pure function of (scene, frame, seed); the default tone
  * mapping divides by it (R_WHITE).
@@ -17,9 +17,9 @@
 
 #include "scene.h"
 
-#define MT_GRID 48
-#define MT_PERCENTILE 90.0
+#define METER_GRID 48
+#define METER_PERCENTILE 90.0
 
-double mt_white(const sc_scene *s, const sc_frame *fr, unsigned long seed, int frame);
+double meter_white(const scene_scene *s, const scene_frame *fr, unsigned long seed, int frame);
 
 #endif

@@ -2,9 +2,9 @@
  * two photon-map render modes, RM_MONTE_CARLO_FAST and RM_MONTE_CARLO
  * (sec. 3.4-3.5).
  *
- * Contract: ph_build() traces the photons of one frame into a global and a
+ * Contract: photon_build() traces the photons of one frame into a global and a
  * caustic map (pm.h), deterministically for a seed; the maps are then
- * read-only and ph_radiance() may run from many threads.  Photons leave
+ * read-only and photon_radiance() may run from many threads.  Photons leave
  * lights in proportion to their power, each with P_total / n_emitted
  * (eq. 3.1): point lights uniformly over the sphere (a spot's cone scales
  * its power as in direct lighting), area lights from uniform points in
@@ -32,11 +32,11 @@ typedef struct {
     long emitted_global, emitted_caustic; /* photons emitted for each map */
     double seconds;                       /* to trace and balance both */
     int has_caustic;                      /* a caustic map was traced */
-} ph_maps;
+} photon_maps;
 
-int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int frame, ph_maps *maps,
+int photon_build(const scene_scene *s, const scene_frame *fr, unsigned long seed, int frame, photon_maps *maps,
              err_ctx *e);
-void ph_release(ph_maps *maps);
+void photon_release(photon_maps *maps);
 
 /* Photon map files (--save-photons / --load-photons; doc/manual.md):
  *   "R3DSPHM1" (8 bytes), u32 version 1, i32 frame, u32 render mode,
@@ -45,24 +45,24 @@ void ph_release(ph_maps *maps);
  *   n records of 28 bytes (pos[3], power[3] as float32, theta, phi,
  *   normal theta, normal phi as bytes) and n bytes of splitting axes, in
  *   heap order; all little-endian.  Written atomically (temporary name,
- *   then rename).  ph_load() checks every count against the file's size
+ *   then rename).  photon_load() checks every count against the file's size
  *   and refuses maps traced for another mode (the global map's contents
  *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO), maps saved for
  *   another frame than `frame` (a file copied or renamed: its light is
  *   another frame's), and photons whose power is negative, not finite or
- *   above PH_POWER_MAX (damage: no tracing stores such a photon). */
-#define PH_POWER_MAX 1e36
-int ph_save(const char *path, const ph_maps *maps, int frame, int mode, err_ctx *e);
-int ph_load(const char *path, ph_maps *maps, int frame, int mode, err_ctx *e);
+ *   above PHOTON_POWER_MAX (damage: no tracing stores such a photon). */
+#define PHOTON_POWER_MAX 1e36
+int photon_save(const char *path, const photon_maps *maps, int frame, int mode, err_ctx *e);
+int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ctx *e);
 
 /* The maps of the frames around the current one, for temporal filtering
  * (tf.h): maps[j + m] for j = -m..k; without filtering m = k = 0. */
-#define PH_WINDOW_MAX 1001
+#define PHOTON_WINDOW_MAX 1001
 typedef struct {
-    const ph_maps *maps[PH_WINDOW_MAX];
+    const photon_maps *maps[PHOTON_WINDOW_MAX];
     int m, k;             /* frames there are back and forward */
     int M, K;             /* the window's maximum extents */
-} ph_window;
+} photon_window;
 
 /* The radiance along a camera (or secondary) ray in the photon modes:
  * emission, direct light by shadow rays (term 3.11), caustics from the
@@ -75,7 +75,7 @@ typedef struct {
  * temporal filter every map estimate is the filtered one over the window's
  * frames (eq. 3.18-3.23), at the gather rays' ends in RM_MONTE_CARLO (the
  * thesis' way 2, sec. 3.7.5). */
-void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
-                 mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r);
+void photon_radiance(const scene_scene *s, const scene_frame *fr, const photon_window *win, mx_vec3 org,
+                 mx_vec3 dir, int depth, double out[3], surface_counters *c, rng_state *r);
 
 #endif

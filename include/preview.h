@@ -1,8 +1,8 @@
 /* pv: the OpenGL preview of an animation (thesis sec. 4.1.3), drawn off
  * screen through OSMesa.
  *
- * Contract: pv_open() makes an off-screen w x h OpenGL context and uploads
- * the scene's textures once; pv_draw() draws one frame (sc_frame_set
+ * Contract: preview_open() makes an off-screen w x h OpenGL context and uploads
+ * the scene's textures once; preview_draw() draws one frame (scene_frame_set
  * already evaluated) with the materials' diffuse colours, textures, the
  * lights as OpenGL lights (area lights as one light at their centre, their
  * faces glowing) and exactly the ray tracer's camera: the projection puts
@@ -16,12 +16,12 @@
 #include "err.h"
 #include "scene.h"
 
-typedef struct pv_context pv_context;
+typedef struct preview_context preview_context;
 
-pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e);
+preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e);
 /* rgb8: w * h * 3 bytes.  0, or -1 with e set. */
-int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char *rgb8,
+int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr, unsigned char *rgb8,
             err_ctx *e);
-void pv_close(pv_context *p);
+void preview_close(preview_context *p);
 
 #endif

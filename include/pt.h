@@ -20,7 +20,7 @@
 #include "scene.h"
 #include "shade.h"
 
-void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double out[3],
-                 sh_counters *c, rn_state *r);
+void pt_radiance(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double out[3],
+                 surface_counters *c, rng_state *r);
 
 #endif

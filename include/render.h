@@ -1,6 +1,6 @@
 /* render: the renderer as a library; the public header of the drivers.
  *
- * Contract: rd_load() assembles a scene from a .3ds file, the .3de file
+ * Contract: render_load() assembles a scene from a .3ds file, the .3de file
  * beside it (optional) and the options (already read from the .cfg files
  * by the driver); it never prints or exits, it reports through the error
  * context.  A loaded scene is read-only: every later call takes it const.
@@ -18,28 +18,28 @@
 #include "img.h"
 
 /* the program's version: ./r --version, --help and every frame's SOFTWARE */
-#define RD_VERSION "0.14.0"
+#define RENDER_VERSION "0.14.0"
 
-typedef struct rd_scene rd_scene;
+typedef struct render_scene render_scene;
 
 typedef struct {
     const char *camera;   /* --camera NAME, or NULL for the first camera */
     int no_leave_out;     /* --no-leave-out */
-} rd_load_options;
+} render_load_options;
 
-int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo, rd_scene **out,
+int render_load(const char *path, const cfg_options *opt, const render_load_options *lo, render_scene **out,
             err_ctx *e);
-void rd_free(rd_scene *s);
+void render_free(render_scene *s);
 
 /* Photon maps kept between the frames of one run, so that temporal
  * filtering traces (or loads) each frame's maps once per animation, not
  * once per window; only the current window stays in memory. */
-typedef struct rd_photon_cache rd_photon_cache;
-rd_photon_cache *rd_cache_new(void);
-void rd_cache_free(rd_photon_cache *c);
+typedef struct render_cache render_cache;
+render_cache *render_cache_new(void);
+void render_cache_free(render_cache *c);
 
 typedef struct {
-    int threads;              /* 0: all cores; rd_threads() says how many run */
+    int threads;              /* 0: all cores; render_threads() says how many run */
     unsigned long seed;       /* results depend on it, not on the thread count */
     /* called from worker threads, serialised, with the finished fraction of
      * the frame (over all its passes); called with 0 once when the passes
@@ -59,16 +59,16 @@ typedef struct {
      * after writing them (no image: *out stays empty) */
     const char *load_photons, *save_photons;
     int photons_only;
-    rd_photon_cache *cache;   /* may be NULL: the window's maps are then made for this frame */
+    render_cache *cache;   /* may be NULL: the window's maps are then made for this frame */
     /* rows row_first..row_last (inclusive, 0 = top) only, when rows_given:
      * *out is then res_x x (row_last - row_first + 1), with exactly the
      * pixels of those rows of the full frame (each pixel's random stream
      * depends on its place in the full frame), so parts join bit for bit */
     int rows_given, row_first, row_last;
     /* polled between rows: when it becomes non-zero the frame is abandoned
-     * (rd_render_frame fails with "interrupted"); may be NULL */
+     * (render_frame fails with "interrupted"); may be NULL */
     const volatile sig_atomic_t *cancel;
-} rd_render_options;
+} render_options;
 
 typedef struct {
     double seconds;           /* wall time of the frame */
@@ -82,28 +82,28 @@ typedef struct {
     int maps_source;          /* the frame this frame's maps were traced for: an earlier
                                * one when nothing that affects light moved since (leave-out) */
     double photon_seconds;    /* photon modes: tracing and balancing the maps */
-} rd_frame_stats;
+} render_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels
  * that come out NaN or infinite are reported through report(user, x, y)
  * before being replaced by 0, and counted.  0, or -1 with e set. */
-int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
-                    rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
+int render_frame(const render_scene *s, int frame, const render_options *ro, img_rgb *out,
+                    render_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
                     void *user, err_ctx *e);
 
 /* The OpenGL preview (-p, thesis sec. 4.1.3): res_x x res_y frames drawn
  * off screen through OSMesa with the materials' colours, textures, lights
  * and the ray tracer's own camera (preview.h).  rgb8 holds res_x * res_y
  * * 3 bytes, row 0 at the top.  One preview per thread. */
-typedef struct rd_preview rd_preview;
-rd_preview *rd_preview_open(const rd_scene *s, err_ctx *e);
-int rd_preview_frame(rd_preview *p, int frame, unsigned char *rgb8, err_ctx *e);
-void rd_preview_close(rd_preview *p);
+typedef struct render_preview render_preview;
+render_preview *render_preview_open(const render_scene *s, err_ctx *e);
+int render_preview_frame(render_preview *p, int frame, unsigned char *rgb8, err_ctx *e);
+void render_preview_close(render_preview *p);
 
 /* the selected render mode can be rendered by this build; else e says why */
-int rd_can_render(const rd_scene *s, err_ctx *e);
+int render_can_render(const render_scene *s, err_ctx *e);
 /* passes of a full frame: path_samples for RM_PATH_TRACING, else 1 */
-int rd_passes(const rd_scene *s);
+int render_passes(const render_scene *s);
 
 /* error of an image against a reference of the same size: RMSE over
  * pixels and channels, relMSE = mean of (x-ref)^2 / (ref^2 + 0.01), and the
@@ -111,14 +111,14 @@ int rd_passes(const rd_scene *s);
  * Y = 0.2126 R + 0.7152 G + 0.0722 B.  0, or -1 when the sizes differ. */
 typedef struct {
     double rmse, relmse, lum_rel;
-} rd_error;
-int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out);
+} render_error;
+int render_compare(const img_rgb *im, const img_rgb *ref, render_error *out);
 
 /* what the leave-out analysis skips for this scene and mode, and why:
  * entry i (0-based) into *what and *why; returns the number of entries
  * (0 with --no-leave-out).  The per-frame reuse of photon maps is said by
- * rd_frame_stats.maps_source instead. */
-int rd_left_out(const rd_scene *s, int i, const char **what, const char **why);
+ * render_frame_stats.maps_source instead. */
+int render_left_out(const render_scene *s, int i, const char **what, const char **why);
 
 /* Leave-out of photon tracing (doc/design.md): a frame in which nothing
  * that affects light moved since an earlier one reuses that frame's
@@ -126,40 +126,40 @@ int rd_left_out(const rd_scene *s, int i, const char **what, const char **why);
  * (frames ..., -1000, 0, 1000, 2000, ...), which trace their own: the
  * walk back to a run's start is bounded, and which maps a frame gets
  * depends on its number and the scene alone. */
-#define RD_LIGHT_RUN_BLOCK 1000
+#define RENDER_LIGHT_RUN_BLOCK 1000
 
 /* photon modes: the frames lo..hi whose maps a render of frames a..b reads
  * (their temporal windows, cut at the animation's ends as
- * rd_render_frame cuts them); returns 1, or 0 (lo, hi untouched) for the
+ * render_frame cuts them); returns 1, or 0 (lo, hi untouched) for the
  * modes without photon maps.  A farm traces these with --photons-only. */
-int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi);
+int render_photon_frames(const render_scene *s, int a, int b, int *lo, int *hi);
 
 /* the radiance a camera ray that leaves the scene sees at `frame` (black
  * unless a background or an environment is set); frames record it so
  * that tone mapping can tell the background from the geometry */
-void rd_background(const rd_scene *s, int frame, double rgb[3]);
+void render_background(const render_scene *s, int frame, double rgb[3]);
 
-/* the worker threads rd_render_frame runs for rd_render_options.threads =
- * requested: every core online for 0, at most RD_THREADS_MAX */
-#define RD_THREADS_MAX 256
-int rd_threads(int requested);
+/* the worker threads render_frame runs for render_options.threads =
+ * requested: every core online for 0, at most RENDER_THREADS_MAX */
+#define RENDER_THREADS_MAX 256
+int render_threads(int requested);
 
 /* the name of the camera the frames are seen through, or NULL for the
  * default camera of a file without one */
-const char *rd_camera_name(const rd_scene *s);
+const char *render_camera_name(const render_scene *s);
 
 /* the radiance at which a white surface where frame `frame` is well lit
  * looks white: an incident-light meter reading (meter.h), the same for
  * every --rows part; 0 when the camera sees no diffuse surface.  Frames
  * record it (R_WHITE) and the default tone mapping exposes by it. */
-double rd_white(const rd_scene *s, int frame, unsigned long seed);
+double render_white(const render_scene *s, int frame, unsigned long seed);
 
 /* inclusive frame range of the animation (doc/conventions.md) */
-void rd_frames(const rd_scene *s, int *first, int *last);
+void render_frames(const render_scene *s, int *first, int *last);
 
 /* --info: the scene as JSON (doc/conventions.md); with_eval adds frames_eval
  * for frames first..last.  Returns 0, or -1 when out of memory. */
-int rd_info_json(const rd_scene *s, FILE *out, int with_eval, int first, int last, err_ctx *e);
+int render_info_json(const render_scene *s, FILE *out, int with_eval, int first, int last, err_ctx *e);
 
 /* ./r --join DIR: joins every frame's parts DIR/frame_NNNN.rows_A-B_of_H.hdr
  * (or .exr), written by --rows A:B, into DIR/frame_NNNN.hdr (.exr) and
@@ -168,7 +168,7 @@ int rd_info_json(const rd_scene *s, FILE *out, int with_eval, int first, int las
  * says (for the first such frame) which rows are missing or doubled, and
  * the other frames are joined all the same.  Returns the number of frames
  * joined (a frame in both formats once), or -1 when any could not be. */
-int rd_join_rows(const char *dir, err_ctx *e);
+int render_join_rows(const char *dir, err_ctx *e);
 
 /* the file of frame f: DIR/STEM_NNNN.REST (rest holds the dot and what
  * follows, "frame" and ".hdr" make DIR/frame_0012.hdr), N the frame
@@ -176,12 +176,12 @@ int rd_join_rows(const char *dir, err_ctx *e);
  * the digits (frame_-0001.hdr), so that names still sort by number within
  * each sign.  0, or -1 when the name does not fit in n bytes (out then
  * holds no name). */
-int rd_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
+int render_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
                   const char *rest);
 
 /* a file's base name without directory and extension ("a/b/scene.3ds" ->
  * "scene"), and the path with another extension ("a/b/scene.cfg") */
-void rd_base_name(const char *path, char *out, size_t n);
-void rd_sibling(const char *path, const char *ext, char *out, size_t n);
+void render_base_name(const char *path, char *out, size_t n);
+void render_sibling(const char *path, const char *ext, char *out, size_t n);
 
 #endif

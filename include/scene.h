@@ -1,13 +1,13 @@
 /* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
  *
- * Contract: sc_build() turns the file data (.3ds, .3de, options) into
+ * Contract: scene_build() turns the file data (.3ds, .3de, options) into
  * objects with object-space triangles, one kd-tree each (built once: rigid
  * motion between frames changes only matrices), smooth normals, texture
  * coordinates, materials with textures decoded (only those some face uses),
- * and lights.  A scene is read-only afterwards.  sc_frame_set() evaluates
- * the keyframer at a frame into a separate sc_frame: world matrices M and
- * M^-1 per object, world bounds, camera and lights.  sc_intersect() and
- * sc_occluded() are pure functions of (scene, frame, ray), safe to call
+ * and lights.  A scene is read-only afterwards.  scene_frame_set() evaluates
+ * the keyframer at a frame into a separate scene_frame: world matrices M and
+ * M^-1 per object, world bounds, camera and lights.  scene_intersect() and
+ * scene_occluded() are pure functions of (scene, frame, ray), safe to call
  * from many threads.
  */
 #ifndef SCENE_H
@@ -27,16 +27,16 @@
 typedef struct {
     char name[TDS_NAME_MAX];
     double kd[3], ks[3], kt[3], kr[3], ri, ns; /* after energy conservation */
-    double ks_raw[3];     /* ks before it, for textured points (sc_coefficients) */
+    double ks_raw[3];     /* ks before it, for textured points (scene_coefficients) */
     double emit[3];       /* radiant exitance of a 'lom' area light, W per unit area */
     int is_light;
     int two_sided;
     char texture_name[TDS_PATH_MAX]; /* as in the file */
     char texture[TDS_PATH_MAX * 4];  /* the file found beside the scene, or empty */
-    tx_image tex;                    /* decoded when some face uses the material */
-    tx_mapping map;
+    tex_image tex;                    /* decoded when some face uses the material */
+    tex_mapping map;
     int used;             /* some face uses it */
-} sc_material;
+} scene_material;
 
 typedef struct {
     int mesh;             /* index into tds->meshes */
@@ -44,27 +44,27 @@ typedef struct {
     mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
     const float (*uv)[2]; /* per vertex (the mesh's own), or NULL */
     const tds_face *faces;
-    int *mat;             /* per face: index into sc_scene.mats */
-} sc_object;
+    int *mat;             /* per face: index into scene_scene.mats */
+} scene_object;
 
 /* lights a file without lights gets (stage.h): the thesis' one omni at
  * the camera, or the studio rig's key and fill, fixed in the world */
-enum { SC_RIG_NONE, SC_RIG_CAMERA, SC_RIG_KEY, SC_RIG_FILL };
+enum { SCENE_RIG_NONE, SCENE_RIG_CAMERA, SCENE_RIG_KEY, SCENE_RIG_FILL };
 
 /* the most a light emits, per channel: an omni or spot light's power in W
- * (its colour x multiplier x light_power is clamped to 0..SC_EMIT_MAX, a
+ * (its colour x multiplier x light_power is clamped to 0..SCENE_EMIT_MAX, a
  * warning at load saying so), a 'lom' exitance in W per unit area (more
  * is an error in the .3de); beyond it pixels and photon powers overflow */
-#define SC_EMIT_MAX TDE_EXITANCE_MAX
+#define SCENE_EMIT_MAX TDE_EXITANCE_MAX
 
 typedef struct {
     int on;
     int spot;
     int node_light;       /* index into tds->lights, TDS_NONE for a default light */
-    int rig;              /* SC_RIG_*: which default light, or none */
-    mx_vec3 pos;          /* SC_RIG_KEY, SC_RIG_FILL: the world position */
+    int rig;              /* SCENE_RIG_*: which default light, or none */
+    mx_vec3 pos;          /* SCENE_RIG_KEY, SCENE_RIG_FILL: the world position */
     double power[3];      /* Phi = colour * multiplier * light_power, W */
-} sc_light;
+} scene_light;
 
 /* where an object appears: its mesh's primary keyframer node (or none:
  * the file's own pose), or a further instance node of the same mesh; the
@@ -72,7 +72,7 @@ typedef struct {
 typedef struct {
     int obj;
     int node;             /* index into tds->nodes, TDS_NONE for the primary */
-} sc_placement;
+} scene_placement;
 
 /* a 'lom' area light: the triangles of one placed object with one emitting
  * material (thesis sec. 1.2: every such triangle emits) */
@@ -80,33 +80,33 @@ typedef struct {
     int obj, mat;         /* obj: the placement */
     uint32_t *tris;
     uint32_t ntris;
-} sc_area;
+} scene_area;
 
 typedef struct {
     const char *what;
     char why[256];
-} sc_left_out;
+} scene_left_out;
 
-#define SC_LEFT_MAX 16
+#define SCENE_LEFT_MAX 16
 
-typedef struct sc_scene {
+typedef struct scene_scene {
     tds_file *tds;
     tde_file *tde;
     cfg_options opt;
-    sc_material *mats;    /* tds->nmaterials entries, then the default material */
+    scene_material *mats;    /* tds->nmaterials entries, then the default material */
     int nmats;
-    sc_object *objs;
+    scene_object *objs;
     int nobjs;
-    sc_placement *places; /* what the frames place in the world */
+    scene_placement *places; /* what the frames place in the world */
     int nplaces;
-    sc_light *lights;
+    scene_light *lights;
     int nlights;
-    sc_area *areas;
+    scene_area *areas;
     int nareas;
     double extent;        /* diagonal of the stored vertices' bounding box */
     int camera;           /* index into tds->cameras, or TDS_NONE: default camera */
     tds_camera default_camera;
-    sc_left_out left[SC_LEFT_MAX];
+    scene_left_out left[SCENE_LEFT_MAX];
     int nleft;
     int leave_out;        /* 0 with --no-leave-out: do all the work */
     /* a uniform environment (`environment`, or the studio rig's sky):
@@ -114,7 +114,7 @@ typedef struct sc_scene {
      * rays leaving the scene see instead (has_env_bg) */
     int has_env, has_env_bg;
     double env[3], env_bg[3];
-} sc_scene;
+} scene_scene;
 
 typedef struct {
     mx_mat4 m, minv;      /* object -> world and back */
@@ -124,7 +124,7 @@ typedef struct {
     double fsign;         /* sign of det(file -> world): a mirroring flips the front */
     kd_box box;           /* world bounds */
     int visible;
-} sc_instance;
+} scene_instance;
 
 typedef struct {
     mx_vec3 position, target, right, up, forward; /* unit axes */
@@ -132,13 +132,13 @@ typedef struct {
     double roll;
     int fov_clamped;      /* the file's field of view was outside that range */
     int at_target;        /* the camera sits on its target: it looks along +y */
-} sc_camera;
+} scene_camera;
 
 typedef struct {
     mx_vec3 position, axis; /* spot axis: unit, towards the target */
     double cos_hot, cos_fall; /* cosines of the half angles */
     double power[3];
-} sc_light_state;
+} scene_light_state;
 
 typedef struct {
     uint32_t ntris;
@@ -149,26 +149,26 @@ typedef struct {
     double exitance[3];   /* M, W per unit area */
     double power[3];      /* M * area, W */
     int visible;
-} sc_area_state;
+} scene_area_state;
 
 typedef struct {
     double frame;
     tds_pose *pose;
-    sc_instance *inst;    /* per placement */
-    sc_camera cam;
-    sc_light_state *lights;
-    sc_area_state *areas;
+    scene_instance *inst;    /* per placement */
+    scene_camera cam;
+    scene_light_state *lights;
+    scene_area_state *areas;
     int nareas_alloc;     /* area states with their arrays allocated */
     /* next-event estimation picks one light in proportion to its power:
      * entries 0..nlights-1 are the point lights, then the area lights */
     double *light_cdf;
     double light_total;
     /* the two-level structure's top level (issue 9): a BVH over the
-     * visible placements' world boxes, rebuilt by sc_frame_set */
+     * visible placements' world boxes, rebuilt by scene_frame_set */
     bv_tree top;
     kd_box *boxes;        /* per placement, the BVH's input */
     uint32_t *live;       /* the visible placements */
-} sc_frame;
+} scene_frame;
 
 /* a point on a light chosen for next-event estimation */
 typedef struct {
@@ -177,7 +177,7 @@ typedef struct {
     double le[3];         /* area: radiance M/pi; point: intensity Phi/(4 pi) (spot cone applied) */
     double pdf;           /* probability of the choice: times 1/area for area lights */
     int point;            /* 1: a point light (le is an intensity, no n) */
-} sc_light_sample;
+} surface_light_sample;
 
 typedef struct {
     double t;
@@ -189,66 +189,66 @@ typedef struct {
     int has_uv;
     int obj, mat;         /* obj: the placement */
     uint32_t tri;
-} sc_hit;
+} scene_hit;
 
 /* the camera of the scene at a pose: the file's (or the default one),
  * with camera_position, camera_target, camera_fov / camera_lens and
  * camera_roll applied; fov unclamped, as the file gives it */
-void sc_camera_state(const sc_scene *s, const tds_pose *pose, tds_camera_state *out);
+void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out);
 /* the bounding sphere of what a frame shows (0 when nothing): photon
  * emission aims at it */
-int sc_frame_sphere(const sc_frame *fr, mx_vec3 *centre, double *radius);
+int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius);
 
 /* "a/b/scene.3ds" -> "scene"; and the path with another extension */
-void sc_base_name(const char *path, char *out, size_t n);
-void sc_sibling(const char *path, const char *ext, char *out, size_t n);
+void scene_base_name(const char *path, char *out, size_t n);
+void scene_sibling(const char *path, const char *ext, char *out, size_t n);
 
-int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *camera,
+int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
              int no_leave_out, err_ctx *e);
-void sc_release(sc_scene *s);
+void scene_release(scene_scene *s);
 
-sc_frame *sc_frame_new(const sc_scene *s);
-void sc_frame_free(sc_frame *fr);
-void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame);
+scene_frame *scene_frame_new(const scene_scene *s);
+void scene_frame_free(scene_frame *fr);
+void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame);
 /* 1 when everything that affects the light transport (every placement's
  * matrix and visibility, every light and area light) is bitwise the same in
  * a and b: photon maps traced in one serve the other.  The camera does not
  * count (except through the default light, which sits at it). */
-int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b);
+int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const scene_frame *b);
 
-int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                 double tmax, sc_hit *hit, long *tests);
-int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                 double tmax, scene_hit *hit, long *tests);
+int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                 double tmax, long *tests);
 
 /* one light in proportion to its power (point lights 0..nlights-1, then
  * the area lights), with its probability; -1 when no light has power */
-int sc_pick_light(const sc_scene *s, const sc_frame *fr, double u, double *prob);
+int scene_pick_light(const scene_scene *s, const scene_frame *fr, double u, double *prob);
 
 /* next-event estimation: chooses a light with probability proportional
  * to its power (u0) and a uniform point on it (u1, u2), as seen from p.
  * Returns 0 when the scene has no light with power. */
-int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1, double u2,
-                    mx_vec3 p, sc_light_sample *out);
+int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1, double u2,
+                    mx_vec3 p, surface_light_sample *out);
 /* a uniform point on area light a (u1 picks the triangle by area, then is
  * reused inside it; stratified u1, u2 stay stratified); pdf = 1/area */
-void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n);
+void scene_area_point(const scene_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n);
 /* the spot cone's factor for a point in direction -wi from light i
  * (1 for omni lights) */
-double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi);
+double scene_spot_factor(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 wi);
 
 /* what a camera ray (or one after mirrors and glass only) that leaves the
  * scene sees: environment_background when set, else the file's background
  * colour with `background 1` (when it has one), else the environment, else
  * black */
-void sc_background(const sc_scene *s, double bg[3]);
+void scene_background(const scene_scene *s, double bg[3]);
 /* what a ray that leaves the scene after a diffuse or glossy bounce
- * brings: the environment when there is one, else sc_background's file
+ * brings: the environment when there is one, else scene_background's file
  * colour or black (the thesis' behaviour) */
-void sc_environment(const sc_scene *s, double env[3]);
+void scene_environment(const scene_scene *s, double env[3]);
 
 /* kd and ks at a hit: the material's, or with its texture as kd (scaled
  * with ks to conserve energy, thesis sec. 1.8) */
-void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3]);
+void scene_coefficients(const scene_scene *s, const scene_hit *h, double kd[3], double ks[3]);
 
 #endif

@@ -9,7 +9,7 @@
  * where each coefficient line is optional.  A name may be quoted
  * ("Gold " keeps its trailing space; a quoted name may hold '#'; there are
  * no escapes); `quoted` says so, for the matching against the scene's
- * names (sc_build: an unquoted name also matches a material whose name
+ * names (scene_build: an unquoted name also matches a material whose name
  * differs only by leading or trailing spaces, when just one does).  '#'
  * starts a comment.  Bad lines are errors naming the file and line; the
  * entries keep their line numbers so that later checks (a material the
@@ -24,7 +24,7 @@
 
 #define TDE_NAME_MAX 64
 /* the largest 'lom' exitance, R x intensity etc. (W per unit area): more
- * is an error naming the line (scene.h's SC_EMIT_MAX) */
+ * is an error naming the line (scene.h's SCENE_EMIT_MAX) */
 #define TDE_EXITANCE_MAX 1e30
 
 enum { TDE_KD = 1, TDE_KS = 2, TDE_KT = 4, TDE_KR = 8, TDE_RI = 16, TDE_NS = 32 };

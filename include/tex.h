@@ -1,13 +1,13 @@
 /* tex: texture images (thesis sec. 1.8) and the sRGB transfer curve.
  *
- * Contract: tx_load() decodes JPEG (libjpeg), PNG (libpng), BMP and TGA
+ * Contract: tex_load() decodes JPEG (libjpeg), PNG (libpng), BMP and TGA
  * (stb_image) into 8-bit RGB, and Radiance .hdr (img_read_hdr) and
  * OpenEXR (img_read_exr) into linear float RGB; a bad or unsupported file
  * is an error naming it, never a crash.  8-bit texels are display-encoded:
  * with `srgb` they are decoded to linear reflectance by the IEC 61966-2-1
  * curve (a 256-entry table) before filtering; without it they are used as
  * stored, value / 255, as the thesis does.  HDR texels are linear as they
- * are.  tx_sample() is pure: bilinear filtering of the linear texels, with
+ * are.  tex_sample() is pure: bilinear filtering of the linear texels, with
  * the map's u/v scale and offset and 3D Studio's tiling flags (repeat,
  * mirror, or no tiling = clamp).  v = 0 is the bottom row of the image.
  */
@@ -22,27 +22,27 @@ typedef struct {
     float *hdr;         /* linear texels of an .hdr / .exr texture, 3*w*h, or NULL */
     int srgb;           /* 1: rgb is sRGB-encoded and decoded through lut */
     double lut[256];    /* with srgb: byte -> linear value */
-} tx_image;
+} tex_image;
 
 typedef struct {
     double u_scale, v_scale, u_offset, v_offset;
     unsigned tiling; /* 0xA351 flags: 0x2 mirror, 0x10 no tiling */
-} tx_mapping;
+} tex_mapping;
 
 /* srgb: 1 decodes 8-bit texels with the sRGB curve (color_encoding srgb),
  * 0 takes them as value / 255 */
-int tx_load(const char *path, int srgb, tx_image *out, err_ctx *e);
-void tx_free(tx_image *t);
+int tex_load(const char *path, int srgb, tex_image *out, err_ctx *e);
+void tex_free(tex_image *t);
 /* 1 when t holds texels (8-bit or HDR) */
-int tx_loaded(const tx_image *t);
-void tx_sample(const tx_image *t, const tx_mapping *m, double u, double v, double rgb[3]);
+int tex_loaded(const tex_image *t);
+void tex_sample(const tex_image *t, const tex_mapping *m, double u, double v, double rgb[3]);
 
 /* IEC 61966-2-1 (sRGB) transfer curve, the piecewise one: a display value
  * c in [0, 1] is linear c / 12.92 up to 0.04045 and ((c + 0.055) / 1.055)^2.4
  * above; the encoding is its inverse (12.92 l up to 0.0031308, then
  * 1.055 l^(1/2.4) - 0.055).  Values outside [0, 1] follow the same
  * formulas (negatives: the linear part). */
-double tx_srgb_decode(double c);
-double tx_srgb_encode(double l);
+double tex_srgb_decode(double c);
+double tex_srgb_encode(double l);
 
 #endif

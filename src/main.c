@@ -154,10 +154,10 @@ typedef struct {
 static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
 {
     stats_ctx *c = user;
-    rd_error er;
+    render_error er;
     if (!c->csv)
         return 0;
-    if (c->ref && rd_compare(im, c->ref, &er) == 0)
+    if (c->ref && render_compare(im, c->ref, &er) == 0)
         fprintf(c->csv, "%d,%.6f,%d,%.9g,%.9g,%.9g\n", c->frame, seconds, passes, er.rmse,
                 er.relmse, er.lum_rel);
     else
@@ -346,7 +346,7 @@ typedef struct {
 
 /* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
  * DIR/frame_NNNN.rows_A-B_of_H.EXT for --rows A:B of a frame H rows high
- * (rd_frame_file: frame -1 is frame_-0001) */
+ * (render_frame_file: frame -1 is frame_-0001) */
 static void frame_path(char *out, size_t n, const char *dir, int f, const run_opts *rn,
                        const char *ext)
 {
@@ -356,7 +356,7 @@ static void frame_path(char *out, size_t n, const char *dir, int f, const run_op
                  rn->res_y, ext);
     else
         snprintf(rest, sizeof rest, ".%s", ext);
-    rd_frame_file(out, n, dir, "frame", f, rest);
+    render_frame_file(out, n, dir, "frame", f, rest);
 }
 
 /* --resume: every file this run would write for frame f is there already
@@ -372,7 +372,7 @@ static int frame_done(const char *dir, int f, const run_opts *rn)
             return 1;
     }
     if (rn->photons_only) {
-        rd_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
+        render_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
         return file_exists(path);
     }
     if (rn->format != FORMAT_EXR) {
@@ -411,11 +411,11 @@ static char *absolute_path(const char *path)
 
 /* frames first..last: the animation's, or -f A:B's; with warn, a range
  * reaching outside the animation is said (it is rendered all the same) */
-static void frame_range(const rd_scene *s, int have_frames, int fa, int fb, int warn,
+static void frame_range(const render_scene *s, int have_frames, int fa, int fb, int warn,
                         int *first, int *last, err_ctx *e)
 {
     int a, b;
-    rd_frames(s, &a, &b);
+    render_frames(s, &a, &b);
     *first = have_frames ? fa : a;
     *last = have_frames ? fb : b;
     if (!warn || !have_frames)
@@ -432,7 +432,7 @@ static void frame_range(const rd_scene *s, int have_frames, int fa, int fb, int 
 
 /* samples per pixel a frame got: its paths in RM_PATH_TRACING (fewer than
  * path_samples after --time-budget), else pixel_samples */
-static int frame_samples(const run_opts *rn, const rd_frame_stats *st)
+static int frame_samples(const run_opts *rn, const render_frame_stats *st)
 {
     return rn->opt->render_mode == RM_PATH_TRACING ? st->passes : st->passes * rn->pixel_samples;
 }
@@ -444,14 +444,14 @@ static int photon_mode(const cfg_options *o)
 
 /* what a frame carries (doc/manual.md, "Frame metadata"); R_SCENE and
  * R_BACKGROUND are read back by tone mapping */
-static void frame_meta(img_meta *m, const rd_scene *s, const run_opts *rn, const char *scene_abs,
-                       int f, const rd_frame_stats *st, int threads, long seed)
+static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, const char *scene_abs,
+                       int f, const render_frame_stats *st, int threads, long seed)
 {
     const cfg_options *o = rn->opt;
-    const char *cam = rd_camera_name(s);
+    const char *cam = render_camera_name(s);
     double bg[3];
     memset(m, 0, sizeof *m);
-    img_meta_set(m, "SOFTWARE", "r %s", RD_VERSION);
+    img_meta_set(m, "SOFTWARE", "r %s", RENDER_VERSION);
     if (scene_abs)
         img_meta_set(m, "R_SCENE", "%s", scene_abs);
     img_meta_set(m, "R_FRAME", "%d", f);
@@ -467,9 +467,9 @@ static void frame_meta(img_meta *m, const rd_scene *s, const run_opts *rn, const
     img_meta_set(m, "R_RENDER_SECONDS", "%.3f", st->seconds);
     img_meta_set(m, "R_THREADS", "%d", threads);
     img_meta_set(m, "R_CAMERA", "%s", cam ? cam : "(default)");
-    rd_background(s, f, bg);
+    render_background(s, f, bg);
     img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
-    img_meta_set(m, "R_WHITE", "%.9g", rd_white(s, f, (unsigned long)seed));
+    img_meta_set(m, "R_WHITE", "%.9g", render_white(s, f, (unsigned long)seed));
 }
 
 /* the opening line: what this run renders, how and where */
@@ -477,7 +477,7 @@ static void say_start(const char *scene, const char *dir, int first, int last, l
                       long threads, const run_opts *rn)
 {
     const cfg_options *o = rn->opt;
-    int n = rd_threads((int)threads);
+    int n = render_threads((int)threads);
     long long count = (long long)last - first + 1;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "";
@@ -526,7 +526,7 @@ static int out_dir(const char *what, const char *dir, size_t *made)
  * before (a stat per frame) for the opening line and the progress */
 #define RESUME_COUNT_MAX 100000
 
-static int render_all(rd_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
+static int render_all(render_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
                       int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
 {
     img_rgb ref;
@@ -536,8 +536,8 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     long long f, written = 0, skipped = 0, todo, count;
     size_t made = 0, made_photons = 0;
     progress pg;
-    rd_render_options ro;
-    if (rd_can_render(s, e)) {
+    render_options ro;
+    if (render_can_render(s, e)) {
         say("error: ", e->msg);
         return 1;
     }
@@ -547,7 +547,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     if (outdir) {
         snprintf(dir, sizeof dir, "%s", outdir);
     } else {
-        rd_base_name(scene, base, sizeof base);
+        render_base_name(scene, base, sizeof base);
         snprintf(dir, sizeof dir, "%s", base); /* conventions: ./<base name>/ */
     }
     /* every name this run writes must fit, before anything is made */
@@ -614,7 +614,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     ro.row_first = rn->row_first;
     ro.row_last = rn->row_last;
     ro.cancel = &interrupted;
-    ro.cache = rd_cache_new(); /* each frame's maps traced once per run */
+    ro.cache = render_cache_new(); /* each frame's maps traced once per run */
     /* the frames say where their scene is (R_SCENE), within what img_meta holds */
     scene_abs = absolute_path(scene);
     if (scene_abs && strlen(scene_abs) >= sizeof ((img_meta *)0)->item[0].value) {
@@ -632,7 +632,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
     for (f = first; f <= last && !rc; f++) {
         img_rgb im;
         img_meta meta;
-        rd_frame_stats st;
+        render_frame_stats st;
         pg.frame = (int)f;
         pg.index = written;
         pg.frame_start = wall();
@@ -646,7 +646,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
         }
         if (interrupted)
             break;
-        if (rd_render_frame(s, (int)f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
+        if (render_frame(s, (int)f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
             if (interrupted)
                 break;
             say(pg.tty ? "\nerror: " : "error: ", e->msg);
@@ -663,7 +663,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
             pg.frames_time += wall() - pg.frame_start;
             continue;
         }
-        frame_meta(&meta, s, rn, scene_abs, (int)f, &st, rd_threads((int)threads), seed);
+        frame_meta(&meta, s, rn, scene_abs, (int)f, &st, render_threads((int)threads), seed);
         if (rn->format != FORMAT_EXR) {
             frame_path(path, sizeof path, dir, (int)f, rn, "hdr");
             if (img_write_hdr_meta(path, &im, &meta, e))
@@ -703,16 +703,16 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
              * that a bad input stays one error line); frames say what they
              * reuse */
             const char *what = NULL, *why = NULL;
-            int i, n = rd_left_out(s, 0, &what, &why);
+            int i, n = render_left_out(s, 0, &what, &why);
             for (i = 0; i < n; i++) {
-                rd_left_out(s, i, &what, &why);
+                render_left_out(s, i, &what, &why);
                 fprintf(stderr, "left out: %s: %s\n", what, why);
             }
         }
     }
     img_free(&ref);
     free(scene_abs);
-    rd_cache_free(ro.cache);
+    render_cache_free(ro.cache);
     if (interrupted) {
         fprintf(stderr, "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
                         "written; rerun with --resume to go on\n",
@@ -743,7 +743,7 @@ static int render_all(rd_scene *s, const char *scene, const char *outdir, int ha
 
 /* -p: the OpenGL preview of frames first..last into DIR/preview/, PNG per
  * frame and one contact sheet */
-static int preview_all(rd_scene *s, const char *scene, const char *outdir, int have_frames,
+static int preview_all(render_scene *s, const char *scene, const char *outdir, int have_frames,
                        int fa, int fb, int w, int h, int quiet, err_ctx *e)
 {
     char dir[4096], base[256], path[4200];
@@ -752,12 +752,12 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
     size_t made = 0;
     unsigned char *rgb8;
     img_sheet sh;
-    rd_preview *p;
+    render_preview *p;
     double t0 = wall();
     memset(&sh, 0, sizeof sh);
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
     count = (long long)last - first + 1;
-    rd_base_name(scene, base, sizeof base);
+    render_base_name(scene, base, sizeof base);
     if (path_fits("-o", outdir ? outdir : base, "/preview/frame_-2147483648.png"))
         return 1;
     snprintf(dir, sizeof dir, "%s/preview", outdir ? outdir : base);
@@ -770,7 +770,7 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         free(rgb8);
         return 1;
     }
-    p = rd_preview_open(s, e);
+    p = render_preview_open(s, e);
     if (!p) {
         say("error: ", e->msg);
         undo_dirs(dir, made);
@@ -791,8 +791,8 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
         }
     }
     for (f = first; f <= last && !rc && !interrupted; f++) {
-        rd_frame_file(path, sizeof path, dir, "frame", (int)f, ".png");
-        if (rd_preview_frame(p, (int)f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
+        render_frame_file(path, sizeof path, dir, "frame", (int)f, ".png");
+        if (render_preview_frame(p, (int)f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
             say("error: ", e->msg);
             rc = 1;
         }
@@ -817,7 +817,7 @@ static int preview_all(rd_scene *s, const char *scene, const char *outdir, int h
     if (rc)
         undo_dirs(dir, made);
     img_sheet_free(&sh);
-    rd_preview_close(p);
+    render_preview_close(p);
     free(rgb8);
     return rc;
 }
@@ -967,7 +967,7 @@ static void usage(FILE *o)
             "       ./r --join DIR                 join the parts written by --rows\n"
             "\n"
             "options:\n",
-            RD_VERSION);
+            RENDER_VERSION);
     for (i = 0; i < (int)(sizeof option_help / sizeof option_help[0]); i++) {
         snprintf(lead, sizeof lead, "  %-22s", option_help[i][0]);
         wrap(o, lead, 25, option_help[i][1]);
@@ -1034,8 +1034,8 @@ int main(int argc, char **argv)
     long threads = 0, seed = 1;
     cfg_options opt;
     err_ctx e;
-    rd_scene *s;
-    rd_load_options lo;
+    render_scene *s;
+    render_load_options lo;
     char cfgpath[1024];
 
     err_init(&e, print_warning, NULL);
@@ -1051,7 +1051,7 @@ int main(int argc, char **argv)
             usage(stdout);
             return fflush(stdout) || ferror(stdout) ? 1 : 0;
         } else if (!strcmp(a, "--version")) {
-            printf("r %s\n", RD_VERSION);
+            printf("r %s\n", RENDER_VERSION);
             return fflush(stdout) || ferror(stdout) ? 1 : 0;
         } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
             rn.verbose = 1;
@@ -1177,7 +1177,7 @@ int main(int argc, char **argv)
             say_error("--join takes a directory of parts only");
             return 2;
         }
-        n = rd_join_rows(join_dir, &e);
+        n = render_join_rows(join_dir, &e);
         if (n < 0) {
             say("error: ", e.msg);
             return told(&e, 1);
@@ -1217,7 +1217,7 @@ int main(int argc, char **argv)
             }
         }
         if (tscene) {
-            rd_sibling(tscene, ".cfg", cfgpath, sizeof cfgpath);
+            render_sibling(tscene, ".cfg", cfgpath, sizeof cfgpath);
             if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
                 say("error: ", e.msg);
                 return 1;
@@ -1264,7 +1264,7 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    rd_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
+    render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
     if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
         say("error: ", e.msg);
         return 1;
@@ -1285,7 +1285,7 @@ int main(int argc, char **argv)
     memset(&lo, 0, sizeof lo);
     lo.camera = camera;
     lo.no_leave_out = no_leave_out;
-    if (rd_load(scene, &opt, &lo, &s, &e)) {
+    if (render_load(scene, &opt, &lo, &s, &e)) {
         say("error: ", e.msg);
         return 1;
     }
@@ -1294,16 +1294,16 @@ int main(int argc, char **argv)
          * nothing for modes without photon maps */
         int a, b, plo, phi;
         frame_range(s, have_frames, fa, fb, 0, &a, &b, &e);
-        if (rd_photon_frames(s, a, b, &plo, &phi))
+        if (render_photon_frames(s, a, b, &plo, &phi))
             printf("%d %d\n", plo, phi);
-        rd_free(s);
+        render_free(s);
         return fflush(stdout) || ferror(stdout) ? 1 : 0;
     }
     if (info) {
         int rc;
         warn_idle_options(&opt, &e);
-        rc = rd_info_json(s, stdout, have_frames, fa, fb, &e);
-        rd_free(s);
+        rc = render_info_json(s, stdout, have_frames, fa, fb, &e);
+        render_free(s);
         if (rc || fflush(stdout) || ferror(stdout)) {
             say("error: ", e.msg[0] ? e.msg : "cannot write the report");
             return told(&e, 1);
@@ -1320,20 +1320,20 @@ int main(int argc, char **argv)
         if (rn.rows_given && rn.reference) {
             say_error("--reference compares whole frames; it does not go with "
                             "--rows");
-            rd_free(s);
+            render_free(s);
             return 2;
         }
         if (rn.rows_given && rn.row_last >= opt.res_y) {
             say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)",
                     rn.row_first, rn.row_last, opt.res_y - 1, opt.res_y);
-            rd_free(s);
+            render_free(s);
             return 2;
         }
         catch_signals();
         if (preview) {
             rc = preview_all(s, scene, outdir, have_frames, fa, fb, opt.res_x, opt.res_y,
                              rn.quiet, &e);
-            rd_free(s);
+            render_free(s);
             return told(&e, rc);
         }
         warn_idle_options(&opt, &e);
@@ -1342,7 +1342,7 @@ int main(int argc, char **argv)
                      opt.max_radiance);
         if (rn.photons_only && !rn.save_photons) {
             say_error("--photons-only needs --save-photons DIR");
-            rd_free(s);
+            render_free(s);
             return 2;
         }
         if (rn.photons_only && opt.render_mode != RM_MONTE_CARLO_FAST &&
@@ -1350,11 +1350,11 @@ int main(int argc, char **argv)
             /* a farm script runs both steps whatever the mode */
             err_note(&e, "%s reads no photon maps; --photons-only has nothing to do",
                      cfg_enum_name("render_mode", opt.render_mode));
-            rd_free(s);
+            render_free(s);
             return 0;
         }
         rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &rn, &e);
-        rd_free(s);
+        render_free(s);
         return told(&e, rc);
     }
 }

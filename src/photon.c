@@ -47,19 +47,19 @@ static mx_vec3 uniform_sphere(double u1, double u2)
  * SampleLe): a uniform direction d, from a uniform point of the disc of the
  * scene's bounding sphere facing it; the power it sends through the
  * sphere is 4 pi^2 R^2 L.  0 when there is none. */
-static double env_power(const sc_scene *s, const sc_frame *fr, mx_vec3 *c, double *R)
+static double env_power(const scene_scene *s, const scene_frame *fr, mx_vec3 *c, double *R)
 {
-    if (!s->has_env || !sc_frame_sphere(fr, c, R))
+    if (!s->has_env || !scene_frame_sphere(fr, c, R))
         return 0;
     return 4 * MX_PI * MX_PI * *R * *R * (s->env[0] + s->env[1] + s->env[2]) / 3;
 }
 
-static void emit_env(const sc_scene *s, mx_vec3 c, double R, double pick, rn_state *r,
+static void emit_env(const scene_scene *s, mx_vec3 c, double R, double pick, rng_state *r,
                      mx_vec3 *org, mx_vec3 *dir, double power[3])
 {
     mx_vec3 t1, t2;
-    double u1 = rn_uniform(r), u2 = rn_uniform(r), rr = R * sqrt(rn_uniform(r)),
-           a = 2 * MX_PI * rn_uniform(r);
+    double u1 = rng_uniform(r), u2 = rng_uniform(r), rr = R * sqrt(rng_uniform(r)),
+           a = 2 * MX_PI * rng_uniform(r);
     int k;
     *dir = mx_scale3(uniform_sphere(u1, u2), -1);
     mc_basis(*dir, &t1, &t2);
@@ -72,14 +72,14 @@ static void emit_env(const sc_scene *s, mx_vec3 c, double R, double pick, rn_sta
 /* the light a photon leaves, chosen by power (sec. 3.1.1.2), the
  * environment among them: -1 for the environment (*pick its
  * probability), -2 when nothing emits.  Without an environment the
- * choice is the next-event estimation's own, sc_pick_light. */
-static int pick_source(const sc_scene *s, const sc_frame *fr, rn_state *r, double *pick,
+ * choice is the next-event estimation's own, scene_pick_light. */
+static int pick_source(const scene_scene *s, const scene_frame *fr, rng_state *r, double *pick,
                        mx_vec3 *c, double *R)
 {
-    double pe = env_power(s, fr, c, R), u = rn_uniform(r), total;
+    double pe = env_power(s, fr, c, R), u = rng_uniform(r), total;
     int lo;
     if (!(pe > 0)) {
-        lo = sc_pick_light(s, fr, u, pick);
+        lo = scene_pick_light(s, fr, u, pick);
         return lo < 0 ? -2 : lo;
     }
     total = fr->light_total + pe;
@@ -87,7 +87,7 @@ static int pick_source(const sc_scene *s, const sc_frame *fr, rn_state *r, doubl
         *pick = pe / total;
         return -1;
     }
-    lo = sc_pick_light(s, fr, u * total / fr->light_total, pick);
+    lo = scene_pick_light(s, fr, u * total / fr->light_total, pick);
     *pick *= fr->light_total / total;
     return lo;
 }
@@ -98,7 +98,7 @@ static int pick_source(const sc_scene *s, const sc_frame *fr, rn_state *r, doubl
  * into the cone that holds the sphere, with power times the cone's part of
  * the sphere of directions, (1 - cos) / 2: the same expected light on
  * every surface, no photon wasted on the void. */
-static int emit(const sc_scene *s, const sc_frame *fr, rn_state *r, mx_vec3 *org, mx_vec3 *dir,
+static int emit(const scene_scene *s, const scene_frame *fr, rng_state *r, mx_vec3 *org, mx_vec3 *dir,
                 double power[3])
 {
     double pick, R = 0;
@@ -111,30 +111,30 @@ static int emit(const sc_scene *s, const sc_frame *fr, rn_state *r, mx_vec3 *org
         return 1;
     }
     if (lo < s->nlights) {
-        const sc_light_state *l = &fr->lights[lo];
+        const scene_light_state *l = &fr->lights[lo];
         double f, part = 1, D;
         mx_vec3 to;
         *org = l->position;
-        if (s->opt.photon_aim && (R > 0 || sc_frame_sphere(fr, &sc, &R)) &&
+        if (s->opt.photon_aim && (R > 0 || scene_frame_sphere(fr, &sc, &R)) &&
             (D = mx_len(to = mx_sub(sc, l->position))) > 1.001 * R) {
             double cmax = sqrt(1 - (R / D) * (R / D));
-            *dir = mc_cone(mx_scale3(to, 1 / D), cmax, rn_uniform(r), rn_uniform(r));
+            *dir = mc_cone(mx_scale3(to, 1 / D), cmax, rng_uniform(r), rng_uniform(r));
             part = 0.5 * (1 - cmax);
         } else {
-            *dir = uniform_sphere(rn_uniform(r), rn_uniform(r));
+            *dir = uniform_sphere(rng_uniform(r), rng_uniform(r));
         }
         /* a spot light sends the omni light's intensity inside its cone */
-        f = sc_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
+        f = scene_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
         for (k = 0; k < 3; k++)
             power[k] = l->power[k] * f / pick * part;
     } else {
-        const sc_area_state *a = &fr->areas[lo - s->nlights];
+        const scene_area_state *a = &fr->areas[lo - s->nlights];
         mx_vec3 nl;
-        double u1 = rn_uniform(r), u2 = rn_uniform(r);
-        sc_area_point(a, u1, u2, org, &nl);
+        double u1 = rng_uniform(r), u2 = rng_uniform(r);
+        scene_area_point(a, u1, u2, org, &nl);
         /* cosine-distributed about the front normal (sec. 3.1.1.1) */
-        *dir = mc_cosine(nl, rn_uniform(r), rn_uniform(r));
-        *org = mx_add(*org, mx_scale3(nl, sh_offset(s, *org)));
+        *dir = mc_cosine(nl, rng_uniform(r), rng_uniform(r));
+        *org = mx_add(*org, mx_scale3(nl, surface_offset(s, *org)));
         for (k = 0; k < 3; k++)
             power[k] = a->power[k] / pick;
     }
@@ -161,7 +161,7 @@ typedef struct {
     int *cells;  /* the set cells' indices */
 } proj_map;
 
-static int is_specular(const sc_material *m)
+static int is_specular(const scene_material *m)
 {
     return avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(m->ks) > 0;
 }
@@ -177,7 +177,7 @@ static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, doub
     return uniform_sphere(*u1, *u2);
 }
 
-static int build_proj(const sc_scene *s, const sc_frame *fr, int li, rn_state *r, proj_map *pm)
+static int build_proj(const scene_scene *s, const scene_frame *fr, int li, rng_state *r, proj_map *pm)
 {
     unsigned char *set = calloc(PZ * PP, 1), *grown = calloc(PZ * PP, 1);
     int c, k, area = li >= s->nlights;
@@ -192,16 +192,16 @@ static int build_proj(const sc_scene *s, const sc_frame *fr, int li, rn_state *r
         for (k = 0; k < PSAMPLES && !set[c]; k++) {
             mx_vec3 org, nl = mx_v3(0, 0, 1), d;
             double u1, u2;
-            sc_hit h;
+            scene_hit h;
             if (area) {
-                const sc_area_state *a = &fr->areas[li - s->nlights];
-                sc_area_point(a, rn_uniform(r), rn_uniform(r), &org, &nl);
-                org = mx_add(org, mx_scale3(nl, sh_offset(s, org)));
+                const scene_area_state *a = &fr->areas[li - s->nlights];
+                scene_area_point(a, rng_uniform(r), rng_uniform(r), &org, &nl);
+                org = mx_add(org, mx_scale3(nl, surface_offset(s, org)));
             } else {
                 org = fr->lights[li].position;
             }
-            d = cell_dir(area, nl, c, rn_uniform(r), rn_uniform(r), &u1, &u2);
-            if (sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL) && is_specular(&s->mats[h.mat]))
+            d = cell_dir(area, nl, c, rng_uniform(r), rng_uniform(r), &u1, &u2);
+            if (scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL) && is_specular(&s->mats[h.mat]))
                 set[c] = 1;
         }
     for (c = 0; c < PZ * PP; c++)
@@ -224,7 +224,7 @@ static int build_proj(const sc_scene *s, const sc_frame *fr, int li, rn_state *r
 
 /* a caustic photon: through a set cell of its light's projection map (the
  * environment has none: its photons go everywhere) */
-static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *maps, rn_state *r,
+static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_map *maps, rng_state *r,
                         mx_vec3 *org, mx_vec3 *dir, double power[3])
 {
     double pick, frac, u1, u2, R = 0;
@@ -242,20 +242,20 @@ static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *m
         return 1;
     }
     frac = (double)maps[lo].nset / (PZ * PP); /* K1 / K of eq. 3.2 */
-    cell = maps[lo].cells[(int)(rn_uniform(r) * maps[lo].nset) % maps[lo].nset];
+    cell = maps[lo].cells[(int)(rng_uniform(r) * maps[lo].nset) % maps[lo].nset];
     if (lo < s->nlights) {
-        const sc_light_state *l = &fr->lights[lo];
+        const scene_light_state *l = &fr->lights[lo];
         double f;
         *org = l->position;
-        *dir = cell_dir(0, nl, cell, rn_uniform(r), rn_uniform(r), &u1, &u2);
-        f = sc_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
+        *dir = cell_dir(0, nl, cell, rng_uniform(r), rng_uniform(r), &u1, &u2);
+        f = scene_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
         for (k = 0; k < 3; k++)
             power[k] = l->power[k] * f / pick * frac;
     } else {
-        const sc_area_state *a = &fr->areas[lo - s->nlights];
-        sc_area_point(a, rn_uniform(r), rn_uniform(r), org, &nl);
-        *dir = cell_dir(1, nl, cell, rn_uniform(r), rn_uniform(r), &u1, &u2);
-        *org = mx_add(*org, mx_scale3(nl, sh_offset(s, *org)));
+        const scene_area_state *a = &fr->areas[lo - s->nlights];
+        scene_area_point(a, rng_uniform(r), rng_uniform(r), org, &nl);
+        *dir = cell_dir(1, nl, cell, rng_uniform(r), rng_uniform(r), &u1, &u2);
+        *org = mx_add(*org, mx_scale3(nl, surface_offset(s, *org)));
         for (k = 0; k < 3; k++)
             power[k] = a->power[k] / pick * frac;
     }
@@ -263,21 +263,21 @@ static int emit_caustic(const sc_scene *s, const sc_frame *fr, const proj_map *m
 }
 
 /* one photon path (sec. 3.1.3-3.1.4) */
-static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
-                  long want, mx_vec3 org, mx_vec3 d, double power[3], rn_state *r)
+static void trace(const scene_scene *s, const scene_frame *fr, pm_map *map, int which, int first_hits,
+                  long want, mx_vec3 org, mx_vec3 d, double power[3], rng_state *r)
 {
     int depth, k, specular_only = 1;
     for (depth = 0; depth < MAX_BOUNCES; depth++) {
-        sc_hit h;
-        const sc_material *m;
+        scene_hit h;
+        const scene_material *m;
         double kd[3], ks[3], pd, pt, pks, pkr, xi, w[3];
         mx_vec3 n, ngf, nd;
         int front;
-        if (!sc_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
+        if (!scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
             return;
         m = &s->mats[h.mat];
-        front = sh_facing(&h, d, &ngf, &n);
-        sc_coefficients(s, &h, kd, ks);
+        front = surface_facing(&h, d, &ngf, &n);
+        scene_coefficients(s, &h, kd, ks);
         pd = avg3(kd);
         if (pd > 0) {
             /* stored before the roulette, on diffuse surfaces only; the
@@ -321,44 +321,44 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
             pks /= sum;
             pkr /= sum;
         }
-        xi = rn_uniform(r);
+        xi = rng_uniform(r);
         if (xi < pd) {
             if (which == FOR_CAUSTIC)
                 return; /* a diffuse bounce ends a caustic path */
-            nd = mc_cosine(n, rn_uniform(r), rn_uniform(r));
+            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
             if (mx_dot(nd, ngf) <= 0)
                 return;
             for (k = 0; k < 3; k++)
                 w[k] = kd[k] / pd;
             specular_only = 0;
-            org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            org = mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
         } else if (xi < pd + pt) {
-            org = sh_transmit(d, n, ngf, front, m->ri, &nd)
-                      ? mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)))
-                      : mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            org = surface_transmit(d, n, ngf, front, m->ri, &nd)
+                      ? mx_sub(h.p, mx_scale3(ngf, surface_offset(s, h.p)))
+                      : mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
             for (k = 0; k < 3; k++)
                 w[k] = m->kt[k] / pt;
         } else if (xi < pd + pt + pkr) {
-            nd = sh_mirror(d, n, ngf);
+            nd = surface_mirror(d, n, ngf);
             for (k = 0; k < 3; k++)
                 w[k] = m->kr[k] / pkr;
-            org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            org = mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
         } else if (xi < pd + pt + pkr + pks) {
             /* glossy: a perfect mirror (CR_MIRROR) or the Phong lobe
              * (CR_BRDF, weight f cos / pdf = ks (n+2)/(n+1) cos) */
-            mx_vec3 axis = sh_reflect(d, n);
+            mx_vec3 axis = surface_reflect(d, n);
             double g = 1;
             if (s->opt.caustic_reflection == CR_BRDF) {
-                nd = mc_phong(axis, m->ns, rn_uniform(r), rn_uniform(r));
+                nd = mc_phong(axis, m->ns, rng_uniform(r), rng_uniform(r));
                 g = mx_dot(nd, n) * (m->ns + 2) / (m->ns + 1);
                 if (mx_dot(nd, n) <= 0 || mx_dot(nd, ngf) <= 0)
                     return;
             } else {
-                nd = sh_mirror(d, n, ngf);
+                nd = surface_mirror(d, n, ngf);
             }
             for (k = 0; k < 3; k++)
                 w[k] = ks[k] / pks * g;
-            org = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+            org = mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
         } else {
             return; /* absorbed (already stored where diffuse) */
         }
@@ -368,7 +368,7 @@ static void trace(const sc_scene *s, const sc_frame *fr, pm_map *map, int which,
     }
 }
 
-static int any_specular(const sc_scene *s)
+static int any_specular(const scene_scene *s)
 {
     int i;
     for (i = 0; i < s->nmats; i++)
@@ -379,16 +379,16 @@ static int any_specular(const sc_scene *s)
 }
 
 /* photons are stored only where kd > 0 (sec. 3.1.4) */
-static int any_diffuse(const sc_scene *s)
+static int any_diffuse(const scene_scene *s)
 {
     int i;
     for (i = 0; i < s->nmats; i++)
-        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || tx_loaded(&s->mats[i].tex)))
+        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || tex_loaded(&s->mats[i].tex)))
             return 1;
     return 0;
 }
 
-static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, int first_hits,
+static int fill(const scene_scene *s, const scene_frame *fr, pm_map *map, int which, int first_hits,
                 long want, unsigned long seed, int frame, long *emitted)
 {
     /* emit until the map holds `want` photons, or 100 times as many have
@@ -402,7 +402,7 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
         if (!proj)
             return -1;
         for (l = 0; l < nl; l++) {
-            rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x51ED270B27ull, (uint64_t)l);
+            rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x51ED270B27ull, (uint64_t)l);
             if (build_proj(s, fr, l, &r, &proj[l])) {
                 while (l >= 0)
                     free(proj[l--].cells);
@@ -427,7 +427,7 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
          * (photon_aim's; the thesis emits to the cap) */
         if (s->opt.photon_aim && i == cap / 10 && (long)map->n * 100 < want)
             break;
-        rn_state r = rn_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
+        rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
                              (uint64_t)i);
         mx_vec3 org, d;
         double power[3];
@@ -458,7 +458,7 @@ static int fill(const sc_scene *s, const sc_frame *fr, pm_map *map, int which, i
 /* Christensen, "Faster photon map global illumination" (JGT 1999): the
  * irradiance of both maps at every 4th global photon, looked up by final
  * gathering with one nearest-neighbour search instead of two k-searches */
-static int precompute(const sc_scene *s, ph_maps *maps)
+static int precompute(const scene_scene *s, photon_maps *maps)
 {
     size_t i;
     int k = pm_k(&maps->global, s->opt.estimate_photon_count);
@@ -507,7 +507,7 @@ static void short_map(err_ctx *e, int frame, const char *which, size_t n, long w
                                  : "reaches a diffuse surface through mirrors or glass");
 }
 
-int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int frame, ph_maps *maps,
+int photon_build(const scene_scene *s, const scene_frame *fr, unsigned long seed, int frame, photon_maps *maps,
              err_ctx *e)
 {
     double t0 = now();
@@ -542,7 +542,7 @@ int ph_build(const sc_scene *s, const sc_frame *fr, unsigned long seed, int fram
     return 0;
 }
 
-void ph_release(ph_maps *maps)
+void photon_release(photon_maps *maps)
 {
     pm_release(&maps->global);
     pm_release(&maps->caustic);
@@ -555,7 +555,7 @@ enum { MAP_GLOBAL, MAP_CAUSTIC, MAP_IRRADIANCE };
 
 /* the irradiance estimate of one map at p (eq. 3.8 with a kernel), or the
  * nearest precomputed irradiance */
-static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec3 p, mx_vec3 n,
+static void irradiance(const scene_scene *s, const photon_maps *maps, int which, mx_vec3 p, mx_vec3 n,
                        double E[3], double *var)
 {
     pm_found found[512], *f = found;
@@ -630,7 +630,7 @@ static void irradiance(const sc_scene *s, const ph_maps *maps, int which, mx_vec
 }
 
 /* kd/pi times the (temporally filtered) estimate of one kind of map */
-static void estimate(const sc_scene *s, const ph_window *win, int which, mx_vec3 p, mx_vec3 n,
+static void estimate(const scene_scene *s, const photon_window *win, int which, mx_vec3 p, mx_vec3 n,
                      const double kd[3], double out[3])
 {
     double E[3];
@@ -638,7 +638,7 @@ static void estimate(const sc_scene *s, const ph_window *win, int which, mx_vec3
     if (s->opt.temporal_filter_type == TEMPORAL_FILTER_NONE || win->m + win->k == 0) {
         irradiance(s, win->maps[win->m], which, p, n, E, NULL);
     } else {
-        double L[PH_WINDOW_MAX][3], var[PH_WINDOW_MAX];
+        double L[PHOTON_WINDOW_MAX][3], var[PHOTON_WINDOW_MAX];
         int j, noise = s->opt.temporal_filter_noise > 0;
         tf_params tp;
         tp.type = s->opt.temporal_filter_type;
@@ -660,25 +660,25 @@ static void estimate(const sc_scene *s, const ph_window *win, int which, mx_vec3
 /* what a gather or glossy sample ray brings back: the maps' estimate at
  * the first diffuse surface it meets (through mirrors and glass), without
  * emission (direct light is the shadow rays' at the shading point) */
-static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
-                   mx_vec3 d, int depth, double out[3], sh_counters *c)
+static void gather(const scene_scene *s, const scene_frame *fr, const photon_window *win, mx_vec3 org,
+                   mx_vec3 d, int depth, double out[3], surface_counters *c)
 {
-    sc_hit h;
-    const sc_material *m;
-    const ph_maps *maps = win->maps[win->m];
+    scene_hit h;
+    const scene_material *m;
+    const photon_maps *maps = win->maps[win->m];
     mx_vec3 n, ngf;
     double kd[3], ks[3], L[3];
     int front, k;
     out[0] = out[1] = out[2] = 0;
-    if (!sh_cast(s, fr, org, d, &h, out, c)) {
+    if (!surface_cast(s, fr, org, d, &h, out, c)) {
         /* the sky straight through is direct light: the shadow rays' */
         if (s->has_env)
             out[0] = out[1] = out[2] = 0;
         return;
     }
     m = &s->mats[h.mat];
-    front = sh_facing(&h, d, &ngf, &n);
-    sc_coefficients(s, &h, kd, ks);
+    front = surface_facing(&h, d, &ngf, &n);
+    scene_coefficients(s, &h, kd, ks);
     if (avg3(kd) > 0) {
         if (maps->has_irradiance && maps->irradiance.n > 0) {
             estimate(s, win, MAP_IRRADIANCE, h.p, ngf, kd, out);
@@ -691,45 +691,45 @@ static void gather(const sc_scene *s, const sc_frame *fr, const ph_window *win, 
     if (depth >= GATHER_DEPTH)
         return;
     if (avg3(m->kr) > 0) {
-        mx_vec3 rd = sh_mirror(d, n, ngf);
-        gather(s, fr, win, mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p))), rd, depth + 1, L, c);
+        mx_vec3 rd = surface_mirror(d, n, ngf);
+        gather(s, fr, win, mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p))), rd, depth + 1, L, c);
         for (k = 0; k < 3; k++)
             out[k] += m->kr[k] * L[k];
     }
     if (avg3(m->kt) > 0) {
         mx_vec3 t, p;
-        p = sh_transmit(d, n, ngf, front, m->ri, &t)
-                ? mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)))
-                : mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        p = surface_transmit(d, n, ngf, front, m->ri, &t)
+                ? mx_sub(h.p, mx_scale3(ngf, surface_offset(s, h.p)))
+                : mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
         gather(s, fr, win, p, t, depth + 1, L, c);
         for (k = 0; k < 3; k++)
             out[k] += m->kt[k] * L[k];
     }
 }
 
-/* ph_radiance with the weight of this ray's branch (sh_branch) */
-static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
-                     mx_vec3 dir, int depth, double weight, double out[3], sh_counters *c,
-                     rn_state *r)
+/* photon_radiance with the weight of this ray's branch (surface_branch) */
+static void radiance(const scene_scene *s, const scene_frame *fr, const photon_window *win, mx_vec3 org,
+                     mx_vec3 dir, int depth, double weight, double out[3], surface_counters *c,
+                     rng_state *r)
 {
-    sc_hit h;
-    const sc_material *m;
+    scene_hit h;
+    const scene_material *m;
     mx_vec3 d = mx_norm(dir), wo, n, ngf, p;
     double kd[3], ks[3], w;
     int front, k;
     out[0] = out[1] = out[2] = 0;
-    if (!sh_cast(s, fr, org, d, &h, out, c))
+    if (!surface_cast(s, fr, org, d, &h, out, c))
         return;
     m = &s->mats[h.mat];
     wo = mx_scale3(d, -1);
-    front = sh_facing(&h, d, &ngf, &n);
-    p = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+    front = surface_facing(&h, d, &ngf, &n);
+    p = mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
     if (m->is_light && front)
         for (k = 0; k < 3; k++)
             out[k] += m->emit[k] / MX_PI;
-    sc_coefficients(s, &h, kd, ks);
+    scene_coefficients(s, &h, kd, ks);
     if (avg3(kd) + avg3(ks) > 0)
-        sh_direct(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r); /* term 3.11 */
+        surface_direct(s, fr, &h, n, ngf, wo, kd, ks, m->ns, out, c, r); /* term 3.11 */
     if (avg3(kd) > 0) {
         /* term 3.13: caustics from their map ... */
         estimate(s, win, MAP_CAUSTIC, h.p, ngf, kd, out);
@@ -743,7 +743,7 @@ static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win
             int g = s->opt.final_gather_diffuse_samples, j, total = g * g;
             double sum[3] = {0, 0, 0}, L[3];
             for (j = 0; j < total; j++) {
-                double u1 = ((j % g) + rn_uniform(r)) / g, u2 = ((j / g) + rn_uniform(r)) / g;
+                double u1 = ((j % g) + rng_uniform(r)) / g, u2 = ((j / g) + rng_uniform(r)) / g;
                 mx_vec3 gd = mc_cosine(n, u1, u2);
                 if (mx_dot(gd, ngf) <= 0)
                     continue;
@@ -761,11 +761,11 @@ static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win
          * pdf = ks (n+2)/(n+1) cos for the exact lobe sample */
         int j, total = s->opt.final_gather_specular_samples;
         double sum[3] = {0, 0, 0}, L[3];
-        mx_vec3 axis = sh_reflect(d, n);
+        mx_vec3 axis = surface_reflect(d, n);
         for (j = 0; j < total; j++) {
             double u1, u2, cn;
             mx_vec3 gd;
-            mc_stratum(j, total, rn_uniform(r), rn_uniform(r), &u1, &u2);
+            mc_stratum(j, total, rng_uniform(r), rng_uniform(r), &u1, &u2);
             gd = mc_phong(axis, m->ns, u1, u2);
             cn = mx_dot(gd, n);
             if (cn <= 0 || mx_dot(gd, ngf) <= 0)
@@ -788,9 +788,9 @@ static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win
         glass = avg3(kt) > 0;
         if (glass) {
             mx_vec3 t;
-            if (sh_transmit(d, n, ngf, front, m->ri, &t)) {
-                if (sh_branch(s, weight, kt, &w)) {
-                    radiance(s, fr, win, mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p))), t,
+            if (surface_transmit(d, n, ngf, front, m->ri, &t)) {
+                if (surface_branch(s, weight, kt, &w)) {
+                    radiance(s, fr, win, mx_sub(h.p, mx_scale3(ngf, surface_offset(s, h.p))), t,
                              depth + 1, w, L, c, r);
                     for (k = 0; k < 3; k++)
                         out[k] += kt[k] * L[k];
@@ -801,8 +801,8 @@ static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win
                 mirror = 1;
             }
         }
-        if (mirror && sh_branch(s, weight, kr, &w)) {
-            mx_vec3 rd = sh_mirror(d, n, ngf);
+        if (mirror && surface_branch(s, weight, kr, &w)) {
+            mx_vec3 rd = surface_mirror(d, n, ngf);
             radiance(s, fr, win, p, rd, depth + 1, w, L, c, r);
             for (k = 0; k < 3; k++)
                 out[k] += kr[k] * L[k];
@@ -810,8 +810,8 @@ static void radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win
     }
 }
 
-void ph_radiance(const sc_scene *s, const sc_frame *fr, const ph_window *win, mx_vec3 org,
-                 mx_vec3 dir, int depth, double out[3], sh_counters *c, rn_state *r)
+void photon_radiance(const scene_scene *s, const scene_frame *fr, const photon_window *win, mx_vec3 org,
+                 mx_vec3 dir, int depth, double out[3], surface_counters *c, rng_state *r)
 {
     radiance(s, fr, win, org, dir, depth, 1.0, out, c, r);
 }
@@ -876,7 +876,7 @@ static int write_map(FILE *fp, const pm_map *m, uint32_t kind, long emitted)
     return 0;
 }
 
-int ph_save(const char *path, const ph_maps *maps, int frame, int mode, err_ctx *e)
+int photon_save(const char *path, const photon_maps *maps, int frame, int mode, err_ctx *e)
 {
     char tmp[4200];
     unsigned char h[24];
@@ -937,10 +937,10 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
                 return err_set(e, "%s: byte %zu: photon %zu is not finite", path, at, i);
             /* a power no tracing stores: damage, which would give negative
              * or overflowing pixels */
-            if (!(p->power[c] >= 0) || p->power[c] > PH_POWER_MAX)
+            if (!(p->power[c] >= 0) || p->power[c] > PHOTON_POWER_MAX)
                 return err_set(e, "%s: byte %zu: photon %zu has the power %g (W), outside 0 "
                                "to %g", path, at + 12 + 4 * (size_t)c, i, p->power[c],
-                               PH_POWER_MAX);
+                               PHOTON_POWER_MAX);
             if (p->pos[c] < m->lo[c])
                 m->lo[c] = p->pos[c];
             if (p->pos[c] > m->hi[c])
@@ -961,7 +961,7 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
     return 0;
 }
 
-int ph_load(const char *path, ph_maps *maps, int frame, int mode, err_ctx *e)
+int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ctx *e)
 {
     unsigned char *d;
     size_t size, pos = 24;
@@ -1000,7 +1000,7 @@ int ph_load(const char *path, ph_maps *maps, int frame, int mode, err_ctx *e)
                      size - pos);
     free(d);
     if (rc) {
-        ph_release(maps);
+        photon_release(maps);
         return -1;
     }
     maps->has_caustic = maps->caustic.n > 0;

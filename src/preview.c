@@ -18,11 +18,11 @@
 /* so that faces no light reaches still show: 0.12 of the brightest light
  * in display values, or 0.02 in linear light (about the same once
  * encoded); under the studio rig its sky's share */
-#define PV_AMBIENT 0.12f
-#define PV_AMBIENT_LINEAR 0.02f
-#define PV_MAX_LIGHTS 8  /* OpenGL 1.x guarantees eight */
+#define PREVIEW_AMBIENT 0.12f
+#define PREVIEW_AMBIENT_LINEAR 0.02f
+#define PREVIEW_MAX_LIGHTS 8  /* OpenGL 1.x guarantees eight */
 
-struct pv_context {
+struct preview_context {
     OSMesaContext ctx;
     int w, h;
     unsigned char *rgba; /* w * h * 4, OSMesa's buffer (8-bit) */
@@ -39,17 +39,17 @@ struct pv_context {
  * Where Mesa has no float framebuffer, and with linear (the thesis, which
  * showed the raw values), values are drawn as display values: a linear
  * value encoded by the sRGB curve (srgb), or as it is (linear). */
-static double display(const pv_context *p, const sc_scene *s, double v)
+static double display(const preview_context *p, const scene_scene *s, double v)
 {
     if (p->linear || s->opt.color_encoding != COLOR_ENCODING_SRGB)
         return v;
-    return tx_srgb_encode(v < 0 ? 0 : v > 1 ? 1 : v);
+    return tex_srgb_encode(v < 0 ? 0 : v > 1 ? 1 : v);
 }
 
 
-pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
+preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
 {
-    pv_context *p = calloc(1, sizeof *p);
+    preview_context *p = calloc(1, sizeof *p);
     int i;
     if (!p) {
         err_set(e, "preview: out of memory");
@@ -63,13 +63,13 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
     if (s->opt.color_encoding == COLOR_ENCODING_SRGB)
         p->rgbaf = malloc(sizeof *p->rgbaf * (size_t)w * h * 4);
     if (!p->rgba || !p->tex || !p->ctx) {
-        pv_close(p);
+        preview_close(p);
         err_set(e, "preview: cannot create an OSMesa context of %dx%d", w, h);
         return NULL;
     }
     p->linear = p->rgbaf && OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, w, h);
     if (!p->linear && !OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, w, h)) {
-        pv_close(p);
+        preview_close(p);
         err_set(e, "preview: OSMesaMakeCurrent failed for %dx%d", w, h);
         return NULL;
     }
@@ -77,17 +77,17 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
     p->ntex = s->nmats;
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     for (i = 0; i < s->nmats; i++) {
-        const sc_material *m = &s->mats[i];
+        const scene_material *m = &s->mats[i];
         GLint wrap = (m->map.tiling & 0x10) ? GL_CLAMP_TO_EDGE
                      : (m->map.tiling & 0x2) ? GL_MIRRORED_REPEAT : GL_REPEAT;
         float *lin = NULL;
-        if (!tx_loaded(&m->tex))
+        if (!tex_loaded(&m->tex))
             continue;
         if (m->tex.hdr || p->linear) { /* the texels as linear light draws them */
             size_t k, nt = (size_t)m->tex.w * m->tex.h * 3;
             lin = malloc(sizeof *lin * nt);
             if (!lin) {
-                pv_close(p);
+                preview_close(p);
                 err_set(e, "preview: out of memory");
                 return NULL;
             }
@@ -115,14 +115,14 @@ pv_context *pv_open(const sc_scene *s, int w, int h, err_ctx *e)
         free(lin);
     }
     if (glGetError() != GL_NO_ERROR) {
-        pv_close(p);
+        preview_close(p);
         err_set(e, "preview: OpenGL refused the scene's textures");
         return NULL;
     }
     return p;
 }
 
-void pv_close(pv_context *p)
+void preview_close(preview_context *p)
 {
     if (!p)
         return;
@@ -151,7 +151,7 @@ static void load_matrix(GLenum mode, const mx_mat4 *m)
 }
 
 /* camera space as OpenGL wants it: x right, y up, looking down -z */
-static mx_mat4 view_matrix(const sc_camera *c)
+static mx_mat4 view_matrix(const scene_camera *c)
 {
     mx_mat4 v = mx_identity();
     const mx_vec3 ax[3] = {c->right, c->up, mx_scale3(c->forward, -1)};
@@ -166,7 +166,7 @@ static mx_mat4 view_matrix(const sc_camera *c)
 }
 
 /* near and far planes around what the frame places in the world */
-static void depth_range(const sc_scene *s, const sc_frame *fr, double *n, double *f)
+static void depth_range(const scene_scene *s, const scene_frame *fr, double *n, double *f)
 {
     double lo = HUGE_VAL, hi = 0;
     int i, k;
@@ -194,14 +194,14 @@ static void depth_range(const sc_scene *s, const sc_frame *fr, double *n, double
     *n = lo > hi * 1e-4 ? lo * 0.99 : hi * 1e-4;
 }
 
-static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *fr)
+static void set_lights(const preview_context *p, const scene_scene *s, const scene_frame *fr)
 {
     double top = 0;
     int i, k, n = 0;
-    GLfloat ambient = p->linear ? PV_AMBIENT_LINEAR : PV_AMBIENT, amb[4];
+    GLfloat ambient = p->linear ? PREVIEW_AMBIENT_LINEAR : PREVIEW_AMBIENT, amb[4];
     for (i = 0; i < s->nlights; i++)
-        if (p->linear && s->lights[i].rig == SC_RIG_KEY)
-            ambient = (GLfloat)ST_SKY_RATIO; /* the key gives white 1 here, the sky this */
+        if (p->linear && s->lights[i].rig == SCENE_RIG_KEY)
+            ambient = (GLfloat)STAGE_SKY_RATIO; /* the key gives white 1 here, the sky this */
     amb[0] = amb[1] = amb[2] = ambient;
     amb[3] = 1;
     glLightModelfv(GL_LIGHT_MODEL_AMBIENT, amb);
@@ -220,7 +220,7 @@ static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *f
         for (k = 0; k < 3; k++)
             if (fr->areas[i].power[k] > top)
                 top = fr->areas[i].power[k];
-    for (i = 0; i < s->nlights + s->nareas && n < PV_MAX_LIGHTS; i++) {
+    for (i = 0; i < s->nlights + s->nareas && n < PREVIEW_MAX_LIGHTS; i++) {
         GLenum L = GL_LIGHT0 + (GLenum)n;
         GLfloat col[4] = {0, 0, 0, 1}, pos[4] = {0, 0, 0, 1}, zero[4] = {0, 0, 0, 1};
         mx_vec3 at;
@@ -231,7 +231,7 @@ static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *f
             at = fr->lights[i].position;
             pw = fr->lights[i].power;
         } else {
-            const sc_area_state *a = &fr->areas[i - s->nlights];
+            const scene_area_state *a = &fr->areas[i - s->nlights];
             uint32_t t;
             if (!a->visible || !a->ntris)
                 continue;
@@ -252,7 +252,7 @@ static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *f
         glLightfv(L, GL_AMBIENT, zero);
         glLightfv(L, GL_POSITION, pos); /* world space: the modelview is the view here */
         if (i < s->nlights && s->lights[i].spot) {
-            const sc_light_state *l = &fr->lights[i];
+            const scene_light_state *l = &fr->lights[i];
             GLfloat dir[3];
             dir[0] = (GLfloat)l->axis.x;
             dir[1] = (GLfloat)l->axis.y;
@@ -268,14 +268,14 @@ static void set_lights(const pv_context *p, const sc_scene *s, const sc_frame *f
         }
         n++;
     }
-    for (; n < PV_MAX_LIGHTS; n++)
+    for (; n < PREVIEW_MAX_LIGHTS; n++)
         glDisable(GL_LIGHT0 + (GLenum)n);
 }
 
-static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *fr, int pl)
+static void draw_object(const preview_context *p, const scene_scene *s, const scene_frame *fr, int pl)
 {
-    const sc_instance *in = &fr->inst[pl];
-    const sc_object *ob = &s->objs[s->places[pl].obj];
+    const scene_instance *in = &fr->inst[pl];
+    const scene_object *ob = &s->objs[s->places[pl].obj];
     const tds_mesh *m = &s->tds->meshes[ob->mesh];
     mx_mat4 mv = mx_mul(view_matrix(&fr->cam), in->ftw);
     uint32_t f;
@@ -287,7 +287,7 @@ static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *
         const tds_face *fc = &ob->faces[f];
         int mat = ob->mat[f], k;
         if (mat != cur) {
-            const sc_material *sm = &s->mats[mat];
+            const scene_material *sm = &s->mats[mat];
             GLfloat kd[4] = {(GLfloat)display(p, s, sm->kd[0]), (GLfloat)display(p, s, sm->kd[1]),
                              (GLfloat)display(p, s, sm->kd[2]), 1};
             GLfloat em[4] = {0, 0, 0, 1};
@@ -339,10 +339,10 @@ static void draw_object(const pv_context *p, const sc_scene *s, const sc_frame *
         glEnd();
 }
 
-int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char *rgb8,
+int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr, unsigned char *rgb8,
             err_ctx *e)
 {
-    const sc_camera *c = &fr->cam;
+    const scene_camera *c = &fr->cam;
     double tx = tan(0.5 * c->fov * MX_PI / 180.0), ty = tx * p->h / p->w, n, f;
     mx_mat4 view = view_matrix(c);
     size_t i, np = (size_t)p->w * p->h;
@@ -376,7 +376,7 @@ int pv_draw(pv_context *p, const sc_scene *s, const sc_frame *fr, unsigned char 
             if (p->linear) {
                 double v = p->rgbaf[4 * i + k];
                 v = v > 0 ? (v < 1 ? v : 1) : 0;
-                rgb8[3 * i + k] = (unsigned char)(int)(255 * tx_srgb_encode(v) + 0.5);
+                rgb8[3 * i + k] = (unsigned char)(int)(255 * tex_srgb_encode(v) + 0.5);
             } else {
                 rgb8[3 * i + k] = p->rgba[4 * i + k];
             }

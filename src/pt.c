@@ -17,15 +17,15 @@
 static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
 
 /* one light, chosen by power, for the non-delta part of the BRDF */
-static void next_event(const sc_scene *s, const sc_frame *fr, mx_vec3 p, mx_vec3 n, mx_vec3 ngf,
+static void next_event(const scene_scene *s, const scene_frame *fr, mx_vec3 p, mx_vec3 n, mx_vec3 ngf,
                        mx_vec3 wo, const double kd[3], const double ks[3], double ns,
-                       const double beta[3], double out[3], sh_counters *c, rn_state *r)
+                       const double beta[3], double out[3], surface_counters *c, rng_state *r)
 {
-    sc_light_sample ls;
-    double u0 = rn_uniform(r), u1 = rn_uniform(r), u2 = rn_uniform(r), r2, cosn, g, f[3];
+    surface_light_sample ls;
+    double u0 = rng_uniform(r), u1 = rng_uniform(r), u2 = rng_uniform(r), r2, cosn, g, f[3];
     mx_vec3 d, wi;
     int k;
-    if (!sc_sample_light(s, fr, u0, u1, u2, p, &ls))
+    if (!surface_sample_light(s, fr, u0, u1, u2, p, &ls))
         return;
     d = mx_sub(ls.x, p);
     r2 = mx_dot(d, d);
@@ -47,49 +47,49 @@ static void next_event(const sc_scene *s, const sc_frame *fr, mx_vec3 p, mx_vec3
         return;
     c->rays++;
     c->shadow_rays++;
-    if (sc_occluded(s, fr, p, d, 0, 1 - KD_EPS, &c->tests))
+    if (scene_occluded(s, fr, p, d, 0, 1 - KD_EPS, &c->tests))
         return;
-    sh_phong(kd, ks, ns, n, wi, wo, f);
+    surface_phong(kd, ks, ns, n, wi, wo, f);
     for (k = 0; k < 3; k++)
         out[k] += beta[k] * f[k] * ls.le[k] * g / ls.pdf;
 }
 
-void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double out[3],
-                 sh_counters *c, rn_state *r)
+void pt_radiance(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double out[3],
+                 surface_counters *c, rng_state *r)
 {
     double beta[3] = {1, 1, 1};
     int depth, k, count_emission = 1;
     mx_vec3 d = mx_norm(dir);
     out[0] = out[1] = out[2] = 0;
     for (depth = 0; depth < MAX_DEPTH; depth++) {
-        sc_hit h;
-        const sc_material *m;
+        scene_hit h;
+        const scene_material *m;
         mx_vec3 wo, n, ngf, p_out, p_in, nd;
         double kd[3], ks[3], kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
         int front;
-        if (!sh_cast(s, fr, org, d, &h, bg, c)) {
+        if (!surface_cast(s, fr, org, d, &h, bg, c)) {
             /* camera rays and those after mirrors and glass see the
              * background; after a diffuse or glossy bounce, the sky (no
              * next event samples it) */
             if (!count_emission)
-                sc_environment(s, bg);
+                scene_environment(s, bg);
             for (k = 0; k < 3; k++)
                 out[k] += beta[k] * bg[k];
             break;
         }
         m = &s->mats[h.mat];
         wo = mx_scale3(d, -1);
-        front = sh_facing(&h, d, &ngf, &n);
+        front = surface_facing(&h, d, &ngf, &n);
         /* emission: only where next-event estimation could not reach it
          * (camera rays and after mirror or refraction) */
         if (m->is_light && front && count_emission)
             for (k = 0; k < 3; k++)
                 out[k] += beta[k] * m->emit[k] / MX_PI;
-        sc_coefficients(s, &h, kd, ks);
+        scene_coefficients(s, &h, kd, ks);
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
-        p_out = mx_add(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
-        p_in = mx_sub(h.p, mx_scale3(ngf, sh_offset(s, h.p)));
+        p_out = mx_add(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
+        p_in = mx_sub(h.p, mx_scale3(ngf, surface_offset(s, h.p)));
         if (avg3(kd) + avg3(ks) > 0)
             next_event(s, fr, p_out, n, ngf, wo, kd, ks, m->ns, beta, out, c, r);
         /* Russian roulette on the channel averages (sec. 2.8); the chosen
@@ -107,9 +107,9 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             pr /= sum;
             ptr /= sum;
         }
-        xi = rn_uniform(r);
+        xi = rng_uniform(r);
         if (xi < pd) {
-            nd = mc_cosine(n, rn_uniform(r), rn_uniform(r));
+            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
             if (mx_dot(nd, ngf) <= 0)
                 break; /* a smoothed normal pointed it into the surface */
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
@@ -117,8 +117,8 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             count_emission = 0;
             org = p_out;
         } else if (xi < pd + ps) {
-            mx_vec3 axis = sh_reflect(d, n);
-            double u1 = rn_uniform(r), u2 = rn_uniform(r), cn;
+            mx_vec3 axis = surface_reflect(d, n);
+            double u1 = rng_uniform(r), u2 = rng_uniform(r), cn;
             nd = mc_phong(axis, m->ns, u1, u2);
             cn = mx_dot(nd, n);
             if (cn <= 0 || mx_dot(nd, ngf) <= 0)
@@ -129,14 +129,14 @@ void pt_radiance(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             count_emission = 0;
             org = p_out;
         } else if (xi < pd + ps + pr) {
-            nd = sh_mirror(d, n, ngf);
+            nd = surface_mirror(d, n, ngf);
             for (k = 0; k < 3; k++)
                 w[k] = kr[k] / pr;
             count_emission = 1;
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
             /* at total internal reflection the kt part is a mirror */
-            org = sh_transmit(d, n, ngf, front, m->ri, &nd) ? p_in : p_out;
+            org = surface_transmit(d, n, ngf, front, m->ri, &nd) ? p_in : p_out;
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
                 w[k] = kt[k] / ptr;
             count_emission = 1;

@@ -23,36 +23,36 @@
 #include "tds.h"
 #include "tf.h"
 
-struct rd_scene {
-    sc_scene sc;
+struct render_scene {
+    scene_scene sc;
 };
 
 /* ---- photon maps of the frames of a window --------------------------------- */
 
-#define CACHE_SLOTS PH_WINDOW_MAX
+#define CACHE_SLOTS PHOTON_WINDOW_MAX
 
-struct rd_photon_cache {
+struct render_cache {
     int n;
     int frame[CACHE_SLOTS];   /* the frame an entry serves */
     int source[CACHE_SLOTS];  /* the frame its maps were traced for */
-    ph_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
+    photon_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
     int memo_f[64], memo_g[64], memo_next, memo_count; /* light_run() answers, a ring */
 };
 
-rd_photon_cache *rd_cache_new(void) { return calloc(1, sizeof(rd_photon_cache)); }
+render_cache *render_cache_new(void) { return calloc(1, sizeof(render_cache)); }
 
 /* entry i's maps, unless an entry in [from, n) other than i shares them */
-static void drop(rd_photon_cache *c, int i, int from)
+static void drop(render_cache *c, int i, int from)
 {
     int k;
     for (k = from; k < c->n; k++)
         if (k != i && c->maps[k] == c->maps[i])
             return;
-    ph_release(c->maps[i]);
+    photon_release(c->maps[i]);
     free(c->maps[i]);
 }
 
-void rd_cache_free(rd_photon_cache *c)
+void render_cache_free(render_cache *c)
 {
     int i;
     if (!c)
@@ -63,7 +63,7 @@ void rd_cache_free(rd_photon_cache *c)
 }
 
 /* light_run's answer for f into *g: 1 when remembered, else 0 */
-static int memo_of(const rd_photon_cache *c, int f, int *g)
+static int memo_of(const render_cache *c, int f, int *g)
 {
     int i;
     for (i = 0; i < c->memo_count; i++)
@@ -75,14 +75,14 @@ static int memo_of(const rd_photon_cache *c, int f, int *g)
 }
 
 /* The earliest frame a still run through f may start at: the animation's
- * first frame, or the last multiple of RD_LIGHT_RUN_BLOCK at or before f
+ * first frame, or the last multiple of RENDER_LIGHT_RUN_BLOCK at or before f
  * when that is later (runs are cut there), so that light_run looks back
- * at most RD_LIGHT_RUN_BLOCK frames whatever the segment (a segment of
+ * at most RENDER_LIGHT_RUN_BLOCK frames whatever the segment (a segment of
  * INT_MIN..INT_MAX frames included) and its answer depends on f and the
  * scene alone, as a farm needs. */
 static int run_floor(int first, int f)
 {
-    long long b = RD_LIGHT_RUN_BLOCK, k = (long long)f - (((long long)f % b) + b) % b;
+    long long b = RENDER_LIGHT_RUN_BLOCK, k = (long long)f - (((long long)f % b) + b) % b;
     return k > first ? (int)k : first;
 }
 
@@ -93,10 +93,10 @@ static int run_floor(int first, int f)
  * the same bits).  Equality is bitwise, hence transitive: the walk back
  * stops at a remembered frame.  0 with *out = g, or -1 when out of
  * memory (a status apart from the frame: g may be any int, -1 too). */
-static int light_run(const rd_scene *s, rd_photon_cache *c, int f, int *out)
+static int light_run(const render_scene *s, render_cache *c, int f, int *out)
 {
     int first, last, g, q, lo;
-    sc_frame *a, *b;
+    scene_frame *a, *b;
     *out = f;
     if (!s->sc.leave_out)
         return 0;
@@ -104,27 +104,27 @@ static int light_run(const rd_scene *s, rd_photon_cache *c, int f, int *out)
         return 0;
     tds_frames(s->sc.tds, &first, &last);
     lo = run_floor(first, f);
-    a = sc_frame_new(&s->sc);
-    b = sc_frame_new(&s->sc);
+    a = scene_frame_new(&s->sc);
+    b = scene_frame_new(&s->sc);
     if (!a || !b) {
-        sc_frame_free(a);
-        sc_frame_free(b);
+        scene_frame_free(a);
+        scene_frame_free(b);
         return -1;
     }
-    sc_frame_set(&s->sc, a, f);
+    scene_frame_set(&s->sc, a, f);
     for (g = f; g > lo; g = q) {
         int mg;
         q = g - 1;
-        sc_frame_set(&s->sc, b, q);
-        if (!sc_frame_same_light(&s->sc, a, b))
+        scene_frame_set(&s->sc, b, q);
+        if (!scene_frame_same_light(&s->sc, a, b))
             break;
         if (memo_of(c, q, &mg)) {
             g = mg;
             break;
         }
     }
-    sc_frame_free(a);
-    sc_frame_free(b);
+    scene_frame_free(a);
+    scene_frame_free(b);
     c->memo_f[c->memo_next] = f;
     c->memo_g[c->memo_next] = g;
     c->memo_next = (c->memo_next + 1) % 64;
@@ -137,17 +137,17 @@ static int light_run(const rd_scene *s, rd_photon_cache *c, int f, int *out)
 /* DIR/photons_NNNN.phm, frame f's photon file */
 static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
 {
-    if (rd_frame_file(out, n, dir, "photons", f, ".phm"))
+    if (render_frame_file(out, n, dir, "photons", f, ".phm"))
         return err_set(e, "%s: the path of frame %d's photon file is too long", dir, f);
     return 0;
 }
 
 /* the maps of frame f: from the cache, the photon files, or traced with the
  * scene as it stands at f */
-static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
-                              const rd_render_options *ro, rd_frame_stats *st, err_ctx *e)
+static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
+                              const render_options *ro, render_frame_stats *st, err_ctx *e)
 {
-    ph_maps *m = NULL;
+    photon_maps *m = NULL;
     int i, bad, g = f;
     char pfile[4200];
     for (i = 0; i < c->n; i++)
@@ -167,7 +167,7 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
     if (m) { /* nothing that affects light moved since g: its maps serve */
         if (ro && ro->save_photons) {
             if (photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
-                ph_save(pfile, m, f, s->sc.opt.render_mode, e))
+                photon_save(pfile, m, f, s->sc.opt.render_mode, e))
                 return NULL;
         }
         c->frame[c->n] = f;
@@ -182,24 +182,24 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
     }
     if (ro && ro->load_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
-              ph_load(pfile, m, f, s->sc.opt.render_mode, e);
+              photon_load(pfile, m, f, s->sc.opt.render_mode, e);
     } else {
-        sc_frame *fr = sc_frame_new(&s->sc);
+        scene_frame *fr = scene_frame_new(&s->sc);
         if (!fr) {
             free(m);
             err_set(e, "out of memory");
             return NULL;
         }
-        sc_frame_set(&s->sc, fr, g);
-        bad = ph_build(&s->sc, fr, ro ? ro->seed : 1, g, m, e);
-        sc_frame_free(fr);
+        scene_frame_set(&s->sc, fr, g);
+        bad = photon_build(&s->sc, fr, ro ? ro->seed : 1, g, m, e);
+        scene_frame_free(fr);
     }
     if (!bad && ro && ro->save_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
-              ph_save(pfile, m, f, s->sc.opt.render_mode, e);
+              photon_save(pfile, m, f, s->sc.opt.render_mode, e);
     }
     if (bad) {
-        ph_release(m);
+        photon_release(m);
         free(m);
         return NULL;
     }
@@ -212,10 +212,10 @@ static const ph_maps *maps_of(const rd_scene *s, rd_photon_cache *c, int f,
 }
 
 /* keep only the frames in [lo, hi], and the maps that serve lo */
-static void cache_keep(const rd_scene *s, rd_photon_cache *c, int lo, int hi)
+static void cache_keep(const render_scene *s, render_cache *c, int lo, int hi)
 {
     int i, w = 0, g, kept_g = 0, known = light_run(s, c, lo, &g) == 0;
-    ph_maps *gone[CACHE_SLOTS];
+    photon_maps *gone[CACHE_SLOTS];
     int ngone = 0, k, in;
     for (i = 0; i < c->n; i++) {
         int keep = c->frame[i] >= lo && c->frame[i] <= hi;
@@ -237,20 +237,20 @@ static void cache_keep(const rd_scene *s, rd_photon_cache *c, int lo, int hi)
         for (k = 0; k < i && !in; k++)
             in = gone[k] == gone[i];
         if (!in) {
-            ph_release(gone[i]);
+            photon_release(gone[i]);
             free(gone[i]);
         }
     }
 }
 
-int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo, rd_scene **out,
+int render_load(const char *path, const cfg_options *opt, const render_load_options *lo, render_scene **out,
             err_ctx *e)
 {
-    rd_scene *s = calloc(1, sizeof *s);
+    render_scene *s = calloc(1, sizeof *s);
     *out = NULL;
     if (!s)
         return err_set(e, "%s: out of memory", path);
-    if (sc_build(&s->sc, path, opt, lo ? lo->camera : NULL, lo ? lo->no_leave_out : 0, e)) {
+    if (scene_build(&s->sc, path, opt, lo ? lo->camera : NULL, lo ? lo->no_leave_out : 0, e)) {
         free(s);
         return -1;
     }
@@ -258,9 +258,9 @@ int rd_load(const char *path, const cfg_options *opt, const rd_load_options *lo,
     return 0;
 }
 
-void rd_base_name(const char *path, char *out, size_t n) { sc_base_name(path, out, n); }
+void render_base_name(const char *path, char *out, size_t n) { scene_base_name(path, out, n); }
 
-int rd_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
+int render_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
                   const char *rest)
 {
     long long v = f;
@@ -274,19 +274,19 @@ int rd_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
     return 0;
 }
 
-void rd_sibling(const char *path, const char *ext, char *out, size_t n)
+void render_sibling(const char *path, const char *ext, char *out, size_t n)
 {
-    sc_sibling(path, ext, out, n);
+    scene_sibling(path, ext, out, n);
 }
 
-int rd_can_render(const rd_scene *s, err_ctx *e)
+int render_can_render(const render_scene *s, err_ctx *e)
 {
     (void)s;
     (void)e;
     return 0; /* every mode of the thesis, and the path tracer */
 }
 
-int rd_passes(const rd_scene *s)
+int render_passes(const render_scene *s)
 {
     return s->sc.opt.render_mode == RM_PATH_TRACING ? s->sc.opt.path_samples : 1;
 }
@@ -294,8 +294,8 @@ int rd_passes(const rd_scene *s)
 /* ---- rendering a frame ------------------------------------------------------- */
 
 typedef struct {
-    const sc_scene *s;
-    const sc_frame *fr;
+    const scene_scene *s;
+    const scene_frame *fr;
     int w, h;           /* the full frame */
     int y0, ny;         /* the rows rendered: y0 .. y0 + ny - 1 */
     double *acc;        /* radiance summed over the passes so far, ny rows */
@@ -303,12 +303,12 @@ typedef struct {
     unsigned long seed;
     pthread_mutex_t lock;
     int next_row, rows_done;
-    sh_counters total;
-    const rd_render_options *ro;
-    const ph_window *win; /* photon modes */
+    surface_counters total;
+    const render_options *ro;
+    const photon_window *win; /* photon modes */
 } job;
 
-static mx_vec3 camera_ray(const sc_camera *cam, int w, int h, double x, double y)
+static mx_vec3 camera_ray(const scene_camera *cam, int w, int h, double x, double y)
 {
     /* the horizontal field of view spans the image's width; rows run from
      * the top (the up vector's side) down */
@@ -322,16 +322,16 @@ static mx_vec3 camera_ray(const sc_camera *cam, int w, int h, double x, double y
  * stratified samples in one pass (one: the pixel's centre).
  * RM_PATH_TRACING: one path per pass through a uniform point of the
  * pixel.  Each (frame, pixel, pass) has its own random stream. */
-static void render_pixel(const job *j, int x, int y, sh_counters *c)
+static void render_pixel(const job *j, int x, int y, surface_counters *c)
 {
-    const sc_scene *s = j->s;
-    const sc_camera *cam = &j->fr->cam;
-    rn_state r = rn_seed(j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
+    const scene_scene *s = j->s;
+    const scene_camera *cam = &j->fr->cam;
+    rng_state r = rng_seed(j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
                          (uint64_t)j->pass);
     double sum[3] = {0, 0, 0}, L[3];
     int k, q, n;
     if (s->opt.render_mode == RM_PATH_TRACING) {
-        double px = rn_uniform(&r), py = rn_uniform(&r);
+        double px = rng_uniform(&r), py = rng_uniform(&r);
         pt_radiance(s, j->fr, cam->position, camera_ray(cam, j->w, j->h, x + px, y + py), sum, c,
                     &r);
         n = 1;
@@ -339,20 +339,20 @@ static void render_pixel(const job *j, int x, int y, sh_counters *c)
         /* the anti-aliasing jitter is the same in every frame (its stream
          * takes no frame: 2^40 is none), so that still edges do not shimmer over
          * an animation; the rest of the sample is the frame's own */
-        rn_state rj = rn_seed(j->seed, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
+        rng_state rj = rng_seed(j->seed, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
         n = s->opt.pixel_samples;
         for (k = 0; k < n; k++) {
             double px = 0.5, py = 0.5;
             mx_vec3 d;
             if (n > 1) {
-                double j1 = rn_uniform(&rj), j2 = rn_uniform(&rj);
+                double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
             d = camera_ray(cam, j->w, j->h, x + px, y + py);
             if (j->win)
-                ph_radiance(s, j->fr, j->win, cam->position, d, 0, L, c, &r);
+                photon_radiance(s, j->fr, j->win, cam->position, d, 0, L, c, &r);
             else
-                sh_radiance(s, j->fr, cam->position, d, 0, L, c, &r);
+                shade_radiance(s, j->fr, cam->position, d, 0, L, c, &r);
             for (q = 0; q < 3; q++)
                 sum[q] += L[q];
         }
@@ -364,7 +364,7 @@ static void render_pixel(const job *j, int x, int y, sh_counters *c)
 static void *worker(void *arg)
 {
     job *j = arg;
-    sh_counters c;
+    surface_counters c;
     memset(&c, 0, sizeof c);
     for (;;) {
         int y, x;
@@ -423,7 +423,7 @@ static void resolve(const job *j, img_rgb *out, int passes)
 /* frame f's temporal window (sec. 3.7): M, K from the options (0, 0 without
  * a filter, or when only f's own maps are wanted), and the m frames back and
  * k forward it really takes, cut at the animation's ends */
-static void frame_window(const rd_scene *s, int f, int own_only, int *M, int *K, int *m, int *k)
+static void frame_window(const render_scene *s, int f, int own_only, int *M, int *K, int *m, int *k)
 {
     int first, last;
     long long back, fwd; /* in long long: f may be any int, the segment INT_MIN..INT_MAX */
@@ -438,22 +438,22 @@ static void frame_window(const rd_scene *s, int f, int own_only, int *M, int *K,
     *k = fwd >= *K ? *K : fwd > 0 ? (int)fwd : 0;
 }
 
-int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, img_rgb *out,
-                    rd_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
+int render_frame(const render_scene *s, int frame, const render_options *ro, img_rgb *out,
+                    render_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
                     void *user, err_ctx *e)
 {
     job j;
-    sc_frame *fr;
-    pthread_t th[RD_THREADS_MAX];
-    int n = rd_threads(ro ? ro->threads : 0), i;
-    int passes = rd_passes(s), done = 0, y0 = 0, ny = s->sc.opt.res_y;
+    scene_frame *fr;
+    pthread_t th[RENDER_THREADS_MAX];
+    int n = render_threads(ro ? ro->threads : 0), i;
+    int passes = render_passes(s), done = 0, y0 = 0, ny = s->sc.opt.res_y;
     double t0 = now();
     report_ctx rc;
-    ph_window *win = NULL;
-    rd_photon_cache *own_cache = NULL;
+    photon_window *win = NULL;
+    render_cache *own_cache = NULL;
     memset(st, 0, sizeof *st);
     st->maps_source = frame;
-    if (rd_can_render(s, e))
+    if (render_can_render(s, e))
         return -1;
     if (ro && ro->rows_given) {
         if (ro->row_first < 0 || ro->row_last < ro->row_first || ro->row_last >= ny)
@@ -464,16 +464,16 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     }
     if (img_alloc(out, s->sc.opt.res_x, ny))
         return err_set(e, "out of memory for a %dx%d image", s->sc.opt.res_x, ny);
-    fr = sc_frame_new(&s->sc);
+    fr = scene_frame_new(&s->sc);
     memset(&j, 0, sizeof j);
     j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc); /* out->h = ny */
     if (!fr || !j.acc) {
-        sc_frame_free(fr);
+        scene_frame_free(fr);
         free(j.acc);
         img_free(out);
         return err_set(e, "out of memory");
     }
-    sc_frame_set(&s->sc, fr, frame);
+    scene_frame_set(&s->sc, fr, frame);
     if (fr->pose->overflows)
         err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); those nodes "
                  "follow their parents only", s->sc.tds->path, frame, fr->pose->overflows);
@@ -490,10 +490,10 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
                              s->sc.opt.render_mode == RM_PATH_TRACING)) {
         /* --no-leave-out: the photon maps these modes never read, built all
          * the same, so that what leaving them out saves can be measured */
-        ph_maps unused;
-        if (ph_build(&s->sc, fr, ro ? ro->seed : 1, frame, &unused, e)) {
-            ph_release(&unused);
-            sc_frame_free(fr);
+        photon_maps unused;
+        if (photon_build(&s->sc, fr, ro ? ro->seed : 1, frame, &unused, e)) {
+            photon_release(&unused);
+            scene_frame_free(fr);
             free(j.acc);
             img_free(out);
             return -1;
@@ -504,16 +504,16 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         st->emitted_global = unused.emitted_global;
         st->emitted_caustic = unused.emitted_caustic;
         st->maps_traced++;
-        ph_release(&unused);
+        photon_release(&unused);
     }
     if (s->sc.opt.render_mode == RM_MONTE_CARLO_FAST || s->sc.opt.render_mode == RM_MONTE_CARLO) {
         /* the window of frames whose maps filter this one's (sec. 3.7),
          * cut at the animation's ends; just this frame without a filter */
         int jj;
-        const ph_maps *cur;
-        rd_photon_cache *c = ro && ro->cache ? ro->cache : rd_cache_new();
+        const photon_maps *cur;
+        render_cache *c = ro && ro->cache ? ro->cache : render_cache_new();
         if (!c) {
-            sc_frame_free(fr);
+            scene_frame_free(fr);
             free(j.acc);
             img_free(out);
             return err_set(e, "out of memory");
@@ -521,8 +521,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
         win = calloc(1, sizeof *win);
         if (!win) {
             if (c != (ro ? ro->cache : NULL))
-                rd_cache_free(c);
-            sc_frame_free(fr);
+                render_cache_free(c);
+            scene_frame_free(fr);
             free(j.acc);
             img_free(out);
             return err_set(e, "out of memory");
@@ -538,8 +538,8 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
                     err_set(e, "a temporal window of more than %d frames", CACHE_SLOTS);
                 free(win);
                 if (c != (ro ? ro->cache : NULL))
-                    rd_cache_free(c);
-                sc_frame_free(fr);
+                    render_cache_free(c);
+                scene_frame_free(fr);
                 free(j.acc);
                 img_free(out);
                 return -1;
@@ -597,18 +597,18 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     pthread_mutex_destroy(&j.lock);
     if (ro && ro->cancel && *ro->cancel) {
         free(win);
-        rd_cache_free(own_cache);
+        render_cache_free(own_cache);
         free(j.acc);
-        sc_frame_free(fr);
+        scene_frame_free(fr);
         img_free(out);
         return err_set(e, "interrupted");
     }
     if (done)
         resolve(&j, out, done);
     free(win);
-    rd_cache_free(own_cache);
+    render_cache_free(own_cache);
     free(j.acc);
-    sc_frame_free(fr);
+    scene_frame_free(fr);
     rc.fn = report;
     rc.user = user;
     rc.im = out;
@@ -621,51 +621,51 @@ int rd_render_frame(const rd_scene *s, int frame, const rd_render_options *ro, i
     return 0;
 }
 
-struct rd_preview {
-    const rd_scene *s;
-    pv_context *pv;
-    sc_frame *fr;
+struct render_preview {
+    const render_scene *s;
+    preview_context *pv;
+    scene_frame *fr;
 };
 
-rd_preview *rd_preview_open(const rd_scene *s, err_ctx *e)
+render_preview *render_preview_open(const render_scene *s, err_ctx *e)
 {
-    rd_preview *p = calloc(1, sizeof *p);
+    render_preview *p = calloc(1, sizeof *p);
     if (!p) {
         err_set(e, "out of memory");
         return NULL;
     }
     p->s = s;
-    p->fr = sc_frame_new(&s->sc);
+    p->fr = scene_frame_new(&s->sc);
     if (!p->fr) {
         free(p);
         err_set(e, "out of memory");
         return NULL;
     }
-    p->pv = pv_open(&s->sc, s->sc.opt.res_x, s->sc.opt.res_y, e);
+    p->pv = preview_open(&s->sc, s->sc.opt.res_x, s->sc.opt.res_y, e);
     if (!p->pv) {
-        sc_frame_free(p->fr);
+        scene_frame_free(p->fr);
         free(p);
         return NULL;
     }
     return p;
 }
 
-int rd_preview_frame(rd_preview *p, int frame, unsigned char *rgb8, err_ctx *e)
+int render_preview_frame(render_preview *p, int frame, unsigned char *rgb8, err_ctx *e)
 {
-    sc_frame_set(&p->s->sc, p->fr, frame);
-    return pv_draw(p->pv, &p->s->sc, p->fr, rgb8, e);
+    scene_frame_set(&p->s->sc, p->fr, frame);
+    return preview_draw(p->pv, &p->s->sc, p->fr, rgb8, e);
 }
 
-void rd_preview_close(rd_preview *p)
+void render_preview_close(render_preview *p)
 {
     if (!p)
         return;
-    pv_close(p->pv);
-    sc_frame_free(p->fr);
+    preview_close(p->pv);
+    scene_frame_free(p->fr);
     free(p);
 }
 
-int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out)
+int render_compare(const img_rgb *im, const img_rgb *ref, render_error *out)
 {
     size_t i, n;
     double se = 0, rel = 0, lum = 0;
@@ -690,40 +690,40 @@ int rd_compare(const img_rgb *im, const img_rgb *ref, rd_error *out)
     return 0;
 }
 
-void rd_free(rd_scene *s)
+void render_free(render_scene *s)
 {
     if (!s)
         return;
-    sc_release(&s->sc);
+    scene_release(&s->sc);
     free(s);
 }
 
-double rd_white(const rd_scene *s, int frame, unsigned long seed)
+double render_white(const render_scene *s, int frame, unsigned long seed)
 {
-    sc_frame *fr = sc_frame_new(&s->sc);
+    scene_frame *fr = scene_frame_new(&s->sc);
     double w;
     if (!fr)
         return 0;
-    sc_frame_set(&s->sc, fr, frame);
-    w = mt_white(&s->sc, fr, seed, frame);
-    sc_frame_free(fr);
+    scene_frame_set(&s->sc, fr, frame);
+    w = meter_white(&s->sc, fr, seed, frame);
+    scene_frame_free(fr);
     return w;
 }
 
-void rd_background(const rd_scene *s, int frame, double rgb[3])
+void render_background(const render_scene *s, int frame, double rgb[3])
 {
     (void)frame;
-    sc_background(&s->sc, rgb);
+    scene_background(&s->sc, rgb);
 }
 
-void rd_frames(const rd_scene *s, int *first, int *last) { tds_frames(s->sc.tds, first, last); }
+void render_frames(const render_scene *s, int *first, int *last) { tds_frames(s->sc.tds, first, last); }
 
-int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi)
+int render_photon_frames(const render_scene *s, int a, int b, int *lo, int *hi)
 {
     int M, K, m, k;
     if (s->sc.opt.render_mode != RM_MONTE_CARLO_FAST && s->sc.opt.render_mode != RM_MONTE_CARLO)
         return 0;
-    /* the windows of rd_render_frame: f - m(f) and f + k(f) never fall as
+    /* the windows of render_frame: f - m(f) and f + k(f) never fall as
      * f grows, so the first frame's window reaches lowest and the last's
      * highest (no walk over a range that may span every int) */
     frame_window(s, a, 0, &M, &K, &m, &k);
@@ -733,7 +733,7 @@ int rd_photon_frames(const rd_scene *s, int a, int b, int *lo, int *hi)
     return 1;
 }
 
-int rd_left_out(const rd_scene *s, int i, const char **what, const char **why)
+int render_left_out(const render_scene *s, int i, const char **what, const char **why)
 {
     if (i >= 0 && i < s->sc.nleft) {
         *what = s->sc.left[i].what;
@@ -803,45 +803,45 @@ static void js_mat(FILE *o, mx_mat4 m)
     fputc(']', o);
 }
 
-static const tds_camera *cur_camera(const rd_scene *s)
+static const tds_camera *cur_camera(const render_scene *s)
 {
     return s->sc.camera == TDS_NONE ? &s->sc.default_camera : &s->sc.tds->cameras[s->sc.camera];
 }
 
 /* frames whose light state equals the frame before theirs, so that they
  * reuse an earlier frame's maps (not those that start a block of
- * RD_LIGHT_RUN_BLOCK, which trace their own), among the first *scanned
+ * RENDER_LIGHT_RUN_BLOCK, which trace their own), among the first *scanned
  * frames after the first: at most STILL_SCAN, so that --info on a
  * segment of two billion frames stays quick */
 #define STILL_SCAN 10000
-static int still_frames(const rd_scene *s, long long *scanned, long long *total)
+static int still_frames(const render_scene *s, long long *scanned, long long *total)
 {
     int first, last, f, n = 0;
     long long i;
-    sc_frame *a = sc_frame_new(&s->sc), *b = sc_frame_new(&s->sc), *t;
+    scene_frame *a = scene_frame_new(&s->sc), *b = scene_frame_new(&s->sc), *t;
     if (!a || !b) {
-        sc_frame_free(a);
-        sc_frame_free(b);
+        scene_frame_free(a);
+        scene_frame_free(b);
         return -1;
     }
     tds_frames(s->sc.tds, &first, &last);
     *total = (long long)last - first;
     *scanned = *total < STILL_SCAN ? *total : STILL_SCAN;
-    sc_frame_set(&s->sc, a, first);
+    scene_frame_set(&s->sc, a, first);
     for (i = 1; i <= *scanned; i++) {
         f = (int)(first + i);
-        sc_frame_set(&s->sc, b, f);
-        n += run_floor(first, f) != f && sc_frame_same_light(&s->sc, a, b);
+        scene_frame_set(&s->sc, b, f);
+        n += run_floor(first, f) != f && scene_frame_same_light(&s->sc, a, b);
         t = a;
         a = b;
         b = t;
     }
-    sc_frame_free(a);
-    sc_frame_free(b);
+    scene_frame_free(a);
+    scene_frame_free(b);
     return n;
 }
 
-int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last, err_ctx *e)
+int render_info_json(const render_scene *s, FILE *o, int with_eval, int first, int last, err_ctx *e)
 {
     const tds_file *f = s->sc.tds;
     int i, fr, ff, fl;
@@ -935,12 +935,12 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
      * environment, as the renderer will use them */
     fprintf(o, "],\n\"default_lights\":[");
     for (i = 0, fr = 0; i < s->sc.nlights; i++) {
-        const sc_light *l = &s->sc.lights[i];
+        const scene_light *l = &s->sc.lights[i];
         static const char *const kind[] = {"", "camera", "key", "fill"};
         if (l->node_light != TDS_NONE)
             continue;
         fprintf(o, "%s\n {\"kind\":\"%s\"", fr++ ? "," : "", kind[l->rig]);
-        if (l->rig != SC_RIG_CAMERA) {
+        if (l->rig != SCENE_RIG_CAMERA) {
             fprintf(o, ",\"position\":");
             js_vec(o, l->pos);
         }
@@ -954,7 +954,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
         if (s->sc.has_env)
             memcpy(env, s->sc.env, sizeof env);
         js_v3(o, env);
-        sc_background(&s->sc, bg);
+        scene_background(&s->sc, bg);
         fprintf(o, ",\n\"background\":");
         js_v3(o, bg);
     }
@@ -973,7 +973,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
     fprintf(o, "],\n\"materials\":[");
     for (i = 0; i < f->nmaterials; i++) {
         const tds_material *t = &f->materials[i];
-        const sc_material *m = &s->sc.mats[i];
+        const scene_material *m = &s->sc.mats[i];
         fprintf(o, "%s\n {\"name\":", i ? "," : "");
         js_str(o, t->name);
         fprintf(o, ",\"ambient\":");
@@ -1133,7 +1133,7 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
                 js_v3(o, hi);
                 fputc(']', o);
             }
-            sc_camera_state(&s->sc, p, &cs);
+            scene_camera_state(&s->sc, p, &cs);
             fprintf(o, "},\n  \"camera\":{\"name\":");
             js_str(o, cam->name);
             fprintf(o, ",\"position\":");
@@ -1155,15 +1155,15 @@ int rd_info_json(const rd_scene *s, FILE *o, int with_eval, int first, int last,
 
 /* ---- queries for the driver ---------------------------------------------- */
 
-int rd_threads(int requested)
+int render_threads(int requested)
 {
     long n = requested > 0 ? requested : sysconf(_SC_NPROCESSORS_ONLN);
     if (n < 1)
         n = 1;
-    return n > RD_THREADS_MAX ? RD_THREADS_MAX : (int)n;
+    return n > RENDER_THREADS_MAX ? RENDER_THREADS_MAX : (int)n;
 }
 
-const char *rd_camera_name(const rd_scene *s)
+const char *render_camera_name(const render_scene *s)
 {
     return s->sc.camera == TDS_NONE ? NULL : s->sc.tds->cameras[s->sc.camera].name;
 }

@@ -8,19 +8,19 @@ static uint64_t splitmix64(uint64_t x)
     return x ^ (x >> 31);
 }
 
-rn_state rn_seed(uint64_t seed, uint64_t frame, uint64_t pixel, uint64_t pass)
+rng_state rng_seed(uint64_t seed, uint64_t frame, uint64_t pixel, uint64_t pass)
 {
-    rn_state r;
+    rng_state r;
     uint64_t h = splitmix64(splitmix64(splitmix64(splitmix64(seed) ^ frame) ^ pixel) ^ pass);
     r.inc = (splitmix64(h ^ 0x5851F42D4C957F2Dull) << 1) | 1u;
     r.state = 0;
-    rn_u32(&r);
+    rng_u32(&r);
     r.state += h;
-    rn_u32(&r);
+    rng_u32(&r);
     return r;
 }
 
-uint32_t rn_u32(rn_state *r)
+uint32_t rng_u32(rng_state *r)
 {
     uint64_t old = r->state;
     uint32_t xorshifted = (uint32_t)(((old >> 18u) ^ old) >> 27u);
@@ -29,8 +29,8 @@ uint32_t rn_u32(rn_state *r)
     return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
 }
 
-double rn_uniform(rn_state *r)
+double rng_uniform(rng_state *r)
 {
-    uint64_t a = rn_u32(r) >> 5, b = rn_u32(r) >> 6; /* 27 + 26 bits */
+    uint64_t a = rng_u32(r) >> 5, b = rng_u32(r) >> 6; /* 27 + 26 bits */
     return (double)(a * 67108864.0 + b) * (1.0 / 9007199254740992.0);
 }

@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void sc_base_name(const char *path, char *out, size_t n)
+void scene_base_name(const char *path, char *out, size_t n)
 {
     const char *b = strrchr(path, '/'), *dot;
     size_t len;
@@ -27,7 +27,7 @@ void sc_base_name(const char *path, char *out, size_t n)
     out[len] = 0;
 }
 
-void sc_sibling(const char *path, const char *ext, char *out, size_t n)
+void scene_sibling(const char *path, const char *ext, char *out, size_t n)
 {
     const char *b = strrchr(path, '/'), *dot;
     size_t len;
@@ -73,9 +73,9 @@ static int find_texture(const char *scene, const char *name, char *out, size_t n
     closedir(d);
     return 0;
 }
-static void add_left(sc_scene *s, const char *what, const char *why)
+static void add_left(scene_scene *s, const char *what, const char *why)
 {
-    if (s->nleft < SC_LEFT_MAX) {
+    if (s->nleft < SCENE_LEFT_MAX) {
         s->left[s->nleft].what = what;
         snprintf(s->left[s->nleft].why, sizeof s->left[s->nleft].why, "%s", why);
         s->nleft++;
@@ -83,11 +83,11 @@ static void add_left(sc_scene *s, const char *what, const char *why)
 }
 /* a .3ds colour (display-encoded) as linear reflectance: the sRGB curve
  * with color_encoding srgb, the value as stored with linear (the thesis) */
-static double file_colour(const sc_scene *s, double c)
+static double file_colour(const scene_scene *s, double c)
 {
-    return s->opt.color_encoding == COLOR_ENCODING_SRGB ? tx_srgb_decode(c) : c;
+    return s->opt.color_encoding == COLOR_ENCODING_SRGB ? tex_srgb_decode(c) : c;
 }
-static void build_material(sc_scene *s, sc_material *m, const tds_material *t)
+static void build_material(scene_scene *s, scene_material *m, const tds_material *t)
 {
     int c;
     if (t) {
@@ -120,12 +120,12 @@ static void build_material(sc_scene *s, sc_material *m, const tds_material *t)
  * energy_conservation hue every channel takes the smallest of them, so
  * that the ratios between the channels, the hue, are kept; with channel
  * (the thesis) each keeps its own. */
-static void one_factor(const sc_scene *s, double f[3])
+static void one_factor(const scene_scene *s, double f[3])
 {
     if (s->opt.energy_conservation == ENERGY_HUE)
         f[0] = f[1] = f[2] = fmin(f[0], fmin(f[1], f[2]));
 }
-static void conserve_energy(const sc_scene *s, sc_material *m)
+static void conserve_energy(const scene_scene *s, scene_material *m)
 {
     double tr[3], f[3], top;
     int c, hue = s->opt.energy_conservation == ENERGY_HUE;
@@ -173,7 +173,7 @@ static int same_trimmed(const char *a, const char *b)
 /* The material a .3de line names: the exact name; for an unquoted name
  * (the reader trims its line) also the one material whose name differs
  * only by leading or trailing spaces (pyramob.3DS's "Gold "). */
-static int find_mat(const sc_scene *s, const char *name, int quoted)
+static int find_mat(const scene_scene *s, const char *name, int quoted)
 {
     int i, found = TDS_NONE, n = 0;
     for (i = 0; i < s->tds->nmaterials; i++)
@@ -189,7 +189,7 @@ static int find_mat(const sc_scene *s, const char *name, int quoted)
 
 /* a .3de line names a material the file lacks: the warning lists the
  * file's names, quoted so that spaces show (at most 8, then how many more) */
-static void warn_no_mat(const sc_scene *s, const char *tdepath, int line, const char *name,
+static void warn_no_mat(const scene_scene *s, const char *tdepath, int line, const char *name,
                         const char *what, err_ctx *e)
 {
     char names[640];
@@ -203,16 +203,16 @@ static void warn_no_mat(const sc_scene *s, const char *tdepath, int line, const 
     err_warn(e, "%s:%d: material '%s' is not in %s (%s); %s is ignored", tdepath, line, name,
              s->tds->path, names, what);
 }
-static void analyse(sc_scene *s)
+static void analyse(scene_scene *s)
 {
     const cfg_options *o = &s->opt;
     int i, specular = 0, lights = 0, point = 0, diffuse = 0;
     for (i = 0; i < s->nmats; i++) {
-        const sc_material *m = &s->mats[i];
+        const scene_material *m = &s->mats[i];
         int c;
         if (!m->used)
             continue;
-        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || tx_loaded(&m->tex);
+        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || tex_loaded(&m->tex);
         for (c = 0; c < 3; c++)
             if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
                 specular = 1;
@@ -268,7 +268,7 @@ typedef char kdtree_build_is_kd_builder[(int)KDTREE_SAH == (int)KD_SAH &&
                                             ? 1 : -1];
 
 /* object-space triangles, normals and kd-trees, once per mesh */
-static int build_objects(sc_scene *s, err_ctx *e)
+static int build_objects(scene_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
     int i;
@@ -287,7 +287,7 @@ static int build_objects(sc_scene *s, err_ctx *e)
     s->extent = lo.x <= hi.x ? mx_len(mx_sub(hi, lo)) : 0;
     for (i = 0; i < f->nmeshes; i++) {
         const tds_mesh *m = &f->meshes[i];
-        sc_object *o = &s->objs[s->nobjs];
+        scene_object *o = &s->objs[s->nobjs];
         mx_mat4 inv = mx_identity();
         mx_vec3 *v, *fnrm;
         uint32_t (*tri)[3], k;
@@ -308,7 +308,7 @@ static int build_objects(sc_scene *s, err_ctx *e)
             free(v);
             free(tri);
             free(fnrm);
-            s->nobjs++; /* so that sc_release frees the rest */
+            s->nobjs++; /* so that scene_release frees the rest */
             return err_set(e, "%s: out of memory", f->path);
         }
         for (k = 0; k < m->nverts; k++)
@@ -328,7 +328,7 @@ static int build_objects(sc_scene *s, err_ctx *e)
         if (flat > 0)
             err_warn(e, "%s: mesh '%s': %d vertices shared by more than %d faces are shaded "
                      "flat", f->path, m->name, flat, TDS_SMOOTH_MAX_FACES);
-        /* normals stay in the stored space: sc_frame_set carries them to
+        /* normals stay in the stored space: scene_frame_set carries them to
          * the world with (file -> world)^-T (eq. 1.3) */
         memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
         free(fnrm);
@@ -344,7 +344,7 @@ static int build_objects(sc_scene *s, err_ctx *e)
 }
 
 /* every object once at its primary node, then once per instance node */
-static int build_places(sc_scene *s, err_ctx *e)
+static int build_places(scene_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
     int i;
@@ -365,7 +365,7 @@ static int build_places(sc_scene *s, err_ctx *e)
     return 0;
 }
 
-static int build_areas(sc_scene *s, err_ctx *e)
+static int build_areas(scene_scene *s, err_ctx *e)
 {
     int pl;
     for (pl = 0; pl < s->nplaces; pl++) {
@@ -374,7 +374,7 @@ static int build_areas(sc_scene *s, err_ctx *e)
         int mat;
         for (mat = 0; mat < s->nmats; mat++) {
             uint32_t k, n = 0;
-            sc_area *a;
+            scene_area *a;
             void *p;
             if (!s->mats[mat].is_light)
                 continue;
@@ -403,19 +403,19 @@ static int build_areas(sc_scene *s, err_ctx *e)
 }
 
 /* one channel of a light's power, colour x multiplier x light_power
- * (conventions), clamped to 0..SC_EMIT_MAX: a negative colour or
+ * (conventions), clamped to 0..SCENE_EMIT_MAX: a negative colour or
  * multiplier (3D Studio's light that takes light away, which no physical
  * light does) or a NaN emits nothing; 1 when clamped */
 static int light_channel(double color, double mult, double light_power, double *out)
 {
     double v = color * mult * light_power;
-    *out = v > SC_EMIT_MAX ? SC_EMIT_MAX : v > 0 ? v : 0;
-    return !(v >= 0 && v <= SC_EMIT_MAX);
+    *out = v > SCENE_EMIT_MAX ? SCENE_EMIT_MAX : v > 0 ? v : 0;
+    return !(v >= 0 && v <= SCENE_EMIT_MAX);
 }
 
 /* the file's light i emits what it says, in its colour and every key of
  * its colour tracks; else one warning */
-static void check_light(const sc_scene *s, int i, err_ctx *e)
+static void check_light(const scene_scene *s, int i, err_ctx *e)
 {
     const tds_file *f = s->tds;
     const tds_light *l = &f->lights[i];
@@ -434,10 +434,10 @@ static void check_light(const sc_scene *s, int i, err_ctx *e)
         err_warn(e, "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
                  "power outside 0 to %g W; it is clamped there (a negative part emits nothing)",
                  f->path, l->name, l->color[0], l->color[1], l->color[2], l->multiplier,
-                 s->opt.light_power, SC_EMIT_MAX);
+                 s->opt.light_power, SCENE_EMIT_MAX);
 }
 
-static int build_lights(sc_scene *s, err_ctx *e)
+static int build_lights(scene_scene *s, err_ctx *e)
 {
     const tds_file *f = s->tds;
     int i, c, on = 0;
@@ -447,7 +447,7 @@ static int build_lights(sc_scene *s, err_ctx *e)
         return err_set(e, "%s: out of memory", f->path);
     for (i = 0; i < f->nlights; i++) {
         const tds_light *l = &f->lights[i];
-        sc_light *sl = &s->lights[s->nlights++];
+        scene_light *sl = &s->lights[s->nlights++];
         sl->node_light = i;
         sl->on = !l->off; /* conventions: lights flagged off are ignored */
         sl->spot = l->spot;
@@ -465,18 +465,18 @@ static int build_lights(sc_scene *s, err_ctx *e)
         int studio = s->opt.default_light_rig == LIGHT_RIG_STUDIO;
         int k, n = studio ? 2 : 1;
         for (k = 0; k < n; k++) {
-            sc_light *sl = &s->lights[s->nlights++];
+            scene_light *sl = &s->lights[s->nlights++];
             memset(sl, 0, sizeof *sl);
             sl->on = 1;
             sl->node_light = TDS_NONE;
-            sl->rig = !studio ? SC_RIG_CAMERA : k == 0 ? SC_RIG_KEY : SC_RIG_FILL;
-            for (c = 0; c < 3; c++) /* the rig's are set by st_place_rig */
+            sl->rig = !studio ? SCENE_RIG_CAMERA : k == 0 ? SCENE_RIG_KEY : SCENE_RIG_FILL;
+            for (c = 0; c < 3; c++) /* the rig's are set by stage_place_rig */
                 sl->power[c] = s->opt.light_power;
         }
         if (studio && !s->has_env) {
             s->has_env = 1;
             for (c = 0; c < 3; c++)
-                s->env[c] = ST_SKY_RATIO * s->opt.light_power / 1000;
+                s->env[c] = STAGE_SKY_RATIO * s->opt.light_power / 1000;
         }
         if (studio)
             err_note(e, "%s: no light in the scene; a studio rig is used: a key light above "
@@ -490,7 +490,7 @@ static int build_lights(sc_scene *s, err_ctx *e)
     return 0;
 }
 
-int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *camera,
+int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
              int no_leave_out, err_ctx *e)
 {
     char tdepath[TDS_PATH_MAX + 8];
@@ -499,16 +499,16 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
     s->opt = *opt;
     if (tds_load(path, &s->tds, e))
         return -1;
-    sc_sibling(path, ".3de", tdepath, sizeof tdepath);
+    scene_sibling(path, ".3de", tdepath, sizeof tdepath);
     rc = tde_load(tdepath, &s->tde, e);
     if (rc < 0) {
-        sc_release(s);
+        scene_release(s);
         return -1;
     }
     s->nmats = s->tds->nmaterials + 1;
     s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
     if (!s->mats) {
-        sc_release(s);
+        scene_release(s);
         return err_set(e, "%s: out of memory", path);
     }
     for (i = 0; i < s->tds->nmaterials; i++)
@@ -563,7 +563,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
                      "stored", path, m->name);
     }
     for (i = 0; i < s->nmats; i++) {
-        sc_material *m = &s->mats[i];
+        scene_material *m = &s->mats[i];
         err_ctx w;
         err_init(&w, NULL, NULL);
         if (!m->texture_name[0] || (!m->used && !no_leave_out))
@@ -571,7 +571,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
             err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
                      "diffuse colour is used", path, m->texture_name, m->name);
-        } else if (tx_load(m->texture, s->opt.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
+        } else if (tex_load(m->texture, s->opt.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
                            &w)) {
             err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
                      path, m->name, w.msg);
@@ -596,7 +596,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
                 snprintf(names + strlen(names), sizeof names - strlen(names), ", ...");
             err_set(e, "%s: no camera named '%s' (the file has %s%s)", path, camera,
                     s->tds->ncameras ? "" : "none", names);
-            sc_release(s);
+            scene_release(s);
             return -1;
         }
     }
@@ -609,31 +609,31 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
     /* a provisional default camera, so that frames can be set while the
      * real one is framed on the objects */
     snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
-    s->default_camera.lens = ST_LENS;
+    s->default_camera.lens = STAGE_LENS;
     s->default_camera.position = mx_v3(0, -1, 0);
     if (build_objects(s, e) || build_places(s, e) || build_areas(s, e) || build_lights(s, e)) {
-        sc_release(s);
+        scene_release(s);
         return -1;
     }
     if (s->camera == TDS_NONE) {
-        if (st_frame_camera(s, e)) {
-            sc_release(s);
+        if (stage_frame_camera(s, e)) {
+            scene_release(s);
             return -1;
         }
         err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
     }
     for (i = 0; i < s->nlights; i++)
-        if (s->lights[i].rig == SC_RIG_KEY || s->lights[i].rig == SC_RIG_FILL) {
-            sc_frame *fr = sc_frame_new(s);
+        if (s->lights[i].rig == SCENE_RIG_KEY || s->lights[i].rig == SCENE_RIG_FILL) {
+            scene_frame *fr = scene_frame_new(s);
             int first, last;
             if (!fr) {
-                sc_release(s);
+                scene_release(s);
                 return err_set(e, "%s: out of memory", path);
             }
             tds_frames(s->tds, &first, &last);
-            sc_frame_set(s, fr, first);
-            st_place_rig(s, fr);
-            sc_frame_free(fr);
+            scene_frame_set(s, fr, first);
+            stage_place_rig(s, fr);
+            scene_frame_free(fr);
             break;
         }
     s->leave_out = !no_leave_out;
@@ -643,7 +643,7 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
 }
 
 
-void sc_release(sc_scene *s)
+void scene_release(scene_scene *s)
 {
     int i;
     for (i = 0; i < s->nobjs; i++) {
@@ -652,7 +652,7 @@ void sc_release(sc_scene *s)
         free(s->objs[i].mat);
     }
     for (i = 0; i < s->nmats; i++)
-        tx_free(&s->mats[i].tex);
+        tex_free(&s->mats[i].tex);
     for (i = 0; i < s->nareas; i++)
         free(s->areas[i].tris);
     free(s->areas);
@@ -667,10 +667,10 @@ void sc_release(sc_scene *s)
 
 /* ---- frames ---------------------------------------------------------------- */
 
-sc_frame *sc_frame_new(const sc_scene *s)
+scene_frame *scene_frame_new(const scene_scene *s)
 {
     int i;
-    sc_frame *fr = calloc(1, sizeof *fr);
+    scene_frame *fr = calloc(1, sizeof *fr);
     if (!fr)
         return NULL;
     fr->pose = tds_pose_new(s->tds);
@@ -682,19 +682,19 @@ sc_frame *sc_frame_new(const sc_scene *s)
     fr->live = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->live);
     if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf || !fr->boxes ||
         !fr->live || bv_alloc(&fr->top, (uint32_t)s->nplaces)) {
-        sc_frame_free(fr);
+        scene_frame_free(fr);
         return NULL;
     }
     for (i = 0; i < s->nareas; i++) {
         uint32_t n = s->areas[i].ntris;
-        sc_area_state *a = &fr->areas[i];
+        scene_area_state *a = &fr->areas[i];
         a->ntris = n;
         a->v = malloc(sizeof *a->v * n);
         a->n = malloc(sizeof *a->n * n);
         a->cdf = malloc(sizeof *a->cdf * n);
         if (!a->v || !a->n || !a->cdf) {
             fr->nareas_alloc = i + 1;
-            sc_frame_free(fr);
+            scene_frame_free(fr);
             return NULL;
         }
     }
@@ -702,7 +702,7 @@ sc_frame *sc_frame_new(const sc_scene *s)
     return fr;
 }
 
-void sc_frame_free(sc_frame *fr)
+void scene_frame_free(scene_frame *fr)
 {
     int i;
     if (!fr)
@@ -738,15 +738,15 @@ static kd_box world_box(kd_box b, const mx_mat4 *m)
     return w;
 }
 
-static void set_lights_cdf(const sc_scene *s, sc_frame *fr)
+static void set_lights_cdf(const scene_scene *s, scene_frame *fr)
 {
     int i, k;
     double total = 0;
     for (i = 0; i < s->nareas; i++) {
-        const sc_area *ar = &s->areas[i];
-        const sc_instance *in = &fr->inst[ar->obj];
+        const scene_area *ar = &s->areas[i];
+        const scene_instance *in = &fr->inst[ar->obj];
         const tds_mesh *m = &s->tds->meshes[s->objs[s->places[ar->obj].obj].mesh];
-        sc_area_state *st = &fr->areas[i];
+        scene_area_state *st = &fr->areas[i];
         uint32_t t;
         st->area = 0;
         for (t = 0; t < ar->ntris; t++) {
@@ -777,7 +777,7 @@ static void set_lights_cdf(const sc_scene *s, sc_frame *fr)
     fr->light_total = total;
 }
 
-int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b)
+int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const scene_frame *b)
 {
     int i;
     for (i = 0; i < s->nplaces; i++)
@@ -785,14 +785,14 @@ int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b)
             memcmp(&a->inst[i].m, &b->inst[i].m, sizeof a->inst[i].m))
             return 0;
     for (i = 0; i < s->nlights; i++) {
-        const sc_light_state *p = &a->lights[i], *q = &b->lights[i];
+        const scene_light_state *p = &a->lights[i], *q = &b->lights[i];
         if (memcmp(&p->position, &q->position, sizeof p->position) ||
             memcmp(&p->axis, &q->axis, sizeof p->axis) || p->cos_hot != q->cos_hot ||
             p->cos_fall != q->cos_fall || memcmp(p->power, q->power, sizeof p->power))
             return 0;
     }
     for (i = 0; i < s->nareas; i++) {
-        const sc_area_state *p = &a->areas[i], *q = &b->areas[i];
+        const scene_area_state *p = &a->areas[i], *q = &b->areas[i];
         if (p->visible != q->visible || p->ntris != q->ntris ||
             memcmp(p->power, q->power, sizeof p->power) ||
             memcmp(p->v, q->v, sizeof *p->v * p->ntris))
@@ -801,14 +801,14 @@ int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b)
     return 1;
 }
 
-void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
+void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
 {
     const tds_file *f = s->tds;
     int i, c;
     fr->frame = frame;
     tds_eval(f, frame, fr->pose);
     for (i = 0; i < s->nplaces; i++) {
-        sc_instance *in = &fr->inst[i];
+        scene_instance *in = &fr->inst[i];
         int ob = s->places[i].obj, node = s->places[i].node;
         const tds_mesh *m = &f->meshes[s->objs[ob].mesh];
         mx_mat4 inv;
@@ -854,8 +854,8 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
     {
         tds_camera_state cs;
         mx_mat4 cf;
-        sc_camera *sc = &fr->cam;
-        sc_camera_state(s, fr->pose, &cs);
+        scene_camera *sc = &fr->cam;
+        scene_camera_state(s, fr->pose, &cs);
         sc->position = cs.position;
         sc->target = cs.target;
         sc->fov = cs.fov;
@@ -874,9 +874,9 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
     for (i = 0; i < s->nlights; i++) {
         const tds_light_state *ls;
         const tds_light *l;
-        sc_light_state *st = &fr->lights[i];
+        scene_light_state *st = &fr->lights[i];
         if (s->lights[i].node_light == TDS_NONE) { /* a default light */
-            st->position = s->lights[i].rig == SC_RIG_CAMERA ? fr->cam.position : s->lights[i].pos;
+            st->position = s->lights[i].rig == SCENE_RIG_CAMERA ? fr->cam.position : s->lights[i].pos;
             memcpy(st->power, s->lights[i].power, sizeof st->power);
             continue;
         }
@@ -902,10 +902,10 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
 
 /* placement i's world box against the ray; on a hit the ray in its object
  * space (eq. 1.1-1.2: t is the same there) and its kd-tree */
-static const kd_tree *object_ray(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 org,
+static const kd_tree *object_ray(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 org,
                                  mx_vec3 dir, double tmin, double tmax, mx_vec3 *o, mx_vec3 *d)
 {
-    const sc_instance *in = &fr->inst[i];
+    const scene_instance *in = &fr->inst[i];
     double t0, t1;
     if (!kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
         return NULL;
@@ -914,8 +914,8 @@ static const kd_tree *object_ray(const sc_scene *s, const sc_frame *fr, int i, m
     return s->objs[s->places[i].obj].tree;
 }
 
-int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                 double tmax, sc_hit *hit, long *tests)
+int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                 double tmax, scene_hit *hit, long *tests)
 {
     int best = -1, sp = 0;
     kd_hit kh, bh = {0, 0, 0, 0};
@@ -964,8 +964,8 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     if (best < 0)
         return 0;
     {
-        const sc_object *o = &s->objs[s->places[best].obj];
-        const sc_instance *in = &fr->inst[best];
+        const scene_object *o = &s->objs[s->places[best].obj];
+        const scene_instance *in = &fr->inst[best];
         const tds_mesh *m = &s->tds->meshes[o->mesh];
         const tds_face *fc = &m->faces[bh.tri];
         double w0 = 1 - bh.u - bh.v;
@@ -1003,7 +1003,7 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     return 1;
 }
 
-int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                 double tmax, long *tests)
 {
     int sp = 0;
@@ -1033,7 +1033,7 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
     return 0;
 }
 
-void sc_background(const sc_scene *s, double bg[3])
+void scene_background(const scene_scene *s, double bg[3])
 {
     int c;
     if (s->has_env_bg)
@@ -1047,7 +1047,7 @@ void sc_background(const sc_scene *s, double bg[3])
         bg[0] = bg[1] = bg[2] = 0;
 }
 
-void sc_environment(const sc_scene *s, double env[3])
+void scene_environment(const scene_scene *s, double env[3])
 {
     int c;
     if (s->has_env)
@@ -1059,7 +1059,7 @@ void sc_environment(const sc_scene *s, double env[3])
         env[0] = env[1] = env[2] = 0;
 }
 
-void sc_camera_state(const sc_scene *s, const tds_pose *pose, tds_camera_state *out)
+void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out)
 {
     const cfg_options *o = &s->opt;
     if (s->camera != TDS_NONE) {
@@ -1082,7 +1082,7 @@ void sc_camera_state(const sc_scene *s, const tds_pose *pose, tds_camera_state *
         out->roll = o->camera_roll;
 }
 
-int sc_frame_sphere(const sc_frame *fr, mx_vec3 *centre, double *radius)
+int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius)
 {
     kd_box b;
     if (!fr->top.nnodes)
@@ -1093,12 +1093,12 @@ int sc_frame_sphere(const sc_frame *fr, mx_vec3 *centre, double *radius)
     return isfinite(*radius) && *radius > 0;
 }
 
-void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks[3])
+void scene_coefficients(const scene_scene *s, const scene_hit *h, double kd[3], double ks[3])
 {
-    const sc_material *m = &s->mats[h->mat];
+    const scene_material *m = &s->mats[h->mat];
     double f[3];
     int c;
-    if (!tx_loaded(&m->tex) || !h->has_uv) {
+    if (!tex_loaded(&m->tex) || !h->has_uv) {
         memcpy(kd, m->kd, sizeof m->kd);
         memcpy(ks, m->ks, sizeof m->ks);
         return;
@@ -1106,7 +1106,7 @@ void sc_coefficients(const sc_scene *s, const sc_hit *h, double kd[3], double ks
     /* thesis sec. 1.8: the texel (linear) becomes kd, then kd and ks are
      * scaled to satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10), by one
      * factor for all channels unless energy_conservation is channel */
-    tx_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
+    tex_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
     for (c = 0; c < 3; c++) {
         double rest = 1 - m->kt[c] - m->kr[c], sum;
         ks[c] = m->ks_raw[c];
@@ -1135,7 +1135,7 @@ static size_t cdf_find(const double *cdf, size_t n, double target)
     return lo >= n && n > 0 ? n - 1 : lo;
 }
 
-void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
+void scene_area_point(const scene_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
 {
     double target = u1 * a->area, prev;
     size_t lo = cdf_find(a->cdf, a->ntris, target); /* the triangle */
@@ -1150,9 +1150,9 @@ void sc_area_point(const sc_area_state *a, double u1, double u2, mx_vec3 *x, mx_
     *n = a->n[lo];
 }
 
-double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi)
+double scene_spot_factor(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 wi)
 {
-    const sc_light_state *l = &fr->lights[i];
+    const scene_light_state *l = &fr->lights[i];
     double ca;
     if (!s->lights[i].spot)
         return 1;
@@ -1168,7 +1168,7 @@ double sc_spot_factor(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 wi)
     return 1;
 }
 
-int sc_pick_light(const sc_scene *s, const sc_frame *fr, double u, double *prob)
+int scene_pick_light(const scene_scene *s, const scene_frame *fr, double u, double *prob)
 {
     int n = s->nlights + s->nareas, lo;
     if (!(fr->light_total > 0) || n == 0)
@@ -1178,16 +1178,16 @@ int sc_pick_light(const sc_scene *s, const sc_frame *fr, double u, double *prob)
     return lo;
 }
 
-int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1, double u2,
-                    mx_vec3 p, sc_light_sample *out)
+int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1, double u2,
+                    mx_vec3 p, surface_light_sample *out)
 {
-    int lo = sc_pick_light(s, fr, u0, &out->pdf), k;
+    int lo = scene_pick_light(s, fr, u0, &out->pdf), k;
     if (lo < 0)
         return 0;
     if (lo < s->nlights) {
-        const sc_light_state *l = &fr->lights[lo];
+        const scene_light_state *l = &fr->lights[lo];
         mx_vec3 wi = mx_norm(mx_sub(l->position, p));
-        double f = sc_spot_factor(s, fr, lo, wi);
+        double f = scene_spot_factor(s, fr, lo, wi);
         out->point = 1;
         out->x = l->position;
         out->n = mx_v3(0, 0, 0);
@@ -1196,9 +1196,9 @@ int sc_sample_light(const sc_scene *s, const sc_frame *fr, double u0, double u1,
         return 1;
     }
     {
-        const sc_area_state *a = &fr->areas[lo - s->nlights];
+        const scene_area_state *a = &fr->areas[lo - s->nlights];
         out->point = 0;
-        sc_area_point(a, u1, u2, &out->x, &out->n);
+        scene_area_point(a, u1, u2, &out->x, &out->n);
         out->pdf /= a->area;
         for (k = 0; k < 3; k++)
             out->le[k] = a->exitance[k] / MX_PI; /* Lambertian: Le = M / pi */

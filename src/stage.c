@@ -7,9 +7,9 @@
 
 /* frames sampled over the animation, and points kept per frame in all:
  * the camera frames what the objects sweep, at a bounded cost */
-#define ST_FRAMES 16
-#define ST_POINTS 200000
-#define ST_DIRS 13
+#define STAGE_FRAMES 16
+#define STAGE_POINTS 200000
+#define STAGE_DIRS 13
 
 typedef struct {
     mx_vec3 *p;
@@ -34,7 +34,7 @@ static int put(pointset *ps, mx_vec3 p)
  * them keep its outline when the rest are thinned out */
 static mx_vec3 dop_axis(int k)
 {
-    static const signed char a[ST_DIRS][3] = {{1, 0, 0},  {0, 1, 0},  {0, 0, 1}, {1, 1, 0},
+    static const signed char a[STAGE_DIRS][3] = {{1, 0, 0},  {0, 1, 0},  {0, 0, 1}, {1, 1, 0},
                                               {1, -1, 0}, {1, 0, 1},  {1, 0, -1}, {0, 1, 1},
                                               {0, 1, -1}, {1, 1, 1},  {1, 1, -1}, {1, -1, 1},
                                               {-1, 1, 1}};
@@ -44,22 +44,22 @@ static mx_vec3 dop_axis(int k)
 /* world points of the visible objects at up to max_frames frames spread
  * over the animation (1: its first frame): every vertex of small meshes, a
  * stride of large ones plus their extremes */
-static int collect(const sc_scene *s, int max_frames, pointset *ps)
+static int collect(const scene_scene *s, int max_frames, pointset *ps)
 {
     const tds_file *f = s->tds;
     int first, last, nf, k, i;
-    sc_frame *fr = sc_frame_new(s);
+    scene_frame *fr = scene_frame_new(s);
     size_t budget;
     if (!fr)
         return -1;
     tds_frames(f, &first, &last);
     nf = (double)last - first + 1 > max_frames ? max_frames : last - first + 1;
-    budget = ST_POINTS / ((size_t)nf * (size_t)(s->nplaces ? s->nplaces : 1)) + 64;
+    budget = STAGE_POINTS / ((size_t)nf * (size_t)(s->nplaces ? s->nplaces : 1)) + 64;
     for (k = 0; k < nf; k++) {
         double t = nf > 1 ? first + ((double)last - first) * k / (nf - 1) : first;
-        sc_frame_set(s, fr, floor(t + 0.5));
+        scene_frame_set(s, fr, floor(t + 0.5));
         for (i = 0; i < s->nplaces; i++) {
-            const sc_instance *in = &fr->inst[i];
+            const scene_instance *in = &fr->inst[i];
             const tds_mesh *m = &f->meshes[s->objs[s->places[i].obj].mesh];
             uint32_t v, stride = (uint32_t)(m->nverts / budget + 1);
             int d;
@@ -69,7 +69,7 @@ static int collect(const sc_scene *s, int max_frames, pointset *ps)
                 if (put(ps, mx_point(in->ftw, mx_v3(m->verts[v][0], m->verts[v][1],
                                                     m->verts[v][2]))))
                     goto oom;
-            for (d = 0; stride > 1 && d < ST_DIRS; d++) {
+            for (d = 0; stride > 1 && d < STAGE_DIRS; d++) {
                 mx_vec3 ax = dop_axis(d);
                 uint32_t lo = 0, hi = 0;
                 double dlo = HUGE_VAL, dhi = -HUGE_VAL;
@@ -89,10 +89,10 @@ static int collect(const sc_scene *s, int max_frames, pointset *ps)
             }
         }
     }
-    sc_frame_free(fr);
+    scene_frame_free(fr);
     return 0;
 oom:
-    sc_frame_free(fr);
+    scene_frame_free(fr);
     return -1;
 }
 
@@ -123,7 +123,7 @@ static double spread(const pointset *ps, mx_vec3 pos, const mx_vec3 basis[3], do
 
 /* the thesis' default: the bounding sphere of the stored vertices, seen
  * along +y from slightly above */
-static void front_view(sc_scene *s)
+static void front_view(scene_scene *s)
 {
     const tds_file *f = s->tds;
     mx_vec3 lo = mx_v3(1e300, 1e300, 1e300), hi = mx_v3(-1e300, -1e300, -1e300), c, dir;
@@ -180,7 +180,7 @@ static double fit(const pointset *ps, mx_vec3 back, const mx_vec3 basis[3], doub
     return d;
 }
 
-int st_frame_camera(sc_scene *s, err_ctx *e)
+int stage_frame_camera(scene_scene *s, err_ctx *e)
 {
     pointset all = {NULL, 0, 0}, one = {NULL, 0, 0};
     mx_vec3 lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
@@ -189,12 +189,12 @@ int st_frame_camera(sc_scene *s, err_ctx *e)
     size_t i;
     memset(&s->default_camera, 0, sizeof s->default_camera);
     snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
-    s->default_camera.lens = ST_LENS;
+    s->default_camera.lens = STAGE_LENS;
     if (s->opt.default_camera == DEFAULT_CAMERA_FRONT) {
         front_view(s);
         return 0;
     }
-    if (collect(s, ST_FRAMES, &all) || collect(s, 1, &one)) {
+    if (collect(s, STAGE_FRAMES, &all) || collect(s, 1, &one)) {
         free(all.p);
         free(one.p);
         return err_set(e, "%s: out of memory framing the default camera", s->tds->path);
@@ -229,16 +229,16 @@ int st_frame_camera(sc_scene *s, err_ctx *e)
         basis[1] = mx_v3(cf.m[0][1], cf.m[1][1], cf.m[2][1]);
         basis[2] = mx_v3(-cf.m[0][2], -cf.m[1][2], -cf.m[2][2]);
     }
-    tx = tan(0.5 * 2400.0 / ST_LENS * MX_PI / 180);
+    tx = tan(0.5 * 2400.0 / STAGE_LENS * MX_PI / 180);
     ty = tx * s->opt.res_y / s->opt.res_x;
     /* the whole animation in view; but where the objects sweep much more
      * than they fill at the first frame (a box swung round a far pivot),
      * the first frame framed instead, a little looser */
     t = mx_scale3(mx_add(lo, hi), 0.5);
-    d = fit(&all, back, basis, tx, ty, size, ST_FILL, &t);
-    if (spread(&one, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy) < ST_FILL_FIRST) {
+    d = fit(&all, back, basis, tx, ty, size, STAGE_FILL, &t);
+    if (spread(&one, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy) < STAGE_FILL_FIRST) {
         t = mx_scale3(mx_add(lo, hi), 0.5);
-        d = fit(&one, back, basis, tx, ty, size, ST_FILL_ALONE, &t);
+        d = fit(&one, back, basis, tx, ty, size, STAGE_FILL_ALONE, &t);
     }
     free(all.p);
     free(one.p);
@@ -247,9 +247,9 @@ int st_frame_camera(sc_scene *s, err_ctx *e)
     return 0;
 }
 
-void st_place_rig(sc_scene *s, const sc_frame *first)
+void stage_place_rig(scene_scene *s, const scene_frame *first)
 {
-    const sc_camera *cam = &first->cam;
+    const scene_camera *cam = &first->cam;
     mx_vec3 t = cam->target, back = mx_sub(cam->position, cam->target), z = mx_v3(0, 0, 1);
     double d = mx_len(back), ek = MX_PI * s->opt.light_power / 1000;
     int i, c;
@@ -260,20 +260,20 @@ void st_place_rig(sc_scene *s, const sc_frame *first)
         back = mx_scale3(back, 1 / d);
     }
     for (i = 0; i < s->nlights; i++) {
-        sc_light *l = &s->lights[i];
+        scene_light *l = &s->lights[i];
         mx_vec3 dir;
         double r2;
         if (!l->rig)
             continue;
         /* the key above the camera and to its left, the fill low on its
          * right: shadows fall down and to the right, as in a studio */
-        dir = l->rig == SC_RIG_KEY
+        dir = l->rig == SCENE_RIG_KEY
                   ? mx_norm(mx_add(back, mx_add(mx_scale3(cam->right, -0.8), mx_scale3(z, 1.0))))
                   : mx_norm(mx_add(back, mx_add(mx_scale3(cam->right, 1.0), mx_scale3(z, 0.15))));
         l->pos = mx_add(t, mx_scale3(dir, d));
         r2 = d * d;
         /* I cos / r^2 = Phi / (4 pi r^2) at the target, facing the light */
         for (c = 0; c < 3; c++)
-            l->power[c] = (l->rig == SC_RIG_KEY ? 1.0 : ST_FILL_RATIO) * ek * 4 * MX_PI * r2;
+            l->power[c] = (l->rig == SCENE_RIG_KEY ? 1.0 : STAGE_FILL_RATIO) * ek * 4 * MX_PI * r2;
     }
 }

@@ -423,7 +423,7 @@ static void eval_node(const tds_file *f, tds_pose *p, int idx, double frame)
             const tds_mesh *m = &f->meshes[nd->mesh];
             mx_mat4 inv;
             p->object[nd->mesh] = p->node_object[idx];
-            mx_inverse(m->local, &inv); /* singular M_local: identity (rd_load warns) */
+            mx_inverse(m->local, &inv); /* singular M_local: identity (render_load warns) */
             p->file_to_world[nd->mesh] = mx_mul(p->object[nd->mesh], inv);
             if (!finite_mat(&p->file_to_world[nd->mesh])) {
                 p->overflows++;

@@ -217,7 +217,7 @@ static void *grow(rdr *r, void *arr, int n, int *cap, size_t size)
 
 /* A colour chunk's sub-chunks: the gamma-corrected (linear) forms 0x0012 and
  * 0x0013 win over 0x0011 and 0x0010 when both are present, as in lib3ds. */
-static int rd_color(rdr *r, const chunk *pc, int depth, double rgb[3])
+static int read_color(rdr *r, const chunk *pc, int depth, double rgb[3])
 {
     size_t pos = pc->body;
     chunk c;
@@ -264,7 +264,7 @@ static int rd_color(rdr *r, const chunk *pc, int depth, double rgb[3])
 }
 
 /* 0x0030 (int percent) or 0x0031 (float percent), returned as a fraction */
-static int rd_pct(rdr *r, const chunk *pc, int depth, double *out)
+static int read_pct(rdr *r, const chunk *pc, int depth, double *out)
 {
     size_t pos = pc->body;
     chunk c;
@@ -290,7 +290,7 @@ static int rd_pct(rdr *r, const chunk *pc, int depth, double *out)
     return k < 0 ? -1 : 0;
 }
 
-static int rd_map(rdr *r, const chunk *pc, int depth, tds_map *m)
+static int read_map(rdr *r, const chunk *pc, int depth, tds_map *m)
 {
     size_t pos = pc->body;
     chunk c;
@@ -356,7 +356,7 @@ static int rd_map(rdr *r, const chunk *pc, int depth, tds_map *m)
 
 /* ---- materials ---------------------------------------------------------- */
 
-static int rd_material(rdr *r, const chunk *pc, int depth)
+static int read_material(rdr *r, const chunk *pc, int depth)
 {
     tds_file *f = r->f;
     tds_material *m;
@@ -384,34 +384,34 @@ static int rd_material(rdr *r, const chunk *pc, int depth)
                 return -1;
             break;
         case TDS_MAT_AMBIENT:
-            if (rd_color(r, &c, depth + 1, m->ambient))
+            if (read_color(r, &c, depth + 1, m->ambient))
                 return -1;
             break;
         case TDS_MAT_DIFFUSE:
-            if (rd_color(r, &c, depth + 1, m->diffuse))
+            if (read_color(r, &c, depth + 1, m->diffuse))
                 return -1;
             break;
         case TDS_MAT_SPECULAR:
-            if (rd_color(r, &c, depth + 1, m->specular))
+            if (read_color(r, &c, depth + 1, m->specular))
                 return -1;
             break;
         case TDS_MAT_SHININESS:
-            if (rd_pct(r, &c, depth + 1, &m->shininess))
+            if (read_pct(r, &c, depth + 1, &m->shininess))
                 return -1;
             break;
         case TDS_MAT_SHIN2PCT:
-            if (rd_pct(r, &c, depth + 1, &m->shin_strength))
+            if (read_pct(r, &c, depth + 1, &m->shin_strength))
                 return -1;
             break;
         case TDS_MAT_TRANSPARENCY:
-            if (rd_pct(r, &c, depth + 1, &m->transparency))
+            if (read_pct(r, &c, depth + 1, &m->transparency))
                 return -1;
             break;
         case TDS_MAT_SELF_ILLUM:
             selfflag = 1;
             break;
         case TDS_MAT_SELF_ILPCT:
-            if (rd_pct(r, &c, depth + 1, &m->self_illum))
+            if (read_pct(r, &c, depth + 1, &m->self_illum))
                 return -1;
             have_selfpct = 1;
             break;
@@ -424,11 +424,11 @@ static int rd_material(rdr *r, const chunk *pc, int depth)
             m->shading = w;
             break;
         case TDS_MAT_TEXMAP:
-            if (rd_map(r, &c, depth + 1, &m->tex1))
+            if (read_map(r, &c, depth + 1, &m->tex1))
                 return -1;
             break;
         case TDS_MAT_REFLMAP:
-            if (rd_map(r, &c, depth + 1, &m->refl))
+            if (read_map(r, &c, depth + 1, &m->refl))
                 return -1;
             break;
         default:
@@ -446,7 +446,7 @@ static int rd_material(rdr *r, const chunk *pc, int depth)
 
 /* ---- meshes ------------------------------------------------------------- */
 
-static int rd_faces(rdr *r, const chunk *pc, int depth, tds_mesh *m)
+static int read_faces(rdr *r, const chunk *pc, int depth, tds_mesh *m)
 {
     size_t pos = pc->body;
     uint16_t n;
@@ -518,7 +518,7 @@ static int rd_faces(rdr *r, const chunk *pc, int depth, tds_mesh *m)
     return k < 0 ? -1 : 0;
 }
 
-static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int hidden)
+static int read_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int hidden)
 {
     tds_file *f = r->f;
     tds_mesh *m;
@@ -566,7 +566,7 @@ static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int 
                 }
             break;
         case TDS_FACE_ARRAY:
-            if (rd_faces(r, &c, depth + 1, m))
+            if (read_faces(r, &c, depth + 1, m))
                 return -1;
             break;
         case TDS_TEX_VERTS:
@@ -622,7 +622,7 @@ static int rd_trimesh(rdr *r, const chunk *pc, int depth, const char *name, int 
 
 /* ---- cameras and lights ------------------------------------------------- */
 
-static int rd_camera(rdr *r, const chunk *pc, int depth, const char *name, int hidden)
+static int read_camera(rdr *r, const chunk *pc, int depth, const char *name, int hidden)
 {
     tds_file *f = r->f;
     tds_camera *cam;
@@ -662,7 +662,7 @@ static int rd_camera(rdr *r, const chunk *pc, int depth, const char *name, int h
     return k < 0 ? -1 : 0;
 }
 
-static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
+static int read_light(rdr *r, const chunk *pc, int depth, const char *name)
 {
     tds_file *f = r->f;
     tds_light *l;
@@ -696,7 +696,7 @@ static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
             wrap.at = c.at;
             wrap.body = c.at;
             wrap.end = c.end;
-            if (rd_color(r, &wrap, depth + 1, l->color))
+            if (read_color(r, &wrap, depth + 1, l->color))
                 return -1;
             break;
         }
@@ -750,7 +750,7 @@ static int rd_light(rdr *r, const chunk *pc, int depth, const char *name)
     return k < 0 ? -1 : 0;
 }
 
-static int rd_object(rdr *r, const chunk *pc, int depth)
+static int read_object(rdr *r, const chunk *pc, int depth)
 {
     char name[TDS_NAME_MAX];
     size_t pos = pc->body, first;
@@ -775,13 +775,13 @@ static int rd_object(rdr *r, const chunk *pc, int depth)
             return -1;
         switch (c.id) {
         case TDS_N_TRI_OBJECT:
-            rc = rd_trimesh(r, &c, depth + 1, name, hidden);
+            rc = read_trimesh(r, &c, depth + 1, name, hidden);
             break;
         case TDS_N_CAMERA:
-            rc = rd_camera(r, &c, depth + 1, name, hidden);
+            rc = read_camera(r, &c, depth + 1, name, hidden);
             break;
         case TDS_N_DIRECT_LIGHT:
-            rc = rd_light(r, &c, depth + 1, name);
+            rc = read_light(r, &c, depth + 1, name);
             break;
         case TDS_OBJ_HIDDEN:
             break;
@@ -794,7 +794,7 @@ static int rd_object(rdr *r, const chunk *pc, int depth)
     return k < 0 ? -1 : 0;
 }
 
-static int rd_mdata(rdr *r, const chunk *pc, int depth)
+static int read_mdata(rdr *r, const chunk *pc, int depth)
 {
     tds_file *f = r->f;
     size_t pos = pc->body;
@@ -810,20 +810,20 @@ static int rd_mdata(rdr *r, const chunk *pc, int depth)
             rc = rdf(r, &q, c.end, &f->master_scale, "master scale");
             break;
         case TDS_AMBIENT_LIGHT:
-            rc = rd_color(r, &c, depth + 1, f->ambient);
+            rc = read_color(r, &c, depth + 1, f->ambient);
             break;
         case TDS_SOLID_BGND:
-            rc = rd_color(r, &c, depth + 1, f->background);
+            rc = read_color(r, &c, depth + 1, f->background);
             f->has_background = 1;
             break;
         case TDS_USE_SOLID_BGND:
             f->use_background = 1;
             break;
         case TDS_MAT_ENTRY:
-            rc = rd_material(r, &c, depth + 1);
+            rc = read_material(r, &c, depth + 1);
             break;
         case TDS_NAMED_OBJECT:
-            rc = rd_object(r, &c, depth + 1);
+            rc = read_object(r, &c, depth + 1);
             break;
         default:
             skip_chunk(r, c.id, c.at);
@@ -873,7 +873,7 @@ static int sort_keys(tds_key *keys, uint32_t n)
     return 0;
 }
 
-static int rd_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type, const char *node)
+static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type, const char *node)
 {
     size_t pos = c->body, minkey;
     uint16_t flags;
@@ -962,7 +962,7 @@ static int rd_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type, c
     return 0;
 }
 
-static int rd_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
+static int read_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
 {
     tds_file *f = r->f;
     tds_node *nd;
@@ -1011,33 +1011,33 @@ static int rd_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
             nd->has_pivot = 1;
             break;
         case TDS_POS_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->pos, TDS_TRACK_VEC3, nd->name);
+            rc = read_track(r, &c, &nd->pos, TDS_TRACK_VEC3, nd->name);
             break;
         case TDS_ROT_TRACK_TAG:
             if (type == TDS_NODE_OBJECT)
-                rc = rd_track(r, &c, &nd->rot, TDS_TRACK_ROT, nd->name);
+                rc = read_track(r, &c, &nd->rot, TDS_TRACK_ROT, nd->name);
             break;
         case TDS_SCL_TRACK_TAG:
             if (type == TDS_NODE_OBJECT)
-                rc = rd_track(r, &c, &nd->scl, TDS_TRACK_VEC3, nd->name);
+                rc = read_track(r, &c, &nd->scl, TDS_TRACK_VEC3, nd->name);
             break;
         case TDS_FOV_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->fov, TDS_TRACK_FLOAT, nd->name);
+            rc = read_track(r, &c, &nd->fov, TDS_TRACK_FLOAT, nd->name);
             break;
         case TDS_ROLL_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->roll, TDS_TRACK_FLOAT, nd->name);
+            rc = read_track(r, &c, &nd->roll, TDS_TRACK_FLOAT, nd->name);
             break;
         case TDS_COL_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->col, TDS_TRACK_VEC3, nd->name);
+            rc = read_track(r, &c, &nd->col, TDS_TRACK_VEC3, nd->name);
             break;
         case TDS_HOT_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->hot, TDS_TRACK_FLOAT, nd->name);
+            rc = read_track(r, &c, &nd->hot, TDS_TRACK_FLOAT, nd->name);
             break;
         case TDS_FALL_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->fall, TDS_TRACK_FLOAT, nd->name);
+            rc = read_track(r, &c, &nd->fall, TDS_TRACK_FLOAT, nd->name);
             break;
         case TDS_HIDE_TRACK_TAG:
-            rc = rd_track(r, &c, &nd->hide, TDS_TRACK_BOOL, nd->name);
+            rc = read_track(r, &c, &nd->hide, TDS_TRACK_BOOL, nd->name);
             break;
         default:
             skip_chunk(r, c.id, c.at); /* morph tracks, bounding boxes, ... */
@@ -1048,7 +1048,7 @@ static int rd_node(rdr *r, const chunk *pc, int depth, tds_node_type type)
     return k < 0 ? -1 : 0;
 }
 
-static int rd_kfdata(rdr *r, const chunk *pc, int depth)
+static int read_kfdata(rdr *r, const chunk *pc, int depth)
 {
     tds_file *f = r->f;
     size_t pos = pc->body;
@@ -1087,25 +1087,25 @@ static int rd_kfdata(rdr *r, const chunk *pc, int depth)
             }
             break;
         case TDS_AMBIENT_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_AMBIENT);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_AMBIENT);
             break;
         case TDS_OBJECT_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_OBJECT);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_OBJECT);
             break;
         case TDS_CAMERA_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_CAMERA);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_CAMERA);
             break;
         case TDS_TARGET_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_TARGET);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_TARGET);
             break;
         case TDS_LIGHT_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_LIGHT);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_LIGHT);
             break;
         case TDS_L_TARGET_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_LIGHT_TARGET);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_LIGHT_TARGET);
             break;
         case TDS_SPOTLIGHT_NODE_TAG:
-            rc = rd_node(r, &c, depth + 1, TDS_NODE_SPOT);
+            rc = read_node(r, &c, depth + 1, TDS_NODE_SPOT);
             break;
         default:
             skip_chunk(r, c.id, c.at);
@@ -1361,9 +1361,9 @@ int tds_load_mem(const void *data, size_t size, const char *name, tds_file **out
         seen_main = 1;
         while ((ks = next_chunk(r, &p, c.end, &s)) > 0) {
             if (s.id == TDS_MDATA)
-                rc = rd_mdata(r, &s, 2);
+                rc = read_mdata(r, &s, 2);
             else if (s.id == TDS_KFDATA)
-                rc = rd_kfdata(r, &s, 2);
+                rc = read_kfdata(r, &s, 2);
             else
                 skip_chunk(r, s.id, s.at);
             if (rc)

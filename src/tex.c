@@ -35,7 +35,7 @@ static void jpeg_quiet(j_common_ptr c, int level)
     (void)level; /* libjpeg's warnings are not ours to print */
 }
 
-static int load_jpeg(const char *path, FILE *fp, tx_image *out, err_ctx *e)
+static int load_jpeg(const char *path, FILE *fp, tex_image *out, err_ctx *e)
 {
     struct jpeg_decompress_struct d;
     jpeg_err je;
@@ -78,7 +78,7 @@ static int load_jpeg(const char *path, FILE *fp, tx_image *out, err_ctx *e)
 
 /* ---- PNG ------------------------------------------------------------------- */
 
-static int load_png(const char *path, tx_image *out, err_ctx *e)
+static int load_png(const char *path, tex_image *out, err_ctx *e)
 {
     png_image img;
     unsigned char *buf;
@@ -108,7 +108,7 @@ static int load_png(const char *path, tx_image *out, err_ctx *e)
 
 /* ---- BMP, TGA ---------------------------------------------------------------- */
 
-static int load_stb(const char *path, tx_image *out, err_ctx *e)
+static int load_stb(const char *path, tex_image *out, err_ctx *e)
 {
     int w, h, n;
     unsigned char *p;
@@ -132,7 +132,7 @@ static int load_stb(const char *path, tx_image *out, err_ctx *e)
 
 /* ---- HDR: Radiance RGBE and OpenEXR, linear --------------------------------- */
 
-static int load_hdr(const char *path, int exr, tx_image *out, err_ctx *e)
+static int load_hdr(const char *path, int exr, tex_image *out, err_ctx *e)
 {
     img_rgb im;
     if ((exr ? img_read_exr(path, &im, e) : img_read_hdr(path, &im, e)) != 0)
@@ -143,21 +143,21 @@ static int load_hdr(const char *path, int exr, tx_image *out, err_ctx *e)
     }
     out->w = im.w;
     out->h = im.h;
-    out->hdr = im.px; /* ours now: freed by tx_free */
+    out->hdr = im.px; /* ours now: freed by tex_free */
     return 0;
 }
 
-double tx_srgb_decode(double c)
+double tex_srgb_decode(double c)
 {
     return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
 }
 
-double tx_srgb_encode(double l)
+double tex_srgb_encode(double l)
 {
     return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1 / 2.4) - 0.055;
 }
 
-int tx_load(const char *path, int srgb, tx_image *out, err_ctx *e)
+int tex_load(const char *path, int srgb, tex_image *out, err_ctx *e)
 {
     unsigned char magic[10] = {0};
     FILE *fp;
@@ -191,12 +191,12 @@ int tx_load(const char *path, int srgb, tx_image *out, err_ctx *e)
     if (rc == 0 && out->rgb && srgb) {
         out->srgb = 1;
         for (i = 0; i < 256; i++)
-            out->lut[i] = tx_srgb_decode(i / 255.0);
+            out->lut[i] = tex_srgb_decode(i / 255.0);
     }
     return rc;
 }
 
-void tx_free(tx_image *t)
+void tex_free(tex_image *t)
 {
     free(t->rgb);
     free(t->hdr);
@@ -205,7 +205,7 @@ void tx_free(tx_image *t)
     t->w = t->h = 0;
 }
 
-int tx_loaded(const tx_image *t)
+int tex_loaded(const tex_image *t)
 {
     return (t->rgb || t->hdr) && t->w > 0 && t->h > 0;
 }
@@ -224,7 +224,7 @@ static int wrap(int i, int n, unsigned tiling)
     return i < 0 ? i + n : i;
 }
 
-void tx_sample(const tx_image *t, const tx_mapping *m, double u, double v, double rgb[3])
+void tex_sample(const tex_image *t, const tex_mapping *m, double u, double v, double rgb[3])
 {
     double x, y, fx, fy;
     int x0, y0, x1, y1, c;

@@ -208,7 +208,7 @@ int tm_map(const img_rgb *in, float lwa, float lwmax, const tm_params *p,
         if (p->srgb) {
             for (k = 0; k < 3; k++) {
                 double d = (v[k] < 0 ? 0.0f : v[k]) * mul;
-                d = tx_srgb_encode(d > 1 ? 1 : d);
+                d = tex_srgb_encode(d > 1 ? 1 : d);
                 o[k] = (unsigned char)(int)(255 * d + 0.5);
             }
             continue;
@@ -241,7 +241,7 @@ int tm_map_linear(const img_rgb *in, double white, const tm_params *p, unsigned 
         double d = (isfinite(v) && v > 0 ? v : 0) * mul;
         d = d > 1 ? 1 : d;
         if (p->srgb) {
-            out_rgb8[i] = (unsigned char)(int)(255 * tx_srgb_encode(d) + 0.5);
+            out_rgb8[i] = (unsigned char)(int)(255 * tex_srgb_encode(d) + 0.5);
         } else {
             double t = 255 * pow(d, 1 / p->gamma);
             out_rgb8[i] = (unsigned char)(t < 255 ? (int)t : 255);

@@ -9,7 +9,7 @@
  * from the scene's camera), incoherent diffuse bounce rays (a cosine-
  * distributed direction from every primary hit) and shadow rays (from every
  * primary hit to a point on a light).  Each set is cast single-threaded by
- * ours (the two-level structure of sc_intersect / sc_occluded with SAH
+ * ours (the two-level structure of scene_intersect / scene_occluded with SAH
  * kd-trees, and with the thesis' mid-split ones) and by Embree's
  * rtcIntersect1 / rtcOccluded1 (one BVH over the world triangles, built
  * with RTC_BUILD_QUALITY_HIGH, one thread); the time is the median of
@@ -55,8 +55,8 @@ static double median(double *v, int n)
 /* ---- what is cast: a scene through sc_, or one generated mesh's kd-tree --- */
 
 typedef struct {
-    const sc_scene *s;
-    const sc_frame *fr;
+    const scene_scene *s;
+    const scene_frame *fr;
     const kd_tree *tree; /* a generated mesh: world = object space */
     const mx_vec3 *v;    /* ... its vertices and triangles, for the normal */
     const uint32_t (*tri)[3];
@@ -75,8 +75,8 @@ static int cast(const caster *c, const ray *r, double *t, mx_vec3 *n, long *test
         }
         return 1;
     } else {
-        sc_hit h;
-        if (!sc_intersect(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, &h, tests))
+        scene_hit h;
+        if (!scene_intersect(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, &h, tests))
             return 0;
         *t = h.t;
         if (n)
@@ -89,7 +89,7 @@ static int occluded(const caster *c, const ray *r, long *tests)
 {
     if (c->tree)
         return kd_occluded(c->tree, r->o, r->d, 1e-9, r->tmax, tests);
-    return sc_occluded(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, tests);
+    return scene_occluded(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, tests);
 }
 
 /* ---- Embree --------------------------------------------------------------- */
@@ -221,8 +221,8 @@ static void bench_set(const char *name, const char *set, const caster *sah, cons
 
 /* the three sets from a camera: primary through pixel centres, then from
  * each primary hit a cosine bounce and a shadow ray to `light` (or, with
- * lights, to a point sc_sample_light picks) */
-static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 light, ray **prim,
+ * lights, to a point surface_sample_light picks) */
+static int make_rays(const caster *c, const scene_camera *cam, int res, mx_vec3 light, ray **prim,
                      ray **bounce, ray **shadow, int *nb)
 {
     int x, y, n = 0;
@@ -242,18 +242,18 @@ static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 lig
                                                        mx_scale3(cam->up, ndy))));
             r->tmax = HUGE_VAL;
             if (cast(c, r, &t, &ng, NULL)) {
-                rn_state rs = rn_seed(7, 0, (uint64_t)(y * res + x), 0);
+                rng_state rs = rng_seed(7, 0, (uint64_t)(y * res + x), 0);
                 mx_vec3 p = mx_add(r->o, mx_scale3(r->d, t)), nn;
-                double u1 = rn_uniform(&rs), u2 = rn_uniform(&rs);
+                double u1 = rng_uniform(&rs), u2 = rng_uniform(&rs);
                 nn = mx_dot(ng, r->d) > 0 ? mx_scale3(ng, -1) : ng;
                 p = mx_add(p, mx_scale3(nn, 1e-5 * (mx_len(p) + 1))); /* clear of float self-hits */
                 (*bounce)[n].o = p;
                 (*bounce)[n].d = mc_cosine(nn, u1, u2);
                 (*bounce)[n].tmax = HUGE_VAL;
                 if (c->s && c->s->nlights + c->s->nareas > 0) {
-                    sc_light_sample ls;
-                    if (sc_sample_light(c->s, c->fr, rn_uniform(&rs), rn_uniform(&rs),
-                                        rn_uniform(&rs), p, &ls))
+                    surface_light_sample ls;
+                    if (surface_sample_light(c->s, c->fr, rng_uniform(&rs), rng_uniform(&rs),
+                                        rng_uniform(&rs), p, &ls))
                         light = ls.x;
                 }
                 (*shadow)[n].o = p;
@@ -266,7 +266,7 @@ static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 lig
     return 0;
 }
 
-static void run_case(const char *name, const caster *sah, const caster *mid, const sc_camera *cam,
+static void run_case(const char *name, const caster *sah, const caster *mid, const scene_camera *cam,
                      mx_vec3 light, const float *v, unsigned nv, const unsigned *idx, unsigned nt,
                      double build_sah, double build_mid, int res, int runs)
 {
@@ -294,8 +294,8 @@ static void run_case(const char *name, const caster *sah, const caster *mid, con
 
 static int bench_scene(const char *path, int res, int runs)
 {
-    sc_scene s[2];
-    sc_frame *fr[2];
+    scene_scene s[2];
+    scene_frame *fr[2];
     caster c[2];
     cfg_options opt;
     err_ctx e;
@@ -310,13 +310,13 @@ static int bench_scene(const char *path, int res, int runs)
         opt.kdtree_build = k ? KDTREE_MIDSPLIT : KDTREE_SAH;
         err_init(&e, NULL, NULL);
         t0 = now();
-        if (sc_build(&s[k], path, &opt, NULL, 0, &e)) {
+        if (scene_build(&s[k], path, &opt, NULL, 0, &e)) {
             fprintf(stderr, "bench_rt: %s\n", e.msg);
             return 1;
         }
         build[k] = now() - t0; /* the whole scene: reading, normals, trees */
-        fr[k] = sc_frame_new(&s[k]);
-        sc_frame_set(&s[k], fr[k], 0);
+        fr[k] = scene_frame_new(&s[k]);
+        scene_frame_set(&s[k], fr[k], 0);
         c[k].s = &s[k];
         c[k].fr = fr[k];
         c[k].tree = NULL;
@@ -357,8 +357,8 @@ static int bench_scene(const char *path, int res, int runs)
     free(v);
     free(idx);
     for (k = 0; k < 2; k++) {
-        sc_frame_free(fr[k]);
-        sc_release(&s[k]);
+        scene_frame_free(fr[k]);
+        scene_release(&s[k]);
     }
     return 0;
 }
@@ -376,7 +376,7 @@ static int bench_mesh(long n, int res, int runs)
     kd_tree *t[2];
     caster c[2];
     double build[2];
-    sc_camera cam;
+    scene_camera cam;
     err_ctx e;
     char name[64];
     err_init(&e, NULL, NULL);

@@ -140,7 +140,7 @@ static const char *write_tmp(const ut_buf *b, const char *name)
     return path;
 }
 
-static void build(sc_scene *s, const char *path, const char *set)
+static void build(scene_scene *s, const char *path, const char *set)
 {
     cfg_options o;
     err_ctx e;
@@ -149,14 +149,14 @@ static void build(sc_scene *s, const char *path, const char *set)
     err_init(&e, NULL, NULL);
     if (set)
         ck_assert_int_eq(cfg_set_arg(&o, set, &e), 0);
-    ck_assert_msg(sc_build(s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    ck_assert_msg(scene_build(s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
 }
 
 START_TEST(diffuse_plane_under_omni_light)
 {
     ut_buf b;
-    sc_scene s;
-    sc_frame *fr;
+    scene_scene s;
+    scene_frame *fr;
     const char *path;
     double h = 7.0, x;
     /* the file's diffuse 0.5 as stored (color_encoding linear, the
@@ -166,16 +166,16 @@ START_TEST(diffuse_plane_under_omni_light)
     plane_scene(&b, h, 0);
     path = write_tmp(&b, "plane.3ds");
     build(&s, path, srgb ? "color_encoding=srgb" : "color_encoding=linear");
-    fr = sc_frame_new(&s);
-    sc_frame_set(&s, fr, 0);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
     for (x = 0; x < 40; x += 3.7) {
         double L[3], r2 = x * x + h * h, cost = h / sqrt(r2), phi[3] = {1000, 500, 250};
-        sh_counters c;
-        rn_state rs = rn_seed(1, 0, 0, 0);
+        surface_counters c;
+        rng_state rs = rng_seed(1, 0, 0, 0);
         int k;
         memset(&c, 0, sizeof c);
         /* looking at (x, 0.3, 0) from above, at a slant */
-        sh_radiance(&s, fr, mx_v3(x + 1, 0.3 - 2, 10), mx_v3(-1, 2, -10), 0, L, &c, &rs);
+        shade_radiance(&s, fr, mx_v3(x + 1, 0.3 - 2, 10), mx_v3(-1, 2, -10), 0, L, &c, &rs);
         r2 += 0.09;
         cost = h / sqrt(r2);
         for (k = 0; k < 3; k++) {
@@ -188,14 +188,14 @@ START_TEST(diffuse_plane_under_omni_light)
      * the light above does not reach it */
     {
         double L[3];
-        sh_counters c;
-        rn_state rs = rn_seed(1, 0, 0, 0);
+        surface_counters c;
+        rng_state rs = rng_seed(1, 0, 0, 0);
         memset(&c, 0, sizeof c);
-        sh_radiance(&s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), 0, L, &c, &rs);
+        shade_radiance(&s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), 0, L, &c, &rs);
         ck_assert(L[0] == 0 && L[1] == 0 && L[2] == 0);
     }
-    sc_frame_free(fr);
-    sc_release(&s);
+    scene_frame_free(fr);
+    scene_release(&s);
     unlink(path);
     ut_free(&b);
 }
@@ -204,36 +204,36 @@ END_TEST
 START_TEST(spot_light_cone)
 {
     ut_buf b;
-    sc_scene s;
-    sc_frame *fr;
+    scene_scene s;
+    scene_frame *fr;
     const char *path;
     double h = 10, L[3];
-    sh_counters c;
-    rn_state rs = rn_seed(1, 0, 0, 0);
+    surface_counters c;
+    rng_state rs = rng_seed(1, 0, 0, 0);
     plane_scene(&b, h, 1);
     path = write_tmp(&b, "spot.3ds");
     /* the expected values take the file's diffuse 0.5 as stored */
     build(&s, path, "color_encoding=linear");
-    fr = sc_frame_new(&s);
-    sc_frame_set(&s, fr, 0);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
     memset(&c, 0, sizeof c);
     /* inside the hotspot (half angle 20 degrees): full omni value */
-    sh_radiance(&s, fr, mx_v3(2, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
+    shade_radiance(&s, fr, mx_v3(2, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     {
         double r2 = 4 + h * h, want = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert_msg(fabs(L[0] - want) <= 1e-6 * want, "%.12g vs %.12g", L[0], want);
     }
     /* outside the falloff (half angle 30 degrees): dark */
-    sh_radiance(&s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
+    shade_radiance(&s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     ck_assert(L[0] == 0);
     /* between: strictly between 0 and the omni value */
-    sh_radiance(&s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
+    shade_radiance(&s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     {
         double r2 = 4.5 * 4.5 + h * h, omni = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert(L[0] > 0 && L[0] < omni);
     }
-    sc_frame_free(fr);
-    sc_release(&s);
+    scene_frame_free(fr);
+    scene_release(&s);
     unlink(path);
     ut_free(&b);
 }
@@ -245,20 +245,20 @@ START_TEST(snell_and_total_internal_reflection)
     double a = 30 * MX_PI / 180;
     mx_vec3 d = mx_v3(sin(a), 0, -cos(a));
     /* into glass: sin(theta_t) = sin(30) / 1.5 */
-    ck_assert(sh_refract(d, n, 1 / 1.5, &t));
+    ck_assert(surface_refract(d, n, 1 / 1.5, &t));
     ck_assert(fabs(t.x - 0.5 / 1.5) < 1e-15 && t.z < 0 && fabs(mx_len(t) - 1) < 1e-15);
     /* out of glass at 45 degrees: beyond the critical angle asin(1/1.5) */
     a = 45 * MX_PI / 180;
     d = mx_v3(sin(a), 0, -cos(a));
-    ck_assert(!sh_refract(d, n, 1.5, &t));
+    ck_assert(!surface_refract(d, n, 1.5, &t));
     /* just below the critical angle it still refracts, nearly grazing */
     a = asin(1 / 1.5) - 1e-6;
     d = mx_v3(sin(a), 0, -cos(a));
-    ck_assert(sh_refract(d, n, 1.5, &t) && t.x > 0.999);
+    ck_assert(surface_refract(d, n, 1.5, &t) && t.x > 0.999);
     /* index 1: straight through */
-    ck_assert(sh_refract(d, n, 1.0, &t) && mx_len(mx_sub(t, d)) < 1e-15);
+    ck_assert(surface_refract(d, n, 1.0, &t) && mx_len(mx_sub(t, d)) < 1e-15);
     /* mirror: r = d - 2 (n.d) n */
-    t = sh_reflect(d, n);
+    t = surface_reflect(d, n);
     ck_assert(fabs(t.x - d.x) < 1e-15 && fabs(t.z + d.z) < 1e-15);
 }
 END_TEST
@@ -296,30 +296,30 @@ START_TEST(ray_weight_cutoff_bounds_the_tree)
     fputs("mat Half\nkd 0 0 0\nks 0 0 0\nkr 0.5 0.5 0.5\n", fp);
     fclose(fp);
     for (i = 0; i < 2; i++) {
-        sc_scene s;
-        sc_frame *fr;
+        scene_scene s;
+        scene_frame *fr;
         cfg_options o;
         err_ctx e;
-        sh_counters c;
-        rn_state rs = rn_seed(1, 0, 0, 0);
+        surface_counters c;
+        rng_state rs = rng_seed(1, 0, 0, 0);
         double L[3];
         ut_options(&o);
         o.render_mode = RM_DIRECT_LIGHT;
         err_init(&e, NULL, NULL);
         ck_assert_int_eq(cfg_set_arg(&o, "recursion=1000", &e), 0);
         ck_assert_int_eq(cfg_set_arg(&o, cuts[i], &e), 0);
-        ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
-        fr = sc_frame_new(&s);
-        sc_frame_set(&s, fr, 0);
+        ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+        fr = scene_frame_new(&s);
+        scene_frame_set(&s, fr, 0);
         memset(&c, 0, sizeof c);
-        sh_radiance(&s, fr, mx_v3(0, 0, 0.5), mx_v3(0.01, 0.003, -1), 0, L, &c, &rs);
+        shade_radiance(&s, fr, mx_v3(0, 0, 0.5), mx_v3(0.01, 0.003, -1), 0, L, &c, &rs);
         ck_assert_msg(c.rays == want[i], "%s: %ld rays, not %ld", cuts[i], c.rays, want[i]);
         /* the weight is the largest channel's product */
-        ck_assert(sh_branch(&s, 0.5, k3, &w) == (i == 1 || 0.25 >= 1e-3));
+        ck_assert(surface_branch(&s, 0.5, k3, &w) == (i == 1 || 0.25 >= 1e-3));
         ck_assert_double_eq_tol(w, 0.25, 1e-15);
-        ck_assert_int_eq(sh_branch(&s, 1e-3, k3, &w), i == 1);
-        sc_frame_free(fr);
-        sc_release(&s);
+        ck_assert_int_eq(surface_branch(&s, 1e-3, k3, &w), i == 1);
+        scene_frame_free(fr);
+        scene_release(&s);
     }
     unlink(tde);
     unlink(path);
@@ -331,10 +331,10 @@ START_TEST(phong_lobe)
 {
     double kd[3] = {0.2, 0.2, 0.2}, ks[3] = {0.5, 0.5, 0.5}, f[3];
     mx_vec3 n = mx_v3(0, 0, 1), wi = mx_norm(mx_v3(1, 0, 1)), wo = mx_norm(mx_v3(-1, 0, 1));
-    sh_phong(kd, ks, 64, n, wi, wo, f); /* at the mirror direction: cos = 1 */
+    surface_phong(kd, ks, 64, n, wi, wo, f); /* at the mirror direction: cos = 1 */
     ck_assert(fabs(f[0] - (0.2 / MX_PI + 0.5 * 66 / (2 * MX_PI))) < 1e-12);
     wo = mx_norm(mx_v3(1, 0, 1)); /* back towards the light: cos = 0 */
-    sh_phong(kd, ks, 64, n, wi, wo, f);
+    surface_phong(kd, ks, 64, n, wi, wo, f);
     ck_assert(fabs(f[0] - 0.2 / MX_PI) < 1e-12);
 }
 END_TEST
@@ -344,10 +344,10 @@ START_TEST(threads_do_not_change_the_image)
     char path[1200];
     cfg_options o;
     err_ctx e;
-    rd_scene *s;
-    rd_load_options lo;
-    rd_render_options ro;
-    rd_frame_stats st;
+    render_scene *s;
+    render_load_options lo;
+    render_options ro;
+    render_frame_stats st;
     img_rgb a, b2, c;
     snprintf(path, sizeof path, "%s", ut_real_file("test1.3ds"));
     ut_options(&o);
@@ -357,22 +357,22 @@ START_TEST(threads_do_not_change_the_image)
     o.pixel_samples = 3;
     err_init(&e, NULL, NULL);
     memset(&lo, 0, sizeof lo);
-    ck_assert_int_eq(rd_load(path, &o, &lo, &s, &e), 0);
+    ck_assert_int_eq(render_load(path, &o, &lo, &s, &e), 0);
     memset(&ro, 0, sizeof ro);
     ro.seed = 7;
     ro.threads = 1;
-    ck_assert_int_eq(rd_render_frame(s, 40, &ro, &a, &st, NULL, NULL, &e), 0);
+    ck_assert_int_eq(render_frame(s, 40, &ro, &a, &st, NULL, NULL, &e), 0);
     ro.threads = 3;
-    ck_assert_int_eq(rd_render_frame(s, 40, &ro, &b2, &st, NULL, NULL, &e), 0);
+    ck_assert_int_eq(render_frame(s, 40, &ro, &b2, &st, NULL, NULL, &e), 0);
     ck_assert(memcmp(a.px, b2.px, sizeof *a.px * 3 * 61 * 37) == 0);
     ro.seed = 8; /* the jitter follows the seed */
-    ck_assert_int_eq(rd_render_frame(s, 40, &ro, &c, &st, NULL, NULL, &e), 0);
+    ck_assert_int_eq(render_frame(s, 40, &ro, &c, &st, NULL, NULL, &e), 0);
     ck_assert(memcmp(a.px, c.px, sizeof *a.px * 3 * 61 * 37) != 0);
     ck_assert_int_gt(st.rays, 61 * 37 * 3);
     img_free(&a);
     img_free(&b2);
     img_free(&c);
-    rd_free(s);
+    render_free(s);
 }
 END_TEST
 
@@ -461,7 +461,7 @@ static void material_spec(ut_buf *b, const char *name, const float kd[3], const 
     ut_close(b);
 }
 
-static int mat_index(const sc_scene *s, const char *name)
+static int mat_index(const scene_scene *s, const char *name)
 {
     int i;
     for (i = 0; i < s->nmats; i++)
@@ -481,7 +481,7 @@ static double srgb(double c) /* IEC 61966-2-1, from the standard */
  * default kd and ks are scaled by one factor, so the specular colour stays
  * grey and the diffuse keeps its hue, and a coloured kt + kr above 1 is
  * divided by its largest channel; `profile thesis` scales each channel
- * alone (the grey turns blue).  The textured path (sc_coefficients) does
+ * alone (the grey turns blue).  The textured path (scene_coefficients) does
  * the same with the texel as kd. */
 START_TEST(energy_conservation_keeps_hue)
 {
@@ -517,17 +517,17 @@ START_TEST(energy_conservation_keeps_hue)
     ut_close(&b);
     path = write_pair(&b, "energy_hue", "mat Glass\nkd 0 0 0\nks 0 0 0\nkt 0.9 0.5 0.2\nkr 0.5 0.5 0.5\n");
     for (thesis = 0; thesis < 2; thesis++) {
-        sc_scene s;
+        scene_scene s;
         cfg_options o;
         err_ctx e;
-        const sc_material *g, *gl;
+        const scene_material *g, *gl;
         double kd0[3], ks0[3], f, kd[3], ks[3];
-        sc_hit h;
+        scene_hit h;
         cfg_defaults(&o); /* both profiles here, whatever R_PROFILE says */
         err_init(&e, NULL, NULL);
         if (thesis)
             ck_assert_int_eq(cfg_set(&o, "profile", "thesis", "test", &e), 0);
-        ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+        ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
         g = &s.mats[mat_index(&s, "Gold")];
         gl = &s.mats[mat_index(&s, "Glass")];
         for (k = 0; k < 3; k++) { /* the colours as read, before conservation */
@@ -562,8 +562,8 @@ START_TEST(energy_conservation_keeps_hue)
         h.mat = mat_index(&s, "Tex");
         h.has_uv = 1;
         h.uv[0] = h.uv[1] = 0.5;
-        ck_assert(tx_loaded(&s.mats[h.mat].tex));
-        sc_coefficients(&s, &h, kd, ks);
+        ck_assert(tex_loaded(&s.mats[h.mat].tex));
+        scene_coefficients(&s, &h, kd, ks);
         {
             double ksd = thesis ? 0.5 : srgb(0.5), fr = 1 / (1 + ksd);
             ck_assert_double_eq_tol(kd[0], fr, 1e-12);
@@ -572,7 +572,7 @@ START_TEST(energy_conservation_keeps_hue)
             ck_assert_double_eq_tol(ks[0], ksd * fr, 1e-12);
             ck_assert_double_eq_tol(ks[2], thesis ? ksd : ksd * fr, 1e-12);
         }
-        sc_release(&s);
+        scene_release(&s);
     }
     remove_pair(path);
     unlink(texpath);
@@ -601,9 +601,9 @@ START_TEST(white_furnace)
     const char *path;
     cfg_options o;
     err_ctx e;
-    rd_scene *s;
-    rd_render_options ro;
-    rd_frame_stats st;
+    render_scene *s;
+    render_options ro;
+    render_frame_stats st;
     img_rgb im;
     double mean, se;
     memset(&b, 0, sizeof b);
@@ -620,14 +620,14 @@ START_TEST(white_furnace)
     o.res_x = o.res_y = 24;
     o.path_samples = 64;
     err_init(&e, NULL, NULL);
-    ck_assert_msg(rd_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
+    ck_assert_msg(render_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
     memset(&ro, 0, sizeof ro);
     ro.seed = 3;
-    ck_assert_int_eq(rd_render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
+    ck_assert_int_eq(render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
     image_mean(&im, &mean, &se);
     ck_assert_msg(fabs(mean - 2.0) < 4 * se && se < 0.02, "furnace: %g +- %g, want 2", mean, se);
     img_free(&im);
-    rd_free(s);
+    render_free(s);
     remove_pair(path);
     ut_free(&b);
 }
@@ -656,9 +656,9 @@ START_TEST(white_furnace_photon_modes)
     const char *path;
     cfg_options o;
     err_ctx e;
-    rd_scene *s;
-    rd_render_options ro;
-    rd_frame_stats st;
+    render_scene *s;
+    render_options ro;
+    render_frame_stats st;
     img_rgb im;
     double mean, se;
     int mode;
@@ -679,16 +679,16 @@ START_TEST(white_furnace_photon_modes)
         o.max_photon_count = 50000;
         o.final_gather_diffuse_samples = 8;
         err_init(&e, NULL, NULL);
-        ck_assert_msg(rd_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
+        ck_assert_msg(render_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
         memset(&ro, 0, sizeof ro);
         ro.seed = 4;
-        ck_assert_int_eq(rd_render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
+        ck_assert_int_eq(render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
         ck_assert_int_eq(st.photons_global, 50000); /* max_photon_count bounds the map */
         ck_assert_int_eq(st.photons_caustic, 0); /* no specular surface: none traced */
         image_mean(&im, &mean, &se);
         ck_assert_msg(fabs(mean - 2.0) < 0.06, "mode %d: furnace %g, want 2", mode, mean);
         img_free(&im);
-        rd_free(s);
+        render_free(s);
     }
     remove_pair(path);
     ut_free(&b);
@@ -702,8 +702,8 @@ START_TEST(plane_under_square_light)
     mx_vec3 poly[4];
     ut_buf b;
     const char *path;
-    sc_scene s;
-    sc_frame *fr;
+    scene_scene s;
+    scene_frame *fr;
     cfg_options o;
     err_ctx e;
     int i, k;
@@ -723,19 +723,19 @@ START_TEST(plane_under_square_light)
     ut_options(&o);
     o.shadow_ray_samples = 4096;
     err_init(&e, NULL, NULL);
-    ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
-    fr = sc_frame_new(&s);
-    sc_frame_set(&s, fr, 0);
+    ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
     for (k = 0; k < 5; k++) {
         mx_vec3 x = mx_v3(0.7 * k, 0.3 * k, 0);
         double want = 0.5 / MX_PI * polygon_irradiance(poly, 4, x, mx_v3(0, 0, 1), 10), L[3], sum = 0,
                sum2 = 0, mean, se;
-        sh_counters c;
-        rn_state r = rn_seed(5, 0, (uint64_t)k, 0);
+        surface_counters c;
+        rng_state r = rng_seed(5, 0, (uint64_t)k, 0);
         int n = 20000;
         memset(&c, 0, sizeof c);
         /* RM_DIRECT_LIGHT: eq. 2.10 with 4096 stratified samples */
-        sh_radiance(&s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), 0, L, &c, &r);
+        shade_radiance(&s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), 0, L, &c, &r);
         ck_assert_msg(fabs(L[0] - want) < 0.005 * want, "direct at %d: %g vs %g", k, L[0], want);
         /* the path tracer: unbiased, within 4 standard errors */
         for (i = 0; i < n; i++) {
@@ -748,8 +748,8 @@ START_TEST(plane_under_square_light)
         ck_assert_msg(fabs(mean - want) < 4 * se + 1e-12, "path tracer at %d: %g +- %g vs %g", k,
                       mean, se, want);
     }
-    sc_frame_free(fr);
-    sc_release(&s);
+    scene_frame_free(fr);
+    scene_release(&s);
     remove_pair(path);
     ut_free(&b);
 }
@@ -771,13 +771,13 @@ START_TEST(phong_sampler_chi_square)
         enum { B = 40, N = 200000 };
         long bins[B + 1], phib[B];
         mx_vec3 axis = mx_norm(mx_v3(0.3, -0.5, 0.8)), t1, t2;
-        rn_state r = rn_seed(11, (uint64_t)e, 0, 0);
+        rng_state r = rng_seed(11, (uint64_t)e, 0, 0);
         int i;
         memset(bins, 0, sizeof bins);
         memset(phib, 0, sizeof phib);
         mc_basis(axis, &t1, &t2);
         for (i = 0; i < N; i++) {
-            mx_vec3 w = mc_phong(axis, ns, rn_uniform(&r), rn_uniform(&r));
+            mx_vec3 w = mc_phong(axis, ns, rng_uniform(&r), rng_uniform(&r));
             double a = acos(fmin(1, mx_dot(w, axis))), ph = atan2(mx_dot(w, t2), mx_dot(w, t1));
             int k = (int)(a / amax * B);
             ck_assert(fabs(mx_len(w) - 1) < 1e-12);
@@ -813,11 +813,11 @@ START_TEST(cosine_sampler_chi_square)
     long bins[B];
     double chi = 0;
     mx_vec3 n = mx_norm(mx_v3(-0.2, 0.9, 0.1));
-    rn_state r = rn_seed(12, 0, 0, 0);
+    rng_state r = rng_seed(12, 0, 0, 0);
     int i;
     memset(bins, 0, sizeof bins);
     for (i = 0; i < N; i++) {
-        double c = mx_dot(mc_cosine(n, rn_uniform(&r), rn_uniform(&r)), n);
+        double c = mx_dot(mc_cosine(n, rng_uniform(&r), rng_uniform(&r)), n);
         int k = (int)(c * c * B); /* p = cos/pi: cos^2 is uniform */
         ck_assert(c >= 0);
         bins[k < B ? k : B - 1]++;
@@ -834,12 +834,12 @@ START_TEST(white_phong_sphere_conserves_energy)
      * (Le = 1, albedo 0): it can reflect at most what it receives */
     ut_buf b;
     const char *path;
-    sc_scene s;
-    sc_frame *fr;
+    scene_scene s;
+    scene_frame *fr;
     cfg_options o;
     err_ctx e;
-    rn_state r = rn_seed(9, 0, 0, 0);
-    sh_counters c;
+    rng_state r = rng_seed(9, 0, 0, 0);
+    surface_counters c;
     double sum = 0, sum2 = 0, mean, se, L[3];
     int i, n = 40000, hits = 0;
     static const float sv[6][3] = {{0.3f, 0, 0}, {-0.3f, 0, 0}, {0, 0.3f, 0}, {0, -0.3f, 0}, {0, 0, 0.3f}, {0, 0, -0.3f}};
@@ -886,16 +886,16 @@ START_TEST(white_phong_sphere_conserves_energy)
                                     "mat White\nkd 0.5 0.5 0.5\nks 0.5 0.5 0.5\nns 20\n");
     ut_options(&o);
     err_init(&e, NULL, NULL);
-    ck_assert_msg(sc_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
-    fr = sc_frame_new(&s);
-    sc_frame_set(&s, fr, 0);
+    ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
     memset(&c, 0, sizeof c);
     for (i = 0; i < n; i++) {
         /* rays from the camera at the ball, over its visible facets */
-        mx_vec3 d = mx_sub(mx_v3(0.2 * (rn_uniform(&r) - 0.5), 0, 0.2 * (rn_uniform(&r) - 0.5)),
+        mx_vec3 d = mx_sub(mx_v3(0.2 * (rng_uniform(&r) - 0.5), 0, 0.2 * (rng_uniform(&r) - 0.5)),
                            mx_v3(0, -0.9, 0));
-        sc_hit h;
-        if (!sc_intersect(&s, fr, mx_v3(0, -0.9, 0), d, 0, HUGE_VAL, &h, NULL) ||
+        scene_hit h;
+        if (!scene_intersect(&s, fr, mx_v3(0, -0.9, 0), d, 0, HUGE_VAL, &h, NULL) ||
             s.mats[h.mat].is_light)
             continue;
         pt_radiance(&s, fr, mx_v3(0, -0.9, 0), d, L, &c, &r);
@@ -908,8 +908,8 @@ START_TEST(white_phong_sphere_conserves_energy)
     ck_assert_int_gt(hits, n / 2);
     ck_assert_msg(mean <= 1 + 4 * se, "reflects %g +- %g of 1", mean, se);
     ck_assert_msg(mean > 0.7, "reflects only %g", mean); /* and not nothing */
-    sc_frame_free(fr);
-    sc_release(&s);
+    scene_frame_free(fr);
+    scene_release(&s);
     remove_pair(path);
     ut_free(&b);
 }
@@ -921,28 +921,28 @@ START_TEST(path_tracer_equals_direct_light_where_only_that_exists)
      * light, one light chosen with probability 1, so every path sample is
      * the direct-light value itself */
     ut_buf b;
-    sc_scene s;
-    sc_frame *fr;
+    scene_scene s;
+    scene_frame *fr;
     const char *path;
     double x;
     plane_scene(&b, 6.0, 0);
     path = write_tmp(&b, "ptdl.3ds");
     build(&s, path, NULL);
-    fr = sc_frame_new(&s);
-    sc_frame_set(&s, fr, 0);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
     for (x = 0; x < 30; x += 2.9) {
         double a[3], p[3];
-        sh_counters c;
-        rn_state r = rn_seed(1, 0, 0, 0);
+        surface_counters c;
+        rng_state r = rng_seed(1, 0, 0, 0);
         int k;
         memset(&c, 0, sizeof c);
-        sh_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), 0, a, &c, &r);
+        shade_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), 0, a, &c, &r);
         pt_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), p, &c, &r);
         for (k = 0; k < 3; k++)
             ck_assert_msg(fabs(a[k] - p[k]) <= 1e-12 * a[k] && a[k] > 0, "%g: %g vs %g", x, a[k], p[k]);
     }
-    sc_frame_free(fr);
-    sc_release(&s);
+    scene_frame_free(fr);
+    scene_release(&s);
     unlink(path);
     ut_free(&b);
 }

@@ -123,17 +123,17 @@ START_TEST(formats_decode_alike)
     write_bmp(paths[1]);
     write_tga(paths[2]);
     for (i = 0; i < 3; i++) {
-        tx_image t;
+        tex_image t;
         err_ctx e;
         err_init(&e, NULL, NULL);
-        ck_assert_msg(tx_load(paths[i], 0, &t, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tex_load(paths[i], 0, &t, &e) == 0, "%s", e.msg);
         ck_assert_int_eq(t.w, 3);
         ck_assert_int_eq(t.h, 2);
         for (y = 0; y < 2; y++)
             for (x = 0; x < 3; x++)
                 for (c = 0; c < 3; c++)
                     ck_assert_msg(t.rgb[(y * 3 + x) * 3 + c] == px[y][x][c], "%s (%d,%d)", paths[i], x, y);
-        tx_free(&t);
+        tex_free(&t);
         unlink(paths[i]);
     }
 }
@@ -144,7 +144,7 @@ START_TEST(jpeg_decodes)
     /* a flat 16x16 colour survives JPEG to a few levels */
     unsigned char *rgb = malloc(16 * 16 * 3);
     const char *p = tmp("t.jpg");
-    tx_image t;
+    tex_image t;
     err_ctx e;
     int i;
     for (i = 0; i < 256; i++) {
@@ -154,12 +154,12 @@ START_TEST(jpeg_decodes)
     }
     err_init(&e, NULL, NULL);
     ck_assert_int_eq(img_write_jpeg(p, rgb, 16, 16, 95, &e), 0);
-    ck_assert_msg(tx_load(p, 0, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tex_load(p, 0, &t, &e) == 0, "%s", e.msg);
     ck_assert(t.w == 16 && t.h == 16);
     for (i = 0; i < 256; i++)
         ck_assert(abs(t.rgb[3 * i] - 200) <= 3 && abs(t.rgb[3 * i + 1] - 100) <= 3 &&
                   abs(t.rgb[3 * i + 2] - 50) <= 3);
-    tx_free(&t);
+    tex_free(&t);
     free(rgb);
     unlink(p);
 }
@@ -169,62 +169,62 @@ START_TEST(bad_files)
 {
     const char *p = tmp("bad.png");
     FILE *f = fopen(p, "wb");
-    tx_image t;
+    tex_image t;
     err_ctx e;
     fwrite("\x89PNG\r\n\x1a\n\0\0\0", 1, 11, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load(p, 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load(p, 0, &t, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, p));
     f = fopen(p, "wb");
     fwrite("\xFF\xD8\xFF\xE0garbage", 1, 11, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load(p, 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load(p, 0, &t, &e), -1);
     f = fopen(p, "wb");
     fwrite("hello", 1, 5, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load(p, 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load(p, 0, &t, &e), -1);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tx_load("/nonexistent.png", 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load("/nonexistent.png", 0, &t, &e), -1);
     unlink(p);
 }
 END_TEST
 
 START_TEST(bilinear_and_tiling)
 {
-    tx_image t;
-    tx_mapping m = {1, 1, 0, 0, 0};
+    tex_image t;
+    tex_mapping m = {1, 1, 0, 0, 0};
     double c[3];
     memset(&t, 0, sizeof t);
     t.w = 3;
     t.h = 2;
     t.rgb = (unsigned char *)px;
     /* texel centres: u = (x + 0.5)/3, v = 1 - (y + 0.5)/2 (v = 0 at the bottom) */
-    tx_sample(&t, &m, 0.5 / 3, 0.75, c);
+    tex_sample(&t, &m, 0.5 / 3, 0.75, c);
     ck_assert(fabs(c[0] - 1) < 1e-12 && c[1] == 0 && c[2] == 0);
-    tx_sample(&t, &m, 2.5 / 3, 0.25, c);
+    tex_sample(&t, &m, 2.5 / 3, 0.25, c);
     ck_assert(fabs(c[0] - 128 / 255.0) < 1e-12 && fabs(c[2] - 32 / 255.0) < 1e-12);
     /* halfway between red and green texels */
-    tx_sample(&t, &m, 1.0 / 3, 0.75, c);
+    tex_sample(&t, &m, 1.0 / 3, 0.75, c);
     ck_assert(fabs(c[0] - 0.5) < 1e-12 && fabs(c[1] - 0.5) < 1e-12);
     /* repeat: u + 1 is the same */
-    tx_sample(&t, &m, 1 + 0.5 / 3, 0.75, c);
+    tex_sample(&t, &m, 1 + 0.5 / 3, 0.75, c);
     ck_assert(fabs(c[0] - 1) < 1e-12);
     /* clamp (0x10, no tiling): far left stays the border texel */
     m.tiling = 0x10;
-    tx_sample(&t, &m, -3, 0.75, c);
+    tex_sample(&t, &m, -3, 0.75, c);
     ck_assert(fabs(c[0] - 1) < 1e-12 && c[1] == 0);
     /* mirror (0x2): just beyond the right edge mirrors the last column */
     m.tiling = 0x2;
-    tx_sample(&t, &m, 1 + 0.5 / 3, 0.75, c);
+    tex_sample(&t, &m, 1 + 0.5 / 3, 0.75, c);
     ck_assert(fabs(c[2] - 1) < 1e-12);
     /* scale and offset: u' = 2u + 0.5 */
     m.tiling = 0;
     m.u_scale = 2;
     m.u_offset = 0.5;
-    tx_sample(&t, &m, (1.5 / 3 - 0.5) / 2, 0.75, c);
+    tex_sample(&t, &m, (1.5 / 3 - 0.5) / 2, 0.75, c);
     ck_assert(fabs(c[1] - 1) < 1e-12);
 }
 END_TEST
@@ -242,20 +242,20 @@ START_TEST(srgb_curve)
     size_t i;
     for (i = 0; i < sizeof cs / sizeof cs[0]; i++) {
         double l = iec_decode(cs[i]);
-        ck_assert_double_eq_tol(tx_srgb_decode(cs[i]), l, 1e-12);
+        ck_assert_double_eq_tol(tex_srgb_decode(cs[i]), l, 1e-12);
         /* the inverse; the standard's two pieces meet only to 1e-7, at
          * 0.0031308 on one side and 0.04045 / 12.92 on the other */
-        ck_assert_double_eq_tol(tx_srgb_encode(l), cs[i], 1e-6);
+        ck_assert_double_eq_tol(tex_srgb_encode(l), cs[i], 1e-6);
     }
     /* values from the standard's tables: mid-grey 0.5 is 21.4 % reflectance,
      * the breakpoint 0.04045 is 0.0031308 */
-    ck_assert_double_eq_tol(tx_srgb_decode(0.5), 0.214041140, 1e-9);
-    ck_assert_double_eq_tol(tx_srgb_decode(0.04045), 0.0031308050, 1e-9);
-    ck_assert_double_eq_tol(tx_srgb_encode(0.0031308), 0.04044994, 1e-8);
-    ck_assert_double_eq_tol(tx_srgb_decode(128 / 255.0), 0.215860500, 1e-9);
+    ck_assert_double_eq_tol(tex_srgb_decode(0.5), 0.214041140, 1e-9);
+    ck_assert_double_eq_tol(tex_srgb_decode(0.04045), 0.0031308050, 1e-9);
+    ck_assert_double_eq_tol(tex_srgb_encode(0.0031308), 0.04044994, 1e-8);
+    ck_assert_double_eq_tol(tex_srgb_decode(128 / 255.0), 0.215860500, 1e-9);
     /* the linear toe: a bare 2.2 power would give 0.02^2.2 = 1.8e-4 */
-    ck_assert_double_eq_tol(tx_srgb_decode(0.02), 0.02 / 12.92, 1e-15);
-    ck_assert(fabs(tx_srgb_decode(0.02) - pow(0.02, 2.2)) > 1e-3);
+    ck_assert_double_eq_tol(tex_srgb_decode(0.02), 0.02 / 12.92, 1e-15);
+    ck_assert(fabs(tex_srgb_decode(0.02) - pow(0.02, 2.2)) > 1e-3);
 }
 END_TEST
 
@@ -266,32 +266,32 @@ START_TEST(srgb_texture_decoding)
 {
     static const unsigned char b[1][2][3] = {{{0, 10, 128}, {255, 200, 30}}};
     const char *p = tmp("srgb.png");
-    tx_image t;
-    tx_mapping m = {1, 1, 0, 0, 0x10};
+    tex_image t;
+    tex_mapping m = {1, 1, 0, 0, 0x10};
     err_ctx e;
     double c[3];
     int k, x;
     write_png_rgb(p, 2, 1, b);
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tx_load(p, 1, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tex_load(p, 1, &t, &e) == 0, "%s", e.msg);
     ck_assert(t.rgb && !t.hdr && t.srgb);
     for (x = 0; x < 2; x++) {
-        tx_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
+        tex_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
         for (k = 0; k < 3; k++)
             ck_assert_double_eq_tol(c[k], iec_decode(b[0][x][k] / 255.0), 1e-12);
     }
-    tx_sample(&t, &m, 0.5, 0.5, c); /* halfway between the two texels */
+    tex_sample(&t, &m, 0.5, 0.5, c); /* halfway between the two texels */
     for (k = 0; k < 3; k++)
         ck_assert_double_eq_tol(c[k], 0.5 * (iec_decode(b[0][0][k] / 255.0) +
                                              iec_decode(b[0][1][k] / 255.0)), 1e-12);
-    tx_free(&t);
+    tex_free(&t);
     /* color_encoding linear: the bytes as they are, as the thesis */
-    ck_assert_msg(tx_load(p, 0, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tex_load(p, 0, &t, &e) == 0, "%s", e.msg);
     ck_assert(!t.srgb);
-    tx_sample(&t, &m, 0.5, 0.5, c);
+    tex_sample(&t, &m, 0.5, 0.5, c);
     for (k = 0; k < 3; k++)
         ck_assert_double_eq_tol(c[k], 0.5 * (b[0][0][k] + b[0][1][k]) / 255.0, 1e-12);
-    tx_free(&t);
+    tex_free(&t);
     unlink(p);
 }
 END_TEST
@@ -307,8 +307,8 @@ START_TEST(hdr_textures)
     paths[1] = tmp("t.exr");
     for (f = 0; f < 2; f++) {
         img_rgb im;
-        tx_image t;
-        tx_mapping m = {1, 1, 0, 0, 0x10};
+        tex_image t;
+        tex_mapping m = {1, 1, 0, 0, 0x10};
         err_ctx e;
         double c[3];
         err_init(&e, NULL, NULL);
@@ -317,10 +317,10 @@ START_TEST(hdr_textures)
         ck_assert_msg((f ? img_write_exr(paths[f], &im, &e) : img_write_hdr(paths[f], &im, &e)) == 0,
                       "%s", e.msg);
         img_free(&im);
-        ck_assert_msg(tx_load(paths[f], 1, &t, &e) == 0, "%s", e.msg);
-        ck_assert(t.hdr && !t.rgb && tx_loaded(&t) && t.w == 2 && t.h == 1);
+        ck_assert_msg(tex_load(paths[f], 1, &t, &e) == 0, "%s", e.msg);
+        ck_assert(t.hdr && !t.rgb && tex_loaded(&t) && t.w == 2 && t.h == 1);
         for (x = 0; x < 2; x++) {
-            tx_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
+            tex_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
             for (k = 0; k < 3; k++) {
                 /* EXR's halves hold these exactly; RGBE within its step
                  * (2^-8 of the pixel's largest channel, decoded centred) */
@@ -329,8 +329,8 @@ START_TEST(hdr_textures)
                               paths[f], x, k, c[k], v[x][k]);
             }
         }
-        tx_free(&t);
-        ck_assert(!tx_loaded(&t));
+        tex_free(&t);
+        ck_assert(!tex_loaded(&t));
         unlink(paths[f]);
     }
 }

@@ -173,7 +173,7 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         img_free(&im);
     }
     if (!rc) {
-        rd_frame_file(path, sizeof path, dir, "frame", ps[0].frame, ps[0].exr ? ".exr" : ".hdr");
+        render_frame_file(path, sizeof path, dir, "frame", ps[0].frame, ps[0].exr ? ".exr" : ".hdr");
         if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
             img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
         rc = ps[0].exr ? img_write_exr_meta(path, &whole, &meta, e)
@@ -187,7 +187,7 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     return rc;
 }
 
-int rd_join_rows(const char *dir, err_ctx *e)
+int render_join_rows(const char *dir, err_ctx *e)
 {
     DIR *d = opendir(dir);
     struct dirent *de;
