@@ -16,7 +16,8 @@ CFLAGS_float   := -O2 -g -DKD_FLOAT
 EXR_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags OpenEXR 2>/dev/null || echo -I/usr/include/OpenEXR))
 LIBS    := -ljpeg -lpng -lstb -lOpenEXRCore-3_1 -lOSMesa -lpthread -lm
 
-LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
+DRIVER_SRC := src/main.c src/args.c src/say.c
+LIB_SRC := $(filter-out $(DRIVER_SRC),$(wildcard src/*.c))
 TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
@@ -32,7 +33,7 @@ build/$(1)/%.o: %.c
 build/$(1)/librender.a: $$(patsubst %.c,build/$(1)/%.o,$$(LIB_SRC))
 	@rm -f $$@
 	ar rcs $$@ $$^
-build/$(1)/r: build/$(1)/src/main.o build/$(1)/librender.a
+build/$(1)/r: $$(patsubst %.c,build/$(1)/%.o,$$(DRIVER_SRC)) build/$(1)/librender.a
 	$$(CC) $$(LDFLAGS_$(1)) -o $$@ $$^ $$(LIBS)
 build/$(1)/unit: $$(patsubst %.c,build/$(1)/%.o,$$(TEST_SRC) tests/ref/lib3ds_fix.c) build/$(1)/librender.a
 	$$(CC) $$(LDFLAGS_$(1)) -o $$@ $$^ $$(CHECK_LIBS) $$(L3DS_LIBS) $$(LIBS)

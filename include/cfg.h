@@ -16,6 +16,8 @@
 
 #include "err.h"
 
+/* the option that picks the integrator (integrator.h), and its values */
+#define CFG_MODE "render_mode"
 enum { RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST, RM_MONTE_CARLO, RM_PATH_TRACING };
 enum { CR_MIRROR, CR_BRDF };
 enum { KERNEL_SIMPLE, KERNEL_CONE, KERNEL_GAUSS, KERNEL_EPANECHNIKOV }; /* pm.h's PM_KERNEL_* */

@@ -4,8 +4,8 @@
  * Contract: meter_white() casts METER_GRID x METER_GRID camera rays through the
  * whole frame (pixel centres of a coarse grid: the same for any --rows
  * part) and, at each that meets a surface that reflects more than a
- * mirror or glass does (kd + ks > 0.05 on average, no emitter), computes the radiance a white Lambertian surface there
- * would have from direct light (every light, area light and the
+ * mirror or glass does (kd + ks > 0.05 on average, no emitter), computes
+ * the radiance a white Lambertian surface there would have from direct light (every light, area light and the
  * environment, with shadow rays: surface_direct with kd = 1).  It returns the
  * METER_PERCENTILE percentile of those values: the radiance at which white
  * paper where the frame is well lit would look white.  0 when no ray meets
@@ -15,11 +15,13 @@
 #ifndef METER_H
 #define METER_H
 
-#include "scene.h"
+#include "surface.h"
 
 #define METER_GRID 48
 #define METER_PERCENTILE 90.0
 
-double meter_white(const scene_scene *s, const scene_frame *fr, unsigned long seed, int frame);
+/* x: the scene, the frame and the shadow rays' parameters; res_x x
+ * res_y the image whose field of view the grid spans */
+double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long seed, int frame);
 
 #endif

@@ -1,6 +1,7 @@
-/* photon: photon emission and tracing (thesis sec. 3.1.1-3.1.4) and the
- * two photon-map render modes, RM_MONTE_CARLO_FAST and RM_MONTE_CARLO
- * (sec. 3.4-3.5).
+/* photon: photon emission and tracing (thesis sec. 3.1.1-3.1.4,
+ * src/photon.c), the photon files (src/photon_file.c) and the two
+ * photon-map integrators, RM_MONTE_CARLO_FAST and RM_MONTE_CARLO
+ * (sec. 3.4-3.5, src/photon_estimate.c).
  *
  * Contract: photon_build() traces the photons of one frame into a global and a
  * caustic map (pm.h), deterministically for a seed; the maps are then
@@ -14,16 +15,48 @@
  * absorption, scaling the power per channel (sec. 3.1.3).  Photons are
  * stored on surfaces with kd > 0 before the roulette (sec. 3.1.4): paths
  * light - specular+ - diffuse in the caustic map, the others in the global
- * map; in RM_MONTE_CARLO_FAST the global map leaves out first hits (direct
+ * map; unless first_hits (RM_MONTE_CARLO) the global map leaves out first hits (direct
  * light comes from shadow rays).  No caustic photon is traced when no
  * surface has a specular or transparent part.
  */
 #ifndef PHOTON_H
 #define PHOTON_H
 
+#include "cfg.h"
 #include "pm.h"
 #include "scene.h"
-#include "shade.h"
+#include "surface.h"
+#include "tf.h"
+
+/* photons "of the same surface" as an estimate's point: normals within
+ * 26 degrees (pm_locate's min_cos) */
+#define PHOTON_NORMAL_COS 0.9
+
+/* what the photon integrators read of the options, resolved once
+ * (photon_params_init) */
+typedef struct {
+    /* tracing (sec. 3.1) */
+    int max_global, max_caustic; /* max_photon_count, max_caustic_photon_count */
+    int first_hits;       /* the global map keeps the photons' first hits */
+    int aim;              /* photon_aim */
+    int caustic_brdf;     /* caustic_reflection CR_BRDF: glossy bounces by the lobe */
+    int precompute;       /* irradiance precomputed for final gathering */
+    int leave_out;        /* 0 with --no-leave-out: trace what no estimate reads */
+    /* estimates (sec. 3.2, 3.6) */
+    int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
+    double max_d2;        /* max_search_dist squared */
+    int kernel;           /* kernel_type: pm.h's PM_KERNEL_* */
+    /* final gathering (sec. 3.5, 3.4.2) */
+    int gather_strata;    /* final_gather_diffuse_samples: strata per coordinate */
+    int glossy_samples;   /* final_gather_specular_samples */
+    /* temporal filtering (sec. 3.7): tf.M, tf.K the window's extents, 0
+     * without a filter (tf.type TEMPORAL_FILTER_NONE) */
+    tf_params tf;
+} photon_params;
+
+/* first_hits and gathers: what the integrator is (integrator.h) */
+void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
+                        int leave_out);
 
 typedef struct {
     pm_map global, caustic;
@@ -34,8 +67,8 @@ typedef struct {
     int has_caustic;                      /* a caustic map was traced */
 } photon_maps;
 
-int photon_build(const scene_scene *s, const scene_frame *fr, unsigned long seed, int frame, photon_maps *maps,
-             err_ctx *e);
+int photon_build(const scene_scene *s, const scene_frame *fr, const photon_params *p,
+                 unsigned long seed, int frame, photon_maps *maps, err_ctx *e);
 void photon_release(photon_maps *maps);
 
 /* Photon map files (--save-photons / --load-photons; doc/manual.md):
@@ -61,21 +94,24 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
 typedef struct {
     const photon_maps *maps[PHOTON_WINDOW_MAX];
     int m, k;             /* frames there are back and forward */
-    int M, K;             /* the window's maximum extents */
 } photon_window;
 
 /* The radiance along a camera (or secondary) ray in the photon modes:
  * emission, direct light by shadow rays (term 3.11), caustics from the
  * caustic map and indirect light (term 3.13) from the global map directly
- * (RM_MONTE_CARLO_FAST) or by final gathering (RM_MONTE_CARLO:
- * final_gather_diffuse_samples^2 stratified cosine-distributed rays, each
- * ending in a global-map estimate), mirrors and refraction by recursion;
- * RM_MONTE_CARLO adds glossy reflection by final_gather_specular_samples
- * BRDF-sampled rays ending in map estimates (sec. 3.4.2).  With a
- * temporal filter every map estimate is the filtered one over the window's
- * frames (eq. 3.18-3.23), at the gather rays' ends in RM_MONTE_CARLO (the
- * thesis' way 2, sec. 3.7.5). */
-void photon_radiance(const scene_scene *s, const scene_frame *fr, const photon_window *win, mx_vec3 org,
-                 mx_vec3 dir, int depth, double out[3], surface_counters *c, rng_state *r);
+ * (photon_fast_radiance, RM_MONTE_CARLO_FAST) or by final gathering
+ * (photon_gather_radiance, RM_MONTE_CARLO: final_gather_diffuse_samples^2
+ * stratified cosine-distributed rays, each ending in a global-map
+ * estimate), mirrors and refraction by recursion; gathering adds glossy
+ * reflection by final_gather_specular_samples BRDF-sampled rays ending in
+ * map estimates (sec. 3.4.2).  With a temporal filter every map estimate
+ * is the filtered one over the window's frames (eq. 3.18-3.23), at the
+ * gather rays' ends when gathering (the thesis' way 2, sec. 3.7.5). */
+void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,
+                          mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
+                          rng_state *r);
+void photon_gather_radiance(const surface_ctx *x, const photon_params *p,
+                            const photon_window *win, mx_vec3 org, mx_vec3 dir, double out[3],
+                            surface_counters *c, rng_state *r);
 
 #endif

@@ -15,12 +15,18 @@
 #ifndef PT_H
 #define PT_H
 
+#include "cfg.h"
 #include "mx.h"
 #include "rng.h"
-#include "scene.h"
-#include "shade.h"
+#include "surface.h"
 
-void pt_radiance(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double out[3],
-                 surface_counters *c, rng_state *r);
+typedef struct {
+    double max_radiance;  /* > 0: a path's radiance is clamped there (biased); 0: not */
+} pt_params;
+
+void pt_params_init(pt_params *p, const cfg_options *o);
+
+void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
+                 double out[3], surface_counters *c, rng_state *r);
 
 #endif

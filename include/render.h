@@ -75,7 +75,9 @@ typedef struct {
     long rays, shadow_rays;   /* rays cast, shadow rays among them */
     long tests;               /* ray-triangle tests */
     int nonfinite;            /* pixels that were NaN or Inf and were replaced */
-    int passes;               /* passes done (path samples per pixel) */
+    int passes;               /* passes done */
+    int samples;              /* samples per pixel: the passes of an integrator of paths, else
+                               * passes x pixel_samples */
     long photons_global, photons_caustic; /* photon modes: photons stored */
     long emitted_global, emitted_caustic; /* ... and emitted for them */
     int maps_traced;          /* photon maps traced or loaded for this frame (window) */
@@ -102,8 +104,23 @@ void render_preview_close(render_preview *p);
 
 /* the selected render mode can be rendered by this build; else e says why */
 int render_can_render(const render_scene *s, err_ctx *e);
-/* passes of a full frame: path_samples for RM_PATH_TRACING, else 1 */
+/* passes of a full frame: path_samples for an integrator of paths
+ * (RM_PATH_TRACING), else 1 */
 int render_passes(const render_scene *s);
+
+/* the method of synthesis (the integrator) the scene was loaded for */
+typedef struct {
+    const char *name;     /* the option's value: "RM_MONTE_CARLO" */
+    int photon_maps;      /* it traces photon maps: --photons-only, R_PHOTONS */
+    int paths;            /* a sample is a path, one per pass (path_samples); else
+                           * pixel_samples samples in one pass */
+} render_method;
+void render_method_of(const render_scene *s, render_method *out);
+
+/* warns (e) about the options set away from their defaults that do
+ * nothing with this scene's integrator (or without a temporal filter, or
+ * without bilateral weights) */
+void render_idle_options(const render_scene *s, err_ctx *e);
 
 /* error of an image against a reference of the same size: RMSE over
  * pixels and channels, relMSE = mean of (x-ref)^2 / (ref^2 + 0.01), and the

@@ -82,17 +82,26 @@ typedef struct {
     uint32_t ntris;
 } scene_area;
 
+/* what the scene itself takes from the options, once (scene_build): how
+ * the file's colours, materials and lights are read, what a file without
+ * a camera or lights gets, the environment, the objects' kd-tree builder */
 typedef struct {
-    const char *what;
-    char why[256];
-} scene_left_out;
-
-#define SCENE_LEFT_MAX 16
+    double light_power;
+    int color_encoding;   /* COLOR_ENCODING_*: .3ds colours and 8-bit textures */
+    int energy_conservation; /* ENERGY_* */
+    double refraction_index;
+    int background;       /* 1: rays leaving the scene see the file's background colour */
+    int default_light, default_light_rig, default_camera;
+    double camera_position[3], camera_target[3]; /* NaN: as the file says */
+    double camera_fov, camera_lens, camera_roll;  /* 0, 0, NaN: as the file says */
+    int kdtree_build;     /* KDTREE_* = kd.h's builders */
+    int res_x, res_y;     /* the image the default camera frames */
+} scene_settings;
 
 typedef struct scene_scene {
     tds_file *tds;
     tde_file *tde;
-    cfg_options opt;
+    scene_settings set;
     scene_material *mats;    /* tds->nmaterials entries, then the default material */
     int nmats;
     scene_object *objs;
@@ -106,14 +115,15 @@ typedef struct scene_scene {
     double extent;        /* diagonal of the stored vertices' bounding box */
     int camera;           /* index into tds->cameras, or TDS_NONE: default camera */
     tds_camera default_camera;
-    scene_left_out left[SCENE_LEFT_MAX];
-    int nleft;
-    int leave_out;        /* 0 with --no-leave-out: do all the work */
+    int first_frame, last_frame; /* the animation's (tds_frames) */
     /* a uniform environment (`environment`, or the studio rig's sky):
      * radiance from every direction no surface blocks; env_bg what camera
      * rays leaving the scene see instead (has_env_bg) */
     int has_env, has_env_bg;
     double env[3], env_bg[3];
+    /* what rays that leave the scene bring, resolved once:
+     * scene_background's and scene_environment's colours */
+    double background[3], sky[3];
 } scene_scene;
 
 typedef struct {
@@ -170,14 +180,6 @@ typedef struct {
     uint32_t *live;       /* the visible placements */
 } scene_frame;
 
-/* a point on a light chosen for next-event estimation */
-typedef struct {
-    mx_vec3 x;            /* the light's position, or the point on its surface */
-    mx_vec3 n;            /* area lights: the front normal there */
-    double le[3];         /* area: radiance M/pi; point: intensity Phi/(4 pi) (spot cone applied) */
-    double pdf;           /* probability of the choice: times 1/area for area lights */
-    int point;            /* 1: a point light (le is an intensity, no n) */
-} surface_light_sample;
 
 typedef struct {
     double t;
@@ -225,11 +227,6 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
  * the area lights), with its probability; -1 when no light has power */
 int scene_pick_light(const scene_scene *s, const scene_frame *fr, double u, double *prob);
 
-/* next-event estimation: chooses a light with probability proportional
- * to its power (u0) and a uniform point on it (u1, u2), as seen from p.
- * Returns 0 when the scene has no light with power. */
-int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1, double u2,
-                    mx_vec3 p, surface_light_sample *out);
 /* a uniform point on area light a (u1 picks the triangle by area, then is
  * reused inside it; stratified u1, u2 stay stratified); pdf = 1/area */
 void scene_area_point(const scene_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n);

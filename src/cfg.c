@@ -39,7 +39,7 @@ static const cfg_info table[] = {
      "default: what users of pbrt, Mitsuba or Cycles expect; thesis: every option whose "
      "default differs from the thesis' behaviour set back to it (put it first: options "
      "after it override it)", 0, NULL},
-    {"render_mode", CFG_ENUM, OFF(render_mode), "RM_MONTE_CARLO_FAST", 0, 0, render_modes,
+    {CFG_MODE, CFG_ENUM, OFF(render_mode), "RM_MONTE_CARLO_FAST", 0, 0, render_modes,
      "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing", 1, NULL},
     {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1, NULL},
     {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1, NULL},

@@ -16,10 +16,11 @@
 
 #include "cfg.h"
 #include "err.h"
+#include "args.h"
 #include "render.h"
+#include "say.h"
 #include "tm.h"
 
-#define MAX_SETS 256
 
 /* tone_mapper's values are tm.h's modes (a negative array size, a compile
  * error, where they differ) */
@@ -50,99 +51,12 @@ static void catch_signals(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
-/* the warnings past ERR_WARN_SHOWN were counted only: one closing line
- * says how many there were (err_warn said "further warnings are not
- * shown" at the first of them); returns rc */
-static int told(const err_ctx *e, int rc)
-{
-    if (e->nwarn > ERR_WARN_SHOWN)
-        fprintf(stderr, "warning: %d warnings in all, of which the first %d were shown\n",
-                e->nwarn, ERR_WARN_SHOWN);
-    return rc;
-}
-
 static int file_exists(const char *path)
 {
     struct stat st;
     return stat(path, &st) == 0 && S_ISREG(st.st_mode);
 }
 
-/* the length of the valid UTF-8 sequence at s, 0 when there is none */
-static int utf8_len(const unsigned char *s)
-{
-    int n, i;
-    if (s[0] >= 0xC2 && s[0] <= 0xDF)
-        n = 2;
-    else if (s[0] >= 0xE0 && s[0] <= 0xEF)
-        n = 3;
-    else if (s[0] >= 0xF0 && s[0] <= 0xF4)
-        n = 4;
-    else
-        return 0;
-    for (i = 1; i < n; i++)
-        if (s[i] < 0x80 || s[i] > 0xBF)
-            return 0;
-    /* no overlong forms, no surrogates, nothing past U+10FFFF */
-    if ((s[0] == 0xE0 && s[1] < 0xA0) || (s[0] == 0xED && s[1] > 0x9F) ||
-        (s[0] == 0xF0 && s[1] < 0x90) || (s[0] == 0xF4 && s[1] > 0x8F))
-        return 0;
-    return n;
-}
-
-/* Messages carry names from the files (objects, materials, nodes) and
- * paths: bytes that are not printable ASCII or valid UTF-8 (control
- * characters, Latin-1, damage) are written as \xNN, so that no file can
- * move the cursor, clear the terminal or break a log's encoding. */
-static void put_escaped(FILE *o, const char *text)
-{
-    const unsigned char *s = (const unsigned char *)text;
-    while (*s) {
-        int n = *s >= 0x80 ? utf8_len(s) : 0;
-        if (n) {
-            fwrite(s, 1, (size_t)n, o);
-            s += n;
-        } else {
-            if (*s < 0x20 || *s >= 0x7F)
-                fprintf(o, "\\x%02x", *s);
-            else
-                fputc(*s, o);
-            s++;
-        }
-    }
-}
-
-/* one line on stderr: lead, then the message escaped */
-static void say(const char *lead, const char *msg)
-{
-    fputs(lead, stderr);
-    put_escaped(stderr, msg);
-    fputc('\n', stderr);
-}
-
-#if defined(__GNUC__)
-__attribute__((format(printf, 1, 2)))
-#endif
-static void say_error(const char *fmt, ...)
-{
-    char buf[ERR_MSG_MAX + 4200];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    say("error: ", buf);
-}
-
-static void print_warning(void *user, const char *msg)
-{
-    (void)user;
-    say("warning: ", msg);
-}
-
-static void print_note(void *user, const char *msg)
-{
-    (void)user;
-    say("note: ", msg);
-}
 
 typedef struct {
     FILE *csv;             /* --stats */
@@ -430,18 +344,6 @@ static void frame_range(const render_scene *s, int have_frames, int fa, int fb, 
                  "keys unless they loop", fa, fb, a, a, b, fa, fb < a ? fb : a - 1);
 }
 
-/* samples per pixel a frame got: its paths in RM_PATH_TRACING (fewer than
- * path_samples after --time-budget), else pixel_samples */
-static int frame_samples(const run_opts *rn, const render_frame_stats *st)
-{
-    return rn->opt->render_mode == RM_PATH_TRACING ? st->passes : st->passes * rn->pixel_samples;
-}
-
-static int photon_mode(const cfg_options *o)
-{
-    return o->render_mode == RM_MONTE_CARLO_FAST || o->render_mode == RM_MONTE_CARLO;
-}
-
 /* what a frame carries (doc/manual.md, "Frame metadata"); R_SCENE and
  * R_BACKGROUND are read back by tone mapping */
 static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, const char *scene_abs,
@@ -449,17 +351,19 @@ static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, c
 {
     const cfg_options *o = rn->opt;
     const char *cam = render_camera_name(s);
+    render_method method;
     double bg[3];
+    render_method_of(s, &method);
     memset(m, 0, sizeof *m);
     img_meta_set(m, "SOFTWARE", "r %s", RENDER_VERSION);
     if (scene_abs)
         img_meta_set(m, "R_SCENE", "%s", scene_abs);
     img_meta_set(m, "R_FRAME", "%d", f);
-    img_meta_set(m, "R_MODE", "%s", cfg_enum_name("render_mode", o->render_mode));
+    img_meta_set(m, "R_MODE", "%s", method.name);
     img_meta_set(m, "R_PROFILE", "%s", cfg_enum_name("profile", o->profile));
     img_meta_set(m, "R_RESOLUTION", "%dx%d", o->res_x, o->res_y);
-    img_meta_set(m, "R_SAMPLES", "%d", frame_samples(rn, st));
-    if (photon_mode(o))
+    img_meta_set(m, "R_SAMPLES", "%d", st->samples);
+    if (method.photon_maps)
         img_meta_set(m, "R_PHOTONS", "global %ld stored, %ld emitted; caustic %ld stored, %ld "
                      "emitted", st->photons_global, st->emitted_global, st->photons_caustic,
                      st->emitted_caustic);
@@ -473,15 +377,17 @@ static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, c
 }
 
 /* the opening line: what this run renders, how and where */
-static void say_start(const char *scene, const char *dir, int first, int last, long long todo,
-                      long threads, const run_opts *rn)
+static void say_start(const render_scene *s, const char *scene, const char *dir, int first,
+                      int last, long long todo, long threads, const run_opts *rn)
 {
     const cfg_options *o = rn->opt;
+    render_method method;
     int n = render_threads((int)threads);
     long long count = (long long)last - first + 1;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "";
-    if (o->render_mode == RM_PATH_TRACING)
+    render_method_of(s, &method);
+    if (method.paths)
         snprintf(samples, sizeof samples, "%d path%s per pixel", o->path_samples,
                  o->path_samples == 1 ? "" : "s");
     else
@@ -493,13 +399,13 @@ static void say_start(const char *scene, const char *dir, int first, int last, l
         snprintf(thr, sizeof thr, "%d thread%s", n, n == 1 ? "" : "s");
     if (rn->rows_given)
         snprintf(rows, sizeof rows, " (rows %d..%d)", rn->row_first, rn->row_last);
-    if (photon_mode(o))
+    if (method.photon_maps)
         snprintf(photons, sizeof photons, ", photons %d global + %d caustic", o->max_photon_count,
                  o->max_caustic_photon_count);
     if (todo < count)
         snprintf(skipped, sizeof skipped, "; %lld written before", count - todo);
     fprintf(stderr, "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n",
-            scene, cfg_enum_name("render_mode", o->render_mode), o->res_x, o->res_y, rows,
+            scene, method.name, o->res_x, o->res_y, rows,
             samples, photons, first, last, count, skipped,
             rn->photons_only ? "photon maps only, to" : "to",
             rn->photons_only ? rn->save_photons : dir, thr);
@@ -521,20 +427,186 @@ static int out_dir(const char *what, const char *dir, size_t *made)
     }
     return 0;
 }
-
 /* above this many frames --resume does not count the frames written
  * before (a stat per frame) for the opening line and the progress */
 #define RESUME_COUNT_MAX 100000
 
+/* what a run of frames opens before its first frame and closes after its
+ * last (render_all) */
+typedef struct {
+    char dir[4096];        /* the frames' folder */
+    size_t made, made_photons; /* the folders it made (make_dirs) */
+    img_rgb ref;           /* --reference */
+    stats_ctx sc;
+} run_files;
+
+/* the frames' folder and the photon folder made, the reference read and
+ * the --stats file opened, every name the run writes checked to fit
+ * first; 0, or 1 with the error said and nothing left behind */
+static int open_run(const char *scene, const char *outdir, const run_opts *rn, run_files *rf,
+                    err_ctx *e)
+{
+    char base[256], path[4200];
+    if (outdir) {
+        snprintf(rf->dir, sizeof rf->dir, "%s", outdir);
+    } else {
+        render_base_name(scene, base, sizeof base);
+        snprintf(rf->dir, sizeof rf->dir, "%s", base); /* conventions: ./<base name>/ */
+    }
+    /* every name this run writes must fit, before anything is made */
+    frame_path(path, sizeof path, "", INT_MIN, rn, "hdr");
+    if (path_fits("-o", outdir ? outdir : base, path) ||
+        (rn->save_photons && path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
+        return 1;
+    if (rn->reference) {
+        if (img_read_hdr(rn->reference, &rf->ref, e)) {
+            say("error: ", e->msg);
+            return 1;
+        }
+        rf->sc.ref = &rf->ref;
+    }
+    if (rf->sc.ref && (rf->sc.ref->w != rn->res_x || rf->sc.ref->h != rn->res_y)) {
+        say_error("%s: the reference is %dx%d, the render %dx%d", rn->reference, rf->sc.ref->w,
+                  rf->sc.ref->h, rn->res_x, rn->res_y);
+        goto fail;
+    }
+    /* the folders, made and checked to take files before the first frame
+     * renders */
+    if (out_dir("output directory", rf->dir, &rf->made) ||
+        (rn->save_photons && out_dir("photon directory", rn->save_photons, &rf->made_photons))) {
+        rf->made_photons = 0; /* out_dir undid what it could */
+        goto fail;
+    }
+    if (rn->stats) {
+        rf->sc.csv = fopen(rn->stats, "w");
+        if (!rf->sc.csv) {
+            say_error("%s: cannot write: %s", rn->stats, strerror(errno));
+            goto fail;
+        }
+        fprintf(rf->sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
+    }
+    return 0;
+fail:
+    img_free(&rf->ref);
+    undo_dirs(rf->dir, rf->made);
+    undo_dirs(rn->save_photons, rf->made_photons);
+    return 1;
+}
+
+/* the library's options for the run's frames */
+static void frame_options(render_options *ro, const run_opts *rn, long threads, long seed,
+                          progress *pg, stats_ctx *sc)
+{
+    memset(ro, 0, sizeof *ro);
+    ro->threads = (int)threads;
+    ro->seed = (unsigned long)seed;
+    ro->progress = on_progress;
+    ro->user = pg;
+    ro->on_pass = on_pass;
+    ro->pass_user = sc;
+    ro->time_budget = rn->time_budget;
+    ro->load_photons = rn->load_photons;
+    ro->save_photons = rn->save_photons;
+    ro->photons_only = rn->photons_only;
+    ro->rows_given = rn->rows_given;
+    ro->row_first = rn->row_first;
+    ro->row_last = rn->row_last;
+    ro->cancel = &interrupted;
+}
+
+/* the frame's files, as --format says; 0, or 1 with e set */
+static int write_frame(const render_scene *s, const run_opts *rn, const char *dir,
+                       const char *scene_abs, int f, const img_rgb *im,
+                       const render_frame_stats *st, long threads, long seed, err_ctx *e)
+{
+    char path[4200];
+    img_meta meta;
+    frame_meta(&meta, s, rn, scene_abs, f, st, render_threads((int)threads), seed);
+    if (rn->format != FORMAT_EXR) {
+        frame_path(path, sizeof path, dir, f, rn, "hdr");
+        if (img_write_hdr_meta(path, im, &meta, e))
+            return 1;
+    }
+    if (rn->format != FORMAT_HDR) {
+        frame_path(path, sizeof path, dir, f, rn, "exr");
+        if (img_write_exr_meta(path, im, &meta, e))
+            return 1;
+    }
+    return 0;
+}
+
+/* conventions: one line per frame, also when stderr is no terminal */
+static void say_frame(const progress *pg, long long f, const render_frame_stats *st)
+{
+    fprintf(stderr, "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
+                    "triangle tests, %d samples per pixel",
+            pg->tty ? "\r" : "", f, st->seconds, st->rays,
+            st->seconds > st->photon_seconds ? st->rays / (st->seconds - st->photon_seconds) : 0.0,
+            st->shadow_rays, st->tests, st->samples);
+    if (st->photon_seconds > 0 || st->maps_traced)
+        fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
+                        "emitted; %d frames' maps made)",
+                st->photon_seconds, st->photons_global, st->photons_caustic, st->emitted_global,
+                st->emitted_caustic, st->maps_traced);
+    if (st->maps_source != f)
+        fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
+                        "light moved since frame %d, whose maps serve)", st->maps_source);
+    fprintf(stderr, "%s\n", st->nonfinite ? ", non-finite pixels replaced" : "");
+}
+
+/* -v: the leave-out analysis */
+static void say_left_out(const render_scene *s)
+{
+    const char *what = NULL, *why = NULL;
+    int i, n = render_left_out(s, 0, &what, &why);
+    for (i = 0; i < n; i++) {
+        render_left_out(s, i, &what, &why);
+        fprintf(stderr, "left out: %s: %s\n", what, why);
+    }
+}
+
+/* after the last frame: the interruption said, the --stats file closed,
+ * the folders made undone on an error, the closing line; the run's
+ * exit status from rc */
+static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long long written,
+                     long long skipped, int rc)
+{
+    img_free(&rf->ref);
+    if (interrupted) {
+        fprintf(stderr, "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
+                        "written; rerun with --resume to go on\n",
+                pg->tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
+                skipped ? " (and some skipped as done)" : "");
+        rc = 128 + interrupted;
+    }
+    if (rf->sc.csv && fclose(rf->sc.csv)) {
+        say_error("%s: write error", rn->stats);
+        rc = 1;
+    }
+    if (rc) {
+        /* the folders this run made stay only if they hold something */
+        undo_dirs(rf->dir, rf->made);
+        undo_dirs(rn->save_photons, rf->made_photons);
+    }
+    if (!rc && !rn->quiet) {
+        /* the closing line */
+        char t[32];
+        hms(wall() - pg->start, t, sizeof t);
+        fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
+                rn->photons_only ? "frames' photon maps" : written == 1 ? "frame" : "frames",
+                skipped ? " (the others were there)" : "", wall() - pg->start, t,
+                rn->photons_only ? rn->save_photons : rf->dir);
+    }
+    return rc;
+}
+
 static int render_all(render_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
                       int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
 {
-    img_rgb ref;
-    stats_ctx sc;
-    char dir[4096], base[256], path[4200], *scene_abs;
+    run_files rf;
+    char *scene_abs;
     int first, last, rc = 0;
     long long f, written = 0, skipped = 0, todo, count;
-    size_t made = 0, made_photons = 0;
     progress pg;
     render_options ro;
     if (render_can_render(s, e)) {
@@ -543,77 +615,20 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
     }
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
     count = (long long)last - first + 1;
-
-    if (outdir) {
-        snprintf(dir, sizeof dir, "%s", outdir);
-    } else {
-        render_base_name(scene, base, sizeof base);
-        snprintf(dir, sizeof dir, "%s", base); /* conventions: ./<base name>/ */
-    }
-    /* every name this run writes must fit, before anything is made */
-    frame_path(path, sizeof path, "", INT_MIN, rn, "hdr");
-    if (path_fits("-o", outdir ? outdir : base, path) ||
-        (rn->save_photons && path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
+    memset(&rf, 0, sizeof rf);
+    if (open_run(scene, outdir, rn, &rf, e))
         return 1;
-    memset(&sc, 0, sizeof sc);
-    memset(&ref, 0, sizeof ref);
-    if (rn->reference) {
-        if (img_read_hdr(rn->reference, &ref, e)) {
-            say("error: ", e->msg);
-            return 1;
-        }
-        sc.ref = &ref;
-    }
-    if (sc.ref && (sc.ref->w != rn->res_x || sc.ref->h != rn->res_y)) {
-        say_error("%s: the reference is %dx%d, the render %dx%d", rn->reference, sc.ref->w,
-                  sc.ref->h, rn->res_x, rn->res_y);
-        img_free(&ref);
-        return 1;
-    }
-    /* the folders, made and checked to take files before the first frame
-     * renders */
-    if (out_dir("output directory", dir, &made) ||
-        (rn->save_photons && out_dir("photon directory", rn->save_photons, &made_photons))) {
-        undo_dirs(dir, made);
-        img_free(&ref);
-        return 1;
-    }
-    if (rn->stats) {
-        sc.csv = fopen(rn->stats, "w");
-        if (!sc.csv) {
-            say_error("%s: cannot write: %s", rn->stats, strerror(errno));
-            img_free(&ref);
-            undo_dirs(dir, made);
-            undo_dirs(rn->save_photons, made_photons);
-            return 1;
-        }
-        fprintf(sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
-    }
     todo = count;
     if (rn->resume && count <= RESUME_COUNT_MAX)
         for (todo = 0, f = first; f <= last; f++)
-            todo += !frame_done(dir, (int)f, rn);
+            todo += !frame_done(rf.dir, (int)f, rn);
     memset(&pg, 0, sizeof pg);
     pg.count = todo;
     pg.tty = isatty(2);
     pg.quiet = rn->quiet;
     pg.start = wall();
     pg.e = e;
-    memset(&ro, 0, sizeof ro);
-    ro.threads = (int)threads;
-    ro.seed = (unsigned long)seed;
-    ro.progress = on_progress;
-    ro.user = &pg;
-    ro.on_pass = on_pass;
-    ro.pass_user = &sc;
-    ro.time_budget = rn->time_budget;
-    ro.load_photons = rn->load_photons;
-    ro.save_photons = rn->save_photons;
-    ro.photons_only = rn->photons_only;
-    ro.rows_given = rn->rows_given;
-    ro.row_first = rn->row_first;
-    ro.row_last = rn->row_last;
-    ro.cancel = &interrupted;
+    frame_options(&ro, rn, threads, seed, &pg, &rf.sc);
     ro.cache = render_cache_new(); /* each frame's maps traced once per run */
     /* the frames say where their scene is (R_SCENE), within what img_meta holds */
     scene_abs = absolute_path(scene);
@@ -627,18 +642,17 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         say_error("out of memory");
         rc = 1;
     } else if (!rn->quiet) {
-        say_start(scene, dir, first, last, todo, threads, rn);
+        say_start(s, scene, rf.dir, first, last, todo, threads, rn);
     }
     for (f = first; f <= last && !rc; f++) {
         img_rgb im;
-        img_meta meta;
         render_frame_stats st;
         pg.frame = (int)f;
         pg.index = written;
         pg.frame_start = wall();
         pg.passes_start = 0;
-        sc.frame = (int)f;
-        if (rn->resume && frame_done(dir, (int)f, rn)) {
+        rf.sc.frame = (int)f;
+        if (rn->resume && frame_done(rf.dir, (int)f, rn)) {
             skipped++;
             if (!rn->quiet)
                 fprintf(stderr, "frame %lld: already written, skipped (--resume)\n", f);
@@ -663,17 +677,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
             pg.frames_time += wall() - pg.frame_start;
             continue;
         }
-        frame_meta(&meta, s, rn, scene_abs, (int)f, &st, render_threads((int)threads), seed);
-        if (rn->format != FORMAT_EXR) {
-            frame_path(path, sizeof path, dir, (int)f, rn, "hdr");
-            if (img_write_hdr_meta(path, &im, &meta, e))
-                rc = 1;
-        }
-        if (!rc && rn->format != FORMAT_HDR) {
-            frame_path(path, sizeof path, dir, (int)f, rn, "exr");
-            if (img_write_exr_meta(path, &im, &meta, e))
-                rc = 1;
-        }
+        rc = write_frame(s, rn, rf.dir, scene_abs, (int)f, &im, &st, threads, seed, e);
         img_free(&im);
         if (rc) {
             say(pg.tty ? "\nerror: " : "error: ", e->msg);
@@ -683,63 +687,17 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         pg.frames_time += wall() - pg.frame_start;
         if (rn->quiet)
             continue;
-        /* conventions: one line per frame, also when stderr is no terminal */
-        fprintf(stderr, "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
-                        "triangle tests, %d samples per pixel",
-                pg.tty ? "\r" : "", f, st.seconds, st.rays,
-                st.seconds > st.photon_seconds ? st.rays / (st.seconds - st.photon_seconds) : 0.0,
-                st.shadow_rays, st.tests, frame_samples(rn, &st));
-        if (st.photon_seconds > 0 || st.maps_traced)
-            fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
-                            "emitted; %d frames' maps made)",
-                    st.photon_seconds, st.photons_global, st.photons_caustic, st.emitted_global,
-                    st.emitted_caustic, st.maps_traced);
-        if (st.maps_source != f)
-            fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
-                            "light moved since frame %d, whose maps serve)", st.maps_source);
-        fprintf(stderr, "%s\n", st.nonfinite ? ", non-finite pixels replaced" : "");
-        if (written == 1 && rn->verbose) {
-            /* -v: the leave-out analysis, once, after the first frame (so
-             * that a bad input stays one error line); frames say what they
-             * reuse */
-            const char *what = NULL, *why = NULL;
-            int i, n = render_left_out(s, 0, &what, &why);
-            for (i = 0; i < n; i++) {
-                render_left_out(s, i, &what, &why);
-                fprintf(stderr, "left out: %s: %s\n", what, why);
-            }
-        }
+        say_frame(&pg, f, &st);
+        /* -v: the leave-out analysis, once, after the first frame (so that
+         * a bad input stays one error line); frames say what they reuse */
+        if (written == 1 && rn->verbose)
+            say_left_out(s);
     }
-    img_free(&ref);
     free(scene_abs);
     render_cache_free(ro.cache);
-    if (interrupted) {
-        fprintf(stderr, "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
-                        "written; rerun with --resume to go on\n",
-                pg.tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
-                skipped ? " (and some skipped as done)" : "");
-        rc = 128 + interrupted;
-    }
-    if (sc.csv && fclose(sc.csv)) {
-        say_error("%s: write error", rn->stats);
-        rc = 1;
-    }
-    if (rc) {
-        /* the folders this run made stay only if they hold something */
-        undo_dirs(dir, made);
-        undo_dirs(rn->save_photons, made_photons);
-    }
-    if (!rc && !rn->quiet) {
-        /* the closing line */
-        char t[32];
-        hms(wall() - pg.start, t, sizeof t);
-        fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
-                rn->photons_only ? "frames' photon maps" : written == 1 ? "frame" : "frames",
-                skipped ? " (the others were there)" : "", wall() - pg.start, t,
-                rn->photons_only ? rn->save_photons : dir);
-    }
-    return rc;
+    return close_run(rn, &rf, &pg, written, skipped, rc);
 }
+
 
 /* -p: the OpenGL preview of frames first..last into DIR/preview/, PNG per
  * frame and one contact sheet */
@@ -822,539 +780,269 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     return rc;
 }
 
-/* Options that matter in some modes only (bits 1 << RM_*), and when
- * needs_filter, only with a temporal filter (needs_filter 2: with
- * bilateral 1 too): one set away from its default where it does nothing is
- * a warning, for such a setting usually means the user expects an effect. */
-#define IN_DL (1u << RM_DIRECT_LIGHT)
-#define IN_FAST (1u << RM_MONTE_CARLO_FAST)
-#define IN_MC (1u << RM_MONTE_CARLO)
-#define IN_PT (1u << RM_PATH_TRACING)
-#define PHOTONS_WHY "only RM_MONTE_CARLO_FAST and RM_MONTE_CARLO use photon maps"
-#define PHOTON_OPTION(name, needs_filter) {name, IN_FAST | IN_MC, needs_filter, PHOTONS_WHY}
-static const struct {
-    const char *name;
-    unsigned modes;
-    int needs_filter;
-    const char *why;
-} option_modes[] = {
-    {"pixel_samples", IN_DL | IN_FAST | IN_MC, 0,
-     "it renders path_samples paths per pixel, each through a random point of the pixel"},
-    {"path_samples", IN_PT, 0, "only RM_PATH_TRACING traces paths; this mode takes pixel_samples"},
-    PHOTON_OPTION("max_photon_count", 0),
-    PHOTON_OPTION("estimate_photon_count", 0),
-    PHOTON_OPTION("max_caustic_photon_count", 0),
-    PHOTON_OPTION("estimate_caustic_photon_count", 0),
-    PHOTON_OPTION("kernel_type", 0),
-    PHOTON_OPTION("max_search_dist", 0),
-    PHOTON_OPTION("caustic_reflection", 0),
-    PHOTON_OPTION("temporal_filter_type", 0),
-    PHOTON_OPTION("temporal_filter_size", 1),
-    PHOTON_OPTION("temporal_filter_alpha", 1),
-    PHOTON_OPTION("temporal_filter_back", 1),
-    PHOTON_OPTION("temporal_filter_forward", 1),
-    PHOTON_OPTION("temporal_filter_noise", 1),
-    PHOTON_OPTION("bilateral", 1),
-    PHOTON_OPTION("bilateral_weight", 2),
-    {"final_gather_diffuse_samples", IN_MC, 0, "only RM_MONTE_CARLO gathers"},
-    {"final_gather_specular_samples", IN_MC, 0, "only RM_MONTE_CARLO gathers"},
-    {"precompute_irradiance", IN_MC, 0, "only RM_MONTE_CARLO gathers"},
-};
-
-static void warn_idle_options(const cfg_options *o, err_ctx *e)
+/* scene's .cfg (none without a scene), then --set, over opt: -1, or the
+ * exit status with the error said */
+static int scene_cfg(const char *scene, const args_line *a, cfg_options *opt, err_ctx *e)
 {
-    int i, k, n;
-    const cfg_info *t = cfg_table(&n);
-    const char *mode = cfg_enum_name("render_mode", o->render_mode);
-    for (i = 0; i < (int)(sizeof option_modes / sizeof option_modes[0]); i++) {
-        char v[64];
-        for (k = 0; k < n && strcmp(t[k].name, option_modes[i].name); k++)
-            ;
-        if (k == n || cfg_is_default(o, t[k].name))
-            continue;
-        cfg_format(o, k, v, sizeof v);
-        if (!(option_modes[i].modes & (1u << o->render_mode)))
-            err_warn(e, "%s %s does nothing in %s: %s", t[k].name, v, mode, option_modes[i].why);
-        else if (option_modes[i].needs_filter && o->temporal_filter_type == TEMPORAL_FILTER_NONE)
-            err_warn(e, "%s %s does nothing with temporal_filter_type TEMPORAL_FILTER_NONE",
-                     t[k].name, v);
-        else if (option_modes[i].needs_filter == 2 && !o->bilateral)
-            err_warn(e, "%s %s does nothing with bilateral 0", t[k].name, v);
-    }
-}
-
-#define HELP_WIDTH 80
-
-/* lead, then text from column indent (on the next line when lead reaches
- * it), wrapped at spaces so that no line passes HELP_WIDTH */
-static void wrap(FILE *o, const char *lead, int indent, const char *text)
-{
-    int col = (int)strlen(lead);
-    fputs(lead, o);
-    if (col >= indent) {
-        fputc('\n', o);
-        col = 0;
-    }
-    while (*text) {
-        const char *w;
-        int n;
-        while (*text == ' ')
-            text++;
-        for (w = text; *text && *text != ' '; text++)
-            ;
-        n = (int)(text - w);
-        if (!n)
-            break;
-        if (col > indent && col + 1 + n > HELP_WIDTH) {
-            fputc('\n', o);
-            col = 0;
+    char cfgpath[1024];
+    int i;
+    if (scene) {
+        render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
+        if (cfg_load(opt, cfgpath, 0, e) < 0) {
+            say("error: ", e->msg);
+            return 1;
         }
-        if (col < indent) {
-            fprintf(o, "%*s", indent - col, "");
-            col = indent;
-        } else {
-            fputc(' ', o);
-            col++;
+    }
+    for (i = 0; i < a->nsets; i++)
+        if (cfg_set_arg(opt, a->sets[i], e)) {
+            say("error: ", e->msg);
+            return 2;
         }
-        fwrite(w, 1, (size_t)n, o);
-        col += n;
-    }
-    fputc('\n', o);
+    return -1;
 }
 
-static const char *const option_help[][2] = {
-    {"--help", "this text"},
-    {"--version", "the program's name and version"},
-    {"-v, --verbose", "also say what this scene lets the renderer leave out"},
-    {"-q, --quiet", "warnings and errors only (drops the frame lines too)"},
-    {"--info", "print the scene as JSON on stdout, render nothing"},
-    {"-f A:B", "frames A to B inclusive (default: all); -f A is A:A"},
-    {"--set key=value", "a .cfg option, after default.cfg and <scene>.cfg"},
-    {"-o DIR", "write the frames into DIR instead of ./<scene>/"},
-    {"-p", "OpenGL preview: <scene>/preview/*.png, sheet.jpg"},
-    {"-t DIR", "tone-map DIR/*.hdr and DIR/*.exr to JPEG (no scene)"},
-    {"--sheet F.jpg", "with -t: a contact sheet too, frames numbered"},
-    {"--join DIR", "join the --rows parts in DIR into whole frames"},
-    {"--camera NAME", "use the camera NAME (default: the first in the file)"},
-    {"--threads N", "worker threads (default, and 0: all cores)"},
-    {"--seed N", "random seed (default 1)"},
-    {"--no-leave-out", "do all work even where the scene cannot use it"},
-    {"--reference FILE.hdr", "compare each pass with this converged image"},
-    {"--stats FILE.csv", "a row per pass: seconds, samples, RMSE, relMSE, ..."},
-    {"--time-budget SECONDS", "start no pass after this; the last finished is written"},
-    {"--save-photons DIR", "photon modes: each frame's maps to DIR/photons_NNNN.phm"},
-    {"--load-photons DIR", "photon modes: read the maps there instead of tracing"},
-    {"--photons-only", "with --save-photons: write the maps, render no image"},
-    {"--format hdr|exr|both", "frames as Radiance RGBE, OpenEXR half float, or both"},
-    {"--resume", "skip the frames already written (an interrupted render)"},
-    {"--rows A:B", "render rows A to B only, to frame_NNNN.rows_A-B_of_H.*"},
-    {"--photon-frames", "print LO HI: the frames whose photon maps -f A:B reads"},
-    {"--print-defaults", "write a default.cfg with every option to stdout"},
-};
-
-static void usage(FILE *o)
+/* -t DIR (thesis sec. 4.1.2): ./r -t DIR [scene.3ds]; options from
+ * default.cfg (in opt), the scene's .cfg (the scene named, else R_SCENE in
+ * the first frame's header), then --set; the exit status */
+static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
 {
-    const cfg_info *t;
-    int i, n;
-    char lead[96], help[1024];
-    fprintf(o,
-            "r %s: photorealistic rendering of 3D Studio (.3ds) animations\n"
-            "\n"
-            "usage: ./r [options] scene.3ds        render every frame: scene/frame_NNNN.hdr\n"
-            "       ./r --info [-f A:B] scene.3ds  print the scene as JSON, render nothing\n"
-            "       ./r -p [-f A:B] scene.3ds      OpenGL preview into scene/preview/\n"
-            "       ./r -t DIR [--sheet F.jpg]     tone-map DIR/*.hdr and *.exr to JPEG\n"
-            "       ./r --join DIR                 join the parts written by --rows\n"
-            "\n"
-            "options:\n",
-            RENDER_VERSION);
-    for (i = 0; i < (int)(sizeof option_help / sizeof option_help[0]); i++) {
-        snprintf(lead, sizeof lead, "  %-22s", option_help[i][0]);
-        wrap(o, lead, 25, option_help[i][1]);
+    int n, rc;
+    tm_params tp;
+    char first[4200], from_frame[4200] = "";
+    const char *tscene = a->scene;
+    if (a->scene && !file_exists(a->scene)) {
+        say_error("%s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
+                        "beside it)", a->scene);
+        return 1;
     }
-    fprintf(o, "\n.cfg options, with their defaults (default.cfg in the current directory, "
-               "then\n<scene>.cfg beside the .3ds file, then --set; thesis sec. 4.2.2):\n");
-    t = cfg_table(&n);
-    for (i = 0; i < n; i++) {
-        size_t len = (size_t)snprintf(help, sizeof help, "%s", t[i].help);
-        if (t[i].type == CFG_ENUM) {
-            int j;
-            for (j = 0; t[i].names[j] && len < sizeof help; j++)
-                len += (size_t)snprintf(help + len, sizeof help - len, "%s%s",
-                                        j ? ", " : "; one of ", t[i].names[j]);
+    if (!a->scene) {
+        err_ctx me;
+        img_meta meta;
+        const char *v;
+        err_init(&me, NULL, NULL);
+        /* a damaged or missing frame is tm_dir's to report */
+        if (tm_first_frame(a->tonemap_dir, first, sizeof first, &me) == 0 &&
+            img_read_meta(first, &meta, &me) == 0 && (v = img_meta_get(&meta, "R_SCENE"))) {
+            snprintf(from_frame, sizeof from_frame, "%s", v);
+            tscene = from_frame;
+            if (!file_exists(tscene)) {
+                fprintf(stderr, "note: %s: the frames' scene %s is not there; its .cfg is "
+                                "not read (name it: ./r -t DIR SCENE.3ds)\n", first, tscene);
+                tscene = NULL;
+            }
         }
-        snprintf(lead, sizeof lead, "  %-30s %s", t[i].name, t[i].dflt);
-        wrap(o, lead, 6, help);
     }
+    if ((rc = scene_cfg(tscene, a, opt, e)) >= 0)
+        return rc;
+    tm_params_thesis(&tp);
+    tp.mode = opt->tone_mapper; /* TONE_MAPPER_* = TM_* (checked above) */
+    tp.gamma = opt->gamma_correction;
+    tp.exposure = opt->exposure;
+    tp.srgb = opt->output_encoding == OUTPUT_ENCODING_SRGB;
+    tp.per_frame = opt->tone_curve == TONE_CURVE_FRAME;
+    tp.all_pixels = opt->tone_adaptation == TONE_ADAPT_ALL;
+    tp.percentile = opt->tone_max_percentile;
+    tp.linear = opt->tone_operator == TONE_OPERATOR_LINEAR;
+    n = tm_dir(a->tonemap_dir, &tp, a->sheet, e);
+    if (n < 0 || e->failed) {
+        /* a damaged frame: the others were converted all the same */
+        say("error: ", e->msg);
+        if (n > 0 && !a->quiet)
+            fprintf(stderr, "%s: %d other frames tone-mapped to JPEG\n", a->tonemap_dir, n);
+        return say_told(e, 1);
+    }
+    if (!a->quiet)
+        fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", a->tonemap_dir, n,
+            tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
+                                      : "linear exposure by the frames' white level")
+            : opt->tone_mapper == TONE_MAPPER_BUILTIN ||
+                    (opt->tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
+                ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
+                                : "built-in Drago 2003, one curve for all frames")
+                : "pfstools: pfstmo_drago03, a curve per frame");
+    return say_told(e, 0);
 }
 
-static int parse_int(const char *s, long lo, long hi, long *out)
+/* --join DIR: the exit status */
+static int join(const args_line *a, err_ctx *e)
 {
-    char *end;
-    long v;
-    errno = 0;
-    v = strtol(s, &end, 10);
-    if (end == s || *end || errno || v < lo || v > hi)
-        return -1;
-    *out = v;
-    return 0;
+    int n;
+    if (a->scene || a->tonemap_dir) {
+        say_error("--join takes a directory of parts only");
+        return 2;
+    }
+    n = render_join_rows(a->join_dir, e);
+    if (n < 0) {
+        say("error: ", e->msg);
+        return say_told(e, 1);
+    }
+    if (!a->quiet)
+        fprintf(stderr, "%s: %d frames joined from their rows\n", a->join_dir, n);
+    return say_told(e, 0);
 }
 
-static int parse_frames(const char *s, int *a, int *b)
+/* the scene's .cfg, --set and --format over opt: -1, or the exit status
+ * with the error said */
+static int scene_options(const args_line *a, cfg_options *opt, err_ctx *e)
 {
-    char buf[64];
-    const char *colon = strchr(s, ':');
-    long x, y;
-    if (strlen(s) >= sizeof buf)
-        return -1;
-    /* any int: every loop over frames runs in long long (no f <= last overflow) */
-    if (!colon) {
-        if (parse_int(s, INT_MIN, INT_MAX, &x))
-            return -1;
-        *a = *b = (int)x;
+    char format_set[64];
+    int rc = scene_cfg(a->scene, a, opt, e);
+    if (rc >= 0)
+        return rc;
+    if (a->format) {
+        snprintf(format_set, sizeof format_set, "output_format=%s", a->format);
+        if (cfg_set_arg(opt, format_set, e)) {
+            say("error: ", e->msg);
+            return 2;
+        }
+    }
+    return -1;
+}
+
+/* the run's options, as the command line and opt give them */
+static void run_opts_of(const args_line *a, const cfg_options *opt, run_opts *rn)
+{
+    memset(rn, 0, sizeof *rn);
+    rn->reference = a->reference;
+    rn->stats = a->stats;
+    rn->load_photons = a->load_photons;
+    rn->save_photons = a->save_photons;
+    rn->photons_only = a->photons_only;
+    rn->time_budget = a->time_budget;
+    rn->resume = a->resume;
+    rn->rows_given = a->rows_given;
+    rn->row_first = a->row_first;
+    rn->row_last = a->row_last;
+    rn->verbose = a->verbose;
+    rn->quiet = a->quiet;
+    rn->res_x = opt->res_x;
+    rn->res_y = opt->res_y;
+    rn->pixel_samples = opt->pixel_samples;
+    rn->format = opt->output_format;
+    rn->opt = opt;
+}
+
+/* frames, the preview or the photon maps of the loaded scene s (freed
+ * here): the exit status */
+static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_ctx *e)
+{
+    int rc;
+    render_method method;
+    run_opts rn;
+    run_opts_of(a, opt, &rn);
+    if (rn.rows_given && rn.reference) {
+        say_error("--reference compares whole frames; it does not go with "
+                        "--rows");
+        render_free(s);
+        return 2;
+    }
+    if (rn.rows_given && rn.row_last >= opt->res_y) {
+        say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)",
+                rn.row_first, rn.row_last, opt->res_y - 1, opt->res_y);
+        render_free(s);
+        return 2;
+    }
+    catch_signals();
+    if (a->preview) {
+        rc = preview_all(s, a->scene, a->outdir, a->have_frames, a->fa, a->fb, opt->res_x,
+                         opt->res_y, rn.quiet, e);
+        render_free(s);
+        return say_told(e, rc);
+    }
+    render_idle_options(s, e);
+    if (opt->max_radiance > 0)
+        err_note(e, "max_radiance %g clamps path radiance: the image is biased",
+                 opt->max_radiance);
+    if (rn.photons_only && !rn.save_photons) {
+        say_error("--photons-only needs --save-photons DIR");
+        render_free(s);
+        return 2;
+    }
+    render_method_of(s, &method);
+    if (rn.photons_only && !method.photon_maps) {
+        /* a farm script runs both steps whatever the mode */
+        err_note(e, "%s reads no photon maps; --photons-only has nothing to do", method.name);
+        render_free(s);
         return 0;
     }
-    memcpy(buf, s, (size_t)(colon - s));
-    buf[colon - s] = 0;
-    if (parse_int(buf, INT_MIN, INT_MAX, &x) || parse_int(colon + 1, INT_MIN, INT_MAX, &y) ||
-        y < x)
-        return -1;
-    *a = (int)x;
-    *b = (int)y;
-    return 0;
+    rc = render_all(s, a->scene, a->outdir, a->have_frames, a->fa, a->fb, a->threads, a->seed,
+                    &rn, e);
+    render_free(s);
+    return say_told(e, rc);
+}
+
+/* --photon-frames and --info: the exit status */
+static int report(render_scene *s, const args_line *a, err_ctx *e)
+{
+    int rc;
+    if (a->photon_frames) {
+        /* for farm scripts: "LO HI", the frames whose maps -f A:B reads;
+         * nothing for modes without photon maps */
+        int lo, hi, plo, phi;
+        frame_range(s, a->have_frames, a->fa, a->fb, 0, &lo, &hi, e);
+        if (render_photon_frames(s, lo, hi, &plo, &phi))
+            printf("%d %d\n", plo, phi);
+        render_free(s);
+        return fflush(stdout) || ferror(stdout) ? 1 : 0;
+    }
+    render_idle_options(s, e);
+    rc = render_info_json(s, stdout, a->have_frames, a->fa, a->fb, e);
+    render_free(s);
+    if (rc || fflush(stdout) || ferror(stdout)) {
+        say("error: ", e->msg[0] ? e->msg : "cannot write the report");
+        return say_told(e, 1);
+    }
+    return say_told(e, 0);
 }
 
 int main(int argc, char **argv)
 {
-    const char *scene = NULL, *sets[MAX_SETS], *camera = NULL, *outdir = NULL;
-    const char *tonemap_dir = NULL, *sheet = NULL, *format = NULL, *join_dir = NULL;
-    char format_set[64];
-    run_opts rn;
-    int nsets = 0, info = 0, photon_frames = 0, preview = 0, have_frames = 0, fa = 0, fb = 0, i, no_leave_out = 0;
-    long threads = 0, seed = 1;
+    args_line a;
     cfg_options opt;
     err_ctx e;
     render_scene *s;
     render_load_options lo;
-    char cfgpath[1024];
+    int rc;
 
-    err_init(&e, print_warning, NULL);
-    e.note = print_note;
-    memset(&rn, 0, sizeof rn);
+    err_init(&e, say_warning, NULL);
+    e.note = say_note;
     /* past a file size limit (ulimit -f) a write fails with EFBIG and takes
      * the error path (one message, the temporary removed) instead of the
      * signal killing the process with a partial temporary left behind */
     signal(SIGXFSZ, SIG_IGN);
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return fflush(stdout) || ferror(stdout) ? 1 : 0;
-        } else if (!strcmp(a, "--version")) {
-            printf("r %s\n", RENDER_VERSION);
-            return fflush(stdout) || ferror(stdout) ? 1 : 0;
-        } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
-            rn.verbose = 1;
-        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
-            rn.quiet = 1;
-        } else if (!strcmp(a, "--print-defaults")) {
-            cfg_write_defaults(stdout);
-            return 0;
-        } else if (!strcmp(a, "--info")) {
-            info = 1;
-        } else if (!strcmp(a, "--no-leave-out")) {
-            no_leave_out = 1;
-        } else if (!strcmp(a, "--photons-only")) {
-            rn.photons_only = 1;
-        } else if (!strcmp(a, "--resume")) {
-            rn.resume = 1;
-        } else if (!strcmp(a, "-p") || !strcmp(a, "--preview")) {
-            preview = 1;
-        } else if (!strcmp(a, "--photon-frames")) {
-            photon_frames = 1;
-        } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
-                   !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
-                   !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
-                   !strcmp(a, "--time-budget") || !strcmp(a, "--save-photons") ||
-                   !strcmp(a, "--load-photons") || !strcmp(a, "--sheet") ||
-                   !strcmp(a, "--format") || !strcmp(a, "--rows") || !strcmp(a, "--join")) {
-            const char *v;
-            if (i + 1 >= argc) {
-                say_error("option %s needs a value (./r --help)", a);
-                return 2;
-            }
-            v = argv[++i];
-            if (!*v && strcmp(a, "--set") && strcmp(a, "--camera")) {
-                /* -o "" would write into the root folder ("" + "/frame_0000.hdr") */
-                say_error("option %s has an empty value (./r --help)", a);
-                return 2;
-            }
-            if (!strcmp(a, "-f")) {
-                if (parse_frames(v, &fa, &fb)) {
-                    say_error("-f %s: expected A:B with integers A <= B", v);
-                    return 2;
-                }
-                have_frames = 1;
-            } else if (!strcmp(a, "--set")) {
-                if (nsets == MAX_SETS) {
-                    say_error("more than %d --set options", MAX_SETS);
-                    return 2;
-                }
-                sets[nsets++] = v;
-            } else if (!strcmp(a, "--camera")) {
-                camera = v;
-            } else if (!strcmp(a, "--threads")) {
-                if (parse_int(v, 0, 4096, &threads)) {
-                    say_error("--threads %s: expected a number from 0 to 4096", v);
-                    return 2;
-                }
-            } else if (!strcmp(a, "--seed")) {
-                if (parse_int(v, 0, LONG_MAX, &seed)) {
-                    say_error("--seed %s: expected a non-negative integer", v);
-                    return 2;
-                }
-            } else if (!strcmp(a, "--save-photons")) {
-                rn.save_photons = v;
-            } else if (!strcmp(a, "--load-photons")) {
-                rn.load_photons = v;
-            } else if (!strcmp(a, "--reference")) {
-                rn.reference = v;
-            } else if (!strcmp(a, "--stats")) {
-                rn.stats = v;
-            } else if (!strcmp(a, "--time-budget")) {
-                char *end;
-                rn.time_budget = strtod(v, &end);
-                if (end == v || *end || !(rn.time_budget > 0) || rn.time_budget > 1e9) {
-                    say_error("--time-budget %s: expected seconds > 0", v);
-                    return 2;
-                }
-            } else if (!strcmp(a, "-o")) {
-                outdir = v;
-            } else if (!strcmp(a, "-t")) {
-                tonemap_dir = v;
-            } else if (!strcmp(a, "--sheet")) {
-                sheet = v;
-            } else if (!strcmp(a, "--format")) {
-                if (strcmp(v, "hdr") && strcmp(v, "exr") && strcmp(v, "both")) {
-                    say_error("--format %s: expected hdr, exr or both", v);
-                    return 2;
-                }
-                format = v;
-            } else if (!strcmp(a, "--rows")) {
-                if (parse_frames(v, &rn.row_first, &rn.row_last) || rn.row_first < 0) {
-                    say_error("--rows %s: expected A:B with integers 0 <= A <= B",
-                            v);
-                    return 2;
-                }
-                rn.rows_given = 1;
-            } else if (!strcmp(a, "--join")) {
-                join_dir = v;
-            }
-        } else if (a[0] == '-' && a[1]) {
-            say_error("unknown option '%s' (./r --help lists them)", a);
-            return 2;
-        } else if (scene) {
-            say_error("more than one scene given ('%s' and '%s')", scene, a);
-            return 2;
-        } else {
-            scene = a;
-        }
-    }
-    if (rn.verbose && rn.quiet) {
-        say_error("-v and -q do not go together");
-        return 2;
-    }
-    if (rn.quiet)
+    rc = args_parse(argc, argv, &a);
+    if (rc >= 0)
+        return rc;
+    if (a.quiet)
         e.note = NULL; /* warnings and errors only */
     cfg_defaults(&opt);
     if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
         say("error: ", e.msg);
         return 1;
     }
-    if (join_dir) {
-        int n;
-        if (scene || tonemap_dir) {
-            say_error("--join takes a directory of parts only");
-            return 2;
-        }
-        n = render_join_rows(join_dir, &e);
-        if (n < 0) {
-            say("error: ", e.msg);
-            return told(&e, 1);
-        }
-        if (!rn.quiet)
-            fprintf(stderr, "%s: %d frames joined from their rows\n", join_dir, n);
-        return told(&e, 0);
-    }
-    if (tonemap_dir) {
-        /* thesis sec. 4.1.2: ./r -t DIR [scene.3ds]; options from
-         * default.cfg, the scene's .cfg (the scene named, else R_SCENE in
-         * the first frame's header), then --set */
-        int n;
-        tm_params tp;
-        char first[4200], from_frame[4200] = "";
-        const char *tscene = scene;
-        if (scene && !file_exists(scene)) {
-            say_error("%s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
-                            "beside it)", scene);
-            return 1;
-        }
-        if (!scene) {
-            err_ctx me;
-            img_meta meta;
-            const char *v;
-            err_init(&me, NULL, NULL);
-            /* a damaged or missing frame is tm_dir's to report */
-            if (tm_first_frame(tonemap_dir, first, sizeof first, &me) == 0 &&
-                img_read_meta(first, &meta, &me) == 0 && (v = img_meta_get(&meta, "R_SCENE"))) {
-                snprintf(from_frame, sizeof from_frame, "%s", v);
-                tscene = from_frame;
-                if (!file_exists(tscene)) {
-                    fprintf(stderr, "note: %s: the frames' scene %s is not there; its .cfg is "
-                                    "not read (name it: ./r -t DIR SCENE.3ds)\n", first, tscene);
-                    tscene = NULL;
-                }
-            }
-        }
-        if (tscene) {
-            render_sibling(tscene, ".cfg", cfgpath, sizeof cfgpath);
-            if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
-                say("error: ", e.msg);
-                return 1;
-            }
-        }
-        for (i = 0; i < nsets; i++)
-            if (cfg_set_arg(&opt, sets[i], &e)) {
-                say("error: ", e.msg);
-                return 2;
-            }
-        tm_params_thesis(&tp);
-        tp.mode = opt.tone_mapper; /* TONE_MAPPER_* = TM_* (checked above) */
-        tp.gamma = opt.gamma_correction;
-        tp.exposure = opt.exposure;
-        tp.srgb = opt.output_encoding == OUTPUT_ENCODING_SRGB;
-        tp.per_frame = opt.tone_curve == TONE_CURVE_FRAME;
-        tp.all_pixels = opt.tone_adaptation == TONE_ADAPT_ALL;
-        tp.percentile = opt.tone_max_percentile;
-        tp.linear = opt.tone_operator == TONE_OPERATOR_LINEAR;
-        n = tm_dir(tonemap_dir, &tp, sheet, &e);
-        if (n < 0 || e.failed) {
-            /* a damaged frame: the others were converted all the same */
-            say("error: ", e.msg);
-            if (n > 0 && !rn.quiet)
-                fprintf(stderr, "%s: %d other frames tone-mapped to JPEG\n", tonemap_dir, n);
-            return told(&e, 1);
-        }
-        if (!rn.quiet)
-            fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", tonemap_dir, n,
-                tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
-                                          : "linear exposure by the frames' white level")
-                : opt.tone_mapper == TONE_MAPPER_BUILTIN ||
-                        (opt.tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
-                    ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
-                                    : "built-in Drago 2003, one curve for all frames")
-                    : "pfstools: pfstmo_drago03, a curve per frame");
-        return told(&e, 0);
-    }
-    if (sheet) {
+    if (a.join_dir)
+        return join(&a, &e);
+    if (a.tonemap_dir)
+        return tone_map(&a, &opt, &e);
+    if (a.sheet) {
         say_error("--sheet goes with -t DIR");
         return 2;
     }
-    if (!scene) {
-        usage(stderr);
+    if (!a.scene) {
+        args_usage(stderr);
         return 2;
     }
-    render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
-    if (cfg_load(&opt, cfgpath, 0, &e) < 0) {
-        say("error: ", e.msg);
-        return 1;
-    }
-    for (i = 0; i < nsets; i++)
-        if (cfg_set_arg(&opt, sets[i], &e)) {
-            say("error: ", e.msg);
-            return 2;
-        }
-    if (format) {
-        snprintf(format_set, sizeof format_set, "output_format=%s", format);
-        if (cfg_set_arg(&opt, format_set, &e)) {
-            say("error: ", e.msg);
-            return 2;
-        }
-    }
-
+    rc = scene_options(&a, &opt, &e);
+    if (rc >= 0)
+        return rc;
     memset(&lo, 0, sizeof lo);
-    lo.camera = camera;
-    lo.no_leave_out = no_leave_out;
-    if (render_load(scene, &opt, &lo, &s, &e)) {
+    lo.camera = a.camera;
+    lo.no_leave_out = a.no_leave_out;
+    if (render_load(a.scene, &opt, &lo, &s, &e)) {
         say("error: ", e.msg);
         return 1;
     }
-    if (photon_frames) {
-        /* for farm scripts: "LO HI", the frames whose maps -f A:B reads;
-         * nothing for modes without photon maps */
-        int a, b, plo, phi;
-        frame_range(s, have_frames, fa, fb, 0, &a, &b, &e);
-        if (render_photon_frames(s, a, b, &plo, &phi))
-            printf("%d %d\n", plo, phi);
-        render_free(s);
-        return fflush(stdout) || ferror(stdout) ? 1 : 0;
-    }
-    if (info) {
-        int rc;
-        warn_idle_options(&opt, &e);
-        rc = render_info_json(s, stdout, have_frames, fa, fb, &e);
-        render_free(s);
-        if (rc || fflush(stdout) || ferror(stdout)) {
-            say("error: ", e.msg[0] ? e.msg : "cannot write the report");
-            return told(&e, 1);
-        }
-        return told(&e, 0);
-    }
-    {
-        int rc;
-        rn.res_x = opt.res_x;
-        rn.res_y = opt.res_y;
-        rn.pixel_samples = opt.pixel_samples;
-        rn.format = opt.output_format;
-        rn.opt = &opt;
-        if (rn.rows_given && rn.reference) {
-            say_error("--reference compares whole frames; it does not go with "
-                            "--rows");
-            render_free(s);
-            return 2;
-        }
-        if (rn.rows_given && rn.row_last >= opt.res_y) {
-            say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)",
-                    rn.row_first, rn.row_last, opt.res_y - 1, opt.res_y);
-            render_free(s);
-            return 2;
-        }
-        catch_signals();
-        if (preview) {
-            rc = preview_all(s, scene, outdir, have_frames, fa, fb, opt.res_x, opt.res_y,
-                             rn.quiet, &e);
-            render_free(s);
-            return told(&e, rc);
-        }
-        warn_idle_options(&opt, &e);
-        if (opt.max_radiance > 0)
-            err_note(&e, "max_radiance %g clamps path radiance: the image is biased",
-                     opt.max_radiance);
-        if (rn.photons_only && !rn.save_photons) {
-            say_error("--photons-only needs --save-photons DIR");
-            render_free(s);
-            return 2;
-        }
-        if (rn.photons_only && opt.render_mode != RM_MONTE_CARLO_FAST &&
-            opt.render_mode != RM_MONTE_CARLO) {
-            /* a farm script runs both steps whatever the mode */
-            err_note(&e, "%s reads no photon maps; --photons-only has nothing to do",
-                     cfg_enum_name("render_mode", opt.render_mode));
-            render_free(s);
-            return 0;
-        }
-        rc = render_all(s, scene, outdir, have_frames, fa, fb, threads, seed, &rn, &e);
-        render_free(s);
-        return told(&e, rc);
-    }
+    if (a.photon_frames || a.info)
+        return report(s, &a, &e);
+    return run(s, &a, &opt, &e);
 }

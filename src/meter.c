@@ -6,7 +6,6 @@
 #include <string.h>
 
 #include "rng.h"
-#include "shade.h"
 
 static int cmp_double(const void *a, const void *b)
 {
@@ -14,36 +13,42 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-double meter_white(const scene_scene *s, const scene_frame *fr, unsigned long seed, int frame)
+double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long seed, int frame)
 {
-    const scene_camera *cam = &fr->cam;
+    const scene_scene *s = x->s;
+    const scene_camera *cam = &x->fr->cam;
     double *q = malloc(sizeof *q * METER_GRID * METER_GRID), tx, ty, white = 0;
-    static const double one[3] = {1, 1, 1}, none[3] = {0, 0, 0};
     int gx, gy, n = 0;
     surface_counters c;
     if (!q)
         return 0;
     memset(&c, 0, sizeof c);
     tx = tan(0.5 * cam->fov * MX_PI / 180.0);
-    ty = tx * s->opt.res_y / s->opt.res_x;
+    ty = tx * res_y / res_x;
     for (gy = 0; gy < METER_GRID; gy++)
         for (gx = 0; gx < METER_GRID; gx++) {
-            double ndx = (2 * (gx + 0.5) / METER_GRID - 1) * tx, ndy = (1 - 2 * (gy + 0.5) / METER_GRID) * ty;
+            double ndx = (2 * (gx + 0.5) / METER_GRID - 1) * tx,
+                   ndy = (1 - 2 * (gy + 0.5) / METER_GRID) * ty;
             mx_vec3 d = mx_norm(mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx),
-                                                            mx_scale3(cam->up, ndy)))),
-                    n_s, ngf;
-            double kd[3], ks[3], L[3] = {0, 0, 0}, bg[3];
+                                                            mx_scale3(cam->up, ndy))));
+            double L[3] = {0, 0, 0}, bg[3];
             scene_hit h;
+            surface_point sp;
+            int k;
             /* its own stream: far from any pixel's (frame 2^41 + f) */
             rng_state r = rng_seed(seed, (1ull << 41) + (uint64_t)(int64_t)frame,
                                  (uint64_t)(gy * METER_GRID + gx), 0);
-            if (!surface_cast(s, fr, cam->position, d, &h, bg, &c) || s->mats[h.mat].is_light)
+            if (!surface_cast(x, cam->position, d, &h, bg, &c) || s->mats[h.mat].is_light)
                 continue;
-            scene_coefficients(s, &h, kd, ks);
-            if ((kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2]) / 3 <= 0.05)
+            surface_at(s, &h, d, &sp);
+            if ((sp.kd[0] + sp.kd[1] + sp.kd[2] + sp.ks[0] + sp.ks[1] + sp.ks[2]) / 3 <= 0.05)
                 continue; /* a mirror, glass or black: no reading */
-            surface_facing(&h, d, &ngf, &n_s);
-            surface_direct(s, fr, &h, n_s, ngf, mx_scale3(d, -1), one, none, 1, L, &c, &r);
+            for (k = 0; k < 3; k++) { /* white paper there: kd 1, no highlight */
+                sp.kd[k] = 1;
+                sp.ks[k] = 0;
+            }
+            sp.ns = 1;
+            surface_direct(x, &sp, L, &c, &r);
             q[n++] = 0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2];
         }
     if (n > 0) {

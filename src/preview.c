@@ -41,7 +41,7 @@ struct preview_context {
  * value encoded by the sRGB curve (srgb), or as it is (linear). */
 static double display(const preview_context *p, const scene_scene *s, double v)
 {
-    if (p->linear || s->opt.color_encoding != COLOR_ENCODING_SRGB)
+    if (p->linear || s->set.color_encoding != COLOR_ENCODING_SRGB)
         return v;
     return tex_srgb_encode(v < 0 ? 0 : v > 1 ? 1 : v);
 }
@@ -60,7 +60,7 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
     p->rgba = malloc((size_t)w * h * 4);
     p->tex = calloc((size_t)(s->nmats ? s->nmats : 1), sizeof *p->tex);
     p->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
-    if (s->opt.color_encoding == COLOR_ENCODING_SRGB)
+    if (s->set.color_encoding == COLOR_ENCODING_SRGB)
         p->rgbaf = malloc(sizeof *p->rgbaf * (size_t)w * h * 4);
     if (!p->rgba || !p->tex || !p->ctx) {
         preview_close(p);

@@ -73,19 +73,11 @@ static int find_texture(const char *scene, const char *name, char *out, size_t n
     closedir(d);
     return 0;
 }
-static void add_left(scene_scene *s, const char *what, const char *why)
-{
-    if (s->nleft < SCENE_LEFT_MAX) {
-        s->left[s->nleft].what = what;
-        snprintf(s->left[s->nleft].why, sizeof s->left[s->nleft].why, "%s", why);
-        s->nleft++;
-    }
-}
 /* a .3ds colour (display-encoded) as linear reflectance: the sRGB curve
  * with color_encoding srgb, the value as stored with linear (the thesis) */
 static double file_colour(const scene_scene *s, double c)
 {
-    return s->opt.color_encoding == COLOR_ENCODING_SRGB ? tex_srgb_decode(c) : c;
+    return s->set.color_encoding == COLOR_ENCODING_SRGB ? tex_srgb_decode(c) : c;
 }
 static void build_material(scene_scene *s, scene_material *m, const tds_material *t)
 {
@@ -114,7 +106,7 @@ static void build_material(scene_scene *s, scene_material *m, const tds_material
             m->kd[c] = file_colour(s, 0.588235);
         m->ns = 1;
     }
-    m->ri = s->opt.refraction_index;
+    m->ri = s->set.refraction_index;
 }
 /* f[c]: the factor channel c needs to conserve energy (1: none).  With
  * energy_conservation hue every channel takes the smallest of them, so
@@ -122,13 +114,13 @@ static void build_material(scene_scene *s, scene_material *m, const tds_material
  * (the thesis) each keeps its own. */
 static void one_factor(const scene_scene *s, double f[3])
 {
-    if (s->opt.energy_conservation == ENERGY_HUE)
+    if (s->set.energy_conservation == ENERGY_HUE)
         f[0] = f[1] = f[2] = fmin(f[0], fmin(f[1], f[2]));
 }
 static void conserve_energy(const scene_scene *s, scene_material *m)
 {
     double tr[3], f[3], top;
-    int c, hue = s->opt.energy_conservation == ENERGY_HUE;
+    int c, hue = s->set.energy_conservation == ENERGY_HUE;
     /* first kt + kr alone (eq. 1.9-1.10): divided by their sum where it
      * exceeds 1, or with hue all channels by the largest sum */
     for (c = 0; c < 3; c++)
@@ -203,64 +195,6 @@ static void warn_no_mat(const scene_scene *s, const char *tdepath, int line, con
     err_warn(e, "%s:%d: material '%s' is not in %s (%s); %s is ignored", tdepath, line, name,
              s->tds->path, names, what);
 }
-static void analyse(scene_scene *s)
-{
-    const cfg_options *o = &s->opt;
-    int i, specular = 0, lights = 0, point = 0, diffuse = 0;
-    for (i = 0; i < s->nmats; i++) {
-        const scene_material *m = &s->mats[i];
-        int c;
-        if (!m->used)
-            continue;
-        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || tex_loaded(&m->tex);
-        for (c = 0; c < 3; c++)
-            if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
-                specular = 1;
-        if (m->is_light)
-            lights = 1;
-    }
-    for (i = 0; i < s->nlights; i++) /* the omni and spot lights that are on, or the default */
-        if (s->lights[i].on)
-            point = 1;
-    if (o->render_mode == RM_DIRECT_LIGHT || o->render_mode == RM_PATH_TRACING) {
-        add_left(s, "global photon map", o->render_mode == RM_DIRECT_LIGHT
-                                             ? "RM_DIRECT_LIGHT computes direct light only"
-                                             : "RM_PATH_TRACING uses no photon maps");
-        add_left(s, "caustic photon map", o->render_mode == RM_DIRECT_LIGHT
-                                              ? "RM_DIRECT_LIGHT computes direct light only"
-                                              : "RM_PATH_TRACING uses no photon maps");
-    } else if (!diffuse) {
-        add_left(s, "global photon map", "no surface is diffuse: photons are kept nowhere");
-        add_left(s, "caustic photon map", "no surface is diffuse: photons are kept nowhere");
-    } else if (!specular) {
-        add_left(s, "caustic photon map",
-                 "no surface the lights can reach is specular, mirroring or transparent");
-    }
-    if (o->render_mode != RM_MONTE_CARLO)
-        add_left(s, "final gathering", "only RM_MONTE_CARLO gathers");
-    if (!lights)
-        add_left(s, "area-light sampling", "no 'lom' line names a material that a face uses");
-    if (!point)
-        add_left(s, "point-light shadow rays", "the scene has no omni or spot light that is on");
-    for (i = 0; i < s->nmats; i++)
-        if (s->mats[i].texture_name[0] && !s->mats[i].used) {
-            add_left(s, "texture decoding", "some textured materials are used by no face");
-            break;
-        }
-    {
-        int first, last;
-        tds_frames(s->tds, &first, &last);
-        if (last > first && s->nobjs > 0)
-            add_left(s, "kd-tree rebuilds", "objects move rigidly: each mesh's tree is built "
-                     "once in object space and rays are carried into it (eq. 1.3)");
-    }
-    if (o->render_mode == RM_MONTE_CARLO)
-        add_left(s, "final gathering the camera cannot see",
-                 "gathering starts only at diffuse points that camera rays reach through "
-                 "mirrors and glass");
-}
-
-
 /* kdtree_build's values are kd.h's builders (a negative array size, a
  * compile error, where they differ) */
 typedef char kdtree_build_is_kd_builder[(int)KDTREE_SAH == (int)KD_SAH &&
@@ -332,7 +266,7 @@ static int build_objects(scene_scene *s, err_ctx *e)
          * the world with (file -> world)^-T (eq. 1.3) */
         memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
         free(fnrm);
-        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces, (kd_builder)s->opt.kdtree_build,
+        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces, (kd_builder)s->set.kdtree_build,
                            e);
         free(v);
         free(tri);
@@ -423,18 +357,18 @@ static void check_light(const scene_scene *s, int i, err_ctx *e)
     int c, n, bad = 0;
     uint32_t k;
     for (c = 0; c < 3; c++)
-        bad |= light_channel(l->color[c], l->multiplier, s->opt.light_power, &v);
+        bad |= light_channel(l->color[c], l->multiplier, s->set.light_power, &v);
     for (n = 0; n < f->nnodes; n++)
         if (f->nodes[n].light == i && f->nodes[n].type != TDS_NODE_LIGHT_TARGET)
             for (k = 0; k < f->nodes[n].col.nkeys; k++)
                 for (c = 0; c < 3; c++)
                     bad |= light_channel(f->nodes[n].col.keys[k].v[c], l->multiplier,
-                                         s->opt.light_power, &v);
+                                         s->set.light_power, &v);
     if (bad)
         err_warn(e, "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
                  "power outside 0 to %g W; it is clamped there (a negative part emits nothing)",
                  f->path, l->name, l->color[0], l->color[1], l->color[2], l->multiplier,
-                 s->opt.light_power, SCENE_EMIT_MAX);
+                 s->set.light_power, SCENE_EMIT_MAX);
 }
 
 static int build_lights(scene_scene *s, err_ctx *e)
@@ -452,7 +386,7 @@ static int build_lights(scene_scene *s, err_ctx *e)
         sl->on = !l->off; /* conventions: lights flagged off are ignored */
         sl->spot = l->spot;
         for (c = 0; c < 3; c++)
-            light_channel(l->color[c], l->multiplier, s->opt.light_power, &sl->power[c]);
+            light_channel(l->color[c], l->multiplier, s->set.light_power, &sl->power[c]);
         check_light(s, i, e);
         on += sl->on;
     }
@@ -461,8 +395,8 @@ static int build_lights(scene_scene *s, err_ctx *e)
     /* 3D Studio lights a scene without lights by default; so does this
      * renderer (default_light 1): one white omni light at the camera (the
      * thesis, default_light_rig camera), or a studio rig (stage.h) */
-    if (!on && s->opt.default_light) {
-        int studio = s->opt.default_light_rig == LIGHT_RIG_STUDIO;
+    if (!on && s->set.default_light) {
+        int studio = s->set.default_light_rig == LIGHT_RIG_STUDIO;
         int k, n = studio ? 2 : 1;
         for (k = 0; k < n; k++) {
             scene_light *sl = &s->lights[s->nlights++];
@@ -471,12 +405,12 @@ static int build_lights(scene_scene *s, err_ctx *e)
             sl->node_light = TDS_NONE;
             sl->rig = !studio ? SCENE_RIG_CAMERA : k == 0 ? SCENE_RIG_KEY : SCENE_RIG_FILL;
             for (c = 0; c < 3; c++) /* the rig's are set by stage_place_rig */
-                sl->power[c] = s->opt.light_power;
+                sl->power[c] = s->set.light_power;
         }
         if (studio && !s->has_env) {
             s->has_env = 1;
             for (c = 0; c < 3; c++)
-                s->env[c] = STAGE_SKY_RATIO * s->opt.light_power / 1000;
+                s->env[c] = STAGE_SKY_RATIO * s->set.light_power / 1000;
         }
         if (studio)
             err_note(e, "%s: no light in the scene; a studio rig is used: a key light above "
@@ -490,67 +424,81 @@ static int build_lights(scene_scene *s, err_ctx *e)
     return 0;
 }
 
-int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
-             int no_leave_out, err_ctx *e)
+static void settings_init(scene_settings *t, const cfg_options *o)
 {
-    char tdepath[TDS_PATH_MAX + 8];
-    int i, rc;
-    memset(s, 0, sizeof *s);
-    s->opt = *opt;
-    if (tds_load(path, &s->tds, e))
-        return -1;
-    scene_sibling(path, ".3de", tdepath, sizeof tdepath);
-    rc = tde_load(tdepath, &s->tde, e);
-    if (rc < 0) {
-        scene_release(s);
-        return -1;
+    t->light_power = o->light_power;
+    t->color_encoding = o->color_encoding;
+    t->energy_conservation = o->energy_conservation;
+    t->refraction_index = o->refraction_index;
+    t->background = o->background;
+    t->default_light = o->default_light;
+    t->default_light_rig = o->default_light_rig;
+    t->default_camera = o->default_camera;
+    memcpy(t->camera_position, o->camera_position, sizeof t->camera_position);
+    memcpy(t->camera_target, o->camera_target, sizeof t->camera_target);
+    t->camera_fov = o->camera_fov;
+    t->camera_lens = o->camera_lens;
+    t->camera_roll = o->camera_roll;
+    t->kdtree_build = o->kdtree_build;
+    t->res_x = o->res_x;
+    t->res_y = o->res_y;
+}
+
+/* what scene_background and scene_environment give, once the lights (and
+ * with them the studio rig's sky) are known */
+static void resolve_background(scene_scene *s)
+{
+    int c, file = s->set.background && s->tds->has_background;
+    for (c = 0; c < 3; c++) {
+        /* the file's colour: a .3ds colour, display-encoded like the materials' */
+        double fc = file ? file_colour(s, s->tds->background[c]) : 0;
+        s->background[c] = s->has_env_bg ? s->env_bg[c] : file ? fc : s->has_env ? s->env[c] : 0;
+        s->sky[c] = s->has_env ? s->env[c] : fc;
     }
-    s->nmats = s->tds->nmaterials + 1;
-    s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
-    if (!s->mats) {
-        scene_release(s);
-        return err_set(e, "%s: out of memory", path);
-    }
-    for (i = 0; i < s->tds->nmaterials; i++)
-        build_material(s, &s->mats[i], &s->tds->materials[i]);
-    build_material(s, &s->mats[s->nmats - 1], NULL);
-    if (s->tde) {
-        for (i = 0; i < s->tde->nmats; i++) {
-            const tde_material *t = &s->tde->mats[i];
-            int m = find_mat(s, t->material, t->quoted);
-            if (m == TDS_NONE) {
-                warn_no_mat(s, tdepath, t->line, t->material, "its 'mat' block", e);
-                continue;
-            }
-            if (t->set & TDE_KD)
-                memcpy(s->mats[m].kd, t->kd, sizeof t->kd);
-            if (t->set & TDE_KS)
-                memcpy(s->mats[m].ks, t->ks, sizeof t->ks);
-            if (t->set & TDE_KT)
-                memcpy(s->mats[m].kt, t->kt, sizeof t->kt);
-            if (t->set & TDE_KR)
-                memcpy(s->mats[m].kr, t->kr, sizeof t->kr);
-            if (t->set & TDE_RI)
-                s->mats[m].ri = t->ri;
-            if (t->set & TDE_NS)
-                s->mats[m].ns = t->ns;
+}
+
+/* the .3de file's materials and 'lom' lights over the .3ds file's */
+static void apply_tde(scene_scene *s, const char *tdepath, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->tde->nmats; i++) {
+        const tde_material *t = &s->tde->mats[i];
+        int m = find_mat(s, t->material, t->quoted);
+        if (m == TDS_NONE) {
+            warn_no_mat(s, tdepath, t->line, t->material, "its 'mat' block", e);
+            continue;
         }
-        for (i = 0; i < s->tde->nlights; i++) {
-            const tde_light *l = &s->tde->lights[i];
-            int m = find_mat(s, l->material, l->quoted), c;
-            if (m == TDS_NONE) {
-                warn_no_mat(s, tdepath, l->line, l->material, "its 'lom' light", e);
-                continue;
-            }
-            s->mats[m].is_light = 1;
-            for (c = 0; c < 3; c++)
-                s->mats[m].emit[c] = l->rgb[c] * l->intensity;
+        if (t->set & TDE_KD)
+            memcpy(s->mats[m].kd, t->kd, sizeof t->kd);
+        if (t->set & TDE_KS)
+            memcpy(s->mats[m].ks, t->ks, sizeof t->ks);
+        if (t->set & TDE_KT)
+            memcpy(s->mats[m].kt, t->kt, sizeof t->kt);
+        if (t->set & TDE_KR)
+            memcpy(s->mats[m].kr, t->kr, sizeof t->kr);
+        if (t->set & TDE_RI)
+            s->mats[m].ri = t->ri;
+        if (t->set & TDE_NS)
+            s->mats[m].ns = t->ns;
+    }
+    for (i = 0; i < s->tde->nlights; i++) {
+        const tde_light *l = &s->tde->lights[i];
+        int m = find_mat(s, l->material, l->quoted), c;
+        if (m == TDS_NONE) {
+            warn_no_mat(s, tdepath, l->line, l->material, "its 'lom' light", e);
+            continue;
         }
+        s->mats[m].is_light = 1;
+        for (c = 0; c < 3; c++)
+            s->mats[m].emit[c] = l->rgb[c] * l->intensity;
     }
-    for (i = 0; i < s->nmats; i++) {
-        memcpy(s->mats[i].ks_raw, s->mats[i].ks, sizeof s->mats[i].ks);
-        conserve_energy(s, &s->mats[i]);
-    }
+}
+
+/* which materials some face uses; meshes whose local matrix is singular
+ * said */
+static void mark_used(scene_scene *s, const char *path, err_ctx *e)
+{
+    int i;
     for (i = 0; i < s->tds->nmeshes; i++) {
         const tds_mesh *m = &s->tds->meshes[i];
         uint32_t fi;
@@ -562,6 +510,13 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
             err_warn(e, "%s: mesh '%s' has a singular local matrix; its vertices are used as "
                      "stored", path, m->name);
     }
+}
+
+/* the textures of the materials some face uses (all with no_leave_out)
+ * decoded; one unusable or not found is a warning */
+static void load_textures(scene_scene *s, const char *path, int no_leave_out, err_ctx *e)
+{
+    int i;
     for (i = 0; i < s->nmats; i++) {
         scene_material *m = &s->mats[i];
         err_ctx w;
@@ -571,13 +526,20 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
             err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
                      "diffuse colour is used", path, m->texture_name, m->name);
-        } else if (tex_load(m->texture, s->opt.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
+        } else if (tex_load(m->texture, s->set.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
                            &w)) {
             err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
                      path, m->name, w.msg);
             m->texture[0] = 0;
         }
     }
+}
+
+/* the file's camera named `camera` (NULL: its first, or none: the default
+ * camera); 0, or -1 with e set */
+static int pick_camera(scene_scene *s, const char *path, const char *camera, err_ctx *e)
+{
+    int i;
     /* the camera */
     s->camera = s->tds->ncameras ? 0 : TDS_NONE;
     if (camera) {
@@ -596,14 +558,69 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
                 snprintf(names + strlen(names), sizeof names - strlen(names), ", ...");
             err_set(e, "%s: no camera named '%s' (the file has %s%s)", path, camera,
                     s->tds->ncameras ? "" : "none", names);
-            scene_release(s);
             return -1;
         }
     }
+    return 0;
+}
+
+/* a studio rig's key and fill placed by the first frame's pose; 0, or
+ * -1 with e set */
+static int place_rig(scene_scene *s, const char *path, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->nlights; i++)
+        if (s->lights[i].rig == SCENE_RIG_KEY || s->lights[i].rig == SCENE_RIG_FILL) {
+            scene_frame *fr = scene_frame_new(s);
+            int first, last;
+            if (!fr)
+                return err_set(e, "%s: out of memory", path);
+            tds_frames(s->tds, &first, &last);
+            scene_frame_set(s, fr, first);
+            stage_place_rig(s, fr);
+            scene_frame_free(fr);
+            break;
+        }
+    return 0;
+}
+
+int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
+             int no_leave_out, err_ctx *e)
+{
+    char tdepath[TDS_PATH_MAX + 8];
+    int i, rc;
+    memset(s, 0, sizeof *s);
+    settings_init(&s->set, opt);
     for (i = 0; i < 3; i++) {
-        s->env[i] = s->opt.environment[i];
-        s->env_bg[i] = s->opt.environment_background[i];
+        s->env[i] = opt->environment[i];
+        s->env_bg[i] = opt->environment_background[i];
     }
+    if (tds_load(path, &s->tds, e))
+        return -1;
+    tds_frames(s->tds, &s->first_frame, &s->last_frame);
+    scene_sibling(path, ".3de", tdepath, sizeof tdepath);
+    rc = tde_load(tdepath, &s->tde, e);
+    if (rc < 0)
+        goto fail;
+    s->nmats = s->tds->nmaterials + 1;
+    s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
+    if (!s->mats) {
+        err_set(e, "%s: out of memory", path);
+        goto fail;
+    }
+    for (i = 0; i < s->tds->nmaterials; i++)
+        build_material(s, &s->mats[i], &s->tds->materials[i]);
+    build_material(s, &s->mats[s->nmats - 1], NULL);
+    if (s->tde)
+        apply_tde(s, tdepath, e);
+    for (i = 0; i < s->nmats; i++) {
+        memcpy(s->mats[i].ks_raw, s->mats[i].ks, sizeof s->mats[i].ks);
+        conserve_energy(s, &s->mats[i]);
+    }
+    mark_used(s, path, e);
+    load_textures(s, path, no_leave_out, e);
+    if (pick_camera(s, path, camera, e))
+        goto fail;
     s->has_env = s->env[0] > 0 || s->env[1] > 0 || s->env[2] > 0;
     s->has_env_bg = !isnan(s->env_bg[0]);
     /* a provisional default camera, so that frames can be set while the
@@ -611,35 +628,20 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
     snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
     s->default_camera.lens = STAGE_LENS;
     s->default_camera.position = mx_v3(0, -1, 0);
-    if (build_objects(s, e) || build_places(s, e) || build_areas(s, e) || build_lights(s, e)) {
-        scene_release(s);
-        return -1;
-    }
+    if (build_objects(s, e) || build_places(s, e) || build_areas(s, e) || build_lights(s, e))
+        goto fail;
     if (s->camera == TDS_NONE) {
-        if (stage_frame_camera(s, e)) {
-            scene_release(s);
-            return -1;
-        }
+        if (stage_frame_camera(s, e))
+            goto fail;
         err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
     }
-    for (i = 0; i < s->nlights; i++)
-        if (s->lights[i].rig == SCENE_RIG_KEY || s->lights[i].rig == SCENE_RIG_FILL) {
-            scene_frame *fr = scene_frame_new(s);
-            int first, last;
-            if (!fr) {
-                scene_release(s);
-                return err_set(e, "%s: out of memory", path);
-            }
-            tds_frames(s->tds, &first, &last);
-            scene_frame_set(s, fr, first);
-            stage_place_rig(s, fr);
-            scene_frame_free(fr);
-            break;
-        }
-    s->leave_out = !no_leave_out;
-    if (!no_leave_out)
-        analyse(s);
+    if (place_rig(s, path, e))
+        goto fail;
+    resolve_background(s);
     return 0;
+fail:
+    scene_release(s);
+    return -1;
 }
 
 
@@ -888,7 +890,7 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
         st->cos_hot = cos(0.5 * fmin(ls->hotspot, ls->falloff) * MX_PI / 180.0);
         st->cos_fall = cos(0.5 * ls->falloff * MX_PI / 180.0);
         for (c = 0; c < 3; c++) /* a colour track may overshoot its keys: clamped too */
-            light_channel(ls->color[c], l->multiplier, s->opt.light_power, &st->power[c]);
+            light_channel(ls->color[c], l->multiplier, s->set.light_power, &st->power[c]);
     }
     set_lights_cdf(s, fr);
 }
@@ -1035,33 +1037,17 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
 
 void scene_background(const scene_scene *s, double bg[3])
 {
-    int c;
-    if (s->has_env_bg)
-        memcpy(bg, s->env_bg, sizeof s->env_bg);
-    else if (s->opt.background && s->tds->has_background)
-        for (c = 0; c < 3; c++) /* a .3ds colour, display-encoded like the materials' */
-            bg[c] = file_colour(s, s->tds->background[c]);
-    else if (s->has_env)
-        memcpy(bg, s->env, sizeof s->env);
-    else
-        bg[0] = bg[1] = bg[2] = 0;
+    memcpy(bg, s->background, sizeof s->background);
 }
 
 void scene_environment(const scene_scene *s, double env[3])
 {
-    int c;
-    if (s->has_env)
-        memcpy(env, s->env, sizeof s->env);
-    else if (s->opt.background && s->tds->has_background)
-        for (c = 0; c < 3; c++)
-            env[c] = file_colour(s, s->tds->background[c]);
-    else
-        env[0] = env[1] = env[2] = 0;
+    memcpy(env, s->sky, sizeof s->sky);
 }
 
 void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out)
 {
-    const cfg_options *o = &s->opt;
+    const scene_settings *o = &s->set;
     if (s->camera != TDS_NONE) {
         *out = pose->camera[s->camera];
     } else {
@@ -1176,32 +1162,4 @@ int scene_pick_light(const scene_scene *s, const scene_frame *fr, double u, doub
     lo = (int)cdf_find(fr->light_cdf, (size_t)n, u * fr->light_total);
     *prob = (fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0)) / fr->light_total;
     return lo;
-}
-
-int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1, double u2,
-                    mx_vec3 p, surface_light_sample *out)
-{
-    int lo = scene_pick_light(s, fr, u0, &out->pdf), k;
-    if (lo < 0)
-        return 0;
-    if (lo < s->nlights) {
-        const scene_light_state *l = &fr->lights[lo];
-        mx_vec3 wi = mx_norm(mx_sub(l->position, p));
-        double f = scene_spot_factor(s, fr, lo, wi);
-        out->point = 1;
-        out->x = l->position;
-        out->n = mx_v3(0, 0, 0);
-        for (k = 0; k < 3; k++)
-            out->le[k] = l->power[k] / (4 * MX_PI) * f; /* I = Phi / (4 pi) */
-        return 1;
-    }
-    {
-        const scene_area_state *a = &fr->areas[lo - s->nlights];
-        out->point = 0;
-        scene_area_point(a, u1, u2, &out->x, &out->n);
-        out->pdf /= a->area;
-        for (k = 0; k < 3; k++)
-            out->le[k] = a->exitance[k] / MX_PI; /* Lambertian: Le = M / pi */
-    }
-    return 1;
 }

@@ -143,7 +143,7 @@ static void front_view(scene_scene *s)
     if (!(r > 0))
         r = 1;
     /* the narrower of the two fields of view must hold the sphere */
-    aspect = (double)s->opt.res_y / s->opt.res_x;
+    aspect = (double)s->set.res_y / s->set.res_x;
     half = atan(tan(24.0 * MX_PI / 180) * fmin(1.0, aspect));
     dist = 1.1 * r / sin(half);
     dir = mx_norm(mx_v3(0, -1, 0.35));
@@ -190,7 +190,7 @@ int stage_frame_camera(scene_scene *s, err_ctx *e)
     memset(&s->default_camera, 0, sizeof s->default_camera);
     snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
     s->default_camera.lens = STAGE_LENS;
-    if (s->opt.default_camera == DEFAULT_CAMERA_FRONT) {
+    if (s->set.default_camera == DEFAULT_CAMERA_FRONT) {
         front_view(s);
         return 0;
     }
@@ -230,7 +230,7 @@ int stage_frame_camera(scene_scene *s, err_ctx *e)
         basis[2] = mx_v3(-cf.m[0][2], -cf.m[1][2], -cf.m[2][2]);
     }
     tx = tan(0.5 * 2400.0 / STAGE_LENS * MX_PI / 180);
-    ty = tx * s->opt.res_y / s->opt.res_x;
+    ty = tx * s->set.res_y / s->set.res_x;
     /* the whole animation in view; but where the objects sweep much more
      * than they fill at the first frame (a box swung round a far pivot),
      * the first frame framed instead, a little looser */
@@ -251,7 +251,7 @@ void stage_place_rig(scene_scene *s, const scene_frame *first)
 {
     const scene_camera *cam = &first->cam;
     mx_vec3 t = cam->target, back = mx_sub(cam->position, cam->target), z = mx_v3(0, 0, 1);
-    double d = mx_len(back), ek = MX_PI * s->opt.light_power / 1000;
+    double d = mx_len(back), ek = MX_PI * s->set.light_power / 1000;
     int i, c;
     if (!(d > 0)) { /* on its target: the camera's own axes, the scene's size */
         d = s->extent > 0 ? s->extent : 1;

@@ -140,6 +140,48 @@ static const char *write_tmp(const ut_buf *b, const char *name)
     return path;
 }
 
+/* the integrators as these tests call them: with the parameters of the
+ * options o, or of ut_options() when o is NULL */
+static void params(const cfg_options *o, surface_params *sp, pt_params *pp)
+{
+    cfg_options d;
+    if (!o) {
+        ut_options(&d);
+        o = &d;
+    }
+    surface_params_init(sp, o);
+    pt_params_init(pp, o);
+}
+
+/* the radiance by RM_DIRECT_LIGHT (path 0) or the path tracer (1) */
+static void radiance(int path, const cfg_options *o, const scene_scene *s, const scene_frame *fr,
+                     mx_vec3 org, mx_vec3 dir, double L[3], surface_counters *c, rng_state *r)
+{
+    surface_params sp;
+    pt_params pp;
+    surface_ctx x;
+    params(o, &sp, &pp);
+    x.s = s;
+    x.fr = fr;
+    x.p = &sp;
+    if (path)
+        pt_radiance(&x, &pp, org, dir, L, c, r);
+    else
+        shade_radiance(&x, org, dir, L, c, r);
+}
+
+static void dl(const cfg_options *o, const scene_scene *s, const scene_frame *fr, mx_vec3 org,
+               mx_vec3 dir, double L[3], surface_counters *c, rng_state *r)
+{
+    radiance(0, o, s, fr, org, dir, L, c, r);
+}
+
+static void pt(const cfg_options *o, const scene_scene *s, const scene_frame *fr, mx_vec3 org,
+               mx_vec3 dir, double L[3], surface_counters *c, rng_state *r)
+{
+    radiance(1, o, s, fr, org, dir, L, c, r);
+}
+
 static void build(scene_scene *s, const char *path, const char *set)
 {
     cfg_options o;
@@ -175,7 +217,7 @@ START_TEST(diffuse_plane_under_omni_light)
         int k;
         memset(&c, 0, sizeof c);
         /* looking at (x, 0.3, 0) from above, at a slant */
-        shade_radiance(&s, fr, mx_v3(x + 1, 0.3 - 2, 10), mx_v3(-1, 2, -10), 0, L, &c, &rs);
+        dl(NULL, &s, fr, mx_v3(x + 1, 0.3 - 2, 10), mx_v3(-1, 2, -10), L, &c, &rs);
         r2 += 0.09;
         cost = h / sqrt(r2);
         for (k = 0; k < 3; k++) {
@@ -191,7 +233,7 @@ START_TEST(diffuse_plane_under_omni_light)
         surface_counters c;
         rng_state rs = rng_seed(1, 0, 0, 0);
         memset(&c, 0, sizeof c);
-        shade_radiance(&s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), 0, L, &c, &rs);
+        dl(NULL, &s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), L, &c, &rs);
         ck_assert(L[0] == 0 && L[1] == 0 && L[2] == 0);
     }
     scene_frame_free(fr);
@@ -218,16 +260,16 @@ START_TEST(spot_light_cone)
     scene_frame_set(&s, fr, 0);
     memset(&c, 0, sizeof c);
     /* inside the hotspot (half angle 20 degrees): full omni value */
-    shade_radiance(&s, fr, mx_v3(2, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
+    dl(NULL, &s, fr, mx_v3(2, 0, 5), mx_v3(0, 0, -1), L, &c, &rs);
     {
         double r2 = 4 + h * h, want = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert_msg(fabs(L[0] - want) <= 1e-6 * want, "%.12g vs %.12g", L[0], want);
     }
     /* outside the falloff (half angle 30 degrees): dark */
-    shade_radiance(&s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
+    dl(NULL, &s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), L, &c, &rs);
     ck_assert(L[0] == 0);
     /* between: strictly between 0 and the omni value */
-    shade_radiance(&s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
+    dl(NULL, &s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), L, &c, &rs);
     {
         double r2 = 4.5 * 4.5 + h * h, omni = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert(L[0] > 0 && L[0] < omni);
@@ -301,6 +343,7 @@ START_TEST(ray_weight_cutoff_bounds_the_tree)
         cfg_options o;
         err_ctx e;
         surface_counters c;
+        surface_params sp;
         rng_state rs = rng_seed(1, 0, 0, 0);
         double L[3];
         ut_options(&o);
@@ -312,12 +355,13 @@ START_TEST(ray_weight_cutoff_bounds_the_tree)
         fr = scene_frame_new(&s);
         scene_frame_set(&s, fr, 0);
         memset(&c, 0, sizeof c);
-        shade_radiance(&s, fr, mx_v3(0, 0, 0.5), mx_v3(0.01, 0.003, -1), 0, L, &c, &rs);
+        dl(&o, &s, fr, mx_v3(0, 0, 0.5), mx_v3(0.01, 0.003, -1), L, &c, &rs);
         ck_assert_msg(c.rays == want[i], "%s: %ld rays, not %ld", cuts[i], c.rays, want[i]);
         /* the weight is the largest channel's product */
-        ck_assert(surface_branch(&s, 0.5, k3, &w) == (i == 1 || 0.25 >= 1e-3));
+        surface_params_init(&sp, &o);
+        ck_assert(surface_branch(&sp, 0.5, k3, &w) == (i == 1 || 0.25 >= 1e-3));
         ck_assert_double_eq_tol(w, 0.25, 1e-15);
-        ck_assert_int_eq(surface_branch(&s, 1e-3, k3, &w), i == 1);
+        ck_assert_int_eq(surface_branch(&sp, 1e-3, k3, &w), i == 1);
         scene_frame_free(fr);
         scene_release(&s);
     }
@@ -735,11 +779,11 @@ START_TEST(plane_under_square_light)
         int n = 20000;
         memset(&c, 0, sizeof c);
         /* RM_DIRECT_LIGHT: eq. 2.10 with 4096 stratified samples */
-        shade_radiance(&s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), 0, L, &c, &r);
+        dl(&o, &s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), L, &c, &r);
         ck_assert_msg(fabs(L[0] - want) < 0.005 * want, "direct at %d: %g vs %g", k, L[0], want);
         /* the path tracer: unbiased, within 4 standard errors */
         for (i = 0; i < n; i++) {
-            pt_radiance(&s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), L, &c, &r);
+            pt(&o, &s, fr, mx_add(x, mx_v3(0.2, 0.1, 1)), mx_v3(-0.2, -0.1, -1), L, &c, &r);
             sum += L[0];
             sum2 += L[0] * L[0];
         }
@@ -898,7 +942,7 @@ START_TEST(white_phong_sphere_conserves_energy)
         if (!scene_intersect(&s, fr, mx_v3(0, -0.9, 0), d, 0, HUGE_VAL, &h, NULL) ||
             s.mats[h.mat].is_light)
             continue;
-        pt_radiance(&s, fr, mx_v3(0, -0.9, 0), d, L, &c, &r);
+        pt(&o, &s, fr, mx_v3(0, -0.9, 0), d, L, &c, &r);
         sum += L[0];
         sum2 += L[0] * L[0];
         hits++;
@@ -936,8 +980,8 @@ START_TEST(path_tracer_equals_direct_light_where_only_that_exists)
         rng_state r = rng_seed(1, 0, 0, 0);
         int k;
         memset(&c, 0, sizeof c);
-        shade_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), 0, a, &c, &r);
-        pt_radiance(&s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), p, &c, &r);
+        dl(NULL, &s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), a, &c, &r);
+        pt(NULL, &s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), p, &c, &r);
         for (k = 0; k < 3; k++)
             ck_assert_msg(fabs(a[k] - p[k]) <= 1e-12 * a[k] && a[k] > 0, "%g: %g vs %g", x, a[k], p[k]);
     }

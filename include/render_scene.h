@@ -1,0 +1,56 @@
+/* render_scene: the library's side of render.h, shared by its sources
+ * (render.c: loading and queries, render_frame.c: the frame scheduler,
+ * render_cache.c: the photon maps of a frame's window, render_info.c: the
+ * --info report, render_join.c: --join).  Not for drivers.
+ *
+ * Contract: render_load() builds the scene, picks the integrator and
+ * resolves its parameters once; everything after reads those, and the
+ * options only to report them (--info, idle options).
+ */
+#ifndef RENDER_SCENE_H
+#define RENDER_SCENE_H
+
+#include "integrator.h"
+#include "render.h"
+#include "scene.h"
+
+typedef struct {
+    const char *what;
+    char why[256];
+} render_left;
+
+#define RENDER_LEFT_MAX 16
+
+struct render_scene {
+    scene_scene sc;
+    const integrator *ig;     /* the render mode */
+    integrator_params par;    /* its parameters, resolved at load */
+    int res_x, res_y;         /* the frame */
+    int pixel_samples, path_samples;
+    int leave_out;            /* 0 with --no-leave-out: do all the work */
+    /* what the leave-out analysis skips for this scene and mode, and why */
+    render_left left[RENDER_LEFT_MAX];
+    int nleft;
+    cfg_options opt;          /* as loaded, for --info's report only */
+};
+
+/* frame f's temporal window (sec. 3.7): M, K the filter's extents (0, 0
+ * without a filter, or own_only: when only f's own maps are wanted), and
+ * the m frames back and k forward it really takes, cut at the animation's
+ * ends */
+void render_window(const render_scene *s, int f, int own_only, int *M, int *K, int *m, int *k);
+
+/* The earliest frame a still run through f may start at (the leave-out of
+ * photon tracing, doc/design.md): the animation's first frame, or the
+ * last multiple of RENDER_LIGHT_RUN_BLOCK at or before f when that is
+ * later. */
+int render_run_floor(int first, int f);
+
+/* The photon maps of frame f's window into *win (the cache's, or traced,
+ * loaded and saved as ro says), st's photon counts and sources set.  c
+ * keeps them for the next frames.  0, or -1 with e set. */
+int render_cache_window(const render_scene *s, render_cache *c, int frame,
+                        const render_options *ro, photon_window *win, render_frame_stats *st,
+                        err_ctx *e);
+
+#endif

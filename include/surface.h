@@ -1,0 +1,136 @@
+/* surface: what every integrator does where a ray meets a surface: the
+ * material model, facing, spawn points, shadow rays, light sampling and the
+ * mirror-and-refraction step of the ray tree (thesis ch. 1-2).
+ *
+ * Contract: pure functions of their arguments plus the caller's counters
+ * and random state, safe from many threads.  The material model is the
+ * modified Phong BRDF (eq. 1.4) with ideal mirror reflection (eq. 1.7) and
+ * refraction by Snell's law with total internal reflection (eq. 1.8).
+ * Secondary rays start off the surface by an offset that scales with the
+ * hit point's magnitude and the scene's size (surface_above/below).
+ * Direct light is shadow rays to every point and spot light (eq. 1.6),
+ * shadow_ray_samples stratified ones to every area light (eq. 2.10) and to
+ * the environment (each part of the BRDF by its own samples); next-event
+ * estimation picks one light in proportion to its power.  Parameters are
+ * read from the options once (surface_params_init); hot code reads them,
+ * never the options.
+ */
+#ifndef SURFACE_H
+#define SURFACE_H
+
+#include "cfg.h"
+#include "mx.h"
+#include "rng.h"
+#include "scene.h"
+
+typedef struct {
+    long rays;        /* every ray cast: camera, secondary, shadow */
+    long shadow_rays;
+    long tests;       /* ray-triangle tests */
+} surface_counters;
+
+typedef struct {
+    int shadow_samples; /* shadow_ray_samples: per area light, per part of the environment */
+    int recursion;      /* levels of mirror reflection and refraction */
+    double cutoff;      /* ray_weight_cutoff */
+} surface_params;
+
+void surface_params_init(surface_params *p, const cfg_options *o);
+
+/* what the functions below read: the scene, the frame, the parameters */
+typedef struct {
+    const scene_scene *s;
+    const scene_frame *fr;
+    const surface_params *p;
+} surface_ctx;
+
+/* a hit as shading sees it (surface_at) */
+typedef struct {
+    const scene_material *m;
+    mx_vec3 p;            /* the hit point */
+    mx_vec3 d, wo;        /* the ray's unit direction, and -d: towards the viewer */
+    mx_vec3 n, ngf;       /* smoothed and geometric normals on the side the ray sees */
+    int front;            /* the ray meets the front (counter-clockwise) side */
+    double kd[3], ks[3];  /* at the point: the material's, or with its texture (scene_coefficients) */
+    double ns;            /* Phong exponent */
+} surface_point;
+
+/* h seen along the unit direction d */
+void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_point *sp);
+
+/* Casts a ray from org along d (counted in c).  1 with *h on a hit; on a
+ * miss 0, and bg gets what the ray sees there (scene_background). */
+int surface_cast(const surface_ctx *x, mx_vec3 org, mx_vec3 d, scene_hit *h, double bg[3],
+                 surface_counters *c);
+
+/* the offset of secondary rays at p, and the points off the surface on
+ * the side n points to (above) and the other (below) */
+double surface_offset(const scene_scene *s, mx_vec3 p);
+mx_vec3 surface_above(const scene_scene *s, mx_vec3 p, mx_vec3 n);
+mx_vec3 surface_below(const scene_scene *s, mx_vec3 p, mx_vec3 n);
+
+/* the building blocks, exposed for the analytic tests */
+mx_vec3 surface_reflect(mx_vec3 d, mx_vec3 n);
+/* refraction of unit d at unit n facing the incoming ray, eta = n_from /
+ * n_to; returns 0 on total internal reflection */
+int surface_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t);
+/* the mirror direction of d at n, or at the geometric normal ngf (facing
+ * the incoming ray) when the smoothed n would send it into the surface */
+mx_vec3 surface_mirror(mx_vec3 d, mx_vec3 n, mx_vec3 ngf);
+/* the refracted direction through a surface of index ri, hit on its front
+ * or back: 1, or 0 with the mirror direction at total internal reflection */
+int surface_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3 *t);
+/* modified Phong BRDF value (eq. 1.4): kd/pi + ks (n+2)/(2 pi) cos^n alpha,
+ * for unit wi (to the light), wo (to the viewer), normal nrm */
+void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
+                   mx_vec3 wo, double f[3]);
+/* orient a hit toward the ray of direction d: the geometric (*ngf) and
+ * smoothed (*n) normals on the side the ray sees; returns 1 on the front */
+int surface_facing(const scene_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n);
+
+/* the direct light at sp (term 3.11): shadow rays to every point and spot
+ * light (eq. 1.6), shadow_samples to every area light (eq. 2.10) and to
+ * the environment; adds to out */
+void surface_direct(const surface_ctx *x, const surface_point *sp, double out[3],
+                    surface_counters *c, rng_state *r);
+
+/* a point on a light chosen for next-event estimation */
+typedef struct {
+    mx_vec3 x;            /* the light's position, or the point on its surface */
+    mx_vec3 n;            /* area lights: the front normal there */
+    double le[3];         /* area: radiance M/pi; point: intensity Phi/(4 pi) (spot cone applied) */
+    double pdf;           /* probability of the choice: times 1/area for area lights */
+    int point;            /* 1: a point light (le is an intensity, no n) */
+} surface_light_sample;
+
+/* next-event estimation: chooses a light with probability proportional
+ * to its power (u0) and a uniform point on it (u1, u2), as seen from p.
+ * Returns 0 when the scene has no light with power. */
+int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1,
+                         double u2, mx_vec3 p, surface_light_sample *out);
+/* one light chosen in proportion to its power, its BRDF-weighted light at
+ * sp times beta by a shadow ray, added to out (the path tracer's next
+ * event) */
+void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
+                        double out[3], surface_counters *c, rng_state *r);
+
+/* The ray tree's cutoff (ray_weight_cutoff): a mirror or refraction
+ * branch of factor k (kr or kt) from a ray of weight `weight` (1 for a
+ * camera ray) gets the weight weight * max(k) in *child and is followed
+ * (1) unless that falls below the cutoff; with the cutoff 0 every branch
+ * with k > 0 is, up to `recursion` (the thesis).  A material with both kr
+ * and kt would otherwise double its rays at every level. */
+int surface_branch(const surface_params *p, double weight, const double k[3], double *child);
+
+/* what the integrator sees along a mirror or refraction ray: its own
+ * radiance from org along dir at that depth and weight (user: its state) */
+typedef void (*surface_trace)(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
+                              double out[3]);
+/* The specular step of the ray tree, below `recursion` levels: the
+ * refracted ray (kt, eq. 1.8, no 1/eta^2), or at total internal
+ * reflection kt added to the mirror's kr, and the mirror ray (kr, eq.
+ * 1.7), each traced by `trace` where surface_branch lets it; adds to out */
+void surface_specular(const surface_ctx *x, const surface_point *sp, int depth, double weight,
+                      surface_trace trace, void *user, double out[3]);
+
+#endif

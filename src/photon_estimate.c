@@ -1,0 +1,284 @@
+/* The photon-map integrators, RM_MONTE_CARLO_FAST and RM_MONTE_CARLO
+ * (thesis sec. 3.2-3.7): irradiance estimates of the maps, temporally
+ * filtered over the window's frames, final gathering, and the ray tree
+ * above them (photon.h). */
+#include "photon.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mc.h"
+
+#define GATHER_DEPTH 4   /* mirrors and glass followed by a gather ray */
+#define IRR_CANDIDATES 8 /* precomputed points looked at for the nearest on the surface */
+
+static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+
+/* what every ray of one camera sample reads: the surface layer's context,
+ * the parameters, the maps, gathering or not (the two integrators), and
+ * the caller's counters and random state */
+typedef struct {
+    const surface_ctx *x;
+    const photon_params *p;
+    const photon_window *win;
+    int gathering;
+    surface_counters *c;
+    rng_state *r;
+} tracer;
+
+enum { MAP_GLOBAL, MAP_CAUSTIC, MAP_IRRADIANCE };
+
+/* the irradiance estimate of one map at p (eq. 3.8 with a kernel), or the
+ * nearest precomputed irradiance */
+static void irradiance(const photon_params *pp, const photon_maps *maps, int which, mx_vec3 p,
+                       mx_vec3 n, double E[3], double *var)
+{
+    pm_found found[512], *f = found;
+    const pm_map *map = which == MAP_GLOBAL ? &maps->global
+                        : which == MAP_CAUSTIC ? &maps->caustic : &maps->irradiance;
+    int k = which == MAP_GLOBAL ? pp->k_global : which == MAP_CAUSTIC ? pp->k_caustic : 1;
+    double x[3], nn[3], r2;
+    E[0] = E[1] = E[2] = 0;
+    if (var)
+        *var = 0;
+    if (map->n < (which == MAP_IRRADIANCE ? 1u : 2u))
+        return;
+    x[0] = p.x;
+    x[1] = p.y;
+    x[2] = p.z;
+    nn[0] = n.x;
+    nn[1] = n.y;
+    nn[2] = n.z;
+    if (which == MAP_IRRADIANCE) {
+        /* the nearest precomputed point on this surface: of the few
+         * nearest, the nearest within PM_SLAB of its distance from the
+         * tangent plane (pm_irradiance's disc), so that a point across a
+         * thin wall or on a box above the floor never serves; where none
+         * does, the maps' own estimate */
+        int cnt = pm_locate(map, x, nn, PHOTON_NORMAL_COS, IRR_CANDIDATES, pp->max_d2, f, &r2), i;
+        const pm_photon *best = NULL;
+        double bd = HUGE_VAL;
+        for (i = 0; i < cnt; i++) {
+            const pm_photon *q = f[i].p;
+            double off = (q->pos[0] - x[0]) * nn[0] + (q->pos[1] - x[1]) * nn[1] +
+                         (q->pos[2] - x[2]) * nn[2];
+            if (off * off <= PM_SLAB * PM_SLAB * f[i].d2 && f[i].d2 < bd) {
+                bd = f[i].d2;
+                best = q;
+            }
+        }
+        if (!best) {
+            double Ec[3], vc = 0;
+            int c;
+            irradiance(pp, maps, MAP_GLOBAL, p, n, E, var);
+            irradiance(pp, maps, MAP_CAUSTIC, p, n, Ec, var ? &vc : NULL);
+            for (c = 0; c < 3; c++)
+                E[c] += Ec[c];
+            if (var)
+                *var += vc;
+            return;
+        }
+        E[0] = best->power[0];
+        E[1] = best->power[1];
+        E[2] = best->power[2];
+        /* stored without its variance: that of a uniform density */
+        if (var)
+            *var = (E[0] * E[0] + E[1] * E[1] + E[2] * E[2]) *
+                   pm_relvar_uniform(pp->kernel, pp->k_global);
+        return;
+    }
+    k = pm_k(map, k); /* no more scratch than the map has photons */
+    if (k > 512) {
+        f = malloc(sizeof *f * (size_t)k);
+        if (!f)
+            return;
+    }
+    {
+        double v[3];
+        pm_irradiance(map, x, nn, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E, var ? v : NULL);
+        if (var)
+            *var = v[0] + v[1] + v[2];
+    }
+    if (f != found)
+        free(f);
+}
+
+/* kd/pi times the (temporally filtered) estimate of one kind of map */
+static void estimate(const tracer *t, int which, mx_vec3 p, mx_vec3 n, const double kd[3],
+                     double out[3])
+{
+    const photon_params *pp = t->p;
+    const photon_window *win = t->win;
+    double E[3];
+    int c;
+    if (pp->tf.type == TEMPORAL_FILTER_NONE || win->m + win->k == 0) {
+        irradiance(pp, win->maps[win->m], which, p, n, E, NULL);
+    } else {
+        double L[PHOTON_WINDOW_MAX][3], var[PHOTON_WINDOW_MAX];
+        int j, noise = pp->tf.noise > 0;
+        for (j = -win->m; j <= win->k; j++)
+            irradiance(pp, win->maps[j + win->m], which, p, n, L[j + win->m],
+                       noise ? &var[j + win->m] : NULL);
+        tf_filter(&pp->tf, win->m, win->k, (const double(*)[3])L, noise ? var : NULL, E, NULL,
+                  NULL);
+    }
+    for (c = 0; c < 3; c++)
+        out[c] += kd[c] / MX_PI * E[c];
+}
+
+/* what a gather or glossy sample ray brings back: the maps' estimate at
+ * the first diffuse surface it meets (through mirrors and glass), without
+ * emission (direct light is the shadow rays' at the shading point) */
+static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double out[3])
+{
+    const scene_scene *s = t->x->s;
+    const photon_maps *maps = t->win->maps[t->win->m];
+    scene_hit h;
+    surface_point sp;
+    const scene_material *m;
+    double L[3];
+    int k;
+    out[0] = out[1] = out[2] = 0;
+    if (!surface_cast(t->x, org, d, &h, out, t->c)) {
+        /* the sky straight through is direct light: the shadow rays' */
+        if (s->has_env)
+            out[0] = out[1] = out[2] = 0;
+        return;
+    }
+    surface_at(s, &h, d, &sp);
+    m = sp.m;
+    if (avg3(sp.kd) > 0) {
+        if (maps->has_irradiance && maps->irradiance.n > 0) {
+            estimate(t, MAP_IRRADIANCE, h.p, sp.ngf, sp.kd, out);
+        } else {
+            /* RM_MONTE_CARLO's global map holds first hits: all the light at h */
+            estimate(t, MAP_GLOBAL, h.p, sp.ngf, sp.kd, out);
+            estimate(t, MAP_CAUSTIC, h.p, sp.ngf, sp.kd, out);
+        }
+    }
+    if (depth >= GATHER_DEPTH)
+        return;
+    /* unlike the ray tree's (surface_specular), at total internal
+     * reflection the kt part goes along the mirror ray of its own */
+    if (avg3(m->kr) > 0) {
+        gather(t, surface_above(s, h.p, sp.ngf), surface_mirror(d, sp.n, sp.ngf), depth + 1, L);
+        for (k = 0; k < 3; k++)
+            out[k] += m->kr[k] * L[k];
+    }
+    if (avg3(m->kt) > 0) {
+        mx_vec3 dt, p;
+        p = surface_transmit(d, sp.n, sp.ngf, sp.front, m->ri, &dt)
+                ? surface_below(s, h.p, sp.ngf)
+                : surface_above(s, h.p, sp.ngf);
+        gather(t, p, dt, depth + 1, L);
+        for (k = 0; k < 3; k++)
+            out[k] += m->kt[k] * L[k];
+    }
+}
+
+/* term 3.13 by final gathering (sec. 3.5): N^2 strata over (cos^2 theta,
+ * phi) with cosine-distributed directions, so the estimate is kd times
+ * the mean of what the rays bring */
+static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, double out[3])
+{
+    int g = t->p->gather_strata, j, k, total = g * g;
+    double sum[3] = {0, 0, 0}, L[3];
+    for (j = 0; j < total; j++) {
+        double u1 = ((j % g) + rng_uniform(t->r)) / g, u2 = ((j / g) + rng_uniform(t->r)) / g;
+        mx_vec3 gd = mc_cosine(sp->n, u1, u2);
+        if (mx_dot(gd, sp->ngf) <= 0)
+            continue;
+        gather(t, p, gd, 0, L);
+        for (k = 0; k < 3; k++)
+            sum[k] += L[k];
+    }
+    for (k = 0; k < 3; k++)
+        out[k] += sp->kd[k] * sum[k] / total;
+}
+
+/* term 3.12: glossy reflection of caustic and indirect light by
+ * BRDF-sampled rays ending in map estimates (sec. 3.4.2); f cos / pdf =
+ * ks (n+2)/(n+1) cos for the exact lobe sample */
+static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double out[3])
+{
+    int j, k, total = t->p->glossy_samples;
+    double sum[3] = {0, 0, 0}, L[3], ns = sp->m->ns;
+    mx_vec3 axis = surface_reflect(sp->d, sp->n);
+    for (j = 0; j < total; j++) {
+        double u1, u2, cn;
+        mx_vec3 gd;
+        mc_stratum(j, total, rng_uniform(t->r), rng_uniform(t->r), &u1, &u2);
+        gd = mc_phong(axis, ns, u1, u2);
+        cn = mx_dot(gd, sp->n);
+        if (cn <= 0 || mx_dot(gd, sp->ngf) <= 0)
+            continue;
+        gather(t, p, gd, 0, L);
+        for (k = 0; k < 3; k++)
+            sum[k] += L[k] * cn;
+    }
+    for (k = 0; k < 3; k++)
+        out[k] += sp->ks[k] * (ns + 2) / (ns + 1) * sum[k] / total;
+}
+
+/* the radiance along a ray of the ray tree at depth, of weight `weight`
+ * (surface_branch) */
+static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
+                     double out[3])
+{
+    const tracer *t = user;
+    const scene_scene *s = t->x->s;
+    scene_hit h;
+    surface_point sp;
+    mx_vec3 d = mx_norm(dir), p;
+    int k;
+    out[0] = out[1] = out[2] = 0;
+    if (!surface_cast(t->x, org, d, &h, out, t->c))
+        return;
+    surface_at(s, &h, d, &sp);
+    p = surface_above(s, h.p, sp.ngf);
+    if (sp.m->is_light && sp.front)
+        for (k = 0; k < 3; k++)
+            out[k] += sp.m->emit[k] / MX_PI;
+    if (avg3(sp.kd) + avg3(sp.ks) > 0)
+        surface_direct(t->x, &sp, out, t->c, t->r); /* term 3.11 */
+    if (avg3(sp.kd) > 0) {
+        /* term 3.13: caustics from their map ... */
+        estimate(t, MAP_CAUSTIC, h.p, sp.ngf, sp.kd, out);
+        if (!t->gathering) /* ... indirect light straight from the global map */
+            estimate(t, MAP_GLOBAL, h.p, sp.ngf, sp.kd, out);
+        else /* ... or by final gathering */
+            final_gather(t, &sp, p, out);
+    }
+    if (t->gathering && avg3(sp.ks) > 0)
+        glossy(t, &sp, p, out);
+    surface_specular(t->x, &sp, depth, weight, radiance, user, out);
+}
+
+static void trace(const surface_ctx *x, const photon_params *p, const photon_window *win,
+                  int gathering, mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
+                  rng_state *r)
+{
+    tracer t;
+    t.x = x;
+    t.p = p;
+    t.win = win;
+    t.gathering = gathering;
+    t.c = c;
+    t.r = r;
+    radiance(&t, org, dir, 0, 1.0, out);
+}
+
+void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,
+                          mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
+                          rng_state *r)
+{
+    trace(x, p, win, 0, org, dir, out, c, r);
+}
+
+void photon_gather_radiance(const surface_ctx *x, const photon_params *p,
+                            const photon_window *win, mx_vec3 org, mx_vec3 dir, double out[3],
+                            surface_counters *c, rng_state *r)
+{
+    trace(x, p, win, 1, org, dir, out, c, r);
+}

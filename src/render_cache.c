@@ -1,0 +1,249 @@
+/* The photon-map cache (render.h's render_cache): the maps of the frames
+ * of a temporal window, traced, loaded or saved once per run, shared by the
+ * frames of a still run (the leave-out of photon tracing, doc/design.md). */
+#include "render_scene.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define CACHE_SLOTS PHOTON_WINDOW_MAX
+
+struct render_cache {
+    int n;
+    int frame[CACHE_SLOTS];   /* the frame an entry serves */
+    int source[CACHE_SLOTS];  /* the frame its maps were traced for */
+    photon_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
+    int memo_f[64], memo_g[64], memo_next, memo_count; /* light_run() answers, a ring */
+};
+
+render_cache *render_cache_new(void) { return calloc(1, sizeof(render_cache)); }
+
+/* entry i's maps, unless an entry in [from, n) other than i shares them */
+static void drop(render_cache *c, int i, int from)
+{
+    int k;
+    for (k = from; k < c->n; k++)
+        if (k != i && c->maps[k] == c->maps[i])
+            return;
+    photon_release(c->maps[i]);
+    free(c->maps[i]);
+}
+
+void render_cache_free(render_cache *c)
+{
+    int i;
+    if (!c)
+        return;
+    for (i = 0; i < c->n; i++)
+        drop(c, i, i + 1);
+    free(c);
+}
+
+/* light_run's answer for f into *g: 1 when remembered, else 0 */
+static int memo_of(const render_cache *c, int f, int *g)
+{
+    int i;
+    for (i = 0; i < c->memo_count; i++)
+        if (c->memo_f[i] == f) {
+            *g = c->memo_g[i];
+            return 1;
+        }
+    return 0;
+}
+
+/* Runs are cut at the multiples of RENDER_LIGHT_RUN_BLOCK, so that
+ * light_run looks back at most RENDER_LIGHT_RUN_BLOCK frames whatever the
+ * segment (a segment of INT_MIN..INT_MAX frames included) and its answer
+ * depends on f and the scene alone, as a farm needs. */
+int render_run_floor(int first, int f)
+{
+    long long b = RENDER_LIGHT_RUN_BLOCK, k = (long long)f - (((long long)f % b) + b) % b;
+    return k > first ? (int)k : first;
+}
+
+/* Leave-out: the first frame g <= f from which nothing that affects light
+ * has moved up to f (within f's block, run_floor).  Frame f is then given
+ * the maps traced for g, with g's seed, so that which maps a frame gets
+ * does not depend on the frames rendered before it (a farm node renders
+ * the same bits).  Equality is bitwise, hence transitive: the walk back
+ * stops at a remembered frame.  0 with *out = g, or -1 when out of
+ * memory (a status apart from the frame: g may be any int, -1 too). */
+static int light_run(const render_scene *s, render_cache *c, int f, int *out)
+{
+    int first, g, q, lo;
+    scene_frame *a, *b;
+    *out = f;
+    if (!s->leave_out)
+        return 0;
+    if (memo_of(c, f, out))
+        return 0;
+    first = s->sc.first_frame;
+    lo = render_run_floor(first, f);
+    a = scene_frame_new(&s->sc);
+    b = scene_frame_new(&s->sc);
+    if (!a || !b) {
+        scene_frame_free(a);
+        scene_frame_free(b);
+        return -1;
+    }
+    scene_frame_set(&s->sc, a, f);
+    for (g = f; g > lo; g = q) {
+        int mg;
+        q = g - 1;
+        scene_frame_set(&s->sc, b, q);
+        if (!scene_frame_same_light(&s->sc, a, b))
+            break;
+        if (memo_of(c, q, &mg)) {
+            g = mg;
+            break;
+        }
+    }
+    scene_frame_free(a);
+    scene_frame_free(b);
+    c->memo_f[c->memo_next] = f;
+    c->memo_g[c->memo_next] = g;
+    c->memo_next = (c->memo_next + 1) % 64;
+    if (c->memo_count < 64)
+        c->memo_count++;
+    *out = g;
+    return 0;
+}
+
+/* DIR/photons_NNNN.phm, frame f's photon file */
+static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
+{
+    if (render_frame_file(out, n, dir, "photons", f, ".phm"))
+        return err_set(e, "%s: the path of frame %d's photon file is too long", dir, f);
+    return 0;
+}
+
+/* the maps of frame f: from the cache, the photon files, or traced with the
+ * scene as it stands at f */
+static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
+                              const render_options *ro, render_frame_stats *st, err_ctx *e)
+{
+    photon_maps *m = NULL;
+    int i, bad, g = f;
+    char pfile[4200];
+    for (i = 0; i < c->n; i++)
+        if (c->frame[i] == f)
+            return c->maps[i];
+    if (c->n == CACHE_SLOTS)
+        return NULL;
+    if (!(ro && ro->load_photons)) {
+        if (light_run(s, c, f, &g)) {
+            err_set(e, "out of memory");
+            return NULL;
+        }
+        for (i = 0; i < c->n; i++)
+            if (c->source[i] == g)
+                m = c->maps[i];
+    }
+    if (m) { /* nothing that affects light moved since g: its maps serve */
+        if (ro && ro->save_photons) {
+            if (photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
+                photon_save(pfile, m, f, s->ig->mode, e))
+                return NULL;
+        }
+        c->frame[c->n] = f;
+        c->source[c->n] = g;
+        c->maps[c->n++] = m;
+        return m;
+    }
+    m = calloc(1, sizeof *m);
+    if (!m) {
+        err_set(e, "out of memory");
+        return NULL;
+    }
+    if (ro && ro->load_photons) {
+        bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
+              photon_load(pfile, m, f, s->ig->mode, e);
+    } else {
+        scene_frame *fr = scene_frame_new(&s->sc);
+        if (!fr) {
+            free(m);
+            err_set(e, "out of memory");
+            return NULL;
+        }
+        scene_frame_set(&s->sc, fr, g);
+        bad = photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, g, m, e);
+        scene_frame_free(fr);
+    }
+    if (!bad && ro && ro->save_photons) {
+        bad = photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
+              photon_save(pfile, m, f, s->ig->mode, e);
+    }
+    if (bad) {
+        photon_release(m);
+        free(m);
+        return NULL;
+    }
+    st->maps_traced++;
+    st->photon_seconds += m->seconds;
+    c->frame[c->n] = f;
+    c->source[c->n] = g;
+    c->maps[c->n++] = m;
+    return m;
+}
+
+/* keep only the frames in [lo, hi], and the maps that serve lo */
+static void cache_keep(const render_scene *s, render_cache *c, int lo, int hi)
+{
+    int i, w = 0, g, kept_g = 0, known = light_run(s, c, lo, &g) == 0;
+    photon_maps *gone[CACHE_SLOTS];
+    int ngone = 0, k, in;
+    for (i = 0; i < c->n; i++) {
+        int keep = c->frame[i] >= lo && c->frame[i] <= hi;
+        if (!keep && known && c->source[i] == g && !kept_g)
+            keep = kept_g = 1; /* one entry outside is enough: they share the maps */
+        if (keep) {
+            c->frame[w] = c->frame[i];
+            c->source[w] = c->source[i];
+            c->maps[w++] = c->maps[i];
+        } else {
+            gone[ngone++] = c->maps[i];
+        }
+    }
+    c->n = w;
+    /* free what no kept entry shares, once */
+    for (i = 0; i < ngone; i++) {
+        for (in = 0, k = 0; k < c->n && !in; k++)
+            in = c->maps[k] == gone[i];
+        for (k = 0; k < i && !in; k++)
+            in = gone[k] == gone[i];
+        if (!in) {
+            photon_release(gone[i]);
+            free(gone[i]);
+        }
+    }
+}
+
+int render_cache_window(const render_scene *s, render_cache *c, int frame,
+                        const render_options *ro, photon_window *win, render_frame_stats *st,
+                        err_ctx *e)
+{
+    const photon_maps *cur;
+    int j, M, K;
+    /* --photons-only traces (and saves) this frame's maps alone: a farm's
+     * first step makes every frame's once, the second reads the windows */
+    render_window(s, frame, ro && ro->photons_only, &M, &K, &win->m, &win->k);
+    cache_keep(s, c, frame - win->m, frame + win->k);
+    for (j = -win->m; j <= win->k; j++) {
+        win->maps[j + win->m] = maps_of(s, c, frame + j, ro, st, e);
+        if (!win->maps[j + win->m]) {
+            if (!e->failed)
+                err_set(e, "a temporal window of more than %d frames", CACHE_SLOTS);
+            return -1;
+        }
+    }
+    cur = win->maps[win->m];
+    st->maps_source = frame;
+    for (j = 0; j < c->n; j++)
+        if (c->frame[j] == frame)
+            st->maps_source = c->source[j];
+    st->photons_global = (long)cur->global.n;
+    st->photons_caustic = (long)cur->caustic.n;
+    st->emitted_global = cur->emitted_global;
+    st->emitted_caustic = cur->emitted_caustic;
+    return 0;
+}

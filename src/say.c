@@ -1,0 +1,90 @@
+/* say: the driver's lines on stderr (say.h). */
+#include "say.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+
+/* the warnings past ERR_WARN_SHOWN were counted only: one closing line
+ * says how many there were (err_warn said "further warnings are not
+ * shown" at the first of them); returns rc */
+int say_told(const err_ctx *e, int rc)
+{
+    if (e->nwarn > ERR_WARN_SHOWN)
+        fprintf(stderr, "warning: %d warnings in all, of which the first %d were shown\n",
+                e->nwarn, ERR_WARN_SHOWN);
+    return rc;
+}
+
+/* the length of the valid UTF-8 sequence at s, 0 when there is none */
+static int utf8_len(const unsigned char *s)
+{
+    int n, i;
+    if (s[0] >= 0xC2 && s[0] <= 0xDF)
+        n = 2;
+    else if (s[0] >= 0xE0 && s[0] <= 0xEF)
+        n = 3;
+    else if (s[0] >= 0xF0 && s[0] <= 0xF4)
+        n = 4;
+    else
+        return 0;
+    for (i = 1; i < n; i++)
+        if (s[i] < 0x80 || s[i] > 0xBF)
+            return 0;
+    /* no overlong forms, no surrogates, nothing past U+10FFFF */
+    if ((s[0] == 0xE0 && s[1] < 0xA0) || (s[0] == 0xED && s[1] > 0x9F) ||
+        (s[0] == 0xF0 && s[1] < 0x90) || (s[0] == 0xF4 && s[1] > 0x8F))
+        return 0;
+    return n;
+}
+
+/* Messages carry names from the files (objects, materials, nodes) and
+ * paths: bytes that are not printable ASCII or valid UTF-8 (control
+ * characters, Latin-1, damage) are written as \xNN, so that no file can
+ * move the cursor, clear the terminal or break a log's encoding. */
+static void put_escaped(FILE *o, const char *text)
+{
+    const unsigned char *s = (const unsigned char *)text;
+    while (*s) {
+        int n = *s >= 0x80 ? utf8_len(s) : 0;
+        if (n) {
+            fwrite(s, 1, (size_t)n, o);
+            s += n;
+        } else {
+            if (*s < 0x20 || *s >= 0x7F)
+                fprintf(o, "\\x%02x", *s);
+            else
+                fputc(*s, o);
+            s++;
+        }
+    }
+}
+
+/* one line on stderr: lead, then the message escaped */
+void say(const char *lead, const char *msg)
+{
+    fputs(lead, stderr);
+    put_escaped(stderr, msg);
+    fputc('\n', stderr);
+}
+
+void say_error(const char *fmt, ...)
+{
+    char buf[ERR_MSG_MAX + 4200];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    say("error: ", buf);
+}
+
+void say_warning(void *user, const char *msg)
+{
+    (void)user;
+    say("warning: ", msg);
+}
+
+void say_note(void *user, const char *msg)
+{
+    (void)user;
+    say("note: ", msg);
+}

@@ -1,0 +1,342 @@
+/* The surface layer (surface.h): the modified Phong model, spawn points,
+ * shadow rays, light sampling and the specular step of the ray tree that
+ * every integrator shares (thesis sec. 1.4-1.7, 2.8-2.10). */
+#include "surface.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "mc.h"
+
+void surface_params_init(surface_params *p, const cfg_options *o)
+{
+    p->shadow_samples = o->shadow_ray_samples;
+    p->recursion = o->recursion;
+    p->cutoff = o->ray_weight_cutoff;
+}
+
+/* ---- the material model ------------------------------------------------- */
+
+mx_vec3 surface_reflect(mx_vec3 d, mx_vec3 n)
+{
+    return mx_sub(d, mx_scale3(n, 2 * mx_dot(n, d))); /* r = d - 2 (N.d) N */
+}
+
+int surface_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t)
+{
+    double ci = -mx_dot(n, d), k = 1 - eta * eta * (1 - ci * ci);
+    if (k < 0)
+        return 0; /* total internal reflection */
+    *t = mx_norm(mx_add(mx_scale3(d, eta), mx_scale3(n, eta * ci - sqrt(k))));
+    return 1;
+}
+
+mx_vec3 surface_mirror(mx_vec3 d, mx_vec3 n, mx_vec3 ngf)
+{
+    mx_vec3 r = surface_reflect(d, n);
+    /* a smoothed normal may send it into the surface: then the flat one */
+    return mx_dot(r, ngf) > 0 ? r : surface_reflect(d, ngf);
+}
+
+int surface_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3 *t)
+{
+    /* entering through the front: eta = 1 / ri; leaving: ri */
+    if (surface_refract(d, n, front ? 1.0 / ri : ri, t) && mx_dot(*t, ngf) < 0)
+        return 1;
+    *t = surface_mirror(d, n, ngf); /* total internal reflection */
+    return 0;
+}
+
+void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
+                   mx_vec3 wo, double f[3])
+{
+    /* eq. 1.4: cos(Theta') between the mirror direction of the light and
+     * the direction to the viewer */
+    mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
+    double ca = mx_dot(r, wo), spec = 0;
+    int c;
+    if (ca > 0)
+        spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
+    for (c = 0; c < 3; c++)
+        f[c] = kd[c] / MX_PI + ks[c] * spec;
+}
+
+int surface_facing(const scene_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n)
+{
+    /* shade the side the ray sees */
+    int front = mx_dot(h->ng, d) < 0;
+    *ngf = front ? h->ng : mx_scale3(h->ng, -1);
+    *n = front ? h->ns : mx_scale3(h->ns, -1);
+    return front;
+}
+
+void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_point *sp)
+{
+    sp->m = &s->mats[h->mat];
+    sp->p = h->p;
+    sp->d = d;
+    sp->wo = mx_scale3(d, -1);
+    sp->front = surface_facing(h, d, &sp->ngf, &sp->n);
+    scene_coefficients(s, h, sp->kd, sp->ks);
+    sp->ns = sp->m->ns;
+}
+
+/* ---- rays off the surface ------------------------------------------------- */
+
+int surface_cast(const surface_ctx *x, mx_vec3 org, mx_vec3 d, scene_hit *h, double bg[3],
+                 surface_counters *c)
+{
+    c->rays++;
+    if (scene_intersect(x->s, x->fr, org, d, 0, HUGE_VAL, h, &c->tests))
+        return 1;
+    scene_background(x->s, bg);
+    return 0;
+}
+
+double surface_offset(const scene_scene *s, mx_vec3 p)
+{
+    /* relative to the point's magnitude (the rounding of a hit point grows
+     * with it) and to the scene's size: scenes scaled by 1e-4 or 1e5, or
+     * moved far from the origin, keep the same clearance */
+    double m = fmax(fabs(p.x), fmax(fabs(p.y), fabs(p.z)));
+    return KD_EPS * (m + s->extent);
+}
+
+mx_vec3 surface_above(const scene_scene *s, mx_vec3 p, mx_vec3 n)
+{
+    return mx_add(p, mx_scale3(n, surface_offset(s, p)));
+}
+
+mx_vec3 surface_below(const scene_scene *s, mx_vec3 p, mx_vec3 n)
+{
+    return mx_sub(p, mx_scale3(n, surface_offset(s, p)));
+}
+
+/* ---- direct light ----------------------------------------------------------- */
+
+/* the way from p to a point y of a light: 0 when y is p or lies behind
+ * the shading or the geometric normal, else 1 with d = y - p, its squared
+ * length, the unit wi and the cosine at the shading normal */
+static int towards(mx_vec3 p, mx_vec3 y, const surface_point *sp, mx_vec3 *d, double *r2,
+                   mx_vec3 *wi, double *cosn)
+{
+    *d = mx_sub(y, p);
+    *r2 = mx_dot(*d, *d);
+    if (!(*r2 > 0))
+        return 0;
+    *wi = mx_scale3(*d, 1 / sqrt(*r2));
+    *cosn = mx_dot(sp->n, *wi);
+    /* light behind the shading normal, or behind the surface itself */
+    return !(*cosn <= 0 || mx_dot(sp->ngf, *wi) <= 0);
+}
+
+/* V(x, j) of eq. 1.6, a counted shadow ray from p to p + d: 0 when
+ * anything lies between, else 1 with the BRDF f at sp for wi */
+static int unblocked(const surface_ctx *x, mx_vec3 p, mx_vec3 d, mx_vec3 wi,
+                     const surface_point *sp, double f[3], surface_counters *c)
+{
+    c->rays++;
+    c->shadow_rays++;
+    if (scene_occluded(x->s, x->fr, p, d, 0, 1 - KD_EPS, &c->tests))
+        return 0;
+    surface_phong(sp->kd, sp->ks, sp->ns, sp->n, wi, sp->wo, f);
+    return 1;
+}
+
+static void point_lights(const surface_ctx *x, const surface_point *sp, double out[3],
+                         surface_counters *c)
+{
+    const scene_scene *s = x->s;
+    int i, k;
+    mx_vec3 p = surface_above(s, sp->p, sp->ngf);
+    for (i = 0; i < s->nlights; i++) {
+        const scene_light_state *l = &x->fr->lights[i];
+        mx_vec3 L, wi;
+        double r2, cosn, spot, f[3];
+        if (!s->lights[i].on || !towards(p, l->position, sp, &L, &r2, &wi, &cosn))
+            continue;
+        spot = scene_spot_factor(s, x->fr, i, wi);
+        if (spot <= 0 || !unblocked(x, p, L, wi, sp, f, c))
+            continue;
+        for (k = 0; k < 3; k++) /* eq. 1.4: cos(Theta) Phi / (4 pi r^2) */
+            out[k] += f[k] * cosn * l->power[k] / (4 * MX_PI * r2) * spot;
+    }
+}
+
+/* eq. 2.10 with p(x') = 1/A: (A/M) sum f_r V Le cos(theta) cos(theta') / r^2
+ * over M = shadow_samples stratified points of each area light */
+static void area_lights(const surface_ctx *x, const surface_point *sp, double out[3],
+                        surface_counters *c, rng_state *r)
+{
+    const scene_scene *s = x->s;
+    int i, j, k, m = x->p->shadow_samples;
+    mx_vec3 p = surface_above(s, sp->p, sp->ngf);
+    for (i = 0; i < s->nareas; i++) {
+        const scene_area_state *a = &x->fr->areas[i];
+        double sum[3] = {0, 0, 0};
+        if (!a->visible)
+            continue;
+        for (j = 0; j < m; j++) {
+            double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), r2, cosn, cosl, f[3];
+            mx_vec3 y, nl, d, wi;
+            mc_stratum(j, m, j1, j2, &u1, &u2);
+            scene_area_point(a, u1, u2, &y, &nl);
+            if (!towards(p, y, sp, &d, &r2, &wi, &cosn))
+                continue;
+            cosl = -mx_dot(nl, wi); /* emits from its front only */
+            if (cosl <= 0 || !unblocked(x, p, d, wi, sp, f, c))
+                continue;
+            for (k = 0; k < 3; k++)
+                sum[k] += f[k] * a->exitance[k] / MX_PI * cosn * cosl / r2;
+        }
+        for (k = 0; k < 3; k++)
+            out[k] += a->area / m * sum[k];
+    }
+}
+
+/* a uniform environment (scene_scene.env), each part of the BRDF sampled
+ * by its own shadow_samples stratified directions that nothing blocks:
+ * the diffuse part by cosine-distributed ones (p = cos / pi: each adds
+ * kd L), the glossy part by the Phong lobe (each adds ks (n+2)/(n+1)
+ * cos L, as the path tracer's lobe sample); a cosine sample alone would
+ * find a narrow highlight only by chance */
+static void environment(const surface_ctx *x, const surface_point *sp, double out[3],
+                        surface_counters *c, rng_state *r)
+{
+    int j, k, part, m = x->p->shadow_samples;
+    mx_vec3 p = surface_above(x->s, sp->p, sp->ngf), n = sp->n;
+    mx_vec3 axis = surface_reflect(mx_scale3(sp->wo, -1), n);
+    double sum[3] = {0, 0, 0}, ns = sp->ns;
+    for (part = 0; part < 2; part++) {
+        const double *k3 = part ? sp->ks : sp->kd;
+        if (!(k3[0] > 0 || k3[1] > 0 || k3[2] > 0))
+            continue;
+        for (j = 0; j < m; j++) {
+            double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), w = 1;
+            mx_vec3 wi;
+            mc_stratum(j, m, j1, j2, &u1, &u2);
+            if (part) {
+                wi = mc_phong(axis, ns, u1, u2);
+                w = mx_dot(wi, n) * (ns + 2) / (ns + 1);
+            } else {
+                wi = mc_cosine(n, u1, u2);
+            }
+            if (mx_dot(sp->ngf, wi) <= 0 || mx_dot(n, wi) <= 0)
+                continue;
+            c->rays++;
+            c->shadow_rays++;
+            if (scene_occluded(x->s, x->fr, p, wi, 0, HUGE_VAL, &c->tests))
+                continue;
+            for (k = 0; k < 3; k++)
+                sum[k] += k3[k] * w;
+        }
+    }
+    for (k = 0; k < 3; k++)
+        out[k] += x->s->env[k] * sum[k] / m;
+}
+
+void surface_direct(const surface_ctx *x, const surface_point *sp, double out[3],
+                    surface_counters *c, rng_state *r)
+{
+    point_lights(x, sp, out, c);
+    area_lights(x, sp, out, c, r);
+    if (x->s->has_env)
+        environment(x, sp, out, c, r);
+}
+
+int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1,
+                         double u2, mx_vec3 p, surface_light_sample *out)
+{
+    int lo = scene_pick_light(s, fr, u0, &out->pdf), k;
+    if (lo < 0)
+        return 0;
+    if (lo < s->nlights) {
+        const scene_light_state *l = &fr->lights[lo];
+        mx_vec3 wi = mx_norm(mx_sub(l->position, p));
+        double f = scene_spot_factor(s, fr, lo, wi);
+        out->point = 1;
+        out->x = l->position;
+        out->n = mx_v3(0, 0, 0);
+        for (k = 0; k < 3; k++)
+            out->le[k] = l->power[k] / (4 * MX_PI) * f; /* I = Phi / (4 pi) */
+        return 1;
+    }
+    {
+        const scene_area_state *a = &fr->areas[lo - s->nlights];
+        out->point = 0;
+        scene_area_point(a, u1, u2, &out->x, &out->n);
+        out->pdf /= a->area;
+        for (k = 0; k < 3; k++)
+            out->le[k] = a->exitance[k] / MX_PI; /* Lambertian: Le = M / pi */
+    }
+    return 1;
+}
+
+void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
+                        double out[3], surface_counters *c, rng_state *r)
+{
+    surface_light_sample ls;
+    double u0 = rng_uniform(r), u1 = rng_uniform(r), u2 = rng_uniform(r), r2, cosn, g, f[3];
+    mx_vec3 p = surface_above(x->s, sp->p, sp->ngf), d, wi;
+    int k;
+    if (!surface_sample_light(x->s, x->fr, u0, u1, u2, p, &ls) || !(ls.pdf > 0) ||
+        !towards(p, ls.x, sp, &d, &r2, &wi, &cosn))
+        return;
+    if (ls.point) {
+        g = cosn / r2; /* I cos / r^2 */
+    } else {
+        double cosl = -mx_dot(ls.n, wi); /* the emitter's front only */
+        if (cosl <= 0)
+            return;
+        g = cosn * cosl / r2; /* eq. 2.9 */
+    }
+    if ((ls.le[0] <= 0 && ls.le[1] <= 0 && ls.le[2] <= 0) || !unblocked(x, p, d, wi, sp, f, c))
+        return;
+    for (k = 0; k < 3; k++)
+        out[k] += beta[k] * f[k] * ls.le[k] * g / ls.pdf;
+}
+
+/* ---- the ray tree ------------------------------------------------------------- */
+
+int surface_branch(const surface_params *p, double weight, const double k[3], double *child)
+{
+    double m = fmax(k[0], fmax(k[1], k[2]));
+    *child = weight * m;
+    /* ray_weight_cutoff 0 (profile thesis): the thesis' recursion by depth alone */
+    return m > 0 && !(*child < p->cutoff);
+}
+
+void surface_specular(const surface_ctx *x, const surface_point *sp, int depth, double weight,
+                      surface_trace trace, void *user, double out[3])
+{
+    const scene_material *m = sp->m;
+    double kr[3], kt[3], L[3], w;
+    int mirror, glass, k;
+    if (depth >= x->p->recursion)
+        return;
+    memcpy(kr, m->kr, sizeof kr);
+    memcpy(kt, m->kt, sizeof kt);
+    mirror = kr[0] > 0 || kr[1] > 0 || kr[2] > 0;
+    glass = kt[0] > 0 || kt[1] > 0 || kt[2] > 0;
+    if (glass) {
+        mx_vec3 t;
+        if (surface_transmit(sp->d, sp->n, sp->ngf, sp->front, m->ri, &t)) {
+            if (surface_branch(x->p, weight, kt, &w)) {
+                trace(user, surface_below(x->s, sp->p, sp->ngf), t, depth + 1, w, L);
+                for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
+                    out[k] += kt[k] * L[k];
+            }
+        } else {
+            /* total internal reflection: the kt part is a mirror */
+            for (k = 0; k < 3; k++)
+                kr[k] += kt[k];
+            mirror = 1;
+        }
+    }
+    if (mirror && surface_branch(x->p, weight, kr, &w)) {
+        trace(user, surface_above(x->s, sp->p, sp->ngf), surface_mirror(sp->d, sp->n, sp->ngf),
+              depth + 1, w, L);
+        for (k = 0; k < 3; k++) /* eq. 1.7 */
+            out[k] += kr[k] * L[k];
+    }
+}
