@@ -91,6 +91,119 @@ static int quoted_name(const char *where, const char *s, char *dst, char **after
     return 0;
 }
 
+/* "lom <material> <R> <G> <B> <intensity>" (rest: after the keyword) into
+ * a new light of f; 0, or -1 with e set */
+static int parse_lom(tde_file *f, const char *name, const char *where, int lineno, char *rest,
+                     int *cap, err_ctx *e)
+{
+    /* the last four words are numbers, the name is all before them (or
+     * the quoted name is) */
+    char *w[4], qname[TDE_NAME_MAX], *q = NULL;
+    int k = 0, quoted = *rest == '"';
+    tde_light *l;
+    double v[4];
+    if (quoted) {
+        if (quoted_name(where, rest, qname, &w[3], e))
+            return -1;
+    } else {
+        q = rest + strlen(rest);
+        while (k < 4 && q > rest) {
+            while (q > rest && !isspace((unsigned char)q[-1]))
+                q--;
+            w[k++] = q;
+            while (q > rest && isspace((unsigned char)q[-1]))
+                q--;
+        }
+        if (k < 4 || q == rest)
+            return err_set(e, "%s: expected 'lom <material> <R> <G> <B> <intensity>'", where);
+    }
+    if (f->nlights == *cap) {
+        void *np = realloc(f->lights, sizeof *f->lights * (size_t)(*cap = *cap * 2 + 4));
+        if (!np)
+            return err_set(e, "%s: out of memory", name);
+        f->lights = np;
+    }
+    l = &f->lights[f->nlights];
+    memset(l, 0, sizeof *l);
+    if (numbers(w[3], v, 4))
+        return err_set(e, "%s: 'lom' needs numbers R G B intensity after the name", where);
+    memcpy(l->rgb, v, sizeof l->rgb);
+    l->intensity = v[3];
+    if (l->rgb[0] < 0 || l->rgb[1] < 0 || l->rgb[2] < 0 || l->intensity < 0)
+        return err_set(e, "%s: 'lom' colour and intensity must not be negative", where);
+    for (k = 0; k < 3; k++)
+        if (!(l->rgb[k] * l->intensity <= TDE_EXITANCE_MAX))
+            return err_set(e, "%s: 'lom' exitance %g x %g = %g W per unit area is beyond %g "
+                           "(pixels and photons would overflow)", where, l->rgb[k],
+                           l->intensity, l->rgb[k] * l->intensity, TDE_EXITANCE_MAX);
+    if (quoted)
+        memcpy(l->material, qname, sizeof qname);
+    else
+        copy_name(l->material, rest, (size_t)(q - rest));
+    l->quoted = quoted;
+    l->line = lineno;
+    f->nlights++;
+    return 0;
+}
+
+/* "mat <material>" into a new material block of f, *cur; 0, or -1 with e
+ * set */
+static int parse_mat(tde_file *f, const char *name, const char *where, int lineno, char *rest,
+                     int *cap, tde_material **cur, err_ctx *e)
+{
+    if (!*rest)
+        return err_set(e, "%s: 'mat' needs a material name", where);
+    if (f->nmats == *cap) {
+        void *np = realloc(f->mats, sizeof *f->mats * (size_t)(*cap = *cap * 2 + 4));
+        if (!np)
+            return err_set(e, "%s: out of memory", name);
+        f->mats = np;
+    }
+    *cur = &f->mats[f->nmats++];
+    memset(*cur, 0, sizeof **cur);
+    (*cur)->line = lineno;
+    if (*rest == '"') {
+        char *after;
+        if (quoted_name(where, rest, (*cur)->material, &after, e))
+            return -1;
+        if (*after)
+            return err_set(e, "%s: text after the quoted material name", where);
+        (*cur)->quoted = 1;
+    } else {
+        copy_name((*cur)->material, rest, strlen(rest));
+    }
+    return 0;
+}
+
+/* one of kd, ks, kt, kr, ri, ns (key) of the material block cur; 0, or
+ * -1 with e set */
+static int parse_value(tde_material *cur, const char *where, const char *key, char *rest,
+                       err_ctx *e)
+{
+    int rc;
+    if (!cur)
+        return err_set(e, "%s: '%s' outside a 'mat' block", where, key);
+    if (key[0] == 'k') {
+        double *dst = key[1] == 'd' ? cur->kd : key[1] == 's' ? cur->ks
+                      : key[1] == 't' ? cur->kt : cur->kr;
+        unsigned bit = key[1] == 'd' ? TDE_KD : key[1] == 's' ? TDE_KS
+                       : key[1] == 't' ? TDE_KT : TDE_KR;
+        rc = coefficient(where, key, rest, dst, e);
+        cur->set |= bit;
+    } else if (key[0] == 'r') {
+        rc = numbers(rest, &cur->ri, 1) || !(cur->ri > 0)
+                 ? err_set(e, "%s: 'ri' needs one refraction index > 0", where)
+                 : 0;
+        cur->set |= TDE_RI;
+    } else {
+        rc = numbers(rest, &cur->ns, 1) || cur->ns < 0
+                 ? err_set(e, "%s: 'ns' needs one Phong exponent >= 0", where)
+                 : 0;
+        cur->set |= TDE_NS;
+    }
+    return rc ? -1 : 0;
+}
+
 int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_ctx *e)
 {
     tde_file *f = calloc(1, sizeof *f);
@@ -107,9 +220,11 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
         int bad = fio_line((const unsigned char *)text, n, &pos, line, sizeof line, &col);
         lineno++;
         if (bad) {
-            tde_free(f);
-            return bad == FIO_LONG ? err_set(e, "%s:%d: line too long", name, lineno)
-                                   : err_set(e, "%s:%d: NUL byte in a text file", name, lineno);
+            if (bad == FIO_LONG)
+                err_set(e, "%s:%d: line too long", name, lineno);
+            else
+                err_set(e, "%s:%d: NUL byte in a text file", name, lineno);
+            goto fail;
         }
         snprintf(where, sizeof where, "%s:%d", name, lineno);
         if ((q = comment(line)) != NULL)
@@ -117,138 +232,27 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
         if (!(key = fio_words(line, &rest)))
             continue;
         if (!strcmp(key, "lom")) {
-            /* the last four words are numbers, the name is all before them
-             * (or the quoted name is) */
-            char *w[4], qname[TDE_NAME_MAX];
-            int k = 0, quoted = *rest == '"';
-            tde_light *l;
-            if (quoted) {
-                if (quoted_name(where, rest, qname, &w[3], e)) {
-                    tde_free(f);
-                    return -1;
-                }
-            } else {
-                q = rest + strlen(rest);
-                while (k < 4 && q > rest) {
-                    while (q > rest && !isspace((unsigned char)q[-1]))
-                        q--;
-                    w[k++] = q;
-                    while (q > rest && isspace((unsigned char)q[-1]))
-                        q--;
-                }
-                if (k < 4 || q == rest) {
-                    tde_free(f);
-                    return err_set(e, "%s: expected 'lom <material> <R> <G> <B> <intensity>'",
-                                   where);
-                }
-            }
-            if (f->nlights == caplight) {
-                void *np = realloc(f->lights, sizeof *f->lights * (size_t)(caplight = caplight * 2 + 4));
-                if (!np) {
-                    tde_free(f);
-                    return err_set(e, "%s: out of memory", name);
-                }
-                f->lights = np;
-            }
-            l = &f->lights[f->nlights];
-            memset(l, 0, sizeof *l);
-            {
-                double v[4];
-                if (numbers(w[3], v, 4)) {
-                    tde_free(f);
-                    return err_set(e, "%s: 'lom' needs numbers R G B intensity after the name",
-                                   where);
-                }
-                memcpy(l->rgb, v, sizeof l->rgb);
-                l->intensity = v[3];
-            }
-            if (l->rgb[0] < 0 || l->rgb[1] < 0 || l->rgb[2] < 0 || l->intensity < 0) {
-                tde_free(f);
-                return err_set(e, "%s: 'lom' colour and intensity must not be negative", where);
-            }
-            for (k = 0; k < 3; k++)
-                if (!(l->rgb[k] * l->intensity <= TDE_EXITANCE_MAX)) {
-                    err_set(e, "%s: 'lom' exitance %g x %g = %g W per unit area is beyond %g "
-                            "(pixels and photons would overflow)", where, l->rgb[k],
-                            l->intensity, l->rgb[k] * l->intensity, TDE_EXITANCE_MAX);
-                    tde_free(f); /* l lies in f */
-                    return -1;
-                }
-            if (quoted)
-                memcpy(l->material, qname, sizeof qname);
-            else
-                copy_name(l->material, rest, (size_t)(q - rest));
-            l->quoted = quoted;
-            l->line = lineno;
-            f->nlights++;
+            if (parse_lom(f, name, where, lineno, rest, &caplight, e))
+                goto fail;
             cur = NULL;
         } else if (!strcmp(key, "mat")) {
-            if (!*rest) {
-                tde_free(f);
-                return err_set(e, "%s: 'mat' needs a material name", where);
-            }
-            if (f->nmats == capmat) {
-                void *np = realloc(f->mats, sizeof *f->mats * (size_t)(capmat = capmat * 2 + 4));
-                if (!np) {
-                    tde_free(f);
-                    return err_set(e, "%s: out of memory", name);
-                }
-                f->mats = np;
-            }
-            cur = &f->mats[f->nmats++];
-            memset(cur, 0, sizeof *cur);
-            cur->line = lineno;
-            if (*rest == '"') {
-                char *after;
-                if (quoted_name(where, rest, cur->material, &after, e)) {
-                    tde_free(f);
-                    return -1;
-                }
-                if (*after) {
-                    tde_free(f);
-                    return err_set(e, "%s: text after the quoted material name", where);
-                }
-                cur->quoted = 1;
-            } else {
-                copy_name(cur->material, rest, strlen(rest));
-            }
+            if (parse_mat(f, name, where, lineno, rest, &capmat, &cur, e))
+                goto fail;
         } else if (!strcmp(key, "kd") || !strcmp(key, "ks") || !strcmp(key, "kt") ||
                    !strcmp(key, "kr") || !strcmp(key, "ri") || !strcmp(key, "ns")) {
-            int rc;
-            if (!cur) {
-                tde_free(f);
-                return err_set(e, "%s: '%s' outside a 'mat' block", where, key);
-            }
-            if (key[0] == 'k') {
-                double *dst = key[1] == 'd' ? cur->kd : key[1] == 's' ? cur->ks
-                              : key[1] == 't' ? cur->kt : cur->kr;
-                unsigned bit = key[1] == 'd' ? TDE_KD : key[1] == 's' ? TDE_KS
-                               : key[1] == 't' ? TDE_KT : TDE_KR;
-                rc = coefficient(where, key, rest, dst, e);
-                cur->set |= bit;
-            } else if (key[0] == 'r') {
-                rc = numbers(rest, &cur->ri, 1) || !(cur->ri > 0)
-                         ? err_set(e, "%s: 'ri' needs one refraction index > 0", where)
-                         : 0;
-                cur->set |= TDE_RI;
-            } else {
-                rc = numbers(rest, &cur->ns, 1) || cur->ns < 0
-                         ? err_set(e, "%s: 'ns' needs one Phong exponent >= 0", where)
-                         : 0;
-                cur->set |= TDE_NS;
-            }
-            if (rc) {
-                tde_free(f);
-                return -1;
-            }
+            if (parse_value(cur, where, key, rest, e))
+                goto fail;
         } else {
-            tde_free(f);
-            return err_set(e, "%s: unknown keyword '%s' (expected lom, mat, kd, ks, kt, kr, ri, ns)",
-                           where, key);
+            err_set(e, "%s: unknown keyword '%s' (expected lom, mat, kd, ks, kt, kr, ri, ns)",
+                    where, key);
+            goto fail;
         }
     }
     *out = f;
     return 0;
+fail:
+    tde_free(f);
+    return -1;
 }
 
 int tde_load(const char *path, tde_file **out, err_ctx *e)

@@ -424,6 +424,60 @@ static int ends_with(const char *s, const char *suffix)
 
 static int is_exr(const char *path) { return ends_with(path, ".exr"); }
 
+/* what fd gives until its end into *buf (malloc'd, *len bytes; *buf may
+ * be set on an error too); 0, or -1 with e set */
+static int read_all(int fd, unsigned char **buf, size_t *len, const char *hdr_path, err_ctx *e)
+{
+    size_t cap = 0;
+    for (;;) {
+        ssize_t got;
+        if (*len == cap) {
+            unsigned char *nb = cap > (1u << 30) ? NULL : realloc(*buf, cap ? cap * 2 : 1 << 16);
+            if (!nb)
+                return err_set(e, "%s: tone mapping: out of memory", hdr_path);
+            *buf = nb;
+            cap = cap ? cap * 2 : 1 << 16;
+        }
+        got = read(fd, *buf + *len, cap - *len);
+        if (got < 0 && errno == EINTR)
+            continue;
+        if (got < 0)
+            return err_set(e, "%s: tone mapping: read: %s", hdr_path, strerror(errno));
+        if (got == 0)
+            return 0;
+        *len += (size_t)got;
+    }
+}
+
+/* waits for the n programs started; 1 when one of them failed, the first
+ * failure said in e (with the first line the programs wrote to errf), or
+ * not when e has an error already; else 0 */
+static int wait_all(const pid_t *pid, int n, const char *const *progs, FILE *errf,
+                    const char *hdr_path, err_ctx *e)
+{
+    int i, failed = -1, status[4];
+    char msg[300];
+    for (i = 0; i < n; i++) {
+        status[i] = 0;
+        while (waitpid(pid[i], &status[i], 0) < 0 && errno == EINTR)
+            ;
+        if (failed < 0 && !(WIFEXITED(status[i]) && WEXITSTATUS(status[i]) == 0))
+            failed = i;
+    }
+    if (failed < 0)
+        return 0;
+    if (e->failed)
+        return 1;
+    first_line(errf, msg, sizeof msg);
+    if (WIFSIGNALED(status[failed]))
+        err_set(e, "%s: tone mapping: %s killed by signal %d%s%s", hdr_path, progs[failed],
+                WTERMSIG(status[failed]), *msg ? ": " : "", msg);
+    else
+        err_set(e, "%s: tone mapping: %s failed (status %d)%s%s", hdr_path, progs[failed],
+                WEXITSTATUS(status[failed]), *msg ? ": " : "", msg);
+    return 1;
+}
+
 int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure,
                 unsigned char **rgb8, int *w, int *h, err_ctx *e)
 {
@@ -433,13 +487,12 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
     char *av0[3], *av1[4], *av2[6], *av3[5];
     char *const *argv[4];
     const char *progs[4];
-    int fds[5], i, started = 0, rc = 0, failed = -1, status[4];
+    int fds[5], i, started = 0, rc = 0;
     pid_t pid[4];
     FILE *errf = NULL;
     int errfd = -1;
     unsigned char *buf = NULL;
-    size_t len = 0, cap = 0;
-    char msg[300];
+    size_t len = 0;
     *rgb8 = NULL;
     *w = *h = 0;
     if (!(gamma > 0) || !isfinite(gamma) || !(bias > 0) || bias > 1 || !isfinite(exposure))
@@ -507,51 +560,15 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
         }
         started++;
     }
-    for (;;) {
-        ssize_t got;
-        if (len == cap) {
-            unsigned char *nb = cap > (1u << 30) ? NULL : realloc(buf, cap ? cap * 2 : 1 << 16);
-            if (!nb) {
-                rc = err_set(e, "%s: tone mapping: out of memory", hdr_path);
-                goto done;
-            }
-            buf = nb;
-            cap = cap ? cap * 2 : 1 << 16;
-        }
-        got = read(fds[4], buf + len, cap - len);
-        if (got < 0 && errno == EINTR)
-            continue;
-        if (got < 0) {
-            rc = err_set(e, "%s: tone mapping: read: %s", hdr_path, strerror(errno));
-            goto done;
-        }
-        if (got == 0)
-            break;
-        len += (size_t)got;
-    }
+    rc = read_all(fds[4], &buf, &len, hdr_path, e);
 done:
     for (i = 0; i < 5; i++)
         if (fds[i] >= 0)
             close(fds[i]);
     if (errfd >= 0)
         close(errfd);
-    for (i = 0; i < started; i++) {
-        status[i] = 0;
-        while (waitpid(pid[i], &status[i], 0) < 0 && errno == EINTR)
-            ;
-        if (failed < 0 && !(WIFEXITED(status[i]) && WEXITSTATUS(status[i]) == 0))
-            failed = i;
-    }
-    if (rc == 0 && failed >= 0) {
-        first_line(errf, msg, sizeof msg);
-        if (WIFSIGNALED(status[failed]))
-            rc = err_set(e, "%s: tone mapping: %s killed by signal %d%s%s", hdr_path,
-                         progs[failed], WTERMSIG(status[failed]), *msg ? ": " : "", msg);
-        else
-            rc = err_set(e, "%s: tone mapping: %s failed (status %d)%s%s", hdr_path,
-                         progs[failed], WEXITSTATUS(status[failed]), *msg ? ": " : "",
-                         msg);
-    }
+    if (wait_all(pid, started, progs, errf, hdr_path, e) && rc == 0)
+        rc = -1;
     if (rc == 0 && parse_ppm(buf, len, rgb8, w, h) != 0)
         rc = err_set(e, "%s: tone mapping: pfsoutppm wrote no valid PPM image", hdr_path);
     if (errf)
@@ -807,6 +824,88 @@ static int frame_failed(err_ctx *e, const err_ctx *fe)
     return 1;
 }
 
+/* tm_dir's parameters in range, and pfstools there when asked for; 0,
+ * or -1 with e set */
+static int check_params(const char *dir, const tm_params *p, err_ctx *e)
+{
+    if (p->mode != TM_AUTO && p->mode != TM_BUILTIN && p->mode != TM_PFSTOOLS)
+        return err_set(e, "%s: tone mapping: unknown mode %d (0 auto, 1 built-in, 2 pfstools)",
+                       dir, p->mode);
+    if (!(p->gamma > 0) || !isfinite(p->gamma))
+        return err_set(e, "%s: tone mapping: gamma %g must be positive", dir, p->gamma);
+    if (!(p->bias > 0) || p->bias > 1 || !isfinite(p->exposure) || !(p->percentile > 0) ||
+        p->percentile > 100)
+        return err_set(e, "%s: tone mapping: bias %g, exposure %g or percentile %g out of range",
+                       dir, p->bias, p->exposure, p->percentile);
+    if (p->linear && p->mode == TM_PFSTOOLS)
+        return err_set(e, "%s: tone mapping: pfstools maps with Drago's operator only (set "
+                       "tone_operator drago03, or tone_mapper builtin)", dir);
+    if (p->mode == TM_PFSTOOLS && !tm_pfstools_available())
+        return err_set(e, "%s: tone mapping: pfstools requested but not found on PATH (needs "
+                       "pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm)",
+                       dir);
+    return 0;
+}
+
+/* frame im (file in) to 8 bits by the built-in operators into *rgb8
+ * (malloc'd): with a curve per frame its statistics (or white) first,
+ * else the sequence's *white or *lwa, *lwmax; 0, or -1 with fe set */
+static int map_builtin(const char *dir, const char *in, const img_rgb *im, const tm_params *p,
+                       bg_cache *bgc, tm_stats *st, double *white, float *lwa, float *lwmax,
+                       unsigned char **rgb8, err_ctx *fe)
+{
+    int rc = 0;
+    if (p->per_frame && p->linear) {
+        rc = frame_white(dir, in, im, p, bgc, white, fe);
+    } else if (p->per_frame) {
+        tm_stats_clear(st);
+        rc = frame_stats(dir, in, im, p, bgc, st, fe);
+        tm_stats_adapt(st, p->percentile, lwa, lwmax);
+    }
+    if (rc == 0) {
+        *rgb8 = malloc((size_t)im->w * (size_t)im->h * 3);
+        if (*rgb8 && p->linear && !(*white > 0))
+            memset(*rgb8, 0, (size_t)im->w * (size_t)im->h * 3); /* all black */
+        else if (!*rgb8 || (p->linear ? tm_map_linear(im, *white, p, *rgb8)
+                                      : tm_map(im, *lwa, *lwmax, p, *rgb8)) != 0)
+            rc = err_set(fe, "%s: tone mapping: out of memory", in);
+    }
+    return rc;
+}
+
+/* the first pass of one curve for the sequence: every frame's statistics
+ * into st, or (the linear operator) its white into whites[*nwhite]; the
+ * frames that failed marked in bad and said in e (the first; the others
+ * counted); 1 when one failed */
+static int sequence_stats(const char *dir, char **names, size_t n, const tm_params *p,
+                          bg_cache *bgc, tm_stats *st, double *whites, size_t *nwhite, char *bad,
+                          err_ctx *e)
+{
+    size_t i;
+    int failed = 0;
+    err_ctx spare;
+    for (i = 0; i < n; i++) {
+        char *in = frame_name(dir, names[i], NULL);
+        img_rgb im;
+        err_ctx *fe = failed ? &spare : e;
+        if (!in) {
+            failed = err_set(e, "%s: out of memory", dir);
+            break;
+        }
+        err_init(&spare, NULL, NULL);
+        memset(&im, 0, sizeof im);
+        if (read_frame(in, &im, fe) != 0 ||
+            (p->linear ? frame_white(dir, in, &im, p, bgc, &whites[*nwhite], fe)
+                       : frame_stats(dir, in, &im, p, bgc, st, fe)) != 0)
+            failed = bad[i] = frame_failed(e, fe);
+        else if (p->linear && whites[*nwhite] > 0)
+            (*nwhite)++;
+        img_free(&im);
+        free(in);
+    }
+    return failed;
+}
+
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
 {
     char **names;
@@ -822,24 +921,10 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     size_t nwhite = 0;
     memset(&sh, 0, sizeof sh);
     memset(&bgc, 0, sizeof bgc);
-    if (p->mode != TM_AUTO && p->mode != TM_BUILTIN && p->mode != TM_PFSTOOLS)
-        return err_set(e, "%s: tone mapping: unknown mode %d (0 auto, 1 built-in, 2 pfstools)",
-                       dir, p->mode);
-    if (!(p->gamma > 0) || !isfinite(p->gamma))
-        return err_set(e, "%s: tone mapping: gamma %g must be positive", dir, p->gamma);
-    if (!(p->bias > 0) || p->bias > 1 || !isfinite(p->exposure) || !(p->percentile > 0) ||
-        p->percentile > 100)
-        return err_set(e, "%s: tone mapping: bias %g, exposure %g or percentile %g out of range",
-                       dir, p->bias, p->exposure, p->percentile);
-    if (p->linear && p->mode == TM_PFSTOOLS)
-        return err_set(e, "%s: tone mapping: pfstools maps with Drago's operator only (set "
-                       "tone_operator drago03, or tone_mapper builtin)", dir);
+    if (check_params(dir, p, e))
+        return -1;
     use_pfs = !p->linear &&
               (p->mode == TM_PFSTOOLS || (p->mode == TM_AUTO && tm_pfstools_available()));
-    if (p->mode == TM_PFSTOOLS && !tm_pfstools_available())
-        return err_set(e, "%s: tone mapping: pfstools requested but not found on PATH (needs "
-                       "pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm)",
-                       dir);
     if (list_hdr(dir, &names, &n, e) != 0)
         return -1;
     st = tm_stats_new();
@@ -860,25 +945,8 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     }
     /* one curve for the sequence: a first pass for the statistics (the
      * linear operator: every frame's white, then their median) */
-    for (i = 0; !use_pfs && !p->per_frame && i < n; i++) {
-        char *in = frame_name(dir, names[i], NULL);
-        img_rgb im;
-        err_ctx *fe = failed ? &spare : e;
-        if (!in) {
-            failed = err_set(e, "%s: out of memory", dir);
-            break;
-        }
-        err_init(&spare, NULL, NULL);
-        memset(&im, 0, sizeof im);
-        if (read_frame(in, &im, fe) != 0 ||
-            (p->linear ? frame_white(dir, in, &im, p, &bgc, &whites[nwhite], fe)
-                       : frame_stats(dir, in, &im, p, &bgc, st, fe)) != 0)
-            failed = bad[i] = frame_failed(e, fe);
-        else if (p->linear && whites[nwhite] > 0)
-            nwhite++;
-        img_free(&im);
-        free(in);
-    }
+    if (!use_pfs && !p->per_frame)
+        failed = sequence_stats(dir, names, n, p, &bgc, st, whites, &nwhite, bad, e);
     if (!use_pfs && !p->per_frame && !p->linear)
         tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
     if (p->linear && nwhite > 0) {
@@ -910,24 +978,9 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                     rc = err_set(fe, "%s: tone mapping: pfstools gave %d x %d, not %d x %d", in,
                                  w, h, im.w, im.h);
             } else {
-                rc = 0;
-                if (p->per_frame && p->linear) {
-                    rc = frame_white(dir, in, &im, p, &bgc, &white, fe);
-                } else if (p->per_frame) {
-                    tm_stats_clear(st);
-                    rc = frame_stats(dir, in, &im, p, &bgc, st, fe);
-                    tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
-                }
+                rc = map_builtin(dir, in, &im, p, &bgc, st, &white, &lwa, &lwmax, &rgb8, fe);
                 w = im.w;
                 h = im.h;
-                if (rc == 0) {
-                    rgb8 = malloc((size_t)im.w * (size_t)im.h * 3);
-                    if (rgb8 && p->linear && !(white > 0))
-                        memset(rgb8, 0, (size_t)im.w * (size_t)im.h * 3); /* all black */
-                    else if (!rgb8 || (p->linear ? tm_map_linear(&im, white, p, rgb8)
-                                                 : tm_map(&im, lwa, lwmax, p, rgb8)) != 0)
-                        rc = err_set(fe, "%s: tone mapping: out of memory", in);
-                }
             }
             if (rc == 0)
                 rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, fe);
