@@ -42,7 +42,7 @@ int fio_regular(const char *path, int missing_ok, err_ctx *e)
 int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, err_ctx *e)
 {
     struct stat st;
-    unsigned char *b;
+    unsigned char *b = NULL;
     size_t got = 0, size;
     int fd;
     *buf = NULL;
@@ -55,35 +55,35 @@ int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, e
         return err_set(e, "%s: cannot open: %s", path, strerror(errno));
     }
     if (fstat(fd, &st) != 0) {
-        int err = errno;
-        close(fd);
-        return err_set(e, "%s: cannot read: %s", path, strerror(err));
+        err_set(e, "%s: cannot read: %s", path, strerror(errno));
+        goto fail;
     }
     if (!S_ISREG(st.st_mode)) {
-        close(fd);
-        return not_regular(path, st.st_mode, e);
+        not_regular(path, st.st_mode, e);
+        goto fail;
     }
     if ((unsigned long long)st.st_size >= (size_t)-1) {
-        close(fd);
-        return err_set(e, "%s: too large to read (%lld bytes)", path, (long long)st.st_size);
+        err_set(e, "%s: too large to read (%lld bytes)", path, (long long)st.st_size);
+        goto fail;
     }
     size = (size_t)st.st_size;
     b = malloc(size + 1);
     if (!b) {
-        close(fd);
-        return err_set(e, "%s: out of memory for its %zu bytes", path, size);
+        err_set(e, "%s: out of memory for its %zu bytes", path, size);
+        goto fail;
     }
     while (got < size) {
         ssize_t r = read(fd, b + got, size - got);
         if (r < 0 && errno == EINTR)
             continue;
-        if (r <= 0) {
-            int err = r < 0 ? errno : 0;
-            free(b);
-            close(fd);
-            return err ? err_set(e, "%s: read error: %s", path, strerror(err))
-                       : err_set(e, "%s: the file shrank while being read (%zu of %zu bytes)",
-                                 path, got, size);
+        if (r < 0) {
+            err_set(e, "%s: read error: %s", path, strerror(errno));
+            goto fail;
+        }
+        if (r == 0) {
+            err_set(e, "%s: the file shrank while being read (%zu of %zu bytes)", path, got,
+                    size);
+            goto fail;
         }
         got += (size_t)r;
     }
@@ -92,6 +92,10 @@ int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, e
     *buf = b;
     *n = size;
     return 0;
+fail:
+    free(b);
+    close(fd);
+    return -1;
 }
 
 int fio_line(const unsigned char *d, size_t n, size_t *pos, char *line, size_t cap, size_t *col)

@@ -493,12 +493,101 @@ static long parse_header(const char *path, const unsigned char *d, size_t n, int
     return bad_at(e, path, pos, "bad image size line '%.60s' (expected '-Y H +X W')", line);
 }
 
+/* the run-length encoded channels of scanline y (new-style: 2 2 len
+ * and each channel by its runs) at d[*pos] into row; 0, or -1 with the
+ * error said */
+static int rle_line(const char *path, const unsigned char *d, size_t n, size_t *pos, int y,
+                    int w, int h, unsigned char *row, err_ctx *e)
+{
+    int len = d[*pos + 2] << 8 | d[*pos + 3], ch, x;
+    if (len != w) {
+        bad_at(e, path, *pos, "scanline %d: its header says %d pixels, the width is %d", y, len,
+               w);
+        return -1;
+    }
+    *pos += 4;
+    for (ch = 0; ch < 4; ch++) {
+        x = 0;
+        while (x < w) {
+            size_t at = *pos;
+            int code, cnt;
+            if (*pos >= n)
+                goto truncated;
+            code = d[(*pos)++];
+            if (code > 128) {
+                cnt = code - 128;
+                if (*pos >= n)
+                    goto truncated;
+                if (x + cnt > w) {
+                    bad_at(e, path, at, "scanline %d: run of %d overflows the width %d", y, cnt,
+                           w);
+                    return -1;
+                }
+                while (cnt--)
+                    row[4 * x++ + ch] = d[*pos];
+                (*pos)++;
+            } else {
+                cnt = code;
+                if (x + cnt > w) {
+                    bad_at(e, path, at, "scanline %d: %d literal bytes overflow the width %d", y,
+                           cnt, w);
+                    return -1;
+                }
+                if (n - *pos < (size_t)cnt)
+                    goto truncated;
+                while (cnt--)
+                    row[4 * x++ + ch] = d[(*pos)++];
+            }
+        }
+    }
+    return 0;
+truncated:
+    bad_at(e, path, n, "truncated in scanline %d of %d", y, h);
+    return -1;
+}
+
+/* flat scanline y, with Radiance's old-style runs: (1,1,1,n) repeats the
+ * previous pixel n times, consecutive ones n << 8, n << 16; 0, or -1 with
+ * the error said */
+static int flat_line(const char *path, const unsigned char *d, size_t n, size_t *pos, int y,
+                     int w, int h, unsigned char *row, err_ctx *e)
+{
+    int shift = 0, x = 0;
+    while (x < w) {
+        if (n - *pos < 4) {
+            bad_at(e, path, n, "truncated in scanline %d of %d", y, h);
+            return -1;
+        }
+        if (d[*pos] == 1 && d[*pos + 1] == 1 && d[*pos + 2] == 1) {
+            long cnt = (long)d[*pos + 3] << shift;
+            if (x == 0) {
+                bad_at(e, path, *pos, "scanline %d: run with no pixel before it", y);
+                return -1;
+            }
+            if (shift > 16 || cnt > (long)(w - x)) {
+                bad_at(e, path, *pos, "scanline %d: run of %ld overflows the width %d", y, cnt,
+                       w);
+                return -1;
+            }
+            for (; cnt > 0; cnt--, x++)
+                memcpy(row + 4 * x, row + 4 * (x - 1), 4);
+            shift += 8;
+        } else {
+            memcpy(row + 4 * x, d + *pos, 4);
+            x++;
+            shift = 0;
+        }
+        *pos += 4;
+    }
+    return 0;
+}
+
 static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
 {
     unsigned char *d, *row = NULL;
     size_t n, pos;
     long start;
-    int w = 0, h = 0, x, y, ch;
+    int w = 0, h = 0, x, y;
     double exposure;
     out->w = out->h = 0;
     out->px = NULL;
@@ -524,89 +613,16 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
     }
     for (y = 0; y < h; y++) {
         float *px = out->px + (size_t)y * (size_t)w * 3;
-        if (w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
-            !(d[pos + 2] & 0x80)) {
-            /* new-style: 2 2 len, then each channel run-length encoded */
-            int len = d[pos + 2] << 8 | d[pos + 3];
-            if (len != w) {
-                bad_at(e, path, pos, "scanline %d: its header says %d pixels, the width is %d",
-                       y, len, w);
-                goto fail;
-            }
-            pos += 4;
-            for (ch = 0; ch < 4; ch++) {
-                x = 0;
-                while (x < w) {
-                    size_t at = pos;
-                    int code, cnt;
-                    if (pos >= n)
-                        goto truncated;
-                    code = d[pos++];
-                    if (code > 128) {
-                        cnt = code - 128;
-                        if (pos >= n)
-                            goto truncated;
-                        if (x + cnt > w) {
-                            bad_at(e, path, at, "scanline %d: run of %d overflows the width %d",
-                                   y, cnt, w);
-                            goto fail;
-                        }
-                        while (cnt--)
-                            row[4 * x++ + ch] = d[pos];
-                        pos++;
-                    } else {
-                        cnt = code;
-                        if (x + cnt > w) {
-                            bad_at(e, path, at,
-                                   "scanline %d: %d literal bytes overflow the width %d", y, cnt,
-                                   w);
-                            goto fail;
-                        }
-                        if (n - pos < (size_t)cnt)
-                            goto truncated;
-                        while (cnt--)
-                            row[4 * x++ + ch] = d[pos++];
-                    }
-                }
-            }
-        } else {
-            /* flat, with Radiance's old-style runs: (1,1,1,n) repeats the
-             * previous pixel n times, consecutive ones n << 8, n << 16 */
-            int shift = 0;
-            x = 0;
-            while (x < w) {
-                if (n - pos < 4)
-                    goto truncated;
-                if (d[pos] == 1 && d[pos + 1] == 1 && d[pos + 2] == 1) {
-                    long cnt = (long)d[pos + 3] << shift;
-                    if (x == 0) {
-                        bad_at(e, path, pos, "scanline %d: run with no pixel before it", y);
-                        goto fail;
-                    }
-                    if (shift > 16 || cnt > (long)(w - x)) {
-                        bad_at(e, path, pos, "scanline %d: run of %ld overflows the width %d", y,
-                               cnt, w);
-                        goto fail;
-                    }
-                    for (; cnt > 0; cnt--, x++)
-                        memcpy(row + 4 * x, row + 4 * (x - 1), 4);
-                    shift += 8;
-                } else {
-                    memcpy(row + 4 * x, d + pos, 4);
-                    x++;
-                    shift = 0;
-                }
-                pos += 4;
-            }
-        }
+        int rle = w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
+                  !(d[pos + 2] & 0x80);
+        if ((rle ? rle_line : flat_line)(path, d, n, &pos, y, w, h, row, e))
+            goto fail;
         for (x = 0; x < w; x++)
             rgbe_dec(row + 4 * x, exposure, centred, px + 3 * x);
     }
     free(row);
     free(d);
     return 0;
-truncated:
-    bad_at(e, path, n, "truncated in scanline %d of %d", y, h);
 fail:
     free(row);
     free(d);
@@ -893,22 +909,22 @@ int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
     return img_write_exr_meta(path, im, NULL, e);
 }
 
-int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
+/* im with meta's attributes encoded as OpenEXR into sink (memory); 0, or
+ * -1 with e set (sink->data is the caller's to free either way) */
+static int exr_encode(const char *path, const img_rgb *im, const img_meta *meta, exr_sink *sink,
+                      err_ctx *e)
 {
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     exr_context_t f = NULL;
-    exr_sink sink;
     exr_encode_pipeline_t enc;
     exr_chunk_info_t ci;
     exr_result_t rv;
     int part, y, first = 1, c;
     int32_t lines;
-    afile af;
     float *clamped;
     size_t i;
-    memset(&sink, 0, sizeof sink);
     memset(&enc, 0, sizeof enc);
-    init.user_data = &sink;
+    init.user_data = sink;
     init.write_fn = sink_write;
     init.error_handler_fn = exr_quiet;
     rv = exr_start_write(&f, path, EXR_WRITE_FILE_DIRECTLY, &init);
@@ -937,7 +953,6 @@ int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta
     clamped = malloc(sizeof *clamped * (size_t)im->w * im->h * 3);
     if (!clamped) {
         exr_finish(&f);
-        free(sink.data);
         return err_set(e, "%s: write: out of memory", path);
     }
     for (i = 0; i < (size_t)im->w * im->h * 3; i++)
@@ -969,27 +984,33 @@ int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta
     free(clamped);
     if (rv != EXR_ERR_SUCCESS) {
         exr_finish(&f);
-        free(sink.data);
         return exr_fail(e, path, "write", rv);
     }
     rv = exr_finish(&f);
-    if (rv != EXR_ERR_SUCCESS || sink.failed) {
-        free(sink.data);
-        return sink.failed ? err_set(e, "%s: write: out of memory", path)
-                           : exr_fail(e, path, "write", rv);
-    }
-    if (af_open(&af, path, e)) {
-        free(sink.data);
-        return -1;
-    }
+    if (rv != EXR_ERR_SUCCESS || sink->failed)
+        return sink->failed ? err_set(e, "%s: write: out of memory", path)
+                            : exr_fail(e, path, "write", rv);
+    return 0;
+}
+
+int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
+{
+    exr_sink sink;
+    afile af;
+    int rc = -1;
+    memset(&sink, 0, sizeof sink);
+    if (exr_encode(path, im, meta, &sink, e) || af_open(&af, path, e))
+        goto out;
     if (fwrite(sink.data, 1, sink.size, af.fp) != sink.size) {
         int err = errno;
         af_abort(&af);
-        free(sink.data);
-        return err_set(e, "%s: write: %s", path, strerror(err));
+        err_set(e, "%s: write: %s", path, strerror(err));
+        goto out;
     }
+    rc = af_commit(&af, path, e);
+out:
     free(sink.data);
-    return af_commit(&af, path, e);
+    return rc;
 }
 
 int img_read_exr(const char *path, img_rgb *out, err_ctx *e)

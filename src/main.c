@@ -710,7 +710,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     size_t made = 0;
     unsigned char *rgb8;
     img_sheet sh;
-    render_preview *p;
+    render_preview *p = NULL;
     double t0 = wall();
     memset(&sh, 0, sizeof sh);
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
@@ -725,15 +725,15 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
         return 1;
     }
     if (out_dir("preview directory", dir, &made)) {
-        free(rgb8);
-        return 1;
+        made = 0; /* out_dir undid what it could */
+        rc = 1;
+        goto done;
     }
     p = render_preview_open(s, e);
     if (!p) {
         say("error: ", e->msg);
-        undo_dirs(dir, made);
-        free(rgb8);
-        return 1;
+        rc = 1;
+        goto done;
     }
     {
         /* too many frames for one sheet: the frames all the same */
@@ -772,6 +772,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
         fprintf(stderr, "interrupted: preview stopped\n");
         rc = 128 + interrupted;
     }
+done:
     if (rc)
         undo_dirs(dir, made);
     img_sheet_free(&sh);

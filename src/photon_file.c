@@ -157,7 +157,6 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
 {
     unsigned char *d;
     size_t size, pos = 24;
-    int rc;
     memset(maps, 0, sizeof *maps);
     pm_init(&maps->global);
     pm_init(&maps->caustic);
@@ -165,36 +164,36 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
     if (fio_read(path, 0, &d, &size, e))
         return -1;
     if (size < 24 || memcmp(d, "R3DSPHM1", 8) || get_u32(d + 8) != 1 || get_u32(d + 20) != 3) {
-        free(d);
-        return err_set(e, "%s: byte 0: not a photon map file of this renderer (version 1)", path);
+        err_set(e, "%s: byte 0: not a photon map file of this renderer (version 1)", path);
+        goto fail;
     }
     if (get_u32(d + 16) != (uint32_t)mode) {
-        rc = err_set(e, "%s: byte 16: the maps were traced for %s %s, not %s", path, CFG_MODE,
-                     cfg_enum_name(CFG_MODE, (int)get_u32(d + 16)), cfg_enum_name(CFG_MODE, mode));
-        free(d);
-        return rc;
+        err_set(e, "%s: byte 16: the maps were traced for %s %s, not %s", path, CFG_MODE,
+                cfg_enum_name(CFG_MODE, (int)get_u32(d + 16)), cfg_enum_name(CFG_MODE, mode));
+        goto fail;
     }
     if ((int32_t)get_u32(d + 12) != frame) {
         /* a file renamed or copied to another frame's name: its light is
          * another frame's, and the frame rendered from it would be wrong
          * without a word */
-        rc = err_set(e, "%s: byte 12: the maps were traced for frame %d, not %d", path,
-                     (int)(int32_t)get_u32(d + 12), frame);
-        free(d);
-        return rc;
+        err_set(e, "%s: byte 12: the maps were traced for frame %d, not %d", path,
+                (int)(int32_t)get_u32(d + 12), frame);
+        goto fail;
     }
-    rc = read_map(d, size, &pos, &maps->global, 0, &maps->emitted_global, path, e) ||
-         read_map(d, size, &pos, &maps->caustic, 1, &maps->emitted_caustic, path, e) ||
-         read_map(d, size, &pos, &maps->irradiance, 2, NULL, path, e);
-    if (!rc && pos != size)
-        rc = err_set(e, "%s: byte %zu: %zu bytes after the last map", path, pos,
-                     size - pos);
+    if (read_map(d, size, &pos, &maps->global, 0, &maps->emitted_global, path, e) ||
+        read_map(d, size, &pos, &maps->caustic, 1, &maps->emitted_caustic, path, e) ||
+        read_map(d, size, &pos, &maps->irradiance, 2, NULL, path, e))
+        goto fail;
+    if (pos != size) {
+        err_set(e, "%s: byte %zu: %zu bytes after the last map", path, pos, size - pos);
+        goto fail;
+    }
     free(d);
-    if (rc) {
-        photon_release(maps);
-        return -1;
-    }
     maps->has_caustic = maps->caustic.n > 0;
     maps->has_irradiance = maps->irradiance.n > 0;
     return 0;
+fail:
+    free(d); /* photon_release frees what the maps hold (nothing yet, or what was read) */
+    photon_release(maps);
+    return -1;
 }

@@ -160,17 +160,17 @@ render_preview *render_preview_open(const render_scene *s, err_ctx *e)
     p->s = s;
     p->fr = scene_frame_new(&s->sc);
     if (!p->fr) {
-        free(p);
         err_set(e, "out of memory");
-        return NULL;
+        goto fail;
     }
     p->pv = preview_open(&s->sc, s->res_x, s->res_y, e);
-    if (!p->pv) {
-        scene_frame_free(p->fr);
-        free(p);
-        return NULL;
-    }
+    if (!p->pv)
+        goto fail;
     return p;
+fail:
+    scene_frame_free(p->fr);
+    free(p);
+    return NULL;
 }
 
 int render_preview_frame(render_preview *p, int frame, unsigned char *rgb8, err_ctx *e)

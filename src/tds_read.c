@@ -1161,10 +1161,72 @@ static int find_name(const name_ref *ix, int n, const char *name)
     return lo < n && !strcmp(ix[lo].name, name) ? ix[lo].index : TDS_NONE;
 }
 
+/* what keyframer node nd drives: its mesh (the first node of a mesh is
+ * its primary), camera or light, by name */
+static void link_node(rdr *r, tds_node *nd, const name_ref *imesh, const name_ref *icam,
+                      const name_ref *ilight, char *has_primary)
+{
+    const tds_file *f = r->f;
+    switch (nd->type) {
+    case TDS_NODE_OBJECT:
+        if (strcmp(nd->name, "$$$DUMMY") != 0) {
+            nd->mesh = find_name(imesh, f->nmeshes, nd->name);
+            if (nd->mesh != TDS_NONE) {
+                nd->primary = !has_primary[nd->mesh];
+                has_primary[nd->mesh] = 1;
+            } else {
+                err_warn(r->e, "%s: keyframer node '%s' names no mesh; it only carries its "
+                         "children", r->name, nd->name);
+            }
+        }
+        break;
+    case TDS_NODE_CAMERA:
+    case TDS_NODE_TARGET:
+        nd->camera = find_name(icam, f->ncameras, nd->name);
+        break;
+    case TDS_NODE_LIGHT:
+    case TDS_NODE_SPOT:
+    case TDS_NODE_LIGHT_TARGET:
+        nd->light = find_name(ilight, f->nlights, nd->name);
+        break;
+    default:
+        break;
+    }
+}
+
+/* the nodes' evaluation order into f->order, parents first, in O(n): walk
+ * up from each node to a placed node or a root, then place the path top
+ * down.  Meeting the path itself is a cycle (lib3ds loops forever on one):
+ * it is cut where it closes, with a warning.  state (n, zeroed): 0 new, 1
+ * on the path, 2 placed; path: n ints */
+static void order_nodes(rdr *r, char *state, int *path)
+{
+    tds_file *f = r->f;
+    int i, n = f->nnodes, done = 0;
+    for (i = 0; i < n; i++) {
+        int len = 0, a = i;
+        while (a != TDS_NONE && state[a] == 0) {
+            state[a] = 1;
+            path[len++] = a;
+            if (f->nodes[a].parent != TDS_NONE && state[f->nodes[a].parent] == 1) {
+                err_warn(r->e, "%s: keyframer node '%s' is its own ancestor; treated as a root",
+                         r->name, f->nodes[a].name);
+                f->nodes[a].parent = TDS_NONE;
+            }
+            a = f->nodes[a].parent;
+        }
+        while (len > 0) {
+            int b = path[--len];
+            state[b] = 2;
+            f->order[done++] = b;
+        }
+    }
+}
+
 static int link_scene(rdr *r)
 {
     tds_file *f = r->f;
-    int i, n = f->nnodes, done = 0, rc = 0;
+    int i, n = f->nnodes, rc = 0;
     char *state = NULL, *has_primary = NULL;
     int *by_id = NULL, *gmat = NULL, *path = NULL;
     name_ref *imat = name_index(r, f->materials, f->nmaterials, sizeof *f->materials);
@@ -1203,31 +1265,7 @@ static int link_scene(rdr *r)
         by_id[f->nodes[i].id & 0xFFFF] = i;
     for (i = 0; i < n; i++) {
         tds_node *nd = &f->nodes[i];
-        switch (nd->type) {
-        case TDS_NODE_OBJECT:
-            if (strcmp(nd->name, "$$$DUMMY") != 0) {
-                nd->mesh = find_name(imesh, f->nmeshes, nd->name);
-                if (nd->mesh != TDS_NONE) {
-                    nd->primary = !has_primary[nd->mesh];
-                    has_primary[nd->mesh] = 1;
-                } else {
-                    err_warn(r->e, "%s: keyframer node '%s' names no mesh; it only carries its "
-                             "children", r->name, nd->name);
-                }
-            }
-            break;
-        case TDS_NODE_CAMERA:
-        case TDS_NODE_TARGET:
-            nd->camera = find_name(icam, f->ncameras, nd->name);
-            break;
-        case TDS_NODE_LIGHT:
-        case TDS_NODE_SPOT:
-        case TDS_NODE_LIGHT_TARGET:
-            nd->light = find_name(ilight, f->nlights, nd->name);
-            break;
-        default:
-            break;
-        }
+        link_node(r, nd, imesh, icam, ilight, has_primary);
         if (nd->parent_id >= 0 && nd->parent_id == nd->id) {
             err_warn(r->e, "%s: keyframer node '%s' is its own parent; treated as a root",
                      r->name, nd->name);
@@ -1240,28 +1278,7 @@ static int link_scene(rdr *r)
                          "treated as a root", r->name, nd->name, nd->parent_id);
         }
     }
-    /* evaluation order, parents first, in O(n): walk up from each node to
-     * a placed node or a root, then place the path top down.  Meeting the
-     * path itself is a cycle (lib3ds loops forever on one): it is cut
-     * where it closes, with a warning.  state: 0 new, 1 on the path, 2 placed */
-    for (i = 0; i < n; i++) {
-        int len = 0, a = i;
-        while (a != TDS_NONE && state[a] == 0) {
-            state[a] = 1;
-            path[len++] = a;
-            if (f->nodes[a].parent != TDS_NONE && state[f->nodes[a].parent] == 1) {
-                err_warn(r->e, "%s: keyframer node '%s' is its own ancestor; treated as a root",
-                         r->name, f->nodes[a].name);
-                f->nodes[a].parent = TDS_NONE;
-            }
-            a = f->nodes[a].parent;
-        }
-        while (len > 0) {
-            int b = path[--len];
-            state[b] = 2;
-            f->order[done++] = b;
-        }
-    }
+    order_nodes(r, state, path);
     /* which nodes hang below a camera (their frames are settled after the
      * cameras' in tds_eval) */
     for (i = 0; i < n; i++) {
