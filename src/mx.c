@@ -2,33 +2,6 @@
 
 #include <math.h>
 
-mx_vec3 mx_v3(double x, double y, double z)
-{
-    mx_vec3 v;
-    v.x = x;
-    v.y = y;
-    v.z = z;
-    return v;
-}
-
-mx_vec3 mx_add(mx_vec3 a, mx_vec3 b) { return mx_v3(a.x + b.x, a.y + b.y, a.z + b.z); }
-mx_vec3 mx_sub(mx_vec3 a, mx_vec3 b) { return mx_v3(a.x - b.x, a.y - b.y, a.z - b.z); }
-mx_vec3 mx_scale3(mx_vec3 a, double s) { return mx_v3(a.x * s, a.y * s, a.z * s); }
-double mx_dot(mx_vec3 a, mx_vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-
-mx_vec3 mx_cross(mx_vec3 a, mx_vec3 b)
-{
-    return mx_v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
-}
-
-double mx_len(mx_vec3 a) { return sqrt(mx_dot(a, a)); }
-
-mx_vec3 mx_norm(mx_vec3 a)
-{
-    double l = mx_len(a);
-    return l > 0 ? mx_scale3(a, 1.0 / l) : mx_v3(0, 0, 0);
-}
-
 mx_mat4 mx_identity(void)
 {
     mx_mat4 r;
@@ -128,20 +101,6 @@ int mx_inverse(mx_mat4 a, mx_mat4 *out)
         r.m[i][3] = -(r.m[i][0] * m[0][3] + r.m[i][1] * m[1][3] + r.m[i][2] * m[2][3]);
     *out = r;
     return 1;
-}
-
-mx_vec3 mx_point(mx_mat4 a, mx_vec3 p)
-{
-    return mx_v3(a.m[0][0] * p.x + a.m[0][1] * p.y + a.m[0][2] * p.z + a.m[0][3],
-                 a.m[1][0] * p.x + a.m[1][1] * p.y + a.m[1][2] * p.z + a.m[1][3],
-                 a.m[2][0] * p.x + a.m[2][1] * p.y + a.m[2][2] * p.z + a.m[2][3]);
-}
-
-mx_vec3 mx_dir(mx_mat4 a, mx_vec3 d)
-{
-    return mx_v3(a.m[0][0] * d.x + a.m[0][1] * d.y + a.m[0][2] * d.z,
-                 a.m[1][0] * d.x + a.m[1][1] * d.y + a.m[1][2] * d.z,
-                 a.m[2][0] * d.x + a.m[2][1] * d.y + a.m[2][2] * d.z);
 }
 
 double mx_rel_diff(mx_mat4 a, mx_mat4 b)
