@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "bvh.h"
+#include "bvh8.h"
 #include "kd.h"
 #include "tds.h"
 #include "util.h"
@@ -21,16 +22,87 @@
 #define GRAZE_MAX 6
 #define GRAZE_TOL(a) (16 * 5 * FLT_EPSILON / (a))
 #define TIE_TOL 1e-6 /* a few float ulps at t = 1 */
+/* the BVH8's t is double in either build: against the float brute force,
+ * the float brute force's error, as in T_UP */
+#define B8_TIE_TOL 1e-3
+#define VERTEX_TOL 1e-2 /* the float brute force's t at a vertex, seen nearly edge-on */
 /* a ray aimed at a shared vertex meets a nearly edge-on triangle there
  * whose t, in float, is off by up to 2e-4 (TargetCameraAnim ray 376), and
  * near the origin t's error is absolute (test1.3ds ray 623, t = 9e-5) */
 #define T_UP(t) ((t) + 1e-3 * ((t) + 1))
 #else
 #define TIE_TOL 1e-12
+#define B8_TIE_TOL TIE_TOL
+#define VERTEX_TOL 1e-5
 #define T_UP(t) ((t) * (1 + KD_EPS))
 #define GRAZE_MAX 15
 #define GRAZE_TOL(a) 0
 #endif
+
+/* the structures under test: the kd-trees of both builders (indices
+ * KD_MIDSPLIT and KD_SAH) and the BVH8, whose every answer is also checked
+ * against its scalar twin, bit for bit */
+enum { ACC_BVH8 = KD_SAH + 1, ACC_N };
+
+typedef struct {
+    int kind;
+    kd_tree *kd;
+    b8_tree *b4;
+} acc;
+
+static const char *acc_name(int kind)
+{
+    return kind == ACC_BVH8 ? "BVH8" : kind == KD_SAH ? "SAH" : "mid-split";
+}
+
+static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int kind, err_ctx *e)
+{
+    acc *a = calloc(1, sizeof *a);
+    ck_assert_ptr_nonnull(a);
+    a->kind = kind;
+    if (kind == ACC_BVH8)
+        a->b4 = b8_make(v, tri, n, e);
+    else
+        a->kd = kd_build(v, tri, n, (kd_builder)kind, e);
+    ck_assert(a->kd || a->b4);
+    return a;
+}
+
+static void acc_free(acc *a)
+{
+    kd_free(a->kd);
+    b8_free(a->b4);
+    free(a);
+}
+
+static kd_box acc_bounds(const acc *a) { return a->b4 ? b8_bounds(a->b4) : kd_bounds(a->kd); }
+
+static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, kd_hit *h,
+                         long *tests)
+{
+    kd_hit hs;
+    int r, rs;
+    if (!a->b4)
+        return kd_intersect(a->kd, o, d, tmin, tmax, h, tests);
+    r = b8_intersect(a->b4, o, d, tmin, tmax, h, tests);
+    rs = b8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
+    ck_assert_int_eq(r, rs);
+    if (r)
+        ck_assert_msg(h->t == hs.t && h->u == hs.u && h->v == hs.v && h->tri == hs.tri,
+                      "SSE and scalar kernels differ: t %.17g %.17g, tri %u %u", h->t, hs.t,
+                      h->tri, hs.tri);
+    return r;
+}
+
+static int acc_occluded(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, long *tests)
+{
+    int r;
+    if (!a->b4)
+        return kd_occluded(a->kd, o, d, tmin, tmax, tests);
+    r = b8_occluded(a->b4, o, d, tmin, tmax, tests);
+    ck_assert_int_eq(r, b8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL));
+    return r;
+}
 
 /* xorshift, local to the tests */
 static double rnd(uint64_t *s)
@@ -65,18 +137,20 @@ static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3
     return found;
 }
 
-static void compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int rays,
-                               uint64_t seed, const char *what, kd_builder kb)
+/* returns how many rays aimed at vertices the BVH8 passes otherwise than
+ * the double brute force */
+static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int rays,
+                              uint64_t seed, const char *what, int kb)
 {
     err_ctx e;
-    kd_tree *t;
+    acc *t;
     kd_box b;
     mx_vec3 c, ext;
-    int i, hits = 0;
+    int i, hits = 0, vertex_differs = 0;
     err_init(&e, NULL, NULL);
-    t = kd_build(v, tri, n, kb, &e);
+    t = acc_build(v, tri, n, kb, &e);
     ck_assert_ptr_nonnull(t);
-    b = kd_bounds(t);
+    b = acc_bounds(t);
     c = mx_scale3(mx_add(b.lo, b.hi), 0.5);
     ext = mx_sub(b.hi, b.lo);
     for (i = 0; i < rays; i++) {
@@ -86,32 +160,50 @@ static void compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint3
                                     (rnd(&seed) - 0.5) * 1.6 * ext.z));
         mx_vec3 d = (i % 4 == 0) ? mx_sub(v[tri[(uint32_t)(rnd(&seed) * n) % n][i % 3]], o)
                                  : rnd_dir(&seed);
-        kd_hit hk, hb;
-        int a = kd_intersect(t, o, d, 1e-12, HUGE_VAL, &hk, NULL);
+        kd_hit hk, hb = {0, 0, 0, 0};
+        int a = acc_intersect(t, o, d, 1e-12, HUGE_VAL, &hk, NULL);
         int bb = brute(v, tri, n, o, d, &hb);
+        if (t->b4 && i % 4 == 0 &&
+            (a != bb || (a && fabs(hk.t - hb.t) > B8_TIE_TOL * (1 + hb.t)))) {
+            /* the BVH8 decides in float which triangles a ray passes
+             * through: a ray aimed exactly at a vertex may pass it on the
+             * other side than in double (at a shared vertex it still hits
+             * a neighbour: the leak tests).  Its own answer is then the
+             * reference for the occlusion checks. */
+            double near = a && (!bb || hk.t < hb.t) ? hk.t : hb.t;
+            ck_assert_msg(fabs(near - 1) < VERTEX_TOL, "%s ray %d: BVH8 %d at %.17g, brute force %d at "
+                          "%.17g, neither at the vertex", what, i, a, a ? hk.t : 0, bb,
+                          bb ? hb.t : 0);
+            vertex_differs++;
+            bb = a;
+            hb = hk;
+        }
         ck_assert_msg(a == bb, "%s ray %d: kd %d, brute force %d", what, i, a, bb);
         if (a) {
             /* equal up to rounding: at a shared vertex two triangles may
              * each claim the hit, with t a few ulps apart */
-            ck_assert_msg(fabs(hk.t - hb.t) <= TIE_TOL * (1 + hb.t), "%s ray %d: t %.17g vs %.17g",
-                          what, i, hk.t, hb.t);
+            ck_assert_msg(fabs(hk.t - hb.t) <= (t->b4 ? B8_TIE_TOL : TIE_TOL) * (1 + hb.t),
+                          "%s ray %d: t %.17g vs %.17g", what, i, hk.t, hb.t);
+            if (t->b4) /* its t is double in either build: the occlusion checks' reference */
+                hb = hk;
             hits++;
         }
-        ck_assert_int_eq(kd_occluded(t, o, d, 1e-12, HUGE_VAL, NULL), bb);
+        ck_assert_int_eq(acc_occluded(t, o, d, 1e-12, HUGE_VAL, NULL), bb);
         if (bb) { /* nothing is nearer than the nearest hit */
-            ck_assert(!kd_occluded(t, o, d, 1e-12, hb.t * (1 - KD_EPS), NULL));
-            ck_assert_msg(kd_occluded(t, o, d, 1e-12, T_UP(hb.t), NULL),
+            ck_assert(!acc_occluded(t, o, d, 1e-12, hb.t * (1 - KD_EPS), NULL));
+            ck_assert_msg(acc_occluded(t, o, d, 1e-12, T_UP(hb.t), NULL),
                           "%s ray %d: nothing found up to %.17g", what, i, T_UP(hb.t));
         }
     }
     ck_assert_msg(hits > rays / 20, "%s: too few hits (%d) to mean anything", what, hits);
-    kd_free(t);
+    acc_free(t);
+    return vertex_differs;
 }
 
 START_TEST(random_soup_vs_brute_force)
 {
     uint64_t s = 88172645463325252ull;
-    int n = 3000, i;
+    int n = 3000, i, k;
     mx_vec3 *v = malloc(sizeof *v * 3 * (size_t)n);
     uint32_t (*tri)[3] = malloc(sizeof *tri * (size_t)n);
     for (i = 0; i < n; i++) {
@@ -122,7 +214,11 @@ START_TEST(random_soup_vs_brute_force)
             tri[i][j] = (uint32_t)(3 * i + j);
         }
     }
-    compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, 20000, s, "soup", (kd_builder)_i);
+    k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, 20000, s, "soup", _i);
+    if (k)
+        printf("soup (%s): %d of 5000 rays aimed exactly at vertices pass them otherwise than in "
+               "double, every one where the nearer of the two hits is that vertex\n",
+               acc_name(_i), k);
     free(v);
     free(tri);
 }
@@ -132,6 +228,7 @@ START_TEST(real_scenes_vs_brute_force)
 {
     const char *const *p;
     uint64_t s = 1234567;
+    int differs = 0, aimed = 0;
     for (p = ut_real_files(); *p; p++) {
         tds_file *f;
         err_ctx e;
@@ -152,12 +249,17 @@ START_TEST(real_scenes_vs_brute_force)
                 v[i] = mx_v3(me->verts[i][0], me->verts[i][1], me->verts[i][2]);
             for (i = 0; i < me->nfaces; i++)
                 memcpy(tri[i], me->faces[i].v, sizeof tri[i]);
-            compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p, (kd_builder)_i);
+            differs += compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p, _i);
+            aimed += 750;
             free(v);
             free(tri);
         }
         tds_free(f);
     }
+    if (differs)
+        printf("real files (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
+               "in double, every one where the nearer of the two hits is that vertex\n",
+               acc_name(_i), differs, aimed);
 }
 END_TEST
 
@@ -248,21 +350,21 @@ START_TEST(no_leaks_from_inside_closed_meshes)
 {
     mx_vec3 *v;
     uint32_t (*tri)[3], nt;
-    kd_tree *t;
+    acc *t;
     err_ctx e;
     uint64_t s = 4242;
     long misses = 0, rays = 0;
     int i, j;
     nt = sphere_mesh(5, &v, &tri); /* 8192 triangles */
     err_init(&e, NULL, NULL);
-    t = kd_build(v, (const uint32_t(*)[3])tri, nt, (kd_builder)_i, &e);
+    t = acc_build(v, (const uint32_t(*)[3])tri, nt, _i, &e);
     ck_assert_ptr_nonnull(t);
     for (i = 0; i < 200; i++) {
         mx_vec3 o = mx_scale3(rnd_dir(&s), 0.9 * rnd(&s));
         /* random directions */
         for (j = 0; j < 2000; j++) {
             kd_hit h;
-            misses += !kd_intersect(t, o, rnd_dir(&s), 1e-12, HUGE_VAL, &h, NULL);
+            misses += !acc_intersect(t, o, rnd_dir(&s), 1e-12, HUGE_VAL, &h, NULL);
             rays++;
         }
         /* exactly at shared vertices and along shared edges */
@@ -271,7 +373,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
             uint32_t k = (uint32_t)(rnd(&s) * nt) % nt;
             mx_vec3 a = v[tri[k][j % 3]], b = v[tri[k][(j + 1) % 3]];
             mx_vec3 target = (j & 1) ? a : mx_add(a, mx_scale3(mx_sub(b, a), rnd(&s)));
-            misses += !kd_intersect(t, o, mx_sub(target, o), 1e-12, HUGE_VAL, &h, NULL);
+            misses += !acc_intersect(t, o, mx_sub(target, o), 1e-12, HUGE_VAL, &h, NULL);
             rays++;
         }
     }
@@ -280,20 +382,20 @@ START_TEST(no_leaks_from_inside_closed_meshes)
         for (j = 0; j < 3; j++) {
             kd_hit h;
             mx_vec3 a = v[tri[i][j]], b = v[tri[i][(j + 1) % 3]];
-            misses += !kd_intersect(t, mx_v3(0, 0, 0), a, 1e-12, HUGE_VAL, &h, NULL);
-            misses += !kd_intersect(t, mx_v3(0, 0, 0), mx_add(a, b), 1e-12, HUGE_VAL, &h, NULL);
+            misses += !acc_intersect(t, mx_v3(0, 0, 0), a, 1e-12, HUGE_VAL, &h, NULL);
+            misses += !acc_intersect(t, mx_v3(0, 0, 0), mx_add(a, b), 1e-12, HUGE_VAL, &h, NULL);
             rays += 2;
         }
     ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
     ck_assert_int_gt(rays, 1000000);
-    kd_free(t);
+    acc_free(t);
     free(v);
     free(tri);
 }
 END_TEST
 
 /* the square -1..1 (x, z) at y = 5 as two triangles sharing a diagonal */
-static kd_tree *wall(kd_builder kb)
+static acc *wall(int kb)
 {
     static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
     mx_vec3 v[4];
@@ -303,7 +405,7 @@ static kd_tree *wall(kd_builder kb)
     v[2] = mx_v3(1, 5, 1);
     v[3] = mx_v3(-1, 5, 1);
     err_init(&e, NULL, NULL);
-    return kd_build(v, tri, 2, kb, &e);
+    return acc_build(v, tri, 2, kb, &e);
 }
 
 /* Moller & Trumbore (1997) in kd_real, the test the thesis used: edges
@@ -341,7 +443,7 @@ START_TEST(perpendicular_wall_of_two_triangles)
     /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
      * at a square of two triangles; rays along the shared diagonal must
      * hit, in every one of 1024 x 1024 pixels */
-    kd_tree *t = wall((kd_builder)_i);
+    acc *t = wall(_i);
     long misses = 0, moller_misses = 0;
     int x, y, k;
     mx_vec3 sq[2][3];
@@ -355,9 +457,9 @@ START_TEST(perpendicular_wall_of_two_triangles)
             kd_hit h;
             double px = -1 + (x + 0.5) / 512.0, pz = -1 + (y + 0.5) / 512.0;
             /* every pixel, plus the diagonal itself */
-            misses += !kd_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
+            misses += !acc_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
                                     HUGE_VAL, &h, NULL);
-            misses += !kd_intersect(t, mx_v3(px * 0.999, 0, px * 0.999), mx_v3(0, 1, 0), 1e-12,
+            misses += !acc_intersect(t, mx_v3(px * 0.999, 0, px * 0.999), mx_v3(0, 1, 0), 1e-12,
                                     HUGE_VAL, &h, NULL);
             /* the same diagonal rays through the thesis' test, for contrast */
             for (k = 0; k < 2; k++) {
@@ -366,10 +468,10 @@ START_TEST(perpendicular_wall_of_two_triangles)
             }
         }
     printf("perpendicular wall (%s, %s): watertight test %ld, Moller-Trumbore %ld of %d rays "
-           "missed\n", _i ? "SAH" : "mid-split", sizeof(kd_real) == sizeof(float) ? "float" : "double",
+           "missed\n", acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double",
            misses, moller_misses, 2 * 1024 * 1024);
     ck_assert_msg(misses == 0, "%ld pixels leaked", misses);
-    kd_free(t);
+    acc_free(t);
 }
 END_TEST
 
@@ -388,7 +490,7 @@ START_TEST(perpendicular_wall_turned)
         mx_vec3 n = mx_dir(m, mx_v3(0, 1, 0)), e1 = mx_dir(m, mx_v3(1, 0, 0)),
                 e2 = mx_dir(m, mx_v3(0, 0, 1)), c = mx_scale3(n, 5 + r), v[4], sq[2][3];
         err_ctx e;
-        kd_tree *t;
+        acc *t;
         v[0] = mx_sub(c, mx_add(e1, e2));
         v[1] = mx_add(c, mx_sub(e1, e2));
         v[2] = mx_add(c, mx_add(e1, e2));
@@ -398,7 +500,7 @@ START_TEST(perpendicular_wall_turned)
         sq[0][2] = sq[1][1] = v[2];
         sq[1][2] = v[3];
         err_init(&e, NULL, NULL);
-        t = kd_build(v, tri, 2, (kd_builder)_i, &e);
+        t = acc_build(v, tri, 2, _i, &e);
         for (y = 0; y < 512; y++)
             for (x = 0; x < 512; x++) {
                 double a = 0.999 * (-1 + (x + 0.5) / 256.0), b = 0.999 * (-1 + (y + 0.5) / 256.0);
@@ -408,16 +510,16 @@ START_TEST(perpendicular_wall_turned)
                 d[0] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, b)));
                 d[1] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, a)));
                 for (k = 0; k < 2; k++) {
-                    misses += !kd_intersect(t, mx_v3(0, 0, 0), d[k], 1e-12, HUGE_VAL, &h, NULL);
+                    misses += !acc_intersect(t, mx_v3(0, 0, 0), d[k], 1e-12, HUGE_VAL, &h, NULL);
                     moller_misses += !moller(sq[0], mx_v3(0, 0, 0), d[k]) &&
                                      !moller(sq[1], mx_v3(0, 0, 0), d[k]);
                     rays++;
                 }
             }
-        kd_free(t);
+        acc_free(t);
     }
     printf("perpendicular wall turned (%s, %s): watertight test %ld, Moller-Trumbore %ld of %ld "
-           "rays missed\n", _i ? "SAH" : "mid-split", sizeof(kd_real) == sizeof(float) ? "float" : "double",
+           "rays missed\n", acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double",
            misses, moller_misses, rays);
     ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
 }
@@ -427,17 +529,17 @@ START_TEST(degenerate_and_empty)
 {
     mx_vec3 v[3];
     static const uint32_t tri[1][3] = {{0, 1, 2}};
-    kd_tree *t;
+    acc *t;
     err_ctx e;
     kd_hit h;
     v[0] = v[1] = v[2] = mx_v3(1, 2, 3);
     err_init(&e, NULL, NULL);
-    t = kd_build(v, tri, 1, (kd_builder)_i, &e);
-    ck_assert(!kd_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
-    kd_free(t);
-    t = kd_build(v, tri, 0, (kd_builder)_i, &e);
-    ck_assert(!kd_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
-    kd_free(t);
+    t = acc_build(v, tri, 1, _i, &e);
+    ck_assert(!acc_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
+    acc_free(t);
+    t = acc_build(v, tri, 0, _i, &e);
+    ck_assert(!acc_intersect(t, mx_v3(0, 0, 0), mx_v3(1, 2, 3), 0, HUGE_VAL, &h, NULL));
+    acc_free(t);
 }
 END_TEST
 
@@ -449,13 +551,13 @@ START_TEST(grazing_rays)
      * to 1e-15 radians towards its centre must hit it at the right distance,
      * never at NaN; and rays along its edges (shared and outer) from
      * inside the plane are tested for the same. */
-    kd_tree *t = wall((kd_builder)_i);
+    acc *t = wall(_i);
     int i, k;
     for (i = 0; i < 200; i++) {
         double a = 2 * 3.14159265358979 * i / 200;
         kd_hit h;
         mx_vec3 o = mx_v3(3 * cos(a), 5, 3 * sin(a)), d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
-        if (kd_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
+        if (acc_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
             ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i, h.t);
     }
     for (k = 1; k <= GRAZE_MAX; k++) {
@@ -466,14 +568,14 @@ START_TEST(grazing_rays)
             /* start dist away in the plane, tilted by ang so as to meet y = 5 at the centre */
             mx_vec3 o = mx_v3(dist * cos(a), 5 + dist * tan(ang), dist * sin(a));
             mx_vec3 d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
-            int hit = kd_intersect(t, o, d, 0, HUGE_VAL, &h, NULL);
+            int hit = acc_intersect(t, o, d, 0, HUGE_VAL, &h, NULL);
             ck_assert_msg(hit, "graze %g rad, azimuth %d: missed", ang, i);
             ck_assert_msg(isfinite(h.t) && fabs(h.t - mx_len(mx_sub(mx_v3(0, 5, 0), o))) <
                                                1e-6 * dist + GRAZE_TOL(ang),
                           "graze %g rad, azimuth %d: t = %.17g", ang, i, h.t);
         }
     }
-    kd_free(t);
+    acc_free(t);
 }
 END_TEST
 
@@ -531,14 +633,14 @@ Suite *suite_kd(void)
     Suite *s = suite_create("kd");
     TCase *t = tcase_create("kd");
     tcase_set_timeout(t, 300);
-    tcase_add_loop_test(t, random_soup_vs_brute_force, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, real_scenes_vs_brute_force, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, random_soup_vs_brute_force, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, real_scenes_vs_brute_force, 0, ACC_N); /* kd-trees of both builders, BVH8 */
     tcase_add_test(t, triangle_vs_moller_trumbore);
-    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, perpendicular_wall_turned, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, degenerate_and_empty, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
-    tcase_add_loop_test(t, grazing_rays, KD_MIDSPLIT, KD_SAH + 1); /* both builders */
+    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, perpendicular_wall_turned, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, degenerate_and_empty, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, grazing_rays, 0, ACC_N); /* kd-trees of both builders, BVH8 */
     tcase_add_test(t, bvh_invariants);
     suite_add_tcase(s, t);
     return s;

@@ -1,0 +1,79 @@
+/* b8: a bounding volume hierarchy of eight-wide nodes over triangles, in
+ * float, for ray casting (issue 17: `accel bvh`, the default; the thesis'
+ * kd-trees of kd.h stay as `accel kdtree`).
+ *
+ * Contract: b8_build() copies the triangles into the tree (the caller's
+ * arrays may go), in leaf order, as float coordinates relative to the
+ * tree's centre (for the traversal) and as the caller's doubles (for the
+ * distance); the tree is then read-only and may be shared by threads.
+ * b8_new() allocates a tree for up to n triangles once, so that a tree
+ * rebuilt for every frame (a world-space tree of moving objects) costs no
+ * allocation; b8_make() builds one tree and trims it.
+ *
+ * Build: binned surface area heuristic (16 bins per axis, Wald 2007),
+ * eight children per node by splitting the largest child until there are
+ * eight, leaves of at most 4 triangles (one four-lane block), or 8 (two)
+ * where a node is full.
+ *
+ * Traversal: nearest child first, a node's boxes tested as two groups of
+ * four (SSE where the compiler has it, else a portable scalar kernel that
+ * gives the same bits; b8_*_scalar call it directly, for the tests).  Eight
+ * children rather than four: traversal waits on each node's test before it
+ * can load the next, so fewer levels pay more than the wider tests cost
+ * (measured in doc/performance.md).  Box tests are conservative (Ize 2013:
+ * far distances scaled by more than 1 + 2 gamma(3), boxes rounded
+ * outwards), so no box that the float ray touches is skipped.
+ *
+ * Triangle test: watertight (Woop, Benthin & Wald 2013) in float, four
+ * triangles at once, with the paper's double-precision recomputation of an
+ * edge function that comes out exactly 0, so that the signs of the edge
+ * functions are exact for the float ray and no ray slips through a shared
+ * edge or vertex.  Which triangles a ray passes through is decided there;
+ * the distance t, u and v of a triangle the float test accepts are then
+ * computed in double from the double ray and vertices, and tmin < t < tmax
+ * is checked on that t, so hit points keep the double precision that the
+ * self-intersection offsets (KD_EPS) assume.
+ */
+#ifndef BVH8_H
+#define BVH8_H
+
+#include <stdint.h>
+
+#include "err.h"
+#include "kd.h"
+#include "mx.h"
+
+typedef struct b8_tree b8_tree;
+
+typedef struct {
+    long nodes, leaves, tris, max_depth;
+    double sah; /* expected box tests + triangle tests of a random ray hitting the root */
+} b8_stats;
+
+/* a tree with room for up to ntris triangles; NULL with the error set when
+ * out of memory.  Empty until b8_build. */
+b8_tree *b8_new(uint32_t ntris, err_ctx *e);
+void b8_free(b8_tree *t);
+/* the tree over tris[0..n) (indices into verts), n at most the room;
+ * a hit on triangle i reports ids[i] (ids NULL: i).  Allocates nothing. */
+void b8_build(b8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
+              uint32_t n);
+/* b8_new, b8_build, and the memory trimmed to what the tree uses */
+b8_tree *b8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e);
+kd_box b8_bounds(const b8_tree *t);
+b8_stats b8_get_stats(const b8_tree *t);
+
+/* as kd_intersect and kd_occluded: the nearest hit (any hit) with
+ * tmin < t < tmax; *tests counts ray-triangle tests (may be NULL) */
+int b8_intersect(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                 kd_hit *hit, long *tests);
+int b8_occluded(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                long *tests);
+/* the same through the portable scalar kernel: the same answers, bit for
+ * bit (tested), on machines without SSE too */
+int b8_intersect_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                        kd_hit *hit, long *tests);
+int b8_occluded_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                       long *tests);
+
+#endif

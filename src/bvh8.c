@@ -1,0 +1,792 @@
+/* Eight-wide float BVH: binned SAH build, SSE traversal with a scalar twin,
+ * watertight float triangle test with double-precision distances (bvh8.h).
+ * The traversal is written once, in bvh8_kernel.h, over a handful of
+ * four-lane operations, and compiled twice: with SSE intrinsics and with
+ * plain C loops that round exactly as the intrinsics do. */
+#include "bvh8.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#if defined(__SSE2__) && !defined(B8_NO_SSE)
+#include <immintrin.h>
+#define B8_SSE 1
+#endif
+
+#ifndef NB
+#define NB 16            /* SAH bins per axis */
+#endif
+#define LEAF_MAX 4       /* a part of this many triangles is a leaf: one block of four lanes */
+#ifndef LEAF_FULL
+#define LEAF_FULL 8      /* ... and of this many when its node is full (two blocks) */
+#endif
+#define MEDIAN_DEPTH 40  /* below this depth, median splits: depth stays < 64 */
+#define B8_STACK 512     /* > 7 pushes per level x 64 levels */
+#define B8_LEAF 0x80000000u   /* | (blocks - 1) << B8_NBSHIFT | first block */
+#define B8_NBSHIFT 28
+#define B8_INDEX 0x0FFFFFFFu
+#define B8_EMPTY 0xFFFFFFFFu
+
+/* a node has B8_W = 4 B8_G children: G groups of four boxes, each group
+ * tested with one four-lane operation per plane.  8 by default: 4 and 16
+ * (B8_G 1 and 4) were measured too, and 8 was best overall */
+#ifndef B8_G
+#define B8_G 2
+#endif
+#define B8_W (4 * B8_G)
+
+typedef struct {
+    float b[B8_G][2][3][4]; /* [group][lo, hi][axis][child], relative to the tree's off */
+    uint32_t child[B8_W];   /* inner node, a leaf's B8_LEAF | blocks, or B8_EMPTY */
+#if B8_G == 1
+    uint32_t pad[4];        /* 128 bytes: two cache lines */
+#elif (B8_W * 4) % 64
+    uint32_t pad[(64 - (B8_W * 4) % 64) / 4]; /* whole cache lines: 256 bytes for 8 */
+#endif
+} b8_node;
+
+typedef struct {
+    float v[3][3][4];    /* [vertex][axis][lane], relative to off */
+    uint32_t id[4];      /* the caller's numbers */
+    uint32_t first, n;   /* lane k's double vertices are dv[first + k]; n lanes used */
+    uint32_t pad[2];
+} b8_block;
+
+typedef struct {
+    double lo[3], hi[3];
+} dbox;
+
+struct b8_tree {
+    b8_node *nodes;
+    b8_block *blocks;
+    double (*dv)[3][3];  /* the triangles in leaf order, as given (double) */
+    uint32_t nnodes, nblocks, ntris, cap;
+    double off[3];       /* the centre of the bounds: float coordinates are relative to it */
+    float ext;           /* largest extent of the bounds */
+    kd_box box;
+    /* build scratch (b8_new's trees keep it for the next build) */
+    dbox *tb;
+    double (*cen)[3];
+    uint32_t *perm;
+    long leaves, max_depth;
+    double sah;
+};
+
+/* ---- shared by both kernels --------------------------------------------- */
+
+/* a double that may exceed float's range, as a float (inf beyond it) */
+static float to_f(double x)
+{
+    if (x >= FLT_MAX)
+        return INFINITY;
+    if (x <= -FLT_MAX)
+        return -INFINITY;
+    return (float)x;
+}
+
+static float round_down(double x)
+{
+    float f = to_f(x);
+    if ((double)f > x)
+        f = nextafterf(f, -INFINITY);
+    return f;
+}
+
+static float round_up(double x)
+{
+    float f = to_f(x);
+    if ((double)f < x)
+        f = nextafterf(f, INFINITY);
+    return f;
+}
+
+/* what the traversal needs of a ray, once per ray */
+typedef struct {
+    float o[3];          /* origin relative to off, rounded to float: the ray the tests see */
+    float inv[3];        /* 1 / direction (tiny components made +-1e-30: no 0 * inf) */
+    int nx[3];           /* 1: the direction is negative, the near plane is the box's hi */
+    int kx, ky, kz;      /* Woop et al.: kz the dominant axis, kx, ky in winding order */
+    float sx, sy, sz;    /* their shear, in float */
+    float tol;           /* slack of a float t in the pre-filter before the double one */
+    double od[3], dd[3]; /* the double ray, for distances */
+} b8_ray;
+
+/* kz from the comparisons |d.x| > |d.y|, |d.x| > |d.z|, |d.y| > |d.z| as bits
+ * 0-2 (Woop et al.'s largest axis); then kx, ky in winding order, swapped
+ * when d[kz] < 0: tables, not branches, for a ray's random direction */
+static const unsigned char kz_of[8] = {2, 2, 2, 0, 1, 2, 1, 0};
+static const unsigned char kx_of[3][2] = {{1, 2}, {2, 0}, {0, 1}};
+
+static int ray_prep(const b8_tree *t, mx_vec3 org, mx_vec3 dir, b8_ray *r)
+{
+    double ox = org.x - t->off[0], oy = org.y - t->off[1], oz = org.z - t->off[2];
+    float df[3], ax, ay, az, big;
+    int kz, neg;
+    /* a direction of zero, or not a number; coordinates beyond float */
+    if (!(fabs(ox) < 1e30 && fabs(oy) < 1e30 && fabs(oz) < 1e30 && fabs(dir.x) < 1e30 &&
+          fabs(dir.y) < 1e30 && fabs(dir.z) < 1e30))
+        return 0;
+    r->od[0] = org.x;
+    r->od[1] = org.y;
+    r->od[2] = org.z;
+    r->dd[0] = dir.x;
+    r->dd[1] = dir.y;
+    r->dd[2] = dir.z;
+    r->o[0] = (float)ox;
+    r->o[1] = (float)oy;
+    r->o[2] = (float)oz;
+    df[0] = (float)dir.x;
+    df[1] = (float)dir.y;
+    df[2] = (float)dir.z;
+    ax = fabsf(df[0]);
+    ay = fabsf(df[1]);
+    az = fabsf(df[2]);
+    kz = kz_of[(ax > ay) | (ax > az) << 1 | (ay > az) << 2];
+    if (!(fabsf(df[kz]) > 0))
+        return 0;
+    neg = df[kz] < 0; /* keep the winding */
+    r->kz = kz;
+    r->kx = kx_of[kz][neg];
+    r->ky = kx_of[kz][!neg];
+    /* 1 / d with tiny components made +-1e-30: no 0 * inf in the slabs */
+    r->inv[0] = 1.0f / (ax < 1e-30f ? (df[0] < 0 ? -1e-30f : 1e-30f) : df[0]);
+    r->inv[1] = 1.0f / (ay < 1e-30f ? (df[1] < 0 ? -1e-30f : 1e-30f) : df[1]);
+    r->inv[2] = 1.0f / (az < 1e-30f ? (df[2] < 0 ? -1e-30f : 1e-30f) : df[2]);
+    r->nx[0] = r->inv[0] < 0;
+    r->nx[1] = r->inv[1] < 0;
+    r->nx[2] = r->inv[2] < 0;
+    /* one constant per ray, the same for every triangle: that is all the
+     * watertightness needs of the shear */
+    r->sz = r->inv[kz];
+    r->sx = df[r->kx] * r->sz;
+    r->sy = df[r->ky] * r->sz;
+    /* float t errs by some ulps of the coordinates over |d| (far more only
+     * for triangles seen edge-on, whose t may then be off by more) */
+    big = fabsf(r->o[0]) > fabsf(r->o[1]) ? fabsf(r->o[0]) : fabsf(r->o[1]);
+    big = big > fabsf(r->o[2]) ? big : fabsf(r->o[2]);
+    r->tol = (big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
+    return 1;
+}
+
+/* the first set bit of a non-zero mask */
+#if defined(__GNUC__)
+#define LOW_BIT(m) __builtin_ctz((unsigned)(m))
+#else
+static const unsigned char low_bit4[16] = {0, 0, 1, 0, 2, 0, 1, 0, 3, 0, 1, 0, 2, 0, 1, 0};
+static int low_bit(unsigned m)
+{
+    int k = 0;
+    while (!(m & 15))
+        m >>= 4, k += 4;
+    return k + low_bit4[m & 15];
+}
+#define LOW_BIT(m) low_bit(m)
+#endif
+
+/* the far limit of a box test with the nearest hit at t = best: never
+ * below best, with the box tests' slack */
+static float cull_of(double best)
+{
+    return best < FLT_MAX ? (float)best * (1.0f + 8 * FLT_EPSILON) : INFINITY;
+}
+
+/* the distance and barycentrics of a triangle the float test accepted,
+ * from the double ray and vertices (Woop et al.'s formulas without their
+ * sign test: which triangle was hit is the float test's to say) */
+static int refine(const b8_ray *r, const double (*v)[3], double tmin, double tmax, double *t,
+                  double *u, double *w)
+{
+    const int kx = r->kx, ky = r->ky, kz = r->kz;
+    const double *o = r->od;
+    double dsz = 1.0 / r->dd[kz], dsx = r->dd[kx] * dsz, dsy = r->dd[ky] * dsz;
+    double akz = v[0][kz] - o[kz], bkz = v[1][kz] - o[kz], ckz = v[2][kz] - o[kz];
+    double ax = (v[0][kx] - o[kx]) - dsx * akz, ay = (v[0][ky] - o[ky]) - dsy * akz;
+    double bx = (v[1][kx] - o[kx]) - dsx * bkz, by = (v[1][ky] - o[ky]) - dsy * bkz;
+    double cx = (v[2][kx] - o[kx]) - dsx * ckz, cy = (v[2][ky] - o[ky]) - dsy * ckz;
+    double U = cx * by - cy * bx, V = ax * cy - ay * cx, W = bx * ay - by * ax;
+    double det = U + V + W, inv, th;
+    if (det == 0)
+        return 0; /* the double ray lies in the triangle's plane */
+    inv = 1 / det;
+    th = dsz * (U * akz + V * bkz + W * ckz) * inv;
+    if (!(th > tmin && th < tmax))
+        return 0;
+    *t = th;
+    *u = V * inv;
+    *w = W * inv;
+    return 1;
+}
+
+/* an edge function recomputed in double (exact products of floats) when
+ * float gave exactly 0, back in float with its sign kept */
+static float edge_sign(float a, float b, float c, float d)
+{
+    double x = (double)a * b - (double)c * d;
+    float f = (float)x;
+    if (f == 0 && x != 0)
+        f = x > 0 ? FLT_MIN : -FLT_MIN;
+    return f;
+}
+
+/* ---- the kernels ----------------------------------------------------------- */
+
+#ifdef B8_SSE
+#define V4 __m128
+#define M4 __m128
+#define V_LOAD(p) _mm_loadu_ps(p)
+#define V_STORE(p, a) _mm_storeu_ps(p, a)
+#define V_SET1(x) _mm_set1_ps(x)
+#define V_ADD(a, b) _mm_add_ps(a, b)
+#define V_SUB(a, b) _mm_sub_ps(a, b)
+#define V_MUL(a, b) _mm_mul_ps(a, b)
+#define V_MIN(a, b) _mm_min_ps(a, b)
+#define V_MAX(a, b) _mm_max_ps(a, b)
+#define V_ABS(a) _mm_andnot_ps(_mm_set1_ps(-0.0f), a)
+#define V_XORSIGN(a, s) _mm_xor_ps(a, _mm_and_ps(s, _mm_set1_ps(-0.0f)))
+#define M_LE(a, b) _mm_cmple_ps(a, b)
+#define M_LT(a, b) _mm_cmplt_ps(a, b)
+#define M_GT(a, b) _mm_cmpgt_ps(a, b)
+#define M_EQ(a, b) _mm_cmpeq_ps(a, b)
+#define M_OR(a, b) _mm_or_ps(a, b)
+#define M_AND(a, b) _mm_and_ps(a, b)
+#define M_BITS(m) _mm_movemask_ps(m)
+#define FN(x) x##_sse
+#include "bvh8_kernel.h"
+#undef V4
+#undef M4
+#undef V_LOAD
+#undef V_STORE
+#undef V_SET1
+#undef V_ADD
+#undef V_SUB
+#undef V_MUL
+#undef V_MIN
+#undef V_MAX
+#undef V_ABS
+#undef V_XORSIGN
+#undef M_LE
+#undef M_LT
+#undef M_GT
+#undef M_EQ
+#undef M_OR
+#undef M_AND
+#undef M_BITS
+#undef FN
+#endif
+
+/* the portable twin: each operation lane by lane, as SSE rounds it (IEEE
+ * single precision, min/max returning the second operand unless the
+ * first compares strictly smaller/larger) */
+typedef struct {
+    float f[4];
+} sv4;
+
+static sv4 sv_load(const float *p)
+{
+    sv4 r;
+    memcpy(r.f, p, sizeof r.f);
+    return r;
+}
+static void sv_store(float *p, sv4 a) { memcpy(p, a.f, sizeof a.f); }
+static sv4 sv_set1(float x)
+{
+    sv4 r;
+    r.f[0] = r.f[1] = r.f[2] = r.f[3] = x;
+    return r;
+}
+#define SV_OP(name, expr)                                                                         \
+    static sv4 name(sv4 a, sv4 b)                                                                 \
+    {                                                                                             \
+        sv4 r;                                                                                    \
+        int k;                                                                                    \
+        for (k = 0; k < 4; k++)                                                                   \
+            r.f[k] = expr;                                                                        \
+        return r;                                                                                 \
+    }
+SV_OP(sv_add, a.f[k] + b.f[k])
+SV_OP(sv_sub, a.f[k] - b.f[k])
+SV_OP(sv_mul, a.f[k] * b.f[k])
+SV_OP(sv_min, a.f[k] < b.f[k] ? a.f[k] : b.f[k])
+SV_OP(sv_max, a.f[k] > b.f[k] ? a.f[k] : b.f[k])
+SV_OP(sv_xorsign, signbit(b.f[k]) ? -a.f[k] : a.f[k])
+static sv4 sv_abs(sv4 a)
+{
+    int k;
+    for (k = 0; k < 4; k++)
+        a.f[k] = fabsf(a.f[k]);
+    return a;
+}
+#define SM_OP(name, expr)                                                                         \
+    static unsigned name(sv4 a, sv4 b)                                                            \
+    {                                                                                             \
+        unsigned m = 0;                                                                           \
+        int k;                                                                                    \
+        for (k = 0; k < 4; k++)                                                                   \
+            m |= (unsigned)(expr) << k;                                                           \
+        return m;                                                                                 \
+    }
+SM_OP(sm_le, a.f[k] <= b.f[k])
+SM_OP(sm_lt, a.f[k] < b.f[k])
+SM_OP(sm_gt, a.f[k] > b.f[k])
+SM_OP(sm_eq, a.f[k] == b.f[k])
+
+#define V4 sv4
+#define M4 unsigned
+#define V_LOAD(p) sv_load(p)
+#define V_STORE(p, a) sv_store(p, a)
+#define V_SET1(x) sv_set1(x)
+#define V_ADD(a, b) sv_add(a, b)
+#define V_SUB(a, b) sv_sub(a, b)
+#define V_MUL(a, b) sv_mul(a, b)
+#define V_MIN(a, b) sv_min(a, b)
+#define V_MAX(a, b) sv_max(a, b)
+#define V_ABS(a) sv_abs(a)
+#define V_XORSIGN(a, s) sv_xorsign(a, s)
+#define M_LE(a, b) sm_le(a, b)
+#define M_LT(a, b) sm_lt(a, b)
+#define M_GT(a, b) sm_gt(a, b)
+#define M_EQ(a, b) sm_eq(a, b)
+#define M_OR(a, b) ((a) | (b))
+#define M_AND(a, b) ((a) & (b))
+#define M_BITS(m) ((int)(m))
+#define FN(x) x##_scalar
+#include "bvh8_kernel.h"
+#undef FN
+
+int b8_intersect_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                        kd_hit *hit, long *tests)
+{
+    return traverse_scalar(t, org, dir, tmin, tmax, hit, 0, tests);
+}
+
+int b8_occluded_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                       long *tests)
+{
+    kd_hit h;
+    return traverse_scalar(t, org, dir, tmin, tmax, &h, 1, tests);
+}
+
+#ifdef B8_SSE
+#define TRAVERSE traverse_sse
+#else
+#define TRAVERSE traverse_scalar
+#endif
+
+int b8_intersect(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                 kd_hit *hit, long *tests)
+{
+    return TRAVERSE(t, org, dir, tmin, tmax, hit, 0, tests);
+}
+
+int b8_occluded(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                long *tests)
+{
+    kd_hit h;
+    return TRAVERSE(t, org, dir, tmin, tmax, &h, 1, tests);
+}
+
+/* ---- build ------------------------------------------------------------------ */
+
+typedef struct {
+    uint32_t b, e;       /* perm[b..e) */
+    dbox box, cbox;      /* the triangles' bounds, their centroids' bounds */
+} part;
+
+typedef struct {
+    b8_tree *t;
+    const mx_vec3 *verts;
+    const uint32_t (*tris)[3];
+    const uint32_t *ids;
+    double root_area;
+} bctx;
+
+static void db_empty(dbox *b)
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        b->lo[a] = HUGE_VAL;
+        b->hi[a] = -HUGE_VAL;
+    }
+}
+
+static void db_grow(dbox *b, const dbox *x)
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        b->lo[a] = fmin(b->lo[a], x->lo[a]);
+        b->hi[a] = fmax(b->hi[a], x->hi[a]);
+    }
+}
+
+static void db_point(dbox *b, const double *p)
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        b->lo[a] = fmin(b->lo[a], p[a]);
+        b->hi[a] = fmax(b->hi[a], p[a]);
+    }
+}
+
+static double db_area(const dbox *b)
+{
+    double dx = b->hi[0] - b->lo[0], dy = b->hi[1] - b->lo[1], dz = b->hi[2] - b->lo[2];
+    return dx < 0 ? 0 : dx * dy + dy * dz + dz * dx;
+}
+
+static void part_bounds(const b8_tree *t, part *p)
+{
+    uint32_t i;
+    db_empty(&p->box);
+    db_empty(&p->cbox);
+    for (i = p->b; i < p->e; i++) {
+        db_grow(&p->box, &t->tb[t->perm[i]]);
+        db_point(&p->cbox, t->cen[t->perm[i]]);
+    }
+}
+
+static int bin_of(double c, double lo, double scale)
+{
+    int k = (int)((c - lo) * scale);
+    return k < 0 ? 0 : k >= NB ? NB - 1 : k;
+}
+
+/* perm[b..e) reordered so that perm[k] has the k-th centroid on axis a
+ * (quickselect, three-way so that equal centroids cost nothing extra) */
+static void select_nth(const b8_tree *t, uint32_t b, uint32_t e, uint32_t k, int a)
+{
+    uint32_t *p = t->perm;
+    while (e - b > 1) {
+        double pv = t->cen[p[b + (e - b) / 2]][a];
+        uint32_t lt = b, i = b, gt = e, s;
+        while (i < gt) {
+            double c = t->cen[p[i]][a];
+            if (c < pv) {
+                s = p[lt], p[lt] = p[i], p[i] = s;
+                lt++, i++;
+            } else if (c > pv) {
+                gt--;
+                s = p[gt], p[gt] = p[i], p[i] = s;
+            } else {
+                i++;
+            }
+        }
+        if (k < lt)
+            e = lt;
+        else if (k >= gt)
+            b = gt;
+        else
+            return;
+    }
+}
+
+/* p into two non-empty halves: the best of the binned SAH's 3 x 15
+ * planes, or (deep in the tree, or when every centroid coincides) the
+ * median on the centroids' longest axis */
+static void split(const bctx *c, const part *p, part *l, part *r, int median)
+{
+    b8_tree *t = c->t;
+    uint32_t i, mid, n = p->e - p->b;
+    int a, axis = -1, pos = 0;
+    double scale[3], best = HUGE_VAL;
+    for (a = 0; a < 3; a++) {
+        double ext = p->cbox.hi[a] - p->cbox.lo[a];
+        scale[a] = ext > 0 ? NB * (1 - 1e-12) / ext : 0;
+    }
+    if (!median) {
+        uint32_t cnt[3][NB];
+        dbox bb[3][NB];
+        int k;
+        memset(cnt, 0, sizeof cnt);
+        for (a = 0; a < 3; a++)
+            for (k = 0; k < NB; k++)
+                db_empty(&bb[a][k]);
+        for (i = p->b; i < p->e; i++) {
+            uint32_t x = t->perm[i];
+            for (a = 0; a < 3; a++)
+                if (scale[a] > 0) {
+                    k = bin_of(t->cen[x][a], p->cbox.lo[a], scale[a]);
+                    cnt[a][k]++;
+                    db_grow(&bb[a][k], &t->tb[x]);
+                }
+        }
+        for (a = 0; a < 3; a++) {
+            double rarea[NB];
+            uint32_t rcnt[NB], nl = 0;
+            dbox acc;
+            if (!(scale[a] > 0))
+                continue;
+            db_empty(&acc);
+            rcnt[NB - 1] = 0;
+            for (k = NB - 1; k > 0; k--) { /* the right side of plane k-1|k */
+                db_grow(&acc, &bb[a][k]);
+                rarea[k] = db_area(&acc);
+                rcnt[k] = cnt[a][k] + (k < NB - 1 ? rcnt[k + 1] : 0);
+            }
+            db_empty(&acc);
+            for (k = 0; k < NB - 1; k++) {
+                double cost;
+                db_grow(&acc, &bb[a][k]);
+                nl += cnt[a][k];
+                if (!nl || !rcnt[k + 1])
+                    continue;
+                cost = db_area(&acc) * nl + rarea[k + 1] * rcnt[k + 1];
+                if (cost < best) {
+                    best = cost;
+                    axis = a;
+                    pos = k;
+                }
+            }
+        }
+    }
+    if (axis >= 0) {
+        uint32_t j = p->e;
+        i = p->b;
+        while (i < j) {
+            uint32_t x = t->perm[i];
+            if (bin_of(t->cen[x][axis], p->cbox.lo[axis], scale[axis]) <= pos) {
+                i++;
+            } else {
+                j--;
+                t->perm[i] = t->perm[j];
+                t->perm[j] = x;
+            }
+        }
+        mid = i;
+    } else {
+        double ex = p->cbox.hi[0] - p->cbox.lo[0], ey = p->cbox.hi[1] - p->cbox.lo[1],
+               ez = p->cbox.hi[2] - p->cbox.lo[2];
+        a = ex >= ey && ex >= ez ? 0 : ey >= ez ? 1 : 2;
+        mid = p->b + n / 2;
+        if (p->cbox.hi[a] > p->cbox.lo[a])
+            select_nth(t, p->b, p->e, mid, a);
+    }
+    r->b = mid; /* r first: l may be p */
+    r->e = p->e;
+    l->b = p->b;
+    l->e = mid;
+    part_bounds(t, l);
+    part_bounds(t, r);
+}
+
+/* the leaf over p: its triangles in blocks of four, in leaf order */
+static uint32_t make_leaf(const bctx *c, const part *p)
+{
+    b8_tree *t = c->t;
+    uint32_t i = p->b, first = t->nblocks, nb = 0;
+    int j, a;
+    while (i < p->e) {
+        b8_block *bl = &t->blocks[t->nblocks++];
+        uint32_t k;
+        memset(bl, 0, sizeof *bl);
+        bl->first = t->ntris;
+        bl->n = p->e - i < 4 ? p->e - i : 4;
+        for (k = 0; k < bl->n; k++, i++) {
+            uint32_t x = t->perm[i];
+            double (*dv)[3] = t->dv[t->ntris++];
+            for (j = 0; j < 3; j++) {
+                mx_vec3 v = c->verts[c->tris[x][j]];
+                dv[j][0] = v.x;
+                dv[j][1] = v.y;
+                dv[j][2] = v.z;
+                for (a = 0; a < 3; a++) /* to nearest: a shared vertex rounds alike everywhere */
+                    bl->v[j][a][k] = to_f(dv[j][a] - t->off[a]);
+            }
+            bl->id[k] = c->ids ? c->ids[x] : x;
+        }
+        nb++;
+    }
+    t->leaves++;
+    return B8_LEAF | (nb - 1) << B8_NBSHIFT | first;
+}
+
+static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
+{
+    b8_tree *t = c->t;
+    part ch[B8_W];
+    uint32_t ref[B8_W];
+    int nc = 1, k, a;
+    ch[0] = *p;
+    if (depth > t->max_depth)
+        t->max_depth = depth;
+    t->sah += db_area(&p->box) / c->root_area;
+    while (nc < B8_W) { /* split the largest child that is not a leaf */
+        int pick = -1;
+        double pa = -1;
+        for (k = 0; k < nc; k++)
+            if (ch[k].e - ch[k].b > LEAF_MAX && db_area(&ch[k].box) > pa) {
+                pa = db_area(&ch[k].box);
+                pick = k;
+            }
+        if (pick < 0)
+            break;
+        split(c, &ch[pick], &ch[pick], &ch[nc], depth >= MEDIAN_DEPTH);
+        nc++;
+    }
+    for (k = 0; k < B8_W; k++) {
+        b8_node *nd = &t->nodes[node];
+        float (*b)[3][4] = nd->b[k / 4];
+        if (k >= nc) {
+            for (a = 0; a < 3; a++) {
+                b[0][a][k % 4] = INFINITY;
+                b[1][a][k % 4] = -INFINITY;
+            }
+            nd->child[k] = B8_EMPTY;
+            continue;
+        }
+        for (a = 0; a < 3; a++) { /* outwards: the float box holds the double triangles */
+            b[0][a][k % 4] = round_down(ch[k].box.lo[a] - t->off[a] -
+                                        1e-15 * fabs(ch[k].box.lo[a] - t->off[a]));
+            b[1][a][k % 4] = round_up(ch[k].box.hi[a] - t->off[a] +
+                                      1e-15 * fabs(ch[k].box.hi[a] - t->off[a]));
+        }
+        if (ch[k].e - ch[k].b <= (nc == B8_W ? LEAF_FULL : LEAF_MAX)) {
+            t->sah += db_area(&ch[k].box) / c->root_area * (ch[k].e - ch[k].b);
+            ref[k] = make_leaf(c, &ch[k]);
+        } else {
+            ref[k] = t->nnodes++;
+        }
+        nd->child[k] = ref[k];
+    }
+    for (k = 0; k < nc; k++)
+        if (!(ref[k] & B8_LEAF))
+            build_node(c, ref[k], &ch[k], depth + 1);
+}
+
+static void *alloc_aligned(size_t n)
+{
+    void *p = NULL;
+    if (posix_memalign(&p, 64, n ? n : 64))
+        return NULL;
+    return p;
+}
+
+b8_tree *b8_new(uint32_t ntris, err_ctx *e)
+{
+    b8_tree *t = ntris < B8_INDEX ? calloc(1, sizeof *t) : NULL;
+    size_t n = (size_t)ntris + 1;
+    if (t) {
+        t->cap = ntris;
+        t->nodes = alloc_aligned(sizeof *t->nodes * n);
+        t->blocks = alloc_aligned(sizeof *t->blocks * n);
+        t->dv = malloc(sizeof *t->dv * n);
+        t->tb = malloc(sizeof *t->tb * n);
+        t->cen = malloc(sizeof *t->cen * n);
+        t->perm = malloc(sizeof *t->perm * n);
+    }
+    if (!t || !t->nodes || !t->blocks || !t->dv || !t->tb || !t->cen || !t->perm) {
+        b8_free(t);
+        err_set(e, "out of memory building a BVH of %u triangles", ntris);
+        return NULL;
+    }
+    return t;
+}
+
+void b8_free(b8_tree *t)
+{
+    if (!t)
+        return;
+    free(t->nodes);
+    free(t->blocks);
+    free(t->dv);
+    free(t->tb);
+    free(t->cen);
+    free(t->perm);
+    free(t);
+}
+
+void b8_build(b8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
+              uint32_t n)
+{
+    bctx c;
+    part root;
+    uint32_t i;
+    int a, j;
+    t->nnodes = t->nblocks = t->ntris = 0;
+    t->leaves = t->max_depth = 0;
+    t->sah = 0;
+    t->ext = 0;
+    t->off[0] = t->off[1] = t->off[2] = 0;
+    t->box.lo = t->box.hi = mx_v3(0, 0, 0);
+    if (n > t->cap)
+        n = t->cap; /* the caller's error; never past the room */
+    if (!n)
+        return;
+    for (i = 0; i < n; i++) {
+        dbox *b = &t->tb[i];
+        db_empty(b);
+        for (j = 0; j < 3; j++) {
+            mx_vec3 v = verts[tris[i][j]];
+            double p[3];
+            p[0] = v.x;
+            p[1] = v.y;
+            p[2] = v.z;
+            db_point(b, p);
+        }
+        for (a = 0; a < 3; a++)
+            t->cen[i][a] = 0.5 * (b->lo[a] + b->hi[a]);
+        t->perm[i] = i;
+    }
+    root.b = 0;
+    root.e = n;
+    part_bounds(t, &root);
+    for (a = 0; a < 3; a++) {
+        t->off[a] = 0.5 * (root.box.lo[a] + root.box.hi[a]);
+        t->ext = to_f(fmax(t->ext, root.box.hi[a] - root.box.lo[a]));
+    }
+    t->box.lo = mx_v3(root.box.lo[0], root.box.lo[1], root.box.lo[2]);
+    t->box.hi = mx_v3(root.box.hi[0], root.box.hi[1], root.box.hi[2]);
+    c.t = t;
+    c.verts = verts;
+    c.tris = tris;
+    c.ids = ids;
+    c.root_area = db_area(&root.box) > 0 ? db_area(&root.box) : 1;
+    t->nnodes = 1;
+    build_node(&c, 0, &root, 1);
+}
+
+b8_tree *b8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e)
+{
+    b8_tree *t = b8_new(n, e);
+    b8_node *nodes;
+    b8_block *blocks;
+    if (!t)
+        return NULL;
+    b8_build(t, verts, tris, NULL, n);
+    /* to what it uses: the room was for the worst case (leaves of one) */
+    nodes = alloc_aligned(sizeof *nodes * (t->nnodes + 1));
+    blocks = alloc_aligned(sizeof *blocks * (t->nblocks + 1));
+    if (nodes && blocks) {
+        memcpy(nodes, t->nodes, sizeof *nodes * t->nnodes);
+        memcpy(blocks, t->blocks, sizeof *blocks * t->nblocks);
+        free(t->nodes);
+        free(t->blocks);
+        t->nodes = nodes;
+        t->blocks = blocks;
+    } else {
+        free(nodes);
+        free(blocks);
+    }
+    free(t->tb);
+    free(t->cen);
+    free(t->perm);
+    t->tb = NULL;
+    t->cen = NULL;
+    t->perm = NULL;
+    t->cap = 0; /* no scratch left: not to be rebuilt */
+    return t;
+}
+
+kd_box b8_bounds(const b8_tree *t) { return t->box; }
+
+b8_stats b8_get_stats(const b8_tree *t)
+{
+    b8_stats s;
+    s.nodes = t->nnodes;
+    s.leaves = t->leaves;
+    s.tris = t->ntris;
+    s.max_depth = t->max_depth;
+    s.sah = t->sah;
+    return s;
+}

@@ -1,0 +1,219 @@
+/* The BVH8 traversal and triangle test, included twice by bvh8.c: once
+ * over SSE intrinsics, once over its scalar twin.  V4 is four floats, M4
+ * a four-lane comparison, M_BITS its lanes as bits 0..3; FN(name) names
+ * this instance's functions.  Nothing here may round differently in the
+ * two instances: only the V_ and M_ operations touch lanes, and the rare
+ * double-precision recomputation of an edge function is scalar in both. */
+
+/* the ray's broadcast constants for the triangle test */
+typedef struct {
+    V4 okx, oky, okz, sx, sy, sz;
+} FN(tconst);
+
+/* block bl against the ray: the triangles the float test accepts within
+ * (tlo, thi), each then measured in double; returns 1 when *best improved */
+static int FN(leaf)(const b8_tree *t, const b8_block *bl, const b8_ray *r, const FN(tconst) *c,
+                    double tmin, double *best, kd_hit *hit)
+{
+    const V4 zero = V_SET1(0.0f);
+    V4 akz = V_SUB(V_LOAD(bl->v[0][r->kz]), c->okz), bkz = V_SUB(V_LOAD(bl->v[1][r->kz]), c->okz),
+       ckz = V_SUB(V_LOAD(bl->v[2][r->kz]), c->okz);
+    V4 ax = V_SUB(V_SUB(V_LOAD(bl->v[0][r->kx]), c->okx), V_MUL(c->sx, akz));
+    V4 ay = V_SUB(V_SUB(V_LOAD(bl->v[0][r->ky]), c->oky), V_MUL(c->sy, akz));
+    V4 bx = V_SUB(V_SUB(V_LOAD(bl->v[1][r->kx]), c->okx), V_MUL(c->sx, bkz));
+    V4 by = V_SUB(V_SUB(V_LOAD(bl->v[1][r->ky]), c->oky), V_MUL(c->sy, bkz));
+    V4 cx = V_SUB(V_SUB(V_LOAD(bl->v[2][r->kx]), c->okx), V_MUL(c->sx, ckz));
+    V4 cy = V_SUB(V_SUB(V_LOAD(bl->v[2][r->ky]), c->oky), V_MUL(c->sy, ckz));
+    V4 U = V_SUB(V_MUL(cx, by), V_MUL(cy, bx));
+    V4 V = V_SUB(V_MUL(ax, cy), V_MUL(ay, cx));
+    V4 W = V_SUB(V_MUL(bx, ay), V_MUL(by, ax));
+    V4 det, T, adet, Ts;
+    int valid = (1 << bl->n) - 1, m, k, improved = 0;
+    float thi = *best < HUGE_VAL ? to_f(*best) * (1 + 1.0f / 4096) + r->tol : INFINITY;
+    /* inside when the three signs agree (zeros agree with both).  Float
+     * rounding is monotonic: an edge function never comes out with the
+     * wrong sign, only as 0, so this is a superset of the exact answer */
+    m = valid & M_BITS(M_OR(M_LE(zero, V_MIN(V_MIN(U, V), W)), M_LE(V_MAX(V_MAX(U, V), W), zero)));
+    if (!m)
+        return 0;
+    /* ... and where a product comes out 0 (an underflow too), Woop et al.
+     * sec. 3 recompute the edge functions in double, where the products of
+     * floats are exact, so that their signs are the true ones */
+    k = M_BITS(M_EQ(V_MUL(V_MUL(U, V), W), zero)) & m;
+    if (k) {
+        float f[9][4];
+        int j;
+        V_STORE(f[0], ax);
+        V_STORE(f[1], ay);
+        V_STORE(f[2], bx);
+        V_STORE(f[3], by);
+        V_STORE(f[4], cx);
+        V_STORE(f[5], cy);
+        V_STORE(f[6], U);
+        V_STORE(f[7], V);
+        V_STORE(f[8], W);
+        for (j = 0; j < 4; j++)
+            if (k >> j & 1) {
+                f[6][j] = edge_sign(f[4][j], f[3][j], f[5][j], f[2][j]);
+                f[7][j] = edge_sign(f[0][j], f[5][j], f[1][j], f[4][j]);
+                f[8][j] = edge_sign(f[2][j], f[1][j], f[3][j], f[0][j]);
+            }
+        U = V_LOAD(f[6]);
+        V = V_LOAD(f[7]);
+        W = V_LOAD(f[8]);
+        m = valid &
+            M_BITS(M_OR(M_LE(zero, V_MIN(V_MIN(U, V), W)), M_LE(V_MAX(V_MAX(U, V), W), zero)));
+        if (!m)
+            return 0;
+    }
+    det = V_ADD(V_ADD(U, V), W);
+    T = V_MUL(c->sz, V_ADD(V_ADD(V_MUL(U, akz), V_MUL(V, bkz)), V_MUL(W, ckz)));
+    /* t = T / det within (tlo, thi), by det's sign instead of dividing */
+    adet = V_ABS(det);
+    Ts = V_XORSIGN(T, det);
+    m &= ~M_BITS(M_EQ(det, zero)) &
+         M_BITS(M_AND(M_GT(Ts, V_MUL(V_SET1(to_f(tmin) - r->tol), adet)),
+                      M_LT(Ts, V_MUL(V_SET1(thi), adet))));
+    for (k = 0; m; k++, m >>= 1) {
+        double th, u, v;
+        if ((m & 1) && refine(r, (const double(*)[3])t->dv[bl->first + (uint32_t)k], tmin, *best,
+                              &th, &u, &v)) {
+            *best = th;
+            hit->t = th;
+            hit->u = u;
+            hit->v = v;
+            hit->tri = bl->id[k];
+            improved = 1;
+        }
+    }
+    return improved;
+}
+
+static int FN(traverse)(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                        kd_hit *hit, int any, long *tests)
+{
+    uint32_t stack[B8_STACK], ref = 0;
+    float sdist[B8_STACK], cull;
+    int sp = 0, found = 0, nearx, neary, nearz, farx, fary, farz;
+    long ntests = 0;
+    double best = tmax;
+    b8_ray r;
+    FN(tconst) tc;
+    V4 ox, oy, oz, ix, iy, iz, fx, fy, fz, vtmin, vcull;
+    if (!t->ntris || !(tmax > tmin) || !ray_prep(t, org, dir, &r))
+        return 0;
+    cull = cull_of(best);
+    /* offsets into a node's b of each axis' near and far planes */
+    nearx = r.nx[0] ? 12 : 0;
+    neary = (r.nx[1] ? 12 : 0) + 4;
+    nearz = (r.nx[2] ? 12 : 0) + 8;
+    farx = r.nx[0] ? 0 : 12;
+    fary = (r.nx[1] ? 0 : 12) + 4;
+    farz = (r.nx[2] ? 0 : 12) + 8;
+    ox = V_SET1(r.o[0]);
+    oy = V_SET1(r.o[1]);
+    oz = V_SET1(r.o[2]);
+    ix = V_SET1(r.inv[0]);
+    iy = V_SET1(r.inv[1]);
+    iz = V_SET1(r.inv[2]);
+    /* far planes through 1 / d scaled up by more than 1 + 2 gamma(3) (Ize
+     * 2013, and the rounding of the product): no box the ray touches fails */
+    fx = V_SET1(r.inv[0] * (1.0f + 6 * FLT_EPSILON));
+    fy = V_SET1(r.inv[1] * (1.0f + 6 * FLT_EPSILON));
+    fz = V_SET1(r.inv[2] * (1.0f + 6 * FLT_EPSILON));
+    vtmin = V_SET1(tmin > 0 ? to_f(tmin) * (1 - 4 * FLT_EPSILON) : 0.0f);
+    vcull = V_SET1(cull);
+    tc.okx = V_SET1(r.o[r.kx]);
+    tc.oky = V_SET1(r.o[r.ky]);
+    tc.okz = V_SET1(r.o[r.kz]);
+    tc.sx = V_SET1(r.sx);
+    tc.sy = V_SET1(r.sy);
+    tc.sz = V_SET1(r.sz);
+    for (;;) {
+        if (ref & B8_LEAF) {
+            const b8_block *bl = &t->blocks[ref & B8_INDEX], *end = bl + 1 + (ref >> B8_NBSHIFT & 7);
+            int got = 0;
+            for (; bl < end; bl++) {
+                ntests += bl->n;
+                got |= FN(leaf)(t, bl, &r, &tc, tmin, &best, hit);
+                if (got && any)
+                    break;
+            }
+            if (got) {
+                found = 1;
+                if (any)
+                    break;
+                cull = cull_of(best);
+                vcull = V_SET1(cull);
+            }
+        } else {
+            const b8_node *nd = &t->nodes[ref];
+            const uint32_t *child = nd->child;
+            float d[B8_W];
+            int m = 0, g;
+            for (g = 0; g < B8_G; g++) {
+                const float *b = &nd->b[g][0][0][0];
+                V4 tn = V_MAX(V_MAX(V_MUL(V_SUB(V_LOAD(b + nearx), ox), ix),
+                                    V_MUL(V_SUB(V_LOAD(b + neary), oy), iy)),
+                              V_MAX(V_MUL(V_SUB(V_LOAD(b + nearz), oz), iz), vtmin));
+                V4 tf = V_MIN(V_MIN(V_MUL(V_SUB(V_LOAD(b + farx), ox), fx),
+                                    V_MUL(V_SUB(V_LOAD(b + fary), oy), fy)),
+                              V_MIN(V_MUL(V_SUB(V_LOAD(b + farz), oz), fz), vcull));
+                m |= M_BITS(M_LE(tn, tf)) << 4 * g;
+                V_STORE(d + 4 * g, tn);
+            }
+            if (m) {
+                int k0 = LOW_BIT(m), rest = m & (m - 1);
+                if (!rest) { /* one child: no stack */
+                    ref = child[k0];
+                    continue;
+                }
+                if (!(rest & (rest - 1))) { /* two: the farther waits */
+                    int k1 = LOW_BIT(rest);
+                    int n0 = any || d[k0] <= d[k1];
+                    stack[sp] = child[n0 ? k1 : k0];
+                    sdist[sp++] = d[n0 ? k1 : k0];
+                    ref = child[n0 ? k0 : k1];
+                    continue;
+                }
+                { /* more: sorted, farthest first onto the stack */
+                    float cd[B8_W];
+                    uint32_t cr[B8_W];
+                    int nh = 0, k, j;
+                    for (; m; m &= m - 1) {
+                        k = LOW_BIT(m);
+                        cr[nh] = child[k];
+                        cd[nh++] = d[k];
+                    }
+                    if (!any)
+                        for (k = 1; k < nh; k++) {
+                            float x = cd[k];
+                            uint32_t c = cr[k];
+                            for (j = k; j > 0 && cd[j - 1] < x; j--) {
+                                cd[j] = cd[j - 1];
+                                cr[j] = cr[j - 1];
+                            }
+                            cd[j] = x;
+                            cr[j] = c;
+                        }
+                    for (k = 0; k < nh - 1; k++) {
+                        stack[sp] = cr[k];
+                        sdist[sp++] = cd[k];
+                    }
+                    ref = cr[nh - 1];
+                    continue;
+                }
+            }
+        }
+        do { /* the next box not beyond the nearest hit so far */
+            if (!sp)
+                goto done;
+            sp--;
+        } while (sdist[sp] > cull);
+        ref = stack[sp];
+    }
+done:
+    if (tests)
+        *tests += ntests;
+    return found;
+}
