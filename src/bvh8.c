@@ -415,8 +415,9 @@ static void db_grow(dbox *b, const dbox *x)
 {
     int a;
     for (a = 0; a < 3; a++) {
-        b->lo[a] = fmin(b->lo[a], x->lo[a]);
-        b->hi[a] = fmax(b->hi[a], x->hi[a]);
+        /* not fmin/fmax: calls, in the build's innermost loop */
+        b->lo[a] = x->lo[a] < b->lo[a] ? x->lo[a] : b->lo[a];
+        b->hi[a] = x->hi[a] > b->hi[a] ? x->hi[a] : b->hi[a];
     }
 }
 
@@ -424,8 +425,8 @@ static void db_point(dbox *b, const double *p)
 {
     int a;
     for (a = 0; a < 3; a++) {
-        b->lo[a] = fmin(b->lo[a], p[a]);
-        b->hi[a] = fmax(b->hi[a], p[a]);
+        b->lo[a] = p[a] < b->lo[a] ? p[a] : b->lo[a];
+        b->hi[a] = p[a] > b->hi[a] ? p[a] : b->hi[a];
     }
 }
 
