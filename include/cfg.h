@@ -25,6 +25,7 @@ enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
 enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* = TM_AUTO... */
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build */
+enum { ACCEL_BVH, ACCEL_KDTREE };     /* accel */
 enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
 enum { DEFAULT_CAMERA_THREE_QUARTER, DEFAULT_CAMERA_FRONT }; /* default_camera */
 enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA }; /* default_light_rig */
@@ -70,6 +71,7 @@ typedef struct {
     int precompute_irradiance;
     int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
     int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
+    int accel;            /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
     /* files without a camera or a light (doc/conventions.md), and a camera
      * placed from the options: vectors and camera_roll are NaN when unset
      * ("none"), camera_fov and camera_lens 0 */

@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "bvh.h"
+#include "bvh8.h"
 #include "cfg.h"
 #include "err.h"
 #include "kd.h"
@@ -40,7 +41,12 @@ typedef struct {
 
 typedef struct {
     int mesh;             /* index into tds->meshes */
-    kd_tree *tree;        /* object space */
+    kd_tree *tree;        /* object space (accel kdtree), else NULL */
+    b8_tree *bvh;         /* object space (accel bvh, scenes too large for sc_scene.world) */
+    kd_box box;           /* object-space bounds of the faces' vertices */
+    mx_vec3 *ov;          /* the object-space vertices ... */
+    uint32_t nov;
+    uint32_t (*otri)[3];  /* ... and faces: what a world-space BVH is built from */
     mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
     const float (*uv)[2]; /* per vertex (the mesh's own), or NULL */
     const tds_face *faces;
@@ -108,7 +114,19 @@ typedef struct sc_scene {
      * rays leaving the scene see instead (has_env_bg) */
     int has_env, has_env_bg;
     double env[3], env_bg[3];
+    /* accel bvh on a scene of at most SC_WORLD_MAX triangles: every frame
+     * casts against one BVH8 over the world triangles of its visible
+     * placements (built by sc_frame_set, again only when something moved),
+     * so that a ray meets no object boxes and no transforms; larger scenes
+     * keep one BVH8 per object in object space under the top-level BVH */
+    int world;
+    uint32_t *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
+    uint32_t world_verts;  /* every placement's vertices, and faces: the room a frame needs */
 } sc_scene;
+
+#ifndef SC_WORLD_MAX
+#define SC_WORLD_MAX 262144
+#endif
 
 typedef struct {
     mx_mat4 m, minv;      /* object -> world and back */
@@ -162,6 +180,15 @@ typedef struct {
     bv_tree top;
     kd_box *boxes;        /* per placement, the BVH's input */
     uint32_t *live;       /* the visible placements */
+    /* sc_scene.world: the frame's world-space BVH8, its input, and the
+     * matrices and visibility it was built for */
+    b8_tree *world;
+    mx_vec3 *wv;
+    uint32_t (*wt)[3];
+    uint32_t *wid;
+    mx_mat4 *wm;
+    int *wvis;
+    int wvalid;
 } sc_frame;
 
 /* a point on a light chosen for next-event estimation */

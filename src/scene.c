@@ -326,12 +326,68 @@ static int build_objects(sc_scene *s, err_ctx *e)
          * the world with (file -> world)^-T (eq. 1.3) */
         memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
         free(fnrm);
-        o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces,
-                           s->opt.kdtree_build == KDTREE_MIDSPLIT ? KD_MIDSPLIT : KD_SAH, e);
-        free(v);
-        free(tri);
+        /* kept: world-space BVHs are built from them (build_trees) */
+        o->ov = v;
+        o->nov = m->nverts;
+        o->otri = tri;
+        o->box.lo = o->box.hi = mx_v3(0, 0, 0);
+        for (k = 0; k < m->nfaces; k++) {
+            int j;
+            for (j = 0; j < 3; j++) {
+                mx_vec3 p = v[tri[k][j]];
+                if (k == 0 && j == 0)
+                    o->box.lo = o->box.hi = p;
+                o->box.lo = mx_v3(fmin(o->box.lo.x, p.x), fmin(o->box.lo.y, p.y),
+                                  fmin(o->box.lo.z, p.z));
+                o->box.hi = mx_v3(fmax(o->box.hi.x, p.x), fmax(o->box.hi.y, p.y),
+                                  fmax(o->box.hi.z, p.z));
+            }
+        }
         s->nobjs++;
-        if (!o->tree)
+        if (s->opt.accel == ACCEL_KDTREE) {
+            o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces,
+                               s->opt.kdtree_build == KDTREE_MIDSPLIT ? KD_MIDSPLIT : KD_SAH, e);
+            if (!o->tree)
+                return -1;
+            o->box = kd_bounds(o->tree);
+        }
+    }
+    return 0;
+}
+
+/* accel bvh: one world-space BVH8 per frame when the placements hold at
+ * most SC_WORLD_MAX triangles (sc_frame_set), else one BVH8 per object,
+ * built here once, under the per-frame BVH over the placements */
+static int build_trees(sc_scene *s, err_ctx *e)
+{
+    int i;
+    uint32_t nt = 0, nv = 0;
+    s->place_first = malloc(sizeof *s->place_first * ((size_t)s->nplaces + 1));
+    if (!s->place_first)
+        return err_set(e, "%s: out of memory", s->tds->path);
+    for (i = 0; i < s->nplaces; i++) {
+        const sc_object *o = &s->objs[s->places[i].obj];
+        uint32_t f = s->tds->meshes[o->mesh].nfaces;
+        s->place_first[i] = nt;
+        if (f > SC_WORLD_MAX - nt || o->nov > UINT32_MAX - nv) {
+            nt = SC_WORLD_MAX + 1;
+            break;
+        }
+        nt += f;
+        nv += o->nov;
+    }
+    if (s->opt.accel != ACCEL_BVH)
+        return 0;
+    if (nt <= SC_WORLD_MAX) {
+        s->place_first[s->nplaces] = nt;
+        s->world_verts = nv;
+        s->world = 1;
+        return 0;
+    }
+    for (i = 0; i < s->nobjs; i++) {
+        sc_object *o = &s->objs[i];
+        o->bvh = b8_make(o->ov, (const uint32_t(*)[3])o->otri, s->tds->meshes[o->mesh].nfaces, e);
+        if (!o->bvh)
             return -1;
     }
     return 0;
@@ -569,7 +625,8 @@ int sc_build(sc_scene *s, const char *path, const cfg_options *opt, const char *
     snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
     s->default_camera.lens = ST_LENS;
     s->default_camera.position = mx_v3(0, -1, 0);
-    if (build_objects(s, e) || build_places(s, e) || build_areas(s, e) || build_lights(s, e)) {
+    if (build_objects(s, e) || build_places(s, e) || build_trees(s, e) || build_areas(s, e) ||
+        build_lights(s, e)) {
         sc_release(s);
         return -1;
     }
@@ -606,6 +663,9 @@ void sc_release(sc_scene *s)
     int i;
     for (i = 0; i < s->nobjs; i++) {
         kd_free(s->objs[i].tree);
+        b8_free(s->objs[i].bvh);
+        free(s->objs[i].ov);
+        free(s->objs[i].otri);
         free(s->objs[i].normals);
         free(s->objs[i].mat);
     }
@@ -614,6 +674,7 @@ void sc_release(sc_scene *s)
     for (i = 0; i < s->nareas; i++)
         free(s->areas[i].tris);
     free(s->areas);
+    free(s->place_first);
     free(s->places);
     free(s->objs);
     free(s->lights);
@@ -642,6 +703,21 @@ sc_frame *sc_frame_new(const sc_scene *s)
         !fr->live || bv_alloc(&fr->top, (uint32_t)s->nplaces)) {
         sc_frame_free(fr);
         return NULL;
+    }
+    if (s->world) { /* room for every placement at once: sc_frame_set cannot fail */
+        uint32_t nt = s->place_first[s->nplaces];
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        fr->world = b8_new(nt, &e);
+        fr->wv = malloc(sizeof *fr->wv * ((size_t)s->world_verts + 1));
+        fr->wt = malloc(sizeof *fr->wt * ((size_t)nt + 1));
+        fr->wid = malloc(sizeof *fr->wid * ((size_t)nt + 1));
+        fr->wm = calloc((size_t)s->nplaces + 1, sizeof *fr->wm);
+        fr->wvis = calloc((size_t)s->nplaces + 1, sizeof *fr->wvis);
+        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wm || !fr->wvis) {
+            sc_frame_free(fr);
+            return NULL;
+        }
     }
     for (i = 0; i < s->nareas; i++) {
         uint32_t n = s->areas[i].ntris;
@@ -672,6 +748,12 @@ void sc_frame_free(sc_frame *fr)
     }
     tds_pose_free(fr->pose);
     bv_free(&fr->top);
+    b8_free(fr->world);
+    free(fr->wv);
+    free(fr->wt);
+    free(fr->wid);
+    free(fr->wm);
+    free(fr->wvis);
     free(fr->boxes);
     free(fr->live);
     free(fr->inst);
@@ -759,6 +841,41 @@ int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b)
     return 1;
 }
 
+/* sc_scene.world: the visible placements' triangles in world space (the
+ * object-space vertices through M, so that t is the object-space t), one
+ * BVH8 over them; kept when no placement moved since it was built */
+static void world_build(const sc_scene *s, sc_frame *fr)
+{
+    uint32_t nv = 0, nt = 0, k;
+    int i, same = fr->wvalid;
+    for (i = 0; i < s->nplaces && same; i++)
+        same = fr->wvis[i] == fr->inst[i].visible &&
+               (!fr->inst[i].visible || !memcmp(&fr->wm[i], &fr->inst[i].m, sizeof fr->wm[i]));
+    if (same)
+        return;
+    for (i = 0; i < s->nplaces; i++) {
+        const sc_instance *in = &fr->inst[i];
+        const sc_object *o = &s->objs[s->places[i].obj];
+        uint32_t nf = s->place_first[i + 1] - s->place_first[i];
+        fr->wvis[i] = in->visible;
+        fr->wm[i] = in->m;
+        if (!in->visible || !nf)
+            continue;
+        for (k = 0; k < o->nov; k++)
+            fr->wv[nv + k] = mx_point(in->m, o->ov[k]);
+        for (k = 0; k < nf; k++) {
+            fr->wt[nt + k][0] = o->otri[k][0] + nv;
+            fr->wt[nt + k][1] = o->otri[k][1] + nv;
+            fr->wt[nt + k][2] = o->otri[k][2] + nv;
+            fr->wid[nt + k] = s->place_first[i] + k;
+        }
+        nv += o->nov;
+        nt += nf;
+    }
+    b8_build(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, fr->wid, nt);
+    fr->wvalid = 1;
+}
+
 void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
 {
     const tds_file *f = s->tds;
@@ -783,7 +900,7 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
             in->minv = mx_identity();
         }
         in->nrm = mx_transpose(in->minv);
-        in->box = world_box(kd_bounds(s->objs[ob].tree), &in->m);
+        in->box = world_box(s->objs[ob].box, &in->m);
         {
             mx_mat4 li, ftw = in->m, fi;
             double det;
@@ -809,6 +926,8 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
         }
         bv_build(&fr->top, fr->boxes, fr->live, n);
     }
+    if (s->world)
+        world_build(s, fr);
     {
         tds_camera_state cs;
         mx_mat4 cf;
@@ -853,15 +972,15 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
 
 /* ---- rays ------------------------------------------------------------------- */
 
-/* the top level: the BVH's nodes nearest first, each object's own kd-tree
- * in object space at its leaves; f is called per object in a leaf the ray
- * reaches, and returns 1 to stop (a shadow ray's first hit) */
+/* the top level of the two-level structures (accel kdtree, or bvh on large
+ * scenes): the BVH's nodes nearest first, each object's own tree in object
+ * space at its leaves */
 #define TOP_STACK 64
 
 /* placement i's world box against the ray; on a hit the ray in its object
- * space (eq. 1.1-1.2: t is the same there) and its kd-tree */
-static const kd_tree *object_ray(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 org,
-                                 mx_vec3 dir, double tmin, double tmax, mx_vec3 *o, mx_vec3 *d)
+ * space (eq. 1.1-1.2: t is the same there) and its object */
+static const sc_object *object_ray(const sc_scene *s, const sc_frame *fr, int i, mx_vec3 org,
+                                   mx_vec3 dir, double tmin, double tmax, mx_vec3 *o, mx_vec3 *d)
 {
     const sc_instance *in = &fr->inst[i];
     double t0, t1;
@@ -869,20 +988,35 @@ static const kd_tree *object_ray(const sc_scene *s, const sc_frame *fr, int i, m
         return NULL;
     *o = mx_point(in->minv, org);
     *d = mx_dir(in->minv, dir);
-    return s->objs[s->places[i].obj].tree;
+    return &s->objs[s->places[i].obj];
 }
 
-int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                 double tmax, sc_hit *hit, long *tests)
+static int object_intersect(const sc_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
+                            kd_hit *h, long *tests)
+{
+    return ob->bvh ? b8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
+                   : kd_intersect(ob->tree, o, d, tmin, tmax, h, tests);
+}
+
+static int object_occluded(const sc_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
+                           long *tests)
+{
+    return ob->bvh ? b8_occluded(ob->bvh, o, d, tmin, tmax, tests)
+                   : kd_occluded(ob->tree, o, d, tmin, tmax, tests);
+}
+
+/* the nearest hit through the top level: its placement, or -1 */
+static int two_level(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                     double tmax, kd_hit *bh, long *tests)
 {
     int best = -1, sp = 0;
-    kd_hit kh, bh = {0, 0, 0, 0};
+    kd_hit kh;
     double t0, t1;
     uint32_t stack[TOP_STACK];
     double enter[TOP_STACK];
     const bv_node *nd;
     if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
-        return 0;
+        return -1;
     stack[sp] = 0;
     enter[sp++] = t0;
     while (sp) {
@@ -895,10 +1029,10 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             for (k = 0; k < nd->n; k++) {
                 int i = (int)fr->top.idx[nd->a + k];
                 mx_vec3 o, d;
-                const kd_tree *tr = object_ray(s, fr, i, org, dir, tmin, tmax, &o, &d);
-                if (tr && kd_intersect(tr, o, d, tmin, tmax, &kh, tests)) {
+                const sc_object *ob = object_ray(s, fr, i, org, dir, tmin, tmax, &o, &d);
+                if (ob && object_intersect(ob, o, d, tmin, tmax, &kh, tests)) {
                     tmax = kh.t;
-                    bh = kh;
+                    *bh = kh;
                     best = i;
                 }
             }
@@ -919,8 +1053,39 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
             }
         }
     }
-    if (best < 0)
-        return 0;
+    return best;
+}
+
+/* the placement of world id k (sc_scene.world): the last whose first id
+ * is at most k (placements without faces share their successor's) */
+static int place_of(const sc_scene *s, uint32_t k)
+{
+    int lo = 0, hi = s->nplaces - 1;
+    while (lo < hi) {
+        int mid = lo + (hi - lo + 1) / 2;
+        if (s->place_first[mid] <= k)
+            lo = mid;
+        else
+            hi = mid - 1;
+    }
+    return lo;
+}
+
+int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                 double tmax, sc_hit *hit, long *tests)
+{
+    int best;
+    kd_hit bh = {0, 0, 0, 0};
+    if (s->world) {
+        if (!b8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
+            return 0;
+        best = place_of(s, bh.tri);
+        bh.tri -= s->place_first[best];
+    } else {
+        best = two_level(s, fr, org, dir, tmin, tmax, &bh, tests);
+        if (best < 0)
+            return 0;
+    }
     {
         const sc_object *o = &s->objs[s->places[best].obj];
         const sc_instance *in = &fr->inst[best];
@@ -967,6 +1132,8 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
     int sp = 0;
     double t0, t1;
     uint32_t stack[TOP_STACK];
+    if (s->world)
+        return b8_occluded(fr->world, org, dir, tmin, tmax, tests);
     if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
         return 0;
     stack[sp++] = 0;
@@ -976,9 +1143,9 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
             uint32_t k;
             for (k = 0; k < nd->n; k++) {
                 mx_vec3 o, d;
-                const kd_tree *tr =
+                const sc_object *ob =
                     object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir, tmin, tmax, &o, &d);
-                if (tr && kd_occluded(tr, o, d, tmin, tmax, tests))
+                if (ob && object_occluded(ob, o, d, tmin, tmax, tests))
                     return 1;
             }
         } else {

@@ -335,7 +335,7 @@ def test_perpendicular_wall(tmp):
     slips through the shared diagonal sees the black background.  The wall
     is turned to arbitrary orientations so that its corners and the rays are
     not round numbers; run with the double build and the float build
-    (R_FLOAT, kd.h's KD_FLOAT)."""
+    (R_FLOAT, kd.h's KD_FLOAT), each with the BVH and the kd-trees."""
     binaries = [("double", R)]
     if os.environ.get("R_FLOAT"):
         binaries.append(("float", os.path.abspath(os.environ["R_FLOAT"])))
@@ -356,11 +356,12 @@ def test_perpendicular_wall(tmp):
         path = os.path.join(tmp, sc.name, sc.name + ".3ds")
         os.makedirs(os.path.dirname(path), exist_ok=True)
         sc.write(path)
-        for tag, binary in binaries:
-            out = os.path.join(tmp, "o_wall%d_%s" % (k, tag))
+        for (tag, binary), accel in ((b, a) for b in binaries for a in ("bvh", "kdtree")):
+            tag = "%s, %s" % (tag, accel)
+            out = os.path.join(tmp, "o_wall%d_%s" % (k, tag.replace(", ", "_")))
             p = subprocess.run([binary, "-o", out, "--set", "res_x=256", "--set", "res_y=256",
-                                "--set", "render_mode=RM_DIRECT_LIGHT", path],
-                               capture_output=True, text=True)
+                                "--set", "render_mode=RM_DIRECT_LIGHT", "--set",
+                                "accel=" + accel, path], capture_output=True, text=True)
             check(p.returncode == 0, "wall %d (%s) renders: %s" % (k, tag, p.stderr[-300:]))
             if p.returncode:
                 continue
