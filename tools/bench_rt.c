@@ -1,6 +1,6 @@
 /* make bench: ray casting against Intel Embree 3 on exactly the same
- * triangles and rays (issue 9).  A benchmark-only tool: Embree is not a
- * dependency of ./r.
+ * triangles and rays (issues 9 and 17).  A benchmark-only tool: Embree is
+ * not a dependency of ./r.
  *
  *   build/release/bench_rt [--runs N] [--res R] SCENE.3ds ...    the scenes at frame 0
  *   build/release/bench_rt [--runs N] --mesh N ...               generated meshes of N triangles
@@ -9,13 +9,16 @@
  * from the scene's camera), incoherent diffuse bounce rays (a cosine-
  * distributed direction from every primary hit) and shadow rays (from every
  * primary hit to a point on a light).  Each set is cast single-threaded by
- * ours (the two-level structure of sc_intersect / sc_occluded with SAH
- * kd-trees, and with the thesis' mid-split ones) and by Embree's
+ * ours three ways - the renderer's sc_intersect / sc_occluded with the
+ * default `accel bvh` (bvh8.h), and with `accel kdtree` of SAH and of
+ * mid-split kd-trees (the thesis' two-level structure) - and by Embree's
  * rtcIntersect1 / rtcOccluded1 (one BVH over the world triangles, built
  * with RTC_BUILD_QUALITY_HIGH, one thread); the time is the median of
- * --runs casts.  Hits are compared: the share of rays where both agree on
- * hit or miss and, for hits, on t within 1e-4 relative.  One line per case
- * and ray set, tab-separated, for tools/bench.py. */
+ * --runs casts, the four casters taking turns in each run so that the
+ * shared machine's load falls on all of them alike.  Hits are compared
+ * with Embree's: the share of rays where both agree on hit or miss and,
+ * for hits, on t within 1e-4 relative.  One line per case and ray set,
+ * tab-separated, for tools/perf.py. */
 #include <embree3/rtcore.h>
 #include <math.h>
 #include <stdio.h>
@@ -23,6 +26,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bvh8.h"
 #include "kd.h"
 #include "mc.h"
 #include "rng.h"
@@ -40,6 +44,15 @@ static double now(void)
     return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
+/* the casts are timed in this thread's CPU time: on a shared machine the
+ * wall clock also counts the time other processes held the core */
+static double cpu_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 static int cmp_d(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -52,21 +65,23 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* ---- what is cast: a scene through sc_, or one generated mesh's kd-tree --- */
+/* ---- what is cast: a scene through sc_, or one generated mesh's tree ----- */
 
 typedef struct {
     const sc_scene *s;
     const sc_frame *fr;
     const kd_tree *tree; /* a generated mesh: world = object space */
+    const b8_tree *b4;   /* ... or its BVH8 */
     const mx_vec3 *v;    /* ... its vertices and triangles, for the normal */
     const uint32_t (*tri)[3];
 } caster;
 
 static int cast(const caster *c, const ray *r, double *t, mx_vec3 *n, long *tests)
 {
-    if (c->tree) {
+    if (c->tree || c->b4) {
         kd_hit h;
-        if (!kd_intersect(c->tree, r->o, r->d, 1e-9, r->tmax, &h, tests))
+        if (c->tree ? !kd_intersect(c->tree, r->o, r->d, 1e-9, r->tmax, &h, tests)
+                    : !b8_intersect(c->b4, r->o, r->d, 1e-9, r->tmax, &h, tests))
             return 0;
         *t = h.t;
         if (n) {
@@ -89,6 +104,8 @@ static int occluded(const caster *c, const ray *r, long *tests)
 {
     if (c->tree)
         return kd_occluded(c->tree, r->o, r->d, 1e-9, r->tmax, tests);
+    if (c->b4)
+        return b8_occluded(c->b4, r->o, r->d, 1e-9, r->tmax, tests);
     return sc_occluded(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, tests);
 }
 
@@ -132,70 +149,74 @@ static void to_embree(const ray *r, struct RTCRay *e)
     e->flags = 0;
 }
 
-/* ---- one ray set: ours (both trees) against Embree ------------------------ */
+/* ---- one ray set: ours (three structures) against Embree ----------------- */
 
-/* the median over runs of casting every ray with c; tests counts the
- * ray-triangle tests of all runs (may be NULL) */
-static double time_ours(const caster *c, const ray *rays, int n, int shadow, int runs, double *ts,
-                        long *tests)
+#define NOURS 3 /* accel bvh, kd-tree SAH, kd-tree mid-split */
+
+/* seconds to cast every ray once with c; tests counts ray-triangle tests
+ * (may be NULL) */
+static double time_ours(const caster *c, const ray *rays, int n, int shadow, long *tests,
+                        long *hits)
 {
-    int k, i;
-    volatile long sink = 0;
-    for (k = 0; k < runs; k++) {
-        double t0 = now();
-        long hits = 0;
-        for (i = 0; i < n; i++) {
-            double t;
-            hits += shadow ? occluded(c, &rays[i], tests) : cast(c, &rays[i], &t, NULL, tests);
-        }
-        ts[k] = now() - t0;
-        sink += hits;
+    double t0 = cpu_now();
+    int i;
+    for (i = 0; i < n; i++) {
+        double t;
+        *hits += shadow ? occluded(c, &rays[i], tests) : cast(c, &rays[i], &t, NULL, tests);
     }
-    (void)sink;
-    return median(ts, runs);
+    return cpu_now() - t0;
 }
 
-static void bench_set(const char *name, const char *set, const caster *sah, const caster *mid,
-                      RTCScene es, const ray *rays, int n, int shadow, int runs, double build_sah,
-                      double build_mid, double build_embree, long ntris)
+static double time_embree(RTCScene es, const ray *rays, int n, int shadow, long *hits)
 {
-    double *ts = malloc(sizeof *ts * (size_t)runs), t_sah, t_mid, t_em;
-    int k, i, agree = 0;
-    long tests = 0;
     struct RTCIntersectContext ctx;
-    volatile long sink = 0;
+    double t0 = cpu_now();
+    int i;
     rtcInitIntersectContext(&ctx);
-    t_sah = time_ours(sah, rays, n, shadow, runs, ts, &tests);
-    t_mid = time_ours(mid, rays, n, shadow, runs, ts, NULL);
-    for (k = 0; k < runs; k++) {
-        double t0 = now();
-        long hits = 0;
-        for (i = 0; i < n; i++) {
-            if (shadow) {
-                struct RTCRay er;
-                to_embree(&rays[i], &er);
-                rtcOccluded1(es, &ctx, &er);
-                hits += er.tfar < 0;
-            } else {
-                struct RTCRayHit rh;
-                to_embree(&rays[i], &rh.ray);
-                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-                rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-                rtcIntersect1(es, &ctx, &rh);
-                hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-            }
-        }
-        ts[k] = now() - t0;
-        sink += hits;
-    }
-    t_em = median(ts, runs);
-    for (i = 0; i < n; i++) { /* the same answers? */
-        double t = 0;
+    for (i = 0; i < n; i++) {
         if (shadow) {
             struct RTCRay er;
             to_embree(&rays[i], &er);
             rtcOccluded1(es, &ctx, &er);
-            agree += (er.tfar < 0) == occluded(sah, &rays[i], NULL);
+            *hits += er.tfar < 0;
+        } else {
+            struct RTCRayHit rh;
+            to_embree(&rays[i], &rh.ray);
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(es, &ctx, &rh);
+            *hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        }
+    }
+    return cpu_now() - t0;
+}
+
+static void bench_set(const char *name, const char *set, const caster *ours, RTCScene es,
+                      const ray *rays, int n, int shadow, int runs, const double *build,
+                      double build_embree, long ntris)
+{
+    double *ts = malloc(sizeof *ts * (size_t)runs * (NOURS + 1)), t[NOURS + 1];
+    int k, i, j, agree = 0;
+    long tests[NOURS] = {0, 0, 0};
+    struct RTCIntersectContext ctx;
+    volatile long sink = 0;
+    rtcInitIntersectContext(&ctx);
+    for (k = 0; k < runs; k++) { /* in turns: the machine's load falls on all alike */
+        long hits = 0;
+        for (j = 0; j < NOURS; j++)
+            ts[j * runs + k] = time_ours(&ours[j], rays, n, shadow, k ? NULL : &tests[j], &hits);
+        ts[NOURS * runs + k] = time_embree(es, rays, n, shadow, &hits);
+        sink += hits;
+    }
+    for (j = 0; j <= NOURS; j++)
+        t[j] = median(ts + j * runs, runs);
+    for (i = 0; i < n; i++) { /* the same answers? */
+        double th = 0;
+        if (shadow) {
+            struct RTCRay er;
+            to_embree(&rays[i], &er);
+            rtcOccluded1(es, &ctx, &er);
+            agree += (er.tfar < 0) == occluded(&ours[0], &rays[i], NULL);
         } else {
             struct RTCRayHit rh;
             int a;
@@ -203,17 +224,18 @@ static void bench_set(const char *name, const char *set, const caster *sah, cons
             rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
             rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
             rtcIntersect1(es, &ctx, &rh);
-            a = cast(sah, &rays[i], &t, NULL, NULL);
+            a = cast(&ours[0], &rays[i], &th, NULL, NULL);
             agree += a == (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) &&
-                     (!a || fabs(t - rh.ray.tfar) <= 1e-4 * (t + 1e-3));
+                     (!a || fabs(th - rh.ray.tfar) <= 1e-4 * (th + 1e-3));
         }
     }
-    /* name set rays triangles | Mrays/s: sah mid embree | ratio sah/embree
-     * sah/mid | agree | builds s: sah mid embree | tests per ray */
-    printf("%s\t%s\t%d\t%ld\t%.4g\t%.4g\t%.4g\t%.3f\t%.2f\t%.5f\t%.4g\t%.4g\t%.4g\t%.1f\n", name,
-           set, n, ntris, n / t_sah / 1e6, n / t_mid / 1e6, n / t_em / 1e6, t_em / t_sah,
-           t_mid / t_sah, (double)agree / n, build_sah, build_mid, build_embree,
-           (double)tests / runs / n);
+    /* name set rays triangles | Mrays/s: bvh sah mid embree | ratios bvh/embree sah/embree
+     * bvh/sah | agree (bvh, embree) | builds s: bvh sah mid embree | tests per ray: bvh sah */
+    printf("%s\t%s\t%d\t%ld\t%.4g\t%.4g\t%.4g\t%.4g\t%.3f\t%.3f\t%.2f\t%.5f\t%.4g\t%.4g\t%.4g\t%.4g"
+           "\t%.1f\t%.1f\n",
+           name, set, n, ntris, n / t[0] / 1e6, n / t[1] / 1e6, n / t[2] / 1e6, n / t[3] / 1e6,
+           t[3] / t[0], t[3] / t[1], t[1] / t[0], (double)agree / n, build[0], build[1], build[2],
+           build_embree, (double)tests[0] / n, (double)tests[1] / n);
     fflush(stdout);
     free(ts);
     (void)sink;
@@ -266,22 +288,20 @@ static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 lig
     return 0;
 }
 
-static void run_case(const char *name, const caster *sah, const caster *mid, const sc_camera *cam,
-                     mx_vec3 light, const float *v, unsigned nv, const unsigned *idx, unsigned nt,
-                     double build_sah, double build_mid, int res, int runs)
+static void run_case(const char *name, const caster *ours, const sc_camera *cam, mx_vec3 light,
+                     const float *v, unsigned nv, const unsigned *idx, unsigned nt,
+                     const double *build, int res, int runs)
 {
     RTCDevice dev = rtcNewDevice("threads=1");
     double build_em;
     RTCScene es = embree_scene(dev, v, nv, idx, nt, &build_em);
     ray *prim, *bounce, *shadow;
     int nb;
-    if (make_rays(sah, cam, res, light, &prim, &bounce, &shadow, &nb) == 0) {
-        bench_set(name, "primary", sah, mid, es, prim, res * res, 0, runs, build_sah, build_mid,
-                  build_em, nt);
-        bench_set(name, "diffuse", sah, mid, es, bounce, nb, 0, runs, build_sah, build_mid,
-                  build_em, nt);
-        bench_set(name, "shadow", sah, mid, es, shadow, nb, 1, runs, build_sah, build_mid,
-                  build_em, nt);
+    /* the rays from the SAH kd-tree's hits (double precision throughout) */
+    if (make_rays(&ours[1], cam, res, light, &prim, &bounce, &shadow, &nb) == 0) {
+        bench_set(name, "primary", ours, es, prim, res * res, 0, runs, build, build_em, nt);
+        bench_set(name, "diffuse", ours, es, bounce, nb, 0, runs, build, build_em, nt);
+        bench_set(name, "shadow", ours, es, shadow, nb, 1, runs, build, build_em, nt);
     }
     free(prim);
     free(bounce);
@@ -294,32 +314,36 @@ static void run_case(const char *name, const caster *sah, const caster *mid, con
 
 static int bench_scene(const char *path, int res, int runs)
 {
-    sc_scene s[2];
-    sc_frame *fr[2];
-    caster c[2];
+    sc_scene s[NOURS];
+    sc_frame *fr[NOURS];
+    caster c[NOURS];
     cfg_options opt;
     err_ctx e;
-    double build[2];
+    double build[NOURS];
     int k, i;
     float *v;
     unsigned *idx, nv = 0, nt = 0;
     const char *slash = strrchr(path, '/');
-    for (k = 0; k < 2; k++) {
+    for (k = 0; k < NOURS; k++) {
         double t0;
         cfg_defaults(&opt);
-        opt.kdtree_build = k ? KDTREE_MIDSPLIT : KDTREE_SAH;
+        opt.accel = k ? ACCEL_KDTREE : ACCEL_BVH;
+        opt.kdtree_build = k == 2 ? KDTREE_MIDSPLIT : KDTREE_SAH;
         err_init(&e, NULL, NULL);
         t0 = now();
         if (sc_build(&s[k], path, &opt, NULL, 0, &e)) {
             fprintf(stderr, "bench_rt: %s\n", e.msg);
             return 1;
         }
-        build[k] = now() - t0; /* the whole scene: reading, normals, trees */
         fr[k] = sc_frame_new(&s[k]);
         sc_frame_set(&s[k], fr[k], 0);
+        /* the whole scene and its first frame: reading, normals, trees
+         * (a world-space BVH is the frame's) */
+        build[k] = now() - t0;
         c[k].s = &s[k];
         c[k].fr = fr[k];
         c[k].tree = NULL;
+        c[k].b4 = NULL;
         c[k].v = NULL;
         c[k].tri = NULL;
     }
@@ -352,11 +376,11 @@ static int bench_scene(const char *path, int res, int runs)
             nv += m->nverts;
             nt += m->nfaces;
         }
-    run_case(slash ? slash + 1 : path, &c[0], &c[1], &fr[0]->cam, fr[0]->cam.position, v, nv,
-             idx, nt, build[0], build[1], res, runs);
+    run_case(slash ? slash + 1 : path, c, &fr[0]->cam, fr[0]->cam.position, v, nv, idx, nt, build,
+             res, runs);
     free(v);
     free(idx);
-    for (k = 0; k < 2; k++) {
+    for (k = 0; k < NOURS; k++) {
         sc_frame_free(fr[k]);
         sc_release(&s[k]);
     }
@@ -374,8 +398,9 @@ static int bench_mesh(long n, int res, int runs)
     unsigned *idx = malloc(sizeof *idx * 3 * nt);
     uint32_t (*tri)[3] = malloc(sizeof *tri * nt);
     kd_tree *t[2];
-    caster c[2];
-    double build[2];
+    b8_tree *b4;
+    caster c[NOURS];
+    double build[NOURS];
     sc_camera cam;
     err_ctx e;
     char name[64];
@@ -407,13 +432,18 @@ static int bench_mesh(long n, int res, int runs)
             tri[k][2] = idx[3 * k + 2] = d;
             k++;
         }
-    for (k = 0; k < 2; k++) {
+    for (k = 0; k < NOURS; k++) {
         double t0 = now();
-        t[k] = kd_build(vd, (const uint32_t(*)[3])tri, nt, k ? KD_MIDSPLIT : KD_SAH, &e);
+        c[k].b4 = NULL;
+        c[k].tree = NULL;
+        if (k == 0)
+            c[k].b4 = b4 = b8_make(vd, (const uint32_t(*)[3])tri, nt, &e);
+        else
+            c[k].tree = t[k - 1] =
+                kd_build(vd, (const uint32_t(*)[3])tri, nt, k == 2 ? KD_MIDSPLIT : KD_SAH, &e);
         build[k] = now() - t0;
         c[k].s = NULL;
         c[k].fr = NULL;
-        c[k].tree = t[k];
         c[k].v = vd;
         c[k].tri = (const uint32_t(*)[3])tri;
     }
@@ -424,8 +454,8 @@ static int bench_mesh(long n, int res, int runs)
     cam.up = mx_cross(cam.right, cam.forward);
     cam.fov = 40;
     snprintf(name, sizeof name, "bumpy sphere %u", nt);
-    run_case(name, &c[0], &c[1], &cam, mx_v3(2, -2, 3), v, nv, idx, nt, build[0], build[1], res,
-             runs);
+    run_case(name, c, &cam, mx_v3(2, -2, 3), v, nv, idx, nt, build, res, runs);
+    b8_free(b4);
     for (k = 0; k < 2; k++)
         kd_free(t[k]);
     free(vd);

@@ -72,10 +72,11 @@ def bench_rt(args, runs):
     for l in p.stdout.splitlines():
         f = l.split("\t")
         rows.append({"name": f[0], "set": f[1], "rays": int(f[2]), "tris": int(f[3]),
-                     "sah": float(f[4]), "mid": float(f[5]), "embree": float(f[6]),
-                     "ratio": float(f[7]), "sah_mid": float(f[8]), "agree": float(f[9]),
-                     "b_sah": float(f[10]), "b_mid": float(f[11]), "b_em": float(f[12]),
-                     "tests": float(f[13])})
+                     "bvh": float(f[4]), "sah": float(f[5]), "mid": float(f[6]),
+                     "embree": float(f[7]), "ratio": float(f[8]), "sah_ratio": float(f[9]),
+                     "bvh_sah": float(f[10]), "agree": float(f[11]), "b_bvh": float(f[12]),
+                     "b_sah": float(f[13]), "b_mid": float(f[14]), "b_em": float(f[15]),
+                     "tests": float(f[16]), "tests_sah": float(f[17])})
     return rows
 
 
@@ -156,48 +157,62 @@ def main():
                   "`build/release/bench_rt` casts the same rays at the same triangles: primary "
                   "rays through the %s x %s pixel centres of each scene's camera, a diffuse "
                   "(cosine) bounce from every primary hit, a shadow ray from every primary hit "
-                  "to a light.  Ours: the renderer's own `sc_intersect`/`sc_occluded` (the "
-                  "two-level structure, each object's kd-tree in object space, double "
-                  "precision, hit point, normals and texture coordinates included) with the "
-                  "default SAH trees and with the thesis' mid-split ones; Embree 3: one BVH "
-                  "over the frame's world triangles (`RTC_BUILD_QUALITY_HIGH`), "
-                  "`rtcIntersect1`/`rtcOccluded1`, float.  One thread each.  Generated meshes "
-                  "(`bumpy sphere N`) are one object: ours is then `kd_intersect` alone.  "
-                  "*agree*: share of rays on which both give the same hit or miss and, for "
-                  "hits, t within 1e-4 relative.\n\n"
-                  "| case | triangles | rays | Mrays/s SAH | mid-split | Embree | SAH / Embree | "
-                  "SAH / mid-split | agree | tests per ray |\n"
-                  "|---|---|---|---|---|---|---|---|---|---|\n" % (res, res))
+                  "to a light.  Ours: the renderer's own `sc_intersect`/`sc_occluded` (hit "
+                  "point, normals and texture coordinates included) with the default `accel "
+                  "bvh` (`bvh8.h`: eight-wide float BVH, SSE, watertight float test with "
+                  "double distances; scenes of up to 262144 triangles as one world-space tree "
+                  "per frame), and with `accel kdtree` (the thesis' two-level structure, each "
+                  "object's kd-tree in object space, double precision) of SAH and of "
+                  "mid-split trees; Embree 3: one BVH over the frame's world triangles "
+                  "(`RTC_BUILD_QUALITY_HIGH`), `rtcIntersect1`/`rtcOccluded1`, float.  One "
+                  "thread each, timed in the thread's CPU time, the four taking turns in each "
+                  "run.  Generated meshes (`bumpy sphere N`) are one object: ours is then "
+                  "`b8_intersect` or `kd_intersect` alone.  *agree*: share of rays on which "
+                  "the BVH and Embree give the same hit or miss and, for hits, t within 1e-4 "
+                  "relative.\n\n"
+                  "| case | triangles | rays | Mrays/s BVH | kd SAH | kd mid-split | Embree | "
+                  "BVH / Embree | kd SAH / Embree | BVH / kd SAH | agree | tests per ray BVH | "
+                  "kd SAH |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n" % (res, res))
         for r in rows:
-            md.append("| %s, %s | %d | %d | %.2f | %.2f | %.2f | **%.2f** | %.2f | %.4f | %.1f |\n"
-                      % (r["name"], r["set"], r["tris"], r["rays"], r["sah"], r["mid"],
-                         r["embree"], r["ratio"], r["sah_mid"], r["agree"], r["tests"]))
-        inc = [r["ratio"] for r in rows if r["set"] == "diffuse"]
-        md.append("\nIncoherent (diffuse) rays: ours reaches %.2f to %.2f of Embree's single-ray "
-                  "throughput (median %.2f); primary %.2f to %.2f, shadow %.2f to %.2f.  The SAH "
-                  "trees are %.2f to %.2f times as fast as the mid-split ones (median %.2f).\n\n"
-                  % (min(inc), max(inc), statistics.median(inc),
-                     min(r["ratio"] for r in rows if r["set"] == "primary"),
-                     max(r["ratio"] for r in rows if r["set"] == "primary"),
-                     min(r["ratio"] for r in rows if r["set"] == "shadow"),
-                     max(r["ratio"] for r in rows if r["set"] == "shadow"),
-                     min(r["sah_mid"] for r in rows), max(r["sah_mid"] for r in rows),
-                     statistics.median(r["sah_mid"] for r in rows)))
-        md.append("Build times (seconds; ours: the whole scene load for scene files, the one "
-                  "kd-tree for meshes):\n\n| case | triangles | SAH | mid-split | Embree |\n"
-                  "|---|---|---|---|---|\n")
+            md.append("| %s, %s | %d | %d | %.2f | %.2f | %.2f | %.2f | **%.2f** | %.2f | %.2f | "
+                      "%.4f | %.1f | %.1f |\n"
+                      % (r["name"], r["set"], r["tris"], r["rays"], r["bvh"], r["sah"], r["mid"],
+                         r["embree"], r["ratio"], r["sah_ratio"], r["bvh_sah"], r["agree"],
+                         r["tests"], r["tests_sah"]))
+
+        def span(key, which):
+            v = [r[key] for r in rows if r["set"] == which]
+            return "%.2f to %.2f (median %.2f)" % (min(v), max(v), statistics.median(v))
+        md.append("\nIncoherent (diffuse) rays: the BVH reaches %s of Embree's single-ray "
+                  "throughput, the SAH kd-trees %s; primary rays %s (kd-trees %s), shadow rays "
+                  "%s (kd-trees %s).  The BVH is %.2f to %.2f times as fast as the SAH "
+                  "kd-trees (median %.2f); the SAH kd-trees %.2f to %.2f times as fast as the "
+                  "mid-split ones (median %.2f).\n\n"
+                  % (span("ratio", "diffuse"), span("sah_ratio", "diffuse"),
+                     span("ratio", "primary"), span("sah_ratio", "primary"),
+                     span("ratio", "shadow"), span("sah_ratio", "shadow"),
+                     min(r["bvh_sah"] for r in rows), max(r["bvh_sah"] for r in rows),
+                     statistics.median(r["bvh_sah"] for r in rows),
+                     min(r["sah"] / r["mid"] for r in rows), max(r["sah"] / r["mid"] for r in rows),
+                     statistics.median(r["sah"] / r["mid"] for r in rows)))
+        md.append("Build times (seconds; ours: the whole scene load and its first frame for "
+                  "scene files (a world-space BVH is the frame's), the one tree for meshes):\n\n"
+                  "| case | triangles | BVH | kd SAH | kd mid-split | Embree |\n"
+                  "|---|---|---|---|---|---|\n")
         for r in rows:
             if r["set"] == "primary":
-                md.append("| %s | %d | %.4f | %.4f | %.4f |\n" % (r["name"], r["tris"], r["b_sah"],
-                                                                  r["b_mid"], r["b_em"]))
+                md.append("| %s | %d | %.4f | %.4f | %.4f | %.4f |\n" % (
+                    r["name"], r["tris"], r["b_bvh"], r["b_sah"], r["b_mid"], r["b_em"]))
         mesh_rows = [r for r in rows if r["name"].startswith("bumpy")]
         tri_plot = plot(os.path.join(IMG, "perf_triangles.png"),
                         "time per ray against triangles (bumpy spheres)", "triangles",
                         "microseconds per ray",
                         [("%s %s" % (who, s), [(r["tris"], 1 / r[who]) for r in mesh_rows
                                                if r["set"] == s])
-                         for who in ("sah", "embree") for s in ("primary", "diffuse")])
+                         for who in ("bvh", "sah", "embree") for s in ("primary", "diffuse")])
         builds = [(r["tris"], r["b_sah"]) for r in mesh_rows if r["set"] == "primary"]
+        builds_bvh = [(r["tris"], r["b_bvh"]) for r in mesh_rows if r["set"] == "primary"]
         # ---- photon lookups --------------------------------------------
         sizes = ["10000", "100000"] if q else ["10000", "100000", "1000000"]
         p = subprocess.run([BKNN, "--runs", str(a.runs), "--queries", "2000" if q else "20000"] +
@@ -235,8 +250,8 @@ def main():
                         "pixels", "seconds per frame", [("cornell", rs)])
         build_plot = plot(os.path.join(IMG, "perf_build.png"), "build time against size",
                           "triangles or photons", "seconds",
-                          [("SAH kd-tree (triangles)", builds), ("photon map balance (photons)",
-                                                                pb)])
+                          [("BVH (triangles)", builds_bvh), ("SAH kd-tree (triangles)", builds),
+                           ("photon map balance (photons)", pb)])
         room = [p for n, p in rooms if n == "room_5k"][0]
         thr = []
         for t in sorted(set([1, 2, cores])):
@@ -252,16 +267,20 @@ def main():
         md.append("* Pixels: log-log slope of render time against pixel count %.2f (1 is "
                   "linear): %s.\n" % (slope(rs), ", ".join("%d px %.3f s" % x for x in rs)))
         for s in ("primary", "diffuse"):
-            pts = [(r["tris"], 1 / r["sah"]) for r in mesh_rows if r["set"] == s]
-            md.append("* Triangles, %s rays: time per ray from %.2f to %.2f us over %d to %d "
-                      "triangles: x%.1f for x%.0f the triangles (log-log slope %.2f), far from "
-                      "linear; a pure log2 n would give x%.1f, the rest, presumably, memory "
-                      "as the tree outgrows the caches (not measured).\n" % (
-                          s, pts[0][1], pts[-1][1], pts[0][0], pts[-1][0], pts[-1][1] / pts[0][1],
-                          pts[-1][0] / pts[0][0], slope(pts),
-                          math.log2(pts[-1][0]) / math.log2(pts[0][0])))
-        md.append("* Building: SAH kd-tree %s; per triangle and log2 n: %s.  Photon map "
+            for who, what in (("bvh", "BVH"), ("sah", "SAH kd-tree")):
+                pts = [(r["tris"], 1 / r[who]) for r in mesh_rows if r["set"] == s]
+                md.append("* Triangles, %s rays, %s: time per ray from %.2f to %.2f us over %d "
+                          "to %d triangles: x%.1f for x%.0f the triangles (log-log slope %.2f), "
+                          "far from linear; a pure log2 n would give x%.1f, the rest, "
+                          "presumably, memory as the tree outgrows the caches (not measured).\n"
+                          % (s, what, pts[0][1], pts[-1][1], pts[0][0], pts[-1][0],
+                             pts[-1][1] / pts[0][1], pts[-1][0] / pts[0][0], slope(pts),
+                             math.log2(pts[-1][0]) / math.log2(pts[0][0])))
+        md.append("* Building: BVH %s; per triangle and log2 n: %s.  SAH kd-tree %s; per "
+                  "triangle and log2 n: %s.  Photon map "
                   "balance %s; per photon and log2 n: %s (n log n is constant here).\n" % (
+                      ", ".join("%d: %.3f s" % x for x in builds_bvh),
+                      ", ".join("%.3g" % (t / (n * math.log2(n))) for n, t in builds_bvh),
                       ", ".join("%d: %.3f s" % x for x in builds),
                       ", ".join("%.3g" % (t / (n * math.log2(n))) for n, t in builds),
                       ", ".join("%d: %.4f s" % x for x in pb),
@@ -277,11 +296,14 @@ def main():
                   "caustic 20000, k 50), 20 shadow rays per area light, one thread (as the "
                   "thesis' one CPU), on the "
                   "Cornell box with geospheres of about the thesis' scenes' sizes "
-                  "(`tools/perf.py`'s `thesis_size_scenes`).  Intersections/s are ray-triangle "
-                  "tests per second of render time, the thesis' measure; with SAH trees far "
-                  "fewer tests are needed per ray, so rays/s is given too.\n\n"
-                  "| table | scene | triangles | mode | render s | tests/s | rays/s |\n"
-                  "|---|---|---|---|---|---|---|\n")
+                  "(`tools/perf.py`'s `thesis_size_scenes`).  With the thesis' structure, "
+                  "`accel kdtree` (SAH kd-trees): intersections/s are ray-triangle tests per "
+                  "second of render time, the thesis' measure; with SAH trees far fewer tests "
+                  "are needed per ray, so rays/s is given too.  Then the same frame with the "
+                  "default `accel bvh`, and how much faster the whole frame is.\n\n"
+                  "| table | scene | triangles | mode | render s | tests/s | rays/s | "
+                  "render s BVH | rays/s BVH | speed-up |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|\n")
         modes = [("5.1/5.2", "RM_DIRECT_LIGHT", []),
                  ("5.3/5.4", "RM_MONTE_CARLO_FAST", []),
                  ("5.5/5.6", "RM_MONTE_CARLO", ["--set", "final_gather_diffuse_samples=7",
@@ -297,15 +319,18 @@ def main():
             for name, path in rooms:
                 info = subprocess.run([R, "--info", path], capture_output=True, text=True)
                 tris = sum(o["faces"] for o in __import__("json").loads(info.stdout)["objects"])
-                s, rays, tests = render_seconds(path, common + ["--set", "render_mode=" + mode] +
-                                                extra, 1)
-                md.append("| %s | %s | %d | %s | %.2f | %.3g | %.3g |\n" % (
-                    tab, name, tris, mode, s, tests / s, rays / s))
+                s, rays, tests = render_seconds(path, common + ["--set", "render_mode=" + mode,
+                                                         "--set", "accel=kdtree"] + extra, 1)
+                sb, raysb, _ = render_seconds(path, common + ["--set", "render_mode=" + mode] +
+                                              extra, 1)
+                md.append("| %s | %s | %d | %s | %.2f | %.3g | %.3g | %.2f | %.3g | %.2f |\n" % (
+                    tab, name, tris, mode, s, tests / s, rays / s, sb, raysb / sb, s / sb))
                 if mode == "RM_DIRECT_LIGHT":
                     ours_rt[name] = (tris, tests / s, rays / s)
                 print(tab, name, mode, "%.2f s" % s, flush=True)
         md.append("\nAgainst the thesis' Athlon XP 2600+ (tables 5.1 and 5.2, `RM_DIRECT_LIGHT`, "
-                  "intersection tests per second, its mid-split trees and one core):\n\n"
+                  "intersection tests per second, its mid-split trees and one core; ours "
+                  "`accel kdtree`):\n\n"
                   "| thesis scene | triangles | thesis tests/s | ours (scene) | ours tests/s | "
                   "ratio |\n|---|---|---|---|---|---|\n")
         pick = {"sp2.3ds": "room_1k", "ring4.3ds": "room_5k", "ref3a.3ds": "room_31k",
