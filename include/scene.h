@@ -121,6 +121,7 @@ typedef struct sc_scene {
      * keep one BVH8 per object in object space under the top-level BVH */
     int world;
     uint32_t *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
+    uint32_t *place_of;    /* world id -> its placement */
     uint32_t world_verts;  /* every placement's vertices, and faces: the room a frame needs */
 } sc_scene;
 

@@ -111,6 +111,7 @@ typedef struct {
     float sx, sy, sz;    /* their shear, in float */
     float tol;           /* slack of a float t in the pre-filter before the double one */
     double od[3], dd[3]; /* the double ray, for distances */
+    double dsx, dsy, dsz; /* its shear, once some triangle needs it (dsz 0 until then) */
 } b8_ray;
 
 /* kz from the comparisons |d.x| > |d.y|, |d.x| > |d.z|, |d.y| > |d.z| as bits
@@ -167,6 +168,7 @@ static int ray_prep(const b8_tree *t, mx_vec3 org, mx_vec3 dir, b8_ray *r)
     big = fabsf(r->o[0]) > fabsf(r->o[1]) ? fabsf(r->o[0]) : fabsf(r->o[1]);
     big = big > fabsf(r->o[2]) ? big : fabsf(r->o[2]);
     r->tol = (big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
+    r->dsz = 0;
     return 1;
 }
 
@@ -195,25 +197,39 @@ static float cull_of(double best)
 /* the distance and barycentrics of a triangle the float test accepted,
  * from the double ray and vertices (Woop et al.'s formulas without their
  * sign test: which triangle was hit is the float test's to say) */
-static int refine(const b8_ray *r, const double (*v)[3], double tmin, double tmax, double *t,
+static int refine(b8_ray *r, const double (*v)[3], double tmin, double tmax, double *t,
                   double *u, double *w)
 {
     const int kx = r->kx, ky = r->ky, kz = r->kz;
     const double *o = r->od;
-    double dsz = 1.0 / r->dd[kz], dsx = r->dd[kx] * dsz, dsy = r->dd[ky] * dsz;
-    double akz = v[0][kz] - o[kz], bkz = v[1][kz] - o[kz], ckz = v[2][kz] - o[kz];
-    double ax = (v[0][kx] - o[kx]) - dsx * akz, ay = (v[0][ky] - o[ky]) - dsy * akz;
-    double bx = (v[1][kx] - o[kx]) - dsx * bkz, by = (v[1][ky] - o[ky]) - dsy * bkz;
-    double cx = (v[2][kx] - o[kx]) - dsx * ckz, cy = (v[2][ky] - o[ky]) - dsy * ckz;
-    double U = cx * by - cy * bx, V = ax * cy - ay * cx, W = bx * ay - by * ax;
-    double det = U + V + W, inv, th;
-    if (det == 0)
-        return 0; /* the double ray lies in the triangle's plane */
-    inv = 1 / det;
-    th = dsz * (U * akz + V * bkz + W * ckz) * inv;
-    if (!(th > tmin && th < tmax))
+    double akz, bkz, ckz, ax, ay, bx, by, cx, cy, U, V, W, det, T, inv;
+    if (r->dsz == 0) { /* the first triangle this ray needs measured */
+        r->dsz = 1.0 / r->dd[kz];
+        r->dsx = r->dd[kx] * r->dsz;
+        r->dsy = r->dd[ky] * r->dsz;
+    }
+    akz = v[0][kz] - o[kz];
+    bkz = v[1][kz] - o[kz];
+    ckz = v[2][kz] - o[kz];
+    ax = (v[0][kx] - o[kx]) - r->dsx * akz;
+    ay = (v[0][ky] - o[ky]) - r->dsy * akz;
+    bx = (v[1][kx] - o[kx]) - r->dsx * bkz;
+    by = (v[1][ky] - o[ky]) - r->dsy * bkz;
+    cx = (v[2][kx] - o[kx]) - r->dsx * ckz;
+    cy = (v[2][ky] - o[ky]) - r->dsy * ckz;
+    U = cx * by - cy * bx;
+    V = ax * cy - ay * cx;
+    W = bx * ay - by * ax;
+    det = U + V + W;
+    T = r->dsz * (U * akz + V * bkz + W * ckz);
+    /* tmin < T / det < tmax without dividing first (det 0: the double ray
+     * lies in the triangle's plane) */
+    if (det > 0 ? !(T > tmin * det && T < tmax * det) : !(T < tmin * det && T > tmax * det))
         return 0;
-    *t = th;
+    inv = 1 / det;
+    *t = T * inv;
+    if (!(*t > tmin && *t < tmax)) /* the product's rounding */
+        return 0;
     *u = V * inv;
     *w = W * inv;
     return 1;

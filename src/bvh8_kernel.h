@@ -12,7 +12,7 @@ typedef struct {
 
 /* block bl against the ray: the triangles the float test accepts within
  * (tlo, thi), each then measured in double; returns 1 when *best improved */
-static int FN(leaf)(const b8_tree *t, const b8_block *bl, const b8_ray *r, const FN(tconst) *c,
+static int FN(leaf)(const b8_tree *t, const b8_block *bl, b8_ray *r, const FN(tconst) *c,
                     double tmin, double *best, kd_hit *hit)
 {
     const V4 zero = V_SET1(0.0f);

@@ -379,9 +379,16 @@ static int build_trees(sc_scene *s, err_ctx *e)
     if (s->opt.accel != ACCEL_BVH)
         return 0;
     if (nt <= SC_WORLD_MAX) {
+        uint32_t k;
         s->place_first[s->nplaces] = nt;
         s->world_verts = nv;
         s->world = 1;
+        s->place_of = malloc(sizeof *s->place_of * ((size_t)nt + 1));
+        if (!s->place_of)
+            return err_set(e, "%s: out of memory", s->tds->path);
+        for (i = 0; i < s->nplaces; i++)
+            for (k = s->place_first[i]; k < s->place_first[i + 1]; k++)
+                s->place_of[k] = (uint32_t)i;
         return 0;
     }
     for (i = 0; i < s->nobjs; i++) {
@@ -675,6 +682,7 @@ void sc_release(sc_scene *s)
         free(s->areas[i].tris);
     free(s->areas);
     free(s->place_first);
+    free(s->place_of);
     free(s->places);
     free(s->objs);
     free(s->lights);
@@ -1056,21 +1064,6 @@ static int two_level(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3
     return best;
 }
 
-/* the placement of world id k (sc_scene.world): the last whose first id
- * is at most k (placements without faces share their successor's) */
-static int place_of(const sc_scene *s, uint32_t k)
-{
-    int lo = 0, hi = s->nplaces - 1;
-    while (lo < hi) {
-        int mid = lo + (hi - lo + 1) / 2;
-        if (s->place_first[mid] <= k)
-            lo = mid;
-        else
-            hi = mid - 1;
-    }
-    return lo;
-}
-
 int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
                  double tmax, sc_hit *hit, long *tests)
 {
@@ -1079,7 +1072,7 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     if (s->world) {
         if (!b8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
             return 0;
-        best = place_of(s, bh.tri);
+        best = (int)s->place_of[bh.tri];
         bh.tri -= s->place_first[best];
     } else {
         best = two_level(s, fr, org, dir, tmin, tmax, &bh, tests);
