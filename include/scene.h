@@ -187,6 +187,7 @@ typedef struct {
     mx_vec3 *wv;
     uint32_t (*wt)[3];
     uint32_t *wid;
+    mx_vec3 *wng;         /* per world id: the face's world normal (sc_hit.ng) */
     mx_mat4 *wm;
     int *wvis;
     int wvalid;

@@ -720,9 +720,10 @@ sc_frame *sc_frame_new(const sc_scene *s)
         fr->wv = malloc(sizeof *fr->wv * ((size_t)s->world_verts + 1));
         fr->wt = malloc(sizeof *fr->wt * ((size_t)nt + 1));
         fr->wid = malloc(sizeof *fr->wid * ((size_t)nt + 1));
+        fr->wng = malloc(sizeof *fr->wng * ((size_t)nt + 1));
         fr->wm = calloc((size_t)s->nplaces + 1, sizeof *fr->wm);
         fr->wvis = calloc((size_t)s->nplaces + 1, sizeof *fr->wvis);
-        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wm || !fr->wvis) {
+        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wng || !fr->wm || !fr->wvis) {
             sc_frame_free(fr);
             return NULL;
         }
@@ -760,6 +761,7 @@ void sc_frame_free(sc_frame *fr)
     free(fr->wv);
     free(fr->wt);
     free(fr->wid);
+    free(fr->wng);
     free(fr->wm);
     free(fr->wvis);
     free(fr->boxes);
@@ -849,6 +851,19 @@ int sc_frame_same_light(const sc_scene *s, const sc_frame *a, const sc_frame *b)
     return 1;
 }
 
+/* face f's geometric normal in the world, unit, on its front: the stored
+ * winding defines the front; stored-space normals reach the world by
+ * (file -> world)^-T, flipped with its determinant's sign so that the front
+ * stays the counter-clockwise side */
+static mx_vec3 face_normal(const tds_mesh *m, const sc_instance *in, uint32_t f)
+{
+    const tds_face *fc = &m->faces[f];
+    mx_vec3 a = mx_v3(m->verts[fc->v[0]][0], m->verts[fc->v[0]][1], m->verts[fc->v[0]][2]);
+    mx_vec3 b = mx_v3(m->verts[fc->v[1]][0], m->verts[fc->v[1]][1], m->verts[fc->v[1]][2]);
+    mx_vec3 c = mx_v3(m->verts[fc->v[2]][0], m->verts[fc->v[2]][1], m->verts[fc->v[2]][2]);
+    return mx_scale3(mx_norm(mx_dir(in->fnrm, mx_cross(mx_sub(b, a), mx_sub(c, a)))), in->fsign);
+}
+
 /* sc_scene.world: the visible placements' triangles in world space (the
  * object-space vertices through M, so that t is the object-space t), one
  * BVH8 over them; kept when no placement moved since it was built */
@@ -876,6 +891,8 @@ static void world_build(const sc_scene *s, sc_frame *fr)
             fr->wt[nt + k][1] = o->otri[k][1] + nv;
             fr->wt[nt + k][2] = o->otri[k][2] + nv;
             fr->wid[nt + k] = s->place_first[i] + k;
+            /* once per frame rather than once per hit */
+            fr->wng[s->place_first[i] + k] = face_normal(&s->tds->meshes[o->mesh], in, k);
         }
         nv += o->nov;
         nt += nf;
@@ -1085,9 +1102,6 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         const tds_mesh *m = &s->tds->meshes[o->mesh];
         const tds_face *fc = &m->faces[bh.tri];
         double w0 = 1 - bh.u - bh.v;
-        mx_vec3 a = mx_v3(m->verts[fc->v[0]][0], m->verts[fc->v[0]][1], m->verts[fc->v[0]][2]);
-        mx_vec3 b = mx_v3(m->verts[fc->v[1]][0], m->verts[fc->v[1]][1], m->verts[fc->v[1]][2]);
-        mx_vec3 c = mx_v3(m->verts[fc->v[2]][0], m->verts[fc->v[2]][1], m->verts[fc->v[2]][2]);
         mx_vec3 n0 = o->normals[3 * bh.tri], n1 = o->normals[3 * bh.tri + 1],
                 n2 = o->normals[3 * bh.tri + 2], ng, ns;
         hit->t = bh.t;
@@ -1097,15 +1111,13 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
         hit->obj = best;
         hit->tri = bh.tri;
         hit->mat = o->mat[bh.tri];
-        /* the stored winding defines the front; stored-space normals reach
-         * the world by (file -> world)^-T, flipped with its determinant's
-         * sign so that the front stays the counter-clockwise side */
-        ng = mx_scale3(mx_norm(mx_dir(in->fnrm, mx_cross(mx_sub(b, a), mx_sub(c, a)))), in->fsign);
+        ng = s->world ? fr->wng[s->place_first[best] + bh.tri] : face_normal(m, in, bh.tri);
         /* eq. 1.11 in the conventions' form, then eq. 1.3 */
         ns = mx_add(mx_scale3(n0, w0), mx_add(mx_scale3(n1, bh.u), mx_scale3(n2, bh.v)));
         ns = mx_norm(mx_dir(in->fnrm, ns));
-        if (mx_len(ns) == 0 || mx_dot(ns, ng) < 0)
-            ns = mx_dot(ns, ng) < 0 && mx_len(ns) > 0 ? mx_scale3(ns, -1) : ng;
+        /* ns is unit or 0: |ns| = 0 exactly when ns . ns = 0 */
+        if (mx_dot(ns, ns) == 0 || mx_dot(ns, ng) < 0)
+            ns = mx_dot(ns, ng) < 0 && mx_dot(ns, ns) > 0 ? mx_scale3(ns, -1) : ng;
         hit->ng = ng;
         hit->ns = ns;
         hit->has_uv = o->uv != NULL;
