@@ -19,7 +19,7 @@ static const char *const bweights[] = {"squared", "linear", "one_minus_square", 
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
-static const char *const accels[] = {"bvh", "kdtree", NULL};
+static const char *const accels[] = {"bvh", "kdtree", "bvh_objects", NULL};
 static const char *const profiles[] = {"default", "thesis", NULL};
 static const char *const operators[] = {"linear", "drago03", NULL};
 static const char *const cameras[] = {"three_quarter", "front", NULL};
@@ -110,9 +110,10 @@ static const cfg_info table[] = {
      "kd-tree builder: surface area heuristic (Wald & Havran 2006) or the thesis' mid-split "
      "(Algorithm 1)", 0, NULL},
     {"accel", CFG_ENUM, OFF(accel), "bvh", 0, 0, accels,
-     "ray casting: a float BVH of four-wide nodes, tested four boxes and four triangles at a "
-     "time (watertight, distances in double), or the thesis' kd-trees (kdtree_build)", 0,
-     "kdtree"},
+     "ray casting: a float BVH of eight-wide nodes, tested four boxes and four triangles at "
+     "a time (watertight, distances in double), over the frame's world triangles up to 262144 "
+     "of them, else one per object; bvh_objects: one per object always; kdtree: the thesis' "
+     "kd-trees (kdtree_build)", 0, "kdtree"},
     {"default_camera", CFG_ENUM, OFF(default_camera), "three_quarter", 0, 0, cameras,
      "a file without a camera: a three-quarter view from above and to the side that frames "
      "the objects, their long axis across the image; front: the view along +y", 0, "front"},

@@ -356,8 +356,9 @@ static int build_objects(sc_scene *s, err_ctx *e)
 }
 
 /* accel bvh: one world-space BVH8 per frame when the placements hold at
- * most SC_WORLD_MAX triangles (sc_frame_set), else one BVH8 per object,
- * built here once, under the per-frame BVH over the placements */
+ * most SC_WORLD_MAX triangles (sc_frame_set), else (and for accel
+ * bvh_objects) one BVH8 per object, built here once, under the per-frame
+ * BVH over the placements */
 static int build_trees(sc_scene *s, err_ctx *e)
 {
     int i;
@@ -376,9 +377,9 @@ static int build_trees(sc_scene *s, err_ctx *e)
         nt += f;
         nv += o->nov;
     }
-    if (s->opt.accel != ACCEL_BVH)
+    if (s->opt.accel == ACCEL_KDTREE)
         return 0;
-    if (nt <= SC_WORLD_MAX) {
+    if (s->opt.accel == ACCEL_BVH && nt <= SC_WORLD_MAX) {
         uint32_t k;
         s->place_first[s->nplaces] = nt;
         s->world_verts = nv;

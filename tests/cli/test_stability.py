@@ -335,7 +335,8 @@ def test_perpendicular_wall(tmp):
     slips through the shared diagonal sees the black background.  The wall
     is turned to arbitrary orientations so that its corners and the rays are
     not round numbers; run with the double build and the float build
-    (R_FLOAT, kd.h's KD_FLOAT), each with the BVH and the kd-trees."""
+    (R_FLOAT, kd.h's KD_FLOAT), each with the world-space BVH, the per-object
+    BVHs and the kd-trees."""
     binaries = [("double", R)]
     if os.environ.get("R_FLOAT"):
         binaries.append(("float", os.path.abspath(os.environ["R_FLOAT"])))
@@ -356,7 +357,8 @@ def test_perpendicular_wall(tmp):
         path = os.path.join(tmp, sc.name, sc.name + ".3ds")
         os.makedirs(os.path.dirname(path), exist_ok=True)
         sc.write(path)
-        for (tag, binary), accel in ((b, a) for b in binaries for a in ("bvh", "kdtree")):
+        for (tag, binary), accel in ((b, a) for b in binaries
+                                 for a in ("bvh", "bvh_objects", "kdtree")):
             tag = "%s, %s" % (tag, accel)
             out = os.path.join(tmp, "o_wall%d_%s" % (k, tag.replace(", ", "_")))
             p = subprocess.run([binary, "-o", out, "--set", "res_x=256", "--set", "res_y=256",
