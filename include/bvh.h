@@ -1,6 +1,8 @@
-/* bv: the top level of the two-level acceleration structure: a bounding
- * volume hierarchy over the objects' world boxes, rebuilt for every frame
- * (objects move; their own kd-trees, in object space, do not change).
+/* bv: the top level of the two-level acceleration structures (accel kdtree,
+ * bvh_objects, and bvh on scenes too large for one world-space tree): a
+ * bounding volume hierarchy over the objects' world boxes, rebuilt for
+ * every frame (objects move; their own trees, in object space, do not
+ * change).
  *
  * Contract: bv_build() sorts the n boxes into a binary tree of nodes, each
  * the union of its children's boxes; a leaf holds up to BV_LEAF items,

@@ -1,12 +1,14 @@
 /* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
  *
  * Contract: sc_build() turns the file data (.3ds, .3de, options) into
- * objects with object-space triangles, one kd-tree each (built once: rigid
- * motion between frames changes only matrices), smooth normals, texture
- * coordinates, materials with textures decoded (only those some face uses),
- * and lights.  A scene is read-only afterwards.  sc_frame_set() evaluates
- * the keyframer at a frame into a separate sc_frame: world matrices M and
- * M^-1 per object, world bounds, camera and lights.  sc_intersect() and
+ * objects with object-space triangles, one tree each where the scene casts
+ * through two levels (a kd-tree, or a BVH8 for large scenes; built once:
+ * rigid motion between frames changes only matrices), smooth normals,
+ * texture coordinates, materials with textures decoded (only those some
+ * face uses), and lights.  A scene is read-only afterwards.  sc_frame_set()
+ * evaluates the keyframer at a frame into a separate sc_frame: world
+ * matrices M and M^-1 per object, world bounds, camera and lights, and for
+ * sc_scene.world the frame's world-space BVH8.  sc_intersect() and
  * sc_occluded() are pure functions of (scene, frame, ray), safe to call
  * from many threads.
  */

@@ -1,7 +1,8 @@
 /* Scene assembly: materials (doc/conventions.md "Materials"), textures,
- * lights, objects with their kd-trees, the leave-out analysis; per-frame
- * instances; ray casting over the objects (thesis sec. 1.3: the scene is a
- * list of objects, each ray carried into object space by M^-1). */
+ * lights, objects with their trees, the leave-out analysis; per-frame
+ * instances; ray casting over the frame's world-space BVH8, or over the
+ * objects (thesis sec. 1.3: the scene is a list of objects, each ray
+ * carried into object space by M^-1). */
 #include "scene.h"
 
 #include "mc.h"
