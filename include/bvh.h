@@ -4,12 +4,12 @@
  * every frame (objects move; their own trees, in object space, do not
  * change).
  *
- * Contract: bv_build() sorts the n boxes into a binary tree of nodes, each
- * the union of its children's boxes; a leaf holds up to BV_LEAF items,
+ * Contract: bvh_build() sorts the n boxes into a binary tree of nodes, each
+ * the union of its children's boxes; a leaf holds up to BVH_LEAF items,
  * given by their indices into the caller's array.  Node 0 is the root; an
  * inner node's children are nodes a and a + 1.  The tree is read-only
  * afterwards and may be shared by threads.  The arrays are the caller's
- * (bv_alloc for n items), so a frame rebuilds without allocating.
+ * (bvh_alloc for n items), so a frame rebuilds without allocating.
  */
 #ifndef BVH_H
 #define BVH_H
@@ -18,25 +18,25 @@
 
 #include "kd.h"
 
-#define BV_LEAF 2
+#define BVH_LEAF 2
 
 typedef struct {
     kd_box box;
     uint32_t a;   /* inner: first child; leaf: first entry of idx */
     uint32_t n;   /* leaf: number of items (> 0); inner: 0 */
-} bv_node;
+} bvh_node;
 
 typedef struct {
-    bv_node *nodes;   /* at most 2 n - 1 */
+    bvh_node *nodes;   /* at most 2 n - 1 */
     uint32_t *idx;    /* n item indices, leaves' ranges */
     uint32_t nnodes, cap;
-} bv_tree;
+} bvh_tree;
 
 /* room for n items; 0, or -1 when out of memory */
-int bv_alloc(bv_tree *t, uint32_t n);
-void bv_free(bv_tree *t);
+int bvh_alloc(bvh_tree *t, uint32_t n);
+void bvh_free(bvh_tree *t);
 /* the tree over boxes[items[0..n)]; splits at the median of the centres
  * along the widest axis of the centres' bounds */
-void bv_build(bv_tree *t, const kd_box *boxes, const uint32_t *items, uint32_t n);
+void bvh_build(bvh_tree *t, const kd_box *boxes, const uint32_t *items, uint32_t n);
 
 #endif

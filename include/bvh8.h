@@ -2,13 +2,13 @@
  * float, for ray casting (issue 17: `accel bvh`, the default; the thesis'
  * kd-trees of kd.h stay as `accel kdtree`).
  *
- * Contract: b8_build() copies the triangles into the tree (the caller's
+ * Contract: bvh8_build() copies the triangles into the tree (the caller's
  * arrays may go), in leaf order, as float coordinates relative to the
  * tree's centre (for the traversal) and as the caller's doubles (for the
  * distance); the tree is then read-only and may be shared by threads.
- * b8_new() allocates a tree for up to n triangles once, so that a tree
+ * bvh8_new() allocates a tree for up to n triangles once, so that a tree
  * rebuilt for every frame (a world-space tree of moving objects) costs no
- * allocation; b8_make() builds one tree and trims it.
+ * allocation; bvh8_make() builds one tree and trims it.
  *
  * Build: binned surface area heuristic (16 bins per axis, Wald 2007),
  * eight children per node by splitting the largest child until there are
@@ -17,7 +17,7 @@
  *
  * Traversal: nearest child first, a node's boxes tested as two groups of
  * four (SSE where the compiler has it, else a portable scalar kernel that
- * gives the same bits; b8_*_scalar call it directly, for the tests).  Eight
+ * gives the same bits; bvh8_*_scalar call it directly, for the tests).  Eight
  * children rather than four: traversal waits on each node's test before it
  * can load the next, so fewer levels pay more than the wider tests cost
  * (measured in doc/performance.md).  Box tests are conservative (Ize 2013:
@@ -43,37 +43,37 @@
 #include "kd.h"
 #include "mx.h"
 
-typedef struct b8_tree b8_tree;
+typedef struct bvh8_tree bvh8_tree;
 
 typedef struct {
     long nodes, leaves, tris, max_depth;
     double sah; /* expected box tests + triangle tests of a random ray hitting the root */
-} b8_stats;
+} bvh8_stats;
 
 /* a tree with room for up to ntris triangles; NULL with the error set when
- * out of memory.  Empty until b8_build. */
-b8_tree *b8_new(uint32_t ntris, err_ctx *e);
-void b8_free(b8_tree *t);
+ * out of memory.  Empty until bvh8_build. */
+bvh8_tree *bvh8_new(uint32_t ntris, err_ctx *e);
+void bvh8_free(bvh8_tree *t);
 /* the tree over tris[0..n) (indices into verts), n at most the room;
  * a hit on triangle i reports ids[i] (ids NULL: i).  Allocates nothing. */
-void b8_build(b8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
+void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
               uint32_t n);
-/* b8_new, b8_build, and the memory trimmed to what the tree uses */
-b8_tree *b8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e);
-kd_box b8_bounds(const b8_tree *t);
-b8_stats b8_get_stats(const b8_tree *t);
+/* bvh8_new, bvh8_build, and the memory trimmed to what the tree uses */
+bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e);
+kd_box bvh8_bounds(const bvh8_tree *t);
+bvh8_stats bvh8_get_stats(const bvh8_tree *t);
 
 /* as kd_intersect and kd_occluded: the nearest hit (any hit) with
  * tmin < t < tmax; *tests counts ray-triangle tests (may be NULL) */
-int b8_intersect(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                  kd_hit *hit, long *tests);
-int b8_occluded(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                 long *tests);
 /* the same through the portable scalar kernel: the same answers, bit for
  * bit (tested), on machines without SSE too */
-int b8_intersect_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                         kd_hit *hit, long *tests);
-int b8_occluded_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                        long *tests);
 
 #endif

@@ -44,7 +44,7 @@ typedef struct {
 typedef struct {
     int mesh;             /* index into tds->meshes */
     kd_tree *tree;        /* object space (accel kdtree), else NULL */
-    b8_tree *bvh;         /* object space (accel bvh, scenes too large for sc_scene.world) */
+    bvh8_tree *bvh;         /* object space (accel bvh, scenes too large for sc_scene.world) */
     kd_box box;           /* object-space bounds of the faces' vertices */
     mx_vec3 *ov;          /* the object-space vertices ... */
     uint32_t nov;
@@ -186,12 +186,12 @@ typedef struct {
     double light_total;
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by sc_frame_set */
-    bv_tree top;
+    bvh_tree top;
     kd_box *boxes;        /* per placement, the BVH's input */
     uint32_t *live;       /* the visible placements */
     /* sc_scene.world: the frame's world-space BVH8, its input, and the
      * matrices and visibility it was built for */
-    b8_tree *world;
+    bvh8_tree *world;
     mx_vec3 *wv;
     uint32_t (*wt)[3];
     uint32_t *wid;

@@ -7,20 +7,20 @@
 #include <stdlib.h>
 #include <string.h>
 
-int bv_alloc(bv_tree *t, uint32_t n)
+int bvh_alloc(bvh_tree *t, uint32_t n)
 {
     memset(t, 0, sizeof *t);
     t->nodes = malloc(sizeof *t->nodes * (2 * (size_t)n + 1));
     t->idx = malloc(sizeof *t->idx * ((size_t)n + 1));
     if (!t->nodes || !t->idx) {
-        bv_free(t);
+        bvh_free(t);
         return -1;
     }
     t->cap = n;
     return 0;
 }
 
-void bv_free(bv_tree *t)
+void bvh_free(bvh_tree *t)
 {
     free(t->nodes);
     free(t->idx);
@@ -73,9 +73,9 @@ static void select_k(uint32_t *idx, uint32_t lo, uint32_t hi, uint32_t k, const 
     }
 }
 
-static void build(bv_tree *t, uint32_t node, uint32_t lo, uint32_t hi, const kd_box *boxes)
+static void build(bvh_tree *t, uint32_t node, uint32_t lo, uint32_t hi, const kd_box *boxes)
 {
-    bv_node *nd = &t->nodes[node];
+    bvh_node *nd = &t->nodes[node];
     kd_box b = boxes[t->idx[lo]], c;
     uint32_t i, mid;
     int axis;
@@ -89,7 +89,7 @@ static void build(bv_tree *t, uint32_t node, uint32_t lo, uint32_t hi, const kd_
         c = join(c, p);
     }
     nd->box = b;
-    if (hi - lo <= BV_LEAF) {
+    if (hi - lo <= BVH_LEAF) {
         nd->a = lo;
         nd->n = hi - lo;
         return;
@@ -107,7 +107,7 @@ static void build(bv_tree *t, uint32_t node, uint32_t lo, uint32_t hi, const kd_
     build(t, t->nodes[node].a + 1, mid, hi, boxes);
 }
 
-void bv_build(bv_tree *t, const kd_box *boxes, const uint32_t *items, uint32_t n)
+void bvh_build(bvh_tree *t, const kd_box *boxes, const uint32_t *items, uint32_t n)
 {
     t->nnodes = 0;
     if (!n)

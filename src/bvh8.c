@@ -10,9 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#if defined(__SSE2__) && !defined(B8_NO_SSE)
+#if defined(__SSE2__) && !defined(BVH8_NO_SSE)
 #include <immintrin.h>
-#define B8_SSE 1
+#define BVH8_SSE 1
 #endif
 
 #ifndef NB
@@ -23,50 +23,50 @@
 #define LEAF_FULL 8      /* ... and of this many when its node is full (two blocks) */
 #endif
 #define MEDIAN_DEPTH 40  /* below this depth, median splits: depth stays < 64 */
-#define B8_STACK 512     /* > 7 pushes per level x 64 levels */
-#define B8_LEAF 0x80000000u   /* | (blocks - 1) << B8_NBSHIFT | first block */
-#define B8_NBSHIFT 28
-#define B8_INDEX 0x0FFFFFFFu
-#define B8_EMPTY 0xFFFFFFFFu
+#define BVH8_STACK 512     /* > 7 pushes per level x 64 levels */
+#define BVH8_LEAF 0x80000000u   /* | (blocks - 1) << BVH8_NBSHIFT | first block */
+#define BVH8_NBSHIFT 28
+#define BVH8_INDEX 0x0FFFFFFFu
+#define BVH8_EMPTY 0xFFFFFFFFu
 
-/* a node has B8_W = 4 B8_G children: G groups of four boxes, each group
+/* a node has BVH8_W = 4 BVH8_G children: G groups of four boxes, each group
  * tested with one four-lane operation per plane.  8 by default: 4 and 16
- * (B8_G 1 and 4) were measured too, and 8 was best overall */
-#ifndef B8_G
-#define B8_G 2
+ * (BVH8_G 1 and 4) were measured too, and 8 was best overall */
+#ifndef BVH8_G
+#define BVH8_G 2
 #endif
-#define B8_W (4 * B8_G)
+#define BVH8_W (4 * BVH8_G)
 
 typedef struct {
-    float b[B8_G][2][3][4]; /* [group][lo, hi][axis][child], relative to the tree's off */
-    uint32_t child[B8_W];   /* inner node, a leaf's B8_LEAF | blocks, or B8_EMPTY */
-#if B8_G == 1
+    float b[BVH8_G][2][3][4]; /* [group][lo, hi][axis][child], relative to the tree's off */
+    uint32_t child[BVH8_W];   /* inner node, a leaf's BVH8_LEAF | blocks, or BVH8_EMPTY */
+#if BVH8_G == 1
     uint32_t pad[4];        /* 128 bytes: two cache lines */
-#elif (B8_W * 4) % 64
-    uint32_t pad[(64 - (B8_W * 4) % 64) / 4]; /* whole cache lines: 256 bytes for 8 */
+#elif (BVH8_W * 4) % 64
+    uint32_t pad[(64 - (BVH8_W * 4) % 64) / 4]; /* whole cache lines: 256 bytes for 8 */
 #endif
-} b8_node;
+} bvh8_node;
 
 typedef struct {
     float v[3][3][4];    /* [vertex][axis][lane], relative to off */
     uint32_t id[4];      /* the caller's numbers */
     uint32_t first, n;   /* lane k's double vertices are dv[first + k]; n lanes used */
     uint32_t pad[2];
-} b8_block;
+} bvh8_block;
 
 typedef struct {
     double lo[3], hi[3];
 } dbox;
 
-struct b8_tree {
-    b8_node *nodes;
-    b8_block *blocks;
+struct bvh8_tree {
+    bvh8_node *nodes;
+    bvh8_block *blocks;
     double (*dv)[3][3];  /* the triangles in leaf order, as given (double) */
     uint32_t nnodes, nblocks, ntris, cap;
     double off[3];       /* the centre of the bounds: float coordinates are relative to it */
     float ext;           /* largest extent of the bounds */
     kd_box box;
-    /* build scratch (b8_new's trees keep it for the next build) */
+    /* build scratch (bvh8_new's trees keep it for the next build) */
     dbox *tb;
     double (*cen)[3];
     uint32_t *perm;
@@ -112,7 +112,7 @@ typedef struct {
     float tol;           /* slack of a float t in the pre-filter before the double one */
     double od[3], dd[3]; /* the double ray, for distances */
     double dsx, dsy, dsz; /* its shear, once some triangle needs it (dsz 0 until then) */
-} b8_ray;
+} bvh8_ray;
 
 /* kz from the comparisons |d.x| > |d.y|, |d.x| > |d.z|, |d.y| > |d.z| as bits
  * 0-2 (Woop et al.'s largest axis); then kx, ky in winding order, swapped
@@ -120,7 +120,7 @@ typedef struct {
 static const unsigned char kz_of[8] = {2, 2, 2, 0, 1, 2, 1, 0};
 static const unsigned char kx_of[3][2] = {{1, 2}, {2, 0}, {0, 1}};
 
-static int ray_prep(const b8_tree *t, mx_vec3 org, mx_vec3 dir, b8_ray *r)
+static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
 {
     double ox = org.x - t->off[0], oy = org.y - t->off[1], oz = org.z - t->off[2];
     float df[3], ax, ay, az, big;
@@ -197,7 +197,7 @@ static float cull_of(double best)
 /* the distance and barycentrics of a triangle the float test accepted,
  * from the double ray and vertices (Woop et al.'s formulas without their
  * sign test: which triangle was hit is the float test's to say) */
-static int refine(b8_ray *r, const double (*v)[3], double tmin, double tmax, double *t,
+static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, double *t,
                   double *u, double *w)
 {
     const int kx = r->kx, ky = r->ky, kz = r->kz;
@@ -248,7 +248,7 @@ static float edge_sign(float a, float b, float c, float d)
 
 /* ---- the kernels ----------------------------------------------------------- */
 
-#ifdef B8_SSE
+#ifdef BVH8_SSE
 #define V4 __m128
 #define M4 __m128
 #define V_LOAD(p) _mm_loadu_ps(p)
@@ -371,32 +371,32 @@ SM_OP(sm_eq, a.f[k] == b.f[k])
 #include "bvh8_kernel.h"
 #undef FN
 
-int b8_intersect_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                         kd_hit *hit, long *tests)
 {
     return traverse_scalar(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
-int b8_occluded_scalar(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                        long *tests)
 {
     kd_hit h;
     return traverse_scalar(t, org, dir, tmin, tmax, &h, 1, tests);
 }
 
-#ifdef B8_SSE
+#ifdef BVH8_SSE
 #define TRAVERSE traverse_sse
 #else
 #define TRAVERSE traverse_scalar
 #endif
 
-int b8_intersect(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                  kd_hit *hit, long *tests)
 {
     return TRAVERSE(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
-int b8_occluded(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                 long *tests)
 {
     kd_hit h;
@@ -411,7 +411,7 @@ typedef struct {
 } part;
 
 typedef struct {
-    b8_tree *t;
+    bvh8_tree *t;
     const mx_vec3 *verts;
     const uint32_t (*tris)[3];
     const uint32_t *ids;
@@ -452,7 +452,7 @@ static double db_area(const dbox *b)
     return dx < 0 ? 0 : dx * dy + dy * dz + dz * dx;
 }
 
-static void part_bounds(const b8_tree *t, part *p)
+static void part_bounds(const bvh8_tree *t, part *p)
 {
     uint32_t i;
     db_empty(&p->box);
@@ -471,7 +471,7 @@ static int bin_of(double c, double lo, double scale)
 
 /* perm[b..e) reordered so that perm[k] has the k-th centroid on axis a
  * (quickselect, three-way so that equal centroids cost nothing extra) */
-static void select_nth(const b8_tree *t, uint32_t b, uint32_t e, uint32_t k, int a)
+static void select_nth(const bvh8_tree *t, uint32_t b, uint32_t e, uint32_t k, int a)
 {
     uint32_t *p = t->perm;
     while (e - b > 1) {
@@ -503,7 +503,7 @@ static void select_nth(const b8_tree *t, uint32_t b, uint32_t e, uint32_t k, int
  * median on the centroids' longest axis */
 static void split(const bctx *c, const part *p, part *l, part *r, int median)
 {
-    b8_tree *t = c->t;
+    bvh8_tree *t = c->t;
     uint32_t i, mid, n = p->e - p->b;
     int a, axis = -1, pos = 0;
     double scale[3], best = HUGE_VAL;
@@ -590,11 +590,11 @@ static void split(const bctx *c, const part *p, part *l, part *r, int median)
 /* the leaf over p: its triangles in blocks of four, in leaf order */
 static uint32_t make_leaf(const bctx *c, const part *p)
 {
-    b8_tree *t = c->t;
+    bvh8_tree *t = c->t;
     uint32_t i = p->b, first = t->nblocks, nb = 0;
     int j, a;
     while (i < p->e) {
-        b8_block *bl = &t->blocks[t->nblocks++];
+        bvh8_block *bl = &t->blocks[t->nblocks++];
         uint32_t k;
         memset(bl, 0, sizeof *bl);
         bl->first = t->ntris;
@@ -615,20 +615,20 @@ static uint32_t make_leaf(const bctx *c, const part *p)
         nb++;
     }
     t->leaves++;
-    return B8_LEAF | (nb - 1) << B8_NBSHIFT | first;
+    return BVH8_LEAF | (nb - 1) << BVH8_NBSHIFT | first;
 }
 
 static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
 {
-    b8_tree *t = c->t;
-    part ch[B8_W];
-    uint32_t ref[B8_W];
+    bvh8_tree *t = c->t;
+    part ch[BVH8_W];
+    uint32_t ref[BVH8_W];
     int nc = 1, k, a;
     ch[0] = *p;
     if (depth > t->max_depth)
         t->max_depth = depth;
     t->sah += db_area(&p->box) / c->root_area;
-    while (nc < B8_W) { /* split the largest child that is not a leaf */
+    while (nc < BVH8_W) { /* split the largest child that is not a leaf */
         int pick = -1;
         double pa = -1;
         for (k = 0; k < nc; k++)
@@ -641,15 +641,15 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
         split(c, &ch[pick], &ch[pick], &ch[nc], depth >= MEDIAN_DEPTH);
         nc++;
     }
-    for (k = 0; k < B8_W; k++) {
-        b8_node *nd = &t->nodes[node];
+    for (k = 0; k < BVH8_W; k++) {
+        bvh8_node *nd = &t->nodes[node];
         float (*b)[3][4] = nd->b[k / 4];
         if (k >= nc) {
             for (a = 0; a < 3; a++) {
                 b[0][a][k % 4] = INFINITY;
                 b[1][a][k % 4] = -INFINITY;
             }
-            nd->child[k] = B8_EMPTY;
+            nd->child[k] = BVH8_EMPTY;
             continue;
         }
         for (a = 0; a < 3; a++) { /* outwards: the float box holds the double triangles */
@@ -658,7 +658,7 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
             b[1][a][k % 4] = round_up(ch[k].box.hi[a] - t->off[a] +
                                       1e-15 * fabs(ch[k].box.hi[a] - t->off[a]));
         }
-        if (ch[k].e - ch[k].b <= (nc == B8_W ? LEAF_FULL : LEAF_MAX)) {
+        if (ch[k].e - ch[k].b <= (nc == BVH8_W ? LEAF_FULL : LEAF_MAX)) {
             t->sah += db_area(&ch[k].box) / c->root_area * (ch[k].e - ch[k].b);
             ref[k] = make_leaf(c, &ch[k]);
         } else {
@@ -667,7 +667,7 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
         nd->child[k] = ref[k];
     }
     for (k = 0; k < nc; k++)
-        if (!(ref[k] & B8_LEAF))
+        if (!(ref[k] & BVH8_LEAF))
             build_node(c, ref[k], &ch[k], depth + 1);
 }
 
@@ -679,9 +679,9 @@ static void *alloc_aligned(size_t n)
     return p;
 }
 
-b8_tree *b8_new(uint32_t ntris, err_ctx *e)
+bvh8_tree *bvh8_new(uint32_t ntris, err_ctx *e)
 {
-    b8_tree *t = ntris < B8_INDEX ? calloc(1, sizeof *t) : NULL;
+    bvh8_tree *t = ntris < BVH8_INDEX ? calloc(1, sizeof *t) : NULL;
     size_t n = (size_t)ntris + 1;
     if (t) {
         t->cap = ntris;
@@ -693,14 +693,14 @@ b8_tree *b8_new(uint32_t ntris, err_ctx *e)
         t->perm = malloc(sizeof *t->perm * n);
     }
     if (!t || !t->nodes || !t->blocks || !t->dv || !t->tb || !t->cen || !t->perm) {
-        b8_free(t);
+        bvh8_free(t);
         err_set(e, "out of memory building a BVH of %u triangles", ntris);
         return NULL;
     }
     return t;
 }
 
-void b8_free(b8_tree *t)
+void bvh8_free(bvh8_tree *t)
 {
     if (!t)
         return;
@@ -713,7 +713,7 @@ void b8_free(b8_tree *t)
     free(t);
 }
 
-void b8_build(b8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
+void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
               uint32_t n)
 {
     bctx c;
@@ -763,14 +763,14 @@ void b8_build(b8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const
     build_node(&c, 0, &root, 1);
 }
 
-b8_tree *b8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e)
+bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e)
 {
-    b8_tree *t = b8_new(n, e);
-    b8_node *nodes;
-    b8_block *blocks;
+    bvh8_tree *t = bvh8_new(n, e);
+    bvh8_node *nodes;
+    bvh8_block *blocks;
     if (!t)
         return NULL;
-    b8_build(t, verts, tris, NULL, n);
+    bvh8_build(t, verts, tris, NULL, n);
     /* to what it uses: the room was for the worst case (leaves of one) */
     nodes = alloc_aligned(sizeof *nodes * (t->nnodes + 1));
     blocks = alloc_aligned(sizeof *blocks * (t->nblocks + 1));
@@ -795,11 +795,11 @@ b8_tree *b8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, er
     return t;
 }
 
-kd_box b8_bounds(const b8_tree *t) { return t->box; }
+kd_box bvh8_bounds(const bvh8_tree *t) { return t->box; }
 
-b8_stats b8_get_stats(const b8_tree *t)
+bvh8_stats bvh8_get_stats(const bvh8_tree *t)
 {
-    b8_stats s;
+    bvh8_stats s;
     s.nodes = t->nnodes;
     s.leaves = t->leaves;
     s.tris = t->ntris;

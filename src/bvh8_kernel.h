@@ -12,7 +12,7 @@ typedef struct {
 
 /* block bl against the ray: the triangles the float test accepts within
  * (tlo, thi), each then measured in double; returns 1 when *best improved */
-static int FN(leaf)(const b8_tree *t, const b8_block *bl, b8_ray *r, const FN(tconst) *c,
+static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const FN(tconst) *c,
                     double tmin, double *best, kd_hit *hit)
 {
     const V4 zero = V_SET1(0.0f);
@@ -89,15 +89,15 @@ static int FN(leaf)(const b8_tree *t, const b8_block *bl, b8_ray *r, const FN(tc
     return improved;
 }
 
-static int FN(traverse)(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                         kd_hit *hit, int any, long *tests)
 {
-    uint32_t stack[B8_STACK], ref = 0;
-    float sdist[B8_STACK], cull;
+    uint32_t stack[BVH8_STACK], ref = 0;
+    float sdist[BVH8_STACK], cull;
     int sp = 0, found = 0, nearx, neary, nearz, farx, fary, farz;
     long ntests = 0;
     double best = tmax;
-    b8_ray r;
+    bvh8_ray r;
     FN(tconst) tc;
     V4 ox, oy, oz, ix, iy, iz, fx, fy, fz, vtmin, vcull;
     if (!t->ntris || !(tmax > tmin) || !ray_prep(t, org, dir, &r))
@@ -130,8 +130,8 @@ static int FN(traverse)(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin,
     tc.sy = V_SET1(r.sy);
     tc.sz = V_SET1(r.sz);
     for (;;) {
-        if (ref & B8_LEAF) {
-            const b8_block *bl = &t->blocks[ref & B8_INDEX], *end = bl + 1 + (ref >> B8_NBSHIFT & 7);
+        if (ref & BVH8_LEAF) {
+            const bvh8_block *bl = &t->blocks[ref & BVH8_INDEX], *end = bl + 1 + (ref >> BVH8_NBSHIFT & 7);
             int got = 0;
             for (; bl < end; bl++) {
                 ntests += bl->n;
@@ -147,11 +147,11 @@ static int FN(traverse)(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin,
                 vcull = V_SET1(cull);
             }
         } else {
-            const b8_node *nd = &t->nodes[ref];
+            const bvh8_node *nd = &t->nodes[ref];
             const uint32_t *child = nd->child;
-            float d[B8_W];
+            float d[BVH8_W];
             int m = 0, g;
-            for (g = 0; g < B8_G; g++) {
+            for (g = 0; g < BVH8_G; g++) {
                 const float *b = &nd->b[g][0][0][0];
                 V4 tn = V_MAX(V_MAX(V_MUL(V_SUB(V_LOAD(b + nearx), ox), ix),
                                     V_MUL(V_SUB(V_LOAD(b + neary), oy), iy)),
@@ -177,8 +177,8 @@ static int FN(traverse)(const b8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin,
                     continue;
                 }
                 { /* more: sorted, farthest first onto the stack */
-                    float cd[B8_W];
-                    uint32_t cr[B8_W];
+                    float cd[BVH8_W];
+                    uint32_t cr[BVH8_W];
                     int nh = 0, k, j;
                     for (; m; m &= m - 1) {
                         k = LOW_BIT(m);

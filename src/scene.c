@@ -395,7 +395,7 @@ static int build_trees(sc_scene *s, err_ctx *e)
     }
     for (i = 0; i < s->nobjs; i++) {
         sc_object *o = &s->objs[i];
-        o->bvh = b8_make(o->ov, (const uint32_t(*)[3])o->otri, s->tds->meshes[o->mesh].nfaces, e);
+        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, s->tds->meshes[o->mesh].nfaces, e);
         if (!o->bvh)
             return -1;
     }
@@ -708,7 +708,7 @@ void sc_release(sc_scene *s)
     int i;
     for (i = 0; i < s->nobjs; i++) {
         kd_free(s->objs[i].tree);
-        b8_free(s->objs[i].bvh);
+        bvh8_free(s->objs[i].bvh);
         free(s->objs[i].ov);
         free(s->objs[i].otri);
         free(s->objs[i].normals);
@@ -746,7 +746,7 @@ sc_frame *sc_frame_new(const sc_scene *s)
     fr->boxes = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->boxes);
     fr->live = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->live);
     if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf || !fr->boxes ||
-        !fr->live || bv_alloc(&fr->top, (uint32_t)s->nplaces)) {
+        !fr->live || bvh_alloc(&fr->top, (uint32_t)s->nplaces)) {
         sc_frame_free(fr);
         return NULL;
     }
@@ -754,7 +754,7 @@ sc_frame *sc_frame_new(const sc_scene *s)
         uint32_t nt = s->place_first[s->nplaces];
         err_ctx e;
         err_init(&e, NULL, NULL);
-        fr->world = b8_new(nt, &e);
+        fr->world = bvh8_new(nt, &e);
         fr->wv = malloc(sizeof *fr->wv * ((size_t)s->world_verts + 1));
         fr->wt = malloc(sizeof *fr->wt * ((size_t)nt + 1));
         fr->wid = malloc(sizeof *fr->wid * ((size_t)nt + 1));
@@ -794,8 +794,8 @@ void sc_frame_free(sc_frame *fr)
         free(fr->areas[i].cdf);
     }
     tds_pose_free(fr->pose);
-    bv_free(&fr->top);
-    b8_free(fr->world);
+    bvh_free(&fr->top);
+    bvh8_free(fr->world);
     free(fr->wv);
     free(fr->wt);
     free(fr->wid);
@@ -935,7 +935,7 @@ static void world_build(const sc_scene *s, sc_frame *fr)
         nv += o->nov;
         nt += nf;
     }
-    b8_build(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, fr->wid, nt);
+    bvh8_build(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, fr->wid, nt);
     fr->wvalid = 1;
 }
 
@@ -987,7 +987,7 @@ void sc_frame_set(const sc_scene *s, sc_frame *fr, double frame)
             if (fr->inst[i].visible)
                 fr->live[n++] = (uint32_t)i;
         }
-        bv_build(&fr->top, fr->boxes, fr->live, n);
+        bvh_build(&fr->top, fr->boxes, fr->live, n);
     }
     if (s->world)
         world_build(s, fr);
@@ -1057,14 +1057,14 @@ static const sc_object *object_ray(const sc_scene *s, const sc_frame *fr, int i,
 static int object_intersect(const sc_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
                             kd_hit *h, long *tests)
 {
-    return ob->bvh ? b8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
+    return ob->bvh ? bvh8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
                    : kd_intersect(ob->tree, o, d, tmin, tmax, h, tests);
 }
 
 static int object_occluded(const sc_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
                            long *tests)
 {
-    return ob->bvh ? b8_occluded(ob->bvh, o, d, tmin, tmax, tests)
+    return ob->bvh ? bvh8_occluded(ob->bvh, o, d, tmin, tmax, tests)
                    : kd_occluded(ob->tree, o, d, tmin, tmax, tests);
 }
 
@@ -1077,7 +1077,7 @@ static int two_level(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3
     double t0, t1;
     uint32_t stack[TOP_STACK];
     double enter[TOP_STACK];
-    const bv_node *nd;
+    const bvh_node *nd;
     if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
         return -1;
     stack[sp] = 0;
@@ -1125,7 +1125,7 @@ int sc_intersect(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir
     int best;
     kd_hit bh = {0, 0, 0, 0};
     if (s->world) {
-        if (!b8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
+        if (!bvh8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
             return 0;
         best = (int)s->place_of[bh.tri];
         bh.tri -= s->place_first[best];
@@ -1176,12 +1176,12 @@ int sc_occluded(const sc_scene *s, const sc_frame *fr, mx_vec3 org, mx_vec3 dir,
     double t0, t1;
     uint32_t stack[TOP_STACK];
     if (s->world)
-        return b8_occluded(fr->world, org, dir, tmin, tmax, tests);
+        return bvh8_occluded(fr->world, org, dir, tmin, tmax, tests);
     if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
         return 0;
     stack[sp++] = 0;
     while (sp) {
-        const bv_node *nd = &fr->top.nodes[stack[--sp]];
+        const bvh_node *nd = &fr->top.nodes[stack[--sp]];
         if (nd->n) {
             uint32_t k;
             for (k = 0; k < nd->n; k++) {

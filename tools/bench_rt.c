@@ -71,7 +71,7 @@ typedef struct {
     const sc_scene *s;
     const sc_frame *fr;
     const kd_tree *tree; /* a generated mesh: world = object space */
-    const b8_tree *b4;   /* ... or its BVH8 */
+    const bvh8_tree *b4;   /* ... or its BVH8 */
     const mx_vec3 *v;    /* ... its vertices and triangles, for the normal */
     const uint32_t (*tri)[3];
 } caster;
@@ -81,7 +81,7 @@ static int cast(const caster *c, const ray *r, double *t, mx_vec3 *n, long *test
     if (c->tree || c->b4) {
         kd_hit h;
         if (c->tree ? !kd_intersect(c->tree, r->o, r->d, 1e-9, r->tmax, &h, tests)
-                    : !b8_intersect(c->b4, r->o, r->d, 1e-9, r->tmax, &h, tests))
+                    : !bvh8_intersect(c->b4, r->o, r->d, 1e-9, r->tmax, &h, tests))
             return 0;
         *t = h.t;
         if (n) {
@@ -105,7 +105,7 @@ static int occluded(const caster *c, const ray *r, long *tests)
     if (c->tree)
         return kd_occluded(c->tree, r->o, r->d, 1e-9, r->tmax, tests);
     if (c->b4)
-        return b8_occluded(c->b4, r->o, r->d, 1e-9, r->tmax, tests);
+        return bvh8_occluded(c->b4, r->o, r->d, 1e-9, r->tmax, tests);
     return sc_occluded(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, tests);
 }
 
@@ -398,7 +398,7 @@ static int bench_mesh(long n, int res, int runs)
     unsigned *idx = malloc(sizeof *idx * 3 * nt);
     uint32_t (*tri)[3] = malloc(sizeof *tri * nt);
     kd_tree *t[2];
-    b8_tree *b4;
+    bvh8_tree *b4;
     caster c[NOURS];
     double build[NOURS];
     sc_camera cam;
@@ -437,7 +437,7 @@ static int bench_mesh(long n, int res, int runs)
         c[k].b4 = NULL;
         c[k].tree = NULL;
         if (k == 0)
-            c[k].b4 = b4 = b8_make(vd, (const uint32_t(*)[3])tri, nt, &e);
+            c[k].b4 = b4 = bvh8_make(vd, (const uint32_t(*)[3])tri, nt, &e);
         else
             c[k].tree = t[k - 1] =
                 kd_build(vd, (const uint32_t(*)[3])tri, nt, k == 2 ? KD_MIDSPLIT : KD_SAH, &e);
@@ -455,7 +455,7 @@ static int bench_mesh(long n, int res, int runs)
     cam.fov = 40;
     snprintf(name, sizeof name, "bumpy sphere %u", nt);
     run_case(name, c, &cam, mx_v3(2, -2, 3), v, nv, idx, nt, build, res, runs);
-    b8_free(b4);
+    bvh8_free(b4);
     for (k = 0; k < 2; k++)
         kd_free(t[k]);
     free(vd);

@@ -167,7 +167,7 @@ def main():
                   "(`RTC_BUILD_QUALITY_HIGH`), `rtcIntersect1`/`rtcOccluded1`, float.  One "
                   "thread each, timed in the thread's CPU time, the four taking turns in each "
                   "run.  Generated meshes (`bumpy sphere N`) are one object: ours is then "
-                  "`b8_intersect` or `kd_intersect` alone.  *agree*: share of rays on which "
+                  "`bvh8_intersect` or `kd_intersect` alone.  *agree*: share of rays on which "
                   "the BVH and Embree give the same hit or miss and, for hits, t within 1e-4 "
                   "relative.\n\n"
                   "| case | triangles | rays | Mrays/s BVH | kd SAH | kd mid-split | Embree | "

@@ -24,7 +24,7 @@
 #define TIE_TOL 1e-6 /* a few float ulps at t = 1 */
 /* the BVH8's t is double in either build: against the float brute force,
  * the float brute force's error, as in T_UP */
-#define B8_TIE_TOL 1e-3
+#define BVH8_TIE_TOL 1e-3
 #define VERTEX_TOL 1e-2 /* the float brute force's t at a vertex, seen nearly edge-on */
 /* a ray aimed at a shared vertex meets a nearly edge-on triangle there
  * whose t, in float, is off by up to 2e-4 (TargetCameraAnim ray 376), and
@@ -32,7 +32,7 @@
 #define T_UP(t) ((t) + 1e-3 * ((t) + 1))
 #else
 #define TIE_TOL 1e-12
-#define B8_TIE_TOL TIE_TOL
+#define BVH8_TIE_TOL TIE_TOL
 #define VERTEX_TOL 1e-5
 #define T_UP(t) ((t) * (1 + KD_EPS))
 #define GRAZE_MAX 15
@@ -47,7 +47,7 @@ enum { ACC_BVH8 = KD_SAH + 1, ACC_N };
 typedef struct {
     int kind;
     kd_tree *kd;
-    b8_tree *b4;
+    bvh8_tree *b4;
 } acc;
 
 static const char *acc_name(int kind)
@@ -61,7 +61,7 @@ static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, in
     ck_assert_ptr_nonnull(a);
     a->kind = kind;
     if (kind == ACC_BVH8)
-        a->b4 = b8_make(v, tri, n, e);
+        a->b4 = bvh8_make(v, tri, n, e);
     else
         a->kd = kd_build(v, tri, n, (kd_builder)kind, e);
     ck_assert(a->kd || a->b4);
@@ -71,11 +71,11 @@ static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, in
 static void acc_free(acc *a)
 {
     kd_free(a->kd);
-    b8_free(a->b4);
+    bvh8_free(a->b4);
     free(a);
 }
 
-static kd_box acc_bounds(const acc *a) { return a->b4 ? b8_bounds(a->b4) : kd_bounds(a->kd); }
+static kd_box acc_bounds(const acc *a) { return a->b4 ? bvh8_bounds(a->b4) : kd_bounds(a->kd); }
 
 static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, kd_hit *h,
                          long *tests)
@@ -84,8 +84,8 @@ static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double
     int r, rs;
     if (!a->b4)
         return kd_intersect(a->kd, o, d, tmin, tmax, h, tests);
-    r = b8_intersect(a->b4, o, d, tmin, tmax, h, tests);
-    rs = b8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
+    r = bvh8_intersect(a->b4, o, d, tmin, tmax, h, tests);
+    rs = bvh8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
     ck_assert_int_eq(r, rs);
     if (r)
         ck_assert_msg(h->t == hs.t && h->u == hs.u && h->v == hs.v && h->tri == hs.tri,
@@ -99,8 +99,8 @@ static int acc_occluded(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double 
     int r;
     if (!a->b4)
         return kd_occluded(a->kd, o, d, tmin, tmax, tests);
-    r = b8_occluded(a->b4, o, d, tmin, tmax, tests);
-    ck_assert_int_eq(r, b8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL));
+    r = bvh8_occluded(a->b4, o, d, tmin, tmax, tests);
+    ck_assert_int_eq(r, bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL));
     return r;
 }
 
@@ -164,7 +164,7 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
         int a = acc_intersect(t, o, d, 1e-12, HUGE_VAL, &hk, NULL);
         int bb = brute(v, tri, n, o, d, &hb);
         if (t->b4 && i % 4 == 0 &&
-            (a != bb || (a && fabs(hk.t - hb.t) > B8_TIE_TOL * (1 + hb.t)))) {
+            (a != bb || (a && fabs(hk.t - hb.t) > BVH8_TIE_TOL * (1 + hb.t)))) {
             /* the BVH8 decides in float which triangles a ray passes
              * through: a ray aimed exactly at a vertex may pass it on the
              * other side than in double (at a shared vertex it still hits
@@ -182,7 +182,7 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
         if (a) {
             /* equal up to rounding: at a shared vertex two triangles may
              * each claim the hit, with t a few ulps apart */
-            ck_assert_msg(fabs(hk.t - hb.t) <= (t->b4 ? B8_TIE_TOL : TIE_TOL) * (1 + hb.t),
+            ck_assert_msg(fabs(hk.t - hb.t) <= (t->b4 ? BVH8_TIE_TOL : TIE_TOL) * (1 + hb.t),
                           "%s ray %d: t %.17g vs %.17g", what, i, hk.t, hb.t);
             if (t->b4) /* its t is double in either build: the occlusion checks' reference */
                 hb = hk;
@@ -594,20 +594,20 @@ START_TEST(bvh_invariants)
     for (n = 1; n <= 300; n += n < 10 ? 1 : 37) {
         kd_box *b = malloc(sizeof *b * n);
         uint32_t *items = malloc(sizeof *items * n), *seen = calloc(n, sizeof *seen), i, k;
-        bv_tree t;
-        ck_assert_int_eq(bv_alloc(&t, n), 0);
+        bvh_tree t;
+        ck_assert_int_eq(bvh_alloc(&t, n), 0);
         for (i = 0; i < n; i++) {
             mx_vec3 c = i % 7 == 0 ? mx_v3(1, 1, 1) : mx_v3(rnd(&s) * 10, rnd(&s) * 10, rnd(&s));
             b[i].lo = mx_sub(c, mx_v3(rnd(&s), rnd(&s), rnd(&s)));
             b[i].hi = mx_add(c, mx_v3(rnd(&s), rnd(&s), rnd(&s)));
             items[i] = n - 1 - i;
         }
-        bv_build(&t, b, items, n);
+        bvh_build(&t, b, items, n);
         ck_assert_uint_le(t.nnodes, 2 * n - 1);
         for (k = 0; k < t.nnodes; k++) {
-            const bv_node *nd = &t.nodes[k];
+            const bvh_node *nd = &t.nodes[k];
             if (nd->n) {
-                ck_assert_uint_le(nd->n, BV_LEAF);
+                ck_assert_uint_le(nd->n, BVH_LEAF);
                 for (i = 0; i < nd->n; i++) {
                     seen[t.idx[nd->a + i]]++;
                     ck_assert(box_in(b[t.idx[nd->a + i]], nd->box));
@@ -620,7 +620,7 @@ START_TEST(bvh_invariants)
         }
         for (i = 0; i < n; i++)
             ck_assert_msg(seen[i] == 1, "n %u: item %u in %u leaves", n, i, seen[i]);
-        bv_free(&t);
+        bvh_free(&t);
         free(b);
         free(items);
         free(seen);
