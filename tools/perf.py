@@ -126,11 +126,30 @@ def render_seconds(scene, extra, runs):
     return statistics.median(secs), rays, tests
 
 
+def splice_section(out, head, parts, runs):
+    """replace the section of out that starts at head (up to the next "## ")
+    with parts, saying when and how it was measured"""
+    doc = open(out).read()
+    a = doc.index(head)
+    e = doc.find("\n## ", a + len(head))
+    e = len(doc) if e < 0 else e + 1
+    body = "".join(parts).rstrip("\n") + "\n\n"
+    body = body.replace("\n\n", "\n\nThis section alone measured on %s (`tools/perf.py --only "
+                        "raycast --runs %d`), medians of %d runs.\n\n"
+                        % (time.strftime("%Y-%m-%d"), runs, runs), 1)
+    with open(out, "w") as f:
+        f.write(doc[:a] + body + doc[e:])
+    print("wrote", out)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "performance.md"))
+    ap.add_argument("--only", choices=["raycast"],
+                    help="measure only the ray casting against Embree and replace that "
+                         "section of --out, keeping the rest")
     a = ap.parse_args()
     q = a.quick
     cores = os.cpu_count()
@@ -213,6 +232,9 @@ def main():
                          for who in ("bvh", "sah", "embree") for s in ("primary", "diffuse")])
         builds = [(r["tris"], r["b_sah"]) for r in mesh_rows if r["set"] == "primary"]
         builds_bvh = [(r["tris"], r["b_bvh"]) for r in mesh_rows if r["set"] == "primary"]
+        if a.only == "raycast":
+            splice_section(a.out, "## Ray casting against Intel Embree", md[1:], a.runs)
+            return 0
         # ---- photon lookups --------------------------------------------
         sizes = ["10000", "100000"] if q else ["10000", "100000", "1000000"]
         p = subprocess.run([BKNN, "--runs", str(a.runs), "--queries", "2000" if q else "20000"] +
