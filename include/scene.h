@@ -1,12 +1,14 @@
 /* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
  *
  * Contract: sc_build() turns the file data (.3ds, .3de, options) into
- * objects with object-space triangles, one kd-tree each (built once: rigid
- * motion between frames changes only matrices), smooth normals, texture
- * coordinates, materials with textures decoded (only those some face uses),
- * and lights.  A scene is read-only afterwards.  sc_frame_set() evaluates
- * the keyframer at a frame into a separate sc_frame: world matrices M and
- * M^-1 per object, world bounds, camera and lights.  sc_intersect() and
+ * objects with object-space triangles, one tree each where the scene casts
+ * through two levels (a kd-tree, or a BVH8 for large scenes; built once:
+ * rigid motion between frames changes only matrices), smooth normals,
+ * texture coordinates, materials with textures decoded (only those some
+ * face uses), and lights.  A scene is read-only afterwards.  sc_frame_set()
+ * evaluates the keyframer at a frame into a separate sc_frame: world
+ * matrices M and M^-1 per object, world bounds, camera and lights, and for
+ * sc_scene.world the frame's world-space BVH8.  sc_intersect() and
  * sc_occluded() are pure functions of (scene, frame, ray), safe to call
  * from many threads.
  */
@@ -16,6 +18,7 @@
 #include <stdint.h>
 
 #include "bvh.h"
+#include "bvh8.h"
 #include "cfg.h"
 #include "err.h"
 #include "kd.h"
@@ -40,7 +43,12 @@ typedef struct {
 
 typedef struct {
     int mesh;             /* index into tds->meshes */
-    kd_tree *tree;        /* object space */
+    kd_tree *tree;        /* object space (accel kdtree), else NULL */
+    bvh8_tree *bvh;         /* object space (accel bvh, scenes too large for sc_scene.world) */
+    kd_box box;           /* object-space bounds of the faces' vertices */
+    mx_vec3 *ov;          /* the object-space vertices ... */
+    uint32_t nov;
+    uint32_t (*otri)[3];  /* ... and faces: what a world-space BVH is built from */
     mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
     const float (*uv)[2]; /* per vertex (the mesh's own), or NULL */
     const tds_face *faces;
@@ -114,7 +122,20 @@ typedef struct sc_scene {
      * rays leaving the scene see instead (has_env_bg) */
     int has_env, has_env_bg;
     double env[3], env_bg[3];
+    /* accel bvh on a scene of at most SC_WORLD_MAX triangles: every frame
+     * casts against one BVH8 over the world triangles of its visible
+     * placements (built by sc_frame_set, again only when something moved),
+     * so that a ray meets no object boxes and no transforms; larger scenes
+     * keep one BVH8 per object in object space under the top-level BVH */
+    int world;
+    uint32_t *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
+    uint32_t *place_of;    /* world id -> its placement */
+    uint32_t world_verts;  /* every placement's vertices, and faces: the room a frame needs */
 } sc_scene;
+
+#ifndef SC_WORLD_MAX
+#define SC_WORLD_MAX 262144
+#endif
 
 typedef struct {
     mx_mat4 m, minv;      /* object -> world and back */
@@ -165,9 +186,19 @@ typedef struct {
     double light_total;
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by sc_frame_set */
-    bv_tree top;
+    bvh_tree top;
     kd_box *boxes;        /* per placement, the BVH's input */
     uint32_t *live;       /* the visible placements */
+    /* sc_scene.world: the frame's world-space BVH8, its input, and the
+     * matrices and visibility it was built for */
+    bvh8_tree *world;
+    mx_vec3 *wv;
+    uint32_t (*wt)[3];
+    uint32_t *wid;
+    mx_vec3 *wng;         /* per world id: the face's world normal (sc_hit.ng) */
+    mx_mat4 *wm;
+    int *wvis;
+    int wvalid;
 } sc_frame;
 
 /* a point on a light chosen for next-event estimation */
