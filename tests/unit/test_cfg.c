@@ -21,10 +21,10 @@ START_TEST(thesis_defaults)
     ck_assert_int_eq(o.res_y, 512);
     ck_assert_int_eq(o.recursion, 3);
     ck_assert_int_eq(o.shadow_ray_samples, 10);
-    ck_assert(o.refraction_index == 1.5);
-    ck_assert(o.gamma_correction == 2.2);
+    ck_assert_double_eq(o.refraction_index, 1.5);
+    ck_assert_double_eq(o.gamma_correction, 2.2);
     ck_assert_int_eq(o.caustic_reflection, CR_MIRROR);
-    ck_assert(o.max_search_dist == 100.0);
+    ck_assert_double_eq(o.max_search_dist, 100.0);
     ck_assert_int_eq(o.max_photon_count, 20000);
     ck_assert_int_eq(o.estimate_photon_count, 300);
     ck_assert_int_eq(o.max_caustic_photon_count, 20000);
@@ -34,10 +34,10 @@ START_TEST(thesis_defaults)
     ck_assert_int_eq(o.kernel_type, KERNEL_EPANECHNIKOV);
     ck_assert_int_eq(o.temporal_filter_type, TEMPORAL_FILTER_NONE);
     ck_assert_int_eq(o.temporal_filter_size, 7);
-    ck_assert(o.temporal_filter_alpha == 0.33);
+    ck_assert_double_eq(o.temporal_filter_alpha, 0.33);
     ck_assert_int_eq(o.bilateral, 0);
     /* doc/conventions.md */
-    ck_assert(o.light_power == 1000);
+    ck_assert_double_eq(o.light_power, 1000);
     ck_assert_int_eq(o.pixel_samples, 1);
     ck_assert_int_eq(o.background, 0);
     ck_assert_int_eq(o.precompute_irradiance, 0);

@@ -254,7 +254,8 @@ START_TEST(small_scene_loads)
     p = tds_pose_new(f);
     tds_eval(f, 5, p);
     /* position keys 0 and 10 with half-chord tangents: x(5) = 5 */
-    ck_assert(p->object[0].m[0][3] > 4.999999 && p->object[0].m[0][3] < 5.000001);
+    ck_assert_double_gt(p->object[0].m[0][3], 4.999999);
+    ck_assert_double_lt(p->object[0].m[0][3], 5.000001);
     tds_pose_free(p);
     tds_free(f);
     ut_free(&b);
@@ -389,7 +390,7 @@ START_TEST(zero_length_and_empty)
     ut_buf b;
     static const unsigned char faces[] = {0x20, 0x41};
     size_t at;
-    ck_assert(try_load((const unsigned char *)"", 0, NULL, 0) != 0);
+    ck_assert_int_ne(try_load((const unsigned char *)"", 0, NULL, 0), 0);
     expect_error((const unsigned char *)"MMx", 3, "too few");
     expect_error((const unsigned char *)"\x3d\x3d\x06\0\0\0", 6, "not a 3DS file");
     ut_small_scene(&b);
@@ -456,7 +457,8 @@ START_TEST(coincident_keys)
     ck_assert_int_eq(tds_load_mem(b.d, b.n, "t.3ds", &f, &e), 0);
     ck_assert_int_eq(nwarn_seen, 1);
     ck_assert_uint_eq(f->nodes[0].pos.nkeys, 1);
-    ck_assert(tds_track_eval(&f->nodes[0].pos, 3, v) && v[0] == 10);
+    ck_assert(tds_track_eval(&f->nodes[0].pos, 3, v));
+    ck_assert_double_eq(v[0], 10);
     tds_free(f);
     ut_free(&b);
 }

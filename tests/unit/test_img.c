@@ -267,7 +267,9 @@ static void check_roundtrip(const img_rgb *a, const img_rgb *b, int centred)
         if (p[2] > m)
             m = p[2];
         if (m <= 1e-32) {
-            ck_assert(q[0] == 0 && q[1] == 0 && q[2] == 0);
+            ck_assert_double_eq(q[0], 0);
+            ck_assert_double_eq(q[1], 0);
+            ck_assert_double_eq(q[2], 0);
             continue;
         }
         frexp(m, &ex);
@@ -288,7 +290,7 @@ static void check_roundtrip(const img_rgb *a, const img_rgb *b, int centred)
                     /* relative to the pixel's largest channel, and to the
                      * channel itself where its mantissa is >= 128 (the
                      * largest channel's binade) */
-                    ck_assert(err <= ldexp(m, -8));
+                    ck_assert_double_le(err, ldexp(m, -8));
                     if (o >= 128 * step)
                         ck_assert_msg(err <= ldexp(o, -8), "%.9g -> %.9g", o, d);
                 } else {
@@ -401,12 +403,19 @@ START_TEST(file_layout)
     d = ut_read(path, &n);
     hl = strlen("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 300\n");
     ck_assert_uint_eq(n, hl + 4 + 4 * 6);
-    ck_assert(d[hl] == 2 && d[hl + 1] == 2 && d[hl + 2] == 1 && d[hl + 3] == 300 - 256);
+    ck_assert_int_eq(d[hl], 2);
+    ck_assert_int_eq(d[hl + 1], 2);
+    ck_assert_int_eq(d[hl + 2], 1);
+    ck_assert_int_eq(d[hl + 3], 300 - 256);
     for (x = 0; x < 4; x++) {
         static const unsigned char v[4] = {192, 64, 0, 128};
         const unsigned char *c = d + hl + 4 + 6 * x;
-        ck_assert(c[0] == 255 && c[1] == v[x] && c[2] == 255 && c[3] == v[x]);
-        ck_assert(c[4] == 128 + 46 && c[5] == v[x]);
+        ck_assert_int_eq(c[0], 255);
+        ck_assert_int_eq(c[1], v[x]);
+        ck_assert_int_eq(c[2], 255);
+        ck_assert_int_eq(c[3], v[x]);
+        ck_assert_int_eq(c[4], 128 + 46);
+        ck_assert_int_eq(c[5], v[x]);
     }
     free(d);
     hl = strlen(head5);
@@ -423,9 +432,11 @@ START_TEST(file_layout)
     ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
     img_free(&a);
     d = ut_read(path, &n);
-    ck_assert(d[hl + 0] == 0 && d[hl + 1] == 0 && d[hl + 2] == 128 && d[hl + 3] == 130);
-    ck_assert(d[hl + 4] == 255 && d[hl + 5] == 255 && d[hl + 6] == 0 && d[hl + 7] == 255);
-    ck_assert(d[hl + 8] == 0 && d[hl + 9] == 0 && d[hl + 10] == 0 && d[hl + 11] == 0);
+    for (int byte = 0; byte < 12; byte++) {
+        static const unsigned char want[12] = {0, 0, 128, 130, 255, 255, 0, 255, 0, 0, 0, 0};
+        ck_assert_msg(d[hl + byte] == want[byte], "byte %d: %d, want %d", byte, d[hl + byte],
+                      want[byte]);
+    }
     free(d);
     rm_rf(dir);
 }
@@ -467,14 +478,18 @@ START_TEST(hand_made_files)
     ck_assert_int_eq(im.h, 2);
     for (x = 0; x < 8; x++) {
         const float *p = im.px + 3 * x, *q = im.px + 24 + 3 * x;
-        ck_assert(p[0] == 200.5f / 64);
+        ck_assert_double_eq(p[0], 200.5f / 64);
         ck_assert(p[1] == (x == 0 ? 0.0f : ((float)x + 0.5f) / 64));
         ck_assert(p[2] == (x < 4 ? 10.5f / 64 : ((float)(17 + x - 4) + 0.5f) / 64));
-        ck_assert(q[0] == 0 && q[1] == 0 && q[2] == 0);
+        ck_assert_double_eq(q[0], 0);
+        ck_assert_double_eq(q[1], 0);
+        ck_assert_double_eq(q[2], 0);
     }
     img_free(&im);
     ck_assert_msg(img_read_hdr_floor(path, &im, &e) == 0, "%s", e.msg);
-    ck_assert(im.px[0] == 200.0f / 64 && im.px[4] == 1.0f / 64 && im.px[5] == 10.0f / 64);
+    ck_assert_double_eq(im.px[0], 200.0f / 64);
+    ck_assert_double_eq(im.px[4], 1.0f / 64);
+    ck_assert_double_eq(im.px[5], 10.0f / 64);
     img_free(&im);
 
     /* flat, 3 wide, with an old-style run (1,1,1,2) repeating pixel 0
@@ -490,9 +505,9 @@ START_TEST(hand_made_files)
     ck_assert_msg(img_read_hdr(path, &im, &e) == 0, "%s", e.msg);
     ck_assert_int_eq(im.w, 3);
     for (x = 0; x < 3; x++) {
-        ck_assert(im.px[3 * x] == 128.5f / 128 / 2);
-        ck_assert(im.px[3 * x + 1] == 64.5f / 128 / 2);
-        ck_assert(im.px[3 * x + 2] == 0);
+        ck_assert_double_eq(im.px[3 * x], 128.5f / 128 / 2);
+        ck_assert_double_eq(im.px[3 * x + 1], 64.5f / 128 / 2);
+        ck_assert_double_eq(im.px[3 * x + 2], 0);
     }
     img_free(&im);
     rm_rf(dir);
@@ -692,8 +707,11 @@ START_TEST(pfsinrgbe_reads_our_files)
                 ck_assert_msg(fabs(p[c] - f[c]) <= tol, "pixel %lu: pfs %.9g, ours %.9g",
                               (unsigned long)i, p[c], f[c]);
                 if (m > 1e-32) {
-                    ck_assert(p[c] <= o[c] + tol && o[c] < p[c] + step + tol);
-                    ck_assert(fabs(q[c] - (f[c] > 0 ? f[c] + 0.5 * step : 0.0)) <= 1e-7 * m);
+                    ck_assert_double_le(p[c], o[c] + tol);
+                    ck_assert_double_lt(o[c], p[c] + step + tol);
+                    ck_assert_msg(fabs(q[c] - (f[c] > 0 ? f[c] + 0.5 * step : 0.0)) <= 1e-7 * m,
+                                  "pixel %lu: %.9g vs %.9g", (unsigned long)i, q[c],
+                                  f[c] > 0 ? f[c] + 0.5 * step : 0.0);
                 }
             }
         }
@@ -854,14 +872,27 @@ START_TEST(check_finite)
     im.px[3 * 6 + 1] = -0.0f; /* not negative */
     ck_assert_int_eq(img_check_finite(&im, note_pixel, log), 4);
     ck_assert_int_eq(log[0], 4);
-    ck_assert(log[1] == 1 && log[2] == 0 && log[3] == 2 && log[4] == 0);
-    ck_assert(log[5] == 3 && log[6] == 0 && log[7] == 1 && log[8] == 1);
+    ck_assert_int_eq(log[1], 1);
+    ck_assert_int_eq(log[2], 0);
+    ck_assert_int_eq(log[3], 2);
+    ck_assert_int_eq(log[4], 0);
+    ck_assert_int_eq(log[5], 3);
+    ck_assert_int_eq(log[6], 0);
+    ck_assert_int_eq(log[7], 1);
+    ck_assert_int_eq(log[8], 1);
     for (i = 0; i < 8; i++) {
         float *p = im.px + 3 * i;
         if (i == 1 || i == 2 || i == 3 || i == 5)
-            ck_assert(p[0] == 0 && p[1] == 0 && p[2] == 0);
+            {
+                ck_assert_double_eq(p[0], 0);
+                ck_assert_double_eq(p[1], 0);
+                ck_assert_double_eq(p[2], 0);
+            }
         else
-            ck_assert(p[0] == 0.5f && p[2] == 0.5f);
+            {
+                ck_assert_double_eq(p[0], 0.5f);
+                ck_assert_double_eq(p[2], 0.5f);
+            }
     }
     ck_assert_int_eq(img_check_finite(&im, NULL, NULL), 0);
     img_free(&im);
@@ -1052,7 +1083,8 @@ START_TEST(drago03_matches_pfstmo)
             ref = read_ppm(fp, &w, &h);
             ck_assert_int_eq(pclose(fp), 0);
             ck_assert_ptr_nonnull(ref);
-            ck_assert(w == im.w && h == im.h);
+            ck_assert_int_eq(w, im.w);
+            ck_assert_int_eq(h, im.h);
             ck_assert_int_eq(tm_drago03(&im, params[k][0], params[k][1], ours), 0);
             diff8(ours, ref, (size_t)w * h * 3, &mean, &mx);
             printf("drago03 built-in vs pfstmo (same floats), %s, gamma %g, bias %g: mean %.4f "
@@ -1090,7 +1122,8 @@ START_TEST(tm_paths_agree_on_hdr)
         ck_assert_msg(img_write_hdr(path, &im, &e) == 0, "%s", e.msg);
         ck_assert_msg(img_read_hdr_floor(path, &rd, &e) == 0, "%s", e.msg);
         ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, 0, &ref, &w, &h, &e) == 0, "%s", e.msg);
-        ck_assert(w == im.w && h == im.h);
+        ck_assert_int_eq(w, im.w);
+        ck_assert_int_eq(h, im.h);
         ours = malloc((size_t)w * h * 3);
         ck_assert_int_eq(tm_drago03(&rd, 2.2, TM_DRAGO_BIAS, ours), 0);
         diff8(ours, ref, (size_t)w * h * 3, &mean, &mx);
@@ -1142,8 +1175,11 @@ START_TEST(tm_drago03_arguments)
     im.px[3] = (float)NAN; /* counts as 0 */
     im.px[6] = im.px[7] = im.px[8] = 0;
     ck_assert_int_eq(tm_drago03(&im, 2.2, 0.85, out), 0);
-    ck_assert(out[6] == 0 && out[7] == 0 && out[8] == 0);
-    ck_assert(out[3] == 0 && out[4] > 0);
+    ck_assert_int_eq(out[6], 0);
+    ck_assert_int_eq(out[7], 0);
+    ck_assert_int_eq(out[8], 0);
+    ck_assert_int_eq(out[3], 0);
+    ck_assert_int_gt(out[4], 0);
     ck_assert_int_eq(tm_drago03(&im, 0, 0.85, out), -1);
     ck_assert_int_eq(tm_drago03(&im, 2.2, 0, out), -1);
     ck_assert_int_eq(tm_drago03(&im, 2.2, 1.5, out), -1);
@@ -1262,7 +1298,8 @@ START_TEST(tm_exposure_doubles_display_values)
     for (i = 0; i < 3 * 64; i++) {
         double l0 = pow((s0[i] / 255.0 + 0.055) / 1.055, 2.4), l1 = pow((s1[i] / 255.0 + 0.055) / 1.055, 2.4);
         if (s0[i] > 40 && l0 < 0.45)
-            ck_assert_msg(fabs(l1 / l0 - 2) < 0.1, "srgb +1 stop: %d -> %d", s0[i], s1[i]);
+            ck_assert_msg(fabs(l1 / l0 - 2) < 0.1, "srgb +1 stop: %d -> %d, ratio %g",
+                          s0[i], s1[i], l1 / l0);
     }
     img_free(&im);
 }
@@ -1299,7 +1336,7 @@ START_TEST(tm_sequence_curve)
     ck_assert_int_eq(tm_map(&b, lwa, lwmax, &p, ob), 0);
     /* a's pixel 2x is b's pixel x (the same float): one value, one byte */
     for (x = 0; x < 32; x++) {
-        ck_assert(a.px[3 * 2 * x] == b.px[3 * x]);
+        ck_assert_double_eq(a.px[3 * 2 * x], b.px[3 * x]);
         ck_assert_int_eq(oa[3 * 2 * x], ob[3 * x]);
     }
     /* ... which curves of their own give different bytes */
@@ -1529,7 +1566,8 @@ START_TEST(tm_dir_both_paths)
         snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k + 1);
         pfs[k] = read_jpeg(path, &w, &h);
         ck_assert_ptr_nonnull(pfs[k]);
-        ck_assert(w == 97 && h == 61);
+        ck_assert_int_eq(w, 97);
+        ck_assert_int_eq(h, 61);
     }
     err_init(&e, NULL, NULL);
     ck_assert_msg(tm_dir_thesis(dir, 2.2, TM_BUILTIN, NULL, &e) == 3, "%s", e.msg);
@@ -1538,7 +1576,8 @@ START_TEST(tm_dir_both_paths)
         snprintf(path, sizeof path, "%s/frame_%04d.jpg", dir, k + 1);
         builtin = read_jpeg(path, &w2, &h2);
         ck_assert_ptr_nonnull(builtin);
-        ck_assert(w2 == 97 && h2 == 61);
+        ck_assert_int_eq(w2, 97);
+        ck_assert_int_eq(h2, 61);
         diff8(pfs[k], builtin, (size_t)w * h * 3, &mean, &mx);
         ck_assert_msg(mean <= 0.1 && mx <= 4, "frame %d: JPEGs differ: mean %g max %d", k + 1,
                       mean, mx);
@@ -1663,8 +1702,12 @@ START_TEST(contact_sheet)
     rng r = {7};
     err_init(&e, NULL, NULL);
     ck_assert_int_eq(img_sheet_init(&sh, 3, 8, 4, 4, 2, &e), 0);
-    ck_assert(sh.tw == 4 && sh.th == 2 && sh.cols == 2 && sh.rows == 2);
-    ck_assert(sh.w == 2 * 4 + 3 * IMG_SHEET_GAP && sh.h == 2 * 2 + 3 * IMG_SHEET_GAP);
+    ck_assert_int_eq(sh.tw, 4);
+    ck_assert_int_eq(sh.th, 2);
+    ck_assert_int_eq(sh.cols, 2);
+    ck_assert_int_eq(sh.rows, 2);
+    ck_assert_int_eq(sh.w, 2 * 4 + 3 * IMG_SHEET_GAP);
+    ck_assert_int_eq(sh.h, 2 * 2 + 3 * IMG_SHEET_GAP);
     for (i = 0; i < 3; i++) {
         for (y = 0; y < 4; y++)
             for (x = 0; x < 8; x++)
@@ -1747,11 +1790,16 @@ START_TEST(sheet_labels)
         ck_assert(src && plain && lab);
         ck_assert_int_eq(img_sheet_init(&sh, 2, w, h, w, 2, &e), 0);
         ck_assert_int_eq(img_sheet_label_size(&sh, -1, &bw, &bh), 0);
-        ck_assert(bw == 0 && bh == 0);
+        ck_assert_int_eq(bw, 0);
+        ck_assert_int_eq(bh, 0);
         ck_assert_int_eq(img_sheet_label_size(&sh, 7, &bw, &bh), 1);
-        ck_assert(bw > 0 && bh > 0 && bw < w / 2 && bh < h / 2);
+        ck_assert_int_gt(bw, 0);
+        ck_assert_int_gt(bh, 0);
+        ck_assert_int_lt(bw, w / 2);
+        ck_assert_int_lt(bh, h / 2);
         ck_assert_int_eq(img_sheet_label_size(&sh, 1234, &x, &y), 1);
-        ck_assert(x > bw && y == bh); /* more digits, a wider box */
+        ck_assert_int_gt(x, bw);
+        ck_assert_int_eq(y, bh); /* more digits, a wider box */
         for (bg = 0; bg < 3; bg++) { /* black, mid grey, white frames */
             memset(src, bg * 127 + (bg == 2), n);
             img_sheet_put(&sh, 0, src, w, h, -1);
@@ -1769,18 +1817,20 @@ START_TEST(sheet_labels)
                                       y);
                         continue;
                     }
-                    ck_assert(b[0] == b[1] && b[1] == b[2]);
+                    ck_assert_int_eq(b[0], b[1]);
+                    ck_assert_int_eq(b[1], b[2]);
                     ck_assert(b[0] == IMG_SHEET_INK || b[0] == IMG_SHEET_BOX);
                     lit += b[0] == IMG_SHEET_INK;
                     dark += b[0] == IMG_SHEET_BOX;
                 }
             /* ink and box both there, whatever the frame, and far apart */
-            ck_assert(lit > 4 * 4 && dark > lit);
+            ck_assert_int_gt(lit, 4 * 4);
+            ck_assert_int_gt(dark, lit);
             ck_assert_int_ge(IMG_SHEET_INK - IMG_SHEET_BOX, 200);
         }
         /* each digit a shape of its own */
         img_sheet_label_size(&sh, 0, &bw, &bh);
-        ck_assert(bw * bh <= (int)sizeof bits[0]);
+        ck_assert_int_le(bw * bh, (int)sizeof bits[0]);
         for (d = 0; d < 10; d++) {
             img_sheet_put(&sh, 1, src, w, h, d);
             thumb_of(&sh, 1, lab);

@@ -189,7 +189,7 @@ START_TEST(triangle_vs_moller_trumbore)
         /* away from the edges (where both are right to differ) they agree */
         if (u > 1e-6 && v > 1e-6 && u + v < 1 - 1e-6 && t > 1e-6 && fabsl(det) > 1e-6) {
             ck_assert_msg(hit, "ray %d missed", i);
-            ck_assert(fabsl(tt - t) < KD_EPS * (1 + fabsl(t)));
+            ck_assert_ldouble_eq_tol(tt, t, KD_EPS * (1 + fabsl(t)));
             ck_assert_msg(fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) && fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
                           "ray %d: u %g vs %Lg, v %g vs %Lg, det %Lg", i, uu, u, vv, v, det);
             checked++;
@@ -470,7 +470,8 @@ START_TEST(grazing_rays)
             ck_assert_msg(hit, "graze %g rad, azimuth %d: missed", ang, i);
             ck_assert_msg(isfinite(h.t) && fabs(h.t - mx_len(mx_sub(mx_v3(0, 5, 0), o))) <
                                                1e-6 * dist + GRAZE_TOL(ang),
-                          "graze %g rad, azimuth %d: t = %.17g", ang, i, h.t);
+                          "graze %g rad, azimuth %d: t = %.17g, want %.17g", ang, i, h.t,
+                          mx_len(mx_sub(mx_v3(0, 5, 0), o)));
         }
     }
     kd_free(t);

@@ -11,9 +11,9 @@ START_TEST(inverse_and_products)
                               mx_scaling(mx_v3(2, -3, 0.5)))),
             inv;
     ck_assert(mx_inverse(a, &inv));
-    ck_assert(mx_rel_diff(mx_mul(a, inv), mx_identity()) < 1e-14);
+    ck_assert_double_lt(mx_rel_diff(mx_mul(a, inv), mx_identity()), 1e-14);
     ck_assert(!mx_inverse(mx_scaling(mx_v3(1, 0, 1)), &inv));
-    ck_assert(mx_rel_diff(inv, mx_identity()) == 0);
+    ck_assert_double_eq(mx_rel_diff(inv, mx_identity()), 0);
 }
 END_TEST
 
@@ -23,12 +23,17 @@ START_TEST(quaternion_rotation)
     mx_vec3 v = mx_dir(mx_from_quat(mx_qaxis_angle(mx_v3(0, 0, 5), MX_PI / 2)), mx_v3(1, 0, 0));
     mx_quat a = mx_qaxis_angle(mx_v3(0, 0, 1), 0.2), b = mx_qaxis_angle(mx_v3(0, 0, 1), 1.0);
     mx_quat h = mx_qslerp(a, b, 0.5), l = mx_qexp(mx_qln(b));
-    ck_assert(fabs(v.x) < 1e-15 && fabs(v.y - 1) < 1e-15 && fabs(v.z) < 1e-15);
-    ck_assert(fabs(h.w - cos(0.3)) < 1e-14 && fabs(h.z - sin(0.3)) < 1e-14);
-    ck_assert(fabs(l.w - b.w) < 1e-15 && fabs(l.z - b.z) < 1e-15);
+    ck_assert_double_eq_tol(v.x, 0, 1e-15);
+    ck_assert_double_eq_tol(v.y, 1, 1e-15);
+    ck_assert_double_eq_tol(v.z, 0, 1e-15);
+    ck_assert_double_eq_tol(h.w, cos(0.3), 1e-14);
+    ck_assert_double_eq_tol(h.z, sin(0.3), 1e-14);
+    ck_assert_double_eq_tol(l.w, b.w, 1e-15);
+    ck_assert_double_eq_tol(l.z, b.z, 1e-15);
     /* a zero axis is no rotation */
     h = mx_qaxis_angle(mx_v3(0, 0, 0), 1.0);
-    ck_assert(h.w == 1 && h.x == 0);
+    ck_assert_double_eq(h.w, 1);
+    ck_assert_double_eq(h.x, 0);
 }
 END_TEST
 

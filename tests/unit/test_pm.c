@@ -59,7 +59,7 @@ static void check_against_brute(pm_map *m, uint64_t *s, int k, double max_d2, in
         ck_assert(cnt == 0 ? r2 == 0 : r2 == got[cnt - 1]);
         /* the heap property of the result */
         for (j = 1; j < cnt; j++)
-            ck_assert(f[(j - 1) / 2].d2 >= f[j].d2);
+            ck_assert_double_ge(f[(j - 1) / 2].d2, f[j].d2);
     }
     free(all);
     free(got);
@@ -133,9 +133,9 @@ START_TEST(heap_is_a_kd_tree)
             size_t child = c;
             (void)child;
             if (c % 2 == 0)
-                ck_assert(m.ph[i].pos[ax] <= m.ph[p].pos[ax]);
+                ck_assert_double_le(m.ph[i].pos[ax], m.ph[p].pos[ax]);
             else
-                ck_assert(m.ph[i].pos[ax] >= m.ph[p].pos[ax]);
+                ck_assert_double_ge(m.ph[i].pos[ax], m.ph[p].pos[ax]);
             c = p;
         }
     }
@@ -175,7 +175,7 @@ START_TEST(kernels_integrate_to_one)
             sum += pm_kernel(kern, d * d, r * r) * 2 * 3.141592653589793 * d * (r / n);
         }
         ck_assert_msg(fabs(sum - 1) < 1e-6, "kernel %d integrates to %.9f", kern, sum);
-        ck_assert(pm_kernel(kern, 4.01, 4) == 0);
+        ck_assert_double_eq(pm_kernel(kern, 4.01, 4), 0);
     }
 }
 END_TEST

@@ -191,7 +191,9 @@ START_TEST(diffuse_plane_under_omni_light)
         rn_state rs = rn_seed(1, 0, 0, 0);
         memset(&c, 0, sizeof c);
         sh_radiance(&s, fr, mx_v3(1, 1, -10), mx_v3(0, 0, 1), 0, L, &c, &rs);
-        ck_assert(L[0] == 0 && L[1] == 0 && L[2] == 0);
+        ck_assert_double_eq(L[0], 0);
+        ck_assert_double_eq(L[1], 0);
+        ck_assert_double_eq(L[2], 0);
     }
     sc_frame_free(fr);
     sc_release(&s);
@@ -224,12 +226,13 @@ START_TEST(spot_light_cone)
     }
     /* outside the falloff (half angle 30 degrees): dark */
     sh_radiance(&s, fr, mx_v3(6.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
-    ck_assert(L[0] == 0);
+    ck_assert_double_eq(L[0], 0);
     /* between: strictly between 0 and the omni value */
     sh_radiance(&s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), 0, L, &c, &rs);
     {
         double r2 = 4.5 * 4.5 + h * h, omni = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
-        ck_assert(L[0] > 0 && L[0] < omni);
+        ck_assert_double_gt(L[0], 0);
+        ck_assert_double_lt(L[0], omni);
     }
     sc_frame_free(fr);
     sc_release(&s);
@@ -245,7 +248,9 @@ START_TEST(snell_and_total_internal_reflection)
     mx_vec3 d = mx_v3(sin(a), 0, -cos(a));
     /* into glass: sin(theta_t) = sin(30) / 1.5 */
     ck_assert(sh_refract(d, n, 1 / 1.5, &t));
-    ck_assert(fabs(t.x - 0.5 / 1.5) < 1e-15 && t.z < 0 && fabs(mx_len(t) - 1) < 1e-15);
+    ck_assert_double_eq_tol(t.x, 0.5 / 1.5, 1e-15);
+    ck_assert_double_lt(t.z, 0);
+    ck_assert_double_eq_tol(mx_len(t), 1, 1e-15);
     /* out of glass at 45 degrees: beyond the critical angle asin(1/1.5) */
     a = 45 * MX_PI / 180;
     d = mx_v3(sin(a), 0, -cos(a));
@@ -253,12 +258,15 @@ START_TEST(snell_and_total_internal_reflection)
     /* just below the critical angle it still refracts, nearly grazing */
     a = asin(1 / 1.5) - 1e-6;
     d = mx_v3(sin(a), 0, -cos(a));
-    ck_assert(sh_refract(d, n, 1.5, &t) && t.x > 0.999);
+    ck_assert(sh_refract(d, n, 1.5, &t));
+    ck_assert_double_gt(t.x, 0.999);
     /* index 1: straight through */
-    ck_assert(sh_refract(d, n, 1.0, &t) && mx_len(mx_sub(t, d)) < 1e-15);
+    ck_assert(sh_refract(d, n, 1.0, &t));
+    ck_assert_double_lt(mx_len(mx_sub(t, d)), 1e-15);
     /* mirror: r = d - 2 (n.d) n */
     t = sh_reflect(d, n);
-    ck_assert(fabs(t.x - d.x) < 1e-15 && fabs(t.z + d.z) < 1e-15);
+    ck_assert_double_eq_tol(t.x, d.x, 1e-15);
+    ck_assert_double_eq_tol(t.z, -d.z, 1e-15);
 }
 END_TEST
 
@@ -331,10 +339,10 @@ START_TEST(phong_lobe)
     double kd[3] = {0.2, 0.2, 0.2}, ks[3] = {0.5, 0.5, 0.5}, f[3];
     mx_vec3 n = mx_v3(0, 0, 1), wi = mx_norm(mx_v3(1, 0, 1)), wo = mx_norm(mx_v3(-1, 0, 1));
     sh_phong(kd, ks, 64, n, wi, wo, f); /* at the mirror direction: cos = 1 */
-    ck_assert(fabs(f[0] - (0.2 / MX_PI + 0.5 * 66 / (2 * MX_PI))) < 1e-12);
+    ck_assert_double_eq_tol(f[0], 0.2 / MX_PI + 0.5 * 66 / (2 * MX_PI), 1e-12);
     wo = mx_norm(mx_v3(1, 0, 1)); /* back towards the light: cos = 0 */
     sh_phong(kd, ks, 64, n, wi, wo, f);
-    ck_assert(fabs(f[0] - 0.2 / MX_PI) < 1e-12);
+    ck_assert_double_eq_tol(f[0], 0.2 / MX_PI, 1e-12);
 }
 END_TEST
 
@@ -533,14 +541,15 @@ START_TEST(energy_conservation_keeps_hue)
             kd0[k] = thesis ? gold[k] : srgb(gold[k]);
             ks0[k] = thesis ? grey[k] : srgb(grey[k]);
         }
-        ck_assert(kd0[0] + ks0[0] > 1); /* the case: red exceeds 1 */
+        ck_assert_double_gt(kd0[0] + ks0[0], 1); /* the case: red exceeds 1 */
         if (!thesis) {
             f = (1 - 0) / (kd0[0] + ks0[0]); /* red needs the most */
             for (k = 0; k < 3; k++) {
                 ck_assert_double_eq_tol(g->kd[k], kd0[k] * f, 1e-12);
                 ck_assert_double_eq_tol(g->ks[k], ks0[k] * f, 1e-12);
             }
-            ck_assert(g->ks[0] == g->ks[1] && g->ks[1] == g->ks[2]); /* grey stays grey */
+            ck_assert_double_eq(g->ks[0], g->ks[1]);
+            ck_assert_double_eq(g->ks[1], g->ks[2]); /* grey stays grey */
             for (k = 0; k < 3; k++) { /* kt + kr = 1.4 at most: all divided by 1.4 */
                 ck_assert_double_eq_tol(gl->kt[k], (k == 0 ? 0.9 : k == 1 ? 0.5 : 0.2) / 1.4, 1e-12);
                 ck_assert_double_eq_tol(gl->kr[k], 0.5 / 1.4, 1e-12);
@@ -551,10 +560,12 @@ START_TEST(energy_conservation_keeps_hue)
                 ck_assert_double_eq_tol(g->kd[k], kd0[k] * fk, 1e-12);
                 ck_assert_double_eq_tol(g->ks[k], ks0[k] * fk, 1e-12);
             }
-            ck_assert(g->ks[2] > g->ks[0] + 0.05); /* the grey turns blue */
+            ck_assert_double_gt(g->ks[2], g->ks[0] + 0.05); /* the grey turns blue */
             ck_assert_double_eq_tol(gl->kt[0], 0.9 / 1.4, 1e-12);
             ck_assert_double_eq_tol(gl->kr[0], 0.5 / 1.4, 1e-12);
-            ck_assert(gl->kt[1] == 0.5 && gl->kt[2] == 0.2 && gl->kr[1] == 0.5);
+            ck_assert_double_eq(gl->kt[1], 0.5);
+            ck_assert_double_eq(gl->kt[2], 0.2);
+            ck_assert_double_eq(gl->kr[1], 0.5);
         }
         /* a texel (1, 1, 0) as kd under a grey ks 0.5 (decoded by default) */
         memset(&h, 0, sizeof h);
@@ -779,13 +790,15 @@ START_TEST(phong_sampler_chi_square)
             mx_vec3 w = mc_phong(axis, ns, rn_uniform(&r), rn_uniform(&r));
             double a = acos(fmin(1, mx_dot(w, axis))), ph = atan2(mx_dot(w, t2), mx_dot(w, t1));
             int k = (int)(a / amax * B);
-            ck_assert(fabs(mx_len(w) - 1) < 1e-12);
+            ck_assert_double_eq_tol(mx_len(w), 1, 1e-12);
             bins[k < B ? k : B]++;
             k = (int)((ph + MX_PI) / (2 * MX_PI) * B);
             phib[k < B ? (k < 0 ? 0 : k) : B - 1]++;
             /* the density the estimator divides by is the same one */
-            ck_assert(fabs(mc_phong_pdf(axis, ns, w) - (ns + 1) / (2 * MX_PI) * pow(cos(a), ns)) <=
-                      1e-9 * (1 + mc_phong_pdf(axis, ns, w)));
+            ck_assert_msg(fabs(mc_phong_pdf(axis, ns, w) - (ns + 1) / (2 * MX_PI) * pow(cos(a), ns)) <=
+                              1e-9 * (1 + mc_phong_pdf(axis, ns, w)),
+                          "pdf %.17g vs %.17g", mc_phong_pdf(axis, ns, w),
+                          (ns + 1) / (2 * MX_PI) * pow(cos(a), ns));
         }
         /* expected from the analytic density (ns+1)/(2 pi) cos^ns a:
          * P(a0 <= alpha < a1) = cos^(ns+1)(a0) - cos^(ns+1)(a1) */
@@ -818,7 +831,7 @@ START_TEST(cosine_sampler_chi_square)
     for (i = 0; i < N; i++) {
         double c = mx_dot(mc_cosine(n, rn_uniform(&r), rn_uniform(&r)), n);
         int k = (int)(c * c * B); /* p = cos/pi: cos^2 is uniform */
-        ck_assert(c >= 0);
+        ck_assert_double_ge(c, 0);
         bins[k < B ? k : B - 1]++;
     }
     for (i = 0; i < B; i++)

@@ -22,17 +22,18 @@ START_TEST(lights_and_materials)
     ck_assert_msg(f != NULL, "%s", e.msg);
     ck_assert_int_eq(f->nlights, 2);
     ck_assert_str_eq(f->lights[0].material, "Light");
-    ck_assert(f->lights[0].rgb[1] == 0.5 && f->lights[0].intensity == 100);
+    ck_assert_double_eq(f->lights[0].rgb[1], 0.5);
+    ck_assert_double_eq(f->lights[0].intensity, 100);
     ck_assert_str_eq(f->lights[1].material, "Big Lamp 01");
-    ck_assert(f->lights[1].intensity == 2.5);
+    ck_assert_double_eq(f->lights[1].intensity, 2.5);
     ck_assert_int_eq(f->lights[1].line, 3);
     ck_assert_int_eq(f->nmats, 2);
     ck_assert_str_eq(f->mats[0].material, "Glass");
     ck_assert_uint_eq(f->mats[0].set, TDE_KT | TDE_RI);
-    ck_assert(f->mats[0].ri == 1.5);
+    ck_assert_double_eq(f->mats[0].ri, 1.5);
     ck_assert_str_eq(f->mats[1].material, "Chrome Ball");
     ck_assert_uint_eq(f->mats[1].set, TDE_KR | TDE_KD | TDE_NS);
-    ck_assert(f->mats[1].ns == 64);
+    ck_assert_double_eq(f->mats[1].ns, 64);
     ck_assert_int_eq(f->mats[1].line, 7);
     tde_free(f);
 }
@@ -51,7 +52,8 @@ START_TEST(quoted_names)
     ck_assert_int_eq(f->nlights, 2);
     ck_assert_str_eq(f->lights[0].material, "Gold ");
     ck_assert_int_eq(f->lights[0].quoted, 1);
-    ck_assert(f->lights[0].intensity == 80 && f->lights[0].rgb[2] == 1);
+    ck_assert_double_eq(f->lights[0].intensity, 80);
+    ck_assert_double_eq(f->lights[0].rgb[2], 1);
     ck_assert_str_eq(f->lights[1].material, "Gold");
     ck_assert_int_eq(f->lights[1].quoted, 0);
     ck_assert_int_eq(f->nmats, 2);

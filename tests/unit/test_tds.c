@@ -91,7 +91,7 @@ START_TEST(counts_match_lib3ds)
             ck_assert_uint_eq(m->uv ? m->nverts : 0, lm->texels);
             for (k = 0; k < m->nverts; k++)
                 for (i = 0; i < 3; i++)
-                    ck_assert(m->verts[k][i] == lm->pointL[k].pos[i]);
+                    ck_assert_double_eq(m->verts[k][i], lm->pointL[k].pos[i]);
             for (k = 0; k < m->nfaces; k++) {
                 const tds_face *fc = &m->faces[k];
                 const char *mn = fc->material == TDS_NONE ? "" : f->materials[fc->material].name;
@@ -109,12 +109,15 @@ START_TEST(counts_match_lib3ds)
             ck_assert_int_lt(n, f->ncameras);
             c = &f->cameras[by_name(f->cameras, f->ncameras, sizeof *f->cameras, lc->name)];
             ck_assert_str_eq(c->name, lc->name);
-            ck_assert(c->position.x == lc->position[0] && c->position.y == lc->position[1] &&
-                      c->position.z == lc->position[2]);
-            ck_assert(c->target.x == lc->target[0] && c->target.z == lc->target[2]);
-            ck_assert(c->roll == lc->roll);
+            ck_assert_double_eq(c->position.x, lc->position[0]);
+            ck_assert_double_eq(c->position.y, lc->position[1]);
+            ck_assert_double_eq(c->position.z, lc->position[2]);
+            ck_assert_double_eq(c->target.x, lc->target[0]);
+            ck_assert_double_eq(c->target.z, lc->target[2]);
+            ck_assert_double_eq(c->roll, lc->roll);
             /* lib3ds stores the lens as a field of view, 2400 / lens */
-            ck_assert_msg(fabs(2400.0 / c->lens - lc->fov) < 1e-4, "%s fov", *p);
+            ck_assert_msg(fabs(2400.0 / c->lens - lc->fov) < 1e-4, "%s fov %.9g vs lib3ds %.9g", *p,
+                          2400.0 / c->lens, lc->fov);
         }
         ck_assert_int_eq(n, f->ncameras);
         for (n = 0, ll = l->lights; ll; ll = ll->next, n++) {
@@ -124,7 +127,7 @@ START_TEST(counts_match_lib3ds)
             ck_assert_str_eq(t->name, ll->name);
             ck_assert_int_eq(t->spot, ll->spot_light != 0);
             ck_assert_int_eq(t->off, ll->off != 0);
-            ck_assert(fabs(t->multiplier - ll->multiplier) < 1e-6);
+            ck_assert_double_eq_tol(t->multiplier, ll->multiplier, 1e-6);
         }
         ck_assert_int_eq(n, f->nlights);
         for (n = 0, lmat = l->materials; lmat; lmat = lmat->next, n++) {
@@ -134,19 +137,20 @@ START_TEST(counts_match_lib3ds)
                                       lmat->name)];
             ck_assert_str_eq(t->name, lmat->name);
             for (i = 0; i < 3; i++) {
-                ck_assert_msg(fabs(t->diffuse[i] - lmat->diffuse[i]) < 1e-6, "%s %s diffuse",
-                              *p, t->name);
-                ck_assert(fabs(t->ambient[i] - lmat->ambient[i]) < 1e-6);
-                ck_assert(fabs(t->specular[i] - lmat->specular[i]) < 1e-6);
+                ck_assert_msg(fabs(t->diffuse[i] - lmat->diffuse[i]) < 1e-6,
+                              "%s %s diffuse[%d] %.9g vs lib3ds %.9g", *p, t->name, i,
+                              t->diffuse[i], lmat->diffuse[i]);
+                ck_assert_double_eq_tol(t->ambient[i], lmat->ambient[i], 1e-6);
+                ck_assert_double_eq_tol(t->specular[i], lmat->specular[i], 1e-6);
             }
             ck_assert_msg(fabs(t->shininess - lmat->shininess) < 1e-6, "%s %s shininess %g %g",
                           *p, t->name, t->shininess, lmat->shininess);
-            ck_assert(fabs(t->shin_strength - lmat->shin_strength) < 1e-6);
-            ck_assert(fabs(t->transparency - lmat->transparency) < 1e-6);
+            ck_assert_double_eq_tol(t->shin_strength, lmat->shin_strength, 1e-6);
+            ck_assert_double_eq_tol(t->transparency, lmat->transparency, 1e-6);
             ck_assert_int_eq(t->two_sided, lmat->two_sided != 0);
             ck_assert_str_eq(t->tex1.file, lmat->texture1_map.name);
             if (t->tex1.present)
-                ck_assert(fabs(t->tex1.amount - lmat->texture1_map.percent) < 1e-6);
+                ck_assert_double_eq_tol(t->tex1.amount, lmat->texture1_map.percent, 1e-6);
         }
         ck_assert_int_eq(n, f->nmaterials);
         {
@@ -272,13 +276,19 @@ START_TEST(keyframer_matches_lib3ds)
                     ck_assert_msg(fabs(cs->position.x - cn->data.camera.pos[0]) < 1e-3 &&
                                       fabs(cs->position.y - cn->data.camera.pos[1]) < 1e-3 &&
                                       fabs(cs->position.z - cn->data.camera.pos[2]) < 1e-3,
-                                  "%s camera position at %g", *p, t);
+                                  "%s camera position at %g: (%g %g %g) vs lib3ds (%g %g %g)",
+                                  *p, t, cs->position.x, cs->position.y, cs->position.z,
+                                  cn->data.camera.pos[0], cn->data.camera.pos[1],
+                                  cn->data.camera.pos[2]);
                     ck_assert_msg(fabs(cs->target.x - tn->data.target.pos[0]) < 1e-3 &&
                                       fabs(cs->target.y - tn->data.target.pos[1]) < 1e-3 &&
                                       fabs(cs->target.z - tn->data.target.pos[2]) < 1e-3,
-                                  "%s camera target at %g", *p, t);
+                                  "%s camera target at %g: (%g %g %g) vs lib3ds (%g %g %g)",
+                                  *p, t, cs->target.x, cs->target.y, cs->target.z,
+                                  tn->data.target.pos[0], tn->data.target.pos[1],
+                                  tn->data.target.pos[2]);
                     if (cn->data.camera.fov_track.keyL)
-                        ck_assert(fabs(cs->fov - cn->data.camera.fov) < 1e-4);
+                        ck_assert_double_eq_tol(cs->fov, cn->data.camera.fov, 1e-4);
                     if (cn->data.camera.roll_track.keyL)
                         ck_assert_msg(fabs(cs->roll - cn->data.camera.roll) < 1e-3,
                                       "%s roll at %g: %g vs %g", *p, t, cs->roll,
@@ -324,12 +334,12 @@ START_TEST(camera_child_full_frame)
                                mx_add(mx_scale3(right, pos.x),
                                       mx_add(mx_scale3(up, pos.y), mx_scale3(fwd, -pos.z))));
             const mx_mat4 *m = &f->meshes[nd->mesh].local;
-            ck_assert(fabs(cs->roll) < 1e-9); /* roll 0 at frame 0 in this file */
+            ck_assert_double_eq_tol(cs->roll, 0, 1e-9); /* roll 0 at frame 0 in this file */
             ck_assert_msg(fabs(w.x - m->m[0][3]) < 1e-3 && fabs(w.y - m->m[1][3]) < 1e-3 &&
                               fabs(w.z - m->m[2][3]) < 1e-3,
                           "child origin (%g %g %g) vs M_local (%g %g %g)", w.x, w.y, w.z,
                           m->m[0][3], m->m[1][3], m->m[2][3]);
-            ck_assert(mx_rel_diff(ps->node_object[i], *m) < 1e-4);
+            ck_assert_double_lt(mx_rel_diff(ps->node_object[i], *m), 1e-4);
             found = 1;
         }
     }
@@ -437,8 +447,8 @@ START_TEST(normals_by_hand)
                     mx_vec3 d = mx_norm(c);
                     ck_assert_msg(mx_len(mx_sub(n, d)) < 1e-12, "smooth corner");
                 } else if (g == 1) {
-                    ck_assert(mx_len(mx_sub(n, fn)) < 1e-12);
-                    ck_assert(mx_dot(fn, c) > 0); /* outward winding */
+                    ck_assert_double_lt(mx_len(mx_sub(n, fn)), 1e-12);
+                    ck_assert_double_gt(mx_dot(fn, c), 0); /* outward winding */
                 } else {
                     /* faces 0-3 (group 1: the two z faces) and the others
                      * (group 2): each corner sums only its own group's

@@ -155,10 +155,14 @@ START_TEST(jpeg_decodes)
     err_init(&e, NULL, NULL);
     ck_assert_int_eq(img_write_jpeg(p, rgb, 16, 16, 95, &e), 0);
     ck_assert_msg(tx_load(p, 0, &t, &e) == 0, "%s", e.msg);
-    ck_assert(t.w == 16 && t.h == 16);
+    ck_assert_int_eq(t.w, 16);
+    ck_assert_int_eq(t.h, 16);
     for (i = 0; i < 256; i++)
-        ck_assert(abs(t.rgb[3 * i] - 200) <= 3 && abs(t.rgb[3 * i + 1] - 100) <= 3 &&
-                  abs(t.rgb[3 * i + 2] - 50) <= 3);
+        {
+            ck_assert_int_le(abs(t.rgb[3 * i] - 200), 3);
+            ck_assert_int_le(abs(t.rgb[3 * i + 1] - 100), 3);
+            ck_assert_int_le(abs(t.rgb[3 * i + 2] - 50), 3);
+        }
     tx_free(&t);
     free(rgb);
     unlink(p);
@@ -203,29 +207,34 @@ START_TEST(bilinear_and_tiling)
     t.rgb = (unsigned char *)px;
     /* texel centres: u = (x + 0.5)/3, v = 1 - (y + 0.5)/2 (v = 0 at the bottom) */
     tx_sample(&t, &m, 0.5 / 3, 0.75, c);
-    ck_assert(fabs(c[0] - 1) < 1e-12 && c[1] == 0 && c[2] == 0);
+    ck_assert_double_eq_tol(c[0], 1, 1e-12);
+    ck_assert_double_eq(c[1], 0);
+    ck_assert_double_eq(c[2], 0);
     tx_sample(&t, &m, 2.5 / 3, 0.25, c);
-    ck_assert(fabs(c[0] - 128 / 255.0) < 1e-12 && fabs(c[2] - 32 / 255.0) < 1e-12);
+    ck_assert_double_eq_tol(c[0], 128 / 255.0, 1e-12);
+    ck_assert_double_eq_tol(c[2], 32 / 255.0, 1e-12);
     /* halfway between red and green texels */
     tx_sample(&t, &m, 1.0 / 3, 0.75, c);
-    ck_assert(fabs(c[0] - 0.5) < 1e-12 && fabs(c[1] - 0.5) < 1e-12);
+    ck_assert_double_eq_tol(c[0], 0.5, 1e-12);
+    ck_assert_double_eq_tol(c[1], 0.5, 1e-12);
     /* repeat: u + 1 is the same */
     tx_sample(&t, &m, 1 + 0.5 / 3, 0.75, c);
-    ck_assert(fabs(c[0] - 1) < 1e-12);
+    ck_assert_double_eq_tol(c[0], 1, 1e-12);
     /* clamp (0x10, no tiling): far left stays the border texel */
     m.tiling = 0x10;
     tx_sample(&t, &m, -3, 0.75, c);
-    ck_assert(fabs(c[0] - 1) < 1e-12 && c[1] == 0);
+    ck_assert_double_eq_tol(c[0], 1, 1e-12);
+    ck_assert_double_eq(c[1], 0);
     /* mirror (0x2): just beyond the right edge mirrors the last column */
     m.tiling = 0x2;
     tx_sample(&t, &m, 1 + 0.5 / 3, 0.75, c);
-    ck_assert(fabs(c[2] - 1) < 1e-12);
+    ck_assert_double_eq_tol(c[2], 1, 1e-12);
     /* scale and offset: u' = 2u + 0.5 */
     m.tiling = 0;
     m.u_scale = 2;
     m.u_offset = 0.5;
     tx_sample(&t, &m, (1.5 / 3 - 0.5) / 2, 0.75, c);
-    ck_assert(fabs(c[1] - 1) < 1e-12);
+    ck_assert_double_eq_tol(c[1], 1, 1e-12);
 }
 END_TEST
 
@@ -255,7 +264,7 @@ START_TEST(srgb_curve)
     ck_assert_double_eq_tol(tx_srgb_decode(128 / 255.0), 0.215860500, 1e-9);
     /* the linear toe: a bare 2.2 power would give 0.02^2.2 = 1.8e-4 */
     ck_assert_double_eq_tol(tx_srgb_decode(0.02), 0.02 / 12.92, 1e-15);
-    ck_assert(fabs(tx_srgb_decode(0.02) - pow(0.02, 2.2)) > 1e-3);
+    ck_assert_double_ne_tol(tx_srgb_decode(0.02), pow(0.02, 2.2), 1e-3);
 }
 END_TEST
 
@@ -318,7 +327,11 @@ START_TEST(hdr_textures)
                       "%s", e.msg);
         img_free(&im);
         ck_assert_msg(tx_load(paths[f], 1, &t, &e) == 0, "%s", e.msg);
-        ck_assert(t.hdr && !t.rgb && tx_loaded(&t) && t.w == 2 && t.h == 1);
+        ck_assert(t.hdr);
+        ck_assert(!t.rgb);
+        ck_assert(tx_loaded(&t));
+        ck_assert_int_eq(t.w, 2);
+        ck_assert_int_eq(t.h, 1);
         for (x = 0; x < 2; x++) {
             tx_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
             for (k = 0; k < 3; k++) {

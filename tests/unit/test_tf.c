@@ -38,20 +38,22 @@ START_TEST(weights)
                         tf_weights(type, M, K, m, k, w);
                         for (j = 0; j <= m + k; j++) {
                             sum += w[j];
-                            ck_assert(w[j] > 0);
+                            ck_assert_double_gt(w[j], 0);
                         }
-                        ck_assert(fabs(sum - 1) < 1e-12);
+                        ck_assert_double_eq_tol(sum, 1, 1e-12);
                         /* equal on [-min(m,k), min(m,k)] (sec. 3.7.1) */
                         for (j = 1; j <= s; j++)
-                            ck_assert(fabs(w[m - j] - w[m + j]) < 1e-15);
+                            ck_assert_double_eq_tol(w[m - j], w[m + j], 1e-15);
                     }
     /* by hand: cone, M = K = 2, N = 5: f(0) = 1, f(0.4) = 0.6, f(0.8) = 0.2 */
     tf_weights(TEMPORAL_FILTER_CONE, 2, 2, 2, 2, w);
-    ck_assert(fabs(w[2] - 1.0 / 2.6) < 1e-15 && fabs(w[1] - 0.6 / 2.6) < 1e-15 &&
-              fabs(w[0] - 0.2 / 2.6) < 1e-15);
+    ck_assert_double_eq_tol(w[2], 1.0 / 2.6, 1e-15);
+    ck_assert_double_eq_tol(w[1], 0.6 / 2.6, 1e-15);
+    ck_assert_double_eq_tol(w[0], 0.2 / 2.6, 1e-15);
     /* at the start of the animation (m = 0) the window is cut, not reshaped */
     tf_weights(TEMPORAL_FILTER_CONE, 2, 2, 0, 2, w);
-    ck_assert(fabs(w[0] - 1.0 / 1.8) < 1e-15 && fabs(w[2] - 0.2 / 1.8) < 1e-15);
+    ck_assert_double_eq_tol(w[0], 1.0 / 1.8, 1e-15);
+    ck_assert_double_eq_tol(w[2], 0.2 / 1.8, 1e-15);
 }
 END_TEST
 
@@ -67,15 +69,16 @@ START_TEST(static_scene_is_the_mean)
             mean[c] += L[j][c] / 7;
         }
     filt(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
-    ck_assert(um == 3 && uk == 3);
+    ck_assert_int_eq(um, 3);
+    ck_assert_int_eq(uk, 3);
     for (c = 0; c < 3; c++)
-        ck_assert(fabs(out[c] - mean[c]) < 1e-15);
+        ck_assert_double_eq_tol(out[c], mean[c], 1e-15);
     /* identical frames: every filter and bilateral form gives the value */
     for (j = 0; j < 7; j++)
         L[j][0] = L[j][1] = L[j][2] = 0.7;
     for (c = TEMPORAL_FILTER_SIMPLE; c <= TEMPORAL_FILTER_EPANECHNIKOV; c++) {
         filt(c, 3, 3, 3, 3, 0.33, 1, BILATERAL_SQUARED, (const double(*)[3])L, out, NULL, NULL);
-        ck_assert(fabs(out[0] - 0.7) < 1e-15);
+        ck_assert_double_eq_tol(out[0], 0.7, 1e-15);
     }
 }
 END_TEST
@@ -90,13 +93,16 @@ START_TEST(step_change_stops_the_window)
     filt(TEMPORAL_FILTER_CONE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
     ck_assert_int_eq(um, 3);
     ck_assert_int_eq(uk, 1);
-    ck_assert(fabs(out[0] - 1.0) < 1e-15); /* the bright frames are left out */
+    ck_assert_double_eq_tol(out[0], 1.0, 1e-15); /* the bright frames are left out */
     /* a huge alpha lets them in (thesis Fig. 3.12 b) */
     filt(TEMPORAL_FILTER_CONE, 3, 3, 3, 3, 2.333, 0, 0, (const double(*)[3])L, out, &um, &uk);
-    ck_assert(uk == 3 && out[0] > 1.0);
+    ck_assert_int_eq(uk, 3);
+    ck_assert_double_gt(out[0], 1.0);
     /* none: the current frame alone */
     filt(TEMPORAL_FILTER_NONE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
-    ck_assert(um == 0 && uk == 0 && out[0] == 1.0);
+    ck_assert_int_eq(um, 0);
+    ck_assert_int_eq(uk, 0);
+    ck_assert_double_eq(out[0], 1.0);
 }
 END_TEST
 
@@ -112,7 +118,7 @@ START_TEST(bilateral_forms)
         L[j][0] = L[j][1] = L[j][2] = 1.0 + 0.1 * j;
     filt(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, BILATERAL_LINEAR, (const double(*)[3])L, out,
               NULL, NULL);
-    ck_assert(fabs(out[0] - 1.1) < 1e-15);
+    ck_assert_double_eq_tol(out[0], 1.1, 1e-15);
     L[0][0] = L[0][1] = L[0][2] = 1.05; /* u = 1/2 on the left, 1 on the right */
     tf_weights(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, w);
     {
@@ -133,11 +139,14 @@ START_TEST(window_from_options)
 {
     int M, K;
     tf_window(7, -1, -1, &M, &K);
-    ck_assert(M == 3 && K == 3);
+    ck_assert_int_eq(M, 3);
+    ck_assert_int_eq(K, 3);
     tf_window(8, -1, -1, &M, &K);
-    ck_assert(M == 3 && K == 3);
+    ck_assert_int_eq(M, 3);
+    ck_assert_int_eq(K, 3);
     tf_window(7, 0, 5, &M, &K); /* the thesis' M = 0, K = 5 */
-    ck_assert(M == 0 && K == 5);
+    ck_assert_int_eq(M, 0);
+    ck_assert_int_eq(K, 5);
 }
 END_TEST
 
@@ -160,28 +169,35 @@ START_TEST(noise_aware_window)
         mean += v[j] / 7;
     }
     filt(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, ref, &um, &uk);
-    ck_assert(uk == 0); /* 1.4 vs 1.0: 0.4 > 0.33 */
+    ck_assert_int_eq(uk, 0); /* 1.4 vs 1.0: 0.4 > 0.33 */
     tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, &um, &uk);
-    ck_assert(um == 3 && uk == 3);
-    ck_assert(fabs(out[0] - mean) < 1e-14);
+    ck_assert_int_eq(um, 3);
+    ck_assert_int_eq(uk, 3);
+    ck_assert_double_eq_tol(out[0], mean, 1e-14);
     tf_filter(&p, 3, 3, (const double(*)[3])L, NULL, out, &um, &uk);
-    ck_assert(out[0] == ref[0] && uk == 0);
+    ck_assert_double_eq(out[0], ref[0]);
+    ck_assert_int_eq(uk, 0);
     /* bilateral: differences within the noise keep full weight */
     p.bilateral = 1;
     tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, NULL, NULL);
-    ck_assert(fabs(out[0] - mean) < 1e-14);
+    ck_assert_double_eq_tol(out[0], mean, 1e-14);
     /* a step change far beyond the noise stops the window */
     L[5][0] = L[5][1] = L[5][2] = 4;
     p.bilateral = 0;
     tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, &um, &uk);
-    ck_assert(um == 3 && uk == 1);
+    ck_assert_int_eq(um, 3);
+    ck_assert_int_eq(uk, 1);
     /* L_0 = 0 with nothing around it: neighbours within the noise join */
     for (j = 0; j < 7; j++)
         L[j][0] = L[j][1] = L[j][2] = j == 3 ? 0 : 0.05;
     tf_filter(&p, 3, 3, (const double(*)[3])L, var, out, &um, &uk);
-    ck_assert(um == 3 && uk == 3 && out[0] > 0);
+    ck_assert_int_eq(um, 3);
+    ck_assert_int_eq(uk, 3);
+    ck_assert_double_gt(out[0], 0);
     filt(TEMPORAL_FILTER_SIMPLE, 3, 3, 3, 3, 0.33, 0, 0, (const double(*)[3])L, out, &um, &uk);
-    ck_assert(um == 0 && uk == 0 && out[0] == 0); /* the thesis' test never passes at 0 */
+    ck_assert_int_eq(um, 0);
+    ck_assert_int_eq(uk, 0);
+    ck_assert_double_eq(out[0], 0); /* the thesis' test never passes at 0 */
 }
 END_TEST
 

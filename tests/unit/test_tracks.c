@@ -48,14 +48,15 @@ START_TEST(two_keys_half_chord)
     t = track(k, 2, 0);
     /* tangents 5 and 5 (half the chord 10); lib3ds' full chord would be
      * linear, 2.5 at u = 1/4 */
-    ck_assert(fabs(k[0].dd[0] - 5) < EPS && fabs(k[1].ds[0] - 5) < EPS);
-    ck_assert(fabs(eval1(&t, 5) - 5) < EPS);
-    ck_assert(fabs(eval1(&t, 2.5) - (10 * 0.15625 + 5 * 0.140625 - 5 * 0.046875)) < EPS);
-    ck_assert(fabs(eval1(&t, 2.5) - 2.03125) < EPS);
+    ck_assert_double_eq_tol(k[0].dd[0], 5, EPS);
+    ck_assert_double_eq_tol(k[1].ds[0], 5, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 5), 5, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 2.5), 10 * 0.15625 + 5 * 0.140625 - 5 * 0.046875, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 2.5), 2.03125, EPS);
     /* before the first and after the last key the end values hold */
-    ck_assert(fabs(eval1(&t, -7) - 0) < EPS);
-    ck_assert(fabs(eval1(&t, 99) - 10) < EPS);
-    ck_assert(fabs(eval1(&t, 10) - 10) < EPS);
+    ck_assert_double_eq_tol(eval1(&t, -7), 0, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 99), 10, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 10), 10, EPS);
 }
 END_TEST
 
@@ -67,7 +68,7 @@ START_TEST(tension_one_flattens)
     k[1] = key(10, 10);
     k[0].tens = k[1].tens = 1;
     t = track(k, 2, 0);
-    ck_assert(fabs(eval1(&t, 2.5) - 1.5625) < EPS); /* 10 h01(1/4) */
+    ck_assert_double_eq_tol(eval1(&t, 2.5), 1.5625, EPS); /* 10 h01(1/4) */
 }
 END_TEST
 
@@ -81,8 +82,9 @@ START_TEST(catmull_rom_interior)
     k[1] = key(10, 10);
     k[2] = key(20, 0);
     t = track(k, 3, 0);
-    ck_assert(fabs(k[1].dd[0]) < EPS && fabs(k[1].ds[0]) < EPS);
-    ck_assert(fabs(eval1(&t, 15) - 5.625) < EPS); /* 10/2 + (-5)(-1/8) */
+    ck_assert_double_eq_tol(k[1].dd[0], 0, EPS);
+    ck_assert_double_eq_tol(k[1].ds[0], 0, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 15), 5.625, EPS); /* 10/2 + (-5)(-1/8) */
 }
 END_TEST
 
@@ -96,16 +98,18 @@ START_TEST(bias_and_continuity)
     k[2] = key(20, 30);
     k[1].bias = 0.5;
     t = track(k, 3, 0);
-    ck_assert(fabs(k[1].dd[0] - 12.5) < EPS && fabs(k[1].ds[0] - 12.5) < EPS);
-    ck_assert(fabs(eval1(&t, 5) - 4.0625) < EPS); /* 5 + 5/8 - 12.5/8 */
+    ck_assert_double_eq_tol(k[1].dd[0], 12.5, EPS);
+    ck_assert_double_eq_tol(k[1].ds[0], 12.5, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 5), 4.0625, EPS); /* 5 + 5/8 - 12.5/8 */
     /* continuity 0.5: ksm = 0.25, ksp = 0.75, kdm = 0.75, kdp = 0.25 */
     k[0] = key(0, 0);
     k[1] = key(10, 10);
     k[2] = key(20, 30);
     k[1].cont = 0.5;
     t = track(k, 3, 0);
-    ck_assert(fabs(k[1].ds[0] - 17.5) < EPS && fabs(k[1].dd[0] - 12.5) < EPS);
-    ck_assert(fabs(eval1(&t, 15) - 20.3125) < EPS); /* 20 + 12.5/8 - 10/8 */
+    ck_assert_double_eq_tol(k[1].ds[0], 17.5, EPS);
+    ck_assert_double_eq_tol(k[1].dd[0], 12.5, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 15), 20.3125, EPS); /* 20 + 12.5/8 - 10/8 */
 }
 END_TEST
 
@@ -119,23 +123,24 @@ START_TEST(uneven_spacing)
     k[1] = key(10, 10);
     k[2] = key(40, 40);
     t = track(k, 3, 0);
-    ck_assert(fabs(k[1].ds[0] - 10) < EPS && fabs(k[1].dd[0] - 30) < EPS);
-    ck_assert(fabs(eval1(&t, 5) - 4.375) < EPS); /* 5 + 5/8 - 10/8 */
+    ck_assert_double_eq_tol(k[1].ds[0], 10, EPS);
+    ck_assert_double_eq_tol(k[1].dd[0], 30, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 5), 4.375, EPS); /* 5 + 5/8 - 10/8 */
 }
 END_TEST
 
 START_TEST(ease_curve)
 {
-    ck_assert(fabs(tds_ease(0.3, 0, 0) - 0.3) < EPS);
-    ck_assert(fabs(tds_ease(0.25, 0.5, 0.5) - 0.125) < EPS); /* (1/0.5) u^2 */
-    ck_assert(fabs(tds_ease(0.5, 0.5, 0.5) - 0.5) < EPS);
-    ck_assert(fabs(tds_ease(0.75, 0.5, 0.5) - 0.875) < EPS);
+    ck_assert_double_eq_tol(tds_ease(0.3, 0, 0), 0.3, EPS);
+    ck_assert_double_eq_tol(tds_ease(0.25, 0.5, 0.5), 0.125, EPS); /* (1/0.5) u^2 */
+    ck_assert_double_eq_tol(tds_ease(0.5, 0.5, 0.5), 0.5, EPS);
+    ck_assert_double_eq_tol(tds_ease(0.75, 0.5, 0.5), 0.875, EPS);
     /* ease from 0.3 only: k = 1/1.7 */
-    ck_assert(fabs(tds_ease(0.2, 0.3, 0) - 0.04 / 0.51) < EPS);
-    ck_assert(fabs(tds_ease(0.6, 0.3, 0) - 0.9 / 1.7) < EPS);
-    ck_assert(fabs(tds_ease(1.0, 0.3, 0) - 1.0) < EPS);
+    ck_assert_double_eq_tol(tds_ease(0.2, 0.3, 0), 0.04 / 0.51, EPS);
+    ck_assert_double_eq_tol(tds_ease(0.6, 0.3, 0), 0.9 / 1.7, EPS);
+    ck_assert_double_eq_tol(tds_ease(1.0, 0.3, 0), 1.0, EPS);
     /* a sum above 1 is scaled: 0.8 + 0.8 acts as 0.5 + 0.5 */
-    ck_assert(fabs(tds_ease(0.25, 0.8, 0.8) - 0.125) < EPS);
+    ck_assert_double_eq_tol(tds_ease(0.25, 0.8, 0.8), 0.125, EPS);
 }
 END_TEST
 
@@ -151,13 +156,13 @@ START_TEST(ease_in_track)
     k[0].ease_from = 0.5;
     k[1].ease_to = 0.5;
     t = track(k, 2, 0);
-    ck_assert(fabs(eval1(&t, 2.5) - 10 * (-2.0 / 512 + 3.0 / 64)) < EPS);
+    ck_assert_double_eq_tol(eval1(&t, 2.5), 10 * (-2.0 / 512 + 3.0 / 64), EPS);
     /* the ease belongs to the segment: ease_to on the first key does nothing */
     k[0].ease_from = 0;
     k[1].ease_to = 0;
     k[0].ease_to = 0.9;
     t = track(k, 2, 0);
-    ck_assert(fabs(eval1(&t, 2.5) - 1.5625) < EPS);
+    ck_assert_double_eq_tol(eval1(&t, 2.5), 1.5625, EPS);
 }
 END_TEST
 
@@ -168,22 +173,24 @@ START_TEST(repeat_and_loop)
     k[0] = key(0, 0);
     k[1] = key(10, 10);
     t = track(k, 2, TDS_TRACK_REPEAT);
-    ck_assert(fabs(eval1(&t, 15) - eval1(&t, 5)) < EPS);
-    ck_assert(fabs(eval1(&t, 22.5) - 2.03125) < EPS);
-    ck_assert(fabs(eval1(&t, -7.5) - 2.03125) < EPS);
+    ck_assert_double_eq_tol(eval1(&t, 15), eval1(&t, 5), EPS);
+    ck_assert_double_eq_tol(eval1(&t, 22.5), 2.03125, EPS);
+    ck_assert_double_eq_tol(eval1(&t, -7.5), 2.03125, EPS);
     t = track(k, 2, TDS_TRACK_SINGLE);
-    ck_assert(fabs(eval1(&t, 15) - 10) < EPS);
+    ck_assert_double_eq_tol(eval1(&t, 15), 10, EPS);
     /* a loop 0, 10, 0 closes the curve: all tangents are zero */
     k[0] = key(0, 0);
     k[1] = key(10, 10);
     k[2] = key(20, 0);
     t = track(k, 3, TDS_TRACK_LOOP);
-    ck_assert(fabs(k[0].dd[0]) < EPS && fabs(k[2].ds[0]) < EPS && fabs(k[1].dd[0]) < EPS);
-    ck_assert(fabs(eval1(&t, 2.5) - 1.5625) < EPS);
-    ck_assert(fabs(eval1(&t, 22.5) - 1.5625) < EPS);
+    ck_assert_double_eq_tol(k[0].dd[0], 0, EPS);
+    ck_assert_double_eq_tol(k[2].ds[0], 0, EPS);
+    ck_assert_double_eq_tol(k[1].dd[0], 0, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 2.5), 1.5625, EPS);
+    ck_assert_double_eq_tol(eval1(&t, 22.5), 1.5625, EPS);
     /* without the loop flag the end keys keep half chords */
     t = track(k, 3, 0);
-    ck_assert(fabs(k[0].dd[0] - 5) < EPS);
+    ck_assert_double_eq_tol(k[0].dd[0], 5, EPS);
 }
 END_TEST
 
@@ -223,10 +230,10 @@ START_TEST(rotation_keys)
     k[1].v[2] = 1;
     k[1].v[3] = MX_PI / 2;
     t = rot_track(k, 2);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 10)) + MX_PI / 2) < 1e-12);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 5)) + MX_PI / 4) < 1e-12);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 2.5)) + 0.203125 * MX_PI / 2) < 1e-12);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 50)) + MX_PI / 2) < 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 10)), -MX_PI / 2, 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 5)), -MX_PI / 4, 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 2.5)), -0.203125 * MX_PI / 2, 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 50)), -MX_PI / 2, 1e-12);
     /* two 45 degree increments equal one 90 degree key at the end */
     memset(k, 0, sizeof k);
     k[0].v[2] = 1;
@@ -237,8 +244,8 @@ START_TEST(rotation_keys)
     k[2].v[2] = 1;
     k[2].v[3] = MX_PI / 4;
     t = rot_track(k, 3);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 10)) + MX_PI / 2) < 1e-12);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 5)) + MX_PI / 4) < 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 10)), -MX_PI / 2, 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 5)), -MX_PI / 4, 1e-12);
 }
 END_TEST
 
@@ -255,8 +262,8 @@ START_TEST(rotation_short_way)
     k[1].v[2] = -1;
     k[1].v[3] = 2 * MX_PI - 0.054;
     t = rot_track(k, 2);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 10)) + 0.054) < 1e-12);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 5)) + 0.027) < 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 10)), -0.054, 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 5)), -0.027, 1e-12);
     /* identical successive orientations stay put, no NaN */
     memset(k, 0, sizeof k);
     k[0].v[2] = 1;
@@ -264,7 +271,7 @@ START_TEST(rotation_short_way)
     k[1].frame = 10;
     k[1].v[2] = 1;
     t = rot_track(k, 2);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 3.3)) + 0.3) < 1e-12);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 3.3)), -0.3, 1e-12);
 }
 END_TEST
 
@@ -295,11 +302,11 @@ START_TEST(rotation_half_turns)
         ck_assert_msg(fabs(mx_len(x) - 1) < 1e-12 && fabs(z.z - 1) < 1e-12,
                       "frame %g: the axis z stays, x stays unit", f);
     }
-    ck_assert(fabs(fabs(angle_z(tds_track_eval_rot(&t, 10))) - MX_PI) < 1e-9);
+    ck_assert_double_eq_tol(fabs(angle_z(tds_track_eval_rot(&t, 10))), MX_PI, 1e-9);
     /* the Hermite curve of the angle: half-chord end tangent pi/2 at frame
      * 0, pi at frame 10, so at frame 5 pi/2 + (pi/2 - pi)/8 */
-    ck_assert(fabs(fabs(angle_z(tds_track_eval_rot(&t, 5))) - (MX_PI / 2 - MX_PI / 16)) < 1e-9);
-    ck_assert(fabs(angle_z(tds_track_eval_rot(&t, 20))) < 1e-9);
+    ck_assert_double_eq_tol(fabs(angle_z(tds_track_eval_rot(&t, 5))), MX_PI / 2 - MX_PI / 16, 1e-9);
+    ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 20)), 0, 1e-9);
 }
 END_TEST
 
@@ -327,13 +334,13 @@ START_TEST(camera_frame_roll)
      * degrees tilts up towards the image's left (-x) */
     mx_mat4 m = tds_camera_frame(mx_v3(0, 0, 0), mx_v3(0, 5, 0), 0);
     mx_vec3 r = mx_dir(m, mx_v3(1, 0, 0)), u = mx_dir(m, mx_v3(0, 1, 0)), b = mx_dir(m, mx_v3(0, 0, 1));
-    ck_assert(mx_len(mx_sub(r, mx_v3(1, 0, 0))) < 1e-12);
-    ck_assert(mx_len(mx_sub(u, mx_v3(0, 0, 1))) < 1e-12);
-    ck_assert(mx_len(mx_sub(b, mx_v3(0, -1, 0))) < 1e-12);
+    ck_assert_double_lt(mx_len(mx_sub(r, mx_v3(1, 0, 0))), 1e-12);
+    ck_assert_double_lt(mx_len(mx_sub(u, mx_v3(0, 0, 1))), 1e-12);
+    ck_assert_double_lt(mx_len(mx_sub(b, mx_v3(0, -1, 0))), 1e-12);
     m = tds_camera_frame(mx_v3(1, 2, 3), mx_v3(1, 7, 3), 90);
     u = mx_dir(m, mx_v3(0, 1, 0));
-    ck_assert(mx_len(mx_sub(u, mx_v3(-1, 0, 0))) < 1e-12);
-    ck_assert(mx_len(mx_sub(mx_point(m, mx_v3(0, 0, 0)), mx_v3(1, 2, 3))) < 1e-12);
+    ck_assert_double_lt(mx_len(mx_sub(u, mx_v3(-1, 0, 0))), 1e-12);
+    ck_assert_double_lt(mx_len(mx_sub(mx_point(m, mx_v3(0, 0, 0)), mx_v3(1, 2, 3))), 1e-12);
 }
 END_TEST
 
