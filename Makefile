@@ -1,7 +1,9 @@
 # Plain Makefile: one object folder per build flavour, -MMD dependencies.
 #   make            release build of ./r
-#   make check      unit tests (Check) and CLI tests, normal and ASan+UBSan builds,
-#                   and the kd-tree's tests in the float build (build/float)
+#   make check      unit tests (Check) and CLI tests (pytest), normal and ASan+UBSan
+#                   builds, and the kd-tree's tests in the float build (build/float)
+#   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
+#                   one CLI test (or file) on one binary (--r, default ./r)
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
 #   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
@@ -58,38 +60,31 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 	CK_RUN_SUITE=kd build/float/unit
 	R_PROFILE=thesis CK_RUN_SUITE=shade build/release/unit
 
+# The command-line tests run on pytest (tests/cli/conftest.py: --r is the
+# binary under test; one test alone: python3 -m pytest tests/cli/test_stage.py
+# -k environment).  Debian's python3-pytest is /usr/bin/python3's; a python3
+# earlier on PATH that has its own pytest may run them instead.
+PYTEST := $(shell python3 -c 'import pytest' 2>/dev/null && echo python3 || echo /usr/bin/python3) -m pytest
+CLI := tests/cli
+# every file on ./r (test_stability.py also on the float build)
+CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch \
+               test_farm test_preview test_faults test_colour
+# the files that the ASan+UBSan build runs (their slow cases left out there)
+CLI_ASAN := test_cli test_messages test_stage test_batch test_faults test_colour test_preview \
+            test_stability
+
 cli-tests: r build/asan/r build/float/r build/release/l3ds_info
-	python3 tests/cli/test_cli.py ./r
-	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
-	python3 tests/cli/test_messages.py ./r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp R_ASAN=1 \
-	    python3 tests/cli/test_messages.py build/asan/r
-	python3 tests/cli/test_render.py ./r
-	python3 tests/cli/test_stage.py ./r
-	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stage.py build/asan/r
-	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
-	python3 tests/cli/test_batch.py ./r
-	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r
-	python3 tests/cli/test_farm.py ./r
-	python3 tests/cli/test_preview.py ./r
-	python3 tests/cli/test_faults.py ./r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 R_ASAN=1 \
-	    python3 tests/cli/test_faults.py build/asan/r
-	python3 tests/cli/test_colour.py ./r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
-	    python3 tests/cli/test_colour.py build/asan/r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
-	    python3 tests/cli/test_preview.py build/asan/r
-	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
+	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_RELEASE)) --r ./r --r-float build/float/r
+	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_ASAN)) --r build/asan/r
 	@# the stiff cases and analytic values in the thesis' profile too: a
 	@# default.cfg in the working directory sets it for every run
 	mkdir -p build/thesis && echo "profile thesis" > build/thesis/default.cfg
-	cd build/thesis && python3 $(CURDIR)/tests/cli/test_stability.py $(CURDIR)/r
+	cd build/thesis && $(PYTEST) $(CURDIR)/$(CLI)/test_stability.py --r $(CURDIR)/r
 
 # tools/farm-parallel and tools/farm-slurm under faults; make check skips
 # the Slurm part where Slurm is not installed, this fails there
 check-slurm: r
-	R_SLURM=1 python3 tests/cli/test_farm.py ./r
+	R_SLURM=1 $(PYTEST) $(CLI)/test_farm.py --r ./r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)

@@ -1,33 +1,17 @@
-"""What every tests/cli script shares: check() counts, summary() ends the
-run with "N passed, N failed" and gives the exit status."""
-
-counts = {"passed": 0, "failed": 0}
-
-
-def check(cond, what):
-    if cond:
-        counts["passed"] += 1
-    else:
-        counts["failed"] += 1
-        print("FAIL:", what)
+"""What the tests/cli scripts share: frames' pixels and metadata read
+independently of the renderer (also imported by tools/leave_out_measure.py),
+and main(), which runs one test file through pytest as its own script did."""
+import sys
 
 
-def summary():
-    print("%d passed, %d failed" % (counts["passed"], counts["failed"]))
-    return 1 if counts["failed"] else 0
-
-
-def run_all(prefix, tests):
-    """each test(tmp) in a fresh temporary directory, removed afterwards"""
-    import shutil
-    import tempfile
-    tmp = tempfile.mkdtemp(prefix=prefix)
-    try:
-        for t in tests:
-            t(tmp)
-    finally:
-        shutil.rmtree(tmp)
-    return summary()
+def main(test_file):
+    """python3 tests/cli/test_X.py [./r] [pytest arguments]: the file's
+    tests through pytest with --r (the old scripts' command line)"""
+    import pytest
+    args = sys.argv[1:]
+    if args and not args[0].startswith("-"):
+        args = ["--r", args[0]] + args[1:]
+    return pytest.main([test_file] + args)
 
 
 # ---- frames: pixels apart from their metadata ---------------------------

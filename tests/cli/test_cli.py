@@ -1,32 +1,31 @@
 #!/usr/bin/env python3
 """Command-line tests of ./r, the way a user runs it.
 
-    python3 tests/cli/test_cli.py ./r            (from the repository root)
+    python3 -m pytest tests/cli/test_cli.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 --info is compared with an independent reference computed by lib3ds
 (build/release/l3ds_info, see tests/ref/), never with values printed by
 ./r itself; corrupted copies of the real files must give one error line
 naming the file and the byte offset, a non-zero status and no output.
-R_ASAN=1 runs the quick subset under the sanitizer build.  The real files
+An ASan build runs the quick subset.  The real files
 are the assimp test models of scenes/assimp/ (tools/realfiles.py says how
 R_SHARED or ../shared can add to them).
-Ends with the line "N passed, N failed".
 """
 import json
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
+
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
-ASAN = os.environ.get("R_ASAN") == "1"
+ASAN = False  # conftest.py: True for an ASan build (--r build/asan/r)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, summary  # noqa: E402
 import realfiles  # noqa: E402
 
 
@@ -68,53 +67,55 @@ def close(a, b, tol):
 
 def test_help():
     rc, out, _ = run(["--help"])
-    check(rc == 0, "--help exits 0")
+    assert rc == 0, "--help exits 0"
     with open(os.path.join(ROOT, "cfg", "default.cfg")) as f:
         names = [l.split()[0] for l in f if l.strip() and not l.startswith("#")]
-    check(len(names) >= 20, "cfg/default.cfg lists the options")
+    assert len(names) >= 20, "cfg/default.cfg lists the options"
     for n in names:
-        check(n in out, "--help lists option %s" % n)
+        assert n in out, "--help lists option %s" % n
     for o in ("--info", "-f A:B", "--set", "-o DIR", "--camera", "--threads", "--seed",
               "--no-leave-out"):
-        check(o in out, "--help lists %s" % o)
+        assert o in out, "--help lists %s" % o
 
 
+@pytest.mark.usefixtures("not_asan")
 def test_real_files_against_lib3ds():
     for path in real_files():
         if not is_3ds(path):
             rc, _, err = run(["--info", path])
             lines = err.strip().splitlines()
-            check(rc == 1 and len(lines) == 1 and lines[0].startswith("error: " + path + ": "),
-                  "%s: one error line, status 1 (got %d, %r)" % (path, rc, err))
+            assert rc == 1 and len(lines) == 1 and lines[0].startswith("error: " + path + ": "), (
+                    "%s: one error line, status 1 (got %d, %r)" % (path, rc, err))
             continue
         ref = reference(path)
         rc, d, err = info(path)
-        check(rc == 0, "%s loads (%s)" % (path, err.strip()))
+        assert rc == 0, "%s loads (%s)" % (path, err.strip())
         if rc:
             continue
         # lib3ds makes up a segment 0..100 for a file without keyframer;
         # doc/conventions.md: such a file is one frame, number 0
-        check(d["frames"] == (ref["frames"] if d["keyframer"] else [0, 0]),
-              "%s frames %s vs lib3ds %s" % (path, d["frames"], ref["frames"]))
+        assert d["frames"] == (ref["frames"] if d["keyframer"] else [0, 0]), (
+                "%s frames %s vs lib3ds %s" % (path, d["frames"], ref["frames"]))
         ours = {o["name"]: o for o in d["objects"]}
-        check(len(ours) == len(ref["objects"]), "%s object count" % path)
+        assert len(ours) == len(ref["objects"]), "%s object count" % path
         for o in ref["objects"]:
             m = ours.get(o["name"])
-            check(m is not None, "%s has object %s" % (path, o["name"]))
+            assert m is not None, "%s has object %s" % (path, o["name"])
             if m is None:
                 continue
-            check(m["vertices"] == o["vertices"] and m["faces"] == o["faces"],
-                  "%s %s vertex/face counts" % (path, o["name"]))
+            assert m["vertices"] == o["vertices"] and m["faces"] == o["faces"], (
+                    "%s %s vertex/face counts" % (path, o["name"]))
             mats = sorted(x if x else "(default)" for x in o["materials"])
-            check(sorted(m["materials"]) == mats, "%s %s materials %s vs %s" %
-                  (path, o["name"], m["materials"], mats))
-        check(sorted(c["name"] for c in d["cameras"]) == sorted(ref["cameras"]),
-              "%s cameras" % path)
-        check(sorted(l["name"] for l in d["lights"]) == sorted(ref["lights"]), "%s lights" % path)
-        check(sorted(m["name"] for m in d["materials"]) == sorted(ref["materials"]),
-              "%s materials" % path)
+            assert sorted(m["materials"]) == mats, ("%s %s materials %s vs %s" %
+                    (path, o["name"], m["materials"], mats))
+        assert sorted(c["name"] for c in d["cameras"]) == sorted(ref["cameras"]), (
+                "%s cameras" % path)
+        assert sorted(l["name"] for l in d["lights"]) == sorted(ref["lights"]), "%s lights" % path
+        assert sorted(m["name"] for m in d["materials"]) == sorted(ref["materials"]), (
+                "%s materials" % path)
 
 
+@pytest.mark.usefixtures("not_asan")
 def test_matrices_against_lib3ds():
     compared = 0
     for path in real_files():
@@ -130,21 +131,21 @@ def test_matrices_against_lib3ds():
             for name, m in ref["objects"].items():
                 if name in ref["under_camera"]:
                     continue
-                check(close(oe["objects"][name], m, 2e-5),
-                      "%s frame %d %s matrix vs lib3ds" % (path, fr, name))
-                check(close(sum(oe["objects_bbox"][name], []), sum(ref["objects_bbox"][name], []),
-                            2e-5), "%s frame %d %s bounding box vs lib3ds" % (path, fr, name))
+                assert close(oe["objects"][name], m, 2e-5), (
+                        "%s frame %d %s matrix vs lib3ds" % (path, fr, name))
+                assert (close(sum(oe["objects_bbox"][name], []), sum(ref["objects_bbox"][name], []),
+                              2e-5)), ("%s frame %d %s bounding box vs lib3ds" % (path, fr, name))
                 compared += 1
             for name, c in ref["cameras"].items():
                 if c["parented"] or oe["camera"]["name"] != name:
                     continue
-                check(close(oe["camera"]["position"], c["position"], 1e-5) and
-                      close(oe["camera"]["target"], c["target"], 1e-5) and
-                      abs(oe["camera"]["fov"] - c["fov"]) < 1e-4 and
-                      abs(oe["camera"]["roll"] - c["roll"]) < 1e-3,
-                      "%s frame %d camera vs lib3ds" % (path, fr))
+                assert (close(oe["camera"]["position"], c["position"], 1e-5) and
+                        close(oe["camera"]["target"], c["target"], 1e-5) and
+                        abs(oe["camera"]["fov"] - c["fov"]) < 1e-4 and
+                        abs(oe["camera"]["roll"] - c["roll"]) < 1e-3), (
+                        "%s frame %d camera vs lib3ds" % (path, fr))
                 compared += 1
-    check(compared >= 40, "matrices compared with lib3ds (%d)" % compared)
+    assert compared >= 40, "matrices compared with lib3ds (%d)" % compared
 
 
 def corrupt_copies(tmp):
@@ -182,12 +183,12 @@ def test_malformed(tmp):
                                         os.path.join(tmp, "missing.3ds")]:
         rc, out, err = run(["--info", path])
         lines = err.strip().splitlines()
-        check(rc == 1, "%s: status 1 (got %d)" % (path, rc))
-        check(out == "", "%s: no partial output" % path)
-        check(len(lines) == 1 and lines[0].startswith("error: " + path + ": "),
-              "%s: one error line naming the file: %r" % (path, err))
+        assert rc == 1, "%s: status 1 (got %d)" % (path, rc)
+        assert out == "", "%s: no partial output" % path
+        assert len(lines) == 1 and lines[0].startswith("error: " + path + ": "), (
+                "%s: one error line naming the file: %r" % (path, err))
         if "missing" not in path:
-            check("byte " in err, "%s: the message gives the byte offset: %r" % (path, err))
+            assert "byte " in err, "%s: the message gives the byte offset: %r" % (path, err)
 
 
 def test_cfg_order(tmp):
@@ -200,23 +201,23 @@ def test_cfg_order(tmp):
         f.write("# scene options\nres_x 200\nres_y 60\n")
     rc, out, err = run(["--info", "--set", "res_x=300", "sc/s.3ds"], cwd=d)
     o = json.loads(out)["options"] if rc == 0 else {}
-    check(rc == 0 and o.get("res_x") == 300 and o.get("res_y") == 60 and
-          o.get("recursion") == 7 and o.get("shadow_ray_samples") == 10,
-          "default.cfg < scene.cfg < --set (%s)" % err)
+    assert (rc == 0 and o.get("res_x") == 300 and o.get("res_y") == 60 and
+            o.get("recursion") == 7 and o.get("shadow_ray_samples") == 10), (
+            "default.cfg < scene.cfg < --set (%s)" % err)
     with open(os.path.join(d, "sc", "s.cfg"), "w") as f:
         f.write("res_x 200\n\nrender_mod RM_DIRECT_LIGHT\n")
     rc, out, err = run(["--info", "sc/s.3ds"], cwd=d)
-    check(rc != 0 and out == "" and "sc/s.cfg:3: unknown option 'render_mod'" in err,
-          "unknown cfg key names file and line: %r" % err)
+    assert rc != 0 and out == "" and "sc/s.cfg:3: unknown option 'render_mod'" in err, (
+            "unknown cfg key names file and line: %r" % err)
     with open(os.path.join(d, "sc", "s.cfg"), "w") as f:
         f.write("kernel_type KERNEL_BOX\n")
     rc, out, err = run(["--info", "sc/s.3ds"], cwd=d)
-    check(rc != 0 and "sc/s.cfg:1: bad value 'KERNEL_BOX'" in err, "bad cfg value: %r" % err)
+    assert rc != 0 and "sc/s.cfg:1: bad value 'KERNEL_BOX'" in err, "bad cfg value: %r" % err
     os.remove(os.path.join(d, "sc", "s.cfg"))
     rc, out, err = run(["--info", "--set", "res_x=-3", "sc/s.3ds"], cwd=d)
-    check(rc != 0 and "res_x" in err, "bad --set value: %r" % err)
+    assert rc != 0 and "res_x" in err, "bad --set value: %r" % err
     rc, out, err = run(["--info", "--bogus", "sc/s.3ds"], cwd=d)
-    check(rc != 0 and "--bogus" in err, "unknown command-line option")
+    assert rc != 0 and "--bogus" in err, "unknown command-line option"
 
 
 def test_3de(tmp):
@@ -229,34 +230,34 @@ def test_3de(tmp):
         f.write("lom %s 1 0.5 0.25 4\nmat %s\nkd 0.2 0.3 0.4\nks 0 0 0\nns 77\n"
                 "mat NoSuchMaterial\nkd 1 1 1\n" % (mat, mat))
     rc, d1, err = info(os.path.join(d, "s.3ds"))
-    check(rc == 0, "scene with .3de loads")
+    assert rc == 0, "scene with .3de loads"
     m = [x for x in d1["materials"] if x["name"] == mat][0]
-    check(m["kd"] == [0.2, 0.3, 0.4] and m["ns"] == 77, ".3de mat overrides kd and ns")
-    check(d1["area_lights"] == [{"material": mat, "exitance": [4, 2, 1]}], ".3de lom light")
-    check("s.3de:6: material 'NoSuchMaterial'" in err, "unknown material warned with line: %r" % err)
-    check(not any(x["what"] == "area-light sampling" for x in d1["left_out"]),
-          "area lights keep their sampling")
+    assert m["kd"] == [0.2, 0.3, 0.4] and m["ns"] == 77, ".3de mat overrides kd and ns"
+    assert d1["area_lights"] == [{"material": mat, "exitance": [4, 2, 1]}], ".3de lom light"
+    assert "s.3de:6: material 'NoSuchMaterial'" in err, "unknown material warned with line: %r" % err
+    assert not any(x["what"] == "area-light sampling" for x in d1["left_out"]), (
+            "area lights keep their sampling")
     with open(os.path.join(d, "s.3de"), "w") as f:
         f.write("mat %s\nkd 0.2 0.3\n" % mat)
     rc, out, err = run(["--info", os.path.join(d, "s.3ds")])
-    check(rc == 1 and out == "" and "s.3de:2:" in err, "bad .3de line is an error: %r" % err)
+    assert rc == 1 and out == "" and "s.3de:2:" in err, "bad .3de line is an error: %r" % err
 
 
 def test_demo_scenes():
     for name in ("cornell", "cornell_area", "anim", "demo", "tf_move", "tf_caustic"):
         path = os.path.join(ROOT, "scenes", name, name + ".3ds")
         if not os.path.exists(path):
-            check(False, "demo scene %s exists" % path)
-            continue
+            pytest.fail("demo scene %s exists" % path)
         rc, d, err = info(path, (0, 0))
-        check(rc == 0 and err == "", "%s loads without warnings: %r" % (name, err))
+        assert rc == 0 and err == "", "%s loads without warnings: %r" % (name, err)
         if rc:
             continue
         for k, m in d["frames_eval"][0]["objects"].items():
-            check(close(m, [1 if i % 5 == 0 else 0 for i in range(16)], 1e-5),
-                  "%s: %s is in its stored pose at the saved frame" % (name, k))
+            assert close(m, [1 if i % 5 == 0 else 0 for i in range(16)], 1e-5), (
+                    "%s: %s is in its stored pose at the saved frame" % (name, k))
 
 
+@pytest.mark.usefixtures("not_asan")
 def test_scenes_are_generated(tmp):
     # the committed demo scenes are what tools/mk3ds.py writes
     out = os.path.join(tmp, "gen")
@@ -267,32 +268,22 @@ def test_scenes_are_generated(tmp):
             a = os.path.join(ROOT, "scenes", name, name + ext)
             b = os.path.join(out, name, name + ext)
             if os.path.exists(a) or os.path.exists(b):
-                check(os.path.exists(a) and os.path.exists(b) and
-                      open(a, "rb").read() == open(b, "rb").read(),
-                      "scenes/%s/%s%s matches tools/mk3ds.py" % (name, name, ext))
+                assert (os.path.exists(a) and os.path.exists(b) and
+                        open(a, "rb").read() == open(b, "rb").read()), (
+                        "scenes/%s/%s%s matches tools/mk3ds.py" % (name, name, ext))
 
 
-def main():
-    tmp = tempfile.mkdtemp(prefix="r_cli_")
-    try:
-        test_help()
-        test_malformed(tmp)
-        test_cfg_order(tmp)
-        test_3de(tmp)
-        test_demo_scenes()
-        if not ASAN:
-            test_scenes_are_generated(tmp)
-            test_real_files_against_lib3ds()
-            test_matrices_against_lib3ds()
-        else:
-            for path in real_files():
-                if is_3ds(path):
-                    rc, _, err = info(path, (0, 2))
-                    check(rc == 0, "asan: %s (%s)" % (path, err[-300:]))
-    finally:
-        shutil.rmtree(tmp)
-    return summary()
+def test_real_files_under_asan(asan):
+    """the quick subset of the real files' checks that the ASan build runs
+    instead of the three above: every .3ds file loads, frames 0..2"""
+    if not asan:
+        pytest.skip("the ASan build's subset")
+    for path in real_files():
+        if is_3ds(path):
+            rc, _, err = info(path, (0, 2))
+            assert rc == 0, "asan: %s (%s)" % (path, err[-300:])
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

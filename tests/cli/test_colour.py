@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Colour and tone mapping through the command line (issue 14, items 1-2).
 
-    python3 tests/cli/test_colour.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_colour.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 What is checked, on files written here with tools/mk3ds.py and on the real
 assimp files:
@@ -20,8 +20,7 @@ assimp files:
   scene .cfg, --set;
 * tools/animate passes its options to the tone mapping as well.
 JPEGs are decoded by ffmpeg (an independent decoder), PNGs and .hdr frames
-by the readers of test_preview.py and test_render.py (pfstools).  Ends with
-"N passed, N failed".
+by the readers of test_preview.py and test_render.py (pfstools).
 """
 import json
 import math
@@ -30,14 +29,15 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import realfiles  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import mk3ds  # noqa: E402
-from harness import check, run_all  # noqa: E402
 from test_preview import read_png  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
@@ -76,6 +76,11 @@ def write_hdr(path, w, h, px, meta=()):
         fp.write(out)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def ffmpeg():
+    assert shutil.which("ffmpeg"), "ffmpeg is installed (tools/install-deps): it decodes the JPEGs here"
+
+
 def test_grey_specular(tmp):
     """pyramob's case: gold diffuse (display 1, 0.77, 0.34) and a grey
     specular 0.44 at full strength exceed 1 in red; by default ks stays
@@ -96,17 +101,17 @@ def test_grey_specular(tmp):
             return None
         return [m for m in json.loads(p.stdout)["materials"] if m["name"] == "Gold"][0]
     m = mat([])
-    check(m is not None and max(m["ks"]) - min(m["ks"]) < 1e-12 and m["ks"][0] > 0,
-          "default: the grey specular stays grey after conservation: %s" % (m and m["ks"]))
+    assert m is not None and max(m["ks"]) - min(m["ks"]) < 1e-12 and m["ks"][0] > 0, (
+            "default: the grey specular stays grey after conservation: %s" % (m and m["ks"]))
     if m:
         ratio = [m["kd"][c] / m["kd"][0] for c in range(3)]
         want = [((c + 0.055) / 1.055) ** 2.4 for c in m["diffuse"]]  # sRGB decoded
-        check(all(abs(ratio[c] - want[c] / want[0]) < 1e-6 for c in range(3)) and
-              abs(m["kd"][0] + m["ks"][0] - 1) < 1e-9,
-              "default: kd keeps its hue, red sums to 1: kd %s ks %s" % (m["kd"], m["ks"]))
+        assert (all(abs(ratio[c] - want[c] / want[0]) < 1e-6 for c in range(3)) and
+                abs(m["kd"][0] + m["ks"][0] - 1) < 1e-9), (
+                "default: kd keeps its hue, red sums to 1: kd %s ks %s" % (m["kd"], m["ks"]))
     t = mat(["--set", "profile=thesis"])
-    check(t is not None and t["ks"][2] > t["ks"][0] + 0.05,
-          "profile thesis: each channel alone, the grey turns blue: %s" % (t and t["ks"]))
+    assert t is not None and t["ks"][2] > t["ks"][0] + 0.05, (
+            "profile thesis: each channel alone, the grey turns blue: %s" % (t and t["ks"]))
 
 
 def object_means(hdr, png, jpg):
@@ -135,16 +140,14 @@ def test_preview_ratio(tmp):
     for name in ("cube_with_diffuse_texture.3DS", "test1.3ds"):
         scene = realfiles.path("3DS/" + name)
         if not os.path.exists(scene):
-            check(False, "%s is there" % scene)
-            continue
+            pytest.fail("%s is there" % scene)
         out = os.path.join(tmp, "ratio_" + name)
         p = run(["-o", out, "-f", "0:0", scene])
         q = run(["-p", "-o", out, "-f", "0:0", scene])
         t = run(["-t", out])
         if p.returncode or q.returncode or t.returncode:
-            check(False, "%s renders, previews and tone-maps: %s %s %s" % (
-                name, p.stderr[-200:], q.stderr[-200:], t.stderr[-200:]))
-            continue
+            pytest.fail("%s renders, previews and tone-maps: %s %s %s" % (
+                      name, p.stderr[-200:], q.stderr[-200:], t.stderr[-200:]))
         n, mj, mp = object_means(read_hdr(os.path.join(out, "frame_0000.hdr")),
                                  read_png(os.path.join(out, "preview", "frame_0000.png")),
                                  read_jpeg(os.path.join(out, "frame_0000.jpg")))
@@ -152,8 +155,8 @@ def test_preview_ratio(tmp):
         print("%s: %d object pixels, -t mean %s, preview mean %s, ratio %s" % (
             name, n, ["%.1f" % v for v in mj], ["%.1f" % v for v in mp],
             ["%.3f" % v for v in ratio]))
-        check(n > 1000 and all(0.75 <= r <= 1.33 for r in ratio),
-              "%s: -t against preview within x0.75..x1.33: %s" % (name, ratio))
+        assert n > 1000 and all(0.75 <= r <= 1.33 for r in ratio), (
+                "%s: -t against preview within x0.75..x1.33: %s" % (name, ratio))
 
 
 def turning_cube(tmp, last=12):
@@ -204,7 +207,7 @@ def test_sequence_curve(tmp):
     path = turning_cube(tmp, last)
     out = os.path.join(tmp, "turn_out")
     p = run(["-o", out, path])
-    check(p.returncode == 0, "the turning cube renders: %s" % p.stderr[-200:])
+    assert p.returncode == 0, "the turning cube renders: %s" % p.stderr[-200:]
     if p.returncode:
         return
     means = []
@@ -215,19 +218,19 @@ def test_sequence_curve(tmp):
     d, n = first_last_difference(out, last)
     print("turning cube: HDR sum changes by %.1f %%; %d pixels of equal HDR value, mean JPEG "
           "difference %.3f/255 (one curve)" % (100 * (means[1] / means[0] - 1), n, d))
-    check(t.returncode == 0 and n > 1000 and d <= 2.0,
-          "one curve: equal HDR pixels differ by %.3f/255 on average (<= 2)" % d)
+    assert t.returncode == 0 and n > 1000 and d <= 2.0, (
+            "one curve: equal HDR pixels differ by %.3f/255 on average (<= 2)" % d)
     # Drago's curve per frame pumps: the test can fail
     t = run(["-t", out, "--set", "tone_curve=frame", "--set", "tone_operator=drago03"])
     d2, n2 = first_last_difference(out, last)
     print("turning cube, Drago's curve per frame: mean JPEG difference %.3f/255" % d2)
-    check(t.returncode == 0 and d2 > 5 * max(d, 1), "Drago's curve per frame changes them "
-          "more: %.3f" % d2)
+    assert t.returncode == 0 and d2 > 5 * max(d, 1), ("Drago's curve per frame changes them "
+            "more: %.3f" % d2)
     # and Drago's curve over the whole sequence holds them too
     t = run(["-t", out, "--set", "tone_operator=drago03"])
     d3, _ = first_last_difference(out, last)
-    check(t.returncode == 0 and d3 <= 2.0, "Drago's curve over the sequence: %.3f/255 (<= 2)"
-          % d3)
+    assert t.returncode == 0 and d3 <= 2.0, ("Drago's curve over the sequence: %.3f/255 (<= 2)"
+            % d3)
 
 
 def flat_frames(d, n, meta=()):
@@ -269,21 +272,21 @@ def test_scene_cfg(tmp):
         d = os.path.join(tmp, "want_" + tag)
         flat_frames(d, 2)
         p = run(["-t", d] + sum([["--set", s] for s in sets], []))
-        check(p.returncode == 0, "-t %s: %s" % (tag, p.stderr[-200:]))
+        assert p.returncode == 0, "-t %s: %s" % (tag, p.stderr[-200:])
         want[tag] = jpegs(d)
-    check(want["plain"] != want["cfg"] != want["cfg_then_set"], "the three settings differ")
+    assert want["plain"] != want["cfg"] != want["cfg_then_set"], "the three settings differ"
     d = os.path.join(tmp, "meta")
     flat_frames(d, 2, [("R_SCENE", os.path.abspath(scene))])
     p = run(["-t", d])
-    check(p.returncode == 0 and jpegs(d) == want["cfg"],
-          "-t DIR reads the .cfg beside the first frame's R_SCENE: %s" % p.stderr[-200:])
+    assert p.returncode == 0 and jpegs(d) == want["cfg"], (
+            "-t DIR reads the .cfg beside the first frame's R_SCENE: %s" % p.stderr[-200:])
     p = run(["-t", d, "--set", "exposure=0.5"])
-    check(p.returncode == 0 and jpegs(d) == want["cfg_then_set"], "--set comes after it")
+    assert p.returncode == 0 and jpegs(d) == want["cfg_then_set"], "--set comes after it"
     d = os.path.join(tmp, "named")
     flat_frames(d, 2)
     p = run(["-t", d, scene])
-    check(p.returncode == 0 and jpegs(d) == want["cfg"],
-          "-t DIR SCENE.3ds reads the .cfg beside the scene: %s" % p.stderr[-200:])
+    assert p.returncode == 0 and jpegs(d) == want["cfg"], (
+            "-t DIR SCENE.3ds reads the .cfg beside the scene: %s" % p.stderr[-200:])
     # default.cfg in the current directory comes first: the scene's .cfg
     # overrides its exposure
     cwd = os.path.join(tmp, "cwd")
@@ -296,16 +299,16 @@ def test_scene_cfg(tmp):
     flat_frames(w2, 2)
     run(["-t", w2, "--set", "tone_curve=frame", "--set", "output_encoding=gamma",
          "--set", "gamma_correction=1.0", "--set", "exposure=-1"])
-    check(p.returncode == 0 and jpegs(os.path.join(cwd, "frames")) == jpegs(w2),
-          "default.cfg, then the scene's .cfg: %s" % p.stderr[-200:])
+    assert p.returncode == 0 and jpegs(os.path.join(cwd, "frames")) == jpegs(w2), (
+            "default.cfg, then the scene's .cfg: %s" % p.stderr[-200:])
     p = run(["-t", d, os.path.join(tmp, "nothere.3ds")])
-    check(p.returncode == 1 and "nothere.3ds" in p.stderr, "a missing scene is an error: "
-          + p.stderr)
+    assert p.returncode == 1 and "nothere.3ds" in p.stderr, ("a missing scene is an error: "
+            + p.stderr)
     d = os.path.join(tmp, "gone")
     flat_frames(d, 1, [("R_SCENE", os.path.join(tmp, "moved", "sc.3ds"))])
     p = run(["-t", d])
-    check(p.returncode == 0 and "not there" in p.stderr, "a scene that moved is a note: "
-          + p.stderr)
+    assert p.returncode == 0 and "not there" in p.stderr, ("a scene that moved is a note: "
+            + p.stderr)
 
 
 def test_animate_forwards(tmp):
@@ -318,7 +321,7 @@ def test_animate_forwards(tmp):
     env = dict(os.environ, R=R)
     p = subprocess.run([os.path.join(ROOT, "tools", "animate"), path, out, "--"] + opts,
                        capture_output=True, text=True, env=env)
-    check(p.returncode == 0, "animate runs: %s" % p.stderr[-300:])
+    assert p.returncode == 0, "animate runs: %s" % p.stderr[-300:]
     got = [open(os.path.join(out, "frame_%04d.jpg" % f), "rb").read() for f in range(3)]
     for tag, extra in (("same", opts), ("defaults", [])):
         d = os.path.join(tmp, "again_" + tag)
@@ -328,18 +331,11 @@ def test_animate_forwards(tmp):
         run(["-t", d] + extra + [path])
         again = [open(os.path.join(d, "frame_%04d.jpg" % f), "rb").read() for f in range(3)]
         if tag == "same":
-            check(again == got, "animate's JPEGs are those of -t with its options")
+            assert again == got, "animate's JPEGs are those of -t with its options"
         else:
-            check(again != got, "and not those of -t without them")
-
-
-def main():
-    if not shutil.which("ffmpeg"):
-        check(False, "ffmpeg is installed (tools/install-deps): it decodes the JPEGs here")
-        return 1
-    return run_all("r_colour_", [test_grey_specular, test_preview_ratio, test_sequence_curve,
-                                 test_scene_cfg, test_animate_forwards])
+            assert again != got, "and not those of -t without them"
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

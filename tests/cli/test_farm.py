@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Rendering beyond one process, under faults (issue 15).
 
-    python3 tests/cli/test_farm.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_farm.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 An animation in a photon mode with temporal filtering (tf_caustic, 4
 frames that read the maps of 5) is rendered by tools/farm-parallel (GNU
@@ -18,8 +18,7 @@ written (afterok).
 
 The Slurm part is skipped, with a message, when Slurm is not installed
 (tools/install-deps installs it); R_SLURM=1 (make check-slurm) makes that
-a failure, R_SLURM=0 skips it.  Ends with "N passed, N failed".
-"""
+a failure, R_SLURM=0 skips it.  """
 import os
 import re
 import shutil
@@ -30,10 +29,12 @@ import sys
 import tempfile
 import time
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import check, frame_pixels, run_all  # noqa: E402
+from harness import frame_pixels  # noqa: E402
 
 TF_CAUSTIC = os.path.join(ROOT, "scenes", "tf_caustic", "tf_caustic.3ds")
 FAULT = os.path.join(ROOT, "tests", "cli", "farm_fault.py")
@@ -52,14 +53,24 @@ HEIGHT = 18
 SINGLE = {}
 
 
+@pytest.fixture(scope="module", autouse=True)
+def single_folder(tmp_path_factory):
+    """the folder of the one-process reference frames, rendered once for the
+    module by the first test that compares with them"""
+    SINGLE.clear()
+    SINGLE["base"] = str(tmp_path_factory.mktemp("farm_single"))
+    yield
+    shutil.rmtree(SINGLE["base"], ignore_errors=True)
+
+
 def single(tmp):
     """the frames of one ./r process rendering the whole range"""
     if "dir" not in SINGLE:
-        d = os.path.join(tmp, "single")
+        d = os.path.join(SINGLE["base"], "single")
         p = subprocess.run([R, "-o", d, "-f", RANGE] + OPTS + [TF_CAUSTIC], capture_output=True,
                            text=True)
-        check(p.returncode == 0 and frames(d) == FRAMES, "one process renders frames %s: %s"
-              % (RANGE, p.stderr[-300:]))
+        assert p.returncode == 0 and frames(d) == FRAMES, ("one process renders frames %s: %s"
+                % (RANGE, p.stderr[-300:]))
         SINGLE["dir"] = d
     return SINGLE["dir"]
 
@@ -107,27 +118,26 @@ def test_parallel_kill(tmp):
     renders exactly the missing frames, skips the maps and the rest, and
     every frame is the single process's bits"""
     if not shutil.which("parallel"):
-        check(False, "GNU parallel is installed (tools/install-deps)")
-        return
+        pytest.fail("GNU parallel is installed (tools/install-deps)")
     out = os.path.join(tmp, "par")
     mark, env = fault_env(tmp, "par", "kill", "--load-photons;-f 2:2")
     cmd = [FARM_PARALLEL, "-j", "2", "-f", RANGE, "-o", out, TF_CAUSTIC] + OPTS
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     m = read_mark(mark)
-    check(p.returncode != 0 and m[2:] == ["killed\n"],
-          "a worker killed mid-frame fails the run: rc %d, %r" % (p.returncode, m))
+    assert p.returncode != 0 and m[2:] == ["killed\n"], (
+            "a worker killed mid-frame fails the run: rc %d, %r" % (p.returncode, m))
     left = frames(out)
-    check("frame_0002.hdr" not in left and whole(tmp, out) and
-          sorted(os.listdir(os.path.join(out, "photons"))) == MAPS,
-          "after the kill every frame there is whole, frame 2 is missing: %s" % left)
+    assert ("frame_0002.hdr" not in left and whole(tmp, out) and
+            sorted(os.listdir(os.path.join(out, "photons"))) == MAPS), (
+            "after the kill every frame there is whole, frame 2 is missing: %s" % left)
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     done, skipped = rendered(p.stderr)
-    check(p.returncode == 0 and done == len(FRAMES) - len(left) and
-          skipped == len(MAPS) + len(left),
-          "the rerun renders only the %d missing frames: %d rendered, %d skipped: %s"
-          % (len(FRAMES) - len(left), done, skipped, p.stderr[-300:]))
-    check(frames(out) == FRAMES and whole(tmp, out), "and then every frame is the single "
-          "process's bits: %s" % frames(out))
+    assert (p.returncode == 0 and done == len(FRAMES) - len(left) and
+            skipped == len(MAPS) + len(left)), (
+            "the rerun renders only the %d missing frames: %d rendered, %d skipped: %s"
+            % (len(FRAMES) - len(left), done, skipped, p.stderr[-300:]))
+    assert frames(out) == FRAMES and whole(tmp, out), ("and then every frame is the single "
+            "process's bits: %s" % frames(out))
 
 
 def test_parallel_rows_kill(tmp):
@@ -141,25 +151,25 @@ def test_parallel_rows_kill(tmp):
     cmd = [FARM_PARALLEL, "-j", "1", "-r", "3", "-f", RANGE, "-o", out, TF_CAUSTIC] + OPTS
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     parts = lambda f: ["frame_%04d.rows_%s_of_18.hdr" % (f, r) for r in ("0-5", "6-11", "12-17")]
-    check(p.returncode != 0 and read_mark(mark)[2:] == ["killed\n"] and
-          frames(out) == sorted(parts(0) + parts(1)[:2]),
-          "the last part of frame 1 killed mid-part: the parts before it are there: %s"
-          % frames(out))
+    assert (p.returncode != 0 and read_mark(mark)[2:] == ["killed\n"] and
+            frames(out) == sorted(parts(0) + parts(1)[:2])), (
+            "the last part of frame 1 killed mid-part: the parts before it are there: %s"
+            % frames(out))
     j = subprocess.run([R, "--join", out], capture_output=True, text=True)
-    check(j.returncode == 1 and "rows 12-17" in j.stderr and
-          "frame_0001.hdr" not in frames(out) and set(parts(1)[:2]) <= set(frames(out)),
-          "--join does not join frame 1, which misses rows 12-17, and keeps its parts "
-          "(defect 1): rc %d, %s, %s" % (j.returncode, j.stderr.strip(), frames(out)))
-    check("frame_0000.hdr" in frames(out) and whole(tmp, out, ["frame_0000.hdr"]),
-          "--join joins frame 0, whose parts are all there, to the single process's bits")
+    assert (j.returncode == 1 and "rows 12-17" in j.stderr and
+            "frame_0001.hdr" not in frames(out) and set(parts(1)[:2]) <= set(frames(out))), (
+            "--join does not join frame 1, which misses rows 12-17, and keeps its parts "
+            "(defect 1): rc %d, %s, %s" % (j.returncode, j.stderr.strip(), frames(out)))
+    assert "frame_0000.hdr" in frames(out) and whole(tmp, out, ["frame_0000.hdr"]), (
+            "--join joins frame 0, whose parts are all there, to the single process's bits")
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     done, skipped = rendered(p.stderr)
     # 5 maps, frame 0 joined (3 parts), frame 1's first 2 parts
-    check(p.returncode == 0 and (done, skipped) == (1 + 2 * 3, 5 + 3 + 2),
-          "the rerun renders only the 7 missing parts: %d rendered, %d skipped: %s"
-          % (done, skipped, p.stderr[-300:]))
-    check(frames(out) == FRAMES and whole(tmp, out),
-          "and joins every frame to the single process's bits: %s" % frames(out))
+    assert p.returncode == 0 and (done, skipped) == (1 + 2 * 3, 5 + 3 + 2), (
+            "the rerun renders only the 7 missing parts: %d rendered, %d skipped: %s"
+            % (done, skipped, p.stderr[-300:]))
+    assert frames(out) == FRAMES and whole(tmp, out), (
+            "and joins every frame to the single process's bits: %s" % frames(out))
 
 
 # ---- Slurm -----------------------------------------------------------------
@@ -330,20 +340,20 @@ def slurm_run(tmp, cluster):
     out = os.path.join(tmp, "slurm")
     env = dict(cluster.env, R=R)
     rc, err, ids = farm_slurm(cluster, env, ["-f", RANGE, "-o", out, TF_CAUSTIC] + OPTS)
-    check(rc == 0 and "every task completed" in err and sorted(ids) == ["frames", "photons"],
-          "farm-slurm runs the two arrays: rc %d %s %s" % (rc, ids, err[-300:] +
-                                                          cluster.logs()[-1500:]))
-    check(frames(out) == FRAMES and whole(tmp, out) and
-          sorted(os.listdir(os.path.join(out, "photons"))) == MAPS,
-          "and the frames are the single process's bits: %s" % frames(out))
+    assert rc == 0 and "every task completed" in err and sorted(ids) == ["frames", "photons"], (
+            "farm-slurm runs the two arrays: rc %d %s %s" % (rc, ids, err[-300:] +
+                                                            cluster.logs()[-1500:]))
+    assert (frames(out) == FRAMES and whole(tmp, out) and
+            sorted(os.listdir(os.path.join(out, "photons"))) == MAPS), (
+            "and the frames are the single process's bits: %s" % frames(out))
     if sorted(ids) != ["frames", "photons"]:
         return
     ph, fr = cluster.jobs(ids["photons"]), cluster.jobs(ids["frames"])
     ends = [t["EndTime"] for t in ph.values()]
     starts = [t["StartTime"] for t in fr.values()]
-    check(len(ph) == 5 and len(fr) == 4 and max(ends) <= min(starts) and
-          all(t["JobState"] == "COMPLETED" for t in list(ph.values()) + list(fr.values())),
-          "5 photon tasks, then 4 frame tasks after the last map: %s <= %s" % (ends, starts))
+    assert (len(ph) == 5 and len(fr) == 4 and max(ends) <= min(starts) and
+            all(t["JobState"] == "COMPLETED" for t in list(ph.values()) + list(fr.values()))), (
+            "5 photon tasks, then 4 frame tasks after the last map: %s <= %s" % (ends, starts))
 
 
 def slurm_cancel(tmp, cluster):
@@ -362,8 +372,8 @@ def slurm_cancel(tmp, cluster):
     while time.time() < end and len(read_mark(mark)) < 3 and p.poll() is None:
         time.sleep(0.2)
     m = read_mark(mark)
-    check(m[2:] == ["stopped\n"] and "frame_0002.hdr" not in frames(out),
-          "the task of frame 2 is stopped mid-frame: %r" % m)
+    assert m[2:] == ["stopped\n"] and "frame_0002.hdr" not in frames(out), (
+            "the task of frame 2 is stopped mid-frame: %r" % m)
     if m[2:] == ["stopped\n"]:
         subprocess.run(["scancel", m[0]], env=cluster.env)
     try:
@@ -372,20 +382,20 @@ def slurm_cancel(tmp, cluster):
         p.kill()
         stdout, err = p.communicate()
     ids = dict(l.split() for l in stdout.splitlines() if len(l.split()) == 2)
-    check(p.returncode == 1 and re.search(r"r-frames %s_2 (CANCELLED|FAILED)" % ids.get("frames"),
-                                          err),
-          "farm-slurm -w fails, naming the cancelled task: rc %s %s" % (p.returncode, err[-300:]))
+    assert (p.returncode == 1 and re.search(r"r-frames %s_2 (CANCELLED|FAILED)" % ids.get("frames"),
+                                            err)), (
+            "farm-slurm -w fails, naming the cancelled task: rc %s %s" % (p.returncode, err[-300:]))
     left = frames(out)
-    check("frame_0002.hdr" not in left and len(left) == 3 and whole(tmp, out),
-          "the other frames are whole, frame 2 is not there: %s" % left)
+    assert "frame_0002.hdr" not in left and len(left) == 3 and whole(tmp, out), (
+            "the other frames are whole, frame 2 is not there: %s" % left)
     rc, err, ids = farm_slurm(cluster, env, args)
     done, skipped = rendered(slurm_logs(out, ids.get("frames")))
-    check(rc == 0 and sorted(ids) == ["frames"] and "are all written" in err and
-          (done, skipped) == (1, 3),
-          "the rerun submits no photon task and renders frame 2 only: %s, %d rendered, "
-          "%d skipped: %s" % (ids, done, skipped, err[-300:]))
-    check(frames(out) == FRAMES and whole(tmp, out),
-          "and then every frame is the single process's bits: %s" % frames(out))
+    assert (rc == 0 and sorted(ids) == ["frames"] and "are all written" in err and
+            (done, skipped) == (1, 3)), (
+            "the rerun submits no photon task and renders frame 2 only: %s, %d rendered, "
+            "%d skipped: %s" % (ids, done, skipped, err[-300:]))
+    assert frames(out) == FRAMES and whole(tmp, out), (
+            "and then every frame is the single process's bits: %s" % frames(out))
 
 
 def slurm_rows_kill(tmp, cluster):
@@ -402,48 +412,46 @@ def slurm_rows_kill(tmp, cluster):
                                                    "R_FAULT_MARK")})
     args = ["-r", "2", "-f", RANGE, "-o", out, TF_CAUSTIC] + OPTS
     rc, err, ids = farm_slurm(cluster, env, args)
-    check(rc == 1 and read_mark(mark)[2:] == ["killed\n"] and
-          re.search(r"r-frames %s_3 FAILED" % ids.get("frames"), err) and
-          re.search(r"r-join %s CANCELLED" % ids.get("join"), err),
-          "a part killed mid-part: its task failed and the join never ran: rc %d %s"
-          % (rc, err[-400:]))
+    assert (rc == 1 and read_mark(mark)[2:] == ["killed\n"] and
+            re.search(r"r-frames %s_3 FAILED" % ids.get("frames"), err) and
+            re.search(r"r-join %s CANCELLED" % ids.get("join"), err)), (
+            "a part killed mid-part: its task failed and the join never ran: rc %d %s"
+            % (rc, err[-400:]))
     parts = [f for f in frames(out) if ".rows_" in f]
-    check(len(parts) == 7 and "frame_0001.rows_9-17_of_18.hdr" not in parts,
-          "7 parts of 8 are there: %s" % parts)
+    assert len(parts) == 7 and "frame_0001.rows_9-17_of_18.hdr" not in parts, (
+            "7 parts of 8 are there: %s" % parts)
     j = subprocess.run([R, "--join", out], capture_output=True, text=True)
-    check(j.returncode == 1 and "rows 9-17" in j.stderr and
-          "frame_0001.hdr" not in frames(out) and
-          "frame_0001.rows_0-8_of_18.hdr" in frames(out) and
-          whole(tmp, out, ["frame_0000.hdr", "frame_0002.hdr", "frame_0003.hdr"]),
-          "--join joins the 3 whole frames, not frame 1, which misses rows 9-17 (defect 1): "
-          "rc %d, %s, %s" % (j.returncode, j.stderr.strip(), frames(out)))
+    assert (j.returncode == 1 and "rows 9-17" in j.stderr and
+            "frame_0001.hdr" not in frames(out) and
+            "frame_0001.rows_0-8_of_18.hdr" in frames(out) and
+            whole(tmp, out, ["frame_0000.hdr", "frame_0002.hdr", "frame_0003.hdr"])), (
+            "--join joins the 3 whole frames, not frame 1, which misses rows 9-17 (defect 1): "
+            "rc %d, %s, %s" % (j.returncode, j.stderr.strip(), frames(out)))
     rc, err, ids = farm_slurm(cluster, env, args)
     done, skipped = rendered(slurm_logs(out, ids.get("frames")))
-    check(rc == 0 and (done, skipped) == (1, 7),
-          "the rerun renders only the missing part: %d rendered, %d skipped: %s"
-          % (done, skipped, err[-300:]))
-    check(frames(out) == FRAMES and whole(tmp, out),
-          "and joins every frame to the single process's bits: %s" % frames(out))
+    assert rc == 0 and (done, skipped) == (1, 7), (
+            "the rerun renders only the missing part: %d rendered, %d skipped: %s"
+            % (done, skipped, err[-300:]))
+    assert frames(out) == FRAMES and whole(tmp, out), (
+            "and joins every frame to the single process's bits: %s" % frames(out))
 
 
 def test_slurm(tmp):
     flag = os.environ.get("R_SLURM", "")
     if flag == "0":
-        print("SKIP: the Slurm tests (R_SLURM=0)")
-        return
+        pytest.skip("the Slurm tests (R_SLURM=0)")
     missing = [n for n in ("munged", "slurmctld", "slurmd") if not sbin(n)] + \
               [n for n in ("munge", "sbatch", "squeue", "scontrol", "scancel") if not shutil.which(n)]
     if missing:
         if flag == "1":
-            check(False, "Slurm is installed (tools/install-deps): missing %s" % missing)
+            pytest.fail("Slurm is installed (tools/install-deps): missing %s" % missing)
         else:
-            print("SKIP: the Slurm tests: %s not installed (tools/install-deps installs them; "
-                  "R_SLURM=1 makes this a failure)" % " ".join(missing))
-        return
+            pytest.skip("the Slurm tests: %s not installed (tools/install-deps installs them; "
+                        "R_SLURM=1 makes this a failure)" % " ".join(missing))
     cluster = Slurm()
     try:
         ok = cluster.start()
-        check(ok, "a one-node Slurm starts on localhost: " + cluster.why)
+        assert ok, "a one-node Slurm starts on localhost: " + cluster.why
         if ok:
             slurm_run(tmp, cluster)
             slurm_cancel(tmp, cluster)
@@ -452,9 +460,6 @@ def test_slurm(tmp):
         cluster.stop()
 
 
-def main():
-    return run_all("r_farm_", [test_parallel_kill, test_parallel_rows_kill, test_slurm])
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

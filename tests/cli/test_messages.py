@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What a run says and what its frames carry (issue 14, items 8 and 9).
 
-    python3 tests/cli/test_messages.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_messages.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 The opening and closing lines and their contents; progress lines in a log
 (stderr a pipe): about ten, rising, with a first estimate of the time left
@@ -12,8 +12,8 @@ that do nothing in the chosen mode and for -f outside the animation; the
 frames' metadata read back from .hdr and .exr headers by readers written
 here from the formats' definitions (and by the OpenEXR module or
 exrheader where installed), through --rows and --join; frame numbers on
-contact sheets (-t --sheet and -p), decoded by ffmpeg.  R_ASAN=1 runs the
-quick subset under the sanitizer build.  Ends with "N passed, N failed".
+contact sheets (-t --sheet and -p), decoded by ffmpeg.  An ASan build runs the
+quick subset.
 """
 import os
 import re
@@ -21,12 +21,14 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
-ASAN = os.environ.get("R_ASAN") == "1"
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
+ASAN = False  # conftest.py: True for an ASan build (--r build/asan/r)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, exr_header, frame_metadata, run_all  # noqa: E402
+from harness import exr_header, frame_metadata  # noqa: E402
 import mk3ds  # noqa: E402
 
 ANIM = os.path.join(ROOT, "scenes", "anim", "anim.3ds")
@@ -63,20 +65,20 @@ def test_opening_and_closing(tmp):
     out = os.path.join(tmp, "oc")
     p = run(["-o", out, "-f", "0:5", "--threads", "2"] + SMALL + [ANIM])
     op, cl = lines(p.stderr, "render: "), lines(p.stderr, "done: ")
-    check(p.returncode == 0 and len(op) == 1 and len(cl) == 1,
-          "one opening and one closing line: %s" % p.stderr[-400:])
-    check(p.stderr.splitlines()[0] == op[0] and p.stderr.splitlines()[-1] == cl[0],
-          "the opening line comes first, the closing line last")
+    assert p.returncode == 0 and len(op) == 1 and len(cl) == 1, (
+            "one opening and one closing line: %s" % p.stderr[-400:])
+    assert p.stderr.splitlines()[0] == op[0] and p.stderr.splitlines()[-1] == cl[0], (
+            "the opening line comes first, the closing line last")
     o = op[0] if op else ""
     for want in (ANIM, "RM_DIRECT_LIGHT", "40x30", "4 samples per pixel", "frames 0..5 (6)",
                  "to %s/" % out, "threads: 2 threads"):
-        check(want in o, "the opening line says %r: %r" % (want, o))
+        assert want in o, "the opening line says %r: %r" % (want, o)
     c = cl[0] if cl else ""
-    check(re.match(r"done: 6 frames written in [\d.]+ s \(\d+:\d\d:\d\d\), in %s/$" % re.escape(out), c),
-          "the closing line: frames, time, where: %r" % c)
+    assert re.match(r"done: 6 frames written in [\d.]+ s \(\d+:\d\d:\d\d\), in %s/$" % re.escape(out), c), (
+            "the closing line: frames, time, where: %r" % c)
     frames = [l for l in p.stderr.splitlines() if FRAME_LINE.match(l)]
-    check(len(frames) == 6 and all(" samples per pixel" in l for l in frames),
-          "the per-frame lines stay, also when stderr is a pipe: %d" % len(frames))
+    assert len(frames) == 6 and all(" samples per pixel" in l for l in frames), (
+            "the per-frame lines stay, also when stderr is a pipe: %d" % len(frames))
     for extra, want in ((["--threads", "0"], "threads: all %d cores" % CORES),
                         ([], "threads: all %d cores" % CORES),
                         (["--set", "render_mode=RM_PATH_TRACING", "--set", "path_samples=3"],
@@ -85,13 +87,13 @@ def test_opening_and_closing(tmp):
                           "max_photon_count=500", "--set", "max_caustic_photon_count=300"],
                          "photons 500 global + 300 caustic")):
         p = run(["-o", os.path.join(tmp, "oc2"), "-f", "1"] + SMALL + extra + [ANIM])
-        check(p.returncode == 0 and want in "".join(lines(p.stderr, "render: ")),
-              "%s: the opening line says %r: %s" % (extra, want, lines(p.stderr, "render: ")))
+        assert p.returncode == 0 and want in "".join(lines(p.stderr, "render: ")), (
+                "%s: the opening line says %r: %s" % (extra, want, lines(p.stderr, "render: ")))
     # --resume: the frames there already are counted in the closing line
     p = run(["-o", out, "-f", "4:7", "--resume", "--threads", "2"] + SMALL + [ANIM])
-    check(p.returncode == 0 and "frames 4..7 (4; 2 written before)" in p.stderr and
-          "done: 2 frames written (the others were there)" in p.stderr,
-          "--resume: opening and closing lines count what was there: %s" % p.stderr[-300:])
+    assert (p.returncode == 0 and "frames 4..7 (4; 2 written before)" in p.stderr and
+            "done: 2 frames written (the others were there)" in p.stderr), (
+            "--resume: opening and closing lines count what was there: %s" % p.stderr[-300:])
 
 
 def progress_lines(err):
@@ -99,7 +101,7 @@ def progress_lines(err):
     for l in err.splitlines():
         if l.startswith("progress"):
             m = PROGRESS.match(l)
-            check(m is not None, "a progress line of the documented form: %r" % l)
+            assert m is not None, "a progress line of the documented form: %r" % l
             if m:
                 g = m.groups()
                 el = int(g[4]) * 3600 + int(g[5]) * 60 + int(g[6])
@@ -113,12 +115,12 @@ def test_progress(tmp):
     p = run(["-o", os.path.join(tmp, "pg"), "-f", "0:9", "--set", "render_mode=RM_PATH_TRACING",
              "--set", "path_samples=12"] + SMALL + [ANIM])
     got = progress_lines(p.stderr)
-    check(p.returncode == 0 and 9 <= len(got) <= 11, "about 10 progress lines: %d" % len(got))
-    check(all(b[0] > a[0] and b[1] >= a[1] and b[3] >= a[3] for a, b in zip(got, got[1:])),
-          "progress rises, frames and elapsed time never go back: %s" % got)
-    check(got and got[-1][0] == 100 and all(g[2] == 10 for g in got), "it ends at 100 %% of 10 "
-          "frames: %s" % got[-1:])
-    check(got and all(g[4] is not None for g in got), "each line estimates the time left")
+    assert p.returncode == 0 and 9 <= len(got) <= 11, "about 10 progress lines: %d" % len(got)
+    assert all(b[0] > a[0] and b[1] >= a[1] and b[3] >= a[3] for a, b in zip(got, got[1:])), (
+            "progress rises, frames and elapsed time never go back: %s" % got)
+    assert got and got[-1][0] == 100 and all(g[2] == 10 for g in got), ("it ends at 100 %% of 10 "
+            "frames: %s" % got[-1:])
+    assert got and all(g[4] is not None for g in got), "each line estimates the time left"
     if ASAN:
         return
     # one frame whose photon maps take most of its time: the first estimate
@@ -130,51 +132,51 @@ def test_progress(tmp):
     total = float(re.search(r"done: 1 frame written in ([\d.]+) s", p.stderr).group(1))
     maps = float(re.search(r"photon maps ([\d.]+) s", p.stderr).group(1))
     first = got[0] if got else (0, 0, 0, 0, None)
-    check(maps > 0.5 * total, "the photon maps take most of the time: %g of %g s" % (maps, total))
-    check(p.returncode == 0 and first[4] is not None and
-          abs(first[3] + first[4] - total) <= 0.5 * total + 1,
-          "the first estimate is sane: %d s elapsed + %s s left against %.1f s in all" %
-          (first[3], first[4], total))
+    assert maps > 0.5 * total, "the photon maps take most of the time: %g of %g s" % (maps, total)
+    assert (p.returncode == 0 and first[4] is not None and
+            abs(first[3] + first[4] - total) <= 0.5 * total + 1), (
+            "the first estimate is sane: %d s elapsed + %s s left against %.1f s in all" %
+            (first[3], first[4], total))
 
 
 def test_verbose_quiet_version_help(tmp):
     out = os.path.join(tmp, "vq")
     base = ["-o", out, "-f", "0:1"] + SMALL + [ANIM]
     p = run(base)
-    check(p.returncode == 0 and not lines(p.stderr, "left out:"), "no 'left out:' lines by "
-          "default: %s" % lines(p.stderr, "left out:"))
+    assert p.returncode == 0 and not lines(p.stderr, "left out:"), ("no 'left out:' lines by "
+            "default: %s" % lines(p.stderr, "left out:"))
     p = run(["-v"] + base)
-    check(p.returncode == 0 and len(lines(p.stderr, "left out: ")) >= 1,
-          "-v gives the 'left out:' lines")
+    assert p.returncode == 0 and len(lines(p.stderr, "left out: ")) >= 1, (
+            "-v gives the 'left out:' lines")
     p = run(["--verbose"] + base)
-    check(len(lines(p.stderr, "left out: ")) >= 1, "--verbose too")
+    assert len(lines(p.stderr, "left out: ")) >= 1, "--verbose too"
     p = run(["--info", ANIM])
-    check(p.returncode == 0 and '"left_out":[' in p.stdout and '"what"' in p.stdout,
-          "--info still lists left_out")
+    assert p.returncode == 0 and '"left_out":[' in p.stdout and '"what"' in p.stdout, (
+            "--info still lists left_out")
     for q in ("-q", "--quiet"):
         p = run([q] + base)
-        check(p.returncode == 0 and p.stderr == "", "%s: nothing on stderr: %r" % (q, p.stderr))
+        assert p.returncode == 0 and p.stderr == "", "%s: nothing on stderr: %r" % (q, p.stderr)
     p = run(["-q", "--set", "path_samples=9"] + base)
-    check(p.returncode == 0 and p.stderr and
-          all(l.startswith("warning: ") for l in p.stderr.splitlines()),
-          "-q keeps the warnings, and only them: %r" % p.stderr)
+    assert (p.returncode == 0 and p.stderr and
+            all(l.startswith("warning: ") for l in p.stderr.splitlines())), (
+            "-q keeps the warnings, and only them: %r" % p.stderr)
     p = run(["-q", "-o", out, SMALL[0], SMALL[1], os.path.join(tmp, "missing.3ds")])
-    check(p.returncode == 1 and p.stderr.startswith("error: "), "-q keeps the errors")
+    assert p.returncode == 1 and p.stderr.startswith("error: "), "-q keeps the errors"
     p = run(["-q", "-v"] + base)
-    check(p.returncode == 2, "-q with -v is refused")
+    assert p.returncode == 2, "-q with -v is refused"
     p = run(["--version"])
-    check(p.returncode == 0 and p.stdout == "r %s\n" % version() and p.stderr == "",
-          "--version prints the name and RD_VERSION: %r" % p.stdout)
+    assert p.returncode == 0 and p.stdout == "r %s\n" % version() and p.stderr == "", (
+            "--version prints the name and RD_VERSION: %r" % p.stdout)
     p = run(["--help"])
     long_lines = [l for l in p.stdout.splitlines() if len(l) > 80]
-    check(p.returncode == 0 and not long_lines, "--help within 80 columns: %s" % long_lines[:3])
+    assert p.returncode == 0 and not long_lines, "--help within 80 columns: %s" % long_lines[:3]
     for o in ("-p ", "-t DIR", "--sheet F.jpg", "--join DIR", "-v, --verbose", "-q, --quiet",
               "--version", "r %s" % version()):
-        check(o in p.stdout, "--help lists %r" % o)
+        assert o in p.stdout, "--help lists %r" % o
     names = [l.split()[0] for l in run(["--print-defaults"]).stdout.splitlines()
              if l.strip() and l[0] != "#"]
     for n in names:
-        check(re.search(r"^  %s +\S" % n, p.stdout, re.M), "--help gives %s its default" % n)
+        assert re.search(r"^  %s +\S" % n, p.stdout, re.M), "--help gives %s its default" % n
 
 
 def gold_scene(tmp, name, materials, tde):
@@ -208,34 +210,34 @@ def test_3de_names(tmp):
         path = gold_scene(tmp, "gold_" + tag, ["Gold ", "Red"], tde)
         rc, d, err = info_of(path)
         m = [x for x in d["materials"] if x["name"] == "Gold "] if d else []
-        check(rc == 0 and "warning" not in err, "%s: the .3de loads without warnings: %r"
-              % (tag, err))
-        check(m and m[0]["kd"] == [0.1, 0.2, 0.3], "%s: 'mat' reaches \"Gold \"" % tag)
-        check(d and d["area_lights"] == [{"material": "Gold ", "exitance": [80, 40, 20]}],
-              "%s: 'lom' reaches \"Gold \": %s" % (tag, d and d["area_lights"]))
+        assert rc == 0 and "warning" not in err, ("%s: the .3de loads without warnings: %r"
+                % (tag, err))
+        assert m and m[0]["kd"] == [0.1, 0.2, 0.3], "%s: 'mat' reaches \"Gold \"" % tag
+        assert d and d["area_lights"] == [{"material": "Gold ", "exitance": [80, 40, 20]}], (
+                "%s: 'lom' reaches \"Gold \": %s" % (tag, d and d["area_lights"]))
         # direct light: a lone box keeps no indirect photons, which warns
         p = run(["-o", os.path.join(tmp, "gold_out_" + tag), "--set",
                  "render_mode=RM_DIRECT_LIGHT"] + SMALL + [path])
-        check(p.returncode == 0 and "warning" not in p.stderr, "%s: it renders" % tag)
+        assert p.returncode == 0 and "warning" not in p.stderr, "%s: it renders" % tag
     # quoted names match exactly; unquoted ones only one material
     path = gold_scene(tmp, "gold_strict", ["Gold ", " Gold", "Red"],
                       'mat "Gold"\nkd 0 0 0\nmat Gold\nkd 0 0 0\nmat Red \nkd 0 0 0\n')
     rc, d, err = info_of(path)
     w = lines(err, "warning: ")
-    check(rc == 0 and len(w) == 2 and "gold_strict.3de:1: material 'Gold'" in w[0] and
-          "gold_strict.3de:3: material 'Gold'" in w[1],
-          "a quoted name matches exactly, an unquoted one that two materials fit matches none: %s"
-          % w)
-    check(w and '(its materials: "Gold ", " Gold", "Red")' in w[0],
-          "the warning lists the file's names, quoted: %s" % w[:1])
-    check(d and [x["kd"] for x in d["materials"] if x["name"] == "Red"][0] == [0, 0, 0],
-          "an unquoted name with a trailing space still finds its material")
+    assert (rc == 0 and len(w) == 2 and "gold_strict.3de:1: material 'Gold'" in w[0] and
+            "gold_strict.3de:3: material 'Gold'" in w[1]), (
+            "a quoted name matches exactly, an unquoted one that two materials fit matches none: %s"
+            % w)
+    assert w and '(its materials: "Gold ", " Gold", "Red")' in w[0], (
+            "the warning lists the file's names, quoted: %s" % w[:1])
+    assert d and [x["kd"] for x in d["materials"] if x["name"] == "Red"][0] == [0, 0, 0], (
+            "an unquoted name with a trailing space still finds its material")
     many = ["Gold "] + ["M%02d" % i for i in range(11)]
     path = gold_scene(tmp, "gold_many", many, "lom Silver 1 1 1 1\n")
     rc, d, err = info_of(path)
-    check(rc == 0 and '"Gold ", "M00", "M01", "M02", "M03", "M04", "M05", "M06" and 4 more)'
-          in err and "its 'lom' light is ignored" in err,
-          "a long list is cut after 8 names: %r" % err)
+    assert (rc == 0 and '"Gold ", "M00", "M01", "M02", "M03", "M04", "M05", "M06" and 4 more)'
+            in err and "its 'lom' light is ignored" in err), (
+            "a long list is cut after 8 names: %r" % err)
 
 
 def test_mode_warnings(tmp):
@@ -267,57 +269,57 @@ def test_mode_warnings(tmp):
         name, value = opt.split("=")
         w = [l for l in lines(p.stderr, "warning: ") if name in l]
         if warns:
-            check(p.returncode == 0 and len(w) == 1 and
-                  w[0].startswith("warning: %s %s does nothing in %s: " % (name, value, mode)),
-                  "%s in %s: warned: %r" % (opt, mode, p.stderr))
+            assert (p.returncode == 0 and len(w) == 1 and
+                    w[0].startswith("warning: %s %s does nothing in %s: " % (name, value, mode))), (
+                    "%s in %s: warned: %r" % (opt, mode, p.stderr))
         else:
-            check(p.returncode == 0 and not w, "%s in %s: no warning: %r" % (opt, mode, p.stderr))
+            assert p.returncode == 0 and not w, "%s in %s: no warning: %r" % (opt, mode, p.stderr)
     # inside a photon mode: the filter's options without a filter
     p = run(["--info", "--set", "render_mode=RM_MONTE_CARLO_FAST", "--set",
              "temporal_filter_size=3", ANIM])
-    check("warning: temporal_filter_size 3 does nothing with temporal_filter_type "
-          "TEMPORAL_FILTER_NONE" in p.stderr, "a filter size without a filter: %r" % p.stderr)
+    assert ("warning: temporal_filter_size 3 does nothing with temporal_filter_type "
+            "TEMPORAL_FILTER_NONE" in p.stderr), ("a filter size without a filter: %r" % p.stderr)
     p = run(["--info", "--set", "render_mode=RM_MONTE_CARLO_FAST", "--set",
              "temporal_filter_type=TEMPORAL_FILTER_CONE", "--set", "bilateral_weight=linear",
              ANIM])
-    check("warning: bilateral_weight linear does nothing with bilateral 0" in p.stderr,
-          "a bilateral weight without bilateral: %r" % p.stderr)
+    assert "warning: bilateral_weight linear does nothing with bilateral 0" in p.stderr, (
+            "a bilateral weight without bilateral: %r" % p.stderr)
     # "away from its default" is the profile's default
     p = run(["--info", "--set", "profile=thesis", "--set", "render_mode=RM_DIRECT_LIGHT", ANIM])
-    check(p.returncode == 0 and "warning" not in p.stderr,
-          "profile thesis alone warns of nothing: %r" % p.stderr)
+    assert p.returncode == 0 and "warning" not in p.stderr, (
+            "profile thesis alone warns of nothing: %r" % p.stderr)
     # and rendering says it too
     p = run(["-o", os.path.join(tmp, "mw"), "-f", "0", "--set", "render_mode=RM_PATH_TRACING",
              "--set", "path_samples=2", "--set", "pixel_samples=%d" % (int(dflt["pixel_samples"]) + 3)]
             + SMALL + [ANIM])
-    check(p.returncode == 0 and "warning: pixel_samples" in p.stderr and
-          "path_samples paths" in p.stderr, "a render warns as --info does: %r" % p.stderr[:300])
+    assert (p.returncode == 0 and "warning: pixel_samples" in p.stderr and
+            "path_samples paths" in p.stderr), ("a render warns as --info does: %r" % p.stderr[:300])
 
 
 def test_frames_outside(tmp):
     out = os.path.join(tmp, "past")
     p = run(["-o", out, "-f", "21:26"] + SMALL + [ANIM])
     w = lines(p.stderr, "warning: ")
-    check(p.returncode == 0 and len(w) == 1 and
-          "-f 21:26 goes past the animation's last frame, 23 (it has frames 0 to 23); frames 24 "
-          "to 26 are rendered" in w[0], "-f past the end is warned: %s" % w)
-    check(sorted(os.listdir(out)) == ["frame_%04d.hdr" % f for f in range(21, 27)],
-          "... and rendered as before")
+    assert (p.returncode == 0 and len(w) == 1 and
+            "-f 21:26 goes past the animation's last frame, 23 (it has frames 0 to 23); frames 24 "
+            "to 26 are rendered" in w[0]), ("-f past the end is warned: %s" % w)
+    assert sorted(os.listdir(out)) == ["frame_%04d.hdr" % f for f in range(21, 27)], (
+            "... and rendered as before")
     p = run(["-o", out, "-f", "-2:1"] + SMALL + [ANIM])
-    check(p.returncode == 0 and "-f -2:1 starts before the animation's first frame, 0" in p.stderr
-          and "frames -2 to -1 are rendered" in p.stderr, "-f before the start: %r" % p.stderr)
+    assert (p.returncode == 0 and "-f -2:1 starts before the animation's first frame, 0" in p.stderr
+            and "frames -2 to -1 are rendered" in p.stderr), ("-f before the start: %r" % p.stderr)
     p = run(["-o", out, "-f", "0:23"] + SMALL + [ANIM])
-    check(p.returncode == 0 and "warning" not in p.stderr, "the whole range: no warning")
+    assert p.returncode == 0 and "warning" not in p.stderr, "the whole range: no warning"
     p = run(["-p", "-o", out, "-f", "22:24"] + SMALL + [ANIM])
-    check(p.returncode == 0 and "goes past the animation's last frame" in p.stderr,
-          "the preview warns too")
+    assert p.returncode == 0 and "goes past the animation's last frame" in p.stderr, (
+            "the preview warns too")
 
 
 def check_meta(m, want, what):
     for k, v in want.items():
         got = m.get(k)
         ok = v(got) if callable(v) else got == v
-        check(ok, "%s: %s is %r (%r)" % (what, k, got, v if not callable(v) else "test"))
+        assert ok, "%s: %s is %r (%r)" % (what, k, got, v if not callable(v) else "test")
 
 
 def exr_strings_elsewhere(path):
@@ -343,7 +345,7 @@ def test_metadata(tmp):
     p = run(["-o", out, "-f", "2:3", "--format", "both", "--seed", "5", "--threads", "2",
              "--set", "pixel_samples=2", "--set", "max_photon_count=2000", "--set",
              "max_caustic_photon_count=1000"] + SMALL + [rel], cwd=ROOT)
-    check(p.returncode == 0, "the photon-mode frames render: %s" % p.stderr[-300:])
+    assert p.returncode == 0, "the photon-mode frames render: %s" % p.stderr[-300:]
     flines = {int(FRAME_LINE.match(l).group(1)): l for l in p.stderr.splitlines()
               if FRAME_LINE.match(l)}
     for f in (2, 3):
@@ -374,11 +376,11 @@ def test_metadata(tmp):
             if ext == "exr":
                 other = exr_strings_elsewhere(path)
                 if other is not None:
-                    check(all(other.get(k) == v for k, v in m.items() if k.startswith("R_")),
-                          "a second EXR reader agrees: %s" % other)
+                    assert all(other.get(k) == v for k, v in m.items() if k.startswith("R_")), (
+                            "a second EXR reader agrees: %s" % other)
     # the .exr header holds them as string attributes
     attrs, _ = exr_header(open(os.path.join(out, "frame_0002.exr"), "rb").read())
-    check(attrs.get("R_SEED", ("", b""))[0] == "string", "EXR attributes of type string")
+    assert attrs.get("R_SEED", ("", b""))[0] == "string", "EXR attributes of type string"
     # the path tracer: paths per pixel, no photons; a file without a camera
     d = os.path.join(tmp, "nocam")
     os.makedirs(d)
@@ -404,28 +406,28 @@ def test_metadata(tmp):
         for rows in ("0-9", "10-29"):
             before[ext, rows] = frame_metadata(os.path.join(parts, "frame_0003.rows_%s_of_30.%s"
                                                             % (rows, ext)))
-        check(before[ext, "0-9"].get("R_SEED") == "5" and
-              before[ext, "0-9"].get("R_FRAME") == "3", "a .%s part carries the metadata" % ext)
+        assert (before[ext, "0-9"].get("R_SEED") == "5" and
+                before[ext, "0-9"].get("R_FRAME") == "3"), ("a .%s part carries the metadata" % ext)
     p = run(["--join", parts])
-    check(p.returncode == 0 and "warning" not in p.stderr, "the parts join: %s" % p.stderr)
+    assert p.returncode == 0 and "warning" not in p.stderr, "the parts join: %s" % p.stderr
     for ext in ("hdr", "exr"):
         m = frame_metadata(os.path.join(parts, "frame_0003.%s" % ext))
         a, b = before[ext, "0-9"], before[ext, "10-29"]
         keys = [k for k in a if k.startswith("R_") and k != "R_RENDER_SECONDS"] + ["SOFTWARE"]
-        check(len(keys) >= 10 and all(m.get(k) == a[k] for k in keys),
-              ".%s: the joined frame keeps the parts' metadata" % ext)
-        check(abs(float(m.get("R_RENDER_SECONDS", -1)) - float(a["R_RENDER_SECONDS"]) -
-                  float(b["R_RENDER_SECONDS"])) < 0.0015,
-              ".%s: its render time is the parts' sum" % ext)
+        assert len(keys) >= 10 and all(m.get(k) == a[k] for k in keys), (
+                ".%s: the joined frame keeps the parts' metadata" % ext)
+        assert (abs(float(m.get("R_RENDER_SECONDS", -1)) - float(a["R_RENDER_SECONDS"]) -
+                    float(b["R_RENDER_SECONDS"])) < 0.0015), (
+                ".%s: its render time is the parts' sum" % ext)
     head = open(os.path.join(parts, "frame_0003.hdr"), "rb").read(300)
-    check(head.count(b"FORMAT=") == 1, "the joined .hdr has one FORMAT line")
+    assert head.count(b"FORMAT=") == 1, "the joined .hdr has one FORMAT line"
     for rows, seed in (("0:9", "5"), ("10:29", "6")):
         run(["-o", os.path.join(tmp, "mixed"), "--rows", rows, "-f", "3", "--seed", seed,
              "--set", "max_photon_count=2000", "--set", "max_caustic_photon_count=1000"]
             + SMALL + [TF_CAUSTIC])
     p = run(["--join", os.path.join(tmp, "mixed")])
-    check(p.returncode == 0 and "R_SEED 6, but the first part's is 5" in p.stderr,
-          "parts of two seeds: a warning: %r" % p.stderr)
+    assert p.returncode == 0 and "R_SEED 6, but the first part's is 5" in p.stderr, (
+            "parts of two seeds: a warning: %r" % p.stderr)
 
 
 def read_jpeg(path):
@@ -448,57 +450,50 @@ def region_diff(a, aw, ax, ay, b, bw, bx, by, w, h):
     return t / (3.0 * w * h)
 
 
+@pytest.mark.usefixtures("not_asan")
 def test_sheet_labels(tmp):
     if not shutil.which("ffmpeg"):
-        check(False, "ffmpeg is installed (tools/install-deps)")
-        return
+        pytest.fail("ffmpeg is installed (tools/install-deps)")
     gap = 2
     # two copies of one frame: "a.hdr" gets no number, frame_0007.hdr its 7
     out = os.path.join(tmp, "sheet_src")
     p = run(["-o", out, "-f", "7", "--set", "res_x=96", "--set", "res_y=72", ANIM])
-    check(p.returncode == 0, "a frame to tone-map")
+    assert p.returncode == 0, "a frame to tone-map"
     d = os.path.join(tmp, "sheet")
     os.makedirs(d)
     shutil.copy(os.path.join(out, "frame_0007.hdr"), os.path.join(d, "a.hdr"))
     shutil.copy(os.path.join(out, "frame_0007.hdr"), os.path.join(d, "frame_0007.hdr"))
     sheet = os.path.join(tmp, "sheet.jpg")
     p = run(["-t", d, "--sheet", sheet])
-    check(p.returncode == 0 and os.path.exists(sheet), "-t --sheet writes the sheet: %s" % p.stderr)
+    assert p.returncode == 0 and os.path.exists(sheet), "-t --sheet writes the sheet: %s" % p.stderr
     w, h, rgb = read_jpeg(sheet)
     tw, th = 96, 72
-    check(w == 2 * tw + 3 * gap and h == th + 2 * gap, "the sheet's size: %dx%d" % (w, h))
+    assert w == 2 * tw + 3 * gap and h == th + 2 * gap, "the sheet's size: %dx%d" % (w, h)
     x0, x1 = gap, 2 * gap + tw
     lab = region_diff(rgb, w, x0, gap, rgb, w, x1, gap, 14, 14)
     rest = region_diff(rgb, w, x0 + 40, gap + 30, rgb, w, x1 + 40, gap + 30, 50, 40)
-    check(lab > 20 and rest < 2, "the labelled thumbnail differs in its corner (%.1f) and "
-          "nowhere else (%.1f)" % (lab, rest))
+    assert lab > 20 and rest < 2, ("the labelled thumbnail differs in its corner (%.1f) and "
+            "nowhere else (%.1f)" % (lab, rest))
     corner = [rgb[((gap + y) * w + x1 + x) * 3] for y in range(18) for x in range(14)]
-    check(min(corner) < 60 and max(corner) > 190, "light digits on a dark box: %d..%d"
-          % (min(corner), max(corner)))
+    assert min(corner) < 60 and max(corner) > 190, ("light digits on a dark box: %d..%d"
+            % (min(corner), max(corner)))
     # the preview's sheet: every thumbnail is its frame (no shrinking at
     # 96 px) but for the number in its corner
     from test_preview import read_png
     pv = os.path.join(tmp, "pv")
     p = run(["-p", "-o", pv, "-f", "3:4", "--set", "res_x=96", "--set", "res_y=72", ANIM])
     w, h, rgb = read_jpeg(os.path.join(pv, "preview", "sheet.jpg"))
-    check(p.returncode == 0 and w == 2 * tw + 3 * gap, "the preview writes its sheet")
+    assert p.returncode == 0 and w == 2 * tw + 3 * gap, "the preview writes its sheet"
     for i, f in enumerate((3, 4)):
         fw, fh, rows = read_png(os.path.join(pv, "preview", "frame_%04d.png" % f))
         flat = bytes(c for row in rows for px in row for c in px)
         xs = gap + i * (tw + gap)
         lab = region_diff(rgb, w, xs, gap, flat, fw, 0, 0, 12, 14)
         rest = region_diff(rgb, w, xs + 30, gap + 20, flat, fw, 30, 20, 60, 50)
-        check(lab > 20 and rest < 6, "preview frame %d: its number in the corner (%.1f), the "
-              "rest its frame (%.1f)" % (f, lab, rest))
-
-
-def main():
-    tests = [test_opening_and_closing, test_progress, test_verbose_quiet_version_help,
-             test_3de_names, test_mode_warnings, test_frames_outside, test_metadata]
-    if not ASAN:
-        tests.append(test_sheet_labels)
-    return run_all("r_msg_", tests)
+        assert lab > 20 and rest < 6, ("preview frame %d: its number in the corner (%.1f), the "
+                "rest its frame (%.1f)" % (f, lab, rest))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The OpenGL preview, -p (issue 8, thesis sec. 4.1.3).
 
-    python3 tests/cli/test_preview.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_preview.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 The preview's framing must be the ray tracer's: on real animated files
 (a target camera, a rolling camera, a textured cube with the default
@@ -11,8 +11,7 @@ frame lit by the default light at the camera (every visible point lit)
 agree to within one pixel: a pixel where they differ must have a pixel of
 the other's value within its 3 x 3 neighbourhood in the other image.  The
 test can fail: a preview with the field of view off by 1 % fails it.  Also:
-a PNG per frame and a contact sheet, bad input refused.  Ends with
-"N passed, N failed".
+a PNG per frame and a contact sheet, bad input refused.
 """
 import os
 import struct
@@ -20,11 +19,12 @@ import subprocess
 import sys
 import zlib
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, run_all  # noqa: E402
 import realfiles  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
@@ -109,8 +109,8 @@ def masks(tmp, name, path, frames, extra):
     pv = os.path.join(tmp, "pv_" + name)
     p = subprocess.run([R, "-p", "-o", pv, "-f", "%d:%d" % (frames[0], frames[-1])] + size +
                        extra + [path], capture_output=True, text=True)
-    check(p.returncode == 0 and "preview: frames" in p.stderr,
-          "%s: -p draws frames %d to %d: %s" % (name, frames[0], frames[-1], p.stderr[-300:]))
+    assert p.returncode == 0 and "preview: frames" in p.stderr, (
+            "%s: -p draws frames %d to %d: %s" % (name, frames[0], frames[-1], p.stderr[-300:]))
     out = []
     for f in frames:
         dl = os.path.join(tmp, "dl_%s_%d" % (name, f))
@@ -123,8 +123,7 @@ def masks(tmp, name, path, frames, extra):
                            capture_output=True, text=True)
         png = os.path.join(pv, "preview", "frame_%04d.png" % f)
         if q.returncode or not os.path.exists(png):
-            check(False, "%s frame %d: both render: %s" % (name, f, q.stderr[-200:]))
-            continue
+            pytest.fail("%s frame %d: both render: %s" % (name, f, q.stderr[-200:]))
         w, h, img = read_png(png)
         hw, hh, hdr = read_hdr(os.path.join(dl, "frame_%04d.hdr" % f))
         a = [[sum(px) > 0 for px in row] for row in img]
@@ -138,19 +137,18 @@ def test_silhouettes(tmp):
     for name, path, frames in CASES:
         path = path or unlit_anim(tmp)
         if not os.path.exists(path):
-            check(False, "%s exists" % path)
-            continue
+            pytest.fail("%s exists" % path)
         pv, res = masks(tmp, name, path, frames, [])
         for f, same_size, a, b in res:
             bad, differ = disagree(a, b)
             cover = sum(map(sum, b))
-            check(same_size and bad == 0 and cover > 100,
-                  "%s frame %d: silhouettes agree within a pixel (%d pixels differ, %d of them "
-                  "by more; %d covered)" % (name, f, differ, bad, cover))
+            assert same_size and bad == 0 and cover > 100, (
+                    "%s frame %d: silhouettes agree within a pixel (%d pixels differ, %d of them "
+                    "by more; %d covered)" % (name, f, differ, bad, cover))
         if path.endswith("anim_unlit.3ds"):
-            check(os.path.exists(os.path.join(pv, "preview", "sheet.jpg")) and
-                  len([x for x in os.listdir(os.path.join(pv, "preview")) if x.endswith(".png")])
-                  == 24, "a PNG per frame and a contact sheet")
+            assert (os.path.exists(os.path.join(pv, "preview", "sheet.jpg")) and
+                    len([x for x in os.listdir(os.path.join(pv, "preview")) if x.endswith(".png")])
+                    == 24), ("a PNG per frame and a contact sheet")
 
 
 def test_test_can_fail(tmp):
@@ -173,10 +171,10 @@ def test_test_can_fail(tmp):
     narrow = masks(tmp, "narrow", paths["narrow"], [0], [])[1][0]
     bad_same = disagree(same[2], same[3])[0]
     bad_narrow = disagree(narrow[2], same[3])[0]
-    check(bad_same == 0 and bad_narrow > 0, "a 3 %% narrower preview is caught: %d pixels off by "
-          "more than one (0 with the right lens: %d)" % (bad_narrow, bad_same))
+    assert bad_same == 0 and bad_narrow > 0, ("a 3 %% narrower preview is caught: %d pixels off by "
+            "more than one (0 with the right lens: %d)" % (bad_narrow, bad_same))
     p = subprocess.run([R, "-p", "-f", "5:1", paths["same"]], capture_output=True, text=True)
-    check(p.returncode == 2, "-p with a bad range is refused")
+    assert p.returncode == 2, "-p with a bad range is refused"
 
 
 def test_textures(tmp):
@@ -189,8 +187,8 @@ def test_textures(tmp):
     colours = len(set(px for row in img for px in row))
     top = max(max(px) for row in hdr for px in row)
     traced = len(set(tuple(round(255 * c / top) for c in px) for row in hdr for px in row))
-    check(colours > 100 and traced > 100, "the texture shows: %d colours in the preview, %d "
-          "ray-traced" % (colours, traced))
+    assert colours > 100 and traced > 100, ("the texture shows: %d colours in the preview, %d "
+            "ray-traced" % (colours, traced))
 
 
 def test_spot_lights(tmp):
@@ -212,7 +210,7 @@ def test_spot_lights(tmp):
         p = subprocess.run([R, "-p", "-o", pv, "-f", "0:0", "--set", "res_x=160", "--set",
                             "res_y=120", os.path.join(d, name + ".3ds")], capture_output=True,
                            text=True)
-        check(p.returncode == 0, "%s: the preview draws: %s" % (name, p.stderr[-200:]))
+        assert p.returncode == 0, "%s: the preview draws: %s" % (name, p.stderr[-200:])
         if p.returncode == 0:
             lit[name] = read_png(os.path.join(pv, "preview", "frame_0000.png"))[2]
     if "spot_narrow" in lit:
@@ -220,15 +218,10 @@ def test_spot_lights(tmp):
         # the cube under the spot, and the floor's near right corner
         bright = max(sum(px) for row in img[40:80] for px in row[20:80])
         corner = sum(img[115][155])
-        check(bright > corner + 60, "the narrow cone lights the cube under it (%d) more than "
-              "the floor's corner (%d)" % (bright, corner))
-
-
-def main():
-    sys.path.insert(0, os.path.join(ROOT, "tools"))
-    return run_all("r_preview_", [test_silhouettes, test_test_can_fail, test_textures,
-                                  test_spot_lights])
+        assert bright > corner + 60, ("the narrow cone lights the cube under it (%d) more than "
+                "the floor's corner (%d)" % (bright, corner))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

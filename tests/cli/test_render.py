@@ -1,14 +1,13 @@
 #!/usr/bin/env python3
 """Rendering tests of ./r on the real files, the way a user runs it.
 
-    python3 tests/cli/test_render.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_render.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 A rendered object's silhouette must match the projection of its vertices
 computed independently: vertex positions and the camera from lib3ds
 (build/release/l3ds_info, with the conventions' end-key correction), the
 pinhole projection of doc/conventions.md written out here.  Frames are read
 back with pfstools (pfsinrgbe | pfsoutpfm), an independent RGBE reader.
-Ends with "N passed, N failed".
 """
 import json
 import math
@@ -19,13 +18,15 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, frame_pixels, run_all  # noqa: E402
+from harness import frame_pixels  # noqa: E402
 import realfiles  # noqa: E402
 
 
@@ -105,11 +106,11 @@ def test_projection(tmp):
                             "--set", "res_y=%d" % H, "--set", "environment_background=0",
                             "-f", "%d:%d" % (frame, frame), "-o", out, path],
                            capture_output=True, text=True)
-        check(p.returncode == 0, "%s renders frame %d: %s" % (name, frame, p.stderr))
+        assert p.returncode == 0, "%s renders frame %d: %s" % (name, frame, p.stderr)
         if p.returncode:
             continue
         w, h, rows = read_hdr(os.path.join(out, "frame_%04d.hdr" % frame))
-        check((w, h) == (W, H), "%s: image size %dx%d" % (name, w, h))
+        assert (w, h) == (W, H), "%s: image size %dx%d" % (name, w, h)
         cam = list(ref["cameras"].values())[0]
         # image y grows downwards: flip to keep the hull counter-clockwise
         pts = [project(cam, v, W, H) for v in ref["objects_vertices"]["Box01"]]
@@ -123,8 +124,8 @@ def test_projection(tmp):
                 # lit, more than a pixel outside must be dark
                 if (d > 1 and not lit) or (d < -1 and lit):
                     wrong += 1
-        check(wrong == 0, "%s frame %d: %d pixels disagree with the projected outline" %
-              (name, frame, wrong))
+        assert wrong == 0, ("%s frame %d: %d pixels disagree with the projected outline" %
+                (name, frame, wrong))
 
 
 def test_every_real_file_renders(tmp):
@@ -136,17 +137,17 @@ def test_every_real_file_renders(tmp):
         out = os.path.join(tmp, "all_" + name)
         p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=32",
                             "--set", "res_y=24", "-o", out, path], capture_output=True, text=True)
-        check(p.returncode == 0, "%s renders: %s" % (name, p.stderr[-400:]))
+        assert p.returncode == 0, "%s renders: %s" % (name, p.stderr[-400:])
         warn = [l for l in p.stderr.splitlines() if l.startswith("warning:")]
-        check(all("not found beside the scene" in l for l in warn),
-              "%s: no warnings but missing textures: %s" % (name, warn))
+        assert all("not found beside the scene" in l for l in warn), (
+                "%s: no warnings but missing textures: %s" % (name, warn))
         lines = [l for l in p.stderr.splitlines() if l.startswith("frame ")]
         info = json.loads(subprocess.run([R, "--info", path], capture_output=True,
                                          text=True).stdout)
         a, b = info["frames"]
-        check(len(lines) == b - a + 1 and len(os.listdir(out)) == b - a + 1,
-              "%s: %d frames, a line and a file each" % (name, b - a + 1))
-        check(all(" rays/s" in l for l in lines), "%s: summary lines give rays/s" % name)
+        assert len(lines) == b - a + 1 and len(os.listdir(out)) == b - a + 1, (
+                "%s: %d frames, a line and a file each" % (name, b - a + 1))
+        assert all(" rays/s" in l for l in lines), "%s: summary lines give rays/s" % name
 
 
 def test_degenerate_keys(tmp):
@@ -166,19 +167,19 @@ def test_degenerate_keys(tmp):
         out = os.path.join(tmp, "flat_out%d" % lens)
         p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=21",
                             "--set", "res_y=21", "-o", out, path], capture_output=True, text=True)
-        check(p.returncode == 0, "zero-scale scene renders: %s" % p.stderr)
+        assert p.returncode == 0, "zero-scale scene renders: %s" % p.stderr
         return p, out
     p, _ = scene(8)
-    check("field of view" in p.stderr, "the 300-degree lens is reported: %r" % p.stderr)
+    assert "field of view" in p.stderr, "the 300-degree lens is reported: %r" % p.stderr
     p, out = scene(50)
-    check("zero scale" in p.stderr and "frame 1:" in p.stderr,
-          "the zero scale is reported: %r" % p.stderr)
+    assert "zero scale" in p.stderr and "frame 1:" in p.stderr, (
+            "the zero scale is reported: %r" % p.stderr)
     means = []
     for fr in range(3):
         w, h, rows = read_hdr(os.path.join(out, "frame_%04d.hdr" % fr))
         means.append(sum(px[0] for row in rows for px in row) / (w * h))
-    check(all(m > 0 for m in means) and abs(means[1] - means[0]) < 0.05 * means[0],
-          "the flattened floor still renders like the flat floor it is: %s" % means)
+    assert all(m > 0 for m in means) and abs(means[1] - means[0]) < 0.05 * means[0], (
+            "the flattened floor still renders like the flat floor it is: %s" % means)
 
 
 def test_demo_scenes_render(tmp):
@@ -188,11 +189,34 @@ def test_demo_scenes_render(tmp):
                             os.path.join(ROOT, "scenes", name, name + ".3ds")],
                            capture_output=True, text=True)
         frames = [l for l in p.stderr.splitlines() if l.startswith("frame ")]
-        check(p.returncode == 0 and not [l for l in p.stderr.splitlines()
-                                         if l.startswith(("warning", "error"))],
-              "%s renders without warnings: %s" % (name, p.stderr[-300:]))
-        check(len(frames) == len(os.listdir(out)) == {"anim": 24, "tf_move": 24, "tf_caustic": 24}.get(name, 1),
-              "%s: every frame written" % name)
+        assert (p.returncode == 0 and not [l for l in p.stderr.splitlines()
+                                           if l.startswith(("warning", "error"))]), (
+                "%s renders without warnings: %s" % (name, p.stderr[-300:]))
+        assert len(frames) == len(os.listdir(out)) == {"anim": 24, "tf_move": 24, "tf_caustic": 24}.get(name, 1), (
+                "%s: every frame written" % name)
+
+
+def test_threads_same_bits(tmp):
+    """The image is the same bits for any --threads: one worker against
+    three (more than this machine may have cores), in every render mode,
+    photon maps included (make check runs this under ThreadSanitizer too:
+    a data race fails the run)."""
+    scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
+    for mode, extra in (("RM_DIRECT_LIGHT", []), ("RM_PATH_TRACING", ["path_samples=4"]),
+                        ("RM_MONTE_CARLO_FAST", ["max_photon_count=2000"]),
+                        ("RM_MONTE_CARLO", ["max_photon_count=2000",
+                                            "final_gather_diffuse_samples=4"])):
+        frames = []
+        for threads in (1, 3):
+            out = os.path.join(tmp, "threads_%s_%d" % (mode, threads))
+            args = [R, "-o", out, "--threads", str(threads), "--seed", "3", "--set", "res_x=20",
+                    "--set", "res_y=16", "--set", "render_mode=" + mode]
+            p = subprocess.run(args + sum([["--set", x] for x in extra], []) + [scene],
+                               capture_output=True, text=True)
+            assert p.returncode == 0, "%s --threads %d renders: %s" % (mode, threads,
+                                                                      p.stderr[-3000:])
+            frames.append(frame_pixels(os.path.join(out, "frame_0000.hdr")))
+        assert frames[0] == frames[1], "%s: --threads 1 and 3 give the same bits" % mode
 
 
 def test_progressive(tmp):
@@ -209,21 +233,21 @@ def test_progressive(tmp):
                        capture_output=True, text=True)
     wall = time.time() - t0
     rows = [l.split(",") for l in open(csvp).read().splitlines()]
-    check(p.returncode == 0 and rows[0] == ["frame", "seconds", "samples_per_pixel", "rmse",
-                                            "relmse", "lum_rel_err"], "stats header: %r" % rows[:1])
+    assert (p.returncode == 0 and rows[0] == ["frame", "seconds", "samples_per_pixel", "rmse",
+                                              "relmse", "lum_rel_err"]), ("stats header: %r" % rows[:1])
     data = [(float(r[1]), int(r[2]), float(r[4])) for r in rows[1:]]
-    check(len(data) > 10 and all(b[1] == a[1] + 1 for a, b in zip(data, data[1:])),
-          "a row per pass, one more sample each")
-    check(1.5 <= data[-1][0] < 3 and wall < 10, "the time budget stops it: last pass at %g s, "
-          "%g s in all" % (data[-1][0], wall))
-    check(data[-1][2] < data[0][2] / 4, "relMSE falls: %g -> %g" % (data[0][2], data[-1][2]))
+    assert len(data) > 10 and all(b[1] == a[1] + 1 for a, b in zip(data, data[1:])), (
+            "a row per pass, one more sample each")
+    assert 1.5 <= data[-1][0] < 3 and wall < 10, ("the time budget stops it: last pass at %g s, "
+            "%g s in all" % (data[-1][0], wall))
+    assert data[-1][2] < data[0][2] / 4, "relMSE falls: %g -> %g" % (data[0][2], data[-1][2])
     spp = int(re.search(r"(\d+) samples per pixel", p.stderr).group(1))
-    check(spp == data[-1][1], "the image written is the last finished pass (%d spp)" % spp)
+    assert spp == data[-1][1], "the image written is the last finished pass (%d spp)" % spp
     bad = subprocess.run([R, "-o", os.path.join(tmp, "bad"), "--reference",
                           os.path.join(ref, "frame_0000.hdr"), "--set", "res_x=25"] + size[2:] +
                          ["--set", "res_y=24", scene], capture_output=True, text=True)
-    check(bad.returncode != 0 and "reference is 24x24" in bad.stderr,
-          "a reference of another size is refused: %r" % bad.stderr)
+    assert bad.returncode != 0 and "reference is 24x24" in bad.stderr, (
+            "a reference of another size is refused: %r" % bad.stderr)
 
 
 def test_instances(tmp):
@@ -265,12 +289,12 @@ def test_instances(tmp):
     out = os.path.join(tmp, "inst_out")
     p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=64",
                         "--set", "res_y=32", "-o", out, path], capture_output=True, text=True)
-    check(p.returncode == 0 and "warning" not in p.stderr, "instance scene renders: %r" % p.stderr)
+    assert p.returncode == 0 and "warning" not in p.stderr, "instance scene renders: %r" % p.stderr
     w, h, rows = read_hdr(os.path.join(out, "frame_0000.hdr"))
     left = sum(max(px) > 0 for row in rows for px in row[:w // 2])
     right = sum(max(px) > 0 for row in rows for px in row[w // 2:])
-    check(left > 20 and abs(left - right) <= 4, "both placements are drawn: %d and %d lit pixels"
-          % (left, right))
+    assert left > 20 and abs(left - right) <= 4, ("both placements are drawn: %d and %d lit pixels"
+            % (left, right))
 
 
 def test_photon_files(tmp):
@@ -283,19 +307,19 @@ def test_photon_files(tmp):
         return subprocess.run([R] + list(args), capture_output=True, text=True)
     a = run(*(fast + ["--save-photons", ph, "-o", os.path.join(tmp, "pa"), scene]))
     b = run(*(fast + ["--load-photons", ph, "-o", os.path.join(tmp, "pb"), scene]))
-    check(a.returncode == 0 and b.returncode == 0, "save and load: %s %s" % (a.stderr, b.stderr))
-    check(frame_pixels(os.path.join(tmp, "pa", "frame_0000.hdr")) ==
-          frame_pixels(os.path.join(tmp, "pb", "frame_0000.hdr")),
-          "a frame from loaded maps is bit-identical")
+    assert a.returncode == 0 and b.returncode == 0, "save and load: %s %s" % (a.stderr, b.stderr)
+    assert (frame_pixels(os.path.join(tmp, "pa", "frame_0000.hdr")) ==
+            frame_pixels(os.path.join(tmp, "pb", "frame_0000.hdr"))), (
+            "a frame from loaded maps is bit-identical")
     c = run(*(fast + ["--save-photons", os.path.join(tmp, "ph2"), "--photons-only", "-o",
                       os.path.join(tmp, "pc"), scene]))
-    check(c.returncode == 0 and not os.listdir(os.path.join(tmp, "pc")) and
-          os.path.exists(os.path.join(tmp, "ph2", "photons_0000.phm")),
-          "--photons-only writes maps and no frame")
+    assert (c.returncode == 0 and not os.listdir(os.path.join(tmp, "pc")) and
+            os.path.exists(os.path.join(tmp, "ph2", "photons_0000.phm"))), (
+            "--photons-only writes maps and no frame")
     d = run("--set", "render_mode=RM_MONTE_CARLO", "--load-photons", ph, "-o",
             os.path.join(tmp, "pd"), scene)
-    check(d.returncode == 1 and "traced for render_mode RM_MONTE_CARLO_FAST" in d.stderr,
-          "maps of another mode are refused: %r" % d.stderr)
+    assert d.returncode == 1 and "traced for render_mode RM_MONTE_CARLO_FAST" in d.stderr, (
+            "maps of another mode are refused: %r" % d.stderr)
     data = open(os.path.join(ph, "photons_0000.phm"), "rb").read()
     for cut in (0, 10, 30, 1000, len(data) - 1):
         bad = os.path.join(tmp, "bad%d" % cut)
@@ -305,8 +329,8 @@ def test_photon_files(tmp):
         e = run(*(fast + ["--load-photons", bad, "-o", os.path.join(tmp, "pe%d" % cut), scene]))
         # the opening line, then one error
         lines = [l for l in e.stderr.strip().splitlines() if not l.startswith("render: ")]
-        check(e.returncode == 1 and len(lines) == 1 and "photons_0000.phm: byte" in lines[0],
-              "a truncated map file (%d bytes) is one error: %r" % (cut, e.stderr))
+        assert e.returncode == 1 and len(lines) == 1 and "photons_0000.phm: byte" in lines[0], (
+                "a truncated map file (%d bytes) is one error: %r" % (cut, e.stderr))
 
 
 def chunk(cid, *parts):
@@ -353,7 +377,7 @@ def test_temporal_filtering(tmp):
 
     def frames(extra, out):
         p = subprocess.run([R] + base + extra + ["-o", out, path], capture_output=True, text=True)
-        check(p.returncode == 0, "room renders: %s" % p.stderr[-300:])
+        assert p.returncode == 0, "room renders: %s" % p.stderr[-300:]
         made.append(sum(int(m) for m in re.findall(r"(\d+) frames' maps made", p.stderr)))
         return [read_hdr(os.path.join(out, "frame_%04d.hdr" % f))[2] for f in range(9)]
 
@@ -375,11 +399,11 @@ def test_temporal_filtering(tmp):
                    "temporal_filter_size=5", "--set", "temporal_filter_alpha=10",
                    "--save-photons", ph], os.path.join(tmp, "room1"))
     a, b = flicker(plain), flicker(filt)
-    check(b < 0.6 * a, "the filter cuts the flicker: %g -> %g" % (a, b))
-    check(abs(mean(filt) - mean(plain)) < 0.02 * mean(plain), "and keeps the mean: %g vs %g" %
-          (mean(plain), mean(filt)))
-    check(sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9],
-          "each frame's maps made once: %s, %s" % (made, sorted(os.listdir(ph))))
+    assert b < 0.6 * a, "the filter cuts the flicker: %g -> %g" % (a, b)
+    assert abs(mean(filt) - mean(plain)) < 0.02 * mean(plain), ("and keeps the mean: %g vs %g" %
+            (mean(plain), mean(filt)))
+    assert sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9], (
+            "each frame's maps made once: %s, %s" % (made, sorted(os.listdir(ph))))
     # with the thesis' alpha 0.33 the window stops at noise; letting two
     # standard errors pass (temporal_filter_noise 2) keeps more of the gain
     thesis = frames(["--set", "temporal_filter_type=TEMPORAL_FILTER_SIMPLE", "--set",
@@ -388,8 +412,8 @@ def test_temporal_filtering(tmp):
                     "temporal_filter_size=5", "--set", "temporal_filter_noise=2",
                     "--load-photons", ph], os.path.join(tmp, "room3"))
     c, d = flicker(thesis), flicker(noise)
-    check(d < 0.8 * c and d < 0.6 * a,
-          "noise-aware window: flicker %g (per-frame %g, thesis' test %g)" % (d, a, c))
+    assert d < 0.8 * c and d < 0.6 * a, (
+            "noise-aware window: flicker %g (per-frame %g, thesis' test %g)" % (d, a, c))
     # leave-out: one set of maps serves every frame
     base.remove("--no-leave-out")
     ph2 = os.path.join(tmp, "room_ph2")
@@ -397,22 +421,22 @@ def test_temporal_filtering(tmp):
                                      path], capture_output=True, text=True)
     left = [l for l in p.stderr.splitlines() if "left out: tracing this frame's photon maps" in l]
     same = [read_hdr(os.path.join(tmp, "room4", "frame_%04d.hdr" % f))[2] for f in range(9)]
-    check(p.returncode == 0 and len(left) == 8 and "1 frames' maps made" in p.stderr and
-          sorted(os.listdir(ph2)) == ["photons_%04d.phm" % f for f in range(9)],
-          "nothing moves: frame 0's maps serve all 9 frames (%d frames say so), every frame's "
-          "file written" % len(left))
+    assert (p.returncode == 0 and len(left) == 8 and "1 frames' maps made" in p.stderr and
+            sorted(os.listdir(ph2)) == ["photons_%04d.phm" % f for f in range(9)]), (
+            "nothing moves: frame 0's maps serve all 9 frames (%d frames say so), every frame's "
+            "file written" % len(left))
     # one map's mean against five maps' mean: within three of one map's
     # standard deviations, measured on the nine per-frame maps
     per = [sum(plain[f][y][x][0] for y in range(16) for x in range(16)) / 256 for f in range(9)]
     sd = math.sqrt(sum((v - sum(per) / 9) ** 2 for v in per) / 8)
-    check(flicker(same) == 0 and abs(mean(same) - mean(plain)) < 3 * sd * math.sqrt(1.2),
-          "so no flicker at all, and the same mean: %g vs %g (one map's sd %g)" %
-          (mean(same), mean(plain), sd))
+    assert flicker(same) == 0 and abs(mean(same) - mean(plain)) < 3 * sd * math.sqrt(1.2), (
+            "so no flicker at all, and the same mean: %g vs %g (one map's sd %g)" %
+            (mean(same), mean(plain), sd))
     p = subprocess.run([R] + base + ["-f", "5:5", "-o", os.path.join(tmp, "room5"), path],
                        capture_output=True, text=True)
-    check(p.returncode == 0 and frame_pixels(os.path.join(tmp, "room5", "frame_0005.hdr")) ==
-          frame_pixels(os.path.join(tmp, "room4", "frame_0005.hdr")),
-          "frame 5 rendered alone is the same bits as in the whole run")
+    assert (p.returncode == 0 and frame_pixels(os.path.join(tmp, "room5", "frame_0005.hdr")) ==
+            frame_pixels(os.path.join(tmp, "room4", "frame_0005.hdr"))), (
+            "frame 5 rendered alone is the same bits as in the whole run")
 
 
 def test_convergence_tool(tmp):
@@ -423,7 +447,7 @@ def test_convergence_tool(tmp):
     p = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "convergence"), scene,
                         "--res", "12", "--ref-spp", "16", "--quick", "--out", out],
                        capture_output=True, text=True)
-    check(p.returncode == 0, "tools/convergence runs: %s" % p.stderr[-300:])
+    assert p.returncode == 0, "tools/convergence runs: %s" % p.stderr[-300:]
     if p.returncode:
         return
     import csv
@@ -431,11 +455,11 @@ def test_convergence_tool(tmp):
     modes = {r["mode"] for r in rows}
     want = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO", "RM_PATH_TRACING"} | {
         "RM_MONTE_CARLO_FAST " + k for k in ("simple", "cone", "gauss", "epanechnikov")}
-    check(modes == want, "every mode measured: %s" % sorted(modes))
-    check(all(float(r["seconds"]) >= float(r["photon_seconds"]) >= 0 and float(r["relmse"]) > 0
-              for r in rows), "times and errors are sane")
+    assert modes == want, "every mode measured: %s" % sorted(modes)
+    assert (all(float(r["seconds"]) >= float(r["photon_seconds"]) >= 0 and float(r["relmse"]) > 0
+                for r in rows)), ("times and errors are sane")
     md = open(os.path.join(out, "convergence_cornell_area.md")).read()
-    check(all("| %s |" % m in md for m in want), "the table has a row per mode")
+    assert all("| %s |" % m in md for m in want), "the table has a row per mode"
     # its relMSE against the renderer's: one image, one reference
     sys.path.insert(0, os.path.join(ROOT, "tools"))
     import importlib.machinery
@@ -453,9 +477,9 @@ def test_convergence_tool(tmp):
     mine = conv.errors(conv.read_hdr(os.path.join(tmp, "cimg", "frame_0000.hdr"))[2],
                        conv.read_hdr(refp)[2], (0, 0, 1, 1))
     # the renderer measures before RGBE rounding (up to 2^-8 per channel)
-    check(abs(mine[1] - float(stats["relmse"])) <= 1e-2 * float(stats["relmse"]) and
-          abs(mine[0] - float(stats["rmse"])) <= 1e-2 * float(stats["rmse"]),
-          "tools/convergence's errors equal the renderer's: %s vs %s" % (mine, stats))
+    assert (abs(mine[1] - float(stats["relmse"])) <= 1e-2 * float(stats["relmse"]) and
+            abs(mine[0] - float(stats["rmse"])) <= 1e-2 * float(stats["rmse"])), (
+            "tools/convergence's errors equal the renderer's: %s vs %s" % (mine, stats))
 
 
 def test_leave_out(tmp):
@@ -474,36 +498,36 @@ def test_leave_out(tmp):
                                 "res_y=24", "--set", "render_mode=" + mode] +
                                (["--set", "path_samples=4"] if mode == "RM_PATH_TRACING" else [])
                                + extra + [scene], capture_output=True, text=True)
-            check(p.returncode == 0, "%s %s %s renders: %s" % (name, mode, extra, p.stderr[-200:]))
+            assert p.returncode == 0, "%s %s %s renders: %s" % (name, mode, extra, p.stderr[-200:])
             outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")))
             logs.append(p.stderr)
         if mode != "RM_MONTE_CARLO_FAST":
             fl = [[l for l in g.splitlines() if l.startswith("frame 0:")][0] for g in logs]
-            check(outs[0] == outs[1] and "photon maps" not in fl[0] and "photon maps" in fl[1] and
-                  "left out: global photon map" in logs[0],
-                  "%s %s: the same bits without the maps it never reads" % (name, mode))
+            assert (outs[0] == outs[1] and "photon maps" not in fl[0] and "photon maps" in fl[1] and
+                    "left out: global photon map" in logs[0]), (
+                    "%s %s: the same bits without the maps it never reads" % (name, mode))
         else:
             m = re.search(r"(\d+) caustic photons; \d+ and (\d+) emitted", logs[1])
-            check(outs[0] == outs[1] and m and m.group(1) == "0" and int(m.group(2)) > 0,
-                  "tf_move has nothing specular: caustic photons traced only with "
-                  "--no-leave-out (%s), none stored, the same bits" % (m.groups() if m else None,))
+            assert outs[0] == outs[1] and m and m.group(1) == "0" and int(m.group(2)) > 0, (
+                    "tf_move has nothing specular: caustic photons traced only with "
+                    "--no-leave-out (%s), none stored, the same bits" % (m.groups() if m else None,))
     p = subprocess.run([R, "--info", "--set", "render_mode=RM_MONTE_CARLO_FAST",
                         os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")],
                        capture_output=True, text=True)
     left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}
-    check("caustic photon map" in left and "kd-tree rebuilds" in left and
-          "photon-map tracing" not in left and "point-light shadow rays" in left,
-          "--info on tf_move lists what it leaves out: %s" % sorted(left))
+    assert ("caustic photon map" in left and "kd-tree rebuilds" in left and
+            "photon-map tracing" not in left and "point-light shadow rays" in left), (
+            "--info on tf_move lists what it leaves out: %s" % sorted(left))
     # a camera-only animation lit by the default light at the camera: the
     # light moves with it; the point light is there
     a3 = realfiles.path("3DS/CameraRollAnim.3ds")
     p = subprocess.run([R, "--info", "--set", "render_mode=RM_MONTE_CARLO_FAST", a3],
                        capture_output=True, text=True)
     left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}
-    check("point-light shadow rays" not in left, "the default light's shadow rays are kept: %s"
-          % sorted(left))
+    assert "point-light shadow rays" not in left, ("the default light's shadow rays are kept: %s"
+            % sorted(left))
     p = subprocess.run([R, "--info", "--no-leave-out", a3], capture_output=True, text=True)
-    check(json.loads(p.stdout)["left_out"] == [], "--no-leave-out leaves nothing out")
+    assert json.loads(p.stdout)["left_out"] == [], "--no-leave-out leaves nothing out"
     # a textured material that no face uses is not decoded: its file is
     # corrupt, so decoding it would warn
     sys.path.insert(0, os.path.join(ROOT, "tools"))
@@ -527,19 +551,12 @@ def test_leave_out(tmp):
         outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")) if not p.returncode
                     else None)
         logs.append(p.stderr)
-    check(outs[0] is not None and outs[0] == outs[1] and "Poster" not in logs[0] and
-          "Poster" in logs[1] and "left out: texture decoding" in logs[0],
-          "an unused texture is decoded only with --no-leave-out, the same bits: %s" %
-          [l for g in logs for l in g.splitlines() if "Poster" in l or "texture" in l])
-
-
-def main():
-    return run_all("r_render_", [
-        test_projection, test_every_real_file_renders, test_degenerate_keys,
-        test_demo_scenes_render, test_progressive, test_instances, test_photon_files,
-        test_temporal_filtering, test_convergence_tool,
-        test_leave_out])
+    assert (outs[0] is not None and outs[0] == outs[1] and "Poster" not in logs[0] and
+            "Poster" in logs[1] and "left out: texture decoding" in logs[0]), (
+            "an unused texture is decoded only with --no-leave-out, the same bits: %s" %
+            [l for g in logs for l in g.splitlines() if "Poster" in l or "texture" in l])
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Numerical stability on stiff and extreme cases (issue 7, doc/stability.md).
 
-    python3 tests/cli/test_stability.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_stability.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 Scenes are generated with tools/mk3ds.py; frames are read back with
 pfstools.  Every render must succeed with no non-finite pixel reported,
@@ -9,15 +9,17 @@ and each case checks what its answer must be: a scaled or far-moved scene
 renders the image of the unscaled one; a light shut in a closed box leaves
 the room outside exactly black in every mode; glass of index 1 changes
 nothing; extreme photon-map settings stay finite.
-Ends with "N passed, N failed".
 """
 import math
 import os
 import subprocess
 import sys
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
+R_FLOAT = None  # the float build (KD_FLOAT), bound by conftest.py: --r-float PATH or $R_FLOAT
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mk3ds  # noqa: E402
@@ -26,7 +28,6 @@ from test_render import read_hdr  # noqa: E402
 
 MODES = ["RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO", "RM_PATH_TRACING"]
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from harness import check, run_all  # noqa: E402
 
 
 def room(name, s=1.0, off=(0, 0, 0), extra=(), area=True, omni=None, mats=()):
@@ -69,13 +70,13 @@ def render(path, out, extra, res=24):
                        extra + [path], capture_output=True, text=True)
     bad = [l for l in p.stderr.splitlines() if "non-finite" in l or l.startswith("error") or
            "runtime error" in l or "Sanitizer" in l]
-    check(p.returncode == 0 and not bad, "%s %s renders cleanly: %s" % (
-        os.path.basename(path), " ".join(extra), p.stderr[-300:]))
+    assert p.returncode == 0 and not bad, ("%s %s renders cleanly: %s" % (
+          os.path.basename(path), " ".join(extra), p.stderr[-300:]))
     if p.returncode:
         return None, p.stderr
     img = read_hdr(os.path.join(out, "frame_0000.hdr"))[2]
-    check(all(math.isfinite(c) for row in img for px in row for c in px),
-          "%s: every pixel finite" % os.path.basename(path))
+    assert all(math.isfinite(c) for row in img for px in row for c in px), (
+            "%s: every pixel finite" % os.path.basename(path))
     return img, p.stderr
 
 
@@ -127,9 +128,9 @@ def test_scale_and_distance(tmp):
             mean, far = compare(img, base[mode])
             # 'far': float32 vertices 1e5 away are rounded to 1/128 unit, so
             # edges move by a fraction of a pixel
-            check(mean < (0.02 if mode == "RM_DIRECT_LIGHT" else 0.05) and far < 0.03,
-                  "%s %s matches the unit-sized image: mean difference %.4f, %.1f%% of pixels "
-                  "apart" % (tag, mode, mean, 100 * far))
+            assert mean < (0.02 if mode == "RM_DIRECT_LIGHT" else 0.05) and far < 0.03, (
+                    "%s %s matches the unit-sized image: mean difference %.4f, %.1f%% of pixels "
+                    "apart" % (tag, mode, mean, 100 * far))
 
 
 def test_light_inside_closed_box(tmp):
@@ -155,8 +156,8 @@ def test_light_inside_closed_box(tmp):
             if img is None:
                 continue
             top = max(c for row in img for px in row for c in px)
-            check(top == 0, "%s, max_search_dist %s, precompute_irradiance %s: the light stays "
-                            "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
+            assert top == 0, ("%s, max_search_dist %s, precompute_irradiance %s: the light stays "
+                              "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
 
 
 def test_index_one_glass_is_invisible(tmp):
@@ -186,10 +187,10 @@ def test_index_one_glass_is_invisible(tmp):
         mean, _ = compare(imgs["ri1"], ref)
         noise, _ = compare(ref2, ref)
         la, lb = (sum(lum(px) for row in im for px in row) for im in (imgs["ri1"], ref))
-        check(mean < 1.2 * noise and abs(la - lb) < 0.02 * lb,
-              "glass of index 1 is invisible to the path tracer: pixels differ by %.4f (two "
-              "seeds of the empty room: %.4f), image means by %.2f%%" % (
-                  mean, noise, 100 * abs(la - lb) / lb))
+        assert mean < 1.2 * noise and abs(la - lb) < 0.02 * lb, (
+                "glass of index 1 is invisible to the path tracer: pixels differ by %.4f (two "
+                "seeds of the empty room: %.4f), image means by %.2f%%" % (
+                    mean, noise, 100 * abs(la - lb) / lb))
 
 
 def test_phong_extremes(tmp):
@@ -208,8 +209,8 @@ def test_phong_extremes(tmp):
         if img is None:
             continue
         top = max(lum(px) for row in img for px in row)
-        check(top <= 1.05 * light, "%s: brightest pixel %.3g within the light's radiance %.3g"
-              % (mode, top, light))
+        assert top <= 1.05 * light, ("%s: brightest pixel %.3g within the light's radiance %.3g"
+                % (mode, top, light))
 
 
 def test_degenerate_geometry(tmp):
@@ -250,8 +251,8 @@ def test_photon_map_extremes(tmp):
             # same seed, same shadow rays: the maps only add light
             dark = sum(1 for ra, rb in zip(img, direct) for pa, pb in zip(ra, rb)
                        if lum(pa) < 0.98 * lum(pb) - 1e-6)
-            check(mode == "RM_MONTE_CARLO" or dark == 0,
-                  "%s %s: no pixel darker than direct light (%d are)" % (mode, " ".join(c), dark))
+            assert mode == "RM_MONTE_CARLO" or dark == 0, (
+                    "%s %s: no pixel darker than direct light (%d are)" % (mode, " ".join(c), dark))
 
 
 def test_mirroring_and_stretching_keys(tmp):
@@ -278,30 +279,30 @@ def test_mirroring_and_stretching_keys(tmp):
             p = subprocess.run([R, "-o", out, "--set", "res_x=24", "--set", "res_y=24", "--set",
                                 "render_mode=" + mode, "--set", "path_samples=16", path],
                                capture_output=True, text=True)
-            check(p.returncode == 0 and "non-finite" not in p.stderr,
-                  "%s %s: renders: %s" % (what, mode, p.stderr[-200:]))
+            assert p.returncode == 0 and "non-finite" not in p.stderr, (
+                    "%s %s: renders: %s" % (what, mode, p.stderr[-200:]))
             if p.returncode:
                 continue
             a, b, c = (read_hdr(os.path.join(out, "frame_%04d.hdr" % i))[2] for i in range(3))
-            check(all(math.isfinite(x) for row in c for px in row for x in px),
-                  "%s %s: the stretched frame is finite" % (what, mode))
+            assert all(math.isfinite(x) for row in c for px in row for x in px), (
+                    "%s %s: the stretched frame is finite" % (what, mode))
             if what == "box":
                 mean, far = compare(b, a)
                 # the same shape, the same random numbers, but the quads' diagonals
                 # mirrored (hits on the silhouette may fall differently); PT's
                 # paths take other random numbers after the first bounce
                 tol = 0.05 if mode != "RM_PATH_TRACING" else 0.3
-                check(mean < tol, "%s: the mirrored box renders as the box: mean difference "
-                      "%.4f" % (mode, mean))
+                assert mean < tol, ("%s: the mirrored box renders as the box: mean difference "
+                        "%.4f" % (mode, mean))
             else:
                 # the floor: the bottom rows of the image
                 floor0 = sum(lum(px) for row in a[-5:] for px in row)
                 floor1 = sum(lum(px) for row in b[-5:] for px in row)
                 top1 = sum(lum(px) for row in b[:5] for px in row)
-                check(floor0 > 0 and (floor1 < 0.01 * floor0 if mode == "RM_DIRECT_LIGHT"
-                                      else top1 > floor1),
-                      "%s: the mirrored light faces the ceiling: floor %g -> %g, top rows %g"
-                      % (mode, floor0, floor1, top1))
+                assert (floor0 > 0 and (floor1 < 0.01 * floor0 if mode == "RM_DIRECT_LIGHT"
+                                        else top1 > floor1)), (
+                        "%s: the mirrored light faces the ceiling: floor %g -> %g, top rows %g"
+                        % (mode, floor0, floor1, top1))
 
 def test_shared_photon_maps(tmp):
     """A camera-only stretch of a real animation in a photon mode with a
@@ -315,9 +316,9 @@ def test_shared_photon_maps(tmp):
                         "--set", "temporal_filter_type=TEMPORAL_FILTER_CONE",
                         "--set", "max_photon_count=2000", a3], capture_output=True, text=True)
     reused = p.stderr.count("left out: tracing this frame's photon maps")
-    check(p.returncode == 0 and "Sanitizer" not in p.stderr and len(os.listdir(out)) == 31 and
-          reused > 0, "shared maps over a window: status %d, %d frames reuse maps, %s" % (
-              p.returncode, reused, p.stderr[-300:]))
+    assert (p.returncode == 0 and "Sanitizer" not in p.stderr and len(os.listdir(out)) == 31 and
+            reused > 0), ("shared maps over a window: status %d, %d frames reuse maps, %s" % (
+                p.returncode, reused, p.stderr[-300:]))
 
 def rotate(v, axis, ang):
     """v turned by ang radians about the unit axis (Rodrigues)"""
@@ -335,10 +336,10 @@ def test_perpendicular_wall(tmp):
     slips through the shared diagonal sees the black background.  The wall
     is turned to arbitrary orientations so that its corners and the rays are
     not round numbers; run with the double build and the float build
-    (R_FLOAT, kd.h's KD_FLOAT)."""
+    (--r-float or R_FLOAT, kd.h's KD_FLOAT)."""
     binaries = [("double", R)]
-    if os.environ.get("R_FLOAT"):
-        binaries.append(("float", os.path.abspath(os.environ["R_FLOAT"])))
+    if R_FLOAT:
+        binaries.append(("float", R_FLOAT))
     for k in range(4):
         ax = (1 + k, 2 - k, 0.5 * k + 0.3)
         n_ = math.sqrt(sum(a * a for a in ax))
@@ -361,22 +362,15 @@ def test_perpendicular_wall(tmp):
             p = subprocess.run([binary, "-o", out, "--set", "res_x=256", "--set", "res_y=256",
                                 "--set", "render_mode=RM_DIRECT_LIGHT", path],
                                capture_output=True, text=True)
-            check(p.returncode == 0, "wall %d (%s) renders: %s" % (k, tag, p.stderr[-300:]))
+            assert p.returncode == 0, "wall %d (%s) renders: %s" % (k, tag, p.stderr[-300:])
             if p.returncode:
                 continue
             img = read_hdr(os.path.join(out, "frame_0000.hdr"))[2]
             dark = sum(1 for row in img for px in row if lum(px) <= 0)
-            check(dark == 0, "wall %d (%s): %d of %d pixels leak through the diagonal" % (
-                k, tag, dark, 256 * 256))
-
-
-def main():
-    return run_all("r_stab_", [
-        test_scale_and_distance, test_light_inside_closed_box,
-        test_index_one_glass_is_invisible, test_phong_extremes, test_degenerate_geometry,
-        test_photon_map_extremes, test_mirroring_and_stretching_keys,
-        test_shared_photon_maps, test_perpendicular_wall])
+            assert dark == 0, ("wall %d (%s): %d of %d pixels leak through the diagonal" % (
+                  k, tag, dark, 256 * 256))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """What a file that brings no camera or light gets, and the environment.
 
-    python3 tests/cli/test_stage.py ./r        (from the repository root)
+    python3 -m pytest tests/cli/test_stage.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 * The default camera frames every real test file without a camera: the
   object spans at least 70 % of the image in one direction and touches no
@@ -18,7 +18,6 @@
 * Photon emission aimed at the scene: an open scene far from its light
   fills its global map (and warns when it cannot), with the same mean
   image as unaimed emission.
-Ends with "N passed, N failed".
 """
 import json
 import os
@@ -27,12 +26,14 @@ import struct
 import subprocess
 import sys
 
+import pytest
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-R = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "r"))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
-from harness import check, frame_pixels, run_all  # noqa: E402
+from harness import frame_pixels  # noqa: E402
 import mk3ds  # noqa: E402
 import realfiles  # noqa: E402
 
@@ -106,23 +107,21 @@ def test_default_camera_frames(tmp):
                          "--set", "res_y=120", "--set", "environment_background=0",
                          "--set", "pixel_samples=1", "-f", "0:0", "-o", out, path)
         if rc:
-            check(False, "%s renders: %s" % (name, err))
-            continue
+            pytest.fail("%s renders: %s" % (name, err))
         w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
         box = coverage(w, h, px)
         if box is None:
-            check(False, "%s: the default camera sees the object" % name)
-            continue
+            pytest.fail("%s: the default camera sees the object" % name)
         x0, x1, y0, y1 = box
         fx, fy = (x1 - x0 + 1) / w, (y1 - y0 + 1) / h
         tested += 1
-        check(max(fx, fy) >= 0.70, "%s: the object spans %.0f %% x %.0f %% of the frame, "
-              "at least 70 %% in one direction" % (name, 100 * fx, 100 * fy))
-        check(x0 > 0 and y0 > 0 and x1 < w - 1 and y1 < h - 1,
-              "%s: the object is not cut by the border (%s)" % (name, box))
+        assert max(fx, fy) >= 0.70, ("%s: the object spans %.0f %% x %.0f %% of the frame, "
+                "at least 70 %% in one direction" % (name, 100 * fx, 100 * fy))
+        assert x0 > 0 and y0 > 0 and x1 < w - 1 and y1 < h - 1, (
+                "%s: the object is not cut by the border (%s)" % (name, box))
         if name.startswith("rod"):
-            check(x1 - x0 > 3 * (y1 - y0), "%s: a thin object lies across the image "
-                  "(%d x %d pixels)" % (name, x1 - x0 + 1, y1 - y0 + 1))
+            assert x1 - x0 > 3 * (y1 - y0), ("%s: a thin object lies across the image "
+                    "(%d x %d pixels)" % (name, x1 - x0 + 1, y1 - y0 + 1))
         # the thesis' view is kept behind profile thesis
         if name == "rod_y.3ds":
             rc, _, _ = run("--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=160",
@@ -130,9 +129,9 @@ def test_default_camera_frames(tmp):
                            "-o", out + "_thesis", path)
             w2, h2, px2 = read_hdr(os.path.join(out + "_thesis", "frame_0000.hdr"))
             b2 = coverage(w2, h2, px2)
-            check(rc == 0 and b2 and b2[1] - b2[0] < 0.3 * w2,
-                  "profile thesis: the rod is seen end-on along +y, as before (%s)" % (b2,))
-    check(tested >= 8, "the camera framing was checked on %d files without a camera" % tested)
+            assert rc == 0 and b2 and b2[1] - b2[0] < 0.3 * w2, (
+                    "profile thesis: the rod is seen end-on along +y, as before (%s)" % (b2,))
+    assert tested >= 8, "the camera framing was checked on %d files without a camera" % tested
 
 
 def test_camera_options(tmp):
@@ -147,33 +146,33 @@ def test_camera_options(tmp):
     rc2, _, _ = run(*(base + same + ["-o", os.path.join(tmp, "c1"), cornell]))
     a = frame_pixels(os.path.join(tmp, "c0", "frame_0000.hdr"))
     b = frame_pixels(os.path.join(tmp, "c1", "frame_0000.hdr"))
-    check(rc1 == 0 and rc2 == 0 and a == b,
-          "camera_* set to the file's own camera renders the same bits")
+    assert rc1 == 0 and rc2 == 0 and a == b, (
+            "camera_* set to the file's own camera renders the same bits")
     moved = ["--set", "camera_position=1,-20,8", "--set", "camera_target=5,5,3",
              "--set", "camera_lens=35", "--set", "camera_roll=10"]
     e = info(cornell, *moved)
     rc, out, _ = run("--info", "-f", "0:0", *(moved + [cornell]))
     c = json.loads(out)["frames_eval"][0]["camera"]
-    check(c["position"] == [1, -20, 8] and c["target"] == [5, 5, 3] and
-          abs(c["fov"] - 2400 / 35) < 1e-6 and c["roll"] == 10,
-          "--info reports the camera the options place: %s" % c)
+    assert (c["position"] == [1, -20, 8] and c["target"] == [5, 5, 3] and
+            abs(c["fov"] - 2400 / 35) < 1e-6 and c["roll"] == 10), (
+            "--info reports the camera the options place: %s" % c)
     c2 = json.loads(run("--info", "-f", "0:0", "--set", "camera_fov=30", "--set",
                         "camera_lens=35", cornell)[1])["frames_eval"][0]["camera"]
-    check(c2["fov"] == 30, "camera_fov wins over camera_lens")
+    assert c2["fov"] == 30, "camera_fov wins over camera_lens"
     # a file without a camera takes the options' camera too
     fels = real_files().get("fels.3ds")
     if fels:
         c3 = json.loads(run("--info", "-f", "0:0", "--set", "camera_position=0,-50,10",
                             fels)[1])["frames_eval"][0]["camera"]
-        check(c3["position"] == [0, -50, 10] and c3["name"] == "(default)",
-              "camera_position moves the default camera, which keeps its target: %s" % c3)
+        assert c3["position"] == [0, -50, 10] and c3["name"] == "(default)", (
+                "camera_position moves the default camera, which keeps its target: %s" % c3)
     rc, _, err = run("--camera", "Nope", "--info", real_files()["CameraRollAnim.3ds"])
-    check(rc == 1 and "'Camera01'" in err and "no camera named 'Nope'" in err and
-          len(err.strip().splitlines()) == 1,
-          "an unknown --camera lists the names the file has: %s" % err.strip())
+    assert (rc == 1 and "'Camera01'" in err and "no camera named 'Nope'" in err and
+            len(err.strip().splitlines()) == 1), (
+            "an unknown --camera lists the names the file has: %s" % err.strip())
     for bad in ("1,2", "x", "1,2,3,4"):
         rc, _, err = run("--set", "camera_position=" + bad, "--info", cornell)
-        check(rc == 2 and "camera_position" in err, "camera_position=%s is refused" % bad)
+        assert rc == 2 and "camera_position" in err, "camera_position=%s is refused" % bad
 
 
 def quad_scene(path, closed=False, open_box=False):
@@ -214,17 +213,17 @@ def test_environment(tmp):
         w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
         centre = px[(h // 2) * w + w // 2]
         corner = px[0]
-        check(rc == 0 and all(abs(c - 0.5) < 0.01 for c in centre),
-              "%s: a Lambertian quad of 0.5 under a sky of 1 has radiance 0.5: %s" % (m, centre))
-        check(all(abs(c - 1) < 0.01 for c in corner),
-              "%s: the background shows the sky: %s" % (m, corner))
+        assert rc == 0 and all(abs(c - 0.5) < 0.01 for c in centre), (
+                "%s: a Lambertian quad of 0.5 under a sky of 1 has radiance 0.5: %s" % (m, centre))
+        assert all(abs(c - 1) < 0.01 for c in corner), (
+                "%s: the background shows the sky: %s" % (m, corner))
     out = os.path.join(tmp, "env_bg")
     run(*(base + ["--set", "render_mode=RM_DIRECT_LIGHT", "--set",
                   "environment_background=0.25,0,0", "-o", out, q]))
     w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
-    check(all(abs(a - b) < 0.003 for a, b in zip(px[0], (0.25, 0, 0))) and
-          abs(px[(h // 2) * w + w // 2][0] - 0.5) < 0.01,
-          "environment_background is what camera rays see, the sky still lights: %s" % (px[0],))
+    assert (all(abs(a - b) < 0.003 for a, b in zip(px[0], (0.25, 0, 0))) and
+            abs(px[(h // 2) * w + w // 2][0] - 0.5) < 0.01), (
+            "environment_background is what camera rays see, the sky still lights: %s" % (px[0],))
     # shut in: no sky light reaches the quad in any mode
     c = os.path.join(tmp, "shut.3ds")
     quad_scene(c, closed=True)
@@ -232,8 +231,8 @@ def test_environment(tmp):
         out = os.path.join(tmp, "shut_" + m)
         rc, _, err = run(*(base + ["--set", "render_mode=" + m, "-o", out, c]))
         w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
-        check(rc == 0 and max(max(p) for p in px) == 0,
-              "%s: inside a closed box the sky gives no light (%s)" % (m, err.strip()[-200:]))
+        assert rc == 0 and max(max(p) for p in px) == 0, (
+                "%s: inside a closed box the sky gives no light (%s)" % (m, err.strip()[-200:]))
 
 
 def mean(px):
@@ -255,8 +254,8 @@ def test_environment_open_box(tmp):
     run(*(base + ["--set", "render_mode=RM_DIRECT_LIGHT", "--set", "shadow_ray_samples=256",
                   "-o", direct, b]))
     dl = mean(read_hdr(os.path.join(direct, "frame_0000.hdr"))[2])
-    check(dl < 0.95 * ref, "the open box has indirect sky light: direct %.4f, path traced %.4f"
-          % (dl, ref))
+    assert dl < 0.95 * ref, ("the open box has indirect sky light: direct %.4f, path traced %.4f"
+            % (dl, ref))
     for m in ("RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO"):
         out = os.path.join(tmp, "bowl_" + m)
         # enough photons that the kernel's bias at the box's edges stays small
@@ -264,23 +263,23 @@ def test_environment_open_box(tmp):
                                    "shadow_ray_samples=64", "--set", "max_photon_count=100000",
                                    "--set", "estimate_photon_count=100", "-o", out, b]))
         v = mean(read_hdr(os.path.join(out, "frame_0000.hdr"))[2])
-        check(rc == 0 and abs(v - ref) < 0.05 * ref,
-              "%s: the open box's mean radiance %.4f is the path tracer's %.4f within 5 %%"
-              % (m, v, ref))
+        assert rc == 0 and abs(v - ref) < 0.05 * ref, (
+                "%s: the open box's mean radiance %.4f is the path tracer's %.4f within 5 %%"
+                % (m, v, ref))
 
 
 def test_studio_rig(tmp):
     files = real_files()
     d = info(files["RotatingCube.3DS"])
     kinds = [l["kind"] for l in d["default_lights"]]
-    check(kinds == ["key", "fill"] and d["environment"][0] > 0,
-          "a file without lights gets key, fill and sky: %s %s" % (kinds, d["environment"]))
+    assert kinds == ["key", "fill"] and d["environment"][0] > 0, (
+            "a file without lights gets key, fill and sky: %s %s" % (kinds, d["environment"]))
     t = info(files["RotatingCube.3DS"], "--set", "profile=thesis")
-    check([l["kind"] for l in t["default_lights"]] == ["camera"] and t["environment"] == [0, 0, 0],
-          "profile thesis: one light at the camera, no sky")
+    assert [l["kind"] for l in t["default_lights"]] == ["camera"] and t["environment"] == [0, 0, 0], (
+            "profile thesis: one light at the camera, no sky")
     t = info(os.path.join(ROOT, "scenes", "cornell", "cornell.3ds"))
-    check(t["default_lights"] == [] and t["environment"] == [0, 0, 0],
-          "a file with a light gets no rig")
+    assert t["default_lights"] == [] and t["environment"] == [0, 0, 0], (
+            "a file with a light gets no rig")
     # the rig is fixed in the world: a camera animation's photon maps serve
     # every frame (the thesis' light at the camera moves with it)
     tca = files["TargetCameraAnim.3ds"]
@@ -288,12 +287,12 @@ def test_studio_rig(tmp):
             "--set", "render_mode=RM_MONTE_CARLO_FAST", "-f", "0:3"]
     rc, _, err = run(*(base + ["-o", os.path.join(tmp, "tca"), tca]))
     rc, _, err = run(*(base + ["-v", "-o", os.path.join(tmp, "tca"), tca]))
-    check(rc == 0 and err.count("whose maps serve") == 3,
-          "the studio rig does not move with the camera: frames 1-3 reuse frame 0's maps")
+    assert rc == 0 and err.count("whose maps serve") == 3, (
+            "the studio rig does not move with the camera: frames 1-3 reuse frame 0's maps")
     rc, _, err = run(*(base + ["-v", "--set", "default_light_rig=camera", "-o",
                                os.path.join(tmp, "tca2"), tca]))
-    check(rc == 0 and err.count("whose maps serve") == 0,
-          "the light at the camera moves with it: every frame traces its maps")
+    assert rc == 0 and err.count("whose maps serve") == 0, (
+            "the light at the camera moves with it: every frame traces its maps")
     # shadows: a box on a floor, lit by the rig: the floor behind the box,
     # away from the key (above left of the camera), is darker than in front
     s = mk3ds.Scene("shadow")
@@ -306,7 +305,7 @@ def test_studio_rig(tmp):
     s.write(p)
     d = info(p)
     key = [l for l in d["default_lights"] if l["kind"] == "key"][0]["position"]
-    check(key[0] < 0 and key[2] > 12, "the key is above the camera and to its left: %s" % key)
+    assert key[0] < 0 and key[2] > 12, "the key is above the camera and to its left: %s" % key
     out = os.path.join(tmp, "shadow")
     run("--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=64", "--set", "res_y=64",
         "-o", out, p)
@@ -334,8 +333,8 @@ def test_studio_rig(tmp):
         y = (1 - sum(q[i] * u[i] for i in range(3)) / (z * t * h / w)) * h / 2
         return px[int(y) * w + int(x)]
     lit, shade = at((-2.6, 0, 0)), at((2.6, 0, 0))
-    check(sum(shade) < 0.6 * sum(lit),
-          "the key casts a shadow to the right of the box: %s in it, %s beside it" % (shade, lit))
+    assert sum(shade) < 0.6 * sum(lit), (
+            "the key casts a shadow to the right of the box: %s in it, %s beside it" % (shade, lit))
 
 
 def test_photon_aim(tmp):
@@ -354,12 +353,12 @@ def test_photon_aim(tmp):
             "--set", "max_search_dist=100", "-f", "0:0"]
     rc, _, err = run(*(base + ["-o", os.path.join(tmp, "aim"), p]))
     m = re.search(r"\((\d+) global, \d+ caustic photons; (\d+) and", err)
-    check(rc == 0 and m and int(m.group(1)) >= 2000 and "holds" not in err,
-          "aimed emission fills the open scene's global map: %s" % (str(m.groups()) if m else err))
+    assert rc == 0 and m and int(m.group(1)) >= 2000 and "holds" not in err, (
+            "aimed emission fills the open scene's global map: %s" % (str(m.groups()) if m else err))
     rc2, _, err2 = run(*(base + ["--set", "photon_aim=0", "-o", os.path.join(tmp, "noaim"), p]))
     m2 = re.search(r"\((\d+) global, \d+ caustic photons; (\d+) and", err2)
-    check(rc2 == 0 and m2 and int(m2.group(1)) < int(m.group(1)) and "photon map holds" in err2,
-          "without aiming it ends short and says so: %s" % (str(m2.groups()) if m2 else err2))
+    assert rc2 == 0 and m2 and int(m2.group(1)) < int(m.group(1)) and "photon map holds" in err2, (
+            "without aiming it ends short and says so: %s" % (str(m2.groups()) if m2 else err2))
     a = mean(read_hdr(os.path.join(tmp, "aim", "frame_0000.hdr"))[2])
     b = mean(read_hdr(os.path.join(tmp, "noaim", "frame_0000.hdr"))[2])
     # the same expected image: only the photons' number and noise differ
@@ -367,10 +366,10 @@ def test_photon_aim(tmp):
     run("--set", "render_mode=RM_PATH_TRACING", "--set", "path_samples=256", "--set",
         "res_x=32", "--set", "res_y=32", "-o", ref_out, p)
     ref = mean(read_hdr(os.path.join(ref_out, "frame_0000.hdr"))[2])
-    check(abs(a - ref) < 0.05 * ref, "aimed photons give the path tracer's mean: %.5f vs %.5f"
-          % (a, ref))
-    check(abs(b - ref) < 0.1 * ref, "unaimed ones too, with fewer photons: %.5f vs %.5f"
-          % (b, ref))
+    assert abs(a - ref) < 0.05 * ref, ("aimed photons give the path tracer's mean: %.5f vs %.5f"
+            % (a, ref))
+    assert abs(b - ref) < 0.1 * ref, ("unaimed ones too, with fewer photons: %.5f vs %.5f"
+            % (b, ref))
 
 
 def open_model(path):
@@ -401,17 +400,12 @@ def test_open_model_fills_its_map(tmp):
         rc, _, err = run(*(base + extra + ["-o", os.path.join(tmp, "jeep_" + tag), p]))
         m = re.search(r"\((\d+) global, \d+ caustic photons; (\d+) and", err)
         got[tag] = (int(m.group(1)), int(m.group(2))) if rc == 0 and m else None
-    check(got["default"] and got["default"][0] >= 10000,
-          "the open model stores at least half of its 20000 global photons: %s" % (got,))
-    check(got["thesis"] and got["thesis"][0] < 5000,
-          "profile thesis (one light at the camera, unaimed) starves it: %s" % (got,))
-
-
-def main():
-    return run_all("r_stage_", [test_default_camera_frames, test_camera_options,
-                                test_environment, test_environment_open_box, test_studio_rig,
-                                test_photon_aim, test_open_model_fills_its_map])
+    assert got["default"] and got["default"][0] >= 10000, (
+            "the open model stores at least half of its 20000 global photons: %s" % (got,))
+    assert got["thesis"] and got["thesis"][0] < 5000, (
+            "profile thesis (one light at the camera, unaimed) starves it: %s" % (got,))
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import harness
+    sys.exit(harness.main(__file__))
