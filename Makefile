@@ -2,6 +2,7 @@
 #   make            release build of ./r
 #   make check      unit tests (Check) and CLI tests (pytest), normal and ASan+UBSan
 #                   builds, and the kd-tree's tests in the float build (build/float)
+#   make unit SUITE=kd [CASE=...]   one Check suite (or test case) of the release build
 #   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
 #                   one CLI test (or file) on one binary (--r, default ./r)
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
@@ -23,7 +24,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: all check test unit unit-tests cli-tests check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -59,6 +60,11 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 	CK_FORK=no ASAN_OPTIONS=detect_leaks=1 build/asan/unit
 	CK_RUN_SUITE=kd build/float/unit
 	R_PROFILE=thesis CK_RUN_SUITE=shade build/release/unit
+
+# one suite (CK_RUN_SUITE) or one test case (CK_RUN_CASE) of the release
+# build's unit tests: make unit SUITE=kd, make unit SUITE=tf CASE=tf
+unit: build/release/unit
+	$(if $(SUITE),CK_RUN_SUITE=$(SUITE)) $(if $(CASE),CK_RUN_CASE=$(CASE)) build/release/unit
 
 # The command-line tests run on pytest (tests/cli/conftest.py: --r is the
 # binary under test; one test alone: python3 -m pytest tests/cli/test_stage.py

@@ -1,13 +1,14 @@
 /* Unit tests (Check).  Run from the repository root: the real scenes are
  * the project's scenes/assimp/3DS, plus those of a shared folder that the
  * project lacks (R_SHARED, default ../shared when it is there; util.c). */
+#include <stdio.h>
 #include <stdlib.h>
 
 #include "util.h"
 
 int main(void)
 {
-    int failed;
+    int failed, run;
     SRunner *sr = srunner_create(suite_mx());
     srunner_add_suite(sr, suite_tds());
     srunner_add_suite(sr, suite_tracks());
@@ -23,6 +24,10 @@ int main(void)
     srunner_add_suite(sr, suite_fio());
     srunner_run_all(sr, CK_NORMAL);
     failed = srunner_ntests_failed(sr);
+    run = srunner_ntests_run(sr);
     srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    /* a misspelt CK_RUN_SUITE or CK_RUN_CASE (make unit SUITE=...) runs nothing */
+    if (run == 0)
+        fprintf(stderr, "no test ran: CK_RUN_SUITE/CK_RUN_CASE name no suite or case\n");
+    return failed || run == 0 ? EXIT_FAILURE : EXIT_SUCCESS;
 }
