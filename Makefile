@@ -1,10 +1,12 @@
 # Plain Makefile: one object folder per build flavour, -MMD dependencies.
 #   make            release build of ./r
 #   make check      unit tests (Check) and CLI tests (pytest), normal and ASan+UBSan
-#                   builds, and the kd-tree's tests in the float build (build/float)
+#                   builds, the kd-tree's tests in the float build (build/float), the
+#                   thread-count and one render test under TSan (build/tsan)
 #   make unit SUITE=kd [CASE=...]   one Check suite (or test case) of the release build
 #   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
 #                   one CLI test (or file) on one binary (--r, default ./r)
+#   make tsan-tests  the thread-count test and one render test under TSan
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
 #   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
@@ -13,6 +15,10 @@ WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-protot
 CFLAGS_release := -O2 -g
 CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
 LDFLAGS_asan   := -fsanitize=address,undefined
+# ThreadSanitizer: the frame's worker threads (make check runs the thread-count
+# test and one render test under it)
+CFLAGS_tsan    := -O1 -g -fsanitize=thread -fno-omit-frame-pointer
+LDFLAGS_tsan   := -fsanitize=thread
 # the thesis' single precision in the kd-tree and triangle test (kd.h)
 CFLAGS_float   := -O2 -g -DKD_FLOAT
 # OpenEXR's headers use C11 anonymous unions: included as system headers
@@ -24,7 +30,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit unit-tests cli-tests check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: all check test unit unit-tests cli-tests tsan-tests check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -43,9 +49,10 @@ endef
 $(eval $(call flavour,release))
 $(eval $(call flavour,asan))
 $(eval $(call flavour,float))
+$(eval $(call flavour,tsan))
 
 # lib3ds' headers declare functions without prototypes
-build/release/tests/%.o build/asan/tests/%.o build/float/tests/%.o: WARN += -Wno-strict-prototypes
+build/release/tests/%.o build/asan/tests/%.o build/float/tests/%.o build/tsan/tests/%.o: WARN += -Wno-strict-prototypes
 
 build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests/ref/lib3ds_fix.o
 	$(CC) -o $@ $^ $(L3DS_LIBS) $(LIBS)
@@ -53,7 +60,7 @@ build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests
 r: build/release/r
 	cp $< $@
 
-check test: unit-tests cli-tests
+check test: unit-tests cli-tests tsan-tests
 
 unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
@@ -86,6 +93,13 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	@# default.cfg in the working directory sets it for every run
 	mkdir -p build/thesis && echo "profile thesis" > build/thesis/default.cfg
 	cd build/thesis && $(PYTEST) $(CURDIR)/$(CLI)/test_stability.py --r $(CURDIR)/r
+
+# the frame's worker threads under ThreadSanitizer: the image is the same
+# bits for any --threads (every mode), and the environment's analytic values
+# in every mode; a reported race fails the run (TSAN_OPTIONS=halt_on_error=1)
+tsan-tests: build/tsan/r
+	$(PYTEST) $(CLI)/test_render.py::test_threads_same_bits \
+	    $(CLI)/test_stage.py::test_environment --r build/tsan/r
 
 # tools/farm-parallel and tools/farm-slurm under faults; make check skips
 # the Slurm part where Slurm is not installed, this fails there
