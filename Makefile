@@ -2,7 +2,8 @@
 #   make            release build of ./r
 #   make check      unit tests (Check) and CLI tests (pytest), normal and ASan+UBSan
 #                   builds, the kd-tree's tests in the float build (build/float), the
-#                   thread-count and one render test under TSan (build/tsan)
+#                   thread-count and one render test under TSan (build/tsan); built
+#                   with -Werror (make WERROR=0 check to let warnings pass)
 #   make unit SUITE=kd [CASE=...]   one Check suite (or test case) of the release build
 #   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
 #                   one CLI test (or file) on one binary (--r, default ./r)
@@ -12,6 +13,14 @@
 CC      ?= cc
 STD     := -std=c99 -D_POSIX_C_SOURCE=200809L
 WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+# make check (what CI runs, through .ci/run) turns warnings into errors; plain
+# make does not, so that a newer compiler's new warning does not stop a build
+ifneq ($(filter check test,$(MAKECMDGOALS)),)
+WERROR ?= 1
+endif
+ifeq ($(WERROR),1)
+WARN    += -Werror
+endif
 CFLAGS_release := -O2 -g
 CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
 LDFLAGS_asan   := -fsanitize=address,undefined
