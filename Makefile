@@ -8,6 +8,8 @@
 #   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
 #                   one CLI test (or file) on one binary (--r, default ./r)
 #   make tsan-tests  the thread-count test and one render test under TSan
+#   make format-check  which files of src/, include/, tests/unit/ differ from
+#                   .clang-format (not yet in make check); make format rewrites them
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
 #   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
@@ -39,7 +41,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit unit-tests cli-tests tsan-tests check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -109,6 +111,26 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 tsan-tests: build/tsan/r
 	$(PYTEST) $(CLI)/test_render.py::test_threads_same_bits \
 	    $(CLI)/test_stage.py::test_environment --r build/tsan/r
+
+# .clang-format over the C sources of src/, include/ and tests/unit/:
+# format-check lists the files that differ (and by how many lines) and fails
+# if any does; format rewrites them in place.  Not part of make check: the
+# tree is formatted once (make format), when the restructuring has landed.
+FORMAT_FILES = $(sort $(wildcard src/*.[ch] include/*.[ch] tests/unit/*.[ch]))
+CLANG_FORMAT ?= clang-format
+format-check:
+	@command -v $(CLANG_FORMAT) >/dev/null || \
+	    { echo "format-check: no clang-format (tools/install-deps format installs it)" >&2; exit 2; }
+	@n=0; l=0; for f in $(FORMAT_FILES); do \
+	    d=$$($(CLANG_FORMAT) --style=file "$$f" | diff "$$f" - | grep -c '^<'); \
+	    if [ "$$d" -gt 0 ]; then echo "$$f: $$d lines differ"; n=$$((n+1)); l=$$((l+d)); fi; \
+	done; \
+	echo "format-check: $$n of $(words $(FORMAT_FILES)) files, $$l lines differ from .clang-format" \
+	    "(make format rewrites them)"; \
+	[ $$n -eq 0 ]
+
+format:
+	$(CLANG_FORMAT) --style=file -i $(FORMAT_FILES)
 
 # tools/farm-parallel and tools/farm-slurm under faults; make check skips
 # the Slurm part where Slurm is not installed, this fails there
