@@ -19,6 +19,7 @@ WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-protot
 # make does not, so that a newer compiler's new warning does not stop a build
 ifneq ($(filter check test,$(MAKECMDGOALS)),)
 WERROR ?= 1
+export WERROR
 endif
 ifeq ($(WERROR),1)
 WARN    += -Werror
@@ -71,7 +72,13 @@ build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests
 r: build/release/r
 	cp $< $@
 
-check test: unit-tests cli-tests tsan-tests
+# the binaries first, built in parallel (one job per core: the build is half
+# of a clean make check's time), then the tests one after another
+CHECK_BINARIES := r build/asan/r build/float/r build/tsan/r build/release/unit build/asan/unit \
+                  build/float/unit build/release/l3ds_info
+check test:
+	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) $(CHECK_BINARIES)
+	$(MAKE) unit-tests cli-tests tsan-tests
 
 unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
