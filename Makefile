@@ -1,15 +1,36 @@
 # Plain Makefile: one object folder per build flavour, -MMD dependencies.
 #   make            release build of ./r
-#   make check      unit tests (Check) and CLI tests, normal and ASan+UBSan builds,
-#                   and the kd-tree's tests in the float build (build/float)
+#   make check      unit tests (Check) and CLI tests (pytest), normal and ASan+UBSan
+#                   builds, the kd-tree's tests in the float build (build/float), the
+#                   thread-count and one render test under TSan (build/tsan); built
+#                   with -Werror (make WERROR=0 check to let warnings pass)
+#   make unit SUITE=kd [CASE=...]   one Check suite (or test case) of the release build
+#   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
+#                   one CLI test (or file) on one binary (--r, default ./r)
+#   make tsan-tests  the thread-count test and one render test under TSan
+#   make format-check  which files of src/, include/, tests/unit/ differ from
+#                   .clang-format (not yet in make check); make format rewrites them
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
 #   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
 STD     := -std=c99 -D_POSIX_C_SOURCE=200809L
 WARN    := -Wall -Wextra -pedantic -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+# make check (what CI runs, through .ci/run) turns warnings into errors; plain
+# make does not, so that a newer compiler's new warning does not stop a build
+ifneq ($(filter check test,$(MAKECMDGOALS)),)
+WERROR ?= 1
+export WERROR
+endif
+ifeq ($(WERROR),1)
+WARN    += -Werror
+endif
 CFLAGS_release := -O2 -g
 CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
 LDFLAGS_asan   := -fsanitize=address,undefined
+# ThreadSanitizer: the frame's worker threads (make check runs the thread-count
+# test and one render test under it)
+CFLAGS_tsan    := -O1 -g -fsanitize=thread -fno-omit-frame-pointer
+LDFLAGS_tsan   := -fsanitize=thread
 # the thesis' single precision in the kd-tree and triangle test (kd.h)
 CFLAGS_float   := -O2 -g -DKD_FLOAT
 # OpenEXR's headers use C11 anonymous unions: included as system headers
@@ -22,7 +43,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit-tests cli-tests check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -41,9 +62,10 @@ endef
 $(eval $(call flavour,release))
 $(eval $(call flavour,asan))
 $(eval $(call flavour,float))
+$(eval $(call flavour,tsan))
 
 # lib3ds' headers declare functions without prototypes
-build/release/tests/%.o build/asan/tests/%.o build/float/tests/%.o: WARN += -Wno-strict-prototypes
+build/release/tests/%.o build/asan/tests/%.o build/float/tests/%.o build/tsan/tests/%.o: WARN += -Wno-strict-prototypes
 
 build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests/ref/lib3ds_fix.o
 	$(CC) -o $@ $^ $(L3DS_LIBS) $(LIBS)
@@ -51,7 +73,13 @@ build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests
 r: build/release/r
 	cp $< $@
 
-check test: unit-tests cli-tests
+# the binaries first, built in parallel (one job per core: the build is half
+# of a clean make check's time), then the tests one after another
+CHECK_BINARIES := r build/asan/r build/float/r build/tsan/r build/release/unit build/asan/unit \
+                  build/float/unit build/release/l3ds_info
+check test:
+	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) $(CHECK_BINARIES)
+	$(MAKE) unit-tests cli-tests tsan-tests
 
 unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
@@ -59,38 +87,63 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 	CK_RUN_SUITE=kd build/float/unit
 	R_PROFILE=thesis CK_RUN_SUITE=shade build/release/unit
 
+# one suite (CK_RUN_SUITE) or one test case (CK_RUN_CASE) of the release
+# build's unit tests: make unit SUITE=kd, make unit SUITE=tf CASE=tf
+unit: build/release/unit
+	$(if $(SUITE),CK_RUN_SUITE=$(SUITE)) $(if $(CASE),CK_RUN_CASE=$(CASE)) build/release/unit
+
+# The command-line tests run on pytest (tests/cli/conftest.py: --r is the
+# binary under test; one test alone: python3 -m pytest tests/cli/test_stage.py
+# -k environment).  Debian's python3-pytest is /usr/bin/python3's; a python3
+# earlier on PATH that has its own pytest may run them instead.
+PYTEST := $(shell python3 -c 'import pytest' 2>/dev/null && echo python3 || echo /usr/bin/python3) -m pytest
+CLI := tests/cli
+# every file on ./r (test_stability.py also on the float build)
+CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch \
+               test_farm test_preview test_faults test_colour
+# the files that the ASan+UBSan build runs (their slow cases left out there)
+CLI_ASAN := test_cli test_messages test_stage test_batch test_faults test_colour test_preview \
+            test_stability
+
 cli-tests: r build/asan/r build/float/r build/release/l3ds_info
-	python3 tests/cli/test_cli.py ./r
-	R_ASAN=1 python3 tests/cli/test_cli.py build/asan/r
-	python3 tests/cli/test_messages.py ./r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp R_ASAN=1 \
-	    python3 tests/cli/test_messages.py build/asan/r
-	python3 tests/cli/test_render.py ./r
-	python3 tests/cli/test_stage.py ./r
-	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stage.py build/asan/r
-	R_FLOAT=build/float/r python3 tests/cli/test_stability.py ./r
-	python3 tests/cli/test_batch.py ./r
-	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_batch.py build/asan/r
-	python3 tests/cli/test_farm.py ./r
-	python3 tests/cli/test_preview.py ./r
-	python3 tests/cli/test_faults.py ./r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 R_ASAN=1 \
-	    python3 tests/cli/test_faults.py build/asan/r
-	python3 tests/cli/test_colour.py ./r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
-	    python3 tests/cli/test_colour.py build/asan/r
-	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 \
-	    python3 tests/cli/test_preview.py build/asan/r
-	ASAN_OPTIONS=detect_leaks=1 python3 tests/cli/test_stability.py build/asan/r
+	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_RELEASE)) --r ./r --r-float build/float/r
+	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_ASAN)) --r build/asan/r
 	@# the stiff cases and analytic values in the thesis' profile too: a
 	@# default.cfg in the working directory sets it for every run
 	mkdir -p build/thesis && echo "profile thesis" > build/thesis/default.cfg
-	cd build/thesis && python3 $(CURDIR)/tests/cli/test_stability.py $(CURDIR)/r
+	cd build/thesis && $(PYTEST) $(CURDIR)/$(CLI)/test_stability.py --r $(CURDIR)/r
+
+# the frame's worker threads under ThreadSanitizer: the image is the same
+# bits for any --threads (every mode), and the environment's analytic values
+# in every mode; a reported race fails the run (TSAN_OPTIONS=halt_on_error=1)
+tsan-tests: build/tsan/r
+	$(PYTEST) $(CLI)/test_render.py::test_threads_same_bits \
+	    $(CLI)/test_stage.py::test_environment --r build/tsan/r
+
+# .clang-format over the C sources of src/, include/ and tests/unit/:
+# format-check lists the files that differ (and by how many lines) and fails
+# if any does; format rewrites them in place.  Not part of make check: the
+# tree is formatted once (make format), when the restructuring has landed.
+FORMAT_FILES = $(sort $(wildcard src/*.[ch] include/*.[ch] tests/unit/*.[ch]))
+CLANG_FORMAT ?= clang-format
+format-check:
+	@command -v $(CLANG_FORMAT) >/dev/null || \
+	    { echo "format-check: no clang-format (tools/install-deps format installs it)" >&2; exit 2; }
+	@n=0; l=0; for f in $(FORMAT_FILES); do \
+	    d=$$($(CLANG_FORMAT) --style=file "$$f" | diff "$$f" - | grep -c '^<'); \
+	    if [ "$$d" -gt 0 ]; then echo "$$f: $$d lines differ"; n=$$((n+1)); l=$$((l+d)); fi; \
+	done; \
+	echo "format-check: $$n of $(words $(FORMAT_FILES)) files, $$l lines differ from .clang-format" \
+	    "(make format rewrites them)"; \
+	[ $$n -eq 0 ]
+
+format:
+	$(CLANG_FORMAT) --style=file -i $(FORMAT_FILES)
 
 # tools/farm-parallel and tools/farm-slurm under faults; make check skips
 # the Slurm part where Slurm is not installed, this fails there
 check-slurm: r
-	R_SLURM=1 python3 tests/cli/test_farm.py ./r
+	R_SLURM=1 $(PYTEST) $(CLI)/test_farm.py --r ./r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)

@@ -27,6 +27,7 @@ enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
 enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* tm.h's TM_* (main.c checks) */
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build: kd.h's KD_SAH, KD_MIDSPLIT */
+enum { ACCEL_BVH, ACCEL_KDTREE, ACCEL_BVH_OBJECTS }; /* accel */
 enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
 enum { DEFAULT_CAMERA_THREE_QUARTER, DEFAULT_CAMERA_FRONT }; /* default_camera */
 enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA }; /* default_light_rig */
@@ -73,6 +74,7 @@ typedef struct {
     int precompute_irradiance;
     int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
     int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
+    int accel;            /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
     /* files without a camera or a light (doc/conventions.md), and a camera
      * placed from the options: vectors and camera_roll are NaN when unset
      * ("none"), camera_fov and camera_lens 0 */

@@ -1,12 +1,14 @@
 /* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
  *
  * Contract: scene_build() turns the file data (.3ds, .3de, options) into
- * objects with object-space triangles, one kd-tree each (built once: rigid
- * motion between frames changes only matrices), smooth normals, texture
- * coordinates, materials with textures decoded (only those some face uses),
- * and lights.  A scene is read-only afterwards.  scene_frame_set() evaluates
- * the keyframer at a frame into a separate scene_frame: world matrices M and
- * M^-1 per object, world bounds, camera and lights.  scene_intersect() and
+ * objects with object-space triangles, one tree each where the scene casts
+ * through two levels (a kd-tree, or a BVH8 for large scenes; built once:
+ * rigid motion between frames changes only matrices), smooth normals,
+ * texture coordinates, materials with textures decoded (only those some
+ * face uses), and lights.  A scene is read-only afterwards.  scene_frame_set()
+ * evaluates the keyframer at a frame into a separate scene_frame: world
+ * matrices M and M^-1 per object, world bounds, camera and lights, and for
+ * scene_scene.world the frame's world-space BVH8.  scene_intersect() and
  * scene_occluded() are pure functions of (scene, frame, ray), safe to call
  * from many threads.
  */
@@ -16,6 +18,7 @@
 #include <stdint.h>
 
 #include "bvh.h"
+#include "bvh8.h"
 #include "cfg.h"
 #include "err.h"
 #include "kd.h"
@@ -40,7 +43,12 @@ typedef struct {
 
 typedef struct {
     int mesh;             /* index into tds->meshes */
-    kd_tree *tree;        /* object space */
+    kd_tree *tree;        /* object space (accel kdtree), else NULL */
+    bvh8_tree *bvh;         /* object space (accel bvh, scenes too large for scene_scene.world) */
+    kd_box box;           /* object-space bounds of the faces' vertices */
+    mx_vec3 *ov;          /* the object-space vertices ... */
+    uint32_t nov;
+    uint32_t (*otri)[3];  /* ... and faces: what a world-space BVH is built from */
     mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
     const float (*uv)[2]; /* per vertex (the mesh's own), or NULL */
     const tds_face *faces;
@@ -95,6 +103,7 @@ typedef struct {
     double camera_position[3], camera_target[3]; /* NaN: as the file says */
     double camera_fov, camera_lens, camera_roll;  /* 0, 0, NaN: as the file says */
     int kdtree_build;     /* KDTREE_* = kd.h's builders */
+    int accel;            /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
     int res_x, res_y;     /* the image the default camera frames */
 } scene_settings;
 
@@ -124,7 +133,20 @@ typedef struct scene_scene {
     /* what rays that leave the scene bring, resolved once:
      * scene_background's and scene_environment's colours */
     double background[3], sky[3];
+    /* accel bvh on a scene of at most SCENE_WORLD_MAX triangles: every frame
+     * casts against one BVH8 over the world triangles of its visible
+     * placements (built by scene_frame_set, again only when something moved),
+     * so that a ray meets no object boxes and no transforms; larger scenes
+     * keep one BVH8 per object in object space under the top-level BVH */
+    int world;
+    uint32_t *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
+    uint32_t *place_of;    /* world id -> its placement */
+    uint32_t world_verts;  /* every placement's vertices, and faces: the room a frame needs */
 } scene_scene;
+
+#ifndef SCENE_WORLD_MAX
+#define SCENE_WORLD_MAX 262144
+#endif
 
 typedef struct {
     mx_mat4 m, minv;      /* object -> world and back */
@@ -175,9 +197,19 @@ typedef struct {
     double light_total;
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by scene_frame_set */
-    bv_tree top;
+    bvh_tree top;
     kd_box *boxes;        /* per placement, the BVH's input */
     uint32_t *live;       /* the visible placements */
+    /* scene_scene.world: the frame's world-space BVH8, its input, and the
+     * matrices and visibility it was built for */
+    bvh8_tree *world;
+    mx_vec3 *wv;
+    uint32_t (*wt)[3];
+    uint32_t *wid;
+    mx_vec3 *wng;         /* per world id: the face's world normal (scene_hit.ng) */
+    mx_mat4 *wm;
+    int *wvis;
+    int wvalid;
 } scene_frame;
 
 

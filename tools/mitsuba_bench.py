@@ -34,7 +34,7 @@ ladder, --runs times each (other seeds), on all cores (./r --threads N,
 drjit's thread count N), timed without scene loading (./r's frame line;
 Mitsuba's mi.render() until the image is evaluated, after a warm-up render
 at the same sample count so that kernel compilation is not timed), relMSE
-against the reference as ./r's rd_compare defines it (the mean over pixels
+against the reference as ./r's render_compare defines it (the mean over pixels
 and channels of (x - ref)^2 / (ref^2 + 0.01)), on linear values (./r writes
 OpenEXR half floats).  Writes doc/mitsuba.md (--out), doc/data/mitsuba_*.csv
 and doc/images/mitsuba_*.png (gnuplot, log-log relMSE against seconds).
@@ -177,7 +177,7 @@ def write_ply(path, v, faces, normals):
 def register_refractor():
     """doc/conventions.md's glass for Mitsuba: kt refracts by Snell's law
     with ri, no Fresnel reflection, a mirror at total internal reflection,
-    no 1/eta^2 (./r's sh_transmit and pt_radiance)"""
+    no 1/eta^2 (./r's surface_transmit and pt_radiance)"""
     import drjit as dr
     import mitsuba as mi
 
@@ -285,7 +285,7 @@ def read_image(path):
 
 
 def relmse(x, ref):
-    """./r's rd_compare: mean over pixels and channels of (x-ref)^2/(ref^2+0.01)"""
+    """./r's render_compare: mean over pixels and channels of (x-ref)^2/(ref^2+0.01)"""
     import numpy as np
     return float(np.mean((x - ref) ** 2 / (ref * ref + 0.01)))
 
@@ -498,7 +498,7 @@ def write_doc(results, a, cpu):
                 "`mi.render()` until the image is evaluated, after an untimed render at the "
                 "same sample count (kernel compilation, and `mi.load_dict`, are not timed; "
                 "tracing the Python-side integrator on each call is).  relMSE is `./r`'s "
-                "(`rd_compare`): the mean over pixels and channels of (x - ref)^2 / (ref^2 "
+                "(`render_compare`): the mean over pixels and channels of (x - ref)^2 / (ref^2 "
                 "+ 0.01), on linear values (`./r` writes OpenEXR half floats here).\n\n" %
                 (a.ref_spp, ", ".join(str(s) for s in a.ladder)))
         f.write("## Do they render the same image?\n\n"
