@@ -41,17 +41,25 @@ typedef struct {
     int used;             /* some face uses it */
 } scene_material;
 
+/* a mesh made render-ready at load: its own compact arrays, so that
+ * nothing after loading reads the reader's tds_mesh */
 typedef struct {
-    int mesh;             /* index into tds->meshes */
+    int mesh;             /* index into tds->meshes: its keyframer pose, and reports */
+    uint32_t nverts, nfaces;
+    const char *name;     /* the mesh's, for messages */
+    int hidden;           /* the mesh's hidden flag (instances of it stay hidden) */
+    int local_ok;         /* M_local is invertible (else the stored vertices are object space) */
+    mx_mat4 local_inv;    /* M_local^-1, where local_ok: stored -> object space */
     kd_tree *tree;        /* object space (accel kdtree), else NULL */
     bvh8_tree *bvh;         /* object space (accel bvh, scenes too large for scene_scene.world) */
     kd_box box;           /* object-space bounds of the faces' vertices */
     mx_vec3 *ov;          /* the object-space vertices ... */
     uint32_t nov;
-    uint32_t (*otri)[3];  /* ... and faces: what a world-space BVH is built from */
+    uint32_t (*otri)[3];  /* ... and faces (vertex indices, the stored winding): what the
+                           * trees are built from */
+    float (*sv)[3];       /* the stored (file-space) vertices, as the file has them */
     mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
-    const float (*uv)[2]; /* per vertex (the mesh's own), or NULL */
-    const tds_face *faces;
+    float (*uv)[2];       /* per vertex, or NULL */
     int *mat;             /* per face: index into scene_scene.mats */
 } scene_object;
 

@@ -276,15 +276,14 @@ static void draw_object(const preview_context *p, const scene_scene *s, const sc
 {
     const scene_instance *in = &fr->inst[pl];
     const scene_object *ob = &s->objs[s->places[pl].obj];
-    const tds_mesh *m = &s->tds->meshes[ob->mesh];
     mx_mat4 mv = mx_mul(view_matrix(&fr->cam), in->ftw);
     uint32_t f;
     int cur = -1;
     /* stored (file) vertices and normals, carried by file -> world; OpenGL
      * takes the inverse transpose for the normals itself */
     load_matrix(GL_MODELVIEW, &mv);
-    for (f = 0; f < m->nfaces; f++) {
-        const tds_face *fc = &ob->faces[f];
+    for (f = 0; f < ob->nfaces; f++) {
+        const uint32_t *fv = ob->otri[f];
         int mat = ob->mat[f], k;
         if (mat != cur) {
             const scene_material *sm = &s->mats[mat];
@@ -327,10 +326,10 @@ static void draw_object(const preview_context *p, const scene_scene *s, const sc
             cur = mat;
         }
         for (k = 0; k < 3; k++) {
-            const float *v = m->verts[fc->v[k]];
+            const float *v = ob->sv[fv[k]];
             mx_vec3 n = ob->normals[3 * f + k];
             if (ob->uv)
-                glTexCoord2f(ob->uv[fc->v[k]][0], ob->uv[fc->v[k]][1]);
+                glTexCoord2f(ob->uv[fv[k]][0], ob->uv[fv[k]][1]);
             glNormal3d(n.x, n.y, n.z);
             glVertex3f(v[0], v[1], v[2]);
         }

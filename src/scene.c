@@ -228,18 +228,30 @@ static int build_objects(scene_scene *s, err_ctx *e)
         uint32_t (*tri)[3], k;
         int flat;
         o->mesh = i;
-        o->faces = m->faces;
-        o->uv = (const float(*)[2])m->uv;
+        o->name = m->name;
+        o->nverts = m->nverts;
+        o->nfaces = m->nfaces;
+        o->hidden = m->hidden;
         /* object space = inverse(M_local) * stored vertices; a singular
          * M_local leaves the stored vertices as they are (warned above) */
-        if (!mx_inverse(m->local, &inv))
+        o->local_ok = mx_inverse(m->local, &inv);
+        if (!o->local_ok)
             inv = mx_identity();
+        o->local_inv = inv;
+        o->sv = malloc(sizeof *o->sv * (m->nverts + 1));
+        if (o->sv)
+            memcpy(o->sv, m->verts, sizeof *o->sv * m->nverts);
+        if (m->uv) {
+            o->uv = malloc(sizeof *o->uv * (m->nverts + 1));
+            if (o->uv)
+                memcpy(o->uv, m->uv, sizeof *o->uv * m->nverts);
+        }
         v = malloc(sizeof *v * (m->nverts + 1));
         tri = malloc(sizeof *tri * (m->nfaces + 1));
         fnrm = malloc(sizeof *fnrm * (3 * (size_t)m->nfaces + 1));
         o->normals = malloc(sizeof *o->normals * (3 * (size_t)m->nfaces + 1));
         o->mat = malloc(sizeof *o->mat * (m->nfaces + 1));
-        if (!v || !tri || !fnrm || !o->normals || !o->mat) {
+        if (!v || !tri || !fnrm || !o->normals || !o->mat || !o->sv || (m->uv && !o->uv)) {
             free(v);
             free(tri);
             free(fnrm);
@@ -309,7 +321,7 @@ static int build_trees(scene_scene *s, err_ctx *e)
         return err_set(e, "%s: out of memory", s->tds->path);
     for (i = 0; i < s->nplaces; i++) {
         const scene_object *o = &s->objs[s->places[i].obj];
-        uint32_t f = s->tds->meshes[o->mesh].nfaces;
+        uint32_t f = o->nfaces;
         s->place_first[i] = nt;
         if (f > SCENE_WORLD_MAX - nt || o->nov > UINT32_MAX - nv) {
             nt = SCENE_WORLD_MAX + 1;
@@ -335,7 +347,7 @@ static int build_trees(scene_scene *s, err_ctx *e)
     }
     for (i = 0; i < s->nobjs; i++) {
         scene_object *o = &s->objs[i];
-        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, s->tds->meshes[o->mesh].nfaces, e);
+        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, o->nfaces, e);
         if (!o->bvh)
             return -1;
     }
@@ -369,7 +381,7 @@ static int build_areas(scene_scene *s, err_ctx *e)
     int pl;
     for (pl = 0; pl < s->nplaces; pl++) {
         int i = s->places[pl].obj;
-        const tds_mesh *m = &s->tds->meshes[s->objs[i].mesh];
+        const scene_object *m = &s->objs[i];
         int mat;
         for (mat = 0; mat < s->nmats; mat++) {
             uint32_t k, n = 0;
@@ -720,6 +732,8 @@ void scene_release(scene_scene *s)
         bvh8_free(s->objs[i].bvh);
         free(s->objs[i].ov);
         free(s->objs[i].otri);
+        free(s->objs[i].sv);
+        free(s->objs[i].uv);
         free(s->objs[i].normals);
         free(s->objs[i].mat);
     }
@@ -740,6 +754,12 @@ void scene_release(scene_scene *s)
 }
 
 /* ---- frames ---------------------------------------------------------------- */
+
+/* object o's stored vertex k */
+static mx_vec3 stored_vertex(const scene_object *o, uint32_t k)
+{
+    return mx_v3(o->sv[k][0], o->sv[k][1], o->sv[k][2]);
+}
 
 scene_frame *scene_frame_new(const scene_scene *s)
 {
@@ -842,16 +862,15 @@ static void set_lights_cdf(const scene_scene *s, scene_frame *fr)
     for (i = 0; i < s->nareas; i++) {
         const scene_area *ar = &s->areas[i];
         const scene_instance *in = &fr->inst[ar->obj];
-        const tds_mesh *m = &s->tds->meshes[s->objs[s->places[ar->obj].obj].mesh];
+        const scene_object *o = &s->objs[s->places[ar->obj].obj];
         scene_area_state *st = &fr->areas[i];
         uint32_t t;
         st->area = 0;
         for (t = 0; t < ar->ntris; t++) {
-            const tds_face *fc = &m->faces[ar->tris[t]];
+            const uint32_t *fv = o->otri[ar->tris[t]];
             mx_vec3 c;
             for (k = 0; k < 3; k++)
-                st->v[t][k] = mx_point(in->ftw, mx_v3(m->verts[fc->v[k]][0], m->verts[fc->v[k]][1],
-                                                     m->verts[fc->v[k]][2]));
+                st->v[t][k] = mx_point(in->ftw, stored_vertex(o, fv[k]));
             c = mx_cross(mx_sub(st->v[t][1], st->v[t][0]), mx_sub(st->v[t][2], st->v[t][0]));
             st->area += 0.5 * mx_len(c);
             st->cdf[t] = st->area;
@@ -902,12 +921,10 @@ int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const sce
  * winding defines the front; stored-space normals reach the world by
  * (file -> world)^-T, flipped with its determinant's sign so that the front
  * stays the counter-clockwise side */
-static mx_vec3 face_normal(const tds_mesh *m, const scene_instance *in, uint32_t f)
+static mx_vec3 face_normal(const scene_object *o, const scene_instance *in, uint32_t f)
 {
-    const tds_face *fc = &m->faces[f];
-    mx_vec3 a = mx_v3(m->verts[fc->v[0]][0], m->verts[fc->v[0]][1], m->verts[fc->v[0]][2]);
-    mx_vec3 b = mx_v3(m->verts[fc->v[1]][0], m->verts[fc->v[1]][1], m->verts[fc->v[1]][2]);
-    mx_vec3 c = mx_v3(m->verts[fc->v[2]][0], m->verts[fc->v[2]][1], m->verts[fc->v[2]][2]);
+    mx_vec3 a = stored_vertex(o, o->otri[f][0]), b = stored_vertex(o, o->otri[f][1]),
+            c = stored_vertex(o, o->otri[f][2]);
     return mx_scale3(mx_norm(mx_dir(in->fnrm, mx_cross(mx_sub(b, a), mx_sub(c, a)))), in->fsign);
 }
 
@@ -939,7 +956,7 @@ static void world_build(const scene_scene *s, scene_frame *fr)
             fr->wt[nt + k][2] = o->otri[k][2] + nv;
             fr->wid[nt + k] = s->place_first[i] + k;
             /* once per frame rather than once per hit */
-            fr->wng[s->place_first[i] + k] = face_normal(&s->tds->meshes[o->mesh], in, k);
+            fr->wng[s->place_first[i] + k] = face_normal(o, in, k);
         }
         nv += o->nov;
         nt += nf;
@@ -957,15 +974,14 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
     for (i = 0; i < s->nplaces; i++) {
         scene_instance *in = &fr->inst[i];
         int ob = s->places[i].obj, node = s->places[i].node;
-        const tds_mesh *m = &f->meshes[s->objs[ob].mesh];
-        mx_mat4 inv;
+        const scene_object *o = &s->objs[ob];
         /* a singular M_local: the stored vertices are object space and stay */
         if (node == TDS_NONE) {
-            in->m = mx_inverse(m->local, &inv) ? fr->pose->object[s->objs[ob].mesh] : mx_identity();
-            in->visible = fr->pose->visible[s->objs[ob].mesh];
+            in->m = o->local_ok ? fr->pose->object[o->mesh] : mx_identity();
+            in->visible = fr->pose->visible[o->mesh];
         } else { /* an instance: the same mesh under another node */
-            in->m = mx_inverse(m->local, &inv) ? fr->pose->node_object[node] : mx_identity();
-            in->visible = !m->hidden && !tds_track_eval_bool(&f->nodes[node].hide, frame);
+            in->m = o->local_ok ? fr->pose->node_object[node] : mx_identity();
+            in->visible = !o->hidden && !tds_track_eval_bool(&f->nodes[node].hide, frame);
         }
         if (!mx_inverse(in->m, &in->minv)) {
             in->visible = 0; /* a zero scale key: the object has no extent */
@@ -974,10 +990,10 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
         in->nrm = mx_transpose(in->minv);
         in->box = world_box(s->objs[ob].box, &in->m);
         {
-            mx_mat4 li, ftw = in->m, fi;
+            mx_mat4 ftw = in->m, fi;
             double det;
-            if (mx_inverse(m->local, &li))
-                ftw = mx_mul(in->m, li);
+            if (o->local_ok)
+                ftw = mx_mul(in->m, o->local_inv);
             det = ftw.m[0][0] * (ftw.m[1][1] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][1]) -
                   ftw.m[0][1] * (ftw.m[1][0] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][0]) +
                   ftw.m[0][2] * (ftw.m[1][0] * ftw.m[2][1] - ftw.m[1][1] * ftw.m[2][0]);
@@ -1146,8 +1162,7 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
     {
         const scene_object *o = &s->objs[s->places[best].obj];
         const scene_instance *in = &fr->inst[best];
-        const tds_mesh *m = &s->tds->meshes[o->mesh];
-        const tds_face *fc = &m->faces[bh.tri];
+        const uint32_t *fv = o->otri[bh.tri];
         double w0 = 1 - bh.u - bh.v;
         mx_vec3 n0 = o->normals[3 * bh.tri], n1 = o->normals[3 * bh.tri + 1],
                 n2 = o->normals[3 * bh.tri + 2], ng, ns;
@@ -1158,7 +1173,7 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
         hit->obj = best;
         hit->tri = bh.tri;
         hit->mat = o->mat[bh.tri];
-        ng = s->world ? fr->wng[s->place_first[best] + bh.tri] : face_normal(m, in, bh.tri);
+        ng = s->world ? fr->wng[s->place_first[best] + bh.tri] : face_normal(o, in, bh.tri);
         /* eq. 1.11 in the conventions' form, then eq. 1.3 */
         ns = mx_add(mx_scale3(n0, w0), mx_add(mx_scale3(n1, bh.u), mx_scale3(n2, bh.v)));
         ns = mx_norm(mx_dir(in->fnrm, ns));
@@ -1169,8 +1184,8 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
         hit->ns = ns;
         hit->has_uv = o->uv != NULL;
         if (o->uv) {
-            hit->uv[0] = w0 * o->uv[fc->v[0]][0] + bh.u * o->uv[fc->v[1]][0] + bh.v * o->uv[fc->v[2]][0];
-            hit->uv[1] = w0 * o->uv[fc->v[0]][1] + bh.u * o->uv[fc->v[1]][1] + bh.v * o->uv[fc->v[2]][1];
+            hit->uv[0] = w0 * o->uv[fv[0]][0] + bh.u * o->uv[fv[1]][0] + bh.v * o->uv[fv[2]][0];
+            hit->uv[1] = w0 * o->uv[fv[0]][1] + bh.u * o->uv[fv[1]][1] + bh.v * o->uv[fv[2]][1];
         } else {
             hit->uv[0] = hit->uv[1] = 0;
         }

@@ -46,13 +46,11 @@ static mx_vec3 dop_axis(int k)
  * stride of large ones plus their extremes */
 static int collect(const scene_scene *s, int max_frames, pointset *ps)
 {
-    const tds_file *f = s->tds;
-    int first, last, nf, k, i;
+    int first = s->first_frame, last = s->last_frame, nf, k, i;
     scene_frame *fr = scene_frame_new(s);
     size_t budget;
     if (!fr)
         return -1;
-    tds_frames(f, &first, &last);
     nf = (double)last - first + 1 > max_frames ? max_frames : last - first + 1;
     budget = STAGE_POINTS / ((size_t)nf * (size_t)(s->nplaces ? s->nplaces : 1)) + 64;
     for (k = 0; k < nf; k++) {
@@ -60,31 +58,31 @@ static int collect(const scene_scene *s, int max_frames, pointset *ps)
         scene_frame_set(s, fr, floor(t + 0.5));
         for (i = 0; i < s->nplaces; i++) {
             const scene_instance *in = &fr->inst[i];
-            const tds_mesh *m = &f->meshes[s->objs[s->places[i].obj].mesh];
+            const scene_object *m = &s->objs[s->places[i].obj];
             uint32_t v, stride = (uint32_t)(m->nverts / budget + 1);
             int d;
             if (!in->visible || !m->nverts)
                 continue;
             for (v = 0; v < m->nverts; v += stride)
-                if (put(ps, mx_point(in->ftw, mx_v3(m->verts[v][0], m->verts[v][1],
-                                                    m->verts[v][2]))))
+                if (put(ps, mx_point(in->ftw, mx_v3(m->sv[v][0], m->sv[v][1],
+                                                    m->sv[v][2]))))
                     goto oom;
             for (d = 0; stride > 1 && d < STAGE_DIRS; d++) {
                 mx_vec3 ax = dop_axis(d);
                 uint32_t lo = 0, hi = 0;
                 double dlo = HUGE_VAL, dhi = -HUGE_VAL;
                 for (v = 0; v < m->nverts; v++) {
-                    double t2 = ax.x * m->verts[v][0] + ax.y * m->verts[v][1] +
-                                ax.z * m->verts[v][2];
+                    double t2 = ax.x * m->sv[v][0] + ax.y * m->sv[v][1] +
+                                ax.z * m->sv[v][2];
                     if (t2 < dlo)
                         dlo = t2, lo = v;
                     if (t2 > dhi)
                         dhi = t2, hi = v;
                 }
-                if (put(ps, mx_point(in->ftw, mx_v3(m->verts[lo][0], m->verts[lo][1],
-                                                    m->verts[lo][2]))) ||
-                    put(ps, mx_point(in->ftw, mx_v3(m->verts[hi][0], m->verts[hi][1],
-                                                    m->verts[hi][2]))))
+                if (put(ps, mx_point(in->ftw, mx_v3(m->sv[lo][0], m->sv[lo][1],
+                                                    m->sv[lo][2]))) ||
+                    put(ps, mx_point(in->ftw, mx_v3(m->sv[hi][0], m->sv[hi][1],
+                                                    m->sv[hi][2]))))
                     goto oom;
             }
         }
@@ -125,14 +123,13 @@ static double spread(const pointset *ps, mx_vec3 pos, const mx_vec3 basis[3], do
  * along +y from slightly above */
 static void front_view(scene_scene *s)
 {
-    const tds_file *f = s->tds;
     mx_vec3 lo = mx_v3(1e300, 1e300, 1e300), hi = mx_v3(-1e300, -1e300, -1e300), c, dir;
     double r, dist, aspect, half;
     int i;
     uint32_t v;
-    for (i = 0; i < f->nmeshes; i++)
-        for (v = 0; v < f->meshes[i].nverts; v++) {
-            const float *p = f->meshes[i].verts[v];
+    for (i = 0; i < s->nobjs; i++)
+        for (v = 0; v < s->objs[i].nverts; v++) {
+            const float *p = s->objs[i].sv[v];
             lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
             hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
         }
