@@ -37,8 +37,13 @@ CFLAGS_float   := -O2 -g -DKD_FLOAT
 EXR_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags OpenEXR 2>/dev/null || echo -I/usr/include/OpenEXR))
 LIBS    := -ljpeg -lpng -lstb -lOpenEXRCore-3_1 -lOSMesa -lpthread -lm
 
-DRIVER_SRC := src/main.c src/args.c src/say.c
-LIB_SRC := $(filter-out $(DRIVER_SRC),$(wildcard src/*.c))
+# src/ by layer (doc/design.md); include/ the library's public API (render.h
+# and what it needs), the only headers the driver sees; the library, the
+# tests and the tools see every layer's headers
+DRIVER_SRC := $(wildcard src/driver/*.c)
+LIB_SRC := $(filter-out $(DRIVER_SRC),$(wildcard src/*/*.c))
+LAYER_INC := $(patsubst %/,-I%,$(sort $(dir $(wildcard src/*/*.h))))
+INC := -Iinclude $(LAYER_INC)
 TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
@@ -50,7 +55,7 @@ all: r
 define flavour
 build/$(1)/%.o: %.c
 	@mkdir -p $$(dir $$@)
-	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) -Iinclude -Itests/ref $$(EXR_CFLAGS) -MMD -MP -c $$< -o $$@
+	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) $$(INC) -Itests/ref $$(EXR_CFLAGS) -MMD -MP -c $$< -o $$@
 build/$(1)/librender.a: $$(patsubst %.c,build/$(1)/%.o,$$(LIB_SRC))
 	@rm -f $$@
 	ar rcs $$@ $$^
@@ -63,6 +68,9 @@ $(eval $(call flavour,release))
 $(eval $(call flavour,asan))
 $(eval $(call flavour,float))
 $(eval $(call flavour,tsan))
+
+# the driver: the public API and its own headers only
+$(foreach f,release asan float tsan,build/$(f)/src/driver/%.o): INC := -Iinclude -Isrc/driver
 
 # lib3ds' headers declare functions without prototypes
 build/release/tests/%.o build/asan/tests/%.o build/float/tests/%.o build/tsan/tests/%.o: WARN += -Wno-strict-prototypes
@@ -124,7 +132,7 @@ tsan-tests: build/tsan/r
 # format-check lists the files that differ (and by how many lines) and fails
 # if any does; format rewrites them in place.  Not part of make check: the
 # tree is formatted once (make format), when the restructuring has landed.
-FORMAT_FILES = $(sort $(wildcard src/*.[ch] include/*.[ch] tests/unit/*.[ch]))
+FORMAT_FILES = $(sort $(wildcard src/*/*.[ch] include/*.[ch] tests/unit/*.[ch]))
 CLANG_FORMAT ?= clang-format
 format-check:
 	@command -v $(CLANG_FORMAT) >/dev/null || \
@@ -148,7 +156,7 @@ check-slurm: r
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
 	@mkdir -p $(dir $@)
-	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Iinclude $(EXR_CFLAGS) -o $@ $^ $(LIBS)
+	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all $(INC) $(EXR_CFLAGS) -o $@ $^ $(LIBS)
 
 bench: r build/release/bench_rt build/release/bench_knn
 	python3 tools/bench.py
@@ -170,7 +178,7 @@ build/release/bench_rt: build/release/tools/bench_rt.o build/release/librender.a
 
 # benchmark-only: nanoflann (C++, header-only)
 build/release/bench_knn: tools/bench_knn.cpp build/release/librender.a
-	$(CXX) -std=c++17 -O2 -g -Wall -Wextra -Iinclude -o $@ $^ $(LIBS)
+	$(CXX) -std=c++17 -O2 -g -Wall -Wextra $(INC) -o $@ $^ $(LIBS)
 
 kernel-bias: build/release/kernel_bias
 	build/release/kernel_bias

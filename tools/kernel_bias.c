@@ -7,7 +7,7 @@
  * density there, averaged over 40 maps x 50 points: in the middle of the
  * square, and 0.15 from its left edge (where the disc of k photons reaches
  * past the edge).  The farthest photon sets the radius and is not counted
- * (include/pm.h); the last column counts it, for comparison. */
+ * (src/transport/pm.h); the last column counts it, for comparison. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
