@@ -9,7 +9,7 @@
  * from the scene's camera), incoherent diffuse bounce rays (a cosine-
  * distributed direction from every primary hit) and shadow rays (from every
  * primary hit to a point on a light).  Each set is cast single-threaded by
- * ours three ways - the renderer's sc_intersect / sc_occluded with the
+ * ours three ways - the renderer's scene_intersect / scene_occluded with the
  * default `accel bvh` (bvh8.h), and with `accel kdtree` of SAH and of
  * mid-split kd-trees (the thesis' two-level structure) - and by Embree's
  * rtcIntersect1 / rtcOccluded1 (one BVH over the world triangles, built
@@ -68,8 +68,8 @@ static double median(double *v, int n)
 /* ---- what is cast: a scene through sc_, or one generated mesh's tree ----- */
 
 typedef struct {
-    const sc_scene *s;
-    const sc_frame *fr;
+    const scene_scene *s;
+    const scene_frame *fr;
     const kd_tree *tree; /* a generated mesh: world = object space */
     const bvh8_tree *b4;   /* ... or its BVH8 */
     const mx_vec3 *v;    /* ... its vertices and triangles, for the normal */
@@ -90,8 +90,8 @@ static int cast(const caster *c, const ray *r, double *t, mx_vec3 *n, long *test
         }
         return 1;
     } else {
-        sc_hit h;
-        if (!sc_intersect(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, &h, tests))
+        scene_hit h;
+        if (!scene_intersect(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, &h, tests))
             return 0;
         *t = h.t;
         if (n)
@@ -106,7 +106,7 @@ static int occluded(const caster *c, const ray *r, long *tests)
         return kd_occluded(c->tree, r->o, r->d, 1e-9, r->tmax, tests);
     if (c->b4)
         return bvh8_occluded(c->b4, r->o, r->d, 1e-9, r->tmax, tests);
-    return sc_occluded(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, tests);
+    return scene_occluded(c->s, c->fr, r->o, r->d, 1e-9, r->tmax, tests);
 }
 
 /* ---- Embree --------------------------------------------------------------- */
@@ -243,8 +243,8 @@ static void bench_set(const char *name, const char *set, const caster *ours, RTC
 
 /* the three sets from a camera: primary through pixel centres, then from
  * each primary hit a cosine bounce and a shadow ray to `light` (or, with
- * lights, to a point sc_sample_light picks) */
-static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 light, ray **prim,
+ * lights, to a point surface_sample_light picks) */
+static int make_rays(const caster *c, const scene_camera *cam, int res, mx_vec3 light, ray **prim,
                      ray **bounce, ray **shadow, int *nb)
 {
     int x, y, n = 0;
@@ -264,18 +264,18 @@ static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 lig
                                                        mx_scale3(cam->up, ndy))));
             r->tmax = HUGE_VAL;
             if (cast(c, r, &t, &ng, NULL)) {
-                rn_state rs = rn_seed(7, 0, (uint64_t)(y * res + x), 0);
+                rng_state rs = rng_seed(7, 0, (uint64_t)(y * res + x), 0);
                 mx_vec3 p = mx_add(r->o, mx_scale3(r->d, t)), nn;
-                double u1 = rn_uniform(&rs), u2 = rn_uniform(&rs);
+                double u1 = rng_uniform(&rs), u2 = rng_uniform(&rs);
                 nn = mx_dot(ng, r->d) > 0 ? mx_scale3(ng, -1) : ng;
                 p = mx_add(p, mx_scale3(nn, 1e-5 * (mx_len(p) + 1))); /* clear of float self-hits */
                 (*bounce)[n].o = p;
                 (*bounce)[n].d = mc_cosine(nn, u1, u2);
                 (*bounce)[n].tmax = HUGE_VAL;
                 if (c->s && c->s->nlights + c->s->nareas > 0) {
-                    sc_light_sample ls;
-                    if (sc_sample_light(c->s, c->fr, rn_uniform(&rs), rn_uniform(&rs),
-                                        rn_uniform(&rs), p, &ls))
+                    surface_light_sample ls;
+                    if (surface_sample_light(c->s, c->fr, rng_uniform(&rs), rng_uniform(&rs),
+                                        rng_uniform(&rs), p, &ls))
                         light = ls.x;
                 }
                 (*shadow)[n].o = p;
@@ -288,7 +288,7 @@ static int make_rays(const caster *c, const sc_camera *cam, int res, mx_vec3 lig
     return 0;
 }
 
-static void run_case(const char *name, const caster *ours, const sc_camera *cam, mx_vec3 light,
+static void run_case(const char *name, const caster *ours, const scene_camera *cam, mx_vec3 light,
                      const float *v, unsigned nv, const unsigned *idx, unsigned nt,
                      const double *build, int res, int runs)
 {
@@ -314,8 +314,8 @@ static void run_case(const char *name, const caster *ours, const sc_camera *cam,
 
 static int bench_scene(const char *path, int res, int runs)
 {
-    sc_scene s[NOURS];
-    sc_frame *fr[NOURS];
+    scene_scene s[NOURS];
+    scene_frame *fr[NOURS];
     caster c[NOURS];
     cfg_options opt;
     err_ctx e;
@@ -331,12 +331,12 @@ static int bench_scene(const char *path, int res, int runs)
         opt.kdtree_build = k == 2 ? KDTREE_MIDSPLIT : KDTREE_SAH;
         err_init(&e, NULL, NULL);
         t0 = now();
-        if (sc_build(&s[k], path, &opt, NULL, 0, &e)) {
+        if (scene_build(&s[k], path, &opt, NULL, 0, &e)) {
             fprintf(stderr, "bench_rt: %s\n", e.msg);
             return 1;
         }
-        fr[k] = sc_frame_new(&s[k]);
-        sc_frame_set(&s[k], fr[k], 0);
+        fr[k] = scene_frame_new(&s[k]);
+        scene_frame_set(&s[k], fr[k], 0);
         /* the whole scene and its first frame: reading, normals, trees
          * (a world-space BVH is the frame's) */
         build[k] = now() - t0;
@@ -381,8 +381,8 @@ static int bench_scene(const char *path, int res, int runs)
     free(v);
     free(idx);
     for (k = 0; k < NOURS; k++) {
-        sc_frame_free(fr[k]);
-        sc_release(&s[k]);
+        scene_frame_free(fr[k]);
+        scene_release(&s[k]);
     }
     return 0;
 }
@@ -401,7 +401,7 @@ static int bench_mesh(long n, int res, int runs)
     bvh8_tree *b4;
     caster c[NOURS];
     double build[NOURS];
-    sc_camera cam;
+    scene_camera cam;
     err_ctx e;
     char name[64];
     err_init(&e, NULL, NULL);

@@ -176,7 +176,7 @@ def main():
                   "`build/release/bench_rt` casts the same rays at the same triangles: primary "
                   "rays through the %s x %s pixel centres of each scene's camera, a diffuse "
                   "(cosine) bounce from every primary hit, a shadow ray from every primary hit "
-                  "to a light.  Ours: the renderer's own `sc_intersect`/`sc_occluded` (hit "
+                  "to a light.  Ours: the renderer's own `scene_intersect`/`scene_occluded` (hit "
                   "point, normals and texture coordinates included) with the default `accel "
                   "bvh` (`bvh8.h`: eight-wide float BVH, SSE, watertight float test with "
                   "double distances; scenes of up to 262144 triangles as one world-space tree "

@@ -40,9 +40,9 @@
 #endif
 
 /* the structures under test: the kd-trees of both builders (indices
- * KD_MIDSPLIT and KD_SAH) and the BVH8, whose every answer is also checked
+ * 0 .. KD_BUILDERS - 1) and the BVH8, whose every answer is also checked
  * against its scalar twin, bit for bit */
-enum { ACC_BVH8 = KD_SAH + 1, ACC_N };
+enum { ACC_BVH8 = KD_BUILDERS, ACC_N };
 
 typedef struct {
     int kind;

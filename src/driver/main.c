@@ -1,0 +1,1049 @@
+/* ./r: the command-line driver.  It reads options and .cfg files, calls the
+ * library behind render.h, prints what the library reports, and is the only
+ * place that exits. */
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cfg.h"
+#include "err.h"
+#include "args.h"
+#include "render.h"
+#include "say.h"
+#include "tm.h"
+
+
+/* tone_mapper's values are tm.h's modes (a negative array size, a compile
+ * error, where they differ) */
+typedef char tone_mapper_is_tm_mode[(int)TONE_MAPPER_AUTO == (int)TM_AUTO &&
+                                            (int)TONE_MAPPER_BUILTIN == (int)TM_BUILTIN &&
+                                            (int)TONE_MAPPER_PFSTOOLS == (int)TM_PFSTOOLS
+                                        ? 1 : -1];
+
+/* The one mutable global: a signal handler can reach nothing else.  Set by
+ * SIGINT and SIGTERM; the library polls it between rows and abandons the
+ * frame, and the driver stops after the frames already written. */
+static volatile sig_atomic_t interrupted;
+
+static void on_signal(int sig)
+{
+    interrupted = sig;
+}
+
+static void catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    /* once: a second Ctrl-C kills at once (photon tracing does not poll) */
+    sa.sa_flags = SA_RESETHAND;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+static int file_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+
+typedef struct {
+    FILE *csv;             /* --stats */
+    const img_rgb *ref;    /* --reference */
+    int frame;
+} stats_ctx;
+
+/* after each pass: a row of the error against the reference */
+static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
+{
+    stats_ctx *c = user;
+    render_error er;
+    if (!c->csv)
+        return 0;
+    if (c->ref && render_compare(im, c->ref, &er) == 0)
+        fprintf(c->csv, "%d,%.6f,%d,%.9g,%.9g,%.9g\n", c->frame, seconds, passes, er.rmse,
+                er.relmse, er.lum_rel);
+    else
+        fprintf(c->csv, "%d,%.6f,%d,,,\n", c->frame, seconds, passes);
+    fflush(c->csv);
+    return 0;
+}
+
+typedef struct {
+    int frame;            /* the frame under way */
+    long long index, count; /* it is the index-th (from 0) of the count this run renders */
+    int tty, quiet;
+    double start;         /* of the whole run */
+    double frame_start;   /* of the frame under way */
+    double passes_start;  /* when its passes began, after its photon maps; 0: not yet */
+    double frames_time;   /* seconds of the frames finished */
+    int tenths;           /* not a terminal: the last tenth of the run printed */
+    double last_print;
+    err_ctx *e;           /* bad pixels are warnings, counted after ERR_WARN_SHOWN */
+} progress;
+
+static double wall(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static void hms(double s, char *buf, size_t n)
+{
+    long t = (long)(s + 0.5);
+    snprintf(buf, n, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
+}
+
+/* The time the run still needs, from the work done: the frame under way
+ * from its photon maps' time and the rate of its passes so far, the
+ * frames after it at the mean time of those finished (or this one's).
+ * 0 while nothing is known (no pass begun and no frame finished). */
+static int remaining(const progress *p, double fraction, double t, double *rem)
+{
+    double ps = p->passes_start > 0 ? p->passes_start : p->frame_start, cur, each;
+    if (fraction > 0)
+        cur = (ps - p->frame_start) + (t - ps) / fraction;
+    else if (p->index > 0)
+        cur = p->frames_time / p->index;
+    else
+        return 0;
+    each = p->index > 0 ? p->frames_time / p->index : cur;
+    *rem = fmax(0, cur - (t - p->frame_start)) + each * (p->count - p->index - 1);
+    return 1;
+}
+
+/* Progress: on a terminal one line, rewritten at most five times a
+ * second; else (a log) a line each tenth of the run, frames x passes. */
+static void on_progress(void *user, double fraction)
+{
+    progress *p = user;
+    double t = wall(), done = p->index + fraction, rem;
+    char a[32], b[48];
+    int tenth, known;
+    if (fraction <= 0 && p->passes_start <= 0)
+        p->passes_start = t; /* the passes begin */
+    if (p->quiet || p->count < 1)
+        return;
+    hms(t - p->start, a, sizeof a);
+    known = remaining(p, fraction, t, &rem);
+    if (known)
+        hms(rem, b, sizeof b);
+    else
+        snprintf(b, sizeof b, "not known yet");
+    if (p->tty) {
+        if (fraction < 1 && t - p->last_print < 0.2)
+            return; /* a terminal line a fifth of a second is plenty */
+        p->last_print = t;
+        fprintf(stderr, "\rframe %lld of %lld (%d): %5.1f%%  elapsed %s  remaining %s ",
+                p->index + 1, p->count, p->frame, 100.0 * fraction, a, b);
+        fflush(stderr);
+        return;
+    }
+    tenth = (int)(10 * done / p->count + 1e-9);
+    if (tenth <= p->tenths)
+        return;
+    p->tenths = tenth;
+    fprintf(stderr, "progress: %3.0f%% (frame %d, %lld of %lld), elapsed %s, remaining %s%s\n",
+            100.0 * done / p->count, p->frame, p->index + 1, p->count, a, known ? "about " : "",
+            b);
+}
+
+static void on_bad_pixel(void *user, int x, int y, const float *px)
+{
+    progress *p = user;
+    if (p->tty && p->e->nwarn <= ERR_WARN_SHOWN)
+        fputc('\n', stderr); /* off the progress line */
+    err_warn(p->e, "frame %d: pixel (%d, %d) is (%g, %g, %g); written as 0", p->frame, x, y,
+             px[0], px[1], px[2]);
+}
+
+/* mkdir -p; *made gets the length of the first folder it made (0: it
+ * made none), for undo_dirs */
+static int make_dirs(const char *path, size_t *made)
+{
+    char buf[4096];
+    size_t i, n = strlen(path);
+    *made = 0;
+    if (n >= sizeof buf) {
+        errno = ENAMETOOLONG;
+        return -1;
+    }
+    memcpy(buf, path, n + 1);
+    for (i = 1; i <= n; i++)
+        if (buf[i] == '/' || buf[i] == 0) {
+            char c = buf[i];
+            buf[i] = 0;
+            if (mkdir(buf, 0777) == 0) {
+                if (!*made)
+                    *made = i;
+            } else if (errno != EEXIST) {
+                return -1;
+            }
+            buf[i] = c;
+        }
+    return 0;
+}
+
+/* after an error: the folders of path that make_dirs made (made > 0)
+ * are removed again, deepest first, as long as they are empty */
+static void undo_dirs(const char *path, size_t made)
+{
+    char buf[4096];
+    char *slash;
+    if (!path || !made || strlen(path) >= sizeof buf)
+        return;
+    snprintf(buf, sizeof buf, "%s", path);
+    while (strlen(buf) >= made && rmdir(buf) == 0 && (slash = strrchr(buf, '/')) != NULL)
+        *slash = 0;
+}
+
+/* dir takes files: a probe made and removed (access() says yes to root
+ * on a read-only file system or a folder like /sys) */
+static int dir_writable(const char *dir)
+{
+    char probe[4200];
+    int fd, tries;
+    for (tries = 0; tries < 2; tries++) {
+        snprintf(probe, sizeof probe, "%s/.r-probe.%ld", dir, (long)getpid());
+        fd = open(probe, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+        if (fd >= 0) {
+            close(fd);
+            unlink(probe);
+            return 0;
+        }
+        if (errno != EEXIST)
+            return -1;
+        unlink(probe); /* a probe a killed run with this pid left */
+    }
+    return -1;
+}
+
+/* the longest path a run writes into dir: dir + longest (a frame name of
+ * the longest number, "/frame_-2147483648...") and its temporary's
+ * ".NAME.PID-999.tmp"; 0 when it fits in PATH_CHARS, else 1 with the error
+ * said, before anything is made */
+#define PATH_CHARS 4095
+#define TMP_CHARS 18
+static int path_fits(const char *option, const char *dir, const char *longest)
+{
+    size_t n = strlen(dir), need = n + strlen(longest) + TMP_CHARS;
+    if (need <= PATH_CHARS)
+        return 0;
+    say_error("%s: a path of %zu characters: the files it would hold (%s) would pass the %d "
+              "characters a path may have", option, n, longest, PATH_CHARS);
+    return 1;
+}
+
+typedef struct {
+    const char *reference, *stats, *load_photons, *save_photons;
+    int photons_only;
+    double time_budget;
+    int res_x, res_y, pixel_samples;
+    int format;           /* FORMAT_* */
+    int resume;           /* --resume: frames already written are skipped */
+    int rows_given, row_first, row_last; /* --rows A:B */
+    const cfg_options *opt; /* the options after the .cfg files and --set */
+    int verbose, quiet;     /* -v: the leave-out lines too; -q: warnings and errors only */
+} run_opts;
+
+/* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
+ * DIR/frame_NNNN.rows_A-B_of_H.EXT for --rows A:B of a frame H rows high
+ * (render_frame_file: frame -1 is frame_-0001) */
+static void frame_path(char *out, size_t n, const char *dir, int f, const run_opts *rn,
+                       const char *ext)
+{
+    char rest[96];
+    if (rn->rows_given)
+        snprintf(rest, sizeof rest, ".rows_%d-%d_of_%d.%s", rn->row_first, rn->row_last,
+                 rn->res_y, ext);
+    else
+        snprintf(rest, sizeof rest, ".%s", ext);
+    render_frame_file(out, n, dir, "frame", f, rest);
+}
+
+/* --resume: every file this run would write for frame f is there already
+ * (frames are renamed into place only when complete, so an existing one
+ * is whole) */
+static int frame_done(const char *dir, int f, const run_opts *rn)
+{
+    char path[4200];
+    if (rn->rows_given) { /* a part is done too once ./r --join made the frame of it */
+        run_opts whole = *rn;
+        whole.rows_given = 0;
+        if (frame_done(dir, f, &whole))
+            return 1;
+    }
+    if (rn->photons_only) {
+        render_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
+        return file_exists(path);
+    }
+    if (rn->format != FORMAT_EXR) {
+        frame_path(path, sizeof path, dir, f, rn, "hdr");
+        if (!file_exists(path))
+            return 0;
+    }
+    if (rn->format != FORMAT_HDR) {
+        frame_path(path, sizeof path, dir, f, rn, "exr");
+        if (!file_exists(path))
+            return 0;
+    }
+    return 1;
+}
+
+/* path made absolute (the current directory before a relative one, its
+ * "./" parts dropped), malloc'd; NULL when the directory is not known */
+static char *absolute_path(const char *path)
+{
+    char cwd[4096], *out;
+    size_t n;
+    if (path[0] == '/') {
+        cwd[0] = 0;
+    } else if (!getcwd(cwd, sizeof cwd)) {
+        return NULL;
+    }
+    while (path[0] == '.' && path[1] == '/')
+        for (path += 2; *path == '/'; path++)
+            ;
+    n = strlen(cwd) + strlen(path) + 2;
+    out = malloc(n);
+    if (out)
+        snprintf(out, n, "%s%s%s", cwd, cwd[0] && strcmp(cwd, "/") ? "/" : "", path);
+    return out;
+}
+
+/* frames first..last: the animation's, or -f A:B's; with warn, a range
+ * reaching outside the animation is said (it is rendered all the same) */
+static void frame_range(const render_scene *s, int have_frames, int fa, int fb, int warn,
+                        int *first, int *last, err_ctx *e)
+{
+    int a, b;
+    render_frames(s, &a, &b);
+    *first = have_frames ? fa : a;
+    *last = have_frames ? fb : b;
+    if (!warn || !have_frames)
+        return;
+    if (fb > b)
+        err_warn(e, "-f %d:%d goes past the animation's last frame, %d (it has frames %d to %d); "
+                 "frames %d to %d are rendered all the same, the tracks holding their last keys "
+                 "unless they loop", fa, fb, b, a, b, fa > b ? fa : b + 1, fb);
+    if (fa < a)
+        err_warn(e, "-f %d:%d starts before the animation's first frame, %d (it has frames %d to "
+                 "%d); frames %d to %d are rendered all the same, the tracks holding their first "
+                 "keys unless they loop", fa, fb, a, a, b, fa, fb < a ? fb : a - 1);
+}
+
+/* what a frame carries (doc/manual.md, "Frame metadata"); R_SCENE and
+ * R_BACKGROUND are read back by tone mapping */
+static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, const char *scene_abs,
+                       int f, const render_frame_stats *st, int threads, long seed)
+{
+    const cfg_options *o = rn->opt;
+    const char *cam = render_camera_name(s);
+    render_method method;
+    double bg[3];
+    render_method_of(s, &method);
+    memset(m, 0, sizeof *m);
+    img_meta_set(m, "SOFTWARE", "r %s", RENDER_VERSION);
+    if (scene_abs)
+        img_meta_set(m, "R_SCENE", "%s", scene_abs);
+    img_meta_set(m, "R_FRAME", "%d", f);
+    img_meta_set(m, "R_MODE", "%s", method.name);
+    img_meta_set(m, "R_PROFILE", "%s", cfg_enum_name("profile", o->profile));
+    img_meta_set(m, "R_RESOLUTION", "%dx%d", o->res_x, o->res_y);
+    img_meta_set(m, "R_SAMPLES", "%d", st->samples);
+    if (method.photon_maps)
+        img_meta_set(m, "R_PHOTONS", "global %ld stored, %ld emitted; caustic %ld stored, %ld "
+                     "emitted", st->photons_global, st->emitted_global, st->photons_caustic,
+                     st->emitted_caustic);
+    img_meta_set(m, "R_SEED", "%ld", seed);
+    img_meta_set(m, "R_RENDER_SECONDS", "%.3f", st->seconds);
+    img_meta_set(m, "R_THREADS", "%d", threads);
+    img_meta_set(m, "R_CAMERA", "%s", cam ? cam : "(default)");
+    render_background(s, f, bg);
+    img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
+    img_meta_set(m, "R_WHITE", "%.9g", render_white(s, f, (unsigned long)seed));
+}
+
+/* the opening line: what this run renders, how and where */
+static void say_start(const render_scene *s, const char *scene, const char *dir, int first,
+                      int last, long long todo, long threads, const run_opts *rn)
+{
+    const cfg_options *o = rn->opt;
+    render_method method;
+    int n = render_threads((int)threads);
+    long long count = (long long)last - first + 1;
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "";
+    render_method_of(s, &method);
+    if (method.paths)
+        snprintf(samples, sizeof samples, "%d path%s per pixel", o->path_samples,
+                 o->path_samples == 1 ? "" : "s");
+    else
+        snprintf(samples, sizeof samples, "%d sample%s per pixel", o->pixel_samples,
+                 o->pixel_samples == 1 ? "" : "s");
+    if (threads == 0 && n == cores)
+        snprintf(thr, sizeof thr, "all %d cores", n);
+    else
+        snprintf(thr, sizeof thr, "%d thread%s", n, n == 1 ? "" : "s");
+    if (rn->rows_given)
+        snprintf(rows, sizeof rows, " (rows %d..%d)", rn->row_first, rn->row_last);
+    if (method.photon_maps)
+        snprintf(photons, sizeof photons, ", photons %d global + %d caustic", o->max_photon_count,
+                 o->max_caustic_photon_count);
+    if (todo < count)
+        snprintf(skipped, sizeof skipped, "; %lld written before", count - todo);
+    fprintf(stderr, "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n",
+            scene, method.name, o->res_x, o->res_y, rows,
+            samples, photons, first, last, count, skipped,
+            rn->photons_only ? "photon maps only, to" : "to",
+            rn->photons_only ? rn->save_photons : dir, thr);
+}
+
+/* the folder `dir` for a run's files: made (mkdir -p) and checked to take
+ * files before anything renders; *made as make_dirs sets it.  0, or 1
+ * with the error said */
+static int out_dir(const char *what, const char *dir, size_t *made)
+{
+    if (make_dirs(dir, made)) {
+        say_error("%s: cannot create the %s: %s", dir, what, strerror(errno));
+        return 1;
+    }
+    if (dir_writable(dir)) {
+        say_error("%s: cannot write into the %s: %s", dir, what, strerror(errno));
+        undo_dirs(dir, *made);
+        return 1;
+    }
+    return 0;
+}
+/* above this many frames --resume does not count the frames written
+ * before (a stat per frame) for the opening line and the progress */
+#define RESUME_COUNT_MAX 100000
+
+/* what a run of frames opens before its first frame and closes after its
+ * last (render_all) */
+typedef struct {
+    char dir[4096];        /* the frames' folder */
+    size_t made, made_photons; /* the folders it made (make_dirs) */
+    img_rgb ref;           /* --reference */
+    stats_ctx sc;
+} run_files;
+
+/* the frames' folder and the photon folder made, the reference read and
+ * the --stats file opened, every name the run writes checked to fit
+ * first; 0, or 1 with the error said and nothing left behind */
+static int open_run(const char *scene, const char *outdir, const run_opts *rn, run_files *rf,
+                    err_ctx *e)
+{
+    char base[256], path[4200];
+    if (outdir) {
+        snprintf(rf->dir, sizeof rf->dir, "%s", outdir);
+    } else {
+        render_base_name(scene, base, sizeof base);
+        snprintf(rf->dir, sizeof rf->dir, "%s", base); /* conventions: ./<base name>/ */
+    }
+    /* every name this run writes must fit, before anything is made */
+    frame_path(path, sizeof path, "", INT_MIN, rn, "hdr");
+    if (path_fits("-o", outdir ? outdir : base, path) ||
+        (rn->save_photons && path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
+        return 1;
+    if (rn->reference) {
+        if (img_read_hdr(rn->reference, &rf->ref, e)) {
+            say("error: ", e->msg);
+            return 1;
+        }
+        rf->sc.ref = &rf->ref;
+    }
+    if (rf->sc.ref && (rf->sc.ref->w != rn->res_x || rf->sc.ref->h != rn->res_y)) {
+        say_error("%s: the reference is %dx%d, the render %dx%d", rn->reference, rf->sc.ref->w,
+                  rf->sc.ref->h, rn->res_x, rn->res_y);
+        goto fail;
+    }
+    /* the folders, made and checked to take files before the first frame
+     * renders */
+    if (out_dir("output directory", rf->dir, &rf->made) ||
+        (rn->save_photons && out_dir("photon directory", rn->save_photons, &rf->made_photons))) {
+        rf->made_photons = 0; /* out_dir undid what it could */
+        goto fail;
+    }
+    if (rn->stats) {
+        rf->sc.csv = fopen(rn->stats, "w");
+        if (!rf->sc.csv) {
+            say_error("%s: cannot write: %s", rn->stats, strerror(errno));
+            goto fail;
+        }
+        fprintf(rf->sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
+    }
+    return 0;
+fail:
+    img_free(&rf->ref);
+    undo_dirs(rf->dir, rf->made);
+    undo_dirs(rn->save_photons, rf->made_photons);
+    return 1;
+}
+
+/* the library's options for the run's frames */
+static void frame_options(render_options *ro, const run_opts *rn, long threads, long seed,
+                          progress *pg, stats_ctx *sc)
+{
+    memset(ro, 0, sizeof *ro);
+    ro->threads = (int)threads;
+    ro->seed = (unsigned long)seed;
+    ro->progress = on_progress;
+    ro->user = pg;
+    ro->on_pass = on_pass;
+    ro->pass_user = sc;
+    ro->time_budget = rn->time_budget;
+    ro->load_photons = rn->load_photons;
+    ro->save_photons = rn->save_photons;
+    ro->photons_only = rn->photons_only;
+    ro->rows_given = rn->rows_given;
+    ro->row_first = rn->row_first;
+    ro->row_last = rn->row_last;
+    ro->cancel = &interrupted;
+}
+
+/* the frame's files, as --format says; 0, or 1 with e set */
+static int write_frame(const render_scene *s, const run_opts *rn, const char *dir,
+                       const char *scene_abs, int f, const img_rgb *im,
+                       const render_frame_stats *st, long threads, long seed, err_ctx *e)
+{
+    char path[4200];
+    img_meta meta;
+    frame_meta(&meta, s, rn, scene_abs, f, st, render_threads((int)threads), seed);
+    if (rn->format != FORMAT_EXR) {
+        frame_path(path, sizeof path, dir, f, rn, "hdr");
+        if (img_write_hdr_meta(path, im, &meta, e))
+            return 1;
+    }
+    if (rn->format != FORMAT_HDR) {
+        frame_path(path, sizeof path, dir, f, rn, "exr");
+        if (img_write_exr_meta(path, im, &meta, e))
+            return 1;
+    }
+    return 0;
+}
+
+/* conventions: one line per frame, also when stderr is no terminal */
+static void say_frame(const progress *pg, long long f, const render_frame_stats *st)
+{
+    fprintf(stderr, "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
+                    "triangle tests, %d samples per pixel",
+            pg->tty ? "\r" : "", f, st->seconds, st->rays,
+            st->seconds > st->photon_seconds ? st->rays / (st->seconds - st->photon_seconds) : 0.0,
+            st->shadow_rays, st->tests, st->samples);
+    if (st->photon_seconds > 0 || st->maps_traced)
+        fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
+                        "emitted; %d frames' maps made)",
+                st->photon_seconds, st->photons_global, st->photons_caustic, st->emitted_global,
+                st->emitted_caustic, st->maps_traced);
+    if (st->maps_source != f)
+        fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
+                        "light moved since frame %d, whose maps serve)", st->maps_source);
+    fprintf(stderr, "%s\n", st->nonfinite ? ", non-finite pixels replaced" : "");
+}
+
+/* -v: the leave-out analysis */
+static void say_left_out(const render_scene *s)
+{
+    const char *what = NULL, *why = NULL;
+    int i, n = render_left_out(s, 0, &what, &why);
+    for (i = 0; i < n; i++) {
+        render_left_out(s, i, &what, &why);
+        fprintf(stderr, "left out: %s: %s\n", what, why);
+    }
+}
+
+/* after the last frame: the interruption said, the --stats file closed,
+ * the folders made undone on an error, the closing line; the run's
+ * exit status from rc */
+static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long long written,
+                     long long skipped, int rc)
+{
+    img_free(&rf->ref);
+    if (interrupted) {
+        fprintf(stderr, "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
+                        "written; rerun with --resume to go on\n",
+                pg->tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
+                skipped ? " (and some skipped as done)" : "");
+        rc = 128 + interrupted;
+    }
+    if (rf->sc.csv && fclose(rf->sc.csv)) {
+        say_error("%s: write error", rn->stats);
+        rc = 1;
+    }
+    if (rc) {
+        /* the folders this run made stay only if they hold something */
+        undo_dirs(rf->dir, rf->made);
+        undo_dirs(rn->save_photons, rf->made_photons);
+    }
+    if (!rc && !rn->quiet) {
+        /* the closing line */
+        char t[32];
+        hms(wall() - pg->start, t, sizeof t);
+        fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
+                rn->photons_only ? "frames' photon maps" : written == 1 ? "frame" : "frames",
+                skipped ? " (the others were there)" : "", wall() - pg->start, t,
+                rn->photons_only ? rn->save_photons : rf->dir);
+    }
+    return rc;
+}
+
+static int render_all(render_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
+                      int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
+{
+    run_files rf;
+    char *scene_abs;
+    int first, last, rc = 0;
+    long long f, written = 0, skipped = 0, todo, count;
+    progress pg;
+    render_options ro;
+    if (render_can_render(s, e)) {
+        say("error: ", e->msg);
+        return 1;
+    }
+    frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
+    count = (long long)last - first + 1;
+    memset(&rf, 0, sizeof rf);
+    if (open_run(scene, outdir, rn, &rf, e))
+        return 1;
+    todo = count;
+    if (rn->resume && count <= RESUME_COUNT_MAX)
+        for (todo = 0, f = first; f <= last; f++)
+            todo += !frame_done(rf.dir, (int)f, rn);
+    memset(&pg, 0, sizeof pg);
+    pg.count = todo;
+    pg.tty = isatty(2);
+    pg.quiet = rn->quiet;
+    pg.start = wall();
+    pg.e = e;
+    frame_options(&ro, rn, threads, seed, &pg, &rf.sc);
+    ro.cache = render_cache_new(); /* each frame's maps traced once per run */
+    /* the frames say where their scene is (R_SCENE), within what img_meta holds */
+    scene_abs = absolute_path(scene);
+    if (scene_abs && strlen(scene_abs) >= sizeof ((img_meta *)0)->item[0].value) {
+        err_warn(e, "%s: the path is too long for the frames' metadata; they carry no R_SCENE",
+                 scene_abs);
+        free(scene_abs);
+        scene_abs = NULL;
+    }
+    if (!ro.cache) {
+        say_error("out of memory");
+        rc = 1;
+    } else if (!rn->quiet) {
+        say_start(s, scene, rf.dir, first, last, todo, threads, rn);
+    }
+    for (f = first; f <= last && !rc; f++) {
+        img_rgb im;
+        render_frame_stats st;
+        pg.frame = (int)f;
+        pg.index = written;
+        pg.frame_start = wall();
+        pg.passes_start = 0;
+        rf.sc.frame = (int)f;
+        if (rn->resume && frame_done(rf.dir, (int)f, rn)) {
+            skipped++;
+            if (!rn->quiet)
+                fprintf(stderr, "frame %lld: already written, skipped (--resume)\n", f);
+            continue;
+        }
+        if (interrupted)
+            break;
+        if (render_frame(s, (int)f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
+            if (interrupted)
+                break;
+            say(pg.tty ? "\nerror: " : "error: ", e->msg);
+            rc = 1;
+            break;
+        }
+        if (rn->photons_only) {
+            if (!rn->quiet)
+                fprintf(stderr, "frame %lld: photon maps %.3f s (%ld global, %ld caustic photons) "
+                                "written to %s\n", f, st.photon_seconds, st.photons_global,
+                        st.photons_caustic, rn->save_photons);
+            img_free(&im);
+            written++;
+            pg.frames_time += wall() - pg.frame_start;
+            continue;
+        }
+        rc = write_frame(s, rn, rf.dir, scene_abs, (int)f, &im, &st, threads, seed, e);
+        img_free(&im);
+        if (rc) {
+            say(pg.tty ? "\nerror: " : "error: ", e->msg);
+            break;
+        }
+        written++;
+        pg.frames_time += wall() - pg.frame_start;
+        if (rn->quiet)
+            continue;
+        say_frame(&pg, f, &st);
+        /* -v: the leave-out analysis, once, after the first frame (so that
+         * a bad input stays one error line); frames say what they reuse */
+        if (written == 1 && rn->verbose)
+            say_left_out(s);
+    }
+    free(scene_abs);
+    render_cache_free(ro.cache);
+    return close_run(rn, &rf, &pg, written, skipped, rc);
+}
+
+
+/* -p: the OpenGL preview of frames first..last into DIR/preview/, PNG per
+ * frame and one contact sheet */
+static int preview_all(render_scene *s, const char *scene, const char *outdir, int have_frames,
+                       int fa, int fb, int w, int h, int quiet, err_ctx *e)
+{
+    char dir[4096], base[256], path[4200];
+    int first, last, rc = 0;
+    long long f, count;
+    size_t made = 0;
+    unsigned char *rgb8;
+    img_sheet sh;
+    render_preview *p = NULL;
+    double t0 = wall();
+    memset(&sh, 0, sizeof sh);
+    frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
+    count = (long long)last - first + 1;
+    render_base_name(scene, base, sizeof base);
+    if (path_fits("-o", outdir ? outdir : base, "/preview/frame_-2147483648.png"))
+        return 1;
+    snprintf(dir, sizeof dir, "%s/preview", outdir ? outdir : base);
+    rgb8 = malloc((size_t)w * h * 3);
+    if (!rgb8) {
+        say_error("out of memory");
+        return 1;
+    }
+    if (out_dir("preview directory", dir, &made)) {
+        made = 0; /* out_dir undid what it could */
+        rc = 1;
+        goto done;
+    }
+    p = render_preview_open(s, e);
+    if (!p) {
+        say("error: ", e->msg);
+        rc = 1;
+        goto done;
+    }
+    {
+        /* too many frames for one sheet: the frames all the same */
+        err_ctx se;
+        err_init(&se, NULL, NULL);
+        if (count > 65500 /* rows of 8 thumbnails: past libjpeg's height anyway */ ||
+            img_sheet_init(&sh, (int)count, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
+            sh.h > 65500 /* libjpeg's limit */) {
+            fprintf(stderr, "warning: no contact sheet: %s\n",
+                    se.msg[0] ? se.msg : "it would be over 65500 pixels high");
+            img_sheet_free(&sh);
+            memset(&sh, 0, sizeof sh);
+        }
+    }
+    for (f = first; f <= last && !rc && !interrupted; f++) {
+        render_frame_file(path, sizeof path, dir, "frame", (int)f, ".png");
+        if (render_preview_frame(p, (int)f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
+            say("error: ", e->msg);
+            rc = 1;
+        }
+        if (sh.rgb)
+            img_sheet_put(&sh, (int)(f - first), rgb8, w, h, (int)f);
+    }
+    if (!rc && !interrupted) {
+        snprintf(path, sizeof path, "%s/sheet.jpg", dir);
+        if (sh.rgb && img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
+            say("error: ", e->msg);
+            rc = 1;
+        } else if (!quiet) {
+            fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame)%s%s\n",
+                    first, last, dir, wall() - t0, 1e3 * (wall() - t0) / (double)count,
+                    sh.rgb ? ", contact sheet " : "", sh.rgb ? path : "");
+        }
+    }
+    if (interrupted && !rc) {
+        fprintf(stderr, "interrupted: preview stopped\n");
+        rc = 128 + interrupted;
+    }
+done:
+    if (rc)
+        undo_dirs(dir, made);
+    img_sheet_free(&sh);
+    render_preview_close(p);
+    free(rgb8);
+    return rc;
+}
+
+/* scene's .cfg (none without a scene), then --set, over opt: -1, or the
+ * exit status with the error said */
+static int scene_cfg(const char *scene, const args_line *a, cfg_options *opt, err_ctx *e)
+{
+    char cfgpath[1024];
+    int i;
+    if (scene) {
+        render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
+        if (cfg_load(opt, cfgpath, 0, e) < 0) {
+            say("error: ", e->msg);
+            return 1;
+        }
+    }
+    for (i = 0; i < a->nsets; i++)
+        if (cfg_set_arg(opt, a->sets[i], e)) {
+            say("error: ", e->msg);
+            return 2;
+        }
+    return -1;
+}
+
+/* -t DIR (thesis sec. 4.1.2): ./r -t DIR [scene.3ds]; options from
+ * default.cfg (in opt), the scene's .cfg (the scene named, else R_SCENE in
+ * the first frame's header), then --set; the exit status */
+static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
+{
+    int n, rc;
+    tm_params tp;
+    char first[4200], from_frame[4200] = "";
+    const char *tscene = a->scene;
+    if (a->scene && !file_exists(a->scene)) {
+        say_error("%s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
+                        "beside it)", a->scene);
+        return 1;
+    }
+    if (!a->scene) {
+        err_ctx me;
+        img_meta meta;
+        const char *v;
+        err_init(&me, NULL, NULL);
+        /* a damaged or missing frame is tm_dir's to report */
+        if (tm_first_frame(a->tonemap_dir, first, sizeof first, &me) == 0 &&
+            img_read_meta(first, &meta, &me) == 0 && (v = img_meta_get(&meta, "R_SCENE"))) {
+            snprintf(from_frame, sizeof from_frame, "%s", v);
+            tscene = from_frame;
+            if (!file_exists(tscene)) {
+                fprintf(stderr, "note: %s: the frames' scene %s is not there; its .cfg is "
+                                "not read (name it: ./r -t DIR SCENE.3ds)\n", first, tscene);
+                tscene = NULL;
+            }
+        }
+    }
+    if ((rc = scene_cfg(tscene, a, opt, e)) >= 0)
+        return rc;
+    tm_params_thesis(&tp);
+    tp.mode = opt->tone_mapper; /* TONE_MAPPER_* = TM_* (checked above) */
+    tp.gamma = opt->gamma_correction;
+    tp.exposure = opt->exposure;
+    tp.srgb = opt->output_encoding == OUTPUT_ENCODING_SRGB;
+    tp.per_frame = opt->tone_curve == TONE_CURVE_FRAME;
+    tp.all_pixels = opt->tone_adaptation == TONE_ADAPT_ALL;
+    tp.percentile = opt->tone_max_percentile;
+    tp.linear = opt->tone_operator == TONE_OPERATOR_LINEAR;
+    n = tm_dir(a->tonemap_dir, &tp, a->sheet, e);
+    if (n < 0 || e->failed) {
+        /* a damaged frame: the others were converted all the same */
+        say("error: ", e->msg);
+        if (n > 0 && !a->quiet)
+            fprintf(stderr, "%s: %d other frames tone-mapped to JPEG\n", a->tonemap_dir, n);
+        return say_told(e, 1);
+    }
+    if (!a->quiet)
+        fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", a->tonemap_dir, n,
+            tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
+                                      : "linear exposure by the frames' white level")
+            : opt->tone_mapper == TONE_MAPPER_BUILTIN ||
+                    (opt->tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
+                ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
+                                : "built-in Drago 2003, one curve for all frames")
+                : "pfstools: pfstmo_drago03, a curve per frame");
+    return say_told(e, 0);
+}
+
+/* --join DIR: the exit status */
+static int join(const args_line *a, err_ctx *e)
+{
+    int n;
+    if (a->scene || a->tonemap_dir) {
+        say_error("--join takes a directory of parts only");
+        return 2;
+    }
+    n = render_join_rows(a->join_dir, e);
+    if (n < 0) {
+        say("error: ", e->msg);
+        return say_told(e, 1);
+    }
+    if (!a->quiet)
+        fprintf(stderr, "%s: %d frames joined from their rows\n", a->join_dir, n);
+    return say_told(e, 0);
+}
+
+/* the scene's .cfg, --set and --format over opt: -1, or the exit status
+ * with the error said */
+static int scene_options(const args_line *a, cfg_options *opt, err_ctx *e)
+{
+    char format_set[64];
+    int rc = scene_cfg(a->scene, a, opt, e);
+    if (rc >= 0)
+        return rc;
+    if (a->format) {
+        snprintf(format_set, sizeof format_set, "output_format=%s", a->format);
+        if (cfg_set_arg(opt, format_set, e)) {
+            say("error: ", e->msg);
+            return 2;
+        }
+    }
+    return -1;
+}
+
+/* the run's options, as the command line and opt give them */
+static void run_opts_of(const args_line *a, const cfg_options *opt, run_opts *rn)
+{
+    memset(rn, 0, sizeof *rn);
+    rn->reference = a->reference;
+    rn->stats = a->stats;
+    rn->load_photons = a->load_photons;
+    rn->save_photons = a->save_photons;
+    rn->photons_only = a->photons_only;
+    rn->time_budget = a->time_budget;
+    rn->resume = a->resume;
+    rn->rows_given = a->rows_given;
+    rn->row_first = a->row_first;
+    rn->row_last = a->row_last;
+    rn->verbose = a->verbose;
+    rn->quiet = a->quiet;
+    rn->res_x = opt->res_x;
+    rn->res_y = opt->res_y;
+    rn->pixel_samples = opt->pixel_samples;
+    rn->format = opt->output_format;
+    rn->opt = opt;
+}
+
+/* frames, the preview or the photon maps of the loaded scene s (freed
+ * here): the exit status */
+static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_ctx *e)
+{
+    int rc;
+    render_method method;
+    run_opts rn;
+    run_opts_of(a, opt, &rn);
+    if (rn.rows_given && rn.reference) {
+        say_error("--reference compares whole frames; it does not go with "
+                        "--rows");
+        render_free(s);
+        return 2;
+    }
+    if (rn.rows_given && rn.row_last >= opt->res_y) {
+        say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)",
+                rn.row_first, rn.row_last, opt->res_y - 1, opt->res_y);
+        render_free(s);
+        return 2;
+    }
+    catch_signals();
+    if (a->preview) {
+        rc = preview_all(s, a->scene, a->outdir, a->have_frames, a->fa, a->fb, opt->res_x,
+                         opt->res_y, rn.quiet, e);
+        render_free(s);
+        return say_told(e, rc);
+    }
+    render_idle_options(s, e);
+    if (opt->max_radiance > 0)
+        err_note(e, "max_radiance %g clamps path radiance: the image is biased",
+                 opt->max_radiance);
+    if (rn.photons_only && !rn.save_photons) {
+        say_error("--photons-only needs --save-photons DIR");
+        render_free(s);
+        return 2;
+    }
+    render_method_of(s, &method);
+    if (rn.photons_only && !method.photon_maps) {
+        /* a farm script runs both steps whatever the mode */
+        err_note(e, "%s reads no photon maps; --photons-only has nothing to do", method.name);
+        render_free(s);
+        return 0;
+    }
+    rc = render_all(s, a->scene, a->outdir, a->have_frames, a->fa, a->fb, a->threads, a->seed,
+                    &rn, e);
+    render_free(s);
+    return say_told(e, rc);
+}
+
+/* --photon-frames and --info: the exit status */
+static int report(render_scene *s, const args_line *a, err_ctx *e)
+{
+    int rc;
+    if (a->photon_frames) {
+        /* for farm scripts: "LO HI", the frames whose maps -f A:B reads;
+         * nothing for modes without photon maps */
+        int lo, hi, plo, phi;
+        frame_range(s, a->have_frames, a->fa, a->fb, 0, &lo, &hi, e);
+        if (render_photon_frames(s, lo, hi, &plo, &phi))
+            printf("%d %d\n", plo, phi);
+        render_free(s);
+        return fflush(stdout) || ferror(stdout) ? 1 : 0;
+    }
+    render_idle_options(s, e);
+    rc = render_info_json(s, stdout, a->have_frames, a->fa, a->fb, e);
+    render_free(s);
+    if (rc || fflush(stdout) || ferror(stdout)) {
+        say("error: ", e->msg[0] ? e->msg : "cannot write the report");
+        return say_told(e, 1);
+    }
+    return say_told(e, 0);
+}
+
+int main(int argc, char **argv)
+{
+    args_line a;
+    cfg_options opt;
+    err_ctx e;
+    render_scene *s;
+    render_load_options lo;
+    int rc;
+
+    err_init(&e, say_warning, NULL);
+    e.note = say_note;
+    /* past a file size limit (ulimit -f) a write fails with EFBIG and takes
+     * the error path (one message, the temporary removed) instead of the
+     * signal killing the process with a partial temporary left behind */
+    signal(SIGXFSZ, SIG_IGN);
+    rc = args_parse(argc, argv, &a);
+    if (rc >= 0)
+        return rc;
+    if (a.quiet)
+        e.note = NULL; /* warnings and errors only */
+    cfg_defaults(&opt);
+    if (cfg_load(&opt, "default.cfg", 0, &e) < 0) {
+        say("error: ", e.msg);
+        return 1;
+    }
+    if (a.join_dir)
+        return join(&a, &e);
+    if (a.tonemap_dir)
+        return tone_map(&a, &opt, &e);
+    if (a.sheet) {
+        say_error("--sheet goes with -t DIR");
+        return 2;
+    }
+    if (!a.scene) {
+        args_usage(stderr);
+        return 2;
+    }
+    rc = scene_options(&a, &opt, &e);
+    if (rc >= 0)
+        return rc;
+    memset(&lo, 0, sizeof lo);
+    lo.camera = a.camera;
+    lo.no_leave_out = a.no_leave_out;
+    if (render_load(a.scene, &opt, &lo, &s, &e)) {
+        say("error: ", e.msg);
+        return 1;
+    }
+    if (a.photon_frames || a.info)
+        return report(s, &a, &e);
+    return run(s, &a, &opt, &e);
+}

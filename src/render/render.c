@@ -1,0 +1,287 @@
+/* The library's entry (render.h): loading a scene for an integrator, the
+ * leave-out analysis, the preview, and the small queries a driver makes.
+ * The frame scheduler is render_frame.c, the photon-map cache
+ * render_cache.c, --info render_info.c, --join render_join.c. */
+#include "render_scene.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "meter.h"
+#include "preview.h"
+
+static void add_left(render_scene *s, const char *what, const char *why)
+{
+    if (s->nleft < RENDER_LEFT_MAX) {
+        s->left[s->nleft].what = what;
+        snprintf(s->left[s->nleft].why, sizeof s->left[s->nleft].why, "%s", why);
+        s->nleft++;
+    }
+}
+
+/* the leave-out analysis: what this scene and integrator let the renderer
+ * skip, and why */
+static void analyse(render_scene *r)
+{
+    const scene_scene *s = &r->sc;
+    const integrator *ig = r->ig;
+    char gatherers[200], why[sizeof r->left[0].why];
+    int i, specular = 0, lights = 0, point = 0, diffuse = 0;
+    for (i = 0; i < s->nmats; i++) {
+        const scene_material *m = &s->mats[i];
+        int c;
+        if (!m->used)
+            continue;
+        diffuse |= m->kd[0] > 0 || m->kd[1] > 0 || m->kd[2] > 0 || tex_loaded(&m->tex);
+        for (c = 0; c < 3; c++)
+            if (m->ks[c] > 0 || m->kr[c] > 0 || m->kt[c] > 0)
+                specular = 1;
+        if (m->is_light)
+            lights = 1;
+    }
+    for (i = 0; i < s->nlights; i++) /* the omni and spot lights that are on, or the default */
+        if (s->lights[i].on)
+            point = 1;
+    if (!ig->photon_maps) {
+        add_left(r, "global photon map", ig->no_maps);
+        add_left(r, "caustic photon map", ig->no_maps);
+    } else if (!diffuse) {
+        add_left(r, "global photon map", "no surface is diffuse: photons are kept nowhere");
+        add_left(r, "caustic photon map", "no surface is diffuse: photons are kept nowhere");
+    } else if (!specular) {
+        add_left(r, "caustic photon map",
+                 "no surface the lights can reach is specular, mirroring or transparent");
+    }
+    integrator_names(integrator_gathers, gatherers, sizeof gatherers);
+    snprintf(why, sizeof why, "only %s gathers", gatherers);
+    if (!ig->gathers)
+        add_left(r, "final gathering", why);
+    if (!lights)
+        add_left(r, "area-light sampling", "no 'lom' line names a material that a face uses");
+    if (!point)
+        add_left(r, "point-light shadow rays", "the scene has no omni or spot light that is on");
+    for (i = 0; i < s->nmats; i++)
+        if (s->mats[i].texture_name[0] && !s->mats[i].used) {
+            add_left(r, "texture decoding", "some textured materials are used by no face");
+            break;
+        }
+    if (s->last_frame > s->first_frame && s->nobjs > 0)
+        add_left(r, "kd-tree rebuilds", "objects move rigidly: each mesh's tree is built "
+                 "once in object space and rays are carried into it (eq. 1.3)");
+    if (ig->gathers)
+        add_left(r, "final gathering the camera cannot see",
+                 "gathering starts only at diffuse points that camera rays reach through "
+                 "mirrors and glass");
+}
+
+int render_load(const char *path, const cfg_options *opt, const render_load_options *lo,
+                render_scene **out, err_ctx *e)
+{
+    render_scene *s = calloc(1, sizeof *s);
+    int no_leave_out = lo ? lo->no_leave_out : 0;
+    *out = NULL;
+    if (!s)
+        return err_set(e, "%s: out of memory", path);
+    if (scene_build(&s->sc, path, opt, lo ? lo->camera : NULL, no_leave_out, e)) {
+        free(s);
+        return -1;
+    }
+    s->ig = integrator_get(opt);
+    s->leave_out = !no_leave_out;
+    integrator_params_init(s->ig, opt, s->leave_out, &s->par);
+    s->res_x = opt->res_x;
+    s->res_y = opt->res_y;
+    s->pixel_samples = opt->pixel_samples;
+    s->path_samples = opt->path_samples;
+    s->opt = *opt;
+    if (s->leave_out)
+        analyse(s);
+    *out = s;
+    return 0;
+}
+void render_base_name(const char *path, char *out, size_t n) { scene_base_name(path, out, n); }
+
+int render_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
+                      const char *rest)
+{
+    long long v = f;
+    int len = snprintf(out, n, "%s/%s_%s%04lld%s", dir, stem, v < 0 ? "-" : "", v < 0 ? -v : v,
+                       rest);
+    if (len < 0 || (size_t)len >= n) {
+        if (n)
+            out[0] = 0;
+        return -1;
+    }
+    return 0;
+}
+
+void render_sibling(const char *path, const char *ext, char *out, size_t n)
+{
+    scene_sibling(path, ext, out, n);
+}
+
+int render_can_render(const render_scene *s, err_ctx *e)
+{
+    (void)s;
+    (void)e;
+    return 0; /* every mode of the thesis, and the path tracer */
+}
+
+int render_passes(const render_scene *s) { return s->ig->paths ? s->path_samples : 1; }
+
+void render_method_of(const render_scene *s, render_method *out)
+{
+    out->name = s->ig->name;
+    out->photon_maps = s->ig->photon_maps;
+    out->paths = s->ig->paths;
+}
+
+void render_idle_options(const render_scene *s, err_ctx *e)
+{
+    integrator_idle_options(s->ig, &s->opt, e);
+}
+
+struct render_preview {
+    const render_scene *s;
+    preview_context *pv;
+    scene_frame *fr;
+};
+
+render_preview *render_preview_open(const render_scene *s, err_ctx *e)
+{
+    render_preview *p = calloc(1, sizeof *p);
+    if (!p) {
+        err_set(e, "out of memory");
+        return NULL;
+    }
+    p->s = s;
+    p->fr = scene_frame_new(&s->sc);
+    if (!p->fr) {
+        err_set(e, "out of memory");
+        goto fail;
+    }
+    p->pv = preview_open(&s->sc, s->res_x, s->res_y, e);
+    if (!p->pv)
+        goto fail;
+    return p;
+fail:
+    scene_frame_free(p->fr);
+    free(p);
+    return NULL;
+}
+
+int render_preview_frame(render_preview *p, int frame, unsigned char *rgb8, err_ctx *e)
+{
+    scene_frame_set(&p->s->sc, p->fr, frame);
+    return preview_draw(p->pv, &p->s->sc, p->fr, rgb8, e);
+}
+
+void render_preview_close(render_preview *p)
+{
+    if (!p)
+        return;
+    preview_close(p->pv);
+    scene_frame_free(p->fr);
+    free(p);
+}
+
+int render_compare(const img_rgb *im, const img_rgb *ref, render_error *out)
+{
+    size_t i, n;
+    double se = 0, rel = 0, lum = 0;
+    if (im->w != ref->w || im->h != ref->h)
+        return -1;
+    n = (size_t)im->w * im->h;
+    for (i = 0; i < n; i++) {
+        const float *a = im->px + 3 * i, *b = ref->px + 3 * i;
+        int c;
+        double ya = 0.2126 * a[0] + 0.7152 * a[1] + 0.0722 * a[2];
+        double yb = 0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2];
+        for (c = 0; c < 3; c++) {
+            double d = (double)a[c] - b[c];
+            se += d * d;
+            rel += d * d / ((double)b[c] * b[c] + 0.01);
+        }
+        lum += fabs(ya - yb) / (yb + 0.01);
+    }
+    out->rmse = sqrt(se / (3.0 * n));
+    out->relmse = rel / (3.0 * n);
+    out->lum_rel = lum / n;
+    return 0;
+}
+
+void render_free(render_scene *s)
+{
+    if (!s)
+        return;
+    scene_release(&s->sc);
+    free(s);
+}
+
+double render_white(const render_scene *s, int frame, unsigned long seed)
+{
+    scene_frame *fr = scene_frame_new(&s->sc);
+    surface_ctx x;
+    double w;
+    if (!fr)
+        return 0;
+    scene_frame_set(&s->sc, fr, frame);
+    x.s = &s->sc;
+    x.fr = fr;
+    x.p = &s->par.surface;
+    w = meter_white(&x, s->res_x, s->res_y, seed, frame);
+    scene_frame_free(fr);
+    return w;
+}
+
+void render_background(const render_scene *s, int frame, double rgb[3])
+{
+    (void)frame;
+    scene_background(&s->sc, rgb);
+}
+
+void render_frames(const render_scene *s, int *first, int *last)
+{
+    *first = s->sc.first_frame;
+    *last = s->sc.last_frame;
+}
+
+int render_photon_frames(const render_scene *s, int a, int b, int *lo, int *hi)
+{
+    int M, K, m, k;
+    if (!s->ig->photon_maps)
+        return 0;
+    /* the windows of render_frame: f - m(f) and f + k(f) never fall as
+     * f grows, so the first frame's window reaches lowest and the last's
+     * highest (no walk over a range that may span every int) */
+    render_window(s, a, 0, &M, &K, &m, &k);
+    *lo = a - m;
+    render_window(s, b, 0, &M, &K, &m, &k);
+    *hi = b + k;
+    return 1;
+}
+
+int render_left_out(const render_scene *s, int i, const char **what, const char **why)
+{
+    if (i >= 0 && i < s->nleft) {
+        *what = s->left[i].what;
+        *why = s->left[i].why;
+    }
+    return s->nleft;
+}
+
+int render_threads(int requested)
+{
+    long n = requested > 0 ? requested : sysconf(_SC_NPROCESSORS_ONLN);
+    if (n < 1)
+        n = 1;
+    return n > RENDER_THREADS_MAX ? RENDER_THREADS_MAX : (int)n;
+}
+
+const char *render_camera_name(const render_scene *s)
+{
+    return s->sc.camera == TDS_NONE ? NULL : s->sc.tds->cameras[s->sc.camera].name;
+}

@@ -1,0 +1,240 @@
+/* ./r --join DIR: the parts of frames rendered with --rows A:B (on
+ * several machines, say) joined into whole frames.  Each part holds exactly
+ * its rows of the full frame (render.h), so the joined frame is the same
+ * bits as one rendered whole. */
+#include "render.h"
+
+#include <ctype.h>
+#include <dirent.h>
+#include <errno.h>
+#include <limits.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef struct {
+    int frame, a, b, h, exr;
+    char name[256];
+} part;
+
+static int cmp_part(const void *pa, const void *pb)
+{
+    const part *x = pa, *y = pb;
+    if (x->frame != y->frame)
+        return x->frame < y->frame ? -1 : 1;
+    if (x->exr != y->exr)
+        return x->exr - y->exr;
+    return x->a < y->a ? -1 : x->a > y->a;
+}
+
+/* a decimal number at *s (a '-' first when sign_ok), *s moved past it:
+ * 0, 1 when it is out of int's range, -1 when there is none */
+static int number(const char **s, int sign_ok, int *out)
+{
+    const char *p = *s;
+    char *end;
+    long long v;
+    if (!(isdigit((unsigned char)p[0]) || (sign_ok && p[0] == '-' && isdigit((unsigned char)p[1]))))
+        return -1;
+    errno = 0;
+    v = strtoll(p, &end, 10);
+    *s = end;
+    if (errno == ERANGE || v < INT_MIN || v > INT_MAX)
+        return 1;
+    *out = (int)v;
+    return 0;
+}
+
+/* the literal `lit` at *s, *s moved past it */
+static int literal(const char **s, const char *lit)
+{
+    size_t n = strlen(lit);
+    if (strncmp(*s, lit, n))
+        return 0;
+    *s += n;
+    return 1;
+}
+
+/* "frame_0003.rows_0-127_of_512.hdr" (the frame may be negative:
+ * frame_-0003) -> its numbers: 1; 0 when not a part; -1 for a part's name
+ * whose numbers do not fit an int (not a part this renderer wrote: never
+ * joined under another number, never removed) */
+static int parse_part(const char *name, part *p)
+{
+    const char *s = name;
+    int r[4], i, big = 0, rc;
+    int *slot[4];
+    static const char *const before[4] = {"frame_", ".rows_", "-", "_of_"};
+    slot[0] = &p->frame;
+    slot[1] = &p->a;
+    slot[2] = &p->b;
+    slot[3] = &p->h;
+    if (strlen(name) >= sizeof p->name || name[0] == '.')
+        return 0;
+    for (i = 0; i < 4; i++) {
+        if (!literal(&s, before[i]) || (rc = number(&s, i == 0, &r[i])) < 0)
+            return 0;
+        big |= rc;
+        if (!rc)
+            *slot[i] = r[i];
+    }
+    if (strcmp(s, ".hdr") && strcmp(s, ".exr"))
+        return 0;
+    if (big)
+        return -1;
+    p->exr = !strcmp(s, ".exr");
+    strcpy(p->name, name);
+    return 1;
+}
+
+static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
+{
+    return exr ? img_read_exr(path, im, e) : img_read_hdr(path, im, e);
+}
+
+/* The joined frame carries its first part's metadata (the settings it
+ * was rendered with: SOFTWARE and the R_ names, not the format's own
+ * header lines and attributes, which the writer makes), but
+ * R_RENDER_SECONDS summed over the parts; parts whose settings differ do
+ * not make one render's frame: a warning. */
+static void join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
+                      const char *path, err_ctx *e)
+{
+    static const char *const same[] = {"R_MODE", "R_PROFILE", "R_SAMPLES", "R_SEED",
+                                       "R_RESOLUTION", "R_CAMERA", NULL};
+    const char *t = img_meta_get(m, "R_RENDER_SECONDS");
+    int k;
+    for (k = 0; first && k < m->n; k++)
+        if (!strcmp(m->item[k].key, "SOFTWARE") || !strncmp(m->item[k].key, "R_", 2))
+            img_meta_set(whole, m->item[k].key, "%s", m->item[k].value);
+    for (k = 0; !first && same[k]; k++) {
+        const char *a = img_meta_get(whole, same[k]), *b = img_meta_get(m, same[k]);
+        if ((a || b) && (!a || !b || strcmp(a, b)))
+            err_warn(e, "%s: %s %s, but the first part's is %s: the joined frame mixes two "
+                     "renders", path, same[k], b ? b : "(none)", a ? a : "(none)");
+    }
+    if (t && *seconds >= 0)
+        *seconds += atof(t);
+    else
+        *seconds = -1; /* a part without it: no sum */
+}
+
+/* parts[0..n) of one frame and format, sorted by first row: must tile
+ * rows 0..h-1 exactly, all of one width */
+static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
+{
+    img_rgb whole, im;
+    img_meta meta, m;
+    char path[4400];
+    int i, next = 0, rc = 0;
+    double seconds = 0;
+    const char *ext = ps[0].exr ? "exr" : "hdr";
+    memset(&whole, 0, sizeof whole);
+    memset(&im, 0, sizeof im);
+    memset(&meta, 0, sizeof meta);
+    for (i = 0; i < n; i++) {
+        if (ps[i].h != ps[0].h)
+            return err_set(e, "%s/%s: of %d rows, but %s is of %d", dir, ps[i].name, ps[i].h,
+                           ps[0].name, ps[0].h);
+        if (ps[i].b < ps[i].a)
+            return err_set(e, "%s/%s: no rows", dir, ps[i].name);
+        if (ps[i].b >= ps[i].h)
+            return err_set(e, "%s/%s: rows %d-%d, but the frame has rows 0-%d", dir, ps[i].name,
+                           ps[i].a, ps[i].b, ps[i].h - 1);
+        if (ps[i].a > next)
+            return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[i].frame, ext,
+                           next, ps[i].a - 1);
+        if (ps[i].a < next)
+            return err_set(e, "%s: frame %d (.%s): rows %d-%d are in two parts", dir, ps[i].frame,
+                           ext, ps[i].a, (ps[i].b < next ? ps[i].b : next - 1));
+        next = ps[i].b + 1;
+    }
+    /* the last part must reach the last row too */
+    if (next < ps[0].h)
+        return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[0].frame, ext,
+                       next, ps[0].h - 1);
+    for (i = 0; i < n && !rc; i++) {
+        snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
+        if (read_any(path, ps[i].exr, &im, e) || img_read_meta(path, &m, e)) {
+            img_free(&im);
+            rc = -1;
+            break;
+        }
+        join_meta(&meta, &m, i == 0, &seconds, path, e);
+        if (im.h != ps[i].b - ps[i].a + 1 || (whole.px && im.w != whole.w)) {
+            rc = err_set(e, "%s: %dx%d, but its name says %d rows%s", path, im.w, im.h,
+                         ps[i].b - ps[i].a + 1, whole.px ? " of the first part's width" : "");
+        } else if (!whole.px && img_alloc(&whole, im.w, ps[0].h)) {
+            rc = err_set(e, "%s: out of memory", path);
+        } else {
+            memcpy(whole.px + (size_t)ps[i].a * whole.w * 3, im.px,
+                   sizeof *im.px * (size_t)im.w * im.h * 3);
+        }
+        img_free(&im);
+    }
+    if (!rc) {
+        render_frame_file(path, sizeof path, dir, "frame", ps[0].frame, ps[0].exr ? ".exr" : ".hdr");
+        if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
+            img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
+        rc = ps[0].exr ? img_write_exr_meta(path, &whole, &meta, e)
+                       : img_write_hdr_meta(path, &whole, &meta, e);
+    }
+    img_free(&whole);
+    for (i = 0; i < n && !rc; i++) { /* the frame is whole: its parts go */
+        snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
+        unlink(path);
+    }
+    return rc;
+}
+
+int render_join_rows(const char *dir, err_ctx *e)
+{
+    DIR *d = opendir(dir);
+    struct dirent *de;
+    part *ps = NULL;
+    int n = 0, cap = 0, i, j, frames = 0, failed = 0, last = 0;
+    err_ctx spare;
+    err_init(&spare, NULL, NULL);
+    if (!d)
+        return err_set(e, "%s: cannot open the directory", dir);
+    while ((de = readdir(d)) != NULL) {
+        part p;
+        int kind = parse_part(de->d_name, &p);
+        if (kind < 0)
+            err_warn(e, "%s/%s: a frame or row number outside %d to %d; skipped (neither "
+                     "joined nor removed)", dir, de->d_name, INT_MIN, INT_MAX);
+        if (kind <= 0)
+            continue;
+        if (n == cap) {
+            part *q = realloc(ps, sizeof *ps * (size_t)(cap ? cap * 2 : 64));
+            if (!q) {
+                closedir(d);
+                free(ps);
+                return err_set(e, "%s: out of memory", dir);
+            }
+            ps = q;
+            cap = cap ? cap * 2 : 64;
+        }
+        ps[n++] = p;
+    }
+    closedir(d);
+    if (!n) {
+        free(ps);
+        return err_set(e, "%s: no parts (frame_NNNN.rows_A-B_of_H.hdr or .exr) to join", dir);
+    }
+    qsort(ps, (size_t)n, sizeof *ps, cmp_part);
+    for (i = 0; i < n; i = j) {
+        for (j = i + 1; j < n && ps[j].frame == ps[i].frame && ps[j].exr == ps[i].exr; j++)
+            ;
+        /* a frame that cannot be joined keeps its parts and the first
+         * message; the others are joined all the same */
+        if (join_one(dir, ps + i, j - i, failed ? &spare : e)) {
+            failed = 1;
+        } else if (!frames || last != ps[i].frame) { /* a frame in both formats once */
+            frames++;
+            last = ps[i].frame;
+        }
+    }
+    free(ps);
+    return failed ? -1 : frames;
+}

@@ -1,0 +1,1355 @@
+/* Scene assembly: materials (doc/conventions.md "Materials"), textures,
+ * lights, objects with their trees, the leave-out analysis; per-frame
+ * instances; ray casting over the frame's world-space BVH8, or over the
+ * objects (thesis sec. 1.3: the scene is a list of objects, each ray
+ * carried into object space by M^-1). */
+#include "scene.h"
+
+#include "mc.h"
+#include "stage.h"
+
+#include <ctype.h>
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void scene_base_name(const char *path, char *out, size_t n)
+{
+    const char *b = strrchr(path, '/'), *dot;
+    size_t len;
+    b = b ? b + 1 : path;
+    dot = strrchr(b, '.');
+    len = dot && dot != b ? (size_t)(dot - b) : strlen(b);
+    if (len >= n)
+        len = n - 1;
+    memcpy(out, b, len);
+    out[len] = 0;
+}
+
+void scene_sibling(const char *path, const char *ext, char *out, size_t n)
+{
+    const char *b = strrchr(path, '/'), *dot;
+    size_t len;
+    b = b ? b + 1 : path;
+    dot = strrchr(b, '.');
+    len = dot && dot != b ? (size_t)(dot - path) : strlen(path);
+    snprintf(out, n, "%.*s%s", (int)len, path, ext);
+}
+
+static int find_texture(const char *scene, const char *name, char *out, size_t n)
+{
+    char dir[TDS_PATH_MAX * 4];
+    const char *slash = strrchr(scene, '/'), *base = name;
+    DIR *d;
+    struct dirent *de;
+    const char *s;
+    /* only the file's own name counts: DOS paths in files point nowhere */
+    for (s = name; *s; s++)
+        if (*s == '/' || *s == '\\')
+            base = s + 1;
+    if (!*base)
+        return 0;
+    if (slash)
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - scene), scene);
+    else
+        snprintf(dir, sizeof dir, ".");
+    d = opendir(dir);
+    if (!d)
+        return 0;
+    while ((de = readdir(d)) != NULL) {
+        const char *a = de->d_name, *b = base;
+        while (*a && *b && tolower((unsigned char)*a) == tolower((unsigned char)*b)) {
+            a++;
+            b++;
+        }
+        if (!*a && !*b) {
+            if ((size_t)snprintf(out, n, "%s/%s", dir, de->d_name) >= n)
+                break; /* a path too long to hold is as good as missing */
+            closedir(d);
+            return 1;
+        }
+    }
+    closedir(d);
+    return 0;
+}
+/* a .3ds colour (display-encoded) as linear reflectance: the sRGB curve
+ * with color_encoding srgb, the value as stored with linear (the thesis) */
+static double file_colour(const scene_scene *s, double c)
+{
+    return s->set.color_encoding == COLOR_ENCODING_SRGB ? tex_srgb_decode(c) : c;
+}
+static void build_material(scene_scene *s, scene_material *m, const tds_material *t)
+{
+    int c;
+    if (t) {
+        snprintf(m->name, sizeof m->name, "%s", t->name);
+        for (c = 0; c < 3; c++) {
+            m->kd[c] = file_colour(s, t->diffuse[c]);
+            m->ks[c] = file_colour(s, t->specular[c]) * t->shin_strength;
+            m->kt[c] = t->transparency;
+            m->kr[c] = t->refl.present ? t->refl.amount : 0.0;
+        }
+        m->ns = pow(2.0, t->shininess * 100.0 / 10.0); /* 0% -> 1, 100% -> 1024 */
+        m->two_sided = t->two_sided;
+        if (t->tex1.present && t->tex1.file[0]) {
+            snprintf(m->texture_name, sizeof m->texture_name, "%s", t->tex1.file);
+            m->map.u_scale = t->tex1.u_scale;
+            m->map.v_scale = t->tex1.v_scale;
+            m->map.u_offset = t->tex1.u_offset;
+            m->map.v_offset = t->tex1.v_offset;
+            m->map.tiling = t->tex1.tiling;
+        }
+    } else {
+        snprintf(m->name, sizeof m->name, "%s", "(default)");
+        for (c = 0; c < 3; c++) /* 3D Studio's default grey, 150/255 as it shows it */
+            m->kd[c] = file_colour(s, 0.588235);
+        m->ns = 1;
+    }
+    m->ri = s->set.refraction_index;
+}
+/* f[c]: the factor channel c needs to conserve energy (1: none).  With
+ * energy_conservation hue every channel takes the smallest of them, so
+ * that the ratios between the channels, the hue, are kept; with channel
+ * (the thesis) each keeps its own. */
+static void one_factor(const scene_scene *s, double f[3])
+{
+    if (s->set.energy_conservation == ENERGY_HUE)
+        f[0] = f[1] = f[2] = fmin(f[0], fmin(f[1], f[2]));
+}
+static void conserve_energy(const scene_scene *s, scene_material *m)
+{
+    double tr[3], f[3], top;
+    int c, hue = s->set.energy_conservation == ENERGY_HUE;
+    /* first kt + kr alone (eq. 1.9-1.10): divided by their sum where it
+     * exceeds 1, or with hue all channels by the largest sum */
+    for (c = 0; c < 3; c++)
+        tr[c] = m->kt[c] + m->kr[c];
+    top = fmax(tr[0], fmax(tr[1], tr[2]));
+    for (c = 0; c < 3; c++) {
+        double d = hue ? top : tr[c];
+        if (d > 1) {
+            m->kt[c] /= d;
+            m->kr[c] /= d;
+            tr[c] = hue ? m->kt[c] + m->kr[c] : 1; /* the thesis' arithmetic, to the bit */
+        }
+    }
+    /* then kd and ks into what is left (eq. 1.5) */
+    for (c = 0; c < 3; c++) {
+        double dk = m->kd[c] + m->ks[c];
+        f[c] = dk + tr[c] > 1 && dk > 0 ? (1 - tr[c]) / dk : 1;
+    }
+    one_factor(s, f);
+    for (c = 0; c < 3; c++) {
+        m->kd[c] *= f[c];
+        m->ks[c] *= f[c];
+    }
+}
+/* a and b equal once leading and trailing spaces are ignored */
+static int same_trimmed(const char *a, const char *b)
+{
+    size_t na, nb;
+    while (*a == ' ')
+        a++;
+    while (*b == ' ')
+        b++;
+    na = strlen(a);
+    nb = strlen(b);
+    while (na && a[na - 1] == ' ')
+        na--;
+    while (nb && b[nb - 1] == ' ')
+        nb--;
+    return na == nb && !memcmp(a, b, na);
+}
+
+/* The material a .3de line names: the exact name; for an unquoted name
+ * (the reader trims its line) also the one material whose name differs
+ * only by leading or trailing spaces (pyramob.3DS's "Gold "). */
+static int find_mat(const scene_scene *s, const char *name, int quoted)
+{
+    int i, found = TDS_NONE, n = 0;
+    for (i = 0; i < s->tds->nmaterials; i++)
+        if (!strcmp(s->mats[i].name, name))
+            return i;
+    for (i = 0; i < s->tds->nmaterials && !quoted; i++)
+        if (same_trimmed(s->mats[i].name, name)) {
+            found = i;
+            n++;
+        }
+    return n == 1 ? found : TDS_NONE;
+}
+
+/* a .3de line names a material the file lacks: the warning lists the
+ * file's names, quoted so that spaces show (at most 8, then how many more) */
+static void warn_no_mat(const scene_scene *s, const char *tdepath, int line, const char *name,
+                        const char *what, err_ctx *e)
+{
+    char names[640];
+    int i, n = s->tds->nmaterials, shown = n > 8 ? 8 : n;
+    size_t len = (size_t)snprintf(names, sizeof names, n ? "its materials:" : "it has none");
+    for (i = 0; i < shown && len < sizeof names; i++)
+        len += (size_t)snprintf(names + len, sizeof names - len, "%s \"%s\"", i ? "," : "",
+                                s->mats[i].name);
+    if (n > shown && len < sizeof names)
+        snprintf(names + len, sizeof names - len, " and %d more", n - shown);
+    err_warn(e, "%s:%d: material '%s' is not in %s (%s); %s is ignored", tdepath, line, name,
+             s->tds->path, names, what);
+}
+/* kdtree_build's values are kd.h's builders (a negative array size, a
+ * compile error, where they differ) */
+typedef char kdtree_build_is_kd_builder[(int)KDTREE_SAH == (int)KD_SAH &&
+                                                (int)KDTREE_MIDSPLIT == (int)KD_MIDSPLIT
+                                            ? 1 : -1];
+
+/* object-space triangles, normals and kd-trees, once per mesh */
+static int build_objects(scene_scene *s, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    int i;
+    mx_vec3 lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL), hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    s->objs = calloc((size_t)(f->nmeshes ? f->nmeshes : 1), sizeof *s->objs);
+    if (!s->objs)
+        return err_set(e, "%s: out of memory", f->path);
+    for (i = 0; i < f->nmeshes; i++) {
+        uint32_t k;
+        for (k = 0; k < f->meshes[i].nverts; k++) {
+            const float *p = f->meshes[i].verts[k];
+            lo = mx_v3(fmin(lo.x, p[0]), fmin(lo.y, p[1]), fmin(lo.z, p[2]));
+            hi = mx_v3(fmax(hi.x, p[0]), fmax(hi.y, p[1]), fmax(hi.z, p[2]));
+        }
+    }
+    s->extent = lo.x <= hi.x ? mx_len(mx_sub(hi, lo)) : 0;
+    for (i = 0; i < f->nmeshes; i++) {
+        const tds_mesh *m = &f->meshes[i];
+        scene_object *o = &s->objs[s->nobjs];
+        mx_mat4 inv = mx_identity();
+        mx_vec3 *v, *fnrm;
+        uint32_t (*tri)[3], k;
+        int flat;
+        o->mesh = i;
+        o->name = m->name;
+        o->nverts = m->nverts;
+        o->nfaces = m->nfaces;
+        o->hidden = m->hidden;
+        /* object space = inverse(M_local) * stored vertices; a singular
+         * M_local leaves the stored vertices as they are (warned above) */
+        o->local_ok = mx_inverse(m->local, &inv);
+        if (!o->local_ok)
+            inv = mx_identity();
+        o->local_inv = inv;
+        o->sv = malloc(sizeof *o->sv * (m->nverts + 1));
+        if (o->sv)
+            memcpy(o->sv, m->verts, sizeof *o->sv * m->nverts);
+        if (m->uv) {
+            o->uv = malloc(sizeof *o->uv * (m->nverts + 1));
+            if (o->uv)
+                memcpy(o->uv, m->uv, sizeof *o->uv * m->nverts);
+        }
+        v = malloc(sizeof *v * (m->nverts + 1));
+        tri = malloc(sizeof *tri * (m->nfaces + 1));
+        fnrm = malloc(sizeof *fnrm * (3 * (size_t)m->nfaces + 1));
+        o->normals = malloc(sizeof *o->normals * (3 * (size_t)m->nfaces + 1));
+        o->mat = malloc(sizeof *o->mat * (m->nfaces + 1));
+        if (!v || !tri || !fnrm || !o->normals || !o->mat || !o->sv || (m->uv && !o->uv)) {
+            free(v);
+            free(tri);
+            free(fnrm);
+            s->nobjs++; /* so that scene_release frees the rest */
+            return err_set(e, "%s: out of memory", f->path);
+        }
+        for (k = 0; k < m->nverts; k++)
+            v[k] = mx_point(inv, mx_v3(m->verts[k][0], m->verts[k][1], m->verts[k][2]));
+        for (k = 0; k < m->nfaces; k++) {
+            memcpy(tri[k], m->faces[k].v, sizeof tri[k]);
+            o->mat[k] = m->faces[k].material == TDS_NONE ? s->nmats - 1 : m->faces[k].material;
+        }
+        flat = tds_mesh_normals(m, fnrm);
+        if (flat < 0) {
+            free(v);
+            free(tri);
+            free(fnrm);
+            s->nobjs++;
+            return err_set(e, "%s: out of memory", f->path);
+        }
+        if (flat > 0)
+            err_warn(e, "%s: mesh '%s': %d vertices shared by more than %d faces are shaded "
+                     "flat", f->path, m->name, flat, TDS_SMOOTH_MAX_FACES);
+        /* normals stay in the stored space: scene_frame_set carries them to
+         * the world with (file -> world)^-T (eq. 1.3) */
+        memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
+        free(fnrm);
+        /* kept: world-space BVHs are built from them (build_trees) */
+        o->ov = v;
+        o->nov = m->nverts;
+        o->otri = tri;
+        o->box.lo = o->box.hi = mx_v3(0, 0, 0);
+        for (k = 0; k < m->nfaces; k++) {
+            int j;
+            for (j = 0; j < 3; j++) {
+                mx_vec3 p = v[tri[k][j]];
+                if (k == 0 && j == 0)
+                    o->box.lo = o->box.hi = p;
+                o->box.lo = mx_v3(fmin(o->box.lo.x, p.x), fmin(o->box.lo.y, p.y),
+                                  fmin(o->box.lo.z, p.z));
+                o->box.hi = mx_v3(fmax(o->box.hi.x, p.x), fmax(o->box.hi.y, p.y),
+                                  fmax(o->box.hi.z, p.z));
+            }
+        }
+        s->nobjs++;
+        if (s->set.accel == ACCEL_KDTREE) {
+            o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces,
+                               (kd_builder)s->set.kdtree_build, e);
+            if (!o->tree)
+                return -1;
+            o->box = kd_bounds(o->tree);
+        }
+    }
+    return 0;
+}
+
+/* accel bvh: one world-space BVH8 per frame when the placements hold at
+ * most SCENE_WORLD_MAX triangles (scene_frame_set), else (and for accel
+ * bvh_objects) one BVH8 per object, built here once, under the per-frame
+ * BVH over the placements */
+static int build_trees(scene_scene *s, err_ctx *e)
+{
+    int i;
+    uint32_t nt = 0, nv = 0;
+    s->place_first = malloc(sizeof *s->place_first * ((size_t)s->nplaces + 1));
+    if (!s->place_first)
+        return err_set(e, "%s: out of memory", s->tds->path);
+    for (i = 0; i < s->nplaces; i++) {
+        const scene_object *o = &s->objs[s->places[i].obj];
+        uint32_t f = o->nfaces;
+        s->place_first[i] = nt;
+        if (f > SCENE_WORLD_MAX - nt || o->nov > UINT32_MAX - nv) {
+            nt = SCENE_WORLD_MAX + 1;
+            break;
+        }
+        nt += f;
+        nv += o->nov;
+    }
+    if (s->set.accel == ACCEL_KDTREE)
+        return 0;
+    if (s->set.accel == ACCEL_BVH && nt <= SCENE_WORLD_MAX) {
+        uint32_t k;
+        s->place_first[s->nplaces] = nt;
+        s->world_verts = nv;
+        s->world = 1;
+        s->place_of = malloc(sizeof *s->place_of * ((size_t)nt + 1));
+        if (!s->place_of)
+            return err_set(e, "%s: out of memory", s->tds->path);
+        for (i = 0; i < s->nplaces; i++)
+            for (k = s->place_first[i]; k < s->place_first[i + 1]; k++)
+                s->place_of[k] = (uint32_t)i;
+        return 0;
+    }
+    for (i = 0; i < s->nobjs; i++) {
+        scene_object *o = &s->objs[i];
+        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, o->nfaces, e);
+        if (!o->bvh)
+            return -1;
+    }
+    return 0;
+}
+
+/* every object once at its primary node, then once per instance node */
+static int build_places(scene_scene *s, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    int i;
+    s->places = malloc(sizeof *s->places * (size_t)(s->nobjs + f->nnodes + 1));
+    if (!s->places)
+        return err_set(e, "%s: out of memory", f->path);
+    for (i = 0; i < s->nobjs; i++) {
+        s->places[s->nplaces].obj = i;
+        s->places[s->nplaces++].node = TDS_NONE;
+    }
+    for (i = 0; i < f->nnodes; i++) {
+        const tds_node *nd = &f->nodes[i];
+        if (nd->type == TDS_NODE_OBJECT && nd->mesh != TDS_NONE && !nd->primary) {
+            s->places[s->nplaces].obj = nd->mesh; /* objects are indexed like meshes */
+            s->places[s->nplaces++].node = i;
+        }
+    }
+    return 0;
+}
+
+static int build_areas(scene_scene *s, err_ctx *e)
+{
+    int pl;
+    for (pl = 0; pl < s->nplaces; pl++) {
+        int i = s->places[pl].obj;
+        const scene_object *m = &s->objs[i];
+        int mat;
+        for (mat = 0; mat < s->nmats; mat++) {
+            uint32_t k, n = 0;
+            scene_area *a;
+            void *p;
+            if (!s->mats[mat].is_light)
+                continue;
+            for (k = 0; k < m->nfaces; k++)
+                n += s->objs[i].mat[k] == mat;
+            if (!n)
+                continue;
+            p = realloc(s->areas, sizeof *s->areas * (size_t)(s->nareas + 1));
+            if (!p)
+                return err_set(e, "%s: out of memory", s->tds->path);
+            s->areas = p;
+            a = &s->areas[s->nareas];
+            a->obj = pl;
+            a->mat = mat;
+            a->ntris = 0;
+            a->tris = malloc(sizeof *a->tris * n);
+            if (!a->tris)
+                return err_set(e, "%s: out of memory", s->tds->path);
+            s->nareas++;
+            for (k = 0; k < m->nfaces; k++)
+                if (s->objs[i].mat[k] == mat)
+                    a->tris[a->ntris++] = k;
+        }
+    }
+    return 0;
+}
+
+/* one channel of a light's power, colour x multiplier x light_power
+ * (conventions), clamped to 0..SCENE_EMIT_MAX: a negative colour or
+ * multiplier (3D Studio's light that takes light away, which no physical
+ * light does) or a NaN emits nothing; 1 when clamped */
+static int light_channel(double color, double mult, double light_power, double *out)
+{
+    double v = color * mult * light_power;
+    *out = v > SCENE_EMIT_MAX ? SCENE_EMIT_MAX : v > 0 ? v : 0;
+    return !(v >= 0 && v <= SCENE_EMIT_MAX);
+}
+
+/* the file's light i emits what it says, in its colour and every key of
+ * its colour tracks; else one warning */
+static void check_light(const scene_scene *s, int i, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    const tds_light *l = &f->lights[i];
+    double v;
+    int c, n, bad = 0;
+    uint32_t k;
+    for (c = 0; c < 3; c++)
+        bad |= light_channel(l->color[c], l->multiplier, s->set.light_power, &v);
+    for (n = 0; n < f->nnodes; n++)
+        if (f->nodes[n].light == i && f->nodes[n].type != TDS_NODE_LIGHT_TARGET)
+            for (k = 0; k < f->nodes[n].col.nkeys; k++)
+                for (c = 0; c < 3; c++)
+                    bad |= light_channel(f->nodes[n].col.keys[k].v[c], l->multiplier,
+                                         s->set.light_power, &v);
+    if (bad)
+        err_warn(e, "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
+                 "power outside 0 to %g W; it is clamped there (a negative part emits nothing)",
+                 f->path, l->name, l->color[0], l->color[1], l->color[2], l->multiplier,
+                 s->set.light_power, SCENE_EMIT_MAX);
+}
+
+static int build_lights(scene_scene *s, err_ctx *e)
+{
+    const tds_file *f = s->tds;
+    int i, c, on = 0;
+    /* two more than the file's, for the default lights */
+    s->lights = calloc((size_t)f->nlights + 2, sizeof *s->lights);
+    if (!s->lights)
+        return err_set(e, "%s: out of memory", f->path);
+    for (i = 0; i < f->nlights; i++) {
+        const tds_light *l = &f->lights[i];
+        scene_light *sl = &s->lights[s->nlights++];
+        sl->node_light = i;
+        sl->on = !l->off; /* conventions: lights flagged off are ignored */
+        sl->spot = l->spot;
+        for (c = 0; c < 3; c++)
+            light_channel(l->color[c], l->multiplier, s->set.light_power, &sl->power[c]);
+        check_light(s, i, e);
+        on += sl->on;
+    }
+    for (i = 0; i < s->nmats; i++)
+        on += s->mats[i].is_light && s->mats[i].used;
+    /* 3D Studio lights a scene without lights by default; so does this
+     * renderer (default_light 1): one white omni light at the camera (the
+     * thesis, default_light_rig camera), or a studio rig (stage.h) */
+    if (!on && s->set.default_light) {
+        int studio = s->set.default_light_rig == LIGHT_RIG_STUDIO;
+        int k, n = studio ? 2 : 1;
+        for (k = 0; k < n; k++) {
+            scene_light *sl = &s->lights[s->nlights++];
+            memset(sl, 0, sizeof *sl);
+            sl->on = 1;
+            sl->node_light = TDS_NONE;
+            sl->rig = !studio ? SCENE_RIG_CAMERA : k == 0 ? SCENE_RIG_KEY : SCENE_RIG_FILL;
+            for (c = 0; c < 3; c++) /* the rig's are set by stage_place_rig */
+                sl->power[c] = s->set.light_power;
+        }
+        if (studio && !s->has_env) {
+            s->has_env = 1;
+            for (c = 0; c < 3; c++)
+                s->env[c] = STAGE_SKY_RATIO * s->set.light_power / 1000;
+        }
+        if (studio)
+            err_note(e, "%s: no light in the scene; a studio rig is used: a key light above "
+                     "the camera and to its left, a fill light on its right and a uniform "
+                     "sky (default_light_rig camera: one light at the camera; default_light "
+                     "0: none)", f->path);
+        else
+            err_note(e, "%s: no light in the scene; a default light at the camera is used "
+                     "(default_light 0 turns it off)", f->path);
+    }
+    return 0;
+}
+
+static void settings_init(scene_settings *t, const cfg_options *o)
+{
+    t->light_power = o->light_power;
+    t->color_encoding = o->color_encoding;
+    t->energy_conservation = o->energy_conservation;
+    t->refraction_index = o->refraction_index;
+    t->background = o->background;
+    t->default_light = o->default_light;
+    t->default_light_rig = o->default_light_rig;
+    t->default_camera = o->default_camera;
+    memcpy(t->camera_position, o->camera_position, sizeof t->camera_position);
+    memcpy(t->camera_target, o->camera_target, sizeof t->camera_target);
+    t->camera_fov = o->camera_fov;
+    t->camera_lens = o->camera_lens;
+    t->camera_roll = o->camera_roll;
+    t->kdtree_build = o->kdtree_build;
+    t->accel = o->accel;
+    t->res_x = o->res_x;
+    t->res_y = o->res_y;
+}
+
+/* what scene_background and scene_environment give, once the lights (and
+ * with them the studio rig's sky) are known */
+static void resolve_background(scene_scene *s)
+{
+    int c, file = s->set.background && s->tds->has_background;
+    for (c = 0; c < 3; c++) {
+        /* the file's colour: a .3ds colour, display-encoded like the materials' */
+        double fc = file ? file_colour(s, s->tds->background[c]) : 0;
+        s->background[c] = s->has_env_bg ? s->env_bg[c] : file ? fc : s->has_env ? s->env[c] : 0;
+        s->sky[c] = s->has_env ? s->env[c] : fc;
+    }
+}
+
+/* the .3de file's materials and 'lom' lights over the .3ds file's */
+static void apply_tde(scene_scene *s, const char *tdepath, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->tde->nmats; i++) {
+        const tde_material *t = &s->tde->mats[i];
+        int m = find_mat(s, t->material, t->quoted);
+        if (m == TDS_NONE) {
+            warn_no_mat(s, tdepath, t->line, t->material, "its 'mat' block", e);
+            continue;
+        }
+        if (t->set & TDE_KD)
+            memcpy(s->mats[m].kd, t->kd, sizeof t->kd);
+        if (t->set & TDE_KS)
+            memcpy(s->mats[m].ks, t->ks, sizeof t->ks);
+        if (t->set & TDE_KT)
+            memcpy(s->mats[m].kt, t->kt, sizeof t->kt);
+        if (t->set & TDE_KR)
+            memcpy(s->mats[m].kr, t->kr, sizeof t->kr);
+        if (t->set & TDE_RI)
+            s->mats[m].ri = t->ri;
+        if (t->set & TDE_NS)
+            s->mats[m].ns = t->ns;
+    }
+    for (i = 0; i < s->tde->nlights; i++) {
+        const tde_light *l = &s->tde->lights[i];
+        int m = find_mat(s, l->material, l->quoted), c;
+        if (m == TDS_NONE) {
+            warn_no_mat(s, tdepath, l->line, l->material, "its 'lom' light", e);
+            continue;
+        }
+        s->mats[m].is_light = 1;
+        for (c = 0; c < 3; c++)
+            s->mats[m].emit[c] = l->rgb[c] * l->intensity;
+    }
+}
+
+/* which materials some face uses; meshes whose local matrix is singular
+ * said */
+static void mark_used(scene_scene *s, const char *path, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->tds->nmeshes; i++) {
+        const tds_mesh *m = &s->tds->meshes[i];
+        uint32_t fi;
+        mx_mat4 inv;
+        for (fi = 0; fi < m->nfaces; fi++)
+            s->mats[m->faces[fi].material == TDS_NONE ? s->nmats - 1 : m->faces[fi].material]
+                .used = 1;
+        if (!mx_inverse(m->local, &inv))
+            err_warn(e, "%s: mesh '%s' has a singular local matrix; its vertices are used as "
+                     "stored", path, m->name);
+    }
+}
+
+/* the textures of the materials some face uses (all with no_leave_out)
+ * decoded; one unusable or not found is a warning */
+static void load_textures(scene_scene *s, const char *path, int no_leave_out, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->nmats; i++) {
+        scene_material *m = &s->mats[i];
+        err_ctx w;
+        err_init(&w, NULL, NULL);
+        if (!m->texture_name[0] || (!m->used && !no_leave_out))
+            continue; /* no face shows it: not decoded at all */
+        if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
+            err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
+                     "diffuse colour is used", path, m->texture_name, m->name);
+        } else if (tex_load(m->texture, s->set.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
+                           &w)) {
+            err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
+                     path, m->name, w.msg);
+            m->texture[0] = 0;
+        }
+    }
+}
+
+/* the file's camera named `camera` (NULL: its first, or none: the default
+ * camera); 0, or -1 with e set */
+static int pick_camera(scene_scene *s, const char *path, const char *camera, err_ctx *e)
+{
+    int i;
+    /* the camera */
+    s->camera = s->tds->ncameras ? 0 : TDS_NONE;
+    if (camera) {
+        s->camera = TDS_NONE;
+        for (i = 0; i < s->tds->ncameras; i++)
+            if (!strcmp(s->tds->cameras[i].name, camera)) {
+                s->camera = i;
+                break;
+            }
+        if (s->camera == TDS_NONE) {
+            char names[512] = "";
+            for (i = 0; i < s->tds->ncameras && strlen(names) < 400; i++)
+                snprintf(names + strlen(names), sizeof names - strlen(names), "%s'%s'",
+                         i ? ", " : "", s->tds->cameras[i].name);
+            if (i < s->tds->ncameras)
+                snprintf(names + strlen(names), sizeof names - strlen(names), ", ...");
+            err_set(e, "%s: no camera named '%s' (the file has %s%s)", path, camera,
+                    s->tds->ncameras ? "" : "none", names);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* a studio rig's key and fill placed by the first frame's pose; 0, or
+ * -1 with e set */
+static int place_rig(scene_scene *s, const char *path, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->nlights; i++)
+        if (s->lights[i].rig == SCENE_RIG_KEY || s->lights[i].rig == SCENE_RIG_FILL) {
+            scene_frame *fr = scene_frame_new(s);
+            int first, last;
+            if (!fr)
+                return err_set(e, "%s: out of memory", path);
+            tds_frames(s->tds, &first, &last);
+            scene_frame_set(s, fr, first);
+            stage_place_rig(s, fr);
+            scene_frame_free(fr);
+            break;
+        }
+    return 0;
+}
+
+int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
+             int no_leave_out, err_ctx *e)
+{
+    char tdepath[TDS_PATH_MAX + 8];
+    int i, rc;
+    memset(s, 0, sizeof *s);
+    settings_init(&s->set, opt);
+    for (i = 0; i < 3; i++) {
+        s->env[i] = opt->environment[i];
+        s->env_bg[i] = opt->environment_background[i];
+    }
+    if (tds_load(path, &s->tds, e))
+        return -1;
+    tds_frames(s->tds, &s->first_frame, &s->last_frame);
+    scene_sibling(path, ".3de", tdepath, sizeof tdepath);
+    rc = tde_load(tdepath, &s->tde, e);
+    if (rc < 0)
+        goto fail;
+    s->nmats = s->tds->nmaterials + 1;
+    s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
+    if (!s->mats) {
+        err_set(e, "%s: out of memory", path);
+        goto fail;
+    }
+    for (i = 0; i < s->tds->nmaterials; i++)
+        build_material(s, &s->mats[i], &s->tds->materials[i]);
+    build_material(s, &s->mats[s->nmats - 1], NULL);
+    if (s->tde)
+        apply_tde(s, tdepath, e);
+    for (i = 0; i < s->nmats; i++) {
+        memcpy(s->mats[i].ks_raw, s->mats[i].ks, sizeof s->mats[i].ks);
+        conserve_energy(s, &s->mats[i]);
+    }
+    mark_used(s, path, e);
+    load_textures(s, path, no_leave_out, e);
+    if (pick_camera(s, path, camera, e))
+        goto fail;
+    s->has_env = s->env[0] > 0 || s->env[1] > 0 || s->env[2] > 0;
+    s->has_env_bg = !isnan(s->env_bg[0]);
+    /* a provisional default camera, so that frames can be set while the
+     * real one is framed on the objects */
+    snprintf(s->default_camera.name, sizeof s->default_camera.name, "(default)");
+    s->default_camera.lens = STAGE_LENS;
+    s->default_camera.position = mx_v3(0, -1, 0);
+    if (build_objects(s, e) || build_places(s, e) || build_trees(s, e) || build_areas(s, e) ||
+        build_lights(s, e))
+        goto fail;
+    if (s->camera == TDS_NONE) {
+        if (stage_frame_camera(s, e))
+            goto fail;
+        err_note(e, "%s: no camera in the file; a default camera frames the scene", path);
+    }
+    if (place_rig(s, path, e))
+        goto fail;
+    resolve_background(s);
+    return 0;
+fail:
+    scene_release(s);
+    return -1;
+}
+
+
+void scene_release(scene_scene *s)
+{
+    int i;
+    for (i = 0; i < s->nobjs; i++) {
+        kd_free(s->objs[i].tree);
+        bvh8_free(s->objs[i].bvh);
+        free(s->objs[i].ov);
+        free(s->objs[i].otri);
+        free(s->objs[i].sv);
+        free(s->objs[i].uv);
+        free(s->objs[i].normals);
+        free(s->objs[i].mat);
+    }
+    for (i = 0; i < s->nmats; i++)
+        tex_free(&s->mats[i].tex);
+    for (i = 0; i < s->nareas; i++)
+        free(s->areas[i].tris);
+    free(s->areas);
+    free(s->place_first);
+    free(s->place_of);
+    free(s->places);
+    free(s->objs);
+    free(s->lights);
+    free(s->mats);
+    tds_free(s->tds);
+    tde_free(s->tde);
+    memset(s, 0, sizeof *s);
+}
+
+/* ---- frames ---------------------------------------------------------------- */
+
+/* object o's stored vertex k */
+static mx_vec3 stored_vertex(const scene_object *o, uint32_t k)
+{
+    return mx_v3(o->sv[k][0], o->sv[k][1], o->sv[k][2]);
+}
+
+scene_frame *scene_frame_new(const scene_scene *s)
+{
+    int i;
+    scene_frame *fr = calloc(1, sizeof *fr);
+    if (!fr)
+        return NULL;
+    fr->pose = tds_pose_new(s->tds);
+    fr->inst = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->inst);
+    fr->lights = calloc((size_t)(s->nlights ? s->nlights : 1), sizeof *fr->lights);
+    fr->areas = calloc((size_t)(s->nareas ? s->nareas : 1), sizeof *fr->areas);
+    fr->light_cdf = calloc((size_t)(s->nlights + s->nareas + 1), sizeof *fr->light_cdf);
+    fr->boxes = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->boxes);
+    fr->live = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->live);
+    if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf || !fr->boxes ||
+        !fr->live || bvh_alloc(&fr->top, (uint32_t)s->nplaces)) {
+        scene_frame_free(fr);
+        return NULL;
+    }
+    if (s->world) { /* room for every placement at once: scene_frame_set cannot fail */
+        uint32_t nt = s->place_first[s->nplaces];
+        err_ctx e;
+        err_init(&e, NULL, NULL);
+        fr->world = bvh8_new(nt, &e);
+        fr->wv = malloc(sizeof *fr->wv * ((size_t)s->world_verts + 1));
+        fr->wt = malloc(sizeof *fr->wt * ((size_t)nt + 1));
+        fr->wid = malloc(sizeof *fr->wid * ((size_t)nt + 1));
+        fr->wng = malloc(sizeof *fr->wng * ((size_t)nt + 1));
+        fr->wm = calloc((size_t)s->nplaces + 1, sizeof *fr->wm);
+        fr->wvis = calloc((size_t)s->nplaces + 1, sizeof *fr->wvis);
+        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wng || !fr->wm || !fr->wvis) {
+            scene_frame_free(fr);
+            return NULL;
+        }
+    }
+    for (i = 0; i < s->nareas; i++) {
+        uint32_t n = s->areas[i].ntris;
+        scene_area_state *a = &fr->areas[i];
+        a->ntris = n;
+        a->v = malloc(sizeof *a->v * n);
+        a->n = malloc(sizeof *a->n * n);
+        a->cdf = malloc(sizeof *a->cdf * n);
+        if (!a->v || !a->n || !a->cdf) {
+            fr->nareas_alloc = i + 1;
+            scene_frame_free(fr);
+            return NULL;
+        }
+    }
+    fr->nareas_alloc = s->nareas;
+    return fr;
+}
+
+void scene_frame_free(scene_frame *fr)
+{
+    int i;
+    if (!fr)
+        return;
+    for (i = 0; fr->areas && i < fr->nareas_alloc; i++) {
+        free(fr->areas[i].v);
+        free(fr->areas[i].n);
+        free(fr->areas[i].cdf);
+    }
+    tds_pose_free(fr->pose);
+    bvh_free(&fr->top);
+    bvh8_free(fr->world);
+    free(fr->wv);
+    free(fr->wt);
+    free(fr->wid);
+    free(fr->wng);
+    free(fr->wm);
+    free(fr->wvis);
+    free(fr->boxes);
+    free(fr->live);
+    free(fr->inst);
+    free(fr->lights);
+    free(fr->areas);
+    free(fr->light_cdf);
+    free(fr);
+}
+
+static kd_box world_box(kd_box b, const mx_mat4 *m)
+{
+    kd_box w;
+    int i;
+    w.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
+    w.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    for (i = 0; i < 8; i++) {
+        mx_vec3 c = mx_point(*m, mx_v3(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y,
+                                       i & 4 ? b.hi.z : b.lo.z));
+        w.lo = mx_v3(fmin(w.lo.x, c.x), fmin(w.lo.y, c.y), fmin(w.lo.z, c.z));
+        w.hi = mx_v3(fmax(w.hi.x, c.x), fmax(w.hi.y, c.y), fmax(w.hi.z, c.z));
+    }
+    return w;
+}
+
+static void set_lights_cdf(const scene_scene *s, scene_frame *fr)
+{
+    int i, k;
+    double total = 0;
+    for (i = 0; i < s->nareas; i++) {
+        const scene_area *ar = &s->areas[i];
+        const scene_instance *in = &fr->inst[ar->obj];
+        const scene_object *o = &s->objs[s->places[ar->obj].obj];
+        scene_area_state *st = &fr->areas[i];
+        uint32_t t;
+        st->area = 0;
+        for (t = 0; t < ar->ntris; t++) {
+            const uint32_t *fv = o->otri[ar->tris[t]];
+            mx_vec3 c;
+            for (k = 0; k < 3; k++)
+                st->v[t][k] = mx_point(in->ftw, stored_vertex(o, fv[k]));
+            c = mx_cross(mx_sub(st->v[t][1], st->v[t][0]), mx_sub(st->v[t][2], st->v[t][0]));
+            st->area += 0.5 * mx_len(c);
+            st->cdf[t] = st->area;
+            st->n[t] = mx_norm(c); /* counter-clockwise: the front, where it emits */
+        }
+        st->visible = in->visible && st->area > 0;
+        for (k = 0; k < 3; k++) {
+            st->exitance[k] = s->mats[ar->mat].emit[k];
+            st->power[k] = st->visible ? st->exitance[k] * st->area : 0;
+        }
+    }
+    /* one light per next event, in proportion to its power (thesis sec.
+     * 2.8: P*_i = P_i / p_i) */
+    for (i = 0; i < s->nlights + s->nareas; i++) {
+        const double *pw = i < s->nlights ? fr->lights[i].power : fr->areas[i - s->nlights].power;
+        double w = (i < s->nlights && !s->lights[i].on) ? 0 : (pw[0] + pw[1] + pw[2]) / 3;
+        total += w > 0 ? w : 0;
+        fr->light_cdf[i] = total;
+    }
+    fr->light_total = total;
+}
+
+int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const scene_frame *b)
+{
+    int i;
+    for (i = 0; i < s->nplaces; i++)
+        if (a->inst[i].visible != b->inst[i].visible ||
+            memcmp(&a->inst[i].m, &b->inst[i].m, sizeof a->inst[i].m))
+            return 0;
+    for (i = 0; i < s->nlights; i++) {
+        const scene_light_state *p = &a->lights[i], *q = &b->lights[i];
+        if (memcmp(&p->position, &q->position, sizeof p->position) ||
+            memcmp(&p->axis, &q->axis, sizeof p->axis) || p->cos_hot != q->cos_hot ||
+            p->cos_fall != q->cos_fall || memcmp(p->power, q->power, sizeof p->power))
+            return 0;
+    }
+    for (i = 0; i < s->nareas; i++) {
+        const scene_area_state *p = &a->areas[i], *q = &b->areas[i];
+        if (p->visible != q->visible || p->ntris != q->ntris ||
+            memcmp(p->power, q->power, sizeof p->power) ||
+            memcmp(p->v, q->v, sizeof *p->v * p->ntris))
+            return 0;
+    }
+    return 1;
+}
+
+/* face f's geometric normal in the world, unit, on its front: the stored
+ * winding defines the front; stored-space normals reach the world by
+ * (file -> world)^-T, flipped with its determinant's sign so that the front
+ * stays the counter-clockwise side */
+static mx_vec3 face_normal(const scene_object *o, const scene_instance *in, uint32_t f)
+{
+    mx_vec3 a = stored_vertex(o, o->otri[f][0]), b = stored_vertex(o, o->otri[f][1]),
+            c = stored_vertex(o, o->otri[f][2]);
+    return mx_scale3(mx_norm(mx_dir(in->fnrm, mx_cross(mx_sub(b, a), mx_sub(c, a)))), in->fsign);
+}
+
+/* scene_scene.world: the visible placements' triangles in world space (the
+ * object-space vertices through M, so that t is the object-space t), one
+ * BVH8 over them; kept when no placement moved since it was built */
+static void world_build(const scene_scene *s, scene_frame *fr)
+{
+    uint32_t nv = 0, nt = 0, k;
+    int i, same = fr->wvalid;
+    for (i = 0; i < s->nplaces && same; i++)
+        same = fr->wvis[i] == fr->inst[i].visible &&
+               (!fr->inst[i].visible || !memcmp(&fr->wm[i], &fr->inst[i].m, sizeof fr->wm[i]));
+    if (same)
+        return;
+    for (i = 0; i < s->nplaces; i++) {
+        const scene_instance *in = &fr->inst[i];
+        const scene_object *o = &s->objs[s->places[i].obj];
+        uint32_t nf = s->place_first[i + 1] - s->place_first[i];
+        fr->wvis[i] = in->visible;
+        fr->wm[i] = in->m;
+        if (!in->visible || !nf)
+            continue;
+        for (k = 0; k < o->nov; k++)
+            fr->wv[nv + k] = mx_point(in->m, o->ov[k]);
+        for (k = 0; k < nf; k++) {
+            fr->wt[nt + k][0] = o->otri[k][0] + nv;
+            fr->wt[nt + k][1] = o->otri[k][1] + nv;
+            fr->wt[nt + k][2] = o->otri[k][2] + nv;
+            fr->wid[nt + k] = s->place_first[i] + k;
+            /* once per frame rather than once per hit */
+            fr->wng[s->place_first[i] + k] = face_normal(o, in, k);
+        }
+        nv += o->nov;
+        nt += nf;
+    }
+    bvh8_build(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, fr->wid, nt);
+    fr->wvalid = 1;
+}
+
+void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
+{
+    const tds_file *f = s->tds;
+    int i, c;
+    fr->frame = frame;
+    tds_eval(f, frame, fr->pose);
+    for (i = 0; i < s->nplaces; i++) {
+        scene_instance *in = &fr->inst[i];
+        int ob = s->places[i].obj, node = s->places[i].node;
+        const scene_object *o = &s->objs[ob];
+        /* a singular M_local: the stored vertices are object space and stay */
+        if (node == TDS_NONE) {
+            in->m = o->local_ok ? fr->pose->object[o->mesh] : mx_identity();
+            in->visible = fr->pose->visible[o->mesh];
+        } else { /* an instance: the same mesh under another node */
+            in->m = o->local_ok ? fr->pose->node_object[node] : mx_identity();
+            in->visible = !o->hidden && !tds_track_eval_bool(&f->nodes[node].hide, frame);
+        }
+        if (!mx_inverse(in->m, &in->minv)) {
+            in->visible = 0; /* a zero scale key: the object has no extent */
+            in->minv = mx_identity();
+        }
+        in->nrm = mx_transpose(in->minv);
+        in->box = world_box(s->objs[ob].box, &in->m);
+        {
+            mx_mat4 ftw = in->m, fi;
+            double det;
+            if (o->local_ok)
+                ftw = mx_mul(in->m, o->local_inv);
+            det = ftw.m[0][0] * (ftw.m[1][1] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][1]) -
+                  ftw.m[0][1] * (ftw.m[1][0] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][0]) +
+                  ftw.m[0][2] * (ftw.m[1][0] * ftw.m[2][1] - ftw.m[1][1] * ftw.m[2][0]);
+            in->fsign = det < 0 ? -1 : 1;
+            if (!mx_inverse(ftw, &fi))
+                fi = mx_identity();
+            in->fnrm = mx_transpose(fi);
+            in->ftw = ftw;
+        }
+    }
+    {
+        /* the two-level structure's top: a BVH over the visible objects */
+        uint32_t n = 0;
+        for (i = 0; i < s->nplaces; i++) {
+            fr->boxes[i] = fr->inst[i].box;
+            if (fr->inst[i].visible)
+                fr->live[n++] = (uint32_t)i;
+        }
+        bvh_build(&fr->top, fr->boxes, fr->live, n);
+    }
+    if (s->world)
+        world_build(s, fr);
+    {
+        tds_camera_state cs;
+        mx_mat4 cf;
+        scene_camera *sc = &fr->cam;
+        scene_camera_state(s, fr->pose, &cs);
+        sc->position = cs.position;
+        sc->target = cs.target;
+        sc->fov = cs.fov;
+        sc->roll = cs.roll;
+        /* a field of view of 180 degrees or more (a lens under 13.3 mm)
+         * has no pinhole image: it is clamped, and the renderer warns */
+        sc->fov_clamped = !(sc->fov >= 0.1 && sc->fov <= 179);
+        if (sc->fov_clamped)
+            sc->fov = sc->fov > 179 ? 179 : 0.1;
+        sc->at_target = mx_len(mx_sub(sc->target, sc->position)) == 0;
+        cf = tds_camera_frame(sc->position, sc->target, sc->roll);
+        sc->right = mx_v3(cf.m[0][0], cf.m[1][0], cf.m[2][0]);
+        sc->up = mx_v3(cf.m[0][1], cf.m[1][1], cf.m[2][1]);
+        sc->forward = mx_v3(-cf.m[0][2], -cf.m[1][2], -cf.m[2][2]);
+    }
+    for (i = 0; i < s->nlights; i++) {
+        const tds_light_state *ls;
+        const tds_light *l;
+        scene_light_state *st = &fr->lights[i];
+        if (s->lights[i].node_light == TDS_NONE) { /* a default light */
+            st->position = s->lights[i].rig == SCENE_RIG_CAMERA ? fr->cam.position : s->lights[i].pos;
+            memcpy(st->power, s->lights[i].power, sizeof st->power);
+            continue;
+        }
+        ls = &fr->pose->light[s->lights[i].node_light];
+        l = &f->lights[s->lights[i].node_light];
+        st->position = ls->position;
+        st->axis = mx_norm(mx_sub(ls->target, ls->position));
+        /* 3D Studio's hotspot and falloff are full cone angles in degrees */
+        st->cos_hot = cos(0.5 * fmin(ls->hotspot, ls->falloff) * MX_PI / 180.0);
+        st->cos_fall = cos(0.5 * ls->falloff * MX_PI / 180.0);
+        for (c = 0; c < 3; c++) /* a colour track may overshoot its keys: clamped too */
+            light_channel(ls->color[c], l->multiplier, s->set.light_power, &st->power[c]);
+    }
+    set_lights_cdf(s, fr);
+}
+
+/* ---- rays ------------------------------------------------------------------- */
+
+/* the top level of the two-level structures (accel kdtree, or bvh on large
+ * scenes): the BVH's nodes nearest first, each object's own tree in object
+ * space at its leaves */
+#define TOP_STACK 64
+
+/* placement i's world box against the ray; on a hit the ray in its object
+ * space (eq. 1.1-1.2: t is the same there) and its object */
+static const scene_object *object_ray(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 org,
+                                   mx_vec3 dir, double tmin, double tmax, mx_vec3 *o, mx_vec3 *d)
+{
+    const scene_instance *in = &fr->inst[i];
+    double t0, t1;
+    if (!kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
+        return NULL;
+    *o = mx_point(in->minv, org);
+    *d = mx_dir(in->minv, dir);
+    return &s->objs[s->places[i].obj];
+}
+
+static int object_intersect(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
+                            kd_hit *h, long *tests)
+{
+    return ob->bvh ? bvh8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
+                   : kd_intersect(ob->tree, o, d, tmin, tmax, h, tests);
+}
+
+static int object_occluded(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
+                           long *tests)
+{
+    return ob->bvh ? bvh8_occluded(ob->bvh, o, d, tmin, tmax, tests)
+                   : kd_occluded(ob->tree, o, d, tmin, tmax, tests);
+}
+
+/* the nearest hit through the top level: its placement, or -1 */
+static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                     double tmax, kd_hit *bh, long *tests)
+{
+    int best = -1, sp = 0;
+    kd_hit kh;
+    double t0, t1;
+    uint32_t stack[TOP_STACK];
+    double enter[TOP_STACK];
+    const bvh_node *nd;
+    if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
+        return -1;
+    stack[sp] = 0;
+    enter[sp++] = t0;
+    while (sp) {
+        sp--;
+        if (enter[sp] > tmax)
+            continue; /* a nearer hit was found since it was pushed */
+        nd = &fr->top.nodes[stack[sp]];
+        if (nd->n) {
+            uint32_t k;
+            for (k = 0; k < nd->n; k++) {
+                int i = (int)fr->top.idx[nd->a + k];
+                mx_vec3 o, d;
+                const scene_object *ob = object_ray(s, fr, i, org, dir, tmin, tmax, &o, &d);
+                if (ob && object_intersect(ob, o, d, tmin, tmax, &kh, tests)) {
+                    tmax = kh.t;
+                    *bh = kh;
+                    best = i;
+                }
+            }
+        } else {
+            double ta0, ta1, tb0, tb1;
+            int ha = kd_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &ta0, &ta1);
+            int hb = kd_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &tb0, &tb1);
+            /* depth <= 2 log2(n) + 1 for the median split; pushes two a level */
+            if (ha && hb) {
+                int near_a = ta0 <= tb0;
+                stack[sp] = near_a ? nd->a + 1 : nd->a;
+                enter[sp++] = near_a ? tb0 : ta0;
+                stack[sp] = near_a ? nd->a : nd->a + 1;
+                enter[sp++] = near_a ? ta0 : tb0;
+            } else if (ha || hb) {
+                stack[sp] = ha ? nd->a : nd->a + 1;
+                enter[sp++] = ha ? ta0 : tb0;
+            }
+        }
+    }
+    return best;
+}
+
+int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                 double tmax, scene_hit *hit, long *tests)
+{
+    int best;
+    kd_hit bh = {0, 0, 0, 0};
+    if (s->world) {
+        if (!bvh8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
+            return 0;
+        best = (int)s->place_of[bh.tri];
+        bh.tri -= s->place_first[best];
+    } else {
+        best = two_level(s, fr, org, dir, tmin, tmax, &bh, tests);
+        if (best < 0)
+            return 0;
+    }
+    {
+        const scene_object *o = &s->objs[s->places[best].obj];
+        const scene_instance *in = &fr->inst[best];
+        const uint32_t *fv = o->otri[bh.tri];
+        double w0 = 1 - bh.u - bh.v;
+        mx_vec3 n0 = o->normals[3 * bh.tri], n1 = o->normals[3 * bh.tri + 1],
+                n2 = o->normals[3 * bh.tri + 2], ng, ns;
+        hit->t = bh.t;
+        hit->p = mx_add(org, mx_scale3(dir, bh.t));
+        hit->u = bh.u;
+        hit->v = bh.v;
+        hit->obj = best;
+        hit->tri = bh.tri;
+        hit->mat = o->mat[bh.tri];
+        ng = s->world ? fr->wng[s->place_first[best] + bh.tri] : face_normal(o, in, bh.tri);
+        /* eq. 1.11 in the conventions' form, then eq. 1.3 */
+        ns = mx_add(mx_scale3(n0, w0), mx_add(mx_scale3(n1, bh.u), mx_scale3(n2, bh.v)));
+        ns = mx_norm(mx_dir(in->fnrm, ns));
+        /* ns is unit or 0: |ns| = 0 exactly when ns . ns = 0 */
+        if (mx_dot(ns, ns) == 0 || mx_dot(ns, ng) < 0)
+            ns = mx_dot(ns, ng) < 0 && mx_dot(ns, ns) > 0 ? mx_scale3(ns, -1) : ng;
+        hit->ng = ng;
+        hit->ns = ns;
+        hit->has_uv = o->uv != NULL;
+        if (o->uv) {
+            hit->uv[0] = w0 * o->uv[fv[0]][0] + bh.u * o->uv[fv[1]][0] + bh.v * o->uv[fv[2]][0];
+            hit->uv[1] = w0 * o->uv[fv[0]][1] + bh.u * o->uv[fv[1]][1] + bh.v * o->uv[fv[2]][1];
+        } else {
+            hit->uv[0] = hit->uv[1] = 0;
+        }
+    }
+    return 1;
+}
+
+int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
+                double tmax, long *tests)
+{
+    int sp = 0;
+    double t0, t1;
+    uint32_t stack[TOP_STACK];
+    if (s->world)
+        return bvh8_occluded(fr->world, org, dir, tmin, tmax, tests);
+    if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
+        return 0;
+    stack[sp++] = 0;
+    while (sp) {
+        const bvh_node *nd = &fr->top.nodes[stack[--sp]];
+        if (nd->n) {
+            uint32_t k;
+            for (k = 0; k < nd->n; k++) {
+                mx_vec3 o, d;
+                const scene_object *ob =
+                    object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir, tmin, tmax, &o, &d);
+                if (ob && object_occluded(ob, o, d, tmin, tmax, tests))
+                    return 1;
+            }
+        } else {
+            if (kd_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &t0, &t1))
+                stack[sp++] = nd->a;
+            if (kd_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &t0, &t1))
+                stack[sp++] = nd->a + 1;
+        }
+    }
+    return 0;
+}
+
+void scene_background(const scene_scene *s, double bg[3])
+{
+    memcpy(bg, s->background, sizeof s->background);
+}
+
+void scene_environment(const scene_scene *s, double env[3])
+{
+    memcpy(env, s->sky, sizeof s->sky);
+}
+
+void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out)
+{
+    const scene_settings *o = &s->set;
+    if (s->camera != TDS_NONE) {
+        *out = pose->camera[s->camera];
+    } else {
+        out->position = s->default_camera.position;
+        out->target = s->default_camera.target;
+        out->fov = 2400.0 / s->default_camera.lens;
+        out->roll = s->default_camera.roll;
+    }
+    if (!isnan(o->camera_position[0]))
+        out->position = mx_v3(o->camera_position[0], o->camera_position[1], o->camera_position[2]);
+    if (!isnan(o->camera_target[0]))
+        out->target = mx_v3(o->camera_target[0], o->camera_target[1], o->camera_target[2]);
+    if (o->camera_fov > 0)
+        out->fov = o->camera_fov;
+    else if (o->camera_lens > 0)
+        out->fov = 2400.0 / o->camera_lens;
+    if (!isnan(o->camera_roll))
+        out->roll = o->camera_roll;
+}
+
+int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius)
+{
+    kd_box b;
+    if (!fr->top.nnodes)
+        return 0;
+    b = fr->top.nodes[0].box;
+    *centre = mx_scale3(mx_add(b.lo, b.hi), 0.5);
+    *radius = 0.5 * mx_len(mx_sub(b.hi, b.lo));
+    return isfinite(*radius) && *radius > 0;
+}
+
+void scene_coefficients(const scene_scene *s, const scene_hit *h, double kd[3], double ks[3])
+{
+    const scene_material *m = &s->mats[h->mat];
+    double f[3];
+    int c;
+    if (!tex_loaded(&m->tex) || !h->has_uv) {
+        memcpy(kd, m->kd, sizeof m->kd);
+        memcpy(ks, m->ks, sizeof m->ks);
+        return;
+    }
+    /* thesis sec. 1.8: the texel (linear) becomes kd, then kd and ks are
+     * scaled to satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10), by one
+     * factor for all channels unless energy_conservation is channel */
+    tex_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
+    for (c = 0; c < 3; c++) {
+        double rest = 1 - m->kt[c] - m->kr[c], sum;
+        ks[c] = m->ks_raw[c];
+        sum = kd[c] + ks[c];
+        f[c] = sum > rest && sum > 0 ? fmax(rest, 0) / sum : 1;
+    }
+    one_factor(s, f);
+    for (c = 0; c < 3; c++) {
+        kd[c] *= f[c];
+        ks[c] *= f[c];
+    }
+}
+
+/* the first of n entries whose cumulative weight exceeds target (the last
+ * when rounding puts target at or past the total) */
+static size_t cdf_find(const double *cdf, size_t n, double target)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (cdf[mid] <= target)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo >= n && n > 0 ? n - 1 : lo;
+}
+
+void scene_area_point(const scene_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
+{
+    double target = u1 * a->area, prev;
+    size_t lo = cdf_find(a->cdf, a->ntris, target); /* the triangle */
+    prev = lo ? a->cdf[lo - 1] : 0;
+    /* u1 reused inside the triangle keeps the stratification */
+    u1 = a->cdf[lo] > prev ? (target - prev) / (a->cdf[lo] - prev) : 0;
+    if (!(u1 >= 0))
+        u1 = 0;
+    if (u1 > 1)
+        u1 = 1;
+    *x = mc_triangle(a->v[lo][0], a->v[lo][1], a->v[lo][2], u1, u2);
+    *n = a->n[lo];
+}
+
+double scene_spot_factor(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 wi)
+{
+    const scene_light_state *l = &fr->lights[i];
+    double ca;
+    if (!s->lights[i].spot)
+        return 1;
+    /* full inside the hotspot, none outside the falloff, smoothstep in the
+     * cosine between */
+    ca = -mx_dot(wi, l->axis);
+    if (ca <= l->cos_fall)
+        return 0;
+    if (ca < l->cos_hot) {
+        double t = (ca - l->cos_fall) / (l->cos_hot - l->cos_fall);
+        return t * t * (3 - 2 * t);
+    }
+    return 1;
+}
+
+int scene_pick_light(const scene_scene *s, const scene_frame *fr, double u, double *prob)
+{
+    int n = s->nlights + s->nareas, lo;
+    if (!(fr->light_total > 0) || n == 0)
+        return -1;
+    lo = (int)cdf_find(fr->light_cdf, (size_t)n, u * fr->light_total);
+    *prob = (fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0)) / fr->light_total;
+    return lo;
+}

@@ -1,0 +1,569 @@
+/* Photon emission, tracing and the maps of a frame (thesis sec. 3.1, after
+ * Jensen, "Realistic Image Synthesis Using Photon Mapping", 2001), and the
+ * photon integrators' parameters (photon.h). */
+#include "photon.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "mc.h"
+#include "rng.h"
+
+#define MAX_BOUNCES 256  /* trapped photons (TIR in a sphere) end here */
+
+/* kernel_type's values are pm.h's kernels (a negative array size, a
+ * compile error, where they differ) */
+typedef char kernel_type_is_pm_kernel[(int)KERNEL_SIMPLE == (int)PM_KERNEL_SIMPLE &&
+                                              (int)KERNEL_CONE == (int)PM_KERNEL_CONE &&
+                                              (int)KERNEL_GAUSS == (int)PM_KERNEL_GAUSS &&
+                                              (int)KERNEL_EPANECHNIKOV == (int)PM_KERNEL_EPANECHNIKOV
+                                          ? 1 : -1];
+
+static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+
+void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
+                        int leave_out)
+{
+    memset(p, 0, sizeof *p);
+    p->max_global = o->max_photon_count;
+    p->max_caustic = o->max_caustic_photon_count;
+    p->first_hits = first_hits;
+    p->aim = o->photon_aim;
+    p->caustic_brdf = o->caustic_reflection == CR_BRDF;
+    p->precompute = o->precompute_irradiance && gathers;
+    p->leave_out = leave_out;
+    p->k_global = o->estimate_photon_count;
+    p->k_caustic = o->estimate_caustic_photon_count;
+    p->max_d2 = o->max_search_dist * o->max_search_dist;
+    p->kernel = o->kernel_type;
+    p->gather_strata = o->final_gather_diffuse_samples;
+    p->glossy_samples = o->final_gather_specular_samples;
+    p->tf.type = o->temporal_filter_type;
+    if (p->tf.type != TEMPORAL_FILTER_NONE)
+        tf_window(o->temporal_filter_size, o->temporal_filter_back, o->temporal_filter_forward,
+                  &p->tf.M, &p->tf.K);
+    p->tf.alpha = o->temporal_filter_alpha;
+    p->tf.bilateral = o->bilateral;
+    p->tf.bilateral_weight = o->bilateral_weight;
+    p->tf.noise = o->temporal_filter_noise;
+}
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static mx_vec3 uniform_sphere(double u1, double u2)
+{
+    double z = 1 - 2 * u1, r = sqrt(fmax(0, 1 - z * z)), a = 2 * MX_PI * u2;
+    return mx_v3(r * cos(a), r * sin(a), z);
+}
+
+/* The environment as a photon source (pbrt-v4's UniformInfiniteLight::
+ * SampleLe): a uniform direction d, from a uniform point of the disc of the
+ * scene's bounding sphere facing it; the power it sends through the
+ * sphere is 4 pi^2 R^2 L.  0 when there is none. */
+static double env_power(const scene_scene *s, const scene_frame *fr, mx_vec3 *c, double *R)
+{
+    if (!s->has_env || !scene_frame_sphere(fr, c, R))
+        return 0;
+    return 4 * MX_PI * MX_PI * *R * *R * (s->env[0] + s->env[1] + s->env[2]) / 3;
+}
+
+static void emit_env(const scene_scene *s, mx_vec3 c, double R, double pick, rng_state *r,
+                     mx_vec3 *org, mx_vec3 *dir, double power[3])
+{
+    mx_vec3 t1, t2;
+    double u1 = rng_uniform(r), u2 = rng_uniform(r), rr = R * sqrt(rng_uniform(r)),
+           a = 2 * MX_PI * rng_uniform(r);
+    int k;
+    *dir = mx_scale3(uniform_sphere(u1, u2), -1);
+    mc_basis(*dir, &t1, &t2);
+    *org = mx_add(mx_sub(c, mx_scale3(*dir, R)),
+                  mx_add(mx_scale3(t1, rr * cos(a)), mx_scale3(t2, rr * sin(a))));
+    for (k = 0; k < 3; k++)
+        power[k] = 4 * MX_PI * MX_PI * R * R * s->env[k] / pick;
+}
+
+/* the light a photon leaves, chosen by power (sec. 3.1.1.2), the
+ * environment among them: -1 for the environment (*pick its
+ * probability), -2 when nothing emits.  Without an environment the
+ * choice is the next-event estimation's own, scene_pick_light. */
+static int pick_source(const scene_scene *s, const scene_frame *fr, rng_state *r, double *pick,
+                       mx_vec3 *c, double *R)
+{
+    double pe = env_power(s, fr, c, R), u = rng_uniform(r), total;
+    int lo;
+    if (!(pe > 0)) {
+        lo = scene_pick_light(s, fr, u, pick);
+        return lo < 0 ? -2 : lo;
+    }
+    total = fr->light_total + pe;
+    if (u * total >= fr->light_total || !(fr->light_total > 0)) {
+        *pick = pe / total;
+        return -1;
+    }
+    lo = scene_pick_light(s, fr, u * total / fr->light_total, pick);
+    *pick *= fr->light_total / total;
+    return lo;
+}
+
+/* a photon leaving a light chosen by power; its power is P_i / p_i, to be
+ * divided by the number emitted (eq. 3.1, sec. 3.1.1.2).  With photon_aim
+ * an omni or spot light outside the bounding sphere of the scene sends it
+ * into the cone that holds the sphere, with power times the cone's part of
+ * the sphere of directions, (1 - cos) / 2: the same expected light on
+ * every surface, no photon wasted on the void. */
+static int emit(const scene_scene *s, const scene_frame *fr, const photon_params *pp, rng_state *r,
+                mx_vec3 *org, mx_vec3 *dir, double power[3])
+{
+    double pick, R = 0;
+    mx_vec3 sc = mx_v3(0, 0, 0);
+    int lo = pick_source(s, fr, r, &pick, &sc, &R), k;
+    if (lo == -2)
+        return 0;
+    if (lo == -1) {
+        emit_env(s, sc, R, pick, r, org, dir, power);
+        return 1;
+    }
+    if (lo < s->nlights) {
+        const scene_light_state *l = &fr->lights[lo];
+        double f, part = 1, D;
+        mx_vec3 to;
+        *org = l->position;
+        if (pp->aim && (R > 0 || scene_frame_sphere(fr, &sc, &R)) &&
+            (D = mx_len(to = mx_sub(sc, l->position))) > 1.001 * R) {
+            double cmax = sqrt(1 - (R / D) * (R / D));
+            *dir = mc_cone(mx_scale3(to, 1 / D), cmax, rng_uniform(r), rng_uniform(r));
+            part = 0.5 * (1 - cmax);
+        } else {
+            *dir = uniform_sphere(rng_uniform(r), rng_uniform(r));
+        }
+        /* a spot light sends the omni light's intensity inside its cone */
+        f = scene_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
+        for (k = 0; k < 3; k++)
+            power[k] = l->power[k] * f / pick * part;
+    } else {
+        const scene_area_state *a = &fr->areas[lo - s->nlights];
+        mx_vec3 nl;
+        double u1 = rng_uniform(r), u2 = rng_uniform(r);
+        scene_area_point(a, u1, u2, org, &nl);
+        /* cosine-distributed about the front normal (sec. 3.1.1.1) */
+        *dir = mc_cosine(nl, rng_uniform(r), rng_uniform(r));
+        *org = surface_above(s, *org, nl);
+        for (k = 0; k < 3; k++)
+            power[k] = a->power[k] / pick;
+    }
+    return 1;
+}
+
+enum { FOR_GLOBAL, FOR_CAUSTIC };
+
+/* ---- projection maps (sec. 3.1.2) -------------------------------------------- */
+
+/* Directions of a point light: PZ x PP equal-area cells of the sphere
+ * (z = cos theta and phi uniform); of an area light: PZ x PP cells of the
+ * unit square of cosine-weighted directions (u1, u2).  A cell is set when
+ * one of its sample rays (from random points, for area lights) meets a
+ * specular or transparent surface first; the set is grown by one cell all
+ * round so that objects between the samples are not lost.  Caustic photons
+ * then leave only through set cells, with power times K1/K (eq. 3.2). */
+#define PZ 64
+#define PP 128
+#define PSAMPLES 4
+
+typedef struct {
+    int nset;
+    int *cells;  /* the set cells' indices */
+} proj_map;
+
+static int is_specular(const scene_material *m)
+{
+    return avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(m->ks) > 0;
+}
+
+static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, double j2,
+                        double *u1, double *u2)
+{
+    int iz = cell / PP, ip = cell % PP;
+    *u1 = (iz + j1) / PZ;
+    *u2 = (ip + j2) / PP;
+    if (light_is_area)
+        return mc_cosine(nl, *u1, *u2);
+    return uniform_sphere(*u1, *u2);
+}
+
+static int build_proj(const scene_scene *s, const scene_frame *fr, int li, rng_state *r, proj_map *pm)
+{
+    unsigned char *set = calloc(PZ * PP, 1), *grown = calloc(PZ * PP, 1);
+    int c, k, area = li >= s->nlights;
+    pm->nset = 0;
+    pm->cells = malloc(sizeof *pm->cells * PZ * PP);
+    if (!set || !grown || !pm->cells) {
+        free(set);
+        free(grown);
+        return -1;
+    }
+    for (c = 0; c < PZ * PP; c++)
+        for (k = 0; k < PSAMPLES && !set[c]; k++) {
+            mx_vec3 org, nl = mx_v3(0, 0, 1), d;
+            double u1, u2;
+            scene_hit h;
+            if (area) {
+                const scene_area_state *a = &fr->areas[li - s->nlights];
+                scene_area_point(a, rng_uniform(r), rng_uniform(r), &org, &nl);
+                org = surface_above(s, org, nl);
+            } else {
+                org = fr->lights[li].position;
+            }
+            d = cell_dir(area, nl, c, rng_uniform(r), rng_uniform(r), &u1, &u2);
+            if (scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL) && is_specular(&s->mats[h.mat]))
+                set[c] = 1;
+        }
+    for (c = 0; c < PZ * PP; c++)
+        if (set[c]) {
+            int iz = c / PP, ip = c % PP, dz, dp;
+            for (dz = -1; dz <= 1; dz++)
+                for (dp = -1; dp <= 1; dp++) {
+                    int z = iz + dz, q = (ip + dp + PP) % PP; /* phi wraps round */
+                    if (z >= 0 && z < PZ)
+                        grown[z * PP + q] = 1;
+                }
+        }
+    for (c = 0; c < PZ * PP; c++)
+        if (grown[c])
+            pm->cells[pm->nset++] = c;
+    free(set);
+    free(grown);
+    return 0;
+}
+
+/* a caustic photon: through a set cell of its light's projection map (the
+ * environment has none: its photons go everywhere) */
+static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_map *maps, rng_state *r,
+                        mx_vec3 *org, mx_vec3 *dir, double power[3])
+{
+    double pick, frac, u1, u2, R = 0;
+    mx_vec3 sc;
+    int lo = pick_source(s, fr, r, &pick, &sc, &R), k, cell;
+    mx_vec3 nl = mx_v3(0, 0, 1);
+    if (lo == -2)
+        return 0;
+    if (lo == -1) {
+        emit_env(s, sc, R, pick, r, org, dir, power);
+        return 1;
+    }
+    if (!maps[lo].nset) { /* this light reaches nothing specular: no caustic */
+        power[0] = power[1] = power[2] = 0;
+        return 1;
+    }
+    frac = (double)maps[lo].nset / (PZ * PP); /* K1 / K of eq. 3.2 */
+    cell = maps[lo].cells[(int)(rng_uniform(r) * maps[lo].nset) % maps[lo].nset];
+    if (lo < s->nlights) {
+        const scene_light_state *l = &fr->lights[lo];
+        double f;
+        *org = l->position;
+        *dir = cell_dir(0, nl, cell, rng_uniform(r), rng_uniform(r), &u1, &u2);
+        f = scene_spot_factor(s, fr, lo, mx_scale3(*dir, -1));
+        for (k = 0; k < 3; k++)
+            power[k] = l->power[k] * f / pick * frac;
+    } else {
+        const scene_area_state *a = &fr->areas[lo - s->nlights];
+        scene_area_point(a, rng_uniform(r), rng_uniform(r), org, &nl);
+        *dir = cell_dir(1, nl, cell, rng_uniform(r), rng_uniform(r), &u1, &u2);
+        *org = surface_above(s, *org, nl);
+        for (k = 0; k < 3; k++)
+            power[k] = a->power[k] / pick * frac;
+    }
+    return 1;
+}
+
+/* one photon path (sec. 3.1.3-3.1.4) */
+static void trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
+                  int which, int first_hits,
+                  long want, mx_vec3 org, mx_vec3 d, double power[3], rng_state *r)
+{
+    int depth, k, specular_only = 1;
+    for (depth = 0; depth < MAX_BOUNCES; depth++) {
+        scene_hit h;
+        const scene_material *m;
+        double kd[3], ks[3], pd, pt, pks, pkr, xi, w[3];
+        mx_vec3 n, ngf, nd;
+        int front;
+        if (!scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
+            return;
+        m = &s->mats[h.mat];
+        front = surface_facing(&h, d, &ngf, &n);
+        scene_coefficients(s, &h, kd, ks);
+        pd = avg3(kd);
+        if (pd > 0) {
+            /* stored before the roulette, on diffuse surfaces only; the
+             * direction kept is the one back towards where it came from */
+            double pos[3], pw[3], back[3], nr[3];
+            int caustic_path = specular_only && depth > 0;
+            int store = which == FOR_CAUSTIC ? caustic_path
+                                             : !caustic_path && (depth > 0 || first_hits);
+            if (store && (long)map->n < want) { /* max_(caustic_)photon_count bound the map */
+                pos[0] = h.p.x;
+                pos[1] = h.p.y;
+                pos[2] = h.p.z;
+                back[0] = -d.x;
+                back[1] = -d.y;
+                back[2] = -d.z;
+                nr[0] = ngf.x;
+                nr[1] = ngf.y;
+                nr[2] = ngf.z;
+                memcpy(pw, power, sizeof pw);
+                if (pm_store(map, pos, pw, back, nr))
+                    return;
+            }
+            if (which == FOR_CAUSTIC && caustic_path)
+                return; /* stored; what follows a diffuse hit is no caustic */
+        } else if (which == FOR_CAUSTIC && !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
+            return;
+        }
+        /* Russian roulette on the averages (sec. 3.1.3) */
+        pt = avg3(m->kt);
+        pks = avg3(ks);
+        pkr = avg3(m->kr);
+        if (depth == 0 && which == FOR_GLOBAL && !first_hits && pp->aim &&
+            pd + pt + pks + pkr > 0) {
+            /* RM_MONTE_CARLO_FAST keeps only photons that bounced: the
+             * first bounce is never absorbed but its power scaled (the
+             * branch weights below become k / (p / sum)), unbiased, and an
+             * open scene's map fills sooner */
+            double sum = pd + pt + pks + pkr;
+            pd /= sum;
+            pt /= sum;
+            pks /= sum;
+            pkr /= sum;
+        }
+        xi = rng_uniform(r);
+        if (xi < pd) {
+            if (which == FOR_CAUSTIC)
+                return; /* a diffuse bounce ends a caustic path */
+            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
+            if (mx_dot(nd, ngf) <= 0)
+                return;
+            for (k = 0; k < 3; k++)
+                w[k] = kd[k] / pd;
+            specular_only = 0;
+            org = surface_above(s, h.p, ngf);
+        } else if (xi < pd + pt) {
+            org = surface_transmit(d, n, ngf, front, m->ri, &nd) ? surface_below(s, h.p, ngf)
+                                                                 : surface_above(s, h.p, ngf);
+            for (k = 0; k < 3; k++)
+                w[k] = m->kt[k] / pt;
+        } else if (xi < pd + pt + pkr) {
+            nd = surface_mirror(d, n, ngf);
+            for (k = 0; k < 3; k++)
+                w[k] = m->kr[k] / pkr;
+            org = surface_above(s, h.p, ngf);
+        } else if (xi < pd + pt + pkr + pks) {
+            /* glossy: a perfect mirror (CR_MIRROR) or the Phong lobe
+             * (CR_BRDF, weight f cos / pdf = ks (n+2)/(n+1) cos) */
+            mx_vec3 axis = surface_reflect(d, n);
+            double g = 1;
+            if (pp->caustic_brdf) {
+                nd = mc_phong(axis, m->ns, rng_uniform(r), rng_uniform(r));
+                g = mx_dot(nd, n) * (m->ns + 2) / (m->ns + 1);
+                if (mx_dot(nd, n) <= 0 || mx_dot(nd, ngf) <= 0)
+                    return;
+            } else {
+                nd = surface_mirror(d, n, ngf);
+            }
+            for (k = 0; k < 3; k++)
+                w[k] = ks[k] / pks * g;
+            org = surface_above(s, h.p, ngf);
+        } else {
+            return; /* absorbed (already stored where diffuse) */
+        }
+        for (k = 0; k < 3; k++)
+            power[k] *= w[k];
+        d = nd;
+    }
+}
+
+static int any_specular(const scene_scene *s)
+{
+    int i;
+    for (i = 0; i < s->nmats; i++)
+        if (s->mats[i].used &&
+            (avg3(s->mats[i].kt) > 0 || avg3(s->mats[i].kr) > 0 || avg3(s->mats[i].ks) > 0))
+            return 1;
+    return 0;
+}
+
+/* photons are stored only where kd > 0 (sec. 3.1.4) */
+static int any_diffuse(const scene_scene *s)
+{
+    int i;
+    for (i = 0; i < s->nmats; i++)
+        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || tex_loaded(&s->mats[i].tex)))
+            return 1;
+    return 0;
+}
+
+static int fill(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
+                int which, int first_hits,
+                long want, unsigned long seed, int frame, long *emitted)
+{
+    /* emit until the map holds `want` photons, or 100 times as many have
+     * left the lights (an open scene keeps few) */
+    long cap = 100 * want + 10000, i;
+    proj_map *proj = NULL;
+    int l, nl = s->nlights + s->nareas;
+    long set = 0;
+    if (which == FOR_CAUSTIC) {
+        proj = calloc((size_t)nl + 1, sizeof *proj);
+        if (!proj)
+            return -1;
+        for (l = 0; l < nl; l++) {
+            rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x51ED270B27ull, (uint64_t)l);
+            if (build_proj(s, fr, l, &r, &proj[l])) {
+                while (l >= 0)
+                    free(proj[l--].cells);
+                free(proj);
+                return -1;
+            }
+            set += proj[l].nset;
+        }
+        if (!set && pp->leave_out) /* no light reaches a specular surface: no caustic photon */
+            cap = 0;
+        if (!set && !pp->leave_out) { /* --no-leave-out: emit them all the same */
+            for (l = 0; l < nl; l++)
+                free(proj[l].cells);
+            free(proj);
+            proj = NULL;
+        }
+    }
+    for (i = 0; i < cap && (long)map->n < want; i++) {
+        /* a tenth of the cap emitted and not a hundredth of the map kept:
+         * the rest would not fill it either (a lone convex object keeps no
+         * indirect photon); stop, and the map is warned about as short
+         * (photon_aim's; the thesis emits to the cap) */
+        if (pp->aim && i == cap / 10 && (long)map->n * 100 < want)
+            break;
+        rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
+                             (uint64_t)i);
+        mx_vec3 org, d;
+        double power[3];
+        if (!(proj ? emit_caustic(s, fr, proj, &r, &org, &d, power)
+                   : emit(s, fr, pp, &r, &org, &d, power)))
+            break;
+        if (power[0] > 0 || power[1] > 0 || power[2] > 0)
+            trace(s, fr, pp, map, which, first_hits, want, org, d, power, &r);
+    }
+    if (proj) {
+        for (l = 0; l < nl; l++)
+            free(proj[l].cells);
+        free(proj);
+    }
+    *emitted = i;
+    /* eq. 3.1: each photon carries P / n_e */
+    if (i > 0) {
+        size_t k;
+        for (k = 1; k <= map->n; k++) {
+            map->ph[k].power[0] /= (float)i;
+            map->ph[k].power[1] /= (float)i;
+            map->ph[k].power[2] /= (float)i;
+        }
+    }
+    return pm_balance(map);
+}
+
+/* Christensen, "Faster photon map global illumination" (JGT 1999): the
+ * irradiance of both maps at every 4th global photon, looked up by final
+ * gathering with one nearest-neighbour search instead of two k-searches */
+static int precompute(const photon_params *pp, photon_maps *maps)
+{
+    size_t i;
+    int k = pm_k(&maps->global, pp->k_global);
+    int kc = pm_k(&maps->caustic, pp->k_caustic);
+    int kmax = k > kc ? k : kc; /* scratch for k entries, at most a map's photons */
+    pm_found *f = malloc(sizeof *f * (size_t)kmax);
+    if (!f)
+        return -1;
+    for (i = 1; i <= maps->global.n; i += 4) {
+        const pm_photon *p = &maps->global.ph[i];
+        double x[3], n[3], E[3], Ec[3];
+        int c;
+        for (c = 0; c < 3; c++)
+            x[c] = p->pos[c];
+        pm_normal(&maps->global, p, n);
+        pm_irradiance(&maps->global, x, n, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E,
+                      NULL);
+        if (maps->caustic.n >= 2 &&
+            pm_irradiance(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc, pp->max_d2, pp->kernel, f,
+                          Ec, NULL))
+            for (c = 0; c < 3; c++)
+                E[c] += Ec[c];
+        /* stored with the normal as its direction, so that pm_irradiance's
+         * side test keeps it */
+        if (pm_store(&maps->irradiance, x, E, n, n)) {
+            free(f);
+            return -1;
+        }
+    }
+    free(f);
+    maps->has_irradiance = 1;
+    return pm_balance(&maps->irradiance);
+}
+
+/* a map that ended far short of its target (the emission cap of fill()
+ * reached): an open scene where little light comes back, or none reaches
+ * what the map is for; the estimates then rest on fewer photons */
+static void short_map(err_ctx *e, int frame, const char *which, size_t n, long want,
+                      long emitted)
+{
+    if (want > 0 && (long)n < want / 2)
+        err_warn(e, "frame %d: the %s photon map holds %zu of its %ld photons after %ld were "
+                 "emitted (little light %s); its estimates rest on fewer photons", frame, which,
+                 n, want, emitted,
+                 which[0] == 'g' ? "comes back to the surfaces in this scene"
+                                 : "reaches a diffuse surface through mirrors or glass");
+}
+
+int photon_build(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
+                 unsigned long seed, int frame, photon_maps *maps, err_ctx *e)
+{
+    double t0 = now();
+    int stored = any_diffuse(s) || !pp->leave_out; /* leave-out: no surface keeps a photon */
+    memset(maps, 0, sizeof *maps);
+    pm_init(&maps->global);
+    pm_init(&maps->caustic);
+    if (stored && fill(s, fr, pp, &maps->global, FOR_GLOBAL, pp->first_hits, pp->max_global,
+                       seed, frame, &maps->emitted_global))
+        return err_set(e, "out of memory tracing photons");
+    if (!stored)
+        pm_balance(&maps->global);
+    maps->has_caustic = (any_specular(s) && stored) || !pp->leave_out;
+    if (maps->has_caustic &&
+        fill(s, fr, pp, &maps->caustic, FOR_CAUSTIC, 0, pp->max_caustic, seed, frame,
+             &maps->emitted_caustic))
+        return err_set(e, "out of memory tracing photons");
+    if (!maps->has_caustic)
+        pm_balance(&maps->caustic);
+    if (stored)
+        short_map(e, frame, "global", maps->global.n, pp->max_global,
+                  maps->emitted_global);
+    if (maps->has_caustic && maps->emitted_caustic > 0)
+        short_map(e, frame, "caustic", maps->caustic.n, pp->max_caustic,
+                  maps->emitted_caustic);
+    pm_init(&maps->irradiance);
+    if (pp->precompute && precompute(pp, maps))
+        return err_set(e, "out of memory precomputing irradiance");
+    maps->seconds = now() - t0;
+    return 0;
+}
+
+void photon_release(photon_maps *maps)
+{
+    pm_release(&maps->global);
+    pm_release(&maps->caustic);
+    pm_release(&maps->irradiance);
+}

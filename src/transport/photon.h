@@ -1,0 +1,117 @@
+/* photon: photon emission and tracing (thesis sec. 3.1.1-3.1.4,
+ * src/photon.c), the photon files (src/photon_file.c) and the two
+ * photon-map integrators, RM_MONTE_CARLO_FAST and RM_MONTE_CARLO
+ * (sec. 3.4-3.5, src/photon_estimate.c).
+ *
+ * Contract: photon_build() traces the photons of one frame into a global and a
+ * caustic map (pm.h), deterministically for a seed; the maps are then
+ * read-only and photon_radiance() may run from many threads.  Photons leave
+ * lights in proportion to their power, each with P_total / n_emitted
+ * (eq. 3.1): point lights uniformly over the sphere (a spot's cone scales
+ * its power as in direct lighting), area lights from uniform points in
+ * cosine-distributed directions.  Russian roulette on the channel-averaged
+ * kd, kt and ks + kr chooses diffuse reflection, refraction, specular
+ * reflection (mirror, or by the BRDF with caustic_reflection CR_BRDF) or
+ * absorption, scaling the power per channel (sec. 3.1.3).  Photons are
+ * stored on surfaces with kd > 0 before the roulette (sec. 3.1.4): paths
+ * light - specular+ - diffuse in the caustic map, the others in the global
+ * map; unless first_hits (RM_MONTE_CARLO) the global map leaves out first hits (direct
+ * light comes from shadow rays).  No caustic photon is traced when no
+ * surface has a specular or transparent part.
+ */
+#ifndef PHOTON_H
+#define PHOTON_H
+
+#include "cfg.h"
+#include "pm.h"
+#include "scene.h"
+#include "surface.h"
+#include "tf.h"
+
+/* photons "of the same surface" as an estimate's point: normals within
+ * 26 degrees (pm_locate's min_cos) */
+#define PHOTON_NORMAL_COS 0.9
+
+/* what the photon integrators read of the options, resolved once
+ * (photon_params_init) */
+typedef struct {
+    /* tracing (sec. 3.1) */
+    int max_global, max_caustic; /* max_photon_count, max_caustic_photon_count */
+    int first_hits;       /* the global map keeps the photons' first hits */
+    int aim;              /* photon_aim */
+    int caustic_brdf;     /* caustic_reflection CR_BRDF: glossy bounces by the lobe */
+    int precompute;       /* irradiance precomputed for final gathering */
+    int leave_out;        /* 0 with --no-leave-out: trace what no estimate reads */
+    /* estimates (sec. 3.2, 3.6) */
+    int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
+    double max_d2;        /* max_search_dist squared */
+    int kernel;           /* kernel_type: pm.h's PM_KERNEL_* */
+    /* final gathering (sec. 3.5, 3.4.2) */
+    int gather_strata;    /* final_gather_diffuse_samples: strata per coordinate */
+    int glossy_samples;   /* final_gather_specular_samples */
+    /* temporal filtering (sec. 3.7): tf.M, tf.K the window's extents, 0
+     * without a filter (tf.type TEMPORAL_FILTER_NONE) */
+    tf_params tf;
+} photon_params;
+
+/* first_hits and gathers: what the integrator is (integrator.h) */
+void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
+                        int leave_out);
+
+typedef struct {
+    pm_map global, caustic;
+    pm_map irradiance;    /* precompute_irradiance: E at every 4th global photon */
+    int has_irradiance;
+    long emitted_global, emitted_caustic; /* photons emitted for each map */
+    double seconds;                       /* to trace and balance both */
+    int has_caustic;                      /* a caustic map was traced */
+} photon_maps;
+
+int photon_build(const scene_scene *s, const scene_frame *fr, const photon_params *p,
+                 unsigned long seed, int frame, photon_maps *maps, err_ctx *e);
+void photon_release(photon_maps *maps);
+
+/* Photon map files (--save-photons / --load-photons; doc/manual.md):
+ *   "R3DSPHM1" (8 bytes), u32 version 1, i32 frame, u32 render mode,
+ *   u32 number of maps (3), then per map: u32 kind (0 global, 1 caustic,
+ *   2 precomputed irradiance), u64 photons n, u64 photons emitted,
+ *   n records of 28 bytes (pos[3], power[3] as float32, theta, phi,
+ *   normal theta, normal phi as bytes) and n bytes of splitting axes, in
+ *   heap order; all little-endian.  Written atomically (temporary name,
+ *   then rename).  photon_load() checks every count against the file's size
+ *   and refuses maps traced for another mode (the global map's contents
+ *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO), maps saved for
+ *   another frame than `frame` (a file copied or renamed: its light is
+ *   another frame's), and photons whose power is negative, not finite or
+ *   above PHOTON_POWER_MAX (damage: no tracing stores such a photon). */
+#define PHOTON_POWER_MAX 1e36
+int photon_save(const char *path, const photon_maps *maps, int frame, int mode, err_ctx *e);
+int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ctx *e);
+
+/* The maps of the frames around the current one, for temporal filtering
+ * (tf.h): maps[j + m] for j = -m..k; without filtering m = k = 0. */
+#define PHOTON_WINDOW_MAX 1001
+typedef struct {
+    const photon_maps *maps[PHOTON_WINDOW_MAX];
+    int m, k;             /* frames there are back and forward */
+} photon_window;
+
+/* The radiance along a camera (or secondary) ray in the photon modes:
+ * emission, direct light by shadow rays (term 3.11), caustics from the
+ * caustic map and indirect light (term 3.13) from the global map directly
+ * (photon_fast_radiance, RM_MONTE_CARLO_FAST) or by final gathering
+ * (photon_gather_radiance, RM_MONTE_CARLO: final_gather_diffuse_samples^2
+ * stratified cosine-distributed rays, each ending in a global-map
+ * estimate), mirrors and refraction by recursion; gathering adds glossy
+ * reflection by final_gather_specular_samples BRDF-sampled rays ending in
+ * map estimates (sec. 3.4.2).  With a temporal filter every map estimate
+ * is the filtered one over the window's frames (eq. 3.18-3.23), at the
+ * gather rays' ends when gathering (the thesis' way 2, sec. 3.7.5). */
+void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,
+                          mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
+                          rng_state *r);
+void photon_gather_radiance(const surface_ctx *x, const photon_params *p,
+                            const photon_window *win, mx_vec3 org, mx_vec3 dir, double out[3],
+                            surface_counters *c, rng_state *r);
+
+#endif

@@ -1,0 +1,121 @@
+#include "pt.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "mc.h"
+
+/* bounces before the roulette may end a path: the first vertices carry
+ * most of the image, and ending them early only adds variance */
+#define RR_START 3
+/* A hard cap on path length: a ray caught by total internal reflection in
+ * a glass sphere, or between two perfect mirrors, keeps its weight forever.
+ * Paths this long carry nothing measurable in any real scene; the cap is
+ * the one, documented, source of bias. */
+#define MAX_DEPTH 256
+
+static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+
+void pt_params_init(pt_params *p, const cfg_options *o) { p->max_radiance = o->max_radiance; }
+
+void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
+                 double out[3], surface_counters *c, rng_state *r)
+{
+    double beta[3] = {1, 1, 1};
+    int depth, k, count_emission = 1;
+    mx_vec3 d = mx_norm(dir);
+    out[0] = out[1] = out[2] = 0;
+    for (depth = 0; depth < MAX_DEPTH; depth++) {
+        scene_hit h;
+        surface_point sp;
+        const scene_material *m;
+        mx_vec3 n, ngf, p_out, p_in, nd;
+        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
+        const double *kd = sp.kd, *ks = sp.ks;
+        if (!surface_cast(x, org, d, &h, bg, c)) {
+            /* camera rays and those after mirrors and glass see the
+             * background; after a diffuse or glossy bounce, the sky (no
+             * next event samples it) */
+            if (!count_emission)
+                scene_environment(x->s, bg);
+            for (k = 0; k < 3; k++)
+                out[k] += beta[k] * bg[k];
+            break;
+        }
+        surface_at(x->s, &h, d, &sp);
+        m = sp.m;
+        n = sp.n;
+        ngf = sp.ngf;
+        /* emission: only where next-event estimation could not reach it
+         * (camera rays and after mirror or refraction) */
+        if (m->is_light && sp.front && count_emission)
+            for (k = 0; k < 3; k++)
+                out[k] += beta[k] * m->emit[k] / MX_PI;
+        memcpy(kt, m->kt, sizeof kt);
+        memcpy(kr, m->kr, sizeof kr);
+        p_out = surface_above(x->s, h.p, ngf);
+        p_in = surface_below(x->s, h.p, ngf);
+        if (avg3(kd) + avg3(ks) > 0)
+            surface_next_event(x, &sp, beta, out, c, r);
+        /* Russian roulette on the channel averages (sec. 2.8); the chosen
+         * branch is divided by its probability, so it stays unbiased */
+        pd = avg3(kd);
+        ps = avg3(ks);
+        pr = avg3(kr);
+        ptr = avg3(kt);
+        sum = pd + ps + pr + ptr;
+        if (!(sum > 0))
+            break;
+        if (depth < RR_START || sum > 1) { /* no termination yet: normalise */
+            pd /= sum;
+            ps /= sum;
+            pr /= sum;
+            ptr /= sum;
+        }
+        xi = rng_uniform(r);
+        if (xi < pd) {
+            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
+            if (mx_dot(nd, ngf) <= 0)
+                break; /* a smoothed normal pointed it into the surface */
+            for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
+                w[k] = kd[k] / pd;
+            count_emission = 0;
+            org = p_out;
+        } else if (xi < pd + ps) {
+            mx_vec3 axis = surface_reflect(d, n);
+            double u1 = rng_uniform(r), u2 = rng_uniform(r), cn;
+            nd = mc_phong(axis, m->ns, u1, u2);
+            cn = mx_dot(nd, n);
+            if (cn <= 0 || mx_dot(nd, ngf) <= 0)
+                break; /* below the surface: the lobe's lost part */
+            /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) */
+            for (k = 0; k < 3; k++)
+                w[k] = ks[k] * (m->ns + 2) / (m->ns + 1) * cn / ps;
+            count_emission = 0;
+            org = p_out;
+        } else if (xi < pd + ps + pr) {
+            nd = surface_mirror(d, n, ngf);
+            for (k = 0; k < 3; k++)
+                w[k] = kr[k] / pr;
+            count_emission = 1;
+            org = p_out;
+        } else if (xi < pd + ps + pr + ptr) {
+            /* at total internal reflection the kt part is a mirror */
+            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd) ? p_in : p_out;
+            for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
+                w[k] = kt[k] / ptr;
+            count_emission = 1;
+        } else {
+            break; /* absorbed */
+        }
+        for (k = 0; k < 3; k++)
+            beta[k] *= w[k];
+        if (beta[0] <= 0 && beta[1] <= 0 && beta[2] <= 0)
+            break;
+        d = nd;
+    }
+    if (p->max_radiance > 0) /* the optional preview clamp, off by default */
+        for (k = 0; k < 3; k++)
+            if (out[k] > p->max_radiance)
+                out[k] = p->max_radiance;
+}
