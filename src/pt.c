@@ -29,7 +29,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         scene_hit h;
         surface_point sp;
         const scene_material *m;
-        mx_vec3 n, ngf, p_out, p_in, nd;
+        mx_vec3 n, ngf, p_out, nd;
         double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
         const double *kd = sp.kd, *ks = sp.ks;
         if (!surface_cast(x, org, d, &h, bg, c)) {
@@ -54,7 +54,6 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
         p_out = surface_above(x->s, h.p, ngf);
-        p_in = surface_below(x->s, h.p, ngf);
         if (avg3(kd) + avg3(ks) > 0)
             surface_next_event(x, &sp, beta, out, c, r);
         /* Russian roulette on the channel averages (sec. 2.8); the chosen
@@ -101,7 +100,8 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
             /* at total internal reflection the kt part is a mirror */
-            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd) ? p_in : p_out;
+            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd) ? surface_below(x->s, h.p, ngf)
+                                                                    : p_out;
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
                 w[k] = kt[k] / ptr;
             count_emission = 1;

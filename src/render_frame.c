@@ -17,6 +17,7 @@ typedef struct {
     const integrator *ig;
     int pixel_samples;
     int w, h;           /* the full frame */
+    double tx;          /* tan(fov / 2): the camera's constant for the frame */
     int y0, ny;         /* the rows rendered: y0 .. y0 + ny - 1 */
     double *acc;        /* radiance summed over the passes so far, ny rows */
     int frame, pass, npasses;
@@ -27,11 +28,11 @@ typedef struct {
     const render_options *ro;
 } job;
 
-static mx_vec3 camera_ray(const scene_camera *cam, int w, int h, double x, double y)
+static mx_vec3 camera_ray(const scene_camera *cam, double tx, int w, int h, double x, double y)
 {
-    /* the horizontal field of view spans the image's width; rows run from
-     * the top (the up vector's side) down */
-    double tx = tan(0.5 * cam->fov * MX_PI / 180.0);
+    /* the horizontal field of view spans the image's width (tx: the tangent
+     * of its half, once per frame); rows run from the top (the up vector's
+     * side) down */
     double ndx = (2 * x / w - 1) * tx, ndy = (1 - 2 * y / h) * tx * h / w;
     return mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx), mx_scale3(cam->up, ndy)));
 }
@@ -50,7 +51,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
     int k, q, n;
     if (j->ig->paths) {
         double px = rng_uniform(&r), py = rng_uniform(&r);
-        j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->w, j->h, x + px, y + py), sum,
+        j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), sum,
                         c, &r);
         n = 1;
     } else {
@@ -65,7 +66,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                 double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
-            j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->w, j->h, x + px, y + py),
+            j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py),
                             L, c, &r);
             for (q = 0; q < 3; q++)
                 sum[q] += L[q];
@@ -275,6 +276,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     j.pixel_samples = s->pixel_samples;
     j.w = out->w;
     j.h = s->res_y;
+    j.tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
     j.y0 = y0;
     j.ny = ny;
     j.frame = frame;

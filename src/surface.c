@@ -52,11 +52,16 @@ void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nr
 {
     /* eq. 1.4: cos(Theta') between the mirror direction of the light and
      * the direction to the viewer */
-    mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
-    double ca = mx_dot(r, wo), spec = 0;
+    double spec = 0;
     int c;
-    if (ca > 0)
-        spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
+    /* no glossy part (the Lambertian walls of most scenes): no pow, the
+     * same value, since ks * spec is 0 there */
+    if (ks[0] != 0 || ks[1] != 0 || ks[2] != 0) {
+        mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
+        double ca = mx_dot(r, wo);
+        if (ca > 0)
+            spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
+    }
     for (c = 0; c < 3; c++)
         f[c] = kd[c] / MX_PI + ks[c] * spec;
 }
