@@ -35,9 +35,11 @@ typedef struct {
     const photon_window *win;     /* integrators with photon maps: the window's maps */
 } integrator_ctx;
 
-/* the radiance along a camera ray from org along dir, into out */
+/* the radiance along a camera ray from org along dir, into out; the path
+ * tracer draws by dimension from the sampler, the others from its
+ * generator (smp->r) */
 typedef void (*integrator_radiance)(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir,
-                                    double out[3], surface_counters *c, rng_state *r);
+                                    double out[3], surface_counters *c, sampler *smp);
 
 typedef struct {
     int mode;             /* its value of the option (cfg.h's RM_*) */

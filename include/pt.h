@@ -22,11 +22,12 @@
 
 typedef struct {
     double max_radiance;  /* > 0: a path's radiance is clamped there (biased); 0: not */
+    int sampler;          /* rng.h's SAMPLER_*: the numbers of the paths */
 } pt_params;
 
 void pt_params_init(pt_params *p, const cfg_options *o);
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
-                 double out[3], surface_counters *c, rng_state *r);
+                 double out[3], surface_counters *c, sampler *smp);
 
 #endif

@@ -19,4 +19,32 @@ uint32_t rng_u32(rng_state *r);
 /* uniform in [0, 1), 53 random bits of the next two draws */
 double rng_uniform(rng_state *r);
 
+/* A sampler: the numbers of one sample (a path) of one pixel, by
+ * dimension.  SAMPLER_INDEPENDENT: every draw the generator's next (the
+ * dimension ignored; the thesis' sampling).  SAMPLER_SOBOL: a padded
+ * Owen-scrambled Sobol sequence (Burley 2020, "Practical Hash-based Owen
+ * Scrambling"; pbrt-v4's PaddedSobolSampler): sample `index` of the
+ * pixel's sequence, each 2D dimension (sampler_2d) the first two Sobol
+ * dimensions -- a (0,2)-sequence, stratified in every power-of-two prefix
+ * -- with its own index shuffle and scrambles hashed from the pixel's seed
+ * and the dimension's number, each 1D one (sampler_1d) the scrambled van
+ * der Corput sequence likewise.  Every sample is uniform over the unit
+ * square (cube), so any number of them is unbiased; the scrambles take
+ * (seed, frame, pixel), not the thread.  Values in [0, 1), 32 bits. */
+enum { SAMPLER_SOBOL, SAMPLER_INDEPENDENT }; /* the option sampler (cfg.h) */
+
+typedef struct {
+    rng_state r;     /* the independent draws */
+    uint32_t seed;   /* SAMPLER_SOBOL: the pixel's scrambling seed */
+    uint32_t index;  /* the sample's number in the pixel (the pass) */
+    int sobol;       /* 1: SAMPLER_SOBOL */
+} sampler;
+
+/* sample `pass` of (seed, frame, pixel); r is rng_seed's stream of the
+ * same four */
+void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t pixel,
+                   uint64_t pass);
+double sampler_1d(sampler *s, int dim);
+void sampler_2d(sampler *s, int dim, double *u1, double *u2);
+
 #endif

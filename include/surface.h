@@ -108,11 +108,11 @@ typedef struct {
  * Returns 0 when the scene has no light with power. */
 int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0, double u1,
                          double u2, mx_vec3 p, surface_light_sample *out);
-/* one light chosen in proportion to its power, its BRDF-weighted light at
- * sp times beta by a shadow ray, added to out (the path tracer's next
- * event) */
+/* one light chosen in proportion to its power (u[0]), a point on it
+ * (u[1], u[2]), its BRDF-weighted light at sp times beta by a shadow ray,
+ * added to out (the path tracer's next event) */
 void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
-                        double out[3], surface_counters *c, rng_state *r);
+                        const double u[3], double out[3], surface_counters *c);
 
 /* The ray tree's cutoff (ray_weight_cutoff): a mirror or refraction
  * branch of factor k (kr or kt) from a ray of weight `weight` (1 for a

@@ -21,6 +21,7 @@ static const char *const bweights[] = {"squared", "linear", "one_minus_square", 
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
 static const char *const formats[] = {"hdr", "exr", "both", NULL};
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
+static const char *const samplers[] = {"sobol", "independent", NULL}; /* rng.h's SAMPLER_* */
 static const char *const profiles[] = {"default", "thesis", NULL};
 static const char *const operators[] = {"linear", "drago03", NULL};
 static const char *const cameras[] = {"three_quarter", "front", NULL};
@@ -89,6 +90,10 @@ static const cfg_info table[] = {
      "takes path_samples instead", 0, "1"},
     {"path_samples", CFG_INT, OFF(path_samples), "64", 1, BIG, NULL,
      "paths per pixel of RM_PATH_TRACING", 0, NULL},
+    {"sampler", CFG_ENUM, OFF(sampler), "sobol", 0, 0, samplers,
+     "the numbers of RM_PATH_TRACING's paths: sobol, a padded Owen-scrambled Sobol sequence "
+     "per pixel (pbrt-v4's and Cycles' default; lower error at equal paths), or "
+     "independent, uniform random numbers (the thesis)", 0, "independent"},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
      "1: rays leaving the scene see the file's background colour, 0: black", 0, NULL},
     {"default_light", CFG_INT, OFF(default_light), "1", 0, 1, NULL,

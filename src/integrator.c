@@ -9,27 +9,27 @@
 #include "shade.h"
 
 static void direct_light(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, rng_state *r)
+                         surface_counters *c, sampler *smp)
 {
-    shade_radiance(&x->sf, org, dir, out, c, r);
+    shade_radiance(&x->sf, org, dir, out, c, &smp->r);
 }
 
 static void photons_fast(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, rng_state *r)
+                         surface_counters *c, sampler *smp)
 {
-    photon_fast_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, r);
+    photon_fast_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, &smp->r);
 }
 
 static void photons_gather(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                           surface_counters *c, rng_state *r)
+                           surface_counters *c, sampler *smp)
 {
-    photon_gather_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, r);
+    photon_gather_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, &smp->r);
 }
 
 static void path_tracing(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, rng_state *r)
+                         surface_counters *c, sampler *smp)
 {
-    pt_radiance(&x->sf, &x->p->pt, org, dir, out, c, r);
+    pt_radiance(&x->sf, &x->p->pt, org, dir, out, c, smp);
 }
 
 #define MODE(m) m, #m
@@ -96,6 +96,7 @@ static const struct {
 } idle[] = {
     {"pixel_samples", FOR_SAMPLES, 0},
     {"path_samples", FOR_PATHS, 0},
+    {"sampler", FOR_PATHS, 0},
     {"max_photon_count", FOR_MAPS, 0},
     {"estimate_photon_count", FOR_MAPS, 0},
     {"max_caustic_photon_count", FOR_MAPS, 0},
@@ -125,8 +126,8 @@ static int reads(int reader, const integrator *ig, char *why, size_t n)
     char names[200];
     integrator_names(has[reader], names, sizeof names);
     if (reader == FOR_SAMPLES)
-        snprintf(why, n, "it renders path_samples paths per pixel, each through a random point "
-                 "of the pixel");
+        snprintf(why, n, "it renders path_samples paths per pixel, each through a point of the "
+                 "pixel by its sampler");
     else if (reader == FOR_PATHS)
         snprintf(why, n, "only %s traces paths; this mode takes pixel_samples", names);
     else if (reader == FOR_MAPS)

@@ -16,10 +16,19 @@
 
 static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
 
-void pt_params_init(pt_params *p, const cfg_options *o) { p->max_radiance = o->max_radiance; }
+void pt_params_init(pt_params *p, const cfg_options *o)
+{
+    p->max_radiance = o->max_radiance;
+    p->sampler = o->sampler;
+}
+
+/* the sampler's dimensions: 0 is the point in the pixel (render_frame.c),
+ * then four a vertex: the light's choice, the point on it, the
+ * component's choice (and the roulette), the direction */
+#define DIM(depth, k) (1 + 4 * (depth) + (k))
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
-                 double out[3], surface_counters *c, rng_state *r)
+                 double out[3], surface_counters *c, sampler *smp)
 {
     double beta[3] = {1, 1, 1};
     int depth, k, count_emission = 1;
@@ -30,7 +39,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         surface_point sp;
         const scene_material *m;
         mx_vec3 n, ngf, p_out, nd;
-        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
+        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, u1, u2, w[3], bg[3];
         const double *kd = sp.kd, *ks = sp.ks;
         if (!surface_cast(x, org, d, &h, bg, c)) {
             /* camera rays and those after mirrors and glass see the
@@ -54,8 +63,12 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
         p_out = surface_above(x->s, h.p, ngf);
-        if (avg3(kd) + avg3(ks) > 0)
-            surface_next_event(x, &sp, beta, out, c, r);
+        if (avg3(kd) + avg3(ks) > 0) {
+            double u[3];
+            u[0] = sampler_1d(smp, DIM(depth, 0));
+            sampler_2d(smp, DIM(depth, 1), &u[1], &u[2]);
+            surface_next_event(x, &sp, beta, u, out, c);
+        }
         /* Russian roulette on the channel averages (sec. 2.8); the chosen
          * branch is divided by its probability, so it stays unbiased */
         pd = avg3(kd);
@@ -71,9 +84,10 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             pr /= sum;
             ptr /= sum;
         }
-        xi = rng_uniform(r);
+        xi = sampler_1d(smp, DIM(depth, 2));
         if (xi < pd) {
-            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
+            sampler_2d(smp, DIM(depth, 3), &u1, &u2);
+            nd = mc_cosine(n, u1, u2);
             if (mx_dot(nd, ngf) <= 0)
                 break; /* a smoothed normal pointed it into the surface */
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
@@ -82,7 +96,8 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             org = p_out;
         } else if (xi < pd + ps) {
             mx_vec3 axis = surface_reflect(d, n);
-            double u1 = rng_uniform(r), u2 = rng_uniform(r), cn;
+            double cn;
+            sampler_2d(smp, DIM(depth, 3), &u1, &u2);
             nd = mc_phong(axis, m->ns, u1, u2);
             cn = mx_dot(nd, n);
             if (cn <= 0 || mx_dot(nd, ngf) <= 0)

@@ -39,20 +39,23 @@ static mx_vec3 camera_ray(const scene_camera *cam, double tx, int w, int h, doub
 
 /* pixel (x, y) for this pass: the average radiance over its area
  * (conventions: a box filter).  An integrator of paths: one path per pass
- * through a uniform point of the pixel.  The others: `pixel_samples`
+ * through a point of the pixel, the sampler's dimension 0 (a uniform one,
+ * or the pixel's Sobol point number `pass`).  The others: `pixel_samples`
  * stratified samples in one pass (one: the pixel's centre).  Each (frame,
  * pixel, pass) has its own random stream. */
 static void render_pixel(const job *j, int x, int y, surface_counters *c)
 {
     const scene_camera *cam = &j->x.sf.fr->cam;
-    rng_state r = rng_seed(j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
-                           (uint64_t)j->pass);
+    sampler smp;
     double sum[3] = {0, 0, 0}, L[3];
     int k, q, n;
+    sampler_start(&smp, j->ig->paths ? j->x.p->pt.sampler : SAMPLER_INDEPENDENT, j->seed,
+                  (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x, (uint64_t)j->pass);
     if (j->ig->paths) {
-        double px = rng_uniform(&r), py = rng_uniform(&r);
-        j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), sum,
-                        c, &r);
+        double px, py;
+        sampler_2d(&smp, 0, &px, &py);
+        j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py),
+                        sum, c, &smp);
         n = 1;
     } else {
         /* the anti-aliasing jitter is the same in every frame (its stream
@@ -67,7 +70,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
             j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py),
-                            L, c, &r);
+                            L, c, &smp);
             for (q = 0; q < 3; q++)
                 sum[q] += L[q];
         }

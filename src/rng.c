@@ -34,3 +34,92 @@ double rng_uniform(rng_state *r)
     uint64_t a = rng_u32(r) >> 5, b = rng_u32(r) >> 6; /* 27 + 26 bits */
     return (double)(a * 67108864.0 + b) * (1.0 / 9007199254740992.0);
 }
+
+/* ---- the sampler ---------------------------------------------------------- */
+
+static inline uint32_t reverse32(uint32_t x)
+{
+    x = (x << 16) | (x >> 16);
+    x = ((x & 0x00ff00ffu) << 8) | ((x >> 8) & 0x00ff00ffu);
+    x = ((x & 0x0f0f0f0fu) << 4) | ((x >> 4) & 0x0f0f0f0fu);
+    x = ((x & 0x33333333u) << 2) | ((x >> 2) & 0x33333333u);
+    return ((x & 0x55555555u) << 1) | ((x >> 1) & 0x55555555u);
+}
+
+/* a hash in which each bit depends only on the bits below it: on the
+ * reversed bits of a fraction, a nested uniform (Owen) scramble (Laine and
+ * Karras 2011; the constants of Burley's and Vegdahl's improved version) */
+static uint32_t laine_karras(uint32_t x, uint32_t seed)
+{
+    x ^= x * 0x3d20adeau;
+    x += seed;
+    x *= (seed >> 16) | 1u;
+    x ^= x * 0x05526c56u;
+    x ^= x * 0x53a22864u;
+    return x;
+}
+
+/* Owen scrambling of x's bits read as a fraction, most significant first */
+static uint32_t owen(uint32_t x, uint32_t seed) { return reverse32(laine_karras(reverse32(x), seed)); }
+
+static uint32_t mix32(uint32_t x) /* "lowbias32" (Wellons) */
+{
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    return x ^ (x >> 16);
+}
+
+/* The second Sobol dimension of i (its matrix is Pascal's, mod 2: input
+ * bit k reaches bit m of the bit-reversed output where m's bits are a
+ * subset of k's), returned bit-reversed: in five shifts, not a loop over
+ * the bits (a shuffled index has all 32 of them) */
+static uint32_t sobol1_reversed(uint32_t i)
+{
+    i ^= (i & 0xaaaaaaaau) >> 1;
+    i ^= (i & 0xccccccccu) >> 2;
+    i ^= (i & 0xf0f0f0f0u) >> 4;
+    i ^= (i & 0xff00ff00u) >> 8;
+    return i ^ ((i & 0xffff0000u) >> 16);
+}
+
+void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t pixel,
+                   uint64_t pass)
+{
+    s->r = rng_seed(seed, frame, pixel, pass);
+    s->sobol = kind == SAMPLER_SOBOL;
+    s->index = (uint32_t)pass;
+    s->seed = (uint32_t)(splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel) >> 32);
+}
+
+#define U32 (1.0 / 4294967296.0)
+
+/* dimension h's shuffle of the sample's index: its own order of the
+ * sequence (Burley's nested uniform scramble of the index) */
+static uint32_t shuffled(const sampler *s, uint32_t h) { return owen(s->index, h); }
+
+double sampler_1d(sampler *s, int dim)
+{
+    uint32_t h;
+    if (!s->sobol)
+        return rng_uniform(&s->r);
+    h = mix32(s->seed ^ mix32((uint32_t)dim));
+    /* the van der Corput point of index i is reverse32(i); its Owen
+     * scramble reverse32(laine_karras(i)) */
+    return reverse32(laine_karras(shuffled(s, h), mix32(h + 1))) * U32;
+}
+
+void sampler_2d(sampler *s, int dim, double *u1, double *u2)
+{
+    uint32_t h, i;
+    if (!s->sobol) {
+        *u1 = rng_uniform(&s->r);
+        *u2 = rng_uniform(&s->r);
+        return;
+    }
+    h = mix32(s->seed ^ mix32((uint32_t)dim ^ 0x80000000u));
+    i = shuffled(s, h);
+    *u1 = reverse32(laine_karras(i, mix32(h + 1))) * U32;
+    *u2 = reverse32(laine_karras(sobol1_reversed(i), mix32(h + 2))) * U32;
+}

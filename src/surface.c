@@ -278,13 +278,13 @@ int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0,
 }
 
 void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
-                        double out[3], surface_counters *c, rng_state *r)
+                        const double u[3], double out[3], surface_counters *c)
 {
     surface_light_sample ls;
-    double u0 = rng_uniform(r), u1 = rng_uniform(r), u2 = rng_uniform(r), r2, cosn, g, f[3];
+    double r2, cosn, g, f[3];
     mx_vec3 p = surface_above(x->s, sp->p, sp->ngf), d, wi;
     int k;
-    if (!surface_sample_light(x->s, x->fr, u0, u1, u2, p, &ls) || !(ls.pdf > 0) ||
+    if (!surface_sample_light(x->s, x->fr, u[0], u[1], u[2], p, &ls) || !(ls.pdf > 0) ||
         !towards(p, ls.x, sp, &d, &r2, &wi, &cosn))
         return;
     if (ls.point) {

@@ -95,7 +95,15 @@ def main():
                   (float(results[0][5]["relmse"]) * float(results[0][5]["seconds"])))
     gp.append("plot " + ", ".join(curves))
     subprocess.run(["gnuplot"], input="\n".join(gp), text=True, check=True)
-    with open(os.path.join(ROOT, "doc", "pathtracing.md"), "w") as f:
+    md = os.path.join(ROOT, "doc", "pathtracing.md")
+    mark = "<!-- written by hand from here on; tools/pt_convergence.py keeps it -->"
+    kept = ""
+    if os.path.exists(md):
+        with open(md) as f:
+            old = f.read()
+        if mark in old:
+            kept = "\n" + old[old.index(mark):]
+    with open(md, "w") as f:
         f.write("# Path tracing: error against run time\n\n"
                 "Measured by `make pt-convergence` (`tools/pt_convergence.py --res %d "
                 "--ref-spp %d --budget %g`) on %s, %d cores.  `RM_PATH_TRACING`, frame 0 "
@@ -125,6 +133,7 @@ def main():
                 "`anim`: light reaching a diffuse surface through the glass sphere from the "
                 "omni light needs a path that hits a point), as in every path tracer; the "
                 "photon maps are for those.\n")
+        f.write(kept)
     print("wrote doc/pathtracing.md and", plot)
 
 

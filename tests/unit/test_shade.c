@@ -164,9 +164,15 @@ static void radiance(int path, const cfg_options *o, const scene_scene *s, const
     x.s = s;
     x.fr = fr;
     x.p = &sp;
-    if (path)
-        pt_radiance(&x, &pp, org, dir, L, c, r);
-    else
+    if (path) {
+        /* the tests' own stream: independent numbers, drawn in order */
+        sampler smp;
+        smp.r = *r;
+        smp.sobol = 0;
+        smp.seed = smp.index = 0;
+        pt_radiance(&x, &pp, org, dir, L, c, &smp);
+        *r = smp.r;
+    } else
         shade_radiance(&x, org, dir, L, c, r);
 }
 
@@ -395,10 +401,13 @@ START_TEST(threads_do_not_change_the_image)
     img_rgb a, b2, c;
     snprintf(path, sizeof path, "%s", ut_real_file("test1.3ds"));
     ut_options(&o);
-    o.render_mode = RM_DIRECT_LIGHT;
+    /* loop 1: the path tracer with its default sampler (sobol), whose
+     * scrambles take (seed, frame, pixel) and the pass, never the thread */
+    o.render_mode = _i ? RM_PATH_TRACING : RM_DIRECT_LIGHT;
     o.res_x = 61;
     o.res_y = 37;
     o.pixel_samples = 3;
+    o.path_samples = 3;
     err_init(&e, NULL, NULL);
     memset(&lo, 0, sizeof lo);
     ck_assert_int_eq(render_load(path, &o, &lo, &s, &e), 0);
@@ -992,6 +1001,57 @@ START_TEST(path_tracer_equals_direct_light_where_only_that_exists)
 }
 END_TEST
 
+/* rng.h's sampler: SAMPLER_SOBOL's first 2^m samples of every pixel and
+ * dimension are a (0,m,2)-net (one point in every elementary interval of
+ * area 2^-m, of every shape) and stratified in 1D; SAMPLER_INDEPENDENT is
+ * rng_seed's stream */
+START_TEST(sobol_sampler_stratifies)
+{
+    int px, dim, m, a, k;
+    for (px = 0; px < 40; px++)
+        for (dim = 0; dim < 12; dim++)
+            for (m = 2; m <= 6; m += 2) {
+                int n = 1 << m, cells[64], c1[64];
+                double u[64][2];
+                for (k = 0; k < n; k++) {
+                    sampler smp;
+                    double v;
+                    sampler_start(&smp, SAMPLER_SOBOL, 7, 3, (uint64_t)px, (uint64_t)k);
+                    sampler_2d(&smp, dim, &u[k][0], &u[k][1]);
+                    v = sampler_1d(&smp, dim);
+                    ck_assert(u[k][0] >= 0 && u[k][0] < 1 && u[k][1] >= 0 && u[k][1] < 1);
+                    ck_assert(v >= 0 && v < 1);
+                    c1[k] = (int)(v * n);
+                }
+                for (k = 0; k < n; k++)
+                    cells[k] = 0;
+                for (k = 0; k < n; k++)
+                    cells[c1[k]]++;
+                for (k = 0; k < n; k++)
+                    ck_assert_int_eq(cells[k], 1);
+                for (a = 0; a <= m; a++) { /* 2^a columns, 2^(m-a) rows */
+                    for (k = 0; k < n; k++)
+                        cells[k] = 0;
+                    for (k = 0; k < n; k++)
+                        cells[(int)(u[k][0] * (1 << a)) * (1 << (m - a)) +
+                              (int)(u[k][1] * (1 << (m - a)))]++;
+                    for (k = 0; k < n; k++)
+                        ck_assert_msg(cells[k] == 1, "pixel %d dim %d n %d shape %d", px, dim, n, a);
+                }
+            }
+    {
+        sampler smp;
+        rng_state r = rng_seed(7, 3, 5, 2);
+        double u1, u2;
+        sampler_start(&smp, SAMPLER_INDEPENDENT, 7, 3, 5, 2);
+        ck_assert(sampler_1d(&smp, 4) == rng_uniform(&r));
+        sampler_2d(&smp, 9, &u1, &u2);
+        ck_assert(u1 == rng_uniform(&r));
+        ck_assert(u2 == rng_uniform(&r));
+    }
+}
+END_TEST
+
 Suite *suite_shade(void)
 {
     Suite *s = suite_create("shade");
@@ -1003,7 +1063,7 @@ Suite *suite_shade(void)
     tcase_add_test(t, snell_and_total_internal_reflection);
     tcase_add_test(t, ray_weight_cutoff_bounds_the_tree);
     tcase_add_test(t, phong_lobe);
-    tcase_add_test(t, threads_do_not_change_the_image);
+    tcase_add_loop_test(t, threads_do_not_change_the_image, 0, 2);
     tcase_add_test(t, white_furnace);
     tcase_add_test(t, white_furnace_photon_modes);
     tcase_add_test(t, plane_under_square_light);
@@ -1011,6 +1071,7 @@ Suite *suite_shade(void)
     tcase_add_test(t, cosine_sampler_chi_square);
     tcase_add_test(t, white_phong_sphere_conserves_energy);
     tcase_add_test(t, path_tracer_equals_direct_light_where_only_that_exists);
+    tcase_add_test(t, sobol_sampler_stratifies);
     suite_add_tcase(s, t);
     return s;
 }
