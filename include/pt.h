@@ -8,7 +8,9 @@
  * the component (diffuse, glossy, mirror, refraction) chosen by Russian
  * roulette on the channel-averaged coefficients (sec. 2.8), emission
  * counted only where next-event estimation could not have found it, and
- * path termination by the same roulette from the fourth vertex on.  No
+ * path termination by the same roulette after three diffuse or glossy
+ * bounces (mirror and glass vertices not counted), or from the ninth
+ * vertex of any kind on.  No
  * clamping unless max_radiance > 0.  Pure apart from the counters and the
  * caller's random state.
  */

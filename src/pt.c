@@ -5,9 +5,15 @@
 
 #include "mc.h"
 
-/* bounces before the roulette may end a path: the first vertices carry
- * most of the image, and ending them early only adds variance */
+/* diffuse or glossy bounces before the roulette may end a path: the
+ * first vertices carry most of the image, and ending them early only adds
+ * variance.  Mirror and glass vertices do not count: a path through a
+ * glass sphere (two refractions) reaches the diffuse vertices behind it
+ * with the same three bounces before the roulette as one that did not.
+ * From RR_ANY vertices of any kind on it may end all the same, so that
+ * paths between two dim mirrors do not run to MAX_DEPTH. */
 #define RR_START 3
+#define RR_ANY 8
 /* A hard cap on path length: a ray caught by total internal reflection in
  * a glass sphere, or between two perfect mirrors, keeps its weight forever.
  * Paths this long carry nothing measurable in any real scene; the cap is
@@ -31,7 +37,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
                  double out[3], surface_counters *c, sampler *smp)
 {
     double beta[3] = {1, 1, 1};
-    int depth, k, count_emission = 1;
+    int depth, k, count_emission = 1, rough = 0; /* rough: diffuse and glossy bounces so far */
     mx_vec3 d = mx_norm(dir);
     out[0] = out[1] = out[2] = 0;
     for (depth = 0; depth < MAX_DEPTH; depth++) {
@@ -78,7 +84,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         sum = pd + ps + pr + ptr;
         if (!(sum > 0))
             break;
-        if (depth < RR_START || sum > 1) { /* no termination yet: normalise */
+        if ((rough < RR_START && depth < RR_ANY) || sum > 1) { /* no termination yet: normalise */
             pd /= sum;
             ps /= sum;
             pr /= sum;
@@ -93,6 +99,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
                 w[k] = kd[k] / pd;
             count_emission = 0;
+            rough++;
             org = p_out;
         } else if (xi < pd + ps) {
             mx_vec3 axis = surface_reflect(d, n);
@@ -106,6 +113,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             for (k = 0; k < 3; k++)
                 w[k] = ks[k] * (m->ns + 2) / (m->ns + 1) * cn / ps;
             count_emission = 0;
+            rough++;
             org = p_out;
         } else if (xi < pd + ps + pr) {
             nd = surface_mirror(d, n, ngf);
