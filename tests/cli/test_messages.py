@@ -47,7 +47,7 @@ def run(args, cwd=None):
 
 def version():
     text = open(os.path.join(ROOT, "include", "render.h")).read()
-    return re.search(r'#define RD_VERSION "([^"]+)"', text).group(1)
+    return re.search(r'#define RENDER_VERSION "([^"]+)"', text).group(1)
 
 
 def defaults():
@@ -164,7 +164,7 @@ def test_verbose_quiet_version_help(tmp):
     check(p.returncode == 2, "-q with -v is refused")
     p = run(["--version"])
     check(p.returncode == 0 and p.stdout == "r %s\n" % version() and p.stderr == "",
-          "--version prints the name and RD_VERSION: %r" % p.stdout)
+          "--version prints the name and RENDER_VERSION: %r" % p.stdout)
     p = run(["--help"])
     long_lines = [l for l in p.stdout.splitlines() if len(l) > 80]
     check(p.returncode == 0 and not long_lines, "--help within 80 columns: %s" % long_lines[:3])
