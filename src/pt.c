@@ -10,7 +10,7 @@
  * variance.  Mirror and glass vertices do not count: a path through a
  * glass sphere (two refractions) reaches the diffuse vertices behind it
  * with the same three bounces before the roulette as one that did not.
- * From RR_ANY vertices of any kind on it may end all the same, so that
+ * After RR_ANY vertices of any kind it may end all the same, so that
  * paths between two dim mirrors do not run to MAX_DEPTH. */
 #define RR_START 3
 #define RR_ANY 8
