@@ -5,9 +5,15 @@
 
 #include "mc.h"
 
-/* bounces before the roulette may end a path: the first vertices carry
- * most of the image, and ending them early only adds variance */
+/* diffuse or glossy bounces before the roulette may end a path: the
+ * first vertices carry most of the image, and ending them early only adds
+ * variance.  Mirror and glass vertices do not count: a path through a
+ * glass sphere (two refractions) reaches the diffuse vertices behind it
+ * with the same three bounces before the roulette as one that did not.
+ * After RR_ANY vertices of any kind it may end all the same, so that
+ * paths between two dim mirrors do not run to MAX_DEPTH. */
 #define RR_START 3
+#define RR_ANY 8
 /* A hard cap on path length: a ray caught by total internal reflection in
  * a glass sphere, or between two perfect mirrors, keeps its weight forever.
  * Paths this long carry nothing measurable in any real scene; the cap is
@@ -16,21 +22,30 @@
 
 static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
 
-void pt_params_init(pt_params *p, const cfg_options *o) { p->max_radiance = o->max_radiance; }
+void pt_params_init(pt_params *p, const cfg_options *o)
+{
+    p->max_radiance = o->max_radiance;
+    p->sampler = o->sampler;
+}
+
+/* the sampler's dimensions: 0 is the point in the pixel (render_frame.c),
+ * then four a vertex: the light's choice, the point on it, the
+ * component's choice (and the roulette), the direction */
+#define DIM(depth, k) (1 + 4 * (depth) + (k))
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
-                 double out[3], surface_counters *c, rng_state *r)
+                 double out[3], surface_counters *c, sampler *smp)
 {
     double beta[3] = {1, 1, 1};
-    int depth, k, count_emission = 1;
+    int depth, k, count_emission = 1, rough = 0; /* rough: diffuse and glossy bounces so far */
     mx_vec3 d = mx_norm(dir);
     out[0] = out[1] = out[2] = 0;
     for (depth = 0; depth < MAX_DEPTH; depth++) {
         scene_hit h;
         surface_point sp;
         const scene_material *m;
-        mx_vec3 n, ngf, p_out, p_in, nd;
-        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, w[3], bg[3];
+        mx_vec3 n, ngf, p_out, nd;
+        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, u1, u2, w[3], bg[3];
         const double *kd = sp.kd, *ks = sp.ks;
         if (!surface_cast(x, org, d, &h, bg, c)) {
             /* camera rays and those after mirrors and glass see the
@@ -54,9 +69,12 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
         p_out = surface_above(x->s, h.p, ngf);
-        p_in = surface_below(x->s, h.p, ngf);
-        if (avg3(kd) + avg3(ks) > 0)
-            surface_next_event(x, &sp, beta, out, c, r);
+        if (avg3(kd) + avg3(ks) > 0) {
+            double u[3];
+            u[0] = sampler_1d(smp, DIM(depth, 0));
+            sampler_2d(smp, DIM(depth, 1), &u[1], &u[2]);
+            surface_next_event(x, &sp, beta, u, out, c);
+        }
         /* Russian roulette on the channel averages (sec. 2.8); the chosen
          * branch is divided by its probability, so it stays unbiased */
         pd = avg3(kd);
@@ -66,24 +84,27 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         sum = pd + ps + pr + ptr;
         if (!(sum > 0))
             break;
-        if (depth < RR_START || sum > 1) { /* no termination yet: normalise */
+        if ((rough < RR_START && depth < RR_ANY) || sum > 1) { /* no termination yet: normalise */
             pd /= sum;
             ps /= sum;
             pr /= sum;
             ptr /= sum;
         }
-        xi = rng_uniform(r);
+        xi = sampler_1d(smp, DIM(depth, 2));
         if (xi < pd) {
-            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
+            sampler_2d(smp, DIM(depth, 3), &u1, &u2);
+            nd = mc_cosine(n, u1, u2);
             if (mx_dot(nd, ngf) <= 0)
                 break; /* a smoothed normal pointed it into the surface */
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
                 w[k] = kd[k] / pd;
             count_emission = 0;
+            rough++;
             org = p_out;
         } else if (xi < pd + ps) {
             mx_vec3 axis = surface_reflect(d, n);
-            double u1 = rng_uniform(r), u2 = rng_uniform(r), cn;
+            double cn;
+            sampler_2d(smp, DIM(depth, 3), &u1, &u2);
             nd = mc_phong(axis, m->ns, u1, u2);
             cn = mx_dot(nd, n);
             if (cn <= 0 || mx_dot(nd, ngf) <= 0)
@@ -92,6 +113,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             for (k = 0; k < 3; k++)
                 w[k] = ks[k] * (m->ns + 2) / (m->ns + 1) * cn / ps;
             count_emission = 0;
+            rough++;
             org = p_out;
         } else if (xi < pd + ps + pr) {
             nd = surface_mirror(d, n, ngf);
@@ -101,7 +123,8 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
             /* at total internal reflection the kt part is a mirror */
-            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd) ? p_in : p_out;
+            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd) ? surface_below(x->s, h.p, ngf)
+                                                                    : p_out;
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
                 w[k] = kt[k] / ptr;
             count_emission = 1;

@@ -8,7 +8,9 @@
  * the component (diffuse, glossy, mirror, refraction) chosen by Russian
  * roulette on the channel-averaged coefficients (sec. 2.8), emission
  * counted only where next-event estimation could not have found it, and
- * path termination by the same roulette from the fourth vertex on.  No
+ * path termination by the same roulette after three diffuse or glossy
+ * bounces (mirror and glass vertices not counted), or from the ninth
+ * vertex of any kind on.  No
  * clamping unless max_radiance > 0.  Pure apart from the counters and the
  * caller's random state.
  */
@@ -22,11 +24,12 @@
 
 typedef struct {
     double max_radiance;  /* > 0: a path's radiance is clamped there (biased); 0: not */
+    int sampler;          /* rng.h's SAMPLER_*: the numbers of the paths */
 } pt_params;
 
 void pt_params_init(pt_params *p, const cfg_options *o);
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
-                 double out[3], surface_counters *c, rng_state *r);
+                 double out[3], surface_counters *c, sampler *smp);
 
 #endif

@@ -52,11 +52,16 @@ void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nr
 {
     /* eq. 1.4: cos(Theta') between the mirror direction of the light and
      * the direction to the viewer */
-    mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
-    double ca = mx_dot(r, wo), spec = 0;
+    double spec = 0;
     int c;
-    if (ca > 0)
-        spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
+    /* no glossy part (the Lambertian walls of most scenes): no pow, the
+     * same value, since ks * spec is 0 there */
+    if (ks[0] != 0 || ks[1] != 0 || ks[2] != 0) {
+        mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
+        double ca = mx_dot(r, wo);
+        if (ca > 0)
+            spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
+    }
     for (c = 0; c < 3; c++)
         f[c] = kd[c] / MX_PI + ks[c] * spec;
 }
@@ -273,13 +278,13 @@ int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0,
 }
 
 void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
-                        double out[3], surface_counters *c, rng_state *r)
+                        const double u[3], double out[3], surface_counters *c)
 {
     surface_light_sample ls;
-    double u0 = rng_uniform(r), u1 = rng_uniform(r), u2 = rng_uniform(r), r2, cosn, g, f[3];
+    double r2, cosn, g, f[3];
     mx_vec3 p = surface_above(x->s, sp->p, sp->ngf), d, wi;
     int k;
-    if (!surface_sample_light(x->s, x->fr, u0, u1, u2, p, &ls) || !(ls.pdf > 0) ||
+    if (!surface_sample_light(x->s, x->fr, u[0], u[1], u[2], p, &ls) || !(ls.pdf > 0) ||
         !towards(p, ls.x, sp, &d, &r2, &wi, &cosn))
         return;
     if (ls.point) {
