@@ -9,7 +9,7 @@
 #                   one CLI test (or file) on one binary (--r, default ./r)
 #   make tsan-tests  the thread-count test and one render test under TSan
 #   make format-check  which files of src/, include/, tests/unit/ differ from
-#                   .clang-format (not yet in make check); make format rewrites them
+#                   .clang-format (part of make check); make format rewrites them
 #   make fuzz       libFuzzer harness of the .3ds reader (clang)
 #   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
@@ -87,7 +87,7 @@ CHECK_BINARIES := r build/asan/r build/float/r build/tsan/r build/release/unit b
                   build/float/unit build/release/l3ds_info
 check test:
 	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) $(CHECK_BINARIES)
-	$(MAKE) unit-tests cli-tests tsan-tests
+	$(MAKE) format-check unit-tests cli-tests tsan-tests
 
 unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
@@ -130,13 +130,12 @@ tsan-tests: build/tsan/r
 
 # .clang-format over the C sources of src/, include/ and tests/unit/:
 # format-check lists the files that differ (and by how many lines) and fails
-# if any does; format rewrites them in place.  Not part of make check: the
-# tree is formatted once (make format), when the restructuring has landed.
+# if any does (make check runs it first); format rewrites them in place.
 FORMAT_FILES = $(sort $(wildcard src/*/*.[ch] include/*.[ch] tests/unit/*.[ch]))
 CLANG_FORMAT ?= clang-format
 format-check:
 	@command -v $(CLANG_FORMAT) >/dev/null || \
-	    { echo "format-check: no clang-format (tools/install-deps format installs it)" >&2; exit 2; }
+	    { echo "format-check: no clang-format (tools/install-deps installs it)" >&2; exit 2; }
 	@n=0; l=0; for f in $(FORMAT_FILES); do \
 	    d=$$($(CLANG_FORMAT) --style=file "$$f" | diff "$$f" - | grep -c '^<'); \
 	    if [ "$$d" -gt 0 ]; then echo "$$f: $$d lines differ"; n=$$((n+1)); l=$$((l+d)); fi; \

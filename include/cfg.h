@@ -21,22 +21,31 @@
 enum { RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST, RM_MONTE_CARLO, RM_PATH_TRACING };
 enum { CR_MIRROR, CR_BRDF };
 enum { KERNEL_SIMPLE, KERNEL_CONE, KERNEL_GAUSS, KERNEL_EPANECHNIKOV }; /* pm.h's PM_KERNEL_* */
-enum { TEMPORAL_FILTER_NONE, TEMPORAL_FILTER_SIMPLE, TEMPORAL_FILTER_CONE, TEMPORAL_FILTER_GAUSS,
-       TEMPORAL_FILTER_EPANECHNIKOV };
+enum {
+    TEMPORAL_FILTER_NONE,
+    TEMPORAL_FILTER_SIMPLE,
+    TEMPORAL_FILTER_CONE,
+    TEMPORAL_FILTER_GAUSS,
+    TEMPORAL_FILTER_EPANECHNIKOV
+};
 enum { BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE };
-enum { TONE_MAPPER_AUTO, TONE_MAPPER_BUILTIN, TONE_MAPPER_PFSTOOLS }; /* tm.h's TM_* (main.c checks) */
+enum {
+    TONE_MAPPER_AUTO,
+    TONE_MAPPER_BUILTIN,
+    TONE_MAPPER_PFSTOOLS
+}; /* tm.h's TM_* (main.c checks) */
 enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build: kd.h's KD_SAH, KD_MIDSPLIT */
-enum { ACCEL_BVH, ACCEL_KDTREE, ACCEL_BVH_OBJECTS }; /* accel */
-enum { PROFILE_DEFAULT, PROFILE_THESIS };  /* profile */
+enum { ACCEL_BVH, ACCEL_KDTREE, ACCEL_BVH_OBJECTS };         /* accel */
+enum { PROFILE_DEFAULT, PROFILE_THESIS };                    /* profile */
 enum { DEFAULT_CAMERA_THREE_QUARTER, DEFAULT_CAMERA_FRONT }; /* default_camera */
-enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA }; /* default_light_rig */
-enum { COLOR_ENCODING_SRGB, COLOR_ENCODING_LINEAR };  /* color_encoding */
-enum { ENERGY_HUE, ENERGY_CHANNEL };                 /* energy_conservation */
-enum { TONE_CURVE_SEQUENCE, TONE_CURVE_FRAME };      /* tone_curve */
-enum { TONE_ADAPT_GEOMETRY, TONE_ADAPT_ALL };        /* tone_adaptation */
-enum { OUTPUT_ENCODING_SRGB, OUTPUT_ENCODING_GAMMA }; /* output_encoding */
-enum { TONE_OPERATOR_LINEAR, TONE_OPERATOR_DRAGO03 }; /* tone_operator */
+enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA };                 /* default_light_rig */
+enum { COLOR_ENCODING_SRGB, COLOR_ENCODING_LINEAR };         /* color_encoding */
+enum { ENERGY_HUE, ENERGY_CHANNEL };                         /* energy_conservation */
+enum { TONE_CURVE_SEQUENCE, TONE_CURVE_FRAME };              /* tone_curve */
+enum { TONE_ADAPT_GEOMETRY, TONE_ADAPT_ALL };                /* tone_adaptation */
+enum { OUTPUT_ENCODING_SRGB, OUTPUT_ENCODING_GAMMA };        /* output_encoding */
+enum { TONE_OPERATOR_LINEAR, TONE_OPERATOR_DRAGO03 };        /* tone_operator */
 
 typedef struct {
     /* `profile`: PROFILE_DEFAULT gives what users of pbrt, Mitsuba or
@@ -64,22 +73,22 @@ typedef struct {
     double light_power;
     int pixel_samples;
     int path_samples;
-    int sampler;          /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
+    int sampler; /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
     int background;
     int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */
     int bilateral_weight;
     double temporal_filter_noise; /* z of tf_params.noise */
     int tone_mapper;
-    double max_radiance;  /* 0: no clamp */
+    double max_radiance; /* 0: no clamp */
     int precompute_irradiance;
-    int output_format;    /* FORMAT_*: frames as RGBE, OpenEXR or both */
-    int kdtree_build;     /* KDTREE_*: the objects' kd-tree builder */
-    int accel;            /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
+    int output_format; /* FORMAT_*: frames as RGBE, OpenEXR or both */
+    int kdtree_build;  /* KDTREE_*: the objects' kd-tree builder */
+    int accel;         /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
     /* files without a camera or a light (doc/conventions.md), and a camera
      * placed from the options: vectors and camera_roll are NaN when unset
      * ("none"), camera_fov and camera_lens 0 */
-    int default_camera;   /* DEFAULT_CAMERA_* */
+    int default_camera; /* DEFAULT_CAMERA_* */
     double camera_position[3], camera_target[3];
     double camera_fov, camera_lens, camera_roll;
     int default_light_rig; /* LIGHT_RIG_* */
@@ -88,16 +97,16 @@ typedef struct {
      * that leave the scene see instead of it (NaN: the environment) */
     double environment[3];
     double environment_background[3];
-    int photon_aim;       /* 1: point lights emit only towards the scene's bounding sphere */
+    int photon_aim; /* 1: point lights emit only towards the scene's bounding sphere */
     /* colour and tone mapping (issue 14) */
-    int color_encoding;   /* COLOR_ENCODING_*: how .3ds colours and 8-bit textures are read */
+    int color_encoding;      /* COLOR_ENCODING_*: how .3ds colours and 8-bit textures are read */
     int energy_conservation; /* ENERGY_*: one factor for all channels, or each alone */
-    int tone_curve;       /* TONE_CURVE_*: -t's curve from all frames, or per frame */
-    int tone_adaptation;  /* TONE_ADAPT_*: statistics from the geometry, or all pixels */
+    int tone_curve;          /* TONE_CURVE_*: -t's curve from all frames, or per frame */
+    int tone_adaptation;     /* TONE_ADAPT_*: statistics from the geometry, or all pixels */
     double tone_max_percentile; /* -t's maximum luminance: this percentile (100: the maximum) */
-    double exposure;      /* stops, after the tone curve */
-    int output_encoding;  /* OUTPUT_ENCODING_*: sRGB curve, or 1/gamma_correction */
-    int tone_operator;    /* TONE_OPERATOR_*: a light meter's exposure, or Drago 2003 */
+    double exposure;            /* stops, after the tone curve */
+    int output_encoding;        /* OUTPUT_ENCODING_*: sRGB curve, or 1/gamma_correction */
+    int tone_operator;          /* TONE_OPERATOR_*: a light meter's exposure, or Drago 2003 */
 } cfg_options;
 
 /* CFG_VEC3: three doubles written "x,y,z" (one number: all three); an
@@ -109,11 +118,11 @@ typedef struct {
     const char *name;
     cfg_type type;
     size_t offset;
-    const char *dflt;      /* as written in a .cfg file */
-    double min, max;       /* CFG_INT / CFG_REAL */
+    const char *dflt;         /* as written in a .cfg file */
+    double min, max;          /* CFG_INT / CFG_REAL */
     const char *const *names; /* CFG_ENUM: NULL-terminated, value = index */
     const char *help;
-    int thesis;            /* 1: thesis option, 0: extension */
+    int thesis; /* 1: thesis option, 0: extension */
     /* the value under `profile thesis` where it differs from dflt, else
      * NULL; setting `profile` sets every such option to its profile's
      * value, and options read after it override that */

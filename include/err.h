@@ -22,7 +22,7 @@ typedef struct err_ctx {
     err_warn_fn warn;      /* NULL: warnings are counted only */
     err_warn_fn note;      /* facts worth telling that are not problems; NULL: dropped */
     void *user;
-    int nwarn;             /* warnings issued so far */
+    int nwarn; /* warnings issued so far */
 } err_ctx;
 
 /* A context whose warnings go to fn(user, msg). */

@@ -23,12 +23,12 @@
 typedef struct render_scene render_scene;
 
 typedef struct {
-    const char *camera;   /* --camera NAME, or NULL for the first camera */
-    int no_leave_out;     /* --no-leave-out */
+    const char *camera; /* --camera NAME, or NULL for the first camera */
+    int no_leave_out;   /* --no-leave-out */
 } render_load_options;
 
-int render_load(const char *path, const cfg_options *opt, const render_load_options *lo, render_scene **out,
-            err_ctx *e);
+int render_load(const char *path, const cfg_options *opt, const render_load_options *lo,
+                render_scene **out, err_ctx *e);
 void render_free(render_scene *s);
 
 /* Photon maps kept between the frames of one run, so that temporal
@@ -39,8 +39,8 @@ render_cache *render_cache_new(void);
 void render_cache_free(render_cache *c);
 
 typedef struct {
-    int threads;              /* 0: all cores; render_threads() says how many run */
-    unsigned long seed;       /* results depend on it, not on the thread count */
+    int threads;        /* 0: all cores; render_threads() says how many run */
+    unsigned long seed; /* results depend on it, not on the thread count */
     /* called from worker threads, serialised, with the finished fraction of
      * the frame (over all its passes); called with 0 once when the passes
      * begin, after the photon maps, so that a driver can tell the two
@@ -52,14 +52,14 @@ typedef struct {
      * returning non-zero stops the frame there.  May be NULL. */
     int (*on_pass)(void *user, const img_rgb *image, int passes, double seconds);
     void *pass_user;
-    double time_budget;       /* > 0: no pass starts after this many seconds */
+    double time_budget; /* > 0: no pass starts after this many seconds */
     /* photon modes: read each frame's maps from DIR/photons_NNNN.phm
      * instead of tracing them, and/or write them there; photons_only
      * traces this frame's maps alone (not its temporal window) and stops
      * after writing them (no image: *out stays empty) */
     const char *load_photons, *save_photons;
     int photons_only;
-    render_cache *cache;   /* may be NULL: the window's maps are then made for this frame */
+    render_cache *cache; /* may be NULL: the window's maps are then made for this frame */
     /* rows row_first..row_last (inclusive, 0 = top) only, when rows_given:
      * *out is then res_x x (row_last - row_first + 1), with exactly the
      * pixels of those rows of the full frame (each pixel's random stream
@@ -71,27 +71,28 @@ typedef struct {
 } render_options;
 
 typedef struct {
-    double seconds;           /* wall time of the frame */
-    long rays, shadow_rays;   /* rays cast, shadow rays among them */
-    long tests;               /* ray-triangle tests */
-    int nonfinite;            /* pixels that were NaN or Inf and were replaced */
-    int passes;               /* passes done */
-    int samples;              /* samples per pixel: the passes of an integrator of paths, else
+    double seconds;         /* wall time of the frame */
+    long rays, shadow_rays; /* rays cast, shadow rays among them */
+    long tests;             /* ray-triangle tests */
+    int nonfinite;          /* pixels that were NaN or Inf and were replaced */
+    int passes;             /* passes done */
+    int samples;            /* samples per pixel: the passes of an integrator of paths, else
                                * passes x pixel_samples */
     long photons_global, photons_caustic; /* photon modes: photons stored */
     long emitted_global, emitted_caustic; /* ... and emitted for them */
-    int maps_traced;          /* photon maps traced or loaded for this frame (window) */
-    int maps_source;          /* the frame this frame's maps were traced for: an earlier
+    int maps_traced;       /* photon maps traced or loaded for this frame (window) */
+    int maps_source;       /* the frame this frame's maps were traced for: an earlier
                                * one when nothing that affects light moved since (leave-out) */
-    double photon_seconds;    /* photon modes: tracing and balancing the maps */
+    double photon_seconds; /* photon modes: tracing and balancing the maps */
 } render_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels
  * that come out NaN or infinite are reported through report(user, x, y)
  * before being replaced by 0, and counted.  0, or -1 with e set. */
 int render_frame(const render_scene *s, int frame, const render_options *ro, img_rgb *out,
-                    render_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
-                    void *user, err_ctx *e);
+                 render_frame_stats *st,
+                 void (*report)(void *user, int x, int y, const float *px), void *user,
+                 err_ctx *e);
 
 /* The OpenGL preview (-p, thesis sec. 4.1.3): res_x x res_y frames drawn
  * off screen through OSMesa with the materials' colours, textures, lights
@@ -110,9 +111,9 @@ int render_passes(const render_scene *s);
 
 /* the method of synthesis (the integrator) the scene was loaded for */
 typedef struct {
-    const char *name;     /* the option's value: "RM_MONTE_CARLO" */
-    int photon_maps;      /* it traces photon maps: --photons-only, R_PHOTONS */
-    int paths;            /* a sample is a path, one per pass (path_samples); else
+    const char *name; /* the option's value: "RM_MONTE_CARLO" */
+    int photon_maps;  /* it traces photon maps: --photons-only, R_PHOTONS */
+    int paths;        /* a sample is a path, one per pass (path_samples); else
                            * pixel_samples samples in one pass */
 } render_method;
 void render_method_of(const render_scene *s, render_method *out);
@@ -176,7 +177,8 @@ void render_frames(const render_scene *s, int *first, int *last);
 
 /* --info: the scene as JSON (doc/conventions.md); with_eval adds frames_eval
  * for frames first..last.  Returns 0, or -1 when out of memory. */
-int render_info_json(const render_scene *s, FILE *out, int with_eval, int first, int last, err_ctx *e);
+int render_info_json(const render_scene *s, FILE *out, int with_eval, int first, int last,
+                     err_ctx *e);
 
 /* ./r --join DIR: joins every frame's parts DIR/frame_NNNN.rows_A-B_of_H.hdr
  * (or .exr), written by --rows A:B, into DIR/frame_NNNN.hdr (.exr) and
@@ -194,7 +196,7 @@ int render_join_rows(const char *dir, err_ctx *e);
  * each sign.  0, or -1 when the name does not fit in n bytes (out then
  * holds no name). */
 int render_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
-                  const char *rest);
+                      const char *rest);
 
 /* a file's base name without directory and extension ("a/b/scene.3ds" ->
  * "scene"), and the path with another extension ("a/b/scene.cfg") */

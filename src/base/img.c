@@ -482,8 +482,8 @@ static long parse_header(const char *path, const unsigned char *d, size_t n, int
                 return (long)(pos + len + 1);
         }
         return bad_at(e, path, pos,
-                      "bad image size line '%.60s' (expected '-Y H +X W', 1 <= W, H <= %d)",
-                      line, IMG_MAX_DIM);
+                      "bad image size line '%.60s' (expected '-Y H +X W', 1 <= W, H <= %d)", line,
+                      IMG_MAX_DIM);
     }
     if ((line[0] == '+' || line[0] == '-') && (line[1] == 'X' || line[1] == 'Y'))
         return bad_at(e, path, pos,
@@ -496,8 +496,8 @@ static long parse_header(const char *path, const unsigned char *d, size_t n, int
 /* the run-length encoded channels of scanline y (new-style: 2 2 len
  * and each channel by its runs) at d[*pos] into row; 0, or -1 with the
  * error said */
-static int rle_line(const char *path, const unsigned char *d, size_t n, size_t *pos, int y,
-                    int w, int h, unsigned char *row, err_ctx *e)
+static int rle_line(const char *path, const unsigned char *d, size_t n, size_t *pos, int y, int w,
+                    int h, unsigned char *row, err_ctx *e)
 {
     int len = d[*pos + 2] << 8 | d[*pos + 3], ch, x;
     if (len != w) {
@@ -664,8 +664,7 @@ static void jpeg_quiet(j_common_ptr c)
 
 /* j is allocated by the caller so that nothing the longjmp returns to
  * lives in a local modified after setjmp */
-static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h,
-                       int quality)
+static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h, int quality)
 {
     j->c.err = jpeg_std_error(&j->err);
     j->err.error_exit = jpeg_fail;
@@ -726,7 +725,8 @@ int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, 
 {
     size_t bytes;
     memset(sh, 0, sizeof *sh);
-    if (n < 1 || w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM || max_w < 1 || max_cols < 1)
+    if (n < 1 || w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM || max_w < 1 ||
+        max_cols < 1)
         return err_set(e, "contact sheet: bad size (%d frames of %d x %d)", n, w, h);
     sh->tw = w < max_w ? w : max_w;
     sh->th = (int)((double)h * sh->tw / w + 0.5);
@@ -767,7 +767,10 @@ static const unsigned char digit_font[10][7] = {
 };
 
 /* font units to pixels: 2 on thumbnails of at least 64 x 64 */
-static int label_scale(const img_sheet *sh) { return sh->tw >= 64 && sh->th >= 64 ? 2 : 1; }
+static int label_scale(const img_sheet *sh)
+{
+    return sh->tw >= 64 && sh->th >= 64 ? 2 : 1;
+}
 
 int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h)
 {
@@ -827,7 +830,8 @@ void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h
         if (yb <= ya)
             yb = ya + 1;
         for (x = 0; x < sh->tw; x++) {
-            int xa = (int)((long long)x * w / sh->tw), xb = (int)((long long)(x + 1) * w / sh->tw);
+            int xa = (int)((long long)x * w / sh->tw),
+                xb = (int)((long long)(x + 1) * w / sh->tw);
             unsigned long sum[3] = {0, 0, 0}, cnt = 0;
             int u, v, c;
             unsigned char *o = sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3;
@@ -966,8 +970,8 @@ static int exr_encode(const char *path, const img_rgb *im, const img_meta *meta,
             /* the library sorts the channels by name: B, G, R */
             const char *n = enc.channels[c].channel_name;
             int k = n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2;
-            enc.channels[c].encode_from_ptr =
-                (const uint8_t *)(clamped + (size_t)y * im->w * 3 + k);
+            enc.channels[c].encode_from_ptr = (const uint8_t *)(clamped + (size_t)y * im->w * 3 +
+                                                                k);
             enc.channels[c].user_pixel_stride = 3 * sizeof(float);
             enc.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)im->w);
             enc.channels[c].user_data_type = EXR_PIXEL_FLOAT;
@@ -1076,8 +1080,9 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
                 dec.channels[c].decode_to_ptr = NULL; /* skipped */
                 continue;
             }
-            dec.channels[c].decode_to_ptr =
-                (uint8_t *)(out->px + (size_t)(ci.start_y - dw.min.y) * w * 3 + k);
+            dec.channels[c].decode_to_ptr = (uint8_t *)(out->px +
+                                                        (size_t)(ci.start_y - dw.min.y) * w * 3 +
+                                                        k);
             dec.channels[c].user_pixel_stride = 3 * sizeof(float);
             dec.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)w);
             dec.channels[c].user_data_type = EXR_PIXEL_FLOAT;

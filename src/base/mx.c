@@ -77,7 +77,7 @@ mx_mat4 mx_transpose(mx_mat4 a)
 int mx_inverse(mx_mat4 a, mx_mat4 *out)
 {
     /* affine: inverse of the 3x3 block by cofactors, then -A^-1 t */
-    double (*m)[4] = a.m;
+    double(*m)[4] = a.m;
     double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
     double c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
     double c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
@@ -134,7 +134,10 @@ mx_quat mx_qmul(mx_quat a, mx_quat b)
                 a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z);
 }
 
-mx_quat mx_qconj(mx_quat a) { return mx_q(-a.x, -a.y, -a.z, a.w); }
+mx_quat mx_qconj(mx_quat a)
+{
+    return mx_q(-a.x, -a.y, -a.z, a.w);
+}
 
 mx_quat mx_qinv(mx_quat a)
 {
@@ -145,7 +148,10 @@ mx_quat mx_qinv(mx_quat a)
     return mx_q(c.x / l, c.y / l, c.z / l, c.w / l);
 }
 
-double mx_qdot(mx_quat a, mx_quat b) { return a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w; }
+double mx_qdot(mx_quat a, mx_quat b)
+{
+    return a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w;
+}
 
 mx_quat mx_qnorm(mx_quat a)
 {

@@ -11,9 +11,15 @@
 
 #define MX_PI 3.14159265358979323846
 
-typedef struct { double x, y, z; } mx_vec3;
-typedef struct { double m[4][4]; } mx_mat4;
-typedef struct { double x, y, z, w; } mx_quat;
+typedef struct {
+    double x, y, z;
+} mx_vec3;
+typedef struct {
+    double m[4][4];
+} mx_mat4;
+typedef struct {
+    double x, y, z, w;
+} mx_quat;
 
 /* the vector operations are static inline: they sit in every ray's inner
  * loops (issue 17's profile had them as real calls at 13 % of a frame) */
@@ -25,15 +31,30 @@ static inline mx_vec3 mx_v3(double x, double y, double z)
     v.z = z;
     return v;
 }
-static inline mx_vec3 mx_add(mx_vec3 a, mx_vec3 b) { return mx_v3(a.x + b.x, a.y + b.y, a.z + b.z); }
-static inline mx_vec3 mx_sub(mx_vec3 a, mx_vec3 b) { return mx_v3(a.x - b.x, a.y - b.y, a.z - b.z); }
-static inline mx_vec3 mx_scale3(mx_vec3 a, double s) { return mx_v3(a.x * s, a.y * s, a.z * s); }
-static inline double mx_dot(mx_vec3 a, mx_vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline mx_vec3 mx_add(mx_vec3 a, mx_vec3 b)
+{
+    return mx_v3(a.x + b.x, a.y + b.y, a.z + b.z);
+}
+static inline mx_vec3 mx_sub(mx_vec3 a, mx_vec3 b)
+{
+    return mx_v3(a.x - b.x, a.y - b.y, a.z - b.z);
+}
+static inline mx_vec3 mx_scale3(mx_vec3 a, double s)
+{
+    return mx_v3(a.x * s, a.y * s, a.z * s);
+}
+static inline double mx_dot(mx_vec3 a, mx_vec3 b)
+{
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 static inline mx_vec3 mx_cross(mx_vec3 a, mx_vec3 b)
 {
     return mx_v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
-static inline double mx_len(mx_vec3 a) { return sqrt(mx_dot(a, a)); }
+static inline double mx_len(mx_vec3 a)
+{
+    return sqrt(mx_dot(a, a));
+}
 /* a / |a|, or the zero vector when |a| is 0 */
 static inline mx_vec3 mx_norm(mx_vec3 a)
 {
@@ -73,8 +94,8 @@ double mx_qdot(mx_quat a, mx_quat b);
 mx_quat mx_qnorm(mx_quat a);
 /* rotation by `angle` radians about `axis`; identity for a zero axis */
 mx_quat mx_qaxis_angle(mx_vec3 axis, double angle);
-mx_quat mx_qln(mx_quat a);   /* log of a unit quaternion (w = 0) */
-mx_quat mx_qexp(mx_quat a);  /* exp of a pure quaternion */
+mx_quat mx_qln(mx_quat a);  /* log of a unit quaternion (w = 0) */
+mx_quat mx_qexp(mx_quat a); /* exp of a pure quaternion */
 mx_quat mx_qslerp(mx_quat a, mx_quat b, double t);
 /* Shoemake's squad(a, p, q, b; t) */
 mx_quat mx_qsquad(mx_quat a, mx_quat p, mx_quat q, mx_quat b, double t);

@@ -60,7 +60,10 @@ static uint32_t laine_karras(uint32_t x, uint32_t seed)
 }
 
 /* Owen scrambling of x's bits read as a fraction, most significant first */
-static uint32_t owen(uint32_t x, uint32_t seed) { return reverse32(laine_karras(reverse32(x), seed)); }
+static uint32_t owen(uint32_t x, uint32_t seed)
+{
+    return reverse32(laine_karras(reverse32(x), seed));
+}
 
 static uint32_t mix32(uint32_t x) /* "lowbias32" (Wellons) */
 {
@@ -90,14 +93,18 @@ void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t
     s->r = rng_seed(seed, frame, pixel, pass);
     s->sobol = kind == SAMPLER_SOBOL;
     s->index = (uint32_t)pass;
-    s->seed = (uint32_t)(splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel) >> 32);
+    s->seed = (uint32_t)(splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel) >>
+                         32);
 }
 
 #define U32 (1.0 / 4294967296.0)
 
 /* dimension h's shuffle of the sample's index: its own order of the
  * sequence (Burley's nested uniform scramble of the index) */
-static uint32_t shuffled(const sampler *s, uint32_t h) { return owen(s->index, h); }
+static uint32_t shuffled(const sampler *s, uint32_t h)
+{
+    return owen(s->index, h);
+}
 
 double sampler_1d(sampler *s, int dim)
 {

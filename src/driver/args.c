@@ -209,8 +209,7 @@ static int value(args_line *o, const char *a, const char *v)
         o->format = v;
     } else if (!strcmp(a, "--rows")) {
         if (parse_frames(v, &o->row_first, &o->row_last) || o->row_first < 0) {
-            say_error("--rows %s: expected A:B with integers 0 <= A <= B",
-                    v);
+            say_error("--rows %s: expected A:B with integers 0 <= A <= B", v);
             return 2;
         }
         o->rows_given = 1;

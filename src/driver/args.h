@@ -15,12 +15,12 @@
 #define ARGS_MAX_SETS 256
 
 typedef struct {
-    const char *scene;                 /* the one argument not an option, or NULL */
-    const char *sets[ARGS_MAX_SETS];   /* --set key=value, in order */
+    const char *scene;               /* the one argument not an option, or NULL */
+    const char *sets[ARGS_MAX_SETS]; /* --set key=value, in order */
     int nsets;
     const char *camera, *outdir, *tonemap_dir, *sheet, *format, *join_dir;
     int info, photon_frames, preview, no_leave_out;
-    int have_frames, fa, fb;           /* -f A:B */
+    int have_frames, fa, fb; /* -f A:B */
     long threads, seed;
     const char *reference, *stats, *load_photons, *save_photons;
     int photons_only;

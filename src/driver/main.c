@@ -27,7 +27,8 @@
 typedef char tone_mapper_is_tm_mode[(int)TONE_MAPPER_AUTO == (int)TM_AUTO &&
                                             (int)TONE_MAPPER_BUILTIN == (int)TM_BUILTIN &&
                                             (int)TONE_MAPPER_PFSTOOLS == (int)TM_PFSTOOLS
-                                        ? 1 : -1];
+                                        ? 1
+                                        : -1];
 
 /* The one mutable global: a signal handler can reach nothing else.  Set by
  * SIGINT and SIGTERM; the library polls it between rows and abandons the
@@ -59,8 +60,8 @@ static int file_exists(const char *path)
 
 
 typedef struct {
-    FILE *csv;             /* --stats */
-    const img_rgb *ref;    /* --reference */
+    FILE *csv;          /* --stats */
+    const img_rgb *ref; /* --reference */
     int frame;
 } stats_ctx;
 
@@ -81,16 +82,16 @@ static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
 }
 
 typedef struct {
-    int frame;            /* the frame under way */
+    int frame;              /* the frame under way */
     long long index, count; /* it is the index-th (from 0) of the count this run renders */
     int tty, quiet;
-    double start;         /* of the whole run */
-    double frame_start;   /* of the frame under way */
-    double passes_start;  /* when its passes began, after its photon maps; 0: not yet */
-    double frames_time;   /* seconds of the frames finished */
-    int tenths;           /* not a terminal: the last tenth of the run printed */
+    double start;        /* of the whole run */
+    double frame_start;  /* of the frame under way */
+    double passes_start; /* when its passes began, after its photon maps; 0: not yet */
+    double frames_time;  /* seconds of the frames finished */
+    int tenths;          /* not a terminal: the last tenth of the run printed */
     double last_print;
-    err_ctx *e;           /* bad pixels are warnings, counted after ERR_WARN_SHOWN */
+    err_ctx *e; /* bad pixels are warnings, counted after ERR_WARN_SHOWN */
 } progress;
 
 static double wall(void)
@@ -242,7 +243,8 @@ static int path_fits(const char *option, const char *dir, const char *longest)
     if (need <= PATH_CHARS)
         return 0;
     say_error("%s: a path of %zu characters: the files it would hold (%s) would pass the %d "
-              "characters a path may have", option, n, longest, PATH_CHARS);
+              "characters a path may have",
+              option, n, longest, PATH_CHARS);
     return 1;
 }
 
@@ -251,11 +253,11 @@ typedef struct {
     int photons_only;
     double time_budget;
     int res_x, res_y, pixel_samples;
-    int format;           /* FORMAT_* */
-    int resume;           /* --resume: frames already written are skipped */
+    int format;                          /* FORMAT_* */
+    int resume;                          /* --resume: frames already written are skipped */
     int rows_given, row_first, row_last; /* --rows A:B */
-    const cfg_options *opt; /* the options after the .cfg files and --set */
-    int verbose, quiet;     /* -v: the leave-out lines too; -q: warnings and errors only */
+    const cfg_options *opt;              /* the options after the .cfg files and --set */
+    int verbose, quiet; /* -v: the leave-out lines too; -q: warnings and errors only */
 } run_opts;
 
 /* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
@@ -335,19 +337,24 @@ static void frame_range(const render_scene *s, int have_frames, int fa, int fb, 
     if (!warn || !have_frames)
         return;
     if (fb > b)
-        err_warn(e, "-f %d:%d goes past the animation's last frame, %d (it has frames %d to %d); "
+        err_warn(e,
+                 "-f %d:%d goes past the animation's last frame, %d (it has frames %d to %d); "
                  "frames %d to %d are rendered all the same, the tracks holding their last keys "
-                 "unless they loop", fa, fb, b, a, b, fa > b ? fa : b + 1, fb);
+                 "unless they loop",
+                 fa, fb, b, a, b, fa > b ? fa : b + 1, fb);
     if (fa < a)
-        err_warn(e, "-f %d:%d starts before the animation's first frame, %d (it has frames %d to "
+        err_warn(e,
+                 "-f %d:%d starts before the animation's first frame, %d (it has frames %d to "
                  "%d); frames %d to %d are rendered all the same, the tracks holding their first "
-                 "keys unless they loop", fa, fb, a, a, b, fa, fb < a ? fb : a - 1);
+                 "keys unless they loop",
+                 fa, fb, a, a, b, fa, fb < a ? fb : a - 1);
 }
 
 /* what a frame carries (doc/manual.md, "Frame metadata"); R_SCENE and
  * R_BACKGROUND are read back by tone mapping */
-static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, const char *scene_abs,
-                       int f, const render_frame_stats *st, int threads, long seed)
+static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn,
+                       const char *scene_abs, int f, const render_frame_stats *st, int threads,
+                       long seed)
 {
     const cfg_options *o = rn->opt;
     const char *cam = render_camera_name(s);
@@ -364,8 +371,10 @@ static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn, c
     img_meta_set(m, "R_RESOLUTION", "%dx%d", o->res_x, o->res_y);
     img_meta_set(m, "R_SAMPLES", "%d", st->samples);
     if (method.photon_maps)
-        img_meta_set(m, "R_PHOTONS", "global %ld stored, %ld emitted; caustic %ld stored, %ld "
-                     "emitted", st->photons_global, st->emitted_global, st->photons_caustic,
+        img_meta_set(m, "R_PHOTONS",
+                     "global %ld stored, %ld emitted; caustic %ld stored, %ld "
+                     "emitted",
+                     st->photons_global, st->emitted_global, st->photons_caustic,
                      st->emitted_caustic);
     img_meta_set(m, "R_SEED", "%ld", seed);
     img_meta_set(m, "R_RENDER_SECONDS", "%.3f", st->seconds);
@@ -404,9 +413,9 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
                  o->max_caustic_photon_count);
     if (todo < count)
         snprintf(skipped, sizeof skipped, "; %lld written before", count - todo);
-    fprintf(stderr, "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n",
-            scene, method.name, o->res_x, o->res_y, rows,
-            samples, photons, first, last, count, skipped,
+    fprintf(stderr,
+            "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n", scene,
+            method.name, o->res_x, o->res_y, rows, samples, photons, first, last, count, skipped,
             rn->photons_only ? "photon maps only, to" : "to",
             rn->photons_only ? rn->save_photons : dir, thr);
 }
@@ -434,9 +443,9 @@ static int out_dir(const char *what, const char *dir, size_t *made)
 /* what a run of frames opens before its first frame and closes after its
  * last (render_all) */
 typedef struct {
-    char dir[4096];        /* the frames' folder */
+    char dir[4096];            /* the frames' folder */
     size_t made, made_photons; /* the folders it made (make_dirs) */
-    img_rgb ref;           /* --reference */
+    img_rgb ref;               /* --reference */
     stats_ctx sc;
 } run_files;
 
@@ -456,7 +465,8 @@ static int open_run(const char *scene, const char *outdir, const run_opts *rn, r
     /* every name this run writes must fit, before anything is made */
     frame_path(path, sizeof path, "", INT_MIN, rn, "hdr");
     if (path_fits("-o", outdir ? outdir : base, path) ||
-        (rn->save_photons && path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
+        (rn->save_photons &&
+         path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
         return 1;
     if (rn->reference) {
         if (img_read_hdr(rn->reference, &rf->ref, e)) {
@@ -538,19 +548,24 @@ static int write_frame(const render_scene *s, const run_opts *rn, const char *di
 /* conventions: one line per frame, also when stderr is no terminal */
 static void say_frame(const progress *pg, long long f, const render_frame_stats *st)
 {
-    fprintf(stderr, "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
-                    "triangle tests, %d samples per pixel",
+    fprintf(stderr,
+            "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
+            "triangle tests, %d samples per pixel",
             pg->tty ? "\r" : "", f, st->seconds, st->rays,
-            st->seconds > st->photon_seconds ? st->rays / (st->seconds - st->photon_seconds) : 0.0,
+            st->seconds > st->photon_seconds ? st->rays / (st->seconds - st->photon_seconds)
+                                             : 0.0,
             st->shadow_rays, st->tests, st->samples);
     if (st->photon_seconds > 0 || st->maps_traced)
-        fprintf(stderr, ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
-                        "emitted; %d frames' maps made)",
+        fprintf(stderr,
+                ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
+                "emitted; %d frames' maps made)",
                 st->photon_seconds, st->photons_global, st->photons_caustic, st->emitted_global,
                 st->emitted_caustic, st->maps_traced);
     if (st->maps_source != f)
-        fprintf(stderr, ", left out: tracing this frame's photon maps (nothing that affects "
-                        "light moved since frame %d, whose maps serve)", st->maps_source);
+        fprintf(stderr,
+                ", left out: tracing this frame's photon maps (nothing that affects "
+                "light moved since frame %d, whose maps serve)",
+                st->maps_source);
     fprintf(stderr, "%s\n", st->nonfinite ? ", non-finite pixels replaced" : "");
 }
 
@@ -573,8 +588,9 @@ static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long
 {
     img_free(&rf->ref);
     if (interrupted) {
-        fprintf(stderr, "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
-                        "written; rerun with --resume to go on\n",
+        fprintf(stderr,
+                "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
+                "written; rerun with --resume to go on\n",
                 pg->tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
                 skipped ? " (and some skipped as done)" : "");
         rc = 128 + interrupted;
@@ -593,15 +609,17 @@ static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long
         char t[32];
         hms(wall() - pg->start, t, sizeof t);
         fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
-                rn->photons_only ? "frames' photon maps" : written == 1 ? "frame" : "frames",
+                rn->photons_only ? "frames' photon maps"
+                : written == 1   ? "frame"
+                                 : "frames",
                 skipped ? " (the others were there)" : "", wall() - pg->start, t,
                 rn->photons_only ? rn->save_photons : rf->dir);
     }
     return rc;
 }
 
-static int render_all(render_scene *s, const char *scene, const char *outdir, int have_frames, int fa,
-                      int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
+static int render_all(render_scene *s, const char *scene, const char *outdir, int have_frames,
+                      int fa, int fb, long threads, long seed, const run_opts *rn, err_ctx *e)
 {
     run_files rf;
     char *scene_abs;
@@ -632,7 +650,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
     ro.cache = render_cache_new(); /* each frame's maps traced once per run */
     /* the frames say where their scene is (R_SCENE), within what img_meta holds */
     scene_abs = absolute_path(scene);
-    if (scene_abs && strlen(scene_abs) >= sizeof ((img_meta *)0)->item[0].value) {
+    if (scene_abs && strlen(scene_abs) >= sizeof((img_meta *)0)->item[0].value) {
         err_warn(e, "%s: the path is too long for the frames' metadata; they carry no R_SCENE",
                  scene_abs);
         free(scene_abs);
@@ -669,9 +687,11 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         }
         if (rn->photons_only) {
             if (!rn->quiet)
-                fprintf(stderr, "frame %lld: photon maps %.3f s (%ld global, %ld caustic photons) "
-                                "written to %s\n", f, st.photon_seconds, st.photons_global,
-                        st.photons_caustic, rn->save_photons);
+                fprintf(stderr,
+                        "frame %lld: photon maps %.3f s (%ld global, %ld caustic photons) "
+                        "written to %s\n",
+                        f, st.photon_seconds, st.photons_global, st.photons_caustic,
+                        rn->save_photons);
             img_free(&im);
             written++;
             pg.frames_time += wall() - pg.frame_start;
@@ -813,7 +833,8 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
     const char *tscene = a->scene;
     if (a->scene && !file_exists(a->scene)) {
         say_error("%s: no such scene file (-t DIR SCENE.3ds reads the .cfg "
-                        "beside it)", a->scene);
+                  "beside it)",
+                  a->scene);
         return 1;
     }
     if (!a->scene) {
@@ -827,8 +848,10 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
             snprintf(from_frame, sizeof from_frame, "%s", v);
             tscene = from_frame;
             if (!file_exists(tscene)) {
-                fprintf(stderr, "note: %s: the frames' scene %s is not there; its .cfg is "
-                                "not read (name it: ./r -t DIR SCENE.3ds)\n", first, tscene);
+                fprintf(stderr,
+                        "note: %s: the frames' scene %s is not there; its .cfg is "
+                        "not read (name it: ./r -t DIR SCENE.3ds)\n",
+                        first, tscene);
                 tscene = NULL;
             }
         }
@@ -854,13 +877,13 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
     }
     if (!a->quiet)
         fprintf(stderr, "%s: %d frames tone-mapped to JPEG (%s)\n", a->tonemap_dir, n,
-            tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
-                                      : "linear exposure by the frames' white level")
-            : opt->tone_mapper == TONE_MAPPER_BUILTIN ||
-                    (opt->tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
-                ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
-                                : "built-in Drago 2003, one curve for all frames")
-                : "pfstools: pfstmo_drago03, a curve per frame");
+                tp.linear ? (tp.per_frame ? "linear exposure by each frame's white level"
+                                          : "linear exposure by the frames' white level")
+                : opt->tone_mapper == TONE_MAPPER_BUILTIN ||
+                        (opt->tone_mapper == TONE_MAPPER_AUTO && !tm_pfstools_available())
+                    ? (tp.per_frame ? "built-in Drago 2003, a curve per frame"
+                                    : "built-in Drago 2003, one curve for all frames")
+                    : "pfstools: pfstmo_drago03, a curve per frame");
     return say_told(e, 0);
 }
 
@@ -933,13 +956,13 @@ static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_
     run_opts_of(a, opt, &rn);
     if (rn.rows_given && rn.reference) {
         say_error("--reference compares whole frames; it does not go with "
-                        "--rows");
+                  "--rows");
         render_free(s);
         return 2;
     }
     if (rn.rows_given && rn.row_last >= opt->res_y) {
-        say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)",
-                rn.row_first, rn.row_last, opt->res_y - 1, opt->res_y);
+        say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)", rn.row_first,
+                  rn.row_last, opt->res_y - 1, opt->res_y);
         render_free(s);
         return 2;
     }

@@ -22,13 +22,13 @@
 
 typedef struct {
     kd_box box;
-    uint32_t a;   /* inner: first child; leaf: first entry of idx */
-    uint32_t n;   /* leaf: number of items (> 0); inner: 0 */
+    uint32_t a; /* inner: first child; leaf: first entry of idx */
+    uint32_t n; /* leaf: number of items (> 0); inner: 0 */
 } bvh_node;
 
 typedef struct {
-    bvh_node *nodes;   /* at most 2 n - 1 */
-    uint32_t *idx;    /* n item indices, leaves' ranges */
+    bvh_node *nodes; /* at most 2 n - 1 */
+    uint32_t *idx;   /* n item indices, leaves' ranges */
     uint32_t nnodes, cap;
 } bvh_tree;
 

@@ -16,15 +16,15 @@
 #endif
 
 #ifndef NB
-#define NB 16            /* SAH bins per axis */
+#define NB 16 /* SAH bins per axis */
 #endif
-#define LEAF_MAX 4       /* a part of this many triangles is a leaf: one block of four lanes */
+#define LEAF_MAX 4 /* a part of this many triangles is a leaf: one block of four lanes */
 #ifndef LEAF_FULL
-#define LEAF_FULL 8      /* ... and of this many when its node is full (two blocks) */
+#define LEAF_FULL 8 /* ... and of this many when its node is full (two blocks) */
 #endif
-#define MEDIAN_DEPTH 40  /* below this depth, median splits: depth stays < 64 */
-#define BVH8_STACK 512     /* > 7 pushes per level x 64 levels */
-#define BVH8_LEAF 0x80000000u   /* | (blocks - 1) << BVH8_NBSHIFT | first block */
+#define MEDIAN_DEPTH 40       /* below this depth, median splits: depth stays < 64 */
+#define BVH8_STACK 512        /* > 7 pushes per level x 64 levels */
+#define BVH8_LEAF 0x80000000u /* | (blocks - 1) << BVH8_NBSHIFT | first block */
 #define BVH8_NBSHIFT 28
 #define BVH8_INDEX 0x0FFFFFFFu
 #define BVH8_EMPTY 0xFFFFFFFFu
@@ -41,16 +41,16 @@ typedef struct {
     float b[BVH8_G][2][3][4]; /* [group][lo, hi][axis][child], relative to the tree's off */
     uint32_t child[BVH8_W];   /* inner node, a leaf's BVH8_LEAF | blocks, or BVH8_EMPTY */
 #if BVH8_G == 1
-    uint32_t pad[4];        /* 128 bytes: two cache lines */
+    uint32_t pad[4]; /* 128 bytes: two cache lines */
 #elif (BVH8_W * 4) % 64
     uint32_t pad[(64 - (BVH8_W * 4) % 64) / 4]; /* whole cache lines: 256 bytes for 8 */
 #endif
 } bvh8_node;
 
 typedef struct {
-    float v[3][3][4];    /* [vertex][axis][lane], relative to off */
-    uint32_t id[4];      /* the caller's numbers */
-    uint32_t first, n;   /* lane k's double vertices are dv[first + k]; n lanes used */
+    float v[3][3][4];  /* [vertex][axis][lane], relative to off */
+    uint32_t id[4];    /* the caller's numbers */
+    uint32_t first, n; /* lane k's double vertices are dv[first + k]; n lanes used */
     uint32_t pad[2];
 } bvh8_block;
 
@@ -61,10 +61,10 @@ typedef struct {
 struct bvh8_tree {
     bvh8_node *nodes;
     bvh8_block *blocks;
-    double (*dv)[3][3];  /* the triangles in leaf order, as given (double) */
+    double (*dv)[3][3]; /* the triangles in leaf order, as given (double) */
     uint32_t nnodes, nblocks, ntris, cap;
-    double off[3];       /* the centre of the bounds: float coordinates are relative to it */
-    float ext;           /* largest extent of the bounds */
+    double off[3]; /* the centre of the bounds: float coordinates are relative to it */
+    float ext;     /* largest extent of the bounds */
     kd_box box;
     /* build scratch (bvh8_new's trees keep it for the next build) */
     dbox *tb;
@@ -104,13 +104,13 @@ static float round_up(double x)
 
 /* what the traversal needs of a ray, once per ray */
 typedef struct {
-    float o[3];          /* origin relative to off, rounded to float: the ray the tests see */
-    float inv[3];        /* 1 / direction (tiny components made +-1e-30: no 0 * inf) */
-    int nx[3];           /* 1: the direction is negative, the near plane is the box's hi */
-    int kx, ky, kz;      /* Woop et al.: kz the dominant axis, kx, ky in winding order */
-    float sx, sy, sz;    /* their shear, in float */
-    float tol;           /* slack of a float t in the pre-filter before the double one */
-    double od[3], dd[3]; /* the double ray, for distances */
+    float o[3];           /* origin relative to off, rounded to float: the ray the tests see */
+    float inv[3];         /* 1 / direction (tiny components made +-1e-30: no 0 * inf) */
+    int nx[3];            /* 1: the direction is negative, the near plane is the box's hi */
+    int kx, ky, kz;       /* Woop et al.: kz the dominant axis, kx, ky in winding order */
+    float sx, sy, sz;     /* their shear, in float */
+    float tol;            /* slack of a float t in the pre-filter before the double one */
+    double od[3], dd[3];  /* the double ray, for distances */
     double dsx, dsy, dsz; /* its shear, once some triangle needs it (dsz 0 until then) */
 } bvh8_ray;
 
@@ -305,21 +305,24 @@ static sv4 sv_load(const float *p)
     memcpy(r.f, p, sizeof r.f);
     return r;
 }
-static void sv_store(float *p, sv4 a) { memcpy(p, a.f, sizeof a.f); }
+static void sv_store(float *p, sv4 a)
+{
+    memcpy(p, a.f, sizeof a.f);
+}
 static sv4 sv_set1(float x)
 {
     sv4 r;
     r.f[0] = r.f[1] = r.f[2] = r.f[3] = x;
     return r;
 }
-#define SV_OP(name, expr)                                                                         \
-    static sv4 name(sv4 a, sv4 b)                                                                 \
-    {                                                                                             \
-        sv4 r;                                                                                    \
-        int k;                                                                                    \
-        for (k = 0; k < 4; k++)                                                                   \
-            r.f[k] = expr;                                                                        \
-        return r;                                                                                 \
+#define SV_OP(name, expr)                                                                        \
+    static sv4 name(sv4 a, sv4 b)                                                                \
+    {                                                                                            \
+        sv4 r;                                                                                   \
+        int k;                                                                                   \
+        for (k = 0; k < 4; k++)                                                                  \
+            r.f[k] = expr;                                                                       \
+        return r;                                                                                \
     }
 SV_OP(sv_add, a.f[k] + b.f[k])
 SV_OP(sv_sub, a.f[k] - b.f[k])
@@ -334,14 +337,14 @@ static sv4 sv_abs(sv4 a)
         a.f[k] = fabsf(a.f[k]);
     return a;
 }
-#define SM_OP(name, expr)                                                                         \
-    static unsigned name(sv4 a, sv4 b)                                                            \
-    {                                                                                             \
-        unsigned m = 0;                                                                           \
-        int k;                                                                                    \
-        for (k = 0; k < 4; k++)                                                                   \
-            m |= (unsigned)(expr) << k;                                                           \
-        return m;                                                                                 \
+#define SM_OP(name, expr)                                                                        \
+    static unsigned name(sv4 a, sv4 b)                                                           \
+    {                                                                                            \
+        unsigned m = 0;                                                                          \
+        int k;                                                                                   \
+        for (k = 0; k < 4; k++)                                                                  \
+            m |= (unsigned)(expr) << k;                                                          \
+        return m;                                                                                \
     }
 SM_OP(sm_le, a.f[k] <= b.f[k])
 SM_OP(sm_lt, a.f[k] < b.f[k])
@@ -372,13 +375,13 @@ SM_OP(sm_eq, a.f[k] == b.f[k])
 #undef FN
 
 int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                        kd_hit *hit, long *tests)
+                          kd_hit *hit, long *tests)
 {
     return traverse_scalar(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
 int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                       long *tests)
+                         long *tests)
 {
     kd_hit h;
     return traverse_scalar(t, org, dir, tmin, tmax, &h, 1, tests);
@@ -391,13 +394,13 @@ int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tm
 #endif
 
 int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                 kd_hit *hit, long *tests)
+                   kd_hit *hit, long *tests)
 {
     return TRAVERSE(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
 int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                long *tests)
+                  long *tests)
 {
     kd_hit h;
     return TRAVERSE(t, org, dir, tmin, tmax, &h, 1, tests);
@@ -406,8 +409,8 @@ int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
 /* ---- build ------------------------------------------------------------------ */
 
 typedef struct {
-    uint32_t b, e;       /* perm[b..e) */
-    dbox box, cbox;      /* the triangles' bounds, their centroids' bounds */
+    uint32_t b, e;  /* perm[b..e) */
+    dbox box, cbox; /* the triangles' bounds, their centroids' bounds */
 } part;
 
 typedef struct {
@@ -601,7 +604,7 @@ static uint32_t make_leaf(const bctx *c, const part *p)
         bl->n = p->e - i < 4 ? p->e - i : 4;
         for (k = 0; k < bl->n; k++, i++) {
             uint32_t x = t->perm[i];
-            double (*dv)[3] = t->dv[t->ntris++];
+            double(*dv)[3] = t->dv[t->ntris++];
             for (j = 0; j < 3; j++) {
                 mx_vec3 v = c->verts[c->tris[x][j]];
                 dv[j][0] = v.x;
@@ -643,7 +646,7 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
     }
     for (k = 0; k < BVH8_W; k++) {
         bvh8_node *nd = &t->nodes[node];
-        float (*b)[3][4] = nd->b[k / 4];
+        float(*b)[3][4] = nd->b[k / 4];
         if (k >= nc) {
             for (a = 0; a < 3; a++) {
                 b[0][a][k % 4] = INFINITY;
@@ -713,8 +716,8 @@ void bvh8_free(bvh8_tree *t)
     free(t);
 }
 
-void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
-              uint32_t n)
+void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
+                const uint32_t *ids, uint32_t n)
 {
     bctx c;
     part root;
@@ -795,7 +798,10 @@ bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n
     return t;
 }
 
-kd_box bvh8_bounds(const bvh8_tree *t) { return t->box; }
+kd_box bvh8_bounds(const bvh8_tree *t)
+{
+    return t->box;
+}
 
 bvh8_stats bvh8_get_stats(const bvh8_tree *t)
 {

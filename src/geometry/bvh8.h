@@ -56,8 +56,8 @@ bvh8_tree *bvh8_new(uint32_t ntris, err_ctx *e);
 void bvh8_free(bvh8_tree *t);
 /* the tree over tris[0..n) (indices into verts), n at most the room;
  * a hit on triangle i reports ids[i] (ids NULL: i).  Allocates nothing. */
-void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], const uint32_t *ids,
-              uint32_t n);
+void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
+                const uint32_t *ids, uint32_t n);
 /* bvh8_new, bvh8_build, and the memory trimmed to what the tree uses */
 bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e);
 kd_box bvh8_bounds(const bvh8_tree *t);
@@ -66,14 +66,14 @@ bvh8_stats bvh8_get_stats(const bvh8_tree *t);
 /* as kd_intersect and kd_occluded: the nearest hit (any hit) with
  * tmin < t < tmax; *tests counts ray-triangle tests (may be NULL) */
 int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                 kd_hit *hit, long *tests);
+                   kd_hit *hit, long *tests);
 int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                long *tests);
+                  long *tests);
 /* the same through the portable scalar kernel: the same answers, bit for
  * bit (tested), on machines without SSE too */
 int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                        kd_hit *hit, long *tests);
+                          kd_hit *hit, long *tests);
 int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                       long *tests);
+                         long *tests);
 
 #endif

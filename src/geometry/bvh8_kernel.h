@@ -12,7 +12,7 @@ typedef struct {
 
 /* block bl against the ray: the triangles the float test accepts within
  * (tlo, thi), each then measured in double; returns 1 when *best improved */
-static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const FN(tconst) *c,
+static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const FN(tconst) * c,
                     double tmin, double *best, kd_hit *hit)
 {
     const V4 zero = V_SET1(0.0f);
@@ -33,7 +33,8 @@ static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const
     /* inside when the three signs agree (zeros agree with both).  Float
      * rounding is monotonic: an edge function never comes out with the
      * wrong sign, only as 0, so this is a superset of the exact answer */
-    m = valid & M_BITS(M_OR(M_LE(zero, V_MIN(V_MIN(U, V), W)), M_LE(V_MAX(V_MAX(U, V), W), zero)));
+    m = valid &
+        M_BITS(M_OR(M_LE(zero, V_MIN(V_MIN(U, V), W)), M_LE(V_MAX(V_MAX(U, V), W), zero)));
     if (!m)
         return 0;
     /* ... and where a product comes out 0 (an underflow too), Woop et al.
@@ -131,7 +132,8 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
     tc.sz = V_SET1(r.sz);
     for (;;) {
         if (ref & BVH8_LEAF) {
-            const bvh8_block *bl = &t->blocks[ref & BVH8_INDEX], *end = bl + 1 + (ref >> BVH8_NBSHIFT & 7);
+            const bvh8_block *bl = &t->blocks[ref & BVH8_INDEX],
+                             *end = bl + 1 + (ref >> BVH8_NBSHIFT & 7);
             int got = 0;
             for (; bl < end; bl++) {
                 ntests += bl->n;

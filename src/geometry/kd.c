@@ -20,8 +20,8 @@
 /* 16 bytes in the double build (four to a cache line), 12 in float */
 typedef struct {
     kd_real split;
-    uint32_t a;     /* inner: first of two adjacent children; leaf: first ref */
-    uint32_t n;     /* (refs << 2) | axis: 0, 1, 2, or AXIS_LEAF with the leaf's ref count */
+    uint32_t a; /* inner: first of two adjacent children; leaf: first ref */
+    uint32_t n; /* (refs << 2) | axis: 0, 1, 2, or AXIS_LEAF with the leaf's ref count */
 } kd_node;
 
 #define NODE_AXIS(nd) ((nd)->n & 3u)
@@ -37,7 +37,7 @@ struct kd_tree {
     uint32_t nnodes, capnodes;
     uint32_t *refs;
     uint32_t nrefs, caprefs;
-    uint32_t *orig;  /* triangle i of tris is the caller's orig[i] (leaf order, see reorder) */
+    uint32_t *orig; /* triangle i of tris is the caller's orig[i] (leaf order, see reorder) */
     kd_tri *tris;
     uint32_t ntris;
     kd_box box;
@@ -52,13 +52,16 @@ static void to_real(mx_vec3 p, kd_real r[3])
     r[2] = (kd_real)p.z;
 }
 
-static double comp(mx_vec3 v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+static double comp(mx_vec3 v, int a)
+{
+    return a == 0 ? v.x : a == 1 ? v.y : v.z;
+}
 
 /* ---- build ---------------------------------------------------------------- */
 
 typedef struct {
     kd_tree *t;
-    kd_box *tbox;   /* per triangle bounds */
+    kd_box *tbox; /* per triangle bounds */
     uint32_t ref_budget;
     err_ctx *e;
     int failed;
@@ -186,8 +189,8 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
  * a straddling triangle keeps its whole bounds, and candidate planes
  * outside the cell are skipped. */
 
-#define SAH_KT 15.0 /* traversal step vs. */
-#define SAH_KI 20.0 /* ray-triangle test, the paper's costs */
+#define SAH_KT 15.0   /* traversal step vs. */
+#define SAH_KI 20.0   /* ray-triangle test, the paper's costs */
 #define SAH_EMPTY 0.8 /* bonus for cutting off empty space */
 
 enum { EV_END = 0, EV_PLANAR = 1, EV_START = 2 }; /* order at equal positions */
@@ -214,8 +217,14 @@ static double half_area(kd_box b)
     return dx * dy + dy * dz + dz * dx;
 }
 
-static double box_lo(kd_box b, int a) { return comp(b.lo, a); }
-static double box_hi(kd_box b, int a) { return comp(b.hi, a); }
+static double box_lo(kd_box b, int a)
+{
+    return comp(b.lo, a);
+}
+static double box_hi(kd_box b, int a)
+{
+    return comp(b.hi, a);
+}
 
 static void box_cut(kd_box box, int axis, double p, kd_box *l, kd_box *r)
 {
@@ -310,8 +319,9 @@ static void build_sah(builder *b, uint32_t node, kd_box box, sah_lists *L, uint3
     sah_lists left, right;
     if (b->failed)
         return;
-    axis = depth >= t->max_depth || ntris <= 1 ? -1
-                                               : sah_find(box, L, ntris, &split, &planar_left, &cost);
+    axis = depth >= t->max_depth || ntris <= 1
+               ? -1
+               : sah_find(box, L, ntris, &split, &planar_left, &cost);
     if (axis < 0 || t->nrefs + 2 * ntris > b->ref_budget) {
         uint32_t *ids = malloc(sizeof *ids * (ntris ? ntris : 1)), m = 0;
         if (!ids) {
@@ -547,8 +557,14 @@ void kd_free(kd_tree *t)
     free(t);
 }
 
-kd_box kd_bounds(const kd_tree *t) { return t->box; }
-kd_stats kd_get_stats(const kd_tree *t) { return t->stats; }
+kd_box kd_bounds(const kd_tree *t)
+{
+    return t->box;
+}
+kd_stats kd_get_stats(const kd_tree *t)
+{
+    return t->stats;
+}
 
 /* ---- intersection ----------------------------------------------------------- */
 
@@ -809,8 +825,7 @@ int kd_intersect(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double
     return traverse(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
-int kd_occluded(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                long *tests)
+int kd_occluded(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, long *tests)
 {
     kd_hit h;
     return traverse(t, org, dir, tmin, tmax, &h, 1, tests);

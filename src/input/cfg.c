@@ -14,8 +14,8 @@ static const char *const render_modes[] = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FA
 static const char *const caustic_refl[] = {"CR_MIRROR", "CR_BRDF", NULL};
 static const char *const kernels[] = {"KERNEL_SIMPLE", "KERNEL_CONE", "KERNEL_GAUSS",
                                       "KERNEL_EPANECHNIKOV", NULL};
-static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE", "TEMPORAL_FILTER_SIMPLE",
-                                       "TEMPORAL_FILTER_CONE", "TEMPORAL_FILTER_GAUSS",
+static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE",         "TEMPORAL_FILTER_SIMPLE",
+                                       "TEMPORAL_FILTER_CONE",         "TEMPORAL_FILTER_GAUSS",
                                        "TEMPORAL_FILTER_EPANECHNIKOV", NULL};
 static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
@@ -40,18 +40,22 @@ static const cfg_info table[] = {
     {"profile", CFG_ENUM, OFF(profile), "default", 0, 0, profiles,
      "default: what users of pbrt, Mitsuba or Cycles expect; thesis: every option whose "
      "default differs from the thesis' behaviour set back to it (put it first: options "
-     "after it override it)", 0, NULL},
+     "after it override it)",
+     0, NULL},
     {CFG_MODE, CFG_ENUM, OFF(render_mode), "RM_MONTE_CARLO_FAST", 0, 0, render_modes,
-     "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing", 1, NULL},
-    {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1, NULL},
-    {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1, NULL},
+     "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing",
+     1, NULL},
+    {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1,
+     NULL},
+    {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1,
+     NULL},
     {"recursion", CFG_INT, OFF(recursion), "3", 0, 1000, NULL,
      "recursion depth for mirror reflection and refraction", 1, NULL},
     {"ray_weight_cutoff", CFG_REAL, OFF(ray_weight_cutoff), "1e-3", 0, 1, NULL,
      "a mirror or refraction ray whose weight (the product of the kr and kt factors along "
      "its branch, 1 for a camera ray) falls below this is not traced, so that kr and kt "
-     "together do not double the rays at every level of recursion; 0: by depth alone", 0,
-     "0"},
+     "together do not double the rays at every level of recursion; 0: by depth alone",
+     0, "0"},
     {"shadow_ray_samples", CFG_INT, OFF(shadow_ray_samples), "10", 1, 1000000, NULL,
      "shadow rays per area light (sec. 2.10)", 1, NULL},
     {"refraction_index", CFG_REAL, OFF(refraction_index), "1.5", 1e-3, 100, NULL,
@@ -88,13 +92,15 @@ static const cfg_info table[] = {
      "watts of an omni or spot light of colour 1 and multiplier 1", 0, NULL},
     {"pixel_samples", CFG_INT, OFF(pixel_samples), "4", 1, 1000000, NULL,
      "stratified samples per pixel for anti-aliasing (1: pixel centre); RM_PATH_TRACING "
-     "takes path_samples instead", 0, "1"},
+     "takes path_samples instead",
+     0, "1"},
     {"path_samples", CFG_INT, OFF(path_samples), "64", 1, BIG, NULL,
      "paths per pixel of RM_PATH_TRACING", 0, NULL},
     {"sampler", CFG_ENUM, OFF(sampler), "sobol", 0, 0, samplers,
      "the numbers of RM_PATH_TRACING's paths: sobol, a padded Owen-scrambled Sobol sequence "
      "per pixel (pbrt-v4's and Cycles' default; lower error at equal paths), or "
-     "independent, uniform random numbers (the thesis)", 0, "independent"},
+     "independent, uniform random numbers (the thesis)",
+     0, "independent"},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
      "1: rays leaving the scene see the file's background colour, 0: black", 0, NULL},
     {"default_light", CFG_INT, OFF(default_light), "1", 0, 1, NULL,
@@ -104,34 +110,42 @@ static const cfg_info table[] = {
     {"temporal_filter_forward", CFG_INT, OFF(temporal_filter_forward), "-1", -1, 500, NULL,
      "frames forward in the temporal window (K); -1: (temporal_filter_size-1)/2", 0, NULL},
     {"bilateral_weight", CFG_ENUM, OFF(bilateral_weight), "squared", 0, 0, bweights,
-     "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0, NULL},
+     "bilateral weight: (1-d/dmax)^2, linear (eq. 3.21), 1-(d/dmax)^2 (eq. 3.23 as printed)", 0,
+     NULL},
     {"temporal_filter_noise", CFG_REAL, OFF(temporal_filter_noise), "0", 0, 100, NULL,
      "z: frames whose estimates differ by less than z standard errors of photon noise pass "
-     "eq. 3.20 and keep full bilateral weight; 0: the thesis' test", 0, NULL},
+     "eq. 3.20 and keep full bilateral weight; 0: the thesis' test",
+     0, NULL},
     {"precompute_irradiance", CFG_INT, OFF(precompute_irradiance), "1", 0, 1, NULL,
      "1: final gathering looks up irradiance precomputed at every 4th global photon "
-     "(Christensen 1999)", 0, "0"},
+     "(Christensen 1999)",
+     0, "0"},
     {"max_radiance", CFG_REAL, OFF(max_radiance), "0", 0, 1e30, NULL,
      "clamp of a path's radiance for previews (biased); 0: off, the unbiased default", 0, NULL},
     {"tone_mapper", CFG_ENUM, OFF(tone_mapper), "builtin", 0, 0, mappers,
      "-t: the built-in Drago 2003, or pfstools' pfstmo_drago03 as the thesis did (auto: when "
-     "installed); pfstools maps each frame alone with a plain gamma", 0, "auto"},
+     "installed); pfstools maps each frame alone with a plain gamma",
+     0, "auto"},
     {"output_format", CFG_ENUM, OFF(output_format), "hdr", 0, 0, formats,
-     "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0, NULL},
+     "frames as Radiance RGBE (.hdr), OpenEXR half float (.exr) or both; --format sets it", 0,
+     NULL},
     {"kdtree_build", CFG_ENUM, OFF(kdtree_build), "sah", 0, 0, kdbuilders,
      "kd-tree builder: surface area heuristic (Wald & Havran 2006) or the thesis' mid-split "
-     "(Algorithm 1)", 0, NULL},
+     "(Algorithm 1)",
+     0, NULL},
     {"accel", CFG_ENUM, OFF(accel), "bvh", 0, 0, accels,
      "ray casting: a float BVH of eight-wide nodes, tested four boxes and four triangles at "
      "a time (watertight, distances in double), over the frame's world triangles up to 262144 "
      "of them, else one per object; bvh_objects: one per object always; kdtree: the thesis' "
-     "kd-trees (kdtree_build)", 0, "kdtree"},
+     "kd-trees (kdtree_build)",
+     0, "kdtree"},
     {"default_camera", CFG_ENUM, OFF(default_camera), "three_quarter", 0, 0, cameras,
      "a file without a camera: a three-quarter view from above and to the side that frames "
-     "the objects, their long axis across the image; front: the view along +y", 0, "front"},
+     "the objects, their long axis across the image; front: the view along +y",
+     0, "front"},
     {"camera_position", CFG_VEC3, OFF(camera_position), "none", -1e15, 1e15, NULL,
-     "x,y,z: put the camera there (the file's, or the default one); none: as the file says",
-     0, NULL},
+     "x,y,z: put the camera there (the file's, or the default one); none: as the file says", 0,
+     NULL},
     {"camera_target", CFG_VEC3, OFF(camera_target), "none", -1e15, 1e15, NULL,
      "x,y,z: point the camera there; none: as the file says", 0, NULL},
     {"camera_fov", CFG_REAL, OFF(camera_fov), "0", 0, 179, NULL,
@@ -142,42 +156,50 @@ static const cfg_info table[] = {
      "bank of the camera in degrees; none: as the file says", 0, NULL},
     {"default_light_rig", CFG_ENUM, OFF(default_light_rig), "studio", 0, 0, rigs,
      "default_light of a file without lights: studio (a key light above and beside the "
-     "camera, a fill light and a uniform sky) or camera (one omni light at the camera)", 0,
-     "camera"},
+     "camera, a fill light and a uniform sky) or camera (one omni light at the camera)",
+     0, "camera"},
     {"environment", CFG_VEC3, OFF(environment), "0", 0, 1e30, NULL,
-     "r,g,b: radiance of a uniform sky all round (W per m^2 and sr), lighting every mode",
-     0, NULL},
+     "r,g,b: radiance of a uniform sky all round (W per m^2 and sr), lighting every mode", 0,
+     NULL},
     {"environment_background", CFG_VEC3, OFF(environment_background), "none", 0, 1e30, NULL,
      "r,g,b: what camera rays that leave the scene see instead of the environment; none: "
-     "the environment (or the file's background with background 1)", 0, NULL},
+     "the environment (or the file's background with background 1)",
+     0, NULL},
     {"photon_aim", CFG_INT, OFF(photon_aim), "1", 0, 1, NULL,
      "1: omni and spot lights outside the scene's bounding sphere send photons only towards "
-     "it (power per photon corrected), so open scenes fill their maps", 0, "0"},
+     "it (power per photon corrected), so open scenes fill their maps",
+     0, "0"},
     {"color_encoding", CFG_ENUM, OFF(color_encoding), "srgb", 0, 0, encodings,
      ".3ds material and background colours and 8-bit textures are display-encoded: decoded "
      "to linear reflectance by the sRGB curve (IEC 61966-2-1), or used as stored (linear); "
-     ".3de values, lights and HDR textures are linear either way", 0, "linear"},
+     ".3de values, lights and HDR textures are linear either way",
+     0, "linear"},
     {"energy_conservation", CFG_ENUM, OFF(energy_conservation), "hue", 0, 0, conservations,
      "where kd+ks+kt+kr exceeds 1: kd and ks (and kt, kr) scaled by one factor for all "
-     "channels, keeping the hue, or each channel alone", 0, "channel"},
+     "channels, keeping the hue, or each channel alone",
+     0, "channel"},
     {"tone_curve", CFG_ENUM, OFF(tone_curve), "sequence", 0, 0, curves,
      "-t: one Drago curve for all frames of the directory (adaptation and maximum from all "
-     "of them: no pumping), or one per frame", 0, "frame"},
+     "of them: no pumping), or one per frame",
+     0, "frame"},
     {"tone_adaptation", CFG_ENUM, OFF(tone_adaptation), "geometry", 0, 0, adaptations,
      "-t: adaptation and maximum luminance from the pixels that are not background "
-     "(R_BACKGROUND of the frame, else black), or from all pixels", 0, "all"},
+     "(R_BACKGROUND of the frame, else black), or from all pixels",
+     0, "all"},
     {"tone_max_percentile", CFG_REAL, OFF(tone_max_percentile), "100", 50, 100, NULL,
      "-t: Drago's maximum luminance is this percentile of the pixels' luminance (100: the "
-     "brightest pixel)", 0, NULL},
+     "brightest pixel)",
+     0, NULL},
     {"exposure", CFG_REAL, OFF(exposure), "0", -30, 30, NULL,
      "-t: stops; the display values after the tone curve are multiplied by 2^exposure", 0, NULL},
     {"tone_operator", CFG_ENUM, OFF(tone_operator), "linear", 0, 0, operators,
      "-t: linear, a photograph's exposure: radiance over the frame's white level (R_WHITE, "
      "an incident-light meter reading), clipped; or drago03, Drago's adaptive logarithmic "
-     "curve, as the thesis", 0, "drago03"},
+     "curve, as the thesis",
+     0, "drago03"},
     {"output_encoding", CFG_ENUM, OFF(output_encoding), "srgb", 0, 0, outputs,
-     "-t: JPEG values encoded by the sRGB curve (IEC 61966-2-1), or by 1/gamma_correction",
-     0, "gamma"},
+     "-t: JPEG values encoded by the sRGB curve (IEC 61966-2-1), or by 1/gamma_correction", 0,
+     "gamma"},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))
@@ -250,8 +272,8 @@ static int parse_value(cfg_options *o, const cfg_info *c, const char *v, const c
                            c->name, strcmp(c->dflt, "none") ? "" : ", or none");
         for (k = 0; k < 3; k++)
             if (x[k] < c->min || x[k] > c->max)
-                return err_set(e, "%s: value %g for %s is outside [%g, %g]", where, x[k],
-                               c->name, c->min, c->max);
+                return err_set(e, "%s: value %g for %s is outside [%g, %g]", where, x[k], c->name,
+                               c->min, c->max);
         memcpy(slot, x, sizeof x);
         return 0;
     }

@@ -133,9 +133,11 @@ static int parse_lom(tde_file *f, const char *name, const char *where, int linen
         return err_set(e, "%s: 'lom' colour and intensity must not be negative", where);
     for (k = 0; k < 3; k++)
         if (!(l->rgb[k] * l->intensity <= TDE_EXITANCE_MAX))
-            return err_set(e, "%s: 'lom' exitance %g x %g = %g W per unit area is beyond %g "
-                           "(pixels and photons would overflow)", where, l->rgb[k],
-                           l->intensity, l->rgb[k] * l->intensity, TDE_EXITANCE_MAX);
+            return err_set(e,
+                           "%s: 'lom' exitance %g x %g = %g W per unit area is beyond %g "
+                           "(pixels and photons would overflow)",
+                           where, l->rgb[k], l->intensity, l->rgb[k] * l->intensity,
+                           TDE_EXITANCE_MAX);
     if (quoted)
         memcpy(l->material, qname, sizeof qname);
     else
@@ -184,10 +186,14 @@ static int parse_value(tde_material *cur, const char *where, const char *key, ch
     if (!cur)
         return err_set(e, "%s: '%s' outside a 'mat' block", where, key);
     if (key[0] == 'k') {
-        double *dst = key[1] == 'd' ? cur->kd : key[1] == 's' ? cur->ks
-                      : key[1] == 't' ? cur->kt : cur->kr;
-        unsigned bit = key[1] == 'd' ? TDE_KD : key[1] == 's' ? TDE_KS
-                       : key[1] == 't' ? TDE_KT : TDE_KR;
+        double *dst = key[1] == 'd'   ? cur->kd
+                      : key[1] == 's' ? cur->ks
+                      : key[1] == 't' ? cur->kt
+                                      : cur->kr;
+        unsigned bit = key[1] == 'd'   ? TDE_KD
+                       : key[1] == 's' ? TDE_KS
+                       : key[1] == 't' ? TDE_KT
+                                       : TDE_KR;
         rc = coefficient(where, key, rest, dst, e);
         cur->set |= bit;
     } else if (key[0] == 'r') {

@@ -33,21 +33,23 @@ typedef struct {
     char material[TDE_NAME_MAX];
     double rgb[3], intensity; /* radiant exitance M = rgb * intensity */
     int line;
-    int quoted;     /* the name was given in quotes */
+    int quoted; /* the name was given in quotes */
 } tde_light;
 
 typedef struct {
     char material[TDE_NAME_MAX];
-    unsigned set;   /* TDE_* bits of the lines given */
+    unsigned set; /* TDE_* bits of the lines given */
     double kd[3], ks[3], kt[3], kr[3], ri, ns;
     int line;
-    int quoted;     /* the name was given in quotes */
+    int quoted; /* the name was given in quotes */
 } tde_material;
 
 typedef struct {
     char path[256];
-    tde_light *lights; int nlights;
-    tde_material *mats; int nmats;
+    tde_light *lights;
+    int nlights;
+    tde_material *mats;
+    int nmats;
 } tde_file;
 
 /* Returns 0 when read, 1 when the file does not exist (*out = NULL), -1 on

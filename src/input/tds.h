@@ -28,8 +28,8 @@
 typedef struct {
     int present;
     char file[TDS_PATH_MAX];
-    double amount;     /* 0..1 */
-    unsigned tiling;   /* 0xA351 flags */
+    double amount;   /* 0..1 */
+    unsigned tiling; /* 0xA351 flags */
     double blur;
     double u_scale, v_scale, u_offset, v_offset, rotation;
 } tds_map;
@@ -43,8 +43,8 @@ typedef struct {
     double self_illum;    /* 0..1 (0xA084), 1 when only 0xA080 is set */
     int two_sided;
     int shading;
-    tds_map tex1;         /* 0xA200 texture map 1 */
-    tds_map refl;         /* 0xA220 reflection map */
+    tds_map tex1; /* 0xA200 texture map 1 */
+    tds_map refl; /* 0xA220 reflection map */
 } tds_material;
 
 typedef struct {
@@ -57,20 +57,20 @@ typedef struct {
 typedef struct {
     char name[TDS_NAME_MAX];
     uint32_t nverts, nfaces;
-    float (*verts)[3];  /* as stored: world space at the saved time */
-    float (*uv)[2];     /* nverts entries, or NULL */
+    float (*verts)[3]; /* as stored: world space at the saved time */
+    float (*uv)[2];    /* nverts entries, or NULL */
     tds_face *faces;
-    mx_mat4 local;      /* 0x4160: object space -> saved pose (identity if absent) */
+    mx_mat4 local; /* 0x4160: object space -> saved pose (identity if absent) */
     int has_local;
     int hidden;
-    int color;          /* 0x4165, -1 if absent */
+    int color; /* 0x4165, -1 if absent */
 } tds_mesh;
 
 typedef struct {
     char name[TDS_NAME_MAX];
     mx_vec3 position, target;
-    double roll;        /* bank, degrees */
-    double lens;        /* mm */
+    double roll; /* bank, degrees */
+    double lens; /* mm */
     double near_range, far_range;
     int hidden;
 } tds_camera;
@@ -79,9 +79,9 @@ typedef struct {
     char name[TDS_NAME_MAX];
     mx_vec3 position;
     double color[3];
-    double multiplier;  /* 0x465B, default 1 */
-    int off;            /* 0x4620 */
-    int spot;           /* 0x4610 present */
+    double multiplier; /* 0x465B, default 1 */
+    int off;           /* 0x4620 */
+    int spot;          /* 0x4610 present */
     mx_vec3 target;
     double hotspot, falloff, roll; /* degrees */
     int attenuate;
@@ -89,14 +89,19 @@ typedef struct {
 } tds_light;
 
 /* keyframer */
-enum { TDS_KEY_TENS = 1, TDS_KEY_CONT = 2, TDS_KEY_BIAS = 4, TDS_KEY_EASE_TO = 8,
-       TDS_KEY_EASE_FROM = 16 };
+enum {
+    TDS_KEY_TENS = 1,
+    TDS_KEY_CONT = 2,
+    TDS_KEY_BIAS = 4,
+    TDS_KEY_EASE_TO = 8,
+    TDS_KEY_EASE_FROM = 16
+};
 enum { TDS_TRACK_SINGLE = 0, TDS_TRACK_REPEAT = 2, TDS_TRACK_LOOP = 3 };
 
 typedef struct {
     double frame;
     double tens, cont, bias, ease_to, ease_from;
-    double v[4];       /* value; rotation keys: axis xyz in v[0..2], angle in v[3] */
+    double v[4]; /* value; rotation keys: axis xyz in v[0..2], angle in v[3] */
     /* derived by tds_track_setup() */
     double ds[4], dd[4]; /* incoming / outgoing tangents (rotation: quats) */
     mx_quat q;           /* rotation keys: absolute orientation */
@@ -106,21 +111,26 @@ typedef enum { TDS_TRACK_BOOL, TDS_TRACK_FLOAT, TDS_TRACK_VEC3, TDS_TRACK_ROT } 
 
 typedef struct {
     tds_track_type type;
-    unsigned flags;     /* bits 0-1: single (0/1), repeat (2), loop (3) */
+    unsigned flags; /* bits 0-1: single (0/1), repeat (2), loop (3) */
     uint32_t nkeys;
-    tds_key *keys;      /* sorted by frame */
+    tds_key *keys; /* sorted by frame */
 } tds_track;
 
 typedef enum {
-    TDS_NODE_AMBIENT, TDS_NODE_OBJECT, TDS_NODE_CAMERA, TDS_NODE_TARGET,
-    TDS_NODE_LIGHT, TDS_NODE_SPOT, TDS_NODE_LIGHT_TARGET
+    TDS_NODE_AMBIENT,
+    TDS_NODE_OBJECT,
+    TDS_NODE_CAMERA,
+    TDS_NODE_TARGET,
+    TDS_NODE_LIGHT,
+    TDS_NODE_SPOT,
+    TDS_NODE_LIGHT_TARGET
 } tds_node_type;
 
 typedef struct {
     tds_node_type type;
-    int id;             /* 0xB030, or the node's order */
-    int parent_id;      /* 0xB010, -1 for none */
-    int parent;         /* index into nodes, TDS_NONE for a root */
+    int id;        /* 0xB030, or the node's order */
+    int parent_id; /* 0xB010, -1 for none */
+    int parent;    /* index into nodes, TDS_NONE for a root */
     char name[TDS_NAME_MAX];
     char instance[TDS_NAME_MAX];
     uint16_t flags1, flags2;
@@ -128,29 +138,34 @@ typedef struct {
     int has_pivot;
     tds_track pos, rot, scl, fov, roll, hide, col, hot, fall;
     int mesh, camera, light; /* what the node drives, TDS_NONE otherwise */
-    int primary;        /* first node of its mesh; later ones are instances */
-    int under_camera;   /* a camera is among its ancestors */
+    int primary;             /* first node of its mesh; later ones are instances */
+    int under_camera;        /* a camera is among its ancestors */
 } tds_node;
 
 typedef struct {
-    char path[TDS_PATH_MAX];  /* name used in messages */
+    char path[TDS_PATH_MAX]; /* name used in messages */
     double master_scale;
     double ambient[3];
     double background[3];
     int has_background, use_background;
 
-    tds_material *materials; int nmaterials;
-    tds_mesh *meshes;        int nmeshes;
-    tds_camera *cameras;     int ncameras;
-    tds_light *lights;       int nlights;
+    tds_material *materials;
+    int nmaterials;
+    tds_mesh *meshes;
+    int nmeshes;
+    tds_camera *cameras;
+    int ncameras;
+    tds_light *lights;
+    int nlights;
 
     int has_keyframer;
     int seg_first, seg_last, has_segment;
     int anim_length;
-    double current_frame;     /* 0xB009 ticks / 160 */
+    double current_frame; /* 0xB009 ticks / 160 */
     int has_current_frame;
-    tds_node *nodes; int nnodes;
-    int *order;               /* node indices, parents first */
+    tds_node *nodes;
+    int nnodes;
+    int *order; /* node indices, parents first */
 } tds_file;
 
 /* Loading. Returns 0 on success. */
@@ -165,8 +180,8 @@ void tds_frames(const tds_file *f, int *first, int *last);
 /* Keyframer evaluation. */
 typedef struct {
     mx_vec3 position, target;
-    double fov;   /* horizontal, degrees */
-    double roll;  /* degrees */
+    double fov;  /* horizontal, degrees */
+    double roll; /* degrees */
 } tds_camera_state;
 
 typedef struct {
@@ -177,16 +192,16 @@ typedef struct {
 
 typedef struct {
     int nnodes, nmeshes, ncameras, nlights;
-    mx_mat4 *node;       /* N(f): node matrix without pivot (per node) */
-    mx_mat4 *node_object; /* per object node: N(f) T(-pivot) (instances too) */
-    mx_mat4 *object;     /* per mesh: N(f) T(-pivot), object space -> world */
+    mx_mat4 *node;          /* N(f): node matrix without pivot (per node) */
+    mx_mat4 *node_object;   /* per object node: N(f) T(-pivot) (instances too) */
+    mx_mat4 *object;        /* per mesh: N(f) T(-pivot), object space -> world */
     mx_mat4 *file_to_world; /* per mesh: object * inverse(M_local) */
-    int *visible;        /* per mesh: not hidden at f */
+    int *visible;           /* per mesh: not hidden at f */
     tds_camera_state *camera;
     tds_light_state *light;
-    int overflows;       /* node transforms that overflowed at this frame and
+    int overflows;   /* node transforms that overflowed at this frame and
                             were replaced by their parent's (hostile scales) */
-    int zero_scales;     /* object nodes with a zero scale component at this
+    int zero_scales; /* object nodes with a zero scale component at this
                             frame, kept flat instead of singular */
 } tds_pose;
 

@@ -15,7 +15,10 @@
 
 #define TWO_PI 6.283185307179586
 
-static int track_mode(const tds_track *t) { return (int)(t->flags & 3u); }
+static int track_mode(const tds_track *t)
+{
+    return (int)(t->flags & 3u);
+}
 
 /* TCB weights of key c between neighbours (frames fp_, fn_ away).  With a
  * missing side the time adjustment is off (both factors 1). */
@@ -297,7 +300,8 @@ tds_pose *tds_pose_new(const tds_file *f)
 {
     tds_pose *p = calloc(1, sizeof *p);
     size_t nn = (size_t)(f->nnodes ? f->nnodes : 1), nm = (size_t)(f->nmeshes ? f->nmeshes : 1);
-    size_t nc = (size_t)(f->ncameras ? f->ncameras : 1), nl = (size_t)(f->nlights ? f->nlights : 1);
+    size_t nc = (size_t)(f->ncameras ? f->ncameras : 1),
+           nl = (size_t)(f->nlights ? f->nlights : 1);
     if (!p)
         return NULL;
     p->nnodes = f->nnodes;
@@ -311,7 +315,8 @@ tds_pose *tds_pose_new(const tds_file *f)
     p->visible = calloc(nm, sizeof *p->visible);
     p->camera = calloc(nc, sizeof *p->camera);
     p->light = calloc(nl, sizeof *p->light);
-    if (!p->node || !p->node_object || !p->object || !p->file_to_world || !p->visible || !p->camera || !p->light) {
+    if (!p->node || !p->node_object || !p->object || !p->file_to_world || !p->visible ||
+        !p->camera || !p->light) {
         tds_pose_free(p);
         return NULL;
     }
@@ -361,8 +366,7 @@ static int finite_mat(const mx_mat4 *m)
 /* N = N_parent T(pos) R(rot) S(scale).  A product that overflows (a chain
  * of large scales in a hostile file) is not used: the node then moves with
  * its parent only, and the pose counts it. */
-static mx_mat4 object_node(const tds_node *nd, double frame, mx_mat4 parent, int *bad,
-                           int *flat)
+static mx_mat4 object_node(const tds_node *nd, double frame, mx_mat4 parent, int *bad, int *flat)
 {
     mx_vec3 pos = track_vec(&nd->pos, frame, mx_v3(0, 0, 0));
     mx_vec3 scl = track_vec(&nd->scl, frame, mx_v3(1, 1, 1));
@@ -441,14 +445,16 @@ static void eval_node(const tds_file *f, tds_pose *p, int idx, double frame)
         pos = place(parent, track_vec(&nd->pos, frame, f->cameras[nd->camera].position),
                     &p->overflows);
         p->camera[nd->camera].position = pos;
-        p->camera[nd->camera].fov = track_float(&nd->fov, frame, 2400.0 / f->cameras[nd->camera].lens);
+        p->camera[nd->camera].fov = track_float(&nd->fov, frame,
+                                                2400.0 / f->cameras[nd->camera].lens);
         p->camera[nd->camera].roll = track_float(&nd->roll, frame, f->cameras[nd->camera].roll);
         p->node[idx] = mx_translate(pos);
         return;
     case TDS_NODE_TARGET:
-        pos = place(parent, track_vec(&nd->pos, frame, nd->camera != TDS_NONE
-                                                           ? f->cameras[nd->camera].target
-                                                           : mx_v3(0, 0, 0)),
+        pos = place(parent,
+                    track_vec(&nd->pos, frame,
+                              nd->camera != TDS_NONE ? f->cameras[nd->camera].target
+                                                     : mx_v3(0, 0, 0)),
                     &p->overflows);
         if (nd->camera != TDS_NONE)
             p->camera[nd->camera].target = pos;
@@ -456,9 +462,10 @@ static void eval_node(const tds_file *f, tds_pose *p, int idx, double frame)
         return;
     case TDS_NODE_LIGHT:
     case TDS_NODE_SPOT:
-        pos = place(parent, track_vec(&nd->pos, frame, nd->light != TDS_NONE
-                                                           ? f->lights[nd->light].position
-                                                           : mx_v3(0, 0, 0)),
+        pos = place(parent,
+                    track_vec(&nd->pos, frame,
+                              nd->light != TDS_NONE ? f->lights[nd->light].position
+                                                    : mx_v3(0, 0, 0)),
                     &p->overflows);
         if (nd->light != TDS_NONE) {
             tds_light_state *ls = &p->light[nd->light];
@@ -472,9 +479,10 @@ static void eval_node(const tds_file *f, tds_pose *p, int idx, double frame)
         p->node[idx] = mx_translate(pos);
         return;
     case TDS_NODE_LIGHT_TARGET:
-        pos = place(parent, track_vec(&nd->pos, frame, nd->light != TDS_NONE
-                                                           ? f->lights[nd->light].target
-                                                           : mx_v3(0, 0, 0)),
+        pos = place(parent,
+                    track_vec(&nd->pos, frame,
+                              nd->light != TDS_NONE ? f->lights[nd->light].target
+                                                    : mx_v3(0, 0, 0)),
                     &p->overflows);
         if (nd->light != TDS_NONE)
             p->light[nd->light].target = pos;

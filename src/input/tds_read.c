@@ -29,7 +29,7 @@ typedef struct {
     char (*gname)[TDS_NAME_MAX];
     int ngname, capgname;
     int cap_mat, cap_mesh, cap_cam, cap_light, cap_node;
-    int scanning;         /* a first look over chunks that are read again: no warnings */
+    int scanning; /* a first look over chunks that are read again: no warnings */
 } rdr;
 
 /* the ids of tds_chunks.h: read, or known to be skipped without a word */
@@ -63,7 +63,10 @@ static int need(rdr *r, size_t pos, size_t end, size_t n, const char *what)
     return 0;
 }
 
-static uint16_t get16(const rdr *r, size_t p) { return (uint16_t)(r->d[p] | (r->d[p + 1] << 8)); }
+static uint16_t get16(const rdr *r, size_t p)
+{
+    return (uint16_t)(r->d[p] | (r->d[p + 1] << 8));
+}
 
 static uint32_t get32(const rdr *r, size_t p)
 {
@@ -128,8 +131,8 @@ static int rdstr(rdr *r, size_t *pos, size_t end, char *out, size_t cap, const c
     while (p < end && r->d[p])
         p++;
     if (p >= end)
-        return err_set(r->e, "%s: byte %zu: %s is not terminated inside its chunk", r->name,
-                       *pos, what);
+        return err_set(r->e, "%s: byte %zu: %s is not terminated inside its chunk", r->name, *pos,
+                       what);
     n = p - *pos;
     if (n >= cap) {
         err_warn(r->e, "%s: byte %zu: %s longer than %zu characters, cut", r->name, *pos, what,
@@ -158,8 +161,8 @@ static int next_chunk(rdr *r, size_t *pos, size_t end, chunk *c)
         return 0;
     if (end - *pos < 6) {
         if (!r->scanning) /* the second walk over the same chunk warns */
-            err_warn(r->e, "%s: byte %zu: %zu stray bytes before byte %zu ignored", r->name,
-                     *pos, end - *pos, end);
+            err_warn(r->e, "%s: byte %zu: %zu stray bytes before byte %zu ignored", r->name, *pos,
+                     end - *pos, end);
         *pos = end;
         return 0;
     }
@@ -545,8 +548,8 @@ static int read_trimesh(rdr *r, const chunk *pc, int depth, const char *name, in
         switch (c.id) {
         case TDS_POINT_ARRAY:
             if (m->verts)
-                return err_set(r->e, "%s: byte %zu: mesh '%s' has a second vertex list",
-                               r->name, c.at, m->name);
+                return err_set(r->e, "%s: byte %zu: mesh '%s' has a second vertex list", r->name,
+                               c.at, m->name);
             if (m->faces)
                 return err_set(r->e, "%s: byte %zu: mesh '%s' lists vertices after its faces",
                                r->name, c.at, m->name);
@@ -615,8 +618,8 @@ static int read_trimesh(rdr *r, const chunk *pc, int depth, const char *name, in
     if (k < 0)
         return -1;
     if (m->nfaces && !m->verts)
-        return err_set(r->e, "%s: byte %zu: mesh '%s' has faces but no vertices", r->name,
-                       pc->at, m->name);
+        return err_set(r->e, "%s: byte %zu: mesh '%s' has faces but no vertices", r->name, pc->at,
+                       m->name);
     return 0;
 }
 
@@ -878,10 +881,13 @@ static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type,
     size_t pos = c->body, minkey;
     uint16_t flags;
     uint32_t n, i;
-    int nv = type == TDS_TRACK_BOOL ? 0 : type == TDS_TRACK_FLOAT ? 1 : type == TDS_TRACK_VEC3 ? 3 : 4;
+    int nv = type == TDS_TRACK_BOOL    ? 0
+             : type == TDS_TRACK_FLOAT ? 1
+             : type == TDS_TRACK_VEC3  ? 3
+                                       : 4;
     if (t->keys)
-        return err_set(r->e, "%s: byte %zu: node '%s' has a second track 0x%04X", r->name,
-                       c->at, node, c->id);
+        return err_set(r->e, "%s: byte %zu: node '%s' has a second track 0x%04X", r->name, c->at,
+                       node, c->id);
     t->type = type;
     if (rd16(r, &pos, c->end, &flags, "track flags") || need(r, pos, c->end, 8, "track header"))
         return -1;
@@ -949,8 +955,10 @@ static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type,
         uint32_t w = 0;
         for (i = 0; i < n; i++) {
             if (w > 0 && t->keys[w - 1].frame == t->keys[i].frame) {
-                err_warn(r->e, "%s: byte %zu: track 0x%04X of node '%s' has two keys at frame %g; "
-                         "the later one is used", r->name, c->at, c->id, node, t->keys[i].frame);
+                err_warn(r->e,
+                         "%s: byte %zu: track 0x%04X of node '%s' has two keys at frame %g; "
+                         "the later one is used",
+                         r->name, c->at, c->id, node, t->keys[i].frame);
                 t->keys[w - 1] = t->keys[i];
             } else {
                 t->keys[w++] = t->keys[i];
@@ -1175,8 +1183,10 @@ static void link_node(rdr *r, tds_node *nd, const name_ref *imesh, const name_re
                 nd->primary = !has_primary[nd->mesh];
                 has_primary[nd->mesh] = 1;
             } else {
-                err_warn(r->e, "%s: keyframer node '%s' names no mesh; it only carries its "
-                         "children", r->name, nd->name);
+                err_warn(r->e,
+                         "%s: keyframer node '%s' names no mesh; it only carries its "
+                         "children",
+                         r->name, nd->name);
             }
         }
         break;
@@ -1248,8 +1258,10 @@ static int link_scene(rdr *r)
     for (i = 0; i < r->ngname; i++) {
         gmat[i] = find_name(imat, f->nmaterials, r->gname[i]);
         if (gmat[i] == TDS_NONE && r->gname[i][0])
-            err_warn(r->e, "%s: a mesh uses material '%s', which the file lacks; the default "
-                     "material is used", r->name, r->gname[i]);
+            err_warn(r->e,
+                     "%s: a mesh uses material '%s', which the file lacks; the default "
+                     "material is used",
+                     r->name, r->gname[i]);
     }
     for (i = 0; i < f->nmeshes; i++) {
         tds_mesh *m = &f->meshes[i];
@@ -1274,8 +1286,10 @@ static int link_scene(rdr *r)
             if (j != TDS_NONE && j != i)
                 nd->parent = j;
             else
-                err_warn(r->e, "%s: keyframer node '%s' has parent id %d, which no node has; "
-                         "treated as a root", r->name, nd->name, nd->parent_id);
+                err_warn(r->e,
+                         "%s: keyframer node '%s' has parent id %d, which no node has; "
+                         "treated as a root",
+                         r->name, nd->name, nd->parent_id);
         }
     }
     order_nodes(r, state, path);
@@ -1283,9 +1297,9 @@ static int link_scene(rdr *r)
      * cameras' in tds_eval) */
     for (i = 0; i < n; i++) {
         tds_node *nd = &f->nodes[f->order[i]];
-        nd->under_camera =
-            nd->parent != TDS_NONE && (f->nodes[nd->parent].type == TDS_NODE_CAMERA ||
-                                       f->nodes[nd->parent].under_camera);
+        nd->under_camera = nd->parent != TDS_NONE &&
+                           (f->nodes[nd->parent].type == TDS_NODE_CAMERA ||
+                            f->nodes[nd->parent].under_camera);
     }
 out:
     free(imat);

@@ -254,9 +254,11 @@ void tex_sample(const tex_image *t, const tex_mapping *m, double u, double v, do
             int k;
             for (k = 0; k < 4; k++) /* HDR texels are linear; sRGB ones decoded before
                                      * filtering, since light adds linearly */
-                q[k] = t->hdr ? t->hdr[i[k] + c] : t->srgb ? t->lut[t->rgb[i[k] + c]]
-                                                           : t->rgb[i[k] + c];
-            rgb[c] = (1 - fy) * ((1 - fx) * q[0] + fx * q[1]) + fy * ((1 - fx) * q[2] + fx * q[3]);
+                q[k] = t->hdr    ? t->hdr[i[k] + c]
+                       : t->srgb ? t->lut[t->rgb[i[k] + c]]
+                                 : t->rgb[i[k] + c];
+            rgb[c] = (1 - fy) * ((1 - fx) * q[0] + fx * q[1]) +
+                     fy * ((1 - fx) * q[2] + fx * q[3]);
             if (!t->hdr && !t->srgb)
                 rgb[c] /= 255.0; /* the thesis: texel / 255, as before, to the bit */
         }

@@ -67,9 +67,9 @@ void tm_params_thesis(tm_params *p)
 #define TM_NBINS (300 * TM_BINS_PER_STOP)
 
 struct tm_stats {
-    double log_sum;  /* of log(Y + 1e-4): each frame's float sum, added in double */
-    double count;    /* pixels counted */
-    double zeros;    /* of them black (Y <= 0) */
+    double log_sum; /* of log(Y + 1e-4): each frame's float sum, added in double */
+    double count;   /* pixels counted */
+    double zeros;   /* of them black (Y <= 0) */
     float max;
     double hist[TM_NBINS];
 };
@@ -164,8 +164,7 @@ void tm_stats_adapt(const tm_stats *st, double percentile, float *lwa, float *lw
     *lwmax = percentile_luminance(st, percentile);
 }
 
-int tm_map(const img_rgb *in, float lwa, float lwmax, const tm_params *p,
-           unsigned char *out_rgb8)
+int tm_map(const img_rgb *in, float lwa, float lwmax, const tm_params *p, unsigned char *out_rgb8)
 {
     const float LOG05 = -0.693147f; /* pfstmo's log(0.5) */
     size_t i, n;
@@ -422,7 +421,10 @@ static int ends_with(const char *s, const char *suffix)
     return l > n && !strcmp(s + l - n, suffix);
 }
 
-static int is_exr(const char *path) { return ends_with(path, ".exr"); }
+static int is_exr(const char *path)
+{
+    return ends_with(path, ".exr");
+}
 
 /* what fd gives until its end into *buf (malloc'd, *len bytes; *buf may
  * be set on an error too); 0, or -1 with e set */
@@ -482,8 +484,8 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
                 unsigned char **rgb8, int *w, int *h, err_ctx *e)
 {
     char p0[16], p1[16], p2[16], p3[16], stdin_name[] = "/dev/stdin", dash[] = "-", bopt[] = "-b",
-         gopt[] = "-g", mopt[] = "-m", dopt[] = "--bit-depth", eight[] = "8", bval[64], gval[64],
-         mval[64];
+                                         gopt[] = "-g", mopt[] = "-m", dopt[] = "--bit-depth",
+                                         eight[] = "8", bval[64], gval[64], mval[64];
     char *av0[3], *av1[4], *av2[6], *av3[5];
     char *const *argv[4];
     const char *progs[4];
@@ -802,8 +804,10 @@ static void warn_pfstools(const char *dir, const tm_params *p, err_ctx *e)
     if (p->srgb)
         strcat(list, ", output_encoding srgb");
     if (*list)
-        err_warn(e, "%s: pfstools maps each frame alone, from all its pixels, with a plain "
-                 "gamma: %s not honoured (tone_mapper builtin honours them)", dir, list + 2);
+        err_warn(e,
+                 "%s: pfstools maps each frame alone, from all its pixels, with a plain "
+                 "gamma: %s not honoured (tone_mapper builtin honours them)",
+                 dir, list + 2);
 }
 
 static char *frame_name(const char *dir, const char *name, const char *ext)
@@ -838,10 +842,13 @@ static int check_params(const char *dir, const tm_params *p, err_ctx *e)
         return err_set(e, "%s: tone mapping: bias %g, exposure %g or percentile %g out of range",
                        dir, p->bias, p->exposure, p->percentile);
     if (p->linear && p->mode == TM_PFSTOOLS)
-        return err_set(e, "%s: tone mapping: pfstools maps with Drago's operator only (set "
-                       "tone_operator drago03, or tone_mapper builtin)", dir);
+        return err_set(e,
+                       "%s: tone mapping: pfstools maps with Drago's operator only (set "
+                       "tone_operator drago03, or tone_mapper builtin)",
+                       dir);
     if (p->mode == TM_PFSTOOLS && !tm_pfstools_available())
-        return err_set(e, "%s: tone mapping: pfstools requested but not found on PATH (needs "
+        return err_set(e,
+                       "%s: tone mapping: pfstools requested but not found on PATH (needs "
                        "pfsinrgbe, pfstmo_drago03, pfsgamma, pfsoutppm)",
                        dir);
     return 0;
@@ -911,7 +918,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     char **names;
     size_t n, i;
     int use_pfs, done = 0, failed = 0;
-    char *bad;                /* frames that failed: skipped in the second pass */
+    char *bad; /* frames that failed: skipped in the second pass */
     err_ctx spare;
     img_sheet sh;
     tm_stats *st;

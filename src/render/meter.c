@@ -37,12 +37,12 @@ double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long see
             int k;
             /* its own stream: far from any pixel's (frame 2^41 + f) */
             rng_state r = rng_seed(seed, (1ull << 41) + (uint64_t)(int64_t)frame,
-                                 (uint64_t)(gy * METER_GRID + gx), 0);
+                                   (uint64_t)(gy * METER_GRID + gx), 0);
             if (!surface_cast(x, cam->position, d, &h, bg, &c) || s->mats[h.mat].is_light)
                 continue;
             surface_at(s, &h, d, &sp);
             if ((sp.kd[0] + sp.kd[1] + sp.kd[2] + sp.ks[0] + sp.ks[1] + sp.ks[2]) / 3 <= 0.05)
-                continue; /* a mirror, glass or black: no reading */
+                continue;             /* a mirror, glass or black: no reading */
             for (k = 0; k < 3; k++) { /* white paper there: kd 1, no highlight */
                 sp.kd[k] = 1;
                 sp.ks[k] = 0;

@@ -20,7 +20,7 @@
  * encoded); under the studio rig its sky's share */
 #define PREVIEW_AMBIENT 0.12f
 #define PREVIEW_AMBIENT_LINEAR 0.02f
-#define PREVIEW_MAX_LIGHTS 8  /* OpenGL 1.x guarantees eight */
+#define PREVIEW_MAX_LIGHTS 8 /* OpenGL 1.x guarantees eight */
 
 struct preview_context {
     OSMesaContext ctx;
@@ -78,8 +78,9 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     for (i = 0; i < s->nmats; i++) {
         const scene_material *m = &s->mats[i];
-        GLint wrap = (m->map.tiling & 0x10) ? GL_CLAMP_TO_EDGE
-                     : (m->map.tiling & 0x2) ? GL_MIRRORED_REPEAT : GL_REPEAT;
+        GLint wrap = (m->map.tiling & 0x10)  ? GL_CLAMP_TO_EDGE
+                     : (m->map.tiling & 0x2) ? GL_MIRRORED_REPEAT
+                                             : GL_REPEAT;
         float *lin = NULL;
         if (!tex_loaded(&m->tex))
             continue;
@@ -92,8 +93,9 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
                 return NULL;
             }
             for (k = 0; k < nt; k++) {
-                double v = m->tex.hdr ? m->tex.hdr[k]
-                           : m->tex.srgb ? m->tex.lut[m->tex.rgb[k]] : m->tex.rgb[k] / 255.0;
+                double v = m->tex.hdr    ? m->tex.hdr[k]
+                           : m->tex.srgb ? m->tex.lut[m->tex.rgb[k]]
+                                         : m->tex.rgb[k] / 255.0;
                 lin[k] = (float)display(p, s, v);
             }
         }
@@ -272,7 +274,8 @@ static void set_lights(const preview_context *p, const scene_scene *s, const sce
         glDisable(GL_LIGHT0 + (GLenum)n);
 }
 
-static void draw_object(const preview_context *p, const scene_scene *s, const scene_frame *fr, int pl)
+static void draw_object(const preview_context *p, const scene_scene *s, const scene_frame *fr,
+                        int pl)
 {
     const scene_instance *in = &fr->inst[pl];
     const scene_object *ob = &s->objs[s->places[pl].obj];
@@ -338,8 +341,8 @@ static void draw_object(const preview_context *p, const scene_scene *s, const sc
         glEnd();
 }
 
-int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr, unsigned char *rgb8,
-            err_ctx *e)
+int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr,
+                 unsigned char *rgb8, err_ctx *e)
 {
     const scene_camera *c = &fr->cam;
     double tx = tan(0.5 * c->fov * MX_PI / 180.0), ty = tx * p->h / p->w, n, f;

@@ -20,8 +20,8 @@ typedef struct preview_context preview_context;
 
 preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e);
 /* rgb8: w * h * 3 bytes.  0, or -1 with e set. */
-int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr, unsigned char *rgb8,
-            err_ctx *e);
+int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr,
+                 unsigned char *rgb8, err_ctx *e);
 void preview_close(preview_context *p);
 
 #endif

@@ -69,7 +69,8 @@ static void analyse(render_scene *r)
             break;
         }
     if (s->last_frame > s->first_frame && s->nobjs > 0)
-        add_left(r, "kd-tree rebuilds", "objects move rigidly: each mesh's tree is built "
+        add_left(r, "kd-tree rebuilds",
+                 "objects move rigidly: each mesh's tree is built "
                  "once in object space and rays are carried into it (eq. 1.3)");
     if (ig->gathers)
         add_left(r, "final gathering the camera cannot see",
@@ -102,7 +103,10 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     *out = s;
     return 0;
 }
-void render_base_name(const char *path, char *out, size_t n) { scene_base_name(path, out, n); }
+void render_base_name(const char *path, char *out, size_t n)
+{
+    scene_base_name(path, out, n);
+}
 
 int render_frame_file(char *out, size_t n, const char *dir, const char *stem, int f,
                       const char *rest)
@@ -130,7 +134,10 @@ int render_can_render(const render_scene *s, err_ctx *e)
     return 0; /* every mode of the thesis, and the path tracer */
 }
 
-int render_passes(const render_scene *s) { return s->ig->paths ? s->path_samples : 1; }
+int render_passes(const render_scene *s)
+{
+    return s->ig->paths ? s->path_samples : 1;
+}
 
 void render_method_of(const render_scene *s, render_method *out)
 {

@@ -10,13 +10,16 @@
 
 struct render_cache {
     int n;
-    int frame[CACHE_SLOTS];   /* the frame an entry serves */
-    int source[CACHE_SLOTS];  /* the frame its maps were traced for */
+    int frame[CACHE_SLOTS];         /* the frame an entry serves */
+    int source[CACHE_SLOTS];        /* the frame its maps were traced for */
     photon_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
     int memo_f[64], memo_g[64], memo_next, memo_count; /* light_run() answers, a ring */
 };
 
-render_cache *render_cache_new(void) { return calloc(1, sizeof(render_cache)); }
+render_cache *render_cache_new(void)
+{
+    return calloc(1, sizeof(render_cache));
+}
 
 /* entry i's maps, unless an entry in [from, n) other than i shares them */
 static void drop(render_cache *c, int i, int from)
@@ -120,7 +123,7 @@ static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
 /* the maps of frame f: from the cache, the photon files, or traced with the
  * scene as it stands at f */
 static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
-                              const render_options *ro, render_frame_stats *st, err_ctx *e)
+                                  const render_options *ro, render_frame_stats *st, err_ctx *e)
 {
     photon_maps *m = NULL;
     int i, bad, g = f;

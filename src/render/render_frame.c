@@ -13,13 +13,13 @@
 #include "mc.h"
 
 typedef struct {
-    integrator_ctx x;   /* scene, frame, parameters, photon window */
+    integrator_ctx x; /* scene, frame, parameters, photon window */
     const integrator *ig;
     int pixel_samples;
-    int w, h;           /* the full frame */
-    double tx;          /* tan(fov / 2): the camera's constant for the frame */
-    int y0, ny;         /* the rows rendered: y0 .. y0 + ny - 1 */
-    double *acc;        /* radiance summed over the passes so far, ny rows */
+    int w, h;    /* the full frame */
+    double tx;   /* tan(fov / 2): the camera's constant for the frame */
+    int y0, ny;  /* the rows rendered: y0 .. y0 + ny - 1 */
+    double *acc; /* radiance summed over the passes so far, ny rows */
     int frame, pass, npasses;
     unsigned long seed;
     pthread_mutex_t lock;
@@ -69,8 +69,8 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                 double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
-            j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py),
-                            L, c, &smp);
+            j->ig->radiance(&j->x, cam->position,
+                            camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), L, c, &smp);
             for (q = 0; q < 3; q++)
                 sum[q] += L[q];
         }
@@ -79,7 +79,10 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
         j->acc[((size_t)(y - j->y0) * j->w + x) * 3 + q] += sum[q] / n;
 }
 
-static int cancelled(const render_options *ro) { return ro && ro->cancel && *ro->cancel; }
+static int cancelled(const render_options *ro)
+{
+    return ro && ro->cancel && *ro->cancel;
+}
 
 static void *worker(void *arg)
 {
@@ -155,14 +158,18 @@ static void pose_warnings(const render_scene *s, const scene_frame *fr, int fram
 {
     const char *path = s->sc.tds->path;
     if (fr->pose->overflows)
-        err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); those nodes "
-                 "follow their parents only", path, frame, fr->pose->overflows);
+        err_warn(e,
+                 "%s: frame %d: %d node transforms overflow (scales too large); those nodes "
+                 "follow their parents only",
+                 path, frame, fr->pose->overflows);
     if (fr->pose->zero_scales)
         err_warn(e, "%s: frame %d: %d objects have a zero scale; they are rendered flat", path,
                  frame, fr->pose->zero_scales);
     if (fr->cam.fov_clamped)
-        err_warn(e, "%s: frame %d: the camera's field of view is outside 0.1 to 179 degrees; "
-                 "clamped to %g", path, frame, fr->cam.fov);
+        err_warn(e,
+                 "%s: frame %d: the camera's field of view is outside 0.1 to 179 degrees; "
+                 "clamped to %g",
+                 path, frame, fr->cam.fov);
     if (fr->cam.at_target)
         err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y", path,
                  frame);
@@ -224,8 +231,9 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
 }
 
 int render_frame(const render_scene *s, int frame, const render_options *ro, img_rgb *out,
-                 render_frame_stats *st, void (*report)(void *user, int x, int y, const float *px),
-                 void *user, err_ctx *e)
+                 render_frame_stats *st,
+                 void (*report)(void *user, int x, int y, const float *px), void *user,
+                 err_ctx *e)
 {
     job j;
     scene_frame *fr = NULL;

@@ -118,8 +118,9 @@ static int info_objects(const render_scene *s, FILE *o, err_ctx *e)
             return err_set(e, "out of memory");
         fprintf(o, "%s\n {\"name\":", i ? "," : "");
         js_str(o, m->name);
-        fprintf(o, ",\"vertices\":%u,\"faces\":%u,\"texture_coordinates\":%u,\"hidden\":%s,"
-                   "\"materials\":[",
+        fprintf(o,
+                ",\"vertices\":%u,\"faces\":%u,\"texture_coordinates\":%u,\"hidden\":%s,"
+                "\"materials\":[",
                 m->nverts, m->nfaces, m->uv ? m->nverts : 0, m->hidden ? "true" : "false");
         for (fi = 0; fi < m->nfaces; fi++) {
             int mi = m->faces[fi].material;
@@ -344,10 +345,14 @@ static int info_left_out(const render_scene *s, FILE *o, err_ctx *e)
         if (n > 0) {
             char why[300], part[120] = "";
             if (scanned < total)
-                snprintf(part, sizeof part, " (the first %lld after the first frame were "
-                         "examined, of %lld)", scanned, total);
-            snprintf(why, sizeof why, "nothing that affects light moves into %d of the frames%s: "
-                     "each reuses the maps of the frame where its still run starts", n, part);
+                snprintf(part, sizeof part,
+                         " (the first %lld after the first frame were "
+                         "examined, of %lld)",
+                         scanned, total);
+            snprintf(why, sizeof why,
+                     "nothing that affects light moves into %d of the frames%s: "
+                     "each reuses the maps of the frame where its still run starts",
+                     n, part);
             fprintf(o, "%s\n {\"what\":\"photon-map tracing\",\"why\":", i ? "," : "");
             js_str(o, why);
             fputc('}', o);
@@ -438,8 +443,10 @@ static int info_frames(const render_scene *s, FILE *o, int first, int last, err_
         int fr = (int)fl64;
         tds_eval(f, fr, p);
         if (p->overflows)
-            err_warn(e, "%s: frame %d: %d node transforms overflow (scales too large); "
-                     "those nodes follow their parents only", f->path, fr, p->overflows);
+            err_warn(e,
+                     "%s: frame %d: %d node transforms overflow (scales too large); "
+                     "those nodes follow their parents only",
+                     f->path, fr, p->overflows);
         info_frame(s, o, p, fr, first);
     }
     fputc(']', o);
@@ -453,8 +460,8 @@ int render_info_json(const render_scene *s, FILE *o, int with_eval, int first, i
     const tds_file *f = s->sc.tds;
     fprintf(o, "{\"file\":");
     js_str(o, f->path);
-    fprintf(o, ",\n\"frames\":[%d,%d],\n\"keyframer\":%s,\n\"current_frame\":",
-            s->sc.first_frame, s->sc.last_frame, f->has_keyframer ? "true" : "false");
+    fprintf(o, ",\n\"frames\":[%d,%d],\n\"keyframer\":%s,\n\"current_frame\":", s->sc.first_frame,
+            s->sc.last_frame, f->has_keyframer ? "true" : "false");
     js_num(o, f->has_current_frame ? f->current_frame : 0);
     fprintf(o, ",\n\"%s\":\"%s\",\n\"objects\":[", CFG_MODE, s->ig->name);
     if (info_objects(s, o, e))

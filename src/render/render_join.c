@@ -34,7 +34,8 @@ static int number(const char **s, int sign_ok, int *out)
     const char *p = *s;
     char *end;
     long long v;
-    if (!(isdigit((unsigned char)p[0]) || (sign_ok && p[0] == '-' && isdigit((unsigned char)p[1]))))
+    if (!(isdigit((unsigned char)p[0]) ||
+          (sign_ok && p[0] == '-' && isdigit((unsigned char)p[1]))))
         return -1;
     errno = 0;
     v = strtoll(p, &end, 10);
@@ -100,8 +101,8 @@ static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
 static void join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
                       const char *path, err_ctx *e)
 {
-    static const char *const same[] = {"R_MODE", "R_PROFILE", "R_SAMPLES", "R_SEED",
-                                       "R_RESOLUTION", "R_CAMERA", NULL};
+    static const char *const same[] = {"R_MODE",       "R_PROFILE", "R_SAMPLES", "R_SEED",
+                                       "R_RESOLUTION", "R_CAMERA",  NULL};
     const char *t = img_meta_get(m, "R_RENDER_SECONDS");
     int k;
     for (k = 0; first && k < m->n; k++)
@@ -110,8 +111,10 @@ static void join_meta(img_meta *whole, const img_meta *m, int first, double *sec
     for (k = 0; !first && same[k]; k++) {
         const char *a = img_meta_get(whole, same[k]), *b = img_meta_get(m, same[k]);
         if ((a || b) && (!a || !b || strcmp(a, b)))
-            err_warn(e, "%s: %s %s, but the first part's is %s: the joined frame mixes two "
-                     "renders", path, same[k], b ? b : "(none)", a ? a : "(none)");
+            err_warn(e,
+                     "%s: %s %s, but the first part's is %s: the joined frame mixes two "
+                     "renders",
+                     path, same[k], b ? b : "(none)", a ? a : "(none)");
     }
     if (t && *seconds >= 0)
         *seconds += atof(t);
@@ -173,7 +176,8 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         img_free(&im);
     }
     if (!rc) {
-        render_frame_file(path, sizeof path, dir, "frame", ps[0].frame, ps[0].exr ? ".exr" : ".hdr");
+        render_frame_file(path, sizeof path, dir, "frame", ps[0].frame,
+                          ps[0].exr ? ".exr" : ".hdr");
         if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
             img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
         rc = ps[0].exr ? img_write_exr_meta(path, &whole, &meta, e)
@@ -201,8 +205,10 @@ int render_join_rows(const char *dir, err_ctx *e)
         part p;
         int kind = parse_part(de->d_name, &p);
         if (kind < 0)
-            err_warn(e, "%s/%s: a frame or row number outside %d to %d; skipped (neither "
-                     "joined nor removed)", dir, de->d_name, INT_MIN, INT_MAX);
+            err_warn(e,
+                     "%s/%s: a frame or row number outside %d to %d; skipped (neither "
+                     "joined nor removed)",
+                     dir, de->d_name, INT_MIN, INT_MAX);
         if (kind <= 0)
             continue;
         if (n == cap) {

@@ -23,15 +23,15 @@ typedef struct {
 
 struct render_scene {
     scene_scene sc;
-    const integrator *ig;     /* the render mode */
-    integrator_params par;    /* its parameters, resolved at load */
-    int res_x, res_y;         /* the frame */
+    const integrator *ig;  /* the render mode */
+    integrator_params par; /* its parameters, resolved at load */
+    int res_x, res_y;      /* the frame */
     int pixel_samples, path_samples;
-    int leave_out;            /* 0 with --no-leave-out: do all the work */
+    int leave_out; /* 0 with --no-leave-out: do all the work */
     /* what the leave-out analysis skips for this scene and mode, and why */
     render_left left[RENDER_LEFT_MAX];
     int nleft;
-    cfg_options opt;          /* as loaded, for --info's report only */
+    cfg_options opt; /* as loaded, for --info's report only */
 };
 
 /* frame f's temporal window (sec. 3.7): M, K the filter's extents (0, 0

@@ -198,9 +198,8 @@ static void warn_no_mat(const scene_scene *s, const char *tdepath, int line, con
 }
 /* kdtree_build's values are kd.h's builders (a negative array size, a
  * compile error, where they differ) */
-typedef char kdtree_build_is_kd_builder[(int)KDTREE_SAH == (int)KD_SAH &&
-                                                (int)KDTREE_MIDSPLIT == (int)KD_MIDSPLIT
-                                            ? 1 : -1];
+typedef char kdtree_build_is_kd_builder
+    [(int)KDTREE_SAH == (int)KD_SAH && (int)KDTREE_MIDSPLIT == (int)KD_MIDSPLIT ? 1 : -1];
 
 /* object-space triangles, normals and kd-trees, once per mesh */
 static int build_objects(scene_scene *s, err_ctx *e)
@@ -225,7 +224,7 @@ static int build_objects(scene_scene *s, err_ctx *e)
         scene_object *o = &s->objs[s->nobjs];
         mx_mat4 inv = mx_identity();
         mx_vec3 *v, *fnrm;
-        uint32_t (*tri)[3], k;
+        uint32_t(*tri)[3], k;
         int flat;
         o->mesh = i;
         o->name = m->name;
@@ -273,8 +272,10 @@ static int build_objects(scene_scene *s, err_ctx *e)
             return err_set(e, "%s: out of memory", f->path);
         }
         if (flat > 0)
-            err_warn(e, "%s: mesh '%s': %d vertices shared by more than %d faces are shaded "
-                     "flat", f->path, m->name, flat, TDS_SMOOTH_MAX_FACES);
+            err_warn(e,
+                     "%s: mesh '%s': %d vertices shared by more than %d faces are shaded "
+                     "flat",
+                     f->path, m->name, flat, TDS_SMOOTH_MAX_FACES);
         /* normals stay in the stored space: scene_frame_set carries them to
          * the world with (file -> world)^-T (eq. 1.3) */
         memcpy(o->normals, fnrm, sizeof *fnrm * 3 * m->nfaces);
@@ -442,7 +443,8 @@ static void check_light(const scene_scene *s, int i, err_ctx *e)
                     bad |= light_channel(f->nodes[n].col.keys[k].v[c], l->multiplier,
                                          s->set.light_power, &v);
     if (bad)
-        err_warn(e, "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
+        err_warn(e,
+                 "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
                  "power outside 0 to %g W; it is clamped there (a negative part emits nothing)",
                  f->path, l->name, l->color[0], l->color[1], l->color[2], l->multiplier,
                  s->set.light_power, SCENE_EMIT_MAX);
@@ -490,13 +492,17 @@ static int build_lights(scene_scene *s, err_ctx *e)
                 s->env[c] = STAGE_SKY_RATIO * s->set.light_power / 1000;
         }
         if (studio)
-            err_note(e, "%s: no light in the scene; a studio rig is used: a key light above "
+            err_note(e,
+                     "%s: no light in the scene; a studio rig is used: a key light above "
                      "the camera and to its left, a fill light on its right and a uniform "
                      "sky (default_light_rig camera: one light at the camera; default_light "
-                     "0: none)", f->path);
+                     "0: none)",
+                     f->path);
         else
-            err_note(e, "%s: no light in the scene; a default light at the camera is used "
-                     "(default_light 0 turns it off)", f->path);
+            err_note(e,
+                     "%s: no light in the scene; a default light at the camera is used "
+                     "(default_light 0 turns it off)",
+                     f->path);
     }
     return 0;
 }
@@ -585,8 +591,10 @@ static void mark_used(scene_scene *s, const char *path, err_ctx *e)
             s->mats[m->faces[fi].material == TDS_NONE ? s->nmats - 1 : m->faces[fi].material]
                 .used = 1;
         if (!mx_inverse(m->local, &inv))
-            err_warn(e, "%s: mesh '%s' has a singular local matrix; its vertices are used as "
-                     "stored", path, m->name);
+            err_warn(e,
+                     "%s: mesh '%s' has a singular local matrix; its vertices are used as "
+                     "stored",
+                     path, m->name);
     }
 }
 
@@ -602,10 +610,12 @@ static void load_textures(scene_scene *s, const char *path, int no_leave_out, er
         if (!m->texture_name[0] || (!m->used && !no_leave_out))
             continue; /* no face shows it: not decoded at all */
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
-            err_warn(e, "%s: texture '%s' of material '%s' not found beside the scene; its "
-                     "diffuse colour is used", path, m->texture_name, m->name);
+            err_warn(e,
+                     "%s: texture '%s' of material '%s' not found beside the scene; its "
+                     "diffuse colour is used",
+                     path, m->texture_name, m->name);
         } else if (tex_load(m->texture, s->set.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
-                           &w)) {
+                            &w)) {
             err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
                      path, m->name, w.msg);
             m->texture[0] = 0;
@@ -663,7 +673,7 @@ static int place_rig(scene_scene *s, const char *path, err_ctx *e)
 }
 
 int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
-             int no_leave_out, err_ctx *e)
+                int no_leave_out, err_ctx *e)
 {
     char tdepath[TDS_PATH_MAX + 8];
     int i, rc;
@@ -1041,7 +1051,8 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
         const tds_light *l;
         scene_light_state *st = &fr->lights[i];
         if (s->lights[i].node_light == TDS_NONE) { /* a default light */
-            st->position = s->lights[i].rig == SCENE_RIG_CAMERA ? fr->cam.position : s->lights[i].pos;
+            st->position = s->lights[i].rig == SCENE_RIG_CAMERA ? fr->cam.position
+                                                                : s->lights[i].pos;
             memcpy(st->power, s->lights[i].power, sizeof st->power);
             continue;
         }
@@ -1067,8 +1078,9 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
 
 /* placement i's world box against the ray; on a hit the ray in its object
  * space (eq. 1.1-1.2: t is the same there) and its object */
-static const scene_object *object_ray(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 org,
-                                   mx_vec3 dir, double tmin, double tmax, mx_vec3 *o, mx_vec3 *d)
+static const scene_object *object_ray(const scene_scene *s, const scene_frame *fr, int i,
+                                      mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                                      mx_vec3 *o, mx_vec3 *d)
 {
     const scene_instance *in = &fr->inst[i];
     double t0, t1;
@@ -1079,8 +1091,8 @@ static const scene_object *object_ray(const scene_scene *s, const scene_frame *f
     return &s->objs[s->places[i].obj];
 }
 
-static int object_intersect(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
-                            kd_hit *h, long *tests)
+static int object_intersect(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin,
+                            double tmax, kd_hit *h, long *tests)
 {
     return ob->bvh ? bvh8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
                    : kd_intersect(ob->tree, o, d, tmin, tmax, h, tests);
@@ -1094,8 +1106,8 @@ static int object_occluded(const scene_object *ob, mx_vec3 o, mx_vec3 d, double 
 }
 
 /* the nearest hit through the top level: its placement, or -1 */
-static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                     double tmax, kd_hit *bh, long *tests)
+static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                     double tmin, double tmax, kd_hit *bh, long *tests)
 {
     int best = -1, sp = 0;
     kd_hit kh;
@@ -1144,8 +1156,8 @@ static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, m
     return best;
 }
 
-int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                 double tmax, scene_hit *hit, long *tests)
+int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                    double tmin, double tmax, scene_hit *hit, long *tests)
 {
     int best;
     kd_hit bh = {0, 0, 0, 0};
@@ -1193,8 +1205,8 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
     return 1;
 }
 
-int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                double tmax, long *tests)
+int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                   double tmin, double tmax, long *tests)
 {
     int sp = 0;
     double t0, t1;
@@ -1210,8 +1222,8 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
             uint32_t k;
             for (k = 0; k < nd->n; k++) {
                 mx_vec3 o, d;
-                const scene_object *ob =
-                    object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir, tmin, tmax, &o, &d);
+                const scene_object *ob = object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir,
+                                                    tmin, tmax, &o, &d);
                 if (ob && object_occluded(ob, o, d, tmin, tmax, tests))
                     return 1;
             }
@@ -1247,7 +1259,8 @@ void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_s
         out->roll = s->default_camera.roll;
     }
     if (!isnan(o->camera_position[0]))
-        out->position = mx_v3(o->camera_position[0], o->camera_position[1], o->camera_position[2]);
+        out->position = mx_v3(o->camera_position[0], o->camera_position[1],
+                              o->camera_position[2]);
     if (!isnan(o->camera_target[0]))
         out->target = mx_v3(o->camera_target[0], o->camera_target[1], o->camera_target[2]);
     if (o->camera_fov > 0)

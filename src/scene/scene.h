@@ -30,37 +30,37 @@
 typedef struct {
     char name[TDS_NAME_MAX];
     double kd[3], ks[3], kt[3], kr[3], ri, ns; /* after energy conservation */
-    double ks_raw[3];     /* ks before it, for textured points (scene_coefficients) */
-    double emit[3];       /* radiant exitance of a 'lom' area light, W per unit area */
+    double ks_raw[3]; /* ks before it, for textured points (scene_coefficients) */
+    double emit[3];   /* radiant exitance of a 'lom' area light, W per unit area */
     int is_light;
     int two_sided;
     char texture_name[TDS_PATH_MAX]; /* as in the file */
     char texture[TDS_PATH_MAX * 4];  /* the file found beside the scene, or empty */
-    tex_image tex;                    /* decoded when some face uses the material */
+    tex_image tex;                   /* decoded when some face uses the material */
     tex_mapping map;
-    int used;             /* some face uses it */
+    int used; /* some face uses it */
 } scene_material;
 
 /* a mesh made render-ready at load: its own compact arrays, so that
  * nothing after loading reads the reader's tds_mesh */
 typedef struct {
-    int mesh;             /* index into tds->meshes: its keyframer pose, and reports */
+    int mesh; /* index into tds->meshes: its keyframer pose, and reports */
     uint32_t nverts, nfaces;
-    const char *name;     /* the mesh's, for messages */
-    int hidden;           /* the mesh's hidden flag (instances of it stay hidden) */
-    int local_ok;         /* M_local is invertible (else the stored vertices are object space) */
-    mx_mat4 local_inv;    /* M_local^-1, where local_ok: stored -> object space */
-    kd_tree *tree;        /* object space (accel kdtree), else NULL */
-    bvh8_tree *bvh;         /* object space (accel bvh, scenes too large for scene_scene.world) */
-    kd_box box;           /* object-space bounds of the faces' vertices */
-    mx_vec3 *ov;          /* the object-space vertices ... */
+    const char *name;  /* the mesh's, for messages */
+    int hidden;        /* the mesh's hidden flag (instances of it stay hidden) */
+    int local_ok;      /* M_local is invertible (else the stored vertices are object space) */
+    mx_mat4 local_inv; /* M_local^-1, where local_ok: stored -> object space */
+    kd_tree *tree;     /* object space (accel kdtree), else NULL */
+    bvh8_tree *bvh;    /* object space (accel bvh, scenes too large for scene_scene.world) */
+    kd_box box;        /* object-space bounds of the faces' vertices */
+    mx_vec3 *ov;       /* the object-space vertices ... */
     uint32_t nov;
-    uint32_t (*otri)[3];  /* ... and faces (vertex indices, the stored winding): what the
+    uint32_t (*otri)[3]; /* ... and faces (vertex indices, the stored winding): what the
                            * trees are built from */
-    float (*sv)[3];       /* the stored (file-space) vertices, as the file has them */
-    mx_vec3 *normals;     /* 3 per face, in the stored (file) space, unit */
-    float (*uv)[2];       /* per vertex, or NULL */
-    int *mat;             /* per face: index into scene_scene.mats */
+    float (*sv)[3];      /* the stored (file-space) vertices, as the file has them */
+    mx_vec3 *normals;    /* 3 per face, in the stored (file) space, unit */
+    float (*uv)[2];      /* per vertex, or NULL */
+    int *mat;            /* per face: index into scene_scene.mats */
 } scene_object;
 
 /* lights a file without lights gets (stage.h): the thesis' one omni at
@@ -76,10 +76,10 @@ enum { SCENE_RIG_NONE, SCENE_RIG_CAMERA, SCENE_RIG_KEY, SCENE_RIG_FILL };
 typedef struct {
     int on;
     int spot;
-    int node_light;       /* index into tds->lights, TDS_NONE for a default light */
-    int rig;              /* SCENE_RIG_*: which default light, or none */
-    mx_vec3 pos;          /* SCENE_RIG_KEY, SCENE_RIG_FILL: the world position */
-    double power[3];      /* Phi = colour * multiplier * light_power, W */
+    int node_light;  /* index into tds->lights, TDS_NONE for a default light */
+    int rig;         /* SCENE_RIG_*: which default light, or none */
+    mx_vec3 pos;     /* SCENE_RIG_KEY, SCENE_RIG_FILL: the world position */
+    double power[3]; /* Phi = colour * multiplier * light_power, W */
 } scene_light;
 
 /* where an object appears: its mesh's primary keyframer node (or none:
@@ -87,13 +87,13 @@ typedef struct {
  * placements share the object's kd-tree */
 typedef struct {
     int obj;
-    int node;             /* index into tds->nodes, TDS_NONE for the primary */
+    int node; /* index into tds->nodes, TDS_NONE for the primary */
 } scene_placement;
 
 /* a 'lom' area light: the triangles of one placed object with one emitting
  * material (thesis sec. 1.2: every such triangle emits) */
 typedef struct {
-    int obj, mat;         /* obj: the placement */
+    int obj, mat; /* obj: the placement */
     uint32_t *tris;
     uint32_t ntris;
 } scene_area;
@@ -103,23 +103,23 @@ typedef struct {
  * a camera or lights gets, the environment, the objects' kd-tree builder */
 typedef struct {
     double light_power;
-    int color_encoding;   /* COLOR_ENCODING_*: .3ds colours and 8-bit textures */
+    int color_encoding;      /* COLOR_ENCODING_*: .3ds colours and 8-bit textures */
     int energy_conservation; /* ENERGY_* */
     double refraction_index;
-    int background;       /* 1: rays leaving the scene see the file's background colour */
+    int background; /* 1: rays leaving the scene see the file's background colour */
     int default_light, default_light_rig, default_camera;
     double camera_position[3], camera_target[3]; /* NaN: as the file says */
-    double camera_fov, camera_lens, camera_roll;  /* 0, 0, NaN: as the file says */
-    int kdtree_build;     /* KDTREE_* = kd.h's builders */
-    int accel;            /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
-    int res_x, res_y;     /* the image the default camera frames */
+    double camera_fov, camera_lens, camera_roll; /* 0, 0, NaN: as the file says */
+    int kdtree_build;                            /* KDTREE_* = kd.h's builders */
+    int accel;        /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
+    int res_x, res_y; /* the image the default camera frames */
 } scene_settings;
 
 typedef struct scene_scene {
     tds_file *tds;
     tde_file *tde;
     scene_settings set;
-    scene_material *mats;    /* tds->nmaterials entries, then the default material */
+    scene_material *mats; /* tds->nmaterials entries, then the default material */
     int nmats;
     scene_object *objs;
     int nobjs;
@@ -129,8 +129,8 @@ typedef struct scene_scene {
     int nlights;
     scene_area *areas;
     int nareas;
-    double extent;        /* diagonal of the stored vertices' bounding box */
-    int camera;           /* index into tds->cameras, or TDS_NONE: default camera */
+    double extent; /* diagonal of the stored vertices' bounding box */
+    int camera;    /* index into tds->cameras, or TDS_NONE: default camera */
     tds_camera default_camera;
     int first_frame, last_frame; /* the animation's (tds_frames) */
     /* a uniform environment (`environment`, or the studio rig's sky):
@@ -147,9 +147,10 @@ typedef struct scene_scene {
      * so that a ray meets no object boxes and no transforms; larger scenes
      * keep one BVH8 per object in object space under the top-level BVH */
     int world;
-    uint32_t *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
-    uint32_t *place_of;    /* world id -> its placement */
-    uint32_t world_verts;  /* every placement's vertices, and faces: the room a frame needs */
+    uint32_t
+        *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
+    uint32_t *place_of;   /* world id -> its placement */
+    uint32_t world_verts; /* every placement's vertices, and faces: the room a frame needs */
 } scene_scene;
 
 #ifndef SCENE_WORLD_MAX
@@ -157,48 +158,48 @@ typedef struct scene_scene {
 #endif
 
 typedef struct {
-    mx_mat4 m, minv;      /* object -> world and back */
-    mx_mat4 nrm;          /* (M^-1)^T, for object-space normals (eq. 1.3) */
-    mx_mat4 ftw;          /* stored (file) space -> world */
-    mx_mat4 fnrm;         /* the same for stored-space normals: (file -> world)^-T */
-    double fsign;         /* sign of det(file -> world): a mirroring flips the front */
-    kd_box box;           /* world bounds */
+    mx_mat4 m, minv; /* object -> world and back */
+    mx_mat4 nrm;     /* (M^-1)^T, for object-space normals (eq. 1.3) */
+    mx_mat4 ftw;     /* stored (file) space -> world */
+    mx_mat4 fnrm;    /* the same for stored-space normals: (file -> world)^-T */
+    double fsign;    /* sign of det(file -> world): a mirroring flips the front */
+    kd_box box;      /* world bounds */
     int visible;
 } scene_instance;
 
 typedef struct {
     mx_vec3 position, target, right, up, forward; /* unit axes */
-    double fov;           /* horizontal, degrees, within [0.1, 179] */
+    double fov;                                   /* horizontal, degrees, within [0.1, 179] */
     double roll;
-    int fov_clamped;      /* the file's field of view was outside that range */
-    int at_target;        /* the camera sits on its target: it looks along +y */
+    int fov_clamped; /* the file's field of view was outside that range */
+    int at_target;   /* the camera sits on its target: it looks along +y */
 } scene_camera;
 
 typedef struct {
-    mx_vec3 position, axis; /* spot axis: unit, towards the target */
+    mx_vec3 position, axis;   /* spot axis: unit, towards the target */
     double cos_hot, cos_fall; /* cosines of the half angles */
     double power[3];
 } scene_light_state;
 
 typedef struct {
     uint32_t ntris;
-    mx_vec3 (*v)[3];      /* world vertices of each triangle */
-    mx_vec3 *n;           /* their front normals, unit */
-    double *cdf;          /* cumulative triangle areas */
+    mx_vec3 (*v)[3]; /* world vertices of each triangle */
+    mx_vec3 *n;      /* their front normals, unit */
+    double *cdf;     /* cumulative triangle areas */
     double area;
-    double exitance[3];   /* M, W per unit area */
-    double power[3];      /* M * area, W */
+    double exitance[3]; /* M, W per unit area */
+    double power[3];    /* M * area, W */
     int visible;
 } scene_area_state;
 
 typedef struct {
     double frame;
     tds_pose *pose;
-    scene_instance *inst;    /* per placement */
+    scene_instance *inst; /* per placement */
     scene_camera cam;
     scene_light_state *lights;
     scene_area_state *areas;
-    int nareas_alloc;     /* area states with their arrays allocated */
+    int nareas_alloc; /* area states with their arrays allocated */
     /* next-event estimation picks one light in proportion to its power:
      * entries 0..nlights-1 are the point lights, then the area lights */
     double *light_cdf;
@@ -206,15 +207,15 @@ typedef struct {
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by scene_frame_set */
     bvh_tree top;
-    kd_box *boxes;        /* per placement, the BVH's input */
-    uint32_t *live;       /* the visible placements */
+    kd_box *boxes;  /* per placement, the BVH's input */
+    uint32_t *live; /* the visible placements */
     /* scene_scene.world: the frame's world-space BVH8, its input, and the
      * matrices and visibility it was built for */
     bvh8_tree *world;
     mx_vec3 *wv;
     uint32_t (*wt)[3];
     uint32_t *wid;
-    mx_vec3 *wng;         /* per world id: the face's world normal (scene_hit.ng) */
+    mx_vec3 *wng; /* per world id: the face's world normal (scene_hit.ng) */
     mx_mat4 *wm;
     int *wvis;
     int wvalid;
@@ -223,13 +224,13 @@ typedef struct {
 
 typedef struct {
     double t;
-    mx_vec3 p;            /* world hit point */
-    mx_vec3 ng;           /* geometric normal, world, unit, on the front side (CCW winding) */
-    mx_vec3 ns;           /* interpolated shading normal, world, unit, same side as ng */
-    double u, v;          /* barycentrics (eq. 1.11 in conventions' form) */
-    double uv[2];         /* texture coordinates, if the mesh has them */
+    mx_vec3 p;    /* world hit point */
+    mx_vec3 ng;   /* geometric normal, world, unit, on the front side (CCW winding) */
+    mx_vec3 ns;   /* interpolated shading normal, world, unit, same side as ng */
+    double u, v;  /* barycentrics (eq. 1.11 in conventions' form) */
+    double uv[2]; /* texture coordinates, if the mesh has them */
     int has_uv;
-    int obj, mat;         /* obj: the placement */
+    int obj, mat; /* obj: the placement */
     uint32_t tri;
 } scene_hit;
 
@@ -246,7 +247,7 @@ void scene_base_name(const char *path, char *out, size_t n);
 void scene_sibling(const char *path, const char *ext, char *out, size_t n);
 
 int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
-             int no_leave_out, err_ctx *e);
+                int no_leave_out, err_ctx *e);
 void scene_release(scene_scene *s);
 
 scene_frame *scene_frame_new(const scene_scene *s);
@@ -258,10 +259,10 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame);
  * count (except through the default light, which sits at it). */
 int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const scene_frame *b);
 
-int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                 double tmax, scene_hit *hit, long *tests);
-int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir, double tmin,
-                double tmax, long *tests);
+int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                    double tmin, double tmax, scene_hit *hit, long *tests);
+int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                   double tmin, double tmax, long *tests);
 
 /* one light in proportion to its power (point lights 0..nlights-1, then
  * the area lights), with its probability; -1 when no light has power */

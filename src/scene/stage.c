@@ -34,10 +34,10 @@ static int put(pointset *ps, mx_vec3 p)
  * them keep its outline when the rest are thinned out */
 static mx_vec3 dop_axis(int k)
 {
-    static const signed char a[STAGE_DIRS][3] = {{1, 0, 0},  {0, 1, 0},  {0, 0, 1}, {1, 1, 0},
-                                              {1, -1, 0}, {1, 0, 1},  {1, 0, -1}, {0, 1, 1},
-                                              {0, 1, -1}, {1, 1, 1},  {1, 1, -1}, {1, -1, 1},
-                                              {-1, 1, 1}};
+    static const signed char a[STAGE_DIRS][3] = {{1, 0, 0},  {0, 1, 0}, {0, 0, 1},  {1, 1, 0},
+                                                 {1, -1, 0}, {1, 0, 1}, {1, 0, -1}, {0, 1, 1},
+                                                 {0, 1, -1}, {1, 1, 1}, {1, 1, -1}, {1, -1, 1},
+                                                 {-1, 1, 1}};
     return mx_v3(a[k][0], a[k][1], a[k][2]);
 }
 
@@ -64,25 +64,21 @@ static int collect(const scene_scene *s, int max_frames, pointset *ps)
             if (!in->visible || !m->nverts)
                 continue;
             for (v = 0; v < m->nverts; v += stride)
-                if (put(ps, mx_point(in->ftw, mx_v3(m->sv[v][0], m->sv[v][1],
-                                                    m->sv[v][2]))))
+                if (put(ps, mx_point(in->ftw, mx_v3(m->sv[v][0], m->sv[v][1], m->sv[v][2]))))
                     goto oom;
             for (d = 0; stride > 1 && d < STAGE_DIRS; d++) {
                 mx_vec3 ax = dop_axis(d);
                 uint32_t lo = 0, hi = 0;
                 double dlo = HUGE_VAL, dhi = -HUGE_VAL;
                 for (v = 0; v < m->nverts; v++) {
-                    double t2 = ax.x * m->sv[v][0] + ax.y * m->sv[v][1] +
-                                ax.z * m->sv[v][2];
+                    double t2 = ax.x * m->sv[v][0] + ax.y * m->sv[v][1] + ax.z * m->sv[v][2];
                     if (t2 < dlo)
                         dlo = t2, lo = v;
                     if (t2 > dhi)
                         dhi = t2, hi = v;
                 }
-                if (put(ps, mx_point(in->ftw, mx_v3(m->sv[lo][0], m->sv[lo][1],
-                                                    m->sv[lo][2]))) ||
-                    put(ps, mx_point(in->ftw, mx_v3(m->sv[hi][0], m->sv[hi][1],
-                                                    m->sv[hi][2]))))
+                if (put(ps, mx_point(in->ftw, mx_v3(m->sv[lo][0], m->sv[lo][1], m->sv[lo][2]))) ||
+                    put(ps, mx_point(in->ftw, mx_v3(m->sv[hi][0], m->sv[hi][1], m->sv[hi][2]))))
                     goto oom;
             }
         }
@@ -159,8 +155,8 @@ static double fit(const pointset *ps, mx_vec3 back, const mx_vec3 basis[3], doub
     for (it = 0; it < 4; it++) {
         double a = 0, b = size;
         int k;
-        for (k = 0; k < 200 && spread(ps, mx_add(*t, mx_scale3(back, b)), basis, tx, ty, &cx,
-                                      &cy) > fill;
+        for (k = 0; k < 200 &&
+                    spread(ps, mx_add(*t, mx_scale3(back, b)), basis, tx, ty, &cx, &cy) > fill;
              k++)
             b *= 2;
         for (k = 0; k < 60; k++) {
@@ -172,7 +168,8 @@ static double fit(const pointset *ps, mx_vec3 back, const mx_vec3 basis[3], doub
         }
         d = b;
         spread(ps, mx_add(*t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy);
-        *t = mx_add(*t, mx_add(mx_scale3(basis[0], cx * tx * d), mx_scale3(basis[1], cy * ty * d)));
+        *t = mx_add(*t,
+                    mx_add(mx_scale3(basis[0], cx * tx * d), mx_scale3(basis[1], cy * ty * d)));
     }
     return d;
 }
@@ -271,6 +268,7 @@ void stage_place_rig(scene_scene *s, const scene_frame *first)
         r2 = d * d;
         /* I cos / r^2 = Phi / (4 pi r^2) at the target, facing the light */
         for (c = 0; c < 3; c++)
-            l->power[c] = (l->rig == SCENE_RIG_KEY ? 1.0 : STAGE_FILL_RATIO) * ek * 4 * MX_PI * r2;
+            l->power[c] = (l->rig == SCENE_RIG_KEY ? 1.0 : STAGE_FILL_RATIO) * ek * 4 * MX_PI *
+                          r2;
     }
 }

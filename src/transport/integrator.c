@@ -63,10 +63,22 @@ void integrator_params_init(const integrator *ig, const cfg_options *o, int leav
     photon_params_init(&p->photon, o, ig->first_hits, ig->gathers, leave_out);
 }
 
-int integrator_has_maps(const integrator *ig) { return ig->photon_maps; }
-int integrator_gathers(const integrator *ig) { return ig->gathers; }
-int integrator_traces_paths(const integrator *ig) { return ig->paths; }
-static int integrator_takes_pixel_samples(const integrator *ig) { return !ig->paths; }
+int integrator_has_maps(const integrator *ig)
+{
+    return ig->photon_maps;
+}
+int integrator_gathers(const integrator *ig)
+{
+    return ig->gathers;
+}
+int integrator_traces_paths(const integrator *ig)
+{
+    return ig->paths;
+}
+static int integrator_takes_pixel_samples(const integrator *ig)
+{
+    return !ig->paths;
+}
 
 void integrator_names(int (*has)(const integrator *ig), char *out, size_t n)
 {
@@ -80,7 +92,10 @@ void integrator_names(int (*has)(const integrator *ig), char *out, size_t n)
         if (has(&table[i])) {
             k++;
             len += (size_t)snprintf(out + len, n - len, "%s%s",
-                                    k == 1 ? "" : k == count ? " and " : ", ", table[i].name);
+                                    k == 1       ? ""
+                                    : k == count ? " and "
+                                                 : ", ",
+                                    table[i].name);
         }
 }
 
@@ -91,7 +106,7 @@ void integrator_names(int (*has)(const integrator *ig), char *out, size_t n)
 enum { FOR_SAMPLES, FOR_PATHS, FOR_MAPS, FOR_GATHERING };
 static const struct {
     const char *name;
-    int reader;           /* FOR_*: what reads it */
+    int reader; /* FOR_*: what reads it */
     int needs_filter;
 } idle[] = {
     {"pixel_samples", FOR_SAMPLES, 0},
@@ -120,13 +135,14 @@ static const struct {
 /* 1 when the readers of kind `reader` include ig; why they are */
 static int reads(int reader, const integrator *ig, char *why, size_t n)
 {
-    static int (*const has[])(const integrator *) = {
-        integrator_takes_pixel_samples, integrator_traces_paths, integrator_has_maps,
-        integrator_gathers};
+    static int (*const has[])(const integrator *) = {integrator_takes_pixel_samples,
+                                                     integrator_traces_paths, integrator_has_maps,
+                                                     integrator_gathers};
     char names[200];
     integrator_names(has[reader], names, sizeof names);
     if (reader == FOR_SAMPLES)
-        snprintf(why, n, "it renders path_samples paths per pixel, each through a point of the "
+        snprintf(why, n,
+                 "it renders path_samples paths per pixel, each through a point of the "
                  "pixel by its sampler");
     else if (reader == FOR_PATHS)
         snprintf(why, n, "only %s traces paths; this mode takes pixel_samples", names);

@@ -30,9 +30,9 @@ typedef struct {
 
 /* what one camera sample of a frame reads */
 typedef struct {
-    surface_ctx sf;               /* scene, frame, surface parameters */
+    surface_ctx sf; /* scene, frame, surface parameters */
     const integrator_params *p;
-    const photon_window *win;     /* integrators with photon maps: the window's maps */
+    const photon_window *win; /* integrators with photon maps: the window's maps */
 } integrator_ctx;
 
 /* the radiance along a camera ray from org along dir, into out; the path
@@ -42,14 +42,14 @@ typedef void (*integrator_radiance)(const integrator_ctx *x, mx_vec3 org, mx_vec
                                     double out[3], surface_counters *c, sampler *smp);
 
 typedef struct {
-    int mode;             /* its value of the option (cfg.h's RM_*) */
-    const char *name;     /* that value's name: R_MODE, --info, messages */
-    int photon_maps;      /* traces a global and a caustic map per frame (and its window's) */
-    int first_hits;       /* the global map keeps the photons' first hits */
-    int gathers;          /* final gathering, glossy rays, precomputed irradiance */
-    int paths;            /* a pass is one path per pixel, path_samples passes; 0: one pass
+    int mode;            /* its value of the option (cfg.h's RM_*) */
+    const char *name;    /* that value's name: R_MODE, --info, messages */
+    int photon_maps;     /* traces a global and a caustic map per frame (and its window's) */
+    int first_hits;      /* the global map keeps the photons' first hits */
+    int gathers;         /* final gathering, glossy rays, precomputed irradiance */
+    int paths;           /* a pass is one path per pixel, path_samples passes; 0: one pass
                            * of pixel_samples stratified samples */
-    const char *no_maps;  /* without photon maps: why (the leave-out analysis) */
+    const char *no_maps; /* without photon maps: why (the leave-out analysis) */
     integrator_radiance radiance;
 } integrator;
 

@@ -11,17 +11,22 @@
 #include "mc.h"
 #include "rng.h"
 
-#define MAX_BOUNCES 256  /* trapped photons (TIR in a sphere) end here */
+#define MAX_BOUNCES 256 /* trapped photons (TIR in a sphere) end here */
 
 /* kernel_type's values are pm.h's kernels (a negative array size, a
  * compile error, where they differ) */
-typedef char kernel_type_is_pm_kernel[(int)KERNEL_SIMPLE == (int)PM_KERNEL_SIMPLE &&
-                                              (int)KERNEL_CONE == (int)PM_KERNEL_CONE &&
-                                              (int)KERNEL_GAUSS == (int)PM_KERNEL_GAUSS &&
-                                              (int)KERNEL_EPANECHNIKOV == (int)PM_KERNEL_EPANECHNIKOV
-                                          ? 1 : -1];
+typedef char
+    kernel_type_is_pm_kernel[(int)KERNEL_SIMPLE == (int)PM_KERNEL_SIMPLE &&
+                                     (int)KERNEL_CONE == (int)PM_KERNEL_CONE &&
+                                     (int)KERNEL_GAUSS == (int)PM_KERNEL_GAUSS &&
+                                     (int)KERNEL_EPANECHNIKOV == (int)PM_KERNEL_EPANECHNIKOV
+                                 ? 1
+                                 : -1];
 
-static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+static double avg3(const double v[3])
+{
+    return (v[0] + v[1] + v[2]) / 3;
+}
 
 void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
                         int leave_out)
@@ -118,8 +123,8 @@ static int pick_source(const scene_scene *s, const scene_frame *fr, rng_state *r
  * into the cone that holds the sphere, with power times the cone's part of
  * the sphere of directions, (1 - cos) / 2: the same expected light on
  * every surface, no photon wasted on the void. */
-static int emit(const scene_scene *s, const scene_frame *fr, const photon_params *pp, rng_state *r,
-                mx_vec3 *org, mx_vec3 *dir, double power[3])
+static int emit(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
+                rng_state *r, mx_vec3 *org, mx_vec3 *dir, double power[3])
 {
     double pick, R = 0;
     mx_vec3 sc = mx_v3(0, 0, 0);
@@ -178,7 +183,7 @@ enum { FOR_GLOBAL, FOR_CAUSTIC };
 
 typedef struct {
     int nset;
-    int *cells;  /* the set cells' indices */
+    int *cells; /* the set cells' indices */
 } proj_map;
 
 static int is_specular(const scene_material *m)
@@ -186,8 +191,8 @@ static int is_specular(const scene_material *m)
     return avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(m->ks) > 0;
 }
 
-static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, double j2,
-                        double *u1, double *u2)
+static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, double j2, double *u1,
+                        double *u2)
 {
     int iz = cell / PP, ip = cell % PP;
     *u1 = (iz + j1) / PZ;
@@ -197,7 +202,8 @@ static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, doub
     return uniform_sphere(*u1, *u2);
 }
 
-static int build_proj(const scene_scene *s, const scene_frame *fr, int li, rng_state *r, proj_map *pm)
+static int build_proj(const scene_scene *s, const scene_frame *fr, int li, rng_state *r,
+                      proj_map *pm)
 {
     unsigned char *set = calloc(PZ * PP, 1), *grown = calloc(PZ * PP, 1);
     int c, k, area = li >= s->nlights;
@@ -221,7 +227,8 @@ static int build_proj(const scene_scene *s, const scene_frame *fr, int li, rng_s
                 org = fr->lights[li].position;
             }
             d = cell_dir(area, nl, c, rng_uniform(r), rng_uniform(r), &u1, &u2);
-            if (scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL) && is_specular(&s->mats[h.mat]))
+            if (scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL) &&
+                is_specular(&s->mats[h.mat]))
                 set[c] = 1;
         }
     for (c = 0; c < PZ * PP; c++)
@@ -244,8 +251,8 @@ static int build_proj(const scene_scene *s, const scene_frame *fr, int li, rng_s
 
 /* a caustic photon: through a set cell of its light's projection map (the
  * environment has none: its photons go everywhere) */
-static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_map *maps, rng_state *r,
-                        mx_vec3 *org, mx_vec3 *dir, double power[3])
+static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_map *maps,
+                        rng_state *r, mx_vec3 *org, mx_vec3 *dir, double power[3])
 {
     double pick, frac, u1, u2, R = 0;
     mx_vec3 sc;
@@ -283,9 +290,9 @@ static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_
 }
 
 /* one photon path (sec. 3.1.3-3.1.4) */
-static void trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
-                  int which, int first_hits,
-                  long want, mx_vec3 org, mx_vec3 d, double power[3], rng_state *r)
+static void trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
+                  pm_map *map, int which, int first_hits, long want, mx_vec3 org, mx_vec3 d,
+                  double power[3], rng_state *r)
 {
     int depth, k, specular_only = 1;
     for (depth = 0; depth < MAX_BOUNCES; depth++) {
@@ -323,7 +330,8 @@ static void trace(const scene_scene *s, const scene_frame *fr, const photon_para
             }
             if (which == FOR_CAUSTIC && caustic_path)
                 return; /* stored; what follows a diffuse hit is no caustic */
-        } else if (which == FOR_CAUSTIC && !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
+        } else if (which == FOR_CAUSTIC &&
+                   !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
             return;
         }
         /* Russian roulette on the averages (sec. 3.1.3) */
@@ -409,8 +417,8 @@ static int any_diffuse(const scene_scene *s)
 }
 
 static int fill(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
-                int which, int first_hits,
-                long want, unsigned long seed, int frame, long *emitted)
+                int which, int first_hits, long want, unsigned long seed, int frame,
+                long *emitted)
 {
     /* emit until the map holds `want` photons, or 100 times as many have
      * left the lights (an open scene keeps few) */
@@ -448,8 +456,8 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
          * (photon_aim's; the thesis emits to the cap) */
         if (pp->aim && i == cap / 10 && (long)map->n * 100 < want)
             break;
-        rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x9E3779B97F4A7C15ull + (uint64_t)which,
-                             (uint64_t)i);
+        rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame,
+                               0x9E3779B97F4A7C15ull + (uint64_t)which, (uint64_t)i);
         mx_vec3 org, d;
         double power[3];
         if (!(proj ? emit_caustic(s, fr, proj, &r, &org, &d, power)
@@ -497,9 +505,8 @@ static int precompute(const photon_params *pp, photon_maps *maps)
         pm_normal(&maps->global, p, n);
         pm_irradiance(&maps->global, x, n, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E,
                       NULL);
-        if (maps->caustic.n >= 2 &&
-            pm_irradiance(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc, pp->max_d2, pp->kernel, f,
-                          Ec, NULL))
+        if (maps->caustic.n >= 2 && pm_irradiance(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc,
+                                                  pp->max_d2, pp->kernel, f, Ec, NULL))
             for (c = 0; c < 3; c++)
                 E[c] += Ec[c];
         /* stored with the normal as its direction, so that pm_irradiance's
@@ -517,13 +524,13 @@ static int precompute(const photon_params *pp, photon_maps *maps)
 /* a map that ended far short of its target (the emission cap of fill()
  * reached): an open scene where little light comes back, or none reaches
  * what the map is for; the estimates then rest on fewer photons */
-static void short_map(err_ctx *e, int frame, const char *which, size_t n, long want,
-                      long emitted)
+static void short_map(err_ctx *e, int frame, const char *which, size_t n, long want, long emitted)
 {
     if (want > 0 && (long)n < want / 2)
-        err_warn(e, "frame %d: the %s photon map holds %zu of its %ld photons after %ld were "
-                 "emitted (little light %s); its estimates rest on fewer photons", frame, which,
-                 n, want, emitted,
+        err_warn(e,
+                 "frame %d: the %s photon map holds %zu of its %ld photons after %ld were "
+                 "emitted (little light %s); its estimates rest on fewer photons",
+                 frame, which, n, want, emitted,
                  which[0] == 'g' ? "comes back to the surfaces in this scene"
                                  : "reaches a diffuse surface through mirrors or glass");
 }
@@ -536,24 +543,21 @@ int photon_build(const scene_scene *s, const scene_frame *fr, const photon_param
     memset(maps, 0, sizeof *maps);
     pm_init(&maps->global);
     pm_init(&maps->caustic);
-    if (stored && fill(s, fr, pp, &maps->global, FOR_GLOBAL, pp->first_hits, pp->max_global,
-                       seed, frame, &maps->emitted_global))
+    if (stored && fill(s, fr, pp, &maps->global, FOR_GLOBAL, pp->first_hits, pp->max_global, seed,
+                       frame, &maps->emitted_global))
         return err_set(e, "out of memory tracing photons");
     if (!stored)
         pm_balance(&maps->global);
     maps->has_caustic = (any_specular(s) && stored) || !pp->leave_out;
-    if (maps->has_caustic &&
-        fill(s, fr, pp, &maps->caustic, FOR_CAUSTIC, 0, pp->max_caustic, seed, frame,
-             &maps->emitted_caustic))
+    if (maps->has_caustic && fill(s, fr, pp, &maps->caustic, FOR_CAUSTIC, 0, pp->max_caustic,
+                                  seed, frame, &maps->emitted_caustic))
         return err_set(e, "out of memory tracing photons");
     if (!maps->has_caustic)
         pm_balance(&maps->caustic);
     if (stored)
-        short_map(e, frame, "global", maps->global.n, pp->max_global,
-                  maps->emitted_global);
+        short_map(e, frame, "global", maps->global.n, pp->max_global, maps->emitted_global);
     if (maps->has_caustic && maps->emitted_caustic > 0)
-        short_map(e, frame, "caustic", maps->caustic.n, pp->max_caustic,
-                  maps->emitted_caustic);
+        short_map(e, frame, "caustic", maps->caustic.n, pp->max_caustic, maps->emitted_caustic);
     pm_init(&maps->irradiance);
     if (pp->precompute && precompute(pp, maps))
         return err_set(e, "out of memory precomputing irradiance");

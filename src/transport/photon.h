@@ -37,18 +37,18 @@
 typedef struct {
     /* tracing (sec. 3.1) */
     int max_global, max_caustic; /* max_photon_count, max_caustic_photon_count */
-    int first_hits;       /* the global map keeps the photons' first hits */
-    int aim;              /* photon_aim */
-    int caustic_brdf;     /* caustic_reflection CR_BRDF: glossy bounces by the lobe */
-    int precompute;       /* irradiance precomputed for final gathering */
-    int leave_out;        /* 0 with --no-leave-out: trace what no estimate reads */
+    int first_hits;              /* the global map keeps the photons' first hits */
+    int aim;                     /* photon_aim */
+    int caustic_brdf;            /* caustic_reflection CR_BRDF: glossy bounces by the lobe */
+    int precompute;              /* irradiance precomputed for final gathering */
+    int leave_out;               /* 0 with --no-leave-out: trace what no estimate reads */
     /* estimates (sec. 3.2, 3.6) */
     int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
-    double max_d2;        /* max_search_dist squared */
-    int kernel;           /* kernel_type: pm.h's PM_KERNEL_* */
+    double max_d2;           /* max_search_dist squared */
+    int kernel;              /* kernel_type: pm.h's PM_KERNEL_* */
     /* final gathering (sec. 3.5, 3.4.2) */
-    int gather_strata;    /* final_gather_diffuse_samples: strata per coordinate */
-    int glossy_samples;   /* final_gather_specular_samples */
+    int gather_strata;  /* final_gather_diffuse_samples: strata per coordinate */
+    int glossy_samples; /* final_gather_specular_samples */
     /* temporal filtering (sec. 3.7): tf.M, tf.K the window's extents, 0
      * without a filter (tf.type TEMPORAL_FILTER_NONE) */
     tf_params tf;
@@ -60,7 +60,7 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
 
 typedef struct {
     pm_map global, caustic;
-    pm_map irradiance;    /* precompute_irradiance: E at every 4th global photon */
+    pm_map irradiance; /* precompute_irradiance: E at every 4th global photon */
     int has_irradiance;
     long emitted_global, emitted_caustic; /* photons emitted for each map */
     double seconds;                       /* to trace and balance both */
@@ -93,7 +93,7 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
 #define PHOTON_WINDOW_MAX 1001
 typedef struct {
     const photon_maps *maps[PHOTON_WINDOW_MAX];
-    int m, k;             /* frames there are back and forward */
+    int m, k; /* frames there are back and forward */
 } photon_window;
 
 /* The radiance along a camera (or secondary) ray in the photon modes:

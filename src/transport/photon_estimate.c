@@ -13,7 +13,10 @@
 #define GATHER_DEPTH 4   /* mirrors and glass followed by a gather ray */
 #define IRR_CANDIDATES 8 /* precomputed points looked at for the nearest on the surface */
 
-static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+static double avg3(const double v[3])
+{
+    return (v[0] + v[1] + v[2]) / 3;
+}
 
 /* what every ray of one camera sample reads: the surface layer's context,
  * the parameters, the maps, gathering or not (the two integrators), and
@@ -35,8 +38,9 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
                        mx_vec3 n, double E[3], double *var)
 {
     pm_found found[512], *f = found;
-    const pm_map *map = which == MAP_GLOBAL ? &maps->global
-                        : which == MAP_CAUSTIC ? &maps->caustic : &maps->irradiance;
+    const pm_map *map = which == MAP_GLOBAL    ? &maps->global
+                        : which == MAP_CAUSTIC ? &maps->caustic
+                                               : &maps->irradiance;
     int k = which == MAP_GLOBAL ? pp->k_global : which == MAP_CAUSTIC ? pp->k_caustic : 1;
     double x[3], nn[3], r2;
     E[0] = E[1] = E[2] = 0;
@@ -96,7 +100,8 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
     }
     {
         double v[3];
-        pm_irradiance(map, x, nn, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E, var ? v : NULL);
+        pm_irradiance(map, x, nn, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E,
+                      var ? v : NULL);
         if (var)
             *var = v[0] + v[1] + v[2];
     }

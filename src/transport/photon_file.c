@@ -20,7 +20,8 @@ static void put_u32(unsigned char *b, uint32_t v)
 
 static uint32_t get_u32(const unsigned char *b)
 {
-    return (uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24);
+    return (uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) |
+           ((uint32_t)b[3] << 24);
 }
 
 static void put_f32(unsigned char *b, float f)
@@ -110,8 +111,10 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
         *emitted = (long)(get_u32(d + at + 12) | ((uint64_t)get_u32(d + at + 16) << 32));
     at += 20;
     if (n > (size - at) / 29)
-        return err_set(e, "%s: byte %zu: the map claims %llu photons but the file holds at most "
-                       "%zu", path, at - 20, (unsigned long long)n, (size - at) / 29);
+        return err_set(e,
+                       "%s: byte %zu: the map claims %llu photons but the file holds at most "
+                       "%zu",
+                       path, at - 20, (unsigned long long)n, (size - at) / 29);
     pm_init(m);
     m->ph = malloc(sizeof *m->ph * ((size_t)n + 1));
     m->axis = malloc((size_t)n + 1);
@@ -130,9 +133,10 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
             /* a power no tracing stores: damage, which would give negative
              * or overflowing pixels */
             if (!(p->power[c] >= 0) || p->power[c] > PHOTON_POWER_MAX)
-                return err_set(e, "%s: byte %zu: photon %zu has the power %g (W), outside 0 "
-                               "to %g", path, at + 12 + 4 * (size_t)c, i, p->power[c],
-                               PHOTON_POWER_MAX);
+                return err_set(e,
+                               "%s: byte %zu: photon %zu has the power %g (W), outside 0 "
+                               "to %g",
+                               path, at + 12 + 4 * (size_t)c, i, p->power[c], PHOTON_POWER_MAX);
             if (p->pos[c] < m->lo[c])
                 m->lo[c] = p->pos[c];
             if (p->pos[c] > m->hi[c])

@@ -124,8 +124,8 @@ typedef struct {
     unsigned char *axis;
 } balancer;
 
-static void balance_segment(balancer *b, size_t index, size_t start, size_t end, const float lo[3],
-                            const float hi[3])
+static void balance_segment(balancer *b, size_t index, size_t start, size_t end,
+                            const float lo[3], const float hi[3])
 {
     /* left-balanced median: the left subtree is a complete tree, so the
      * heap has no gaps (Jensen, sec. 6.3) */
@@ -200,7 +200,7 @@ typedef struct {
     const double *nrm;
     double min_cos;
     int k, count;
-    double d2;               /* current search radius, squared */
+    double d2; /* current search radius, squared */
     pm_found *heap;
 } query;
 

@@ -16,23 +16,23 @@
 
 typedef struct {
     float pos[3];
-    float power[3];          /* W */
-    unsigned char theta, phi; /* the direction the photon came from (towards its source) */
+    float power[3];             /* W */
+    unsigned char theta, phi;   /* the direction the photon came from (towards its source) */
     unsigned char ntheta, nphi; /* the normal of the surface it landed on */
 } pm_photon;
 
 typedef struct {
-    pm_photon *ph;           /* 1-based heap after pm_balance: ph[1..n] */
-    unsigned char *axis;     /* splitting axis of each node */
+    pm_photon *ph;       /* 1-based heap after pm_balance: ph[1..n] */
+    unsigned char *axis; /* splitting axis of each node */
     size_t n, cap;
     int balanced;
-    float lo[3], hi[3];      /* bounds of the positions */
+    float lo[3], hi[3]; /* bounds of the positions */
     double cos_theta[256], sin_theta[256], cos_phi[256], sin_phi[256];
 } pm_map;
 
 typedef struct {
     const pm_photon *p;
-    float d2;                /* squared distance to the query point */
+    float d2; /* squared distance to the query point */
 } pm_found;
 
 void pm_init(pm_map *m);

@@ -20,7 +20,10 @@
  * the one, documented, source of bias. */
 #define MAX_DEPTH 256
 
-static double avg3(const double v[3]) { return (v[0] + v[1] + v[2]) / 3; }
+static double avg3(const double v[3])
+{
+    return (v[0] + v[1] + v[2]) / 3;
+}
 
 void pt_params_init(pt_params *p, const cfg_options *o)
 {
@@ -95,7 +98,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             sampler_2d(smp, DIM(depth, 3), &u1, &u2);
             nd = mc_cosine(n, u1, u2);
             if (mx_dot(nd, ngf) <= 0)
-                break; /* a smoothed normal pointed it into the surface */
+                break;              /* a smoothed normal pointed it into the surface */
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
                 w[k] = kd[k] / pd;
             count_emission = 0;
@@ -123,8 +126,9 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
             /* at total internal reflection the kt part is a mirror */
-            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd) ? surface_below(x->s, h.p, ngf)
-                                                                    : p_out;
+            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd)
+                      ? surface_below(x->s, h.p, ngf)
+                      : p_out;
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
                 w[k] = kt[k] / ptr;
             count_emission = 1;

@@ -23,8 +23,8 @@
 #include "surface.h"
 
 typedef struct {
-    double max_radiance;  /* > 0: a path's radiance is clamped there (biased); 0: not */
-    int sampler;          /* rng.h's SAMPLER_*: the numbers of the paths */
+    double max_radiance; /* > 0: a path's radiance is clamped there (biased); 0: not */
+    int sampler;         /* rng.h's SAMPLER_*: the numbers of the paths */
 } pt_params;
 
 void pt_params_init(pt_params *p, const cfg_options *o);

@@ -24,9 +24,9 @@
 #include "scene.h"
 
 typedef struct {
-    long rays;        /* every ray cast: camera, secondary, shadow */
+    long rays; /* every ray cast: camera, secondary, shadow */
     long shadow_rays;
-    long tests;       /* ray-triangle tests */
+    long tests; /* ray-triangle tests */
 } surface_counters;
 
 typedef struct {
@@ -47,12 +47,13 @@ typedef struct {
 /* a hit as shading sees it (surface_at) */
 typedef struct {
     const scene_material *m;
-    mx_vec3 p;            /* the hit point */
-    mx_vec3 d, wo;        /* the ray's unit direction, and -d: towards the viewer */
-    mx_vec3 n, ngf;       /* smoothed and geometric normals on the side the ray sees */
-    int front;            /* the ray meets the front (counter-clockwise) side */
-    double kd[3], ks[3];  /* at the point: the material's, or with its texture (scene_coefficients) */
-    double ns;            /* Phong exponent */
+    mx_vec3 p;      /* the hit point */
+    mx_vec3 d, wo;  /* the ray's unit direction, and -d: towards the viewer */
+    mx_vec3 n, ngf; /* smoothed and geometric normals on the side the ray sees */
+    int front;      /* the ray meets the front (counter-clockwise) side */
+    double kd[3],
+        ks[3]; /* at the point: the material's, or with its texture (scene_coefficients) */
+    double ns; /* Phong exponent */
 } surface_point;
 
 /* h seen along the unit direction d */
@@ -96,11 +97,11 @@ void surface_direct(const surface_ctx *x, const surface_point *sp, double out[3]
 
 /* a point on a light chosen for next-event estimation */
 typedef struct {
-    mx_vec3 x;            /* the light's position, or the point on its surface */
-    mx_vec3 n;            /* area lights: the front normal there */
-    double le[3];         /* area: radiance M/pi; point: intensity Phi/(4 pi) (spot cone applied) */
-    double pdf;           /* probability of the choice: times 1/area for area lights */
-    int point;            /* 1: a point light (le is an intensity, no n) */
+    mx_vec3 x;    /* the light's position, or the point on its surface */
+    mx_vec3 n;    /* area lights: the front normal there */
+    double le[3]; /* area: radiance M/pi; point: intensity Phi/(4 pi) (spot cone applied) */
+    double pdf;   /* probability of the choice: times 1/area for area lights */
+    int point;    /* 1: a point light (le is an intensity, no n) */
 } surface_light_sample;
 
 /* next-event estimation: chooses a light with probability proportional

@@ -4,7 +4,8 @@
 
 #include "cfg.h"
 
-#define TF_MAX 1001 /* frames a window may span: temporal_filter_size, back and forward are bounded so */
+#define TF_MAX                                                                                   \
+    1001 /* frames a window may span: temporal_filter_size, back and forward are bounded so */
 
 double tf_shape(int type, double x)
 {
@@ -87,7 +88,7 @@ void tf_filter(const tf_params *p, int m, int k, const double (*L)[3], const dou
         if (dmax > 0) {
             for (j = -mm; j <= kk; j++) {
                 double u = excess(L, var, z, m, j) / dmax, g;
-                g = p->bilateral_weight == BILATERAL_LINEAR           ? 1 - u
+                g = p->bilateral_weight == BILATERAL_LINEAR             ? 1 - u
                     : p->bilateral_weight == BILATERAL_ONE_MINUS_SQUARE ? 1 - u * u
                                                                         : (1 - u) * (1 - u);
                 w[j + mm] *= g;

@@ -91,7 +91,8 @@ START_TEST(truncations_fail_cleanly)
             char msg[ERR_MSG_MAX];
             memcpy(copy, d, cut);
             /* as cut: the main chunk claims more than there is */
-            ck_assert_msg(try_load(copy, cut, msg, sizeof msg) != 0, "%s cut at %zu loaded", *p, cut);
+            ck_assert_msg(try_load(copy, cut, msg, sizeof msg) != 0, "%s cut at %zu loaded", *p,
+                          cut);
             ck_assert_msg(strstr(msg, "byte ") != NULL, "%s", msg);
             /* with the main chunk's length patched to fit: inner chunks
              * are cut; must not crash */
@@ -139,13 +140,27 @@ static long data_before_children(const unsigned char *d, size_t at, size_t end, 
 {
     size_t p = at + 6;
     switch (id) {
-    case TDS_M3DMAGIC: case TDS_MDATA: case TDS_MAT_ENTRY: case TDS_N_TRI_OBJECT: case TDS_KFDATA:
-    case TDS_AMBIENT_NODE_TAG: case TDS_OBJECT_NODE_TAG:
-    case TDS_CAMERA_NODE_TAG: case TDS_TARGET_NODE_TAG: case TDS_LIGHT_NODE_TAG:
-    case TDS_L_TARGET_NODE_TAG: case TDS_SPOTLIGHT_NODE_TAG: case TDS_MAT_TEXMAP:
+    case TDS_M3DMAGIC:
+    case TDS_MDATA:
+    case TDS_MAT_ENTRY:
+    case TDS_N_TRI_OBJECT:
+    case TDS_KFDATA:
+    case TDS_AMBIENT_NODE_TAG:
+    case TDS_OBJECT_NODE_TAG:
+    case TDS_CAMERA_NODE_TAG:
+    case TDS_TARGET_NODE_TAG:
+    case TDS_LIGHT_NODE_TAG:
+    case TDS_L_TARGET_NODE_TAG:
+    case TDS_SPOTLIGHT_NODE_TAG:
+    case TDS_MAT_TEXMAP:
     case TDS_MAT_REFLMAP:
-    case TDS_MAT_AMBIENT: case TDS_MAT_DIFFUSE: case TDS_MAT_SPECULAR: case TDS_MAT_SHININESS:
-    case TDS_MAT_SHIN2PCT: case TDS_MAT_TRANSPARENCY: case TDS_SOLID_BGND:
+    case TDS_MAT_AMBIENT:
+    case TDS_MAT_DIFFUSE:
+    case TDS_MAT_SPECULAR:
+    case TDS_MAT_SHININESS:
+    case TDS_MAT_SHIN2PCT:
+    case TDS_MAT_TRANSPARENCY:
+    case TDS_SOLID_BGND:
     case TDS_AMBIENT_LIGHT:
         return 0;
     case TDS_NAMED_OBJECT:
@@ -163,8 +178,8 @@ static long data_before_children(const unsigned char *d, size_t at, size_t end, 
     }
 }
 
-static int headers(const unsigned char *d, size_t from, size_t end, size_t *out, size_t *parent_end,
-                   int n, int cap)
+static int headers(const unsigned char *d, size_t from, size_t end, size_t *out,
+                   size_t *parent_end, int n, int cap)
 {
     size_t p = from;
     while (p + 6 <= end && n < cap) {
@@ -200,7 +215,8 @@ START_TEST(bad_chunk_lengths)
             unsigned b;
             for (b = 0; b < 3; b++) {
                 memcpy(copy, d, n);
-                put32(copy, at[k] + 2, bad[b] == 0xFFFFFFFFu ? (uint32_t)(pend[k] - at[k] + 1) : bad[b]);
+                put32(copy, at[k] + 2,
+                      bad[b] == 0xFFFFFFFFu ? (uint32_t)(pend[k] - at[k] + 1) : bad[b]);
                 ck_assert_msg(try_load(copy, n, msg, sizeof msg) != 0,
                               "%s: chunk at byte %zu with length %u loaded", *p, at[k], bad[b]);
                 ck_assert_msg(strstr(msg, "byte ") != NULL, "%s", msg);
@@ -609,7 +625,7 @@ START_TEST(hostile_sizes_cost_bounded_time)
      * cost O(k^2); the vertex is shaded flat and counted instead */
     tds_mesh m;
     tds_face *faces = calloc(3000, sizeof *faces);
-    float (*v)[3] = calloc(3002, sizeof *v);
+    float(*v)[3] = calloc(3002, sizeof *v);
     mx_vec3 *out = malloc(sizeof *out * 9000);
     int i;
     memset(&m, 0, sizeof m);

@@ -285,8 +285,8 @@ static void check_roundtrip(const img_rgb *a, const img_rgb *b, int centred)
                 double err = fabs(d - o);
                 if (centred) {
                     ck_assert_msg(err <= 0.5 * step * (1 + 1e-6),
-                                  "pixel %lu ch %d: %.9g -> %.9g (step %g)", (unsigned long)i,
-                                  c, o, d, step);
+                                  "pixel %lu ch %d: %.9g -> %.9g (step %g)", (unsigned long)i, c,
+                                  o, d, step);
                     /* relative to the pixel's largest channel, and to the
                      * channel itself where its mantissa is >= 128 (the
                      * largest channel's binade) */
@@ -295,8 +295,8 @@ static void check_roundtrip(const img_rgb *a, const img_rgb *b, int centred)
                         ck_assert_msg(err <= ldexp(o, -8), "%.9g -> %.9g", o, d);
                 } else {
                     ck_assert_msg(d <= o && o - d < step * (1 + 1e-6),
-                                  "pixel %lu ch %d: %.9g -> %.9g (step %g)", (unsigned long)i,
-                                  c, o, d, step);
+                                  "pixel %lu ch %d: %.9g -> %.9g (step %g)", (unsigned long)i, c,
+                                  o, d, step);
                 }
             }
         }
@@ -357,8 +357,8 @@ START_TEST(file_layout)
     static const char head5[] = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 5\n";
     /* 10 pixels of 1.0: frexp(1) = 0.5 * 2^1, so mantissa 0.5 * 256 = 128,
      * exponent 1 + 128; every channel is one run of 10 */
-    static const unsigned char rle10[] = {2,   2,   0,    10,  128 + 10, 128, 128 + 10,
-                                          128, 128 + 10, 128, 128 + 10, 129};
+    static const unsigned char rle10[] = {2,        2,   0,        10,  128 + 10, 128,
+                                          128 + 10, 128, 128 + 10, 128, 128 + 10, 129};
     /* 5 pixels (0.75, 0.25, 0): 0.75 = 0.75 * 2^0 -> 192, 64, 0, e 128 */
     static const unsigned char flat5[] = {192, 64, 0, 128};
     err_init(&e, NULL, NULL);
@@ -465,10 +465,12 @@ START_TEST(hand_made_files)
     n = strlen(h1);
     memcpy(f, h1, n);
     {
-        static const unsigned char rows[] = {
-            2, 2, 0, 8, 128 + 8, 200, 8, 0, 1, 2, 3, 4, 5, 6, 7, 128 + 4, 10, 4, 17, 18, 19,
-            20, 128 + 8, 130,
-            2, 2, 0, 8, 128 + 8, 0, 128 + 8, 0, 128 + 8, 0, 4, 0, 0, 0, 0, 128 + 4, 131};
+        static const unsigned char rows[] = {2,       2,       0,       8, 128 + 8, 200, 8,
+                                             0,       1,       2,       3, 4,       5,   6,
+                                             7,       128 + 4, 10,      4, 17,      18,  19,
+                                             20,      128 + 8, 130,     2, 2,       0,   8,
+                                             128 + 8, 0,       128 + 8, 0, 128 + 8, 0,   4,
+                                             0,       0,       0,       0, 128 + 4, 131};
         memcpy(f + n, rows, sizeof rows);
         n += sizeof rows;
     }
@@ -529,34 +531,67 @@ START_TEST(damaged_files_fail_cleanly)
         {"empty", "", {0}, 0, "no '#?'", 0},
         {"text", "hello\n", {0}, 0, "no '#?'", 0},
         {"no blank", "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n", {0}, 0, "header does not end", 34},
-        {"xyze", "#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 1 +X 1\n", {1, 2, 3, 4}, 4,
-         "unsupported format", 11},
+        {"xyze",
+         "#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 1 +X 1\n",
+         {1, 2, 3, 4},
+         4,
+         "unsupported format",
+         11},
         {"flipped", "#?RADIANCE\n\n+Y 1 +X 1\n", {1, 2, 3, 4}, 4, "orientation", 12},
         {"transposed", "#?RADIANCE\n\n-X 1 +Y 1\n", {1, 2, 3, 4}, 4, "orientation", 12},
         {"zero size", "#?RADIANCE\n\n-Y 0 +X 1\n", {0}, 0, "bad image size", 12},
         {"huge size", "#?RADIANCE\n\n-Y 99999999 +X 1\n", {0}, 0, "bad image size", 12},
         {"no size", "#?RADIANCE\n\n", {0}, 0, "missing image size", 12},
-        {"exposure", "#?RADIANCE\nEXPOSURE=-1\n\n-Y 1 +X 1\n", {1, 2, 3, 4}, 4, "EXPOSURE",
-         11},
-        {"too big", "#?RADIANCE\n\n-Y 10000 +X 10000\n", {1, 2, 3, 4}, 4, "cannot be in",
+        {"exposure", "#?RADIANCE\nEXPOSURE=-1\n\n-Y 1 +X 1\n", {1, 2, 3, 4}, 4, "EXPOSURE", 11},
+        {"too big", "#?RADIANCE\n\n-Y 10000 +X 10000\n", {1, 2, 3, 4}, 4, "cannot be in", -1},
+        {"truncated flat",
+         "#?RADIANCE\n\n-Y 2 +X 2\n",
+         {1, 2, 3, 4, 5, 6, 7, 8, 9, 9},
+         10,
+         "truncated in scanline 1",
+         -2},
+        {"run overflow",
+         "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 8, 128 + 9, 7},
+         6,
+         "run of 9 overflows the width 8",
+         -1 - 4},
+        {"literal overflow",
+         "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 8, 128 + 8, 7, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9},
+         16,
+         "9 literal bytes overflow",
+         -1 - 6},
+        {"second run overflow",
+         "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 8, 128 + 5, 7, 128 + 4, 7},
+         8,
+         "run of 4 overflows",
+         -1 - 6},
+        {"length mismatch",
+         "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 9, 128 + 8, 7},
+         6,
+         "header says 9 pixels",
          -1},
-        {"truncated flat", "#?RADIANCE\n\n-Y 2 +X 2\n", {1, 2, 3, 4, 5, 6, 7, 8, 9, 9}, 10,
-         "truncated in scanline 1", -2},
-        {"run overflow", "#?RADIANCE\n\n-Y 1 +X 8\n", {2, 2, 0, 8, 128 + 9, 7}, 6,
-         "run of 9 overflows the width 8", -1 - 4},
-        {"literal overflow", "#?RADIANCE\n\n-Y 1 +X 8\n",
-         {2, 2, 0, 8, 128 + 8, 7, 9, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 16,
-         "9 literal bytes overflow", -1 - 6},
-        {"second run overflow", "#?RADIANCE\n\n-Y 1 +X 8\n",
-         {2, 2, 0, 8, 128 + 5, 7, 128 + 4, 7}, 8, "run of 4 overflows", -1 - 6},
-        {"length mismatch", "#?RADIANCE\n\n-Y 1 +X 8\n", {2, 2, 0, 9, 128 + 8, 7}, 6,
-         "header says 9 pixels", -1},
-        {"truncated rle", "#?RADIANCE\n\n-Y 1 +X 8\n", {2, 2, 0, 8, 128 + 8, 7, 128 + 8}, 7,
-         "truncated", -2},
-        {"old run first", "#?RADIANCE\n\n-Y 1 +X 2\n", {1, 1, 1, 2, 0, 0, 0, 0}, 8,
-         "no pixel before it", -1},
-        {"old run overflow", "#?RADIANCE\n\n-Y 1 +X 2\n", {9, 9, 9, 9, 1, 1, 1, 2}, 8,
-         "run of 2 overflows", -1 - 4},
+        {"truncated rle",
+         "#?RADIANCE\n\n-Y 1 +X 8\n",
+         {2, 2, 0, 8, 128 + 8, 7, 128 + 8},
+         7,
+         "truncated",
+         -2},
+        {"old run first",
+         "#?RADIANCE\n\n-Y 1 +X 2\n",
+         {1, 1, 1, 2, 0, 0, 0, 0},
+         8,
+         "no pixel before it",
+         -1},
+        {"old run overflow",
+         "#?RADIANCE\n\n-Y 1 +X 2\n",
+         {9, 9, 9, 9, 1, 1, 1, 2},
+         8,
+         "run of 2 overflows",
+         -1 - 4},
     };
     char dir[64], path[128];
     size_t k;
@@ -624,7 +659,8 @@ static void damage(const char *ext, img_writer wr, img_reader rd, int w, int h, 
         err_init(&e, NULL, NULL);
         ck_assert_msg(rd(bad, &b, &e) == -1, "prefix %lu accepted", (unsigned long)k);
         ck_assert_ptr_null(b.px);
-        ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0 && (!at_byte || strstr(e.msg, ": byte ")),
+        ck_assert_msg(strncmp(e.msg, bad, strlen(bad)) == 0 &&
+                          (!at_byte || strstr(e.msg, ": byte ")),
                       "%s", e.msg);
     }
     c = malloc(n);
@@ -743,11 +779,12 @@ START_TEST(metadata_roundtrip)
         img_meta_set(&m, "R_FRAME", "%d", 12);
         img_meta_set(&m, "R_NOTE", "line\nbreak\x01");
         img_meta_set(&m, "R_FRAME", "%d", 13); /* replaces */
-        img_meta_set(&m, "bad key", "x");       /* not a name: ignored */
+        img_meta_set(&m, "bad key", "x");      /* not a name: ignored */
         ck_assert_int_eq(m.n, 3);
         snprintf(path, sizeof path, "%s/a.%s", dir, k ? "exr" : "hdr");
         ck_assert_msg((k ? img_write_exr_meta(path, &a, &m, &e)
-                         : img_write_hdr_meta(path, &a, &m, &e)) == 0, "%s", e.msg);
+                         : img_write_hdr_meta(path, &a, &m, &e)) == 0,
+                      "%s", e.msg);
         ck_assert_msg(img_read_meta(path, &got, &e) == 0, "%s", e.msg);
         ck_assert_str_eq(img_meta_get(&got, "SOFTWARE"), "r test 1");
         ck_assert_str_eq(img_meta_get(&got, "R_FRAME"), "13");
@@ -819,8 +856,10 @@ START_TEST(exr_roundtrip)
         ck_assert_int_eq(b.w, a.w);
         ck_assert_int_eq(b.h, a.h);
         for (i = 0; i < 3 * n; i++)
-            ck_assert_msg(b.px[i] == (float)to_half(a.px[i]), "value %lu: %.9g stored as %.9g, half "
-                          "%.9g", (unsigned long)i, a.px[i], b.px[i], to_half(a.px[i]));
+            ck_assert_msg(b.px[i] == (float)to_half(a.px[i]),
+                          "value %lu: %.9g stored as %.9g, half "
+                          "%.9g",
+                          (unsigned long)i, a.px[i], b.px[i], to_half(a.px[i]));
         if (tm_pfstools_available() && system("command -v pfsinexr >/dev/null 2>&1") == 0) {
             /* pfstools' reader (OpenEXR's C++ library) sees the same values,
              * up to its RGB -> XYZ -> RGB round trip in float */
@@ -882,17 +921,14 @@ START_TEST(check_finite)
     ck_assert_int_eq(log[8], 1);
     for (i = 0; i < 8; i++) {
         float *p = im.px + 3 * i;
-        if (i == 1 || i == 2 || i == 3 || i == 5)
-            {
-                ck_assert_double_eq(p[0], 0);
-                ck_assert_double_eq(p[1], 0);
-                ck_assert_double_eq(p[2], 0);
-            }
-        else
-            {
-                ck_assert_double_eq(p[0], 0.5f);
-                ck_assert_double_eq(p[2], 0.5f);
-            }
+        if (i == 1 || i == 2 || i == 3 || i == 5) {
+            ck_assert_double_eq(p[0], 0);
+            ck_assert_double_eq(p[1], 0);
+            ck_assert_double_eq(p[2], 0);
+        } else {
+            ck_assert_double_eq(p[0], 0.5f);
+            ck_assert_double_eq(p[2], 0.5f);
+        }
     }
     ck_assert_int_eq(img_check_finite(&im, NULL, NULL), 0);
     img_free(&im);
@@ -932,8 +968,8 @@ START_TEST(atomic_writes)
      * written anywhere */
     snprintf(path, sizeof path, "%s/no/such/frame_0001.hdr", dir);
     ck_assert_int_eq(img_write_hdr(path, &a, &e), -1);
-    ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "No such file"),
-                  "%s", e.msg);
+    ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0 && strstr(e.msg, "No such file"), "%s",
+                  e.msg);
     err_init(&e, NULL, NULL);
     snprintf(path, sizeof path, "%s/no/frame_0001.jpg", dir);
     ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
@@ -1020,7 +1056,8 @@ static void synthetic(img_rgb *im, int kind)
                 p[2] = (float)(0.8 * v);
             } else if (kind == 3) {
                 /* noise: independent channels over 6 decades, some black */
-                unsigned long long q = (unsigned long long)(y * w + x + 1) * 0x9E3779B97F4A7C15ULL;
+                unsigned long long q = (unsigned long long)(y * w + x + 1) *
+                                       0x9E3779B97F4A7C15ULL;
                 int c;
                 for (c = 0; c < 3; c++) {
                     q ^= q >> 29;
@@ -1028,7 +1065,7 @@ static void synthetic(img_rgb *im, int kind)
                     q ^= q >> 32;
                     p[c] = (q & 15) == 0 ? 0.0f
                                          : (float)pow(10.0, -3 + 6.0 * (double)(q >> 11) /
-                                                                 9007199254740992.0);
+                                                                     9007199254740992.0);
                 }
             } else {
                 p[0] = (float)pow(10.0, -1 + 3.0 * x / w);
@@ -1121,7 +1158,8 @@ START_TEST(tm_paths_agree_on_hdr)
         synthetic(&im, kind);
         ck_assert_msg(img_write_hdr(path, &im, &e) == 0, "%s", e.msg);
         ck_assert_msg(img_read_hdr_floor(path, &rd, &e) == 0, "%s", e.msg);
-        ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, 0, &ref, &w, &h, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, 0, &ref, &w, &h, &e) == 0, "%s",
+                      e.msg);
         ck_assert_int_eq(w, im.w);
         ck_assert_int_eq(h, im.h);
         ours = malloc((size_t)w * h * 3);
@@ -1145,11 +1183,13 @@ START_TEST(tm_paths_agree_on_hdr)
                 tm_params_thesis(&p);
                 p.exposure = exps[k];
                 ck_assert_msg(tm_pfstools(path, 2.2, TM_DRAGO_BIAS, p.exposure, &pe, &w2, &h2,
-                                          &e) == 0, "%s", e.msg);
+                                          &e) == 0,
+                              "%s", e.msg);
                 map_one(&rd, &p, ours);
                 diff8(ours, pe, (size_t)w * h * 3, &mean, &mx);
                 printf("tm_dir paths (built-in vs pfstools) on .hdr, %s, exposure %g: mean %.4f "
-                       "max %d\n", synth_name[kind], p.exposure, mean, mx);
+                       "max %d\n",
+                       synth_name[kind], p.exposure, mean, mx);
                 ck_assert_msg(mean <= 0.05 && mx <= 1, "%s exposure %g: mean %g max %d",
                               synth_name[kind], p.exposure, mean, mx);
                 free(pe);
@@ -1252,8 +1292,10 @@ START_TEST(tm_srgb_and_gamma_output)
         double y = im.px[3 * x] * (0.212656 + 0.715158 + 0.072186), l = drago_grey(y, lwa, lwmax);
         int wg = (int)(255 * pow(l, 1 / 2.2)), ws = (int)floor(255 * iec_encode(l) + 0.5), c;
         for (c = 0; c < 3; c++) {
-            ck_assert_msg(abs(g[3 * x + c] - wg) <= 1, "gamma x=%d: %d vs %d", x, g[3 * x + c], wg);
-            ck_assert_msg(abs(sr[3 * x + c] - ws) <= 1, "srgb x=%d: %d vs %d", x, sr[3 * x + c], ws);
+            ck_assert_msg(abs(g[3 * x + c] - wg) <= 1, "gamma x=%d: %d vs %d", x, g[3 * x + c],
+                          wg);
+            ck_assert_msg(abs(sr[3 * x + c] - ws) <= 1, "srgb x=%d: %d vs %d", x, sr[3 * x + c],
+                          ws);
         }
         diff += g[3 * x] != sr[3 * x];
     }
@@ -1296,10 +1338,11 @@ START_TEST(tm_exposure_doubles_display_values)
     p.exposure = 1;
     map_one(&im, &p, s1);
     for (i = 0; i < 3 * 64; i++) {
-        double l0 = pow((s0[i] / 255.0 + 0.055) / 1.055, 2.4), l1 = pow((s1[i] / 255.0 + 0.055) / 1.055, 2.4);
+        double l0 = pow((s0[i] / 255.0 + 0.055) / 1.055, 2.4),
+               l1 = pow((s1[i] / 255.0 + 0.055) / 1.055, 2.4);
         if (s0[i] > 40 && l0 < 0.45)
-            ck_assert_msg(fabs(l1 / l0 - 2) < 0.1, "srgb +1 stop: %d -> %d, ratio %g",
-                          s0[i], s1[i], l1 / l0);
+            ck_assert_msg(fabs(l1 / l0 - 2) < 0.1, "srgb +1 stop: %d -> %d, ratio %g", s0[i],
+                          s1[i], l1 / l0);
     }
     img_free(&im);
 }
@@ -1318,8 +1361,8 @@ START_TEST(tm_sequence_curve)
     float lwa, lwmax;
     double lsum = 0;
     int x, n = 0, same_frame = 0; /* same_frame: bytes a curve per frame changes */
-    grey_ramp(&a, 64, 0.01, 2);  /* 0.01 .. 1 */
-    grey_ramp(&b, 64, 0.01, 4);  /* 0.01 .. 100: the first half is a's */
+    grey_ramp(&a, 64, 0.01, 2);   /* 0.01 .. 1 */
+    grey_ramp(&b, 64, 0.01, 4);   /* 0.01 .. 100: the first half is a's */
     tm_params_thesis(&p);
     p.per_frame = 0;
     ck_assert_int_eq(tm_stats_add(st, &a, NULL), 64);
@@ -1387,7 +1430,7 @@ START_TEST(tm_background_excluded)
         memset(&m, 0, sizeof m);
         /* 0.3 0.2 0.1: not a value RGBE or half holds exactly */
         img_meta_set(&m, "R_BACKGROUND", "%.9g %.9g %.9g", 0.3, 0.2, 0.1);
-        synthetic(&small, 2);  /* 97 x 61 of geometry */
+        synthetic(&small, 2); /* 97 x 61 of geometry */
         ck_assert_int_eq(img_alloc(&big, 200, 120), 0);
         for (y = 0; y < 120; y++)
             for (x = 0; x < 200; x++) {
@@ -1400,10 +1443,12 @@ START_TEST(tm_background_excluded)
         err_init(&e, NULL, NULL);
         snprintf(path, sizeof path, "%s/a_small.%s", dir, ext[f]);
         ck_assert_msg((f ? img_write_exr_meta(path, &small, &m, &e)
-                         : img_write_hdr_meta(path, &small, &m, &e)) == 0, "%s", e.msg);
+                         : img_write_hdr_meta(path, &small, &m, &e)) == 0,
+                      "%s", e.msg);
         snprintf(path, sizeof path, "%s/b_big.%s", dir, ext[f]);
         ck_assert_msg((f ? img_write_exr_meta(path, &big, &m, &e)
-                         : img_write_hdr_meta(path, &big, &m, &e)) == 0, "%s", e.msg);
+                         : img_write_hdr_meta(path, &big, &m, &e)) == 0,
+                      "%s", e.msg);
         for (all = 0; all < 2; all++) {
             int differ = 0;
             tm_params_thesis(&p);
@@ -1712,7 +1757,8 @@ START_TEST(contact_sheet)
         for (y = 0; y < 4; y++)
             for (x = 0; x < 8; x++)
                 for (c = 0; c < 3; c++) /* left half dark, right half bright */
-                    src[(y * 8 + x) * 3 + c] = (unsigned char)(x < 4 ? 10 * (i + 1) + c : 250 - c);
+                    src[(y * 8 + x) * 3 + c] = (unsigned char)(x < 4 ? 10 * (i + 1) + c
+                                                                     : 250 - c);
         img_sheet_put(&sh, i, src, 8, 4, -1);
     }
     for (i = 0; i < 4; i++)
@@ -1737,8 +1783,9 @@ START_TEST(contact_sheet)
                 for (v = 0; v < 40; v++)
                     for (u = 0; u < 40; u++)
                         sum += big[((y * 40 + v) * 160 + x * 40 + u) * 3 + c];
-                ck_assert_int_eq(sh.rgb[((size_t)(IMG_SHEET_GAP + y) * sh.w + IMG_SHEET_GAP + x) * 3 + c],
-                                 (sum + 800) / 1600);
+                ck_assert_int_eq(
+                    sh.rgb[((size_t)(IMG_SHEET_GAP + y) * sh.w + IMG_SHEET_GAP + x) * 3 + c],
+                    (sum + 800) / 1600);
             }
     img_sheet_free(&sh);
     ck_assert_int_eq(img_sheet_init(&sh, 0, 8, 4, 4, 2, &e), -1);
@@ -1799,7 +1846,7 @@ START_TEST(sheet_labels)
         ck_assert_int_lt(bh, h / 2);
         ck_assert_int_eq(img_sheet_label_size(&sh, 1234, &x, &y), 1);
         ck_assert_int_gt(x, bw);
-        ck_assert_int_eq(y, bh); /* more digits, a wider box */
+        ck_assert_int_eq(y, bh);     /* more digits, a wider box */
         for (bg = 0; bg < 3; bg++) { /* black, mid grey, white frames */
             memset(src, bg * 127 + (bg == 2), n);
             img_sheet_put(&sh, 0, src, w, h, -1);
@@ -1838,8 +1885,10 @@ START_TEST(sheet_labels)
                 for (x = 0; x < bw; x++)
                     bits[d][y * bw + x] = lab[((size_t)y * w + x) * 3] == IMG_SHEET_INK;
             for (i = 0; i < d; i++)
-                ck_assert_msg(memcmp(bits[i], bits[d], (size_t)(bw * bh)), "digits %d and %d look "
-                              "the same", i, d);
+                ck_assert_msg(memcmp(bits[i], bits[d], (size_t)(bw * bh)),
+                              "digits %d and %d look "
+                              "the same",
+                              i, d);
         }
         img_sheet_free(&sh);
         free(src);

@@ -55,7 +55,8 @@ static const char *acc_name(int kind)
     return kind == ACC_BVH8 ? "BVH8" : kind == KD_SAH ? "SAH" : "mid-split";
 }
 
-static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int kind, err_ctx *e)
+static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int kind,
+                      err_ctx *e)
 {
     acc *a = calloc(1, sizeof *a);
     ck_assert_ptr_nonnull(a);
@@ -75,7 +76,10 @@ static void acc_free(acc *a)
     free(a);
 }
 
-static kd_box acc_bounds(const acc *a) { return a->b4 ? bvh8_bounds(a->b4) : kd_bounds(a->kd); }
+static kd_box acc_bounds(const acc *a)
+{
+    return a->b4 ? bvh8_bounds(a->b4) : kd_bounds(a->kd);
+}
 
 static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, kd_hit *h,
                          long *tests)
@@ -127,7 +131,8 @@ static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3
     double best = HUGE_VAL;
     for (i = 0; i < n; i++) {
         double t, u, w;
-        if (kd_triangle(v[tri[i][0]], v[tri[i][1]], v[tri[i][2]], o, d, 1e-12, best, &t, &u, &w)) {
+        if (kd_triangle(v[tri[i][0]], v[tri[i][1]], v[tri[i][2]], o, d, 1e-12, best, &t, &u,
+                        &w)) {
             best = t;
             h->t = t;
             h->tri = i;
@@ -156,7 +161,8 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
     for (i = 0; i < rays; i++) {
         /* origins in and around the box, random directions; every fourth
          * ray aimed at a vertex */
-        mx_vec3 o = mx_add(c, mx_v3((rnd(&seed) - 0.5) * 1.6 * ext.x, (rnd(&seed) - 0.5) * 1.6 * ext.y,
+        mx_vec3 o = mx_add(c, mx_v3((rnd(&seed) - 0.5) * 1.6 * ext.x,
+                                    (rnd(&seed) - 0.5) * 1.6 * ext.y,
                                     (rnd(&seed) - 0.5) * 1.6 * ext.z));
         mx_vec3 d = (i % 4 == 0) ? mx_sub(v[tri[(uint32_t)(rnd(&seed) * n) % n][i % 3]], o)
                                  : rnd_dir(&seed);
@@ -171,9 +177,10 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
              * a neighbour: the leak tests).  Its own answer is then the
              * reference for the occlusion checks. */
             double near = a && (!bb || hk.t < hb.t) ? hk.t : hb.t;
-            ck_assert_msg(fabs(near - 1) < VERTEX_TOL, "%s ray %d: BVH8 %d at %.17g, brute force %d at "
-                          "%.17g, neither at the vertex", what, i, a, a ? hk.t : 0, bb,
-                          bb ? hb.t : 0);
+            ck_assert_msg(fabs(near - 1) < VERTEX_TOL,
+                          "%s ray %d: BVH8 %d at %.17g, brute force %d at "
+                          "%.17g, neither at the vertex",
+                          what, i, a, a ? hk.t : 0, bb, bb ? hb.t : 0);
             vertex_differs++;
             bb = a;
             hb = hk;
@@ -205,7 +212,7 @@ START_TEST(random_soup_vs_brute_force)
     uint64_t s = 88172645463325252ull;
     int n = 3000, i, k;
     mx_vec3 *v = malloc(sizeof *v * 3 * (size_t)n);
-    uint32_t (*tri)[3] = malloc(sizeof *tri * (size_t)n);
+    uint32_t(*tri)[3] = malloc(sizeof *tri * (size_t)n);
     for (i = 0; i < n; i++) {
         mx_vec3 c = mx_v3(rnd(&s) * 10, rnd(&s) * 10, rnd(&s) * 3);
         int j;
@@ -238,7 +245,7 @@ START_TEST(real_scenes_vs_brute_force)
         for (m = 0; m < f->nmeshes; m++) {
             const tds_mesh *me = &f->meshes[m];
             mx_vec3 *v = malloc(sizeof *v * (me->nverts + 1));
-            uint32_t (*tri)[3] = malloc(sizeof *tri * (me->nfaces + 1));
+            uint32_t(*tri)[3] = malloc(sizeof *tri * (me->nfaces + 1));
             uint32_t i;
             if (!me->nfaces) {
                 free(v);
@@ -249,7 +256,8 @@ START_TEST(real_scenes_vs_brute_force)
                 v[i] = mx_v3(me->verts[i][0], me->verts[i][1], me->verts[i][2]);
             for (i = 0; i < me->nfaces; i++)
                 memcpy(tri[i], me->faces[i].v, sizeof tri[i]);
-            differs += compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p, _i);
+            differs += compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p,
+                                          _i);
             aimed += 750;
             free(v);
             free(tri);
@@ -257,9 +265,10 @@ START_TEST(real_scenes_vs_brute_force)
         tds_free(f);
     }
     if (differs)
-        printf("real files (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
-               "in double, every one where the nearer of the two hits is that vertex\n",
-               acc_name(_i), differs, aimed);
+        printf(
+            "real files (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
+            "in double, every one where the nearer of the two hits is that vertex\n",
+            acc_name(_i), differs, aimed);
 }
 END_TEST
 
@@ -274,13 +283,19 @@ START_TEST(triangle_vs_moller_trumbore)
         double tt, uu, vv;
         int hit;
         d = mx_add(d, mx_scale3(rnd_dir(&s), 0.8 * rnd(&s)));
-        e1[0] = (long double)b.x - a.x; e1[1] = (long double)b.y - a.y; e1[2] = (long double)b.z - a.z;
-        e2[0] = (long double)c.x - a.x; e2[1] = (long double)c.y - a.y; e2[2] = (long double)c.z - a.z;
+        e1[0] = (long double)b.x - a.x;
+        e1[1] = (long double)b.y - a.y;
+        e1[2] = (long double)b.z - a.z;
+        e2[0] = (long double)c.x - a.x;
+        e2[1] = (long double)c.y - a.y;
+        e2[2] = (long double)c.z - a.z;
         pv[0] = d.y * e2[2] - d.z * e2[1];
         pv[1] = d.z * e2[0] - d.x * e2[2];
         pv[2] = d.x * e2[1] - d.y * e2[0];
         det = e1[0] * pv[0] + e1[1] * pv[1] + e1[2] * pv[2];
-        tv[0] = (long double)o.x - a.x; tv[1] = (long double)o.y - a.y; tv[2] = (long double)o.z - a.z;
+        tv[0] = (long double)o.x - a.x;
+        tv[1] = (long double)o.y - a.y;
+        tv[2] = (long double)o.z - a.z;
         u = (tv[0] * pv[0] + tv[1] * pv[1] + tv[2] * pv[2]) / det;
         qv[0] = tv[1] * e1[2] - tv[2] * e1[1];
         qv[1] = tv[2] * e1[0] - tv[0] * e1[2];
@@ -292,7 +307,8 @@ START_TEST(triangle_vs_moller_trumbore)
         if (u > 1e-6 && v > 1e-6 && u + v < 1 - 1e-6 && t > 1e-6 && fabsl(det) > 1e-6) {
             ck_assert_msg(hit, "ray %d missed", i);
             ck_assert_ldouble_eq_tol(tt, t, KD_EPS * (1 + fabsl(t)));
-            ck_assert_msg(fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) && fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
+            ck_assert_msg(fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) &&
+                              fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
                           "ray %d: u %g vs %Lg, v %g vs %Lg, det %Lg", i, uu, u, vv, v, det);
             checked++;
         } else if (u < -1e-6 || v < -1e-6 || u + v > 1 + 1e-6 || t < -1e-6) {
@@ -307,18 +323,19 @@ END_TEST
  * unit sphere, shared by index (so neighbours share exact coordinates) */
 static uint32_t sphere_mesh(int levels, mx_vec3 **vout, uint32_t (**tout)[3])
 {
-    static const double ov[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    static const double ov[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                    {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
     static const uint32_t of[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
                                       {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
     uint32_t nt = 8, nv = 6, l, i;
     uint32_t cap = 8u << (2 * levels);
     mx_vec3 *v = malloc(sizeof *v * (cap * 3 + 6));
-    uint32_t (*t)[3] = malloc(sizeof *t * cap);
+    uint32_t(*t)[3] = malloc(sizeof *t * cap);
     for (i = 0; i < 6; i++)
         v[i] = mx_v3(ov[i][0], ov[i][1], ov[i][2]);
     memcpy(t, of, sizeof of);
     for (l = 0; l < (uint32_t)levels; l++) {
-        uint32_t (*n)[3] = malloc(sizeof *n * nt * 4), k = 0;
+        uint32_t(*n)[3] = malloc(sizeof *n * nt * 4), k = 0;
         /* midpoints shared through a small search over new vertices */
         for (i = 0; i < nt; i++) {
             uint32_t m[3], j;
@@ -332,10 +349,22 @@ static uint32_t sphere_mesh(int levels, mx_vec3 **vout, uint32_t (**tout)[3])
                     v[nv++] = mp;
                 m[j] = q;
             }
-            n[k][0] = t[i][0]; n[k][1] = m[0]; n[k][2] = m[2]; k++;
-            n[k][0] = m[0]; n[k][1] = t[i][1]; n[k][2] = m[1]; k++;
-            n[k][0] = m[2]; n[k][1] = m[1]; n[k][2] = t[i][2]; k++;
-            n[k][0] = m[0]; n[k][1] = m[1]; n[k][2] = m[2]; k++;
+            n[k][0] = t[i][0];
+            n[k][1] = m[0];
+            n[k][2] = m[2];
+            k++;
+            n[k][0] = m[0];
+            n[k][1] = t[i][1];
+            n[k][2] = m[1];
+            k++;
+            n[k][0] = m[2];
+            n[k][1] = m[1];
+            n[k][2] = t[i][2];
+            k++;
+            n[k][0] = m[0];
+            n[k][1] = m[1];
+            n[k][2] = m[2];
+            k++;
         }
         free(t);
         t = n;
@@ -349,7 +378,7 @@ static uint32_t sphere_mesh(int levels, mx_vec3 **vout, uint32_t (**tout)[3])
 START_TEST(no_leaks_from_inside_closed_meshes)
 {
     mx_vec3 *v;
-    uint32_t (*tri)[3], nt;
+    uint32_t(*tri)[3], nt;
     acc *t;
     err_ctx e;
     uint64_t s = 4242;
@@ -458,18 +487,20 @@ START_TEST(perpendicular_wall_of_two_triangles)
             double px = -1 + (x + 0.5) / 512.0, pz = -1 + (y + 0.5) / 512.0;
             /* every pixel, plus the diagonal itself */
             misses += !acc_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
-                                    HUGE_VAL, &h, NULL);
+                                     HUGE_VAL, &h, NULL);
             misses += !acc_intersect(t, mx_v3(px * 0.999, 0, px * 0.999), mx_v3(0, 1, 0), 1e-12,
-                                    HUGE_VAL, &h, NULL);
+                                     HUGE_VAL, &h, NULL);
             /* the same diagonal rays through the thesis' test, for contrast */
             for (k = 0; k < 2; k++) {
                 mx_vec3 o = mx_v3(px * 0.999, 0, (k ? px : pz) * 0.999);
-                moller_misses += !moller(sq[0], o, mx_v3(0, 1, 0)) && !moller(sq[1], o, mx_v3(0, 1, 0));
+                moller_misses += !moller(sq[0], o, mx_v3(0, 1, 0)) &&
+                                 !moller(sq[1], o, mx_v3(0, 1, 0));
             }
         }
     printf("perpendicular wall (%s, %s): watertight test %ld, Moller-Trumbore %ld of %d rays "
-           "missed\n", acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double",
-           misses, moller_misses, 2 * 1024 * 1024);
+           "missed\n",
+           acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double", misses,
+           moller_misses, 2 * 1024 * 1024);
     ck_assert_msg(misses == 0, "%ld pixels leaked", misses);
     acc_free(t);
 }
@@ -486,7 +517,8 @@ START_TEST(perpendicular_wall_turned)
     int r, x, y;
     long misses = 0, moller_misses = 0, rays = 0;
     for (r = 0; r < 8; r++) {
-        mx_mat4 m = mx_from_quat(mx_qaxis_angle(mx_v3(1 + r, 2 - r, 0.5 * r + 0.3), 0.37 + 0.71 * r));
+        mx_mat4 m = mx_from_quat(
+            mx_qaxis_angle(mx_v3(1 + r, 2 - r, 0.5 * r + 0.3), 0.37 + 0.71 * r));
         mx_vec3 n = mx_dir(m, mx_v3(0, 1, 0)), e1 = mx_dir(m, mx_v3(1, 0, 0)),
                 e2 = mx_dir(m, mx_v3(0, 0, 1)), c = mx_scale3(n, 5 + r), v[4], sq[2][3];
         err_ctx e;
@@ -519,8 +551,9 @@ START_TEST(perpendicular_wall_turned)
         acc_free(t);
     }
     printf("perpendicular wall turned (%s, %s): watertight test %ld, Moller-Trumbore %ld of %ld "
-           "rays missed\n", acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double",
-           misses, moller_misses, rays);
+           "rays missed\n",
+           acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double", misses,
+           moller_misses, rays);
     ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
 }
 END_TEST
@@ -558,7 +591,8 @@ START_TEST(grazing_rays)
         kd_hit h;
         mx_vec3 o = mx_v3(3 * cos(a), 5, 3 * sin(a)), d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
         if (acc_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
-            ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i, h.t);
+            ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i,
+                          h.t);
     }
     for (k = 1; k <= GRAZE_MAX; k++) {
         double ang = pow(10.0, -k);
@@ -634,14 +668,19 @@ Suite *suite_kd(void)
     Suite *s = suite_create("kd");
     TCase *t = tcase_create("kd");
     tcase_set_timeout(t, 300);
-    tcase_add_loop_test(t, random_soup_vs_brute_force, 0, ACC_N); /* kd-trees of both builders, BVH8 */
-    tcase_add_loop_test(t, real_scenes_vs_brute_force, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, random_soup_vs_brute_force, 0,
+                        ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, real_scenes_vs_brute_force, 0,
+                        ACC_N); /* kd-trees of both builders, BVH8 */
     tcase_add_test(t, triangle_vs_moller_trumbore);
-    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, 0, ACC_N); /* kd-trees of both builders, BVH8 */
-    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, 0, ACC_N); /* kd-trees of both builders, BVH8 */
-    tcase_add_loop_test(t, perpendicular_wall_turned, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, no_leaks_from_inside_closed_meshes, 0,
+                        ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, perpendicular_wall_of_two_triangles, 0,
+                        ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, perpendicular_wall_turned, 0,
+                        ACC_N);                             /* kd-trees of both builders, BVH8 */
     tcase_add_loop_test(t, degenerate_and_empty, 0, ACC_N); /* kd-trees of both builders, BVH8 */
-    tcase_add_loop_test(t, grazing_rays, 0, ACC_N); /* kd-trees of both builders, BVH8 */
+    tcase_add_loop_test(t, grazing_rays, 0, ACC_N);         /* kd-trees of both builders, BVH8 */
     tcase_add_test(t, bvh_invariants);
     suite_add_tcase(s, t);
     return s;

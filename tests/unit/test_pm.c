@@ -107,8 +107,8 @@ START_TEST(search_matches_brute_force)
             fill(&m, sizes[a], kind, &s);
             for (b = 0; b < sizeof ks / sizeof ks[0]; b++) {
                 check_against_brute(&m, &s, ks[b], HUGE_VAL, 0);
-                check_against_brute(&m, &s, ks[b], 4.0, 0);    /* max_search_dist 2 */
-                check_against_brute(&m, &s, ks[b], 1e-6, 0);   /* tiny */
+                check_against_brute(&m, &s, ks[b], 4.0, 0);  /* max_search_dist 2 */
+                check_against_brute(&m, &s, ks[b], 1e-6, 0); /* tiny */
                 check_against_brute(&m, &s, ks[b], HUGE_VAL, 1);
             }
             pm_release(&m);
@@ -151,12 +151,14 @@ START_TEST(direction_compression)
     pm_init(&m);
     for (i = 0; i < 2000; i++) {
         double z = 2 * rnd(&s) - 1, a = 2 * 3.141592653589793 * rnd(&s);
-        double d[3] = {sqrt(1 - z * z) * cos(a), sqrt(1 - z * z) * sin(a), z}, p[3] = {0, 0, 0}, e[3];
+        double d[3] = {sqrt(1 - z * z) * cos(a), sqrt(1 - z * z) * sin(a), z}, p[3] = {0, 0, 0},
+               e[3];
         ck_assert_int_eq(pm_store(&m, p, p, d, d), 0);
         pm_direction(&m, &m.ph[m.n], e);
         /* 256 x 256 bins: within about 1.5 degrees (more near the poles in
          * phi, but phi matters little there) */
-        ck_assert_msg(d[0] * e[0] + d[1] * e[1] + d[2] * e[2] > cos(1.6 * 3.141592653589793 / 180),
+        ck_assert_msg(d[0] * e[0] + d[1] * e[1] + d[2] * e[2] >
+                          cos(1.6 * 3.141592653589793 / 180),
                       "direction %d", i);
     }
     pm_release(&m);
@@ -201,14 +203,16 @@ START_TEST(uniform_density_same_under_every_kernel)
             size_t i;
             pm_init(&m);
             for (i = 0; i < N; i++) {
-                double p[3] = {rnd(&s) * 10, rnd(&s) * 10, 0}, pw[3] = {1, 1, 1}, d[3] = {0, 0, 1};
+                double p[3] = {rnd(&s) * 10, rnd(&s) * 10, 0}, pw[3] = {1, 1, 1},
+                       d[3] = {0, 0, 1};
                 ck_assert_int_eq(pm_store(&m, p, pw, d, d), 0);
             }
             ck_assert_int_eq(pm_balance(&m), 0);
             for (q = 0; q < nq; q++) {
                 double x[3] = {3 + 4 * rnd(&s), 3 + 4 * rnd(&s), 0}, n[3] = {0, 0, 1}, E[3];
                 for (kern = 0; kern < 4; kern++) {
-                    ck_assert_int_eq(pm_irradiance(&m, x, n, 0.9, k, HUGE_VAL, kern, f, E, NULL), k - 1);
+                    ck_assert_int_eq(pm_irradiance(&m, x, n, 0.9, k, HUGE_VAL, kern, f, E, NULL),
+                                     k - 1);
                     sum[kern] += E[0];
                     sum2[kern] += E[0] * E[0];
                 }

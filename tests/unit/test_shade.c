@@ -71,7 +71,10 @@ static void material_rgb(ut_buf *b, const char *name, float grey)
     ut_close(b);
 }
 
-static void material(ut_buf *b, const char *name) { material_rgb(b, name, -1); }
+static void material(ut_buf *b, const char *name)
+{
+    material_rgb(b, name, -1);
+}
 
 static void camera(ut_buf *b, float px, float py, float pz, float tx, float ty, float tz)
 {
@@ -228,8 +231,8 @@ START_TEST(diffuse_plane_under_omni_light)
         cost = h / sqrt(r2);
         for (k = 0; k < 3; k++) {
             double want = kd / MX_PI * phi[k] * cost / (4 * MX_PI * r2);
-            ck_assert_msg(fabs(L[k] - want) <= 1e-4 * want, "x=%g ch %d: %.9g vs %.9g", x, k, L[k],
-                          want);
+            ck_assert_msg(fabs(L[k] - want) <= 1e-4 * want, "x=%g ch %d: %.9g vs %.9g", x, k,
+                          L[k], want);
         }
     }
     /* seen from below, the plane's back is shaded as its own side, and
@@ -279,7 +282,8 @@ START_TEST(spot_light_cone)
     /* between: strictly between 0 and the omni value */
     dl(NULL, &s, fr, mx_v3(4.5, 0, 5), mx_v3(0, 0, -1), L, &c, &rs);
     {
-        double r2 = 4.5 * 4.5 + h * h, omni = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
+        double r2 = 4.5 * 4.5 + h * h,
+               omni = 0.5 / MX_PI * 1000 * (h / sqrt(r2)) / (4 * MX_PI * r2);
         ck_assert_double_gt(L[0], 0);
         ck_assert_double_lt(L[0], omni);
     }
@@ -325,9 +329,13 @@ END_TEST
  * (k = 10), with 0 (profile thesis) it goes the whole depth */
 START_TEST(ray_weight_cutoff_bounds_the_tree)
 {
-    static const float lo[4][3] = {{-5e3f, -5e3f, 0}, {5e3f, -5e3f, 0}, {5e3f, 5e3f, 0},
+    static const float lo[4][3] = {{-5e3f, -5e3f, 0},
+                                   {5e3f, -5e3f, 0},
+                                   {5e3f, 5e3f, 0},
                                    {-5e3f, 5e3f, 0}};
-    static const float hi[4][3] = {{-5e3f, -5e3f, 1}, {-5e3f, 5e3f, 1}, {5e3f, 5e3f, 1},
+    static const float hi[4][3] = {{-5e3f, -5e3f, 1},
+                                   {-5e3f, 5e3f, 1},
+                                   {5e3f, 5e3f, 1},
                                    {5e3f, -5e3f, 1}};
     static const char *const cuts[] = {"ray_weight_cutoff=1e-3", "ray_weight_cutoff=0"};
     static const long want[] = {10, 1001};
@@ -444,12 +452,12 @@ END_TEST
 static void inward_cube(ut_buf *b, const char *mat)
 {
     static const float f[6][4][3] = {
-        {{-1, -1, -1}, {-1, 1, -1}, {1, 1, -1}, {1, -1, -1}},  /* floor */
-        {{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}},      /* ceiling */
-        {{-1, -1, -1}, {1, -1, -1}, {1, -1, 1}, {-1, -1, 1}},  /* y = -1 */
-        {{-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}, {1, 1, -1}},      /* y = 1 */
-        {{-1, -1, -1}, {-1, -1, 1}, {-1, 1, 1}, {-1, 1, -1}},  /* x = -1 */
-        {{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}}};     /* x = 1 */
+        {{-1, -1, -1}, {-1, 1, -1}, {1, 1, -1}, {1, -1, -1}}, /* floor */
+        {{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}},     /* ceiling */
+        {{-1, -1, -1}, {1, -1, -1}, {1, -1, 1}, {-1, -1, 1}}, /* y = -1 */
+        {{-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}, {1, 1, -1}},     /* y = 1 */
+        {{-1, -1, -1}, {-1, -1, 1}, {-1, 1, 1}, {-1, 1, -1}}, /* x = -1 */
+        {{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}}};    /* x = 1 */
     static const char *names[6] = {"F0", "F1", "F2", "F3", "F4", "F5"};
     int i, k;
     for (i = 0; i < 6; i++) {
@@ -576,7 +584,8 @@ START_TEST(energy_conservation_keeps_hue)
     camera(&b, 0, -5, 5, 2, 0, 0);
     ut_close(&b);
     ut_close(&b);
-    path = write_pair(&b, "energy_hue", "mat Glass\nkd 0 0 0\nks 0 0 0\nkt 0.9 0.5 0.2\nkr 0.5 0.5 0.5\n");
+    path = write_pair(&b, "energy_hue",
+                      "mat Glass\nkd 0 0 0\nks 0 0 0\nkt 0.9 0.5 0.2\nkr 0.5 0.5 0.5\n");
     for (thesis = 0; thesis < 2; thesis++) {
         scene_scene s;
         cfg_options o;
@@ -605,7 +614,12 @@ START_TEST(energy_conservation_keeps_hue)
             ck_assert_double_eq(g->ks[0], g->ks[1]);
             ck_assert_double_eq(g->ks[1], g->ks[2]); /* grey stays grey */
             for (k = 0; k < 3; k++) { /* kt + kr = 1.4 at most: all divided by 1.4 */
-                ck_assert_double_eq_tol(gl->kt[k], (k == 0 ? 0.9 : k == 1 ? 0.5 : 0.2) / 1.4, 1e-12);
+                ck_assert_double_eq_tol(gl->kt[k],
+                                        (k == 0   ? 0.9
+                                         : k == 1 ? 0.5
+                                                  : 0.2) /
+                                            1.4,
+                                        1e-12);
                 ck_assert_double_eq_tol(gl->kr[k], 0.5 / 1.4, 1e-12);
             }
         } else {
@@ -678,7 +692,8 @@ START_TEST(white_furnace)
     camera(&b, 0.1f, -0.2f, 0.05f, 0.5f, 0.7f, 0.3f);
     ut_close(&b);
     ut_close(&b);
-    path = write_pair(&b, "furnace", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
+    path = write_pair(&b, "furnace",
+                      "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
     ut_options(&o);
     o.render_mode = RM_PATH_TRACING;
     o.res_x = o.res_y = 24;
@@ -734,7 +749,8 @@ START_TEST(white_furnace_photon_modes)
     camera(&b, 0.1f, -0.2f, 0.05f, 0.5f, 0.7f, 0.3f);
     ut_close(&b);
     ut_close(&b);
-    path = write_pair(&b, "furnace_pm", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
+    path = write_pair(&b, "furnace_pm",
+                      "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0.5 0.5 0.5\nks 0 0 0\n");
     for (mode = RM_MONTE_CARLO_FAST; mode <= RM_MONTE_CARLO; mode++) {
         ut_options(&o);
         o.render_mode = mode;
@@ -748,7 +764,7 @@ START_TEST(white_furnace_photon_modes)
         ro.seed = 4;
         ck_assert_int_eq(render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
         ck_assert_int_eq(st.photons_global, 50000); /* max_photon_count bounds the map */
-        ck_assert_int_eq(st.photons_caustic, 0); /* no specular surface: none traced */
+        ck_assert_int_eq(st.photons_caustic, 0);    /* no specular surface: none traced */
         image_mean(&im, &mean, &se);
         ck_assert_msg(fabs(mean - 2.0) < 0.06, "mode %d: furnace %g, want 2", mode, mean);
         img_free(&im);
@@ -761,7 +777,10 @@ END_TEST
 
 START_TEST(plane_under_square_light)
 {
-    static const float lv[4][3] = {{-1, -1, 3}, {-1, 1, 3}, {1, 1, 3}, {1, -1, 3}}; /* faces down */
+    static const float lv[4][3] = {{-1, -1, 3},
+                                   {-1, 1, 3},
+                                   {1, 1, 3},
+                                   {1, -1, 3}}; /* faces down */
     static const float pv[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
     mx_vec3 poly[4];
     ut_buf b;
@@ -781,7 +800,8 @@ START_TEST(plane_under_square_light)
     camera(&b, 0, -5, 5, 0, 0, 0);
     ut_close(&b);
     ut_close(&b);
-    path = write_pair(&b, "square", "lom Light 1 1 1 10\nmat Light\nkd 0 0 0\nmat Grey\nkd 0.5 0.5 0.5\n");
+    path = write_pair(&b, "square",
+                      "lom Light 1 1 1 10\nmat Light\nkd 0 0 0\nmat Grey\nkd 0.5 0.5 0.5\n");
     for (i = 0; i < 4; i++)
         poly[i] = mx_v3(lv[i][0], lv[i][1], lv[i][2]);
     ut_options(&o);
@@ -792,8 +812,8 @@ START_TEST(plane_under_square_light)
     scene_frame_set(&s, fr, 0);
     for (k = 0; k < 5; k++) {
         mx_vec3 x = mx_v3(0.7 * k, 0.3 * k, 0);
-        double want = 0.5 / MX_PI * polygon_irradiance(poly, 4, x, mx_v3(0, 0, 1), 10), L[3], sum = 0,
-               sum2 = 0, mean, se;
+        double want = 0.5 / MX_PI * polygon_irradiance(poly, 4, x, mx_v3(0, 0, 1), 10), L[3],
+               sum = 0, sum2 = 0, mean, se;
         surface_counters c;
         rng_state r = rng_seed(5, 0, (uint64_t)k, 0);
         int n = 20000;
@@ -849,7 +869,8 @@ START_TEST(phong_sampler_chi_square)
             k = (int)((ph + MX_PI) / (2 * MX_PI) * B);
             phib[k < B ? (k < 0 ? 0 : k) : B - 1]++;
             /* the density the estimator divides by is the same one */
-            ck_assert_msg(fabs(mc_phong_pdf(axis, ns, w) - (ns + 1) / (2 * MX_PI) * pow(cos(a), ns)) <=
+            ck_assert_msg(fabs(mc_phong_pdf(axis, ns, w) -
+                               (ns + 1) / (2 * MX_PI) * pow(cos(a), ns)) <=
                               1e-9 * (1 + mc_phong_pdf(axis, ns, w)),
                           "pdf %.17g vs %.17g", mc_phong_pdf(axis, ns, w),
                           (ns + 1) / (2 * MX_PI) * pow(cos(a), ns));
@@ -908,7 +929,8 @@ START_TEST(white_phong_sphere_conserves_energy)
     surface_counters c;
     double sum = 0, sum2 = 0, mean, se, L[3];
     int i, n = 40000, hits = 0;
-    static const float sv[6][3] = {{0.3f, 0, 0}, {-0.3f, 0, 0}, {0, 0.3f, 0}, {0, -0.3f, 0}, {0, 0, 0.3f}, {0, 0, -0.3f}};
+    static const float sv[6][3] = {{0.3f, 0, 0},  {-0.3f, 0, 0}, {0, 0.3f, 0},
+                                   {0, -0.3f, 0}, {0, 0, 0.3f},  {0, 0, -0.3f}};
     static const unsigned sf[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
                                       {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
     memset(&b, 0, sizeof b);
@@ -948,8 +970,9 @@ START_TEST(white_phong_sphere_conserves_energy)
     camera(&b, 0, -0.9f, 0, 0, 0, 0);
     ut_close(&b);
     ut_close(&b);
-    path = write_pair(&b, "energy", "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0 0 0\n"
-                                    "mat White\nkd 0.5 0.5 0.5\nks 0.5 0.5 0.5\nns 20\n");
+    path = write_pair(&b, "energy",
+                      "lom Wall 1 1 1 3.14159265358979\nmat Wall\nkd 0 0 0\n"
+                      "mat White\nkd 0.5 0.5 0.5\nks 0.5 0.5 0.5\nns 20\n");
     ut_options(&o);
     err_init(&e, NULL, NULL);
     ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
@@ -1005,7 +1028,8 @@ START_TEST(path_tracer_equals_direct_light_where_only_that_exists)
         dl(NULL, &s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), a, &c, &r);
         pt(NULL, &s, fr, mx_v3(x + 1, 2, 10), mx_v3(-1, -2, -10), p, &c, &r);
         for (k = 0; k < 3; k++)
-            ck_assert_msg(fabs(a[k] - p[k]) <= 1e-12 * a[k] && a[k] > 0, "%g: %g vs %g", x, a[k], p[k]);
+            ck_assert_msg(fabs(a[k] - p[k]) <= 1e-12 * a[k] && a[k] > 0, "%g: %g vs %g", x, a[k],
+                          p[k]);
     }
     scene_frame_free(fr);
     scene_release(&s);
@@ -1049,7 +1073,8 @@ START_TEST(sobol_sampler_stratifies)
                         cells[(int)(u[k][0] * (1 << a)) * (1 << (m - a)) +
                               (int)(u[k][1] * (1 << (m - a)))]++;
                     for (k = 0; k < n; k++)
-                        ck_assert_msg(cells[k] == 1, "pixel %d dim %d n %d shape %d", px, dim, n, a);
+                        ck_assert_msg(cells[k] == 1, "pixel %d dim %d n %d shape %d", px, dim, n,
+                                      a);
                 }
             }
     {

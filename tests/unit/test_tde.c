@@ -16,9 +16,10 @@ static tde_file *parse(const char *text, err_ctx *e)
 START_TEST(lights_and_materials)
 {
     err_ctx e;
-    tde_file *f = parse("# area lights\nlom Light 1 0.5 0.25 100\nlom  Big Lamp 01   1 1 1 2.5\n"
-                        "mat Glass\nkt 1 1 1\nri 1.5\nmat Chrome Ball\nkr 0.9 0.9 0.9\nkd 0 0 0\nns 64\n",
-                        &e);
+    tde_file *f =
+        parse("# area lights\nlom Light 1 0.5 0.25 100\nlom  Big Lamp 01   1 1 1 2.5\n"
+              "mat Glass\nkt 1 1 1\nri 1.5\nmat Chrome Ball\nkr 0.9 0.9 0.9\nkd 0 0 0\nns 64\n",
+              &e);
     ck_assert_msg(f != NULL, "%s", e.msg);
     ck_assert_int_eq(f->nlights, 2);
     ck_assert_str_eq(f->lights[0].material, "Light");

@@ -116,8 +116,8 @@ START_TEST(counts_match_lib3ds)
             ck_assert_double_eq(c->target.z, lc->target[2]);
             ck_assert_double_eq(c->roll, lc->roll);
             /* lib3ds stores the lens as a field of view, 2400 / lens */
-            ck_assert_msg(fabs(2400.0 / c->lens - lc->fov) < 1e-4, "%s fov %.9g vs lib3ds %.9g", *p,
-                          2400.0 / c->lens, lc->fov);
+            ck_assert_msg(fabs(2400.0 / c->lens - lc->fov) < 1e-4, "%s fov %.9g vs lib3ds %.9g",
+                          *p, 2400.0 / c->lens, lc->fov);
         }
         ck_assert_int_eq(n, f->ncameras);
         for (n = 0, ll = l->lights; ll; ll = ll->next, n++) {
@@ -201,7 +201,8 @@ static int loops(const Lib3dsNode *n)
 {
     if (n->type == LIB3DS_OBJECT_NODE)
         return ((n->data.object.pos_track.flags | n->data.object.rot_track.flags |
-                 n->data.object.scl_track.flags) & 3) != 0;
+                 n->data.object.scl_track.flags) &
+                3) != 0;
     return 0;
 }
 
@@ -268,23 +269,25 @@ START_TEST(keyframer_matches_lib3ds)
                 compare_nodes(&c, l->nodes);
                 total += c.compared;
                 for (i = 0; i < f->ncameras; i++) {
-                    Lib3dsNode *cn = l3_find_node(l->nodes, f->cameras[i].name, LIB3DS_CAMERA_NODE);
-                    Lib3dsNode *tn = l3_find_node(l->nodes, f->cameras[i].name, LIB3DS_TARGET_NODE);
+                    Lib3dsNode *cn = l3_find_node(l->nodes, f->cameras[i].name,
+                                                  LIB3DS_CAMERA_NODE);
+                    Lib3dsNode *tn = l3_find_node(l->nodes, f->cameras[i].name,
+                                                  LIB3DS_TARGET_NODE);
                     const tds_camera_state *cs = &ps->camera[i];
                     if (!cn || !tn || cn->parent || tn->parent)
                         continue;
                     ck_assert_msg(fabs(cs->position.x - cn->data.camera.pos[0]) < 1e-3 &&
                                       fabs(cs->position.y - cn->data.camera.pos[1]) < 1e-3 &&
                                       fabs(cs->position.z - cn->data.camera.pos[2]) < 1e-3,
-                                  "%s camera position at %g: (%g %g %g) vs lib3ds (%g %g %g)",
-                                  *p, t, cs->position.x, cs->position.y, cs->position.z,
+                                  "%s camera position at %g: (%g %g %g) vs lib3ds (%g %g %g)", *p,
+                                  t, cs->position.x, cs->position.y, cs->position.z,
                                   cn->data.camera.pos[0], cn->data.camera.pos[1],
                                   cn->data.camera.pos[2]);
                     ck_assert_msg(fabs(cs->target.x - tn->data.target.pos[0]) < 1e-3 &&
                                       fabs(cs->target.y - tn->data.target.pos[1]) < 1e-3 &&
                                       fabs(cs->target.z - tn->data.target.pos[2]) < 1e-3,
-                                  "%s camera target at %g: (%g %g %g) vs lib3ds (%g %g %g)",
-                                  *p, t, cs->target.x, cs->target.y, cs->target.z,
+                                  "%s camera target at %g: (%g %g %g) vs lib3ds (%g %g %g)", *p,
+                                  t, cs->target.x, cs->target.y, cs->target.z,
                                   tn->data.target.pos[0], tn->data.target.pos[1],
                                   tn->data.target.pos[2]);
                     if (cn->data.camera.fov_track.keyL)
@@ -359,8 +362,8 @@ START_TEST(normals_match_lib3ds)
         Lib3dsMesh *lm;
         int n = 0;
         for (lm = l->meshes; lm; lm = lm->next, n++) {
-            const tds_mesh *m = &f->meshes[by_name(f->meshes, f->nmeshes, sizeof *f->meshes,
-                                                    lm->name)];
+            const tds_mesh *m =
+                &f->meshes[by_name(f->meshes, f->nmeshes, sizeof *f->meshes, lm->name)];
             Lib3dsVector *ref = malloc(sizeof(Lib3dsVector) * 3 * (lm->faces + 1));
             mx_vec3 *ours = malloc(sizeof *ours * 3 * (m->nfaces + 1));
             char *degen = calloc(m->nverts + 1, 1);
@@ -377,7 +380,8 @@ START_TEST(normals_match_lib3ds)
                 mx_vec3 x = mx_cross(mx_v3(b[0] - a[0], b[1] - a[1], b[2] - a[2]),
                                      mx_v3(c[0] - a[0], c[1] - a[1], c[2] - a[2]));
                 if (mx_len(x) == 0)
-                    degen[m->faces[k].v[0]] = degen[m->faces[k].v[1]] = degen[m->faces[k].v[2]] = 1;
+                    degen[m->faces[k].v[0]] = degen[m->faces[k].v[1]] = degen[m->faces[k].v[2]] =
+                        1;
             }
             for (k = 0; k < 3 * m->nfaces; k++) {
                 double d = fabs(ours[k].x - ref[k][0]) + fabs(ours[k].y - ref[k][1]) +
@@ -437,12 +441,14 @@ START_TEST(normals_by_hand)
         for (i = 0; i < 12; i++)
             for (j = 0; j < 3; j++) {
                 unsigned vi = faces[i].v[j];
-                mx_vec3 c = mx_v3(v[vi][0] - 0.5, v[vi][1] - 0.5, v[vi][2] - 0.5), n = out[3 * i + j];
-                mx_vec3 fn = mx_norm(mx_cross(
-                    mx_v3(v[faces[i].v[1]][0] - v[faces[i].v[0]][0], v[faces[i].v[1]][1] - v[faces[i].v[0]][1],
-                          v[faces[i].v[1]][2] - v[faces[i].v[0]][2]),
-                    mx_v3(v[faces[i].v[2]][0] - v[faces[i].v[0]][0], v[faces[i].v[2]][1] - v[faces[i].v[0]][1],
-                          v[faces[i].v[2]][2] - v[faces[i].v[0]][2])));
+                mx_vec3 c = mx_v3(v[vi][0] - 0.5, v[vi][1] - 0.5, v[vi][2] - 0.5),
+                        n = out[3 * i + j];
+                mx_vec3 fn = mx_norm(mx_cross(mx_v3(v[faces[i].v[1]][0] - v[faces[i].v[0]][0],
+                                                    v[faces[i].v[1]][1] - v[faces[i].v[0]][1],
+                                                    v[faces[i].v[1]][2] - v[faces[i].v[0]][2]),
+                                              mx_v3(v[faces[i].v[2]][0] - v[faces[i].v[0]][0],
+                                                    v[faces[i].v[2]][1] - v[faces[i].v[0]][1],
+                                                    v[faces[i].v[2]][2] - v[faces[i].v[0]][2])));
                 if (g == 0) {
                     mx_vec3 d = mx_norm(c);
                     ck_assert_msg(mx_len(mx_sub(n, d)) < 1e-12, "smooth corner");

@@ -110,7 +110,10 @@ static void write_png_rgb(const char *path, unsigned w, unsigned h, const void *
     ck_assert(png_image_write_to_file(&im, path, 0, rgb, 0, NULL));
 }
 
-static void write_png(const char *path) { write_png_rgb(path, 3, 2, px); }
+static void write_png(const char *path)
+{
+    write_png_rgb(path, 3, 2, px);
+}
 
 START_TEST(formats_decode_alike)
 {
@@ -132,7 +135,8 @@ START_TEST(formats_decode_alike)
         for (y = 0; y < 2; y++)
             for (x = 0; x < 3; x++)
                 for (c = 0; c < 3; c++)
-                    ck_assert_msg(t.rgb[(y * 3 + x) * 3 + c] == px[y][x][c], "%s (%d,%d)", paths[i], x, y);
+                    ck_assert_msg(t.rgb[(y * 3 + x) * 3 + c] == px[y][x][c], "%s (%d,%d)",
+                                  paths[i], x, y);
         tex_free(&t);
         unlink(paths[i]);
     }
@@ -157,12 +161,11 @@ START_TEST(jpeg_decodes)
     ck_assert_msg(tex_load(p, 0, &t, &e) == 0, "%s", e.msg);
     ck_assert_int_eq(t.w, 16);
     ck_assert_int_eq(t.h, 16);
-    for (i = 0; i < 256; i++)
-        {
-            ck_assert_int_le(abs(t.rgb[3 * i] - 200), 3);
-            ck_assert_int_le(abs(t.rgb[3 * i + 1] - 100), 3);
-            ck_assert_int_le(abs(t.rgb[3 * i + 2] - 50), 3);
-        }
+    for (i = 0; i < 256; i++) {
+        ck_assert_int_le(abs(t.rgb[3 * i] - 200), 3);
+        ck_assert_int_le(abs(t.rgb[3 * i + 1] - 100), 3);
+        ck_assert_int_le(abs(t.rgb[3 * i + 2] - 50), 3);
+    }
     tex_free(&t);
     free(rgb);
     unlink(p);
@@ -291,8 +294,8 @@ START_TEST(srgb_texture_decoding)
     }
     tex_sample(&t, &m, 0.5, 0.5, c); /* halfway between the two texels */
     for (k = 0; k < 3; k++)
-        ck_assert_double_eq_tol(c[k], 0.5 * (iec_decode(b[0][0][k] / 255.0) +
-                                             iec_decode(b[0][1][k] / 255.0)), 1e-12);
+        ck_assert_double_eq_tol(
+            c[k], 0.5 * (iec_decode(b[0][0][k] / 255.0) + iec_decode(b[0][1][k] / 255.0)), 1e-12);
     tex_free(&t);
     /* color_encoding linear: the bytes as they are, as the thesis */
     ck_assert_msg(tex_load(p, 0, &t, &e) == 0, "%s", e.msg);
@@ -323,7 +326,8 @@ START_TEST(hdr_textures)
         err_init(&e, NULL, NULL);
         ck_assert_int_eq(img_alloc(&im, 2, 1), 0);
         memcpy(im.px, v, sizeof v);
-        ck_assert_msg((f ? img_write_exr(paths[f], &im, &e) : img_write_hdr(paths[f], &im, &e)) == 0,
+        ck_assert_msg((f ? img_write_exr(paths[f], &im, &e) : img_write_hdr(paths[f], &im, &e)) ==
+                          0,
                       "%s", e.msg);
         img_free(&im);
         ck_assert_msg(tex_load(paths[f], 1, &t, &e) == 0, "%s", e.msg);

@@ -117,19 +117,21 @@ START_TEST(bilateral_forms)
     for (j = 0; j < 3; j++)
         L[j][0] = L[j][1] = L[j][2] = 1.0 + 0.1 * j;
     filt(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, BILATERAL_LINEAR, (const double(*)[3])L, out,
-              NULL, NULL);
+         NULL, NULL);
     ck_assert_double_eq_tol(out[0], 1.1, 1e-15);
     L[0][0] = L[0][1] = L[0][2] = 1.05; /* u = 1/2 on the left, 1 on the right */
     tf_weights(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, w);
     {
-        static const int forms[3] = {BILATERAL_SQUARED, BILATERAL_LINEAR, BILATERAL_ONE_MINUS_SQUARE};
+        static const int forms[3] = {BILATERAL_SQUARED, BILATERAL_LINEAR,
+                                     BILATERAL_ONE_MINUS_SQUARE};
         static const double g[3] = {0.25, 0.5, 0.75};
         int f;
         for (f = 0; f < 3; f++) {
             double want = (w[0] * g[f] * 1.05 + w[1] * 1.1) / (w[0] * g[f] + w[1]);
-            filt(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, forms[f], (const double(*)[3])L,
-                      out, NULL, NULL);
-            ck_assert_msg(fabs(out[0] - want) < 1e-14, "form %d: %.15g vs %.15g", f, out[0], want);
+            filt(TEMPORAL_FILTER_SIMPLE, 1, 1, 1, 1, 10, 1, forms[f], (const double(*)[3])L, out,
+                 NULL, NULL);
+            ck_assert_msg(fabs(out[0] - want) < 1e-14, "form %d: %.15g vs %.15g", f, out[0],
+                          want);
         }
     }
 }

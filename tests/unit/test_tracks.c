@@ -305,7 +305,8 @@ START_TEST(rotation_half_turns)
     ck_assert_double_eq_tol(fabs(angle_z(tds_track_eval_rot(&t, 10))), MX_PI, 1e-9);
     /* the Hermite curve of the angle: half-chord end tangent pi/2 at frame
      * 0, pi at frame 10, so at frame 5 pi/2 + (pi/2 - pi)/8 */
-    ck_assert_double_eq_tol(fabs(angle_z(tds_track_eval_rot(&t, 5))), MX_PI / 2 - MX_PI / 16, 1e-9);
+    ck_assert_double_eq_tol(fabs(angle_z(tds_track_eval_rot(&t, 5))), MX_PI / 2 - MX_PI / 16,
+                            1e-9);
     ck_assert_double_eq_tol(angle_z(tds_track_eval_rot(&t, 20)), 0, 1e-9);
 }
 END_TEST
@@ -333,7 +334,8 @@ START_TEST(camera_frame_roll)
     /* looking along +y from the origin: right = +x, up = +z; a bank of 90
      * degrees tilts up towards the image's left (-x) */
     mx_mat4 m = tds_camera_frame(mx_v3(0, 0, 0), mx_v3(0, 5, 0), 0);
-    mx_vec3 r = mx_dir(m, mx_v3(1, 0, 0)), u = mx_dir(m, mx_v3(0, 1, 0)), b = mx_dir(m, mx_v3(0, 0, 1));
+    mx_vec3 r = mx_dir(m, mx_v3(1, 0, 0)), u = mx_dir(m, mx_v3(0, 1, 0)),
+            b = mx_dir(m, mx_v3(0, 0, 1));
     ck_assert_double_lt(mx_len(mx_sub(r, mx_v3(1, 0, 0))), 1e-12);
     ck_assert_double_lt(mx_len(mx_sub(u, mx_v3(0, 0, 1))), 1e-12);
     ck_assert_double_lt(mx_len(mx_sub(b, mx_v3(0, -1, 0))), 1e-12);

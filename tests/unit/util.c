@@ -27,7 +27,10 @@ static int scene_dirs(const char *dirs[2])
     return n;
 }
 
-const char *ut_scene_dir(void) { return "scenes/assimp/3DS"; }
+const char *ut_scene_dir(void)
+{
+    return "scenes/assimp/3DS";
+}
 
 static const char *base(const char *p)
 {
@@ -148,7 +151,10 @@ void ut_f32(ut_buf *b, float v)
     ut_u32(b, u);
 }
 
-void ut_str(ut_buf *b, const char *s) { put(b, s, strlen(s) + 1); }
+void ut_str(ut_buf *b, const char *s)
+{
+    put(b, s, strlen(s) + 1);
+}
 
 void ut_open(ut_buf *b, uint16_t id)
 {
