@@ -463,8 +463,10 @@ def test_convergence_tool(tmp):
     # its relMSE against the renderer's: one image, one reference
     sys.path.insert(0, os.path.join(ROOT, "tools"))
     import importlib.machinery
-    conv = importlib.machinery.SourceFileLoader("conv", os.path.join(ROOT, "tools",
-                                                                     "convergence")).load_module()
+    import importlib.util
+    loader = importlib.machinery.SourceFileLoader("conv", os.path.join(ROOT, "tools", "convergence"))
+    conv = importlib.util.module_from_spec(importlib.util.spec_from_loader("conv", loader))
+    loader.exec_module(conv)
     size = ["--set", "res_x=12", "--set", "res_y=12", "--set", "render_mode=RM_PATH_TRACING"]
     subprocess.run([R, "-o", os.path.join(tmp, "cref"), "--set", "path_samples=16"] + size +
                    [scene], check=True, capture_output=True)
