@@ -165,7 +165,7 @@ render_preview *render_preview_open(const render_scene *s, err_ctx *e)
         return NULL;
     }
     p->s = s;
-    p->fr = scene_frame_new(&s->sc);
+    p->fr = scene_frame_new_pose(&s->sc);
     if (!p->fr) {
         err_set(e, "out of memory");
         goto fail;

@@ -82,8 +82,8 @@ static int light_run(const render_scene *s, render_cache *c, int f, int *out)
         return 0;
     first = s->sc.first_frame;
     lo = render_run_floor(first, f);
-    a = scene_frame_new(&s->sc);
-    b = scene_frame_new(&s->sc);
+    a = scene_frame_new_pose(&s->sc);
+    b = scene_frame_new_pose(&s->sc);
     if (!a || !b) {
         scene_frame_free(a);
         scene_frame_free(b);

@@ -82,7 +82,7 @@ static int still_frames(const render_scene *s, long long *scanned, long long *to
 {
     int first = s->sc.first_frame, last = s->sc.last_frame, f, n = 0;
     long long i;
-    scene_frame *a = scene_frame_new(&s->sc), *b = scene_frame_new(&s->sc), *t;
+    scene_frame *a = scene_frame_new_pose(&s->sc), *b = scene_frame_new_pose(&s->sc), *t;
     if (!a || !b) {
         scene_frame_free(a);
         scene_frame_free(b);

@@ -659,7 +659,7 @@ static int place_rig(scene_scene *s, const char *path, err_ctx *e)
     int i;
     for (i = 0; i < s->nlights; i++)
         if (s->lights[i].rig == SCENE_RIG_KEY || s->lights[i].rig == SCENE_RIG_FILL) {
-            scene_frame *fr = scene_frame_new(s);
+            scene_frame *fr = scene_frame_new_pose(s);
             int first, last;
             if (!fr)
                 return err_set(e, "%s: out of memory", path);
@@ -771,7 +771,11 @@ static mx_vec3 stored_vertex(const scene_object *o, uint32_t k)
     return mx_v3(o->sv[k][0], o->sv[k][1], o->sv[k][2]);
 }
 
-scene_frame *scene_frame_new(const scene_scene *s)
+/* rays: 0 for a frame whose pose, lights and camera are read but at which
+ * no ray is cast (the photon-map cache's light comparison, --info, the
+ * stage, the preview): it skips the world BVH8, rebuilt at every
+ * scene_frame_set and the largest cost of a frame before its rays */
+static scene_frame *frame_new(const scene_scene *s, int rays)
 {
     int i;
     scene_frame *fr = calloc(1, sizeof *fr);
@@ -789,7 +793,7 @@ scene_frame *scene_frame_new(const scene_scene *s)
         scene_frame_free(fr);
         return NULL;
     }
-    if (s->world) { /* room for every placement at once: scene_frame_set cannot fail */
+    if (s->world && rays) { /* room for every placement at once: scene_frame_set cannot fail */
         uint32_t nt = s->place_first[s->nplaces];
         err_ctx e;
         err_init(&e, NULL, NULL);
@@ -820,6 +824,16 @@ scene_frame *scene_frame_new(const scene_scene *s)
     }
     fr->nareas_alloc = s->nareas;
     return fr;
+}
+
+scene_frame *scene_frame_new(const scene_scene *s)
+{
+    return frame_new(s, 1);
+}
+
+scene_frame *scene_frame_new_pose(const scene_scene *s)
+{
+    return frame_new(s, 0);
 }
 
 void scene_frame_free(scene_frame *fr)
@@ -1024,7 +1038,7 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
         }
         bvh_build(&fr->top, fr->boxes, fr->live, n);
     }
-    if (s->world)
+    if (fr->world)
         world_build(s, fr);
     {
         tds_camera_state cs;

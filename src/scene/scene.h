@@ -251,6 +251,8 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
 void scene_release(scene_scene *s);
 
 scene_frame *scene_frame_new(const scene_scene *s);
+/* a frame for its pose, lights and camera only: no ray may be cast at it */
+scene_frame *scene_frame_new_pose(const scene_scene *s);
 void scene_frame_free(scene_frame *fr);
 void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame);
 /* 1 when everything that affects the light transport (every placement's

@@ -47,7 +47,7 @@ static mx_vec3 dop_axis(int k)
 static int collect(const scene_scene *s, int max_frames, pointset *ps)
 {
     int first = s->first_frame, last = s->last_frame, nf, k, i;
-    scene_frame *fr = scene_frame_new(s);
+    scene_frame *fr = scene_frame_new_pose(s);
     size_t budget;
     if (!fr)
         return -1;
