@@ -34,7 +34,7 @@ int fio_regular(const char *path, int missing_ok, err_ctx *e)
     if (stat(path, &st) != 0) {
         if (errno == ENOENT && missing_ok)
             return 1;
-        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+        return err_set(e, "%s: %s", path, strerror(errno));
     }
     return S_ISREG(st.st_mode) ? 0 : not_regular(path, st.st_mode, e);
 }
@@ -52,7 +52,7 @@ int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, e
     if (fd < 0) {
         if (errno == ENOENT && missing_ok)
             return 1;
-        return err_set(e, "%s: cannot open: %s", path, strerror(errno));
+        return err_set(e, "%s: %s", path, strerror(errno));
     }
     if (fstat(fd, &st) != 0) {
         err_set(e, "%s: cannot read: %s", path, strerror(errno));

@@ -1,5 +1,7 @@
 #include "img.h"
 
+#include "fio.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -355,47 +357,6 @@ static int bad_at(err_ctx *e, const char *path, size_t off, const char *fmt, ...
     return err_set(e, "%s: byte %lu: %s", path, (unsigned long)off, buf);
 }
 
-static int read_all(const char *path, unsigned char **data, size_t *n, err_ctx *e)
-{
-    FILE *fp = fopen(path, "rb");
-    size_t cap = 1 << 16, len = 0;
-    unsigned char *buf;
-    *data = NULL;
-    *n = 0;
-    if (!fp)
-        return err_set(e, "%s: %s", path, strerror(errno));
-    buf = malloc(cap);
-    for (;;) {
-        size_t got;
-        if (!buf) {
-            fclose(fp);
-            return err_set(e, "%s: out of memory", path);
-        }
-        got = fread(buf + len, 1, cap - len, fp);
-        len += got;
-        if (len < cap) {
-            if (ferror(fp)) {
-                int err = errno;
-                free(buf);
-                fclose(fp);
-                return err_set(e, "%s: read: %s", path, strerror(err));
-            }
-            break;
-        }
-        {
-            unsigned char *nb = cap > ((size_t)-1) / 2 ? NULL : realloc(buf, cap * 2);
-            if (!nb)
-                free(buf);
-            buf = nb;
-            cap *= 2;
-        }
-    }
-    fclose(fp);
-    *data = buf;
-    *n = len;
-    return 0;
-}
-
 /* a decimal in [1, IMG_MAX_DIM], advancing *s; -1 if none */
 static int parse_dim(const char **s)
 {
@@ -591,7 +552,9 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
     double exposure;
     out->w = out->h = 0;
     out->px = NULL;
-    if (read_all(path, &d, &n, e) != 0)
+    /* fio_read: a FIFO or device named as a frame or --reference fails
+     * instead of blocking */
+    if (fio_read(path, 0, &d, &n, e) != 0)
         return -1;
     start = parse_header(path, d, n, &w, &h, &exposure, e);
     if (start < 0)

@@ -238,7 +238,7 @@ int args_parse(int argc, char **argv, args_line *o)
             o->quiet = 1;
         } else if (!strcmp(a, "--print-defaults")) {
             cfg_write_defaults(stdout);
-            return 0;
+            return fflush(stdout) || ferror(stdout) ? 1 : 0;
         } else if (!strcmp(a, "--info")) {
             o->info = 1;
         } else if (!strcmp(a, "--no-leave-out")) {

@@ -326,6 +326,17 @@ def test_messages(tmp):
     p, t = run_timed(["--info", fifo], timeout=20)
     assert p.returncode == 1 and "FIFO" in p.stderr and t < 10, (
             "a FIFO as the scene is refused at once: %r" % p.stderr)
+    fifo_ref = os.path.join(tmp, "ref.hdr")
+    os.mkfifo(fifo_ref)
+    p, t = run_timed(["--reference", fifo_ref, "-o", os.path.join(tmp, "fr")] + res(8) +
+                     [scene], timeout=20)
+    assert p.returncode == 1 and "FIFO" in p.stderr and t < 10, (
+            "a FIFO as --reference is refused at once: %r" % p.stderr)
+    if os.path.exists("/dev/full"):
+        with open("/dev/full", "w") as full:
+            p = subprocess.run([R, "--print-defaults"], stdout=full, stderr=subprocess.PIPE,
+                               text=True, timeout=60)
+        assert p.returncode == 1, "--print-defaults into a full device fails: %r" % p.stderr
 
 
 # ---- 9. k of 2^31 - 1 ----------------------------------------------------------------------
