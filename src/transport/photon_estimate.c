@@ -167,7 +167,7 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
     /* unlike the ray tree's (surface_specular), at total internal
      * reflection the kt part goes along the mirror ray of its own */
     if (avg3(m->kr) > 0) {
-        gather(t, surface_above(s, h.p, sp.ngf), surface_mirror(d, sp.n, sp.ngf), depth + 1, L);
+        gather(t, sp.above, surface_mirror(d, sp.n, sp.ngf), depth + 1, L);
         for (k = 0; k < 3; k++)
             out[k] += m->kr[k] * L[k];
     }
@@ -175,7 +175,7 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
         mx_vec3 dt, p;
         p = surface_transmit(d, sp.n, sp.ngf, sp.front, m->ri, &dt)
                 ? surface_below(s, h.p, sp.ngf)
-                : surface_above(s, h.p, sp.ngf);
+                : sp.above;
         gather(t, p, dt, depth + 1, L);
         for (k = 0; k < 3; k++)
             out[k] += m->kt[k] * L[k];
@@ -241,7 +241,7 @@ static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     if (!surface_cast(t->x, org, d, &h, out, t->c))
         return;
     surface_at(s, &h, d, &sp);
-    p = surface_above(s, h.p, sp.ngf);
+    p = sp.above;
     if (sp.m->is_light && sp.front)
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI;

@@ -71,7 +71,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
                 out[k] += beta[k] * m->emit[k] / MX_PI;
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
-        p_out = surface_above(x->s, h.p, ngf);
+        p_out = sp.above;
         if (avg3(kd) + avg3(ks) > 0) {
             double u[3];
             u[0] = sampler_1d(smp, DIM(depth, 0));

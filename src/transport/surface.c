@@ -84,6 +84,7 @@ void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_poi
     sp->front = surface_facing(h, d, &sp->ngf, &sp->n);
     scene_coefficients(s, h, sp->kd, sp->ks);
     sp->ns = sp->m->ns;
+    sp->above = surface_above(s, h->p, sp->ngf);
 }
 
 /* ---- rays off the surface ------------------------------------------------- */
@@ -153,7 +154,7 @@ static void point_lights(const surface_ctx *x, const surface_point *sp, double o
 {
     const scene_scene *s = x->s;
     int i, k;
-    mx_vec3 p = surface_above(s, sp->p, sp->ngf);
+    mx_vec3 p = sp->above;
     for (i = 0; i < s->nlights; i++) {
         const scene_light_state *l = &x->fr->lights[i];
         mx_vec3 L, wi;
@@ -175,7 +176,7 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
 {
     const scene_scene *s = x->s;
     int i, j, k, m = x->p->shadow_samples;
-    mx_vec3 p = surface_above(s, sp->p, sp->ngf);
+    mx_vec3 p = sp->above;
     for (i = 0; i < s->nareas; i++) {
         const scene_area_state *a = &x->fr->areas[i];
         double sum[3] = {0, 0, 0};
@@ -209,7 +210,7 @@ static void environment(const surface_ctx *x, const surface_point *sp, double ou
                         surface_counters *c, rng_state *r)
 {
     int j, k, part, m = x->p->shadow_samples;
-    mx_vec3 p = surface_above(x->s, sp->p, sp->ngf), n = sp->n;
+    mx_vec3 p = sp->above, n = sp->n;
     mx_vec3 axis = surface_reflect(mx_scale3(sp->wo, -1), n);
     double sum[3] = {0, 0, 0}, ns = sp->ns;
     for (part = 0; part < 2; part++) {
@@ -282,7 +283,7 @@ void surface_next_event(const surface_ctx *x, const surface_point *sp, const dou
 {
     surface_light_sample ls;
     double r2, cosn, g, f[3];
-    mx_vec3 p = surface_above(x->s, sp->p, sp->ngf), d, wi;
+    mx_vec3 p = sp->above, d, wi;
     int k;
     if (!surface_sample_light(x->s, x->fr, u[0], u[1], u[2], p, &ls) || !(ls.pdf > 0) ||
         !towards(p, ls.x, sp, &d, &r2, &wi, &cosn))
@@ -339,8 +340,7 @@ void surface_specular(const surface_ctx *x, const surface_point *sp, int depth, 
         }
     }
     if (mirror && surface_branch(x->p, weight, kr, &w)) {
-        trace(user, surface_above(x->s, sp->p, sp->ngf), surface_mirror(sp->d, sp->n, sp->ngf),
-              depth + 1, w, L);
+        trace(user, sp->above, surface_mirror(sp->d, sp->n, sp->ngf), depth + 1, w, L);
         for (k = 0; k < 3; k++) /* eq. 1.7 */
             out[k] += kr[k] * L[k];
     }

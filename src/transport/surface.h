@@ -52,8 +52,9 @@ typedef struct {
     mx_vec3 n, ngf; /* smoothed and geometric normals on the side the ray sees */
     int front;      /* the ray meets the front (counter-clockwise) side */
     double kd[3],
-        ks[3]; /* at the point: the material's, or with its texture (scene_coefficients) */
-    double ns; /* Phong exponent */
+        ks[3];     /* at the point: the material's, or with its texture (scene_coefficients) */
+    double ns;     /* Phong exponent */
+    mx_vec3 above; /* the point every ray leaves it from on the side seen */
 } surface_point;
 
 /* h seen along the unit direction d */

@@ -1077,6 +1077,20 @@ START_TEST(sobol_sampler_stratifies)
                                       a);
                 }
             }
+    { /* each pixel and each dimension its own scramble: the first points of
+       * pixels 0 and 1, and of dimensions 0 and 1, all differ */
+        sampler a0, a1;
+        double p0[2], p1[2], d1[2];
+        sampler_start(&a0, SAMPLER_SOBOL, 7, 3, 0, 0);
+        sampler_start(&a1, SAMPLER_SOBOL, 7, 3, 1, 0);
+        sampler_2d(&a0, 0, &p0[0], &p0[1]);
+        sampler_2d(&a1, 0, &p1[0], &p1[1]);
+        sampler_2d(&a0, 1, &d1[0], &d1[1]);
+        ck_assert(p0[0] != p1[0] && p0[1] != p1[1]);
+        ck_assert(p0[0] != d1[0] && p0[1] != d1[1]);
+        ck_assert(sampler_1d(&a0, 2) != sampler_1d(&a1, 2));
+        ck_assert(sampler_1d(&a0, 2) != sampler_1d(&a0, 3));
+    }
     {
         sampler smp;
         rng_state r = rng_seed(7, 3, 5, 2);
