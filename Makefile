@@ -85,9 +85,9 @@ r: build/release/r
 # of a clean make check's time), then the tests one after another
 CHECK_BINARIES := r build/asan/r build/float/r build/tsan/r build/release/unit build/asan/unit \
                   build/float/unit build/release/l3ds_info
-check test:
+check test: format-check
 	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) $(CHECK_BINARIES)
-	$(MAKE) format-check unit-tests cli-tests tsan-tests
+	$(MAKE) unit-tests cli-tests tsan-tests
 
 unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
@@ -106,7 +106,7 @@ unit: build/release/unit
 # earlier on PATH that has its own pytest may run them instead.
 PYTEST := $(shell python3 -c 'import pytest' 2>/dev/null && echo python3 || echo /usr/bin/python3) -m pytest
 CLI := tests/cli
-# every file on ./r (test_stability.py also on the float build)
+# every file on ./r (test_stability.py's wall case also on the float build)
 CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch \
                test_farm test_preview test_faults test_colour
 # the files that the ASan+UBSan build runs (their slow cases left out there)
@@ -137,7 +137,7 @@ format-check:
 	@command -v $(CLANG_FORMAT) >/dev/null || \
 	    { echo "format-check: no clang-format (tools/install-deps installs it)" >&2; exit 2; }
 	@n=0; l=0; for f in $(FORMAT_FILES); do \
-	    d=$$($(CLANG_FORMAT) --style=file "$$f" | diff "$$f" - | grep -c '^<'); \
+	    d=$$($(CLANG_FORMAT) --style=file "$$f" | diff "$$f" - | grep -c '^[<>]'); \
 	    if [ "$$d" -gt 0 ]; then echo "$$f: $$d lines differ"; n=$$((n+1)); l=$$((l+d)); fi; \
 	done; \
 	echo "format-check: $$n of $(words $(FORMAT_FILES)) files, $$l lines differ from .clang-format" \
@@ -150,7 +150,7 @@ format:
 # tools/farm-parallel and tools/farm-slurm under faults; make check skips
 # the Slurm part where Slurm is not installed, this fails there
 check-slurm: r
-	R_SLURM=1 $(PYTEST) $(CLI)/test_farm.py --r ./r
+	R_SLURM=1 $(PYTEST) $(CLI)/test_farm.py::test_slurm --r ./r
 
 fuzz: build/fuzz/fuzz_tds
 build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
