@@ -1011,7 +1011,6 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
             in->visible = 0; /* a zero scale key: the object has no extent */
             in->minv = mx_identity();
         }
-        in->nrm = mx_transpose(in->minv);
         in->box = world_box(s->objs[ob].box, &in->m);
         {
             mx_mat4 ftw = in->m, fi;

@@ -159,7 +159,6 @@ typedef struct scene_scene {
 
 typedef struct {
     mx_mat4 m, minv; /* object -> world and back */
-    mx_mat4 nrm;     /* (M^-1)^T, for object-space normals (eq. 1.3) */
     mx_mat4 ftw;     /* stored (file) space -> world */
     mx_mat4 fnrm;    /* the same for stored-space normals: (file -> world)^-T */
     double fsign;    /* sign of det(file -> world): a mirroring flips the front */
