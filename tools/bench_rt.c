@@ -31,6 +31,7 @@
 #include "mc.h"
 #include "rng.h"
 #include "scene.h"
+#include "surface.h"
 
 typedef struct {
     mx_vec3 o, d;
