@@ -201,6 +201,6 @@ int render_frame_file(char *out, size_t n, const char *dir, const char *stem, in
 /* a file's base name without directory and extension ("a/b/scene.3ds" ->
  * "scene"), and the path with another extension ("a/b/scene.cfg") */
 void render_base_name(const char *path, char *out, size_t n);
-void render_sibling(const char *path, const char *ext, char *out, size_t n);
+int render_sibling(const char *path, const char *ext, char *out, size_t n); /* -1: too long */
 
 #endif

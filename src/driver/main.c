@@ -805,10 +805,14 @@ done:
  * exit status with the error said */
 static int scene_cfg(const char *scene, const args_line *a, cfg_options *opt, err_ctx *e)
 {
-    char cfgpath[1024];
+    char cfgpath[4096 + 8]; /* any path (-o refuses longer ones too) */
     int i;
     if (scene) {
-        render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath);
+        if (render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath)) {
+            err_set(e, "%s: the path is too long to name its .cfg", scene);
+            say("error: ", e->msg);
+            return 1;
+        }
         if (cfg_load(opt, cfgpath, 0, e) < 0) {
             say("error: ", e->msg);
             return 1;

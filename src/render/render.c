@@ -122,9 +122,9 @@ int render_frame_file(char *out, size_t n, const char *dir, const char *stem, in
     return 0;
 }
 
-void render_sibling(const char *path, const char *ext, char *out, size_t n)
+int render_sibling(const char *path, const char *ext, char *out, size_t n)
 {
-    scene_sibling(path, ext, out, n);
+    return scene_sibling(path, ext, out, n);
 }
 
 int render_can_render(const render_scene *s, err_ctx *e)

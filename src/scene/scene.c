@@ -10,6 +10,7 @@
 
 #include <ctype.h>
 #include <dirent.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,14 +29,19 @@ void scene_base_name(const char *path, char *out, size_t n)
     out[len] = 0;
 }
 
-void scene_sibling(const char *path, const char *ext, char *out, size_t n)
+int scene_sibling(const char *path, const char *ext, char *out, size_t n)
 {
     const char *b = strrchr(path, '/'), *dot;
     size_t len;
     b = b ? b + 1 : path;
     dot = strrchr(b, '.');
     len = dot && dot != b ? (size_t)(dot - path) : strlen(path);
+    /* cut short, it would name another file, and a missing .3de or .cfg
+     * is no error: the scene would render without its settings, silently */
+    if (len + strlen(ext) >= n || len > INT_MAX)
+        return -1;
     snprintf(out, n, "%.*s%s", (int)len, path, ext);
+    return 0;
 }
 
 static int find_texture(const char *scene, const char *name, char *out, size_t n)
@@ -675,7 +681,7 @@ static int place_rig(scene_scene *s, const char *path, err_ctx *e)
 int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
                 int no_leave_out, err_ctx *e)
 {
-    char tdepath[TDS_PATH_MAX + 8];
+    char tdepath[SCENE_SIBLING_MAX];
     int i, rc;
     memset(s, 0, sizeof *s);
     settings_init(&s->set, opt);
@@ -686,7 +692,10 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
     if (tds_load(path, &s->tds, e))
         return -1;
     tds_frames(s->tds, &s->first_frame, &s->last_frame);
-    scene_sibling(path, ".3de", tdepath, sizeof tdepath);
+    if (scene_sibling(path, ".3de", tdepath, sizeof tdepath)) {
+        err_set(e, "%s: the path is too long to name its .3de", path);
+        goto fail;
+    }
     rc = tde_load(tdepath, &s->tde, e);
     if (rc < 0)
         goto fail;

@@ -243,7 +243,10 @@ int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius);
 
 /* "a/b/scene.3ds" -> "scene"; and the path with another extension */
 void scene_base_name(const char *path, char *out, size_t n);
-void scene_sibling(const char *path, const char *ext, char *out, size_t n);
+/* path with its extension replaced by ext ("a/b.3ds" -> "a/b.3de") into out:
+ * 0, or -1 when it does not fit in n (SCENE_SIBLING_MAX holds any path) */
+#define SCENE_SIBLING_MAX (4096 + 8)
+int scene_sibling(const char *path, const char *ext, char *out, size_t n);
 
 int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const char *camera,
                 int no_leave_out, err_ctx *e);

@@ -339,6 +339,26 @@ def test_messages(tmp):
         assert p.returncode == 1, "--print-defaults into a full device fails: %r" % p.stderr
 
 
+def test_long_path_keeps_settings(tmp):
+    """a scene deep in folders (a path of 270 characters) still reads its
+    .3de and .cfg: the names of those were cut at 264 and 1024 characters,
+    and a missing .3de or .cfg is no error, so the scene rendered without
+    its materials and settings, silently"""
+    import shutil
+    d = os.path.join(tmp, "d" * 200, "e" * 60)
+    os.makedirs(d)
+    for ext in (".3ds", ".3de", ".cfg"):
+        shutil.copy(os.path.splitext(CORNELL)[0] + ext, d)
+    outs = []
+    for k, scene in enumerate((CORNELL, os.path.join(d, "cornell.3ds"))):
+        out = os.path.join(tmp, "o%d" % k)
+        p = run(res(8) + ["-f", "0:0", "-o", out, scene])
+        assert p.returncode == 0, p.stderr[-300:]
+        outs.append(frame_pixels(os.path.join(out, "frame_0000.hdr")))
+    assert len(os.path.join(d, "cornell.3ds")) > 264
+    assert outs[0] == outs[1], "the deep copy renders with its .3de and .cfg, as the scene does"
+
+
 # ---- 9. k of 2^31 - 1 ----------------------------------------------------------------------
 
 def test_huge_k(tmp):
