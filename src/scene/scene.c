@@ -354,9 +354,11 @@ static int build_trees(scene_scene *s, err_ctx *e)
     }
     for (i = 0; i < s->nobjs; i++) {
         scene_object *o = &s->objs[i];
-        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, o->nfaces, e);
+        err_ctx be; /* bvh8's message names neither the file nor the object */
+        err_init(&be, NULL, NULL);
+        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, o->nfaces, &be);
         if (!o->bvh)
-            return -1;
+            return err_set(e, "%s: object '%s': %s", s->tds->path, o->name, be.msg);
     }
     return 0;
 }
