@@ -59,19 +59,17 @@ static uint32_t laine_karras(uint32_t x, uint32_t seed)
     return x;
 }
 
-/* Owen scrambling of x's bits read as a fraction, most significant first */
-static uint32_t owen(uint32_t x, uint32_t seed)
+/* the scrambling seeds of one dimension of the pixel: a 64-bit hash of the
+ * pixel's key and the dimension's number (the finaliser of Stafford's
+ * mix13, as in splitmix64), split into its halves, and one more round for
+ * a third seed: two multiplications per seed where mixing three 32-bit
+ * hashes took six */
+static uint64_t dim_hash(uint64_t key, uint32_t dim)
 {
-    return reverse32(laine_karras(reverse32(x), seed));
-}
-
-static uint32_t mix32(uint32_t x) /* "lowbias32" (Wellons) */
-{
-    x ^= x >> 16;
-    x *= 0x7feb352du;
-    x ^= x >> 15;
-    x *= 0x846ca68bu;
-    return x ^ (x >> 16);
+    uint64_t z = key ^ ((uint64_t)dim + 1) * 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
 }
 
 /* The second Sobol dimension of i (its matrix is Pascal's, mod 2: input
@@ -93,8 +91,10 @@ void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t
     s->r = rng_seed(seed, frame, pixel, pass);
     s->sobol = kind == SAMPLER_SOBOL;
     s->index = (uint32_t)pass;
-    s->seed = (uint32_t)(splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel) >>
-                         32);
+    /* the index's bits reversed once per sample: every dimension's shuffle
+     * (an Owen scramble of the index) starts from them */
+    s->rindex = reverse32(s->index);
+    s->key = splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel);
 }
 
 #define U32 (1.0 / 4294967296.0)
@@ -103,30 +103,32 @@ void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t
  * sequence (Burley's nested uniform scramble of the index) */
 static uint32_t shuffled(const sampler *s, uint32_t h)
 {
-    return owen(s->index, h);
+    return reverse32(laine_karras(s->rindex, h));
 }
 
 double sampler_1d(sampler *s, int dim)
 {
-    uint32_t h;
+    uint64_t z;
     if (!s->sobol)
         return rng_uniform(&s->r);
-    h = mix32(s->seed ^ mix32((uint32_t)dim));
+    z = dim_hash(s->key, (uint32_t)dim);
     /* the van der Corput point of index i is reverse32(i); its Owen
      * scramble reverse32(laine_karras(i)) */
-    return reverse32(laine_karras(shuffled(s, h), mix32(h + 1))) * U32;
+    return reverse32(laine_karras(shuffled(s, (uint32_t)z), (uint32_t)(z >> 32))) * U32;
 }
 
 void sampler_2d(sampler *s, int dim, double *u1, double *u2)
 {
-    uint32_t h, i;
+    uint64_t z, z2;
+    uint32_t i;
     if (!s->sobol) {
         *u1 = rng_uniform(&s->r);
         *u2 = rng_uniform(&s->r);
         return;
     }
-    h = mix32(s->seed ^ mix32((uint32_t)dim ^ 0x80000000u));
-    i = shuffled(s, h);
-    *u1 = reverse32(laine_karras(i, mix32(h + 1))) * U32;
-    *u2 = reverse32(laine_karras(sobol1_reversed(i), mix32(h + 2))) * U32;
+    z = dim_hash(s->key, (uint32_t)dim ^ 0x80000000u);
+    z2 = (z ^ (z >> 29)) * 0xBF58476D1CE4E5B9ull; /* the third seed */
+    i = shuffled(s, (uint32_t)z);
+    *u1 = reverse32(laine_karras(i, (uint32_t)(z >> 32))) * U32;
+    *u2 = reverse32(laine_karras(sobol1_reversed(i), (uint32_t)(z2 >> 32))) * U32;
 }

@@ -34,10 +34,11 @@ double rng_uniform(rng_state *r);
 enum { SAMPLER_SOBOL, SAMPLER_INDEPENDENT }; /* the option sampler (cfg.h) */
 
 typedef struct {
-    rng_state r;    /* the independent draws */
-    uint32_t seed;  /* SAMPLER_SOBOL: the pixel's scrambling seed */
-    uint32_t index; /* the sample's number in the pixel (the pass) */
-    int sobol;      /* 1: SAMPLER_SOBOL */
+    rng_state r;     /* the independent draws */
+    uint64_t key;    /* SAMPLER_SOBOL: the pixel's scrambling key */
+    uint32_t index;  /* the sample's number in the pixel (the pass) */
+    uint32_t rindex; /* index with its bits reversed */
+    int sobol;       /* 1: SAMPLER_SOBOL */
 } sampler;
 
 /* sample `pass` of (seed, frame, pixel); r is rng_seed's stream of the

@@ -172,7 +172,8 @@ static void radiance(int path, const cfg_options *o, const scene_scene *s, const
         sampler smp;
         smp.r = *r;
         smp.sobol = 0;
-        smp.seed = smp.index = 0;
+        smp.key = 0;
+        smp.index = smp.rindex = 0;
         pt_radiance(&x, &pp, org, dir, L, c, &smp);
         *r = smp.r;
     } else
