@@ -32,8 +32,9 @@ void pt_params_init(pt_params *p, const cfg_options *o)
 }
 
 /* the sampler's dimensions: 0 is the point in the pixel (render_frame.c),
- * then four a vertex: the light's choice, the point on it, the
- * component's choice (and the roulette), the direction */
+ * then four a vertex: the light's choice with the component's (and the
+ * roulette's) as one 2D point, the point on the light, (unused), the
+ * direction */
 #define DIM(depth, k) (1 + 4 * (depth) + (k))
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
@@ -48,7 +49,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         surface_point sp;
         const scene_material *m;
         mx_vec3 n, ngf, p_out, nd;
-        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, u1, u2, w[3], bg[3];
+        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, u1, u2, w[3], bg[3], u[3];
         const double *kd = sp.kd, *ks = sp.ks;
         if (!surface_cast(x, org, d, &h, bg, c)) {
             /* camera rays and those after mirrors and glass see the
@@ -72,9 +73,10 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
         p_out = sp.above;
+        /* the light's choice and the component's as one 2D point:
+         * stratified together, and one sampler call fewer */
+        sampler_2d(smp, DIM(depth, 0), &u[0], &xi);
         if (avg3(kd) + avg3(ks) > 0) {
-            double u[3];
-            u[0] = sampler_1d(smp, DIM(depth, 0));
             sampler_2d(smp, DIM(depth, 1), &u[1], &u[2]);
             surface_next_event(x, &sp, beta, u, out, c);
         }
@@ -93,7 +95,6 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             pr /= sum;
             ptr /= sum;
         }
-        xi = sampler_1d(smp, DIM(depth, 2));
         if (xi < pd) {
             sampler_2d(smp, DIM(depth, 3), &u1, &u2);
             nd = mc_cosine(n, u1, u2);
