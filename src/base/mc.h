@@ -12,6 +12,10 @@
 /* an orthonormal basis t1, t2 around unit n (Duff et al., JCGT 2017) */
 void mc_basis(mx_vec3 n, mx_vec3 *t1, mx_vec3 *t2);
 
+/* sin and cos of 2 pi u for u in [0, 1], within 1e-15 of libm's (a
+ * polynomial: no call, no general argument reduction) */
+void mc_sincos_turn(double u, double *s, double *c);
+
 /* cosine-weighted direction about n: p = cos(theta) / pi (sec. 2.8) */
 mx_vec3 mc_cosine(mx_vec3 n, double u1, double u2);
 

@@ -104,7 +104,8 @@ double surface_offset(const scene_scene *s, mx_vec3 p)
     /* relative to the point's magnitude (the rounding of a hit point grows
      * with it) and to the scene's size: scenes scaled by 1e-4 or 1e5, or
      * moved far from the origin, keep the same clearance */
-    double m = fmax(fabs(p.x), fmax(fabs(p.y), fabs(p.z)));
+    double ax = fabs(p.x), ay = fabs(p.y), az = fabs(p.z);
+    double m = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az); /* not fmax: a call */
     return KD_EPS * (m + s->extent);
 }
 

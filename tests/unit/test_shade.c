@@ -895,6 +895,26 @@ START_TEST(phong_sampler_chi_square)
 }
 END_TEST
 
+/* mc_sincos_turn, the samplers' polynomial sin and cos of 2 pi u, against
+ * libm over [0, 1] (every octant, its ends and the points either side) */
+START_TEST(sincos_turn_matches_libm)
+{
+    int i, k;
+    for (i = 0; i <= 400000; i++) {
+        double u0 = i / 400000.0;
+        for (k = -1; k <= 1; k++) {
+            double u = k < 0 ? nextafter(u0, 0) : k > 0 ? nextafter(u0, 1) : u0, s, c;
+            if (u > 1)
+                continue;
+            mc_sincos_turn(u, &s, &c);
+            ck_assert_msg(fabs(s - sin(2 * MX_PI * u)) < 1.5e-15 &&
+                              fabs(c - cos(2 * MX_PI * u)) < 1.5e-15,
+                          "u %.17g: %.17g %.17g", u, s, c);
+        }
+    }
+}
+END_TEST
+
 START_TEST(cosine_sampler_chi_square)
 {
     enum { B = 40, N = 200000 };
@@ -1122,6 +1142,7 @@ Suite *suite_shade(void)
     tcase_add_test(t, plane_under_square_light);
     tcase_add_test(t, phong_sampler_chi_square);
     tcase_add_test(t, cosine_sampler_chi_square);
+    tcase_add_test(t, sincos_turn_matches_libm);
     tcase_add_test(t, white_phong_sphere_conserves_energy);
     tcase_add_test(t, path_tracer_equals_direct_light_where_only_that_exists);
     tcase_add_test(t, sobol_sampler_stratifies);
