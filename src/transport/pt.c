@@ -69,7 +69,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
          * (camera rays and after mirror or refraction) */
         if (m->is_light && sp.front && count_emission)
             for (k = 0; k < 3; k++)
-                out[k] += beta[k] * m->emit[k] / MX_PI;
+                out[k] += beta[k] * m->emit[k] * (1 / MX_PI);
         memcpy(kt, m->kt, sizeof kt);
         memcpy(kr, m->kr, sizeof kr);
         p_out = sp.above;
@@ -90,18 +90,20 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         if (!(sum > 0))
             break;
         if ((rough < RR_START && depth < RR_ANY) || sum > 1) { /* no termination yet: normalise */
-            pd /= sum;
-            ps /= sum;
-            pr /= sum;
-            ptr /= sum;
+            double is = 1 / sum;                               /* one division, not four */
+            pd *= is;
+            ps *= is;
+            pr *= is;
+            ptr *= is;
         }
         if (xi < pd) {
             sampler_2d(smp, DIM(depth, 3), &u1, &u2);
             nd = mc_cosine(n, u1, u2);
             if (mx_dot(nd, ngf) <= 0)
-                break;              /* a smoothed normal pointed it into the surface */
+                break; /* a smoothed normal pointed it into the surface */
+            double ip = 1 / pd;
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
-                w[k] = kd[k] / pd;
+                w[k] = kd[k] * ip;
             count_emission = 0;
             rough++;
             org = p_out;
@@ -114,15 +116,16 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             if (cn <= 0 || mx_dot(nd, ngf) <= 0)
                 break; /* below the surface: the lobe's lost part */
             /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) */
+            double g = (m->ns + 2) / (m->ns + 1) * cn / ps;
             for (k = 0; k < 3; k++)
-                w[k] = ks[k] * (m->ns + 2) / (m->ns + 1) * cn / ps;
+                w[k] = ks[k] * g;
             count_emission = 0;
             rough++;
             org = p_out;
         } else if (xi < pd + ps + pr) {
             nd = surface_mirror(d, n, ngf);
             for (k = 0; k < 3; k++)
-                w[k] = kr[k] / pr;
+                w[k] = kr[k] * (1 / pr);
             count_emission = 1;
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
@@ -131,7 +134,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
                       ? surface_below(x->s, h.p, ngf)
                       : p_out;
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
-                w[k] = kt[k] / ptr;
+                w[k] = kt[k] * (1 / ptr);
             count_emission = 1;
         } else {
             break; /* absorbed */

@@ -63,7 +63,7 @@ void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nr
             spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
     }
     for (c = 0; c < 3; c++)
-        f[c] = kd[c] / MX_PI + ks[c] * spec;
+        f[c] = kd[c] * (1 / MX_PI) + ks[c] * spec; /* a constant product, not a division */
 }
 
 int surface_facing(const scene_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n)
@@ -274,7 +274,7 @@ int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0,
         scene_area_point(a, u1, u2, &out->x, &out->n);
         out->pdf /= a->area;
         for (k = 0; k < 3; k++)
-            out->le[k] = a->exitance[k] / MX_PI; /* Lambertian: Le = M / pi */
+            out->le[k] = a->exitance[k] * (1 / MX_PI); /* Lambertian: Le = M / pi */
     }
     return 1;
 }
@@ -290,17 +290,17 @@ void surface_next_event(const surface_ctx *x, const surface_point *sp, const dou
         !towards(p, ls.x, sp, &d, &r2, &wi, &cosn))
         return;
     if (ls.point) {
-        g = cosn / r2; /* I cos / r^2 */
+        g = cosn / (r2 * ls.pdf); /* I cos / r^2, over the choice's probability */
     } else {
         double cosl = -mx_dot(ls.n, wi); /* the emitter's front only */
         if (cosl <= 0)
             return;
-        g = cosn * cosl / r2; /* eq. 2.9 */
+        g = cosn * cosl / (r2 * ls.pdf); /* eq. 2.9, over the point's density */
     }
     if ((ls.le[0] <= 0 && ls.le[1] <= 0 && ls.le[2] <= 0) || !unblocked(x, p, d, wi, sp, f, c))
         return;
     for (k = 0; k < 3; k++)
-        out[k] += beta[k] * f[k] * ls.le[k] * g / ls.pdf;
+        out[k] += beta[k] * f[k] * ls.le[k] * g;
 }
 
 /* ---- the ray tree ------------------------------------------------------------- */
