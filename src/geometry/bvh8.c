@@ -61,7 +61,9 @@ typedef struct {
 struct bvh8_tree {
     bvh8_node *nodes;
     bvh8_block *blocks;
-    double (*dv)[3][3]; /* the triangles in leaf order, as given (double) */
+    /* the triangles in leaf order, as given (double), and in row 3 each
+     * one's unit normal (refine's cheap rejection) */
+    double (*dv)[4][3];
     uint32_t nnodes, nblocks, ntris, cap;
     double off[3]; /* the centre of the bounds: float coordinates are relative to it */
     float ext;     /* largest extent of the bounds */
@@ -112,6 +114,8 @@ typedef struct {
     float tol;            /* slack of a float t in the pre-filter before the double one */
     double od[3], dd[3];  /* the double ray, for distances */
     double dsx, dsy, dsz; /* its shear, once some triangle needs it (dsz 0 until then) */
+    double dlen;          /* |d| to within sqrt(3): its largest component */
+    double margin;        /* refine's rejection margin in t (see there) */
 } bvh8_ray;
 
 /* kz from the comparisons |d.x| > |d.y|, |d.x| > |d.z|, |d.y| > |d.z| as bits
@@ -168,6 +172,9 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     big = fabsf(r->o[0]) > fabsf(r->o[1]) ? fabsf(r->o[0]) : fabsf(r->o[1]);
     big = big > fabsf(r->o[2]) ? big : fabsf(r->o[2]);
     r->tol = (big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
+    r->dlen = fabs(dir.x) > fabs(dir.y) ? fabs(dir.x) : fabs(dir.y);
+    r->dlen = r->dlen > fabs(dir.z) ? r->dlen : fabs(dir.z);
+    r->margin = ((double)big + t->ext) / r->dlen * (1.0 / 68719476736.0); /* 2^-36 */
     r->dsz = 0;
     return 1;
 }
@@ -203,6 +210,25 @@ static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, d
     const int kx = r->kx, ky = r->ky, kz = r->kz;
     const double *o = r->od;
     double akz, bkz, ckz, ax, ay, bx, by, cx, cy, U, V, W, det, T, inv;
+    { /* Most candidates are the triangle the ray leaves (t about minus
+       * the spawn offset) or the one it aims at (a light's, t = 1 beyond
+       * tmax = 1 - KD_EPS): within the float test's slack, far outside
+       * (tmin, tmax) in double.  The distance to the plane, t = n.(v0 - o)
+       * / n.d, rejects them in six products; only where that t is beyond
+       * the limits by far more than its rounding (the margin, 2^-36 of the
+       * coordinates' scale along the ray, is 1e5 times double's rounding
+       * and a hundredth of the spawn offset), and the ray is not near the
+       * plane's direction (then the full test decides). */
+        const double *nv = v[3];
+        double den = nv[0] * r->dd[0] + nv[1] * r->dd[1] + nv[2] * r->dd[2];
+        double num = nv[0] * (v[0][0] - o[0]) + nv[1] * (v[0][1] - o[1]) + nv[2] * (v[0][2] - o[2]);
+        double ad = fabs(den), m = r->margin;
+        if (ad > 1e-3 * r->dlen) {
+            double sn = den > 0 ? num : -num; /* t = sn / ad */
+            if (sn <= (tmin - m) * ad || sn >= (tmax + m) * ad)
+                return 0;
+        }
+    }
     if (r->dsz == 0) { /* the first triangle this ray needs measured */
         r->dsz = 1.0 / r->dd[kz];
         r->dsx = r->dd[kx] * r->dsz;
@@ -605,6 +631,7 @@ static uint32_t make_leaf(const bctx *c, const part *p)
         for (k = 0; k < bl->n; k++, i++) {
             uint32_t x = t->perm[i];
             double(*dv)[3] = t->dv[t->ntris++];
+            mx_vec3 nrm;
             for (j = 0; j < 3; j++) {
                 mx_vec3 v = c->verts[c->tris[x][j]];
                 dv[j][0] = v.x;
@@ -613,6 +640,12 @@ static uint32_t make_leaf(const bctx *c, const part *p)
                 for (a = 0; a < 3; a++) /* to nearest: a shared vertex rounds alike everywhere */
                     bl->v[j][a][k] = to_f(dv[j][a] - t->off[a]);
             }
+            nrm = mx_cross(mx_v3(dv[1][0] - dv[0][0], dv[1][1] - dv[0][1], dv[1][2] - dv[0][2]),
+                           mx_v3(dv[2][0] - dv[0][0], dv[2][1] - dv[0][1], dv[2][2] - dv[0][2]));
+            nrm = mx_dot(nrm, nrm) > 0 ? mx_norm(nrm) : mx_v3(0, 0, 0); /* 0: never rejects */
+            dv[3][0] = nrm.x;
+            dv[3][1] = nrm.y;
+            dv[3][2] = nrm.z;
             bl->id[k] = c->ids ? c->ids[x] : x;
         }
         nb++;
