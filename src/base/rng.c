@@ -37,13 +37,23 @@ double rng_uniform(rng_state *r)
 
 /* ---- the sampler ---------------------------------------------------------- */
 
+/* the bits of a byte reversed: reverse32 as four independent lookups
+ * rather than five dependent mask-and-shift steps (the sampler reverses
+ * three times per 2D point) */
+static const unsigned char rev8[256] = {
+#define R2(n) n, n + 2 * 64, n + 1 * 64, n + 3 * 64
+#define R4(n) R2(n), R2(n + 2 * 16), R2(n + 1 * 16), R2(n + 3 * 16)
+#define R6(n) R4(n), R4(n + 2 * 4), R4(n + 1 * 4), R4(n + 3 * 4)
+    R6(0), R6(2), R6(1), R6(3)
+#undef R2
+#undef R4
+#undef R6
+};
+
 static inline uint32_t reverse32(uint32_t x)
 {
-    x = (x << 16) | (x >> 16);
-    x = ((x & 0x00ff00ffu) << 8) | ((x >> 8) & 0x00ff00ffu);
-    x = ((x & 0x0f0f0f0fu) << 4) | ((x >> 4) & 0x0f0f0f0fu);
-    x = ((x & 0x33333333u) << 2) | ((x >> 2) & 0x33333333u);
-    return ((x & 0x55555555u) << 1) | ((x >> 1) & 0x55555555u);
+    return (uint32_t)rev8[x & 255] << 24 | (uint32_t)rev8[x >> 8 & 255] << 16 |
+           (uint32_t)rev8[x >> 16 & 255] << 8 | rev8[x >> 24];
 }
 
 /* a hash in which each bit depends only on the bits below it: on the

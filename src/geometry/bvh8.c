@@ -221,7 +221,8 @@ static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, d
        * plane's direction (then the full test decides). */
         const double *nv = v[3];
         double den = nv[0] * r->dd[0] + nv[1] * r->dd[1] + nv[2] * r->dd[2];
-        double num = nv[0] * (v[0][0] - o[0]) + nv[1] * (v[0][1] - o[1]) + nv[2] * (v[0][2] - o[2]);
+        double num = nv[0] * (v[0][0] - o[0]) + nv[1] * (v[0][1] - o[1]) +
+                     nv[2] * (v[0][2] - o[2]);
         double ad = fabs(den), m = r->margin;
         if (ad > 1e-3 * r->dlen) {
             double sn = den > 0 ? num : -num; /* t = sn / ad */
