@@ -174,7 +174,7 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     r->tol = (big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
     r->dlen = fabs(dir.x) > fabs(dir.y) ? fabs(dir.x) : fabs(dir.y);
     r->dlen = r->dlen > fabs(dir.z) ? r->dlen : fabs(dir.z);
-    r->margin = ((double)big + t->ext) / r->dlen * (1.0 / 68719476736.0); /* 2^-36 */
+    r->margin = ((double)big + t->ext) * fabsf(r->sz) * (1.0 / 68719476736.0); /* 2^-36 / |d| */
     r->dsz = 0;
     return 1;
 }
