@@ -98,8 +98,15 @@ static uint32_t sobol1_reversed(uint32_t i)
 void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t pixel,
                    uint64_t pass)
 {
-    s->r = rng_seed(seed, frame, pixel, pass);
     s->sobol = kind == SAMPLER_SOBOL;
+    if (!s->sobol) { /* the stream only where it is drawn from */
+        s->r = rng_seed(seed, frame, pixel, pass);
+        s->key = 0;
+        s->index = s->rindex = 0;
+        return;
+    }
+    s->r.state = 0;
+    s->r.inc = 1;
     s->index = (uint32_t)pass;
     /* the index's bits reversed once per sample: every dimension's shuffle
      * (an Owen scramble of the index) starts from them */

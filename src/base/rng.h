@@ -41,8 +41,8 @@ typedef struct {
     int sobol;       /* 1: SAMPLER_SOBOL */
 } sampler;
 
-/* sample `pass` of (seed, frame, pixel); r is rng_seed's stream of the
- * same four */
+/* sample `pass` of (seed, frame, pixel); for SAMPLER_INDEPENDENT r is
+ * rng_seed's stream of the same four (SAMPLER_SOBOL draws from no stream) */
 void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t pixel,
                    uint64_t pass);
 double sampler_1d(sampler *s, int dim);
