@@ -84,6 +84,7 @@ typedef struct {
     int maps_source;       /* the frame this frame's maps were traced for: an earlier
                                * one when nothing that affects light moved since (leave-out) */
     double photon_seconds; /* photon modes: tracing and balancing the maps */
+    double white;          /* render_white's reading of the frame, measured in it */
 } render_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels

@@ -382,7 +382,7 @@ static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn,
     img_meta_set(m, "R_CAMERA", "%s", cam ? cam : "(default)");
     render_background(s, f, bg);
     img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
-    img_meta_set(m, "R_WHITE", "%.9g", render_white(s, f, (unsigned long)seed));
+    img_meta_set(m, "R_WHITE", "%.9g", st->white);
 }
 
 /* the opening line: what this run renders, how and where */

@@ -123,7 +123,8 @@ static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
 /* the maps of frame f: from the cache, the photon files, or traced with the
  * scene as it stands at f */
 static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
-                                  const render_options *ro, render_frame_stats *st, err_ctx *e)
+                                  const scene_frame *own, int own_f, const render_options *ro,
+                                  render_frame_stats *st, err_ctx *e)
 {
     photon_maps *m = NULL;
     int i, bad, g = f;
@@ -161,6 +162,8 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     if (ro && ro->load_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
               photon_load(pfile, m, f, s->ig->mode, e);
+    } else if (own && g == own_f) { /* the frame being rendered: its own geometry */
+        bad = photon_build(&s->sc, own, &s->par.photon, ro ? ro->seed : 1, g, m, e);
     } else {
         scene_frame *fr = scene_frame_new(&s->sc);
         if (!fr) {
@@ -221,7 +224,7 @@ static void cache_keep(const render_scene *s, render_cache *c, int lo, int hi)
     }
 }
 
-int render_cache_window(const render_scene *s, render_cache *c, int frame,
+int render_cache_window(const render_scene *s, render_cache *c, int frame, const scene_frame *own,
                         const render_options *ro, photon_window *win, render_frame_stats *st,
                         err_ctx *e)
 {
@@ -232,7 +235,7 @@ int render_cache_window(const render_scene *s, render_cache *c, int frame,
     render_window(s, frame, ro && ro->photons_only, &M, &K, &win->m, &win->k);
     cache_keep(s, c, frame - win->m, frame + win->k);
     for (j = -win->m; j <= win->k; j++) {
-        win->maps[j + win->m] = maps_of(s, c, frame + j, ro, st, e);
+        win->maps[j + win->m] = maps_of(s, c, frame + j, own, frame, ro, st, e);
         if (!win->maps[j + win->m]) {
             if (!e->failed)
                 err_set(e, "a temporal window of more than %d frames", CACHE_SLOTS);

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "mc.h"
+#include "meter.h"
 
 typedef struct {
     integrator_ctx x; /* scene, frame, parameters, photon window */
@@ -264,6 +265,13 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     }
     scene_frame_set(&s->sc, fr, frame);
     pose_warnings(s, fr, frame, e);
+    { /* the meter's reading (render_white) in this frame, not one of its own */
+        surface_ctx mx;
+        mx.s = &s->sc;
+        mx.fr = fr;
+        mx.p = &s->par.surface;
+        st->white = meter_white(&mx, s->res_x, s->res_y, ro ? ro->seed : 1, frame);
+    }
     if (!s->leave_out && !s->ig->photon_maps && unused_maps(s, fr, frame, ro, st, e))
         goto fail;
     if (s->ig->photon_maps) {
@@ -275,7 +283,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
             err_set(e, "out of memory");
             goto fail;
         }
-        if (render_cache_window(s, c, frame, ro, win, st, e))
+        if (render_cache_window(s, c, frame, fr, ro, win, st, e))
             goto fail;
     }
     j.x.sf.s = &s->sc;

@@ -48,8 +48,10 @@ int render_run_floor(int first, int f);
 
 /* The photon maps of frame f's window into *win (the cache's, or traced,
  * loaded and saved as ro says), st's photon counts and sources set.  c
- * keeps them for the next frames.  0, or -1 with e set. */
-int render_cache_window(const render_scene *s, render_cache *c, int frame,
+ * keeps them for the next frames.  own: the scene set at `frame` (its
+ * maps are traced in it rather than in a frame, and a world BVH, of their
+ * own).  0, or -1 with e set. */
+int render_cache_window(const render_scene *s, render_cache *c, int frame, const scene_frame *own,
                         const render_options *ro, photon_window *win, render_frame_stats *st,
                         err_ctx *e);
 
