@@ -315,6 +315,79 @@ static int build_objects(scene_scene *s, err_ctx *e)
     return 0;
 }
 
+/* object o's stored vertex k */
+static mx_vec3 stored_vertex(const scene_object *o, uint32_t k)
+{
+    return mx_v3(o->sv[k][0], o->sv[k][1], o->sv[k][2]);
+}
+
+/* planar mirrors (scene_object.planar_mirror).  The plane's tolerance is
+ * relative to the object's size plus its distance from the origin: the
+ * stored vertices are floats, rounded at 6e-8 of their magnitude, so a flat
+ * mirror far from the origin still passes and a bent one (a corner of
+ * 1e-6 of its size) does not.  A smoothed normal may tilt by 1.4e-4 rad
+ * (1 - |cos| at most 1e-8): more, and the path tracer's mirror ray (which
+ * follows the smoothed normal) leaves where the mirror image does not. */
+#define MIRROR_PLANE_TOL 1e-6
+#define MIRROR_NORMAL_TOL 1e-8
+
+static int planar_mirror(const scene_scene *s, scene_object *o)
+{
+    uint32_t k;
+    int j;
+    double best = 0, big = 0, tol;
+    mx_vec3 n = mx_v3(0, 0, 0), p0 = n, lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL),
+            hi = mx_scale3(lo, -1);
+    for (k = 0; k < o->nfaces; k++) {
+        const double *kr = s->mats[o->mat[k]].kr;
+        mx_vec3 a = stored_vertex(o, o->otri[k][0]), b = stored_vertex(o, o->otri[k][1]),
+                c = stored_vertex(o, o->otri[k][2]), cr = mx_cross(mx_sub(b, a), mx_sub(c, a));
+        double ar = mx_len(cr);
+        if (!(kr[0] > 0 || kr[1] > 0 || kr[2] > 0))
+            return 0;
+        if (ar > best) { /* the largest face's normal: the least rounded */
+            best = ar;
+            n = mx_scale3(cr, 1 / ar);
+            p0 = a;
+        }
+        for (j = 0; j < 3; j++) {
+            mx_vec3 v = j ? (j == 1 ? b : c) : a;
+            lo = mx_v3(fmin(lo.x, v.x), fmin(lo.y, v.y), fmin(lo.z, v.z));
+            hi = mx_v3(fmax(hi.x, v.x), fmax(hi.y, v.y), fmax(hi.z, v.z));
+            big = fmax(big, fmax(fabs(v.x), fmax(fabs(v.y), fabs(v.z))));
+        }
+    }
+    if (!(best > 0))
+        return 0;
+    tol = MIRROR_PLANE_TOL * (mx_len(mx_sub(hi, lo)) + big);
+    for (k = 0; k < o->nfaces; k++)
+        for (j = 0; j < 3; j++) {
+            /* either side: scene_intersect turns the smoothed normal to
+             * the face's front, and a mirror reflects on both sides */
+            double cn = fabs(mx_dot(o->normals[3 * k + (uint32_t)j], n));
+            if (fabs(mx_dot(mx_sub(stored_vertex(o, o->otri[k][j]), p0), n)) > tol ||
+                !(1 - cn <= MIRROR_NORMAL_TOL))
+                return 0;
+        }
+    o->plane_p = p0;
+    o->plane_n = n;
+    return 1;
+}
+
+static int build_mirrors(scene_scene *s, err_ctx *e)
+{
+    int i;
+    for (i = 0; i < s->nobjs; i++)
+        s->objs[i].planar_mirror = planar_mirror(s, &s->objs[i]);
+    s->mirrors = malloc(sizeof *s->mirrors * ((size_t)s->nplaces + 1));
+    if (!s->mirrors)
+        return err_set(e, "%s: out of memory", s->tds->path);
+    for (i = 0; i < s->nplaces; i++)
+        if (s->objs[s->places[i].obj].planar_mirror)
+            s->mirrors[s->nmirrors++] = i;
+    return 0;
+}
+
 /* accel bvh: one world-space BVH8 per frame when the placements hold at
  * most SCENE_WORLD_MAX triangles (scene_frame_set), else (and for accel
  * bvh_objects) one BVH8 per object, built here once, under the per-frame
@@ -728,7 +801,7 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
     s->default_camera.lens = STAGE_LENS;
     s->default_camera.position = mx_v3(0, -1, 0);
     if (build_objects(s, e) || build_places(s, e) || build_trees(s, e) || build_areas(s, e) ||
-        build_lights(s, e))
+        build_lights(s, e) || build_mirrors(s, e))
         goto fail;
     if (s->camera == TDS_NONE) {
         if (stage_frame_camera(s, e))
@@ -765,6 +838,7 @@ void scene_release(scene_scene *s)
     free(s->areas);
     free(s->place_first);
     free(s->place_of);
+    free(s->mirrors);
     free(s->places);
     free(s->objs);
     free(s->lights);
@@ -775,12 +849,6 @@ void scene_release(scene_scene *s)
 }
 
 /* ---- frames ---------------------------------------------------------------- */
-
-/* object o's stored vertex k */
-static mx_vec3 stored_vertex(const scene_object *o, uint32_t k)
-{
-    return mx_v3(o->sv[k][0], o->sv[k][1], o->sv[k][2]);
-}
 
 /* rays: 0 for a frame whose pose, lights and camera are read but at which
  * no ray is cast (the photon-map cache's light comparison, --info, the
@@ -799,8 +867,9 @@ static scene_frame *frame_new(const scene_scene *s, int rays)
     fr->light_cdf = calloc((size_t)(s->nlights + s->nareas + 1), sizeof *fr->light_cdf);
     fr->boxes = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->boxes);
     fr->live = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->live);
+    fr->mirrors = calloc((size_t)(s->nmirrors ? s->nmirrors : 1), sizeof *fr->mirrors);
     if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf || !fr->boxes ||
-        !fr->live || bvh_alloc(&fr->top, (uint32_t)s->nplaces)) {
+        !fr->live || !fr->mirrors || bvh_alloc(&fr->top, (uint32_t)s->nplaces)) {
         scene_frame_free(fr);
         return NULL;
     }
@@ -872,6 +941,7 @@ void scene_frame_free(scene_frame *fr)
     free(fr->lights);
     free(fr->areas);
     free(fr->light_cdf);
+    free(fr->mirrors);
     free(fr);
 }
 
@@ -1037,6 +1107,22 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
             in->fnrm = mx_transpose(fi);
             in->ftw = ftw;
         }
+    }
+    /* the visible planar mirrors' world planes: the stored-space plane
+     * through the placement's matrix (normals by its inverse transpose) */
+    fr->nmirrors = 0;
+    for (i = 0; i < s->nmirrors; i++) {
+        const scene_instance *in = &fr->inst[s->mirrors[i]];
+        const scene_object *o = &s->objs[s->places[s->mirrors[i]].obj];
+        mx_vec3 n = mx_norm(mx_dir(in->fnrm, o->plane_n));
+        scene_mirror_state *ms = &fr->mirrors[fr->nmirrors];
+        if (!in->visible || !(mx_dot(n, n) > 0))
+            continue;
+        ms->place = s->mirrors[i];
+        ms->p = mx_point(in->ftw, o->plane_p);
+        ms->n = n;
+        ms->box = in->box;
+        fr->nmirrors++;
     }
     {
         /* the two-level structure's top: a BVH over the visible objects */

@@ -61,6 +61,13 @@ typedef struct {
     mx_vec3 *normals;    /* 3 per face, in the stored (file) space, unit */
     float (*uv)[2];      /* per vertex, or NULL */
     int *mat;            /* per face: index into scene_scene.mats */
+    /* a planar mirror (scene_build): every face's material reflects (kr >
+     * 0 on some channel), every vertex lies on one plane and every
+     * smoothed normal is that plane's normal, so that a mirror image of
+     * a light is exact through it (the path tracer's next event through
+     * mirrors); the plane in the stored (file) space */
+    int planar_mirror;
+    mx_vec3 plane_p, plane_n; /* a point of it and its unit normal */
 } scene_object;
 
 /* lights a file without lights gets (stage.h): the thesis' one omni at
@@ -151,6 +158,10 @@ typedef struct scene_scene {
         *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
     uint32_t *place_of;   /* world id -> its placement */
     uint32_t world_verts; /* every placement's vertices, and faces: the room a frame needs */
+    /* the placements of planar mirrors (scene_object.planar_mirror), in
+     * placement order; each frame keeps the visible ones' planes */
+    int *mirrors;
+    int nmirrors;
 } scene_scene;
 
 #ifndef SCENE_WORLD_MAX
@@ -191,6 +202,14 @@ typedef struct {
     int visible;
 } scene_area_state;
 
+/* a visible planar mirror at a frame (scene_scene.mirrors): its plane
+ * follows its placement's matrix */
+typedef struct {
+    int place;    /* the placement (scene_hit.obj on it) */
+    mx_vec3 p, n; /* a point of its world plane and the unit normal */
+    kd_box box;   /* its world bounds (scene_instance.box) */
+} scene_mirror_state;
+
 typedef struct {
     double frame;
     tds_pose *pose;
@@ -203,6 +222,9 @@ typedef struct {
      * entries 0..nlights-1 are the point lights, then the area lights */
     double *light_cdf;
     double light_total;
+    /* the visible planar mirrors, nmirrors of scene_scene.nmirrors */
+    scene_mirror_state *mirrors;
+    int nmirrors;
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by scene_frame_set */
     bvh_tree top;
