@@ -73,7 +73,8 @@ typedef struct {
     double light_power;
     int pixel_samples;
     int path_samples;
-    int sampler; /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
+    int sampler;       /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
+    int pt_mirror_nee; /* 1: RM_PATH_TRACING's next events also through planar mirrors */
     int background;
     int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */

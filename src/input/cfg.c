@@ -101,6 +101,12 @@ static const cfg_info table[] = {
      "per pixel (pbrt-v4's and Cycles' default; lower error at equal paths), or "
      "independent, uniform random numbers (the thesis)",
      0, "independent"},
+    {"pt_mirror_nee", CFG_INT, OFF(pt_mirror_nee), "1", 0, 1, NULL,
+     "1: RM_PATH_TRACING's next event at a diffuse or glossy point also reaches a light "
+     "through its exact mirror image in one planar mirror (an object whose every face reflects "
+     "and lies in one plane, unbent by smoothing): the mirror's caustic without fireflies, "
+     "and point and spot lights seen through mirrors at all",
+     0, "0"},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
      "1: rays leaving the scene see the file's background colour, 0: black", 0, NULL},
     {"default_light", CFG_INT, OFF(default_light), "1", 0, 1, NULL,

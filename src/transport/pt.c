@@ -29,18 +29,30 @@ void pt_params_init(pt_params *p, const cfg_options *o)
 {
     p->max_radiance = o->max_radiance;
     p->sampler = o->sampler;
+    p->mirror_nee = o->pt_mirror_nee;
 }
 
 /* the sampler's dimensions: 0 is the point in the pixel (render_frame.c),
  * then four a vertex: the light's choice, the point on it, the
  * component's choice (and the roulette), the direction */
 #define DIM(depth, k) (1 + 4 * (depth) + (k))
+/* the next event through a planar mirror's numbers: dimensions of their
+ * own, far above DIM's (at most 1 + 4 * MAX_DEPTH), since the Sobol
+ * sampler hashes each number's dimension: the others' numbers, and a
+ * scene without planar mirrors, keep their bits.  0 the mirror's choice,
+ * 1 the light's, 2 the point on it. */
+#define MDIM(depth, k) ((1 << 20) + 4 * (depth) + (k))
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
                  double out[3], surface_counters *c, sampler *smp)
 {
     double beta[3] = {1, 1, 1};
     int depth, k, count_emission = 1, rough = 0; /* rough: diffuse and glossy bounces so far */
+    /* after_rough: the last vertex was diffuse or glossy; by_mirror: this
+     * ray left a planar mirror straight after one (the mirror's next event
+     * there covered the light it may meet) */
+    int after_rough = 0, by_mirror = 0;
+    int mirrors = p->mirror_nee && x->fr->nmirrors > 0;
     mx_vec3 d = mx_norm(dir);
     out[0] = out[1] = out[2] = 0;
     for (depth = 0; depth < MAX_DEPTH; depth++) {
@@ -65,8 +77,9 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
         n = sp.n;
         ngf = sp.ngf;
         /* emission: only where next-event estimation could not reach it
-         * (camera rays and after mirror or refraction) */
-        if (m->is_light && sp.front && count_emission)
+         * (camera rays and after mirror or refraction, but not after one
+         * planar mirror straight after a rough vertex: by_mirror) */
+        if (m->is_light && sp.front && count_emission && !by_mirror)
             for (k = 0; k < 3; k++)
                 out[k] += beta[k] * m->emit[k] / MX_PI;
         memcpy(kt, m->kt, sizeof kt);
@@ -77,6 +90,13 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             u[0] = sampler_1d(smp, DIM(depth, 0));
             sampler_2d(smp, DIM(depth, 1), &u[1], &u[2]);
             surface_next_event(x, &sp, beta, u, out, c);
+            if (mirrors) {
+                double um[4];
+                um[0] = sampler_1d(smp, MDIM(depth, 0));
+                um[1] = sampler_1d(smp, MDIM(depth, 1));
+                sampler_2d(smp, MDIM(depth, 2), &um[2], &um[3]);
+                surface_mirror_event(x, &sp, beta, um, out, c);
+            }
         }
         /* Russian roulette on the channel averages (sec. 2.8); the chosen
          * branch is divided by its probability, so it stays unbiased */
@@ -101,7 +121,8 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
                 break;              /* a smoothed normal pointed it into the surface */
             for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
                 w[k] = kd[k] / pd;
-            count_emission = 0;
+            count_emission = by_mirror = 0;
+            after_rough = 1;
             rough++;
             org = p_out;
         } else if (xi < pd + ps) {
@@ -115,7 +136,8 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) */
             for (k = 0; k < 3; k++)
                 w[k] = ks[k] * (m->ns + 2) / (m->ns + 1) * cn / ps;
-            count_emission = 0;
+            count_emission = by_mirror = 0;
+            after_rough = 1;
             rough++;
             org = p_out;
         } else if (xi < pd + ps + pr) {
@@ -123,6 +145,15 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             for (k = 0; k < 3; k++)
                 w[k] = kr[k] / pr;
             count_emission = 1;
+            /* one reflection on a planar mirror straight after a rough
+             * vertex: that vertex's mirror next event weighed this branch
+             * by kr itself (the expectation of kr / pr taken with
+             * probability pr), so a light met next is not counted again;
+             * after two or more mirror or glass vertices, or a curved
+             * mirror, it is, as without pt_mirror_nee */
+            by_mirror = mirrors && after_rough &&
+                        x->s->objs[x->s->places[h.obj].obj].planar_mirror;
+            after_rough = 0;
             org = p_out;
         } else if (xi < pd + ps + pr + ptr) {
             /* at total internal reflection the kt part is a mirror */
@@ -132,6 +163,7 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
                 w[k] = kt[k] / ptr;
             count_emission = 1;
+            by_mirror = after_rough = 0;
         } else {
             break; /* absorbed */
         }

@@ -7,7 +7,10 @@
  * light chosen in proportion to its power, BRDF-sampled continuation with
  * the component (diffuse, glossy, mirror, refraction) chosen by Russian
  * roulette on the channel-averaged coefficients (sec. 2.8), emission
- * counted only where next-event estimation could not have found it, and
+ * counted only where next-event estimation could not have found it (with
+ * pt_mirror_nee also one through the image of a light in a planar mirror,
+ * surface_mirror_event, so that a light seen after a rough vertex and
+ * one reflection on such a mirror is not counted again), and
  * path termination by the same roulette after three diffuse or glossy
  * bounces (mirror and glass vertices not counted), or from the ninth
  * vertex of any kind on.  No
@@ -25,6 +28,7 @@
 typedef struct {
     double max_radiance; /* > 0: a path's radiance is clamped there (biased); 0: not */
     int sampler;         /* rng.h's SAMPLER_*: the numbers of the paths */
+    int mirror_nee;      /* pt_mirror_nee: next events through planar mirrors too */
 } pt_params;
 
 void pt_params_init(pt_params *p, const cfg_options *o);

@@ -302,6 +302,77 @@ void surface_next_event(const surface_ctx *x, const surface_point *sp, const dou
         out[k] += beta[k] * f[k] * ls.le[k] * g / ls.pdf;
 }
 
+/* 1 when q lies in b widened by tol on every side */
+static int in_box(kd_box b, mx_vec3 q, double tol)
+{
+    return q.x >= b.lo.x - tol && q.x <= b.hi.x + tol && q.y >= b.lo.y - tol &&
+           q.y <= b.hi.y + tol && q.z >= b.lo.z - tol && q.z <= b.hi.z + tol;
+}
+
+void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
+                          const double u[4], double out[3], surface_counters *c)
+{
+    const scene_scene *s = x->s;
+    const scene_frame *fr = x->fr;
+    const scene_mirror_state *ms;
+    const double *kr;
+    surface_light_sample ls;
+    scene_hit h;
+    mx_vec3 p = sp->above, pi, yi, q, d, wi, wr, ngf, nn, mo;
+    double hp, hy, frac, r2, cosn, g, tc, tol, f[3];
+    int i, k, n = fr->nmirrors;
+    if (n <= 0)
+        return;
+    i = (int)(u[0] * n);
+    ms = &fr->mirrors[i < n ? i : n - 1];
+    /* p's height over the plane, and its mirror image: seen from the
+     * image, the light lies along the reflected way m -> y, which is what
+     * a spot light's cone takes (surface_sample_light) */
+    hp = mx_dot(mx_sub(p, ms->p), ms->n);
+    pi = mx_sub(p, mx_scale3(ms->n, 2 * hp));
+    if (hp == 0 || !surface_sample_light(s, fr, u[1], u[2], u[3], pi, &ls) || !(ls.pdf > 0) ||
+        (ls.le[0] <= 0 && ls.le[1] <= 0 && ls.le[2] <= 0))
+        return;
+    /* the light on p's side of the plane, its image y' on the other; the
+     * way p -> y' crosses the plane at q, which must lie on the mirror */
+    hy = mx_dot(mx_sub(ls.x, ms->p), ms->n);
+    if (!(hp * hy > 0))
+        return;
+    yi = mx_sub(ls.x, mx_scale3(ms->n, 2 * hy));
+    frac = hp / (hp + hy);
+    q = mx_add(p, mx_scale3(mx_sub(yi, p), frac));
+    tol = 1e-6 * mx_len(mx_sub(ms->box.hi, ms->box.lo)) + surface_offset(s, q);
+    if (!in_box(ms->box, q, tol) || !towards(p, yi, sp, &d, &r2, &wi, &cosn))
+        return;
+    wr = surface_reflect(wi, ms->n); /* the reflected way, m -> y */
+    if (ls.point) {
+        g = cosn / r2; /* I cos / |p - y'|^2 */
+    } else {
+        double cosl = -mx_dot(ls.n, wr); /* the emitter's front only */
+        if (cosl <= 0)
+            return;
+        g = cosn * cosl / r2; /* eq. 2.9 through the image */
+    }
+    /* the first thing on the way must be this mirror, before the plane
+     * (the faces lie on it within scene.c's tolerance) */
+    tc = frac * sqrt(r2);
+    c->rays++;
+    if (!scene_intersect(s, fr, p, wi, 0, tc * (1 + 1e-4) + 4 * tol, &h, &c->tests) ||
+        h.obj != ms->place)
+        return;
+    kr = s->mats[h.mat].kr;
+    /* then nothing between the mirror (off it on p's side) and the light */
+    surface_facing(&h, wi, &ngf, &nn);
+    mo = surface_above(s, h.p, ngf);
+    c->rays++;
+    c->shadow_rays++;
+    if (scene_occluded(s, fr, mo, mx_sub(ls.x, mo), 0, 1 - KD_EPS, &c->tests))
+        return;
+    surface_phong(sp->kd, sp->ks, sp->ns, sp->n, wi, sp->wo, f);
+    for (k = 0; k < 3; k++)
+        out[k] += beta[k] * f[k] * kr[k] * ls.le[k] * g / ls.pdf * n;
+}
+
 /* ---- the ray tree ------------------------------------------------------------- */
 
 int surface_branch(const surface_params *p, double weight, const double k[3], double *child)

@@ -116,6 +116,21 @@ int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0,
 void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
                         const double u[3], double out[3], surface_counters *c);
 
+/* next-event estimation through one planar mirror (scene_frame.mirrors):
+ * a mirror chosen uniformly (u[0]; the estimate times their number), a
+ * light and a point on it as surface_sample_light chooses them (u[1],
+ * u[2], u[3]), reflected in the mirror's plane; where the way from sp to
+ * that image meets the mirror first and the reflected way to the light is
+ * clear, kr times the light's BRDF-weighted contribution from the image
+ * (Le cos_l / |p - y'|^2: the mirror image of the light is exact through
+ * a plane) times beta, added to out.  Two rays (counted in c: the one to
+ * the mirror, and the shadow ray from it); none where the choices cannot
+ * connect (the light behind the mirror's plane, the way missing its
+ * box).  Paths that reach a light by one reflection on a planar mirror
+ * after a diffuse or glossy vertex must then not count its emission. */
+void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
+                          const double u[4], double out[3], surface_counters *c);
+
 /* The ray tree's cutoff (ray_weight_cutoff): a mirror or refraction
  * branch of factor k (kr or kt) from a ray of weight `weight` (1 for a
  * camera ray) gets the weight weight * max(k) in *child and is followed
