@@ -18,39 +18,63 @@
 #include "tds_chunks.h"
 #include "util.h"
 
-static void quad(ut_buf *b, const float v[4][3], const char *name, const char *mat)
+/* a mesh of nv vertices and nf faces, face k of material mat[k] (one
+ * group per material, in the order of first use) and, when smooth is not
+ * NULL, of smoothing groups smooth[k] */
+static void mesh(ut_buf *b, const char *name, int nv, const float (*v)[3], int nf,
+                 const unsigned (*f)[3], const char *const *mat, const uint32_t *smooth)
 {
-    int i;
+    int i, j, k;
     ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, name);
     ut_open(b, TDS_N_TRI_OBJECT);
     ut_open(b, TDS_POINT_ARRAY);
-    ut_u16(b, 4);
-    for (i = 0; i < 4; i++) {
-        ut_f32(b, v[i][0]);
-        ut_f32(b, v[i][1]);
-        ut_f32(b, v[i][2]);
-    }
+    ut_u16(b, (unsigned)nv);
+    for (i = 0; i < nv; i++)
+        for (k = 0; k < 3; k++)
+            ut_f32(b, v[i][k]);
     ut_close(b);
     ut_open(b, TDS_FACE_ARRAY);
-    ut_u16(b, 2);
-    ut_u16(b, 0);
-    ut_u16(b, 1);
-    ut_u16(b, 2);
-    ut_u16(b, 0);
-    ut_u16(b, 0);
-    ut_u16(b, 2);
-    ut_u16(b, 3);
-    ut_u16(b, 0);
-    ut_open(b, TDS_MSH_MAT_GROUP);
-    ut_str(b, mat);
-    ut_u16(b, 2);
-    ut_u16(b, 0);
-    ut_u16(b, 1);
+    ut_u16(b, (unsigned)nf);
+    for (i = 0; i < nf; i++) {
+        for (k = 0; k < 3; k++)
+            ut_u16(b, f[i][k]);
+        ut_u16(b, 0);
+    }
+    for (i = 0; i < nf; i++) {
+        int n = 0, seen = 0;
+        for (j = 0; j < i; j++)
+            seen |= !strcmp(mat[j], mat[i]);
+        if (seen)
+            continue;
+        for (j = i; j < nf; j++)
+            n += !strcmp(mat[j], mat[i]);
+        ut_open(b, TDS_MSH_MAT_GROUP);
+        ut_str(b, mat[i]);
+        ut_u16(b, (unsigned)n);
+        for (j = i; j < nf; j++)
+            if (!strcmp(mat[j], mat[i]))
+                ut_u16(b, (unsigned)j);
+        ut_close(b);
+    }
+    if (smooth) {
+        ut_open(b, TDS_SMOOTH_GROUP);
+        for (i = 0; i < nf; i++)
+            ut_u32(b, smooth[i]);
+        ut_close(b);
+    }
     ut_close(b);
     ut_close(b);
     ut_close(b);
-    ut_close(b);
+}
+
+/* a quad of one material: the faces (0,1,2) and (0,2,3) */
+static void quad(ut_buf *b, const float v[4][3], const char *name, const char *mat)
+{
+    static const unsigned f[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    const char *m[2];
+    m[0] = m[1] = mat;
+    mesh(b, name, 4, v, 2, f, m, NULL);
 }
 
 static void material_rgb(ut_buf *b, const char *name, float grey)
@@ -93,39 +117,49 @@ static void camera(ut_buf *b, float px, float py, float pz, float tx, float ty, 
     ut_close(b);
 }
 
-/* a square 100 x 100 plane at z = 0 (two triangles, facing +z), grey
- * material of diffuse 0.5 and no specular part; an omni light at (0,0,h),
- * a spot light pointing down when asked; a camera above, looking down */
-static void plane_scene(ut_buf *b, double h, int spot)
+/* an omni light "Lamp" at pos of colour (1, 0.5, 0.25), or with target a
+ * spot light aimed there, hotspot 40 and falloff 60 degrees (full cones) */
+static void lamp(ut_buf *b, const float pos[3], const float *target)
 {
-    static const float v[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
-    memset(b, 0, sizeof *b);
-    ut_open(b, TDS_M3DMAGIC);
-    ut_open(b, TDS_MDATA);
-    material_rgb(b, "Grey", 0.5f);
-    quad(b, v, "Plane", "Grey");
+    int k;
     ut_open(b, TDS_NAMED_OBJECT);
     ut_str(b, "Lamp");
     ut_open(b, TDS_N_DIRECT_LIGHT);
-    ut_f32(b, 0);
-    ut_f32(b, 0);
-    ut_f32(b, (float)h);
+    for (k = 0; k < 3; k++)
+        ut_f32(b, pos[k]);
     ut_open(b, TDS_COLOR_F);
     ut_f32(b, 1);
     ut_f32(b, 0.5f);
     ut_f32(b, 0.25f);
     ut_close(b);
-    if (spot) { /* straight down, hotspot 40, falloff 60 degrees (full cones) */
+    if (target) {
         ut_open(b, TDS_DL_SPOTLIGHT);
-        ut_f32(b, 0);
-        ut_f32(b, 0);
-        ut_f32(b, 0);
+        for (k = 0; k < 3; k++)
+            ut_f32(b, target[k]);
         ut_f32(b, 40);
         ut_f32(b, 60);
         ut_close(b);
     }
     ut_close(b);
     ut_close(b);
+}
+
+/* a square 100 x 100 plane at z = 0 (two triangles, facing +z), grey
+ * material of diffuse 0.5 and no specular part; an omni light at (0,0,h),
+ * a spot light pointing down when asked; a camera above, looking down */
+static void plane_scene(ut_buf *b, double h, int spot)
+{
+    static const float v[4][3] = {{-50, -50, 0}, {50, -50, 0}, {50, 50, 0}, {-50, 50, 0}};
+    static const float down[3] = {0, 0, 0};
+    float pos[3];
+    pos[0] = pos[1] = 0;
+    pos[2] = (float)h;
+    memset(b, 0, sizeof *b);
+    ut_open(b, TDS_M3DMAGIC);
+    ut_open(b, TDS_MDATA);
+    material_rgb(b, "Grey", 0.5f);
+    quad(b, v, "Plane", "Grey");
+    lamp(b, pos, spot ? down : NULL);
     camera(b, 0.01f, 0, 30, 0, 0, 0);
     ut_close(b);
     ut_close(b);
@@ -1104,6 +1138,243 @@ START_TEST(sobol_sampler_stratifies)
 }
 END_TEST
 
+/* ---- next events through planar mirrors (pt_mirror_nee) ---------------------- */
+
+/* scene.c's planar mirrors: an object whose every face reflects, on one
+ * plane, with smoothed normals on that plane's normal; its plane follows
+ * its keyframer node from frame to frame */
+START_TEST(planar_mirrors_are_found)
+{
+    /* on the plane x = z, smoothed (a flat group keeps its normals) */
+    static const float flat[4][3] = {{0, 0, 0}, {0, 2, 0}, {1, 2, 1}, {1, 0, 1}};
+    /* a corner lifted by 0.5 % of the size: folded */
+    static const float bent[4][3] = {{0, 0, 5}, {2, 0, 5}, {2, 2, 5.01f}, {0, 2, 5}};
+    static const float matte[4][3] = {{0, 0, 8}, {2, 0, 8}, {2, 2, 8}, {0, 2, 8}};
+    /* a big face and a sliver whose far vertex is off the plane by less
+     * than the plane's tolerance, but whose normal tilts by 8 degrees:
+     * smoothed over both, every normal bends */
+    static const float sliver[4][3] = {{20, 0, 0}, {30, 0, 0}, {20, 10, 0}, {25, 5.0001f, 1e-5f}};
+    static const unsigned quadf[2][3] = {{0, 1, 2}, {0, 2, 3}},
+                          sliverf[2][3] = {{0, 1, 2}, {1, 3, 2}};
+    static const uint32_t one[2] = {1, 1};
+    static const char *const mirror2[2] = {"Mirror", "Mirror"}, *const half[2] = {"Mirror",
+                                                                                  "Grey"};
+    ut_buf b;
+    const char *path;
+    scene_scene s;
+    scene_frame *fr;
+    cfg_options o;
+    err_ctx e;
+    int i, f;
+    memset(&b, 0, sizeof b);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
+    material(&b, "Mirror");
+    material(&b, "Grey");
+    mesh(&b, "Flat", 4, flat, 2, quadf, mirror2, one);
+    mesh(&b, "Bent", 4, bent, 2, quadf, mirror2, NULL);
+    mesh(&b, "Half", 4, matte, 2, quadf, half, NULL);
+    mesh(&b, "Sliver", 4, sliver, 2, sliverf, mirror2, one);
+    camera(&b, 0, -20, 5, 0, 0, 0);
+    ut_close(&b);
+    ut_moving_node(&b, "Flat"); /* by (10, 0, 0) from frame 0 to 10 */
+    ut_close(&b);
+    path = write_pair(&b, "planar",
+                      "mat Mirror\nkd 0 0 0\nkr 0.9 0.9 0.9\nmat Grey\nkd 0.5 0.5 0.5\n");
+    ut_options(&o);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    for (i = 0; i < s.nobjs; i++)
+        ck_assert_msg(s.objs[i].planar_mirror == !strcmp(s.objs[i].name, "Flat"),
+                      "%s: planar_mirror %d", s.objs[i].name, s.objs[i].planar_mirror);
+    ck_assert_int_eq(s.nmirrors, 1);
+    ck_assert_str_eq(s.objs[s.places[s.mirrors[0]].obj].name, "Flat");
+    fr = scene_frame_new(&s);
+    for (f = 0; f <= 10; f += 5) {
+        const scene_mirror_state *ms = &fr->mirrors[0];
+        mx_vec3 corner = mx_v3(f, 0, 0), far = mx_v3(f + 1, 2, 1);
+        scene_frame_set(&s, fr, f);
+        ck_assert_int_eq(fr->nmirrors, 1);
+        ck_assert_int_eq(ms->place, s.mirrors[0]);
+        ck_assert_double_eq_tol(fabs(mx_dot(ms->n, mx_v3(1, 0, -1))), sqrt(2), 1e-12);
+        ck_assert_double_eq_tol(mx_dot(mx_sub(corner, ms->p), ms->n), 0, 1e-9);
+        ck_assert_double_eq_tol(mx_dot(mx_sub(far, ms->p), ms->n), 0, 1e-9);
+        ck_assert_double_eq_tol(ms->box.lo.x, f, 1e-9);
+        ck_assert_double_eq_tol(ms->box.hi.z, 1, 1e-9);
+    }
+    scene_frame_free(fr);
+    scene_release(&s);
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
+/* a floor of three small diffuse patches (kd 0.5, 0.2 x 0.2) at z = 0,
+ * x = 0, 7.46 and 12; a mirror (kr 0.8, 20 x 20) at z = 10 above them;
+ * and either a light at (0, 0, 4) (an omni, or a spot aimed up at the
+ * mirror) or an area light "Light" of exitance 10, 1 x 1 around
+ * (3, 0, 4), facing up.  The patches are so small that the light they
+ * send each other through the mirror is below 1e-4 of what they receive. */
+static const double patch_x[3] = {0, 7.46, 12};
+
+static const char *mirror_scene(ut_buf *b, int light)
+{
+    static const float mv[4][3] = {{-10, -10, 10}, {-10, 10, 10}, {10, 10, 10}, {10, -10, 10}};
+    static const float lv[4][3] = {{2.5f, -0.5f, 4},
+                                   {3.5f, -0.5f, 4},
+                                   {3.5f, 0.5f, 4},
+                                   {2.5f, 0.5f, 4}};
+    static const float at[3] = {0, 0, 4}, up[3] = {0, 0, 10};
+    static const char *const names[3] = {"P0", "P1", "P2"};
+    int i;
+    memset(b, 0, sizeof *b);
+    ut_open(b, TDS_M3DMAGIC);
+    ut_open(b, TDS_MDATA);
+    material(b, "Grey");
+    material(b, "Mirror");
+    material(b, "Light");
+    for (i = 0; i < 3; i++) {
+        float x = (float)patch_x[i];
+        float v[4][3] = {{x - 0.1f, -0.1f, 0},
+                         {x + 0.1f, -0.1f, 0},
+                         {x + 0.1f, 0.1f, 0},
+                         {x - 0.1f, 0.1f, 0}};
+        quad(b, (const float(*)[3])v, names[i], "Grey");
+    }
+    quad(b, mv, "Mirror", "Mirror");
+    if (light == 2)
+        quad(b, lv, "Lamp", "Light");
+    else
+        lamp(b, at, light ? up : NULL);
+    camera(b, 0, -20, 5, 0, 0, 5);
+    ut_close(b);
+    ut_close(b);
+    return write_pair(b, "mirror",
+                      "lom Light 1 1 1 10\nmat Light\nkd 0 0 0\nmat Grey\nkd 0.5 0.5 0.5\n"
+                      "mat Mirror\nkd 0 0 0\nkr 0.8 0.8 0.8\n");
+}
+
+/* what a point (omni, or a spot aimed up) at (0, 0, 4) gives a patch at
+ * x through the mirror: a second light at its image (0, 0, 16), times kr,
+ * in the spot's cone along the reflected way (conventions.md's smoothstep
+ * in the cosine between the half angles 20 and 30 degrees) */
+static double mirrored_point(mx_vec3 x, int spot, int k)
+{
+    static const double phi[3] = {1000, 500, 250};
+    double h2 = x.x * x.x + x.y * x.y, r2 = h2 + 16 * 16, cosp = 16 / sqrt(r2), f = 1;
+    if (spot) {
+        /* the way meets the mirror at 0.375 x + (0, 0, 10): from the light
+         * 0.375 x + (0, 0, 6), against the axis +z */
+        double ca = 6 / sqrt(0.140625 * h2 + 36), cf = cos(MX_PI / 6), ch = cos(MX_PI / 9),
+               u = (ca - cf) / (ch - cf);
+        f = ca <= cf ? 0 : ca >= ch ? 1 : u * u * (3 - 2 * u);
+    }
+    return 0.5 / MX_PI * 0.8 * phi[k] / (4 * MX_PI) * cosp / r2 * f;
+}
+
+/* a point or spot light through a planar mirror, against that closed form:
+ * pt_mirror_nee 1 finds it (every path the same: one light, one mirror,
+ * both found by deterministic connections), 0 never does; the omni's own
+ * direct light is there either way */
+START_TEST(point_light_through_a_planar_mirror)
+{
+    int spot = _i, nee, i, k;
+    ut_buf b;
+    const char *path = mirror_scene(&b, spot);
+    scene_scene s;
+    scene_frame *fr;
+    cfg_options o;
+    err_ctx e;
+    ut_options(&o);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
+    ck_assert_int_eq(fr->nmirrors, 1);
+    for (nee = 0; nee < 2; nee++) {
+        o.pt_mirror_nee = nee;
+        for (i = 0; i < 3; i++) {
+            double L[3], a = patch_x[i];
+            surface_counters c;
+            rng_state r = rng_seed(7, 0, (uint64_t)i, 0);
+            mx_vec3 x = mx_v3(a + 0.03, 0.02, 0);
+            double r2 = mx_dot(x, x) + 16;
+            memset(&c, 0, sizeof c);
+            pt(&o, &s, fr, mx_add(x, mx_v3(0.1, 0.05, 1)), mx_v3(-0.1, -0.05, -1), L, &c, &r);
+            for (k = 0; k < 3; k++) {
+                static const double phi[3] = {1000, 500, 250};
+                double direct = spot ? 0
+                                     : 0.5 / MX_PI * phi[k] * (4 / sqrt(r2)) / (4 * MX_PI * r2);
+                double want = direct + (nee ? mirrored_point(x, spot, k) : 0);
+                ck_assert_msg(fabs(L[k] - want) <= 1e-4 * want + 1e-12 * phi[k],
+                              "spot %d nee %d patch %d ch %d: %.9g vs %.9g", spot, nee, i, k,
+                              L[k], want);
+            }
+            if (nee && spot && i == 1) /* the smoothstep's middle: a fair test of the cone */
+                ck_assert_double_gt(L[0], 0.2 * mirrored_point(x, 0, 0));
+            if (nee && spot && i == 2) /* outside the falloff: dark */
+                ck_assert_double_eq(L[0], 0);
+        }
+    }
+    scene_frame_free(fr);
+    scene_release(&s);
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
+/* an area light seen only through a planar mirror (it faces up, away from
+ * the patches): the path tracer with pt_mirror_nee 0 finds it when a
+ * diffuse bounce meets the mirror and then the light, with 1 by its image
+ * as well and then not again; both converge to the closed form of the
+ * image (Lambert's polygon formula times kr), the next event with a
+ * fraction of the noise */
+START_TEST(area_light_through_a_planar_mirror)
+{
+    ut_buf b;
+    const char *path = mirror_scene(&b, 2);
+    scene_scene s;
+    scene_frame *fr;
+    cfg_options o;
+    err_ctx e;
+    mx_vec3 image[4], x = mx_v3(0.03, 0.02, 0);
+    double want, se_of[2];
+    int nee, i;
+    for (i = 0; i < 4; i++) /* (3 -+ 0.5, -+ 0.5, 4) mirrored in z = 10 */
+        image[i] = mx_v3(i == 1 || i == 2 ? 3.5 : 2.5, i < 2 ? -0.5 : 0.5, 16);
+    want = 0.5 / MX_PI * 0.8 * polygon_irradiance(image, 4, x, mx_v3(0, 0, 1), 10);
+    ut_options(&o);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
+    fr = scene_frame_new(&s);
+    scene_frame_set(&s, fr, 0);
+    for (nee = 0; nee < 2; nee++) {
+        double sum = 0, sum2 = 0, mean, L[3];
+        surface_counters c;
+        rng_state r = rng_seed(11, 0, (uint64_t)nee, 0);
+        int n = 200000;
+        o.pt_mirror_nee = nee;
+        memset(&c, 0, sizeof c);
+        for (i = 0; i < n; i++) {
+            pt(&o, &s, fr, mx_add(x, mx_v3(0.1, 0.05, 1)), mx_v3(-0.1, -0.05, -1), L, &c, &r);
+            sum += L[0];
+            sum2 += L[0] * L[0];
+        }
+        mean = sum / n;
+        se_of[nee] = sqrt((sum2 / n - mean * mean) / (n - 1));
+        ck_assert_msg(fabs(mean - want) < 4 * se_of[nee] + 1e-4 * want,
+                      "pt_mirror_nee %d: %g +- %g vs %g", nee, mean, se_of[nee], want);
+    }
+    /* the point of it: the image is sampled, not found by chance */
+    ck_assert_msg(se_of[1] < 0.1 * se_of[0], "standard errors %g (1) and %g (0)", se_of[1],
+                  se_of[0]);
+    scene_frame_free(fr);
+    scene_release(&s);
+    remove_pair(path);
+    ut_free(&b);
+}
+END_TEST
+
 Suite *suite_shade(void)
 {
     Suite *s = suite_create("shade");
@@ -1124,6 +1395,9 @@ Suite *suite_shade(void)
     tcase_add_test(t, white_phong_sphere_conserves_energy);
     tcase_add_test(t, path_tracer_equals_direct_light_where_only_that_exists);
     tcase_add_test(t, sobol_sampler_stratifies);
+    tcase_add_test(t, planar_mirrors_are_found);
+    tcase_add_loop_test(t, point_light_through_a_planar_mirror, 0, 2);
+    tcase_add_test(t, area_light_through_a_planar_mirror);
     suite_add_tcase(s, t);
     return s;
 }

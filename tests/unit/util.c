@@ -255,6 +255,12 @@ void ut_small_scene(ut_buf *b)
     ut_triangle(b, "Red");
     ut_close(b);
     ut_close(b);
+    ut_moving_node(b, "Tri");
+    ut_close(b);
+}
+
+void ut_moving_node(ut_buf *b, const char *name)
+{
     ut_open(b, TDS_KFDATA);
     ut_open(b, TDS_KFSEG);
     ut_u32(b, 0);
@@ -264,7 +270,7 @@ void ut_small_scene(ut_buf *b)
     ut_open(b, TDS_NODE_ID);
     ut_u16(b, 0);
     ut_close(b);
-    ut_node_header(b, "Tri");
+    ut_node_header(b, name);
     ut_open(b, TDS_POS_TRACK_TAG); /* position: 0 at frame 0, (10,0,0) at frame 10 */
     ut_u16(b, 0);
     ut_u32(b, 0);
@@ -272,7 +278,6 @@ void ut_small_scene(ut_buf *b)
     ut_u32(b, 2);
     ut_x_key(b, 0, 0);
     ut_x_key(b, 10, 10);
-    ut_close(b);
     ut_close(b);
     ut_close(b);
     ut_close(b);

@@ -57,6 +57,9 @@ void ut_triangle(ut_buf *b, const char *mat);
 void ut_node_header(ut_buf *b, const char *name);
 /* a position key (x, 0, 0) at frame, without spline parameters */
 void ut_x_key(ut_buf *b, uint32_t frame, float x);
+/* keyframer data (the segment 0..10) with one object node, name, that
+ * moves from the origin at frame 0 to (10, 0, 0) at frame 10 */
+void ut_moving_node(ut_buf *b, const char *name);
 
 Suite *suite_mx(void);
 Suite *suite_tds(void);
