@@ -559,6 +559,135 @@ def test_leave_out(tmp):
             [l for g in logs for l in g.splitlines() if "Poster" in l or "texture" in l])
 
 
+
+# ---- next events through planar mirrors (pt_mirror_nee) ---------------------
+
+def mirror_box(tmp, kind, res):
+    """tools/mitsuba_bench.py's Cornell box of that kind ("mirror": the
+    planar mirror quad, kr 1) at res x res, path-traced"""
+    import mitsuba_bench
+    sc, tde, cfg = mitsuba_bench.box_scene(kind)
+    return mitsuba_bench.write_box(sc, tde, cfg, os.path.join(tmp, kind), res)
+
+
+def render_pt(tmp, scene, nee, spp, seed, extra=()):
+    """the frame's rows (read_hdr) of one RM_PATH_TRACING render"""
+    out = os.path.join(tmp, "pt_%s_%d_%d_%d" % (os.path.basename(scene), nee, spp, seed))
+    args = [R, "-q", "--threads", "2", "--seed", str(seed), "-o", out, "--set",
+            "render_mode=RM_PATH_TRACING", "--set", "path_samples=%d" % spp, "--set",
+            "pt_mirror_nee=%d" % nee]
+    subprocess.run(args + sum([["--set", x] for x in extra], []) + [scene], check=True,
+                   capture_output=True)
+    return read_hdr(os.path.join(out, "frame_0000.hdr"))[2]
+
+
+def region_means(rows, n=4):
+    """the channel-averaged means of an n x n grid of blocks, then the whole image's"""
+    h, w = len(rows), len(rows[0])
+    out = [sum(sum(rows[y][x]) / 3 for y in range(i * h // n, (i + 1) * h // n)
+               for x in range(j * w // n, (j + 1) * w // n)) / ((h // n) * (w // n))
+           for i in range(n) for j in range(n)]
+    return out + [sum(out) / len(out)]
+
+
+def test_mirror_nee_converges_to_the_same_image(tmp):
+    """The mirror box with pt_mirror_nee 1 and 0 (the caustic by the light's
+    image in the mirror, or by lucky bounces) converges to the same image:
+    twelve renders of each, other seeds, agree in the mean of every block of
+    a 4 x 4 grid and of the whole within 4.5 standard errors of the
+    difference (counting the caustic twice is 28 of them)."""
+    scene = mirror_box(tmp, "mirror", 32)
+    stats = []
+    for nee in (0, 1):
+        runs = [region_means(render_pt(tmp, scene, nee, 128, 100 + k)) for k in range(12)]
+        k = len(runs)
+        mean = [sum(r[i] for r in runs) / k for i in range(len(runs[0]))]
+        se = [math.sqrt(sum((r[i] - mean[i]) ** 2 for r in runs) / (k - 1) / k)
+              for i in range(len(mean))]
+        stats.append((mean, se))
+    z = [(stats[1][0][i] - stats[0][0][i]) / math.hypot(stats[0][1][i], stats[1][1][i])
+         for i in range(len(stats[0][0]))]
+    assert max(abs(v) for v in z) < 4.5, (
+        "pt_mirror_nee 1 and 0 agree: differences in standard errors %s (means %s vs %s)" %
+        (["%.2f" % v for v in z], ["%.4f" % v for v in stats[1][0]],
+         ["%.4f" % v for v in stats[0][0]]))
+    assert stats[1][1][-1] < 0.7 * stats[0][1][-1], (
+        "the image's mean is less noisy with the option: %g vs %g" % (stats[1][1][-1],
+                                                                      stats[0][1][-1]))
+
+
+def test_mirror_nee_lowers_the_error(tmp):
+    """The reason for it: relMSE (render_compare's, (x - ref)^2 / (ref^2 +
+    0.01)) of 64-path renders of the mirror box against a 1024-path
+    reference is below a third with the option (0.11-0.13 of it measured at
+    32 x 32, 0.11 at 128 x 128: doc/pathtracing.md)."""
+    scene = mirror_box(tmp, "mirror", 32)
+    ref = render_pt(tmp, scene, 1, 1024, 1001)
+
+    def relmse(rows):
+        vals = [(a - b) ** 2 / (b * b + 0.01) for ra, rb in zip(rows, ref)
+                for pa, pb in zip(ra, rb) for a, b in zip(pa, pb)]
+        return sum(vals) / len(vals)
+    for seed in (7, 8):
+        off, on = (relmse(render_pt(tmp, scene, nee, 64, seed)) for nee in (0, 1))
+        assert on < off / 3, "seed %d: relMSE %g with pt_mirror_nee 1, %g with 0" % (seed, on,
+                                                                                     off)
+
+
+def test_mirror_nee_leaves_other_scenes_alone(tmp):
+    """Without a planar mirror the option changes no bit (its numbers have
+    dimensions of their own and nothing is drawn): the diffuse and glass
+    boxes and the animated demo scene; with the mirror box it does."""
+    import harness
+    anim = os.path.join(ROOT, "scenes", "anim", "anim.3ds")
+    for scene, same in ((mirror_box(tmp, "diffuse", 24), True),
+                        (mirror_box(tmp, "glass", 24), True), (anim, True),
+                        (mirror_box(tmp, "mirror", 24), False)):
+        px = []
+        for nee in (0, 1):
+            out = os.path.join(tmp, "bits_%s_%d" % (os.path.basename(scene), nee))
+            subprocess.run([R, "-q", "--seed", "4", "-o", out, "-f", "0", "--set", "res_x=24",
+                            "--set", "res_y=24", "--set", "render_mode=RM_PATH_TRACING",
+                            "--set", "path_samples=8", "--set", "pt_mirror_nee=%d" % nee,
+                            scene], check=True, capture_output=True)
+            px.append(harness.frame_pixels(os.path.join(out, "frame_0000.hdr")))
+        assert (px[0] == px[1]) == same, "%s: pt_mirror_nee 0 and 1 %s" % (
+            scene, "give the same bits" if same else "differ")
+
+
+def test_spot_light_through_a_mirror(tmp):
+    """A spot light aimed at a vertical mirror (placed by its keyframer node,
+    so its plane comes through the node's matrix) lights the floor only
+    through it: black with pt_mirror_nee 0 (a path cannot hit a point), and
+    with 1 the floor under the camera as a second light at the spot's image
+    does, times kr: L = kd/pi kr I cos / r^2, within 1 % (0.02 % measured:
+    the floor's own light that the mirror returns is below that)."""
+    import mk3ds
+    d = os.path.join(tmp, "spotm")
+    os.makedirs(d)
+    sc = mk3ds.Scene("spotm")
+    sc.add(mk3ds.Material("Floor", (1, 1, 1)), mk3ds.Material("Mirror", (0, 0, 0)))
+    sc.add(mk3ds.quad_mesh("Floor", 30, 30, "Floor", (0, 0, 0), "+z"),
+           mk3ds.quad_mesh("Mirror", 8, 8, "Mirror", (5, 0, 3), "-x"))
+    # aimed at (5, 0, 3): the image (10, 0, 6) sends the beam's axis to the origin
+    sc.add(mk3ds.Spot("Spot", [(0, (0, 0, 6))], [(0, (5, 0, 3))], 20, 30))
+    sc.add(mk3ds.Camera("Cam", [(0, (0, -0.5, 20))], [(0, (0, 0, 0))], lens=50))
+    path = os.path.join(d, "spotm.3ds")
+    sc.write(path)
+    with open(os.path.join(d, "spotm.3de"), "w") as f:
+        f.write("mat Floor\nkd 0.2 0.2 0.2\nmat Mirror\nkd 0 0 0\nkr 0.9 0.9 0.9\n")
+    size = ["res_x=33", "res_y=33"]
+    dark = render_pt(tmp, path, 0, 16, 3, size)
+    assert max(max(p) for row in dark for p in row) == 0, "pt_mirror_nee 0: a black image"
+    lit = render_pt(tmp, path, 1, 64, 3, size)
+    centre = [lit[y][x][0] for y in (15, 16, 17) for x in (15, 16, 17)]
+    got = sum(centre) / len(centre)
+    r2 = 10 * 10 + 6 * 6
+    want = 0.2 / math.pi * 0.9 * 1000 / (4 * math.pi) * (6 / math.sqrt(r2)) / r2
+    assert abs(got - want) < 0.01 * want, "the floor under the camera: %g, want %g" % (got, want)
+    corner = [lit[y][x][0] for y in range(4) for x in range(4)]
+    assert max(corner) < 0.05 * want, "outside the beam the floor stays dark: %s" % corner
+
 if __name__ == "__main__":
     import harness
     sys.exit(harness.main(__file__))
