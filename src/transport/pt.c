@@ -92,7 +92,9 @@ void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 
             surface_next_event(x, &sp, beta, u, out, c);
             if (mirrors) {
                 double um[4];
-                um[0] = sampler_1d(smp, MDIM(depth, 0));
+                /* one mirror: no choice to draw (the sampler's cost is
+                 * a tenth of a frame) */
+                um[0] = x->fr->nmirrors > 1 ? sampler_1d(smp, MDIM(depth, 0)) : 0;
                 um[1] = sampler_1d(smp, MDIM(depth, 1));
                 sampler_2d(smp, MDIM(depth, 2), &um[2], &um[3]);
                 surface_mirror_event(x, &sp, beta, um, out, c);

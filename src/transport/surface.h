@@ -11,7 +11,8 @@
  * Direct light is shadow rays to every point and spot light (eq. 1.6),
  * shadow_ray_samples stratified ones to every area light (eq. 2.10) and to
  * the environment (each part of the BRDF by its own samples); next-event
- * estimation picks one light in proportion to its power.  Parameters are
+ * estimation picks one light in proportion to its power, directly or
+ * through its exact image in a planar mirror (surface_mirror_event).  Parameters are
  * read from the options once (surface_params_init); hot code reads them,
  * never the options.
  */
