@@ -1213,13 +1213,22 @@ END_TEST
  * x = 0, 7.46 and 12; a mirror (kr 0.8, 20 x 20) at z = 10 above them;
  * and either a light at (0, 0, 4) (an omni, or a spot aimed up at the
  * mirror) or an area light "Light" of exitance 10, 1 x 1 around
- * (3, 0, 4), facing up.  The patches are so small that the light they
- * send each other through the mirror is below 1e-4 of what they receive. */
+ * (3, 0, 4), facing up; with `under` a second mirror, 1 x 1 upright at
+ * x = -30 far below the floor, which nothing above the floor's front can
+ * reach and which sends what falls on it further down (so a next event
+ * through it, chosen half the time, finds nothing and the other counts
+ * twice; one parallel to the first would add images of images).
+ * The patches are so small that the light they send each other through
+ * the mirror is below 1e-4 of what they receive. */
 static const double patch_x[3] = {0, 7.46, 12};
 
-static const char *mirror_scene(ut_buf *b, int light)
+static const char *mirror_scene(ut_buf *b, int light, int under)
 {
     static const float mv[4][3] = {{-10, -10, 10}, {-10, 10, 10}, {10, 10, 10}, {10, -10, 10}};
+    static const float uv[4][3] = {{-30, -0.5f, -20.5f},
+                                   {-30, 0.5f, -20.5f},
+                                   {-30, 0.5f, -19.5f},
+                                   {-30, -0.5f, -19.5f}};
     static const float lv[4][3] = {{2.5f, -0.5f, 4},
                                    {3.5f, -0.5f, 4},
                                    {3.5f, 0.5f, 4},
@@ -1242,6 +1251,8 @@ static const char *mirror_scene(ut_buf *b, int light)
         quad(b, (const float(*)[3])v, names[i], "Grey");
     }
     quad(b, mv, "Mirror", "Mirror");
+    if (under)
+        quad(b, uv, "Under", "Mirror");
     if (light == 2)
         quad(b, lv, "Lamp", "Light");
     else
@@ -1280,7 +1291,7 @@ START_TEST(point_light_through_a_planar_mirror)
 {
     int spot = _i, nee, i, k;
     ut_buf b;
-    const char *path = mirror_scene(&b, spot);
+    const char *path = mirror_scene(&b, spot, 0);
     scene_scene s;
     scene_frame *fr;
     cfg_options o;
@@ -1328,11 +1339,12 @@ END_TEST
  * diffuse bounce meets the mirror and then the light, with 1 by its image
  * as well and then not again; both converge to the closed form of the
  * image (Lambert's polygon formula times kr), the next event with a
- * fraction of the noise */
+ * fraction of the noise although it picks the mirror under the floor, which
+ * gives nothing, half the time */
 START_TEST(area_light_through_a_planar_mirror)
 {
     ut_buf b;
-    const char *path = mirror_scene(&b, 2);
+    const char *path = mirror_scene(&b, 2, 1);
     scene_scene s;
     scene_frame *fr;
     cfg_options o;
@@ -1348,6 +1360,7 @@ START_TEST(area_light_through_a_planar_mirror)
     ck_assert_msg(scene_build(&s, path, &o, NULL, 0, &e) == 0, "%s", e.msg);
     fr = scene_frame_new(&s);
     scene_frame_set(&s, fr, 0);
+    ck_assert_int_eq(fr->nmirrors, 2);
     for (nee = 0; nee < 2; nee++) {
         double sum = 0, sum2 = 0, mean, L[3];
         surface_counters c;
