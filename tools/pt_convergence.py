@@ -132,7 +132,9 @@ def main():
                 "What the path tracer cannot find: caustics of point lights (`cornell`, "
                 "`anim`: light reaching a diffuse surface through the glass sphere from the "
                 "omni light needs a path that hits a point), as in every path tracer; the "
-                "photon maps are for those.\n")
+                "photon maps are for those.  Through a planar mirror (`cornell`'s) the "
+                "light's image is found by a next event of its own (`pt_mirror_nee`, "
+                "`doc/manual.md`).\n")
         f.write(kept)
     print("wrote doc/pathtracing.md and", plot)
 
