@@ -739,7 +739,12 @@ START_TEST(white_furnace)
     ro.seed = 3;
     ck_assert_int_eq(render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
     image_mean(&im, &mean, &se);
-    ck_assert_msg(fabs(mean - 2.0) < 4 * se && se < 0.02, "furnace: %g +- %g, want 2", mean, se);
+    /* se below 0.03, not 0.02: the next event's 1/r^2 on the cube's own
+     * walls near its edges has a heavy tail, so that se itself scatters
+     * with the random numbers (the independent sampler of profile thesis:
+     * 0.008-0.021 over seeds 3-7 at the same mean); a 5 % error in the
+     * mean is still more than three times 0.03 */
+    ck_assert_msg(fabs(mean - 2.0) < 4 * se && se < 0.03, "furnace: %g +- %g, want 2", mean, se);
     img_free(&im);
     render_free(s);
     remove_pair(path);
