@@ -458,7 +458,10 @@ def write_doc(results, a, cpu):
         f.write("Measured by `make bench-mitsuba` (`tools/mitsuba_bench.py --res %d --ref-spp %d "
                 "--runs %d`, also run by `make bench`) on %s, %s, %d cores (%s); Mitsuba %s "
                 "(`%s`, drjit %s, %s), its `path` integrator with its defaults and the "
-                "`independent` sampler, against `./r` `RM_PATH_TRACING`.  Both on all %d "
+                "`independent` sampler, against `./r` `RM_PATH_TRACING` with its defaults "
+                "(`accel bvh`, `sampler sobol`, and `pt_mirror_nee 1`: next events through "
+                "planar mirrors, so that the mirror box's light by way of the mirror is "
+                "sampled rather than met by chance; doc/pathtracing.md).  Both on all %d "
                 "cores, in the same run; medians of %d runs per point (relMSE and seconds "
                 "each the median).  Read the ratios: absolute times on this shared machine "
                 "are noisy.\n\n" %
