@@ -279,6 +279,25 @@ int surface_sample_light(const scene_scene *s, const scene_frame *fr, double u0,
     return 1;
 }
 
+/* the geometry term of light sample ls reached along the unit direction
+ * wl (at the light) from a point at squared distance r2 whose shading
+ * cosine is cosn, over the sample's density: 0 when an area light turns
+ * its back (it emits from its front only) */
+static int light_term(const surface_light_sample *ls, mx_vec3 wl, double cosn, double r2,
+                      double *g)
+{
+    double cosl;
+    if (ls->point) {
+        *g = cosn / (r2 * ls->pdf); /* I cos / r^2, over the choice's probability */
+        return 1;
+    }
+    cosl = -mx_dot(ls->n, wl);
+    if (cosl <= 0)
+        return 0;
+    *g = cosn * cosl / (r2 * ls->pdf); /* eq. 2.9, over the point's density */
+    return 1;
+}
+
 void surface_next_event(const surface_ctx *x, const surface_point *sp, const double beta[3],
                         const double u[3], double out[3], surface_counters *c)
 {
@@ -289,14 +308,8 @@ void surface_next_event(const surface_ctx *x, const surface_point *sp, const dou
     if (!surface_sample_light(x->s, x->fr, u[0], u[1], u[2], p, &ls) || !(ls.pdf > 0) ||
         !towards(p, ls.x, sp, &d, &r2, &wi, &cosn))
         return;
-    if (ls.point) {
-        g = cosn / (r2 * ls.pdf); /* I cos / r^2, over the choice's probability */
-    } else {
-        double cosl = -mx_dot(ls.n, wi); /* the emitter's front only */
-        if (cosl <= 0)
-            return;
-        g = cosn * cosl / (r2 * ls.pdf); /* eq. 2.9, over the point's density */
-    }
+    if (!light_term(&ls, wi, cosn, r2, &g))
+        return;
     if ((ls.le[0] <= 0 && ls.le[1] <= 0 && ls.le[2] <= 0) || !unblocked(x, p, d, wi, sp, f, c))
         return;
     for (k = 0; k < 3; k++)
@@ -345,15 +358,11 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
     tol = 1e-6 * mx_len(mx_sub(ms->box.hi, ms->box.lo)) + surface_offset(s, q);
     if (!in_box(ms->box, q, tol) || !towards(p, yi, sp, &d, &r2, &wi, &cosn))
         return;
-    wr = surface_reflect(wi, ms->n); /* the reflected way, m -> y */
-    if (ls.point) {
-        g = cosn / r2; /* I cos / |p - y'|^2 */
-    } else {
-        double cosl = -mx_dot(ls.n, wr); /* the emitter's front only */
-        if (cosl <= 0)
-            return;
-        g = cosn * cosl / r2; /* eq. 2.9 through the image */
-    }
+    /* eq. 2.9 through the image: |p - y'|^2, and the light's cosine
+     * along the reflected way m -> y */
+    wr = surface_reflect(wi, ms->n);
+    if (!light_term(&ls, wr, cosn, r2, &g))
+        return;
     /* the first thing on the way must be this mirror, before the plane
      * (the faces lie on it within scene.c's tolerance) */
     tc = frac * sqrt(r2);
@@ -371,7 +380,7 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
         return;
     surface_phong(sp->kd, sp->ks, sp->ns, sp->n, wi, sp->wo, f);
     for (k = 0; k < 3; k++)
-        out[k] += beta[k] * f[k] * kr[k] * ls.le[k] * g / ls.pdf * n;
+        out[k] += beta[k] * f[k] * kr[k] * ls.le[k] * g * n;
 }
 
 /* ---- the ray tree ------------------------------------------------------------- */
