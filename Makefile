@@ -26,7 +26,7 @@ WARN    += -Werror
 endif
 # -fno-math-errno: sqrt inlines as one instruction instead of a libm call
 # for negative arguments (no result changes: nothing reads errno); -O3:
-# the same pixels, 1-2 % faster on the path tracer (doc/performance.md)
+# the same pixels, about 1 % faster on the path tracer (doc/performance.md)
 CFLAGS_release := -O3 -g -fno-math-errno
 CFLAGS_asan    := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
 LDFLAGS_asan   := -fsanitize=address,undefined
