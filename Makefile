@@ -51,12 +51,22 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
+FORCE:
+
+# build/<flavour>/flags holds the compile line's flags; it is rewritten only
+# when they change (plain make, then make check's -Werror), and every object
+# of the flavour depends on it, so objects never outlive the flags that made
+# them (CI builds from clean with -Werror: a warning must show here too)
 define flavour
-build/$(1)/%.o: %.c
+build/$(1)/flags: FORCE
+	@mkdir -p $$(dir $$@)
+	@echo '$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) $$(LDFLAGS_$(1))' | cmp -s - $$@ || \
+		echo '$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) $$(LDFLAGS_$(1))' > $$@
+build/$(1)/%.o: %.c build/$(1)/flags
 	@mkdir -p $$(dir $$@)
 	$$(CC) $$(STD) $$(WARN) $$(CFLAGS_$(1)) $$(INC) -Itests/ref $$(EXR_CFLAGS) -MMD -MP -c $$< -o $$@
 build/$(1)/librender.a: $$(patsubst %.c,build/$(1)/%.o,$$(LIB_SRC))

@@ -34,9 +34,13 @@ void err_init(err_ctx *e, err_warn_fn fn, void *user);
 #define ERR_PRINTF
 #endif
 
-/* Record a fatal error; only the first one is kept.  Returns -1 so that
- * callers can write `return err_set(e, ...)`. */
-int err_set(err_ctx *e, const char *fmt, ...) ERR_PRINTF;
+/* Record a fatal error; only the first one is kept.  err_set records and
+ * is -1, so that callers can write `return err_set(e, ...)`: a macro, so
+ * that the compiler sees the -1 at every call (a function in another file
+ * could return 0 for all it knows, and gcc -O3 then warns that outputs a
+ * failed reader leaves unset may be used).  As a statement: err_record. */
+void err_record(err_ctx *e, const char *fmt, ...) ERR_PRINTF;
+#define err_set(...) (err_record(__VA_ARGS__), -1)
 
 /* local damage that was repaired, or anything the user should fix */
 void err_warn(err_ctx *e, const char *fmt, ...) ERR_PRINTF;

@@ -11,16 +11,15 @@ void err_init(err_ctx *e, err_warn_fn fn, void *user)
     e->user = user;
 }
 
-int err_set(err_ctx *e, const char *fmt, ...)
+void err_record(err_ctx *e, const char *fmt, ...)
 {
     va_list ap;
     if (e->failed)
-        return -1; /* the first error is the one the user must see */
+        return; /* the first error is the one the user must see */
     va_start(ap, fmt);
     vsnprintf(e->msg, sizeof e->msg, fmt, ap);
     va_end(ap);
     e->failed = 1;
-    return -1;
 }
 
 void err_warn(err_ctx *e, const char *fmt, ...)

@@ -55,7 +55,7 @@ int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, e
         return err_set(e, "%s: %s", path, strerror(errno));
     }
     if (fstat(fd, &st) != 0) {
-        err_set(e, "%s: cannot read: %s", path, strerror(errno));
+        err_record(e, "%s: cannot read: %s", path, strerror(errno));
         goto fail;
     }
     if (!S_ISREG(st.st_mode)) {
@@ -63,13 +63,13 @@ int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, e
         goto fail;
     }
     if ((unsigned long long)st.st_size >= (size_t)-1) {
-        err_set(e, "%s: too large to read (%lld bytes)", path, (long long)st.st_size);
+        err_record(e, "%s: too large to read (%lld bytes)", path, (long long)st.st_size);
         goto fail;
     }
     size = (size_t)st.st_size;
     b = malloc(size + 1);
     if (!b) {
-        err_set(e, "%s: out of memory for its %zu bytes", path, size);
+        err_record(e, "%s: out of memory for its %zu bytes", path, size);
         goto fail;
     }
     while (got < size) {
@@ -77,12 +77,12 @@ int fio_read(const char *path, int missing_ok, unsigned char **buf, size_t *n, e
         if (r < 0 && errno == EINTR)
             continue;
         if (r < 0) {
-            err_set(e, "%s: read error: %s", path, strerror(errno));
+            err_record(e, "%s: read error: %s", path, strerror(errno));
             goto fail;
         }
         if (r == 0) {
-            err_set(e, "%s: the file shrank while being read (%zu of %zu bytes)", path, got,
-                    size);
+            err_record(e, "%s: the file shrank while being read (%zu of %zu bytes)", path, got,
+                       size);
             goto fail;
         }
         got += (size_t)r;

@@ -571,7 +571,7 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
     }
     row = malloc((size_t)w * 4);
     if (!row || img_alloc(out, w, h) != 0) {
-        err_set(e, "%s: out of memory for %d x %d pixels", path, w, h);
+        err_record(e, "%s: out of memory for %d x %d pixels", path, w, h);
         goto fail;
     }
     for (y = 0; y < h; y++) {
@@ -674,7 +674,7 @@ int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, in
     }
     if (jpeg_encode(j, af.fp, rgb8, w, h, quality) != 0) {
         af_abort(&af);
-        err_set(e, "%s: JPEG: %s", path, j->msg);
+        err_record(e, "%s: JPEG: %s", path, j->msg);
         free(j);
         return -1;
     }
@@ -971,7 +971,7 @@ int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta
     if (fwrite(sink.data, 1, sink.size, af.fp) != sink.size) {
         int err = errno;
         af_abort(&af);
-        err_set(e, "%s: write: %s", path, strerror(err));
+        err_record(e, "%s: write: %s", path, strerror(err));
         goto out;
     }
     rc = af_commit(&af, path, e);
@@ -1140,7 +1140,7 @@ int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err
     pi.height = (png_uint_32)h;
     pi.format = PNG_FORMAT_RGB;
     if (!png_image_write_to_stdio(&pi, af.fp, 0, rgb8, 3 * w, NULL)) {
-        err_set(e, "%s: write: %s", path, pi.message);
+        err_record(e, "%s: write: %s", path, pi.message);
         png_image_free(&pi);
         af_abort(&af);
         return -1;

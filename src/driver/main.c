@@ -809,7 +809,7 @@ static int scene_cfg(const char *scene, const args_line *a, cfg_options *opt, er
     int i;
     if (scene) {
         if (render_sibling(scene, ".cfg", cfgpath, sizeof cfgpath)) {
-            err_set(e, "%s: the path is too long to name its .cfg", scene);
+            err_record(e, "%s: the path is too long to name its .cfg", scene);
             say("error: ", e->msg);
             return 1;
         }

@@ -732,10 +732,10 @@ bvh8_tree *bvh8_new(uint32_t ntris, err_ctx *e)
     if (!t || !t->nodes || !t->blocks || !t->dv || !t->tb || !t->cen || !t->perm) {
         bvh8_free(t);
         if (ntris >= BVH8_INDEX)
-            err_set(e, "%u triangles are more than a BVH8 indexes (%u)", ntris,
-                    (unsigned)BVH8_INDEX - 1);
+            err_record(e, "%u triangles are more than a BVH8 indexes (%u)", ntris,
+                       (unsigned)BVH8_INDEX - 1);
         else
-            err_set(e, "out of memory building a BVH of %u triangles", ntris);
+            err_record(e, "out of memory building a BVH of %u triangles", ntris);
         return NULL;
     }
     return t;

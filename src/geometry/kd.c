@@ -542,7 +542,7 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     return t;
 oom:
     kd_free(t);
-    err_set(e, "out of memory building a kd-tree of %u triangles", ntris);
+    err_record(e, "out of memory building a kd-tree of %u triangles", ntris);
     return NULL;
 }
 

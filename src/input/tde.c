@@ -227,9 +227,9 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
         lineno++;
         if (bad) {
             if (bad == FIO_LONG)
-                err_set(e, "%s:%d: line too long", name, lineno);
+                err_record(e, "%s:%d: line too long", name, lineno);
             else
-                err_set(e, "%s:%d: NUL byte in a text file", name, lineno);
+                err_record(e, "%s:%d: NUL byte in a text file", name, lineno);
             goto fail;
         }
         snprintf(where, sizeof where, "%s:%d", name, lineno);
@@ -249,8 +249,8 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
             if (parse_value(cur, where, key, rest, e))
                 goto fail;
         } else {
-            err_set(e, "%s: unknown keyword '%s' (expected lom, mat, kd, ks, kt, kr, ri, ns)",
-                    where, key);
+            err_record(e, "%s: unknown keyword '%s' (expected lom, mat, kd, ks, kt, kr, ri, ns)",
+                       where, key);
             goto fail;
         }
     }

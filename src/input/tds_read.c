@@ -208,7 +208,7 @@ static void *grow(rdr *r, void *arr, int n, int *cap, size_t size)
     nc = *cap ? *cap * 2 : 8;
     p = realloc(arr, (size_t)nc * size);
     if (!p) {
-        err_set(r->e, "%s: out of memory", r->name);
+        err_record(r->e, "%s: out of memory", r->name);
         return NULL;
     }
     memset((char *)p + (size_t)*cap * size, 0, (size_t)(nc - *cap) * size);
@@ -1145,7 +1145,7 @@ static name_ref *name_index(rdr *r, const void *arr, int n, size_t stride)
     name_ref *ix = malloc(sizeof *ix * (size_t)(n ? n : 1));
     int i;
     if (!ix) {
-        err_set(r->e, "%s: out of memory", r->name);
+        err_record(r->e, "%s: out of memory", r->name);
         return NULL;
     }
     for (i = 0; i < n; i++) {

@@ -472,11 +472,11 @@ static int wait_all(const pid_t *pid, int n, const char *const *progs, FILE *err
         return 1;
     first_line(errf, msg, sizeof msg);
     if (WIFSIGNALED(status[failed]))
-        err_set(e, "%s: tone mapping: %s killed by signal %d%s%s", hdr_path, progs[failed],
-                WTERMSIG(status[failed]), *msg ? ": " : "", msg);
+        err_record(e, "%s: tone mapping: %s killed by signal %d%s%s", hdr_path, progs[failed],
+                   WTERMSIG(status[failed]), *msg ? ": " : "", msg);
     else
-        err_set(e, "%s: tone mapping: %s failed (status %d)%s%s", hdr_path, progs[failed],
-                WEXITSTATUS(status[failed]), *msg ? ": " : "", msg);
+        err_record(e, "%s: tone mapping: %s failed (status %d)%s%s", hdr_path, progs[failed],
+                   WEXITSTATUS(status[failed]), *msg ? ": " : "", msg);
     return 1;
 }
 

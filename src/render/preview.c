@@ -52,7 +52,7 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
     preview_context *p = calloc(1, sizeof *p);
     int i;
     if (!p) {
-        err_set(e, "preview: out of memory");
+        err_record(e, "preview: out of memory");
         return NULL;
     }
     p->w = w;
@@ -64,13 +64,13 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
         p->rgbaf = malloc(sizeof *p->rgbaf * (size_t)w * h * 4);
     if (!p->rgba || !p->tex || !p->ctx) {
         preview_close(p);
-        err_set(e, "preview: cannot create an OSMesa context of %dx%d", w, h);
+        err_record(e, "preview: cannot create an OSMesa context of %dx%d", w, h);
         return NULL;
     }
     p->linear = p->rgbaf && OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, w, h);
     if (!p->linear && !OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, w, h)) {
         preview_close(p);
-        err_set(e, "preview: OSMesaMakeCurrent failed for %dx%d", w, h);
+        err_record(e, "preview: OSMesaMakeCurrent failed for %dx%d", w, h);
         return NULL;
     }
     OSMesaPixelStore(OSMESA_Y_UP, 0); /* row 0 at the top, as the frames */
@@ -89,7 +89,7 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
             lin = malloc(sizeof *lin * nt);
             if (!lin) {
                 preview_close(p);
-                err_set(e, "preview: out of memory");
+                err_record(e, "preview: out of memory");
                 return NULL;
             }
             for (k = 0; k < nt; k++) {
@@ -118,7 +118,7 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
     }
     if (glGetError() != GL_NO_ERROR) {
         preview_close(p);
-        err_set(e, "preview: OpenGL refused the scene's textures");
+        err_record(e, "preview: OpenGL refused the scene's textures");
         return NULL;
     }
     return p;

@@ -161,13 +161,13 @@ render_preview *render_preview_open(const render_scene *s, err_ctx *e)
 {
     render_preview *p = calloc(1, sizeof *p);
     if (!p) {
-        err_set(e, "out of memory");
+        err_record(e, "out of memory");
         return NULL;
     }
     p->s = s;
     p->fr = scene_frame_new_pose(&s->sc);
     if (!p->fr) {
-        err_set(e, "out of memory");
+        err_record(e, "out of memory");
         goto fail;
     }
     p->pv = preview_open(&s->sc, s->res_x, s->res_y, e);

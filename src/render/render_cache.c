@@ -136,7 +136,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
         return NULL;
     if (!(ro && ro->load_photons)) {
         if (light_run(s, c, f, &g)) {
-            err_set(e, "out of memory");
+            err_record(e, "out of memory");
             return NULL;
         }
         for (i = 0; i < c->n; i++)
@@ -156,7 +156,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     }
     m = calloc(1, sizeof *m);
     if (!m) {
-        err_set(e, "out of memory");
+        err_record(e, "out of memory");
         return NULL;
     }
     if (ro && ro->load_photons) {
@@ -168,7 +168,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
         scene_frame *fr = scene_frame_new(&s->sc);
         if (!fr) {
             free(m);
-            err_set(e, "out of memory");
+            err_record(e, "out of memory");
             return NULL;
         }
         scene_frame_set(&s->sc, fr, g);
@@ -238,7 +238,7 @@ int render_cache_window(const render_scene *s, render_cache *c, int frame, const
         win->maps[j + win->m] = maps_of(s, c, frame + j, own, frame, ro, st, e);
         if (!win->maps[j + win->m]) {
             if (!e->failed)
-                err_set(e, "a temporal window of more than %d frames", CACHE_SLOTS);
+                err_record(e, "a temporal window of more than %d frames", CACHE_SLOTS);
             return -1;
         }
     }

@@ -260,7 +260,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     fr = scene_frame_new(&s->sc);
     j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc); /* out->h = ny */
     if (!fr || !j.acc) {
-        err_set(e, "out of memory");
+        err_record(e, "out of memory");
         goto fail;
     }
     scene_frame_set(&s->sc, fr, frame);
@@ -280,7 +280,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         render_cache *c = ro && ro->cache ? ro->cache : (own_cache = render_cache_new());
         win = calloc(1, sizeof *win);
         if (!c || !win) {
-            err_set(e, "out of memory");
+            err_record(e, "out of memory");
             goto fail;
         }
         if (render_cache_window(s, c, frame, fr, ro, win, st, e))
@@ -304,7 +304,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     j.ro = ro;
     done = run_passes(&j, ro && ro->photons_only ? 0 : j.npasses, t0, out);
     if (cancelled(ro)) {
-        err_set(e, "interrupted");
+        err_record(e, "interrupted");
         goto fail;
     }
     if (done)

@@ -725,8 +725,8 @@ static int pick_camera(scene_scene *s, const char *path, const char *camera, err
                          i ? ", " : "", s->tds->cameras[i].name);
             if (i < s->tds->ncameras)
                 snprintf(names + strlen(names), sizeof names - strlen(names), ", ...");
-            err_set(e, "%s: no camera named '%s' (the file has %s%s)", path, camera,
-                    s->tds->ncameras ? "" : "none", names);
+            err_record(e, "%s: no camera named '%s' (the file has %s%s)", path, camera,
+                       s->tds->ncameras ? "" : "none", names);
             return -1;
         }
     }
@@ -768,7 +768,7 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
         return -1;
     tds_frames(s->tds, &s->first_frame, &s->last_frame);
     if (scene_sibling(path, ".3de", tdepath, sizeof tdepath)) {
-        err_set(e, "%s: the path is too long to name its .3de", path);
+        err_record(e, "%s: the path is too long to name its .3de", path);
         goto fail;
     }
     rc = tde_load(tdepath, &s->tde, e);
@@ -777,7 +777,7 @@ int scene_build(scene_scene *s, const char *path, const cfg_options *opt, const 
     s->nmats = s->tds->nmaterials + 1;
     s->mats = calloc((size_t)s->nmats, sizeof *s->mats);
     if (!s->mats) {
-        err_set(e, "%s: out of memory", path);
+        err_record(e, "%s: out of memory", path);
         goto fail;
     }
     for (i = 0; i < s->tds->nmaterials; i++)

@@ -168,20 +168,20 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
     if (fio_read(path, 0, &d, &size, e))
         return -1;
     if (size < 24 || memcmp(d, "R3DSPHM1", 8) || get_u32(d + 8) != 1 || get_u32(d + 20) != 3) {
-        err_set(e, "%s: byte 0: not a photon map file of this renderer (version 1)", path);
+        err_record(e, "%s: byte 0: not a photon map file of this renderer (version 1)", path);
         goto fail;
     }
     if (get_u32(d + 16) != (uint32_t)mode) {
-        err_set(e, "%s: byte 16: the maps were traced for %s %s, not %s", path, CFG_MODE,
-                cfg_enum_name(CFG_MODE, (int)get_u32(d + 16)), cfg_enum_name(CFG_MODE, mode));
+        err_record(e, "%s: byte 16: the maps were traced for %s %s, not %s", path, CFG_MODE,
+                   cfg_enum_name(CFG_MODE, (int)get_u32(d + 16)), cfg_enum_name(CFG_MODE, mode));
         goto fail;
     }
     if ((int32_t)get_u32(d + 12) != frame) {
         /* a file renamed or copied to another frame's name: its light is
          * another frame's, and the frame rendered from it would be wrong
          * without a word */
-        err_set(e, "%s: byte 12: the maps were traced for frame %d, not %d", path,
-                (int)(int32_t)get_u32(d + 12), frame);
+        err_record(e, "%s: byte 12: the maps were traced for frame %d, not %d", path,
+                   (int)(int32_t)get_u32(d + 12), frame);
         goto fail;
     }
     if (read_map(d, size, &pos, &maps->global, 0, &maps->emitted_global, path, e) ||
@@ -189,7 +189,7 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
         read_map(d, size, &pos, &maps->irradiance, 2, NULL, path, e))
         goto fail;
     if (pos != size) {
-        err_set(e, "%s: byte %zu: %zu bytes after the last map", path, pos, size - pos);
+        err_record(e, "%s: byte %zu: %zu bytes after the last map", path, pos, size - pos);
         goto fail;
     }
     free(d);
