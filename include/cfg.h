@@ -75,6 +75,7 @@ typedef struct {
     int path_samples;
     int sampler;       /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
     int pt_mirror_nee; /* 1: RM_PATH_TRACING's next events also through planar mirrors */
+    int pt_split;      /* RM_PATH_TRACING's branches at a path's first rough vertex */
     int background;
     int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */

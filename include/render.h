@@ -85,6 +85,7 @@ typedef struct {
                                * one when nothing that affects light moved since (leave-out) */
     double photon_seconds; /* photon modes: tracing and balancing the maps */
     double white;          /* render_white's reading of the frame, measured in it */
+    int split; /* RM_PATH_TRACING: its paths' branches (pt_split, or chosen); else 0 */
 } render_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels

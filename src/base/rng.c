@@ -114,6 +114,14 @@ void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t
     s->key = splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel);
 }
 
+void sampler_branch(sampler *s, uint32_t index)
+{
+    if (!s->sobol)
+        return;
+    s->index = index;
+    s->rindex = reverse32(index);
+}
+
 #define U32 (1.0 / 4294967296.0)
 
 /* dimension h's shuffle of the sample's index: its own order of the

@@ -45,6 +45,10 @@ typedef struct {
  * rng_seed's stream of the same four (SAMPLER_SOBOL draws from no stream) */
 void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t pixel,
                    uint64_t pass);
+/* the same pixel's sample `index` from here on (a path's branch: its own
+ * numbers for the dimensions it draws next); SAMPLER_INDEPENDENT: the
+ * stream goes on */
+void sampler_branch(sampler *s, uint32_t index);
 double sampler_1d(sampler *s, int dim);
 void sampler_2d(sampler *s, int dim, double *u1, double *u2);
 

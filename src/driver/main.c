@@ -555,6 +555,9 @@ static void say_frame(const progress *pg, long long f, const render_frame_stats 
             st->seconds > st->photon_seconds ? st->rays / (st->seconds - st->photon_seconds)
                                              : 0.0,
             st->shadow_rays, st->tests, st->samples);
+    if (st->split > 1)
+        fprintf(stderr, ", each path split %d ways at its first diffuse or glossy point",
+                st->split);
     if (st->photon_seconds > 0 || st->maps_traced)
         fprintf(stderr,
                 ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "

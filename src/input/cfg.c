@@ -107,6 +107,13 @@ static const cfg_info table[] = {
      "and lies in one plane, unbent by smoothing): the mirror's caustic without fireflies, "
      "and point and spot lights seen through mirrors at all",
      0, "0"},
+    {"pt_split", CFG_INT, OFF(pt_split), "0", 0, 64, NULL,
+     "RM_PATH_TRACING: each path branches into this many at its first diffuse or glossy "
+     "point, each branch with its own numbers and 1/pt_split of the weight (splitting, as in "
+     "Cycles' branched path tracing): the camera ray and the first next event, shared, are "
+     "paid once for several estimates of the indirect light; 0: chosen per frame (1-8) by a "
+     "pilot that measures where the error is; 1: no splitting",
+     0, "1"},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
      "1: rays leaving the scene see the file's background colour, 0: black", 0, NULL},
     {"default_light", CFG_INT, OFF(default_light), "1", 0, 1, NULL,

@@ -80,6 +80,39 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
         j->acc[((size_t)(y - j->y0) * j->w + x) * 3 + q] += sum[q] / n;
 }
 
+/* pt_split 0: the branches of this frame's paths, from a pilot of up to
+ * 32 x 32 pixels on a grid over the whole frame (the same on every farm
+ * node, whatever rows it renders), each pixel's two paths drawing
+ * independent numbers from a stream of their own (pass 2^41), at most
+ * about 1/32 of the frame's paths (a pilot path costs about three); in
+ * one thread, so the same whatever the thread count */
+static int pilot_split(const surface_ctx *x, const pt_params *p, const scene_camera *cam, int w,
+                       int h, unsigned long seed, int frame, int paths)
+{
+    pt_pilot pl;
+    surface_counters c;
+    double tx = tan(0.5 * cam->fov * MX_PI / 180.0), want = (double)w * h * paths / 64;
+    int g = 32, i, jy, a;
+    while (g > 4 && (double)g * g > want)
+        g--;
+    memset(&pl, 0, sizeof pl);
+    memset(&c, 0, sizeof c);
+    for (jy = 0; jy < g; jy++)
+        for (i = 0; i < g; i++) {
+            int px = (int)((i + 0.5) * w / g), py = (int)((jy + 0.5) * h / g);
+            sampler smp;
+            mx_vec3 dir[2];
+            sampler_start(&smp, SAMPLER_INDEPENDENT, seed, (uint64_t)(int64_t)frame,
+                          (uint64_t)py * w + px, 1ull << 41);
+            for (a = 0; a < 2; a++) {
+                double u = rng_uniform(&smp.r), v = rng_uniform(&smp.r);
+                dir[a] = camera_ray(cam, tx, w, h, px + u, py + v);
+            }
+            pt_pilot_pixel(x, p, cam->position, dir, &smp, &pl, &c);
+        }
+    return pt_pilot_split(&pl);
+}
+
 static int cancelled(const render_options *ro)
 {
     return ro && ro->cancel && *ro->cancel;
@@ -237,6 +270,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
                  err_ctx *e)
 {
     job j;
+    integrator_params par;
     scene_frame *fr = NULL;
     photon_window *win = NULL;
     render_cache *own_cache = NULL;
@@ -289,7 +323,12 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     j.x.sf.s = &s->sc;
     j.x.sf.fr = fr;
     j.x.sf.p = &s->par.surface;
-    j.x.p = &s->par;
+    par = s->par;
+    if (s->ig->paths && par.pt.split == 0 && !(ro && ro->photons_only))
+        par.pt.split = pilot_split(&j.x.sf, &par.pt, &fr->cam, s->res_x, s->res_y,
+                                   ro ? ro->seed : 1, frame, render_passes(s));
+    st->split = !s->ig->paths ? 0 : par.pt.split > 0 ? par.pt.split : 1;
+    j.x.p = &par;
     j.x.win = win;
     j.ig = s->ig;
     j.pixel_samples = s->pixel_samples;

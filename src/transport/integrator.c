@@ -113,6 +113,7 @@ static const struct {
     {"path_samples", FOR_PATHS, 0},
     {"sampler", FOR_PATHS, 0},
     {"pt_mirror_nee", FOR_PATHS, 0},
+    {"pt_split", FOR_PATHS, 0},
     {"max_photon_count", FOR_MAPS, 0},
     {"estimate_photon_count", FOR_MAPS, 0},
     {"max_caustic_photon_count", FOR_MAPS, 0},

@@ -30,6 +30,7 @@ void pt_params_init(pt_params *p, const cfg_options *o)
     p->max_radiance = o->max_radiance;
     p->sampler = o->sampler;
     p->mirror_nee = o->pt_mirror_nee;
+    p->split = o->pt_split;
 }
 
 /* the sampler's dimensions: 0 is the point in the pixel (render_frame.c),
@@ -44,141 +45,283 @@ void pt_params_init(pt_params *p, const cfg_options *o)
  * with the light's (one 2D point), 2 the point on the light. */
 #define MDIM(depth, k) ((1 << 20) + 4 * (depth) + (k))
 
-void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
-                 double out[3], surface_counters *c, sampler *smp)
-{
-    double beta[3] = {1, 1, 1};
-    int depth, k, count_emission = 1, rough = 0; /* rough: diffuse and glossy bounces so far */
+/* a path between two vertices: where its ray starts and goes, its weight,
+ * and what the emission and roulette rules need of the vertices before */
+typedef struct {
+    mx_vec3 org, d;
+    double beta[3];
+    int depth;
+    int count_emission, rough; /* rough: diffuse and glossy bounces so far */
     /* after_rough: the last vertex was diffuse or glossy; by_mirror: this
      * ray left a planar mirror straight after one (the mirror's next event
      * there covered the light it may meet) */
-    int after_rough = 0, by_mirror = 0;
-    int mirrors = p->mirror_nee && x->fr->nmirrors > 0;
-    mx_vec3 d = mx_norm(dir);
-    out[0] = out[1] = out[2] = 0;
-    for (depth = 0; depth < MAX_DEPTH; depth++) {
+    int after_rough, by_mirror;
+} path_state;
+
+/* the vertex sp (hit h) scatters the path st by the component xi chooses:
+ * its next ray and weight; 0 where the path ends there */
+static int scatter(const surface_ctx *x, path_state *st, const scene_hit *h,
+                   const surface_point *sp, double xi, sampler *smp, int mirrors)
+{
+    const scene_material *m = sp->m;
+    const double *kd = sp->kd, *ks = sp->ks;
+    mx_vec3 n = sp->n, ngf = sp->ngf, d = st->d, nd;
+    double pd, ps, pr, ptr, sum, u1, u2, w[3];
+    int k, depth = st->depth;
+    /* Russian roulette on the channel averages (sec. 2.8); the chosen
+     * branch is divided by its probability, so it stays unbiased */
+    pd = avg3(kd);
+    ps = avg3(ks);
+    pr = avg3(m->kr);
+    ptr = avg3(m->kt);
+    sum = pd + ps + pr + ptr;
+    if (!(sum > 0))
+        return 0;
+    if ((st->rough < RR_START && depth < RR_ANY) || sum > 1) { /* no termination yet: normalise */
+        double is = 1 / sum;                                   /* one division, not four */
+        pd *= is;
+        ps *= is;
+        pr *= is;
+        ptr *= is;
+    }
+    if (xi < pd) {
+        sampler_2d(smp, DIM(depth, 3), &u1, &u2);
+        nd = mc_cosine(n, u1, u2);
+        if (mx_dot(nd, ngf) <= 0)
+            return 0; /* a smoothed normal pointed it into the surface */
+        double ip = 1 / pd;
+        for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
+            w[k] = kd[k] * ip;
+        st->count_emission = st->by_mirror = 0;
+        st->after_rough = 1;
+        st->rough++;
+        st->org = sp->above;
+    } else if (xi < pd + ps) {
+        mx_vec3 axis = surface_reflect(d, n);
+        double cn;
+        sampler_2d(smp, DIM(depth, 3), &u1, &u2);
+        nd = mc_phong(axis, m->ns, u1, u2);
+        cn = mx_dot(nd, n);
+        if (cn <= 0 || mx_dot(nd, ngf) <= 0)
+            return 0; /* below the surface: the lobe's lost part */
+        /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) */
+        double g = (m->ns + 2) / (m->ns + 1) * cn / ps;
+        for (k = 0; k < 3; k++)
+            w[k] = ks[k] * g;
+        st->count_emission = st->by_mirror = 0;
+        st->after_rough = 1;
+        st->rough++;
+        st->org = sp->above;
+    } else if (xi < pd + ps + pr) {
+        nd = surface_mirror(d, n, ngf);
+        for (k = 0; k < 3; k++)
+            w[k] = m->kr[k] * (1 / pr);
+        st->count_emission = 1;
+        /* one reflection on a planar mirror straight after a rough
+         * vertex: that vertex's mirror next event weighed this branch
+         * by kr itself (the expectation of kr / pr taken with
+         * probability pr), so a light met next is not counted again;
+         * after two or more mirror or glass vertices, or a curved
+         * mirror, it is, as without pt_mirror_nee */
+        st->by_mirror = mirrors && st->after_rough &&
+                        x->s->objs[x->s->places[h->obj].obj].planar_mirror;
+        st->after_rough = 0;
+        st->org = sp->above;
+    } else if (xi < pd + ps + pr + ptr) {
+        /* at total internal reflection the kt part is a mirror */
+        st->org = surface_transmit(d, n, ngf, sp->front, m->ri, &nd)
+                      ? surface_below(x->s, h->p, ngf)
+                      : sp->above;
+        for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
+            w[k] = m->kt[k] * (1 / ptr);
+        st->count_emission = 1;
+        st->by_mirror = st->after_rough = 0;
+    } else {
+        return 0; /* absorbed */
+    }
+    for (k = 0; k < 3; k++)
+        st->beta[k] *= w[k];
+    if (st->beta[0] <= 0 && st->beta[1] <= 0 && st->beta[2] <= 0)
+        return 0;
+    st->d = nd;
+    st->depth++;
+    return 1;
+}
+
+/* what the pilot (pt_pilot_pixel) takes of a path split in two: each
+ * branch's radiance at the full weight, and the rays cast before them */
+typedef struct {
+    double r[2][3];
+    long rays_before;
+} branch_rec;
+
+/* the path st to its end, its radiance added to out; split > 1: it
+ * branches into split paths at its first diffuse or glossy vertex, after
+ * that vertex's next events (pt_split); rec (split 2): the branches into
+ * rec->r rather than out */
+static void trace(const surface_ctx *x, const pt_params *p, path_state *st, double out[3],
+                  surface_counters *c, sampler *smp, int split, branch_rec *rec)
+{
+    int k, mirrors = p->mirror_nee && x->fr->nmirrors > 0;
+    while (st->depth < MAX_DEPTH) {
         scene_hit h;
         surface_point sp;
         const scene_material *m;
-        mx_vec3 n, ngf, p_out, nd;
-        double kt[3], kr[3], pd, ps, pr, ptr, sum, xi, u1, u2, w[3], bg[3], u[3];
-        const double *kd = sp.kd, *ks = sp.ks;
-        if (!surface_cast(x, org, d, &h, bg, c)) {
+        double xi, bg[3], u[3];
+        int rough;
+        if (!surface_cast(x, st->org, st->d, &h, bg, c)) {
             /* camera rays and those after mirrors and glass see the
              * background; after a diffuse or glossy bounce, the sky (no
              * next event samples it) */
-            if (!count_emission)
+            if (!st->count_emission)
                 scene_environment(x->s, bg);
             for (k = 0; k < 3; k++)
-                out[k] += beta[k] * bg[k];
-            break;
+                out[k] += st->beta[k] * bg[k];
+            return;
         }
-        surface_at(x->s, &h, d, &sp);
+        surface_at(x->s, &h, st->d, &sp);
         m = sp.m;
-        n = sp.n;
-        ngf = sp.ngf;
         /* emission: only where next-event estimation could not reach it
          * (camera rays and after mirror or refraction, but not after one
          * planar mirror straight after a rough vertex: by_mirror) */
-        if (m->is_light && sp.front && count_emission && !by_mirror)
+        if (m->is_light && sp.front && st->count_emission && !st->by_mirror)
             for (k = 0; k < 3; k++)
-                out[k] += beta[k] * m->emit[k] * (1 / MX_PI);
-        memcpy(kt, m->kt, sizeof kt);
-        memcpy(kr, m->kr, sizeof kr);
-        p_out = sp.above;
+                out[k] += st->beta[k] * m->emit[k] * (1 / MX_PI);
         /* the light's choice and the component's as one 2D point:
          * stratified together, and one sampler call fewer */
-        sampler_2d(smp, DIM(depth, 0), &u[0], &xi);
-        if (avg3(kd) + avg3(ks) > 0) {
-            sampler_2d(smp, DIM(depth, 1), &u[1], &u[2]);
-            surface_next_event(x, &sp, beta, u, out, c);
+        sampler_2d(smp, DIM(st->depth, 0), &u[0], &xi);
+        rough = avg3(sp.kd) + avg3(sp.ks) > 0;
+        if (rough) {
+            sampler_2d(smp, DIM(st->depth, 1), &u[1], &u[2]);
+            surface_next_event(x, &sp, st->beta, u, out, c);
             if (mirrors) {
                 double um[4];
                 /* the mirror's choice and the light's as one 2D point */
-                sampler_2d(smp, MDIM(depth, 0), &um[0], &um[1]);
-                sampler_2d(smp, MDIM(depth, 2), &um[2], &um[3]);
-                surface_mirror_event(x, &sp, beta, um, out, c);
+                sampler_2d(smp, MDIM(st->depth, 0), &um[0], &um[1]);
+                sampler_2d(smp, MDIM(st->depth, 2), &um[2], &um[3]);
+                surface_mirror_event(x, &sp, st->beta, um, out, c);
             }
         }
-        /* Russian roulette on the channel averages (sec. 2.8); the chosen
-         * branch is divided by its probability, so it stays unbiased */
-        pd = avg3(kd);
-        ps = avg3(ks);
-        pr = avg3(kr);
-        ptr = avg3(kt);
-        sum = pd + ps + pr + ptr;
-        if (!(sum > 0))
-            break;
-        if ((rough < RR_START && depth < RR_ANY) || sum > 1) { /* no termination yet: normalise */
-            double is = 1 / sum;                               /* one division, not four */
-            pd *= is;
-            ps *= is;
-            pr *= is;
-            ptr *= is;
+        if (split > 1 && rough) {
+            /* branch b takes the pixel's sample index * split + b from
+             * here on: the split x N branches of the pixel's N paths are
+             * one stratified set of the sequence in each dimension */
+            uint32_t base = smp->index * (uint32_t)split;
+            int b;
+            if (rec)
+                rec->rays_before = c->rays;
+            for (b = 0; b < split; b++) {
+                path_state sb = *st;
+                double v;
+                sampler_branch(smp, base + (uint32_t)b);
+                sampler_2d(smp, DIM(st->depth, 0), &v, &xi);
+                if (!rec)
+                    for (k = 0; k < 3; k++)
+                        sb.beta[k] *= 1.0 / split;
+                if (scatter(x, &sb, &h, &sp, xi, smp, mirrors))
+                    trace(x, p, &sb, rec ? rec->r[b] : out, c, smp, 1, NULL);
+            }
+            return;
         }
-        if (xi < pd) {
-            sampler_2d(smp, DIM(depth, 3), &u1, &u2);
-            nd = mc_cosine(n, u1, u2);
-            if (mx_dot(nd, ngf) <= 0)
-                break; /* a smoothed normal pointed it into the surface */
-            double ip = 1 / pd;
-            for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
-                w[k] = kd[k] * ip;
-            count_emission = by_mirror = 0;
-            after_rough = 1;
-            rough++;
-            org = p_out;
-        } else if (xi < pd + ps) {
-            mx_vec3 axis = surface_reflect(d, n);
-            double cn;
-            sampler_2d(smp, DIM(depth, 3), &u1, &u2);
-            nd = mc_phong(axis, m->ns, u1, u2);
-            cn = mx_dot(nd, n);
-            if (cn <= 0 || mx_dot(nd, ngf) <= 0)
-                break; /* below the surface: the lobe's lost part */
-            /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) */
-            double g = (m->ns + 2) / (m->ns + 1) * cn / ps;
-            for (k = 0; k < 3; k++)
-                w[k] = ks[k] * g;
-            count_emission = by_mirror = 0;
-            after_rough = 1;
-            rough++;
-            org = p_out;
-        } else if (xi < pd + ps + pr) {
-            nd = surface_mirror(d, n, ngf);
-            for (k = 0; k < 3; k++)
-                w[k] = kr[k] * (1 / pr);
-            count_emission = 1;
-            /* one reflection on a planar mirror straight after a rough
-             * vertex: that vertex's mirror next event weighed this branch
-             * by kr itself (the expectation of kr / pr taken with
-             * probability pr), so a light met next is not counted again;
-             * after two or more mirror or glass vertices, or a curved
-             * mirror, it is, as without pt_mirror_nee */
-            by_mirror = mirrors && after_rough &&
-                        x->s->objs[x->s->places[h.obj].obj].planar_mirror;
-            after_rough = 0;
-            org = p_out;
-        } else if (xi < pd + ps + pr + ptr) {
-            /* at total internal reflection the kt part is a mirror */
-            org = surface_transmit(d, n, ngf, sp.front, m->ri, &nd)
-                      ? surface_below(x->s, h.p, ngf)
-                      : p_out;
-            for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
-                w[k] = kt[k] * (1 / ptr);
-            count_emission = 1;
-            by_mirror = after_rough = 0;
-        } else {
-            break; /* absorbed */
-        }
-        for (k = 0; k < 3; k++)
-            beta[k] *= w[k];
-        if (beta[0] <= 0 && beta[1] <= 0 && beta[2] <= 0)
-            break;
-        d = nd;
+        if (!scatter(x, st, &h, &sp, xi, smp, mirrors))
+            return;
     }
+}
+
+static path_state camera_path(mx_vec3 org, mx_vec3 dir)
+{
+    path_state st;
+    st.org = org;
+    st.d = mx_norm(dir);
+    st.beta[0] = st.beta[1] = st.beta[2] = 1;
+    st.depth = 0;
+    st.count_emission = 1;
+    st.rough = st.after_rough = st.by_mirror = 0;
+    return st;
+}
+
+void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
+                 double out[3], surface_counters *c, sampler *smp)
+{
+    path_state st = camera_path(org, dir);
+    int k;
+    out[0] = out[1] = out[2] = 0;
+    trace(x, p, &st, out, c, smp, p->split > 0 ? p->split : 1, NULL);
     if (p->max_radiance > 0) /* the optional preview clamp, off by default */
         for (k = 0; k < 3; k++)
             if (out[k] > p->max_radiance)
                 out[k] = p->max_radiance;
+}
+
+/* ---- pt_split 0: the number of branches from a pilot ---------------------- */
+
+void pt_pilot_pixel(const surface_ctx *x, const pt_params *p, mx_vec3 org, const mx_vec3 dir[2],
+                    sampler *smp, pt_pilot *pl, surface_counters *c)
+{
+    double prim[2], br[2][2], y[2], q[4], w, vr = 0, vp;
+    int a, b, i, j;
+    for (a = 0; a < 2; a++) {
+        path_state st = camera_path(org, dir[a]);
+        branch_rec rec;
+        double out[3] = {0, 0, 0};
+        long r0 = c->rays;
+        memset(&rec, 0, sizeof rec);
+        rec.rays_before = -1;
+        trace(x, p, &st, out, c, smp, 2, &rec);
+        prim[a] = avg3(out);
+        for (b = 0; b < 2; b++)
+            br[a][b] = avg3(rec.r[b]);
+        if (rec.rays_before >= 0) { /* it split: the rays before, and half those after */
+            pl->cost_first += (double)(rec.rays_before - r0);
+            pl->cost_branch += 0.5 * (double)(c->rays - rec.rays_before);
+        } else {
+            pl->cost_first += (double)(c->rays - r0);
+        }
+        y[a] = prim[a] + 0.5 * (br[a][0] + br[a][1]);
+        vr += 0.25 * (br[a][0] - br[a][1]) * (br[a][0] - br[a][1]);
+        q[2 * a] = prim[a] + br[a][0];
+        q[2 * a + 1] = prim[a] + br[a][1];
+    }
+    /* relMSE's weight (render_compare's (x - ref)^2 / (ref^2 + 0.01)) by
+     * the median of the pixel's four one-branch estimates, not their mean:
+     * a branch's firefly is the variance being measured, and must not make
+     * its own pixel's weight small (with the mean, the glass box's caustic
+     * through the sphere weighed 30 times less, and the pilot chose 2
+     * where 8 is best) */
+    for (i = 1; i < 4; i++)
+        for (j = i; j > 0 && q[j - 1] > q[j]; j--) {
+            double t = q[j];
+            q[j] = q[j - 1];
+            q[j - 1] = t;
+        }
+    w = 0.5 * (q[1] + q[2]);
+    w = 1 / (w * w + 0.01);
+    /* (y0 - y1)^2 / 2 estimates the variance of a path of two branches,
+     * v_first + v_branch / 2; the branches' differences v_branch */
+    vp = 0.5 * (y[0] - y[1]) * (y[0] - y[1]) - 0.5 * vr;
+    pl->v_first += w * vp;
+    pl->v_branch += w * vr;
+    pl->pixels++;
+}
+
+int pt_pilot_split(const pt_pilot *pl)
+{
+    double best = HUGE_VAL;
+    int k, kbest = 1;
+    if (!(pl->cost_branch > 0) || !(pl->v_branch > 0))
+        return 1; /* nothing to split, or the branches do not differ */
+    /* the variance of a path of k branches is v_first + v_branch / k at a
+     * cost of cost_first + k cost_branch: their product is least near
+     * k = sqrt(v_branch cost_first / (v_first cost_branch)), the classic
+     * optimum of splitting (as in Arvo and Kirk 1990, "Particle transport
+     * and image synthesis"); the whole number with the least product
+     * (v_first may come out 0 or below: then as many as allowed) */
+    for (k = 1; k <= PT_SPLIT_MAX; k++) {
+        double f = (pl->v_first + pl->v_branch / k) * (pl->cost_first + k * pl->cost_branch);
+        if (f < best) {
+            best = f;
+            kbest = k;
+        }
+    }
+    return kbest;
 }

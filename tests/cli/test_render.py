@@ -203,12 +203,13 @@ def test_threads_same_bits(tmp):
     a data race fails the run)."""
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
     for mode, extra in (("RM_DIRECT_LIGHT", []), ("RM_PATH_TRACING", ["path_samples=4"]),
+                        ("RM_PATH_TRACING", ["path_samples=2", "pt_split=3"]),
                         ("RM_MONTE_CARLO_FAST", ["max_photon_count=2000"]),
                         ("RM_MONTE_CARLO", ["max_photon_count=2000",
                                             "final_gather_diffuse_samples=4"])):
         frames = []
         for threads in (1, 3):
-            out = os.path.join(tmp, "threads_%s_%d" % (mode, threads))
+            out = os.path.join(tmp, "threads_%s_%d_%d" % (mode, len(extra), threads))
             args = [R, "-o", out, "--threads", str(threads), "--seed", "3", "--set", "res_x=20",
                     "--set", "res_y=16", "--set", "render_mode=" + mode]
             p = subprocess.run(args + sum([["--set", x] for x in extra], []) + [scene],
@@ -691,3 +692,53 @@ def test_spot_light_through_a_mirror(tmp):
 if __name__ == "__main__":
     import harness
     sys.exit(harness.main(__file__))
+
+
+# ---- paths split at their first rough vertex (pt_split) ---------------------
+
+def test_split_converges_to_the_same_image(tmp):
+    """The glass box (the sphere's caustic, the walls' indirect light) with
+    paths split 4 ways at their first diffuse point and not split at all
+    converges to the same image: twelve renders of each at 128 branches per
+    pixel (32 paths of 4, 128 of 1), other seeds, agree in the mean of every
+    block of a 4 x 4 grid and of the whole within 4.5 standard errors of the
+    difference (branches that kept the whole weight would be far brighter)."""
+    scene = mirror_box(tmp, "glass", 32)
+    stats = []
+    for split, spp in ((1, 128), (4, 32)):
+        runs = [region_means(render_pt(tmp, scene, 1, spp, 100 + k, ("pt_split=%d" % split,)))
+                for k in range(12)]
+        k = len(runs)
+        mean = [sum(r[i] for r in runs) / k for i in range(len(runs[0]))]
+        se = [math.sqrt(sum((r[i] - mean[i]) ** 2 for r in runs) / (k - 1) / k)
+              for i in range(len(mean))]
+        stats.append((mean, se))
+    z = [(stats[1][0][i] - stats[0][0][i]) / math.hypot(stats[0][1][i], stats[1][1][i])
+         for i in range(len(stats[0][0]))]
+    assert max(abs(v) for v in z) < 4.5, (
+        "pt_split 4 and 1 agree: differences in standard errors %s (means %s vs %s)" %
+        (["%.2f" % v for v in z], ["%.4f" % v for v in stats[1][0]],
+         ["%.4f" % v for v in stats[0][0]]))
+
+
+def test_split_is_chosen_by_the_scene(tmp):
+    """pt_split 0 (the default) splits where it pays: the Cornell box's
+    indirect light varies far more than its camera rays' part (the pilot
+    chose 2 there), test1.3ds' sky-lit objects vary in the camera rays'
+    part (edges, the direct light) and are not split; the frame's line
+    says so.  pt_split 1 never splits."""
+    box = mirror_box(tmp, "diffuse", 64)
+    real = os.path.join(ROOT, "scenes", "assimp", "3DS", "test1.3ds")
+    said = {}
+    for name, scene, split in (("box", box, 0), ("real", real, 0), ("box1", box, 1)):
+        out = os.path.join(tmp, "split_" + name)
+        p = subprocess.run([R, "--threads", "2", "-o", out, "--set", "res_x=64", "--set",
+                            "res_y=48", "--set", "render_mode=RM_PATH_TRACING", "--set",
+                            "path_samples=16", "--set", "pt_split=%d" % split, scene],
+                           capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr[-2000:]
+        m = re.search(r"each path split (\d+) ways", p.stderr)
+        said[name] = int(m.group(1)) if m else 1
+    assert said["box"] >= 2, "the Cornell box's paths are split: %s" % said
+    assert said["real"] == 1, "test1.3ds' paths are not: %s" % said
+    assert said["box1"] == 1, "pt_split 1 splits nothing: %s" % said

@@ -709,7 +709,9 @@ static void image_mean(const img_rgb *im, double *mean, double *se)
 START_TEST(white_furnace)
 {
     /* a closed diffuse enclosure of albedo a emitting Le everywhere: the
-     * radiance is Le / (1 - a) (Le = M / pi = 1 here, a = 0.5 -> 2) */
+     * radiance is Le / (1 - a) (Le = M / pi = 1 here, a = 0.5 -> 2); with
+     * pt_split chosen by the pilot (0), none (1) and four branches */
+    static const int splits[] = {0, 1, 4};
     ut_buf b;
     const char *path;
     cfg_options o;
@@ -733,18 +735,21 @@ START_TEST(white_furnace)
     o.render_mode = RM_PATH_TRACING;
     o.res_x = o.res_y = 24;
     o.path_samples = 64;
+    o.pt_split = splits[_i];
     err_init(&e, NULL, NULL);
     ck_assert_msg(render_load(path, &o, NULL, &s, &e) == 0, "%s", e.msg);
     memset(&ro, 0, sizeof ro);
     ro.seed = 3;
     ck_assert_int_eq(render_frame(s, 0, &ro, &im, &st, NULL, NULL, &e), 0);
+    ck_assert_int_eq(st.split >= 1 && (!splits[_i] || st.split == splits[_i]), 1);
     image_mean(&im, &mean, &se);
     /* se below 0.03, not 0.02: the next event's 1/r^2 on the cube's own
      * walls near its edges has a heavy tail, so that se itself scatters
      * with the random numbers (the independent sampler of profile thesis:
      * 0.008-0.021 over seeds 3-7 at the same mean); a 5 % error in the
      * mean is still more than three times 0.03 */
-    ck_assert_msg(fabs(mean - 2.0) < 4 * se && se < 0.03, "furnace: %g +- %g, want 2", mean, se);
+    ck_assert_msg(fabs(mean - 2.0) < 4 * se && se < 0.03,
+                  "furnace, pt_split %d (%d): %g +- %g, want 2", splits[_i], st.split, mean, se);
     img_free(&im);
     render_free(s);
     remove_pair(path);
@@ -936,6 +941,40 @@ END_TEST
 
 /* mc_sincos_turn, the samplers' polynomial sin and cos of 2 pi u, against
  * libm over [0, 1] (every octant, its ends and the points either side) */
+/* pt_split 0's choice from the pilot's numbers: the whole k least in
+ * (v_first + v_branch / k) (cost_first + k cost_branch), near the
+ * closed form sqrt(v_branch cost_first / (v_first cost_branch)) */
+START_TEST(split_choice_minimises_error_times_cost)
+{
+    pt_pilot pl;
+    struct {
+        double vf, vb, cf, cb;
+        int want;
+    } c[] = {
+        {1, 4, 1, 1, 2},         /* sqrt(4) */
+        {1, 16, 1, 1, 4},        /* sqrt(16) */
+        {1, 16, 1, 4, 2},        /* dearer branches: sqrt(4) */
+        {1, 1, 1, 1, 1},         /* sqrt(1) */
+        {1, 1000, 1, 1, 8},      /* sqrt(1000) = 31.6, capped at PT_SPLIT_MAX */
+        {0, 1, 1, 1, 8},         /* the first part does not vary: as many as allowed */
+        {-0.1, 1, 1, 1, 8},      /* nor does it where the pilot's estimate falls below 0 */
+        {1, 0, 1, 1, 1},         /* the branches do not differ */
+        {1, 4, 1, 0, 1},         /* no path reached a rough vertex */
+        {2, 3 * 3 * 2, 1, 1, 3}, /* sqrt(9) */
+    };
+    size_t i;
+    for (i = 0; i < sizeof c / sizeof c[0]; i++) {
+        memset(&pl, 0, sizeof pl);
+        pl.v_first = c[i].vf;
+        pl.v_branch = c[i].vb;
+        pl.cost_first = c[i].cf;
+        pl.cost_branch = c[i].cb;
+        ck_assert_msg(pt_pilot_split(&pl) == c[i].want, "case %zu: %d, want %d", i,
+                      pt_pilot_split(&pl), c[i].want);
+    }
+}
+END_TEST
+
 START_TEST(sincos_turn_matches_libm)
 {
     int i, k;
@@ -1426,7 +1465,8 @@ Suite *suite_shade(void)
     tcase_add_test(t, ray_weight_cutoff_bounds_the_tree);
     tcase_add_test(t, phong_lobe);
     tcase_add_loop_test(t, threads_do_not_change_the_image, 0, 2);
-    tcase_add_test(t, white_furnace);
+    tcase_add_loop_test(t, white_furnace, 0, 3);
+    tcase_add_test(t, split_choice_minimises_error_times_cost);
     tcase_add_test(t, white_furnace_photon_modes);
     tcase_add_test(t, plane_under_square_light);
     tcase_add_test(t, phong_sampler_chi_square);
