@@ -621,16 +621,19 @@ def test_mirror_nee_lowers_the_error(tmp):
     """The reason for it: relMSE (render_compare's, (x - ref)^2 / (ref^2 +
     0.01)) of 64-path renders of the mirror box against a 1024-path
     reference is below a third with the option (0.11-0.13 of it measured at
-    32 x 32, 0.11 at 128 x 128: doc/pathtracing.md)."""
+    32 x 32, 0.11 at 128 x 128: doc/pathtracing.md), both without splitting
+    (pt_split 1: the pilot chooses more branches for the fireflies of
+    pt_mirror_nee 0, which would be measured too)."""
     scene = mirror_box(tmp, "mirror", 32)
-    ref = render_pt(tmp, scene, 1, 1024, 1001)
+    ref = render_pt(tmp, scene, 1, 1024, 1001, ("pt_split=1",))
 
     def relmse(rows):
         vals = [(a - b) ** 2 / (b * b + 0.01) for ra, rb in zip(rows, ref)
                 for pa, pb in zip(ra, rb) for a, b in zip(pa, pb)]
         return sum(vals) / len(vals)
     for seed in (7, 8):
-        off, on = (relmse(render_pt(tmp, scene, nee, 64, seed)) for nee in (0, 1))
+        off, on = (relmse(render_pt(tmp, scene, nee, 64, seed, ("pt_split=1",)))
+                   for nee in (0, 1))
         assert on < off / 3, "seed %d: relMSE %g with pt_mirror_nee 1, %g with 0" % (seed, on,
                                                                                      off)
 
