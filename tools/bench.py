@@ -193,7 +193,9 @@ def main():
                     (name, res[1][1], res[1][0], res[1][2], res[1][3], res[cores][0], res[cores][2],
                      res[cores][3], res[1][0] / res[cores][0]))
         f.write("\nSamples are camera samples: pixels x samples per pixel (for RM_PATH_TRACING "
-                "one path each, so samples/s is paths/s).\n")
+                "one camera path each, so samples/s is camera paths/s; `pt_split 0`, the "
+                "default, lets each branch k ways at its first diffuse point, k chosen per "
+                "frame: 7-8 on `cornell` and `cornell_area`, whose camera paths cost that much more).\n")
         thesis_tables(f)
         preview_cost(f, a.runs, cores)
         # the temporal window's cost (issue 6, thesis table 5.10's shape)
