@@ -87,7 +87,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
  * about 1/32 of the frame's paths (a pilot path costs about three); in
  * one thread, so the same whatever the thread count */
 static int pilot_split(const surface_ctx *x, const pt_params *p, const scene_camera *cam, int w,
-                       int h, unsigned long seed, int frame, int paths)
+                       int h, unsigned long seed, int frame, int paths, surface_counters *cnt)
 {
     pt_pilot pl;
     surface_counters c;
@@ -110,6 +110,7 @@ static int pilot_split(const surface_ctx *x, const pt_params *p, const scene_cam
             }
             pt_pilot_pixel(x, p, cam->position, dir, &smp, &pl, &c);
         }
+    *cnt = c;
     return pt_pilot_split(&pl);
 }
 
@@ -271,6 +272,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
 {
     job j;
     integrator_params par;
+    surface_counters pilot = {0, 0, 0}; /* the pilot's rays count among the frame's */
     scene_frame *fr = NULL;
     photon_window *win = NULL;
     render_cache *own_cache = NULL;
@@ -326,7 +328,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     par = s->par;
     if (s->ig->paths && par.pt.split == 0 && !(ro && ro->photons_only))
         par.pt.split = pilot_split(&j.x.sf, &par.pt, &fr->cam, s->res_x, s->res_y,
-                                   ro ? ro->seed : 1, frame, render_passes(s));
+                                   ro ? ro->seed : 1, frame, render_passes(s), &pilot);
     st->split = !s->ig->paths ? 0 : par.pt.split > 0 ? par.pt.split : 1;
     j.x.p = &par;
     j.x.win = win;
@@ -358,9 +360,9 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     st->nonfinite = img_check_finite(out, report_pixel, &rc);
     st->passes = done;
     st->samples = s->ig->paths ? done : done * s->pixel_samples;
-    st->rays = j.total.rays;
-    st->shadow_rays = j.total.shadow_rays;
-    st->tests = j.total.tests;
+    st->rays = j.total.rays + pilot.rays;
+    st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays;
+    st->tests = j.total.tests + pilot.tests;
     st->seconds = now() - t0;
     return 0;
 fail:
