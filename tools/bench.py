@@ -195,7 +195,7 @@ def main():
         f.write("\nSamples are camera samples: pixels x samples per pixel (for RM_PATH_TRACING "
                 "one camera path each, so samples/s is camera paths/s; `pt_split 0`, the "
                 "default, lets each branch k ways at its first diffuse point, k chosen per "
-                "frame: 7-8 on `cornell` and `cornell_area`, whose camera paths cost that much more).\n")
+                "frame: 8 on `cornell` and `cornell_area`, whose camera paths cost that much more).\n")
         thesis_tables(f)
         preview_cost(f, a.runs, cores)
         # the temporal window's cost (issue 6, thesis table 5.10's shape)

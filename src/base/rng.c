@@ -107,11 +107,8 @@ void sampler_start(sampler *s, int kind, uint64_t seed, uint64_t frame, uint64_t
     }
     s->r.state = 0;
     s->r.inc = 1;
-    s->index = (uint32_t)pass;
-    /* the index's bits reversed once per sample: every dimension's shuffle
-     * (an Owen scramble of the index) starts from them */
-    s->rindex = reverse32(s->index);
     s->key = splitmix64(splitmix64(splitmix64(seed ^ 0x50B01ull) ^ frame) ^ pixel);
+    sampler_branch(s, (uint32_t)pass);
 }
 
 void sampler_branch(sampler *s, uint32_t index)
@@ -119,6 +116,8 @@ void sampler_branch(sampler *s, uint32_t index)
     if (!s->sobol)
         return;
     s->index = index;
+    /* the index's bits reversed once per sample: every dimension's shuffle
+     * (an Owen scramble of the index) starts from them */
     s->rindex = reverse32(index);
 }
 

@@ -591,6 +591,21 @@ def region_means(rows, n=4):
     return out + [sum(out) / len(out)]
 
 
+def mean_and_se(runs):
+    """per entry of the runs' lists (region_means of independent renders):
+    the mean and its standard error"""
+    k = len(runs)
+    mean = [sum(r[i] for r in runs) / k for i in range(len(runs[0]))]
+    se = [math.sqrt(sum((r[i] - mean[i]) ** 2 for r in runs) / (k - 1) / k)
+          for i in range(len(mean))]
+    return mean, se
+
+
+def z_scores(a, b):
+    """b's means less a's, in standard errors of the difference"""
+    return [(b[0][i] - a[0][i]) / math.hypot(a[1][i], b[1][i]) for i in range(len(a[0]))]
+
+
 def test_mirror_nee_converges_to_the_same_image(tmp):
     """The mirror box with pt_mirror_nee 1 and 0 (the caustic by the light's
     image in the mirror, or by lucky bounces) converges to the same image:
@@ -598,16 +613,9 @@ def test_mirror_nee_converges_to_the_same_image(tmp):
     a 4 x 4 grid and of the whole within 4.5 standard errors of the
     difference (counting the caustic twice is 28 of them)."""
     scene = mirror_box(tmp, "mirror", 32)
-    stats = []
-    for nee in (0, 1):
-        runs = [region_means(render_pt(tmp, scene, nee, 128, 100 + k)) for k in range(12)]
-        k = len(runs)
-        mean = [sum(r[i] for r in runs) / k for i in range(len(runs[0]))]
-        se = [math.sqrt(sum((r[i] - mean[i]) ** 2 for r in runs) / (k - 1) / k)
-              for i in range(len(mean))]
-        stats.append((mean, se))
-    z = [(stats[1][0][i] - stats[0][0][i]) / math.hypot(stats[0][1][i], stats[1][1][i])
-         for i in range(len(stats[0][0]))]
+    stats = [mean_and_se([region_means(render_pt(tmp, scene, nee, 128, 100 + k))
+                          for k in range(12)]) for nee in (0, 1)]
+    z = z_scores(stats[0], stats[1])
     assert max(abs(v) for v in z) < 4.5, (
         "pt_mirror_nee 1 and 0 agree: differences in standard errors %s (means %s vs %s)" %
         (["%.2f" % v for v in z], ["%.4f" % v for v in stats[1][0]],
@@ -707,17 +715,10 @@ def test_split_converges_to_the_same_image(tmp):
     block of a 4 x 4 grid and of the whole within 4.5 standard errors of the
     difference (branches that kept the whole weight would be far brighter)."""
     scene = mirror_box(tmp, "glass", 32)
-    stats = []
-    for split, spp in ((1, 128), (4, 32)):
-        runs = [region_means(render_pt(tmp, scene, 1, spp, 100 + k, ("pt_split=%d" % split,)))
-                for k in range(12)]
-        k = len(runs)
-        mean = [sum(r[i] for r in runs) / k for i in range(len(runs[0]))]
-        se = [math.sqrt(sum((r[i] - mean[i]) ** 2 for r in runs) / (k - 1) / k)
-              for i in range(len(mean))]
-        stats.append((mean, se))
-    z = [(stats[1][0][i] - stats[0][0][i]) / math.hypot(stats[0][1][i], stats[1][1][i])
-         for i in range(len(stats[0][0]))]
+    stats = [mean_and_se([region_means(render_pt(tmp, scene, 1, spp, 100 + k,
+                                                 ("pt_split=%d" % split,)))
+                          for k in range(12)]) for split, spp in ((1, 128), (4, 32))]
+    z = z_scores(stats[0], stats[1])
     assert max(abs(v) for v in z) < 4.5, (
         "pt_split 4 and 1 agree: differences in standard errors %s (means %s vs %s)" %
         (["%.2f" % v for v in z], ["%.4f" % v for v in stats[1][0]],
