@@ -356,6 +356,23 @@ def slurm_run(tmp, cluster):
             "5 photon tasks, then 4 frame tasks after the last map: %s <= %s" % (ends, starts))
 
 
+def slurm_negative(tmp, cluster):
+    """frames before 0: the photon files of frames -2 and -1 are named as
+    the renderer names them (photons_-0002.phm), so that a rerun finds them
+    written and submits no photon task (issue 22: printf %04d made
+    photons_-002.phm, and every rerun traced them again)"""
+    out = os.path.join(tmp, "slurm_negative")
+    env = dict(cluster.env, R=R)
+    args = ["-f", "-2:-1", "-o", out, TF_CAUSTIC] + OPTS
+    rc, err, ids = farm_slurm(cluster, env, args)
+    maps = sorted(os.listdir(os.path.join(out, "photons"))) if rc == 0 else []
+    assert rc == 0 and "photons_-0002.phm" in maps and "photons_-0001.phm" in maps, (
+            "farm-slurm renders frames -2 and -1: rc %d %s %s" % (rc, maps, err[-300:]))
+    rc, err, ids = farm_slurm(cluster, env, args)
+    assert rc == 0 and sorted(ids) == ["frames"] and "are all written" in err, (
+            "the rerun submits no photon task: %s %s" % (ids, err[-300:]))
+
+
 def slurm_cancel(tmp, cluster):
     """scancel of the task rendering frame 2, while it is stopped in the
     middle of the frame: farm-slurm -w fails naming it; the other frames
@@ -454,6 +471,7 @@ def test_slurm(tmp):
         assert ok, "a one-node Slurm starts on localhost: " + cluster.why
         if ok:
             slurm_run(tmp, cluster)
+            slurm_negative(tmp, cluster)
             slurm_cancel(tmp, cluster)
             slurm_rows_kill(tmp, cluster)
     finally:
