@@ -154,6 +154,34 @@ int render_left_out(const render_scene *s, int i, const char **what, const char 
  * modes without photon maps.  A farm traces these with --photons-only. */
 int render_photon_frames(const render_scene *s, int a, int b, int *lo, int *hi);
 
+/* The settings digest: 16 hex digits of a 64-bit hash of everything the
+ * frames of this scene and seed depend on (photons 0), or its photon maps
+ * (photons 1): the bytes of the .3ds, its .3de and its loaded textures
+ * (not their names: a copy elsewhere keeps it), --camera, --no-leave-out,
+ * the seed and every option but tone mapping's and the output format (and,
+ * for photon maps, but those of pixel sampling, the path tracer, final
+ * gathering, the temporal filter and shadow rays).  Frames record it as
+ * R_DIGEST and photon files hold it, so that --resume, --join and
+ * --load-photons refuse what other settings made. */
+#define RENDER_DIGEST_HEX 17
+void render_digest(const render_scene *s, unsigned long seed, int photons,
+                   char out[RENDER_DIGEST_HEX]);
+/* the settings a frame records that this run's must equal for --resume
+ * to keep it and --join to join it: R_MODE, R_PROFILE, R_RESOLUTION,
+ * R_SEED, R_CAMERA and R_DIGEST, set in *m (the driver adds the rest) */
+void render_frame_settings(const render_scene *s, unsigned long seed, img_meta *m);
+/* which of those keys `have` holds otherwise than `want` (a key want lacks
+ * is not compared), as "R_MODE A, this run's B; ..." in out: 1, or 0 when
+ * they agree; the digest is named only when no other key differs */
+int render_settings_differ(const img_meta *want, const img_meta *have, char *out, size_t n);
+/* --resume: is the frame (or part) file at path this run's?  1: there and
+ * made with render_frame_settings(s, seed); 0: not there (or damaged: a
+ * warning, and it is rendered again); -1: made with other settings, e says
+ * which */
+int render_frame_match(const render_scene *s, unsigned long seed, const char *path, err_ctx *e);
+/* the same for a frame's photon file (--photons-only --resume) */
+int render_photons_match(const render_scene *s, unsigned long seed, const char *path, err_ctx *e);
+
 /* the radiance a camera ray that leaves the scene sees at `frame` (black
  * unless a background or an environment is set); frames record it so
  * that tone mapping can tell the background from the geometry */

@@ -17,6 +17,7 @@
 #include "cfg.h"
 #include "err.h"
 #include "args.h"
+#include "clash.h"
 #include "render.h"
 #include "say.h"
 #include "tm.h"
@@ -63,6 +64,7 @@ typedef struct {
     FILE *csv;          /* --stats */
     const img_rgb *ref; /* --reference */
     int frame;
+    int write_errno; /* a row could not be written (a full disk): the run stops after the frame */
 } stats_ctx;
 
 /* after each pass: a row of the error against the reference */
@@ -77,7 +79,10 @@ static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
                 er.relmse, er.lum_rel);
     else
         fprintf(c->csv, "%d,%.6f,%d,,,\n", c->frame, seconds, passes);
-    fflush(c->csv);
+    /* each row flushed, so that a run stopped midway keeps its rows; the
+     * flush is where a full disk shows */
+    if ((fflush(c->csv) || ferror(c->csv)) && !c->write_errno)
+        c->write_errno = errno ? errno : EIO;
     return 0;
 }
 
@@ -277,31 +282,40 @@ static void frame_path(char *out, size_t n, const char *dir, int f, const run_op
 
 /* --resume: every file this run would write for frame f is there already
  * (frames are renamed into place only when complete, so an existing one
- * is whole) */
-static int frame_done(const char *dir, int f, const run_opts *rn)
+ * is whole), made with this run's settings (render_frame_match: the
+ * settings digest and what it hashes); 1: done, 0: to render, -1: there
+ * but made with other settings (e says which) */
+static int frame_done(const render_scene *s, long seed, const char *dir, int f,
+                      const run_opts *rn, err_ctx *e)
 {
     char path[4200];
+    int fmt, rc;
     if (rn->rows_given) { /* a part is done too once ./r --join made the frame of it */
         run_opts whole = *rn;
         whole.rows_given = 0;
-        if (frame_done(dir, f, &whole))
-            return 1;
+        if ((rc = frame_done(s, seed, dir, f, &whole, e)) != 0)
+            return rc;
     }
     if (rn->photons_only) {
         render_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
-        return file_exists(path);
+        return render_photons_match(s, (unsigned long)seed, path, e);
     }
-    if (rn->format != FORMAT_EXR) {
-        frame_path(path, sizeof path, dir, f, rn, "hdr");
-        if (!file_exists(path))
-            return 0;
-    }
-    if (rn->format != FORMAT_HDR) {
-        frame_path(path, sizeof path, dir, f, rn, "exr");
-        if (!file_exists(path))
-            return 0;
+    for (fmt = 0; fmt < 2; fmt++) {
+        if (rn->format == (fmt ? FORMAT_HDR : FORMAT_EXR))
+            continue;
+        frame_path(path, sizeof path, dir, f, rn, fmt ? "exr" : "hdr");
+        if ((rc = render_frame_match(s, (unsigned long)seed, path, e)) != 1)
+            return rc;
     }
     return 1;
+}
+
+/* a frame --resume may not keep: the error said, with what to do */
+static void say_mixed(const err_ctx *e)
+{
+    say_error("%s; --resume keeps only frames of this run's settings: render into another "
+              "folder (-o), or without --resume to render these frames again",
+              e->msg);
 }
 
 /* path made absolute (the current directory before a relative one, its
@@ -352,12 +366,9 @@ static void frame_range(const render_scene *s, int have_frames, int fa, int fb, 
 
 /* what a frame carries (doc/manual.md, "Frame metadata"); R_SCENE and
  * R_BACKGROUND are read back by tone mapping */
-static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn,
-                       const char *scene_abs, int f, const render_frame_stats *st, int threads,
-                       long seed)
+static void frame_meta(img_meta *m, const render_scene *s, const char *scene_abs, int f,
+                       const render_frame_stats *st, int threads, long seed)
 {
-    const cfg_options *o = rn->opt;
-    const char *cam = render_camera_name(s);
     render_method method;
     double bg[3];
     render_method_of(s, &method);
@@ -366,9 +377,8 @@ static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn,
     if (scene_abs)
         img_meta_set(m, "R_SCENE", "%s", scene_abs);
     img_meta_set(m, "R_FRAME", "%d", f);
-    img_meta_set(m, "R_MODE", "%s", method.name);
-    img_meta_set(m, "R_PROFILE", "%s", cfg_enum_name("profile", o->profile));
-    img_meta_set(m, "R_RESOLUTION", "%dx%d", o->res_x, o->res_y);
+    /* R_MODE, R_PROFILE, R_RESOLUTION, R_SEED, R_CAMERA, R_DIGEST */
+    render_frame_settings(s, (unsigned long)seed, m);
     img_meta_set(m, "R_SAMPLES", "%d", st->samples);
     if (method.photon_maps)
         img_meta_set(m, "R_PHOTONS",
@@ -376,10 +386,8 @@ static void frame_meta(img_meta *m, const render_scene *s, const run_opts *rn,
                      "emitted",
                      st->photons_global, st->emitted_global, st->photons_caustic,
                      st->emitted_caustic);
-    img_meta_set(m, "R_SEED", "%ld", seed);
     img_meta_set(m, "R_RENDER_SECONDS", "%.3f", st->seconds);
     img_meta_set(m, "R_THREADS", "%d", threads);
-    img_meta_set(m, "R_CAMERA", "%s", cam ? cam : "(default)");
     render_background(s, f, bg);
     img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
     img_meta_set(m, "R_WHITE", "%.9g", st->white);
@@ -487,14 +495,6 @@ static int open_run(const char *scene, const char *outdir, const run_opts *rn, r
         rf->made_photons = 0; /* out_dir undid what it could */
         goto fail;
     }
-    if (rn->stats) {
-        rf->sc.csv = fopen(rn->stats, "w");
-        if (!rf->sc.csv) {
-            say_error("%s: cannot write: %s", rn->stats, strerror(errno));
-            goto fail;
-        }
-        fprintf(rf->sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
-    }
     return 0;
 fail:
     img_free(&rf->ref);
@@ -531,7 +531,7 @@ static int write_frame(const render_scene *s, const run_opts *rn, const char *di
 {
     char path[4200];
     img_meta meta;
-    frame_meta(&meta, s, rn, scene_abs, f, st, render_threads((int)threads), seed);
+    frame_meta(&meta, s, scene_abs, f, st, render_threads((int)threads), seed);
     if (rn->format != FORMAT_EXR) {
         frame_path(path, sizeof path, dir, f, rn, "hdr");
         if (img_write_hdr_meta(path, im, &meta, e))
@@ -594,7 +594,7 @@ static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long
         fprintf(stderr,
                 "%sinterrupted (%s): %lld frames written%s; the frame under way was not "
                 "written; rerun with --resume to go on\n",
-                pg->tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
+                pg && pg->tty ? "\n" : "", interrupted == SIGTERM ? "SIGTERM" : "SIGINT", written,
                 skipped ? " (and some skipped as done)" : "");
         rc = 128 + interrupted;
     }
@@ -641,8 +641,26 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         return 1;
     todo = count;
     if (rn->resume && count <= RESUME_COUNT_MAX)
-        for (todo = 0, f = first; f <= last; f++)
-            todo += !frame_done(rf.dir, (int)f, rn);
+        for (todo = 0, f = first; f <= last; f++) {
+            int done = frame_done(s, seed, rf.dir, (int)f, rn, e);
+            if (done < 0) { /* before the first frame: nothing of this run is left */
+                say_mixed(e);
+                return close_run(rn, &rf, NULL, 0, 0, 1);
+            }
+            todo += !done;
+        }
+    if (rn->stats) { /* opened last: a refused run leaves an earlier file as it was */
+        rf.sc.csv = fopen(rn->stats, "w");
+        if (!rf.sc.csv) {
+            say_error("%s: cannot write: %s", rn->stats, strerror(errno));
+            return close_run(rn, &rf, NULL, 0, 0, 1);
+        }
+        fprintf(rf.sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
+        if (fflush(rf.sc.csv) || ferror(rf.sc.csv)) {
+            say_error("%s: cannot write: %s", rn->stats, strerror(errno ? errno : EIO));
+            return close_run(rn, &rf, NULL, 0, 0, 1);
+        }
+    }
     memset(&pg, 0, sizeof pg);
     pg.count = todo;
     pg.tty = isatty(2);
@@ -668,12 +686,18 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
     for (f = first; f <= last && !rc; f++) {
         img_rgb im;
         render_frame_stats st;
+        int done;
         pg.frame = (int)f;
         pg.index = written;
         pg.frame_start = wall();
         pg.passes_start = 0;
         rf.sc.frame = (int)f;
-        if (rn->resume && frame_done(rf.dir, (int)f, rn)) {
+        if (rn->resume && (done = frame_done(s, seed, rf.dir, (int)f, rn, e)) != 0) {
+            if (done < 0) {
+                say_mixed(e);
+                rc = 1;
+                break;
+            }
             skipped++;
             if (!rn->quiet)
                 fprintf(stderr, "frame %lld: already written, skipped (--resume)\n", f);
@@ -704,6 +728,12 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         img_free(&im);
         if (rc) {
             say(pg.tty ? "\nerror: " : "error: ", e->msg);
+            break;
+        }
+        if (rf.sc.write_errno) { /* the frame is written; its --stats rows are not */
+            say_error("%s%s: cannot write the rows of frame %lld: %s", pg.tty ? "\n" : "",
+                      rn->stats, f, strerror(rf.sc.write_errno));
+            rc = 1;
             break;
         }
         written++;
@@ -829,6 +859,57 @@ static int scene_cfg(const char *scene, const args_line *a, cfg_options *opt, er
     return -1;
 }
 
+/* the extensions no side output (--sheet, --stats) may have: frames'
+ * (a frame's reader would take it for one) and the renderer's inputs' */
+static const char *const input_or_frame_ext[] = {".hdr", ".exr", ".3ds", ".3de",
+                                                 ".cfg", ".phm", NULL};
+
+/* does the side output `path` of option `what` clash with the run's files
+ * (clash.h): the scene, its .3de and .cfg, default.cfg and the reference
+ * as inputs, the frames of `frames` and the photon files of the photon
+ * folders as the sequence?  1 with the error said */
+static int side_output_clashes(const char *what, const char *path, const char *scene,
+                               const char *reference, const char *frames,
+                               const char *save_photons, const char *load_photons)
+{
+    char tde[4200] = "", cfg[4200] = "", why[4400];
+    const char *inputs[7], *folders[4], *stems[4];
+    int ni = 0, nf = 0;
+    clash_run run;
+    if (scene) {
+        inputs[ni++] = scene;
+        if (render_sibling(scene, ".3de", tde, sizeof tde) == 0)
+            inputs[ni++] = tde;
+        if (render_sibling(scene, ".cfg", cfg, sizeof cfg) == 0)
+            inputs[ni++] = cfg;
+    }
+    inputs[ni++] = "default.cfg";
+    if (reference)
+        inputs[ni++] = reference;
+    inputs[ni] = NULL;
+    if (frames) {
+        folders[nf] = frames;
+        stems[nf++] = "frame_";
+    }
+    if (save_photons) {
+        folders[nf] = save_photons;
+        stems[nf++] = "photons_";
+    }
+    if (load_photons) {
+        folders[nf] = load_photons;
+        stems[nf++] = "photons_";
+    }
+    folders[nf] = stems[nf] = NULL;
+    run.inputs = inputs;
+    run.folders = folders;
+    run.stems = stems;
+    run.refused_ext = input_or_frame_ext;
+    if (!clash_output(path, &run, why, sizeof why))
+        return 0;
+    say_error("%s %s: %s; it would be overwritten: name another file", what, path, why);
+    return 1;
+}
+
 /* -t DIR (thesis sec. 4.1.2): ./r -t DIR [scene.3ds]; options from
  * default.cfg (in opt), the scene's .cfg (the scene named, else R_SCENE in
  * the first frame's header), then --set; the exit status */
@@ -865,6 +946,9 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
     }
     if ((rc = scene_cfg(tscene, a, opt, e)) >= 0)
         return rc;
+    if (a->sheet &&
+        side_output_clashes("--sheet", a->sheet, tscene, NULL, a->tonemap_dir, NULL, NULL))
+        return 2;
     tm_params_thesis(&tp);
     tp.mode = opt->tone_mapper; /* TONE_MAPPER_* = TM_* (checked above) */
     tp.gamma = opt->gamma_correction;
@@ -953,6 +1037,29 @@ static void run_opts_of(const args_line *a, const cfg_options *opt, run_opts *rn
     rn->opt = opt;
 }
 
+/* a render's --stats must not land on its inputs or its sequence, nor
+ * its frames on the --reference they are compared with: 1 with the
+ * error said */
+static int output_clashes(const args_line *a)
+{
+    char base[256];
+    const char *frames = a->outdir;
+    if (!frames) {
+        render_base_name(a->scene, base, sizeof base); /* conventions: ./<base name>/ */
+        frames = base;
+    }
+    if (a->stats && side_output_clashes("--stats", a->stats, a->scene, a->reference, frames,
+                                        a->save_photons, a->load_photons))
+        return 1;
+    if (a->reference && clash_in_sequence(a->reference, frames, "frame_")) {
+        say_error("--reference %s: a frame of the sequence this run writes into %s/; it "
+                  "would be overwritten: compare with a copy elsewhere",
+                  a->reference, frames);
+        return 1;
+    }
+    return 0;
+}
+
 /* frames, the preview or the photon maps of the loaded scene s (freed
  * here): the exit status */
 static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_ctx *e)
@@ -970,6 +1077,10 @@ static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_
     if (rn.rows_given && rn.row_last >= opt->res_y) {
         say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)", rn.row_first,
                   rn.row_last, opt->res_y - 1, opt->res_y);
+        render_free(s);
+        return 2;
+    }
+    if (!a->preview && output_clashes(a)) {
         render_free(s);
         return 2;
     }

@@ -129,6 +129,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     photon_maps *m = NULL;
     int i, bad, g = f;
     char pfile[4200];
+    uint64_t digest = render_digest_value(s, ro ? ro->seed : 1, 1);
     for (i = 0; i < c->n; i++)
         if (c->frame[i] == f)
             return c->maps[i];
@@ -146,7 +147,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     if (m) { /* nothing that affects light moved since g: its maps serve */
         if (ro && ro->save_photons) {
             if (photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
-                photon_save(pfile, m, f, s->ig->mode, e))
+                photon_save(pfile, m, f, s->ig->mode, digest, e))
                 return NULL;
         }
         c->frame[c->n] = f;
@@ -161,7 +162,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     }
     if (ro && ro->load_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
-              photon_load(pfile, m, f, s->ig->mode, e);
+              photon_load(pfile, m, f, s->ig->mode, digest, e);
     } else if (own && g == own_f) { /* the frame being rendered: its own geometry */
         bad = photon_build(&s->sc, own, &s->par.photon, ro ? ro->seed : 1, g, m, e);
     } else {
@@ -177,7 +178,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     }
     if (!bad && ro && ro->save_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
-              photon_save(pfile, m, f, s->ig->mode, e);
+              photon_save(pfile, m, f, s->ig->mode, digest, e);
     }
     if (bad) {
         photon_release(m);

@@ -96,30 +96,43 @@ static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
 /* The joined frame carries its first part's metadata (the settings it
  * was rendered with: SOFTWARE and the R_ names, not the format's own
  * header lines and attributes, which the writer makes), but
- * R_RENDER_SECONDS summed over the parts; parts whose settings differ do
- * not make one render's frame: a warning. */
-static void join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
-                      const char *path, err_ctx *e)
+ * R_RENDER_SECONDS summed over the parts.  Parts whose settings differ do
+ * not make one render's frame: refused (-1, e naming the key), the parts
+ * kept.  The settings digest holds the scene's bytes, the lights and
+ * every option, so R_SCENE (a path, which differs between machines that
+ * mount the scene elsewhere) is not compared; a part without a digest (an
+ * earlier r's) cannot be told apart and is refused too. */
+static int join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
+                     const char *path, const char *first_path, err_ctx *e)
 {
     static const char *const same[] = {"R_MODE",       "R_PROFILE", "R_SAMPLES", "R_SEED",
-                                       "R_RESOLUTION", "R_CAMERA",  NULL};
+                                       "R_RESOLUTION", "R_CAMERA",  "R_WHITE",   "R_BACKGROUND",
+                                       "R_DIGEST",     NULL}; /* the digest last: the others
+                                                                * say what differs */
     const char *t = img_meta_get(m, "R_RENDER_SECONDS");
     int k;
+    if (!img_meta_get(m, "R_DIGEST"))
+        return err_set(e,
+                       "%s: no settings digest (R_DIGEST: rendered by an earlier r), so it "
+                       "cannot be told from a part of another render; not joined",
+                       path);
     for (k = 0; first && k < m->n; k++)
         if (!strcmp(m->item[k].key, "SOFTWARE") || !strncmp(m->item[k].key, "R_", 2))
             img_meta_set(whole, m->item[k].key, "%s", m->item[k].value);
     for (k = 0; !first && same[k]; k++) {
         const char *a = img_meta_get(whole, same[k]), *b = img_meta_get(m, same[k]);
         if ((a || b) && (!a || !b || strcmp(a, b)))
-            err_warn(e,
-                     "%s: %s %s, but the first part's is %s: the joined frame mixes two "
-                     "renders",
-                     path, same[k], b ? b : "(none)", a ? a : "(none)");
+            return err_set(e,
+                           "%s: %s %s, but %s's is %s: the parts are of two renders; the "
+                           "frame is not joined and its parts are kept (remove the other "
+                           "render's and render their rows again)",
+                           path, same[k], b ? b : "(none)", first_path, a ? a : "(none)");
     }
     if (t && *seconds >= 0)
         *seconds += atof(t);
     else
         *seconds = -1; /* a part without it: no sum */
+    return 0;
 }
 
 /* parts[0..n) of one frame and format, sorted by first row: must tile
@@ -156,14 +169,22 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     if (next < ps[0].h)
         return err_set(e, "%s: frame %d (.%s): rows %d-%d are missing", dir, ps[0].frame, ext,
                        next, ps[0].h - 1);
+    /* the settings first, all parts', before any pixel is read */
+    for (i = 0; i < n; i++) {
+        char first_path[4400];
+        snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
+        snprintf(first_path, sizeof first_path, "%s/%s", dir, ps[0].name);
+        if (img_read_meta(path, &m, e) ||
+            join_meta(&meta, &m, i == 0, &seconds, path, first_path, e))
+            return -1;
+    }
     for (i = 0; i < n && !rc; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
-        if (read_any(path, ps[i].exr, &im, e) || img_read_meta(path, &m, e)) {
+        if (read_any(path, ps[i].exr, &im, e)) {
             img_free(&im);
             rc = -1;
             break;
         }
-        join_meta(&meta, &m, i == 0, &seconds, path, e);
         if (im.h != ps[i].b - ps[i].a + 1 || (whole.px && im.w != whole.w)) {
             rc = err_set(e, "%s: %dx%d, but its name says %d rows%s", path, im.w, im.h,
                          ps[i].b - ps[i].a + 1, whole.px ? " of the first part's width" : "");

@@ -10,6 +10,8 @@
 #ifndef RENDER_SCENE_H
 #define RENDER_SCENE_H
 
+#include <stdint.h>
+
 #include "integrator.h"
 #include "render.h"
 #include "scene.h"
@@ -32,7 +34,17 @@ struct render_scene {
     render_left left[RENDER_LEFT_MAX];
     int nleft;
     cfg_options opt; /* as loaded, for --info's report only */
+    /* render_digest's hashes before the seed: of what frames' pixels and
+     * photon maps depend on (render_digest.c) */
+    uint64_t digest_frame, digest_photons;
 };
+
+/* the two digests of s, loaded from `path` with opt and lo; 0, or -1 with
+ * e set (an input file that cannot be read again) */
+int render_digest_init(render_scene *s, const char *path, const cfg_options *opt,
+                       const render_load_options *lo, err_ctx *e);
+/* render_digest as a number (photon files hold it so) */
+uint64_t render_digest_value(const render_scene *s, unsigned long seed, int photons);
 
 /* frame f's temporal window (sec. 3.7): M, K the filter's extents (0, 0
  * without a filter, or own_only: when only f's own maps are wanted), and

@@ -72,21 +72,32 @@ int photon_build(const scene_scene *s, const scene_frame *fr, const photon_param
 void photon_release(photon_maps *maps);
 
 /* Photon map files (--save-photons / --load-photons; doc/manual.md):
- *   "R3DSPHM1" (8 bytes), u32 version 1, i32 frame, u32 render mode,
- *   u32 number of maps (3), then per map: u32 kind (0 global, 1 caustic,
- *   2 precomputed irradiance), u64 photons n, u64 photons emitted,
- *   n records of 28 bytes (pos[3], power[3] as float32, theta, phi,
- *   normal theta, normal phi as bytes) and n bytes of splitting axes, in
- *   heap order; all little-endian.  Written atomically (temporary name,
- *   then rename).  photon_load() checks every count against the file's size
- *   and refuses maps traced for another mode (the global map's contents
- *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO), maps saved for
- *   another frame than `frame` (a file copied or renamed: its light is
- *   another frame's), and photons whose power is negative, not finite or
- *   above PHOTON_POWER_MAX (damage: no tracing stores such a photon). */
+ *   "R3DSPHM1" (8 bytes), u32 version 2, i32 frame, u32 render mode,
+ *   u32 number of maps (3), u64 settings digest (render.h's
+ *   render_digest for photon maps), then per map: u32 kind (0 global, 1
+ *   caustic, 2 precomputed irradiance), u64 photons n, u64 photons
+ *   emitted, n records of 28 bytes (pos[3], power[3] as float32, theta,
+ *   phi, normal theta, normal phi as bytes) and n bytes of splitting axes,
+ *   in heap order; all little-endian.  Written atomically (temporary
+ *   name, then rename).  photon_load() checks every count against the
+ *   file's size and refuses maps traced for another mode (the global map's
+ *   contents differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO), maps
+ *   saved for another frame than `frame` (a file copied or renamed: its
+ *   light is another frame's), maps of another settings digest than
+ *   `digest` (another scene, lights, photon counts or seed), files of
+ *   version 1 (which held no digest), and photons whose power is
+ *   negative, not finite or above PHOTON_POWER_MAX (damage: no tracing
+ *   stores such a photon). */
 #define PHOTON_POWER_MAX 1e36
-int photon_save(const char *path, const photon_maps *maps, int frame, int mode, err_ctx *e);
-int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ctx *e);
+#define PHOTON_FILE_VERSION 2
+#define PHOTON_HEADER 32 /* bytes before the first map */
+int photon_save(const char *path, const photon_maps *maps, int frame, int mode, uint64_t digest,
+                err_ctx *e);
+int photon_load(const char *path, photon_maps *maps, int frame, int mode, uint64_t digest,
+                err_ctx *e);
+/* the settings digest of a photon file's first bytes d[0..size): 0, or -1
+ * when they are not the header of this version's files */
+int photon_file_digest(const unsigned char *d, size_t size, uint64_t *digest);
 
 /* The maps of the frames around the current one, for temporal filtering
  * (tf.h): maps[j + m] for j = -m..k; without filtering m = k = 0. */

@@ -69,10 +69,11 @@ static int write_map(FILE *fp, const pm_map *m, uint32_t kind, long emitted)
     return 0;
 }
 
-int photon_save(const char *path, const photon_maps *maps, int frame, int mode, err_ctx *e)
+int photon_save(const char *path, const photon_maps *maps, int frame, int mode, uint64_t digest,
+                err_ctx *e)
 {
     char tmp[4200];
-    unsigned char h[24];
+    unsigned char h[PHOTON_HEADER];
     FILE *fp;
     const char *slash = strrchr(path, '/');
     int bad;
@@ -82,11 +83,14 @@ int photon_save(const char *path, const photon_maps *maps, int frame, int mode, 
     if (!fp)
         return err_set(e, "%s: cannot write: %s", path, strerror(errno));
     memcpy(h, "R3DSPHM1", 8);
-    put_u32(h + 8, 1);
+    put_u32(h + 8, PHOTON_FILE_VERSION);
     put_u32(h + 12, (uint32_t)frame);
     put_u32(h + 16, (uint32_t)mode);
     put_u32(h + 20, 3);
-    bad = fwrite(h, 1, 24, fp) != 24 || write_map(fp, &maps->global, 0, maps->emitted_global) ||
+    put_u32(h + 24, (uint32_t)(digest & 0xFFFFFFFFu));
+    put_u32(h + 28, (uint32_t)(digest >> 32));
+    bad = fwrite(h, 1, PHOTON_HEADER, fp) != PHOTON_HEADER ||
+          write_map(fp, &maps->global, 0, maps->emitted_global) ||
           write_map(fp, &maps->caustic, 1, maps->emitted_caustic) ||
           write_map(fp, &maps->irradiance, 2, 0);
     if (fclose(fp) || bad || rename(tmp, path)) {
@@ -157,18 +161,36 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
     return 0;
 }
 
-int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ctx *e)
+int photon_file_digest(const unsigned char *d, size_t size, uint64_t *digest)
+{
+    if (size < PHOTON_HEADER || memcmp(d, "R3DSPHM1", 8) || get_u32(d + 8) != PHOTON_FILE_VERSION)
+        return -1;
+    *digest = get_u32(d + 24) | ((uint64_t)get_u32(d + 28) << 32);
+    return 0;
+}
+
+int photon_load(const char *path, photon_maps *maps, int frame, int mode, uint64_t digest,
+                err_ctx *e)
 {
     unsigned char *d;
-    size_t size, pos = 24;
+    size_t size, pos = PHOTON_HEADER;
+    uint64_t had;
     memset(maps, 0, sizeof *maps);
     pm_init(&maps->global);
     pm_init(&maps->caustic);
     pm_init(&maps->irradiance);
     if (fio_read(path, 0, &d, &size, e))
         return -1;
-    if (size < 24 || memcmp(d, "R3DSPHM1", 8) || get_u32(d + 8) != 1 || get_u32(d + 20) != 3) {
-        err_record(e, "%s: byte 0: not a photon map file of this renderer (version 1)", path);
+    if (size >= 12 && !memcmp(d, "R3DSPHM1", 8) && get_u32(d + 8) < PHOTON_FILE_VERSION) {
+        err_record(e,
+                   "%s: byte 8: photon file version %u, written by an earlier r without the "
+                   "settings it was traced with; trace the maps again (--photons-only)",
+                   path, get_u32(d + 8));
+        goto fail;
+    }
+    if (photon_file_digest(d, size, &had) || get_u32(d + 20) != 3) {
+        err_record(e, "%s: byte 0: not a photon map file of this renderer (version %d)", path,
+                   PHOTON_FILE_VERSION);
         goto fail;
     }
     if (get_u32(d + 16) != (uint32_t)mode) {
@@ -182,6 +204,17 @@ int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ct
          * without a word */
         err_record(e, "%s: byte 12: the maps were traced for frame %d, not %d", path,
                    (int)(int32_t)get_u32(d + 12), frame);
+        goto fail;
+    }
+    if (had != digest) {
+        /* another scene, other lights, other photon counts or another
+         * seed: the frame would be lit by another render's light */
+        err_record(e,
+                   "%s: byte 24: the maps were traced with other settings (settings digest "
+                   "%016llx, this run's %016llx: another scene, .3de, texture, seed or photon "
+                   "option); trace them again (--photons-only) or render with the settings "
+                   "that traced them",
+                   path, (unsigned long long)had, (unsigned long long)digest);
         goto fail;
     }
     if (read_map(d, size, &pos, &maps->global, 0, &maps->emitted_global, path, e) ||

@@ -411,12 +411,13 @@ def test_photon_files(tmp):
     assert p.returncode == 1 and "traced for frame 0, not 1" in p.stderr, (
             "a photon file of another frame is refused: %r" % p.stderr)
     data = bytearray(open(os.path.join(ph, "photons_0001.phm"), "rb").read())
-    n = struct.unpack_from("<Q", data, 24 + 4)[0]
+    head = 32  # "R3DSPHM1", version, frame, mode, maps, the settings digest (photon.h)
+    n = struct.unpack_from("<Q", data, head + 4)[0]
     assert n > 10, "photons in the map: %d" % n
     for value in (-1.0, float("nan"), 1e38):
         bad = bytearray(data)
         struct.pack_into("<i", bad, 12, 1)          # refer to frame 1: only the power is bad
-        struct.pack_into("<f", bad, 24 + 20 + 5 * 28 + 12 + 4, value)  # photon 6's green power
+        struct.pack_into("<f", bad, head + 20 + 5 * 28 + 12 + 4, value)  # photon 6's green power
         open(os.path.join(ph, "photons_0001.phm"), "wb").write(bad)
         p = run(FAST + res(4) + ["-f", "1", "--load-photons", ph, "-o",
                                  os.path.join(tmp, "pf"), scene])

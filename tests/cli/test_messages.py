@@ -426,8 +426,9 @@ def test_metadata(tmp):
              "--set", "max_photon_count=2000", "--set", "max_caustic_photon_count=1000"]
             + SMALL + [TF_CAUSTIC])
     p = run(["--join", os.path.join(tmp, "mixed")])
-    assert p.returncode == 0 and "R_SEED 6, but the first part's is 5" in p.stderr, (
-            "parts of two seeds: a warning: %r" % p.stderr)
+    assert (p.returncode == 1 and "R_SEED 6, but" in p.stderr and "of two renders" in p.stderr
+            and len(os.listdir(os.path.join(tmp, "mixed"))) == 2), (
+            "parts of two seeds are not joined, and are kept: %r" % p.stderr)
 
 
 def read_jpeg(path):
