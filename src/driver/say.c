@@ -37,15 +37,36 @@ static int utf8_len(const unsigned char *s)
     return n;
 }
 
+/* 1 for the UTF-8 of a character that shows nothing or reorders what
+ * follows: zero-width spaces and joiners, line and paragraph separators,
+ * bidirectional overrides and isolates (U+200B-U+200F, U+2028-U+202E,
+ * U+2060-U+2064, U+2066-U+2069) and the byte-order mark U+FEFF (a .cfg
+ * saved by Notepad and pasted into another: 'unknown option 'res_x''
+ * naming what looks like a known one) */
+static int invisible(const unsigned char *s)
+{
+    if (s[0] == 0xEF)
+        return s[1] == 0xBB && s[2] == 0xBF;
+    if (s[0] != 0xE2)
+        return 0;
+    if (s[1] == 0x80)
+        return (s[2] >= 0x8B && s[2] <= 0x8F) || (s[2] >= 0xA8 && s[2] <= 0xAE);
+    return s[1] == 0x81 && s[2] >= 0xA0 && s[2] <= 0xA9 && s[2] != 0xA5;
+}
+
 /* Messages carry names from the files (objects, materials, nodes) and
  * paths: bytes that are not printable ASCII or valid UTF-8 (control
- * characters, Latin-1, damage) are written as \xNN, so that no file can
- * move the cursor, clear the terminal or break a log's encoding. */
+ * characters, Latin-1, damage), and valid UTF-8 that shows nothing
+ * (invisible()), are written as \xNN, so that no file can move the
+ * cursor, clear the terminal, hide or reorder text or break a log's
+ * encoding. */
 static void put_escaped(FILE *o, const char *text)
 {
     const unsigned char *s = (const unsigned char *)text;
     while (*s) {
         int n = *s >= 0x80 ? utf8_len(s) : 0;
+        if (n == 3 && invisible(s))
+            n = 0; /* each of its three bytes as \xNN */
         if (n) {
             fwrite(s, 1, (size_t)n, o);
             s += n;

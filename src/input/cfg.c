@@ -403,6 +403,12 @@ int cfg_load(cfg_options *o, const char *path, int must_exist, err_ctx *e)
     int lineno = 0, rc = fio_read(path, !must_exist, &d, &n, e);
     if (rc)
         return rc; /* 1: none there; -1: e says why (a directory, a FIFO, ...) */
+    /* Windows Notepad starts a UTF-8 file with a byte-order mark: not part
+     * of the first option's name; UTF-16 (its "Unicode") is no text here */
+    if (n >= 3 && d[0] == 0xEF && d[1] == 0xBB && d[2] == 0xBF)
+        pos = 3;
+    else if (n >= 2 && ((d[0] == 0xFF && d[1] == 0xFE) || (d[0] == 0xFE && d[1] == 0xFF)))
+        rc = err_set(e, "%s: saved as UTF-16; save it as UTF-8 or ASCII", path);
     while (pos < n && rc == 0) {
         char line[4096], where[512];
         int bad = fio_line(d, n, &pos, line, sizeof line, &col);

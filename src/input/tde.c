@@ -220,6 +220,14 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
     if (!f)
         return err_set(e, "%s: out of memory", name);
     snprintf(f->path, sizeof f->path, "%s", name);
+    /* a UTF-8 byte-order mark (Windows Notepad) is not part of the first
+     * keyword; UTF-16 is no text here */
+    if (n >= 3 && !memcmp(text, "\xEF\xBB\xBF", 3)) {
+        pos = 3;
+    } else if (n >= 2 && (!memcmp(text, "\xFF\xFE", 2) || !memcmp(text, "\xFE\xFF", 2))) {
+        err_record(e, "%s: saved as UTF-16; save it as UTF-8 or ASCII", name);
+        goto fail;
+    }
     while (pos < n) {
         char line[1024], where[300], *key, *rest, *q;
         size_t col = 0;

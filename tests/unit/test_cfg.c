@@ -179,6 +179,33 @@ START_TEST(errors_name_file_and_line)
 }
 END_TEST
 
+START_TEST(byte_order_mark)
+{
+    /* issue 22: Windows Notepad starts a UTF-8 file with EF BB BF; without
+     * skipping it the first option was "\xEF\xBB\xBFres_x", unknown */
+    cfg_options o;
+    err_ctx e;
+    const char *p;
+    cfg_defaults(&o);
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("bom.cfg", "\xEF\xBB\xBFres_x 64\r\nres_y 32\r\n");
+    ck_assert_msg(cfg_load(&o, p, 1, &e) == 0, "%s", e.msg);
+    ck_assert_int_eq(o.res_x, 64);
+    ck_assert_int_eq(o.res_y, 32);
+    /* only at the start: one further down is still a wrong name */
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("bom2.cfg", "res_x 64\n\xEF\xBB\xBFres_y 32\n");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, ":2: unknown option"));
+    /* UTF-16 (Notepad's "Unicode") is said as such, not as a NUL byte */
+    err_init(&e, NULL, NULL);
+    p = tmpfile_with("u16.cfg", "\xFF\xFEr");
+    ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
+    ck_assert_msg(strstr(e.msg, "u16.cfg: saved as UTF-16"), "%s", e.msg);
+    unlink(p);
+}
+END_TEST
+
 Suite *suite_cfg(void)
 {
     Suite *s = suite_create("cfg");
@@ -188,6 +215,7 @@ Suite *suite_cfg(void)
     tcase_add_test(t, profile_order);
     tcase_add_test(t, errors_name_file_and_line);
     tcase_add_test(t, ray_weight_cutoff_profiles);
+    tcase_add_test(t, byte_order_mark);
     suite_add_tcase(s, t);
     return s;
 }

@@ -105,6 +105,23 @@ START_TEST(bad_lines)
 }
 END_TEST
 
+START_TEST(byte_order_mark)
+{
+    /* issue 22: a UTF-8 byte-order mark (Windows Notepad) before the first
+     * keyword is skipped; UTF-16 is named as such */
+    err_ctx e;
+    tde_file *f = parse("\xEF\xBB\xBFlom Light 1 1 1 100\r\n", &e);
+    ck_assert_msg(f != NULL, "%s", e.msg);
+    ck_assert_int_eq(f->nlights, 1);
+    ck_assert_str_eq(f->lights[0].material, "Light");
+    tde_free(f);
+    ck_assert_ptr_null(parse("lom Light 1 1 1 100\n\xEF\xBB\xBFlom B 1 1 1 1\n", &e));
+    ck_assert_ptr_nonnull(strstr(e.msg, "s.3de:2: unknown keyword"));
+    ck_assert_ptr_null(parse("\xFF\xFEl", &e));
+    ck_assert_msg(strstr(e.msg, "s.3de: saved as UTF-16"), "%s", e.msg);
+}
+END_TEST
+
 Suite *suite_tde(void)
 {
     Suite *s = suite_create("tde");
@@ -112,6 +129,7 @@ Suite *suite_tde(void)
     tcase_add_test(t, lights_and_materials);
     tcase_add_test(t, quoted_names);
     tcase_add_test(t, bad_lines);
+    tcase_add_test(t, byte_order_mark);
     suite_add_tcase(s, t);
     return s;
 }
