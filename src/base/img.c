@@ -980,6 +980,83 @@ out:
     return rc;
 }
 
+/* the most an uncompressed chunk can be per byte of its compressed form,
+ * with a margin: RLE (runs of at most 127 bytes in 2), zlib (deflate's
+ * 1032:1, PXR24 after it 4:3 from 24-bit floats), B44 (a flat 4x4 block of
+ * halves, 32 bytes, in 3); 0 where there is no such bound to check (PIZ's
+ * run-length Huffman codes, DWA) */
+static double exr_max_ratio(exr_compression_t c)
+{
+    switch (c) {
+    case EXR_COMPRESSION_NONE:
+        return 1;
+    case EXR_COMPRESSION_RLE:
+        return 128;
+    case EXR_COMPRESSION_ZIPS:
+    case EXR_COMPRESSION_ZIP:
+    case EXR_COMPRESSION_PXR24:
+        return 2048;
+    case EXR_COMPRESSION_B44:
+    case EXR_COMPRESSION_B44A:
+        return 16;
+    default:
+        return 0;
+    }
+}
+
+/* Before w x h pixels are allocated, the file must hold what they need:
+ * each chunk an offset-table entry and a header (8 bytes each) at least;
+ * then every chunk's header must be readable, its data inside the file,
+ * and unpack to no more than its compression can give.  A 1.7 KB file
+ * whose data window claims 65536 x 65536 pixels is refused here, at
+ * once, instead of after allocating 48 GB.  0, or -1 with e set. */
+static int exr_chunks_fit(exr_context_t f, const char *path, const exr_attr_box2i_t *dw,
+                          int32_t lines, int w, int h, err_ctx *e)
+{
+    struct stat st;
+    int32_t chunks = 0;
+    exr_compression_t comp = EXR_COMPRESSION_NONE;
+    exr_result_t rv;
+    double ratio;
+    uint64_t size;
+    int64_t y;
+    if (stat(path, &st) != 0)
+        return err_set(e, "%s: %s", path, strerror(errno));
+    size = (uint64_t)st.st_size;
+    rv = exr_get_chunk_count(f, 0, &chunks);
+    if (!rv)
+        rv = exr_get_compression(f, 0, &comp);
+    if (rv)
+        return exr_fail(e, path, "header", rv);
+    if (lines < 1 || chunks < 1 || (uint64_t)chunks * 16 > size)
+        return err_set(e,
+                       "%s: its data window of %d x %d pixels needs %d chunks, more than its "
+                       "%llu bytes can hold (truncated or damaged)",
+                       path, w, h, (int)chunks, (unsigned long long)size);
+    ratio = exr_max_ratio(comp);
+    for (y = dw->min.y; y <= dw->max.y; y += lines) {
+        exr_chunk_info_t ci;
+        rv = exr_read_scanline_chunk_info(f, 0, (int)y, &ci);
+        if (rv)
+            return err_set(e,
+                           "%s: the chunk of line %lld is unreadable (%s; truncated or damaged)",
+                           path, (long long)y, exr_get_default_error_message(rv));
+        if (ci.data_offset > size || ci.packed_size > size - ci.data_offset)
+            return err_set(e,
+                           "%s: the chunk of line %lld runs past the end of the file (%llu "
+                           "bytes at byte %llu of %llu; truncated?)",
+                           path, (long long)y, (unsigned long long)ci.packed_size,
+                           (unsigned long long)ci.data_offset, (unsigned long long)size);
+        if (ratio > 0 && (double)ci.unpacked_size > ratio * (double)ci.packed_size + 64)
+            return err_set(e,
+                           "%s: the chunk of line %lld would unpack %llu bytes from %llu, more "
+                           "than its compression can (damaged)",
+                           path, (long long)y, (unsigned long long)ci.unpacked_size,
+                           (unsigned long long)ci.packed_size);
+    }
+    return 0;
+}
+
 int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
 {
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
@@ -990,7 +1067,8 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
     exr_storage_t st;
     const exr_attr_chlist_t *chl;
     exr_result_t rv;
-    int y, first = 1, c, w, h, found[3] = {0, 0, 0};
+    int first = 1, c, w, h, found[3] = {0, 0, 0};
+    int64_t y; /* y += lines passes INT_MAX when the window ends there */
     int32_t lines;
     out->w = out->h = 0;
     out->px = NULL;
@@ -1020,19 +1098,34 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
         if (!strcmp(n, "R") || !strcmp(n, "G") || !strcmp(n, "B"))
             found[n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2] = 1;
     }
-    w = dw.max.x - dw.min.x + 1;
-    h = dw.max.y - dw.min.y + 1;
     if (!found[0] || !found[1] || !found[2]) {
         exr_finish(&f);
         return err_set(e, "%s: the first part has no R, G and B channels", path);
     }
+    /* in 64 bits: a window from INT_MIN to INT_MAX overflows an int */
+    if ((int64_t)dw.max.x - dw.min.x + 1 < 1 || (int64_t)dw.max.x - dw.min.x + 1 > IMG_MAX_DIM ||
+        (int64_t)dw.max.y - dw.min.y + 1 < 1 || (int64_t)dw.max.y - dw.min.y + 1 > IMG_MAX_DIM) {
+        exr_finish(&f);
+        return err_set(e, "%s: data window (%d, %d)-(%d, %d) is not 1 to %d pixels a side", path,
+                       dw.min.x, dw.min.y, dw.max.x, dw.max.y, IMG_MAX_DIM);
+    }
+    w = dw.max.x - dw.min.x + 1;
+    h = dw.max.y - dw.min.y + 1;
+    rv = exr_get_scanlines_per_chunk(f, 0, &lines);
+    if (rv) {
+        exr_finish(&f);
+        return exr_fail(e, path, "header", rv);
+    }
+    if (exr_chunks_fit(f, path, &dw, lines, w, h, e)) {
+        exr_finish(&f);
+        return -1;
+    }
     if (img_alloc(out, w, h)) {
         exr_finish(&f);
-        return err_set(e, "%s: bad data window %dx%d (or out of memory)", path, w, h);
+        return err_set(e, "%s: out of memory for %d x %d pixels", path, w, h);
     }
-    rv = exr_get_scanlines_per_chunk(f, 0, &lines);
     for (y = dw.min.y; !rv && y <= dw.max.y; y += lines) {
-        rv = exr_read_scanline_chunk_info(f, 0, y, &ci);
+        rv = exr_read_scanline_chunk_info(f, 0, (int)y, &ci);
         if (!rv)
             rv = first ? exr_decoding_initialize(f, 0, &ci, &dec)
                        : exr_decoding_update(f, 0, &ci, &dec);

@@ -10,6 +10,7 @@ with tools/mk3ds.py.
 """
 import os
 import resource
+import struct
 import subprocess
 import sys
 import tempfile
@@ -91,3 +92,39 @@ def test_cfg_byte_order_mark(tmp):
     p = run(["--info", scene])
     assert p.returncode != 0 and "s.cfg:2: unknown option '\\xef\\xbb\\xbfres_y'" in p.stderr, (
             "a mark on line 2, escaped: %r" % p.stderr)
+
+
+# ---- images that claim more than they hold (item 6) ---------------------------------
+
+GB = 1 << 30
+
+
+def exr_claiming(tmp, name, x1, y1):
+    """a 16 x 16 frame of ./r's as .exr (ZIP, one chunk of 16 lines), its data
+    and display windows' corner (15, 15) set to (x1, y1)"""
+    scene = tiny(os.path.join(tmp, "f.3ds"))
+    p = run(["--format", "exr", "-o", os.path.join(tmp, "f"), "--set", "res_x=16", "--set",
+             "res_y=16", "--set", "render_mode=RM_DIRECT_LIGHT", scene])
+    assert p.returncode == 0, p.stderr
+    with open(os.path.join(tmp, "f", "frame_0000.exr"), "rb") as fp:
+        data = fp.read()
+    box = struct.pack("<4i", 0, 0, 15, 15)
+    assert data.count(box) == 2
+    return write(os.path.join(tmp, name), data.replace(box, struct.pack("<4i", 0, 0, x1, y1)))
+
+
+def test_exr_claim_refused_before_allocating(tmp):
+    """a 0.8 KB EXR texture whose window claims 65536 x 65536 (48 GB of
+    floats): refused from its chunk count, at once, with a message naming
+    it; the release build also under a 1 GB address-space limit, where the
+    allocation would fail instead (ASan's shadow needs terabytes)"""
+    exr = exr_claiming(tmp, "huge.exr", 65535, 65535)
+    scene = tiny(os.path.join(tmp, "t.3ds"), texture="huge.exr")
+    for limit in ([None] if ASAN else [None, GB]):
+        t0 = time.time()
+        p = run(["--info", scene], as_limit=limit)
+        t = time.time() - t0
+        assert p.returncode == 0 and t < 5 and (
+                "%s: its data window of 65536 x 65536 pixels needs 4096 chunks" % exr
+                in p.stderr and "its diffuse colour is used" in p.stderr), (
+                "limit %s: %.2f s: %r" % (limit, t, p.stderr))

@@ -897,6 +897,98 @@ START_TEST(exr_damaged_files_fail_cleanly)
 }
 END_TEST
 
+/* a 16 x 16 EXR (ZIP: one chunk of 16 lines) into path, its data and
+ * display windows' corner (15, 15) replaced by (x1, y1) and `pad` zero
+ * bytes appended: a file that claims more pixels than it holds */
+static void claiming_exr(const char *path, int x1, int y1, size_t pad)
+{
+    img_rgb a;
+    err_ctx e;
+    unsigned char *d, box[16], want[16];
+    size_t n, i, found = 0;
+    const int32_t from[4] = {0, 0, 15, 15};
+    int32_t to[4] = {0, 0, 0, 0};
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_alloc(&a, 16, 16), 0);
+    ck_assert_msg(img_write_exr(path, &a, &e) == 0, "%s", e.msg);
+    img_free(&a);
+    d = ut_read(path, &n);
+    to[2] = x1;
+    to[3] = y1;
+    memcpy(want, from, sizeof want); /* little-endian, as the file */
+    memcpy(box, to, sizeof box);
+    for (i = 0; i + 16 <= n; i++)
+        if (!memcmp(d + i, want, 16)) {
+            memcpy(d + i, box, 16);
+            found++;
+        }
+    ck_assert_uint_eq(found, 2);
+    d = realloc(d, n + pad);
+    memset(d + n, 0, pad);
+    write_bytes(path, d, n + pad);
+    free(d);
+}
+
+static int read_exr_limited(void *path, char *msg, size_t n)
+{
+    img_rgb b;
+    err_ctx e;
+    int rc;
+    err_init(&e, NULL, NULL);
+    rc = img_read_exr(path, &b, &e);
+    snprintf(msg, n, "%s", e.msg);
+    if (rc == 0)
+        img_free(&b);
+    return rc;
+}
+
+/* issue 22: a 1.7 KB EXR whose data window claims 65536 x 65536 pixels
+ * was allocated in full (48 GB) before the chunks were read; now the
+ * chunks the window needs are checked against the file first: refused at
+ * once, naming the file and why, in a child limited to 1 GB of address
+ * space too (release build only: ASan's shadow needs terabytes); and a
+ * window of more chunks than the file holds, one wider than its chunk can
+ * unpack to, one wider than IMG_MAX_DIM */
+START_TEST(exr_claims_checked_before_allocating)
+{
+    char dir[64], path[128], msg[1024];
+    img_rgb b;
+    err_ctx e;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/huge.exr", dir);
+    claiming_exr(path, 65535, 65535, 1000);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_read_exr(path, &b, &e), -1);
+    ck_assert_ptr_null(b.px);
+    ck_assert_msg(strstr(e.msg, path) == e.msg &&
+                      strstr(e.msg, "65536 x 65536 pixels needs 4096 chunks, more than its"),
+                  "%s", e.msg);
+    if (!ut_asan()) {
+        ck_assert_int_eq(ut_limited((size_t)1 << 30, read_exr_limited, path, msg, sizeof msg),
+                         -1);
+        ck_assert_msg(strstr(msg, "needs 4096 chunks"), "under 1 GB: %s", msg);
+    }
+    /* enough bytes for the chunk table's size, but not its chunks */
+    claiming_exr(path, 15, 65535, 70000);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_read_exr(path, &b, &e), -1);
+    ck_assert_msg(strstr(e.msg, "the chunk of line") && strstr(e.msg, "truncated or damaged"),
+                  "%s", e.msg);
+    /* one chunk of 16 lines 65536 wide: 6 MB of halves from its 300 bytes */
+    claiming_exr(path, 65535, 15, 0);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_read_exr(path, &b, &e), -1);
+    ck_assert_msg(strstr(e.msg, "the chunk of line 0 would unpack 6291456 bytes from"), "%s",
+                  e.msg);
+    /* wider than any image here (OpenEXR itself refuses windows near INT_MAX) */
+    claiming_exr(path, 70000, 15, 0);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_read_exr(path, &b, &e), -1);
+    ck_assert_msg(strstr(e.msg, "is not 1 to 65536 pixels a side"), "%s", e.msg);
+    rm_rf(dir);
+}
+END_TEST
+
 START_TEST(check_finite)
 {
     img_rgb im;
@@ -1949,6 +2041,7 @@ Suite *suite_img(void)
     tcase_add_test(t, sheet_labels);
     tcase_add_test(t, exr_roundtrip);
     tcase_add_test(t, exr_damaged_files_fail_cleanly);
+    tcase_add_test(t, exr_claims_checked_before_allocating);
     suite_add_tcase(s, r);
     suite_add_tcase(s, t);
     return s;

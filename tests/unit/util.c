@@ -6,6 +6,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 /* The real files' folders, in the order of preference: the project's copy
  * of the assimp test models, and the shared folder's ($R_SHARED, else
@@ -291,4 +294,50 @@ void ut_options(cfg_options *o)
     err_init(&e, NULL, NULL);
     if (p && *p)
         ck_assert_msg(cfg_set(o, "profile", p, "R_PROFILE", &e) == 0, "%s", e.msg);
+}
+
+int ut_asan(void)
+{
+#if defined(__SANITIZE_ADDRESS__)
+    return 1;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    return 1;
+#else
+    return 0;
+#endif
+#else
+    return 0;
+#endif
+}
+
+int ut_limited(size_t limit, int (*fn)(void *arg, char *msg, size_t n), void *arg, char *msg,
+               size_t n)
+{
+    int fd[2], status;
+    pid_t pid;
+    ssize_t got;
+    size_t have = 0;
+    ck_assert_int_eq(pipe(fd), 0);
+    fflush(NULL);
+    pid = fork();
+    ck_assert_int_ge(pid, 0);
+    if (pid == 0) {
+        struct rlimit rl;
+        int rc;
+        close(fd[0]);
+        rl.rlim_cur = rl.rlim_max = (rlim_t)limit;
+        msg[0] = 0;
+        rc = setrlimit(RLIMIT_AS, &rl) == 0 ? fn(arg, msg, n) : -99;
+        if (write(fd[1], msg, strlen(msg)) < 0)
+            rc = -98;
+        _exit(rc & 0xFF);
+    }
+    close(fd[1]);
+    while (have + 1 < n && (got = read(fd[0], msg + have, n - 1 - have)) > 0)
+        have += (size_t)got;
+    msg[have] = 0;
+    close(fd[0]);
+    ck_assert_int_eq(waitpid(pid, &status, 0), pid);
+    return WIFEXITED(status) ? (signed char)WEXITSTATUS(status) : -1000;
 }

@@ -30,6 +30,17 @@ void ut_options(cfg_options *o);
 /* whole file in memory, NULL when it cannot be read */
 unsigned char *ut_read(const char *path, size_t *n);
 
+/* 1 in an AddressSanitizer build: its shadow memory takes terabytes of
+ * address space, so a test under an address-space limit cannot run */
+int ut_asan(void);
+/* fn(arg, msg, n) in a forked child whose address space is limited to
+ * `limit` bytes (RLIMIT_AS), so that a reader that allocates what a file
+ * claims fails there: fn's return value (-128..127), or -1000 when the
+ * child died of a signal; msg gets what fn wrote into its msg (n bytes
+ * at most, NUL-ended).  Not under ASan (ut_asan). */
+int ut_limited(size_t limit, int (*fn)(void *arg, char *msg, size_t n), void *arg, char *msg,
+               size_t n);
+
 /* chunk builder */
 typedef struct {
     unsigned char *d;
