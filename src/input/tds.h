@@ -113,7 +113,10 @@ typedef struct {
     tds_track_type type;
     unsigned flags; /* bits 0-1: single (0/1), repeat (2), loop (3) */
     uint32_t nkeys;
-    tds_key *keys; /* sorted by frame */
+    tds_key *keys; /* sorted by frame; NULL for a TDS_TRACK_BOOL track */
+    /* a TDS_TRACK_BOOL (hide) track's keys: their frames only, sorted, one
+     * per frame (a hide key needs no value or tangent); NULL otherwise */
+    int32_t *frames;
 } tds_track;
 
 typedef enum {
@@ -216,7 +219,7 @@ void tds_track_setup(tds_track *t);
 int tds_track_eval(const tds_track *t, double frame, double out[3]);
 /* rotation track: orientation at frame t; identity for no keys */
 mx_quat tds_track_eval_rot(const tds_track *t, double frame);
-/* bool (hide) track: state at frame t */
+/* bool (hide) track: state at frame t (its frames, O(log n)) */
 int tds_track_eval_bool(const tds_track *t, double frame);
 /* 3D Studio's ease curve: u in [0,1] -> [0,1] */
 double tds_ease(double u, double ease_from, double ease_to);

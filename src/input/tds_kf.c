@@ -85,6 +85,8 @@ void tds_track_setup(tds_track *t)
 {
     uint32_t i, n = t->nkeys;
     int nv = t->type == TDS_TRACK_FLOAT ? 1 : 3;
+    if (t->type == TDS_TRACK_BOOL)
+        return; /* frames only: no tangents */
     for (i = 0; i < n; i++) {
         tds_key *c = &t->keys[i];
         const tds_key *p, *q;
@@ -92,8 +94,6 @@ void tds_track_setup(tds_track *t)
         int j;
         memset(c->ds, 0, sizeof c->ds);
         memset(c->dd, 0, sizeof c->dd);
-        if (t->type == TDS_TRACK_BOOL)
-            continue;
         if (n < 2) {
             if (t->type == TDS_TRACK_ROT) {
                 c->ds[0] = c->dd[0] = c->q.x;
@@ -254,12 +254,17 @@ mx_quat tds_track_eval_rot(const tds_track *t, double frame)
 
 int tds_track_eval_bool(const tds_track *t, double frame)
 {
-    /* each key toggles the state, starting from "off" */
-    uint32_t i;
-    int s = 0;
-    for (i = 0; i < t->nkeys && t->keys[i].frame <= frame; i++)
-        s = !s;
-    return s;
+    /* each key toggles the state, starting from "off": the parity of the
+     * number of keys at or before the frame, found by bisection */
+    uint32_t lo = 0, hi = t->nkeys;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (t->frames[mid] <= frame)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return (int)(lo & 1u);
 }
 
 mx_mat4 tds_camera_frame(mx_vec3 pos, mx_vec3 target, double roll_deg)

@@ -839,40 +839,102 @@ static int read_mdata(rdr *r, const chunk *pc, int depth)
 
 /* ---- keyframer ---------------------------------------------------------- */
 
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+static int cmp_i32(const void *a, const void *b)
+{
+    int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+#define SORTED UINT64_MAX /* an order entry whose key is in place */
+
 /* keys[0..n) sorted by frame, stably (keys at one frame keep their file
- * order): a bottom-up merge sort through a buffer of n keys, none needed
- * when they are in order already (every real file).  0, or -1 when out of
- * memory. */
+ * order), in O(n log n) (hostile files hold 100k keys in reverse order):
+ * through a table of (frame, index) pairs, 8 bytes a key rather than a
+ * copy of the keys, along whose cycles the keys then move in place.
+ * Nothing when they are in order already (every real file).  Frames are
+ * the file's int32 frames.  0, or -1 when out of memory. */
 static int sort_keys(tds_key *keys, uint32_t n)
 {
-    tds_key *buf, *from = keys, *to, *t;
-    size_t width, i;
+    uint64_t *o;
+    size_t i;
     for (i = 1; i < n && keys[i - 1].frame <= keys[i].frame; i++)
         ;
     if (i >= n)
         return 0;
-    buf = malloc(sizeof *buf * n);
-    if (!buf)
+    o = malloc(sizeof *o * n);
+    if (!o)
         return -1;
-    to = buf;
-    for (width = 1; width < n; width *= 2) {
-        for (i = 0; i < n; i += 2 * width) {
-            size_t a = i, mid = i + width < n ? i + width : n;
-            size_t b = mid, end = i + 2 * width < n ? i + 2 * width : n, k = i;
-            while (a < mid && b < end) /* <=: the earlier key first on a tie */
-                to[k++] = from[a].frame <= from[b].frame ? from[a++] : from[b++];
-            while (a < mid)
-                to[k++] = from[a++];
-            while (b < end)
-                to[k++] = from[b++];
+    for (i = 0; i < n; i++) /* unique entries: qsort's order is the stable one */
+        o[i] = (uint64_t)((int64_t)keys[i].frame + 2147483648LL) << 32 | i;
+    qsort(o, n, sizeof *o, cmp_u64);
+    for (i = 0; i < n; i++) { /* position j takes the key at o[j]'s index */
+        size_t j = i, k;
+        tds_key first;
+        if (o[i] == SORTED)
+            continue;
+        first = keys[i];
+        while ((k = (size_t)(o[j] & 0xFFFFFFFFu)) != i) {
+            keys[j] = keys[k];
+            o[j] = SORTED;
+            j = k;
         }
-        t = from;
-        from = to;
-        to = t;
+        keys[j] = first;
+        o[j] = SORTED;
     }
-    if (from != keys)
-        memcpy(keys, from, sizeof *keys * n);
-    free(buf);
+    free(o);
+    return 0;
+}
+
+/* the warning for two keys at one frame (the later one is used) */
+static void warn_same_frame(rdr *r, const chunk *c, const char *node, double frame)
+{
+    err_warn(r->e,
+             "%s: byte %zu: track 0x%04X of node '%s' has two keys at frame %g; the later one "
+             "is used",
+             r->name, c->at, c->id, node, frame);
+}
+
+/* a hide track's keys: a frame each and nothing more (4 bytes, not a
+ * tds_key's 176: a file of 3 million hide keys took 1.1 GB), sorted and
+ * one per frame; a key's spline parameters are read past.  *pos is at the
+ * first key. */
+static int read_frames(rdr *r, const chunk *c, size_t pos, tds_track *t, uint32_t n,
+                       const char *node)
+{
+    uint32_t i, w = 0;
+    int sorted = 1;
+    t->frames = malloc(sizeof *t->frames * (n ? n : 1));
+    if (!t->frames)
+        return err_set(r->e, "%s: out of memory", r->name);
+    t->nkeys = n;
+    for (i = 0; i < n; i++) {
+        uint32_t fr;
+        uint16_t kf;
+        double skip;
+        int b;
+        if (rd32(r, &pos, c->end, &fr, "key frame") || rd16(r, &pos, c->end, &kf, "key flags"))
+            return -1;
+        t->frames[i] = (int32_t)fr;
+        sorted &= i == 0 || t->frames[i - 1] <= t->frames[i];
+        for (b = 0; b < 5; b++)
+            if ((kf & (1u << b)) && rdf(r, &pos, c->end, &skip, "key spline parameter"))
+                return -1;
+    }
+    if (!sorted) /* keys at one frame are alike: no order among them to keep */
+        qsort(t->frames, n, sizeof *t->frames, cmp_i32);
+    for (i = 0; i < n; i++) {
+        if (w > 0 && t->frames[w - 1] == t->frames[i])
+            warn_same_frame(r, c, node, t->frames[i]);
+        else
+            t->frames[w++] = t->frames[i];
+    }
+    t->nkeys = w;
     return 0;
 }
 
@@ -885,7 +947,7 @@ static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type,
              : type == TDS_TRACK_FLOAT ? 1
              : type == TDS_TRACK_VEC3  ? 3
                                        : 4;
-    if (t->keys)
+    if (t->keys || t->frames)
         return err_set(r->e, "%s: byte %zu: node '%s' has a second track 0x%04X", r->name, c->at,
                        node, c->id);
     t->type = type;
@@ -901,6 +963,8 @@ static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type,
                        "%zu",
                        r->name, c->at, c->id, node, n, (c->end - pos) / minkey);
     t->flags = flags;
+    if (type == TDS_TRACK_BOOL)
+        return read_frames(r, c, pos, t, n, node);
     t->keys = calloc(n ? n : 1, sizeof *t->keys);
     if (!t->keys)
         return err_set(r->e, "%s: out of memory", r->name);
@@ -946,8 +1010,7 @@ static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type,
             t->keys[i].q = q;
         }
     }
-    /* keys out of order are sorted (stable, in O(n log n): hostile files
-     * hold 100k keys in reverse order); of keys at the same frame the last
+    /* keys out of order are sorted; of keys at the same frame the last
      * one read wins, as a later edit would */
     if (sort_keys(t->keys, n))
         return err_set(r->e, "%s: out of memory", r->name);
@@ -955,10 +1018,7 @@ static int read_track(rdr *r, const chunk *c, tds_track *t, tds_track_type type,
         uint32_t w = 0;
         for (i = 0; i < n; i++) {
             if (w > 0 && t->keys[w - 1].frame == t->keys[i].frame) {
-                err_warn(r->e,
-                         "%s: byte %zu: track 0x%04X of node '%s' has two keys at frame %g; "
-                         "the later one is used",
-                         r->name, c->at, c->id, node, t->keys[i].frame);
+                warn_same_frame(r, c, node, t->keys[i].frame);
                 t->keys[w - 1] = t->keys[i];
             } else {
                 t->keys[w++] = t->keys[i];
@@ -1333,7 +1393,7 @@ void tds_free(tds_file *f)
         free(n->scl.keys);
         free(n->fov.keys);
         free(n->roll.keys);
-        free(n->hide.keys);
+        free(n->hide.frames);
         free(n->col.keys);
         free(n->hot.keys);
         free(n->fall.keys);

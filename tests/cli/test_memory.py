@@ -9,7 +9,7 @@ further down is escaped in the message that names it.  Scenes are made
 with tools/mk3ds.py.
 """
 import os
-import resource
+import signal
 import struct
 import subprocess
 import sys
@@ -25,37 +25,49 @@ import mk3ds  # noqa: E402
 BOM = b"\xef\xbb\xbf"
 
 
+# runs argv[3:] in a child of its own (under RLIMIT_AS argv[2] when not 0)
+# and writes its peak resident set (KB) to argv[1]; a child of a fresh
+# process, since Linux keeps the memory a process had before its exec in
+# its peak (a child of pytest's would start at pytest's size)
+MEASURE = r"""
+import os, resource, signal, sys
+pid = os.fork()
+if pid == 0:
+    if int(sys.argv[2]):
+        resource.setrlimit(resource.RLIMIT_AS, (int(sys.argv[2]), int(sys.argv[2])))
+    os.execv(sys.argv[3], sys.argv[3:])
+_, status, usage = os.wait4(pid, 0)
+with open(sys.argv[1], "w") as fp:
+    fp.write(str(usage.ru_maxrss))
+if os.WIFSIGNALED(status):
+    signal.signal(os.WTERMSIG(status), signal.SIG_DFL)
+    os.kill(os.getpid(), os.WTERMSIG(status))
+sys.exit(os.WEXITSTATUS(status))
+"""
+
+
 def run(args, timeout=120, as_limit=None):
-    """./r args, as subprocess.run would give it, with .rss_kb: the run's
-    own peak resident set (its rusage, from wait4, not that of earlier
-    children); as_limit: an address-space limit (RLIMIT_AS, bytes) for
-    the run alone.  A run past the timeout is a failed one (status -9)."""
+    """./r args, as subprocess.run gives it, with .rss_kb, the run's peak
+    resident set; as_limit: an address-space limit (RLIMIT_AS, bytes) for
+    the run alone.  A run past the timeout is a failed one (status -9),
+    killed with its process group."""
     env = dict(os.environ)
     env.setdefault("ASAN_OPTIONS", "detect_leaks=1")
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_AS, (as_limit, as_limit))
-
-    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
-        p = subprocess.Popen([R] + args, stdout=out, stderr=err, env=env,
-                             preexec_fn=limit if as_limit else None)
-        end = time.time() + timeout
-        while True:
-            pid, status, usage = os.wait4(p.pid, os.WNOHANG)
-            if pid or time.time() > end:
-                break
-            time.sleep(0.01)
-        if not pid:
-            p.kill()
-            _, status, usage = os.wait4(p.pid, 0)
-        p.returncode = os.waitstatus_to_exitcode(status) if pid else -9
-        out.seek(0)
-        err.seek(0)
-        c = subprocess.CompletedProcess(args, p.returncode, out.read().decode(errors="replace"),
-                                        err.read().decode(errors="replace"))
-    if not pid:
-        c.stderr += "timed out after %d s" % timeout
-    c.rss_kb = usage.ru_maxrss
+    fd, rss = tempfile.mkstemp(prefix="rss")
+    os.close(fd)
+    p = subprocess.Popen([sys.executable, "-c", MEASURE, rss, str(as_limit or 0), R] + args,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         start_new_session=True)
+    try:
+        out, err = p.communicate(timeout=timeout)
+        c = subprocess.CompletedProcess(args, p.returncode, out, err)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        out, err = p.communicate()
+        c = subprocess.CompletedProcess(args, -9, out, err + "timed out after %d s" % timeout)
+    with open(rss) as fp:
+        c.rss_kb = int(fp.read() or 0)
+    os.unlink(rss)
     return c
 
 
@@ -128,3 +140,40 @@ def test_exr_claim_refused_before_allocating(tmp):
                 "%s: its data window of 65536 x 65536 pixels needs 4096 chunks" % exr
                 in p.stderr and "its diffuse colour is used" in p.stderr), (
                 "limit %s: %.2f s: %r" % (limit, t, p.stderr))
+
+
+# ---- keyframer keys (item 6) ---------------------------------------------------------
+
+def with_hide_track(path, frames):
+    """tiny()'s scene with a hide track (0xB029) of those frames in the
+    floor's node: 6 bytes a key (frame, no spline flags), put in by
+    lengthening the node chunk and the chunks that hold it"""
+    n = len(frames)
+    keys = struct.pack("<" + "IH" * n, *[v for f in frames for v in (f, 0)])
+    hide = mk3ds.chunk(0xB029, struct.pack("<HIII", 0, 0, 0, n) + keys)
+    data = bytearray(open(tiny(path), "rb").read())
+    node = data.index(struct.pack("<H", 0xB002))
+    end = node + struct.unpack_from("<I", data, node + 2)[0]
+    data[end:end] = hide
+    for at in (0, data.index(struct.pack("<H", 0xB000)), node):  # 0x4D4D, 0xB000, the node
+        struct.pack_into("<I", data, at + 2, struct.unpack_from("<I", data, at + 2)[0] + len(hide))
+    return write(path, bytes(data))
+
+
+def test_hide_keys_compact(tmp):
+    """a hide key is its frame alone: 3 million of them (an 18 MB file)
+    took 1.1 GB (176 bytes a key, and as much again to sort them).  The
+    peak resident set of --info on n and 4n keys in reverse order: under
+    40 bytes a key between them (6 in the file's bytes, 4 a frame, 4 to
+    sort; ASan's shadow and quarantine included).  What the keys do is
+    test_corrupt's hide_keys_are_frames."""
+    rss = []
+    for n in (200000, 800000):
+        path = with_hide_track(os.path.join(tmp, "h%d.3ds" % n), range(n - 1, -1, -1))
+        p = run(["--info", path])
+        assert p.returncode == 0 and '"Floor"' in p.stdout, (
+                "%d hide keys: %r" % (n, p.stderr[-300:]))
+        rss.append(p.rss_kb)
+    per_key = (rss[1] - rss[0]) * 1024.0 / 600000
+    print("hide keys: %d KB, %d KB peak: %.1f bytes a key" % (rss[0], rss[1], per_key))
+    assert per_key < 40, "%.1f bytes a hide key (%d KB, %d KB)" % (per_key, rss[0], rss[1])

@@ -487,10 +487,12 @@ END_TEST
 
 /* One triangle mesh "Tri", `stray` stray bytes at the end of its object
  * chunk, and a keyframer with the segment first..last and a node whose
- * position track holds nkeys keys in reverse order (frame nkeys-1 first,
- * x = frame), then one more key at frame 7 with x = -1: two keys at one
- * frame, the later read. */
-static void faults_scene(ut_buf *b, int stray, uint32_t nkeys, int32_t first, int32_t last)
+ * track (TDS_POS_TRACK_TAG or TDS_HIDE_TRACK_TAG) holds nkeys keys in
+ * reverse order (frame nkeys-1 first; positions x = frame; every third
+ * hide key with a tension, to be read past), then one more key at frame 7
+ * (x = -1): two keys at one frame, the later read. */
+static void keys_scene(ut_buf *b, int stray, uint16_t track, uint32_t nkeys, int32_t first,
+                       int32_t last)
 {
     uint32_t i;
     int k;
@@ -511,14 +513,21 @@ static void faults_scene(ut_buf *b, int stray, uint32_t nkeys, int32_t first, in
     ut_close(b);
     ut_open(b, TDS_OBJECT_NODE_TAG);
     ut_node_header(b, "Tri");
-    ut_open(b, TDS_POS_TRACK_TAG);
+    ut_open(b, track);
     ut_u16(b, 0);
     ut_u32(b, 0);
     ut_u32(b, 0);
     ut_u32(b, nkeys + 1);
     for (i = 0; i <= nkeys; i++) {
         uint32_t f = i < nkeys ? nkeys - 1 - i : 7;
-        ut_x_key(b, f, i < nkeys ? (float)f : -1.0f);
+        if (track == TDS_POS_TRACK_TAG) {
+            ut_x_key(b, f, i < nkeys ? (float)f : -1.0f);
+            continue;
+        }
+        ut_u32(b, f);
+        ut_u16(b, i % 3 == 0 ? TDS_KEY_TENS : 0);
+        if (i % 3 == 0)
+            ut_f32(b, 0.5f);
     }
     ut_close(b);
     ut_close(b);
@@ -526,8 +535,13 @@ static void faults_scene(ut_buf *b, int stray, uint32_t nkeys, int32_t first, in
     ut_close(b);
 }
 
+static void faults_scene(ut_buf *b, int stray, uint32_t nkeys, int32_t first, int32_t last)
+{
+    keys_scene(b, stray, TDS_POS_TRACK_TAG, nkeys, first, last);
+}
+
 /* issue 15: 100k keys in reverse order were sorted by insertion, 30 s;
- * a stable merge sort keeps "the later key read wins" at equal frames */
+ * a stable sort keeps "the later key read wins" at equal frames */
 START_TEST(many_keys_sort_fast)
 {
     ut_buf b;
@@ -552,6 +566,88 @@ START_TEST(many_keys_sort_fast)
         ck_assert_double_eq(t->keys[i].frame, (double)i);
         ck_assert_double_eq(t->keys[i].v[0], i == 7 ? -1.0 : (double)i);
     }
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+/* keys in an order that needs every cycle length, many to a frame: after
+ * the sort, of each frame's keys the one read last is used (x = its place
+ * in the file), as a stable sort and "the later wins" give */
+START_TEST(keys_sorted_stably)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    const tds_track *t;
+    uint32_t i, n = 5000, frames = 997;
+    memset(&b, 0, sizeof b);
+    ut_open(&b, TDS_M3DMAGIC);
+    ut_open(&b, TDS_MDATA);
+    ut_open(&b, TDS_NAMED_OBJECT);
+    ut_str(&b, "Tri");
+    ut_triangle(&b, NULL);
+    ut_close(&b);
+    ut_close(&b);
+    ut_open(&b, TDS_KFDATA);
+    ut_open(&b, TDS_OBJECT_NODE_TAG);
+    ut_node_header(&b, "Tri");
+    ut_open(&b, TDS_POS_TRACK_TAG);
+    ut_u16(&b, 0);
+    ut_u32(&b, 0);
+    ut_u32(&b, 0);
+    ut_u32(&b, n);
+    for (i = 0; i < n; i++)
+        ut_x_key(&b, (i * 7919u) % frames, (float)i);
+    ut_close(&b);
+    ut_close(&b);
+    ut_close(&b);
+    ut_close(&b);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(tds_load_mem(b.d, b.n, "t.3ds", &f, &e) == 0, "%s", e.msg);
+    t = &f->nodes[0].pos;
+    ck_assert_uint_eq(t->nkeys, frames);
+    for (i = 0; i < frames; i++) {
+        uint32_t j, last = 0;
+        for (j = 0; j < n; j++)
+            if ((j * 7919u) % frames == i)
+                last = j;
+        ck_assert_double_eq(t->keys[i].frame, (double)i);
+        ck_assert_msg(t->keys[i].v[0] == (double)last, "frame %u: key %g used, not %u", i,
+                      t->keys[i].v[0], last);
+    }
+    tds_free(f);
+    ut_free(&b);
+}
+END_TEST
+
+/* issue 22: a hide key is its frame alone (4 bytes; a tds_key was 176,
+ * 1.1 GB for 3 million hide keys): 100k keys in reverse order, spline
+ * parameters read past, sorted, the two at frame 7 made one, and the
+ * state toggling at each */
+START_TEST(hide_keys_are_frames)
+{
+    ut_buf b;
+    tds_file *f;
+    err_ctx e;
+    const tds_track *t;
+    uint32_t i, n = 100000;
+    keys_scene(&b, 0, TDS_HIDE_TRACK_TAG, n, 0, 100);
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    ck_assert_msg(tds_load_mem(b.d, b.n, "t.3ds", &f, &e) == 0, "%s", e.msg);
+    ck_assert_int_eq(nwarn_seen, 1);
+    ck_assert_msg(strstr(last_warning, "two keys at frame 7"), "%s", last_warning);
+    t = &f->nodes[0].hide;
+    ck_assert_ptr_null(t->keys);
+    ck_assert_uint_eq(t->nkeys, n);
+    for (i = 0; i < n; i++)
+        ck_assert_int_eq(t->frames[i], (int32_t)i);
+    ck_assert_int_eq(tds_track_eval_bool(t, -1), 0);
+    ck_assert_int_eq(tds_track_eval_bool(t, 0), 1);
+    ck_assert_int_eq(tds_track_eval_bool(t, 1.5), 0);
+    ck_assert_int_eq(tds_track_eval_bool(t, 7), 0);
+    ck_assert_int_eq(tds_track_eval_bool(t, 1e9), 0);
     tds_free(f);
     ut_free(&b);
 }
@@ -674,6 +770,8 @@ Suite *suite_corrupt(void)
     tcase_add_test(h, coincident_keys);
     tcase_add_test(h, fuzzer_findings);
     tcase_add_test(h, many_keys_sort_fast);
+    tcase_add_test(h, keys_sorted_stably);
+    tcase_add_test(h, hide_keys_are_frames);
     tcase_add_test(h, stray_bytes_warned_once);
     tcase_add_test(h, segment_at_int_limits);
     tcase_add_test(h, hostile_sizes_cost_bounded_time);

@@ -313,19 +313,30 @@ END_TEST
 
 START_TEST(hide_track)
 {
-    tds_key k[2];
+    /* each key toggles, from "shown": the state at f is the parity of the
+     * keys at or before f, for every count of keys (the bisection's ends) */
+    int32_t k[7] = {-3, 5, 8, 9, 20, 21, 40};
     tds_track t;
-    memset(k, 0, sizeof k);
-    k[0].frame = 5;
-    k[1].frame = 8;
+    uint32_t n, i;
+    memset(&t, 0, sizeof t);
     t.type = TDS_TRACK_BOOL;
-    t.flags = 0;
-    t.nkeys = 2;
-    t.keys = k;
-    ck_assert_int_eq(tds_track_eval_bool(&t, 4), 0);
-    ck_assert_int_eq(tds_track_eval_bool(&t, 5), 1);
-    ck_assert_int_eq(tds_track_eval_bool(&t, 7.9), 1);
-    ck_assert_int_eq(tds_track_eval_bool(&t, 8), 0);
+    t.frames = k;
+    for (n = 0; n <= 7; n++) {
+        double f;
+        t.nkeys = n;
+        for (f = -5; f <= 45; f += 0.5) {
+            int s = 0;
+            for (i = 0; i < n && k[i] <= f; i++)
+                s = !s;
+            ck_assert_msg(tds_track_eval_bool(&t, f) == s, "%u keys, frame %g", n, f);
+        }
+    }
+    t.nkeys = 3;
+    ck_assert_int_eq(tds_track_eval_bool(&t, 4), 1);
+    ck_assert_int_eq(tds_track_eval_bool(&t, 5), 0);
+    ck_assert_int_eq(tds_track_eval_bool(&t, 7.9), 0);
+    ck_assert_int_eq(tds_track_eval_bool(&t, 8), 1);
+    ck_assert_int_eq(tds_track_eval_bool(&t, NAN), 0);
 }
 END_TEST
 
