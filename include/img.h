@@ -87,6 +87,11 @@ int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e);
 int img_write_exr(const char *path, const img_rgb *im, err_ctx *e);
 /* the same with metadata as string attributes (meta may be NULL) */
 int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e);
+/* The width and height a Radiance (.hdr) or OpenEXR file's header gives
+ * (told apart by content), its pixels neither read nor allocated, so that
+ * a caller can refuse a size before it pays for it (textures).  0, or -1
+ * with e set. */
+int img_read_size(const char *path, int *w, int *h, err_ctx *e);
 /* Reads the first part of a scanline OpenEXR file with R, G and B channels
  * (half, float or uint; others are skipped) into *out, the data window's
  * top row first.  0, or -1 with e set naming the file (out left empty). */

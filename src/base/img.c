@@ -980,6 +980,20 @@ out:
     return rc;
 }
 
+/* the data window's width and height, 1 to IMG_MAX_DIM; 0, or -1 with e
+ * set (in 64 bits: a window from INT_MIN to INT_MAX overflows an int) */
+static int exr_window_size(const char *path, const exr_attr_box2i_t *dw, int *w, int *h,
+                           err_ctx *e)
+{
+    int64_t dx = (int64_t)dw->max.x - dw->min.x + 1, dy = (int64_t)dw->max.y - dw->min.y + 1;
+    if (dx < 1 || dx > IMG_MAX_DIM || dy < 1 || dy > IMG_MAX_DIM)
+        return err_set(e, "%s: data window (%d, %d)-(%d, %d) is not 1 to %d pixels a side", path,
+                       dw->min.x, dw->min.y, dw->max.x, dw->max.y, IMG_MAX_DIM);
+    *w = (int)dx;
+    *h = (int)dy;
+    return 0;
+}
+
 /* the most an uncompressed chunk can be per byte of its compressed form,
  * with a margin: RLE (runs of at most 127 bytes in 2), zlib (deflate's
  * 1032:1, PXR24 after it 4:3 from 24-bit floats), B44 (a flat 4x4 block of
@@ -1102,15 +1116,10 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
         exr_finish(&f);
         return err_set(e, "%s: the first part has no R, G and B channels", path);
     }
-    /* in 64 bits: a window from INT_MIN to INT_MAX overflows an int */
-    if ((int64_t)dw.max.x - dw.min.x + 1 < 1 || (int64_t)dw.max.x - dw.min.x + 1 > IMG_MAX_DIM ||
-        (int64_t)dw.max.y - dw.min.y + 1 < 1 || (int64_t)dw.max.y - dw.min.y + 1 > IMG_MAX_DIM) {
+    if (exr_window_size(path, &dw, &w, &h, e)) {
         exr_finish(&f);
-        return err_set(e, "%s: data window (%d, %d)-(%d, %d) is not 1 to %d pixels a side", path,
-                       dw.min.x, dw.min.y, dw.max.x, dw.max.y, IMG_MAX_DIM);
+        return -1;
     }
-    w = dw.max.x - dw.min.x + 1;
-    h = dw.max.y - dw.min.y + 1;
     rv = exr_get_scanlines_per_chunk(f, 0, &lines);
     if (rv) {
         exr_finish(&f);
@@ -1178,6 +1187,42 @@ static int exr_meta(const char *path, img_meta *m, err_ctx *e)
     }
     exr_finish(&f);
     return rv ? exr_fail(e, path, "not a readable OpenEXR file", rv) : 0;
+}
+
+int img_read_size(const char *path, int *w, int *h, err_ctx *e)
+{
+    unsigned char magic[4] = {0, 0, 0, 0}, *d;
+    size_t n;
+    double exposure;
+    long rc;
+    FILE *fp;
+    *w = *h = 0;
+    if (fio_regular(path, 0, e))
+        return -1;
+    if (!(fp = fopen(path, "rb")))
+        return err_set(e, "%s: %s", path, strerror(errno));
+    n = fread(magic, 1, sizeof magic, fp);
+    fclose(fp);
+    if (n == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01) {
+        /* OpenEXR: its header through OpenEXRCore, none of its chunks */
+        exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+        exr_context_t f = NULL;
+        exr_attr_box2i_t dw;
+        exr_result_t rv;
+        init.error_handler_fn = exr_quiet;
+        rv = exr_start_read(&f, path, &init);
+        if (!rv)
+            rv = exr_get_data_window(f, 0, &dw);
+        exr_finish(&f);
+        if (rv)
+            return exr_fail(e, path, "not a readable OpenEXR file", rv);
+        return exr_window_size(path, &dw, w, h, e);
+    }
+    if (fio_read(path, 0, &d, &n, e) != 0)
+        return -1;
+    rc = parse_header(path, d, n, w, h, &exposure, e);
+    free(d);
+    return rc < 0 ? -1 : 0;
 }
 
 int img_read_meta(const char *path, img_meta *m, err_ctx *e)

@@ -8,18 +8,46 @@
 #include <string.h>
 
 #include <jpeglib.h>
+#include <jerror.h>
 #include <png.h>
 #include <stb/stb_image.h>
 
 #include "fio.h"
 #include "img.h"
 
+/* bytes for a message: "2575 MiB", "12.0 KiB" */
+static const char *size_text(double bytes, char buf[32])
+{
+    if (bytes >= 1024.0 * 1024.0)
+        snprintf(buf, 32, "%.0f MiB", bytes / (1024.0 * 1024.0));
+    else
+        snprintf(buf, 32, "%.1f KiB", bytes / 1024.0);
+    return buf;
+}
+
+/* 0 when w x h texels of `bytes` each fit the budget, else -1 with e set
+ * naming the file, its size and the budget (for the formats that are not
+ * decoded smaller) */
+static int within_budget(const char *path, double w, double h, int bytes, size_t budget,
+                         err_ctx *e)
+{
+    char a[32], b[32];
+    if (w * h * bytes <= (double)budget)
+        return 0;
+    return err_set(e,
+                   "%s: %.0f x %.0f texels (%s) exceed the texture budget of %s (only JPEG "
+                   "textures are decoded smaller: scale the file down)",
+                   path, w, h, size_text(w * h * bytes, a), size_text((double)budget, b));
+}
+
 /* ---- JPEG ------------------------------------------------------------------ */
 
 typedef struct {
     struct jpeg_error_mgr mgr;
     jmp_buf jump;
-    char msg[JMSG_LENGTH_MAX];
+    char msg[JMSG_LENGTH_MAX]; /* the error, or the first warning */
+    int truncated;             /* the data ended before the image */
+    long warnings;
 } jpeg_err;
 
 static void jpeg_fail(j_common_ptr c)
@@ -29,33 +57,87 @@ static void jpeg_fail(j_common_ptr c)
     longjmp(je->jump, 1);
 }
 
-static void jpeg_quiet(j_common_ptr c, int level)
+/* libjpeg's level -1 messages are about the data, which it repairs or
+ * fills in; levels 0 and up are its trace.  Data that ends before the
+ * image does (the file cut: "Premature end of JPEG file"; a marker where
+ * data should be: "premature end of data segment") leaves the rest of the
+ * image grey: the texture is refused, as a cut PNG is, without decoding
+ * the grey.  Other damage is counted, its first message kept for one
+ * warning. */
+static void jpeg_warning(j_common_ptr c, int level)
 {
-    (void)c;
-    (void)level; /* libjpeg's warnings are not ours to print */
+    jpeg_err *je = (jpeg_err *)c->err;
+    if (level >= 0)
+        return;
+    if (c->err->msg_code == JWRN_JPEG_EOF || c->err->msg_code == JWRN_HIT_MARKER) {
+        (*c->err->format_message)(c, je->msg);
+        je->truncated = 1;
+        longjmp(je->jump, 1);
+    }
+    if (je->warnings++ == 0)
+        (*c->err->format_message)(c, je->msg);
 }
 
-static int load_jpeg(const char *path, FILE *fp, tex_image *out, err_ctx *e)
+/* the largest of libjpeg's scales m/8 (m = 8..1: its DCT scaling, no cost)
+ * whose texels fit the budget; 0 when none does.  d's output size is the
+ * chosen one's. */
+static int jpeg_scale(struct jpeg_decompress_struct *d, size_t budget)
+{
+    int m;
+    for (m = 8; m >= 1; m--) {
+        d->scale_num = (unsigned)m;
+        d->scale_denom = 8;
+        jpeg_calc_output_dimensions(d);
+        if ((double)d->output_width * d->output_height * 3 <= (double)budget)
+            return m;
+    }
+    return 0;
+}
+
+static int load_jpeg(const char *path, FILE *fp, size_t budget, tex_image *out, err_ctx *e)
 {
     struct jpeg_decompress_struct d;
     jpeg_err je;
     unsigned char *volatile rgb = NULL;
+    double full;
+    char a[32], b[32];
+    int m;
     memset(&d, 0, sizeof d);
+    memset(&je, 0, sizeof je);
     d.err = jpeg_std_error(&je.mgr);
     je.mgr.error_exit = jpeg_fail;
-    je.mgr.emit_message = jpeg_quiet;
+    je.mgr.emit_message = jpeg_warning;
     if (setjmp(je.jump)) {
         jpeg_destroy_decompress(&d);
         free(rgb);
+        if (je.truncated)
+            return err_set(e, "%s: truncated (libjpeg: %s); the rest of the image would be grey",
+                           path, je.msg);
         return err_set(e, "%s: not a readable JPEG: %s", path, je.msg);
     }
     jpeg_create_decompress(&d);
     jpeg_stdio_src(&d, fp);
     jpeg_read_header(&d, TRUE);
     d.out_color_space = JCS_RGB;
+    if (d.num_components < 1 || d.image_width == 0 || d.image_height == 0 ||
+        d.image_width > 65535 || d.image_height > 65535) {
+        jpeg_destroy_decompress(&d);
+        return err_set(e, "%s: unsupported JPEG layout", path);
+    }
+    /* the size from the header, before anything is allocated */
+    m = jpeg_scale(&d, budget);
+    full = (double)d.image_width * d.image_height * 3;
+    if (m == 0) {
+        err_record(e,
+                   "%s: %u x %u texels (%s) exceed the texture budget of %s even at 1/8 of "
+                   "their size",
+                   path, d.image_width, d.image_height, size_text(full, a),
+                   size_text((double)budget, b));
+        jpeg_destroy_decompress(&d);
+        return -1;
+    }
     jpeg_start_decompress(&d);
-    if (d.output_components != 3 || d.output_width == 0 || d.output_height == 0 ||
-        d.output_width > 65535 || d.output_height > 65535) {
+    if (d.output_components != 3) {
         jpeg_destroy_decompress(&d);
         return err_set(e, "%s: unsupported JPEG layout", path);
     }
@@ -69,6 +151,15 @@ static int load_jpeg(const char *path, FILE *fp, tex_image *out, err_ctx *e)
         jpeg_read_scanlines(&d, &row, 1);
     }
     jpeg_finish_decompress(&d);
+    if (je.warnings)
+        err_warn(e, "%s: damaged JPEG data (libjpeg: %s%s); the texture is used as decoded", path,
+                 je.msg, je.warnings > 1 ? ", and more" : "");
+    if (m < 8)
+        err_warn(e,
+                 "%s: %u x %u texels (%s) exceed the texture budget of %s: decoded at %d/8 of "
+                 "their size, %u x %u",
+                 path, d.image_width, d.image_height, size_text(full, a),
+                 size_text((double)budget, b), m, d.output_width, d.output_height);
     out->w = (int)d.output_width;
     out->h = (int)d.output_height;
     out->rgb = rgb;
@@ -78,7 +169,7 @@ static int load_jpeg(const char *path, FILE *fp, tex_image *out, err_ctx *e)
 
 /* ---- PNG ------------------------------------------------------------------- */
 
-static int load_png(const char *path, tex_image *out, err_ctx *e)
+static int load_png(const char *path, size_t budget, tex_image *out, err_ctx *e)
 {
     png_image img;
     unsigned char *buf;
@@ -90,6 +181,10 @@ static int load_png(const char *path, tex_image *out, err_ctx *e)
         png_image_free(&img);
         return err_set(e, "%s: unsupported PNG size %ux%u", path, img.width, img.height);
     }
+    if (within_budget(path, img.width, img.height, 3, budget, e)) {
+        png_image_free(&img);
+        return -1;
+    }
     img.format = PNG_FORMAT_RGB;
     buf = malloc(PNG_IMAGE_SIZE(img));
     if (!buf) {
@@ -100,6 +195,11 @@ static int load_png(const char *path, tex_image *out, err_ctx *e)
         free(buf);
         return err_set(e, "%s: not a readable PNG: %s", path, img.message);
     }
+    /* libpng reads past damage it calls benign (a bad CRC in an ancillary
+     * chunk, data after the image): said, and the texels used */
+    if (img.warning_or_error & PNG_IMAGE_WARNING)
+        err_warn(e, "%s: damaged PNG (libpng: %s); the texture is used as read", path,
+                 img.message);
     out->w = (int)img.width;
     out->h = (int)img.height;
     out->rgb = buf;
@@ -108,16 +208,63 @@ static int load_png(const char *path, tex_image *out, err_ctx *e)
 
 /* ---- BMP, TGA ---------------------------------------------------------------- */
 
-static int load_stb(const char *path, tex_image *out, err_ctx *e)
+/* stb_image reads through these, so that a file that ends before its
+ * image does is seen: stb fills the rest with zeros without a word, and
+ * the reader is asked for bytes the file does not have */
+typedef struct {
+    FILE *fp;
+    int ran_out;
+} stb_src;
+
+static int stb_read(void *user, char *data, int size)
 {
+    stb_src *s = user;
+    size_t n = size > 0 ? fread(data, 1, (size_t)size, s->fp) : 0;
+    if (n == 0 && size > 0)
+        s->ran_out = 1;
+    return (int)n;
+}
+
+static void stb_skip(void *user, int n)
+{
+    stb_src *s = user;
+    if (fseek(s->fp, n, SEEK_CUR) != 0)
+        s->ran_out = 1;
+}
+
+static int stb_eof(void *user)
+{
+    stb_src *s = user;
+    return feof(s->fp) || ferror(s->fp);
+}
+
+static int load_stb(const char *path, FILE *fp, size_t budget, tex_image *out, err_ctx *e)
+{
+    stbi_io_callbacks io;
+    stb_src src;
     int w, h, n;
     unsigned char *p;
-    if (!stbi_info(path, &w, &h, &n) || w <= 0 || h <= 0 || w > 65535 || h > 65535)
+    io.read = stb_read;
+    io.skip = stb_skip;
+    io.eof = stb_eof;
+    src.fp = fp;
+    src.ran_out = 0;
+    if (!stbi_info_from_callbacks(&io, &src, &w, &h, &n) || w <= 0 || h <= 0 || w > 65535 ||
+        h > 65535)
         return err_set(e, "%s: not a readable image (%s)", path,
                        stbi_failure_reason() ? stbi_failure_reason() : "unknown format");
-    p = stbi_load(path, &w, &h, &n, 3);
+    if (within_budget(path, w, h, 3, budget, e))
+        return -1;
+    rewind(fp);
+    src.ran_out = 0;
+    p = stbi_load_from_callbacks(&io, &src, &w, &h, &n, 3);
     if (!p)
         return err_set(e, "%s: not a readable image (%s)", path, stbi_failure_reason());
+    if (src.ran_out) {
+        stbi_image_free(p);
+        return err_set(e, "%s: truncated (the file ends before its %d x %d pixels do)", path, w,
+                       h);
+    }
     out->rgb = malloc((size_t)w * h * 3);
     if (!out->rgb) {
         stbi_image_free(p);
@@ -132,9 +279,13 @@ static int load_stb(const char *path, tex_image *out, err_ctx *e)
 
 /* ---- HDR: Radiance RGBE and OpenEXR, linear --------------------------------- */
 
-static int load_hdr(const char *path, int exr, tex_image *out, err_ctx *e)
+static int load_hdr(const char *path, int exr, size_t budget, tex_image *out, err_ctx *e)
 {
     img_rgb im;
+    int w, h;
+    /* the header's size first: float texels take 12 bytes each */
+    if (img_read_size(path, &w, &h, e) != 0 || within_budget(path, w, h, 12, budget, e))
+        return -1;
     if ((exr ? img_read_exr(path, &im, e) : img_read_hdr(path, &im, e)) != 0)
         return -1;
     if (im.w > 65535 || im.h > 65535) {
@@ -157,7 +308,7 @@ double tex_srgb_encode(double l)
     return l <= 0.0031308 ? 12.92 * l : 1.055 * pow(l, 1 / 2.4) - 0.055;
 }
 
-int tex_load(const char *path, int srgb, tex_image *out, err_ctx *e)
+int tex_load(const char *path, int srgb, size_t budget, tex_image *out, err_ctx *e)
 {
     unsigned char magic[10] = {0};
     FILE *fp;
@@ -177,16 +328,16 @@ int tex_load(const char *path, int srgb, tex_image *out, err_ctx *e)
     rewind(fp);
     /* by content, not by name: DOS names in .3ds files often lie */
     if (magic[0] == 0xFF && magic[1] == 0xD8)
-        rc = load_jpeg(path, fp, out, e);
+        rc = load_jpeg(path, fp, budget, out, e);
     else if (magic[0] == 0x89 && magic[1] == 'P' && magic[2] == 'N' && magic[3] == 'G')
-        rc = load_png(path, out, e);
+        rc = load_png(path, budget, out, e);
     else if (got >= 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 &&
              magic[3] == 0x01)
-        rc = load_hdr(path, 1, out, e); /* OpenEXR's magic number */
+        rc = load_hdr(path, 1, budget, out, e); /* OpenEXR's magic number */
     else if (got >= 6 && (!memcmp(magic, "#?RADIANCE", 10) || !memcmp(magic, "#?RGBE", 6)))
-        rc = load_hdr(path, 0, out, e);
+        rc = load_hdr(path, 0, budget, out, e);
     else
-        rc = load_stb(path, out, e); /* BMP, TGA (and the rest stb reads) */
+        rc = load_stb(path, fp, budget, out, e); /* BMP, TGA (and the rest stb reads) */
     fclose(fp);
     if (rc == 0 && out->rgb && srgb) {
         out->srgb = 1;
@@ -203,6 +354,11 @@ void tex_free(tex_image *t)
     t->rgb = NULL;
     t->hdr = NULL;
     t->w = t->h = 0;
+}
+
+size_t tex_bytes(const tex_image *t)
+{
+    return (size_t)t->w * (size_t)t->h * 3 * (t->hdr ? sizeof *t->hdr : 1);
 }
 
 int tex_loaded(const tex_image *t)

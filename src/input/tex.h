@@ -3,7 +3,9 @@
  * Contract: tex_load() decodes JPEG (libjpeg), PNG (libpng), BMP and TGA
  * (stb_image) into 8-bit RGB, and Radiance .hdr (img_read_hdr) and
  * OpenEXR (img_read_exr) into linear float RGB; a bad or unsupported file
- * is an error naming it, never a crash.  8-bit texels are display-encoded:
+ * is an error naming it, never a crash, and so is one whose data ends
+ * before its image does; a texture larger than its budget is decoded
+ * smaller (JPEG) or refused before its texels are allocated.  8-bit texels are display-encoded:
  * with `srgb` they are decoded to linear reflectance by the IEC 61966-2-1
  * curve (a 256-entry table) before filtering; without it they are used as
  * stored, value / 255, as the thesis does.  HDR texels are linear as they
@@ -13,6 +15,8 @@
  */
 #ifndef TEX_H
 #define TEX_H
+
+#include <stddef.h>
 
 #include "err.h"
 
@@ -29,9 +33,24 @@ typedef struct {
     unsigned tiling; /* 0xA351 flags: 0x2 mirror, 0x10 no tiling */
 } tex_mapping;
 
+/* Texture memory: a texture's texels take TEX_BUDGET bytes at most (256
+ * MiB: 8-bit RGB of 9459 x 9459, float RGB of 4729 x 4729), a scene's
+ * TEX_SCENE_BUDGET together (1 GiB; the caller passes what is left).
+ * The size is read from the header before anything is allocated; a JPEG
+ * above the budget is decoded smaller by libjpeg's scaling (m/8, the
+ * largest that fits; no extra cost) with one warning naming the file, its
+ * size and the scale; other formats above it are refused. */
+#define TEX_BUDGET ((size_t)256 << 20)
+#define TEX_SCENE_BUDGET ((size_t)1 << 30)
+
 /* srgb: 1 decodes 8-bit texels with the sRGB curve (color_encoding srgb),
- * 0 takes them as value / 255 */
-int tex_load(const char *path, int srgb, tex_image *out, err_ctx *e);
+ * 0 takes them as value / 255; budget: bytes the texels may take.  Damage
+ * a decoder repairs is a warning through e (the texture used); data that
+ * ends before the image (a cut JPEG, PNG, BMP or TGA) is an error, as the
+ * rest would be grey or black. */
+int tex_load(const char *path, int srgb, size_t budget, tex_image *out, err_ctx *e);
+/* the bytes t's texels take */
+size_t tex_bytes(const tex_image *t);
 void tex_free(tex_image *t);
 /* 1 when t holds texels (8-bit or HDR) */
 int tex_loaded(const tex_image *t);

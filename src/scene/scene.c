@@ -679,15 +679,24 @@ static void mark_used(scene_scene *s, const char *path, err_ctx *e)
     }
 }
 
+/* a texture loader's warning (decoded smaller, damaged data) passed on */
+static void texture_warning(void *user, const char *msg)
+{
+    err_warn(user, "%s", msg);
+}
+
 /* the textures of the materials some face uses (all with no_leave_out)
- * decoded; one unusable or not found is a warning */
+ * decoded, within TEX_SCENE_BUDGET together; one unusable or not found is
+ * a warning */
 static void load_textures(scene_scene *s, const char *path, int no_leave_out, err_ctx *e)
 {
     int i;
+    size_t used = 0;
     for (i = 0; i < s->nmats; i++) {
         scene_material *m = &s->mats[i];
+        size_t left = TEX_SCENE_BUDGET - used;
         err_ctx w;
-        err_init(&w, NULL, NULL);
+        err_init(&w, texture_warning, e);
         if (!m->texture_name[0] || (!m->used && !no_leave_out))
             continue; /* no face shows it: not decoded at all */
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
@@ -695,12 +704,13 @@ static void load_textures(scene_scene *s, const char *path, int no_leave_out, er
                      "%s: texture '%s' of material '%s' not found beside the scene; its "
                      "diffuse colour is used",
                      path, m->texture_name, m->name);
-        } else if (tex_load(m->texture, s->set.color_encoding == COLOR_ENCODING_SRGB, &m->tex,
-                            &w)) {
+        } else if (tex_load(m->texture, s->set.color_encoding == COLOR_ENCODING_SRGB,
+                            left < TEX_BUDGET ? left : TEX_BUDGET, &m->tex, &w)) {
             err_warn(e, "%s: texture of material '%s' unusable (%s); its diffuse colour is used",
                      path, m->name, w.msg);
             m->texture[0] = 0;
         }
+        used += tex_bytes(&m->tex);
     }
 }
 

@@ -9,6 +9,7 @@ further down is escaped in the message that names it.  Scenes are made
 with tools/mk3ds.py.
 """
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -126,20 +127,71 @@ def exr_claiming(tmp, name, x1, y1):
 
 
 def test_exr_claim_refused_before_allocating(tmp):
-    """a 0.8 KB EXR texture whose window claims 65536 x 65536 (48 GB of
-    floats): refused from its chunk count, at once, with a message naming
-    it; the release build also under a 1 GB address-space limit, where the
-    allocation would fail instead (ASan's shadow needs terabytes)"""
-    exr = exr_claiming(tmp, "huge.exr", 65535, 65535)
+    """a 1 KB EXR whose window claims 65536 x 65536 pixels (48 GB of
+    floats) was allocated before its chunks were read: as a frame to tone-map
+    it is refused from its chunk count, at once, naming it; as a texture
+    from its header, by the texture budget.  The release build also under
+    a 1 GB address-space limit, where the allocation would fail instead
+    (ASan's shadow needs terabytes)"""
+    frames = os.path.join(tmp, "frames")
+    os.mkdir(frames)
+    exr = exr_claiming(frames, "frame_0000.exr", 65535, 65535)
+    shutil.copy(exr, os.path.join(tmp, "huge.exr"))
     scene = tiny(os.path.join(tmp, "t.3ds"), texture="huge.exr")
-    for limit in ([None] if ASAN else [None, GB]):
-        t0 = time.time()
-        p = run(["--info", scene], as_limit=limit)
-        t = time.time() - t0
-        assert p.returncode == 0 and t < 5 and (
-                "%s: its data window of 65536 x 65536 pixels needs 4096 chunks" % exr
-                in p.stderr and "its diffuse colour is used" in p.stderr), (
-                "limit %s: %.2f s: %r" % (limit, t, p.stderr))
+    cases = [(["-t", frames], 1, "%s: its data window of 65536 x 65536 pixels needs 4096 chunks, "
+                                 "more than its %d bytes can hold" % (exr, os.path.getsize(exr))),
+             (["--info", scene], 0, "%s: 65536 x 65536 texels (49152 MiB) exceed the texture "
+                                    "budget of 256 MiB" % os.path.join(tmp, "huge.exr"))]
+    for args, status, message in cases:
+        for limit in ([None] if ASAN else [None, GB]):
+            t0 = time.time()
+            p = run(args, as_limit=limit)
+            t = time.time() - t0
+            assert p.returncode == status and t < 5 and message in p.stderr, (
+                    "%s, limit %s: %.2f s: %r" % (args[0], limit, t, p.stderr))
+
+
+def jpeg(tmp, name):
+    """a 16 x 16 JPEG: a frame of ./r's tone-mapped by ./r -t"""
+    scene = tiny(os.path.join(tmp, "j.3ds"))
+    out = os.path.join(tmp, "j")
+    p = run(["-o", out, "--set", "res_x=16", "--set", "res_y=16", "--set",
+             "render_mode=RM_DIRECT_LIGHT", scene])
+    assert p.returncode == 0, p.stderr
+    assert run(["-t", out]).returncode == 0
+    with open(os.path.join(out, "frame_0000.jpg"), "rb") as fp:
+        return fp.read()
+
+
+def test_jpeg_claims_and_cuts(tmp):
+    """a JPEG texture whose frame header says 30000 x 30000 (24 bytes of
+    data: libjpeg filled 2.7 GB with grey, resident, without a word) is
+    refused at the first sign that its data ends early, within 100 MB
+    more than a scene without it (the release build also under a 1 GB
+    address-space limit); one cut in half is refused as truncated rather
+    than used half grey"""
+    data = jpeg(tmp, "t.jpg")
+    sof = data.index(b"\xff\xc0")
+    big = data[:sof + 5] + struct.pack(">HH", 30000, 30000) + data[sof + 9:]
+    cases = [("big.jpg", big, "truncated (libjpeg: Corrupt JPEG data: premature end of data "
+                              "segment)"),
+             ("cut.jpg", data[:len(data) // 2], "truncated (libjpeg: Premature end of JPEG "
+                                                 "file)")]
+    base = run(["--info", tiny(os.path.join(tmp, "plain.3ds"))])
+    for name, body, why in cases:
+        path = write(os.path.join(tmp, name), body)
+        scene = tiny(os.path.join(tmp, "s_" + name + ".3ds"), texture=name)
+        for limit in ([None] if ASAN else [None, GB]):
+            t0 = time.time()
+            p = run(["--info", scene], as_limit=limit)
+            t = time.time() - t0
+            assert p.returncode == 0 and t < 5 and (
+                    "unusable (%s: %s; the rest of the image would be grey); its diffuse colour "
+                    "is used" % (path, why) in p.stderr), (
+                    "%s, limit %s: %.2f s: %r" % (name, limit, t, p.stderr))
+            assert p.rss_kb < base.rss_kb + 100 * 1024, (
+                    "%s: %d KB resident, %d KB without the texture" % (name, p.rss_kb,
+                                                                         base.rss_kb))
 
 
 # ---- keyframer keys (item 6) ---------------------------------------------------------

@@ -17,11 +17,12 @@
 static const unsigned char px[2][3][3] = {{{255, 0, 0}, {0, 255, 0}, {0, 0, 255}},
                                           {{255, 255, 255}, {0, 0, 0}, {128, 64, 32}}};
 
+/* a scratch path; the last 16 stay valid (a test names up to 6) */
 static const char *tmp(const char *name)
 {
-    static char p[4][256];
+    static char p[16][256];
     static int k;
-    k = (k + 1) % 4;
+    k = (k + 1) % 16;
     snprintf(p[k], sizeof p[k], "/tmp/r_tex_%d_%s", (int)getpid(), name);
     return p[k];
 }
@@ -129,7 +130,7 @@ START_TEST(formats_decode_alike)
         tex_image t;
         err_ctx e;
         err_init(&e, NULL, NULL);
-        ck_assert_msg(tex_load(paths[i], 0, &t, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tex_load(paths[i], 0, TEX_BUDGET, &t, &e) == 0, "%s", e.msg);
         ck_assert_int_eq(t.w, 3);
         ck_assert_int_eq(t.h, 2);
         for (y = 0; y < 2; y++)
@@ -158,7 +159,7 @@ START_TEST(jpeg_decodes)
     }
     err_init(&e, NULL, NULL);
     ck_assert_int_eq(img_write_jpeg(p, rgb, 16, 16, 95, &e), 0);
-    ck_assert_msg(tex_load(p, 0, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tex_load(p, 0, TEX_BUDGET, &t, &e) == 0, "%s", e.msg);
     ck_assert_int_eq(t.w, 16);
     ck_assert_int_eq(t.h, 16);
     for (i = 0; i < 256; i++) {
@@ -181,20 +182,20 @@ START_TEST(bad_files)
     fwrite("\x89PNG\r\n\x1a\n\0\0\0", 1, 11, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tex_load(p, 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load(p, 0, TEX_BUDGET, &t, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, p));
     f = fopen(p, "wb");
     fwrite("\xFF\xD8\xFF\xE0garbage", 1, 11, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tex_load(p, 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load(p, 0, TEX_BUDGET, &t, &e), -1);
     f = fopen(p, "wb");
     fwrite("hello", 1, 5, f);
     fclose(f);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tex_load(p, 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load(p, 0, TEX_BUDGET, &t, &e), -1);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(tex_load("/nonexistent.png", 0, &t, &e), -1);
+    ck_assert_int_eq(tex_load("/nonexistent.png", 0, TEX_BUDGET, &t, &e), -1);
     unlink(p);
 }
 END_TEST
@@ -285,7 +286,7 @@ START_TEST(srgb_texture_decoding)
     int k, x;
     write_png_rgb(p, 2, 1, b);
     err_init(&e, NULL, NULL);
-    ck_assert_msg(tex_load(p, 1, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tex_load(p, 1, TEX_BUDGET, &t, &e) == 0, "%s", e.msg);
     ck_assert(t.rgb && !t.hdr && t.srgb);
     for (x = 0; x < 2; x++) {
         tex_sample(&t, &m, (x + 0.5) / 2, 0.5, c);
@@ -298,7 +299,7 @@ START_TEST(srgb_texture_decoding)
             c[k], 0.5 * (iec_decode(b[0][0][k] / 255.0) + iec_decode(b[0][1][k] / 255.0)), 1e-12);
     tex_free(&t);
     /* color_encoding linear: the bytes as they are, as the thesis */
-    ck_assert_msg(tex_load(p, 0, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(tex_load(p, 0, TEX_BUDGET, &t, &e) == 0, "%s", e.msg);
     ck_assert(!t.srgb);
     tex_sample(&t, &m, 0.5, 0.5, c);
     for (k = 0; k < 3; k++)
@@ -330,7 +331,7 @@ START_TEST(hdr_textures)
                           0,
                       "%s", e.msg);
         img_free(&im);
-        ck_assert_msg(tex_load(paths[f], 1, &t, &e) == 0, "%s", e.msg);
+        ck_assert_msg(tex_load(paths[f], 1, TEX_BUDGET, &t, &e) == 0, "%s", e.msg);
         ck_assert(t.hdr);
         ck_assert(!t.rgb);
         ck_assert(tex_loaded(&t));
@@ -353,6 +354,251 @@ START_TEST(hdr_textures)
 }
 END_TEST
 
+/* warnings a load gave: how many, and the last */
+typedef struct {
+    int n;
+    char last[ERR_MSG_MAX];
+} warnings;
+
+static void on_warning(void *user, const char *msg)
+{
+    warnings *w = user;
+    w->n++;
+    snprintf(w->last, sizeof w->last, "%s", msg);
+}
+
+/* tex_load with `budget`, its warnings into *w; 0 or -1, e.msg set */
+static int load_within(const char *path, size_t budget, tex_image *t, err_ctx *e, warnings *w)
+{
+    memset(w, 0, sizeof *w);
+    err_init(e, on_warning, w);
+    return tex_load(path, 1, budget, t, e);
+}
+
+static unsigned char *ut_image(int w, int h, int noise)
+{
+    unsigned char *rgb = malloc((size_t)w * h * 3);
+    unsigned s = 12345;
+    int i;
+    for (i = 0; i < w * h; i++) {
+        s = s * 1103515245u + 12345u;
+        rgb[3 * i] = noise ? (unsigned char)(s >> 16) : 200;
+        rgb[3 * i + 1] = noise ? (unsigned char)(s >> 8) : 100;
+        rgb[3 * i + 2] = noise ? (unsigned char)(s >> 24) : 50;
+    }
+    return rgb;
+}
+
+/* issue 22: a texture's size is read from its header and held to the
+ * budget before its texels are allocated: a JPEG is decoded at the
+ * largest m/8 of its size that fits, with one warning naming the file,
+ * its size, the budget and what was done; other formats are refused with
+ * that message */
+START_TEST(texture_budget)
+{
+    unsigned char *rgb = ut_image(64, 64, 0);
+    const char *j = tmp("b.jpg"), *p = tmp("b.png"), *bmp = tmp("b.bmp"), *tga = tmp("b.tga");
+    const char *hdr = tmp("b.hdr"), *exr = tmp("b.exr");
+    tex_image t;
+    err_ctx e;
+    warnings w;
+    img_rgb im;
+    char want[512];
+    int i;
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_write_jpeg(j, rgb, 64, 64, 95, &e), 0);
+    write_png_rgb(p, 64, 64, rgb);
+    /* 64 x 64 x 3 = 12288 bytes: the whole size fits exactly, no word */
+    ck_assert_msg(load_within(j, 12288, &t, &e, &w) == 0, "%s", e.msg);
+    ck_assert(t.w == 64 && t.h == 64 && w.n == 0);
+    tex_free(&t);
+    /* 4/8 would be 32 x 32 x 3 = 3072 bytes: 3/8, 24 x 24, is the largest */
+    ck_assert_msg(load_within(j, 3000, &t, &e, &w) == 0, "%s", e.msg);
+    ck_assert_int_eq(t.w, 24);
+    ck_assert_int_eq(t.h, 24);
+    snprintf(want, sizeof want,
+             "%s: 64 x 64 texels (12.0 KiB) exceed the texture budget of 2.9 KiB: decoded at "
+             "3/8 of their size, 24 x 24",
+             j);
+    ck_assert_int_eq(w.n, 1);
+    ck_assert_str_eq(w.last, want);
+    ck_assert_uint_eq(tex_bytes(&t), 24 * 24 * 3);
+    for (i = 0; i < 24 * 24; i++) /* the flat colour, scaled by libjpeg's DCT */
+        ck_assert(abs(t.rgb[3 * i] - 200) <= 3 && abs(t.rgb[3 * i + 1] - 100) <= 3 &&
+                  abs(t.rgb[3 * i + 2] - 50) <= 3);
+    tex_free(&t);
+    /* 1/8 is 8 x 8 x 3 = 192 bytes */
+    ck_assert_int_eq(load_within(j, 191, &t, &e, &w), -1);
+    ck_assert_ptr_null(t.rgb);
+    ck_assert_msg(strstr(e.msg, j) == e.msg && strstr(e.msg, "even at 1/8 of their size"), "%s",
+                  e.msg);
+    /* the others are not decoded smaller: refused from their headers */
+    ck_assert_int_eq(load_within(p, 10000, &t, &e, &w), -1);
+    snprintf(want, sizeof want,
+             "%s: 64 x 64 texels (12.0 KiB) exceed the texture budget of 9.8 KiB (only JPEG "
+             "textures are decoded smaller: scale the file down)",
+             p);
+    ck_assert_str_eq(e.msg, want);
+    write_bmp(bmp);
+    write_tga(tga);
+    ck_assert_int_eq(load_within(bmp, 17, &t, &e, &w), -1); /* 3 x 2 x 3 = 18 */
+    ck_assert_ptr_nonnull(strstr(e.msg, "3 x 2 texels"));
+    ck_assert_int_eq(load_within(tga, 17, &t, &e, &w), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, "3 x 2 texels"));
+    ck_assert_int_eq(load_within(tga, 18, &t, &e, &w), 0);
+    tex_free(&t);
+    /* float texels: 12 bytes each, 2 x 1 of them 24 */
+    ck_assert_int_eq(img_alloc(&im, 2, 1), 0);
+    ck_assert_int_eq(img_write_hdr(hdr, &im, &e), 0);
+    ck_assert_int_eq(img_write_exr(exr, &im, &e), 0);
+    img_free(&im);
+    for (i = 0; i < 2; i++) {
+        const char *f = i ? exr : hdr;
+        ck_assert_int_eq(load_within(f, 23, &t, &e, &w), -1);
+        ck_assert_msg(strstr(e.msg, "2 x 1 texels (0.0 KiB) exceed the texture budget"), "%s",
+                      e.msg);
+        ck_assert_msg(load_within(f, 24, &t, &e, &w) == 0, "%s", e.msg);
+        ck_assert_uint_eq(tex_bytes(&t), 24);
+        tex_free(&t);
+    }
+    unlink(j);
+    unlink(p);
+    unlink(bmp);
+    unlink(tga);
+    unlink(hdr);
+    unlink(exr);
+    free(rgb);
+}
+END_TEST
+
+static int load_limited(void *path, char *msg, size_t n)
+{
+    tex_image t;
+    err_ctx e;
+    int rc;
+    err_init(&e, NULL, NULL);
+    rc = tex_load(path, 1, TEX_BUDGET, &t, &e);
+    snprintf(msg, n, "%s", e.msg);
+    if (rc == 0)
+        tex_free(&t);
+    return rc;
+}
+
+/* file bytes: the whole of path, `cut` bytes fewer, `extra` inserted at
+ * `at` (at == 0: none) */
+static void rewrite(const char *path, const char *to, size_t cut, size_t at, const void *extra,
+                    size_t nextra)
+{
+    size_t n;
+    unsigned char *d = ut_read(path, &n);
+    FILE *f = fopen(to, "wb");
+    ck_assert(d && f && cut < n);
+    if (at) {
+        fwrite(d, 1, at, f);
+        fwrite(extra, 1, nextra, f);
+        fwrite(d + at, 1, n - cut - at, f);
+    } else {
+        fwrite(d, 1, n - cut, f);
+    }
+    fclose(f);
+    free(d);
+}
+
+/* issue 22: libjpeg's warnings were discarded, so a JPEG cut in half was
+ * used half grey, and one whose header claims 30000 x 30000 took 2.7 GB
+ * of grey; data that ends before the image is now refused at the first
+ * such warning (also a BMP or TGA that stb_image would fill with black),
+ * and damage a decoder repairs (bytes before a marker, a bad CRC in a PNG
+ * text chunk) is a warning naming the file, the texture used */
+START_TEST(damaged_textures_said)
+{
+    unsigned char *rgb = ut_image(64, 64, 1);
+    const char *j = tmp("d.jpg"), *bad = tmp("d_bad.jpg"), *p = tmp("d.png");
+    const char *badp = tmp("d_bad.png"), *bmp = tmp("d.bmp"), *tga = tmp("d.tga");
+    tex_image t;
+    err_ctx e;
+    warnings w;
+    char msg[1024];
+    size_t n, i;
+    unsigned char *d;
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(img_write_jpeg(j, rgb, 64, 64, 90, &e), 0);
+    d = ut_read(j, &n);
+    /* cut in half */
+    rewrite(j, bad, n / 2, 0, NULL, 0);
+    ck_assert_int_eq(load_within(bad, TEX_BUDGET, &t, &e, &w), -1);
+    ck_assert_msg(strstr(e.msg, bad) == e.msg &&
+                      strstr(e.msg, "truncated (libjpeg: Premature end of JPEG file)"),
+                  "%s", e.msg);
+    /* stray bytes before the end marker (more than the decoder reads
+     * ahead): skipped, said, the texture used */
+    memset(msg, 0, sizeof msg);
+    rewrite(j, bad, 0, n - 2, msg, 64);
+    ck_assert_msg(load_within(bad, TEX_BUDGET, &t, &e, &w) == 0, "%s", e.msg);
+    ck_assert_int_eq(w.n, 1);
+    ck_assert_msg(strstr(w.last, bad) == w.last &&
+                      strstr(w.last, "damaged JPEG data (libjpeg: Corrupt JPEG data: ") &&
+                      strstr(w.last, "extraneous bytes before marker 0xd9)"),
+                  "%s", w.last);
+    tex_free(&t);
+    /* the frame header's height and width patched to 30000 x 30000 */
+    for (i = 0; i + 9 < n && !(d[i] == 0xFF && d[i + 1] == 0xC0); i++)
+        ;
+    ck_assert_uint_lt(i + 9, n);
+    d[i + 5] = d[i + 7] = 30000 >> 8;
+    d[i + 6] = d[i + 8] = 30000 & 255;
+    {
+        FILE *f = fopen(bad, "wb");
+        fwrite(d, 1, n, f);
+        fclose(f);
+    }
+    ck_assert_int_eq(load_within(bad, TEX_BUDGET, &t, &e, &w), -1);
+    ck_assert_msg(strstr(e.msg, "truncated (libjpeg: Corrupt JPEG data: premature end of data "
+                                "segment)"),
+                  "%s", e.msg);
+    if (!ut_asan()) { /* the grey would need 2.7 GB */
+        ck_assert_int_eq(ut_limited((size_t)1 << 30, load_limited, (void *)bad, msg, sizeof msg),
+                         -1);
+        ck_assert_msg(strstr(msg, "truncated"), "under 1 GB: %s", msg);
+    }
+    free(d);
+    /* PNG: cut (libpng's error), and a text chunk with a bad CRC (its warning) */
+    write_png_rgb(p, 64, 64, rgb);
+    d = ut_read(p, &n);
+    rewrite(p, badp, n / 2, 0, NULL, 0);
+    ck_assert_int_eq(load_within(badp, TEX_BUDGET, &t, &e, &w), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, badp));
+    rewrite(p, badp, 0, 33, "\0\0\0\4gAMA\0\0\xb1\x8f\0\0\0\0", 16);
+    ck_assert_msg(load_within(badp, TEX_BUDGET, &t, &e, &w) == 0, "%s", e.msg);
+    ck_assert_int_eq(w.n, 1);
+    ck_assert_msg(strstr(w.last, badp) == w.last && strstr(w.last, "damaged PNG (libpng: ") &&
+                      strstr(w.last, "CRC"),
+                  "%s", w.last);
+    tex_free(&t);
+    free(d);
+    /* BMP and TGA without their last pixel */
+    write_bmp(bmp);
+    write_tga(tga);
+    rewrite(bmp, bad, 6, 0, NULL, 0);
+    ck_assert_int_eq(load_within(bad, TEX_BUDGET, &t, &e, &w), -1);
+    ck_assert_msg(strstr(e.msg, "truncated (the file ends before its 3 x 2 pixels do)"), "%s",
+                  e.msg);
+    rewrite(tga, bad, 3, 0, NULL, 0);
+    ck_assert_int_eq(load_within(bad, TEX_BUDGET, &t, &e, &w), -1);
+    ck_assert_msg(strstr(e.msg, "truncated (the file ends before its 3 x 2 pixels do)"), "%s",
+                  e.msg);
+    ck_assert_msg(load_within(tga, TEX_BUDGET, &t, &e, &w) == 0 && w.n == 0, "%s", e.msg);
+    tex_free(&t);
+    unlink(j);
+    unlink(bad);
+    unlink(p);
+    unlink(badp);
+    unlink(bmp);
+    unlink(tga);
+    free(rgb);
+}
+END_TEST
+
 Suite *suite_tex(void)
 {
     Suite *s = suite_create("tex");
@@ -364,6 +610,8 @@ Suite *suite_tex(void)
     tcase_add_test(t, srgb_curve);
     tcase_add_test(t, srgb_texture_decoding);
     tcase_add_test(t, hdr_textures);
+    tcase_add_test(t, texture_budget);
+    tcase_add_test(t, damaged_textures_said);
     suite_add_tcase(s, t);
     return s;
 }
