@@ -548,7 +548,7 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
     unsigned char *d, *row = NULL;
     size_t n, pos;
     long start;
-    int w = 0, h = 0, x, y;
+    int w = 0, h = 0, x, y, pass;
     double exposure;
     out->w = out->h = 0;
     out->px = NULL;
@@ -570,18 +570,29 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
         goto fail;
     }
     row = malloc((size_t)w * 4);
-    if (!row || img_alloc(out, w, h) != 0) {
+    if (!row) {
         err_record(e, "%s: out of memory for %d x %d pixels", path, w, h);
         goto fail;
     }
-    for (y = 0; y < h; y++) {
-        float *px = out->px + (size_t)y * (size_t)w * 3;
-        int rle = w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
-                  !(d[pos + 2] & 0x80);
-        if ((rle ? rle_line : flat_line)(path, d, n, &pos, y, w, h, row, e))
+    /* Two passes: every scanline is decoded into one row first, and only
+     * a file whose scanlines are all there pays for its w x h pixels.  The
+     * bound above lets 34 MB of run-length encoded lines claim 32767 x
+     * 65536 pixels (25 GB of floats), of which one pass would fill 6 GB
+     * before finding the data end. */
+    for (pass = 0; pass < 2; pass++) {
+        pos = (size_t)start;
+        if (pass == 1 && img_alloc(out, w, h) != 0) {
+            err_record(e, "%s: out of memory for %d x %d pixels", path, w, h);
             goto fail;
-        for (x = 0; x < w; x++)
-            rgbe_dec(row + 4 * x, exposure, centred, px + 3 * x);
+        }
+        for (y = 0; y < h; y++) {
+            int rle = w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
+                      !(d[pos + 2] & 0x80);
+            if ((rle ? rle_line : flat_line)(path, d, n, &pos, y, w, h, row, e))
+                goto fail;
+            for (x = 0; pass == 1 && x < w; x++)
+                rgbe_dec(row + 4 * x, exposure, centred, out->px + ((size_t)y * w + x) * 3);
+        }
     }
     free(row);
     free(d);

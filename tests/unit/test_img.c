@@ -897,6 +897,90 @@ START_TEST(exr_damaged_files_fail_cleanly)
 }
 END_TEST
 
+/* a reader on a file, for ut_limited */
+typedef struct {
+    img_reader rd;
+    const char *path;
+} limited_read;
+
+static int read_limited(void *arg, char *msg, size_t n)
+{
+    const limited_read *l = arg;
+    img_rgb b;
+    err_ctx e;
+    int rc;
+    err_init(&e, NULL, NULL);
+    rc = l->rd(l->path, &b, &e);
+    snprintf(msg, n, "%s", e.msg);
+    if (rc == 0)
+        img_free(&b);
+    return rc;
+}
+
+/* rd refuses path with a message that names it and holds `why`, also in
+ * a child limited to 1 GB of address space, where allocating what the
+ * file claims would fail instead (release build only: ASan's shadow takes
+ * terabytes of address space) */
+static void refused_before_allocating(img_reader rd, const char *path, const char *why)
+{
+    img_rgb b;
+    err_ctx e;
+    char msg[1024];
+    limited_read l;
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(rd(path, &b, &e), -1);
+    ck_assert_ptr_null(b.px);
+    ck_assert_msg(strstr(e.msg, path) == e.msg && strstr(e.msg, why), "%s", e.msg);
+    if (ut_asan())
+        return;
+    l.rd = rd;
+    l.path = path;
+    ck_assert_int_eq(ut_limited((size_t)1 << 30, read_limited, &l, msg, sizeof msg), -1);
+    ck_assert_msg(strstr(msg, why), "under 1 GB: %s", msg);
+}
+
+/* issue 22: the size line was held only to 4 bytes a line and 64 pixels a
+ * byte, so 4 MB of run-length encoded lines (16 pixels a byte) could
+ * claim 32767 x 8192 pixels (3.2 GB of floats) and have 0.8 GB of them
+ * filled before the data ended; every line is now decoded once before the
+ * pixels are allocated: refused naming the line, also in a child limited
+ * to 1 GB of address space (release build only), where the allocation
+ * failed before */
+START_TEST(hdr_lines_checked_before_allocating)
+{
+    char dir[64], path[128];
+    const int w = 32767, lines = 2021;
+    unsigned char line[2076], *p = line;
+    FILE *fp;
+    int c, k;
+    tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/claim.hdr", dir);
+    /* one RLE line: 2 2 and the width, then per channel 258 runs of 127
+     * and one of 1 */
+    *p++ = 2;
+    *p++ = 2;
+    *p++ = (unsigned char)(w >> 8);
+    *p++ = (unsigned char)(w & 255);
+    for (c = 0; c < 4; c++) {
+        for (k = 0; k < 258; k++) {
+            *p++ = 128 + 127;
+            *p++ = (unsigned char)(c == 3 ? 128 : 100);
+        }
+        *p++ = 128 + 1;
+        *p++ = (unsigned char)(c == 3 ? 128 : 100);
+    }
+    ck_assert_uint_eq((size_t)(p - line), sizeof line);
+    fp = fopen(path, "wb");
+    ck_assert_ptr_nonnull(fp);
+    fprintf(fp, "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8192 +X %d\n", w);
+    for (k = 0; k < lines; k++)
+        fwrite(line, 1, sizeof line, fp);
+    fclose(fp);
+    refused_before_allocating(img_read_hdr, path, "truncated in scanline 2021 of 8192");
+    rm_rf(dir);
+}
+END_TEST
+
 /* a 16 x 16 EXR (ZIP: one chunk of 16 lines) into path, its data and
  * display windows' corner (15, 15) replaced by (x1, y1) and `pad` zero
  * bytes appended: a file that claims more pixels than it holds */
@@ -929,19 +1013,6 @@ static void claiming_exr(const char *path, int x1, int y1, size_t pad)
     free(d);
 }
 
-static int read_exr_limited(void *path, char *msg, size_t n)
-{
-    img_rgb b;
-    err_ctx e;
-    int rc;
-    err_init(&e, NULL, NULL);
-    rc = img_read_exr(path, &b, &e);
-    snprintf(msg, n, "%s", e.msg);
-    if (rc == 0)
-        img_free(&b);
-    return rc;
-}
-
 /* issue 22: a 1.7 KB EXR whose data window claims 65536 x 65536 pixels
  * was allocated in full (48 GB) before the chunks were read; now the
  * chunks the window needs are checked against the file first: refused at
@@ -951,23 +1022,14 @@ static int read_exr_limited(void *path, char *msg, size_t n)
  * unpack to, one wider than IMG_MAX_DIM */
 START_TEST(exr_claims_checked_before_allocating)
 {
-    char dir[64], path[128], msg[1024];
+    char dir[64], path[128];
     img_rgb b;
     err_ctx e;
     tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/huge.exr", dir);
     claiming_exr(path, 65535, 65535, 1000);
-    err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_read_exr(path, &b, &e), -1);
-    ck_assert_ptr_null(b.px);
-    ck_assert_msg(strstr(e.msg, path) == e.msg &&
-                      strstr(e.msg, "65536 x 65536 pixels needs 4096 chunks, more than its"),
-                  "%s", e.msg);
-    if (!ut_asan()) {
-        ck_assert_int_eq(ut_limited((size_t)1 << 30, read_exr_limited, path, msg, sizeof msg),
-                         -1);
-        ck_assert_msg(strstr(msg, "needs 4096 chunks"), "under 1 GB: %s", msg);
-    }
+    refused_before_allocating(img_read_exr, path,
+                              "65536 x 65536 pixels needs 4096 chunks, more than its");
     /* enough bytes for the chunk table's size, but not its chunks */
     claiming_exr(path, 15, 65535, 70000);
     err_init(&e, NULL, NULL);
@@ -2021,6 +2083,7 @@ Suite *suite_img(void)
     tcase_add_test(r, hand_made_files);
     tcase_add_test(r, damaged_files_fail_cleanly);
     tcase_add_test(r, truncations_and_flips);
+    tcase_add_test(r, hdr_lines_checked_before_allocating);
     tcase_add_test(r, pfsinrgbe_reads_our_files);
     tcase_add_test(r, metadata_roundtrip);
     tcase_add_test(r, check_finite);
