@@ -5,8 +5,16 @@ mark of item 8), through the command line.
     python3 -m pytest tests/cli/test_memory.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
 A .cfg or .3de saved with a UTF-8 byte-order mark is read, and a mark
-further down is escaped in the message that names it.  Scenes are made
-with tools/mk3ds.py.
+further down is escaped in the message that names it; an EXR whose data
+window claims 65536 x 65536 pixels is refused from its chunk count as a
+frame and from the texture budget as a texture; a JPEG texture whose
+header claims 30000 x 30000 and one cut in half are refused as truncated,
+within 100 MB of the scene without them; hide keys take under 40 bytes
+each (14 measured; 358 before).  Each run's peak resident set is its own
+(run()'s wrapper), and the release build runs the claims again under a
+1 GB address-space limit (not ASan: its shadow needs terabytes of address
+space).  Scenes are made with tools/mk3ds.py; every case is quick, the
+ASan build leaves out nothing.
 """
 import os
 import shutil
