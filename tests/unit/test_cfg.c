@@ -192,11 +192,13 @@ START_TEST(byte_order_mark)
     ck_assert_msg(cfg_load(&o, p, 1, &e) == 0, "%s", e.msg);
     ck_assert_int_eq(o.res_x, 64);
     ck_assert_int_eq(o.res_y, 32);
+    unlink(p);
     /* only at the start: one further down is still a wrong name */
     err_init(&e, NULL, NULL);
     p = tmpfile_with("bom2.cfg", "res_x 64\n\xEF\xBB\xBFres_y 32\n");
     ck_assert_int_eq(cfg_load(&o, p, 1, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, ":2: unknown option"));
+    unlink(p);
     /* UTF-16 (Notepad's "Unicode") is said as such, not as a NUL byte */
     err_init(&e, NULL, NULL);
     p = tmpfile_with("u16.cfg", "\xFF\xFEr");
