@@ -548,7 +548,7 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
     unsigned char *d, *row = NULL;
     size_t n, pos;
     long start;
-    int w = 0, h = 0, x, y;
+    int w = 0, h = 0, x, y, pass;
     double exposure;
     out->w = out->h = 0;
     out->px = NULL;
@@ -570,18 +570,29 @@ static int read_hdr(const char *path, img_rgb *out, int centred, err_ctx *e)
         goto fail;
     }
     row = malloc((size_t)w * 4);
-    if (!row || img_alloc(out, w, h) != 0) {
+    if (!row) {
         err_record(e, "%s: out of memory for %d x %d pixels", path, w, h);
         goto fail;
     }
-    for (y = 0; y < h; y++) {
-        float *px = out->px + (size_t)y * (size_t)w * 3;
-        int rle = w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
-                  !(d[pos + 2] & 0x80);
-        if ((rle ? rle_line : flat_line)(path, d, n, &pos, y, w, h, row, e))
+    /* Two passes: every scanline is decoded into one row first, and only
+     * a file whose scanlines are all there pays for its w x h pixels.  The
+     * bound above lets 34 MB of run-length encoded lines claim 32767 x
+     * 65536 pixels (25 GB of floats), of which one pass would fill 6 GB
+     * before finding the data end. */
+    for (pass = 0; pass < 2; pass++) {
+        pos = (size_t)start;
+        if (pass == 1 && img_alloc(out, w, h) != 0) {
+            err_record(e, "%s: out of memory for %d x %d pixels", path, w, h);
             goto fail;
-        for (x = 0; x < w; x++)
-            rgbe_dec(row + 4 * x, exposure, centred, px + 3 * x);
+        }
+        for (y = 0; y < h; y++) {
+            int rle = w >= 8 && w <= 32767 && n - pos >= 4 && d[pos] == 2 && d[pos + 1] == 2 &&
+                      !(d[pos + 2] & 0x80);
+            if ((rle ? rle_line : flat_line)(path, d, n, &pos, y, w, h, row, e))
+                goto fail;
+            for (x = 0; pass == 1 && x < w; x++)
+                rgbe_dec(row + 4 * x, exposure, centred, out->px + ((size_t)y * w + x) * 3);
+        }
     }
     free(row);
     free(d);
@@ -980,6 +991,97 @@ out:
     return rc;
 }
 
+/* the data window's width and height, 1 to IMG_MAX_DIM; 0, or -1 with e
+ * set (in 64 bits: a window from INT_MIN to INT_MAX overflows an int) */
+static int exr_window_size(const char *path, const exr_attr_box2i_t *dw, int *w, int *h,
+                           err_ctx *e)
+{
+    int64_t dx = (int64_t)dw->max.x - dw->min.x + 1, dy = (int64_t)dw->max.y - dw->min.y + 1;
+    if (dx < 1 || dx > IMG_MAX_DIM || dy < 1 || dy > IMG_MAX_DIM)
+        return err_set(e, "%s: data window (%d, %d)-(%d, %d) is not 1 to %d pixels a side", path,
+                       dw->min.x, dw->min.y, dw->max.x, dw->max.y, IMG_MAX_DIM);
+    *w = (int)dx;
+    *h = (int)dy;
+    return 0;
+}
+
+/* the most an uncompressed chunk can be per byte of its compressed form,
+ * with a margin: RLE (runs of at most 127 bytes in 2), zlib (deflate's
+ * 1032:1, PXR24 after it 4:3 from 24-bit floats), B44 (a flat 4x4 block of
+ * halves, 32 bytes, in 3); 0 where there is no such bound to check (PIZ's
+ * run-length Huffman codes, DWA) */
+static double exr_max_ratio(exr_compression_t c)
+{
+    switch (c) {
+    case EXR_COMPRESSION_NONE:
+        return 1;
+    case EXR_COMPRESSION_RLE:
+        return 128;
+    case EXR_COMPRESSION_ZIPS:
+    case EXR_COMPRESSION_ZIP:
+    case EXR_COMPRESSION_PXR24:
+        return 2048;
+    case EXR_COMPRESSION_B44:
+    case EXR_COMPRESSION_B44A:
+        return 16;
+    default:
+        return 0;
+    }
+}
+
+/* Before w x h pixels are allocated, the file must hold what they need:
+ * each chunk an offset-table entry and a header (8 bytes each) at least;
+ * then every chunk's header must be readable, its data inside the file,
+ * and unpack to no more than its compression can give.  A 1.7 KB file
+ * whose data window claims 65536 x 65536 pixels is refused here, at
+ * once, instead of after allocating 48 GB.  0, or -1 with e set. */
+static int exr_chunks_fit(exr_context_t f, const char *path, const exr_attr_box2i_t *dw,
+                          int32_t lines, int w, int h, err_ctx *e)
+{
+    struct stat st;
+    int32_t chunks = 0;
+    exr_compression_t comp = EXR_COMPRESSION_NONE;
+    exr_result_t rv;
+    double ratio;
+    uint64_t size;
+    int64_t y;
+    if (stat(path, &st) != 0)
+        return err_set(e, "%s: %s", path, strerror(errno));
+    size = (uint64_t)st.st_size;
+    rv = exr_get_chunk_count(f, 0, &chunks);
+    if (!rv)
+        rv = exr_get_compression(f, 0, &comp);
+    if (rv)
+        return exr_fail(e, path, "header", rv);
+    if (lines < 1 || chunks < 1 || (uint64_t)chunks * 16 > size)
+        return err_set(e,
+                       "%s: its data window of %d x %d pixels needs %d chunks, more than its "
+                       "%llu bytes can hold (truncated or damaged)",
+                       path, w, h, (int)chunks, (unsigned long long)size);
+    ratio = exr_max_ratio(comp);
+    for (y = dw->min.y; y <= dw->max.y; y += lines) {
+        exr_chunk_info_t ci;
+        rv = exr_read_scanline_chunk_info(f, 0, (int)y, &ci);
+        if (rv)
+            return err_set(e,
+                           "%s: the chunk of line %lld is unreadable (%s; truncated or damaged)",
+                           path, (long long)y, exr_get_default_error_message(rv));
+        if (ci.data_offset > size || ci.packed_size > size - ci.data_offset)
+            return err_set(e,
+                           "%s: the chunk of line %lld runs past the end of the file (%llu "
+                           "bytes at byte %llu of %llu; truncated?)",
+                           path, (long long)y, (unsigned long long)ci.packed_size,
+                           (unsigned long long)ci.data_offset, (unsigned long long)size);
+        if (ratio > 0 && (double)ci.unpacked_size > ratio * (double)ci.packed_size + 64)
+            return err_set(e,
+                           "%s: the chunk of line %lld would unpack %llu bytes from %llu, more "
+                           "than its compression can (damaged)",
+                           path, (long long)y, (unsigned long long)ci.unpacked_size,
+                           (unsigned long long)ci.packed_size);
+    }
+    return 0;
+}
+
 int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
 {
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
@@ -990,7 +1092,8 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
     exr_storage_t st;
     const exr_attr_chlist_t *chl;
     exr_result_t rv;
-    int y, first = 1, c, w, h, found[3] = {0, 0, 0};
+    int first = 1, c, w, h, found[3] = {0, 0, 0};
+    int64_t y; /* y += lines passes INT_MAX when the window ends there */
     int32_t lines;
     out->w = out->h = 0;
     out->px = NULL;
@@ -1020,19 +1123,29 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
         if (!strcmp(n, "R") || !strcmp(n, "G") || !strcmp(n, "B"))
             found[n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2] = 1;
     }
-    w = dw.max.x - dw.min.x + 1;
-    h = dw.max.y - dw.min.y + 1;
     if (!found[0] || !found[1] || !found[2]) {
         exr_finish(&f);
         return err_set(e, "%s: the first part has no R, G and B channels", path);
     }
-    if (img_alloc(out, w, h)) {
+    if (exr_window_size(path, &dw, &w, &h, e)) {
         exr_finish(&f);
-        return err_set(e, "%s: bad data window %dx%d (or out of memory)", path, w, h);
+        return -1;
     }
     rv = exr_get_scanlines_per_chunk(f, 0, &lines);
+    if (rv) {
+        exr_finish(&f);
+        return exr_fail(e, path, "header", rv);
+    }
+    if (exr_chunks_fit(f, path, &dw, lines, w, h, e)) {
+        exr_finish(&f);
+        return -1;
+    }
+    if (img_alloc(out, w, h)) {
+        exr_finish(&f);
+        return err_set(e, "%s: out of memory for %d x %d pixels", path, w, h);
+    }
     for (y = dw.min.y; !rv && y <= dw.max.y; y += lines) {
-        rv = exr_read_scanline_chunk_info(f, 0, y, &ci);
+        rv = exr_read_scanline_chunk_info(f, 0, (int)y, &ci);
         if (!rv)
             rv = first ? exr_decoding_initialize(f, 0, &ci, &dec)
                        : exr_decoding_update(f, 0, &ci, &dec);
@@ -1085,6 +1198,42 @@ static int exr_meta(const char *path, img_meta *m, err_ctx *e)
     }
     exr_finish(&f);
     return rv ? exr_fail(e, path, "not a readable OpenEXR file", rv) : 0;
+}
+
+int img_read_size(const char *path, int *w, int *h, err_ctx *e)
+{
+    unsigned char magic[4] = {0, 0, 0, 0}, *d;
+    size_t n;
+    double exposure;
+    long rc;
+    FILE *fp;
+    *w = *h = 0;
+    if (fio_regular(path, 0, e))
+        return -1;
+    if (!(fp = fopen(path, "rb")))
+        return err_set(e, "%s: %s", path, strerror(errno));
+    n = fread(magic, 1, sizeof magic, fp);
+    fclose(fp);
+    if (n == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01) {
+        /* OpenEXR: its header through OpenEXRCore, none of its chunks */
+        exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+        exr_context_t f = NULL;
+        exr_attr_box2i_t dw;
+        exr_result_t rv;
+        init.error_handler_fn = exr_quiet;
+        rv = exr_start_read(&f, path, &init);
+        if (!rv)
+            rv = exr_get_data_window(f, 0, &dw);
+        exr_finish(&f);
+        if (rv)
+            return exr_fail(e, path, "not a readable OpenEXR file", rv);
+        return exr_window_size(path, &dw, w, h, e);
+    }
+    if (fio_read(path, 0, &d, &n, e) != 0)
+        return -1;
+    rc = parse_header(path, d, n, w, h, &exposure, e);
+    free(d);
+    return rc < 0 ? -1 : 0;
 }
 
 int img_read_meta(const char *path, img_meta *m, err_ctx *e)
