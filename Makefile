@@ -10,7 +10,8 @@
 #   make tsan-tests  the thread-count test and one render test under TSan
 #   make format-check  which files of src/, include/, tests/unit/ differ from
 #                   .clang-format (part of make check); make format rewrites them
-#   make fuzz       libFuzzer harness of the .3ds reader (clang)
+#   make fuzz       libFuzzer harnesses of every input format (clang): build/fuzz/fuzz_*
+#   make fuzz-run FUZZ_SECONDS=600   each of them for that long (tools/fuzz-all)
 #   make check-slurm  the farm tests, failing (not skipping) where Slurm cannot run
 CC      ?= cc
 STD     := -std=c99 -D_POSIX_C_SOURCE=200809L
@@ -51,7 +52,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -165,10 +166,23 @@ format:
 check-slurm: r
 	R_SLURM=1 $(PYTEST) $(CLI)/test_farm.py::test_slurm --r ./r
 
-fuzz: build/fuzz/fuzz_tds
-build/fuzz/fuzz_tds: tests/fuzz/fuzz_tds.c $(LIB_SRC)
-	@mkdir -p $(dir $@)
-	clang $(STD) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all $(INC) $(EXR_CFLAGS) -o $@ $^ $(LIBS)
+# libFuzzer harnesses, one per input format (tests/fuzz/fuzz_*.c, doc/fuzzing.md):
+# clang, the library built once for them (build/fuzz/librender.a) with the
+# fuzzer's coverage, ASan and UBSan; make fuzz-run runs each for FUZZ_SECONDS
+# (tools/fuzz-all: corpora, artifacts and logs under /tmp/r-fuzz)
+FUZZ_HARNESSES := $(patsubst tests/fuzz/%.c,build/fuzz/%,$(wildcard tests/fuzz/fuzz_*.c))
+CFLAGS_fuzz  := -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+LDFLAGS_fuzz := -fsanitize=fuzzer,address,undefined
+build/fuzz/%: CC := clang
+$(eval $(call flavour,fuzz))
+FUZZ_SECONDS ?= 600
+fuzz: $(FUZZ_HARNESSES)
+build/fuzz/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz.h build/fuzz/librender.a build/fuzz/flags
+	$(CC) $(STD) $(WARN) $(CFLAGS_fuzz) $(LDFLAGS_fuzz) $(INC) $(EXR_CFLAGS) -o $@ $< \
+	    build/fuzz/librender.a $(LIBS)
+# make fuzz-run FUZZ_SECONDS=600 [FUZZ="cfg tex"]: the harnesses named (default all)
+fuzz-run: r fuzz
+	tools/fuzz-all --no-build --seconds $(FUZZ_SECONDS) $(FUZZ)
 
 bench: r build/release/bench_rt build/release/bench_knn
 	python3 tools/bench.py

@@ -1,48 +1,33 @@
 /* fuzz_tds: libFuzzer harness of the .3ds reader and keyframer.
  *
  * For every input it calls tds_load_mem().  When the load fails it checks
- * the error contract of err.h/tds.h: the message is non-empty and starts
- * with "fuzz.3ds: ", and no file is returned.  When the load succeeds it
- * checks that no fatal error was recorded, then evaluates the keyframer
- * (tds_pose_new, tds_eval at the first, last, middle and a fractional frame
- * of tds_frames()) and checks that no mesh's object or file_to_world matrix
- * holds a NaN, computes the smooth normals of every mesh (tds_mesh_normals)
- * and checks that they are finite, and frees everything.  A violated check
- * prints one line to stderr and traps, so libFuzzer reports it as a crash;
+ * the error contract of err.h/tds.h (fuzz.h): the message is non-empty and
+ * starts with "fuzz.3ds: ", and no file is returned.  When the load
+ * succeeds it checks that no fatal error was recorded, then evaluates the
+ * keyframer (tds_pose_new, tds_eval at the first, last, middle and a
+ * fractional frame of tds_frames()) and checks that no mesh's object or
+ * file_to_world matrix holds a NaN, computes the smooth normals of every
+ * mesh (tds_mesh_normals) and checks that they are finite, and frees
+ * everything.  Every warning must name the file.  A violated check prints
+ * one line to stderr and traps, so libFuzzer reports it as a crash;
  * AddressSanitizer and UBSan report memory errors, leaks and undefined
- * behaviour.
+ * behaviour (the fuzz build stops at UBSan's first report).
  *
- * Build and run (from the repository root):
- *   make fuzz
- *   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 build/fuzz/fuzz_tds \
- *       -max_total_time=660 -timeout=5 -rss_limit_mb=2048 -max_len=65536 CORPUS_DIR
- * (the fuzz build lets UBSan recover: without halt_on_error its reports are
- * printed but not counted as crashes.)
- * CORPUS_DIR is seeded with real .3ds files (see doc/fuzzing.md).  Reproduce
- * a saved crash with: build/fuzz/fuzz_tds tests/fuzz/crashes/FILE
+ * Build and run (from the repository root): make fuzz; tools/fuzz-all
+ * (doc/fuzzing.md), or by hand
+ *   build/fuzz/fuzz_tds -max_total_time=600 -timeout=5 -rss_limit_mb=2048 \
+ *       -max_len=65536 CORPUS_DIR
+ * Reproduce a saved crash with: build/fuzz/fuzz_tds tests/fuzz/crashes/FILE
  */
-#include <math.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
+#define FUZZ_HARNESS "fuzz_tds"
 
-#include "err.h"
+#include <math.h>
+
+#include "fuzz.h"
 #include "mx.h"
 #include "tds.h"
 
 #define FUZZ_NAME "fuzz.3ds"
-#define FUZZ_PREFIX FUZZ_NAME ": "
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
-
-static void fail(const char *what, const char *detail)
-{
-    fprintf(stderr, "fuzz_tds: check failed: %s%s%s\n", what, detail ? ": " : "",
-            detail ? detail : "");
-    __builtin_trap();
-}
 
 static int mat_has_nan(const mx_mat4 *m)
 {
@@ -63,12 +48,12 @@ static void eval_at(const tds_file *f, tds_pose *p, double frame)
         if (mat_has_nan(&p->object[i])) {
             snprintf(where, sizeof where, "mesh %d ('%.64s') at frame %g", i, f->meshes[i].name,
                      frame);
-            fail("NaN in pose->object", where);
+            fuzz_fail("NaN in pose->object", where);
         }
         if (mat_has_nan(&p->file_to_world[i])) {
             snprintf(where, sizeof where, "mesh %d ('%.64s') at frame %g", i, f->meshes[i].name,
                      frame);
-            fail("NaN in pose->file_to_world", where);
+            fuzz_fail("NaN in pose->file_to_world", where);
         }
     }
 }
@@ -82,7 +67,7 @@ static void check_normals(const tds_mesh *m)
     if (tds_mesh_normals(m, out) == 0) {
         for (i = 0; i < n; i++)
             if (!isfinite(out[i].x) || !isfinite(out[i].y) || !isfinite(out[i].z))
-                fail("non-finite normal from tds_mesh_normals", m->name);
+                fuzz_fail("non-finite normal from tds_mesh_normals", m->name);
     }
     free(out);
 }
@@ -94,28 +79,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     err_ctx e;
     tds_file *f = &not_loaded;
-    err_init(&e, NULL, NULL);
+    err_init(&e, fuzz_warning, (void *)FUZZ_NAME);
     if (tds_load_mem(data, size, FUZZ_NAME, &f, &e) != 0) {
         if (f != NULL)
-            fail("tds_load_mem failed but returned a file", NULL);
-        if (memchr(e.msg, 0, sizeof e.msg) == NULL)
-            fail("error message not NUL-terminated", NULL);
-        if (e.msg[0] == 0)
-            fail("tds_load_mem failed with an empty message", NULL);
-        if (strncmp(e.msg, FUZZ_PREFIX, strlen(FUZZ_PREFIX)) != 0)
-            fail("error message does not start with \"" FUZZ_PREFIX "\"", e.msg);
+            fuzz_fail("tds_load_mem failed but returned a file", NULL);
+        fuzz_check_failed(&e, FUZZ_NAME, ": ");
         return 0;
     }
     if (f == NULL)
-        fail("tds_load_mem succeeded without a file", NULL);
-    if (e.failed || e.msg[0])
-        fail("tds_load_mem succeeded but recorded a fatal error", e.msg);
+        fuzz_fail("tds_load_mem succeeded without a file", NULL);
+    fuzz_check_ok(&e);
     {
         int first, last, i;
         tds_pose *p = tds_pose_new(f);
         tds_frames(f, &first, &last);
         if (last < first)
-            fail("tds_frames: last < first", NULL);
+            fuzz_fail("tds_frames: last < first", NULL);
         if (p) {
             double mid = 0.5 * ((double)first + (double)last);
             eval_at(f, p, (double)first);
