@@ -235,6 +235,12 @@ void tex_sample(const tex_image *t, const tex_mapping *m, double u, double v, do
     /* texel centres at half-integers; v = 0 at the bottom row */
     x = u * t->w - 0.5;
     y = (1.0 - v) * t->h - 0.5;
+    if (fabs(x) > 2e9 || fabs(y) > 2e9) {
+        /* a texel index beyond int (u = 1e9 on a texture 3 wide): as at
+         * u = v = 0, like the coordinates beyond 1e9 above */
+        x = -0.5;
+        y = t->h - 0.5;
+    }
     x0 = (int)floor(x);
     y0 = (int)floor(y);
     fx = x - x0;

@@ -241,6 +241,45 @@ START_TEST(bilinear_and_tiling)
 }
 END_TEST
 
+/* coordinates within tex_sample's limit of 1e9 whose texel index is not an
+ * int (u x width beyond 2^31: fuzz_tex, doc/fuzzing.md) are sampled as at
+ * u = v = 0, as coordinates beyond the limit are; the float-to-int
+ * conversion was undefined (UBSan) and gave INT_MIN on x86, and weights of
+ * about 1e9 */
+START_TEST(huge_coordinates_sampled_as_the_origin)
+{
+    static const double uv[][2] = {{9e8, 0.5}, {-9e8, 0.5}, {0.5, 9e8}, {0.5, -9e8}, {9e8, 9e8}};
+    static const unsigned tilings[] = {0, 0x2, 0x10};
+    unsigned char texels[27];
+    tex_image t;
+    tex_mapping m = {1, 1, 0, 0, 0};
+    double c[3], o[3];
+    unsigned i, j;
+    int k;
+    for (k = 0; k < 27; k++)
+        texels[k] = (unsigned char)(9 * k + 7);
+    memset(&t, 0, sizeof t);
+    t.w = t.h = 3; /* u or v of 9e8: a texel index of 2.7e9 */
+    t.rgb = texels;
+    for (j = 0; j < sizeof tilings / sizeof tilings[0]; j++) {
+        m.tiling = tilings[j];
+        tex_sample(&t, &m, 0, 0, o);
+        for (i = 0; i < sizeof uv / sizeof uv[0]; i++) {
+            tex_sample(&t, &m, uv[i][0], uv[i][1], c);
+            for (k = 0; k < 3; k++)
+                ck_assert_msg(c[k] == o[k], "tiling %#x, u %g, v %g: channel %d is %g, not %g",
+                              tilings[j], uv[i][0], uv[i][1], k, c[k], o[k]);
+        }
+    }
+    /* the same through the map's scale: u' = 1e9 u */
+    m.tiling = 0;
+    m.u_scale = 1e9;
+    tex_sample(&t, &m, 0, 0, o);
+    tex_sample(&t, &m, 0.9, 0.5, c);
+    ck_assert(c[0] == o[0] && c[1] == o[1] && c[2] == o[2]);
+}
+END_TEST
+
 /* IEC 61966-2-1's transfer function, written out here from the standard:
  * the piecewise curve, not a bare power */
 static double iec_decode(double c)
@@ -361,6 +400,7 @@ Suite *suite_tex(void)
     tcase_add_test(t, jpeg_decodes);
     tcase_add_test(t, bad_files);
     tcase_add_test(t, bilinear_and_tiling);
+    tcase_add_test(t, huge_coordinates_sampled_as_the_origin);
     tcase_add_test(t, srgb_curve);
     tcase_add_test(t, srgb_texture_decoding);
     tcase_add_test(t, hdr_textures);
