@@ -4,7 +4,8 @@
  * coordinates, counts that would need gigabytes, self-parented and cyclic
  * nodes).  Every case must end in either a usable scene or one error naming
  * the file and the byte offset; never a crash, hang, leak or read out of
- * bounds (the suite also runs under ASan+UBSan). */
+ * bounds (the suite also runs under ASan+UBSan).  fuzzer_findings loads the
+ * fuzzers' findings of every input format (tests/fuzz/crashes/). */
 #include <dirent.h>
 #include <limits.h>
 #include <math.h>
@@ -13,8 +14,13 @@
 #include <string.h>
 #include <time.h>
 
+#include "cfg.h"
+#include "img.h"
+#include "photon.h"
+#include "tde.h"
 #include "tds.h"
 #include "tds_chunks.h"
+#include "tex.h"
 #include "util.h"
 
 static int nwarn_seen;
@@ -593,8 +599,95 @@ START_TEST(segment_at_int_limits)
 }
 END_TEST
 
-/* inputs the fuzzer found (tests/fuzz/crashes/, see doc/fuzzing.md): each
- * must load or fail cleanly, with finite matrices, within the time limit */
+/* a finding's message names its file */
+static void failed_naming(const err_ctx *e, const char *path)
+{
+    ck_assert_msg(e->failed && !strncmp(e->msg, path, strlen(path)) && e->msg[strlen(path)] == ':',
+                  "%s: message without the file: '%s'", path, e->msg);
+}
+
+/* a photon map read from a file is the kd-tree the searches rely on */
+static void check_kd_tree(const pm_map *m)
+{
+    size_t i, c;
+    for (i = 2; i <= m->n; i++)
+        for (c = i; c > 1; c /= 2) {
+            int ax = m->axis[c / 2];
+            if (c % 2 == 0)
+                ck_assert_float_le(m->ph[i].pos[ax], m->ph[c / 2].pos[ax]);
+            else
+                ck_assert_float_ge(m->ph[i].pos[ax], m->ph[c / 2].pos[ax]);
+        }
+}
+
+/* one input the fuzzers found, by its extension (tests/fuzz/crashes/,
+ * doc/fuzzing.md): it loads, with sane data, or fails naming the file */
+static void load_finding(const char *path)
+{
+    const char *ext = strrchr(path, '.');
+    err_ctx e;
+    err_init(&e, NULL, NULL);
+    ck_assert_ptr_nonnull(ext);
+    if (!strcmp(ext, ".3ds")) {
+        size_t len;
+        unsigned char *data = ut_read(path, &len);
+        ck_assert_ptr_nonnull(data);
+        try_load(data, len, NULL, 0);
+        free(data);
+    } else if (!strcmp(ext, ".cfg")) {
+        cfg_options o;
+        cfg_defaults(&o);
+        if (cfg_load(&o, path, 1, &e))
+            failed_naming(&e, path);
+    } else if (!strcmp(ext, ".3de")) {
+        tde_file *f;
+        if (tde_load(path, &f, &e))
+            failed_naming(&e, path);
+        tde_free(f);
+    } else if (!strcmp(ext, ".phm")) {
+        static const int modes[2] = {RM_MONTE_CARLO_FAST, RM_MONTE_CARLO};
+        int i;
+        for (i = 0; i < 2; i++) {
+            photon_maps maps;
+            err_init(&e, NULL, NULL);
+            if (photon_load(path, &maps, 0, modes[i], &e)) {
+                failed_naming(&e, path);
+                continue;
+            }
+            check_kd_tree(&maps.global);
+            check_kd_tree(&maps.caustic);
+            check_kd_tree(&maps.irradiance);
+            photon_release(&maps);
+        }
+    } else {
+        /* images: as a texture, and .hdr/.exr also as a frame */
+        tex_image t;
+        size_t i;
+        if (tex_load(path, 1, &t, &e)) {
+            failed_naming(&e, path);
+        } else {
+            for (i = 0; t.hdr && i < (size_t)t.w * t.h * 3; i++)
+                ck_assert_msg(isfinite(t.hdr[i]) && t.hdr[i] >= 0, "%s: texel %zu is %g", path,
+                              i / 3, t.hdr[i]);
+            tex_free(&t);
+        }
+        if (!strcmp(ext, ".hdr") || !strcmp(ext, ".exr")) {
+            img_rgb im;
+            img_meta m;
+            err_init(&e, NULL, NULL);
+            if ((!strcmp(ext, ".hdr") ? img_read_hdr : img_read_exr)(path, &im, &e))
+                failed_naming(&e, path);
+            img_free(&im);
+            err_init(&e, NULL, NULL);
+            if (img_read_meta(path, &m, &e))
+                failed_naming(&e, path);
+        }
+    }
+}
+
+/* inputs the fuzzers found (tests/fuzz/crashes/, named by their format;
+ * see doc/fuzzing.md): each must load or fail cleanly, within the time
+ * limit */
 START_TEST(fuzzer_findings)
 {
     DIR *d = opendir("tests/fuzz/crashes");
@@ -602,16 +695,18 @@ START_TEST(fuzzer_findings)
     int n = 0;
     ck_assert_ptr_nonnull(d);
     while ((de = readdir(d)) != NULL) {
+        static const char *const formats[] = {".3ds", ".cfg", ".3de", ".jpg", ".png", ".bmp",
+                                              ".tga", ".hdr", ".exr", ".phm"};
+        const char *ext = strrchr(de->d_name, '.');
         char path[1024];
-        size_t len;
-        unsigned char *data;
-        if (!strstr(de->d_name, ".3ds"))
-            continue;
+        size_t k;
+        for (k = 0; ext && k < sizeof formats / sizeof formats[0]; k++)
+            if (!strcmp(ext, formats[k]))
+                break;
+        if (!ext || k == sizeof formats / sizeof formats[0])
+            continue; /* the generators (.py) */
         snprintf(path, sizeof path, "tests/fuzz/crashes/%s", de->d_name);
-        data = ut_read(path, &len);
-        ck_assert_ptr_nonnull(data);
-        try_load(data, len, NULL, 0);
-        free(data);
+        load_finding(path);
         n++;
     }
     closedir(d);
