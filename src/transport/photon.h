@@ -82,8 +82,10 @@ void photon_release(photon_maps *maps);
  *   and refuses maps traced for another mode (the global map's contents
  *   differ between RM_MONTE_CARLO_FAST and RM_MONTE_CARLO), maps saved for
  *   another frame than `frame` (a file copied or renamed: its light is
- *   another frame's), and photons whose power is negative, not finite or
- *   above PHOTON_POWER_MAX (damage: no tracing stores such a photon). */
+ *   another frame's), photons whose power is negative, not finite or
+ *   above PHOTON_POWER_MAX (damage: no tracing stores such a photon), and
+ *   maps whose heap is not the kd-tree pm_locate searches (a photon on the
+ *   wrong side of an ancestor's split: damage the searches would miss). */
 #define PHOTON_POWER_MAX 1e36
 int photon_save(const char *path, const photon_maps *maps, int frame, int mode, err_ctx *e);
 int photon_load(const char *path, photon_maps *maps, int frame, int mode, err_ctx *e);

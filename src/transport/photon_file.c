@@ -96,11 +96,32 @@ int photon_save(const char *path, const photon_maps *maps, int frame, int mode, 
     return 0;
 }
 
+/* The first photon of the heap that lies on the wrong side of an
+ * ancestor's split (*parent gets the ancestor), or 0: the heap is the
+ * kd-tree pm_locate searches, and a photon moved by damage across a
+ * split would be missed by the searches it belongs to without a word. */
+static size_t misplaced(const pm_map *m, size_t *parent)
+{
+    size_t i, c, p;
+    for (i = 2; i <= m->n; i++)
+        for (c = i; c > 1; c = p) {
+            int ax;
+            p = c / 2;
+            ax = m->axis[p];
+            if (c % 2 == 0 ? m->ph[i].pos[ax] > m->ph[p].pos[ax]
+                           : m->ph[i].pos[ax] < m->ph[p].pos[ax]) {
+                *parent = p;
+                return i;
+            }
+        }
+    return 0;
+}
+
 static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m, uint32_t want,
                     long *emitted, const char *path, err_ctx *e)
 {
     uint64_t n;
-    size_t i, at = *pos;
+    size_t i, up, rec, at = *pos;
     if (size - at < 20)
         return err_set(e, "%s: byte %zu: the file ends inside a map header", path, at);
     if (get_u32(d + at) != want)
@@ -122,6 +143,7 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
         return err_set(e, "%s: out of memory", path);
     m->n = (size_t)n;
     m->cap = (size_t)n + 1;
+    rec = at;
     for (i = 1; i <= m->n; i++, at += 28) {
         pm_photon *p = &m->ph[i];
         int c;
@@ -152,6 +174,11 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
             return err_set(e, "%s: byte %zu: splitting axis %u", path, at, d[at]);
         m->axis[i] = d[at];
     }
+    if ((i = misplaced(m, &up)) != 0)
+        return err_set(e,
+                       "%s: byte %zu: photon %zu lies on the wrong side of photon %zu's split "
+                       "(the map's kd-tree is damaged)",
+                       path, rec + 28 * (i - 1), i, up);
     m->balanced = 1;
     *pos = at;
     return 0;

@@ -2,9 +2,12 @@
  * duplicated point sets, k from 1 to more than the map holds, tiny and huge
  * search radii, the normal filter; the heap layout; direction compression. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "photon.h"
 #include "pm.h"
 #include "util.h"
 
@@ -307,6 +310,53 @@ START_TEST(huge_k_capped_at_the_map)
 }
 END_TEST
 
+/* A photon file whose heap is no kd-tree is refused (fuzz_photon's finding,
+ * doc/fuzzing.md: a photon moved across a split by damage loaded, and the
+ * searches missed it): an intact file loads as saved; the root's left
+ * child moved just beyond the root's split, or photon 37 just across its
+ * grandparent's (37 is the right child of 18, the left child of 9), is
+ * refused naming the photon and the split. */
+START_TEST(photon_file_with_a_damaged_tree_refused)
+{
+    photon_maps maps, back;
+    uint64_t s = 99;
+    err_ctx e;
+    char path[256];
+    size_t n = 200, i;
+    int ax, round;
+    memset(&maps, 0, sizeof maps);
+    fill(&maps.global, n, 0, &s);
+    pm_init(&maps.caustic);
+    pm_init(&maps.irradiance);
+    snprintf(path, sizeof path, "/tmp/r_pm_%d_photons_0000.phm", (int)getpid());
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(photon_save(path, &maps, 0, RM_MONTE_CARLO_FAST, &e), 0);
+    ck_assert_msg(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, &e) == 0, "%s", e.msg);
+    ck_assert_uint_eq(back.global.n, n);
+    for (i = 1; i <= n; i++)
+        ck_assert(!memcmp(back.global.ph[i].pos, maps.global.ph[i].pos, sizeof(float) * 3));
+    photon_release(&back);
+    for (round = 0; round < 2; round++) {
+        pm_photon saved;
+        size_t moved = round ? 37 : 2, above = round ? 9 : 1;
+        char want[200];
+        ax = maps.global.axis[above];
+        saved = maps.global.ph[moved];
+        maps.global.ph[moved].pos[ax] = nextafterf(maps.global.ph[above].pos[ax], HUGE_VALF);
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(photon_save(path, &maps, 0, RM_MONTE_CARLO_FAST, &e), 0);
+        ck_assert_int_eq(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, &e), -1);
+        snprintf(want, sizeof want, "photon %zu lies on the wrong side of photon %zu's split",
+                 moved, above);
+        ck_assert_msg(!strncmp(e.msg, path, strlen(path)) && strstr(e.msg, want), "%s", e.msg);
+        ck_assert_ptr_null(back.global.ph);
+        maps.global.ph[moved] = saved;
+    }
+    unlink(path);
+    photon_release(&maps);
+}
+END_TEST
+
 Suite *suite_pm(void)
 {
     Suite *s = suite_create("pm");
@@ -315,6 +365,7 @@ Suite *suite_pm(void)
     tcase_add_test(t, search_matches_brute_force);
     tcase_add_test(t, huge_k_capped_at_the_map);
     tcase_add_test(t, heap_is_a_kd_tree);
+    tcase_add_test(t, photon_file_with_a_damaged_tree_refused);
     tcase_add_test(t, direction_compression);
     tcase_add_test(t, kernels_integrate_to_one);
     tcase_add_test(t, uniform_density_same_under_every_kernel);
