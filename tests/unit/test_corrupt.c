@@ -602,7 +602,8 @@ END_TEST
 /* a finding's message names its file */
 static void failed_naming(const err_ctx *e, const char *path)
 {
-    ck_assert_msg(e->failed && !strncmp(e->msg, path, strlen(path)) && e->msg[strlen(path)] == ':',
+    ck_assert_msg(e->failed && !strncmp(e->msg, path, strlen(path)) &&
+                      e->msg[strlen(path)] == ':',
                   "%s: message without the file: '%s'", path, e->msg);
 }
 
@@ -695,8 +696,8 @@ START_TEST(fuzzer_findings)
     int n = 0;
     ck_assert_ptr_nonnull(d);
     while ((de = readdir(d)) != NULL) {
-        static const char *const formats[] = {".3ds", ".cfg", ".3de", ".jpg", ".png", ".bmp",
-                                              ".tga", ".hdr", ".exr", ".phm"};
+        static const char *const formats[] = {".3ds", ".cfg", ".3de", ".jpg", ".png",
+                                              ".bmp", ".tga", ".hdr", ".exr", ".phm"};
         const char *ext = strrchr(de->d_name, '.');
         char path[1024];
         size_t k;
