@@ -135,12 +135,19 @@ static int load_stb(const char *path, tex_image *out, err_ctx *e)
 static int load_hdr(const char *path, int exr, tex_image *out, err_ctx *e)
 {
     img_rgb im;
+    int bad;
     if ((exr ? img_read_exr(path, &im, e) : img_read_hdr(path, &im, e)) != 0)
         return -1;
     if (im.w > 65535 || im.h > 65535) {
         img_free(&im);
         return err_set(e, "%s: unsupported texture size %dx%d", path, im.w, im.h);
     }
+    /* OpenEXR holds NaN, infinities and negative values; as kd they would
+     * reach the pixels (a negative reflectance, NaN through the energy
+     * rule): such texels are black, as bad pixels of a frame are */
+    bad = img_check_finite(&im, NULL, NULL);
+    if (bad)
+        err_warn(e, "%s: %d texels negative or not finite; they are black", path, bad);
     out->w = im.w;
     out->h = im.h;
     out->hdr = im.px; /* ours now: freed by tex_free */

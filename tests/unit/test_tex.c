@@ -280,6 +280,48 @@ START_TEST(huge_coordinates_sampled_as_the_origin)
 }
 END_TEST
 
+static int tex_warnings;
+static char tex_warning[ERR_MSG_MAX];
+
+static void on_tex_warning(void *user, const char *msg)
+{
+    (void)user;
+    tex_warnings++;
+    snprintf(tex_warning, sizeof tex_warning, "%s", msg);
+}
+
+/* an OpenEXR texture's negative and NaN texels are black, with one warning
+ * naming the file (fuzz_tex, doc/fuzzing.md: they became kd as they were,
+ * a negative reflectance, and NaN through the energy rule) */
+START_TEST(hdr_texels_negative_or_nan_are_black)
+{
+    static const float v[3][3] = {{-1, 0.5f, 0.25f}, {0.5f, 1, 2}, {1, NAN, 1}};
+    const char *p = tmp("bad_texels.exr");
+    img_rgb im;
+    tex_image t;
+    err_ctx e;
+    int x, k;
+    ck_assert_int_eq(img_alloc(&im, 3, 1), 0);
+    memcpy(im.px, v, sizeof v);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(img_write_exr(p, &im, &e) == 0, "%s", e.msg);
+    img_free(&im);
+    tex_warnings = 0;
+    err_init(&e, on_tex_warning, NULL);
+    ck_assert_msg(tex_load(p, 1, &t, &e) == 0, "%s", e.msg);
+    ck_assert(t.hdr && t.w == 3 && t.h == 1);
+    for (x = 0; x < 3; x++)
+        for (k = 0; k < 3; k++)
+            ck_assert_msg(t.hdr[3 * x + k] == (x == 1 ? v[x][k] : 0), "texel %d channel %d: %g",
+                          x, k, t.hdr[3 * x + k]);
+    ck_assert_int_eq(tex_warnings, 1);
+    ck_assert_msg(!strncmp(tex_warning, p, strlen(p)) && strstr(tex_warning, "2 texels"), "%s",
+                  tex_warning);
+    tex_free(&t);
+    unlink(p);
+}
+END_TEST
+
 /* IEC 61966-2-1's transfer function, written out here from the standard:
  * the piecewise curve, not a bare power */
 static double iec_decode(double c)
@@ -404,6 +446,7 @@ Suite *suite_tex(void)
     tcase_add_test(t, srgb_curve);
     tcase_add_test(t, srgb_texture_decoding);
     tcase_add_test(t, hdr_textures);
+    tcase_add_test(t, hdr_texels_negative_or_nan_are_black);
     suite_add_tcase(s, t);
     return s;
 }
