@@ -679,15 +679,24 @@ static void mark_used(scene_scene *s, const char *path, err_ctx *e)
     }
 }
 
+/* a texture loader's warning, passed on to the scene's context (counted
+ * and limited there) */
+static void texture_warning(void *user, const char *msg)
+{
+    err_warn(user, "%s", msg);
+}
+
 /* the textures of the materials some face uses (all with no_leave_out)
- * decoded; one unusable or not found is a warning */
+ * decoded; one unusable or not found is a warning, and so is each of the
+ * loader's warnings: its own context keeps a failure from being the
+ * scene's */
 static void load_textures(scene_scene *s, const char *path, int no_leave_out, err_ctx *e)
 {
     int i;
     for (i = 0; i < s->nmats; i++) {
         scene_material *m = &s->mats[i];
         err_ctx w;
-        err_init(&w, NULL, NULL);
+        err_init(&w, texture_warning, e);
         if (!m->texture_name[0] || (!m->used && !no_leave_out))
             continue; /* no face shows it: not decoded at all */
         if (!find_texture(path, m->texture_name, m->texture, sizeof m->texture)) {
