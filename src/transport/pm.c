@@ -318,7 +318,10 @@ int pm_locate(const pm_map *m, const double x[3], const double *nrm, double min_
 double pm_kernel(int kernel, double d2, double r2)
 {
     double a = 1.0 / (PI * r2);
-    if (!(r2 > 0) || d2 > r2)
+    /* an infinite radius (squared distances are floats: photons 1.9e19
+     * apart, reachable with max_search_dist up to 1e30) holds no density;
+     * d2 / r2 was inf / inf, NaN */
+    if (!(r2 > 0) || !(r2 < HUGE_VAL) || d2 > r2)
         return 0;
     switch (kernel) {
     case PM_KERNEL_CONE:

@@ -310,6 +310,34 @@ START_TEST(huge_k_capped_at_the_map)
 }
 END_TEST
 
+/* Photons so far apart that their squared distances overflow the float the
+ * search keeps (fuzz_photon, doc/fuzzing.md: a loaded map queried far from
+ * its photons): every kernel is 0 at an infinite radius, and the estimate
+ * 0, not NaN (inf / inf in three of the four kernels) */
+START_TEST(infinite_radius_estimates_zero)
+{
+    pm_map m;
+    double x[3] = {0, 0, 0}, n[3] = {0, 0, 1}, E[3], var[3];
+    pm_found f[8];
+    int i, kernel;
+    pm_init(&m);
+    for (i = 0; i < 8; i++) {
+        double p[3] = {i % 2 ? 3e19 : -3e19, 1e19 * i, 0}, pw[3] = {1, 2, 3}, d[3] = {0, 0, 1};
+        ck_assert_int_eq(pm_store(&m, p, pw, d, n), 0);
+    }
+    ck_assert_int_eq(pm_balance(&m), 0);
+    for (kernel = PM_KERNEL_SIMPLE; kernel <= PM_KERNEL_EPANECHNIKOV; kernel++) {
+        ck_assert_msg(pm_kernel(kernel, HUGE_VAL, HUGE_VAL) == 0, "kernel %d", kernel);
+        ck_assert_msg(pm_kernel(kernel, 1e300, HUGE_VAL) == 0, "kernel %d", kernel);
+        pm_irradiance(&m, x, n, 0.5, 8, 1e60, kernel, f, E, var);
+        for (i = 0; i < 3; i++)
+            ck_assert_msg(E[i] == 0 && var[i] == 0, "kernel %d: E %g, variance %g", kernel, E[i],
+                          var[i]);
+    }
+    pm_release(&m);
+}
+END_TEST
+
 /* A photon file whose heap is no kd-tree is refused (fuzz_photon's finding,
  * doc/fuzzing.md: a photon moved across a split by damage loaded, and the
  * searches missed it): an intact file loads as saved; the root's left
@@ -366,6 +394,7 @@ Suite *suite_pm(void)
     tcase_add_test(t, huge_k_capped_at_the_map);
     tcase_add_test(t, heap_is_a_kd_tree);
     tcase_add_test(t, photon_file_with_a_damaged_tree_refused);
+    tcase_add_test(t, infinite_radius_estimates_zero);
     tcase_add_test(t, direction_compression);
     tcase_add_test(t, kernels_integrate_to_one);
     tcase_add_test(t, uniform_density_same_under_every_kernel);
