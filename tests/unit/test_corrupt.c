@@ -607,10 +607,24 @@ static void failed_naming(const err_ctx *e, const char *path)
                   "%s: message without the file: '%s'", path, e->msg);
 }
 
-/* a photon map read from a file is the kd-tree the searches rely on */
-static void check_kd_tree(const pm_map *m)
+/* a photon map read from a file is the kd-tree the searches rely on, and
+ * its estimates are finite, beside its photons and far from them */
+static void check_photon_map(const pm_map *m)
 {
     size_t i, c;
+    int kernel, q, k;
+    for (q = 0; m->n && q < 2; q++) {
+        double x[3], nrm[3], E[3];
+        pm_found f[8];
+        for (k = 0; k < 3; k++)
+            x[k] = q ? m->lo[k] - ((double)m->hi[k] - m->lo[k]) - 1 : m->ph[1].pos[k];
+        pm_normal(m, &m->ph[1], nrm);
+        for (kernel = PM_KERNEL_SIMPLE; kernel <= PM_KERNEL_EPANECHNIKOV; kernel++) {
+            pm_irradiance(m, x, nrm, PHOTON_NORMAL_COS, 8, 1e300, kernel, f, E, NULL);
+            for (k = 0; k < 3; k++)
+                ck_assert_msg(isfinite(E[k]) && E[k] >= 0, "kernel %d: E %g", kernel, E[k]);
+        }
+    }
     for (i = 2; i <= m->n; i++)
         for (c = i; c > 1; c /= 2) {
             int ax = m->axis[c / 2];
@@ -655,9 +669,9 @@ static void load_finding(const char *path)
                 failed_naming(&e, path);
                 continue;
             }
-            check_kd_tree(&maps.global);
-            check_kd_tree(&maps.caustic);
-            check_kd_tree(&maps.irradiance);
+            check_photon_map(&maps.global);
+            check_photon_map(&maps.caustic);
+            check_photon_map(&maps.irradiance);
             photon_release(&maps);
         }
     } else {
