@@ -28,6 +28,14 @@
 #include "fuzz.h"
 #include "tex.h"
 
+/* tex_load(srgb 1), with the largest texture tex.h allows where it has a
+ * budget argument (TEX_BUDGET) */
+#ifdef TEX_BUDGET
+#define LOAD_TEXTURE(path, t, e) tex_load(path, 1, TEX_BUDGET, t, e)
+#else
+#define LOAD_TEXTURE(path, t, e) tex_load(path, 1, t, e)
+#endif
+
 static const char *name_for(const uint8_t *d, size_t n)
 {
     if (n >= 2 && d[0] == 0xFF && d[1] == 0xD8)
@@ -101,7 +109,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     err_ctx e;
     memset(&t, 0xA5, sizeof t); /* tex_load must set every field it leaves */
     err_init(&e, fuzz_warning, (void *)path);
-    if (tex_load(path, 1, &t, &e) != 0) {
+    if (LOAD_TEXTURE(path, &t, &e) != 0) {
         fuzz_check_failed(&e, path, ": ");
         if (tex_loaded(&t) || t.rgb || t.hdr)
             fuzz_fail("tex_load failed but left texels", NULL);

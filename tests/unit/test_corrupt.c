@@ -678,7 +678,7 @@ static void load_finding(const char *path)
         /* images: as a texture, and .hdr/.exr also as a frame */
         tex_image t;
         size_t i;
-        if (tex_load(path, 1, &t, &e)) {
+        if (LOAD_TEXTURE(path, &t, &e)) {
             failed_naming(&e, path);
         } else {
             for (i = 0; t.hdr && i < (size_t)t.w * t.h * 3; i++)

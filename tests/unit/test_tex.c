@@ -308,7 +308,7 @@ START_TEST(hdr_texels_negative_or_nan_are_black)
     img_free(&im);
     tex_warnings = 0;
     err_init(&e, on_tex_warning, NULL);
-    ck_assert_msg(tex_load(p, 1, &t, &e) == 0, "%s", e.msg);
+    ck_assert_msg(LOAD_TEXTURE(p, &t, &e) == 0, "%s", e.msg);
     ck_assert(t.hdr && t.w == 3 && t.h == 1);
     for (x = 0; x < 3; x++)
         for (k = 0; k < 3; k++)

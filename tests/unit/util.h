@@ -9,6 +9,7 @@
 #include <check.h>
 
 #include "cfg.h"
+#include "tex.h"
 
 /* the project's folder of the real .3ds files, the assimp test models
  * (scenes/assimp/3DS, relative to the repository root) */
@@ -26,6 +27,15 @@ const char *ut_real_file(const char *name);
  * that the analytic tests run in both profiles (make check runs them
  * twice) */
 void ut_options(cfg_options *o);
+
+/* tex_load(srgb 1), with the largest texture tex.h allows where tex_load
+ * takes a budget (TEX_BUDGET), so that the tests of the fuzzers' findings
+ * build with either */
+#ifdef TEX_BUDGET
+#define LOAD_TEXTURE(path, t, e) tex_load(path, 1, TEX_BUDGET, t, e)
+#else
+#define LOAD_TEXTURE(path, t, e) tex_load(path, 1, t, e)
+#endif
 
 /* whole file in memory, NULL when it cannot be read */
 unsigned char *ut_read(const char *path, size_t *n);
