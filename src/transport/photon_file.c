@@ -2,6 +2,7 @@
 #include "photon.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -128,8 +129,15 @@ static int read_map(const unsigned char *d, size_t size, size_t *pos, pm_map *m,
         return err_set(e, "%s: byte %zu: map of kind %u where kind %u belongs", path, at,
                        get_u32(d + at), want);
     n = get_u32(d + at + 4) | ((uint64_t)get_u32(d + at + 8) << 32);
-    if (emitted)
-        *emitted = (long)(get_u32(d + at + 12) | ((uint64_t)get_u32(d + at + 16) << 32));
+    if (emitted) {
+        uint64_t u = get_u32(d + at + 12) | ((uint64_t)get_u32(d + at + 16) << 32);
+        /* a count no run emits (it counts in a long): damage, which would
+         * be reported as a negative count */
+        if (u > LONG_MAX)
+            return err_set(e, "%s: byte %zu: the map claims %llu photons emitted", path, at + 12,
+                           (unsigned long long)u);
+        *emitted = (long)u;
+    }
     at += 20;
     if (n > (size - at) / 29)
         return err_set(e,

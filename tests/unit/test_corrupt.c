@@ -669,6 +669,9 @@ static void load_finding(const char *path)
                 failed_naming(&e, path);
                 continue;
             }
+            ck_assert_msg(maps.emitted_global >= 0 && maps.emitted_caustic >= 0,
+                          "%s: emitted %ld and %ld", path, maps.emitted_global,
+                          maps.emitted_caustic);
             check_photon_map(&maps.global);
             check_photon_map(&maps.caustic);
             check_photon_map(&maps.irradiance);

@@ -1,6 +1,7 @@
 /* The photon map's kd-tree against brute force: random, clustered and
  * duplicated point sets, k from 1 to more than the map holds, tiny and huge
  * search radii, the normal filter; the heap layout; direction compression. */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -310,6 +311,42 @@ START_TEST(huge_k_capped_at_the_map)
 }
 END_TEST
 
+/* A map's count of emitted photons beyond a long is refused (fuzz_photon,
+ * doc/fuzzing.md: 2^64 - 1 loaded as -1, reported as a negative count) */
+START_TEST(photon_file_emitted_beyond_long_refused)
+{
+    photon_maps maps, back;
+    uint64_t s = 5;
+    err_ctx e;
+    char path[256];
+    int kind;
+    memset(&maps, 0, sizeof maps);
+    fill(&maps.global, 50, 0, &s);
+    fill(&maps.caustic, 20, 0, &s);
+    pm_init(&maps.irradiance);
+    snprintf(path, sizeof path, "/tmp/r_pm_%d_emitted_0000.phm", (int)getpid());
+    for (kind = 0; kind < 3; kind++) {
+        /* photon_save writes the count as a u64: -1 is 2^64 - 1 */
+        maps.emitted_global = kind == 1 ? -1 : 1000;
+        maps.emitted_caustic = kind == 2 ? LONG_MIN : 400;
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(photon_save(path, &maps, 0, RM_MONTE_CARLO_FAST, &e), 0);
+        if (kind == 0) {
+            ck_assert_msg(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, &e) == 0, "%s", e.msg);
+            ck_assert(back.emitted_global == 1000 && back.emitted_caustic == 400);
+            photon_release(&back);
+            continue;
+        }
+        ck_assert_int_eq(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, &e), -1);
+        ck_assert_msg(strstr(e.msg, kind == 1 ? "18446744073709551615 photons emitted"
+                                              : "9223372036854775808 photons emitted"),
+                      "%s", e.msg);
+    }
+    unlink(path);
+    photon_release(&maps);
+}
+END_TEST
+
 /* Photons so far apart that their squared distances overflow the float the
  * search keeps (fuzz_photon, doc/fuzzing.md: a loaded map queried far from
  * its photons): every kernel is 0 at an infinite radius, and the estimate
@@ -395,6 +432,7 @@ Suite *suite_pm(void)
     tcase_add_test(t, heap_is_a_kd_tree);
     tcase_add_test(t, photon_file_with_a_damaged_tree_refused);
     tcase_add_test(t, infinite_radius_estimates_zero);
+    tcase_add_test(t, photon_file_emitted_beyond_long_refused);
     tcase_add_test(t, direction_compression);
     tcase_add_test(t, kernels_integrate_to_one);
     tcase_add_test(t, uniform_density_same_under_every_kernel);
