@@ -14,7 +14,8 @@
  * The error contract of err.h checked for every loader: a failed load
  * leaves a NUL-terminated, non-empty message that starts with the file's
  * name and ": "; a successful one records no error; every warning is
- * non-empty and names the file too.
+ * non-empty and names the file too (but err_warn's "further warnings are
+ * not shown").
  */
 #ifndef FUZZ_H
 #define FUZZ_H
@@ -63,13 +64,14 @@ static inline void fuzz_check_ok(const err_ctx *e)
         fuzz_fail("the load succeeded but recorded an error", e->msg);
 }
 
-/* warnings (err_init(&e, fuzz_warning, (void *)name)): each names the file */
+/* warnings (err_init(&e, fuzz_warning, (void *)name)): each names the file,
+ * but for err_warn's own line after ERR_WARN_SHOWN of them */
 static inline void fuzz_warning(void *user, const char *msg)
 {
     const char *name = user;
     if (!msg || !msg[0])
         fuzz_fail("empty warning", NULL);
-    if (!strstr(msg, name))
+    if (!strstr(msg, name) && strcmp(msg, "further warnings are not shown"))
         fuzz_fail("warning does not name the file", msg);
 }
 
