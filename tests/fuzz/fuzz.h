@@ -7,9 +7,10 @@
  * a private temporary folder (mkdtemp under $TMPDIR, else /dev/shm, else
  * /tmp), made once per process and removed at exit; a harness that dies
  * leaves it behind (tools/fuzz-all points $TMPDIR into its own folder).
- * A file in memory: rewriting one on ext4 (truncated, then written and
- * closed: auto_da_alloc flushes it) made fuzz_cfg 5x slower (250 against
- * 1200 executions a second).
+ * A file in memory: rewriting one on this machine's ext4 made fuzz_cfg 5x
+ * slower (250 against 1200 executions a second, the process mostly
+ * waiting: 1.8 s of CPU in 11.9 s; ext4 flushes a file truncated and
+ * written again when it is closed, auto_da_alloc).
  *
  * The error contract of err.h checked for every loader: a failed load
  * leaves a NUL-terminated, non-empty message that starts with the file's
