@@ -235,7 +235,9 @@ static void stb_skip(void *user, int n)
 static int stb_eof(void *user)
 {
     stb_src *s = user;
-    return feof(s->fp) || ferror(s->fp);
+    /* an fseek past the end clears the end-of-file flag: what stb_read and
+     * stb_skip saw counts too (else stb asks for ever, as the fuzzer found) */
+    return s->ran_out || feof(s->fp) || ferror(s->fp);
 }
 
 static int load_stb(const char *path, FILE *fp, size_t budget, tex_image *out, err_ctx *e)
@@ -282,7 +284,7 @@ static int load_stb(const char *path, FILE *fp, size_t budget, tex_image *out, e
 static int load_hdr(const char *path, int exr, size_t budget, tex_image *out, err_ctx *e)
 {
     img_rgb im;
-    int w, h;
+    int w, h, bad;
     /* the header's size first: float texels take 12 bytes each */
     if (img_read_size(path, &w, &h, e) != 0 || within_budget(path, w, h, 12, budget, e))
         return -1;
@@ -292,6 +294,12 @@ static int load_hdr(const char *path, int exr, size_t budget, tex_image *out, er
         img_free(&im);
         return err_set(e, "%s: unsupported texture size %dx%d", path, im.w, im.h);
     }
+    /* OpenEXR holds NaN, infinities and negative values; as kd they would
+     * reach the pixels (a negative reflectance, NaN through the energy
+     * rule): such texels are black, as bad pixels of a frame are */
+    bad = img_check_finite(&im, NULL, NULL);
+    if (bad)
+        err_warn(e, "%s: %d texels negative or not finite; they are black", path, bad);
     out->w = im.w;
     out->h = im.h;
     out->hdr = im.px; /* ours now: freed by tex_free */
@@ -391,6 +399,12 @@ void tex_sample(const tex_image *t, const tex_mapping *m, double u, double v, do
     /* texel centres at half-integers; v = 0 at the bottom row */
     x = u * t->w - 0.5;
     y = (1.0 - v) * t->h - 0.5;
+    if (fabs(x) > 2e9 || fabs(y) > 2e9) {
+        /* a texel index beyond int (u = 1e9 on a texture 3 wide): as at
+         * u = v = 0, like the coordinates beyond 1e9 above */
+        x = -0.5;
+        y = t->h - 0.5;
+    }
     x0 = (int)floor(x);
     y0 = (int)floor(y);
     fx = x - x0;

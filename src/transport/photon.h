@@ -85,9 +85,11 @@ void photon_release(photon_maps *maps);
  *   saved for another frame than `frame` (a file copied or renamed: its
  *   light is another frame's), maps of another settings digest than
  *   `digest` (another scene, lights, photon counts or seed), files of
- *   version 1 (which held no digest), and photons whose power is
- *   negative, not finite or above PHOTON_POWER_MAX (damage: no tracing
- *   stores such a photon). */
+ *   version 1 (which held no digest), photons whose power is negative,
+ *   not finite or above PHOTON_POWER_MAX (damage: no tracing stores such
+ *   a photon), and maps whose heap is not the kd-tree pm_locate searches
+ *   (a photon on the wrong side of an ancestor's split: damage the
+ *   searches would miss). */
 #define PHOTON_POWER_MAX 1e36
 #define PHOTON_FILE_VERSION 2
 #define PHOTON_HEADER 32 /* bytes before the first map */

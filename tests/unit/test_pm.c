@@ -1,10 +1,14 @@
 /* The photon map's kd-tree against brute force: random, clustered and
  * duplicated point sets, k from 1 to more than the map holds, tiny and huge
  * search radii, the normal filter; the heap layout; direction compression. */
+#include <limits.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "photon.h"
 #include "pm.h"
 #include "util.h"
 
@@ -307,6 +311,120 @@ START_TEST(huge_k_capped_at_the_map)
 }
 END_TEST
 
+/* A map's count of emitted photons beyond a long is refused (fuzz_photon,
+ * doc/fuzzing.md: 2^64 - 1 loaded as -1, reported as a negative count) */
+START_TEST(photon_file_emitted_beyond_long_refused)
+{
+    photon_maps maps, back;
+    uint64_t s = 5;
+    err_ctx e;
+    char path[256];
+    int kind;
+    memset(&maps, 0, sizeof maps);
+    fill(&maps.global, 50, 0, &s);
+    fill(&maps.caustic, 20, 0, &s);
+    pm_init(&maps.irradiance);
+    snprintf(path, sizeof path, "/tmp/r_pm_%d_emitted_0000.phm", (int)getpid());
+    for (kind = 0; kind < 3; kind++) {
+        /* photon_save writes the count as a u64: -1 is 2^64 - 1 */
+        maps.emitted_global = kind == 1 ? -1 : 1000;
+        maps.emitted_caustic = kind == 2 ? LONG_MIN : 400;
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(photon_save(path, &maps, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e), 0);
+        if (kind == 0) {
+            ck_assert_msg(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e) ==
+                              0,
+                          "%s", e.msg);
+            ck_assert(back.emitted_global == 1000 && back.emitted_caustic == 400);
+            photon_release(&back);
+            continue;
+        }
+        ck_assert_int_eq(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e), -1);
+        ck_assert_msg(strstr(e.msg, kind == 1 ? "18446744073709551615 photons emitted"
+                                              : "9223372036854775808 photons emitted"),
+                      "%s", e.msg);
+    }
+    unlink(path);
+    photon_release(&maps);
+}
+END_TEST
+
+/* Photons so far apart that their squared distances overflow the float the
+ * search keeps (fuzz_photon, doc/fuzzing.md: a loaded map queried far from
+ * its photons): every kernel is 0 at an infinite radius, and the estimate
+ * 0, not NaN (inf / inf in three of the four kernels) */
+START_TEST(infinite_radius_estimates_zero)
+{
+    pm_map m;
+    double x[3] = {0, 0, 0}, n[3] = {0, 0, 1}, E[3], var[3];
+    pm_found f[8];
+    int i, kernel;
+    pm_init(&m);
+    for (i = 0; i < 8; i++) {
+        double p[3] = {i % 2 ? 3e19 : -3e19, 1e19 * i, 0}, pw[3] = {1, 2, 3}, d[3] = {0, 0, 1};
+        ck_assert_int_eq(pm_store(&m, p, pw, d, n), 0);
+    }
+    ck_assert_int_eq(pm_balance(&m), 0);
+    for (kernel = PM_KERNEL_SIMPLE; kernel <= PM_KERNEL_EPANECHNIKOV; kernel++) {
+        ck_assert_msg(pm_kernel(kernel, HUGE_VAL, HUGE_VAL) == 0, "kernel %d", kernel);
+        ck_assert_msg(pm_kernel(kernel, 1e300, HUGE_VAL) == 0, "kernel %d", kernel);
+        pm_irradiance(&m, x, n, 0.5, 8, 1e60, kernel, f, E, var);
+        for (i = 0; i < 3; i++)
+            ck_assert_msg(E[i] == 0 && var[i] == 0, "kernel %d: E %g, variance %g", kernel, E[i],
+                          var[i]);
+    }
+    pm_release(&m);
+}
+END_TEST
+
+/* A photon file whose heap is no kd-tree is refused (fuzz_photon's finding,
+ * doc/fuzzing.md: a photon moved across a split by damage loaded, and the
+ * searches missed it): an intact file loads as saved; the root's left
+ * child moved just beyond the root's split, or photon 37 just across its
+ * grandparent's (37 is the right child of 18, the left child of 9), is
+ * refused naming the photon and the split. */
+START_TEST(photon_file_with_a_damaged_tree_refused)
+{
+    photon_maps maps, back;
+    uint64_t s = 99;
+    err_ctx e;
+    char path[256];
+    size_t n = 200, i;
+    int ax, round;
+    memset(&maps, 0, sizeof maps);
+    fill(&maps.global, n, 0, &s);
+    pm_init(&maps.caustic);
+    pm_init(&maps.irradiance);
+    snprintf(path, sizeof path, "/tmp/r_pm_%d_photons_0000.phm", (int)getpid());
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(photon_save(path, &maps, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e), 0);
+    ck_assert_msg(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e) == 0, "%s",
+                  e.msg);
+    ck_assert_uint_eq(back.global.n, n);
+    for (i = 1; i <= n; i++)
+        ck_assert(!memcmp(back.global.ph[i].pos, maps.global.ph[i].pos, sizeof(float) * 3));
+    photon_release(&back);
+    for (round = 0; round < 2; round++) {
+        pm_photon saved;
+        size_t moved = round ? 37 : 2, above = round ? 9 : 1;
+        char want[200];
+        ax = maps.global.axis[above];
+        saved = maps.global.ph[moved];
+        maps.global.ph[moved].pos[ax] = nextafterf(maps.global.ph[above].pos[ax], HUGE_VALF);
+        err_init(&e, NULL, NULL);
+        ck_assert_int_eq(photon_save(path, &maps, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e), 0);
+        ck_assert_int_eq(photon_load(path, &back, 0, RM_MONTE_CARLO_FAST, 0x5e771465ull, &e), -1);
+        snprintf(want, sizeof want, "photon %zu lies on the wrong side of photon %zu's split",
+                 moved, above);
+        ck_assert_msg(!strncmp(e.msg, path, strlen(path)) && strstr(e.msg, want), "%s", e.msg);
+        ck_assert_ptr_null(back.global.ph);
+        maps.global.ph[moved] = saved;
+    }
+    unlink(path);
+    photon_release(&maps);
+}
+END_TEST
+
 Suite *suite_pm(void)
 {
     Suite *s = suite_create("pm");
@@ -315,6 +433,9 @@ Suite *suite_pm(void)
     tcase_add_test(t, search_matches_brute_force);
     tcase_add_test(t, huge_k_capped_at_the_map);
     tcase_add_test(t, heap_is_a_kd_tree);
+    tcase_add_test(t, photon_file_with_a_damaged_tree_refused);
+    tcase_add_test(t, infinite_radius_estimates_zero);
+    tcase_add_test(t, photon_file_emitted_beyond_long_refused);
     tcase_add_test(t, direction_compression);
     tcase_add_test(t, kernels_integrate_to_one);
     tcase_add_test(t, uniform_density_same_under_every_kernel);

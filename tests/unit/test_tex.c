@@ -242,6 +242,87 @@ START_TEST(bilinear_and_tiling)
 }
 END_TEST
 
+/* coordinates within tex_sample's limit of 1e9 whose texel index is not an
+ * int (u x width beyond 2^31: fuzz_tex, doc/fuzzing.md) are sampled as at
+ * u = v = 0, as coordinates beyond the limit are; the float-to-int
+ * conversion was undefined (UBSan) and gave INT_MIN on x86, and weights of
+ * about 1e9 */
+START_TEST(huge_coordinates_sampled_as_the_origin)
+{
+    static const double uv[][2] = {{9e8, 0.5}, {-9e8, 0.5}, {0.5, 9e8}, {0.5, -9e8}, {9e8, 9e8}};
+    static const unsigned tilings[] = {0, 0x2, 0x10};
+    unsigned char texels[27];
+    tex_image t;
+    tex_mapping m = {1, 1, 0, 0, 0};
+    double c[3], o[3];
+    unsigned i, j;
+    int k;
+    for (k = 0; k < 27; k++)
+        texels[k] = (unsigned char)(9 * k + 7);
+    memset(&t, 0, sizeof t);
+    t.w = t.h = 3; /* u or v of 9e8: a texel index of 2.7e9 */
+    t.rgb = texels;
+    for (j = 0; j < sizeof tilings / sizeof tilings[0]; j++) {
+        m.tiling = tilings[j];
+        tex_sample(&t, &m, 0, 0, o);
+        for (i = 0; i < sizeof uv / sizeof uv[0]; i++) {
+            tex_sample(&t, &m, uv[i][0], uv[i][1], c);
+            for (k = 0; k < 3; k++)
+                ck_assert_msg(c[k] == o[k], "tiling %#x, u %g, v %g: channel %d is %g, not %g",
+                              tilings[j], uv[i][0], uv[i][1], k, c[k], o[k]);
+        }
+    }
+    /* the same through the map's scale: u' = 1e9 u */
+    m.tiling = 0;
+    m.u_scale = 1e9;
+    tex_sample(&t, &m, 0, 0, o);
+    tex_sample(&t, &m, 0.9, 0.5, c);
+    ck_assert(c[0] == o[0] && c[1] == o[1] && c[2] == o[2]);
+}
+END_TEST
+
+static int tex_warnings;
+static char tex_warning[ERR_MSG_MAX];
+
+static void on_tex_warning(void *user, const char *msg)
+{
+    (void)user;
+    tex_warnings++;
+    snprintf(tex_warning, sizeof tex_warning, "%s", msg);
+}
+
+/* an OpenEXR texture's negative and NaN texels are black, with one warning
+ * naming the file (fuzz_tex, doc/fuzzing.md: they became kd as they were,
+ * a negative reflectance, and NaN through the energy rule) */
+START_TEST(hdr_texels_negative_or_nan_are_black)
+{
+    static const float v[3][3] = {{-1, 0.5f, 0.25f}, {0.5f, 1, 2}, {1, NAN, 1}};
+    const char *p = tmp("bad_texels.exr");
+    img_rgb im;
+    tex_image t;
+    err_ctx e;
+    int x, k;
+    ck_assert_int_eq(img_alloc(&im, 3, 1), 0);
+    memcpy(im.px, v, sizeof v);
+    err_init(&e, NULL, NULL);
+    ck_assert_msg(img_write_exr(p, &im, &e) == 0, "%s", e.msg);
+    img_free(&im);
+    tex_warnings = 0;
+    err_init(&e, on_tex_warning, NULL);
+    ck_assert_msg(LOAD_TEXTURE(p, &t, &e) == 0, "%s", e.msg);
+    ck_assert(t.hdr && t.w == 3 && t.h == 1);
+    for (x = 0; x < 3; x++)
+        for (k = 0; k < 3; k++)
+            ck_assert_msg(t.hdr[3 * x + k] == (x == 1 ? v[x][k] : 0), "texel %d channel %d: %g",
+                          x, k, t.hdr[3 * x + k]);
+    ck_assert_int_eq(tex_warnings, 1);
+    ck_assert_msg(!strncmp(tex_warning, p, strlen(p)) && strstr(tex_warning, "2 texels"), "%s",
+                  tex_warning);
+    tex_free(&t);
+    unlink(p);
+}
+END_TEST
+
 /* IEC 61966-2-1's transfer function, written out here from the standard:
  * the piecewise curve, not a bare power */
 static double iec_decode(double c)
@@ -607,11 +688,13 @@ Suite *suite_tex(void)
     tcase_add_test(t, jpeg_decodes);
     tcase_add_test(t, bad_files);
     tcase_add_test(t, bilinear_and_tiling);
+    tcase_add_test(t, huge_coordinates_sampled_as_the_origin);
     tcase_add_test(t, srgb_curve);
     tcase_add_test(t, srgb_texture_decoding);
     tcase_add_test(t, hdr_textures);
     tcase_add_test(t, texture_budget);
     tcase_add_test(t, damaged_textures_said);
+    tcase_add_test(t, hdr_texels_negative_or_nan_are_black);
     suite_add_tcase(s, t);
     return s;
 }
