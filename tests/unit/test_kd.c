@@ -15,6 +15,39 @@
 #include "tds.h"
 #include "util.h"
 
+/* Check's ck_assert marks its place on success too (_mark_point: a write
+ * to the runner's file per assertion, about 4 us), which in the per-ray
+ * loops cost more than the rays: the BVH8's perpendicular walls took 8.5
+ * and 15 s of the release suite's 54 s for 2 and 4 million rays (0.12 s
+ * and 0.26 s through the kd-trees, which asserted nothing per ray).
+ * HOT_ASSERT checks the same and calls Check only when it fails. */
+#define HOT_ASSERT(expr, ...)                                                                    \
+    do {                                                                                         \
+        if (!(expr))                                                                             \
+            ck_abort_msg(__VA_ARGS__);                                                           \
+    } while (0)
+
+/* Under AddressSanitizer (make check's build/asan/unit) the suite runs a
+ * quarter of the rays of the loops below: the sanitizers look for memory
+ * errors and undefined behaviour, which every path through the traversal
+ * shows with any ray that takes it, while the counts that make the
+ * statistics (a leak in 1.2 million rays, every ray against brute force)
+ * stay whole in the release and float builds, which make check runs too */
+#if defined(__SANITIZE_ADDRESS__)
+#define SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SANITIZED 1
+#endif
+#endif
+#ifdef SANITIZED
+#define RAYS(n) ((n) / 4)
+#define SIDE(n) ((n) / 2) /* of a square of pixels: a quarter of the rays */
+#else
+#define RAYS(n) (n)
+#define SIDE(n) (n)
+#endif
+
 /* grazing rays: the float build keeps an origin's tilt of 3 tan(a) above
  * y = 5 only down to about 1e-6 rad, and t's rounding error grows as
  * ulp(5) / a; the double build is held to 1e-6 down to 1e-15 rad */
@@ -90,11 +123,11 @@ static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double
         return kd_intersect(a->kd, o, d, tmin, tmax, h, tests);
     r = bvh8_intersect(a->b4, o, d, tmin, tmax, h, tests);
     rs = bvh8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
-    ck_assert_int_eq(r, rs);
+    HOT_ASSERT(r == rs, "SSE and scalar kernels differ: hit %d, %d", r, rs);
     if (r)
-        ck_assert_msg(h->t == hs.t && h->u == hs.u && h->v == hs.v && h->tri == hs.tri,
-                      "SSE and scalar kernels differ: t %.17g %.17g, tri %u %u", h->t, hs.t,
-                      h->tri, hs.tri);
+        HOT_ASSERT(h->t == hs.t && h->u == hs.u && h->v == hs.v && h->tri == hs.tri,
+                   "SSE and scalar kernels differ: t %.17g %.17g, tri %u %u", h->t, hs.t, h->tri,
+                   hs.tri);
     return r;
 }
 
@@ -104,7 +137,8 @@ static int acc_occluded(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double 
     if (!a->b4)
         return kd_occluded(a->kd, o, d, tmin, tmax, tests);
     r = bvh8_occluded(a->b4, o, d, tmin, tmax, tests);
-    ck_assert_int_eq(r, bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL));
+    HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL),
+               "SSE and scalar kernels differ: occluded %d", r);
     return r;
 }
 
@@ -177,29 +211,31 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
              * a neighbour: the leak tests).  Its own answer is then the
              * reference for the occlusion checks. */
             double near = a && (!bb || hk.t < hb.t) ? hk.t : hb.t;
-            ck_assert_msg(fabs(near - 1) < VERTEX_TOL,
-                          "%s ray %d: BVH8 %d at %.17g, brute force %d at "
-                          "%.17g, neither at the vertex",
-                          what, i, a, a ? hk.t : 0, bb, bb ? hb.t : 0);
+            HOT_ASSERT(fabs(near - 1) < VERTEX_TOL,
+                       "%s ray %d: BVH8 %d at %.17g, brute force %d at "
+                       "%.17g, neither at the vertex",
+                       what, i, a, a ? hk.t : 0, bb, bb ? hb.t : 0);
             vertex_differs++;
             bb = a;
             hb = hk;
         }
-        ck_assert_msg(a == bb, "%s ray %d: kd %d, brute force %d", what, i, a, bb);
+        HOT_ASSERT(a == bb, "%s ray %d: kd %d, brute force %d", what, i, a, bb);
         if (a) {
             /* equal up to rounding: at a shared vertex two triangles may
              * each claim the hit, with t a few ulps apart */
-            ck_assert_msg(fabs(hk.t - hb.t) <= (t->b4 ? BVH8_TIE_TOL : TIE_TOL) * (1 + hb.t),
-                          "%s ray %d: t %.17g vs %.17g", what, i, hk.t, hb.t);
+            HOT_ASSERT(fabs(hk.t - hb.t) <= (t->b4 ? BVH8_TIE_TOL : TIE_TOL) * (1 + hb.t),
+                       "%s ray %d: t %.17g vs %.17g", what, i, hk.t, hb.t);
             if (t->b4) /* its t is double in either build: the occlusion checks' reference */
                 hb = hk;
             hits++;
         }
-        ck_assert_int_eq(acc_occluded(t, o, d, 1e-12, HUGE_VAL, NULL), bb);
+        HOT_ASSERT(acc_occluded(t, o, d, 1e-12, HUGE_VAL, NULL) == bb,
+                   "%s ray %d: occluded is not intersected (%d)", what, i, bb);
         if (bb) { /* nothing is nearer than the nearest hit */
-            ck_assert(!acc_occluded(t, o, d, 1e-12, hb.t * (1 - KD_EPS), NULL));
-            ck_assert_msg(acc_occluded(t, o, d, 1e-12, T_UP(hb.t), NULL),
-                          "%s ray %d: nothing found up to %.17g", what, i, T_UP(hb.t));
+            HOT_ASSERT(!acc_occluded(t, o, d, 1e-12, hb.t * (1 - KD_EPS), NULL),
+                       "%s ray %d: occluded before the nearest hit at %.17g", what, i, hb.t);
+            HOT_ASSERT(acc_occluded(t, o, d, 1e-12, T_UP(hb.t), NULL),
+                       "%s ray %d: nothing found up to %.17g", what, i, T_UP(hb.t));
         }
     }
     ck_assert_msg(hits > rays / 20, "%s: too few hits (%d) to mean anything", what, hits);
@@ -210,7 +246,7 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
 START_TEST(random_soup_vs_brute_force)
 {
     uint64_t s = 88172645463325252ull;
-    int n = 3000, i, k;
+    int n = 3000, i, k, rays = RAYS(20000);
     mx_vec3 *v = malloc(sizeof *v * 3 * (size_t)n);
     uint32_t(*tri)[3] = malloc(sizeof *tri * (size_t)n);
     for (i = 0; i < n; i++) {
@@ -221,11 +257,11 @@ START_TEST(random_soup_vs_brute_force)
             tri[i][j] = (uint32_t)(3 * i + j);
         }
     }
-    k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, 20000, s, "soup", _i);
+    k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, rays, s, "soup", _i);
     if (k)
-        printf("soup (%s): %d of 5000 rays aimed exactly at vertices pass them otherwise than in "
+        printf("soup (%s): %d of %d rays aimed exactly at vertices pass them otherwise than in "
                "double, every one where the nearer of the two hits is that vertex\n",
-               acc_name(_i), k);
+               acc_name(_i), k, rays / 4);
     free(v);
     free(tri);
 }
@@ -256,9 +292,9 @@ START_TEST(real_scenes_vs_brute_force)
                 v[i] = mx_v3(me->verts[i][0], me->verts[i][1], me->verts[i][2]);
             for (i = 0; i < me->nfaces; i++)
                 memcpy(tri[i], me->faces[i].v, sizeof tri[i]);
-            differs += compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, 3000, s++, *p,
-                                          _i);
-            aimed += 750;
+            differs += compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, RAYS(3000),
+                                          s++, *p, _i);
+            aimed += RAYS(3000) / 4;
             free(v);
             free(tri);
         }
@@ -275,8 +311,8 @@ END_TEST
 START_TEST(triangle_vs_moller_trumbore)
 {
     uint64_t s = 99;
-    int i, checked = 0;
-    for (i = 0; i < 100000; i++) {
+    int i, checked = 0, n = RAYS(100000);
+    for (i = 0; i < n; i++) {
         mx_vec3 a = rnd_dir(&s), b = rnd_dir(&s), c = rnd_dir(&s), o = mx_scale3(rnd_dir(&s), 3);
         mx_vec3 d = mx_sub(mx_scale3(mx_add(a, mx_add(b, c)), 1.0 / 3), o);
         long double e1[3], e2[3], pv[3], tv[3], qv[3], det, u, v, t;
@@ -305,17 +341,18 @@ START_TEST(triangle_vs_moller_trumbore)
         hit = kd_triangle(a, b, c, o, d, 1e-9, HUGE_VAL, &tt, &uu, &vv);
         /* away from the edges (where both are right to differ) they agree */
         if (u > 1e-6 && v > 1e-6 && u + v < 1 - 1e-6 && t > 1e-6 && fabsl(det) > 1e-6) {
-            ck_assert_msg(hit, "ray %d missed", i);
-            ck_assert_ldouble_eq_tol(tt, t, KD_EPS * (1 + fabsl(t)));
-            ck_assert_msg(fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) &&
-                              fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
-                          "ray %d: u %g vs %Lg, v %g vs %Lg, det %Lg", i, uu, u, vv, v, det);
+            HOT_ASSERT(hit, "ray %d missed", i);
+            HOT_ASSERT(fabsl(tt - t) <= KD_EPS * (1 + fabsl(t)), "ray %d: t %.17g vs %.17Lg", i,
+                       tt, t);
+            HOT_ASSERT(fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) &&
+                           fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
+                       "ray %d: u %g vs %Lg, v %g vs %Lg, det %Lg", i, uu, u, vv, v, det);
             checked++;
         } else if (u < -1e-6 || v < -1e-6 || u + v > 1 + 1e-6 || t < -1e-6) {
-            ck_assert_msg(!hit, "ray %d hit outside", i);
+            HOT_ASSERT(!hit, "ray %d hit outside", i);
         }
     }
-    ck_assert_int_gt(checked, 20000);
+    ck_assert_int_gt(checked, n / 5);
 }
 END_TEST
 
@@ -388,7 +425,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
     err_init(&e, NULL, NULL);
     t = acc_build(v, (const uint32_t(*)[3])tri, nt, _i, &e);
     ck_assert_ptr_nonnull(t);
-    for (i = 0; i < 200; i++) {
+    for (i = 0; i < RAYS(200); i++) {
         mx_vec3 o = mx_scale3(rnd_dir(&s), 0.9 * rnd(&s));
         /* random directions */
         for (j = 0; j < 2000; j++) {
@@ -416,7 +453,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
             rays += 2;
         }
     ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
-    ck_assert_int_gt(rays, 1000000);
+    ck_assert_int_gt(rays, RAYS(1000000));
     acc_free(t);
     free(v);
     free(tri);
@@ -471,9 +508,10 @@ START_TEST(perpendicular_wall_of_two_triangles)
 {
     /* thesis sec. 1.9 / Fig. 1.12: the camera looks exactly perpendicular
      * at a square of two triangles; rays along the shared diagonal must
-     * hit, in every one of 1024 x 1024 pixels */
+     * hit, in every one of 1024 x 1024 pixels (512 x 512 under ASan) */
     acc *t = wall(_i);
     long misses = 0, moller_misses = 0;
+    const int side = SIDE(1024);
     int x, y, k;
     mx_vec3 sq[2][3];
     sq[0][0] = mx_v3(-1, 5, -1);
@@ -481,10 +519,10 @@ START_TEST(perpendicular_wall_of_two_triangles)
     sq[0][2] = sq[1][1] = mx_v3(1, 5, 1);
     sq[1][0] = sq[0][0];
     sq[1][2] = mx_v3(-1, 5, 1);
-    for (y = 0; y < 1024; y++)
-        for (x = 0; x < 1024; x++) {
+    for (y = 0; y < side; y++)
+        for (x = 0; x < side; x++) {
             kd_hit h;
-            double px = -1 + (x + 0.5) / 512.0, pz = -1 + (y + 0.5) / 512.0;
+            double px = -1 + (x + 0.5) / (side / 2), pz = -1 + (y + 0.5) / (side / 2);
             /* every pixel, plus the diagonal itself */
             misses += !acc_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
                                      HUGE_VAL, &h, NULL);
@@ -500,7 +538,7 @@ START_TEST(perpendicular_wall_of_two_triangles)
     printf("perpendicular wall (%s, %s): watertight test %ld, Moller-Trumbore %ld of %d rays "
            "missed\n",
            acc_name(_i), sizeof(kd_real) == sizeof(float) ? "float" : "double", misses,
-           moller_misses, 2 * 1024 * 1024);
+           moller_misses, 2 * side * side);
     ck_assert_msg(misses == 0, "%ld pixels leaked", misses);
     acc_free(t);
 }
@@ -511,9 +549,10 @@ START_TEST(perpendicular_wall_turned)
     /* the same worst case in general position, as a real camera sees it:
      * the wall turned by a few arbitrary rotations (so its corners are not
      * round numbers), a pinhole camera at the origin looking exactly along
-     * its normal, one ray per pixel of 512 x 512 and one through every
-     * point of the diagonal between them */
+     * its normal, one ray per pixel of 512 x 512 (256 x 256 under ASan)
+     * and one through every point of the diagonal between them */
     static const uint32_t tri[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    const int side = SIDE(512);
     int r, x, y;
     long misses = 0, moller_misses = 0, rays = 0;
     for (r = 0; r < 8; r++) {
@@ -533,9 +572,10 @@ START_TEST(perpendicular_wall_turned)
         sq[1][2] = v[3];
         err_init(&e, NULL, NULL);
         t = acc_build(v, tri, 2, _i, &e);
-        for (y = 0; y < 512; y++)
-            for (x = 0; x < 512; x++) {
-                double a = 0.999 * (-1 + (x + 0.5) / 256.0), b = 0.999 * (-1 + (y + 0.5) / 256.0);
+        for (y = 0; y < side; y++)
+            for (x = 0; x < side; x++) {
+                double a = 0.999 * (-1 + (x + 0.5) / (side / 2)),
+                       b = 0.999 * (-1 + (y + 0.5) / (side / 2));
                 mx_vec3 d[2];
                 int k;
                 kd_hit h;
