@@ -65,8 +65,14 @@ struct bvh8_tree {
      * one's unit normal (refine's cheap rejection) */
     double (*dv)[4][3];
     uint32_t nnodes, nblocks, ntris, cap;
-    double off[3]; /* the centre of the bounds: float coordinates are relative to it */
-    float ext;     /* largest extent of the bounds */
+    /* float coordinates are (v - off) * scale: off the centre of the
+     * bounds, scale the power of two that brings their largest extent into
+     * [0.5, 1), so that the float test's products (of degree up to 3 in
+     * lengths) neither overflow nor underflow at any scale a scene may
+     * have; a power of two changes no rounding, so an ordinary scene's
+     * float tests decide as they would unscaled */
+    double off[3], scale;
+    float ext; /* largest extent of the bounds, scaled */
     kd_box box;
     /* build scratch (bvh8_new's trees keep it for the next build) */
     dbox *tb;
@@ -104,14 +110,19 @@ static float round_up(double x)
     return f;
 }
 
-/* what the traversal needs of a ray, once per ray */
+/* what the traversal needs of a ray, once per ray.  The float ray is the
+ * tree's scaled one with its direction scaled again by a power of two,
+ * so that its largest component lies in [1, 2): its parameter is then
+ * t * tsc, a float of the same range whatever the lengths of the scene
+ * and of the direction as given */
 typedef struct {
-    float o[3];           /* origin relative to off, rounded to float: the ray the tests see */
+    float o[3];           /* (origin - off) * scale, rounded to float: the ray the tests see */
     float inv[3];         /* 1 / direction (tiny components made +-1e-30: no 0 * inf) */
     int nx[3];            /* 1: the direction is negative, the near plane is the box's hi */
     int kx, ky, kz;       /* Woop et al.: kz the dominant axis, kx, ky in winding order */
     float sx, sy, sz;     /* their shear, in float */
     float tol;            /* slack of a float t in the pre-filter before the double one */
+    double tsc;           /* the float ray's t over the caller's (a power of two) */
     double od[3], dd[3];  /* the double ray, for distances */
     double dsx, dsy, dsz; /* its shear, once some triangle needs it (dsz 0 until then) */
     double dlen;          /* |d| to within sqrt(3): its largest component */
@@ -126,12 +137,26 @@ static const unsigned char kx_of[3][2] = {{1, 2}, {2, 0}, {0, 1}};
 
 static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
 {
-    double ox = org.x - t->off[0], oy = org.y - t->off[1], oz = org.z - t->off[2];
+    double ox = (org.x - t->off[0]) * t->scale, oy = (org.y - t->off[1]) * t->scale,
+           oz = (org.z - t->off[2]) * t->scale, dm, ds;
     float df[3], ax, ay, az, big;
-    int kz, neg;
-    /* a direction of zero, or not a number; coordinates beyond float */
-    if (!(fabs(ox) < 1e30 && fabs(oy) < 1e30 && fabs(oz) < 1e30 && fabs(dir.x) < 1e30 &&
-          fabs(dir.y) < 1e30 && fabs(dir.z) < 1e30))
+    int kz, neg, e;
+    /* an origin beyond float (the tree is of size 1 here: 1e30 of it away
+     * sees nothing of it), a direction not a number or infinite */
+    if (!(fabs(ox) < 1e30 && fabs(oy) < 1e30 && fabs(oz) < 1e30 && fabs(dir.x) <= DBL_MAX &&
+          fabs(dir.y) <= DBL_MAX && fabs(dir.z) <= DBL_MAX))
+        return 0;
+    /* the direction's largest component dm = f 2^e, f in [0.5, 1): the
+     * float ray's direction is dir 2^(1-e), its largest component 2f, and
+     * its t the caller's times scale 2^(e-1) */
+    dm = fabs(dir.x) > fabs(dir.y) ? fabs(dir.x) : fabs(dir.y);
+    dm = dm > fabs(dir.z) ? dm : fabs(dir.z);
+    e = kd_exponent(dm);
+    if (!(e >= -KD_EXP_MAX && e <= KD_EXP_MAX)) /* a direction of zero */
+        return 0;
+    r->tsc = t->scale * kd_pow2(e - 1);
+    ds = kd_pow2(1 - e);
+    if (!(r->tsc > 0 && r->tsc <= DBL_MAX))
         return 0;
     r->od[0] = org.x;
     r->od[1] = org.y;
@@ -142,9 +167,9 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     r->o[0] = (float)ox;
     r->o[1] = (float)oy;
     r->o[2] = (float)oz;
-    df[0] = (float)dir.x;
-    df[1] = (float)dir.y;
-    df[2] = (float)dir.z;
+    df[0] = (float)(dir.x * ds);
+    df[1] = (float)(dir.y * ds);
+    df[2] = (float)(dir.z * ds);
     ax = fabsf(df[0]);
     ay = fabsf(df[1]);
     az = fabsf(df[2]);
@@ -172,9 +197,9 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     big = fabsf(r->o[0]) > fabsf(r->o[1]) ? fabsf(r->o[0]) : fabsf(r->o[1]);
     big = big > fabsf(r->o[2]) ? big : fabsf(r->o[2]);
     r->tol = (big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
-    r->dlen = fabs(dir.x) > fabs(dir.y) ? fabs(dir.x) : fabs(dir.y);
-    r->dlen = r->dlen > fabs(dir.z) ? r->dlen : fabs(dir.z);
-    r->margin = ((double)big + t->ext) * fabsf(r->sz) * (1.0 / 68719476736.0); /* 2^-36 / |d| */
+    r->dlen = dm;
+    /* 2^-36 / |d|, in the caller's t */
+    r->margin = ((double)big + t->ext) * fabsf(r->sz) * (1.0 / 68719476736.0) / r->tsc;
     r->dsz = 0;
     return 1;
 }
@@ -639,7 +664,7 @@ static uint32_t make_leaf(const bctx *c, const part *p)
                 dv[j][1] = v.y;
                 dv[j][2] = v.z;
                 for (a = 0; a < 3; a++) /* to nearest: a shared vertex rounds alike everywhere */
-                    bl->v[j][a][k] = to_f(dv[j][a] - t->off[a]);
+                    bl->v[j][a][k] = to_f((dv[j][a] - t->off[a]) * t->scale);
             }
             nrm = mx_cross(mx_v3(dv[1][0] - dv[0][0], dv[1][1] - dv[0][1], dv[1][2] - dv[0][2]),
                            mx_v3(dv[2][0] - dv[0][0], dv[2][1] - dv[0][1], dv[2][2] - dv[0][2]));
@@ -690,10 +715,10 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
             continue;
         }
         for (a = 0; a < 3; a++) { /* outwards: the float box holds the double triangles */
-            b[0][a][k % 4] = round_down(ch[k].box.lo[a] - t->off[a] -
-                                        1e-15 * fabs(ch[k].box.lo[a] - t->off[a]));
-            b[1][a][k % 4] = round_up(ch[k].box.hi[a] - t->off[a] +
-                                      1e-15 * fabs(ch[k].box.hi[a] - t->off[a]));
+            double lo = (ch[k].box.lo[a] - t->off[a]) * t->scale,
+                   hi = (ch[k].box.hi[a] - t->off[a]) * t->scale;
+            b[0][a][k % 4] = round_down(lo - 1e-15 * fabs(lo));
+            b[1][a][k % 4] = round_up(hi + 1e-15 * fabs(hi));
         }
         if (ch[k].e - ch[k].b <= (nc == BVH8_W ? LEAF_FULL : LEAF_MAX)) {
             t->sah += db_area(&ch[k].box) / c->root_area * (ch[k].e - ch[k].b);
@@ -761,11 +786,13 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     part root;
     uint32_t i;
     int a, j;
+    double ext;
     t->nnodes = t->nblocks = t->ntris = 0;
     t->leaves = t->max_depth = 0;
     t->sah = 0;
     t->ext = 0;
     t->off[0] = t->off[1] = t->off[2] = 0;
+    t->scale = 1;
     t->box.lo = t->box.hi = mx_v3(0, 0, 0);
     if (n > t->cap)
         n = t->cap; /* the caller's error; never past the room */
@@ -789,10 +816,16 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     root.b = 0;
     root.e = n;
     part_bounds(t, &root);
+    ext = 0;
     for (a = 0; a < 3; a++) {
         t->off[a] = 0.5 * (root.box.lo[a] + root.box.hi[a]);
-        t->ext = to_f(fmax(t->ext, root.box.hi[a] - root.box.lo[a]));
+        ext = fmax(ext, root.box.hi[a] - root.box.lo[a]);
     }
+    { /* ext = f 2^e, f in [0.5, 1): scaled to f */
+        int e = kd_exponent(ext);
+        t->scale = e >= -KD_EXP_MAX && e <= KD_EXP_MAX ? kd_pow2(-e) : 1;
+    }
+    t->ext = to_f(ext * t->scale);
     t->box.lo = mx_v3(root.box.lo[0], root.box.lo[1], root.box.lo[2]);
     t->box.hi = mx_v3(root.box.hi[0], root.box.hi[1], root.box.hi[2]);
     c.t = t;

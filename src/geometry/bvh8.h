@@ -4,7 +4,8 @@
  *
  * Contract: bvh8_build() copies the triangles into the tree (the caller's
  * arrays may go), in leaf order, as float coordinates relative to the
- * tree's centre (for the traversal) and as the caller's doubles (for the
+ * tree's centre and scaled by a power of two to a size of about 1 (for the
+ * traversal; kd.h's "Scale") and as the caller's doubles (for the
  * distance); the tree is then read-only and may be shared by threads.
  * bvh8_new() allocates a tree for up to n triangles once, so that a tree
  * rebuilt for every frame (a world-space tree of moving objects) costs no

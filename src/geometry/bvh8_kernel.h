@@ -29,7 +29,7 @@ static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const
     V4 W = V_SUB(V_MUL(bx, ay), V_MUL(by, ax));
     V4 det, T, adet, Ts;
     int valid = (1 << bl->n) - 1, m, k, improved = 0;
-    float thi = *best < HUGE_VAL ? to_f(*best) * (1 + 1.0f / 4096) + r->tol : INFINITY;
+    float thi = *best < HUGE_VAL ? to_f(*best * r->tsc) * (1 + 1.0f / 4096) + r->tol : INFINITY;
     /* inside when the three signs agree (zeros agree with both).  Float
      * rounding is monotonic: an edge function never comes out with the
      * wrong sign, only as 0, so this is a superset of the exact answer */
@@ -73,7 +73,7 @@ static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const
     adet = V_ABS(det);
     Ts = V_XORSIGN(T, det);
     m &= ~M_BITS(M_EQ(det, zero)) &
-         M_BITS(M_AND(M_GT(Ts, V_MUL(V_SET1(to_f(tmin) - r->tol), adet)),
+         M_BITS(M_AND(M_GT(Ts, V_MUL(V_SET1(to_f(tmin * r->tsc) - r->tol), adet)),
                       M_LT(Ts, V_MUL(V_SET1(thi), adet))));
     for (k = 0; m; k++, m >>= 1) {
         double th, u, v;
@@ -103,7 +103,7 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
     V4 ox, oy, oz, ix, iy, iz, fx, fy, fz, vtmin, vcull;
     if (!t->ntris || !(tmax > tmin) || !ray_prep(t, org, dir, &r))
         return 0;
-    cull = cull_of(best);
+    cull = cull_of(best * r.tsc);
     /* offsets into a node's b of each axis' near and far planes */
     nearx = r.nx[0] ? 12 : 0;
     neary = (r.nx[1] ? 12 : 0) + 4;
@@ -122,7 +122,7 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
     fx = V_SET1(r.inv[0] * (1.0f + 6 * FLT_EPSILON));
     fy = V_SET1(r.inv[1] * (1.0f + 6 * FLT_EPSILON));
     fz = V_SET1(r.inv[2] * (1.0f + 6 * FLT_EPSILON));
-    vtmin = V_SET1(tmin > 0 ? to_f(tmin) * (1 - 4 * FLT_EPSILON) : 0.0f);
+    vtmin = V_SET1(tmin > 0 ? to_f(tmin * r.tsc) * (1 - 4 * FLT_EPSILON) : 0.0f);
     vcull = V_SET1(cull);
     tc.okx = V_SET1(r.o[r.kx]);
     tc.oky = V_SET1(r.o[r.ky]);
@@ -145,7 +145,7 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
                 found = 1;
                 if (any)
                     break;
-                cull = cull_of(best);
+                cull = cull_of(best * r.tsc);
                 vcull = V_SET1(cull);
             }
         } else {

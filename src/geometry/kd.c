@@ -38,18 +38,59 @@ struct kd_tree {
     uint32_t *refs;
     uint32_t nrefs, caprefs;
     uint32_t *orig; /* triangle i of tris is the caller's orig[i] (leaf order, see reorder) */
+    /* the triangles and planes are the caller's coordinates times 2^sexp,
+     * the power of two that brings the largest coordinate into [0.5, 1):
+     * the triangle test's products (of degree up to 3 in lengths) then
+     * neither overflow nor underflow in float whatever the scene's size,
+     * and a power of two changes no rounding, so that a tree of an
+     * ordinary scene answers as unscaled */
     kd_tri *tris;
+    int sexp;
     uint32_t ntris;
-    kd_box box;
+    kd_box box; /* in the caller's coordinates */
     int max_depth;
     kd_stats stats;
 };
 
-static void to_real(mx_vec3 p, kd_real r[3])
+static void to_real(mx_vec3 p, double scale, kd_real r[3])
 {
-    r[0] = (kd_real)p.x;
-    r[1] = (kd_real)p.y;
-    r[2] = (kd_real)p.z;
+    r[0] = (kd_real)(p.x * scale);
+    r[1] = (kd_real)(p.y * scale);
+    r[2] = (kd_real)(p.z * scale);
+}
+
+/* -e for the largest |coordinate| m = f 2^e, f in [0.5, 1): the exponent
+ * of the scale; 0 for m 0 (or not finite: nothing to scale) */
+static int scale_exp(double m)
+{
+    int e = kd_exponent(m);
+    return e >= -KD_EXP_MAX && e <= KD_EXP_MAX ? -e : 0;
+}
+
+static double max_abs(mx_vec3 v, double m)
+{
+    m = fabs(v.x) > m ? fabs(v.x) : m;
+    m = fabs(v.y) > m ? fabs(v.y) : m;
+    return fabs(v.z) > m ? fabs(v.z) : m;
+}
+
+/* what the ray-triangle test sees of a ray in a space scaled by 2^sexp:
+ * the origin scaled, the direction by the power of two 2^(1-e) that
+ * brings its largest component into [1, 2), so that its parameter is the
+ * caller's times *tsc = 2^(sexp+e-1) (and *itsc its inverse), a number
+ * of t's own range in float; 0 for a direction of zero, not a number or
+ * infinite */
+static inline int ray_to_real(mx_vec3 org, mx_vec3 dir, int sexp, kd_real o[3], kd_real d[3],
+                              double *tsc, double *itsc)
+{
+    int e = kd_exponent(max_abs(dir, 0)), te = sexp + e - 1;
+    if (!(e >= -KD_EXP_MAX && e <= KD_EXP_MAX && te >= -KD_EXP_MAX && te <= KD_EXP_MAX))
+        return 0;
+    *tsc = kd_pow2(te);
+    *itsc = kd_pow2(-te);
+    to_real(org, kd_pow2(sexp), o);
+    to_real(dir, kd_pow2(1 - e), d);
+    return 1;
 }
 
 static double comp(mx_vec3 v, int a)
@@ -475,6 +516,8 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     kd_tree *t = calloc(1, sizeof *t);
     builder b;
     uint32_t i, *ids;
+    kd_box sbox; /* the bounds in the tree's scaled coordinates */
+    double m = 0, scale;
     memset(&b, 0, sizeof b);
     if (!t)
         goto oom;
@@ -487,30 +530,37 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
         goto oom;
     }
     t->ntris = ntris;
-    t->box.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
-    t->box.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
+    for (i = 0; i < ntris; i++)
+        m = max_abs(verts[tris[i][2]], max_abs(verts[tris[i][1]], max_abs(verts[tris[i][0]], m)));
+    t->sexp = scale_exp(m);
+    scale = kd_pow2(t->sexp);
+    sbox.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
+    sbox.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
     for (i = 0; i < ntris; i++) {
         int j;
         kd_box tb;
-        to_real(verts[tris[i][0]], t->tris[i].v[0]);
+        to_real(verts[tris[i][0]], scale, t->tris[i].v[0]);
         tb.lo = tb.hi = mx_v3(t->tris[i].v[0][0], t->tris[i].v[0][1], t->tris[i].v[0][2]);
         for (j = 0; j < 3; j++) {
             mx_vec3 v = verts[tris[i][j]];
-            to_real(v, t->tris[i].v[j]);
+            to_real(v, scale, t->tris[i].v[j]);
             /* bounds of the stored (possibly rounded) vertices */
             v = mx_v3(t->tris[i].v[j][0], t->tris[i].v[j][1], t->tris[i].v[j][2]);
             tb.lo = mx_v3(fmin(tb.lo.x, v.x), fmin(tb.lo.y, v.y), fmin(tb.lo.z, v.z));
             tb.hi = mx_v3(fmax(tb.hi.x, v.x), fmax(tb.hi.y, v.y), fmax(tb.hi.z, v.z));
         }
         b.tbox[i] = tb;
-        t->box.lo = mx_v3(fmin(t->box.lo.x, tb.lo.x), fmin(t->box.lo.y, tb.lo.y),
-                          fmin(t->box.lo.z, tb.lo.z));
-        t->box.hi = mx_v3(fmax(t->box.hi.x, tb.hi.x), fmax(t->box.hi.y, tb.hi.y),
-                          fmax(t->box.hi.z, tb.hi.z));
+        sbox.lo = mx_v3(fmin(sbox.lo.x, tb.lo.x), fmin(sbox.lo.y, tb.lo.y),
+                        fmin(sbox.lo.z, tb.lo.z));
+        sbox.hi = mx_v3(fmax(sbox.hi.x, tb.hi.x), fmax(sbox.hi.y, tb.hi.y),
+                        fmax(sbox.hi.z, tb.hi.z));
         ids[i] = i;
     }
     if (!ntris)
-        t->box.lo = t->box.hi = mx_v3(0, 0, 0);
+        sbox.lo = sbox.hi = mx_v3(0, 0, 0);
+    /* the caller's units (exactly: a power of two) */
+    t->box.lo = mx_scale3(sbox.lo, kd_pow2(-t->sexp));
+    t->box.hi = mx_scale3(sbox.hi, kd_pow2(-t->sexp));
     /* depth limit as in pbrt: 8 + 1.3 log2 N */
     t->max_depth = (int)(8 + 1.3 * log2((double)(ntris ? ntris : 1)));
     if (t->max_depth > 48)
@@ -526,12 +576,12 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
         if (!side || sah_root(&b, ntris, &L))
             b.failed = 1;
         else
-            build_sah(&b, 0, t->box, &L, ntris, side, 0);
+            build_sah(&b, 0, sbox, &L, ntris, side, 0);
         for (i = 0; i < 3; i++)
             free(L.ev[i]);
         free(side);
     } else if (!b.failed) {
-        build(&b, 0, t->box, ids, ntris, 0, 0, b.ref_budget);
+        build(&b, 0, sbox, ids, ntris, 0, 0, b.ref_budget);
     }
     free(ids);
     free(b.tbox);
@@ -582,7 +632,7 @@ typedef struct {
     kd_real sx, sy, sz;
 } ray_pre;
 
-static int ray_prepare(const kd_real o[3], const kd_real d[3], ray_pre *r)
+static inline int ray_prepare(const kd_real o[3], const kd_real d[3], ray_pre *r)
 {
     int kz = fabs(d[0]) > fabs(d[1]) ? (fabs(d[0]) > fabs(d[2]) ? 0 : 2)
                                      : (fabs(d[1]) > fabs(d[2]) ? 1 : 2);
@@ -654,15 +704,16 @@ int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, doubl
 {
     kd_real ra[3], rb[3], rc[3], o[3], d[3], rt, ru, rv;
     ray_pre rp;
-    to_real(a, ra);
-    to_real(b, rb);
-    to_real(c, rc);
-    to_real(org, o);
-    to_real(dir, d);
-    if (!ray_prepare(o, d, &rp) ||
-        !tri_test(ra, rb, rc, &rp, (kd_real)tmin, (kd_real)tmax, &rt, &ru, &rv))
+    /* scaled as a tree of this one triangle would be */
+    int sexp = scale_exp(max_abs(a, max_abs(b, max_abs(c, 0))));
+    double scale = kd_pow2(sexp), tsc, itsc;
+    to_real(a, scale, ra);
+    to_real(b, scale, rb);
+    to_real(c, scale, rc);
+    if (!ray_to_real(org, dir, sexp, o, d, &tsc, &itsc) || !ray_prepare(o, d, &rp) ||
+        !tri_test(ra, rb, rc, &rp, (kd_real)(tmin * tsc), (kd_real)(tmax * tsc), &rt, &ru, &rv))
         return 0;
-    *t = rt;
+    *t = rt * itsc;
     *u = ru;
     *v = rv;
     return 1;
@@ -725,20 +776,20 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
 {
     frame stack[STACK_MAX];
     int sp = 0, found = 0;
-    kd_real o[3], d[3], inv[3], best = (kd_real)tmax, rmin = (kd_real)tmin, t0, t1;
-    double c0, c1;
+    kd_real o[3], d[3], inv[3], best, rmin, t0, t1;
+    double c0, c1, tsc, itsc;
     ray_pre rp;
     int i;
     uint32_t node = 0;
     long ntests = 0;
-    if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &c0, &c1))
+    if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &c0, &c1) ||
+        !ray_to_real(org, dir, t->sexp, o, d, &tsc, &itsc) || !ray_prepare(o, d, &rp))
         return 0;
-    t0 = (kd_real)c0;
-    t1 = (kd_real)c1;
-    to_real(org, o);
-    to_real(dir, d);
-    if (!ray_prepare(o, d, &rp))
-        return 0;
+    /* the ray's parameters in the tree's scaled space */
+    best = (kd_real)(tmax * tsc);
+    rmin = (kd_real)(tmin * tsc);
+    t0 = (kd_real)(c0 * tsc);
+    t1 = (kd_real)(c1 * tsc);
     for (i = 0; i < 3; i++) /* plane distances by multiplication */
         inv[i] = d[i] != 0 ? (kd_real)1 / d[i] : 0;
     for (;;) {
@@ -793,7 +844,7 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
                     best = th;
                     if (any)
                         goto done;
-                    hit->t = th;
+                    hit->t = th * itsc;
                     hit->u = u;
                     hit->v = v;
                     hit->tri = t->orig[k];

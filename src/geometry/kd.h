@@ -15,11 +15,21 @@
  * (-DKD_FLOAT, build/float: the thesis' single precision, kept to show that
  * its sec. 1.9 worst case holds there too).  KD_EPS is that arithmetic's
  * relative precision with a margin; self-intersection offsets scale by it.
+ *
+ * Scale: the trees (and bvh8.h's) store their coordinates times a power of
+ * two that brings them to about 1, and test a ray whose direction is
+ * scaled by another to about 1, so that the triangle test's products, of
+ * degree up to 3 in lengths, stay within float's range for any scene the
+ * reader accepts (coordinates up to 1e15, and down to 1e-18 and below;
+ * issue 22).  A power of two changes no rounding: a scene of ordinary
+ * size gets the answers it got unscaled, bit for bit.
  */
 #ifndef KD_H
 #define KD_H
 
+#include <math.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "err.h"
 #include "mx.h"
@@ -31,6 +41,35 @@ typedef float kd_real;
 typedef double kd_real;
 #define KD_EPS 1e-9
 #endif
+
+/* the powers of two of the scaling: kd_exponent(m) is e with m = f 2^e, f
+ * in [0.5, 1) (frexp's), for m positive and finite, else a number beyond
+ * +-KD_EXP_MAX; kd_pow2(e) is 2^e for |e| <= KD_EXP_MAX.  From the bits of
+ * IEEE 754 doubles rather than through frexp and ldexp: they sit in every
+ * ray's preparation */
+#define KD_EXP_MAX 1000
+static inline int kd_exponent(double m)
+{
+    uint64_t b;
+    int e;
+    if (!(m > 0 && m <= 1.7976931348623157e308))
+        return 2 * KD_EXP_MAX;
+    memcpy(&b, &m, sizeof b);
+    e = (int)(b >> 52 & 0x7ff);
+    if (!e) /* subnormal */
+        frexp(m, &e);
+    else
+        e -= 1022;
+    return e;
+}
+
+static inline double kd_pow2(int e)
+{
+    uint64_t b = (uint64_t)(e + 1023) << 52;
+    double x;
+    memcpy(&x, &b, sizeof x);
+    return x;
+}
 
 /* in the order of cfg.h's KDTREE_* (kdtree_build), which scene.c checks */
 typedef enum {

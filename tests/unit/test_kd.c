@@ -62,12 +62,12 @@
 /* a ray aimed at a shared vertex meets a nearly edge-on triangle there
  * whose t, in float, is off by up to 2e-4 (TargetCameraAnim ray 376), and
  * near the origin t's error is absolute (test1.3ds ray 623, t = 9e-5) */
-#define T_UP(t) ((t) + 1e-3 * ((t) + 1))
+#define T_UP(t, u) ((t) + 1e-3 * ((t) + (u)))
 #else
 #define TIE_TOL 1e-12
 #define BVH8_TIE_TOL TIE_TOL
 #define VERTEX_TOL 1e-5
-#define T_UP(t) ((t) * (1 + KD_EPS))
+#define T_UP(t, u) ((t) * (1 + KD_EPS))
 #define GRAZE_MAX 15
 #define GRAZE_TOL(a) 0
 #endif
@@ -158,15 +158,14 @@ static mx_vec3 rnd_dir(uint64_t *s)
 }
 
 static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3 o, mx_vec3 d,
-                 kd_hit *h)
+                 double tmin, kd_hit *h)
 {
     uint32_t i;
     int found = 0;
     double best = HUGE_VAL;
     for (i = 0; i < n; i++) {
         double t, u, w;
-        if (kd_triangle(v[tri[i][0]], v[tri[i][1]], v[tri[i][2]], o, d, 1e-12, best, &t, &u,
-                        &w)) {
+        if (kd_triangle(v[tri[i][0]], v[tri[i][1]], v[tri[i][2]], o, d, tmin, best, &t, &u, &w)) {
             best = t;
             h->t = t;
             h->tri = i;
@@ -176,35 +175,45 @@ static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3
     return found;
 }
 
+/* ray i of a test over the triangles v, tri[0..n) in the box b: from an
+ * origin in and around the box, in a random unit direction, or (every
+ * fourth ray) the way to a vertex */
+static void test_ray(kd_box b, const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int i,
+                     uint64_t *seed, mx_vec3 *o, mx_vec3 *d)
+{
+    mx_vec3 c = mx_scale3(mx_add(b.lo, b.hi), 0.5), ext = mx_sub(b.hi, b.lo);
+    *o = mx_add(c, mx_v3((rnd(seed) - 0.5) * 1.6 * ext.x, (rnd(seed) - 0.5) * 1.6 * ext.y,
+                         (rnd(seed) - 0.5) * 1.6 * ext.z));
+    *d = (i % 4 == 0) ? mx_sub(v[tri[(uint32_t)(rnd(seed) * n) % n][i % 3]], *o) : rnd_dir(seed);
+}
+
 /* returns how many rays aimed at vertices the BVH8 passes otherwise than
- * the double brute force */
+ * the double brute force.  sc: the scene's scale (1 for the scenes as
+ * they are), by which half the random directions are multiplied, so that
+ * those rays' t, the aimed rays' too, is of the scene's size over sc,
+ * and the other half's of its size (the tolerances are relative to tu,
+ * the t of a unit of the unscaled scene) */
 static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int rays,
-                              uint64_t seed, const char *what, int kb)
+                              uint64_t seed, const char *what, int kb, double sc)
 {
     err_ctx e;
     acc *t;
-    kd_box b;
-    mx_vec3 c, ext;
     int i, hits = 0, vertex_differs = 0;
     err_init(&e, NULL, NULL);
     t = acc_build(v, tri, n, kb, &e);
     ck_assert_ptr_nonnull(t);
-    b = acc_bounds(t);
-    c = mx_scale3(mx_add(b.lo, b.hi), 0.5);
-    ext = mx_sub(b.hi, b.lo);
     for (i = 0; i < rays; i++) {
-        /* origins in and around the box, random directions; every fourth
-         * ray aimed at a vertex */
-        mx_vec3 o = mx_add(c, mx_v3((rnd(&seed) - 0.5) * 1.6 * ext.x,
-                                    (rnd(&seed) - 0.5) * 1.6 * ext.y,
-                                    (rnd(&seed) - 0.5) * 1.6 * ext.z));
-        mx_vec3 d = (i % 4 == 0) ? mx_sub(v[tri[(uint32_t)(rnd(&seed) * n) % n][i % 3]], o)
-                                 : rnd_dir(&seed);
+        mx_vec3 o, d;
+        double tu = (i & 1) ? sc : 1, tmin = 1e-12 * tu;
         kd_hit hk, hb = {0, 0, 0, 0};
-        int a = acc_intersect(t, o, d, 1e-12, HUGE_VAL, &hk, NULL);
-        int bb = brute(v, tri, n, o, d, &hb);
+        int a, bb;
+        test_ray(acc_bounds(t), v, tri, n, i, &seed, &o, &d);
+        if (i % 4 && !(i & 1))
+            d = mx_scale3(d, sc);
+        a = acc_intersect(t, o, d, tmin, HUGE_VAL, &hk, NULL);
+        bb = brute(v, tri, n, o, d, tmin, &hb);
         if (t->b4 && i % 4 == 0 &&
-            (a != bb || (a && fabs(hk.t - hb.t) > BVH8_TIE_TOL * (1 + hb.t)))) {
+            (a != bb || (a && fabs(hk.t - hb.t) > BVH8_TIE_TOL * (tu + hb.t)))) {
             /* the BVH8 decides in float which triangles a ray passes
              * through: a ray aimed exactly at a vertex may pass it on the
              * other side than in double (at a shared vertex it still hits
@@ -223,19 +232,19 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
         if (a) {
             /* equal up to rounding: at a shared vertex two triangles may
              * each claim the hit, with t a few ulps apart */
-            HOT_ASSERT(fabs(hk.t - hb.t) <= (t->b4 ? BVH8_TIE_TOL : TIE_TOL) * (1 + hb.t),
+            HOT_ASSERT(fabs(hk.t - hb.t) <= (t->b4 ? BVH8_TIE_TOL : TIE_TOL) * (tu + hb.t),
                        "%s ray %d: t %.17g vs %.17g", what, i, hk.t, hb.t);
             if (t->b4) /* its t is double in either build: the occlusion checks' reference */
                 hb = hk;
             hits++;
         }
-        HOT_ASSERT(acc_occluded(t, o, d, 1e-12, HUGE_VAL, NULL) == bb,
+        HOT_ASSERT(acc_occluded(t, o, d, tmin, HUGE_VAL, NULL) == bb,
                    "%s ray %d: occluded is not intersected (%d)", what, i, bb);
         if (bb) { /* nothing is nearer than the nearest hit */
-            HOT_ASSERT(!acc_occluded(t, o, d, 1e-12, hb.t * (1 - KD_EPS), NULL),
+            HOT_ASSERT(!acc_occluded(t, o, d, tmin, hb.t * (1 - KD_EPS), NULL),
                        "%s ray %d: occluded before the nearest hit at %.17g", what, i, hb.t);
-            HOT_ASSERT(acc_occluded(t, o, d, 1e-12, T_UP(hb.t), NULL),
-                       "%s ray %d: nothing found up to %.17g", what, i, T_UP(hb.t));
+            HOT_ASSERT(acc_occluded(t, o, d, tmin, T_UP(hb.t, tu), NULL),
+                       "%s ray %d: nothing found up to %.17g", what, i, T_UP(hb.t, tu));
         }
     }
     ck_assert_msg(hits > rays / 20, "%s: too few hits (%d) to mean anything", what, hits);
@@ -243,11 +252,74 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
     return vertex_differs;
 }
 
+/* the structure over v times 2^k against the one over v: rays from the
+ * same origins times 2^k, their directions times 2^k (t the same) or as
+ * they are (t times 2^k), must get the same answers bit for bit, since a
+ * power of two changes no rounding unless a number leaves the range of
+ * float or double (which the structures' normalisation keeps it from) */
+static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (*tri)[3],
+                                 uint32_t n, int rays, uint64_t seed, int kb, int k)
+{
+    double sc = ldexp(1.0, k);
+    mx_vec3 *vs = malloc(sizeof *vs * nv);
+    acc *t, *ts;
+    err_ctx e;
+    kd_box b, bs;
+    uint32_t i;
+    int r, hits = 0;
+    ck_assert_ptr_nonnull(vs);
+    for (i = 0; i < nv; i++)
+        vs[i] = mx_scale3(v[i], sc);
+    err_init(&e, NULL, NULL);
+    t = acc_build(v, tri, n, kb, &e);
+    ts = acc_build(vs, tri, n, kb, &e);
+    b = acc_bounds(t);
+    bs = acc_bounds(ts);
+    ck_assert(bs.lo.x == b.lo.x * sc && bs.hi.z == b.hi.z * sc);
+    for (r = 0; r < rays; r++) {
+        mx_vec3 o, d, os, ds;
+        double f = (r & 1) ? sc : 1;
+        kd_hit h, hs;
+        int a, as;
+        test_ray(b, v, tri, n, r, &seed, &o, &d);
+        os = mx_scale3(o, sc);
+        ds = (r & 1) ? d : mx_scale3(d, sc);
+        a = acc_intersect(t, o, d, 1e-12, HUGE_VAL, &h, NULL);
+        as = acc_intersect(ts, os, ds, 1e-12 * f, HUGE_VAL, &hs, NULL);
+        HOT_ASSERT(a == as &&
+                       (!a || (hs.t == h.t * f && hs.u == h.u && hs.v == h.v && hs.tri == h.tri)),
+                   "%s x 2^%d, ray %d: hit %d (triangle %u at %.17g), unscaled %d (%u at %.17g)",
+                   acc_name(kb), k, r, as, as ? hs.tri : 0, as ? hs.t / f : 0, a, a ? h.tri : 0,
+                   a ? h.t : 0);
+        /* up to the hit as well (the hit itself may count there: t's rounding) */
+        HOT_ASSERT(acc_occluded(ts, os, ds, 1e-12 * f, HUGE_VAL, NULL) == a &&
+                       (!a || acc_occluded(ts, os, ds, 1e-12 * f, h.t * f, NULL) ==
+                                  acc_occluded(t, o, d, 1e-12, h.t, NULL)),
+                   "%s x 2^%d, ray %d: occluded differs from the unscaled", acc_name(kb), k, r);
+        hits += a;
+    }
+    ck_assert_msg(hits > rays / 20, "x 2^%d: too few hits (%d) to mean anything", k, hits);
+    acc_free(t);
+    acc_free(ts);
+    free(vs);
+}
+
+/* the scale sweeps, over the range the reader accepts (coordinates of
+ * magnitude up to 1e15, tds_read.c's MAX_COORD, and down to 1e-18 and
+ * below; the soup reaches 16, the sphere 1): powers of ten, at which each
+ * structure is held to brute force at that scale (the soup) or must leak
+ * nothing (the sphere), and powers of two, at which it must give the
+ * unscaled answers bit for bit */
+static const double SOUP_POW10[] = {1e-18, 1e-9, 1e9, 1e13};
+static const int SOUP_POW2[] = {-60, -30, 30, 45};
+static const double SPHERE_SCALES[] = {1e-18, 0x1p-60, 1e-12, 1e-6, 1e6, 1e12, 0x1p49, 1e15};
+#define NELEM(a) ((int)(sizeof(a) / sizeof(a)[0]))
+
 START_TEST(random_soup_vs_brute_force)
 {
     uint64_t s = 88172645463325252ull;
-    int n = 3000, i, k, rays = RAYS(20000);
-    mx_vec3 *v = malloc(sizeof *v * 3 * (size_t)n);
+    int n = 3000, i, k, rays = RAYS(20000), vk = 0;
+    mx_vec3 *v = malloc(sizeof *v * 3 * (size_t)n), *vs = malloc(sizeof *vs * 3 * (size_t)n);
     uint32_t(*tri)[3] = malloc(sizeof *tri * (size_t)n);
     for (i = 0; i < n; i++) {
         mx_vec3 c = mx_v3(rnd(&s) * 10, rnd(&s) * 10, rnd(&s) * 3);
@@ -257,12 +329,31 @@ START_TEST(random_soup_vs_brute_force)
             tri[i][j] = (uint32_t)(3 * i + j);
         }
     }
-    k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, rays, s, "soup", _i);
+    k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, rays, s, "soup", _i, 1);
     if (k)
         printf("soup (%s): %d of %d rays aimed exactly at vertices pass them otherwise than in "
                "double, every one where the nearer of the two hits is that vertex\n",
                acc_name(_i), k, rays / 4);
+    /* issue 22: at 1e13 and 1e-18 the BVH8's float test overflowed and
+     * underflowed (T grows as the cube of the size) and found nothing */
+    for (k = 0; k < NELEM(SOUP_POW10); k++) {
+        char what[64];
+        for (i = 0; i < 3 * n; i++)
+            vs[i] = mx_scale3(v[i], SOUP_POW10[k]);
+        snprintf(what, sizeof what, "soup x %g", SOUP_POW10[k]);
+        vk += compare_with_brute(vs, (const uint32_t(*)[3])tri, (uint32_t)n, RAYS(600), s + k,
+                                 what, _i, SOUP_POW10[k]);
+    }
+    if (vk)
+        printf("soup x 1e-18 .. 1e13 (%s): %d of %d rays aimed exactly at vertices pass them "
+               "otherwise than in double, every one where the nearer of the two hits is that "
+               "vertex\n",
+               acc_name(_i), vk, NELEM(SOUP_POW10) * RAYS(600) / 4);
+    for (k = 0; k < NELEM(SOUP_POW2); k++)
+        same_at_power_of_two(v, 3 * (uint32_t)n, (const uint32_t(*)[3])tri, (uint32_t)n,
+                             RAYS(2000), s + 100 + k, _i, SOUP_POW2[k]);
     free(v);
+    free(vs);
     free(tri);
 }
 END_TEST
@@ -293,7 +384,7 @@ START_TEST(real_scenes_vs_brute_force)
             for (i = 0; i < me->nfaces; i++)
                 memcpy(tri[i], me->faces[i].v, sizeof tri[i]);
             differs += compare_with_brute(v, (const uint32_t(*)[3])tri, me->nfaces, RAYS(3000),
-                                          s++, *p, _i);
+                                          s++, *p, _i, 1);
             aimed += RAYS(3000) / 4;
             free(v);
             free(tri);
@@ -308,6 +399,10 @@ START_TEST(real_scenes_vs_brute_force)
 }
 END_TEST
 
+/* the scales at which triangle_vs_moller_trumbore tests each triangle and
+ * ray again, in turn (coordinates up to 3 times the scale) */
+static const double MT_SCALES[] = {1e-18, 1e-9, 1e9, 3e14};
+
 START_TEST(triangle_vs_moller_trumbore)
 {
     uint64_t s = 99;
@@ -316,8 +411,8 @@ START_TEST(triangle_vs_moller_trumbore)
         mx_vec3 a = rnd_dir(&s), b = rnd_dir(&s), c = rnd_dir(&s), o = mx_scale3(rnd_dir(&s), 3);
         mx_vec3 d = mx_sub(mx_scale3(mx_add(a, mx_add(b, c)), 1.0 / 3), o);
         long double e1[3], e2[3], pv[3], tv[3], qv[3], det, u, v, t;
-        double tt, uu, vv;
-        int hit;
+        double tt, uu, vv, sc = MT_SCALES[i % NELEM(MT_SCALES)];
+        int hit, hs;
         d = mx_add(d, mx_scale3(rnd_dir(&s), 0.8 * rnd(&s)));
         e1[0] = (long double)b.x - a.x;
         e1[1] = (long double)b.y - a.y;
@@ -350,6 +445,21 @@ START_TEST(triangle_vs_moller_trumbore)
             checked++;
         } else if (u < -1e-6 || v < -1e-6 || u + v > 1 + 1e-6 || t < -1e-6) {
             HOT_ASSERT(!hit, "ray %d hit outside", i);
+        }
+        /* the same triangle and ray scaled (issue 22: in the float build
+         * the test over- and underflowed at 1e13 and 1e-18); the direction
+         * as it was, so t scales too */
+        hs = kd_triangle(mx_scale3(a, sc), mx_scale3(b, sc), mx_scale3(c, sc), mx_scale3(o, sc),
+                         d, 1e-9 * sc, HUGE_VAL, &tt, &uu, &vv);
+        if (u > 1e-6 && v > 1e-6 && u + v < 1 - 1e-6 && t > 1e-6 && fabsl(det) > 1e-6) {
+            HOT_ASSERT(hs, "ray %d x %g missed", i, sc);
+            HOT_ASSERT(fabsl(tt / sc - t) <= KD_EPS * (1 + fabsl(t)) &&
+                           fabsl(uu - u) < KD_EPS / fminl(fabsl(det), 1) &&
+                           fabsl(vv - v) < KD_EPS / fminl(fabsl(det), 1),
+                       "ray %d x %g: t %.17g vs %.17Lg, u %g vs %Lg, v %g vs %Lg", i, sc, tt / sc,
+                       t, uu, u, vv, v);
+        } else if (u < -1e-6 || v < -1e-6 || u + v > 1 + 1e-6 || t < -1e-6) {
+            HOT_ASSERT(!hs, "ray %d x %g hit outside", i, sc);
         }
     }
     ck_assert_int_gt(checked, n / 5);
@@ -412,37 +522,48 @@ static uint32_t sphere_mesh(int levels, mx_vec3 **vout, uint32_t (**tout)[3])
     return nt;
 }
 
+/* rays from `origins` random points inside the sphere v (of radius sc),
+ * each with 2000 random unit directions and 3000 rays aimed exactly at
+ * its shared vertices and along its shared edges: how many miss it */
+static long leaks(const acc *t, const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t nt,
+                  double sc, int origins, uint64_t *s, long *rays)
+{
+    long misses = 0;
+    int i, j;
+    for (i = 0; i < origins; i++) {
+        mx_vec3 o = mx_scale3(rnd_dir(s), 0.9 * rnd(s) * sc);
+        /* random directions (t of the sphere's size times sc) */
+        for (j = 0; j < 2000; j++) {
+            kd_hit h;
+            misses += !acc_intersect(t, o, rnd_dir(s), 1e-12 * sc, HUGE_VAL, &h, NULL);
+        }
+        /* exactly at shared vertices and along shared edges (t about 1) */
+        for (j = 0; j < 3000; j++) {
+            kd_hit h;
+            uint32_t k = (uint32_t)(rnd(s) * nt) % nt;
+            mx_vec3 a = v[tri[k][j % 3]], b = v[tri[k][(j + 1) % 3]];
+            mx_vec3 target = (j & 1) ? a : mx_add(a, mx_scale3(mx_sub(b, a), rnd(s)));
+            misses += !acc_intersect(t, o, mx_sub(target, o), 1e-12, HUGE_VAL, &h, NULL);
+        }
+        *rays += 5000;
+    }
+    return misses;
+}
+
 START_TEST(no_leaks_from_inside_closed_meshes)
 {
-    mx_vec3 *v;
-    uint32_t(*tri)[3], nt;
+    mx_vec3 *v, *vs;
+    uint32_t(*tri)[3], nt, nv;
     acc *t;
     err_ctx e;
     uint64_t s = 4242;
     long misses = 0, rays = 0;
-    int i, j;
+    int i, j, k;
     nt = sphere_mesh(5, &v, &tri); /* 8192 triangles */
     err_init(&e, NULL, NULL);
     t = acc_build(v, (const uint32_t(*)[3])tri, nt, _i, &e);
     ck_assert_ptr_nonnull(t);
-    for (i = 0; i < RAYS(200); i++) {
-        mx_vec3 o = mx_scale3(rnd_dir(&s), 0.9 * rnd(&s));
-        /* random directions */
-        for (j = 0; j < 2000; j++) {
-            kd_hit h;
-            misses += !acc_intersect(t, o, rnd_dir(&s), 1e-12, HUGE_VAL, &h, NULL);
-            rays++;
-        }
-        /* exactly at shared vertices and along shared edges */
-        for (j = 0; j < 3000; j++) {
-            kd_hit h;
-            uint32_t k = (uint32_t)(rnd(&s) * nt) % nt;
-            mx_vec3 a = v[tri[k][j % 3]], b = v[tri[k][(j + 1) % 3]];
-            mx_vec3 target = (j & 1) ? a : mx_add(a, mx_scale3(mx_sub(b, a), rnd(&s)));
-            misses += !acc_intersect(t, o, mx_sub(target, o), 1e-12, HUGE_VAL, &h, NULL);
-            rays++;
-        }
-    }
+    misses += leaks(t, v, (const uint32_t(*)[3])tri, nt, 1, RAYS(200), &s, &rays);
     /* from the centre exactly: rays through every vertex and edge midpoint */
     for (i = 0; i < (int)nt; i++)
         for (j = 0; j < 3; j++) {
@@ -455,6 +576,29 @@ START_TEST(no_leaks_from_inside_closed_meshes)
     ck_assert_msg(misses == 0, "%ld of %ld rays leaked", misses, rays);
     ck_assert_int_gt(rays, RAYS(1000000));
     acc_free(t);
+    free(v);
+    free(tri);
+    /* the sweep (issue 22: the BVH8 lost every triangle at 1e13 and
+     * 1e-18), with the sphere's vertices, the origins and the aimed
+     * directions scaled; a sphere of 2048 triangles (a tree per scale:
+     * the builds cost as much as the rays) */
+    nt = sphere_mesh(4, &v, &tri);
+    vs = malloc(sizeof *vs * (3 * (size_t)nt + 6));
+    ck_assert_ptr_nonnull(vs);
+    for (i = 0, nv = 0; i < (int)nt; i++) /* the vertices in use */
+        for (j = 0; j < 3; j++)
+            nv = tri[i][j] + 1 > nv ? tri[i][j] + 1 : nv;
+    for (k = 0; k < NELEM(SPHERE_SCALES); k++) {
+        double sc = SPHERE_SCALES[k];
+        long m, r = 0;
+        for (i = 0; i < (int)nv; i++)
+            vs[i] = mx_scale3(v[i], sc);
+        t = acc_build(vs, (const uint32_t(*)[3])tri, nt, _i, &e);
+        m = leaks(t, vs, (const uint32_t(*)[3])tri, nt, sc, RAYS(6), &s, &r);
+        ck_assert_msg(m == 0, "x %g: %ld of %ld rays leaked", sc, m, r);
+        acc_free(t);
+    }
+    free(vs);
     free(v);
     free(tri);
 }
