@@ -121,10 +121,10 @@ PYTEST := $(shell python3 -c 'import pytest' 2>/dev/null && echo python3 || echo
 CLI := tests/cli
 # every file on ./r (test_stability.py's wall case also on the float build)
 CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch \
-               test_farm test_preview test_faults test_colour
+               test_farm test_preview test_faults test_colour test_longwork
 # the files that the ASan+UBSan build runs (their slow cases left out there)
 CLI_ASAN := test_cli test_messages test_stage test_batch test_faults test_colour test_preview \
-            test_stability
+            test_stability test_longwork
 
 cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_RELEASE)) --r ./r --r-float build/float/r

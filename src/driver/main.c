@@ -45,7 +45,7 @@ static void catch_signals(void)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
-    /* once: a second Ctrl-C kills at once (photon tracing does not poll) */
+    /* once: a second Ctrl-C kills at once, whatever is under way */
     sa.sa_flags = SA_RESETHAND;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);

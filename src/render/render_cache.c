@@ -14,6 +14,7 @@ struct render_cache {
     int source[CACHE_SLOTS];        /* the frame its maps were traced for */
     photon_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
     int memo_f[64], memo_g[64], memo_next, memo_count; /* light_run() answers, a ring */
+    int memory_said; /* the maps' memory against the machine's, said once per cache */
 };
 
 render_cache *render_cache_new(void)
@@ -163,7 +164,8 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
         bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
               photon_load(pfile, m, f, s->ig->mode, e);
     } else if (own && g == own_f) { /* the frame being rendered: its own geometry */
-        bad = photon_build(&s->sc, own, &s->par.photon, ro ? ro->seed : 1, g, m, e);
+        bad = photon_build(&s->sc, own, &s->par.photon, ro ? ro->seed : 1, g,
+                           ro ? ro->cancel : NULL, m, e);
     } else {
         scene_frame *fr = scene_frame_new(&s->sc);
         if (!fr) {
@@ -172,7 +174,8 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
             return NULL;
         }
         scene_frame_set(&s->sc, fr, g);
-        bad = photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, g, m, e);
+        bad = photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, g,
+                           ro ? ro->cancel : NULL, m, e);
         scene_frame_free(fr);
     }
     if (!bad && ro && ro->save_photons) {
@@ -233,6 +236,20 @@ int render_cache_window(const render_scene *s, render_cache *c, int frame, const
     /* --photons-only traces (and saves) this frame's maps alone: a farm's
      * first step makes every frame's once, the second reads the windows */
     render_window(s, frame, ro && ro->photons_only, &M, &K, &win->m, &win->k);
+    if (!c->memory_said && !(ro && ro->load_photons)) {
+        /* before any photon is traced: where memory is overcommitted the
+         * maps' allocation succeeds and the system kills the process
+         * later, without a word */
+        double need = photon_memory(&s->par.photon, M + K + 1), have = photon_memory_machine();
+        c->memory_said = 1;
+        if (have > 0 && need > have)
+            err_warn(e,
+                     "max_photon_count %d and max_caustic_photon_count %d: the photon maps of "
+                     "a window of %d frames need about %.3g GB, more than this machine's "
+                     "%.3g GB of memory",
+                     s->par.photon.max_global, s->par.photon.max_caustic, M + K + 1, 1e-9 * need,
+                     1e-9 * have);
+    }
     cache_keep(s, c, frame - win->m, frame + win->k);
     for (j = -win->m; j <= win->k; j++) {
         win->maps[j + win->m] = maps_of(s, c, frame + j, own, frame, ro, st, e);

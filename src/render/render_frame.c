@@ -216,10 +216,9 @@ static int unused_maps(const render_scene *s, const scene_frame *fr, int frame,
                        const render_options *ro, render_frame_stats *st, err_ctx *e)
 {
     photon_maps unused;
-    if (photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, frame, &unused, e)) {
-        photon_release(&unused);
+    if (photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, frame, ro ? ro->cancel : NULL,
+                     &unused, e))
         return -1;
-    }
     st->photon_seconds += unused.seconds;
     st->photons_global = (long)unused.global.n;
     st->photons_caustic = (long)unused.caustic.n;

@@ -3,10 +3,12 @@
  * photon integrators' parameters (photon.h). */
 #include "photon.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "mc.h"
 #include "rng.h"
@@ -289,10 +291,10 @@ static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_
     return 1;
 }
 
-/* one photon path (sec. 3.1.3-3.1.4) */
-static void trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
-                  pm_map *map, int which, int first_hits, long want, mx_vec3 org, mx_vec3 d,
-                  double power[3], rng_state *r)
+/* one photon path (sec. 3.1.3-3.1.4); 0, or -1 when the map cannot grow */
+static int trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
+                 pm_map *map, int which, int first_hits, long want, mx_vec3 org, mx_vec3 d,
+                 double power[3], rng_state *r)
 {
     int depth, k, specular_only = 1;
     for (depth = 0; depth < MAX_BOUNCES; depth++) {
@@ -302,7 +304,7 @@ static void trace(const scene_scene *s, const scene_frame *fr, const photon_para
         mx_vec3 n, ngf, nd;
         int front;
         if (!scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
-            return;
+            return 0;
         m = &s->mats[h.mat];
         front = surface_facing(&h, d, &ngf, &n);
         scene_coefficients(s, &h, kd, ks);
@@ -326,13 +328,13 @@ static void trace(const scene_scene *s, const scene_frame *fr, const photon_para
                 nr[2] = ngf.z;
                 memcpy(pw, power, sizeof pw);
                 if (pm_store(map, pos, pw, back, nr))
-                    return;
+                    return -1;
             }
             if (which == FOR_CAUSTIC && caustic_path)
-                return; /* stored; what follows a diffuse hit is no caustic */
+                return 0; /* stored; what follows a diffuse hit is no caustic */
         } else if (which == FOR_CAUSTIC &&
                    !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
-            return;
+            return 0;
         }
         /* Russian roulette on the averages (sec. 3.1.3) */
         pt = avg3(m->kt);
@@ -353,10 +355,10 @@ static void trace(const scene_scene *s, const scene_frame *fr, const photon_para
         xi = rng_uniform(r);
         if (xi < pd) {
             if (which == FOR_CAUSTIC)
-                return; /* a diffuse bounce ends a caustic path */
+                return 0; /* a diffuse bounce ends a caustic path */
             nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
             if (mx_dot(nd, ngf) <= 0)
-                return;
+                return 0;
             for (k = 0; k < 3; k++)
                 w[k] = kd[k] / pd;
             specular_only = 0;
@@ -380,7 +382,7 @@ static void trace(const scene_scene *s, const scene_frame *fr, const photon_para
                 nd = mc_phong(axis, m->ns, rng_uniform(r), rng_uniform(r));
                 g = mx_dot(nd, n) * (m->ns + 2) / (m->ns + 1);
                 if (mx_dot(nd, n) <= 0 || mx_dot(nd, ngf) <= 0)
-                    return;
+                    return 0;
             } else {
                 nd = surface_mirror(d, n, ngf);
             }
@@ -388,12 +390,13 @@ static void trace(const scene_scene *s, const scene_frame *fr, const photon_para
                 w[k] = ks[k] / pks * g;
             org = surface_above(s, h.p, ngf);
         } else {
-            return; /* absorbed (already stored where diffuse) */
+            return 0; /* absorbed (already stored where diffuse) */
         }
         for (k = 0; k < 3; k++)
             power[k] *= w[k];
         d = nd;
     }
+    return 0;
 }
 
 static int any_specular(const scene_scene *s)
@@ -416,27 +419,46 @@ static int any_diffuse(const scene_scene *s)
     return 0;
 }
 
+/* what fill() and precompute() end with */
+enum { FILLED, NO_MEMORY, NO_BALANCE, STOPPED };
+
+static int stopped(const volatile sig_atomic_t *cancel)
+{
+    return cancel && *cancel;
+}
+
+/* pm_balance_until's end as fill()'s */
+static int balanced(pm_map *map, const volatile sig_atomic_t *cancel)
+{
+    int r = pm_balance_until(map, cancel);
+    return r == 0 ? FILLED : r == -2 ? STOPPED : NO_BALANCE;
+}
+
 static int fill(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
                 int which, int first_hits, long want, unsigned long seed, int frame,
-                long *emitted)
+                const volatile sig_atomic_t *cancel, long *emitted)
 {
     /* emit until the map holds `want` photons, or 100 times as many have
-     * left the lights (an open scene keeps few) */
-    long cap = 100 * want + 10000, i;
+     * left the lights (an open scene keeps few); in double, since
+     * 100 * 2^31 overflows a 32-bit long */
+    double capd = 100.0 * want + 10000;
+    long cap = capd < (double)LONG_MAX ? (long)capd : LONG_MAX, i;
     proj_map *proj = NULL;
-    int l, nl = s->nlights + s->nareas;
+    int l, nl = s->nlights + s->nareas, end = FILLED;
     long set = 0;
+    *emitted = 0;
     if (which == FOR_CAUSTIC) {
         proj = calloc((size_t)nl + 1, sizeof *proj);
         if (!proj)
-            return -1;
+            return NO_MEMORY;
         for (l = 0; l < nl; l++) {
             rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x51ED270B27ull, (uint64_t)l);
-            if (build_proj(s, fr, l, &r, &proj[l])) {
+            if (stopped(cancel) || build_proj(s, fr, l, &r, &proj[l])) {
+                end = stopped(cancel) ? STOPPED : NO_MEMORY;
                 while (l >= 0)
                     free(proj[l--].cells);
                 free(proj);
-                return -1;
+                return end;
             }
             set += proj[l].nset;
         }
@@ -449,13 +471,21 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
             proj = NULL;
         }
     }
-    for (i = 0; i < cap && (long)map->n < want; i++) {
+    /* the whole map's room first: a count that memory cannot hold fails
+     * here, at once, and not after tracing most of it (issue 22) */
+    if (cap > 0 && want > 0 && pm_reserve(map, (size_t)want))
+        end = NO_MEMORY;
+    for (i = 0; end == FILLED && i < cap && (long)map->n < want; i++) {
         /* a tenth of the cap emitted and not a hundredth of the map kept:
          * the rest would not fill it either (a lone convex object keeps no
          * indirect photon); stop, and the map is warned about as short
          * (photon_aim's; the thesis emits to the cap) */
         if (pp->aim && i == cap / 10 && (long)map->n * 100 < want)
             break;
+        if (stopped(cancel)) { /* one photon costs at most MAX_BOUNCES rays */
+            end = STOPPED;
+            break;
+        }
         rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame,
                                0x9E3779B97F4A7C15ull + (uint64_t)which, (uint64_t)i);
         mx_vec3 org, d;
@@ -463,8 +493,9 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
         if (!(proj ? emit_caustic(s, fr, proj, &r, &org, &d, power)
                    : emit(s, fr, pp, &r, &org, &d, power)))
             break;
-        if (power[0] > 0 || power[1] > 0 || power[2] > 0)
-            trace(s, fr, pp, map, which, first_hits, want, org, d, power, &r);
+        if ((power[0] > 0 || power[1] > 0 || power[2] > 0) &&
+            trace(s, fr, pp, map, which, first_hits, want, org, d, power, &r))
+            end = NO_MEMORY; /* the map cannot grow: stop at once */
     }
     if (proj) {
         for (l = 0; l < nl; l++)
@@ -472,6 +503,8 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
         free(proj);
     }
     *emitted = i;
+    if (end != FILLED)
+        return end;
     /* eq. 3.1: each photon carries P / n_e */
     if (i > 0) {
         size_t k;
@@ -481,25 +514,32 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
             map->ph[k].power[2] /= (float)i;
         }
     }
-    return pm_balance(map);
+    return balanced(map, cancel);
 }
 
 /* Christensen, "Faster photon map global illumination" (JGT 1999): the
  * irradiance of both maps at every 4th global photon, looked up by final
  * gathering with one nearest-neighbour search instead of two k-searches */
-static int precompute(const photon_params *pp, photon_maps *maps)
+static int precompute(const photon_params *pp, photon_maps *maps,
+                      const volatile sig_atomic_t *cancel)
 {
     size_t i;
     int k = pm_k(&maps->global, pp->k_global);
     int kc = pm_k(&maps->caustic, pp->k_caustic);
     int kmax = k > kc ? k : kc; /* scratch for k entries, at most a map's photons */
     pm_found *f = malloc(sizeof *f * (size_t)kmax);
-    if (!f)
-        return -1;
+    if (!f || pm_reserve(&maps->irradiance, maps->global.n / 4 + 1)) {
+        free(f);
+        return NO_MEMORY;
+    }
     for (i = 1; i <= maps->global.n; i += 4) {
         const pm_photon *p = &maps->global.ph[i];
         double x[3], n[3], E[3], Ec[3];
         int c;
+        if (stopped(cancel)) { /* a search of up to k photons each */
+            free(f);
+            return STOPPED;
+        }
         for (c = 0; c < 3; c++)
             x[c] = p->pos[c];
         pm_normal(&maps->global, p, n);
@@ -513,12 +553,12 @@ static int precompute(const photon_params *pp, photon_maps *maps)
          * side test keeps it */
         if (pm_store(&maps->irradiance, x, E, n, n)) {
             free(f);
-            return -1;
+            return NO_MEMORY;
         }
     }
     free(f);
     maps->has_irradiance = 1;
-    return pm_balance(&maps->irradiance);
+    return balanced(&maps->irradiance, cancel);
 }
 
 /* a map that ended far short of its target (the emission cap of fill()
@@ -535,33 +575,86 @@ static void short_map(err_ctx *e, int frame, const char *which, size_t n, long w
                                  : "reaches a diffuse surface through mirrors or glass");
 }
 
+/* what a fill or a precomputation that did not end told e: -1 */
+static int failed(err_ctx *e, int end, int frame, const char *which, const pm_map *map, long want,
+                  const char *option)
+{
+    if (end == STOPPED)
+        return err_set(e, "interrupted");
+    if (end == NO_BALANCE)
+        return err_set(e, "out of memory balancing frame %d's %s photon map of %zu photons",
+                       frame, which, map->n);
+    return err_set(e,
+                   "out of memory tracing photons: frame %d's %s photon map holds %zu of its "
+                   "%ld photons (%s; %.2g GB for the map alone)",
+                   frame, which, map->n, want, option, 1e-9 * sizeof(pm_photon) * (double)want);
+}
+
 int photon_build(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
-                 unsigned long seed, int frame, photon_maps *maps, err_ctx *e)
+                 unsigned long seed, int frame, const volatile sig_atomic_t *cancel,
+                 photon_maps *maps, err_ctx *e)
 {
     double t0 = now();
     int stored = any_diffuse(s) || !pp->leave_out; /* leave-out: no surface keeps a photon */
+    int end;
     memset(maps, 0, sizeof *maps);
     pm_init(&maps->global);
     pm_init(&maps->caustic);
-    if (stored && fill(s, fr, pp, &maps->global, FOR_GLOBAL, pp->first_hits, pp->max_global, seed,
-                       frame, &maps->emitted_global))
-        return err_set(e, "out of memory tracing photons");
+    pm_init(&maps->irradiance);
+    if (stored && (end = fill(s, fr, pp, &maps->global, FOR_GLOBAL, pp->first_hits,
+                              pp->max_global, seed, frame, cancel, &maps->emitted_global))) {
+        failed(e, end, frame, "global", &maps->global, pp->max_global, "max_photon_count");
+        goto fail;
+    }
     if (!stored)
         pm_balance(&maps->global);
     maps->has_caustic = (any_specular(s) && stored) || !pp->leave_out;
-    if (maps->has_caustic && fill(s, fr, pp, &maps->caustic, FOR_CAUSTIC, 0, pp->max_caustic,
-                                  seed, frame, &maps->emitted_caustic))
-        return err_set(e, "out of memory tracing photons");
+    if (maps->has_caustic &&
+        (end = fill(s, fr, pp, &maps->caustic, FOR_CAUSTIC, 0, pp->max_caustic, seed, frame,
+                    cancel, &maps->emitted_caustic))) {
+        failed(e, end, frame, "caustic", &maps->caustic, pp->max_caustic,
+               "max_caustic_photon_count");
+        goto fail;
+    }
     if (!maps->has_caustic)
         pm_balance(&maps->caustic);
     if (stored)
         short_map(e, frame, "global", maps->global.n, pp->max_global, maps->emitted_global);
     if (maps->has_caustic && maps->emitted_caustic > 0)
         short_map(e, frame, "caustic", maps->caustic.n, pp->max_caustic, maps->emitted_caustic);
-    pm_init(&maps->irradiance);
-    if (pp->precompute && precompute(pp, maps))
-        return err_set(e, "out of memory precomputing irradiance");
+    if (pp->precompute && (end = precompute(pp, maps, cancel))) {
+        if (end == STOPPED)
+            err_record(e, "interrupted");
+        else
+            err_record(e, "out of memory precomputing irradiance");
+        goto fail;
+    }
     maps->seconds = now() - t0;
+    return 0;
+fail:
+    photon_release(maps);
+    return -1;
+}
+
+double photon_memory(const photon_params *pp, int frames)
+{
+    /* the maps of `frames` frames kept balanced (a 28-byte record and an
+     * axis byte each, a quarter more with precomputed irradiance), and
+     * while one more is balanced its reservation, the copy and a pointer
+     * per photon */
+    double g = pp->max_global, c = pp->max_caustic, big = g > c ? g : c,
+           rec = (double)sizeof(pm_photon);
+    return frames * (rec + 1) * (g * (pp->precompute ? 1.25 : 1) + c) +
+           big * (2 * rec + sizeof(pm_photon *));
+}
+
+double photon_memory_machine(void)
+{
+#ifdef _SC_PHYS_PAGES
+    long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && size > 0)
+        return (double)pages * size;
+#endif
     return 0;
 }
 

@@ -67,9 +67,22 @@ typedef struct {
     int has_caustic;                      /* a caustic map was traced */
 } photon_maps;
 
+/* 0, or -1 with e set: "out of memory tracing photons: ..." (the map, the
+ * photons it holds and the count asked) as soon as a map cannot grow, and
+ * "interrupted" within one photon's path (or PM_BALANCE_POLL photons
+ * balanced, or one precomputed estimate) of *cancel becoming non-zero
+ * (cancel may be NULL); maps then holds nothing */
 int photon_build(const scene_scene *s, const scene_frame *fr, const photon_params *p,
-                 unsigned long seed, int frame, photon_maps *maps, err_ctx *e);
+                 unsigned long seed, int frame, const volatile sig_atomic_t *cancel,
+                 photon_maps *maps, err_ctx *e);
 void photon_release(photon_maps *maps);
+
+/* the bytes the maps of `frames` frames (a temporal window) need at their
+ * peak with p's counts, and the machine's memory (0: unknown), so that a
+ * count the machine cannot hold is said before tracing (where memory is
+ * overcommitted, malloc succeeds and the system kills the process later) */
+double photon_memory(const photon_params *p, int frames);
+double photon_memory_machine(void);
 
 /* Photon map files (--save-photons / --load-photons; doc/manual.md):
  *   "R3DSPHM1" (8 bytes), u32 version 1, i32 frame, u32 render mode,

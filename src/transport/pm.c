@@ -4,6 +4,7 @@
 #include "pm.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -45,19 +46,37 @@ static void compress(const double d[3], unsigned char *theta, unsigned char *phi
     *phi = (unsigned char)((int)p & 255);
 }
 
+/* the map's records as slots 0..cap-1 (slot 0 stays free for the
+ * 1-based heap); -1 when out of memory or cap records overflow a size_t */
+static int grow(pm_map *m, size_t cap)
+{
+    pm_photon *np;
+    if (cap <= m->cap)
+        return 0;
+    if (cap > SIZE_MAX / sizeof *np)
+        return -1;
+    np = realloc(m->ph, sizeof *np * cap);
+    if (!np)
+        return -1;
+    m->ph = np;
+    m->cap = cap;
+    return 0;
+}
+
+int pm_reserve(pm_map *m, size_t n)
+{
+    return n >= SIZE_MAX ? -1 : grow(m, n + 1);
+}
+
 int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
              const double nrm[3])
 {
     pm_photon *p;
     int i;
-    if (m->n + 1 >= m->cap) { /* slot 0 stays free for the 1-based heap */
-        size_t cap = m->cap ? 2 * m->cap : 1024;
-        pm_photon *np = realloc(m->ph, sizeof *np * cap);
-        if (!np)
-            return -1;
-        m->ph = np;
-        m->cap = cap;
-    }
+    if (m->n + 1 >= m->cap && grow(m, !m->cap                  ? 1024
+                                      : m->cap <= SIZE_MAX / 2 ? 2 * m->cap
+                                                               : SIZE_MAX))
+        return -1;
     p = &m->ph[++m->n];
     for (i = 0; i < 3; i++) {
         p->pos[i] = (float)pos[i];
@@ -122,6 +141,9 @@ typedef struct {
     pm_photon **src;
     pm_photon *dst;
     unsigned char *axis;
+    const volatile sig_atomic_t *stop;
+    size_t since; /* photons placed since stop was last looked at */
+    int stopped;
 } balancer;
 
 static void balance_segment(balancer *b, size_t index, size_t start, size_t end,
@@ -132,6 +154,14 @@ static void balance_segment(balancer *b, size_t index, size_t start, size_t end,
     size_t n = end - start + 1, median = 1, i;
     int axis = 0;
     float l2[3], h1[3];
+    /* a segment costs its size (the selection): look at stop that often */
+    b->since += n;
+    if (b->since >= PM_BALANCE_POLL) {
+        b->since = 0;
+        b->stopped |= b->stop && *b->stop;
+    }
+    if (b->stopped)
+        return;
     while (4 * median <= n)
         median += median;
     if (3 * median <= n)
@@ -162,14 +192,23 @@ static void balance_segment(balancer *b, size_t index, size_t start, size_t end,
 
 int pm_balance(pm_map *m)
 {
+    return pm_balance_until(m, NULL);
+}
+
+int pm_balance_until(pm_map *m, const volatile sig_atomic_t *stop)
+{
     balancer b;
     size_t i;
     if (m->balanced)
         return 0;
     if (m->n == 0) {
+        /* no photon: nothing of a reservation is kept */
+        pm_release(m);
         m->balanced = 1;
         return 0;
     }
+    if (m->n >= SIZE_MAX / sizeof *b.dst) /* (n + 1) records fit in a size_t */
+        return -1;
     b.src = malloc(sizeof *b.src * (m->n + 1));
     b.dst = malloc(sizeof *b.dst * (m->n + 1));
     b.axis = calloc(m->n + 1, 1);
@@ -179,10 +218,18 @@ int pm_balance(pm_map *m)
         free(b.axis);
         return -1;
     }
+    b.stop = stop;
+    b.since = 0;
+    b.stopped = 0;
     for (i = 1; i <= m->n; i++)
         b.src[i] = &m->ph[i];
     balance_segment(&b, 1, 1, m->n, m->lo, m->hi);
     free(b.src);
+    if (b.stopped) { /* the selection moved pointers only: ph is as it was */
+        free(b.dst);
+        free(b.axis);
+        return -2;
+    }
     free(m->ph);
     free(m->axis);
     m->ph = b.dst;

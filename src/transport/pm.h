@@ -11,6 +11,7 @@
 #ifndef PM_H
 #define PM_H
 
+#include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -37,13 +38,23 @@ typedef struct {
 
 void pm_init(pm_map *m);
 void pm_release(pm_map *m);
+/* room for n photons in all (so that a map whose size is known fails at
+ * once, not after tracing most of them, and grows without copies); 0, or
+ * -1 when out of memory or n * 28 bytes do not fit in a size_t */
+int pm_reserve(pm_map *m, size_t n);
 /* stores a photon; dir points back towards where it came from, nrm is the
- * surface normal (both unit).  0, or -1 when out of memory. */
+ * surface normal (both unit).  0, or -1 when out of memory (the map is
+ * then as it was). */
 int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
              const double nrm[3]);
 /* Algorithm 5 with the left-balanced median (Jensen 2001). 0, or -1 when
  * out of memory. */
 int pm_balance(pm_map *m);
+/* pm_balance that gives up when *stop becomes non-zero (polled every
+ * PM_BALANCE_POLL photons balanced; stop may be NULL): -2, the map then as
+ * it was, unbalanced */
+#define PM_BALANCE_POLL 65536
+int pm_balance_until(pm_map *m, const volatile sig_atomic_t *stop);
 
 /* the compressed directions, decoded */
 void pm_direction(const pm_map *m, const pm_photon *p, double d[3]);

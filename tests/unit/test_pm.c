@@ -307,6 +307,47 @@ START_TEST(huge_k_capped_at_the_map)
 }
 END_TEST
 
+/* issue 22: a map whose count memory cannot hold fails at once (the
+ * count's bytes overflowing a size_t too), and a balance asked to stop
+ * stops, leaving the map as it was, which balances later all the same */
+START_TEST(reserve_and_balance_until_stop)
+{
+    pm_map m;
+    pm_photon *copy;
+    volatile sig_atomic_t stop = 1;
+    size_t n = 3 * PM_BALANCE_POLL, i;
+    uint64_t s = 0x5eed;
+    double x[3] = {5, 5, 5}, r2;
+    pm_found f[10];
+    pm_init(&m);
+    ck_assert_int_eq(pm_reserve(&m, SIZE_MAX), -1);
+    ck_assert_int_eq(pm_reserve(&m, SIZE_MAX / sizeof(pm_photon)), -1);
+    ck_assert_ptr_null(m.ph);
+    ck_assert_int_eq(pm_reserve(&m, n), 0);
+    ck_assert_uint_eq(m.cap, n + 1);
+    pm_release(&m);
+    pm_init(&m);
+    for (i = 0; i < n; i++) {
+        double p[3] = {10 * rnd(&s), 10 * rnd(&s), 10 * rnd(&s)}, pw[3] = {1, 1, 1},
+               d[3] = {0, 0, 1};
+        ck_assert_int_eq(pm_store(&m, p, pw, d, d), 0);
+    }
+    copy = malloc(sizeof *copy * (n + 1));
+    ck_assert_ptr_nonnull(copy);
+    memcpy(copy, m.ph, sizeof *copy * (n + 1));
+    ck_assert_int_eq(pm_balance_until(&m, &stop), -2);
+    ck_assert_int_eq(m.balanced, 0);
+    ck_assert_uint_eq(m.n, n);
+    ck_assert_int_eq(memcmp(copy, m.ph, sizeof *copy * (n + 1)), 0);
+    stop = 0;
+    ck_assert_int_eq(pm_balance_until(&m, &stop), 0);
+    ck_assert_int_eq(m.balanced, 1);
+    ck_assert_int_eq(pm_locate(&m, x, NULL, 0, 10, 1e30, f, &r2), 10);
+    free(copy);
+    pm_release(&m);
+}
+END_TEST
+
 Suite *suite_pm(void)
 {
     Suite *s = suite_create("pm");
@@ -319,6 +360,7 @@ Suite *suite_pm(void)
     tcase_add_test(t, kernels_integrate_to_one);
     tcase_add_test(t, uniform_density_same_under_every_kernel);
     tcase_add_test(t, variance_estimate_matches_spread_across_maps);
+    tcase_add_test(t, reserve_and_balance_until_stop);
     suite_add_tcase(s, t);
     return s;
 }

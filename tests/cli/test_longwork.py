@@ -1,0 +1,149 @@
+#!/usr/bin/env python3
+"""Long work (issue 22): photon tracing that SIGTERM stops, photon maps
+that memory cannot hold.
+
+    python3 -m pytest tests/cli/test_longwork.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
+
+SIGTERM, sent 0.5 s into the tracing of ten million photons (half a
+minute), ends the run within 2 s with the driver's interrupted status
+(143) and no frame.  Under an address-space limit of 1 GB (RLIMIT_AS) a
+photon map of 10^8 or 2^31 - 1 photons fails at once with "out of memory
+tracing photons" (release build only: AddressSanitizer cannot run under
+such a limit), and a count that fits renders.  Scenes: the bundled
+Cornell box.
+"""
+import os
+import resource
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
+ASAN = False  # conftest.py: the binary is an AddressSanitizer build
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import test_faults  # noqa: E402
+
+SCENES = os.path.join(ROOT, "scenes")
+CORNELL = os.path.join(SCENES, "cornell", "cornell.3ds")
+GiB = 1 << 30
+
+
+def res(w, h=None):
+    return ["--set", "res_x=%d" % w, "--set", "res_y=%d" % (h or w)]
+
+
+def sets(*kv):
+    out = []
+    for a in kv:
+        out += ["--set", a]
+    return out
+
+
+def run(args, timeout=120, **kw):
+    """test_faults.py's run() on this module's binary: a run past the
+    timeout is a failed one (status -9), not a hang"""
+    test_faults.R = R
+    return test_faults.run(args, timeout=timeout, **kw)
+
+
+def run_timed(args, timeout=120, **kw):
+    """(process, seconds)"""
+    test_faults.R = R
+    return test_faults.run_timed(args, timeout=timeout, **kw)
+
+
+def terminated(args, after=0.5, within=2.0, started="render:"):
+    """./r args, sent SIGTERM `after` seconds past the line that starts
+    with `started` (the run's opening line: the signal handler is in
+    place); (status, seconds from the signal to the end, stderr).  A run
+    still going `within` s after the signal is killed: status -9."""
+    env = dict(os.environ)
+    env.setdefault("ASAN_OPTIONS", "detect_leaks=1")
+    p = subprocess.Popen([R] + args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    err, seen = [], threading.Event()
+
+    def read():
+        for line in iter(p.stderr.readline, b""):
+            err.append(line.decode(errors="replace"))
+            if line.decode(errors="replace").startswith(started):
+                seen.set()
+        seen.set()
+
+    reader = threading.Thread(target=read)
+    reader.start()
+    seen.wait(60)
+    time.sleep(after)
+    t0 = time.time()
+    p.send_signal(signal.SIGTERM)
+    try:
+        rc = p.wait(timeout=within)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+        rc = -9
+    t = time.time() - t0
+    reader.join()
+    return rc, t, "".join(err)
+
+
+def files(d):
+    return sorted(f for f in os.listdir(d)) if os.path.isdir(d) else []
+
+
+# ---- SIGTERM inside long work ---------------------------------------------------------
+
+def check_terminated(what, args, out):
+    rc, t, err = terminated(args + ["-o", out])
+    assert rc == 143 and "interrupted (SIGTERM)" in err and t < 2.0, (
+            "%s: SIGTERM 0.5 s in ends the run within 2 s with status 143: status %d after "
+            "%.1f s, %r" % (what, rc, t, err[-300:]))
+    assert not [f for f in files(out) if f.endswith(".hdr")], (
+            "%s: no frame is written: %s" % (what, files(out)))
+
+
+def test_sigterm_photon_tracing(tmp):
+    # ten million photons: about half a minute of tracing (fill() did not
+    # look at the signal)
+    check_terminated("photon tracing", res(8) + sets(
+        "render_mode=RM_MONTE_CARLO_FAST", "max_photon_count=10000000") + [CORNELL],
+        os.path.join(tmp, "pm"))
+
+
+# ---- photon maps that memory cannot hold --------------------------------------------
+
+def limit_as():
+    resource.setrlimit(resource.RLIMIT_AS, (GiB, GiB))
+
+
+def test_photon_memory(tmp):
+    if ASAN:
+        pytest.skip("AddressSanitizer cannot run under an address-space limit (RLIMIT_AS): "
+                    "release build only")
+    fast = sets("render_mode=RM_MONTE_CARLO_FAST") + res(8)
+    for count in (100000000, 2147483647):
+        out = os.path.join(tmp, "oom%d" % count)
+        p, t = run_timed(fast + sets("max_photon_count=%d" % count) + ["-o", out, CORNELL],
+                         timeout=60, preexec_fn=limit_as)
+        want = ("error: out of memory tracing photons: frame 0's global photon map holds 0 of "
+                "its %d photons (max_photon_count" % count)
+        assert p.returncode == 1 and want in p.stderr and t < 10, (
+                "%d photons under a 1 GB address space: the map fails at once (the old "
+                "renderer traced for ever): status %d after %.1f s, %r"
+                % (count, p.returncode, t, p.stderr[-400:]))
+        assert not [f for f in files(out) if f.endswith(".hdr")], files(out)
+    # 2^31 - 1 photons need some 200 GB: said before tracing
+    phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    if phys < 150e9:
+        assert "more than this machine's" in p.stderr, (
+                "the maps' memory against the machine's: %r" % p.stderr[-400:])
+    # a count that fits renders under the same limit
+    out = os.path.join(tmp, "fits")
+    p = run(fast + sets("max_photon_count=200000") + ["-o", out, CORNELL], timeout=120,
+            preexec_fn=limit_as)
+    assert p.returncode == 0 and os.path.exists(os.path.join(out, "frame_0000.hdr")), (
+            "200000 photons fit in 1 GB: %r" % p.stderr[-300:])
