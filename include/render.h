@@ -65,8 +65,11 @@ typedef struct {
      * pixels of those rows of the full frame (each pixel's random stream
      * depends on its place in the full frame), so parts join bit for bit */
     int rows_given, row_first, row_last;
-    /* polled between rows: when it becomes non-zero the frame is abandoned
-     * (render_frame fails with "interrupted"); may be NULL */
+    /* polled wherever long work runs: per pixel and per sample, per ray
+     * of a ray tree and per shadow ray, per pilot pixel and meter row, per
+     * photon traced, while balancing and per precomputed estimate; when it
+     * becomes non-zero the frame is abandoned within a fraction of a
+     * second (render_frame fails with "interrupted"); may be NULL */
     const volatile sig_atomic_t *cancel;
 } render_options;
 

@@ -31,8 +31,9 @@ typedef char tone_mapper_is_tm_mode[(int)TONE_MAPPER_AUTO == (int)TM_AUTO &&
                                         : -1];
 
 /* The one mutable global: a signal handler can reach nothing else.  Set by
- * SIGINT and SIGTERM; the library polls it between rows and abandons the
- * frame, and the driver stops after the frames already written. */
+ * SIGINT and SIGTERM; the library polls it inside every long loop
+ * (render_options.cancel) and abandons the frame, and the driver stops
+ * after the frames already written. */
 static volatile sig_atomic_t interrupted;
 
 static void on_signal(int sig)

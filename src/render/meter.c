@@ -25,7 +25,7 @@ double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long see
     memset(&c, 0, sizeof c);
     tx = tan(0.5 * cam->fov * MX_PI / 180.0);
     ty = tx * res_y / res_x;
-    for (gy = 0; gy < METER_GRID; gy++)
+    for (gy = 0; gy < METER_GRID && !surface_cancelled(x); gy++)
         for (gx = 0; gx < METER_GRID; gx++) {
             double ndx = (2 * (gx + 0.5) / METER_GRID - 1) * tx,
                    ndy = (1 - 2 * (gy + 0.5) / METER_GRID) * ty;
@@ -51,7 +51,7 @@ double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long see
             surface_direct(x, &sp, L, &c, &r);
             q[n++] = 0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2];
         }
-    if (n > 0) {
+    if (n > 0 && !surface_cancelled(x)) {
         int k = (int)floor(METER_PERCENTILE / 100 * (n - 1) + 0.5);
         qsort(q, (size_t)n, sizeof *q, cmp_double);
         white = q[k];

@@ -239,6 +239,7 @@ double render_white(const render_scene *s, int frame, unsigned long seed)
     x.s = &s->sc;
     x.fr = fr;
     x.p = &s->par.surface;
+    x.cancel = NULL;
     w = meter_white(&x, s->res_x, s->res_y, seed, frame);
     scene_frame_free(fr);
     return w;

@@ -64,7 +64,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
          * over an animation; the rest of the sample is the frame's own */
         rng_state rj = rng_seed(j->seed, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
         n = j->pixel_samples;
-        for (k = 0; k < n; k++) {
+        for (k = 0; k < n && !surface_cancelled(&j->x.sf); k++) {
             double px = 0.5, py = 0.5;
             if (n > 1) {
                 double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
@@ -97,7 +97,7 @@ static int pilot_split(const surface_ctx *x, const pt_params *p, const scene_cam
         g--;
     memset(&pl, 0, sizeof pl);
     memset(&c, 0, sizeof c);
-    for (jy = 0; jy < g; jy++)
+    for (jy = 0; jy < g && !surface_cancelled(x); jy++)
         for (i = 0; i < g; i++) {
             int px = (int)((i + 0.5) * w / g), py = (int)((jy + 0.5) * h / g);
             sampler smp;
@@ -133,7 +133,7 @@ static void *worker(void *arg)
         pthread_mutex_unlock(&j->lock);
         if (y >= j->ny)
             break;
-        for (x = 0; x < j->w; x++)
+        for (x = 0; x < j->w && !cancelled(j->ro); x++)
             render_pixel(j, x, j->y0 + y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
@@ -305,6 +305,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         mx.s = &s->sc;
         mx.fr = fr;
         mx.p = &s->par.surface;
+        mx.cancel = ro ? ro->cancel : NULL;
         st->white = meter_white(&mx, s->res_x, s->res_y, ro ? ro->seed : 1, frame);
     }
     if (!s->leave_out && !s->ig->photon_maps && unused_maps(s, fr, frame, ro, st, e))
@@ -324,6 +325,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     j.x.sf.s = &s->sc;
     j.x.sf.fr = fr;
     j.x.sf.p = &s->par.surface;
+    j.x.sf.cancel = ro ? ro->cancel : NULL;
     par = s->par;
     if (s->ig->paths && par.pt.split == 0 && !(ro && ro->photons_only))
         par.pt.split = pilot_split(&j.x.sf, &par.pt, &fr->cam, s->res_x, s->res_y,

@@ -189,7 +189,7 @@ static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, do
 {
     int g = t->p->gather_strata, j, k, total = g * g;
     double sum[3] = {0, 0, 0}, L[3];
-    for (j = 0; j < total; j++) {
+    for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1 = ((j % g) + rng_uniform(t->r)) / g, u2 = ((j / g) + rng_uniform(t->r)) / g;
         mx_vec3 gd = mc_cosine(sp->n, u1, u2);
         if (mx_dot(gd, sp->ngf) <= 0)
@@ -210,7 +210,7 @@ static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double o
     int j, k, total = t->p->glossy_samples;
     double sum[3] = {0, 0, 0}, L[3], ns = sp->m->ns;
     mx_vec3 axis = surface_reflect(sp->d, sp->n);
-    for (j = 0; j < total; j++) {
+    for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1, u2, cn;
         mx_vec3 gd;
         mc_stratum(j, total, rng_uniform(t->r), rng_uniform(t->r), &u1, &u2);

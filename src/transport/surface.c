@@ -92,6 +92,10 @@ void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_poi
 int surface_cast(const surface_ctx *x, mx_vec3 org, mx_vec3 d, scene_hit *h, double bg[3],
                  surface_counters *c)
 {
+    if (surface_cancelled(x)) { /* every path ends here: the frame is abandoned */
+        bg[0] = bg[1] = bg[2] = 0;
+        return 0;
+    }
     c->rays++;
     if (scene_intersect(x->s, x->fr, org, d, 0, HUGE_VAL, h, &c->tests))
         return 1;
@@ -142,6 +146,8 @@ static int towards(mx_vec3 p, mx_vec3 y, const surface_point *sp, mx_vec3 *d, do
 static int unblocked(const surface_ctx *x, mx_vec3 p, mx_vec3 d, mx_vec3 wi,
                      const surface_point *sp, double f[3], surface_counters *c)
 {
+    if (surface_cancelled(x))
+        return 0;
     c->rays++;
     c->shadow_rays++;
     if (scene_occluded(x->s, x->fr, p, d, 0, 1 - KD_EPS, &c->tests))
@@ -183,7 +189,7 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
         double sum[3] = {0, 0, 0};
         if (!a->visible)
             continue;
-        for (j = 0; j < m; j++) {
+        for (j = 0; j < m && !surface_cancelled(x); j++) {
             double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), r2, cosn, cosl, f[3];
             mx_vec3 y, nl, d, wi;
             mc_stratum(j, m, j1, j2, &u1, &u2);
@@ -218,7 +224,7 @@ static void environment(const surface_ctx *x, const surface_point *sp, double ou
         const double *k3 = part ? sp->ks : sp->kd;
         if (!(k3[0] > 0 || k3[1] > 0 || k3[2] > 0))
             continue;
-        for (j = 0; j < m; j++) {
+        for (j = 0; j < m && !surface_cancelled(x); j++) {
             double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), w = 1;
             mx_vec3 wi;
             mc_stratum(j, m, j1, j2, &u1, &u2);
@@ -335,7 +341,7 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
     mx_vec3 p = sp->above, pi, yi, q, d, wi, wr, ngf, nn, mo;
     double hp, hy, frac, r2, cosn, g, tc, tol, f[3];
     int i, k, n = fr->nmirrors;
-    if (n <= 0)
+    if (n <= 0 || surface_cancelled(x))
         return;
     i = (int)(u[0] * n);
     ms = &fr->mirrors[i < n ? i : n - 1];

@@ -19,6 +19,8 @@
 #ifndef SURFACE_H
 #define SURFACE_H
 
+#include <signal.h>
+
 #include "cfg.h"
 #include "mx.h"
 #include "rng.h"
@@ -38,12 +40,24 @@ typedef struct {
 
 void surface_params_init(surface_params *p, const cfg_options *o);
 
-/* what the functions below read: the scene, the frame, the parameters */
+/* what the functions below read: the scene, the frame, the parameters,
+ * and the render's cancel flag (render_options.cancel; may be NULL): once
+ * it is non-zero every ray cast through this layer misses and every
+ * shadow ray is blocked, so that whatever an integrator is doing (a ray
+ * tree, a million shadow samples, a gather) ends within a few rays; the
+ * frame is abandoned, its pixels are not used */
 typedef struct {
     const scene_scene *s;
     const scene_frame *fr;
     const surface_params *p;
+    const volatile sig_atomic_t *cancel;
 } surface_ctx;
+
+/* 1 when the render was asked to stop (x->cancel set) */
+static inline int surface_cancelled(const surface_ctx *x)
+{
+    return x->cancel && *x->cancel;
+}
 
 /* a hit as shading sees it (surface_at) */
 typedef struct {
@@ -62,7 +76,8 @@ typedef struct {
 void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_point *sp);
 
 /* Casts a ray from org along d (counted in c).  1 with *h on a hit; on a
- * miss 0, and bg gets what the ray sees there (scene_background). */
+ * miss 0, and bg gets what the ray sees there (scene_background); 0 with
+ * bg black, casting nothing, once the render is cancelled. */
 int surface_cast(const surface_ctx *x, mx_vec3 org, mx_vec3 d, scene_hit *h, double bg[3],
                  surface_counters *c);
 

@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
-"""Long work (issue 22): photon tracing that SIGTERM stops, photon maps
-that memory cannot hold.
+"""Long work (issue 22): SIGTERM inside long work, photon maps that
+memory cannot hold.
 
     python3 -m pytest tests/cli/test_longwork.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
-SIGTERM, sent 0.5 s into the tracing of ten million photons (half a
-minute), ends the run within 2 s with the driver's interrupted status
-(143) and no frame.  Under an address-space limit of 1 GB (RLIMIT_AS) a
-photon map of 10^8 or 2^31 - 1 photons fails at once with "out of memory
-tracing photons" (release build only: AddressSanitizer cannot run under
-such a limit), and a count that fits renders.  Scenes: the bundled
-Cornell box.
+SIGTERM, sent 0.5 s into a render that would take minutes (ten million
+photons; one pixel of a thesis ray tree of recursion 1000 with 100000
+shadow rays at every point; a pixel of a million samples; a path-traced
+frame of 2^31 - 1 paths), ends it within 2 s with the driver's
+interrupted status (143) and no frame.  Under an address-space limit of
+1 GB (RLIMIT_AS) a photon map of 10^8 or 2^31 - 1 photons fails at once
+with "out of memory tracing photons" (release build only:
+AddressSanitizer cannot run under such a limit), and a count that fits
+renders.  Scenes: the bundled Cornell boxes, with .3de files made here.
 """
 import os
 import resource
@@ -30,6 +32,8 @@ import test_faults  # noqa: E402
 
 SCENES = os.path.join(ROOT, "scenes")
 CORNELL = os.path.join(SCENES, "cornell", "cornell.3ds")
+AREA = os.path.join(SCENES, "cornell_area", "cornell_area.3ds")
+DL = ["--set", "render_mode=RM_DIRECT_LIGHT"]
 GiB = 1 << 30
 
 
@@ -95,6 +99,27 @@ def files(d):
     return sorted(f for f in os.listdir(d)) if os.path.isdir(d) else []
 
 
+def every_material(tmp, name, scene, kr, kt):
+    """scene's .3ds beside a .3de that gives each of its materials kr and
+    kt (energy conservation then scales kd into what is left)"""
+    d = os.path.join(tmp, name)
+    os.makedirs(d, exist_ok=True)
+    src = os.path.splitext(scene)[0]
+    out = os.path.join(d, name + ".3ds")
+    with open(scene, "rb") as a, open(out, "wb") as b:
+        b.write(a.read())
+    lines = []
+    for line in open(src + ".3de"):
+        if line.startswith("kr ") or line.startswith("kt "):
+            continue
+        lines.append(line.rstrip("\n"))
+        if line.startswith("mat "):
+            lines += ["kr %g %g %g" % (kr, kr, kr), "kt %g %g %g" % (kt, kt, kt)]
+    open(os.path.join(d, name + ".3de"), "w").write("\n".join(lines) + "\n")
+    open(os.path.join(d, name + ".cfg"), "w").write(open(src + ".cfg").read())
+    return out
+
+
 # ---- SIGTERM inside long work ---------------------------------------------------------
 
 def check_terminated(what, args, out):
@@ -112,6 +137,29 @@ def test_sigterm_photon_tracing(tmp):
     check_terminated("photon tracing", res(8) + sets(
         "render_mode=RM_MONTE_CARLO_FAST", "max_photon_count=10000000") + [CORNELL],
         os.path.join(tmp, "pm"))
+
+
+def test_sigterm_ray_tree(tmp):
+    # one pixel: a thesis ray tree of recursion 1000 (its 16384 rays) with
+    # 100000 shadow rays to the area light at every point: hours, which
+    # the workers' poll between rows never interrupted
+    scene = every_material(tmp, "tree", AREA, 0.4, 0.4)
+    check_terminated("a thesis ray tree", res(1) + sets(
+        "profile=thesis", "recursion=1000", "shadow_ray_samples=100000") + [scene],
+        os.path.join(tmp, "tree_out"))
+
+
+def test_sigterm_giant_pixel(tmp):
+    # one pixel of a million samples of 64 shadow rays each (half a
+    # minute; the workers looked at the signal between rows)
+    check_terminated("a pixel of 10^6 samples", DL + res(1) + sets(
+        "pixel_samples=1000000", "shadow_ray_samples=64") + [AREA],
+        os.path.join(tmp, "px"))
+    # a path-traced frame of 2^31 - 1 paths per pixel (passes of one path
+    # each: this one the signal always stopped)
+    check_terminated("2^31 - 1 paths", res(4) + sets(
+        "render_mode=RM_PATH_TRACING", "path_samples=2147483647") + [AREA],
+        os.path.join(tmp, "pt"))
 
 
 # ---- photon maps that memory cannot hold --------------------------------------------

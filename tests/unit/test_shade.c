@@ -201,6 +201,7 @@ static void radiance(int path, const cfg_options *o, const scene_scene *s, const
     x.s = s;
     x.fr = fr;
     x.p = &sp;
+    x.cancel = NULL;
     if (path) {
         /* the tests' own stream: independent numbers, drawn in order */
         sampler smp;
@@ -361,7 +362,8 @@ END_TEST
 /* issue 15: the ray tree's cutoff (ray_weight_cutoff).  Two facing
  * planes of kr 0.5: a ray between them bounces until `recursion`; with
  * the cutoff 1e-3 its branch stops once its weight 0.5^k falls below it
- * (k = 10), with 0 (profile thesis) it goes the whole depth */
+ * (k = 10), with 0 (profile thesis) it goes the whole depth, unless the
+ * render is cancelled */
 START_TEST(ray_weight_cutoff_bounds_the_tree)
 {
     static const float lo[4][3] = {{-5e3f, -5e3f, 0},
@@ -419,6 +421,19 @@ START_TEST(ray_weight_cutoff_bounds_the_tree)
         ck_assert(surface_branch(&sp, 0.5, k3, &w) == (i == 1 || 0.25 >= 1e-3));
         ck_assert_double_eq_tol(w, 0.25, 1e-15);
         ck_assert_int_eq(surface_branch(&sp, 1e-3, k3, &w), i == 1);
+        if (i == 1) {
+            /* issue 22: once the render is cancelled the tree ends at
+             * once, black (the frame is abandoned): 1001 rays become none */
+            volatile sig_atomic_t cancel = 1;
+            surface_ctx x;
+            x.s = &s;
+            x.fr = fr;
+            x.p = &sp;
+            x.cancel = &cancel;
+            memset(&c, 0, sizeof c);
+            shade_radiance(&x, mx_v3(0, 0, 0.5), mx_v3(0.01, 0.003, -1), L, &c, &rs);
+            ck_assert_msg(c.rays == 0 && L[0] == 0 && L[1] == 0 && L[2] == 0, "%ld rays", c.rays);
+        }
         scene_frame_free(fr);
         scene_release(&s);
     }
