@@ -145,6 +145,7 @@ static void *worker(void *arg)
     j->total.rays += c.rays;
     j->total.shadow_rays += c.shadow_rays;
     j->total.tests += c.tests;
+    j->total.tree_cuts += c.tree_cuts;
     pthread_mutex_unlock(&j->lock);
     return NULL;
 }
@@ -271,7 +272,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
 {
     job j;
     integrator_params par;
-    surface_counters pilot = {0, 0, 0}; /* the pilot's rays count among the frame's */
+    surface_counters pilot = {0, 0, 0, 0}; /* the pilot's rays count among the frame's */
     scene_frame *fr = NULL;
     photon_window *win = NULL;
     render_cache *own_cache = NULL;
@@ -364,6 +365,12 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     st->rays = j.total.rays + pilot.rays;
     st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays;
     st->tests = j.total.tests + pilot.tests;
+    if (j.total.tree_cuts)
+        err_warn(e,
+                 "frame %d: ray trees of more than %d rays (recursion %d, ray_weight_cutoff "
+                 "%g): %ld of their branches cut, the lighter ones first",
+                 frame, SURFACE_TREE_RAYS, s->par.surface.recursion, s->par.surface.cutoff,
+                 j.total.tree_cuts);
     st->seconds = now() - t0;
     return 0;
 fail:

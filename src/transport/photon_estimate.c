@@ -227,8 +227,9 @@ static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double o
 }
 
 /* the radiance along a ray of the ray tree at depth, of weight `weight`
- * (surface_branch) */
-static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
+ * (surface_branch); the rays of the tree it casts, within budget
+ * (surface_trace) */
+static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight, long budget,
                      double out[3])
 {
     const tracer *t = user;
@@ -239,7 +240,7 @@ static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     int k;
     out[0] = out[1] = out[2] = 0;
     if (!surface_cast(t->x, org, d, &h, out, t->c))
-        return;
+        return 1;
     surface_at(s, &h, d, &sp);
     p = sp.above;
     if (sp.m->is_light && sp.front)
@@ -257,7 +258,7 @@ static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     }
     if (t->gathering && avg3(sp.ks) > 0)
         glossy(t, &sp, p, out);
-    surface_specular(t->x, &sp, depth, weight, radiance, user, out);
+    return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, radiance, user, t->c, out);
 }
 
 static void trace(const surface_ctx *x, const photon_params *p, const photon_window *win,
@@ -271,7 +272,7 @@ static void trace(const surface_ctx *x, const photon_params *p, const photon_win
     t.gathering = gathering;
     t.c = c;
     t.r = r;
-    radiance(&t, org, dir, 0, 1.0, out);
+    radiance(&t, org, dir, 0, 1.0, SURFACE_TREE_RAYS, out);
 }
 
 void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,

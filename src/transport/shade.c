@@ -11,8 +11,10 @@ typedef struct {
 } tracer;
 
 /* the radiance along a ray of the ray tree at depth, of weight `weight`:
- * the product of the kr and kt factors (their largest channel) along it */
-static void trace(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight, double out[3])
+ * the product of the kr and kt factors (their largest channel) along it;
+ * the rays it casts, within budget (surface_trace) */
+static long trace(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight, long budget,
+                  double out[3])
 {
     tracer *t = user;
     scene_hit h;
@@ -21,14 +23,14 @@ static void trace(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight
     int k;
     out[0] = out[1] = out[2] = 0;
     if (!surface_cast(t->x, org, d, &h, out, t->c))
-        return;
+        return 1;
     surface_at(t->x->s, &h, d, &sp);
     if (sp.m->is_light && sp.front)
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
     if (sp.kd[0] + sp.kd[1] + sp.kd[2] + sp.ks[0] + sp.ks[1] + sp.ks[2] > 0)
         surface_direct(t->x, &sp, out, t->c, t->r);
-    surface_specular(t->x, &sp, depth, weight, trace, t, out);
+    return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, trace, t, t->c, out);
 }
 
 void shade_radiance(const surface_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
@@ -38,5 +40,5 @@ void shade_radiance(const surface_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3
     t.x = x;
     t.c = c;
     t.r = r;
-    trace(&t, org, dir, 0, 1.0, out);
+    trace(&t, org, dir, 0, 1.0, SURFACE_TREE_RAYS, out);
 }

@@ -399,26 +399,24 @@ int surface_branch(const surface_params *p, double weight, const double k[3], do
     return m > 0 && !(*child < p->cutoff);
 }
 
-void surface_specular(const surface_ctx *x, const surface_point *sp, int depth, double weight,
-                      surface_trace trace, void *user, double out[3])
+long surface_specular(const surface_ctx *x, const surface_point *sp, int depth, double weight,
+                      long budget, surface_trace trace, void *user, surface_counters *c,
+                      double out[3])
 {
     const scene_material *m = sp->m;
-    double kr[3], kt[3], L[3], w;
-    int mirror, glass, k;
+    double kr[3], kt[3], L[3], wt = 0, wr = 0;
+    mx_vec3 t;
+    int mirror, glass, refract = 0, k;
+    long used = 0, share;
     if (depth >= x->p->recursion)
-        return;
+        return 0;
     memcpy(kr, m->kr, sizeof kr);
     memcpy(kt, m->kt, sizeof kt);
     mirror = kr[0] > 0 || kr[1] > 0 || kr[2] > 0;
     glass = kt[0] > 0 || kt[1] > 0 || kt[2] > 0;
     if (glass) {
-        mx_vec3 t;
         if (surface_transmit(sp->d, sp->n, sp->ngf, sp->front, m->ri, &t)) {
-            if (surface_branch(x->p, weight, kt, &w)) {
-                trace(user, surface_below(x->s, sp->p, sp->ngf), t, depth + 1, w, L);
-                for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
-                    out[k] += kt[k] * L[k];
-            }
+            refract = surface_branch(x->p, weight, kt, &wt);
         } else {
             /* total internal reflection: the kt part is a mirror */
             for (k = 0; k < 3; k++)
@@ -426,9 +424,34 @@ void surface_specular(const surface_ctx *x, const surface_point *sp, int depth, 
             mirror = 1;
         }
     }
-    if (mirror && surface_branch(x->p, weight, kr, &w)) {
-        trace(user, sp->above, surface_mirror(sp->d, sp->n, sp->ngf), depth + 1, w, L);
-        for (k = 0; k < 3; k++) /* eq. 1.7 */
-            out[k] += kr[k] * L[k];
+    mirror = mirror && surface_branch(x->p, weight, kr, &wr);
+    if (refract) {
+        /* r levels below: the two subtrees cast at most 2^(r+1) - 2 rays
+         * together; where that fits, all the budget (no branch below can be
+         * cut: a tree of recursion 12 or less always fits); else its part
+         * by weight, all of it without a mirror ray (half where both weights
+         * underflowed to 0), the mirror ray keeping what it leaves */
+        int r = x->p->recursion - depth;
+        share = !mirror || (r < 24 && (2L << r) - 2 <= budget) ? budget
+                : wt + wr > 0                                  ? (long)(budget * (wt / (wt + wr)))
+                                                               : budget / 2;
+        if (share >= 1) {
+            used += trace(user, surface_below(x->s, sp->p, sp->ngf), t, depth + 1, wt, share, L);
+            for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
+                out[k] += kt[k] * L[k];
+        } else {
+            c->tree_cuts++;
+        }
     }
+    if (mirror) {
+        if (budget - used >= 1) {
+            used += trace(user, sp->above, surface_mirror(sp->d, sp->n, sp->ngf), depth + 1, wr,
+                          budget - used, L);
+            for (k = 0; k < 3; k++) /* eq. 1.7 */
+                out[k] += kr[k] * L[k];
+        } else {
+            c->tree_cuts++;
+        }
+    }
+    return used;
 }

@@ -29,8 +29,17 @@
 typedef struct {
     long rays; /* every ray cast: camera, secondary, shadow */
     long shadow_rays;
-    long tests; /* ray-triangle tests */
+    long tests;     /* ray-triangle tests */
+    long tree_cuts; /* ray-tree branches cut for SURFACE_TREE_RAYS (surface_specular) */
 } surface_counters;
+
+/* The rays one camera ray's ray tree may cast (itself included): a
+ * material with both kr and kt doubles the rays at every level, and
+ * profile thesis (ray_weight_cutoff 0) follows them by depth alone, up to
+ * recursion 1000.  2^14: a full binary tree of 13 levels fits, the
+ * thesis' scenes never come near (at most 15 rays at recursion 3), and a
+ * frame of such trees still ends (doc/manual.md, Recursion). */
+#define SURFACE_TREE_RAYS 16384
 
 typedef struct {
     int shadow_samples; /* shadow_ray_samples: per area light, per part of the environment */
@@ -156,14 +165,23 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
 int surface_branch(const surface_params *p, double weight, const double k[3], double *child);
 
 /* what the integrator sees along a mirror or refraction ray: its own
- * radiance from org along dir at that depth and weight (user: its state) */
-typedef void (*surface_trace)(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
-                              double out[3]);
+ * radiance from org along dir at that depth and weight (user: its state),
+ * casting at most `budget` rays of the ray tree (>= 1: this one and its
+ * branches); returns the rays it cast */
+typedef long (*surface_trace)(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
+                              long budget, double out[3]);
 /* The specular step of the ray tree, below `recursion` levels: the
  * refracted ray (kt, eq. 1.8, no 1/eta^2), or at total internal
  * reflection kt added to the mirror's kr, and the mirror ray (kr, eq.
- * 1.7), each traced by `trace` where surface_branch lets it; adds to out */
-void surface_specular(const surface_ctx *x, const surface_point *sp, int depth, double weight,
-                      surface_trace trace, void *user, double out[3]);
+ * 1.7), each traced by `trace` where surface_branch lets it; adds to out.
+ * The branches share `budget` rays (the tree below this point: a camera
+ * ray's tree starts with SURFACE_TREE_RAYS), the refracted ray its part
+ * in proportion to the two weights, the mirror ray what it leaves: a tree
+ * that fits is the thesis' tree to the bit, and one that does not keeps
+ * its heavier branches deeper; a branch left less than one ray is cut
+ * (counted in c->tree_cuts).  Returns the rays cast below this point. */
+long surface_specular(const surface_ctx *x, const surface_point *sp, int depth, double weight,
+                      long budget, surface_trace trace, void *user, surface_counters *c,
+                      double out[3]);
 
 #endif

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Long work (issue 22): SIGTERM inside long work, photon maps that
-memory cannot hold.
+memory cannot hold, the ray tree's bound.
 
     python3 -m pytest tests/cli/test_longwork.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
@@ -12,7 +12,11 @@ interrupted status (143) and no frame.  Under an address-space limit of
 1 GB (RLIMIT_AS) a photon map of 10^8 or 2^31 - 1 photons fails at once
 with "out of memory tracing photons" (release build only:
 AddressSanitizer cannot run under such a limit), and a count that fits
-renders.  Scenes: the bundled Cornell boxes, with .3de files made here.
+renders.  The thesis profile's ray tree of a box where every material
+has kr and kt ends in seconds at recursion 1000, says it was cut, and
+its image is the converged one (a tree pruned by weight alone, 1e-6,
+within what RGBE keeps).  Scenes: the bundled Cornell boxes, with .3de
+files made here.
 """
 import os
 import resource
@@ -29,6 +33,7 @@ R = None  # the binary under test: conftest.py binds it (pytest --r PATH, defaul
 ASAN = False  # conftest.py: the binary is an AddressSanitizer build
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import test_faults  # noqa: E402
+from test_render import read_hdr  # noqa: E402
 
 SCENES = os.path.join(ROOT, "scenes")
 CORNELL = os.path.join(SCENES, "cornell", "cornell.3ds")
@@ -195,3 +200,41 @@ def test_photon_memory(tmp):
             preexec_fn=limit_as)
     assert p.returncode == 0 and os.path.exists(os.path.join(out, "frame_0000.hdr")), (
             "200000 photons fit in 1 GB: %r" % p.stderr[-300:])
+
+
+# ---- the ray tree's bound ---------------------------------------------------------------
+
+def test_thesis_ray_tree_bounded(tmp):
+    # every material kr 0.5 kt 0.5 (kd 0 once energy is conserved), the
+    # thesis' recursion by depth alone: the tree grew by 1.28 a level
+    # (recursion 40 took 9 s at 16x16, 1000 never ended)
+    n = 16
+    scene = every_material(tmp, "stiff", CORNELL, 0.5, 0.5)
+    p, t = run_timed(res(n) + sets("profile=thesis", "recursion=1000") +
+                     ["-o", os.path.join(tmp, "stiff_out"), scene], timeout=120)
+    assert p.returncode == 0 and t < 30 and "ray trees of more than 16384 rays" in p.stderr, (
+            "kr 0.5 kt 0.5 everywhere, recursion 1000, profile thesis, %dx%d: ends (%.1f s) "
+            "and says the trees were cut: %r" % (n, n, t, p.stderr[-300:]))
+    # kr 0.4 kt 0.4 (kd 0.2 left): the bounded tree's image is the
+    # converged thesis image: the tree pruned by weight alone at 1e-6 (no
+    # bound reached) within RGBE's precision; recursion 12 (never cut)
+    # still lacks its tail
+    scene = every_material(tmp, "lit", CORNELL, 0.4, 0.4)
+    imgs = {}
+    for name, extra in (("bounded", ["recursion=1000"]),
+                        ("weight", ["recursion=1000", "ray_weight_cutoff=1e-6"]),
+                        ("r12", ["recursion=12"])):
+        out = os.path.join(tmp, "lit_" + name)
+        p = run(res(n) + sets("profile=thesis", *extra) + ["-o", out, scene], timeout=120)
+        assert p.returncode == 0, p.stderr[-300:]
+        assert ("ray trees of more than" in p.stderr) == (name == "bounded"), (
+                "%s: %r" % (name, p.stderr[-300:]))
+        imgs[name] = [c for row in read_hdr(os.path.join(out, "frame_0000.hdr"))[2]
+                      for px in row for c in px]
+    top = max(imgs["weight"])
+
+    def diff(a, b):
+        return max(abs(x - y) for x, y in zip(imgs[a], imgs[b])) / top
+    assert diff("bounded", "weight") < 2e-4 < diff("r12", "weight"), (
+            "bounded vs pruned by weight %.2g, recursion 12 vs pruned %.2g (of the brightest)"
+            % (diff("bounded", "weight"), diff("r12", "weight")))

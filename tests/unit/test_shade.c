@@ -443,6 +443,111 @@ START_TEST(ray_weight_cutoff_bounds_the_tree)
 }
 END_TEST
 
+/* issue 22: the ray tree's bound (SURFACE_TREE_RAYS).  A surface of kr
+ * and kt that every branch meets again (a synthetic tree: each ray sees
+ * radiance 1 and the surface): recursion 13 is the full binary tree,
+ * 2^14 - 1 rays, to the bit; at 1000 the budget, split by the branches'
+ * weights, keeps the full tree to depth 13 and the mirror side's one ray
+ * more, and cuts the rest (the thesis' tree would be 2^1001 - 1 rays); a
+ * light refraction branch (kt 0.1 beside kr 0.9) gets a tenth of it */
+typedef struct {
+    const surface_ctx *x;
+    const surface_point *sp;
+    surface_counters *c;
+    long rays;
+    long first; /* the rays of the camera ray's first branch (the refraction) */
+} synthetic_tree;
+
+static long synthetic_trace(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
+                            long budget, double out[3])
+{
+    synthetic_tree *t = user;
+    long used;
+    (void)org;
+    (void)dir;
+    out[0] = out[1] = out[2] = 1;
+    t->rays++;
+    used = 1 + surface_specular(t->x, t->sp, depth, weight, budget - 1, synthetic_trace, t, t->c,
+                                out);
+    if (depth == 1 && t->first < 0)
+        t->first = used;
+    return used;
+}
+
+START_TEST(ray_tree_budget)
+{
+    static const int depth[] = {13, 1000, 1000};
+    static const double kr[] = {0.4, 0.4, 0.9}, kt[] = {0.4, 0.4, 0.1};
+    int i, k;
+    for (i = 0; i < 3; i++) {
+        scene_scene s;
+        scene_material m;
+        surface_point sp;
+        surface_params p;
+        surface_ctx x;
+        surface_counters c;
+        synthetic_tree t;
+        double L[3], want = 0;
+        long used;
+        memset(&s, 0, sizeof s);
+        memset(&m, 0, sizeof m);
+        memset(&sp, 0, sizeof sp);
+        memset(&c, 0, sizeof c);
+        s.extent = 1;
+        for (k = 0; k < 3; k++) {
+            m.kr[k] = kr[i];
+            m.kt[k] = kt[i];
+        }
+        m.ri = 1; /* straight through: every refraction is one */
+        sp.m = &m;
+        sp.d = mx_v3(0, 0, -1);
+        sp.wo = mx_v3(0, 0, 1);
+        sp.n = sp.ngf = mx_v3(0, 0, 1);
+        sp.front = 1;
+        sp.above = mx_v3(0, 0, 1e-9);
+        p.shadow_samples = 1;
+        p.recursion = depth[i];
+        p.cutoff = 0; /* profile thesis: by depth alone */
+        x.s = &s;
+        x.fr = NULL;
+        x.p = &p;
+        x.cancel = NULL;
+        t.x = &x;
+        t.sp = &sp;
+        t.c = &c;
+        t.rays = 0;
+        t.first = -1;
+        used = synthetic_trace(&t, sp.above, sp.d, 0, 1.0, SURFACE_TREE_RAYS, L);
+        ck_assert_int_eq(used, t.rays);
+        ck_assert_int_le(used, SURFACE_TREE_RAYS);
+        if (i == 0) {
+            for (k = 0; k <= 13; k++)
+                want += pow(0.8, k);
+            ck_assert_int_eq(used, 16383);
+            ck_assert_int_eq(c.tree_cuts, 0);
+        } else if (i == 1) {
+            /* levels 0..13 whole, then one ray of 14 mirror reflections */
+            for (k = 0; k <= 13; k++)
+                want += pow(0.8, k);
+            want += pow(0.4, 14);
+            ck_assert_int_eq(used, 16384);
+            ck_assert_int_eq(c.tree_cuts, 2 * 8192 + 1); /* the extra ray cuts its own two */
+        }
+        if (i < 2)
+            ck_assert_msg(fabs(L[0] - want) < 1e-12 * want, "depth %d: %.15g, not %.15g",
+                          depth[i], L[0], want);
+        if (i == 2) {
+            /* the refraction branch: 16383 x 0.1 rays at most, the
+             * mirror's the rest */
+            ck_assert_int_le(t.first, 1638);
+            ck_assert_int_ge(t.first, 1500);
+            ck_assert_int_ge(used, 16000);
+            ck_assert_int_gt(c.tree_cuts, 0);
+        }
+    }
+}
+END_TEST
+
 START_TEST(phong_lobe)
 {
     double kd[3] = {0.2, 0.2, 0.2}, ks[3] = {0.5, 0.5, 0.5}, f[3];
@@ -1478,6 +1583,7 @@ Suite *suite_shade(void)
     tcase_add_test(t, spot_light_cone);
     tcase_add_test(t, snell_and_total_internal_reflection);
     tcase_add_test(t, ray_weight_cutoff_bounds_the_tree);
+    tcase_add_test(t, ray_tree_budget);
     tcase_add_test(t, phong_lobe);
     tcase_add_loop_test(t, threads_do_not_change_the_image, 0, 2);
     tcase_add_loop_test(t, white_furnace, 0, 3);
