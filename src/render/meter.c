@@ -13,16 +13,21 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long seed, int frame)
+double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long seed, int frame,
+                   surface_counters *c)
 {
-    const scene_scene *s = x->s;
-    const scene_camera *cam = &x->fr->cam;
+    const scene_scene *s = xs->s;
+    const scene_camera *cam = &xs->fr->cam;
     double *q = malloc(sizeof *q * METER_GRID * METER_GRID), tx, ty, white = 0;
     int gx, gy, n = 0;
-    surface_counters c;
+    surface_params p = *xs->p;
+    surface_ctx mx = *xs, *x = &mx;
     if (!q)
         return 0;
-    memset(&c, 0, sizeof c);
+    /* its own shadow rays, bounded: 2304 points x 100000 samples took 27 s */
+    if (p.shadow_samples > METER_SAMPLES)
+        p.shadow_samples = METER_SAMPLES;
+    mx.p = &p;
     tx = tan(0.5 * cam->fov * MX_PI / 180.0);
     ty = tx * res_y / res_x;
     for (gy = 0; gy < METER_GRID && !surface_cancelled(x); gy++)
@@ -38,7 +43,7 @@ double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long see
             /* its own stream: far from any pixel's (frame 2^41 + f) */
             rng_state r = rng_seed(seed, (1ull << 41) + (uint64_t)(int64_t)frame,
                                    (uint64_t)(gy * METER_GRID + gx), 0);
-            if (!surface_cast(x, cam->position, d, &h, bg, &c) || s->mats[h.mat].is_light)
+            if (!surface_cast(x, cam->position, d, &h, bg, c) || s->mats[h.mat].is_light)
                 continue;
             surface_at(s, &h, d, &sp);
             if ((sp.kd[0] + sp.kd[1] + sp.kd[2] + sp.ks[0] + sp.ks[1] + sp.ks[2]) / 3 <= 0.05)
@@ -48,7 +53,7 @@ double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long see
                 sp.ks[k] = 0;
             }
             sp.ns = 1;
-            surface_direct(x, &sp, L, &c, &r);
+            surface_direct(x, &sp, L, c, &r);
             q[n++] = 0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2];
         }
     if (n > 0 && !surface_cancelled(x)) {

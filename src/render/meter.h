@@ -19,9 +19,14 @@
 
 #define METER_GRID 48
 #define METER_PERCENTILE 90.0
+/* shadow_ray_samples up to this are the meter's too (the default 10: the
+ * readings of issue 14 to the bit); above, this many (4 x 4 strata) */
+#define METER_SAMPLES 16
 
-/* x: the scene, the frame and the shadow rays' parameters; res_x x
- * res_y the image whose field of view the grid spans */
-double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long seed, int frame);
+/* x: the scene, the frame, the shadow rays' parameters and the cancel
+ * flag (0 is returned once it is set); res_x x res_y the image whose
+ * field of view the grid spans; the rays cast are added to *c */
+double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long seed, int frame,
+                   surface_counters *c);
 
 #endif

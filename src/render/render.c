@@ -232,6 +232,7 @@ double render_white(const render_scene *s, int frame, unsigned long seed)
 {
     scene_frame *fr = scene_frame_new(&s->sc);
     surface_ctx x;
+    surface_counters c = {0, 0, 0, 0};
     double w;
     if (!fr)
         return 0;
@@ -240,7 +241,7 @@ double render_white(const render_scene *s, int frame, unsigned long seed)
     x.fr = fr;
     x.p = &s->par.surface;
     x.cancel = NULL;
-    w = meter_white(&x, s->res_x, s->res_y, seed, frame);
+    w = meter_white(&x, s->res_x, s->res_y, seed, frame, &c);
     scene_frame_free(fr);
     return w;
 }

@@ -272,7 +272,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
 {
     job j;
     integrator_params par;
-    surface_counters pilot = {0, 0, 0, 0}; /* the pilot's rays count among the frame's */
+    /* the pilot's and the meter's rays count among the frame's */
+    surface_counters pilot = {0, 0, 0, 0}, meter = {0, 0, 0, 0};
     scene_frame *fr = NULL;
     photon_window *win = NULL;
     render_cache *own_cache = NULL;
@@ -301,14 +302,12 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     }
     scene_frame_set(&s->sc, fr, frame);
     pose_warnings(s, fr, frame, e);
-    { /* the meter's reading (render_white) in this frame, not one of its own */
-        surface_ctx mx;
-        mx.s = &s->sc;
-        mx.fr = fr;
-        mx.p = &s->par.surface;
-        mx.cancel = ro ? ro->cancel : NULL;
-        st->white = meter_white(&mx, s->res_x, s->res_y, ro ? ro->seed : 1, frame);
-    }
+    j.x.sf.s = &s->sc;
+    j.x.sf.fr = fr;
+    j.x.sf.p = &s->par.surface;
+    j.x.sf.cancel = ro ? ro->cancel : NULL;
+    /* the meter's reading (render_white) in this frame, not one of its own */
+    st->white = meter_white(&j.x.sf, s->res_x, s->res_y, ro ? ro->seed : 1, frame, &meter);
     if (!s->leave_out && !s->ig->photon_maps && unused_maps(s, fr, frame, ro, st, e))
         goto fail;
     if (s->ig->photon_maps) {
@@ -323,10 +322,6 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         if (render_cache_window(s, c, frame, fr, ro, win, st, e))
             goto fail;
     }
-    j.x.sf.s = &s->sc;
-    j.x.sf.fr = fr;
-    j.x.sf.p = &s->par.surface;
-    j.x.sf.cancel = ro ? ro->cancel : NULL;
     par = s->par;
     if (s->ig->paths && par.pt.split == 0 && !(ro && ro->photons_only))
         par.pt.split = pilot_split(&j.x.sf, &par.pt, &fr->cam, s->res_x, s->res_y,
@@ -362,9 +357,9 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     st->nonfinite = img_check_finite(out, report_pixel, &rc);
     st->passes = done;
     st->samples = s->ig->paths ? done : done * s->pixel_samples;
-    st->rays = j.total.rays + pilot.rays;
-    st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays;
-    st->tests = j.total.tests + pilot.tests;
+    st->rays = j.total.rays + pilot.rays + meter.rays;
+    st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays + meter.shadow_rays;
+    st->tests = j.total.tests + pilot.tests + meter.tests;
     if (j.total.tree_cuts)
         err_warn(e,
                  "frame %d: ray trees of more than %d rays (recursion %d, ray_weight_cutoff "

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Long work (issue 22): SIGTERM inside long work, photon maps that
-memory cannot hold, the ray tree's bound.
+memory cannot hold, the ray tree's bound, the white-level meter's cost.
 
     python3 -m pytest tests/cli/test_longwork.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
@@ -15,10 +15,14 @@ AddressSanitizer cannot run under such a limit), and a count that fits
 renders.  The thesis profile's ray tree of a box where every material
 has kr and kt ends in seconds at recursion 1000, says it was cut, and
 its image is the converged one (a tree pruned by weight alone, 1e-6,
-within what RGBE keeps).  Scenes: the bundled Cornell boxes, with .3de
-files made here.
+within what RGBE keeps).  The meter costs what 16 shadow rays a point
+cost, its rays are counted (a 2x2 frame at 100000 shadow rays and a
+one-row part report rays/s like a whole frame's), and R_WHITE is one
+value in every part.  Scenes: the bundled Cornell boxes, with .3de files
+made here.
 """
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -33,6 +37,7 @@ R = None  # the binary under test: conftest.py binds it (pytest --r PATH, defaul
 ASAN = False  # conftest.py: the binary is an AddressSanitizer build
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import test_faults  # noqa: E402
+from harness import frame_metadata  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
 SCENES = os.path.join(ROOT, "scenes")
@@ -238,3 +243,55 @@ def test_thesis_ray_tree_bounded(tmp):
     assert diff("bounded", "weight") < 2e-4 < diff("r12", "weight"), (
             "bounded vs pruned by weight %.2g, recursion 12 vs pruned %.2g (of the brightest)"
             % (diff("bounded", "weight"), diff("r12", "weight")))
+
+
+# ---- the meter --------------------------------------------------------------------------
+
+FRAME = re.compile(r"^frame \d+: ([0-9.]+) s, (\d+) rays, (\d+) rays/s", re.M)
+
+
+def rate(err):
+    m = FRAME.search(err)
+    assert m, err[-300:]
+    return float(m.group(3))
+
+
+def test_meter_bounded_and_counted(tmp):
+    base = DL + sets("pixel_samples=1")
+    # a whole frame's rays/s, the yardstick
+    whole = os.path.join(tmp, "whole")
+    p = run(base + res(64) + ["-o", whole, AREA])
+    assert p.returncode == 0, p.stderr[-300:]
+    yard = rate(p.stderr)
+    # 2x2 at 100000 shadow rays: the meter's 48 x 48 points paid them all
+    # (27 s, reported as 38215 rays/s)
+    p, t = run_timed(base + res(2) + sets("shadow_ray_samples=100000") +
+                     ["-o", os.path.join(tmp, "tiny"), AREA])
+    assert p.returncode == 0 and t < 15 and yard / 4 < rate(p.stderr) < yard * 4, (
+            "2x2 at 100000 shadow rays: %.1f s, %.0f rays/s against a frame's %.0f: %r"
+            % (t, rate(p.stderr), yard, p.stderr[-300:]))
+    # a one-row part pays the meter too, and counts it
+    parts = os.path.join(tmp, "parts")
+    whites = []
+    for rows in ("0:0", "1:63"):
+        p = run(base + res(64) + ["--rows", rows, "-o", parts, AREA])
+        assert p.returncode == 0, p.stderr[-300:]
+        if rows == "0:0":
+            assert yard / 4 < rate(p.stderr) < yard * 4, (
+                    "one row of 64: %.0f rays/s against the frame's %.0f"
+                    % (rate(p.stderr), yard))
+    for f in files(parts):
+        whites.append(frame_metadata(os.path.join(parts, f))["R_WHITE"])
+    whites.append(frame_metadata(os.path.join(whole, "frame_0000.hdr"))["R_WHITE"])
+    assert len(whites) == 3 and len(set(whites)) == 1, (
+            "R_WHITE is one value in every part and the whole frame: %s" % whites)
+    # above 16 shadow rays the meter takes 16: the reading is shadow_ray_samples 16's
+    # to the bit, within 1 % of 10's (the default, whose bits it keeps)
+    w = {100000: float(frame_metadata(os.path.join(tmp, "tiny", "frame_0000.hdr"))["R_WHITE"])}
+    for s in (10, 16):
+        out = os.path.join(tmp, "w%d" % s)
+        assert run(base + res(2) + sets("shadow_ray_samples=%d" % s) +
+                   ["-o", out, AREA]).returncode == 0
+        w[s] = float(frame_metadata(os.path.join(out, "frame_0000.hdr"))["R_WHITE"])
+    assert w[100000] == w[16] and abs(w[10] / w[16] - 1) < 0.01, (
+            "R_WHITE at 10, 16, 100000 shadow rays: %s" % w)
