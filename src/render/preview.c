@@ -24,8 +24,9 @@
 
 struct preview_context {
     OSMesaContext ctx;
-    int w, h;
-    unsigned char *rgba; /* w * h * 4, OSMesa's buffer (8-bit) */
+    int w, h;            /* the frame */
+    int tw, th;          /* a tile: the frame, or a part within OpenGL's limits */
+    unsigned char *rgba; /* tw * th * 4, OSMesa's buffer (8-bit) */
     float *rgbaf;        /* or float: the linear-light preview */
     int linear;          /* lighting in linear light, the sum encoded at the end */
     GLuint *tex;         /* per material, 0 where none */
@@ -47,35 +48,85 @@ static double display(const preview_context *p, const scene_scene *s, double v)
 }
 
 
+/* the largest viewport this OpenGL draws into (GL_MAX_VIEWPORT_DIMS) and
+ * OSMesa's largest buffer (OSMESA_MAX_WIDTH/HEIGHT): 16384 x 16384 in
+ * Mesa 22, which draws a larger buffer into a viewport of that size (a
+ * 32768-pixel frame got its geometry at half the scale, a 65536-pixel one
+ * none); needs a current context */
+static void max_tile(int *mw, int *mh)
+{
+    GLint v[2] = {0, 0}, ow = 0, oh = 0;
+    glGetIntegerv(GL_MAX_VIEWPORT_DIMS, v);
+    OSMesaGetIntegerv(OSMESA_MAX_WIDTH, &ow);
+    OSMesaGetIntegerv(OSMESA_MAX_HEIGHT, &oh);
+    *mw = v[0] > 0 ? v[0] : 1;
+    *mh = v[1] > 0 ? v[1] : 1;
+    if (ow > 0 && ow < *mw)
+        *mw = ow;
+    if (oh > 0 && oh < *mh)
+        *mh = oh;
+}
+
+/* n pixels in tiles of at most max: as few as can be, of equal size */
+static int tile_size(int n, int max)
+{
+    int tiles = (n + max - 1) / max;
+    return (n + tiles - 1) / tiles;
+}
+
+static int make_current(preview_context *p)
+{
+    return p->linear ? OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, p->tw, p->th)
+                     : OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, p->tw, p->th);
+}
+
 preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
 {
     preview_context *p = calloc(1, sizeof *p);
-    int i;
+    unsigned char probe[4];
+    int i, mw, mh;
+    GLint mt = 0;
     if (!p) {
         err_record(e, "preview: out of memory");
         return NULL;
     }
     p->w = w;
     p->h = h;
-    p->rgba = malloc((size_t)w * h * 4);
     p->tex = calloc((size_t)(s->nmats ? s->nmats : 1), sizeof *p->tex);
     p->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, NULL);
-    if (s->set.color_encoding == COLOR_ENCODING_SRGB)
-        p->rgbaf = malloc(sizeof *p->rgbaf * (size_t)w * h * 4);
-    if (!p->rgba || !p->tex || !p->ctx) {
+    if (!p->tex || !p->ctx || !OSMesaMakeCurrent(p->ctx, probe, GL_UNSIGNED_BYTE, 1, 1)) {
         preview_close(p);
-        err_record(e, "preview: cannot create an OSMesa context of %dx%d", w, h);
+        err_record(e, "preview: cannot create an OSMesa context");
         return NULL;
     }
-    p->linear = p->rgbaf && OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, w, h);
-    if (!p->linear && !OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, w, h)) {
+    /* a frame larger than OpenGL draws at once is drawn in tiles, each
+     * with its part of the frustum: the pixels a viewport of the whole
+     * frame would give (tests/cli/test_longwork.py), and a frame within
+     * the limits is one tile, drawn as before */
+    max_tile(&mw, &mh);
+    p->tw = tile_size(w, mw);
+    p->th = tile_size(h, mh);
+    p->rgba = malloc((size_t)p->tw * p->th * 4);
+    if (s->set.color_encoding == COLOR_ENCODING_SRGB)
+        p->rgbaf = malloc(sizeof *p->rgbaf * (size_t)p->tw * p->th * 4);
+    if (!p->rgba) {
         preview_close(p);
-        err_record(e, "preview: OSMesaMakeCurrent failed for %dx%d", w, h);
+        err_record(e, "preview: out of memory for a %dx%d frame", w, h);
         return NULL;
+    }
+    p->linear = p->rgbaf != NULL;
+    if (!(p->linear && make_current(p))) {
+        p->linear = 0;
+        if (!make_current(p)) {
+            err_record(e, "preview: OSMesaMakeCurrent failed for %dx%d", p->tw, p->th);
+            preview_close(p);
+            return NULL;
+        }
     }
     OSMesaPixelStore(OSMESA_Y_UP, 0); /* row 0 at the top, as the frames */
     p->ntex = s->nmats;
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &mt);
     for (i = 0; i < s->nmats; i++) {
         const scene_material *m = &s->mats[i];
         GLint wrap = (m->map.tiling & 0x10)  ? GL_CLAMP_TO_EDGE
@@ -84,6 +135,14 @@ preview_context *preview_open(const scene_scene *s, int w, int h, err_ctx *e)
         float *lin = NULL;
         if (!tex_loaded(&m->tex))
             continue;
+        if (mt > 0 && (m->tex.w > mt || m->tex.h > mt)) {
+            err_record(e,
+                       "preview: material '%s': its texture %s is %dx%d, OpenGL here takes "
+                       "textures up to %dx%d",
+                       m->name, m->texture_name, m->tex.w, m->tex.h, (int)mt, (int)mt);
+            preview_close(p);
+            return NULL;
+        }
         if (m->tex.hdr || p->linear) { /* the texels as linear light draws them */
             size_t k, nt = (size_t)m->tex.w * m->tex.h * 3;
             lin = malloc(sizeof *lin * nt);
@@ -341,18 +400,15 @@ static void draw_object(const preview_context *p, const scene_scene *s, const sc
         glEnd();
 }
 
-int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr,
-                 unsigned char *rgb8, err_ctx *e)
+/* one tile, columns x0.. and rows y0.. (0 at the top) of the frame: its
+ * part of the frustum that spans tan(fov/2) across the frame's width (for
+ * the whole frame the planes -tx n, tx n, -ty n, ty n to the bit) */
+static void draw_tile(preview_context *p, const scene_scene *s, const scene_frame *fr, int x0,
+                      int y0, double tx, double ty, double n, double f)
 {
-    const scene_camera *c = &fr->cam;
-    double tx = tan(0.5 * c->fov * MX_PI / 180.0), ty = tx * p->h / p->w, n, f;
-    mx_mat4 view = view_matrix(c);
-    size_t i, np = (size_t)p->w * p->h;
+    mx_mat4 view = view_matrix(&fr->cam);
     int pl;
-    if (!(p->linear ? OSMesaMakeCurrent(p->ctx, p->rgbaf, GL_FLOAT, p->w, p->h)
-                    : OSMesaMakeCurrent(p->ctx, p->rgba, GL_UNSIGNED_BYTE, p->w, p->h)))
-        return err_set(e, "preview: OSMesaMakeCurrent failed");
-    glViewport(0, 0, p->w, p->h);
+    glViewport(0, 0, p->tw, p->th);
     glClearColor(0, 0, 0, 1);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
@@ -360,29 +416,48 @@ int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr
     glEnable(GL_LIGHTING);
     glEnable(GL_NORMALIZE);
     glShadeModel(GL_SMOOTH);
-    depth_range(s, fr, &n, &f);
     glMatrixMode(GL_PROJECTION);
     glLoadIdentity();
-    glFrustum(-tx * n, tx * n, -ty * n, ty * n, n, f);
+    glFrustum((2.0 * x0 / p->w - 1) * (tx * n), (2.0 * (x0 + p->tw) / p->w - 1) * (tx * n),
+              (1 - 2.0 * (y0 + p->th) / p->h) * (ty * n), (1 - 2.0 * y0 / p->h) * (ty * n), n, f);
     load_matrix(GL_MODELVIEW, &view);
     set_lights(p, s, fr);
     for (pl = 0; pl < s->nplaces; pl++)
         if (fr->inst[pl].visible)
             draw_object(p, s, fr, pl);
     glFinish();
-    if (glGetError() != GL_NO_ERROR)
-        return err_set(e, "preview: OpenGL reported an error drawing frame %g", fr->frame);
-    for (i = 0; i < np; i++) {
-        int k;
-        for (k = 0; k < 3; k++) {
-            if (p->linear) {
-                double v = p->rgbaf[4 * i + k];
-                v = v > 0 ? (v < 1 ? v : 1) : 0;
-                rgb8[3 * i + k] = (unsigned char)(int)(255 * tex_srgb_encode(v) + 0.5);
-            } else {
-                rgb8[3 * i + k] = p->rgba[4 * i + k];
-            }
+}
+
+int preview_draw(preview_context *p, const scene_scene *s, const scene_frame *fr,
+                 unsigned char *rgb8, err_ctx *e)
+{
+    const scene_camera *c = &fr->cam;
+    double tx = tan(0.5 * c->fov * MX_PI / 180.0), ty = tx * p->h / p->w, n, f;
+    int x0, y0, x, y, k;
+    if (!make_current(p))
+        return err_set(e, "preview: OSMesaMakeCurrent failed");
+    depth_range(s, fr, &n, &f);
+    for (y0 = 0; y0 < p->h; y0 += p->th)
+        for (x0 = 0; x0 < p->w; x0 += p->tw) {
+            int cw = p->w - x0 < p->tw ? p->w - x0 : p->tw;
+            int ch = p->h - y0 < p->th ? p->h - y0 : p->th;
+            draw_tile(p, s, fr, x0, y0, tx, ty, n, f);
+            if (glGetError() != GL_NO_ERROR)
+                return err_set(e, "preview: OpenGL reported an error drawing frame %g",
+                               fr->frame);
+            for (y = 0; y < ch; y++)
+                for (x = 0; x < cw; x++) {
+                    size_t i = (size_t)y * p->tw + x, o = ((size_t)(y0 + y) * p->w + x0 + x) * 3;
+                    for (k = 0; k < 3; k++) {
+                        if (p->linear) {
+                            double v = p->rgbaf[4 * i + k];
+                            v = v > 0 ? (v < 1 ? v : 1) : 0;
+                            rgb8[o + k] = (unsigned char)(int)(255 * tex_srgb_encode(v) + 0.5);
+                        } else {
+                            rgb8[o + k] = p->rgba[4 * i + k];
+                        }
+                    }
+                }
         }
-    }
     return 0;
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Long work (issue 22): SIGTERM inside long work, photon maps that
-memory cannot hold, the ray tree's bound, the white-level meter's cost.
+"""Long work (issue 22, items 2, 3, 7 and 8's preview): SIGTERM inside
+long work, photon maps that memory cannot hold, the ray tree's bound, the
+white-level meter's cost, previews wider than OpenGL's viewport.
 
     python3 -m pytest tests/cli/test_longwork.py [--r ./r] [-k NAME]   (tests/cli/conftest.py)
 
@@ -10,25 +11,29 @@ shadow rays at every point; a pixel of a million samples; a path-traced
 frame of 2^31 - 1 paths), ends it within 2 s with the driver's
 interrupted status (143) and no frame.  Under an address-space limit of
 1 GB (RLIMIT_AS) a photon map of 10^8 or 2^31 - 1 photons fails at once
-with "out of memory tracing photons" (release build only:
-AddressSanitizer cannot run under such a limit), and a count that fits
-renders.  The thesis profile's ray tree of a box where every material
-has kr and kt ends in seconds at recursion 1000, says it was cut, and
-its image is the converged one (a tree pruned by weight alone, 1e-6,
-within what RGBE keeps).  The meter costs what 16 shadow rays a point
-cost, its rays are counted (a 2x2 frame at 100000 shadow rays and a
-one-row part report rays/s like a whole frame's), and R_WHITE is one
-value in every part.  Scenes: the bundled Cornell boxes, with .3de files
-made here.
+with "out of memory tracing photons" (release build only: AddressSanitizer
+cannot run under such a limit), and a count that fits renders.  The thesis profile's ray tree of a box
+where every material has kr and kt ends in seconds at recursion 1000,
+says it was cut, and its image is the converged one (a tree pruned by
+weight alone, 1e-6, within what RGBE keeps).  The meter costs what 16
+shadow rays a point cost, its rays are counted (a 2x2 frame at 100000
+shadow rays and a one-row part report rays/s like a whole frame's), and
+R_WHITE is one value in every part.  Previews of 32768 and 65536 pixels
+across are drawn in tiles: their geometry sits where a 4096-pixel
+preview's does; a texture past OpenGL's size (Mesa 22's 16384) is
+refused naming both.  Scenes: the bundled Cornell boxes with .3de files
+made here, and one textured quad by tools/mk3ds.py.
 """
 import os
 import re
 import resource
 import signal
 import subprocess
+import struct
 import sys
 import threading
 import time
+import zlib
 
 import pytest
 
@@ -36,8 +41,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 R = None  # the binary under test: conftest.py binds it (pytest --r PATH, default ./r)
 ASAN = False  # conftest.py: the binary is an AddressSanitizer build
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import mk3ds  # noqa: E402
 import test_faults  # noqa: E402
 from harness import frame_metadata  # noqa: E402
+from test_preview import read_png  # noqa: E402
 from test_render import read_hdr  # noqa: E402
 
 SCENES = os.path.join(ROOT, "scenes")
@@ -295,3 +303,67 @@ def test_meter_bounded_and_counted(tmp):
         w[s] = float(frame_metadata(os.path.join(out, "frame_0000.hdr"))["R_WHITE"])
     assert w[100000] == w[16] and abs(w[10] / w[16] - 1) < 0.01, (
             "R_WHITE at 10, 16, 100000 shadow rays: %s" % w)
+
+
+# ---- previews wider than OpenGL's viewport ------------------------------------------
+
+def column_profile(path, bins):
+    w, h, rows = read_png(path)
+    s, n = [0.0] * bins, [0] * bins
+    for row in rows:
+        for x, px in enumerate(row):
+            b = x * bins // w
+            s[b] += sum(px)
+            n[b] += 3
+    return [a / c for a, c in zip(s, n)]
+
+
+def test_wide_preview(tmp):
+    # Mesa draws at most 16384 x 16384: a 32768-pixel frame had its
+    # geometry at half the scale, a 65536-pixel one none, exit 0.  In
+    # tiles each gets the geometry of a 4096 x 1 preview (same aspect),
+    # 64 columns' means within 3 of 255
+    ref_out = os.path.join(tmp, "p4096")
+    p = run(["-p", "-f", "0:0"] + res(4096, 1) + ["-o", ref_out, CORNELL])
+    assert p.returncode == 0, p.stderr[-300:]
+    ref = column_profile(os.path.join(ref_out, "preview", "frame_0000.png"), 64)
+    for w in (32768, 65536):
+        out = os.path.join(tmp, "p%d" % w)
+        p = run(["-p", "-f", "0:0"] + res(w, w // 4096) + ["-o", out, CORNELL])
+        assert p.returncode == 0, p.stderr[-300:]
+        got = column_profile(os.path.join(out, "preview", "frame_0000.png"), 64)
+        worst = max(abs(a - b) for a, b in zip(got, ref))
+        assert worst < 3, (
+                "%dx%d: the geometry where the 4096 x 1 preview has it: columns off by %.1f"
+                % (w, w // 4096, worst))
+
+
+def write_png(path, w, h):
+    """an 8-bit RGB PNG of one colour"""
+    def part(tag, data):
+        return (struct.pack(">I", len(data)) + tag + data +
+                struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
+    raw = b"".join(b"\0" + bytes([200, 100, 50]) * w for _ in range(h))
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" +
+                part(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
+                part(b"IDAT", zlib.compress(raw)) + part(b"IEND", b""))
+
+
+def test_preview_texture_limit(tmp):
+    # a texture wider than OpenGL takes (Mesa 22: 16384): named with the
+    # limit (it was "OpenGL refused the scene's textures"), status 1, no
+    # preview
+    write_png(os.path.join(tmp, "wide.png"), 16385, 2)
+    sc = mk3ds.Scene("x", 0, 0)
+    sc.add(mk3ds.Material("Tex", mk3ds.WHITE, texture="wide.png"))
+    sc.add(mk3ds.quad_mesh("Floor", 10, 10, "Tex", (0, 0, 0), "+z"))
+    sc.add(mk3ds.Omni("Omni", [(0, (0, 0, 5))], (1, 1, 1), 1.0))
+    sc.add(mk3ds.Camera("Cam", [(0, (0, -10, 6))], [(0, (0, 0, 0))], lens=35))
+    scene = os.path.join(tmp, "tex.3ds")
+    sc.write(scene)
+    out = os.path.join(tmp, "tex_out")
+    p = run(["-p"] + res(16) + ["-o", out, scene])
+    assert (p.returncode == 1 and "material 'Tex': its texture wide.png is 16385x2, OpenGL here "
+            "takes textures up to 16384x16384" in p.stderr and not files(out)), (
+            "a texture past OpenGL's limit: %r" % p.stderr[-300:])
