@@ -244,11 +244,10 @@ int render_cache_window(const render_scene *s, render_cache *c, int frame, const
         c->memory_said = 1;
         if (have > 0 && need > have)
             err_warn(e,
-                     "max_photon_count %d and max_caustic_photon_count %d: the photon maps of "
-                     "a window of %d frames need about %.3g GB, more than this machine's "
-                     "%.3g GB of memory",
-                     s->par.photon.max_global, s->par.photon.max_caustic, M + K + 1, 1e-9 * need,
-                     1e-9 * have);
+                     "max_photon_count %d and max_caustic_photon_count %d: the photon maps "
+                     "need about %.3g GB%s, more than this machine's %.3g GB of memory",
+                     s->par.photon.max_global, s->par.photon.max_caustic, 1e-9 * need,
+                     M + K > 0 ? " (a temporal window's)" : "", 1e-9 * have);
     }
     cache_keep(s, c, frame - win->m, frame + win->k);
     for (j = -win->m; j <= win->k; j++) {
