@@ -32,8 +32,9 @@ typedef char tone_mapper_is_tm_mode[(int)TONE_MAPPER_AUTO == (int)TM_AUTO &&
                                         : -1];
 
 /* The one mutable global: a signal handler can reach nothing else.  Set by
- * SIGINT and SIGTERM; the library polls it between rows and abandons the
- * frame, and the driver stops after the frames already written. */
+ * SIGINT and SIGTERM; the library polls it inside every long loop
+ * (render_options.cancel) and abandons the frame, and the driver stops
+ * after the frames already written. */
 static volatile sig_atomic_t interrupted;
 
 static void on_signal(int sig)
@@ -46,7 +47,7 @@ static void catch_signals(void)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
-    /* once: a second Ctrl-C kills at once (photon tracing does not poll) */
+    /* once: a second Ctrl-C kills at once, whatever is under way */
     sa.sa_flags = SA_RESETHAND;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);

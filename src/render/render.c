@@ -236,6 +236,7 @@ double render_white(const render_scene *s, int frame, unsigned long seed)
 {
     scene_frame *fr = scene_frame_new(&s->sc);
     surface_ctx x;
+    surface_counters c = {0, 0, 0, 0};
     double w;
     if (!fr)
         return 0;
@@ -243,7 +244,8 @@ double render_white(const render_scene *s, int frame, unsigned long seed)
     x.s = &s->sc;
     x.fr = fr;
     x.p = &s->par.surface;
-    w = meter_white(&x, s->res_x, s->res_y, seed, frame);
+    x.cancel = NULL;
+    w = meter_white(&x, s->res_x, s->res_y, seed, frame, &c);
     scene_frame_free(fr);
     return w;
 }

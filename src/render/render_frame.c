@@ -64,7 +64,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
          * over an animation; the rest of the sample is the frame's own */
         rng_state rj = rng_seed(j->seed, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
         n = j->pixel_samples;
-        for (k = 0; k < n; k++) {
+        for (k = 0; k < n && !surface_cancelled(&j->x.sf); k++) {
             double px = 0.5, py = 0.5;
             if (n > 1) {
                 double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
@@ -97,7 +97,7 @@ static int pilot_split(const surface_ctx *x, const pt_params *p, const scene_cam
         g--;
     memset(&pl, 0, sizeof pl);
     memset(&c, 0, sizeof c);
-    for (jy = 0; jy < g; jy++)
+    for (jy = 0; jy < g && !surface_cancelled(x); jy++)
         for (i = 0; i < g; i++) {
             int px = (int)((i + 0.5) * w / g), py = (int)((jy + 0.5) * h / g);
             sampler smp;
@@ -133,7 +133,7 @@ static void *worker(void *arg)
         pthread_mutex_unlock(&j->lock);
         if (y >= j->ny)
             break;
-        for (x = 0; x < j->w; x++)
+        for (x = 0; x < j->w && !cancelled(j->ro); x++)
             render_pixel(j, x, j->y0 + y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
@@ -145,6 +145,7 @@ static void *worker(void *arg)
     j->total.rays += c.rays;
     j->total.shadow_rays += c.shadow_rays;
     j->total.tests += c.tests;
+    j->total.tree_cuts += c.tree_cuts;
     pthread_mutex_unlock(&j->lock);
     return NULL;
 }
@@ -216,10 +217,9 @@ static int unused_maps(const render_scene *s, const scene_frame *fr, int frame,
                        const render_options *ro, render_frame_stats *st, err_ctx *e)
 {
     photon_maps unused;
-    if (photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, frame, &unused, e)) {
-        photon_release(&unused);
+    if (photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, frame, ro ? ro->cancel : NULL,
+                     &unused, e))
         return -1;
-    }
     st->photon_seconds += unused.seconds;
     st->photons_global = (long)unused.global.n;
     st->photons_caustic = (long)unused.caustic.n;
@@ -272,7 +272,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
 {
     job j;
     integrator_params par;
-    surface_counters pilot = {0, 0, 0}; /* the pilot's rays count among the frame's */
+    /* the pilot's and the meter's rays count among the frame's */
+    surface_counters pilot = {0, 0, 0, 0}, meter = {0, 0, 0, 0};
     scene_frame *fr = NULL;
     photon_window *win = NULL;
     render_cache *own_cache = NULL;
@@ -301,13 +302,12 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     }
     scene_frame_set(&s->sc, fr, frame);
     pose_warnings(s, fr, frame, e);
-    { /* the meter's reading (render_white) in this frame, not one of its own */
-        surface_ctx mx;
-        mx.s = &s->sc;
-        mx.fr = fr;
-        mx.p = &s->par.surface;
-        st->white = meter_white(&mx, s->res_x, s->res_y, ro ? ro->seed : 1, frame);
-    }
+    j.x.sf.s = &s->sc;
+    j.x.sf.fr = fr;
+    j.x.sf.p = &s->par.surface;
+    j.x.sf.cancel = ro ? ro->cancel : NULL;
+    /* the meter's reading (render_white) in this frame, not one of its own */
+    st->white = meter_white(&j.x.sf, s->res_x, s->res_y, ro ? ro->seed : 1, frame, &meter);
     if (!s->leave_out && !s->ig->photon_maps && unused_maps(s, fr, frame, ro, st, e))
         goto fail;
     if (s->ig->photon_maps) {
@@ -322,9 +322,6 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         if (render_cache_window(s, c, frame, fr, ro, win, st, e))
             goto fail;
     }
-    j.x.sf.s = &s->sc;
-    j.x.sf.fr = fr;
-    j.x.sf.p = &s->par.surface;
     par = s->par;
     if (s->ig->paths && par.pt.split == 0 && !(ro && ro->photons_only))
         par.pt.split = pilot_split(&j.x.sf, &par.pt, &fr->cam, s->res_x, s->res_y,
@@ -360,9 +357,15 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     st->nonfinite = img_check_finite(out, report_pixel, &rc);
     st->passes = done;
     st->samples = s->ig->paths ? done : done * s->pixel_samples;
-    st->rays = j.total.rays + pilot.rays;
-    st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays;
-    st->tests = j.total.tests + pilot.tests;
+    st->rays = j.total.rays + pilot.rays + meter.rays;
+    st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays + meter.shadow_rays;
+    st->tests = j.total.tests + pilot.tests + meter.tests;
+    if (j.total.tree_cuts)
+        err_warn(e,
+                 "frame %d: ray trees of more than %d rays (recursion %d, ray_weight_cutoff "
+                 "%g): %ld of their branches cut, the lighter ones first",
+                 frame, SURFACE_TREE_RAYS, s->par.surface.recursion, s->par.surface.cutoff,
+                 j.total.tree_cuts);
     st->seconds = now() - t0;
     return 0;
 fail:

@@ -189,7 +189,7 @@ static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, do
 {
     int g = t->p->gather_strata, j, k, total = g * g;
     double sum[3] = {0, 0, 0}, L[3];
-    for (j = 0; j < total; j++) {
+    for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1 = ((j % g) + rng_uniform(t->r)) / g, u2 = ((j / g) + rng_uniform(t->r)) / g;
         mx_vec3 gd = mc_cosine(sp->n, u1, u2);
         if (mx_dot(gd, sp->ngf) <= 0)
@@ -210,7 +210,7 @@ static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double o
     int j, k, total = t->p->glossy_samples;
     double sum[3] = {0, 0, 0}, L[3], ns = sp->m->ns;
     mx_vec3 axis = surface_reflect(sp->d, sp->n);
-    for (j = 0; j < total; j++) {
+    for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1, u2, cn;
         mx_vec3 gd;
         mc_stratum(j, total, rng_uniform(t->r), rng_uniform(t->r), &u1, &u2);
@@ -227,8 +227,9 @@ static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double o
 }
 
 /* the radiance along a ray of the ray tree at depth, of weight `weight`
- * (surface_branch) */
-static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight,
+ * (surface_branch); the rays of the tree it casts, within budget
+ * (surface_trace) */
+static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight, long budget,
                      double out[3])
 {
     const tracer *t = user;
@@ -239,7 +240,7 @@ static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     int k;
     out[0] = out[1] = out[2] = 0;
     if (!surface_cast(t->x, org, d, &h, out, t->c))
-        return;
+        return 1;
     surface_at(s, &h, d, &sp);
     p = sp.above;
     if (sp.m->is_light && sp.front)
@@ -257,7 +258,7 @@ static void radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     }
     if (t->gathering && avg3(sp.ks) > 0)
         glossy(t, &sp, p, out);
-    surface_specular(t->x, &sp, depth, weight, radiance, user, out);
+    return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, radiance, user, t->c, out);
 }
 
 static void trace(const surface_ctx *x, const photon_params *p, const photon_window *win,
@@ -271,7 +272,7 @@ static void trace(const surface_ctx *x, const photon_params *p, const photon_win
     t.gathering = gathering;
     t.c = c;
     t.r = r;
-    radiance(&t, org, dir, 0, 1.0, out);
+    radiance(&t, org, dir, 0, 1.0, SURFACE_TREE_RAYS, out);
 }
 
 void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,
