@@ -8,6 +8,16 @@
 
 #include <check.h>
 
+/* A passing ck_assert marks its place (_mark_point) by writing a message
+ * to Check's channel: about 4 us each, which in the loops of the pm, shade
+ * and kd suites (millions of checks) was half of the ASan unit run's time.
+ * Only a crash in fork mode would report that place; a failure reports
+ * its own file and line, and a crash under ASan its stack.  So a passing
+ * check costs nothing here. */
+#undef mark_point
+#define _mark_point(file, line) ((void)(file), (void)(line))
+#define mark_point() ((void)0)
+
 #include "cfg.h"
 #include "tex.h"
 
