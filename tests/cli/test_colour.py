@@ -132,6 +132,7 @@ def object_means(hdr, png, jpg):
     return n, [s / max(n, 1) for s in sj], [s / max(n, 1) for s in sp]
 
 
+@pytest.mark.usefixtures("not_asan")  # analytic values: the release builds
 def test_preview_ratio(tmp):
     """the issue's criterion on the real files: the default -t JPEG against
     the preview, over the object's pixels, within x0.75..x1.33 per channel

@@ -133,6 +133,7 @@ def test_scale_and_distance(tmp):
                     "apart" % (tag, mode, mean, 100 * far))
 
 
+@pytest.mark.usefixtures("not_asan")  # analytic values: the release builds
 def test_light_inside_closed_box(tmp):
     """An omni light shut inside a closed box: nothing outside it may receive
     any light, in any mode (every image pixel sees the room outside).  The
@@ -160,6 +161,7 @@ def test_light_inside_closed_box(tmp):
                               "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
 
 
+@pytest.mark.usefixtures("not_asan")  # analytic values: the release builds
 def test_index_one_glass_is_invisible(tmp):
     """kt = 1 with refraction index 1.0 bends nothing and reflects nothing
     (Fresnel 0): the path tracer sees through it.  Index 2.417 (diamond)
@@ -329,6 +331,7 @@ def rotate(v, axis, ang):
     return tuple(v[i] * c + cr[i] * s_ + axis[i] * d * (1 - c) for i in range(3))
 
 
+@pytest.mark.usefixtures("not_asan")  # analytic values: the release builds
 def test_perpendicular_wall(tmp):
     """The thesis' worst case (sec. 1.9, Fig. 1.12): the camera looks exactly
     along the normal of a wall of two triangles that fills the view.  Lit by
