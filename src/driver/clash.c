@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 static int same_file(const char *a, const char *b)
 {
@@ -62,6 +63,26 @@ int clash_in_sequence(const char *path, const char *dir, const char *stem)
         return 0;
     folder_of(path, folder, sizeof folder);
     return same_folder(folder, dir);
+}
+
+int clash_tone_mapped(const char *path, const char *dir)
+{
+    const char *base = strrchr(path, '/');
+    char folder[4200], frame[4200];
+    size_t len;
+    base = base ? base + 1 : path;
+    len = strlen(base);
+    if (len < 5 || strcmp(base + len - 4, ".jpg"))
+        return 0;
+    folder_of(path, folder, sizeof folder);
+    if (!same_folder(folder, dir))
+        return 0;
+    /* -t writes stem.jpg beside every stem.hdr and stem.exr it converts */
+    snprintf(frame, sizeof frame, "%s/%.*s.hdr", dir, (int)(len - 4), base);
+    if (access(frame, F_OK) == 0)
+        return 1;
+    snprintf(frame, sizeof frame, "%s/%.*s.exr", dir, (int)(len - 4), base);
+    return access(frame, F_OK) == 0;
 }
 
 /* path's extension (after its base name's last dot) is ext, in any case */

@@ -33,4 +33,10 @@ int clash_output(const char *path, const clash_run *run, char *why, size_t n);
  * stem ("frame_"): the folder compared by identity when both exist */
 int clash_in_sequence(const char *path, const char *dir, const char *stem);
 
+/* 1 when path is the JPEG that -t writes in folder dir for one of its
+ * frames (any stem.hdr or stem.exr there, not only frame_*: -t converts
+ * them all), so that a --sheet of that name would be overwritten by the
+ * run or overwrite its picture */
+int clash_tone_mapped(const char *path, const char *dir);
+
 #endif

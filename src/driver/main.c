@@ -950,6 +950,12 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
     if (a->sheet &&
         side_output_clashes("--sheet", a->sheet, tscene, NULL, a->tonemap_dir, NULL, NULL))
         return 2;
+    if (a->sheet && clash_tone_mapped(a->sheet, a->tonemap_dir)) {
+        say_error("--sheet %s: the JPEG that -t writes for a frame in %s/; it would be "
+                  "overwritten: choose another name",
+                  a->sheet, a->tonemap_dir);
+        return 2;
+    }
     tm_params_thesis(&tp);
     tp.mode = opt->tone_mapper; /* TONE_MAPPER_* = TM_* (checked above) */
     tp.gamma = opt->gamma_correction;

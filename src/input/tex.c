@@ -94,12 +94,33 @@ static int jpeg_scale(struct jpeg_decompress_struct *d, size_t budget)
     return 0;
 }
 
+/* The bytes libjpeg holds for a progressive (multi-scan) JPEG's DCT
+ * coefficients: the whole image at full size (jdcoefct.c's virtual
+ * arrays, a block of 64 JCOEFs per 8 x 8 of each component, rounded up
+ * to its sampling factors), whatever size it is decoded at.  0 for a
+ * baseline JPEG, which is decoded a row of blocks at a time. */
+static double jpeg_coefficients(const struct jpeg_decompress_struct *d)
+{
+    double bytes = 0;
+    int c;
+    if (!jpeg_has_multiple_scans((j_decompress_ptr)d))
+        return 0;
+    for (c = 0; c < d->num_components; c++) {
+        const jpeg_component_info *ci = &d->comp_info[c];
+        double w = ci->h_samp_factor, h = ci->v_samp_factor;
+        w *= ceil((double)ci->width_in_blocks / w);
+        h *= ceil((double)ci->height_in_blocks / h);
+        bytes += w * h * DCTSIZE2 * sizeof(JCOEF);
+    }
+    return bytes;
+}
+
 static int load_jpeg(const char *path, FILE *fp, size_t budget, tex_image *out, err_ctx *e)
 {
     struct jpeg_decompress_struct d;
     jpeg_err je;
     unsigned char *volatile rgb = NULL;
-    double full;
+    double full, coef;
     char a[32], b[32];
     int m;
     memset(&d, 0, sizeof d);
@@ -124,9 +145,22 @@ static int load_jpeg(const char *path, FILE *fp, size_t budget, tex_image *out, 
         jpeg_destroy_decompress(&d);
         return err_set(e, "%s: unsupported JPEG layout", path);
     }
-    /* the size from the header, before anything is allocated */
-    m = jpeg_scale(&d, budget);
+    /* the size from the header, before anything is allocated; a
+     * progressive JPEG's coefficients count first, since decoding it
+     * smaller does not make them fewer */
     full = (double)d.image_width * d.image_height * 3;
+    coef = jpeg_coefficients(&d);
+    if (coef > (double)budget) {
+        err_record(e,
+                   "%s: a progressive JPEG of %u x %u texels, whose decoding holds %s of "
+                   "coefficients, more than the texture budget of %s (save it as a baseline "
+                   "JPEG to have it decoded smaller)",
+                   path, d.image_width, d.image_height, size_text(coef, a),
+                   size_text((double)budget, b));
+        jpeg_destroy_decompress(&d);
+        return -1;
+    }
+    m = jpeg_scale(&d, budget - (size_t)coef);
     if (m == 0) {
         err_record(e,
                    "%s: %u x %u texels (%s) exceed the texture budget of %s even at 1/8 of "

@@ -26,9 +26,10 @@ static const char *const frame_free[] = {"gamma_correction",    "tone_mapper",
  * maps: how camera rays sample a pixel, the path tracer, final gathering,
  * the temporal filter (a map file holds its own frame's maps, whatever
  * window reads it), what camera rays see when they leave the scene, and
- * shadow rays (photons cast none).  Everything else counts.  Tested:
- * changing any of these leaves the photon files' bytes as they are
- * (tests/cli/test_settings.py). */
+ * shadow rays (photons cast none), and the camera rays' recursion and
+ * weight cutoff (photon paths end at MAX_BOUNCES and by roulette).
+ * Everything else counts.  Tested: changing any of these leaves the
+ * photon files' bytes as they are (tests/cli/test_hostile.py). */
 static const char *const photon_free[] = {"pixel_samples",
                                           "path_samples",
                                           "sampler",
@@ -48,7 +49,16 @@ static const char *const photon_free[] = {"pixel_samples",
                                           "temporal_filter_noise",
                                           "bilateral",
                                           "bilateral_weight",
+                                          "recursion",
+                                          "ray_weight_cutoff",
                                           NULL};
+
+/* ... and, unless irradiance is precomputed (and stored with the maps),
+ * the density estimate's options: the photons are the same for any
+ * estimate read from them, and tuning the estimate is why maps are kept */
+static const char *const estimate_options[] = {"estimate_photon_count",
+                                               "estimate_caustic_photon_count", "kernel_type",
+                                               "max_search_dist", NULL};
 
 /* The camera reaches the photons only through the lights a file without
  * lights gets (the omni at the camera, the studio rig placed from it):
@@ -127,8 +137,10 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
     for (i = 0; i < s->sc.nlights; i++)
         lit_from_camera |= s->sc.lights[i].rig != SCENE_RIG_NONE;
     h = fnv_str(h, lo && lo->no_leave_out ? "no_leave_out" : "leave_out");
-    /* the camera: the photons' digest takes it where the lights follow it */
-    c = fnv_str(fnv_str(FNV_OFFSET, "camera"), lo && lo->camera ? lo->camera : "(first)");
+    /* the camera: the photons' digest takes it where the lights follow it;
+     * the one chosen, so that --camera naming the first is no other */
+    c = fnv_str(fnv_str(FNV_OFFSET, "camera"),
+                render_camera_name(s) ? render_camera_name(s) : "(default)");
     s->digest_photons = lit_from_camera ? fnv(h, &c, sizeof c) : h;
     h = fnv(h, &c, sizeof c);
     /* the options: the photons' digest leaves out those that change no
@@ -139,7 +151,8 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
             continue;
         cfg_format(opt, i, value, sizeof value);
         if (!listed(photon_free, t[i].name) &&
-            (lit_from_camera || !listed(camera_options, t[i].name)))
+            (lit_from_camera || !listed(camera_options, t[i].name)) &&
+            (s->par.photon.precompute || !listed(estimate_options, t[i].name)))
             s->digest_photons = fnv_str(fnv_str(s->digest_photons, t[i].name), value);
         h = fnv_str(fnv_str(h, t[i].name), value);
     }

@@ -80,6 +80,14 @@ def test_sheet_refuses_frames(tmp):
             "a sheet beside the frames under another name is written: %r" % p.stderr)
     p = run(["-t", d], cwd=tmp)
     assert p.returncode == 0, "and the frames still tone-map: %r" % p.stderr
+    # -t converts every .hdr and .exr, not only frame_*: stem.jpg is its picture
+    shutil.copy(os.path.join(d, "frame_0000.hdr"), os.path.join(d, "shot.hdr"))
+    shutil.copy(os.path.join(d, "frame_0000.hdr"), os.path.join(d, "pic.hdr"))
+    for sheet in ("a/shot.jpg", "a/pic.jpg"):
+        p = run(["-t", d, "--sheet", sheet], cwd=tmp)
+        assert p.returncode == 2 and "would be overwritten" in p.stderr, (
+                "--sheet %s is -t's picture of %s: %r" % (sheet, sheet[:-4] + ".hdr", p.stderr))
+    assert not os.path.exists(os.path.join(d, "pic.jpg")), "refused before anything is written"
 
 
 def test_stats_and_reference_refused(tmp):
@@ -274,7 +282,10 @@ PHOTON_FREE = {"pixel_samples": "2", "path_samples": "3", "sampler": "independen
                "temporal_filter_type": "TEMPORAL_FILTER_SIMPLE", "temporal_filter_size": "3",
                "temporal_filter_alpha": "0.5", "temporal_filter_back": "1",
                "temporal_filter_forward": "1", "temporal_filter_noise": "2", "bilateral": "1",
-               "bilateral_weight": "linear"}
+               "bilateral_weight": "linear", "recursion": "5", "ray_weight_cutoff": "0.01"}
+# ... and, without precomputed irradiance, the density estimate's options
+ESTIMATE = {"estimate_photon_count": "100", "estimate_caustic_photon_count": "30",
+            "kernel_type": "KERNEL_GAUSS", "max_search_dist": "2"}
 # ... and no pixel (frame_free)
 FRAME_FREE = {"gamma_correction": "1.8", "tone_mapper": "pfstools", "output_format": "both",
               "tone_curve": "frame", "tone_adaptation": "all", "exposure": "1",
@@ -322,6 +333,40 @@ def test_digest_leaves_out_only_what_changes_nothing(tmp):
     assert run(base + ["--seed", "2", "-o", o, scene]).returncode == 0
     assert frame_metadata(os.path.join(o, "frame_0000.hdr"))["R_DIGEST"] != want, (
             "the seed is in the digest")
+
+
+def test_estimate_tuned_on_kept_maps(tmp):
+    # RM_MONTE_CARLO_FAST precomputes nothing: the maps are the same for
+    # any estimate, so kept maps serve a render that tunes it
+    scene = os.path.join(SCENES, "cornell_area", "cornell_area.3ds")
+    digest, maps = photon_file(tmp, scene, "base", {}, "RM_MONTE_CARLO_FAST")
+    for k, v in ESTIMATE.items():
+        d, m = photon_file(tmp, scene, "e_" + k, {k: v}, "RM_MONTE_CARLO_FAST")
+        assert d == digest and m == maps, "%s %s: the same photons and digest" % (k, v)
+    args = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "max_photon_count=300",
+            "--set", "max_caustic_photon_count=100", "-q", "-f", "0:0"] + res(8)
+    tuned = ["--set", "estimate_photon_count=100", "--set", "recursion=5"]
+    p = run(args + tuned + ["--load-photons", os.path.join(tmp, "base"), "-o",
+                            os.path.join(tmp, "out"), scene])
+    assert p.returncode == 0, "kept maps, another estimate: %s" % p.stderr
+    p = run(args + ["--set", "light_power=99", "--load-photons", os.path.join(tmp, "base"),
+                    "-o", os.path.join(tmp, "out2"), scene])
+    assert p.returncode != 0 and "other settings" in p.stderr, (
+            "another light power: other photons, refused (%s)" % p.stderr)
+
+
+def test_camera_named_as_chosen(tmp):
+    # --camera naming the camera a run takes anyway is the same render
+    scene = os.path.join(SCENES, "anim", "anim.3ds")
+    base = DL + res(8) + ["-q", "-f", "0:0"]
+    a, b = os.path.join(tmp, "a"), os.path.join(tmp, "b")
+    assert run(base + ["-o", a, scene]).returncode == 0
+    cam = frame_metadata(os.path.join(a, "frame_0000.hdr"))["R_CAMERA"]
+    assert cam != "(default)", "anim.3ds has a camera"
+    assert run(base + ["--camera", cam, "-o", b, scene]).returncode == 0
+    assert (frame_metadata(os.path.join(a, "frame_0000.hdr"))["R_DIGEST"] ==
+            frame_metadata(os.path.join(b, "frame_0000.hdr"))["R_DIGEST"]), (
+            "--camera %s is the camera taken without it" % cam)
 
 
 def test_camera_reaches_photons_only_through_its_lights(tmp):

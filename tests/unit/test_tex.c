@@ -10,6 +10,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <jpeglib.h>
+
 #include "img.h"
 #include "tex.h"
 #include "util.h"
@@ -591,6 +593,65 @@ static void rewrite(const char *path, const char *to, size_t cut, size_t at, con
  * such warning (also a BMP or TGA that stb_image would fill with black),
  * and damage a decoder repairs (bytes before a marker, a bad CRC in a PNG
  * text chunk) is a warning naming the file, the texture used */
+/* a progressive JPEG of w x h noise (libjpeg's simple progression) */
+static void write_progressive_jpeg(const char *path, int w, int h, const unsigned char *rgb)
+{
+    struct jpeg_compress_struct c;
+    struct jpeg_error_mgr err;
+    FILE *fp = fopen(path, "wb");
+    int y;
+    ck_assert_ptr_nonnull(fp);
+    c.err = jpeg_std_error(&err);
+    jpeg_create_compress(&c);
+    jpeg_stdio_dest(&c, fp);
+    c.image_width = (JDIMENSION)w;
+    c.image_height = (JDIMENSION)h;
+    c.input_components = 3;
+    c.in_color_space = JCS_RGB;
+    jpeg_set_defaults(&c);
+    jpeg_simple_progression(&c);
+    jpeg_start_compress(&c, TRUE);
+    for (y = 0; y < h; y++) {
+        JSAMPROW row = (JSAMPROW)(rgb + (size_t)y * w * 3);
+        jpeg_write_scanlines(&c, &row, 1);
+    }
+    jpeg_finish_compress(&c);
+    jpeg_destroy_compress(&c);
+    fclose(fp);
+}
+
+/* review of issue 22: libjpeg holds a progressive JPEG's coefficients
+ * at full size whatever size it decodes to (a 20000 x 20000 file of
+ * 2.3 MB took 1.3 GB "decoded at 3/8"): they count in the budget, and a
+ * file whose coefficients exceed it is refused before decoding */
+START_TEST(progressive_jpeg_budget)
+{
+    unsigned char *rgb = ut_image(64, 64, 1);
+    const char *j = tmp("p.jpg");
+    tex_image t;
+    err_ctx e;
+    warnings w;
+    write_progressive_jpeg(j, 64, 64, rgb);
+    /* 4:2:0: 64 luma blocks and 16 of each chroma, 128 bytes each: 12288
+     * bytes of coefficients, beside 12288 of texels at full size */
+    ck_assert_msg(load_within(j, 24576, &t, &e, &w) == 0, "%s", e.msg);
+    ck_assert(t.w == 64 && t.h == 64 && w.n == 0);
+    tex_free(&t);
+    /* what the coefficients leave: 3000 bytes, 3/8 of the size */
+    ck_assert_msg(load_within(j, 12288 + 3000, &t, &e, &w) == 0, "%s", e.msg);
+    ck_assert(t.w == 24 && t.h == 24 && w.n == 1);
+    tex_free(&t);
+    ck_assert_int_eq(load_within(j, 12287, &t, &e, &w), -1);
+    ck_assert_ptr_null(t.rgb);
+    ck_assert_msg(strstr(e.msg, j) == e.msg &&
+                      strstr(e.msg, "a progressive JPEG of 64 x 64 texels, whose decoding holds "
+                                    "12.0 KiB of coefficients, more than the texture budget"),
+                  "%s", e.msg);
+    free(rgb);
+    unlink(j);
+}
+END_TEST
+
 START_TEST(damaged_textures_said)
 {
     unsigned char *rgb = ut_image(64, 64, 1);
@@ -693,6 +754,7 @@ Suite *suite_tex(void)
     tcase_add_test(t, srgb_texture_decoding);
     tcase_add_test(t, hdr_textures);
     tcase_add_test(t, texture_budget);
+    tcase_add_test(t, progressive_jpeg_budget);
     tcase_add_test(t, damaged_textures_said);
     tcase_add_test(t, hdr_texels_negative_or_nan_are_black);
     suite_add_tcase(s, t);
