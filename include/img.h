@@ -1,11 +1,13 @@
-/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files,
- * JPEG and PNG output.
+/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files
+ * (8-bit output, JPEG, PNG and contact sheets, is ldr.h's, in src/output).
  *
  * Contract: an img_rgb holds linear radiance, 3 floats (R, G, B) per pixel,
  * row 0 at the top.  Files are written to a temporary name in the target's
- * directory and renamed over the target only once complete, so a killed
- * process never leaves a truncated file; the temporary is removed on any
- * error.  Readers never trust the file: every problem is one err_set()
+ * directory and renamed over the target only once complete (fio_atomic), so
+ * a killed process never leaves a truncated file; the temporary is removed
+ * on any error.  These stay in src/base, below the render layer, because
+ * the library itself writes and reads frames (render_join_rows, the
+ * photon window's cache check reads their metadata, tm reads them).  Readers never trust the file: every problem is one err_set()
  * naming the file and the byte offset ("f.hdr: byte 123: problem").
  * Nothing here prints or aborts.
  */
@@ -102,44 +104,5 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e);
  * print its values; report may be NULL) and replaces the whole pixel by 0.
  * Returns the count. */
 int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void *user);
-
-/* Baseline JPEG of w x h 8-bit RGB (row 0 at the top), quality 1..100,
- * written atomically like the .hdr files.  0, or -1 with e set. */
-int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
-                   err_ctx *e);
-
-/* PNG of w x h 8-bit RGB (row 0 at the top), through libpng, written
- * atomically.  0, or -1 with e set. */
-int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e);
-
-/* A contact sheet: frames shrunk to thumbnails in a grid of `cols`
- * columns, in order, row by row, IMG_SHEET_GAP dark pixels between them. */
-#define IMG_SHEET_GAP 2
-typedef struct {
-    int cols, rows, tw, th; /* grid and thumbnail size */
-    int w, h;               /* the sheet's size */
-    unsigned char *rgb;     /* w * h * 3 */
-} img_sheet;
-
-/* A sheet for n frames of w x h: thumbnails at most max_w wide (never
- * enlarged), up to max_cols columns.  0, or -1 with e set (bad sizes, no
- * memory; sh left empty). */
-int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e);
-/* Shrinks frame i (w x h 8-bit RGB, any size: it is resampled to the
- * thumbnail) by averaging the source pixels each thumbnail pixel covers,
- * and writes `label`, its frame number, into the thumbnail's top-left
- * corner: digits of a small bitmap font in IMG_SHEET_INK on a box of
- * IMG_SHEET_BOX (legible on light and dark frames), clipped to the
- * thumbnail.  A negative label draws none. */
-#define IMG_SHEET_INK 255
-#define IMG_SHEET_BOX 20
-void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h, int label);
-/* the size of label's box on this sheet's thumbnails (before clipping);
- * returns 0 (and 0 x 0) for a negative label, else 1 */
-int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h);
-/* the frame number in a file name "frame_NNNN.<anything>" (any directory
- * before it), or -1 */
-int img_sheet_frame_number(const char *name);
-void img_sheet_free(img_sheet *sh);
 
 #endif

@@ -121,7 +121,7 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
  * whichever path is used, and later ones are warnings.  Returns the
  * number of files converted, or -1 with e set when nothing could be tried
  * (a directory without frames, bad parameters, pfstools missing).  With
- * sheet not NULL, a contact sheet of all the frames (img_sheet) is
+ * sheet not NULL, a contact sheet of all the frames (ldr_sheet) is
  * written there too, once all JPEGs are (a skipped frame's place blank). */
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e);
 

@@ -1,9 +1,11 @@
-/* fio: reading whole input files without blocking (fio.h). */
+/* fio: reading whole input files without blocking, writing output files
+ * atomically (fio.h). */
 #include "fio.h"
 
 #include <ctype.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -138,4 +140,85 @@ char *fio_words(char *p, char **rest)
         p++;
     *rest = p;
     return key;
+}
+
+/* ------------------------------------------------------------------ */
+/* atomic files: a temporary beside the target, renamed when complete.
+ * The temporary is created with O_EXCL under a name no other writer uses
+ * (pid and attempt number), with mode 0666 so that the umask applies as
+ * for any new file (mkstemp would leave every frame 0600). */
+
+int fio_atomic_open(fio_atomic *af, const char *path, err_ctx *e)
+{
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    size_t dirlen = (size_t)(base - path), n;
+    int i, fd = -1;
+    af->tmp = NULL;
+    af->fp = NULL;
+    if (!*base)
+        return err_set(e, "%s: write: not a file name", path);
+    n = strlen(path) + 64;
+    af->tmp = malloc(n);
+    if (!af->tmp)
+        return err_set(e, "%s: write: out of memory", path);
+    for (i = 0; i < 1000 && fd < 0; i++) {
+        snprintf(af->tmp, n, "%.*s.%s.%ld-%d.tmp", (int)dirlen, path, base, (long)getpid(), i);
+        fd = open(af->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd < 0 && errno != EEXIST)
+            break;
+    }
+    if (fd < 0) {
+        int err = errno;
+        free(af->tmp);
+        af->tmp = NULL;
+        return err_set(e, "%s: write: cannot create a temporary file beside it: %s", path,
+                       strerror(err));
+    }
+    af->fp = fdopen(fd, "wb");
+    if (!af->fp) {
+        int err = errno;
+        close(fd);
+        unlink(af->tmp);
+        free(af->tmp);
+        af->tmp = NULL;
+        return err_set(e, "%s: write: %s", path, strerror(err));
+    }
+    return 0;
+}
+
+void fio_atomic_abort(fio_atomic *af)
+{
+    if (af->fp)
+        fclose(af->fp);
+    if (af->tmp) {
+        unlink(af->tmp);
+        free(af->tmp);
+    }
+    af->fp = NULL;
+    af->tmp = NULL;
+}
+
+/* fsync before the rename: the rename must not reach the disk before the
+ * data does, or a crash could still leave an empty frame. */
+int fio_atomic_commit(fio_atomic *af, const char *path, err_ctx *e)
+{
+    int bad = fflush(af->fp) != 0 || ferror(af->fp) || fsync(fileno(af->fp)) != 0;
+    int err = errno;
+    if (fclose(af->fp) != 0 && !bad) {
+        bad = 1;
+        err = errno;
+    }
+    af->fp = NULL;
+    if (!bad && rename(af->tmp, path) != 0) {
+        bad = 1;
+        err = errno;
+    }
+    if (bad) {
+        fio_atomic_abort(af);
+        return err_set(e, "%s: write: %s", path, strerror(err));
+    }
+    free(af->tmp);
+    af->tmp = NULL;
+    return 0;
 }

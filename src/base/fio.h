@@ -1,4 +1,5 @@
-/* fio: whole input files read into memory, safely.
+/* fio: whole input files read into memory, and output files written
+ * atomically.
  *
  * Contract: fio_read() opens the file without blocking (O_NONBLOCK), so a
  * FIFO or a device named as input never hangs the program, and refuses
@@ -11,6 +12,7 @@
 #define FIO_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "err.h"
 
@@ -35,5 +37,20 @@ int fio_line(const unsigned char *d, size_t n, size_t *pos, char *line, size_t c
  * dropped (in place), *rest is the text after the word; NULL for a blank
  * line. */
 char *fio_words(char *line, char **rest);
+
+/* A file being written: fp is open on tmp until commit or abort. */
+typedef struct {
+    char *tmp;
+    FILE *fp;
+} fio_atomic;
+/* Creates the temporary for path (O_EXCL, under a name of the pid and an
+ * attempt number, mode 0666 less the umask).  0, or -1 with e set (af
+ * left empty). */
+int fio_atomic_open(fio_atomic *af, const char *path, err_ctx *e);
+/* Closes and removes the temporary; safe on an empty or committed af. */
+void fio_atomic_abort(fio_atomic *af);
+/* Flushes, fsyncs and renames the temporary over path.  0, or -1 with e
+ * set (the temporary removed). */
+int fio_atomic_commit(fio_atomic *af, const char *path, err_ctx *e);
 
 #endif

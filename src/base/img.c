@@ -1,12 +1,11 @@
+/* img: image buffers, Radiance RGBE and OpenEXR files (img.h). */
 #include "img.h"
 
 #include "fio.h"
 
 #include <errno.h>
-#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
-#include <setjmp.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,8 +13,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <jpeglib.h>
-#include <png.h>
 
 /* ------------------------------------------------------------------ */
 /* images */
@@ -57,92 +54,6 @@ int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void
             n++;
         }
     return n;
-}
-
-/* ------------------------------------------------------------------ */
-/* atomic files: a temporary beside the target, renamed when complete.
- * The temporary is created with O_EXCL under a name no other writer uses
- * (pid and attempt number), with mode 0666 so that the umask applies as
- * for any new file (mkstemp would leave every frame 0600). */
-
-typedef struct {
-    char *tmp;
-    FILE *fp;
-} afile;
-
-static int af_open(afile *af, const char *path, err_ctx *e)
-{
-    const char *slash = strrchr(path, '/');
-    const char *base = slash ? slash + 1 : path;
-    size_t dirlen = (size_t)(base - path), n;
-    int i, fd = -1;
-    af->tmp = NULL;
-    af->fp = NULL;
-    if (!*base)
-        return err_set(e, "%s: write: not a file name", path);
-    n = strlen(path) + 64;
-    af->tmp = malloc(n);
-    if (!af->tmp)
-        return err_set(e, "%s: write: out of memory", path);
-    for (i = 0; i < 1000 && fd < 0; i++) {
-        snprintf(af->tmp, n, "%.*s.%s.%ld-%d.tmp", (int)dirlen, path, base, (long)getpid(), i);
-        fd = open(af->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd < 0 && errno != EEXIST)
-            break;
-    }
-    if (fd < 0) {
-        int err = errno;
-        free(af->tmp);
-        af->tmp = NULL;
-        return err_set(e, "%s: write: cannot create a temporary file beside it: %s", path,
-                       strerror(err));
-    }
-    af->fp = fdopen(fd, "wb");
-    if (!af->fp) {
-        int err = errno;
-        close(fd);
-        unlink(af->tmp);
-        free(af->tmp);
-        af->tmp = NULL;
-        return err_set(e, "%s: write: %s", path, strerror(err));
-    }
-    return 0;
-}
-
-static void af_abort(afile *af)
-{
-    if (af->fp)
-        fclose(af->fp);
-    if (af->tmp) {
-        unlink(af->tmp);
-        free(af->tmp);
-    }
-    af->fp = NULL;
-    af->tmp = NULL;
-}
-
-/* fsync before the rename: the rename must not reach the disk before the
- * data does, or a crash could still leave an empty frame. */
-static int af_commit(afile *af, const char *path, err_ctx *e)
-{
-    int bad = fflush(af->fp) != 0 || ferror(af->fp) || fsync(fileno(af->fp)) != 0;
-    int err = errno;
-    if (fclose(af->fp) != 0 && !bad) {
-        bad = 1;
-        err = errno;
-    }
-    af->fp = NULL;
-    if (!bad && rename(af->tmp, path) != 0) {
-        bad = 1;
-        err = errno;
-    }
-    if (bad) {
-        af_abort(af);
-        return err_set(e, "%s: write: %s", path, strerror(err));
-    }
-    free(af->tmp);
-    af->tmp = NULL;
-    return 0;
 }
 
 /* ------------------------------------------------------------------ */
@@ -285,7 +196,7 @@ int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e)
 
 int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
 {
-    afile af;
+    fio_atomic af;
     unsigned char *row, *enc;
     int x, y, rle, bad = 0;
     size_t w;
@@ -300,7 +211,7 @@ int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta
         free(enc);
         return err_set(e, "%s: write: out of memory", path);
     }
-    if (af_open(&af, path, e) != 0) {
+    if (fio_atomic_open(&af, path, e) != 0) {
         free(row);
         free(enc);
         return -1;
@@ -332,10 +243,10 @@ int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta
     free(enc);
     if (bad) {
         int err = errno;
-        af_abort(&af);
+        fio_atomic_abort(&af);
         return err_set(e, "%s: write: %s", path, strerror(err));
     }
-    return af_commit(&af, path, e);
+    return fio_atomic_commit(&af, path, e);
 }
 
 /* ------------------------------------------------------------------ */
@@ -615,223 +526,6 @@ int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e)
 }
 
 /* ------------------------------------------------------------------ */
-/* JPEG through libjpeg; its errors longjmp back here instead of exit() */
-
-typedef struct {
-    struct jpeg_compress_struct c;
-    struct jpeg_error_mgr err;
-    jmp_buf jb;
-    char msg[JMSG_LENGTH_MAX];
-} jpeg_job;
-
-static void jpeg_fail(j_common_ptr c)
-{
-    jpeg_job *j = (jpeg_job *)c->client_data;
-    (*c->err->format_message)(c, j->msg);
-    longjmp(j->jb, 1);
-}
-
-static void jpeg_quiet(j_common_ptr c)
-{
-    (void)c; /* libjpeg would print warnings on stderr */
-}
-
-/* j is allocated by the caller so that nothing the longjmp returns to
- * lives in a local modified after setjmp */
-static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h, int quality)
-{
-    j->c.err = jpeg_std_error(&j->err);
-    j->err.error_exit = jpeg_fail;
-    j->err.output_message = jpeg_quiet;
-    j->msg[0] = 0;
-    if (setjmp(j->jb)) {
-        jpeg_destroy_compress(&j->c);
-        return -1;
-    }
-    jpeg_create_compress(&j->c);
-    j->c.client_data = j;
-    jpeg_stdio_dest(&j->c, fp);
-    j->c.image_width = (JDIMENSION)w;
-    j->c.image_height = (JDIMENSION)h;
-    j->c.input_components = 3;
-    j->c.in_color_space = JCS_RGB;
-    jpeg_set_defaults(&j->c);
-    jpeg_set_quality(&j->c, quality, TRUE);
-    jpeg_start_compress(&j->c, TRUE);
-    while (j->c.next_scanline < j->c.image_height) {
-        JSAMPROW r = (JSAMPROW)(rgb + (size_t)j->c.next_scanline * (size_t)w * 3);
-        jpeg_write_scanlines(&j->c, &r, 1);
-    }
-    jpeg_finish_compress(&j->c);
-    jpeg_destroy_compress(&j->c);
-    return 0;
-}
-
-int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
-                   err_ctx *e)
-{
-    afile af;
-    jpeg_job *j;
-    if (!rgb8 || w < 1 || h < 1 || w > 65500 || h > 65500)
-        return err_set(e, "%s: write: bad JPEG size %d x %d", path, w, h);
-    if (quality < 1 || quality > 100)
-        return err_set(e, "%s: write: JPEG quality %d outside 1..100", path, quality);
-    j = malloc(sizeof *j);
-    if (!j)
-        return err_set(e, "%s: write: out of memory", path);
-    if (af_open(&af, path, e) != 0) {
-        free(j);
-        return -1;
-    }
-    if (jpeg_encode(j, af.fp, rgb8, w, h, quality) != 0) {
-        af_abort(&af);
-        err_record(e, "%s: JPEG: %s", path, j->msg);
-        free(j);
-        return -1;
-    }
-    free(j);
-    return af_commit(&af, path, e);
-}
-
-/* ---- contact sheets ------------------------------------------------------------ */
-
-int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e)
-{
-    size_t bytes;
-    memset(sh, 0, sizeof *sh);
-    if (n < 1 || w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM || max_w < 1 ||
-        max_cols < 1)
-        return err_set(e, "contact sheet: bad size (%d frames of %d x %d)", n, w, h);
-    sh->tw = w < max_w ? w : max_w;
-    sh->th = (int)((double)h * sh->tw / w + 0.5);
-    if (sh->th < 1)
-        sh->th = 1;
-    sh->cols = n < max_cols ? n : max_cols;
-    sh->rows = (n + sh->cols - 1) / sh->cols;
-    sh->w = sh->cols * sh->tw + (sh->cols + 1) * IMG_SHEET_GAP;
-    sh->h = sh->rows * sh->th + (sh->rows + 1) * IMG_SHEET_GAP;
-    if (sh->w > IMG_MAX_DIM || sh->h > IMG_MAX_DIM)
-        return err_set(e, "contact sheet: %d frames make a sheet %d x %d, over %d", n, sh->w,
-                       sh->h, IMG_MAX_DIM);
-    bytes = (size_t)sh->w * (size_t)sh->h * 3;
-    sh->rgb = malloc(bytes);
-    if (!sh->rgb) {
-        memset(sh, 0, sizeof *sh);
-        return err_set(e, "contact sheet: out of memory");
-    }
-    memset(sh->rgb, 24, bytes);
-    return 0;
-}
-
-/* Frame numbers on the thumbnails: the digits of a 5 x 7 bitmap font
- * (bit 4 the leftmost column), white on a dark box so that they read on
- * light and dark frames alike.  In font units the box is 6n+1 x 9 for n
- * digits: a unit of margin, then each digit 5 wide and a unit apart. */
-static const unsigned char digit_font[10][7] = {
-    {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}, /* 0 */
-    {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}, /* 1 */
-    {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}, /* 2 */
-    {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}, /* 3 */
-    {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}, /* 4 */
-    {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}, /* 5 */
-    {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}, /* 6 */
-    {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}, /* 7 */
-    {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}, /* 8 */
-    {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}, /* 9 */
-};
-
-/* font units to pixels: 2 on thumbnails of at least 64 x 64 */
-static int label_scale(const img_sheet *sh)
-{
-    return sh->tw >= 64 && sh->th >= 64 ? 2 : 1;
-}
-
-int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h)
-{
-    char digits[16];
-    int n, sc = label_scale(sh);
-    *w = *h = 0;
-    if (label < 0)
-        return 0;
-    n = snprintf(digits, sizeof digits, "%d", label);
-    *w = (6 * n + 1) * sc;
-    *h = 9 * sc;
-    return 1;
-}
-
-/* the label into the thumbnail at (x0, y0), its top-left corner; clipped
- * to the thumbnail */
-static void draw_label(img_sheet *sh, int x0, int y0, int label)
-{
-    char digits[16];
-    int n, sc = label_scale(sh), bw, bh, x, y;
-    if (!img_sheet_label_size(sh, label, &bw, &bh))
-        return;
-    n = snprintf(digits, sizeof digits, "%d", label);
-    for (y = 0; y < bh && y < sh->th; y++)
-        for (x = 0; x < bw && x < sh->tw; x++) {
-            int u = x / sc - 1, v = y / sc - 1, ink = 0;
-            if (u >= 0 && u / 6 < n && u % 6 < 5 && v >= 0 && v < 7)
-                ink = digit_font[digits[u / 6] - '0'][v] >> (4 - u % 6) & 1;
-            memset(sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3,
-                   ink ? IMG_SHEET_INK : IMG_SHEET_BOX, 3);
-        }
-}
-
-int img_sheet_frame_number(const char *name)
-{
-    const char *b = strrchr(name, '/');
-    char *end;
-    long v;
-    b = b ? b + 1 : name;
-    if (strncmp(b, "frame_", 6) || b[6] < '0' || b[6] > '9')
-        return -1;
-    errno = 0;
-    v = strtol(b + 6, &end, 10);
-    return *end == '.' && !errno && v <= INT_MAX ? (int)v : -1;
-}
-
-void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h, int label)
-{
-    int x0, y0, x, y;
-    if (!sh->rgb || i < 0 || i >= sh->cols * sh->rows || w < 1 || h < 1)
-        return;
-    x0 = IMG_SHEET_GAP + (i % sh->cols) * (sh->tw + IMG_SHEET_GAP);
-    y0 = IMG_SHEET_GAP + (i / sh->cols) * (sh->th + IMG_SHEET_GAP);
-    for (y = 0; y < sh->th; y++) {
-        /* the source rows [ya, yb) this thumbnail row covers, at least one */
-        int ya = (int)((long long)y * h / sh->th), yb = (int)((long long)(y + 1) * h / sh->th);
-        if (yb <= ya)
-            yb = ya + 1;
-        for (x = 0; x < sh->tw; x++) {
-            int xa = (int)((long long)x * w / sh->tw),
-                xb = (int)((long long)(x + 1) * w / sh->tw);
-            unsigned long sum[3] = {0, 0, 0}, cnt = 0;
-            int u, v, c;
-            unsigned char *o = sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3;
-            if (xb <= xa)
-                xb = xa + 1;
-            for (v = ya; v < yb; v++)
-                for (u = xa; u < xb; u++) {
-                    const unsigned char *p = rgb8 + ((size_t)v * w + (size_t)u) * 3;
-                    for (c = 0; c < 3; c++)
-                        sum[c] += p[c];
-                    cnt++;
-                }
-            for (c = 0; c < 3; c++)
-                o[c] = (unsigned char)((sum[c] + cnt / 2) / cnt);
-        }
-    }
-    draw_label(sh, x0, y0, label);
-}
-
-void img_sheet_free(img_sheet *sh)
-{
-    free(sh->rgb);
-    memset(sh, 0, sizeof *sh);
-}
-
-/* ------------------------------------------------------------------ */
 /* OpenEXR, through its C API (OpenEXRCore).  Written to memory first
  * (the library seeks back to fill in the chunk offsets), then through the
  * same atomic temporary as every other frame. */
@@ -974,18 +668,18 @@ static int exr_encode(const char *path, const img_rgb *im, const img_meta *meta,
 int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
 {
     exr_sink sink;
-    afile af;
+    fio_atomic af;
     int rc = -1;
     memset(&sink, 0, sizeof sink);
-    if (exr_encode(path, im, meta, &sink, e) || af_open(&af, path, e))
+    if (exr_encode(path, im, meta, &sink, e) || fio_atomic_open(&af, path, e))
         goto out;
     if (fwrite(sink.data, 1, sink.size, af.fp) != sink.size) {
         int err = errno;
-        af_abort(&af);
+        fio_atomic_abort(&af);
         err_record(e, "%s: write: %s", path, strerror(err));
         goto out;
     }
-    rc = af_commit(&af, path, e);
+    rc = fio_atomic_commit(&af, path, e);
 out:
     free(sink.data);
     return rc;
@@ -1270,29 +964,4 @@ int img_read_meta(const char *path, img_meta *m, err_ctx *e)
     }
     fclose(fp);
     return 0;
-}
-
-/* ------------------------------------------------------------------ */
-/* PNG, through libpng's simplified API */
-
-int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e)
-{
-    png_image pi;
-    afile af;
-    if (w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM)
-        return err_set(e, "%s: write: bad image size %dx%d", path, w, h);
-    if (af_open(&af, path, e))
-        return -1;
-    memset(&pi, 0, sizeof pi);
-    pi.version = PNG_IMAGE_VERSION;
-    pi.width = (png_uint_32)w;
-    pi.height = (png_uint_32)h;
-    pi.format = PNG_FORMAT_RGB;
-    if (!png_image_write_to_stdio(&pi, af.fp, 0, rgb8, 3 * w, NULL)) {
-        err_record(e, "%s: write: %s", path, pi.message);
-        png_image_free(&pi);
-        af_abort(&af);
-        return -1;
-    }
-    return af_commit(&af, path, e);
 }

@@ -20,6 +20,7 @@
 #include "clash.h"
 #include "render.h"
 #include "say.h"
+#include "ldr.h"
 #include "tm.h"
 
 
@@ -763,7 +764,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     long long f, count;
     size_t made = 0;
     unsigned char *rgb8;
-    img_sheet sh;
+    ldr_sheet sh;
     render_preview *p = NULL;
     double t0 = wall();
     memset(&sh, 0, sizeof sh);
@@ -794,26 +795,26 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
         err_ctx se;
         err_init(&se, NULL, NULL);
         if (count > 65500 /* rows of 8 thumbnails: past libjpeg's height anyway */ ||
-            img_sheet_init(&sh, (int)count, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
+            ldr_sheet_init(&sh, (int)count, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
             sh.h > 65500 /* libjpeg's limit */) {
             fprintf(stderr, "warning: no contact sheet: %s\n",
                     se.msg[0] ? se.msg : "it would be over 65500 pixels high");
-            img_sheet_free(&sh);
+            ldr_sheet_free(&sh);
             memset(&sh, 0, sizeof sh);
         }
     }
     for (f = first; f <= last && !rc && !interrupted; f++) {
         render_frame_file(path, sizeof path, dir, "frame", (int)f, ".png");
-        if (render_preview_frame(p, (int)f, rgb8, e) || img_write_png(path, rgb8, w, h, e)) {
+        if (render_preview_frame(p, (int)f, rgb8, e) || ldr_write_png(path, rgb8, w, h, e)) {
             say("error: ", e->msg);
             rc = 1;
         }
         if (sh.rgb)
-            img_sheet_put(&sh, (int)(f - first), rgb8, w, h, (int)f);
+            ldr_sheet_put(&sh, (int)(f - first), rgb8, w, h, (int)f);
     }
     if (!rc && !interrupted) {
         snprintf(path, sizeof path, "%s/sheet.jpg", dir);
-        if (sh.rgb && img_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
+        if (sh.rgb && ldr_write_jpeg(path, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e)) {
             say("error: ", e->msg);
             rc = 1;
         } else if (!quiet) {
@@ -829,7 +830,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
 done:
     if (rc)
         undo_dirs(dir, made);
-    img_sheet_free(&sh);
+    ldr_sheet_free(&sh);
     render_preview_close(p);
     free(rgb8);
     return rc;

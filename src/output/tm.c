@@ -1,5 +1,6 @@
 #include "tm.h"
 
+#include "ldr.h"
 #include "tex.h"
 
 #include <dirent.h>
@@ -920,7 +921,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     int use_pfs, done = 0, failed = 0;
     char *bad; /* frames that failed: skipped in the second pass */
     err_ctx spare;
-    img_sheet sh;
+    ldr_sheet sh;
     tm_stats *st;
     bg_cache bgc;
     float lwa = 1, lwmax = 0;
@@ -990,12 +991,12 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                 h = im.h;
             }
             if (rc == 0)
-                rc = img_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, fe);
+                rc = ldr_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, fe);
             /* the sheet takes the first frame's shape; others are resampled to it */
             if (rc == 0 && sheet && !sh.rgb)
-                rc = img_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, fe);
+                rc = ldr_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, fe);
             if (rc == 0 && sheet)
-                img_sheet_put(&sh, (int)i, rgb8, w, h, img_sheet_frame_number(names[i]));
+                ldr_sheet_put(&sh, (int)i, rgb8, w, h, ldr_sheet_frame_number(names[i]));
             img_free(&im);
         }
         free(rgb8);
@@ -1012,8 +1013,8 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     free(whites);
     free(bad);
     free_names(names, n);
-    if (sh.rgb && sheet && img_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
+    if (sh.rgb && sheet && ldr_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))
         failed = 1;
-    img_sheet_free(&sh);
+    ldr_sheet_free(&sh);
     return done;
 }

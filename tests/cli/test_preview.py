@@ -30,7 +30,7 @@ from test_render import read_hdr  # noqa: E402
 
 
 def read_png(path):
-    """8-bit RGB PNG (what img_write_png writes) -> (w, h, rows of (r, g, b))"""
+    """8-bit RGB PNG (what ldr_write_png writes) -> (w, h, rows of (r, g, b))"""
     d = open(path, "rb").read()
     assert d[:8] == b"\x89PNG\r\n\x1a\n", path
     pos, idat, w = 8, b"", 0

@@ -16,6 +16,7 @@
 #include <jpeglib.h>
 
 #include "img.h"
+#include "ldr.h"
 #include "tm.h"
 #include "util.h"
 
@@ -1114,7 +1115,7 @@ START_TEST(atomic_writes)
     ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg);
     ck_assert_msg(img_write_hdr(path, &a, &e) == 0, "%s", e.msg); /* over an old one */
     snprintf(path, sizeof path, "%s/frame_0001.jpg", dir);
-    ck_assert_msg(img_write_jpeg(path, rgb, 12, 8, 90, &e) == 0, "%s", e.msg);
+    ck_assert_msg(ldr_write_jpeg(path, rgb, 12, 8, 90, &e) == 0, "%s", e.msg);
     listing(dir, list, sizeof list);
     ck_assert_str_eq(list, "frame_0001.hdr frame_0001.jpg");
 
@@ -1126,7 +1127,7 @@ START_TEST(atomic_writes)
                   e.msg);
     err_init(&e, NULL, NULL);
     snprintf(path, sizeof path, "%s/no/frame_0001.jpg", dir);
-    ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
+    ck_assert_int_eq(ldr_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
     ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
     /* the rename fails (a directory has the name): the temporary goes */
     snprintf(path, sizeof path, "%s/d.hdr", dir);
@@ -1138,13 +1139,13 @@ START_TEST(atomic_writes)
     ck_assert_int_eq(img_write_hdr(path, &a, &e), -1);
     ck_assert_msg(strncmp(e.msg, path, strlen(path)) == 0, "%s", e.msg);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
+    ck_assert_int_eq(ldr_write_jpeg(path, rgb, 12, 8, 90, &e), -1);
     listing(dir, list, sizeof list);
     ck_assert_str_eq(list, "d.hdr frame_0001.hdr frame_0001.jpg");
     /* bad arguments */
     snprintf(path, sizeof path, "%s/q.jpg", dir);
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_write_jpeg(path, rgb, 12, 8, 101, &e), -1);
+    ck_assert_int_eq(ldr_write_jpeg(path, rgb, 12, 8, 101, &e), -1);
     ck_assert_ptr_nonnull(strstr(e.msg, "quality"));
     snprintf(path, sizeof path, "%s/", dir);
     err_init(&e, NULL, NULL);
@@ -1173,7 +1174,7 @@ START_TEST(jpeg_reads_back)
             p[2] = (unsigned char)(y < 24 ? 200 : 30); /* top half bright */
         }
     snprintf(path, sizeof path, "%s/g.jpg", dir);
-    ck_assert_msg(img_write_jpeg(path, rgb, 64, 48, 95, &e) == 0, "%s", e.msg);
+    ck_assert_msg(ldr_write_jpeg(path, rgb, 64, 48, 95, &e) == 0, "%s", e.msg);
     back = read_jpeg(path, &w, &h);
     ck_assert_ptr_nonnull(back);
     ck_assert_int_eq(w, 64);
@@ -1893,33 +1894,33 @@ START_TEST(contact_sheet)
 {
     /* thumbnails are area averages placed row by row with gaps between;
      * tm_dir writes the sheet of all frames */
-    img_sheet sh;
+    ldr_sheet sh;
     err_ctx e;
     unsigned char src[8 * 4 * 3], big[160 * 80 * 3], *jpg;
     char base[64], path[512];
     int i, x, y, c, w, h;
     rng r = {7};
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_sheet_init(&sh, 3, 8, 4, 4, 2, &e), 0);
+    ck_assert_int_eq(ldr_sheet_init(&sh, 3, 8, 4, 4, 2, &e), 0);
     ck_assert_int_eq(sh.tw, 4);
     ck_assert_int_eq(sh.th, 2);
     ck_assert_int_eq(sh.cols, 2);
     ck_assert_int_eq(sh.rows, 2);
-    ck_assert_int_eq(sh.w, 2 * 4 + 3 * IMG_SHEET_GAP);
-    ck_assert_int_eq(sh.h, 2 * 2 + 3 * IMG_SHEET_GAP);
+    ck_assert_int_eq(sh.w, 2 * 4 + 3 * LDR_SHEET_GAP);
+    ck_assert_int_eq(sh.h, 2 * 2 + 3 * LDR_SHEET_GAP);
     for (i = 0; i < 3; i++) {
         for (y = 0; y < 4; y++)
             for (x = 0; x < 8; x++)
                 for (c = 0; c < 3; c++) /* left half dark, right half bright */
                     src[(y * 8 + x) * 3 + c] = (unsigned char)(x < 4 ? 10 * (i + 1) + c
                                                                      : 250 - c);
-        img_sheet_put(&sh, i, src, 8, 4, -1);
+        ldr_sheet_put(&sh, i, src, 8, 4, -1);
     }
     for (i = 0; i < 4; i++)
         for (y = 0; y < 2; y++)
             for (x = 0; x < 4; x++) {
-                int X = IMG_SHEET_GAP + (i % 2) * (4 + IMG_SHEET_GAP) + x;
-                int Y = IMG_SHEET_GAP + (i / 2) * (2 + IMG_SHEET_GAP) + y;
+                int X = LDR_SHEET_GAP + (i % 2) * (4 + LDR_SHEET_GAP) + x;
+                int Y = LDR_SHEET_GAP + (i / 2) * (2 + LDR_SHEET_GAP) + y;
                 const unsigned char *p = sh.rgb + ((size_t)Y * sh.w + X) * 3;
                 for (c = 0; c < 3; c++)
                     ck_assert_int_eq(p[c], i == 3 ? 24 : x < 2 ? 10 * (i + 1) + c : 250 - c);
@@ -1928,7 +1929,7 @@ START_TEST(contact_sheet)
     /* 160 x 80 into 40 x 20: each thumbnail pixel is its 4 x 4 block's mean */
     for (i = 0; i < (int)sizeof big; i++)
         big[i] = (unsigned char)(rnd(&r) * 256);
-    img_sheet_put(&sh, 0, big, 160, 80, -1); /* resampled to the 4 x 2 cell: 40 x 40 blocks */
+    ldr_sheet_put(&sh, 0, big, 160, 80, -1); /* resampled to the 4 x 2 cell: 40 x 40 blocks */
     for (y = 0; y < 2; y++)
         for (x = 0; x < 4; x++)
             for (c = 0; c < 3; c++) {
@@ -1938,12 +1939,12 @@ START_TEST(contact_sheet)
                     for (u = 0; u < 40; u++)
                         sum += big[((y * 40 + v) * 160 + x * 40 + u) * 3 + c];
                 ck_assert_int_eq(
-                    sh.rgb[((size_t)(IMG_SHEET_GAP + y) * sh.w + IMG_SHEET_GAP + x) * 3 + c],
+                    sh.rgb[((size_t)(LDR_SHEET_GAP + y) * sh.w + LDR_SHEET_GAP + x) * 3 + c],
                     (sum + 800) / 1600);
             }
-    img_sheet_free(&sh);
-    ck_assert_int_eq(img_sheet_init(&sh, 0, 8, 4, 4, 2, &e), -1);
-    ck_assert_int_eq(img_sheet_init(&sh, 2, 0, 4, 4, 2, &e), -1);
+    ldr_sheet_free(&sh);
+    ck_assert_int_eq(ldr_sheet_init(&sh, 0, 8, 4, 4, 2, &e), -1);
+    ck_assert_int_eq(ldr_sheet_init(&sh, 2, 0, 4, 4, 2, &e), -1);
     ck_assert_ptr_null(sh.rgb);
     /* through tm_dir: three 97 x 61 frames side by side */
     tmpdir(base, sizeof base);
@@ -1953,18 +1954,18 @@ START_TEST(contact_sheet)
     ck_assert_msg(tm_dir_thesis(base, 2.2, TM_BUILTIN, path, &e) == 3, "%s", e.msg);
     jpg = read_jpeg(path, &w, &h);
     ck_assert_ptr_nonnull(jpg);
-    ck_assert_int_eq(w, 3 * 97 + 4 * IMG_SHEET_GAP);
-    ck_assert_int_eq(h, 61 + 2 * IMG_SHEET_GAP);
+    ck_assert_int_eq(w, 3 * 97 + 4 * LDR_SHEET_GAP);
+    ck_assert_int_eq(h, 61 + 2 * LDR_SHEET_GAP);
     free(jpg);
     rm_rf(base);
 }
 END_TEST
 
 /* the thumbnail i of sh as a w x h copy */
-static void thumb_of(const img_sheet *sh, int i, unsigned char *out)
+static void thumb_of(const ldr_sheet *sh, int i, unsigned char *out)
 {
-    int x0 = IMG_SHEET_GAP + (i % sh->cols) * (sh->tw + IMG_SHEET_GAP);
-    int y0 = IMG_SHEET_GAP + (i / sh->cols) * (sh->th + IMG_SHEET_GAP), y;
+    int x0 = LDR_SHEET_GAP + (i % sh->cols) * (sh->tw + LDR_SHEET_GAP);
+    int y0 = LDR_SHEET_GAP + (i / sh->cols) * (sh->th + LDR_SHEET_GAP), y;
     for (y = 0; y < sh->th; y++)
         memcpy(out + (size_t)y * sh->tw * 3, sh->rgb + ((size_t)(y0 + y) * sh->w + x0) * 3,
                (size_t)sh->tw * 3);
@@ -1977,7 +1978,7 @@ START_TEST(sheet_labels)
      * own shape, nothing outside the box touched, clipped to small
      * thumbnails; none for a negative label */
     static const int sizes[][2] = {{40, 30}, {160, 120}};
-    img_sheet sh;
+    ldr_sheet sh;
     err_ctx e;
     unsigned char *src, *plain, *lab, bits[10][24 * 18];
     int k, i, d, x, y, bw, bh, lit, dark;
@@ -1989,25 +1990,25 @@ START_TEST(sheet_labels)
         plain = malloc(n);
         lab = malloc(n);
         ck_assert(src && plain && lab);
-        ck_assert_int_eq(img_sheet_init(&sh, 2, w, h, w, 2, &e), 0);
-        ck_assert_int_eq(img_sheet_label_size(&sh, -1, &bw, &bh), 0);
+        ck_assert_int_eq(ldr_sheet_init(&sh, 2, w, h, w, 2, &e), 0);
+        ck_assert_int_eq(ldr_sheet_label_size(&sh, -1, &bw, &bh), 0);
         ck_assert_int_eq(bw, 0);
         ck_assert_int_eq(bh, 0);
-        ck_assert_int_eq(img_sheet_label_size(&sh, 7, &bw, &bh), 1);
+        ck_assert_int_eq(ldr_sheet_label_size(&sh, 7, &bw, &bh), 1);
         ck_assert_int_gt(bw, 0);
         ck_assert_int_gt(bh, 0);
         ck_assert_int_lt(bw, w / 2);
         ck_assert_int_lt(bh, h / 2);
-        ck_assert_int_eq(img_sheet_label_size(&sh, 1234, &x, &y), 1);
+        ck_assert_int_eq(ldr_sheet_label_size(&sh, 1234, &x, &y), 1);
         ck_assert_int_gt(x, bw);
         ck_assert_int_eq(y, bh);     /* more digits, a wider box */
         for (bg = 0; bg < 3; bg++) { /* black, mid grey, white frames */
             memset(src, bg * 127 + (bg == 2), n);
-            img_sheet_put(&sh, 0, src, w, h, -1);
-            img_sheet_put(&sh, 1, src, w, h, 1234);
+            ldr_sheet_put(&sh, 0, src, w, h, -1);
+            ldr_sheet_put(&sh, 1, src, w, h, 1234);
             thumb_of(&sh, 0, plain);
             thumb_of(&sh, 1, lab);
-            img_sheet_label_size(&sh, 1234, &bw, &bh);
+            ldr_sheet_label_size(&sh, 1234, &bw, &bh);
             lit = dark = 0;
             for (y = 0; y < h; y++)
                 for (x = 0; x < w; x++) {
@@ -2020,31 +2021,31 @@ START_TEST(sheet_labels)
                     }
                     ck_assert_int_eq(b[0], b[1]);
                     ck_assert_int_eq(b[1], b[2]);
-                    ck_assert(b[0] == IMG_SHEET_INK || b[0] == IMG_SHEET_BOX);
-                    lit += b[0] == IMG_SHEET_INK;
-                    dark += b[0] == IMG_SHEET_BOX;
+                    ck_assert(b[0] == LDR_SHEET_INK || b[0] == LDR_SHEET_BOX);
+                    lit += b[0] == LDR_SHEET_INK;
+                    dark += b[0] == LDR_SHEET_BOX;
                 }
             /* ink and box both there, whatever the frame, and far apart */
             ck_assert_int_gt(lit, 4 * 4);
             ck_assert_int_gt(dark, lit);
-            ck_assert_int_ge(IMG_SHEET_INK - IMG_SHEET_BOX, 200);
+            ck_assert_int_ge(LDR_SHEET_INK - LDR_SHEET_BOX, 200);
         }
         /* each digit a shape of its own */
-        img_sheet_label_size(&sh, 0, &bw, &bh);
+        ldr_sheet_label_size(&sh, 0, &bw, &bh);
         ck_assert_int_le(bw * bh, (int)sizeof bits[0]);
         for (d = 0; d < 10; d++) {
-            img_sheet_put(&sh, 1, src, w, h, d);
+            ldr_sheet_put(&sh, 1, src, w, h, d);
             thumb_of(&sh, 1, lab);
             for (y = 0; y < bh; y++)
                 for (x = 0; x < bw; x++)
-                    bits[d][y * bw + x] = lab[((size_t)y * w + x) * 3] == IMG_SHEET_INK;
+                    bits[d][y * bw + x] = lab[((size_t)y * w + x) * 3] == LDR_SHEET_INK;
             for (i = 0; i < d; i++)
                 ck_assert_msg(memcmp(bits[i], bits[d], (size_t)(bw * bh)),
                               "digits %d and %d look "
                               "the same",
                               i, d);
         }
-        img_sheet_free(&sh);
+        ldr_sheet_free(&sh);
         free(src);
         free(plain);
         free(lab);
@@ -2053,20 +2054,20 @@ START_TEST(sheet_labels)
     {
         unsigned char tiny[3 * 2 * 3];
         memset(tiny, 128, sizeof tiny);
-        ck_assert_int_eq(img_sheet_init(&sh, 3, 3, 2, 3, 3, &e), 0);
+        ck_assert_int_eq(ldr_sheet_init(&sh, 3, 3, 2, 3, 3, &e), 0);
         for (i = 0; i < 3; i++)
-            img_sheet_put(&sh, i, tiny, 3, 2, 123456789);
+            ldr_sheet_put(&sh, i, tiny, 3, 2, 123456789);
         ck_assert_int_eq(sh.rgb[0], 24); /* the gap stays */
-        img_sheet_free(&sh);
+        ldr_sheet_free(&sh);
     }
     /* the frame number of a file name */
-    ck_assert_int_eq(img_sheet_frame_number("frame_0042.hdr"), 42);
-    ck_assert_int_eq(img_sheet_frame_number("dir/frame_0003.exr"), 3);
-    ck_assert_int_eq(img_sheet_frame_number("frame_12345.hdr"), 12345);
-    ck_assert_int_eq(img_sheet_frame_number("a.hdr"), -1);
-    ck_assert_int_eq(img_sheet_frame_number("frame_x.hdr"), -1);
-    ck_assert_int_eq(img_sheet_frame_number("frame_-001.hdr"), -1);
-    ck_assert_int_eq(img_sheet_frame_number("frame_0001"), -1);
+    ck_assert_int_eq(ldr_sheet_frame_number("frame_0042.hdr"), 42);
+    ck_assert_int_eq(ldr_sheet_frame_number("dir/frame_0003.exr"), 3);
+    ck_assert_int_eq(ldr_sheet_frame_number("frame_12345.hdr"), 12345);
+    ck_assert_int_eq(ldr_sheet_frame_number("a.hdr"), -1);
+    ck_assert_int_eq(ldr_sheet_frame_number("frame_x.hdr"), -1);
+    ck_assert_int_eq(ldr_sheet_frame_number("frame_-001.hdr"), -1);
+    ck_assert_int_eq(ldr_sheet_frame_number("frame_0001"), -1);
 }
 END_TEST
 

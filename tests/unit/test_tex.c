@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "img.h"
+#include "ldr.h"
 #include "tex.h"
 #include "util.h"
 
@@ -158,7 +159,7 @@ START_TEST(jpeg_decodes)
         rgb[3 * i + 2] = 50;
     }
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_write_jpeg(p, rgb, 16, 16, 95, &e), 0);
+    ck_assert_int_eq(ldr_write_jpeg(p, rgb, 16, 16, 95, &e), 0);
     ck_assert_msg(tex_load(p, 0, TEX_BUDGET, &t, &e) == 0, "%s", e.msg);
     ck_assert_int_eq(t.w, 16);
     ck_assert_int_eq(t.h, 16);
@@ -487,7 +488,7 @@ START_TEST(texture_budget)
     char want[512];
     int i;
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_write_jpeg(j, rgb, 64, 64, 95, &e), 0);
+    ck_assert_int_eq(ldr_write_jpeg(j, rgb, 64, 64, 95, &e), 0);
     write_png_rgb(p, 64, 64, rgb);
     /* 64 x 64 x 3 = 12288 bytes: the whole size fits exactly, no word */
     ck_assert_msg(load_within(j, 12288, &t, &e, &w) == 0, "%s", e.msg);
@@ -603,7 +604,7 @@ START_TEST(damaged_textures_said)
     size_t n, i;
     unsigned char *d;
     err_init(&e, NULL, NULL);
-    ck_assert_int_eq(img_write_jpeg(j, rgb, 64, 64, 90, &e), 0);
+    ck_assert_int_eq(ldr_write_jpeg(j, rgb, 64, 64, 90, &e), 0);
     d = ut_read(j, &n);
     /* cut in half */
     rewrite(j, bad, n / 2, 0, NULL, 0);
