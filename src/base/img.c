@@ -1,6 +1,7 @@
 /* img: image buffers, Radiance RGBE and OpenEXR files (img.h). */
 #include "img.h"
 
+#include "arr.h"
 #include "fio.h"
 
 #include <errno.h>
@@ -548,15 +549,15 @@ static int64_t sink_write(exr_const_context_t ctxt, void *user, const void *buf,
     (void)error_cb;
     (void)ctxt;
     if (end > s->cap) {
-        size_t cap = s->cap * 2 > end ? s->cap * 2 : end + 4096;
-        unsigned char *p = realloc(s->data, cap);
+        /* zeroed: the library seeks back over gaps it fills later */
+        size_t old = s->cap;
+        unsigned char *p = arr_grow(s->data, end, &s->cap, 1, 4096);
         if (!p) {
             s->failed = 1;
             return -1;
         }
-        memset(p + s->cap, 0, cap - s->cap);
+        memset(p + old, 0, s->cap - old);
         s->data = p;
-        s->cap = cap;
     }
     memcpy(s->data + offset, buf, (size_t)sz);
     if (end > s->size)

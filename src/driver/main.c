@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "cfg.h"
+#include "clk.h"
 #include "err.h"
 #include "args.h"
 #include "clash.h"
@@ -101,13 +102,6 @@ typedef struct {
     err_ctx *e; /* bad pixels are warnings, counted after ERR_WARN_SHOWN */
 } progress;
 
-static double wall(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
 static void hms(double s, char *buf, size_t n)
 {
     long t = (long)(s + 0.5);
@@ -137,7 +131,7 @@ static int remaining(const progress *p, double fraction, double t, double *rem)
 static void on_progress(void *user, double fraction)
 {
     progress *p = user;
-    double t = wall(), done = p->index + fraction, rem;
+    double t = clk_now(), done = p->index + fraction, rem;
     char a[32], b[48];
     int tenth, known;
     if (fraction <= 0 && p->passes_start <= 0)
@@ -612,12 +606,12 @@ static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long
     if (!rc && !rn->quiet) {
         /* the closing line */
         char t[32];
-        hms(wall() - pg->start, t, sizeof t);
+        hms(clk_now() - pg->start, t, sizeof t);
         fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
                 rn->photons_only ? "frames' photon maps"
                 : written == 1   ? "frame"
                                  : "frames",
-                skipped ? " (the others were there)" : "", wall() - pg->start, t,
+                skipped ? " (the others were there)" : "", clk_now() - pg->start, t,
                 rn->photons_only ? rn->save_photons : rf->dir);
     }
     return rc;
@@ -667,7 +661,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
     pg.count = todo;
     pg.tty = isatty(2);
     pg.quiet = rn->quiet;
-    pg.start = wall();
+    pg.start = clk_now();
     pg.e = e;
     frame_options(&ro, rn, threads, seed, &pg, &rf.sc);
     ro.cache = render_cache_new(); /* each frame's maps traced once per run */
@@ -691,7 +685,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         int done;
         pg.frame = (int)f;
         pg.index = written;
-        pg.frame_start = wall();
+        pg.frame_start = clk_now();
         pg.passes_start = 0;
         rf.sc.frame = (int)f;
         if (rn->resume && (done = frame_done(s, seed, rf.dir, (int)f, rn, e)) != 0) {
@@ -723,7 +717,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
                         rn->save_photons);
             img_free(&im);
             written++;
-            pg.frames_time += wall() - pg.frame_start;
+            pg.frames_time += clk_now() - pg.frame_start;
             continue;
         }
         rc = write_frame(s, rn, rf.dir, scene_abs, (int)f, &im, &st, threads, seed, e);
@@ -739,7 +733,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
             break;
         }
         written++;
-        pg.frames_time += wall() - pg.frame_start;
+        pg.frames_time += clk_now() - pg.frame_start;
         if (rn->quiet)
             continue;
         say_frame(&pg, f, &st);
@@ -766,7 +760,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     unsigned char *rgb8;
     ldr_sheet sh;
     render_preview *p = NULL;
-    double t0 = wall();
+    double t0 = clk_now();
     memset(&sh, 0, sizeof sh);
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
     count = (long long)last - first + 1;
@@ -819,7 +813,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
             rc = 1;
         } else if (!quiet) {
             fprintf(stderr, "preview: frames %d to %d in %s (%.2f s, %.1f ms a frame)%s%s\n",
-                    first, last, dir, wall() - t0, 1e3 * (wall() - t0) / (double)count,
+                    first, last, dir, clk_now() - t0, 1e3 * (clk_now() - t0) / (double)count,
                     sh.rgb ? ", contact sheet " : "", sh.rgb ? path : "");
         }
     }

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "arr.h"
 #include "fio.h"
 
 void tde_free(tde_file *f)
@@ -94,7 +95,7 @@ static int quoted_name(const char *where, const char *s, char *dst, char **after
 /* "lom <material> <R> <G> <B> <intensity>" (rest: after the keyword) into
  * a new light of f; 0, or -1 with e set */
 static int parse_lom(tde_file *f, const char *name, const char *where, int lineno, char *rest,
-                     int *cap, err_ctx *e)
+                     size_t *cap, err_ctx *e)
 {
     /* the last four words are numbers, the name is all before them (or
      * the quoted name is) */
@@ -117,8 +118,8 @@ static int parse_lom(tde_file *f, const char *name, const char *where, int linen
         if (k < 4 || q == rest)
             return err_set(e, "%s: expected 'lom <material> <R> <G> <B> <intensity>'", where);
     }
-    if (f->nlights == *cap) {
-        void *np = realloc(f->lights, sizeof *f->lights * (size_t)(*cap = *cap * 2 + 4));
+    {
+        void *np = arr_grow(f->lights, (size_t)f->nlights + 1, cap, sizeof *f->lights, 4);
         if (!np)
             return err_set(e, "%s: out of memory", name);
         f->lights = np;
@@ -151,12 +152,12 @@ static int parse_lom(tde_file *f, const char *name, const char *where, int linen
 /* "mat <material>" into a new material block of f, *cur; 0, or -1 with e
  * set */
 static int parse_mat(tde_file *f, const char *name, const char *where, int lineno, char *rest,
-                     int *cap, tde_material **cur, err_ctx *e)
+                     size_t *cap, tde_material **cur, err_ctx *e)
 {
     if (!*rest)
         return err_set(e, "%s: 'mat' needs a material name", where);
-    if (f->nmats == *cap) {
-        void *np = realloc(f->mats, sizeof *f->mats * (size_t)(*cap = *cap * 2 + 4));
+    {
+        void *np = arr_grow(f->mats, (size_t)f->nmats + 1, cap, sizeof *f->mats, 4);
         if (!np)
             return err_set(e, "%s: out of memory", name);
         f->mats = np;
@@ -215,7 +216,8 @@ int tde_parse(const char *text, size_t n, const char *name, tde_file **out, err_
     tde_file *f = calloc(1, sizeof *f);
     tde_material *cur = NULL;
     size_t pos = 0;
-    int lineno = 0, caplight = 0, capmat = 0;
+    int lineno = 0;
+    size_t caplight = 0, capmat = 0;
     *out = NULL;
     if (!f)
         return err_set(e, "%s: out of memory", name);

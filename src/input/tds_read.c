@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "arr.h"
 #include "fio.h"
 #include "tds_chunks.h"
 
@@ -27,8 +28,9 @@ typedef struct {
     uint8_t warned[8192]; /* one bit per chunk id: unknown id warned about */
     /* material names of face groups, resolved once the file is read */
     char (*gname)[TDS_NAME_MAX];
-    int ngname, capgname;
-    int cap_mat, cap_mesh, cap_cam, cap_light, cap_node;
+    int ngname;
+    size_t capgname;
+    size_t cap_mat, cap_mesh, cap_cam, cap_light, cap_node;
     int scanning; /* a first look over chunks that are read again: no warnings */
 } rdr;
 
@@ -197,22 +199,17 @@ static int deep(rdr *r, const chunk *c, int depth)
     return 0;
 }
 
-/* grow an array of `size`-byte elements to hold n+1; returns NULL (and
- * sets the error) when memory runs out */
-static void *grow(rdr *r, void *arr, int n, int *cap, size_t size)
+/* grow an array of `size`-byte elements to hold n+1 (arr_grow), the new
+ * ones zeroed; returns NULL (and sets the error) when memory runs out */
+static void *grow(rdr *r, void *arr, int n, size_t *cap, size_t size)
 {
-    void *p;
-    int nc;
-    if (n < *cap)
-        return arr;
-    nc = *cap ? *cap * 2 : 8;
-    p = realloc(arr, (size_t)nc * size);
+    size_t old = *cap;
+    void *p = arr_grow(arr, (size_t)n + 1, cap, size, 8);
     if (!p) {
         err_record(r->e, "%s: out of memory", r->name);
         return NULL;
     }
-    memset((char *)p + (size_t)*cap * size, 0, (size_t)(nc - *cap) * size);
-    *cap = nc;
+    memset((char *)p + old * size, 0, (*cap - old) * size);
     return p;
 }
 

@@ -14,6 +14,7 @@
 
 #include "fio.h"
 #include "img.h"
+#include "jpg.h"
 
 /* bytes for a message: "2575 MiB", "12.0 KiB" */
 static const char *size_text(double bytes, char buf[32])
@@ -43,19 +44,10 @@ static int within_budget(const char *path, double w, double h, int bytes, size_t
 /* ---- JPEG ------------------------------------------------------------------ */
 
 typedef struct {
-    struct jpeg_error_mgr mgr;
-    jmp_buf jump;
-    char msg[JMSG_LENGTH_MAX]; /* the error, or the first warning */
-    int truncated;             /* the data ended before the image */
+    jpg_err j;     /* first (jpg.h): the error, or the first warning */
+    int truncated; /* the data ended before the image */
     long warnings;
 } jpeg_err;
-
-static void jpeg_fail(j_common_ptr c)
-{
-    jpeg_err *je = (jpeg_err *)c->err;
-    (*c->err->format_message)(c, je->msg);
-    longjmp(je->jump, 1);
-}
 
 /* libjpeg's level -1 messages are about the data, which it repairs or
  * fills in; levels 0 and up are its trace.  Data that ends before the
@@ -70,12 +62,12 @@ static void jpeg_warning(j_common_ptr c, int level)
     if (level >= 0)
         return;
     if (c->err->msg_code == JWRN_JPEG_EOF || c->err->msg_code == JWRN_HIT_MARKER) {
-        (*c->err->format_message)(c, je->msg);
+        (*c->err->format_message)(c, je->j.msg);
         je->truncated = 1;
-        longjmp(je->jump, 1);
+        longjmp(je->j.jump, 1);
     }
     if (je->warnings++ == 0)
-        (*c->err->format_message)(c, je->msg);
+        (*c->err->format_message)(c, je->j.msg);
 }
 
 /* the largest of libjpeg's scales m/8 (m = 8..1: its DCT scaling, no cost)
@@ -104,16 +96,15 @@ static int load_jpeg(const char *path, FILE *fp, size_t budget, tex_image *out, 
     int m;
     memset(&d, 0, sizeof d);
     memset(&je, 0, sizeof je);
-    d.err = jpeg_std_error(&je.mgr);
-    je.mgr.error_exit = jpeg_fail;
-    je.mgr.emit_message = jpeg_warning;
-    if (setjmp(je.jump)) {
+    d.err = jpg_err_init(&je.j);
+    je.j.mgr.emit_message = jpeg_warning;
+    if (setjmp(je.j.jump)) {
         jpeg_destroy_decompress(&d);
         free(rgb);
         if (je.truncated)
             return err_set(e, "%s: truncated (libjpeg: %s); the rest of the image would be grey",
-                           path, je.msg);
-        return err_set(e, "%s: not a readable JPEG: %s", path, je.msg);
+                           path, je.j.msg);
+        return err_set(e, "%s: not a readable JPEG: %s", path, je.j.msg);
     }
     jpeg_create_decompress(&d);
     jpeg_stdio_src(&d, fp);
@@ -153,7 +144,7 @@ static int load_jpeg(const char *path, FILE *fp, size_t budget, tex_image *out, 
     jpeg_finish_decompress(&d);
     if (je.warnings)
         err_warn(e, "%s: damaged JPEG data (libjpeg: %s%s); the texture is used as decoded", path,
-                 je.msg, je.warnings > 1 ? ", and more" : "");
+                 je.j.msg, je.warnings > 1 ? ", and more" : "");
     if (m < 8)
         err_warn(e,
                  "%s: %u x %u texels (%s) exceed the texture budget of %s: decoded at %d/8 of "

@@ -2,53 +2,34 @@
 #include "ldr.h"
 
 #include "fio.h"
+#include "jpg.h"
 
 #include <errno.h>
 #include <limits.h>
-#include <setjmp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include <jpeglib.h>
 #include <png.h>
 
 /* ------------------------------------------------------------------ */
-/* JPEG through libjpeg; its errors longjmp back here instead of exit() */
+/* JPEG through libjpeg; its errors longjmp back here (jpg.h) */
 
 typedef struct {
     struct jpeg_compress_struct c;
-    struct jpeg_error_mgr err;
-    jmp_buf jb;
-    char msg[JMSG_LENGTH_MAX];
+    jpg_err err;
 } jpeg_job;
-
-static void jpeg_fail(j_common_ptr c)
-{
-    jpeg_job *j = (jpeg_job *)c->client_data;
-    (*c->err->format_message)(c, j->msg);
-    longjmp(j->jb, 1);
-}
-
-static void jpeg_quiet(j_common_ptr c)
-{
-    (void)c; /* libjpeg would print warnings on stderr */
-}
 
 /* j is allocated by the caller so that nothing the longjmp returns to
  * lives in a local modified after setjmp */
 static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h, int quality)
 {
-    j->c.err = jpeg_std_error(&j->err);
-    j->err.error_exit = jpeg_fail;
-    j->err.output_message = jpeg_quiet;
-    j->msg[0] = 0;
-    if (setjmp(j->jb)) {
+    j->c.err = jpg_err_init(&j->err);
+    if (setjmp(j->err.jump)) {
         jpeg_destroy_compress(&j->c);
         return -1;
     }
     jpeg_create_compress(&j->c);
-    j->c.client_data = j;
     jpeg_stdio_dest(&j->c, fp);
     j->c.image_width = (JDIMENSION)w;
     j->c.image_height = (JDIMENSION)h;
@@ -84,7 +65,7 @@ int ldr_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, in
     }
     if (jpeg_encode(j, af.fp, rgb8, w, h, quality) != 0) {
         fio_atomic_abort(&af);
-        err_record(e, "%s: JPEG: %s", path, j->msg);
+        err_record(e, "%s: JPEG: %s", path, j->err.msg);
         free(j);
         return -1;
     }

@@ -1,5 +1,7 @@
 #include "tm.h"
 
+#include "arr.h"
+
 #include "ldr.h"
 #include "tex.h"
 
@@ -435,11 +437,12 @@ static int read_all(int fd, unsigned char **buf, size_t *len, const char *hdr_pa
     for (;;) {
         ssize_t got;
         if (*len == cap) {
-            unsigned char *nb = cap > (1u << 30) ? NULL : realloc(*buf, cap ? cap * 2 : 1 << 16);
+            unsigned char *nb = cap > (1u << 30)
+                                    ? NULL
+                                    : arr_grow(*buf, cap + 1, &cap, 1, (size_t)1 << 16);
             if (!nb)
                 return err_set(e, "%s: tone mapping: out of memory", hdr_path);
             *buf = nb;
-            cap = cap ? cap * 2 : 1 << 16;
         }
         got = read(fd, *buf + *len, cap - *len);
         if (got < 0 && errno == EINTR)
@@ -627,12 +630,11 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
             continue;
         }
         free(path);
-        if (n == cap) {
-            char **nv = realloc(v, (cap ? cap * 2 : 64) * sizeof *v);
+        {
+            char **nv = arr_grow(v, n + 1, &cap, sizeof *v, 64);
             if (!nv)
                 break;
             v = nv;
-            cap = cap ? cap * 2 : 64;
         }
         v[n] = malloc(l + 1);
         if (!v[n])
@@ -754,12 +756,6 @@ static int frame_stats(const char *dir, const char *path, const img_rgb *im, con
         return -1;
     tm_stats_add(st, im, p->all_pixels ? NULL : bg);
     return 0;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
 }
 
 /* the white level of a frame for the linear operator: its R_WHITE, else
@@ -958,7 +954,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     if (!use_pfs && !p->per_frame && !p->linear)
         tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
     if (p->linear && nwhite > 0) {
-        qsort(whites, nwhite, sizeof *whites, cmp_double);
+        qsort(whites, nwhite, sizeof *whites, arr_cmp_double);
         white = nwhite % 2 ? whites[nwhite / 2]
                            : 0.5 * (whites[nwhite / 2 - 1] + whites[nwhite / 2]);
     }

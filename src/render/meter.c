@@ -1,17 +1,13 @@
 /* The incident-light meter of tone mapping (meter.h). */
 #include "meter.h"
 
+#include "arr.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "rng.h"
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
 
 double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long seed, int frame,
                    surface_counters *c)
@@ -58,7 +54,7 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long se
         }
     if (n > 0 && !surface_cancelled(x)) {
         int k = (int)floor(METER_PERCENTILE / 100 * (n - 1) + 0.5);
-        qsort(q, (size_t)n, sizeof *q, cmp_double);
+        qsort(q, (size_t)n, sizeof *q, arr_cmp_double);
         white = q[k];
     }
     free(q);

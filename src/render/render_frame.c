@@ -3,6 +3,7 @@
  * threads, each pixel's samples by the integrator's radiance function.  It
  * never knows which integrator it drives (integrator.h). */
 #include "render_scene.h"
+#include "clk.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -163,13 +164,6 @@ static void report_pixel(void *user, int x, int y)
         r->fn(r->user, x, y, r->im->px + ((size_t)y * r->im->w + x) * 3);
 }
 
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
-
 /* the mean of the passes so far, as the image */
 static void resolve(const job *j, img_rgb *out, int passes)
 {
@@ -255,10 +249,10 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
         done = j->pass + 1;
         if (ro && ro->on_pass) {
             resolve(j, out, done);
-            if (ro->on_pass(ro->pass_user, out, done, now() - t0))
+            if (ro->on_pass(ro->pass_user, out, done, clk_now() - t0))
                 break;
         }
-        if (ro && ro->time_budget > 0 && now() - t0 >= ro->time_budget)
+        if (ro && ro->time_budget > 0 && clk_now() - t0 >= ro->time_budget)
             break;
     }
     pthread_mutex_destroy(&j->lock);
@@ -278,7 +272,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     photon_window *win = NULL;
     render_cache *own_cache = NULL;
     int done, y0 = 0, ny = s->res_y;
-    double t0 = now();
+    double t0 = clk_now();
     report_ctx rc;
     memset(st, 0, sizeof *st);
     memset(&j, 0, sizeof j);
@@ -366,7 +360,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
                  "%g): %ld of their branches cut, the lighter ones first",
                  frame, SURFACE_TREE_RAYS, s->par.surface.recursion, s->par.surface.cutoff,
                  j.total.tree_cuts);
-    st->seconds = now() - t0;
+    st->seconds = clk_now() - t0;
     return 0;
 fail:
     free(win);

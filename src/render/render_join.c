@@ -4,6 +4,8 @@
  * bits as one rendered whole. */
 #include "render.h"
 
+#include "arr.h"
+
 #include <ctype.h>
 #include <dirent.h>
 #include <errno.h>
@@ -217,7 +219,8 @@ int render_join_rows(const char *dir, err_ctx *e)
     DIR *d = opendir(dir);
     struct dirent *de;
     part *ps = NULL;
-    int n = 0, cap = 0, i, j, frames = 0, failed = 0, last = 0;
+    int n = 0, i, j, frames = 0, failed = 0, last = 0;
+    size_t cap = 0;
     err_ctx spare;
     err_init(&spare, NULL, NULL);
     if (!d)
@@ -232,15 +235,14 @@ int render_join_rows(const char *dir, err_ctx *e)
                      dir, de->d_name, INT_MIN, INT_MAX);
         if (kind <= 0)
             continue;
-        if (n == cap) {
-            part *q = realloc(ps, sizeof *ps * (size_t)(cap ? cap * 2 : 64));
+        {
+            part *q = arr_grow(ps, (size_t)n + 1, &cap, sizeof *ps, 64);
             if (!q) {
                 closedir(d);
                 free(ps);
                 return err_set(e, "%s: out of memory", dir);
             }
             ps = q;
-            cap = cap ? cap * 2 : 64;
         }
         ps[n++] = p;
     }

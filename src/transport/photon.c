@@ -2,6 +2,7 @@
  * Jensen, "Realistic Image Synthesis Using Photon Mapping", 2001), and the
  * photon integrators' parameters (photon.h). */
 #include "photon.h"
+#include "clk.h"
 
 #include <limits.h>
 #include <math.h>
@@ -55,13 +56,6 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->tf.bilateral = o->bilateral;
     p->tf.bilateral_weight = o->bilateral_weight;
     p->tf.noise = o->temporal_filter_noise;
-}
-
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
 static mx_vec3 uniform_sphere(double u1, double u2)
@@ -594,7 +588,7 @@ int photon_build(const scene_scene *s, const scene_frame *fr, const photon_param
                  unsigned long seed, int frame, const volatile sig_atomic_t *cancel,
                  photon_maps *maps, err_ctx *e)
 {
-    double t0 = now();
+    double t0 = clk_now();
     int stored = any_diffuse(s) || !pp->leave_out; /* leave-out: no surface keeps a photon */
     int end;
     memset(maps, 0, sizeof *maps);
@@ -629,7 +623,7 @@ int photon_build(const scene_scene *s, const scene_frame *fr, const photon_param
             err_record(e, "out of memory precomputing irradiance");
         goto fail;
     }
-    maps->seconds = now() - t0;
+    maps->seconds = clk_now() - t0;
     return 0;
 fail:
     photon_release(maps);

@@ -3,6 +3,8 @@
  * thesis follows (sec. 3.1.5). */
 #include "pm.h"
 
+#include "arr.h"
+
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -46,26 +48,22 @@ static void compress(const double d[3], unsigned char *theta, unsigned char *phi
     *phi = (unsigned char)((int)p & 255);
 }
 
-/* the map's records as slots 0..cap-1 (slot 0 stays free for the
- * 1-based heap); -1 when out of memory or cap records overflow a size_t */
-static int grow(pm_map *m, size_t cap)
+/* the map's records as slots 0..need-1 (slot 0 stays free for the
+ * 1-based heap), exactly (pm_reserve) or by doubling from 1024 (pm_store);
+ * -1 when out of memory or the records overflow a size_t */
+static int grow(pm_map *m, size_t need, int doubling)
 {
-    pm_photon *np;
-    if (cap <= m->cap)
-        return 0;
-    if (cap > SIZE_MAX / sizeof *np)
-        return -1;
-    np = realloc(m->ph, sizeof *np * cap);
+    pm_photon *np = doubling ? arr_grow(m->ph, need, &m->cap, sizeof *np, 1024)
+                             : arr_reserve(m->ph, need, &m->cap, sizeof *np);
     if (!np)
         return -1;
     m->ph = np;
-    m->cap = cap;
     return 0;
 }
 
 int pm_reserve(pm_map *m, size_t n)
 {
-    return n >= SIZE_MAX ? -1 : grow(m, n + 1);
+    return n >= SIZE_MAX ? -1 : grow(m, n + 1, 0);
 }
 
 int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
@@ -73,9 +71,7 @@ int pm_store(pm_map *m, const double pos[3], const double power[3], const double
 {
     pm_photon *p;
     int i;
-    if (m->n + 1 >= m->cap && grow(m, !m->cap                  ? 1024
-                                      : m->cap <= SIZE_MAX / 2 ? 2 * m->cap
-                                                               : SIZE_MAX))
+    if (m->n + 1 >= SIZE_MAX || grow(m, m->n + 2, 1))
         return -1;
     p = &m->ph[++m->n];
     for (i = 0; i < 3; i++) {
