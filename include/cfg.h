@@ -15,6 +15,7 @@
 #include <stdio.h>
 
 #include "err.h"
+#include "img.h"
 
 /* the option that picks the integrator (integrator.h), and its values */
 #define CFG_MODE "render_mode"
@@ -34,7 +35,8 @@ enum {
     TONE_MAPPER_BUILTIN,
     TONE_MAPPER_PFSTOOLS
 }; /* tm.h's TM_* (main.c checks) */
-enum { FORMAT_HDR, FORMAT_EXR, FORMAT_BOTH };
+/* output_format: a row of img.h's IMG_FORMATS (IMG_FORMAT_HDR, ...) or every one */
+enum { FORMAT_BOTH = IMG_FORMAT_COUNT };
 enum { KDTREE_SAH, KDTREE_MIDSPLIT }; /* kdtree_build: kd.h's KD_SAH, KD_MIDSPLIT */
 enum { ACCEL_BVH, ACCEL_KDTREE, ACCEL_BVH_OBJECTS };         /* accel */
 enum { PROFILE_DEFAULT, PROFILE_THESIS };                    /* profile */
@@ -84,7 +86,7 @@ typedef struct {
     int tone_mapper;
     double max_radiance; /* 0: no clamp */
     int precompute_irradiance;
-    int output_format; /* FORMAT_*: frames as RGBE, OpenEXR or both */
+    int output_format; /* IMG_FORMAT_* or FORMAT_BOTH: frames as RGBE, OpenEXR or both */
     int kdtree_build;  /* KDTREE_*: the objects' kd-tree builder */
     int accel;         /* ACCEL_*: what rays are cast against (bvh8.h, or kd.h's trees) */
     /* files without a camera or a light (doc/conventions.md), and a camera

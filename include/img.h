@@ -14,6 +14,8 @@
 #ifndef IMG_H
 #define IMG_H
 
+#include <stddef.h>
+
 #include "err.h"
 
 typedef struct {
@@ -104,5 +106,40 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e);
  * print its values; report may be NULL) and replaces the whole pixel by 0.
  * Returns the count. */
 int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void *user);
+
+/* The frame formats, one row each: X(ID, ext, writer with metadata,
+ * reader, the reader of the values pfstools sees, pfstools' reader
+ * program).  The driver writes (--format) and --resume checks, --join
+ * reads and writes, -t reads and tone-maps, and the option's names
+ * ("hdr", "exr", "both") are made from this list alone; a new format is
+ * one row here (and its functions).  The rows' order is the option's
+ * values, IMG_FORMAT_HDR = 0, ..., and the order frames are written in. */
+#define IMG_FORMATS(X)                                                                           \
+    X(HDR, "hdr", img_write_hdr_meta, img_read_hdr, img_read_hdr_floor, "pfsinrgbe")             \
+    X(EXR, "exr", img_write_exr_meta, img_read_exr, img_read_exr, "pfsinexr")
+
+enum {
+#define IMG_FORMAT_ID(id, ext, write, read, read_pfs, pfs_in) IMG_FORMAT_##id,
+    IMG_FORMATS(IMG_FORMAT_ID)
+#undef IMG_FORMAT_ID
+        IMG_FORMAT_COUNT
+};
+
+typedef struct {
+    const char *ext; /* without the dot: "hdr" */
+    int (*write)(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e);
+    int (*read)(const char *path, img_rgb *out, err_ctx *e);
+    /* what pfstools' reader (pfs_in) gives: the built-in tone mapper reads
+     * this so that both of its paths see one image */
+    int (*read_pfs)(const char *path, img_rgb *out, err_ctx *e);
+    const char *pfs_in;
+} img_format;
+
+extern const img_format img_formats[IMG_FORMAT_COUNT];
+
+/* the format of a file name by its extension (".hdr"), or NULL */
+const img_format *img_format_of(const char *name);
+/* the extensions as a list for messages, ".hdr or .exr", into buf */
+void img_format_list(char *buf, size_t n);
 
 #endif

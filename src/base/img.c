@@ -966,3 +966,40 @@ int img_read_meta(const char *path, img_meta *m, err_ctx *e)
     fclose(fp);
     return 0;
 }
+
+/* ------------------------------------------------------------------ */
+/* the frame formats (img.h's IMG_FORMATS) */
+
+const img_format img_formats[IMG_FORMAT_COUNT] = {
+#define IMG_FORMAT_ROW(id, ext, write, read, read_pfs, pfs_in)                                   \
+    {ext, write, read, read_pfs, pfs_in},
+    IMG_FORMATS(IMG_FORMAT_ROW)
+#undef IMG_FORMAT_ROW
+};
+
+const img_format *img_format_of(const char *name)
+{
+    const char *dot = strrchr(name, '.');
+    int i;
+    if (!dot)
+        return NULL;
+    for (i = 0; i < IMG_FORMAT_COUNT; i++)
+        if (!strcmp(dot + 1, img_formats[i].ext))
+            return &img_formats[i];
+    return NULL;
+}
+
+void img_format_list(char *buf, size_t n)
+{
+    size_t used = 0;
+    int i;
+    if (n)
+        buf[0] = 0;
+    for (i = 0; i < IMG_FORMAT_COUNT && used < n; i++) {
+        const char *sep = i == 0 ? "" : i == IMG_FORMAT_COUNT - 1 ? " or " : ", ";
+        int k = snprintf(buf + used, n - used, "%s.%s", sep, img_formats[i].ext);
+        if (k < 0)
+            break;
+        used += (size_t)k;
+    }
+}

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cfg.h"
+#include "img.h"
 #include "render.h"
 #include "say.h"
 
@@ -50,6 +51,20 @@ static void wrap(FILE *o, const char *lead, int indent, const char *text)
     fputc('\n', o);
 }
 
+/* "hdr|exr|": img.h's formats for --format's help */
+#define FORMAT_BAR(id, ext, write, read, read_pfs, pfs_in) ext "|"
+#define FORMAT_BARS IMG_FORMATS(FORMAT_BAR)
+
+/* v names a row of img.h's formats */
+static int format_named(const char *v)
+{
+    int i;
+    for (i = 0; i < IMG_FORMAT_COUNT; i++)
+        if (!strcmp(v, img_formats[i].ext))
+            return 1;
+    return 0;
+}
+
 static const char *const option_help[][2] = {
     {"--help", "this text"},
     {"--version", "the program's name and version"},
@@ -73,7 +88,7 @@ static const char *const option_help[][2] = {
     {"--save-photons DIR", "photon modes: each frame's maps to DIR/photons_NNNN.phm"},
     {"--load-photons DIR", "photon modes: read the maps there instead of tracing"},
     {"--photons-only", "with --save-photons: write the maps, render no image"},
-    {"--format hdr|exr|both", "frames as Radiance RGBE, OpenEXR half float, or both"},
+    {"--format " FORMAT_BARS "both", "frames as Radiance RGBE, OpenEXR half float, or both"},
     {"--resume", "skip the frames already written (an interrupted render)"},
     {"--rows A:B", "render rows A to B only, to frame_NNNN.rows_A-B_of_H.*"},
     {"--photon-frames", "print LO HI: the frames whose photon maps -f A:B reads"},
@@ -202,8 +217,14 @@ static int value(args_line *o, const char *a, const char *v)
     } else if (!strcmp(a, "--sheet")) {
         o->sheet = v;
     } else if (!strcmp(a, "--format")) {
-        if (strcmp(v, "hdr") && strcmp(v, "exr") && strcmp(v, "both")) {
-            say_error("--format %s: expected hdr, exr or both", v);
+        if (strcmp(v, "both") && !format_named(v)) {
+            char names[64];
+            size_t k = 0;
+            int i;
+            for (i = 0; i < IMG_FORMAT_COUNT; i++)
+                k += (size_t)snprintf(names + k, sizeof names - k, "%s, ", img_formats[i].ext);
+            names[k - 2] = 0; /* the last ", " */
+            say_error("--format %s: expected %s or both", v, names);
             return 2;
         }
         o->format = v;

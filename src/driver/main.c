@@ -254,7 +254,7 @@ typedef struct {
     int photons_only;
     double time_budget;
     int res_x, res_y, pixel_samples;
-    int format;                          /* FORMAT_* */
+    int format;                          /* IMG_FORMAT_* or FORMAT_BOTH */
     int resume;                          /* --resume: frames already written are skipped */
     int rows_given, row_first, row_last; /* --rows A:B */
     const cfg_options *opt;              /* the options after the .cfg files and --set */
@@ -296,10 +296,10 @@ static int frame_done(const render_scene *s, long seed, const char *dir, int f,
         render_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
         return render_photons_match(s, (unsigned long)seed, path, e);
     }
-    for (fmt = 0; fmt < 2; fmt++) {
-        if (rn->format == (fmt ? FORMAT_HDR : FORMAT_EXR))
+    for (fmt = 0; fmt < IMG_FORMAT_COUNT; fmt++) {
+        if (rn->format != FORMAT_BOTH && rn->format != fmt)
             continue;
-        frame_path(path, sizeof path, dir, f, rn, fmt ? "exr" : "hdr");
+        frame_path(path, sizeof path, dir, f, rn, img_formats[fmt].ext);
         if ((rc = render_frame_match(s, (unsigned long)seed, path, e)) != 1)
             return rc;
     }
@@ -453,6 +453,16 @@ typedef struct {
     stats_ctx sc;
 } run_files;
 
+/* the longest of the frame formats' extensions, for path_fits */
+static const char *longest_ext(void)
+{
+    int i, k = 0;
+    for (i = 1; i < IMG_FORMAT_COUNT; i++)
+        if (strlen(img_formats[i].ext) > strlen(img_formats[k].ext))
+            k = i;
+    return img_formats[k].ext;
+}
+
 /* the frames' folder and the photon folder made, the reference read and
  * the --stats file opened, every name the run writes checked to fit
  * first; 0, or 1 with the error said and nothing left behind */
@@ -467,7 +477,7 @@ static int open_run(const char *scene, const char *outdir, const run_opts *rn, r
         snprintf(rf->dir, sizeof rf->dir, "%s", base); /* conventions: ./<base name>/ */
     }
     /* every name this run writes must fit, before anything is made */
-    frame_path(path, sizeof path, "", INT_MIN, rn, "hdr");
+    frame_path(path, sizeof path, "", INT_MIN, rn, longest_ext());
     if (path_fits("-o", outdir ? outdir : base, path) ||
         (rn->save_photons &&
          path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
@@ -527,15 +537,13 @@ static int write_frame(const render_scene *s, const run_opts *rn, const char *di
 {
     char path[4200];
     img_meta meta;
+    int fmt;
     frame_meta(&meta, s, scene_abs, f, st, render_threads((int)threads), seed);
-    if (rn->format != FORMAT_EXR) {
-        frame_path(path, sizeof path, dir, f, rn, "hdr");
-        if (img_write_hdr_meta(path, im, &meta, e))
-            return 1;
-    }
-    if (rn->format != FORMAT_HDR) {
-        frame_path(path, sizeof path, dir, f, rn, "exr");
-        if (img_write_exr_meta(path, im, &meta, e))
+    for (fmt = 0; fmt < IMG_FORMAT_COUNT; fmt++) {
+        if (rn->format != FORMAT_BOTH && rn->format != fmt)
+            continue;
+        frame_path(path, sizeof path, dir, f, rn, img_formats[fmt].ext);
+        if (img_formats[fmt].write(path, im, &meta, e))
             return 1;
     }
     return 0;
@@ -857,8 +865,10 @@ static int scene_cfg(const char *scene, const args_line *a, cfg_options *opt, er
 
 /* the extensions no side output (--sheet, --stats) may have: frames'
  * (a frame's reader would take it for one) and the renderer's inputs' */
-static const char *const input_or_frame_ext[] = {".hdr", ".exr", ".3ds", ".3de",
-                                                 ".cfg", ".phm", NULL};
+#define FRAME_EXT(id, ext, write, read, read_pfs, pfs_in) "." ext,
+static const char *const input_or_frame_ext[] = {IMG_FORMATS(FRAME_EXT) ".3ds", ".3de", ".cfg",
+                                                 ".phm", NULL};
+#undef FRAME_EXT
 
 /* does the side output `path` of option `what` clash with the run's files
  * (clash.h): the scene, its .3de and .cfg, default.cfg and the reference

@@ -19,7 +19,10 @@ static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE",         "TEMPORAL
                                        "TEMPORAL_FILTER_EPANECHNIKOV", NULL};
 static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
-static const char *const formats[] = {"hdr", "exr", "both", NULL};
+/* output_format's names: img.h's formats, then "both" (FORMAT_BOTH) */
+#define FORMAT_NAME(id, ext, write, read, read_pfs, pfs_in) ext,
+static const char *const formats[] = {IMG_FORMATS(FORMAT_NAME) "both", NULL};
+#undef FORMAT_NAME
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
 static const char *const accels[] = {"bvh", "kdtree", "bvh_objects", NULL};
 static const char *const samplers[] = {"sobol", "independent", NULL}; /* rng.h's SAMPLER_* */

@@ -418,15 +418,12 @@ static int parse_ppm(const unsigned char *d, size_t n, unsigned char **rgb8, int
     return 0;
 }
 
-static int ends_with(const char *s, const char *suffix)
+/* a frame's format by its extension (img.h's table); a name of none is
+ * read as the first format's, RGBE */
+static const img_format *frame_format(const char *path)
 {
-    size_t l = strlen(s), n = strlen(suffix);
-    return l > n && !strcmp(s + l - n, suffix);
-}
-
-static int is_exr(const char *path)
-{
-    return ends_with(path, ".exr");
+    const img_format *f = img_format_of(path);
+    return f ? f : &img_formats[0];
 }
 
 /* what fd gives until its end into *buf (malloc'd, *len bytes; *buf may
@@ -506,8 +503,8 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
                        gamma, bias, exposure);
     for (i = 0; i < 4; i++)
         progs[i] = pfs_progs[i];
-    if (is_exr(hdr_path))
-        progs[0] = "pfsinexr"; /* pfstools' OpenEXR reader; /dev/stdin is the file, seekable */
+    /* the format's pfstools reader; for OpenEXR /dev/stdin is the file, seekable */
+    progs[0] = frame_format(hdr_path)->pfs_in;
     strcpy(p0, progs[0]);
     strcpy(p1, pfs_progs[1]);
     strcpy(p2, pfs_progs[2]);
@@ -618,8 +615,7 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
         entries++;
         /* hidden names include the writers' temporaries; parts of frames
          * rendered with --rows wait for ./r --join */
-        if (de->d_name[0] == '.' || (!ends_with(de->d_name, ".hdr") && !is_exr(de->d_name)) ||
-            strstr(de->d_name, ".rows_"))
+        if (de->d_name[0] == '.' || !img_format_of(de->d_name) || strstr(de->d_name, ".rows_"))
             continue;
         path = malloc(strlen(dir) + l + 2);
         if (!path)
@@ -648,18 +644,22 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
     }
     if (n == 0) {
         free(v);
-        return err_set(e, "%s: %s: no .hdr or .exr frames to tone-map", dir,
-                       entries ? "no file ends in .hdr or .exr" : "empty directory");
+        char list[64], why[96];
+        img_format_list(list, sizeof list);
+        snprintf(why, sizeof why, "no file ends in %s", list);
+        return err_set(e, "%s: %s: no %s frames to tone-map", dir,
+                       entries ? why : "empty directory", list);
     }
     qsort(v, n, sizeof *v, cmp_str);
     {
-        /* a frame written in both formats is tone-mapped once, from its .exr
-         * (which sorts before the .hdr of the same name) */
+        /* a frame written in several formats is tone-mapped once, from the
+         * name that sorts first (.exr before .hdr): names equal but for
+         * their extension (every one a format's) follow one another */
         size_t i, k = 0;
         for (i = 0; i < n; i++) {
-            size_t li = strlen(v[i]);
-            if (k && ends_with(v[i], ".hdr") && is_exr(v[k - 1]) && strlen(v[k - 1]) == li &&
-                !strncmp(v[k - 1], v[i], li - 4)) {
+            size_t stem = (size_t)(strrchr(v[i], '.') - v[i]);
+            if (k && strlen(v[k - 1]) > stem && v[k - 1][stem] == '.' &&
+                !strncmp(v[k - 1], v[i], stem) && !strchr(v[k - 1] + stem + 1, '.')) {
                 free(v[i]);
                 continue;
             }
@@ -686,13 +686,14 @@ int tm_first_frame(const char *dir, char *path, size_t n, err_ctx *e)
 static int read_frame(const char *path, img_rgb *im, err_ctx *e)
 {
     /* the values pfsinrgbe reads, so that both paths see one image */
-    return is_exr(path) ? img_read_exr(path, im, e) : img_read_hdr_floor(path, im, e);
+    return frame_format(path)->read_pfs(path, im, e);
 }
 
 /* the last background rounded, so that a sequence rounds it once */
 typedef struct {
     char text[200];
-    int exr, valid;
+    const img_format *fmt;
+    int valid;
     float v[3];
 } bg_cache;
 
@@ -706,7 +707,8 @@ static int frame_background(const char *dir, const char *path, bg_cache *c, floa
     img_meta m;
     const char *t;
     double d[3];
-    int exr = is_exr(path), rc;
+    const img_format *fmt = frame_format(path);
+    int rc;
     char *tmp;
     img_rgb one, back;
     bg[0] = bg[1] = bg[2] = 0;
@@ -716,7 +718,7 @@ static int frame_background(const char *dir, const char *path, bg_cache *c, floa
     if (!t || sscanf(t, "%lf %lf %lf", &d[0], &d[1], &d[2]) != 3 ||
         (d[0] == 0 && d[1] == 0 && d[2] == 0))
         return 0; /* black, which every format stores as it is */
-    if (c->valid && c->exr == exr && !strcmp(c->text, t)) {
+    if (c->valid && c->fmt == fmt && !strcmp(c->text, t)) {
         memcpy(bg, c->v, sizeof c->v);
         return 0;
     }
@@ -725,11 +727,11 @@ static int frame_background(const char *dir, const char *path, bg_cache *c, floa
         free(tmp);
         return err_set(e, "%s: out of memory", dir);
     }
-    sprintf(tmp, "%s/.r_background.%ld.%s", dir, (long)getpid(), exr ? "exr" : "hdr");
+    sprintf(tmp, "%s/.r_background.%ld.%s", dir, (long)getpid(), fmt->ext);
     one.px[0] = (float)d[0];
     one.px[1] = (float)d[1];
     one.px[2] = (float)d[2];
-    rc = exr ? img_write_exr(tmp, &one, e) : img_write_hdr(tmp, &one, e);
+    rc = fmt->write(tmp, &one, NULL, e);
     if (rc == 0)
         rc = read_frame(tmp, &back, e);
     unlink(tmp);
@@ -740,7 +742,7 @@ static int frame_background(const char *dir, const char *path, bg_cache *c, floa
     memcpy(bg, back.px, 3 * sizeof *bg);
     img_free(&back);
     snprintf(c->text, sizeof c->text, "%s", t);
-    c->exr = exr;
+    c->fmt = fmt;
     c->valid = 1;
     memcpy(c->v, bg, sizeof c->v);
     return 0;

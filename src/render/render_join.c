@@ -15,7 +15,8 @@
 #include <unistd.h>
 
 typedef struct {
-    int frame, a, b, h, exr;
+    int frame, a, b, h;
+    int fmt; /* its format: a row of img_formats */
     char name[256];
 } part;
 
@@ -24,8 +25,8 @@ static int cmp_part(const void *pa, const void *pb)
     const part *x = pa, *y = pb;
     if (x->frame != y->frame)
         return x->frame < y->frame ? -1 : 1;
-    if (x->exr != y->exr)
-        return x->exr - y->exr;
+    if (x->fmt != y->fmt)
+        return x->fmt - y->fmt;
     return x->a < y->a ? -1 : x->a > y->a;
 }
 
@@ -67,6 +68,7 @@ static int parse_part(const char *name, part *p)
     const char *s = name;
     int r[4], i, big = 0, rc;
     int *slot[4];
+    const img_format *f;
     static const char *const before[4] = {"frame_", ".rows_", "-", "_of_"};
     slot[0] = &p->frame;
     slot[1] = &p->a;
@@ -81,18 +83,13 @@ static int parse_part(const char *name, part *p)
         if (!rc)
             *slot[i] = r[i];
     }
-    if (strcmp(s, ".hdr") && strcmp(s, ".exr"))
+    if (s[0] != '.' || strchr(s + 1, '.') || !(f = img_format_of(s)))
         return 0;
     if (big)
         return -1;
-    p->exr = !strcmp(s, ".exr");
+    p->fmt = (int)(f - img_formats);
     strcpy(p->name, name);
     return 1;
-}
-
-static int read_any(const char *path, int exr, img_rgb *im, err_ctx *e)
-{
-    return exr ? img_read_exr(path, im, e) : img_read_hdr(path, im, e);
 }
 
 /* The joined frame carries its first part's metadata (the settings it
@@ -146,7 +143,9 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     char path[4400];
     int i, next = 0, rc = 0;
     double seconds = 0;
-    const char *ext = ps[0].exr ? "exr" : "hdr";
+    const img_format *fmt = &img_formats[ps[0].fmt];
+    const char *ext = fmt->ext;
+    char dot_ext[16];
     memset(&whole, 0, sizeof whole);
     memset(&im, 0, sizeof im);
     memset(&meta, 0, sizeof meta);
@@ -182,7 +181,7 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     }
     for (i = 0; i < n && !rc; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
-        if (read_any(path, ps[i].exr, &im, e)) {
+        if (fmt->read(path, &im, e)) {
             img_free(&im);
             rc = -1;
             break;
@@ -199,12 +198,11 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         img_free(&im);
     }
     if (!rc) {
-        render_frame_file(path, sizeof path, dir, "frame", ps[0].frame,
-                          ps[0].exr ? ".exr" : ".hdr");
+        snprintf(dot_ext, sizeof dot_ext, ".%s", ext);
+        render_frame_file(path, sizeof path, dir, "frame", ps[0].frame, dot_ext);
         if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
             img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
-        rc = ps[0].exr ? img_write_exr_meta(path, &whole, &meta, e)
-                       : img_write_hdr_meta(path, &whole, &meta, e);
+        rc = fmt->write(path, &whole, &meta, e);
     }
     img_free(&whole);
     for (i = 0; i < n && !rc; i++) { /* the frame is whole: its parts go */
@@ -248,12 +246,14 @@ int render_join_rows(const char *dir, err_ctx *e)
     }
     closedir(d);
     if (!n) {
+        char list[64];
         free(ps);
-        return err_set(e, "%s: no parts (frame_NNNN.rows_A-B_of_H.hdr or .exr) to join", dir);
+        img_format_list(list, sizeof list);
+        return err_set(e, "%s: no parts (frame_NNNN.rows_A-B_of_H%s) to join", dir, list);
     }
     qsort(ps, (size_t)n, sizeof *ps, cmp_part);
     for (i = 0; i < n; i = j) {
-        for (j = i + 1; j < n && ps[j].frame == ps[i].frame && ps[j].exr == ps[i].exr; j++)
+        for (j = i + 1; j < n && ps[j].frame == ps[i].frame && ps[j].fmt == ps[i].fmt; j++)
             ;
         /* a frame that cannot be joined keeps its parts and the first
          * message; the others are joined all the same */
