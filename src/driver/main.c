@@ -19,6 +19,8 @@
 #include "err.h"
 #include "args.h"
 #include "clash.h"
+#include "outdir.h"
+#include "progress.h"
 #include "render.h"
 #include "say.h"
 #include "ldr.h"
@@ -90,229 +92,14 @@ static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
 }
 
 typedef struct {
-    int frame;              /* the frame under way */
-    long long index, count; /* it is the index-th (from 0) of the count this run renders */
-    int tty, quiet;
-    double start;        /* of the whole run */
-    double frame_start;  /* of the frame under way */
-    double passes_start; /* when its passes began, after its photon maps; 0: not yet */
-    double frames_time;  /* seconds of the frames finished */
-    int tenths;          /* not a terminal: the last tenth of the run printed */
-    double last_print;
-    err_ctx *e; /* bad pixels are warnings, counted after ERR_WARN_SHOWN */
-} progress;
-
-static void hms(double s, char *buf, size_t n)
-{
-    long t = (long)(s + 0.5);
-    snprintf(buf, n, "%ld:%02ld:%02ld", t / 3600, t / 60 % 60, t % 60);
-}
-
-/* The time the run still needs, from the work done: the frame under way
- * from its photon maps' time and the rate of its passes so far, the
- * frames after it at the mean time of those finished (or this one's).
- * 0 while nothing is known (no pass begun and no frame finished). */
-static int remaining(const progress *p, double fraction, double t, double *rem)
-{
-    double ps = p->passes_start > 0 ? p->passes_start : p->frame_start, cur, each;
-    if (fraction > 0)
-        cur = (ps - p->frame_start) + (t - ps) / fraction;
-    else if (p->index > 0)
-        cur = p->frames_time / p->index;
-    else
-        return 0;
-    each = p->index > 0 ? p->frames_time / p->index : cur;
-    *rem = fmax(0, cur - (t - p->frame_start)) + each * (p->count - p->index - 1);
-    return 1;
-}
-
-/* Progress: on a terminal one line, rewritten at most five times a
- * second; else (a log) a line each tenth of the run, frames x passes. */
-static void on_progress(void *user, double fraction)
-{
-    progress *p = user;
-    double t = clk_now(), done = p->index + fraction, rem;
-    char a[32], b[48];
-    int tenth, known;
-    if (fraction <= 0 && p->passes_start <= 0)
-        p->passes_start = t; /* the passes begin */
-    if (p->quiet || p->count < 1)
-        return;
-    hms(t - p->start, a, sizeof a);
-    known = remaining(p, fraction, t, &rem);
-    if (known)
-        hms(rem, b, sizeof b);
-    else
-        snprintf(b, sizeof b, "not known yet");
-    if (p->tty) {
-        if (fraction < 1 && t - p->last_print < 0.2)
-            return; /* a terminal line a fifth of a second is plenty */
-        p->last_print = t;
-        fprintf(stderr, "\rframe %lld of %lld (%d): %5.1f%%  elapsed %s  remaining %s ",
-                p->index + 1, p->count, p->frame, 100.0 * fraction, a, b);
-        fflush(stderr);
-        return;
-    }
-    tenth = (int)(10 * done / p->count + 1e-9);
-    if (tenth <= p->tenths)
-        return;
-    p->tenths = tenth;
-    fprintf(stderr, "progress: %3.0f%% (frame %d, %lld of %lld), elapsed %s, remaining %s%s\n",
-            100.0 * done / p->count, p->frame, p->index + 1, p->count, a, known ? "about " : "",
-            b);
-}
-
-static void on_bad_pixel(void *user, int x, int y, const float *px)
-{
-    progress *p = user;
-    if (p->tty && p->e->nwarn <= ERR_WARN_SHOWN)
-        fputc('\n', stderr); /* off the progress line */
-    err_warn(p->e, "frame %d: pixel (%d, %d) is (%g, %g, %g); written as 0", p->frame, x, y,
-             px[0], px[1], px[2]);
-}
-
-/* mkdir -p; *made gets the length of the first folder it made (0: it
- * made none), for undo_dirs */
-static int make_dirs(const char *path, size_t *made)
-{
-    char buf[4096];
-    size_t i, n = strlen(path);
-    *made = 0;
-    if (n >= sizeof buf) {
-        errno = ENAMETOOLONG;
-        return -1;
-    }
-    memcpy(buf, path, n + 1);
-    for (i = 1; i <= n; i++)
-        if (buf[i] == '/' || buf[i] == 0) {
-            char c = buf[i];
-            buf[i] = 0;
-            if (mkdir(buf, 0777) == 0) {
-                if (!*made)
-                    *made = i;
-            } else if (errno != EEXIST) {
-                return -1;
-            }
-            buf[i] = c;
-        }
-    return 0;
-}
-
-/* after an error: the folders of path that make_dirs made (made > 0)
- * are removed again, deepest first, as long as they are empty */
-static void undo_dirs(const char *path, size_t made)
-{
-    char buf[4096];
-    char *slash;
-    if (!path || !made || strlen(path) >= sizeof buf)
-        return;
-    snprintf(buf, sizeof buf, "%s", path);
-    while (strlen(buf) >= made && rmdir(buf) == 0 && (slash = strrchr(buf, '/')) != NULL)
-        *slash = 0;
-}
-
-/* dir takes files: a probe made and removed (access() says yes to root
- * on a read-only file system or a folder like /sys) */
-static int dir_writable(const char *dir)
-{
-    char probe[4200];
-    int fd, tries;
-    for (tries = 0; tries < 2; tries++) {
-        snprintf(probe, sizeof probe, "%s/.r-probe.%ld", dir, (long)getpid());
-        fd = open(probe, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-        if (fd >= 0) {
-            close(fd);
-            unlink(probe);
-            return 0;
-        }
-        if (errno != EEXIST)
-            return -1;
-        unlink(probe); /* a probe a killed run with this pid left */
-    }
-    return -1;
-}
-
-/* the longest path a run writes into dir: dir + longest (a frame name of
- * the longest number, "/frame_-2147483648...") and its temporary's
- * ".NAME.PID-999.tmp"; 0 when it fits in PATH_CHARS, else 1 with the error
- * said, before anything is made */
-#define PATH_CHARS 4095
-#define TMP_CHARS 18
-static int path_fits(const char *option, const char *dir, const char *longest)
-{
-    size_t n = strlen(dir), need = n + strlen(longest) + TMP_CHARS;
-    if (need <= PATH_CHARS)
-        return 0;
-    say_error("%s: a path of %zu characters: the files it would hold (%s) would pass the %d "
-              "characters a path may have",
-              option, n, longest, PATH_CHARS);
-    return 1;
-}
-
-typedef struct {
-    const char *reference, *stats, *load_photons, *save_photons;
-    int photons_only;
+    const char *reference, *stats, *load_photons;
     double time_budget;
     int res_x, res_y, pixel_samples;
-    int format;                          /* IMG_FORMAT_* or FORMAT_BOTH */
-    int resume;                          /* --resume: frames already written are skipped */
-    int rows_given, row_first, row_last; /* --rows A:B */
-    const cfg_options *opt;              /* the options after the .cfg files and --set */
-    int verbose, quiet; /* -v: the leave-out lines too; -q: warnings and errors only */
+    int resume;             /* --resume: frames already written are skipped */
+    outdir_names names;     /* --rows, --format, --photons-only, --save-photons */
+    const cfg_options *opt; /* the options after the .cfg files and --set */
+    int verbose, quiet;     /* -v: the leave-out lines too; -q: warnings and errors only */
 } run_opts;
-
-/* where frame f (or its rows part) goes: DIR/frame_NNNN.EXT, or
- * DIR/frame_NNNN.rows_A-B_of_H.EXT for --rows A:B of a frame H rows high
- * (render_frame_file: frame -1 is frame_-0001) */
-static void frame_path(char *out, size_t n, const char *dir, int f, const run_opts *rn,
-                       const char *ext)
-{
-    char rest[96];
-    if (rn->rows_given)
-        snprintf(rest, sizeof rest, ".rows_%d-%d_of_%d.%s", rn->row_first, rn->row_last,
-                 rn->res_y, ext);
-    else
-        snprintf(rest, sizeof rest, ".%s", ext);
-    render_frame_file(out, n, dir, "frame", f, rest);
-}
-
-/* --resume: every file this run would write for frame f is there already
- * (frames are renamed into place only when complete, so an existing one
- * is whole), made with this run's settings (render_frame_match: the
- * settings digest and what it hashes); 1: done, 0: to render, -1: there
- * but made with other settings (e says which) */
-static int frame_done(const render_scene *s, long seed, const char *dir, int f,
-                      const run_opts *rn, err_ctx *e)
-{
-    char path[4200];
-    int fmt, rc;
-    if (rn->rows_given) { /* a part is done too once ./r --join made the frame of it */
-        run_opts whole = *rn;
-        whole.rows_given = 0;
-        if ((rc = frame_done(s, seed, dir, f, &whole, e)) != 0)
-            return rc;
-    }
-    if (rn->photons_only) {
-        render_frame_file(path, sizeof path, rn->save_photons, "photons", f, ".phm");
-        return render_photons_match(s, (unsigned long)seed, path, e);
-    }
-    for (fmt = 0; fmt < IMG_FORMAT_COUNT; fmt++) {
-        if (rn->format != FORMAT_BOTH && rn->format != fmt)
-            continue;
-        frame_path(path, sizeof path, dir, f, rn, img_formats[fmt].ext);
-        if ((rc = render_frame_match(s, (unsigned long)seed, path, e)) != 1)
-            return rc;
-    }
-    return 1;
-}
-
-/* a frame --resume may not keep: the error said, with what to do */
-static void say_mixed(const err_ctx *e)
-{
-    say_error("%s; --resume keeps only frames of this run's settings: render into another "
-              "folder (-o), or without --resume to render these frames again",
-              e->msg);
-}
 
 /* path made absolute (the current directory before a relative one, its
  * "./" parts dropped), malloc'd; NULL when the directory is not known */
@@ -410,8 +197,8 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
         snprintf(thr, sizeof thr, "all %d cores", n);
     else
         snprintf(thr, sizeof thr, "%d thread%s", n, n == 1 ? "" : "s");
-    if (rn->rows_given)
-        snprintf(rows, sizeof rows, " (rows %d..%d)", rn->row_first, rn->row_last);
+    if (rn->names.rows_given)
+        snprintf(rows, sizeof rows, " (rows %d..%d)", rn->names.row_first, rn->names.row_last);
     if (method.photon_maps)
         snprintf(photons, sizeof photons, ", photons %d global + %d caustic", o->max_photon_count,
                  o->max_caustic_photon_count);
@@ -420,26 +207,10 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
     fprintf(stderr,
             "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n", scene,
             method.name, o->res_x, o->res_y, rows, samples, photons, first, last, count, skipped,
-            rn->photons_only ? "photon maps only, to" : "to",
-            rn->photons_only ? rn->save_photons : dir, thr);
+            rn->names.photons_only ? "photon maps only, to" : "to",
+            rn->names.photons_only ? rn->names.save_photons : dir, thr);
 }
 
-/* the folder `dir` for a run's files: made (mkdir -p) and checked to take
- * files before anything renders; *made as make_dirs sets it.  0, or 1
- * with the error said */
-static int out_dir(const char *what, const char *dir, size_t *made)
-{
-    if (make_dirs(dir, made)) {
-        say_error("%s: cannot create the %s: %s", dir, what, strerror(errno));
-        return 1;
-    }
-    if (dir_writable(dir)) {
-        say_error("%s: cannot write into the %s: %s", dir, what, strerror(errno));
-        undo_dirs(dir, *made);
-        return 1;
-    }
-    return 0;
-}
 /* above this many frames --resume does not count the frames written
  * before (a stat per frame) for the opening line and the progress */
 #define RESUME_COUNT_MAX 100000
@@ -452,16 +223,6 @@ typedef struct {
     img_rgb ref;               /* --reference */
     stats_ctx sc;
 } run_files;
-
-/* the longest of the frame formats' extensions, for path_fits */
-static const char *longest_ext(void)
-{
-    int i, k = 0;
-    for (i = 1; i < IMG_FORMAT_COUNT; i++)
-        if (strlen(img_formats[i].ext) > strlen(img_formats[k].ext))
-            k = i;
-    return img_formats[k].ext;
-}
 
 /* the frames' folder and the photon folder made, the reference read and
  * the --stats file opened, every name the run writes checked to fit
@@ -477,10 +238,10 @@ static int open_run(const char *scene, const char *outdir, const run_opts *rn, r
         snprintf(rf->dir, sizeof rf->dir, "%s", base); /* conventions: ./<base name>/ */
     }
     /* every name this run writes must fit, before anything is made */
-    frame_path(path, sizeof path, "", INT_MIN, rn, longest_ext());
-    if (path_fits("-o", outdir ? outdir : base, path) ||
-        (rn->save_photons &&
-         path_fits("--save-photons", rn->save_photons, "/photons_-2147483648.phm")))
+    outdir_frame_path(path, sizeof path, "", INT_MIN, &rn->names, outdir_longest_ext());
+    if (outdir_fits("-o", outdir ? outdir : base, path) ||
+        (rn->names.save_photons &&
+         outdir_fits("--save-photons", rn->names.save_photons, "/photons_-2147483648.phm")))
         return 1;
     if (rn->reference) {
         if (img_read_hdr(rn->reference, &rf->ref, e)) {
@@ -496,16 +257,17 @@ static int open_run(const char *scene, const char *outdir, const run_opts *rn, r
     }
     /* the folders, made and checked to take files before the first frame
      * renders */
-    if (out_dir("output directory", rf->dir, &rf->made) ||
-        (rn->save_photons && out_dir("photon directory", rn->save_photons, &rf->made_photons))) {
+    if (outdir_make("output directory", rf->dir, &rf->made) ||
+        (rn->names.save_photons &&
+         outdir_make("photon directory", rn->names.save_photons, &rf->made_photons))) {
         rf->made_photons = 0; /* out_dir undid what it could */
         goto fail;
     }
     return 0;
 fail:
     img_free(&rf->ref);
-    undo_dirs(rf->dir, rf->made);
-    undo_dirs(rn->save_photons, rf->made_photons);
+    outdir_undo(rf->dir, rf->made);
+    outdir_undo(rn->names.save_photons, rf->made_photons);
     return 1;
 }
 
@@ -516,17 +278,17 @@ static void frame_options(render_options *ro, const run_opts *rn, long threads, 
     memset(ro, 0, sizeof *ro);
     ro->threads = (int)threads;
     ro->seed = (unsigned long)seed;
-    ro->progress = on_progress;
+    ro->progress = progress_update;
     ro->user = pg;
     ro->on_pass = on_pass;
     ro->pass_user = sc;
     ro->time_budget = rn->time_budget;
     ro->load_photons = rn->load_photons;
-    ro->save_photons = rn->save_photons;
-    ro->photons_only = rn->photons_only;
-    ro->rows_given = rn->rows_given;
-    ro->row_first = rn->row_first;
-    ro->row_last = rn->row_last;
+    ro->save_photons = rn->names.save_photons;
+    ro->photons_only = rn->names.photons_only;
+    ro->rows_given = rn->names.rows_given;
+    ro->row_first = rn->names.row_first;
+    ro->row_last = rn->names.row_last;
     ro->cancel = &interrupted;
 }
 
@@ -540,40 +302,13 @@ static int write_frame(const render_scene *s, const run_opts *rn, const char *di
     int fmt;
     frame_meta(&meta, s, scene_abs, f, st, render_threads((int)threads), seed);
     for (fmt = 0; fmt < IMG_FORMAT_COUNT; fmt++) {
-        if (rn->format != FORMAT_BOTH && rn->format != fmt)
+        if (rn->names.format != FORMAT_BOTH && rn->names.format != fmt)
             continue;
-        frame_path(path, sizeof path, dir, f, rn, img_formats[fmt].ext);
+        outdir_frame_path(path, sizeof path, dir, f, &rn->names, img_formats[fmt].ext);
         if (img_formats[fmt].write(path, im, &meta, e))
             return 1;
     }
     return 0;
-}
-
-/* conventions: one line per frame, also when stderr is no terminal */
-static void say_frame(const progress *pg, long long f, const render_frame_stats *st)
-{
-    fprintf(stderr,
-            "%sframe %lld: %.3f s, %ld rays, %.0f rays/s, %ld shadow rays, %ld "
-            "triangle tests, %d samples per pixel",
-            pg->tty ? "\r" : "", f, st->seconds, st->rays,
-            st->seconds > st->photon_seconds ? st->rays / (st->seconds - st->photon_seconds)
-                                             : 0.0,
-            st->shadow_rays, st->tests, st->samples);
-    if (st->split > 1)
-        fprintf(stderr, ", each path split %d ways at its first diffuse or glossy point",
-                st->split);
-    if (st->photon_seconds > 0 || st->maps_traced)
-        fprintf(stderr,
-                ", photon maps %.3f s (%ld global, %ld caustic photons; %ld and %ld "
-                "emitted; %d frames' maps made)",
-                st->photon_seconds, st->photons_global, st->photons_caustic, st->emitted_global,
-                st->emitted_caustic, st->maps_traced);
-    if (st->maps_source != f)
-        fprintf(stderr,
-                ", left out: tracing this frame's photon maps (nothing that affects "
-                "light moved since frame %d, whose maps serve)",
-                st->maps_source);
-    fprintf(stderr, "%s\n", st->nonfinite ? ", non-finite pixels replaced" : "");
 }
 
 /* -v: the leave-out analysis */
@@ -608,19 +343,19 @@ static int close_run(const run_opts *rn, run_files *rf, const progress *pg, long
     }
     if (rc) {
         /* the folders this run made stay only if they hold something */
-        undo_dirs(rf->dir, rf->made);
-        undo_dirs(rn->save_photons, rf->made_photons);
+        outdir_undo(rf->dir, rf->made);
+        outdir_undo(rn->names.save_photons, rf->made_photons);
     }
     if (!rc && !rn->quiet) {
         /* the closing line */
         char t[32];
-        hms(clk_now() - pg->start, t, sizeof t);
+        progress_hms(clk_now() - pg->start, t, sizeof t);
         fprintf(stderr, "done: %lld %s written%s in %.2f s (%s), in %s/\n", written,
-                rn->photons_only ? "frames' photon maps"
-                : written == 1   ? "frame"
-                                 : "frames",
+                rn->names.photons_only ? "frames' photon maps"
+                : written == 1         ? "frame"
+                                       : "frames",
                 skipped ? " (the others were there)" : "", clk_now() - pg->start, t,
-                rn->photons_only ? rn->save_photons : rf->dir);
+                rn->names.photons_only ? rn->names.save_photons : rf->dir);
     }
     return rc;
 }
@@ -646,9 +381,9 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
     todo = count;
     if (rn->resume && count <= RESUME_COUNT_MAX)
         for (todo = 0, f = first; f <= last; f++) {
-            int done = frame_done(s, seed, rf.dir, (int)f, rn, e);
+            int done = outdir_frame_done(s, seed, rf.dir, (int)f, &rn->names, e);
             if (done < 0) { /* before the first frame: nothing of this run is left */
-                say_mixed(e);
+                outdir_say_mixed(e);
                 return close_run(rn, &rf, NULL, 0, 0, 1);
             }
             todo += !done;
@@ -696,9 +431,10 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         pg.frame_start = clk_now();
         pg.passes_start = 0;
         rf.sc.frame = (int)f;
-        if (rn->resume && (done = frame_done(s, seed, rf.dir, (int)f, rn, e)) != 0) {
+        if (rn->resume &&
+            (done = outdir_frame_done(s, seed, rf.dir, (int)f, &rn->names, e)) != 0) {
             if (done < 0) {
-                say_mixed(e);
+                outdir_say_mixed(e);
                 rc = 1;
                 break;
             }
@@ -709,20 +445,20 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         }
         if (interrupted)
             break;
-        if (render_frame(s, (int)f, &ro, &im, &st, on_bad_pixel, &pg, e)) {
+        if (render_frame(s, (int)f, &ro, &im, &st, progress_bad_pixel, &pg, e)) {
             if (interrupted)
                 break;
             say(pg.tty ? "\nerror: " : "error: ", e->msg);
             rc = 1;
             break;
         }
-        if (rn->photons_only) {
+        if (rn->names.photons_only) {
             if (!rn->quiet)
                 fprintf(stderr,
                         "frame %lld: photon maps %.3f s (%ld global, %ld caustic photons) "
                         "written to %s\n",
                         f, st.photon_seconds, st.photons_global, st.photons_caustic,
-                        rn->save_photons);
+                        rn->names.save_photons);
             img_free(&im);
             written++;
             pg.frames_time += clk_now() - pg.frame_start;
@@ -744,7 +480,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         pg.frames_time += clk_now() - pg.frame_start;
         if (rn->quiet)
             continue;
-        say_frame(&pg, f, &st);
+        progress_say_frame(&pg, f, &st);
         /* -v: the leave-out analysis, once, after the first frame (so that
          * a bad input stays one error line); frames say what they reuse */
         if (written == 1 && rn->verbose)
@@ -773,7 +509,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
     count = (long long)last - first + 1;
     render_base_name(scene, base, sizeof base);
-    if (path_fits("-o", outdir ? outdir : base, "/preview/frame_-2147483648.png"))
+    if (outdir_fits("-o", outdir ? outdir : base, "/preview/frame_-2147483648.png"))
         return 1;
     snprintf(dir, sizeof dir, "%s/preview", outdir ? outdir : base);
     rgb8 = malloc((size_t)w * h * 3);
@@ -781,7 +517,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
         say_error("out of memory");
         return 1;
     }
-    if (out_dir("preview directory", dir, &made)) {
+    if (outdir_make("preview directory", dir, &made)) {
         made = 0; /* out_dir undid what it could */
         rc = 1;
         goto done;
@@ -831,7 +567,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     }
 done:
     if (rc)
-        undo_dirs(dir, made);
+        outdir_undo(dir, made);
     ldr_sheet_free(&sh);
     render_preview_close(p);
     free(rgb8);
@@ -1027,19 +763,20 @@ static void run_opts_of(const args_line *a, const cfg_options *opt, run_opts *rn
     rn->reference = a->reference;
     rn->stats = a->stats;
     rn->load_photons = a->load_photons;
-    rn->save_photons = a->save_photons;
-    rn->photons_only = a->photons_only;
+    rn->names.save_photons = a->save_photons;
+    rn->names.photons_only = a->photons_only;
     rn->time_budget = a->time_budget;
     rn->resume = a->resume;
-    rn->rows_given = a->rows_given;
-    rn->row_first = a->row_first;
-    rn->row_last = a->row_last;
+    rn->names.rows_given = a->rows_given;
+    rn->names.row_first = a->row_first;
+    rn->names.row_last = a->row_last;
     rn->verbose = a->verbose;
     rn->quiet = a->quiet;
     rn->res_x = opt->res_x;
     rn->res_y = opt->res_y;
+    rn->names.height = opt->res_y;
     rn->pixel_samples = opt->pixel_samples;
-    rn->format = opt->output_format;
+    rn->names.format = opt->output_format;
     rn->opt = opt;
 }
 
@@ -1074,15 +811,15 @@ static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_
     render_method method;
     run_opts rn;
     run_opts_of(a, opt, &rn);
-    if (rn.rows_given && rn.reference) {
+    if (rn.names.rows_given && rn.reference) {
         say_error("--reference compares whole frames; it does not go with "
                   "--rows");
         render_free(s);
         return 2;
     }
-    if (rn.rows_given && rn.row_last >= opt->res_y) {
-        say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)", rn.row_first,
-                  rn.row_last, opt->res_y - 1, opt->res_y);
+    if (rn.names.rows_given && rn.names.row_last >= opt->res_y) {
+        say_error("--rows %d:%d: the frame has rows 0 to %d (res_y %d)", rn.names.row_first,
+                  rn.names.row_last, opt->res_y - 1, opt->res_y);
         render_free(s);
         return 2;
     }
@@ -1101,13 +838,13 @@ static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_
     if (opt->max_radiance > 0)
         err_note(e, "max_radiance %g clamps path radiance: the image is biased",
                  opt->max_radiance);
-    if (rn.photons_only && !rn.save_photons) {
+    if (rn.names.photons_only && !rn.names.save_photons) {
         say_error("--photons-only needs --save-photons DIR");
         render_free(s);
         return 2;
     }
     render_method_of(s, &method);
-    if (rn.photons_only && !method.photon_maps) {
+    if (rn.names.photons_only && !method.photon_maps) {
         /* a farm script runs both steps whatever the mode */
         err_note(e, "%s reads no photon maps; --photons-only has nothing to do", method.name);
         render_free(s);
