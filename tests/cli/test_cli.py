@@ -44,8 +44,13 @@ def is_3ds(path):
 
 def real_files():
     """every file of the assimp test models (scenes/assimp/, tools/realfiles.py):
-    3DS/ with its textures, invalid/, LICENSE"""
-    return realfiles.files()
+    3DS/ with its textures, invalid/, LICENSE; fails when none of them is a
+    .3ds file (scenes/assimp/ missing), so that the loops over them cannot
+    pass by testing nothing"""
+    files = realfiles.files()
+    assert any(is_3ds(p) for p in files), (
+        "no real .3ds files in %s (or the shared folder, tools/realfiles.py)" % realfiles.OWN)
+    return files
 
 
 def info(path, frames=None, extra=()):

@@ -10,8 +10,9 @@ columns; .3de names of a material that ends in a space, quoted and not;
 the unknown-material warning listing the names; the warnings for options
 that do nothing in the chosen mode and for -f outside the animation; the
 frames' metadata read back from .hdr and .exr headers by readers written
-here from the formats' definitions (and by the OpenEXR module or
-exrheader where installed), through --rows and --join; frame numbers on
+here from the formats' definitions and, for .exr, by a second reader
+(exrheader, which tools/install-deps installs, or the OpenEXR module),
+through --rows and --join; frame numbers on
 contact sheets (-t --sheet and -p), decoded by ffmpeg.  An ASan build runs the
 quick subset.
 """
@@ -375,9 +376,14 @@ def test_metadata(tmp):
             }, "frame %d .%s" % (f, ext))
             if ext == "exr":
                 other = exr_strings_elsewhere(path)
-                if other is not None:
-                    assert all(other.get(k) == v for k, v in m.items() if k.startswith("R_")), (
-                            "a second EXR reader agrees: %s" % other)
+                # tools/install-deps installs exrheader (Debian's openexr):
+                # without a second reader this check would pass unseen
+                assert other is not None, ("a second EXR reader: exrheader (Debian's openexr, "
+                                           "tools/install-deps) or Python's OpenEXR module")
+                assert all(other.get(k) == v for k, v in m.items() if k.startswith("R_")), (
+                        "a second EXR reader agrees: %s" % other)
+                assert any(k.startswith("R_") for k in other), (
+                        "the second reader sees the R_ attributes: %s" % other)
     # the .exr header holds them as string attributes
     attrs, _ = exr_header(open(os.path.join(out, "frame_0002.exr"), "rb").read())
     assert attrs.get("R_SEED", ("", b""))[0] == "string", "EXR attributes of type string"

@@ -129,11 +129,13 @@ def test_projection(tmp):
 
 
 def test_every_real_file_renders(tmp):
+    rendered = 0
     for path in realfiles.files("3DS"):
         name = os.path.basename(path)
         with open(path, "rb") as fh:
             if fh.read(2) != b"MM":
                 continue
+        rendered += 1
         out = os.path.join(tmp, "all_" + name)
         p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=32",
                             "--set", "res_y=24", "-o", out, path], capture_output=True, text=True)
@@ -148,6 +150,9 @@ def test_every_real_file_renders(tmp):
         assert len(lines) == b - a + 1 and len(os.listdir(out)) == b - a + 1, (
                 "%s: %d frames, a line and a file each" % (name, b - a + 1))
         assert all(" rays/s" in l for l in lines), "%s: summary lines give rays/s" % name
+    # the loop must have rendered something: no real files is a failure,
+    # not a pass (tools/realfiles.py says where they live)
+    assert rendered > 0, "no real .3ds files in %s/3DS" % realfiles.OWN
 
 
 def test_degenerate_keys(tmp):
