@@ -1,7 +1,7 @@
 /* tds_chunks: the .3ds chunk ids the reader knows, named once.
  *
  * Contract: TDS_CHUNKS(X) applies X(name, id) to every chunk id of the
- * 3D Studio format that tds_read.c reads or knows to skip quietly (names
+ * 3D Studio format that the reader (tds_rd.h) reads or knows to skip quietly (names
  * as lib3ds' chunk.h spells them, without its LIB3DS_ prefix; 0xA08A,
  * which lib3ds lacks, is MAT_XPFALLIN of the format's documentation).
  * It makes the enum below (TDS_MAT_NAME = 0xA000, ...) and the reader's
