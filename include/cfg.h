@@ -16,9 +16,25 @@
 
 #include "err.h"
 
-/* the option that picks the integrator (integrator.h), and its values */
+/* the option that picks the integrator (integrator.h), and its values.
+ * CFG_RENDER_MODES(X) is the one list of the modes: X(name, descriptor)
+ * for each, in the option's order, as tds_chunks.h names the chunk ids.
+ * It makes the enum below (RM_DIRECT_LIGHT = 0, ...), the names cfg.c
+ * parses and prints, ./r --list-modes, and integrator.c's table, where
+ * `descriptor` is the integrator's record (integrator.h, defined in its
+ * own file): a mode and its table entry are one line, and a mode whose
+ * integrator is missing does not link. */
 #define CFG_MODE "render_mode"
-enum { RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST, RM_MONTE_CARLO, RM_PATH_TRACING };
+/* clang-format off */
+#define CFG_RENDER_MODES(X) \
+    X(RM_DIRECT_LIGHT,     integrator_direct)        /* thesis ch. 1 */ \
+    X(RM_MONTE_CARLO_FAST, integrator_photon_fast)   /* sec. 3.4 */ \
+    X(RM_MONTE_CARLO,      integrator_photon_gather) /* sec. 3.5 */ \
+    X(RM_PATH_TRACING,     integrator_pt)            /* sec. 2.8 */
+/* clang-format on */
+#define CFG_MODE_ENUM_(name, descriptor) name,
+enum { CFG_RENDER_MODES(CFG_MODE_ENUM_) CFG_NMODES };
+#undef CFG_MODE_ENUM_
 enum { CR_MIRROR, CR_BRDF };
 enum { KERNEL_SIMPLE, KERNEL_CONE, KERNEL_GAUSS, KERNEL_EPANECHNIKOV }; /* pm.h's PM_KERNEL_* */
 enum {

@@ -78,7 +78,21 @@ static const char *const option_help[][2] = {
     {"--rows A:B", "render rows A to B only, to frame_NNNN.rows_A-B_of_H.*"},
     {"--photon-frames", "print LO HI: the frames whose photon maps -f A:B reads"},
     {"--print-defaults", "write a default.cfg with every option to stdout"},
+    {"--list-modes", "the render_mode values, one a line"},
 };
+
+/* the values of render_mode, from cfg's list of them (cfg.h) */
+static void list_modes(FILE *o)
+{
+    int i, n;
+    const cfg_info *t = cfg_table(&n);
+    for (i = 0; i < n; i++)
+        if (!strcmp(t[i].name, CFG_MODE)) {
+            const char *const *v;
+            for (v = t[i].names; *v; v++)
+                fprintf(o, "%s\n", *v);
+        }
+}
 
 void args_usage(FILE *o)
 {
@@ -236,6 +250,9 @@ int args_parse(int argc, char **argv, args_line *o)
             o->verbose = 1;
         } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
             o->quiet = 1;
+        } else if (!strcmp(a, "--list-modes")) {
+            list_modes(stdout);
+            return fflush(stdout) || ferror(stdout) ? 1 : 0;
         } else if (!strcmp(a, "--print-defaults")) {
             cfg_write_defaults(stdout);
             return fflush(stdout) || ferror(stdout) ? 1 : 0;

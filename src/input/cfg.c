@@ -9,8 +9,9 @@
 
 #include "fio.h"
 
-static const char *const render_modes[] = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST",
-                                           "RM_MONTE_CARLO", "RM_PATH_TRACING", NULL};
+#define MODE_NAME(name, descriptor) #name,
+static const char *const render_modes[] = {CFG_RENDER_MODES(MODE_NAME) NULL};
+#undef MODE_NAME
 static const char *const caustic_refl[] = {"CR_MIRROR", "CR_BRDF", NULL};
 static const char *const kernels[] = {"KERNEL_SIMPLE", "KERNEL_CONE", "KERNEL_GAUSS",
                                       "KERNEL_EPANECHNIKOV", NULL};

@@ -125,7 +125,7 @@ static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
  * scene as it stands at f */
 static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
                                   const scene_frame *own, int own_f, const render_options *ro,
-                                  render_frame_stats *st, err_ctx *e)
+                                  integrator_frame_stats *st, err_ctx *e)
 {
     photon_maps *m = NULL;
     int i, bad, g = f;
@@ -228,12 +228,33 @@ static void cache_keep(const render_scene *s, render_cache *c, int lo, int hi)
     }
 }
 
-int render_cache_window(const render_scene *s, render_cache *c, int frame, const scene_frame *own,
-                        const render_options *ro, photon_window *win, render_frame_stats *st,
-                        err_ctx *e)
+void render_window(const render_scene *s, int f, int own_only, int *M, int *K, int *m, int *k)
 {
+    long long back, fwd; /* in long long: f may be any int, the segment INT_MIN..INT_MAX */
+    *M = own_only ? 0 : s->par.photon.tf.M;
+    *K = own_only ? 0 : s->par.photon.tf.K;
+    back = (long long)f - s->sc.first_frame;
+    fwd = (long long)s->sc.last_frame - f;
+    *m = back >= *M ? *M : back > 0 ? (int)back : 0;
+    *k = fwd >= *K ? *K : fwd > 0 ? (int)fwd : 0;
+}
+
+int render_cache_window(void *user, photon_window *win, integrator_frame_stats *st, err_ctx *e)
+{
+    render_cache_use *u = user;
+    const render_scene *s = u->s;
+    const render_options *ro = u->ro;
+    int frame = u->frame;
+    const scene_frame *own = u->own;
+    render_cache *c = ro && ro->cache ? ro->cache
+                      : u->made       ? u->made
+                                      : (u->made = render_cache_new());
     const photon_maps *cur;
     int j, M, K;
+    if (!c) {
+        err_record(e, "out of memory");
+        return -1;
+    }
     /* --photons-only traces (and saves) this frame's maps alone: a farm's
      * first step makes every frame's once, the second reads the windows */
     render_window(s, frame, ro && ro->photons_only, &M, &K, &win->m, &win->k);

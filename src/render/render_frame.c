@@ -1,7 +1,9 @@
 /* The frame scheduler (render.h's render_frame): the keyframer's pose, the
- * photon window when the integrator needs maps, then passes of rows over
- * threads, each pixel's samples by the integrator's radiance function.  It
- * never knows which integrator it drives (integrator.h). */
+ * integrator's own work for the frame (integrator_prepare: a pilot, the
+ * photon maps of a window, from render_cache.c when it asks), then passes
+ * of rows over threads, each pixel's samples by the integrator's radiance
+ * function.  It never knows which integrator it drives (integrator.h):
+ * it reads the descriptor's capabilities alone. */
 #include "render_scene.h"
 
 #include <math.h>
@@ -16,6 +18,7 @@
 typedef struct {
     integrator_ctx x; /* scene, frame, parameters, photon window */
     const integrator *ig;
+    int sampler; /* rng.h's SAMPLER_*: the integrator's for the frame */
     int pixel_samples;
     int w, h;    /* the full frame */
     double tx;   /* tan(fov / 2): the camera's constant for the frame */
@@ -29,15 +32,6 @@ typedef struct {
     const render_options *ro;
 } job;
 
-static mx_vec3 camera_ray(const scene_camera *cam, double tx, int w, int h, double x, double y)
-{
-    /* the horizontal field of view spans the image's width (tx: the tangent
-     * of its half, once per frame); rows run from the top (the up vector's
-     * side) down */
-    double ndx = (2 * x / w - 1) * tx, ndy = (1 - 2 * y / h) * tx * h / w;
-    return mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx), mx_scale3(cam->up, ndy)));
-}
-
 /* pixel (x, y) for this pass: the average radiance over its area
  * (conventions: a box filter).  An integrator of paths: one path per pass
  * through a point of the pixel, the sampler's dimension 0 (a uniform one,
@@ -50,13 +44,14 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
     sampler smp;
     double sum[3] = {0, 0, 0}, L[3];
     int k, q, n;
-    sampler_start(&smp, j->ig->paths ? j->x.p->pt.sampler : SAMPLER_INDEPENDENT, j->seed,
-                  (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x, (uint64_t)j->pass);
+    sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
+                  (uint64_t)j->pass);
     if (j->ig->paths) {
         double px, py;
         sampler_2d(&smp, 0, &px, &py);
-        j->ig->radiance(&j->x, cam->position, camera_ray(cam, j->tx, j->w, j->h, x + px, y + py),
-                        sum, c, &smp);
+        j->ig->radiance(&j->x, cam->position,
+                        integrator_camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), sum, c,
+                        &smp);
         n = 1;
     } else {
         /* the anti-aliasing jitter is the same in every frame (its stream
@@ -71,47 +66,14 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
             j->ig->radiance(&j->x, cam->position,
-                            camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), L, c, &smp);
+                            integrator_camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), L, c,
+                            &smp);
             for (q = 0; q < 3; q++)
                 sum[q] += L[q];
         }
     }
     for (q = 0; q < 3; q++)
         j->acc[((size_t)(y - j->y0) * j->w + x) * 3 + q] += sum[q] / n;
-}
-
-/* pt_split 0: the branches of this frame's paths, from a pilot of up to
- * 32 x 32 pixels on a grid over the whole frame (the same on every farm
- * node, whatever rows it renders), each pixel's two paths drawing
- * independent numbers from a stream of their own (pass 2^41), at most
- * about 1/32 of the frame's paths (a pilot path costs about three); in
- * one thread, so the same whatever the thread count */
-static int pilot_split(const surface_ctx *x, const pt_params *p, const scene_camera *cam, int w,
-                       int h, unsigned long seed, int frame, int paths, surface_counters *cnt)
-{
-    pt_pilot pl;
-    surface_counters c;
-    double tx = tan(0.5 * cam->fov * MX_PI / 180.0), want = (double)w * h * paths / 64;
-    int g = 32, i, jy, a;
-    while (g > 4 && (double)g * g > want)
-        g--;
-    memset(&pl, 0, sizeof pl);
-    memset(&c, 0, sizeof c);
-    for (jy = 0; jy < g && !surface_cancelled(x); jy++)
-        for (i = 0; i < g; i++) {
-            int px = (int)((i + 0.5) * w / g), py = (int)((jy + 0.5) * h / g);
-            sampler smp;
-            mx_vec3 dir[2];
-            sampler_start(&smp, SAMPLER_INDEPENDENT, seed, (uint64_t)(int64_t)frame,
-                          (uint64_t)py * w + px, 1ull << 41);
-            for (a = 0; a < 2; a++) {
-                double u = rng_uniform(&smp.r), v = rng_uniform(&smp.r);
-                dir[a] = camera_ray(cam, tx, w, h, px + u, py + v);
-            }
-            pt_pilot_pixel(x, p, cam->position, dir, &smp, &pl, &c);
-        }
-    *cnt = c;
-    return pt_pilot_split(&pl);
 }
 
 static int cancelled(const render_options *ro)
@@ -178,17 +140,6 @@ static void resolve(const job *j, img_rgb *out, int passes)
         out->px[i] = (float)(j->acc[i] / passes);
 }
 
-void render_window(const render_scene *s, int f, int own_only, int *M, int *K, int *m, int *k)
-{
-    long long back, fwd; /* in long long: f may be any int, the segment INT_MIN..INT_MAX */
-    *M = own_only ? 0 : s->par.photon.tf.M;
-    *K = own_only ? 0 : s->par.photon.tf.K;
-    back = (long long)f - s->sc.first_frame;
-    fwd = (long long)s->sc.last_frame - f;
-    *m = back >= *M ? *M : back > 0 ? (int)back : 0;
-    *k = fwd >= *K ? *K : fwd > 0 ? (int)fwd : 0;
-}
-
 /* what is odd about frame f's pose, as warnings */
 static void pose_warnings(const render_scene *s, const scene_frame *fr, int frame, err_ctx *e)
 {
@@ -209,25 +160,6 @@ static void pose_warnings(const render_scene *s, const scene_frame *fr, int fram
     if (fr->cam.at_target)
         err_warn(e, "%s: frame %d: the camera sits on its target; it looks along +y", path,
                  frame);
-}
-
-/* --no-leave-out with an integrator that reads no photon maps: the maps
- * built all the same, so that what leaving them out saves can be measured */
-static int unused_maps(const render_scene *s, const scene_frame *fr, int frame,
-                       const render_options *ro, render_frame_stats *st, err_ctx *e)
-{
-    photon_maps unused;
-    if (photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, frame, ro ? ro->cancel : NULL,
-                     &unused, e))
-        return -1;
-    st->photon_seconds += unused.seconds;
-    st->photons_global = (long)unused.global.n;
-    st->photons_caustic = (long)unused.caustic.n;
-    st->emitted_global = unused.emitted_global;
-    st->emitted_caustic = unused.emitted_caustic;
-    st->maps_traced++;
-    photon_release(&unused);
-    return 0;
 }
 
 /* the passes over the rows, each on every thread; the passes done */
@@ -265,23 +197,38 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
     return done;
 }
 
+/* what the frame's preparation did, into st */
+static void prepared(const integrator_frame_stats *p, render_frame_stats *st)
+{
+    st->photons_global = p->photons_global;
+    st->photons_caustic = p->photons_caustic;
+    st->emitted_global = p->emitted_global;
+    st->emitted_caustic = p->emitted_caustic;
+    st->maps_traced = p->maps_traced;
+    st->maps_source = p->maps_source;
+    st->photon_seconds = p->photon_seconds;
+    st->split = p->split;
+}
+
 int render_frame(const render_scene *s, int frame, const render_options *ro, img_rgb *out,
                  render_frame_stats *st,
                  void (*report)(void *user, int x, int y, const float *px), void *user,
                  err_ctx *e)
 {
     job j;
-    integrator_params par;
-    /* the pilot's and the meter's rays count among the frame's */
-    surface_counters pilot = {0, 0, 0, 0}, meter = {0, 0, 0, 0};
+    integrator_frame_in in;
+    integrator_frame f;
+    render_cache_use use;
+    /* the meter's rays count among the frame's, and the preparation's */
+    surface_counters meter = {0, 0, 0, 0};
     scene_frame *fr = NULL;
-    photon_window *win = NULL;
-    render_cache *own_cache = NULL;
-    int done, y0 = 0, ny = s->res_y;
+    int done, y0 = 0, ny = s->res_y, prepared_ok;
     double t0 = now();
     report_ctx rc;
     memset(st, 0, sizeof *st);
     memset(&j, 0, sizeof j);
+    memset(&f, 0, sizeof f);
+    memset(&use, 0, sizeof use);
     st->maps_source = frame;
     if (render_can_render(s, e))
         return -1;
@@ -298,68 +245,75 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc); /* out->h = ny */
     if (!fr || !j.acc) {
         err_record(e, "out of memory");
-        goto fail;
+        scene_frame_free(fr);
+        free(j.acc);
+        img_free(out);
+        return -1;
     }
     scene_frame_set(&s->sc, fr, frame);
     pose_warnings(s, fr, frame, e);
-    j.x.sf.s = &s->sc;
-    j.x.sf.fr = fr;
-    j.x.sf.p = &s->par.surface;
-    j.x.sf.cancel = ro ? ro->cancel : NULL;
+    memset(&in, 0, sizeof in);
+    in.sf.s = &s->sc;
+    in.sf.fr = fr;
+    in.sf.p = &s->par.surface;
+    in.sf.cancel = ro ? ro->cancel : NULL;
+    in.p = &s->par;
+    in.w = s->res_x;
+    in.h = s->res_y;
+    in.frame = frame;
+    in.passes = render_passes(s);
+    in.seed = ro ? ro->seed : 1;
+    in.photons_only = ro && ro->photons_only;
+    use.s = s;
+    use.frame = frame;
+    use.own = fr;
+    use.ro = ro;
+    in.window = render_cache_window;
+    in.user = &use;
     /* the meter's reading (render_white) in this frame, not one of its own */
-    st->white = meter_white(&j.x.sf, s->res_x, s->res_y, ro ? ro->seed : 1, frame, &meter);
-    if (!s->leave_out && !s->ig->photon_maps && unused_maps(s, fr, frame, ro, st, e))
-        goto fail;
-    if (s->ig->photon_maps) {
-        /* the window of frames whose maps filter this one's (sec. 3.7),
-         * cut at the animation's ends; just this frame without a filter */
-        render_cache *c = ro && ro->cache ? ro->cache : (own_cache = render_cache_new());
-        win = calloc(1, sizeof *win);
-        if (!c || !win) {
-            err_record(e, "out of memory");
-            goto fail;
+    st->white = meter_white(&in.sf, s->res_x, s->res_y, in.seed, frame, &meter);
+    prepared_ok = integrator_prepare(s->ig, &in, &f, e) == 0;
+    prepared(&f.st, st);
+    done = 0;
+    if (prepared_ok) {
+        j.x = f.x;
+        j.ig = s->ig;
+        j.sampler = f.sampler;
+        j.pixel_samples = s->pixel_samples;
+        j.w = out->w;
+        j.h = s->res_y;
+        j.tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
+        j.y0 = y0;
+        j.ny = ny;
+        j.frame = frame;
+        j.npasses = render_passes(s);
+        j.seed = in.seed;
+        j.ro = ro;
+        done = run_passes(&j, ro && ro->photons_only ? 0 : j.npasses, t0, out);
+        if (cancelled(ro)) {
+            err_record(e, "interrupted");
+            prepared_ok = 0;
         }
-        if (render_cache_window(s, c, frame, fr, ro, win, st, e))
-            goto fail;
     }
-    par = s->par;
-    if (s->ig->paths && par.pt.split == 0 && !(ro && ro->photons_only))
-        par.pt.split = pilot_split(&j.x.sf, &par.pt, &fr->cam, s->res_x, s->res_y,
-                                   ro ? ro->seed : 1, frame, render_passes(s), &pilot);
-    st->split = !s->ig->paths ? 0 : par.pt.split > 0 ? par.pt.split : 1;
-    j.x.p = &par;
-    j.x.win = win;
-    j.ig = s->ig;
-    j.pixel_samples = s->pixel_samples;
-    j.w = out->w;
-    j.h = s->res_y;
-    j.tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
-    j.y0 = y0;
-    j.ny = ny;
-    j.frame = frame;
-    j.npasses = render_passes(s);
-    j.seed = ro ? ro->seed : 1;
-    j.ro = ro;
-    done = run_passes(&j, ro && ro->photons_only ? 0 : j.npasses, t0, out);
-    if (cancelled(ro)) {
-        err_record(e, "interrupted");
-        goto fail;
-    }
-    if (done)
+    if (prepared_ok && done)
         resolve(&j, out, done);
-    free(win);
-    render_cache_free(own_cache);
+    integrator_release(s->ig, &f);
+    render_cache_free(use.made);
     free(j.acc);
     scene_frame_free(fr);
+    if (!prepared_ok) {
+        img_free(out);
+        return -1;
+    }
     rc.fn = report;
     rc.user = user;
     rc.im = out;
     st->nonfinite = img_check_finite(out, report_pixel, &rc);
     st->passes = done;
     st->samples = s->ig->paths ? done : done * s->pixel_samples;
-    st->rays = j.total.rays + pilot.rays + meter.rays;
-    st->shadow_rays = j.total.shadow_rays + pilot.shadow_rays + meter.shadow_rays;
-    st->tests = j.total.tests + pilot.tests + meter.tests;
+    st->rays = j.total.rays + f.rays.rays + meter.rays;
+    st->shadow_rays = j.total.shadow_rays + f.rays.shadow_rays + meter.shadow_rays;
+    st->tests = j.total.tests + f.rays.tests + meter.tests;
     if (j.total.tree_cuts)
         err_warn(e,
                  "frame %d: ray trees of more than %d rays (recursion %d, ray_weight_cutoff "
@@ -368,11 +322,4 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
                  j.total.tree_cuts);
     st->seconds = now() - t0;
     return 0;
-fail:
-    free(win);
-    render_cache_free(own_cache);
-    free(j.acc);
-    scene_frame_free(fr);
-    img_free(out);
-    return -1;
 }

@@ -1,6 +1,6 @@
 /* render_scene: the library's side of render.h, shared by its sources
  * (render.c: loading and queries, render_frame.c: the frame scheduler,
- * render_cache.c: the photon maps of a frame's window, render_info.c: the
+ * render_cache.c: the photon maps of a frame's window and its extent, render_info.c: the
  * --info report, render_join.c: --join).  Not for drivers.
  *
  * Contract: render_load() builds the scene, picks the integrator and
@@ -58,13 +58,21 @@ void render_window(const render_scene *s, int f, int own_only, int *M, int *K, i
  * later. */
 int render_run_floor(int first, int f);
 
-/* The photon maps of frame f's window into *win (the cache's, or traced,
- * loaded and saved as ro says), st's photon counts and sources set.  c
- * keeps them for the next frames.  own: the scene set at `frame` (its
- * maps are traced in it rather than in a frame, and a world BVH, of their
- * own).  0, or -1 with e set. */
-int render_cache_window(const render_scene *s, render_cache *c, int frame, const scene_frame *own,
-                        const render_options *ro, photon_window *win, render_frame_stats *st,
-                        err_ctx *e);
+/* Frame `frame`'s photon window, as integrator.h's integrator_frame_in
+ * asks for it: the scheduler's state that render_cache_window reads. */
+typedef struct {
+    const render_scene *s;
+    int frame;
+    const scene_frame *own; /* the scene set at `frame` (its maps are traced in it rather
+                             * than in a frame, and a world BVH, of their own) */
+    const render_options *ro;
+    render_cache *made; /* without ro->cache: one for this frame, made here (free it) */
+} render_cache_use;
+
+/* The photon maps of the frame's window into *win (ro->cache's, or the
+ * frame's own cache's; traced, loaded and saved as ro says), st's photon
+ * counts and sources set; the cache keeps them for the next frames.
+ * user: a render_cache_use.  0, or -1 with e set. */
+int render_cache_window(void *user, photon_window *win, integrator_frame_stats *st, err_ctx *e);
 
 #endif

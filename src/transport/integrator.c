@@ -1,57 +1,33 @@
-/* The render modes' descriptors (integrator.h): the one table, the
- * parameters resolved from the options once, and the options each
- * integrator leaves idle. */
+/* The render modes' descriptors (integrator.h): the one table, made from
+ * cfg.h's list, the parameters resolved from the options once, the
+ * frame's preparation around the integrator's hooks, and the options each
+ * integrator leaves idle.  The descriptors themselves are in
+ * integrator_direct.c, integrator_photon.c and integrator_pt.c. */
 #include "integrator.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-#include "shade.h"
-
-static void direct_light(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, sampler *smp)
-{
-    shade_radiance(&x->sf, org, dir, out, c, &smp->r);
-}
-
-static void photons_fast(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, sampler *smp)
-{
-    photon_fast_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, &smp->r);
-}
-
-static void photons_gather(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                           surface_counters *c, sampler *smp)
-{
-    photon_gather_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, &smp->r);
-}
-
-static void path_tracing(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, sampler *smp)
-{
-    pt_radiance(&x->sf, &x->p->pt, org, dir, out, c, smp);
-}
-
-#define MODE(m) m, #m
-static const integrator table[] = {
-    /* thesis ch. 1: direct light, mirrors and glass */
-    {MODE(RM_DIRECT_LIGHT), 0, 0, 0, 0, "RM_DIRECT_LIGHT computes direct light only",
-     direct_light},
-    /* sec. 3.4: the global map read directly */
-    {MODE(RM_MONTE_CARLO_FAST), 1, 0, 0, 0, NULL, photons_fast},
-    /* sec. 3.5: final gathering into a global map of first hits too */
-    {MODE(RM_MONTE_CARLO), 1, 1, 1, 0, NULL, photons_gather},
-    /* sec. 2.8: the reference */
-    {MODE(RM_PATH_TRACING), 0, 0, 0, 1, "RM_PATH_TRACING uses no photon maps", path_tracing},
-};
+/* the table, one entry a mode at its value: a mode of the list whose
+ * descriptor nobody defines does not link, an entry is never missing */
+#define INTEGRATOR_ROW(name, descriptor) &descriptor,
+static const integrator *const table[] = {CFG_RENDER_MODES(INTEGRATOR_ROW)};
+#undef INTEGRATOR_ROW
 #define NTABLE ((int)(sizeof table / sizeof table[0]))
+/* the list makes the enum and the table alike: one entry per value */
+typedef char integrator_table_size[NTABLE == CFG_NMODES ? 1 : -1];
+
+const char *const integrator_pixel_keys[] = {"pixel_samples", NULL};
 
 const integrator *integrator_get(const cfg_options *o)
 {
-    int i;
-    for (i = 0; i < NTABLE - 1 && table[i].mode != o->render_mode; i++)
-        ;
-    return &table[i]; /* cfg_set takes only the option's names: each has its entry */
+    /* cfg_set takes only the option's names, so the value is an index of
+     * the list; anything else is a caller's bug, not a mode to fall back
+     * to */
+    if (o->render_mode < 0 || o->render_mode >= NTABLE)
+        abort();
+    return table[o->render_mode];
 }
 
 void integrator_params_init(const integrator *ig, const cfg_options *o, int leave_out,
@@ -61,6 +37,54 @@ void integrator_params_init(const integrator *ig, const cfg_options *o, int leav
     surface_params_init(&p->surface, o);
     pt_params_init(&p->pt, o);
     photon_params_init(&p->photon, o, ig->first_hits, ig->gathers, leave_out);
+}
+
+mx_vec3 integrator_camera_ray(const scene_camera *cam, double tx, int w, int h, double x,
+                              double y)
+{
+    /* the horizontal field of view spans the image's width (tx: the tangent
+     * of its half, once per frame); rows run from the top (the up vector's
+     * side) down */
+    double ndx = (2 * x / w - 1) * tx, ndy = (1 - 2 * y / h) * tx * h / w;
+    return mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx), mx_scale3(cam->up, ndy)));
+}
+
+/* --no-leave-out with an integrator that reads no photon maps: the maps
+ * built all the same, so that what leaving them out saves can be measured */
+static int unused_maps(const integrator_frame_in *in, integrator_frame_stats *st, err_ctx *e)
+{
+    photon_maps unused;
+    if (photon_build(in->sf.s, in->sf.fr, &in->p->photon, in->seed, in->frame, in->sf.cancel,
+                     &unused, e))
+        return -1;
+    st->photon_seconds += unused.seconds;
+    st->photons_global = (long)unused.global.n;
+    st->photons_caustic = (long)unused.caustic.n;
+    st->emitted_global = unused.emitted_global;
+    st->emitted_caustic = unused.emitted_caustic;
+    st->maps_traced++;
+    photon_release(&unused);
+    return 0;
+}
+
+int integrator_prepare(const integrator *ig, const integrator_frame_in *in, integrator_frame *f,
+                       err_ctx *e)
+{
+    memset(f, 0, sizeof *f);
+    f->par = *in->p;
+    f->x.sf = in->sf;
+    f->x.p = &f->par;
+    f->sampler = SAMPLER_INDEPENDENT;
+    f->st.maps_source = in->frame;
+    if (!in->p->photon.leave_out && !ig->photon_maps && unused_maps(in, &f->st, e))
+        return -1;
+    return ig->prepare ? ig->prepare(in, f, e) : 0;
+}
+
+void integrator_release(const integrator *ig, integrator_frame *f)
+{
+    if (ig->release)
+        ig->release(f);
 }
 
 int integrator_has_maps(const integrator *ig)
@@ -75,103 +99,121 @@ int integrator_traces_paths(const integrator *ig)
 {
     return ig->paths;
 }
-static int integrator_takes_pixel_samples(const integrator *ig)
-{
-    return !ig->paths;
-}
+
+/* the names of the integrators for which has(table[i]) or, without has,
+ * whose descriptor reads `keys`, joined for a message */
+static void names_of(int (*has)(const integrator *ig), const char *const *keys, char *out,
+                     size_t n);
 
 void integrator_names(int (*has)(const integrator *ig), char *out, size_t n)
+{
+    names_of(has, NULL, out, n);
+}
+
+/* 1 when ig's descriptor reads the option list `keys` */
+static int reads_list(const integrator *ig, const char *const *keys)
+{
+    int i;
+    for (i = 0; ig->reads && ig->reads[i]; i++)
+        if (ig->reads[i] == keys)
+            return 1;
+    return 0;
+}
+
+static void names_of(int (*has)(const integrator *ig), const char *const *keys, char *out,
+                     size_t n)
 {
     int i, k = 0, count = 0;
     size_t len = 0;
     for (i = 0; i < NTABLE; i++)
-        count += has(&table[i]) != 0;
+        count += has ? has(table[i]) != 0 : reads_list(table[i], keys);
     if (n)
         out[0] = 0;
     for (i = 0; i < NTABLE && len < n; i++)
-        if (has(&table[i])) {
+        if (has ? has(table[i]) : reads_list(table[i], keys)) {
             k++;
             len += (size_t)snprintf(out + len, n - len, "%s%s",
                                     k == 1       ? ""
                                     : k == count ? " and "
                                                  : ", ",
-                                    table[i].name);
+                                    table[i]->name);
         }
 }
 
-/* The options only some integrators read, by what reads them, and when
- * needs_filter only with a temporal filter (needs_filter 2: with bilateral
- * 1 too): one set away from its default where it does nothing is a
- * warning, for such a setting usually means the user expects an effect. */
-enum { FOR_SAMPLES, FOR_PATHS, FOR_MAPS, FOR_GATHERING };
+/* How the idle options are explained, and in which order they are
+ * reported: by the option list that holds them (declared beside the
+ * *_params_init that reads it), `names` the integrators whose descriptors
+ * read that list.  needs_filter: the list's options do something only
+ * with a temporal filter (2: with bilateral 1 too).  One option set away
+ * from its default where it does nothing is a warning, for such a
+ * setting usually means the user expects an effect. */
 static const struct {
-    const char *name;
-    int reader; /* FOR_*: what reads it */
+    const char *const *keys;
+    const char *why; /* a format of `names` (which it may leave out) */
     int needs_filter;
-} idle[] = {
-    {"pixel_samples", FOR_SAMPLES, 0},
-    {"path_samples", FOR_PATHS, 0},
-    {"sampler", FOR_PATHS, 0},
-    {"pt_mirror_nee", FOR_PATHS, 0},
-    {"pt_split", FOR_PATHS, 0},
-    {"max_photon_count", FOR_MAPS, 0},
-    {"estimate_photon_count", FOR_MAPS, 0},
-    {"max_caustic_photon_count", FOR_MAPS, 0},
-    {"estimate_caustic_photon_count", FOR_MAPS, 0},
-    {"kernel_type", FOR_MAPS, 0},
-    {"max_search_dist", FOR_MAPS, 0},
-    {"caustic_reflection", FOR_MAPS, 0},
-    {"temporal_filter_type", FOR_MAPS, 0},
-    {"temporal_filter_size", FOR_MAPS, 1},
-    {"temporal_filter_alpha", FOR_MAPS, 1},
-    {"temporal_filter_back", FOR_MAPS, 1},
-    {"temporal_filter_forward", FOR_MAPS, 1},
-    {"temporal_filter_noise", FOR_MAPS, 1},
-    {"bilateral", FOR_MAPS, 1},
-    {"bilateral_weight", FOR_MAPS, 2},
-    {"final_gather_diffuse_samples", FOR_GATHERING, 0},
-    {"final_gather_specular_samples", FOR_GATHERING, 0},
-    {"precompute_irradiance", FOR_GATHERING, 0},
+} lists[] = {
+    {integrator_pixel_keys,
+     "it renders path_samples paths per pixel, each through a point of the pixel by its "
+     "sampler",
+     0},
+    {pt_keys, "only %s traces paths; this mode takes pixel_samples", 0},
+    {photon_keys, "only %s use photon maps", 0},
+    {photon_filter_keys, "only %s use photon maps", 1},
+    {photon_bilateral_keys, "only %s use photon maps", 2},
+    {photon_gather_keys, "only %s gathers", 0},
 };
 
-/* 1 when the readers of kind `reader` include ig; why they are */
-static int reads(int reader, const integrator *ig, char *why, size_t n)
-{
-    static int (*const has[])(const integrator *) = {integrator_takes_pixel_samples,
-                                                     integrator_traces_paths, integrator_has_maps,
-                                                     integrator_gathers};
-    char names[200];
-    integrator_names(has[reader], names, sizeof names);
-    if (reader == FOR_SAMPLES)
-        snprintf(why, n,
-                 "it renders path_samples paths per pixel, each through a point of the "
-                 "pixel by its sampler");
-    else if (reader == FOR_PATHS)
-        snprintf(why, n, "only %s traces paths; this mode takes pixel_samples", names);
-    else if (reader == FOR_MAPS)
-        snprintf(why, n, "only %s use photon maps", names);
-    else
-        snprintf(why, n, "only %s gathers", names);
-    return has[reader](ig);
-}
+#define NLISTS ((int)(sizeof lists / sizeof lists[0]))
 
-void integrator_idle_options(const integrator *ig, const cfg_options *o, err_ctx *e)
+/* the warnings for the options of list `keys`, explained by why */
+static void idle_list(const integrator *ig, const cfg_options *o, const char *const *keys,
+                      const char *why_format, int needs_filter, err_ctx *e)
 {
-    int i, k, n;
+    int j, k, n, read = reads_list(ig, keys);
     const cfg_info *t = cfg_table(&n);
-    for (i = 0; i < (int)(sizeof idle / sizeof idle[0]); i++) {
-        char v[64], why[300];
-        for (k = 0; k < n && strcmp(t[k].name, idle[i].name); k++)
+    char names[200], why[300];
+    names_of(NULL, keys, names, sizeof names);
+    snprintf(why, sizeof why, why_format, names);
+    for (j = 0; keys[j]; j++) {
+        char v[64];
+        for (k = 0; k < n && strcmp(t[k].name, keys[j]); k++)
             ;
         if (k == n || cfg_is_default(o, t[k].name))
             continue;
         cfg_format(o, k, v, sizeof v);
-        if (!reads(idle[i].reader, ig, why, sizeof why))
+        if (!read)
             err_warn(e, "%s %s does nothing in %s: %s", t[k].name, v, ig->name, why);
-        else if (idle[i].needs_filter && o->temporal_filter_type == TEMPORAL_FILTER_NONE)
+        else if (needs_filter && o->temporal_filter_type == TEMPORAL_FILTER_NONE)
             err_warn(e, "%s %s does nothing with temporal_filter_type TEMPORAL_FILTER_NONE",
                      t[k].name, v);
-        else if (idle[i].needs_filter == 2 && !o->bilateral)
+        else if (needs_filter == 2 && !o->bilateral)
             err_warn(e, "%s %s does nothing with bilateral 0", t[k].name, v);
     }
+}
+
+/* 1 when list `keys` is lists[]'s, or an earlier descriptor's than
+ * table[d]'s entry r */
+static int seen_list(const char *const *keys, int d, int r)
+{
+    int i, q;
+    for (i = 0; i < NLISTS; i++)
+        if (lists[i].keys == keys)
+            return 1;
+    for (i = 0; i <= d; i++)
+        for (q = 0; table[i]->reads && table[i]->reads[q] && (i < d || q < r); q++)
+            if (table[i]->reads[q] == keys)
+                return 1;
+    return 0;
+}
+
+void integrator_idle_options(const integrator *ig, const cfg_options *o, err_ctx *e)
+{
+    int i, q;
+    for (i = 0; i < NLISTS; i++)
+        idle_list(ig, o, lists[i].keys, lists[i].why, lists[i].needs_filter, e);
+    /* a list no row above explains (a new integrator's): after them */
+    for (i = 0; i < NTABLE; i++)
+        for (q = 0; table[i]->reads && table[i]->reads[q]; q++)
+            if (!seen_list(table[i]->reads[q], i, q))
+                idle_list(ig, o, table[i]->reads[q], "only %s read it", 0, e);
 }

@@ -57,6 +57,27 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->tf.noise = o->temporal_filter_noise;
 }
 
+const char *const photon_keys[] = {"max_photon_count",
+                                   "estimate_photon_count",
+                                   "max_caustic_photon_count",
+                                   "estimate_caustic_photon_count",
+                                   "kernel_type",
+                                   "max_search_dist",
+                                   "caustic_reflection",
+                                   "temporal_filter_type",
+                                   NULL};
+const char *const photon_filter_keys[] = {"temporal_filter_size",
+                                          "temporal_filter_alpha",
+                                          "temporal_filter_back",
+                                          "temporal_filter_forward",
+                                          "temporal_filter_noise",
+                                          "bilateral",
+                                          NULL};
+const char *const photon_bilateral_keys[] = {"bilateral_weight", NULL};
+const char *const photon_gather_keys[] = {"final_gather_diffuse_samples",
+                                          "final_gather_specular_samples",
+                                          "precompute_irradiance", NULL};
+
 static double now(void)
 {
     struct timespec t;

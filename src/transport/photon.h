@@ -57,6 +57,15 @@ typedef struct {
 /* first_hits and gathers: what the integrator is (integrator.h) */
 void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
                         int leave_out);
+/* the options photon_params_init reads (integrator.h's idle options):
+ * those of the maps and their estimates, those that need a temporal
+ * filter, the one that needs bilateral weights too, and final
+ * gathering's.  photon_aim, read too, is not listed: every mode traces
+ * maps with --no-leave-out, and no run warned of it before */
+extern const char *const photon_keys[];
+extern const char *const photon_filter_keys[];
+extern const char *const photon_bilateral_keys[];
+extern const char *const photon_gather_keys[];
 
 typedef struct {
     pm_map global, caustic;

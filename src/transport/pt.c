@@ -33,6 +33,8 @@ void pt_params_init(pt_params *p, const cfg_options *o)
     p->split = o->pt_split;
 }
 
+const char *const pt_keys[] = {"path_samples", "sampler", "pt_mirror_nee", "pt_split", NULL};
+
 /* the sampler's dimensions: 0 is the point in the pixel (render_frame.c),
  * then four a vertex: the light's choice with the component's (and the
  * roulette's) as one 2D point, the point on the light, (unused), the

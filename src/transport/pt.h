@@ -36,6 +36,12 @@ typedef struct {
 } pt_params;
 
 void pt_params_init(pt_params *p, const cfg_options *o);
+/* the options this integrator reads (integrator.h's idle options): those
+ * of pt_params_init and path_samples, the scheduler's passes of an
+ * integrator of paths.  max_radiance, read too, is not listed: the
+ * driver notes its clamp in every mode, and a warning beside that note
+ * would change those runs' messages (left for a change of its own) */
+extern const char *const pt_keys[];
 
 void pt_radiance(const surface_ctx *x, const pt_params *p, mx_vec3 org, mx_vec3 dir,
                  double out[3], surface_counters *c, sampler *smp);

@@ -22,6 +22,7 @@ int main(void)
     srunner_add_suite(sr, suite_pm());
     srunner_add_suite(sr, suite_tf());
     srunner_add_suite(sr, suite_fio());
+    srunner_add_suite(sr, suite_integrator());
     srunner_run_all(sr, CK_NORMAL);
     failed = srunner_ntests_failed(sr);
     run = srunner_ntests_run(sr);

@@ -104,6 +104,7 @@ Suite *suite_shade(void);
 Suite *suite_tex(void);
 Suite *suite_pm(void);
 Suite *suite_tf(void);
+Suite *suite_integrator(void);
 Suite *suite_fio(void);
 
 #endif
