@@ -86,11 +86,15 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     *out = NULL;
     if (!s)
         return err_set(e, "%s: out of memory", path);
+    s->ig = integrator_get(opt);
+    if (!s->ig) { /* options not made by cfg_set: no fallback to another mode */
+        free(s);
+        return err_set(e, "%s %d is no mode (./r --list-modes)", CFG_MODE, opt->render_mode);
+    }
     if (scene_build(&s->sc, path, opt, lo ? lo->camera : NULL, no_leave_out, e)) {
         free(s);
         return -1;
     }
-    s->ig = integrator_get(opt);
     s->leave_out = !no_leave_out;
     integrator_params_init(s->ig, opt, s->leave_out, &s->par);
     s->res_x = opt->res_x;

@@ -198,7 +198,7 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
 }
 
 /* what the frame's preparation did, into st */
-static void prepared(const integrator_frame_stats *p, render_frame_stats *st)
+static void stats_of(const integrator_frame_stats *p, render_frame_stats *st)
 {
     st->photons_global = p->photons_global;
     st->photons_caustic = p->photons_caustic;
@@ -219,10 +219,10 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     integrator_frame_in in;
     integrator_frame f;
     render_cache_use use;
-    /* the meter's rays count among the frame's, and the preparation's */
+    /* the meter's and the preparation's rays count among the frame's */
     surface_counters meter = {0, 0, 0, 0};
     scene_frame *fr = NULL;
-    int done, y0 = 0, ny = s->res_y, prepared_ok;
+    int done, y0 = 0, ny = s->res_y, ok;
     double t0 = now();
     report_ctx rc;
     memset(st, 0, sizeof *st);
@@ -272,10 +272,10 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     in.user = &use;
     /* the meter's reading (render_white) in this frame, not one of its own */
     st->white = meter_white(&in.sf, s->res_x, s->res_y, in.seed, frame, &meter);
-    prepared_ok = integrator_prepare(s->ig, &in, &f, e) == 0;
-    prepared(&f.st, st);
+    ok = integrator_prepare(s->ig, &in, &f, e) == 0;
+    stats_of(&f.st, st);
     done = 0;
-    if (prepared_ok) {
+    if (ok) {
         j.x = f.x;
         j.ig = s->ig;
         j.sampler = f.sampler;
@@ -292,16 +292,16 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         done = run_passes(&j, ro && ro->photons_only ? 0 : j.npasses, t0, out);
         if (cancelled(ro)) {
             err_record(e, "interrupted");
-            prepared_ok = 0;
+            ok = 0;
         }
     }
-    if (prepared_ok && done)
+    if (ok && done)
         resolve(&j, out, done);
     integrator_release(s->ig, &f);
     render_cache_free(use.made);
     free(j.acc);
     scene_frame_free(fr);
-    if (!prepared_ok) {
+    if (!ok) {
         img_free(out);
         return -1;
     }

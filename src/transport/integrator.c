@@ -6,7 +6,6 @@
 #include "integrator.h"
 
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 /* the table, one entry a mode at its value: a mode of the list whose
@@ -23,11 +22,8 @@ const char *const integrator_pixel_keys[] = {"pixel_samples", NULL};
 const integrator *integrator_get(const cfg_options *o)
 {
     /* cfg_set takes only the option's names, so the value is an index of
-     * the list; anything else is a caller's bug, not a mode to fall back
-     * to */
-    if (o->render_mode < 0 || o->render_mode >= NTABLE)
-        abort();
-    return table[o->render_mode];
+     * the list; options made otherwise get no mode, never another one */
+    return o->render_mode >= 0 && o->render_mode < NTABLE ? table[o->render_mode] : NULL;
 }
 
 void integrator_params_init(const integrator *ig, const cfg_options *o, int leave_out,
@@ -87,27 +83,9 @@ void integrator_release(const integrator *ig, integrator_frame *f)
         ig->release(f);
 }
 
-int integrator_has_maps(const integrator *ig)
-{
-    return ig->photon_maps;
-}
 int integrator_gathers(const integrator *ig)
 {
     return ig->gathers;
-}
-int integrator_traces_paths(const integrator *ig)
-{
-    return ig->paths;
-}
-
-/* the names of the integrators for which has(table[i]) or, without has,
- * whose descriptor reads `keys`, joined for a message */
-static void names_of(int (*has)(const integrator *ig), const char *const *keys, char *out,
-                     size_t n);
-
-void integrator_names(int (*has)(const integrator *ig), char *out, size_t n)
-{
-    names_of(has, NULL, out, n);
 }
 
 /* 1 when ig's descriptor reads the option list `keys` */
@@ -120,6 +98,8 @@ static int reads_list(const integrator *ig, const char *const *keys)
     return 0;
 }
 
+/* the names of the integrators for which has(table[i]) or, without has,
+ * whose descriptor reads `keys`, joined for a message */
 static void names_of(int (*has)(const integrator *ig), const char *const *keys, char *out,
                      size_t n)
 {
@@ -138,6 +118,11 @@ static void names_of(int (*has)(const integrator *ig), const char *const *keys, 
                                                  : ", ",
                                     table[i]->name);
         }
+}
+
+void integrator_names(int (*has)(const integrator *ig), char *out, size_t n)
+{
+    names_of(has, NULL, out, n);
 }
 
 /* How the idle options are explained, and in which order they are

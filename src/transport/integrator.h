@@ -106,7 +106,8 @@ typedef struct {
     void (*release)(integrator_frame *f); /* NULL: nothing to free */
 } integrator;
 
-/* "RM_MONTE_CARLO" -> the descriptors of the table (cfg.h's list) */
+/* the descriptors, one per line of cfg.h's list, each defined in its
+ * mode's file */
 #define INTEGRATOR_DECLARE_(name, descriptor) extern const integrator descriptor;
 CFG_RENDER_MODES(INTEGRATOR_DECLARE_)
 #undef INTEGRATOR_DECLARE_
@@ -117,7 +118,8 @@ CFG_RENDER_MODES(INTEGRATOR_DECLARE_)
  * read for the integrators without paths */
 extern const char *const integrator_pixel_keys[];
 
-/* the integrator the options pick */
+/* the integrator the options pick; NULL for a value that is no mode
+ * (options not set through cfg) */
 const integrator *integrator_get(const cfg_options *o);
 void integrator_params_init(const integrator *ig, const cfg_options *o, int leave_out,
                             integrator_params *p);
@@ -138,9 +140,7 @@ mx_vec3 integrator_camera_ray(const scene_camera *cam, double tx, int w, int h, 
 /* "RM_MONTE_CARLO_FAST and RM_MONTE_CARLO": the names of the integrators
  * for which has() holds, for messages; empty when none */
 void integrator_names(int (*has)(const integrator *ig), char *out, size_t n);
-int integrator_has_maps(const integrator *ig);
 int integrator_gathers(const integrator *ig);
-int integrator_traces_paths(const integrator *ig);
 
 /* Warns (e) about every option set away from its default that ig does not
  * read ("... does nothing in RM_DIRECT_LIGHT: ..."), or that does nothing

@@ -33,6 +33,11 @@ START_TEST(one_descriptor_per_mode)
         ck_assert_ptr_nonnull(ig->reads);
     }
     ck_assert_int_eq(m, CFG_NMODES);
+    /* a value past the list is no mode, not the last one */
+    o.render_mode = CFG_NMODES;
+    ck_assert_ptr_null(integrator_get(&o));
+    o.render_mode = -1;
+    ck_assert_ptr_null(integrator_get(&o));
 }
 END_TEST
 
