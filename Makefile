@@ -141,7 +141,8 @@ cli-tests: r build/asan/r build/float/r build/release/l3ds_info
 # in every mode; a reported race fails the run (TSAN_OPTIONS=halt_on_error=1)
 tsan-tests: build/tsan/r
 	$(PYTEST) $(CLI)/test_render.py::test_threads_same_bits \
-	    $(CLI)/test_stage.py::test_environment --r build/tsan/r
+	    $(CLI)/test_stage.py::test_environment \
+	    $(CLI)/test_stage.py::test_environment_background --r build/tsan/r
 
 # .clang-format over the C sources of src/, include/ and tests/unit/:
 # format-check lists the files that differ (and by how many lines) and fails

@@ -17,9 +17,16 @@ tests/lsan.supp (Mesa's own leak), TSAN_OPTIONS=halt_on_error=1; values
 already in the environment win.  tmp is a fresh scratch folder per test
 (pytest's tmp_path, as a string), removed when the test passes and kept,
 under pytest's basetemp, when it fails.
+
+A test that takes an argument `mode` runs once per render mode of the
+binary under test (pytest_generate_tests below), in the order of
+`./r --list-modes`: the renderer's one list of its modes (cfg.h), so a new
+mode is tested wherever its peers are.  list_modes(R) gives the same list
+to a test module.
 """
 import os
 import shutil
+import subprocess
 
 import pytest
 
@@ -44,6 +51,31 @@ def sanitizer(path):
     if b"__tsan_init" in data:
         return "tsan"
     return None
+
+
+_modes = {}
+
+
+def list_modes(binary):
+    """the render modes of `binary`, one per line of its --list-modes"""
+    binary = os.path.abspath(binary)
+    if binary not in _modes:
+        p = subprocess.run([binary, "--list-modes"], capture_output=True, text=True)
+        modes = p.stdout.split()
+        assert p.returncode == 0 and modes and all(m.startswith("RM_") for m in modes), (
+                "%s --list-modes prints the modes: %r" % (binary, p.stdout + p.stderr))
+        _modes[binary] = modes
+    return list(_modes[binary])
+
+
+def pytest_generate_tests(metafunc):
+    """parametrizes a test's `mode` over the modes of the binary under test"""
+    if "mode" in metafunc.fixturenames:
+        path = os.path.abspath(metafunc.config.getoption("--r"))
+        if not os.access(path, os.X_OK):
+            pytest.exit("no binary to test at %s (make it, or give --r PATH)" % path,
+                        returncode=2)
+        metafunc.parametrize("mode", list_modes(path))
 
 
 @pytest.fixture(scope="session")

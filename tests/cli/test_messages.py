@@ -15,6 +15,7 @@ exrheader where installed), through --rows and --join; frame numbers on
 contact sheets (-t --sheet and -p), decoded by ffmpeg.  An ASan build runs the
 quick subset.
 """
+import json
 import os
 import re
 import shutil
@@ -294,6 +295,21 @@ def test_mode_warnings(tmp):
             + SMALL + [ANIM])
     assert (p.returncode == 0 and "warning: pixel_samples" in p.stderr and
             "path_samples paths" in p.stderr), ("a render warns as --info does: %r" % p.stderr[:300])
+
+
+def test_list_modes(mode):
+    """./r --list-modes (one mode a line, the parametrization of every
+    test that takes `mode`, conftest.py) names values render_mode takes,
+    that --help lists and --info reports back"""
+    p = run(["--help"])
+    assert p.returncode == 0 and "--list-modes" in p.stdout and mode in p.stdout, (
+            "--help names --list-modes and the mode %s" % mode)
+    p = run(["--info", "--set", "render_mode=" + mode, ANIM])
+    assert p.returncode == 0 and json.loads(p.stdout)["render_mode"] == mode, (
+            "%s is a mode: %r" % (mode, p.stderr[-300:]))
+    p = run(["--list-modes"])
+    assert p.returncode == 0 and p.stdout.splitlines().count(mode) == 1 and not p.stderr, (
+            "--list-modes prints each mode on a line of its own, nothing else: %r" % p.stdout)
 
 
 def test_frames_outside(tmp):

@@ -27,6 +27,7 @@ REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 from harness import frame_pixels  # noqa: E402
+from conftest import list_modes  # noqa: E402
 import realfiles  # noqa: E402
 
 
@@ -196,17 +197,21 @@ def test_demo_scenes_render(tmp):
                 "%s: every frame written" % name)
 
 
-def test_threads_same_bits(tmp):
+# the settings each mode is run with by test_threads_same_bits (a mode
+# without an entry: its defaults)
+THREAD_SETTINGS = {"RM_PATH_TRACING": [["path_samples=4"], ["path_samples=2", "pt_split=3"]],
+                   "RM_MONTE_CARLO_FAST": [["max_photon_count=2000"]],
+                   "RM_MONTE_CARLO": [["max_photon_count=2000",
+                                       "final_gather_diffuse_samples=4"]]}
+
+
+def test_threads_same_bits(tmp, mode):
     """The image is the same bits for any --threads: one worker against
     three (more than this machine may have cores), in every render mode,
     photon maps included (make check runs this under ThreadSanitizer too:
     a data race fails the run)."""
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
-    for mode, extra in (("RM_DIRECT_LIGHT", []), ("RM_PATH_TRACING", ["path_samples=4"]),
-                        ("RM_PATH_TRACING", ["path_samples=2", "pt_split=3"]),
-                        ("RM_MONTE_CARLO_FAST", ["max_photon_count=2000"]),
-                        ("RM_MONTE_CARLO", ["max_photon_count=2000",
-                                            "final_gather_diffuse_samples=4"])):
+    for extra in THREAD_SETTINGS.get(mode, [[]]):
         frames = []
         for threads in (1, 3):
             out = os.path.join(tmp, "threads_%s_%d_%d" % (mode, len(extra), threads))
@@ -454,7 +459,8 @@ def test_convergence_tool(tmp):
     import csv
     rows = list(csv.DictReader(open(os.path.join(out, "convergence_cornell_area.csv"))))
     modes = {r["mode"] for r in rows}
-    want = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO", "RM_PATH_TRACING"} | {
+    # every mode of ./r --list-modes; RM_MONTE_CARLO_FAST once per kernel
+    want = {m for m in list_modes(R) if m != "RM_MONTE_CARLO_FAST"} | {
         "RM_MONTE_CARLO_FAST " + k for k in ("simple", "cone", "gauss", "epanechnikov")}
     assert modes == want, "every mode measured: %s" % sorted(modes)
     assert (all(float(r["seconds"]) >= float(r["photon_seconds"]) >= 0 and float(r["relmse"]) > 0

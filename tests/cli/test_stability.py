@@ -25,9 +25,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mk3ds  # noqa: E402
 import realfiles  # noqa: E402
 from test_render import read_hdr  # noqa: E402
-
-MODES = ["RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO", "RM_PATH_TRACING"]
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from conftest import list_modes  # noqa: E402
 
 
 def room(name, s=1.0, off=(0, 0, 0), extra=(), area=True, omni=None, mats=()):
@@ -134,7 +132,7 @@ def test_scale_and_distance(tmp):
 
 
 @pytest.mark.usefixtures("not_asan")  # analytic values: the release builds
-def test_light_inside_closed_box(tmp):
+def test_light_inside_closed_box(tmp, mode):
     """An omni light shut inside a closed box: nothing outside it may receive
     any light, in any mode (every image pixel sees the room outside).  The
     box floats 4 units above the floor, whose nearest photons are then the
@@ -147,18 +145,18 @@ def test_light_inside_closed_box(tmp):
     path = write(tmp, sc, "lom Nothing 1 1 1 1\n")
     # RM_MONTE_CARLO with and without precomputed irradiance: its nearest
     # point must lie on the surface looked up, not on the box above it
-    for mode, pre in [(m, "1") for m in MODES] + [("RM_MONTE_CARLO", "0")]:
-        for dist in (("1", "4", "100") if "MONTE" in mode else ("100",)):
-            img, err = render(path, os.path.join(tmp, "shut_%s_%s_%s" % (mode, dist, pre)),
-                              ["--set", "render_mode=" + mode, "--set", "path_samples=8",
-                               "--set", "max_photon_count=5000", "--set", "background=0",
-                               "--set", "max_search_dist=" + dist,
-                               "--set", "precompute_irradiance=" + pre])
-            if img is None:
-                continue
-            top = max(c for row in img for px in row for c in px)
-            assert top == 0, ("%s, max_search_dist %s, precompute_irradiance %s: the light stays "
-                              "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
+    for pre, dist in [(p, d) for p in (("1", "0") if mode == "RM_MONTE_CARLO" else ("1",))
+                      for d in (("1", "4", "100") if "MONTE" in mode else ("100",))]:
+        img, err = render(path, os.path.join(tmp, "shut_%s_%s_%s" % (mode, dist, pre)),
+                          ["--set", "render_mode=" + mode, "--set", "path_samples=8",
+                           "--set", "max_photon_count=5000", "--set", "background=0",
+                           "--set", "max_search_dist=" + dist,
+                           "--set", "precompute_irradiance=" + pre])
+        if img is None:
+            continue
+        top = max(c for row in img for px in row for c in px)
+        assert top == 0, ("%s, max_search_dist %s, precompute_irradiance %s: the light stays "
+                          "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
 
 
 @pytest.mark.usefixtures("not_asan")  # analytic values: the release builds
@@ -177,7 +175,7 @@ def test_index_one_glass_is_invisible(tmp):
         imgs[tag] = render(write(tmp, sc, "mat Glass\nkd 0 0 0\nkt 1 1 1\nri %g\n" % ri),
                            os.path.join(tmp, "g_" + tag),
                            ["--set", "render_mode=RM_PATH_TRACING", "--set", "path_samples=64"])[0]
-        for mode in MODES[:3]:
+        for mode in [m for m in list_modes(R) if m != "RM_PATH_TRACING"]:
             render(write(tmp, sc, "mat Glass\nkd 0 0 0\nkt 1 1 1\nri %g\n" % ri),
                    os.path.join(tmp, "g_%s_%s" % (tag, mode)), ["--set", "render_mode=" + mode])
     ref = render(write(tmp, plain), os.path.join(tmp, "g_plain"),
@@ -195,7 +193,7 @@ def test_index_one_glass_is_invisible(tmp):
                     mean, noise, 100 * abs(la - lb) / lb))
 
 
-def test_phong_extremes(tmp):
+def test_phong_extremes(tmp, mode):
     """Phong exponents 1 and 10^4 with kd + ks exactly 1: finite images, and
     no surface brighter than the light that shines on it."""
     v, f = mk3ds.geosphere(1.2, 2)
@@ -205,17 +203,15 @@ def test_phong_extremes(tmp):
     path = write(tmp, sc, "mat Dull\nkd 0.5 0.5 0.5\nks 0.5 0.5 0.5\nns 1\n"
                           "mat Sharp\nkd 0.2 0.2 0.2\nks 0.8 0.8 0.8\nns 10000\n")
     light = 80 / math.pi  # the area light's radiance
-    for mode in MODES:
-        img, _ = render(path, os.path.join(tmp, "ph_" + mode),
-                        ["--set", "render_mode=" + mode, "--set", "path_samples=16"])
-        if img is None:
-            continue
+    img, _ = render(path, os.path.join(tmp, "ph_" + mode),
+                    ["--set", "render_mode=" + mode, "--set", "path_samples=16"])
+    if img is not None:
         top = max(lum(px) for row in img for px in row)
         assert top <= 1.05 * light, ("%s: brightest pixel %.3g within the light's radiance %.3g"
                 % (mode, top, light))
 
 
-def test_degenerate_geometry(tmp):
+def test_degenerate_geometry(tmp, mode):
     """Zero-area and degenerate triangles, duplicate vertices and a mesh
     with inverted normals: warnings at most, finite images; a zero-area
     area light emits nothing and breaks nothing."""
@@ -229,9 +225,8 @@ def test_degenerate_geometry(tmp):
                               ("FlatLight", flat, [(0, 1, 2)], "Glow", (3, 3, 5))],
               mats=[mk3ds.Material("Glow", (1, 1, 1))])
     path = write(tmp, sc, "lom Light 1 1 1 80\nlom Glow 1 1 1 1000\n")
-    for mode in MODES:
-        render(path, os.path.join(tmp, "dg_" + mode),
-               ["--set", "render_mode=" + mode, "--set", "path_samples=8"])
+    render(path, os.path.join(tmp, "dg_" + mode),
+           ["--set", "render_mode=" + mode, "--set", "path_samples=8"])
 
 
 def test_photon_map_extremes(tmp):

@@ -199,24 +199,37 @@ def quad_scene(path, closed=False, open_box=False):
         fp.write("mat Half\nkd 0.5 0.5 0.5\nmat Black\nkd 0 0 0\n")
 
 
-MODES = ("RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO", "RM_PATH_TRACING")
-
-
-def test_environment(tmp):
+def test_environment(tmp, mode):
+    """a uniform sky lights a Lambertian quad to its albedo and shows behind
+    it; a closed box around the quad shuts it out (every mode)"""
     q = os.path.join(tmp, "quad.3ds")
     quad_scene(q)
     base = ["--set", "res_x=32", "--set", "res_y=32", "--set", "default_light=0",
             "--set", "environment=1", "--set", "path_samples=64", "-f", "0:0"]
-    for m in MODES:
-        out = os.path.join(tmp, "env_" + m)
-        rc, _, err = run(*(base + ["--set", "render_mode=" + m, "-o", out, q]))
-        w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
-        centre = px[(h // 2) * w + w // 2]
-        corner = px[0]
-        assert rc == 0 and all(abs(c - 0.5) < 0.01 for c in centre), (
-                "%s: a Lambertian quad of 0.5 under a sky of 1 has radiance 0.5: %s" % (m, centre))
-        assert all(abs(c - 1) < 0.01 for c in corner), (
-                "%s: the background shows the sky: %s" % (m, corner))
+    out = os.path.join(tmp, "env_" + mode)
+    rc, _, err = run(*(base + ["--set", "render_mode=" + mode, "-o", out, q]))
+    w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+    centre = px[(h // 2) * w + w // 2]
+    corner = px[0]
+    assert rc == 0 and all(abs(c - 0.5) < 0.01 for c in centre), (
+            "%s: a Lambertian quad of 0.5 under a sky of 1 has radiance 0.5: %s" % (mode, centre))
+    assert all(abs(c - 1) < 0.01 for c in corner), (
+            "%s: the background shows the sky: %s" % (mode, corner))
+    # shut in: no sky light reaches the quad
+    c = os.path.join(tmp, "shut.3ds")
+    quad_scene(c, closed=True)
+    out = os.path.join(tmp, "shut_" + mode)
+    rc, _, err = run(*(base + ["--set", "render_mode=" + mode, "-o", out, c]))
+    w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
+    assert rc == 0 and max(max(p) for p in px) == 0, (
+            "%s: inside a closed box the sky gives no light (%s)" % (mode, err.strip()[-200:]))
+
+
+def test_environment_background(tmp):
+    q = os.path.join(tmp, "quad.3ds")
+    quad_scene(q)
+    base = ["--set", "res_x=32", "--set", "res_y=32", "--set", "default_light=0",
+            "--set", "environment=1", "--set", "path_samples=64", "-f", "0:0"]
     out = os.path.join(tmp, "env_bg")
     run(*(base + ["--set", "render_mode=RM_DIRECT_LIGHT", "--set",
                   "environment_background=0.25,0,0", "-o", out, q]))
@@ -224,15 +237,6 @@ def test_environment(tmp):
     assert (all(abs(a - b) < 0.003 for a, b in zip(px[0], (0.25, 0, 0))) and
             abs(px[(h // 2) * w + w // 2][0] - 0.5) < 0.01), (
             "environment_background is what camera rays see, the sky still lights: %s" % (px[0],))
-    # shut in: no sky light reaches the quad in any mode
-    c = os.path.join(tmp, "shut.3ds")
-    quad_scene(c, closed=True)
-    for m in MODES:
-        out = os.path.join(tmp, "shut_" + m)
-        rc, _, err = run(*(base + ["--set", "render_mode=" + m, "-o", out, c]))
-        w, h, px = read_hdr(os.path.join(out, "frame_0000.hdr"))
-        assert rc == 0 and max(max(p) for p in px) == 0, (
-                "%s: inside a closed box the sky gives no light (%s)" % (m, err.strip()[-200:]))
 
 
 def mean(px):
