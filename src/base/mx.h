@@ -71,6 +71,12 @@ mx_mat4 mx_transpose(mx_mat4 a);
 /* Inverse of an affine matrix; returns 0 when it is singular (|det| of
  * the 3x3 part below 1e-300 or not finite), leaving *out the identity. */
 int mx_inverse(mx_mat4 a, mx_mat4 *out);
+/* the mean of a colour's three channels: the roulette's probability of a
+ * lobe (sec. 2.8, 3.1.3), a radiance's grey value */
+static inline double mx_avg3(const double v[3])
+{
+    return (v[0] + v[1] + v[2]) / 3;
+}
 static inline mx_vec3 mx_point(mx_mat4 a, mx_vec3 p) /* eq. 1.1 */
 {
     return mx_v3(a.m[0][0] * p.x + a.m[0][1] * p.y + a.m[0][2] * p.z + a.m[0][3],

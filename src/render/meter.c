@@ -46,13 +46,16 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long se
             if (!surface_cast(x, cam->position, d, &h, bg, c) || s->mats[h.mat].is_light)
                 continue;
             surface_at(s, &h, d, &sp);
-            if ((sp.kd[0] + sp.kd[1] + sp.kd[2] + sp.ks[0] + sp.ks[1] + sp.ks[2]) / 3 <= 0.05)
-                continue;             /* a mirror, glass or black: no reading */
-            for (k = 0; k < 3; k++) { /* white paper there: kd 1, no highlight */
-                sp.kd[k] = 1;
-                sp.ks[k] = 0;
+            {
+                const double *kd = sp.b.k[BSDF_DIFFUSE], *ks = sp.b.k[BSDF_GLOSSY];
+                if ((kd[0] + kd[1] + kd[2] + ks[0] + ks[1] + ks[2]) / 3 <= 0.05)
+                    continue; /* a mirror, glass or black: no reading */
             }
-            sp.ns = 1;
+            for (k = 0; k < 3; k++) { /* white paper there: kd 1, no highlight */
+                sp.b.k[BSDF_DIFFUSE][k] = 1;
+                sp.b.k[BSDF_GLOSSY][k] = 0;
+            }
+            sp.b.ns = 1;
             surface_direct(x, &sp, L, c, &r);
             q[n++] = 0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2];
         }

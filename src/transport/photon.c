@@ -25,11 +25,6 @@ typedef char
                                  ? 1
                                  : -1];
 
-static double avg3(const double v[3])
-{
-    return (v[0] + v[1] + v[2]) / 3;
-}
-
 void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
                         int leave_out)
 {
@@ -190,7 +185,9 @@ typedef struct {
 
 static int is_specular(const scene_material *m)
 {
-    return avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(m->ks) > 0;
+    bsdf b;
+    bsdf_of(m, &b);
+    return bsdf_specular(&b);
 }
 
 static mx_vec3 cell_dir(int light_is_area, mx_vec3 nl, int cell, double j1, double j2, double *u1,
@@ -299,17 +296,18 @@ static int trace(const scene_scene *s, const scene_frame *fr, const photon_param
     int depth, k, specular_only = 1;
     for (depth = 0; depth < MAX_BOUNCES; depth++) {
         scene_hit h;
-        const scene_material *m;
-        double kd[3], ks[3], pd, pt, pks, pkr, xi, w[3];
-        mx_vec3 n, ngf, nd;
+        bsdf b;
+        bsdf_roulette rr;
+        bsdf_lobe l;
+        bsdf_dir sd;
+        double sum, u1 = 0, u2 = 0, w[3];
+        mx_vec3 n, ngf;
         int front;
         if (!scene_intersect(s, fr, org, d, 0, HUGE_VAL, &h, NULL))
             return 0;
-        m = &s->mats[h.mat];
         front = surface_facing(&h, d, &ngf, &n);
-        scene_coefficients(s, &h, kd, ks);
-        pd = avg3(kd);
-        if (pd > 0) {
+        bsdf_at(s, &h, &b);
+        if (bsdf_has(&b, BSDF_DIFFUSE)) {
             /* stored before the roulette, on diffuse surfaces only; the
              * direction kept is the one back towards where it came from */
             double pos[3], pw[3], back[3], nr[3];
@@ -332,69 +330,41 @@ static int trace(const scene_scene *s, const scene_frame *fr, const photon_param
             }
             if (which == FOR_CAUSTIC && caustic_path)
                 return 0; /* stored; what follows a diffuse hit is no caustic */
-        } else if (which == FOR_CAUSTIC &&
-                   !(avg3(m->kt) > 0 || avg3(m->kr) > 0 || avg3(ks) > 0)) {
+        } else if (which == FOR_CAUSTIC && !bsdf_specular(&b)) {
             return 0;
         }
         /* Russian roulette on the averages (sec. 3.1.3) */
-        pt = avg3(m->kt);
-        pks = avg3(ks);
-        pkr = avg3(m->kr);
-        if (depth == 0 && which == FOR_GLOBAL && !first_hits && pp->aim &&
-            pd + pt + pks + pkr > 0) {
+        bsdf_roulette_init(&rr, &b, bsdf_order_photon, BSDF_ARITH_PHOTON);
+        /* their sum in the order this tracer always added them */
+        sum = rr.p[BSDF_DIFFUSE] + rr.p[BSDF_TRANSMIT] + rr.p[BSDF_GLOSSY] + rr.p[BSDF_MIRROR];
+        if (depth == 0 && which == FOR_GLOBAL && !first_hits && pp->aim && sum > 0)
             /* RM_MONTE_CARLO_FAST keeps only photons that bounced: the
              * first bounce is never absorbed but its power scaled (the
-             * branch weights below become k / (p / sum)), unbiased, and an
+             * branch weights become k / (p / sum)), unbiased, and an
              * open scene's map fills sooner */
-            double sum = pd + pt + pks + pkr;
-            pd /= sum;
-            pt /= sum;
-            pks /= sum;
-            pkr /= sum;
+            bsdf_roulette_normalise(&rr, sum);
+        l = bsdf_choose(&rr, rng_uniform(r));
+        if (l == BSDF_ABSORBED || (l == BSDF_DIFFUSE && which == FOR_CAUSTIC))
+            return 0; /* absorbed (already stored where diffuse); a diffuse bounce ends a
+                         caustic path */
+        /* glossy: a perfect mirror (CR_MIRROR) or the Phong lobe (CR_BRDF) */
+        if (bsdf_random(l, pp->caustic_brdf ? 0 : BSDF_GLOSSY_AS_MIRROR)) {
+            /* u2 first: the tracer once drew them as the arguments of one
+             * call, which the compiler evaluated right to left (an order C
+             * leaves open); drawn in that order, the photons stay the same */
+            u2 = rng_uniform(r);
+            u1 = rng_uniform(r);
         }
-        xi = rng_uniform(r);
-        if (xi < pd) {
-            if (which == FOR_CAUSTIC)
-                return 0; /* a diffuse bounce ends a caustic path */
-            nd = mc_cosine(n, rng_uniform(r), rng_uniform(r));
-            if (mx_dot(nd, ngf) <= 0)
-                return 0;
-            for (k = 0; k < 3; k++)
-                w[k] = kd[k] / pd;
+        if (!bsdf_sample(&b, l, d, n, ngf, front, u1, u2,
+                         pp->caustic_brdf ? 0 : BSDF_GLOSSY_AS_MIRROR, &sd))
+            return 0;
+        if (l == BSDF_DIFFUSE)
             specular_only = 0;
-            org = surface_above(s, h.p, ngf);
-        } else if (xi < pd + pt) {
-            org = surface_transmit(d, n, ngf, front, m->ri, &nd) ? surface_below(s, h.p, ngf)
-                                                                 : surface_above(s, h.p, ngf);
-            for (k = 0; k < 3; k++)
-                w[k] = m->kt[k] / pt;
-        } else if (xi < pd + pt + pkr) {
-            nd = surface_mirror(d, n, ngf);
-            for (k = 0; k < 3; k++)
-                w[k] = m->kr[k] / pkr;
-            org = surface_above(s, h.p, ngf);
-        } else if (xi < pd + pt + pkr + pks) {
-            /* glossy: a perfect mirror (CR_MIRROR) or the Phong lobe
-             * (CR_BRDF, weight f cos / pdf = ks (n+2)/(n+1) cos) */
-            mx_vec3 axis = surface_reflect(d, n);
-            double g = 1;
-            if (pp->caustic_brdf) {
-                nd = mc_phong(axis, m->ns, rng_uniform(r), rng_uniform(r));
-                g = mx_dot(nd, n) * (m->ns + 2) / (m->ns + 1);
-                if (mx_dot(nd, n) <= 0 || mx_dot(nd, ngf) <= 0)
-                    return 0;
-            } else {
-                nd = surface_mirror(d, n, ngf);
-            }
-            for (k = 0; k < 3; k++)
-                w[k] = ks[k] / pks * g;
-            org = surface_above(s, h.p, ngf);
-        } else {
-            return 0; /* absorbed (already stored where diffuse) */
-        }
+        org = sd.below ? surface_below(s, h.p, ngf) : surface_above(s, h.p, ngf);
+        bsdf_weight(&b, &rr, &sd, w);
         for (k = 0; k < 3; k++)
             power[k] *= w[k];
-        d = nd;
+        d = sd.wi;
     }
     return 0;
 }
@@ -403,8 +373,7 @@ static int any_specular(const scene_scene *s)
 {
     int i;
     for (i = 0; i < s->nmats; i++)
-        if (s->mats[i].used &&
-            (avg3(s->mats[i].kt) > 0 || avg3(s->mats[i].kr) > 0 || avg3(s->mats[i].ks) > 0))
+        if (s->mats[i].used && is_specular(&s->mats[i]))
             return 1;
     return 0;
 }
@@ -413,9 +382,12 @@ static int any_specular(const scene_scene *s)
 static int any_diffuse(const scene_scene *s)
 {
     int i;
-    for (i = 0; i < s->nmats; i++)
-        if (s->mats[i].used && (avg3(s->mats[i].kd) > 0 || tex_loaded(&s->mats[i].tex)))
+    for (i = 0; i < s->nmats; i++) {
+        bsdf b;
+        bsdf_of(&s->mats[i], &b);
+        if (s->mats[i].used && (bsdf_has(&b, BSDF_DIFFUSE) || tex_loaded(&s->mats[i].tex)))
             return 1;
+    }
     return 0;
 }
 

@@ -13,11 +13,6 @@
 #define GATHER_DEPTH 4   /* mirrors and glass followed by a gather ray */
 #define IRR_CANDIDATES 8 /* precomputed points looked at for the nearest on the surface */
 
-static double avg3(const double v[3])
-{
-    return (v[0] + v[1] + v[2]) / 3;
-}
-
 /* what every ray of one camera sample reads: the surface layer's context,
  * the parameters, the maps, gathering or not (the two integrators), and
  * the caller's counters and random state */
@@ -109,14 +104,14 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
         free(f);
 }
 
-/* kd/pi times the (temporally filtered) estimate of one kind of map */
-static void estimate(const tracer *t, int which, mx_vec3 p, mx_vec3 n, const double kd[3],
+/* kd/pi times the (temporally filtered) estimate of one kind of map: the
+ * diffuse lobe of b under that irradiance */
+static void estimate(const tracer *t, int which, mx_vec3 p, mx_vec3 n, const bsdf *b,
                      double out[3])
 {
     const photon_params *pp = t->p;
     const photon_window *win = t->win;
     double E[3];
-    int c;
     if (pp->tf.type == TEMPORAL_FILTER_NONE || win->m + win->k == 0) {
         irradiance(pp, win->maps[win->m], which, p, n, E, NULL);
     } else {
@@ -128,8 +123,7 @@ static void estimate(const tracer *t, int which, mx_vec3 p, mx_vec3 n, const dou
         tf_filter(&pp->tf, win->m, win->k, (const double(*)[3])L, noise ? var : NULL, E, NULL,
                   NULL);
     }
-    for (c = 0; c < 3; c++)
-        out[c] += kd[c] / MX_PI * E[c];
+    bsdf_add_irradiance(b, E, out);
 }
 
 /* what a gather or glossy sample ray brings back: the maps' estimate at
@@ -141,9 +135,7 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
     const photon_maps *maps = t->win->maps[t->win->m];
     scene_hit h;
     surface_point sp;
-    const scene_material *m;
     double L[3];
-    int k;
     out[0] = out[1] = out[2] = 0;
     if (!surface_cast(t->x, org, d, &h, out, t->c)) {
         /* the sky straight through is direct light: the shadow rays' */
@@ -152,33 +144,30 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
         return;
     }
     surface_at(s, &h, d, &sp);
-    m = sp.m;
-    if (avg3(sp.kd) > 0) {
+    if (bsdf_has(&sp.b, BSDF_DIFFUSE)) {
         if (maps->has_irradiance && maps->irradiance.n > 0) {
-            estimate(t, MAP_IRRADIANCE, h.p, sp.ngf, sp.kd, out);
+            estimate(t, MAP_IRRADIANCE, h.p, sp.ngf, &sp.b, out);
         } else {
             /* RM_MONTE_CARLO's global map holds first hits: all the light at h */
-            estimate(t, MAP_GLOBAL, h.p, sp.ngf, sp.kd, out);
-            estimate(t, MAP_CAUSTIC, h.p, sp.ngf, sp.kd, out);
+            estimate(t, MAP_GLOBAL, h.p, sp.ngf, &sp.b, out);
+            estimate(t, MAP_CAUSTIC, h.p, sp.ngf, &sp.b, out);
         }
     }
     if (depth >= GATHER_DEPTH)
         return;
     /* unlike the ray tree's (surface_specular), at total internal
      * reflection the kt part goes along the mirror ray of its own */
-    if (avg3(m->kr) > 0) {
-        gather(t, sp.above, surface_mirror(d, sp.n, sp.ngf), depth + 1, L);
-        for (k = 0; k < 3; k++)
-            out[k] += m->kr[k] * L[k];
+    if (bsdf_has(&sp.b, BSDF_MIRROR)) {
+        bsdf_dir sd;
+        bsdf_sample(&sp.b, BSDF_MIRROR, d, sp.n, sp.ngf, sp.front, 0, 0, 0, &sd);
+        gather(t, sp.above, sd.wi, depth + 1, L);
+        bsdf_add(&sp.b, BSDF_MIRROR, L, out);
     }
-    if (avg3(m->kt) > 0) {
-        mx_vec3 dt, p;
-        p = surface_transmit(d, sp.n, sp.ngf, sp.front, m->ri, &dt)
-                ? surface_below(s, h.p, sp.ngf)
-                : sp.above;
-        gather(t, p, dt, depth + 1, L);
-        for (k = 0; k < 3; k++)
-            out[k] += m->kt[k] * L[k];
+    if (bsdf_has(&sp.b, BSDF_TRANSMIT)) {
+        bsdf_dir sd;
+        bsdf_sample(&sp.b, BSDF_TRANSMIT, d, sp.n, sp.ngf, sp.front, 0, 0, 0, &sd);
+        gather(t, sd.below ? surface_below(s, h.p, sp.ngf) : sp.above, sd.wi, depth + 1, L);
+        bsdf_add(&sp.b, BSDF_TRANSMIT, L, out);
     }
 }
 
@@ -191,15 +180,14 @@ static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, do
     double sum[3] = {0, 0, 0}, L[3];
     for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1 = ((j % g) + rng_uniform(t->r)) / g, u2 = ((j / g) + rng_uniform(t->r)) / g;
-        mx_vec3 gd = mc_cosine(sp->n, u1, u2);
-        if (mx_dot(gd, sp->ngf) <= 0)
+        bsdf_dir sd;
+        if (!bsdf_sample(&sp->b, BSDF_DIFFUSE, sp->d, sp->n, sp->ngf, sp->front, u1, u2, 0, &sd))
             continue;
-        gather(t, p, gd, 0, L);
-        for (k = 0; k < 3; k++)
+        gather(t, p, sd.wi, 0, L);
+        for (k = 0; k < 3; k++) /* g = 1 */
             sum[k] += L[k];
     }
-    for (k = 0; k < 3; k++)
-        out[k] += sp->kd[k] * sum[k] / total;
+    bsdf_add_mean(&sp->b, BSDF_DIFFUSE, sum, total, out);
 }
 
 /* term 3.12: glossy reflection of caustic and indirect light by
@@ -208,22 +196,18 @@ static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, do
 static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double out[3])
 {
     int j, k, total = t->p->glossy_samples;
-    double sum[3] = {0, 0, 0}, L[3], ns = sp->m->ns;
-    mx_vec3 axis = surface_reflect(sp->d, sp->n);
+    double sum[3] = {0, 0, 0}, L[3];
     for (j = 0; j < total && !surface_cancelled(t->x); j++) {
-        double u1, u2, cn;
-        mx_vec3 gd;
+        double u1, u2;
+        bsdf_dir sd;
         mc_stratum(j, total, rng_uniform(t->r), rng_uniform(t->r), &u1, &u2);
-        gd = mc_phong(axis, ns, u1, u2);
-        cn = mx_dot(gd, sp->n);
-        if (cn <= 0 || mx_dot(gd, sp->ngf) <= 0)
+        if (!bsdf_sample(&sp->b, BSDF_GLOSSY, sp->d, sp->n, sp->ngf, sp->front, u1, u2, 0, &sd))
             continue;
-        gather(t, p, gd, 0, L);
+        gather(t, p, sd.wi, 0, L);
         for (k = 0; k < 3; k++)
-            sum[k] += L[k] * cn;
+            sum[k] += L[k] * sd.cos;
     }
-    for (k = 0; k < 3; k++)
-        out[k] += sp->ks[k] * (ns + 2) / (ns + 1) * sum[k] / total;
+    bsdf_add_glossy_mean(&sp->b, sum, total, out);
 }
 
 /* the radiance along a ray of the ray tree at depth, of weight `weight`
@@ -246,17 +230,17 @@ static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     if (sp.m->is_light && sp.front)
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI;
-    if (avg3(sp.kd) + avg3(sp.ks) > 0)
+    if (bsdf_rough(&sp.b))
         surface_direct(t->x, &sp, out, t->c, t->r); /* term 3.11 */
-    if (avg3(sp.kd) > 0) {
+    if (bsdf_has(&sp.b, BSDF_DIFFUSE)) {
         /* term 3.13: caustics from their map ... */
-        estimate(t, MAP_CAUSTIC, h.p, sp.ngf, sp.kd, out);
+        estimate(t, MAP_CAUSTIC, h.p, sp.ngf, &sp.b, out);
         if (!t->gathering) /* ... indirect light straight from the global map */
-            estimate(t, MAP_GLOBAL, h.p, sp.ngf, sp.kd, out);
+            estimate(t, MAP_GLOBAL, h.p, sp.ngf, &sp.b, out);
         else /* ... or by final gathering */
             final_gather(t, &sp, p, out);
     }
-    if (t->gathering && avg3(sp.ks) > 0)
+    if (t->gathering && bsdf_has(&sp.b, BSDF_GLOSSY))
         glossy(t, &sp, p, out);
     return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, radiance, user, t->c, out);
 }

@@ -20,11 +20,6 @@
  * the one, documented, source of bias. */
 #define MAX_DEPTH 256
 
-static double avg3(const double v[3])
-{
-    return (v[0] + v[1] + v[2]) / 3;
-}
-
 void pt_params_init(pt_params *p, const cfg_options *o)
 {
     p->max_radiance = o->max_radiance;
@@ -63,59 +58,35 @@ typedef struct {
 static int scatter(const surface_ctx *x, path_state *st, const scene_hit *h,
                    const surface_point *sp, double xi, sampler *smp, int mirrors)
 {
-    const scene_material *m = sp->m;
-    const double *kd = sp->kd, *ks = sp->ks;
-    mx_vec3 n = sp->n, ngf = sp->ngf, d = st->d, nd;
-    double pd, ps, pr, ptr, sum, u1, u2, w[3];
+    bsdf_roulette rr;
+    bsdf_lobe l;
+    bsdf_dir sd;
+    double sum, u1 = 0, u2 = 0, w[3];
     int k, depth = st->depth;
     /* Russian roulette on the channel averages (sec. 2.8); the chosen
      * branch is divided by its probability, so it stays unbiased */
-    pd = avg3(kd);
-    ps = avg3(ks);
-    pr = avg3(m->kr);
-    ptr = avg3(m->kt);
-    sum = pd + ps + pr + ptr;
+    sum = bsdf_roulette_init(&rr, &sp->b, bsdf_order_path, BSDF_ARITH_PATH);
     if (!(sum > 0))
         return 0;
-    if ((st->rough < RR_START && depth < RR_ANY) || sum > 1) { /* no termination yet: normalise */
-        double is = 1 / sum;                                   /* one division, not four */
-        pd *= is;
-        ps *= is;
-        pr *= is;
-        ptr *= is;
-    }
-    if (xi < pd) {
+    if ((st->rough < RR_START && depth < RR_ANY) || sum > 1) /* no termination yet: normalise */
+        bsdf_roulette_normalise(&rr, sum);
+    l = bsdf_choose(&rr, xi);
+    if (l == BSDF_ABSORBED)
+        return 0;
+    if (bsdf_random(l, 0))
         sampler_2d(smp, DIM(depth, 3), &u1, &u2);
-        nd = mc_cosine(n, u1, u2);
-        if (mx_dot(nd, ngf) <= 0)
-            return 0; /* a smoothed normal pointed it into the surface */
-        double ip = 1 / pd;
-        for (k = 0; k < 3; k++) /* kd/pi cos / (cos/pi) = kd */
-            w[k] = kd[k] * ip;
+    if (!bsdf_sample(&sp->b, l, st->d, sp->n, sp->ngf, sp->front, u1, u2, 0, &sd))
+        return 0; /* below the surface */
+    bsdf_weight(&sp->b, &rr, &sd, w);
+    switch (l) {
+    case BSDF_DIFFUSE:
+    case BSDF_GLOSSY:
         st->count_emission = st->by_mirror = 0;
         st->after_rough = 1;
         st->rough++;
         st->org = sp->above;
-    } else if (xi < pd + ps) {
-        mx_vec3 axis = surface_reflect(d, n);
-        double cn;
-        sampler_2d(smp, DIM(depth, 3), &u1, &u2);
-        nd = mc_phong(axis, m->ns, u1, u2);
-        cn = mx_dot(nd, n);
-        if (cn <= 0 || mx_dot(nd, ngf) <= 0)
-            return 0; /* below the surface: the lobe's lost part */
-        /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) */
-        double g = (m->ns + 2) / (m->ns + 1) * cn / ps;
-        for (k = 0; k < 3; k++)
-            w[k] = ks[k] * g;
-        st->count_emission = st->by_mirror = 0;
-        st->after_rough = 1;
-        st->rough++;
-        st->org = sp->above;
-    } else if (xi < pd + ps + pr) {
-        nd = surface_mirror(d, n, ngf);
-        for (k = 0; k < 3; k++)
-            w[k] = m->kr[k] * (1 / pr);
+        break;
+    case BSDF_MIRROR:
         st->count_emission = 1;
         /* one reflection on a planar mirror straight after a rough
          * vertex: that vertex's mirror next event weighed this branch
@@ -127,23 +98,18 @@ static int scatter(const surface_ctx *x, path_state *st, const scene_hit *h,
                         x->s->objs[x->s->places[h->obj].obj].planar_mirror;
         st->after_rough = 0;
         st->org = sp->above;
-    } else if (xi < pd + ps + pr + ptr) {
-        /* at total internal reflection the kt part is a mirror */
-        st->org = surface_transmit(d, n, ngf, sp->front, m->ri, &nd)
-                      ? surface_below(x->s, h->p, ngf)
-                      : sp->above;
-        for (k = 0; k < 3; k++) /* no 1/eta^2 (conventions) */
-            w[k] = m->kt[k] * (1 / ptr);
+        break;
+    default: /* transmit (no 1/eta^2: conventions); at total internal reflection a mirror */
+        st->org = sd.below ? surface_below(x->s, h->p, sp->ngf) : sp->above;
         st->count_emission = 1;
         st->by_mirror = st->after_rough = 0;
-    } else {
-        return 0; /* absorbed */
+        break;
     }
     for (k = 0; k < 3; k++)
         st->beta[k] *= w[k];
     if (st->beta[0] <= 0 && st->beta[1] <= 0 && st->beta[2] <= 0)
         return 0;
-    st->d = nd;
+    st->d = sd.wi;
     st->depth++;
     return 1;
 }
@@ -190,7 +156,7 @@ static void trace(const surface_ctx *x, const pt_params *p, path_state *st, doub
         /* the light's choice and the component's as one 2D point:
          * stratified together, and one sampler call fewer */
         sampler_2d(smp, DIM(st->depth, 0), &u[0], &xi);
-        rough = avg3(sp.kd) + avg3(sp.ks) > 0;
+        rough = bsdf_rough(&sp.b);
         if (rough) {
             sampler_2d(smp, DIM(st->depth, 1), &u[1], &u[2]);
             surface_next_event(x, &sp, st->beta, u, out, c);
@@ -268,9 +234,9 @@ void pt_pilot_pixel(const surface_ctx *x, const pt_params *p, mx_vec3 org, const
         memset(&rec, 0, sizeof rec);
         rec.rays_before = -1;
         trace(x, p, &st, out, c, smp, 2, &rec);
-        prim[a] = avg3(out);
+        prim[a] = mx_avg3(out);
         for (b = 0; b < 2; b++)
-            br[a][b] = avg3(rec.r[b]);
+            br[a][b] = mx_avg3(rec.r[b]);
         if (rec.rays_before >= 0) { /* it split: the rays before, and half those after */
             pl->cost_first += (double)(rec.rays_before - r0);
             pl->cost_branch += 0.5 * (double)(c->rays - rec.rays_before);

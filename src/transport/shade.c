@@ -28,7 +28,7 @@ static long trace(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight
     if (sp.m->is_light && sp.front)
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
-    if (sp.kd[0] + sp.kd[1] + sp.kd[2] + sp.ks[0] + sp.ks[1] + sp.ks[2] > 0)
+    if (bsdf_rough(&sp.b))
         surface_direct(t->x, &sp, out, t->c, t->r);
     return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, trace, t, t->c, out);
 }

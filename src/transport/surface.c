@@ -1,5 +1,5 @@
-/* The surface layer (surface.h): the modified Phong model, spawn points,
- * shadow rays, light sampling and the specular step of the ray tree that
+/* The surface layer (surface.h): the material at a hit (bsdf.h), spawn
+ * points, shadow rays, light sampling and the specular step of the ray tree that
  * every integrator shares (thesis sec. 1.4-1.7, 2.8-2.10). */
 #include "surface.h"
 
@@ -15,56 +15,7 @@ void surface_params_init(surface_params *p, const cfg_options *o)
     p->cutoff = o->ray_weight_cutoff;
 }
 
-/* ---- the material model ------------------------------------------------- */
-
-mx_vec3 surface_reflect(mx_vec3 d, mx_vec3 n)
-{
-    return mx_sub(d, mx_scale3(n, 2 * mx_dot(n, d))); /* r = d - 2 (N.d) N */
-}
-
-int surface_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t)
-{
-    double ci = -mx_dot(n, d), k = 1 - eta * eta * (1 - ci * ci);
-    if (k < 0)
-        return 0; /* total internal reflection */
-    *t = mx_norm(mx_add(mx_scale3(d, eta), mx_scale3(n, eta * ci - sqrt(k))));
-    return 1;
-}
-
-mx_vec3 surface_mirror(mx_vec3 d, mx_vec3 n, mx_vec3 ngf)
-{
-    mx_vec3 r = surface_reflect(d, n);
-    /* a smoothed normal may send it into the surface: then the flat one */
-    return mx_dot(r, ngf) > 0 ? r : surface_reflect(d, ngf);
-}
-
-int surface_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3 *t)
-{
-    /* entering through the front: eta = 1 / ri; leaving: ri */
-    if (surface_refract(d, n, front ? 1.0 / ri : ri, t) && mx_dot(*t, ngf) < 0)
-        return 1;
-    *t = surface_mirror(d, n, ngf); /* total internal reflection */
-    return 0;
-}
-
-void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
-                   mx_vec3 wo, double f[3])
-{
-    /* eq. 1.4: cos(Theta') between the mirror direction of the light and
-     * the direction to the viewer */
-    double spec = 0;
-    int c;
-    /* no glossy part (the Lambertian walls of most scenes): no pow, the
-     * same value, since ks * spec is 0 there */
-    if (ks[0] != 0 || ks[1] != 0 || ks[2] != 0) {
-        mx_vec3 r = mx_sub(mx_scale3(nrm, 2 * mx_dot(nrm, wi)), wi);
-        double ca = mx_dot(r, wo);
-        if (ca > 0)
-            spec = (ns + 2) / (2 * MX_PI) * pow(ca, ns);
-    }
-    for (c = 0; c < 3; c++)
-        f[c] = kd[c] * (1 / MX_PI) + ks[c] * spec; /* a constant product, not a division */
-}
+/* ---- the hit ----------------------------------------------------------------- */
 
 int surface_facing(const scene_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n)
 {
@@ -82,8 +33,7 @@ void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_poi
     sp->d = d;
     sp->wo = mx_scale3(d, -1);
     sp->front = surface_facing(h, d, &sp->ngf, &sp->n);
-    scene_coefficients(s, h, sp->kd, sp->ks);
-    sp->ns = sp->m->ns;
+    bsdf_at(s, h, &sp->b);
     sp->above = surface_above(s, h->p, sp->ngf);
 }
 
@@ -152,7 +102,7 @@ static int unblocked(const surface_ctx *x, mx_vec3 p, mx_vec3 d, mx_vec3 wi,
     c->shadow_rays++;
     if (scene_occluded(x->s, x->fr, p, d, 0, 1 - KD_EPS, &c->tests))
         return 0;
-    surface_phong(sp->kd, sp->ks, sp->ns, sp->n, wi, sp->wo, f);
+    bsdf_eval(&sp->b, sp->n, wi, sp->wo, f);
     return 1;
 }
 
@@ -218,30 +168,25 @@ static void environment(const surface_ctx *x, const surface_point *sp, double ou
 {
     int j, k, part, m = x->p->shadow_samples;
     mx_vec3 p = sp->above, n = sp->n;
-    mx_vec3 axis = surface_reflect(mx_scale3(sp->wo, -1), n);
-    double sum[3] = {0, 0, 0}, ns = sp->ns;
+    double sum[3] = {0, 0, 0};
     for (part = 0; part < 2; part++) {
-        const double *k3 = part ? sp->ks : sp->kd;
-        if (!(k3[0] > 0 || k3[1] > 0 || k3[2] > 0))
+        bsdf_lobe l = part ? BSDF_GLOSSY : BSDF_DIFFUSE;
+        if (!bsdf_has(&sp->b, l))
             continue;
         for (j = 0; j < m && !surface_cancelled(x); j++) {
-            double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), w = 1;
-            mx_vec3 wi;
+            double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), w[3];
+            bsdf_dir sd;
             mc_stratum(j, m, j1, j2, &u1, &u2);
-            if (part) {
-                wi = mc_phong(axis, ns, u1, u2);
-                w = mx_dot(wi, n) * (ns + 2) / (ns + 1);
-            } else {
-                wi = mc_cosine(n, u1, u2);
-            }
-            if (mx_dot(sp->ngf, wi) <= 0 || mx_dot(n, wi) <= 0)
+            if (!bsdf_sample(&sp->b, l, sp->d, n, sp->ngf, sp->front, u1, u2, 0, &sd) ||
+                mx_dot(n, sd.wi) <= 0)
                 continue;
             c->rays++;
             c->shadow_rays++;
-            if (scene_occluded(x->s, x->fr, p, wi, 0, HUGE_VAL, &c->tests))
+            if (scene_occluded(x->s, x->fr, p, sd.wi, 0, HUGE_VAL, &c->tests))
                 continue;
+            bsdf_scale(&sp->b, l, sd.g, w); /* each adds k g: kd, or ks (n+2)/(n+1) cos */
             for (k = 0; k < 3; k++)
-                sum[k] += k3[k] * w;
+                sum[k] += w[k];
         }
     }
     for (k = 0; k < 3; k++)
@@ -336,6 +281,7 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
     const scene_frame *fr = x->fr;
     const scene_mirror_state *ms;
     const double *kr;
+    bsdf mb;
     surface_light_sample ls;
     scene_hit h;
     mx_vec3 p = sp->above, pi, yi, q, d, wi, wr, ngf, nn, mo;
@@ -366,7 +312,7 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
         return;
     /* eq. 2.9 through the image: |p - y'|^2, and the light's cosine
      * along the reflected way m -> y */
-    wr = surface_reflect(wi, ms->n);
+    wr = bsdf_reflect(wi, ms->n);
     if (!light_term(&ls, wr, cosn, r2, &g))
         return;
     /* the first thing on the way must be this mirror, before the plane
@@ -376,7 +322,8 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
     if (!scene_intersect(s, fr, p, wi, 0, tc * (1 + 1e-4) + 4 * tol, &h, &c->tests) ||
         h.obj != ms->place)
         return;
-    kr = s->mats[h.mat].kr;
+    bsdf_of(&s->mats[h.mat], &mb); /* a mirror's kr: planar mirrors are untextured */
+    kr = bsdf_coef(&mb, BSDF_MIRROR);
     /* then nothing between the mirror (off it on p's side) and the light */
     surface_facing(&h, wi, &ngf, &nn);
     mo = surface_above(s, h.p, ngf);
@@ -384,7 +331,7 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
     c->shadow_rays++;
     if (scene_occluded(s, fr, mo, mx_sub(ls.x, mo), 0, 1 - KD_EPS, &c->tests))
         return;
-    surface_phong(sp->kd, sp->ks, sp->ns, sp->n, wi, sp->wo, f);
+    bsdf_eval(&sp->b, sp->n, wi, sp->wo, f);
     for (k = 0; k < 3; k++)
         out[k] += beta[k] * f[k] * kr[k] * ls.le[k] * g * n;
 }
@@ -403,19 +350,19 @@ long surface_specular(const surface_ctx *x, const surface_point *sp, int depth, 
                       long budget, surface_trace trace, void *user, surface_counters *c,
                       double out[3])
 {
-    const scene_material *m = sp->m;
     double kr[3], kt[3], L[3], wt = 0, wr = 0;
-    mx_vec3 t;
+    bsdf_dir t;
     int mirror, glass, refract = 0, k;
     long used = 0, share;
     if (depth >= x->p->recursion)
         return 0;
-    memcpy(kr, m->kr, sizeof kr);
-    memcpy(kt, m->kt, sizeof kt);
+    memcpy(kr, bsdf_coef(&sp->b, BSDF_MIRROR), sizeof kr);
+    memcpy(kt, bsdf_coef(&sp->b, BSDF_TRANSMIT), sizeof kt);
     mirror = kr[0] > 0 || kr[1] > 0 || kr[2] > 0;
     glass = kt[0] > 0 || kt[1] > 0 || kt[2] > 0;
     if (glass) {
-        if (surface_transmit(sp->d, sp->n, sp->ngf, sp->front, m->ri, &t)) {
+        bsdf_sample(&sp->b, BSDF_TRANSMIT, sp->d, sp->n, sp->ngf, sp->front, 0, 0, 0, &t);
+        if (t.below) {
             refract = surface_branch(x->p, weight, kt, &wt);
         } else {
             /* total internal reflection: the kt part is a mirror */
@@ -436,7 +383,8 @@ long surface_specular(const surface_ctx *x, const surface_point *sp, int depth, 
                 : wt + wr > 0                                  ? (long)(budget * (wt / (wt + wr)))
                                                                : budget / 2;
         if (share >= 1) {
-            used += trace(user, surface_below(x->s, sp->p, sp->ngf), t, depth + 1, wt, share, L);
+            used += trace(user, surface_below(x->s, sp->p, sp->ngf), t.wi, depth + 1, wt, share,
+                          L);
             for (k = 0; k < 3; k++) /* eq. 1.8, no 1/eta^2 (conventions) */
                 out[k] += kt[k] * L[k];
         } else {
@@ -445,7 +393,7 @@ long surface_specular(const surface_ctx *x, const surface_point *sp, int depth, 
     }
     if (mirror) {
         if (budget - used >= 1) {
-            used += trace(user, sp->above, surface_mirror(sp->d, sp->n, sp->ngf), depth + 1, wr,
+            used += trace(user, sp->above, bsdf_mirror(sp->d, sp->n, sp->ngf), depth + 1, wr,
                           budget - used, L);
             for (k = 0; k < 3; k++) /* eq. 1.7 */
                 out[k] += kr[k] * L[k];

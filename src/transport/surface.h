@@ -1,12 +1,13 @@
-/* surface: what every integrator does where a ray meets a surface: the
- * material model, facing, spawn points, shadow rays, light sampling and the
- * mirror-and-refraction step of the ray tree (thesis ch. 1-2).
+/* surface: what every integrator does where a ray meets a surface: facing,
+ * the material at the hit, spawn points, shadow rays, light sampling and
+ * the mirror-and-refraction step of the ray tree (thesis ch. 1-2).
  *
  * Contract: pure functions of their arguments plus the caller's counters
- * and random state, safe from many threads.  The material model is the
- * modified Phong BRDF (eq. 1.4) with ideal mirror reflection (eq. 1.7) and
- * refraction by Snell's law with total internal reflection (eq. 1.8).
- * Secondary rays start off the surface by an offset that scales with the
+ * and random state, safe from many threads.  The material model (the
+ * modified Phong BRDF, eq. 1.4, with ideal mirror reflection, eq. 1.7,
+ * and refraction, eq. 1.8) is bsdf.h's: a surface_point carries its
+ * record with the textures applied, and this layer reads the lobes only
+ * through it.  Secondary rays start off the surface by an offset that scales with the
  * hit point's magnitude and the scene's size (surface_above/below).
  * Direct light is shadow rays to every point and spot light (eq. 1.6),
  * shadow_ray_samples stratified ones to every area light (eq. 2.10) and to
@@ -21,6 +22,7 @@
 
 #include <signal.h>
 
+#include "bsdf.h"
 #include "cfg.h"
 #include "mx.h"
 #include "rng.h"
@@ -75,10 +77,8 @@ typedef struct {
     mx_vec3 d, wo;  /* the ray's unit direction, and -d: towards the viewer */
     mx_vec3 n, ngf; /* smoothed and geometric normals on the side the ray sees */
     int front;      /* the ray meets the front (counter-clockwise) side */
-    double kd[3],
-        ks[3];     /* at the point: the material's, or with its texture (scene_coefficients) */
-    double ns;     /* Phong exponent */
-    mx_vec3 above; /* the point every ray leaves it from on the side seen */
+    bsdf b;         /* the material at the point, its texture applied (bsdf_at) */
+    mx_vec3 above;  /* the point every ray leaves it from on the side seen */
 } surface_point;
 
 /* h seen along the unit direction d */
@@ -96,21 +96,6 @@ double surface_offset(const scene_scene *s, mx_vec3 p);
 mx_vec3 surface_above(const scene_scene *s, mx_vec3 p, mx_vec3 n);
 mx_vec3 surface_below(const scene_scene *s, mx_vec3 p, mx_vec3 n);
 
-/* the building blocks, exposed for the analytic tests */
-mx_vec3 surface_reflect(mx_vec3 d, mx_vec3 n);
-/* refraction of unit d at unit n facing the incoming ray, eta = n_from /
- * n_to; returns 0 on total internal reflection */
-int surface_refract(mx_vec3 d, mx_vec3 n, double eta, mx_vec3 *t);
-/* the mirror direction of d at n, or at the geometric normal ngf (facing
- * the incoming ray) when the smoothed n would send it into the surface */
-mx_vec3 surface_mirror(mx_vec3 d, mx_vec3 n, mx_vec3 ngf);
-/* the refracted direction through a surface of index ri, hit on its front
- * or back: 1, or 0 with the mirror direction at total internal reflection */
-int surface_transmit(mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front, double ri, mx_vec3 *t);
-/* modified Phong BRDF value (eq. 1.4): kd/pi + ks (n+2)/(2 pi) cos^n alpha,
- * for unit wi (to the light), wo (to the viewer), normal nrm */
-void surface_phong(const double kd[3], const double ks[3], double ns, mx_vec3 nrm, mx_vec3 wi,
-                   mx_vec3 wo, double f[3]);
 /* orient a hit toward the ray of direction d: the geometric (*ngf) and
  * smoothed (*n) normals on the side the ray sees; returns 1 on the front */
 int surface_facing(const scene_hit *h, mx_vec3 d, mx_vec3 *ngf, mx_vec3 *n);

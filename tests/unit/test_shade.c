@@ -10,6 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "bsdf.h"
 #include "mc.h"
 #include "pt.h"
 #include "render.h"
@@ -336,24 +337,24 @@ START_TEST(snell_and_total_internal_reflection)
     double a = 30 * MX_PI / 180;
     mx_vec3 d = mx_v3(sin(a), 0, -cos(a));
     /* into glass: sin(theta_t) = sin(30) / 1.5 */
-    ck_assert(surface_refract(d, n, 1 / 1.5, &t));
+    ck_assert(bsdf_refract(d, n, 1 / 1.5, &t));
     ck_assert_double_eq_tol(t.x, 0.5 / 1.5, 1e-15);
     ck_assert_double_lt(t.z, 0);
     ck_assert_double_eq_tol(mx_len(t), 1, 1e-15);
     /* out of glass at 45 degrees: beyond the critical angle asin(1/1.5) */
     a = 45 * MX_PI / 180;
     d = mx_v3(sin(a), 0, -cos(a));
-    ck_assert(!surface_refract(d, n, 1.5, &t));
+    ck_assert(!bsdf_refract(d, n, 1.5, &t));
     /* just below the critical angle it still refracts, nearly grazing */
     a = asin(1 / 1.5) - 1e-6;
     d = mx_v3(sin(a), 0, -cos(a));
-    ck_assert(surface_refract(d, n, 1.5, &t));
+    ck_assert(bsdf_refract(d, n, 1.5, &t));
     ck_assert_double_gt(t.x, 0.999);
     /* index 1: straight through */
-    ck_assert(surface_refract(d, n, 1.0, &t));
+    ck_assert(bsdf_refract(d, n, 1.0, &t));
     ck_assert_double_lt(mx_len(mx_sub(t, d)), 1e-15);
     /* mirror: r = d - 2 (n.d) n */
-    t = surface_reflect(d, n);
+    t = bsdf_reflect(d, n);
     ck_assert_double_eq_tol(t.x, d.x, 1e-15);
     ck_assert_double_eq_tol(t.z, -d.z, 1e-15);
 }
@@ -500,6 +501,7 @@ START_TEST(ray_tree_budget)
         }
         m.ri = 1; /* straight through: every refraction is one */
         sp.m = &m;
+        bsdf_of(&m, &sp.b); /* the material at the point, as surface_at sets it */
         sp.d = mx_v3(0, 0, -1);
         sp.wo = mx_v3(0, 0, 1);
         sp.n = sp.ngf = mx_v3(0, 0, 1);
@@ -550,12 +552,20 @@ END_TEST
 
 START_TEST(phong_lobe)
 {
-    double kd[3] = {0.2, 0.2, 0.2}, ks[3] = {0.5, 0.5, 0.5}, f[3];
+    bsdf b;
+    double f[3];
     mx_vec3 n = mx_v3(0, 0, 1), wi = mx_norm(mx_v3(1, 0, 1)), wo = mx_norm(mx_v3(-1, 0, 1));
-    surface_phong(kd, ks, 64, n, wi, wo, f); /* at the mirror direction: cos = 1 */
+    int c;
+    memset(&b, 0, sizeof b);
+    for (c = 0; c < 3; c++) {
+        b.k[BSDF_DIFFUSE][c] = 0.2;
+        b.k[BSDF_GLOSSY][c] = 0.5;
+    }
+    b.ns = 64;
+    bsdf_eval(&b, n, wi, wo, f); /* at the mirror direction: cos = 1 */
     ck_assert_double_eq_tol(f[0], 0.2 / MX_PI + 0.5 * 66 / (2 * MX_PI), 1e-12);
     wo = mx_norm(mx_v3(1, 0, 1)); /* back towards the light: cos = 0 */
-    surface_phong(kd, ks, 64, n, wi, wo, f);
+    bsdf_eval(&b, n, wi, wo, f);
     ck_assert_double_eq_tol(f[0], 0.2 / MX_PI, 1e-12);
 }
 END_TEST
