@@ -107,7 +107,7 @@ unit-tests: build/release/unit build/asan/unit build/float/unit
 	build/release/unit
 	CK_FORK=no ASAN_OPTIONS=detect_leaks=1 build/asan/unit
 	CK_RUN_SUITE=kd build/float/unit
-	R_PROFILE=thesis CK_RUN_SUITE=shade build/release/unit
+	for s in surface bsdf pt photon mc; do R_PROFILE=thesis CK_RUN_SUITE=$$s build/release/unit || exit 1; done
 
 # one suite (CK_RUN_SUITE) or one test case (CK_RUN_CASE) of the release
 # build's unit tests: make unit SUITE=kd, make unit SUITE=tf CASE=tf

@@ -17,7 +17,11 @@ int main(void)
     srunner_add_suite(sr, suite_tde());
     srunner_add_suite(sr, suite_img());
     srunner_add_suite(sr, suite_kd());
-    srunner_add_suite(sr, suite_shade());
+    srunner_add_suite(sr, suite_surface());
+    srunner_add_suite(sr, suite_bsdf());
+    srunner_add_suite(sr, suite_pt());
+    srunner_add_suite(sr, suite_photon());
+    srunner_add_suite(sr, suite_mc());
     srunner_add_suite(sr, suite_tex());
     srunner_add_suite(sr, suite_pm());
     srunner_add_suite(sr, suite_tf());

@@ -9,8 +9,8 @@
 #include <check.h>
 
 /* A passing ck_assert marks its place (_mark_point) by writing a message
- * to Check's channel: about 4 us each, which in the loops of the pm, shade
- * and kd suites (millions of checks) was half of the ASan unit run's time.
+ * to Check's channel: about 4 us each, which in the loops of the pm, surface,
+ * pt, mc and kd suites (millions of checks) was half of the ASan unit run's time.
  * Only a crash in fork mode would report that place; a failure reports
  * its own file and line, and a crash under ASan its stack.  So a passing
  * check costs nothing here. */
@@ -100,7 +100,11 @@ Suite *suite_cfg(void);
 Suite *suite_tde(void);
 Suite *suite_img(void);
 Suite *suite_kd(void);
-Suite *suite_shade(void);
+Suite *suite_surface(void);
+Suite *suite_bsdf(void);
+Suite *suite_pt(void);
+Suite *suite_photon(void);
+Suite *suite_mc(void);
 Suite *suite_tex(void);
 Suite *suite_pm(void);
 Suite *suite_tf(void);
