@@ -8,6 +8,8 @@
 #   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
 #                   one CLI test (or file) on one binary (--r, default ./r)
 #   make tsan-tests  the thread-count test and one render test under TSan
+#   make material-check  no file in src/transport but bsdf.c reads a material's
+#                   coefficients (part of make check)
 #   make format-check  which files of src/, include/, tests/unit/ differ from
 #                   .clang-format (part of make check); make format rewrites them
 #   make fuzz       libFuzzer harnesses of every input format (clang): build/fuzz/fuzz_*
@@ -52,7 +54,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check material-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -99,7 +101,7 @@ r: build/release/r
 # of a clean make check's time), then the tests one after another
 CHECK_BINARIES := r build/asan/r build/float/r build/tsan/r build/release/unit build/asan/unit \
                   build/float/unit build/release/l3ds_info
-check test: format-check
+check test: format-check material-check
 	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) $(CHECK_BINARIES)
 	$(MAKE) unit-tests cli-tests tsan-tests
 
@@ -161,6 +163,17 @@ format-check:
 
 format:
 	$(CLANG_FORMAT) --style=file -i $(FORMAT_FILES)
+
+# One material model (doc/design.md): in src/transport only bsdf.c reads a
+# material's coefficients (kd, ks, kr, kt, as scene_material or a bsdf's
+# k[BSDF_...]); the integrators ask bsdf.h.  Input, scene building, the
+# preview and --info (src/input, src/scene, src/render) may read them.
+MATERIAL_READ := (->|\.)(kd|ks|ks_raw|kr|kt)\b|(->|\.)k\[BSDF_
+material-check:
+	@if grep -nE '$(MATERIAL_READ)' $(filter-out src/transport/bsdf.c,$(wildcard src/transport/*.[ch])); then \
+	    echo "material-check: the lines above read a material's kd/ks/kr/kt outside" \
+	        "src/transport/bsdf.c: ask bsdf.h instead (doc/design.md, Adding a lobe)" >&2; exit 1; \
+	fi; echo "material-check: no file in src/transport but bsdf.c reads kd/ks/kr/kt"
 
 # tools/farm-parallel and tools/farm-slurm under faults; make check skips
 # the Slurm part where Slurm is not installed, this fails there
