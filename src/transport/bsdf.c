@@ -117,9 +117,9 @@ int bsdf_random(bsdf_lobe l, int flags)
 int bsdf_sample(const bsdf *b, bsdf_lobe l, mx_vec3 d, mx_vec3 n, mx_vec3 ngf, int front,
                 double u1, double u2, int flags, bsdf_dir *out)
 {
+    double c;
     out->lobe = l;
     out->g = 1;
-    out->cos = 0;
     out->below = 0;
     switch (l) {
     case BSDF_DIFFUSE: /* p = cos / pi: f cos / p = kd */
@@ -132,10 +132,10 @@ int bsdf_sample(const bsdf *b, bsdf_lobe l, mx_vec3 d, mx_vec3 n, mx_vec3 ngf, i
         }
         /* ks (n+2)/(2pi) cos^n a cos / ((n+1)/(2pi) cos^n a) (mc_phong) */
         out->wi = mc_phong(bsdf_reflect(d, n), b->ns, u1, u2);
-        out->cos = mx_dot(out->wi, n);
-        out->g = out->cos * (b->ns + 2) / (b->ns + 1);
+        c = mx_dot(out->wi, n);
+        out->g = c * (b->ns + 2) / (b->ns + 1);
         /* below the surface: the lobe's lost part */
-        return out->cos > 0 && mx_dot(out->wi, ngf) > 0;
+        return c > 0 && mx_dot(out->wi, ngf) > 0;
     case BSDF_MIRROR: /* eq. 1.7 */
         out->wi = bsdf_mirror(d, n, ngf);
         return 1;
@@ -154,12 +154,10 @@ const bsdf_lobe bsdf_order_path[BSDF_LOBES] = {BSDF_DIFFUSE, BSDF_GLOSSY, BSDF_M
 const bsdf_lobe bsdf_order_photon[BSDF_LOBES] = {BSDF_DIFFUSE, BSDF_TRANSMIT, BSDF_MIRROR,
                                                  BSDF_GLOSSY};
 
-double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe order[BSDF_LOBES],
-                          bsdf_arith arith)
+double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe order[BSDF_LOBES])
 {
     double sum = 0;
     int i;
-    rr->arith = arith;
     for (i = 0; i < BSDF_LOBES; i++) {
         rr->order[i] = order[i];
         rr->p[i] = mx_avg3(b->k[i]);
@@ -171,15 +169,10 @@ double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe orde
 
 void bsdf_roulette_normalise(bsdf_roulette *rr, double sum)
 {
+    double is = 1 / sum; /* one division, not four */
     int i;
-    if (rr->arith == BSDF_ARITH_PATH) {
-        double is = 1 / sum; /* one division, not four */
-        for (i = 0; i < BSDF_LOBES; i++)
-            rr->p[i] *= is;
-    } else {
-        for (i = 0; i < BSDF_LOBES; i++)
-            rr->p[i] /= sum;
-    }
+    for (i = 0; i < BSDF_LOBES; i++)
+        rr->p[i] *= is;
 }
 
 bsdf_lobe bsdf_choose(const bsdf_roulette *rr, double xi)
@@ -197,17 +190,10 @@ bsdf_lobe bsdf_choose(const bsdf_roulette *rr, double xi)
 void bsdf_weight(const bsdf *b, const bsdf_roulette *rr, const bsdf_dir *s, double w[3])
 {
     const double *k = b->k[s->lobe];
-    double p = rr->p[s->lobe];
+    double f = s->g / rr->p[s->lobe]; /* one division, not three */
     int c;
-    if (rr->arith == BSDF_ARITH_PATH) {
-        double f = s->lobe == BSDF_GLOSSY && s->cos != 0 ? (b->ns + 2) / (b->ns + 1) * s->cos / p
-                                                         : 1 / p;
-        for (c = 0; c < 3; c++)
-            w[c] = k[c] * f;
-    } else {
-        for (c = 0; c < 3; c++)
-            w[c] = k[c] / p * s->g;
-    }
+    for (c = 0; c < 3; c++)
+        w[c] = k[c] * f;
 }
 
 /* ---- the estimators' weights ------------------------------------------------ */
@@ -231,14 +217,6 @@ void bsdf_add_mean(const bsdf *b, bsdf_lobe l, const double sum[3], int n, doubl
     int c;
     for (c = 0; c < 3; c++)
         out[c] += b->k[l][c] * sum[c] / n;
-}
-
-void bsdf_add_glossy_mean(const bsdf *b, const double sum[3], int count, double out[3])
-{
-    double ns = b->ns;
-    int c;
-    for (c = 0; c < 3; c++)
-        out[c] += b->k[BSDF_GLOSSY][c] * (ns + 2) / (ns + 1) * sum[c] / count;
 }
 
 void bsdf_add_irradiance(const bsdf *b, const double E[3], double out[3])

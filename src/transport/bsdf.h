@@ -105,17 +105,11 @@ int bsdf_sample(const bsdf *b, bsdf_lobe l, mx_vec3 d, mx_vec3 n, mx_vec3 ngf, i
 
 /* ---- the choice between the lobes ------------------------------------------ */
 
-/* the arithmetic of a roulette's normalisation and weights: the path
- * tracer's (times reciprocals) or the photon tracer's (divisions), kept
- * apart so that neither's pixels change */
-typedef enum { BSDF_ARITH_PATH, BSDF_ARITH_PHOTON } bsdf_arith;
-
 /* Russian roulette over the lobes (sec. 2.8, 3.1.3): each lobe with
  * probability p (its mean), walked in `order`; what is left over absorbs */
 typedef struct {
     bsdf_lobe order[BSDF_LOBES];
     double p[BSDF_LOBES]; /* by lobe */
-    bsdf_arith arith;
 } bsdf_roulette;
 
 /* the two walks in use: the path tracer's (diffuse, glossy, mirror,
@@ -125,8 +119,7 @@ extern const bsdf_lobe bsdf_order_path[BSDF_LOBES];
 extern const bsdf_lobe bsdf_order_photon[BSDF_LOBES];
 
 /* the probabilities of b's lobes, walked in order; returns their sum */
-double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe order[BSDF_LOBES],
-                          bsdf_arith arith);
+double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe order[BSDF_LOBES]);
 /* every probability over sum (> 0): a lobe always chosen, none absorbs */
 void bsdf_roulette_normalise(bsdf_roulette *rr, double sum);
 /* the lobe xi in [0, 1) falls in, or BSDF_ABSORBED past them all */
@@ -145,9 +138,6 @@ void bsdf_add(const bsdf *b, bsdf_lobe l, const double L[3], double out[3]);
 /* out += k sum / n: lobe l's estimate from n of its samples whose g L
  * add to sum */
 void bsdf_add_mean(const bsdf *b, bsdf_lobe l, const double sum[3], int n, double out[3]);
-/* out += ks (n+2)/(n+1) sum / count: the glossy estimate from count
- * samples whose cos L add to sum */
-void bsdf_add_glossy_mean(const bsdf *b, const double sum[3], int count, double out[3]);
 /* out += kd / pi E: the diffuse lobe's radiance under irradiance E
  * (the photon estimates, eq. 3.8) */
 void bsdf_add_irradiance(const bsdf *b, const double E[3], double out[3]);

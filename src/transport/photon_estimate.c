@@ -205,9 +205,9 @@ static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double o
             continue;
         gather(t, p, sd.wi, 0, L);
         for (k = 0; k < 3; k++)
-            sum[k] += L[k] * sd.cos;
+            sum[k] += L[k] * sd.g;
     }
-    bsdf_add_glossy_mean(&sp->b, sum, total, out);
+    bsdf_add_mean(&sp->b, BSDF_GLOSSY, sum, total, out);
 }
 
 /* the radiance along a ray of the ray tree at depth, of weight `weight`

@@ -285,7 +285,7 @@ END_TEST
 
 /* the sampled lobe's weight is its f cos / (pdf p): bsdf_weight against
  * bsdf_eval and bsdf_pdf of that lobe alone, for random materials and
- * incoming directions, both roulettes' arithmetic, normalised or not */
+ * incoming directions, both walks, normalised or not */
 START_TEST(sample_weight_is_eval_cos_over_pdf)
 {
     rng_state r = rng_seed(23, 1, 0, 0);
@@ -295,9 +295,7 @@ START_TEST(sample_weight_is_eval_cos_over_pdf)
         bsdf b = random_material(&r);
         mx_vec3 d = random_incoming(&r);
         bsdf_roulette rr;
-        bsdf_arith arith = i & 1 ? BSDF_ARITH_PHOTON : BSDF_ARITH_PATH;
-        double sum = bsdf_roulette_init(&rr, &b, i & 1 ? bsdf_order_photon : bsdf_order_path,
-                                        arith),
+        double sum = bsdf_roulette_init(&rr, &b, i & 1 ? bsdf_order_photon : bsdf_order_path),
                w[3];
         bsdf_lobe l;
         bsdf_dir sd;
@@ -381,7 +379,7 @@ START_TEST(albedo_at_most_one)
             bsdf_dir sd;
             bsdf_lobe l;
             double w[3] = {0, 0, 0};
-            bsdf_roulette_init(&rr, &b, bsdf_order_path, BSDF_ARITH_PHOTON);
+            bsdf_roulette_init(&rr, &b, bsdf_order_path);
             l = bsdf_choose(&rr, rng_uniform(&r));
             if (l != BSDF_ABSORBED &&
                 bsdf_sample(&b, l, d, n, n, 1, rng_uniform(&r), rng_uniform(&r), 0, &sd))
@@ -415,8 +413,7 @@ START_TEST(roulette_picks_with_claimed_probabilities)
         bsdf b = random_material(&r);
         bsdf_roulette rr;
         int count[BSDF_LOBES + 1] = {0}, norm = m & 1;
-        double sum = bsdf_roulette_init(&rr, &b, m & 2 ? bsdf_order_photon : bsdf_order_path,
-                                        m & 4 ? BSDF_ARITH_PHOTON : BSDF_ARITH_PATH),
+        double sum = bsdf_roulette_init(&rr, &b, m & 2 ? bsdf_order_photon : bsdf_order_path),
                left;
         for (l = 0; l < BSDF_LOBES; l++)
             ck_assert_double_eq_tol(rr.p[l], mx_avg3(b.k[l]), 1e-15);
@@ -440,37 +437,6 @@ START_TEST(roulette_picks_with_claimed_probabilities)
 }
 END_TEST
 
-/* the two roulettes' arithmetic (the path tracer's reciprocals, the photon
- * tracer's divisions) give the same weights but for rounding */
-START_TEST(roulette_arithmetic_agrees)
-{
-    rng_state r = rng_seed(23, 5, 0, 0);
-    mx_vec3 n = mx_v3(0, 0, 1);
-    int i, c;
-    for (i = 0; i < 20000; i++) {
-        bsdf b = random_material(&r);
-        mx_vec3 d = random_incoming(&r);
-        bsdf_roulette a, p;
-        bsdf_dir sd;
-        double sa = bsdf_roulette_init(&a, &b, bsdf_order_path, BSDF_ARITH_PATH),
-               sp = bsdf_roulette_init(&p, &b, bsdf_order_path, BSDF_ARITH_PHOTON), wa[3], wp[3];
-        bsdf_lobe l;
-        if (!(sa > 0))
-            continue;
-        bsdf_roulette_normalise(&a, sa);
-        bsdf_roulette_normalise(&p, sp);
-        l = bsdf_choose(&a, rng_uniform(&r));
-        if (l == BSDF_ABSORBED ||
-            !bsdf_sample(&b, l, d, n, n, 1, rng_uniform(&r), rng_uniform(&r), 0, &sd))
-            continue;
-        bsdf_weight(&b, &a, &sd, wa);
-        bsdf_weight(&b, &p, &sd, wp);
-        for (c = 0; c < 3; c++)
-            ck_assert_double_eq_tol(wa[c], wp[c], 1e-12 * (1 + fabs(wa[c])));
-    }
-}
-END_TEST
-
 Suite *suite_bsdf(void)
 {
     Suite *s = suite_create("bsdf");
@@ -483,7 +449,6 @@ Suite *suite_bsdf(void)
     tcase_add_test(t, lobe_density_integrates_to_one);
     tcase_add_test(t, albedo_at_most_one);
     tcase_add_test(t, roulette_picks_with_claimed_probabilities);
-    tcase_add_test(t, roulette_arithmetic_agrees);
     suite_add_tcase(s, t);
     return s;
 }
