@@ -149,10 +149,7 @@ int bsdf_sample(const bsdf *b, bsdf_lobe l, mx_vec3 d, mx_vec3 n, mx_vec3 ngf, i
 
 /* ---- the choice between the lobes ------------------------------------------ */
 
-const bsdf_lobe bsdf_order_path[BSDF_LOBES] = {BSDF_DIFFUSE, BSDF_GLOSSY, BSDF_MIRROR,
-                                               BSDF_TRANSMIT};
-const bsdf_lobe bsdf_order_photon[BSDF_LOBES] = {BSDF_DIFFUSE, BSDF_TRANSMIT, BSDF_MIRROR,
-                                                 BSDF_GLOSSY};
+const bsdf_lobe bsdf_order[BSDF_LOBES] = {BSDF_DIFFUSE, BSDF_TRANSMIT, BSDF_MIRROR, BSDF_GLOSSY};
 
 double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe order[BSDF_LOBES])
 {

@@ -112,11 +112,10 @@ typedef struct {
     double p[BSDF_LOBES]; /* by lobe */
 } bsdf_roulette;
 
-/* the two walks in use: the path tracer's (diffuse, glossy, mirror,
- * transmit) and the photon tracer's (diffuse, transmit, mirror, glossy);
- * they differ, and each keeps its random numbers' use */
-extern const bsdf_lobe bsdf_order_path[BSDF_LOBES];
-extern const bsdf_lobe bsdf_order_photon[BSDF_LOBES];
+/* the walk of every integrator's roulette: diffuse, transmit, mirror,
+ * glossy (the photon tracer's since the thesis; the path tracer's before
+ * issue 23 went diffuse, glossy, mirror, transmit: the same expectation) */
+extern const bsdf_lobe bsdf_order[BSDF_LOBES];
 
 /* the probabilities of b's lobes, walked in order; returns their sum */
 double bsdf_roulette_init(bsdf_roulette *rr, const bsdf *b, const bsdf_lobe order[BSDF_LOBES]);

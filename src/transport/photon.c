@@ -334,7 +334,7 @@ static int trace(const scene_scene *s, const scene_frame *fr, const photon_param
             return 0;
         }
         /* Russian roulette on the averages (sec. 3.1.3) */
-        sum = bsdf_roulette_init(&rr, &b, bsdf_order_photon);
+        sum = bsdf_roulette_init(&rr, &b, bsdf_order);
         if (depth == 0 && which == FOR_GLOBAL && !first_hits && pp->aim && sum > 0)
             /* RM_MONTE_CARLO_FAST keeps only photons that bounced: the
              * first bounce is never absorbed but its power scaled (the

@@ -65,7 +65,7 @@ static int scatter(const surface_ctx *x, path_state *st, const scene_hit *h,
     int k, depth = st->depth;
     /* Russian roulette on the channel averages (sec. 2.8); the chosen
      * branch is divided by its probability, so it stays unbiased */
-    sum = bsdf_roulette_init(&rr, &sp->b, bsdf_order_path);
+    sum = bsdf_roulette_init(&rr, &sp->b, bsdf_order);
     if (!(sum > 0))
         return 0;
     if ((st->rough < RR_START && depth < RR_ANY) || sum > 1) /* no termination yet: normalise */

@@ -22,6 +22,11 @@
 #include "tds_chunks.h"
 #include "util.h"
 
+/* a walk other than bsdf_order's: the roulette must keep its
+ * probabilities in any */
+static const bsdf_lobe other_order[BSDF_LOBES] = {BSDF_DIFFUSE, BSDF_GLOSSY, BSDF_MIRROR,
+                                                  BSDF_TRANSMIT};
+
 /* a grey material of those coefficients, Phong exponent ns, index 1.5 */
 static bsdf material_of(double kd, double ks, double kr, double kt, double ns)
 {
@@ -295,8 +300,7 @@ START_TEST(sample_weight_is_eval_cos_over_pdf)
         bsdf b = random_material(&r);
         mx_vec3 d = random_incoming(&r);
         bsdf_roulette rr;
-        double sum = bsdf_roulette_init(&rr, &b, i & 1 ? bsdf_order_photon : bsdf_order_path),
-               w[3];
+        double sum = bsdf_roulette_init(&rr, &b, i & 1 ? bsdf_order : other_order), w[3];
         bsdf_lobe l;
         bsdf_dir sd;
         int c;
@@ -379,7 +383,7 @@ START_TEST(albedo_at_most_one)
             bsdf_dir sd;
             bsdf_lobe l;
             double w[3] = {0, 0, 0};
-            bsdf_roulette_init(&rr, &b, bsdf_order_path);
+            bsdf_roulette_init(&rr, &b, other_order);
             l = bsdf_choose(&rr, rng_uniform(&r));
             if (l != BSDF_ABSORBED &&
                 bsdf_sample(&b, l, d, n, n, 1, rng_uniform(&r), rng_uniform(&r), 0, &sd))
@@ -413,8 +417,7 @@ START_TEST(roulette_picks_with_claimed_probabilities)
         bsdf b = random_material(&r);
         bsdf_roulette rr;
         int count[BSDF_LOBES + 1] = {0}, norm = m & 1;
-        double sum = bsdf_roulette_init(&rr, &b, m & 2 ? bsdf_order_photon : bsdf_order_path),
-               left;
+        double sum = bsdf_roulette_init(&rr, &b, m & 2 ? bsdf_order : other_order), left;
         for (l = 0; l < BSDF_LOBES; l++)
             ck_assert_double_eq_tol(rr.p[l], mx_avg3(b.k[l]), 1e-15);
         if (norm && sum > 0)
