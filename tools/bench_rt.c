@@ -80,7 +80,7 @@ typedef struct {
 static int cast(const caster *c, const ray *r, double *t, mx_vec3 *n, long *tests)
 {
     if (c->tree || c->b4) {
-        kd_hit h;
+        geom_hit h;
         if (c->tree ? !kd_intersect(c->tree, r->o, r->d, 1e-9, r->tmax, &h, tests)
                     : !bvh8_intersect(c->b4, r->o, r->d, 1e-9, r->tmax, &h, tests))
             return 0;

@@ -16,27 +16,29 @@
 
 #include <stdint.h>
 
-#include "kd.h"
+#include "geom.h"
 
 #define BVH_LEAF 2
 
 typedef struct {
-    kd_box box;
+    geom_box box;
     uint32_t a; /* inner: first child; leaf: first entry of idx */
     uint32_t n; /* leaf: number of items (> 0); inner: 0 */
 } bvh_node;
 
 typedef struct {
-    bvh_node *nodes; /* at most 2 n - 1 */
-    uint32_t *idx;   /* n item indices, leaves' ranges */
+    bvh_node *nodes;  /* at most 2 n - 1 */
+    uint32_t *idx;    /* n item indices, leaves' ranges */
+    double (*cen)[3]; /* per item index: the split's key (build scratch) */
     uint32_t nnodes, cap;
 } bvh_tree;
 
 /* room for n items; 0, or -1 when out of memory */
 int bvh_alloc(bvh_tree *t, uint32_t n);
 void bvh_free(bvh_tree *t);
-/* the tree over boxes[items[0..n)]; splits at the median of the centres
- * along the widest axis of the centres' bounds */
-void bvh_build(bvh_tree *t, const kd_box *boxes, const uint32_t *items, uint32_t n);
+/* the tree over boxes[items[0..n)], each item below the room bvh_alloc
+ * was given; splits at the median of the centres along the widest axis of
+ * the centres' bounds (geom_select) */
+void bvh_build(bvh_tree *t, const geom_box *boxes, const uint32_t *items, uint32_t n);
 
 #endif

@@ -54,10 +54,6 @@ typedef struct {
     uint32_t pad[2];
 } bvh8_block;
 
-typedef struct {
-    double lo[3], hi[3];
-} dbox;
-
 struct bvh8_tree {
     bvh8_node *nodes;
     bvh8_block *blocks;
@@ -73,9 +69,9 @@ struct bvh8_tree {
      * float tests decide as they would unscaled */
     double off[3], scale;
     float ext; /* largest extent of the bounds, scaled */
-    kd_box box;
+    geom_box box;
     /* build scratch (bvh8_new's trees keep it for the next build) */
-    dbox *tb;
+    geom_box *tb;
     double (*cen)[3];
     uint32_t *perm;
     long leaves, max_depth;
@@ -129,18 +125,12 @@ typedef struct {
     double margin;        /* refine's rejection margin in t (see there) */
 } bvh8_ray;
 
-/* kz from the comparisons |d.x| > |d.y|, |d.x| > |d.z|, |d.y| > |d.z| as bits
- * 0-2 (Woop et al.'s largest axis); then kx, ky in winding order, swapped
- * when d[kz] < 0: tables, not branches, for a ray's random direction */
-static const unsigned char kz_of[8] = {2, 2, 2, 0, 1, 2, 1, 0};
-static const unsigned char kx_of[3][2] = {{1, 2}, {2, 0}, {0, 1}};
-
 static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
 {
     double ox = (org.x - t->off[0]) * t->scale, oy = (org.y - t->off[1]) * t->scale,
            oz = (org.z - t->off[2]) * t->scale, dm, ds;
     float df[3], ax, ay, az, big;
-    int kz, neg, e;
+    int kz, e;
     /* an origin beyond float (the tree is of size 1 here: 1e30 of it away
      * sees nothing of it), a direction not a number or infinite */
     if (!(fabs(ox) < 1e30 && fabs(oy) < 1e30 && fabs(oz) < 1e30 && fabs(dir.x) <= DBL_MAX &&
@@ -151,11 +141,11 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
      * its t the caller's times scale 2^(e-1) */
     dm = fabs(dir.x) > fabs(dir.y) ? fabs(dir.x) : fabs(dir.y);
     dm = dm > fabs(dir.z) ? dm : fabs(dir.z);
-    e = kd_exponent(dm);
-    if (!(e >= -KD_EXP_MAX && e <= KD_EXP_MAX)) /* a direction of zero */
+    e = geom_exponent(dm);
+    if (!(e >= -GEOM_EXP_MAX && e <= GEOM_EXP_MAX)) /* a direction of zero */
         return 0;
-    r->tsc = t->scale * kd_pow2(e - 1);
-    ds = kd_pow2(1 - e);
+    r->tsc = t->scale * geom_pow2(e - 1);
+    ds = geom_pow2(1 - e);
     if (!(r->tsc > 0 && r->tsc <= DBL_MAX))
         return 0;
     r->od[0] = org.x;
@@ -173,13 +163,11 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     ax = fabsf(df[0]);
     ay = fabsf(df[1]);
     az = fabsf(df[2]);
-    kz = kz_of[(ax > ay) | (ax > az) << 1 | (ay > az) << 2];
+    /* Woop et al.'s axes of the float ray (geom.h) */
+    geom_shear_axes(df[0], df[1], df[2], &r->kx, &r->ky, &r->kz);
+    kz = r->kz;
     if (!(fabsf(df[kz]) > 0))
         return 0;
-    neg = df[kz] < 0; /* keep the winding */
-    r->kz = kz;
-    r->kx = kx_of[kz][neg];
-    r->ky = kx_of[kz][!neg];
     /* 1 / d with tiny components made +-1e-30: no 0 * inf in the slabs */
     r->inv[0] = 1.0f / (ax < 1e-30f ? (df[0] < 0 ? -1e-30f : 1e-30f) : df[0]);
     r->inv[1] = 1.0f / (ay < 1e-30f ? (df[1] < 0 ? -1e-30f : 1e-30f) : df[1]);
@@ -234,7 +222,7 @@ static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, d
 {
     const int kx = r->kx, ky = r->ky, kz = r->kz;
     const double *o = r->od;
-    double akz, bkz, ckz, ax, ay, bx, by, cx, cy, U, V, W, det, T, inv;
+    double U, V, W, e[3], det, T, inv;
     { /* Most candidates are the triangle the ray leaves (t about minus
        * the spawn offset) or the one it aims at (a light's, t = 1 beyond
        * tmax = 1 - KD_EPS): within the float test's slack, far outside
@@ -260,20 +248,9 @@ static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, d
         r->dsx = r->dd[kx] * r->dsz;
         r->dsy = r->dd[ky] * r->dsz;
     }
-    akz = v[0][kz] - o[kz];
-    bkz = v[1][kz] - o[kz];
-    ckz = v[2][kz] - o[kz];
-    ax = (v[0][kx] - o[kx]) - r->dsx * akz;
-    ay = (v[0][ky] - o[ky]) - r->dsy * akz;
-    bx = (v[1][kx] - o[kx]) - r->dsx * bkz;
-    by = (v[1][ky] - o[ky]) - r->dsy * bkz;
-    cx = (v[2][kx] - o[kx]) - r->dsx * ckz;
-    cy = (v[2][ky] - o[ky]) - r->dsy * ckz;
-    U = cx * by - cy * bx;
-    V = ax * cy - ay * cx;
-    W = bx * ay - by * ax;
+    geom_edges(v[0], v[1], v[2], o, kx, ky, kz, r->dsx, r->dsy, &U, &V, &W, e);
     det = U + V + W;
-    T = r->dsz * (U * akz + V * bkz + W * ckz);
+    T = r->dsz * (U * e[0] + V * e[1] + W * e[2]);
     /* tmin < T / det < tmax without dividing first (det 0: the double ray
      * lies in the triangle's plane) */
     if (det > 0 ? !(T > tmin * det && T < tmax * det) : !(T < tmin * det && T > tmax * det))
@@ -427,7 +404,7 @@ SM_OP(sm_eq, a.f[k] == b.f[k])
 #undef FN
 
 int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                          kd_hit *hit, long *tests)
+                          geom_hit *hit, long *tests)
 {
     return traverse_scalar(t, org, dir, tmin, tmax, hit, 0, tests);
 }
@@ -435,7 +412,7 @@ int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double t
 int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                          long *tests)
 {
-    kd_hit h;
+    geom_hit h;
     return traverse_scalar(t, org, dir, tmin, tmax, &h, 1, tests);
 }
 
@@ -446,7 +423,7 @@ int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tm
 #endif
 
 int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                   kd_hit *hit, long *tests)
+                   geom_hit *hit, long *tests)
 {
     return TRAVERSE(t, org, dir, tmin, tmax, hit, 0, tests);
 }
@@ -454,15 +431,15 @@ int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, do
 int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                   long *tests)
 {
-    kd_hit h;
+    geom_hit h;
     return TRAVERSE(t, org, dir, tmin, tmax, &h, 1, tests);
 }
 
 /* ---- build ------------------------------------------------------------------ */
 
 typedef struct {
-    uint32_t b, e;  /* perm[b..e) */
-    dbox box, cbox; /* the triangles' bounds, their centroids' bounds */
+    uint32_t b, e;      /* perm[b..e) */
+    geom_box box, cbox; /* the triangles' bounds, their centroids' bounds */
 } part;
 
 typedef struct {
@@ -473,48 +450,14 @@ typedef struct {
     double root_area;
 } bctx;
 
-static void db_empty(dbox *b)
-{
-    int a;
-    for (a = 0; a < 3; a++) {
-        b->lo[a] = HUGE_VAL;
-        b->hi[a] = -HUGE_VAL;
-    }
-}
-
-static void db_grow(dbox *b, const dbox *x)
-{
-    int a;
-    for (a = 0; a < 3; a++) {
-        /* not fmin/fmax: calls, in the build's innermost loop */
-        b->lo[a] = x->lo[a] < b->lo[a] ? x->lo[a] : b->lo[a];
-        b->hi[a] = x->hi[a] > b->hi[a] ? x->hi[a] : b->hi[a];
-    }
-}
-
-static void db_point(dbox *b, const double *p)
-{
-    int a;
-    for (a = 0; a < 3; a++) {
-        b->lo[a] = p[a] < b->lo[a] ? p[a] : b->lo[a];
-        b->hi[a] = p[a] > b->hi[a] ? p[a] : b->hi[a];
-    }
-}
-
-static double db_area(const dbox *b)
-{
-    double dx = b->hi[0] - b->lo[0], dy = b->hi[1] - b->lo[1], dz = b->hi[2] - b->lo[2];
-    return dx < 0 ? 0 : dx * dy + dy * dz + dz * dx;
-}
-
 static void part_bounds(const bvh8_tree *t, part *p)
 {
     uint32_t i;
-    db_empty(&p->box);
-    db_empty(&p->cbox);
+    p->box = p->cbox = geom_box_empty();
     for (i = p->b; i < p->e; i++) {
-        db_grow(&p->box, &t->tb[t->perm[i]]);
-        db_point(&p->cbox, t->cen[t->perm[i]]);
+        const double *c = t->cen[t->perm[i]];
+        p->box = geom_box_grow(p->box, t->tb[t->perm[i]]);
+        p->cbox = geom_box_point(p->cbox, mx_v3(c[0], c[1], c[2]));
     }
 }
 
@@ -522,35 +465,6 @@ static int bin_of(double c, double lo, double scale)
 {
     int k = (int)((c - lo) * scale);
     return k < 0 ? 0 : k >= NB ? NB - 1 : k;
-}
-
-/* perm[b..e) reordered so that perm[k] has the k-th centroid on axis a
- * (quickselect, three-way so that equal centroids cost nothing extra) */
-static void select_nth(const bvh8_tree *t, uint32_t b, uint32_t e, uint32_t k, int a)
-{
-    uint32_t *p = t->perm;
-    while (e - b > 1) {
-        double pv = t->cen[p[b + (e - b) / 2]][a];
-        uint32_t lt = b, i = b, gt = e, s;
-        while (i < gt) {
-            double c = t->cen[p[i]][a];
-            if (c < pv) {
-                s = p[lt], p[lt] = p[i], p[i] = s;
-                lt++, i++;
-            } else if (c > pv) {
-                gt--;
-                s = p[gt], p[gt] = p[i], p[i] = s;
-            } else {
-                i++;
-            }
-        }
-        if (k < lt)
-            e = lt;
-        else if (k >= gt)
-            b = gt;
-        else
-            return;
-    }
 }
 
 /* p into two non-empty halves: the best of the binned SAH's 3 x 15
@@ -561,49 +475,50 @@ static void split(const bctx *c, const part *p, part *l, part *r, int median)
     bvh8_tree *t = c->t;
     uint32_t i, mid, n = p->e - p->b;
     int a, axis = -1, pos = 0;
-    double scale[3], best = HUGE_VAL;
+    double scale[3], clo[3], best = HUGE_VAL;
     for (a = 0; a < 3; a++) {
-        double ext = p->cbox.hi[a] - p->cbox.lo[a];
+        double ext = geom_axis(p->cbox.hi, a) - geom_axis(p->cbox.lo, a);
+        clo[a] = geom_axis(p->cbox.lo, a);
         scale[a] = ext > 0 ? NB * (1 - 1e-12) / ext : 0;
     }
     if (!median) {
         uint32_t cnt[3][NB];
-        dbox bb[3][NB];
+        geom_box bb[3][NB];
         int k;
         memset(cnt, 0, sizeof cnt);
         for (a = 0; a < 3; a++)
             for (k = 0; k < NB; k++)
-                db_empty(&bb[a][k]);
+                bb[a][k] = geom_box_empty();
         for (i = p->b; i < p->e; i++) {
             uint32_t x = t->perm[i];
             for (a = 0; a < 3; a++)
                 if (scale[a] > 0) {
-                    k = bin_of(t->cen[x][a], p->cbox.lo[a], scale[a]);
+                    k = bin_of(t->cen[x][a], clo[a], scale[a]);
                     cnt[a][k]++;
-                    db_grow(&bb[a][k], &t->tb[x]);
+                    bb[a][k] = geom_box_grow(bb[a][k], t->tb[x]);
                 }
         }
         for (a = 0; a < 3; a++) {
             double rarea[NB];
             uint32_t rcnt[NB], nl = 0;
-            dbox acc;
+            geom_box acc;
             if (!(scale[a] > 0))
                 continue;
-            db_empty(&acc);
+            acc = geom_box_empty();
             rcnt[NB - 1] = 0;
             for (k = NB - 1; k > 0; k--) { /* the right side of plane k-1|k */
-                db_grow(&acc, &bb[a][k]);
-                rarea[k] = db_area(&acc);
+                acc = geom_box_grow(acc, bb[a][k]);
+                rarea[k] = geom_box_area(acc);
                 rcnt[k] = cnt[a][k] + (k < NB - 1 ? rcnt[k + 1] : 0);
             }
-            db_empty(&acc);
+            acc = geom_box_empty();
             for (k = 0; k < NB - 1; k++) {
                 double cost;
-                db_grow(&acc, &bb[a][k]);
+                acc = geom_box_grow(acc, bb[a][k]);
                 nl += cnt[a][k];
                 if (!nl || !rcnt[k + 1])
                     continue;
-                cost = db_area(&acc) * nl + rarea[k + 1] * rcnt[k + 1];
+                cost = geom_box_area(acc) * nl + rarea[k + 1] * rcnt[k + 1];
                 if (cost < best) {
                     best = cost;
                     axis = a;
@@ -617,7 +532,7 @@ static void split(const bctx *c, const part *p, part *l, part *r, int median)
         i = p->b;
         while (i < j) {
             uint32_t x = t->perm[i];
-            if (bin_of(t->cen[x][axis], p->cbox.lo[axis], scale[axis]) <= pos) {
+            if (bin_of(t->cen[x][axis], clo[axis], scale[axis]) <= pos) {
                 i++;
             } else {
                 j--;
@@ -627,12 +542,12 @@ static void split(const bctx *c, const part *p, part *l, part *r, int median)
         }
         mid = i;
     } else {
-        double ex = p->cbox.hi[0] - p->cbox.lo[0], ey = p->cbox.hi[1] - p->cbox.lo[1],
-               ez = p->cbox.hi[2] - p->cbox.lo[2];
+        double ex = p->cbox.hi.x - p->cbox.lo.x, ey = p->cbox.hi.y - p->cbox.lo.y,
+               ez = p->cbox.hi.z - p->cbox.lo.z;
         a = ex >= ey && ex >= ez ? 0 : ey >= ez ? 1 : 2;
         mid = p->b + n / 2;
-        if (p->cbox.hi[a] > p->cbox.lo[a])
-            select_nth(t, p->b, p->e, mid, a);
+        if (geom_axis(p->cbox.hi, a) > geom_axis(p->cbox.lo, a))
+            geom_select(t->perm, p->b, p->e, mid, (const double(*)[3])t->cen, a);
     }
     r->b = mid; /* r first: l may be p */
     r->e = p->e;
@@ -689,13 +604,13 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
     ch[0] = *p;
     if (depth > t->max_depth)
         t->max_depth = depth;
-    t->sah += db_area(&p->box) / c->root_area;
+    t->sah += geom_box_area(p->box) / c->root_area;
     while (nc < BVH8_W) { /* split the largest child that is not a leaf */
         int pick = -1;
         double pa = -1;
         for (k = 0; k < nc; k++)
-            if (ch[k].e - ch[k].b > LEAF_MAX && db_area(&ch[k].box) > pa) {
-                pa = db_area(&ch[k].box);
+            if (ch[k].e - ch[k].b > LEAF_MAX && geom_box_area(ch[k].box) > pa) {
+                pa = geom_box_area(ch[k].box);
                 pick = k;
             }
         if (pick < 0)
@@ -715,13 +630,13 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
             continue;
         }
         for (a = 0; a < 3; a++) { /* outwards: the float box holds the double triangles */
-            double lo = (ch[k].box.lo[a] - t->off[a]) * t->scale,
-                   hi = (ch[k].box.hi[a] - t->off[a]) * t->scale;
+            double lo = (geom_axis(ch[k].box.lo, a) - t->off[a]) * t->scale,
+                   hi = (geom_axis(ch[k].box.hi, a) - t->off[a]) * t->scale;
             b[0][a][k % 4] = round_down(lo - 1e-15 * fabs(lo));
             b[1][a][k % 4] = round_up(hi + 1e-15 * fabs(hi));
         }
         if (ch[k].e - ch[k].b <= (nc == BVH8_W ? LEAF_FULL : LEAF_MAX)) {
-            t->sah += db_area(&ch[k].box) / c->root_area * (ch[k].e - ch[k].b);
+            t->sah += geom_box_area(ch[k].box) / c->root_area * (ch[k].e - ch[k].b);
             ref[k] = make_leaf(c, &ch[k]);
         } else {
             ref[k] = t->nnodes++;
@@ -799,18 +714,13 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     if (!n)
         return;
     for (i = 0; i < n; i++) {
-        dbox *b = &t->tb[i];
-        db_empty(b);
-        for (j = 0; j < 3; j++) {
-            mx_vec3 v = verts[tris[i][j]];
-            double p[3];
-            p[0] = v.x;
-            p[1] = v.y;
-            p[2] = v.z;
-            db_point(b, p);
-        }
-        for (a = 0; a < 3; a++)
-            t->cen[i][a] = 0.5 * (b->lo[a] + b->hi[a]);
+        geom_box b = geom_box_empty();
+        for (j = 0; j < 3; j++)
+            b = geom_box_point(b, verts[tris[i][j]]);
+        t->tb[i] = b;
+        t->cen[i][0] = 0.5 * (b.lo.x + b.hi.x);
+        t->cen[i][1] = 0.5 * (b.lo.y + b.hi.y);
+        t->cen[i][2] = 0.5 * (b.lo.z + b.hi.z);
         t->perm[i] = i;
     }
     root.b = 0;
@@ -818,21 +728,21 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     part_bounds(t, &root);
     ext = 0;
     for (a = 0; a < 3; a++) {
-        t->off[a] = 0.5 * (root.box.lo[a] + root.box.hi[a]);
-        ext = fmax(ext, root.box.hi[a] - root.box.lo[a]);
+        double lo = geom_axis(root.box.lo, a), hi = geom_axis(root.box.hi, a);
+        t->off[a] = 0.5 * (lo + hi);
+        ext = fmax(ext, hi - lo);
     }
     { /* ext = f 2^e, f in [0.5, 1): scaled to f */
-        int e = kd_exponent(ext);
-        t->scale = e >= -KD_EXP_MAX && e <= KD_EXP_MAX ? kd_pow2(-e) : 1;
+        int e = geom_exponent(ext);
+        t->scale = e >= -GEOM_EXP_MAX && e <= GEOM_EXP_MAX ? geom_pow2(-e) : 1;
     }
     t->ext = to_f(ext * t->scale);
-    t->box.lo = mx_v3(root.box.lo[0], root.box.lo[1], root.box.lo[2]);
-    t->box.hi = mx_v3(root.box.hi[0], root.box.hi[1], root.box.hi[2]);
+    t->box = root.box;
     c.t = t;
     c.verts = verts;
     c.tris = tris;
     c.ids = ids;
-    c.root_area = db_area(&root.box) > 0 ? db_area(&root.box) : 1;
+    c.root_area = geom_box_area(root.box) > 0 ? geom_box_area(root.box) : 1;
     t->nnodes = 1;
     build_node(&c, 0, &root, 1);
 }
@@ -869,7 +779,7 @@ bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n
     return t;
 }
 
-kd_box bvh8_bounds(const bvh8_tree *t)
+geom_box bvh8_bounds(const bvh8_tree *t)
 {
     return t->box;
 }

@@ -25,7 +25,8 @@
  * far distances scaled by more than 1 + 2 gamma(3), boxes rounded
  * outwards), so no box that the float ray touches is skipped.
  *
- * Triangle test: watertight (Woop, Benthin & Wald 2013) in float, four
+ * Triangle test: watertight (Woop, Benthin & Wald 2013; the axes of
+ * geom_shear_axes, the edge functions of geom_edges in double) in float, four
  * triangles at once, with the paper's double-precision recomputation of an
  * edge function that comes out exactly 0, so that the signs of the edge
  * functions are exact for the float ray and no ray slips through a shared
@@ -33,7 +34,7 @@
  * the distance t, u and v of a triangle the float test accepts are then
  * computed in double from the double ray and vertices, and tmin < t < tmax
  * is checked on that t, so hit points keep the double precision that the
- * self-intersection offsets (KD_EPS) assume.
+ * self-intersection offsets (kd.h's KD_EPS) assume.
  */
 #ifndef BVH8_H
 #define BVH8_H
@@ -41,7 +42,7 @@
 #include <stdint.h>
 
 #include "err.h"
-#include "kd.h"
+#include "geom.h"
 #include "mx.h"
 
 typedef struct bvh8_tree bvh8_tree;
@@ -61,19 +62,19 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
                 const uint32_t *ids, uint32_t n);
 /* bvh8_new, bvh8_build, and the memory trimmed to what the tree uses */
 bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e);
-kd_box bvh8_bounds(const bvh8_tree *t);
+geom_box bvh8_bounds(const bvh8_tree *t);
 bvh8_stats bvh8_get_stats(const bvh8_tree *t);
 
-/* as kd_intersect and kd_occluded: the nearest hit (any hit) with
+/* as kd_intersect and kd_occluded (geom.h's box and hit): the nearest hit (any hit) with
  * tmin < t < tmax; *tests counts ray-triangle tests (may be NULL) */
 int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                   kd_hit *hit, long *tests);
+                   geom_hit *hit, long *tests);
 int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                   long *tests);
 /* the same through the portable scalar kernel: the same answers, bit for
  * bit (tested), on machines without SSE too */
 int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                          kd_hit *hit, long *tests);
+                          geom_hit *hit, long *tests);
 int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                          long *tests);
 

@@ -13,7 +13,7 @@ typedef struct {
 /* block bl against the ray: the triangles the float test accepts within
  * (tlo, thi), each then measured in double; returns 1 when *best improved */
 static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const FN(tconst) * c,
-                    double tmin, double *best, kd_hit *hit)
+                    double tmin, double *best, geom_hit *hit)
 {
     const V4 zero = V_SET1(0.0f);
     V4 akz = V_SUB(V_LOAD(bl->v[0][r->kz]), c->okz), bkz = V_SUB(V_LOAD(bl->v[1][r->kz]), c->okz),
@@ -91,7 +91,7 @@ static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const
 }
 
 static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                        kd_hit *hit, int any, long *tests)
+                        geom_hit *hit, int any, long *tests)
 {
     uint32_t stack[BVH8_STACK], ref = 0;
     float sdist[BVH8_STACK], cull;

@@ -16,6 +16,12 @@
 #else
 #define TRAV_EPS 1e-12
 #endif
+/* geom.h's edge functions in kd_real */
+#ifdef KD_FLOAT
+#define KD_EDGES geom_edges_f
+#else
+#define KD_EDGES geom_edges
+#endif
 
 /* 16 bytes in the double build (four to a cache line), 12 in float */
 typedef struct {
@@ -47,7 +53,7 @@ struct kd_tree {
     kd_tri *tris;
     int sexp;
     uint32_t ntris;
-    kd_box box; /* in the caller's coordinates */
+    geom_box box; /* in the caller's coordinates */
     int max_depth;
     kd_stats stats;
 };
@@ -63,8 +69,8 @@ static void to_real(mx_vec3 p, double scale, kd_real r[3])
  * of the scale; 0 for m 0 (or not finite: nothing to scale) */
 static int scale_exp(double m)
 {
-    int e = kd_exponent(m);
-    return e >= -KD_EXP_MAX && e <= KD_EXP_MAX ? -e : 0;
+    int e = geom_exponent(m);
+    return e >= -GEOM_EXP_MAX && e <= GEOM_EXP_MAX ? -e : 0;
 }
 
 static double max_abs(mx_vec3 v, double m)
@@ -83,26 +89,21 @@ static double max_abs(mx_vec3 v, double m)
 static inline int ray_to_real(mx_vec3 org, mx_vec3 dir, int sexp, kd_real o[3], kd_real d[3],
                               double *tsc, double *itsc)
 {
-    int e = kd_exponent(max_abs(dir, 0)), te = sexp + e - 1;
-    if (!(e >= -KD_EXP_MAX && e <= KD_EXP_MAX && te >= -KD_EXP_MAX && te <= KD_EXP_MAX))
+    int e = geom_exponent(max_abs(dir, 0)), te = sexp + e - 1;
+    if (!(e >= -GEOM_EXP_MAX && e <= GEOM_EXP_MAX && te >= -GEOM_EXP_MAX && te <= GEOM_EXP_MAX))
         return 0;
-    *tsc = kd_pow2(te);
-    *itsc = kd_pow2(-te);
-    to_real(org, kd_pow2(sexp), o);
-    to_real(dir, kd_pow2(1 - e), d);
+    *tsc = geom_pow2(te);
+    *itsc = geom_pow2(-te);
+    to_real(org, geom_pow2(sexp), o);
+    to_real(dir, geom_pow2(1 - e), d);
     return 1;
-}
-
-static double comp(mx_vec3 v, int a)
-{
-    return a == 0 ? v.x : a == 1 ? v.y : v.z;
 }
 
 /* ---- build ---------------------------------------------------------------- */
 
 typedef struct {
     kd_tree *t;
-    kd_box *tbox; /* per triangle bounds */
+    geom_box *tbox; /* per triangle bounds */
     uint32_t ref_budget;
     err_ctx *e;
     int failed;
@@ -158,14 +159,14 @@ static void make_leaf(builder *b, uint32_t node, const uint32_t *ids, uint32_t n
 /* budget: the references this subtree may make; shared among children in
  * proportion to their triangles, so that a deep first branch cannot starve
  * the rest of the tree into huge leaves */
-static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t n, int depth,
+static void build(builder *b, uint32_t node, geom_box box, uint32_t *ids, uint32_t n, int depth,
                   int stuck, double budget)
 {
     kd_tree *t = b->t;
     int axis = depth % 3; /* the thesis' cycle x -> y -> z */
     double mid;
     uint32_t *left, *right, nl = 0, nr = 0, i, child;
-    kd_box lb = box, rb = box;
+    geom_box lb = box, rb = box;
     if (b->failed)
         return;
     if (n <= LEAF_SIZE || depth >= t->max_depth || stuck >= 3 || budget < 2.0 * n ||
@@ -175,7 +176,7 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
     }
     /* rounded to the stored precision first: the triangles are sorted by
      * the plane that traversal will use */
-    mid = (kd_real)(0.5 * (comp(box.lo, axis) + comp(box.hi, axis)));
+    mid = (kd_real)(0.5 * (geom_axis(box.lo, axis) + geom_axis(box.hi, axis)));
     left = malloc(sizeof *left * (n + 1));
     right = malloc(sizeof *right * (n + 1));
     if (!left || !right) {
@@ -186,10 +187,10 @@ static void build(builder *b, uint32_t node, kd_box box, uint32_t *ids, uint32_t
     }
     /* triangles straddling the plane go to both sides (Algorithm 1) */
     for (i = 0; i < n; i++) {
-        const kd_box *tb = &b->tbox[ids[i]];
-        if (comp(tb->lo, axis) <= mid)
+        const geom_box *tb = &b->tbox[ids[i]];
+        if (geom_axis(tb->lo, axis) <= mid)
             left[nl++] = ids[i];
-        if (comp(tb->hi, axis) >= mid)
+        if (geom_axis(tb->hi, axis) >= mid)
             right[nr++] = ids[i];
     }
     if (axis == 0) {
@@ -252,22 +253,16 @@ static int cmp_event(const void *pa, const void *pb)
     return a->tri < b->tri ? -1 : a->tri > b->tri;
 }
 
-static double half_area(kd_box b)
+static double box_lo(geom_box b, int a)
 {
-    double dx = b.hi.x - b.lo.x, dy = b.hi.y - b.lo.y, dz = b.hi.z - b.lo.z;
-    return dx * dy + dy * dz + dz * dx;
+    return geom_axis(b.lo, a);
+}
+static double box_hi(geom_box b, int a)
+{
+    return geom_axis(b.hi, a);
 }
 
-static double box_lo(kd_box b, int a)
-{
-    return comp(b.lo, a);
-}
-static double box_hi(kd_box b, int a)
-{
-    return comp(b.hi, a);
-}
-
-static void box_cut(kd_box box, int axis, double p, kd_box *l, kd_box *r)
+static void box_cut(geom_box box, int axis, double p, geom_box *l, geom_box *r)
 {
     *l = *r = box;
     if (axis == 0) {
@@ -284,16 +279,16 @@ static void box_cut(kd_box box, int axis, double p, kd_box *l, kd_box *r)
 
 /* SAH cost of cutting `box` at p on axis with nl, nr (and np in the plane,
  * given to the cheaper side); *planar_left says where they went */
-static double sah_cost(kd_box box, int axis, double p, uint32_t nl, uint32_t nr, uint32_t np,
+static double sah_cost(geom_box box, int axis, double p, uint32_t nl, uint32_t nr, uint32_t np,
                        int *planar_left)
 {
-    kd_box l, r;
-    double a = half_area(box), pl, pr, cl, cr;
+    geom_box l, r;
+    double a = geom_box_area(box), pl, pr, cl, cr;
     box_cut(box, axis, p, &l, &r);
     if (!(a > 0))
         return HUGE_VAL;
-    pl = half_area(l) / a;
-    pr = half_area(r) / a;
+    pl = geom_box_area(l) / a;
+    pr = geom_box_area(r) / a;
     cl = SAH_KT + SAH_KI * (pl * (nl + np) + pr * nr);
     if (nl + np == 0 || nr == 0)
         cl *= SAH_EMPTY;
@@ -310,7 +305,7 @@ typedef struct {
 } sah_lists;
 
 /* the sweep: best plane over the three axes, or -1 when a leaf is cheaper */
-static int sah_find(kd_box box, const sah_lists *L, uint32_t ntris, double *split,
+static int sah_find(geom_box box, const sah_lists *L, uint32_t ntris, double *split,
                     int *planar_left, double *cost)
 {
     int axis, best = -1;
@@ -350,7 +345,7 @@ static int sah_find(kd_box box, const sah_lists *L, uint32_t ntris, double *spli
 
 enum { SIDE_BOTH = 0, SIDE_LEFT = 1, SIDE_RIGHT = 2 };
 
-static void build_sah(builder *b, uint32_t node, kd_box box, sah_lists *L, uint32_t ntris,
+static void build_sah(builder *b, uint32_t node, geom_box box, sah_lists *L, uint32_t ntris,
                       unsigned char *side, int depth)
 {
     kd_tree *t = b->t;
@@ -418,7 +413,7 @@ static void build_sah(builder *b, uint32_t node, kd_box box, sah_lists *L, uint3
     child = b->failed ? 0 : new_nodes(b, 2);
     if (!b->failed) {
         uint32_t cl = 0, cr = 0;
-        kd_box lb, rb;
+        geom_box lb, rb;
         for (i = 0; i < L->n[0]; i++) /* counts, from the x events' starts */
             if (L->ev[0][i].type != EV_END) {
                 unsigned char sd = side[L->ev[0][i].tri];
@@ -516,7 +511,7 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     kd_tree *t = calloc(1, sizeof *t);
     builder b;
     uint32_t i, *ids;
-    kd_box sbox; /* the bounds in the tree's scaled coordinates */
+    geom_box sbox; /* the bounds in the tree's scaled coordinates */
     double m = 0, scale;
     memset(&b, 0, sizeof b);
     if (!t)
@@ -533,12 +528,12 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     for (i = 0; i < ntris; i++)
         m = max_abs(verts[tris[i][2]], max_abs(verts[tris[i][1]], max_abs(verts[tris[i][0]], m)));
     t->sexp = scale_exp(m);
-    scale = kd_pow2(t->sexp);
+    scale = geom_pow2(t->sexp);
     sbox.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
     sbox.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
     for (i = 0; i < ntris; i++) {
         int j;
-        kd_box tb;
+        geom_box tb;
         to_real(verts[tris[i][0]], scale, t->tris[i].v[0]);
         tb.lo = tb.hi = mx_v3(t->tris[i].v[0][0], t->tris[i].v[0][1], t->tris[i].v[0][2]);
         for (j = 0; j < 3; j++) {
@@ -559,8 +554,8 @@ kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntri
     if (!ntris)
         sbox.lo = sbox.hi = mx_v3(0, 0, 0);
     /* the caller's units (exactly: a power of two) */
-    t->box.lo = mx_scale3(sbox.lo, kd_pow2(-t->sexp));
-    t->box.hi = mx_scale3(sbox.hi, kd_pow2(-t->sexp));
+    t->box.lo = mx_scale3(sbox.lo, geom_pow2(-t->sexp));
+    t->box.hi = mx_scale3(sbox.hi, geom_pow2(-t->sexp));
     /* depth limit as in pbrt: 8 + 1.3 log2 N */
     t->max_depth = (int)(8 + 1.3 * log2((double)(ntris ? ntris : 1)));
     if (t->max_depth > 48)
@@ -607,7 +602,7 @@ void kd_free(kd_tree *t)
     free(t);
 }
 
-kd_box kd_bounds(const kd_tree *t)
+geom_box kd_bounds(const kd_tree *t)
 {
     return t->box;
 }
@@ -618,11 +613,6 @@ kd_stats kd_get_stats(const kd_tree *t)
 
 /* ---- intersection ----------------------------------------------------------- */
 
-/* Woop, Benthin, Wald, "Watertight ray/triangle intersection", JCGT 2(1),
- * 2013: shear the triangle into ray space so that the ray is the +z axis;
- * the 2D edge functions of a shared edge are then exact negatives of each
- * other, so no ray slips between two triangles.  All in kd_real, so the
- * float build computes it as the thesis did, in single precision. */
 /* what the watertight test needs of a ray, computed once per ray rather
  * than once per triangle: the dominant axis kz, the other two in winding
  * order, and the shear constants (Woop et al., sec. 3) */
@@ -634,14 +624,8 @@ typedef struct {
 
 static inline int ray_prepare(const kd_real o[3], const kd_real d[3], ray_pre *r)
 {
-    int kz = fabs(d[0]) > fabs(d[1]) ? (fabs(d[0]) > fabs(d[2]) ? 0 : 2)
-                                     : (fabs(d[1]) > fabs(d[2]) ? 1 : 2);
-    int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
-    if (d[kz] < 0) { /* keep the winding */
-        int s = kx;
-        kx = ky;
-        ky = s;
-    }
+    int kx, ky, kz;
+    geom_shear_axes(d[0], d[1], d[2], &kx, &ky, &kz);
     if (d[kz] == 0)
         return 0; /* a zero direction */
     r->kx = kx;
@@ -657,33 +641,22 @@ static inline int ray_prepare(const kd_real o[3], const kd_real d[3], ray_pre *r
 }
 
 /* Woop, Benthin, Wald, "Watertight ray/triangle intersection", JCGT 2(1),
- * 2013: shear the triangle into ray space so that the ray is the +z axis;
- * the 2D edge functions of a shared edge are then exact negatives of each
- * other, so no ray slips between two triangles.  All in kd_real, so the
- * float build computes it as the thesis did, in single precision. */
+ * 2013: geom.h's edge functions of the sheared triangle, the inside test
+ * on their signs, and t = T / det within (tmin, tmax).  All in kd_real, so
+ * the float build computes it as the thesis did, in single precision. */
 static int tri_test(const kd_real a[3], const kd_real b[3], const kd_real c[3], const ray_pre *r,
                     kd_real tmin, kd_real tmax, kd_real *t, kd_real *u, kd_real *v)
 {
-    const int kx = r->kx, ky = r->ky, kz = r->kz;
-    kd_real ax, ay, bx, by, cx, cy, U, V, W, det, az, bz, cz, T;
-    kd_real akz = a[kz] - r->o[kz], bkz = b[kz] - r->o[kz], ckz = c[kz] - r->o[kz];
-    ax = (a[kx] - r->o[kx]) - r->sx * akz;
-    ay = (a[ky] - r->o[ky]) - r->sy * akz;
-    bx = (b[kx] - r->o[kx]) - r->sx * bkz;
-    by = (b[ky] - r->o[ky]) - r->sy * bkz;
-    cx = (c[kx] - r->o[kx]) - r->sx * ckz;
-    cy = (c[ky] - r->o[ky]) - r->sy * ckz;
-    U = cx * by - cy * bx;
-    V = ax * cy - ay * cx;
-    W = bx * ay - by * ax;
+    kd_real U, V, W, det, az, bz, cz, T, e[3];
+    KD_EDGES(a, b, c, r->o, r->kx, r->ky, r->kz, r->sx, r->sy, &U, &V, &W, e);
     if ((U < 0 || V < 0 || W < 0) && (U > 0 || V > 0 || W > 0))
         return 0;
     det = U + V + W;
     if (det == 0)
         return 0;
-    az = r->sz * akz;
-    bz = r->sz * bkz;
-    cz = r->sz * ckz;
+    az = r->sz * e[0];
+    bz = r->sz * e[1];
+    cz = r->sz * e[2];
     T = U * az + V * bz + W * cz;
     /* t = T / det must lie in (tmin, tmax); compared without dividing */
     if (det > 0) {
@@ -706,7 +679,7 @@ int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, doubl
     ray_pre rp;
     /* scaled as a tree of this one triangle would be */
     int sexp = scale_exp(max_abs(a, max_abs(b, max_abs(c, 0))));
-    double scale = kd_pow2(sexp), tsc, itsc;
+    double scale = geom_pow2(sexp), tsc, itsc;
     to_real(a, scale, ra);
     to_real(b, scale, rb);
     to_real(c, scale, rc);
@@ -719,60 +692,13 @@ int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, doubl
     return 1;
 }
 
-int kd_box_clip(kd_box b, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, double *t0,
-                double *t1)
-{
-    double o[3], d[3], lo[3], hi[3];
-    int i;
-    o[0] = org.x;
-    o[1] = org.y;
-    o[2] = org.z;
-    d[0] = dir.x;
-    d[1] = dir.y;
-    d[2] = dir.z;
-    lo[0] = b.lo.x;
-    lo[1] = b.lo.y;
-    lo[2] = b.lo.z;
-    hi[0] = b.hi.x;
-    hi[1] = b.hi.y;
-    hi[2] = b.hi.z;
-    for (i = 0; i < 3; i++) {
-        if (d[i] == 0) {
-            if (o[i] < lo[i] || o[i] > hi[i])
-                return 0;
-            continue;
-        }
-        {
-            double inv = 1.0 / d[i], ta = (lo[i] - o[i]) * inv, tb = (hi[i] - o[i]) * inv;
-            if (ta > tb) {
-                double s = ta;
-                ta = tb;
-                tb = s;
-            }
-            /* widen by a few ulps: a ray grazing the box's face must not be
-             * lost to rounding (the triangles decide) */
-            ta -= 1e-12 * fabs(ta);
-            tb += 1e-12 * fabs(tb);
-            if (ta > tmin)
-                tmin = ta;
-            if (tb < tmax)
-                tmax = tb;
-            if (tmin > tmax)
-                return 0;
-        }
-    }
-    *t0 = tmin;
-    *t1 = tmax;
-    return 1;
-}
-
 typedef struct {
     uint32_t node;
     kd_real t0, t1;
 } frame;
 
 static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                    kd_hit *hit, int any, long *tests)
+                    geom_hit *hit, int any, long *tests)
 {
     frame stack[STACK_MAX];
     int sp = 0, found = 0;
@@ -782,7 +708,7 @@ static int traverse(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
     int i;
     uint32_t node = 0;
     long ntests = 0;
-    if (!t->ntris || !kd_box_clip(t->box, org, dir, tmin, tmax, &c0, &c1) ||
+    if (!t->ntris || !geom_box_clip(t->box, org, dir, tmin, tmax, &c0, &c1) ||
         !ray_to_real(org, dir, t->sexp, o, d, &tsc, &itsc) || !ray_prepare(o, d, &rp))
         return 0;
     /* the ray's parameters in the tree's scaled space */
@@ -871,13 +797,13 @@ done:
 }
 
 int kd_intersect(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                 kd_hit *hit, long *tests)
+                 geom_hit *hit, long *tests)
 {
     return traverse(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
 int kd_occluded(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, long *tests)
 {
-    kd_hit h;
+    geom_hit h;
     return traverse(t, org, dir, tmin, tmax, &h, 1, tests);
 }

@@ -5,9 +5,10 @@
  * arrays may go; the tree is then read-only and may be shared by threads.
  * Rays are in the tree's (object) space; t is the parameter along the
  * direction as given (not normalised), so hits in different objects compare
- * by t.  The triangle test is watertight (Woop, Benthin & Wald 2013): a ray
- * through a shared edge or vertex of a closed mesh always hits one of the
- * triangles (thesis sec. 1.9 saw leaks with Moller's test).  Builders are
+ * by t (geom.h's box and hit).  The triangle test is watertight (Woop,
+ * Benthin & Wald 2013, geom.h's edge functions): a ray through a shared
+ * edge or vertex of a closed mesh always hits one of the triangles (thesis
+ * sec. 1.9 saw leaks with Moller's test).  Builders are
  * behind kd_builder so that a better one can replace the mid-split.
  *
  * Precision: the stored triangles, the tree's planes and the ray-triangle
@@ -21,17 +22,17 @@
  * scaled by another to about 1, so that the triangle test's products, of
  * degree up to 3 in lengths, stay within float's range for any scene the
  * reader accepts (coordinates up to 1e15, and down to 1e-18 and below;
- * issue 22).  A power of two changes no rounding: a scene of ordinary
- * size gets the answers it got unscaled, bit for bit.
+ * issue 22; geom_exponent, geom_pow2).  A power of two changes no
+ * rounding: a scene of ordinary size gets the answers it got unscaled, bit
+ * for bit.
  */
 #ifndef KD_H
 #define KD_H
 
-#include <math.h>
 #include <stdint.h>
-#include <string.h>
 
 #include "err.h"
+#include "geom.h"
 #include "mx.h"
 
 #ifdef KD_FLOAT
@@ -42,51 +43,12 @@ typedef double kd_real;
 #define KD_EPS 1e-9
 #endif
 
-/* the powers of two of the scaling: kd_exponent(m) is e with m = f 2^e, f
- * in [0.5, 1) (frexp's), for m positive and finite, else a number beyond
- * +-KD_EXP_MAX; kd_pow2(e) is 2^e for |e| <= KD_EXP_MAX.  From the bits of
- * IEEE 754 doubles rather than through frexp and ldexp: they sit in every
- * ray's preparation */
-#define KD_EXP_MAX 1000
-static inline int kd_exponent(double m)
-{
-    uint64_t b;
-    int e;
-    if (!(m > 0 && m <= 1.7976931348623157e308))
-        return 2 * KD_EXP_MAX;
-    memcpy(&b, &m, sizeof b);
-    e = (int)(b >> 52 & 0x7ff);
-    if (!e) /* subnormal */
-        frexp(m, &e);
-    else
-        e -= 1022;
-    return e;
-}
-
-static inline double kd_pow2(int e)
-{
-    uint64_t b = (uint64_t)(e + 1023) << 52;
-    double x;
-    memcpy(&x, &b, sizeof x);
-    return x;
-}
-
 /* in the order of cfg.h's KDTREE_* (kdtree_build), which scene.c checks */
 typedef enum {
     KD_SAH,      /* surface area heuristic, O(N log N) (Wald & Havran 2006) */
     KD_MIDSPLIT, /* Algorithm 1: halve the cell, cycling x, y, z with depth */
     KD_BUILDERS  /* how many there are */
 } kd_builder;
-
-typedef struct {
-    mx_vec3 lo, hi;
-} kd_box;
-
-typedef struct {
-    double t;    /* ray parameter of the hit */
-    double u, v; /* barycentric weights of vertices 1 and 2: hit = (1-u-v) A + u B + v C */
-    uint32_t tri;
-} kd_hit;
 
 typedef struct {
     long nodes, leaves, refs, max_depth, empty_leaves;
@@ -99,22 +61,20 @@ typedef struct kd_tree kd_tree;
 kd_tree *kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t ntris, kd_builder b,
                   err_ctx *e);
 void kd_free(kd_tree *t);
-kd_box kd_bounds(const kd_tree *t);
+geom_box kd_bounds(const kd_tree *t);
 kd_stats kd_get_stats(const kd_tree *t);
 
 /* nearest hit with tmin < t < tmax; 1 if there is one.  *tests counts
  * ray-triangle tests (may be NULL). */
 int kd_intersect(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                 kd_hit *hit, long *tests);
+                 geom_hit *hit, long *tests);
 /* any hit with tmin < t < tmax (shadow rays) */
 int kd_occluded(const kd_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                 long *tests);
 
-/* the watertight ray-triangle test; 1 with t, u, v on a hit in (tmin, tmax) */
+/* the kd-trees' watertight ray-triangle test on one triangle, in kd_real
+ * (the tests compare it with brute force); 1 with t, u, v on a hit in
+ * (tmin, tmax) */
 int kd_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, mx_vec3 org, mx_vec3 dir, double tmin,
                 double tmax, double *t, double *u, double *v);
-/* ray against box: the parameter interval inside it, clipped to (tmin, tmax) */
-int kd_box_clip(kd_box b, mx_vec3 org, mx_vec3 dir, double tmin, double tmax, double *t0,
-                double *t1);
-
 #endif

@@ -232,7 +232,7 @@ static void depth_range(const scene_scene *s, const scene_frame *fr, double *n, 
     double lo = HUGE_VAL, hi = 0;
     int i, k;
     for (i = 0; i < s->nplaces; i++) {
-        const kd_box *b = &fr->inst[i].box;
+        const geom_box *b = &fr->inst[i].box;
         if (!fr->inst[i].visible)
             continue;
         for (k = 0; k < 8; k++) {

@@ -955,9 +955,9 @@ void scene_frame_free(scene_frame *fr)
     free(fr);
 }
 
-static kd_box world_box(kd_box b, const mx_mat4 *m)
+static geom_box world_box(geom_box b, const mx_mat4 *m)
 {
-    kd_box w;
+    geom_box w;
     int i;
     w.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
     w.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
@@ -1204,7 +1204,7 @@ static const scene_object *object_ray(const scene_scene *s, const scene_frame *f
 {
     const scene_instance *in = &fr->inst[i];
     double t0, t1;
-    if (!kd_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
+    if (!geom_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
         return NULL;
     *o = mx_point(in->minv, org);
     *d = mx_dir(in->minv, dir);
@@ -1212,7 +1212,7 @@ static const scene_object *object_ray(const scene_scene *s, const scene_frame *f
 }
 
 static int object_intersect(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin,
-                            double tmax, kd_hit *h, long *tests)
+                            double tmax, geom_hit *h, long *tests)
 {
     return ob->bvh ? bvh8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
                    : kd_intersect(ob->tree, o, d, tmin, tmax, h, tests);
@@ -1227,15 +1227,15 @@ static int object_occluded(const scene_object *ob, mx_vec3 o, mx_vec3 d, double 
 
 /* the nearest hit through the top level: its placement, or -1 */
 static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
-                     double tmin, double tmax, kd_hit *bh, long *tests)
+                     double tmin, double tmax, geom_hit *bh, long *tests)
 {
     int best = -1, sp = 0;
-    kd_hit kh;
+    geom_hit kh;
     double t0, t1;
     uint32_t stack[TOP_STACK];
     double enter[TOP_STACK];
     const bvh_node *nd;
-    if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
+    if (!fr->top.nnodes || !geom_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
         return -1;
     stack[sp] = 0;
     enter[sp++] = t0;
@@ -1258,8 +1258,9 @@ static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, m
             }
         } else {
             double ta0, ta1, tb0, tb1;
-            int ha = kd_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &ta0, &ta1);
-            int hb = kd_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &tb0, &tb1);
+            int ha = geom_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &ta0, &ta1);
+            int hb = geom_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &tb0,
+                                   &tb1);
             /* depth <= 2 log2(n) + 1 for the median split; pushes two a level */
             if (ha && hb) {
                 int near_a = ta0 <= tb0;
@@ -1280,7 +1281,7 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
                     double tmin, double tmax, scene_hit *hit, long *tests)
 {
     int best;
-    kd_hit bh = {0, 0, 0, 0};
+    geom_hit bh = {0, 0, 0, 0};
     if (s->world) {
         if (!bvh8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
             return 0;
@@ -1333,7 +1334,7 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
     uint32_t stack[TOP_STACK];
     if (s->world)
         return bvh8_occluded(fr->world, org, dir, tmin, tmax, tests);
-    if (!fr->top.nnodes || !kd_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
+    if (!fr->top.nnodes || !geom_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
         return 0;
     stack[sp++] = 0;
     while (sp) {
@@ -1348,9 +1349,9 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
                     return 1;
             }
         } else {
-            if (kd_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &t0, &t1))
+            if (geom_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &t0, &t1))
                 stack[sp++] = nd->a;
-            if (kd_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &t0, &t1))
+            if (geom_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &t0, &t1))
                 stack[sp++] = nd->a + 1;
         }
     }
@@ -1393,7 +1394,7 @@ void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_s
 
 int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius)
 {
-    kd_box b;
+    geom_box b;
     if (!fr->top.nnodes)
         return 0;
     b = fr->top.nodes[0].box;

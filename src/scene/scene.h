@@ -52,7 +52,7 @@ typedef struct {
     mx_mat4 local_inv; /* M_local^-1, where local_ok: stored -> object space */
     kd_tree *tree;     /* object space (accel kdtree), else NULL */
     bvh8_tree *bvh;    /* object space (accel bvh, scenes too large for scene_scene.world) */
-    kd_box box;        /* object-space bounds of the faces' vertices */
+    geom_box box;      /* object-space bounds of the faces' vertices */
     mx_vec3 *ov;       /* the object-space vertices ... */
     uint32_t nov;
     uint32_t (*otri)[3]; /* ... and faces (vertex indices, the stored winding): what the
@@ -173,7 +173,7 @@ typedef struct {
     mx_mat4 ftw;     /* stored (file) space -> world */
     mx_mat4 fnrm;    /* the same for stored-space normals: (file -> world)^-T */
     double fsign;    /* sign of det(file -> world): a mirroring flips the front */
-    kd_box box;      /* world bounds */
+    geom_box box;    /* world bounds */
     int visible;
 } scene_instance;
 
@@ -207,7 +207,7 @@ typedef struct {
 typedef struct {
     int place;    /* the placement (scene_hit.obj on it) */
     mx_vec3 p, n; /* a point of its world plane and the unit normal */
-    kd_box box;   /* its world bounds (scene_instance.box) */
+    geom_box box; /* its world bounds (scene_instance.box) */
 } scene_mirror_state;
 
 typedef struct {
@@ -228,8 +228,8 @@ typedef struct {
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by scene_frame_set */
     bvh_tree top;
-    kd_box *boxes;  /* per placement, the BVH's input */
-    uint32_t *live; /* the visible placements */
+    geom_box *boxes; /* per placement, the BVH's input */
+    uint32_t *live;  /* the visible placements */
     /* scene_scene.world: the frame's world-space BVH8, its input, and the
      * matrices and visibility it was built for */
     bvh8_tree *world;

@@ -323,7 +323,7 @@ void surface_next_event(const surface_ctx *x, const surface_point *sp, const dou
 }
 
 /* 1 when q lies in b widened by tol on every side */
-static int in_box(kd_box b, mx_vec3 q, double tol)
+static int in_box(geom_box b, mx_vec3 q, double tol)
 {
     return q.x >= b.lo.x - tol && q.x <= b.hi.x + tol && q.y >= b.lo.y - tol &&
            q.y <= b.hi.y + tol && q.z >= b.lo.z - tol && q.z <= b.hi.z + tol;

@@ -109,15 +109,15 @@ static void acc_free(acc *a)
     free(a);
 }
 
-static kd_box acc_bounds(const acc *a)
+static geom_box acc_bounds(const acc *a)
 {
     return a->b4 ? bvh8_bounds(a->b4) : kd_bounds(a->kd);
 }
 
-static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, kd_hit *h,
-                         long *tests)
+static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
+                         geom_hit *h, long *tests)
 {
-    kd_hit hs;
+    geom_hit hs;
     int r, rs;
     if (!a->b4)
         return kd_intersect(a->kd, o, d, tmin, tmax, h, tests);
@@ -158,7 +158,7 @@ static mx_vec3 rnd_dir(uint64_t *s)
 }
 
 static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3 o, mx_vec3 d,
-                 double tmin, kd_hit *h)
+                 double tmin, geom_hit *h)
 {
     uint32_t i;
     int found = 0;
@@ -178,7 +178,7 @@ static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3
 /* ray i of a test over the triangles v, tri[0..n) in the box b: from an
  * origin in and around the box, in a random unit direction, or (every
  * fourth ray) the way to a vertex */
-static void test_ray(kd_box b, const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int i,
+static void test_ray(geom_box b, const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int i,
                      uint64_t *seed, mx_vec3 *o, mx_vec3 *d)
 {
     mx_vec3 c = mx_scale3(mx_add(b.lo, b.hi), 0.5), ext = mx_sub(b.hi, b.lo);
@@ -205,7 +205,7 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
     for (i = 0; i < rays; i++) {
         mx_vec3 o, d;
         double tu = (i & 1) ? sc : 1, tmin = 1e-12 * tu;
-        kd_hit hk, hb = {0, 0, 0, 0};
+        geom_hit hk, hb = {0, 0, 0, 0};
         int a, bb;
         test_ray(acc_bounds(t), v, tri, n, i, &seed, &o, &d);
         if (i % 4 && !(i & 1))
@@ -264,7 +264,7 @@ static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (
     mx_vec3 *vs = malloc(sizeof *vs * nv);
     acc *t, *ts;
     err_ctx e;
-    kd_box b, bs;
+    geom_box b, bs;
     uint32_t i;
     int r, hits = 0;
     ck_assert_ptr_nonnull(vs);
@@ -279,7 +279,7 @@ static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (
     for (r = 0; r < rays; r++) {
         mx_vec3 o, d, os, ds;
         double f = (r & 1) ? sc : 1;
-        kd_hit h, hs;
+        geom_hit h, hs;
         int a, as;
         test_ray(b, v, tri, n, r, &seed, &o, &d);
         os = mx_scale3(o, sc);
@@ -534,12 +534,12 @@ static long leaks(const acc *t, const mx_vec3 *v, const uint32_t (*tri)[3], uint
         mx_vec3 o = mx_scale3(rnd_dir(s), 0.9 * rnd(s) * sc);
         /* random directions (t of the sphere's size times sc) */
         for (j = 0; j < 2000; j++) {
-            kd_hit h;
+            geom_hit h;
             misses += !acc_intersect(t, o, rnd_dir(s), 1e-12 * sc, HUGE_VAL, &h, NULL);
         }
         /* exactly at shared vertices and along shared edges (t about 1) */
         for (j = 0; j < 3000; j++) {
-            kd_hit h;
+            geom_hit h;
             uint32_t k = (uint32_t)(rnd(s) * nt) % nt;
             mx_vec3 a = v[tri[k][j % 3]], b = v[tri[k][(j + 1) % 3]];
             mx_vec3 target = (j & 1) ? a : mx_add(a, mx_scale3(mx_sub(b, a), rnd(s)));
@@ -567,7 +567,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
     /* from the centre exactly: rays through every vertex and edge midpoint */
     for (i = 0; i < (int)nt; i++)
         for (j = 0; j < 3; j++) {
-            kd_hit h;
+            geom_hit h;
             mx_vec3 a = v[tri[i][j]], b = v[tri[i][(j + 1) % 3]];
             misses += !acc_intersect(t, mx_v3(0, 0, 0), a, 1e-12, HUGE_VAL, &h, NULL);
             misses += !acc_intersect(t, mx_v3(0, 0, 0), mx_add(a, b), 1e-12, HUGE_VAL, &h, NULL);
@@ -665,7 +665,7 @@ START_TEST(perpendicular_wall_of_two_triangles)
     sq[1][2] = mx_v3(-1, 5, 1);
     for (y = 0; y < side; y++)
         for (x = 0; x < side; x++) {
-            kd_hit h;
+            geom_hit h;
             double px = -1 + (x + 0.5) / (side / 2), pz = -1 + (y + 0.5) / (side / 2);
             /* every pixel, plus the diagonal itself */
             misses += !acc_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
@@ -722,7 +722,7 @@ START_TEST(perpendicular_wall_turned)
                        b = 0.999 * (-1 + (y + 0.5) / (side / 2));
                 mx_vec3 d[2];
                 int k;
-                kd_hit h;
+                geom_hit h;
                 d[0] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, b)));
                 d[1] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, a)));
                 for (k = 0; k < 2; k++) {
@@ -748,7 +748,7 @@ START_TEST(degenerate_and_empty)
     static const uint32_t tri[1][3] = {{0, 1, 2}};
     acc *t;
     err_ctx e;
-    kd_hit h;
+    geom_hit h;
     v[0] = v[1] = v[2] = mx_v3(1, 2, 3);
     err_init(&e, NULL, NULL);
     t = acc_build(v, tri, 1, _i, &e);
@@ -772,7 +772,7 @@ START_TEST(grazing_rays)
     int i, k;
     for (i = 0; i < 200; i++) {
         double a = 2 * 3.14159265358979 * i / 200;
-        kd_hit h;
+        geom_hit h;
         mx_vec3 o = mx_v3(3 * cos(a), 5, 3 * sin(a)), d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
         if (acc_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
             ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i,
@@ -782,7 +782,7 @@ START_TEST(grazing_rays)
         double ang = pow(10.0, -k);
         for (i = 0; i < 64; i++) {
             double a = 2 * 3.14159265358979 * i / 64, dist = 3;
-            kd_hit h;
+            geom_hit h;
             /* start dist away in the plane, tilted by ang so as to meet y = 5 at the centre */
             mx_vec3 o = mx_v3(dist * cos(a), 5 + dist * tan(ang), dist * sin(a));
             mx_vec3 d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
@@ -798,7 +798,7 @@ START_TEST(grazing_rays)
 }
 END_TEST
 
-static int box_in(kd_box in, kd_box out)
+static int box_in(geom_box in, geom_box out)
 {
     return in.lo.x >= out.lo.x && in.lo.y >= out.lo.y && in.lo.z >= out.lo.z &&
            in.hi.x <= out.hi.x && in.hi.y <= out.hi.y && in.hi.z <= out.hi.z;
@@ -811,7 +811,7 @@ START_TEST(bvh_invariants)
     uint64_t s = 5;
     uint32_t n;
     for (n = 1; n <= 300; n += n < 10 ? 1 : 37) {
-        kd_box *b = malloc(sizeof *b * n);
+        geom_box *b = malloc(sizeof *b * n);
         uint32_t *items = malloc(sizeof *items * n), *seen = calloc(n, sizeof *seen), i, k;
         bvh_tree t;
         ck_assert_int_eq(bvh_alloc(&t, n), 0);
