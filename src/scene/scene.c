@@ -305,11 +305,12 @@ static int build_objects(scene_scene *s, err_ctx *e)
         }
         s->nobjs++;
         if (s->set.accel == ACCEL_KDTREE) {
-            o->tree = kd_build(v, (const uint32_t(*)[3])tri, m->nfaces,
-                               (kd_builder)s->set.kdtree_build, e);
-            if (!o->tree)
+            if (accel_build(&o->acc, &accel_kd, v, (const uint32_t(*)[3])tri, m->nfaces,
+                            s->set.kdtree_build, e))
                 return -1;
-            o->box = kd_bounds(o->tree);
+            /* the bounds of the tree's stored (in the float build rounded)
+             * vertices */
+            o->box = accel_bounds(&o->acc);
         }
     }
     return 0;
@@ -429,8 +430,8 @@ static int build_trees(scene_scene *s, err_ctx *e)
         scene_object *o = &s->objs[i];
         err_ctx be; /* bvh8's message names neither the file nor the object */
         err_init(&be, NULL, NULL);
-        o->bvh = bvh8_make(o->ov, (const uint32_t(*)[3])o->otri, o->nfaces, &be);
-        if (!o->bvh)
+        if (accel_build(&o->acc, &accel_bvh8, o->ov, (const uint32_t(*)[3])o->otri, o->nfaces, 0,
+                        &be))
             return err_set(e, "%s: object '%s': %s", s->tds->path, o->name, be.msg);
     }
     return 0;
@@ -832,8 +833,7 @@ void scene_release(scene_scene *s)
 {
     int i;
     for (i = 0; i < s->nobjs; i++) {
-        kd_free(s->objs[i].tree);
-        bvh8_free(s->objs[i].bvh);
+        accel_free(&s->objs[i].acc);
         free(s->objs[i].ov);
         free(s->objs[i].otri);
         free(s->objs[i].sv);
@@ -1211,20 +1211,6 @@ static const scene_object *object_ray(const scene_scene *s, const scene_frame *f
     return &s->objs[s->places[i].obj];
 }
 
-static int object_intersect(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin,
-                            double tmax, geom_hit *h, long *tests)
-{
-    return ob->bvh ? bvh8_intersect(ob->bvh, o, d, tmin, tmax, h, tests)
-                   : kd_intersect(ob->tree, o, d, tmin, tmax, h, tests);
-}
-
-static int object_occluded(const scene_object *ob, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
-                           long *tests)
-{
-    return ob->bvh ? bvh8_occluded(ob->bvh, o, d, tmin, tmax, tests)
-                   : kd_occluded(ob->tree, o, d, tmin, tmax, tests);
-}
-
 /* the nearest hit through the top level: its placement, or -1 */
 static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
                      double tmin, double tmax, geom_hit *bh, long *tests)
@@ -1250,7 +1236,7 @@ static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, m
                 int i = (int)fr->top.idx[nd->a + k];
                 mx_vec3 o, d;
                 const scene_object *ob = object_ray(s, fr, i, org, dir, tmin, tmax, &o, &d);
-                if (ob && object_intersect(ob, o, d, tmin, tmax, &kh, tests)) {
+                if (ob && accel_intersect(&ob->acc, o, d, tmin, tmax, &kh, tests)) {
                     tmax = kh.t;
                     *bh = kh;
                     best = i;
@@ -1345,7 +1331,7 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
                 mx_vec3 o, d;
                 const scene_object *ob = object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir,
                                                     tmin, tmax, &o, &d);
-                if (ob && object_occluded(ob, o, d, tmin, tmax, tests))
+                if (ob && accel_occluded(&ob->acc, o, d, tmin, tmax, tests))
                     return 1;
             }
         } else {

@@ -17,6 +17,7 @@
 
 #include <stdint.h>
 
+#include "accel.h"
 #include "bvh.h"
 #include "bvh8.h"
 #include "cfg.h"
@@ -50,10 +51,12 @@ typedef struct {
     int hidden;        /* the mesh's hidden flag (instances of it stay hidden) */
     int local_ok;      /* M_local is invertible (else the stored vertices are object space) */
     mx_mat4 local_inv; /* M_local^-1, where local_ok: stored -> object space */
-    kd_tree *tree;     /* object space (accel kdtree), else NULL */
-    bvh8_tree *bvh;    /* object space (accel bvh, scenes too large for scene_scene.world) */
-    geom_box box;      /* object-space bounds of the faces' vertices */
-    mx_vec3 *ov;       /* the object-space vertices ... */
+    /* object space: a kd-tree (accel kdtree) or a BVH8 (accel bvh_objects,
+     * bvh on scenes too large for scene_scene.world), chosen once at build;
+     * no structure (ops NULL) where the frame's world BVH8 serves */
+    accel acc;
+    geom_box box; /* object-space bounds of the faces' vertices */
+    mx_vec3 *ov;  /* the object-space vertices ... */
     uint32_t nov;
     uint32_t (*otri)[3]; /* ... and faces (vertex indices, the stored winding): what the
                            * trees are built from */
