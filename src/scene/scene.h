@@ -1,16 +1,21 @@
 /* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
  *
  * Contract: scene_build() turns the file data (.3ds, .3de, options) into
- * objects with object-space triangles, one tree each where the scene casts
- * through two levels (a kd-tree, or a BVH8 for large scenes; built once:
- * rigid motion between frames changes only matrices), smooth normals,
- * texture coordinates, materials with textures decoded (only those some
- * face uses), and lights.  A scene is read-only afterwards.  scene_frame_set()
- * evaluates the keyframer at a frame into a separate scene_frame: world
- * matrices M and M^-1 per object, world bounds, camera and lights, and for
- * scene_scene.world the frame's world-space BVH8.  scene_intersect() and
- * scene_occluded() are pure functions of (scene, frame, ray), safe to call
- * from many threads.
+ * objects with object-space triangles, one acceleration structure each
+ * (accel.h: a kd-tree, or a BVH8) where the scene casts through two levels
+ * (built once: rigid motion between frames changes only matrices), smooth
+ * normals, texture coordinates, materials with textures decoded (only
+ * those some face uses), and lights.  A scene is read-only afterwards.
+ * scene_frame_set() evaluates the keyframer at a frame into a separate
+ * scene_frame: world matrices M and M^-1 per object, world bounds, camera
+ * and lights, and for scene_scene.world the frame's world-space BVH8.
+ * scene_intersect() and scene_occluded() are pure functions of (scene,
+ * frame, ray), safe to call from many threads.
+ *
+ * Three rooms: scene_build.c builds (and calls the stage, stage.h, for a
+ * default camera and lights), scene_frame.c poses a frame (what the stage
+ * needs back: it calls nothing of the build), scene_query.c answers rays
+ * and the integrators' other questions; scene_parts.h is what they share.
  */
 #ifndef SCENE_H
 #define SCENE_H

@@ -1,11 +1,12 @@
-/* Scene assembly: materials (doc/conventions.md "Materials"), textures,
- * lights, objects with their trees, the leave-out analysis; per-frame
- * instances; ray casting over the frame's world-space BVH8, or over the
- * objects (thesis sec. 1.3: the scene is a list of objects, each ray
- * carried into object space by M^-1). */
+/* Scene building (scene.h's scene_build, scene_release): materials
+ * (doc/conventions.md "Materials"), textures, lights, objects with their
+ * acceleration structures (accel.h, chosen once per object), the
+ * placements, area lights and planar mirrors, the leave-out analysis, and
+ * the stage's default camera and lights (stage.h, which poses frames
+ * through scene_frame.c: nothing there calls back here). */
 #include "scene.h"
 
-#include "mc.h"
+#include "scene_parts.h"
 #include "stage.h"
 
 #include <ctype.h>
@@ -115,15 +116,6 @@ static void build_material(scene_scene *s, scene_material *m, const tds_material
     }
     m->ri = s->set.refraction_index;
 }
-/* f[c]: the factor channel c needs to conserve energy (1: none).  With
- * energy_conservation hue every channel takes the smallest of them, so
- * that the ratios between the channels, the hue, are kept; with channel
- * (the thesis) each keeps its own. */
-static void one_factor(const scene_scene *s, double f[3])
-{
-    if (s->set.energy_conservation == ENERGY_HUE)
-        f[0] = f[1] = f[2] = fmin(f[0], fmin(f[1], f[2]));
-}
 static void conserve_energy(const scene_scene *s, scene_material *m)
 {
     double tr[3], f[3], top;
@@ -146,7 +138,7 @@ static void conserve_energy(const scene_scene *s, scene_material *m)
         double dk = m->kd[c] + m->ks[c];
         f[c] = dk + tr[c] > 1 && dk > 0 ? (1 - tr[c]) / dk : 1;
     }
-    one_factor(s, f);
+    scene_one_factor(s, f);
     for (c = 0; c < 3; c++) {
         m->kd[c] *= f[c];
         m->ks[c] *= f[c];
@@ -316,12 +308,6 @@ static int build_objects(scene_scene *s, err_ctx *e)
     return 0;
 }
 
-/* object o's stored vertex k */
-static mx_vec3 stored_vertex(const scene_object *o, uint32_t k)
-{
-    return mx_v3(o->sv[k][0], o->sv[k][1], o->sv[k][2]);
-}
-
 /* planar mirrors (scene_object.planar_mirror).  The plane's tolerance is
  * relative to the object's size plus its distance from the origin: the
  * stored vertices are floats, rounded at 6e-8 of their magnitude, so a flat
@@ -341,8 +327,10 @@ static int planar_mirror(const scene_scene *s, scene_object *o)
             hi = mx_scale3(lo, -1);
     for (k = 0; k < o->nfaces; k++) {
         const double *kr = s->mats[o->mat[k]].kr;
-        mx_vec3 a = stored_vertex(o, o->otri[k][0]), b = stored_vertex(o, o->otri[k][1]),
-                c = stored_vertex(o, o->otri[k][2]), cr = mx_cross(mx_sub(b, a), mx_sub(c, a));
+        mx_vec3 a = scene_stored_vertex(o, o->otri[k][0]),
+                b = scene_stored_vertex(o, o->otri[k][1]),
+                c = scene_stored_vertex(o, o->otri[k][2]),
+                cr = mx_cross(mx_sub(b, a), mx_sub(c, a));
         double ar = mx_len(cr);
         if (!(kr[0] > 0 || kr[1] > 0 || kr[2] > 0))
             return 0;
@@ -366,7 +354,7 @@ static int planar_mirror(const scene_scene *s, scene_object *o)
             /* either side: scene_intersect turns the smoothed normal to
              * the face's front, and a mirror reflects on both sides */
             double cn = fabs(mx_dot(o->normals[3 * k + (uint32_t)j], n));
-            if (fabs(mx_dot(mx_sub(stored_vertex(o, o->otri[k][j]), p0), n)) > tol ||
+            if (fabs(mx_dot(mx_sub(scene_stored_vertex(o, o->otri[k][j]), p0), n)) > tol ||
                 !(1 - cn <= MIRROR_NORMAL_TOL))
                 return 0;
         }
@@ -496,17 +484,6 @@ static int build_areas(scene_scene *s, err_ctx *e)
     return 0;
 }
 
-/* one channel of a light's power, colour x multiplier x light_power
- * (conventions), clamped to 0..SCENE_EMIT_MAX: a negative colour or
- * multiplier (3D Studio's light that takes light away, which no physical
- * light does) or a NaN emits nothing; 1 when clamped */
-static int light_channel(double color, double mult, double light_power, double *out)
-{
-    double v = color * mult * light_power;
-    *out = v > SCENE_EMIT_MAX ? SCENE_EMIT_MAX : v > 0 ? v : 0;
-    return !(v >= 0 && v <= SCENE_EMIT_MAX);
-}
-
 /* the file's light i emits what it says, in its colour and every key of
  * its colour tracks; else one warning */
 static void check_light(const scene_scene *s, int i, err_ctx *e)
@@ -517,13 +494,13 @@ static void check_light(const scene_scene *s, int i, err_ctx *e)
     int c, n, bad = 0;
     uint32_t k;
     for (c = 0; c < 3; c++)
-        bad |= light_channel(l->color[c], l->multiplier, s->set.light_power, &v);
+        bad |= scene_light_channel(l->color[c], l->multiplier, s->set.light_power, &v);
     for (n = 0; n < f->nnodes; n++)
         if (f->nodes[n].light == i && f->nodes[n].type != TDS_NODE_LIGHT_TARGET)
             for (k = 0; k < f->nodes[n].col.nkeys; k++)
                 for (c = 0; c < 3; c++)
-                    bad |= light_channel(f->nodes[n].col.keys[k].v[c], l->multiplier,
-                                         s->set.light_power, &v);
+                    bad |= scene_light_channel(f->nodes[n].col.keys[k].v[c], l->multiplier,
+                                               s->set.light_power, &v);
     if (bad)
         err_warn(e,
                  "%s: light '%s': colour %g %g %g x multiplier %g x light_power %g gives a "
@@ -547,7 +524,7 @@ static int build_lights(scene_scene *s, err_ctx *e)
         sl->on = !l->off; /* conventions: lights flagged off are ignored */
         sl->spot = l->spot;
         for (c = 0; c < 3; c++)
-            light_channel(l->color[c], l->multiplier, s->set.light_power, &sl->power[c]);
+            scene_light_channel(l->color[c], l->multiplier, s->set.light_power, &sl->power[c]);
         check_light(s, i, e);
         on += sl->on;
     }
@@ -856,620 +833,4 @@ void scene_release(scene_scene *s)
     tds_free(s->tds);
     tde_free(s->tde);
     memset(s, 0, sizeof *s);
-}
-
-/* ---- frames ---------------------------------------------------------------- */
-
-/* rays: 0 for a frame whose pose, lights and camera are read but at which
- * no ray is cast (the photon-map cache's light comparison, --info, the
- * stage, the preview): it skips the world BVH8, rebuilt at every
- * scene_frame_set and the largest cost of a frame before its rays */
-static scene_frame *frame_new(const scene_scene *s, int rays)
-{
-    int i;
-    scene_frame *fr = calloc(1, sizeof *fr);
-    if (!fr)
-        return NULL;
-    fr->pose = tds_pose_new(s->tds);
-    fr->inst = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->inst);
-    fr->lights = calloc((size_t)(s->nlights ? s->nlights : 1), sizeof *fr->lights);
-    fr->areas = calloc((size_t)(s->nareas ? s->nareas : 1), sizeof *fr->areas);
-    fr->light_cdf = calloc((size_t)(s->nlights + s->nareas + 1), sizeof *fr->light_cdf);
-    fr->boxes = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->boxes);
-    fr->live = calloc((size_t)(s->nplaces ? s->nplaces : 1), sizeof *fr->live);
-    fr->mirrors = calloc((size_t)(s->nmirrors ? s->nmirrors : 1), sizeof *fr->mirrors);
-    if (!fr->pose || !fr->inst || !fr->lights || !fr->areas || !fr->light_cdf || !fr->boxes ||
-        !fr->live || !fr->mirrors || bvh_alloc(&fr->top, (uint32_t)s->nplaces)) {
-        scene_frame_free(fr);
-        return NULL;
-    }
-    if (s->world && rays) { /* room for every placement at once: scene_frame_set cannot fail */
-        uint32_t nt = s->place_first[s->nplaces];
-        err_ctx e;
-        err_init(&e, NULL, NULL);
-        fr->world = bvh8_new(nt, &e);
-        fr->wv = malloc(sizeof *fr->wv * ((size_t)s->world_verts + 1));
-        fr->wt = malloc(sizeof *fr->wt * ((size_t)nt + 1));
-        fr->wid = malloc(sizeof *fr->wid * ((size_t)nt + 1));
-        fr->wng = malloc(sizeof *fr->wng * ((size_t)nt + 1));
-        fr->wm = calloc((size_t)s->nplaces + 1, sizeof *fr->wm);
-        fr->wvis = calloc((size_t)s->nplaces + 1, sizeof *fr->wvis);
-        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wng || !fr->wm || !fr->wvis) {
-            scene_frame_free(fr);
-            return NULL;
-        }
-    }
-    for (i = 0; i < s->nareas; i++) {
-        uint32_t n = s->areas[i].ntris;
-        scene_area_state *a = &fr->areas[i];
-        a->ntris = n;
-        a->v = malloc(sizeof *a->v * n);
-        a->n = malloc(sizeof *a->n * n);
-        a->cdf = malloc(sizeof *a->cdf * n);
-        if (!a->v || !a->n || !a->cdf) {
-            fr->nareas_alloc = i + 1;
-            scene_frame_free(fr);
-            return NULL;
-        }
-    }
-    fr->nareas_alloc = s->nareas;
-    return fr;
-}
-
-scene_frame *scene_frame_new(const scene_scene *s)
-{
-    return frame_new(s, 1);
-}
-
-scene_frame *scene_frame_new_pose(const scene_scene *s)
-{
-    return frame_new(s, 0);
-}
-
-void scene_frame_free(scene_frame *fr)
-{
-    int i;
-    if (!fr)
-        return;
-    for (i = 0; fr->areas && i < fr->nareas_alloc; i++) {
-        free(fr->areas[i].v);
-        free(fr->areas[i].n);
-        free(fr->areas[i].cdf);
-    }
-    tds_pose_free(fr->pose);
-    bvh_free(&fr->top);
-    bvh8_free(fr->world);
-    free(fr->wv);
-    free(fr->wt);
-    free(fr->wid);
-    free(fr->wng);
-    free(fr->wm);
-    free(fr->wvis);
-    free(fr->boxes);
-    free(fr->live);
-    free(fr->inst);
-    free(fr->lights);
-    free(fr->areas);
-    free(fr->light_cdf);
-    free(fr->mirrors);
-    free(fr);
-}
-
-static geom_box world_box(geom_box b, const mx_mat4 *m)
-{
-    geom_box w;
-    int i;
-    w.lo = mx_v3(HUGE_VAL, HUGE_VAL, HUGE_VAL);
-    w.hi = mx_v3(-HUGE_VAL, -HUGE_VAL, -HUGE_VAL);
-    for (i = 0; i < 8; i++) {
-        mx_vec3 c = mx_point(*m, mx_v3(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y,
-                                       i & 4 ? b.hi.z : b.lo.z));
-        w.lo = mx_v3(fmin(w.lo.x, c.x), fmin(w.lo.y, c.y), fmin(w.lo.z, c.z));
-        w.hi = mx_v3(fmax(w.hi.x, c.x), fmax(w.hi.y, c.y), fmax(w.hi.z, c.z));
-    }
-    return w;
-}
-
-static void set_lights_cdf(const scene_scene *s, scene_frame *fr)
-{
-    int i, k;
-    double total = 0;
-    for (i = 0; i < s->nareas; i++) {
-        const scene_area *ar = &s->areas[i];
-        const scene_instance *in = &fr->inst[ar->obj];
-        const scene_object *o = &s->objs[s->places[ar->obj].obj];
-        scene_area_state *st = &fr->areas[i];
-        uint32_t t;
-        st->area = 0;
-        for (t = 0; t < ar->ntris; t++) {
-            const uint32_t *fv = o->otri[ar->tris[t]];
-            mx_vec3 c;
-            for (k = 0; k < 3; k++)
-                st->v[t][k] = mx_point(in->ftw, stored_vertex(o, fv[k]));
-            c = mx_cross(mx_sub(st->v[t][1], st->v[t][0]), mx_sub(st->v[t][2], st->v[t][0]));
-            st->area += 0.5 * mx_len(c);
-            st->cdf[t] = st->area;
-            st->n[t] = mx_norm(c); /* counter-clockwise: the front, where it emits */
-        }
-        st->visible = in->visible && st->area > 0;
-        for (k = 0; k < 3; k++) {
-            st->exitance[k] = s->mats[ar->mat].emit[k];
-            st->power[k] = st->visible ? st->exitance[k] * st->area : 0;
-        }
-    }
-    /* one light per next event, in proportion to its power (thesis sec.
-     * 2.8: P*_i = P_i / p_i) */
-    for (i = 0; i < s->nlights + s->nareas; i++) {
-        const double *pw = i < s->nlights ? fr->lights[i].power : fr->areas[i - s->nlights].power;
-        double w = (i < s->nlights && !s->lights[i].on) ? 0 : (pw[0] + pw[1] + pw[2]) / 3;
-        total += w > 0 ? w : 0;
-        fr->light_cdf[i] = total;
-    }
-    fr->light_total = total;
-}
-
-int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const scene_frame *b)
-{
-    int i;
-    for (i = 0; i < s->nplaces; i++)
-        if (a->inst[i].visible != b->inst[i].visible ||
-            memcmp(&a->inst[i].m, &b->inst[i].m, sizeof a->inst[i].m))
-            return 0;
-    for (i = 0; i < s->nlights; i++) {
-        const scene_light_state *p = &a->lights[i], *q = &b->lights[i];
-        if (memcmp(&p->position, &q->position, sizeof p->position) ||
-            memcmp(&p->axis, &q->axis, sizeof p->axis) || p->cos_hot != q->cos_hot ||
-            p->cos_fall != q->cos_fall || memcmp(p->power, q->power, sizeof p->power))
-            return 0;
-    }
-    for (i = 0; i < s->nareas; i++) {
-        const scene_area_state *p = &a->areas[i], *q = &b->areas[i];
-        if (p->visible != q->visible || p->ntris != q->ntris ||
-            memcmp(p->power, q->power, sizeof p->power) ||
-            memcmp(p->v, q->v, sizeof *p->v * p->ntris))
-            return 0;
-    }
-    return 1;
-}
-
-/* face f's geometric normal in the world, unit, on its front: the stored
- * winding defines the front; stored-space normals reach the world by
- * (file -> world)^-T, flipped with its determinant's sign so that the front
- * stays the counter-clockwise side */
-static mx_vec3 face_normal(const scene_object *o, const scene_instance *in, uint32_t f)
-{
-    mx_vec3 a = stored_vertex(o, o->otri[f][0]), b = stored_vertex(o, o->otri[f][1]),
-            c = stored_vertex(o, o->otri[f][2]);
-    return mx_scale3(mx_norm(mx_dir(in->fnrm, mx_cross(mx_sub(b, a), mx_sub(c, a)))), in->fsign);
-}
-
-/* scene_scene.world: the visible placements' triangles in world space (the
- * object-space vertices through M, so that t is the object-space t), one
- * BVH8 over them; kept when no placement moved since it was built */
-static void world_build(const scene_scene *s, scene_frame *fr)
-{
-    uint32_t nv = 0, nt = 0, k;
-    int i, same = fr->wvalid;
-    for (i = 0; i < s->nplaces && same; i++)
-        same = fr->wvis[i] == fr->inst[i].visible &&
-               (!fr->inst[i].visible || !memcmp(&fr->wm[i], &fr->inst[i].m, sizeof fr->wm[i]));
-    if (same)
-        return;
-    for (i = 0; i < s->nplaces; i++) {
-        const scene_instance *in = &fr->inst[i];
-        const scene_object *o = &s->objs[s->places[i].obj];
-        uint32_t nf = s->place_first[i + 1] - s->place_first[i];
-        fr->wvis[i] = in->visible;
-        fr->wm[i] = in->m;
-        if (!in->visible || !nf)
-            continue;
-        for (k = 0; k < o->nov; k++)
-            fr->wv[nv + k] = mx_point(in->m, o->ov[k]);
-        for (k = 0; k < nf; k++) {
-            fr->wt[nt + k][0] = o->otri[k][0] + nv;
-            fr->wt[nt + k][1] = o->otri[k][1] + nv;
-            fr->wt[nt + k][2] = o->otri[k][2] + nv;
-            fr->wid[nt + k] = s->place_first[i] + k;
-            /* once per frame rather than once per hit */
-            fr->wng[s->place_first[i] + k] = face_normal(o, in, k);
-        }
-        nv += o->nov;
-        nt += nf;
-    }
-    bvh8_build(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, fr->wid, nt);
-    fr->wvalid = 1;
-}
-
-void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
-{
-    const tds_file *f = s->tds;
-    int i, c;
-    fr->frame = frame;
-    tds_eval(f, frame, fr->pose);
-    for (i = 0; i < s->nplaces; i++) {
-        scene_instance *in = &fr->inst[i];
-        int ob = s->places[i].obj, node = s->places[i].node;
-        const scene_object *o = &s->objs[ob];
-        /* a singular M_local: the stored vertices are object space and stay */
-        if (node == TDS_NONE) {
-            in->m = o->local_ok ? fr->pose->object[o->mesh] : mx_identity();
-            in->visible = fr->pose->visible[o->mesh];
-        } else { /* an instance: the same mesh under another node */
-            in->m = o->local_ok ? fr->pose->node_object[node] : mx_identity();
-            in->visible = !o->hidden && !tds_track_eval_bool(&f->nodes[node].hide, frame);
-        }
-        if (!mx_inverse(in->m, &in->minv)) {
-            in->visible = 0; /* a zero scale key: the object has no extent */
-            in->minv = mx_identity();
-        }
-        in->box = world_box(s->objs[ob].box, &in->m);
-        {
-            mx_mat4 ftw = in->m, fi;
-            double det;
-            if (o->local_ok)
-                ftw = mx_mul(in->m, o->local_inv);
-            det = ftw.m[0][0] * (ftw.m[1][1] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][1]) -
-                  ftw.m[0][1] * (ftw.m[1][0] * ftw.m[2][2] - ftw.m[1][2] * ftw.m[2][0]) +
-                  ftw.m[0][2] * (ftw.m[1][0] * ftw.m[2][1] - ftw.m[1][1] * ftw.m[2][0]);
-            in->fsign = det < 0 ? -1 : 1;
-            if (!mx_inverse(ftw, &fi))
-                fi = mx_identity();
-            in->fnrm = mx_transpose(fi);
-            in->ftw = ftw;
-        }
-    }
-    /* the visible planar mirrors' world planes: the stored-space plane
-     * through the placement's matrix (normals by its inverse transpose) */
-    fr->nmirrors = 0;
-    for (i = 0; i < s->nmirrors; i++) {
-        const scene_instance *in = &fr->inst[s->mirrors[i]];
-        const scene_object *o = &s->objs[s->places[s->mirrors[i]].obj];
-        mx_vec3 n = mx_norm(mx_dir(in->fnrm, o->plane_n));
-        scene_mirror_state *ms = &fr->mirrors[fr->nmirrors];
-        if (!in->visible || !(mx_dot(n, n) > 0))
-            continue;
-        ms->place = s->mirrors[i];
-        ms->p = mx_point(in->ftw, o->plane_p);
-        ms->n = n;
-        ms->box = in->box;
-        fr->nmirrors++;
-    }
-    {
-        /* the two-level structure's top: a BVH over the visible objects */
-        uint32_t n = 0;
-        for (i = 0; i < s->nplaces; i++) {
-            fr->boxes[i] = fr->inst[i].box;
-            if (fr->inst[i].visible)
-                fr->live[n++] = (uint32_t)i;
-        }
-        bvh_build(&fr->top, fr->boxes, fr->live, n);
-    }
-    if (fr->world)
-        world_build(s, fr);
-    {
-        tds_camera_state cs;
-        mx_mat4 cf;
-        scene_camera *sc = &fr->cam;
-        scene_camera_state(s, fr->pose, &cs);
-        sc->position = cs.position;
-        sc->target = cs.target;
-        sc->fov = cs.fov;
-        sc->roll = cs.roll;
-        /* a field of view of 180 degrees or more (a lens under 13.3 mm)
-         * has no pinhole image: it is clamped, and the renderer warns */
-        sc->fov_clamped = !(sc->fov >= 0.1 && sc->fov <= 179);
-        if (sc->fov_clamped)
-            sc->fov = sc->fov > 179 ? 179 : 0.1;
-        sc->at_target = mx_len(mx_sub(sc->target, sc->position)) == 0;
-        cf = tds_camera_frame(sc->position, sc->target, sc->roll);
-        sc->right = mx_v3(cf.m[0][0], cf.m[1][0], cf.m[2][0]);
-        sc->up = mx_v3(cf.m[0][1], cf.m[1][1], cf.m[2][1]);
-        sc->forward = mx_v3(-cf.m[0][2], -cf.m[1][2], -cf.m[2][2]);
-    }
-    for (i = 0; i < s->nlights; i++) {
-        const tds_light_state *ls;
-        const tds_light *l;
-        scene_light_state *st = &fr->lights[i];
-        if (s->lights[i].node_light == TDS_NONE) { /* a default light */
-            st->position = s->lights[i].rig == SCENE_RIG_CAMERA ? fr->cam.position
-                                                                : s->lights[i].pos;
-            memcpy(st->power, s->lights[i].power, sizeof st->power);
-            continue;
-        }
-        ls = &fr->pose->light[s->lights[i].node_light];
-        l = &f->lights[s->lights[i].node_light];
-        st->position = ls->position;
-        st->axis = mx_norm(mx_sub(ls->target, ls->position));
-        /* 3D Studio's hotspot and falloff are full cone angles in degrees */
-        st->cos_hot = cos(0.5 * fmin(ls->hotspot, ls->falloff) * MX_PI / 180.0);
-        st->cos_fall = cos(0.5 * ls->falloff * MX_PI / 180.0);
-        for (c = 0; c < 3; c++) /* a colour track may overshoot its keys: clamped too */
-            light_channel(ls->color[c], l->multiplier, s->set.light_power, &st->power[c]);
-    }
-    set_lights_cdf(s, fr);
-}
-
-/* ---- rays ------------------------------------------------------------------- */
-
-/* the top level of the two-level structures (accel kdtree, or bvh on large
- * scenes): the BVH's nodes nearest first, each object's own tree in object
- * space at its leaves */
-#define TOP_STACK 64
-
-/* placement i's world box against the ray; on a hit the ray in its object
- * space (eq. 1.1-1.2: t is the same there) and its object */
-static const scene_object *object_ray(const scene_scene *s, const scene_frame *fr, int i,
-                                      mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                                      mx_vec3 *o, mx_vec3 *d)
-{
-    const scene_instance *in = &fr->inst[i];
-    double t0, t1;
-    if (!geom_box_clip(in->box, org, dir, tmin, tmax, &t0, &t1))
-        return NULL;
-    *o = mx_point(in->minv, org);
-    *d = mx_dir(in->minv, dir);
-    return &s->objs[s->places[i].obj];
-}
-
-/* the nearest hit through the top level: its placement, or -1 */
-static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
-                     double tmin, double tmax, geom_hit *bh, long *tests)
-{
-    int best = -1, sp = 0;
-    geom_hit kh;
-    double t0, t1;
-    uint32_t stack[TOP_STACK];
-    double enter[TOP_STACK];
-    const bvh_node *nd;
-    if (!fr->top.nnodes || !geom_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
-        return -1;
-    stack[sp] = 0;
-    enter[sp++] = t0;
-    while (sp) {
-        sp--;
-        if (enter[sp] > tmax)
-            continue; /* a nearer hit was found since it was pushed */
-        nd = &fr->top.nodes[stack[sp]];
-        if (nd->n) {
-            uint32_t k;
-            for (k = 0; k < nd->n; k++) {
-                int i = (int)fr->top.idx[nd->a + k];
-                mx_vec3 o, d;
-                const scene_object *ob = object_ray(s, fr, i, org, dir, tmin, tmax, &o, &d);
-                if (ob && accel_intersect(&ob->acc, o, d, tmin, tmax, &kh, tests)) {
-                    tmax = kh.t;
-                    *bh = kh;
-                    best = i;
-                }
-            }
-        } else {
-            double ta0, ta1, tb0, tb1;
-            int ha = geom_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &ta0, &ta1);
-            int hb = geom_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &tb0,
-                                   &tb1);
-            /* depth <= 2 log2(n) + 1 for the median split; pushes two a level */
-            if (ha && hb) {
-                int near_a = ta0 <= tb0;
-                stack[sp] = near_a ? nd->a + 1 : nd->a;
-                enter[sp++] = near_a ? tb0 : ta0;
-                stack[sp] = near_a ? nd->a : nd->a + 1;
-                enter[sp++] = near_a ? ta0 : tb0;
-            } else if (ha || hb) {
-                stack[sp] = ha ? nd->a : nd->a + 1;
-                enter[sp++] = ha ? ta0 : tb0;
-            }
-        }
-    }
-    return best;
-}
-
-int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
-                    double tmin, double tmax, scene_hit *hit, long *tests)
-{
-    int best;
-    geom_hit bh = {0, 0, 0, 0};
-    if (s->world) {
-        if (!bvh8_intersect(fr->world, org, dir, tmin, tmax, &bh, tests))
-            return 0;
-        best = (int)s->place_of[bh.tri];
-        bh.tri -= s->place_first[best];
-    } else {
-        best = two_level(s, fr, org, dir, tmin, tmax, &bh, tests);
-        if (best < 0)
-            return 0;
-    }
-    {
-        const scene_object *o = &s->objs[s->places[best].obj];
-        const scene_instance *in = &fr->inst[best];
-        const uint32_t *fv = o->otri[bh.tri];
-        double w0 = 1 - bh.u - bh.v;
-        mx_vec3 n0 = o->normals[3 * bh.tri], n1 = o->normals[3 * bh.tri + 1],
-                n2 = o->normals[3 * bh.tri + 2], ng, ns;
-        hit->t = bh.t;
-        hit->p = mx_add(org, mx_scale3(dir, bh.t));
-        hit->u = bh.u;
-        hit->v = bh.v;
-        hit->obj = best;
-        hit->tri = bh.tri;
-        hit->mat = o->mat[bh.tri];
-        ng = s->world ? fr->wng[s->place_first[best] + bh.tri] : face_normal(o, in, bh.tri);
-        /* eq. 1.11 in the conventions' form, then eq. 1.3 */
-        ns = mx_add(mx_scale3(n0, w0), mx_add(mx_scale3(n1, bh.u), mx_scale3(n2, bh.v)));
-        ns = mx_norm(mx_dir(in->fnrm, ns));
-        /* ns is unit or 0: |ns| = 0 exactly when ns . ns = 0 */
-        if (mx_dot(ns, ns) == 0 || mx_dot(ns, ng) < 0)
-            ns = mx_dot(ns, ng) < 0 && mx_dot(ns, ns) > 0 ? mx_scale3(ns, -1) : ng;
-        hit->ng = ng;
-        hit->ns = ns;
-        hit->has_uv = o->uv != NULL;
-        if (o->uv) {
-            hit->uv[0] = w0 * o->uv[fv[0]][0] + bh.u * o->uv[fv[1]][0] + bh.v * o->uv[fv[2]][0];
-            hit->uv[1] = w0 * o->uv[fv[0]][1] + bh.u * o->uv[fv[1]][1] + bh.v * o->uv[fv[2]][1];
-        } else {
-            hit->uv[0] = hit->uv[1] = 0;
-        }
-    }
-    return 1;
-}
-
-int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
-                   double tmin, double tmax, long *tests)
-{
-    int sp = 0;
-    double t0, t1;
-    uint32_t stack[TOP_STACK];
-    if (s->world)
-        return bvh8_occluded(fr->world, org, dir, tmin, tmax, tests);
-    if (!fr->top.nnodes || !geom_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
-        return 0;
-    stack[sp++] = 0;
-    while (sp) {
-        const bvh_node *nd = &fr->top.nodes[stack[--sp]];
-        if (nd->n) {
-            uint32_t k;
-            for (k = 0; k < nd->n; k++) {
-                mx_vec3 o, d;
-                const scene_object *ob = object_ray(s, fr, (int)fr->top.idx[nd->a + k], org, dir,
-                                                    tmin, tmax, &o, &d);
-                if (ob && accel_occluded(&ob->acc, o, d, tmin, tmax, tests))
-                    return 1;
-            }
-        } else {
-            if (geom_box_clip(fr->top.nodes[nd->a].box, org, dir, tmin, tmax, &t0, &t1))
-                stack[sp++] = nd->a;
-            if (geom_box_clip(fr->top.nodes[nd->a + 1].box, org, dir, tmin, tmax, &t0, &t1))
-                stack[sp++] = nd->a + 1;
-        }
-    }
-    return 0;
-}
-
-void scene_background(const scene_scene *s, double bg[3])
-{
-    memcpy(bg, s->background, sizeof s->background);
-}
-
-void scene_environment(const scene_scene *s, double env[3])
-{
-    memcpy(env, s->sky, sizeof s->sky);
-}
-
-void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out)
-{
-    const scene_settings *o = &s->set;
-    if (s->camera != TDS_NONE) {
-        *out = pose->camera[s->camera];
-    } else {
-        out->position = s->default_camera.position;
-        out->target = s->default_camera.target;
-        out->fov = 2400.0 / s->default_camera.lens;
-        out->roll = s->default_camera.roll;
-    }
-    if (!isnan(o->camera_position[0]))
-        out->position = mx_v3(o->camera_position[0], o->camera_position[1],
-                              o->camera_position[2]);
-    if (!isnan(o->camera_target[0]))
-        out->target = mx_v3(o->camera_target[0], o->camera_target[1], o->camera_target[2]);
-    if (o->camera_fov > 0)
-        out->fov = o->camera_fov;
-    else if (o->camera_lens > 0)
-        out->fov = 2400.0 / o->camera_lens;
-    if (!isnan(o->camera_roll))
-        out->roll = o->camera_roll;
-}
-
-int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius)
-{
-    geom_box b;
-    if (!fr->top.nnodes)
-        return 0;
-    b = fr->top.nodes[0].box;
-    *centre = mx_scale3(mx_add(b.lo, b.hi), 0.5);
-    *radius = 0.5 * mx_len(mx_sub(b.hi, b.lo));
-    return isfinite(*radius) && *radius > 0;
-}
-
-void scene_coefficients(const scene_scene *s, const scene_hit *h, double kd[3], double ks[3])
-{
-    const scene_material *m = &s->mats[h->mat];
-    double f[3];
-    int c;
-    if (!tex_loaded(&m->tex) || !h->has_uv) {
-        memcpy(kd, m->kd, sizeof m->kd);
-        memcpy(ks, m->ks, sizeof m->ks);
-        return;
-    }
-    /* thesis sec. 1.8: the texel (linear) becomes kd, then kd and ks are
-     * scaled to satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10), by one
-     * factor for all channels unless energy_conservation is channel */
-    tex_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
-    for (c = 0; c < 3; c++) {
-        double rest = 1 - m->kt[c] - m->kr[c], sum;
-        ks[c] = m->ks_raw[c];
-        sum = kd[c] + ks[c];
-        f[c] = sum > rest && sum > 0 ? fmax(rest, 0) / sum : 1;
-    }
-    one_factor(s, f);
-    for (c = 0; c < 3; c++) {
-        kd[c] *= f[c];
-        ks[c] *= f[c];
-    }
-}
-
-/* the first of n entries whose cumulative weight exceeds target (the last
- * when rounding puts target at or past the total) */
-static size_t cdf_find(const double *cdf, size_t n, double target)
-{
-    size_t lo = 0, hi = n;
-    while (lo < hi) {
-        size_t mid = (lo + hi) / 2;
-        if (cdf[mid] <= target)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    return lo >= n && n > 0 ? n - 1 : lo;
-}
-
-void scene_area_point(const scene_area_state *a, double u1, double u2, mx_vec3 *x, mx_vec3 *n)
-{
-    double target = u1 * a->area, prev;
-    size_t lo = cdf_find(a->cdf, a->ntris, target); /* the triangle */
-    prev = lo ? a->cdf[lo - 1] : 0;
-    /* u1 reused inside the triangle keeps the stratification */
-    u1 = a->cdf[lo] > prev ? (target - prev) / (a->cdf[lo] - prev) : 0;
-    if (!(u1 >= 0))
-        u1 = 0;
-    if (u1 > 1)
-        u1 = 1;
-    *x = mc_triangle(a->v[lo][0], a->v[lo][1], a->v[lo][2], u1, u2);
-    *n = a->n[lo];
-}
-
-double scene_spot_factor(const scene_scene *s, const scene_frame *fr, int i, mx_vec3 wi)
-{
-    const scene_light_state *l = &fr->lights[i];
-    double ca;
-    if (!s->lights[i].spot)
-        return 1;
-    /* full inside the hotspot, none outside the falloff, smoothstep in the
-     * cosine between */
-    ca = -mx_dot(wi, l->axis);
-    if (ca <= l->cos_fall)
-        return 0;
-    if (ca < l->cos_hot) {
-        double t = (ca - l->cos_fall) / (l->cos_hot - l->cos_fall);
-        return t * t * (3 - 2 * t);
-    }
-    return 1;
-}
-
-int scene_pick_light(const scene_scene *s, const scene_frame *fr, double u, double *prob)
-{
-    int n = s->nlights + s->nareas, lo;
-    if (!(fr->light_total > 0) || n == 0)
-        return -1;
-    lo = (int)cdf_find(fr->light_cdf, (size_t)n, u * fr->light_total);
-    *prob = (fr->light_cdf[lo] - (lo ? fr->light_cdf[lo - 1] : 0)) / fr->light_total;
-    return lo;
 }
