@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "accel.h"
 #include "bvh.h"
 #include "bvh8.h"
 #include "kd.h"
@@ -73,14 +74,15 @@
 #endif
 
 /* the structures under test: the kd-trees of both builders (indices
- * 0 .. KD_BUILDERS - 1) and the BVH8, whose every answer is also checked
+ * 0 .. KD_BUILDERS - 1) and the BVH8, each through the record the scene
+ * casts through (accel.h); the BVH8's every answer is also checked
  * against its scalar twin, bit for bit */
 enum { ACC_BVH8 = KD_BUILDERS, ACC_N };
 
 typedef struct {
     int kind;
-    kd_tree *kd;
-    bvh8_tree *b4;
+    accel a;
+    const bvh8_tree *b4; /* the BVH8's tree, for its scalar twin; else NULL */
 } acc;
 
 static const char *acc_name(int kind)
@@ -94,34 +96,31 @@ static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, in
     acc *a = calloc(1, sizeof *a);
     ck_assert_ptr_nonnull(a);
     a->kind = kind;
-    if (kind == ACC_BVH8)
-        a->b4 = bvh8_make(v, tri, n, e);
-    else
-        a->kd = kd_build(v, tri, n, (kd_builder)kind, e);
-    ck_assert(a->kd || a->b4);
+    ck_assert_int_eq(accel_build(&a->a, kind == ACC_BVH8 ? &accel_bvh8 : &accel_kd, v, tri, n,
+                                 kind, e),
+                     0);
+    a->b4 = kind == ACC_BVH8 ? a->a.tree : NULL;
     return a;
 }
 
 static void acc_free(acc *a)
 {
-    kd_free(a->kd);
-    bvh8_free(a->b4);
+    accel_free(&a->a);
     free(a);
 }
 
 static geom_box acc_bounds(const acc *a)
 {
-    return a->b4 ? bvh8_bounds(a->b4) : kd_bounds(a->kd);
+    return accel_bounds(&a->a);
 }
 
 static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
                          geom_hit *h, long *tests)
 {
     geom_hit hs;
-    int r, rs;
+    int r = accel_intersect(&a->a, o, d, tmin, tmax, h, tests), rs;
     if (!a->b4)
-        return kd_intersect(a->kd, o, d, tmin, tmax, h, tests);
-    r = bvh8_intersect(a->b4, o, d, tmin, tmax, h, tests);
+        return r;
     rs = bvh8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
     HOT_ASSERT(r == rs, "SSE and scalar kernels differ: hit %d, %d", r, rs);
     if (r)
@@ -133,12 +132,10 @@ static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double
 
 static int acc_occluded(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, long *tests)
 {
-    int r;
-    if (!a->b4)
-        return kd_occluded(a->kd, o, d, tmin, tmax, tests);
-    r = bvh8_occluded(a->b4, o, d, tmin, tmax, tests);
-    HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL),
-               "SSE and scalar kernels differ: occluded %d", r);
+    int r = accel_occluded(&a->a, o, d, tmin, tmax, tests);
+    if (a->b4)
+        HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL),
+                   "SSE and scalar kernels differ: occluded %d", r);
     return r;
 }
 
@@ -304,6 +301,41 @@ static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (
     free(vs);
 }
 
+/* The BVH8 decides in float which triangles a ray passes through, brute
+ * force (kd_triangle) in kd_real: a ray aimed exactly at a vertex (every
+ * fourth ray of compare_with_brute) passes within rounding of every edge
+ * that meets there, and the two may put it on different sides of them.
+ * compare_with_brute lets that pass only for those rays and only where the
+ * nearer of the two hits is the vertex itself (t = 1); any other
+ * disagreement fails there.  How many of the aimed rays disagree is a
+ * property of the float test, measured in the release build (the float
+ * build, whose brute force is float too, stays within the same bounds):
+ *   the soup                      609 of 5000 (12 %)
+ *   the soup x 1e-18 .. 1e13       65 of  600 (11 %)
+ *   the real files               3961 of 17250 (23 %: vertices shared by
+ *                                 many faces, where more edges meet)
+ * and held below VERTEX_DIFFERS_SOUP and VERTEX_DIFFERS_REAL of them, so
+ * that a float test that lost its exactness at vertices (the double
+ * recomputation of an edge function that comes out 0, the conservative
+ * rounding of t, a leak through a shared vertex: each passes more aimed
+ * rays otherwise, up to all of them) fails instead of printing a larger
+ * number.  The margins take the quarter of the rays of the sanitized
+ * builds (fewer rays, a noisier fraction) and the float build. */
+#define VERTEX_DIFFERS_SOUP 0.2
+#define VERTEX_DIFFERS_REAL 0.33
+
+static void vertex_differs_bounded(const char *what, int kind, int differs, int aimed,
+                                   double most)
+{
+    if (kind != ACC_BVH8) /* the kd-trees decide in kd_real, as brute force does */
+        ck_assert_msg(differs == 0, "%s (%s): %d aimed rays differ from brute force", what,
+                      acc_name(kind), differs);
+    ck_assert_msg(aimed > 0 && differs <= most * aimed,
+                  "%s (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
+                  "brute force, more than %.0f %%",
+                  what, acc_name(kind), differs, aimed, 100 * most);
+}
+
 /* the scale sweeps, over the range the reader accepts (coordinates of
  * magnitude up to 1e15, tds_read.c's MAX_COORD, and down to 1e-18 and
  * below; the soup reaches 16, the sphere 1): powers of ten, at which each
@@ -330,10 +362,7 @@ START_TEST(random_soup_vs_brute_force)
         }
     }
     k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, rays, s, "soup", _i, 1);
-    if (k)
-        printf("soup (%s): %d of %d rays aimed exactly at vertices pass them otherwise than in "
-               "double, every one where the nearer of the two hits is that vertex\n",
-               acc_name(_i), k, rays / 4);
+    vertex_differs_bounded("soup", _i, k, rays / 4, VERTEX_DIFFERS_SOUP);
     /* issue 22: at 1e13 and 1e-18 the BVH8's float test overflowed and
      * underflowed (T grows as the cube of the size) and found nothing */
     for (k = 0; k < NELEM(SOUP_POW10); k++) {
@@ -344,11 +373,8 @@ START_TEST(random_soup_vs_brute_force)
         vk += compare_with_brute(vs, (const uint32_t(*)[3])tri, (uint32_t)n, RAYS(600), s + k,
                                  what, _i, SOUP_POW10[k]);
     }
-    if (vk)
-        printf("soup x 1e-18 .. 1e13 (%s): %d of %d rays aimed exactly at vertices pass them "
-               "otherwise than in double, every one where the nearer of the two hits is that "
-               "vertex\n",
-               acc_name(_i), vk, NELEM(SOUP_POW10) * RAYS(600) / 4);
+    vertex_differs_bounded("soup x 1e-18 .. 1e13", _i, vk, NELEM(SOUP_POW10) * RAYS(600) / 4,
+                           VERTEX_DIFFERS_SOUP);
     for (k = 0; k < NELEM(SOUP_POW2); k++)
         same_at_power_of_two(v, 3 * (uint32_t)n, (const uint32_t(*)[3])tri, (uint32_t)n,
                              RAYS(2000), s + 100 + k, _i, SOUP_POW2[k]);
@@ -391,11 +417,7 @@ START_TEST(real_scenes_vs_brute_force)
         }
         tds_free(f);
     }
-    if (differs)
-        printf(
-            "real files (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
-            "in double, every one where the nearer of the two hits is that vertex\n",
-            acc_name(_i), differs, aimed);
+    vertex_differs_bounded("real files", _i, differs, aimed, VERTEX_DIFFERS_REAL);
 }
 END_TEST
 
