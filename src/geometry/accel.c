@@ -5,68 +5,53 @@
 #include "bvh8.h"
 #include "kd.h"
 
-static void *accel_kd_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n,
-                           int builder, err_ctx *e)
+/* the four forwarders of a structure whose functions are PRE_intersect,
+ * PRE_occluded, PRE_bounds and PRE_free over a TYPE *: one body for every
+ * structure, so that they cannot drift apart */
+#define ACCEL_FORWARD(pre, type)                                                                 \
+    static int accel_##pre##_intersect(const void *t, mx_vec3 o, mx_vec3 d, double tmin,         \
+                                       double tmax, geom_hit *h, long *tests)                    \
+    {                                                                                            \
+        return pre##_intersect((const type *)t, o, d, tmin, tmax, h, tests);                     \
+    }                                                                                            \
+    static int accel_##pre##_occluded(const void *t, mx_vec3 o, mx_vec3 d, double tmin,          \
+                                      double tmax, long *tests)                                  \
+    {                                                                                            \
+        return pre##_occluded((const type *)t, o, d, tmin, tmax, tests);                         \
+    }                                                                                            \
+    static geom_box accel_##pre##_bounds(const void *t)                                          \
+    {                                                                                            \
+        return pre##_bounds((const type *)t);                                                    \
+    }                                                                                            \
+    static void accel_##pre##_free(void *t)                                                      \
+    {                                                                                            \
+        pre##_free((type *)t);                                                                   \
+    }
+
+ACCEL_FORWARD(kd, kd_tree)
+ACCEL_FORWARD(bvh8, bvh8_tree)
+
+static void *accel_kd_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n,
+                            int builder, err_ctx *e)
 {
     return kd_build(verts, tris, n, (kd_builder)builder, e);
 }
 
-static int accel_kd_hit(const void *t, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
-                        geom_hit *h, long *tests)
-{
-    return kd_intersect(t, o, d, tmin, tmax, h, tests);
-}
-
-static int accel_kd_blocked(const void *t, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
-                            long *tests)
-{
-    return kd_occluded(t, o, d, tmin, tmax, tests);
-}
-
-static geom_box accel_kd_box(const void *t)
-{
-    return kd_bounds(t);
-}
-
-static void accel_kd_free(void *t)
-{
-    kd_free(t);
-}
-
-const accel_ops accel_kd = {"kd-tree",        accel_kd_make, accel_kd_hit,
-                            accel_kd_blocked, accel_kd_box,  accel_kd_free};
-
-static void *accel_bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n,
-                             int builder, err_ctx *e)
+static void *accel_bvh8_build(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n,
+                              int builder, err_ctx *e)
 {
     (void)builder; /* one builder: the binned SAH */
     return bvh8_make(verts, tris, n, e);
 }
 
-static int accel_bvh8_hit(const void *t, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
-                          geom_hit *h, long *tests)
-{
-    return bvh8_intersect(t, o, d, tmin, tmax, h, tests);
-}
-
-static int accel_bvh8_blocked(const void *t, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
-                              long *tests)
-{
-    return bvh8_occluded(t, o, d, tmin, tmax, tests);
-}
-
-static geom_box accel_bvh8_box(const void *t)
-{
-    return bvh8_bounds(t);
-}
-
-static void accel_bvh8_free(void *t)
-{
-    bvh8_free(t);
-}
-
-const accel_ops accel_bvh8 = {"BVH8",         accel_bvh8_make, accel_bvh8_hit, accel_bvh8_blocked,
-                              accel_bvh8_box, accel_bvh8_free};
+const accel_ops accel_kd = {"kd-tree",         accel_kd_build,  accel_kd_intersect,
+                            accel_kd_occluded, accel_kd_bounds, accel_kd_free};
+const accel_ops accel_bvh8 = {"BVH8",
+                              accel_bvh8_build,
+                              accel_bvh8_intersect,
+                              accel_bvh8_occluded,
+                              accel_bvh8_bounds,
+                              accel_bvh8_free};
 
 int accel_build(accel *a, const accel_ops *ops, const mx_vec3 *verts, const uint32_t (*tris)[3],
                 uint32_t n, int builder, err_ctx *e)
