@@ -68,8 +68,11 @@ static void analyse(render_scene *r)
             add_left(r, "texture decoding", "some textured materials are used by no face");
             break;
         }
-    if (s->last_frame > s->first_frame && s->nobjs > 0)
-        add_left(r, "kd-tree rebuilds",
+    /* the two-level structures keep each object's tree over the animation;
+     * the world BVH8 (scene_scene.world) is rebuilt in every frame where
+     * something moved, so nothing of it is left out */
+    if (s->last_frame > s->first_frame && s->nobjs > 0 && !s->world)
+        add_left(r, s->set.accel == ACCEL_KDTREE ? "kd-tree rebuilds" : "BVH8 rebuilds",
                  "objects move rigidly: each mesh's tree is built "
                  "once in object space and rays are carried into it (eq. 1.3)");
     if (ig->gathers)
