@@ -1,22 +1,28 @@
 /* scene: what light transport sees of a loaded scene (thesis sec. 1.2).
  *
  * Contract: scene_build() turns the file data (.3ds, .3de, options) into
- * objects with object-space triangles, one tree each where the scene casts
- * through two levels (a kd-tree, or a BVH8 for large scenes; built once:
- * rigid motion between frames changes only matrices), smooth normals,
- * texture coordinates, materials with textures decoded (only those some
- * face uses), and lights.  A scene is read-only afterwards.  scene_frame_set()
- * evaluates the keyframer at a frame into a separate scene_frame: world
- * matrices M and M^-1 per object, world bounds, camera and lights, and for
- * scene_scene.world the frame's world-space BVH8.  scene_intersect() and
- * scene_occluded() are pure functions of (scene, frame, ray), safe to call
- * from many threads.
+ * objects with object-space triangles, one acceleration structure each
+ * (accel.h: a kd-tree, or a BVH8) where the scene casts through two levels
+ * (built once: rigid motion between frames changes only matrices), smooth
+ * normals, texture coordinates, materials with textures decoded (only
+ * those some face uses), and lights.  A scene is read-only afterwards.
+ * scene_frame_set() evaluates the keyframer at a frame into a separate
+ * scene_frame: world matrices M and M^-1 per object, world bounds, camera
+ * and lights, and for scene_scene.world the frame's world-space BVH8.
+ * scene_intersect() and scene_occluded() are pure functions of (scene,
+ * frame, ray), safe to call from many threads.
+ *
+ * Three rooms: scene_build.c builds (and calls the stage, stage.h, for a
+ * default camera and lights), scene_frame.c poses a frame (what the stage
+ * needs back: it calls nothing of the build), scene_query.c answers rays
+ * and the integrators' other questions; scene_parts.h is what they share.
  */
 #ifndef SCENE_H
 #define SCENE_H
 
 #include <stdint.h>
 
+#include "accel.h"
 #include "bvh.h"
 #include "bvh8.h"
 #include "cfg.h"
@@ -50,10 +56,12 @@ typedef struct {
     int hidden;        /* the mesh's hidden flag (instances of it stay hidden) */
     int local_ok;      /* M_local is invertible (else the stored vertices are object space) */
     mx_mat4 local_inv; /* M_local^-1, where local_ok: stored -> object space */
-    kd_tree *tree;     /* object space (accel kdtree), else NULL */
-    bvh8_tree *bvh;    /* object space (accel bvh, scenes too large for scene_scene.world) */
-    kd_box box;        /* object-space bounds of the faces' vertices */
-    mx_vec3 *ov;       /* the object-space vertices ... */
+    /* object space: a kd-tree (accel kdtree) or a BVH8 (accel bvh_objects,
+     * bvh on scenes too large for scene_scene.world), chosen once at build;
+     * no structure (ops NULL) where the frame's world BVH8 serves */
+    accel acc;
+    geom_box box; /* object-space bounds of the faces' vertices */
+    mx_vec3 *ov;  /* the object-space vertices ... */
     uint32_t nov;
     uint32_t (*otri)[3]; /* ... and faces (vertex indices, the stored winding): what the
                            * trees are built from */
@@ -173,7 +181,7 @@ typedef struct {
     mx_mat4 ftw;     /* stored (file) space -> world */
     mx_mat4 fnrm;    /* the same for stored-space normals: (file -> world)^-T */
     double fsign;    /* sign of det(file -> world): a mirroring flips the front */
-    kd_box box;      /* world bounds */
+    geom_box box;    /* world bounds */
     int visible;
 } scene_instance;
 
@@ -207,7 +215,7 @@ typedef struct {
 typedef struct {
     int place;    /* the placement (scene_hit.obj on it) */
     mx_vec3 p, n; /* a point of its world plane and the unit normal */
-    kd_box box;   /* its world bounds (scene_instance.box) */
+    geom_box box; /* its world bounds (scene_instance.box) */
 } scene_mirror_state;
 
 typedef struct {
@@ -228,8 +236,8 @@ typedef struct {
     /* the two-level structure's top level (issue 9): a BVH over the
      * visible placements' world boxes, rebuilt by scene_frame_set */
     bvh_tree top;
-    kd_box *boxes;  /* per placement, the BVH's input */
-    uint32_t *live; /* the visible placements */
+    geom_box *boxes; /* per placement, the BVH's input */
+    uint32_t *live;  /* the visible placements */
     /* scene_scene.world: the frame's world-space BVH8, its input, and the
      * matrices and visibility it was built for */
     bvh8_tree *world;

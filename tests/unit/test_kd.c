@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "accel.h"
 #include "bvh.h"
 #include "bvh8.h"
 #include "kd.h"
@@ -73,14 +74,15 @@
 #endif
 
 /* the structures under test: the kd-trees of both builders (indices
- * 0 .. KD_BUILDERS - 1) and the BVH8, whose every answer is also checked
+ * 0 .. KD_BUILDERS - 1) and the BVH8, each through the record the scene
+ * casts through (accel.h); the BVH8's every answer is also checked
  * against its scalar twin, bit for bit */
 enum { ACC_BVH8 = KD_BUILDERS, ACC_N };
 
 typedef struct {
     int kind;
-    kd_tree *kd;
-    bvh8_tree *b4;
+    accel a;
+    const bvh8_tree *b4; /* the BVH8's tree, for its scalar twin; else NULL */
 } acc;
 
 static const char *acc_name(int kind)
@@ -94,34 +96,31 @@ static acc *acc_build(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, in
     acc *a = calloc(1, sizeof *a);
     ck_assert_ptr_nonnull(a);
     a->kind = kind;
-    if (kind == ACC_BVH8)
-        a->b4 = bvh8_make(v, tri, n, e);
-    else
-        a->kd = kd_build(v, tri, n, (kd_builder)kind, e);
-    ck_assert(a->kd || a->b4);
+    ck_assert_int_eq(accel_build(&a->a, kind == ACC_BVH8 ? &accel_bvh8 : &accel_kd, v, tri, n,
+                                 kind, e),
+                     0);
+    a->b4 = kind == ACC_BVH8 ? a->a.tree : NULL;
     return a;
 }
 
 static void acc_free(acc *a)
 {
-    kd_free(a->kd);
-    bvh8_free(a->b4);
+    accel_free(&a->a);
     free(a);
 }
 
-static kd_box acc_bounds(const acc *a)
+static geom_box acc_bounds(const acc *a)
 {
-    return a->b4 ? bvh8_bounds(a->b4) : kd_bounds(a->kd);
+    return accel_bounds(&a->a);
 }
 
-static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, kd_hit *h,
-                         long *tests)
+static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax,
+                         geom_hit *h, long *tests)
 {
-    kd_hit hs;
-    int r, rs;
+    geom_hit hs;
+    int r = accel_intersect(&a->a, o, d, tmin, tmax, h, tests), rs;
     if (!a->b4)
-        return kd_intersect(a->kd, o, d, tmin, tmax, h, tests);
-    r = bvh8_intersect(a->b4, o, d, tmin, tmax, h, tests);
+        return r;
     rs = bvh8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
     HOT_ASSERT(r == rs, "SSE and scalar kernels differ: hit %d, %d", r, rs);
     if (r)
@@ -133,12 +132,10 @@ static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double
 
 static int acc_occluded(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double tmax, long *tests)
 {
-    int r;
-    if (!a->b4)
-        return kd_occluded(a->kd, o, d, tmin, tmax, tests);
-    r = bvh8_occluded(a->b4, o, d, tmin, tmax, tests);
-    HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL),
-               "SSE and scalar kernels differ: occluded %d", r);
+    int r = accel_occluded(&a->a, o, d, tmin, tmax, tests);
+    if (a->b4)
+        HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL),
+                   "SSE and scalar kernels differ: occluded %d", r);
     return r;
 }
 
@@ -158,7 +155,7 @@ static mx_vec3 rnd_dir(uint64_t *s)
 }
 
 static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3 o, mx_vec3 d,
-                 double tmin, kd_hit *h)
+                 double tmin, geom_hit *h)
 {
     uint32_t i;
     int found = 0;
@@ -178,7 +175,7 @@ static int brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, mx_vec3
 /* ray i of a test over the triangles v, tri[0..n) in the box b: from an
  * origin in and around the box, in a random unit direction, or (every
  * fourth ray) the way to a vertex */
-static void test_ray(kd_box b, const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int i,
+static void test_ray(geom_box b, const mx_vec3 *v, const uint32_t (*tri)[3], uint32_t n, int i,
                      uint64_t *seed, mx_vec3 *o, mx_vec3 *d)
 {
     mx_vec3 c = mx_scale3(mx_add(b.lo, b.hi), 0.5), ext = mx_sub(b.hi, b.lo);
@@ -205,7 +202,7 @@ static int compare_with_brute(const mx_vec3 *v, const uint32_t (*tri)[3], uint32
     for (i = 0; i < rays; i++) {
         mx_vec3 o, d;
         double tu = (i & 1) ? sc : 1, tmin = 1e-12 * tu;
-        kd_hit hk, hb = {0, 0, 0, 0};
+        geom_hit hk, hb = {0, 0, 0, 0};
         int a, bb;
         test_ray(acc_bounds(t), v, tri, n, i, &seed, &o, &d);
         if (i % 4 && !(i & 1))
@@ -264,7 +261,7 @@ static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (
     mx_vec3 *vs = malloc(sizeof *vs * nv);
     acc *t, *ts;
     err_ctx e;
-    kd_box b, bs;
+    geom_box b, bs;
     uint32_t i;
     int r, hits = 0;
     ck_assert_ptr_nonnull(vs);
@@ -279,7 +276,7 @@ static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (
     for (r = 0; r < rays; r++) {
         mx_vec3 o, d, os, ds;
         double f = (r & 1) ? sc : 1;
-        kd_hit h, hs;
+        geom_hit h, hs;
         int a, as;
         test_ray(b, v, tri, n, r, &seed, &o, &d);
         os = mx_scale3(o, sc);
@@ -302,6 +299,41 @@ static void same_at_power_of_two(const mx_vec3 *v, uint32_t nv, const uint32_t (
     acc_free(t);
     acc_free(ts);
     free(vs);
+}
+
+/* The BVH8 decides in float which triangles a ray passes through, brute
+ * force (kd_triangle) in kd_real: a ray aimed exactly at a vertex (every
+ * fourth ray of compare_with_brute) passes within rounding of every edge
+ * that meets there, and the two may put it on different sides of them.
+ * compare_with_brute lets that pass only for those rays and only where the
+ * nearer of the two hits is the vertex itself (t = 1); any other
+ * disagreement fails there.  How many of the aimed rays disagree is a
+ * property of the float test, measured in the release build (the float
+ * build, whose brute force is float too, stays within the same bounds):
+ *   the soup                      609 of 5000 (12 %)
+ *   the soup x 1e-18 .. 1e13       65 of  600 (11 %)
+ *   the real files               3961 of 17250 (23 %: vertices shared by
+ *                                 many faces, where more edges meet)
+ * and held below VERTEX_DIFFERS_SOUP and VERTEX_DIFFERS_REAL of them, so
+ * that a float test that lost its exactness at vertices (the double
+ * recomputation of an edge function that comes out 0, the conservative
+ * rounding of t, a leak through a shared vertex: each passes more aimed
+ * rays otherwise, up to all of them) fails instead of printing a larger
+ * number.  The margins take the quarter of the rays of the sanitized
+ * builds (fewer rays, a noisier fraction) and the float build. */
+#define VERTEX_DIFFERS_SOUP 0.2
+#define VERTEX_DIFFERS_REAL 0.33
+
+static void vertex_differs_bounded(const char *what, int kind, int differs, int aimed,
+                                   double most)
+{
+    if (kind != ACC_BVH8) /* the kd-trees decide in kd_real, as brute force does */
+        ck_assert_msg(differs == 0, "%s (%s): %d aimed rays differ from brute force", what,
+                      acc_name(kind), differs);
+    ck_assert_msg(aimed > 0 && differs <= most * aimed,
+                  "%s (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
+                  "brute force, more than %.0f %%",
+                  what, acc_name(kind), differs, aimed, 100 * most);
 }
 
 /* the scale sweeps, over the range the reader accepts (coordinates of
@@ -330,10 +362,7 @@ START_TEST(random_soup_vs_brute_force)
         }
     }
     k = compare_with_brute(v, (const uint32_t(*)[3])tri, (uint32_t)n, rays, s, "soup", _i, 1);
-    if (k)
-        printf("soup (%s): %d of %d rays aimed exactly at vertices pass them otherwise than in "
-               "double, every one where the nearer of the two hits is that vertex\n",
-               acc_name(_i), k, rays / 4);
+    vertex_differs_bounded("soup", _i, k, rays / 4, VERTEX_DIFFERS_SOUP);
     /* issue 22: at 1e13 and 1e-18 the BVH8's float test overflowed and
      * underflowed (T grows as the cube of the size) and found nothing */
     for (k = 0; k < NELEM(SOUP_POW10); k++) {
@@ -344,11 +373,8 @@ START_TEST(random_soup_vs_brute_force)
         vk += compare_with_brute(vs, (const uint32_t(*)[3])tri, (uint32_t)n, RAYS(600), s + k,
                                  what, _i, SOUP_POW10[k]);
     }
-    if (vk)
-        printf("soup x 1e-18 .. 1e13 (%s): %d of %d rays aimed exactly at vertices pass them "
-               "otherwise than in double, every one where the nearer of the two hits is that "
-               "vertex\n",
-               acc_name(_i), vk, NELEM(SOUP_POW10) * RAYS(600) / 4);
+    vertex_differs_bounded("soup x 1e-18 .. 1e13", _i, vk, NELEM(SOUP_POW10) * RAYS(600) / 4,
+                           VERTEX_DIFFERS_SOUP);
     for (k = 0; k < NELEM(SOUP_POW2); k++)
         same_at_power_of_two(v, 3 * (uint32_t)n, (const uint32_t(*)[3])tri, (uint32_t)n,
                              RAYS(2000), s + 100 + k, _i, SOUP_POW2[k]);
@@ -391,11 +417,7 @@ START_TEST(real_scenes_vs_brute_force)
         }
         tds_free(f);
     }
-    if (differs)
-        printf(
-            "real files (%s): %d of %d rays aimed exactly at vertices pass them otherwise than "
-            "in double, every one where the nearer of the two hits is that vertex\n",
-            acc_name(_i), differs, aimed);
+    vertex_differs_bounded("real files", _i, differs, aimed, VERTEX_DIFFERS_REAL);
 }
 END_TEST
 
@@ -534,12 +556,12 @@ static long leaks(const acc *t, const mx_vec3 *v, const uint32_t (*tri)[3], uint
         mx_vec3 o = mx_scale3(rnd_dir(s), 0.9 * rnd(s) * sc);
         /* random directions (t of the sphere's size times sc) */
         for (j = 0; j < 2000; j++) {
-            kd_hit h;
+            geom_hit h;
             misses += !acc_intersect(t, o, rnd_dir(s), 1e-12 * sc, HUGE_VAL, &h, NULL);
         }
         /* exactly at shared vertices and along shared edges (t about 1) */
         for (j = 0; j < 3000; j++) {
-            kd_hit h;
+            geom_hit h;
             uint32_t k = (uint32_t)(rnd(s) * nt) % nt;
             mx_vec3 a = v[tri[k][j % 3]], b = v[tri[k][(j + 1) % 3]];
             mx_vec3 target = (j & 1) ? a : mx_add(a, mx_scale3(mx_sub(b, a), rnd(s)));
@@ -567,7 +589,7 @@ START_TEST(no_leaks_from_inside_closed_meshes)
     /* from the centre exactly: rays through every vertex and edge midpoint */
     for (i = 0; i < (int)nt; i++)
         for (j = 0; j < 3; j++) {
-            kd_hit h;
+            geom_hit h;
             mx_vec3 a = v[tri[i][j]], b = v[tri[i][(j + 1) % 3]];
             misses += !acc_intersect(t, mx_v3(0, 0, 0), a, 1e-12, HUGE_VAL, &h, NULL);
             misses += !acc_intersect(t, mx_v3(0, 0, 0), mx_add(a, b), 1e-12, HUGE_VAL, &h, NULL);
@@ -665,7 +687,7 @@ START_TEST(perpendicular_wall_of_two_triangles)
     sq[1][2] = mx_v3(-1, 5, 1);
     for (y = 0; y < side; y++)
         for (x = 0; x < side; x++) {
-            kd_hit h;
+            geom_hit h;
             double px = -1 + (x + 0.5) / (side / 2), pz = -1 + (y + 0.5) / (side / 2);
             /* every pixel, plus the diagonal itself */
             misses += !acc_intersect(t, mx_v3(px * 0.999, 0, pz * 0.999), mx_v3(0, 1, 0), 1e-12,
@@ -722,7 +744,7 @@ START_TEST(perpendicular_wall_turned)
                        b = 0.999 * (-1 + (y + 0.5) / (side / 2));
                 mx_vec3 d[2];
                 int k;
-                kd_hit h;
+                geom_hit h;
                 d[0] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, b)));
                 d[1] = mx_add(c, mx_add(mx_scale3(e1, a), mx_scale3(e2, a)));
                 for (k = 0; k < 2; k++) {
@@ -748,7 +770,7 @@ START_TEST(degenerate_and_empty)
     static const uint32_t tri[1][3] = {{0, 1, 2}};
     acc *t;
     err_ctx e;
-    kd_hit h;
+    geom_hit h;
     v[0] = v[1] = v[2] = mx_v3(1, 2, 3);
     err_init(&e, NULL, NULL);
     t = acc_build(v, tri, 1, _i, &e);
@@ -772,7 +794,7 @@ START_TEST(grazing_rays)
     int i, k;
     for (i = 0; i < 200; i++) {
         double a = 2 * 3.14159265358979 * i / 200;
-        kd_hit h;
+        geom_hit h;
         mx_vec3 o = mx_v3(3 * cos(a), 5, 3 * sin(a)), d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
         if (acc_intersect(t, o, d, 0, HUGE_VAL, &h, NULL))
             ck_assert_msg(isfinite(h.t) && h.t >= 0 && h.t < 10, "in-plane ray %d: t = %g", i,
@@ -782,7 +804,7 @@ START_TEST(grazing_rays)
         double ang = pow(10.0, -k);
         for (i = 0; i < 64; i++) {
             double a = 2 * 3.14159265358979 * i / 64, dist = 3;
-            kd_hit h;
+            geom_hit h;
             /* start dist away in the plane, tilted by ang so as to meet y = 5 at the centre */
             mx_vec3 o = mx_v3(dist * cos(a), 5 + dist * tan(ang), dist * sin(a));
             mx_vec3 d = mx_norm(mx_sub(mx_v3(0, 5, 0), o));
@@ -798,7 +820,7 @@ START_TEST(grazing_rays)
 }
 END_TEST
 
-static int box_in(kd_box in, kd_box out)
+static int box_in(geom_box in, geom_box out)
 {
     return in.lo.x >= out.lo.x && in.lo.y >= out.lo.y && in.lo.z >= out.lo.z &&
            in.hi.x <= out.hi.x && in.hi.y <= out.hi.y && in.hi.z <= out.hi.z;
@@ -811,7 +833,7 @@ START_TEST(bvh_invariants)
     uint64_t s = 5;
     uint32_t n;
     for (n = 1; n <= 300; n += n < 10 ? 1 : 37) {
-        kd_box *b = malloc(sizeof *b * n);
+        geom_box *b = malloc(sizeof *b * n);
         uint32_t *items = malloc(sizeof *items * n), *seen = calloc(n, sizeof *seen), i, k;
         bvh_tree t;
         ck_assert_int_eq(bvh_alloc(&t, n), 0);
