@@ -1,16 +1,20 @@
-/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files,
- * JPEG and PNG output.
+/* img: linear RGB images, Radiance RGBE (.hdr) and OpenEXR (.exr) files
+ * (8-bit output, JPEG, PNG and contact sheets, is ldr.h's, in src/output).
  *
  * Contract: an img_rgb holds linear radiance, 3 floats (R, G, B) per pixel,
  * row 0 at the top.  Files are written to a temporary name in the target's
- * directory and renamed over the target only once complete, so a killed
- * process never leaves a truncated file; the temporary is removed on any
- * error.  Readers never trust the file: every problem is one err_set()
+ * directory and renamed over the target only once complete (fio_atomic), so
+ * a killed process never leaves a truncated file; the temporary is removed
+ * on any error.  These stay in src/base, below the render layer, because
+ * the library itself writes and reads frames (render_join_rows, the
+ * photon window's cache check reads their metadata, tm reads them).  Readers never trust the file: every problem is one err_set()
  * naming the file and the byte offset ("f.hdr: byte 123: problem").
  * Nothing here prints or aborts.
  */
 #ifndef IMG_H
 #define IMG_H
+
+#include <stddef.h>
 
 #include "err.h"
 
@@ -103,43 +107,39 @@ int img_read_exr(const char *path, img_rgb *out, err_ctx *e);
  * Returns the count. */
 int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void *user);
 
-/* Baseline JPEG of w x h 8-bit RGB (row 0 at the top), quality 1..100,
- * written atomically like the .hdr files.  0, or -1 with e set. */
-int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
-                   err_ctx *e);
+/* The frame formats, one row each: X(ID, ext, writer with metadata,
+ * reader, the reader of the values pfstools sees, pfstools' reader
+ * program).  The driver writes (--format) and --resume checks, --join
+ * reads and writes, -t reads and tone-maps, and the option's names
+ * ("hdr", "exr", "both") are made from this list alone; a new format is
+ * one row here (and its functions).  The rows' order is the option's
+ * values, IMG_FORMAT_HDR = 0, ..., and the order frames are written in. */
+#define IMG_FORMATS(X)                                                                           \
+    X(HDR, "hdr", img_write_hdr_meta, img_read_hdr, img_read_hdr_floor, "pfsinrgbe")             \
+    X(EXR, "exr", img_write_exr_meta, img_read_exr, img_read_exr, "pfsinexr")
 
-/* PNG of w x h 8-bit RGB (row 0 at the top), through libpng, written
- * atomically.  0, or -1 with e set. */
-int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e);
+enum {
+#define IMG_FORMAT_ID(id, ext, write, read, read_pfs, pfs_in) IMG_FORMAT_##id,
+    IMG_FORMATS(IMG_FORMAT_ID)
+#undef IMG_FORMAT_ID
+        IMG_FORMAT_COUNT
+};
 
-/* A contact sheet: frames shrunk to thumbnails in a grid of `cols`
- * columns, in order, row by row, IMG_SHEET_GAP dark pixels between them. */
-#define IMG_SHEET_GAP 2
 typedef struct {
-    int cols, rows, tw, th; /* grid and thumbnail size */
-    int w, h;               /* the sheet's size */
-    unsigned char *rgb;     /* w * h * 3 */
-} img_sheet;
+    const char *ext; /* without the dot: "hdr" */
+    int (*write)(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e);
+    int (*read)(const char *path, img_rgb *out, err_ctx *e);
+    /* what pfstools' reader (pfs_in) gives: the built-in tone mapper reads
+     * this so that both of its paths see one image */
+    int (*read_pfs)(const char *path, img_rgb *out, err_ctx *e);
+    const char *pfs_in;
+} img_format;
 
-/* A sheet for n frames of w x h: thumbnails at most max_w wide (never
- * enlarged), up to max_cols columns.  0, or -1 with e set (bad sizes, no
- * memory; sh left empty). */
-int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e);
-/* Shrinks frame i (w x h 8-bit RGB, any size: it is resampled to the
- * thumbnail) by averaging the source pixels each thumbnail pixel covers,
- * and writes `label`, its frame number, into the thumbnail's top-left
- * corner: digits of a small bitmap font in IMG_SHEET_INK on a box of
- * IMG_SHEET_BOX (legible on light and dark frames), clipped to the
- * thumbnail.  A negative label draws none. */
-#define IMG_SHEET_INK 255
-#define IMG_SHEET_BOX 20
-void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h, int label);
-/* the size of label's box on this sheet's thumbnails (before clipping);
- * returns 0 (and 0 x 0) for a negative label, else 1 */
-int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h);
-/* the frame number in a file name "frame_NNNN.<anything>" (any directory
- * before it), or -1 */
-int img_sheet_frame_number(const char *name);
-void img_sheet_free(img_sheet *sh);
+extern const img_format img_formats[IMG_FORMAT_COUNT];
+
+/* the format of a file name by its extension (".hdr"), or NULL */
+const img_format *img_format_of(const char *name);
+/* the extensions as a list for messages, ".hdr or .exr", into buf */
+void img_format_list(char *buf, size_t n);
 
 #endif

@@ -1,12 +1,13 @@
+/* img: image buffers, Radiance RGBE files, the readers that tell the
+ * formats apart and the formats' table (img.h); OpenEXR is img_exr.c. */
 #include "img.h"
 
 #include "fio.h"
+#include "img_exr.h"
 
 #include <errno.h>
-#include <fcntl.h>
 #include <limits.h>
 #include <math.h>
-#include <setjmp.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,8 +15,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <jpeglib.h>
-#include <png.h>
 
 /* ------------------------------------------------------------------ */
 /* images */
@@ -57,92 +56,6 @@ int img_check_finite(img_rgb *im, void (*report)(void *user, int x, int y), void
             n++;
         }
     return n;
-}
-
-/* ------------------------------------------------------------------ */
-/* atomic files: a temporary beside the target, renamed when complete.
- * The temporary is created with O_EXCL under a name no other writer uses
- * (pid and attempt number), with mode 0666 so that the umask applies as
- * for any new file (mkstemp would leave every frame 0600). */
-
-typedef struct {
-    char *tmp;
-    FILE *fp;
-} afile;
-
-static int af_open(afile *af, const char *path, err_ctx *e)
-{
-    const char *slash = strrchr(path, '/');
-    const char *base = slash ? slash + 1 : path;
-    size_t dirlen = (size_t)(base - path), n;
-    int i, fd = -1;
-    af->tmp = NULL;
-    af->fp = NULL;
-    if (!*base)
-        return err_set(e, "%s: write: not a file name", path);
-    n = strlen(path) + 64;
-    af->tmp = malloc(n);
-    if (!af->tmp)
-        return err_set(e, "%s: write: out of memory", path);
-    for (i = 0; i < 1000 && fd < 0; i++) {
-        snprintf(af->tmp, n, "%.*s.%s.%ld-%d.tmp", (int)dirlen, path, base, (long)getpid(), i);
-        fd = open(af->tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd < 0 && errno != EEXIST)
-            break;
-    }
-    if (fd < 0) {
-        int err = errno;
-        free(af->tmp);
-        af->tmp = NULL;
-        return err_set(e, "%s: write: cannot create a temporary file beside it: %s", path,
-                       strerror(err));
-    }
-    af->fp = fdopen(fd, "wb");
-    if (!af->fp) {
-        int err = errno;
-        close(fd);
-        unlink(af->tmp);
-        free(af->tmp);
-        af->tmp = NULL;
-        return err_set(e, "%s: write: %s", path, strerror(err));
-    }
-    return 0;
-}
-
-static void af_abort(afile *af)
-{
-    if (af->fp)
-        fclose(af->fp);
-    if (af->tmp) {
-        unlink(af->tmp);
-        free(af->tmp);
-    }
-    af->fp = NULL;
-    af->tmp = NULL;
-}
-
-/* fsync before the rename: the rename must not reach the disk before the
- * data does, or a crash could still leave an empty frame. */
-static int af_commit(afile *af, const char *path, err_ctx *e)
-{
-    int bad = fflush(af->fp) != 0 || ferror(af->fp) || fsync(fileno(af->fp)) != 0;
-    int err = errno;
-    if (fclose(af->fp) != 0 && !bad) {
-        bad = 1;
-        err = errno;
-    }
-    af->fp = NULL;
-    if (!bad && rename(af->tmp, path) != 0) {
-        bad = 1;
-        err = errno;
-    }
-    if (bad) {
-        af_abort(af);
-        return err_set(e, "%s: write: %s", path, strerror(err));
-    }
-    free(af->tmp);
-    af->tmp = NULL;
-    return 0;
 }
 
 /* ------------------------------------------------------------------ */
@@ -285,7 +198,7 @@ int img_write_hdr(const char *path, const img_rgb *im, err_ctx *e)
 
 int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
 {
-    afile af;
+    fio_atomic af;
     unsigned char *row, *enc;
     int x, y, rle, bad = 0;
     size_t w;
@@ -300,7 +213,7 @@ int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta
         free(enc);
         return err_set(e, "%s: write: out of memory", path);
     }
-    if (af_open(&af, path, e) != 0) {
+    if (fio_atomic_open(&af, path, e) != 0) {
         free(row);
         free(enc);
         return -1;
@@ -332,10 +245,10 @@ int img_write_hdr_meta(const char *path, const img_rgb *im, const img_meta *meta
     free(enc);
     if (bad) {
         int err = errno;
-        af_abort(&af);
+        fio_atomic_abort(&af);
         return err_set(e, "%s: write: %s", path, strerror(err));
     }
-    return af_commit(&af, path, e);
+    return fio_atomic_commit(&af, path, e);
 }
 
 /* ------------------------------------------------------------------ */
@@ -614,592 +527,6 @@ int img_read_hdr_floor(const char *path, img_rgb *out, err_ctx *e)
     return read_hdr(path, out, 0, e);
 }
 
-/* ------------------------------------------------------------------ */
-/* JPEG through libjpeg; its errors longjmp back here instead of exit() */
-
-typedef struct {
-    struct jpeg_compress_struct c;
-    struct jpeg_error_mgr err;
-    jmp_buf jb;
-    char msg[JMSG_LENGTH_MAX];
-} jpeg_job;
-
-static void jpeg_fail(j_common_ptr c)
-{
-    jpeg_job *j = (jpeg_job *)c->client_data;
-    (*c->err->format_message)(c, j->msg);
-    longjmp(j->jb, 1);
-}
-
-static void jpeg_quiet(j_common_ptr c)
-{
-    (void)c; /* libjpeg would print warnings on stderr */
-}
-
-/* j is allocated by the caller so that nothing the longjmp returns to
- * lives in a local modified after setjmp */
-static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h, int quality)
-{
-    j->c.err = jpeg_std_error(&j->err);
-    j->err.error_exit = jpeg_fail;
-    j->err.output_message = jpeg_quiet;
-    j->msg[0] = 0;
-    if (setjmp(j->jb)) {
-        jpeg_destroy_compress(&j->c);
-        return -1;
-    }
-    jpeg_create_compress(&j->c);
-    j->c.client_data = j;
-    jpeg_stdio_dest(&j->c, fp);
-    j->c.image_width = (JDIMENSION)w;
-    j->c.image_height = (JDIMENSION)h;
-    j->c.input_components = 3;
-    j->c.in_color_space = JCS_RGB;
-    jpeg_set_defaults(&j->c);
-    jpeg_set_quality(&j->c, quality, TRUE);
-    jpeg_start_compress(&j->c, TRUE);
-    while (j->c.next_scanline < j->c.image_height) {
-        JSAMPROW r = (JSAMPROW)(rgb + (size_t)j->c.next_scanline * (size_t)w * 3);
-        jpeg_write_scanlines(&j->c, &r, 1);
-    }
-    jpeg_finish_compress(&j->c);
-    jpeg_destroy_compress(&j->c);
-    return 0;
-}
-
-int img_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
-                   err_ctx *e)
-{
-    afile af;
-    jpeg_job *j;
-    if (!rgb8 || w < 1 || h < 1 || w > 65500 || h > 65500)
-        return err_set(e, "%s: write: bad JPEG size %d x %d", path, w, h);
-    if (quality < 1 || quality > 100)
-        return err_set(e, "%s: write: JPEG quality %d outside 1..100", path, quality);
-    j = malloc(sizeof *j);
-    if (!j)
-        return err_set(e, "%s: write: out of memory", path);
-    if (af_open(&af, path, e) != 0) {
-        free(j);
-        return -1;
-    }
-    if (jpeg_encode(j, af.fp, rgb8, w, h, quality) != 0) {
-        af_abort(&af);
-        err_record(e, "%s: JPEG: %s", path, j->msg);
-        free(j);
-        return -1;
-    }
-    free(j);
-    return af_commit(&af, path, e);
-}
-
-/* ---- contact sheets ------------------------------------------------------------ */
-
-int img_sheet_init(img_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e)
-{
-    size_t bytes;
-    memset(sh, 0, sizeof *sh);
-    if (n < 1 || w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM || max_w < 1 ||
-        max_cols < 1)
-        return err_set(e, "contact sheet: bad size (%d frames of %d x %d)", n, w, h);
-    sh->tw = w < max_w ? w : max_w;
-    sh->th = (int)((double)h * sh->tw / w + 0.5);
-    if (sh->th < 1)
-        sh->th = 1;
-    sh->cols = n < max_cols ? n : max_cols;
-    sh->rows = (n + sh->cols - 1) / sh->cols;
-    sh->w = sh->cols * sh->tw + (sh->cols + 1) * IMG_SHEET_GAP;
-    sh->h = sh->rows * sh->th + (sh->rows + 1) * IMG_SHEET_GAP;
-    if (sh->w > IMG_MAX_DIM || sh->h > IMG_MAX_DIM)
-        return err_set(e, "contact sheet: %d frames make a sheet %d x %d, over %d", n, sh->w,
-                       sh->h, IMG_MAX_DIM);
-    bytes = (size_t)sh->w * (size_t)sh->h * 3;
-    sh->rgb = malloc(bytes);
-    if (!sh->rgb) {
-        memset(sh, 0, sizeof *sh);
-        return err_set(e, "contact sheet: out of memory");
-    }
-    memset(sh->rgb, 24, bytes);
-    return 0;
-}
-
-/* Frame numbers on the thumbnails: the digits of a 5 x 7 bitmap font
- * (bit 4 the leftmost column), white on a dark box so that they read on
- * light and dark frames alike.  In font units the box is 6n+1 x 9 for n
- * digits: a unit of margin, then each digit 5 wide and a unit apart. */
-static const unsigned char digit_font[10][7] = {
-    {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}, /* 0 */
-    {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}, /* 1 */
-    {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}, /* 2 */
-    {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}, /* 3 */
-    {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}, /* 4 */
-    {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}, /* 5 */
-    {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}, /* 6 */
-    {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}, /* 7 */
-    {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}, /* 8 */
-    {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}, /* 9 */
-};
-
-/* font units to pixels: 2 on thumbnails of at least 64 x 64 */
-static int label_scale(const img_sheet *sh)
-{
-    return sh->tw >= 64 && sh->th >= 64 ? 2 : 1;
-}
-
-int img_sheet_label_size(const img_sheet *sh, int label, int *w, int *h)
-{
-    char digits[16];
-    int n, sc = label_scale(sh);
-    *w = *h = 0;
-    if (label < 0)
-        return 0;
-    n = snprintf(digits, sizeof digits, "%d", label);
-    *w = (6 * n + 1) * sc;
-    *h = 9 * sc;
-    return 1;
-}
-
-/* the label into the thumbnail at (x0, y0), its top-left corner; clipped
- * to the thumbnail */
-static void draw_label(img_sheet *sh, int x0, int y0, int label)
-{
-    char digits[16];
-    int n, sc = label_scale(sh), bw, bh, x, y;
-    if (!img_sheet_label_size(sh, label, &bw, &bh))
-        return;
-    n = snprintf(digits, sizeof digits, "%d", label);
-    for (y = 0; y < bh && y < sh->th; y++)
-        for (x = 0; x < bw && x < sh->tw; x++) {
-            int u = x / sc - 1, v = y / sc - 1, ink = 0;
-            if (u >= 0 && u / 6 < n && u % 6 < 5 && v >= 0 && v < 7)
-                ink = digit_font[digits[u / 6] - '0'][v] >> (4 - u % 6) & 1;
-            memset(sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3,
-                   ink ? IMG_SHEET_INK : IMG_SHEET_BOX, 3);
-        }
-}
-
-int img_sheet_frame_number(const char *name)
-{
-    const char *b = strrchr(name, '/');
-    char *end;
-    long v;
-    b = b ? b + 1 : name;
-    if (strncmp(b, "frame_", 6) || b[6] < '0' || b[6] > '9')
-        return -1;
-    errno = 0;
-    v = strtol(b + 6, &end, 10);
-    return *end == '.' && !errno && v <= INT_MAX ? (int)v : -1;
-}
-
-void img_sheet_put(img_sheet *sh, int i, const unsigned char *rgb8, int w, int h, int label)
-{
-    int x0, y0, x, y;
-    if (!sh->rgb || i < 0 || i >= sh->cols * sh->rows || w < 1 || h < 1)
-        return;
-    x0 = IMG_SHEET_GAP + (i % sh->cols) * (sh->tw + IMG_SHEET_GAP);
-    y0 = IMG_SHEET_GAP + (i / sh->cols) * (sh->th + IMG_SHEET_GAP);
-    for (y = 0; y < sh->th; y++) {
-        /* the source rows [ya, yb) this thumbnail row covers, at least one */
-        int ya = (int)((long long)y * h / sh->th), yb = (int)((long long)(y + 1) * h / sh->th);
-        if (yb <= ya)
-            yb = ya + 1;
-        for (x = 0; x < sh->tw; x++) {
-            int xa = (int)((long long)x * w / sh->tw),
-                xb = (int)((long long)(x + 1) * w / sh->tw);
-            unsigned long sum[3] = {0, 0, 0}, cnt = 0;
-            int u, v, c;
-            unsigned char *o = sh->rgb + ((size_t)(y0 + y) * sh->w + (size_t)(x0 + x)) * 3;
-            if (xb <= xa)
-                xb = xa + 1;
-            for (v = ya; v < yb; v++)
-                for (u = xa; u < xb; u++) {
-                    const unsigned char *p = rgb8 + ((size_t)v * w + (size_t)u) * 3;
-                    for (c = 0; c < 3; c++)
-                        sum[c] += p[c];
-                    cnt++;
-                }
-            for (c = 0; c < 3; c++)
-                o[c] = (unsigned char)((sum[c] + cnt / 2) / cnt);
-        }
-    }
-    draw_label(sh, x0, y0, label);
-}
-
-void img_sheet_free(img_sheet *sh)
-{
-    free(sh->rgb);
-    memset(sh, 0, sizeof *sh);
-}
-
-/* ------------------------------------------------------------------ */
-/* OpenEXR, through its C API (OpenEXRCore).  Written to memory first
- * (the library seeks back to fill in the chunk offsets), then through the
- * same atomic temporary as every other frame. */
-
-#include <openexr.h>
-
-#define EXR_HALF_MAX 65504.0f /* the largest finite half */
-
-typedef struct {
-    unsigned char *data;
-    size_t size, cap;
-    int failed;
-} exr_sink;
-
-static int64_t sink_write(exr_const_context_t ctxt, void *user, const void *buf, uint64_t sz,
-                          uint64_t offset, exr_stream_error_func_ptr_t error_cb)
-{
-    exr_sink *s = user;
-    size_t end = (size_t)(offset + sz);
-    (void)error_cb;
-    (void)ctxt;
-    if (end > s->cap) {
-        size_t cap = s->cap * 2 > end ? s->cap * 2 : end + 4096;
-        unsigned char *p = realloc(s->data, cap);
-        if (!p) {
-            s->failed = 1;
-            return -1;
-        }
-        memset(p + s->cap, 0, cap - s->cap);
-        s->data = p;
-        s->cap = cap;
-    }
-    memcpy(s->data + offset, buf, (size_t)sz);
-    if (end > s->size)
-        s->size = end;
-    return (int64_t)sz;
-}
-
-static void exr_quiet(exr_const_context_t ctxt, exr_result_t code, const char *msg)
-{
-    (void)ctxt;
-    (void)code;
-    (void)msg; /* reported through the result code, with the file's name */
-}
-
-static int exr_fail(err_ctx *e, const char *path, const char *what, exr_result_t rv)
-{
-    return err_set(e, "%s: %s: %s", path, what, exr_get_default_error_message(rv));
-}
-
-int img_write_exr(const char *path, const img_rgb *im, err_ctx *e)
-{
-    return img_write_exr_meta(path, im, NULL, e);
-}
-
-/* im with meta's attributes encoded as OpenEXR into sink (memory); 0, or
- * -1 with e set (sink->data is the caller's to free either way) */
-static int exr_encode(const char *path, const img_rgb *im, const img_meta *meta, exr_sink *sink,
-                      err_ctx *e)
-{
-    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    exr_context_t f = NULL;
-    exr_encode_pipeline_t enc;
-    exr_chunk_info_t ci;
-    exr_result_t rv;
-    int part, y, first = 1, c;
-    int32_t lines;
-    float *clamped;
-    size_t i;
-    memset(&enc, 0, sizeof enc);
-    init.user_data = sink;
-    init.write_fn = sink_write;
-    init.error_handler_fn = exr_quiet;
-    rv = exr_start_write(&f, path, EXR_WRITE_FILE_DIRECTLY, &init);
-    if (rv != EXR_ERR_SUCCESS)
-        return exr_fail(e, path, "write", rv);
-    rv = exr_add_part(f, "rgb", EXR_STORAGE_SCANLINE, &part);
-    if (!rv)
-        rv = exr_initialize_required_attr_simple(f, part, im->w, im->h, EXR_COMPRESSION_ZIP);
-    /* half floats: linear radiance, as the thesis' RGBE, in 16 bits per channel */
-    if (!rv)
-        rv = exr_add_channel(f, part, "R", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
-    if (!rv)
-        rv = exr_add_channel(f, part, "G", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
-    if (!rv)
-        rv = exr_add_channel(f, part, "B", EXR_PIXEL_HALF, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
-    if (!rv)
-        rv = exr_set_version(f, part, 1);
-    for (y = 0; !rv && meta && y < meta->n; y++)
-        rv = exr_attr_set_string(f, part, meta->item[y].key, meta->item[y].value);
-    if (!rv)
-        rv = exr_write_header(f);
-    if (!rv)
-        rv = exr_get_scanlines_per_chunk(f, part, &lines);
-    /* beyond half's largest value OpenEXR would store +Inf, which tone
-     * mapping then draws black: clamped, as RGBE clamps to its range */
-    clamped = malloc(sizeof *clamped * (size_t)im->w * im->h * 3);
-    if (!clamped) {
-        exr_finish(&f);
-        return err_set(e, "%s: write: out of memory", path);
-    }
-    for (i = 0; i < (size_t)im->w * im->h * 3; i++)
-        clamped[i] = im->px[i] > EXR_HALF_MAX ? EXR_HALF_MAX : im->px[i];
-    for (y = 0; !rv && y < im->h; y += lines) {
-        rv = exr_write_scanline_chunk_info(f, part, y, &ci);
-        if (!rv)
-            rv = first ? exr_encoding_initialize(f, part, &ci, &enc)
-                       : exr_encoding_update(f, part, &ci, &enc);
-        for (c = 0; !rv && c < enc.channel_count; c++) {
-            /* the library sorts the channels by name: B, G, R */
-            const char *n = enc.channels[c].channel_name;
-            int k = n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2;
-            enc.channels[c].encode_from_ptr = (const uint8_t *)(clamped + (size_t)y * im->w * 3 +
-                                                                k);
-            enc.channels[c].user_pixel_stride = 3 * sizeof(float);
-            enc.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)im->w);
-            enc.channels[c].user_data_type = EXR_PIXEL_FLOAT;
-            enc.channels[c].user_bytes_per_element = sizeof(float);
-        }
-        if (!rv && first)
-            rv = exr_encoding_choose_default_routines(f, part, &enc);
-        first = 0;
-        if (!rv)
-            rv = exr_encoding_run(f, part, &enc);
-    }
-    if (!first)
-        exr_encoding_destroy(f, &enc);
-    free(clamped);
-    if (rv != EXR_ERR_SUCCESS) {
-        exr_finish(&f);
-        return exr_fail(e, path, "write", rv);
-    }
-    rv = exr_finish(&f);
-    if (rv != EXR_ERR_SUCCESS || sink->failed)
-        return sink->failed ? err_set(e, "%s: write: out of memory", path)
-                            : exr_fail(e, path, "write", rv);
-    return 0;
-}
-
-int img_write_exr_meta(const char *path, const img_rgb *im, const img_meta *meta, err_ctx *e)
-{
-    exr_sink sink;
-    afile af;
-    int rc = -1;
-    memset(&sink, 0, sizeof sink);
-    if (exr_encode(path, im, meta, &sink, e) || af_open(&af, path, e))
-        goto out;
-    if (fwrite(sink.data, 1, sink.size, af.fp) != sink.size) {
-        int err = errno;
-        af_abort(&af);
-        err_record(e, "%s: write: %s", path, strerror(err));
-        goto out;
-    }
-    rc = af_commit(&af, path, e);
-out:
-    free(sink.data);
-    return rc;
-}
-
-/* the data window's width and height, 1 to IMG_MAX_DIM; 0, or -1 with e
- * set (in 64 bits: a window from INT_MIN to INT_MAX overflows an int) */
-static int exr_window_size(const char *path, const exr_attr_box2i_t *dw, int *w, int *h,
-                           err_ctx *e)
-{
-    int64_t dx = (int64_t)dw->max.x - dw->min.x + 1, dy = (int64_t)dw->max.y - dw->min.y + 1;
-    if (dx < 1 || dx > IMG_MAX_DIM || dy < 1 || dy > IMG_MAX_DIM)
-        return err_set(e, "%s: data window (%d, %d)-(%d, %d) is not 1 to %d pixels a side", path,
-                       dw->min.x, dw->min.y, dw->max.x, dw->max.y, IMG_MAX_DIM);
-    *w = (int)dx;
-    *h = (int)dy;
-    return 0;
-}
-
-/* the most an uncompressed chunk can be per byte of its compressed form,
- * with a margin: RLE (runs of at most 127 bytes in 2), zlib (deflate's
- * 1032:1, PXR24 after it 4:3 from 24-bit floats), B44 (a flat 4x4 block of
- * halves, 32 bytes, in 3); 0 where there is no such bound to check (PIZ's
- * run-length Huffman codes, DWA) */
-static double exr_max_ratio(exr_compression_t c)
-{
-    switch (c) {
-    case EXR_COMPRESSION_NONE:
-        return 1;
-    case EXR_COMPRESSION_RLE:
-        return 128;
-    case EXR_COMPRESSION_ZIPS:
-    case EXR_COMPRESSION_ZIP:
-    case EXR_COMPRESSION_PXR24:
-        return 2048;
-    case EXR_COMPRESSION_B44:
-    case EXR_COMPRESSION_B44A:
-        return 16;
-    default:
-        return 0;
-    }
-}
-
-/* Before w x h pixels are allocated, the file must hold what they need:
- * each chunk an offset-table entry and a header (8 bytes each) at least;
- * then every chunk's header must be readable, its data inside the file,
- * and unpack to no more than its compression can give.  A 1.7 KB file
- * whose data window claims 65536 x 65536 pixels is refused here, at
- * once, instead of after allocating 48 GB.  0, or -1 with e set. */
-static int exr_chunks_fit(exr_context_t f, const char *path, const exr_attr_box2i_t *dw,
-                          int32_t lines, int w, int h, err_ctx *e)
-{
-    struct stat st;
-    int32_t chunks = 0;
-    exr_compression_t comp = EXR_COMPRESSION_NONE;
-    exr_result_t rv;
-    double ratio;
-    uint64_t size;
-    int64_t y;
-    if (stat(path, &st) != 0)
-        return err_set(e, "%s: %s", path, strerror(errno));
-    size = (uint64_t)st.st_size;
-    rv = exr_get_chunk_count(f, 0, &chunks);
-    if (!rv)
-        rv = exr_get_compression(f, 0, &comp);
-    if (rv)
-        return exr_fail(e, path, "header", rv);
-    if (lines < 1 || chunks < 1 || (uint64_t)chunks * 16 > size)
-        return err_set(e,
-                       "%s: its data window of %d x %d pixels needs %d chunks, more than its "
-                       "%llu bytes can hold (truncated or damaged)",
-                       path, w, h, (int)chunks, (unsigned long long)size);
-    ratio = exr_max_ratio(comp);
-    for (y = dw->min.y; y <= dw->max.y; y += lines) {
-        exr_chunk_info_t ci;
-        rv = exr_read_scanline_chunk_info(f, 0, (int)y, &ci);
-        if (rv)
-            return err_set(e,
-                           "%s: the chunk of line %lld is unreadable (%s; truncated or damaged)",
-                           path, (long long)y, exr_get_default_error_message(rv));
-        if (ci.data_offset > size || ci.packed_size > size - ci.data_offset)
-            return err_set(e,
-                           "%s: the chunk of line %lld runs past the end of the file (%llu "
-                           "bytes at byte %llu of %llu; truncated?)",
-                           path, (long long)y, (unsigned long long)ci.packed_size,
-                           (unsigned long long)ci.data_offset, (unsigned long long)size);
-        if (ratio > 0 && (double)ci.unpacked_size > ratio * (double)ci.packed_size + 64)
-            return err_set(e,
-                           "%s: the chunk of line %lld would unpack %llu bytes from %llu, more "
-                           "than its compression can (damaged)",
-                           path, (long long)y, (unsigned long long)ci.unpacked_size,
-                           (unsigned long long)ci.packed_size);
-    }
-    return 0;
-}
-
-int img_read_exr(const char *path, img_rgb *out, err_ctx *e)
-{
-    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    exr_context_t f = NULL;
-    exr_decode_pipeline_t dec;
-    exr_chunk_info_t ci;
-    exr_attr_box2i_t dw;
-    exr_storage_t st;
-    const exr_attr_chlist_t *chl;
-    exr_result_t rv;
-    int first = 1, c, w, h, found[3] = {0, 0, 0};
-    int64_t y; /* y += lines passes INT_MAX when the window ends there */
-    int32_t lines;
-    out->w = out->h = 0;
-    out->px = NULL;
-    memset(&dec, 0, sizeof dec);
-    init.error_handler_fn = exr_quiet;
-    rv = exr_start_read(&f, path, &init);
-    if (rv != EXR_ERR_SUCCESS) {
-        exr_finish(&f);
-        return exr_fail(e, path, "not a readable OpenEXR file", rv);
-    }
-    rv = exr_get_storage(f, 0, &st);
-    if (!rv && st != EXR_STORAGE_SCANLINE) {
-        exr_finish(&f);
-        return err_set(e, "%s: only scanline OpenEXR files are read (this one is tiled or deep)",
-                       path);
-    }
-    if (!rv)
-        rv = exr_get_data_window(f, 0, &dw);
-    if (!rv)
-        rv = exr_get_channels(f, 0, &chl);
-    if (rv) {
-        exr_finish(&f);
-        return exr_fail(e, path, "header", rv);
-    }
-    for (c = 0; c < chl->num_channels; c++) {
-        const char *n = chl->entries[c].name.str;
-        if (!strcmp(n, "R") || !strcmp(n, "G") || !strcmp(n, "B"))
-            found[n[0] == 'R' ? 0 : n[0] == 'G' ? 1 : 2] = 1;
-    }
-    if (!found[0] || !found[1] || !found[2]) {
-        exr_finish(&f);
-        return err_set(e, "%s: the first part has no R, G and B channels", path);
-    }
-    if (exr_window_size(path, &dw, &w, &h, e)) {
-        exr_finish(&f);
-        return -1;
-    }
-    rv = exr_get_scanlines_per_chunk(f, 0, &lines);
-    if (rv) {
-        exr_finish(&f);
-        return exr_fail(e, path, "header", rv);
-    }
-    if (exr_chunks_fit(f, path, &dw, lines, w, h, e)) {
-        exr_finish(&f);
-        return -1;
-    }
-    if (img_alloc(out, w, h)) {
-        exr_finish(&f);
-        return err_set(e, "%s: out of memory for %d x %d pixels", path, w, h);
-    }
-    for (y = dw.min.y; !rv && y <= dw.max.y; y += lines) {
-        rv = exr_read_scanline_chunk_info(f, 0, (int)y, &ci);
-        if (!rv)
-            rv = first ? exr_decoding_initialize(f, 0, &ci, &dec)
-                       : exr_decoding_update(f, 0, &ci, &dec);
-        for (c = 0; !rv && c < dec.channel_count; c++) {
-            const char *n = dec.channels[c].channel_name;
-            int k = !strcmp(n, "R") ? 0 : !strcmp(n, "G") ? 1 : !strcmp(n, "B") ? 2 : -1;
-            if (k < 0) {
-                dec.channels[c].decode_to_ptr = NULL; /* skipped */
-                continue;
-            }
-            dec.channels[c].decode_to_ptr = (uint8_t *)(out->px +
-                                                        (size_t)(ci.start_y - dw.min.y) * w * 3 +
-                                                        k);
-            dec.channels[c].user_pixel_stride = 3 * sizeof(float);
-            dec.channels[c].user_line_stride = (int32_t)(3 * sizeof(float) * (size_t)w);
-            dec.channels[c].user_data_type = EXR_PIXEL_FLOAT;
-            dec.channels[c].user_bytes_per_element = sizeof(float);
-        }
-        if (!rv && first)
-            rv = exr_decoding_choose_default_routines(f, 0, &dec);
-        first = 0;
-        if (!rv)
-            rv = exr_decoding_run(f, 0, &dec);
-    }
-    if (!first)
-        exr_decoding_destroy(f, &dec);
-    exr_finish(&f);
-    if (rv != EXR_ERR_SUCCESS) {
-        img_free(out);
-        return exr_fail(e, path, y <= dw.max.y ? "pixel data" : "read", rv);
-    }
-    return 0;
-}
-
-static int exr_meta(const char *path, img_meta *m, err_ctx *e)
-{
-    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    exr_context_t f = NULL;
-    exr_result_t rv;
-    int32_t n = 0, i;
-    init.error_handler_fn = exr_quiet;
-    rv = exr_start_read(&f, path, &init);
-    if (!rv)
-        rv = exr_get_attribute_count(f, 0, &n);
-    for (i = 0; !rv && i < n; i++) {
-        const exr_attribute_t *a;
-        rv = exr_get_attribute_by_index(f, 0, EXR_ATTR_LIST_FILE_ORDER, i, &a);
-        if (!rv && a->type == EXR_ATTR_STRING && a->string && a->string->str)
-            img_meta_set(m, a->name, "%.*s", (int)a->string->length, a->string->str);
-    }
-    exr_finish(&f);
-    return rv ? exr_fail(e, path, "not a readable OpenEXR file", rv) : 0;
-}
-
 int img_read_size(const char *path, int *w, int *h, err_ctx *e)
 {
     unsigned char magic[4] = {0, 0, 0, 0}, *d;
@@ -1214,21 +541,8 @@ int img_read_size(const char *path, int *w, int *h, err_ctx *e)
         return err_set(e, "%s: %s", path, strerror(errno));
     n = fread(magic, 1, sizeof magic, fp);
     fclose(fp);
-    if (n == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01) {
-        /* OpenEXR: its header through OpenEXRCore, none of its chunks */
-        exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-        exr_context_t f = NULL;
-        exr_attr_box2i_t dw;
-        exr_result_t rv;
-        init.error_handler_fn = exr_quiet;
-        rv = exr_start_read(&f, path, &init);
-        if (!rv)
-            rv = exr_get_data_window(f, 0, &dw);
-        exr_finish(&f);
-        if (rv)
-            return exr_fail(e, path, "not a readable OpenEXR file", rv);
-        return exr_window_size(path, &dw, w, h, e);
-    }
+    if (n == 4 && magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01)
+        return img_exr_size(path, w, h, e); /* OpenEXR */
     if (fio_read(path, 0, &d, &n, e) != 0)
         return -1;
     rc = parse_header(path, d, n, w, h, &exposure, e);
@@ -1244,7 +558,7 @@ int img_read_meta(const char *path, img_meta *m, err_ctx *e)
     int lineno = 0, tail = 0;
     memset(m, 0, sizeof *m);
     if (l > 4 && !strcmp(path + l - 4, ".exr"))
-        return exr_meta(path, m, e);
+        return img_exr_meta(path, m, e);
     fp = fopen(path, "rb");
     if (!fp)
         return err_set(e, "%s: %s", path, strerror(errno));
@@ -1273,26 +587,38 @@ int img_read_meta(const char *path, img_meta *m, err_ctx *e)
 }
 
 /* ------------------------------------------------------------------ */
-/* PNG, through libpng's simplified API */
+/* the frame formats (img.h's IMG_FORMATS) */
 
-int img_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e)
+const img_format img_formats[IMG_FORMAT_COUNT] = {
+#define IMG_FORMAT_ROW(id, ext, write, read, read_pfs, pfs_in)                                   \
+    {ext, write, read, read_pfs, pfs_in},
+    IMG_FORMATS(IMG_FORMAT_ROW)
+#undef IMG_FORMAT_ROW
+};
+
+const img_format *img_format_of(const char *name)
 {
-    png_image pi;
-    afile af;
-    if (w < 1 || h < 1 || w > IMG_MAX_DIM || h > IMG_MAX_DIM)
-        return err_set(e, "%s: write: bad image size %dx%d", path, w, h);
-    if (af_open(&af, path, e))
-        return -1;
-    memset(&pi, 0, sizeof pi);
-    pi.version = PNG_IMAGE_VERSION;
-    pi.width = (png_uint_32)w;
-    pi.height = (png_uint_32)h;
-    pi.format = PNG_FORMAT_RGB;
-    if (!png_image_write_to_stdio(&pi, af.fp, 0, rgb8, 3 * w, NULL)) {
-        err_record(e, "%s: write: %s", path, pi.message);
-        png_image_free(&pi);
-        af_abort(&af);
-        return -1;
+    const char *dot = strrchr(name, '.');
+    int i;
+    if (!dot)
+        return NULL;
+    for (i = 0; i < IMG_FORMAT_COUNT; i++)
+        if (!strcmp(dot + 1, img_formats[i].ext))
+            return &img_formats[i];
+    return NULL;
+}
+
+void img_format_list(char *buf, size_t n)
+{
+    size_t used = 0;
+    int i;
+    if (n)
+        buf[0] = 0;
+    for (i = 0; i < IMG_FORMAT_COUNT && used < n; i++) {
+        const char *sep = i == 0 ? "" : i == IMG_FORMAT_COUNT - 1 ? " or " : ", ";
+        int k = snprintf(buf + used, n - used, "%s.%s", sep, img_formats[i].ext);
+        if (k < 0)
+            break;
+        used += (size_t)k;
     }
-    return af_commit(&af, path, e);
 }

@@ -9,8 +9,9 @@
 
 #include "fio.h"
 
-static const char *const render_modes[] = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST",
-                                           "RM_MONTE_CARLO", "RM_PATH_TRACING", NULL};
+#define MODE_NAME(name, descriptor) #name,
+static const char *const render_modes[] = {CFG_RENDER_MODES(MODE_NAME) NULL};
+#undef MODE_NAME
 static const char *const caustic_refl[] = {"CR_MIRROR", "CR_BRDF", NULL};
 static const char *const kernels[] = {"KERNEL_SIMPLE", "KERNEL_CONE", "KERNEL_GAUSS",
                                       "KERNEL_EPANECHNIKOV", NULL};
@@ -19,7 +20,10 @@ static const char *const tfilters[] = {"TEMPORAL_FILTER_NONE",         "TEMPORAL
                                        "TEMPORAL_FILTER_EPANECHNIKOV", NULL};
 static const char *const bweights[] = {"squared", "linear", "one_minus_square", NULL};
 static const char *const mappers[] = {"auto", "builtin", "pfstools", NULL};
-static const char *const formats[] = {"hdr", "exr", "both", NULL};
+/* output_format's names: img.h's formats, then "both" (FORMAT_BOTH) */
+#define FORMAT_NAME(id, ext, write, read, read_pfs, pfs_in) ext,
+static const char *const formats[] = {IMG_FORMATS(FORMAT_NAME) "both", NULL};
+#undef FORMAT_NAME
 static const char *const kdbuilders[] = {"sah", "midsplit", NULL};
 static const char *const accels[] = {"bvh", "kdtree", "bvh_objects", NULL};
 static const char *const samplers[] = {"sobol", "independent", NULL}; /* rng.h's SAMPLER_* */

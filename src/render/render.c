@@ -68,8 +68,11 @@ static void analyse(render_scene *r)
             add_left(r, "texture decoding", "some textured materials are used by no face");
             break;
         }
-    if (s->last_frame > s->first_frame && s->nobjs > 0)
-        add_left(r, "kd-tree rebuilds",
+    /* the two-level structures keep each object's tree over the animation;
+     * the world BVH8 (scene_scene.world) is rebuilt in every frame where
+     * something moved, so nothing of it is left out */
+    if (s->last_frame > s->first_frame && s->nobjs > 0 && !s->world)
+        add_left(r, s->set.accel == ACCEL_KDTREE ? "kd-tree rebuilds" : "BVH8 rebuilds",
                  "objects move rigidly: each mesh's tree is built "
                  "once in object space and rays are carried into it (eq. 1.3)");
     if (ig->gathers)
@@ -86,11 +89,15 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     *out = NULL;
     if (!s)
         return err_set(e, "%s: out of memory", path);
+    s->ig = integrator_get(opt);
+    if (!s->ig) { /* options not made by cfg_set: no fallback to another mode */
+        free(s);
+        return err_set(e, "%s %d is no mode (./r --list-modes)", CFG_MODE, opt->render_mode);
+    }
     if (scene_build(&s->sc, path, opt, lo ? lo->camera : NULL, no_leave_out, e)) {
         free(s);
         return -1;
     }
-    s->ig = integrator_get(opt);
     s->leave_out = !no_leave_out;
     integrator_params_init(s->ig, opt, s->leave_out, &s->par);
     s->res_x = opt->res_x;

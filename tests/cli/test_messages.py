@@ -10,11 +10,13 @@ columns; .3de names of a material that ends in a space, quoted and not;
 the unknown-material warning listing the names; the warnings for options
 that do nothing in the chosen mode and for -f outside the animation; the
 frames' metadata read back from .hdr and .exr headers by readers written
-here from the formats' definitions (and by the OpenEXR module or
-exrheader where installed), through --rows and --join; frame numbers on
+here from the formats' definitions and, for .exr, by a second reader
+(exrheader, which tools/install-deps installs, or the OpenEXR module),
+through --rows and --join; frame numbers on
 contact sheets (-t --sheet and -p), decoded by ffmpeg.  An ASan build runs the
 quick subset.
 """
+import json
 import os
 import re
 import shutil
@@ -296,6 +298,21 @@ def test_mode_warnings(tmp):
             "path_samples paths" in p.stderr), ("a render warns as --info does: %r" % p.stderr[:300])
 
 
+def test_list_modes(mode):
+    """./r --list-modes (one mode a line, the parametrization of every
+    test that takes `mode`, conftest.py) names values render_mode takes,
+    that --help lists and --info reports back"""
+    p = run(["--help"])
+    assert p.returncode == 0 and "--list-modes" in p.stdout and mode in p.stdout, (
+            "--help names --list-modes and the mode %s" % mode)
+    p = run(["--info", "--set", "render_mode=" + mode, ANIM])
+    assert p.returncode == 0 and json.loads(p.stdout)["render_mode"] == mode, (
+            "%s is a mode: %r" % (mode, p.stderr[-300:]))
+    p = run(["--list-modes"])
+    assert p.returncode == 0 and p.stdout.splitlines().count(mode) == 1 and not p.stderr, (
+            "--list-modes prints each mode on a line of its own, nothing else: %r" % p.stdout)
+
+
 def test_frames_outside(tmp):
     out = os.path.join(tmp, "past")
     p = run(["-o", out, "-f", "21:26"] + SMALL + [ANIM])
@@ -375,9 +392,14 @@ def test_metadata(tmp):
             }, "frame %d .%s" % (f, ext))
             if ext == "exr":
                 other = exr_strings_elsewhere(path)
-                if other is not None:
-                    assert all(other.get(k) == v for k, v in m.items() if k.startswith("R_")), (
-                            "a second EXR reader agrees: %s" % other)
+                # tools/install-deps installs exrheader (Debian's openexr):
+                # without a second reader this check would pass unseen
+                assert other is not None, ("a second EXR reader: exrheader (Debian's openexr, "
+                                           "tools/install-deps) or Python's OpenEXR module")
+                assert all(other.get(k) == v for k, v in m.items() if k.startswith("R_")), (
+                        "a second EXR reader agrees: %s" % other)
+                assert any(k.startswith("R_") for k in other), (
+                        "the second reader sees the R_ attributes: %s" % other)
     # the .exr header holds them as string attributes
     attrs, _ = exr_header(open(os.path.join(out, "frame_0002.exr"), "rb").read())
     assert attrs.get("R_SEED", ("", b""))[0] == "string", "EXR attributes of type string"

@@ -27,6 +27,7 @@ REF = os.path.join(ROOT, "build", "release", "l3ds_info")
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 from harness import frame_pixels  # noqa: E402
+from conftest import list_modes  # noqa: E402
 import realfiles  # noqa: E402
 
 
@@ -129,11 +130,13 @@ def test_projection(tmp):
 
 
 def test_every_real_file_renders(tmp):
+    rendered = 0
     for path in realfiles.files("3DS"):
         name = os.path.basename(path)
         with open(path, "rb") as fh:
             if fh.read(2) != b"MM":
                 continue
+        rendered += 1
         out = os.path.join(tmp, "all_" + name)
         p = subprocess.run([R, "--set", "render_mode=RM_DIRECT_LIGHT", "--set", "res_x=32",
                             "--set", "res_y=24", "-o", out, path], capture_output=True, text=True)
@@ -148,6 +151,9 @@ def test_every_real_file_renders(tmp):
         assert len(lines) == b - a + 1 and len(os.listdir(out)) == b - a + 1, (
                 "%s: %d frames, a line and a file each" % (name, b - a + 1))
         assert all(" rays/s" in l for l in lines), "%s: summary lines give rays/s" % name
+    # the loop must have rendered something: no real files is a failure,
+    # not a pass (tools/realfiles.py says where they live)
+    assert rendered > 0, "no real .3ds files in %s/3DS" % realfiles.OWN
 
 
 def test_degenerate_keys(tmp):
@@ -196,17 +202,21 @@ def test_demo_scenes_render(tmp):
                 "%s: every frame written" % name)
 
 
-def test_threads_same_bits(tmp):
+# the settings each mode is run with by test_threads_same_bits (a mode
+# without an entry: its defaults)
+THREAD_SETTINGS = {"RM_PATH_TRACING": [["path_samples=4"], ["path_samples=2", "pt_split=3"]],
+                   "RM_MONTE_CARLO_FAST": [["max_photon_count=2000"]],
+                   "RM_MONTE_CARLO": [["max_photon_count=2000",
+                                       "final_gather_diffuse_samples=4"]]}
+
+
+def test_threads_same_bits(tmp, mode):
     """The image is the same bits for any --threads: one worker against
     three (more than this machine may have cores), in every render mode,
     photon maps included (make check runs this under ThreadSanitizer too:
     a data race fails the run)."""
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
-    for mode, extra in (("RM_DIRECT_LIGHT", []), ("RM_PATH_TRACING", ["path_samples=4"]),
-                        ("RM_PATH_TRACING", ["path_samples=2", "pt_split=3"]),
-                        ("RM_MONTE_CARLO_FAST", ["max_photon_count=2000"]),
-                        ("RM_MONTE_CARLO", ["max_photon_count=2000",
-                                            "final_gather_diffuse_samples=4"])):
+    for extra in THREAD_SETTINGS.get(mode, [[]]):
         frames = []
         for threads in (1, 3):
             out = os.path.join(tmp, "threads_%s_%d_%d" % (mode, len(extra), threads))
@@ -454,7 +464,8 @@ def test_convergence_tool(tmp):
     import csv
     rows = list(csv.DictReader(open(os.path.join(out, "convergence_cornell_area.csv"))))
     modes = {r["mode"] for r in rows}
-    want = {"RM_DIRECT_LIGHT", "RM_MONTE_CARLO", "RM_PATH_TRACING"} | {
+    # every mode of ./r --list-modes; RM_MONTE_CARLO_FAST once per kernel
+    want = {m for m in list_modes(R) if m != "RM_MONTE_CARLO_FAST"} | {
         "RM_MONTE_CARLO_FAST " + k for k in ("simple", "cone", "gauss", "epanechnikov")}
     assert modes == want, "every mode measured: %s" % sorted(modes)
     assert (all(float(r["seconds"]) >= float(r["photon_seconds"]) >= 0 and float(r["relmse"]) > 0
