@@ -144,7 +144,8 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
     s->digest_photons = lit_from_camera ? fnv(h, &c, sizeof c) : h;
     h = fnv(h, &c, sizeof c);
     /* the options: the photons' digest leaves out those that change no
-     * photon, the frames' those that change no pixel */
+     * photon, the frames' those that change no pixel (tone mapping's and
+     * those the mode does not read) */
     t = cfg_table(&n);
     for (i = 0; i < n; i++) {
         if (listed(frame_free, t[i].name))
@@ -154,7 +155,11 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
             (lit_from_camera || !listed(camera_options, t[i].name)) &&
             (s->par.photon.precompute || !listed(estimate_options, t[i].name)))
             s->digest_photons = fnv_str(fnv_str(s->digest_photons, t[i].name), value);
-        h = fnv_str(fnv_str(h, t[i].name), value);
+        /* an option that does nothing in this mode changes no pixel:
+         * --resume with max_photon_count set in RM_DIRECT_LIGHT (which
+         * warns that it does nothing) takes the frames made without it */
+        if (!integrator_option_idle(s->ig, opt, t[i].name))
+            h = fnv_str(fnv_str(h, t[i].name), value);
     }
     s->digest_frame = h;
     return 0;

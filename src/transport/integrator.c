@@ -191,6 +191,31 @@ static int seen_list(const char *const *keys, int d, int r)
     return 0;
 }
 
+/* 1 when `name` is in list `keys` */
+static int in_list(const char *const *keys, const char *name)
+{
+    int j;
+    for (j = 0; keys[j]; j++)
+        if (!strcmp(keys[j], name))
+            return 1;
+    return 0;
+}
+
+int integrator_option_idle(const integrator *ig, const cfg_options *o, const char *name)
+{
+    int i, q;
+    for (i = 0; i < NLISTS; i++)
+        if (in_list(lists[i].keys, name))
+            return !reads_list(ig, lists[i].keys) ||
+                   (lists[i].needs_filter && o->temporal_filter_type == TEMPORAL_FILTER_NONE) ||
+                   (lists[i].needs_filter == 2 && !o->bilateral);
+    for (i = 0; i < NTABLE; i++)
+        for (q = 0; table[i]->reads && table[i]->reads[q]; q++)
+            if (in_list(table[i]->reads[q], name))
+                return !reads_list(ig, table[i]->reads[q]);
+    return 0; /* read by every integrator, or by the layers under them */
+}
+
 void integrator_idle_options(const integrator *ig, const cfg_options *o, err_ctx *e)
 {
     int i, q;

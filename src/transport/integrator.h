@@ -147,5 +147,9 @@ int integrator_gathers(const integrator *ig);
  * without a temporal filter or without bilateral weights: the options of
  * the lists some integrator's descriptor reads and ig's does not. */
 void integrator_idle_options(const integrator *ig, const cfg_options *o, err_ctx *e);
+/* 1 when option `name` does nothing in ig with o (the cases
+ * integrator_idle_options warns of, whatever its value): the settings
+ * digest of frames leaves it out */
+int integrator_option_idle(const integrator *ig, const cfg_options *o, const char *name);
 
 #endif

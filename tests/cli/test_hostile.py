@@ -355,6 +355,47 @@ def test_estimate_tuned_on_kept_maps(tmp):
             "another light power: other photons, refused (%s)" % p.stderr)
 
 
+# options a mode may not read, each away from BASE's value
+IDLE_CANDIDATES = [("max_photon_count", "500"), ("estimate_photon_count", "30"),
+                   ("max_caustic_photon_count", "300"), ("kernel_type", "KERNEL_GAUSS"),
+                   ("path_samples", "3"), ("pixel_samples", "2"), ("sampler", "independent"),
+                   ("pt_split", "2"), ("final_gather_diffuse_samples", "3"),
+                   ("precompute_irradiance", "0"), ("temporal_filter_size", "3"),
+                   ("bilateral_weight", "linear")]
+
+
+def test_idle_options_change_no_frame(tmp, mode):
+    # an option the mode says does nothing changes neither a pixel nor the
+    # frames' digest (so --resume takes frames made without it); one it
+    # reads changes the digest
+    scene = os.path.join(SCENES, "cornell_area", "cornell_area.3ds")
+    base = ["--set", "render_mode=" + mode, "--set", "max_photon_count=400",
+            "--set", "max_caustic_photon_count=200", "--set", "path_samples=2",
+            "--set", "pixel_samples=1", "--set", "final_gather_diffuse_samples=2",
+            "--set", "estimate_photon_count=20"] + res(10) + ["-f", "0:0"]
+    assert run(base + ["-q", "-o", os.path.join(tmp, "base"), scene]).returncode == 0
+    frame = os.path.join(tmp, "base", "frame_0000.hdr")
+    want, pixels = frame_metadata(frame)["R_DIGEST"], frame_pixels(frame)
+    idle = []
+    for k, v in IDLE_CANDIDATES:
+        o = os.path.join(tmp, k)
+        p = run(base + ["--set", "%s=%s" % (k, v), "-o", o, scene])
+        assert p.returncode == 0, "%s %s: %s" % (k, v, p.stderr)
+        path = os.path.join(o, "frame_0000.hdr")
+        if "%s %s does nothing" % (k, v) in p.stderr:
+            idle += ["--set", "%s=%s" % (k, v)]
+            assert frame_pixels(path) == pixels, "%s %s does nothing in %s, yet pixels differ" % (
+                    k, v, mode)
+            assert frame_metadata(path)["R_DIGEST"] == want, (
+                    "%s %s does nothing in %s: the same digest" % (k, v, mode))
+        else:
+            assert frame_metadata(path)["R_DIGEST"] != want, (
+                    "%s %s is read in %s: it changes the digest" % (k, v, mode))
+    assert idle, "%s reads every candidate: the test checks nothing idle" % mode
+    p = run(base + idle + ["--resume", "-o", os.path.join(tmp, "base"), scene])
+    assert p.returncode == 0, "--resume with an idle option takes the frame: %s" % p.stderr
+
+
 def test_camera_named_as_chosen(tmp):
     # --camera naming the camera a run takes anyway is the same render
     scene = os.path.join(SCENES, "anim", "anim.3ds")
