@@ -529,9 +529,17 @@ def test_leave_out(tmp):
                         os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")],
                        capture_output=True, text=True)
     left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}
-    assert ("caustic photon map" in left and "kd-tree rebuilds" in left and
+    assert ("caustic photon map" in left and "kd-tree rebuilds" not in left and
             "photon-map tracing" not in left and "point-light shadow rays" in left), (
-            "--info on tf_move lists what it leaves out: %s" % sorted(left))
+            "--info on tf_move lists what it leaves out (the world BVH8, accel bvh, is "
+            "rebuilt in every frame where something moved: no rebuild left out): %s"
+            % sorted(left))
+    # the kd-trees are built once in object space: their rebuilds are left out
+    p = subprocess.run([R, "--info", "--set", "render_mode=RM_MONTE_CARLO_FAST", "--set",
+                        "accel=kdtree", os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")],
+                       capture_output=True, text=True)
+    left = {x["what"]: x["why"] for x in json.loads(p.stdout)["left_out"]}
+    assert "kd-tree rebuilds" in left, "accel kdtree on tf_move: %s" % sorted(left)
     # a camera-only animation lit by the default light at the camera: the
     # light moves with it; the point light is there
     a3 = realfiles.path("3DS/CameraRollAnim.3ds")
