@@ -43,7 +43,7 @@ typedef double kd_real;
 #define KD_EPS 1e-9
 #endif
 
-/* in the order of cfg.h's KDTREE_* (kdtree_build), which scene.c checks */
+/* in the order of cfg.h's KDTREE_* (kdtree_build), which scene_build.c checks */
 typedef enum {
     KD_SAH,      /* surface area heuristic, O(N log N) (Wald & Havran 2006) */
     KD_MIDSPLIT, /* Algorithm 1: halve the cell, cycling x, y, z with depth */

@@ -316,7 +316,7 @@ void surface_mirror_event(const surface_ctx *x, const surface_point *sp, const d
     if (!light_term(&ls, wr, cosn, r2, &g))
         return;
     /* the first thing on the way must be this mirror, before the plane
-     * (the faces lie on it within scene.c's tolerance) */
+     * (the faces lie on it within scene_build.c's tolerance) */
     tc = frac * sqrt(r2);
     c->rays++;
     if (!scene_intersect(s, fr, p, wi, 0, tc * (1 + 1e-4) + 4 * tol, &h, &c->tests) ||

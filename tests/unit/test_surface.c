@@ -367,7 +367,7 @@ END_TEST
 
 /* ---- next events through planar mirrors (pt_mirror_nee) ---------------------- */
 
-/* scene.c's planar mirrors: an object whose every face reflects, on one
+/* scene_build.c's planar mirrors: an object whose every face reflects, on one
  * plane, with smoothed normals on that plane's normal; its plane follows
  * its keyframer node from frame to frame */
 START_TEST(planar_mirrors_are_found)
