@@ -199,6 +199,9 @@ def test_interrupt_and_resume(tmp):
             + p.stderr[-200:])
 
 
+# bits and the scripts' flow (36 s in ASan): the release build's; the paths
+# it drives (--photons-only, --load-photons, --resume) are ASan-tested beside
+@pytest.mark.usefixtures("not_asan")
 def test_farm_parallel(tmp):
     """tools/farm-parallel with two local GNU parallel workers: photon maps
     traced once per frame in step 1 (the rendered frames and their windows),

@@ -243,6 +243,7 @@ def mean(px):
     return sum(sum(p) for p in px) / (3.0 * len(px))
 
 
+@pytest.mark.usefixtures("not_asan")  # values against a reference: the release builds' (10 s in ASan)
 def test_environment_open_box(tmp):
     """interreflection of sky light: the photon modes' sky photons against a
     path-traced reference"""
