@@ -123,6 +123,7 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
                        const render_load_options *lo, err_ctx *e)
 {
     uint64_t h = FNV_OFFSET, c;
+    const char *cam;
     char tde[4200], value[256];
     const cfg_info *t;
     int i, n, lit_from_camera = 0;
@@ -139,8 +140,8 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
     h = fnv_str(h, lo && lo->no_leave_out ? "no_leave_out" : "leave_out");
     /* the camera: the photons' digest takes it where the lights follow it;
      * the one chosen, so that --camera naming the first is no other */
-    c = fnv_str(fnv_str(FNV_OFFSET, "camera"),
-                render_camera_name(s) ? render_camera_name(s) : "(default)");
+    cam = render_camera_name(s);
+    c = fnv_str(fnv_str(FNV_OFFSET, "camera"), cam ? cam : "(default)");
     s->digest_photons = lit_from_camera ? fnv(h, &c, sizeof c) : h;
     h = fnv(h, &c, sizeof c);
     /* the options: the photons' digest leaves out those that change no
@@ -165,21 +166,19 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
     return 0;
 }
 
-void render_digest(const render_scene *s, unsigned long seed, int photons,
-                   char out[RENDER_DIGEST_HEX])
+uint64_t render_digest_value(const render_scene *s, unsigned long seed, int photons)
 {
     char sd[32];
     uint64_t h = photons ? s->digest_photons : s->digest_frame;
     snprintf(sd, sizeof sd, "%lu", seed);
-    h = fnv_str(fnv_str(h, "seed"), sd);
-    snprintf(out, RENDER_DIGEST_HEX, "%016llx", (unsigned long long)h);
+    return fnv_str(fnv_str(h, "seed"), sd);
 }
 
-uint64_t render_digest_value(const render_scene *s, unsigned long seed, int photons)
+void render_digest(const render_scene *s, unsigned long seed, int photons,
+                   char out[RENDER_DIGEST_HEX])
 {
-    char hex[RENDER_DIGEST_HEX];
-    render_digest(s, seed, photons, hex);
-    return strtoull(hex, NULL, 16);
+    snprintf(out, RENDER_DIGEST_HEX, "%016llx",
+             (unsigned long long)render_digest_value(s, seed, photons));
 }
 
 void render_frame_settings(const render_scene *s, unsigned long seed, img_meta *m)
