@@ -6,6 +6,8 @@
 #define _XOPEN_SOURCE 700
 #include "clash.h"
 
+#include "img.h"
+
 #include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -40,7 +42,7 @@ static int same_folder(const char *a, const char *b)
     char na[4200], nb[4200];
     size_t l;
     if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
-        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+        return same_file(a, b);
     while (a[0] == '.' && a[1] == '/')
         a += 2;
     while (b[0] == '.' && b[1] == '/')
@@ -70,6 +72,7 @@ int clash_tone_mapped(const char *path, const char *dir)
     const char *base = strrchr(path, '/');
     char folder[4200], frame[4200];
     size_t len;
+    int i;
     base = base ? base + 1 : path;
     len = strlen(base);
     if (len < 5 || strcmp(base + len - 4, ".jpg"))
@@ -77,12 +80,14 @@ int clash_tone_mapped(const char *path, const char *dir)
     folder_of(path, folder, sizeof folder);
     if (!same_folder(folder, dir))
         return 0;
-    /* -t writes stem.jpg beside every stem.hdr and stem.exr it converts */
-    snprintf(frame, sizeof frame, "%s/%.*s.hdr", dir, (int)(len - 4), base);
-    if (access(frame, F_OK) == 0)
-        return 1;
-    snprintf(frame, sizeof frame, "%s/%.*s.exr", dir, (int)(len - 4), base);
-    return access(frame, F_OK) == 0;
+    /* -t writes stem.jpg beside every frame file it converts (any format) */
+    for (i = 0; i < IMG_FORMAT_COUNT; i++) {
+        snprintf(frame, sizeof frame, "%s/%.*s.%s", dir, (int)(len - 4), base,
+                 img_formats[i].ext);
+        if (access(frame, F_OK) == 0)
+            return 1;
+    }
+    return 0;
 }
 
 /* path's extension (after its base name's last dot) is ext, in any case */

@@ -260,7 +260,7 @@ static int open_run(const char *scene, const char *outdir, const run_opts *rn, r
     if (outdir_make("output directory", rf->dir, &rf->made) ||
         (rn->names.save_photons &&
          outdir_make("photon directory", rn->names.save_photons, &rf->made_photons))) {
-        rf->made_photons = 0; /* out_dir undid what it could */
+        rf->made_photons = 0; /* outdir_make undid what it could */
         goto fail;
     }
     return 0;
@@ -518,7 +518,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
         return 1;
     }
     if (outdir_make("preview directory", dir, &made)) {
-        made = 0; /* out_dir undid what it could */
+        made = 0; /* outdir_make undid what it could */
         rc = 1;
         goto done;
     }

@@ -159,7 +159,7 @@ int outdir_make(const char *what, const char *dir, size_t *made)
     }
     return 0;
 }
-/* the longest of the frame formats' extensions, for path_fits */
+/* the longest of the frame formats' extensions, for outdir_fits */
 const char *outdir_longest_ext(void)
 {
     int i, k = 0;

@@ -154,7 +154,7 @@ static void set_lights_cdf(const scene_scene *s, scene_frame *fr)
      * 2.8: P*_i = P_i / p_i) */
     for (i = 0; i < s->nlights + s->nareas; i++) {
         const double *pw = i < s->nlights ? fr->lights[i].power : fr->areas[i - s->nlights].power;
-        double w = (i < s->nlights && !s->lights[i].on) ? 0 : (pw[0] + pw[1] + pw[2]) / 3;
+        double w = (i < s->nlights && !s->lights[i].on) ? 0 : mx_avg3(pw);
         total += w > 0 ? w : 0;
         fr->light_cdf[i] = total;
     }

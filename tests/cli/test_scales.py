@@ -96,6 +96,8 @@ def render(tmp, s, accel, binary=None):
 def differences(img, ref):
     """(pixels lit in one and not the other, the largest difference of a
     channel relative to the reference pixel's largest channel)"""
+    assert len(img) == len(ref) == RES and all(len(a) == len(b) == RES for a, b in zip(img, ref)), (
+            "both frames %d x %d" % (RES, RES))
     lit, worst = 0, 0.0
     for row, rrow in zip(img, ref):
         for px, rp in zip(row, rrow):

@@ -70,8 +70,6 @@ def render(path, out, extra, res=24):
            "runtime error" in l or "Sanitizer" in l]
     assert p.returncode == 0 and not bad, ("%s %s renders cleanly: %s" % (
           os.path.basename(path), " ".join(extra), p.stderr[-300:]))
-    if p.returncode:
-        return None, p.stderr
     img = read_hdr(os.path.join(out, "frame_0000.hdr"))[2]
     assert all(math.isfinite(c) for row in img for px in row for c in px), (
             "%s: every pixel finite" % os.path.basename(path))
@@ -116,8 +114,6 @@ def test_scale_and_distance(tmp):
             sc = room("sc_" + tag, s, off, extra=[("Box", box[0], box[1], "White", (3.5, 6, 2))])
             img, _ = render(write(tmp, sc), os.path.join(tmp, "o_%s_%s" % (tag, mode)),
                             ["--set", "render_mode=" + mode] + extra)
-            if img is None:
-                continue
             if tag == "unit":
                 base[mode] = img
                 continue
@@ -152,8 +148,6 @@ def test_light_inside_closed_box(tmp, mode):
                            "--set", "max_photon_count=5000", "--set", "background=0",
                            "--set", "max_search_dist=" + dist,
                            "--set", "precompute_irradiance=" + pre])
-        if img is None:
-            continue
         top = max(c for row in img for px in row for c in px)
         assert top == 0, ("%s, max_search_dist %s, precompute_irradiance %s: the light stays "
                           "inside its box (brightest pixel %g)" % (mode, dist, pre, top))
@@ -243,8 +237,6 @@ def test_photon_map_extremes(tmp):
         for mode in ("RM_MONTE_CARLO_FAST", "RM_MONTE_CARLO"):
             img, _ = render(path, os.path.join(tmp, "pm_%d_%s" % (i, mode)),
                             ["--set", "render_mode=" + mode] + c)
-            if img is None or direct is None:
-                continue
             # same seed, same shadow rays: the maps only add light
             dark = sum(1 for ra, rb in zip(img, direct) for pa, pb in zip(ra, rb)
                        if lum(pa) < 0.98 * lum(pb) - 1e-6)
