@@ -130,10 +130,11 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     photon_maps *m = NULL;
     int i, bad, g = f;
     char pfile[4200];
-    uint64_t digest = render_digest_value(s, ro ? ro->seed : 1, 1);
+    uint64_t digest;
     for (i = 0; i < c->n; i++)
         if (c->frame[i] == f)
             return c->maps[i];
+    digest = render_digest_value(s, ro ? ro->seed : 1, 1);
     if (c->n == CACHE_SLOTS)
         return NULL;
     if (!(ro && ro->load_photons)) {

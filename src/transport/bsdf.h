@@ -84,7 +84,6 @@ typedef struct {
     bsdf_lobe lobe;
     mx_vec3 wi; /* the new direction */
     double g;   /* f cos / (k pdf): 1, or (n+2)/(n+1) cos for the glossy lobe */
-    double cos; /* wi . n, for the glossy lobe */
     int below;  /* 1: wi refracts through the surface (starts below it) */
 } bsdf_dir;
 
