@@ -47,12 +47,20 @@ typedef struct {
      * apart in its estimates; may be NULL (the driver prints progress) */
     void (*progress)(void *user, double fraction);
     void *user;
-    /* progressive modes: called after each pass with the image so far (the
-     * mean of `passes` passes) and the seconds since the frame began;
-     * returning non-zero stops the frame there.  May be NULL. */
-    int (*on_pass)(void *user, const img_rgb *image, int passes, double seconds);
+    /* called after each pass with the image so far (the mean of `passes`
+     * passes), the seconds since the frame began and the frame's error
+     * estimate (relMSE, render_frame_stats.estimate; -1: too few passes
+     * yet); returning non-zero stops the frame there.  May be NULL. */
+    int (*on_pass)(void *user, const img_rgb *image, int passes, double seconds, double estimate);
     void *pass_user;
     double time_budget; /* > 0: no pass starts after this many seconds */
+    /* > 0: passes (up to RENDER_TARGET_PASSES) until the frame's estimated
+     * relMSE is at most this, decided on a probe of the whole frame's
+     * pixels that every --rows part renders, so that parts stop together */
+    double target_error;
+    /* not NULL: receives each pixel's estimated relMSE, grey (allocated
+     * here like *out; img_free it), zero where the estimate is unknown */
+    img_rgb *error_image;
     /* photon modes: read each frame's maps from DIR/photons_NNNN.phm
      * instead of tracing them, and/or write them there; photons_only
      * traces this frame's maps alone (not its temporal window) and stops
@@ -89,6 +97,12 @@ typedef struct {
     double photon_seconds; /* photon modes: tracing and balancing the maps */
     double white;          /* render_white's reading of the frame, measured in it */
     int split; /* RM_PATH_TRACING: its paths' branches (pt_split, or chosen); else 0 */
+    /* the frame's own error estimate, without a reference: relMSE as
+     * render_compare weighs it, from the spread of its passes and, for
+     * progressive photon mapping, the trend of their bias (est.h); -1
+     * when the passes are too few (1; 2-3 photon-map passes) */
+    double estimate;
+    int target; /* --target-error: 1 reached, 0 not (budget or passes ran out); -1 none */
 } render_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels
@@ -110,6 +124,8 @@ void render_preview_close(render_preview *p);
 
 /* the selected render mode can be rendered by this build; else e says why */
 int render_can_render(const render_scene *s, err_ctx *e);
+#define RENDER_TARGET_PASSES (1 << 20)
+
 /* passes of a full frame: path_samples for an integrator of paths
  * (RM_PATH_TRACING), else 1 */
 int render_passes(const render_scene *s);

@@ -85,6 +85,8 @@ static const char *const option_help[][2] = {
     {"--reference FILE.hdr", "compare each pass with this converged image"},
     {"--stats FILE.csv", "a row per pass: seconds, samples, RMSE, relMSE, ..."},
     {"--time-budget SECONDS", "start no pass after this; the last finished is written"},
+    {"--target-error E", "add passes until the frame's estimated relMSE is below E"},
+    {"--error-image", "also write each frame's per-pixel estimated relMSE, error_NNNN.*"},
     {"--save-photons DIR", "photon modes: each frame's maps to DIR/photons_NNNN.phm"},
     {"--load-photons DIR", "photon modes: read the maps there instead of tracing"},
     {"--photons-only", "with --save-photons: write the maps, render no image"},
@@ -224,6 +226,13 @@ static int value(args_line *o, const char *a, const char *v)
             say_error("--time-budget %s: expected seconds > 0", v);
             return 2;
         }
+    } else if (!strcmp(a, "--target-error")) {
+        char *end;
+        o->target_error = strtod(v, &end);
+        if (end == v || *end || !(o->target_error > 0) || o->target_error > 1e6) {
+            say_error("--target-error %s: expected a relMSE > 0", v);
+            return 2;
+        }
     } else if (!strcmp(a, "-o")) {
         o->outdir = v;
     } else if (!strcmp(a, "-t")) {
@@ -285,6 +294,8 @@ int args_parse(int argc, char **argv, args_line *o)
             o->photons_only = 1;
         } else if (!strcmp(a, "--resume")) {
             o->resume = 1;
+        } else if (!strcmp(a, "--error-image")) {
+            o->error_image = 1;
         } else if (!strcmp(a, "-p") || !strcmp(a, "--preview")) {
             o->preview = 1;
         } else if (!strcmp(a, "--photon-frames")) {
@@ -292,9 +303,10 @@ int args_parse(int argc, char **argv, args_line *o)
         } else if (!strcmp(a, "-f") || !strcmp(a, "--set") || !strcmp(a, "-o") ||
                    !strcmp(a, "--camera") || !strcmp(a, "--threads") || !strcmp(a, "--seed") ||
                    !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
-                   !strcmp(a, "--time-budget") || !strcmp(a, "--save-photons") ||
-                   !strcmp(a, "--load-photons") || !strcmp(a, "--sheet") ||
-                   !strcmp(a, "--format") || !strcmp(a, "--rows") || !strcmp(a, "--join")) {
+                   !strcmp(a, "--time-budget") || !strcmp(a, "--target-error") ||
+                   !strcmp(a, "--save-photons") || !strcmp(a, "--load-photons") ||
+                   !strcmp(a, "--sheet") || !strcmp(a, "--format") || !strcmp(a, "--rows") ||
+                   !strcmp(a, "--join")) {
             const char *v;
             if (i + 1 >= argc) {
                 say_error("option %s needs a value (./r --help)", a);

@@ -25,6 +25,8 @@ typedef struct {
     const char *reference, *stats, *load_photons, *save_photons;
     int photons_only;
     double time_budget;
+    double target_error; /* --target-error: 0 none */
+    int error_image;     /* --error-image */
     int resume;
     int rows_given, row_first, row_last; /* --rows A:B */
     int verbose, quiet;

@@ -73,17 +73,20 @@ typedef struct {
 } stats_ctx;
 
 /* after each pass: a row of the error against the reference */
-static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
+static int on_pass(void *user, const img_rgb *im, int passes, double seconds, double estimate)
 {
     stats_ctx *c = user;
     render_error er;
+    char est[32] = "";
     if (!c->csv)
         return 0;
+    if (estimate >= 0)
+        snprintf(est, sizeof est, "%.9g", estimate);
     if (c->ref && render_compare(im, c->ref, &er) == 0)
-        fprintf(c->csv, "%d,%.6f,%d,%.9g,%.9g,%.9g\n", c->frame, seconds, passes, er.rmse,
-                er.relmse, er.lum_rel);
+        fprintf(c->csv, "%d,%.6f,%d,%.9g,%.9g,%.9g,%s\n", c->frame, seconds, passes, er.rmse,
+                er.relmse, er.lum_rel, est);
     else
-        fprintf(c->csv, "%d,%.6f,%d,,,\n", c->frame, seconds, passes);
+        fprintf(c->csv, "%d,%.6f,%d,,,,%s\n", c->frame, seconds, passes, est);
     /* each row flushed, so that a run stopped midway keeps its rows; the
      * flush is where a full disk shows */
     if ((fflush(c->csv) || ferror(c->csv)) && !c->write_errno)
@@ -93,7 +96,8 @@ static int on_pass(void *user, const img_rgb *im, int passes, double seconds)
 
 typedef struct {
     const char *reference, *stats, *load_photons;
-    double time_budget;
+    double time_budget, target_error;
+    int error_image; /* --error-image */
     int res_x, res_y, pixel_samples;
     int resume;             /* --resume: frames already written are skipped */
     outdir_names names;     /* --rows, --format, --photons-only, --save-photons */
@@ -170,6 +174,9 @@ static void frame_meta(img_meta *m, const render_scene *s, const char *scene_abs
                      st->photons_global, st->emitted_global, st->photons_caustic,
                      st->emitted_caustic);
     img_meta_set(m, "R_RENDER_SECONDS", "%.3f", st->seconds);
+    img_meta_set(m, "R_PASSES", "%d", st->passes);
+    if (st->estimate >= 0) /* the frame's own error estimate (render.h) */
+        img_meta_set(m, "R_ERROR", "%.6g", st->estimate);
     img_meta_set(m, "R_THREADS", "%d", threads);
     render_background(s, f, bg);
     img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
@@ -283,6 +290,7 @@ static void frame_options(render_options *ro, const run_opts *rn, long threads, 
     ro->on_pass = on_pass;
     ro->pass_user = sc;
     ro->time_budget = rn->time_budget;
+    ro->target_error = rn->target_error;
     ro->load_photons = rn->load_photons;
     ro->save_photons = rn->names.save_photons;
     ro->photons_only = rn->names.photons_only;
@@ -294,7 +302,7 @@ static void frame_options(render_options *ro, const run_opts *rn, long threads, 
 
 /* the frame's files, as --format says; 0, or 1 with e set */
 static int write_frame(const render_scene *s, const run_opts *rn, const char *dir,
-                       const char *scene_abs, int f, const img_rgb *im,
+                       const char *scene_abs, int f, const img_rgb *im, const img_rgb *err,
                        const render_frame_stats *st, long threads, long seed, err_ctx *e)
 {
     char path[4200];
@@ -304,6 +312,14 @@ static int write_frame(const render_scene *s, const run_opts *rn, const char *di
     for (fmt = 0; fmt < IMG_FORMAT_COUNT; fmt++) {
         if (rn->names.format != FORMAT_BOTH && rn->names.format != fmt)
             continue;
+        /* --error-image: first, so that the frame (what --resume looks
+         * for) is written last */
+        if (err && err->px) {
+            outdir_file_path(path, sizeof path, dir, "error", f, &rn->names,
+                             img_formats[fmt].ext);
+            if (img_formats[fmt].write(path, err, &meta, e))
+                return 1;
+        }
         outdir_frame_path(path, sizeof path, dir, f, &rn->names, img_formats[fmt].ext);
         if (img_formats[fmt].write(path, im, &meta, e))
             return 1;
@@ -394,7 +410,8 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
             say_error("%s: cannot write: %s", rn->stats, strerror(errno));
             return close_run(rn, &rf, NULL, 0, 0, 1);
         }
-        fprintf(rf.sc.csv, "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err\n");
+        fprintf(rf.sc.csv,
+                "frame,seconds,samples_per_pixel,rmse,relmse,lum_rel_err,estimated_relmse\n");
         if (fflush(rf.sc.csv) || ferror(rf.sc.csv)) {
             say_error("%s: cannot write: %s", rn->stats, strerror(errno ? errno : EIO));
             return close_run(rn, &rf, NULL, 0, 0, 1);
@@ -423,7 +440,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         say_start(s, scene, rf.dir, first, last, todo, threads, rn);
     }
     for (f = first; f <= last && !rc; f++) {
-        img_rgb im;
+        img_rgb im, err;
         render_frame_stats st;
         int done;
         pg.frame = (int)f;
@@ -445,6 +462,8 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         }
         if (interrupted)
             break;
+        memset(&err, 0, sizeof err);
+        ro.error_image = rn->error_image ? &err : NULL;
         if (render_frame(s, (int)f, &ro, &im, &st, progress_bad_pixel, &pg, e)) {
             if (interrupted)
                 break;
@@ -464,8 +483,9 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
             pg.frames_time += clk_now() - pg.frame_start;
             continue;
         }
-        rc = write_frame(s, rn, rf.dir, scene_abs, (int)f, &im, &st, threads, seed, e);
+        rc = write_frame(s, rn, rf.dir, scene_abs, (int)f, &im, &err, &st, threads, seed, e);
         img_free(&im);
+        img_free(&err);
         if (rc) {
             say(pg.tty ? "\nerror: " : "error: ", e->msg);
             break;
@@ -772,6 +792,8 @@ static void run_opts_of(const args_line *a, const cfg_options *opt, run_opts *rn
     rn->names.save_photons = a->save_photons;
     rn->names.photons_only = a->photons_only;
     rn->time_budget = a->time_budget;
+    rn->target_error = a->target_error;
+    rn->error_image = a->error_image;
     rn->resume = a->resume;
     rn->names.rows_given = a->rows_given;
     rn->names.row_first = a->row_first;

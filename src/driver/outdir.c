@@ -96,13 +96,19 @@ int outdir_fits(const char *option, const char *dir, const char *longest)
 void outdir_frame_path(char *out, size_t n, const char *dir, int f, const outdir_names *nm,
                        const char *ext)
 {
+    outdir_file_path(out, n, dir, "frame", f, nm, ext);
+}
+
+void outdir_file_path(char *out, size_t n, const char *dir, const char *stem, int f,
+                      const outdir_names *nm, const char *ext)
+{
     char rest[96];
     if (nm->rows_given)
         snprintf(rest, sizeof rest, ".rows_%d-%d_of_%d.%s", nm->row_first, nm->row_last,
                  nm->height, ext);
     else
         snprintf(rest, sizeof rest, ".%s", ext);
-    render_frame_file(out, n, dir, "frame", f, rest);
+    render_frame_file(out, n, dir, stem, f, rest);
 }
 
 /* --resume: every file this run would write for frame f is there already

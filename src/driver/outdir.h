@@ -43,6 +43,9 @@ const char *outdir_longest_ext(void);
 /* where frame f (or its rows part) goes, with the extension ext */
 void outdir_frame_path(char *out, size_t n, const char *dir, int f, const outdir_names *nm,
                        const char *ext);
+/* the same for another stem than "frame" (--error-image's "error") */
+void outdir_file_path(char *out, size_t n, const char *dir, const char *stem, int f,
+                      const outdir_names *nm, const char *ext);
 /* --resume: 1 when every file of frame f is there, made with this run's
  * settings; 0: to render; -1: there but made with other settings (e says
  * which; outdir_say_mixed says it with what to do) */

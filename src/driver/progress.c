@@ -100,5 +100,13 @@ void progress_say_frame(const progress *pg, long long f, const render_frame_stat
                 ", left out: tracing this frame's photon maps (nothing that affects "
                 "light moved since frame %d, whose maps serve)",
                 st->maps_source);
+    if (st->estimate >= 0)
+        fprintf(stderr, ", %d passes, estimated relMSE %.3g", st->passes, st->estimate);
+    else if (st->passes > 0)
+        fprintf(stderr, ", %d passes, error unknown (too few passes to estimate it)", st->passes);
+    if (st->target == 1)
+        fprintf(stderr, ", --target-error reached");
+    else if (st->target == 0)
+        fprintf(stderr, ", --target-error NOT reached (the time budget or the passes ran out)");
     fprintf(stderr, "%s\n", st->nonfinite ? ", non-finite pixels replaced" : "");
 }

@@ -70,6 +70,18 @@ static const cfg_info table[] = {
      "caustic photons at glossy surfaces: perfect mirror or BRDF sampling", 1, NULL},
     {"max_search_dist", CFG_REAL, OFF(max_search_dist), "100.0", 0, 1e30, NULL,
      "initial radius of the nearest-photon search", 1, NULL},
+    {"search_cap", CFG_REAL, OFF(search_cap), "16", 0, 1e30, NULL,
+     "a photon search reaches at most the disc that would hold search_cap times its photons "
+     "at the map's mean density (over its photons' bounding box), as well as max_search_dist: "
+     "a query where a map has no photon of its surface (a wall, for a caustic map on the "
+     "floor) ends near it instead of visiting the whole map; 0: max_search_dist alone",
+     0, "0"},
+    {"edge_correction", CFG_INT, OFF(edge_correction), "1", 0, 1, NULL,
+     "1: a photon estimate whose disc reaches past the edge of its surface (a wall's foot, "
+     "a box's side) is divided by the kernel's weight on the photons' side of that edge, "
+     "found from where they end: the k-nearest estimate's darkening of every edge and corner, "
+     "its largest bias, which shrinks only as fast as the radius",
+     0, "0"},
     {"max_photon_count", CFG_INT, OFF(max_photon_count), "20000", 0, BIG, NULL,
      "photons in the global map", 1, NULL},
     {"estimate_photon_count", CFG_INT, OFF(estimate_photon_count), "300", 1, BIG, NULL,
@@ -98,6 +110,18 @@ static const cfg_info table[] = {
      "stratified samples per pixel for anti-aliasing (1: pixel centre); RM_PATH_TRACING "
      "takes path_samples instead",
      0, "1"},
+    {"passes", CFG_INT, OFF(passes), "1", 1, BIG, NULL,
+     "passes of pixel_samples samples per pixel in RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST and "
+     "RM_MONTE_CARLO, averaged; in the photon modes each pass traces its own photon maps and "
+     "estimates from a smaller disc (progressive photon mapping, ppm_alpha), so that error "
+     "and bias both fall with passes; --target-error adds passes until the frame's estimated "
+     "error is below it (RM_PATH_TRACING: path_samples)",
+     0, NULL},
+    {"ppm_alpha", CFG_REAL, OFF(ppm_alpha), "0.6667", 0.01, 1, NULL,
+     "progressive photon mapping: the area of pass i+1's estimate disc is (i + alpha) / "
+     "(i + 1) of pass i's (Knaus and Zwicker 2011); 1: every pass the thesis' k-nearest disc "
+     "(averaged, the bias stays)",
+     0, NULL},
     {"path_samples", CFG_INT, OFF(path_samples), "64", 1, BIG, NULL,
      "paths per pixel of RM_PATH_TRACING", 0, NULL},
     {"sampler", CFG_ENUM, OFF(sampler), "sobol", 0, 0, samplers,

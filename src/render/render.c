@@ -104,6 +104,7 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     s->res_y = opt->res_y;
     s->pixel_samples = opt->pixel_samples;
     s->path_samples = opt->path_samples;
+    s->passes = opt->passes;
     s->opt = *opt;
     if (render_digest_init(s, path, opt, lo, e)) {
         render_free(s);
@@ -147,7 +148,7 @@ int render_can_render(const render_scene *s, err_ctx *e)
 
 int render_passes(const render_scene *s)
 {
-    return s->ig->paths ? s->path_samples : 1;
+    return s->ig->paths ? s->path_samples : s->passes;
 }
 
 void render_method_of(const render_scene *s, render_method *out)

@@ -240,7 +240,67 @@ void render_window(const render_scene *s, int f, int own_only, int *M, int *K, i
     *k = fwd >= *K ? *K : fwd > 0 ? (int)fwd : 0;
 }
 
-int render_cache_window(void *user, photon_window *win, integrator_frame_stats *st, err_ctx *e)
+static void pass_maps_free(render_cache_use *u)
+{
+    int i;
+    for (i = 0; i < u->pass_n; i++)
+        photon_release(&u->pass_maps[i]);
+    free(u->pass_maps);
+    u->pass_maps = NULL;
+    u->pass_n = 0;
+}
+
+void render_cache_use_free(render_cache_use *u)
+{
+    pass_maps_free(u);
+    render_cache_free(u->made);
+    u->made = NULL;
+}
+
+/* Progressive pass pp->pass >= 1: the window's maps traced for the pass,
+ * each for the frame whose light it has (light_run: a still run's frames
+ * get the same photons, as in pass 0), not cached (a window of passes
+ * would hold passes x frames maps) nor saved (a photon file holds a
+ * frame's pass 0, the one-pass maps; doc/photonmaps.md) */
+static int pass_window(render_cache_use *u, render_cache *c, const photon_params *pp,
+                       photon_window *win, integrator_frame_stats *st, err_ctx *e)
+{
+    const render_scene *s = u->s;
+    const render_options *ro = u->ro;
+    int j, n = win->m + win->k + 1;
+    pass_maps_free(u);
+    u->pass_maps = calloc((size_t)n, sizeof *u->pass_maps);
+    if (!u->pass_maps)
+        return err_set(e, "out of memory");
+    for (j = -win->m; j <= win->k; j++) {
+        int f = u->frame + j, g = f, bad;
+        photon_maps *m = &u->pass_maps[j + win->m];
+        if (light_run(s, c, f, &g))
+            return err_set(e, "out of memory");
+        if (g == u->frame) {
+            bad = photon_build(&s->sc, u->own, pp, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL,
+                               m, e);
+        } else {
+            scene_frame *fr = scene_frame_new(&s->sc);
+            if (!fr)
+                return err_set(e, "out of memory");
+            scene_frame_set(&s->sc, fr, g);
+            bad = photon_build(&s->sc, fr, pp, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL, m,
+                               e);
+            scene_frame_free(fr);
+        }
+        if (bad)
+            return -1;
+        u->pass_n = j + win->m + 1;
+        st->maps_traced++;
+        st->photon_seconds += m->seconds;
+        win->maps[j + win->m] = m;
+    }
+    return 0;
+}
+
+int render_cache_window(void *user, const photon_params *pass, photon_window *win,
+                        integrator_frame_stats *st, err_ctx *e)
 {
     render_cache_use *u = user;
     const render_scene *s = u->s;
@@ -272,6 +332,8 @@ int render_cache_window(void *user, photon_window *win, integrator_frame_stats *
                      s->par.photon.max_global, s->par.photon.max_caustic, 1e-9 * need,
                      M + K > 0 ? " (a temporal window's)" : "", 1e-9 * have);
     }
+    if (pass->pass > 0)
+        return pass_window(u, c, pass, win, st, e);
     cache_keep(s, c, frame - win->m, frame + win->k);
     for (j = -win->m; j <= win->k; j++) {
         win->maps[j + win->m] = maps_of(s, c, frame + j, own, frame, ro, st, e);

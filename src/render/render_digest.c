@@ -31,6 +31,8 @@ static const char *const frame_free[] = {"gamma_correction",    "tone_mapper",
  * Everything else counts.  Tested: changing any of these leaves the
  * photon files' bytes as they are (tests/cli/test_hostile.py). */
 static const char *const photon_free[] = {"pixel_samples",
+                                          "passes",
+                                          "ppm_alpha",
                                           "path_samples",
                                           "sampler",
                                           "pt_mirror_nee",

@@ -13,25 +13,64 @@
 #include <string.h>
 #include <time.h>
 
+#include "est.h"
 #include "mc.h"
 #include "meter.h"
+
+/* --target-error decides from every PROBE-th pixel of every PROBE-th row
+ * of the whole frame, so that each --rows part (which renders those
+ * pixels of the rows outside its own too) stops after the same pass as a
+ * whole render */
+#define PROBE 4
+
+/* est.h's sums of a set of pixels, 3 per pixel: s0 the passes' values
+ * (the radiance), s2 their squares, h the even passes' (halves), b1 and
+ * b2 the passes' bias estimates and their squares (biased); NULL where
+ * the frame keeps none */
+typedef struct {
+    double *s0, *s2, *h, *b1, *b2;
+} sums;
 
 typedef struct {
     integrator_ctx x; /* scene, frame, parameters, photon window */
     const integrator *ig;
     int sampler; /* rng.h's SAMPLER_*: the integrator's for the frame */
     int pixel_samples;
-    int w, h;    /* the full frame */
-    double tx;   /* tan(fov / 2): the camera's constant for the frame */
-    int y0, ny;  /* the rows rendered: y0 .. y0 + ny - 1 */
-    double *acc; /* radiance summed over the passes so far, ny rows */
+    int w, h;   /* the full frame */
+    double tx;  /* tan(fov / 2): the camera's constant for the frame */
+    int y0, ny; /* the rows rendered: y0 .. y0 + ny - 1 */
+    sums own;   /* acc's (as own.s0) and the others of est.h, ny rows */
+    est_passes ep;
+    /* the probe (PROBE): its pixels' sums, pw x ph, and the rows outside
+     * y0 .. y0 + ny - 1 that hold some (rendered for the probe alone) */
+    sums probe;
+    int pw, ph, nextra, *extra;
     int frame, pass, npasses;
     unsigned long seed;
     pthread_mutex_t lock;
     int next_row, rows_done;
     surface_counters total;
     const render_options *ro;
+    /* what a pass after the first asks of the integrator (integrator_pass) */
+    const integrator_frame_in *in;
+    integrator_frame *f;
+    err_ctx *e;
+    int failed;  /* a pass's preparation failed (e says why) */
+    int reached; /* the target error was reached */
 } job;
+
+/* value v of pass `pass`, and its bias estimate b, into s at i */
+static void sums_add(const sums *s, size_t i, double v, double b, int pass)
+{
+    s->s0[i] += v;
+    s->s2[i] += v * v;
+    if (s->h && pass % 2 == 0)
+        s->h[i] += v;
+    if (s->b1) {
+        s->b1[i] += b;
+        s->b2[i] += b * b;
+    }
+}
 
 /* pixel (x, y) for this pass: the average radiance over its area
  * (conventions: a box filter).  An integrator of paths: one path per pass
@@ -43,16 +82,24 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
 {
     const scene_camera *cam = &j->x.sf.fr->cam;
     sampler smp;
-    double sum[3] = {0, 0, 0}, L[3];
+    double sum[3] = {0, 0, 0}, L[3], bsum[3] = {0, 0, 0}, B[3];
+    double *bias = j->ep.biased ? B : NULL;
     int k, q, n;
-    sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
-                  (uint64_t)j->pass);
+    if (j->ep.halves) /* two independent Sobol sequences, even and odd passes (est.h) */
+        sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame,
+                      ((uint64_t)y * j->w + x) ^ ((uint64_t)(j->pass & 1) << 63),
+                      (uint64_t)(j->pass >> 1));
+    else
+        sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame,
+                      (uint64_t)y * j->w + x, (uint64_t)j->pass);
     if (j->ig->paths) {
         double px, py;
         sampler_2d(&smp, 0, &px, &py);
         j->ig->radiance(&j->x, cam->position,
-                        integrator_camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), sum, c,
-                        &smp);
+                        integrator_camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), sum, bias,
+                        c, &smp);
+        if (bias)
+            memcpy(bsum, B, sizeof bsum);
         n = 1;
     } else {
         /* the anti-aliasing jitter is the same in every frame (its stream
@@ -67,14 +114,22 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
             j->ig->radiance(&j->x, cam->position,
-                            integrator_camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), L, c,
-                            &smp);
-            for (q = 0; q < 3; q++)
+                            integrator_camera_ray(cam, j->tx, j->w, j->h, x + px, y + py), L,
+                            bias, c, &smp);
+            for (q = 0; q < 3; q++) {
                 sum[q] += L[q];
+                if (bias)
+                    bsum[q] += B[q];
+            }
         }
     }
-    for (q = 0; q < 3; q++)
-        j->acc[((size_t)(y - j->y0) * j->w + x) * 3 + q] += sum[q] / n;
+    for (q = 0; q < 3; q++) {
+        double v = sum[q] / n, b = bsum[q] / n;
+        if (y >= j->y0 && y < j->y0 + j->ny)
+            sums_add(&j->own, ((size_t)(y - j->y0) * j->w + x) * 3 + q, v, b, j->pass);
+        if (j->probe.s0 && x % PROBE == 0 && y % PROBE == 0)
+            sums_add(&j->probe, ((size_t)(y / PROBE) * j->pw + x / PROBE) * 3 + q, v, b, j->pass);
+    }
 }
 
 static int cancelled(const render_options *ro)
@@ -94,14 +149,19 @@ static void *worker(void *arg)
         pthread_mutex_lock(&j->lock);
         y = j->next_row++;
         pthread_mutex_unlock(&j->lock);
-        if (y >= j->ny)
+        if (y >= j->ny + j->nextra)
             break;
-        for (x = 0; x < j->w && !cancelled(j->ro); x++)
-            render_pixel(j, x, j->y0 + y, &c);
+        if (y >= j->ny) /* a probe row of another part's */
+            for (x = 0; x < j->w && !cancelled(j->ro); x += PROBE)
+                render_pixel(j, x, j->extra[y - j->ny], &c);
+        else
+            for (x = 0; x < j->w && !cancelled(j->ro); x++)
+                render_pixel(j, x, j->y0 + y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
         if (j->ro && j->ro->progress)
-            j->ro->progress(j->ro->user, (j->pass + (double)j->rows_done / j->ny) / j->npasses);
+            j->ro->progress(j->ro->user,
+                            (j->pass + (double)j->rows_done / (j->ny + j->nextra)) / j->npasses);
         pthread_mutex_unlock(&j->lock);
     }
     pthread_mutex_lock(&j->lock);
@@ -131,7 +191,41 @@ static void resolve(const job *j, img_rgb *out, int passes)
 {
     size_t i, n = (size_t)j->w * j->ny * 3;
     for (i = 0; i < n; i++)
-        out->px[i] = (float)(j->acc[i] / passes);
+        out->px[i] = (float)(j->own.s0[i] / passes);
+}
+
+/* the error estimate (est.h) of `pixels` pixels' sums: relMSE, or -1
+ * when the passes are too few; err, when not NULL, gets each pixel's (the
+ * mean over its channels, its bias^2 clamped at 0) */
+static double estimate(const est_passes *ep, const sums *s, size_t pixels, float *err)
+{
+    double noise = 0, bias = 0;
+    size_t i;
+    int q;
+    if (!est_known(ep))
+        return -1;
+    for (i = 0; i < pixels; i++) {
+        double pn = 0, pb = 0;
+        for (q = 0; q < 3; q++) {
+            double a, b;
+            size_t k = i * 3 + q;
+            est_value(ep, s->s0[k], s->s2[k], s->h ? s->h[k] : 0, s->b1 ? s->b1[k] : 0,
+                      s->b2 ? s->b2[k] : 0, &a, &b);
+            pn += a;
+            pb += b;
+        }
+        noise += pn;
+        bias += pb;
+        if (err)
+            err[i] = (float)((pn + (pb > 0 ? pb : 0)) / 3);
+    }
+    return (noise + (bias > 0 ? bias : 0)) / (3.0 * (double)pixels);
+}
+
+/* the rendered rows' estimate */
+static double frame_estimate(const job *j, float *err)
+{
+    return estimate(&j->ep, &j->own, (size_t)j->w * j->ny, err);
 }
 
 /* what is odd about frame f's pose, as warnings */
@@ -167,6 +261,10 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
         ro->progress(ro->user, 0); /* the maps are made: the passes begin */
     for (j->pass = 0; j->pass < passes; j->pass++) {
         int started = 0;
+        if (j->pass > 0 && integrator_pass(j->ig, j->in, j->f, j->pass, j->e)) {
+            j->failed = 1;
+            break;
+        }
         j->next_row = j->rows_done = 0;
         for (i = 1; i < n; i++)
             if (pthread_create(&th[i], NULL, worker, j) == 0)
@@ -179,16 +277,73 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
         if (cancelled(ro))
             break;
         done = j->pass + 1;
+        j->ep.n = done;
         if (ro && ro->on_pass) {
             resolve(j, out, done);
-            if (ro->on_pass(ro->pass_user, out, done, clk_now() - t0))
+            if (ro->on_pass(ro->pass_user, out, done, clk_now() - t0, frame_estimate(j, NULL)))
                 break;
+        }
+        if (ro && ro->target_error > 0) {
+            double pe = estimate(&j->ep, &j->probe, (size_t)j->pw * j->ph, NULL);
+            if (pe >= 0 && pe <= ro->target_error) {
+                j->reached = 1;
+                break;
+            }
         }
         if (ro && ro->time_budget > 0 && clk_now() - t0 >= ro->time_budget)
             break;
     }
     pthread_mutex_destroy(&j->lock);
     return done;
+}
+
+/* est.h's sums of n values: 0, or -1 when out of memory */
+static int sums_alloc(sums *s, size_t n, const est_passes *ep)
+{
+    s->s0 = calloc(n, sizeof *s->s0);
+    s->s2 = calloc(n, sizeof *s->s2);
+    s->h = ep->halves ? calloc(n, sizeof *s->h) : NULL;
+    s->b1 = ep->biased ? calloc(n, sizeof *s->b1) : NULL;
+    s->b2 = ep->biased ? calloc(n, sizeof *s->b2) : NULL;
+    return !s->s0 || !s->s2 || (ep->halves && !s->h) || (ep->biased && (!s->b1 || !s->b2)) ? -1
+                                                                                           : 0;
+}
+
+static void sums_free(sums *s)
+{
+    free(s->s0);
+    free(s->s2);
+    free(s->h);
+    free(s->b1);
+    free(s->b2);
+}
+
+/* the frame's sums, and the probe's with --target-error: 0, or -1 when
+ * out of memory */
+static int job_sums(job *j, const render_options *ro)
+{
+    int y, k = 0;
+    if (sums_alloc(&j->own, (size_t)j->w * j->ny * 3, &j->ep))
+        return -1;
+    if (!(ro && ro->target_error > 0))
+        return 0;
+    j->pw = (j->w + PROBE - 1) / PROBE;
+    j->ph = (j->h + PROBE - 1) / PROBE;
+    j->extra = malloc(sizeof *j->extra * (size_t)j->ph);
+    if (sums_alloc(&j->probe, (size_t)j->pw * j->ph * 3, &j->ep) || !j->extra)
+        return -1;
+    for (y = 0; y < j->h; y += PROBE)
+        if (y < j->y0 || y >= j->y0 + j->ny)
+            j->extra[k++] = y;
+    j->nextra = k;
+    return 0;
+}
+
+static void job_free(job *j)
+{
+    sums_free(&j->own);
+    sums_free(&j->probe);
+    free(j->extra);
 }
 
 /* what the frame's preparation did, into st */
@@ -236,11 +391,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     if (img_alloc(out, s->res_x, ny))
         return err_set(e, "out of memory for a %dx%d image", s->res_x, ny);
     fr = scene_frame_new(&s->sc);
-    j.acc = calloc((size_t)out->w * out->h * 3, sizeof *j.acc); /* out->h = ny */
-    if (!fr || !j.acc) {
+    if (!fr) {
         err_record(e, "out of memory");
-        scene_frame_free(fr);
-        free(j.acc);
         img_free(out);
         return -1;
     }
@@ -267,7 +419,6 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     /* the meter's reading (render_white) in this frame, not one of its own */
     st->white = meter_white(&in.sf, s->res_x, s->res_y, in.seed, frame, &meter);
     ok = integrator_prepare(s->ig, &in, &f, e) == 0;
-    stats_of(&f.st, st);
     done = 0;
     if (ok) {
         j.x = f.x;
@@ -280,22 +431,56 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         j.y0 = y0;
         j.ny = ny;
         j.frame = frame;
-        j.npasses = render_passes(s);
+        /* --target-error: passes until the estimate says so, or the budget */
+        j.npasses = ro && ro->target_error > 0 ? RENDER_TARGET_PASSES : render_passes(s);
         j.seed = in.seed;
         j.ro = ro;
+        j.in = &in;
+        j.f = &f;
+        j.e = e;
+        j.ep.halves = s->ig->paths && j.sampler == SAMPLER_SOBOL;
+        j.ep.biased = s->ig->photon_maps;
+        if (job_sums(&j, ro)) {
+            err_record(e, "out of memory");
+            ok = 0;
+        }
+    }
+    if (ok) {
         done = run_passes(&j, ro && ro->photons_only ? 0 : j.npasses, t0, out);
-        if (cancelled(ro)) {
+        if (j.failed)
+            ok = 0;
+        else if (cancelled(ro)) {
             err_record(e, "interrupted");
             ok = 0;
         }
     }
-    if (ok && done)
+    stats_of(&f.st, st); /* the passes' maps too */
+    st->estimate = -1;
+    st->target = ro && ro->target_error > 0 ? j.reached : -1;
+    if (ok && done) {
         resolve(&j, out, done);
+        size_t i, n = (size_t)out->w * out->h;
+        float *err = ro && ro->error_image ? malloc(sizeof *err * n) : NULL;
+        if (err && !img_alloc(ro->error_image, out->w, out->h)) {
+            st->estimate = frame_estimate(&j, err);
+            for (i = 0; i < n * 3; i++) /* grey: each pixel's relMSE */
+                ro->error_image->px[i] = st->estimate < 0 ? 0 : err[i / 3];
+            free(err);
+        } else if (ro && ro->error_image) {
+            free(err);
+            err_record(e, "out of memory");
+            ok = 0;
+        } else {
+            st->estimate = frame_estimate(&j, NULL);
+        }
+    }
     integrator_release(s->ig, &f);
-    render_cache_free(use.made);
-    free(j.acc);
+    render_cache_use_free(&use);
+    job_free(&j);
     scene_frame_free(fr);
     if (!ok) {
+        if (ro && ro->error_image)
+            img_free(ro->error_image);
         img_free(out);
         return -1;
     }

@@ -29,6 +29,7 @@ struct render_scene {
     integrator_params par; /* its parameters, resolved at load */
     int res_x, res_y;      /* the frame */
     int pixel_samples, path_samples;
+    int passes;    /* the passes of an integrator without paths (option passes) */
     int leave_out; /* 0 with --no-leave-out: do all the work */
     /* what the leave-out analysis skips for this scene and mode, and why */
     render_left left[RENDER_LEFT_MAX];
@@ -67,12 +68,20 @@ typedef struct {
                              * than in a frame, and a world BVH, of their own) */
     const render_options *ro;
     render_cache *made; /* without ro->cache: one for this frame, made here (free it) */
+    /* a progressive pass's maps (passes >= 1 are traced for the pass and
+     * not cached): the window's, owned here until the next pass (free
+     * them with render_cache_use_free) */
+    photon_maps *pass_maps;
+    int pass_n;
 } render_cache_use;
 
 /* The photon maps of the frame's window into *win (ro->cache's, or the
  * frame's own cache's; traced, loaded and saved as ro says), st's photon
  * counts and sources set; the cache keeps them for the next frames.
  * user: a render_cache_use.  0, or -1 with e set. */
-int render_cache_window(void *user, photon_window *win, integrator_frame_stats *st, err_ctx *e);
+int render_cache_window(void *user, const photon_params *pass, photon_window *win,
+                        integrator_frame_stats *st, err_ctx *e);
+/* frees what u made: its cache and its pass's maps */
+void render_cache_use_free(render_cache_use *u);
 
 #endif

@@ -17,7 +17,7 @@ static const integrator *const table[] = {CFG_RENDER_MODES(INTEGRATOR_ROW)};
 /* the list makes the enum and the table alike: one entry per value */
 typedef char integrator_table_size[NTABLE == CFG_NMODES ? 1 : -1];
 
-const char *const integrator_pixel_keys[] = {"pixel_samples", NULL};
+const char *const integrator_pixel_keys[] = {"pixel_samples", "passes", NULL};
 
 const integrator *integrator_get(const cfg_options *o)
 {
@@ -81,6 +81,12 @@ void integrator_release(const integrator *ig, integrator_frame *f)
 {
     if (ig->release)
         ig->release(f);
+}
+
+int integrator_pass(const integrator *ig, const integrator_frame_in *in, integrator_frame *f,
+                    int pass, err_ctx *e)
+{
+    return ig->pass ? ig->pass(in, f, pass, e) : 0;
 }
 
 int integrator_gathers(const integrator *ig)

@@ -44,9 +44,12 @@ typedef struct {
 
 /* the radiance along a camera ray from org along dir, into out; the path
  * tracer draws by dimension from the sampler, the others from its
- * generator (smp->r) */
+ * generator (smp->r).  bias, when not NULL, gets the sample's own
+ * estimate of its bias (the photon integrators', photon.h; 0 for the
+ * unbiased ones), for the frame's error estimate */
 typedef void (*integrator_radiance)(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir,
-                                    double out[3], surface_counters *c, sampler *smp);
+                                    double out[3], double *bias, surface_counters *c,
+                                    sampler *smp);
 
 /* what a frame's preparation did, for render_frame_stats */
 typedef struct {
@@ -68,10 +71,13 @@ typedef struct {
     int frame, passes;
     unsigned long seed;
     int photons_only; /* --photons-only: the frame's photon maps alone, no pass follows */
-    /* the maps of the frame's temporal window (sec. 3.7) into *win, from
-     * the cache or traced, loaded and saved as the run says, st's photon
-     * counts and sources set; 0, or -1 with e set */
-    int (*window)(void *user, photon_window *win, integrator_frame_stats *st, err_ctx *e);
+    /* the maps of the frame's temporal window (sec. 3.7) for progressive
+     * pass `pass` into *win: pass 0's from the cache or traced, loaded and
+     * saved as the run says, st's photon counts and sources set; a later
+     * pass's traced with that pass's photons (pass->pass), st's tracing
+     * time added; 0, or -1 with e set */
+    int (*window)(void *user, const photon_params *pass, photon_window *win,
+                  integrator_frame_stats *st, err_ctx *e);
     void *user;
 } integrator_frame_in;
 
@@ -104,6 +110,11 @@ typedef struct {
      * none.  0, or -1 with e set (release is called all the same) */
     int (*prepare)(const integrator_frame_in *in, integrator_frame *f, err_ctx *e);
     void (*release)(integrator_frame *f); /* NULL: nothing to free */
+    /* before pass `pass` >= 1 of a frame of several passes (option
+     * passes): what that pass reads anew (the photon integrators' maps
+     * and discs, progressive photon mapping); NULL: the passes differ
+     * by their random numbers alone.  0, or -1 with e set */
+    int (*pass)(const integrator_frame_in *in, integrator_frame *f, int pass, err_ctx *e);
 } integrator;
 
 /* the descriptors, one per line of cfg.h's list, each defined in its
@@ -131,6 +142,10 @@ void integrator_params_init(const integrator *ig, const cfg_options *o, int leav
 int integrator_prepare(const integrator *ig, const integrator_frame_in *in, integrator_frame *f,
                        err_ctx *e);
 void integrator_release(const integrator *ig, integrator_frame *f);
+/* ig's pass hook for pass `pass` >= 1 (nothing without one): 0, or -1
+ * with e set */
+int integrator_pass(const integrator *ig, const integrator_frame_in *in, integrator_frame *f,
+                    int pass, err_ctx *e);
 
 /* the direction through (x, y) of a w x h frame (pixels from the top
  * left) of camera cam, tx = tan(fov / 2): camera rays and the pilot's */

@@ -5,8 +5,10 @@
 #include "shade.h"
 
 static void direct_light(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, sampler *smp)
+                         double *bias, surface_counters *c, sampler *smp)
 {
+    if (bias) /* unbiased */
+        bias[0] = bias[1] = bias[2] = 0;
     shade_radiance(&x->sf, org, dir, out, c, &smp->r);
 }
 
@@ -23,4 +25,5 @@ const integrator integrator_direct = {
     direct_light,
     NULL, /* prepare */
     NULL, /* release */
+    NULL, /* pass */
 };

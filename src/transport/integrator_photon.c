@@ -5,20 +5,21 @@
  * animation's ends, just this frame's without a filter, from the
  * scheduler's cache (render_cache.c: traced, loaded or saved once per
  * run, shared by the frames of a still run). */
+#include <math.h>
 #include <stdlib.h>
 
 #include "integrator.h"
 
 static void photons_fast(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, sampler *smp)
+                         double *bias, surface_counters *c, sampler *smp)
 {
-    photon_fast_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, &smp->r);
+    photon_fast_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, bias, c, &smp->r);
 }
 
 static void photons_gather(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                           surface_counters *c, sampler *smp)
+                           double *bias, surface_counters *c, sampler *smp)
 {
-    photon_gather_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, c, &smp->r);
+    photon_gather_radiance(&x->sf, &x->p->photon, x->win, org, dir, out, bias, c, &smp->r);
 }
 
 static int photons_prepare(const integrator_frame_in *in, integrator_frame *f, err_ctx *e)
@@ -29,7 +30,15 @@ static int photons_prepare(const integrator_frame_in *in, integrator_frame *f, e
         return -1;
     }
     f->x.win = f->win;
-    return in->window(in->user, f->win, &f->st, e);
+    return in->window(in->user, &f->par.photon, f->win, &f->st, e);
+}
+
+/* progressive photon mapping (photon.h): pass p's own maps of the window,
+ * and its smaller disc */
+static int photons_pass(const integrator_frame_in *in, integrator_frame *f, int pass, err_ctx *e)
+{
+    photon_params_pass(&f->par.photon, pass);
+    return in->window(in->user, &f->par.photon, f->win, &f->st, e);
 }
 
 static void photons_release(integrator_frame *f)
@@ -56,6 +65,7 @@ const integrator integrator_photon_fast = {
     photons_fast,
     photons_prepare,
     photons_release,
+    photons_pass,
 };
 
 const integrator integrator_photon_gather = {
@@ -69,4 +79,5 @@ const integrator integrator_photon_gather = {
     photons_gather,
     photons_prepare,
     photons_release,
+    photons_pass,
 };

@@ -8,8 +8,10 @@
 #include "integrator.h"
 
 static void path_tracing(const integrator_ctx *x, mx_vec3 org, mx_vec3 dir, double out[3],
-                         surface_counters *c, sampler *smp)
+                         double *bias, surface_counters *c, sampler *smp)
 {
+    if (bias) /* unbiased */
+        bias[0] = bias[1] = bias[2] = 0;
     pt_radiance(&x->sf, &x->p->pt, org, dir, out, c, smp);
 }
 
@@ -71,4 +73,5 @@ const integrator integrator_pt = {
     path_tracing,
     paths_prepare,
     NULL, /* release */
+    NULL, /* pass */
 };

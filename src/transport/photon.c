@@ -15,6 +15,9 @@
 #include "rng.h"
 
 #define MAX_BOUNCES 256 /* trapped photons (TIR in a sphere) end here */
+/* the streams of a progressive pass's photons: pass 0's are the one-pass
+ * maps' own */
+#define PASS_STREAM(pass) ((uint64_t)(pass) << 40)
 
 /* kernel_type's values are pm.h's kernels (a negative array size, a
  * compile error, where they differ) */
@@ -40,6 +43,8 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->k_global = o->estimate_photon_count;
     p->k_caustic = o->estimate_caustic_photon_count;
     p->max_d2 = o->max_search_dist * o->max_search_dist;
+    p->search_cap = o->search_cap;
+    p->edge = o->edge_correction;
     p->kernel = o->kernel_type;
     p->gather_strata = o->final_gather_diffuse_samples;
     p->glossy_samples = o->final_gather_specular_samples;
@@ -51,6 +56,44 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->tf.bilateral = o->bilateral;
     p->tf.bilateral_weight = o->bilateral_weight;
     p->tf.noise = o->temporal_filter_noise;
+    p->alpha = o->ppm_alpha;
+    p->part = 1;
+}
+
+/* Knaus and Zwicker 2011, eq. 20: r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1),
+ * i from 1; pass p (from 0) is their i = p + 1 */
+double photon_pass_part(double alpha, int pass)
+{
+    double part = 1;
+    int i;
+    for (i = 1; i <= pass; i++)
+        part *= (i + alpha) / (i + 1);
+    return part;
+}
+
+double photon_search_d2(const photon_params *p, const pm_map *m, int k)
+{
+    double cap = p->search_cap > 0 ? p->search_cap * pm_mean_d2(m, k) : HUGE_VAL;
+    return cap < p->max_d2 ? cap : p->max_d2;
+}
+
+void photon_params_pass(photon_params *p, int pass)
+{
+    p->pass = pass;
+    p->part = photon_pass_part(p->alpha, pass);
+}
+
+void photon_pass_k(int k, double part, int *kp, double *phi)
+{
+    double want = k * part;
+    int lo = k < PHOTON_PASS_KMIN ? k : PHOTON_PASS_KMIN;
+    if (part >= 1) {
+        *kp = k;
+        *phi = 1;
+        return;
+    }
+    *kp = want < lo ? lo : (int)ceil(want);
+    *phi = want / *kp;
 }
 
 const char *const photon_keys[] = {"max_photon_count",
@@ -61,6 +104,9 @@ const char *const photon_keys[] = {"max_photon_count",
                                    "max_search_dist",
                                    "caustic_reflection",
                                    "temporal_filter_type",
+                                   "ppm_alpha",
+                                   "search_cap",
+                                   "edge_correction",
                                    NULL};
 const char *const photon_filter_keys[] = {"temporal_filter_size",
                                           "temporal_filter_alpha",
@@ -437,7 +483,8 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
         if (!proj)
             return NO_MEMORY;
         for (l = 0; l < nl; l++) {
-            rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame, 0x51ED270B27ull, (uint64_t)l);
+            rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame,
+                                   0x51ED270B27ull + PASS_STREAM(pp->pass), (uint64_t)l);
             if (stopped(cancel) || build_proj(s, fr, l, &r, &proj[l])) {
                 end = stopped(cancel) ? STOPPED : NO_MEMORY;
                 while (l >= 0)
@@ -472,7 +519,8 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
             break;
         }
         rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame,
-                               0x9E3779B97F4A7C15ull + (uint64_t)which, (uint64_t)i);
+                               0x9E3779B97F4A7C15ull + (uint64_t)which + PASS_STREAM(pp->pass),
+                               (uint64_t)i);
         mx_vec3 org, d;
         double power[3];
         if (!(proj ? emit_caustic(s, fr, proj, &r, &org, &d, power)
@@ -509,8 +557,14 @@ static int precompute(const photon_params *pp, photon_maps *maps,
                       const volatile sig_atomic_t *cancel)
 {
     size_t i;
-    int k = pm_k(&maps->global, pp->k_global);
-    int kc = pm_k(&maps->caustic, pp->k_caustic);
+    int k, kc;
+    double phi, phic, dg, dc;
+    photon_pass_k(pp->k_global, pp->part, &k, &phi);
+    photon_pass_k(pp->k_caustic, pp->part, &kc, &phic);
+    k = pm_k(&maps->global, k);
+    kc = pm_k(&maps->caustic, kc);
+    dg = photon_search_d2(pp, &maps->global, pp->k_global);
+    dc = photon_search_d2(pp, &maps->caustic, pp->k_caustic);
     int kmax = k > kc ? k : kc; /* scratch for k entries, at most a map's photons */
     pm_found *f = malloc(sizeof *f * (size_t)kmax);
     if (!f || pm_reserve(&maps->irradiance, maps->global.n / 4 + 1)) {
@@ -528,10 +582,11 @@ static int precompute(const photon_params *pp, photon_maps *maps,
         for (c = 0; c < 3; c++)
             x[c] = p->pos[c];
         pm_normal(&maps->global, p, n);
-        pm_irradiance(&maps->global, x, n, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E,
-                      NULL);
-        if (maps->caustic.n >= 2 && pm_irradiance(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc,
-                                                  pp->max_d2, pp->kernel, f, Ec, NULL))
+        pm_irradiance_part(&maps->global, x, n, PHOTON_NORMAL_COS, k, dg, pp->kernel, phi,
+                           pp->edge, f, E, NULL, NULL);
+        if (maps->caustic.n >= 2 &&
+            pm_irradiance_part(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc, dc, pp->kernel, phic,
+                               pp->edge, f, Ec, NULL, NULL))
             for (c = 0; c < 3; c++)
                 E[c] += Ec[c];
         /* stored with the normal as its direction, so that pm_irradiance's

@@ -45,6 +45,8 @@ typedef struct {
     /* estimates (sec. 3.2, 3.6) */
     int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
     double max_d2;           /* max_search_dist squared */
+    double search_cap;       /* search_cap: 0 none */
+    int edge;                /* edge_correction (pm_irradiance_part) */
     int kernel;              /* kernel_type: pm.h's PM_KERNEL_* */
     /* final gathering (sec. 3.5, 3.4.2) */
     int gather_strata;  /* final_gather_diffuse_samples: strata per coordinate */
@@ -52,7 +54,34 @@ typedef struct {
     /* temporal filtering (sec. 3.7): tf.M, tf.K the window's extents, 0
      * without a filter (tf.type TEMPORAL_FILTER_NONE) */
     tf_params tf;
+    /* progressive photon mapping (Knaus and Zwicker 2011): the pass of the
+     * frame (0: the one-pass maps, the thesis') whose photons are traced,
+     * and the part of the k-nearest disc's area its estimates keep */
+    double alpha; /* ppm_alpha */
+    int pass;
+    double part;
 } photon_params;
+
+/* Progressive photon mapping: a frame of `passes` passes traces fresh
+ * maps for each (their own random streams: pass 0's maps are the one-pass
+ * frame's), and the estimates of pass p keep photon_pass_part(alpha, p)
+ * of the k-nearest disc's area: pass 0 the thesis' estimate, then KZ's
+ * radius sequence relative to the density's own k-nearest radius, so that
+ * the radius still adapts to the density (caustics stay sharp) while the
+ * bias of the passes' mean falls to zero with its variance.
+ * photon_params_pass() sets p's pass and part; photon_pass_k() gives the
+ * k of the search and the part phi of its disc that realise part for an
+ * estimate of k photons: k part photons while that is at least
+ * PHOTON_PASS_KMIN (cheaper searches as passes go on), then the disc of
+ * the PHOTON_PASS_KMIN nearest, cut down (phi < 1).  part 1: k, phi 1. */
+#define PHOTON_PASS_KMIN 8
+
+/* the squared reach of a search of k photons in map m: max_d2, or less
+ * with search_cap (pm_mean_d2) */
+double photon_search_d2(const photon_params *p, const pm_map *m, int k);
+double photon_pass_part(double alpha, int pass);
+void photon_params_pass(photon_params *p, int pass);
+void photon_pass_k(int k, double part, int *kp, double *phi);
 
 /* first_hits and gathers: what the integrator is (integrator.h) */
 void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, int gathers,
@@ -142,11 +171,18 @@ typedef struct {
  * map estimates (sec. 3.4.2).  With a temporal filter every map estimate
  * is the filtered one over the window's frames (eq. 3.18-3.23), at the
  * gather rays' ends when gathering (the thesis' way 2, sec. 3.7.5). */
+/* bias, when not NULL, gets the sample's bias as its map estimates'
+ * disc halves measure it (pm_irradiance_part's Eh: PHOTON_BIAS_SCALE
+ * times the excess of each estimate over its inner half's, weighted as
+ * the estimate is in out; a temporally filtered estimate's is that of
+ * its own frame's, precomputed irradiance's none): the frame's error
+ * estimate (render/est.h) */
+#define PHOTON_BIAS_SCALE 2.0
 void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,
-                          mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
-                          rng_state *r);
+                          mx_vec3 org, mx_vec3 dir, double out[3], double *bias,
+                          surface_counters *c, rng_state *r);
 void photon_gather_radiance(const surface_ctx *x, const photon_params *p,
                             const photon_window *win, mx_vec3 org, mx_vec3 dir, double out[3],
-                            surface_counters *c, rng_state *r);
+                            double *bias, surface_counters *c, rng_state *r);
 
 #endif

@@ -23,14 +23,35 @@ typedef struct {
     int gathering;
     surface_counters *c;
     rng_state *r;
+    /* the error estimate's bias channel (photon.h): NULL, or where the
+     * sample's estimates add bw times their bias */
+    double *bias;
+    double *bw; /* 3 */
 } tracer;
+
+/* bw times lobe l's coefficients over n, the old bw into save: the weight
+ * of what a gather or specular ray brings back */
+static void bw_push(const tracer *t, const bsdf *b, bsdf_lobe l, double n, double save[3])
+{
+    const double *k = bsdf_coef(b, l);
+    int c;
+    for (c = 0; c < 3; c++) {
+        save[c] = t->bw[c];
+        t->bw[c] *= k[c] / n;
+    }
+}
+
+static void bw_pop(const tracer *t, const double save[3])
+{
+    memcpy(t->bw, save, sizeof save[0] * 3);
+}
 
 enum { MAP_GLOBAL, MAP_CAUSTIC, MAP_IRRADIANCE };
 
 /* the irradiance estimate of one map at p (eq. 3.8 with a kernel), or the
  * nearest precomputed irradiance */
 static void irradiance(const photon_params *pp, const photon_maps *maps, int which, mx_vec3 p,
-                       mx_vec3 n, double E[3], double *var)
+                       mx_vec3 n, double E[3], double *var, double *Eh)
 {
     pm_found found[512], *f = found;
     const pm_map *map = which == MAP_GLOBAL    ? &maps->global
@@ -41,6 +62,8 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
     E[0] = E[1] = E[2] = 0;
     if (var)
         *var = 0;
+    if (Eh)
+        Eh[0] = Eh[1] = Eh[2] = 0;
     if (map->n < (which == MAP_IRRADIANCE ? 1u : 2u))
         return;
     x[0] = p.x;
@@ -55,7 +78,9 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
          * tangent plane (pm_irradiance's disc), so that a point across a
          * thin wall or on a box above the floor never serves; where none
          * does, the maps' own estimate */
-        int cnt = pm_locate(map, x, nn, PHOTON_NORMAL_COS, IRR_CANDIDATES, pp->max_d2, f, &r2), i;
+        int cnt = pm_locate(map, x, nn, PHOTON_NORMAL_COS, IRR_CANDIDATES,
+                            photon_search_d2(pp, map, IRR_CANDIDATES), f, &r2),
+            i;
         const pm_photon *best = NULL;
         double bd = HUGE_VAL;
         for (i = 0; i < cnt; i++) {
@@ -68,12 +93,15 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
             }
         }
         if (!best) {
-            double Ec[3], vc = 0;
+            double Ec[3], vc = 0, Ehc[3];
             int c;
-            irradiance(pp, maps, MAP_GLOBAL, p, n, E, var);
-            irradiance(pp, maps, MAP_CAUSTIC, p, n, Ec, var ? &vc : NULL);
-            for (c = 0; c < 3; c++)
+            irradiance(pp, maps, MAP_GLOBAL, p, n, E, var, Eh);
+            irradiance(pp, maps, MAP_CAUSTIC, p, n, Ec, var ? &vc : NULL, Eh ? Ehc : NULL);
+            for (c = 0; c < 3; c++) {
                 E[c] += Ec[c];
+                if (Eh)
+                    Eh[c] += Ehc[c];
+            }
             if (var)
                 *var += vc;
             return;
@@ -81,13 +109,18 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
         E[0] = best->power[0];
         E[1] = best->power[1];
         E[2] = best->power[2];
+        if (Eh) /* stored without it: taken as unbiased */
+            memcpy(Eh, E, sizeof E[0] * 3);
         /* stored without its variance: that of a uniform density */
         if (var)
             *var = (E[0] * E[0] + E[1] * E[1] + E[2] * E[2]) *
                    pm_relvar_uniform(pp->kernel, pp->k_global);
         return;
     }
-    k = pm_k(map, k); /* no more scratch than the map has photons */
+    double phi = 1;
+    int k0 = k;
+    photon_pass_k(k, pp->part, &k, &phi); /* a progressive pass's disc */
+    k = pm_k(map, k);                     /* no more scratch than the map has photons */
     if (k > 512) {
         f = malloc(sizeof *f * (size_t)k);
         if (!f)
@@ -95,8 +128,8 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
     }
     {
         double v[3];
-        pm_irradiance(map, x, nn, PHOTON_NORMAL_COS, k, pp->max_d2, pp->kernel, f, E,
-                      var ? v : NULL);
+        pm_irradiance_part(map, x, nn, PHOTON_NORMAL_COS, k, photon_search_d2(pp, map, k0),
+                           pp->kernel, phi, pp->edge, f, E, var ? v : NULL, Eh);
         if (var)
             *var = v[0] + v[1] + v[2];
     }
@@ -111,19 +144,32 @@ static void estimate(const tracer *t, int which, mx_vec3 p, mx_vec3 n, const bsd
 {
     const photon_params *pp = t->p;
     const photon_window *win = t->win;
-    double E[3];
+    double E[3], Eh[3], D[3], B[3] = {0, 0, 0};
+    int c;
     if (pp->tf.type == TEMPORAL_FILTER_NONE || win->m + win->k == 0) {
-        irradiance(pp, win->maps[win->m], which, p, n, E, NULL);
+        irradiance(pp, win->maps[win->m], which, p, n, E, NULL, t->bias ? Eh : NULL);
+        for (c = 0; c < 3 && t->bias; c++)
+            D[c] = E[c] - Eh[c];
     } else {
         double L[PHOTON_WINDOW_MAX][3], var[PHOTON_WINDOW_MAX];
         int j, noise = pp->tf.noise > 0;
         for (j = -win->m; j <= win->k; j++)
             irradiance(pp, win->maps[j + win->m], which, p, n, L[j + win->m],
-                       noise ? &var[j + win->m] : NULL);
+                       noise ? &var[j + win->m] : NULL, j == 0 && t->bias ? Eh : NULL);
+        for (c = 0; c < 3 && t->bias; c++) /* the spatial bias of this frame's estimate */
+            D[c] = L[win->m][c] - Eh[c];
         tf_filter(&pp->tf, win->m, win->k, (const double(*)[3])L, noise ? var : NULL, E, NULL,
                   NULL);
     }
     bsdf_add_irradiance(b, E, out);
+    if (t->bias) {
+        /* the estimate's bias from the disc's halves: for a density smooth
+         * over the disc the bias grows as r^2 (Jensen 2001, sec. 7.1), so
+         * the full disc's is twice its excess over the inner half's */
+        bsdf_add_irradiance(b, D, B);
+        for (c = 0; c < 3; c++)
+            t->bias[c] += PHOTON_BIAS_SCALE * t->bw[c] * B[c];
+    }
 }
 
 /* what a gather or glossy sample ray brings back: the maps' estimate at
@@ -135,7 +181,7 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
     const photon_maps *maps = t->win->maps[t->win->m];
     scene_hit h;
     surface_point sp;
-    double L[3];
+    double L[3], save[3];
     out[0] = out[1] = out[2] = 0;
     if (!surface_cast(t->x, org, d, &h, out, t->c)) {
         /* the sky straight through is direct light: the shadow rays' */
@@ -160,13 +206,21 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
     if (bsdf_has(&sp.b, BSDF_MIRROR)) {
         bsdf_dir sd;
         bsdf_sample(&sp.b, BSDF_MIRROR, d, sp.n, sp.ngf, sp.front, 0, 0, 0, &sd);
+        if (t->bias)
+            bw_push(t, &sp.b, BSDF_MIRROR, 1, save);
         gather(t, sp.above, sd.wi, depth + 1, L);
+        if (t->bias)
+            bw_pop(t, save);
         bsdf_add(&sp.b, BSDF_MIRROR, L, out);
     }
     if (bsdf_has(&sp.b, BSDF_TRANSMIT)) {
         bsdf_dir sd;
         bsdf_sample(&sp.b, BSDF_TRANSMIT, d, sp.n, sp.ngf, sp.front, 0, 0, 0, &sd);
+        if (t->bias)
+            bw_push(t, &sp.b, BSDF_TRANSMIT, 1, save);
         gather(t, sd.below ? surface_below(s, h.p, sp.ngf) : sp.above, sd.wi, depth + 1, L);
+        if (t->bias)
+            bw_pop(t, save);
         bsdf_add(&sp.b, BSDF_TRANSMIT, L, out);
     }
 }
@@ -177,7 +231,9 @@ static void gather(const tracer *t, mx_vec3 org, mx_vec3 d, int depth, double ou
 static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, double out[3])
 {
     int g = t->p->gather_strata, j, k, total = g * g;
-    double sum[3] = {0, 0, 0}, L[3];
+    double sum[3] = {0, 0, 0}, L[3], save[3];
+    if (t->bias)
+        bw_push(t, &sp->b, BSDF_DIFFUSE, total, save);
     for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1 = ((j % g) + rng_uniform(t->r)) / g, u2 = ((j / g) + rng_uniform(t->r)) / g;
         bsdf_dir sd;
@@ -187,6 +243,8 @@ static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, do
         for (k = 0; k < 3; k++) /* g = 1 */
             sum[k] += L[k];
     }
+    if (t->bias)
+        bw_pop(t, save);
     bsdf_add_mean(&sp->b, BSDF_DIFFUSE, sum, total, out);
 }
 
@@ -196,14 +254,18 @@ static void final_gather(const tracer *t, const surface_point *sp, mx_vec3 p, do
 static void glossy(const tracer *t, const surface_point *sp, mx_vec3 p, double out[3])
 {
     int j, k, total = t->p->glossy_samples;
-    double sum[3] = {0, 0, 0}, L[3];
+    double sum[3] = {0, 0, 0}, L[3], save[3];
     for (j = 0; j < total && !surface_cancelled(t->x); j++) {
         double u1, u2;
         bsdf_dir sd;
         mc_stratum(j, total, rng_uniform(t->r), rng_uniform(t->r), &u1, &u2);
         if (!bsdf_sample(&sp->b, BSDF_GLOSSY, sp->d, sp->n, sp->ngf, sp->front, u1, u2, 0, &sd))
             continue;
+        if (t->bias)
+            bw_push(t, &sp->b, BSDF_GLOSSY, total / sd.g, save);
         gather(t, p, sd.wi, 0, L);
+        if (t->bias)
+            bw_pop(t, save);
         for (k = 0; k < 3; k++)
             sum[k] += L[k] * sd.g;
     }
@@ -223,6 +285,8 @@ static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     mx_vec3 d = mx_norm(dir), p;
     int k;
     out[0] = out[1] = out[2] = 0;
+    if (t->bias) /* this ray's part of the sample (surface_branch's weight) */
+        t->bw[0] = t->bw[1] = t->bw[2] = weight;
     if (!surface_cast(t->x, org, d, &h, out, t->c))
         return 1;
     surface_at(s, &h, d, &sp);
@@ -246,10 +310,15 @@ static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
 }
 
 static void trace(const surface_ctx *x, const photon_params *p, const photon_window *win,
-                  int gathering, mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
-                  rng_state *r)
+                  int gathering, mx_vec3 org, mx_vec3 dir, double out[3], double *bias,
+                  surface_counters *c, rng_state *r)
 {
     tracer t;
+    double bw[3] = {1, 1, 1};
+    t.bias = bias;
+    t.bw = bw;
+    if (bias)
+        bias[0] = bias[1] = bias[2] = 0;
     t.x = x;
     t.p = p;
     t.win = win;
@@ -260,15 +329,15 @@ static void trace(const surface_ctx *x, const photon_params *p, const photon_win
 }
 
 void photon_fast_radiance(const surface_ctx *x, const photon_params *p, const photon_window *win,
-                          mx_vec3 org, mx_vec3 dir, double out[3], surface_counters *c,
-                          rng_state *r)
+                          mx_vec3 org, mx_vec3 dir, double out[3], double *bias,
+                          surface_counters *c, rng_state *r)
 {
-    trace(x, p, win, 0, org, dir, out, c, r);
+    trace(x, p, win, 0, org, dir, out, bias, c, r);
 }
 
 void photon_gather_radiance(const surface_ctx *x, const photon_params *p,
                             const photon_window *win, mx_vec3 org, mx_vec3 dir, double out[3],
-                            surface_counters *c, rng_state *r)
+                            double *bias, surface_counters *c, rng_state *r)
 {
-    trace(x, p, win, 1, org, dir, out, c, r);
+    trace(x, p, win, 1, org, dir, out, bias, c, r);
 }

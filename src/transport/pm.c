@@ -381,17 +381,103 @@ double pm_kernel(int kernel, double d2, double r2)
 int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
                   double max_d2, int kernel, pm_found *scratch, double E[3], double *var)
 {
-    double r2;
+    return pm_irradiance_part(m, x, n, min_cos, k, max_d2, kernel, 1.0, 0, scratch, E, var, NULL);
+}
+
+/* the part of a kernel's weight on the unit disc beyond the chord at
+ * distance a from its centre: the simple kernel's is the cap's area over
+ * pi; Epanechnikov's (2/pi)(1 - d^2) integrates to (8 / 3pi) times
+ * int_a^1 (1 - y^2)^(3/2) dy; the cone and Gauss kernels take
+ * Epanechnikov's, which like theirs weighs the rim little */
+double pm_cap_weight(int kernel, double a)
+{
+    double s;
+    if (a >= 1)
+        return 0;
+    if (a < 0)
+        a = 0;
+    s = sqrt(1 - a * a);
+    if (kernel == PM_KERNEL_SIMPLE)
+        return (acos(a) - a * s) / 3.14159265358979323846;
+    return 8 / (3 * 3.14159265358979323846) *
+           (3 * 3.14159265358979323846 / 16 - (a * s * s * s / 4 + 0.375 * (a * s + asin(a))));
+}
+
+/* Where the disc reaches past the edge of the photons' surface (a wall
+ * meeting the floor, the box's side), the photons fill only the part
+ * inside, and the estimate falls short by the kernel's weight outside it:
+ * the bias that does not shrink with r^2 but with r, the largest of a
+ * photon map's near walls.  The used photons' centroid (in the tangent
+ * plane) points away from such an edge; when it lies beyond what their
+ * scatter explains (|c|^2 above 3 times E|c|^2 = r^2 / 2N of a full
+ * disc), edges are put where the photons end: behind the centroid (along
+ * -u) and across it (along +-v, v = n x u: the other wall of a corner);
+ * nothing lies beyond an edge, while a density that only slopes fills
+ * the disc to its rim.  The kernel's weight on the photons' side is then
+ * taken as the product of the three chords' (exact for one edge and for a
+ * right-angled corner at the centre); 1: no edge found. */
+static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, const double n[3])
+{
+    double c[3] = {0, 0, 0}, c2, u[3], v[3], lo = HUGE_VAL, vlo = HUGE_VAL, vhi = -HUGE_VAL, r;
+    int i, q;
+    if (cnt < 8)
+        return 1;
+    for (i = 0; i < cnt; i++)
+        for (q = 0; q < 3; q++)
+            c[q] += o[i][q] / cnt;
+    c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    if (!(c2 > 3 * r2 / (2.0 * cnt)))
+        return 1;
+    for (q = 0; q < 3; q++)
+        u[q] = c[q] / sqrt(c2);
+    v[0] = n[1] * u[2] - n[2] * u[1];
+    v[1] = n[2] * u[0] - n[0] * u[2];
+    v[2] = n[0] * u[1] - n[1] * u[0];
+    for (i = 0; i < cnt; i++) {
+        double t = o[i][0] * u[0] + o[i][1] * u[1] + o[i][2] * u[2],
+               s = o[i][0] * v[0] + o[i][1] * v[1] + o[i][2] * v[2];
+        lo = t < lo ? t : lo;
+        vlo = s < vlo ? s : vlo;
+        vhi = s > vhi ? s : vhi;
+    }
+    r = sqrt(r2);
+    if (-lo < 0 || vhi < 0 || -vlo < 0) /* the centre outside the photons' side */
+        return 1;
+    return (1 - pm_cap_weight(kernel, -lo / r)) * (1 - pm_cap_weight(kernel, vhi / r)) *
+           (1 - pm_cap_weight(kernel, -vlo / r));
+}
+
+int pm_irradiance_part(const pm_map *m, const double x[3], const double n[3], double min_cos,
+                       int k, double max_d2, int kernel, double part, int edge, pm_found *scratch,
+                       double E[3], double *var, double Eh[3])
+{
+    double r2, (*off3)[3] = NULL, stack[256][3];
     int cnt = pm_locate(m, x, n, min_cos, k, max_d2, scratch, &r2), i, used = 0;
     E[0] = E[1] = E[2] = 0;
     if (var)
         var[0] = var[1] = var[2] = 0;
+    if (Eh)
+        Eh[0] = Eh[1] = Eh[2] = 0;
     if (cnt < 2)
         return 0;
+    /* the disc of the estimate: the k-nearest radius, or the part of its
+     * area that a progressive pass keeps (given r, the other photons lie
+     * uniformly in the disc, so those within sqrt(part) r estimate the
+     * same density) */
+    if (part < 1)
+        r2 *= part;
+    /* the used photons' offsets in the tangent plane, for the edge (the
+     * scratch entries' order is kept: it is their heap) */
+    if (edge)
+        off3 = cnt <= 256 ? stack : malloc(sizeof *off3 * (size_t)cnt);
+    if (!off3)
+        edge = 0;
     /* scratch[0] is the farthest: it sets r and is left out */
     for (i = 1; i < cnt; i++) {
         const pm_photon *p = scratch[i].p;
         double d[3], w, off;
+        if (part < 1 && scratch[i].d2 > r2)
+            continue;
         pm_direction(m, p, d);
         if (d[0] * n[0] + d[1] * n[1] + d[2] * n[2] <= 0)
             continue;
@@ -405,6 +491,18 @@ int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double 
         E[0] += p->power[0] * w;
         E[1] += p->power[1] * w;
         E[2] += p->power[2] * w;
+        if (edge) {
+            double v[3] = {p->pos[0] - x[0], p->pos[1] - x[1], p->pos[2] - x[2]};
+            int q;
+            for (q = 0; q < 3; q++)
+                off3[used][q] = v[q] - off * n[q];
+        }
+        if (Eh && scratch[i].d2 <= 0.5 * r2) {
+            double wh = pm_kernel(kernel, scratch[i].d2, 0.5 * r2);
+            Eh[0] += p->power[0] * wh;
+            Eh[1] += p->power[1] * wh;
+            Eh[2] += p->power[2] * wh;
+        }
         if (var) {
             /* each photon's contribution squared: the variance of a sum of
              * Poisson-scattered contributions */
@@ -414,7 +512,43 @@ int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double 
         }
         used++;
     }
+    if (edge) {
+        double w = edge_weight(kernel, (const double(*)[3])off3, used, r2, n), wh = 1;
+        if (w < 1 && Eh) {
+            /* the inner half's disc reaches the same edge at sqrt 2 times
+             * the relative distance */
+            int hn = 0, q;
+            for (i = 0; i < used; i++) {
+                double d2 = off3[i][0] * off3[i][0] + off3[i][1] * off3[i][1] +
+                            off3[i][2] * off3[i][2];
+                if (d2 <= 0.5 * r2) {
+                    for (q = 0; q < 3; q++)
+                        off3[hn][q] = off3[i][q];
+                    hn++;
+                }
+            }
+            wh = edge_weight(kernel, (const double(*)[3])off3, hn, 0.5 * r2, n);
+        }
+        for (i = 0; i < 3; i++) {
+            E[i] /= w;
+            if (Eh)
+                Eh[i] /= wh;
+            if (var)
+                var[i] /= w * w;
+        }
+        if (off3 != stack)
+            free(off3);
+    }
     return used;
+}
+
+double pm_mean_d2(const pm_map *m, int k)
+{
+    double dx = (double)m->hi[0] - m->lo[0], dy = (double)m->hi[1] - m->lo[1],
+           dz = (double)m->hi[2] - m->lo[2], area = 2 * (dx * dy + dy * dz + dz * dx);
+    if (m->n == 0 || !(area > 0))
+        return HUGE_VAL;
+    return k * area / (3.14159265358979323846 * (double)m->n);
 }
 
 double pm_relvar_uniform(int kernel, int k)

@@ -104,6 +104,30 @@ double pm_kernel(int kernel, double d2, double r2);
 int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
                   double max_d2, int kernel, pm_found *scratch, double E[3], double *var);
 
+/* pm_irradiance over the part 0 < part <= 1 of the k-nearest disc's area:
+ * the photons within sqrt(part) r, the kernel and the slab scaled to that
+ * radius (a pass of progressive photon mapping, photon.h); part 1 is
+ * pm_irradiance exactly.  Eh, when not NULL, gets the same estimate from
+ * the inner half of that disc's area (r^2 / 2; the same photons, the same
+ * slab): E - Eh measures the estimate's bias, which grows with the disc
+ * (the frame's error estimate, photon.h) */
+int pm_irradiance_part(const pm_map *m, const double x[3], const double n[3], double min_cos,
+                       int k, double max_d2, int kernel, double part, int edge, pm_found *scratch,
+                       double E[3], double *var, double Eh[3]);
+/* edge: the estimate divided by the kernel's weight on the photons' side
+ * of an edge of their surface that the disc reaches past (a wall's foot),
+ * found from where the photons end (pm.c's edge_weight; no edge, or edge
+ * 0: unchanged); pm_cap_weight(kernel, a) is the kernel's weight beyond a
+ * chord at a radii from the centre */
+double pm_cap_weight(int kernel, double a);
+
+/* the squared radius of a disc that holds k photons of m at its mean
+ * density over the surface of its photons' bounding box (HUGE_VAL when
+ * that box has no area): a scale for search radii, so that a search where
+ * the map has (almost) no photon of the query's surface ends near it
+ * instead of visiting the map (photon.h's search_cap) */
+double pm_mean_d2(const pm_map *m, int k);
+
 /* the relative variance var / E^2 of that estimate on a uniform density of
  * equal photons: c / (k - 1) with c = E[K^2] / E[K]^2 over the disc (simple
  * 1, cone 3/2, Gauss (1 - e^-4) / (1 - e^-2)^2, Epanechnikov 4/3); for

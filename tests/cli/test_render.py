@@ -245,7 +245,8 @@ def test_progressive(tmp):
     wall = time.time() - t0
     rows = [l.split(",") for l in open(csvp).read().splitlines()]
     assert (p.returncode == 0 and rows[0] == ["frame", "seconds", "samples_per_pixel", "rmse",
-                                              "relmse", "lum_rel_err"]), ("stats header: %r" % rows[:1])
+                                              "relmse", "lum_rel_err", "estimated_relmse"]), (
+            "stats header: %r" % rows[:1])
     data = [(float(r[1]), int(r[2]), float(r[4])) for r in rows[1:]]
     assert len(data) > 10 and all(b[1] == a[1] + 1 for a, b in zip(data, data[1:])), (
             "a row per pass, one more sample each")
