@@ -38,6 +38,11 @@ static int photons_prepare(const integrator_frame_in *in, integrator_frame *f, e
 static int photons_pass(const integrator_frame_in *in, integrator_frame *f, int pass, err_ctx *e)
 {
     photon_params_pass(&f->par.photon, pass);
+    /* no precomputed irradiance after pass 0: stored at photons, it counts
+     * each point's own photon, K(0), which biases it by about 2 / (k - 1)
+     * (+0.7 % at the thesis' 300, +12 % at a late pass's 17), and it would
+     * be reused by no other frame */
+    f->par.photon.precompute = 0;
     return in->window(in->user, &f->par.photon, f->win, &f->st, e);
 }
 

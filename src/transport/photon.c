@@ -582,11 +582,12 @@ static int precompute(const photon_params *pp, photon_maps *maps,
         for (c = 0; c < 3; c++)
             x[c] = p->pos[c];
         pm_normal(&maps->global, p, n);
-        pm_irradiance_part(&maps->global, x, n, PHOTON_NORMAL_COS, k, dg, pp->kernel, phi,
-                           pp->edge, f, E, NULL, NULL);
+        pm_disc dglob = {phi, pp->edge}, dcaus = {phic, pp->edge};
+        pm_irradiance_part(&maps->global, x, n, PHOTON_NORMAL_COS, k, dg, pp->kernel, &dglob, f,
+                           E, NULL, NULL);
         if (maps->caustic.n >= 2 &&
-            pm_irradiance_part(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc, dc, pp->kernel, phic,
-                               pp->edge, f, Ec, NULL, NULL))
+            pm_irradiance_part(&maps->caustic, x, n, PHOTON_NORMAL_COS, kc, dc, pp->kernel,
+                               &dcaus, f, Ec, NULL, NULL))
             for (c = 0; c < 3; c++)
                 E[c] += Ec[c];
         /* stored with the normal as its direction, so that pm_irradiance's

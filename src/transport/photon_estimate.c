@@ -128,8 +128,9 @@ static void irradiance(const photon_params *pp, const photon_maps *maps, int whi
     }
     {
         double v[3];
+        pm_disc disc = {phi, pp->edge};
         pm_irradiance_part(map, x, nn, PHOTON_NORMAL_COS, k, photon_search_d2(pp, map, k0),
-                           pp->kernel, phi, pp->edge, f, E, var ? v : NULL, Eh);
+                           pp->kernel, &disc, f, E, var ? v : NULL, Eh);
         if (var)
             *var = v[0] + v[1] + v[2];
     }

@@ -381,7 +381,8 @@ double pm_kernel(int kernel, double d2, double r2)
 int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double min_cos, int k,
                   double max_d2, int kernel, pm_found *scratch, double E[3], double *var)
 {
-    return pm_irradiance_part(m, x, n, min_cos, k, max_d2, kernel, 1.0, 0, scratch, E, var, NULL);
+    pm_disc d = {1.0, 0};
+    return pm_irradiance_part(m, x, n, min_cos, k, max_d2, kernel, &d, scratch, E, var, NULL);
 }
 
 /* the part of a kernel's weight on the unit disc beyond the chord at
@@ -409,24 +410,30 @@ double pm_cap_weight(int kernel, double a)
  * the bias that does not shrink with r^2 but with r, the largest of a
  * photon map's near walls.  The used photons' centroid (in the tangent
  * plane) points away from such an edge; when it lies beyond what their
- * scatter explains (|c|^2 above 3 times E|c|^2 = r^2 / 2N of a full
- * disc), edges are put where the photons end: behind the centroid (along
+ * scatter explains (|c|^2 above EDGE_Z2 times E|c|^2 = r^2 / 2N of a
+ * full disc), edges are put where the photons end: behind the centroid (along
  * -u) and across it (along +-v, v = n x u: the other wall of a corner);
  * nothing lies beyond an edge, while a density that only slopes fills
  * the disc to its rim.  The kernel's weight on the photons' side is then
  * taken as the product of the three chords' (exact for one edge and for a
  * right-angled corner at the centre); 1: no edge found. */
+/* the photons an edge needs, and the centroid's offset that tells it from
+ * their scatter: |c|^2 above EDGE_Z2 times its mean for a full disc (the
+ * chance that scatter alone passes is e^-EDGE_Z2) */
+#define EDGE_MIN 24
+#define EDGE_Z2 6.0
+
 static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, const double n[3])
 {
     double c[3] = {0, 0, 0}, c2, u[3], v[3], lo = HUGE_VAL, vlo = HUGE_VAL, vhi = -HUGE_VAL, r;
     int i, q;
-    if (cnt < 8)
+    if (cnt < EDGE_MIN)
         return 1;
     for (i = 0; i < cnt; i++)
         for (q = 0; q < 3; q++)
             c[q] += o[i][q] / cnt;
     c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-    if (!(c2 > 3 * r2 / (2.0 * cnt)))
+    if (!(c2 > EDGE_Z2 * r2 / (2.0 * cnt)))
         return 1;
     for (q = 0; q < 3; q++)
         u[q] = c[q] / sqrt(c2);
@@ -443,14 +450,25 @@ static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, 
     r = sqrt(r2);
     if (-lo < 0 || vhi < 0 || -vlo < 0) /* the centre outside the photons' side */
         return 1;
-    return (1 - pm_cap_weight(kernel, -lo / r)) * (1 - pm_cap_weight(kernel, vhi / r)) *
-           (1 - pm_cap_weight(kernel, -vlo / r));
+    {
+        /* cnt photons end short of an edge by about the kept area over cnt
+         * times the chord (the band no photon fell in): the edge lies that
+         * much farther out than the last photon */
+        double a = -lo / r, ch = sqrt(1 - (a < 1 ? a * a : 1));
+        if (ch > 0)
+            a += 3.14159265358979323846 * (1 - pm_cap_weight(PM_KERNEL_SIMPLE, a)) /
+                 (2.0 * cnt * ch);
+        return (1 - pm_cap_weight(kernel, a)) * (1 - pm_cap_weight(kernel, vhi / r)) *
+               (1 - pm_cap_weight(kernel, -vlo / r));
+    }
 }
 
 int pm_irradiance_part(const pm_map *m, const double x[3], const double n[3], double min_cos,
-                       int k, double max_d2, int kernel, double part, int edge, pm_found *scratch,
+                       int k, double max_d2, int kernel, const pm_disc *disc, pm_found *scratch,
                        double E[3], double *var, double Eh[3])
 {
+    double part = disc->part;
+    int edge = disc->edge;
     double r2, (*off3)[3] = NULL, stack[256][3];
     int cnt = pm_locate(m, x, n, min_cos, k, max_d2, scratch, &r2), i, used = 0;
     E[0] = E[1] = E[2] = 0;

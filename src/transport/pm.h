@@ -111,8 +111,12 @@ int pm_irradiance(const pm_map *m, const double x[3], const double n[3], double 
  * the inner half of that disc's area (r^2 / 2; the same photons, the same
  * slab): E - Eh measures the estimate's bias, which grows with the disc
  * (the frame's error estimate, photon.h) */
+typedef struct {
+    double part; /* 0 < part <= 1 */
+    int edge;    /* below */
+} pm_disc;
 int pm_irradiance_part(const pm_map *m, const double x[3], const double n[3], double min_cos,
-                       int k, double max_d2, int kernel, double part, int edge, pm_found *scratch,
+                       int k, double max_d2, int kernel, const pm_disc *disc, pm_found *scratch,
                        double E[3], double *var, double Eh[3]);
 /* edge: the estimate divided by the kernel's weight on the photons' side
  * of an edge of their surface that the disc reaches past (a wall's foot),

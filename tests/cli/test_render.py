@@ -205,9 +205,14 @@ def test_demo_scenes_render(tmp):
 # the settings each mode is run with by test_threads_same_bits (a mode
 # without an entry: its defaults)
 THREAD_SETTINGS = {"RM_PATH_TRACING": [["path_samples=4"], ["path_samples=2", "pt_split=3"]],
-                   "RM_MONTE_CARLO_FAST": [["max_photon_count=2000"]],
+                   # passes=3: progressive photon mapping's own maps per pass
+                   "RM_MONTE_CARLO_FAST": [["max_photon_count=2000"],
+                                           ["max_photon_count=2000", "passes=3"]],
                    "RM_MONTE_CARLO": [["max_photon_count=2000",
-                                       "final_gather_diffuse_samples=4"]]}
+                                       "final_gather_diffuse_samples=4"],
+                                      ["max_photon_count=2000", "final_gather_diffuse_samples=2",
+                                       "passes=3"]],
+                   "RM_DIRECT_LIGHT": [[], ["passes=3"]]}
 
 
 def test_threads_same_bits(tmp, mode):
