@@ -54,7 +54,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check material-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check material-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba bench-ppm doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -208,6 +208,12 @@ bench: r build/release/bench_rt build/release/bench_knn
 # the path tracer against it on three Cornell boxes, into doc/mitsuba.md
 bench-mitsuba: r
 	python3 tools/mitsuba_bench.py
+	$(MAKE) bench-ppm
+
+# benchmark-only: progressive photon mapping against both path tracers and
+# the frames' own error estimate (doc/progressive.md; Mitsuba's environment)
+bench-ppm: r
+	python3 tools/ppm_bench.py
 
 build/release/kernel_bias: build/release/tools/kernel_bias.o build/release/librender.a
 	$(CC) -o $@ $^ $(LIBS)

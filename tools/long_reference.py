@@ -27,7 +27,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import mitsuba_bench as mb  # noqa: E402
 
-DEFAULT_SPP = {"diffuse": 1024, "mirror": 2560, "glass": 4096}
+DEFAULT_SPP = {"diffuse": 1024, "mirror": 2560, "glass": 2048}
 
 
 def cache_dir(a):

@@ -9,7 +9,7 @@ every photon mode and kernel at the default photon counts; RM_MONTE_CARLO_FAST
 with 5k to 160k global photons (estimate counts scaled with them); the path
 tracer progressively, so that its error is known at every time.  Error is
 relMSE over the image and over the caustic region (the floor around the
-glass sphere's shadow).  Writes doc/photonmaps.md, doc/data/pm_*.csv and
+glass sphere's shadow).  Writes doc/photonmaps_onepass.md, doc/data/pm_*.csv and
 doc/images/pm_vs_pt.png (gnuplot).
 """
 import argparse
@@ -172,7 +172,7 @@ def main():
         "'%s/pm_plot_mc.dat' u 1:3 w p pt 6 t 'RM_MONTE_CARLO caustic'" % ((dat,) * 6)])
     subprocess.run(["gnuplot"], input=gp, text=True, check=True)
     md.append("\n![error against time](images/pm_vs_pt.png)\n")
-    with open(os.path.join(ROOT, "doc", "photonmaps.md"), "w") as f:
+    with open(os.path.join(ROOT, "doc", "photonmaps_onepass.md"), "w") as f:
         f.write("".join(md))
     print("".join(md))
 

@@ -95,7 +95,8 @@ static int parse_part(const char *name, part *p)
 /* The joined frame carries its first part's metadata (the settings it
  * was rendered with: SOFTWARE and the R_ names, not the format's own
  * header lines and attributes, which the writer makes), but
- * R_RENDER_SECONDS summed over the parts.  Parts whose settings differ do
+ * R_RENDER_SECONDS summed over the parts and R_ERROR their mean by rows
+ * (the estimate is a mean over pixels).  Parts whose settings differ do
  * not make one render's frame: refused (-1, e naming the key), the parts
  * kept.  The settings digest holds the scene's bytes, the lights and
  * every option, so R_SCENE (a path, which differs between machines that
@@ -104,10 +105,11 @@ static int parse_part(const char *name, part *p)
 static int join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
                      const char *path, const char *first_path, err_ctx *e)
 {
-    static const char *const same[] = {"R_MODE",       "R_PROFILE", "R_SAMPLES", "R_SEED",
-                                       "R_RESOLUTION", "R_CAMERA",  "R_WHITE",   "R_BACKGROUND",
-                                       "R_DIGEST",     NULL}; /* the digest last: the others
-                                                                * say what differs */
+    static const char *const same[] = {"R_MODE",       "R_PROFILE",    "R_SAMPLES", "R_PASSES",
+                                       "R_SEED",       "R_RESOLUTION", "R_CAMERA",  "R_WHITE",
+                                       "R_BACKGROUND", "R_DIGEST",     NULL}; /* the digest last:
+                                                                            * the others say
+                                                                            * what differs */
     const char *t = img_meta_get(m, "R_RENDER_SECONDS");
     int k;
     if (!img_meta_get(m, "R_DIGEST"))
@@ -142,7 +144,7 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
     img_meta meta, m;
     char path[4400];
     int i, next = 0, rc = 0;
-    double seconds = 0;
+    double seconds = 0, error = 0; /* R_ERROR: the parts' by their rows; < 0: unknown */
     const img_format *fmt = &img_formats[ps[0].fmt];
     const char *ext = fmt->ext;
     char dot_ext[16];
@@ -178,6 +180,11 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         if (img_read_meta(path, &m, e) ||
             join_meta(&meta, &m, i == 0, &seconds, path, first_path, e))
             return -1;
+        /* the frame's estimate: a mean over its pixels, so the parts' by rows */
+        if (img_meta_get(&m, "R_ERROR") && error >= 0)
+            error += atof(img_meta_get(&m, "R_ERROR")) * (ps[i].b - ps[i].a + 1) / ps[0].h;
+        else
+            error = -1;
     }
     for (i = 0; i < n && !rc; i++) {
         snprintf(path, sizeof path, "%s/%s", dir, ps[i].name);
@@ -202,6 +209,8 @@ static int join_one(const char *dir, const part *ps, int n, err_ctx *e)
         render_frame_file(path, sizeof path, dir, "frame", ps[0].frame, dot_ext);
         if (seconds >= 0 && img_meta_get(&meta, "R_RENDER_SECONDS"))
             img_meta_set(&meta, "R_RENDER_SECONDS", "%.3f", seconds);
+        if (error >= 0)
+            img_meta_set(&meta, "R_ERROR", "%.6g", error);
         rc = fmt->write(path, &whole, &meta, e);
     }
     img_free(&whole);
