@@ -121,6 +121,16 @@ static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
     return 0;
 }
 
+/* the maps of p traced on the run's threads (photon.h: the same maps for
+ * any count) */
+static int build(const render_scene *s, const scene_frame *fr, const photon_params *p,
+                 const render_options *ro, int g, photon_maps *m, err_ctx *e)
+{
+    photon_params on = *p;
+    on.threads = render_threads(ro ? ro->threads : 0);
+    return photon_build(&s->sc, fr, &on, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL, m, e);
+}
+
 /* the maps of frame f: from the cache, the photon files, or traced with the
  * scene as it stands at f */
 static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
@@ -166,8 +176,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
         bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
               photon_load(pfile, m, f, s->ig->mode, digest, e);
     } else if (own && g == own_f) { /* the frame being rendered: its own geometry */
-        bad = photon_build(&s->sc, own, &s->par.photon, ro ? ro->seed : 1, g,
-                           ro ? ro->cancel : NULL, m, e);
+        bad = build(s, own, &s->par.photon, ro, g, m, e);
     } else {
         scene_frame *fr = scene_frame_new(&s->sc);
         if (!fr) {
@@ -176,8 +185,7 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
             return NULL;
         }
         scene_frame_set(&s->sc, fr, g);
-        bad = photon_build(&s->sc, fr, &s->par.photon, ro ? ro->seed : 1, g,
-                           ro ? ro->cancel : NULL, m, e);
+        bad = build(s, fr, &s->par.photon, ro, g, m, e);
         scene_frame_free(fr);
     }
     if (!bad && ro && ro->save_photons) {
@@ -278,15 +286,13 @@ static int pass_window(render_cache_use *u, render_cache *c, const photon_params
         if (light_run(s, c, f, &g))
             return err_set(e, "out of memory");
         if (g == u->frame) {
-            bad = photon_build(&s->sc, u->own, pp, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL,
-                               m, e);
+            bad = build(s, u->own, pp, ro, g, m, e);
         } else {
             scene_frame *fr = scene_frame_new(&s->sc);
             if (!fr)
                 return err_set(e, "out of memory");
             scene_frame_set(&s->sc, fr, g);
-            bad = photon_build(&s->sc, fr, pp, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL, m,
-                               e);
+            bad = build(s, fr, pp, ro, g, m, e);
             scene_frame_free(fr);
         }
         if (bad)

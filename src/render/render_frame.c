@@ -410,6 +410,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     in.passes = render_passes(s);
     in.seed = ro ? ro->seed : 1;
     in.photons_only = ro && ro->photons_only;
+    in.threads = render_threads(ro ? ro->threads : 0);
     use.s = s;
     use.frame = frame;
     use.own = fr;

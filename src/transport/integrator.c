@@ -50,8 +50,9 @@ mx_vec3 integrator_camera_ray(const scene_camera *cam, double tx, int w, int h, 
 static int unused_maps(const integrator_frame_in *in, integrator_frame_stats *st, err_ctx *e)
 {
     photon_maps unused;
-    if (photon_build(in->sf.s, in->sf.fr, &in->p->photon, in->seed, in->frame, in->sf.cancel,
-                     &unused, e))
+    photon_params p = in->p->photon;
+    p.threads = in->threads > 1 ? in->threads : 1;
+    if (photon_build(in->sf.s, in->sf.fr, &p, in->seed, in->frame, in->sf.cancel, &unused, e))
         return -1;
     st->photon_seconds += unused.seconds;
     st->photons_global = (long)unused.global.n;

@@ -71,6 +71,7 @@ typedef struct {
     int frame, passes;
     unsigned long seed;
     int photons_only; /* --photons-only: the frame's photon maps alone, no pass follows */
+    int threads;      /* the frame's threads, which trace the maps of --no-leave-out too */
     /* the maps of the frame's temporal window (sec. 3.7) for progressive
      * pass `pass` into *win: pass 0's from the cache or traced, loaded and
      * saved as the run says, st's photon counts and sources set; a later

@@ -6,11 +6,13 @@
 
 #include <limits.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
 
+#include "arr.h"
 #include "mc.h"
 #include "rng.h"
 
@@ -58,6 +60,7 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->tf.noise = o->temporal_filter_noise;
     p->alpha = o->ppm_alpha;
     p->part = 1;
+    p->threads = 1;
 }
 
 /* Knaus and Zwicker 2011, eq. 20: r_{i+1}^2 = r_i^2 (i + alpha) / (i + 1),
@@ -349,10 +352,19 @@ static int emit_caustic(const scene_scene *s, const scene_frame *fr, const proj_
     return 1;
 }
 
-/* one photon path (sec. 3.1.3-3.1.4); 0, or -1 when the map cannot grow */
-static int trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp,
-                 pm_map *map, int which, int first_hits, long want, mx_vec3 org, mx_vec3 d,
-                 double power[3], rng_state *r)
+/* the records of the photon paths one thread traces, in the order traced,
+ * kept from one block of photons to the next (fill()) */
+typedef struct {
+    pm_photon *rec;
+    size_t n, cap;
+} trail;
+
+/* one photon path (sec. 3.1.3-3.1.4): every photon it stores goes to out,
+ * the map's bound left to fill() (storing draws no random number, so the
+ * path is the same however full the map is); 0, or -1 when out cannot
+ * grow */
+static int trace(const scene_scene *s, const scene_frame *fr, const photon_params *pp, trail *out,
+                 int which, int first_hits, mx_vec3 org, mx_vec3 d, double power[3], rng_state *r)
 {
     int depth, k, specular_only = 1;
     for (depth = 0; depth < MAX_BOUNCES; depth++) {
@@ -371,11 +383,15 @@ static int trace(const scene_scene *s, const scene_frame *fr, const photon_param
         if (bsdf_has(&b, BSDF_DIFFUSE)) {
             /* stored before the roulette, on diffuse surfaces only; the
              * direction kept is the one back towards where it came from */
-            double pos[3], pw[3], back[3], nr[3];
+            double pos[3], back[3], nr[3];
             int caustic_path = specular_only && depth > 0;
             int store = which == FOR_CAUSTIC ? caustic_path
                                              : !caustic_path && (depth > 0 || first_hits);
-            if (store && (long)map->n < want) { /* max_(caustic_)photon_count bound the map */
+            if (store) {
+                pm_photon *np = arr_grow(out->rec, out->n + 1, &out->cap, sizeof *np, 1024);
+                if (!np)
+                    return -1;
+                out->rec = np;
                 pos[0] = h.p.x;
                 pos[1] = h.p.y;
                 pos[2] = h.p.z;
@@ -385,9 +401,7 @@ static int trace(const scene_scene *s, const scene_frame *fr, const photon_param
                 nr[0] = ngf.x;
                 nr[1] = ngf.y;
                 nr[2] = ngf.z;
-                memcpy(pw, power, sizeof pw);
-                if (pm_store(map, pos, pw, back, nr))
-                    return -1;
+                pm_record(pos, power, back, nr, &out->rec[out->n++]);
             }
             if (which == FOR_CAUSTIC && caustic_path)
                 return 0; /* stored; what follows a diffuse hit is no caustic */
@@ -465,6 +479,142 @@ static int balanced(pm_map *map, const volatile sig_atomic_t *cancel)
     return r == 0 ? FILLED : r == -2 ? STOPPED : NO_BALANCE;
 }
 
+/* ---- tracing in blocks, on several threads ------------------------------------ */
+
+/* fill() traces photons in blocks of photon indices: a block's paths on
+ * every thread at once (CHUNK indices taken at a time), each thread's
+ * records in its own trail, and then this thread stores them in photon
+ * order under the sequential loop's own rules (the map's bound, the cap,
+ * photon_aim's early stop), dropping what the rest of the block traced.
+ * Every photon has its own random stream and a path reads nothing but the
+ * scene, so the maps are the same for any thread count and any block size.
+ * A block is what the map still needs at the rate so far, within
+ * BLOCK_MIN..BLOCK_MAX (more with many threads): a small map traces few
+ * photons in vain, a large one seldom waits on a block's last chunks. */
+#define CHUNK 32
+#define BLOCK_MIN 256
+#define BLOCK_MAX 16384
+
+/* what the threads of a fill read, and its block's shared state */
+typedef struct {
+    const scene_scene *s;
+    const scene_frame *fr;
+    const photon_params *pp;
+    const proj_map *proj; /* caustic photons: the projection maps (read-only) */
+    int which, first_hits, frame;
+    unsigned long seed;
+    const volatile sig_atomic_t *cancel;
+    long base, end;       /* the block: photon indices base..end-1 */
+    pthread_mutex_t lock; /* guards next and quit */
+    long next;            /* the first index of the chunk to take next */
+    int quit;             /* a thread ended the block early (cancel, memory) */
+    int *stores;          /* per photon of the block: the records it stores, -1 when
+                             nothing emits (emit() 0, where the sequential loop ends) */
+    int *chunk_hand;      /* per chunk of the block: the thread that traced it */
+    size_t *chunk_from;   /* ... and where its records begin in that thread's trail */
+} crew;
+
+typedef struct {
+    crew *c;
+    int id;
+    trail t;
+    int end; /* FILLED, STOPPED or NO_MEMORY */
+} hand;
+
+/* one thread's part of a block: chunks until there are none; its records
+ * go to its own trail, the map is not touched */
+static void *work(void *arg)
+{
+    hand *h = arg;
+    crew *c = h->c;
+    for (;;) {
+        long first, last, i, q;
+        pthread_mutex_lock(&c->lock);
+        first = c->next;
+        last = c->quit || first >= c->end ? first
+               : c->end - first > CHUNK   ? first + CHUNK
+                                          : c->end;
+        c->next = last;
+        pthread_mutex_unlock(&c->lock);
+        if (last == first)
+            return NULL;
+        q = (first - c->base) / CHUNK;
+        c->chunk_hand[q] = h->id;
+        c->chunk_from[q] = h->t.n;
+        for (i = first; i < last; i++) {
+            size_t from = h->t.n;
+            mx_vec3 org, d;
+            double power[3];
+            rng_state r;
+            if (stopped(c->cancel)) { /* one photon costs at most MAX_BOUNCES rays */
+                h->end = STOPPED;
+                break;
+            }
+            r = rng_seed(c->seed, (uint64_t)(int64_t)c->frame,
+                         0x9E3779B97F4A7C15ull + (uint64_t)c->which + PASS_STREAM(c->pp->pass),
+                         (uint64_t)i);
+            if (!(c->proj ? emit_caustic(c->s, c->fr, c->proj, &r, &org, &d, power)
+                          : emit(c->s, c->fr, c->pp, &r, &org, &d, power))) {
+                c->stores[i - c->base] = -1;
+                continue;
+            }
+            if ((power[0] > 0 || power[1] > 0 || power[2] > 0) &&
+                trace(c->s, c->fr, c->pp, &h->t, c->which, c->first_hits, org, d, power, &r)) {
+                h->end = NO_MEMORY;
+                break;
+            }
+            c->stores[i - c->base] = (int)(h->t.n - from);
+        }
+        if (h->end != FILLED) {
+            pthread_mutex_lock(&c->lock);
+            c->quit = 1;
+            pthread_mutex_unlock(&c->lock);
+            return NULL;
+        }
+    }
+}
+
+/* photons base..end-1 traced on up to n threads (this one hands[0]):
+ * FILLED, or what a thread ended with */
+static int trace_block(crew *c, hand *hands, pthread_t *th, int n, long base, long end)
+{
+    int k, started = 0, r = FILLED;
+    long chunks = (end - base + CHUNK - 1) / CHUNK;
+    if (n > chunks)
+        n = (int)chunks;
+    c->base = base;
+    c->end = end;
+    c->next = base;
+    c->quit = 0;
+    for (k = 0; k < n; k++) {
+        hands[k].t.n = 0;
+        hands[k].end = FILLED;
+    }
+    for (k = 1; k < n; k++) /* fewer threads where one cannot start: the same photons */
+        if (pthread_create(&th[k], NULL, work, &hands[k]) == 0)
+            started = k;
+        else
+            break;
+    work(&hands[0]);
+    for (k = 1; k <= started; k++)
+        pthread_join(th[k], NULL);
+    for (k = 0; k <= started; k++)
+        if (hands[k].end != FILLED)
+            r = hands[k].end;
+    return r;
+}
+
+/* the photons of the next block: those the map still needs at the rate so
+ * far and an eighth more */
+static long block_size(long emitted, size_t stored, long want, long lo, long hi)
+{
+    double need;
+    if (!stored)
+        return emitted ? hi : lo;
+    need = 1.125 * (double)(want - (long)stored) * (double)emitted / (double)stored;
+    return need < lo ? lo : need > hi ? hi : (long)need;
+}
+
 static int fill(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
                 int which, int first_hits, long want, unsigned long seed, int frame,
                 const volatile sig_atomic_t *cancel, long *emitted)
@@ -473,11 +623,19 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
      * left the lights (an open scene keeps few); in double, since
      * 100 * 2^31 overflows a 32-bit long */
     double capd = 100.0 * want + 10000;
-    long cap = capd < (double)LONG_MAX ? (long)capd : LONG_MAX, i;
+    long cap = capd < (double)LONG_MAX ? (long)capd : LONG_MAX, i = 0;
     proj_map *proj = NULL;
-    int l, nl = s->nlights + s->nareas, end = FILLED;
+    int l, nl = s->nlights + s->nareas, end = FILLED, w,
+           threads = pp->threads > 1 ? pp->threads : 1;
+    /* a block has a chunk for every thread at least, room for 16 each at most */
+    long lo = BLOCK_MIN > CHUNK * threads ? BLOCK_MIN : CHUNK * threads,
+         hi = BLOCK_MAX > 16 * CHUNK * threads ? BLOCK_MAX : 16 * CHUNK * threads;
     long set = 0;
+    crew c;
+    hand *hands = NULL;
+    pthread_t *th = NULL;
     *emitted = 0;
+    memset(&c, 0, sizeof c);
     if (which == FOR_CAUSTIC) {
         proj = calloc((size_t)nl + 1, sizeof *proj);
         if (!proj)
@@ -507,29 +665,80 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
      * here, at once, and not after tracing most of it (issue 22) */
     if (cap > 0 && want > 0 && pm_reserve(map, (size_t)want))
         end = NO_MEMORY;
-    for (i = 0; end == FILLED && i < cap && (long)map->n < want; i++) {
-        /* a tenth of the cap emitted and not a hundredth of the map kept:
-         * the rest would not fill it either (a lone convex object keeps no
-         * indirect photon); stop, and the map is warned about as short
-         * (photon_aim's; the thesis emits to the cap) */
-        if (pp->aim && i == cap / 10 && (long)map->n * 100 < want)
-            break;
-        if (stopped(cancel)) { /* one photon costs at most MAX_BOUNCES rays */
+    /* the blocks' room, once for the fill */
+    if (end == FILLED && cap > 0 && want > 0) {
+        c.stores = malloc(sizeof *c.stores * (size_t)hi);
+        c.chunk_hand = malloc(sizeof *c.chunk_hand * (size_t)(hi / CHUNK + 1));
+        c.chunk_from = malloc(sizeof *c.chunk_from * (size_t)(hi / CHUNK + 1));
+        hands = calloc((size_t)threads, sizeof *hands);
+        th = malloc(sizeof *th * (size_t)threads);
+        if (!c.stores || !c.chunk_hand || !c.chunk_from || !hands || !th)
+            end = NO_MEMORY;
+    }
+    c.s = s;
+    c.fr = fr;
+    c.pp = pp;
+    c.proj = proj;
+    c.which = which;
+    c.first_hits = first_hits;
+    c.frame = frame;
+    c.seed = seed;
+    c.cancel = cancel;
+    pthread_mutex_init(&c.lock, NULL);
+    for (w = 0; hands && w < threads; w++) {
+        hands[w].c = &c;
+        hands[w].id = w;
+    }
+    while (end == FILLED && i < cap && (long)map->n < want) {
+        long size = block_size(i, map->n, want, lo, hi), last = cap - i > size ? i + size : cap;
+        const trail *t = NULL;
+        size_t at = 0;
+        int ended = 0;
+        if (stopped(cancel)) {
             end = STOPPED;
             break;
         }
-        rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame,
-                               0x9E3779B97F4A7C15ull + (uint64_t)which + PASS_STREAM(pp->pass),
-                               (uint64_t)i);
-        mx_vec3 org, d;
-        double power[3];
-        if (!(proj ? emit_caustic(s, fr, proj, &r, &org, &d, power)
-                   : emit(s, fr, pp, &r, &org, &d, power)))
+        if ((end = trace_block(&c, hands, th, threads, i, last)) != FILLED)
             break;
-        if ((power[0] > 0 || power[1] > 0 || power[2] > 0) &&
-            trace(s, fr, pp, map, which, first_hits, want, org, d, power, &r))
-            end = NO_MEMORY; /* the map cannot grow: stop at once */
+        /* the sequential loop over the block, storing what it traced */
+        for (; i < last && (long)map->n < want; i++) {
+            long j = i - c.base, room = want - (long)map->n;
+            int n = c.stores[j], m;
+            /* a tenth of the cap emitted and not a hundredth of the map
+             * kept: the rest would not fill it either (a lone convex
+             * object keeps no indirect photon); stop, and the map is
+             * warned about as short (photon_aim's; the thesis emits to
+             * the cap) */
+            if ((pp->aim && i == cap / 10 && (long)map->n * 100 < want) || n < 0) {
+                ended = 1;
+                break;
+            }
+            if (j % CHUNK == 0) {
+                t = &hands[c.chunk_hand[j / CHUNK]].t;
+                at = c.chunk_from[j / CHUNK];
+            }
+            /* a path that would pass max_(caustic_)photon_count stores
+             * only the photons the map has room for */
+            for (m = 0; m < n && m < room; m++)
+                if (pm_store_record(map, &t->rec[at + (size_t)m])) {
+                    end = NO_MEMORY; /* the map cannot grow: stop at once */
+                    break;
+                }
+            if (end != FILLED)
+                break;
+            at += (size_t)n;
+        }
+        if (ended)
+            break;
     }
+    pthread_mutex_destroy(&c.lock);
+    for (w = 0; hands && w < threads; w++)
+        free(hands[w].t.rec);
+    free(hands);
+    free(th);
+    free(c.stores);
+    free(c.chunk_hand);
+    free(c.chunk_from);
     if (proj) {
         for (l = 0; l < nl; l++)
             free(proj[l].cells);

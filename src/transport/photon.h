@@ -4,8 +4,11 @@
  * (sec. 3.4-3.5, src/photon_estimate.c).
  *
  * Contract: photon_build() traces the photons of one frame into a global and a
- * caustic map (pm.h), deterministically for a seed; the maps are then
- * read-only and photon_radiance() may run from many threads.  Photons leave
+ * caustic map (pm.h), deterministically for a seed, for any thread count
+ * (p->threads: every photon has its own random stream, threads trace
+ * blocks of photons apart and the maps take their photons in the one
+ * thread's order, photon.c's fill()); the maps are then read-only and
+ * photon_radiance() may run from many threads.  Photons leave
  * lights in proportion to their power, each with P_total / n_emitted
  * (eq. 3.1): point lights uniformly over the sphere (a spot's cone scales
  * its power as in direct lighting), area lights from uniform points in
@@ -60,6 +63,10 @@ typedef struct {
     double alpha; /* ppm_alpha */
     int pass;
     double part;
+    /* the threads photon_build traces on: 1 from photon_params_init, the
+     * frame scheduler's count where it builds maps; no option and in no
+     * digest, since the maps are the same for any count */
+    int threads;
 } photon_params;
 
 /* Progressive photon mapping: a frame of `passes` passes traces fresh
@@ -106,10 +113,11 @@ typedef struct {
 } photon_maps;
 
 /* 0, or -1 with e set: "out of memory tracing photons: ..." (the map, the
- * photons it holds and the count asked) as soon as a map cannot grow, and
- * "interrupted" within one photon's path (or PM_BALANCE_POLL photons
- * balanced, or one precomputed estimate) of *cancel becoming non-zero
- * (cancel may be NULL); maps then holds nothing */
+ * photons it holds and the count asked) as soon as a map, or a thread's
+ * records of the photons it traced, cannot grow, and "interrupted" within
+ * one photon's path on each thread (or PM_BALANCE_POLL photons balanced,
+ * or one precomputed estimate) of *cancel becoming non-zero (cancel may
+ * be NULL); maps then holds nothing */
 int photon_build(const scene_scene *s, const scene_frame *fr, const photon_params *p,
                  unsigned long seed, int frame, const volatile sig_atomic_t *cancel,
                  photon_maps *maps, err_ctx *e);

@@ -66,26 +66,42 @@ int pm_reserve(pm_map *m, size_t n)
     return n >= SIZE_MAX ? -1 : grow(m, n + 1, 0);
 }
 
-int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
-             const double nrm[3])
+void pm_record(const double pos[3], const double power[3], const double dir[3],
+               const double nrm[3], pm_photon *p)
+{
+    int i;
+    for (i = 0; i < 3; i++) {
+        p->pos[i] = (float)pos[i];
+        p->power[i] = (float)power[i];
+    }
+    compress(dir, &p->theta, &p->phi);
+    compress(nrm, &p->ntheta, &p->nphi);
+}
+
+int pm_store_record(pm_map *m, const pm_photon *rec)
 {
     pm_photon *p;
     int i;
     if (m->n + 1 >= SIZE_MAX || grow(m, m->n + 2, 1))
         return -1;
     p = &m->ph[++m->n];
+    *p = *rec;
     for (i = 0; i < 3; i++) {
-        p->pos[i] = (float)pos[i];
-        p->power[i] = (float)power[i];
         if (p->pos[i] < m->lo[i])
             m->lo[i] = p->pos[i];
         if (p->pos[i] > m->hi[i])
             m->hi[i] = p->pos[i];
     }
-    compress(dir, &p->theta, &p->phi);
-    compress(nrm, &p->ntheta, &p->nphi);
     m->balanced = 0;
     return 0;
+}
+
+int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
+             const double nrm[3])
+{
+    pm_photon rec;
+    pm_record(pos, power, dir, nrm, &rec);
+    return pm_store_record(m, &rec);
 }
 
 void pm_direction(const pm_map *m, const pm_photon *p, double d[3])

@@ -47,6 +47,13 @@ int pm_reserve(pm_map *m, size_t n);
  * then as it was). */
 int pm_store(pm_map *m, const double pos[3], const double power[3], const double dir[3],
              const double nrm[3]);
+/* pm_store in two steps, so that threads can make the records of their
+ * photons apart and one thread store them in order (photon.c): pm_record
+ * makes the record pm_store would store, touching no map, and
+ * pm_store_record stores it (0, or -1 as pm_store) */
+void pm_record(const double pos[3], const double power[3], const double dir[3],
+               const double nrm[3], pm_photon *p);
+int pm_store_record(pm_map *m, const pm_photon *p);
 /* Algorithm 5 with the left-balanced median (Jensen 2001). 0, or -1 when
  * out of memory. */
 int pm_balance(pm_map *m);
