@@ -470,9 +470,11 @@ def test_convergence_tool(tmp):
     import csv
     rows = list(csv.DictReader(open(os.path.join(out, "convergence_cornell_area.csv"))))
     modes = {r["mode"] for r in rows}
-    # every mode of ./r --list-modes; RM_MONTE_CARLO_FAST once per kernel
+    # every mode of ./r --list-modes; RM_MONTE_CARLO_FAST once per kernel;
+    # both photon modes progressive too
     want = {m for m in list_modes(R) if m != "RM_MONTE_CARLO_FAST"} | {
-        "RM_MONTE_CARLO_FAST " + k for k in ("simple", "cone", "gauss", "epanechnikov")}
+        "RM_MONTE_CARLO_FAST " + k for k in ("simple", "cone", "gauss", "epanechnikov")} | {
+        "RM_MONTE_CARLO_FAST progressive", "RM_MONTE_CARLO progressive"}
     assert modes == want, "every mode measured: %s" % sorted(modes)
     assert (all(float(r["seconds"]) >= float(r["photon_seconds"]) >= 0 and float(r["relmse"]) > 0
                 for r in rows)), ("times and errors are sane")
