@@ -90,6 +90,21 @@ def slope(rows, lo=1e-3, hi=1e-2):
     return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx if sxx > 0 else None
 
 
+COARSE = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "max_photon_count=5000",
+          "--set", "max_caustic_photon_count=5000", "--set", "estimate_photon_count=50",
+          "--set", "estimate_caustic_photon_count=50", "--set", "pixel_samples=1",
+          "--set", "passes=48"]
+
+
+def coarse(path, ref_hdr, own, a, tmp, kind):
+    """progressive photon mapping with small passes (5000 photons, one sample
+    per pixel), whose first passes are far from converged: the estimate's
+    calibration at the rungs 1e-1 to 1e-2 that the benchmark's passes start
+    below"""
+    rows, _ = run_r(path, COARSE, ref_hdr, a.threads, tmp, kind + "_coarse")
+    return [(t, e - own, est) for t, e, est in rows]
+
+
 def measure_box(kind, a, tmp, log):
     import numpy as np
     ref, info = lr.reference(kind, a.res, a.ref_spp[kind], a.chunk, a.cache, a.threads, log)
@@ -111,13 +126,14 @@ def measure_box(kind, a, tmp, log):
     rows, _ = run_r(path, ppm + ["--set", "passes=%d" % a.passes], ref_hdr, a.threads, tmp,
                     kind + "_ppm")
     res["ppm"] = [(t, e - own, est) for t, e, est in rows]
+    res["coarse"] = coarse(path, ref_hdr, own, a, tmp, kind)
     # Mitsuba
     import drjit as dr
     scene = mb.mitsuba_scene(sc, path, d, a.res)
     mb.render_mi(scene, a.mi_ladder[0], 1)  # compile
     res["mi"] = []
     for spp in a.mi_ladder:
-        t, img = mb.render_mi_long(scene, spp, 3001 + spp)
+        t, img = mb.render_mi_long(scene, spp, 31 + len(res["mi"]))  # drjit: seeds < 2^32
         res["mi"].append((t, float(np.mean((img - ref) ** 2 / (ref * ref + 0.01))) - own, spp))
         log("%-8s Mitsuba %5d spp: %.2f s, relMSE %.4g" % (kind, spp, t, res["mi"][-1][1]))
     del dr
@@ -227,11 +243,14 @@ def write_doc(results, a, cpu):
         f.write("\n## The frames' own estimate against the truth\n\nAt the passes nearest "
                 "each relMSE from 1e-1 down: the frame's estimate (`estimated_relmse` of "
                 "`--stats`, the frame line's and `R_ERROR`'s) over its relMSE against the "
-                "reference; within 0.5-2 is the goal.\n\n"
+                "reference; within 0.5-2 is the goal.  *PPM, small passes*: the same mode "
+                "with passes of 5000 photons and one sample per pixel (48 passes), whose "
+                "errors start above 1e-1.\n\n"
                 "| box | renderer | rung | passes | relMSE | estimate | estimate / relMSE |\n"
                 "|---|---|---|---|---|---|---|\n")
         for r in results:
-            for who, name in (("ppm", "PPM"), ("pt", "./r PT")):
+            for who, name in (("coarse", "PPM, small passes"), ("ppm", "PPM"),
+                              ("pt", "./r PT")):
                 for g in (1e-1, 3e-2, 1e-2, 3e-3, 1e-3):
                     pts = [(abs(math.log(e / g)), i, t, e, est)
                            for i, (t, e, est) in enumerate(r[who]) if e > 0 and est]
@@ -274,6 +293,10 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "progressive.md"))
     ap.add_argument("--data", default=os.path.join(ROOT, "doc", "data"))
     ap.add_argument("--images", default=os.path.join(ROOT, "doc", "images"))
+    ap.add_argument("--doc-only", action="store_true",
+                    help="rewrite the doc and plots from DATA/ppm.json, render nothing")
+    ap.add_argument("--coarse-only", action="store_true",
+                    help="render the small passes' curve again into DATA/ppm.json")
     ap.add_argument("--quick", action="store_true",
                     help="64x64, short curves, into build/ppm-quick (a smoke test)")
     a = ap.parse_args()
@@ -307,10 +330,34 @@ def main():
     def log(s):
         print(s, flush=True)
 
-    results = []
+    import json
+    saved = os.path.join(a.data, "ppm.json")
+    if a.doc_only or a.coarse_only:
+        d = json.load(open(saved))
+        results, cpu, a.date = d["results"], d["cpu"], d["date"]
+        for k, v in d["args"].items():
+            setattr(a, k, v)
+    else:
+        results = []
     with tempfile.TemporaryDirectory() as tmp:
-        for kind in a.boxes.split(","):
-            results.append(measure_box(kind, a, tmp, log))
+        if a.coarse_only:  # the small passes' curve again, into the saved results
+            for r in results:
+                ref, info = lr.reference(r["kind"], a.res, a.ref_spp[r["kind"]], a.chunk, a.cache,
+                                         a.threads, log)
+                d = os.path.join(tmp, r["kind"])
+                sc, tde, cfg = mb.box_scene(r["kind"])
+                path = mb.write_box(sc, tde, cfg, d, a.res)
+                write_hdr(ref, os.path.join(d, "ref.hdr"))
+                r["coarse"] = coarse(path, os.path.join(d, "ref.hdr"), r["own"], a, tmp,
+                                     r["kind"])
+        elif not a.doc_only:
+            for kind in a.boxes.split(","):
+                results.append(measure_box(kind, a, tmp, log))
+    keys = ("res", "threads", "pt_spp", "passes", "photons", "k", "mi_ladder", "target",
+            "target_budget")
+    with open(saved, "w") as f:  # what the doc is written from
+        json.dump({"args": {k: getattr(a, k) for k in keys}, "cpu": cpu, "date": a.date,
+                   "results": results}, f, indent=1)
     for r in results:
         plot(r, a)
     write_doc(results, a, cpu)
