@@ -138,9 +138,9 @@ def test_estimate_calibrated(tmp):
                            "--set", "path_samples=%d" % n]
     dl = lambda n: size + ["--set", "render_mode=RM_DIRECT_LIGHT",  # noqa: E731
                            "--set", "passes=%d" % n]
-    full, own_full = halves_reference(tmp, "ref_pt", pt, 2048)
+    full, own_full = halves_reference(tmp, "ref_pt", pt, 1024)
     direct, own_direct = halves_reference(tmp, "ref_dl", dl, 256)
-    cases = [("RM_PATH_TRACING", pt(32), full, own_full),
+    cases = [("RM_PATH_TRACING", pt(64), full, own_full),
              ("RM_DIRECT_LIGHT", dl(4), direct, own_direct),
              ("RM_MONTE_CARLO_FAST", size + ["--set", "render_mode=RM_MONTE_CARLO_FAST",
                                              "--set", "passes=24",

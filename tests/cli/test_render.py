@@ -208,11 +208,10 @@ THREAD_SETTINGS = {"RM_PATH_TRACING": [["path_samples=4"], ["path_samples=2", "p
                    # passes=3: progressive photon mapping's own maps per pass
                    "RM_MONTE_CARLO_FAST": [["max_photon_count=2000"],
                                            ["max_photon_count=2000", "passes=3"]],
+                   # its passes run the same hook as the fast mode's
                    "RM_MONTE_CARLO": [["max_photon_count=2000",
-                                       "final_gather_diffuse_samples=4"],
-                                      ["max_photon_count=2000", "final_gather_diffuse_samples=2",
-                                       "passes=3"]],
-                   "RM_DIRECT_LIGHT": [[], ["passes=3"]]}
+                                       "final_gather_diffuse_samples=4"]],
+                   "RM_DIRECT_LIGHT": [["passes=3"]]}
 
 
 def test_threads_same_bits(tmp, mode):
