@@ -84,6 +84,15 @@ def libllvm():
     return best[1] if best else None
 
 
+def cpu_name():
+    """the machine's CPU model, for the docs' headers"""
+    try:
+        return [l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                if l.startswith("model name")][0]
+    except (OSError, IndexError):
+        return "unknown CPU"
+
+
 def ensure_env():
     """re-run under the virtual environment's python when mitsuba is not
     importable here; point drjit at a libLLVM that works"""
@@ -632,12 +641,7 @@ def main():
         os.makedirs(d, exist_ok=True)
     if not os.path.exists(R):
         sys.exit("tools/mitsuba_bench.py: no %s (make r)" % R)
-    cpu = "unknown CPU"
-    try:
-        cpu = [l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
-               if l.startswith("model name")][0]
-    except (OSError, IndexError):
-        pass
+    cpu = cpu_name()
 
     def log(s):
         print(s, flush=True)

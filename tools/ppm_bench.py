@@ -320,12 +320,7 @@ def main():
     for d in (a.data, a.images, os.path.dirname(a.out)):
         os.makedirs(d, exist_ok=True)
     a.date = time.strftime("%Y-%m-%d")
-    cpu = "unknown CPU"
-    try:
-        cpu = [l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
-               if l.startswith("model name")][0]
-    except (OSError, IndexError):
-        pass
+    cpu = mb.cpu_name()
 
     def log(s):
         print(s, flush=True)
