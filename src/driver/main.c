@@ -287,7 +287,9 @@ static void frame_options(render_options *ro, const run_opts *rn, long threads, 
     ro->seed = (unsigned long)seed;
     ro->progress = progress_update;
     ro->user = pg;
-    ro->on_pass = on_pass;
+    /* the rows of --stats alone read each pass's image and estimate: without
+     * it no pass resolves them */
+    ro->on_pass = rn->stats ? on_pass : NULL;
     ro->pass_user = sc;
     ro->time_budget = rn->time_budget;
     ro->target_error = rn->target_error;

@@ -121,14 +121,25 @@ static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
     return 0;
 }
 
-/* the maps of p traced on the run's threads (photon.h: the same maps for
- * any count) */
-static int build(const render_scene *s, const scene_frame *fr, const photon_params *p,
+/* frame g's maps of p, traced on the run's threads (photon.h: the same
+ * maps for any count) in `own` when g is the frame being rendered (own_f:
+ * its own geometry), else in the scene set at g; 0, or -1 with e set */
+static int build(const render_scene *s, const scene_frame *own, int own_f, const photon_params *p,
                  const render_options *ro, int g, photon_maps *m, err_ctx *e)
 {
     photon_params on = *p;
+    scene_frame *fr = NULL;
+    int bad;
     on.threads = render_threads(ro ? ro->threads : 0);
-    return photon_build(&s->sc, fr, &on, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL, m, e);
+    if (!(own && g == own_f)) {
+        if (!(fr = scene_frame_new(&s->sc)))
+            return err_set(e, "out of memory");
+        scene_frame_set(&s->sc, fr, g);
+    }
+    bad = photon_build(&s->sc, fr ? fr : own, &on, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL,
+                       m, e);
+    scene_frame_free(fr);
+    return bad;
 }
 
 /* the maps of frame f: from the cache, the photon files, or traced with the
@@ -175,18 +186,8 @@ static const photon_maps *maps_of(const render_scene *s, render_cache *c, int f,
     if (ro && ro->load_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->load_photons, f, e) ||
               photon_load(pfile, m, f, s->ig->mode, digest, e);
-    } else if (own && g == own_f) { /* the frame being rendered: its own geometry */
-        bad = build(s, own, &s->par.photon, ro, g, m, e);
     } else {
-        scene_frame *fr = scene_frame_new(&s->sc);
-        if (!fr) {
-            free(m);
-            err_record(e, "out of memory");
-            return NULL;
-        }
-        scene_frame_set(&s->sc, fr, g);
-        bad = build(s, fr, &s->par.photon, ro, g, m, e);
-        scene_frame_free(fr);
+        bad = build(s, own, own_f, &s->par.photon, ro, g, m, e);
     }
     if (!bad && ro && ro->save_photons) {
         bad = photon_file(pfile, sizeof pfile, ro->save_photons, f, e) ||
@@ -285,16 +286,7 @@ static int pass_window(render_cache_use *u, render_cache *c, const photon_params
         photon_maps *m = &u->pass_maps[j + win->m];
         if (light_run(s, c, f, &g))
             return err_set(e, "out of memory");
-        if (g == u->frame) {
-            bad = build(s, u->own, pp, ro, g, m, e);
-        } else {
-            scene_frame *fr = scene_frame_new(&s->sc);
-            if (!fr)
-                return err_set(e, "out of memory");
-            scene_frame_set(&s->sc, fr, g);
-            bad = build(s, fr, pp, ro, g, m, e);
-            scene_frame_free(fr);
-        }
+        bad = build(s, u->own, u->frame, pp, ro, g, m, e);
         if (bad)
             return -1;
         u->pass_n = j + win->m + 1;

@@ -5,7 +5,6 @@
  * animation's ends, just this frame's without a filter, from the
  * scheduler's cache (render_cache.c: traced, loaded or saved once per
  * run, shared by the frames of a still run). */
-#include <math.h>
 #include <stdlib.h>
 
 #include "integrator.h"

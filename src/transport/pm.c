@@ -415,9 +415,8 @@ double pm_cap_weight(int kernel, double a)
         a = 0;
     s = sqrt(1 - a * a);
     if (kernel == PM_KERNEL_SIMPLE)
-        return (acos(a) - a * s) / 3.14159265358979323846;
-    return 8 / (3 * 3.14159265358979323846) *
-           (3 * 3.14159265358979323846 / 16 - (a * s * s * s / 4 + 0.375 * (a * s + asin(a))));
+        return (acos(a) - a * s) / PI;
+    return 8 / (3 * PI) * (3 * PI / 16 - (a * s * s * s / 4 + 0.375 * (a * s + asin(a))));
 }
 
 /* Where the disc reaches past the edge of the photons' surface (a wall
@@ -472,8 +471,7 @@ static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, 
          * much farther out than the last photon */
         double a = -lo / r, ch = sqrt(1 - (a < 1 ? a * a : 1));
         if (ch > 0)
-            a += 3.14159265358979323846 * (1 - pm_cap_weight(PM_KERNEL_SIMPLE, a)) /
-                 (2.0 * cnt * ch);
+            a += PI * (1 - pm_cap_weight(PM_KERNEL_SIMPLE, a)) / (2.0 * cnt * ch);
         return (1 - pm_cap_weight(kernel, a)) * (1 - pm_cap_weight(kernel, vhi / r)) *
                (1 - pm_cap_weight(kernel, -vlo / r));
     }
@@ -582,7 +580,7 @@ double pm_mean_d2(const pm_map *m, int k)
            dz = (double)m->hi[2] - m->lo[2], area = 2 * (dx * dy + dy * dz + dz * dx);
     if (m->n == 0 || !(area > 0))
         return HUGE_VAL;
-    return k * area / (3.14159265358979323846 * (double)m->n);
+    return k * area / (PI * (double)m->n);
 }
 
 double pm_relvar_uniform(int kernel, int k)
