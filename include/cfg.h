@@ -91,13 +91,14 @@ typedef struct {
     double light_power;
     int pixel_samples;
     int path_samples;
-    int passes;          /* passes of pixel_samples: RM_DIRECT_LIGHT and the photon modes */
-    double ppm_alpha;    /* progressive photon mapping's radius reduction */
-    double search_cap;   /* photon searches' reach in mean-density radii^2; 0: none */
-    int edge_correction; /* photon estimates corrected where their disc passes an edge */
-    int sampler;         /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
-    int pt_mirror_nee;   /* 1: RM_PATH_TRACING's next events also through planar mirrors */
-    int pt_split;        /* RM_PATH_TRACING's branches at a path's first rough vertex */
+    int passes;            /* passes of pixel_samples: RM_DIRECT_LIGHT and the photon modes */
+    double ppm_alpha;      /* progressive photon mapping's radius reduction */
+    int adaptive_sampling; /* with --target-error: passes skip pixels whose error is low */
+    double search_cap;     /* photon searches' reach in mean-density radii^2; 0: none */
+    int edge_correction;   /* photon estimates corrected where their disc passes an edge */
+    int sampler;           /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
+    int pt_mirror_nee;     /* 1: RM_PATH_TRACING's next events also through planar mirrors */
+    int pt_split;          /* RM_PATH_TRACING's branches at a path's first rough vertex */
     int background;
     int default_light;
     int temporal_filter_back, temporal_filter_forward; /* -1: from temporal_filter_size */

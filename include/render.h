@@ -103,6 +103,9 @@ typedef struct {
      * when the passes are too few (1; 2-3 photon-map passes) */
     double estimate;
     int target; /* --target-error: 1 reached, 0 not (budget or passes ran out); -1 none */
+    /* adaptive sampling (option adaptive_sampling, with --target-error):
+     * the share of passes x pixels sampled; 1 without it */
+    double sampled;
 } render_frame_stats;
 
 /* Renders frame `frame` into *out (allocated here; img_free it).  Pixels

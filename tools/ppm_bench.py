@@ -29,6 +29,7 @@ Runs under Mitsuba's virtual environment (tools/install-deps bench).
 """
 import argparse
 import math
+import re
 import os
 import subprocess
 import sys
@@ -78,6 +79,17 @@ def time_to(rows, target):
     return None
 
 
+def error_at(rows, when):
+    """the relMSE of a curve at `when` seconds, log-log between its points
+    (None: outside the curve)"""
+    pts = sorted((t, e) for t, e in rows if e > 0 and t > 0)
+    for (t0, e0), (t1, e1) in zip(pts, pts[1:]):
+        if t0 <= when <= t1 and t1 > t0:
+            f = (math.log(when) - math.log(t0)) / (math.log(t1) - math.log(t0))
+            return math.exp(math.log(e0) + f * (math.log(e1) - math.log(e0)))
+    return None
+
+
 def slope(rows, lo=1e-3, hi=1e-2):
     """least-squares slope of log relMSE against log seconds over the points
     with relMSE in [lo, hi] (None: fewer than 3)"""
@@ -118,7 +130,8 @@ def measure_box(kind, a, tmp, log):
     ppm = ["--set", "render_mode=RM_MONTE_CARLO_FAST", "--set", "max_photon_count=%d" % a.photons,
            "--set", "max_caustic_photon_count=%d" % a.photons,
            "--set", "estimate_photon_count=%d" % a.k,
-           "--set", "estimate_caustic_photon_count=%d" % a.k]
+           "--set", "estimate_caustic_photon_count=%d" % a.k,
+           "--set", "pixel_samples=%d" % a.pixel_samples, "--set", "ppm_alpha=%g" % a.alpha]
     t0 = os.getloadavg()[0]
     rows, _ = run_r(path, ["--set", "path_samples=%d" % a.pt_spp], ref_hdr, a.threads, tmp,
                     kind + "_pt")
@@ -138,16 +151,25 @@ def measure_box(kind, a, tmp, log):
         log("%-8s Mitsuba %5d spp: %.2f s, relMSE %.4g" % (kind, spp, t, res["mi"][-1][1]))
     del dr
     # --target-error
+    # (adaptive sampling, the default, and uniform passes: their curves too,
+    # for the comparison at equal time)
     res["target"] = []
     for mode, extra in (("RM_MONTE_CARLO_FAST", ppm), ("RM_PATH_TRACING", [])):
-        rows, err = run_r(path, extra + ["--target-error", "%g" % a.target, "--time-budget",
-                                         "%g" % a.target_budget], ref_hdr, a.threads, tmp,
-                          kind + "_target_" + mode)
-        t, e, est = rows[-1]
-        res["target"].append((mode, t, e - own, est, len(rows),
-                              "--target-error reached" in err))
-        log("%-8s --target-error %g %s: %d passes, %.1f s, true relMSE %.4g (estimate %.4g)" %
-            (kind, a.target, mode, len(rows), t, e - own, est or -1))
+        for adaptive in (1, 0):
+            rows, err = run_r(path, extra + ["--target-error", "%g" % a.target, "--time-budget",
+                                             "%g" % a.target_budget, "--set",
+                                             "adaptive_sampling=%d" % adaptive],
+                              ref_hdr, a.threads, tmp, "%s_target_%s_%d" % (kind, mode, adaptive))
+            t, e, est = rows[-1]
+            m = re.search(r"adaptive sampling: (\d+)%", err)
+            res["target"].append((mode, t, e - own, est, len(rows),
+                                  "--target-error reached" in err, adaptive,
+                                  int(m.group(1)) / 100 if m else 1.0,
+                                  [(t, e - own) for t, e, _ in rows]))
+            log("%-8s --target-error %g %s adaptive_sampling %d: %d passes, %.1f s, true "
+                "relMSE %.4g (estimate %.4g), %s of the pixels' passes" %
+                (kind, a.target, mode, adaptive, len(rows), t, e - own, est or -1,
+                 m.group(1) + "%" if m else "all"))
     res["load"] = (t0, os.getloadavg()[0])
     for who in ("pt", "ppm"):
         log("%-8s %s: %s" % (kind, who, ", ".join(
@@ -195,20 +217,22 @@ def write_doc(results, a, cpu):
     with open(a.out, "w") as f:
         f.write("# Progressive photon mapping: error against run time\n\n")
         f.write("Measured by `tools/ppm_bench.py --res %d --threads %d --pt-spp %d --passes %d "
-                "--photons %d --k %d --mi-ladder %s --target %g` on %s, %s, %d cores (%s); "
+                "--photons %d --k %d --pixel-samples %d --alpha %g --mi-ladder %s --target %g` "
+                "on %s, %s, %d cores (%s); "
                 "Mitsuba %s (`%s`).  One run per curve (a curve is one render's passes, from "
                 "its `--stats` rows), all in the same run, taking turns box by box.\n\n" %
-                (a.res, a.threads, a.pt_spp, a.passes, a.photons, a.k,
+                (a.res, a.threads, a.pt_spp, a.passes, a.photons, a.k, a.pixel_samples, a.alpha,
                  ",".join(str(s) for s in a.mi_ladder), a.target, a.date, os.uname().machine,
                  os.cpu_count(), cpu, mb.MITSUBA_VERSION, mb.VARIANT))
         f.write("**Settings.** `./r RM_MONTE_CARLO_FAST` progressive: `passes %d`, "
                 "`max_photon_count` and `max_caustic_photon_count` %d per pass, "
                 "`estimate_photon_count` and `estimate_caustic_photon_count` %d (the first "
                 "pass's k; later passes keep a shrinking part of the k-nearest disc, "
-                "`ppm_alpha` 2/3), `pixel_samples` 4 per pass, the defaults otherwise "
+                "`ppm_alpha` %g), `pixel_samples` %d per pass, the defaults otherwise "
                 "(`search_cap 16`, `edge_correction 1`).  `./r RM_PATH_TRACING`: its "
                 "defaults, `path_samples %d`.  Mitsuba: its `path` integrator as in "
-                "doc/mitsuba.md.\n\n" % (a.passes, a.photons, a.k, a.pt_spp))
+                "doc/mitsuba.md.\n\n" % (a.passes, a.photons, a.k, a.alpha, a.pixel_samples,
+                                         a.pt_spp))
         f.write("**References** (`tools/long_reference.py`): ./r's path tracer in chunks of "
                 "512 paths per pixel with independent seeds; the reference's own relMSE, "
                 "measured from the chunks' spread, is subtracted from every relMSE here.\n\n")
@@ -268,10 +292,34 @@ def write_doc(results, a, cpu):
                 "| box | mode | passes | seconds | reached | true relMSE | estimate | true / "
                 "target |\n|---|---|---|---|---|---|---|---|\n" % (a.target, a.target_budget))
         for r in results:
-            for mode, t, e, est, n, ok in r["target"]:
-                f.write("| %s | %s | %d | %.1f | %s | %.4g | %s | **%.2f** |\n" % (
-                    r["kind"], mode, n, t, "yes" if ok else "no", e, fmt(est, "%.4g"),
-                    e / a.target))
+            for mode, t, e, est, n, ok, ad, share, _ in r["target"]:
+                f.write("| %s | %s%s | %d | %.1f | %s | %.4g | %s | **%.2f** |\n" % (
+                    r["kind"], mode, "" if ad else ", uniform", n, t, "yes" if ok else "no", e,
+                    fmt(est, "%.4g"), e / a.target))
+        f.write("\n## Adaptive sampling against uniform passes\n\n`adaptive_sampling 1` (the "
+                "default with `--target-error`) against `adaptive_sampling 0`, the runs "
+                "above: *pixels' passes*, the share of passes x pixels that adaptive sampling "
+                "rendered; *uniform's relMSE at that time*, read off the uniform run's curve "
+                "(its passes' true relMSE, log-log between them) at the adaptive run's "
+                "seconds; *uniform's time to that relMSE*, the seconds the uniform curve "
+                "needs to reach the adaptive run's true relMSE, over the adaptive run's "
+                "(above 1: adaptive sampling faster at equal error).\n\n"
+                "| box | mode | adaptive s | its relMSE | pixels' passes | uniform's relMSE "
+                "at that time | uniform's time to that relMSE / adaptive's |\n"
+                "|---|---|---|---|---|---|---|\n")
+        for r in results:
+            runs = {(m, ad): (t, e, share, curve)
+                    for m, t, e, est, n, ok, ad, share, curve in r["target"]}
+            for mode in ("RM_MONTE_CARLO_FAST", "RM_PATH_TRACING"):
+                if (mode, 1) not in runs or (mode, 0) not in runs:
+                    continue
+                t, e, share, _ = runs[(mode, 1)]
+                curve = runs[(mode, 0)][3]
+                eu = error_at(curve, t)
+                tu = time_to(curve, e)
+                f.write("| %s | %s | %.1f | %.4g | %.0f%% | %s | %s |\n" % (
+                    r["kind"], mode, t, e, 100 * share, fmt(eu, "%.4g"),
+                    fmt(tu / t if tu else None, "%.2f")))
 
 
 def main():
@@ -279,11 +327,13 @@ def main():
     ap.add_argument("--boxes", default=",".join(mb.BOXES))
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--threads", type=int, default=os.cpu_count())
-    ap.add_argument("--pt-spp", type=int, default=256)
-    ap.add_argument("--passes", type=int, default=48)
-    ap.add_argument("--photons", type=int, default=400000)
-    ap.add_argument("--k", type=int, default=50)
-    ap.add_argument("--mi-ladder", default="16,64,256,1024")
+    ap.add_argument("--pt-spp", type=int, default=512)
+    ap.add_argument("--passes", type=int, default=96)
+    ap.add_argument("--photons", type=int, default=50000)
+    ap.add_argument("--k", type=int, default=100)
+    ap.add_argument("--pixel-samples", type=int, default=1)
+    ap.add_argument("--alpha", type=float, default=0.75)
+    ap.add_argument("--mi-ladder", default="16,64,256,1024,2048")
     ap.add_argument("--target", type=float, default=0.003)
     ap.add_argument("--target-budget", type=float, default=300)
     ap.add_argument("--ref-spp", default="", help="box=spp,...: the references' paths per pixel "
@@ -348,8 +398,8 @@ def main():
         elif not a.doc_only:
             for kind in a.boxes.split(","):
                 results.append(measure_box(kind, a, tmp, log))
-    keys = ("res", "threads", "pt_spp", "passes", "photons", "k", "mi_ladder", "target",
-            "target_budget")
+    keys = ("res", "threads", "pt_spp", "passes", "photons", "k", "pixel_samples", "alpha",
+            "mi_ladder", "target", "target_budget")
     with open(saved, "w") as f:  # what the doc is written from
         json.dump({"args": {k: getattr(a, k) for k in keys}, "cpu": cpu, "date": a.date,
                    "results": results}, f, indent=1)

@@ -107,8 +107,9 @@ static const cfg_info table[] = {
     {"light_power", CFG_REAL, OFF(light_power), "1000", 0, 1e30, NULL,
      "watts of an omni or spot light of colour 1 and multiplier 1", 0, NULL},
     {"pixel_samples", CFG_INT, OFF(pixel_samples), "4", 1, 1000000, NULL,
-     "stratified samples per pixel for anti-aliasing (1: pixel centre); RM_PATH_TRACING "
-     "takes path_samples instead",
+     "stratified samples per pixel for anti-aliasing (1: pixel centre), per pass: with "
+     "passes above 1 (or --target-error) pass p's are points p n .. p n + n - 1 of the "
+     "pixel's own Sobol sequence; RM_PATH_TRACING takes path_samples instead",
      0, "1"},
     {"passes", CFG_INT, OFF(passes), "1", 1, BIG, NULL,
      "passes of pixel_samples samples per pixel in RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST and "
@@ -116,6 +117,12 @@ static const cfg_info table[] = {
      "estimates from a smaller disc (progressive photon mapping, ppm_alpha), so that error "
      "and bias both fall with passes; --target-error adds passes until the frame's estimated "
      "error is below it (RM_PATH_TRACING: path_samples)",
+     0, NULL},
+    {"adaptive_sampling", CFG_INT, OFF(adaptive_sampling), "1", 0, 1, NULL,
+     "with --target-error: 1, after 8 passes each pass samples only the 4x4-pixel cells where "
+     "one more pass lowers the estimated error most (at least twice the mean cell's gain, and "
+     "every cell at least every 8th pass): adaptive sampling; 0: every pass samples every "
+     "pixel",
      0, NULL},
     {"ppm_alpha", CFG_REAL, OFF(ppm_alpha), "0.6667", 0.01, 1, NULL,
      "progressive photon mapping: the area of pass i+1's estimate disc is (i + alpha) / "

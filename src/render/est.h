@@ -10,9 +10,10 @@
  * Hachisuka, Jarosz and Jensen 2010 split a photon estimate's, into noise
  * and bias: the noise is the variance of the mean from the spread of the
  * passes (independent draws) or, with halves, from the difference of the
- * two halves' means (the path tracer's Sobol passes, whose error falls
- * faster than 1/n, are two independent sequences, the even and the odd
- * passes); the bias^2 is the square of the passes' mean bias estimate less
+ * two halves' means (the path tracer's Sobol passes, and the other modes'
+ * passes whose pixel positions are Sobol points, whose error falls faster
+ * than 1/n, are two independent sequences, the even and the odd passes);
+ * the bias^2 is the square of the passes' mean bias estimate less
  * its own noise (its spread over the passes, over n).  Errors are relMSE
  * as render_compare weighs them: squared error over (x^2 + 0.01).
  */

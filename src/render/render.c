@@ -105,6 +105,7 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     s->pixel_samples = opt->pixel_samples;
     s->path_samples = opt->path_samples;
     s->passes = opt->passes;
+    s->adaptive = opt->adaptive_sampling;
     s->opt = *opt;
     if (render_digest_init(s, path, opt, lo, e)) {
         render_free(s);

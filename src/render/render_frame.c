@@ -23,6 +23,33 @@
  * whole render */
 #define PROBE 4
 
+/* Adaptive sampling (adaptive_sampling, with --target-error), decided
+ * where every --rows part can decide it alike: per probe cell (the
+ * PROBE x PROBE pixels whose top left is a probe pixel), from pixels that
+ * every part renders.  The target is the frame's mean relMSE, so a threshold on each
+ * pixel's error (Cycles') is not the aim: the mean of e_c = s_c^2 / n_c
+ * over cells for a given number of samples is least when n_c grows as
+ * s_c, which is where one more pass gains every cell alike, e_c / n_c.
+ * So after ADAPT_MIN passes a pass samples the cells whose gain (the
+ * largest of the ADAPT_REACH cells around, so that light that one pixel
+ * has not yet seen, a caustic's rare paths, keeps its neighbours going)
+ * is at least ADAPT_PART times the mean cell's, and every cell that has
+ * had fewer than 1 / ADAPT_FLOOR of the passes (a cell whose light no
+ * sample has found yet).  A cell's gain is its decision pixel's, the one
+ * at (2, 2) in it, which --rows parts render like the probe: not the
+ * probe pixel's, which decides when the frame stops, since a cell chosen
+ * on its own estimate keeps that estimate's noise (measured: a cell that
+ * stopped because its probe pixel looked quiet made the probe say half
+ * the true error; one sampled on its neighbours' probe pixels, twice).
+ * The path tracer's passes are decided in pairs (est.h: the halves stay
+ * equal), and a pixel's samples are its own cell's Sobol points 0, 1, ...
+ * in order. */
+#define ADAPT_PART 2.0
+#define ADAPT_REACH 1
+#define ADAPT_MIN 8
+#define ADAPT_FLOOR 8
+#define DECIDE 2 /* the decision pixel's place in its cell */
+
 /* est.h's sums of a set of pixels, 3 per pixel: s0 the passes' values
  * (the radiance), s2 their squares, h the even passes' (halves), b1 and
  * b2 the passes' bias estimates and their squares (biased); NULL where
@@ -45,6 +72,12 @@ typedef struct {
      * y0 .. y0 + ny - 1 that hold some (rendered for the probe alone) */
     sums probe;
     int pw, ph, nextra, *extra;
+    sums decide; /* adaptive sampling: the cells' decision pixels' sums, pw x ph */
+    /* adaptive sampling (ADAPT_PART): per probe cell, the passes it has
+     * had and whether this pass samples it; NULL: none */
+    int *cell_n;
+    unsigned char *cell_on;
+    double *cell_e; /* scratch: each cell's decision pixel's estimate */
     int frame, pass, npasses;
     unsigned long seed;
     pthread_mutex_t lock;
@@ -72,6 +105,12 @@ static void sums_add(const sums *s, size_t i, double v, double b, int pass)
     }
 }
 
+/* the probe cell of pixel (x, y) */
+static size_t cell_of(const job *j, int x, int y)
+{
+    return (size_t)(y / PROBE) * j->pw + x / PROBE;
+}
+
 /* pixel (x, y) for this pass: the average radiance over its area
  * (conventions: a box filter).  An integrator of paths: one path per pass
  * through a point of the pixel, the sampler's dimension 0 (a uniform one,
@@ -85,13 +124,17 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
     double sum[3] = {0, 0, 0}, L[3], bsum[3] = {0, 0, 0}, B[3];
     double *bias = j->ep.biased ? B : NULL;
     int k, q, n;
+    /* a path's number: the pixel's own count of passes (adaptive
+     * sampling: its cell's), so that its Sobol points come in order */
+    int own = j->cell_n ? j->cell_n[cell_of(j, x, y)] : j->pass;
+    int pass = j->ig->paths ? own : j->pass;
     if (j->ep.halves) /* two independent Sobol sequences, even and odd passes (est.h) */
         sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame,
-                      ((uint64_t)y * j->w + x) ^ ((uint64_t)(j->pass & 1) << 63),
-                      (uint64_t)(j->pass >> 1));
+                      ((uint64_t)y * j->w + x) ^ ((uint64_t)(pass & 1) << 63),
+                      (uint64_t)(pass >> 1));
     else
         sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame,
-                      (uint64_t)y * j->w + x, (uint64_t)j->pass);
+                      (uint64_t)y * j->w + x, (uint64_t)pass);
     if (j->ig->paths) {
         double px, py;
         sampler_2d(&smp, 0, &px, &py);
@@ -109,7 +152,23 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
         n = j->pixel_samples;
         for (k = 0; k < n && !surface_cancelled(&j->x.sf); k++) {
             double px = 0.5, py = 0.5;
-            if (n > 1) {
+            if (j->npasses > 1) {
+                /* passes: pass p's samples are the points m n .. m n + n - 1,
+                 * m = p / 2, of one of the pixel's two scrambled Sobol
+                 * sequences (a (0,2)-sequence, rng.h), the even passes' or
+                 * the odd ones' (est.h's halves: the passes are not
+                 * independent), so that the passes together stratify the
+                 * pixel ever finer and their mean converges to its average
+                 * (the box filter) faster than independent strata: edges
+                 * against a light, measured on the mirror box
+                 * (doc/progressive.md); p counts the pixel's own passes
+                 * (adaptive sampling: its cell's) */
+                sampler ps;
+                sampler_start(&ps, SAMPLER_SOBOL, j->seed, 1ull << 40,
+                              ((uint64_t)y * j->w + x) ^ ((uint64_t)(own & 1) << 63),
+                              (uint64_t)(own >> 1) * n + k);
+                sampler_2d(&ps, 0, &px, &py);
+            } else if (n > 1) { /* one pass: stratified (one sample: the centre, the thesis') */
                 double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
@@ -126,10 +185,24 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
     for (q = 0; q < 3; q++) {
         double v = sum[q] / n, b = bsum[q] / n;
         if (y >= j->y0 && y < j->y0 + j->ny)
-            sums_add(&j->own, ((size_t)(y - j->y0) * j->w + x) * 3 + q, v, b, j->pass);
+            sums_add(&j->own, ((size_t)(y - j->y0) * j->w + x) * 3 + q, v, b, own);
         if (j->probe.s0 && x % PROBE == 0 && y % PROBE == 0)
-            sums_add(&j->probe, ((size_t)(y / PROBE) * j->pw + x / PROBE) * 3 + q, v, b, j->pass);
+            sums_add(&j->probe, ((size_t)(y / PROBE) * j->pw + x / PROBE) * 3 + q, v, b, own);
+        if (j->decide.s0 && x % PROBE == DECIDE && y % PROBE == DECIDE)
+            sums_add(&j->decide, cell_of(j, x, y) * 3 + q, v, b, own);
     }
+}
+
+/* 1 when pixel (x, y) is sampled in this pass */
+static int sampled(const job *j, int x, int y)
+{
+    return !j->cell_n || j->cell_on[cell_of(j, x, y)];
+}
+
+/* the passes pixel (x, y) has had */
+static int passes_of(const job *j, int x, int y)
+{
+    return j->cell_n ? j->cell_n[cell_of(j, x, y)] : j->ep.n;
 }
 
 static int cancelled(const render_options *ro)
@@ -151,12 +224,15 @@ static void *worker(void *arg)
         pthread_mutex_unlock(&j->lock);
         if (y >= j->ny + j->nextra)
             break;
-        if (y >= j->ny) /* a probe row of another part's */
-            for (x = 0; x < j->w && !cancelled(j->ro); x += PROBE)
-                render_pixel(j, x, j->extra[y - j->ny], &c);
-        else
+        if (y >= j->ny) { /* a probe (or decision) row of another part's */
+            int ye = j->extra[y - j->ny];
+            for (x = ye % PROBE; x < j->w && !cancelled(j->ro); x += PROBE)
+                if (sampled(j, x, ye))
+                    render_pixel(j, x, ye, &c);
+        } else
             for (x = 0; x < j->w && !cancelled(j->ro); x++)
-                render_pixel(j, x, j->y0 + y, &c);
+                if (sampled(j, x, j->y0 + y))
+                    render_pixel(j, x, j->y0 + y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
         if (j->ro && j->ro->progress)
@@ -186,46 +262,93 @@ static void report_pixel(void *user, int x, int y)
         r->fn(r->user, x, y, r->im->px + ((size_t)y * r->im->w + x) * 3);
 }
 
-/* the mean of the passes so far, as the image */
-static void resolve(const job *j, img_rgb *out, int passes)
+/* the mean of each pixel's passes so far, as the image */
+static void resolve(const job *j, img_rgb *out)
 {
-    size_t i, n = (size_t)j->w * j->ny * 3;
-    for (i = 0; i < n; i++)
-        out->px[i] = (float)(j->own.s0[i] / passes);
+    int x, y, q;
+    for (y = 0; y < j->ny; y++)
+        for (x = 0; x < j->w; x++) {
+            size_t i = ((size_t)y * j->w + x) * 3;
+            int n = passes_of(j, x, j->y0 + y);
+            for (q = 0; q < 3; q++)
+                out->px[i + q] = (float)(j->own.s0[i + q] / n);
+        }
 }
 
-/* the error estimate (est.h) of `pixels` pixels' sums: relMSE, or -1
- * when the passes are too few; err, when not NULL, gets each pixel's (the
- * mean over its channels, its bias^2 clamped at 0) */
-static double estimate(const est_passes *ep, const sums *s, size_t pixels, float *err)
+enum { OWN, PROBED, DECIDED };
+
+/* the error estimate (est.h) of the rendered rows' sums (OWN), the
+ * probe's or the decision pixels' (per cell), each pixel over its own
+ * passes: relMSE, or -1 when the passes are too few; err, when not NULL,
+ * gets each pixel's (the mean over its channels, its bias^2 clamped at
+ * 0; a cell without a decision pixel, at the frame's edge, -1) */
+static double estimate(const job *j, int which, double *err)
 {
+    const sums *s = which == OWN ? &j->own : which == PROBED ? &j->probe : &j->decide;
+    int probe = which != OWN, w = probe ? j->pw : j->w, h = probe ? j->ph : j->ny, x, y, q;
     double noise = 0, bias = 0;
-    size_t i;
-    int q;
-    if (!est_known(ep))
+    est_passes ep = j->ep;
+    if (!est_known(&ep))
         return -1;
-    for (i = 0; i < pixels; i++) {
-        double pn = 0, pb = 0;
-        for (q = 0; q < 3; q++) {
-            double a, b;
-            size_t k = i * 3 + q;
-            est_value(ep, s->s0[k], s->s2[k], s->h ? s->h[k] : 0, s->b1 ? s->b1[k] : 0,
-                      s->b2 ? s->b2[k] : 0, &a, &b);
-            pn += a;
-            pb += b;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            double pn = 0, pb = 0;
+            size_t i = (size_t)y * w + x;
+            ep.n = probe ? passes_of(j, x * PROBE, y * PROBE) : passes_of(j, x, j->y0 + y);
+            for (q = 0; q < 3; q++) {
+                double a, b;
+                size_t k = i * 3 + q;
+                est_value(&ep, s->s0[k], s->s2[k], s->h ? s->h[k] : 0, s->b1 ? s->b1[k] : 0,
+                          s->b2 ? s->b2[k] : 0, &a, &b);
+                pn += a;
+                pb += b;
+            }
+            noise += pn;
+            bias += pb;
+            if (err)
+                err[i] = which == DECIDED &&
+                                 (x * PROBE + DECIDE >= j->w || y * PROBE + DECIDE >= j->h)
+                             ? -1
+                             : (pn + (pb > 0 ? pb : 0)) / 3;
         }
-        noise += pn;
-        bias += pb;
-        if (err)
-            err[i] = (float)((pn + (pb > 0 ? pb : 0)) / 3);
-    }
-    return (noise + (bias > 0 ? bias : 0)) / (3.0 * (double)pixels);
+    return (noise + (bias > 0 ? bias : 0)) / (3.0 * (double)w * h);
 }
 
 /* the rendered rows' estimate */
-static double frame_estimate(const job *j, float *err)
+static double frame_estimate(const job *j, double *err)
 {
-    return estimate(&j->ep, &j->own, (size_t)j->w * j->ny, err);
+    return estimate(j, OWN, err);
+}
+
+/* adaptive sampling (ADAPT_PART): which cells the pass after pass `done`
+ * samples (its counts up to date) */
+static void adapt(job *j, int done)
+{
+    size_t c, cells = (size_t)j->pw * j->ph;
+    int x, y, dx, dy;
+    double mean = 0;
+    size_t known = 0;
+    if (done < ADAPT_MIN || (j->ep.halves && done % 2) || estimate(j, DECIDED, j->cell_e) < 0)
+        return;
+    for (c = 0; c < cells; c++) /* each decision pixel's gain of one more pass */
+        if (j->cell_e[c] >= 0) {
+            mean += j->cell_e[c] /= j->cell_n[c];
+            known++;
+        }
+    mean /= known ? (double)known : 1;
+    for (y = 0; y < j->ph; y++)
+        for (x = 0; x < j->pw; x++) {
+            double g = 0;
+            c = (size_t)y * j->pw + x;
+            for (dy = -ADAPT_REACH; dy <= ADAPT_REACH; dy++)
+                for (dx = -ADAPT_REACH; dx <= ADAPT_REACH; dx++) {
+                    int u = x + dx, v = y + dy;
+                    if (u >= 0 && v >= 0 && u < j->pw && v < j->ph &&
+                        j->cell_e[(size_t)v * j->pw + u] > g)
+                        g = j->cell_e[(size_t)v * j->pw + u];
+                }
+            j->cell_on[c] = g >= ADAPT_PART * mean || j->cell_n[c] * ADAPT_FLOOR < done;
+        }
 }
 
 /* what is odd about frame f's pose, as warnings */
@@ -278,17 +401,24 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
             break;
         done = j->pass + 1;
         j->ep.n = done;
+        if (j->cell_n) {
+            size_t c;
+            for (c = 0; c < (size_t)j->pw * j->ph; c++)
+                j->cell_n[c] += j->cell_on[c];
+        }
         if (ro && ro->on_pass) {
-            resolve(j, out, done);
+            resolve(j, out);
             if (ro->on_pass(ro->pass_user, out, done, clk_now() - t0, frame_estimate(j, NULL)))
                 break;
         }
         if (ro && ro->target_error > 0) {
-            double pe = estimate(&j->ep, &j->probe, (size_t)j->pw * j->ph, NULL);
+            double pe = estimate(j, PROBED, NULL);
             if (pe >= 0 && pe <= ro->target_error) {
                 j->reached = 1;
                 break;
             }
+            if (j->cell_n)
+                adapt(j, done);
         }
         if (ro && ro->time_budget > 0 && clk_now() - t0 >= ro->time_budget)
             break;
@@ -318,9 +448,9 @@ static void sums_free(sums *s)
     free(s->b2);
 }
 
-/* the frame's sums, and the probe's with --target-error: 0, or -1 when
- * out of memory */
-static int job_sums(job *j, const render_options *ro)
+/* the frame's sums, and the probe's with --target-error (and adaptive
+ * sampling's cells): 0, or -1 when out of memory */
+static int job_sums(job *j, const render_options *ro, int adaptive)
 {
     int y, k = 0;
     if (sums_alloc(&j->own, (size_t)j->w * j->ny * 3, &j->ep))
@@ -329,11 +459,21 @@ static int job_sums(job *j, const render_options *ro)
         return 0;
     j->pw = (j->w + PROBE - 1) / PROBE;
     j->ph = (j->h + PROBE - 1) / PROBE;
-    j->extra = malloc(sizeof *j->extra * (size_t)j->ph);
+    j->extra = malloc(sizeof *j->extra * (size_t)j->ph * 2);
     if (sums_alloc(&j->probe, (size_t)j->pw * j->ph * 3, &j->ep) || !j->extra)
         return -1;
-    for (y = 0; y < j->h; y += PROBE)
-        if (y < j->y0 || y >= j->y0 + j->ny)
+    if (adaptive) {
+        j->cell_n = calloc((size_t)j->pw * j->ph, sizeof *j->cell_n);
+        j->cell_on = malloc((size_t)j->pw * j->ph);
+        j->cell_e = malloc(sizeof *j->cell_e * (size_t)j->pw * j->ph);
+        if (!j->cell_n || !j->cell_on || !j->cell_e ||
+            sums_alloc(&j->decide, (size_t)j->pw * j->ph * 3, &j->ep))
+            return -1;
+        memset(j->cell_on, 1, (size_t)j->pw * j->ph);
+    }
+    for (y = 0; y < j->h; y++)
+        if ((y % PROBE == 0 || (adaptive && y % PROBE == DECIDE)) &&
+            (y < j->y0 || y >= j->y0 + j->ny))
             j->extra[k++] = y;
     j->nextra = k;
     return 0;
@@ -343,7 +483,11 @@ static void job_free(job *j)
 {
     sums_free(&j->own);
     sums_free(&j->probe);
+    sums_free(&j->decide);
     free(j->extra);
+    free(j->cell_n);
+    free(j->cell_on);
+    free(j->cell_e);
 }
 
 /* what the frame's preparation did, into st */
@@ -439,9 +583,11 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         j.in = &in;
         j.f = &f;
         j.e = e;
-        j.ep.halves = s->ig->paths && j.sampler == SAMPLER_SOBOL;
+        /* halves: the Sobol passes, the path tracer's paths or the pixel
+         * positions of passes (render_pixel) */
+        j.ep.halves = s->ig->paths ? j.sampler == SAMPLER_SOBOL : j.npasses > 1;
         j.ep.biased = s->ig->photon_maps;
-        if (job_sums(&j, ro)) {
+        if (job_sums(&j, ro, s->adaptive)) {
             err_record(e, "out of memory");
             ok = 0;
         }
@@ -459,13 +605,13 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     st->estimate = -1;
     st->target = ro && ro->target_error > 0 ? j.reached : -1;
     if (ok && done) {
-        resolve(&j, out, done);
+        resolve(&j, out);
         size_t i, n = (size_t)out->w * out->h;
-        float *err = ro && ro->error_image ? malloc(sizeof *err * n) : NULL;
+        double *err = ro && ro->error_image ? malloc(sizeof *err * n) : NULL;
         if (err && !img_alloc(ro->error_image, out->w, out->h)) {
             st->estimate = frame_estimate(&j, err);
             for (i = 0; i < n * 3; i++) /* grey: each pixel's relMSE */
-                ro->error_image->px[i] = st->estimate < 0 ? 0 : err[i / 3];
+                ro->error_image->px[i] = st->estimate < 0 ? 0 : (float)err[i / 3];
             free(err);
         } else if (ro && ro->error_image) {
             free(err);
@@ -474,6 +620,15 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         } else {
             st->estimate = frame_estimate(&j, NULL);
         }
+    }
+    st->sampled = 1;
+    if (j.cell_n && done) { /* adaptive sampling: the pixels' passes taken */
+        double taken = 0;
+        int x, y;
+        for (y = 0; y < j.ny; y++)
+            for (x = 0; x < j.w; x++)
+                taken += passes_of(&j, x, j.y0 + y);
+        st->sampled = taken / ((double)done * j.w * j.ny);
     }
     integrator_release(s->ig, &f);
     render_cache_use_free(&use);

@@ -30,6 +30,7 @@ struct render_scene {
     int res_x, res_y;      /* the frame */
     int pixel_samples, path_samples;
     int passes;    /* the passes of an integrator without paths (option passes) */
+    int adaptive;  /* option adaptive_sampling */
     int leave_out; /* 0 with --no-leave-out: do all the work */
     /* what the leave-out analysis skips for this scene and mode, and why */
     render_left left[RENDER_LEFT_MAX];

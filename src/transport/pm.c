@@ -438,10 +438,12 @@ double pm_cap_weight(int kernel, double a)
 #define EDGE_MIN 24
 #define EDGE_Z2 6.0
 
-static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, const double n[3])
+static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, const double n[3],
+                          double *wh)
 {
     double c[3] = {0, 0, 0}, c2, u[3], v[3], lo = HUGE_VAL, vlo = HUGE_VAL, vhi = -HUGE_VAL, r;
     int i, q;
+    *wh = 1;
     if (cnt < EDGE_MIN)
         return 1;
     for (i = 0; i < cnt; i++)
@@ -469,9 +471,17 @@ static double edge_weight(int kernel, const double (*o)[3], int cnt, double r2, 
         /* cnt photons end short of an edge by about the kept area over cnt
          * times the chord (the band no photon fell in): the edge lies that
          * much farther out than the last photon */
-        double a = -lo / r, ch = sqrt(1 - (a < 1 ? a * a : 1));
+        double a = -lo / r, ch = sqrt(1 - (a < 1 ? a * a : 1)), h = sqrt(2.0);
         if (ch > 0)
             a += PI * (1 - pm_cap_weight(PM_KERNEL_SIMPLE, a)) / (2.0 * cnt * ch);
+        /* the inner half's disc (the bias estimate's) meets the same edges
+         * at sqrt 2 times the relative distance: found from all the
+         * photons, not from the half's own (too few of them, EDGE_MIN,
+         * as a progressive pass's disc shrinks, and the half then went
+         * uncorrected while the whole was: a bias estimate at every edge
+         * that grew with the passes, measured on the three boxes) */
+        *wh = (1 - pm_cap_weight(kernel, a * h)) * (1 - pm_cap_weight(kernel, vhi / r * h)) *
+              (1 - pm_cap_weight(kernel, -vlo / r * h));
         return (1 - pm_cap_weight(kernel, a)) * (1 - pm_cap_weight(kernel, vhi / r)) *
                (1 - pm_cap_weight(kernel, -vlo / r));
     }
@@ -545,22 +555,7 @@ int pm_irradiance_part(const pm_map *m, const double x[3], const double n[3], do
         used++;
     }
     if (edge) {
-        double w = edge_weight(kernel, (const double(*)[3])off3, used, r2, n), wh = 1;
-        if (w < 1 && Eh) {
-            /* the inner half's disc reaches the same edge at sqrt 2 times
-             * the relative distance */
-            int hn = 0, q;
-            for (i = 0; i < used; i++) {
-                double d2 = off3[i][0] * off3[i][0] + off3[i][1] * off3[i][1] +
-                            off3[i][2] * off3[i][2];
-                if (d2 <= 0.5 * r2) {
-                    for (q = 0; q < 3; q++)
-                        off3[hn][q] = off3[i][q];
-                    hn++;
-                }
-            }
-            wh = edge_weight(kernel, (const double(*)[3])off3, hn, 0.5 * r2, n);
-        }
+        double wh, w = edge_weight(kernel, (const double(*)[3])off3, used, r2, n, &wh);
         for (i = 0; i < 3; i++) {
             E[i] /= w;
             if (Eh)

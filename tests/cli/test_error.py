@@ -14,12 +14,14 @@
   tracer's, for the modes that solve the whole light transport; a long
   direct-light render for RM_DIRECT_LIGHT), the reference's own error,
   measured from its independent halves, taken off.
-* --target-error stops where the estimate says so, joined --rows parts
-  equal a whole render, an unreachable target says so, and the estimate
+* --target-error stops where the estimate says so (adaptive sampling
+  stopping the quiet cells before, and still reaching the target), joined
+  --rows parts equal a whole render, an unreachable target says so, and the estimate
   reaches --stats, the frames' metadata and --error-image.
 """
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -152,8 +154,10 @@ def test_estimate_calibrated(tmp):
     # the photon modes' estimate falls short where caustics are sharp: a
     # caustic's edge biases its estimates as r, not r^2, and the disc's
     # halves see the same edge (doc/photonmaps.md); the bundled box's glass
-    # sphere makes about half the error such bias, so the bound is looser
-    low = {"RM_MONTE_CARLO_FAST": 0.3}
+    # sphere makes more than half the error such bias (measured: true
+    # relMSE 0.0019, estimate 0.00056, once the passes' Sobol pixel
+    # positions took most of the noise), so the bound is looser
+    low = {"RM_MONTE_CARLO_FAST": 0.25}
     for mode, args, ref, own in cases:
         out = os.path.join(tmp, "cal_" + mode)
         run(["-o", out, "--seed", "7"] + args + [AREA])
@@ -165,6 +169,22 @@ def test_estimate_calibrated(tmp):
         assert low.get(mode, 0.5) <= est / true <= 2, (
             "%s: the estimate %.3g is within %gx of the relMSE %.3g against a converged "
             "render" % (mode, est, 1 / low.get(mode, 0.5), true))
+    # adaptive sampling (the default with --target-error) skips the cells
+    # where a pass gains least, and its frame is as good as uniform
+    # passes' at the same target (at 32x32 the probe, 64 pixels, sees the
+    # glass sphere's rare paths too seldom for the target itself)
+    true = {}
+    for adaptive in (1, 0):
+        out = os.path.join(tmp, "adaptive_%d" % adaptive)
+        p = run(["-o", out, "--seed", "7", "--target-error", "0.004", "--set",
+                 "adaptive_sampling=%d" % adaptive] + pt(1) + [AREA])
+        m = re.search(r"adaptive sampling: (\d+)% of the pixels' passes", p.stderr)
+        assert bool(m) == bool(adaptive) and (not m or int(m.group(1)) < 90), (
+            "adaptive sampling %d leaves some cells out: %s" % (adaptive, p.stderr))
+        assert "--target-error reached" in p.stderr, p.stderr[-500:]
+        true[adaptive] = relmse(values(os.path.join(out, "frame_0000.hdr")), full) - own_full
+    assert true[1] < 2 * true[0], "adaptive %.3g, uniform %.3g at one target" % (true[1],
+                                                                              true[0])
 
 
 def test_target_error(tmp):
@@ -187,6 +207,18 @@ def test_target_error(tmp):
     run(["--join", parts])
     assert frame_pixels(os.path.join(parts, "frame_0000.hdr")) == frame_pixels(
         os.path.join(whole, "frame_0000.hdr")), "joined --target-error parts equal a whole render"
+    # ... and so do the cells that adaptive sampling stops
+    pt = ["--set", "res_x=48", "--set", "res_y=32", "--set", "render_mode=RM_PATH_TRACING",
+          "--target-error", "0.01"]
+    whole = os.path.join(tmp, "whole_pt")
+    p = run(["-o", whole] + pt + [AREA])
+    assert "adaptive sampling:" in p.stderr, p.stderr[-500:]
+    parts = os.path.join(tmp, "parts_pt")
+    for rows_ in ("0:9", "10:31"):
+        run(["-o", parts, "--rows", rows_] + pt + [AREA])
+    run(["--join", parts])
+    assert frame_pixels(os.path.join(parts, "frame_0000.hdr")) == frame_pixels(
+        os.path.join(whole, "frame_0000.hdr")), "joined adaptive parts equal a whole render"
     # a target the budget cannot reach is said, and the frame written
     out = os.path.join(tmp, "short")
     p = run(["-o", out, "--target-error", "1e-7", "--time-budget", "0.5"] + size + [AREA])
