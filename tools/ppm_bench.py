@@ -303,7 +303,11 @@ def write_doc(results, a, cpu):
                 "(its passes' true relMSE, log-log between them) at the adaptive run's "
                 "seconds; *uniform's time to that relMSE*, the seconds the uniform curve "
                 "needs to reach the adaptive run's true relMSE, over the adaptive run's "
-                "(above 1: adaptive sampling faster at equal error).\n\n"
+                "(above 1: adaptive sampling faster at equal error; -: the uniform run "
+                "stopped at the target before it got there).  Adaptive sampling begins "
+                "after 8 passes: a run that reaches the target in fewer (the photon mode's "
+                "here) renders the uniform run's passes, and the two differ by the "
+                "machine's noise alone.\n\n"
                 "| box | mode | adaptive s | its relMSE | pixels' passes | uniform's relMSE "
                 "at that time | uniform's time to that relMSE / adaptive's |\n"
                 "|---|---|---|---|---|---|---|\n")
