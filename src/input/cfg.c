@@ -108,8 +108,9 @@ static const cfg_info table[] = {
      "watts of an omni or spot light of colour 1 and multiplier 1", 0, NULL},
     {"pixel_samples", CFG_INT, OFF(pixel_samples), "4", 1, 1000000, NULL,
      "stratified samples per pixel for anti-aliasing (1: pixel centre), per pass: with "
-     "passes above 1 (or --target-error) pass p's are points p n .. p n + n - 1 of the "
-     "pixel's own Sobol sequence; RM_PATH_TRACING takes path_samples instead",
+     "passes above 1 (or --target-error) pass p's are points m n .. m n + n - 1, m = p / 2, "
+     "of one of the pixel's two Sobol sequences (even and odd passes); RM_PATH_TRACING "
+     "takes path_samples instead",
      0, "1"},
     {"passes", CFG_INT, OFF(passes), "1", 1, BIG, NULL,
      "passes of pixel_samples samples per pixel in RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST and "

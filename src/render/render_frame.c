@@ -115,8 +115,9 @@ static size_t cell_of(const job *j, int x, int y)
  * (conventions: a box filter).  An integrator of paths: one path per pass
  * through a point of the pixel, the sampler's dimension 0 (a uniform one,
  * or the pixel's Sobol point number `pass`).  The others: `pixel_samples`
- * stratified samples in one pass (one: the pixel's centre).  Each (frame,
- * pixel, pass) has its own random stream. */
+ * samples a pass, stratified in a single pass (one: the pixel's centre),
+ * the points of two Sobol sequences over many passes (below).  Each
+ * (frame, pixel, pass) has its own random stream. */
 static void render_pixel(const job *j, int x, int y, surface_counters *c)
 {
     const scene_camera *cam = &j->x.sf.fr->cam;
@@ -152,7 +153,9 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
         n = j->pixel_samples;
         for (k = 0; k < n && !surface_cancelled(&j->x.sf); k++) {
             double px = 0.5, py = 0.5;
-            if (j->npasses > 1) {
+            /* (the sampler counts a pixel's points in 32 bits: past that,
+             * stratified jitter) */
+            if (j->npasses > 1 && ((uint64_t)(own >> 1) * n + k) >> 32 == 0) {
                 /* passes: pass p's samples are the points m n .. m n + n - 1,
                  * m = p / 2, of one of the pixel's two scrambled Sobol
                  * sequences (a (0,2)-sequence, rng.h), the even passes' or
@@ -168,7 +171,8 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                               ((uint64_t)y * j->w + x) ^ ((uint64_t)(own & 1) << 63),
                               (uint64_t)(own >> 1) * n + k);
                 sampler_2d(&ps, 0, &px, &py);
-            } else if (n > 1) { /* one pass: stratified (one sample: the centre, the thesis') */
+            } else if (n > 1 || j->npasses > 1) {
+                /* one pass: stratified (one sample: the centre, the thesis') */
                 double j1 = rng_uniform(&rj), j2 = rng_uniform(&rj);
                 mc_stratum(k, n, j1, j2, &px, &py);
             }
