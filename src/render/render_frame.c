@@ -38,9 +38,10 @@
  * sample has found yet).  A cell's gain is its decision pixel's, the one
  * at (2, 2) in it, which --rows parts render like the probe: not the
  * probe pixel's, which decides when the frame stops, since a cell chosen
- * on its own estimate keeps that estimate's noise (measured: a cell that
- * stopped because its probe pixel looked quiet made the probe say half
- * the true error; one sampled on its neighbours' probe pixels, twice).
+ * on its own estimate keeps that estimate's noise (measured on the bundled
+ * area-lit box, 128x128, target 0.003: cells decided on their own probe
+ * pixel made the probe read the target at a true relMSE of 0.021; on
+ * their neighbours' probe pixels, the probe read 1.6 times the frame's).
  * The path tracer's passes are decided in pairs (est.h: the halves stay
  * equal), and a pixel's samples are its own cell's Sobol points 0, 1, ...
  * in order. */
