@@ -123,7 +123,7 @@ unit: build/release/unit
 PYTEST := $(shell python3 -c 'import pytest' 2>/dev/null && echo python3 || echo /usr/bin/python3) -m pytest
 CLI := tests/cli
 # every file on ./r (test_stability.py's wall case also on the float build)
-CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch \
+CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch test_auto \
                test_farm test_preview test_faults test_colour test_hostile test_memory \
                test_fuzzed test_scales test_longwork test_error
 # the files that the ASan+UBSan build runs (their slow cases left out there)

@@ -36,6 +36,10 @@
 #define CFG_MODE_ENUM_(name, descriptor) name,
 enum { CFG_RENDER_MODES(CFG_MODE_ENUM_) CFG_NMODES };
 #undef CFG_MODE_ENUM_
+/* the value after the integrators': no integrator of its own, but the
+ * one (and the parts of its light) that a pilot of the scene picks at
+ * load (render/pilot.h, issue 25): the default */
+enum { RM_AUTO = CFG_NMODES };
 enum { CR_MIRROR, CR_BRDF };
 enum { KERNEL_SIMPLE, KERNEL_CONE, KERNEL_GAUSS, KERNEL_EPANECHNIKOV }; /* pm.h's PM_KERNEL_* */
 enum {

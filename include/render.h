@@ -24,11 +24,34 @@ typedef struct render_scene render_scene;
 
 typedef struct {
     const char *camera; /* --camera NAME, or NULL for the first camera */
-    int no_leave_out;   /* --no-leave-out */
+    int no_leave_out;   /* --no-leave-out (RM_AUTO: every part, RM_MONTE_CARLO_FAST) */
+    /* RM_AUTO's pilot (render_auto): the frames' --target-error (0 none),
+     * the threads that trace its photons (0: all cores; the choice is
+     * the same for any), and the cancel flag it polls (may be NULL) */
+    double target_error;
+    int threads;
+    const volatile sig_atomic_t *cancel;
 } render_load_options;
 
+/* With render_mode RM_AUTO the pilot (src/render/pilot.h) runs here and
+ * the scene renders with the mode and parts it picks (render_auto). */
 int render_load(const char *path, const cfg_options *opt, const render_load_options *lo,
                 render_scene **out, err_ctx *e);
+
+/* RM_AUTO's report: 0 for another mode; else the number of parts, and
+ * part i's name, what it changes alone (8-bit levels: mean and 99th
+ * percentile; sites: the share of caustic sites where it shows, -1 for
+ * none), whether it is kept and why.  *seconds (may be NULL) the pilot's
+ * time.  i out of range: only the count. */
+typedef struct {
+    const char *what, *why;
+    double mean, p99, sites;
+    int kept;
+} render_auto_part;
+int render_auto(const render_scene *s, int i, render_auto_part *out, double *seconds);
+/* "RM_AUTO: RM_DIRECT_LIGHT (direct light (2 of 3 lights), anti-aliasing)"
+ * for the opening line and R_MODE's note; empty for another mode */
+void render_auto_line(const render_scene *s, char *out, size_t n);
 void render_free(render_scene *s);
 
 /* Photon maps kept between the frames of one run, so that temporal
@@ -139,6 +162,9 @@ typedef struct {
     int photon_maps;  /* it traces photon maps: --photons-only, R_PHOTONS */
     int paths;        /* a sample is a path, one per pass (path_samples); else
                            * pixel_samples samples in one pass */
+    /* what it renders with (RM_AUTO's choice applied): pixel_samples and
+     * the photon maps' photons */
+    int pixel_samples, max_global, max_caustic;
 } render_method;
 void render_method_of(const render_scene *s, render_method *out);
 

@@ -192,14 +192,15 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
     int n = render_threads((int)threads);
     long long count = (long long)last - first + 1;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "";
+    char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "", how[400];
     render_method_of(s, &method);
+    render_auto_line(s, how, sizeof how);
     if (method.paths)
         snprintf(samples, sizeof samples, "%d path%s per pixel", o->path_samples,
                  o->path_samples == 1 ? "" : "s");
     else
-        snprintf(samples, sizeof samples, "%d sample%s per pixel", o->pixel_samples,
-                 o->pixel_samples == 1 ? "" : "s");
+        snprintf(samples, sizeof samples, "%d sample%s per pixel", method.pixel_samples,
+                 method.pixel_samples == 1 ? "" : "s");
     if (threads == 0 && n == cores)
         snprintf(thr, sizeof thr, "all %d cores", n);
     else
@@ -207,14 +208,14 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
     if (rn->names.rows_given)
         snprintf(rows, sizeof rows, " (rows %d..%d)", rn->names.row_first, rn->names.row_last);
     if (method.photon_maps)
-        snprintf(photons, sizeof photons, ", photons %d global + %d caustic", o->max_photon_count,
-                 o->max_caustic_photon_count);
+        snprintf(photons, sizeof photons, ", photons %d global + %d caustic", method.max_global,
+                 method.max_caustic);
     if (todo < count)
         snprintf(skipped, sizeof skipped, "; %lld written before", count - todo);
     fprintf(stderr,
             "render: %s, %s, %dx%d%s, %s%s, frames %d..%d (%lld%s), %s %s/, threads: %s\n", scene,
-            method.name, o->res_x, o->res_y, rows, samples, photons, first, last, count, skipped,
-            rn->names.photons_only ? "photon maps only, to" : "to",
+            how[0] ? how : method.name, o->res_x, o->res_y, rows, samples, photons, first, last,
+            count, skipped, rn->names.photons_only ? "photon maps only, to" : "to",
             rn->names.photons_only ? rn->names.save_photons : dir, thr);
 }
 
@@ -329,6 +330,25 @@ static int write_frame(const render_scene *s, const run_opts *rn, const char *di
     return 0;
 }
 
+/* RM_AUTO: what the pilot measured of each part, and what it kept */
+static void say_auto(const render_scene *s)
+{
+    render_auto_part p;
+    double sec = 0;
+    int i, n = render_auto(s, -1, NULL, &sec);
+    for (i = 0; i < n; i++) {
+        char sites[96] = "";
+        render_auto(s, i, &p, NULL);
+        if (p.sites >= 0)
+            snprintf(sites, sizeof sites, ", shows at %.0f %% of the caustic photons seen",
+                     100 * p.sites);
+        fprintf(stderr, "auto: %s: %.2f levels mean, %.1f at the 99th percentile%s: %s\n", p.what,
+                p.mean, p.p99, sites, p.why);
+    }
+    if (n)
+        fprintf(stderr, "auto: the pilot took %.2f s\n", sec);
+}
+
 /* -v: the leave-out analysis */
 static void say_left_out(const render_scene *s)
 {
@@ -440,6 +460,7 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
         rc = 1;
     } else if (!rn->quiet) {
         say_start(s, scene, rf.dir, first, last, todo, threads, rn);
+        say_auto(s);
     }
     for (f = first; f <= last && !rc; f++) {
         img_rgb im, err;
@@ -953,6 +974,9 @@ int main(int argc, char **argv)
     memset(&lo, 0, sizeof lo);
     lo.camera = a.camera;
     lo.no_leave_out = a.no_leave_out;
+    lo.target_error = a.target_error;
+    lo.threads = (int)a.threads;
+    lo.cancel = &interrupted;
     if (render_load(a.scene, &opt, &lo, &s, &e)) {
         say("error: ", e.msg);
         return 1;

@@ -10,7 +10,7 @@
 #include "fio.h"
 
 #define MODE_NAME(name, descriptor) #name,
-static const char *const render_modes[] = {CFG_RENDER_MODES(MODE_NAME) NULL};
+static const char *const render_modes[] = {CFG_RENDER_MODES(MODE_NAME) "RM_AUTO", NULL};
 #undef MODE_NAME
 static const char *const caustic_refl[] = {"CR_MIRROR", "CR_BRDF", NULL};
 static const char *const kernels[] = {"KERNEL_SIMPLE", "KERNEL_CONE", "KERNEL_GAUSS",
@@ -46,8 +46,11 @@ static const cfg_info table[] = {
      "default differs from the thesis' behaviour set back to it (put it first: options "
      "after it override it)",
      0, NULL},
-    {CFG_MODE, CFG_ENUM, OFF(render_mode), "RM_MONTE_CARLO_FAST", 0, 0, render_modes,
-     "method of synthesis: direct light, photon maps (fast / with final gathering), path tracing",
+    {CFG_MODE, CFG_ENUM, OFF(render_mode), "RM_AUTO", 0, 0, render_modes,
+     "method of synthesis: direct light, photon maps (fast / with final gathering), path "
+     "tracing, or RM_AUTO: a pilot at load measures what each light, indirect light, caustics "
+     "and anti-aliasing add to the picture and renders with the cheapest mode that keeps what "
+     "shows (doc/leaveout.md; with profile thesis RM_AUTO is the thesis' RM_MONTE_CARLO_FAST)",
      1, NULL},
     {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1,
      NULL},

@@ -23,6 +23,7 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long se
     /* its own shadow rays, bounded: 2304 points x 100000 samples took 27 s */
     if (p.shadow_samples > METER_SAMPLES)
         p.shadow_samples = METER_SAMPLES;
+    p.light_off = NULL; /* the exposure of every light, whatever RM_AUTO leaves out */
     mx.p = &p;
     tx = tan(0.5 * cam->fov * MX_PI / 180.0);
     ty = tx * res_y / res_x;

@@ -81,16 +81,49 @@ static void analyse(render_scene *r)
                  "mirrors and glass");
 }
 
+/* RM_AUTO: the pilot's choice (pilot.h) as the options and parameters
+ * of the mode it picks, into *eff and s; --no-leave-out: every part, in
+ * RM_MONTE_CARLO_FAST */
+static int choose_auto(render_scene *s, const cfg_options *opt, const render_load_options *lo,
+                       cfg_options *eff, err_ctx *e)
+{
+    pilot_choice *c = &s->pilot;
+    *eff = *opt;
+    s->is_auto = 1;
+    if (lo && lo->no_leave_out) {
+        memset(c, 0, sizeof *c);
+        c->mode = RM_MONTE_CARLO_FAST;
+        c->global = c->caustic = c->aa = 1;
+    } else if (pilot_choose(&s->sc, opt, lo ? lo->target_error : 0,
+                            render_threads(lo ? lo->threads : 0), lo ? lo->cancel : NULL, c, e))
+        return -1;
+    eff->render_mode = c->mode;
+    if (!c->aa)
+        eff->pixel_samples = 1;
+    if (c->mode == RM_MONTE_CARLO_FAST) { /* the map left out traces no photon */
+        if (!c->global)
+            eff->max_photon_count = 0;
+        if (!c->caustic)
+            eff->max_caustic_photon_count = 0;
+    }
+    return 0;
+}
+
 int render_load(const char *path, const cfg_options *opt, const render_load_options *lo,
                 render_scene **out, err_ctx *e)
 {
     render_scene *s = calloc(1, sizeof *s);
     int no_leave_out = lo ? lo->no_leave_out : 0;
+    cfg_options eff = *opt;
     *out = NULL;
     if (!s)
         return err_set(e, "%s: out of memory", path);
-    s->ig = integrator_get(opt);
-    if (!s->ig) { /* options not made by cfg_set: no fallback to another mode */
+    /* profile thesis: RM_AUTO is the thesis' default mode, with no pilot
+     * (and the profile leaves a scene .cfg's mode as it was) */
+    if (opt->render_mode == RM_AUTO && opt->profile == PROFILE_THESIS)
+        eff.render_mode = RM_MONTE_CARLO_FAST;
+    s->ig = eff.render_mode == RM_AUTO ? NULL : integrator_get(&eff);
+    if (!s->ig && eff.render_mode != RM_AUTO) { /* options not made by cfg_set */
         free(s);
         return err_set(e, "%s %d is no mode (./r --list-modes)", CFG_MODE, opt->render_mode);
     }
@@ -98,11 +131,28 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
         free(s);
         return -1;
     }
+    if (eff.render_mode == RM_AUTO) {
+        if (choose_auto(s, opt, lo, &eff, e)) {
+            pilot_free(&s->pilot);
+            scene_release(&s->sc);
+            free(s);
+            return -1;
+        }
+        s->ig = integrator_get(&eff);
+    }
     s->leave_out = !no_leave_out;
-    integrator_params_init(s->ig, opt, s->leave_out, &s->par);
-    s->res_x = opt->res_x;
-    s->res_y = opt->res_y;
-    s->pixel_samples = opt->pixel_samples;
+    integrator_params_init(s->ig, &eff, s->leave_out, &s->par);
+    if (s->is_auto) {
+        if (s->pilot.nlight_off)
+            s->par.surface.light_off = s->pilot.light_off;
+        if (!s->pilot.global)
+            s->par.photon.parts &= ~PHOTON_PART_GLOBAL;
+        if (!s->pilot.caustic)
+            s->par.photon.parts &= ~PHOTON_PART_CAUSTIC;
+    }
+    s->res_x = eff.res_x;
+    s->res_y = eff.res_y;
+    s->pixel_samples = eff.pixel_samples;
     s->path_samples = opt->path_samples;
     s->passes = opt->passes;
     s->adaptive = opt->adaptive_sampling;
@@ -157,6 +207,9 @@ void render_method_of(const render_scene *s, render_method *out)
     out->name = s->ig->name;
     out->photon_maps = s->ig->photon_maps;
     out->paths = s->ig->paths;
+    out->pixel_samples = s->pixel_samples;
+    out->max_global = s->par.photon.max_global;
+    out->max_caustic = s->par.photon.max_caustic;
 }
 
 void render_idle_options(const render_scene *s, err_ctx *e)
@@ -237,6 +290,7 @@ void render_free(render_scene *s)
 {
     if (!s)
         return;
+    pilot_free(&s->pilot);
     scene_release(&s->sc);
     free(s);
 }
@@ -306,4 +360,33 @@ int render_threads(int requested)
 const char *render_camera_name(const render_scene *s)
 {
     return s->sc.camera == TDS_NONE ? NULL : s->sc.tds->cameras[s->sc.camera].name;
+}
+
+int render_auto(const render_scene *s, int i, render_auto_part *out, double *seconds)
+{
+    const pilot_choice *c = &s->pilot;
+    if (!s->is_auto)
+        return 0;
+    if (seconds)
+        *seconds = c->seconds;
+    if (i >= 0 && i < c->nparts && out) {
+        out->what = c->parts[i].what;
+        out->why = c->parts[i].why;
+        out->mean = c->parts[i].mean;
+        out->p99 = c->parts[i].p99;
+        out->sites = c->parts[i].sites;
+        out->kept = c->parts[i].kept;
+    }
+    return c->nparts;
+}
+
+void render_auto_line(const render_scene *s, char *out, size_t n)
+{
+    char kept[300];
+    if (n)
+        out[0] = 0;
+    if (!s->is_auto)
+        return;
+    pilot_kept(&s->pilot, kept, sizeof kept);
+    snprintf(out, n, "RM_AUTO: %s (%s)", s->ig->name, kept);
 }

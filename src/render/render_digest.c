@@ -141,6 +141,13 @@ int render_digest_init(render_scene *s, const char *path, const cfg_options *opt
     for (i = 0; i < s->sc.nlights; i++)
         lit_from_camera |= s->sc.lights[i].rig != SCENE_RIG_NONE;
     h = fnv_str(h, lo && lo->no_leave_out ? "no_leave_out" : "leave_out");
+    if (s->is_auto) { /* RM_AUTO: what its pilot chose (it read --target-error too) */
+        char how[400];
+        render_auto_line(s, how, sizeof how);
+        h = fnv_str(h, how);
+        for (i = 0; s->pilot.light_off && i < s->sc.nlights + s->sc.nareas + 1; i++)
+            h = fnv_str(h, s->pilot.light_off[i] ? "off" : "on");
+    }
     /* the camera: the photons' digest takes it where the lights follow it;
      * the one chosen, so that --camera naming the first is no other */
     cam = render_camera_name(s);
@@ -190,6 +197,11 @@ void render_frame_settings(const render_scene *s, unsigned long seed, img_meta *
     char digest[RENDER_DIGEST_HEX];
     render_digest(s, seed, 0, digest);
     img_meta_set(m, "R_MODE", "%s", s->ig->name);
+    if (s->is_auto) { /* the mode RM_AUTO chose, and the parts it kept */
+        char how[400];
+        render_auto_line(s, how, sizeof how);
+        img_meta_set(m, "R_AUTO", "%s", how + strlen("RM_AUTO: "));
+    }
     img_meta_set(m, "R_PROFILE", "%s", cfg_enum_name("profile", s->opt.profile));
     img_meta_set(m, "R_RESOLUTION", "%dx%d", s->res_x, s->res_y);
     img_meta_set(m, "R_SEED", "%lu", seed);

@@ -454,6 +454,37 @@ static int info_frames(const render_scene *s, FILE *o, int first, int last, err_
     return 0;
 }
 
+/* RM_AUTO: the pilot's measure of each part and what it kept (null for
+ * another mode) */
+static void info_auto(const render_scene *s, FILE *o)
+{
+    render_auto_part p;
+    double sec = 0;
+    int i, n = render_auto(s, -1, NULL, &sec);
+    if (!n) {
+        fprintf(o, "null");
+        return;
+    }
+    fprintf(o, "{\"mode\":\"%s\",\"pilot_seconds\":", s->ig->name);
+    js_num(o, sec);
+    fprintf(o, ",\"parts\":[");
+    for (i = 0; i < n; i++) {
+        render_auto(s, i, &p, NULL);
+        fprintf(o, "%s\n {\"what\":", i ? "," : "");
+        js_str(o, p.what);
+        fprintf(o, ",\"mean_levels\":");
+        js_num(o, p.mean);
+        fprintf(o, ",\"p99_levels\":");
+        js_num(o, p.p99);
+        fprintf(o, ",\"caustic_sites\":");
+        js_num(o, p.sites);
+        fprintf(o, ",\"kept\":%s,\"why\":", p.kept ? "true" : "false");
+        js_str(o, p.why);
+        fputc('}', o);
+    }
+    fprintf(o, "]}");
+}
+
 int render_info_json(const render_scene *s, FILE *o, int with_eval, int first, int last,
                      err_ctx *e)
 {
@@ -463,7 +494,9 @@ int render_info_json(const render_scene *s, FILE *o, int with_eval, int first, i
     fprintf(o, ",\n\"frames\":[%d,%d],\n\"keyframer\":%s,\n\"current_frame\":", s->sc.first_frame,
             s->sc.last_frame, f->has_keyframer ? "true" : "false");
     js_num(o, f->has_current_frame ? f->current_frame : 0);
-    fprintf(o, ",\n\"%s\":\"%s\",\n\"objects\":[", CFG_MODE, s->ig->name);
+    fprintf(o, ",\n\"%s\":\"%s\",\n\"auto\":", CFG_MODE, s->ig->name);
+    info_auto(s, o);
+    fprintf(o, ",\n\"objects\":[");
     if (info_objects(s, o, e))
         return -1;
     fprintf(o, "],\n\"cameras\":[");

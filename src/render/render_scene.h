@@ -13,6 +13,7 @@
 #include <stdint.h>
 
 #include "integrator.h"
+#include "pilot.h"
 #include "render.h"
 #include "scene.h"
 
@@ -36,6 +37,8 @@ struct render_scene {
     render_left left[RENDER_LEFT_MAX];
     int nleft;
     cfg_options opt; /* as loaded, for --info's report only */
+    int is_auto;     /* render_mode RM_AUTO: `pilot` picked ig and its parts */
+    pilot_choice pilot;
     /* render_digest's hashes before the seed: of what frames' pixels and
      * photon maps depend on (render_digest.c) */
     uint64_t digest_frame, digest_photons;

@@ -42,6 +42,7 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->caustic_brdf = o->caustic_reflection == CR_BRDF;
     p->precompute = o->precompute_irradiance && gathers;
     p->leave_out = leave_out;
+    p->parts = PHOTON_PARTS_ALL;
     p->k_global = o->estimate_photon_count;
     p->k_caustic = o->estimate_caustic_photon_count;
     p->max_d2 = o->max_search_dist * o->max_search_dist;
@@ -622,7 +623,7 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
     /* emit until the map holds `want` photons, or 100 times as many have
      * left the lights (an open scene keeps few); in double, since
      * 100 * 2^31 overflows a 32-bit long */
-    double capd = 100.0 * want + 10000;
+    double capd = pp->emit_cap > 0 ? (double)pp->emit_cap : 100.0 * want + 10000;
     long cap = capd < (double)LONG_MAX ? (long)capd : LONG_MAX, i = 0;
     proj_map *proj = NULL;
     int l, nl = s->nlights + s->nareas, end = FILLED, w,

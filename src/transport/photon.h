@@ -45,6 +45,14 @@ typedef struct {
     int caustic_brdf;            /* caustic_reflection CR_BRDF: glossy bounces by the lobe */
     int precompute;              /* irradiance precomputed for final gathering */
     int leave_out;               /* 0 with --no-leave-out: trace what no estimate reads */
+    /* the parts of the radiance the estimates add (PHOTON_PART_*): all of
+     * them but where RM_AUTO's pilot (render/pilot.h) left one out or
+     * measures one alone */
+    int parts;
+    /* > 0: the most photons a map's fill emits (RM_AUTO's pilot, whose
+     * open scenes must not emit 100 times their map); 0: 100 times the
+     * map's photons and 10000 */
+    long emit_cap;
     /* estimates (sec. 3.2, 3.6) */
     int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
     double max_d2;           /* max_search_dist squared */
@@ -68,6 +76,16 @@ typedef struct {
      * digest, since the maps are the same for any count */
     int threads;
 } photon_params;
+
+/* photon_params.parts: direct light (term 3.11), the caustic map's
+ * estimates, the global map's (directly or by gathering, term 3.13), and
+ * what rays see of the lights and the sky themselves (emission, the
+ * background) */
+#define PHOTON_PART_DIRECT 1
+#define PHOTON_PART_CAUSTIC 2
+#define PHOTON_PART_GLOBAL 4
+#define PHOTON_PART_SEEN 8
+#define PHOTON_PARTS_ALL 15
 
 /* Progressive photon mapping: a frame of `passes` passes traces fresh
  * maps for each (their own random streams: pass 0's maps are the one-pass

@@ -284,28 +284,34 @@ static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     scene_hit h;
     surface_point sp;
     mx_vec3 d = mx_norm(dir), p;
-    int k;
+    int k, parts = t->p->parts;
     out[0] = out[1] = out[2] = 0;
     if (t->bias) /* this ray's part of the sample (surface_branch's weight) */
         t->bw[0] = t->bw[1] = t->bw[2] = weight;
-    if (!surface_cast(t->x, org, d, &h, out, t->c))
+    if (!surface_cast(t->x, org, d, &h, out, t->c)) {
+        if (!(parts & PHOTON_PART_SEEN))
+            out[0] = out[1] = out[2] = 0;
         return 1;
+    }
     surface_at(s, &h, d, &sp);
     p = sp.above;
-    if (sp.m->is_light && sp.front)
+    if (sp.m->is_light && sp.front && (parts & PHOTON_PART_SEEN))
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI;
-    if (bsdf_rough(&sp.b))
+    if (bsdf_rough(&sp.b) && (parts & PHOTON_PART_DIRECT))
         surface_direct(t->x, &sp, out, t->c, t->r); /* term 3.11 */
     if (bsdf_has(&sp.b, BSDF_DIFFUSE)) {
         /* term 3.13: caustics from their map ... */
-        estimate(t, MAP_CAUSTIC, h.p, sp.ngf, &sp.b, out);
-        if (!t->gathering) /* ... indirect light straight from the global map */
+        if (parts & PHOTON_PART_CAUSTIC)
+            estimate(t, MAP_CAUSTIC, h.p, sp.ngf, &sp.b, out);
+        if (!(parts & PHOTON_PART_GLOBAL))
+            ;
+        else if (!t->gathering) /* ... indirect light straight from the global map */
             estimate(t, MAP_GLOBAL, h.p, sp.ngf, &sp.b, out);
         else /* ... or by final gathering */
             final_gather(t, &sp, p, out);
     }
-    if (t->gathering && bsdf_has(&sp.b, BSDF_GLOSSY))
+    if (t->gathering && bsdf_has(&sp.b, BSDF_GLOSSY) && (parts & PHOTON_PART_GLOBAL))
         glossy(t, &sp, p, out);
     return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, radiance, user, t->c, out);
 }

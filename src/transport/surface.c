@@ -13,6 +13,13 @@ void surface_params_init(surface_params *p, const cfg_options *o)
     p->shadow_samples = o->shadow_ray_samples;
     p->recursion = o->recursion;
     p->cutoff = o->ray_weight_cutoff;
+    p->light_off = NULL;
+}
+
+/* 1 when direct light leaves light i out (surface_params.light_off) */
+static int light_off(const surface_ctx *x, int i)
+{
+    return x->p->light_off && x->p->light_off[i];
 }
 
 /* ---- the hit ----------------------------------------------------------------- */
@@ -116,7 +123,8 @@ static void point_lights(const surface_ctx *x, const surface_point *sp, double o
         const scene_light_state *l = &x->fr->lights[i];
         mx_vec3 L, wi;
         double r2, cosn, spot, f[3];
-        if (!s->lights[i].on || !towards(p, l->position, sp, &L, &r2, &wi, &cosn))
+        if (!s->lights[i].on || light_off(x, i) ||
+            !towards(p, l->position, sp, &L, &r2, &wi, &cosn))
             continue;
         spot = scene_spot_factor(s, x->fr, i, wi);
         if (spot <= 0 || !unblocked(x, p, L, wi, sp, f, c))
@@ -137,7 +145,7 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
     for (i = 0; i < s->nareas; i++) {
         const scene_area_state *a = &x->fr->areas[i];
         double sum[3] = {0, 0, 0};
-        if (!a->visible)
+        if (!a->visible || light_off(x, s->nlights + i))
             continue;
         for (j = 0; j < m && !surface_cancelled(x); j++) {
             double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), r2, cosn, cosl, f[3];
@@ -198,7 +206,7 @@ void surface_direct(const surface_ctx *x, const surface_point *sp, double out[3]
 {
     point_lights(x, sp, out, c);
     area_lights(x, sp, out, c, r);
-    if (x->s->has_env)
+    if (x->s->has_env && !light_off(x, SURFACE_LIGHT_ENV(x->s)))
         environment(x, sp, out, c, r);
 }
 

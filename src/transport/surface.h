@@ -47,7 +47,17 @@ typedef struct {
     int shadow_samples; /* shadow_ray_samples: per area light, per part of the environment */
     int recursion;      /* levels of mirror reflection and refraction */
     double cutoff;      /* ray_weight_cutoff */
+    /* NULL, or one entry per light (the point lights, the area lights,
+     * then the environment: surface_light_index): non-zero where direct
+     * light casts no shadow ray to it, the lights RM_AUTO's pilot found
+     * to add nothing the frame can show (render/pilot.h), or those it
+     * measures apart */
+    const unsigned char *light_off;
 } surface_params;
+
+/* the entry of light i of surface_params.light_off: point light i, area
+ * light nlights + i, the environment nlights + nareas */
+#define SURFACE_LIGHT_ENV(s) ((s)->nlights + (s)->nareas)
 
 void surface_params_init(surface_params *p, const cfg_options *o);
 

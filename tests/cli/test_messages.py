@@ -306,8 +306,13 @@ def test_list_modes(mode):
     assert p.returncode == 0 and "--list-modes" in p.stdout and mode in p.stdout, (
             "--help names --list-modes and the mode %s" % mode)
     p = run(["--info", "--set", "render_mode=" + mode, ANIM])
-    assert p.returncode == 0 and json.loads(p.stdout)["render_mode"] == mode, (
-            "%s is a mode: %r" % (mode, p.stderr[-300:]))
+    d = json.loads(p.stdout) if p.returncode == 0 else {}
+    if mode == "RM_AUTO":  # --info reports the mode its pilot chose, and the pilot
+        assert d.get("auto") and d["render_mode"] == d["auto"]["mode"] != mode, (
+                "RM_AUTO picks a mode: %r" % p.stderr[-300:])
+    else:
+        assert d.get("render_mode") == mode and d["auto"] is None, (
+                "%s is a mode: %r" % (mode, p.stderr[-300:]))
     p = run(["--list-modes"])
     assert p.returncode == 0 and p.stdout.splitlines().count(mode) == 1 and not p.stderr, (
             "--list-modes prints each mode on a line of its own, nothing else: %r" % p.stdout)

@@ -23,7 +23,7 @@ START_TEST(one_descriptor_per_mode)
     cfg_options o;
     int m;
     cfg_defaults(&o);
-    for (m = 0; names[m]; m++) {
+    for (m = 0; names[m] && m < CFG_NMODES; m++) {
         const integrator *ig;
         o.render_mode = m;
         ig = integrator_get(&o);
@@ -33,8 +33,14 @@ START_TEST(one_descriptor_per_mode)
         ck_assert_ptr_nonnull(ig->reads);
     }
     ck_assert_int_eq(m, CFG_NMODES);
+    /* then RM_AUTO, the last value, which is no integrator (the pilot
+     * picks one at load, render.c) */
+    ck_assert_str_eq(names[RM_AUTO], "RM_AUTO");
+    ck_assert_ptr_null(names[RM_AUTO + 1]);
+    o.render_mode = RM_AUTO;
+    ck_assert_ptr_null(integrator_get(&o));
     /* a value past the list is no mode, not the last one */
-    o.render_mode = CFG_NMODES;
+    o.render_mode = RM_AUTO + 1;
     ck_assert_ptr_null(integrator_get(&o));
     o.render_mode = -1;
     ck_assert_ptr_null(integrator_get(&o));

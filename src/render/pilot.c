@@ -1,0 +1,499 @@
+/* RM_AUTO's pilot (pilot.h): what each part of the light adds to the
+ * picture, measured at a grid of pixel centres, and the parts left out. */
+#include "pilot.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "arr.h"
+#include "clk.h"
+#include "integrator.h"
+#include "mc.h"
+#include "meter.h"
+#include "tex.h"
+
+/* the pilot's numbers: a stream of their own (pass 2^42), seed 0 */
+#define PILOT_STREAM (1ull << 42)
+
+/* one pilot frame's images, a row of 3 channels per pixel and part */
+typedef struct {
+    const scene_scene *s;
+    int npx;      /* pixels */
+    int nlights;  /* light_off's entries */
+    int measured; /* lights measured one by one (0: too many, all kept) */
+    double *full; /* the full radiance, one sample at the centre */
+    double *part; /* per candidate part: its linear radiance (PILOT_AA: the
+                        * stratified mean's excess over the centre's) */
+    int aa_part;  /* the anti-aliasing part's index */
+    double *aa;   /* per pixel: the levels anti-aliasing changes */
+    double scale; /* radiance to display value: 2^exposure / white */
+    double sites; /* the caustic sites' share where the caustic shows; -1: none */
+} frame_parts;
+
+/* 8-bit level of radiance v (display value v x scale through the sRGB
+ * curve, clipped as tm_map_linear clips) */
+static double level(double v, double scale)
+{
+    double d = v * scale;
+    if (!(d > 0))
+        return 0;
+    return d >= 1 ? 255 : 255 * tex_srgb_encode(d);
+}
+
+/* the largest channel's change in levels when `drop` is taken from `full` */
+static double change(const double full[3], const double drop[3], double scale)
+{
+    double m = 0;
+    int k;
+    for (k = 0; k < 3; k++) {
+        double d = fabs(level(full[k], scale) - level(full[k] - drop[k], scale));
+        if (d > m)
+            m = d;
+    }
+    return m;
+}
+
+static void light_name(const scene_scene *s, int i, char *out, size_t n)
+{
+    static const char *const rig[] = {"", "the default light at the camera",
+                                      "the studio key light", "the studio fill light"};
+    if (i < s->nlights) {
+        const scene_light *l = &s->lights[i];
+        if (l->node_light >= 0 && s->tds && l->node_light < s->tds->nlights)
+            snprintf(out, n, "direct light from %s '%s'", l->spot ? "spot" : "omni",
+                     s->tds->lights[l->node_light].name);
+        else
+            snprintf(out, n, "direct light from %s",
+                     l->rig > 0 && l->rig < 4 ? rig[l->rig] : "the default light");
+    } else if (i < s->nlights + s->nareas)
+        snprintf(out, n, "direct light from the area light of material '%s'",
+                 s->mats[s->areas[i - s->nlights].mat].name);
+    else
+        snprintf(out, n, "direct light from the sky (environment)");
+}
+
+/* the candidate parts of scene s, in a fixed order: the lights, then
+ * indirect light, caustics, anti-aliasing */
+static int list_parts(const scene_scene *s, const photon_maps *maps, pilot_choice *c,
+                      int measured)
+{
+    int i, n = 0;
+    for (i = 0; measured && i < s->nlights + s->nareas + 1; i++) {
+        if ((i < s->nlights && !s->lights[i].on) || (i == SURFACE_LIGHT_ENV(s) && !s->has_env))
+            continue;
+        c->parts[n].kind = PILOT_LIGHT;
+        c->parts[n].light = i;
+        light_name(s, i, c->parts[n].what, sizeof c->parts[n].what);
+        n++;
+    }
+    c->parts[n].kind = PILOT_INDIRECT;
+    snprintf(c->parts[n++].what, sizeof c->parts[0].what, "indirect light (global photon map)");
+    c->parts[n].kind = PILOT_CAUSTIC;
+    snprintf(c->parts[n++].what, sizeof c->parts[0].what, "caustics (caustic photon map)");
+    c->parts[n].kind = PILOT_AA;
+    snprintf(c->parts[n++].what, sizeof c->parts[0].what, "anti-aliasing (pixel_samples)");
+    (void)maps;
+    for (i = 0; i < n; i++) {
+        c->parts[i].sites = -1;
+        c->parts[i].mean = c->parts[i].p99 = 0;
+    }
+    return n;
+}
+
+/* the radiance along one camera ray with the parts `parts` and, where
+ * `only` >= 0, the direct light of that light alone */
+static void trace_part(const surface_ctx *x0, const photon_params *pp0, const photon_window *win,
+                       unsigned char *off, int nlights, int parts, int only, mx_vec3 org,
+                       mx_vec3 d, const rng_state *r0, double out[3], surface_counters *c)
+{
+    surface_params sp = *x0->p;
+    photon_params pp = *pp0;
+    surface_ctx x = *x0;
+    rng_state r = *r0;
+    if (only >= 0) {
+        memset(off, 1, (size_t)nlights);
+        off[only] = 0;
+        sp.light_off = off;
+    }
+    x.p = &sp;
+    pp.parts = parts;
+    photon_fast_radiance(&x, &pp, win, org, d, out, NULL, c, &r);
+}
+
+/* the share of the caustic map's photons the camera sees at which the
+ * caustic adds PILOT_P99_LEVELS or more; -1 when the camera sees none */
+static double caustic_sites(const surface_ctx *x, const photon_params *pp,
+                            const photon_window *win, const pm_map *m, double scale,
+                            surface_counters *c)
+{
+    const scene_camera *cam = &x->fr->cam;
+    double tx = tan(0.5 * cam->fov * MX_PI / 180.0);
+    double ty = tx * x->s->set.res_y / x->s->set.res_x;
+    int j, seen = 0, shows = 0, n = m->n < PILOT_SITES ? (int)m->n : PILOT_SITES;
+    for (j = 0; j < n && !surface_cancelled(x); j++) {
+        const pm_photon *ph = &m->ph[1 + (size_t)((double)j * m->n / n)];
+        mx_vec3 p = mx_v3(ph->pos[0], ph->pos[1], ph->pos[2]), v = mx_sub(p, cam->position);
+        double z = mx_dot(v, cam->forward), full[3], caustic[3];
+        rng_state r = rng_seed(0, PILOT_STREAM + 1, (uint64_t)j, 0);
+        if (!(z > 0) || fabs(mx_dot(v, cam->right) / z) > tx || fabs(mx_dot(v, cam->up) / z) > ty)
+            continue;
+        c->rays++;
+        if (scene_occluded(x->s, x->fr, cam->position, v, 0, 1 - 1e-3, &c->tests))
+            continue;
+        seen++;
+        trace_part(x, pp, win, NULL, 0, PHOTON_PARTS_ALL, -1, cam->position, mx_norm(v), &r, full,
+                   c);
+        trace_part(x, pp, win, NULL, 0, PHOTON_PART_CAUSTIC, -1, cam->position, mx_norm(v), &r,
+                   caustic, c);
+        shows += change(full, caustic, scale) >= PILOT_P99_LEVELS;
+    }
+    return seen ? (double)shows / seen : -1;
+}
+
+/* renders frame `frame`'s pilot into *fp for the c->nparts parts of c */
+static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, int threads,
+                       const volatile sig_atomic_t *cancel, const pilot_choice *c,
+                       frame_parts *fp, int g, err_ctx *e)
+{
+    scene_frame *fr = scene_frame_new(s);
+    surface_params sp;
+    photon_params pp;
+    photon_maps maps;
+    photon_window *win = NULL;
+    surface_ctx x;
+    surface_counters cnt = {0, 0, 0, 0};
+    err_ctx quiet;
+    unsigned char *off = NULL;
+    int i, jy, q, w = o->res_x, h = o->res_y, built = 0, rc = -1;
+    double tx, white, *lum = NULL;
+    err_init(&quiet, NULL, NULL);
+    memset(&maps, 0, sizeof maps);
+    if (!fr || !(win = calloc(1, sizeof *win)) || !(off = calloc((size_t)fp->nlights, 1))) {
+        err_record(e, "out of memory");
+        goto done;
+    }
+    scene_frame_set(s, fr, frame);
+    surface_params_init(&sp, o);
+    x.s = s;
+    x.fr = fr;
+    x.p = &sp;
+    x.cancel = cancel;
+    photon_params_init(&pp, o, 0, 0, 1);
+    pp.tf.type = TEMPORAL_FILTER_NONE;
+    pp.threads = threads;
+    /* a twentieth of the photons, a quarter of the k: blurrier, as noisy;
+     * an open scene emits ten times its map at most (its indirect light
+     * is then what the few photons kept say: little) */
+    pp.max_global = o->max_photon_count / 20 > 250 ? o->max_photon_count / 20
+                                                   : o->max_photon_count;
+    pp.max_caustic = o->max_caustic_photon_count / 20 > 250 ? o->max_caustic_photon_count / 20
+                                                            : o->max_caustic_photon_count;
+    pp.emit_cap = 10L * (pp.max_global > pp.max_caustic ? pp.max_global : pp.max_caustic) + 5000;
+    pp.k_global = pp.k_global / 4 > 8 ? pp.k_global / 4 : pp.k_global;
+    pp.k_caustic = pp.k_caustic / 4 > 8 ? pp.k_caustic / 4 : pp.k_caustic;
+    if (photon_build(s, fr, &pp, 0, frame, cancel, &maps, &quiet)) {
+        err_record(e, "RM_AUTO's pilot at frame %d: %s", frame, quiet.msg);
+        goto done;
+    }
+    built = 1;
+    win->maps[0] = &maps;
+    white = meter_white(&x, w, h, 0, frame, &cnt);
+    tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
+    for (jy = 0; jy < g && !surface_cancelled(&x); jy++)
+        for (i = 0; i < g; i++) {
+            int px = (int)((i + 0.5) * w / g), py = (int)((jy + 0.5) * h / g), n = jy * g + i, k;
+            rng_state r = rng_seed(0, PILOT_STREAM, (uint64_t)n, (uint64_t)(int64_t)frame);
+            mx_vec3 d = integrator_camera_ray(&fr->cam, tx, w, h, px + 0.5, py + 0.5);
+            double one[3], mean[3] = {0, 0, 0};
+            trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PARTS_ALL, -1, fr->cam.position, d,
+                       &r, fp->full + 3 * n, &cnt);
+            for (q = 0; q < c->nparts; q++) {
+                const pilot_part *pt = &c->parts[q];
+                double *to = fp->part + 3 * ((size_t)q * fp->npx + n);
+                if (pt->kind == PILOT_LIGHT)
+                    trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT, pt->light,
+                               fr->cam.position, d, &r, to, &cnt);
+                else if (pt->kind == PILOT_INDIRECT)
+                    trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_GLOBAL, -1,
+                               fr->cam.position, d, &r, to, &cnt);
+                else if (pt->kind == PILOT_CAUSTIC)
+                    trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_CAUSTIC, -1,
+                               fr->cam.position, d, &r, to, &cnt);
+            }
+            /* anti-aliasing: pixel_samples stratified samples of direct
+             * light (as one pass of the frame draws them) against the centre */
+            trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT | PHOTON_PART_SEEN, -1,
+                       fr->cam.position, d, &r, one, &cnt);
+            for (k = 0; k < o->pixel_samples && o->pixel_samples > 1; k++) {
+                double u1, u2, L[3];
+                rng_state rk = rng_seed(0, PILOT_STREAM + 2, (uint64_t)n, (uint64_t)k);
+                mc_stratum(k, o->pixel_samples, rng_uniform(&rk), rng_uniform(&rk), &u1, &u2);
+                trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT | PHOTON_PART_SEEN,
+                           -1, fr->cam.position,
+                           integrator_camera_ray(&fr->cam, tx, w, h, px + u1, py + u2), &rk, L,
+                           &cnt);
+                for (q = 0; q < 3; q++)
+                    mean[q] += L[q] / o->pixel_samples;
+            }
+            /* what anti-aliasing adds, in radiance until the scale is known */
+            for (q = 0; q < 3; q++)
+                fp->part[3 * ((size_t)fp->aa_part * fp->npx + n) + q] = o->pixel_samples > 1
+                                                                            ? mean[q] - one[q]
+                                                                            : 0;
+        }
+    if (surface_cancelled(&x)) {
+        err_record(e, "interrupted");
+        goto done;
+    }
+    /* a frame the meter cannot read (only sky, only mirrors): white at
+     * the 99th percentile of the pilot's luminance, as tm does then */
+    if (!(white > 0)) {
+        lum = malloc(sizeof *lum * (size_t)fp->npx);
+        if (!lum) {
+            err_record(e, "out of memory");
+            goto done;
+        }
+        for (i = 0; i < fp->npx; i++)
+            lum[i] = 0.2126 * fp->full[3 * i] + 0.7152 * fp->full[3 * i + 1] +
+                     0.0722 * fp->full[3 * i + 2];
+        qsort(lum, (size_t)fp->npx, sizeof *lum, arr_cmp_double);
+        white = lum[(int)floor(0.99 * (fp->npx - 1) + 0.5)];
+    }
+    fp->scale = white > 0 ? pow(2, o->exposure) / white : 0;
+    for (i = 0; i < fp->npx; i++) { /* anti-aliasing's change in levels, now */
+        double *a = fp->part + 3 * ((size_t)fp->aa_part * fp->npx + i), neg[3];
+        for (q = 0; q < 3; q++)
+            neg[q] = -a[q];
+        fp->aa[i] = change(fp->full + 3 * i, neg, fp->scale);
+    }
+    fp->sites = maps.caustic.n ? caustic_sites(&x, &pp, win, &maps.caustic, fp->scale, &cnt) : -1;
+    rc = 0;
+done:
+    if (built)
+        photon_release(&maps);
+    free(lum);
+    free(off);
+    free(win);
+    scene_frame_free(fr);
+    return rc;
+}
+
+/* what leaving out the parts with drop[q] set changes in frame fp: the
+ * mean and 99th percentile of the pixels' levels, and the relMSE (as
+ * render_compare weighs it) */
+static void dropped(const frame_parts *fp, const pilot_choice *c, const int *drop, double *tmp,
+                    double *mean, double *p99, double *rel)
+{
+    int i, q, k;
+    double sum = 0, rs = 0;
+    for (i = 0; i < fp->npx; i++) {
+        double d[3] = {0, 0, 0}, v = 0;
+        const double *f = fp->full + 3 * i;
+        for (q = 0; q < c->nparts; q++)
+            if (drop[q] && c->parts[q].kind != PILOT_AA)
+                for (k = 0; k < 3; k++)
+                    d[k] += fp->part[3 * ((size_t)q * fp->npx + i) + k];
+        v = change(f, d, fp->scale);
+        for (q = 0; q < c->nparts; q++)
+            if (drop[q] && c->parts[q].kind == PILOT_AA) {
+                v += fp->aa[i]; /* at most the sum of the two */
+                for (k = 0; k < 3; k++)
+                    d[k] += fabs(fp->part[3 * ((size_t)q * fp->npx + i) + k]);
+            }
+        for (k = 0; k < 3; k++)
+            rs += d[k] * d[k] / (f[k] * f[k] + 0.01);
+        tmp[i] = v;
+        sum += v;
+    }
+    *mean = sum / fp->npx;
+    qsort(tmp, (size_t)fp->npx, sizeof *tmp, arr_cmp_double);
+    *p99 = tmp[(int)floor(0.99 * (fp->npx - 1) + 0.5)];
+    *rel = rs / (3.0 * fp->npx);
+}
+
+/* 1 when leaving out `drop` keeps every frame within what it can show */
+static int fits(const frame_parts *fps, int nf, const pilot_choice *c, const int *drop,
+                double target, double *tmp, double *worst_mean, double *worst_p99)
+{
+    int f, ok = 1;
+    *worst_mean = *worst_p99 = 0;
+    for (f = 0; f < nf; f++) {
+        double m, p, rel;
+        dropped(&fps[f], c, drop, tmp, &m, &p, &rel);
+        if (m > *worst_mean)
+            *worst_mean = m;
+        if (p > *worst_p99)
+            *worst_p99 = p;
+        if (target > 0 ? rel > 0.5 * target : m > PILOT_MEAN_LEVELS || p > PILOT_P99_LEVELS)
+            ok = 0;
+    }
+    return ok;
+}
+
+static void choose(const scene_scene *s, frame_parts *fps, int nf, double target, double *tmp,
+                   pilot_choice *c)
+{
+    int drop[PILOT_PARTS_MAX], order[PILOT_PARTS_MAX], q, a, f;
+    memset(drop, 0, sizeof drop);
+    /* each part alone, over the frames */
+    for (q = 0; q < c->nparts; q++) {
+        int only[PILOT_PARTS_MAX];
+        double m, p;
+        memset(only, 0, sizeof only);
+        only[q] = 1;
+        fits(fps, nf, c, only, target, tmp, &m, &p);
+        c->parts[q].mean = m;
+        c->parts[q].p99 = p;
+        if (c->parts[q].kind == PILOT_CAUSTIC)
+            for (f = 0; f < nf; f++)
+                if (fps[f].sites > c->parts[q].sites)
+                    c->parts[q].sites = fps[f].sites;
+        order[q] = q;
+    }
+    /* smallest first (by mean, then p99; ties by the list's order) */
+    for (q = 1; q < c->nparts; q++)
+        for (a = q; a > 0; a--) {
+            const pilot_part *x = &c->parts[order[a - 1]], *y = &c->parts[order[a]];
+            if (x->mean > y->mean || (x->mean == y->mean && x->p99 > y->p99)) {
+                int t = order[a];
+                order[a] = order[a - 1];
+                order[a - 1] = t;
+            } else
+                break;
+        }
+    for (a = 0; a < c->nparts; a++) {
+        pilot_part *pt = &c->parts[order[a]];
+        double m, p;
+        if (pt->kind == PILOT_CAUSTIC && pt->sites >= PILOT_SITE_SHARE) {
+            pt->kept = 1;
+            snprintf(pt->why, sizeof pt->why,
+                     "kept: it adds %.0f levels or more at %.0f %% of the caustic photons the "
+                     "camera sees",
+                     PILOT_P99_LEVELS, 100 * pt->sites);
+            continue;
+        }
+        drop[order[a]] = 1;
+        if (fits(fps, nf, c, drop, target, tmp, &m, &p)) {
+            pt->kept = 0;
+            snprintf(pt->why, sizeof pt->why,
+                     "left out (with the parts before it: %.2f levels "
+                     "mean, %.1f at the 99th percentile)",
+                     m, p);
+        } else {
+            drop[order[a]] = 0;
+            pt->kept = 1;
+            snprintf(pt->why, sizeof pt->why,
+                     "kept (left out with the parts before it: %.2f levels mean, %.1f at the "
+                     "99th percentile)",
+                     m, p);
+        }
+    }
+    fits(fps, nf, c, drop, target, tmp, &c->mean, &c->p99);
+    c->global = c->caustic = 0;
+    c->aa = 0;
+    c->nlight_off = 0;
+    for (q = 0; q < c->nparts; q++) {
+        const pilot_part *pt = &c->parts[q];
+        if (pt->kind == PILOT_INDIRECT)
+            c->global = pt->kept;
+        else if (pt->kind == PILOT_CAUSTIC)
+            c->caustic = pt->kept;
+        else if (pt->kind == PILOT_AA)
+            c->aa = pt->kept;
+        else if (!pt->kept && c->light_off) {
+            c->light_off[pt->light] = 1;
+            c->nlight_off++;
+        }
+    }
+    c->mode = c->global || c->caustic ? RM_MONTE_CARLO_FAST : RM_DIRECT_LIGHT;
+    (void)s;
+}
+
+int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int threads,
+                 const volatile sig_atomic_t *cancel, pilot_choice *out, err_ctx *e)
+{
+    frame_parts fps[PILOT_FRAMES];
+    double t0 = clk_now(), *tmp = NULL;
+    int f, g = PILOT_GRID, nl = s->nlights + s->nareas + 1, rc = -1;
+    memset(out, 0, sizeof *out);
+    memset(fps, 0, sizeof fps);
+    /* at most a 64th of the frame's pixels */
+    while (g > 8 && (double)g * g * 64 > (double)o->res_x * o->res_y)
+        g--;
+    out->pixels = g * g;
+    out->frames[0] = s->first_frame;
+    out->nframes = 1;
+    if (s->last_frame > s->first_frame) {
+        out->frames[1] = s->first_frame + (s->last_frame - s->first_frame) / 2;
+        out->frames[2] = s->last_frame;
+        out->nframes = out->frames[1] > s->first_frame ? 3 : 2;
+        if (out->nframes == 2)
+            out->frames[1] = s->last_frame;
+    }
+    out->light_off = calloc((size_t)nl, 1);
+    tmp = malloc(sizeof *tmp * (size_t)out->pixels);
+    if (!out->light_off || !tmp) {
+        err_record(e, "out of memory");
+        goto done;
+    }
+    out->nparts = list_parts(s, NULL, out, nl <= PILOT_LIGHTS_MAX + 1);
+    for (f = 0; f < out->nframes; f++) {
+        frame_parts *fp = &fps[f];
+        fp->s = s;
+        fp->npx = out->pixels;
+        fp->nlights = nl;
+        fp->full = malloc(sizeof *fp->full * 3 * (size_t)fp->npx);
+        fp->aa_part = out->nparts - 1; /* list_parts puts it last */
+        fp->part = malloc(sizeof *fp->part * 3 * (size_t)fp->npx * (size_t)out->nparts);
+        fp->aa = malloc(sizeof *fp->aa * (size_t)fp->npx);
+        if (!fp->full || !fp->part || !fp->aa) {
+            err_record(e, "out of memory");
+            goto done;
+        }
+        if (pilot_frame(s, o, out->frames[f], threads, cancel, out, fp, g, e))
+            goto done;
+    }
+    choose(s, fps, out->nframes, target, tmp, out);
+    rc = 0;
+done:
+    for (f = 0; f < PILOT_FRAMES; f++) {
+        free(fps[f].full);
+        free(fps[f].part);
+        free(fps[f].aa);
+    }
+    free(tmp);
+    out->seconds = clk_now() - t0;
+    return rc;
+}
+
+void pilot_free(pilot_choice *c)
+{
+    free(c->light_off);
+    c->light_off = NULL;
+}
+
+void pilot_kept(const pilot_choice *c, char *out, size_t n)
+{
+    size_t len = 0;
+    int q, lights = 0, all = 0;
+    if (n)
+        out[0] = 0;
+    for (q = 0; q < c->nparts; q++)
+        if (c->parts[q].kind == PILOT_LIGHT) {
+            all++;
+            lights += c->parts[q].kept;
+        }
+    if (all)
+        len += (size_t)snprintf(out + len, n - len, "direct light (%d of %d lights)", lights,
+                                all);
+    else
+        len += (size_t)snprintf(out + len, n - len, "direct light");
+    if (len < n && c->global)
+        len += (size_t)snprintf(out + len, n - len, ", indirect light");
+    if (len < n && c->caustic)
+        len += (size_t)snprintf(out + len, n - len, ", caustics");
+    if (len < n && c->aa)
+        snprintf(out + len, n - len, ", anti-aliasing");
+}

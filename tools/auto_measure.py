@@ -1,0 +1,201 @@
+#!/usr/bin/env python3
+"""make leave-out, second part: what RM_AUTO chooses and what it costs.
+
+    python3 tools/auto_measure.py [--res 160] [--runs 3] [--out doc/leaveout.md]
+
+For every .3ds file of scenes/assimp/3DS and the bundled scenes, frame 0 is
+rendered (a) as a converged reference with every part (RM_MONTE_CARLO_FAST,
+--no-leave-out, 16 samples per pixel, ten times the photons), (b) by each
+fixed mode (RM_DIRECT_LIGHT and RM_MONTE_CARLO_FAST with 1 and 4 samples,
+RM_MONTE_CARLO, RM_PATH_TRACING with 16 and 64 paths) and (c) by RM_AUTO.
+Each is timed end to end (the process's wall time: the pilot is in it),
+the median of --runs runs, and compared with the reference in 8-bit levels
+of the default tone curve (linear at the frame's R_WHITE, sRGB-encoded,
+before JPEG compression): the mean over pixels and channels, and the 99th
+percentile of the pixels' largest channel difference, and relMSE.  The
+table says which fixed mode is the fastest within 1 level mean and 8 at
+the 99th percentile, RM_AUTO's time over it, and where indirect light or
+caustics show, RM_AUTO's relMSE over the best fixed mode's that took no
+longer.  Its section of --out lies between the markers below.
+"""
+import argparse
+import math
+import os
+import re
+import statistics
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
+BEGIN = "<!-- auto_measure begin -->"
+END = "<!-- auto_measure end -->"
+
+FIXED = [
+    ("RM_DIRECT_LIGHT, 1 sample", ["render_mode=RM_DIRECT_LIGHT", "pixel_samples=1"]),
+    ("RM_DIRECT_LIGHT, 4 samples", ["render_mode=RM_DIRECT_LIGHT", "pixel_samples=4"]),
+    ("RM_MONTE_CARLO_FAST, 1 sample", ["render_mode=RM_MONTE_CARLO_FAST", "pixel_samples=1"]),
+    ("RM_MONTE_CARLO_FAST, 4 samples", ["render_mode=RM_MONTE_CARLO_FAST", "pixel_samples=4"]),
+    ("RM_MONTE_CARLO", ["render_mode=RM_MONTE_CARLO"]),
+    ("RM_PATH_TRACING, 16 paths", ["render_mode=RM_PATH_TRACING", "path_samples=16"]),
+    ("RM_PATH_TRACING, 64 paths", ["render_mode=RM_PATH_TRACING", "path_samples=64"]),
+]
+REF = ["render_mode=RM_MONTE_CARLO_FAST", "pixel_samples=16", "max_photon_count=200000",
+       "max_caustic_photon_count=200000"]
+
+
+def scenes():
+    out = []
+    d = os.path.join(ROOT, "scenes", "assimp", "3DS")
+    out += sorted(os.path.join(d, f) for f in os.listdir(d) if f.lower().endswith(".3ds"))
+    for name in ("anim", "cornell", "cornell_area", "demo", "tf_caustic", "tf_move"):
+        out.append(os.path.join(ROOT, "scenes", name, name + ".3ds"))
+    return out
+
+
+def read_hdr(path):
+    """(w, h, floats, metadata) of a .hdr the renderer wrote, through pfstools"""
+    head = open(path, "rb").read(4096)
+    meta = dict(l.split("=", 1) for l in head[:head.index(b"\n\n")].decode().split("\n")[1:]
+                if "=" in l)
+    pfm = subprocess.run("pfsinrgbe '%s' | pfsoutpfm -" % path, shell=True, check=True,
+                         capture_output=True).stdout
+    parts = pfm.split(b"\n", 3)
+    w, h = map(int, parts[1].split())
+    scale = float(parts[2])
+    fmt = "<" if scale < 0 else ">"
+    px = struct.unpack(fmt + "%df" % (3 * w * h), parts[3][:12 * w * h])
+    return w, h, px, meta
+
+
+def levels(px, white, exposure=0.0):
+    mul = 2 ** exposure / white if white > 0 else 0
+    out = []
+    for v in px:
+        d = v * mul
+        if not d > 0:
+            out.append(0)
+        elif d >= 1:
+            out.append(255)
+        else:
+            e = 12.92 * d if d <= 0.0031308 else 1.055 * d ** (1 / 2.4) - 0.055
+            out.append(int(255 * e + 0.5))
+    return out
+
+
+def compare(a, ref, white):
+    la, lr = levels(a[2], white), levels(ref[2], white)
+    n = len(la) // 3
+    mean = sum(abs(x - y) for x, y in zip(la, lr)) / len(la)
+    per = sorted(max(abs(la[3 * i + k] - lr[3 * i + k]) for k in range(3)) for i in range(n))
+    p99 = per[int(math.floor(0.99 * (n - 1) + 0.5))]
+    rel = sum((x - y) ** 2 / (y * y + 0.01) for x, y in zip(a[2], ref[2])) / len(la)
+    return mean, p99, rel
+
+
+def render(scene, out, sets, res, runs, extra=()):
+    times, log = [], ""
+    for _ in range(runs):
+        cmd = [R, "-o", out, "-f", "0:0", "--set", "res_x=%d" % res, "--set", "res_y=%d" % res]
+        for s in sets:
+            cmd += ["--set", s]
+        cmd += list(extra) + [scene]
+        t = time.time()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        times.append(time.time() - t)
+        if p.returncode:
+            raise SystemExit("%s failed: %s" % (" ".join(cmd), p.stderr[-2000:]))
+        log = p.stderr
+    hdr = [f for f in os.listdir(out) if f.endswith(".hdr")]
+    return statistics.median(times), read_hdr(os.path.join(out, sorted(hdr)[0])), log
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--res", type=int, default=160)
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--out", default=os.path.join(ROOT, "doc", "leaveout.md"))
+    ap.add_argument("--only", default="")
+    a = ap.parse_args()
+    rows, fails = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, scene in enumerate(scenes()):
+            name = os.path.basename(scene)
+            if a.only and a.only not in name:
+                continue
+            base = os.path.join(tmp, "%d" % k)
+            _, ref, _ = render(scene, base + "ref", REF, a.res, 1, ["--no-leave-out"])
+            white = float(ref[3].get("R_WHITE", "0") or 0)
+            t_auto, im, log = render(scene, base + "auto", ["render_mode=RM_AUTO"], a.res, a.runs)
+            pilot = re.search(r"auto: the pilot took ([0-9.]+) s", log)
+            chose = re.search(r"render: [^,]*, RM_AUTO: (.*?\)), \d+x\d+", log)
+            shows = re.search(r"auto: indirect light[^:]*: ([0-9.]+) levels mean", log)
+            ma, pa, ra = compare(im, ref, white)
+            fixed = []
+            for label, sets in FIXED:
+                t, fim, _ = render(scene, base + label.replace(" ", "_").replace(",", ""), sets,
+                                   a.res, a.runs)
+                m, p, r = compare(fim, ref, white)
+                fixed.append((label, t, m, p, r))
+            ok = [f for f in fixed if f[2] <= 1 and f[3] <= 8]
+            fastest = min(ok, key=lambda f: f[1]) if ok else None
+            no_longer = [f for f in fixed if f[1] <= t_auto]
+            best = min(no_longer, key=lambda f: f[4]) if no_longer else None
+            kept = chose.group(1) if chose else "?"
+            gi = "indirect light" in kept or "caustics" in kept
+            rows.append(dict(name=name, auto=(t_auto, ma, pa, ra), kept=kept,
+                             pilot=float(pilot.group(1)) if pilot else 0, fixed=fixed,
+                             fastest=fastest, best=best, gi=gi))
+            ratio = t_auto / fastest[1] if fastest else float("nan")
+            print("%s: auto %.2f s (%s) %.2f/%d levels; fastest within: %s %.2f s; ratio %.2f"
+                  % (name, t_auto, kept, ma, pa, fastest[0] if fastest else "none",
+                     fastest[1] if fastest else 0, ratio), flush=True)
+            if fastest and ratio > 1.5:
+                fails.append(name)
+    write(a, rows)
+    if fails:
+        print("over 1.5x the fastest mode within 1/255 mean and 8/255 at p99: " +
+              ", ".join(fails))
+
+
+def write(a, rows):
+    L = [BEGIN, "", "## RM_AUTO: what the pilot keeps, what it costs (`make leave-out`)", "",
+         "`python3 tools/auto_measure.py --res %d --runs %d` on a 2-core machine: frame 0 of "
+         "every file, time end to end (the pilot included; median of %d runs), difference from "
+         "a converged render with every part (RM_MONTE_CARLO_FAST, `--no-leave-out`, 16 samples, "
+         "200000 photons per map) in 8-bit levels of the default tone curve: mean / 99th "
+         "percentile of the pixels' largest channel.  *Fastest within* is the fastest fixed mode "
+         "within 1 level mean and 8 at the 99th percentile; *relMSE vs best* is RM_AUTO's relMSE "
+         "over that of the best fixed mode that took no longer." % (a.res, a.runs, a.runs), "",
+         "| file | RM_AUTO keeps | RM_AUTO s | pilot s | levels | fastest within | its s | "
+         "its levels | time ratio | relMSE vs best |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        t, m, p, rel = r["auto"]
+        f = r["fastest"]
+        b = r["best"]
+        rb = "%.2f (%s)" % (rel / b[4], b[0]) if b and b[4] > 0 else "-"
+        L.append("| %s | %s | %.2f | %.2f | %.2f / %d | %s | %s | %s | %s | %s |" % (
+            r["name"], r["kept"], t, r["pilot"], m, p, f[0] if f else "none",
+            "%.2f" % f[1] if f else "-", "%.2f / %d" % (f[2], f[3]) if f else "-",
+            "%.2f" % (t / f[1]) if f else "-", rb))
+    L += ["", "Every fixed mode, seconds and levels (mean / p99) and relMSE:", "",
+          "| file | " + " | ".join(l for l, _ in FIXED) + " |",
+          "|---|" + "---|" * len(FIXED)]
+    for r in rows:
+        L.append("| %s | " % r["name"] + " | ".join(
+            "%.2f s, %.2f / %d, %.2g" % (t, m, p, rel) for _, t, m, p, rel in r["fixed"]) + " |")
+    L += ["", END]
+    text = open(a.out).read() if os.path.exists(a.out) else ""
+    if BEGIN in text:
+        text = text[:text.index(BEGIN)] + "\n".join(L) + text[text.index(END) + len(END):]
+    else:
+        text = text.rstrip("\n") + "\n\n" + "\n".join(L) + "\n"
+    open(a.out, "w").write(text)
+
+
+if __name__ == "__main__":
+    main()
