@@ -127,7 +127,7 @@ CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test
                test_farm test_preview test_faults test_colour test_hostile test_memory \
                test_fuzzed test_scales test_longwork test_error
 # the files that the ASan+UBSan build runs (their slow cases left out there)
-CLI_ASAN := test_cli test_messages test_stage test_batch test_faults test_colour test_preview \
+CLI_ASAN := test_cli test_messages test_stage test_batch test_auto test_faults test_colour test_preview \
             test_stability test_hostile test_memory test_fuzzed test_scales test_longwork \
             test_error
 

@@ -9,7 +9,7 @@ rendered (a) as a converged reference with every part (RM_MONTE_CARLO_FAST,
 fixed mode (RM_DIRECT_LIGHT and RM_MONTE_CARLO_FAST with 1 and 4 samples,
 RM_MONTE_CARLO, RM_PATH_TRACING with 16 and 64 paths) and (c) by RM_AUTO.
 Each is timed end to end (the process's wall time: the pilot is in it),
-the median of --runs runs, and compared with the reference in 8-bit levels
+the median of --runs runs (one where the first took over 3 s), and compared with the reference in 8-bit levels
 of the default tone curve (linear at the frame's R_WHITE, sRGB-encoded,
 before JPEG compression): the mean over pixels and channels, and the 99th
 percentile of the pixels' largest channel difference, and relMSE.  The
@@ -109,6 +109,8 @@ def render(scene, out, sets, res, runs, extra=()):
         if p.returncode:
             raise SystemExit("%s failed: %s" % (" ".join(cmd), p.stderr[-2000:]))
         log = p.stderr
+        if times[0] > 3:  # a slow render's time is steady enough once
+            break
     hdr = [f for f in os.listdir(out) if f.endswith(".hdr")]
     return statistics.median(times), read_hdr(os.path.join(out, sorted(hdr)[0])), log
 
@@ -118,13 +120,14 @@ def main():
     ap.add_argument("--res", type=int, default=160)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "leaveout.md"))
-    ap.add_argument("--only", default="")
+    ap.add_argument("--only", default="", help="comma-separated parts of the files' names")
+    ap.add_argument("--modes", default="", help="only the fixed modes whose label holds this")
     a = ap.parse_args()
     rows, fails = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k, scene in enumerate(scenes()):
             name = os.path.basename(scene)
-            if a.only and a.only not in name:
+            if a.only and not any(o in name for o in a.only.split(",")):
                 continue
             base = os.path.join(tmp, "%d" % k)
             _, ref, _ = render(scene, base + "ref", REF, a.res, 1, ["--no-leave-out"])
@@ -135,7 +138,7 @@ def main():
             shows = re.search(r"auto: indirect light[^:]*: ([0-9.]+) levels mean", log)
             ma, pa, ra = compare(im, ref, white)
             fixed = []
-            for label, sets in FIXED:
+            for label, sets in [f for f in FIXED if a.modes in f[0]]:
                 t, fim, _ = render(scene, base + label.replace(" ", "_").replace(",", ""), sets,
                                    a.res, a.runs)
                 m, p, r = compare(fim, ref, white)
@@ -183,8 +186,8 @@ def write(a, rows):
             "%.2f" % f[1] if f else "-", "%.2f / %d" % (f[2], f[3]) if f else "-",
             "%.2f" % (t / f[1]) if f else "-", rb))
     L += ["", "Every fixed mode, seconds and levels (mean / p99) and relMSE:", "",
-          "| file | " + " | ".join(l for l, _ in FIXED) + " |",
-          "|---|" + "---|" * len(FIXED)]
+          "| file | " + " | ".join(l for l, _ in FIXED if a.modes in l) + " |",
+          "|---|" + "---|" * len([l for l, _ in FIXED if a.modes in l])]
     for r in rows:
         L.append("| %s | " % r["name"] + " | ".join(
             "%.2f s, %.2f / %d, %.2g" % (t, m, p, rel) for _, t, m, p, rel in r["fixed"]) + " |")

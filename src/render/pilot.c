@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "arr.h"
+#include "bsdf.h"
 #include "clk.h"
 #include "integrator.h"
 #include "mc.h"
@@ -122,6 +123,48 @@ static void trace_part(const surface_ctx *x0, const photon_params *pp0, const ph
     photon_fast_radiance(&x, &pp, win, org, d, out, NULL, c, &r);
 }
 
+/* One bounce of indirect light where a camera ray first meets a diffuse
+ * surface: PILOT_GATHER^2 stratified cosine-distributed rays, each
+ * bringing the direct light (one shadow sample per area light) of the
+ * rough point it meets, times kd (term 3.13's first bounce).  For a map
+ * the emission cap left sparse (an open scene keeps a few photons in
+ * ten thousand), whose estimates would average a bright patch away. */
+static void gather_indirect(const surface_ctx *x0, mx_vec3 org, mx_vec3 d, const rng_state *r0,
+                            double out[3], surface_counters *c)
+{
+    surface_params sp1 = *x0->p;
+    surface_ctx x = *x0;
+    rng_state r = *r0;
+    scene_hit h;
+    surface_point sp;
+    double bg[3], sum[3] = {0, 0, 0};
+    int j, k, g = PILOT_GATHER;
+    sp1.shadow_samples = 1;
+    x.p = &sp1;
+    out[0] = out[1] = out[2] = 0;
+    if (!surface_cast(&x, org, d, &h, bg, c))
+        return;
+    surface_at(x.s, &h, d, &sp);
+    if (!bsdf_has(&sp.b, BSDF_DIFFUSE))
+        return;
+    for (j = 0; j < g * g && !surface_cancelled(&x); j++) {
+        double u1 = ((j % g) + rng_uniform(&r)) / g, u2 = ((j / g) + rng_uniform(&r)) / g;
+        double L[3] = {0, 0, 0};
+        bsdf_dir sd;
+        scene_hit h2;
+        surface_point s2;
+        if (!bsdf_sample(&sp.b, BSDF_DIFFUSE, sp.d, sp.n, sp.ngf, sp.front, u1, u2, 0, &sd) ||
+            !surface_cast(&x, sp.above, sd.wi, &h2, bg, c)) /* the sky: direct light's */
+            continue;
+        surface_at(x.s, &h2, sd.wi, &s2);
+        if (bsdf_rough(&s2.b))
+            surface_direct(&x, &s2, L, c, &r);
+        for (k = 0; k < 3; k++)
+            sum[k] += L[k];
+    }
+    bsdf_add_mean(&sp.b, BSDF_DIFFUSE, sum, g * g, out);
+}
+
 /* the share of the caustic map's photons the camera sees at which the
  * caustic adds PILOT_P99_LEVELS or more; -1 when the camera sees none */
 static double caustic_sites(const surface_ctx *x, const photon_params *pp,
@@ -166,7 +209,7 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
     surface_counters cnt = {0, 0, 0, 0};
     err_ctx quiet;
     unsigned char *off = NULL;
-    int i, jy, q, w = o->res_x, h = o->res_y, built = 0, rc = -1;
+    int i, jy, q, w = o->res_x, h = o->res_y, built = 0, rc = -1, sparse;
     double tx, white, *lum = NULL;
     err_init(&quiet, NULL, NULL);
     memset(&maps, 0, sizeof maps);
@@ -184,13 +227,13 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
     pp.tf.type = TEMPORAL_FILTER_NONE;
     pp.threads = threads;
     /* a twentieth of the photons, a quarter of the k: blurrier, as noisy;
-     * an open scene emits ten times its map at most (its indirect light
+     * an open scene emits five times its map at most (its indirect light
      * is then what the few photons kept say: little) */
     pp.max_global = o->max_photon_count / 20 > 250 ? o->max_photon_count / 20
                                                    : o->max_photon_count;
     pp.max_caustic = o->max_caustic_photon_count / 20 > 250 ? o->max_caustic_photon_count / 20
                                                             : o->max_caustic_photon_count;
-    pp.emit_cap = 10L * (pp.max_global > pp.max_caustic ? pp.max_global : pp.max_caustic) + 5000;
+    pp.emit_cap = 5L * (pp.max_global > pp.max_caustic ? pp.max_global : pp.max_caustic) + 2000;
     pp.k_global = pp.k_global / 4 > 8 ? pp.k_global / 4 : pp.k_global;
     pp.k_caustic = pp.k_caustic / 4 > 8 ? pp.k_caustic / 4 : pp.k_caustic;
     if (photon_build(s, fr, &pp, 0, frame, cancel, &maps, &quiet)) {
@@ -198,6 +241,13 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
         goto done;
     }
     built = 1;
+    /* a global map the emission cap left at less than half its photons
+     * (an open scene): indirect light by gathering instead; a sparse
+     * caustic map's estimates of an eighth of its photons, noisier
+     * rather than blurred over the scene */
+    sparse = maps.global.n * 2 < (size_t)pp.max_global;
+    if (pp.k_caustic > (int)(maps.caustic.n / 8))
+        pp.k_caustic = maps.caustic.n / 8 > 4 ? (int)(maps.caustic.n / 8) : 4;
     win->maps[0] = &maps;
     white = meter_white(&x, w, h, 0, frame, &cnt);
     tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
@@ -215,6 +265,8 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
                 if (pt->kind == PILOT_LIGHT)
                     trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT, pt->light,
                                fr->cam.position, d, &r, to, &cnt);
+                else if (pt->kind == PILOT_INDIRECT && sparse)
+                    gather_indirect(&x, fr->cam.position, d, &r, to, &cnt);
                 else if (pt->kind == PILOT_INDIRECT)
                     trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_GLOBAL, -1,
                                fr->cam.position, d, &r, to, &cnt);
@@ -298,7 +350,8 @@ static void dropped(const frame_parts *fp, const pilot_choice *c, const int *dro
         v = change(f, d, fp->scale);
         for (q = 0; q < c->nparts; q++)
             if (drop[q] && c->parts[q].kind == PILOT_AA) {
-                v += fp->aa[i]; /* at most the sum of the two */
+                /* aliasing and the parts' light are independent errors */
+                v = sqrt(v * v + fp->aa[i] * fp->aa[i]);
                 for (k = 0; k < 3; k++)
                     d[k] += fabs(fp->part[3 * ((size_t)q * fp->npx + i) + k]);
             }
@@ -332,8 +385,23 @@ static int fits(const frame_parts *fps, int nf, const pilot_choice *c, const int
     return ok;
 }
 
+/* what part pt costs a frame, in frames of direct light at one sample:
+ * measured on the bundled files at 160x160 (doc/leaveout.md's table), a
+ * photon map's tracing and estimates make RM_MONTE_CARLO_FAST 7-11 times
+ * RM_DIRECT_LIGHT's time, four samples 1.5-2 times one; a light, its
+ * shadow rays.  Fixed numbers and not the pilot's clock, so that the
+ * choice stays the same on every machine. */
+static double cost(const pilot_part *pt, int pixel_samples)
+{
+    if (pt->kind == PILOT_INDIRECT || pt->kind == PILOT_CAUSTIC)
+        return PILOT_MAP_COST;
+    if (pt->kind == PILOT_AA)
+        return pixel_samples > 2 ? pixel_samples / 2.0 : 1;
+    return 1;
+}
+
 static void choose(const scene_scene *s, frame_parts *fps, int nf, double target, double *tmp,
-                   pilot_choice *c)
+                   int pixel_samples, pilot_choice *c)
 {
     int drop[PILOT_PARTS_MAX], order[PILOT_PARTS_MAX], q, a, f;
     memset(drop, 0, sizeof drop);
@@ -352,11 +420,13 @@ static void choose(const scene_scene *s, frame_parts *fps, int nf, double target
                     c->parts[q].sites = fps[f].sites;
         order[q] = q;
     }
-    /* smallest first (by mean, then p99; ties by the list's order) */
+    /* least shown per unit of cost first (by mean over cost, then p99;
+     * ties by the list's order) */
     for (q = 1; q < c->nparts; q++)
         for (a = q; a > 0; a--) {
             const pilot_part *x = &c->parts[order[a - 1]], *y = &c->parts[order[a]];
-            if (x->mean > y->mean || (x->mean == y->mean && x->p99 > y->p99)) {
+            double vx = x->mean / cost(x, pixel_samples), vy = y->mean / cost(y, pixel_samples);
+            if (vx > vy || (vx == vy && x->p99 > y->p99)) {
                 int t = order[a];
                 order[a] = order[a - 1];
                 order[a - 1] = t;
@@ -407,8 +477,30 @@ static void choose(const scene_scene *s, frame_parts *fps, int nf, double target
             c->nlight_off++;
         }
     }
-    c->mode = c->global || c->caustic ? RM_MONTE_CARLO_FAST : RM_DIRECT_LIGHT;
-    (void)s;
+    /* indirect light without caustics: the path tracer, which on every
+     * such bundled file reached a third to a quarter of the photon map's
+     * relMSE in the same time or less (doc/leaveout.md); caustics keep
+     * the photon maps, which reach them where paths rarely do */
+    c->mode = c->caustic ? RM_MONTE_CARLO_FAST : c->global ? RM_PATH_TRACING : RM_DIRECT_LIGHT;
+    if (c->mode == RM_PATH_TRACING) /* its paths sample every light, and the pixel */
+        for (q = 0; q < c->nparts; q++) {
+            pilot_part *pt = &c->parts[q];
+            if (pt->kind == PILOT_LIGHT || pt->kind == PILOT_AA) {
+                if (!pt->kept)
+                    snprintf(pt->why, sizeof pt->why,
+                             "could be left out (%.2f levels mean, %.1f at the 99th percentile "
+                             "alone), but RM_PATH_TRACING's paths %s all the same",
+                             pt->mean, pt->p99,
+                             pt->kind == PILOT_AA ? "spread over the pixel"
+                                                  : "sample every light");
+                pt->kept = 1;
+            }
+        }
+    if (c->mode == RM_PATH_TRACING) {
+        memset(c->light_off, 0, (size_t)(s->nlights + s->nareas + 1));
+        c->nlight_off = 0;
+        c->aa = 1;
+    }
 }
 
 int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int threads,
@@ -455,7 +547,7 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
         if (pilot_frame(s, o, out->frames[f], threads, cancel, out, fp, g, e))
             goto done;
     }
-    choose(s, fps, out->nframes, target, tmp, out);
+    choose(s, fps, out->nframes, target, tmp, o->pixel_samples, out);
     rc = 0;
 done:
     for (f = 0; f < PILOT_FRAMES; f++) {

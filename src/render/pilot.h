@@ -13,7 +13,9 @@
  * pixel's centre, in direct light).  It measures each in 8-bit levels of
  * the default tone curve at the frame's meter reading (meter.h, the
  * white R_WHITE gives: value = radiance x 2^exposure / white through the
- * sRGB curve), and leaves parts out, smallest first, while what the left
+ * sRGB curve), and leaves parts out, those that show least for what they
+ * cost first (a photon map costing PILOT_MAP_COST, anti-aliasing half its
+ * samples, a light 1), while what the left
  * out parts change together stays at most PILOT_MEAN_LEVELS on average and
  * PILOT_P99_LEVELS at the 99th percentile (with a target error: while the
  * relMSE they make is at most half of it).  Caustics are also judged where
@@ -21,8 +23,11 @@
  * pixels): at up to PILOT_SITES photons of the map that the camera sees,
  * the caustic must add less than PILOT_P99_LEVELS at all but
  * PILOT_SITE_SHARE of them.  A part is kept when any frame keeps it.  What
- * stays picks the mode: RM_MONTE_CARLO_FAST with the maps kept (the other
- * one traced with no photons), or RM_DIRECT_LIGHT when neither is.
+ * stays picks the mode: RM_MONTE_CARLO_FAST where caustics show (the
+ * global map traced with no photons where indirect light does not),
+ * RM_PATH_TRACING where indirect light shows and caustics do not (its
+ * paths sample every light and the whole pixel), RM_DIRECT_LIGHT where
+ * neither does.
  *
  * A pure function of the scene, the options and the target: its numbers
  * come from a fixed stream of their own (not --seed), its photon maps are
@@ -41,8 +46,11 @@
 #define PILOT_GRID 32
 #define PILOT_FRAMES 3
 #define PILOT_MEAN_LEVELS 0.5
-#define PILOT_P99_LEVELS 6.0
+#define PILOT_P99_LEVELS 8.0
 #define PILOT_SITES 256
+/* a photon map's cost, in frames of direct light at one sample (pilot.c) */
+#define PILOT_MAP_COST 10.0
+#define PILOT_GATHER 4 /* gather rays per coordinate where the global map is sparse */
 #define PILOT_SITE_SHARE 0.1
 /* lights measured one by one; a scene of more keeps them all */
 #define PILOT_LIGHTS_MAX 64
@@ -62,7 +70,7 @@ typedef struct {
 } pilot_part;
 
 typedef struct {
-    int mode;                 /* RM_DIRECT_LIGHT or RM_MONTE_CARLO_FAST */
+    int mode;                 /* RM_DIRECT_LIGHT, RM_MONTE_CARLO_FAST or RM_PATH_TRACING */
     int global, caustic;      /* the photon maps kept */
     int aa;                   /* 1: pixel_samples kept; 0: one sample, the pixel's centre */
     unsigned char *light_off; /* surface_params.light_off's entries (malloc'ed), or NULL */

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """RM_AUTO, the default mode (issue 25): a pilot measures what each part of
-the light adds and the frame leaves out what does not show.
+the light adds and the frame leaves out what does not show: direct light
+alone on open models, the path tracer for indirect light without
+caustics, the photon maps where caustics show.
 
     python3 -m pytest tests/cli/test_auto.py [--r ./r]
 
@@ -32,6 +34,7 @@ FELS = os.path.join(ROOT, "scenes", "assimp", "3DS", "fels.3ds")
 ROLL = os.path.join(ROOT, "scenes", "assimp", "3DS", "CameraRollAnim.3ds")
 BOX = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
 CAUSTIC = os.path.join(ROOT, "scenes", "tf_caustic", "tf_caustic.3ds")
+MOVE = os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")
 AUTO = ["--set", "render_mode=RM_AUTO"]
 
 
@@ -127,6 +130,21 @@ def test_closed_box_keeps_indirect_light(tmp):
         "indirect light and caustics: %.1f levels mean in the frames, %.1f by the pilot" % (mean, pilot))
     a, err = render(tmp, "auto", BOX, *(size(64) + AUTO))
     assert frame_pixels(a) == frame_pixels(full), "RM_AUTO keeping every part renders RM_MONTE_CARLO_FAST"
+
+
+def test_indirect_light_without_caustics_is_path_traced(tmp):
+    """tf_move, a box with nothing specular: indirect light shows, no
+    caustic does, and the path tracer renders it (what it leaves out is
+    said); its frame matches RM_PATH_TRACING's to the bit"""
+    d = info(*(size(32) + AUTO + [MOVE]))
+    p = parts(d)
+    assert d["render_mode"] == "RM_PATH_TRACING", d["auto"]
+    assert p["indirect light"]["kept"] and not p["caustics"]["kept"], p
+    assert p["indirect light"]["mean_levels"] > 5, p
+    a, _ = render(tmp, "auto", MOVE, *(size(32) + AUTO + ["--set", "path_samples=4"]))
+    b, _ = render(tmp, "pt", MOVE, *(size(32) + ["--set", "render_mode=RM_PATH_TRACING",
+                                                  "--set", "path_samples=4"]))
+    assert frame_pixels(a) == frame_pixels(b)
 
 
 def test_small_caustic_kept_by_its_photons():
