@@ -237,8 +237,14 @@ tf-measure: r
 convergence: r
 	tools/convergence --demo
 
+# what the structural leave-out saves, then what RM_AUTO keeps against every
+# fixed mode (at 160x160, and the cheapest files at the default 512x512)
 leave-out: r
 	python3 tools/leave_out_measure.py
+	python3 tools/auto_measure.py --res 160 --runs 3
+	python3 tools/auto_measure.py --res 512 --runs 5 --modes RM_DIRECT_LIGHT --tag 512 \
+	    --only CameraRoll,Rotating,TargetCamera,cube_with_spec
+	python3 tools/auto_measure.py --aa --res 160 --runs 3 --tag aa
 
 fireflies: r
 	python3 tools/firefly_measure.py

@@ -31,8 +31,8 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
-BEGIN = "<!-- auto_measure begin -->"
-END = "<!-- auto_measure end -->"
+BEGIN = "<!-- auto_measure%s begin -->"
+END = "<!-- auto_measure%s end -->"
 
 FIXED = [
     ("RM_DIRECT_LIGHT, 1 sample", ["render_mode=RM_DIRECT_LIGHT", "pixel_samples=1"]),
@@ -115,6 +115,32 @@ def render(scene, out, sets, res, runs, extra=()):
     return statistics.median(times), read_hdr(os.path.join(out, sorted(hdr)[0])), log
 
 
+def aa_rows(scene, base, ref, white, a):
+    """adaptive anti-aliasing against uniform pixel_samples at equal time:
+    RM_AUTO as chosen with 4 and 8 samples (adaptive), and with
+    adaptive_sampling 0 (every sample everywhere) at 2, 3, 4, 6 and 8"""
+    out = []
+    for label, sets in ([("adaptive %d" % n, ["render_mode=RM_AUTO", "pixel_samples=%d" % n])
+                         for n in (4, 8)] +
+                        [("uniform %d" % n, ["render_mode=RM_AUTO", "adaptive_sampling=0",
+                                             "pixel_samples=%d" % n]) for n in (2, 3, 4, 6, 8)]):
+        t, im, log = render(scene, base + label.replace(" ", "_"), sets, a.res, a.runs)
+        m, p, r = compare(im, ref, white)
+        share = re.search(r"adaptive anti-aliasing: (\d+)%", log)
+        out.append((label, t, m, p, r, int(share.group(1)) if share else 100))
+    return out
+
+
+def at_time(rows, t):
+    """the uniform runs' relMSE at time t, log-log between the two around it"""
+    u = sorted((x[1], x[4]) for x in rows if x[0].startswith("uniform"))
+    for (t0, e0), (t1, e1) in zip(u, u[1:]):
+        if t0 <= t <= t1 and t1 > t0 and e0 > 0 and e1 > 0:
+            f = math.log(t / t0) / math.log(t1 / t0)
+            return math.exp(math.log(e0) + f * (math.log(e1) - math.log(e0)))
+    return None
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--res", type=int, default=160)
@@ -122,6 +148,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "leaveout.md"))
     ap.add_argument("--only", default="", help="comma-separated parts of the files' names")
     ap.add_argument("--modes", default="", help="only the fixed modes whose label holds this")
+    ap.add_argument("--tag", default="", help="a section of its own in --out (its markers' name)")
+    ap.add_argument("--aa", action="store_true",
+                    help="adaptive anti-aliasing against uniform samples instead of the modes")
     a = ap.parse_args()
     rows, fails = [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -132,6 +161,14 @@ def main():
             base = os.path.join(tmp, "%d" % k)
             _, ref, _ = render(scene, base + "ref", REF, a.res, 1, ["--no-leave-out"])
             white = float(ref[3].get("R_WHITE", "0") or 0)
+            if a.aa:
+                _, kept, _ = render(scene, base + "kept", ["render_mode=RM_AUTO"], a.res, 1)
+                if "adaptive anti-aliasing" not in kept:
+                    continue
+                aa = aa_rows(scene, base, ref, white, a)
+                rows.append(dict(name=name, aa=aa))
+                print(name, ["%s %.2f s %.2g" % (x[0], x[1], x[4]) for x in aa], flush=True)
+                continue
             t_auto, im, log = render(scene, base + "auto", ["render_mode=RM_AUTO"], a.res, a.runs)
             pilot = re.search(r"auto: the pilot took ([0-9.]+) s", log)
             chose = re.search(r"render: [^,]*, RM_AUTO: (.*?\)), \d+x\d+", log)
@@ -164,15 +201,49 @@ def main():
               ", ".join(fails))
 
 
+def write_aa(a, rows):
+    L = ["", "### Adaptive anti-aliasing against uniform samples (`%s`)" % (
+             "python3 tools/auto_measure.py --aa --res %d --runs %d --tag %s" % (
+                 a.res, a.runs, a.tag)), "",
+         "Files where RM_AUTO keeps anti-aliasing in one pass; RM_AUTO as it chooses, its "
+         "pixel_samples adaptive (a pixel's first two samples, in opposite corners, that agree "
+         "within 2 levels are its value) or uniform (`adaptive_sampling 0`): time (median of "
+         "%d runs), samples taken, relMSE against the converged render, and the uniform runs' "
+         "relMSE at the adaptive run's time (log-log between the two uniform runs around it): "
+         "*uniform / adaptive* above 1 is adaptive's gain at equal time." % a.runs, "",
+         "| file | run | s | samples | levels | relMSE | uniform at equal time | uniform / adaptive |",
+         "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        for label, t, m, p, rel, share in r["aa"]:
+            u = at_time(r["aa"], t) if label.startswith("adaptive") else None
+            L.append("| %s | %s | %.2f | %d %% | %.2f / %d | %.3g | %s | %s |" % (
+                r["name"], label, t, share, m, p, rel, "%.3g" % u if u else "-",
+                "%.2f" % (u / rel) if u and rel > 0 else "-"))
+    return L
+
+
 def write(a, rows):
-    L = [BEGIN, "", "## RM_AUTO: what the pilot keeps, what it costs (`make leave-out`)", "",
-         "`python3 tools/auto_measure.py --res %d --runs %d` on a 2-core machine: frame 0 of "
+    begin, end = BEGIN % a.tag, END % a.tag
+    if a.aa:
+        L = [begin] + write_aa(a, rows) + ["", end]
+        text = open(a.out).read() if os.path.exists(a.out) else ""
+        if begin in text:
+            text = text[:text.index(begin)] + "\n".join(L) + text[text.index(end) + len(end):]
+        else:
+            text = text.rstrip("\n") + "\n\n" + "\n".join(L) + "\n"
+        open(a.out, "w").write(text)
+        return
+    cmd = "python3 tools/auto_measure.py --res %d --runs %d" % (a.res, a.runs) + "".join(
+        " --%s %s" % (k, getattr(a, k)) for k in ("only", "modes", "tag") if getattr(a, k))
+    L = [begin, "", "### RM_AUTO at %dx%d%s (`make leave-out`)" % (
+             a.res, a.res, ", %s" % a.only.replace(",", ", ") if a.only else ""), "",
+         "`%s` on a 2-core machine: frame 0 of "
          "every file, time end to end (the pilot included; median of %d runs), difference from "
          "a converged render with every part (RM_MONTE_CARLO_FAST, `--no-leave-out`, 16 samples, "
          "200000 photons per map) in 8-bit levels of the default tone curve: mean / 99th "
          "percentile of the pixels' largest channel.  *Fastest within* is the fastest fixed mode "
          "within 1 level mean and 8 at the 99th percentile; *relMSE vs best* is RM_AUTO's relMSE "
-         "over that of the best fixed mode that took no longer." % (a.res, a.runs, a.runs), "",
+         "over that of the best fixed mode that took no longer." % (cmd, a.runs), "",
          "| file | RM_AUTO keeps | RM_AUTO s | pilot s | levels | fastest within | its s | "
          "its levels | time ratio | relMSE vs best |",
          "|---|---|---|---|---|---|---|---|---|---|"]
@@ -191,10 +262,10 @@ def write(a, rows):
     for r in rows:
         L.append("| %s | " % r["name"] + " | ".join(
             "%.2f s, %.2f / %d, %.2g" % (t, m, p, rel) for _, t, m, p, rel in r["fixed"]) + " |")
-    L += ["", END]
+    L += ["", end]
     text = open(a.out).read() if os.path.exists(a.out) else ""
-    if BEGIN in text:
-        text = text[:text.index(BEGIN)] + "\n".join(L) + text[text.index(END) + len(END):]
+    if begin in text:
+        text = text[:text.index(begin)] + "\n".join(L) + text[text.index(end) + len(end):]
     else:
         text = text.rstrip("\n") + "\n\n" + "\n".join(L) + "\n"
     open(a.out, "w").write(text)

@@ -104,7 +104,10 @@ void progress_say_frame(const progress *pg, long long f, const render_frame_stat
         fprintf(stderr, ", %d passes, estimated relMSE %.3g", st->passes, st->estimate);
     else if (st->passes > 0)
         fprintf(stderr, ", %d passes, error unknown (too few passes to estimate it)", st->passes);
-    if (st->sampled < 1)
+    if (st->sampled < 1 && st->passes == 1)
+        fprintf(stderr, ", adaptive anti-aliasing: %.0f%% of the pixels' samples",
+                100 * st->sampled);
+    else if (st->sampled < 1)
         fprintf(stderr, ", adaptive sampling: %.0f%% of the pixels' passes", 100 * st->sampled);
     if (st->target == 1)
         fprintf(stderr, ", --target-error reached");

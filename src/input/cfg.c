@@ -50,8 +50,8 @@ static const cfg_info table[] = {
      "method of synthesis: direct light, photon maps (fast / with final gathering), path "
      "tracing, or RM_AUTO: a pilot at load measures what each light, indirect light, caustics "
      "and anti-aliasing add to the picture and renders with the cheapest mode that keeps what "
-     "shows (doc/leaveout.md; with profile thesis RM_AUTO is the thesis' RM_MONTE_CARLO_FAST)",
-     1, NULL},
+     "shows (doc/leaveout.md)",
+     1, "RM_MONTE_CARLO_FAST"},
     {"res_x", CFG_INT, OFF(res_x), "512", 1, 65536, NULL, "horizontal resolution (pixels)", 1,
      NULL},
     {"res_y", CFG_INT, OFF(res_y), "512", 1, 65536, NULL, "vertical resolution (pixels)", 1,
@@ -125,8 +125,10 @@ static const cfg_info table[] = {
     {"adaptive_sampling", CFG_INT, OFF(adaptive_sampling), "1", 0, 1, NULL,
      "with --target-error: 1, after 8 passes each pass samples only the 4x4-pixel cells where "
      "one more pass lowers the estimated error most (at least twice the mean cell's gain, and "
-     "every cell at least every 8th pass): adaptive sampling; 0: every pass samples every "
-     "pixel",
+     "every cell at least every 8th pass): adaptive sampling; and in RM_AUTO's single pass "
+     "a pixel takes all pixel_samples only where its first two, in opposite corners, differ "
+     "by 2 levels or more (adaptive anti-aliasing); 0: every pass samples every pixel, and "
+     "every pixel_samples",
      0, NULL},
     {"ppm_alpha", CFG_REAL, OFF(ppm_alpha), "0.6667", 0.01, 1, NULL,
      "progressive photon mapping: the area of pass i+1's estimate disc is (i + alpha) / "

@@ -118,10 +118,6 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     *out = NULL;
     if (!s)
         return err_set(e, "%s: out of memory", path);
-    /* profile thesis: RM_AUTO is the thesis' default mode, with no pilot
-     * (and the profile leaves a scene .cfg's mode as it was) */
-    if (opt->render_mode == RM_AUTO && opt->profile == PROFILE_THESIS)
-        eff.render_mode = RM_MONTE_CARLO_FAST;
     s->ig = eff.render_mode == RM_AUTO ? NULL : integrator_get(&eff);
     if (!s->ig && eff.render_mode != RM_AUTO) { /* options not made by cfg_set */
         free(s);
@@ -156,6 +152,8 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     s->path_samples = opt->path_samples;
     s->passes = opt->passes;
     s->adaptive = opt->adaptive_sampling;
+    s->adaptive_aa = s->is_auto && s->pilot.aa && !s->ig->paths && opt->adaptive_sampling &&
+                     s->pixel_samples > 2 && !no_leave_out;
     s->opt = *opt;
     if (render_digest_init(s, path, opt, lo, e)) {
         render_free(s);

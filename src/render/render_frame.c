@@ -16,6 +16,7 @@
 #include "est.h"
 #include "mc.h"
 #include "meter.h"
+#include "tex.h"
 
 /* --target-error decides from every PROBE-th pixel of every PROBE-th row
  * of the whole frame, so that each --rows part (which renders those
@@ -50,6 +51,15 @@
 #define ADAPT_MIN 8
 #define ADAPT_FLOOR 8
 #define DECIDE 2 /* the decision pixel's place in its cell */
+/* Adaptive anti-aliasing (RM_AUTO, one pass): a first sweep renders
+ * every pixel's centre (and the rows above and below the part: a --rows
+ * part decides as the whole frame does); a pixel whose centre differs
+ * from none of its 8 neighbours' by this many 8-bit levels or more keeps
+ * its centre (the value a one-sample frame gives it), the others take
+ * their pixel_samples as without it (the same numbers: the same bits).
+ * Tried first: a pixel's two opposite corners deciding alone missed the
+ * edges along the other diagonal (24 levels at the 99th percentile). */
+#define AA_LEVELS 2.0
 
 /* est.h's sums of a set of pixels, 3 per pixel: s0 the passes' values
  * (the radiance), s2 their squares, h the even passes' (halves), b1 and
@@ -64,10 +74,17 @@ typedef struct {
     const integrator *ig;
     int sampler; /* rng.h's SAMPLER_*: the integrator's for the frame */
     int pixel_samples;
-    int w, h;   /* the full frame */
-    double tx;  /* tan(fov / 2): the camera's constant for the frame */
-    int y0, ny; /* the rows rendered: y0 .. y0 + ny - 1 */
-    sums own;   /* acc's (as own.s0) and the others of est.h, ny rows */
+    /* > 0: adaptive anti-aliasing (render_scene.adaptive_aa) in a single
+     * pass, radiance to display value (2^exposure / the meter's white) */
+    double aa_scale;
+    long aa_taken;    /* ... the samples it took, all threads (under lock) */
+    int aa_sweep;     /* 1: the sweep of centres runs */
+    float *aa_centre; /* rows y0 - 1 .. y0 + ny: each pixel's centre, its radiance
+                       * and (photon modes) its bias estimate, 6 floats */
+    int w, h;         /* the full frame */
+    double tx;        /* tan(fov / 2): the camera's constant for the frame */
+    int y0, ny;       /* the rows rendered: y0 .. y0 + ny - 1 */
+    sums own;         /* acc's (as own.s0) and the others of est.h, ny rows */
     est_passes ep;
     /* the probe (PROBE): its pixels' sums, pw x ph, and the rows outside
      * y0 .. y0 + ny - 1 that hold some (rendered for the probe alone) */
@@ -119,7 +136,71 @@ static size_t cell_of(const job *j, int x, int y)
  * samples a pass, stratified in a single pass (one: the pixel's centre),
  * the points of two Sobol sequences over many passes (below).  Each
  * (frame, pixel, pass) has its own random stream. */
-static void render_pixel(const job *j, int x, int y, surface_counters *c)
+/* the largest channel's difference of a and b in 8-bit levels of the
+ * default tone curve at display scale `scale` (pilot.h's measure) */
+static double aa_levels(const double a[3], const double b[3], double scale)
+{
+    double m = 0;
+    int q;
+    for (q = 0; q < 3; q++) {
+        double u = a[q] * scale, v = b[q] * scale, d;
+        u = u > 0 ? (u < 1 ? tex_srgb_encode(u) : 1) : 0;
+        v = v > 0 ? (v < 1 ? tex_srgb_encode(v) : 1) : 0;
+        d = 255 * fabs(u - v);
+        m = d > m ? d : m;
+    }
+    return m;
+}
+
+/* the centre of pixel (x, y) as adaptive anti-aliasing's sweep stores it
+ * (aa_centre: 6 floats, radiance then bias) */
+static float *centre_of(const job *j, int x, int y)
+{
+    return j->aa_centre + ((size_t)(y - (j->y0 - 1)) * j->w + x) * 6;
+}
+
+/* the sweep's sample at pixel (x, y)'s centre, on a stream of its own
+ * (pass 2^39), so that the pixels that take every sample draw the
+ * numbers they draw without adaptive anti-aliasing */
+static void centre_pixel(const job *j, int x, int y, surface_counters *c)
+{
+    const scene_camera *cam = &j->x.sf.fr->cam;
+    sampler smp;
+    double L[3], B[3] = {0, 0, 0};
+    float *to = centre_of(j, x, y);
+    int q;
+    sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
+                  1ull << 39);
+    j->ig->radiance(&j->x, cam->position,
+                    integrator_camera_ray(cam, j->tx, j->w, j->h, x + 0.5, y + 0.5), L,
+                    j->ep.biased ? B : NULL, c, &smp);
+    for (q = 0; q < 3; q++) {
+        to[q] = (float)L[q];
+        to[3 + q] = (float)B[q];
+    }
+}
+
+/* 1 when pixel (x, y)'s centre differs from no neighbour's centre by
+ * AA_LEVELS or more: it keeps its centre */
+static int flat(const job *j, int x, int y)
+{
+    const float *c0 = centre_of(j, x, y);
+    double a[3] = {c0[0], c0[1], c0[2]};
+    int dx, dy;
+    for (dy = -1; dy <= 1; dy++)
+        for (dx = -1; dx <= 1; dx++) {
+            int xn = x + dx, yn = y + dy;
+            if ((dx || dy) && xn >= 0 && xn < j->w && yn >= 0 && yn < j->h) {
+                const float *cn = centre_of(j, xn, yn);
+                double b[3] = {cn[0], cn[1], cn[2]};
+                if (aa_levels(a, b, j->aa_scale) >= AA_LEVELS)
+                    return 0;
+            }
+        }
+    return 1;
+}
+
+static int render_pixel(const job *j, int x, int y, surface_counters *c)
 {
     const scene_camera *cam = &j->x.sf.fr->cam;
     sampler smp;
@@ -145,6 +226,13 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
                         c, &smp);
         if (bias)
             memcpy(bsum, B, sizeof bsum);
+        n = 1;
+    } else if (j->aa_scale > 0 && flat(j, x, y)) { /* adaptive anti-aliasing */
+        const float *cv = centre_of(j, x, y);
+        for (q = 0; q < 3; q++) {
+            sum[q] = cv[q];
+            bsum[q] = cv[3 + q];
+        }
         n = 1;
     } else {
         /* the anti-aliasing jitter is the same in every frame (its stream
@@ -196,6 +284,7 @@ static void render_pixel(const job *j, int x, int y, surface_counters *c)
         if (j->decide.s0 && x % PROBE == DECIDE && y % PROBE == DECIDE)
             sums_add(&j->decide, cell_of(j, x, y) * 3 + q, v, b, own);
     }
+    return n;
 }
 
 /* 1 when pixel (x, y) is sampled in this pass */
@@ -219,6 +308,7 @@ static void *worker(void *arg)
 {
     job *j = arg;
     surface_counters c;
+    long taken = 0;
     memset(&c, 0, sizeof c);
     for (;;) {
         int y, x;
@@ -227,6 +317,14 @@ static void *worker(void *arg)
         pthread_mutex_lock(&j->lock);
         y = j->next_row++;
         pthread_mutex_unlock(&j->lock);
+        if (j->aa_sweep) { /* adaptive anti-aliasing's centres: rows y0 - 1 .. y0 + ny */
+            int ys = j->y0 - 1 + y;
+            if (y >= j->ny + 2)
+                break;
+            for (x = 0; ys >= 0 && ys < j->h && x < j->w && !cancelled(j->ro); x++)
+                centre_pixel(j, x, ys, &c);
+            continue;
+        }
         if (y >= j->ny + j->nextra)
             break;
         if (y >= j->ny) { /* a probe (or decision) row of another part's */
@@ -237,7 +335,7 @@ static void *worker(void *arg)
         } else
             for (x = 0; x < j->w && !cancelled(j->ro); x++)
                 if (sampled(j, x, j->y0 + y))
-                    render_pixel(j, x, j->y0 + y, &c);
+                    taken += render_pixel(j, x, j->y0 + y, &c);
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
         if (j->ro && j->ro->progress)
@@ -250,6 +348,7 @@ static void *worker(void *arg)
     j->total.shadow_rays += c.shadow_rays;
     j->total.tests += c.tests;
     j->total.tree_cuts += c.tree_cuts;
+    j->aa_taken += taken;
     pthread_mutex_unlock(&j->lock);
     return NULL;
 }
@@ -393,15 +492,19 @@ static int run_passes(job *j, int passes, double t0, img_rgb *out)
             j->failed = 1;
             break;
         }
-        j->next_row = j->rows_done = 0;
-        for (i = 1; i < n; i++)
-            if (pthread_create(&th[i], NULL, worker, j) == 0)
-                started = i;
-            else
-                break;
-        worker(j); /* this thread works too */
-        for (i = 1; i <= started; i++)
-            pthread_join(th[i], NULL);
+        for (j->aa_sweep = j->pass == 0 && j->aa_scale > 0; j->aa_sweep >= 0; j->aa_sweep--) {
+            started = 0;
+            j->next_row = j->rows_done = 0;
+            for (i = 1; i < n; i++)
+                if (pthread_create(&th[i], NULL, worker, j) == 0)
+                    started = i;
+                else
+                    break;
+            worker(j); /* this thread works too */
+            for (i = 1; i <= started; i++)
+                pthread_join(th[i], NULL);
+        }
+        j->aa_sweep = 0;
         if (cancelled(ro))
             break;
         done = j->pass + 1;
@@ -493,6 +596,7 @@ static void job_free(job *j)
     free(j->cell_n);
     free(j->cell_on);
     free(j->cell_e);
+    free(j->aa_centre);
 }
 
 /* what the frame's preparation did, into st */
@@ -575,6 +679,15 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         j.ig = s->ig;
         j.sampler = f.sampler;
         j.pixel_samples = s->pixel_samples;
+        j.aa_scale = s->adaptive_aa && render_passes(s) == 1 && !(ro && ro->target_error > 0) &&
+                             st->white > 0
+                         ? pow(2, s->opt.exposure) / st->white
+                         : 0;
+        if (j.aa_scale > 0 &&
+            !(j.aa_centre = malloc(sizeof *j.aa_centre * 6 * (size_t)out->w * (ny + 2)))) {
+            err_record(e, "out of memory");
+            ok = 0;
+        }
         j.w = out->w;
         j.h = s->res_y;
         j.tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
@@ -627,6 +740,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         }
     }
     st->sampled = 1;
+    if (j.aa_scale > 0 && done) /* adaptive anti-aliasing: the samples taken */
+        st->sampled = (double)j.aa_taken / ((double)j.w * j.ny * s->pixel_samples);
     if (j.cell_n && done) { /* adaptive sampling: the pixels' passes taken */
         double taken = 0;
         int x, y;

@@ -128,8 +128,9 @@ def test_closed_box_keeps_indirect_light(tmp):
     pilot = p["indirect light"]["mean_levels"] + p["caustics"]["mean_levels"]
     assert mean > 10 and 0.5 < pilot / mean < 2, (
         "indirect light and caustics: %.1f levels mean in the frames, %.1f by the pilot" % (mean, pilot))
-    a, err = render(tmp, "auto", BOX, *(size(64) + AUTO))
-    assert frame_pixels(a) == frame_pixels(full), "RM_AUTO keeping every part renders RM_MONTE_CARLO_FAST"
+    a, err = render(tmp, "auto", BOX, *(size(64) + AUTO + ["--set", "adaptive_sampling=0"]))
+    assert frame_pixels(a) == frame_pixels(full), (
+        "RM_AUTO keeping every part (its anti-aliasing not adaptive) renders RM_MONTE_CARLO_FAST")
 
 
 def test_indirect_light_without_caustics_is_path_traced(tmp):
@@ -186,6 +187,22 @@ def test_dim_lights_get_no_shadow_rays(tmp):
     ld, _ = levels(d, white)
     mean, p99 = differ(la, ld)
     assert mean < 0.5 and p99 <= 2, (mean, p99)
+
+
+def test_adaptive_anti_aliasing(tmp):
+    """RM_AUTO keeping anti-aliasing takes all of pixel_samples only where
+    a pixel's first two samples differ (edges, texture): fewer samples,
+    the same picture as every sample everywhere (adaptive_sampling 0) to
+    half a level on average"""
+    a, err = render(tmp, "adaptive", FELS, *(size(64) + AUTO))
+    share = re.search(r"adaptive anti-aliasing: (\d+)% of the pixels' samples", err)
+    assert share and 30 < int(share.group(1)) < 95, err
+    u, err_u = render(tmp, "uniform", FELS, *(size(64) + AUTO + ["--set", "adaptive_sampling=0"]))
+    assert "adaptive anti-aliasing" not in err_u
+    la, white = levels(a)
+    lu, _ = levels(u, white)
+    mean, p99 = differ(la, lu)
+    assert mean < 0.5 and p99 <= 4, (mean, p99)
 
 
 def test_choice_reproducible(tmp):

@@ -223,7 +223,9 @@ def test_thesis_ray_tree_bounded(tmp):
     # (recursion 40 took 9 s at 16x16, 1000 never ended)
     n = 16
     scene = every_material(tmp, "stiff", CORNELL, 0.5, 0.5)
-    p, t = run_timed(res(n) + sets("profile=thesis", "recursion=1000") +
+    # (the profile sets the thesis' RM_MONTE_CARLO_FAST: the scene's own
+    # RM_DIRECT_LIGHT after it, whose ray tree is all there is)
+    p, t = run_timed(res(n) + sets("profile=thesis", "render_mode=RM_DIRECT_LIGHT", "recursion=1000") +
                      ["-o", os.path.join(tmp, "stiff_out"), scene], timeout=120)
     assert p.returncode == 0 and t < 30 and "ray trees of more than 16384 rays" in p.stderr, (
             "kr 0.5 kt 0.5 everywhere, recursion 1000, profile thesis, %dx%d: ends (%.1f s) "
@@ -238,7 +240,8 @@ def test_thesis_ray_tree_bounded(tmp):
                         ("weight", ["recursion=1000", "ray_weight_cutoff=1e-6"]),
                         ("r12", ["recursion=12"])):
         out = os.path.join(tmp, "lit_" + name)
-        p = run(res(n) + sets("profile=thesis", *extra) + ["-o", out, scene], timeout=120)
+        p = run(res(n) + sets("profile=thesis", "render_mode=RM_DIRECT_LIGHT", *extra) +
+                ["-o", out, scene], timeout=120)
         assert p.returncode == 0, p.stderr[-300:]
         assert ("ray trees of more than" in p.stderr) == (name == "bounded"), (
                 "%s: %r" % (name, p.stderr[-300:]))
