@@ -54,7 +54,7 @@ TEST_SRC := $(wildcard tests/unit/*.c)
 CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 L3DS_LIBS := $(shell pkg-config --libs lib3ds 2>/dev/null || echo -l3ds)
 
-.PHONY: FORCE all check test unit unit-tests cli-tests tsan-tests format-check material-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba bench-ppm doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
+.PHONY: FORCE all check test unit unit-tests unit-release unit-asan unit-float unit-thesis cli-tests cli-release cli-asan cli-thesis tsan-tests format-check material-check format check-slurm fuzz fuzz-run clean defaults-cfg scenes bench bench-mitsuba bench-ppm doc-images pt-convergence pm-measure kernel-bias tf-measure convergence leave-out fireflies gallery
 
 all: r
 
@@ -97,18 +97,28 @@ build/release/l3ds_info: build/release/tests/ref/l3ds_info.o build/release/tests
 r: build/release/r
 	cp $< $@
 
-# the binaries first, built in parallel (one job per core: the build is half
-# of a clean make check's time), then the tests one after another
-CHECK_BINARIES := r build/asan/r build/float/r build/tsan/r build/release/unit build/asan/unit \
-                  build/float/unit build/release/l3ds_info
+# One make of the builds and the test runs, as many jobs as cores (-O: each
+# job's output together): a test run starts as soon as its binaries are
+# built, and a pytest run keeps about one core busy (it waits on processes
+# starting and on files), so builds and runs share the cores.  Serially the
+# runs alone took 10 minutes of CI's 2 cores (the builds 3.5 more).
+CHECK_RUNS := unit-release cli-release unit-asan cli-asan unit-float unit-thesis cli-thesis \
+              tsan-tests
 check test: format-check material-check
-	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) $(CHECK_BINARIES)
-	$(MAKE) unit-tests cli-tests tsan-tests
+	$(MAKE) -j$(shell nproc 2>/dev/null || echo 2) -O $(CHECK_RUNS)
 
-unit-tests: build/release/unit build/asan/unit build/float/unit
+unit-tests: unit-release unit-asan unit-float unit-thesis
+
+unit-release: build/release/unit
 	build/release/unit
+
+unit-asan: build/asan/unit
 	CK_FORK=no ASAN_OPTIONS=detect_leaks=1 build/asan/unit
+
+unit-float: build/float/unit
 	CK_RUN_SUITE=kd build/float/unit
+
+unit-thesis: build/release/unit
 	for s in surface bsdf pt photon mc; do R_PROFILE=thesis CK_RUN_SUITE=$$s build/release/unit || exit 1; done
 
 # one suite (CK_RUN_SUITE) or one test case (CK_RUN_CASE) of the release
@@ -131,11 +141,17 @@ CLI_ASAN := test_cli test_messages test_stage test_batch test_auto test_faults t
             test_stability test_hostile test_memory test_fuzzed test_scales test_longwork \
             test_error
 
-cli-tests: r build/asan/r build/float/r build/release/l3ds_info
+cli-tests: cli-release cli-asan cli-thesis
+
+cli-release: r build/float/r build/release/l3ds_info
 	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_RELEASE)) --r ./r --r-float build/float/r
+
+cli-asan: build/asan/r build/release/l3ds_info
 	$(PYTEST) $(patsubst %,$(CLI)/%.py,$(CLI_ASAN)) --r build/asan/r
-	@# the stiff cases and analytic values in the thesis' profile too: a
-	@# default.cfg in the working directory sets it for every run
+
+# the stiff cases and analytic values in the thesis' profile too: a
+# default.cfg in the working directory sets it for every run
+cli-thesis: r
 	mkdir -p build/thesis && echo "profile thesis" > build/thesis/default.cfg
 	cd build/thesis && $(PYTEST) $(CURDIR)/$(CLI)/test_stability.py --r $(CURDIR)/r
 

@@ -206,8 +206,8 @@ def write_aa(a, rows):
              "python3 tools/auto_measure.py --aa --res %d --runs %d --tag %s" % (
                  a.res, a.runs, a.tag)), "",
          "Files where RM_AUTO keeps anti-aliasing in one pass; RM_AUTO as it chooses, its "
-         "pixel_samples adaptive (a pixel's first two samples, in opposite corners, that agree "
-         "within 2 levels are its value) or uniform (`adaptive_sampling 0`): time (median of "
+         "pixel_samples adaptive (a pixel whose centre differs from none of its 8 neighbours' by "
+         "2 levels keeps it; the others take every sample) or uniform (`adaptive_sampling 0`): time (median of "
          "%d runs), samples taken, relMSE against the converged render, and the uniform runs' "
          "relMSE at the adaptive run's time (log-log between the two uniform runs around it): "
          "*uniform / adaptive* above 1 is adaptive's gain at equal time." % a.runs, "",
@@ -222,20 +222,25 @@ def write_aa(a, rows):
     return L
 
 
-def write(a, rows):
+def put(a, lines):
+    """lines between this run's markers in --out, in place of the last ones"""
     begin, end = BEGIN % a.tag, END % a.tag
+    L = [begin] + lines + ["", end]
+    text = open(a.out).read() if os.path.exists(a.out) else ""
+    if begin in text:
+        text = text[:text.index(begin)] + "\n".join(L) + text[text.index(end) + len(end):]
+    else:
+        text = text.rstrip("\n") + "\n\n" + "\n".join(L) + "\n"
+    open(a.out, "w").write(text)
+
+
+def write(a, rows):
     if a.aa:
-        L = [begin] + write_aa(a, rows) + ["", end]
-        text = open(a.out).read() if os.path.exists(a.out) else ""
-        if begin in text:
-            text = text[:text.index(begin)] + "\n".join(L) + text[text.index(end) + len(end):]
-        else:
-            text = text.rstrip("\n") + "\n\n" + "\n".join(L) + "\n"
-        open(a.out, "w").write(text)
+        put(a, write_aa(a, rows))
         return
     cmd = "python3 tools/auto_measure.py --res %d --runs %d" % (a.res, a.runs) + "".join(
         " --%s %s" % (k, getattr(a, k)) for k in ("only", "modes", "tag") if getattr(a, k))
-    L = [begin, "", "### RM_AUTO at %dx%d%s (`make leave-out`)" % (
+    L = ["", "### RM_AUTO at %dx%d%s (`make leave-out`)" % (
              a.res, a.res, ", %s" % a.only.replace(",", ", ") if a.only else ""), "",
          "`%s` on a 2-core machine: frame 0 of "
          "every file, time end to end (the pilot included; median of %d runs), difference from "
@@ -262,13 +267,7 @@ def write(a, rows):
     for r in rows:
         L.append("| %s | " % r["name"] + " | ".join(
             "%.2f s, %.2f / %d, %.2g" % (t, m, p, rel) for _, t, m, p, rel in r["fixed"]) + " |")
-    L += ["", end]
-    text = open(a.out).read() if os.path.exists(a.out) else ""
-    if begin in text:
-        text = text[:text.index(begin)] + "\n".join(L) + text[text.index(end) + len(end):]
-    else:
-        text = text.rstrip("\n") + "\n\n" + "\n".join(L) + "\n"
-    open(a.out, "w").write(text)
+    put(a, L)
 
 
 if __name__ == "__main__":
