@@ -162,7 +162,7 @@ def main():
             _, ref, _ = render(scene, base + "ref", REF, a.res, 1, ["--no-leave-out"])
             white = float(ref[3].get("R_WHITE", "0") or 0)
             if a.aa:
-                _, kept, _ = render(scene, base + "kept", ["render_mode=RM_AUTO"], a.res, 1)
+                _, _, kept = render(scene, base + "kept", ["render_mode=RM_AUTO"], a.res, 1)
                 if "adaptive anti-aliasing" not in kept:
                     continue
                 aa = aa_rows(scene, base, ref, white, a)

@@ -125,10 +125,10 @@ static const cfg_info table[] = {
     {"adaptive_sampling", CFG_INT, OFF(adaptive_sampling), "1", 0, 1, NULL,
      "with --target-error: 1, after 8 passes each pass samples only the 4x4-pixel cells where "
      "one more pass lowers the estimated error most (at least twice the mean cell's gain, and "
-     "every cell at least every 8th pass): adaptive sampling; and in RM_AUTO's single pass "
-     "a pixel takes all pixel_samples only where its first two, in opposite corners, differ "
-     "by 2 levels or more (adaptive anti-aliasing); 0: every pass samples every pixel, and "
-     "every pixel_samples",
+     "every cell at least every 8th pass): adaptive sampling; and where RM_AUTO renders "
+     "RM_DIRECT_LIGHT in one pass a pixel takes all pixel_samples only where its centre "
+     "differs from a neighbour's by 2 levels or more (adaptive anti-aliasing); 0: every pass "
+     "samples every pixel, and every pixel_samples",
      0, NULL},
     {"ppm_alpha", CFG_REAL, OFF(ppm_alpha), "0.6667", 0.01, 1, NULL,
      "progressive photon mapping: the area of pass i+1's estimate disc is (i + alpha) / "

@@ -21,16 +21,17 @@
 /* one pilot frame's images, a row of 3 channels per pixel and part */
 typedef struct {
     const scene_scene *s;
-    int npx;      /* pixels */
-    int nlights;  /* light_off's entries */
-    int measured; /* lights measured one by one (0: too many, all kept) */
-    double *full; /* the full radiance, one sample at the centre */
-    double *part; /* per candidate part: its linear radiance (PILOT_AA: the
+    int npx;       /* pixels */
+    int nlights;   /* light_off's entries */
+    int measured;  /* lights measured one by one (0: too many, all kept) */
+    double *full;  /* the full radiance, one sample at the centre */
+    double *part;  /* per candidate part: its linear radiance (PILOT_AA: the
                         * stratified mean's excess over the centre's) */
-    int aa_part;  /* the anti-aliasing part's index */
-    double *aa;   /* per pixel: the levels anti-aliasing changes */
-    double scale; /* radiance to display value: 2^exposure / white */
-    double sites; /* the caustic sites' share where the caustic shows; -1: none */
+    int aa_part;   /* the anti-aliasing part's index */
+    double *aa;    /* per pixel: the levels anti-aliasing changes */
+    double scale;  /* radiance to display value: 2^exposure / white */
+    double sites;  /* the caustic sites' share where the caustic shows; -1: none */
+    double smooth; /* the share of pixels anti-aliasing changes by under PILOT_SMOOTH_LEVELS */
 } frame_parts;
 
 /* 8-bit level of radiance v (display value v x scale through the sRGB
@@ -319,7 +320,9 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
         for (q = 0; q < 3; q++)
             neg[q] = -a[q];
         fp->aa[i] = change(fp->full + 3 * i, neg, fp->scale);
+        fp->smooth += fp->aa[i] < PILOT_SMOOTH_LEVELS;
     }
+    fp->smooth /= fp->npx;
     fp->sites = maps.caustic.n ? caustic_sites(&x, &pp, win, &maps.caustic, fp->scale, &cnt) : -1;
     rc = 0;
 done:
@@ -548,6 +551,10 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
             goto done;
     }
     choose(s, fps, out->nframes, target, tmp, o->pixel_samples, out);
+    out->smooth = 1;
+    for (f = 0; f < out->nframes; f++)
+        if (fps[f].smooth < out->smooth)
+            out->smooth = fps[f].smooth;
     rc = 0;
 done:
     for (f = 0; f < PILOT_FRAMES; f++) {

@@ -48,6 +48,7 @@
 #define PILOT_MEAN_LEVELS 0.5
 #define PILOT_P99_LEVELS 8.0
 #define PILOT_SITES 256
+#define PILOT_SMOOTH_LEVELS 2.0
 /* a photon map's cost, in frames of direct light at one sample (pilot.c) */
 #define PILOT_MAP_COST 10.0
 #define PILOT_GATHER 4 /* gather rays per coordinate where the global map is sparse */
@@ -80,7 +81,11 @@ typedef struct {
     int frames[PILOT_FRAMES], nframes;
     int pixels;       /* pilot pixels per frame */
     double mean, p99; /* what everything left out changes together (the worst frame's) */
-    double seconds;   /* the pilot's wall time */
+    /* the share of the pilot's pixels that anti-aliasing changes by less
+     * than PILOT_SMOOTH_LEVELS (the least over its frames): where adaptive
+     * anti-aliasing (render_frame.c) pays */
+    double smooth;
+    double seconds; /* the pilot's wall time */
 } pilot_choice;
 
 /* The choice for scene s with options o (their render_mode is not read);

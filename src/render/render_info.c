@@ -467,6 +467,9 @@ static void info_auto(const render_scene *s, FILE *o)
     }
     fprintf(o, "{\"mode\":\"%s\",\"pilot_seconds\":", s->ig->name);
     js_num(o, sec);
+    fprintf(o, ",\"smooth_share\":");
+    js_num(o, s->pilot.smooth);
+    fprintf(o, ",\"adaptive_anti_aliasing\":%s", s->adaptive_aa ? "true" : "false");
     fprintf(o, ",\"parts\":[");
     for (i = 0; i < n; i++) {
         render_auto(s, i, &p, NULL);

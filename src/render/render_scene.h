@@ -32,9 +32,10 @@ struct render_scene {
     int pixel_samples, path_samples;
     int passes;   /* the passes of an integrator without paths (option passes) */
     int adaptive; /* option adaptive_sampling */
-    /* RM_AUTO keeping anti-aliasing, with adaptive_sampling: a single
-     * pass's pixel_samples only where a pixel's first two differ
-     * (render_frame.c's AA_LEVELS) */
+    /* RM_AUTO in RM_DIRECT_LIGHT keeping anti-aliasing, with
+     * adaptive_sampling: a single pass's pixel_samples only where a
+     * pixel's centre differs from its neighbours' (render_frame.c's
+     * AA_LEVELS) */
     int adaptive_aa;
     int leave_out; /* 0 with --no-leave-out: do all the work */
     /* what the leave-out analysis skips for this scene and mode, and why */

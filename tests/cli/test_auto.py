@@ -32,6 +32,7 @@ import mk3ds  # noqa: E402
 
 FELS = os.path.join(ROOT, "scenes", "assimp", "3DS", "fels.3ds")
 ROLL = os.path.join(ROOT, "scenes", "assimp", "3DS", "CameraRollAnim.3ds")
+TEXTURED = os.path.join(ROOT, "scenes", "assimp", "3DS", "cube_with_diffuse_texture.3DS")
 BOX = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
 CAUSTIC = os.path.join(ROOT, "scenes", "tf_caustic", "tf_caustic.3ds")
 MOVE = os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")
@@ -218,6 +219,22 @@ def test_choice_reproducible(tmp):
     f1, _ = render(tmp, "t1", BOX, *(size(32) + AUTO + ["--threads", "1"]))
     f2, _ = render(tmp, "t2", BOX, *(size(32) + AUTO + ["--threads", "2"]))
     assert frame_pixels(f1) == frame_pixels(f2)
+
+
+def test_rows_join_to_the_whole_frame(tmp):
+    """--rows parts decide the pilot and the adaptive anti-aliasing as the
+    whole frame does (each part renders the rows around it for the
+    decision): joined, the same bits (a textured cube, whose texture and
+    edges set pixels apart)"""
+    args = size(32) + AUTO
+    whole, _ = render(tmp, "whole", TEXTURED, *args)
+    parts = os.path.join(tmp, "parts")
+    for rows in ("0:9", "10:10", "11:31"):
+        rc, _, err = run("-o", parts, "--rows", rows, "--threads", "1", *(args + [TEXTURED]))
+        assert rc == 0 and "adaptive anti-aliasing" in err, err
+    rc, _, err = run("--join", parts)
+    assert rc == 0, err
+    assert frame_pixels(os.path.join(parts, "frame_0000.hdr")) == frame_pixels(whole)
 
 
 def test_thesis_profile_and_no_leave_out():
