@@ -20,10 +20,8 @@
 
 /* one pilot frame's images, a row of 3 channels per pixel and part */
 typedef struct {
-    const scene_scene *s;
     int npx;       /* pixels */
     int nlights;   /* light_off's entries */
-    int measured;  /* lights measured one by one (0: too many, all kept) */
     double *full;  /* the full radiance, one sample at the centre */
     double *part;  /* per candidate part: its linear radiance (PILOT_AA: the
                         * stratified mean's excess over the centre's) */
@@ -44,17 +42,23 @@ static double level(double v, double scale)
     return d >= 1 ? 255 : 255 * tex_srgb_encode(d);
 }
 
-/* the largest channel's change in levels when `drop` is taken from `full` */
-static double change(const double full[3], const double drop[3], double scale)
+double pilot_levels(const double a[3], const double b[3], double scale)
 {
     double m = 0;
     int k;
     for (k = 0; k < 3; k++) {
-        double d = fabs(level(full[k], scale) - level(full[k] - drop[k], scale));
+        double d = fabs(level(a[k], scale) - level(b[k], scale));
         if (d > m)
             m = d;
     }
     return m;
+}
+
+/* the largest channel's change in levels when `drop` is taken from `full` */
+static double change(const double full[3], const double drop[3], double scale)
+{
+    double rest[3] = {full[0] - drop[0], full[1] - drop[1], full[2] - drop[2]};
+    return pilot_levels(full, rest, scale);
 }
 
 static void light_name(const scene_scene *s, int i, char *out, size_t n)
@@ -78,8 +82,7 @@ static void light_name(const scene_scene *s, int i, char *out, size_t n)
 
 /* the candidate parts of scene s, in a fixed order: the lights, then
  * indirect light, caustics, anti-aliasing */
-static int list_parts(const scene_scene *s, const photon_maps *maps, pilot_choice *c,
-                      int measured)
+static int list_parts(const scene_scene *s, pilot_choice *c, int measured)
 {
     int i, n = 0;
     for (i = 0; measured && i < s->nlights + s->nareas + 1; i++) {
@@ -96,7 +99,6 @@ static int list_parts(const scene_scene *s, const photon_maps *maps, pilot_choic
     snprintf(c->parts[n++].what, sizeof c->parts[0].what, "caustics (caustic photon map)");
     c->parts[n].kind = PILOT_AA;
     snprintf(c->parts[n++].what, sizeof c->parts[0].what, "anti-aliasing (pixel_samples)");
-    (void)maps;
     for (i = 0; i < n; i++) {
         c->parts[i].sites = -1;
         c->parts[i].mean = c->parts[i].p99 = 0;
@@ -485,7 +487,7 @@ static void choose(const scene_scene *s, frame_parts *fps, int nf, double target
      * relMSE in the same time or less (doc/leaveout.md); caustics keep
      * the photon maps, which reach them where paths rarely do */
     c->mode = c->caustic ? RM_MONTE_CARLO_FAST : c->global ? RM_PATH_TRACING : RM_DIRECT_LIGHT;
-    if (c->mode == RM_PATH_TRACING) /* its paths sample every light, and the pixel */
+    if (c->mode == RM_PATH_TRACING) { /* its paths sample every light, and the pixel */
         for (q = 0; q < c->nparts; q++) {
             pilot_part *pt = &c->parts[q];
             if (pt->kind == PILOT_LIGHT || pt->kind == PILOT_AA) {
@@ -499,7 +501,6 @@ static void choose(const scene_scene *s, frame_parts *fps, int nf, double target
                 pt->kept = 1;
             }
         }
-    if (c->mode == RM_PATH_TRACING) {
         memset(c->light_off, 0, (size_t)(s->nlights + s->nareas + 1));
         c->nlight_off = 0;
         c->aa = 1;
@@ -533,10 +534,9 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
         err_record(e, "out of memory");
         goto done;
     }
-    out->nparts = list_parts(s, NULL, out, nl <= PILOT_LIGHTS_MAX + 1);
+    out->nparts = list_parts(s, out, nl <= PILOT_LIGHTS_MAX + 1);
     for (f = 0; f < out->nframes; f++) {
         frame_parts *fp = &fps[f];
-        fp->s = s;
         fp->npx = out->pixels;
         fp->nlights = nl;
         fp->full = malloc(sizeof *fp->full * 3 * (size_t)fp->npx);

@@ -97,6 +97,11 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
                  const volatile sig_atomic_t *cancel, pilot_choice *out, err_ctx *e);
 void pilot_free(pilot_choice *c);
 
+/* the largest channel's difference of radiances a and b in 8-bit levels of
+ * the default tone curve at display scale `scale` (2^exposure / white):
+ * the pilot's measure, and adaptive anti-aliasing's (render_frame.c) */
+double pilot_levels(const double a[3], const double b[3], double scale);
+
 /* "direct light, indirect light (global map), anti-aliasing": the parts
  * c keeps, for the opening line */
 void pilot_kept(const pilot_choice *c, char *out, size_t n);

@@ -156,14 +156,14 @@ int render_load(const char *path, const cfg_options *opt, const render_load_opti
     s->path_samples = opt->path_samples;
     s->passes = opt->passes;
     s->adaptive = opt->adaptive_sampling;
-    /* in RM_DIRECT_LIGHT only: in the photon modes a pixel's centre costs
-     * a photon-map sample, and their estimates' noise sets most pixels
-     * apart (the boxes took 1.3 times uniform's time for its error) */
-    /* and where the pilot finds at least AUTO_SMOOTH of the pixels smooth:
-     * a sweep of centres costs a sample a pixel, so with fewer it cost
-     * more than uniform samples (test1.3ds: 1.2 times uniform's time for
-     * its error at a smooth share of 0.55, cube_with_specular_texture 1.05 at
-     * 0.76; cube_with_diffuse_texture 0.8 at 0.97) */
+    /* adaptive anti-aliasing's sweep of centres costs a sample a pixel:
+     * only in RM_DIRECT_LIGHT (in the photon modes a centre costs a
+     * photon-map sample and their estimates' noise sets most pixels apart:
+     * the boxes took 1.3 times uniform's time for its error), and where the
+     * pilot finds at least AUTO_SMOOTH of the pixels smooth (test1.3ds at
+     * 0.55 took 1.2 times uniform's time for its error,
+     * cube_with_specular_texture 1.05 at 0.76, cube_with_diffuse_texture
+     * 0.8 at 0.97) */
     s->adaptive_aa = s->is_auto && s->pilot.aa && s->ig->mode == RM_DIRECT_LIGHT &&
                      opt->adaptive_sampling && s->pixel_samples > 2 && !no_leave_out &&
                      s->pilot.smooth >= AUTO_SMOOTH;

@@ -16,7 +16,7 @@
 #include "est.h"
 #include "mc.h"
 #include "meter.h"
-#include "tex.h"
+#include "pilot.h"
 
 /* --target-error decides from every PROBE-th pixel of every PROBE-th row
  * of the whole frame, so that each --rows part (which renders those
@@ -129,29 +129,6 @@ static size_t cell_of(const job *j, int x, int y)
     return (size_t)(y / PROBE) * j->pw + x / PROBE;
 }
 
-/* pixel (x, y) for this pass: the average radiance over its area
- * (conventions: a box filter).  An integrator of paths: one path per pass
- * through a point of the pixel, the sampler's dimension 0 (a uniform one,
- * or the pixel's Sobol point number `pass`).  The others: `pixel_samples`
- * samples a pass, stratified in a single pass (one: the pixel's centre),
- * the points of two Sobol sequences over many passes (below).  Each
- * (frame, pixel, pass) has its own random stream. */
-/* the largest channel's difference of a and b in 8-bit levels of the
- * default tone curve at display scale `scale` (pilot.h's measure) */
-static double aa_levels(const double a[3], const double b[3], double scale)
-{
-    double m = 0;
-    int q;
-    for (q = 0; q < 3; q++) {
-        double u = a[q] * scale, v = b[q] * scale, d;
-        u = u > 0 ? (u < 1 ? tex_srgb_encode(u) : 1) : 0;
-        v = v > 0 ? (v < 1 ? tex_srgb_encode(v) : 1) : 0;
-        d = 255 * fabs(u - v);
-        m = d > m ? d : m;
-    }
-    return m;
-}
-
 /* the centre of pixel (x, y) as adaptive anti-aliasing's sweep stores it
  * (aa_centre: 6 floats, radiance then bias) */
 static float *centre_of(const job *j, int x, int y)
@@ -193,13 +170,21 @@ static int flat(const job *j, int x, int y)
             if ((dx || dy) && xn >= 0 && xn < j->w && yn >= 0 && yn < j->h) {
                 const float *cn = centre_of(j, xn, yn);
                 double b[3] = {cn[0], cn[1], cn[2]};
-                if (aa_levels(a, b, j->aa_scale) >= AA_LEVELS)
+                if (pilot_levels(a, b, j->aa_scale) >= AA_LEVELS)
                     return 0;
             }
         }
     return 1;
 }
 
+/* pixel (x, y) for this pass: the average radiance over its area
+ * (conventions: a box filter).  An integrator of paths: one path per pass
+ * through a point of the pixel, the sampler's dimension 0 (a uniform one,
+ * or the pixel's Sobol point number `pass`).  The others: `pixel_samples`
+ * samples a pass, stratified in a single pass (one: the pixel's centre),
+ * the points of two Sobol sequences over many passes (below).  Each
+ * (frame, pixel, pass) has its own random stream.  Returns the samples
+ * taken (adaptive anti-aliasing: 1 where the pixel keeps its centre). */
 static int render_pixel(const job *j, int x, int y, surface_counters *c)
 {
     const scene_camera *cam = &j->x.sf.fr->cam;

@@ -304,11 +304,11 @@ static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
         /* term 3.13: caustics from their map ... */
         if (parts & PHOTON_PART_CAUSTIC)
             estimate(t, MAP_CAUSTIC, h.p, sp.ngf, &sp.b, out);
-        if (!(parts & PHOTON_PART_GLOBAL))
-            ;
-        else if (!t->gathering) /* ... indirect light straight from the global map */
+        /* ... indirect light straight from the global map, or by final
+         * gathering */
+        if ((parts & PHOTON_PART_GLOBAL) && !t->gathering)
             estimate(t, MAP_GLOBAL, h.p, sp.ngf, &sp.b, out);
-        else /* ... or by final gathering */
+        else if (parts & PHOTON_PART_GLOBAL)
             final_gather(t, &sp, p, out);
     }
     if (t->gathering && bsdf_has(&sp.b, BSDF_GLOSSY) && (parts & PHOTON_PART_GLOBAL))
