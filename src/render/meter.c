@@ -9,12 +9,12 @@
 
 #include "rng.h"
 
-double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long seed, int frame,
-                   surface_counters *c)
+double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsigned long seed,
+                   int frame, surface_counters *c)
 {
     const scene_scene *s = xs->s;
     const scene_camera *cam = &xs->fr->cam;
-    double *q = malloc(sizeof *q * METER_GRID * METER_GRID), tx, ty, white = 0;
+    double *q = malloc(sizeof *q * (size_t)grid * (size_t)grid), tx, ty, white = 0;
     int gx, gy, n = 0;
     surface_params p = *xs->p;
     surface_ctx mx = *xs, *x = &mx;
@@ -27,10 +27,9 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long se
     mx.p = &p;
     tx = tan(0.5 * cam->fov * MX_PI / 180.0);
     ty = tx * res_y / res_x;
-    for (gy = 0; gy < METER_GRID && !surface_cancelled(x); gy++)
-        for (gx = 0; gx < METER_GRID; gx++) {
-            double ndx = (2 * (gx + 0.5) / METER_GRID - 1) * tx,
-                   ndy = (1 - 2 * (gy + 0.5) / METER_GRID) * ty;
+    for (gy = 0; gy < grid && !surface_cancelled(x); gy++)
+        for (gx = 0; gx < grid; gx++) {
+            double ndx = (2 * (gx + 0.5) / grid - 1) * tx, ndy = (1 - 2 * (gy + 0.5) / grid) * ty;
             mx_vec3 d = mx_norm(mx_add(cam->forward, mx_add(mx_scale3(cam->right, ndx),
                                                             mx_scale3(cam->up, ndy))));
             double L[3] = {0, 0, 0}, bg[3];
@@ -39,7 +38,7 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, unsigned long se
             int k;
             /* its own stream: far from any pixel's (frame 2^41 + f) */
             rng_state r = rng_seed(seed, (1ull << 41) + (uint64_t)(int64_t)frame,
-                                   (uint64_t)(gy * METER_GRID + gx), 0);
+                                   (uint64_t)(gy * grid + gx), 0);
             if (!surface_cast(x, cam->position, d, &h, bg, c) || s->mats[h.mat].is_light)
                 continue;
             surface_at(s, &h, d, &sp);

@@ -1,7 +1,8 @@
 /* meter: the exposure a frame asks for, as a photographer's incident-light
  * meter reads it (issue 14: pictures that look like photographs).
  *
- * Contract: meter_white() casts METER_GRID x METER_GRID camera rays through the
+ * Contract: meter_white() casts grid x grid camera rays (METER_GRID for a
+ * frame's exposure) through the
  * whole frame (pixel centres of a coarse grid: the same for any --rows
  * part) and, at each that meets a surface that reflects more than a
  * mirror or glass does (kd + ks > 0.05 on average, no emitter), computes
@@ -26,7 +27,7 @@
 /* x: the scene, the frame, the shadow rays' parameters and the cancel
  * flag (0 is returned once it is set); res_x x res_y the image whose
  * field of view the grid spans; the rays cast are added to *c */
-double meter_white(const surface_ctx *x, int res_x, int res_y, unsigned long seed, int frame,
-                   surface_counters *c);
+double meter_white(const surface_ctx *x, int res_x, int res_y, int grid, unsigned long seed,
+                   int frame, surface_counters *c);
 
 #endif

@@ -201,7 +201,7 @@ static double caustic_sites(const surface_ctx *x, const photon_params *pp,
 /* renders frame `frame`'s pilot into *fp for the c->nparts parts of c */
 static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, int threads,
                        const volatile sig_atomic_t *cancel, const pilot_choice *c,
-                       frame_parts *fp, int g, err_ctx *e)
+                       frame_parts *fp, int g, double shift, err_ctx *e)
 {
     scene_frame *fr = scene_frame_new(s);
     surface_params sp;
@@ -252,11 +252,12 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
     if (pp.k_caustic > (int)(maps.caustic.n / 8))
         pp.k_caustic = maps.caustic.n / 8 > 4 ? (int)(maps.caustic.n / 8) : 4;
     win->maps[0] = &maps;
-    white = meter_white(&x, w, h, 0, frame, &cnt);
+    white = meter_white(&x, w, h, PILOT_METER_GRID, 0, frame, &cnt);
     tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
     for (jy = 0; jy < g && !surface_cancelled(&x); jy++)
         for (i = 0; i < g; i++) {
-            int px = (int)((i + 0.5) * w / g), py = (int)((jy + 0.5) * h / g), n = jy * g + i, k;
+            int px = (int)((i + shift) * w / g), py = (int)((jy + shift) * h / g), n = jy * g + i,
+                k;
             rng_state r = rng_seed(0, PILOT_STREAM, (uint64_t)n, (uint64_t)(int64_t)frame);
             mx_vec3 d = integrator_camera_ray(&fr->cam, tx, w, h, px + 0.5, py + 0.5);
             double one[3], mean[3] = {0, 0, 0};
@@ -518,7 +519,6 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
     /* at most a 64th of the frame's pixels */
     while (g > 8 && (double)g * g * 64 > (double)o->res_x * o->res_y)
         g--;
-    out->pixels = g * g;
     out->frames[0] = s->first_frame;
     out->nframes = 1;
     if (s->last_frame > s->first_frame) {
@@ -528,6 +528,14 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
         if (out->nframes == 2)
             out->frames[1] = s->last_frame;
     }
+    /* an animation's frames share the grid's pixels: each a grid of a
+     * third of them, shifted by a third of a cell, so that the pilot of
+     * a sequence costs about what a still's does */
+    if (out->nframes > 1)
+        g = (int)floor(g / sqrt((double)out->nframes) + 0.5) > 8
+                ? (int)floor(g / sqrt((double)out->nframes) + 0.5)
+                : 8;
+    out->pixels = g * g;
     out->light_off = calloc((size_t)nl, 1);
     tmp = malloc(sizeof *tmp * (size_t)out->pixels);
     if (!out->light_off || !tmp) {
@@ -547,7 +555,8 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
             err_record(e, "out of memory");
             goto done;
         }
-        if (pilot_frame(s, o, out->frames[f], threads, cancel, out, fp, g, e))
+        if (pilot_frame(s, o, out->frames[f], threads, cancel, out, fp, g,
+                        (f + 0.5) / out->nframes, e))
             goto done;
     }
     choose(s, fps, out->nframes, target, tmp, o->pixel_samples, out);

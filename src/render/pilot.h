@@ -4,11 +4,12 @@
  * Contract: pilot_choose() renders, at a few frames of the animation (its
  * first, and for an animation its middle and last: the same frames for
  * every -f range), a pilot of up to PILOT_GRID x PILOT_GRID pixel centres
- * on a grid over the whole frame, each pixel's parts apart with the same
- * numbers: the direct light of each light (point lights, area lights, the
- * environment: surface_params.light_off), indirect light from a global
+ * on a grid over the whole frame (an animation's frames each a grid of a
+ * third of those pixels, shifted apart), each pixel's parts apart with the
+ * same numbers: the direct light of each light (point lights, area lights,
+ * the environment: surface_params.light_off), indirect light from a global
  * photon map and caustics from a caustic map (photon_params.parts: maps of
- * a tenth of the frame's photons, a quarter of its k), and what
+ * a twentieth of the frame's photons, a quarter of its k), and what
  * pixel_samples' anti-aliasing adds (the stratified mean against the
  * pixel's centre, in direct light).  It measures each in 8-bit levels of
  * the default tone curve at the frame's meter reading (meter.h, the
@@ -52,6 +53,9 @@
 /* a photon map's cost, in frames of direct light at one sample (pilot.c) */
 #define PILOT_MAP_COST 10.0
 #define PILOT_GATHER 4 /* gather rays per coordinate where the global map is sparse */
+/* the pilot's exposure meter: 24 x 24 points, a quarter of a frame's,
+ * for a scale of levels (the white moves a few per cent) */
+#define PILOT_METER_GRID 24
 #define PILOT_SITE_SHARE 0.1
 /* lights measured one by one; a scene of more keeps them all */
 #define PILOT_LIGHTS_MAX 64

@@ -152,10 +152,12 @@ def test_indirect_light_without_caustics_is_path_traced(tmp):
 def test_small_caustic_kept_by_its_photons():
     """tf_caustic's caustic is too small for the pilot's grid (its grid
     change stays under the threshold) but the caustic photons the camera
-    sees show it: it is kept"""
-    p = parts(info(*(size(160) + AUTO + [CAUSTIC])))["caustics"]
+    sees show it: it is kept (at 176x176 no pixel of the grids of its
+    three frames falls on it)"""
+    p = parts(info(*(size(176) + AUTO + [CAUSTIC])))["caustics"]
     assert p["kept"] and p["caustic_sites"] >= 0.1, p
-    assert p["p99_levels"] < 6, "the grid alone would leave it out: %s" % p
+    assert p["mean_levels"] < 0.5 and p["p99_levels"] < 8, (
+        "the grid alone would leave it out: %s" % p)
 
 
 def test_dim_lights_get_no_shadow_rays(tmp):
