@@ -258,8 +258,8 @@ convergence: r
 leave-out: r
 	python3 tools/leave_out_measure.py
 	python3 tools/auto_measure.py --res 160 --runs 3
-	python3 tools/auto_measure.py --res 512 --runs 5 --modes RM_DIRECT_LIGHT --tag 512 \
-	    --only CameraRoll,Rotating,TargetCamera,cube_with_spec
+	python3 tools/auto_measure.py --res 512 --runs 3 --tag 512 \
+	    --only CameraRoll,Rotating,TargetCamera,cube_with,cubes_with,fels,test1
 	python3 tools/auto_measure.py --aa --res 320 --runs 3 --tag aa
 
 fireflies: r
