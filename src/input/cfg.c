@@ -33,6 +33,7 @@ static const char *const cameras[] = {"three_quarter", "front", NULL};
 static const char *const rigs[] = {"studio", "camera", NULL};
 static const char *const encodings[] = {"srgb", "linear", NULL};
 static const char *const conservations[] = {"hue", "channel", NULL};
+static const char *const highlights[] = {"3ds", "stored", NULL};
 static const char *const curves[] = {"sequence", "frame", NULL};
 static const char *const adaptations[] = {"geometry", "all", NULL};
 static const char *const outputs[] = {"srgb", "gamma", NULL};
@@ -232,6 +233,11 @@ static const cfg_info table[] = {
      "where kd+ks+kt+kr exceeds 1: kd and ks (and kt, kr) scaled by one factor for all "
      "channels, keeping the hue, or each channel alone",
      0, "channel"},
+    {"highlight_rule", CFG_ENUM, OFF(highlight_rule), "3ds", 0, 0, highlights,
+     "a .3ds material with shininess 0 % or shininess strength 0 % has no highlight (ks 0), as "
+     "assimp reads it (Gouraud shading) and viewers show it, or ks is the specular colour "
+     "times the strength whatever the shininess (a .3de ks sets it either way)",
+     0, "stored"},
     {"tone_curve", CFG_ENUM, OFF(tone_curve), "sequence", 0, 0, curves,
      "-t: one Drago curve for all frames of the directory (adaptation and maximum from all "
      "of them: no pumping), or one per frame",

@@ -92,9 +92,17 @@ static void build_material(scene_scene *s, scene_material *m, const tds_material
     int c;
     if (t) {
         snprintf(m->name, sizeof m->name, "%s", t->name);
+        /* no highlight at shininess 0 (the exponent would be 1: a grey
+         * sheen over the whole surface) or strength 0, as viewers show
+         * such a material: assimp's 3DSConverter.cpp turns a Phong
+         * material with either at 0 into Gouraud shading, which has no
+         * specular term.  mar_rifle.3ds (shininess 0, strength 100 %) is
+         * then olive, not white-grey */
+        int dull = s->set.highlight_rule == HIGHLIGHT_3DS &&
+                   (t->shininess <= 0 || t->shin_strength <= 0);
         for (c = 0; c < 3; c++) {
             m->kd[c] = file_colour(s, t->diffuse[c]);
-            m->ks[c] = file_colour(s, t->specular[c]) * t->shin_strength;
+            m->ks[c] = dull ? 0 : file_colour(s, t->specular[c]) * t->shin_strength;
             m->kt[c] = t->transparency;
             m->kr[c] = t->refl.present ? t->refl.amount : 0.0;
         }
@@ -571,6 +579,7 @@ static void settings_init(scene_settings *t, const cfg_options *o)
     t->light_power = o->light_power;
     t->color_encoding = o->color_encoding;
     t->energy_conservation = o->energy_conservation;
+    t->highlight_rule = o->highlight_rule;
     t->refraction_index = o->refraction_index;
     t->background = o->background;
     t->default_light = o->default_light;

@@ -114,6 +114,44 @@ def test_grey_specular(tmp):
             "profile thesis: each channel alone, the grey turns blue: %s" % (t and t["ks"]))
 
 
+def test_shininess_zero_no_highlight(tmp):
+    """mar_rifle.3ds's material: olive diffuse, specular 229/255 at
+    strength 100 % but shininess 0.  assimp reads it as Gouraud shading,
+    without a highlight; so does the default (ks 0, and the rendered
+    object keeps the olive's hue: blue well under green), while
+    highlight_rule stored (profile thesis) keeps ks = specular x strength,
+    whose exponent-1 sheen greys the object"""
+    sc = mk3ds.Scene("rifle", 0, 0)
+    sc.add(mk3ds.Material("Camo", (0.35, 0.36, 0.22), specular=(0.898, 0.898, 0.898),
+                          shininess=0, shin_strength=100))
+    v, f = mk3ds.box(2, 2, 2)
+    sc.add(mk3ds.Mesh("Box", v, f, "Camo"))
+    sc.add(mk3ds.Omni("Omni", [(0, (2, -6, 6))]))
+    sc.add(mk3ds.Camera("Camera01", [(0, (0, -8, 3))], [(0, (0, 0, 0))], lens=50))
+    path = os.path.join(tmp, "rifle", "rifle.3ds")
+    sc.write(path)
+
+    def look(extra):
+        p = run(["--info"] + extra + [path])
+        assert p.returncode == 0, p.stderr
+        ks = [m for m in json.loads(p.stdout)["materials"] if m["name"] == "Camo"][0]["ks"]
+        out = os.path.join(tmp, "out%d" % len(extra))
+        p = run(["-o", out, "--set", "res_x=32", "--set", "res_y=32", "--set",
+                 "render_mode=RM_DIRECT_LIGHT", "--set", "default_light=0"] + extra + [path])
+        assert p.returncode == 0, p.stderr
+        _, _, rows = read_hdr(os.path.join(out, "frame_0000.hdr"))
+        px = [v for row in rows for v in row if max(v) > 0]
+        return ks, [sum(v[c] for v in px) / len(px) for c in range(3)]
+    ks, m = look([])
+    assert ks == [0, 0, 0], "shininess 0: no highlight, ks %s" % ks
+    assert m[2] < 0.6 * m[1], "the object keeps the olive's hue: mean RGB %s" % m
+    ks, m = look(["--set", "highlight_rule=stored"])
+    assert min(ks) > 0.5 and m[2] > 0.8 * m[1], (
+        "highlight_rule stored: ks %s, a grey sheen: mean RGB %s" % (ks, m))
+    ks2, _ = look(["--set", "profile=thesis"])
+    assert min(ks2) > 0.5, "profile thesis keeps the stored ks: %s" % ks2
+
+
 def object_means(hdr, png, jpg):
     """mean colour of the JPEG and of the preview over the pixels that are
     not black in the rendered frame nor in the preview"""
