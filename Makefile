@@ -135,11 +135,11 @@ CLI := tests/cli
 # every file on ./r (test_stability.py's wall case also on the float build)
 CLI_RELEASE := test_cli test_messages test_render test_stage test_stability test_batch test_auto \
                test_farm test_preview test_faults test_colour test_hostile test_memory \
-               test_fuzzed test_scales test_longwork test_error
+               test_fuzzed test_scales test_longwork test_error test_maps
 # the files that the ASan+UBSan build runs (their slow cases left out there)
 CLI_ASAN := test_cli test_messages test_stage test_batch test_auto test_faults test_colour test_preview \
             test_stability test_hostile test_memory test_fuzzed test_scales test_longwork \
-            test_error
+            test_error test_maps
 
 cli-tests: cli-release cli-asan cli-thesis
 

@@ -174,9 +174,12 @@ class Material:
 
     def __init__(self, name, diffuse, ambient=None, specular=(0, 0, 0), shininess=0,
                  shin_strength=0, transparency=0, two_sided=False, reflection=None,
-                 texture=None):
+                 texture=None, maps=()):
         self.name = name
         self.texture = texture  # file name of texture map 1 (0xA200), beside the .3ds
+        # further maps: (chunk id, file name, amount percent), e.g. (0xA210,
+        # "holes.png", 100) an opacity map, 0xA204 specular, 0xA230 bump
+        self.maps = list(maps)
         self.diffuse = diffuse
         self.ambient = ambient if ambient is not None else diffuse
         self.specular = specular
@@ -202,6 +205,8 @@ class Material:
             parts.append(chunk(0xA220, b"", percent(self.reflection)))
         if self.texture is not None:
             parts.append(chunk(0xA200, b"", percent(100), chunk(0xA300, cstr(self.texture))))
+        for cid, name, amount in self.maps:
+            parts.append(chunk(cid, b"", percent(amount), chunk(0xA300, cstr(name))))
         return chunk(0xAFFF, b"", *parts)
 
 
@@ -221,12 +226,15 @@ class Node:
 class Mesh(Node):
     """A triangle mesh in object space.  faces: [(a, b, c)] counter-clockwise seen
     from the front; material: one name or one per face; smoothing: one group
-    mask or one per face; parent: another Mesh (written before this one)."""
+    mask or one per face; parent: another Mesh (written before this one);
+    uv: texture coordinates, one (u, v) per vertex (0x4140), or None."""
 
     def __init__(self, name, verts, faces, material, smoothing=0, pos=None, rot=None,
-                 scl=None, pivot=(0, 0, 0), parent=None):
+                 scl=None, pivot=(0, 0, 0), parent=None, uv=None):
         Node.__init__(self, pos if pos is not None else [(0, (0, 0, 0))], rot, scl)
         self.name = name
+        self.uv = uv
+        assert uv is None or len(uv) == len(verts)
         self.verts = verts
         self.faces = faces
         n = len(faces)
@@ -272,7 +280,9 @@ class Mesh(Node):
                       *(groups + [smooth]))
         # 0x4160: x, y, z axes then the origin, three floats each
         local = chunk(0x4160, f32(*[m[r][c] for c in range(4) for r in range(3)]))
-        return chunk(0x4000, cstr(self.name), chunk(0x4100, b"", verts, faces, local))
+        uv = [chunk(0x4140, u16(len(self.uv)) + b"".join(f32(u, v) for u, v in self.uv))] \
+            if self.uv is not None else []
+        return chunk(0x4000, cstr(self.name), chunk(0x4100, b"", verts, faces, *(uv + [local])))
 
 
 class Camera:

@@ -43,8 +43,15 @@ typedef struct {
     double self_illum;    /* 0..1 (0xA084), 1 when only 0xA080 is set */
     int two_sided;
     int shading;
-    tds_map tex1; /* 0xA200 texture map 1 */
-    tds_map refl; /* 0xA220 reflection map */
+    tds_map tex1;  /* 0xA200 texture map 1 */
+    tds_map refl;  /* 0xA220 reflection map */
+    tds_map spec;  /* 0xA204 specular map */
+    tds_map opac;  /* 0xA210 opacity map */
+    tds_map bump;  /* 0xA230 bump map */
+    tds_map tex2;  /* 0xA33A texture map 2 */
+    tds_map shin;  /* 0xA33C shininess map */
+    tds_map selfi; /* 0xA33D self-illumination map */
+    int masks;     /* how many mask maps (0xA33E-0xA34C) the material has */
 } tds_material;
 
 typedef struct {

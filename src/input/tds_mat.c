@@ -225,6 +225,31 @@ int tds_read_material(tds_rdr *r, const tds_chunk *pc, int depth)
             if (read_map(r, &c, depth + 1, &m->refl))
                 return -1;
             break;
+        case TDS_MAT_SPECMAP:
+        case TDS_MAT_OPACMAP:
+        case TDS_MAT_BUMPMAP:
+        case TDS_MAT_TEX2MAP:
+        case TDS_MAT_SHINMAP:
+        case TDS_MAT_SELFIMAP:
+            if (read_map(r, &c, depth + 1,
+                         c.id == TDS_MAT_SPECMAP   ? &m->spec
+                         : c.id == TDS_MAT_OPACMAP ? &m->opac
+                         : c.id == TDS_MAT_BUMPMAP ? &m->bump
+                         : c.id == TDS_MAT_TEX2MAP ? &m->tex2
+                         : c.id == TDS_MAT_SHINMAP ? &m->shin
+                                                   : &m->selfi))
+                return -1;
+            break;
+        case TDS_MAT_TEXMASK:
+        case TDS_MAT_TEX2MASK:
+        case TDS_MAT_OPACMASK:
+        case TDS_MAT_BUMPMASK:
+        case TDS_MAT_SHINMASK:
+        case TDS_MAT_SPECMASK:
+        case TDS_MAT_SELFIMASK:
+        case TDS_MAT_REFLMASK:
+            m->masks++;
+            break;
         default:
             tds_skip_chunk(r, c.id, c.at);
         }

@@ -239,7 +239,7 @@ static void info_emitters(const render_scene *s, FILE *o)
         }
 }
 
-static void info_texture(const tds_map *t, const scene_material *m, FILE *o)
+static void info_texture(const tds_map *t, int found, FILE *o)
 {
     if (!t->present || !t->file[0]) {
         fputs("null", o);
@@ -247,7 +247,7 @@ static void info_texture(const tds_map *t, const scene_material *m, FILE *o)
     }
     fprintf(o, "{\"file\":");
     js_str(o, t->file);
-    fprintf(o, ",\"found\":%s,\"amount\":", m->texture[0] ? "true" : "false");
+    fprintf(o, ",\"found\":%s,\"amount\":", found ? "true" : "false");
     js_num(o, t->amount);
     fprintf(o, ",\"tiling\":%u,\"u_scale\":", t->tiling);
     js_num(o, t->u_scale);
@@ -287,7 +287,22 @@ static void info_materials(const render_scene *s, FILE *o)
         fprintf(o, ",\"self_illum\":");
         js_num(o, t->self_illum);
         fprintf(o, ",\"two_sided\":%s,\"texture\":", t->two_sided ? "true" : "false");
-        info_texture(&t->tex1, m, o);
+        info_texture(&t->tex1, m->texture[0] != 0, o);
+        /* the other maps: the renderer's (found: decoded) and those it
+         * has no place for (found false, named in a warning) */
+        fprintf(o, ",\"maps\":{\"specular\":");
+        info_texture(&t->spec, m->maps[SCENE_MAP_SPECULAR].path[0] != 0, o);
+        fprintf(o, ",\"opacity\":");
+        info_texture(&t->opac, m->maps[SCENE_MAP_OPACITY].path[0] != 0, o);
+        fprintf(o, ",\"bump\":");
+        info_texture(&t->bump, m->maps[SCENE_MAP_BUMP].path[0] != 0, o);
+        fprintf(o, ",\"second_texture\":");
+        info_texture(&t->tex2, 0, o);
+        fprintf(o, ",\"shininess\":");
+        info_texture(&t->shin, 0, o);
+        fprintf(o, ",\"self_illumination\":");
+        info_texture(&t->selfi, 0, o);
+        fprintf(o, ",\"masks\":%d}", t->masks);
         fprintf(o, ",\"reflection\":");
         js_num(o, t->refl.present ? t->refl.amount : 0);
         fprintf(o, ",\"kd\":");

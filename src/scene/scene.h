@@ -33,6 +33,25 @@
 #include "tds.h"
 #include "tex.h"
 
+/* a material's maps beside its diffuse texture (issue 26): the specular
+ * map's colour replaces the specular colour (times the strength), the
+ * opacity map's luminance is the share that is not transparent (white:
+ * opaque: scene_intersect passes a ray through the rest, as pbrt-v4's
+ * alpha textures do), the bump map's luminance a height that tilts the shading
+ * normal; each blended with its amount */
+enum { SCENE_MAP_SPECULAR, SCENE_MAP_OPACITY, SCENE_MAP_BUMP, SCENE_NMAPS };
+typedef struct {
+    char name[TDS_PATH_MAX];     /* as in the file; empty: none */
+    char path[TDS_PATH_MAX * 4]; /* the file found beside the scene, or empty */
+    tex_image tex;               /* decoded when some face uses the material */
+    tex_mapping map;
+    double amount; /* 0..1 */
+} scene_map;
+
+/* a bump map's strength: at amount 100 % a height step from black to white
+ * over one texel tilts the normal by 45 degrees */
+#define SCENE_BUMP_SLOPE 1.0
+
 typedef struct {
     char name[TDS_NAME_MAX];
     double kd[3], ks[3], kt[3], kr[3], ri, ns; /* after energy conservation */
@@ -44,7 +63,9 @@ typedef struct {
     char texture[TDS_PATH_MAX * 4];  /* the file found beside the scene, or empty */
     tex_image tex;                   /* decoded when some face uses the material */
     tex_mapping map;
-    int used; /* some face uses it */
+    scene_map maps[SCENE_NMAPS];
+    double spec_gain; /* what the specular map's colour is multiplied by: the strength */
+    int used;         /* some face uses it */
 } scene_material;
 
 /* a mesh made render-ready at load: its own compact arrays, so that
@@ -146,6 +167,7 @@ typedef struct scene_scene {
     scene_area *areas;
     int nareas;
     double extent; /* diagonal of the stored vertices' bounding box */
+    int cutouts;   /* some material a face uses has an opacity map: rays pass its holes */
     int camera;    /* index into tds->cameras, or TDS_NONE: default camera */
     tds_camera default_camera;
     int first_frame, last_frame; /* the animation's (tds_frames) */
@@ -320,8 +342,10 @@ void scene_background(const scene_scene *s, double bg[3]);
  * colour or black (the thesis' behaviour) */
 void scene_environment(const scene_scene *s, double env[3]);
 
-/* kd and ks at a hit: the material's, or with its texture as kd (scaled
- * with ks to conserve energy, thesis sec. 1.8) */
+/* kd and ks at a hit: the material's, or with its texture as kd and its
+ * specular map's colour as ks (scaled together to conserve energy, thesis
+ * sec. 1.8) */
 void scene_coefficients(const scene_scene *s, const scene_hit *h, double kd[3], double ks[3]);
+
 
 #endif

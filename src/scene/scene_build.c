@@ -87,6 +87,15 @@ static double file_colour(const scene_scene *s, double c)
 {
     return s->set.color_encoding == COLOR_ENCODING_SRGB ? tex_srgb_decode(c) : c;
 }
+/* a map chunk's placement of its bitmap */
+static void map_of(const tds_map *t, tex_mapping *m)
+{
+    m->u_scale = t->u_scale;
+    m->v_scale = t->v_scale;
+    m->u_offset = t->u_offset;
+    m->v_offset = t->v_offset;
+    m->tiling = t->tiling;
+}
 static void build_material(scene_scene *s, scene_material *m, const tds_material *t)
 {
     int c;
@@ -110,11 +119,17 @@ static void build_material(scene_scene *s, scene_material *m, const tds_material
         m->two_sided = t->two_sided;
         if (t->tex1.present && t->tex1.file[0]) {
             snprintf(m->texture_name, sizeof m->texture_name, "%s", t->tex1.file);
-            m->map.u_scale = t->tex1.u_scale;
-            m->map.v_scale = t->tex1.v_scale;
-            m->map.u_offset = t->tex1.u_offset;
-            m->map.v_offset = t->tex1.v_offset;
-            m->map.tiling = t->tex1.tiling;
+            map_of(&t->tex1, &m->map);
+        }
+        m->spec_gain = dull ? 0 : t->shin_strength;
+        {
+            const tds_map *from[SCENE_NMAPS] = {&t->spec, &t->opac, &t->bump};
+            for (c = 0; c < SCENE_NMAPS; c++)
+                if (from[c]->present && from[c]->file[0]) {
+                    snprintf(m->maps[c].name, sizeof m->maps[c].name, "%s", from[c]->file);
+                    map_of(from[c], &m->maps[c].map);
+                    m->maps[c].amount = from[c]->amount;
+                }
         }
     } else {
         snprintf(m->name, sizeof m->name, "%s", "(default)");
@@ -672,6 +687,63 @@ static void texture_warning(void *user, const char *msg)
     err_warn(user, "%s", msg);
 }
 
+/* material i's specular, opacity and bump maps (of a material some face
+ * uses) decoded within what is left of TEX_SCENE_BUDGET after `used`;
+ * the specular map is a colour (as color_encoding says), the others are
+ * data (texel / 255); the maps the renderer has no use for named once.
+ * Returns the bytes taken. */
+static size_t load_maps(scene_scene *s, int i, const char *path, size_t used, err_ctx *e)
+{
+    static const char *const what[SCENE_NMAPS] = {"specular", "opacity", "bump"};
+    static const char *const lost[SCENE_NMAPS] = {"specular colour", "opacity", "bump"};
+    scene_material *m = &s->mats[i];
+    const tds_material *t = i < s->tds->nmaterials ? &s->tds->materials[i] : NULL;
+    size_t took = 0;
+    int k;
+    if (!m->used)
+        return 0;
+    for (k = 0; k < SCENE_NMAPS; k++) {
+        scene_map *mp = &m->maps[k];
+        size_t left = TEX_SCENE_BUDGET - used - took;
+        err_ctx w;
+        err_init(&w, texture_warning, e);
+        if (!mp->name[0])
+            continue;
+        if (!find_texture(path, mp->name, mp->path, sizeof mp->path)) {
+            err_warn(e,
+                     "%s: %s map '%s' of material '%s' not found beside the scene; its %s is "
+                     "the material's",
+                     path, what[k], mp->name, m->name, lost[k]);
+        } else if (tex_load(mp->path,
+                            k == SCENE_MAP_SPECULAR &&
+                                s->set.color_encoding == COLOR_ENCODING_SRGB,
+                            left < TEX_BUDGET ? left : TEX_BUDGET, &mp->tex, &w)) {
+            err_warn(e, "%s: %s map of material '%s' unusable (%s); its %s is the material's",
+                     path, what[k], m->name, w.msg, lost[k]);
+            mp->path[0] = 0;
+        }
+        took += tex_bytes(&mp->tex);
+        if (k == SCENE_MAP_OPACITY && tex_loaded(&mp->tex))
+            s->cutouts = 1;
+    }
+    if (t) { /* what the model has no place for */
+        const tds_map *un[3] = {&t->tex2, &t->shin, &t->selfi};
+        static const char *const name[3] = {"second texture", "shininess", "self-illumination"};
+        for (k = 0; k < 3; k++)
+            if (un[k]->present && un[k]->file[0])
+                err_warn(e,
+                         "%s: material '%s': its %s map '%s' is not used (the renderer "
+                         "has no place for it; the material's own values are)",
+                         path, m->name, name[k], un[k]->file);
+        if (t->masks)
+            err_warn(e,
+                     "%s: material '%s': its %d mask map%s not used (every map shows "
+                     "everywhere)",
+                     path, m->name, t->masks, t->masks == 1 ? " is" : "s are");
+    }
+    return took;
+}
+
 /* the textures of the materials some face uses (all with no_leave_out)
  * decoded, within TEX_SCENE_BUDGET together; one unusable or not found is
  * a warning */
@@ -699,6 +771,8 @@ static void load_textures(scene_scene *s, const char *path, int no_leave_out, er
         }
         used += tex_bytes(&m->tex);
     }
+    for (i = 0; i < s->nmats; i++)
+        used += load_maps(s, i, path, used, e);
 }
 
 /* the file's camera named `camera` (NULL: its first, or none: the default
@@ -827,8 +901,12 @@ void scene_release(scene_scene *s)
         free(s->objs[i].normals);
         free(s->objs[i].mat);
     }
-    for (i = 0; i < s->nmats; i++)
+    for (i = 0; i < s->nmats; i++) {
+        int k;
         tex_free(&s->mats[i].tex);
+        for (k = 0; k < SCENE_NMAPS; k++)
+            tex_free(&s->mats[i].maps[k].tex);
+    }
     for (i = 0; i < s->nareas; i++)
         free(s->areas[i].tris);
     free(s->areas);

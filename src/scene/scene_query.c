@@ -86,8 +86,73 @@ static int two_level(const scene_scene *s, const scene_frame *fr, mx_vec3 org, m
     return best;
 }
 
-int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
-                    double tmin, double tmax, scene_hit *hit, long *tests)
+static double lum(const double c[3])
+{
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+}
+
+/* the share of the surface at a hit that is opaque: its opacity map's
+ * luminance blended by its amount; 1 without one */
+static double opacity(const scene_scene *s, const scene_hit *h)
+{
+    const scene_map *om = &s->mats[h->mat].maps[SCENE_MAP_OPACITY];
+    double t[3];
+    if (!h->has_uv || !tex_loaded(&om->tex))
+        return 1;
+    tex_sample(&om->tex, &om->map, h->uv[0], h->uv[1], t);
+    return 1 - om->amount + om->amount * fmin(fmax(lum(t), 0), 1);
+}
+
+/* the height of bump map b at (u, v): its texels' luminance */
+static double height(const scene_map *b, double u, double v)
+{
+    double t[3];
+    tex_sample(&b->tex, &b->map, u, v, t);
+    return lum(t);
+}
+
+/* the shading normal ns tilted by bump map b (Blinn 1978, "Simulation of
+ * wrinkled surfaces"): the height's gradient, by central differences one
+ * texel apart, along the triangle's dp/du and dp/dv (world) in the plane
+ * of ns; the height in units of a texel's size on the surface times
+ * SCENE_BUMP_SLOPE and the map's amount.  ns unchanged where the
+ * triangle's texture coordinates are degenerate or the tilt would turn it
+ * away from ng. */
+static mx_vec3 bumped(const scene_map *b, const scene_object *o, const scene_instance *in,
+                      const uint32_t *fv, const double uv[2], mx_vec3 ns, mx_vec3 ng)
+{
+    const float *t0 = o->uv[fv[0]], *t1 = o->uv[fv[1]], *t2 = o->uv[fv[2]];
+    mx_vec3 p0 = mx_v3(o->sv[fv[0]][0], o->sv[fv[0]][1], o->sv[fv[0]][2]);
+    mx_vec3 e1 = mx_dir(in->ftw,
+                        mx_sub(mx_v3(o->sv[fv[1]][0], o->sv[fv[1]][1], o->sv[fv[1]][2]), p0)),
+            e2 = mx_dir(in->ftw,
+                        mx_sub(mx_v3(o->sv[fv[2]][0], o->sv[fv[2]][1], o->sv[fv[2]][2]), p0)),
+            dpdu, dpdv, n;
+    double du1 = t1[0] - t0[0], dv1 = t1[1] - t0[1], du2 = t2[0] - t0[0], dv2 = t2[1] - t0[1];
+    double det = du1 * dv2 - du2 * dv1, su = fabs(b->map.u_scale) * b->tex.w,
+           sv = fabs(b->map.v_scale) * b->tex.h, hu, hv, lu, lv, k;
+    if (!(fabs(det) > 1e-12) || !(su > 0) || !(sv > 0))
+        return ns;
+    dpdu = mx_scale3(mx_sub(mx_scale3(e1, dv2), mx_scale3(e2, dv1)), 1 / det);
+    dpdv = mx_scale3(mx_sub(mx_scale3(e2, du1), mx_scale3(e1, du2)), 1 / det);
+    dpdu = mx_sub(dpdu, mx_scale3(ns, mx_dot(dpdu, ns))); /* into ns' plane */
+    dpdv = mx_sub(dpdv, mx_scale3(ns, mx_dot(dpdv, ns)));
+    lu = mx_dot(dpdu, dpdu);
+    lv = mx_dot(dpdv, dpdv);
+    if (!(lu > 0) || !(lv > 0))
+        return ns;
+    /* dh/du, dh/dv per unit of texture coordinate */
+    hu = (height(b, uv[0] + 1 / su, uv[1]) - height(b, uv[0] - 1 / su, uv[1])) * su / 2;
+    hv = (height(b, uv[0], uv[1] + 1 / sv) - height(b, uv[0], uv[1] - 1 / sv)) * sv / 2;
+    /* the height's world scale: a texel's size along u and v, averaged */
+    k = b->amount * SCENE_BUMP_SLOPE * 0.5 * (sqrt(lu) / su + sqrt(lv) / sv);
+    n = mx_norm(
+        mx_sub(ns, mx_scale3(mx_add(mx_scale3(dpdu, hu / lu), mx_scale3(dpdv, hv / lv)), k)));
+    return mx_dot(n, ng) > 0 && mx_dot(n, n) > 0 ? n : ns;
+}
+
+static int intersect_once(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                          double tmin, double tmax, scene_hit *hit, long *tests)
 {
     int best;
     geom_hit bh = {0, 0, 0, 0};
@@ -128,9 +193,54 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
         if (o->uv) {
             hit->uv[0] = w0 * o->uv[fv[0]][0] + bh.u * o->uv[fv[1]][0] + bh.v * o->uv[fv[2]][0];
             hit->uv[1] = w0 * o->uv[fv[0]][1] + bh.u * o->uv[fv[1]][1] + bh.v * o->uv[fv[2]][1];
+            if (tex_loaded(&s->mats[hit->mat].maps[SCENE_MAP_BUMP].tex))
+                hit->ns = bumped(&s->mats[hit->mat].maps[SCENE_MAP_BUMP], o, in, fv, hit->uv, ns,
+                                 ng);
         } else {
             hit->uv[0] = hit->uv[1] = 0;
         }
+    }
+    return 1;
+}
+
+/* a number in [0, 1) that is a pure function of the ray and the distance
+ * (pbrt-v4's HashFloat(ray.o, ray.d) for alpha tests): every query of
+ * the same ray makes the same choice at a cut-out, on any thread */
+static double ray_hash(mx_vec3 org, mx_vec3 dir, double t)
+{
+    double v[7];
+    uint64_t h = 0x9E3779B97F4A7C15ull, b;
+    int i;
+    v[0] = org.x, v[1] = org.y, v[2] = org.z, v[3] = dir.x, v[4] = dir.y, v[5] = dir.z, v[6] = t;
+    for (i = 0; i < 7; i++) { /* splitmix64's finaliser over each value's bits */
+        memcpy(&b, &v[i], sizeof b);
+        h ^= b + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+        h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+        h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+        h ^= h >> 31;
+    }
+    return (double)(h >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* the most cut-out layers a ray passes before the next hit counts */
+#define CUTOUT_LAYERS 64
+
+int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
+                    double tmin, double tmax, scene_hit *hit, long *tests)
+{
+    int k;
+    if (!intersect_once(s, fr, org, dir, tmin, tmax, hit, tests))
+        return 0;
+    /* an opacity map: the hit counts with probability its opacity (a
+     * stochastic alpha test, pbrt-v4's), else the ray goes on beyond it;
+     * camera rays, shadow rays, photons and paths alike, so no light is
+     * counted twice through a hole */
+    for (k = 0; s->cutouts && k < CUTOUT_LAYERS; k++) {
+        double o = opacity(s, hit);
+        if (o >= 1 || ray_hash(org, dir, hit->t) < o)
+            return 1;
+        if (!intersect_once(s, fr, org, dir, hit->t * (1 + 1e-9), tmax, hit, tests))
+            return 0;
     }
     return 1;
 }
@@ -141,6 +251,10 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
     int sp = 0;
     double t0, t1;
     uint32_t stack[TOP_STACK];
+    if (s->cutouts) {
+        scene_hit h;
+        return scene_intersect(s, fr, org, dir, tmin, tmax, &h, tests);
+    }
     if (s->world)
         return bvh8_occluded(fr->world, org, dir, tmin, tmax, tests);
     if (!fr->top.nnodes || !geom_box_clip(fr->top.nodes[0].box, org, dir, tmin, tmax, &t0, &t1))
@@ -180,20 +294,29 @@ void scene_environment(const scene_scene *s, double env[3])
 void scene_coefficients(const scene_scene *s, const scene_hit *h, double kd[3], double ks[3])
 {
     const scene_material *m = &s->mats[h->mat];
-    double f[3];
-    int c;
-    if (!tex_loaded(&m->tex) || !h->has_uv) {
+    const scene_map *sm = &m->maps[SCENE_MAP_SPECULAR];
+    double f[3], spec[3];
+    int c, tex = h->has_uv && tex_loaded(&m->tex), mapped = h->has_uv && tex_loaded(&sm->tex);
+    if (!tex && !mapped) {
         memcpy(kd, m->kd, sizeof m->kd);
         memcpy(ks, m->ks, sizeof m->ks);
         return;
     }
     /* thesis sec. 1.8: the texel (linear) becomes kd, then kd and ks are
      * scaled to satisfy eq. 1.5 (with kt and kr, eq. 1.9-1.10), by one
-     * factor for all channels unless energy_conservation is channel */
-    tex_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
+     * factor for all channels unless energy_conservation is channel; a
+     * specular map's texel, blended with the specular colour by its
+     * amount, becomes ks in the same way */
+    if (tex)
+        tex_sample(&m->tex, &m->map, h->uv[0], h->uv[1], kd);
+    else
+        memcpy(kd, m->kd, sizeof m->kd);
+    if (mapped)
+        tex_sample(&sm->tex, &sm->map, h->uv[0], h->uv[1], spec);
     for (c = 0; c < 3; c++) {
         double rest = 1 - m->kt[c] - m->kr[c], sum;
-        ks[c] = m->ks_raw[c];
+        ks[c] = mapped ? (1 - sm->amount) * m->ks_raw[c] + sm->amount * m->spec_gain * spec[c]
+                       : m->ks_raw[c];
         sum = kd[c] + ks[c];
         f[c] = sum > rest && sum > 0 ? fmax(rest, 0) / sum : 1;
     }
