@@ -12,9 +12,23 @@
 #include <stddef.h>
 
 #define ERR_MSG_MAX 1024
-#define ERR_WARN_SHOWN 50 /* warnings passed on; the rest are only counted */
+#define ERR_WARN_SHOWN 50 /* kinds of warning passed on; the rest are only counted */
+/* A warning's kind is its text without its digits ("frame 7: the global
+ * photon map holds 0 ..." and "frame 8: ..." are one kind): the first of
+ * a kind is passed on, the others only counted in its entry, so that a
+ * driver can close with one line a kind ("... in 181 frames").  Up to
+ * ERR_KINDS kinds are told apart, each remembered by its first
+ * ERR_HEAD_MAX - 1 characters; past them every warning is passed on. */
+#define ERR_KINDS 32
+#define ERR_HEAD_MAX 120
 
 typedef void (*err_warn_fn)(void *user, const char *msg);
+
+typedef struct {
+    unsigned long key; /* a hash of the text without digits */
+    int count;         /* warnings of this kind, the first included */
+    char head[ERR_HEAD_MAX];
+} err_kind;
 
 typedef struct err_ctx {
     char msg[ERR_MSG_MAX]; /* first fatal error, empty when none */
@@ -22,7 +36,10 @@ typedef struct err_ctx {
     err_warn_fn warn;      /* NULL: warnings are counted only */
     err_warn_fn note;      /* facts worth telling that are not problems; NULL: dropped */
     void *user;
-    int nwarn; /* warnings issued so far */
+    int nwarn;  /* warnings issued so far */
+    int nshown; /* of them passed on (a kind's first, up to ERR_WARN_SHOWN) */
+    err_kind kinds[ERR_KINDS];
+    int nkinds;
 } err_ctx;
 
 /* A context whose warnings go to fn(user, msg). */

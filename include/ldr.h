@@ -36,6 +36,11 @@ typedef struct {
  * enlarged), up to max_cols columns.  0, or -1 with e set (bad sizes, no
  * memory; sh left empty). */
 int ldr_sheet_init(ldr_sheet *sh, int n, int w, int h, int max_w, int max_cols, err_ctx *e);
+/* Which of n frames a sheet shows: every step-th (the first, then every
+ * step-th after it), step = `every` when > 0, else the least that leaves
+ * at most LDR_SHEET_MAX (a 301-frame sheet was 1298 x 6158 pixels). */
+#define LDR_SHEET_MAX 64
+long ldr_sheet_step(long n, long every);
 /* Shrinks frame i (w x h 8-bit RGB, any size: it is resampled to the
  * thumbnail) by averaging the source pixels each thumbnail pixel covers,
  * and writes `label`, its frame number, into the thumbnail's top-left

@@ -50,6 +50,7 @@ typedef struct {
      * frame without it the TM_WHITE_PERCENTILE percentile of its
      * (geometry's) luminance */
     int linear;
+    long sheet_every; /* the contact sheet shows every n-th frame (ldr_sheet_step; 0: auto) */
 } tm_params;
 
 #define TM_WHITE_PERCENTILE 99.0
@@ -121,8 +122,9 @@ int tm_pfstools(const char *hdr_path, double gamma, double bias, double exposure
  * whichever path is used, and later ones are warnings.  Returns the
  * number of files converted, or -1 with e set when nothing could be tried
  * (a directory without frames, bad parameters, pfstools missing).  With
- * sheet not NULL, a contact sheet of all the frames (ldr_sheet) is
- * written there too, once all JPEGs are (a skipped frame's place blank). */
+ * sheet not NULL, a contact sheet of the frames (every p->sheet_every-th:
+ * ldr_sheet_step) is written there too, once all JPEGs are (a skipped
+ * frame's place blank). */
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e);
 
 /* the first frame tm_dir would map, as DIR/NAME: 0, or -1 with e set */

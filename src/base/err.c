@@ -22,6 +22,36 @@ void err_record(err_ctx *e, const char *fmt, ...)
     e->failed = 1;
 }
 
+/* FNV-1a over the text's characters that are not digits */
+static unsigned long kind_key(const char *s)
+{
+    unsigned long h = 2166136261ul;
+    for (; *s; s++)
+        if (*s < '0' || *s > '9')
+            h = (h ^ (unsigned char)*s) * 16777619ul;
+    return h;
+}
+
+/* 1 when a warning of buf's kind was seen before (it is counted there);
+ * 0 for a new kind (remembered while there is room) */
+static int seen_kind(err_ctx *e, const char *buf)
+{
+    unsigned long key = kind_key(buf);
+    int i;
+    for (i = 0; i < e->nkinds; i++)
+        if (e->kinds[i].key == key) {
+            e->kinds[i].count++;
+            return 1;
+        }
+    if (e->nkinds < ERR_KINDS) {
+        err_kind *k = &e->kinds[e->nkinds++];
+        k->key = key;
+        k->count = 1;
+        snprintf(k->head, sizeof k->head, "%.*s", (int)sizeof k->head - 1, buf);
+    }
+    return 0;
+}
+
 void err_warn(err_ctx *e, const char *fmt, ...)
 {
     char buf[ERR_MSG_MAX];
@@ -30,10 +60,13 @@ void err_warn(err_ctx *e, const char *fmt, ...)
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
     e->nwarn++;
-    if (!e->warn || e->nwarn > ERR_WARN_SHOWN + 1)
+    /* one kind said once (every frame of an open scene warned of its
+     * empty photon map, and hid every later warning of another kind) */
+    if (seen_kind(e, buf) || !e->warn || e->nshown > ERR_WARN_SHOWN)
         return;
-    /* a damaged file can warn thousands of times: the first ones tell */
-    if (e->nwarn == ERR_WARN_SHOWN + 1)
+    /* a damaged file can warn of many things: the first ones tell */
+    e->nshown++;
+    if (e->nshown == ERR_WARN_SHOWN + 1)
         e->warn(e->user, "further warnings are not shown");
     else
         e->warn(e->user, buf);

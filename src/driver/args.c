@@ -77,6 +77,7 @@ static const char *const option_help[][2] = {
     {"-p", "OpenGL preview: <scene>/preview/*.png, sheet.jpg"},
     {"-t DIR", "tone-map DIR/*.hdr and DIR/*.exr to JPEG (no scene)"},
     {"--sheet F.jpg", "with -t: a contact sheet too, frames numbered"},
+    {"--sheet-every N", "contact sheets show every N-th frame (default: enough for 64 at most)"},
     {"--join DIR", "join the --rows parts in DIR into whole frames"},
     {"--camera NAME", "use the camera NAME (default: the first in the file)"},
     {"--threads N", "worker threads (default, and 0: all cores)"},
@@ -239,6 +240,13 @@ static int value(args_line *o, const char *a, const char *v)
         o->tonemap_dir = v;
     } else if (!strcmp(a, "--sheet")) {
         o->sheet = v;
+    } else if (!strcmp(a, "--sheet-every")) {
+        char *end;
+        o->sheet_every = strtol(v, &end, 10);
+        if (end == v || *end || o->sheet_every < 1 || o->sheet_every > 1000000) {
+            say_error("--sheet-every %s: expected a whole number of frames, 1 or more", v);
+            return 2;
+        }
     } else if (!strcmp(a, "--format")) {
         if (strcmp(v, "both") && !format_named(v)) {
             char names[64];
@@ -305,8 +313,8 @@ int args_parse(int argc, char **argv, args_line *o)
                    !strcmp(a, "-t") || !strcmp(a, "--reference") || !strcmp(a, "--stats") ||
                    !strcmp(a, "--time-budget") || !strcmp(a, "--target-error") ||
                    !strcmp(a, "--save-photons") || !strcmp(a, "--load-photons") ||
-                   !strcmp(a, "--sheet") || !strcmp(a, "--format") || !strcmp(a, "--rows") ||
-                   !strcmp(a, "--join")) {
+                   !strcmp(a, "--sheet") || !strcmp(a, "--sheet-every") ||
+                   !strcmp(a, "--format") || !strcmp(a, "--rows") || !strcmp(a, "--join")) {
             const char *v;
             if (i + 1 >= argc) {
                 say_error("option %s needs a value (./r --help)", a);

@@ -22,6 +22,7 @@ typedef struct {
     int info, photon_frames, preview, no_leave_out;
     int have_frames, fa, fb; /* -f A:B */
     long threads, seed;
+    long sheet_every; /* --sheet-every: the contact sheets' every n-th frame; 0 auto */
     const char *reference, *stats, *load_photons, *save_photons;
     int photons_only;
     double time_budget;

@@ -538,11 +538,11 @@ static int render_all(render_scene *s, const char *scene, const char *outdir, in
 /* -p: the OpenGL preview of frames first..last into DIR/preview/, PNG per
  * frame and one contact sheet */
 static int preview_all(render_scene *s, const char *scene, const char *outdir, int have_frames,
-                       int fa, int fb, int w, int h, int quiet, err_ctx *e)
+                       int fa, int fb, int w, int h, int quiet, long every, err_ctx *e)
 {
     char dir[4096], base[256], path[4200];
     int first, last, rc = 0;
-    long long f, count;
+    long long f, count, step;
     size_t made = 0;
     unsigned char *rgb8;
     ldr_sheet sh;
@@ -551,6 +551,7 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
     memset(&sh, 0, sizeof sh);
     frame_range(s, have_frames, fa, fb, 1, &first, &last, e);
     count = (long long)last - first + 1;
+    step = ldr_sheet_step((long)count, every);
     render_base_name(scene, base, sizeof base);
     if (outdir_fits("-o", outdir ? outdir : base, "/preview/frame_-2147483648.png"))
         return 1;
@@ -575,8 +576,9 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
         /* too many frames for one sheet: the frames all the same */
         err_ctx se;
         err_init(&se, NULL, NULL);
-        if (count > 65500 /* rows of 8 thumbnails: past libjpeg's height anyway */ ||
-            ldr_sheet_init(&sh, (int)count, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
+        long long shown = (count + step - 1) / step;
+        if (shown > 65500 /* rows of 8 thumbnails: past libjpeg's height anyway */ ||
+            ldr_sheet_init(&sh, (int)shown, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, &se) ||
             sh.h > 65500 /* libjpeg's limit */) {
             fprintf(stderr, "warning: no contact sheet: %s\n",
                     se.msg[0] ? se.msg : "it would be over 65500 pixels high");
@@ -590,8 +592,8 @@ static int preview_all(render_scene *s, const char *scene, const char *outdir, i
             say("error: ", e->msg);
             rc = 1;
         }
-        if (sh.rgb)
-            ldr_sheet_put(&sh, (int)(f - first), rgb8, w, h, (int)f);
+        if (sh.rgb && (f - first) % step == 0)
+            ldr_sheet_put(&sh, (int)((f - first) / step), rgb8, w, h, (int)f);
     }
     if (!rc && !interrupted) {
         snprintf(path, sizeof path, "%s/sheet.jpg", dir);
@@ -749,6 +751,7 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
     tp.all_pixels = opt->tone_adaptation == TONE_ADAPT_ALL;
     tp.percentile = opt->tone_max_percentile;
     tp.linear = opt->tone_operator == TONE_OPERATOR_LINEAR;
+    tp.sheet_every = a->sheet_every;
     n = tm_dir(a->tonemap_dir, &tp, a->sheet, e);
     if (n < 0 || e->failed) {
         /* a damaged frame: the others were converted all the same */
@@ -881,7 +884,7 @@ static int run(render_scene *s, const args_line *a, const cfg_options *opt, err_
     catch_signals();
     if (a->preview) {
         rc = preview_all(s, a->scene, a->outdir, a->have_frames, a->fa, a->fb, opt->res_x,
-                         opt->res_y, rn.quiet, e);
+                         opt->res_y, rn.quiet, a->sheet_every, e);
         render_free(s);
         return say_told(e, rc);
     }
@@ -962,6 +965,11 @@ int main(int argc, char **argv)
         return tone_map(&a, &opt, &e);
     if (a.sheet) {
         say_error("--sheet goes with -t DIR");
+        return 2;
+    }
+    if (a.sheet_every && !a.preview) {
+        say_error(
+            "--sheet-every goes with -t DIR --sheet F.jpg or with -p (their contact sheets)");
         return 2;
     }
     if (!a.scene) {

@@ -70,7 +70,7 @@ void progress_update(void *user, double fraction)
 void progress_bad_pixel(void *user, int x, int y, const float *px)
 {
     progress *p = user;
-    if (p->tty && p->e->nwarn <= ERR_WARN_SHOWN)
+    if (p->tty && p->e->nshown <= ERR_WARN_SHOWN)
         fputc('\n', stderr); /* off the progress line */
     err_warn(p->e, "frame %d: pixel (%d, %d) is (%g, %g, %g); written as 0", p->frame, x, y,
              px[0], px[1], px[2]);

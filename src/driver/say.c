@@ -3,15 +3,50 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
-/* the warnings past ERR_WARN_SHOWN were counted only: one closing line
- * says how many there were (err_warn said "further warnings are not
- * shown" at the first of them); returns rc */
+/* the length of s's first words that fit in n characters (all of s if it fits) */
+static int words(const char *s, int n)
+{
+    int len = (int)strlen(s), i;
+    if (len <= n)
+        return len;
+    for (i = n; i > n / 2; i--)
+        if (s[i] == ' ')
+            return i;
+    return n;
+}
+
+/* A kind of warning given more than once was shown once: one closing
+ * line each says how often ("in 181 frames" where it names a frame), and
+ * where warnings of more kinds than ERR_WARN_SHOWN were only counted, a
+ * line says how many there were; returns rc */
 int say_told(const err_ctx *e, int rc)
 {
-    if (e->nwarn > ERR_WARN_SHOWN)
-        fprintf(stderr, "warning: %d warnings in all, of which the first %d were shown\n",
-                e->nwarn, ERR_WARN_SHOWN);
+    int i, shown = 0;
+    for (i = 0; i < e->nkinds; i++) {
+        const err_kind *k = &e->kinds[i];
+        const char *rest;
+        int frame;
+        char c;
+        if (k->count < 2)
+            continue;
+        shown++;
+        if (sscanf(k->head, "frame %d%c", &frame, &c) == 2 && c == ':') {
+            for (rest = strchr(k->head, ':') + 1; *rest == ' ';)
+                rest++;
+            fprintf(stderr,
+                    "warning: in %d frames in all, said above for frame %d only: %.*s%s\n",
+                    k->count, frame, words(rest, 72), rest, (int)strlen(rest) > 72 ? " ..." : "");
+        } else
+            fprintf(stderr, "warning: %d times in all, said above once: %.*s%s\n", k->count,
+                    words(k->head, 72), k->head, (int)strlen(k->head) > 72 ? " ..." : "");
+    }
+    if (e->nshown > ERR_WARN_SHOWN)
+        fprintf(stderr,
+                "warning: %d warnings in all; of their kinds the first %d were shown, %d of "
+                "them with a count above\n",
+                e->nwarn, ERR_WARN_SHOWN, shown);
     return rc;
 }
 

@@ -128,6 +128,13 @@ int ldr_sheet_init(ldr_sheet *sh, int n, int w, int h, int max_w, int max_cols, 
     return 0;
 }
 
+long ldr_sheet_step(long n, long every)
+{
+    if (every > 0)
+        return every;
+    return n > LDR_SHEET_MAX ? (n + LDR_SHEET_MAX - 1) / LDR_SHEET_MAX : 1;
+}
+
 /* Frame numbers on the thumbnails: the digits of a 5 x 7 bitmap font
  * (bit 4 the leftmost column), white on a dark box so that they read on
  * light and dark frames alike.  In font units the box is 6n+1 x 9 for n

@@ -85,13 +85,17 @@ static int list_hdr(const char *dir, char ***names, size_t *count, err_ctx *e)
         free_names(v, n);
         return err_set(e, "%s: out of memory", dir);
     }
-    if (n == 0) {
+    if (n == 0) { /* said once (it said "no file ends in .hdr or .exr: no .hdr or .exr frames") */
         free(v);
-        char list[64], why[96];
+        char list[64];
         img_format_list(list, sizeof list);
-        snprintf(why, sizeof why, "no file ends in %s", list);
-        return err_set(e, "%s: %s: no %s frames to tone-map", dir,
-                       entries ? why : "empty directory", list);
+        if (!entries)
+            return err_set(e,
+                           "%s: empty directory, no frames to tone-map (./r -o %s scene.3ds "
+                           "renders them there)",
+                           dir, dir);
+        return err_set(e, "%s: no file ends in %s (%zu other entr%s), so no frames to tone-map",
+                       dir, list, entries, entries == 1 ? "y" : "ies");
     }
     qsort(v, n, sizeof *v, cmp_str);
     {
@@ -358,7 +362,7 @@ static int sequence_stats(const char *dir, char **names, size_t n, const tm_para
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
 {
     char **names;
-    size_t n, i;
+    size_t n, i, step;
     int use_pfs, done = 0, failed = 0;
     char *bad; /* frames that failed: skipped in the second pass */
     err_ctx spare;
@@ -376,6 +380,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
               (p->mode == TM_PFSTOOLS || (p->mode == TM_AUTO && tm_pfstools_available()));
     if (list_hdr(dir, &names, &n, e) != 0)
         return -1;
+    step = (size_t)ldr_sheet_step((long)n, p->sheet_every);
     st = tm_stats_new();
     if (!st) {
         free_names(names, n);
@@ -435,9 +440,10 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                 rc = ldr_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, fe);
             /* the sheet takes the first frame's shape; others are resampled to it */
             if (rc == 0 && sheet && !sh.rgb)
-                rc = ldr_sheet_init(&sh, (int)n, w, h, TM_SHEET_WIDTH, TM_SHEET_COLUMNS, fe);
-            if (rc == 0 && sheet)
-                ldr_sheet_put(&sh, (int)i, rgb8, w, h, ldr_sheet_frame_number(names[i]));
+                rc = ldr_sheet_init(&sh, (int)((n + step - 1) / step), w, h, TM_SHEET_WIDTH,
+                                    TM_SHEET_COLUMNS, fe);
+            if (rc == 0 && sheet && i % step == 0)
+                ldr_sheet_put(&sh, (int)(i / step), rgb8, w, h, ldr_sheet_frame_number(names[i]));
             img_free(&im);
         }
         free(rgb8);

@@ -121,6 +121,23 @@ static int photon_file(char *out, size_t n, const char *dir, int f, err_ctx *e)
     return 0;
 }
 
+/* warnings of frame g's maps traced for frame f: said as frame f's */
+typedef struct {
+    err_ctx *e;
+    int f, g;
+} for_frame;
+
+static void warn_for(void *user, const char *msg)
+{
+    const for_frame *w = user;
+    /* "frame 180: the global photon map ..." while -f 500 renders */
+    err_warn(w->e,
+             "frame %d, whose photon maps are frame %d's (nothing that affects light "
+             "moves between them): %s",
+             w->f, w->g,
+             strncmp(msg, "frame ", 6) == 0 && strchr(msg, ':') ? strchr(msg, ':') + 2 : msg);
+}
+
 /* frame g's maps of p, traced on the run's threads (photon.h: the same
  * maps for any count) in `own` when g is the frame being rendered (own_f:
  * its own geometry), else in the scene set at g; 0, or -1 with e set */
@@ -129,15 +146,25 @@ static int build(const render_scene *s, const scene_frame *own, int own_f, const
 {
     photon_params on = *p;
     scene_frame *fr = NULL;
+    for_frame wf;
+    err_ctx w;
     int bad;
+    wf.e = e;
+    wf.f = own_f;
+    wf.g = g;
+    err_init(&w, warn_for, &wf);
     on.threads = render_threads(ro ? ro->threads : 0);
     if (!(own && g == own_f)) {
         if (!(fr = scene_frame_new(&s->sc)))
             return err_set(e, "out of memory");
         scene_frame_set(&s->sc, fr, g);
     }
+    /* traced for another frame (the first of its still run): its warnings
+     * name the frame being rendered */
     bad = photon_build(&s->sc, fr ? fr : own, &on, ro ? ro->seed : 1, g, ro ? ro->cancel : NULL,
-                       m, e);
+                       m, own && g != own_f ? &w : e);
+    if (bad && own && g != own_f)
+        err_record(e, "%s", w.msg);
     scene_frame_free(fr);
     return bad;
 }

@@ -289,6 +289,23 @@ static int cancelled(const render_options *ro)
     return ro && ro->cancel && *ro->cancel;
 }
 
+/* the k-th of n rows to render: a stride through them (coprime to n, near
+ * n / phi), so that the rows done at any time are spread over the frame
+ * and the share done is the share of the work (top to bottom, a frame
+ * whose sky is fast said "20 % done, 0:00:00 remaining" of a 37 s
+ * frame); any order renders the same pixels */
+static int row_order(int k, int n)
+{
+    long step = (long)(n * 0.6180339887) | 1, a, b, t;
+    for (;; step += 2) { /* the first odd stride from there coprime to n */
+        for (a = step, b = n; b; t = a % b, a = b, b = t)
+            ;
+        if (a == 1 || n < 3)
+            break;
+    }
+    return (int)(((long)k * step) % n);
+}
+
 static void *worker(void *arg)
 {
     job *j = arg;
@@ -317,10 +334,12 @@ static void *worker(void *arg)
             for (x = ye % PROBE; x < j->w && !cancelled(j->ro); x += PROBE)
                 if (sampled(j, x, ye))
                     render_pixel(j, x, ye, &c);
-        } else
+        } else {
+            y = row_order(y, j->ny);
             for (x = 0; x < j->w && !cancelled(j->ro); x++)
                 if (sampled(j, x, j->y0 + y))
                     taken += render_pixel(j, x, j->y0 + y, &c);
+        }
         pthread_mutex_lock(&j->lock);
         j->rows_done++;
         if (j->ro && j->ro->progress)

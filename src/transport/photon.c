@@ -815,15 +815,22 @@ static int precompute(const photon_params *pp, photon_maps *maps,
 /* a map that ended far short of its target (the emission cap of fill()
  * reached): an open scene where little light comes back, or none reaches
  * what the map is for; the estimates then rest on fewer photons */
-static void short_map(err_ctx *e, int frame, const char *which, size_t n, long want, long emitted)
+static void short_map(const scene_scene *s, err_ctx *e, int frame, const char *which, size_t n,
+                      long want, long emitted)
 {
+    int i, clear = 0; /* a mirror or glass some face uses */
+    for (i = 0; i < s->nmats; i++)
+        clear |= s->mats[i].used && (mx_avg3(s->mats[i].kr) > 0 || mx_avg3(s->mats[i].kt) > 0);
     if (want > 0 && (long)n < want / 2)
         err_warn(e,
                  "frame %d: the %s photon map holds %zu of its %ld photons after %ld were "
-                 "emitted (little light %s); its estimates rest on fewer photons",
+                 "emitted (little light %s); its estimates rest on fewer photons (render_mode "
+                 "RM_AUTO measures whether the picture needs the map)",
                  frame, which, n, want, emitted,
                  which[0] == 'g' ? "comes back to the surfaces in this scene"
-                                 : "reaches a diffuse surface through mirrors or glass");
+                 : clear         ? "reaches a diffuse surface through mirrors or glass"
+                                 : "reaches a diffuse surface off the glossy (ks) surfaces, "
+                                   "which caustics reflect as mirrors");
 }
 
 /* what a fill or a precomputation that did not end told e: -1 */
@@ -870,9 +877,10 @@ int photon_build(const scene_scene *s, const scene_frame *fr, const photon_param
     if (!maps->has_caustic)
         pm_balance(&maps->caustic);
     if (stored)
-        short_map(e, frame, "global", maps->global.n, pp->max_global, maps->emitted_global);
+        short_map(s, e, frame, "global", maps->global.n, pp->max_global, maps->emitted_global);
     if (maps->has_caustic && maps->emitted_caustic > 0)
-        short_map(e, frame, "caustic", maps->caustic.n, pp->max_caustic, maps->emitted_caustic);
+        short_map(s, e, frame, "caustic", maps->caustic.n, pp->max_caustic,
+                  maps->emitted_caustic);
     if (pp->precompute && (end = precompute(pp, maps, cancel))) {
         if (end == STOPPED)
             err_record(e, "interrupted");

@@ -522,6 +522,80 @@ def test_sheet_labels(tmp):
                 "rest its frame (%.1f)" % (f, lab, rest))
 
 
+
+def test_sheet_every(tmp):
+    """a long sequence's sheet holds at most 64 frames (every n-th, the
+    first included); --sheet-every N chooses n, for -t and -p alike"""
+    if not shutil.which("ffmpeg"):
+        pytest.fail("ffmpeg is installed (tools/install-deps)")
+    out = os.path.join(tmp, "long")
+    p = run(["-q", "-o", out, "-f", "0:69", "--set", "res_x=8", "--set", "res_y=8", "--set",
+             "render_mode=RM_DIRECT_LIGHT", ANIM])
+    assert p.returncode == 0, p.stderr
+    gap, tw = 2, 8
+
+    def size(path):
+        w, h, _ = read_jpeg(path)
+        return w, h
+    for extra, shown in (([], 35), (["--sheet-every", "10"], 7)):
+        sheet = os.path.join(tmp, "s%d.jpg" % shown)
+        p = run(["-t", out, "--sheet", sheet] + extra)
+        assert p.returncode == 0, p.stderr
+        cols, rows = min(shown, 8), (shown + 7) // 8
+        assert size(sheet) == (cols * tw + (cols + 1) * gap, rows * tw + (rows + 1) * gap), (
+            "%s: %d of 70 frames on the sheet: %s" % (extra, shown, size(sheet)))
+    pv = os.path.join(tmp, "pv")
+    p = run(["-q", "-p", "-o", pv, "-f", "0:69", "--sheet-every", "35", "--set", "res_x=8",
+             "--set", "res_y=8", ANIM])
+    assert p.returncode == 0, p.stderr
+    assert size(os.path.join(pv, "preview", "sheet.jpg")) == (2 * tw + 3 * gap, tw + 2 * gap)
+    p = run(["--sheet-every", "0", "-t", out, "--sheet", os.path.join(tmp, "x.jpg")])
+    assert p.returncode == 2 and "--sheet-every 0" in p.stderr, p.stderr
+
+
+def test_warning_kinds_said_once(tmp):
+    """RotatingCube in RM_MONTE_CARLO_FAST: every frame's global map stays
+    empty (an open scene).  The warning is said once, for its first
+    frame, and a closing line counts the frames; a warning of another
+    kind after it is still shown.  -f 500 (past the last frame, a still
+    run from frame 180): its warning names frame 500 and the frame whose
+    maps serve it."""
+    cube = os.path.join(ROOT, "scenes", "assimp", "3DS", "RotatingCube.3DS")
+    args = ["-o", os.path.join(tmp, "rc"), "--set", "res_x=8", "--set", "res_y=8", "--set",
+            "render_mode=RM_MONTE_CARLO_FAST", "--set", "max_photon_count=500",
+            "--set", "max_caustic_photon_count=500"]
+    p = run(args + ["-f", "0:54", cube])
+    assert p.returncode == 0, p.stderr
+    warn = [ln for ln in p.stderr.splitlines() if ln.startswith("warning:")]
+    empty = [ln for ln in warn if ln.startswith("warning: frame ")]
+    assert len(empty) == 1 and empty[0].startswith("warning: frame 0:"), warn
+    assert any("in 55 frames in all, said above for frame 0 only: the global photon map" in ln
+               for ln in warn), warn
+    assert not any("not shown" in ln for ln in warn), "55 of one kind hide nothing: %s" % warn
+    p = run(args + ["-f", "500", cube])
+    warn = [ln for ln in p.stderr.splitlines() if "photon map holds" in ln]
+    assert p.returncode == 0 and len(warn) == 1, p.stderr
+    assert "frame 500, whose photon maps are frame 180's" in warn[0], warn
+
+
+def test_caustic_warning_names_glossy(tmp):
+    """a glossy box (ks, no mirror, no glass) alone under the sky: its
+    caustic map stays short, and the warning says the light comes off
+    glossy surfaces, not through mirrors or glass (cart_wheel.3DS)"""
+    sc = mk3ds.Scene("gloss", 0, 0)
+    sc.add(mk3ds.Material("Gloss", (0.5, 0.5, 0.5), specular=(1, 1, 1), shininess=50,
+                          shin_strength=100))
+    v, f = mk3ds.box(1, 1, 1)
+    sc.add(mk3ds.Mesh("Box", v, f, "Gloss"))
+    path = os.path.join(tmp, "gloss", "gloss.3ds")
+    sc.write(path)
+    p = run(["-o", os.path.join(tmp, "g"), "--set", "res_x=8", "--set", "res_y=8", "--set",
+             "render_mode=RM_MONTE_CARLO_FAST", "--set", "max_caustic_photon_count=2000", path])
+    assert p.returncode == 0, p.stderr
+    warn = [ln for ln in p.stderr.splitlines() if "caustic photon map holds" in ln]
+    assert len(warn) == 1 and "glossy" in warn[0] and "mirrors or glass" not in warn[0], (
+        p.stderr)
+
 if __name__ == "__main__":
     import harness
     sys.exit(harness.main(__file__))

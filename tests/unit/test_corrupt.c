@@ -869,6 +869,33 @@ START_TEST(hostile_sizes_cost_bounded_time)
 }
 END_TEST
 
+/* a warning's kind is its text without digits: the first of a kind is
+ * passed on, the rest counted; sixty of one kind no longer hide a later
+ * one of another (ERR_WARN_SHOWN counts kinds); the count is kept */
+START_TEST(warning_kinds_once)
+{
+    err_ctx e;
+    int i;
+    err_init(&e, on_warn, NULL);
+    nwarn_seen = 0;
+    for (i = 0; i < 60; i++)
+        err_warn(&e, "frame %d: the map holds %d of its 500 photons", i, 3 * i);
+    ck_assert_int_eq(nwarn_seen, 1);
+    err_warn(&e, "texture 'wood.png' not found");
+    ck_assert_msg(nwarn_seen == 2 && strstr(last_warning, "wood.png"), "%d: %s", nwarn_seen,
+                  last_warning);
+    ck_assert_int_eq(e.nwarn, 61);
+    ck_assert_int_eq(e.nkinds, 2);
+    ck_assert_int_eq(e.kinds[0].count, 60);
+    ck_assert_str_eq(e.kinds[0].head, "frame 0: the map holds 0 of its 500 photons");
+    /* past ERR_WARN_SHOWN kinds: one line saying so, then only counts */
+    for (i = 0; i < ERR_WARN_SHOWN + 10; i++)
+        err_warn(&e, "mesh '%c%c' has no faces", 'a' + i % 26, 'a' + i / 26);
+    ck_assert_int_eq(nwarn_seen, ERR_WARN_SHOWN + 1);
+    ck_assert_str_eq(last_warning, "further warnings are not shown");
+}
+END_TEST
+
 Suite *suite_corrupt(void)
 {
     Suite *s = suite_create("corrupt");
@@ -893,6 +920,7 @@ Suite *suite_corrupt(void)
     tcase_add_test(h, keys_sorted_stably);
     tcase_add_test(h, hide_keys_are_frames);
     tcase_add_test(h, stray_bytes_warned_once);
+    tcase_add_test(h, warning_kinds_once);
     tcase_add_test(h, segment_at_int_limits);
     tcase_add_test(h, hostile_sizes_cost_bounded_time);
     suite_add_tcase(s, t);
