@@ -819,8 +819,11 @@ static void short_map(const scene_scene *s, err_ctx *e, int frame, const char *w
                       long want, long emitted)
 {
     int i, clear = 0; /* a mirror or glass some face uses */
-    for (i = 0; i < s->nmats; i++)
-        clear |= s->mats[i].used && (mx_avg3(s->mats[i].kr) > 0 || mx_avg3(s->mats[i].kt) > 0);
+    for (i = 0; i < s->nmats; i++) {
+        bsdf b;
+        bsdf_of(&s->mats[i], &b);
+        clear |= s->mats[i].used && (bsdf_has(&b, BSDF_MIRROR) || bsdf_has(&b, BSDF_TRANSMIT));
+    }
     if (want > 0 && (long)n < want / 2)
         err_warn(e,
                  "frame %d: the %s photon map holds %zu of its %ld photons after %ld were "
