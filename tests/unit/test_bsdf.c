@@ -150,6 +150,12 @@ static void material_spec(ut_buf *b, const char *name, const float kd[3], const 
     ut_u16(b, (unsigned)strength);
     ut_close(b);
     ut_close(b);
+    /* a shininess: at 0 % the material would have no highlight (highlight_rule 3ds) */
+    ut_open(b, TDS_MAT_SHININESS);
+    ut_open(b, TDS_INT_PERCENTAGE);
+    ut_u16(b, 50);
+    ut_close(b);
+    ut_close(b);
     if (tex) {
         ut_open(b, TDS_MAT_TEXMAP);
         ut_open(b, TDS_MAT_MAPNAME);
