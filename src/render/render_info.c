@@ -432,7 +432,7 @@ static void info_frame(const render_scene *s, FILE *o, const tds_pose *p, int fr
         js_v3(o, hi);
         fputc(']', o);
     }
-    scene_camera_state(&s->sc, p, &cs);
+    scene_camera_state(&s->sc, p, fr, &cs);
     fprintf(o, "},\n  \"camera\":{\"name\":");
     js_str(o, cam->name);
     fprintf(o, ",\"position\":");
@@ -443,7 +443,9 @@ static void info_frame(const render_scene *s, FILE *o, const tds_pose *p, int fr
     js_num(o, cs.fov);
     fprintf(o, ",\"roll\":");
     js_num(o, cs.roll);
-    fprintf(o, "}}");
+    /* the default camera that follows what moves (stage.c) */
+    fprintf(o, ",\"follows_objects\":%s}}",
+            s->sc.camera == TDS_NONE && s->sc.nfollow > 0 ? "true" : "false");
 }
 
 static int info_frames(const render_scene *s, FILE *o, int first, int last, err_ctx *e)

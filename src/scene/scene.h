@@ -170,6 +170,15 @@ typedef struct scene_scene {
     int cutouts;   /* some material a face uses has an opacity map: rays pass its holes */
     int camera;    /* index into tds->cameras, or TDS_NONE: default camera */
     tds_camera default_camera;
+    /* the default camera following the objects (stage.c), where what they
+     * sweep over the animation would leave them small in a fixed view:
+     * its target at frame follow_frame[k] is follow_target[k], between
+     * them a Catmull-Rom spline (no jump, no kink), its position the
+     * target plus follow_offset; nfollow 0: the fixed default_camera */
+    int nfollow;
+    double *follow_frame;
+    mx_vec3 *follow_target;
+    mx_vec3 follow_offset;
     int first_frame, last_frame; /* the animation's (tds_frames) */
     /* a uniform environment (`environment`, or the studio rig's sky):
      * radiance from every direction no surface blocks; env_bg what camera
@@ -286,10 +295,12 @@ typedef struct {
     uint32_t tri;
 } scene_hit;
 
-/* the camera of the scene at a pose: the file's (or the default one),
- * with camera_position, camera_target, camera_fov / camera_lens and
- * camera_roll applied; fov unclamped, as the file gives it */
-void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out);
+/* the camera of the scene at a pose (of frame `frame`): the file's (or
+ * the default one, which may follow the objects), with camera_position,
+ * camera_target, camera_fov / camera_lens and camera_roll applied; fov
+ * unclamped, as the file gives it */
+void scene_camera_state(const scene_scene *s, const tds_pose *pose, double frame,
+                        tds_camera_state *out);
 /* the bounding sphere of what a frame shows (0 when nothing): photon
  * emission aims at it */
 int scene_frame_sphere(const scene_frame *fr, mx_vec3 *centre, double *radius);

@@ -910,6 +910,8 @@ void scene_release(scene_scene *s)
     for (i = 0; i < s->nareas; i++)
         free(s->areas[i].tris);
     free(s->areas);
+    free(s->follow_frame);
+    free(s->follow_target);
     free(s->place_first);
     free(s->place_of);
     free(s->mirrors);

@@ -292,7 +292,7 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
         tds_camera_state cs;
         mx_mat4 cf;
         scene_camera *sc = &fr->cam;
-        scene_camera_state(s, fr->pose, &cs);
+        scene_camera_state(s, fr->pose, frame, &cs);
         sc->position = cs.position;
         sc->target = cs.target;
         sc->fov = cs.fov;
@@ -331,11 +331,47 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
     set_lights_cdf(s, fr);
 }
 
-void scene_camera_state(const scene_scene *s, const tds_pose *pose, tds_camera_state *out)
+/* the following default camera's target at frame f: a Catmull-Rom spline
+ * through the samples (the ends held) */
+static mx_vec3 follow_at(const scene_scene *s, double f)
+{
+    const double *fk = s->follow_frame;
+    const mx_vec3 *p = s->follow_target;
+    int n = s->nfollow, k = 0;
+    double u, u2, u3, w[4];
+    mx_vec3 a, b, c, d;
+    if (n == 1 || f <= fk[0])
+        return p[0];
+    if (f >= fk[n - 1])
+        return p[n - 1];
+    while (k + 2 < n && f >= fk[k + 1])
+        k++;
+    u = (f - fk[k]) / (fk[k + 1] - fk[k]);
+    a = p[k > 0 ? k - 1 : 0];
+    b = p[k];
+    c = p[k + 1];
+    d = p[k + 2 < n ? k + 2 : n - 1];
+    u2 = u * u;
+    u3 = u2 * u;
+    w[0] = 0.5 * (-u3 + 2 * u2 - u);
+    w[1] = 0.5 * (3 * u3 - 5 * u2 + 2);
+    w[2] = 0.5 * (-3 * u3 + 4 * u2 + u);
+    w[3] = 0.5 * (u3 - u2);
+    return mx_add(mx_add(mx_scale3(a, w[0]), mx_scale3(b, w[1])),
+                  mx_add(mx_scale3(c, w[2]), mx_scale3(d, w[3])));
+}
+
+void scene_camera_state(const scene_scene *s, const tds_pose *pose, double frame,
+                        tds_camera_state *out)
 {
     const scene_settings *o = &s->set;
     if (s->camera != TDS_NONE) {
         *out = pose->camera[s->camera];
+    } else if (s->nfollow > 0) {
+        out->target = follow_at(s, frame);
+        out->position = mx_add(out->target, s->follow_offset);
+        out->fov = 2400.0 / s->default_camera.lens;
+        out->roll = s->default_camera.roll;
     } else {
         out->position = s->default_camera.position;
         out->target = s->default_camera.target;

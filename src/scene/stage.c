@@ -8,6 +8,8 @@
 /* frames sampled over the animation, and points kept per frame in all:
  * the camera frames what the objects sweep, at a bounded cost */
 #define STAGE_FRAMES 16
+/* frames at which the following camera frames the objects (stage.h) */
+#define STAGE_FOLLOW 61
 #define STAGE_POINTS 200000
 #define STAGE_DIRS 13
 
@@ -41,21 +43,37 @@ static mx_vec3 dop_axis(int k)
     return mx_v3(a[k][0], a[k][1], a[k][2]);
 }
 
-/* world points of the visible objects at up to max_frames frames spread
- * over the animation (1: its first frame): every vertex of small meshes, a
- * stride of large ones plus their extremes */
-static int collect(const scene_scene *s, int max_frames, pointset *ps)
+/* the k-th of nf frames spread over the animation */
+static double sample_frame(const scene_scene *s, int k, int nf)
 {
-    int first = s->first_frame, last = s->last_frame, nf, k, i;
+    double t = nf > 1 ? s->first_frame + ((double)s->last_frame - s->first_frame) * k / (nf - 1)
+                      : s->first_frame;
+    return floor(t + 0.5);
+}
+
+/* how many frames of the animation up to max_frames */
+static int frames_of(const scene_scene *s, int max_frames)
+{
+    double n = (double)s->last_frame - s->first_frame + 1;
+    return n > max_frames ? max_frames : (int)n;
+}
+
+/* world points of the visible objects at up to max_frames frames spread
+ * over the animation (1: its first frame; with only >= 0, the only-th of
+ * max_frames alone): every vertex of small meshes, a stride of large ones
+ * plus their extremes */
+static int collect(const scene_scene *s, int max_frames, int only, pointset *ps)
+{
+    int nf = frames_of(s, max_frames), k, i;
     scene_frame *fr = scene_frame_new_pose(s);
     size_t budget;
     if (!fr)
         return -1;
-    nf = (double)last - first + 1 > max_frames ? max_frames : last - first + 1;
     budget = STAGE_POINTS / ((size_t)nf * (size_t)(s->nplaces ? s->nplaces : 1)) + 64;
     for (k = 0; k < nf; k++) {
-        double t = nf > 1 ? first + ((double)last - first) * k / (nf - 1) : first;
-        scene_frame_set(s, fr, floor(t + 0.5));
+        if (only >= 0 && k != only)
+            continue;
+        scene_frame_set(s, fr, sample_frame(s, k, nf));
         for (i = 0; i < s->nplaces; i++) {
             const scene_instance *in = &fr->inst[i];
             const scene_object *m = &s->objs[s->places[i].obj];
@@ -174,6 +192,71 @@ static double fit(const pointset *ps, mx_vec3 back, const mx_vec3 basis[3], doub
     return d;
 }
 
+/* the target along basis that centres ps in a view from distance d */
+static mx_vec3 centre(const pointset *ps, mx_vec3 back, const mx_vec3 basis[3], double tx,
+                      double ty, double d, mx_vec3 t)
+{
+    int it;
+    for (it = 0; it < 4; it++) {
+        double cx, cy;
+        if (spread(ps, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy) == HUGE_VAL)
+            break;
+        t = mx_add(t, mx_add(mx_scale3(basis[0], cx * tx * d), mx_scale3(basis[1], cy * ty * d)));
+    }
+    return t;
+}
+
+/* The following camera (scene_scene.nfollow): at STAGE_FOLLOW frames
+ * spread over the animation (every frame of a short one) each frame's
+ * objects framed alone to STAGE_FILL_ALONE; the camera keeps the largest
+ * of those distances (what moves keeps its size: no zoom from frame to
+ * frame) and centres each sample's objects at it; between the samples the
+ * spline (scene_camera_state).  A frame where nothing is visible keeps the
+ * sample before it.  0, or -1 out of memory. */
+static int follow(scene_scene *s, mx_vec3 back, const mx_vec3 basis[3], double tx, double ty,
+                  double size, mx_vec3 mid)
+{
+    int nf = frames_of(s, STAGE_FOLLOW), k;
+    double d = 0, *dk = malloc(sizeof *dk * (size_t)nf);
+    pointset *pk = calloc((size_t)nf, sizeof *pk);
+    s->follow_frame = malloc(sizeof *s->follow_frame * (size_t)nf);
+    s->follow_target = malloc(sizeof *s->follow_target * (size_t)nf);
+    if (!dk || !pk || !s->follow_frame || !s->follow_target)
+        goto oom;
+    for (k = 0; k < nf; k++) {
+        mx_vec3 t = mid;
+        if (collect(s, nf, k, &pk[k]))
+            goto oom;
+        s->follow_frame[k] = sample_frame(s, k, nf);
+        dk[k] = pk[k].n ? fit(&pk[k], back, basis, tx, ty, size, STAGE_FILL_ALONE, &t) : 0;
+        d = fmax(d, dk[k]);
+    }
+    for (k = 0; k < nf; k++)
+        s->follow_target[k] = pk[k].n ? centre(&pk[k], back, basis, tx, ty, d,
+                                               k ? s->follow_target[k - 1] : mid)
+                              : k     ? s->follow_target[k - 1]
+                                      : mid;
+    s->nfollow = nf;
+    s->follow_offset = mx_scale3(back, d);
+    s->default_camera.target = s->follow_target[0];
+    s->default_camera.position = mx_add(s->follow_target[0], s->follow_offset);
+    for (k = 0; k < nf; k++)
+        free(pk[k].p);
+    free(pk);
+    free(dk);
+    return 0;
+oom:
+    for (k = 0; pk && k < nf; k++)
+        free(pk[k].p);
+    free(pk);
+    free(dk);
+    free(s->follow_frame);
+    free(s->follow_target);
+    s->follow_frame = NULL;
+    s->follow_target = NULL;
+    return -1;
+}
+
 int stage_frame_camera(scene_scene *s, err_ctx *e)
 {
     pointset all = {NULL, 0, 0}, one = {NULL, 0, 0};
@@ -188,7 +271,7 @@ int stage_frame_camera(scene_scene *s, err_ctx *e)
         front_view(s);
         return 0;
     }
-    if (collect(s, STAGE_FRAMES, &all) || collect(s, 1, &one)) {
+    if (collect(s, STAGE_FRAMES, -1, &all) || collect(s, 1, -1, &one)) {
         free(all.p);
         free(one.p);
         return err_set(e, "%s: out of memory framing the default camera", s->tds->path);
@@ -227,12 +310,15 @@ int stage_frame_camera(scene_scene *s, err_ctx *e)
     ty = tx * s->set.res_y / s->set.res_x;
     /* the whole animation in view; but where the objects sweep much more
      * than they fill at the first frame (a box swung round a far pivot),
-     * the first frame framed instead, a little looser */
+     * a camera that follows them instead, each frame framed a little
+     * looser */
     t = mx_scale3(mx_add(lo, hi), 0.5);
     d = fit(&all, back, basis, tx, ty, size, STAGE_FILL, &t);
     if (spread(&one, mx_add(t, mx_scale3(back, d)), basis, tx, ty, &cx, &cy) < STAGE_FILL_FIRST) {
-        t = mx_scale3(mx_add(lo, hi), 0.5);
-        d = fit(&one, back, basis, tx, ty, size, STAGE_FILL_ALONE, &t);
+        int rc = follow(s, back, basis, tx, ty, size, mx_scale3(mx_add(lo, hi), 0.5));
+        free(all.p);
+        free(one.p);
+        return rc ? err_set(e, "%s: out of memory framing the default camera", s->tds->path) : 0;
     }
     free(all.p);
     free(one.p);

@@ -6,7 +6,10 @@
  * above and to the side (as 3D Studio's and Blender's default perspective
  * views), the long horizontal axis of the objects across the image, what
  * they sweep over the animation filling STAGE_FILL of the image in its
- * tighter direction (or their first frame, STAGE_FILL_ALONE)
+ * tighter direction, or where that leaves the first frame's objects
+ * under STAGE_FILL_FIRST, a camera that follows them (scene_scene's
+ * nfollow: each sampled frame's objects framed alone to STAGE_FILL_ALONE
+ * at one distance for all)
  * (`default_camera front`: the thesis' view along +y that frames the
  * bounding sphere).  stage_place_rig() puts the studio rig's key and fill
  * lights, fixed in the world, relative to the camera at the animation's

@@ -115,8 +115,11 @@ def test_default_camera_frames(tmp):
         x0, x1, y0, y1 = box
         fx, fy = (x1 - x0 + 1) / w, (y1 - y0 + 1) / h
         tested += 1
-        assert max(fx, fy) >= 0.70, ("%s: the object spans %.0f %% x %.0f %% of the frame, "
-                "at least 70 %% in one direction" % (name, 100 * fx, 100 * fy))
+        # a camera that follows what moves keeps one distance for all the
+        # frames (test_default_camera_follows): frame 0 may be smaller
+        least = 0.5 if d["frames_eval"][0]["camera"]["follows_objects"] else 0.7
+        assert max(fx, fy) >= least, ("%s: the object spans %.0f %% x %.0f %% of the frame, "
+                "at least %.0f %% in one direction" % (name, 100 * fx, 100 * fy, 100 * least))
         assert x0 > 0 and y0 > 0 and x1 < w - 1 and y1 < h - 1, (
                 "%s: the object is not cut by the border (%s)" % (name, box))
         if name.startswith("rod"):
@@ -132,6 +135,50 @@ def test_default_camera_frames(tmp):
             assert rc == 0 and b2 and b2[1] - b2[0] < 0.3 * w2, (
                     "profile thesis: the rod is seen end-on along +y, as before (%s)" % (b2,))
     assert tested >= 8, "the camera framing was checked on %d files without a camera" % tested
+
+
+def test_default_camera_follows(tmp):
+    """RotatingCube.3DS (no camera): the cube swings round a far pivot, so
+    a view of all it sweeps would leave it small; the default camera
+    follows it instead: in the preview of all 301 frames no frame cuts it
+    at the border, every frame shows it at half the image or more (the
+    largest at three quarters), and the camera moves without a jump (its
+    target's step from frame to frame at most twice the cube's own
+    largest step; it was cut at frames 104-160 by a camera fixed at frame
+    0's view)"""
+    from test_preview import read_png
+    path = real_files()["RotatingCube.3DS"]
+    rc, out, err = run("--info", "-f", "0:300", path)
+    assert rc == 0, err
+    fe = json.loads(out)["frames_eval"]
+    assert all(f["camera"]["follows_objects"] for f in fe), fe[0]["camera"]
+
+    def step(a, b):
+        return sum((x - y) ** 2 for x, y in zip(a, b)) ** 0.5
+    cam = [f["camera"]["target"] for f in fe]
+    box = [list(f["objects_bbox"].values())[0] for f in fe]
+    mid = [[(lo + hi) / 2 for lo, hi in zip(b[0], b[1])] for b in box]
+    cstep = max(step(cam[i], cam[i + 1]) for i in range(len(cam) - 1))
+    ostep = max(step(mid[i], mid[i + 1]) for i in range(len(mid) - 1))
+    assert cstep <= 2 * ostep, "the camera's largest step %.3g, the cube's %.3g" % (cstep, ostep)
+    pv = os.path.join(tmp, "follow")
+    rc, _, err = run("-q", "-p", "-o", pv, "--set", "res_x=96", "--set", "res_y=72", path)
+    assert rc == 0, err
+    d = os.path.join(pv, "preview")
+    names = sorted(n for n in os.listdir(d) if n.startswith("frame_"))
+    assert len(names) == 301, len(names)
+    cut, fills = [], []
+    for n in names:
+        w, h, rows = read_png(os.path.join(d, n))
+        xs = [x for y in range(h) for x in range(w) if max(rows[y][x]) > 12]
+        ys = [y for y in range(h) for x in range(w) if max(rows[y][x]) > 12]
+        assert xs, "%s: the cube is in view" % n
+        if min(xs) == 0 or min(ys) == 0 or max(xs) == w - 1 or max(ys) == h - 1:
+            cut.append(n)
+        fills.append(max((max(xs) - min(xs) + 1) / w, (max(ys) - min(ys) + 1) / h))
+    assert not cut, "%d frames cut the cube at the border: %s" % (len(cut), cut[:5])
+    assert min(fills) >= 0.45 and max(fills) >= 0.75, (
+        "the cube's share of the image %.2f to %.2f" % (min(fills), max(fills)))
 
 
 def test_camera_options(tmp):
