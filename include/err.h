@@ -13,10 +13,12 @@
 
 #define ERR_MSG_MAX 1024
 #define ERR_WARN_SHOWN 50 /* kinds of warning passed on; the rest are only counted */
-/* A warning's kind is its text without its digits ("frame 7: the global
- * photon map holds 0 ..." and "frame 8: ..." are one kind): the first of
- * a kind is passed on, the others only counted in its entry, so that a
- * driver can close with one line a kind ("... in 181 frames").  Up to
+/* A warning about a frame ("frame 7: ...") has a kind: its text without
+ * its digits ("frame 7: the global photon map holds 0 ..." and "frame 8:
+ * ..." are one kind, as are a frame's bad pixels): the first of a kind is
+ * passed on, the others only counted in its entry, so that a driver can
+ * close with one line a kind ("... in 181 frames").  Other warnings (a
+ * file's places: "scene.3de:3: ...") are each their own.  Up to
  * ERR_KINDS kinds are told apart, each remembered by its first
  * ERR_HEAD_MAX - 1 characters; past them every warning is passed on. */
 #define ERR_KINDS 32
@@ -27,6 +29,8 @@ typedef void (*err_warn_fn)(void *user, const char *msg);
 typedef struct {
     unsigned long key; /* a hash of the text without digits */
     int count;         /* warnings of this kind, the first included */
+    int frames;        /* of the frames they name, how many (a change of frame counts) */
+    int last_frame;
     char head[ERR_HEAD_MAX];
 } err_kind;
 

@@ -33,20 +33,28 @@ static unsigned long kind_key(const char *s)
 }
 
 /* 1 when a warning of buf's kind was seen before (it is counted there);
- * 0 for a new kind (remembered while there is room) */
+ * 0 for a new kind (remembered while there is room) or a warning that is
+ * not about a frame */
 static int seen_kind(err_ctx *e, const char *buf)
 {
-    unsigned long key = kind_key(buf);
-    int i;
+    unsigned long key;
+    int i, frame;
+    if (sscanf(buf, "frame %d", &frame) != 1 || strncmp(buf, "frame ", 6))
+        return 0;
+    key = kind_key(buf);
     for (i = 0; i < e->nkinds; i++)
         if (e->kinds[i].key == key) {
-            e->kinds[i].count++;
+            err_kind *k = &e->kinds[i];
+            k->count++;
+            k->frames += frame != k->last_frame;
+            k->last_frame = frame;
             return 1;
         }
     if (e->nkinds < ERR_KINDS) {
         err_kind *k = &e->kinds[e->nkinds++];
         k->key = key;
-        k->count = 1;
+        k->count = k->frames = 1;
+        k->last_frame = frame;
         snprintf(k->head, sizeof k->head, "%.*s", (int)sizeof k->head - 1, buf);
     }
     return 0;

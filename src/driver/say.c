@@ -3,6 +3,7 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* the length of s's first words that fit in n characters (all of s if it fits) */
@@ -26,21 +27,30 @@ int say_told(const err_ctx *e, int rc)
     int i, shown = 0;
     for (i = 0; i < e->nkinds; i++) {
         const err_kind *k = &e->kinds[i];
-        const char *rest;
-        int frame;
-        char c;
+        const char *rest = k->head + 6; /* past "frame " */
+        int frame = atoi(rest);
+        char times[48] = "";
         if (k->count < 2)
             continue;
         shown++;
-        if (sscanf(k->head, "frame %d%c", &frame, &c) == 2 && c == ':') {
-            for (rest = strchr(k->head, ':') + 1; *rest == ' ';)
+        while (*rest && *rest != ':' && *rest != ',')
+            rest++;
+        /* "frame 7: what" says what; "frame 7, whose ..." all of it */
+        if (*rest == ':')
+            for (rest++; *rest == ' ';)
                 rest++;
+        if (*rest == 0 || *rest == ',')
+            rest = k->head;
+        if (k->frames > 1 && k->count != k->frames)
+            snprintf(times, sizeof times, ", %d times", k->count);
+        if (k->frames > 1)
             fprintf(stderr,
-                    "warning: in %d frames in all, said above for frame %d only: %.*s%s\n",
+                    "warning: in %d frames in all%s, said above for frame %d only: %.*s%s\n",
+                    k->frames, times, frame, words(rest, 72), rest,
+                    (int)strlen(rest) > 72 ? " ..." : "");
+        else
+            fprintf(stderr, "warning: %d times in all in frame %d, said above once: %.*s%s\n",
                     k->count, frame, words(rest, 72), rest, (int)strlen(rest) > 72 ? " ..." : "");
-        } else
-            fprintf(stderr, "warning: %d times in all, said above once: %.*s%s\n", k->count,
-                    words(k->head, 72), k->head, (int)strlen(k->head) > 72 ? " ..." : "");
     }
     if (e->nshown > ERR_WARN_SHOWN)
         fprintf(stderr,

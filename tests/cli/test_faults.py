@@ -275,12 +275,14 @@ def test_warnings_capped(tmp):
     path = os.path.join(tmp, "hot.3ds")
     sc.write(path)
     p = run(DL + res(32) + ["--set", "light_power=1e30", "-o", os.path.join(tmp, "hot"), path])
+    # bad pixels are one kind of warning: the first said, the rest
+    # counted in one closing line
     bad = lines(p.stderr, "warning: frame 0: pixel")
-    assert (p.returncode == 0 and 40 <= len(bad) <= 50 and
-            len(lines(p.stderr, "warning: further warnings are not shown")) == 1 and
-            len([l for l in p.stderr.splitlines() if "warnings in all" in l]) == 1), (
-            "bad pixels: at most 50 lines, then one count: %d lines, %r"
-            % (len(bad), p.stderr[-300:]))
+    count = [l for l in p.stderr.splitlines() if "times in all in frame 0" in l]
+    n = int(count[0].split()[1]) if count else 0
+    assert (p.returncode == 0 and len(bad) == 1 and len(count) == 1 and n >= 40 and
+            "pixel" in count[0] and not lines(p.stderr, "warning: further warnings")), (
+            "bad pixels: one line, then one count: %d lines, %r" % (len(bad), p.stderr[-300:]))
 
 
 def test_absurd_emission(tmp):

@@ -869,9 +869,11 @@ START_TEST(hostile_sizes_cost_bounded_time)
 }
 END_TEST
 
-/* a warning's kind is its text without digits: the first of a kind is
- * passed on, the rest counted; sixty of one kind no longer hide a later
- * one of another (ERR_WARN_SHOWN counts kinds); the count is kept */
+/* a frame's warning has a kind, its text without digits: the first of a
+ * kind is passed on, the rest counted (with the frames they name); sixty
+ * of one kind no longer hide a later one of another (ERR_WARN_SHOWN
+ * counts what was passed on); warnings not about a frame (a file's
+ * places) are each passed on */
 START_TEST(warning_kinds_once)
 {
     err_ctx e;
@@ -884,9 +886,12 @@ START_TEST(warning_kinds_once)
     err_warn(&e, "texture 'wood.png' not found");
     ck_assert_msg(nwarn_seen == 2 && strstr(last_warning, "wood.png"), "%d: %s", nwarn_seen,
                   last_warning);
-    ck_assert_int_eq(e.nwarn, 61);
-    ck_assert_int_eq(e.nkinds, 2);
-    ck_assert_int_eq(e.kinds[0].count, 60);
+    err_warn(&e, "frame 59: the map holds 1 of its 500 photons");
+    ck_assert_int_eq(nwarn_seen, 2);
+    ck_assert_int_eq(e.nwarn, 62);
+    ck_assert_int_eq(e.nkinds, 1);
+    ck_assert_int_eq(e.kinds[0].count, 61);
+    ck_assert_int_eq(e.kinds[0].frames, 60);
     ck_assert_str_eq(e.kinds[0].head, "frame 0: the map holds 0 of its 500 photons");
     /* past ERR_WARN_SHOWN kinds: one line saying so, then only counts */
     for (i = 0; i < ERR_WARN_SHOWN + 10; i++)
