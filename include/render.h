@@ -119,6 +119,7 @@ typedef struct {
                                * one when nothing that affects light moved since (leave-out) */
     double photon_seconds; /* photon modes: tracing and balancing the maps */
     double white;          /* render_white's reading of the frame, measured in it */
+    double white_lights;   /* the same from the lights without the sky (meter.h) */
     int split; /* RM_PATH_TRACING: its paths' branches (pt_split, or chosen); else 0 */
     /* the frame's own error estimate, without a reference: relMSE as
      * render_compare weighs it, from the spread of its passes and, for

@@ -54,6 +54,15 @@ typedef struct {
 } tm_params;
 
 #define TM_WHITE_PERCENTILE 99.0
+/* One curve for a sequence (tm_dir, the linear operator): frames whose
+ * meter reading from the lights alone (R_WHITE_LIGHTS) is under
+ * TM_LIT_SHARE of R_WHITE were lit by the sky only and do not set the
+ * exposure; where the others' whites agree within TM_WHITE_AGREE, their
+ * median for all, else the exposure follows them over a Gaussian of
+ * TM_ADAPT_FRAMES frames (sigma). */
+#define TM_LIT_SHARE 0.25
+#define TM_WHITE_AGREE 2.0
+#define TM_ADAPT_FRAMES 12.0
 
 /* Linear exposure of one frame: every channel times mul / white, clipped
  * to [0, 1], then the output encoding of p (sRGB curve rounded, or

@@ -181,6 +181,7 @@ static void frame_meta(img_meta *m, const render_scene *s, const char *scene_abs
     render_background(s, f, bg);
     img_meta_set(m, "R_BACKGROUND", "%.9g %.9g %.9g", bg[0], bg[1], bg[2]);
     img_meta_set(m, "R_WHITE", "%.9g", st->white);
+    img_meta_set(m, "R_WHITE_LIGHTS", "%.9g", st->white_lights);
 }
 
 /* the opening line: what this run renders, how and where */

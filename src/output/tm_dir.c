@@ -209,20 +209,29 @@ static int frame_stats(const char *dir, const char *path, const img_rgb *im, con
 
 /* the white level of a frame for the linear operator: its R_WHITE, else
  * the TM_WHITE_PERCENTILE percentile of the luminance p's statistics
- * count (the geometry's, by default); 0 when the frame is black */
+ * count (the geometry's, by default); 0 when the frame is black.  With
+ * lit not NULL, *lit is 0 where the meter's reading came from the sky
+ * alone (R_WHITE_LIGHTS under TM_LIT_SHARE of R_WHITE), else 1. */
 static int frame_white(const char *dir, const char *path, const img_rgb *im, const tm_params *p,
-                       bg_cache *c, double *white, err_ctx *e)
+                       bg_cache *c, double *white, int *lit, err_ctx *e)
 {
     img_meta m;
     const char *t;
     float lwa, lwmax;
     tm_stats *st;
+    double wl;
     *white = 0;
+    if (lit)
+        *lit = 1;
     if (img_read_meta(path, &m, e) != 0)
         return -1;
     t = img_meta_get(&m, "R_WHITE");
-    if (t && sscanf(t, "%lf", white) == 1 && *white > 0 && isfinite(*white))
+    if (t && sscanf(t, "%lf", white) == 1 && *white > 0 && isfinite(*white)) {
+        t = img_meta_get(&m, "R_WHITE_LIGHTS");
+        if (lit && t && sscanf(t, "%lf", &wl) == 1 && !(wl >= TM_LIT_SHARE * *white))
+            *lit = 0;
         return 0;
+    }
     *white = 0;
     st = tm_stats_new();
     if (!st)
@@ -309,7 +318,7 @@ static int map_builtin(const char *dir, const char *in, const img_rgb *im, const
 {
     int rc = 0;
     if (p->per_frame && p->linear) {
-        rc = frame_white(dir, in, im, p, bgc, white, fe);
+        rc = frame_white(dir, in, im, p, bgc, white, NULL, fe);
     } else if (p->per_frame) {
         tm_stats_clear(st);
         rc = frame_stats(dir, in, im, p, bgc, st, fe);
@@ -327,15 +336,16 @@ static int map_builtin(const char *dir, const char *in, const img_rgb *im, const
 }
 
 /* the first pass of one curve for the sequence: every frame's statistics
- * into st, or (the linear operator) its white into whites[*nwhite]; the
- * frames that failed marked in bad and said in e (the first; the others
- * counted); 1 when one failed */
+ * into st, or (the linear operator) frame i's white into whites[i] (0:
+ * none) and whether its meter saw the lights into lit[i]; the frames that
+ * failed marked in bad and said in e (the first; the others counted); 1
+ * when one failed */
 static int sequence_stats(const char *dir, char **names, size_t n, const tm_params *p,
-                          bg_cache *bgc, tm_stats *st, double *whites, size_t *nwhite, char *bad,
+                          bg_cache *bgc, tm_stats *st, double *whites, char *lit, char *bad,
                           err_ctx *e)
 {
     size_t i;
-    int failed = 0;
+    int failed = 0, flag = 1;
     err_ctx spare;
     for (i = 0; i < n; i++) {
         char *in = frame_name(dir, names[i], NULL);
@@ -347,16 +357,64 @@ static int sequence_stats(const char *dir, char **names, size_t n, const tm_para
         }
         err_init(&spare, NULL, NULL);
         memset(&im, 0, sizeof im);
+        whites[i] = 0;
+        lit[i] = 0;
         if (read_frame(in, &im, fe) != 0 ||
-            (p->linear ? frame_white(dir, in, &im, p, bgc, &whites[*nwhite], fe)
+            (p->linear ? frame_white(dir, in, &im, p, bgc, &whites[i], &flag, fe)
                        : frame_stats(dir, in, &im, p, bgc, st, fe)) != 0)
             failed = bad[i] = frame_failed(e, fe);
-        else if (p->linear && whites[*nwhite] > 0)
-            (*nwhite)++;
+        else
+            lit[i] = (char)flag;
         img_free(&im);
         free(in);
     }
     return failed;
+}
+
+/* The sequence's white level at each of its n frames (the linear
+ * operator, one curve), into out[i]: from the frames whose meter saw the
+ * lights (a frame lit by the sky alone, TargetCameraAnim's frames 78-300,
+ * would expose the whole sequence for its sky: its objects burnt white),
+ * or all where none did.  Where those agree within TM_WHITE_AGREE (the
+ * usual case), their median for every frame: one exposure.  Where they
+ * differ by more, the exposure follows them slowly, as video tone mapping
+ * keeps temporal coherency (Boitard et al. 2012): a Gaussian average of
+ * log white over TM_ADAPT_FRAMES frames around each frame, so it moves
+ * over about a second instead of jumping.  0 where no frame has a white. */
+static void sequence_whites(const double *whites, const char *lit, size_t n, double *out,
+                            double *tmp)
+{
+    size_t i, j, m = 0;
+    int any_lit = 0;
+    double lo = HUGE_VAL, hi = 0, med;
+    for (i = 0; i < n; i++)
+        any_lit |= whites[i] > 0 && lit[i];
+    for (i = 0; i < n; i++)
+        if (whites[i] > 0 && (lit[i] || !any_lit)) {
+            tmp[m++] = whites[i];
+            lo = fmin(lo, whites[i]);
+            hi = fmax(hi, whites[i]);
+        }
+    for (i = 0; i < n; i++)
+        out[i] = 0;
+    if (!m)
+        return;
+    qsort(tmp, m, sizeof *tmp, arr_cmp_double);
+    med = m % 2 ? tmp[m / 2] : 0.5 * (tmp[m / 2 - 1] + tmp[m / 2]);
+    for (i = 0; i < n; i++) {
+        double sw = 0, sl = 0;
+        out[i] = med;
+        if (hi <= TM_WHITE_AGREE * lo)
+            continue;
+        for (j = 0; j < n; j++)
+            if (whites[j] > 0 && (lit[j] || !any_lit)) {
+                double d = ((double)j - (double)i) / TM_ADAPT_FRAMES,
+                       g = exp(-0.5 * d * d) + 1e-300;
+                sw += g;
+                sl += g * log(whites[j]);
+            }
+        out[i] = exp(sl / sw);
+    }
 }
 
 int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
@@ -370,8 +428,8 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     tm_stats *st;
     bg_cache bgc;
     float lwa = 1, lwmax = 0;
-    double *whites, white = 0;
-    size_t nwhite = 0;
+    double *whites, *seq = NULL, white = 0;
+    char *lit = NULL;
     memset(&sh, 0, sizeof sh);
     memset(&bgc, 0, sizeof bgc);
     if (check_params(dir, p, e))
@@ -389,9 +447,13 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     if (use_pfs)
         warn_pfstools(dir, p, e);
     whites = malloc(sizeof *whites * (n + 1));
+    seq = malloc(sizeof *seq * 2 * (n + 1));
+    lit = calloc(n + 1, 1);
     bad = calloc(n + 1, 1);
-    if (!whites || !bad) {
+    if (!whites || !seq || !lit || !bad) {
         free(whites);
+        free(seq);
+        free(lit);
         free(bad);
         tm_stats_free(st);
         free_names(names, n);
@@ -400,14 +462,11 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     /* one curve for the sequence: a first pass for the statistics (the
      * linear operator: every frame's white, then their median) */
     if (!use_pfs && !p->per_frame)
-        failed = sequence_stats(dir, names, n, p, &bgc, st, whites, &nwhite, bad, e);
+        failed = sequence_stats(dir, names, n, p, &bgc, st, whites, lit, bad, e);
     if (!use_pfs && !p->per_frame && !p->linear)
         tm_stats_adapt(st, p->percentile, &lwa, &lwmax);
-    if (p->linear && nwhite > 0) {
-        qsort(whites, nwhite, sizeof *whites, arr_cmp_double);
-        white = nwhite % 2 ? whites[nwhite / 2]
-                           : 0.5 * (whites[nwhite / 2 - 1] + whites[nwhite / 2]);
-    }
+    if (p->linear && !p->per_frame)
+        sequence_whites(whites, lit, n, seq, seq + n + 1);
     for (i = 0; i < n; i++) {
         char *in, *out;
         img_rgb im;
@@ -432,6 +491,8 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                     rc = err_set(fe, "%s: tone mapping: pfstools gave %d x %d, not %d x %d", in,
                                  w, h, im.w, im.h);
             } else {
+                if (p->linear && !p->per_frame)
+                    white = seq[i];
                 rc = map_builtin(dir, in, &im, p, &bgc, st, &white, &lwa, &lwmax, &rgb8, fe);
                 w = im.w;
                 h = im.h;
@@ -458,6 +519,8 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     }
     tm_stats_free(st);
     free(whites);
+    free(seq);
+    free(lit);
     free(bad);
     free_names(names, n);
     if (sh.rgb && sheet && ldr_write_jpeg(sheet, sh.rgb, sh.w, sh.h, TM_JPEG_QUALITY, e))

@@ -10,21 +10,34 @@
 #include "rng.h"
 
 double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsigned long seed,
-                   int frame, surface_counters *c)
+                   int frame, surface_counters *c, double *lights)
 {
     const scene_scene *s = xs->s;
     const scene_camera *cam = &xs->fr->cam;
-    double *q = malloc(sizeof *q * (size_t)grid * (size_t)grid), tx, ty, white = 0;
-    int gx, gy, n = 0;
-    surface_params p = *xs->p;
-    surface_ctx mx = *xs, *x = &mx;
-    if (!q)
+    double *q = malloc(sizeof *q * (size_t)grid * (size_t)grid * 2), *ql, tx, ty, white = 0;
+    int gx, gy, n = 0, nl = SURFACE_LIGHT_ENV(s) + 1;
+    surface_params p = *xs->p, pl;
+    surface_ctx mx = *xs, *x = &mx, lx;
+    unsigned char *sky_off = lights ? calloc((size_t)nl, 1) : NULL;
+    if (lights)
+        *lights = 0;
+    if (!q || (lights && !sky_off)) {
+        free(q);
+        free(sky_off);
         return 0;
+    }
+    ql = q + (size_t)grid * grid;
     /* its own shadow rays, bounded: 2304 points x 100000 samples took 27 s */
     if (p.shadow_samples > METER_SAMPLES)
         p.shadow_samples = METER_SAMPLES;
     p.light_off = NULL; /* the exposure of every light, whatever RM_AUTO leaves out */
     mx.p = &p;
+    pl = p; /* ... and of the lights without the sky */
+    pl.light_off = sky_off;
+    if (sky_off)
+        sky_off[SURFACE_LIGHT_ENV(s)] = 1;
+    lx = mx;
+    lx.p = &pl;
     tx = tan(0.5 * cam->fov * MX_PI / 180.0);
     ty = tx * res_y / res_x;
     for (gy = 0; gy < grid && !surface_cancelled(x); gy++)
@@ -52,6 +65,12 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsign
                 sp.b.k[BSDF_GLOSSY][k] = 0;
             }
             sp.b.ns = 1;
+            if (lights) { /* the same numbers, so the difference is the sky's */
+                rng_state r2 = r;
+                double Ll[3] = {0, 0, 0}; /* surface_direct adds to what it is given */
+                surface_direct(&lx, &sp, Ll, c, &r2);
+                ql[n] = 0.2126 * Ll[0] + 0.7152 * Ll[1] + 0.0722 * Ll[2];
+            }
             surface_direct(x, &sp, L, c, &r);
             q[n++] = 0.2126 * L[0] + 0.7152 * L[1] + 0.0722 * L[2];
         }
@@ -59,7 +78,12 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsign
         int k = (int)floor(METER_PERCENTILE / 100 * (n - 1) + 0.5);
         qsort(q, (size_t)n, sizeof *q, arr_cmp_double);
         white = q[k];
+        if (lights) {
+            qsort(ql, (size_t)n, sizeof *ql, arr_cmp_double);
+            *lights = ql[k];
+        }
     }
     free(q);
+    free(sky_off);
     return white;
 }

@@ -26,8 +26,13 @@
 
 /* x: the scene, the frame, the shadow rays' parameters and the cancel
  * flag (0 is returned once it is set); res_x x res_y the image whose
- * field of view the grid spans; the rays cast are added to *c */
+ * field of view the grid spans; the rays cast are added to *c.  With
+ * lights not NULL, *lights is the same percentile of the points' direct
+ * light from the lights alone, the environment (the sky) left out: about
+ * the reading where the frame is lit by its lights, 0 where the points
+ * it sees are lit by the sky only (tone mapping then does not expose a
+ * sequence for them). */
 double meter_white(const surface_ctx *x, int res_x, int res_y, int grid, unsigned long seed,
-                   int frame, surface_counters *c);
+                   int frame, surface_counters *c, double *lights);
 
 #endif

@@ -252,7 +252,7 @@ static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, in
     if (pp.k_caustic > (int)(maps.caustic.n / 8))
         pp.k_caustic = maps.caustic.n / 8 > 4 ? (int)(maps.caustic.n / 8) : 4;
     win->maps[0] = &maps;
-    white = meter_white(&x, w, h, PILOT_METER_GRID, 0, frame, &cnt);
+    white = meter_white(&x, w, h, PILOT_METER_GRID, 0, frame, &cnt, NULL);
     tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
     for (jy = 0; jy < g && !surface_cancelled(&x); jy++)
         for (i = 0; i < g; i++) {

@@ -319,7 +319,7 @@ double render_white(const render_scene *s, int frame, unsigned long seed)
     x.fr = fr;
     x.p = &s->par.surface;
     x.cancel = NULL;
-    w = meter_white(&x, s->res_x, s->res_y, METER_GRID, seed, frame, &c);
+    w = meter_white(&x, s->res_x, s->res_y, METER_GRID, seed, frame, &c, NULL);
     scene_frame_free(fr);
     return w;
 }

@@ -675,7 +675,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     in.window = render_cache_window;
     in.user = &use;
     /* the meter's reading (render_white) in this frame, not one of its own */
-    st->white = meter_white(&in.sf, s->res_x, s->res_y, METER_GRID, in.seed, frame, &meter);
+    st->white = meter_white(&in.sf, s->res_x, s->res_y, METER_GRID, in.seed, frame, &meter,
+                            &st->white_lights);
     ok = integrator_prepare(s->ig, &in, &f, e) == 0;
     done = 0;
     if (ok) {

@@ -105,9 +105,10 @@ static int parse_part(const char *name, part *p)
 static int join_meta(img_meta *whole, const img_meta *m, int first, double *seconds,
                      const char *path, const char *first_path, err_ctx *e)
 {
-    static const char *const same[] = {"R_MODE",       "R_PROFILE",    "R_SAMPLES", "R_PASSES",
-                                       "R_SEED",       "R_RESOLUTION", "R_CAMERA",  "R_WHITE",
-                                       "R_BACKGROUND", "R_DIGEST",     NULL}; /* the digest last:
+    static const char *const same[] = {
+        "R_MODE",       "R_PROFILE", "R_SAMPLES", "R_PASSES",       "R_SEED",
+        "R_RESOLUTION", "R_CAMERA",  "R_WHITE",   "R_WHITE_LIGHTS", "R_BACKGROUND",
+        "R_DIGEST",     NULL}; /* the digest last:
                                                                             * the others say
                                                                             * what differs */
     const char *t = img_meta_get(m, "R_RENDER_SECONDS");

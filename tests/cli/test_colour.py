@@ -272,6 +272,68 @@ def test_sequence_curve(tmp):
             % d3)
 
 
+def jpeg_means(d, n, w=8, h=8):
+    """the mean byte of each of d/frame_0000.jpg .. frame_{n-1}.jpg (w x h),
+    decoded by one ffmpeg"""
+    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", os.path.join(d, "frame_%04d.jpg"),
+                          "-frames:v", str(n), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+                         capture_output=True, check=True).stdout
+    size = w * h * 3
+    assert len(raw) == n * size, (len(raw), n * size)
+    return [sum(raw[k * size:(k + 1) * size]) / size for k in range(n)]
+
+
+def test_sequence_exposure_not_on_sky(tmp):
+    """one exposure for a sequence, from the frames whose meter saw the
+    lights: 40 frames metered at white 1 (R_WHITE_LIGHTS 0.8), then 60
+    that see only surfaces the sky lights (R_WHITE 0.2, R_WHITE_LIGHTS 0:
+    TargetCameraAnim's frames 78-300), every frame radiance 0.5 grey.  The
+    median of all frames' whites was the sky's 0.2, every frame 2.5 times
+    over white (JPEG 255); exposed at 1, 0.5 is sRGB 188 in every frame"""
+    d = os.path.join(tmp, "sky_seq")
+    os.makedirs(d)
+    for k in range(100):
+        meta = [("R_WHITE", "1"), ("R_WHITE_LIGHTS", "0.8")] if k < 40 else \
+            [("R_WHITE", "0.2"), ("R_WHITE_LIGHTS", "0")]
+        write_hdr(os.path.join(d, "frame_%04d.hdr" % k), 8, 8, [0.5] * 192, meta)
+    p = run(["-t", d])
+    assert p.returncode == 0, p.stderr
+    want = 255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055)
+    means = jpeg_means(d, 100)
+    for k in (0, 39, 40, 99):
+        assert abs(means[k] - want) < 2, "frame %d: JPEG mean %.1f, exposed at white 1: %.1f" % (
+            k, means[k], want)
+
+
+def test_sequence_exposure_follows_slowly(tmp):
+    """where the lit frames' whites differ by far (1 for frames 0-49, 8 for
+    50-99) the exposure follows them over about a second, not in a jump:
+    a grey of radiance 0.4 in every frame moves by at most 6/255 from one
+    frame to the next (a curve per frame jumps by over 100), and 40 frames
+    on each side of the change it is within 3 of its own frame's exposure"""
+    d = os.path.join(tmp, "walk")
+    os.makedirs(d)
+    for k in range(100):
+        w = 1 if k < 50 else 8
+        write_hdr(os.path.join(d, "frame_%04d.hdr" % k), 8, 8, [0.4] * 192,
+                  [("R_WHITE", "%g" % w), ("R_WHITE_LIGHTS", "%g" % (0.8 * w))])
+
+    def enc(v):
+        return 255 * (1.055 * min(v, 1) ** (1 / 2.4) - 0.055)
+    for extra, most in (([], 6), (["--set", "tone_curve=frame"], None)):
+        p = run(["-t", d] + extra)
+        assert p.returncode == 0, p.stderr
+        means = jpeg_means(d, 100)
+        steps = [abs(means[k + 1] - means[k]) for k in range(99)]
+        if most is None:  # the test can fail: a curve per frame jumps
+            assert max(steps) > 100, max(steps)
+            continue
+        assert max(steps) <= most, "the largest step between frames: %.1f/255" % max(steps)
+        assert abs(means[5] - enc(0.4)) < 3 and abs(means[94] - enc(0.05)) < 3, (
+            "away from the change each frame is exposed by its own white: %.1f (%.1f), "
+            "%.1f (%.1f)" % (means[5], enc(0.4), means[94], enc(0.05)))
+
+
 def flat_frames(d, n, meta=()):
     """n frames of a ramp, each with the header lines `meta`"""
     os.makedirs(d, exist_ok=True)
