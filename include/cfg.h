@@ -65,6 +65,7 @@ enum { LIGHT_RIG_STUDIO, LIGHT_RIG_CAMERA };                 /* default_light_ri
 enum { COLOR_ENCODING_SRGB, COLOR_ENCODING_LINEAR };         /* color_encoding */
 enum { ENERGY_HUE, ENERGY_CHANNEL };                         /* energy_conservation */
 enum { HIGHLIGHT_3DS, HIGHLIGHT_STORED };                    /* highlight_rule */
+enum { BACKDROP_LIGHT, BACKDROP_SKY };                       /* backdrop */
 enum { TONE_CURVE_SEQUENCE, TONE_CURVE_FRAME };              /* tone_curve */
 enum { TONE_ADAPT_GEOMETRY, TONE_ADAPT_ALL };                /* tone_adaptation */
 enum { OUTPUT_ENCODING_SRGB, OUTPUT_ENCODING_GAMMA };        /* output_encoding */
@@ -132,6 +133,7 @@ typedef struct {
     int color_encoding;      /* COLOR_ENCODING_*: how .3ds colours and 8-bit textures are read */
     int energy_conservation; /* ENERGY_*: one factor for all channels, or each alone */
     int highlight_rule;      /* HIGHLIGHT_*: shininess or strength 0 means no highlight */
+    int backdrop;            /* BACKDROP_*: what the studio rig's camera rays see */
     int tone_curve;          /* TONE_CURVE_*: -t's curve from all frames, or per frame */
     int tone_adaptation;     /* TONE_ADAPT_*: statistics from the geometry, or all pixels */
     double tone_max_percentile; /* -t's maximum luminance: this percentile (100: the maximum) */

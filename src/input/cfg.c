@@ -34,6 +34,7 @@ static const char *const rigs[] = {"studio", "camera", NULL};
 static const char *const encodings[] = {"srgb", "linear", NULL};
 static const char *const conservations[] = {"hue", "channel", NULL};
 static const char *const highlights[] = {"3ds", "stored", NULL};
+static const char *const backdrops[] = {"light", "sky", NULL};
 static const char *const curves[] = {"sequence", "frame", NULL};
 static const char *const adaptations[] = {"geometry", "all", NULL};
 static const char *const outputs[] = {"srgb", "gamma", NULL};
@@ -233,6 +234,12 @@ static const cfg_info table[] = {
      "where kd+ks+kt+kr exceeds 1: kd and ks (and kt, kr) scaled by one factor for all "
      "channels, keeping the hue, or each channel alone",
      0, "channel"},
+    {"backdrop", CFG_ENUM, OFF(backdrop), "light", 0, 0, backdrops,
+     "with the studio rig (a file without lights): camera rays that leave the scene see a light "
+     "backdrop (radiance 0.8 x light_power / 1000, as a photographer's lit paper sweep) that "
+     "sets the objects apart, or the rig's sky itself (a grey as light as the objects); the "
+     "light is the same either way, and environment_background overrides both",
+     0, "sky"},
     {"highlight_rule", CFG_ENUM, OFF(highlight_rule), "3ds", 0, 0, highlights,
      "a .3ds material with shininess 0 % or shininess strength 0 % has no highlight (ks 0), as "
      "assimp reads it (Gouraud shading) and viewers show it, or ks is the specular colour "

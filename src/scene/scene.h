@@ -142,6 +142,7 @@ typedef struct {
     int color_encoding;      /* COLOR_ENCODING_*: .3ds colours and 8-bit textures */
     int energy_conservation; /* ENERGY_* */
     int highlight_rule;      /* HIGHLIGHT_* */
+    int backdrop;            /* BACKDROP_* */
     double refraction_index;
     int background; /* 1: rays leaving the scene see the file's background colour */
     int default_light, default_light_rig, default_camera;

@@ -572,6 +572,14 @@ static int build_lights(scene_scene *s, err_ctx *e)
             s->has_env = 1;
             for (c = 0; c < 3; c++)
                 s->env[c] = STAGE_SKY_RATIO * s->set.light_power / 1000;
+            /* what camera rays see beyond the objects: a light backdrop,
+             * not the sky's grey, which left the objects grey on grey
+             * (Granate's top 94 on 94); environment_background wins */
+            if (!s->has_env_bg && s->set.backdrop == BACKDROP_LIGHT) {
+                s->has_env_bg = 1;
+                for (c = 0; c < 3; c++)
+                    s->env_bg[c] = STAGE_BACKDROP * s->set.light_power / 1000;
+            }
         }
         if (studio)
             err_note(e,
@@ -595,6 +603,7 @@ static void settings_init(scene_settings *t, const cfg_options *o)
     t->color_encoding = o->color_encoding;
     t->energy_conservation = o->energy_conservation;
     t->highlight_rule = o->highlight_rule;
+    t->backdrop = o->backdrop;
     t->refraction_index = o->refraction_index;
     t->background = o->background;
     t->default_light = o->default_light;

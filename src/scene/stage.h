@@ -37,6 +37,12 @@
  * radiance STAGE_SKY_RATIO * light_power / 1000 from every direction. */
 #define STAGE_FILL_RATIO 0.3
 #define STAGE_SKY_RATIO 0.2
+/* what camera rays that leave the scene see with the rig (backdrop light):
+ * radiance STAGE_BACKDROP * light_power / 1000, a light paper sweep lit
+ * apart (it lights nothing), against which the assimp files' edges show
+ * 49-146 levels of contrast where the sky's grey gave 6-71 (doc/manual.md,
+ * "Files without a camera or lights") */
+#define STAGE_BACKDROP 0.8
 
 int stage_frame_camera(scene_scene *s, err_ctx *e);
 void stage_place_rig(scene_scene *s, const scene_frame *first);

@@ -181,6 +181,58 @@ def test_default_camera_follows(tmp):
         "the cube's share of the image %.2f to %.2f" % (min(fills), max(fills)))
 
 
+def test_backdrop_sets_objects_apart(tmp):
+    """the studio rig's backdrop (backdrop light): on every real file without
+    lights, frame 0's object pixels along its silhouette differ from the
+    background beside them by 30 levels or more on average (JPEG luminance),
+    60 or more over the files (the sky's grey gave 6-71, median 19:
+    TargetCameraAnim's object 143 on 137); backdrop sky keeps the grey"""
+    def edge_contrast(name, path, extra):
+        out = os.path.join(tmp, "bd_" + name + "_%d" % len(extra))
+        common = ["-q", "-f", "0:0", "--set", "res_x=96", "--set", "res_y=72"] + extra
+        rc, _, err = run(*(common + ["-o", out + "_mask", "--set", "render_mode=RM_DIRECT_LIGHT",
+                                     "--set", "pixel_samples=1", "--set",
+                                     "environment_background=0", path]))
+        assert rc == 0, err
+        w, h, px = read_hdr(os.path.join(out + "_mask", "frame_0000.hdr"))
+        obj = [max(p) > 0 for p in px]
+        rc, _, err = run(*(common + ["-o", out, path]))
+        assert rc == 0, err
+        rc, _, err = run("-q", "-t", out)
+        assert rc == 0, err
+        raw = subprocess.run(["ffmpeg", "-v", "error", "-i", os.path.join(out, "frame_0000.jpg"),
+                              "-f", "rawvideo", "-pix_fmt", "gray", "-"], capture_output=True,
+                             check=True).stdout
+        diffs = []
+        for y in range(1, h - 1):
+            for x in range(1, w - 1):
+                i = y * w + x
+                if obj[i]:
+                    for j in (i - 1, i + 1, i - w, i + w):
+                        if not obj[j]:
+                            diffs.append(abs(raw[i] - raw[j]))
+                            break
+        return sum(diffs) / len(diffs) if diffs else None
+    got, sky = {}, {}
+    for name, path in sorted(real_files().items()):
+        d = info(path)
+        if d is None or d["lights"]:
+            continue
+        c = edge_contrast(name, path, [])
+        if c is None:
+            continue
+        got[name] = c
+        if len(sky) < 2:
+            sky[name] = edge_contrast(name, path, ["--set", "backdrop=sky"])
+    assert len(got) >= 8, got
+    low = {n: round(c, 1) for n, c in got.items() if c < 30}
+    assert not low, "the silhouette against the backdrop: %s" % low
+    med = sorted(got.values())[len(got) // 2]
+    assert med >= 60, "median silhouette contrast %.1f levels: %s" % (med, got)
+    assert all(sky[n] < got[n] for n in sky), (
+        "backdrop sky: the grey sets them apart less: %s %s" % (sky, got))
+
+
 def test_camera_options(tmp):
     cornell = os.path.join(ROOT, "scenes", "cornell", "cornell.3ds")
     d = info(cornell)
