@@ -174,8 +174,9 @@ class Material:
 
     def __init__(self, name, diffuse, ambient=None, specular=(0, 0, 0), shininess=0,
                  shin_strength=0, transparency=0, two_sided=False, reflection=None,
-                 texture=None, maps=()):
+                 texture=None, maps=(), self_illum=0):
         self.name = name
+        self.self_illum = self_illum  # percent (0xA084)
         self.texture = texture  # file name of texture map 1 (0xA200), beside the .3ds
         # further maps: (chunk id, file name, amount percent), e.g. (0xA210,
         # "holes.png", 100) an opacity map, 0xA204 specular, 0xA230 bump
@@ -200,6 +201,8 @@ class Material:
                  chunk(0xA100, u16(3))]  # shading: Phong
         if self.two_sided:
             parts.append(chunk(0xA081))
+        if self.self_illum:
+            parts.append(chunk(0xA084, b"", percent(self.self_illum)))
         if self.reflection is not None:
             # an automatic reflection map: amount only, no bitmap
             parts.append(chunk(0xA220, b"", percent(self.reflection)))

@@ -301,7 +301,7 @@ static void info_materials(const render_scene *s, FILE *o)
         fprintf(o, ",\"shininess\":");
         info_texture(&t->shin, 0, o);
         fprintf(o, ",\"self_illumination\":");
-        info_texture(&t->selfi, 0, o);
+        info_texture(&t->selfi, m->maps[SCENE_MAP_GLOW].path[0] != 0, o);
         fprintf(o, ",\"masks\":%d}", t->masks);
         fprintf(o, ",\"reflection\":");
         js_num(o, t->refl.present ? t->refl.amount : 0);

@@ -38,8 +38,9 @@
  * opacity map's luminance is the share that is not transparent (white:
  * opaque: scene_intersect passes a ray through the rest, as pbrt-v4's
  * alpha textures do), the bump map's luminance a height that tilts the shading
- * normal; each blended with its amount */
-enum { SCENE_MAP_SPECULAR, SCENE_MAP_OPACITY, SCENE_MAP_BUMP, SCENE_NMAPS };
+ * normal, the self-illumination map's luminance the share of glow
+ * (scene_glow); each blended with its amount */
+enum { SCENE_MAP_SPECULAR, SCENE_MAP_OPACITY, SCENE_MAP_BUMP, SCENE_MAP_GLOW, SCENE_NMAPS };
 typedef struct {
     char name[TDS_PATH_MAX];     /* as in the file; empty: none */
     char path[TDS_PATH_MAX * 4]; /* the file found beside the scene, or empty */
@@ -65,6 +66,7 @@ typedef struct {
     tex_mapping map;
     scene_map maps[SCENE_NMAPS];
     double spec_gain; /* what the specular map's colour is multiplied by: the strength */
+    double glow;      /* self-illumination, 0..1 (0xA084): scene_glow */
     int used;         /* some face uses it */
 } scene_material;
 
@@ -353,6 +355,15 @@ void scene_background(const scene_scene *s, double bg[3]);
  * brings: the environment when there is one, else scene_background's file
  * colour or black (the thesis' behaviour) */
 void scene_environment(const scene_scene *s, double env[3]);
+
+/* Self-illumination (3D Studio's: a surface that shows its colour without
+ * light): at a hit of a material with glow > 0 (or a self-illumination
+ * map), out = glow x kd x light_power / 1000 (kd at the hit, texture
+ * applied: the radiance white paper has under the studio rig's key, the
+ * renderer's unit of "lit"), and 1; else 0.  It is emission that camera
+ * rays and specular paths see and that lights nothing, as in 3D Studio:
+ * no light sampling, no photons. */
+int scene_glow(const scene_scene *s, const scene_hit *h, const double kd[3], double out[3]);
 
 /* kd and ks at a hit: the material's, or with its texture as kd and its
  * specular map's colour as ks (scaled together to conserve energy, thesis

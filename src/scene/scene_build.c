@@ -122,8 +122,9 @@ static void build_material(scene_scene *s, scene_material *m, const tds_material
             map_of(&t->tex1, &m->map);
         }
         m->spec_gain = dull ? 0 : t->shin_strength;
+        m->glow = t->self_illum > 0 ? fmin(t->self_illum, 1) : 0;
         {
-            const tds_map *from[SCENE_NMAPS] = {&t->spec, &t->opac, &t->bump};
+            const tds_map *from[SCENE_NMAPS] = {&t->spec, &t->opac, &t->bump, &t->selfi};
             for (c = 0; c < SCENE_NMAPS; c++)
                 if (from[c]->present && from[c]->file[0]) {
                     snprintf(m->maps[c].name, sizeof m->maps[c].name, "%s", from[c]->file);
@@ -703,8 +704,10 @@ static void texture_warning(void *user, const char *msg)
  * Returns the bytes taken. */
 static size_t load_maps(scene_scene *s, int i, const char *path, size_t used, err_ctx *e)
 {
-    static const char *const what[SCENE_NMAPS] = {"specular", "opacity", "bump"};
-    static const char *const lost[SCENE_NMAPS] = {"specular colour", "opacity", "bump"};
+    static const char *const what[SCENE_NMAPS] = {"specular", "opacity", "bump",
+                                                  "self-illumination"};
+    static const char *const lost[SCENE_NMAPS] = {"specular colour", "opacity", "bump",
+                                                  "self-illumination"};
     scene_material *m = &s->mats[i];
     const tds_material *t = i < s->tds->nmaterials ? &s->tds->materials[i] : NULL;
     size_t took = 0;
@@ -736,9 +739,9 @@ static size_t load_maps(scene_scene *s, int i, const char *path, size_t used, er
             s->cutouts = 1;
     }
     if (t) { /* what the model has no place for */
-        const tds_map *un[3] = {&t->tex2, &t->shin, &t->selfi};
-        static const char *const name[3] = {"second texture", "shininess", "self-illumination"};
-        for (k = 0; k < 3; k++)
+        const tds_map *un[2] = {&t->tex2, &t->shin};
+        static const char *const name[2] = {"second texture", "shininess"};
+        for (k = 0; k < 2; k++)
             if (un[k]->present && un[k]->file[0])
                 err_warn(e,
                          "%s: material '%s': its %s map '%s' is not used (the renderer "

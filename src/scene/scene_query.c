@@ -103,6 +103,23 @@ static double opacity(const scene_scene *s, const scene_hit *h)
     return 1 - om->amount + om->amount * fmin(fmax(lum(t), 0), 1);
 }
 
+int scene_glow(const scene_scene *s, const scene_hit *h, const double kd[3], double out[3])
+{
+    const scene_material *m = &s->mats[h->mat];
+    const scene_map *gm = &m->maps[SCENE_MAP_GLOW];
+    double g = m->glow, t[3];
+    int c;
+    if (h->has_uv && tex_loaded(&gm->tex)) {
+        tex_sample(&gm->tex, &gm->map, h->uv[0], h->uv[1], t);
+        g = (1 - gm->amount) * g + gm->amount * fmin(fmax(lum(t), 0), 1);
+    }
+    if (!(g > 0))
+        return 0;
+    for (c = 0; c < 3; c++)
+        out[c] = g * kd[c] * s->set.light_power / 1000;
+    return 1;
+}
+
 /* the height of bump map b at (u, v): its texels' luminance */
 static double height(const scene_map *b, double u, double v)
 {

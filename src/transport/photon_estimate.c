@@ -298,6 +298,8 @@ static long radiance(void *user, mx_vec3 org, mx_vec3 dir, int depth, double wei
     if (sp.m->is_light && sp.front && (parts & PHOTON_PART_SEEN))
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI;
+    for (k = 0; sp.glows && (parts & PHOTON_PART_SEEN) && k < 3; k++) /* self-illumination */
+        out[k] += sp.glow[k];
     if (bsdf_rough(&sp.b) && (parts & PHOTON_PART_DIRECT))
         surface_direct(t->x, &sp, out, t->c, t->r); /* term 3.11 */
     if (bsdf_has(&sp.b, BSDF_DIFFUSE)) {

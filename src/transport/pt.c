@@ -155,6 +155,10 @@ static void trace(const surface_ctx *x, const pt_params *p, path_state *st, doub
         if (m->is_light && sp.front && st->count_emission && !st->by_mirror)
             for (k = 0; k < 3; k++)
                 out[k] += st->beta[k] * m->emit[k] * (1 / MX_PI);
+        /* self-illumination where the camera sees it, directly or through
+         * mirrors and glass: it lights nothing (as in the photon modes) */
+        for (k = 0; sp.glows && st->count_emission && k < 3; k++)
+            out[k] += st->beta[k] * sp.glow[k];
         /* the light's choice and the component's as one 2D point:
          * stratified together, and one sampler call fewer */
         sampler_2d(smp, DIM(st->depth, 0), &u[0], &xi);

@@ -28,6 +28,8 @@ static long trace(void *user, mx_vec3 org, mx_vec3 dir, int depth, double weight
     if (sp.m->is_light && sp.front)
         for (k = 0; k < 3; k++)
             out[k] += sp.m->emit[k] / MX_PI; /* Lambertian emitter: Le = M / pi */
+    for (k = 0; sp.glows && k < 3; k++)      /* self-illumination: seen, it lights nothing */
+        out[k] += sp.glow[k];
     if (bsdf_rough(&sp.b))
         surface_direct(t->x, &sp, out, t->c, t->r);
     return 1 + surface_specular(t->x, &sp, depth, weight, budget - 1, trace, t, t->c, out);

@@ -42,6 +42,8 @@ void surface_at(const scene_scene *s, const scene_hit *h, mx_vec3 d, surface_poi
     sp->front = surface_facing(h, d, &sp->ngf, &sp->n);
     bsdf_at(s, h, &sp->b);
     sp->above = surface_above(s, h->p, sp->ngf);
+    sp->glows = (sp->front || sp->m->two_sided) &&
+                scene_glow(s, h, bsdf_coef(&sp->b, BSDF_DIFFUSE), sp->glow);
 }
 
 /* ---- rays off the surface ------------------------------------------------- */

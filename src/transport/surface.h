@@ -89,6 +89,8 @@ typedef struct {
     int front;      /* the ray meets the front (counter-clockwise) side */
     bsdf b;         /* the material at the point, its texture applied (bsdf_at) */
     mx_vec3 above;  /* the point every ray leaves it from on the side seen */
+    int glows;      /* self-illumination seen on this side (scene_glow) ... */
+    double glow[3]; /* ... its radiance, which camera rays and mirrors show */
 } surface_point;
 
 /* h seen along the unit direction d */

@@ -15,9 +15,14 @@ real cube_with_specular_texture.3DS:
   ramp of 1/3 a texel lit by a distant light at 45 degrees from either
   side gives cos(45 +- 18.43 degrees) / cos(45 degrees) of the flat
   plane's radiance (0.632 and 1.265);
-* maps the renderer has no place for (shininess, self-illumination, a
-  second texture, masks) are named in one warning each; a map that is not
-  beside the scene is a warning, and the frame is rendered.
+* self-illumination (0xA084, and its map 0xA33D) is seen and lights
+  nothing: a glowing square of kd 0.5 facing away from the only light has
+  radiance glow x kd x light_power / 1000 in RM_DIRECT_LIGHT,
+  RM_MONTE_CARLO_FAST and RM_PATH_TRACING, and the white square facing it
+  stays black;
+* maps the renderer has no place for (shininess, a second texture, masks)
+  are named in one warning each; a map that is not beside the scene is a
+  warning, and the frame is rendered.
 """
 import json
 import os
@@ -175,9 +180,9 @@ def test_bump_map_tilts_the_normal(tmp):
 
 
 def test_unused_maps_named(tmp):
-    """a shininess map, a self-illumination map and a mask: one warning
-    each naming the map and the material; a specular map that is not
-    beside the scene: a warning, the frame rendered"""
+    """a shininess map and a mask: one warning each naming the map and the
+    material; a self-illumination map and a specular map that are not
+    beside the scene: a warning each, the frame rendered"""
     d = os.path.join(tmp, "unused")
     os.makedirs(d)
     write_png(os.path.join(d, "shine.png"), [[128] * 4] * 4)
@@ -195,8 +200,50 @@ def test_unused_maps_named(tmp):
                                "--set", "res_y=16")
     lines = [ln for ln in err.splitlines() if "Odd" in ln]
     assert any("shininess map 'shine.png'" in ln for ln in lines), err
-    assert any("self-illumination map 'glow.png'" in ln for ln in lines), err
+    assert any("self-illumination map 'glow.png'" in ln and "not found" in ln
+               for ln in lines), err
     assert any("specular map 'missing.png'" in ln and "not found" in ln for ln in lines), err
     assert any("mask map" in ln for ln in lines), err
     assert len(lines) == 4, "one warning each: %s" % lines
     assert any(max(v) > 0 for row in rows for v in row), "the frame is rendered"
+
+
+def test_self_illumination_seen_not_lighting(tmp):
+    """a square of kd 0.5 (linear 0.214) at 60 % self-illumination faces
+    up, a white wall stands beyond it facing it and the camera; the only
+    light is under a black floor that hides it from both.  The glowing
+    square's radiance is 0.6 x 0.214 x light_power / 1000 in three modes,
+    and the wall stays black (it lights nothing: no light sampling, no
+    photons, no path that bounces off the wall counts it)"""
+    def scene(name, wall_glow):
+        sc = mk3ds.Scene(name, 0, 0)
+        sc.add(mk3ds.Material("Glow", (0.5, 0.5, 0.5), self_illum=60))
+        sc.add(mk3ds.Material("White", (1, 1, 1), self_illum=wall_glow))
+        sc.add(mk3ds.Material("Black", (0, 0, 0)))
+        v, f, uv = plane(2)
+        sc.add(mk3ds.Mesh("Glow", v, f, "Glow", uv=uv))
+        w = [(-1, 1.5, 0), (1, 1.5, 0), (1, 1.5, 2), (-1, 1.5, 2)]
+        sc.add(mk3ds.Mesh("Wall", w, [(0, 1, 2), (0, 2, 3)], "White"))  # faces -y
+        v, f, _ = plane(20, -1)
+        sc.add(mk3ds.Mesh("Floor", v, f, "Black"))
+        sc.add(mk3ds.Omni("Omni", [(0, (0, 0, -5))]))
+        sc.add(mk3ds.Camera("Camera01", [(0, (0, -6, 4))], [(0, (0, 0, 0.5))], lens=35))
+        path = os.path.join(tmp, name, name + ".3ds")
+        sc.write(path)
+        return path
+    sets = ["--set", "res_x=48", "--set", "res_y=48", "--set", "path_samples=16"]
+    (w, h, rows), _ = render(scene("wallmask", 100), os.path.join(tmp, "mask"), *sets)
+    (_, _, flat), _ = render(scene("nowall", 0), os.path.join(tmp, "nomask"), *sets)
+    # the wall's pixels: where the glowing wall differs from the dark one
+    wall = [(x, y) for y in range(h) for x in range(w) if rows[y][x][0] > flat[y][x][0] + 0.1]
+    assert len(wall) > 50, len(wall)
+    path = scene("glow", 0)
+    want = 0.6 * ((0.5 + 0.055) / 1.055) ** 2.4
+    for mode in ("RM_DIRECT_LIGHT", "RM_MONTE_CARLO_FAST", "RM_PATH_TRACING"):
+        (w, h, rows), _ = render(path, os.path.join(tmp, "g_" + mode), "--set",
+                                 "render_mode=" + mode, *sets)
+        top = max(max(p) for row in rows for p in row)
+        assert abs(top - want) < 0.02 * want, (
+            "%s: the glow's radiance %.4f, glow x kd = %.4f" % (mode, top, want))
+        lit = max(max(rows[y][x]) for x, y in wall)
+        assert lit < 1e-6, "%s: the glow lights nothing: the wall reaches %g" % (mode, lit)
