@@ -103,6 +103,7 @@ typedef struct {
     double search_cap;     /* photon searches' reach in mean-density radii^2; 0: none */
     int edge_correction;   /* photon estimates corrected where their disc passes an edge */
     int sampler;           /* rng.h's SAMPLER_*: RM_PATH_TRACING's numbers */
+    int animate_seed;      /* 1: a pixel's sample numbers differ from frame to frame */
     int pt_mirror_nee;     /* 1: RM_PATH_TRACING's next events also through planar mirrors */
     int pt_split;          /* RM_PATH_TRACING's branches at a path's first rough vertex */
     int background;

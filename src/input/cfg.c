@@ -144,6 +144,12 @@ static const cfg_info table[] = {
      "per pixel (pbrt-v4's and Cycles' default; lower error at equal paths), or "
      "independent, uniform random numbers (the thesis)",
      0, "independent"},
+    {"animate_seed", CFG_INT, OFF(animate_seed), "0", 0, 1, NULL,
+     "0: every frame of an animation draws the same numbers for a pixel's samples (shadow rays, "
+     "paths, gathering), as Cycles does unless its seed is animated, so that what does not move "
+     "keeps a still pattern of noise instead of one that boils; 1: each frame its own (photons "
+     "are each frame's own either way)",
+     0, "1"},
     {"pt_mirror_nee", CFG_INT, OFF(pt_mirror_nee), "1", 0, 1, NULL,
      "1: RM_PATH_TRACING's next event at a diffuse or glossy point also reaches a light "
      "through its exact mirror image in one planar mirror (an object whose every face reflects "

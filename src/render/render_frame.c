@@ -97,6 +97,8 @@ typedef struct {
     unsigned char *cell_on;
     double *cell_e; /* scratch: each cell's decision pixel's estimate */
     int frame, pass, npasses;
+    uint64_t sample_frame; /* the frame the pixels' numbers are drawn for: frame with
+                            * animate_seed 1, else 0 (the same in every frame) */
     unsigned long seed;
     pthread_mutex_t lock;
     int next_row, rows_done;
@@ -146,8 +148,7 @@ static void centre_pixel(const job *j, int x, int y, surface_counters *c)
     double L[3], B[3] = {0, 0, 0};
     float *to = centre_of(j, x, y);
     int q;
-    sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame, (uint64_t)y * j->w + x,
-                  1ull << 39);
+    sampler_start(&smp, j->sampler, j->seed, j->sample_frame, (uint64_t)y * j->w + x, 1ull << 39);
     j->ig->radiance(&j->x, cam->position,
                     integrator_camera_ray(cam, j->tx, j->w, j->h, x + 0.5, y + 0.5), L,
                     j->ep.biased ? B : NULL, c, &smp);
@@ -197,12 +198,12 @@ static int render_pixel(const job *j, int x, int y, surface_counters *c)
     int own = j->cell_n ? j->cell_n[cell_of(j, x, y)] : j->pass;
     int pass = j->ig->paths ? own : j->pass;
     if (j->ep.halves) /* two independent Sobol sequences, even and odd passes (est.h) */
-        sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame,
+        sampler_start(&smp, j->sampler, j->seed, j->sample_frame,
                       ((uint64_t)y * j->w + x) ^ ((uint64_t)(pass & 1) << 63),
                       (uint64_t)(pass >> 1));
     else
-        sampler_start(&smp, j->sampler, j->seed, (uint64_t)(int64_t)j->frame,
-                      (uint64_t)y * j->w + x, (uint64_t)pass);
+        sampler_start(&smp, j->sampler, j->seed, j->sample_frame, (uint64_t)y * j->w + x,
+                      (uint64_t)pass);
     if (j->ig->paths) {
         double px, py;
         sampler_2d(&smp, 0, &px, &py);
@@ -699,6 +700,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         j.y0 = y0;
         j.ny = ny;
         j.frame = frame;
+        j.sample_frame = s->opt.animate_seed ? (uint64_t)(int64_t)frame : 0;
         /* --target-error: passes until the estimate says so, or the budget */
         j.npasses = ro && ro->target_error > 0 ? RENDER_TARGET_PASSES : render_passes(s);
         j.seed = in.seed;

@@ -234,6 +234,40 @@ def test_threads_same_bits(tmp, mode):
         assert frames[0] == frames[1], "%s: --threads 1 and 3 give the same bits" % mode
 
 
+@pytest.mark.parametrize("rmode", ["RM_DIRECT_LIGHT", "RM_PATH_TRACING"])
+def test_frame_coherent_samples(tmp, rmode):
+    """an animation whose frames show the same thing (its one track holds
+    the box still): with the default animate_seed 0 every frame draws the
+    same numbers for its pixels, so the sky's shadow rays (RM_DIRECT_LIGHT)
+    and the paths (RM_PATH_TRACING) give frames 0 and 3 the same bits, a
+    noise that holds still; animate_seed 1 (the build before, profile
+    thesis) draws them afresh and the frames differ"""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import mk3ds
+    sc = mk3ds.Scene("still", 0, 3)
+    sc.add(mk3ds.Material("Grey", (0.6, 0.6, 0.6)))
+    v, f = mk3ds.box(1, 1, 1)
+    sc.add(mk3ds.Mesh("Box", v, f, "Grey", pos=[(0, (0, 0, 0.5)), (3, (0, 0, 0.5))]))
+    v, f = mk3ds.box(6, 6, 0.1)
+    sc.add(mk3ds.Mesh("Floor", v, f, "Grey"))
+    sc.add(mk3ds.Omni("Omni", [(0, (2, -3, 4))]))
+    sc.add(mk3ds.Camera("Camera01", [(0, (0, -5, 3))], [(0, (0, 0, 0.5))], lens=35))
+    path = os.path.join(tmp, "still", "still.3ds")
+    sc.write(path)
+    got = {}
+    for seed in (0, 1):
+        out = os.path.join(tmp, "still_%s_%d" % (rmode, seed))
+        p = subprocess.run([R, "-q", "-o", out, "--set", "res_x=24", "--set", "res_y=24",
+                            "--set", "render_mode=" + rmode, "--set", "environment=0.3",
+                            "--set", "path_samples=4", "--set", "animate_seed=%d" % seed, path],
+                           capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        got[seed] = [frame_pixels(os.path.join(out, "frame_%04d.hdr" % k)) for k in (0, 3)]
+    assert got[0][0] == got[0][1], "animate_seed 0: frames 0 and 3 the same bits"
+    assert got[1][0] != got[1][1], "animate_seed 1: each frame's own noise"
+    assert got[0][0] == got[1][0], "frame 0 draws the same numbers either way"
+
+
 def test_progressive(tmp):
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
     size = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_PATH_TRACING"]

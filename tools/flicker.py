@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""tools/flicker.py: the noise flicker of an animation, from two renders
+that differ only in their seed.
+
+    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR]
+    python3 tools/flicker.py --render SCENE.3ds [--r ./r] [--res 64] [-f A:B] [--set k=v ...]
+
+Each directory holds one render of the same frames (frame_NNNN.hdr and,
+after ./r -t, frame_NNNN.jpg; --render makes both, seeds 1 and 2, and tone
+maps each).  What the two renders share -- the picture, its real changes
+from frame to frame, any bias -- cancels in their difference D_t = J1_t -
+J2_t; what is left is noise.  Its second temporal difference D_{t+1} -
+2 D_t + D_{t-1} keeps the part of the noise that changes from frame to
+frame (flicker) and removes a pattern that stays still: for noise drawn
+afresh in every frame with a standard deviation s per render, the RMS of
+the second difference is s sqrt(12), so
+
+  JPEG noise flicker = RMS over pixels and frames of the second difference
+                       of D, in 8-bit levels, / sqrt(12)
+
+is the frame-to-frame noise of one render in levels (0 for a noise pattern
+that holds still).  The HDR noise flicker is the same on luminance,
+relative to the mean luminance.  With --ref (per-frame references,
+frame_NNNN.hdr) it also reports each render's relMSE against them and the
+ratio of the mean luminances.  Reads JPEGs with ffmpeg, .hdr with pfstools.
+"""
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import pm_measure  # noqa: E402  (read_hdr: pfstools)
+
+
+def frames(d, ext):
+    return sorted(f for f in os.listdir(d) if f.startswith("frame_") and f.endswith(ext))
+
+
+def jpeg_lum(path):
+    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", path, "-f", "rawvideo", "-pix_fmt",
+                          "gray", "-"], capture_output=True, check=True).stdout
+    return list(raw)
+
+
+def hdr_lum(path):
+    rows = pm_measure.read_hdr(path)[2]
+    return [0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2] for row in rows for p in row]
+
+
+def second_diff_rms(a, b):
+    """RMS of the second temporal difference of a_t - b_t, / sqrt(12)"""
+    d = [[x - y for x, y in zip(fa, fb)] for fa, fb in zip(a, b)]
+    s, n = 0.0, 0
+    for t in range(1, len(d) - 1):
+        for p, q, r in zip(d[t - 1], d[t], d[t + 1]):
+            s += (r - 2 * q + p) ** 2
+            n += 1
+    return math.sqrt(s / n / 12) if n else float("nan")
+
+
+def measure(d1, d2, ref=None):
+    names = [f for f in frames(d1, ".hdr") if os.path.exists(os.path.join(d2, f))]
+    if len(names) < 3:
+        raise SystemExit("flicker: need three frames or more in both %s and %s" % (d1, d2))
+    out = {"frames": len(names)}
+    jn = [n[:-4] + ".jpg" for n in names]
+    if all(os.path.exists(os.path.join(d, j)) for d in (d1, d2) for j in jn):
+        j1 = [jpeg_lum(os.path.join(d1, j)) for j in jn]
+        j2 = [jpeg_lum(os.path.join(d2, j)) for j in jn]
+        out["jpeg_flicker"] = second_diff_rms(j1, j2)
+    h1 = [hdr_lum(os.path.join(d1, n)) for n in names]
+    h2 = [hdr_lum(os.path.join(d2, n)) for n in names]
+    mean = sum(sum(f) for f in h1) / sum(len(f) for f in h1)
+    out["hdr_flicker"] = second_diff_rms(h1, h2) / mean if mean > 0 else float("nan")
+    if ref:
+        rl = [hdr_lum(os.path.join(ref, n)) for n in names]
+        for tag, h in (("seed1", h1), ("seed2", h2)):
+            rel = [sum((x - y) ** 2 / (y * y + 0.01) for x, y in zip(f, r)) / len(f)
+                   for f, r in zip(h, rl)]
+            out["relmse_" + tag] = sum(rel) / len(rel)
+        out["mean_ratio"] = mean / (sum(sum(f) for f in rl) / sum(len(f) for f in rl))
+    return out
+
+
+def render(a, tmp):
+    dirs = []
+    for seed in (1, 2):
+        d = os.path.join(tmp, "seed%d" % seed)
+        cmd = [a.r, "-q", "-o", d, "--seed", str(seed), "--set", "res_x=%d" % a.res,
+               "--set", "res_y=%d" % a.res] + (["-f", a.f] if a.f else [])
+        for kv in a.set or []:
+            cmd += ["--set", kv]
+        subprocess.run(cmd + [a.render], check=True)
+        subprocess.run([a.r, "-q", "-t", d], check=True)
+        dirs.append(d)
+    return dirs
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("dirs", nargs="*")
+    ap.add_argument("--ref")
+    ap.add_argument("--render", help="a scene: render it twice (seeds 1, 2) and measure")
+    ap.add_argument("--r", default=os.path.join(os.path.dirname(HERE), "r"))
+    ap.add_argument("--res", type=int, default=64)
+    ap.add_argument("-f")
+    ap.add_argument("--set", action="append")
+    a = ap.parse_args()
+    if a.render:
+        with tempfile.TemporaryDirectory() as tmp:
+            m = measure(*render(a, tmp), ref=a.ref)
+    elif len(a.dirs) == 2:
+        m = measure(a.dirs[0], a.dirs[1], a.ref)
+    else:
+        ap.error("two directories, or --render SCENE")
+    print(" ".join("%s %s" % (k, ("%.4g" % v) if isinstance(v, float) else v)
+                   for k, v in m.items()))
+
+
+if __name__ == "__main__":
+    main()
