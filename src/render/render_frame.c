@@ -184,7 +184,8 @@ static int flat(const job *j, int x, int y)
  * or the pixel's Sobol point number `pass`).  The others: `pixel_samples`
  * samples a pass, stratified in a single pass (one: the pixel's centre),
  * the points of two Sobol sequences over many passes (below).  Each
- * (frame, pixel, pass) has its own random stream.  Returns the samples
+ * (pixel, pass) has its own random stream, the same in every frame
+ * (animate_seed 0; with 1 each frame its own).  Returns the samples
  * taken (adaptive anti-aliasing: 1 where the pixel keeps its centre). */
 static int render_pixel(const job *j, int x, int y, surface_counters *c)
 {
