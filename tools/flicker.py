@@ -2,7 +2,7 @@
 """tools/flicker.py: the noise flicker of an animation, from two renders
 that differ only in their seed.
 
-    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR]
+    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR] [--still DIR]
     python3 tools/flicker.py --render SCENE.3ds [--r ./r] [--res 64] [-f A:B] [--set k=v ...]
 
 Each directory holds one render of the same frames (frame_NNNN.hdr and,
@@ -19,7 +19,12 @@ the second difference is s sqrt(12), so
                        of D, in 8-bit levels, / sqrt(12)
 
 is the frame-to-frame noise of one render in levels (0 for a noise pattern
-that holds still).  The HDR noise flicker is the same on luminance,
+that holds still).  Where things move, the two renders' anti-aliasing
+differs along the moving edges, and that counts too; "still" gives the
+same over the still pixels alone, as tools/tf_measure.py takes them:
+those whose direct light (a render in RM_DIRECT_LIGHT at one sample a
+pixel, --still DIR, which --render makes) stays within 5 % in every
+frame.  The HDR noise flicker is the same on luminance,
 relative to the mean luminance.  With --ref (per-frame references,
 frame_NNNN.hdr) it also reports each render's relMSE against them and the
 ratio of the mean luminances.  Reads JPEGs with ffmpeg, .hdr with pfstools.
@@ -51,27 +56,41 @@ def hdr_lum(path):
     return [0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2] for row in rows for p in row]
 
 
-def second_diff_rms(a, b):
-    """RMS of the second temporal difference of a_t - b_t, / sqrt(12)"""
+def second_diff_rms(a, b, mask=None):
+    """RMS of the second temporal difference of a_t - b_t, / sqrt(12), over
+    the pixels mask keeps (all without one)"""
     d = [[x - y for x, y in zip(fa, fb)] for fa, fb in zip(a, b)]
     s, n = 0.0, 0
     for t in range(1, len(d) - 1):
-        for p, q, r in zip(d[t - 1], d[t], d[t + 1]):
-            s += (r - 2 * q + p) ** 2
-            n += 1
+        for i, (p, q, r) in enumerate(zip(d[t - 1], d[t], d[t + 1])):
+            if mask is None or mask[i]:
+                s += (r - 2 * q + p) ** 2
+                n += 1
     return math.sqrt(s / n / 12) if n else float("nan")
 
 
-def measure(d1, d2, ref=None):
+def still_mask(d, names):
+    """pixels whose luminance in render d stays within 5 % in every frame"""
+    ls = [hdr_lum(os.path.join(d, n)) for n in names]
+    return [all(abs(f[i] - ls[0][i]) <= 0.05 * max(ls[0][i], 1e-6) for f in ls)
+            for i in range(len(ls[0]))]
+
+
+def measure(d1, d2, ref=None, still=None):
     names = [f for f in frames(d1, ".hdr") if os.path.exists(os.path.join(d2, f))]
     if len(names) < 3:
         raise SystemExit("flicker: need three frames or more in both %s and %s" % (d1, d2))
     out = {"frames": len(names)}
+    mask = still_mask(still, names) if still else None
+    if mask:
+        out["still_pixels"] = "%d/%d" % (sum(mask), len(mask))
     jn = [n[:-4] + ".jpg" for n in names]
     if all(os.path.exists(os.path.join(d, j)) for d in (d1, d2) for j in jn):
         j1 = [jpeg_lum(os.path.join(d1, j)) for j in jn]
         j2 = [jpeg_lum(os.path.join(d2, j)) for j in jn]
         out["jpeg_flicker"] = second_diff_rms(j1, j2)
+        if mask:
+            out["jpeg_flicker_still"] = second_diff_rms(j1, j2, mask)
     h1 = [hdr_lum(os.path.join(d1, n)) for n in names]
     h2 = [hdr_lum(os.path.join(d2, n)) for n in names]
     mean = sum(sum(f) for f in h1) / sum(len(f) for f in h1)
@@ -87,15 +106,19 @@ def measure(d1, d2, ref=None):
 
 
 def render(a, tmp):
+    """seeds 1 and 2 (tone-mapped), and the still pixels' direct light"""
     dirs = []
-    for seed in (1, 2):
+    for seed in (1, 2, 0):
         d = os.path.join(tmp, "seed%d" % seed)
-        cmd = [a.r, "-q", "-o", d, "--seed", str(seed), "--set", "res_x=%d" % a.res,
+        cmd = [a.r, "-q", "-o", d, "--seed", str(max(seed, 1)), "--set", "res_x=%d" % a.res,
                "--set", "res_y=%d" % a.res] + (["-f", a.f] if a.f else [])
         for kv in a.set or []:
             cmd += ["--set", kv]
+        if seed == 0:
+            cmd += ["--set", "render_mode=RM_DIRECT_LIGHT", "--set", "pixel_samples=1"]
         subprocess.run(cmd + [a.render], check=True)
-        subprocess.run([a.r, "-q", "-t", d], check=True)
+        if seed:
+            subprocess.run([a.r, "-q", "-t", d], check=True)
         dirs.append(d)
     return dirs
 
@@ -104,6 +127,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dirs", nargs="*")
     ap.add_argument("--ref")
+    ap.add_argument("--still", help="a direct-light render: the still pixels")
     ap.add_argument("--render", help="a scene: render it twice (seeds 1, 2) and measure")
     ap.add_argument("--r", default=os.path.join(os.path.dirname(HERE), "r"))
     ap.add_argument("--res", type=int, default=64)
@@ -112,9 +136,10 @@ def main():
     a = ap.parse_args()
     if a.render:
         with tempfile.TemporaryDirectory() as tmp:
-            m = measure(*render(a, tmp), ref=a.ref)
+            d1, d2, still = render(a, tmp)
+            m = measure(d1, d2, a.ref, still)
     elif len(a.dirs) == 2:
-        m = measure(a.dirs[0], a.dirs[1], a.ref)
+        m = measure(a.dirs[0], a.dirs[1], a.ref, a.still)
     else:
         ap.error("two directories, or --render SCENE")
     print(" ".join("%s %s" % (k, ("%.4g" % v) if isinstance(v, float) else v)
