@@ -334,6 +334,35 @@ def test_sequence_exposure_follows_slowly(tmp):
             "%.1f (%.1f)" % (means[5], enc(0.4), means[94], enc(0.05)))
 
 
+def test_flicker_tool(tmp):
+    """tools/flicker.py on written sequences: noise drawn afresh in every
+    frame (standard deviation 0.05 of a grey of 1) reads about 0.05 of HDR
+    flicker; the same noise held still in every frame, 0"""
+    import random
+    rng = random.Random(7)
+    w = h = 16
+    for kind in ("fresh", "still"):
+        fixed = [[rng.gauss(0, 0.05) for _ in range(w * h)] for _ in range(2)]
+        for seed in (0, 1):
+            d = os.path.join(tmp, "%s%d" % (kind, seed))
+            os.makedirs(d)
+            for k in range(12):
+                noise = fixed[seed] if kind == "still" else [rng.gauss(0, 0.05)
+                                                            for _ in range(w * h)]
+                px = [v for e in noise for v in (1 + e,) * 3]
+                write_hdr(os.path.join(d, "frame_%04d.hdr" % k), w, h, px)
+        p = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "flicker.py"),
+                            os.path.join(tmp, kind + "0"), os.path.join(tmp, kind + "1")],
+                           capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        got = dict(zip(p.stdout.split()[::2], p.stdout.split()[1::2]))
+        f = float(got["hdr_flicker"])
+        if kind == "fresh":
+            assert 0.04 < f < 0.06, "fresh noise of 0.05: flicker %.4f" % f
+        else:
+            assert f < 0.004, "a still pattern: flicker %.4f (RGBE rounding only)" % f
+
+
 def flat_frames(d, n, meta=()):
     """n frames of a ramp, each with the header lines `meta`"""
     os.makedirs(d, exist_ok=True)
