@@ -30,7 +30,7 @@ typedef struct {
     unsigned long key; /* a hash of the text without digits */
     int count;         /* warnings of this kind, the first included */
     int frames;        /* of the frames they name, how many (a change of frame counts) */
-    int last_frame;
+    int first_frame, last_frame;
     char head[ERR_HEAD_MAX];
 } err_kind;
 

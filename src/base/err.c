@@ -54,7 +54,7 @@ static int seen_kind(err_ctx *e, const char *buf)
         err_kind *k = &e->kinds[e->nkinds++];
         k->key = key;
         k->count = k->frames = 1;
-        k->last_frame = frame;
+        k->first_frame = k->last_frame = frame;
         snprintf(k->head, sizeof k->head, "%.*s", (int)sizeof k->head - 1, buf);
     }
     return 0;

@@ -3,7 +3,6 @@
 
 #include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 /* the length of s's first words that fit in n characters (all of s if it fits) */
@@ -28,7 +27,7 @@ int say_told(const err_ctx *e, int rc)
     for (i = 0; i < e->nkinds; i++) {
         const err_kind *k = &e->kinds[i];
         const char *rest = k->head + 6; /* past "frame " */
-        int frame = atoi(rest);
+        int frame = k->first_frame;
         char times[48] = "";
         if (k->count < 2)
             continue;

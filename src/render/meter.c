@@ -18,10 +18,12 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsign
     int gx, gy, n = 0, nl = SURFACE_LIGHT_ENV(s) + 1;
     surface_params p = *xs->p, pl;
     surface_ctx mx = *xs, *x = &mx, lx;
-    unsigned char *sky_off = lights ? calloc((size_t)nl, 1) : NULL;
+    /* without a sky the lights are the whole reading: no second pass */
+    int apart = lights && s->has_env;
+    unsigned char *sky_off = apart ? calloc((size_t)nl, 1) : NULL;
     if (lights)
         *lights = 0;
-    if (!q || (lights && !sky_off)) {
+    if (!q || (apart && !sky_off)) {
         free(q);
         free(sky_off);
         return 0;
@@ -65,7 +67,7 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsign
                 sp.b.k[BSDF_GLOSSY][k] = 0;
             }
             sp.b.ns = 1;
-            if (lights) { /* the same numbers, so the difference is the sky's */
+            if (apart) { /* the same numbers, so the difference is the sky's */
                 rng_state r2 = r;
                 double Ll[3] = {0, 0, 0}; /* surface_direct adds to what it is given */
                 surface_direct(&lx, &sp, Ll, c, &r2);
@@ -78,10 +80,11 @@ double meter_white(const surface_ctx *xs, int res_x, int res_y, int grid, unsign
         int k = (int)floor(METER_PERCENTILE / 100 * (n - 1) + 0.5);
         qsort(q, (size_t)n, sizeof *q, arr_cmp_double);
         white = q[k];
-        if (lights) {
+        if (apart) {
             qsort(ql, (size_t)n, sizeof *ql, arr_cmp_double);
             *lights = ql[k];
-        }
+        } else if (lights)
+            *lights = white;
     }
     free(q);
     free(sky_off);

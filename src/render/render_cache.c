@@ -130,12 +130,15 @@ typedef struct {
 static void warn_for(void *user, const char *msg)
 {
     const for_frame *w = user;
+    const char *what = msg;
     /* "frame 180: the global photon map ..." while -f 500 renders */
+    if (strncmp(msg, "frame ", 6) == 0 && strchr(msg, ':'))
+        for (what = strchr(msg, ':') + 1; *what == ' ';)
+            what++;
     err_warn(w->e,
              "frame %d, whose photon maps are frame %d's (nothing that affects light "
              "moves between them): %s",
-             w->f, w->g,
-             strncmp(msg, "frame ", 6) == 0 && strchr(msg, ':') ? strchr(msg, ':') + 2 : msg);
+             w->f, w->g, what);
 }
 
 /* frame g's maps of p, traced on the run's threads (photon.h: the same

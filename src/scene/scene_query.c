@@ -7,6 +7,7 @@
 #include "scene.h"
 
 #include "mc.h"
+#include "rng.h"
 #include "scene_parts.h"
 
 #include <math.h>
@@ -225,18 +226,17 @@ static int intersect_once(const scene_scene *s, const scene_frame *fr, mx_vec3 o
  * the same ray makes the same choice at a cut-out, on any thread */
 static double ray_hash(mx_vec3 org, mx_vec3 dir, double t)
 {
-    double v[7];
-    uint64_t h = 0x9E3779B97F4A7C15ull, b;
+    double v[7] = {org.x, org.y, org.z, dir.x, dir.y, dir.z, t};
+    uint64_t b[7];
+    rng_state r;
     int i;
-    v[0] = org.x, v[1] = org.y, v[2] = org.z, v[3] = dir.x, v[4] = dir.y, v[5] = dir.z, v[6] = t;
-    for (i = 0; i < 7; i++) { /* splitmix64's finaliser over each value's bits */
-        memcpy(&b, &v[i], sizeof b);
-        h ^= b + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
-        h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
-        h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
-        h ^= h >> 31;
-    }
-    return (double)(h >> 11) * (1.0 / 9007199254740992.0);
+    for (i = 0; i < 7; i++)
+        memcpy(&b[i], &v[i], sizeof b[i]);
+    /* rng_seed's splitmix64 chain over the bits: the origin, the direction
+     * (rotated in, so that (x, y) and (y, x) differ) and the distance */
+    r = rng_seed(b[0] ^ (b[3] << 21 | b[3] >> 43), b[1] ^ (b[4] << 21 | b[4] >> 43),
+                 b[2] ^ (b[5] << 21 | b[5] >> 43), b[6]);
+    return rng_uniform(&r);
 }
 
 /* the most cut-out layers a ray passes before the next hit counts */

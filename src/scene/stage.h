@@ -40,7 +40,7 @@
 /* what camera rays that leave the scene see with the rig (backdrop light):
  * radiance STAGE_BACKDROP * light_power / 1000, a light paper sweep lit
  * apart (it lights nothing), against which the assimp files' edges show
- * 49-146 levels of contrast where the sky's grey gave 6-71 (doc/manual.md,
+ * 43-139 levels of contrast where the sky's grey gave 6-71 (doc/manual.md,
  * "Files without a camera or lights") */
 #define STAGE_BACKDROP 0.8
 

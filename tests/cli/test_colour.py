@@ -81,19 +81,27 @@ def ffmpeg():
     assert shutil.which("ffmpeg"), "ffmpeg is installed (tools/install-deps): it decodes the JPEGs here"
 
 
+def box_scene(tmp, name, material, light):
+    """tmp/name/name.3ds: a 2 x 2 x 2 box of `material`, an omni light at
+    `light`, a camera looking at the box from the front and above"""
+    sc = mk3ds.Scene(name, 0, 0)
+    sc.add(material)
+    v, f = mk3ds.box(2, 2, 2)
+    sc.add(mk3ds.Mesh("Box", v, f, material.name))
+    sc.add(mk3ds.Omni("Omni", [(0, light)]))
+    sc.add(mk3ds.Camera("Camera01", [(0, (0, -8, 3))], [(0, (0, 0, 0))], lens=50))
+    path = os.path.join(tmp, name, name + ".3ds")
+    sc.write(path)
+    return path
+
+
 def test_grey_specular(tmp):
     """pyramob's case: gold diffuse (display 1, 0.77, 0.34) and a grey
     specular 0.44 at full strength exceed 1 in red; by default ks stays
     grey and kd keeps its ratios; profile thesis turns ks blue"""
-    sc = mk3ds.Scene("gold", 0, 0)
-    sc.add(mk3ds.Material("Gold", (1.0, 0.77, 0.34), specular=(0.44, 0.44, 0.44),
-                          shininess=50, shin_strength=100))
-    v, f = mk3ds.box(2, 2, 2)
-    sc.add(mk3ds.Mesh("Box", v, f, "Gold"))
-    sc.add(mk3ds.Omni("Omni", [(0, (0, -6, 6))]))
-    sc.add(mk3ds.Camera("Camera01", [(0, (0, -8, 3))], [(0, (0, 0, 0))], lens=50))
-    path = os.path.join(tmp, "gold", "gold.3ds")
-    sc.write(path)
+    path = box_scene(tmp, "gold", mk3ds.Material("Gold", (1.0, 0.77, 0.34),
+                                               specular=(0.44, 0.44, 0.44), shininess=50,
+                                               shin_strength=100), (0, -6, 6))
 
     def mat(extra):
         p = run(["--info"] + extra + [path])
@@ -121,15 +129,9 @@ def test_shininess_zero_no_highlight(tmp):
     object keeps the olive's hue: blue well under green), while
     highlight_rule stored (profile thesis) keeps ks = specular x strength,
     whose exponent-1 sheen greys the object"""
-    sc = mk3ds.Scene("rifle", 0, 0)
-    sc.add(mk3ds.Material("Camo", (0.35, 0.36, 0.22), specular=(0.898, 0.898, 0.898),
-                          shininess=0, shin_strength=100))
-    v, f = mk3ds.box(2, 2, 2)
-    sc.add(mk3ds.Mesh("Box", v, f, "Camo"))
-    sc.add(mk3ds.Omni("Omni", [(0, (2, -6, 6))]))
-    sc.add(mk3ds.Camera("Camera01", [(0, (0, -8, 3))], [(0, (0, 0, 0))], lens=50))
-    path = os.path.join(tmp, "rifle", "rifle.3ds")
-    sc.write(path)
+    path = box_scene(tmp, "rifle", mk3ds.Material("Camo", (0.35, 0.36, 0.22),
+                                                specular=(0.898, 0.898, 0.898), shininess=0,
+                                                shin_strength=100), (2, -6, 6))
 
     def look(extra):
         p = run(["--info"] + extra + [path])

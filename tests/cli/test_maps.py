@@ -128,8 +128,10 @@ def test_opacity_map_cuts_holes(tmp):
     assert m["maps"]["opacity"]["found"], m["maps"]
     (w, h, rows), err = render(path, os.path.join(tmp, "cut_out"), "--set", "res_x=64",
                                "--set", "res_y=64")
-    # the plane spans about the middle third of the frame
-    hole, leaf = pixel_at(rows, w, h, 0.40, 0.5), pixel_at(rows, w, h, 0.60, 0.5)
+    # the plane spans the frame's middle quarter, 0.375-0.625; its map's
+    # edges (u 0 and 1) blend black with white (tiled bilinear filtering),
+    # so the middles of its halves
+    hole, leaf = pixel_at(rows, w, h, 0.44, 0.5), pixel_at(rows, w, h, 0.58, 0.5)
     wall = pixel_at(rows, w, h, 0.10, 0.5)
     assert hole[0] > 3 * hole[1], "the wall is seen through the hole: %s" % hole
     assert leaf[1] > 3 * leaf[0], "the opaque half is the plane's green: %s" % leaf
@@ -139,7 +141,7 @@ def test_opacity_map_cuts_holes(tmp):
         "the wall behind the hole is lit through it: %s against %s outside" % (hole, wall))
     (w, h, rows), _ = render(cutout_scene(tmp, False), os.path.join(tmp, "cut_none"), "--set",
                              "res_x=64", "--set", "res_y=64")
-    none = pixel_at(rows, w, h, 0.40, 0.5)
+    none = pixel_at(rows, w, h, 0.44, 0.5)
     assert none[1] > 3 * none[0], "without the map the plane is whole: %s" % none
 
 
