@@ -96,7 +96,11 @@ def compare(a, ref, white):
     return mean, p99, rel
 
 
-def render(scene, out, sets, res, runs, extra=()):
+def render(scene, out, sets, res, runs, extra=(), shares=None):
+    """the median wall time of `runs` renders of frame 0, its image and the
+    last run's messages; shares, a list, gets each run's pilot time over
+    frame 0's render time (both from its messages: the same run, so the
+    machine's load of the moment cancels)"""
     times, log = [], ""
     for _ in range(runs):
         cmd = [R, "-o", out, "-f", "0:0", "--set", "res_x=%d" % res, "--set", "res_y=%d" % res]
@@ -109,6 +113,10 @@ def render(scene, out, sets, res, runs, extra=()):
         if p.returncode:
             raise SystemExit("%s failed: %s" % (" ".join(cmd), p.stderr[-2000:]))
         log = p.stderr
+        pilot = re.search(r"auto: the pilot took ([0-9.]+) s", log)
+        frame = re.search(r"frame 0: ([0-9.]+) s", log)
+        if shares is not None and pilot and frame and float(frame.group(1)) > 0:
+            shares.append(float(pilot.group(1)) / float(frame.group(1)))
         if times[0] > 3:  # a slow render's time is steady enough once
             break
     hdr = [f for f in os.listdir(out) if f.endswith(".hdr")]
@@ -169,7 +177,9 @@ def main():
                 rows.append(dict(name=name, aa=aa))
                 print(name, ["%s %.2f s %.2g" % (x[0], x[1], x[4]) for x in aa], flush=True)
                 continue
-            t_auto, im, log = render(scene, base + "auto", ["render_mode=RM_AUTO"], a.res, a.runs)
+            shares = []
+            t_auto, im, log = render(scene, base + "auto", ["render_mode=RM_AUTO"], a.res, a.runs,
+                                     shares=shares)
             pilot = re.search(r"auto: the pilot took ([0-9.]+) s", log)
             chose = re.search(r"render: [^,]*, RM_AUTO: (.*?\)), \d+x\d+", log)
             shows = re.search(r"auto: indirect light[^:]*: ([0-9.]+) levels mean", log)
@@ -187,7 +197,9 @@ def main():
             kept = chose.group(1) if chose else "?"
             gi = "indirect light" in kept or "caustics" in kept
             rows.append(dict(name=name, auto=(t_auto, ma, pa, ra), kept=kept,
-                             pilot=float(pilot.group(1)) if pilot else 0, fixed=fixed,
+                             pilot=float(pilot.group(1)) if pilot else 0,
+                             share=statistics.median(shares) if shares else float("nan"),
+                             fixed=fixed,
                              fastest=fastest, best=best, gi=gi))
             ratio = t_auto / fastest[1] if fastest else float("nan")
             print("%s: auto %.2f s (%s) %.2f/%d levels; fastest within: %s %.2f s; ratio %.2f"
@@ -248,7 +260,9 @@ def write(a, rows):
          "200000 photons per map) in 8-bit levels of the default tone curve: mean / 99th "
          "percentile of the pixels' largest channel.  *Fastest within* is the fastest fixed mode "
          "within 1 level mean and 8 at the 99th percentile; *relMSE vs best* is RM_AUTO's relMSE "
-         "over that of the best fixed mode that took no longer." % (cmd, a.runs), "",
+         "over that of the best fixed mode that took no longer; *pilot* is the last run's pilot and, "
+         "in brackets, the median over the runs of the pilot's time over frame 0's render time in "
+         "the same run." % (cmd, a.runs), "",
          "| file | RM_AUTO keeps | RM_AUTO s | pilot s | levels | fastest within | its s | "
          "its levels | time ratio | relMSE vs best |",
          "|---|---|---|---|---|---|---|---|---|---|"]
@@ -257,8 +271,8 @@ def write(a, rows):
         f = r["fastest"]
         b = r["best"]
         rb = "%.2f (%s)" % (rel / b[4], b[0]) if b and b[4] > 0 else "-"
-        L.append("| %s | %s | %.2f | %.2f | %.2f / %d | %s | %s | %s | %s | %s |" % (
-            r["name"], r["kept"], t, r["pilot"], m, p, f[0] if f else "none",
+        L.append("| %s | %s | %.2f | %.3f (%.1f %%) | %.2f / %d | %s | %s | %s | %s | %s |" % (
+            r["name"], r["kept"], t, r["pilot"], 100 * r["share"], m, p, f[0] if f else "none",
             "%.2f" % f[1] if f else "-", "%.2f / %d" % (f[2], f[3]) if f else "-",
             "%.2f" % (t / f[1]) if f else "-", rb))
     L += ["", "Every fixed mode, seconds and levels (mean / p99) and relMSE:", "",

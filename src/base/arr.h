@@ -22,4 +22,9 @@ void *arr_reserve(void *arr, size_t need, size_t *cap, size_t size);
 /* qsort's comparison of two doubles, ascending (no NaN expected) */
 int arr_cmp_double(const void *a, const void *b);
 
+/* The k-th smallest of a[0..n-1] (k < n, no NaN): the value qsort with
+ * arr_cmp_double would leave at a[k], found in O(n) (Hoare's FIND); a is
+ * reordered. */
+double arr_select_double(double *a, size_t n, size_t k);
+
 #endif

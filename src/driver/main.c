@@ -347,7 +347,7 @@ static void say_auto(const render_scene *s)
                 p.mean, p.p99, sites, p.why);
     }
     if (n)
-        fprintf(stderr, "auto: the pilot took %.2f s\n", sec);
+        fprintf(stderr, "auto: the pilot took %.3f s\n", sec);
 }
 
 /* -v: the leave-out analysis */

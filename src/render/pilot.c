@@ -3,6 +3,7 @@
 #include "pilot.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +14,7 @@
 #include "integrator.h"
 #include "mc.h"
 #include "meter.h"
+#include "render.h"
 #include "tex.h"
 
 /* the pilot's numbers: a stream of their own (pass 2^42), seed 0 */
@@ -27,6 +29,7 @@ typedef struct {
                         * stratified mean's excess over the centre's) */
     int aa_part;   /* the anti-aliasing part's index */
     double *aa;    /* per pixel: the levels anti-aliasing changes */
+    double *lv;    /* per pixel: full's 3 channels' levels, at scale */
     double scale;  /* radiance to display value: 2^exposure / white */
     double sites;  /* the caustic sites' share where the caustic shows; -1: none */
     double smooth; /* the share of pixels anti-aliasing changes by under PILOT_SMOOTH_LEVELS */
@@ -59,6 +62,21 @@ static double change(const double full[3], const double drop[3], double scale)
 {
     double rest[3] = {full[0] - drop[0], full[1] - drop[1], full[2] - drop[2]};
     return pilot_levels(full, rest, scale);
+}
+
+/* change()'s value from full's levels lv (level(full[k], scale)), known
+ * already: the choice weighs each pixel a dozen times or more */
+static double change_at(const double lv[3], const double full[3], const double drop[3],
+                        double scale)
+{
+    double m = 0;
+    int k;
+    for (k = 0; k < 3; k++) {
+        double d = drop[k] == 0 ? 0 : fabs(lv[k] - level(full[k] - drop[k], scale));
+        if (d > m)
+            m = d;
+    }
+    return m;
 }
 
 static void light_name(const scene_scene *s, int i, char *out, size_t n)
@@ -198,143 +216,294 @@ static double caustic_sites(const surface_ctx *x, const photon_params *pp,
     return seen ? (double)shows / seen : -1;
 }
 
-/* renders frame `frame`'s pilot into *fp for the c->nparts parts of c */
-static int pilot_frame(const scene_scene *s, const cfg_options *o, int frame, int threads,
-                       const volatile sig_atomic_t *cancel, const pilot_choice *c,
-                       frame_parts *fp, int g, double shift, err_ctx *e)
-{
-    scene_frame *fr = scene_frame_new(s);
+/* one pilot frame's state between its stages */
+typedef struct {
+    int frame;
+    double shift; /* the grid's offset, in cells */
+    scene_frame *fr;
     surface_params sp;
     photon_params pp;
     photon_maps maps;
-    photon_window *win = NULL;
+    photon_window *win;
     surface_ctx x;
+    int built, sparse;
+    double white, tx;
+    err_ctx err;
+    int failed;
+} frame_state;
+
+/* the pilot's frames on up to `threads` threads, as one list of tasks
+ * taken in order: each frame's photon maps and meter reading, then the
+ * rows of every frame's grid (a row once its frame's maps are built),
+ * then each frame's scale and caustic sites (once its rows are done).  A
+ * task writes only its own frame's or row's results from its own numbers,
+ * so the results are those of one thread. */
+typedef struct {
+    const scene_scene *s;
+    const cfg_options *o;
+    const volatile sig_atomic_t *cancel;
+    const pilot_choice *c;
+    frame_parts *fps;
+    frame_state *st;
+    int nf, g, map_threads, ntasks, next;
+    int maps_done[PILOT_FRAMES], rows_done[PILOT_FRAMES];
+    pthread_mutex_t lock;
+    pthread_cond_t done; /* a task ended */
+} pilot_job;
+
+/* frame f's photon maps (a twentieth of the photons, a quarter of the k:
+ * blurrier, as noisy; an open scene emits five times its map at most, its
+ * indirect light then what the few photons kept say: little) and white */
+static void frame_maps(pilot_job *j, int f, int threads)
+{
+    frame_state *t = &j->st[f];
+    const cfg_options *o = j->o;
+    photon_params *pp = &t->pp;
     surface_counters cnt = {0, 0, 0, 0};
     err_ctx quiet;
-    unsigned char *off = NULL;
-    int i, jy, q, w = o->res_x, h = o->res_y, built = 0, rc = -1, sparse;
-    double tx, white, *lum = NULL;
     err_init(&quiet, NULL, NULL);
-    memset(&maps, 0, sizeof maps);
-    if (!fr || !(win = calloc(1, sizeof *win)) || !(off = calloc((size_t)fp->nlights, 1))) {
-        err_record(e, "out of memory");
-        goto done;
+    t->fr = scene_frame_new(j->s);
+    t->win = calloc(1, sizeof *t->win);
+    if (!t->fr || !t->win) {
+        err_record(&t->err, "out of memory");
+        t->failed = 1;
+        return;
     }
-    scene_frame_set(s, fr, frame);
-    surface_params_init(&sp, o);
-    x.s = s;
-    x.fr = fr;
-    x.p = &sp;
-    x.cancel = cancel;
-    photon_params_init(&pp, o, 0, 0, 1);
-    pp.tf.type = TEMPORAL_FILTER_NONE;
-    pp.threads = threads;
-    /* a twentieth of the photons, a quarter of the k: blurrier, as noisy;
-     * an open scene emits five times its map at most (its indirect light
-     * is then what the few photons kept say: little) */
-    pp.max_global = o->max_photon_count / 20 > 250 ? o->max_photon_count / 20
-                                                   : o->max_photon_count;
-    pp.max_caustic = o->max_caustic_photon_count / 20 > 250 ? o->max_caustic_photon_count / 20
-                                                            : o->max_caustic_photon_count;
-    pp.emit_cap = 5L * (pp.max_global > pp.max_caustic ? pp.max_global : pp.max_caustic) + 2000;
-    pp.k_global = pp.k_global / 4 > 8 ? pp.k_global / 4 : pp.k_global;
-    pp.k_caustic = pp.k_caustic / 4 > 8 ? pp.k_caustic / 4 : pp.k_caustic;
-    if (photon_build(s, fr, &pp, 0, frame, cancel, &maps, &quiet)) {
-        err_record(e, "RM_AUTO's pilot at frame %d: %s", frame, quiet.msg);
-        goto done;
+    scene_frame_set(j->s, t->fr, t->frame);
+    surface_params_init(&t->sp, o);
+    t->x.s = j->s;
+    t->x.fr = t->fr;
+    t->x.p = &t->sp;
+    t->x.cancel = j->cancel;
+    photon_params_init(pp, o, 0, 0, 1);
+    pp->tf.type = TEMPORAL_FILTER_NONE;
+    pp->threads = threads;
+    pp->max_global = o->max_photon_count / 20 > 250 ? o->max_photon_count / 20
+                                                    : o->max_photon_count;
+    pp->max_caustic = o->max_caustic_photon_count / 20 > 250 ? o->max_caustic_photon_count / 20
+                                                             : o->max_caustic_photon_count;
+    pp->emit_cap = 5L * (pp->max_global > pp->max_caustic ? pp->max_global : pp->max_caustic) +
+                   2000;
+    pp->sparse_stop = 1;
+    pp->k_global = pp->k_global / 4 > 8 ? pp->k_global / 4 : pp->k_global;
+    pp->k_caustic = pp->k_caustic / 4 > 8 ? pp->k_caustic / 4 : pp->k_caustic;
+    if (photon_build(j->s, t->fr, pp, 0, t->frame, j->cancel, &t->maps, &quiet)) {
+        err_record(&t->err, "RM_AUTO's pilot at frame %d: %s", t->frame, quiet.msg);
+        t->failed = 1;
+        return;
     }
-    built = 1;
+    t->built = 1;
     /* a global map the emission cap left at less than half its photons
      * (an open scene): indirect light by gathering instead; a sparse
      * caustic map's estimates of an eighth of its photons, noisier
      * rather than blurred over the scene */
-    sparse = maps.global.n * 2 < (size_t)pp.max_global;
-    if (pp.k_caustic > (int)(maps.caustic.n / 8))
-        pp.k_caustic = maps.caustic.n / 8 > 4 ? (int)(maps.caustic.n / 8) : 4;
-    win->maps[0] = &maps;
-    white = meter_white(&x, w, h, PILOT_METER_GRID, 0, frame, &cnt, NULL);
-    tx = tan(0.5 * fr->cam.fov * MX_PI / 180.0);
-    for (jy = 0; jy < g && !surface_cancelled(&x); jy++)
-        for (i = 0; i < g; i++) {
-            int px = (int)((i + shift) * w / g), py = (int)((jy + shift) * h / g), n = jy * g + i,
-                k;
-            rng_state r = rng_seed(0, PILOT_STREAM, (uint64_t)n, (uint64_t)(int64_t)frame);
-            mx_vec3 d = integrator_camera_ray(&fr->cam, tx, w, h, px + 0.5, py + 0.5);
-            double one[3], mean[3] = {0, 0, 0};
-            trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PARTS_ALL, -1, fr->cam.position, d,
-                       &r, fp->full + 3 * n, &cnt);
-            for (q = 0; q < c->nparts; q++) {
-                const pilot_part *pt = &c->parts[q];
-                double *to = fp->part + 3 * ((size_t)q * fp->npx + n);
-                if (pt->kind == PILOT_LIGHT)
-                    trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT, pt->light,
-                               fr->cam.position, d, &r, to, &cnt);
-                else if (pt->kind == PILOT_INDIRECT && sparse)
-                    gather_indirect(&x, fr->cam.position, d, &r, to, &cnt);
-                else if (pt->kind == PILOT_INDIRECT)
-                    trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_GLOBAL, -1,
-                               fr->cam.position, d, &r, to, &cnt);
-                else if (pt->kind == PILOT_CAUSTIC)
-                    trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_CAUSTIC, -1,
-                               fr->cam.position, d, &r, to, &cnt);
-            }
-            /* anti-aliasing: pixel_samples stratified samples of direct
-             * light (as one pass of the frame draws them) against the centre */
-            trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT | PHOTON_PART_SEEN, -1,
-                       fr->cam.position, d, &r, one, &cnt);
-            for (k = 0; k < o->pixel_samples && o->pixel_samples > 1; k++) {
-                double u1, u2, L[3];
-                rng_state rk = rng_seed(0, PILOT_STREAM + 2, (uint64_t)n, (uint64_t)k);
-                mc_stratum(k, o->pixel_samples, rng_uniform(&rk), rng_uniform(&rk), &u1, &u2);
-                trace_part(&x, &pp, win, off, fp->nlights, PHOTON_PART_DIRECT | PHOTON_PART_SEEN,
-                           -1, fr->cam.position,
-                           integrator_camera_ray(&fr->cam, tx, w, h, px + u1, py + u2), &rk, L,
-                           &cnt);
-                for (q = 0; q < 3; q++)
-                    mean[q] += L[q] / o->pixel_samples;
-            }
-            /* what anti-aliasing adds, in radiance until the scale is known */
-            for (q = 0; q < 3; q++)
-                fp->part[3 * ((size_t)fp->aa_part * fp->npx + n) + q] = o->pixel_samples > 1
-                                                                            ? mean[q] - one[q]
-                                                                            : 0;
+    t->sparse = t->maps.global.n * 2 < (size_t)pp->max_global;
+    if (pp->k_caustic > (int)(t->maps.caustic.n / 8))
+        pp->k_caustic = t->maps.caustic.n / 8 > 4 ? (int)(t->maps.caustic.n / 8) : 4;
+    t->win->maps[0] = &t->maps;
+    t->white = meter_white(&t->x, o->res_x, o->res_y, PILOT_METER_GRID, 0, t->frame, &cnt, NULL);
+    t->tx = tan(0.5 * t->fr->cam.fov * MX_PI / 180.0);
+}
+
+/* row jy of frame f's grid: each pixel's parts apart; off: scratch for
+ * light_off */
+static void frame_row(pilot_job *j, int f, int jy, unsigned char *off)
+{
+    frame_state *t = &j->st[f];
+    frame_parts *fp = &j->fps[f];
+    const cfg_options *o = j->o;
+    const pilot_choice *c = j->c;
+    const surface_ctx *x = &t->x;
+    const photon_params *pp = &t->pp;
+    const scene_camera *cam = &t->fr->cam;
+    surface_counters cnt = {0, 0, 0, 0};
+    int i, q, g = j->g, w = o->res_x, h = o->res_y;
+    for (i = 0; i < g && !surface_cancelled(x); i++) {
+        int px = (int)((i + t->shift) * w / g), py = (int)((jy + t->shift) * h / g),
+            n = jy * g + i, k;
+        rng_state r = rng_seed(0, PILOT_STREAM, (uint64_t)n, (uint64_t)(int64_t)t->frame);
+        mx_vec3 d = integrator_camera_ray(cam, t->tx, w, h, px + 0.5, py + 0.5);
+        double one[3], mean[3] = {0, 0, 0};
+        trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PARTS_ALL, -1, cam->position, d, &r,
+                   fp->full + 3 * n, &cnt);
+        for (q = 0; q < c->nparts; q++) {
+            const pilot_part *pt = &c->parts[q];
+            double *to = fp->part + 3 * ((size_t)q * fp->npx + n);
+            if (pt->kind == PILOT_LIGHT)
+                trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PART_DIRECT, pt->light,
+                           cam->position, d, &r, to, &cnt);
+            else if (pt->kind == PILOT_INDIRECT && t->sparse)
+                gather_indirect(x, cam->position, d, &r, to, &cnt);
+            else if (pt->kind == PILOT_INDIRECT)
+                trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PART_GLOBAL, -1, cam->position,
+                           d, &r, to, &cnt);
+            else if (pt->kind == PILOT_CAUSTIC)
+                trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PART_CAUSTIC, -1,
+                           cam->position, d, &r, to, &cnt);
         }
-    if (surface_cancelled(&x)) {
-        err_record(e, "interrupted");
-        goto done;
+        /* anti-aliasing: pixel_samples stratified samples of direct
+         * light (as one pass of the frame draws them) against the centre */
+        trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PART_DIRECT | PHOTON_PART_SEEN, -1,
+                   cam->position, d, &r, one, &cnt);
+        for (k = 0; k < o->pixel_samples && o->pixel_samples > 1; k++) {
+            double u1, u2, L[3];
+            rng_state rk = rng_seed(0, PILOT_STREAM + 2, (uint64_t)n, (uint64_t)k);
+            mc_stratum(k, o->pixel_samples, rng_uniform(&rk), rng_uniform(&rk), &u1, &u2);
+            trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PART_DIRECT | PHOTON_PART_SEEN, -1,
+                       cam->position, integrator_camera_ray(cam, t->tx, w, h, px + u1, py + u2),
+                       &rk, L, &cnt);
+            for (q = 0; q < 3; q++)
+                mean[q] += L[q] / o->pixel_samples;
+        }
+        /* what anti-aliasing adds, in radiance until the scale is known */
+        for (q = 0; q < 3; q++)
+            fp->part[3 * ((size_t)fp->aa_part * fp->npx + n) + q] = o->pixel_samples > 1
+                                                                        ? mean[q] - one[q]
+                                                                        : 0;
     }
+}
+
+/* frame f's scale of levels, anti-aliasing's change and caustic sites */
+static void frame_scale(pilot_job *j, int f)
+{
+    frame_state *t = &j->st[f];
+    frame_parts *fp = &j->fps[f];
+    surface_counters cnt = {0, 0, 0, 0};
+    double white = t->white;
+    int i, q;
     /* a frame the meter cannot read (only sky, only mirrors): white at
      * the 99th percentile of the pilot's luminance, as tm does then */
     if (!(white > 0)) {
-        lum = malloc(sizeof *lum * (size_t)fp->npx);
+        double *lum = malloc(sizeof *lum * (size_t)fp->npx);
         if (!lum) {
-            err_record(e, "out of memory");
-            goto done;
+            err_record(&t->err, "out of memory");
+            t->failed = 1;
+            return;
         }
         for (i = 0; i < fp->npx; i++)
             lum[i] = 0.2126 * fp->full[3 * i] + 0.7152 * fp->full[3 * i + 1] +
                      0.0722 * fp->full[3 * i + 2];
-        qsort(lum, (size_t)fp->npx, sizeof *lum, arr_cmp_double);
-        white = lum[(int)floor(0.99 * (fp->npx - 1) + 0.5)];
+        white = arr_select_double(lum, (size_t)fp->npx,
+                                  (size_t)floor(0.99 * (fp->npx - 1) + 0.5));
+        free(lum);
     }
-    fp->scale = white > 0 ? pow(2, o->exposure) / white : 0;
+    fp->scale = white > 0 ? pow(2, j->o->exposure) / white : 0;
+    for (i = 0; i < 3 * fp->npx; i++)
+        fp->lv[i] = level(fp->full[i], fp->scale);
     for (i = 0; i < fp->npx; i++) { /* anti-aliasing's change in levels, now */
         double *a = fp->part + 3 * ((size_t)fp->aa_part * fp->npx + i), neg[3];
         for (q = 0; q < 3; q++)
             neg[q] = -a[q];
-        fp->aa[i] = change(fp->full + 3 * i, neg, fp->scale);
+        fp->aa[i] = change_at(fp->lv + 3 * i, fp->full + 3 * i, neg, fp->scale);
         fp->smooth += fp->aa[i] < PILOT_SMOOTH_LEVELS;
     }
     fp->smooth /= fp->npx;
-    fp->sites = maps.caustic.n ? caustic_sites(&x, &pp, win, &maps.caustic, fp->scale, &cnt) : -1;
-    rc = 0;
-done:
-    if (built)
-        photon_release(&maps);
-    free(lum);
-    free(off);
-    free(win);
-    scene_frame_free(fr);
+    fp->sites = t->maps.caustic.n
+                    ? caustic_sites(&t->x, &t->pp, t->win, &t->maps.caustic, fp->scale, &cnt)
+                    : -1;
+}
+
+/* a thread of the job, with its own scratch for light_off */
+typedef struct {
+    pilot_job *j;
+    unsigned char *off;
+} pilot_hand;
+
+static void *pilot_worker(void *arg)
+{
+    pilot_job *j = ((pilot_hand *)arg)->j;
+    unsigned char *off = ((pilot_hand *)arg)->off;
+    int nf = j->nf, g = j->g;
+    for (;;) {
+        int task, f;
+        pthread_mutex_lock(&j->lock);
+        task = j->next < j->ntasks ? j->next++ : -1;
+        f = task < nf ? task : task < nf + nf * g ? (task - nf) / g : task - nf - nf * g;
+        /* what the task reads: its frame's maps, or all its rows */
+        while (task >= nf && (task < nf + nf * g ? !j->maps_done[f] : j->rows_done[f] < g))
+            pthread_cond_wait(&j->done, &j->lock);
+        pthread_mutex_unlock(&j->lock);
+        if (task < 0)
+            break;
+        if (task < nf)
+            frame_maps(j, f, j->map_threads);
+        else if (j->st[f].failed)
+            ; /* a frame without maps: its rows and scale are not rendered */
+        else if (task < nf + nf * g)
+            frame_row(j, f, (task - nf) % g, off);
+        else
+            frame_scale(j, f);
+        pthread_mutex_lock(&j->lock);
+        if (task < nf)
+            j->maps_done[f] = 1;
+        else if (task < nf + nf * g)
+            j->rows_done[f]++;
+        pthread_cond_broadcast(&j->done);
+        pthread_mutex_unlock(&j->lock);
+    }
+    return NULL;
+}
+
+/* renders the pilot of frames st[0..nf-1] into fps: 0, or -1 with the
+ * first failed frame's error in e */
+static int pilot_frames(const scene_scene *s, const cfg_options *o, int threads,
+                        const volatile sig_atomic_t *cancel, const pilot_choice *c,
+                        frame_parts *fps, frame_state *st, int nf, int g, err_ctx *e)
+{
+    pthread_t th[RENDER_THREADS_MAX];
+    pilot_hand hands[RENDER_THREADS_MAX];
+    pilot_job j;
+    int f, k, started = 0, rc = 0;
+    memset(&j, 0, sizeof j);
+    j.s = s;
+    j.o = o;
+    j.cancel = cancel;
+    j.c = c;
+    j.fps = fps;
+    j.st = st;
+    j.nf = nf;
+    j.g = g;
+    j.ntasks = nf + nf * g + nf;
+    /* a still's photons on every thread; an animation's frames one a
+     * thread (the maps are the same on any count) */
+    j.map_threads = nf > 1 ? 1 : threads;
+    if (threads > RENDER_THREADS_MAX)
+        threads = RENDER_THREADS_MAX;
+    if (threads < 1)
+        threads = 1;
+    for (k = 0; k < threads; k++) {
+        hands[k].j = &j;
+        hands[k].off = calloc((size_t)fps[0].nlights, 1);
+        if (!hands[k].off) {
+            while (k > 0)
+                free(hands[--k].off);
+            err_record(e, "out of memory");
+            return -1;
+        }
+    }
+    pthread_mutex_init(&j.lock, NULL);
+    pthread_cond_init(&j.done, NULL);
+    for (k = 1; k < threads; k++) /* fewer where one cannot start: the same results */
+        if (pthread_create(&th[k], NULL, pilot_worker, &hands[k]) == 0)
+            started = k;
+        else
+            break;
+    pilot_worker(&hands[0]);
+    for (k = 1; k <= started; k++)
+        pthread_join(th[k], NULL);
+    pthread_cond_destroy(&j.done);
+    pthread_mutex_destroy(&j.lock);
+    for (k = 0; k < threads; k++)
+        free(hands[k].off);
+    for (f = 0; f < nf && !rc; f++)
+        if (st[f].failed) {
+            err_record(e, "%s", st[f].err.msg);
+            rc = -1;
+        }
+    if (!rc && cancel && *cancel) {
+        err_record(e, "interrupted");
+        rc = -1;
+    }
     return rc;
 }
 
@@ -353,7 +522,7 @@ static void dropped(const frame_parts *fp, const pilot_choice *c, const int *dro
             if (drop[q] && c->parts[q].kind != PILOT_AA)
                 for (k = 0; k < 3; k++)
                     d[k] += fp->part[3 * ((size_t)q * fp->npx + i) + k];
-        v = change(f, d, fp->scale);
+        v = change_at(fp->lv + 3 * i, f, d, fp->scale);
         for (q = 0; q < c->nparts; q++)
             if (drop[q] && c->parts[q].kind == PILOT_AA) {
                 /* aliasing and the parts' light are independent errors */
@@ -367,8 +536,7 @@ static void dropped(const frame_parts *fp, const pilot_choice *c, const int *dro
         sum += v;
     }
     *mean = sum / fp->npx;
-    qsort(tmp, (size_t)fp->npx, sizeof *tmp, arr_cmp_double);
-    *p99 = tmp[(int)floor(0.99 * (fp->npx - 1) + 0.5)];
+    *p99 = arr_select_double(tmp, (size_t)fp->npx, (size_t)floor(0.99 * (fp->npx - 1) + 0.5));
     *rel = rs / (3.0 * fp->npx);
 }
 
@@ -512,10 +680,12 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
                  const volatile sig_atomic_t *cancel, pilot_choice *out, err_ctx *e)
 {
     frame_parts fps[PILOT_FRAMES];
+    frame_state st[PILOT_FRAMES];
     double t0 = clk_now(), *tmp = NULL;
     int f, g = PILOT_GRID, nl = s->nlights + s->nareas + 1, rc = -1;
     memset(out, 0, sizeof *out);
     memset(fps, 0, sizeof fps);
+    memset(st, 0, sizeof st);
     /* at most a 64th of the frame's pixels */
     while (g > 8 && (double)g * g * 64 > (double)o->res_x * o->res_y)
         g--;
@@ -551,14 +721,17 @@ int pilot_choose(const scene_scene *s, const cfg_options *o, double target, int 
         fp->aa_part = out->nparts - 1; /* list_parts puts it last */
         fp->part = malloc(sizeof *fp->part * 3 * (size_t)fp->npx * (size_t)out->nparts);
         fp->aa = malloc(sizeof *fp->aa * (size_t)fp->npx);
-        if (!fp->full || !fp->part || !fp->aa) {
+        fp->lv = malloc(sizeof *fp->lv * 3 * (size_t)fp->npx);
+        if (!fp->full || !fp->part || !fp->aa || !fp->lv) {
             err_record(e, "out of memory");
             goto done;
         }
-        if (pilot_frame(s, o, out->frames[f], threads, cancel, out, fp, g,
-                        (f + 0.5) / out->nframes, e))
-            goto done;
+        st[f].frame = out->frames[f];
+        st[f].shift = (f + 0.5) / out->nframes;
+        err_init(&st[f].err, NULL, NULL);
     }
+    if (pilot_frames(s, o, threads, cancel, out, fps, st, out->nframes, g, e))
+        goto done;
     choose(s, fps, out->nframes, target, tmp, o->pixel_samples, out);
     out->smooth = 1;
     for (f = 0; f < out->nframes; f++)
@@ -570,6 +743,11 @@ done:
         free(fps[f].full);
         free(fps[f].part);
         free(fps[f].aa);
+        free(fps[f].lv);
+        if (st[f].built)
+            photon_release(&st[f].maps);
+        free(st[f].win);
+        scene_frame_free(st[f].fr);
     }
     free(tmp);
     out->seconds = clk_now() - t0;

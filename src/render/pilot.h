@@ -32,7 +32,8 @@
  *
  * A pure function of the scene, the options and the target: its numbers
  * come from a fixed stream of their own (not --seed), its photon maps are
- * the same on any thread count, its pixels are traced in one thread: every
+ * the same on any thread count, its pixels each from numbers of their own
+ * on any number of threads (pilot.c: the same results as one): every
  * farm node, -f range and thread count makes the same choice.
  */
 #ifndef PILOT_H
@@ -53,9 +54,9 @@
 /* a photon map's cost, in frames of direct light at one sample (pilot.c) */
 #define PILOT_MAP_COST 10.0
 #define PILOT_GATHER 4 /* gather rays per coordinate where the global map is sparse */
-/* the pilot's exposure meter: 24 x 24 points, a quarter of a frame's,
+/* the pilot's exposure meter: 16 x 16 points, a ninth of a frame's,
  * for a scale of levels (the white moves a few per cent) */
-#define PILOT_METER_GRID 24
+#define PILOT_METER_GRID 16
 #define PILOT_SITE_SHARE 0.1
 /* lights measured one by one; a scene of more keeps them all */
 #define PILOT_LIGHTS_MAX 64

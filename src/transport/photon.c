@@ -606,14 +606,41 @@ static int trace_block(crew *c, hand *hands, pthread_t *th, int n, long base, lo
 }
 
 /* the photons of the next block: those the map still needs at the rate so
- * far and an eighth more */
+ * far and an eighth more; while none is kept, as many again as emitted so
+ * far (an open scene's map, which photon_aim's stop at a tenth of the cap
+ * ends, then traces a few blocks' photons and not the whole cap's) */
 static long block_size(long emitted, size_t stored, long want, long lo, long hi)
 {
     double need;
     if (!stored)
-        return emitted ? hi : lo;
+        return emitted < lo ? lo : emitted > hi ? hi : emitted;
     need = 1.125 * (double)(want - (long)stored) * (double)emitted / (double)stored;
     return need < lo ? lo : need > hi ? hi : (long)need;
+}
+
+/* 1 when a fill stops before photon i: a tenth of the cap emitted and
+ * not a hundredth of the map kept, the rest would not fill it either (a
+ * lone convex object keeps no indirect photon; photon_aim's stop, the
+ * thesis emits to the cap); or, for the pilot (sparse_stop), a fifth of
+ * the cap emitted and not a twentieth of the global map kept.  The map is
+ * then warned about as short. */
+static int early_stop(const photon_params *pp, int which, long i, long cap, size_t stored,
+                      long want)
+{
+    return (pp->aim && i == cap / 10 && (long)stored * 100 < want) ||
+           (pp->sparse_stop && which == FOR_GLOBAL && i == cap / 5 && (long)stored * 20 < want);
+}
+
+/* the next index after i at which early_stop may end a fill (cap: none):
+ * a block ends there, so that no photon past a stop is traced */
+static long next_stop(const photon_params *pp, int which, long i, long cap)
+{
+    long at = cap;
+    if (pp->aim && i < cap / 10)
+        at = cap / 10;
+    if (pp->sparse_stop && which == FOR_GLOBAL && i < cap / 5 && cap / 5 < at)
+        at = cap / 5;
+    return at;
 }
 
 static int fill(const scene_scene *s, const scene_frame *fr, const photon_params *pp, pm_map *map,
@@ -691,7 +718,8 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
         hands[w].id = w;
     }
     while (end == FILLED && i < cap && (long)map->n < want) {
-        long size = block_size(i, map->n, want, lo, hi), last = cap - i > size ? i + size : cap;
+        long size = block_size(i, map->n, want, lo, hi), stop = next_stop(pp, which, i, cap),
+             last = stop - i > size ? i + size : stop;
         const trail *t = NULL;
         size_t at = 0;
         int ended = 0;
@@ -699,18 +727,15 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
             end = STOPPED;
             break;
         }
+        if (early_stop(pp, which, i, cap, map->n, want))
+            break;
         if ((end = trace_block(&c, hands, th, threads, i, last)) != FILLED)
             break;
         /* the sequential loop over the block, storing what it traced */
         for (; i < last && (long)map->n < want; i++) {
             long j = i - c.base, room = want - (long)map->n;
             int n = c.stores[j], m;
-            /* a tenth of the cap emitted and not a hundredth of the map
-             * kept: the rest would not fill it either (a lone convex
-             * object keeps no indirect photon); stop, and the map is
-             * warned about as short (photon_aim's; the thesis emits to
-             * the cap) */
-            if ((pp->aim && i == cap / 10 && (long)map->n * 100 < want) || n < 0) {
+            if (n < 0) { /* no light could emit it */
                 ended = 1;
                 break;
             }

@@ -53,6 +53,11 @@ typedef struct {
      * open scenes must not emit 100 times their map); 0: 100 times the
      * map's photons and 10000 */
     long emit_cap;
+    /* 1: a global map that at a fifth of emit_cap holds under a twentieth
+     * of its photons (its rate would fill under a quarter) stops there:
+     * the pilot asks only whether a map is sparse, and traces no more of
+     * an open scene's photons than it needs to know */
+    int sparse_stop;
     /* estimates (sec. 3.2, 3.6) */
     int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
     double max_d2;           /* max_search_dist squared */

@@ -210,14 +210,17 @@ def test_adaptive_anti_aliasing(tmp):
 
 def test_choice_reproducible(tmp):
     """the pilot reads no seed, no thread count and no frame range: the same
-    choice for --threads 1 and 2, for every -f range and --seed, and the same
+    choice and the same measured levels for --threads 1, 2 and 3, for every -f range and --seed, and the same
     frame bits for any thread count"""
     base = ["--set", "res_x=48", "--set", "res_y=48"] + AUTO
     a = info(*(base + ["-f", "0:0", "--threads", "1", ROLL]))["auto"]
-    for extra in (["-f", "0:0", "--threads", "2"], ["-f", "7:9"], ["--seed", "5"]):
+    # 3 threads: more than the pilot's frames, so that a frame's rows run
+    # on other threads than its maps
+    for extra in (["-f", "0:0", "--threads", "2"], ["-f", "0:0", "--threads", "3"],
+                  ["-f", "7:9"], ["--seed", "5"]):
         b = info(*(base + extra + [ROLL]))["auto"]
-        assert [(q["what"], q["kept"], q["mean_levels"]) for q in b["parts"]] == [
-            (q["what"], q["kept"], q["mean_levels"]) for q in a["parts"]], extra
+        assert [(q["what"], q["kept"], q["mean_levels"], q["p99_levels"]) for q in b["parts"]] == [
+            (q["what"], q["kept"], q["mean_levels"], q["p99_levels"]) for q in a["parts"]], extra
     f1, _ = render(tmp, "t1", BOX, *(size(32) + AUTO + ["--threads", "1"]))
     f2, _ = render(tmp, "t2", BOX, *(size(32) + AUTO + ["--threads", "2"]))
     assert frame_pixels(f1) == frame_pixels(f2)

@@ -10,6 +10,7 @@ int main(void)
 {
     int failed, run;
     SRunner *sr = srunner_create(suite_mx());
+    srunner_add_suite(sr, suite_arr());
     srunner_add_suite(sr, suite_tds());
     srunner_add_suite(sr, suite_tracks());
     srunner_add_suite(sr, suite_corrupt());

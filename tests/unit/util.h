@@ -93,6 +93,7 @@ void ut_x_key(ut_buf *b, uint32_t frame, float x);
 void ut_moving_node(ut_buf *b, const char *name);
 
 Suite *suite_mx(void);
+Suite *suite_arr(void);
 Suite *suite_tds(void);
 Suite *suite_tracks(void);
 Suite *suite_corrupt(void);
