@@ -324,8 +324,10 @@ static void frame_row(pilot_job *j, int f, int jy, unsigned char *off)
         rng_state r = rng_seed(0, PILOT_STREAM, (uint64_t)n, (uint64_t)(int64_t)t->frame);
         mx_vec3 d = integrator_camera_ray(cam, t->tx, w, h, px + 0.5, py + 0.5);
         double one[3], mean[3] = {0, 0, 0};
-        trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PARTS_ALL, -1, cam->position, d, &r,
-                   fp->full + 3 * n, &cnt);
+        double *full = fp->full + 3 * n;
+        if (!t->sparse)
+            trace_part(x, pp, t->win, off, fp->nlights, PHOTON_PARTS_ALL, -1, cam->position, d,
+                       &r, full, &cnt);
         for (q = 0; q < c->nparts; q++) {
             const pilot_part *pt = &c->parts[q];
             double *to = fp->part + 3 * ((size_t)q * fp->npx + n);
@@ -355,6 +357,15 @@ static void frame_row(pilot_job *j, int f, int jy, unsigned char *off)
             for (q = 0; q < 3; q++)
                 mean[q] += L[q] / o->pixel_samples;
         }
+        /* a sparse map's frame: the full radiance is the centre's and the
+         * parts beyond direct light as measured (indirect light by
+         * gathering, not the few photons' estimates) */
+        for (q = 0; t->sparse && q < 3; q++)
+            full[q] = one[q];
+        for (k = 0; t->sparse && k < c->nparts; k++)
+            if (c->parts[k].kind == PILOT_INDIRECT || c->parts[k].kind == PILOT_CAUSTIC)
+                for (q = 0; q < 3; q++)
+                    full[q] += fp->part[3 * ((size_t)k * fp->npx + n) + q];
         /* what anti-aliasing adds, in radiance until the scale is known */
         for (q = 0; q < 3; q++)
             fp->part[3 * ((size_t)fp->aa_part * fp->npx + n) + q] = o->pixel_samples > 1
