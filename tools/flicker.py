@@ -2,8 +2,9 @@
 """tools/flicker.py: the noise flicker of an animation, from two renders
 that differ only in their seed.
 
-    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR] [--still DIR]
+    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR] [--still DIR] [--map F.pgm]
     python3 tools/flicker.py --render SCENE.3ds [--r ./r] [--res 64] [-f A:B] [--set k=v ...]
+                             [--keep DIR] [--map F.pgm]
 
 Each directory holds one render of the same frames (frame_NNNN.hdr and,
 after ./r -t, frame_NNNN.jpg; --render makes both, seeds 1 and 2, and tone
@@ -69,6 +70,19 @@ def second_diff_rms(a, b, mask=None):
     return math.sqrt(s / n / 12) if n else float("nan")
 
 
+def flicker_map(a, b, path, width):
+    """a PGM of each pixel's JPEG noise flicker (second_diff_rms's, per
+    pixel), 1 level of flicker a tenth of white: where the flicker is"""
+    d = [[x - y for x, y in zip(fa, fb)] for fa, fb in zip(a, b)]
+    n = len(d[0])
+    px = []
+    for i in range(n):
+        s = sum((d[t + 1][i] - 2 * d[t][i] + d[t - 1][i]) ** 2 for t in range(1, len(d) - 1))
+        px.append(min(255, int(25.5 * math.sqrt(s / (len(d) - 2) / 12) + 0.5)))
+    with open(path, "wb") as f:
+        f.write(b"P5\n%d %d\n255\n" % (width, n // width) + bytes(px))
+
+
 def still_mask(d, names):
     """pixels whose luminance in render d stays within 5 % in every frame"""
     ls = [hdr_lum(os.path.join(d, n)) for n in names]
@@ -76,7 +90,7 @@ def still_mask(d, names):
             for i in range(len(ls[0]))]
 
 
-def measure(d1, d2, ref=None, still=None):
+def measure(d1, d2, ref=None, still=None, map_path=None):
     names = [f for f in frames(d1, ".hdr") if os.path.exists(os.path.join(d2, f))]
     if len(names) < 3:
         raise SystemExit("flicker: need three frames or more in both %s and %s" % (d1, d2))
@@ -89,6 +103,8 @@ def measure(d1, d2, ref=None, still=None):
         j1 = [jpeg_lum(os.path.join(d1, j)) for j in jn]
         j2 = [jpeg_lum(os.path.join(d2, j)) for j in jn]
         out["jpeg_flicker"] = second_diff_rms(j1, j2)
+        if map_path:
+            flicker_map(j1, j2, map_path, pm_measure.read_hdr(os.path.join(d1, names[0]))[0])
         if mask:
             out["jpeg_flicker_still"] = second_diff_rms(j1, j2, mask)
     h1 = [hdr_lum(os.path.join(d1, n)) for n in names]
@@ -133,13 +149,19 @@ def main():
     ap.add_argument("--res", type=int, default=64)
     ap.add_argument("-f")
     ap.add_argument("--set", action="append")
+    ap.add_argument("--map", help="write each pixel's JPEG flicker here (PGM, 25.5 per level)")
+    ap.add_argument("--keep", help="with --render: render into this folder and keep it")
     a = ap.parse_args()
-    if a.render:
+    if a.render and a.keep:
+        os.makedirs(a.keep, exist_ok=True)
+        d1, d2, still = render(a, a.keep)
+        m = measure(d1, d2, a.ref, still, a.map)
+    elif a.render:
         with tempfile.TemporaryDirectory() as tmp:
             d1, d2, still = render(a, tmp)
-            m = measure(d1, d2, a.ref, still)
+            m = measure(d1, d2, a.ref, still, a.map)
     elif len(a.dirs) == 2:
-        m = measure(a.dirs[0], a.dirs[1], a.ref, a.still)
+        m = measure(a.dirs[0], a.dirs[1], a.ref, a.still, a.map)
     else:
         ap.error("two directories, or --render SCENE")
     print(" ".join("%s %s" % (k, ("%.4g" % v) if isinstance(v, float) else v)

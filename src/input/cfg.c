@@ -147,8 +147,10 @@ static const cfg_info table[] = {
     {"animate_seed", CFG_INT, OFF(animate_seed), "0", 0, 1, NULL,
      "0: every frame of an animation draws the same numbers for a pixel's samples (shadow rays, "
      "paths, gathering), as Cycles does unless its seed is animated, so that what does not move "
-     "keeps a still pattern of noise instead of one that boils; 1: each frame its own (photons "
-     "are each frame's own either way)",
+     "keeps a still pattern of noise instead of one that boils, and without a temporal filter "
+     "every frame's photons are frame 0's numbers' (what does not move keeps its photons); 1: "
+     "each frame its own (photons too; a temporal filter's window always takes each frame's own "
+     "photons)",
      0, "1"},
     {"pt_mirror_nee", CFG_INT, OFF(pt_mirror_nee), "1", 0, 1, NULL,
      "1: RM_PATH_TRACING's next event at a diffuse or glossy point also reaches a light "

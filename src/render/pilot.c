@@ -285,6 +285,7 @@ static void frame_maps(pilot_job *j, int f, int threads)
     pp->emit_cap = 5L * (pp->max_global > pp->max_caustic ? pp->max_global : pp->max_caustic) +
                    2000;
     pp->sparse_stop = 1;
+    pp->coherent = 0; /* the pilot's frames are independent samples */
     pp->k_global = pp->k_global / 4 > 8 ? pp->k_global / 4 : pp->k_global;
     pp->k_caustic = pp->k_caustic / 4 > 8 ? pp->k_caustic / 4 : pp->k_caustic;
     if (photon_build(j->s, t->fr, pp, 0, t->frame, j->cancel, &t->maps, &quiet)) {

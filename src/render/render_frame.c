@@ -224,8 +224,12 @@ static int render_pixel(const job *j, int x, int y, surface_counters *c)
     } else {
         /* the anti-aliasing jitter is the same in every frame (its stream
          * takes no frame: 2^40 is none), so that still edges do not shimmer
-         * over an animation; the rest of the sample is the frame's own */
-        rng_state rj = rng_seed(j->seed, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
+         * over an animation, and for every --seed (the default seed 1's):
+         * a pixel's sample positions are a fixed pattern and --seed varies
+         * the noise, so that two seeds' renders of a moving edge alias
+         * alike and their difference is noise alone (tools/flicker.py);
+         * the rest of the sample is the seed's and the frame's own */
+        rng_state rj = rng_seed(1, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
         n = j->pixel_samples;
         for (k = 0; k < n && !surface_cancelled(&j->x.sf); k++) {
             double px = 0.5, py = 0.5;

@@ -59,6 +59,7 @@ void photon_params_init(photon_params *p, const cfg_options *o, int first_hits, 
     p->tf.bilateral = o->bilateral;
     p->tf.bilateral_weight = o->bilateral_weight;
     p->tf.noise = o->temporal_filter_noise;
+    p->coherent = !o->animate_seed && p->tf.type == TEMPORAL_FILTER_NONE;
     p->alpha = o->ppm_alpha;
     p->part = 1;
     p->threads = 1;
@@ -551,7 +552,7 @@ static void *work(void *arg)
                 h->end = STOPPED;
                 break;
             }
-            r = rng_seed(c->seed, (uint64_t)(int64_t)c->frame,
+            r = rng_seed(c->seed, c->pp->coherent ? 0 : (uint64_t)(int64_t)c->frame,
                          0x9E3779B97F4A7C15ull + (uint64_t)c->which + PASS_STREAM(c->pp->pass),
                          (uint64_t)i);
             if (!(c->proj ? emit_caustic(c->s, c->fr, c->proj, &r, &org, &d, power)
@@ -669,7 +670,7 @@ static int fill(const scene_scene *s, const scene_frame *fr, const photon_params
         if (!proj)
             return NO_MEMORY;
         for (l = 0; l < nl; l++) {
-            rng_state r = rng_seed(seed, (uint64_t)(int64_t)frame,
+            rng_state r = rng_seed(seed, pp->coherent ? 0 : (uint64_t)(int64_t)frame,
                                    0x51ED270B27ull + PASS_STREAM(pp->pass), (uint64_t)l);
             if (stopped(cancel) || build_proj(s, fr, l, &r, &proj[l])) {
                 end = stopped(cancel) ? STOPPED : NO_MEMORY;

@@ -58,6 +58,13 @@ typedef struct {
      * the pilot asks only whether a map is sparse, and traces no more of
      * an open scene's photons than it needs to know */
     int sparse_stop;
+    /* 1: every frame's photons from frame 0's numbers (animate_seed 0
+     * without a temporal filter): what does not move keeps its photons,
+     * and a still part of the picture its estimates, from frame to frame;
+     * 0: each frame its own photons (animate_seed 1, and a temporal
+     * filter, whose window's average of the same photons would add
+     * nothing and whose noise test needs independent frames) */
+    int coherent;
     /* estimates (sec. 3.2, 3.6) */
     int k_global, k_caustic; /* estimate_photon_count, estimate_caustic_photon_count */
     double max_d2;           /* max_search_dist squared */

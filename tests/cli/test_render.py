@@ -268,6 +268,44 @@ def test_frame_coherent_samples(tmp, rmode):
     assert got[0][0] == got[1][0], "frame 0 draws the same numbers either way"
 
 
+def test_coherent_photons_moving(tmp):
+    """tf_move (a box slides over a Cornell box's floor): where the direct
+    light stays within 5 % (the still pixels, as tools/flicker.py takes
+    them), frame-to-frame change in RM_MONTE_CARLO_FAST is photon noise.
+    With the default animate_seed 0 every frame's photons come from frame
+    0's numbers: only the photons whose paths meet the moving box change,
+    and the still pixels change from frame to frame by a ninth of what
+    each frame's own photons give (animate_seed 1; 0.0018 against 0.017 of
+    the mean luminance here).  The build before, whose sample numbers were
+    already the same in every frame but not its photons: 0.46 of it"""
+    scene = os.path.join(ROOT, "scenes", "tf_move", "tf_move.3ds")
+    base = ["-q", "-f", "0:7", "--set", "res_x=24", "--set", "res_y=24", "--set",
+            "pixel_samples=1"]
+
+    def lum(d, f):
+        return [0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]
+                for row in read_hdr(os.path.join(d, "frame_%04d.hdr" % f))[2] for p in row]
+
+    def run(extra, name):
+        out = os.path.join(tmp, name)
+        p = subprocess.run([R] + base + extra + ["-o", out, scene], capture_output=True,
+                           text=True)
+        assert p.returncode == 0, p.stderr[-500:]
+        return [lum(out, f) for f in range(8)]
+    direct = run(["--set", "render_mode=RM_DIRECT_LIGHT"], "direct")
+    still = [i for i in range(len(direct[0]))
+             if all(abs(f[i] - direct[0][i]) <= 0.05 * max(direct[0][i], 1e-6) for f in direct)]
+    assert len(still) > 0.5 * len(direct[0]), len(still)
+
+    def change(seq):
+        return sum(abs(seq[f + 1][i] - seq[f][i]) for f in range(7) for i in still) / (
+            7 * len(still) * (sum(seq[0][i] for i in still) / len(still)))
+    coherent = change(run([], "coherent"))
+    own = change(run(["--set", "animate_seed=1"], "own"))
+    assert coherent < 0.25 * own, "still pixels' change: %g, each frame's own photons %g" % (
+        coherent, own)
+
+
 def test_progressive(tmp):
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
     size = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_PATH_TRACING"]
@@ -410,11 +448,13 @@ def box_room(segment_last):
 
 def test_temporal_filtering(tmp):
     """A static scene's photon-map animation with per-frame maps
-    (--no-leave-out) flickers; a temporal filter over 5 frames cuts the
-    flicker and keeps the mean, tracing each frame's maps once.  Left to
-    itself the renderer sees that nothing moves and traces one set of maps
-    for all frames: no flicker at all, and a frame rendered alone is the
-    same bits as in the whole run."""
+    (--no-leave-out) of each frame's own photons (animate_seed 1) flickers;
+    a temporal filter over 5 frames cuts the flicker and keeps the mean,
+    tracing each frame's maps once.  With the default animate_seed 0 the
+    per-frame maps are traced from frame 0's numbers: the same maps, no
+    flicker.  Left to itself the renderer sees that nothing moves and
+    traces one set of maps for all frames: no flicker at all, and a frame
+    rendered alone is the same bits as in the whole run."""
     path = os.path.join(tmp, "room.3ds")
     with open(path, "wb") as fh:
         fh.write(box_room(8))
@@ -444,7 +484,11 @@ def test_temporal_filtering(tmp):
     def mean(seq):
         return sum(seq[f][y][x][0] for f in range(2, 7) for y in range(16) for x in range(16)) / 1280
     ph = os.path.join(tmp, "room_ph")
-    plain = frames([], os.path.join(tmp, "room0"))
+    plain = frames(["--set", "animate_seed=1"], os.path.join(tmp, "room0"))
+    coherent = frames([], os.path.join(tmp, "room0c"))
+    assert flicker(coherent) == 0 and flicker(plain) > 0, (
+        "frame 0's photons in every frame: %g, each frame's own: %g" % (flicker(coherent),
+                                                                       flicker(plain)))
     filt = frames(["--set", "temporal_filter_type=TEMPORAL_FILTER_SIMPLE", "--set",
                    "temporal_filter_size=5", "--set", "temporal_filter_alpha=10",
                    "--save-photons", ph], os.path.join(tmp, "room1"))
@@ -452,7 +496,7 @@ def test_temporal_filtering(tmp):
     assert b < 0.6 * a, "the filter cuts the flicker: %g -> %g" % (a, b)
     assert abs(mean(filt) - mean(plain)) < 0.02 * mean(plain), ("and keeps the mean: %g vs %g" %
             (mean(plain), mean(filt)))
-    assert sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9], (
+    assert sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9, 9], (
             "each frame's maps made once: %s, %s" % (made, sorted(os.listdir(ph))))
     # with the thesis' alpha 0.33 the window stops at noise; letting two
     # standard errors pass (temporal_filter_noise 2) keeps more of the gain
