@@ -306,6 +306,58 @@ def test_coherent_photons_moving(tmp):
         coherent, own)
 
 
+def test_no_ghosting_fast_motion(tmp):
+    """a light and a box that cross a closed room in 3 frames: each frame's
+    error against its own path-traced reference (1024 paths) with the
+    default frame-coherent photons is within 1.1x of each frame's own
+    photons' (animate_seed 1): no frame shows another's light.  A window
+    that averages without its test (alpha 100: what ghosting would be) is
+    over 1.15x, so the measure sees a ghost"""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import mk3ds as m
+    sc = m.Scene("ghost", 0, 3)
+    sc.add(m.Material("White", (0.7, 0.7, 0.7)), m.Material("Red", (0.7, 0.1, 0.1)),
+           m.Material("Green", (0.1, 0.7, 0.1)), m.Material("Box", (0.8, 0.8, 0.2)))
+    sc.add(m.quad_mesh("Floor", 10, 10, "White", (5, 5, 0), "+z"),
+           m.quad_mesh("Ceiling", 10, 10, "White", (5, 5, 10), "-z"),
+           m.quad_mesh("BackWall", 10, 10, "White", (5, 10, 5), "-y"),
+           m.quad_mesh("LeftWall", 10, 10, "Red", (0, 5, 5), "+x"),
+           m.quad_mesh("RightWall", 10, 10, "Green", (10, 5, 5), "-x"))
+    v, f = m.box(2.5, 2.5, 2.5)
+    sc.add(m.Mesh("Box", v, f, "Box", pos=[(0, (2.5, 3, 1.25)), (3, (7.5, 7, 1.25))]))
+    sc.add(m.Omni("Omni01", [(0, (2, 5, 8.5)), (3, (8, 3, 8.5))]))
+    sc.add(m.Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 5))], lens=50))
+    path = os.path.join(tmp, "ghost", "ghost.3ds")
+    sc.write(path)
+    size = ["-q", "--set", "res_x=24", "--set", "res_y=24"]
+
+    def run(name, *sets):
+        out = os.path.join(tmp, "ghost_" + name)
+        cmd = [R] + size + ["-o", out]
+        for kv in sets:
+            cmd += ["--set", kv]
+        p = subprocess.run(cmd + [path], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr[-500:]
+        return [read_hdr(os.path.join(out, "frame_%04d.hdr" % k))[2] for k in range(4)]
+    ref = run("ref", "render_mode=RM_PATH_TRACING", "path_samples=1024")
+
+    def relmse(frames):
+        tot = 0
+        for a, b in zip(frames, ref):
+            vals = [(x - y) ** 2 / (y * y + 0.01) for ra, rb in zip(a, b) for pa, pb in zip(ra, rb)
+                    for x, y in zip(pa, pb)]
+            tot += sum(vals) / len(vals)
+        return tot / len(frames)
+    fast = "render_mode=RM_MONTE_CARLO_FAST"
+    coherent = relmse(run("coherent", fast))
+    own = relmse(run("own", fast, "animate_seed=1"))
+    smear = relmse(run("smear", fast, "temporal_filter_type=TEMPORAL_FILTER_SIMPLE",
+                       "temporal_filter_alpha=100"))
+    assert coherent <= 1.1 * own and smear > 1.15 * own, (
+        "relMSE: frame 0's photons %g, each frame's own %g, an untested window %g" % (
+            coherent, own, smear))
+
+
 def test_progressive(tmp):
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
     size = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_PATH_TRACING"]
