@@ -193,7 +193,7 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
     int n = render_threads((int)threads);
     long long count = (long long)last - first + 1;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    char samples[64], thr[64], rows[64] = "", photons[96] = "", skipped[64] = "", how[400];
+    char samples[64], thr[64], rows[64] = "", photons[200] = "", skipped[64] = "", how[400];
     render_method_of(s, &method);
     render_auto_line(s, how, sizeof how);
     if (method.paths)
@@ -208,7 +208,19 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
         snprintf(thr, sizeof thr, "%d thread%s", n, n == 1 ? "" : "s");
     if (rn->names.rows_given)
         snprintf(rows, sizeof rows, " (rows %d..%d)", rn->names.row_first, rn->names.row_last);
-    if (method.photon_maps)
+    /* an animation's photons: a temporal filter's window of each frame's
+     * own, or frame 0's numbers in every frame (photon.h: coherent) */
+    if (method.photon_maps && count > 1 && o->temporal_filter_type != TEMPORAL_FILTER_NONE)
+        snprintf(photons, sizeof photons,
+                 ", photons %d global + %d caustic, each frame's own under %s (%d frames)",
+                 method.max_global, method.max_caustic,
+                 cfg_enum_name("temporal_filter_type", o->temporal_filter_type),
+                 o->temporal_filter_size);
+    else if (method.photon_maps && count > 1 && !o->animate_seed)
+        snprintf(photons, sizeof photons,
+                 ", photons %d global + %d caustic, frame 0's numbers in every frame",
+                 method.max_global, method.max_caustic);
+    else if (method.photon_maps)
         snprintf(photons, sizeof photons, ", photons %d global + %d caustic", method.max_global,
                  method.max_caustic);
     if (todo < count)

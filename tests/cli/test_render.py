@@ -515,12 +515,13 @@ def test_temporal_filtering(tmp):
             "--set", "max_photon_count=2000", "--set", "estimate_photon_count=60",
             "--set", "pixel_samples=1", "--no-leave-out"]
 
-    made = []
+    made, logs = [], []
 
     def frames(extra, out):
         p = subprocess.run([R] + base + extra + ["-o", out, path], capture_output=True, text=True)
         assert p.returncode == 0, "room renders: %s" % p.stderr[-300:]
         made.append(sum(int(m) for m in re.findall(r"(\d+) frames' maps made", p.stderr)))
+        logs.append(p.stderr)
         return [read_hdr(os.path.join(out, "frame_%04d.hdr" % f))[2] for f in range(9)]
 
     def flicker(seq):
@@ -548,6 +549,11 @@ def test_temporal_filtering(tmp):
     assert b < 0.6 * a, "the filter cuts the flicker: %g -> %g" % (a, b)
     assert abs(mean(filt) - mean(plain)) < 0.02 * mean(plain), ("and keeps the mean: %g vs %g" %
             (mean(plain), mean(filt)))
+    # the opening line says whose photons each frame takes
+    assert ("frame 0's numbers in every frame" in logs[1] and "each frame's own under "
+            "TEMPORAL_FILTER_SIMPLE (5 frames)" in logs[2] and "in every frame" not in logs[0]), (
+        [l for l in logs[0].splitlines() + logs[1].splitlines() + logs[2].splitlines()
+         if l.startswith("render:")])
     assert sorted(os.listdir(ph)) == ["photons_%04d.phm" % f for f in range(9)] and made == [9, 9, 9], (
             "each frame's maps made once: %s, %s" % (made, sorted(os.listdir(ph))))
     # with the thesis' alpha 0.33 the window stops at noise; letting two
