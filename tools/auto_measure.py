@@ -89,8 +89,12 @@ def levels(px, white, exposure=0.0):
 def compare(a, ref, white):
     la, lr = levels(a[2], white), levels(ref[2], white)
     n = len(la) // 3
-    mean = sum(abs(x - y) for x, y in zip(la, lr)) / len(la)
-    per = sorted(max(abs(la[3 * i + k] - lr[3 * i + k]) for k in range(3)) for i in range(n))
+    # both of each pixel's largest channel, as the pilot measures (its mean
+    # was over the channels until 2026-12-24: a third to a half of this on
+    # a saturated object, whose dark channels hardly differ)
+    per = [max(abs(la[3 * i + k] - lr[3 * i + k]) for k in range(3)) for i in range(n)]
+    mean = sum(per) / n
+    per.sort()
     p99 = per[int(math.floor(0.99 * (n - 1) + 0.5))]
     rel = sum((x - y) ** 2 / (y * y + 0.01) for x, y in zip(a[2], ref[2])) / len(la)
     return mean, p99, rel
