@@ -7,7 +7,7 @@
 #   make unit SUITE=kd [CASE=...]   one Check suite (or test case) of the release build
 #   python3 -m pytest tests/cli/test_stage.py -k environment --r build/asan/r
 #                   one CLI test (or file) on one binary (--r, default ./r)
-#   make tsan-tests  the thread-count test and one render test under TSan
+#   make tsan-tests  the thread-count test, the pilot's and one render test under TSan
 #   make material-check  no file in src/transport but bsdf.c reads a material's
 #                   coefficients (part of make check)
 #   make format-check  which files of src/, include/, tests/unit/ differ from
@@ -160,6 +160,7 @@ cli-thesis: r
 # in every mode; a reported race fails the run (TSAN_OPTIONS=halt_on_error=1)
 tsan-tests: build/tsan/r
 	$(PYTEST) $(CLI)/test_render.py::test_threads_same_bits \
+	    $(CLI)/test_auto.py::test_choice_reproducible \
 	    $(CLI)/test_stage.py::test_environment \
 	    $(CLI)/test_stage.py::test_environment_background --r build/tsan/r
 
