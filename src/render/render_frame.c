@@ -97,8 +97,10 @@ typedef struct {
     unsigned char *cell_on;
     double *cell_e; /* scratch: each cell's decision pixel's estimate */
     int frame, pass, npasses;
-    uint64_t sample_frame; /* the frame the pixels' numbers are drawn for: frame with
+    uint64_t sample_frame;     /* the frame the pixels' numbers are drawn for: frame with
                             * animate_seed 1, else 0 (the same in every frame) */
+    unsigned long jitter_seed; /* the anti-aliasing jitter's seed: --seed with
+                                * animate_seed 1, else the default seed 1 */
     unsigned long seed;
     pthread_mutex_t lock;
     int next_row, rows_done;
@@ -224,12 +226,14 @@ static int render_pixel(const job *j, int x, int y, surface_counters *c)
     } else {
         /* the anti-aliasing jitter is the same in every frame (its stream
          * takes no frame: 2^40 is none), so that still edges do not shimmer
-         * over an animation, and for every --seed (the default seed 1's):
-         * a pixel's sample positions are a fixed pattern and --seed varies
-         * the noise, so that two seeds' renders of a moving edge alias
-         * alike and their difference is noise alone (tools/flicker.py);
-         * the rest of the sample is the seed's and the frame's own */
-        rng_state rj = rng_seed(1, 1ull << 40, (uint64_t)y * j->w + x, (uint64_t)j->pass);
+         * over an animation, and with animate_seed 0 for every --seed (the
+         * default seed 1's): a pixel's sample positions are a fixed
+         * pattern and --seed varies the noise, so that two seeds' renders
+         * of a moving edge alias alike and their difference is noise alone
+         * (tools/flicker.py); animate_seed 1 (profile thesis) draws it from
+         * --seed.  The rest of the sample is the seed's and the frame's */
+        rng_state rj = rng_seed(j->jitter_seed, 1ull << 40, (uint64_t)y * j->w + x,
+                                (uint64_t)j->pass);
         n = j->pixel_samples;
         for (k = 0; k < n && !surface_cancelled(&j->x.sf); k++) {
             double px = 0.5, py = 0.5;
@@ -709,6 +713,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         /* --target-error: passes until the estimate says so, or the budget */
         j.npasses = ro && ro->target_error > 0 ? RENDER_TARGET_PASSES : render_passes(s);
         j.seed = in.seed;
+        j.jitter_seed = s->opt.animate_seed ? j.seed : 1;
         j.ro = ro;
         j.in = &in;
         j.f = &f;

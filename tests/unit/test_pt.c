@@ -47,7 +47,7 @@ START_TEST(threads_do_not_change_the_image)
     ro.threads = 3;
     ck_assert_int_eq(render_frame(s, 40, &ro, &b2, &st, NULL, NULL, &e), 0);
     ck_assert(memcmp(a.px, b2.px, sizeof *a.px * 3 * 61 * 37) == 0);
-    ro.seed = 8; /* the jitter follows the seed */
+    ro.seed = 8; /* the sky's noise follows the seed (the thesis profile: the jitter) */
     ck_assert_int_eq(render_frame(s, 40, &ro, &c, &st, NULL, NULL, &e), 0);
     ck_assert(memcmp(a.px, c.px, sizeof *a.px * 3 * 61 * 37) != 0);
     ck_assert_int_gt(st.rays, 61 * 37 * 3);
