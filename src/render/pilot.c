@@ -233,11 +233,15 @@ typedef struct {
 } frame_state;
 
 /* the pilot's frames on up to `threads` threads, as one list of tasks
- * taken in order: each frame's photon maps and meter reading, then the
- * rows of every frame's grid (a row once its frame's maps are built),
- * then each frame's scale and caustic sites (once its rows are done).  A
- * task writes only its own frame's or row's results from its own numbers,
- * so the results are those of one thread. */
+ * taken in order, frame by frame: its photon maps and meter reading, the
+ * rows of its grid (once its maps are built), its scale and caustic sites
+ * (once its rows are done), which then frees its maps.  Maps larger than
+ * PILOT_SMALL_MAP wait for the frame before to be done, so that one
+ * frame's maps are held at a time, as with one thread: the memory a
+ * pilot needs does not grow with the threads (small ones, the default's
+ * 1000 photons, are built side by side).  A task writes only its own
+ * frame's or row's results from its own numbers, so the results are
+ * those of one thread. */
 typedef struct {
     const scene_scene *s;
     const cfg_options *o;
@@ -245,11 +249,25 @@ typedef struct {
     const pilot_choice *c;
     frame_parts *fps;
     frame_state *st;
-    int nf, g, map_threads, ntasks, next;
-    int maps_done[PILOT_FRAMES], rows_done[PILOT_FRAMES];
+    int nf, g, threads, serial, ntasks, next;
+    int maps_done[PILOT_FRAMES], rows_done[PILOT_FRAMES], scale_done[PILOT_FRAMES];
     pthread_mutex_t lock;
     pthread_cond_t done; /* a task ended */
 } pilot_job;
+
+/* a pilot map's photons for a frame's n: a twentieth, 250 at least */
+static int pilot_photons(int n)
+{
+    return n / 20 > 250 ? n / 20 : n;
+}
+
+/* 1 when the pilot's maps are small (PILOT_SMALL_MAP photons or fewer):
+ * its frames' maps may then be held at once */
+static int small_maps(const cfg_options *o)
+{
+    return pilot_photons(o->max_photon_count) <= PILOT_SMALL_MAP &&
+           pilot_photons(o->max_caustic_photon_count) <= PILOT_SMALL_MAP;
+}
 
 /* frame f's photon maps (a twentieth of the photons, a quarter of the k:
  * blurrier, as noisy; an open scene emits five times its map at most, its
@@ -277,14 +295,14 @@ static void frame_maps(pilot_job *j, int f, int threads)
     t->x.cancel = j->cancel;
     photon_params_init(pp, o, 0, 0, 1);
     pp->tf.type = TEMPORAL_FILTER_NONE;
-    pp->threads = threads;
-    pp->max_global = o->max_photon_count / 20 > 250 ? o->max_photon_count / 20
-                                                    : o->max_photon_count;
-    pp->max_caustic = o->max_caustic_photon_count / 20 > 250 ? o->max_caustic_photon_count / 20
-                                                             : o->max_caustic_photon_count;
+    pp->max_global = pilot_photons(o->max_photon_count);
+    pp->max_caustic = pilot_photons(o->max_caustic_photon_count);
     pp->emit_cap = 5L * (pp->max_global > pp->max_caustic ? pp->max_global : pp->max_caustic) +
                    2000;
     pp->sparse_stop = 1;
+    /* a small map on one thread: its blocks are too small to pay for
+     * starting threads (the same maps on any count) */
+    pp->threads = small_maps(o) ? 1 : threads;
     pp->coherent = 0; /* the pilot's frames are independent samples */
     pp->k_global = pp->k_global / 4 > 8 ? pp->k_global / 4 : pp->k_global;
     pp->k_caustic = pp->k_caustic / 4 > 8 ? pp->k_caustic / 4 : pp->k_caustic;
@@ -375,6 +393,18 @@ static void frame_row(pilot_job *j, int f, int jy, unsigned char *off)
     }
 }
 
+/* what frame state t holds: its maps, window and scene frame */
+static void frame_release(frame_state *t)
+{
+    if (t->built)
+        photon_release(&t->maps);
+    t->built = 0;
+    free(t->win);
+    t->win = NULL;
+    scene_frame_free(t->fr);
+    t->fr = NULL;
+}
+
 /* frame f's scale of levels, anti-aliasing's change and caustic sites */
 static void frame_scale(pilot_job *j, int f)
 {
@@ -413,6 +443,7 @@ static void frame_scale(pilot_job *j, int f)
     fp->sites = t->maps.caustic.n
                     ? caustic_sites(&t->x, &t->pp, t->win, &t->maps.caustic, fp->scale, &cnt)
                     : -1;
+    frame_release(t);
 }
 
 /* a thread of the job, with its own scratch for light_off */
@@ -421,35 +452,67 @@ typedef struct {
     unsigned char *off;
 } pilot_hand;
 
+enum { TASK_MAPS, TASK_ROW, TASK_SCALE };
+
+/* task number `task`'s kind, frame and row: frame by frame (maps, rows,
+ * scale) where the maps are built one frame at a time, else every
+ * frame's maps first, then all rows, then the scales, so that small maps
+ * are built side by side */
+static void task_of(const pilot_job *j, int task, int *kind, int *f, int *row)
+{
+    int g = j->g, nf = j->nf, r;
+    if (j->serial) {
+        *f = task / (g + 2);
+        r = task % (g + 2);
+        *kind = r == 0 ? TASK_MAPS : r <= g ? TASK_ROW : TASK_SCALE;
+        *row = r - 1;
+    } else if (task < nf) {
+        *kind = TASK_MAPS;
+        *f = task;
+    } else if (task < nf + nf * g) {
+        *kind = TASK_ROW;
+        *f = (task - nf) / g;
+        *row = (task - nf) % g;
+    } else {
+        *kind = TASK_SCALE;
+        *f = task - nf - nf * g;
+    }
+}
+
 static void *pilot_worker(void *arg)
 {
     pilot_job *j = ((pilot_hand *)arg)->j;
     unsigned char *off = ((pilot_hand *)arg)->off;
-    int nf = j->nf, g = j->g;
     for (;;) {
-        int task, f;
+        int task, kind = TASK_MAPS, f = 0, row = 0;
         pthread_mutex_lock(&j->lock);
         task = j->next < j->ntasks ? j->next++ : -1;
-        f = task < nf ? task : task < nf + nf * g ? (task - nf) / g : task - nf - nf * g;
-        /* what the task reads: its frame's maps, or all its rows */
-        while (task >= nf && (task < nf + nf * g ? !j->maps_done[f] : j->rows_done[f] < g))
+        if (task >= 0)
+            task_of(j, task, &kind, &f, &row);
+        /* what the task needs (always an earlier task: no deadlock): the
+         * frame before done (serial maps), its frame's maps, its rows */
+        while (task >= 0 && (kind == TASK_MAPS  ? j->serial && f > 0 && !j->scale_done[f - 1]
+                             : kind == TASK_ROW ? !j->maps_done[f]
+                                                : j->rows_done[f] < j->g))
             pthread_cond_wait(&j->done, &j->lock);
         pthread_mutex_unlock(&j->lock);
         if (task < 0)
             break;
-        if (task < nf)
-            frame_maps(j, f, j->map_threads);
-        else if (j->st[f].failed)
-            ; /* a frame without maps: its rows and scale are not rendered */
-        else if (task < nf + nf * g)
-            frame_row(j, f, (task - nf) % g, off);
+        if (kind == TASK_MAPS)
+            frame_maps(j, f, j->threads);
+        else if (j->st[f].failed || (j->cancel && *j->cancel))
+            ; /* a frame without maps, or a stopped pilot: nothing more of it */
+        else if (kind == TASK_ROW)
+            frame_row(j, f, row, off);
         else
             frame_scale(j, f);
         pthread_mutex_lock(&j->lock);
-        if (task < nf)
+        if (kind == TASK_MAPS)
             j->maps_done[f] = 1;
-        else if (task < nf + nf * g)
+        else if (kind == TASK_ROW)
             j->rows_done[f]++;
+        else
+            j->scale_done[f] = 1;
         pthread_cond_broadcast(&j->done);
         pthread_mutex_unlock(&j->lock);
     }
@@ -475,14 +538,13 @@ static int pilot_frames(const scene_scene *s, const cfg_options *o, int threads,
     j.st = st;
     j.nf = nf;
     j.g = g;
-    j.ntasks = nf + nf * g + nf;
-    /* a still's photons on every thread; an animation's frames one a
-     * thread (the maps are the same on any count) */
-    j.map_threads = nf > 1 ? 1 : threads;
+    j.ntasks = nf * (g + 2);
     if (threads > RENDER_THREADS_MAX)
         threads = RENDER_THREADS_MAX;
     if (threads < 1)
         threads = 1;
+    j.threads = threads;
+    j.serial = !small_maps(o);
     for (k = 0; k < threads; k++) {
         hands[k].j = &j;
         hands[k].off = calloc((size_t)fps[0].nlights, 1);
@@ -756,10 +818,7 @@ done:
         free(fps[f].part);
         free(fps[f].aa);
         free(fps[f].lv);
-        if (st[f].built)
-            photon_release(&st[f].maps);
-        free(st[f].win);
-        scene_frame_free(st[f].fr);
+        frame_release(&st[f]); /* a frame whose scale did not run */
     }
     free(tmp);
     out->seconds = clk_now() - t0;

@@ -54,6 +54,9 @@
 /* a photon map's cost, in frames of direct light at one sample (pilot.c) */
 #define PILOT_MAP_COST 10.0
 #define PILOT_GATHER 4 /* gather rays per coordinate where the global map is sparse */
+/* the pilot's maps up to this many photons are built side by side, on one
+ * thread each; larger ones one frame at a time, on every thread (pilot.c) */
+#define PILOT_SMALL_MAP 16384
 /* the pilot's exposure meter: 16 x 16 points, a ninth of a frame's,
  * for a scale of levels (the white moves a few per cent) */
 #define PILOT_METER_GRID 16

@@ -251,7 +251,7 @@ static int render_pixel(const job *j, int x, int y, surface_counters *c)
                  * (doc/progressive.md); p counts the pixel's own passes
                  * (adaptive sampling: its cell's) */
                 sampler ps;
-                sampler_start(&ps, SAMPLER_SOBOL, j->seed, 1ull << 40,
+                sampler_start(&ps, SAMPLER_SOBOL, j->jitter_seed, 1ull << 40,
                               ((uint64_t)y * j->w + x) ^ ((uint64_t)(own & 1) << 63),
                               (uint64_t)(own >> 1) * n + k);
                 sampler_2d(&ps, 0, &px, &py);

@@ -358,6 +358,32 @@ def test_no_ghosting_fast_motion(tmp):
             coherent, own, smear))
 
 
+def test_jitter_same_for_every_seed(tmp):
+    """with the default animate_seed 0 a pixel's anti-aliasing positions are
+    one pattern for every --seed, in one pass and over passes (the Sobol
+    points): the Cornell box lit by its point light alone, which has no
+    other noise, is the same bits for seeds 1 and 2; with animate_seed 1
+    (profile thesis) the positions follow the seed"""
+    scene = os.path.join(ROOT, "scenes", "cornell", "cornell.3ds")
+    base = ["-q", "--set", "res_x=24", "--set", "res_y=24", "--set",
+            "render_mode=RM_DIRECT_LIGHT", "--set", "pixel_samples=4"]
+    got = {}
+    for passes in (1, 2):
+        for animate in (0, 1):
+            for seed in (1, 2):
+                out = os.path.join(tmp, "jit_%d_%d_%d" % (passes, animate, seed))
+                p = subprocess.run([R] + base + ["--seed", str(seed), "--set",
+                                                 "passes=%d" % passes, "--set",
+                                                 "animate_seed=%d" % animate, "-o", out, scene],
+                                   capture_output=True, text=True)
+                assert p.returncode == 0, p.stderr[-500:]
+                got[passes, animate, seed] = frame_pixels(os.path.join(out, "frame_0000.hdr"))
+    for passes in (1, 2):
+        assert got[passes, 0, 1] == got[passes, 0, 2], "passes %d: one pattern" % passes
+        assert got[passes, 1, 1] != got[passes, 1, 2], "passes %d: the seed's" % passes
+        assert got[passes, 0, 1] == got[passes, 1, 1], "seed 1: the same either way"
+
+
 def test_progressive(tmp):
     scene = os.path.join(ROOT, "scenes", "cornell_area", "cornell_area.3ds")
     size = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_PATH_TRACING"]
