@@ -123,11 +123,12 @@ def test_furnace_converges(tmp, photon_mode):
 
 def halves_reference(tmp, name, args, n):
     """the mean of two renders of n passes (seeds 101, 102) and its own
-    relMSE: for two independent unbiased halves, a quarter of theirs"""
+    relMSE: for two independent unbiased halves, a quarter of theirs
+    (animate_seed 1: their anti-aliasing positions follow the seed too)"""
     imgs = []
     for seed in (101, 102):
         out = os.path.join(tmp, "%s_%d" % (name, seed))
-        run(["-o", out, "--seed", str(seed)] + args(n) + [AREA])
+        run(["-o", out, "--seed", str(seed), "--set", "animate_seed=1"] + args(n) + [AREA])
         imgs.append(values(os.path.join(out, "frame_0000.hdr")))
     ref = [(a + b) / 2 for a, b in zip(*imgs)]
     return ref, relmse(imgs[0], imgs[1]) / 4
@@ -140,7 +141,9 @@ def test_estimate_calibrated(tmp):
                            "--set", "path_samples=%d" % n]
     dl = lambda n: size + ["--set", "render_mode=RM_DIRECT_LIGHT",  # noqa: E731
                            "--set", "passes=%d" % n]
-    full, own_full = halves_reference(tmp, "ref_pt", pt, 1024)
+    # 2048 paths: the reference's own relMSE (0.0002) a tenth of the
+    # photon mode's (0.0019), not a fifth by a hair as at 1024
+    full, own_full = halves_reference(tmp, "ref_pt", pt, 2048)
     direct, own_direct = halves_reference(tmp, "ref_dl", dl, 256)
     cases = [("RM_PATH_TRACING", pt(64), full, own_full),
              ("RM_DIRECT_LIGHT", dl(4), direct, own_direct),
