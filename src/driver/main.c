@@ -208,21 +208,18 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
         snprintf(thr, sizeof thr, "%d thread%s", n, n == 1 ? "" : "s");
     if (rn->names.rows_given)
         snprintf(rows, sizeof rows, " (rows %d..%d)", rn->names.row_first, rn->names.row_last);
-    /* an animation's photons: a temporal filter's window of each frame's
-     * own, or frame 0's numbers in every frame (photon.h: coherent) */
-    if (method.photon_maps && count > 1 && o->temporal_filter_type != TEMPORAL_FILTER_NONE)
-        snprintf(photons, sizeof photons,
-                 ", photons %d global + %d caustic, each frame's own under %s (%d frames)",
-                 method.max_global, method.max_caustic,
-                 cfg_enum_name("temporal_filter_type", o->temporal_filter_type),
-                 o->temporal_filter_size);
-    else if (method.photon_maps && count > 1 && !o->animate_seed)
-        snprintf(photons, sizeof photons,
-                 ", photons %d global + %d caustic, frame 0's numbers in every frame",
-                 method.max_global, method.max_caustic);
-    else if (method.photon_maps)
-        snprintf(photons, sizeof photons, ", photons %d global + %d caustic", method.max_global,
-                 method.max_caustic);
+    if (method.photon_maps) {
+        size_t at = (size_t)snprintf(photons, sizeof photons, ", photons %d global + %d caustic",
+                                     method.max_global, method.max_caustic);
+        /* an animation's photons: a temporal filter's window of each
+         * frame's own, or frame 0's numbers in every frame (photon.h) */
+        if (count > 1 && o->temporal_filter_type != TEMPORAL_FILTER_NONE)
+            snprintf(photons + at, sizeof photons - at, ", each frame's own under %s (%d frames)",
+                     cfg_enum_name("temporal_filter_type", o->temporal_filter_type),
+                     o->temporal_filter_size);
+        else if (count > 1 && !o->animate_seed)
+            snprintf(photons + at, sizeof photons - at, ", frame 0's numbers in every frame");
+    }
     if (todo < count)
         snprintf(skipped, sizeof skipped, "; %lld written before", count - todo);
     fprintf(stderr,

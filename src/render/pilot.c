@@ -255,7 +255,8 @@ typedef struct {
     pthread_cond_t done; /* a task ended */
 } pilot_job;
 
-/* a pilot map's photons for a frame's n: a twentieth, 250 at least */
+/* a pilot map's photons for a frame's n: a twentieth, or all n where a
+ * twentieth would be 250 or fewer */
 static int pilot_photons(int n)
 {
     return n / 20 > 250 ? n / 20 : n;
