@@ -2,9 +2,9 @@
 """tools/flicker.py: the noise flicker of an animation, from two renders
 that differ only in their seed.
 
-    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR] [--still DIR] [--map F.pgm]
+    python3 tools/flicker.py DIR_SEED1 DIR_SEED2 [--ref REFDIR] [--still DIR] [--map F.pgm] [--oracle K]
     python3 tools/flicker.py --render SCENE.3ds [--r ./r] [--res 64] [-f A:B] [--set k=v ...]
-                             [--keep DIR] [--map F.pgm]
+                             [--keep DIR] [--map F.pgm] [--oracle K]
 
 Each directory holds one render of the same frames (frame_NNNN.hdr and,
 after ./r -t, frame_NNNN.jpg; --render makes both, seeds 1 and 2, and tone
@@ -29,10 +29,19 @@ frame.  The HDR noise flicker is the same on luminance,
 relative to the mean luminance.  With --ref (per-frame references,
 frame_NNNN.hdr) it also reports each render's relMSE against them and the
 ratio of the mean luminances.  Reads JPEGs with ffmpeg, .hdr with pfstools.
+
+--oracle K (with --render, or with --still) measures the same again after
+an oracle's temporal filter: each still pixel of each render replaced by
+its own mean over frames t-K..t+K (cut at the ends), the others as they
+are, written as .hdr and tone-mapped with ./r -t.  The oracle knows which
+pixels are still, which a real filter must guess, so this is a bound on
+what filtering the still pixels across frames can reach; what it leaves
+is the noise of the pixels where something moves.
 """
 import argparse
 import math
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -121,6 +130,34 @@ def measure(d1, d2, ref=None, still=None, map_path=None):
     return out
 
 
+def write_hdr(path, w, h, px):
+    """px (rows from the top, RGB) to a Radiance .hdr through pfstools"""
+    data = b"".join(struct.pack("<3f", *p) for row in px[::-1] for p in row)
+    pfm = path[:-4] + ".pfm"
+    with open(pfm, "wb") as f:
+        f.write(b"PF\n%d %d\n-1.0\n" % (w, h) + data)
+    subprocess.run("pfsinpfm '%s' | pfsoutrgbe '%s'" % (pfm, path), shell=True, check=True)
+    os.remove(pfm)
+
+
+def oracle(src, dst, k, still, r):
+    """src's frames with each still pixel its mean over frames t-k..t+k
+    (see --oracle), into dst, tone-mapped"""
+    names = frames(src, ".hdr")
+    imgs = [pm_measure.read_hdr(os.path.join(src, n)) for n in names]
+    w, h = imgs[0][0], imgs[0][1]
+    mask = still_mask(still, names)
+    os.makedirs(dst, exist_ok=True)
+    for t, n in enumerate(names):
+        lo, hi = max(0, t - k), min(len(imgs) - 1, t + k)
+        px = [[tuple(sum(imgs[u][2][y][x][c] for u in range(lo, hi + 1)) / (hi - lo + 1)
+                     for c in range(3)) if mask[y * w + x] else imgs[t][2][y][x]
+               for x in range(w)] for y in range(h)]
+        write_hdr(os.path.join(dst, n), w, h, px)
+    subprocess.run([r, "-q", "-t", dst], check=True)
+    return dst
+
+
 def render(a, tmp):
     """seeds 1 and 2 (tone-mapped), and the still pixels' direct light"""
     dirs = []
@@ -151,6 +188,9 @@ def main():
     ap.add_argument("--set", action="append")
     ap.add_argument("--map", help="write each pixel's JPEG flicker here (PGM, 25.5 per level)")
     ap.add_argument("--keep", help="with --render: render into this folder and keep it")
+    ap.add_argument("--oracle", type=int, metavar="K",
+                    help="also measure after an oracle's filter of the still pixels over "
+                         "frames t-K..t+K: a bound (see above)")
     a = ap.parse_args()
     if a.render and a.keep:
         os.makedirs(a.keep, exist_ok=True)
@@ -164,6 +204,26 @@ def main():
         m = measure(a.dirs[0], a.dirs[1], a.ref, a.still, a.map)
     else:
         ap.error("two directories, or --render SCENE")
+    show(m)
+    if a.oracle is not None:
+        if a.render and not a.keep:
+            ap.error("--oracle with --render needs --keep DIR")
+        if a.render:
+            d1, d2 = os.path.join(a.keep, "seed1"), os.path.join(a.keep, "seed2")
+            still = os.path.join(a.keep, "seed0")
+        elif not a.still:
+            ap.error("--oracle needs --still DIR (or --render)")
+        else:
+            (d1, d2), still = a.dirs, a.still
+        with tempfile.TemporaryDirectory() as tmp:
+            base = a.keep or tmp
+            o1 = oracle(d1, os.path.join(base, "oracle%d_1" % a.oracle), a.oracle, still, a.r)
+            o2 = oracle(d2, os.path.join(base, "oracle%d_2" % a.oracle), a.oracle, still, a.r)
+            print("oracle K=%d: " % a.oracle, end="")
+            show(measure(o1, o2, a.ref, still))
+
+
+def show(m):
     print(" ".join("%s %s" % (k, ("%.4g" % v) if isinstance(v, float) else v)
                    for k, v in m.items()))
 

@@ -365,6 +365,39 @@ def test_flicker_tool(tmp):
             assert f < 0.004, "a still pattern: flicker %.4f (RGBE rounding only)" % f
 
 
+def test_flicker_oracle(tmp):
+    """tools/flicker.py --oracle K: the still pixels' mean over 2K+1
+    frames takes fresh noise's flicker down to a small part of itself (a
+    running mean over 7 frames: about 0.12 of it away from the ends);
+    where the --still render changes in every frame, nothing is averaged
+    and the flicker stays as it was"""
+    import random
+    rng = random.Random(11)
+    w = h = 16
+    for seed in (0, 1):
+        d = os.path.join(tmp, "r%d" % seed)
+        os.makedirs(d)
+        for k in range(16):
+            px = [v for _ in range(w * h) for v in (1 + rng.gauss(0, 0.05),) * 3]
+            write_hdr(os.path.join(d, "frame_%04d.hdr" % k), w, h, px)
+    for kind in ("still", "moving"):
+        d = os.path.join(tmp, kind)
+        os.makedirs(d)
+        for k in range(16):
+            v = 1.0 if kind == "still" else 1.0 + 0.1 * k
+            write_hdr(os.path.join(d, "frame_%04d.hdr" % k), w, h, [v] * (3 * w * h))
+        p = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "flicker.py"),
+                            os.path.join(tmp, "r0"), os.path.join(tmp, "r1"), "--still", d,
+                            "--oracle", "3", "--r", R], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        lines = p.stdout.splitlines()
+        raw, filt = (float(t[t.index("hdr_flicker") + 1]) for t in (ln.split() for ln in lines))
+        if kind == "still":
+            assert filt < 0.3 * raw, "the oracle's mean: flicker %.4f of %.4f" % (filt, raw)
+        else:
+            assert abs(filt - raw) < 0.05 * raw, "nothing still: %.4f against %.4f" % (filt, raw)
+
+
 def flat_frames(d, n, meta=()):
     """n frames of a ramp, each with the header lines `meta`"""
     os.makedirs(d, exist_ok=True)
