@@ -627,6 +627,36 @@ def tf_box(name, moving):
     return s, tde, cfg
 
 
+def many_objects(name="many", rows=8, cols=5, sub=4, frames=4):
+    """issue 28's big scene: the box lit by two area lights, with rows x
+    cols geospheres of 20 * 4^sub triangles each (8 x 5 x 5120 = 204800,
+    with the box 205k), every other one sliding 0.6 along y over the
+    frames, so that a frame moves some objects and not others"""
+    s = Scene(name, 0, frames - 1)
+    s.add(Material("White", WHITE), Material("Red", RED), Material("Green", GREEN),
+          Material("Light", (1, 1, 1)), Material("Ball", (0.5, 0.6, 0.7), specular=(1, 1, 1),
+                                                 shininess=40, shin_strength=20))
+    s.add(quad_mesh("Floor", 10, 10, "White", (5, 5, 0), "+z"),
+          quad_mesh("Ceiling", 10, 10, "White", (5, 5, 10), "-z"),
+          quad_mesh("BackWall", 10, 10, "White", (5, 10, 5), "-y"),
+          quad_mesh("LeftWall", 10, 10, "Red", (0, 5, 5), "+x"),
+          quad_mesh("RightWall", 10, 10, "Green", (10, 5, 5), "-x"),
+          quad_mesh("AreaLight1", AREA_SIZE, AREA_SIZE, "Light", (3, 5, 9.98), "-z"),
+          quad_mesh("AreaLight2", AREA_SIZE, AREA_SIZE, "Light", (7, 5, 9.98), "-z"))
+    v, f = geosphere(0.45, sub)
+    for i in range(rows * cols):
+        x, y = 1.0 + 8.0 * (i % rows) / (rows - 1), 2.0 + 6.0 * (i // rows) / (cols - 1)
+        z = 0.45 + 1.2 * (i % 3)
+        pos = [(0, (x, y, z))] + ([(frames - 1, (x, y + 0.6, z))] if i % 2 and frames > 1
+                                   else [])
+        s.add(Mesh("Ball%d" % i, v, f, "Ball", smoothing=1, pos=pos))
+    s.add(Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 4))], lens=50))
+    tde = "lom Light 1 1 1 %g\n" % AREA_INTENSITY
+    cfg = ("# %s.cfg: issue 28's many-object scene\n"
+           "render_mode RM_DIRECT_LIGHT\nres_x 256\nres_y 256\n" % name)
+    return s, tde, cfg
+
+
 def write_scenes(root="scenes"):
     # demo: what the README renders, global illumination, the area light's
     # soft shadows and the glass sphere's caustic in seconds

@@ -32,6 +32,7 @@ R = os.path.abspath(os.environ.get("R_BIN", os.path.join(ROOT, "r")))
 BRT = os.path.join(ROOT, "build", "release", "bench_rt")
 BKNN = os.path.join(ROOT, "build", "release", "bench_knn")
 IMG = os.path.join(ROOT, "doc", "images")
+FRAME_RAYS = re.compile(r"^frame -?\d+: ([0-9.]+) s, (\d+) rays, \d+ rays/s, (\d+) shadow rays")
 LINE = re.compile(r"^frame -?\d+: ([0-9.]+) s, (\d+) rays, .*?, (\d+) triangle tests")
 # the thesis' tables 5.1/5.2: scene, triangles, intersections/s on an Athlon XP 2600+
 THESIS_RT = [("sp2.3ds", 1048, 5373904), ("ring4.3ds", 3254, 5610516),
@@ -126,20 +127,85 @@ def render_seconds(scene, extra, runs):
     return statistics.median(secs), rays, tests
 
 
-def splice_section(out, head, parts, runs):
+def splice_section(out, head, parts, runs, only="raycast", after=None):
     """replace the section of out that starts at head (up to the next "## ")
-    with parts, saying when and how it was measured"""
+    with parts, saying when and how it was measured; a section not there
+    yet goes before the one headed `after`"""
     doc = open(out).read()
-    a = doc.index(head)
-    e = doc.find("\n## ", a + len(head))
-    e = len(doc) if e < 0 else e + 1
-    body = "".join(parts).rstrip("\n") + "\n\n"
+    if head not in doc:
+        a = e = doc.index(after)
+    else:
+        a = doc.index(head)
+        e = doc.find("\n## ", a + len(head))
+        e = len(doc) if e < 0 else e + 1
+    body = "".join(parts).lstrip("\n").rstrip("\n") + "\n\n"
     body = body.replace("\n\n", "\n\nThis section alone measured on %s (`tools/perf.py --only "
-                        "raycast --runs %d`), medians of %d runs.\n\n"
-                        % (time.strftime("%Y-%m-%d"), runs, runs), 1)
+                        "%s --runs %d`), medians of %d runs.\n\n"
+                        % (time.strftime("%Y-%m-%d"), only, runs, runs), 1)
     with open(out, "w") as f:
         f.write(doc[:a] + body + doc[e:])
     print("wrote", out)
+
+
+FRAMES_HEAD = "## Whole frames of a big scene against Embree's casting"
+
+
+def whole_frames(tmp, runs, quick):
+    """issue 28: whole RM_DIRECT_LIGHT frames of many-object scenes with two
+    area lights (mk3ds.many_objects), one thread, against Embree's raw
+    casting of the same kinds of rays on the same triangles (bench_rt, in
+    the same run): our rays per second of frame time over the rate at which
+    Embree casts that frame's mix of camera and shadow rays"""
+    cases = [("many", 8, 5, 2 if quick else 4)]
+    if not quick:
+        cases.append(("many1m", 10, 5, 5))
+    md = ["\n" + FRAMES_HEAD + "\n\n"
+          "`tools/mk3ds.py`'s `many_objects`: the box lit by two area lights, with rows of "
+          "geospheres (every other one sliding over the 4 frames), rendered whole by `./r "
+          "--threads 1` in `RM_DIRECT_LIGHT` at 256 x 256, 4 samples a pixel, 10 shadow rays "
+          "a light (each frame's time and rays from its frame line, all 4 frames: frames 1-3 "
+          "move objects), against `build/release/bench_rt` on the same file in the same run "
+          "(Embree's `rtcIntersect1` on primary rays and `rtcOccluded1` on shadow rays).  "
+          "*Embree's rate for the frame's rays*: the frame's camera and shadow rays over "
+          "the time Embree takes to cast as many of each, at its primary and shadow rates.  "
+          "The goal (issue 28): 0.5.\n\n"
+          "| scene | triangles | accel | s/frame | rays/frame | of them shadow | Mrays/s, whole "
+          "frame | Embree primary / shadow Mrays/s | Embree's rate for the frame's rays | "
+          "ratio |\n|---|---|---|---|---|---|---|---|---|---|\n"]
+    for name, rows, cols, sub in cases:
+        sc, tde, cfg = mk3ds.many_objects(name, rows, cols, sub)
+        d = os.path.join(tmp, name)
+        os.makedirs(d, exist_ok=True)
+        path = os.path.join(d, name + ".3ds")
+        sc.write(path)
+        with open(os.path.join(d, name + ".3de"), "w") as f:
+            f.write(tde)
+        with open(os.path.join(d, name + ".cfg"), "w") as f:
+            f.write(cfg)
+        em = {r["set"]: r for r in bench_rt(["--res", "64" if quick else "256", path], runs)}
+        tris = em["primary"]["tris"]
+        for accel in ("bvh", "bvh_objects"):
+            per = []
+            for _ in range(runs):
+                with tempfile.TemporaryDirectory() as out:
+                    p = subprocess.run([R, "--threads", "1", "-o", out, "--set", "accel=" + accel]
+                                       + (["--set", "res_x=64", "--set", "res_y=64"] if quick
+                                          else []) + [path], capture_output=True, text=True,
+                                       check=True)
+                fl = [FRAME_RAYS.match(x) for x in p.stderr.splitlines()]
+                fl = [x for x in fl if x]
+                per.append((sum(float(x.group(1)) for x in fl) / len(fl),
+                            sum(int(x.group(2)) for x in fl) / len(fl),
+                            sum(int(x.group(3)) for x in fl) / len(fl)))
+            secs = statistics.median(x[0] for x in per)
+            rays, shadow = per[0][1], per[0][2]
+            e_p, e_s = em["primary"]["embree"], em["shadow"]["embree"]
+            e_rate = rays / ((rays - shadow) / e_p + shadow / e_s)
+            ours = rays / secs / 1e6
+            md.append("| %s | %d | %s | %.3f | %.0f | %.0f | %.2f | %.2f / %.2f | %.2f | **%.2f** "
+                      "|\n" % (name, tris, accel, secs, rays, shadow, ours, e_p, e_s, e_rate,
+                               ours / e_rate))
+    return md
 
 
 def main():
@@ -147,9 +213,10 @@ def main():
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "performance.md"))
-    ap.add_argument("--only", choices=["raycast"],
-                    help="measure only the ray casting against Embree and replace that "
-                         "section of --out, keeping the rest")
+    ap.add_argument("--only", choices=["raycast", "frames"],
+                    help="measure only the ray casting against Embree (or only the whole "
+                         "frames of big scenes against it) and replace that section of --out, "
+                         "keeping the rest")
     a = ap.parse_args()
     q = a.quick
     cores = os.cpu_count()
@@ -161,6 +228,10 @@ def main():
                                  a.runs)]
     tmp = tempfile.mkdtemp(prefix="r_perf_")
     try:
+        if a.only == "frames":
+            splice_section(a.out, FRAMES_HEAD, whole_frames(tmp, a.runs, q), a.runs, "frames",
+                           after="## Photon lookups against nanoflann")
+            return 0
         rooms = thesis_size_scenes(tmp)
         # ---- ray casting against Embree ----------------------------------
         scenes = [os.path.join(ROOT, "scenes", n, n + ".3ds") for n in
@@ -235,6 +306,7 @@ def main():
         if a.only == "raycast":
             splice_section(a.out, "## Ray casting against Intel Embree", md[1:], a.runs)
             return 0
+        md += whole_frames(tmp, a.runs, q)
         # ---- photon lookups --------------------------------------------
         sizes = ["10000", "100000"] if q else ["10000", "100000", "1000000"]
         p = subprocess.run([BKNN, "--runs", str(a.runs), "--queries", "2000" if q else "20000"] +
