@@ -95,15 +95,5 @@ void mc_stratum(int k, int n, double j1, double j2, double *u1, double *u2)
      * left over are uniform over the square.  Every sample is then an
      * unbiased estimate and so is their mean (a grid of ceil(sqrt(n))
      * columns would leave cells empty and bias the result). */
-    int sx = (int)floor(sqrt((double)n)), sy;
-    if (sx < 1)
-        sx = 1;
-    sy = n / sx;
-    if (k >= sx * sy) {
-        *u1 = j1;
-        *u2 = j2;
-        return;
-    }
-    *u1 = ((k % sx) + j1) / sx;
-    *u2 = ((k / sx) + j2) / sy;
+    mc_grid_sample(mc_grid_of(n), k, j1, j2, u1, u2);
 }

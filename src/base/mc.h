@@ -7,6 +7,8 @@
 #ifndef MC_H
 #define MC_H
 
+#include <math.h>
+
 #include "mx.h"
 
 /* an orthonormal basis t1, t2 around unit n (Duff et al., JCGT 2017) */
@@ -37,5 +39,33 @@ mx_vec3 mc_triangle(mx_vec3 a, mx_vec3 b, mx_vec3 c, double u1, double u2);
  * (sx = floor(sqrt(n)), sy = floor(n/sx)) one per cell of a grid, jittered
  * by (j1, j2) in [0, 1); the rest uniform.  Unbiased for every n. */
 void mc_stratum(int k, int n, double j1, double j2, double *u1, double *u2);
+
+/* mc_stratum's grid for n samples, worked out once for a loop over k
+ * (its sqrt and division are not repeated per sample): mc_grid_sample(
+ * mc_grid_of(n), k, ...) gives mc_stratum(k, n, ...)'s u1, u2 to the bit */
+typedef struct {
+    int sx, sy;
+} mc_grid;
+
+static inline mc_grid mc_grid_of(int n)
+{
+    mc_grid g;
+    g.sx = (int)floor(sqrt((double)n));
+    if (g.sx < 1)
+        g.sx = 1;
+    g.sy = n / g.sx;
+    return g;
+}
+
+static inline void mc_grid_sample(mc_grid g, int k, double j1, double j2, double *u1, double *u2)
+{
+    if (k >= g.sx * g.sy) {
+        *u1 = j1;
+        *u2 = j2;
+        return;
+    }
+    *u1 = ((k % g.sx) + j1) / g.sx;
+    *u2 = ((k / g.sx) + j2) / g.sy;
+}
 
 #endif

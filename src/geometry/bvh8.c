@@ -216,8 +216,10 @@ static float cull_of(double best)
 
 /* the distance and barycentrics of a triangle the float test accepted,
  * from the double ray and vertices (Woop et al.'s formulas without their
- * sign test: which triangle was hit is the float test's to say) */
-static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, double *t,
+ * sign test: which triangle was hit is the float test's to say); for an
+ * occlusion ray (any) only whether its t lies within (tmin, tmax): its t,
+ * u and w may then be rough */
+static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, int any, double *t,
                   double *u, double *w)
 {
     const int kx = r->kx, ky = r->ky, kz = r->kz;
@@ -241,6 +243,14 @@ static int refine(bvh8_ray *r, const double (*v)[3], double tmin, double tmax, d
             double sn = den > 0 ? num : -num; /* t = sn / ad */
             if (sn <= (tmin - m) * ad || sn >= (tmax + m) * ad)
                 return 0;
+            /* an occlusion ray (any) asks only whether it is blocked: a
+             * plane's t inside the limits by the same margin is inside for
+             * the full test too, whose t differs from it by rounding only */
+            if (any && sn > (tmin + m) * ad && sn < (tmax - m) * ad) {
+                *t = sn / ad;
+                *u = *w = 0;
+                return 1;
+            }
         }
     }
     if (r->dsz == 0) { /* the first triangle this ray needs measured */

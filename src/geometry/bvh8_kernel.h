@@ -11,9 +11,11 @@ typedef struct {
 } FN(tconst);
 
 /* block bl against the ray: the triangles the float test accepts within
- * (tlo, thi), each then measured in double; returns 1 when *best improved */
+ * (tlo, thi), each then measured in double (for an occlusion ray, any,
+ * only as far as refine needs to know it is blocked); returns 1 when
+ * *best improved */
 static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const FN(tconst) * c,
-                    double tmin, double *best, geom_hit *hit)
+                    double tmin, double *best, int any, geom_hit *hit)
 {
     const V4 zero = V_SET1(0.0f);
     V4 akz = V_SUB(V_LOAD(bl->v[0][r->kz]), c->okz), bkz = V_SUB(V_LOAD(bl->v[1][r->kz]), c->okz),
@@ -78,13 +80,15 @@ static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const
     for (k = 0; m; k++, m >>= 1) {
         double th, u, v;
         if ((m & 1) && refine(r, (const double(*)[3])t->dv[bl->first + (uint32_t)k], tmin, *best,
-                              &th, &u, &v)) {
+                              any, &th, &u, &v)) {
             *best = th;
             hit->t = th;
             hit->u = u;
             hit->v = v;
             hit->tri = bl->id[k];
             improved = 1;
+            if (any) /* blocked: the rest cannot unblock it */
+                break;
         }
     }
     return improved;
@@ -137,7 +141,7 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
             int got = 0;
             for (; bl < end; bl++) {
                 ntests += bl->n;
-                got |= FN(leaf)(t, bl, &r, &tc, tmin, &best, hit);
+                got |= FN(leaf)(t, bl, &r, &tc, tmin, &best, any, hit);
                 if (got && any)
                     break;
             }

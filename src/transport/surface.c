@@ -137,30 +137,46 @@ static void point_lights(const surface_ctx *x, const surface_point *sp, double o
 }
 
 /* eq. 2.10 with p(x') = 1/A: (A/M) sum f_r V Le cos(theta) cos(theta') / r^2
- * over M = shadow_samples stratified points of each area light */
+ * over M = shadow_samples stratified points of each area light.  The
+ * points and ways are set up AREA_BATCH at a time and then their shadow
+ * rays cast: the set-ups (square roots and a division each) do not wait
+ * on one another, so the processor overlaps them.  The numbers drawn,
+ * the rays and the order of the sum are those of one loop over j. */
+#define AREA_BATCH 16
+
 static void area_lights(const surface_ctx *x, const surface_point *sp, double out[3],
                         surface_counters *c, rng_state *r)
 {
     const scene_scene *s = x->s;
-    int i, j, k, m = x->p->shadow_samples;
+    int i, j0, b, k, m = x->p->shadow_samples;
+    mc_grid g = mc_grid_of(m);
     mx_vec3 p = sp->above;
     for (i = 0; i < s->nareas; i++) {
         const scene_area_state *a = &x->fr->areas[i];
         double sum[3] = {0, 0, 0};
         if (!a->visible || light_off(x, s->nlights + i))
             continue;
-        for (j = 0; j < m && !surface_cancelled(x); j++) {
-            double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r), r2, cosn, cosl, f[3];
-            mx_vec3 y, nl, d, wi;
-            mc_stratum(j, m, j1, j2, &u1, &u2);
-            scene_area_point(a, u1, u2, &y, &nl);
-            if (!towards(p, y, sp, &d, &r2, &wi, &cosn))
-                continue;
-            cosl = -mx_dot(nl, wi); /* emits from its front only */
-            if (cosl <= 0 || !unblocked(x, p, d, wi, sp, f, c))
-                continue;
-            for (k = 0; k < 3; k++)
-                sum[k] += f[k] * a->exitance[k] / MX_PI * cosn * cosl / r2;
+        for (j0 = 0; j0 < m && !surface_cancelled(x); j0 += AREA_BATCH) {
+            int nb = m - j0 < AREA_BATCH ? m - j0 : AREA_BATCH;
+            mx_vec3 d[AREA_BATCH], wi[AREA_BATCH];
+            double r2[AREA_BATCH], cosn[AREA_BATCH], cosl[AREA_BATCH];
+            for (b = 0; b < nb; b++) {
+                double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r);
+                mx_vec3 y, nl;
+                mc_grid_sample(g, j0 + b, j1, j2, &u1, &u2);
+                scene_area_point(a, u1, u2, &y, &nl);
+                /* cosl 0: no ray (the point behind the surface, or the
+                 * light turned away: it emits from its front only) */
+                cosl[b] = towards(p, y, sp, &d[b], &r2[b], &wi[b], &cosn[b]) ? -mx_dot(nl, wi[b])
+                                                                             : 0;
+            }
+            for (b = 0; b < nb; b++) {
+                double f[3];
+                if (cosl[b] <= 0 || !unblocked(x, p, d[b], wi[b], sp, f, c))
+                    continue;
+                for (k = 0; k < 3; k++)
+                    sum[k] += f[k] * a->exitance[k] / MX_PI * cosn[b] * cosl[b] / r2[b];
+            }
         }
         for (k = 0; k < 3; k++)
             out[k] += a->area / m * sum[k];
