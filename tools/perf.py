@@ -250,7 +250,7 @@ def main():
                   "to a light.  Ours: the renderer's own `scene_intersect`/`scene_occluded` (hit "
                   "point, normals and texture coordinates included) with the default `accel "
                   "bvh` (`bvh8.h`: eight-wide float BVH, SSE, watertight float test with "
-                  "double distances; scenes of up to 262144 triangles as one world-space tree "
+                  "double distances; scenes of up to 2097152 triangles as one world-space tree "
                   "per frame), and with `accel kdtree` (the thesis' two-level structure, each "
                   "object's kd-tree in object space, double precision) of SAH and of "
                   "mid-split trees; Embree 3: one BVH over the frame's world triangles "

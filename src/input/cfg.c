@@ -199,7 +199,7 @@ static const cfg_info table[] = {
      0, NULL},
     {"accel", CFG_ENUM, OFF(accel), "bvh", 0, 0, accels,
      "ray casting: a float BVH of eight-wide nodes, tested four boxes and four triangles at "
-     "a time (watertight, distances in double), over the frame's world triangles up to 262144 "
+     "a time (watertight, distances in double), over the frame's world triangles up to 2097152 "
      "of them, else one per object; bvh_objects: one per object always; kdtree: the thesis' "
      "kd-trees (kdtree_build)",
      0, "kdtree"},

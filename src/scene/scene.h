@@ -195,7 +195,12 @@ typedef struct scene_scene {
      * casts against one BVH8 over the world triangles of its visible
      * placements (built by scene_frame_set, again only when something moved),
      * so that a ray meets no object boxes and no transforms; larger scenes
-     * keep one BVH8 per object in object space under the top-level BVH */
+     * keep one BVH8 per object in object space under the top-level BVH.
+     * The bound is measured (issue 28, doc/performance.md): on many-object
+     * scenes at 256 x 256 with a rebuild in every frame, the world tree is
+     * 1.43 times as fast at 1M triangles and 1.09 at 2M, where its build
+     * (0.8 s a million) nears what the object boxes and transforms cost;
+     * it holds about 115 bytes a triangle more */
     int world;
     uint32_t
         *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
@@ -208,7 +213,7 @@ typedef struct scene_scene {
 } scene_scene;
 
 #ifndef SCENE_WORLD_MAX
-#define SCENE_WORLD_MAX 262144
+#define SCENE_WORLD_MAX 2097152
 #endif
 
 typedef struct {
