@@ -37,9 +37,17 @@
 #endif
 #define BVH8_W (4 * BVH8_G)
 
+/* a third kernel, with a node's eight boxes in one AVX operation, for
+ * GCC and Clang on x86 (their target attribute and __builtin_cpu_supports) */
+#if defined(BVH8_SSE) && BVH8_G == 2 && defined(__GNUC__) &&                                     \
+    (defined(__x86_64__) || defined(__i386__)) && !defined(BVH8_NO_AVX2)
+#define BVH8_AVX2 1
+#endif
+
 typedef struct {
-    float b[BVH8_G][2][3][4]; /* [group][lo, hi][axis][child], relative to the tree's off */
-    uint32_t child[BVH8_W];   /* inner node, a leaf's BVH8_LEAF | blocks, or BVH8_EMPTY */
+    float b[2][3][BVH8_W];  /* [lo, hi][axis][child], relative to the tree's off: a
+                              group's four lanes, or (AVX2) all eight, in one load */
+    uint32_t child[BVH8_W]; /* inner node, a leaf's BVH8_LEAF | blocks, or BVH8_EMPTY */
 #if BVH8_G == 1
     uint32_t pad[4]; /* 128 bytes: two cache lines */
 #elif (BVH8_W * 4) % 64
@@ -308,7 +316,23 @@ static float edge_sign(float a, float b, float c, float d)
 #define M_AND(a, b) _mm_and_ps(a, b)
 #define M_BITS(m) _mm_movemask_ps(m)
 #define FN(x) x##_sse
+#define KATTR
 #include "bvh8_kernel.h"
+#undef FN
+#undef KATTR
+#ifdef BVH8_AVX2
+/* the same with the eight boxes of a node in one AVX operation per plane
+ * (NODE8): lane for lane the same IEEE single operations, so the same
+ * bits; compiled for AVX2 alone and called only where the processor has
+ * it (bvh8_intersect) */
+#define FN(x) x##_avx2
+#define KATTR __attribute__((target("avx2")))
+#define NODE8 1
+#include "bvh8_kernel.h"
+#undef NODE8
+#undef KATTR
+#undef FN
+#endif
 #undef V4
 #undef M4
 #undef V_LOAD
@@ -328,7 +352,6 @@ static float edge_sign(float a, float b, float c, float d)
 #undef M_OR
 #undef M_AND
 #undef M_BITS
-#undef FN
 #endif
 
 /* the portable twin: each operation lane by lane, as SSE rounds it (IEEE
@@ -410,7 +433,9 @@ SM_OP(sm_eq, a.f[k] == b.f[k])
 #define M_AND(a, b) ((a) & (b))
 #define M_BITS(m) ((int)(m))
 #define FN(x) x##_scalar
+#define KATTR
 #include "bvh8_kernel.h"
+#undef KATTR
 #undef FN
 
 int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
@@ -432,14 +457,40 @@ int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tm
 #define TRAVERSE traverse_scalar
 #endif
 
+/* AVX2 where the processor has it (a load and a test of what libgcc
+ * found at start), else SSE, else the scalar twin: the same bits */
+#ifdef BVH8_AVX2
+#define HAS_AVX2() __builtin_cpu_supports("avx2")
+#else
+#define HAS_AVX2() 0
+#define traverse_avx2 TRAVERSE
+#endif
+
 int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                    geom_hit *hit, long *tests)
 {
+    if (HAS_AVX2())
+        return traverse_avx2(t, org, dir, tmin, tmax, hit, 0, tests);
     return TRAVERSE(t, org, dir, tmin, tmax, hit, 0, tests);
 }
 
 int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                   long *tests)
+{
+    geom_hit h;
+    if (HAS_AVX2())
+        return traverse_avx2(t, org, dir, tmin, tmax, &h, 1, tests);
+    return TRAVERSE(t, org, dir, tmin, tmax, &h, 1, tests);
+}
+
+int bvh8_intersect_sse(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                       geom_hit *hit, long *tests)
+{
+    return TRAVERSE(t, org, dir, tmin, tmax, hit, 0, tests);
+}
+
+int bvh8_occluded_sse(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                      long *tests)
 {
     geom_hit h;
     return TRAVERSE(t, org, dir, tmin, tmax, &h, 1, tests);
@@ -630,11 +681,11 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
     }
     for (k = 0; k < BVH8_W; k++) {
         bvh8_node *nd = &t->nodes[node];
-        float(*b)[3][4] = nd->b[k / 4];
+        float(*b)[3][BVH8_W] = nd->b;
         if (k >= nc) {
             for (a = 0; a < 3; a++) {
-                b[0][a][k % 4] = INFINITY;
-                b[1][a][k % 4] = -INFINITY;
+                b[0][a][k] = INFINITY;
+                b[1][a][k] = -INFINITY;
             }
             nd->child[k] = BVH8_EMPTY;
             continue;
@@ -642,8 +693,8 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
         for (a = 0; a < 3; a++) { /* outwards: the float box holds the double triangles */
             double lo = (geom_axis(ch[k].box.lo, a) - t->off[a]) * t->scale,
                    hi = (geom_axis(ch[k].box.hi, a) - t->off[a]) * t->scale;
-            b[0][a][k % 4] = round_down(lo - 1e-15 * fabs(lo));
-            b[1][a][k % 4] = round_up(hi + 1e-15 * fabs(hi));
+            b[0][a][k] = round_down(lo - 1e-15 * fabs(lo));
+            b[1][a][k] = round_up(hi + 1e-15 * fabs(hi));
         }
         if (ch[k].e - ch[k].b <= (nc == BVH8_W ? LEAF_FULL : LEAF_MAX)) {
             t->sah += geom_box_area(ch[k].box) / c->root_area * (ch[k].e - ch[k].b);

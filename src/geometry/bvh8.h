@@ -18,7 +18,9 @@
  *
  * Traversal: nearest child first, a node's boxes tested as two groups of
  * four (SSE where the compiler has it, else a portable scalar kernel that
- * gives the same bits; bvh8_*_scalar call it directly, for the tests).  Eight
+ * gives the same bits; bvh8_*_scalar call it directly, for the tests), or
+ * all eight at once with AVX where the processor has it (the same bits
+ * again; bvh8_*_sse call the four-wide kernel, for the tests).  Eight
  * children rather than four: traversal waits on each node's test before it
  * can load the next, so fewer levels pay more than the wider tests cost
  * (measured in doc/performance.md).  Box tests are conservative (Ize 2013:
@@ -77,5 +79,11 @@ int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double t
                           geom_hit *hit, long *tests);
 int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                          long *tests);
+/* ... and through the four-wide SSE kernel (the scalar one without SSE),
+ * which bvh8_intersect passes over for AVX2 where the processor has it */
+int bvh8_intersect_sse(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                       geom_hit *hit, long *tests);
+int bvh8_occluded_sse(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
+                      long *tests);
 
 #endif

@@ -5,6 +5,15 @@
  * two instances: only the V_ and M_ operations touch lanes, and the rare
  * double-precision recomputation of an edge function is scalar in both. */
 
+/* the node test's lanes: eight (NODE8, AVX) or four */
+#ifdef NODE8
+#define N_T __m256
+#define N_SET1(x) _mm256_set1_ps(x)
+#else
+#define N_T V4
+#define N_SET1(x) V_SET1(x)
+#endif
+
 /* the ray's broadcast constants for the triangle test */
 typedef struct {
     V4 okx, oky, okz, sx, sy, sz;
@@ -14,8 +23,8 @@ typedef struct {
  * (tlo, thi), each then measured in double (for an occlusion ray, any,
  * only as far as refine needs to know it is blocked); returns 1 when
  * *best improved */
-static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const FN(tconst) * c,
-                    double tmin, double *best, int any, geom_hit *hit)
+KATTR static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r,
+                          const FN(tconst) * c, double tmin, double *best, int any, geom_hit *hit)
 {
     const V4 zero = V_SET1(0.0f);
     V4 akz = V_SUB(V_LOAD(bl->v[0][r->kz]), c->okz), bkz = V_SUB(V_LOAD(bl->v[1][r->kz]), c->okz),
@@ -94,8 +103,8 @@ static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r, const
     return improved;
 }
 
-static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
-                        geom_hit *hit, int any, long *tests)
+KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin,
+                              double tmax, geom_hit *hit, int any, long *tests)
 {
     uint32_t stack[BVH8_STACK], ref = 0;
     float sdist[BVH8_STACK], cull;
@@ -104,30 +113,30 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
     double best = tmax;
     bvh8_ray r;
     FN(tconst) tc;
-    V4 ox, oy, oz, ix, iy, iz, fx, fy, fz, vtmin, vcull;
+    N_T ox, oy, oz, ix, iy, iz, fx, fy, fz, vtmin, vcull;
     if (!t->ntris || !(tmax > tmin) || !ray_prep(t, org, dir, &r))
         return 0;
     cull = cull_of(best * r.tsc);
     /* offsets into a node's b of each axis' near and far planes */
-    nearx = r.nx[0] ? 12 : 0;
-    neary = (r.nx[1] ? 12 : 0) + 4;
-    nearz = (r.nx[2] ? 12 : 0) + 8;
-    farx = r.nx[0] ? 0 : 12;
-    fary = (r.nx[1] ? 0 : 12) + 4;
-    farz = (r.nx[2] ? 0 : 12) + 8;
-    ox = V_SET1(r.o[0]);
-    oy = V_SET1(r.o[1]);
-    oz = V_SET1(r.o[2]);
-    ix = V_SET1(r.inv[0]);
-    iy = V_SET1(r.inv[1]);
-    iz = V_SET1(r.inv[2]);
+    nearx = (r.nx[0] ? 3 : 0) * BVH8_W;
+    neary = ((r.nx[1] ? 3 : 0) + 1) * BVH8_W;
+    nearz = ((r.nx[2] ? 3 : 0) + 2) * BVH8_W;
+    farx = (r.nx[0] ? 0 : 3) * BVH8_W;
+    fary = ((r.nx[1] ? 0 : 3) + 1) * BVH8_W;
+    farz = ((r.nx[2] ? 0 : 3) + 2) * BVH8_W;
+    ox = N_SET1(r.o[0]);
+    oy = N_SET1(r.o[1]);
+    oz = N_SET1(r.o[2]);
+    ix = N_SET1(r.inv[0]);
+    iy = N_SET1(r.inv[1]);
+    iz = N_SET1(r.inv[2]);
     /* far planes through 1 / d scaled up by more than 1 + 2 gamma(3) (Ize
      * 2013, and the rounding of the product): no box the ray touches fails */
-    fx = V_SET1(r.inv[0] * (1.0f + 6 * FLT_EPSILON));
-    fy = V_SET1(r.inv[1] * (1.0f + 6 * FLT_EPSILON));
-    fz = V_SET1(r.inv[2] * (1.0f + 6 * FLT_EPSILON));
-    vtmin = V_SET1(tmin > 0 ? to_f(tmin * r.tsc) * (1 - 4 * FLT_EPSILON) : 0.0f);
-    vcull = V_SET1(cull);
+    fx = N_SET1(r.inv[0] * (1.0f + 6 * FLT_EPSILON));
+    fy = N_SET1(r.inv[1] * (1.0f + 6 * FLT_EPSILON));
+    fz = N_SET1(r.inv[2] * (1.0f + 6 * FLT_EPSILON));
+    vtmin = N_SET1(tmin > 0 ? to_f(tmin * r.tsc) * (1 - 4 * FLT_EPSILON) : 0.0f);
+    vcull = N_SET1(cull);
     tc.okx = V_SET1(r.o[r.kx]);
     tc.oky = V_SET1(r.o[r.ky]);
     tc.okz = V_SET1(r.o[r.kz]);
@@ -150,15 +159,31 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
                 if (any)
                     break;
                 cull = cull_of(best * r.tsc);
-                vcull = V_SET1(cull);
+                vcull = N_SET1(cull);
             }
         } else {
             const bvh8_node *nd = &t->nodes[ref];
             const uint32_t *child = nd->child;
             float d[BVH8_W];
-            int m = 0, g;
+            int m = 0;
+#ifdef NODE8
+            const float *b = &nd->b[0][0][0];
+            __m256 tn = _mm256_max_ps(
+                _mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(b + nearx), ox), ix),
+                              _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(b + neary), oy), iy)),
+                _mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(b + nearz), oz), iz),
+                              vtmin));
+            __m256 tf = _mm256_min_ps(
+                _mm256_min_ps(_mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(b + farx), ox), fx),
+                              _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(b + fary), oy), fy)),
+                _mm256_min_ps(_mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(b + farz), oz), fz),
+                              vcull));
+            m = _mm256_movemask_ps(_mm256_cmp_ps(tn, tf, _CMP_LE_OS));
+            _mm256_storeu_ps(d, tn);
+#else
+            int g;
             for (g = 0; g < BVH8_G; g++) {
-                const float *b = &nd->b[g][0][0][0];
+                const float *b = &nd->b[0][0][4 * g];
                 V4 tn = V_MAX(V_MAX(V_MUL(V_SUB(V_LOAD(b + nearx), ox), ix),
                                     V_MUL(V_SUB(V_LOAD(b + neary), oy), iy)),
                               V_MAX(V_MUL(V_SUB(V_LOAD(b + nearz), oz), iz), vtmin));
@@ -168,6 +193,7 @@ static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmi
                 m |= M_BITS(M_LE(tn, tf)) << 4 * g;
                 V_STORE(d + 4 * g, tn);
             }
+#endif
             if (m) {
                 int k0 = LOW_BIT(m), rest = m & (m - 1);
                 if (!rest) { /* one child: no stack */
@@ -223,3 +249,6 @@ done:
         *tests += ntests;
     return found;
 }
+
+#undef N_T
+#undef N_SET1

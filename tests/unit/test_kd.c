@@ -76,7 +76,8 @@
 /* the structures under test: the kd-trees of both builders (indices
  * 0 .. KD_BUILDERS - 1) and the BVH8, each through the record the scene
  * casts through (accel.h); the BVH8's every answer is also checked
- * against its scalar twin, bit for bit */
+ * against its scalar twin and its SSE kernel (the default being AVX2
+ * where the processor has it), bit for bit */
 enum { ACC_BVH8 = KD_BUILDERS, ACC_N };
 
 typedef struct {
@@ -122,11 +123,18 @@ static int acc_intersect(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double
     if (!a->b4)
         return r;
     rs = bvh8_intersect_scalar(a->b4, o, d, tmin, tmax, &hs, NULL);
-    HOT_ASSERT(r == rs, "SSE and scalar kernels differ: hit %d, %d", r, rs);
+    HOT_ASSERT(r == rs, "the default and scalar kernels differ: hit %d, %d", r, rs);
     if (r)
         HOT_ASSERT(h->t == hs.t && h->u == hs.u && h->v == hs.v && h->tri == hs.tri,
-                   "SSE and scalar kernels differ: t %.17g %.17g, tri %u %u", h->t, hs.t, h->tri,
-                   hs.tri);
+                   "the default and scalar kernels differ: t %.17g %.17g, tri %u %u", h->t, hs.t,
+                   h->tri, hs.tri);
+    rs = bvh8_intersect_sse(a->b4, o, d, tmin, tmax, &hs, NULL);
+    HOT_ASSERT(r == rs,
+               "the default (AVX2 where there is one) and SSE kernels differ: hit %d, %d", r, rs);
+    if (r)
+        HOT_ASSERT(h->t == hs.t && h->u == hs.u && h->v == hs.v && h->tri == hs.tri,
+                   "the default and SSE kernels differ: t %.17g %.17g, tri %u %u", h->t, hs.t,
+                   h->tri, hs.tri);
     return r;
 }
 
@@ -134,8 +142,9 @@ static int acc_occluded(const acc *a, mx_vec3 o, mx_vec3 d, double tmin, double 
 {
     int r = accel_occluded(&a->a, o, d, tmin, tmax, tests);
     if (a->b4)
-        HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL),
-                   "SSE and scalar kernels differ: occluded %d", r);
+        HOT_ASSERT(r == bvh8_occluded_scalar(a->b4, o, d, tmin, tmax, NULL) &&
+                       r == bvh8_occluded_sse(a->b4, o, d, tmin, tmax, NULL),
+                   "the default, SSE and scalar kernels differ: occluded %d", r);
     return r;
 }
 
