@@ -295,6 +295,22 @@ static float edge_sign(float a, float b, float c, float d)
 
 /* ---- the kernels ----------------------------------------------------------- */
 
+/* a pushed child's memory asked for before it is popped (node or leaf
+ * block); nothing where the compiler has no prefetch */
+#if defined(__GNUC__)
+#define PREFETCH_REF(t, ref)                                                                     \
+    do {                                                                                         \
+        const char *pf_ = (ref)&BVH8_LEAF ? (const char *)&(t)->blocks[(ref)&BVH8_INDEX]         \
+                                          : (const char *)&(t)->nodes[(ref)];                    \
+        __builtin_prefetch(pf_);                                                                 \
+        __builtin_prefetch(pf_ + 64);                                                            \
+        __builtin_prefetch(pf_ + 128);                                                           \
+        __builtin_prefetch(pf_ + 192);                                                           \
+    } while (0)
+#else
+#define PREFETCH_REF(t, ref) ((void)0)
+#endif
+
 #ifdef BVH8_SSE
 #define V4 __m128
 #define M4 __m128

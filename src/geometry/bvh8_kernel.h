@@ -205,6 +205,7 @@ KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, doub
                     int n0 = any || d[k0] <= d[k1];
                     stack[sp] = child[n0 ? k1 : k0];
                     sdist[sp++] = d[n0 ? k1 : k0];
+                    PREFETCH_REF(t, stack[sp - 1]);
                     ref = child[n0 ? k0 : k1];
                     continue;
                 }
@@ -231,6 +232,7 @@ KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, doub
                     for (k = 0; k < nh - 1; k++) {
                         stack[sp] = cr[k];
                         sdist[sp++] = cd[k];
+                        PREFETCH_REF(t, cr[k]);
                     }
                     ref = cr[nh - 1];
                     continue;
