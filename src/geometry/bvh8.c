@@ -78,6 +78,9 @@ struct bvh8_tree {
     double off[3], scale;
     float ext; /* largest extent of the bounds, scaled */
     geom_box box;
+    /* leaf slot -> the triangle it holds, as bvh8_build numbered them
+     * (bvh8_refit's; bvh8_make's trees drop it) */
+    uint32_t *src;
     /* build scratch (bvh8_new's trees keep it for the next build) */
     geom_box *tb;
     double (*cen)[3];
@@ -634,12 +637,52 @@ static void split(const bctx *c, const part *p, part *l, part *r, int median)
     part_bounds(t, r);
 }
 
+/* triangle tri (indices into verts) into lane k of block bl and leaf slot
+ * slot: its double vertices and unit normal, and its float vertices in
+ * the tree's frame; returns its box */
+static geom_box put_tri(bvh8_tree *t, bvh8_block *bl, int k, uint32_t slot, const mx_vec3 *verts,
+                        const uint32_t tri[3])
+{
+    double(*dv)[3] = t->dv[slot];
+    geom_box b = geom_box_empty();
+    mx_vec3 nrm;
+    int j, a;
+    for (j = 0; j < 3; j++) {
+        mx_vec3 v = verts[tri[j]];
+        b = geom_box_point(b, v);
+        dv[j][0] = v.x;
+        dv[j][1] = v.y;
+        dv[j][2] = v.z;
+        for (a = 0; a < 3; a++) /* to nearest: a shared vertex rounds alike everywhere */
+            bl->v[j][a][k] = to_f((dv[j][a] - t->off[a]) * t->scale);
+    }
+    nrm = mx_cross(mx_v3(dv[1][0] - dv[0][0], dv[1][1] - dv[0][1], dv[1][2] - dv[0][2]),
+                   mx_v3(dv[2][0] - dv[0][0], dv[2][1] - dv[0][1], dv[2][2] - dv[0][2]));
+    nrm = mx_dot(nrm, nrm) > 0 ? mx_norm(nrm) : mx_v3(0, 0, 0); /* 0: never rejects */
+    dv[3][0] = nrm.x;
+    dv[3][1] = nrm.y;
+    dv[3][2] = nrm.z;
+    return b;
+}
+
+/* child k's float box in node nd from its double box: outwards, so that
+ * the float box holds the double triangles */
+static void put_box(const bvh8_tree *t, bvh8_node *nd, int k, geom_box box)
+{
+    int a;
+    for (a = 0; a < 3; a++) {
+        double lo = (geom_axis(box.lo, a) - t->off[a]) * t->scale,
+               hi = (geom_axis(box.hi, a) - t->off[a]) * t->scale;
+        nd->b[0][a][k] = round_down(lo - 1e-15 * fabs(lo));
+        nd->b[1][a][k] = round_up(hi + 1e-15 * fabs(hi));
+    }
+}
+
 /* the leaf over p: its triangles in blocks of four, in leaf order */
 static uint32_t make_leaf(const bctx *c, const part *p)
 {
     bvh8_tree *t = c->t;
     uint32_t i = p->b, first = t->nblocks, nb = 0;
-    int j, a;
     while (i < p->e) {
         bvh8_block *bl = &t->blocks[t->nblocks++];
         uint32_t k;
@@ -648,22 +691,8 @@ static uint32_t make_leaf(const bctx *c, const part *p)
         bl->n = p->e - i < 4 ? p->e - i : 4;
         for (k = 0; k < bl->n; k++, i++) {
             uint32_t x = t->perm[i];
-            double(*dv)[3] = t->dv[t->ntris++];
-            mx_vec3 nrm;
-            for (j = 0; j < 3; j++) {
-                mx_vec3 v = c->verts[c->tris[x][j]];
-                dv[j][0] = v.x;
-                dv[j][1] = v.y;
-                dv[j][2] = v.z;
-                for (a = 0; a < 3; a++) /* to nearest: a shared vertex rounds alike everywhere */
-                    bl->v[j][a][k] = to_f((dv[j][a] - t->off[a]) * t->scale);
-            }
-            nrm = mx_cross(mx_v3(dv[1][0] - dv[0][0], dv[1][1] - dv[0][1], dv[1][2] - dv[0][2]),
-                           mx_v3(dv[2][0] - dv[0][0], dv[2][1] - dv[0][1], dv[2][2] - dv[0][2]));
-            nrm = mx_dot(nrm, nrm) > 0 ? mx_norm(nrm) : mx_v3(0, 0, 0); /* 0: never rejects */
-            dv[3][0] = nrm.x;
-            dv[3][1] = nrm.y;
-            dv[3][2] = nrm.z;
+            t->src[t->ntris] = x;
+            put_tri(t, bl, (int)k, t->ntris++, c->verts, c->tris[x]);
             bl->id[k] = c->ids ? c->ids[x] : x;
         }
         nb++;
@@ -706,12 +735,7 @@ static void build_node(const bctx *c, uint32_t node, const part *p, long depth)
             nd->child[k] = BVH8_EMPTY;
             continue;
         }
-        for (a = 0; a < 3; a++) { /* outwards: the float box holds the double triangles */
-            double lo = (geom_axis(ch[k].box.lo, a) - t->off[a]) * t->scale,
-                   hi = (geom_axis(ch[k].box.hi, a) - t->off[a]) * t->scale;
-            b[0][a][k] = round_down(lo - 1e-15 * fabs(lo));
-            b[1][a][k] = round_up(hi + 1e-15 * fabs(hi));
-        }
+        put_box(t, nd, k, ch[k].box);
         if (ch[k].e - ch[k].b <= (nc == BVH8_W ? LEAF_FULL : LEAF_MAX)) {
             t->sah += geom_box_area(ch[k].box) / c->root_area * (ch[k].e - ch[k].b);
             ref[k] = make_leaf(c, &ch[k]);
@@ -745,8 +769,9 @@ bvh8_tree *bvh8_new(uint32_t ntris, err_ctx *e)
         t->tb = malloc(sizeof *t->tb * n);
         t->cen = malloc(sizeof *t->cen * n);
         t->perm = malloc(sizeof *t->perm * n);
+        t->src = malloc(sizeof *t->src * n);
     }
-    if (!t || !t->nodes || !t->blocks || !t->dv || !t->tb || !t->cen || !t->perm) {
+    if (!t || !t->nodes || !t->blocks || !t->dv || !t->tb || !t->cen || !t->perm || !t->src) {
         bvh8_free(t);
         if (ntris >= BVH8_INDEX)
             err_record(e, "%u triangles are more than a BVH8 indexes (%u)", ntris,
@@ -767,8 +792,26 @@ void bvh8_free(bvh8_tree *t)
     free(t->dv);
     free(t->tb);
     free(t->cen);
+    free(t->src);
     free(t->perm);
     free(t);
+}
+
+/* the tree's float frame for triangles within box: off its centre, scale
+ * the power of two that brings its largest extent into [0.5, 1) */
+static void frame_of(bvh8_tree *t, geom_box box)
+{
+    double ext = 0;
+    int a, e;
+    for (a = 0; a < 3; a++) {
+        double lo = geom_axis(box.lo, a), hi = geom_axis(box.hi, a);
+        t->off[a] = 0.5 * (lo + hi);
+        ext = fmax(ext, hi - lo);
+    }
+    e = geom_exponent(ext); /* ext = f 2^e, f in [0.5, 1): scaled to f */
+    t->scale = e >= -GEOM_EXP_MAX && e <= GEOM_EXP_MAX ? geom_pow2(-e) : 1;
+    t->ext = to_f(ext * t->scale);
+    t->box = box;
 }
 
 void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
@@ -777,8 +820,7 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     bctx c;
     part root;
     uint32_t i;
-    int a, j;
-    double ext;
+    int j;
     t->nnodes = t->nblocks = t->ntris = 0;
     t->leaves = t->max_depth = 0;
     t->sah = 0;
@@ -803,18 +845,7 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     root.b = 0;
     root.e = n;
     part_bounds(t, &root);
-    ext = 0;
-    for (a = 0; a < 3; a++) {
-        double lo = geom_axis(root.box.lo, a), hi = geom_axis(root.box.hi, a);
-        t->off[a] = 0.5 * (lo + hi);
-        ext = fmax(ext, hi - lo);
-    }
-    { /* ext = f 2^e, f in [0.5, 1): scaled to f */
-        int e = geom_exponent(ext);
-        t->scale = e >= -GEOM_EXP_MAX && e <= GEOM_EXP_MAX ? geom_pow2(-e) : 1;
-    }
-    t->ext = to_f(ext * t->scale);
-    t->box = root.box;
+    frame_of(t, root.box);
     c.t = t;
     c.verts = verts;
     c.tris = tris;
@@ -822,6 +853,70 @@ void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
     c.root_area = geom_box_area(root.box) > 0 ? geom_box_area(root.box) : 1;
     t->nnodes = 1;
     build_node(&c, 0, &root, 1);
+}
+
+/* ---- refit ------------------------------------------------------------------ */
+
+/* the double box of the subtree at reference ref over verts, its
+ * triangles and float boxes rewritten when write; *area sums what
+ * bvh8_build's SAH measure sums, before its division by the root's area */
+static geom_box refit_ref(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
+                          uint32_t ref, int write, double *area)
+{
+    geom_box box = geom_box_empty();
+    int k;
+    if (ref & BVH8_LEAF) {
+        bvh8_block *bl = &t->blocks[ref & BVH8_INDEX], *end = bl + 1 + (ref >> BVH8_NBSHIFT & 7);
+        uint32_t n = 0;
+        for (; bl < end; bl++)
+            for (k = 0; k < (int)bl->n; k++) {
+                uint32_t slot = bl->first + (uint32_t)k;
+                const uint32_t *tri = tris[t->src[slot]];
+                if (write) {
+                    box = geom_box_grow(box, put_tri(t, bl, k, slot, verts, tri));
+                } else {
+                    int j;
+                    for (j = 0; j < 3; j++)
+                        box = geom_box_point(box, verts[tri[j]]);
+                }
+                n++;
+            }
+        *area += geom_box_area(box) * n;
+        return box;
+    }
+    for (k = 0; k < BVH8_W; k++) {
+        uint32_t c = t->nodes[ref].child[k];
+        geom_box cb;
+        if (c == BVH8_EMPTY)
+            continue;
+        cb = refit_ref(t, verts, tris, c, write, area);
+        if (write)
+            put_box(t, &t->nodes[ref], k, cb);
+        box = geom_box_grow(box, cb);
+    }
+    *area += geom_box_area(box);
+    return box;
+}
+
+double bvh8_refit(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n,
+                  int write)
+{
+    geom_box root = geom_box_empty();
+    double area = 0, ra;
+    uint32_t i;
+    int j;
+    if (!t->src || n != t->ntris || !n)
+        return -1;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < 3; j++)
+            root = geom_box_point(root, verts[tris[i][j]]);
+    if (write)
+        frame_of(t, root);
+    refit_ref(t, verts, tris, 0, write, &area);
+    ra = geom_box_area(root) > 0 ? geom_box_area(root) : 1;
+    if (write)
+        t->sah = area / ra;
+    return area / ra;
 }
 
 bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e)
@@ -849,9 +944,11 @@ bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n
     free(t->tb);
     free(t->cen);
     free(t->perm);
+    free(t->src);
     t->tb = NULL;
     t->cen = NULL;
     t->perm = NULL;
+    t->src = NULL;
     t->cap = 0; /* no scratch left: not to be rebuilt */
     return t;
 }

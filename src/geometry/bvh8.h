@@ -62,6 +62,16 @@ void bvh8_free(bvh8_tree *t);
  * a hit on triangle i reports ids[i] (ids NULL: i).  Allocates nothing. */
 void bvh8_build(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3],
                 const uint32_t *ids, uint32_t n);
+/* the triangles of the tree's last bvh8_build (the same tris[0..n), the
+ * same ids) moved to verts: every box, double and float vertex recomputed
+ * over the same nodes and leaves, in a pass over them (a refit: the hits
+ * are a fresh build's, but for which of two triangles at the very same
+ * distance is found first, and the tree may be slower where things moved
+ * apart).  Returns the SAH measure (bvh8_stats.sah) the tree then has;
+ * write 0 computes it and changes nothing.  -1 when n is not the build's
+ * or the tree came from bvh8_make. */
+double bvh8_refit(bvh8_tree *t, const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n,
+                  int write);
 /* bvh8_new, bvh8_build, and the memory trimmed to what the tree uses */
 bvh8_tree *bvh8_make(const mx_vec3 *verts, const uint32_t (*tris)[3], uint32_t n, err_ctx *e);
 geom_box bvh8_bounds(const bvh8_tree *t);

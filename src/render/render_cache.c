@@ -15,11 +15,27 @@ struct render_cache {
     photon_maps *maps[CACHE_SLOTS]; /* entries of one light run share their maps */
     int memo_f[64], memo_g[64], memo_next, memo_count; /* light_run() answers, a ring */
     int memory_said; /* the maps' memory against the machine's, said once per cache */
+    /* the frames' scene, held from frame to frame (render_cache_frame) */
+    scene_frame *fr;
+    const scene_scene *fr_of;
 };
 
 render_cache *render_cache_new(void)
 {
     return calloc(1, sizeof(render_cache));
+}
+
+scene_frame *render_cache_frame(render_cache *c, const scene_scene *sc)
+{
+    if (c->fr && c->fr_of != sc) {
+        scene_frame_free(c->fr);
+        c->fr = NULL;
+    }
+    if (!c->fr) {
+        c->fr = scene_frame_new(sc);
+        c->fr_of = sc;
+    }
+    return c->fr;
 }
 
 /* entry i's maps, unless an entry in [from, n) other than i shares them */
@@ -40,6 +56,7 @@ void render_cache_free(render_cache *c)
         return;
     for (i = 0; i < c->n; i++)
         drop(c, i, i + 1);
+    scene_frame_free(c->fr);
     free(c);
 }
 

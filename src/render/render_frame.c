@@ -657,7 +657,7 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     }
     if (img_alloc(out, s->res_x, ny))
         return err_set(e, "out of memory for a %dx%d image", s->res_x, ny);
-    fr = scene_frame_new(&s->sc);
+    fr = ro && ro->cache ? render_cache_frame(ro->cache, &s->sc) : scene_frame_new(&s->sc);
     if (!fr) {
         err_record(e, "out of memory");
         img_free(out);
@@ -770,7 +770,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     integrator_release(s->ig, &f);
     render_cache_use_free(&use);
     job_free(&j);
-    scene_frame_free(fr);
+    if (!(ro && ro->cache))
+        scene_frame_free(fr);
     if (!ok) {
         if (ro && ro->error_image)
             img_free(ro->error_image);

@@ -92,5 +92,10 @@ int render_cache_window(void *user, const photon_params *pass, photon_window *wi
                         integrator_frame_stats *st, err_ctx *e);
 /* frees what u made: its cache and its pass's maps */
 void render_cache_use_free(render_cache_use *u);
+/* the run's scene frame, held in c from one frame to the next so that a
+ * world tree is kept where nothing moved and refitted where the frames'
+ * run allows (scene_frame.c's world_build: the same tree as a fresh
+ * frame's); made for sc on first use, NULL when out of memory; c frees it */
+scene_frame *render_cache_frame(render_cache *c, const scene_scene *sc);
 
 #endif

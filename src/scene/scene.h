@@ -288,7 +288,27 @@ typedef struct {
     mx_mat4 *wm;
     int *wvis;
     int wvalid;
+    /* the world tree of a frame f in an animation (scene_frame.c's
+     * world_build): built at the key frame k that starts f's run of
+     * SCENE_REFIT_FRAMES and refitted to f, where refitting keeps it
+     * good over the run; so it is a function of f alone (a farm node
+     * starting at any frame casts against the same tree).  wkey: the key
+     * frame km and kvis are of (NAN: none yet), wtopo: the tree's nodes
+     * are those built at wkey, wplain: the tree is as built (for wm),
+     * not refitted, wd: whether the run refits (-1 not known yet), wsah:
+     * the measure of the tree built at wkey; kpose, em and evis: scratch */
+    double wkey, wsah;
+    int wtopo, wplain, wd;
+    tds_pose *kpose;
+    mx_mat4 *km, *em;
+    int *kvis, *evis;
 } scene_frame;
+
+/* the frames one world tree's nodes serve (scene_frame.wkey), and how much
+ * worse than built its measure may grow at the run's last frame for the
+ * run to refit: beyond, each frame of the run builds its own */
+#define SCENE_REFIT_FRAMES 8
+#define SCENE_REFIT_SAH 1.5
 
 
 typedef struct {

@@ -47,7 +47,14 @@ static scene_frame *frame_new(const scene_scene *s, int rays)
         fr->wng = malloc(sizeof *fr->wng * ((size_t)nt + 1));
         fr->wm = calloc((size_t)s->nplaces + 1, sizeof *fr->wm);
         fr->wvis = calloc((size_t)s->nplaces + 1, sizeof *fr->wvis);
-        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wng || !fr->wm || !fr->wvis) {
+        fr->kpose = tds_pose_new(s->tds);
+        fr->km = calloc((size_t)s->nplaces + 1, sizeof *fr->km);
+        fr->em = calloc((size_t)s->nplaces + 1, sizeof *fr->em);
+        fr->kvis = calloc((size_t)s->nplaces + 1, sizeof *fr->kvis);
+        fr->evis = calloc((size_t)s->nplaces + 1, sizeof *fr->evis);
+        fr->wkey = NAN;
+        if (!fr->world || !fr->wv || !fr->wt || !fr->wid || !fr->wng || !fr->wm || !fr->wvis ||
+            !fr->kpose || !fr->km || !fr->em || !fr->kvis || !fr->evis) {
             scene_frame_free(fr);
             return NULL;
         }
@@ -98,6 +105,11 @@ void scene_frame_free(scene_frame *fr)
     free(fr->wng);
     free(fr->wm);
     free(fr->wvis);
+    tds_pose_free(fr->kpose);
+    free(fr->km);
+    free(fr->em);
+    free(fr->kvis);
+    free(fr->evis);
     free(fr->boxes);
     free(fr->live);
     free(fr->inst);
@@ -185,41 +197,180 @@ int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const sce
     return 1;
 }
 
-/* scene_scene.world: the visible placements' triangles in world space (the
- * object-space vertices through M, so that t is the object-space t), one
- * BVH8 over them; kept when no placement moved since it was built */
-static void world_build(const scene_scene *s, scene_frame *fr)
+/* placement i's matrix and visibility in pose (the keyframer at frame):
+ * a singular matrix (a zero scale key) leaves it unseen */
+static void place_at(const scene_scene *s, const tds_pose *pose, int i, double frame, mx_mat4 *m,
+                     int *visible)
+{
+    int ob = s->places[i].obj, node = s->places[i].node;
+    const scene_object *o = &s->objs[ob];
+    mx_mat4 inv;
+    /* a singular M_local: the stored vertices are object space and stay */
+    if (node == TDS_NONE) { /* the mesh's own node */
+        *m = o->local_ok ? pose->object[o->mesh] : mx_identity();
+        *visible = pose->visible[o->mesh];
+    } else { /* an instance: the same mesh under another node */
+        *m = o->local_ok ? pose->node_object[node] : mx_identity();
+        *visible = !o->hidden && !tds_track_eval_bool(&s->tds->nodes[node].hide, frame);
+    }
+    if (!mx_inverse(*m, &inv))
+        *visible = 0;
+}
+
+/* every placement's matrix and visibility at frame g, into m and vis */
+static void places_at(const scene_scene *s, scene_frame *fr, double g, mx_mat4 *m, int *vis)
+{
+    int i;
+    tds_eval(s->tds, g, fr->kpose);
+    for (i = 0; i < s->nplaces; i++)
+        place_at(s, fr->kpose, i, g, &m[i], &vis[i]);
+}
+
+/* 1 when the frame's placements have the matrices m and visibility vis
+ * (matrices only where visible), or (vis_only) that visibility */
+static int same_places(const scene_scene *s, const scene_frame *fr, const mx_mat4 *m,
+                       const int *vis, int vis_only)
+{
+    int i;
+    for (i = 0; i < s->nplaces; i++)
+        if (vis[i] != fr->inst[i].visible ||
+            (!vis_only && vis[i] && memcmp(&m[i], &fr->inst[i].m, sizeof m[i])))
+            return 0;
+    return 1;
+}
+
+/* the visible placements' triangles in world space under matrices m (the
+ * object-space vertices through M, so that t is the object-space t), into
+ * wv, wt and wid, and (normals: m is the frame's own) each face's world
+ * normal; returns their count */
+static uint32_t world_fill(const scene_scene *s, scene_frame *fr, const mx_mat4 *m,
+                           const int *vis, int normals)
 {
     uint32_t nv = 0, nt = 0, k;
-    int i, same = fr->wvalid;
-    for (i = 0; i < s->nplaces && same; i++)
-        same = fr->wvis[i] == fr->inst[i].visible &&
-               (!fr->inst[i].visible || !memcmp(&fr->wm[i], &fr->inst[i].m, sizeof fr->wm[i]));
-    if (same)
-        return;
+    int i;
     for (i = 0; i < s->nplaces; i++) {
-        const scene_instance *in = &fr->inst[i];
         const scene_object *o = &s->objs[s->places[i].obj];
         uint32_t nf = s->place_first[i + 1] - s->place_first[i];
-        fr->wvis[i] = in->visible;
-        fr->wm[i] = in->m;
-        if (!in->visible || !nf)
+        if (!vis[i] || !nf)
             continue;
         for (k = 0; k < o->nov; k++)
-            fr->wv[nv + k] = mx_point(in->m, o->ov[k]);
+            fr->wv[nv + k] = mx_point(m[i], o->ov[k]);
         for (k = 0; k < nf; k++) {
             fr->wt[nt + k][0] = o->otri[k][0] + nv;
             fr->wt[nt + k][1] = o->otri[k][1] + nv;
             fr->wt[nt + k][2] = o->otri[k][2] + nv;
             fr->wid[nt + k] = s->place_first[i] + k;
-            /* once per frame rather than once per hit */
-            fr->wng[s->place_first[i] + k] = scene_face_normal(o, in, k);
+            if (normals) /* once per frame rather than once per hit */
+                fr->wng[s->place_first[i] + k] = scene_face_normal(o, &fr->inst[i], k);
         }
         nv += o->nov;
         nt += nf;
     }
+    return nt;
+}
+
+/* the tree as built over the triangles under m and vis, which wm and wvis
+ * then hold */
+static void world_plain(const scene_scene *s, scene_frame *fr, const mx_mat4 *m, const int *vis,
+                        int normals)
+{
+    uint32_t nt = world_fill(s, fr, m, vis, normals);
     bvh8_build(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, fr->wid, nt);
+    memcpy(fr->wm, m, sizeof *m * (size_t)s->nplaces);
+    memcpy(fr->wvis, vis, sizeof *vis * (size_t)s->nplaces);
+    fr->wplain = 1;
     fr->wvalid = 1;
+}
+
+/* scene_scene.world: the frame's world tree.  Frame f's is a function of
+ * f alone: k the first frame of f's run of SCENE_REFIT_FRAMES (counted
+ * from the animation's first), e the run's last; where nothing moved
+ * from k to f, the tree built over f's triangles; where the visible
+ * placements are k's and a refit of k's tree to e's triangles measures
+ * at most SCENE_REFIT_SAH times k's tree (the run's motion keeps the tree
+ * good), k's tree refitted to f (a pass over the tree instead of a
+ * build); else the tree built over f's triangles.  What the frame already
+ * holds is kept or refitted where that gives the same tree. */
+static void world_build(const scene_scene *s, scene_frame *fr)
+{
+    double f = floor(fr->frame),
+           k = s->first_frame +
+               floor((f - s->first_frame) / SCENE_REFIT_FRAMES) * SCENE_REFIT_FRAMES,
+           e = k + SCENE_REFIT_FRAMES - 1 < s->last_frame ? k + SCENE_REFIT_FRAMES - 1
+                                                          : s->last_frame;
+    size_t np = (size_t)s->nplaces;
+    uint32_t nt;
+    int i;
+    if (e < k)
+        e = k;
+    if (!(fr->wkey == k)) { /* k's placements, and whether the tree held is k's build */
+        places_at(s, fr, k, fr->km, fr->kvis);
+        fr->wtopo = fr->wvalid && fr->wplain &&
+                    !memcmp(fr->wvis, fr->kvis, sizeof *fr->kvis * np);
+        for (i = 0; fr->wtopo && i < s->nplaces; i++)
+            fr->wtopo = !fr->kvis[i] || !memcmp(&fr->wm[i], &fr->km[i], sizeof fr->km[i]);
+        if (fr->wtopo)
+            fr->wsah = bvh8_get_stats(fr->world).sah;
+        fr->wkey = k;
+        fr->wd = -1;
+    }
+    if (same_places(s, fr, fr->km, fr->kvis, 0)) { /* nothing moved since k: k's build */
+        if (!fr->wtopo) {
+            world_plain(s, fr, fr->km, fr->kvis, 1);
+            fr->wtopo = 1;
+            fr->wsah = bvh8_get_stats(fr->world).sah;
+        } else if (!fr->wplain) { /* refitted to another frame of the run: back to k's */
+            nt = world_fill(s, fr, fr->km, fr->kvis, 1);
+            bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1);
+            memcpy(fr->wm, fr->km, sizeof *fr->km * np);
+            memcpy(fr->wvis, fr->kvis, sizeof *fr->kvis * np);
+            fr->wplain = 1;
+        }
+        return;
+    }
+    if (fr->wvalid && !fr->wplain && same_places(s, fr, fr->wm, fr->wvis, 0))
+        return;                        /* k's tree, refitted to these placements already */
+    for (i = 0; i < s->nplaces; i++) { /* the frame's own, as arrays */
+        fr->em[i] = fr->inst[i].m;
+        fr->evis[i] = fr->inst[i].visible;
+    }
+    if (same_places(s, fr, fr->km, fr->kvis, 1) && fr->wd < 0) {
+        /* k's tree refitted to e's placements: good enough for the run? */
+        if (!fr->wtopo) {
+            world_plain(s, fr, fr->km, fr->kvis, 0);
+            fr->wtopo = 1;
+            fr->wsah = bvh8_get_stats(fr->world).sah;
+        }
+        places_at(s, fr, e, fr->em, fr->evis);
+        fr->wd = !memcmp(fr->evis, fr->kvis, sizeof *fr->kvis * np);
+        if (fr->wd) {
+            nt = world_fill(s, fr, fr->em, fr->evis, 0);
+            fr->wd = bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 0) <=
+                     SCENE_REFIT_SAH * fr->wsah;
+        }
+        for (i = 0; i < s->nplaces; i++) {
+            fr->em[i] = fr->inst[i].m;
+            fr->evis[i] = fr->inst[i].visible;
+        }
+    }
+    if (fr->wd > 0 && same_places(s, fr, fr->km, fr->kvis, 1)) { /* refit k's tree to f */
+        if (!fr->wtopo) {
+            world_plain(s, fr, fr->km, fr->kvis, 0);
+            fr->wtopo = 1;
+            fr->wsah = bvh8_get_stats(fr->world).sah;
+        }
+        nt = world_fill(s, fr, fr->em, fr->evis, 1);
+        bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1);
+        memcpy(fr->wm, fr->em, sizeof *fr->em * np);
+        memcpy(fr->wvis, fr->evis, sizeof *fr->evis * np);
+        fr->wplain = 0;
+        fr->wvalid = 1;
+        return;
+    }
+    /* f's own build (others visible than at k, or the run moves too much) */
+    if (!(fr->wvalid && fr->wplain && same_places(s, fr, fr->wm, fr->wvis, 0)))
+        world_plain(s, fr, fr->em, fr->evis, 1);
+    fr->wtopo = 0;
 }
 
 void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
@@ -230,20 +381,11 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
     tds_eval(f, frame, fr->pose);
     for (i = 0; i < s->nplaces; i++) {
         scene_instance *in = &fr->inst[i];
-        int ob = s->places[i].obj, node = s->places[i].node;
+        int ob = s->places[i].obj;
         const scene_object *o = &s->objs[ob];
-        /* a singular M_local: the stored vertices are object space and stay */
-        if (node == TDS_NONE) {
-            in->m = o->local_ok ? fr->pose->object[o->mesh] : mx_identity();
-            in->visible = fr->pose->visible[o->mesh];
-        } else { /* an instance: the same mesh under another node */
-            in->m = o->local_ok ? fr->pose->node_object[node] : mx_identity();
-            in->visible = !o->hidden && !tds_track_eval_bool(&f->nodes[node].hide, frame);
-        }
-        if (!mx_inverse(in->m, &in->minv)) {
-            in->visible = 0; /* a zero scale key: the object has no extent */
+        place_at(s, fr->pose, i, frame, &in->m, &in->visible);
+        if (!mx_inverse(in->m, &in->minv)) /* a zero scale key: the object has no extent */
             in->minv = mx_identity();
-        }
         in->box = world_box(s->objs[ob].box, &in->m);
         {
             mx_mat4 ftw = in->m, fi;

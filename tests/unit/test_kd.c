@@ -835,6 +835,73 @@ static int box_in(geom_box in, geom_box out)
            in.hi.x <= out.hi.x && in.hi.y <= out.hi.y && in.hi.z <= out.hi.z;
 }
 
+/* bvh8_refit: a tree built over a soup and refitted to the soup with half
+ * its triangles moved answers every ray as a tree built over the moved
+ * soup does (the same hit, distance and triangle: the soup shares no
+ * edges, so no two triangles tie); refitted back, as the first build did;
+ * the measure without writing is the measure written; a refit to another
+ * count is refused */
+START_TEST(bvh8_refit_same_hits)
+{
+    uint64_t s = 4242;
+    uint32_t n = 3000, i;
+    int r, j, rays = RAYS(20000), hits = 0;
+    mx_vec3 *v0 = malloc(sizeof *v0 * 3 * n), *v1 = malloc(sizeof *v1 * 3 * n);
+    uint32_t(*tri)[3] = malloc(sizeof *tri * n);
+    err_ctx e;
+    bvh8_tree *a, *b, *c;
+    double sah_dry, sah;
+    err_init(&e, NULL, NULL);
+    for (i = 0; i < n; i++) {
+        mx_vec3 ctr = mx_v3(rnd(&s) * 10, rnd(&s) * 10, rnd(&s) * 3);
+        for (j = 0; j < 3; j++) {
+            v0[3 * i + j] = mx_add(ctr, mx_scale3(rnd_dir(&s), rnd(&s) * 0.5));
+            v1[3 * i + j] = i < n / 2 ? mx_add(v0[3 * i + j], mx_v3(3, -1, 1)) : v0[3 * i + j];
+            tri[i][j] = 3 * i + (uint32_t)j;
+        }
+    }
+    a = bvh8_new(n, &e);
+    b = bvh8_new(n, &e);
+    c = bvh8_new(n, &e);
+    ck_assert(a && b && c);
+    bvh8_build(a, v0, (const uint32_t(*)[3])tri, NULL, n);
+    bvh8_build(c, v0, (const uint32_t(*)[3])tri, NULL, n);
+    bvh8_build(b, v1, (const uint32_t(*)[3])tri, NULL, n);
+    ck_assert(bvh8_refit(a, v1, (const uint32_t(*)[3])tri, n - 1, 1) == -1);
+    sah_dry = bvh8_refit(c, v1, (const uint32_t(*)[3])tri, n, 0);
+    sah = bvh8_refit(a, v1, (const uint32_t(*)[3])tri, n, 1);
+    ck_assert_msg(sah == sah_dry && sah > 0, "refit's measure %g, without writing %g", sah,
+                  sah_dry);
+    for (j = 0; j < 2; j++) {
+        const bvh8_tree *fresh = j ? c : b;
+        if (j) /* back where it was built: as the build over v0 (c, refitted by nothing) */
+            bvh8_refit(a, v0, (const uint32_t(*)[3])tri, n, 1);
+        for (r = 0; r < rays; r++) {
+            mx_vec3 o = mx_v3(rnd(&s) * 16 - 3, rnd(&s) * 14 - 2, rnd(&s) * 6 - 1.5),
+                    d = rnd_dir(&s);
+            geom_hit ha, hb;
+            int ka = bvh8_intersect(a, o, d, 0, HUGE_VAL, &ha, NULL),
+                kb = bvh8_intersect(fresh, o, d, 0, HUGE_VAL, &hb, NULL);
+            HOT_ASSERT(ka == kb && (!ka || (ha.t == hb.t && ha.tri == hb.tri)),
+                       "%s, ray %d: refitted %d (t %.17g, tri %u), built %d (t %.17g, tri %u)",
+                       j ? "back" : "moved", r, ka, ka ? ha.t : 0, ka ? ha.tri : 0, kb,
+                       kb ? hb.t : 0, kb ? hb.tri : 0);
+            HOT_ASSERT(bvh8_occluded(a, o, d, 0, 2, NULL) ==
+                           bvh8_occluded(fresh, o, d, 0, 2, NULL),
+                       "%s, ray %d: occluded differs", j ? "back" : "moved", r);
+            hits += ka;
+        }
+    }
+    ck_assert_msg(hits > rays / 4, "too few hits (%d of %d) to mean anything", hits, 2 * rays);
+    bvh8_free(a);
+    bvh8_free(b);
+    bvh8_free(c);
+    free(v0);
+    free(v1);
+    free(tri);
+}
+END_TEST
+
 /* the top level's BVH: every item in exactly one leaf, every box inside
  * its parent's, for sizes 1 to 300 and boxes that coincide */
 START_TEST(bvh_invariants)
@@ -897,6 +964,7 @@ Suite *suite_kd(void)
     tcase_add_loop_test(t, degenerate_and_empty, 0, ACC_N); /* kd-trees of both builders, BVH8 */
     tcase_add_loop_test(t, grazing_rays, 0, ACC_N);         /* kd-trees of both builders, BVH8 */
     tcase_add_test(t, bvh_invariants);
+    tcase_add_test(t, bvh8_refit_same_hits);
     suite_add_tcase(s, t);
     return s;
 }
