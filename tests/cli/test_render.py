@@ -306,6 +306,56 @@ def test_coherent_photons_moving(tmp):
         coherent, own)
 
 
+def test_world_tree_per_frame(tmp):
+    """the world BVH is held from frame to frame and refitted where things
+    move (scene_frame.c's world_build), yet each frame's tree is a
+    function of the frame alone: in 16 frames of a dozen balls, every
+    other one drifting by 1 (runs of 8 frames, from 0 and 8), frames 9-11
+    cast the same rays against the same trees, the same triangle tests to
+    the count, and give the same pixels, whether rendered after frames
+    0-8, from frame 9 on, or one by one.  A run that started where the
+    render starts (frame 9's own build, not frame 8's refitted) tests
+    32816 triangles at frame 9 rather than 33743"""
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import mk3ds
+    sc = mk3ds.Scene("drift", 0, 15)
+    sc.add(mk3ds.Material("White", mk3ds.WHITE), mk3ds.Material("Light", (1, 1, 1)))
+    sc.add(mk3ds.quad_mesh("Floor", 10, 10, "White", (5, 5, 0), "+z"),
+           mk3ds.quad_mesh("AreaLight", 2.5, 2.5, "Light", (5, 5, 9.98), "-z"))
+    v, f = mk3ds.geosphere(0.4, 2)
+    for i in range(12):
+        x, y, z = 1 + 8 * (i % 4) / 3, 2 + 3 * (i // 4), 0.5 + i % 3
+        sc.add(mk3ds.Mesh("B%d" % i, v, f, "White", smoothing=1, pos=[(0, (x, y, z))] + (
+            [(15, (x + i % 3 - 1, y + 1, z))] if i % 2 else [])))
+    sc.add(mk3ds.Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 2))], lens=50))
+    scene = os.path.join(tmp, "drift", "drift.3ds")
+    sc.write(scene)
+    with open(os.path.join(tmp, "drift", "drift.3de"), "w") as fp:
+        fp.write("lom Light 1 1 1 80\n")
+    base = ["--set", "res_x=24", "--set", "res_y=24", "--set", "render_mode=RM_DIRECT_LIGHT",
+            "--threads", "1"]
+    tests = re.compile(r"^frame (\d+): .* (\d+) triangle tests")
+
+    def run(frames, name):
+        out = os.path.join(tmp, name)
+        p = subprocess.run([R] + base + ["-f", frames, "-o", out, scene], capture_output=True,
+                           text=True)
+        assert p.returncode == 0, p.stderr[-500:]
+        got = {int(m.group(1)): int(m.group(2)) for m in map(tests.match, p.stderr.splitlines())
+               if m}
+        return got, {f: open(os.path.join(out, "frame_%04d.hdr" % f), "rb").read().split(
+            b"\n\n", 1)[1] for f in got}
+    whole, whole_px = run("0:11", "whole")
+    part, part_px = run("9:11", "part")
+    ones = [run("%d" % f, "one%d" % f) for f in (9, 10, 11)]
+    for f in (9, 10, 11):
+        alone = ones[f - 9][0][f]
+        assert whole[f] == part[f] == alone, (
+            "frame %d: %d triangle tests after frames 0-8, %d from frame 9 on, %d alone" % (
+                f, whole[f], part[f], alone))
+        assert whole_px[f] == part_px[f] == ones[f - 9][1][f], "frame %d's pixels differ" % f
+
+
 def test_no_ghosting_fast_motion(tmp):
     """a light and a box that cross a closed room in 3 frames: each frame's
     error against its own path-traced reference (1024 paths) with the
