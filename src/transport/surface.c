@@ -153,9 +153,11 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
     mx_vec3 p = sp->above;
     for (i = 0; i < s->nareas; i++) {
         const scene_area_state *a = &x->fr->areas[i];
-        double sum[3] = {0, 0, 0};
+        double sum[3] = {0, 0, 0}, le[3];
         if (!a->visible || light_off(x, s->nlights + i))
             continue;
+        for (k = 0; k < 3; k++) /* Le = M / pi, once a light */
+            le[k] = a->exitance[k] / MX_PI;
         for (j0 = 0; j0 < m && !surface_cancelled(x); j0 += AREA_BATCH) {
             int nb = m - j0 < AREA_BATCH ? m - j0 : AREA_BATCH;
             mx_vec3 d[AREA_BATCH], wi[AREA_BATCH];
@@ -171,11 +173,12 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
                                                                              : 0;
             }
             for (b = 0; b < nb; b++) {
-                double f[3];
+                double f[3], gterm;
                 if (cosl[b] <= 0 || !unblocked(x, p, d[b], wi[b], sp, f, c))
                     continue;
+                gterm = cosn[b] * cosl[b] / r2[b]; /* one division a sample, not six */
                 for (k = 0; k < 3; k++)
-                    sum[k] += f[k] * a->exitance[k] / MX_PI * cosn[b] * cosl[b] / r2[b];
+                    sum[k] += f[k] * le[k] * gterm;
             }
         }
         for (k = 0; k < 3; k++)
