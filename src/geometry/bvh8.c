@@ -133,19 +133,39 @@ typedef struct {
     double od[3], dd[3];  /* the double ray, for distances */
     double dsx, dsy, dsz; /* its shear, once some triangle needs it (dsz 0 until then) */
     double dlen;          /* |d| to within sqrt(3): its largest component */
+    float big;            /* the largest |o| */
     double margin;        /* refine's rejection margin in t (see there) */
 } bvh8_ray;
 
-static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
+/* the part of ray_prep that depends on the origin alone: 0 for an origin
+ * beyond float (the tree is of size 1 here: 1e30 of it away sees nothing
+ * of it).  r->big is its largest float coordinate */
+static int ray_prep_origin(const bvh8_tree *t, mx_vec3 org, bvh8_ray *r)
 {
     double ox = (org.x - t->off[0]) * t->scale, oy = (org.y - t->off[1]) * t->scale,
-           oz = (org.z - t->off[2]) * t->scale, dm, ds;
-    float df[3], ax, ay, az, big;
+           oz = (org.z - t->off[2]) * t->scale;
+    float big;
+    if (!(fabs(ox) < 1e30 && fabs(oy) < 1e30 && fabs(oz) < 1e30))
+        return 0;
+    r->od[0] = org.x;
+    r->od[1] = org.y;
+    r->od[2] = org.z;
+    r->o[0] = (float)ox;
+    r->o[1] = (float)oy;
+    r->o[2] = (float)oz;
+    big = fabsf(r->o[0]) > fabsf(r->o[1]) ? fabsf(r->o[0]) : fabsf(r->o[1]);
+    r->big = big > fabsf(r->o[2]) ? big : fabsf(r->o[2]);
+    return 1;
+}
+
+/* the rest, for direction dir from the origin ray_prep_origin set: 0 for a
+ * direction not a number, infinite or zero */
+static int ray_prep_dir(const bvh8_tree *t, mx_vec3 dir, bvh8_ray *r)
+{
+    double dm, ds;
+    float df[3], ax, ay, az;
     int kz, e;
-    /* an origin beyond float (the tree is of size 1 here: 1e30 of it away
-     * sees nothing of it), a direction not a number or infinite */
-    if (!(fabs(ox) < 1e30 && fabs(oy) < 1e30 && fabs(oz) < 1e30 && fabs(dir.x) <= DBL_MAX &&
-          fabs(dir.y) <= DBL_MAX && fabs(dir.z) <= DBL_MAX))
+    if (!(fabs(dir.x) <= DBL_MAX && fabs(dir.y) <= DBL_MAX && fabs(dir.z) <= DBL_MAX))
         return 0;
     /* the direction's largest component dm = f 2^e, f in [0.5, 1): the
      * float ray's direction is dir 2^(1-e), its largest component 2f, and
@@ -159,15 +179,9 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     ds = geom_pow2(1 - e);
     if (!(r->tsc > 0 && r->tsc <= DBL_MAX))
         return 0;
-    r->od[0] = org.x;
-    r->od[1] = org.y;
-    r->od[2] = org.z;
     r->dd[0] = dir.x;
     r->dd[1] = dir.y;
     r->dd[2] = dir.z;
-    r->o[0] = (float)ox;
-    r->o[1] = (float)oy;
-    r->o[2] = (float)oz;
     df[0] = (float)(dir.x * ds);
     df[1] = (float)(dir.y * ds);
     df[2] = (float)(dir.z * ds);
@@ -193,14 +207,17 @@ static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
     r->sy = df[r->ky] * r->sz;
     /* float t errs by some ulps of the coordinates over |d| (far more only
      * for triangles seen edge-on, whose t may then be off by more) */
-    big = fabsf(r->o[0]) > fabsf(r->o[1]) ? fabsf(r->o[0]) : fabsf(r->o[1]);
-    big = big > fabsf(r->o[2]) ? big : fabsf(r->o[2]);
-    r->tol = (big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
+    r->tol = (r->big + t->ext) * fabsf(r->sz) * (1.0f / 65536);
     r->dlen = dm;
     /* 2^-36 / |d|, in the caller's t */
-    r->margin = ((double)big + t->ext) * fabsf(r->sz) * (1.0 / 68719476736.0) / r->tsc;
+    r->margin = ((double)r->big + t->ext) * fabsf(r->sz) * (1.0 / 68719476736.0) / r->tsc;
     r->dsz = 0;
     return 1;
+}
+
+static int ray_prep(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, bvh8_ray *r)
+{
+    return ray_prep_origin(t, org, r) && ray_prep_dir(t, dir, r);
 }
 
 /* the first set bit of a non-zero mask */
@@ -472,8 +489,10 @@ int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tm
 
 #ifdef BVH8_SSE
 #define TRAVERSE traverse_sse
+#define OCCLUDED_N occluded_n_sse
 #else
 #define TRAVERSE traverse_scalar
+#define OCCLUDED_N occluded_n_scalar
 #endif
 
 /* AVX2 where the processor has it (a load and a test of what libgcc
@@ -483,6 +502,7 @@ int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tm
 #else
 #define HAS_AVX2() 0
 #define traverse_avx2 TRAVERSE
+#define occluded_n_avx2 OCCLUDED_N
 #endif
 
 int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
@@ -500,6 +520,20 @@ int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, dou
     if (HAS_AVX2())
         return traverse_avx2(t, org, dir, tmin, tmax, &h, 1, tests);
     return TRAVERSE(t, org, dir, tmin, tmax, &h, 1, tests);
+}
+
+int bvh8_occluded_n(const bvh8_tree *t, mx_vec3 org, const mx_vec3 *dirs, int n, double tmin,
+                    double tmax, int *blocked, long *tests)
+{
+    if (HAS_AVX2())
+        return occluded_n_avx2(t, org, dirs, n, tmin, tmax, blocked, tests);
+    return OCCLUDED_N(t, org, dirs, n, tmin, tmax, blocked, tests);
+}
+
+int bvh8_occluded_n_scalar(const bvh8_tree *t, mx_vec3 org, const mx_vec3 *dirs, int n,
+                           double tmin, double tmax, int *blocked, long *tests)
+{
+    return occluded_n_scalar(t, org, dirs, n, tmin, tmax, blocked, tests);
 }
 
 int bvh8_intersect_sse(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,

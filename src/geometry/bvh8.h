@@ -83,12 +83,19 @@ int bvh8_intersect(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, do
                    geom_hit *hit, long *tests);
 int bvh8_occluded(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                   long *tests);
+/* n shadow rays from one origin, along dirs[0..n) to tmax each (the
+ * origin's part of a ray's preparation done once): blocked[i] whether
+ * bvh8_occluded would say ray i is, the same answers; returns how many */
+int bvh8_occluded_n(const bvh8_tree *t, mx_vec3 org, const mx_vec3 *dirs, int n, double tmin,
+                    double tmax, int *blocked, long *tests);
 /* the same through the portable scalar kernel: the same answers, bit for
  * bit (tested), on machines without SSE too */
 int bvh8_intersect_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                           geom_hit *hit, long *tests);
 int bvh8_occluded_scalar(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,
                          long *tests);
+int bvh8_occluded_n_scalar(const bvh8_tree *t, mx_vec3 org, const mx_vec3 *dirs, int n,
+                           double tmin, double tmax, int *blocked, long *tests);
 /* ... and through the four-wide SSE kernel (the scalar one without SSE),
  * which bvh8_intersect passes over for AVX2 where the processor has it */
 int bvh8_intersect_sse(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin, double tmax,

@@ -103,46 +103,45 @@ KATTR static int FN(leaf)(const bvh8_tree *t, const bvh8_block *bl, bvh8_ray *r,
     return improved;
 }
 
-KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin,
-                              double tmax, geom_hit *hit, int any, long *tests)
+/* the prepared ray *rp (ray_prep's) through the tree */
+KATTR static int FN(cast)(const bvh8_tree *t, bvh8_ray *rp, double tmin, double tmax,
+                          geom_hit *hit, int any, long *tests)
 {
     uint32_t stack[BVH8_STACK], ref = 0;
     float sdist[BVH8_STACK], cull;
     int sp = 0, found = 0, nearx, neary, nearz, farx, fary, farz;
     long ntests = 0;
     double best = tmax;
-    bvh8_ray r;
+    bvh8_ray *r = rp;
     FN(tconst) tc;
     N_T ox, oy, oz, ix, iy, iz, fx, fy, fz, vtmin, vcull;
-    if (!t->ntris || !(tmax > tmin) || !ray_prep(t, org, dir, &r))
-        return 0;
-    cull = cull_of(best * r.tsc);
+    cull = cull_of(best * r->tsc);
     /* offsets into a node's b of each axis' near and far planes */
-    nearx = (r.nx[0] ? 3 : 0) * BVH8_W;
-    neary = ((r.nx[1] ? 3 : 0) + 1) * BVH8_W;
-    nearz = ((r.nx[2] ? 3 : 0) + 2) * BVH8_W;
-    farx = (r.nx[0] ? 0 : 3) * BVH8_W;
-    fary = ((r.nx[1] ? 0 : 3) + 1) * BVH8_W;
-    farz = ((r.nx[2] ? 0 : 3) + 2) * BVH8_W;
-    ox = N_SET1(r.o[0]);
-    oy = N_SET1(r.o[1]);
-    oz = N_SET1(r.o[2]);
-    ix = N_SET1(r.inv[0]);
-    iy = N_SET1(r.inv[1]);
-    iz = N_SET1(r.inv[2]);
+    nearx = (r->nx[0] ? 3 : 0) * BVH8_W;
+    neary = ((r->nx[1] ? 3 : 0) + 1) * BVH8_W;
+    nearz = ((r->nx[2] ? 3 : 0) + 2) * BVH8_W;
+    farx = (r->nx[0] ? 0 : 3) * BVH8_W;
+    fary = ((r->nx[1] ? 0 : 3) + 1) * BVH8_W;
+    farz = ((r->nx[2] ? 0 : 3) + 2) * BVH8_W;
+    ox = N_SET1(r->o[0]);
+    oy = N_SET1(r->o[1]);
+    oz = N_SET1(r->o[2]);
+    ix = N_SET1(r->inv[0]);
+    iy = N_SET1(r->inv[1]);
+    iz = N_SET1(r->inv[2]);
     /* far planes through 1 / d scaled up by more than 1 + 2 gamma(3) (Ize
      * 2013, and the rounding of the product): no box the ray touches fails */
-    fx = N_SET1(r.inv[0] * (1.0f + 6 * FLT_EPSILON));
-    fy = N_SET1(r.inv[1] * (1.0f + 6 * FLT_EPSILON));
-    fz = N_SET1(r.inv[2] * (1.0f + 6 * FLT_EPSILON));
-    vtmin = N_SET1(tmin > 0 ? to_f(tmin * r.tsc) * (1 - 4 * FLT_EPSILON) : 0.0f);
+    fx = N_SET1(r->inv[0] * (1.0f + 6 * FLT_EPSILON));
+    fy = N_SET1(r->inv[1] * (1.0f + 6 * FLT_EPSILON));
+    fz = N_SET1(r->inv[2] * (1.0f + 6 * FLT_EPSILON));
+    vtmin = N_SET1(tmin > 0 ? to_f(tmin * r->tsc) * (1 - 4 * FLT_EPSILON) : 0.0f);
     vcull = N_SET1(cull);
-    tc.okx = V_SET1(r.o[r.kx]);
-    tc.oky = V_SET1(r.o[r.ky]);
-    tc.okz = V_SET1(r.o[r.kz]);
-    tc.sx = V_SET1(r.sx);
-    tc.sy = V_SET1(r.sy);
-    tc.sz = V_SET1(r.sz);
+    tc.okx = V_SET1(r->o[r->kx]);
+    tc.oky = V_SET1(r->o[r->ky]);
+    tc.okz = V_SET1(r->o[r->kz]);
+    tc.sx = V_SET1(r->sx);
+    tc.sy = V_SET1(r->sy);
+    tc.sz = V_SET1(r->sz);
     for (;;) {
         if (ref & BVH8_LEAF) {
             const bvh8_block *bl = &t->blocks[ref & BVH8_INDEX],
@@ -150,7 +149,7 @@ KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, doub
             int got = 0;
             for (; bl < end; bl++) {
                 ntests += bl->n;
-                got |= FN(leaf)(t, bl, &r, &tc, tmin, &best, any, hit);
+                got |= FN(leaf)(t, bl, r, &tc, tmin, &best, any, hit);
                 if (got && any)
                     break;
             }
@@ -158,7 +157,7 @@ KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, doub
                 found = 1;
                 if (any)
                     break;
-                cull = cull_of(best * r.tsc);
+                cull = cull_of(best * r->tsc);
                 vcull = N_SET1(cull);
             }
         } else {
@@ -250,6 +249,32 @@ done:
     if (tests)
         *tests += ntests;
     return found;
+}
+
+KATTR static int FN(traverse)(const bvh8_tree *t, mx_vec3 org, mx_vec3 dir, double tmin,
+                              double tmax, geom_hit *hit, int any, long *tests)
+{
+    bvh8_ray r;
+    if (!t->ntris || !(tmax > tmin) || !ray_prep(t, org, dir, &r))
+        return 0;
+    return FN(cast)(t, &r, tmin, tmax, hit, any, tests);
+}
+
+/* shadow rays from one origin org along dirs[0..n), each to tmax: blocked[i]
+ * whether ray i is (the origin's part of the preparation done once);
+ * returns how many are */
+KATTR static int FN(occluded_n)(const bvh8_tree *t, mx_vec3 org, const mx_vec3 *dirs, int n,
+                                double tmin, double tmax, int *blocked, long *tests)
+{
+    bvh8_ray r;
+    geom_hit h;
+    int i, count = 0, origin = t->ntris && tmax > tmin && ray_prep_origin(t, org, &r);
+    for (i = 0; i < n; i++) {
+        blocked[i] = origin && ray_prep_dir(t, dirs[i], &r) &&
+                     FN(cast)(t, &r, tmin, tmax, &h, 1, tests);
+        count += blocked[i];
+    }
+    return count;
 }
 
 #undef N_T

@@ -359,6 +359,12 @@ int scene_intersect(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx
                     double tmin, double tmax, scene_hit *hit, long *tests);
 int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_vec3 dir,
                    double tmin, double tmax, long *tests);
+/* scene_occluded for n rays from one origin along dirs[0..n): blocked[i]
+ * its answer for ray i (a world tree prepares the origin once); returns
+ * how many are blocked */
+int scene_occluded_n(const scene_scene *s, const scene_frame *fr, mx_vec3 org,
+                     const mx_vec3 *dirs, int n, double tmin, double tmax, int *blocked,
+                     long *tests);
 
 /* one light in proportion to its power (point lights 0..nlights-1, then
  * the area lights), with its probability; -1 when no light has power */

@@ -298,6 +298,18 @@ int scene_occluded(const scene_scene *s, const scene_frame *fr, mx_vec3 org, mx_
     return 0;
 }
 
+int scene_occluded_n(const scene_scene *s, const scene_frame *fr, mx_vec3 org,
+                     const mx_vec3 *dirs, int n, double tmin, double tmax, int *blocked,
+                     long *tests)
+{
+    int i, count = 0;
+    if (s->world && !s->cutouts)
+        return bvh8_occluded_n(fr->world, org, dirs, n, tmin, tmax, blocked, tests);
+    for (i = 0; i < n; i++)
+        count += blocked[i] = scene_occluded(s, fr, org, dirs[i], tmin, tmax, tests);
+    return count;
+}
+
 void scene_background(const scene_scene *s, double bg[3])
 {
     memcpy(bg, s->background, sizeof s->background);

@@ -159,8 +159,8 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
         for (k = 0; k < 3; k++) /* Le = M / pi, once a light */
             le[k] = a->exitance[k] / MX_PI;
         for (j0 = 0; j0 < m && !surface_cancelled(x); j0 += AREA_BATCH) {
-            int nb = m - j0 < AREA_BATCH ? m - j0 : AREA_BATCH;
-            mx_vec3 d[AREA_BATCH], wi[AREA_BATCH];
+            int nb = m - j0 < AREA_BATCH ? m - j0 : AREA_BATCH, nr, blocked[AREA_BATCH];
+            mx_vec3 d[AREA_BATCH], wi[AREA_BATCH], ray[AREA_BATCH];
             double r2[AREA_BATCH], cosn[AREA_BATCH], cosl[AREA_BATCH];
             for (b = 0; b < nb; b++) {
                 double u1, u2, j1 = rng_uniform(r), j2 = rng_uniform(r);
@@ -172,10 +172,20 @@ static void area_lights(const surface_ctx *x, const surface_point *sp, double ou
                 cosl[b] = towards(p, y, sp, &d[b], &r2[b], &wi[b], &cosn[b]) ? -mx_dot(nl, wi[b])
                                                                              : 0;
             }
-            for (b = 0; b < nb; b++) {
+            /* the batch's shadow rays, all from p: cast together */
+            for (b = nr = 0; b < nb; b++)
+                if (cosl[b] > 0)
+                    ray[nr++] = d[b];
+            if (surface_cancelled(x))
+                break;
+            c->rays += nr;
+            c->shadow_rays += nr;
+            scene_occluded_n(x->s, x->fr, p, ray, nr, 0, 1 - KD_EPS, blocked, &c->tests);
+            for (b = nr = 0; b < nb; b++) {
                 double f[3], gterm;
-                if (cosl[b] <= 0 || !unblocked(x, p, d[b], wi[b], sp, f, c))
+                if (cosl[b] <= 0 || blocked[nr++])
                     continue;
+                bsdf_eval(&sp->b, sp->n, wi[b], sp->wo, f);
                 gterm = cosn[b] * cosl[b] / r2[b]; /* one division a sample, not six */
                 for (k = 0; k < 3; k++)
                     sum[k] += f[k] * le[k] * gterm;

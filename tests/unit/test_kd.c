@@ -840,7 +840,8 @@ static int box_in(geom_box in, geom_box out)
  * soup does (the same hit, distance and triangle: the soup shares no
  * edges, so no two triangles tie); refitted back, as the first build did;
  * the measure without writing is the measure written; a refit to another
- * count is refused */
+ * count is refused.  Shadow rays cast together from one origin
+ * (bvh8_occluded_n, a zero direction among them) answer as each alone */
 START_TEST(bvh8_refit_same_hits)
 {
     uint64_t s = 4242;
@@ -889,6 +890,23 @@ START_TEST(bvh8_refit_same_hits)
             HOT_ASSERT(bvh8_occluded(a, o, d, 0, 2, NULL) ==
                            bvh8_occluded(fresh, o, d, 0, 2, NULL),
                        "%s, ray %d: occluded differs", j ? "back" : "moved", r);
+            { /* shadow rays from one origin together: each as alone */
+                mx_vec3 ds[5];
+                int q, bn[5], bs[5], nb;
+                ds[0] = d;
+                for (q = 1; q < 5; q++)
+                    ds[q] = mx_scale3(rnd_dir(&s), q == 4 ? 0 : 1 + 3 * rnd(&s));
+                nb = bvh8_occluded_n(a, o, ds, 5, 0, 1, bn, NULL);
+                bvh8_occluded_n_scalar(a, o, ds, 5, 0, 1, bs, NULL);
+                for (q = 0; q < 5; q++) {
+                    HOT_ASSERT(
+                        bn[q] == bvh8_occluded(a, o, ds[q], 0, 1, NULL) && bn[q] == bs[q],
+                        "ray %d, direction %d of 5 from one origin: %d, alone %d, scalar %d", r,
+                        q, bn[q], bvh8_occluded(a, o, ds[q], 0, 1, NULL), bs[q]);
+                    nb -= bn[q];
+                }
+                HOT_ASSERT(nb == 0, "ray %d: bvh8_occluded_n's count is off by %d", r, nb);
+            }
             hits += ka;
         }
     }
