@@ -197,10 +197,12 @@ typedef struct scene_scene {
      * so that a ray meets no object boxes and no transforms; larger scenes
      * keep one BVH8 per object in object space under the top-level BVH.
      * The bound is measured (issue 28, doc/performance.md): on many-object
-     * scenes at 256 x 256 with a rebuild in every frame, the world tree is
+     * scenes at 256 x 256 with a rebuild in every frame, the world tree was
      * 1.43 times as fast at 1M triangles and 1.09 at 2M, where its build
      * (0.8 s a million) nears what the object boxes and transforms cost;
-     * it holds about 115 bytes a triangle more */
+     * since the tree is built once a run of frames and refitted between
+     * (world_build), memory is what bounds it: about 115 bytes a triangle
+     * more than the objects' trees */
     int world;
     uint32_t
         *place_first; /* nplaces + 1: placement i's faces are world ids [first[i], first[i+1]) */
