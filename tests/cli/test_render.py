@@ -313,9 +313,11 @@ def test_world_tree_per_frame(tmp):
     other one drifting by 1 (runs of 8 frames, from 0 and 8), frames 9-11
     cast the same rays against the same trees, the same triangle tests to
     the count, and give the same pixels, whether rendered after frames
-    0-8, from frame 9 on, or one by one.  A run that started where the
-    render starts (frame 9's own build, not frame 8's refitted) tests
-    32816 triangles at frame 9 rather than 33743"""
+    0-8, from frame 9 on, or one by one; a ball hidden at frame 10 alone
+    (its visible set not the run's) changes none of that.  A run that
+    started where the render starts (frame 9's own build, not frame 8's
+    refitted) tests other triangles at frame 9 (32816 rather than 33743
+    before the hidden ball was added)"""
     sys.path.insert(0, os.path.join(ROOT, "tools"))
     import mk3ds
     sc = mk3ds.Scene("drift", 0, 15)
@@ -327,6 +329,10 @@ def test_world_tree_per_frame(tmp):
         x, y, z = 1 + 8 * (i % 4) / 3, 2 + 3 * (i // 4), 0.5 + i % 3
         sc.add(mk3ds.Mesh("B%d" % i, v, f, "White", smoothing=1, pos=[(0, (x, y, z))] + (
             [(15, (x + i % 3 - 1, y + 1, z))] if i % 2 else [])))
+    # and one that a zero scale key hides at frame 10 alone (visible again
+    # after: the run's visible set changes inside it)
+    sc.add(mk3ds.Mesh("Gone", v, f, "White", smoothing=1, pos=[(0, (5, 5, 1))],
+                      scl=[(0, (1, 1, 1)), (10, (0, 0, 0)), (11, (1, 1, 1))]))
     sc.add(mk3ds.Camera("Camera01", [(0, (5, -12, 5))], [(0, (5, 5, 2))], lens=50))
     scene = os.path.join(tmp, "drift", "drift.3ds")
     sc.write(scene)
