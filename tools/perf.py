@@ -16,6 +16,7 @@ import argparse
 import math
 import os
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -163,15 +164,17 @@ def whole_frames(tmp, runs, quick):
           "`tools/mk3ds.py`'s `many_objects`: the box lit by two area lights, with rows of "
           "geospheres (every other one sliding over the 4 frames), rendered whole by `./r "
           "--threads 1` in `RM_DIRECT_LIGHT` at 256 x 256, 4 samples a pixel, 10 shadow rays "
-          "a light (each frame's time and rays from its frame line, all 4 frames: frames 1-3 "
-          "move objects), against `build/release/bench_rt` on the same file in the same run "
-          "(Embree's `rtcIntersect1` on primary rays and `rtcOccluded1` on shadow rays).  "
+          "a light (all 4 frames: frames 1-3 move objects; a frame's rays from its frame line, "
+          "its time the run's CPU seconds less those of `./r --info` on the file, over the "
+          "frames, as `bench_rt` times its casts in CPU seconds), against "
+          "`build/release/bench_rt` on the same file in the same run (Embree's "
+          "`rtcIntersect1` on primary rays and `rtcOccluded1` on shadow rays).  "
           "*Embree's rate for the frame's rays*: the frame's camera and shadow rays over "
           "the time Embree takes to cast as many of each, at its primary and shadow rates.  "
           "The goal (issue 28): 0.5.\n\n"
-          "| scene | triangles | accel | s/frame | rays/frame | of them shadow | Mrays/s, whole "
-          "frame | Embree primary / shadow Mrays/s | Embree's rate for the frame's rays | "
-          "ratio |\n|---|---|---|---|---|---|---|---|---|---|\n"]
+          "| scene | triangles | accel | CPU s/frame | rays/frame | of them shadow | "
+          "Mrays/s, whole frame | Embree primary / shadow Mrays/s | Embree's rate for the "
+          "frame's rays | ratio |\n|---|---|---|---|---|---|---|---|---|---|\n"]
     for name, rows, cols, sub in cases:
         sc, tde, cfg = mk3ds.many_objects(name, rows, cols, sub)
         d = os.path.join(tmp, name)
@@ -184,17 +187,18 @@ def whole_frames(tmp, runs, quick):
             f.write(cfg)
         em = {r["set"]: r for r in bench_rt(["--res", "64" if quick else "256", path], runs)}
         tris = em["primary"]["tris"]
+        load = statistics.median(child_cpu([R, "--info", "-f", "0", path])[0]
+                                 for _ in range(runs))
         for accel in ("bvh", "bvh_objects"):
             per = []
             for _ in range(runs):
                 with tempfile.TemporaryDirectory() as out:
-                    p = subprocess.run([R, "--threads", "1", "-o", out, "--set", "accel=" + accel]
+                    cpu, p = child_cpu([R, "--threads", "1", "-o", out, "--set", "accel=" + accel]
                                        + (["--set", "res_x=64", "--set", "res_y=64"] if quick
-                                          else []) + [path], capture_output=True, text=True,
-                                       check=True)
+                                          else []) + [path])
                 fl = [FRAME_RAYS.match(x) for x in p.stderr.splitlines()]
                 fl = [x for x in fl if x]
-                per.append((sum(float(x.group(1)) for x in fl) / len(fl),
+                per.append(((cpu - load) / len(fl),
                             sum(int(x.group(2)) for x in fl) / len(fl),
                             sum(int(x.group(3)) for x in fl) / len(fl)))
             secs = statistics.median(x[0] for x in per)
@@ -205,7 +209,48 @@ def whole_frames(tmp, runs, quick):
             md.append("| %s | %d | %s | %.3f | %.0f | %.0f | %.2f | %.2f / %.2f | %.2f | **%.2f** "
                       "|\n" % (name, tris, accel, secs, rays, shadow, ours, e_p, e_s, e_rate,
                                ours / e_rate))
+        if name == "many":
+            md.append(sample_cost(path, em, runs, quick))
     return md
+
+
+def child_cpu(cmd):
+    """the CPU seconds (user and system) of running cmd, and its result: the
+    frames are timed as bench_rt times its casts, in CPU time, so that the
+    shared machine's load falls on both alike"""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    p = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (r1.ru_utime + r1.ru_stime) - (r0.ru_utime + r0.ru_stime), p
+
+
+def sample_cost(path, em, runs, quick):
+    """issue 28, item 3: what an area-light sample costs in a whole frame
+    (the slope of frame 1's time against its shadow rays, 5 and 20 a
+    light) against what casting its ray alone costs (bench_rt's BVH and
+    Embree shadow rates on the same file)"""
+    pts = {}
+    for m in (5, 20):
+        t, n = [], 0
+        for _ in range(runs):
+            with tempfile.TemporaryDirectory() as out:
+                cpu, p = child_cpu([R, "--threads", "1", "-f", "1", "-o", out, "--set",
+                                    "shadow_ray_samples=%d" % m] +
+                                   (["--set", "res_x=64", "--set", "res_y=64"] if quick else []) +
+                                   [path])
+            fl = [FRAME_RAYS.match(x) for x in p.stderr.splitlines()]
+            t.append(cpu)
+            n = int([x for x in fl if x][0].group(3))
+        pts[m] = (statistics.median(t), n)
+    per = (pts[20][0] - pts[5][0]) / (pts[20][1] - pts[5][1]) * 1e9
+    cast, emb = 1e3 / em["shadow"]["bvh"], 1e3 / em["shadow"]["embree"]
+    return ("\nWhat an area-light sample costs (`many`, frame 1, 5 and 20 shadow rays a light, "
+            "the slope of the run's CPU time against the frame's shadow rays): %.0f ns a "
+            "sample, its point on the light, its way, its shadow ray, its BRDF and its sum; "
+            "`bench_rt` casts a shadow ray from a primary hit to a light in %.0f ns (Embree "
+            "in %.0f ns), rays of another mix (the frame's are short where they start in a "
+            "crowd of balls), so the two say how near a sample is to its cast, not what the "
+            "rest costs to the nanosecond.\n" % (per, cast, emb))
 
 
 def main():
