@@ -321,7 +321,11 @@ static void world_build(const scene_scene *s, scene_frame *fr)
             fr->wsah = bvh8_get_stats(fr->world).sah;
         } else if (!fr->wplain) { /* refitted to another frame of the run: back to k's */
             nt = world_fill(s, fr, fr->km, fr->kvis, 1);
-            bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1);
+            if (bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1) < 0) {
+                world_plain(s, fr, fr->km, fr->kvis, 1); /* not the build's triangles */
+                fr->wsah = bvh8_get_stats(fr->world).sah;
+                return;
+            }
             memcpy(fr->wm, fr->km, sizeof *fr->km * np);
             memcpy(fr->wvis, fr->kvis, sizeof *fr->kvis * np);
             fr->wplain = 1;
@@ -343,10 +347,11 @@ static void world_build(const scene_scene *s, scene_frame *fr)
         }
         places_at(s, fr, e, fr->em, fr->evis);
         fr->wd = !memcmp(fr->evis, fr->kvis, sizeof *fr->kvis * np);
-        if (fr->wd) {
+        if (fr->wd) { /* -1: a tree that cannot be refitted to them */
+            double q;
             nt = world_fill(s, fr, fr->em, fr->evis, 0);
-            fr->wd = bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 0) <=
-                     SCENE_REFIT_SAH * fr->wsah;
+            q = bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 0);
+            fr->wd = q >= 0 && q <= SCENE_REFIT_SAH * fr->wsah;
         }
         for (i = 0; i < s->nplaces; i++) {
             fr->em[i] = fr->inst[i].m;
@@ -360,12 +365,14 @@ static void world_build(const scene_scene *s, scene_frame *fr)
             fr->wsah = bvh8_get_stats(fr->world).sah;
         }
         nt = world_fill(s, fr, fr->em, fr->evis, 1);
-        bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1);
-        memcpy(fr->wm, fr->em, sizeof *fr->em * np);
-        memcpy(fr->wvis, fr->evis, sizeof *fr->evis * np);
-        fr->wplain = 0;
-        fr->wvalid = 1;
-        return;
+        if (bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1) >= 0) {
+            memcpy(fr->wm, fr->em, sizeof *fr->em * np);
+            memcpy(fr->wvis, fr->evis, sizeof *fr->evis * np);
+            fr->wplain = 0;
+            fr->wvalid = 1;
+            return;
+        }
+        fr->wvalid = 0; /* not refitted: f's own build below */
     }
     /* f's own build (others visible than at k, or the run moves too much) */
     if (!(fr->wvalid && fr->wplain && same_places(s, fr, fr->wm, fr->wvis, 0)))
