@@ -1,8 +1,10 @@
-/* Eight-wide float BVH: binned SAH build, SSE traversal with a scalar twin,
+/* Eight-wide float BVH: binned SAH build and refit, SSE traversal (AVX2
+ * for the node test where the processor has it) with a scalar twin,
  * watertight float triangle test with double-precision distances (bvh8.h).
  * The traversal is written once, in bvh8_kernel.h, over a handful of
- * four-lane operations, and compiled twice: with SSE intrinsics and with
- * plain C loops that round exactly as the intrinsics do. */
+ * four-lane operations, and compiled three times: with SSE intrinsics,
+ * with the same and an AVX node test, and with plain C loops that round
+ * exactly as the intrinsics do. */
 #include "bvh8.h"
 
 #include <float.h>

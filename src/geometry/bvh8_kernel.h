@@ -1,9 +1,11 @@
-/* The BVH8 traversal and triangle test, included twice by bvh8.c: once
- * over SSE intrinsics, once over its scalar twin.  V4 is four floats, M4
- * a four-lane comparison, M_BITS its lanes as bits 0..3; FN(name) names
- * this instance's functions.  Nothing here may round differently in the
- * two instances: only the V_ and M_ operations touch lanes, and the rare
- * double-precision recomputation of an edge function is scalar in both. */
+/* The BVH8 traversal and triangle test, included three times by bvh8.c:
+ * over SSE intrinsics, over SSE with a node's eight boxes in one AVX
+ * operation (NODE8, KATTR its target attribute), and over its scalar
+ * twin.  V4 is four floats, M4 a four-lane comparison, M_BITS its lanes as
+ * bits 0..3; FN(name) names this instance's functions.  Nothing here may
+ * round differently in the instances: only the V_ and M_ (and NODE8's
+ * lane-for-lane AVX) operations touch lanes, and the rare double-precision
+ * recomputation of an edge function is scalar in all. */
 
 /* the node test's lanes: eight (NODE8, AVX) or four */
 #ifdef NODE8

@@ -197,14 +197,14 @@ int scene_frame_same_light(const scene_scene *s, const scene_frame *a, const sce
     return 1;
 }
 
-/* placement i's matrix and visibility in pose (the keyframer at frame):
- * a singular matrix (a zero scale key) leaves it unseen */
+/* placement i's matrix, its inverse and its visibility in pose (the
+ * keyframer at frame): a singular matrix (a zero scale key: the object
+ * has no extent) leaves it unseen and the inverse the identity */
 static void place_at(const scene_scene *s, const tds_pose *pose, int i, double frame, mx_mat4 *m,
-                     int *visible)
+                     mx_mat4 *inv, int *visible)
 {
     int ob = s->places[i].obj, node = s->places[i].node;
     const scene_object *o = &s->objs[ob];
-    mx_mat4 inv;
     /* a singular M_local: the stored vertices are object space and stay */
     if (node == TDS_NONE) { /* the mesh's own node */
         *m = o->local_ok ? pose->object[o->mesh] : mx_identity();
@@ -213,17 +213,30 @@ static void place_at(const scene_scene *s, const tds_pose *pose, int i, double f
         *m = o->local_ok ? pose->node_object[node] : mx_identity();
         *visible = !o->hidden && !tds_track_eval_bool(&s->tds->nodes[node].hide, frame);
     }
-    if (!mx_inverse(*m, &inv))
+    if (!mx_inverse(*m, inv)) {
         *visible = 0;
+        *inv = mx_identity();
+    }
 }
 
 /* every placement's matrix and visibility at frame g, into m and vis */
 static void places_at(const scene_scene *s, scene_frame *fr, double g, mx_mat4 *m, int *vis)
 {
     int i;
+    mx_mat4 inv;
     tds_eval(s->tds, g, fr->kpose);
     for (i = 0; i < s->nplaces; i++)
-        place_at(s, fr->kpose, i, g, &m[i], &vis[i]);
+        place_at(s, fr->kpose, i, g, &m[i], &inv, &vis[i]);
+}
+
+/* the frame's own matrices and visibility (fr->inst) into em and evis */
+static void own_places(const scene_scene *s, scene_frame *fr)
+{
+    int i;
+    for (i = 0; i < s->nplaces; i++) {
+        fr->em[i] = fr->inst[i].m;
+        fr->evis[i] = fr->inst[i].visible;
+    }
 }
 
 /* 1 when the frame's placements have the matrices m and visibility vis
@@ -282,6 +295,17 @@ static void world_plain(const scene_scene *s, scene_frame *fr, const mx_mat4 *m,
     fr->wvalid = 1;
 }
 
+/* the tree as built at the run's first frame k (km, kvis), unless it is
+ * held already (wtopo), and its measure */
+static void key_build(const scene_scene *s, scene_frame *fr, int normals)
+{
+    if (fr->wtopo)
+        return;
+    world_plain(s, fr, fr->km, fr->kvis, normals);
+    fr->wtopo = 1;
+    fr->wsah = bvh8_get_stats(fr->world).sah;
+}
+
 /* scene_scene.world: the frame's world tree.  Frame f's is a function of
  * f alone: k the first frame of f's run of SCENE_REFIT_FRAMES (counted
  * from the animation's first), e the run's last; where nothing moved
@@ -300,7 +324,7 @@ static void world_build(const scene_scene *s, scene_frame *fr)
                                                           : s->last_frame;
     size_t np = (size_t)s->nplaces;
     uint32_t nt;
-    int i;
+    int i, seen_as_k; /* the frame's visible placements are k's */
     if (e < k)
         e = k;
     if (!(fr->wkey == k)) { /* k's placements, and whether the tree held is k's build */
@@ -316,14 +340,12 @@ static void world_build(const scene_scene *s, scene_frame *fr)
     }
     if (same_places(s, fr, fr->km, fr->kvis, 0)) { /* nothing moved since k: k's build */
         if (!fr->wtopo) {
-            world_plain(s, fr, fr->km, fr->kvis, 1);
-            fr->wtopo = 1;
-            fr->wsah = bvh8_get_stats(fr->world).sah;
+            key_build(s, fr, 1);
         } else if (!fr->wplain) { /* refitted to another frame of the run: back to k's */
             nt = world_fill(s, fr, fr->km, fr->kvis, 1);
             if (bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1) < 0) {
-                world_plain(s, fr, fr->km, fr->kvis, 1); /* not the build's triangles */
-                fr->wsah = bvh8_get_stats(fr->world).sah;
+                fr->wtopo = 0; /* not the build's triangles: built again */
+                key_build(s, fr, 1);
                 return;
             }
             memcpy(fr->wm, fr->km, sizeof *fr->km * np);
@@ -333,18 +355,11 @@ static void world_build(const scene_scene *s, scene_frame *fr)
         return;
     }
     if (fr->wvalid && !fr->wplain && same_places(s, fr, fr->wm, fr->wvis, 0))
-        return;                        /* k's tree, refitted to these placements already */
-    for (i = 0; i < s->nplaces; i++) { /* the frame's own, as arrays */
-        fr->em[i] = fr->inst[i].m;
-        fr->evis[i] = fr->inst[i].visible;
-    }
-    if (same_places(s, fr, fr->km, fr->kvis, 1) && fr->wd < 0) {
+        return; /* k's tree, refitted to these placements already */
+    seen_as_k = same_places(s, fr, fr->km, fr->kvis, 1);
+    if (seen_as_k && fr->wd < 0) {
         /* k's tree refitted to e's placements: good enough for the run? */
-        if (!fr->wtopo) {
-            world_plain(s, fr, fr->km, fr->kvis, 0);
-            fr->wtopo = 1;
-            fr->wsah = bvh8_get_stats(fr->world).sah;
-        }
+        key_build(s, fr, 0);
         places_at(s, fr, e, fr->em, fr->evis);
         fr->wd = !memcmp(fr->evis, fr->kvis, sizeof *fr->kvis * np);
         if (fr->wd) { /* -1: a tree that cannot be refitted to them */
@@ -353,17 +368,10 @@ static void world_build(const scene_scene *s, scene_frame *fr)
             q = bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 0);
             fr->wd = q >= 0 && q <= SCENE_REFIT_SAH * fr->wsah;
         }
-        for (i = 0; i < s->nplaces; i++) {
-            fr->em[i] = fr->inst[i].m;
-            fr->evis[i] = fr->inst[i].visible;
-        }
     }
-    if (fr->wd > 0 && same_places(s, fr, fr->km, fr->kvis, 1)) { /* refit k's tree to f */
-        if (!fr->wtopo) {
-            world_plain(s, fr, fr->km, fr->kvis, 0);
-            fr->wtopo = 1;
-            fr->wsah = bvh8_get_stats(fr->world).sah;
-        }
+    own_places(s, fr);             /* em and evis: the frame's own from here on */
+    if (fr->wd > 0 && seen_as_k) { /* refit k's tree to f */
+        key_build(s, fr, 0);
         nt = world_fill(s, fr, fr->em, fr->evis, 1);
         if (bvh8_refit(fr->world, fr->wv, (const uint32_t(*)[3])fr->wt, nt, 1) >= 0) {
             memcpy(fr->wm, fr->em, sizeof *fr->em * np);
@@ -390,9 +398,7 @@ void scene_frame_set(const scene_scene *s, scene_frame *fr, double frame)
         scene_instance *in = &fr->inst[i];
         int ob = s->places[i].obj;
         const scene_object *o = &s->objs[ob];
-        place_at(s, fr->pose, i, frame, &in->m, &in->visible);
-        if (!mx_inverse(in->m, &in->minv)) /* a zero scale key: the object has no extent */
-            in->minv = mx_identity();
+        place_at(s, fr->pose, i, frame, &in->m, &in->minv, &in->visible);
         in->box = world_box(s->objs[ob].box, &in->m);
         {
             mx_mat4 ftw = in->m, fi;
