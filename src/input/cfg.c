@@ -198,9 +198,10 @@ static const cfg_info table[] = {
      "(Algorithm 1)",
      0, NULL},
     {"accel", CFG_ENUM, OFF(accel), "bvh", 0, 0, accels,
-     "ray casting: a float BVH of eight-wide nodes, tested four boxes and four triangles at "
-     "a time (watertight, distances in double), over the frame's world triangles up to 2097152 "
-     "of them, else one per object; bvh_objects: one per object always; kdtree: the thesis' "
+     "ray casting: a float BVH of eight-wide nodes, tested four boxes (eight with AVX2) and "
+     "four triangles at a time (watertight, distances in double), over the frame's world "
+     "triangles up to 2097152 of them, refitted where objects move, else one per object; "
+     "bvh_objects: one per object always; kdtree: the thesis' "
      "kd-trees (kdtree_build)",
      0, "kdtree"},
     {"default_camera", CFG_ENUM, OFF(default_camera), "three_quarter", 0, 0, cameras,
