@@ -166,6 +166,7 @@ typedef struct {
     /* what it renders with (RM_AUTO's choice applied): pixel_samples and
      * the photon maps' photons */
     int pixel_samples, max_global, max_caustic;
+    int coherent; /* an animation's photons are frame 0's numbers in every frame */
 } render_method;
 void render_method_of(const render_scene *s, render_method *out);
 

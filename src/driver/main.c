@@ -217,7 +217,7 @@ static void say_start(const render_scene *s, const char *scene, const char *dir,
             snprintf(photons + at, sizeof photons - at, ", each frame's own under %s (%d frames)",
                      cfg_enum_name("temporal_filter_type", o->temporal_filter_type),
                      o->temporal_filter_size);
-        else if (count > 1 && !o->animate_seed)
+        else if (count > 1 && method.coherent)
             snprintf(photons + at, sizeof photons - at, ", frame 0's numbers in every frame");
     }
     if (todo < count)

@@ -221,6 +221,7 @@ void render_method_of(const render_scene *s, render_method *out)
     out->pixel_samples = s->pixel_samples;
     out->max_global = s->par.photon.max_global;
     out->max_caustic = s->par.photon.max_caustic;
+    out->coherent = s->par.photon.coherent;
 }
 
 void render_idle_options(const render_scene *s, err_ctx *e)
