@@ -141,6 +141,7 @@ typedef struct {
     double exposure;            /* stops, after the tone curve */
     int output_encoding;        /* OUTPUT_ENCODING_*: sRGB curve, or 1/gamma_correction */
     int tone_operator;          /* TONE_OPERATOR_*: a light meter's exposure, or Drago 2003 */
+    double jpeg_hold;           /* -t: JPEG quantization held by this many steps (0: none) */
 } cfg_options;
 
 /* CFG_VEC3: three doubles written "x,y,z" (one number: all three); an

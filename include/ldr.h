@@ -19,6 +19,27 @@
 int ldr_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
                    err_ctx *e);
 
+/* The JPEGs of a sequence, written in order, with their quantization
+ * held from frame to frame: a DCT coefficient keeps the quantized value it
+ * had in the frame before while it lies within 1/2 + hold quantizer steps
+ * of it (hysteresis; plain rounding is 1/2), so that a change far below a
+ * step (noise that barely moves, a still pattern under a moving light)
+ * flips no rounding and leaves the block's bits as they were, while a real
+ * change passes as soon as it exceeds the hold.  Each coefficient then errs
+ * by at most 1/2 + hold steps instead of 1/2.  The first frame, and one of
+ * another size or quality, is quantized plainly (from a pass at quality
+ * 100, so within an eighth of a level of ldr_write_jpeg's).
+ * ldr_jpeg_hold_new: hold in (0, LDR_JPEG_HOLD_MAX], NULL for another
+ * value or no memory.  ldr_write_jpeg_held with hd NULL is ldr_write_jpeg;
+ * a failed frame is forgotten (the next is quantized plainly).  0, or -1
+ * with e set. */
+#define LDR_JPEG_HOLD_MAX 4
+typedef struct ldr_jpeg_hold ldr_jpeg_hold;
+ldr_jpeg_hold *ldr_jpeg_hold_new(double hold);
+void ldr_jpeg_hold_free(ldr_jpeg_hold *hd);
+int ldr_write_jpeg_held(const char *path, const unsigned char *rgb8, int w, int h, int quality,
+                        ldr_jpeg_hold *hd, err_ctx *e);
+
 /* PNG of w x h 8-bit RGB (row 0 at the top), through libpng, written
  * atomically.  0, or -1 with e set. */
 int ldr_write_png(const char *path, const unsigned char *rgb8, int w, int h, err_ctx *e);

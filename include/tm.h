@@ -14,8 +14,10 @@
  * its statistics from the whole sequence and from the pixels that see
  * geometry, applies an exposure and encodes by the sRGB curve
  * (tm_params; doc/tonemap.md says why), or, the default, maps linearly
- * by the exposure a light meter gives (tm_params.linear).  Nothing here
- * prints; errors and
+ * by the exposure a light meter gives (tm_params.linear).  A sequence's
+ * JPEGs hold their quantization from frame to frame (tm_params.jpeg_hold,
+ * ldr_write_jpeg_held), so that what barely changes keeps its bits.
+ * Nothing here prints; errors and
  * warnings go to err_ctx.
  */
 #ifndef TM_H
@@ -51,6 +53,9 @@ typedef struct {
      * (geometry's) luminance */
     int linear;
     long sheet_every; /* the contact sheet shows every n-th frame (ldr_sheet_step; 0: auto) */
+    /* a sequence's JPEGs (tm_dir) with their quantization held from frame
+     * to frame by this many quantizer steps (ldr_write_jpeg_held; 0: plain) */
+    double jpeg_hold;
 } tm_params;
 
 #define TM_WHITE_PERCENTILE 99.0

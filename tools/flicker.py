@@ -130,14 +130,22 @@ def measure(d1, d2, ref=None, still=None, map_path=None):
     return out
 
 
-def write_hdr(path, w, h, px):
-    """px (rows from the top, RGB) to a Radiance .hdr through pfstools"""
+def write_hdr(path, w, h, px, like):
+    """px (rows from the top, RGB) to a Radiance .hdr through pfstools,
+    with the header of frame `like` (its R_WHITE sets -t's exposure: a
+    frame without it would be exposed by its 99th percentile instead)"""
     data = b"".join(struct.pack("<3f", *p) for row in px[::-1] for p in row)
     pfm = path[:-4] + ".pfm"
     with open(pfm, "wb") as f:
         f.write(b"PF\n%d %d\n-1.0\n" % (w, h) + data)
     subprocess.run("pfsinpfm '%s' | pfsoutrgbe '%s'" % (pfm, path), shell=True, check=True)
     os.remove(pfm)
+    with open(like, "rb") as f:
+        head = f.read().split(b"\n\n", 1)[0]
+    with open(path, "rb") as f:
+        body = f.read().split(b"\n\n", 1)[1]
+    with open(path, "wb") as f:
+        f.write(head + b"\n\n" + body)
 
 
 def oracle(src, dst, k, still, r):
@@ -153,7 +161,7 @@ def oracle(src, dst, k, still, r):
         px = [[tuple(sum(imgs[u][2][y][x][c] for u in range(lo, hi + 1)) / (hi - lo + 1)
                      for c in range(3)) if mask[y * w + x] else imgs[t][2][y][x]
                for x in range(w)] for y in range(h)]
-        write_hdr(os.path.join(dst, n), w, h, px)
+        write_hdr(os.path.join(dst, n), w, h, px, os.path.join(src, n))
     subprocess.run([r, "-q", "-t", dst], check=True)
     return dst
 
@@ -187,7 +195,8 @@ def main():
     ap.add_argument("-f")
     ap.add_argument("--set", action="append")
     ap.add_argument("--map", help="write each pixel's JPEG flicker here (PGM, 25.5 per level)")
-    ap.add_argument("--keep", help="with --render: render into this folder and keep it")
+    ap.add_argument("--keep", help="with --render: render into this folder and keep it; "
+                                   "with --oracle: keep the oracle's frames there")
     ap.add_argument("--oracle", type=int, metavar="K",
                     help="also measure after an oracle's filter of the still pixels over "
                          "frames t-K..t+K: a bound (see above)")

@@ -26,6 +26,9 @@
 #include "ldr.h"
 #include "tm.h"
 
+/* cfg.c writes jpeg_hold's limit as a number (the input layer sees no output header) */
+typedef char jpeg_hold_limit_agrees[LDR_JPEG_HOLD_MAX == 4 ? 1 : -1];
+
 
 /* tone_mapper's values are tm.h's modes (a negative array size, a compile
  * error, where they differ) */
@@ -762,6 +765,7 @@ static int tone_map(const args_line *a, cfg_options *opt, err_ctx *e)
     tp.percentile = opt->tone_max_percentile;
     tp.linear = opt->tone_operator == TONE_OPERATOR_LINEAR;
     tp.sheet_every = a->sheet_every;
+    tp.jpeg_hold = opt->jpeg_hold;
     n = tm_dir(a->tonemap_dir, &tp, a->sheet, e);
     if (n < 0 || e->failed) {
         /* a damaged frame: the others were converted all the same */

@@ -276,6 +276,12 @@ static const cfg_info table[] = {
     {"output_encoding", CFG_ENUM, OFF(output_encoding), "srgb", 0, 0, outputs,
      "-t: JPEG values encoded by the sRGB curve (IEC 61966-2-1), or by 1/gamma_correction", 0,
      "gamma"},
+    {"jpeg_hold", CFG_REAL, OFF(jpeg_hold), "0.5", 0, 4, NULL,
+     "-t: a JPEG coefficient keeps its value of the frame before while it lies within 1/2 + "
+     "this many quantizer steps of it (hysteresis), so that a change far below a step flips "
+     "no rounding from frame to frame; each coefficient errs by at most 1/2 + this many steps; "
+     "0: plain rounding",
+     0, "0"},
 };
 
 #define NOPT ((int)(sizeof table / sizeof table[0]))

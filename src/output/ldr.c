@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +21,24 @@ typedef struct {
     jpg_err err;
 } jpeg_job;
 
+/* rgb through c (created, its destination set) at quality */
+static void compress_rgb(struct jpeg_compress_struct *c, const unsigned char *rgb, int w, int h,
+                         int quality)
+{
+    c->image_width = (JDIMENSION)w;
+    c->image_height = (JDIMENSION)h;
+    c->input_components = 3;
+    c->in_color_space = JCS_RGB;
+    jpeg_set_defaults(c);
+    jpeg_set_quality(c, quality, TRUE);
+    jpeg_start_compress(c, TRUE);
+    while (c->next_scanline < c->image_height) {
+        JSAMPROW r = (JSAMPROW)(rgb + (size_t)c->next_scanline * (size_t)w * 3);
+        jpeg_write_scanlines(c, &r, 1);
+    }
+    jpeg_finish_compress(c);
+}
+
 /* j is allocated by the caller so that nothing the longjmp returns to
  * lives in a local modified after setjmp */
 static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, int h, int quality)
@@ -31,20 +50,30 @@ static int jpeg_encode(jpeg_job *j, FILE *fp, const unsigned char *rgb, int w, i
     }
     jpeg_create_compress(&j->c);
     jpeg_stdio_dest(&j->c, fp);
-    j->c.image_width = (JDIMENSION)w;
-    j->c.image_height = (JDIMENSION)h;
-    j->c.input_components = 3;
-    j->c.in_color_space = JCS_RGB;
-    jpeg_set_defaults(&j->c);
-    jpeg_set_quality(&j->c, quality, TRUE);
-    jpeg_start_compress(&j->c, TRUE);
-    while (j->c.next_scanline < j->c.image_height) {
-        JSAMPROW r = (JSAMPROW)(rgb + (size_t)j->c.next_scanline * (size_t)w * 3);
-        jpeg_write_scanlines(&j->c, &r, 1);
-    }
-    jpeg_finish_compress(&j->c);
+    compress_rgb(&j->c, rgb, w, h, quality);
     jpeg_destroy_compress(&j->c);
     return 0;
+}
+
+static int jpeg_args(const char *path, const unsigned char *rgb8, int w, int h, int quality,
+                     err_ctx *e)
+{
+    if (!rgb8 || w < 1 || h < 1 || w > 65500 || h > 65500)
+        return err_set(e, "%s: write: bad JPEG size %d x %d", path, w, h);
+    if (quality < 1 || quality > 100)
+        return err_set(e, "%s: write: JPEG quality %d outside 1..100", path, quality);
+    return 0;
+}
+
+/* the file committed, or (rc not 0) removed with the encoder's message */
+static int jpeg_close(fio_atomic *af, int rc, const char *msg, const char *path, err_ctx *e)
+{
+    if (rc != 0) {
+        fio_atomic_abort(af);
+        err_record(e, "%s: JPEG: %s", path, msg);
+        return -1;
+    }
+    return fio_atomic_commit(af, path, e);
 }
 
 int ldr_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, int quality,
@@ -52,10 +81,9 @@ int ldr_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, in
 {
     fio_atomic af;
     jpeg_job *j;
-    if (!rgb8 || w < 1 || h < 1 || w > 65500 || h > 65500)
-        return err_set(e, "%s: write: bad JPEG size %d x %d", path, w, h);
-    if (quality < 1 || quality > 100)
-        return err_set(e, "%s: write: JPEG quality %d outside 1..100", path, quality);
+    int rc;
+    if (jpeg_args(path, rgb8, w, h, quality, e))
+        return -1;
     j = malloc(sizeof *j);
     if (!j)
         return err_set(e, "%s: write: out of memory", path);
@@ -63,14 +91,213 @@ int ldr_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, in
         free(j);
         return -1;
     }
-    if (jpeg_encode(j, af.fp, rgb8, w, h, quality) != 0) {
-        fio_atomic_abort(&af);
-        err_record(e, "%s: JPEG: %s", path, j->err.msg);
+    rc = jpeg_close(&af, jpeg_encode(j, af.fp, rgb8, w, h, quality), j->err.msg, path, e);
+    free(j);
+    return rc;
+}
+
+/* ------------------------------------------------------------------ */
+/* JPEG of a sequence with its quantization held from frame to frame.
+ * libjpeg does the colour conversion, the subsampling and the DCT: a first
+ * pass at quality 100 (every quantizer step 1) into memory, read back as
+ * coefficients (jpeg_read_coefficients), gives each block's DCT to within
+ * an eighth of a level; those are quantized here by quality's tables, each
+ * against the same coefficient of the frame before, and written by
+ * jpeg_write_coefficients (the lossless path of jpegtran). */
+
+struct ldr_jpeg_hold {
+    double hold;       /* in quantizer steps, > 0 */
+    int w, h, quality; /* of the frame held; w 0: none yet */
+    size_t n[MAX_COMPONENTS];
+    JCOEF *k[MAX_COMPONENTS]; /* its quantized coefficients, component by component */
+};
+
+ldr_jpeg_hold *ldr_jpeg_hold_new(double hold)
+{
+    ldr_jpeg_hold *hd;
+    if (!(hold > 0 && hold <= LDR_JPEG_HOLD_MAX))
+        return NULL;
+    hd = calloc(1, sizeof *hd);
+    if (hd)
+        hd->hold = hold;
+    return hd;
+}
+
+static void hold_forget(ldr_jpeg_hold *hd)
+{
+    int c;
+    for (c = 0; c < MAX_COMPONENTS; c++) {
+        free(hd->k[c]);
+        hd->k[c] = NULL;
+        hd->n[c] = 0;
+    }
+    hd->w = 0;
+}
+
+void ldr_jpeg_hold_free(ldr_jpeg_hold *hd)
+{
+    if (hd) {
+        hold_forget(hd);
+        free(hd);
+    }
+}
+
+/* both libjpeg structs in one job, allocated (nothing the longjmp returns
+ * to lives in a local modified after setjmp); zeroed, so that destroying
+ * one never created is a no-op */
+typedef struct {
+    struct jpeg_compress_struct c;
+    struct jpeg_decompress_struct d;
+    jpg_err err;
+    unsigned char *own, *mem; /* the first pass's buffer (libjpeg's own if it outgrew ours) */
+    unsigned long size;
+    int again; /* the frame is held against the one before */
+} held_job;
+
+/* the coefficients of component ci (in steps of quantizer qs) quantized by
+ * qd, each kept as the frame before had it (in prev) while it lies within
+ * 1/2 + hold steps of the value, and stored into prev */
+static void requantize(held_job *j, jvirt_barray_ptr arr, int ci, const UINT16 *qs,
+                       const UINT16 *qd, JCOEF *prev, double hold)
+{
+    const jpeg_component_info *cp = j->d.comp_info + ci;
+    JDIMENSION row, b;
+    size_t i = 0;
+    int k;
+    for (row = 0; row < cp->height_in_blocks; row++) {
+        JBLOCKARRAY buf = (*j->d.mem->access_virt_barray)((j_common_ptr)&j->d, arr, row, 1, TRUE);
+        for (b = 0; b < cp->width_in_blocks; b++, i += DCTSIZE2) {
+            JCOEF *blk = buf[0][b];
+            for (k = 0; k < DCTSIZE2; k++) {
+                double r = (double)blk[k] * qs[k] / qd[k];
+                JCOEF q = (JCOEF)(r < 0 ? -(long)(0.5 - r) : (long)(r + 0.5));
+                if (fabs(r - prev[i + (size_t)k]) <= 0.5 + hold)
+                    q = prev[i + (size_t)k];
+                blk[k] = q;
+                prev[i + (size_t)k] = q;
+            }
+        }
+    }
+}
+
+/* the frame's coefficients into hd (allocated for its components), as
+ * its JPEG holds them */
+static void hold_keep(held_job *j, jvirt_barray_ptr *coef, ldr_jpeg_hold *hd)
+{
+    int ci;
+    for (ci = 0; ci < j->d.num_components; ci++) {
+        const jpeg_component_info *cp = j->d.comp_info + ci;
+        JDIMENSION row, b;
+        size_t i = 0;
+        hd->n[ci] = (size_t)cp->width_in_blocks * cp->height_in_blocks * DCTSIZE2;
+        hd->k[ci] = malloc(hd->n[ci] * sizeof *hd->k[ci]);
+        if (!hd->k[ci]) {
+            snprintf(j->err.msg, sizeof j->err.msg, "out of memory");
+            longjmp(j->err.jump, 1);
+        }
+        for (row = 0; row < cp->height_in_blocks; row++) {
+            JBLOCKARRAY buf = (*j->d.mem->access_virt_barray)((j_common_ptr)&j->d, coef[ci], row,
+                                                              1, FALSE);
+            for (b = 0; b < cp->width_in_blocks; b++, i += DCTSIZE2)
+                memcpy(hd->k[ci] + i, buf[0][b], DCTSIZE2 * sizeof(JCOEF));
+        }
+    }
+}
+
+/* the frame coded plainly (the first of a sequence, or one of another
+ * size or quality: the bits ldr_write_jpeg writes, its coefficients kept),
+ * or from a pass at quality 100 requantized against the frame before */
+static int held_encode(held_job *j, FILE *fp, const unsigned char *rgb, int w, int h, int quality,
+                       ldr_jpeg_hold *hd)
+{
+    jvirt_barray_ptr *coef;
+    int ci;
+    j->again = hd->w == w && hd->h == h && hd->quality == quality;
+    j->c.err = jpg_err_init(&j->err);
+    j->d.err = &j->err.mgr;
+    if (setjmp(j->err.jump)) {
+        jpeg_destroy_compress(&j->c);
+        jpeg_destroy_decompress(&j->d);
+        hold_forget(hd);
+        return -1;
+    }
+    jpeg_create_compress(&j->c);
+    j->mem = j->own;
+    jpeg_mem_dest(&j->c, &j->mem, &j->size);
+    compress_rgb(&j->c, rgb, w, h, j->again ? 100 : quality);
+    jpeg_destroy_compress(&j->c);
+    jpeg_create_decompress(&j->d);
+    jpeg_mem_src(&j->d, j->mem, j->size);
+    jpeg_read_header(&j->d, TRUE);
+    coef = jpeg_read_coefficients(&j->d);
+    if (j->d.num_components > MAX_COMPONENTS) {
+        snprintf(j->err.msg, sizeof j->err.msg, "%d components", j->d.num_components);
+        longjmp(j->err.jump, 1);
+    }
+    for (ci = 0; j->again && ci < j->d.num_components; ci++)
+        j->again = hd->n[ci] == (size_t)j->d.comp_info[ci].width_in_blocks *
+                                    j->d.comp_info[ci].height_in_blocks * DCTSIZE2;
+    if (!j->again) {
+        hold_forget(hd);
+        hold_keep(j, coef, hd);
+        if (fwrite(j->mem, 1, j->size, fp) != j->size) {
+            snprintf(j->err.msg, sizeof j->err.msg, "%s", strerror(errno));
+            longjmp(j->err.jump, 1);
+        }
+    } else {
+        jpeg_create_compress(&j->c);
+        jpeg_stdio_dest(&j->c, fp);
+        jpeg_copy_critical_parameters(&j->d, &j->c);
+        jpeg_set_quality(&j->c, quality, TRUE);
+        for (ci = 0; ci < j->d.num_components; ci++)
+            requantize(j, coef[ci], ci, j->d.comp_info[ci].quant_table->quantval,
+                       j->c.quant_tbl_ptrs[j->c.comp_info[ci].quant_tbl_no]->quantval, hd->k[ci],
+                       hd->hold);
+        jpeg_write_coefficients(&j->c, coef);
+        jpeg_finish_compress(&j->c);
+    }
+    hd->w = w;
+    hd->h = h;
+    hd->quality = quality;
+    jpeg_finish_decompress(&j->d);
+    jpeg_destroy_compress(&j->c);
+    jpeg_destroy_decompress(&j->d);
+    return 0;
+}
+
+int ldr_write_jpeg_held(const char *path, const unsigned char *rgb8, int w, int h, int quality,
+                        ldr_jpeg_hold *hd, err_ctx *e)
+{
+    fio_atomic af;
+    held_job *j;
+    int rc;
+    if (!hd)
+        return ldr_write_jpeg(path, rgb8, w, h, quality, e);
+    if (jpeg_args(path, rgb8, w, h, quality, e))
+        return -1;
+    j = calloc(1, sizeof *j);
+    /* quality 100 takes at most about 3 bytes a pixel; beyond ours
+     * libjpeg grows its own buffer */
+    if (j)
+        j->size = 4 * (unsigned long)w * (unsigned long)h + 65536;
+    if (j && !(j->own = malloc(j->size))) {
+        free(j);
+        j = NULL;
+    }
+    if (!j)
+        return err_set(e, "%s: write: out of memory", path);
+    if (fio_atomic_open(&af, path, e) != 0) {
+        free(j->own);
         free(j);
         return -1;
     }
+    rc = held_encode(j, af.fp, rgb8, w, h, quality, hd);
+    if (j->mem != j->own)
+        free(j->mem);
+    free(j->own);
+    rc = jpeg_close(&af, rc, j->err.msg, path, e);
     free(j);
-    return fio_atomic_commit(&af, path, e);
+    return rc;
 }
 
 /* ------------------------------------------------------------------ */

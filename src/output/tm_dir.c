@@ -430,6 +430,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     float lwa = 1, lwmax = 0;
     double *whites, *seq = NULL, white = 0;
     char *lit = NULL;
+    ldr_jpeg_hold *hold = NULL;
     memset(&sh, 0, sizeof sh);
     memset(&bgc, 0, sizeof bgc);
     if (check_params(dir, p, e))
@@ -450,7 +451,10 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
     seq = malloc(sizeof *seq * 2 * (n + 1));
     lit = calloc(n + 1, 1);
     bad = calloc(n + 1, 1);
-    if (!whites || !seq || !lit || !bad) {
+    if (p->jpeg_hold > 0)
+        hold = ldr_jpeg_hold_new(p->jpeg_hold);
+    if (!whites || !seq || !lit || !bad || (p->jpeg_hold > 0 && !hold)) {
+        ldr_jpeg_hold_free(hold);
         free(whites);
         free(seq);
         free(lit);
@@ -498,7 +502,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
                 h = im.h;
             }
             if (rc == 0)
-                rc = ldr_write_jpeg(out, rgb8, w, h, TM_JPEG_QUALITY, fe);
+                rc = ldr_write_jpeg_held(out, rgb8, w, h, TM_JPEG_QUALITY, hold, fe);
             /* the sheet takes the first frame's shape; others are resampled to it */
             if (rc == 0 && sheet && !sh.rgb)
                 rc = ldr_sheet_init(&sh, (int)((n + step - 1) / step), w, h, TM_SHEET_WIDTH,
@@ -517,6 +521,7 @@ int tm_dir(const char *dir, const tm_params *p, const char *sheet, err_ctx *e)
         }
         done++;
     }
+    ldr_jpeg_hold_free(hold);
     tm_stats_free(st);
     free(whites);
     free(seq);

@@ -16,11 +16,17 @@
 /* The options that change no pixel of a frame file: tone mapping (-t
  * reads them, the renderer does not) and the files' format (which file
  * is there is looked at by name). */
-static const char *const frame_free[] = {"gamma_correction",    "tone_mapper",
-                                         "output_format",       "tone_curve",
-                                         "tone_adaptation",     "exposure",
-                                         "tone_max_percentile", "output_encoding",
-                                         "tone_operator",       NULL};
+static const char *const frame_free[] = {"gamma_correction",
+                                         "tone_mapper",
+                                         "output_format",
+                                         "tone_curve",
+                                         "tone_adaptation",
+                                         "exposure",
+                                         "tone_max_percentile",
+                                         "output_encoding",
+                                         "tone_operator",
+                                         "jpeg_hold",
+                                         NULL};
 
 /* ... and, beside those, the options that change no photon of a frame's
  * maps: how camera rays sample a pixel, the path tracer, final gathering,

@@ -396,6 +396,83 @@ def test_flicker_oracle(tmp):
             assert filt < 0.3 * raw, "the oracle's mean: flicker %.4f of %.4f" % (filt, raw)
         else:
             assert abs(filt - raw) < 0.05 * raw, "nothing still: %.4f against %.4f" % (filt, raw)
+    # the oracle's frames keep their headers: R_WHITE sets -t's exposure, so
+    # they are exposed as the frames they average (pfstools' writer alone
+    # drops it, and -t then exposes by the 99th percentile: 2.7x darker here)
+    for seed in (0, 1):
+        d = os.path.join(tmp, "w%d" % seed)
+        os.makedirs(d)
+        for k in range(5):
+            px = [v for i in range(w * h) for v in (0.1 + 0.9 * (i % 7 == 0),) * 3]
+            write_hdr(os.path.join(d, "frame_%04d.hdr" % k), w, h, px, [("R_WHITE", "0.4")])
+        assert run(["-q", "-t", d]).returncode == 0
+    p = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "flicker.py"),
+                        os.path.join(tmp, "w0"), os.path.join(tmp, "w1"), "--still",
+                        os.path.join(tmp, "still"), "--oracle", "1", "--r", R, "--keep",
+                        os.path.join(tmp, "wo")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    src = jpeg_means(os.path.join(tmp, "w0"), 5, w, h)
+    orc = jpeg_means(os.path.join(tmp, "wo", "oracle1_1"), 5, w, h)
+    assert all(abs(a - b) < 1 for a, b in zip(src, orc)), (src, orc)
+
+
+def test_jpeg_hold(tmp):
+    """-t's JPEGs of a sequence hold their quantization (jpeg_hold 0.5, the
+    default): frames of a ramp whose noise barely changes (0.05 % of the
+    value, a tenth of a level) keep their bits nearly everywhere, where
+    plain rounding (jpeg_hold 0, profile thesis) flips some in every frame;
+    a real change (a square 40 % brighter in frame 3) comes through as
+    plainly; and each JPEG stays within plain coding's error of frame 0's
+    plain JPEG where the frames agree"""
+    import random
+    rng = random.Random(5)
+    w, h = 48, 32
+    base = [0.02 + 0.6 * ((i % w) + (i // w)) / (w + h) for i in range(w * h)]
+    noise = [rng.gauss(0, 0.02) for _ in range(w * h)]
+    square = [16 <= i % w < 32 and 8 <= i // w < 24 for i in range(w * h)]
+    seq = []
+    for k in range(6):
+        px = []
+        for i in range(w * h):
+            v = base[i] * (1 + noise[i]) * (1 + 0.0005 * rng.gauss(0, 1))
+            v *= 1.4 if (k >= 3 and square[i]) else 1
+            px += [v, 0.9 * v, 0.7 * v]
+        seq.append(px)
+    dirs = {}
+    thesis = ["--set", "profile=thesis", "--set", "tone_mapper=builtin"]
+    for tag, sets in (("held", []), ("plain", ["--set", "jpeg_hold=0"]), ("thesis", thesis),
+                      ("thesis_plain", thesis + ["--set", "jpeg_hold=0"]),
+                      ("thesis_held", thesis + ["--set", "jpeg_hold=0.5"])):
+        d = dirs[tag] = os.path.join(tmp, tag)
+        os.makedirs(d)
+        for k in range(6):
+            write_hdr(os.path.join(d, "frame_%04d.hdr" % k), w, h, seq[k], [("R_WHITE", "1")])
+        t = run(["-q", "-t", d] + sets)
+        assert t.returncode == 0, t.stderr
+    assert jpegs(dirs["thesis"]) == jpegs(dirs["thesis_plain"]) != jpegs(dirs["thesis_held"]), (
+        "profile thesis: plain rounding")
+    frames = {tag: [read_jpeg(os.path.join(d, "frame_%04d.jpg" % k))[2] for k in range(6)]
+              for tag, d in dirs.items()}
+
+    def moved(fs, k):
+        """pixels of frame k unlike frame k - 1 away from the square's blocks"""
+        return sum(1 for i in range(w * h)
+                   if not (8 <= i % w < 40 and 0 <= i // w < 32)
+                   and fs[k][3 * i:3 * i + 3] != fs[k - 1][3 * i:3 * i + 3])
+    held = sum(moved(frames["held"], k) for k in (1, 2, 4, 5))
+    plain = sum(moved(frames["plain"], k) for k in (1, 2, 4, 5))
+    assert plain > 50 and held * 5 < plain, "still pixels moved: held %d, plain %d" % (held, plain)
+
+    def rise(fs):
+        return sum(fs[3][3 * i + 1] - fs[2][3 * i + 1] for i in range(w * h) if square[i]) / 256
+    assert abs(rise(frames["held"]) - rise(frames["plain"])) < 2, (rise(frames["held"]),
+                                                                    rise(frames["plain"]))
+    assert rise(frames["plain"]) > 20
+    # a held frame errs by little more than a plain one
+    for k in range(6):
+        a, b = frames["held"][k], frames["plain"][k]
+        err = sum(abs(x - y) for x, y in zip(a, b)) / len(a)
+        assert err < 1.0, "frame %d: held and plain differ by %.2f levels" % (k, err)
 
 
 def flat_frames(d, n, meta=()):

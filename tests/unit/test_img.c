@@ -1186,6 +1186,93 @@ START_TEST(jpeg_reads_back)
 }
 END_TEST
 
+/* A sequence's quantization held (ldr_write_jpeg_held): frame b is frame a
+ * with a third of its pixels one level up (noise that barely moves) and
+ * one 16 x 16 square 40 levels up (a real change).  Outside the square's
+ * blocks the held JPEG of b must decode as a's did, nearly everywhere,
+ * where plain coding flips roundings; inside, the change must pass; and
+ * each frame stays as near its input as plain coding's bound. */
+START_TEST(jpeg_hold_keeps_still_blocks)
+{
+    enum { W = 64, H = 48 };
+    char dir[64], path[4][128];
+    unsigned char a[W * H * 3], b[W * H * 3], *d[4];
+    err_ctx e;
+    rng r = {2468};
+    ldr_jpeg_hold *hd;
+    int x, y, k, w, h, mx, moved[2] = {0, 0};
+    double mean, in_sq[2] = {0, 0}, want = 0;
+    err_init(&e, NULL, NULL);
+    tmpdir(dir, sizeof dir);
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++)
+            for (k = 0; k < 3; k++) {
+                size_t i = 3 * ((size_t)y * W + (size_t)x) + (size_t)k;
+                int v = 30 + x + y + 20 * k + (int)(15 * sin(0.7 * x + 0.3 * y));
+                int sq = x >= 32 && x < 48 && y >= 16 && y < 32;
+                a[i] = (unsigned char)v;
+                b[i] = (unsigned char)(v + (rnd(&r) < 0.05) + 40 * sq);
+                if (sq && k == 1)
+                    want += (double)b[i] - a[i];
+            }
+    want /= 256;
+    for (k = 0; k < 4; k++)
+        snprintf(path[k], sizeof path[k], "%s/%d.jpg", dir, k);
+    hd = ldr_jpeg_hold_new(0.5);
+    ck_assert_ptr_nonnull(hd);
+    ck_assert_msg(ldr_write_jpeg(path[0], a, W, H, 95, &e) == 0, "%s", e.msg);
+    ck_assert_msg(ldr_write_jpeg(path[1], b, W, H, 95, &e) == 0, "%s", e.msg);
+    ck_assert_msg(ldr_write_jpeg_held(path[2], a, W, H, 95, hd, &e) == 0, "%s", e.msg);
+    ck_assert_msg(ldr_write_jpeg_held(path[3], b, W, H, 95, hd, &e) == 0, "%s", e.msg);
+    for (k = 0; k < 4; k++) {
+        d[k] = read_jpeg(path[k], &w, &h);
+        ck_assert_ptr_nonnull(d[k]);
+        ck_assert(w == W && h == H);
+        diff8(k % 2 ? b : a, d[k], sizeof a, &mean, &mx);
+        ck_assert_msg(mean < (k < 2 ? 2.0 : 2.5) && mx < 40, "frame %d: mean %g max %d", k, mean,
+                      mx);
+    }
+    /* the first held frame is the plain one's to within the pass at quality 100 */
+    diff8(d[0], d[2], sizeof a, &mean, &mx);
+    ck_assert_msg(mean < 0.2 && mx <= 3, "mean %g max %d", mean, mx);
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            /* the square's 16 x 16 macroblock and the chroma that reaches past it */
+            int near = x >= 24 && x < 56 && y >= 8 && y < 40;
+            int sq = x >= 32 && x < 48 && y >= 16 && y < 32;
+            size_t i = 3 * ((size_t)y * W + (size_t)x);
+            for (k = 0; k < 2; k++) {
+                const unsigned char *p = d[2 * k], *q = d[2 * k + 1];
+                if (!near)
+                    moved[k] += p[i] != q[i] || p[i + 1] != q[i + 1] || p[i + 2] != q[i + 2];
+                if (sq)
+                    in_sq[k] += ((double)q[i + 1] - p[i + 1]) / 256;
+            }
+        }
+    ck_assert_msg(moved[0] > 300, "plain coding moved only %d still pixels", moved[0]);
+    ck_assert_msg(moved[1] * 10 < moved[0], "held: %d still pixels moved, plain %d", moved[1],
+                  moved[0]);
+    ck_assert_msg(fabs(in_sq[1] - want) < 3 && fabs(in_sq[0] - want) < 3,
+                  "the square rose %g (held), %g (plain), by %g", in_sq[1], in_sq[0], want);
+    for (k = 0; k < 4; k++)
+        free(d[k]);
+    /* another size is coded plainly, a failed write forgets the frame */
+    ck_assert_msg(ldr_write_jpeg_held(path[0], a, 32, 32, 95, hd, &e) == 0, "%s", e.msg);
+    snprintf(path[1], sizeof path[1], "%s/no/such.jpg", dir);
+    ck_assert_int_eq(ldr_write_jpeg_held(path[1], a, 32, 32, 95, hd, &e), -1);
+    ck_assert_msg(strncmp(e.msg, path[1], strlen(path[1])) == 0, "%s", e.msg);
+    err_init(&e, NULL, NULL);
+    ck_assert_int_eq(ldr_write_jpeg_held(path[0], a, 32, 32, 101, hd, &e), -1);
+    ck_assert_ptr_nonnull(strstr(e.msg, "quality"));
+    ldr_jpeg_hold_free(hd);
+    ck_assert_ptr_null(ldr_jpeg_hold_new(0));
+    ck_assert_ptr_null(ldr_jpeg_hold_new(-1));
+    ck_assert_ptr_null(ldr_jpeg_hold_new(LDR_JPEG_HOLD_MAX + 1));
+    ck_assert_ptr_null(ldr_jpeg_hold_new(NAN));
+    rm_rf(dir);
+}
+END_TEST
+
 /* ------------------------------------------------------------------ */
 /* tone mapping against pfstools */
 
@@ -2090,6 +2177,7 @@ Suite *suite_img(void)
     tcase_add_test(r, check_finite);
     tcase_add_test(r, atomic_writes);
     tcase_add_test(r, jpeg_reads_back);
+    tcase_add_test(r, jpeg_hold_keeps_still_blocks);
     tcase_add_test(t, drago03_matches_pfstmo);
     tcase_add_test(t, tm_paths_agree_on_hdr);
     tcase_add_test(t, tm_drago03_arguments);
