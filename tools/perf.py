@@ -175,6 +175,7 @@ def whole_frames(tmp, runs, quick):
           "| scene | triangles | accel | CPU s/frame | rays/frame | of them shadow | "
           "Mrays/s, whole frame | Embree primary / shadow Mrays/s | Embree's rate for the "
           "frame's rays | ratio |\n|---|---|---|---|---|---|---|---|---|---|\n"]
+    tail = []
     for name, rows, cols, sub in cases:
         sc, tde, cfg = mk3ds.many_objects(name, rows, cols, sub)
         d = os.path.join(tmp, name)
@@ -209,9 +210,9 @@ def whole_frames(tmp, runs, quick):
             md.append("| %s | %d | %s | %.3f | %.0f | %.0f | %.2f | %.2f / %.2f | %.2f | **%.2f** "
                       "|\n" % (name, tris, accel, secs, rays, shadow, ours, e_p, e_s, e_rate,
                                ours / e_rate))
-        if name == "many":
-            md.append(sample_cost(path, em, runs, quick))
-    return md
+        if name == "many":  # after the table: a paragraph inside it would cut it in two
+            tail.append(sample_cost(path, em, runs, quick))
+    return md + tail
 
 
 def child_cpu(cmd):
