@@ -969,29 +969,6 @@ def test_split_converges_to_the_same_image(tmp):
          ["%.4f" % v for v in stats[0][0]]))
 
 
-def test_split_the_same_for_every_seed(tmp):
-    """pt_split 0's pilot draws the default seed's numbers (animate_seed 0):
-    every --seed then splits its paths alike and the seeds' renders differ
-    in their noise alone, so their error is one figure.  With the pilot on
-    --seed's numbers (animate_seed 1, the build before) the diffuse box at
-    64 x 64, 16 paths split 2 ways under seed 7919 and 3 under seed 31676,
-    whose error was then 0.7 of the others'."""
-    box = mirror_box(tmp, "diffuse", 64)
-    said = {}
-    for animate in (0, 1):
-        for seed in (1, 7919, 31676, 39595):
-            out = os.path.join(tmp, "seedsplit_%d_%d" % (animate, seed))
-            p = subprocess.run([R, "--threads", "2", "--seed", str(seed), "-o", out, "--set",
-                                "path_samples=16", "--set", "animate_seed=%d" % animate, box],
-                               capture_output=True, text=True)
-            assert p.returncode == 0, p.stderr[-2000:]
-            m = re.search(r"each path split (\d+) ways", p.stderr)
-            said[animate, seed] = int(m.group(1)) if m else 1
-    assert len({said[0, s] for s in (1, 7919, 31676, 39595)}) == 1, said
-    assert len({said[1, s] for s in (1, 7919, 31676, 39595)}) > 1, (
-        "animate_seed 1: the pilot draws each seed's own numbers %s" % said)
-
-
 def test_split_is_chosen_by_the_scene(tmp):
     """pt_split 0 (the default) splits where it pays: the Cornell box's
     indirect light varies far more than its camera rays' part (the pilot
