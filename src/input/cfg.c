@@ -163,7 +163,9 @@ static const cfg_info table[] = {
      "point, each branch with its own numbers and 1/pt_split of the weight (splitting, as in "
      "Cycles' branched path tracing): the camera ray and the first next event, shared, are "
      "paid once for several estimates of the indirect light; 0: chosen per frame (1-8) by a "
-     "pilot that measures where the error is; 1: no splitting",
+     "pilot that measures where the error is (from the default seed's and frame 0's numbers "
+     "unless animate_seed is 1, so that every --seed and every frame choose alike and differ "
+     "in their noise alone); 1: no splitting",
      0, "1"},
     {"background", CFG_INT, OFF(background), "0", 0, 1, NULL,
      "1: rays leaving the scene see the file's background colour, 0: black", 0, NULL},

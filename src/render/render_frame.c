@@ -676,6 +676,8 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
     in.frame = frame;
     in.passes = render_passes(s);
     in.seed = ro ? ro->seed : 1;
+    in.pilot_seed = s->opt.animate_seed ? in.seed : 1;
+    in.pilot_frame = s->opt.animate_seed ? frame : 0;
     in.photons_only = ro && ro->photons_only;
     in.threads = render_threads(ro ? ro->threads : 0);
     use.s = s;

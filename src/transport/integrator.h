@@ -70,6 +70,13 @@ typedef struct {
     int w, h;                   /* the full frame */
     int frame, passes;
     unsigned long seed;
+    /* the numbers a pilot draws (pt_split 0): --seed's and the frame's with
+     * animate_seed 1, else the default seed's and frame 0's, so that every
+     * seed and every frame of an animation choose as one (like the
+     * anti-aliasing jitter): two seeds then differ in their noise alone, not
+     * in how their paths split */
+    unsigned long pilot_seed;
+    int pilot_frame;
     int photons_only; /* --photons-only: the frame's photon maps alone, no pass follows */
     int threads;      /* the frame's threads, which trace the maps of --no-leave-out too */
     /* the maps of the frame's temporal window (sec. 3.7) for progressive

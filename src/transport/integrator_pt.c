@@ -55,7 +55,7 @@ static int paths_prepare(const integrator_frame_in *in, integrator_frame *f, err
     f->sampler = f->par.pt.sampler;
     if (f->par.pt.split == 0 && !in->photons_only)
         f->par.pt.split = pilot_split(&f->x.sf, &f->par.pt, &in->sf.fr->cam, in->w, in->h,
-                                      in->seed, in->frame, in->passes, &f->rays);
+                                      in->pilot_seed, in->pilot_frame, in->passes, &f->rays);
     f->st.split = f->par.pt.split > 0 ? f->par.pt.split : 1;
     return 0;
 }

@@ -855,9 +855,12 @@ def test_mirror_nee_converges_to_the_same_image(tmp):
     image in the mirror, or by lucky bounces) converges to the same image:
     twelve renders of each, other seeds, agree in the mean of every block of
     a 4 x 4 grid and of the whole within 4.5 standard errors of the
-    difference (counting the caustic twice is 28 of them)."""
+    difference (counting the caustic twice is 28 of them).  Both without
+    splitting (pt_split 1), so that the spreads compare the option alone,
+    not also the branches the pilot chooses for each."""
     scene = mirror_box(tmp, "mirror", 32)
-    stats = [mean_and_se([region_means(render_pt(tmp, scene, nee, 128, 100 + k))
+    stats = [mean_and_se([region_means(render_pt(tmp, scene, nee, 128, 100 + k,
+                                                 ("pt_split=1",)))
                           for k in range(12)]) for nee in (0, 1)]
     z = z_scores(stats[0], stats[1])
     assert max(abs(v) for v in z) < 4.5, (
@@ -967,6 +970,29 @@ def test_split_converges_to_the_same_image(tmp):
         "pt_split 4 and 1 agree: differences in standard errors %s (means %s vs %s)" %
         (["%.2f" % v for v in z], ["%.4f" % v for v in stats[1][0]],
          ["%.4f" % v for v in stats[0][0]]))
+
+
+def test_split_the_same_for_every_seed(tmp):
+    """pt_split 0's pilot draws the default seed's numbers (animate_seed 0):
+    every --seed then splits its paths alike and the seeds' renders differ
+    in their noise alone, so their error is one figure.  With the pilot on
+    --seed's numbers (animate_seed 1, the build before) the diffuse box at
+    64 x 64, 16 paths split 2 ways under seed 7919 and 3 under seed 31676,
+    whose error was then 0.7 of the others'."""
+    box = mirror_box(tmp, "diffuse", 64)
+    said = {}
+    for animate in (0, 1):
+        for seed in (1, 7919, 31676, 39595):
+            out = os.path.join(tmp, "seedsplit_%d_%d" % (animate, seed))
+            p = subprocess.run([R, "--threads", "2", "--seed", str(seed), "-o", out, "--set",
+                                "path_samples=16", "--set", "animate_seed=%d" % animate, box],
+                               capture_output=True, text=True)
+            assert p.returncode == 0, p.stderr[-2000:]
+            m = re.search(r"each path split (\d+) ways", p.stderr)
+            said[animate, seed] = int(m.group(1)) if m else 1
+    assert len({said[0, s] for s in (1, 7919, 31676, 39595)}) == 1, said
+    assert len({said[1, s] for s in (1, 7919, 31676, 39595)}) > 1, (
+        "animate_seed 1: the pilot draws each seed's own numbers %s" % said)
 
 
 def test_split_is_chosen_by_the_scene(tmp):
