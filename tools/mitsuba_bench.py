@@ -50,6 +50,7 @@ import glob
 import math
 import os
 import re
+import resource
 import statistics
 import struct
 import subprocess
@@ -299,27 +300,43 @@ def relmse(x, ref):
     return float(np.mean((x - ref) ** 2 / (ref * ref + 0.01)))
 
 
-def render_r(path, spp, seed, threads, tmp):
+def child_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def render_r(path, spp, seed, threads, tmp, cpu=None):
+    """(seconds, image): the frame's line's wall-clock seconds; with cpu a
+    list, the process's CPU seconds (all threads, its loading too) are
+    appended to it"""
     out = os.path.join(tmp, "r_out")
+    c0 = child_cpu()
     p = subprocess.run([R, "--set", "path_samples=%d" % spp, "--seed", str(seed),
                         "--threads", str(threads), "--format", "exr", "-f", "0:0", "-o", out, path],
                        cwd=ROOT, capture_output=True, text=True)
+    if cpu is not None:
+        cpu.append(child_cpu() - c0)
     if p.returncode:
         sys.exit("tools/mitsuba_bench.py: ./r failed: %s" % p.stderr.strip()[-400:])
     t = [float(m.group(2)) for m in map(LINE.match, p.stderr.splitlines()) if m][-1]
     return t, read_image(os.path.join(out, "frame_0000.exr"))
 
 
-def render_mi(scene, spp, seed):
+def render_mi(scene, spp, seed, cpu=None):
+    """(seconds, image) of mi.render, wall clock; with cpu a list, this
+    process's CPU seconds over the render (drjit's threads are its own)
+    appended to it"""
     import drjit as dr
     import mitsuba as mi
     import numpy as np
     dr.sync_thread()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     img = mi.render(scene, spp=spp, seed=seed)
     dr.eval(img)
     dr.sync_thread()
     t = time.perf_counter() - t0
+    if cpu is not None:
+        cpu.append(time.process_time() - c0)
     return t, np.array(img, dtype=np.float64)
 
 
@@ -377,33 +394,36 @@ def measure_box(kind, a, tmp, log):
     raw = []
     for spp in a.ladder:
         render_mi(scene, spp, 2)  # warm-up: the kernel for this sample count
-        got = {"r": ([], []), "mitsuba": ([], [])}
+        got = {"r": ([], [], []), "mitsuba": ([], [], [])}
         # the two renderers alternate, so that whatever else loads the
         # machine meets both alike
         for run in range(a.runs):
             seed = 7 + 100 * run
             for who in ("r", "mitsuba"):
                 if who == "r":
-                    t, img = render_r(path, spp, seed, th, d)
+                    t, img = render_r(path, spp, seed, th, d, got[who][2])
                 else:
-                    t, img = render_mi(scene, spp, seed)
+                    t, img = render_mi(scene, spp, seed, got[who][2])
                 e = relmse(img, ref)
                 got[who][0].append(t)
                 got[who][1].append(e)
-                raw.append((who, spp, run, t, e))
+                raw.append((who, spp, run, t, e, got[who][2][-1]))
         for who in ("r", "mitsuba"):
-            rows.append((who, spp, statistics.median(got[who][0]),
-                         statistics.median(got[who][1])))
+            secs = got[who][2] if a.clock == "cpu" else got[who][0]
+            rows.append((who, spp, statistics.median(secs), statistics.median(got[who][1])))
         r1, m1 = rows[-2], rows[-1]
+        cw = (statistics.median(got["r"][0]) / statistics.median(got["mitsuba"][0]),
+              statistics.median(got["r"][2]) / statistics.median(got["mitsuba"][2]))
         log("%-8s %5d spp: ./r %.3f s relMSE %.4g | Mitsuba %.3f s relMSE %.4g | "
-            "relMSE x time ./r/Mitsuba %.2f" % (kind, spp, r1[2], r1[3], m1[2], m1[3],
-                                                r1[2] * r1[3] / (m1[2] * m1[3])))
+            "relMSE x time ./r/Mitsuba %.2f (time ./r/Mitsuba: wall %.2f, CPU %.2f)" %
+            (kind, spp, r1[2], r1[3], m1[2], m1[3], r1[2] * r1[3] / (m1[2] * m1[3]), cw[0],
+             cw[1]))
     res["rows"] = rows
     res["load"].append(os.getloadavg()[0])
     with open(os.path.join(a.data, "mitsuba_%s.csv" % kind), "w") as f:
-        f.write("renderer,spp,run,seconds,relmse\n")
-        for who, spp, run, t, e in raw:
-            f.write("%s,%d,%d,%.6f,%.6g\n" % (who, spp, run, t, e))
+        f.write("renderer,spp,run,seconds,relmse,cpu_seconds\n")
+        for who, spp, run, t, e, c in raw:
+            f.write("%s,%d,%d,%.6f,%.6g,%.6f\n" % (who, spp, run, t, e, c))
     if kind == "glass" and a.dielectric_check:
         dscene = mitsuba_scene(sc, path, d, a.res, dielectric=True)
         render_mi(dscene, 64, 1)
@@ -475,7 +495,9 @@ def write_doc(results, a, cpu):
                 "the diffuse and mirror boxes, 5-8 on the glass box; `path_samples`, the "
                 "ladder's spp, counts camera paths; doc/pathtracing.md).  Both on all %d "
                 "cores, in the same run; medians of %d runs per point (relMSE and seconds "
-                "each the median).  Read the ratios: absolute times on this shared machine "
+                "each the median; seconds " + ("the CPU seconds of all the renderer's threads "
+                "(`--clock cpu`)" if getattr(a, "clock", "wall") == "cpu" else "by the wall "
+                "clock") + ").  Read the ratios: absolute times on this shared machine "
                 "are noisy.\n\n" %
                 (a.res, a.ref_spp, a.runs, a.date, os.uname().machine,
                  a.threads, cpu, MITSUBA_VERSION, VARIANT, dr.__version__,
@@ -601,7 +623,7 @@ def write_doc(results, a, cpu):
             f.write("| %s | %s | %.2f | %s | %.2f | %.2fx | %.2fx |\n" %
                     (kind, s1, m1, s2, m2, tr, er))
         f.write("\nThe data: `doc/data/mitsuba_<box>.csv` (every run: renderer, spp, run, "
-                "seconds, relMSE) and `.dat` (the medians the plots show).\n")
+                "seconds, relMSE, CPU seconds) and `.dat` (the medians the plots show).\n")
     return summary
 
 
@@ -613,6 +635,10 @@ def main():
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--boxes", default=",".join(BOXES))
     ap.add_argument("--threads", type=int, default=os.cpu_count())
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time the renders by the wall clock (the default), or by the CPU "
+                         "seconds of all their threads, which a shared machine's load "
+                         "lengthens less")
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "mitsuba.md"))
     ap.add_argument("--data", default=os.path.join(ROOT, "doc", "data"))
     ap.add_argument("--images", default=os.path.join(ROOT, "doc", "images"))
@@ -648,12 +674,12 @@ def main():
 
     import json
     saved = os.path.join(a.data, "mitsuba.json")
-    keys = ("res", "ref_spp", "ladder", "runs", "threads")
+    keys = ("res", "ref_spp", "ladder", "runs", "threads", "clock")
     if a.doc_only:
         d = json.load(open(saved))
         results, cpu = d["results"], d["cpu"]
-        for k in keys:
-            setattr(a, k, d["args"][k])
+        for k in keys:  # a file from before --clock was timed by the wall clock
+            setattr(a, k, d["args"].get(k, "wall" if k == "clock" else None))
         a.date, a.llvm = d["date"], d["llvm"]
     else:
         results = []
