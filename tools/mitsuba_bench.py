@@ -495,14 +495,14 @@ def write_doc(results, a, cpu):
                 "the diffuse and mirror boxes, 5-8 on the glass box; `path_samples`, the "
                 "ladder's spp, counts camera paths; doc/pathtracing.md).  Both on all %d "
                 "cores, in the same run; medians of %d runs per point (relMSE and seconds "
-                "each the median; seconds " + ("the CPU seconds of all the renderer's threads "
-                "(`--clock cpu`)" if getattr(a, "clock", "wall") == "cpu" else "by the wall "
-                "clock") + ").  Read the ratios: absolute times on this shared machine "
-                "are noisy.\n\n" %
+                "each the median; seconds %s).  Read the ratios: absolute times on this "
+                "shared machine are noisy.\n\n" %
                 (a.res, a.ref_spp, a.runs, a.date, os.uname().machine,
                  a.threads, cpu, MITSUBA_VERSION, VARIANT, dr.__version__,
                  os.path.basename(a.llvm or "libLLVM"),
-                 a.threads, a.runs))
+                 a.threads, a.runs,
+                 "the CPU seconds of all the renderer's threads (`--clock cpu`)"
+                 if a.clock == "cpu" else "by the wall clock"))
         f.write("The renderers take turns at every rung (./r, Mitsuba, ./r, ...), so that "
                 "other work on the machine meets both alike; the 1-minute load average at the "
                 "start and the end of each box was %s (%d cores).\n\n" %
