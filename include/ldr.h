@@ -27,8 +27,9 @@ int ldr_write_jpeg(const char *path, const unsigned char *rgb8, int w, int h, in
  * flips no rounding and leaves the block's bits as they were, while a real
  * change passes as soon as it exceeds the hold.  Each coefficient then errs
  * by at most 1/2 + hold steps instead of 1/2.  The first frame, and one of
- * another size or quality, is quantized plainly (from a pass at quality
- * 100, so within an eighth of a level of ldr_write_jpeg's).
+ * another size or quality, is ldr_write_jpeg's JPEG bit for bit (its
+ * coefficients kept for the next); the others are requantized from a pass
+ * at quality 100, within an eighth of a level of the DCT.
  * ldr_jpeg_hold_new: hold in (0, LDR_JPEG_HOLD_MAX], NULL for another
  * value or no memory.  ldr_write_jpeg_held with hd NULL is ldr_write_jpeg;
  * a failed frame is forgotten (the next is quantized plainly).  0, or -1

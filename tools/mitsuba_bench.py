@@ -637,8 +637,8 @@ def main():
     ap.add_argument("--threads", type=int, default=os.cpu_count())
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="time the renders by the wall clock (the default), or by the CPU "
-                         "seconds of all their threads, which a shared machine's load "
-                         "lengthens less")
+                         "seconds of all their threads (./r's loading included); a core's "
+                         "load moved both alike (doc/pathtracing.md)")
     ap.add_argument("--out", default=os.path.join(ROOT, "doc", "mitsuba.md"))
     ap.add_argument("--data", default=os.path.join(ROOT, "doc", "data"))
     ap.add_argument("--images", default=os.path.join(ROOT, "doc", "images"))

@@ -276,8 +276,8 @@ int ldr_write_jpeg_held(const char *path, const unsigned char *rgb8, int w, int 
     if (jpeg_args(path, rgb8, w, h, quality, e))
         return -1;
     j = calloc(1, sizeof *j);
-    /* quality 100 takes at most about 3 bytes a pixel; beyond ours
-     * libjpeg grows its own buffer */
+    /* room for the pass at quality 100 (1.2 bytes a pixel on tf_caustic's
+     * frames); a frame that needs more, libjpeg grows a buffer of its own for */
     if (j)
         j->size = 4 * (unsigned long)w * (unsigned long)h + 65536;
     if (j && !(j->own = malloc(j->size))) {

@@ -711,11 +711,12 @@ int render_frame(const render_scene *s, int frame, const render_options *ro, img
         j.y0 = y0;
         j.ny = ny;
         j.frame = frame;
-        j.sample_frame = s->opt.animate_seed ? (uint64_t)(int64_t)frame : 0;
+        /* the pilot's rule: animate_seed 0 draws every frame's numbers as frame 0's */
+        j.sample_frame = (uint64_t)(int64_t)in.pilot_frame;
         /* --target-error: passes until the estimate says so, or the budget */
         j.npasses = ro && ro->target_error > 0 ? RENDER_TARGET_PASSES : render_passes(s);
         j.seed = in.seed;
-        j.jitter_seed = s->opt.animate_seed ? j.seed : 1;
+        j.jitter_seed = in.pilot_seed; /* one jitter for every --seed, as one pilot */
         j.ro = ro;
         j.in = &in;
         j.f = &f;

@@ -398,7 +398,8 @@ def test_flicker_oracle(tmp):
             assert abs(filt - raw) < 0.05 * raw, "nothing still: %.4f against %.4f" % (filt, raw)
     # the oracle's frames keep their headers: R_WHITE sets -t's exposure, so
     # they are exposed as the frames they average (pfstools' writer alone
-    # drops it, and -t then exposes by the 99th percentile: 2.7x darker here)
+    # drops it, and -t then exposes by the 99th percentile, 1.0 here where
+    # R_WHITE says 0.4: 2.5 times darker)
     for seed in (0, 1):
         d = os.path.join(tmp, "w%d" % seed)
         os.makedirs(d)
@@ -422,8 +423,8 @@ def test_jpeg_hold(tmp):
     value, a tenth of a level) keep their bits nearly everywhere, where
     plain rounding (jpeg_hold 0, profile thesis) flips some in every frame;
     a real change (a square 40 % brighter in frame 3) comes through as
-    plainly; and each JPEG stays within plain coding's error of frame 0's
-    plain JPEG where the frames agree"""
+    plainly; and each held JPEG is within a level, on average, of the
+    plain one"""
     import random
     rng = random.Random(5)
     w, h = 48, 32

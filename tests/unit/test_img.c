@@ -1187,7 +1187,7 @@ START_TEST(jpeg_reads_back)
 END_TEST
 
 /* A sequence's quantization held (ldr_write_jpeg_held): frame b is frame a
- * with a third of its pixels one level up (noise that barely moves) and
+ * with one pixel in twenty one level up (noise that barely moves) and
  * one 16 x 16 square 40 levels up (a real change).  Outside the square's
  * blocks the held JPEG of b must decode as a's did, nearly everywhere,
  * where plain coding flips roundings; inside, the change must pass; and
@@ -1232,9 +1232,17 @@ START_TEST(jpeg_hold_keeps_still_blocks)
         ck_assert_msg(mean < (k < 2 ? 2.0 : 2.5) && mx < 40, "frame %d: mean %g max %d", k, mean,
                       mx);
     }
-    /* the first held frame is the plain one's to within the pass at quality 100 */
+    /* the first held frame is the plain one's, bit for bit */
     diff8(d[0], d[2], sizeof a, &mean, &mx);
     ck_assert_msg(mean < 0.2 && mx <= 3, "mean %g max %d", mean, mx);
+    {
+        size_t n0, n2;
+        unsigned char *f0 = ut_read(path[0], &n0), *f2 = ut_read(path[2], &n2);
+        ck_assert_msg(f0 && f2 && n0 == n2 && !memcmp(f0, f2, n0),
+                      "the first held JPEG is not ldr_write_jpeg's");
+        free(f0);
+        free(f2);
+    }
     for (y = 0; y < H; y++)
         for (x = 0; x < W; x++) {
             /* the square's 16 x 16 macroblock and the chroma that reaches past it */
